@@ -1,0 +1,151 @@
+"""Errors raised by loopkin.
+
+Every failure has its own subclass of :class:`LoopkinError`, and every message says what was wrong and what would
+be valid, so that the CLI can print it as one line. The numbers behind the message are kept as attributes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+
+class LoopkinError(Exception):
+    """Base class of every error loopkin raises on purpose.
+
+    ``parameter`` names the input at fault (a CLI option or an API argument) when there is one.
+    """
+
+    def __init__(self, message: str, *, parameter: str | None = None) -> None:
+        super().__init__(message)
+        self.parameter = parameter
+
+    @property
+    def message(self) -> str:
+        return str(self.args[0])
+
+
+class InvalidInput(LoopkinError, ValueError):
+    """An input is malformed: wrong shape, not finite, not positive, out of its range."""
+
+    def __init__(self, parameter: str, problem: str, valid: str) -> None:
+        super().__init__(f"{parameter}: {problem}; expected {valid}", parameter=parameter)
+        self.problem = problem
+        self.valid = valid
+
+
+class DegenerateCorner(InvalidInput):
+    """B, M, E do not define a corner a loop can be fitted to (coincident or collinear points)."""
+
+
+class TooManySamples(InvalidInput):
+    """The requested sampling would produce more samples than loopkin allows."""
+
+
+class UnknownName(LoopkinError, KeyError):
+    """A name (arm, branch, frame) is not one of those that exist; ``available`` lists them."""
+
+    def __init__(self, parameter: str, name: str, available: Sequence[str]) -> None:
+        choices = ", ".join(available)
+        super().__init__(f"{parameter}: unknown {parameter} {name!r}; choose one of: {choices}", parameter=parameter)
+        self.name = name
+        self.available = tuple(available)
+
+    def __str__(self) -> str:  # KeyError would otherwise print the repr of the message
+        return self.message
+
+
+class UnknownArm(UnknownName):
+    """The arm name is not in the registry."""
+
+
+class UnknownBranch(UnknownName):
+    """The IK branch name is not one the arm has."""
+
+
+class UnknownFrame(UnknownName):
+    """A frame name is not in the Pinocchio model."""
+
+
+class TrajectoryError(LoopkinError):
+    """A failure tied to one sample of a trajectory: ``sample`` index and time ``t`` [s]."""
+
+    def __init__(self, message: str, *, sample: int, t: float, parameter: str | None = None) -> None:
+        super().__init__(message, parameter=parameter)
+        self.sample = sample
+        self.t = t
+
+
+class UnreachablePoint(TrajectoryError):
+    """A tool position lies outside the arm's workspace; ``distance`` [m] is how far out it lies."""
+
+    def __init__(self, *, arm: str, sample: int, t: float, point: Sequence[float], distance: float) -> None:
+        x, y, z = (float(c) for c in point)
+        super().__init__(
+            f"path: {arm} cannot reach sample {sample} at t={t:.6g} s, point ({x:.6g}, {y:.6g}, {z:.6g}) m is "
+            f"{distance:.3g} m outside its workspace; move the base (--base) or the path closer",
+            sample=sample,
+            t=t,
+            parameter="path",
+        )
+        self.arm = arm
+        self.point = (x, y, z)
+        self.distance = distance
+
+
+class SingularConfiguration(TrajectoryError):
+    """The tool Jacobian is (near) singular at a sample; ``condition`` is its condition number."""
+
+    def __init__(self, *, arm: str, sample: int, t: float, condition: float, limit: float) -> None:
+        super().__init__(
+            f"path: {arm} is near a singular configuration at sample {sample}, t={t:.6g} s (Jacobian condition "
+            f"number {condition:.3g} > {limit:.3g}); move the base or the path away from the singularity",
+            sample=sample,
+            t=t,
+            parameter="path",
+        )
+        self.arm = arm
+        self.condition = condition
+        self.limit = limit
+
+
+class BranchLost(TrajectoryError):
+    """The chosen IK branch cannot be kept along the path (it merges with another one at a sample)."""
+
+    def __init__(self, *, arm: str, branch: str, sample: int, t: float, detail: str) -> None:
+        super().__init__(
+            f"branch: {arm} cannot keep branch {branch!r} at sample {sample}, t={t:.6g} s ({detail}); "
+            "choose another --branch or move the path",
+            sample=sample,
+            t=t,
+            parameter="branch",
+        )
+        self.arm = arm
+        self.branch = branch
+
+
+class JointLimitExceeded(TrajectoryError):
+    """A joint position, velocity, acceleration or effort exceeds its limit at a sample."""
+
+    def __init__(
+        self, *, arm: str, joint: str, quantity: str, sample: int, t: float, value: float, limit: float
+    ) -> None:
+        super().__init__(
+            f"path: {arm} joint {joint} {quantity} {value:.6g} exceeds its limit {limit:.6g} at sample {sample}, "
+            f"t={t:.6g} s; lower --vmax or move the path",
+            sample=sample,
+            t=t,
+            parameter="path",
+        )
+        self.arm = arm
+        self.joint = joint
+        self.quantity = quantity
+        self.value = value
+        self.limit = limit
+
+
+class OutputExists(LoopkinError):
+    """An output path already holds something the user made; loopkin does not overwrite it unasked."""
+
+    def __init__(self, parameter: str, path: str, hint: str) -> None:
+        super().__init__(f"{parameter}: {path} already exists; {hint}", parameter=parameter)
+        self.path = path

@@ -1,0 +1,132 @@
+"""Geometry of the loop corner (paper §2.2, Fig. 3).
+
+Given B, M, E and either Δ (distance from M to the loop centre O1) or R (loop radius), compute O1, R, T1, T2, the
+loop angle β, its start angle β_b, the local frame ξηζ of Eq. (12) and the lengths of the five path pieces.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from loopkin.checks import FloatArray, as_point, as_positive
+from loopkin.errors import DegenerateCorner, InvalidInput
+
+#: Two points closer than this [m] count as coincident.
+MIN_SEGMENT_LENGTH = 1e-9
+#: A corner whose |â × d̂| (sine of the angle BME) is below this counts as collinear.
+MIN_CORNER_SINE = 1e-9
+
+
+@dataclass(frozen=True)
+class CornerGeometry:
+    """The loop corner in the world frame. Points are ``(3,)`` arrays [m], angles [rad], lengths [m].
+
+    ``a_hat`` is the unit vector from B to M, ``d_hat`` from E to M, ``b_hat`` the unit bisector (O1 = M + Δ b̂).
+    ``T`` is the ``(4, 4)`` transform from the local frame ξηζ to the world frame (Eq. 12): origin O1, ξ̂ = −b̂
+    (towards M), η̂ in the corner plane on T1's side, ζ̂ = ξ̂ × η̂. In it the loop is
+    Ξ(φ) = (R cos φ, R sin φ, 0) for φ from β_b (T1) to β_b + β (T2).
+    """
+
+    B: FloatArray
+    M: FloatArray
+    E: FloatArray
+    O1: FloatArray
+    T1: FloatArray
+    T2: FloatArray
+    a_hat: FloatArray
+    d_hat: FloatArray
+    b_hat: FloatArray
+    T: FloatArray
+    R: float
+    delta: float
+    beta: float
+    beta_b: float
+    corner_angle: float
+    ds_BM: float
+    ds_MT1: float
+    ds_ME: float
+
+    def __post_init__(self) -> None:
+        for name in ("B", "M", "E", "O1", "T1", "T2", "a_hat", "d_hat", "b_hat"):
+            if getattr(self, name).shape != (3,):
+                raise ValueError(f"CornerGeometry.{name} must have shape (3,)")
+        if self.T.shape != (4, 4):
+            raise ValueError("CornerGeometry.T must have shape (4, 4)")
+
+    @property
+    def ds_T2M(self) -> float:
+        """Length of T2→M [m]; equals Δs_MT1 by symmetry."""
+        return self.ds_MT1
+
+    @property
+    def arc(self) -> float:
+        """Arc length T1→T2, βR [m]."""
+        return self.beta * self.R
+
+    @property
+    def total(self) -> float:
+        """Length of the whole path B→M→T1→T2→M→E [m]."""
+        return self.ds_BM + self.ds_MT1 + self.arc + self.ds_T2M + self.ds_ME
+
+    @property
+    def rotation(self) -> FloatArray:
+        """``(3, 3)`` rotation of the local frame: columns ξ̂, η̂, ζ̂ in world coordinates."""
+        return self.T[:3, :3]
+
+
+def corner_geometry(
+    B: Any, M: Any, E: Any, *, delta: float | None = None, radius: float | None = None
+) -> CornerGeometry:
+    """Fit the loop to the corner B→M→E. Give exactly one of ``delta`` (|MO1| [m]) or ``radius`` (R [m]).
+
+    Raises :class:`DegenerateCorner` for coincident or collinear points and :class:`InvalidInput` for anything
+    that is not three finite numbers or a finite positive length.
+    """
+    B, M, E = as_point("B", B), as_point("M", M), as_point("E", E)
+    if (delta is None) == (radius is None):
+        raise InvalidInput("delta", "give exactly one of delta and radius", "either --delta D or --radius R [m]")
+    a, d = M - B, M - E
+    len_a, len_d = float(np.linalg.norm(a)), float(np.linalg.norm(d))
+    if len_a < MIN_SEGMENT_LENGTH:
+        raise DegenerateCorner("B", "B and M coincide", f"B at least {MIN_SEGMENT_LENGTH:g} m from M")
+    if len_d < MIN_SEGMENT_LENGTH:
+        raise DegenerateCorner("E", "E and M coincide", f"E at least {MIN_SEGMENT_LENGTH:g} m from M")
+    a_hat, d_hat = a / len_a, d / len_d
+    sine = float(np.linalg.norm(np.cross(a_hat, d_hat)))
+    cosine = float(a_hat @ d_hat)
+    if sine < MIN_CORNER_SINE:
+        problem = (
+            "B, M, E are collinear and the path runs straight through M (no corner)"
+            if cosine < 0
+            else "B, M, E are collinear and E lies back on the line BM (a full reversal)"
+        )
+        raise DegenerateCorner("E", problem, "E off the line BM, so that B, M, E make a corner")
+    corner_angle = math.atan2(sine, cosine)  # angle BME = angle between â and d̂
+    half_sine = math.sin(corner_angle / 2)
+    if radius is not None:
+        R = as_positive("radius", radius, "m")
+        delta = R / half_sine
+    else:
+        delta = as_positive("delta", delta, "m")
+        R = delta * half_sine  # distance from O1 to the line BM
+    b = a_hat + d_hat
+    b_hat = b / np.linalg.norm(b)
+    O1 = M + delta * b_hat
+    ds_MT1 = delta * math.cos(corner_angle / 2)  # Pythagoras: sqrt(Δ² − R²)
+    T1, T2 = M + ds_MT1 * a_hat, M + ds_MT1 * d_hat
+    beta = math.pi + corner_angle
+    beta_b = math.pi - beta / 2  # Eq. (11)
+    xi = -b_hat
+    eta = a_hat - (a_hat @ b_hat) * b_hat
+    eta /= np.linalg.norm(eta)
+    T = np.eye(4)
+    T[:3, 0], T[:3, 1], T[:3, 2], T[:3, 3] = xi, eta, np.cross(xi, eta), O1
+    return CornerGeometry(
+        B=B, M=M, E=E, O1=O1, T1=T1, T2=T2, a_hat=a_hat, d_hat=d_hat, b_hat=b_hat, T=T,
+        R=R, delta=float(delta), beta=beta, beta_b=beta_b, corner_angle=corner_angle,
+        ds_BM=len_a, ds_MT1=ds_MT1, ds_ME=len_d,
+    )  # fmt: skip

@@ -1,0 +1,106 @@
+"""``loopkin plan``: the JSON and CSV contract, and one-line errors with exit status 2."""
+
+import csv
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from loopkin import plan_loop
+from loopkin.cli import main
+from loopkin.output.records import PLAN_CSV_HEADER
+
+
+def run(capsys, *argv):
+    """Run the CLI in-process; argparse's own errors exit through SystemExit, ours return the status."""
+    try:
+        code = main(list(argv))
+    except SystemExit as stop:
+        code = stop.code
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_plan_json_has_the_contract_keys_and_values(capsys):
+    code, out, err = run(capsys, "plan", "--json")
+    assert code == 0 and err == ""
+    doc = json.loads(out)
+    assert set(doc) == {"geometry", "timing", "lengths"}
+    assert set(doc["geometry"]) == {"B", "M", "E", "O1", "T1", "T2", "R", "delta", "beta", "beta_b"}
+    assert set(doc["timing"]) == {"t_BM", "t_MT1", "t_A", "t_T2M", "t_ME", "p_BM", "p_ME", "tau", "t_e", "t_M1", "t_M2"}
+    assert set(doc["lengths"]) == {"BM", "MT1", "arc", "T2M", "ME", "total"}
+    plan = plan_loop((0.5, 0.5, 1), (0.54, 0.53, 1), (0.54, 0.5, 1), v_max=0.25, delta=0.02)
+    assert doc["timing"]["t_e"] == plan.timing.t_e and doc["geometry"]["O1"] == plan.geometry.O1.tolist()
+
+
+def test_plan_options_reach_the_planner(capsys):
+    code, out, _ = run(capsys, "plan", "--json", "--B", "0,0,0", "--M", "1,0,0", "--E", "1,1,0", "--radius", "0.1",
+                       "--vmax", "2")  # fmt: skip
+    doc = json.loads(out)
+    assert code == 0 and doc["geometry"]["R"] == pytest.approx(0.1, rel=1e-12)
+    assert doc["geometry"]["delta"] == pytest.approx(0.1 * np.sqrt(2), rel=1e-12)
+    assert doc["timing"]["t_MT1"] == pytest.approx(0.1 / 2, rel=1e-12)  # tangent length R at a right angle
+
+
+def test_plan_csv_rows(tmp_path, capsys):
+    path = tmp_path / "plan.csv"
+    code, out, _ = run(capsys, "plan", "--csv", str(path), "--dt", "0.01")
+    assert code == 0 and str(path) in out
+    with path.open() as handle:
+        rows = list(csv.reader(handle))
+    assert rows[0] == PLAN_CSV_HEADER
+    plan = plan_loop((0.5, 0.5, 1), (0.54, 0.53, 1), (0.54, 0.5, 1), v_max=0.25, delta=0.02)
+    expected = plan.sample_uniform(0.01)
+    assert len(rows) - 1 == len(expected)
+    assert [r[1] for r in rows[1:]] == expected.segment_names
+    values = np.array([[float(x) for i, x in enumerate(r) if i != 1] for r in rows[1:]])
+    np.testing.assert_allclose(values[:, 0], expected.t, rtol=1e-14)
+    np.testing.assert_allclose(values[:, 1:4], expected.position, rtol=1e-14)  # written with 15 digits
+    np.testing.assert_allclose(values[:, 10:13], expected.jerk, rtol=1e-14, atol=1e-9)
+
+
+def test_existing_csv_is_not_overwritten_without_force(tmp_path, capsys):
+    path = tmp_path / "mine.csv"
+    path.write_text("my data\n")
+    code, _, err = run(capsys, "plan", "--csv", str(path))
+    assert code == 2 and path.read_text() == "my data\n"
+    assert err.count("\n") == 1 and "csv" in err and "--force" in err
+    code, _, _ = run(capsys, "plan", "--csv", str(path), "--force")
+    assert code == 0 and path.read_text().startswith("t,segment")
+
+
+@pytest.mark.parametrize(
+    ("argv", "words"),
+    [
+        (["--B", "1,2"], "--B"),
+        (["--M", "a,b,c"], "--M"),
+        (["--E", "0.58,0.56,1"], "collinear"),
+        (["--E", "0.54,0.53,1"], "coincide"),
+        (["--delta", "-1"], "delta"),
+        (["--radius", "0"], "radius"),
+        (["--delta", "1", "--radius", "1"], "not allowed"),
+        (["--vmax", "nan"], "vmax"),
+        (["--vmax", "abc"], "--vmax"),
+        (["--dt", "0"], "dt"),
+        (["--dt", "1e-9"], "at most 10000000 samples"),
+        (["--B", "1,1,inf"], "finite"),
+        (["--csv", "/nonexistent-folder/x.csv"], "csv"),
+    ],
+)
+def test_bad_input_is_one_line_and_status_2(argv, words, capsys):
+    code, out, err = run(capsys, "plan", *argv)
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and err.startswith("loopkin plan: error: ") and words in err, err
+
+
+def test_console_script_gives_no_traceback(tmp_path):
+    """The installed entry point, as a user runs it."""
+    proc = subprocess.run([sys.executable, "-m", "loopkin.cli", "plan", "--E", "0.58,0.56,1"], capture_output=True,
+                          text=True, cwd=tmp_path, timeout=60)  # fmt: skip
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr and proc.stderr.count("\n") == 1
+    assert "collinear" in proc.stderr
+    proc = subprocess.run([sys.executable, "-m", "loopkin.cli", "plan"], capture_output=True, text=True,
+                          cwd=tmp_path, timeout=60)  # fmt: skip
+    assert proc.returncode == 0 and "t_e 0.813681 s" in proc.stdout
