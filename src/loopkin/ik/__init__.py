@@ -1,0 +1,28 @@
+"""Inverse kinematics: closed-form per arm (:mod:`loopkin.ik.analytic`) and a numerical reference
+(:mod:`loopkin.ik.numerical`)."""
+
+from loopkin.ik.analytic import (
+    COND_LIMIT,
+    MERGE_TOL,
+    REACH_TOL,
+    IKBranches,
+    condition_number,
+    ik_branches,
+    position_jacobian,
+    solve_path,
+)
+from loopkin.ik.numerical import IKPathResult, solve_dls, solve_dls_path
+
+__all__ = [
+    "COND_LIMIT",
+    "MERGE_TOL",
+    "REACH_TOL",
+    "IKBranches",
+    "IKPathResult",
+    "condition_number",
+    "ik_branches",
+    "position_jacobian",
+    "solve_dls",
+    "solve_dls_path",
+    "solve_path",
+]

@@ -1,0 +1,278 @@
+"""Closed-form inverse kinematics of the paper's three arms (Eqs. 18-20, 24-26, 30-32), vectorised over samples.
+
+Every branch is returned. Cosines and sines that the formulas feed to arccos/arcsin are clipped to [-1, 1] only for
+points at most :data:`REACH_TOL` outside the workspace; farther points are reported unreachable (NaN joints and a
+negative reach margin). The workspace is the set of points the joint equations can reach with the prismatic joints
+inside their strokes (read from the URDF); revolute joint limits are not part of it (check them downstream).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any, NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from loopkin.checks import FloatArray
+from loopkin.errors import BranchLost, InvalidInput, SingularConfiguration, UnknownBranch, UnreachablePoint
+from loopkin.robots import Arm, ArmSpec, arm_spec, position_limits
+
+#: Relative tolerance on the reach: a point up to REACH_TOL × (arm size) [m] outside the workspace is taken as on
+#: its boundary (its arccos/arcsin argument is clipped); round-off in the inputs is ~1e-16 relative.
+REACH_TOL = 1e-12
+#: Two branches count as merged (the branch cannot be told apart, so not kept) where the quantity separating them —
+#: |sin θ3|, the wrist's distance from the shoulder axis over the reach, |sin θ2| — is at most this.
+MERGE_TOL = 1e-9
+#: Default bound on the condition number of the 3×3 position Jacobian along a path.
+COND_LIMIT = 1e6
+
+
+class IKBranches(NamedTuple):
+    """All closed-form solutions for N points given in the base frame.
+
+    ``q``: branch name → (N, nq) joint positions [rad or m], angles wrapped to [-π, π), NaN where the point is out
+    of reach; ``margin``: (N,) signed distance [m] from the workspace boundary, positive inside, negative outside
+    (then it is how far out the point lies).
+    """
+
+    q: dict[str, FloatArray]
+    margin: FloatArray
+
+
+@dataclass(frozen=True)
+class _Merge:
+    """Where branches merge: ``value`` (N,) is the separating quantity, ``detail`` formats one sample's reason."""
+
+    value: FloatArray
+    detail: Callable[[float], str]
+
+
+@dataclass(frozen=True)
+class _Solution:
+    q: dict[str, FloatArray]
+    margin: FloatArray
+    merges: tuple[_Merge, ...]
+
+
+def _wrap(angle: FloatArray) -> FloatArray:
+    """Angles [rad] wrapped to [-π, π)."""
+    return np.asarray((angle + np.pi) % (2.0 * np.pi) - np.pi, dtype=float)
+
+
+def _signed_distance(parts: list[FloatArray]) -> FloatArray:
+    """Signed distance [m] to a product of sets along orthogonal directions, from the per-direction margins.
+
+    Inside every factor it is the smallest margin; outside it is minus the Euclidean norm of the violations.
+    """
+    d = np.stack(parts)
+    outside = np.sqrt(np.sum(np.minimum(d, 0.0) ** 2, axis=0))
+    return np.asarray(np.where(outside > 0.0, -outside, d.min(axis=0)), dtype=float)
+
+
+def _stroke_margin(value: FloatArray, lower: float, upper: float) -> FloatArray:
+    return np.minimum(value - lower, upper - value)
+
+
+def _anthropomorphic(L: Mapping[str, float], p: FloatArray, lower: FloatArray, upper: FloatArray) -> _Solution:
+    lam1, l2, l3 = L["lambda1"], L["l2"], L["l3"]
+    x, y, z = p[:, 0], p[:, 1], p[:, 2]
+    A = z - lam1
+    B = x**2 + y**2
+    rho = np.sqrt(B)
+    r = np.sqrt(B + A**2)  # shoulder-wrist distance [m]
+    margin = np.minimum(r - abs(l2 - l3), (l2 + l3) - r)
+    ok = margin >= -REACH_TOL * (l2 + l3)
+    C, D = 2.0 * l2 * l3, l2**2 + l3**2
+    c3 = np.where(ok, np.clip((B + A**2 - D) / C, -1.0, 1.0), np.nan)  # Eq. (20)
+    s3 = np.sqrt(1.0 - c3**2)
+    theta3 = np.arctan2(s3, c3)  # = arccos(c3) ≥ 0
+    phi = np.where(ok, np.arctan2(y, x), np.nan)  # Eq. (18), quadrant-correct
+    # Eq. (19) in atan2 form: θ2 = atan2(A, u) - atan2(l3 sin θ3, l2 + l3 cos θ3), u = ±ρ the horizontal reach.
+    psi = np.arctan2(l3 * s3, l2 + l3 * c3)
+    alpha_front = np.arctan2(A, rho)
+    alpha_back = np.arctan2(A, -rho)
+    q = {
+        "front_elbow_down": np.stack([phi, alpha_front - psi, theta3], axis=1),
+        "front_elbow_up": np.stack([phi, alpha_front + psi, -theta3], axis=1),
+        "back_elbow_up": np.stack([phi + np.pi, alpha_back - psi, theta3], axis=1),
+        "back_elbow_down": np.stack([phi + np.pi, alpha_back + psi, -theta3], axis=1),
+    }
+    merges = (
+        _Merge(s3, lambda v: f"elbow straight or folded, |sin θ3| = {v:.3g}"),
+        _Merge(rho / (l2 + l3), lambda v: f"wrist on the shoulder axis, {v * (l2 + l3):.3g} m from it"),
+    )
+    return _Solution({k: _wrap(v) for k, v in q.items()}, margin, merges)
+
+
+def _scara(L: Mapping[str, float], p: FloatArray, lower: FloatArray, upper: FloatArray) -> _Solution:
+    lam1, lam2, l1, l2 = L["lambda1"], L["lambda2"], L["l1"], L["l2"]
+    x, y, z = p[:, 0], p[:, 1], p[:, 2]
+    B = x**2 + y**2
+    rho = np.sqrt(B)
+    lam3 = lam1 + lam2 - z  # Eq. (26)
+    margin = _signed_distance(
+        [np.minimum(rho - abs(l1 - l2), (l1 + l2) - rho), _stroke_margin(lam3, lower[2], upper[2])]
+    )
+    ok = margin >= -REACH_TOL * (l1 + l2)
+    C, D = 2.0 * l1 * l2, l1**2 + l2**2
+    c2 = np.where(ok, np.clip((B - D) / C, -1.0, 1.0), np.nan)  # Eq. (25)
+    s2 = np.sqrt(1.0 - c2**2)
+    theta2 = np.arctan2(s2, c2)  # = arccos(c2) ≥ 0
+    phi = np.arctan2(y, x)
+    # Eq. (24) in atan2 form: θ1 = atan2(y, x) - atan2(l2 sin θ2, l1 + l2 cos θ2). With θ2 = -arccos(...) of
+    # Eq. (25) this is atan2(y, x) + arcsin(...): Eq. (24) as printed has the sign of its arcsin term flipped.
+    psi = np.arctan2(l2 * s2, l1 + l2 * c2)
+    lam3 = np.where(ok, lam3, np.nan)
+    q = {
+        "elbow_left": np.stack([_wrap(phi + psi), -theta2, lam3], axis=1),
+        "elbow_right": np.stack([_wrap(phi - psi), theta2, lam3], axis=1),
+    }
+    merges = (_Merge(s2, lambda v: f"elbow straight or folded, |sin θ2| = {v:.3g}"),)
+    return _Solution(q, margin, merges)
+
+
+def _cartesian(L: Mapping[str, float], p: FloatArray, lower: FloatArray, upper: FloatArray) -> _Solution:
+    q = np.stack([p[:, 2] - L["l2"], p[:, 1], -p[:, 0]], axis=1)  # Eqs. (30)-(32)
+    margin = _signed_distance([_stroke_margin(q[:, k], lower[k], upper[k]) for k in range(3)])
+    size = float(np.max(upper - lower))
+    q[margin < -REACH_TOL * size] = np.nan
+    return _Solution({"only": q}, margin, ())
+
+
+_SOLVERS = {"anthropomorphic": _anthropomorphic, "scara": _scara, "cartesian": _cartesian}
+
+
+def _resolve(arm: Arm | ArmSpec | str) -> ArmSpec:
+    if isinstance(arm, Arm):
+        return arm.spec
+    if isinstance(arm, ArmSpec):
+        return arm
+    return arm_spec(arm)
+
+
+def _as_points(parameter: str, value: Any) -> FloatArray:
+    try:
+        points = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidInput(parameter, f"{value!r} is not numeric", "an (N, 3) array of points [m]") from None
+    if points.ndim == 1 and points.shape == (3,):
+        points = points[None, :]
+    if points.ndim != 2 or points.shape[1] != 3:
+        raise InvalidInput(parameter, f"got shape {points.shape}", "an (N, 3) array of points [m]")
+    if not np.all(np.isfinite(points)):
+        raise InvalidInput(parameter, "some points are not finite", "finite coordinates [m]")
+    return points
+
+
+def _solve(spec: ArmSpec, points_base: FloatArray) -> _Solution:
+    lower, upper = position_limits(spec.name)
+    return _SOLVERS[spec.name](spec.lengths, points_base, lower, upper)
+
+
+def ik_branches(arm: Arm | ArmSpec | str, points_base: Any) -> IKBranches:
+    """Every closed-form IK branch of ``arm`` for ``points_base`` (N, 3) [m] given in the arm's base frame.
+
+    Returns :class:`IKBranches` (``q`` per branch name in ``spec.branches`` order, ``margin``).
+    """
+    spec = _resolve(arm)
+    solution = _solve(spec, _as_points("points", points_base))
+    return IKBranches({name: solution.q[name] for name in spec.branches}, solution.margin)
+
+
+def position_jacobian(arm: Arm | ArmSpec | str, q: Any) -> FloatArray:
+    """Analytic 3×3 position Jacobians ∂p/∂q (N, 3, 3) [m/rad or m/m] of the tool point in the base frame.
+
+    Equals the first three rows of Pinocchio's LOCAL_WORLD_ALIGNED frame Jacobian of the tool frame.
+    """
+    spec = _resolve(arm)
+    q = np.atleast_2d(np.asarray(q, dtype=float))
+    J = np.zeros((q.shape[0], 3, 3))
+    L = spec.lengths
+    if spec.name == "anthropomorphic":
+        l2, l3 = L["l2"], L["l3"]
+        t1, t2, t23 = q[:, 0], q[:, 1], q[:, 1] + q[:, 2]
+        c1, s1 = np.cos(t1), np.sin(t1)
+        w = l2 * np.cos(t2) + l3 * np.cos(t23)  # horizontal reach, Eqs. (15)-(16)
+        h = l2 * np.sin(t2) + l3 * np.sin(t23)
+        J[:, 0, 0], J[:, 1, 0] = -s1 * w, c1 * w
+        J[:, 0, 1], J[:, 1, 1], J[:, 2, 1] = -c1 * h, -s1 * h, w
+        J[:, 0, 2], J[:, 1, 2], J[:, 2, 2] = -c1 * l3 * np.sin(t23), -s1 * l3 * np.sin(t23), l3 * np.cos(t23)
+    elif spec.name == "scara":
+        l1, l2 = L["l1"], L["l2"]
+        t1, t12 = q[:, 0], q[:, 0] + q[:, 1]
+        J[:, 0, 0] = -l1 * np.sin(t1) - l2 * np.sin(t12)
+        J[:, 1, 0] = l1 * np.cos(t1) + l2 * np.cos(t12)
+        J[:, 0, 1], J[:, 1, 1] = -l2 * np.sin(t12), l2 * np.cos(t12)
+        J[:, 2, 2] = -1.0
+    else:
+        J[:, 2, 0], J[:, 1, 1], J[:, 0, 2] = 1.0, 1.0, -1.0
+    return J
+
+
+def condition_number(J: FloatArray) -> FloatArray:
+    """2-norm condition numbers (N,) of Jacobians (N, 3, 3); inf where singular, NaN where J holds NaN."""
+    s = np.linalg.svd(J, compute_uv=False)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.asarray(s[:, 0] / s[:, -1], dtype=float)
+
+
+def _first(mask: NDArray[np.bool_]) -> int | None:
+    hits = np.flatnonzero(mask)
+    return int(hits[0]) if hits.size else None
+
+
+def solve_path(
+    arm: Arm, points_world: Any, t: Any, branch: str | None = None, cond_limit: float = COND_LIMIT
+) -> FloatArray:
+    """Joint positions (N, nq) [rad or m] along tool points ``points_world`` (N, 3) [m] at times ``t`` (N,) [s].
+
+    Keeps one ``branch`` (default: the paper's, ``arm.spec.default_branch``) along the whole path; revolute angles
+    are continuous (unwrapped from the first sample, which lies in [-π, π)). At the first sample that fails, in this
+    order of precedence at a sample: :class:`UnreachablePoint` (out of the workspace, with how far),
+    :class:`BranchLost` (the branch merges with another), :class:`SingularConfiguration` (condition number of the
+    position Jacobian above ``cond_limit``).
+    """
+    spec = arm.spec
+    name = spec.default_branch if branch is None else branch
+    if name not in spec.branches:
+        raise UnknownBranch("branch", str(name), spec.branches)
+    points = _as_points("points", points_world)
+    times = np.asarray(t, dtype=float)
+    if times.shape != (points.shape[0],) or not np.all(np.isfinite(times)):
+        raise InvalidInput("t", f"got shape {times.shape}", f"({points.shape[0]},) finite times [s], one per point")
+    if not cond_limit > 1.0:
+        raise InvalidInput("cond_limit", f"{cond_limit!r}", "a condition-number bound > 1")
+
+    solution = _solve(spec, arm.to_base(points))
+    q = solution.q[name]
+    unreachable = np.asarray(~np.isfinite(q).all(axis=1), dtype=bool)
+    merged = [m.value <= MERGE_TOL for m in solution.merges]
+    any_merged: NDArray[np.bool_] = np.zeros(len(q), dtype=bool)
+    for hit in merged:
+        any_merged |= hit
+    cond = np.full(len(q), np.nan)
+    fine = ~unreachable & ~any_merged
+    cond[fine] = condition_number(position_jacobian(spec, q[fine]))
+    singular: NDArray[np.bool_] = fine & ~(cond <= cond_limit)
+
+    firsts = [i for i in (_first(unreachable), _first(any_merged), _first(singular)) if i is not None]
+    if firsts:
+        k = min(firsts)
+        if unreachable[k]:
+            raise UnreachablePoint(
+                arm=spec.name, sample=k, t=float(times[k]), point=points[k], distance=float(-solution.margin[k])
+            )
+        if any_merged[k]:
+            merge = next(m for m, hit in zip(solution.merges, merged, strict=True) if hit[k])
+            detail = merge.detail(float(merge.value[k]))
+            raise BranchLost(arm=spec.name, branch=name, sample=k, t=float(times[k]), detail=detail)
+        raise SingularConfiguration(
+            arm=spec.name, sample=k, t=float(times[k]), condition=float(cond[k]), limit=float(cond_limit)
+        )
+
+    revolute = np.array(spec.revolute)
+    q = q.copy()
+    q[:, revolute] = np.unwrap(q[:, revolute], axis=0)
+    return q

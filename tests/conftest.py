@@ -1,0 +1,46 @@
+"""Session fixtures for the arm tests: each URDF is parsed once, the paper's path is sampled once."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from loopkin.checks import FloatArray
+from loopkin.robots import ARM_NAMES, Arm, load_arm
+from loopkin.trajectory import CartesianSamples, plan_loop
+
+
+@pytest.fixture(scope="session")
+def arms() -> dict[str, Arm]:
+    """The three arms on their default bases. Shared by every test: do not modify them."""
+    return {name: load_arm(name) for name in ARM_NAMES}
+
+
+@pytest.fixture(scope="session", params=ARM_NAMES)
+def arm(request: pytest.FixtureRequest, arms: dict[str, Arm]) -> Arm:
+    """Each arm in turn (read-only)."""
+    return arms[request.param]
+
+
+@pytest.fixture(scope="session")
+def paper_samples() -> CartesianSamples:
+    """Table 1's path (B, M, E, Δ = 0.02 m, v_max = 0.25 m/s) sampled every 1 ms in the world frame: 815 samples."""
+    return plan_loop([0.5, 0.5, 1.0], [0.54, 0.53, 1.0], [0.54, 0.5, 1.0], v_max=0.25, delta=0.02).sample_uniform(0.001)
+
+
+@pytest.fixture(scope="session")
+def tool_positions() -> Callable[[Arm, FloatArray], FloatArray]:
+    """Pinocchio FK of the tool frame: ``f(arm, q (N, nq)) -> (N, 3)`` [m] in the arm's base frame."""
+
+    def positions(arm: Arm, q: FloatArray) -> FloatArray:
+        data = arm.model.createData()
+        out = np.empty((len(q), 3))
+        for k, qk in enumerate(np.atleast_2d(q)):
+            pin.framesForwardKinematics(arm.model, data, qk)
+            out[k] = data.oMf[arm.tool_frame_id].translation
+        return out
+
+    return positions
