@@ -104,3 +104,53 @@ def test_console_script_gives_no_traceback(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "loopkin.cli", "plan"], capture_output=True, text=True,
                           cwd=tmp_path, timeout=60)  # fmt: skip
     assert proc.returncode == 0 and "t_e 0.813681 s" in proc.stdout
+
+
+def test_solve_json_for_one_arm(capsys):
+    code, out, err = run(capsys, "solve", "--arm", "scara", "--json")
+    assert code == 0, err
+    doc = json.loads(out)
+    assert {"arm", "urdf", "tool_frame", "base", "joints", "branch", "checks", "peaks", "limits"} <= set(doc)
+    assert doc["arm"] == "scara" and doc["joints"] == ["theta1", "theta2", "lambda3"]
+    assert doc["urdf"].endswith("scara.urdf") and doc["tool_frame"] == "tool"
+    base = np.array(doc["base"])
+    assert base.shape == (4, 4) and np.allclose(base[3], [0, 0, 0, 1])
+    assert all(c["passed"] and c["max_error"] <= c["tolerance"] for c in doc["checks"].values())
+    assert doc["peaks"]["qd"]["theta1"]["abs_max"] <= doc["limits"]["velocity"]["theta1"]
+
+
+def test_solve_json_for_all_arms_is_a_list(capsys):
+    code, out, _ = run(capsys, "solve", "--json", "--dt", "0.005")
+    docs = json.loads(out)
+    assert code == 0 and [d["arm"] for d in docs] == ["anthropomorphic", "scara", "cartesian"]
+
+
+def test_solve_csv(tmp_path, capsys):
+    path = tmp_path / "rrr.csv"
+    code, _, _ = run(capsys, "solve", "--arm", "anthropomorphic", "--csv", str(path), "--dt", "0.01")
+    assert code == 0
+    with path.open() as handle:
+        rows = list(csv.reader(handle))
+    joints = ["theta1", "theta2", "theta3"]
+    assert rows[0] == ["t", "x", "y", "z"] + [f"{k}_{j}" for k in ("q", "qd", "qdd", "tau") for j in joints]
+    values = np.array(rows[1:], dtype=float)
+    plan = plan_loop((0.5, 0.5, 1), (0.54, 0.53, 1), (0.54, 0.5, 1), v_max=0.25, delta=0.02)
+    np.testing.assert_allclose(values[:, 1:4], plan.sample(values[:, 0]).position, atol=1e-12)  # FK, world [m]
+
+
+@pytest.mark.parametrize(
+    ("argv", "words"),
+    [
+        (["--arm", "puma"], "--arm"),
+        (["--arm", "scara", "--branch", "sideways"], "elbow_left, elbow_right"),
+        (["--branch", "elbow_left"], "single --arm"),
+        (["--csv", "x.csv"], "single --arm"),
+        (["--arm", "anthropomorphic", "--B", "2,2,1"], "cannot reach sample 0"),
+        (["--arm", "scara", "--vmax", "5"], "exceeds its limit"),
+        (["--arm", "cartesian", "--E", "0.54,0.53,1"], "coincide"),
+    ],
+)
+def test_solve_bad_input_is_one_line_and_status_2(argv, words, capsys):
+    code, out, err = run(capsys, "solve", *argv)
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and err.startswith("loopkin solve: error: ") and words in err, err

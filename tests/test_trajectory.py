@@ -110,6 +110,10 @@ def test_length_and_time_add_up(plan):
     dt = t[1] - t[0]
     simpson = dt / 3 * (speed[0] + speed[-1] + 4 * speed[1:-1:2].sum() + 2 * speed[2:-1:2].sum())
     assert simpson == pytest.approx(g.total, rel=1e-6)  # the speed's kinks at T1, T2 cost Simpson its 4th order
+    # The distance travelled is continuous, grows from 0 to the total, and its finite difference is the speed.
+    d = plan.sample(t).distance
+    assert d[0] == 0.0 and d[-1] == pytest.approx(g.total, rel=1e-14) and np.all(np.diff(d) >= -1e-15)
+    np.testing.assert_allclose(np.diff(d) / dt, 0.5 * (speed[1:] + speed[:-1]), atol=1e-4 * plan.v_max)
 
 
 def test_ME_segment_matches_the_paper_shift_tau():

@@ -113,6 +113,81 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     return 0
 
 
+ARM_CHOICES = ("anthropomorphic", "scara", "cartesian", "all")
+
+
+def _solve_all(args: argparse.Namespace) -> tuple[LoopTrajectory, list[Any]]:
+    """Plan, then solve every arm ``--arm`` names (one, or all three)."""
+    from loopkin.errors import InvalidInput
+    from loopkin.pipeline import solve_arm
+    from loopkin.robots import ARM_NAMES, load_arm
+
+    names = list(ARM_NAMES) if args.arm == "all" else [args.arm]
+    if args.branch is not None and len(names) > 1:
+        raise InvalidInput("branch", "the arms have different branches", "--branch together with a single --arm")
+    if getattr(args, "csv", None) is not None and len(names) > 1:
+        raise InvalidInput("csv", "one CSV file holds one arm", "--csv together with a single --arm")
+    plan = plan_from_args(args)
+    samples = plan.sample_uniform(args.dt)
+    return plan, [solve_arm(plan, samples, load_arm(name), args.branch) for name in names]
+
+
+def checks_table(solutions: Sequence[Any]) -> str:
+    """Plain-text tables of every check and of the peaks of each arm against its limits."""
+    from loopkin.output.records import CHECK_COLUMNS, PEAK_COLUMNS, check_rows, peak_rows, text_table
+
+    return text_table(CHECK_COLUMNS, check_rows(solutions)) + "\n\n" + text_table(PEAK_COLUMNS, peak_rows(solutions))
+
+
+def _cmd_solve(args: argparse.Namespace) -> int:
+    from loopkin.output.files import atomic_write
+    from loopkin.output.records import solve_record, write_solve_csv
+
+    _, solutions = _solve_all(args)
+    if args.csv is not None:
+        atomic_write(args.csv, lambda h: write_solve_csv(h, solutions[0]), parameter="csv", overwrite=args.force)
+    if args.json:
+        records = [solve_record(sol) for sol in solutions]
+        print(json.dumps(records if args.arm == "all" else records[0]))
+    else:
+        print(checks_table(solutions))
+        if args.csv is not None:
+            print(f"{len(solutions[0].motion)} samples written to {args.csv}")
+    return 0 if all(sol.passed for sol in solutions) else 1
+
+
+def _cmd_replay(args: argparse.Namespace) -> int:
+    from loopkin.errors import InvalidInput
+    from loopkin.output.demo import replay_arms
+    from loopkin.output.replay import serve_live, write_replay_html
+
+    if args.html is None and args.force:
+        raise InvalidInput("force", "--force only applies to --html", "--force together with --html PATH")
+    plan, solutions = _solve_all(args)
+    arms = replay_arms(plan, solutions)
+    t = solutions[0].samples.t
+    if args.html is not None:
+        path = write_replay_html(arms, t, args.html, speed=args.speed, overwrite=args.force)
+        print(f"replay written to {path}")
+    else:
+        serve_live(arms, t, speed=args.speed, zmq_url=args.zmq_url)
+    return 0
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    from loopkin.output.demo import write_demo
+    from loopkin.pipeline import solve_arm
+    from loopkin.robots import ARM_NAMES, load_arm
+
+    plan = plan_loop(PAPER_B, PAPER_M, PAPER_E, v_max=PAPER_VMAX, delta=PAPER_DELTA)
+    samples = plan.sample_uniform(DEFAULT_DT)
+    solutions = [solve_arm(plan, samples, load_arm(name)) for name in ARM_NAMES]
+    out = write_demo(args.out, plan, solutions, force=args.force)
+    print(checks_table(solutions))
+    print(f"\nwrote {len(out.files)} files to {out.folder.resolve()}/ (open index.html)")
+    return 0 if all(s.passed for s in solutions) else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="loopkin", description=__doc__.splitlines()[0] if __doc__ else None)
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser, metavar="COMMAND")
@@ -123,6 +198,29 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--csv", type=Path, metavar="PATH", help="write one row per sample to PATH")
     plan.add_argument("--force", action="store_true", help="overwrite an existing --csv file")
     plan.set_defaults(run=_cmd_plan)
+
+    solve = commands.add_parser("solve", parents=[plan_options], help="joint motion and torques of the arms (§4)")
+    solve.add_argument("--arm", choices=ARM_CHOICES, default="all", help="which arm (default: all)")
+    solve.add_argument("--branch", metavar="NAME", help="IK branch to keep along the path (default: the paper's)")
+    solve.add_argument("--json", action="store_true", help="print one JSON object (a list for --arm all)")
+    solve.add_argument("--csv", type=Path, metavar="PATH", help="write q, qd, qdd, tau per sample (one arm)")
+    solve.add_argument("--force", action="store_true", help="overwrite an existing --csv file")
+    solve.set_defaults(run=_cmd_solve)
+
+    replay = commands.add_parser("replay", parents=[plan_options], help="replay the motion in meshcat")
+    replay.add_argument("--arm", choices=ARM_CHOICES, default="all", help="which arm (default: all, side by side)")
+    replay.add_argument("--branch", metavar="NAME", help="IK branch to keep along the path (default: the paper's)")
+    replay.add_argument("--html", type=Path, metavar="PATH", help="write a self-contained HTML file instead")
+    replay.add_argument("--speed", type=_number, default=1.0, metavar="K", help="play K times slower (default 1)")
+    replay.add_argument("--zmq-url", metavar="URL", help="use a running meshcat server (tcp://127.0.0.1:6000)")
+    replay.add_argument("--force", action="store_true", help="overwrite an existing --html file")
+    replay.set_defaults(run=_cmd_replay)
+
+    demo = commands.add_parser("demo", help="the main job: plan, solve, validate, write every output")
+    demo.add_argument("--out", type=Path, default=Path("loopkin-demo"), metavar="DIR",
+                      help="output folder (default ./loopkin-demo)")  # fmt: skip
+    demo.add_argument("--force", action="store_true", help="write into a non-empty folder loopkin did not make")
+    demo.set_defaults(run=_cmd_demo)
     return parser
 
 

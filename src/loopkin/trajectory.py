@@ -57,8 +57,8 @@ class CartesianSamples:
     """Tool motion at N sample times, in the world frame.
 
     ``t``: (N,) [s]; ``segment``: (N,) index into :data:`SEGMENTS`; ``position``: (N, 3) [m]; ``velocity``:
-    (N, 3) [m/s]; ``acceleration``: (N, 3) [m/s²]; ``jerk``: (N, 3) [m/s³]. A sample on a join belongs to the
-    segment that ends there (t = 0 belongs to BM).
+    (N, 3) [m/s]; ``acceleration``: (N, 3) [m/s²]; ``jerk``: (N, 3) [m/s³]; ``distance``: (N,) path length
+    travelled since B [m]. A sample on a join belongs to the segment that ends there (t = 0 belongs to BM).
     """
 
     t: FloatArray
@@ -67,11 +67,12 @@ class CartesianSamples:
     velocity: FloatArray
     acceleration: FloatArray
     jerk: FloatArray
+    distance: FloatArray
 
     def __post_init__(self) -> None:
         n = self.t.shape[0]
-        if self.t.shape != (n,) or self.segment.shape != (n,):
-            raise ValueError("CartesianSamples.t and .segment must have shape (N,)")
+        if self.t.shape != (n,) or self.segment.shape != (n,) or self.distance.shape != (n,):
+            raise ValueError("CartesianSamples.t, .segment and .distance must have shape (N,)")
         for name in ("position", "velocity", "acceleration", "jerk"):
             if getattr(self, name).shape != (n, 3):
                 raise ValueError(f"CartesianSamples.{name} must have shape (N, 3) with N = {n}")
@@ -105,6 +106,8 @@ class LoopTrajectory:
         g, bounds = self.geometry, self.timing.boundaries
         segment = np.searchsorted(bounds[1:-1], t, side="left").astype(np.int8)
         out = np.empty((4, t.size, 3))  # s, v, a, jerk stacked on the first axis
+        distance = np.empty(t.size)
+        starts = np.cumsum([0.0, g.ds_BM, g.ds_MT1, g.arc, g.ds_T2M])  # path length at each segment start [m]
 
         constant = ConstantSpeedLaw(self.v_max)
         mirror = np.array([1.0, -1.0, 1.0, -1.0])[:, None, None]  # d^k/dt^k of f(t_e - t)
@@ -113,9 +116,12 @@ class LoopTrajectory:
             if not mask.any():
                 continue
             tk = t[mask] - bounds[k]
+            distance[mask] = starts[k] + self.v_max * tk  # constant speed on MT1, arc, T2M; overwritten below
             if k == 0:  # start-up half of Eq. (1) on B→M
-                out[:, mask] = self.law_BM.sample(tk)[:, :, None] * g.a_hat
+                law = self.law_BM.sample(tk)
+                out[:, mask] = law[:, :, None] * g.a_hat
                 out[0, mask] += g.B
+                distance[mask] = law[0]
             elif k == 1:  # constant v_max from M along â, Eq. (8)
                 out[:, mask] = constant.sample(tk)[:, :, None] * g.a_hat
                 out[0, mask] += g.M
@@ -127,10 +133,12 @@ class LoopTrajectory:
             else:
                 # Braking half of Eq. (1) on M→E. The profile is antisymmetric in a about t_f/2, so the braking
                 # half at t − τ equals the start-up half run backwards from E at t_e − t; this form is exact at E.
-                out[:, mask] = mirror * self.law_ME.sample(t_e - t[mask])[:, :, None] * g.d_hat
+                law = self.law_ME.sample(t_e - t[mask])
+                out[:, mask] = mirror * law[:, :, None] * g.d_hat
                 out[0, mask] += g.E
+                distance[mask] = g.total - law[0]
         return CartesianSamples(t=t, segment=segment, position=out[0], velocity=out[1], acceleration=out[2],
-                                jerk=out[3])  # fmt: skip
+                                jerk=out[3], distance=distance)  # fmt: skip
 
     def _arc(self, tk: FloatArray) -> FloatArray:
         """``(4, n, 3)`` motion on the arc, ``tk`` [s] measured from T1."""

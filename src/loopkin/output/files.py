@@ -6,13 +6,15 @@ import os
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
-from typing import IO
+from typing import IO, Any
 
 from loopkin.errors import InvalidInput, OutputExists
 
 
-def atomic_write(path: Path, write: Callable[[IO[str]], object], *, parameter: str, overwrite: bool = False) -> Path:
-    """Write a text file through ``write(handle)`` so that ``path`` is either untouched or complete.
+def atomic_write(
+    path: Path, write: Callable[[IO[Any]], object], *, parameter: str, overwrite: bool = False, binary: bool = False
+) -> Path:
+    """Write a file through ``write(handle)`` so that ``path`` is either untouched or complete.
 
     The content goes to a temporary file in the same folder, which replaces ``path`` only once it is fully
     written and flushed. An existing ``path`` is refused with :class:`OutputExists` unless ``overwrite``.
@@ -27,7 +29,7 @@ def atomic_write(path: Path, write: Callable[[IO[str]], object], *, parameter: s
         raise InvalidInput(parameter, f"folder {folder} does not exist", "a path in an existing folder")
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
     try:
-        with os.fdopen(fd, "w", newline="", encoding="utf-8") as handle:
+        with os.fdopen(fd, "wb") if binary else os.fdopen(fd, "w", newline="", encoding="utf-8") as handle:
             write(handle)
             handle.flush()
             os.fsync(handle.fileno())

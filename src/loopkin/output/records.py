@@ -49,3 +49,119 @@ def write_plan_csv(handle: IO[str], samples: CartesianSamples) -> None:
     s = samples
     columns = [s.t, *s.position.T, *s.velocity.T, *s.acceleration.T, *s.jerk.T]
     write_table(handle, PLAN_CSV_HEADER, columns, segment=s.segment)
+
+
+def _joint_map(names: Any, values: Any) -> dict[str, float]:
+    return {str(n): float(v) for n, v in zip(names, values, strict=True)}
+
+
+def solve_record(solution: Any) -> dict[str, Any]:
+    """The ``loopkin solve --json`` document of one :class:`loopkin.pipeline.ArmSolution` (SI units)."""
+    arm, m, model = solution.arm, solution.motion, solution.arm.model
+    names = arm.joint_names
+    t = m.t
+
+    def peak(values: FloatArray) -> dict[str, dict[str, float]]:
+        i = np.abs(values).argmax(axis=0)
+        return {n: {"abs_max": float(abs(values[i[j], j])), "t": float(t[i[j]])} for j, n in enumerate(names)}
+
+    return {
+        "arm": arm.name,
+        "urdf": str(arm.spec.urdf_path),
+        "tool_frame": arm.spec.tool_frame,
+        "base": np.asarray(arm.base.homogeneous).tolist(),
+        "joints": list(names),
+        "branch": solution.branch,
+        "checks": {c.name: c.record() for c in solution.checks},
+        "passed": solution.passed,
+        "peaks": {
+            "q_min": _joint_map(names, m.q.min(axis=0)),
+            "q_max": _joint_map(names, m.q.max(axis=0)),
+            "qd": peak(m.qd),
+            "qdd": peak(m.qdd),
+            "tau": peak(solution.tau),
+            "condition_number_max": float(solution.condition.max()),
+        },
+        "limits": {
+            "position_lower": _joint_map(names, model.lowerPositionLimit),
+            "position_upper": _joint_map(names, model.upperPositionLimit),
+            "velocity": _joint_map(names, model.velocityLimit),
+            "effort": _joint_map(names, model.effortLimit),
+        },
+    }
+
+
+def solve_csv_header(joint_names: Any) -> list[str]:
+    """``t,x,y,z`` then ``q_<joint>``, ``qd_<joint>``, ``qdd_<joint>``, ``tau_<joint>`` in model order."""
+    return ["t", "x", "y", "z"] + [f"{kind}_{n}" for kind in ("q", "qd", "qdd", "tau") for n in joint_names]
+
+
+def write_solve_csv(handle: IO[str], solution: Any) -> None:
+    """One row per sample: time, FK tool position in the world frame, q, q̇, q̈, τ."""
+    m = solution.motion
+    columns = [m.t, *solution.tool_world.T, *m.q.T, *m.qd.T, *m.qdd.T, *solution.tau.T]
+    write_table(handle, solve_csv_header(solution.arm.joint_names), columns)
+
+
+CHECK_COLUMNS = ("arm", "check", "largest error", "tolerance", "unit", "result")
+PEAK_COLUMNS = (
+    "arm",
+    "joint",
+    "q range",
+    "q limits",
+    "|qd| peak",
+    "limit",
+    "|qdd| peak",
+    "|tau| peak",
+    "limit",
+    "units",
+)
+
+
+def check_rows(solutions: Any) -> list[tuple[str, ...]]:
+    """One row of :data:`CHECK_COLUMNS` per check of each solution, numbers formatted."""
+    return [
+        (s.arm.name, c.name, f"{c.max_error:.3e}", f"{c.tolerance:.1e}", c.unit, "pass" if c.passed else "FAIL")
+        for s in solutions
+        for c in s.checks
+    ]
+
+
+def peak_rows(solutions: Any) -> list[tuple[str, ...]]:
+    """One row of :data:`PEAK_COLUMNS` per joint of each solution: ranges and peaks against the URDF limits."""
+    rows: list[tuple[str, ...]] = []
+    for s in solutions:
+        model, m = s.arm.model, s.motion
+        for j, name in enumerate(s.arm.joint_names):
+            units = "rad, rad/s, rad/s², N·m" if s.arm.spec.revolute[j] else "m, m/s, m/s², N"
+            rows.append(
+                (
+                    s.arm.name,
+                    name,
+                    f"{m.q[:, j].min():.4g} … {m.q[:, j].max():.4g}",
+                    f"{model.lowerPositionLimit[j]:.3g} … {model.upperPositionLimit[j]:.3g}",
+                    f"{np.abs(m.qd[:, j]).max():.4g}",
+                    f"{model.velocityLimit[j]:.3g}",
+                    f"{np.abs(m.qdd[:, j]).max():.4g}",
+                    f"{np.abs(s.tau[:, j]).max():.4g}",
+                    f"{model.effortLimit[j]:.4g}",
+                    units,
+                )
+            )
+    return rows
+
+
+def text_table(columns: tuple[str, ...], rows: list[tuple[str, ...]]) -> str:
+    """Rows as a plain-text table with aligned columns."""
+    widths = [max(len(str(r[k])) for r in [columns, *rows]) for k in range(len(columns))]
+    return "\n".join("  ".join(str(cell).ljust(w) for cell, w in zip(row, widths, strict=True)).rstrip()
+                     for row in [columns, *rows])  # fmt: skip
+
+
+def html_table(columns: tuple[str, ...], rows: list[tuple[str, ...]]) -> str:
+    """Rows as an HTML table (cells escaped)."""
+    import html
+
+    head = "".join(f"<th>{html.escape(c)}</th>" for c in columns)
+    body = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in row) + "</tr>" for row in rows)
+    return f"<table><tr>{head}</tr>{body}</table>"

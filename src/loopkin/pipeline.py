@@ -1,0 +1,177 @@
+"""Run the stages in order: plan samples → analytic IK → q̇, q̈ (Jacobian and drift) → τ (RNEA) → checks."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from loopkin.checks import FloatArray
+from loopkin.dynamics import energies, rnea_torques
+from loopkin.errors import JointLimitExceeded
+from loopkin.ik.analytic import ik_branches, solve_path
+from loopkin.ik.numerical import solve_dls_path
+from loopkin.joint_motion import JointTrajectory, joint_motion
+from loopkin.robots import Arm
+from loopkin.trajectory import CartesianSamples, LoopTrajectory
+from loopkin.validate import (
+    TOL_NUMERICAL_IK,
+    Check,
+    check_crba,
+    check_finite_differences,
+    check_fk,
+    check_gravity,
+    check_power,
+    check_tool_motion,
+    tool_positions,
+)
+
+#: Samples cold-started from the neutral pose in the numerical-IK check (evenly spread along the path).
+COLD_STARTS = 20
+
+
+@dataclass(frozen=True)
+class ArmSolution:
+    """One arm following the plan. ``motion`` holds q, q̇, q̈ (N, nv); ``tau`` (N, nv) [N·m or N];
+    ``tool_world`` (N, 3) [m] is Pinocchio's FK of q in the world frame; ``condition`` (N,) the position
+    Jacobian's condition number; ``checks`` the cross-checks (empty when not validated)."""
+
+    arm: Arm
+    branch: str
+    samples: CartesianSamples
+    motion: JointTrajectory
+    tau: FloatArray
+    tool_world: FloatArray
+    condition: FloatArray
+    checks: tuple[Check, ...]
+
+    @property
+    def passed(self) -> bool:
+        return all(check.passed for check in self.checks)
+
+
+def _branch_errors(arm: Arm, q: FloatArray, points_base: FloatArray) -> dict[str, FloatArray]:
+    """Per analytic branch, (N,) largest |Δq| between ``q`` (N, nq) and that branch at the same points
+    (revolute angles wrapped, so a 2π turn counts as the same configuration)."""
+    revolute = np.array(arm.spec.revolute)
+    errors = {}
+    for name, q_branch in ik_branches(arm, points_base).q.items():
+        diff = q - q_branch
+        diff[:, revolute] = (diff[:, revolute] + np.pi) % (2 * np.pi) - np.pi
+        errors[name] = np.abs(diff).max(axis=1)
+    return errors
+
+
+def numerical_ik_checks(arm: Arm, points_base: FloatArray) -> tuple[Check, Check]:
+    """Damped least squares on Pinocchio's Jacobian against the analytic branches.
+
+    Warm-started along the path from the neutral pose (each sample from the previous solution), it must follow
+    one analytic branch over the whole path: the check reports the branch it lands on and the largest difference.
+    Cold-started from the neutral pose at :data:`COLD_STARTS` samples, each must land on some analytic branch.
+    A sample where DLS reports no convergence makes the error infinite.
+    """
+    neutral = np.array(arm.spec.neutral, dtype=float)
+    warm = solve_dls_path(arm, points_base, neutral)
+    per_branch = {name: float(e.max()) for name, e in _branch_errors(arm, warm.q, points_base).items()}
+    landed = min(per_branch, key=lambda name: per_branch[name])
+    warm_error = per_branch[landed] if warm.success.all() else float("inf")
+    picks = np.unique(np.linspace(0, len(points_base) - 1, min(COLD_STARTS, len(points_base))).astype(int))
+    cold_q = np.empty((picks.size, len(neutral)))
+    cold_ok = np.empty(picks.size, dtype=bool)
+    for k, i in enumerate(picks):
+        one = solve_dls_path(arm, points_base[i : i + 1], neutral)
+        cold_q[k], cold_ok[k] = one.q[0], one.success[0]
+    nearest = np.min(np.stack(list(_branch_errors(arm, cold_q, points_base[picks]).values())), axis=0)
+    cold_error = float(nearest.max()) if cold_ok.all() else float("inf")
+    return (
+        Check("numerical_ik_warm", f"DLS IK warm-started along the path vs analytic branch {landed}", warm_error,
+              TOL_NUMERICAL_IK, "rad|m"),
+        Check("numerical_ik_cold", f"DLS IK from the neutral pose at {picks.size} samples vs nearest analytic branch",
+              cold_error, TOL_NUMERICAL_IK, "rad|m"),
+    )  # fmt: skip
+
+
+def check_limits(solution: ArmSolution) -> None:
+    """Raise :class:`JointLimitExceeded` for the first sample where a joint leaves its position range or exceeds
+    its velocity or effort limit (from the URDF)."""
+    model, m = solution.arm.model, solution.motion
+    t = m.t
+    velocity, effort = np.asarray(model.velocityLimit), np.asarray(model.effortLimit)
+    bounds = [
+        ("position", m.q, np.asarray(model.lowerPositionLimit), np.asarray(model.upperPositionLimit)),
+        ("velocity", m.qd, -velocity, velocity),
+        ("effort", solution.tau, -effort, effort),
+    ]
+    for quantity, values, low, high in bounds:
+        bad = (values < low) | (values > high)
+        if bad.any():
+            i, j = np.argwhere(bad)[0]
+            value = float(values[i, j])
+            limit = float(low[j] if value < low[j] else high[j])
+            raise JointLimitExceeded(arm=solution.arm.name, joint=solution.arm.joint_names[j], quantity=quantity,
+                                     sample=int(i), t=float(t[i]), value=value, limit=limit)  # fmt: skip
+
+
+def solve_arm(
+    plan: LoopTrajectory,
+    samples: CartesianSamples,
+    arm: Arm,
+    branch: str | None = None,
+    *,
+    validate: bool = True,
+    enforce_limits: bool = True,
+) -> ArmSolution:
+    """Map the planned tool motion to joint motion and torques of ``arm`` and (optionally) cross-check it.
+
+    Raises the IK errors of :func:`loopkin.ik.analytic.solve_path` and, with ``enforce_limits``,
+    :class:`JointLimitExceeded`.
+    """
+    model, frame = arm.model, arm.tool_frame_id
+    data = model.createData()
+    branch = arm.spec.default_branch if branch is None else branch
+    q = solve_path(arm, samples.position, samples.t, branch)
+    rotation = arm.base_rotation
+    velocity, acceleration = samples.velocity @ rotation, samples.acceleration @ rotation  # world → base
+    motion, jac = joint_motion(model, data, frame, samples.t, q, velocity, acceleration)
+    tau = rnea_torques(model, data, motion.q, motion.qd, motion.qdd)
+    points_base = arm.to_base(samples.position)
+    with np.errstate(divide="ignore"):
+        singular = np.linalg.svd(jac, compute_uv=False)
+        condition = singular[:, 0] / singular[:, -1]
+    checks: tuple[Check, ...] = ()
+    if validate:
+        checks = validation_checks(plan, arm, data, motion, tau, points_base, velocity, acceleration)
+    tool_world = arm.to_world(tool_positions(model, data, frame, q))
+    solution = ArmSolution(arm=arm, branch=branch, samples=samples, motion=motion, tau=tau, tool_world=tool_world,
+                           condition=condition, checks=checks)  # fmt: skip
+    if enforce_limits:
+        check_limits(solution)
+    return solution
+
+
+def validation_checks(
+    plan: LoopTrajectory,
+    arm: Arm,
+    data: pin.Data,
+    motion: JointTrajectory,
+    tau: FloatArray,
+    points_base: FloatArray,
+    velocity: FloatArray,
+    acceleration: FloatArray,
+) -> tuple[Check, ...]:
+    """Every cross-check of one arm's solution (see :mod:`loopkin.validate`)."""
+    model, frame = arm.model, arm.tool_frame_id
+    m = motion
+    jumps = plan.timing.boundaries[[2, 3]]  # T1, T2: q̈ jumps with the centripetal acceleration
+    kinetic, potential = energies(model, data, m.q, m.qd)
+    return (
+        check_fk(model, data, frame, m.q, points_base),
+        *numerical_ik_checks(arm, points_base),
+        *check_tool_motion(model, data, frame, m.q, m.qd, m.qdd, velocity, acceleration),
+        check_finite_differences("fd_qd", m.t, m.q, m.qd, jumps, "rad/s|m/s"),
+        check_finite_differences("fd_qdd", m.t, m.qd, m.qdd, jumps, "rad/s²|m/s²"),
+        check_gravity(model, data, m.q),
+        check_crba(model, data, m.q, m.qd, m.qdd, tau),
+        check_power(m.t, tau, m.qd, kinetic, potential, jumps),
+    )

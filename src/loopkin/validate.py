@@ -1,0 +1,161 @@
+"""Cross-checks of a solved arm trajectory, each against something independent of the step it checks.
+
+Every check returns a :class:`Check` with the largest error found, the tolerance it is held to and the unit. The
+tolerances are stated beside each check and in the README.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from loopkin.checks import FloatArray
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+#: Tolerances of the checks [unit of each check]. FK is exact up to rounding of O(1 m) coordinates.
+TOL_FK = 1e-12  # [m]
+TOL_NUMERICAL_IK = 1e-9  # [rad or m]
+TOL_VELOCITY = 1e-10  # [m/s]
+TOL_ACCELERATION = 1e-8  # [m/s²]
+TOL_GRAVITY = 1e-9  # relative to max |g(q)|
+TOL_CRBA = 1e-9  # relative to max |τ|
+
+
+@dataclass(frozen=True)
+class Check:
+    """One named check: ``max_error`` against ``tolerance`` (both in ``unit``)."""
+
+    name: str
+    description: str
+    max_error: float
+    tolerance: float
+    unit: str
+
+    @property
+    def passed(self) -> bool:
+        return bool(np.isfinite(self.max_error) and self.max_error <= self.tolerance)
+
+    def record(self) -> dict[str, object]:
+        return {
+            "name": self.name,
+            "description": self.description,
+            "max_error": self.max_error,
+            "tolerance": self.tolerance,
+            "unit": self.unit,
+            "passed": self.passed,
+        }
+
+
+def tool_positions(model: pin.Model, data: pin.Data, frame_id: int, q: FloatArray) -> FloatArray:
+    """``(N, 3)`` tool frame positions [m] in the base frame by Pinocchio's forward kinematics."""
+    out = np.empty((q.shape[0], 3))
+    for i, qi in enumerate(q):
+        pin.forwardKinematics(model, data, qi)
+        out[i] = pin.updateFramePlacement(model, data, frame_id).translation
+    return out
+
+
+def check_fk(model: pin.Model, data: pin.Data, frame_id: int, q: FloatArray, target: FloatArray) -> Check:
+    """FK(q) against the planned positions (N, 3) [m], both in the base frame."""
+    error = np.linalg.norm(tool_positions(model, data, frame_id, q) - target, axis=1).max()
+    return Check("fk_position", "Pinocchio FK of the analytic IK vs planned position", float(error), TOL_FK, "m")
+
+
+def check_tool_motion(
+    model: pin.Model,
+    data: pin.Data,
+    frame_id: int,
+    q: FloatArray,
+    qd: FloatArray,
+    qdd: FloatArray,
+    velocity: FloatArray,
+    acceleration: FloatArray,
+) -> tuple[Check, Check]:
+    """Pinocchio's forward kinematics with (q, q̇, q̈) gives back the planned tool velocity and classical
+    acceleration (N, 3) in the base frame: an independent path from the Jacobian solves that produced q̇, q̈."""
+    v_err = a_err = 0.0
+    for i in range(q.shape[0]):
+        pin.forwardKinematics(model, data, q[i], qd[i], qdd[i])
+        v_err = max(
+            v_err, float(np.linalg.norm(pin.getFrameVelocity(model, data, frame_id, _LWA).linear - velocity[i]))
+        )
+        a = pin.getFrameClassicalAcceleration(model, data, frame_id, _LWA).linear
+        a_err = max(a_err, float(np.linalg.norm(a - acceleration[i])))
+    return (
+        Check("fk_velocity", "frame velocity at (q, q̇) vs planned velocity", v_err, TOL_VELOCITY, "m/s"),
+        Check("fk_acceleration", "classical acceleration at (q, q̇, q̈) vs planned", a_err, TOL_ACCELERATION, "m/s²"),
+    )
+
+
+def _smooth_stencils(t: FloatArray, jumps: FloatArray, reach: int) -> FloatArray:
+    """Indices i whose stencil i-reach … i+reach lies inside [0, N) and does not straddle a jump time."""
+    n = t.shape[0]
+    idx = np.arange(reach, n - reach)
+    ok = np.ones(idx.shape, dtype=bool)
+    for jump in jumps:
+        ok &= ~((t[idx - reach] < jump) & (t[idx + reach] > jump))
+        ok &= ~np.isclose(t[idx], jump, rtol=0, atol=1e-12)  # a sample on the jump takes one side's value
+    return idx[ok]
+
+
+def check_finite_differences(
+    name: str, t: FloatArray, f: FloatArray, df: FloatArray, jumps: FloatArray, unit: str
+) -> Check:
+    """Central differences of ``f`` (N, k) on the uniform grid ``t`` against ``df`` (N, k), away from ``jumps``.
+
+    The error of a central difference with step h is at most h²/6 · max|f'''|. f''' is estimated from the second
+    difference of ``df``; the tolerance is h² · that estimate (6 times the bound, room for the estimate's own
+    error) plus rounding, 1e-9 · max|f| / h. It is a check of order: a q̇ off by more than O(h²) fails.
+    """
+    h = float(np.median(np.diff(t)))
+    i = _smooth_stencils(t, jumps, 1)
+    i = i[np.isclose(t[i + 1] - t[i], h, rtol=1e-6) & np.isclose(t[i] - t[i - 1], h, rtol=1e-6)]
+    if i.size == 0:
+        return Check(name, f"finite differences ({unit})", float("nan"), 0.0, unit)
+    fd = (f[i + 1] - f[i - 1]) / (2 * h)
+    error = float(np.abs(fd - df[i]).max())
+    third = np.abs(df[i + 1] - 2 * df[i] + df[i - 1]).max() / h**2
+    tolerance = float(h**2 * third + 1e-9 * np.abs(f).max() / h)
+    return Check(name, f"central differences (h = {h:g} s) vs analytic derivative", error, tolerance, unit)
+
+
+def check_gravity(model: pin.Model, data: pin.Data, q: FloatArray) -> Check:
+    """RNEA at q̇ = q̈ = 0 against ``computeGeneralizedGravity`` (a separate Pinocchio algorithm)."""
+    zero = np.zeros(model.nv)
+    error = scale = 0.0
+    for qi in q:
+        g = pin.computeGeneralizedGravity(model, data, qi).copy()
+        error = max(error, float(np.abs(pin.rnea(model, data, qi, zero, zero) - g).max()))
+        scale = max(scale, float(np.abs(g).max()))
+    return Check("rnea_gravity", "RNEA(q, 0, 0) vs generalized gravity", error, TOL_GRAVITY * max(scale, 1.0), "N·m|N")
+
+
+def check_crba(
+    model: pin.Model, data: pin.Data, q: FloatArray, qd: FloatArray, qdd: FloatArray, tau: FloatArray
+) -> Check:
+    """τ = M(q) q̈ + h(q, q̇) with M from CRBA and h from the nonlinear effects."""
+    error = 0.0
+    for i in range(q.shape[0]):
+        mass = pin.crba(model, data, q[i])
+        mass = np.triu(mass) + np.triu(mass, 1).T  # CRBA fills the upper triangle
+        h = pin.nonLinearEffects(model, data, q[i], qd[i])
+        error = max(error, float(np.abs(mass @ qdd[i] + h - tau[i]).max()))
+    scale = max(float(np.abs(tau).max()), 1.0)
+    return Check("rnea_crba", "RNEA vs M(q) q̈ + h(q, q̇) (CRBA)", error, TOL_CRBA * scale, "N·m|N")
+
+
+def check_power(
+    t: FloatArray, tau: FloatArray, qd: FloatArray, kinetic: FloatArray, potential: FloatArray, jumps: FloatArray
+) -> Check:
+    """Power balance τ·q̇ = d/dt (kinetic + potential energy), by central differences of the energy.
+
+    The power jumps with q̈ at T1 and T2, so stencils across them are left out; tolerance as in
+    :func:`check_finite_differences` (O(h²) with the third derivative estimated from the power itself).
+    """
+    power = np.einsum("ij,ij->i", tau, qd)
+    energy = (kinetic + potential)[:, None]
+    check = check_finite_differences("power_balance", t, energy, power[:, None], jumps, "W")
+    return Check("power_balance", "τ·q̇ vs d/dt (kinetic + potential energy)", check.max_error, check.tolerance, "W")

@@ -1,0 +1,115 @@
+"""The whole chain on the paper's example for all three arms: every cross-check passes with its tolerance, and the
+checks themselves catch a wrong answer."""
+
+import dataclasses
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from loopkin import JointLimitExceeded, plan_loop
+from loopkin.pipeline import solve_arm, validation_checks
+from loopkin.robots import ARM_NAMES, load_arm
+
+PAPER = ((0.5, 0.5, 1.0), (0.54, 0.53, 1.0), (0.54, 0.5, 1.0))
+
+
+@pytest.fixture(scope="module")
+def plan():
+    return plan_loop(*PAPER, v_max=0.25, delta=0.02)
+
+
+@pytest.fixture(scope="module")
+def samples(plan):
+    return plan.sample_uniform(0.001)
+
+
+@pytest.fixture(scope="module", params=ARM_NAMES)
+def solution(request, plan, samples):
+    return solve_arm(plan, samples, load_arm(request.param))
+
+
+def test_every_check_passes_on_the_paper_example(solution):
+    names = {c.name for c in solution.checks}
+    assert names == {"fk_position", "numerical_ik_warm", "numerical_ik_cold", "fk_velocity", "fk_acceleration",
+                     "fd_qd", "fd_qdd", "rnea_gravity", "rnea_crba", "power_balance"}  # fmt: skip
+    failed = [(c.name, c.max_error, c.tolerance) for c in solution.checks if not c.passed]
+    assert failed == []
+    fk = next(c for c in solution.checks if c.name == "fk_position")
+    assert fk.tolerance == 1e-12  # the issue's target [m]
+
+
+def test_tool_follows_the_plan_in_the_world_frame(solution, samples):
+    # FK(q) mapped back through the base pose: 1e-12 m, rounding of O(1 m) coordinates.
+    np.testing.assert_allclose(solution.tool_world, samples.position, atol=1e-12)
+
+
+def test_joint_velocities_match_fine_finite_differences(solution, plan, samples):
+    """Independent of the sample grid: analytic IK at t ± h, h = 1e-6 s, away from T1 and T2."""
+    from loopkin.ik.analytic import solve_path
+
+    arm = solution.arm
+    h = 1e-6
+    t = samples.t[5:-5:7]
+    t = t[np.min(np.abs(t[:, None] - plan.timing.boundaries[[2, 3]]), axis=1) > 2 * h]
+    q_plus = solve_path(arm, plan.sample(t + h).position, t + h, solution.branch)
+    q_minus = solve_path(arm, plan.sample(t - h).position, t - h, solution.branch)
+    fd = (q_plus - q_minus) / (2 * h)
+    idx = np.searchsorted(samples.t, t)
+    # Central difference with h = 1e-6 s: truncation h²/6·|q'''| < 1e-9, rounding eps·|q|/h ≈ 1e-9.
+    np.testing.assert_allclose(fd, solution.motion.qd[idx], atol=1e-7)
+
+
+def test_cartesian_torques_match_the_closed_form(plan, samples):
+    """For the PPP arm, RNEA must reduce to Newton's law per axis: τ1 = m₁(λ̈1 + g), τ2 = m₂ λ̈2, τ3 = m₃ λ̈3, with
+    m_k the mass carried by joint k (the sum of the URDF link masses beyond it)."""
+    sol = solve_arm(plan, samples, load_arm("cartesian"))
+    model = sol.arm.model
+    masses = [inertia.mass for inertia in model.inertias]
+    carried = [sum(masses[j:]) for j in range(1, 4)]  # joint k carries the links k … end
+    q_dd = sol.motion.qdd
+    g = 9.81
+    # Axis signs: λ1 moves the tool along +z, λ2 along +y, λ3 along −x (Eqs. 27-29); τ is along each joint axis.
+    expected = np.column_stack([carried[0] * (q_dd[:, 0] + g), carried[1] * q_dd[:, 1], carried[2] * q_dd[:, 2]])
+    np.testing.assert_allclose(sol.tau, expected, rtol=1e-12, atol=1e-10)  # [N]
+
+
+def test_checks_catch_a_wrong_answer(plan, samples):
+    """Each check is sensitive: a small error in q̇, q̈ or τ makes the matching check fail."""
+    sol = solve_arm(plan, samples, load_arm("scara"), validate=False)
+    arm, m = sol.arm, sol.motion
+    data = arm.model.createData()
+    rotation = arm.base_rotation
+    args = (arm.to_base(samples.position), samples.velocity @ rotation, samples.acceleration @ rotation)
+
+    def failed(motion, tau):
+        return {c.name for c in validation_checks(plan, arm, data, motion, tau, *args) if not c.passed}
+
+    assert failed(m, sol.tau) == set()
+    bad_qd = dataclasses.replace(m, qd=m.qd * (1 + 1e-3))
+    assert {"fk_velocity", "fd_qd"} <= failed(bad_qd, sol.tau)
+    # The grid check of q̈ resolves O(dt²) ≈ 2e-2 rad/s² at dt = 1 ms (its tolerance); 0.05 rad/s² is 0.2 % of
+    # the peak q̈. The FK acceleration check resolves 1e-8 m/s².
+    bad_qdd = dataclasses.replace(m, qdd=m.qdd + 0.05)
+    assert {"fk_acceleration", "fd_qdd"} <= failed(bad_qdd, sol.tau)
+    # CRBA resolves 1e-9 of |τ|; the power balance, a grid check like fd_qdd, about 1e-3 of the peak power.
+    assert "rnea_crba" in failed(m, sol.tau * (1 + 1e-6))
+    assert {"rnea_crba", "power_balance"} <= failed(m, sol.tau * (1 + 1e-2))
+
+
+def test_rnea_gravity_in_a_rotated_base():
+    """Gravity is world −z expressed in the base frame: a base turned about the vertical leaves it −z, a tilted one
+    does not, and RNEA at rest then equals the generalized gravity of the tilted model."""
+    turned = load_arm("scara", pin.SE3(pin.rpy.rpyToMatrix(0, 0, 1.0), np.zeros(3)))
+    np.testing.assert_allclose(turned.model.gravity.linear, [0, 0, -9.81], atol=1e-15)
+    tilted = load_arm("scara", pin.SE3(pin.rpy.rpyToMatrix(0.3, 0, 0), np.zeros(3)))
+    np.testing.assert_allclose(tilted.model.gravity.linear, tilted.base_rotation.T @ [0, 0, -9.81], atol=1e-15)
+
+
+def test_joint_limit_violation_is_reported(plan):
+    fast = plan_loop(*PAPER, v_max=2.0, delta=0.02)  # 8× the paper's speed: θ3 of the RRR arm > 180°/s
+    with pytest.raises(JointLimitExceeded) as info:
+        solve_arm(fast, fast.sample_uniform(0.001), load_arm("anthropomorphic"), validate=False)
+    error = info.value
+    assert error.quantity in ("velocity", "effort") and abs(error.value) > error.limit
+    assert error.joint in load_arm("anthropomorphic").joint_names and 0 <= error.t <= fast.timing.t_e
