@@ -1,0 +1,146 @@
+"""``loopkin demo``: plan, solve the three arms, validate, and write every result into one folder."""
+
+from __future__ import annotations
+
+import functools
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from loopkin.errors import InvalidInput, OutputExists
+from loopkin.output.files import atomic_write, atomic_write_text
+from loopkin.output.records import (
+    CHECK_COLUMNS,
+    PEAK_COLUMNS,
+    check_rows,
+    html_table,
+    peak_rows,
+    plan_record,
+    solve_record,
+    write_plan_csv,
+    write_solve_csv,
+)
+from loopkin.pipeline import ArmSolution
+from loopkin.trajectory import LoopTrajectory
+
+#: The file that marks a folder as written by ``loopkin demo`` (so a rerun may overwrite it).
+MARKER = ".loopkin-demo"
+
+
+@dataclass(frozen=True)
+class DemoOutput:
+    """What :func:`write_demo` wrote: the folder and every file in it, in writing order."""
+
+    folder: Path
+    files: tuple[Path, ...]
+
+
+def prepare_folder(folder: Path, *, force: bool) -> None:
+    """Create ``folder``, or accept it if it is empty or was made by ``loopkin demo``; else refuse unless ``force``.
+
+    With ``force`` files of the same names are replaced and nothing else in the folder is touched.
+    """
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise InvalidInput("out", f"{folder} is a file", "a folder path (new, empty, or made by loopkin demo)")
+    if folder.is_dir() and any(folder.iterdir()) and not (folder / MARKER).exists() and not force:
+        raise OutputExists(
+            "out", str(folder), "it is not empty and loopkin did not make it; pass --force or choose another --out"
+        )
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise InvalidInput("out", f"cannot create {folder} ({error.strerror})", "a writable folder path") from None
+    (folder / MARKER).write_text("written by loopkin demo; a rerun may overwrite the files in this folder\n")
+
+
+def replay_arms(plan: LoopTrajectory, solutions: Sequence[ArmSolution]) -> list[Any]:
+    """The replay module's view of solved arms: model, visuals, base, q (N, nq), path and markers."""
+    from loopkin.output.replay import ReplayArm
+
+    g = plan.geometry
+    markers = {name: getattr(g, name) for name in ("B", "M", "E", "T1", "T2", "O1")}
+    return [
+        ReplayArm(
+            name=s.arm.name,
+            model=s.arm.model,
+            visual_model=s.arm.visual_model,
+            base=s.arm.base,
+            q=s.motion.q,
+            path=s.samples.position,
+            markers=markers,
+            tool_frame_id=s.arm.tool_frame_id,
+        )
+        for s in solutions
+    ]
+
+
+def _index_html(plan: LoopTrajectory, solutions: Sequence[ArmSolution], figures: Sequence[Path], replay: str) -> str:
+    tm, g = plan.timing, plan.geometry
+    images = "\n".join(
+        f'<figure><img src="{f.name}" alt="{f.stem}"><figcaption>{f.stem}</figcaption></figure>' for f in figures
+    )
+    style = (
+        "body{font-family:sans-serif;max-width:1100px;margin:auto;padding:1em}table{border-collapse:collapse;"
+        "font-size:90%}td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}"
+        "img{max-width:100%}figure{margin:1em 0}"
+    )
+    return f"""<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><title>loopkin demo</title><style>{style}</style></head>
+<body>
+<h1>loopkin demo: the paper's loop corner on three arms</h1>
+<p>B {g.B.tolist()}, M {g.M.tolist()}, E {g.E.tolist()} m; Δ = {g.delta:.4g} m, R = {g.R:.4g} m,
+v_max = {plan.v_max:.4g} m/s; t_e = {tm.t_e:.6g} s, passes through M at {tm.t_M1:.6g} s and {tm.t_M2:.6g} s.</p>
+<p><a href="{replay}">Replay the motion of the three arms in 3-D</a> (self-contained, works offline).
+Data: <a href="plan.json">plan.json</a>, <a href="solve.json">solve.json</a>, <a href="plan.csv">plan.csv</a>,
+{", ".join(f'<a href="{s.arm.name}.csv">{s.arm.name}.csv</a>' for s in solutions)}.</p>
+<h2>Checks</h2>
+{html_table(CHECK_COLUMNS, check_rows(solutions))}
+<h2>Peaks and limits</h2>
+{html_table(PEAK_COLUMNS, peak_rows(solutions))}
+<h2>Figures</h2>
+{images}
+</body></html>
+"""
+
+
+def write_demo(
+    folder: Path, plan: LoopTrajectory, solutions: Sequence[ArmSolution], *, force: bool = False
+) -> DemoOutput:
+    """Write the plan and solve JSON, one CSV per arm, every figure, the replay HTML and ``index.html``."""
+    from loopkin.output.plots import JOINT_QUANTITIES, fig_joints, plan_figures, save_figure
+    from loopkin.output.replay import write_replay_html
+
+    folder = Path(folder)
+    prepare_folder(folder, force=force)
+    ours = True  # the folder is ours now (marker written): files of the demo's names are replaced
+    written: list[Path] = []
+
+    def text(name: str, content: str) -> None:
+        written.append(atomic_write_text(folder / name, content, parameter="out", overwrite=ours))
+
+    samples = solutions[0].samples
+    text("plan.json", json.dumps(plan_record(plan), indent=2) + "\n")
+    text("solve.json", json.dumps([solve_record(s) for s in solutions], indent=2) + "\n")
+    written.append(
+        atomic_write(folder / "plan.csv", lambda h: write_plan_csv(h, samples), parameter="out", overwrite=ours)
+    )
+    for s in solutions:
+        write = functools.partial(write_solve_csv, solution=s)
+        written.append(atomic_write(folder / f"{s.arm.name}.csv", write, parameter="out", overwrite=ours))
+    figures: list[Path] = []
+    for stem, fig in plan_figures(plan, samples).items():
+        figures.append(save_figure(fig, folder / f"{stem}.png", overwrite=ours))
+    for s in solutions:
+        prismatic = [not r for r in s.arm.spec.revolute]
+        values = {"q": s.motion.q, "qd": s.motion.qd, "qdd": s.motion.qdd, "tau": s.tau}
+        for quantity in JOINT_QUANTITIES:
+            fig = fig_joints(plan, s.arm.name, s.motion.t, values[quantity], s.arm.joint_names, prismatic, quantity)
+            figures.append(save_figure(fig, folder / f"{s.arm.name}_{quantity}.png", overwrite=ours))
+    written.extend(figures)
+    replay = write_replay_html(replay_arms(plan, solutions), samples.t, folder / "replay.html", overwrite=ours)
+    written.append(Path(replay))
+    text("index.html", _index_html(plan, solutions, figures, "replay.html"))
+    return DemoOutput(folder=folder, files=tuple(written))

@@ -1,0 +1,115 @@
+"""Figures, atomic files and the demo folder."""
+
+import json
+
+import numpy as np
+import pytest
+from matplotlib.figure import Figure
+
+from loopkin import OutputExists, plan_loop
+from loopkin.cli import main
+from loopkin.output import plots
+from loopkin.output.demo import MARKER, prepare_folder
+from loopkin.output.files import atomic_write, atomic_write_text
+
+PAPER = ((0.5, 0.5, 1.0), (0.54, 0.53, 1.0), (0.54, 0.5, 1.0))
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+def test_atomic_write_keeps_the_old_file_when_writing_fails(tmp_path):
+    path = tmp_path / "out.csv"
+    path.write_text("old\n")
+
+    def explode(handle):
+        handle.write("half a row")
+        raise RuntimeError("disk full")
+
+    with pytest.raises(RuntimeError):
+        atomic_write(path, explode, parameter="csv", overwrite=True)
+    assert path.read_text() == "old\n" and sorted(p.name for p in tmp_path.iterdir()) == ["out.csv"]
+    with pytest.raises(OutputExists, match="--force"):
+        atomic_write_text(path, "new\n", parameter="csv")
+    atomic_write_text(path, "new\n", parameter="csv", overwrite=True)
+    assert path.read_text() == "new\n"
+
+
+def test_figures_have_labelled_axes_and_mark_the_loop(tmp_path):
+    plan = plan_loop(*PAPER, v_max=0.25, delta=0.02)
+    samples = plan.sample_uniform(0.002)
+    figures = plots.plan_figures(plan, samples)
+    assert set(figures) == {"fig04_path", "fig05_positions", "fig06_velocities", "fig07_accelerations", "tool_jerk"}
+    for name, fig in figures.items():
+        assert isinstance(fig, Figure)
+        for ax in fig.axes:
+            assert ax.get_xlabel() and ax.get_ylabel(), name
+            assert "[" in ax.get_ylabel() or name == "fig04_path"  # units in brackets
+        if name != "fig04_path":
+            spans = [p for ax in fig.axes for p in ax.patches]  # the shaded loop period
+            assert spans, name
+    fig = figures["fig07_accelerations"]
+    labels = [line.get_label() for line in fig.axes[0].lines]
+    assert {"$a_x$", "$a_y$", "$|a|$"} <= set(labels) and "$a_z$" not in labels  # horizontal corner: no z
+    tilted = plan_loop((0, 0, 0), (0.1, 0, 0.05), (0.1, 0.1, 0.1), v_max=0.2, radius=0.01)
+    labels = [line.get_label() for line in plots.fig_accelerations(tilted, tilted.sample_uniform(0.005)).axes[0].lines]
+    assert "$a_z$" in labels
+    path = plots.save_figure(fig, tmp_path / "a.png")
+    assert path.read_bytes()[:8] == PNG
+
+
+def test_prepare_folder_refuses_a_users_folder(tmp_path):
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "thesis.tex").write_text("precious")
+    with pytest.raises(OutputExists, match="--force"):
+        prepare_folder(mine, force=False)
+    prepare_folder(mine, force=True)
+    assert (mine / "thesis.tex").read_text() == "precious" and (mine / MARKER).exists()
+    fresh = tmp_path / "new" / "deeper"
+    prepare_folder(fresh, force=False)
+    prepare_folder(fresh, force=False)  # ours now: a rerun is fine
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(Exception, match="is a file"):
+        prepare_folder(tmp_path / "file", force=True)
+
+
+@pytest.fixture(scope="module")
+def demo(tmp_path_factory):
+    out = tmp_path_factory.mktemp("demo") / "loopkin-demo"
+    assert main(["demo", "--out", str(out)]) == 0
+    return out
+
+
+def test_demo_writes_everything(demo):
+    names = {p.name for p in demo.iterdir()}
+    arms = ("anthropomorphic", "scara", "cartesian")
+    expected = {"plan.json", "solve.json", "plan.csv", "replay.html", "index.html", MARKER}
+    expected |= {f"{a}.csv" for a in arms} | {f"{a}_{q}.png" for a in arms for q in ("q", "qd", "qdd", "tau")}
+    expected |= {"fig04_path.png", "fig05_positions.png", "fig06_velocities.png", "fig07_accelerations.png",
+                 "tool_jerk.png"}  # fmt: skip
+    assert expected <= names
+    assert not [n for n in names if n.endswith(".tmp")]
+    solve = json.loads((demo / "solve.json").read_text())
+    assert [d["arm"] for d in solve] == list(arms) and all(d["passed"] for d in solve)
+    index = (demo / "index.html").read_text()
+    assert 'href="replay.html"' in index and index.count("<img") == 17 and "numerical_ik_warm" in index
+    for png in demo.glob("*.png"):
+        assert png.read_bytes()[:8] == PNG
+
+
+def test_demo_reruns_into_its_own_folder_but_not_into_a_users(demo, tmp_path, capsys):
+    assert main(["demo", "--out", str(demo)]) == 0
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("mine")
+    assert main(["demo", "--out", str(mine)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--force" in err and (mine / "notes.txt").read_text() == "mine"
+    assert sorted(p.name for p in mine.iterdir()) == ["notes.txt"]
+
+
+def test_demo_csv_matches_solve_json(demo):
+    rows = np.loadtxt(demo / "scara.csv", delimiter=",", skiprows=1)
+    doc = next(d for d in json.loads((demo / "solve.json").read_text()) if d["arm"] == "scara")
+    header = (demo / "scara.csv").read_text().splitlines()[0].split(",")
+    col = header.index("qd_theta1")
+    assert np.abs(rows[:, col]).max() == pytest.approx(doc["peaks"]["qd"]["theta1"]["abs_max"], rel=1e-14)
