@@ -16,7 +16,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/loopkin plan
+	$(BIN)/loopkin demo --out loopkin-demo
 
 test: $(STAMP) browser
 	$(BIN)/python -m pytest

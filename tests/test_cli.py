@@ -148,9 +148,20 @@ def test_solve_csv(tmp_path, capsys):
         (["--arm", "anthropomorphic", "--B", "2,2,1"], "cannot reach sample 0"),
         (["--arm", "scara", "--vmax", "5"], "exceeds its limit"),
         (["--arm", "cartesian", "--E", "0.54,0.53,1"], "coincide"),
+        (["--arm", "scara", "--base", "0,0,0"], "0.635 m outside its workspace"),
+        (["--arm", "scara", "--base", "0,0"], "--base"),
+        (["--base", "0,0,0.7"], "single --arm"),
     ],
 )
 def test_solve_bad_input_is_one_line_and_status_2(argv, words, capsys):
     code, out, err = run(capsys, "solve", *argv)
     assert code == 2 and out == ""
     assert err.count("\n") == 1 and err.startswith("loopkin solve: error: ") and words in err, err
+
+
+def test_solve_base_option_places_the_arm(capsys):
+    code, out, err = run(capsys, "solve", "--arm", "anthropomorphic", "--base", "0.1,0.12,0.67,0.7", "--json")
+    assert code == 0, err
+    base = np.array(json.loads(out)["base"])
+    c, s = np.cos(0.7), np.sin(0.7)
+    np.testing.assert_allclose(base, [[c, -s, 0, 0.1], [s, c, 0, 0.12], [0, 0, 1, 0.67], [0, 0, 0, 1]], atol=1e-15)

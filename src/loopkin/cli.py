@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -43,6 +44,17 @@ def _point(text: str) -> tuple[float, float, float]:
     if len(values) != 3:
         raise argparse.ArgumentTypeError(f"{text!r} has {len(values)} values; expected three numbers X,Y,Z in metres")
     return values[0], values[1], values[2]
+
+
+def _base(text: str) -> tuple[float, ...]:
+    parts = text.split(",")
+    try:
+        values = tuple(float(p) for p in parts)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not numbers; expected X,Y,Z[,YAW] in m (and rad)") from None
+    if len(values) not in (3, 4):
+        raise argparse.ArgumentTypeError(f"{text!r} has {len(values)} values; expected X,Y,Z or X,Y,Z,YAW (m, rad)")
+    return values
 
 
 def _number(text: str) -> float:
@@ -120,16 +132,19 @@ def _solve_all(args: argparse.Namespace) -> tuple[LoopTrajectory, list[Any]]:
     """Plan, then solve every arm ``--arm`` names (one, or all three)."""
     from loopkin.errors import InvalidInput
     from loopkin.pipeline import solve_arm
-    from loopkin.robots import ARM_NAMES, load_arm
+    from loopkin.robots import ARM_NAMES, base_pose, load_arm
 
     names = list(ARM_NAMES) if args.arm == "all" else [args.arm]
     if args.branch is not None and len(names) > 1:
         raise InvalidInput("branch", "the arms have different branches", "--branch together with a single --arm")
+    if args.base is not None and len(names) > 1:
+        raise InvalidInput("base", "each arm stands on its own base", "--base together with a single --arm")
+    base = None if args.base is None else base_pose(args.base[:3], args.base[3] if len(args.base) == 4 else 0.0)
     if getattr(args, "csv", None) is not None and len(names) > 1:
         raise InvalidInput("csv", "one CSV file holds one arm", "--csv together with a single --arm")
     plan = plan_from_args(args)
     samples = plan.sample_uniform(args.dt)
-    return plan, [solve_arm(plan, samples, load_arm(name), args.branch) for name in names]
+    return plan, [solve_arm(plan, samples, load_arm(name, base), args.branch) for name in names]
 
 
 def checks_table(solutions: Sequence[Any]) -> str:
@@ -202,6 +217,8 @@ def build_parser() -> argparse.ArgumentParser:
     solve = commands.add_parser("solve", parents=[plan_options], help="joint motion and torques of the arms (§4)")
     solve.add_argument("--arm", choices=ARM_CHOICES, default="all", help="which arm (default: all)")
     solve.add_argument("--branch", metavar="NAME", help="IK branch to keep along the path (default: the paper's)")
+    solve.add_argument("--base", type=_base, metavar="X,Y,Z[,YAW]", help="base position [m] and turn about z [rad]"
+                       " (one arm; default: the arm's default base)")  # fmt: skip
     solve.add_argument("--json", action="store_true", help="print one JSON object (a list for --arm all)")
     solve.add_argument("--csv", type=Path, metavar="PATH", help="write q, qd, qdd, tau per sample (one arm)")
     solve.add_argument("--force", action="store_true", help="overwrite an existing --csv file")
@@ -210,6 +227,8 @@ def build_parser() -> argparse.ArgumentParser:
     replay = commands.add_parser("replay", parents=[plan_options], help="replay the motion in meshcat")
     replay.add_argument("--arm", choices=ARM_CHOICES, default="all", help="which arm (default: all, side by side)")
     replay.add_argument("--branch", metavar="NAME", help="IK branch to keep along the path (default: the paper's)")
+    replay.add_argument("--base", type=_base, metavar="X,Y,Z[,YAW]", help="base position [m] and turn about z [rad]"
+                       " (one arm; default: the arm's default base)")  # fmt: skip
     replay.add_argument("--html", type=Path, metavar="PATH", help="write a self-contained HTML file instead")
     replay.add_argument("--speed", type=_number, default=1.0, metavar="K", help="play K times slower (default 1)")
     replay.add_argument("--zmq-url", metavar="URL", help="use a running meshcat server (tcp://127.0.0.1:6000)")
@@ -233,6 +252,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except LoopkinError as error:
         print(f"loopkin {args.command}: error: {error}", file=sys.stderr)
         return EXIT_USAGE
+    except BrokenPipeError:  # the reader went away (`loopkin solve | head`): stop quietly, as other tools do
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
     except KeyboardInterrupt:
         print(f"loopkin {args.command}: interrupted", file=sys.stderr)
         return 130
