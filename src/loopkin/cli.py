@@ -26,6 +26,7 @@ PAPER_VMAX = 0.25  # [m/s]
 DEFAULT_DT = 0.001  # [s]
 
 EXIT_USAGE = 2
+ARM_CHOICES = ("anthropomorphic", "scara", "cartesian", "all")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -81,6 +82,17 @@ def _plan_options() -> _Parser:
     return options
 
 
+def _arm_options() -> _Parser:
+    """The options every command that solves arms shares."""
+    options = _Parser(add_help=False)
+    group = options.add_argument_group("arms")
+    group.add_argument("--arm", choices=ARM_CHOICES, default="all", help="which arm (default: all, side by side)")
+    group.add_argument("--branch", metavar="NAME", help="IK branch to keep along the path (default: the paper's)")
+    group.add_argument("--base", type=_base, metavar="X,Y,Z[,YAW]", help="base position [m] and turn about z [rad]"
+                       " (one arm; default: the arm's default base)")  # fmt: skip
+    return options
+
+
 def plan_from_args(args: argparse.Namespace) -> LoopTrajectory:
     """Plan the trajectory the plan options describe."""
     delta = PAPER_DELTA if args.delta is None and args.radius is None else args.delta
@@ -123,9 +135,6 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         print(_plan_summary(plan))
         print(f"  {len(samples)} samples at dt {args.dt:g} s" + (f", written to {args.csv}" if args.csv else ""))
     return 0
-
-
-ARM_CHOICES = ("anthropomorphic", "scara", "cartesian", "all")
 
 
 def _solve_all(args: argparse.Namespace) -> tuple[LoopTrajectory, list[Any]]:
@@ -214,21 +223,14 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--force", action="store_true", help="overwrite an existing --csv file")
     plan.set_defaults(run=_cmd_plan)
 
-    solve = commands.add_parser("solve", parents=[plan_options], help="joint motion and torques of the arms (§4)")
-    solve.add_argument("--arm", choices=ARM_CHOICES, default="all", help="which arm (default: all)")
-    solve.add_argument("--branch", metavar="NAME", help="IK branch to keep along the path (default: the paper's)")
-    solve.add_argument("--base", type=_base, metavar="X,Y,Z[,YAW]", help="base position [m] and turn about z [rad]"
-                       " (one arm; default: the arm's default base)")  # fmt: skip
+    arm_options = _arm_options()
+    solve = commands.add_parser("solve", parents=[plan_options, arm_options], help="joint motion and torques (§4)")
     solve.add_argument("--json", action="store_true", help="print one JSON object (a list for --arm all)")
     solve.add_argument("--csv", type=Path, metavar="PATH", help="write q, qd, qdd, tau per sample (one arm)")
     solve.add_argument("--force", action="store_true", help="overwrite an existing --csv file")
     solve.set_defaults(run=_cmd_solve)
 
-    replay = commands.add_parser("replay", parents=[plan_options], help="replay the motion in meshcat")
-    replay.add_argument("--arm", choices=ARM_CHOICES, default="all", help="which arm (default: all, side by side)")
-    replay.add_argument("--branch", metavar="NAME", help="IK branch to keep along the path (default: the paper's)")
-    replay.add_argument("--base", type=_base, metavar="X,Y,Z[,YAW]", help="base position [m] and turn about z [rad]"
-                       " (one arm; default: the arm's default base)")  # fmt: skip
+    replay = commands.add_parser("replay", parents=[plan_options, arm_options], help="replay the motion in meshcat")
     replay.add_argument("--html", type=Path, metavar="PATH", help="write a self-contained HTML file instead")
     replay.add_argument("--speed", type=_number, default=1.0, metavar="K", help="play K times slower (default 1)")
     replay.add_argument("--zmq-url", metavar="URL", help="use a running meshcat server (tcp://127.0.0.1:6000)")
