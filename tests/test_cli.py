@@ -165,3 +165,15 @@ def test_solve_base_option_places_the_arm(capsys):
     base = np.array(json.loads(out)["base"])
     c, s = np.cos(0.7), np.sin(0.7)
     np.testing.assert_allclose(base, [[c, -s, 0, 0.1], [s, c, 0, 0.12], [0, 0, 1, 0.67], [0, 0, 0, 1]], atol=1e-15)
+
+
+def test_replay_html_writes_a_self_contained_page_and_keeps_an_existing_one(tmp_path, capsys):
+    path = tmp_path / "replay.html"
+    code, out, err = run(capsys, "replay", "--arm", "cartesian", "--html", str(path), "--dt", "0.01")
+    assert code == 0 and str(path) in out, err
+    page = path.read_text()
+    assert "<script" in page and "http://" not in page.replace("http://www.w3.org", "")
+    code, _, err = run(capsys, "replay", "--arm", "cartesian", "--html", str(path))
+    assert code == 2 and "--force" in err and err.count("\n") == 1
+    code, _, err = run(capsys, "replay", "--speed", "0", "--html", str(tmp_path / "x.html"))
+    assert code == 2 and "speed" in err and err.count("\n") == 1

@@ -33,6 +33,18 @@ def test_atomic_write_keeps_the_old_file_when_writing_fails(tmp_path):
     assert path.read_text() == "new\n"
 
 
+def test_atomic_write_never_replaces_a_file_that_appears_meanwhile(tmp_path):
+    path = tmp_path / "out.csv"
+
+    def racing(handle):
+        path.write_text("theirs\n")  # another program creates the file while we write ours
+        handle.write("ours\n")
+
+    with pytest.raises(OutputExists):
+        atomic_write(path, racing, parameter="csv")
+    assert path.read_text() == "theirs\n" and sorted(p.name for p in tmp_path.iterdir()) == ["out.csv"]
+
+
 def test_figures_have_labelled_axes_and_mark_the_loop(tmp_path):
     plan = plan_loop(*PAPER, v_max=0.25, delta=0.02)
     samples = plan.sample_uniform(0.002)

@@ -149,3 +149,10 @@ class OutputExists(LoopkinError):
     def __init__(self, parameter: str, path: str, hint: str) -> None:
         super().__init__(f"{parameter}: {path} already exists; {hint}", parameter=parameter)
         self.path = path
+
+
+class ServerError(LoopkinError):
+    """The meshcat server could not be started or did not answer."""
+
+    def __init__(self, message: str) -> None:
+        super().__init__(message, parameter="zmq_url")

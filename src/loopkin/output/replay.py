@@ -12,6 +12,7 @@ grid and axes still mark the world's ``z = 0`` plane and origin.
 from __future__ import annotations
 
 import contextlib
+import html
 import io
 import math
 import os
@@ -34,7 +35,8 @@ import numpy as np
 import pinocchio as pin
 
 from loopkin.checks import FloatArray
-from loopkin.errors import InvalidInput, LoopkinError, OutputExists
+from loopkin.errors import InvalidInput, OutputExists, ServerError
+from loopkin.output.files import atomic_write_text
 
 #: The corner points drawn as markers, in path order.
 MARKER_NAMES = ("B", "M", "E", "T1", "T2", "O1")
@@ -48,6 +50,8 @@ MARKER_COLOURS: Mapping[str, int] = {
     "O1": 0x000000,  # black
 }
 #: Colour of the planned path line (pure magenta: no URDF colour or marker is near it).
+PEDESTAL_COLOUR = 0x777777
+PEDESTAL_RADIUS = 0.08  # [m]
 PATH_COLOUR = 0xFF00FF
 #: Colour of the sphere riding on the tool frame.
 TOOL_COLOUR = 0xFFFFFF
@@ -77,9 +81,9 @@ class ReplayArm:
     """
 
     name: str
-    model: Any  # pin.Model
-    visual_model: Any  # pin.GeometryModel
-    base: Any  # pin.SE3, world_from_base
+    model: pin.Model
+    visual_model: pin.GeometryModel
+    base: pin.SE3  # world_from_base: where the arm stands in the world
     q: FloatArray
     path: FloatArray
     markers: Mapping[str, FloatArray]
@@ -258,6 +262,17 @@ def _layout(arms: Sequence[ReplayArm], motions: Sequence[_Motion], offsets: Any)
 # The meshcat scene
 
 
+def _import_meshcat() -> Any:
+    """Import meshcat (only here, lazily), without the pyzmq deprecation warning its server module raises."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="zmq.eventloop.ioloop is deprecated", category=DeprecationWarning)
+        import meshcat
+        import meshcat.servers.zmqserver  # the module that warns
+    return meshcat
+
+
 class _SceneRecorder:
     """A stand-in for meshcat's ``ViewerWindow`` that keeps the scene instead of sending it to a server.
 
@@ -331,6 +346,13 @@ def _build_scene(vis: Any, arms: Sequence[ReplayArm], motions: Sequence[_Motion]
             viz.initViewer(viewer=vis)
             viz.loadViewerModel(rootNodeName=f"{node}/robot")
         vis[f"{node}/robot"].set_transform(_translation(shift) @ arm.base.homogeneous)
+        base = np.asarray(arm.base.translation) + shift
+        if base[2] > 0.0:  # a pedestal from the floor (world z = 0) up to the base, so the arm does not float
+            pedestal = mg.Cylinder(float(base[2]), PEDESTAL_RADIUS)  # meshcat cylinders run along their y axis
+            vis[f"{node}/pedestal"].set_object(pedestal, mg.MeshPhongMaterial(color=PEDESTAL_COLOUR))
+            upright = _translation([base[0], base[1], base[2] / 2])
+            upright[:3, :3] = [[1, 0, 0], [0, 0, -1], [0, 1, 0]]  # y → z
+            vis[f"{node}/pedestal"].set_transform(upright)
         _show_frame(vis, node, motion, 0)
         vis[f"{node}/robot/tool"].set_object(mg.Sphere(0.8 * layout.radius), mg.MeshPhongMaterial(color=TOOL_COLOUR))
         line = mg.PointsGeometry(np.ascontiguousarray((arm.path + shift).T, dtype=np.float32))
@@ -445,8 +467,7 @@ def replay_html(
     load and loops. Parameters as :func:`write_replay_html`."""
     import base64
 
-    import meshcat
-
+    meshcat = _import_meshcat()
     motions, layout, tau = _prepare(arms, t, speed, offsets, fps)
     recorder = _SceneRecorder()
     vis = meshcat.Visualizer(window=recorder)
@@ -455,49 +476,7 @@ def replay_html(
     vis.set_animation(_animation(motions, layout, tau, fps), play=True, repetitions=1_000_000)
     commands = ",\n".join(f'"{base64.b64encode(c).decode("ascii")}"' for c in recorder.commands())
     title = "loopkin replay: " + ", ".join(arm.name for arm in arms)
-    return _HTML.format(title=title.replace("<", "&lt;"), viewer_js=_viewer_js(), commands=commands)
-
-
-def _write_atomic(out_path: Path, text: str, *, overwrite: bool) -> Path:
-    """Write ``text`` to a temporary file beside ``out_path``, then move it in place in one step.
-
-    Without ``overwrite`` the move is a hard link, which fails if ``out_path`` appeared meanwhile, so an existing
-    file is never replaced (falls back to a checked ``os.replace`` where hard links are not supported).
-    """
-    out_path = Path(out_path)
-    if out_path.is_dir():
-        raise InvalidInput("html", f"{out_path} is a directory", "a file path ending in .html")
-    if out_path.exists() and not overwrite:
-        raise OutputExists(parameter="html", path=str(out_path), hint="pass --force or choose another path")
-    folder = out_path.parent
-    if not folder.is_dir():
-        raise InvalidInput("html", f"folder {folder} does not exist", "a path in an existing folder")
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{out_path.name}.", suffix=".tmp", dir=folder)
-    tmp = Path(tmp_name)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            handle.write(text)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.chmod(tmp, 0o644)
-        if overwrite:
-            os.replace(tmp, out_path)
-        else:
-            try:
-                os.link(tmp, out_path)
-            except FileExistsError:
-                raise OutputExists(
-                    parameter="html", path=str(out_path), hint="pass --force or choose another path"
-                ) from None
-            except OSError:  # no hard links on this file system
-                if out_path.exists():
-                    raise OutputExists(
-                        parameter="html", path=str(out_path), hint="pass --force or choose another path"
-                    ) from None
-                os.replace(tmp, out_path)
-    finally:
-        tmp.unlink(missing_ok=True)
-    return out_path
+    return _HTML.format(title=html.escape(title), viewer_js=_viewer_js(), commands=commands)
 
 
 def write_replay_html(
@@ -521,20 +500,13 @@ def write_replay_html(
     """
     out_path = Path(out_path)
     if out_path.exists() and not overwrite:  # fail before the (slower) scene is built
-        raise OutputExists(parameter="html", path=str(out_path), hint="pass --force or choose another path")
-    html = replay_html(arms, t, speed=speed, offsets=offsets, fps=fps)
-    return _write_atomic(out_path, html, overwrite=overwrite)
+        raise OutputExists("html", str(out_path), "pass --force to overwrite it or choose another path")
+    page = replay_html(arms, t, speed=speed, offsets=offsets, fps=fps)
+    return atomic_write_text(out_path, page, parameter="html", overwrite=overwrite)
 
 
 # --------------------------------------------------------------------------------------------------------------------
 # Live server on the loopback address
-
-
-class ServerError(LoopkinError):
-    """The meshcat server could not be started or did not answer."""
-
-    def __init__(self, message: str) -> None:
-        super().__init__(message, parameter="zmq_url")
 
 
 def _run_loopback_server() -> None:
@@ -547,6 +519,8 @@ def _run_loopback_server() -> None:
     """
     import tornado.web
     import tornado.websocket
+
+    _import_meshcat()
     from meshcat.servers import zmqserver
 
     class LoopbackApplication(tornado.web.Application):
@@ -592,7 +566,8 @@ def _run_loopback_server() -> None:
         if not os.read(sys.stdin.fileno(), 4096):
             bridge.ioloop.stop()
 
-    loop.add_reader(sys.stdin.fileno(), on_stdin)
+    with contextlib.suppress(OSError, ValueError):  # stdin not a pipe (run by hand): no parent to watch
+        loop.add_reader(sys.stdin.fileno(), on_stdin)
     bridge.run()
     bridge.zmq_socket.close(linger=0)
 
@@ -734,9 +709,9 @@ def serve_live(
     normally) after stopping the server it started, so no server process or port is left behind. Other parameters
     as :func:`write_replay_html`.
     """
-    import meshcat
     import zmq
 
+    meshcat = _import_meshcat()
     motions, layout, tau = _prepare(arms, t, speed, offsets, fps)
     server: _ServerProcess | None = None
     window = None

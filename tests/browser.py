@@ -1,0 +1,190 @@
+"""Test helper: screenshot a local page in headless Chromium and collect the JavaScript errors it logged.
+
+Chromium's own command line does the work (no DevTools client needed): ``--screenshot`` with
+``--virtual-time-budget=MS`` renders the page after MS milliseconds of *virtual* time, which drives
+``requestAnimationFrame`` and ``performance.now()``, so an animation is shown at that moment of its timeline.
+``--enable-logging=stderr --v=0`` prints every console message as ``INFO:CONSOLE...] "text", source: ...``;
+uncaught exceptions appear there as ``"Uncaught ..."``. The console level is not printed, so the page is copied
+with a small script first in ``<head>`` that also logs ``console.error`` calls, ``error`` events and unhandled
+promise rejections with a :data:`ERROR_TAG` prefix.
+
+WebGL runs on SwiftShader (software): ``--enable-unsafe-swiftshader --use-angle=swiftshader``; without the first
+flag Chromium 156 still falls back to it but logs a deprecation message into the page console. ``--disable-gpu``
+works as well but is not needed. Chromium's own "GL Driver Message ... GPU stall due to ReadPixels" console lines
+(from taking the screenshot) are not page errors and are ignored.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import signal
+import subprocess
+import tempfile
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+from numpy.typing import NDArray
+
+#: Prefix the injected script gives to every error it reports on the console.
+ERROR_TAG = "LOOPKIN_JS_ERROR"
+
+#: Flags shared by every run (``--user-data-dir``, window size, budget and output are added per shot).
+CHROMIUM_FLAGS = (
+    "--headless",
+    "--no-sandbox",  # running as root in a container
+    "--enable-unsafe-swiftshader",
+    "--use-angle=swiftshader",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--disable-extensions",
+    "--no-first-run",
+    "--no-default-browser-check",
+    "--hide-scrollbars",
+    "--enable-logging=stderr",
+    "--v=0",
+)
+
+_CANDIDATES = ("chromium", "chromium-browser", "google-chrome", "/usr/bin/chromium")
+
+_HOOK = f"""<script>
+(function () {{
+  function report(args) {{
+    console.log("{ERROR_TAG}: " + Array.prototype.map.call(args, String).join(" "));
+  }}
+  var error = console.error;
+  console.error = function () {{ report(arguments); error.apply(console, arguments); }};
+  window.addEventListener("error", function (e) {{ report([e.message + " at " + e.filename + ":" + e.lineno]); }});
+  window.addEventListener("unhandledrejection", function (e) {{ report(["unhandled rejection: " + e.reason]); }});
+}})();
+</script>
+"""
+
+_CONSOLE = re.compile(r'INFO:CONSOLE[^\]]*\] "(?P<text>.*)", source: (?P<source>.*)$')
+
+
+def find_chromium() -> str | None:
+    """Path of a Chromium (or Chrome) executable, or None."""
+    for name in _CANDIDATES:
+        found = shutil.which(name)
+        if found:
+            return found
+    return None
+
+
+def require_chromium() -> str:
+    """The Chromium executable; without one the test fails when ``CI`` is set (CI must have it), else skips."""
+    found = find_chromium()
+    if found is None:
+        message = "headless Chromium is needed for the browser tests: apt-get install chromium"
+        if os.environ.get("CI"):
+            pytest.fail(f"{message} (CI is set, so this is a failure, not a skip)")
+        pytest.skip(message)
+    return found
+
+
+@dataclass(frozen=True)
+class Shot:
+    """One screenshot: ``png`` written after ``budget_ms`` of virtual time; the page's console lines and errors."""
+
+    png: Path
+    budget_ms: int
+    console: tuple[str, ...]
+    errors: tuple[str, ...]
+
+
+def instrument(page: Path, out: Path) -> Path:
+    """Copy ``page`` to ``out`` with the error-reporting script inserted at the start of ``<head>``."""
+    html = page.read_text(encoding="utf-8")
+    match = re.search(r"<head[^>]*>", html, flags=re.IGNORECASE)
+    at = match.end() if match else 0
+    out.write_text(html[:at] + _HOOK + html[at:], encoding="utf-8")
+    return out
+
+
+def _console(stderr: str) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    console: list[str] = []
+    for line in stderr.splitlines():
+        match = _CONSOLE.search(line)
+        if match:
+            console.append(match["text"])
+    errors = [text for text in console if text.startswith(ERROR_TAG) or text.startswith("Uncaught")]
+    return tuple(console), tuple(errors)
+
+
+def screenshots(
+    shots: Sequence[tuple[Path, Path, int]], *, size: tuple[int, int] = (1280, 960), timeout: float = 90.0
+) -> list[Shot]:
+    """For each ``(page, png, budget_ms)``, screenshot the local file ``page`` after ``budget_ms`` of virtual time.
+
+    The runs go in parallel, one Chromium each, with its own throw-away profile; a run that takes longer than
+    ``timeout`` [s] is killed (its whole process group). Each page is first copied beside itself with the error
+    hook (:func:`instrument`). Raises AssertionError if Chromium fails or writes no screenshot.
+    """
+    chromium = require_chromium()
+    work = Path(tempfile.mkdtemp(prefix="loopkin-chromium-"))
+    try:
+        runs = []
+        for i, (page, png, budget) in enumerate(shots):
+            target = instrument(page, page.with_name(f".instrumented-{i}-{page.name}"))
+            args = [
+                chromium,
+                *CHROMIUM_FLAGS,
+                f"--user-data-dir={work / f'profile{i}'}",
+                f"--window-size={size[0]},{size[1]}",
+                f"--virtual-time-budget={int(budget)}",
+                f"--screenshot={png}",
+                target.resolve().as_uri(),
+            ]
+            log = (work / f"log{i}.txt").open("w+")
+            runs.append((subprocess.Popen(args, stdout=log, stderr=log, start_new_session=True), log, png, budget))
+        results = []
+        for proc, log, png, budget in runs:
+            try:
+                proc.wait(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()
+            log.seek(0)
+            stderr = log.read()
+            log.close()
+            tail = "\n".join(stderr.splitlines()[-15:])
+            assert proc.returncode == 0 and png.is_file(), f"chromium failed ({proc.returncode}) for {png}:\n{tail}"
+            console, errors = _console(stderr)
+            results.append(Shot(png, budget, console, errors))
+        return results
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
+def load_rgb(png: Path) -> NDArray[np.uint8]:
+    """The screenshot as an (H, W, 3) uint8 array."""
+    from PIL import Image
+
+    with Image.open(png) as image:
+        return np.asarray(image.convert("RGB"), dtype=np.uint8)
+
+
+def hue_mask(
+    rgb: NDArray[np.uint8], hue: float, width: float, min_saturation: float, min_value: float
+) -> NDArray[np.bool_]:
+    """Pixels whose hue is within ``width`` [deg] of ``hue`` [deg] and saturation, value (0..1) at least the bounds.
+
+    Lighting changes a surface's value (and specular highlights its saturation) but hardly its hue, so a saturated
+    colour can be counted on a shaded mesh.
+    """
+    x = rgb.astype(float) / 255.0
+    r, g, b = x[..., 0], x[..., 1], x[..., 2]
+    top, low = x.max(axis=-1), x.min(axis=-1)
+    chroma = top - low
+    safe = np.where(chroma > 0.0, chroma, 1.0)
+    h = np.where(top == r, ((g - b) / safe) % 6.0, np.where(top == g, (b - r) / safe + 2.0, (r - g) / safe + 4.0))
+    h = 60.0 * h
+    saturation = np.where(top > 0.0, chroma / np.where(top > 0.0, top, 1.0), 0.0)
+    distance = np.abs((h - hue + 180.0) % 360.0 - 180.0)
+    return (chroma > 0.0) & (distance <= width) & (saturation >= min_saturation) & (top >= min_value)

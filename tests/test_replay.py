@@ -1,0 +1,471 @@
+"""The meshcat replay: the self-contained HTML page, its rendering in headless Chromium, and the live server.
+
+The arms are the registry's three, on their default bases, following the paper's path (Table 1) solved with the
+analytic IK. The HTML tests decode the page's meshcat commands (base64 msgpack) and check them against Pinocchio.
+"""
+
+from __future__ import annotations
+
+import base64
+import math
+import os
+import re
+import signal
+import socket
+import subprocess
+import sys
+import textwrap
+import time
+import urllib.request
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import umsgpack
+
+from loopkin.errors import InvalidInput, OutputExists
+from loopkin.ik.analytic import solve_path
+from loopkin.output import replay
+from loopkin.output.replay import MARKER_NAMES, PATH_COLOUR, ReplayArm, write_replay_html
+from loopkin.robots import ARM_NAMES, load_arm
+from loopkin.trajectory import CartesianSamples, plan_loop
+
+BROWSER_DIR = Path(__file__).resolve().parent
+sys.path.insert(0, str(BROWSER_DIR))
+import browser  # noqa: E402 -- the helper lives beside the tests, not in the package
+
+#: Table 1 of the paper.
+B, M, E = (0.5, 0.5, 1.0), (0.54, 0.53, 1.0), (0.54, 0.5, 1.0)
+DT = 0.01  # [s] replay samples: 82 of them over the 0.81 s loop
+
+
+@pytest.fixture(scope="module")
+def samples_and_markers() -> tuple[CartesianSamples, dict[str, np.ndarray]]:
+    plan = plan_loop(B, M, E, v_max=0.25, delta=0.02)
+    markers = {name: np.asarray(getattr(plan.geometry, name), dtype=float) for name in MARKER_NAMES}
+    return plan.sample_uniform(DT), markers
+
+
+@pytest.fixture(scope="module")
+def replay_arms(samples_and_markers: tuple[CartesianSamples, dict[str, np.ndarray]]) -> dict[str, ReplayArm]:
+    """Each arm following the paper's path (analytic IK, default branch). Loaded once for the module."""
+    samples, markers = samples_and_markers
+    out = {}
+    for name in ARM_NAMES:
+        arm = load_arm(name)
+        q = solve_path(arm, samples.position, samples.t)
+        out[name] = ReplayArm(
+            name, arm.model, arm.visual_model, arm.base, q, samples.position, markers, arm.tool_frame_id
+        )
+    return out
+
+
+def decode_commands(html: str) -> list[dict[str, Any]]:
+    """The meshcat commands the page replays, decoded, in order."""
+    encoded = re.findall(r'^"([A-Za-z0-9+/=]+)",?$', html, flags=re.MULTILINE)
+    return [umsgpack.unpackb(base64.b64decode(item)) for item in encoded]
+
+
+def by_path(commands: list[dict[str, Any]], kind: str) -> dict[str, dict[str, Any]]:
+    return {c["path"]: c for c in commands if c["type"] == kind}
+
+
+def matrix(command: dict[str, Any]) -> np.ndarray:
+    """A set_transform's 4×4 matrix (meshcat sends it column-major)."""
+    return np.array(command["matrix"], dtype=float).reshape(4, 4).T
+
+
+def tool_world(arm: ReplayArm, q: np.ndarray) -> np.ndarray:
+    """(N, 3) tool positions in the world frame [m] by Pinocchio FK."""
+    data = arm.model.createData()
+    out = np.empty((len(q), 3))
+    for k, qk in enumerate(q):
+        pin.framesForwardKinematics(arm.model, data, qk)
+        out[k] = arm.base.act(data.oMf[arm.tool_frame_id].translation)
+    return out
+
+
+def distance_to_polyline(points: np.ndarray, line: np.ndarray) -> np.ndarray:
+    """(P,) distance [m] of each of ``points`` (P, 3) to the polyline through ``line`` (K, 3)."""
+    a, b = line[:-1], line[1:]
+    ab = b - a
+    u = np.clip(np.einsum("pkj,kj->pk", points[:, None, :] - a[None], ab) / np.einsum("kj,kj->k", ab, ab), 0.0, 1.0)
+    nearest = a[None] + u[..., None] * ab[None]
+    return np.asarray(np.linalg.norm(points[:, None, :] - nearest, axis=2).min(axis=1))
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# The HTML file
+
+
+def test_page_is_self_contained_and_animates(tmp_path: Path, replay_arms: dict[str, ReplayArm]) -> None:
+    arm = replay_arms["anthropomorphic"]
+    t = np.arange(arm.q.shape[0]) * DT
+    out = write_replay_html([arm], t, tmp_path / "replay.html", speed=2.0)
+    html = out.read_text(encoding="utf-8")
+
+    assert re.search(r"<script[^>]*\bsrc\s*=", html, flags=re.IGNORECASE) is None, "no external script"
+    assert re.search(r"""\b(?:src|href)\s*=\s*["']?(?:https?:)?//""", html, flags=re.IGNORECASE) is None
+    assert "MeshCat.Viewer" in html and "THREE" in html and len(html) > 500_000, "three.js/meshcat inlined"
+
+    commands = decode_commands(html)
+    animations = [c for c in commands if c["type"] == "set_animation"]
+    assert len(animations) == 1 and commands[-1] is animations[0], "one animation, sent after the scene"
+    assert animations[0]["options"]["play"] is True, "the page plays on load"
+    clips = {a["path"]: a["clip"] for a in animations[0]["animations"]}
+    root = "/meshcat/loopkin/anthropomorphic/robot"
+    expected = {f"{root}/visuals/{g.name}" for g in arm.visual_model.geometryObjects} | {f"{root}/tool"}
+    assert set(clips) == expected
+    objects = by_path(commands, "set_object")
+    assert expected <= set(objects), "every animated node has its geometry"
+    for name in MARKER_NAMES:
+        assert f"/meshcat/loopkin/anthropomorphic/markers/{name}" in objects
+    line = objects["/meshcat/loopkin/anthropomorphic/path"]["object"]
+    assert line["object"]["type"] == "Line"
+    assert line["materials"][0]["color"] == PATH_COLOUR
+
+    # speed = 2: playback lasts twice the trajectory, key frames at 30 per second of playback (last key = end).
+    tool = clips[f"{root}/tool"]
+    keys = [k["time"] for k in tool["tracks"][0]["keys"]]
+    fps = tool["fps"]
+    assert keys[-1] / fps == pytest.approx(2.0 * t[-1], abs=1e-9)
+    assert len(keys) == math.floor(2.0 * t[-1] * fps) + 2
+    assert np.all(np.diff(keys) > 0.0)
+
+
+def test_tool_sphere_rides_on_the_path(tmp_path: Path, replay_arms: dict[str, ReplayArm]) -> None:
+    """The animated tool sphere, placed by the robot node's transform, stays on the planned path."""
+    arm = replay_arms["scara"]
+    t = np.arange(arm.q.shape[0]) * DT
+    html = replay.replay_html([arm], t, speed=1.0)
+    commands = decode_commands(html)
+    # Under /meshcat (shifted as a whole by -centre) the robot node holds offset · world_from_base, offset 0 here.
+    robot = matrix(by_path(commands, "set_transform")["/meshcat/loopkin/scara/robot"])
+    np.testing.assert_allclose(robot, arm.base.homogeneous, atol=1e-12)
+    clip = {a["path"]: a["clip"] for a in commands[-1]["animations"]}["/meshcat/loopkin/scara/robot/tool"]
+    positions = np.array([k["value"] for k in clip["tracks"][0]["keys"]])
+    in_world = positions @ robot[:3, :3].T + robot[:3, 3]
+    distance = distance_to_polyline(in_world, arm.path)
+    # 0.3 mm: key frames fall between the 10 ms samples; joint-space interpolation there leaves the path by the
+    # chord error, about (2.5 mm)² / (8 R) ≈ 0.09 mm on the arc of radius R = 8.9 mm.
+    assert distance.max() < 3e-4
+    np.testing.assert_allclose(in_world[[0, -1]], tool_world(arm, arm.q[[0, -1]]), atol=1e-9)
+
+
+def test_camera_frames_arm_and_path(replay_arms: dict[str, ReplayArm]) -> None:
+    """Every joint origin along the motion and every path point lies inside the camera's vertical field of view."""
+    arm = replay_arms["anthropomorphic"]
+    t = np.arange(arm.q.shape[0]) * DT
+    commands = decode_commands(replay.replay_html([arm], t))
+    centre = -matrix(by_path(commands, "set_transform")["/meshcat"])[:3, 3]
+    np.testing.assert_allclose(matrix(by_path(commands, "set_transform")["/Grid"])[:3, 3], -centre)
+    local = np.array(by_path(commands, "set_property")["/Cameras/default/rotated/<object>"]["value"])
+    eye = np.array([local[0], -local[2], local[1]])  # the 'rotated' node is Rx(+90°): world = Rx · local
+    data = arm.model.createData()
+    points = [arm.path]
+    for q in arm.q[::10]:
+        pin.forwardKinematics(arm.model, data, q)
+        points.append(np.array([arm.base.act(m.translation) for m in data.oMi]))
+    scene = np.vstack(points) - centre  # the camera orbits the scene origin, where the centre now sits
+    rays = scene - eye
+    cos = rays @ (-eye) / (np.linalg.norm(rays, axis=1) * np.linalg.norm(eye))
+    angle = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))  # [deg] off the camera's axis
+    assert angle.max() < 37.5 - 2.0, "inside the 75° field of view, 2° to spare"
+    path_middle = 0.5 * (arm.path.min(axis=0) + arm.path.max(axis=0))
+    np.testing.assert_allclose(centre, path_middle, atol=1e-12)
+
+
+def test_several_arms_stand_side_by_side(replay_arms: dict[str, ReplayArm]) -> None:
+    arms = [replay_arms[name] for name in ARM_NAMES]
+    t = np.arange(arms[0].q.shape[0]) * DT
+    commands = decode_commands(replay.replay_html(arms, t))
+    transforms, objects = by_path(commands, "set_transform"), by_path(commands, "set_object")
+    offsets = []
+    for arm in arms:
+        robot = matrix(transforms[f"/meshcat/loopkin/{arm.name}/robot"])
+        offset = robot[:3, 3] - np.asarray(arm.base.translation)
+        np.testing.assert_allclose(robot[:3, :3], arm.base.rotation, atol=1e-12)
+        assert offset[1] == 0.0 and offset[2] == 0.0, "side by side along world x"
+        line = objects[f"/meshcat/loopkin/{arm.name}/path"]["object"]["geometries"][0]["data"]["attributes"]
+        vertices = np.frombuffer(line["position"]["array"].data, dtype=np.float32).reshape(-1, 3)
+        np.testing.assert_allclose(vertices, arm.path + offset, atol=1e-6)  # float32 in the page
+        marker = matrix(transforms[f"/meshcat/loopkin/{arm.name}/markers/M"])[:3, 3]
+        np.testing.assert_allclose(marker, np.asarray(M) + offset, atol=1e-12)
+        offsets.append(offset[0])
+    assert np.all(np.diff(offsets) >= replay.DEFAULT_SPACING - 0.3 - 1e-9)
+    custom = decode_commands(replay.replay_html(arms[:2], t, offsets=[[0, 0, 0], [0, 2.0, 0]]))
+    second = matrix(by_path(custom, "set_transform")[f"/meshcat/loopkin/{arms[1].name}/robot"])
+    np.testing.assert_allclose(second[:3, 3], np.asarray(arms[1].base.translation) + np.array([0, 2.0, 0]), atol=1e-12)
+
+
+def test_existing_file_is_kept(tmp_path: Path, replay_arms: dict[str, ReplayArm]) -> None:
+    arm = replay_arms["cartesian"]
+    t = np.arange(arm.q.shape[0]) * DT
+    out = tmp_path / "replay.html"
+    out.write_text("mine", encoding="utf-8")
+    with pytest.raises(OutputExists) as raised:
+        write_replay_html([arm], t, out)
+    assert raised.value.parameter == "html" and raised.value.path == str(out)
+    assert "pass --force" in str(raised.value)
+    assert out.read_text(encoding="utf-8") == "mine"
+    write_replay_html([arm], t, out, overwrite=True)
+    assert out.read_text(encoding="utf-8").startswith("<!DOCTYPE html>")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["replay.html"], "no temporary file left"
+
+
+def test_file_appearing_meanwhile_is_kept(
+    tmp_path: Path, replay_arms: dict[str, ReplayArm], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A file created after the first check but before the move is not replaced (the move is a hard link)."""
+    arm = replay_arms["cartesian"]
+    t = np.arange(arm.q.shape[0]) * DT
+    out = tmp_path / "replay.html"
+    real = replay.atomic_write_text
+
+    def racing(path: Path, text: str, *, parameter: str, overwrite: bool) -> Path:
+        path.write_text("theirs", encoding="utf-8")
+        return real(path, text, parameter=parameter, overwrite=overwrite)
+
+    monkeypatch.setattr(replay, "atomic_write_text", racing)
+    with pytest.raises(OutputExists):
+        write_replay_html([arm], t, out)
+    assert out.read_text(encoding="utf-8") == "theirs"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["replay.html"]
+
+
+@pytest.mark.parametrize("overwrite", [False, True])
+def test_failed_write_leaves_nothing_behind(
+    tmp_path: Path, replay_arms: dict[str, ReplayArm], monkeypatch: pytest.MonkeyPatch, overwrite: bool
+) -> None:
+    arm = replay_arms["cartesian"]
+    t = np.arange(arm.q.shape[0]) * DT
+    out = tmp_path / "replay.html"
+    if overwrite:
+        out.write_text("old", encoding="utf-8")
+
+    def fail(*args: object, **kwargs: object) -> None:
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(os, "replace", fail)
+    monkeypatch.setattr(os, "link", fail)
+    with pytest.raises(OSError, match="No space"):
+        write_replay_html([arm], t, out, overwrite=overwrite)
+    assert sorted(p.name for p in tmp_path.iterdir()) == (["replay.html"] if overwrite else [])
+    if overwrite:
+        assert out.read_text(encoding="utf-8") == "old"
+
+
+def test_bad_inputs_are_named(replay_arms: dict[str, ReplayArm]) -> None:
+    arm = replay_arms["cartesian"]
+    t = np.arange(arm.q.shape[0]) * DT
+    cases: list[tuple[str, Callable[[], object]]] = [
+        ("t", lambda: replay.replay_html([arm], t[::-1])),
+        ("t", lambda: replay.replay_html([arm], t[:-1])),
+        ("speed", lambda: replay.replay_html([arm], t, speed=0.0)),
+        ("speed", lambda: replay.replay_html([arm], t, speed=1e6)),
+        ("offsets", lambda: replay.replay_html([arm], t, offsets=[[0, 0]])),
+        ("arms", lambda: replay.replay_html([], t)),
+        ("q", lambda: ReplayArm("x", arm.model, arm.visual_model, arm.base, arm.q[:, :2], arm.path, {}, 0)),
+        ("markers", lambda: ReplayArm("x", arm.model, arm.visual_model, arm.base, arm.q, arm.path, {"Z": M}, 0)),
+    ]
+    for parameter, call in cases:
+        with pytest.raises(InvalidInput) as raised:
+            call()
+        assert parameter in str(raised.value.parameter), (parameter, raised.value)
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Rendering in headless Chromium
+
+GREEN = np.array([0.0, 1.0, 0.0, 1.0])  # the arm is painted pure green for the pixel count
+
+
+@pytest.mark.browser
+def test_page_renders_and_moves_in_chromium(tmp_path: Path, replay_arms: dict[str, ReplayArm]) -> None:
+    """Two screenshots at different moments: arm and path drawn, the arm moved, no JavaScript error."""
+    browser.require_chromium()
+    arm = replay_arms["anthropomorphic"]
+    painted = pin.GeometryModel(arm.visual_model)
+    for geometry in painted.geometryObjects:
+        geometry.meshColor = GREEN
+    green = ReplayArm(arm.name, arm.model, painted, arm.base, arm.q, arm.path, arm.markers, arm.tool_frame_id)
+    t = np.arange(arm.q.shape[0]) * DT
+    page = write_replay_html([green], t, tmp_path / "replay.html", speed=2.0)  # 1.63 s of playback
+    broken = tmp_path / "broken.html"
+    broken.write_text("<html><head></head><body><script>console.error('bad'); null.x;</script></body></html>")
+
+    early, late, control = browser.screenshots(
+        [(page, tmp_path / "early.png", 150), (page, tmp_path / "late.png", 1100), (broken, tmp_path / "x.png", 100)]
+    )
+    assert len(control.errors) >= 2, f"the error hook must see console.error and the TypeError: {control.console}"
+
+    images = []
+    for shot in (early, late):
+        assert shot.errors == (), f"JavaScript errors in {shot.png}: {shot.errors}"
+        rgb = browser.load_rgb(shot.png)
+        robot = browser.hue_mask(rgb, hue=120.0, width=10.0, min_saturation=0.85, min_value=0.15).sum()
+        path = browser.hue_mask(rgb, hue=300.0, width=15.0, min_saturation=0.5, min_value=0.5).sum()
+        # ≥ 5000 px of arm (it covers ~10⁵ at 1280×960; meshcat's green y axis adds ~300); ≥ 5 px of the 6 cm loop
+        # (≈ 25 px, part of it hidden behind the tool).
+        assert robot > 5000, f"arm not drawn in {shot.png}: {robot} green pixels"
+        assert path >= 5, f"path not drawn in {shot.png}: {path} magenta pixels"
+        images.append(rgb.astype(int))
+    changed = (np.abs(images[0] - images[1]).sum(axis=-1) > 30).sum()
+    assert changed > 200, f"the arm did not move between {early.png} and {late.png}: {changed} pixels changed"
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# The live server
+
+_LIVE_SCRIPT = """
+import sys
+
+import numpy as np
+from loopkin.output.replay import ReplayArm, serve_live
+from loopkin.robots import load_arm
+
+arm = load_arm("cartesian")
+t = np.linspace(0.0, 0.5, 11)
+q = np.linspace([0.2, -0.1, -0.1], [0.3, 0.1, 0.1], 11)
+path = np.linspace([0.5, 0.5, 1.0], [0.55, 0.55, 1.0], 11)
+replay = ReplayArm("cartesian", arm.model, arm.visual_model, arm.base, q, path, {}, arm.tool_frame_id)
+serve_live([replay], t, wait_for_browser=False, zmq_url=sys.argv[1] if len(sys.argv) > 1 else None)
+print("serve_live returned", flush=True)
+"""
+
+
+def _listening(pid: int) -> list[tuple[str, int]]:
+    """(address, port) of every TCP socket process ``pid`` listens on, IPv4 and IPv6 (from /proc)."""
+    inodes = set()
+    for fd in Path(f"/proc/{pid}/fd").iterdir():
+        try:
+            target = os.readlink(fd)
+        except OSError:
+            continue
+        if target.startswith("socket:["):
+            inodes.add(target[8:-1])
+    found = []
+    for table, width in (("/proc/net/tcp", 8), ("/proc/net/tcp6", 32)):
+        for row in Path(table).read_text().splitlines()[1:]:
+            fields = row.split()
+            local, state, inode = fields[1], fields[3], fields[9]
+            if state == "0A" and inode in inodes:  # 0A = LISTEN
+                address, port = local.split(":")
+                if width == 8:
+                    text = socket.inet_ntop(socket.AF_INET, bytes.fromhex(address)[::-1])
+                else:
+                    words = [bytes.fromhex(address[i : i + 8])[::-1] for i in range(0, 32, 8)]
+                    text = socket.inet_ntop(socket.AF_INET6, b"".join(words))
+                found.append((text, int(port, 16)))
+    return found
+
+
+def _children(pid: int) -> list[int]:
+    path = Path(f"/proc/{pid}/task/{pid}/children")
+    return [int(x) for x in path.read_text().split()] if path.exists() else []
+
+
+def _gone(pid: int, timeout: float) -> bool:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        try:
+            state = Path(f"/proc/{pid}/stat").read_text().split(")")[-1].split()[0]
+        except FileNotFoundError:
+            return True
+        if state == "Z":  # exited, waiting to be reaped by a parent that is itself gone or exiting
+            return True
+        time.sleep(0.05)
+    return False
+
+
+def _port_free(port: int) -> bool:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as servers bind; ignores TIME_WAIT leftovers
+        try:
+            probe.bind(("127.0.0.1", port))
+        except OSError:
+            return False
+    return True
+
+
+def _start_live(tmp_path: Path, *args: str) -> tuple[subprocess.Popen[str], str]:
+    """Run :data:`_LIVE_SCRIPT`; return the process and its output up to the end of the playback."""
+    script = tmp_path / "live.py"
+    script.write_text(textwrap.dedent(_LIVE_SCRIPT), encoding="utf-8")
+    proc = subprocess.Popen(
+        [sys.executable, "-u", str(script), *args], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+    )
+    lines = []
+    assert proc.stdout is not None
+    for line in proc.stdout:
+        lines.append(line)
+        if line.startswith("replayed"):
+            break
+    return proc, "".join(lines)
+
+
+@pytest.mark.skipif(not Path("/proc/net/tcp").exists(), reason="needs Linux /proc to list listening sockets")
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT, signal.SIGKILL], ids=["TERM", "INT", "KILL"])
+def test_live_server_is_loopback_only_and_stops(tmp_path: Path, signum: int) -> None:
+    proc, output = _start_live(tmp_path)
+    try:
+        assert "replayed" in output, output
+        web_url = re.search(r"open (http://\S+)", output)
+        assert web_url, output
+        assert web_url[1].startswith("http://127.0.0.1:")
+        (server,) = _children(proc.pid)
+        sockets = _listening(server)
+        assert len(sockets) == 2, sockets  # ZMQ and web
+        assert all(address == "127.0.0.1" for address, _ in sockets), f"listens beyond loopback: {sockets}"
+        web_port = int(web_url[1].split(":")[2].split("/")[0])
+        assert web_port in {port for _, port in sockets}
+        with urllib.request.urlopen(web_url[1], timeout=10) as response:  # our own loopback URL
+            assert b"MeshCat" in response.read() and response.status == 200
+
+        os.kill(proc.pid, signum)
+        proc.wait(timeout=15)
+        assert proc.stdout is not None
+        rest = proc.stdout.read()
+        if signum == signal.SIGKILL:
+            assert proc.returncode == -signal.SIGKILL
+        else:
+            assert proc.returncode == 0 and "serve_live returned" in rest, rest
+        # After SIGKILL the server notices its stdin closing and stops by itself.
+        assert _gone(server, timeout=10.0), f"server {server} outlived the replay"
+        assert all(_port_free(port) for _, port in sockets), f"ports still taken: {sockets}"
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
+def test_live_replay_on_a_running_server_leaves_it_running(tmp_path: Path) -> None:
+    server = replay._ServerProcess.start()
+    try:
+        proc, output = _start_live(tmp_path, server.zmq_url)
+        try:
+            assert f"open {server.web_url}" in output and "replayed" in output, output
+            assert _children(proc.pid) == [], "no server of its own"
+            proc.send_signal(signal.SIGTERM)
+            assert proc.wait(timeout=15) == 0
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+        assert server.proc.poll() is None, "the server it was given is still running"
+        assert replay._ask_web_url(server.zmq_url) == server.web_url, "and still answering"
+    finally:
+        server.stop()
+    assert server.proc.returncode == 0
+
+
+@pytest.mark.parametrize("ci", ["", "true"])
+def test_missing_chromium_skips_or_fails_on_ci(monkeypatch: pytest.MonkeyPatch, ci: str) -> None:
+    monkeypatch.setattr(browser, "find_chromium", lambda: None)
+    monkeypatch.setenv("CI", ci)
+    outcome = pytest.fail.Exception if ci else pytest.skip.Exception
+    with pytest.raises(outcome, match="apt-get install chromium"):
+        browser.require_chromium()
