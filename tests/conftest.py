@@ -1,16 +1,26 @@
-"""Session fixtures for the arm tests: each URDF is parsed once, the paper's path is sampled once."""
+"""Session fixtures for the arm tests: each URDF is parsed once, the paper's path is sampled once.
+
+Hypothesis: no per-example deadline (the machines are shared and noisy; speed is measured in benchmarks/), and in
+CI a derandomized run so a red CI is reproducible; locally every run draws new examples.
+"""
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 
 import numpy as np
 import pinocchio as pin
 import pytest
+from hypothesis import settings
 
 from loopkin.checks import FloatArray
 from loopkin.robots import ARM_NAMES, Arm, load_arm
 from loopkin.trajectory import CartesianSamples, plan_loop
+
+settings.register_profile("local", deadline=None)
+settings.register_profile("ci", deadline=None, derandomize=True, print_blob=True)
+settings.load_profile("ci" if os.environ.get("CI") else "local")
 
 
 @pytest.fixture(scope="session")
