@@ -35,5 +35,13 @@ lint: $(STAMP)
 	$(BIN)/ruff format --check src tests benchmarks
 	$(BIN)/mypy
 
+# Benchmarks (benchmarks/run.py): the chain against the Pinocchio floor, numerical IK against Robotics Toolbox and
+# IKPy (the bench extra, installed here), RNEA, scaling. QUICK=1: reduced repeats, under a minute. Prints a table and
+# writes BENCH_OUT (JSON).
+BENCH_OUT ?= bench-results.json
+bench: $(STAMP)
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[bench]'
+	$(BIN)/python benchmarks/run.py $(if $(QUICK),--quick) --out $(BENCH_OUT)
+
 clean:
 	rm -rf $(VENV) loopkin-demo .pytest_cache .hypothesis .mypy_cache .ruff_cache

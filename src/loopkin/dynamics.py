@@ -2,17 +2,74 @@
 
 from __future__ import annotations
 
+import os
+import threading
+
 import numpy as np
 import pinocchio as pin
 
 from loopkin.checks import FloatArray
 
+#: From this many samples on, :func:`rnea_torques` runs Pinocchio's batched ``rneaInParallel`` (one C++ call for
+#: all samples, OpenMP threads) instead of one ``pin.rnea`` call per sample (~0.9 µs each from Python, against
+#: ~0.5 µs per sample on one thread). Building its ``ModelPool`` costs ~20-40 µs, about 30 per-sample calls.
+PARALLEL_MIN_SAMPLES = 64
 
-def rnea_torques(model: pin.Model, data: pin.Data, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> FloatArray:
-    """``(N, nv)`` τ = RNEA(q, q̇, q̈) [N·m or N] with the model's gravity, at each of N samples."""
-    tau = np.empty(qd.shape)
-    for i in range(q.shape[0]):
-        tau[i] = pin.rnea(model, data, q[i], qd[i], qdd[i])
+
+#: Per-thread cache of ModelPools, keyed by (id(model), threads); an entry is used only while its model copy still
+#: equals the caller's model (``Model ==`` compares every field, gravity included, ~1 µs), so a changed model gets a
+#: fresh pool. Per thread: two threads never share a pool's Data.
+_POOLS = threading.local()
+_POOL_CACHE_SIZE = 8
+
+
+def _pool(model: pin.Model, threads: int) -> pin.ModelPool:
+    cache: dict[tuple[int, int], pin.ModelPool] = getattr(_POOLS, "cache", None) or {}
+    _POOLS.cache = cache
+    key = (id(model), threads)
+    pool = cache.get(key)
+    if pool is None or pool.getModel(0) != model:
+        if len(cache) >= _POOL_CACHE_SIZE:
+            cache.clear()
+        pool = cache[key] = pin.ModelPool(model, threads)
+    return pool
+
+
+def _default_threads(n: int) -> int:
+    """Threads for ``n`` samples: the cores this process may run on, at most one per PARALLEL_MIN_SAMPLES samples."""
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    return max(1, min(cores, n // PARALLEL_MIN_SAMPLES))
+
+
+def rnea_torques(
+    model: pin.Model,
+    data: pin.Data,
+    q: FloatArray,
+    qd: FloatArray,
+    qdd: FloatArray,
+    *,
+    num_threads: int | None = None,
+) -> FloatArray:
+    """``(N, nv)`` τ = RNEA(q, q̇, q̈) [N·m or N] with the model's gravity, at each of N samples.
+
+    With at least :data:`PARALLEL_MIN_SAMPLES` samples, Pinocchio's ``rneaInParallel`` computes them in one call on
+    ``num_threads`` threads (default: the available cores, at most one per PARALLEL_MIN_SAMPLES samples) over a
+    ``ModelPool`` copied from ``model`` (cached per thread while the model is unchanged); the results are the same
+    numbers as the per-sample loop, bit for bit (same algorithm). Fewer samples, or ``num_threads=0``, take the
+    per-sample loop on ``data``.
+    """
+    n = q.shape[0]
+    threads = _default_threads(n) if num_threads is None else int(num_threads)
+    if n < PARALLEL_MIN_SAMPLES or threads < 1:
+        tau = np.empty(qd.shape)
+        for i in range(n):
+            tau[i] = pin.rnea(model, data, q[i], qd[i], qdd[i])
+        return tau
+    pool = _pool(model, threads)
+    tau = np.empty((n, model.nv))
+    # Pinocchio wants (nq, N) columns: the transposes of C-ordered (N, nq) arrays are those, without a copy.
+    q_c, qd_c, qdd_c = (np.ascontiguousarray(x, dtype=float) for x in (q, qd, qdd))
+    pin.rneaInParallel(threads, pool, q_c.T, qd_c.T, qdd_c.T, tau.T)
     return tau
 
 

@@ -12,7 +12,7 @@ from loopkin.dynamics import energies, rnea_torques
 from loopkin.errors import JointLimitExceeded
 from loopkin.ik.analytic import ik_branches, solve_path
 from loopkin.ik.numerical import solve_dls_path
-from loopkin.joint_motion import JointTrajectory, joint_motion
+from loopkin.joint_motion import JointTrajectory, condition_numbers, joint_motion, tool_kinematics
 from loopkin.robots import Arm
 from loopkin.trajectory import CartesianSamples, LoopTrajectory
 from loopkin.validate import (
@@ -24,7 +24,6 @@ from loopkin.validate import (
     check_gravity,
     check_power,
     check_tool_motion,
-    tool_positions,
 )
 
 #: Samples cold-started from the neutral pose in the numerical-IK check (evenly spread along the path).
@@ -133,16 +132,16 @@ def solve_arm(
     q = solve_path(arm, samples.position, samples.t, branch)
     rotation = arm.base_rotation
     velocity, acceleration = samples.velocity @ rotation, samples.acceleration @ rotation  # world → base
-    motion, jac = joint_motion(model, data, frame, samples.t, q, velocity, acceleration)
+    # One Pinocchio pass gives the Jacobians and, on the way, the FK of the tool (no separate FK pass).
+    tool_base, jac = tool_kinematics(model, data, frame, q)
+    motion, _ = joint_motion(model, data, frame, samples.t, q, velocity, acceleration, jacobians=jac)
     tau = rnea_torques(model, data, motion.q, motion.qd, motion.qdd)
-    points_base = arm.to_base(samples.position)
-    with np.errstate(divide="ignore"):
-        singular = np.linalg.svd(jac, compute_uv=False)
-        condition = singular[:, 0] / singular[:, -1]
+    condition = condition_numbers(jac)
     checks: tuple[Check, ...] = ()
     if validate:
+        points_base = arm.to_base(samples.position)
         checks = validation_checks(plan, arm, data, motion, tau, points_base, velocity, acceleration)
-    tool_world = arm.to_world(tool_positions(model, data, frame, q))
+    tool_world = arm.to_world(tool_base)
     solution = ArmSolution(arm=arm, branch=branch, samples=samples, motion=motion, tau=tau, tool_world=tool_world,
                            condition=condition, checks=checks)  # fmt: skip
     if enforce_limits:

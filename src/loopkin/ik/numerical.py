@@ -109,7 +109,7 @@ def _solve_3dof(
     p = data.oMf[frame_id].translation  # a view into data: follows every later update of data.oMf
     tx, ty, tz = goal.tolist()
     q0_, q1_, q2_ = q.tolist()
-    r0, r1, r2, ok, it, err = _dls3(
+    r0, r1, r2, ok, it, err, _ = _dls3(
         model, data, frame_id, p, q, tx, ty, tz, q0_, q1_, q2_, tol, max_iter, damping * damping, max_step
     )
     q[0], q[1], q[2] = r0, r1, r2
@@ -132,13 +132,17 @@ def _dls3(
     max_iter: int,
     lam2: float,
     max_step: float,
-) -> tuple[float, float, float, bool, int, float]:
+    J: FloatArray | None = None,
+) -> tuple[float, float, float, bool, int, float, FloatArray]:
     """The 3-DoF iteration. ``p`` is the view of the frame's translation in ``data``, ``q`` a (3,) scratch buffer,
-    (tx, ty, tz) the target [m], (q0_, q1_, q2_) the start, ``lam2`` = λ² [m²]. Returns the joint positions,
-    success, steps taken and final error [m]."""
+    (tx, ty, tz) the target [m], (q0_, q1_, q2_) the start, ``lam2`` = λ² [m²]. ``J``: the Jacobian at the start
+    when ``data`` already holds the kinematics there (the last evaluation of the previous call ended on it), which
+    saves one Pinocchio call. Returns the joint positions, success, steps taken, final error [m] and the Jacobian
+    of the last evaluation (at the returned q when successful)."""
     jacobian = pin.computeFrameJacobian
     q[0], q[1], q[2] = q0_, q1_, q2_
-    J = jacobian(model, data, q, frame_id, _LWA)
+    if J is None:
+        J = jacobian(model, data, q, frame_id, _LWA)
     px, py, pz = p.tolist()
     ex, ey, ez = tx - px, ty - py, tz - pz
     err = math.sqrt(ex * ex + ey * ey + ez * ez)
@@ -171,10 +175,10 @@ def _dls3(
                 break
             alpha *= 0.5
             if alpha < _MIN_ALPHA:  # no descent: a local minimum of the error (e.g. an unreachable target)
-                return q0_, q1_, q2_, False, it, err
+                return q0_, q1_, q2_, False, it, err, J
         q0_, q1_, q2_ = r0, r1, r2
         ex, ey, ez, err = nx, ny, nz, new
-    return q0_, q1_, q2_, err <= tol, it, err
+    return q0_, q1_, q2_, err <= tol, it, err, J
 
 
 def _solve_general(
@@ -247,8 +251,9 @@ def solve_dls_path(
         rows: list[tuple[float, float, float, bool, int, float]] = []
         q0_, q1_, q2_ = start.tolist()
         v0 = v1 = v2 = 0.0  # previous step, for the predictor
+        J: FloatArray | None = None  # the Jacobian at the start, when data already holds it
         for tx, ty, tz in points.tolist():
-            s0, s1, s2, ok, it, err = _dls3(
+            s0, s1, s2, ok, it, err, J_last = _dls3(
                 model,
                 data,
                 frame_id,
@@ -264,9 +269,13 @@ def solve_dls_path(
                 int(max_iter),
                 lam2,
                 max_step,
+                J,
             )
             if predict and rows:
                 v0, v1, v2 = s0 - q0_, s1 - q1_, s2 - q2_
+            # Without the predictor the next sample starts where this one ended, where data (and J_last) already
+            # are after a success: its first Jacobian is free.
+            J = J_last if ok and not predict else None
             q0_, q1_, q2_ = s0, s1, s2
             rows.append((q0_, q1_, q2_, ok, it, err))
         table = np.array(rows, dtype=float).reshape(n, 6)
