@@ -20,7 +20,7 @@ import pinocchio as pin
 from common import PAPER_DT, Row, paper_plan, ratio, time_interleaved
 from loopkin.dynamics import rnea_torques
 from loopkin.ik.analytic import solve_path
-from loopkin.joint_motion import condition_numbers, joint_motion, tool_kinematics
+from loopkin.joint_motion import joint_motion, tool_kinematics
 from loopkin.pipeline import ArmSolution, solve_arm
 from loopkin.robots import ARM_NAMES, Arm, load_arm
 from loopkin.trajectory import LoopTrajectory
@@ -94,13 +94,12 @@ def _stages(arm: Arm) -> dict[str, Any]:
     motion, _ = joint_motion(model, data, frame, samples.t, q, velocity, acceleration, jacobians=jac)
     return {
         "plan sampling": lambda: plan.sample_uniform(PAPER_DT),
-        "analytic IK (solve_path)": lambda: solve_path(arm, samples.position, samples.t),
+        "analytic IK with condition numbers (solve_path)": lambda: solve_path(arm, samples.position, samples.t),
         "Jacobian + FK pass (tool_kinematics)": lambda: tool_kinematics(model, data, frame, q),
         "q̇, drift pass, q̈ (joint_motion)": lambda: joint_motion(
             model, data, frame, samples.t, q, velocity, acceleration, jacobians=jac
         ),
         "RNEA (rnea_torques)": lambda: rnea_torques(model, data, motion.q, motion.qd, motion.qdd),
-        "condition numbers": lambda: condition_numbers(jac),
     }
 
 

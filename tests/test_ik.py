@@ -12,7 +12,7 @@ import pytest
 from loopkin.checks import FloatArray
 from loopkin.errors import BranchLost, InvalidInput, SingularConfiguration, UnknownBranch, UnreachablePoint
 from loopkin.ik import (
-    condition_number,
+    condition_numbers,
     ik_branches,
     position_jacobian,
     solve_dls,
@@ -49,7 +49,7 @@ def regular_q(arm: Arm, n: int, seed: int) -> FloatArray:
     """n random configurations (n, nq) within the joint limits, kept away from singularities."""
     rng = np.random.default_rng(seed)
     q = rng.uniform(arm.lower, arm.upper, size=(4 * n, arm.nq))
-    cond = condition_number(position_jacobian(arm, q))
+    cond = condition_numbers(position_jacobian(arm, q))
     q = q[cond < 1e3][:n]  # condition ≤ 1e3: the branches are at least ~1e-3 apart
     assert len(q) == n
     return q
@@ -73,7 +73,7 @@ def test_default_base_keeps_the_path_well_inside(arm: Arm, paper_samples: Cartes
     # "well inside": ≥ 0.5 rad from every revolute limit, ≥ 0.1 m from every prismatic one
     needed = np.where(revolute, 0.5, 0.1)
     assert np.all(margin_low >= needed) and np.all(margin_high >= needed), (margin_low, margin_high)
-    cond = condition_number(position_jacobian(arm, q))
+    cond = condition_numbers(position_jacobian(arm, q))
     assert cond.max() <= 4.0  # well conditioned everywhere (1 is a perfect conditioning)
     margin = ik_branches(arm, arm.to_base(paper_samples.position)).margin
     assert margin.min() >= 0.05  # ≥ 5 cm inside the workspace

@@ -161,3 +161,16 @@ def test_times_outside_the_plan(t):
     plan = plan_loop((0.5, 0.5, 1), (0.54, 0.53, 1), (0.54, 0.5, 1), v_max=0.25, delta=0.02)
     with pytest.raises(InvalidInput, match=r"\[0, 0.813681\] s"):
         plan.sample(t)
+
+
+@given(plans())
+def test_unsorted_times_give_the_same_samples(plan):
+    """Sorted times take slices, unsorted ones masks: both must give the same samples."""
+    t = np.linspace(0.0, plan.timing.t_e, 301)
+    t = np.concatenate([t, plan.timing.boundaries])
+    order = np.random.default_rng(0).permutation(t.size)
+    sorted_t = np.sort(t)
+    a, b = plan.sample(sorted_t), plan.sample(t[order])
+    inverse = np.argsort(np.argsort(t[order]))
+    for name in ("segment", "position", "velocity", "acceleration", "jerk", "distance"):
+        np.testing.assert_array_equal(getattr(b, name), getattr(a, name)[inverse], err_msg=name)

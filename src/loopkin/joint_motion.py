@@ -19,6 +19,7 @@ import numpy as np
 import pinocchio as pin
 
 from loopkin.checks import FloatArray
+from loopkin.linalg3 import apply3, inverse3
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -96,69 +97,6 @@ def drift_accelerations(model: pin.Model, data: pin.Data, frame_id: int, q: Floa
     return np.asarray(np.einsum("nij,nj->ni", dJ, qd), dtype=float)
 
 
-def _inverse3(J: FloatArray) -> FloatArray:
-    """``(3, 3, N)`` inverses of ``J`` (3, 3, N) (entry-major: ``J[i, j]`` is entry (i, j) of every sample) by the
-    adjugate over the determinant; inf/NaN where J is singular."""
-    (a, b, c), (d, e, f), (g, h, i) = J
-    adj = np.empty_like(J)  # adj = cofactor matrixᵀ
-    adj[0, 0], adj[0, 1], adj[0, 2] = e * i - f * h, c * h - b * i, b * f - c * e
-    adj[1, 0], adj[1, 1], adj[1, 2] = f * g - d * i, a * i - c * g, c * d - a * f
-    adj[2, 0], adj[2, 1], adj[2, 2] = d * h - e * g, b * g - a * h, a * e - b * d
-    det = a * adj[0, 0] + b * adj[1, 0] + c * adj[2, 0]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        adj /= det
-    return adj
-
-
-def _apply3(M: FloatArray, x: FloatArray) -> FloatArray:
-    """``(N, 3)`` M x per sample, for M (3, 3, N) entry-major and x (N, 3)."""
-    x0, x1, x2 = x[:, 0], x[:, 1], x[:, 2]
-    out = np.empty((x.shape[0], 3))
-    for row in range(3):
-        out[:, row] = M[row, 0] * x0 + M[row, 1] * x1 + M[row, 2] * x2
-    return out
-
-
-def _largest_eigenvalue(s00: FloatArray, s01: FloatArray, s02: FloatArray, s11: FloatArray, s12: FloatArray,
-                        s22: FloatArray) -> FloatArray:  # fmt: skip
-    """``(N,)`` largest eigenvalue of symmetric 3×3 matrices given by their upper triangle (N,) each, by the
-    trigonometric closed form of the characteristic cubic (Smith 1961)."""
-    mean = (s00 + s11 + s22) / 3.0
-    b00, b11, b22 = s00 - mean, s11 - mean, s22 - mean
-    off = s01 * s01 + s02 * s02 + s12 * s12
-    p = np.sqrt((b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * off) / 6.0)
-    det_b = b00 * (b11 * b22 - s12 * s12) - s01 * (s01 * b22 - s12 * s02) + s02 * (s01 * s12 - b11 * s02)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        r = np.clip(det_b / (2.0 * p**3), -1.0, 1.0)
-    largest = mean + 2.0 * p * np.cos(np.arccos(r) / 3.0)
-    return np.asarray(np.where(p > 0.0, largest, mean), dtype=float)
-
-
-def condition_numbers(jac: FloatArray) -> FloatArray:
-    """``(N,)`` 2-norm condition numbers of 3×3 Jacobians ``jac`` (N, 3, 3); inf where singular, NaN where J holds
-    NaN.
-
-    Closed form, no SVD: cond = σ_max(J) σ_max(adj J) / |det J| (since J⁻¹ = adj J / det J), each σ_max² the largest
-    eigenvalue of a symmetric 3×3 (JᵀJ, adjᵀadj). Agrees with ``s[0] / s[-1]`` of ``np.linalg.svd`` to ~1e-14
-    relative, ~1e-8 where the two largest singular values coincide (the cubic's double root); ~8× faster.
-    """
-    J = np.ascontiguousarray(np.asarray(jac, dtype=float).transpose(1, 2, 0))  # (3, 3, N)
-    (a, b, c), (d, e, f), (g, h, i) = J
-    C = np.empty_like(J)  # cofactors; adj J = Cᵀ has the same singular values
-    C[0, 0], C[0, 1], C[0, 2] = e * i - f * h, f * g - d * i, d * h - e * g
-    C[1, 0], C[1, 1], C[1, 2] = c * h - b * i, a * i - c * g, b * g - a * h
-    C[2, 0], C[2, 1], C[2, 2] = b * f - c * e, c * d - a * f, a * e - b * d
-    det = a * C[0, 0] + b * C[0, 1] + c * C[0, 2]
-
-    def gram_largest(M: FloatArray) -> FloatArray:  # λ_max(MᵀM)
-        m0, m1, m2 = M[:, 0], M[:, 1], M[:, 2]
-        return _largest_eigenvalue(*(np.einsum("kn,kn->n", x, y) for x, y in
-                                     ((m0, m0), (m0, m1), (m0, m2), (m1, m1), (m1, m2), (m2, m2))))  # fmt: skip
-
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.asarray(np.sqrt(gram_largest(J) * gram_largest(C)) / np.abs(det), dtype=float)
-
-
 def joint_motion(
     model: pin.Model,
     data: pin.Data,
@@ -180,8 +118,8 @@ def joint_motion(
     if model.nv != 3:
         raise ValueError(f"joint_motion needs a 3-DoF arm with a position task, got nv = {model.nv}")
     jac = position_jacobians(model, data, frame_id, q) if jacobians is None else jacobians
-    inverse = _inverse3(np.ascontiguousarray(np.asarray(jac, dtype=float).transpose(1, 2, 0)))  # batched 3×3
-    qd = _apply3(inverse, velocity)
+    inverse = inverse3(np.ascontiguousarray(np.asarray(jac, dtype=float).transpose(1, 2, 0)))  # batched 3×3
+    qd = apply3(inverse, velocity)
     drift = drift_accelerations(model, data, frame_id, q, qd)
-    qdd = _apply3(inverse, acceleration - drift)
+    qdd = apply3(inverse, acceleration - drift)
     return JointTrajectory(t=t, q=q, qd=qd, qdd=qdd), jac

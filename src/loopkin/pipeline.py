@@ -10,9 +10,9 @@ import pinocchio as pin
 from loopkin.checks import FloatArray
 from loopkin.dynamics import energies, rnea_torques
 from loopkin.errors import JointLimitExceeded
-from loopkin.ik.analytic import ik_branches, solve_path
+from loopkin.ik.analytic import ik_branches, solve_path_conditioned
 from loopkin.ik.numerical import solve_dls_path
-from loopkin.joint_motion import JointTrajectory, condition_numbers, joint_motion, tool_kinematics
+from loopkin.joint_motion import JointTrajectory, joint_motion, tool_kinematics
 from loopkin.robots import Arm
 from loopkin.trajectory import CartesianSamples, LoopTrajectory
 from loopkin.validate import (
@@ -129,14 +129,13 @@ def solve_arm(
     model, frame = arm.model, arm.tool_frame_id
     data = model.createData()
     branch = arm.spec.default_branch if branch is None else branch
-    q = solve_path(arm, samples.position, samples.t, branch)
+    q, condition = solve_path_conditioned(arm, samples.position, samples.t, branch)
     rotation = arm.base_rotation
     velocity, acceleration = samples.velocity @ rotation, samples.acceleration @ rotation  # world → base
     # One Pinocchio pass gives the Jacobians and, on the way, the FK of the tool (no separate FK pass).
     tool_base, jac = tool_kinematics(model, data, frame, q)
     motion, _ = joint_motion(model, data, frame, samples.t, q, velocity, acceleration, jacobians=jac)
     tau = rnea_torques(model, data, motion.q, motion.qd, motion.qdd)
-    condition = condition_numbers(jac)
     checks: tuple[Check, ...] = ()
     if validate:
         points_base = arm.to_base(samples.position)

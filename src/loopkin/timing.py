@@ -18,7 +18,8 @@ _A = -Polynomial([0.0, 0.0, 1.0]) * Polynomial([-0.5, 1.0]) ** 3 * Polynomial([-
 _V = _A.integ()  # Eq. (2): v(t) = p t_f^8 V(u), V(0) = 0
 _S = _V.integ()  # Eq. (3): s(t) = p t_f^9 S(u), S(0) = 0
 _J = _A.deriv()  # jerk(t) = p t_f^6 J(u)
-_DERIVATIVES = (_S, _V, _A, _J)
+#: (10, 4, 1) coefficients of S, V, A, J by increasing power of u, evaluated together by Horner's scheme.
+_COEFFS = np.array([np.pad(poly.coef, (0, 10 - poly.coef.size)) for poly in (_S, _V, _A, _J)]).T[:, :, None]
 
 #: Eq. (6): peak speed p t_f^8 / 6144 at u = ½, full-profile distance p t_f^9 / 10080 at u = 1.
 PEAK_SPEED_FACTOR = 6144.0
@@ -52,7 +53,11 @@ class Poly7Law:
         """``(4, N)`` array of s, v, a, jerk at times ``t`` (N,) [s] measured from the start of the profile."""
         u = np.asarray(t, dtype=float) / self.t_f
         scale = self.p * self.t_f ** np.array([9.0, 8.0, 7.0, 6.0])
-        return np.stack([k * poly(u) for k, poly in zip(scale, _DERIVATIVES, strict=True)])
+        value = np.broadcast_to(_COEFFS[-1], (4, u.size)).copy()
+        for coef in _COEFFS[-2::-1]:  # Horner, all four polynomials at once
+            value *= u
+            value += coef
+        return value * scale[:, None]
 
 
 @dataclass(frozen=True)

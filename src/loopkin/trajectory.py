@@ -85,6 +85,15 @@ class CartesianSamples:
         return [SEGMENTS[i] for i in self.segment]
 
 
+def _segment_selectors(t: FloatArray, segment: NDArray[np.int8], bounds: FloatArray) -> list[Any]:
+    """For each of the five segments, what selects its samples: a slice when ``t`` is sorted (the usual case, and
+    much cheaper to index with), else a boolean mask."""
+    if t.size < 2 or bool(np.all(t[1:] >= t[:-1])):
+        edges = [0, *np.searchsorted(t, bounds[1:-1], side="right").tolist(), t.size]
+        return [slice(edges[k], edges[k + 1]) for k in range(5)]
+    return [segment == k for k in range(5)]
+
+
 @dataclass(frozen=True)
 class LoopTrajectory:
     """The whole plan: geometry, timing and the laws of its five segments. Build it with :func:`plan_loop`."""
@@ -108,35 +117,32 @@ class LoopTrajectory:
         out = np.empty((4, t.size, 3))  # s, v, a, jerk stacked on the first axis
         distance = np.empty(t.size)
         starts = np.cumsum([0.0, g.ds_BM, g.ds_MT1, g.arc, g.ds_T2M])  # path length at each segment start [m]
-
         constant = ConstantSpeedLaw(self.v_max)
         mirror = np.array([1.0, -1.0, 1.0, -1.0])[:, None, None]  # d^k/dt^k of f(t_e - t)
-        for k in range(5):
-            mask = segment == k
-            if not mask.any():
+        for k, part in enumerate(_segment_selectors(t, segment, bounds)):
+            tk = t[part] - bounds[k]
+            if tk.size == 0:
                 continue
-            tk = t[mask] - bounds[k]
-            distance[mask] = starts[k] + self.v_max * tk  # constant speed on MT1, arc, T2M; overwritten below
             if k == 0:  # start-up half of Eq. (1) on B→M
                 law = self.law_BM.sample(tk)
-                out[:, mask] = law[:, :, None] * g.a_hat
-                out[0, mask] += g.B
-                distance[mask] = law[0]
-            elif k == 1:  # constant v_max from M along â, Eq. (8)
-                out[:, mask] = constant.sample(tk)[:, :, None] * g.a_hat
-                out[0, mask] += g.M
+                out[:, part] = law[:, :, None] * g.a_hat
+                out[0, part] += g.B
+                distance[part] = law[0]
             elif k == 2:  # the arc, Eqs. (11)-(12)
-                out[:, mask] = self._arc(tk)
-            elif k == 3:  # constant v_max from T2 back to M along −d̂
-                out[:, mask] = constant.sample(tk)[:, :, None] * -g.d_hat
-                out[0, mask] += g.T2
+                out[:, part] = self._arc(tk)
+                distance[part] = starts[k] + self.v_max * tk
+            elif k in (1, 3):  # constant v_max from M along â (Eq. 8), from T2 back to M along −d̂
+                origin, direction = (g.M, g.a_hat) if k == 1 else (g.T2, -g.d_hat)
+                out[:, part] = constant.sample(tk)[:, :, None] * direction
+                out[0, part] += origin
+                distance[part] = starts[k] + self.v_max * tk
             else:
                 # Braking half of Eq. (1) on M→E. The profile is antisymmetric in a about t_f/2, so the braking
                 # half at t − τ equals the start-up half run backwards from E at t_e − t; this form is exact at E.
-                law = self.law_ME.sample(t_e - t[mask])
-                out[:, mask] = mirror * law[:, :, None] * g.d_hat
-                out[0, mask] += g.E
-                distance[mask] = g.total - law[0]
+                law = self.law_ME.sample(t_e - t[part])
+                out[:, part] = mirror * law[:, :, None] * g.d_hat
+                out[0, part] += g.E
+                distance[part] = g.total - law[0]
         return CartesianSamples(t=t, segment=segment, position=out[0], velocity=out[1], acceleration=out[2],
                                 jerk=out[3], distance=distance)  # fmt: skip
 

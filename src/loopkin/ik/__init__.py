@@ -6,12 +6,13 @@ from loopkin.ik.analytic import (
     MERGE_TOL,
     REACH_TOL,
     IKBranches,
-    condition_number,
     ik_branches,
     position_jacobian,
     solve_path,
+    solve_path_conditioned,
 )
 from loopkin.ik.numerical import IKPathResult, solve_dls, solve_dls_path
+from loopkin.linalg3 import condition_numbers
 
 __all__ = [
     "COND_LIMIT",
@@ -19,10 +20,11 @@ __all__ = [
     "REACH_TOL",
     "IKBranches",
     "IKPathResult",
-    "condition_number",
+    "condition_numbers",
     "ik_branches",
     "position_jacobian",
     "solve_dls",
     "solve_dls_path",
     "solve_path",
+    "solve_path_conditioned",
 ]

@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 
 from loopkin.checks import FloatArray
 from loopkin.errors import BranchLost, InvalidInput, SingularConfiguration, UnknownBranch, UnreachablePoint
+from loopkin.linalg3 import condition_numbers
 from loopkin.robots import Arm, ArmSpec, arm_spec, position_limits
 
 #: Relative tolerance on the reach: a point up to REACH_TOL × (arm size) [m] outside the workspace is taken as on
@@ -103,7 +104,7 @@ def _anthropomorphic(L: Mapping[str, float], p: FloatArray, lower: FloatArray, u
         _Merge(s3, lambda v: f"elbow straight or folded, |sin θ3| = {v:.3g}"),
         _Merge(rho / (l2 + l3), lambda v: f"wrist on the shoulder axis, {v * (l2 + l3):.3g} m from it"),
     )
-    return _Solution({k: _wrap(v) for k, v in q.items()}, margin, merges)
+    return _Solution(q, margin, merges)
 
 
 def _scara(L: Mapping[str, float], p: FloatArray, lower: FloatArray, upper: FloatArray) -> _Solution:
@@ -126,8 +127,8 @@ def _scara(L: Mapping[str, float], p: FloatArray, lower: FloatArray, upper: Floa
     psi = np.arctan2(l2 * s2, l1 + l2 * c2)
     lam3 = np.where(ok, lam3, np.nan)
     q = {
-        "elbow_left": np.stack([_wrap(phi + psi), -theta2, lam3], axis=1),
-        "elbow_right": np.stack([_wrap(phi - psi), theta2, lam3], axis=1),
+        "elbow_left": np.stack([phi + psi, -theta2, lam3], axis=1),
+        "elbow_right": np.stack([phi - psi, theta2, lam3], axis=1),
     }
     merges = (_Merge(s2, lambda v: f"elbow straight or folded, |sin θ2| = {v:.3g}"),)
     return _Solution(q, margin, merges)
@@ -178,7 +179,12 @@ def ik_branches(arm: Arm | ArmSpec | str, points_base: Any) -> IKBranches:
     """
     spec = _resolve(arm)
     solution = _solve(spec, _as_points("points", points_base))
-    return IKBranches({name: solution.q[name] for name in spec.branches}, solution.margin)
+    revolute = np.array(spec.revolute)
+    q = {}
+    for name in spec.branches:
+        q[name] = solution.q[name].copy()
+        q[name][:, revolute] = _wrap(q[name][:, revolute])
+    return IKBranches(q, solution.margin)
 
 
 def position_jacobian(arm: Arm | ArmSpec | str, q: Any) -> FloatArray:
@@ -211,13 +217,6 @@ def position_jacobian(arm: Arm | ArmSpec | str, q: Any) -> FloatArray:
     return J
 
 
-def condition_number(J: FloatArray) -> FloatArray:
-    """2-norm condition numbers (N,) of Jacobians (N, 3, 3); inf where singular, NaN where J holds NaN."""
-    s = np.linalg.svd(J, compute_uv=False)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.asarray(s[:, 0] / s[:, -1], dtype=float)
-
-
 def _first(mask: NDArray[np.bool_]) -> int | None:
     hits = np.flatnonzero(mask)
     return int(hits[0]) if hits.size else None
@@ -226,6 +225,13 @@ def _first(mask: NDArray[np.bool_]) -> int | None:
 def solve_path(
     arm: Arm, points_world: Any, t: Any, branch: str | None = None, cond_limit: float = COND_LIMIT
 ) -> FloatArray:
+    """Joint positions (N, nq) along a path: :func:`solve_path_conditioned` without the condition numbers."""
+    return solve_path_conditioned(arm, points_world, t, branch, cond_limit)[0]
+
+
+def solve_path_conditioned(
+    arm: Arm, points_world: Any, t: Any, branch: str | None = None, cond_limit: float = COND_LIMIT
+) -> tuple[FloatArray, FloatArray]:
     """Joint positions (N, nq) [rad or m] along tool points ``points_world`` (N, 3) [m] at times ``t`` (N,) [s].
 
     Keeps one ``branch`` (default: the paper's, ``arm.spec.default_branch``) along the whole path; revolute angles
@@ -233,6 +239,9 @@ def solve_path(
     order of precedence at a sample: :class:`UnreachablePoint` (out of the workspace, with how far),
     :class:`BranchLost` (the branch merges with another), :class:`SingularConfiguration` (condition number of the
     position Jacobian above ``cond_limit``).
+
+    Returns q and the (N,) condition numbers of the position Jacobian at q (the same as Pinocchio's, see
+    :func:`position_jacobian`).
     """
     spec = arm.spec
     name = spec.default_branch if branch is None else branch
@@ -252,9 +261,12 @@ def solve_path(
     any_merged: NDArray[np.bool_] = np.zeros(len(q), dtype=bool)
     for hit in merged:
         any_merged |= hit
-    cond = np.full(len(q), np.nan)
     fine = ~unreachable & ~any_merged
-    cond[fine] = condition_number(position_jacobian(spec, q[fine]))
+    if fine.all():  # the usual case: no copies through the mask
+        cond = condition_numbers(position_jacobian(spec, q))
+    else:
+        cond = np.full(len(q), np.nan)
+        cond[fine] = condition_numbers(position_jacobian(spec, q[fine]))
     singular: NDArray[np.bool_] = fine & ~(cond <= cond_limit)
 
     firsts = [i for i in (_first(unreachable), _first(any_merged), _first(singular)) if i is not None]
@@ -272,7 +284,10 @@ def solve_path(
             arm=spec.name, sample=k, t=float(times[k]), condition=float(cond[k]), limit=float(cond_limit)
         )
 
+    # Continuous angles: unwrap the raw closed-form angles, then shift the path by whole turns so that its first
+    # sample lies in [-π, π) (the same as wrapping each sample, then unwrapping).
     revolute = np.array(spec.revolute)
     q = q.copy()
-    q[:, revolute] = np.unwrap(q[:, revolute], axis=0)
-    return q
+    angles = np.unwrap(q[:, revolute], axis=0)
+    q[:, revolute] = angles - 2.0 * np.pi * np.floor((angles[0] + np.pi) / (2.0 * np.pi))
+    return q, cond

@@ -1,0 +1,74 @@
+"""Batched closed-form 3×3 algebra against numpy's LAPACK routines, and the fast Pinocchio passes against the plain
+ones they replace."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from loopkin.dynamics import PARALLEL_MIN_SAMPLES, rnea_torques
+from loopkin.joint_motion import drift_accelerations, tool_kinematics
+from loopkin.linalg3 import apply3, condition_numbers, inverse3
+from loopkin.validate import tool_positions
+
+rng = np.random.default_rng(7)
+
+
+def entry_major(J):
+    return np.ascontiguousarray(J.transpose(1, 2, 0))
+
+
+def test_inverse_and_apply_match_numpy():
+    J = rng.normal(size=(500, 3, 3))
+    x = rng.normal(size=(500, 3))
+    ours = apply3(inverse3(entry_major(J)), x)
+    # Random Gaussian 3×3 have condition numbers up to ~1e4 here: the solve is accurate to cond · eps.
+    np.testing.assert_allclose(ours, np.linalg.solve(J, x[:, :, None])[:, :, 0], rtol=1e-9, atol=1e-9)
+
+
+@pytest.mark.parametrize("spread", [1.0, 1e-3, 1e-6])
+def test_condition_numbers_match_the_svd(spread):
+    """Random matrices with singular values (1, s, s²·u): well and badly conditioned."""
+    U, _ = np.linalg.qr(rng.normal(size=(300, 3, 3)))
+    V, _ = np.linalg.qr(rng.normal(size=(300, 3, 3)))
+    sigma = np.stack([np.ones(300), spread * rng.uniform(0.2, 1, 300), spread**2 * rng.uniform(0.2, 1, 300)], axis=1)
+    J = U @ (sigma[:, :, None] * V)
+    s = np.linalg.svd(J, compute_uv=False)
+    # Closed form where |det J| is well above its round-off, the SVD elsewhere: ≤ 1e-7 relative (docstring), 1e-6 here.
+    np.testing.assert_allclose(condition_numbers(J), s[:, 0] / s[:, -1], rtol=1e-6)
+
+
+def test_condition_numbers_of_special_matrices():
+    eye = np.broadcast_to(np.eye(3), (2, 3, 3)).copy()
+    np.testing.assert_allclose(condition_numbers(eye), 1.0, rtol=1e-12)
+    singular = np.array([[[1.0, 0, 0], [0, 1, 0], [0, 0, 0]]])
+    assert np.isinf(condition_numbers(singular)[0])
+    # Rank one with round-off: cofactors and det are both ~eps, their ratio meaningless; must still read singular.
+    u, v = rng.normal(size=3), rng.normal(size=3)
+    rank_one = (np.outer(u, v) + 1e-17 * rng.normal(size=(3, 3)))[None]
+    assert condition_numbers(rank_one)[0] > 1e12
+    assert np.isnan(condition_numbers(np.full((1, 3, 3), np.nan))[0])
+    equal_top = np.diag([2.0, 2.0, 0.5])[None]  # a double largest singular value: the cubic's hard case
+    assert condition_numbers(equal_top)[0] == pytest.approx(4.0, rel=1e-7)
+
+
+def test_fast_passes_equal_the_plain_pinocchio_calls(arms, paper_samples):
+    arm = arms["anthropomorphic"]
+    model, data, frame = arm.model, arm.model.createData(), arm.tool_frame_id
+    q = np.column_stack([np.linspace(-0.5, 0.5, 200), np.linspace(0.1, 1.0, 200), np.linspace(0.3, 2.0, 200)])
+    qd = rng.normal(size=(200, 3))
+    qdd = rng.normal(size=(200, 3))
+    origins, jac = tool_kinematics(model, data, frame, q)
+    np.testing.assert_allclose(origins, tool_positions(model, data, frame, q), atol=1e-15)
+    lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    plain_jac = np.array([pin.computeFrameJacobian(model, data, qi, frame, lwa)[:3] for qi in q])
+    np.testing.assert_allclose(jac, plain_jac, atol=1e-15)
+    classical = []
+    for qi, vi in zip(q, qd, strict=True):
+        pin.forwardKinematics(model, data, qi, vi, np.zeros(3))
+        classical.append(pin.getFrameClassicalAcceleration(model, data, frame, lwa).linear.copy())
+    # Two Pinocchio routes to J̇ q̇ (time variation of the Jacobian, classical acceleration): agree to round-off.
+    np.testing.assert_allclose(drift_accelerations(model, data, frame, q, qd), classical, atol=1e-13)
+    assert len(q) >= PARALLEL_MIN_SAMPLES
+    loop = np.array([pin.rnea(model, data, qi, vi, ai) for qi, vi, ai in zip(q, qd, qdd, strict=True)])
+    np.testing.assert_array_equal(rnea_torques(model, data, q, qd, qdd), loop)  # same algorithm, bit for bit
+    np.testing.assert_array_equal(rnea_torques(model, data, q, qd, qdd, num_threads=0), loop)
