@@ -20,7 +20,7 @@ import pinocchio as pin
 from common import PAPER_DT, Row, paper_plan, ratio, time_interleaved
 from loopkin.dynamics import rnea_torques
 from loopkin.ik.analytic import solve_path
-from loopkin.joint_motion import joint_motion, tool_kinematics
+from loopkin.joint_motion import joint_motion
 from loopkin.pipeline import ArmSolution, solve_arm
 from loopkin.robots import ARM_NAMES, Arm, load_arm
 from loopkin.trajectory import LoopTrajectory
@@ -90,14 +90,12 @@ def _stages(arm: Arm) -> dict[str, Any]:
     q = solve_path(arm, samples.position, samples.t)
     rotation = arm.base_rotation
     velocity, acceleration = samples.velocity @ rotation, samples.acceleration @ rotation
-    _, jac = tool_kinematics(model, data, frame, q)
-    motion, _ = joint_motion(model, data, frame, samples.t, q, velocity, acceleration, jacobians=jac)
+    motion, _ = joint_motion(model, data, frame, samples.t, q, velocity, acceleration)
     return {
         "plan sampling": lambda: plan.sample_uniform(PAPER_DT),
         "analytic IK with condition numbers (solve_path)": lambda: solve_path(arm, samples.position, samples.t),
-        "Jacobian + FK pass (tool_kinematics)": lambda: tool_kinematics(model, data, frame, q),
-        "q̇, drift pass, q̈ (joint_motion)": lambda: joint_motion(
-            model, data, frame, samples.t, q, velocity, acceleration, jacobians=jac
+        "Jacobian pass, q̇, drift pass, q̈ (joint_motion)": lambda: joint_motion(
+            model, data, frame, samples.t, q, velocity, acceleration
         ),
         "RNEA (rnea_torques)": lambda: rnea_torques(model, data, motion.q, motion.qd, motion.qdd),
     }

@@ -6,9 +6,8 @@ import pinocchio as pin
 import pytest
 
 from loopkin.dynamics import PARALLEL_MIN_SAMPLES, rnea_torques
-from loopkin.joint_motion import drift_accelerations, tool_kinematics
+from loopkin.joint_motion import drift_accelerations, position_jacobians
 from loopkin.linalg3 import apply3, condition_numbers, inverse3
-from loopkin.validate import tool_positions
 
 rng = np.random.default_rng(7)
 
@@ -57,8 +56,7 @@ def test_fast_passes_equal_the_plain_pinocchio_calls(arms, paper_samples):
     q = np.column_stack([np.linspace(-0.5, 0.5, 200), np.linspace(0.1, 1.0, 200), np.linspace(0.3, 2.0, 200)])
     qd = rng.normal(size=(200, 3))
     qdd = rng.normal(size=(200, 3))
-    origins, jac = tool_kinematics(model, data, frame, q)
-    np.testing.assert_allclose(origins, tool_positions(model, data, frame, q), atol=1e-15)
+    jac = position_jacobians(model, data, frame, q)
     lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
     plain_jac = np.array([pin.computeFrameJacobian(model, data, qi, frame, lwa)[:3] for qi in q])
     np.testing.assert_allclose(jac, plain_jac, atol=1e-15)

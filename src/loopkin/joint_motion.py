@@ -53,30 +53,12 @@ def _stack(buffers: list[Any], shape: tuple[int, ...]) -> FloatArray:
     return np.frombuffer(b"".join(buffers), dtype=np.float64).reshape(shape).copy()
 
 
-def tool_kinematics(model: pin.Model, data: pin.Data, frame_id: int, q: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """``(N, 3)`` tool frame origins [m] and ``(N, 3, nv)`` position rows of its LOCAL_WORLD_ALIGNED Jacobian at each
-    q (N, nq), both in the model's world (the arm's base frame).
-
-    One ``computeFrameJacobian`` per sample: it runs the forward kinematics and updates ``data.oMf[frame_id]`` on the
-    way, so the origins cost no second pass. The Jacobians are returned as a view of a (3, nv, N) array (each entry
-    contiguous over the samples, the layout of the batched solves).
-    """
-    jacobian = pin.computeFrameJacobian
-    placement = data.oMf[frame_id]  # keeps the SE3 alive while we hold a view of its translation
-    origin = placement.translation  # a view into data: follows every later update of data.oMf
-    n, nv = q.shape[0], model.nv
-    jacobians: list[FloatArray] = []
-    origins: list[bytes] = []
-    for qi in q:
-        jacobians.append(jacobian(model, data, qi, frame_id, _LWA))
-        origins.append(origin.tobytes())
-    by_entry = np.ascontiguousarray(_stack(jacobians, (n, 6, nv))[:, :3].transpose(1, 2, 0))  # (3, nv, N)
-    return _stack(origins, (n, 3)), by_entry.transpose(2, 0, 1)
-
-
 def position_jacobians(model: pin.Model, data: pin.Data, frame_id: int, q: FloatArray) -> FloatArray:
-    """``(N, 3, nv)`` position rows of the tool frame Jacobian (LOCAL_WORLD_ALIGNED) at each q (N, nq)."""
-    return tool_kinematics(model, data, frame_id, q)[1]
+    """``(N, 3, nv)`` position rows of the tool frame Jacobian (LOCAL_WORLD_ALIGNED) at each q (N, nq), in the
+    model's world (the arm's base frame). One ``computeFrameJacobian`` per sample."""
+    jacobian = pin.computeFrameJacobian
+    rows: list[FloatArray] = [jacobian(model, data, qi, frame_id, _LWA) for qi in q]
+    return _stack(rows, (q.shape[0], 6, model.nv))[:, :3]
 
 
 def drift_accelerations(model: pin.Model, data: pin.Data, frame_id: int, q: FloatArray, qd: FloatArray) -> FloatArray:
@@ -105,19 +87,15 @@ def joint_motion(
     q: FloatArray,
     velocity: FloatArray,
     acceleration: FloatArray,
-    *,
-    jacobians: FloatArray | None = None,
 ) -> tuple[JointTrajectory, FloatArray]:
     """q̇ and q̈ of a 3-DoF arm that moves its tool frame with ``velocity`` (N, 3) [m/s] and ``acceleration``
     (N, 3) [m/s²], both expressed in the arm's base frame, at configurations ``q`` (N, nq).
 
-    ``jacobians`` (N, 3, 3): the position Jacobians at ``q`` when already computed (by :func:`tool_kinematics`),
-    else they are computed here. Returns the :class:`JointTrajectory` and the ``(N, 3, 3)`` position Jacobians (for
-    condition checks).
+    Returns the :class:`JointTrajectory` and the ``(N, 3, 3)`` position Jacobians.
     """
     if model.nv != 3:
         raise ValueError(f"joint_motion needs a 3-DoF arm with a position task, got nv = {model.nv}")
-    jac = position_jacobians(model, data, frame_id, q) if jacobians is None else jacobians
+    jac = position_jacobians(model, data, frame_id, q)
     inverse = inverse3(np.ascontiguousarray(np.asarray(jac, dtype=float).transpose(1, 2, 0)))  # batched 3×3
     qd = apply3(inverse, velocity)
     drift = drift_accelerations(model, data, frame_id, q, qd)

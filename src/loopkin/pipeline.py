@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -12,7 +13,7 @@ from loopkin.dynamics import energies, rnea_torques
 from loopkin.errors import JointLimitExceeded
 from loopkin.ik.analytic import ik_branches, solve_path_conditioned
 from loopkin.ik.numerical import solve_dls_path
-from loopkin.joint_motion import JointTrajectory, joint_motion, tool_kinematics
+from loopkin.joint_motion import JointTrajectory, joint_motion
 from loopkin.robots import Arm
 from loopkin.trajectory import CartesianSamples, LoopTrajectory
 from loopkin.validate import (
@@ -24,6 +25,7 @@ from loopkin.validate import (
     check_gravity,
     check_power,
     check_tool_motion,
+    tool_positions,
 )
 
 #: Samples cold-started from the neutral pose in the numerical-IK check (evenly spread along the path).
@@ -33,7 +35,8 @@ COLD_STARTS = 20
 @dataclass(frozen=True)
 class ArmSolution:
     """One arm following the plan. ``motion`` holds q, q̇, q̈ (N, nv); ``tau`` (N, nv) [N·m or N];
-    ``tool_world`` (N, 3) [m] is Pinocchio's FK of q in the world frame; ``condition`` (N,) the position
+    ``tool_world`` (N, 3) [m] is Pinocchio's FK of q in the world frame (computed on first use); ``condition``
+    (N,) the position
     Jacobian's condition number; ``checks`` the cross-checks (empty when not validated)."""
 
     arm: Arm
@@ -41,9 +44,13 @@ class ArmSolution:
     samples: CartesianSamples
     motion: JointTrajectory
     tau: FloatArray
-    tool_world: FloatArray
     condition: FloatArray
     checks: tuple[Check, ...]
+
+    @functools.cached_property
+    def tool_world(self) -> FloatArray:
+        model = self.arm.model
+        return self.arm.to_world(tool_positions(model, model.createData(), self.arm.tool_frame_id, self.motion.q))
 
     @property
     def passed(self) -> bool:
@@ -132,17 +139,14 @@ def solve_arm(
     q, condition = solve_path_conditioned(arm, samples.position, samples.t, branch)
     rotation = arm.base_rotation
     velocity, acceleration = samples.velocity @ rotation, samples.acceleration @ rotation  # world → base
-    # One Pinocchio pass gives the Jacobians and, on the way, the FK of the tool (no separate FK pass).
-    tool_base, jac = tool_kinematics(model, data, frame, q)
-    motion, _ = joint_motion(model, data, frame, samples.t, q, velocity, acceleration, jacobians=jac)
+    motion, _ = joint_motion(model, data, frame, samples.t, q, velocity, acceleration)
     tau = rnea_torques(model, data, motion.q, motion.qd, motion.qdd)
     checks: tuple[Check, ...] = ()
     if validate:
         points_base = arm.to_base(samples.position)
         checks = validation_checks(plan, arm, data, motion, tau, points_base, velocity, acceleration)
-    tool_world = arm.to_world(tool_base)
-    solution = ArmSolution(arm=arm, branch=branch, samples=samples, motion=motion, tau=tau, tool_world=tool_world,
-                           condition=condition, checks=checks)  # fmt: skip
+    solution = ArmSolution(arm=arm, branch=branch, samples=samples, motion=motion, tau=tau, condition=condition,
+                           checks=checks)  # fmt: skip
     if enforce_limits:
         check_limits(solution)
     return solution
