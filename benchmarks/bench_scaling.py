@@ -1,13 +1,12 @@
 """Benchmark 4: the whole chain (anthropomorphic arm) for N = 1e3, 1e4, 1e5 and 1e6 samples of the paper's plan.
 
-Each N runs in a fresh Python subprocess (``python bench_scaling.py --child N REPEATS``), so that one size's
-memory does not leak into the next. In it:
-
-- time: best of REPEATS chain runs after one warm-up, as everywhere (``--quick`` at 1e6: one run, no warm-up);
-- peak memory, two ways: ``tracemalloc``'s peak over one further chain run (every numpy buffer and Python object
-  the chain allocates, measured from zero when the run starts; skipped by ``--quick`` at 1e6), and the process's
-  peak resident memory (``VmHWM``, interpreter and libraries included; "maxrss" in the table) with its growth
-  over the resident size before the first run.
+- time: in this process, every N in turn, in ROUNDS rounds (so that a slow spell of the shared machine hits all
+  sizes alike), best of the repeats over all rounds after one warm-up per N;
+- peak memory: each N in a fresh Python subprocess (``python bench_scaling.py --child N``), so that one size's
+  memory does not leak into the next, two ways: ``tracemalloc``'s peak over one chain run (every numpy buffer and
+  Python object the chain allocates, measured from zero when the run starts; skipped by ``--quick`` at 1e6), and
+  the process's peak resident memory (``VmHWM``, interpreter and libraries included; "maxrss" in the table) with
+  its growth over the resident size before the run.
 
 The ratio column is µs/sample at N over µs/sample at N = 1e3: cost linear in N gives 1.
 """
@@ -30,8 +29,10 @@ from loopkin.pipeline import solve_arm
 from loopkin.robots import load_arm
 
 ARM = "anthropomorphic"
-#: N → (quick, full) repeats.
-SIZES = {1_000: (5, 41), 10_000: (5, 21), 100_000: (3, 7), 1_000_000: (1, 3)}
+#: N → (quick, full) repeats per round.
+SIZES = {1_000: (5, 41), 10_000: (5, 15), 100_000: (2, 3), 1_000_000: (1, 1)}
+#: Rounds over all sizes in a full run.
+ROUNDS = 3
 #: From this N on, ``--quick`` skips the warm-up and the tracemalloc run (tracing makes a 1e6 run ~3× slower);
 #: the memory figure is then the peak resident memory alone.
 QUICK_LIGHT_FROM = 1_000_000
@@ -53,8 +54,7 @@ def _memory_mb(field: str) -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
-def child(n: int, repeats: int, light: bool = False) -> dict[str, Any]:
-    """Time and measure the chain at ``n`` samples in this process; ``light``: no warm-up, no tracemalloc run."""
+def _chain(n: int) -> Any:
     plan = paper_plan()
     arm = load_arm(ARM)
     t = np.linspace(0.0, plan.timing.t_e, n)
@@ -62,55 +62,58 @@ def child(n: int, repeats: int, light: bool = False) -> dict[str, Any]:
     def chain() -> None:
         solve_arm(plan, plan.sample(t), arm, validate=False)
 
+    return chain
+
+
+def child(n: int, light: bool = False) -> dict[str, Any]:
+    """Peak memory of one chain run at ``n`` samples in this (fresh) process; ``light``: no tracemalloc run."""
+    chain = _chain(n)
     rss_before = _memory_mb("VmRSS")
-    if not light:
-        chain()  # warm-up
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        chain()
-        times.append(time.perf_counter() - start)
-    maxrss = _memory_mb("VmHWM")
     traced_peak = None
-    if not light:
+    if light:
+        chain()
+    else:
         tracemalloc.start()
         chain()
         traced_peak = tracemalloc.get_traced_memory()[1] / 2**20
         tracemalloc.stop()
-    return {
-        "n": n,
-        "best_us": min(times) / n * 1e6,
-        "median_us": float(np.median(times)) / n * 1e6,
-        "tracemalloc_peak_mb": traced_peak,
-        "maxrss_mb": maxrss,
-        "maxrss_growth_mb": maxrss - rss_before,
-    }
+    maxrss = _memory_mb("VmHWM")
+    return {"n": n, "tracemalloc_peak_mb": traced_peak, "maxrss_mb": maxrss, "maxrss_growth_mb": maxrss - rss_before}
 
 
 def run(quick: bool) -> list[Row]:
+    chains = {n: _chain(n) for n in SIZES}
+    times: dict[int, list[float]] = {n: [] for n in SIZES}
+    for n, chain in chains.items():
+        if not (quick and n >= QUICK_LIGHT_FROM):
+            chain()  # warm-up
+    for _ in range(1 if quick else ROUNDS):
+        for n, (quick_repeats, full_repeats) in SIZES.items():
+            for _ in range(quick_repeats if quick else full_repeats):
+                start = time.perf_counter()
+                chains[n]()
+                times[n].append((time.perf_counter() - start) / n * 1e6)
     rows: list[Row] = []
-    base: float | None = None
-    for n, (quick_repeats, full_repeats) in SIZES.items():
-        repeats = quick_repeats if quick else full_repeats
+    base = min(times[min(SIZES)])
+    for n in SIZES:
         light = quick and n >= QUICK_LIGHT_FROM
         out = subprocess.run(
-            [sys.executable, str(Path(__file__).resolve()), "--child", str(n), str(repeats), *(["--light"] * light)],
+            [sys.executable, str(Path(__file__).resolve()), "--child", str(n), *(["--light"] * light)],
             check=True,
             capture_output=True,
             text=True,
         )
-        result = json.loads(out.stdout.strip().splitlines()[-1])
-        base = result["best_us"] if base is None else base
-        extra = {k: result[k] for k in ("tracemalloc_peak_mb", "maxrss_mb", "maxrss_growth_mb")}
-        extra["repeats"] = repeats
-        extra["warmup_and_tracemalloc"] = not light
+        extra = json.loads(out.stdout.strip().splitlines()[-1])
+        del extra["n"]
+        extra["runs"] = len(times[n])
+        best = min(times[n])
         rows.append(Row("scaling", f"loopkin chain ({ARM}, N={n:.0e})", f"loopkin chain ({ARM}, N=1e+03)",
-                        result["best_us"], result["best_us"] / base, result["median_us"], n, extra))  # fmt: skip
+                        best, best / base, float(np.median(times[n])), n, extra))  # fmt: skip
     return rows
 
 
 if __name__ == "__main__":
-    if len(sys.argv) in (4, 5) and sys.argv[1] == "--child":
-        print(json.dumps(child(int(sys.argv[2]), int(sys.argv[3]), light=sys.argv[4:] == ["--light"])))
+    if len(sys.argv) in (3, 4) and sys.argv[1] == "--child":
+        print(json.dumps(child(int(sys.argv[2]), light=sys.argv[3:] == ["--light"])))
     else:
-        sys.exit("usage: bench_scaling.py --child N REPEATS [--light] (run the benchmarks with benchmarks/run.py)")
+        sys.exit("usage: bench_scaling.py --child N [--light] (run the benchmarks with benchmarks/run.py)")

@@ -70,3 +70,18 @@ def test_fast_passes_equal_the_plain_pinocchio_calls(arms, paper_samples):
     loop = np.array([pin.rnea(model, data, qi, vi, ai) for qi, vi, ai in zip(q, qd, qdd, strict=True)])
     np.testing.assert_array_equal(rnea_torques(model, data, q, qd, qdd), loop)  # same algorithm, bit for bit
     np.testing.assert_array_equal(rnea_torques(model, data, q, qd, qdd, num_threads=0), loop)
+
+
+def test_chunked_pinocchio_loops_match_one_chunk(arms, monkeypatch):
+    """The per-sample loops copy Pinocchio's results out chunk by chunk: chunk edges must not shift a sample."""
+    import loopkin.joint_motion as jm
+
+    arm = arms["scara"]
+    model, data, frame = arm.model, arm.model.createData(), arm.tool_frame_id
+    q = np.column_stack([np.linspace(0.2, 0.9, 50), np.linspace(-1.7, -1.2, 50), np.linspace(0.0, 0.3, 50)])
+    qd = rng.normal(size=(50, 3))
+    whole = jm.position_jacobians(model, data, frame, q), jm.drift_accelerations(model, data, frame, q, qd)
+    monkeypatch.setattr(jm, "CHUNK", 7)  # 50 = 7 · 7 + 1: a short last chunk
+    chunked = jm.position_jacobians(model, data, frame, q), jm.drift_accelerations(model, data, frame, q, qd)
+    for a, b in zip(whole, chunked, strict=True):
+        np.testing.assert_array_equal(a, b)

@@ -5,7 +5,8 @@ tool frame (LOCAL_WORLD_ALIGNED) and J̇ q̇ the tool's classical acceleration a
 
 Speed: Pinocchio is called once per sample and stage, in a plain loop that only appends what the call returns (a
 list append is ~30 ns, storing into a preallocated numpy row ~300 ns); the returned arrays are then joined as raw
-bytes (:func:`_stack`, ~0.04 µs per array against ~0.2 µs for ``np.array(list)``). The 3×3 solves are batched over
+bytes (:func:`_collect`, ~0.04 µs per array against ~0.2 µs for ``np.array(list)``), chunk by chunk
+(:data:`CHUNK` samples) so that memory does not grow with a list of N small arrays. The 3×3 solves are batched over
 all samples in closed form (adjugate / determinant on (N,) entry arrays): one ``np.linalg.solve`` on a single 3×3
 costs ~6 µs from Python, the batched closed form ~0.1 µs per sample.
 """
@@ -45,20 +46,26 @@ class JointTrajectory:
         return int(self.t.shape[0])
 
 
-def _stack(buffers: list[Any], shape: tuple[int, ...]) -> FloatArray:
-    """The float64 arrays (or their ``tobytes()``) in ``buffers``, all C-contiguous and of one shape, stacked into
-    a new writable array of ``shape``. Joining the raw bytes is ~4× cheaper than ``np.array(list)``; a
-    non-contiguous array raises ``BufferError`` and a wrong total size ``ValueError``, nothing is silently
-    reordered."""
-    return np.frombuffer(b"".join(buffers), dtype=np.float64).reshape(shape).copy()
+#: Samples per chunk of the per-sample Pinocchio loops: the arrays Pinocchio returns for one chunk are held in a list
+#: (~250 B each) and then copied out, so memory stays bounded whatever N is.
+CHUNK = 4096
+
+
+def _collect(rows: list[Any], out: FloatArray) -> None:
+    """Copy the C-contiguous float64 arrays in ``rows`` into ``out`` (their stacked shape) by joining their raw
+    bytes, ~4× cheaper than ``np.array(rows)``; a wrong total size raises ``ValueError``."""
+    out[...] = np.frombuffer(b"".join(rows), dtype=np.float64).reshape(out.shape)
 
 
 def position_jacobians(model: pin.Model, data: pin.Data, frame_id: int, q: FloatArray) -> FloatArray:
     """``(N, 3, nv)`` position rows of the tool frame Jacobian (LOCAL_WORLD_ALIGNED) at each q (N, nq), in the
     model's world (the arm's base frame). One ``computeFrameJacobian`` per sample."""
     jacobian = pin.computeFrameJacobian
-    rows: list[FloatArray] = [jacobian(model, data, qi, frame_id, _LWA) for qi in q]
-    return _stack(rows, (q.shape[0], 6, model.nv))[:, :3]
+    out = np.empty((q.shape[0], 6, model.nv))
+    for start in range(0, q.shape[0], CHUNK):
+        chunk = q[start : start + CHUNK]
+        _collect([jacobian(model, data, qi, frame_id, _LWA) for qi in chunk], out[start : start + len(chunk)])
+    return out[:, :3]
 
 
 def drift_accelerations(model: pin.Model, data: pin.Data, frame_id: int, q: FloatArray, qd: FloatArray) -> FloatArray:
@@ -70,13 +77,14 @@ def drift_accelerations(model: pin.Model, data: pin.Data, frame_id: int, q: Floa
     """
     variation = pin.computeJointJacobiansTimeVariation
     derivative = pin.getFrameJacobianTimeVariation
-    n, nv = q.shape[0], model.nv
-    rows: list[FloatArray] = []
-    for qi, vi in zip(q, qd, strict=True):
-        variation(model, data, qi, vi)
-        rows.append(derivative(model, data, frame_id, _LWA))
-    dJ = _stack(rows, (n, 6, nv))[:, :3]
-    return np.asarray(np.einsum("nij,nj->ni", dJ, qd), dtype=float)
+    out = np.empty((q.shape[0], 6, model.nv))
+    for start in range(0, q.shape[0], CHUNK):
+        rows: list[FloatArray] = []
+        for qi, vi in zip(q[start : start + CHUNK], qd[start : start + CHUNK], strict=True):
+            variation(model, data, qi, vi)
+            rows.append(derivative(model, data, frame_id, _LWA))
+        _collect(rows, out[start : start + len(rows)])
+    return np.asarray(np.einsum("nij,nj->ni", out[:, :3], qd), dtype=float)
 
 
 def joint_motion(
