@@ -52,6 +52,7 @@ MARKER_COLOURS: Mapping[str, int] = {
 #: Colour of the planned path line (pure magenta: no URDF colour or marker is near it).
 PEDESTAL_COLOUR = 0x777777
 PEDESTAL_RADIUS = 0.08  # [m]
+PEDESTAL_GAP = 0.003  # [m] below the base plate, so the two faces do not flicker against each other
 PATH_COLOUR = 0xFF00FF
 #: Colour of the sphere riding on the tool frame.
 TOOL_COLOUR = 0xFFFFFF
@@ -347,10 +348,11 @@ def _build_scene(vis: Any, arms: Sequence[ReplayArm], motions: Sequence[_Motion]
             viz.loadViewerModel(rootNodeName=f"{node}/robot")
         vis[f"{node}/robot"].set_transform(_translation(shift) @ arm.base.homogeneous)
         base = np.asarray(arm.base.translation) + shift
-        if base[2] > 0.0:  # a pedestal from the floor (world z = 0) up to the base, so the arm does not float
-            pedestal = mg.Cylinder(float(base[2]), PEDESTAL_RADIUS)  # meshcat cylinders run along their y axis
+        height = float(base[2]) - PEDESTAL_GAP
+        if height > 0.0:  # a pedestal from the floor (world z = 0) to just under the base, so the arm does not float
+            pedestal = mg.Cylinder(height, PEDESTAL_RADIUS)  # meshcat cylinders run along their y axis
             vis[f"{node}/pedestal"].set_object(pedestal, mg.MeshPhongMaterial(color=PEDESTAL_COLOUR))
-            upright = _translation([base[0], base[1], base[2] / 2])
+            upright = _translation([base[0], base[1], height / 2])
             upright[:3, :3] = [[1, 0, 0], [0, 0, -1], [0, 1, 0]]  # y → z
             vis[f"{node}/pedestal"].set_transform(upright)
         _show_frame(vis, node, motion, 0)
