@@ -50,10 +50,12 @@ MARKER_COLOURS: Mapping[str, int] = {
     "O1": 0x000000,  # black
 }
 #: Colour of the planned path line (pure magenta: no URDF colour or marker is near it).
-PEDESTAL_COLOUR = 0x777777
-PEDESTAL_RADIUS = 0.08  # [m]
-PEDESTAL_GAP = 0.003  # [m] below the base plate, so the two faces do not flicker against each other
 PATH_COLOUR = 0xFF00FF
+#: The pedestal drawn under each base (grey), its radius and its gap below the base plate (so the two faces do not
+#: flicker against each other) [m].
+PEDESTAL_COLOUR = 0x777777
+PEDESTAL_RADIUS = 0.08
+PEDESTAL_GAP = 0.003
 #: Colour of the sphere riding on the tool frame.
 TOOL_COLOUR = 0xFFFFFF
 #: Distance between neighbouring arms' bases when several are shown [m] (at least; more if the arms are wider).
