@@ -83,6 +83,8 @@ def test_existing_csv_is_not_overwritten_without_force(tmp_path, capsys):
         (["--delta", "1", "--radius", "1"], "not allowed"),
         (["--vmax", "nan"], "vmax"),
         (["--vmax", "abc"], "--vmax"),
+        (["--vmax", "1e-300"], "vmax"),  # t_BM⁹ overflows
+        (["--vmax", "1e300"], "out of range"),
         (["--dt", "0"], "dt"),
         (["--dt", "1e-9"], "at most 10000000 samples"),
         (["--B", "1,1,inf"], "finite"),

@@ -166,7 +166,7 @@ class LoopTrajectory:
         t_e = self.timing.t_e
         steps = t_e / dt
         if steps + 2 > MAX_SAMPLES:
-            raise TooManySamples("dt", f"dt={dt:g} s gives {math.ceil(steps) + 1} samples over {t_e:.6g} s",
+            raise TooManySamples("dt", f"dt={dt:g} s gives {steps + 1:.3g} samples over {t_e:.6g} s",
                                  f"dt >= {t_e / (MAX_SAMPLES - 2):.3g} s (at most {MAX_SAMPLES} samples)")  # fmt: skip
         n = math.floor(steps + 1e-9)
         t: FloatArray = np.arange(n + 1) * dt
@@ -185,8 +185,12 @@ def plan_loop(B: Any, M: Any, E: Any, *, v_max: float, delta: float | None = Non
     """Plan the loop trajectory through the corner B→M→E at loop speed ``v_max`` [m/s] (paper §2)."""
     v_max = as_positive("vmax", v_max, "m/s")
     g = corner_geometry(B, M, E, delta=delta, radius=radius)
-    law_BM = Poly7Law.for_segment(g.ds_BM, v_max)
-    law_ME = Poly7Law.for_segment(g.ds_ME, v_max)
+    try:
+        law_BM = Poly7Law.for_segment(g.ds_BM, v_max)
+        law_ME = Poly7Law.for_segment(g.ds_ME, v_max)
+    except (OverflowError, ZeroDivisionError):  # t_BM⁹ beyond the float range: absurdly slow or fast for the path
+        problem = f"v_max={v_max:g} m/s gives a plan that cannot be computed"
+        raise InvalidInput("vmax", problem, "a loop speed that keeps t_BM⁹ within the float range") from None
     t_BM, t_ME = law_BM.t_half, law_ME.t_half
     t_MT1 = g.ds_MT1 / v_max  # Eq. (8)
     t_A = g.arc / v_max  # Eq. (10)
