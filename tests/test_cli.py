@@ -148,11 +148,15 @@ def test_solve_csv(tmp_path, capsys):
         (["--branch", "elbow_left"], "single --arm"),
         (["--csv", "x.csv"], "single --arm"),
         (["--arm", "anthropomorphic", "--B", "2,2,1"], "cannot reach sample 0"),
-        (["--arm", "scara", "--vmax", "5"], "exceeds its limit"),
+        (["--arm", "scara", "--vmax", "5", "--dt", "0.0005"], "exceeds its limit"),
         (["--arm", "cartesian", "--E", "0.54,0.53,1"], "coincide"),
         (["--arm", "scara", "--base", "0,0,0"], "0.635 m outside its workspace"),
         (["--arm", "scara", "--base", "0,0"], "--base"),
         (["--base", "0,0,0.7"], "single --arm"),
+        (
+            ["--arm", "anthropomorphic", "--radius", "1e-9"],
+            "fewer than 4 samples",
+        ),  # the loop would fall between samples
     ],
 )
 def test_solve_bad_input_is_one_line_and_status_2(argv, words, capsys):

@@ -27,6 +27,9 @@ DEFAULT_DT = 0.001  # [s]
 
 EXIT_USAGE = 2
 ARM_CHOICES = ("anthropomorphic", "scara", "cartesian", "all")
+#: Solving needs at least this many samples on every segment (the joint-limit and finite-difference checks run on
+#: samples; a loop shorter than dt would go unseen).
+SAMPLES_PER_SEGMENT = 4
 
 
 class _Parser(argparse.ArgumentParser):
@@ -152,6 +155,11 @@ def _solve_all(args: argparse.Namespace) -> tuple[LoopTrajectory, list[Any]]:
     if getattr(args, "csv", None) is not None and len(names) > 1:
         raise InvalidInput("csv", "one CSV file holds one arm", "--csv together with a single --arm")
     plan = plan_from_args(args)
+    resolving = plan.timing.shortest_segment / SAMPLES_PER_SEGMENT
+    if args.dt > resolving:  # peaks and limits are checked on the samples: every segment must have some
+        raise InvalidInput("dt", f"dt={args.dt:g} s would leave the shortest segment "
+                           f"({plan.timing.shortest_segment:.3g} s) with fewer than {SAMPLES_PER_SEGMENT} samples",
+                           f"dt <= {resolving:.3g} s")  # fmt: skip
     samples = plan.sample_uniform(args.dt)
     return plan, [solve_arm(plan, samples, load_arm(name, base), args.branch) for name in names]
 

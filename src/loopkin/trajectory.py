@@ -47,6 +47,11 @@ class LoopTiming:
         return self.t_BM + self.t_MT1 + self.t_A + self.t_T2M
 
     @property
+    def shortest_segment(self) -> float:
+        """Duration of the shortest of the five segments [s]."""
+        return min(self.t_BM, self.t_MT1, self.t_A, self.t_T2M, self.t_ME)
+
+    @property
     def boundaries(self) -> FloatArray:
         """``(6,)`` start of each segment and the end time: 0, t_M1, t_T1, t_T2, t_M2, t_e [s]."""
         return np.cumsum([0.0, self.t_BM, self.t_MT1, self.t_A, self.t_T2M, self.t_ME])
