@@ -131,7 +131,8 @@ def solve_arm(
     """Map the planned tool motion to joint motion and torques of ``arm`` and (optionally) cross-check it.
 
     Raises the IK errors of :func:`loopkin.ik.analytic.solve_path` and, with ``enforce_limits``,
-    :class:`JointLimitExceeded`.
+    :class:`JointLimitExceeded`. Limits and checks see only the given samples: sample every segment densely enough
+    (the CLI requires at least 4 samples on the shortest segment) or a short loop can pass unseen.
     """
     model, frame = arm.model, arm.tool_frame_id
     data = model.createData()
