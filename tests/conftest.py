@@ -10,13 +10,13 @@ import os
 from collections.abc import Callable
 
 import numpy as np
-import pinocchio as pin
 import pytest
 from hypothesis import settings
 
 from loopkin.checks import FloatArray
 from loopkin.robots import ARM_NAMES, Arm, load_arm
 from loopkin.trajectory import CartesianSamples, plan_loop
+from loopkin.validate import tool_positions as fk_positions
 
 settings.register_profile("local", deadline=None)
 settings.register_profile("ci", deadline=None, derandomize=True, print_blob=True)
@@ -46,11 +46,6 @@ def tool_positions() -> Callable[[Arm, FloatArray], FloatArray]:
     """Pinocchio FK of the tool frame: ``f(arm, q (N, nq)) -> (N, 3)`` [m] in the arm's base frame."""
 
     def positions(arm: Arm, q: FloatArray) -> FloatArray:
-        data = arm.model.createData()
-        out = np.empty((len(q), 3))
-        for k, qk in enumerate(np.atleast_2d(q)):
-            pin.framesForwardKinematics(arm.model, data, qk)
-            out[k] = data.oMf[arm.tool_frame_id].translation
-        return out
+        return fk_positions(arm.model, arm.model.createData(), arm.tool_frame_id, np.atleast_2d(q))
 
     return positions

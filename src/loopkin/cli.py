@@ -39,26 +39,23 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
 
 
-def _point(text: str) -> tuple[float, float, float]:
-    parts = text.split(",")
+def _numbers(text: str, counts: tuple[int, ...], expected: str) -> tuple[float, ...]:
+    """Comma-separated floats, as many as one of ``counts``; else an argparse error naming what was ``expected``."""
     try:
-        values = tuple(float(p) for p in parts)
+        values = tuple(float(p) for p in text.split(","))
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not three numbers; expected X,Y,Z in metres") from None
-    if len(values) != 3:
-        raise argparse.ArgumentTypeError(f"{text!r} has {len(values)} values; expected three numbers X,Y,Z in metres")
-    return values[0], values[1], values[2]
+        raise argparse.ArgumentTypeError(f"{text!r} is not numbers; expected {expected}") from None
+    if len(values) not in counts:
+        raise argparse.ArgumentTypeError(f"{text!r} has {len(values)} values; expected {expected}")
+    return values
+
+
+def _point(text: str) -> tuple[float, ...]:
+    return _numbers(text, (3,), "three numbers X,Y,Z in metres")
 
 
 def _base(text: str) -> tuple[float, ...]:
-    parts = text.split(",")
-    try:
-        values = tuple(float(p) for p in parts)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not numbers; expected X,Y,Z[,YAW] in m (and rad)") from None
-    if len(values) not in (3, 4):
-        raise argparse.ArgumentTypeError(f"{text!r} has {len(values)} values; expected X,Y,Z or X,Y,Z,YAW (m, rad)")
-    return values
+    return _numbers(text, (3, 4), "X,Y,Z or X,Y,Z,YAW (m, rad)")
 
 
 def _number(text: str) -> float:
