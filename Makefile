@@ -1,5 +1,5 @@
 # loopkin: `make demo` runs the main job, `make test` the whole test suite. Both create .venv and install the
-# pinned dependencies when they are missing. Needs only Python >= 3.10 with pip (and, for the browser test, Debian's
+# pinned dependencies when they are missing. Needs only Python >= 3.11 with pip (and, for the browser test, Debian's
 # chromium, which `make test` installs with apt-get when it can).
 
 PYTHON ?= python3

@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 from hypothesis import settings
 
-from loopkin.checks import FloatArray
+from loopkin.crosschecks import tool_positions as fk_positions
+from loopkin.inputs import FloatArray
 from loopkin.robots import ARM_NAMES, Arm, load_arm
 from loopkin.trajectory import CartesianSamples, plan_loop
-from loopkin.validate import tool_positions as fk_positions
 
 settings.register_profile("local", deadline=None)
 settings.register_profile("ci", deadline=None, derandomize=True, print_blob=True)

@@ -9,7 +9,6 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from loopkin.checks import FloatArray
 from loopkin.errors import BranchLost, InvalidInput, SingularConfiguration, UnknownBranch, UnreachablePoint
 from loopkin.ik import (
     condition_numbers,
@@ -19,6 +18,7 @@ from loopkin.ik import (
     solve_dls_path,
     solve_path,
 )
+from loopkin.inputs import FloatArray
 from loopkin.robots import ARM_NAMES, PAPER_LENGTHS, Arm, arm_spec, base_pose, load_arm
 from loopkin.trajectory import CartesianSamples
 

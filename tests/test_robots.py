@@ -13,8 +13,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from loopkin.checks import FloatArray
 from loopkin.errors import InvalidInput, UnknownArm, UnknownFrame
+from loopkin.inputs import FloatArray
 from loopkin.robots import ARM_NAMES, PAPER_LENGTHS, Arm, arm_spec, base_pose, load_arm, urdf_dir
 
 FK = Callable[[Arm, FloatArray], FloatArray]

@@ -8,7 +8,7 @@ import threading
 import numpy as np
 import pinocchio as pin
 
-from loopkin.checks import FloatArray
+from loopkin.inputs import FloatArray
 
 #: From this many samples on, :func:`rnea_torques` runs Pinocchio's batched ``rneaInParallel`` (one C++ call for
 #: all samples, OpenMP threads) instead of one ``pin.rnea`` call per sample (~0.9 µs each from Python, against

@@ -12,8 +12,8 @@ from typing import Any
 
 import numpy as np
 
-from loopkin.checks import FloatArray, as_point, as_positive
 from loopkin.errors import DegenerateCorner, InvalidInput
+from loopkin.inputs import FloatArray, as_point, as_positive
 
 #: Two points closer than this [m] count as coincident.
 MIN_SEGMENT_LENGTH = 1e-9

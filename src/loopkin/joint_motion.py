@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from loopkin.checks import FloatArray
+from loopkin.inputs import FloatArray
 from loopkin.linalg3 import apply3, inverse3
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from loopkin.checks import FloatArray
+from loopkin.inputs import FloatArray
 
 
 def inverse3(J: FloatArray) -> FloatArray:

@@ -8,15 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from loopkin.checks import FloatArray
-from loopkin.dynamics import energies, rnea_torques
-from loopkin.errors import JointLimitExceeded
-from loopkin.ik.analytic import ik_branches, solve_path_conditioned
-from loopkin.ik.numerical import solve_dls_path
-from loopkin.joint_motion import JointTrajectory, joint_motion
-from loopkin.robots import Arm
-from loopkin.trajectory import CartesianSamples, LoopTrajectory
-from loopkin.validate import (
+from loopkin.crosschecks import (
     TOL_NUMERICAL_IK,
     Check,
     check_crba,
@@ -27,6 +19,14 @@ from loopkin.validate import (
     check_tool_motion,
     tool_positions,
 )
+from loopkin.dynamics import energies, rnea_torques
+from loopkin.errors import JointLimitExceeded
+from loopkin.ik.analytic import ik_branches, solve_path_conditioned
+from loopkin.ik.numerical import solve_dls_path
+from loopkin.inputs import FloatArray
+from loopkin.joint_motion import JointTrajectory, joint_motion
+from loopkin.robots import Arm
+from loopkin.trajectory import CartesianSamples, LoopTrajectory
 
 #: Samples cold-started from the neutral pose in the numerical-IK check (evenly spread along the path).
 COLD_STARTS = 20
@@ -100,23 +100,14 @@ def numerical_ik_checks(arm: Arm, points_base: FloatArray) -> tuple[Check, Check
 
 def check_limits(solution: ArmSolution) -> None:
     """Raise :class:`JointLimitExceeded` for the first sample where a joint leaves its position range or exceeds
-    its velocity or effort limit (from the URDF)."""
-    model, m = solution.arm.model, solution.motion
-    t = m.t
-    velocity, effort = np.asarray(model.velocityLimit), np.asarray(model.effortLimit)
-    bounds = [
-        ("position", m.q, np.asarray(model.lowerPositionLimit), np.asarray(model.upperPositionLimit)),
-        ("velocity", m.qd, -velocity, velocity),
-        ("effort", solution.tau, -effort, effort),
-    ]
-    for quantity, values, low, high in bounds:
-        bad = (values < low) | (values > high)
-        if bad.any():
-            i, j = np.argwhere(bad)[0]
-            value = float(values[i, j])
-            limit = float(low[j] if value < low[j] else high[j])
-            raise JointLimitExceeded(arm=solution.arm.name, joint=solution.arm.joint_names[j], quantity=quantity,
-                                     sample=int(i), t=float(t[i]), value=value, limit=limit)  # fmt: skip
+    its velocity or effort limit (the arm's :class:`~loopkin.limits.JointLimits`)."""
+    m = solution.motion
+    values = {"position": m.q, "velocity": m.qd, "effort": solution.tau}
+    violation = solution.arm.limits.first_violation(m.t, values)
+    if violation is not None:
+        v = violation
+        raise JointLimitExceeded(arm=solution.arm.name, joint=v.joint, quantity=v.quantity, sample=v.sample, t=v.t,
+                                 value=v.value, limit=v.limit)  # fmt: skip
 
 
 def solve_arm(
@@ -163,7 +154,7 @@ def validation_checks(
     velocity: FloatArray,
     acceleration: FloatArray,
 ) -> tuple[Check, ...]:
-    """Every cross-check of one arm's solution (see :mod:`loopkin.validate`)."""
+    """Every cross-check of one arm's solution (see :mod:`loopkin.crosschecks`)."""
     model, frame = arm.model, arm.tool_frame_id
     m = motion
     jumps = plan.timing.boundaries[[2, 3]]  # T1, T2: q̈ jumps with the centripetal acceleration

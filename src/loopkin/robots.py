@@ -20,8 +20,9 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from loopkin.checks import FloatArray
 from loopkin.errors import InvalidInput, UnknownArm, UnknownFrame
+from loopkin.inputs import FloatArray
+from loopkin.limits import JointLimits
 
 ARM_NAMES = ("anthropomorphic", "scara", "cartesian")
 
@@ -214,6 +215,11 @@ class Arm:
     @property
     def nq(self) -> int:
         return int(self.model.nq)
+
+    @functools.cached_property
+    def limits(self) -> JointLimits:
+        """The joint limits every consumer reads (limit check, fit, figures, service)."""
+        return JointLimits.from_model(self.model, self.joint_names)
 
     @property
     def base_rotation(self) -> FloatArray:

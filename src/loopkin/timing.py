@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.polynomial import Polynomial
 
-from loopkin.checks import FloatArray
+from loopkin.inputs import FloatArray
 
 # Eq. (1) on normalised time u = t / t_f: a(t) = p t_f^7 A(u) with A(u) = −u² (u − ½)³ (u − 1)².
 _A = -Polynomial([0.0, 0.0, 1.0]) * Polynomial([-0.5, 1.0]) ** 3 * Polynomial([-1.0, 1.0]) ** 2

@@ -9,9 +9,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from loopkin.checks import FloatArray, as_positive
 from loopkin.errors import InvalidInput, TooManySamples
 from loopkin.geometry import CornerGeometry, corner_geometry
+from loopkin.inputs import FloatArray, as_positive
 from loopkin.timing import ConstantSpeedLaw, Poly7Law
 
 #: Segment names in path order; ``CartesianSamples.segment`` holds indices into this tuple.

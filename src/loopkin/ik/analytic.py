@@ -15,8 +15,8 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from loopkin.checks import FloatArray
 from loopkin.errors import BranchLost, InvalidInput, SingularConfiguration, UnknownBranch, UnreachablePoint
+from loopkin.inputs import FloatArray
 from loopkin.linalg3 import condition_numbers
 from loopkin.robots import Arm, ArmSpec, arm_spec, position_limits
 

@@ -20,8 +20,8 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from loopkin.checks import FloatArray
 from loopkin.errors import InvalidInput
+from loopkin.inputs import FloatArray
 from loopkin.robots import Arm
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED

@@ -15,7 +15,7 @@ from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from loopkin.checks import FloatArray
+from loopkin.inputs import FloatArray
 from loopkin.output.files import atomic_write
 from loopkin.trajectory import CartesianSamples, LoopTrajectory
 

@@ -6,7 +6,7 @@ from typing import IO, Any
 
 import numpy as np
 
-from loopkin.checks import FloatArray
+from loopkin.inputs import FloatArray
 from loopkin.trajectory import SEGMENTS, CartesianSamples, LoopTrajectory
 
 

@@ -34,8 +34,8 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from loopkin.checks import FloatArray
 from loopkin.errors import InvalidInput, OutputExists, ServerError
+from loopkin.inputs import FloatArray
 from loopkin.output.files import atomic_write_text
 
 #: The corner points drawn as markers, in path order.

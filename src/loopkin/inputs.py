@@ -1,4 +1,4 @@
-"""Input checks at the API boundary: finite, right shape, positive. Each failure is an :class:`InvalidInput`."""
+"""Input validation at the API boundary: finite, right shape, positive. Each failure is an :class:`InvalidInput`."""
 
 from __future__ import annotations
 
