@@ -1,0 +1,57 @@
+"""``loopkin plan``: plan the loop trajectory and print or write it."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+from loopkin.cli.common import Parsers, plan_from_args
+from loopkin.trajectory import LoopTrajectory
+
+
+def plan_summary(plan: LoopTrajectory) -> str:
+    g, tm = plan.geometry, plan.timing
+
+    def vec(p: Any) -> str:
+        return "(" + ", ".join(f"{c:.6g}" for c in p) + ")"
+
+    lines = [
+        "loop-corner plan",
+        f"  B {vec(g.B)}  M {vec(g.M)}  E {vec(g.E)} m",
+        f"  O1 {vec(g.O1)}  T1 {vec(g.T1)}  T2 {vec(g.T2)} m",
+        f"  R {g.R:.6g} m  delta {g.delta:.6g} m  beta {g.beta:.6g} rad  beta_b {g.beta_b:.6g} rad",
+        f"  lengths [m]: BM {g.ds_BM:.6g}  MT1 {g.ds_MT1:.6g}  arc {g.arc:.6g}  T2M {g.ds_T2M:.6g}"
+        f"  ME {g.ds_ME:.6g}  total {g.total:.6g}",
+        f"  times [s]: t_BM {tm.t_BM:.6g}  t_MT1 {tm.t_MT1:.6g}  t_A {tm.t_A:.6g}  t_T2M {tm.t_T2M:.6g}"
+        f"  t_ME {tm.t_ME:.6g}",
+        f"  p_BM {tm.p_BM:.6g} m/s^9  p_ME {tm.p_ME:.6g} m/s^9  tau {tm.tau:.6g} s",
+        f"  t_e {tm.t_e:.6g} s; passes through M at t_M1 {tm.t_M1:.6g} s and t_M2 {tm.t_M2:.6g} s",
+        f"  v_max {plan.v_max:.6g} m/s",
+    ]
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    from loopkin.output.files import atomic_write
+    from loopkin.output.records import plan_record, write_plan_csv
+
+    plan = plan_from_args(args)
+    samples = plan.sample_uniform(args.dt)
+    if args.csv is not None:
+        atomic_write(args.csv, lambda h: write_plan_csv(h, samples), parameter="csv", overwrite=args.force)
+    if args.json:
+        print(json.dumps(plan_record(plan)))
+    else:
+        print(plan_summary(plan))
+        print(f"  {len(samples)} samples at dt {args.dt:g} s" + (f", written to {args.csv}" if args.csv else ""))
+    return 0
+
+
+def register(commands: Any, parsers: Parsers) -> None:
+    plan = commands.add_parser("plan", parents=[parsers.plan], help="plan the loop trajectory (paper §2)")
+    plan.add_argument("--json", action="store_true", help="print one JSON object (SI units) on stdout")
+    plan.add_argument("--csv", type=Path, metavar="PATH", help="write one row per sample to PATH")
+    plan.add_argument("--force", action="store_true", help="overwrite an existing --csv file")
+    plan.set_defaults(run=run)
