@@ -90,7 +90,7 @@ def _stages(arm: Arm) -> dict[str, Any]:
     q = solve_path(arm, samples.position, samples.t)
     rotation = arm.base_rotation
     velocity, acceleration = samples.velocity @ rotation, samples.acceleration @ rotation
-    motion, _ = joint_motion(model, data, frame, samples.t, q, velocity, acceleration)
+    motion = joint_motion(model, data, frame, samples.t, q, velocity, acceleration)
     return {
         "plan sampling": lambda: plan.sample_uniform(PAPER_DT),
         "analytic IK with condition numbers (solve_path)": lambda: solve_path(arm, samples.position, samples.t),

@@ -240,15 +240,44 @@ def test_dls_flags_an_unreachable_target(arms: dict[str, Arm]) -> None:
 
 
 def test_dls_general_path_agrees_with_the_fast_one(arms: dict[str, Arm]) -> None:
-    from loopkin.ik.numerical import _solve_general
 
     arm = arms["scara"]
     data = arm.model.createData()
     target, q0 = np.array([0.5, 0.3, 0.2]), np.array(arm.spec.neutral)
     fast = solve_dls(arm.model, data, arm.tool_frame_id, target, q0)
-    general = _solve_general(arm.model, data, arm.tool_frame_id, target, q0.copy(), 1e-10, 50, 1e-4, 0.5)
+    general = solve_dls(arm.model, data, arm.tool_frame_id, target, q0, general=True)
     assert fast[1] and general[1]
     np.testing.assert_allclose(fast[0], general[0], rtol=0, atol=DLS_Q_ATOL)
+
+
+def test_dls_one_iteration_for_both_kinematics(arm: Arm, paper_samples: CartesianSamples) -> None:
+    """The float 3-DoF kinematics and the general numpy one run the same iteration: same steps, same q (to 1e-12,
+    rounding of two arithmetic orders), along the whole path, with and without the predictor, and on a failure."""
+    points = arm.to_base(paper_samples.position)[::10]
+    for predict in (False, True):
+        fast = solve_dls_path(arm, points, arm.spec.neutral, predict=predict)
+        general = solve_dls_path(arm, points, arm.spec.neutral, predict=predict, general=True)
+        np.testing.assert_array_equal(fast.iterations, general.iterations)
+        np.testing.assert_array_equal(fast.success, general.success)
+        np.testing.assert_allclose(fast.q, general.q, rtol=0, atol=1e-12)
+    if arm.name == "cartesian":  # DLS ignores strokes: every point is reachable, no failure to compare
+        return
+    far = np.array([5.0, 0.0, 0.3])  # out of the revolute arms' reach: both give up at the same step, same error
+    data = arm.model.createData()
+    a = solve_dls(arm.model, data, arm.tool_frame_id, far, arm.spec.neutral)
+    b = solve_dls(arm.model, data, arm.tool_frame_id, far, arm.spec.neutral, general=True)
+    assert not a[1] and not b[1] and a[2] == b[2]
+    assert a[3] == pytest.approx(b[3], rel=1e-12)
+
+
+def test_wrap_angle_is_the_one_wrapping() -> None:
+    from loopkin.ik import wrap_angle
+
+    angles = np.linspace(-20.0, 20.0, 4001)
+    wrapped = wrap_angle(angles)
+    assert np.all(wrapped >= -np.pi) and np.all(wrapped < np.pi)
+    turns = (angles - wrapped) / (2 * np.pi)
+    np.testing.assert_allclose(turns, np.round(turns), atol=1e-12)  # only whole turns removed
 
 
 # ------------------------------------------------------------------------------------------------------ errors

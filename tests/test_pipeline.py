@@ -113,3 +113,21 @@ def test_joint_limit_violation_is_reported(plan):
     error = info.value
     assert error.quantity in ("velocity", "effort") and abs(error.value) > error.limit
     assert error.joint in load_arm("anthropomorphic").joint_names and 0 <= error.t <= fast.timing.t_e
+
+
+def test_gravity_check_catches_a_wrong_torque_stage(monkeypatch, plan, samples):
+    """The gravity check runs loopkin's own torque stage: one that works on a stale model (here: gravity of a
+    base tilted by 0.3 rad, what a pool cached for another model would give) fails it, although every Pinocchio
+    routine is right."""
+    import loopkin.dynamics as dynamics
+    from loopkin.crosschecks import check_gravity
+
+    arm = load_arm("scara")
+    q = solve_arm(plan, samples, arm, validate=False).motion.q
+    good = check_gravity(arm.model, arm.model.createData(), q)
+    assert good.passed and good.max_error <= 1e-12  # [N·m|N] same algorithm on the same model
+    stale = pin.Model(arm.model)
+    stale.gravity = pin.Motion(pin.rpy.rpyToMatrix(0.3, 0, 0) @ stale.gravity.linear, np.zeros(3))
+    monkeypatch.setattr(dynamics, "_pool", lambda model, threads: pin.ModelPool(stale, threads))
+    bad = check_gravity(arm.model, arm.model.createData(), q)
+    assert not bad.passed and bad.max_error > 1e-3  # [N·m|N] ~0.3 of the gravity torque

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from loopkin.dynamics import rnea_torques
 from loopkin.inputs import FloatArray
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -123,14 +124,18 @@ def check_finite_differences(
 
 
 def check_gravity(model: pin.Model, data: pin.Data, q: FloatArray) -> Check:
-    """RNEA at q̇ = q̈ = 0 against ``computeGeneralizedGravity`` (a separate Pinocchio algorithm)."""
-    zero = np.zeros(model.nv)
+    """loopkin's torque stage (:func:`~loopkin.dynamics.rnea_torques`, the call that produced τ, with its thread
+    pool and model copies) at q̇ = q̈ = 0 against Pinocchio's ``computeGeneralizedGravity`` on ``model``: catches a
+    torque stage that runs on a stale or wrong model (gravity, base, masses) or mixes up its samples."""
+    zero = np.zeros((q.shape[0], model.nv))
+    static = rnea_torques(model, data, q, zero, zero)
     error = scale = 0.0
-    for qi in q:
-        g = pin.computeGeneralizedGravity(model, data, qi).copy()
-        error = max(error, float(np.abs(pin.rnea(model, data, qi, zero, zero) - g).max()))
+    for qi, tau in zip(q, static, strict=True):
+        g = pin.computeGeneralizedGravity(model, data, qi)
+        error = max(error, float(np.abs(tau - g).max()))
         scale = max(scale, float(np.abs(g).max()))
-    return Check("rnea_gravity", "RNEA(q, 0, 0) vs generalized gravity", error, TOL_GRAVITY * max(scale, 1.0), "N·m|N")
+    description = "torque stage at (q, 0, 0) vs generalized gravity"
+    return Check("rnea_gravity", description, error, TOL_GRAVITY * max(scale, 1.0), "N·m|N")
 
 
 def check_crba(

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import threading
 
 import numpy as np
@@ -35,12 +34,6 @@ def _pool(model: pin.Model, threads: int) -> pin.ModelPool:
     return pool
 
 
-def _default_threads(n: int) -> int:
-    """Threads for ``n`` samples: the cores this process may run on, at most one per PARALLEL_MIN_SAMPLES samples."""
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-    return max(1, min(cores, n // PARALLEL_MIN_SAMPLES))
-
-
 def rnea_torques(
     model: pin.Model,
     data: pin.Data,
@@ -48,18 +41,21 @@ def rnea_torques(
     qd: FloatArray,
     qdd: FloatArray,
     *,
-    num_threads: int | None = None,
+    num_threads: int = 1,
 ) -> FloatArray:
     """``(N, nv)`` τ = RNEA(q, q̇, q̈) [N·m or N] with the model's gravity, at each of N samples.
 
-    With at least :data:`PARALLEL_MIN_SAMPLES` samples, Pinocchio's ``rneaInParallel`` computes them in one call on
-    ``num_threads`` threads (default: the available cores, at most one per PARALLEL_MIN_SAMPLES samples) over a
-    ``ModelPool`` copied from ``model`` (cached per thread while the model is unchanged); the results are the same
-    numbers as the per-sample loop, bit for bit (same algorithm). Fewer samples, or ``num_threads=0``, take the
-    per-sample loop on ``data``.
+    With at least :data:`PARALLEL_MIN_SAMPLES` samples, Pinocchio's ``rneaInParallel`` computes them in one C++
+    call on ``num_threads`` threads over a ``ModelPool`` copied from ``model`` (cached per thread while the model is
+    unchanged); the results are the same numbers as the per-sample loop, bit for bit (same algorithm). Fewer
+    samples, or ``num_threads=0``, take the per-sample loop on ``data``.
+
+    The default is one thread: parallelism comes from processes and requests (a service worker per core, a sweep),
+    and OpenMP threads competing with them for the same cores run 2-3× slower than one thread, at times 40×
+    (measured in ``benchmarks/bench_rnea.py``). Pass ``num_threads=k`` for k threads on an otherwise idle machine.
     """
     n = q.shape[0]
-    threads = _default_threads(n) if num_threads is None else int(num_threads)
+    threads = int(num_threads)
     if n < PARALLEL_MIN_SAMPLES or threads < 1:
         tau = np.empty(qd.shape)
         for i in range(n):

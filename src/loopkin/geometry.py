@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from loopkin.errors import DegenerateCorner, InvalidInput
-from loopkin.inputs import FloatArray, as_point, as_positive
+from loopkin.inputs import FloatArray, as_point, as_positive, require_shape
 
 #: Two points closer than this [m] count as coincident.
 MIN_SEGMENT_LENGTH = 1e-9
@@ -52,10 +52,8 @@ class CornerGeometry:
 
     def __post_init__(self) -> None:
         for name in ("B", "M", "E", "O1", "T1", "T2", "a_hat", "d_hat", "b_hat"):
-            if getattr(self, name).shape != (3,):
-                raise ValueError(f"CornerGeometry.{name} must have shape (3,)")
-        if self.T.shape != (4, 4):
-            raise ValueError("CornerGeometry.T must have shape (4, 4)")
+            require_shape(f"CornerGeometry.{name}", getattr(self, name), (3,))
+        require_shape("CornerGeometry.T", self.T, (4, 4))
 
     @property
     def ds_T2M(self) -> float:

@@ -19,7 +19,8 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from loopkin.inputs import FloatArray
+from loopkin.errors import InvalidInput
+from loopkin.inputs import FloatArray, require_shape
 from loopkin.linalg3 import apply3, inverse3
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -36,11 +37,11 @@ class JointTrajectory:
     qdd: FloatArray
 
     def __post_init__(self) -> None:
+        require_shape("JointTrajectory.t", self.t, (None,))
         n = self.t.shape[0]
-        if self.t.shape != (n,) or self.q.ndim != 2 or self.q.shape[0] != n:
-            raise ValueError("JointTrajectory.t must be (N,) and q (N, nq)")
-        if self.qd.shape != self.qdd.shape or self.qd.shape[0] != n:
-            raise ValueError("JointTrajectory.qd and qdd must be (N, nv)")
+        require_shape("JointTrajectory.q", self.q, (n, None))
+        require_shape("JointTrajectory.qd", self.qd, (n, None))
+        require_shape("JointTrajectory.qdd", self.qdd, self.qd.shape)
 
     def __len__(self) -> int:
         return int(self.t.shape[0])
@@ -95,17 +96,21 @@ def joint_motion(
     q: FloatArray,
     velocity: FloatArray,
     acceleration: FloatArray,
-) -> tuple[JointTrajectory, FloatArray]:
+) -> JointTrajectory:
     """q̇ and q̈ of a 3-DoF arm that moves its tool frame with ``velocity`` (N, 3) [m/s] and ``acceleration``
     (N, 3) [m/s²], both expressed in the arm's base frame, at configurations ``q`` (N, nq).
 
-    Returns the :class:`JointTrajectory` and the ``(N, 3, 3)`` position Jacobians.
+    Shapes are checked (:class:`~loopkin.errors.InvalidInput`); the model must have nv = 3.
     """
     if model.nv != 3:
-        raise ValueError(f"joint_motion needs a 3-DoF arm with a position task, got nv = {model.nv}")
+        raise InvalidInput("model", f"nv = {model.nv}", "a 3-DoF arm (nv = 3) with a position task")
+    require_shape("q", q, (None, model.nq))
+    n = q.shape[0]
+    require_shape("velocity", velocity, (n, 3))
+    require_shape("acceleration", acceleration, (n, 3))
     jac = position_jacobians(model, data, frame_id, q)
     inverse = inverse3(np.ascontiguousarray(np.asarray(jac, dtype=float).transpose(1, 2, 0)))  # batched 3×3
     qd = apply3(inverse, velocity)
     drift = drift_accelerations(model, data, frame_id, q, qd)
     qdd = apply3(inverse, acceleration - drift)
-    return JointTrajectory(t=t, q=q, qd=qd, qdd=qdd), jac
+    return JointTrajectory(t=t, q=q, qd=qd, qdd=qdd)

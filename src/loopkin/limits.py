@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from loopkin.inputs import FloatArray
+from loopkin.inputs import FloatArray, require_shape
 
 #: The quantities a joint can be limited in, in the order the limit check looks at them.
 QUANTITIES = ("position", "velocity", "acceleration", "jerk", "effort")
@@ -52,9 +52,7 @@ class JointLimits:
     def __post_init__(self) -> None:
         n = len(self.names)
         for name in ("lower", "upper", *QUANTITIES[1:]):
-            value = getattr(self, name)
-            if value.shape != (n,):
-                raise ValueError(f"JointLimits.{name} must have shape ({n},), got {value.shape}")
+            require_shape(f"JointLimits.{name}", getattr(self, name), (n,))
 
     @classmethod
     def from_model(cls, model: pin.Model, names: tuple[str, ...] | None = None) -> JointLimits:

@@ -21,7 +21,7 @@ from loopkin.crosschecks import (
 )
 from loopkin.dynamics import energies, rnea_torques
 from loopkin.errors import JointLimitExceeded
-from loopkin.ik.analytic import ik_branches, solve_path_conditioned
+from loopkin.ik.analytic import ik_branches, solve_path_conditioned, wrap_angle
 from loopkin.ik.numerical import solve_dls_path
 from loopkin.inputs import FloatArray
 from loopkin.joint_motion import JointTrajectory, joint_motion
@@ -64,7 +64,7 @@ def _branch_errors(arm: Arm, q: FloatArray, points_base: FloatArray) -> dict[str
     errors = {}
     for name, q_branch in ik_branches(arm, points_base).q.items():
         diff = q - q_branch
-        diff[:, revolute] = (diff[:, revolute] + np.pi) % (2 * np.pi) - np.pi
+        diff[:, revolute] = wrap_angle(diff[:, revolute])
         errors[name] = np.abs(diff).max(axis=1)
     return errors
 
@@ -131,7 +131,7 @@ def solve_arm(
     q, condition = solve_path_conditioned(arm, samples.position, samples.t, branch)
     rotation = arm.base_rotation
     velocity, acceleration = samples.velocity @ rotation, samples.acceleration @ rotation  # world → base
-    motion, _ = joint_motion(model, data, frame, samples.t, q, velocity, acceleration)
+    motion = joint_motion(model, data, frame, samples.t, q, velocity, acceleration)
     tau = rnea_torques(model, data, motion.q, motion.qd, motion.qdd)
     checks: tuple[Check, ...] = ()
     if validate:

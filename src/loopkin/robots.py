@@ -21,7 +21,7 @@ import numpy as np
 import pinocchio as pin
 
 from loopkin.errors import InvalidInput, UnknownArm, UnknownFrame
-from loopkin.inputs import FloatArray
+from loopkin.inputs import FloatArray, as_number, as_point
 from loopkin.limits import JointLimits
 
 ARM_NAMES = ("anthropomorphic", "scara", "cartesian")
@@ -49,13 +49,16 @@ def urdf_dir() -> Path:
     return Path(__file__).resolve().parents[2] / "urdf"
 
 
+#: The largest base yaw accepted [rad]: a few turns either way; beyond, cos/sin lose digits for no purpose.
+MAX_YAW = 100.0
+
+
 def base_pose(position: Any, yaw: float = 0.0) -> pin.SE3:
     """world_from_base for a base at ``position`` (3,) [m] turned by ``yaw`` [rad] about the vertical (z) axis."""
-    p = np.asarray(position, dtype=float)
-    if p.shape != (3,) or not np.all(np.isfinite(p)):
-        raise InvalidInput("base", f"position {position!r} is not three finite numbers", "x,y,z [m]")
-    if not math.isfinite(yaw):
-        raise InvalidInput("base", f"yaw {yaw!r} is not finite", "a finite angle [rad]")
+    p = as_point("base", position)
+    yaw = as_number("base", yaw, "rad")
+    if abs(yaw) > MAX_YAW:
+        raise InvalidInput("base", f"yaw {yaw!r} is out of range", f"an angle within ±{MAX_YAW:g} rad")
     c, s = math.cos(yaw), math.sin(yaw)
     rotation = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
     return pin.SE3(rotation, p)
@@ -174,13 +177,13 @@ def _spec(name: str) -> ArmSpec:
 
 
 @functools.cache
-def _parsed(name: str) -> tuple[pin.Model, pin.GeometryModel, pin.GeometryModel]:
-    """Parse the URDF of ``name`` once per process. Callers must not modify the result: copy it first."""
+def _parsed(name: str) -> tuple[pin.Model, pin.GeometryModel]:
+    """Parse the URDF of ``name`` (model and visuals) once per process. Callers must not modify the result: copy
+    it first."""
     path = str(_spec(name).urdf_path)
     model = pin.buildModelFromUrdf(path)
     visual = pin.buildGeomFromUrdf(model, path, pin.GeometryType.VISUAL)
-    collision = pin.buildGeomFromUrdf(model, path, pin.GeometryType.COLLISION)
-    return model, visual, collision
+    return model, visual
 
 
 def position_limits(name: str) -> tuple[FloatArray, FloatArray]:
@@ -200,7 +203,6 @@ class Arm:
     spec: ArmSpec
     model: pin.Model
     visual_model: pin.GeometryModel
-    collision_model: pin.GeometryModel
     tool_frame_id: int
     base: pin.SE3
 
@@ -273,7 +275,7 @@ def load_arm(name: str, base: pin.SE3 | None = None) -> Arm:
     """
     spec = arm_spec(name)
     placed = _check_base(spec.default_base if base is None else base)
-    parsed_model, parsed_visual, parsed_collision = _parsed(spec.name)
+    parsed_model, parsed_visual = _parsed(spec.name)
     model = pin.Model(parsed_model)
     if not model.existFrame(spec.tool_frame):
         raise UnknownFrame("frame", spec.tool_frame, [frame.name for frame in model.frames])
@@ -283,7 +285,6 @@ def load_arm(name: str, base: pin.SE3 | None = None) -> Arm:
         spec=spec,
         model=model,
         visual_model=pin.GeometryModel(parsed_visual),
-        collision_model=pin.GeometryModel(parsed_collision),
         tool_frame_id=int(model.getFrameId(spec.tool_frame)),
         base=placed,
     )

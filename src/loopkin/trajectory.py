@@ -11,7 +11,7 @@ from numpy.typing import NDArray
 
 from loopkin.errors import InvalidInput, TooManySamples
 from loopkin.geometry import CornerGeometry, corner_geometry
-from loopkin.inputs import FloatArray, as_positive
+from loopkin.inputs import FloatArray, as_positive, as_times, require_shape
 from loopkin.timing import ConstantSpeedLaw, Poly7Law
 
 #: Segment names in path order; ``CartesianSamples.segment`` holds indices into this tuple.
@@ -75,12 +75,12 @@ class CartesianSamples:
     distance: FloatArray
 
     def __post_init__(self) -> None:
+        require_shape("CartesianSamples.t", self.t, (None,))
         n = self.t.shape[0]
-        if self.t.shape != (n,) or self.segment.shape != (n,) or self.distance.shape != (n,):
-            raise ValueError("CartesianSamples.t, .segment and .distance must have shape (N,)")
+        for name in ("segment", "distance"):
+            require_shape(f"CartesianSamples.{name}", getattr(self, name), (n,))
         for name in ("position", "velocity", "acceleration", "jerk"):
-            if getattr(self, name).shape != (n, 3):
-                raise ValueError(f"CartesianSamples.{name} must have shape (N, 3) with N = {n}")
+            require_shape(f"CartesianSamples.{name}", getattr(self, name), (n, 3))
 
     def __len__(self) -> int:
         return int(self.t.shape[0])
@@ -111,12 +111,8 @@ class LoopTrajectory:
 
     def sample(self, t: Any) -> CartesianSamples:
         """Sample position, velocity, acceleration and jerk at times ``t`` (N,) in [0, t_e] [s]."""
-        t = np.atleast_1d(np.asarray(t, dtype=float))
-        if t.ndim != 1:
-            raise InvalidInput("t", f"times have shape {t.shape}", "a 1-D array of times [s]")
         t_e = self.timing.t_e
-        if not np.all(np.isfinite(t)) or (t.size and (t.min() < 0.0 or t.max() > t_e)):
-            raise InvalidInput("t", "times outside the plan", f"finite times in [0, {t_e:.6g}] s")
+        t = as_times("t", t, within=(0.0, t_e))
         g, bounds = self.geometry, self.timing.boundaries
         segment = np.searchsorted(bounds[1:-1], t, side="left").astype(np.int8)
         out = np.empty((4, t.size, 3))  # s, v, a, jerk stacked on the first axis

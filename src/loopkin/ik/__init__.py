@@ -10,6 +10,7 @@ from loopkin.ik.analytic import (
     position_jacobian,
     solve_path,
     solve_path_conditioned,
+    wrap_angle,
 )
 from loopkin.ik.numerical import IKPathResult, solve_dls, solve_dls_path
 from loopkin.linalg3 import condition_numbers
@@ -27,4 +28,5 @@ __all__ = [
     "solve_dls_path",
     "solve_path",
     "solve_path_conditioned",
+    "wrap_angle",
 ]

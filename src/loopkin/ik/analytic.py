@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from loopkin.errors import BranchLost, InvalidInput, SingularConfiguration, UnknownBranch, UnreachablePoint
-from loopkin.inputs import FloatArray
+from loopkin.inputs import FloatArray, as_points
 from loopkin.linalg3 import condition_numbers
 from loopkin.robots import Arm, ArmSpec, arm_spec, position_limits
 
@@ -57,8 +57,8 @@ class _Solution:
     merges: tuple[_Merge, ...]
 
 
-def _wrap(angle: FloatArray) -> FloatArray:
-    """Angles [rad] wrapped to [-π, π)."""
+def wrap_angle(angle: FloatArray) -> FloatArray:
+    """Angles [rad] wrapped to [-π, π) (any shape)."""
     return np.asarray((angle + np.pi) % (2.0 * np.pi) - np.pi, dtype=float)
 
 
@@ -153,20 +153,6 @@ def _resolve(arm: Arm | ArmSpec | str) -> ArmSpec:
     return arm_spec(arm)
 
 
-def _as_points(parameter: str, value: Any) -> FloatArray:
-    try:
-        points = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise InvalidInput(parameter, f"{value!r} is not numeric", "an (N, 3) array of points [m]") from None
-    if points.ndim == 1 and points.shape == (3,):
-        points = points[None, :]
-    if points.ndim != 2 or points.shape[1] != 3:
-        raise InvalidInput(parameter, f"got shape {points.shape}", "an (N, 3) array of points [m]")
-    if not np.all(np.isfinite(points)):
-        raise InvalidInput(parameter, "some points are not finite", "finite coordinates [m]")
-    return points
-
-
 def _solve(spec: ArmSpec, points_base: FloatArray) -> _Solution:
     lower, upper = position_limits(spec.name)
     return _SOLVERS[spec.name](spec.lengths, points_base, lower, upper)
@@ -178,12 +164,12 @@ def ik_branches(arm: Arm | ArmSpec | str, points_base: Any) -> IKBranches:
     Returns :class:`IKBranches` (``q`` per branch name in ``spec.branches`` order, ``margin``).
     """
     spec = _resolve(arm)
-    solution = _solve(spec, _as_points("points", points_base))
+    solution = _solve(spec, as_points("points", points_base))
     revolute = np.array(spec.revolute)
     q = {}
     for name in spec.branches:
         q[name] = solution.q[name].copy()
-        q[name][:, revolute] = _wrap(q[name][:, revolute])
+        q[name][:, revolute] = wrap_angle(q[name][:, revolute])
     return IKBranches(q, solution.margin)
 
 
@@ -247,7 +233,7 @@ def solve_path_conditioned(
     name = spec.default_branch if branch is None else branch
     if name not in spec.branches:
         raise UnknownBranch("branch", str(name), spec.branches)
-    points = _as_points("points", points_world)
+    points = as_points("points", points_world)
     times = np.asarray(t, dtype=float)
     if times.shape != (points.shape[0],) or not np.all(np.isfinite(times)):
         raise InvalidInput("t", f"got shape {times.shape}", f"({points.shape[0]},) finite times [s], one per point")

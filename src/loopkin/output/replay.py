@@ -35,7 +35,7 @@ import numpy as np
 import pinocchio as pin
 
 from loopkin.errors import InvalidInput, OutputExists, ServerError
-from loopkin.inputs import FloatArray
+from loopkin.inputs import FloatArray, as_point, as_points, as_real_array
 from loopkin.output.files import atomic_write_text
 
 #: The corner points drawn as markers, in path order.
@@ -94,22 +94,17 @@ class ReplayArm:
 
     def __post_init__(self) -> None:
         where = f"arm {self.name!r}"
-        q = np.asarray(self.q, dtype=float)
+        q = as_real_array(f"{where} q", self.q, f"(N, {self.model.nq}) joint positions")
         if q.ndim != 2 or q.shape[1] != self.model.nq:
             raise InvalidInput(f"{where} q", f"shape {q.shape}", f"(N, {self.model.nq}) joint positions")
-        path = np.asarray(self.path, dtype=float)
-        if path.ndim != 2 or path.shape[1] != 3 or path.shape[0] < 2:
-            raise InvalidInput(f"{where} path", f"shape {path.shape}", "(K, 3) points [m] with K ≥ 2")
+        if not np.all(np.isfinite(q)):
+            raise InvalidInput(f"{where} q", "contains NaN or infinity", "finite numbers")
+        path = as_points(f"{where} path", self.path, min_count=2)
         markers = {}
         for key, value in self.markers.items():
             if key not in MARKER_NAMES:
                 raise InvalidInput(f"{where} markers", f"unknown marker {key!r}", f"names among {MARKER_NAMES}")
-            markers[key] = np.asarray(value, dtype=float)
-            if markers[key].shape != (3,):
-                raise InvalidInput(f"{where} markers[{key}]", f"shape {markers[key].shape}", "(3,) point [m]")
-        for label, array in [("q", q), ("path", path), *(("markers", m) for m in markers.values())]:
-            if not np.all(np.isfinite(array)):
-                raise InvalidInput(f"{where} {label}", "contains NaN or infinity", "finite numbers")
+            markers[key] = as_point(f"{where} markers[{key}]", value)
         if not 0 <= self.tool_frame_id < self.model.nframes:
             raise InvalidInput(
                 f"{where} tool_frame_id", f"{self.tool_frame_id}", f"a frame index in [0, {self.model.nframes})"
