@@ -118,12 +118,15 @@ def solve_arm(
     *,
     validate: bool = True,
     enforce_limits: bool = True,
+    num_threads: int | None = None,
 ) -> ArmSolution:
     """Map the planned tool motion to joint motion and torques of ``arm`` and (optionally) cross-check it.
 
     Raises the IK errors of :func:`loopkin.ik.analytic.solve_path` and, with ``enforce_limits``,
     :class:`JointLimitExceeded`. Limits and checks see only the given samples: sample every segment densely enough
     (the CLI requires at least 4 samples on the shortest segment) or a short loop can pass unseen.
+    ``num_threads`` goes to :func:`~loopkin.dynamics.rnea_torques` (pass 1 in anything concurrent: a service, a
+    sweep).
     """
     model, frame = arm.model, arm.tool_frame_id
     data = model.createData()
@@ -132,7 +135,7 @@ def solve_arm(
     rotation = arm.base_rotation
     velocity, acceleration = samples.velocity @ rotation, samples.acceleration @ rotation  # world → base
     motion = joint_motion(model, data, frame, samples.t, q, velocity, acceleration)
-    tau = rnea_torques(model, data, motion.q, motion.qd, motion.qdd)
+    tau = rnea_torques(model, data, motion.q, motion.qd, motion.qdd, num_threads=num_threads)
     checks: tuple[Check, ...] = ()
     if validate:
         points_base = arm.to_base(samples.position)

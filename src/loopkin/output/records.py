@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from typing import IO, Any
 
 import numpy as np
@@ -29,26 +30,38 @@ def plan_record(plan: LoopTrajectory) -> dict[str, Any]:
     }
 
 
+def table_chunks(header: list[str], columns: list[FloatArray], segment: Any = None, rows: int = 4096) -> Iterator[str]:
+    """CSV text of float ``columns`` (each (N,)) in pieces: the header line, then ``rows`` rows at a time;
+    ``segment`` (N,) indices go in as names after ``t``. Joined, the pieces are :func:`write_table`'s file."""
+    yield ",".join(header) + "\n"
+    names = None if segment is None else np.asarray(SEGMENTS)[segment]
+    n = len(columns[0]) if columns else 0
+    for start in range(0, n, rows):
+        part = slice(start, start + rows)
+        cells = np.char.mod("%.15g", np.column_stack([c[part] for c in columns]))
+        if names is not None:
+            cells = np.column_stack([cells[:, :1], names[part], cells[:, 1:]])
+        yield "\n".join(",".join(row) for row in cells) + "\n"
+
+
 def write_table(handle: IO[str], header: list[str], columns: list[FloatArray], segment: Any = None) -> None:
     """Write rows of float ``columns`` (each (N,)) as CSV; ``segment`` (N,) indices go in as names after ``t``."""
-    data = np.column_stack(columns)
-    handle.write(",".join(header) + "\n")
-    rows = np.char.mod("%.15g", data)
-    if segment is not None:
-        names = np.asarray(SEGMENTS)[segment]
-        rows = np.column_stack([rows[:, :1], names, rows[:, 1:]])
-    handle.write("\n".join(",".join(row) for row in rows))
-    handle.write("\n")
+    handle.writelines(table_chunks(header, columns, segment))
 
 
 PLAN_CSV_HEADER = ["t", "segment", "x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az", "jx", "jy", "jz"]
 
 
-def write_plan_csv(handle: IO[str], samples: CartesianSamples) -> None:
-    """One row per sample with :data:`PLAN_CSV_HEADER`."""
+def plan_csv_chunks(samples: CartesianSamples, rows: int = 4096) -> Iterator[str]:
+    """The plan CSV (:data:`PLAN_CSV_HEADER`, one row per sample) in pieces of ``rows`` rows, header first."""
     s = samples
     columns = [s.t, *s.position.T, *s.velocity.T, *s.acceleration.T, *s.jerk.T]
-    write_table(handle, PLAN_CSV_HEADER, columns, segment=s.segment)
+    return table_chunks(PLAN_CSV_HEADER, columns, segment=s.segment, rows=rows)
+
+
+def write_plan_csv(handle: IO[str], samples: CartesianSamples) -> None:
+    """One row per sample with :data:`PLAN_CSV_HEADER`."""
+    handle.writelines(plan_csv_chunks(samples))
 
 
 def _joint_map(names: Any, values: Any) -> dict[str, float]:
@@ -96,11 +109,17 @@ def solve_csv_header(joint_names: Any) -> list[str]:
     return ["t", "x", "y", "z"] + [f"{kind}_{n}" for kind in ("q", "qd", "qdd", "tau") for n in joint_names]
 
 
-def write_solve_csv(handle: IO[str], solution: Any) -> None:
-    """One row per sample: time, FK tool position in the world frame, q, q̇, q̈, τ."""
+def solve_csv_chunks(solution: Any, rows: int = 4096) -> Iterator[str]:
+    """The solve CSV of one arm (:func:`solve_csv_header`) in pieces of ``rows`` rows, header first: time, FK tool
+    position in the world frame, q, q̇, q̈, τ."""
     m = solution.motion
     columns = [m.t, *solution.tool_world.T, *m.q.T, *m.qd.T, *m.qdd.T, *solution.tau.T]
-    write_table(handle, solve_csv_header(solution.arm.joint_names), columns)
+    return table_chunks(solve_csv_header(solution.arm.joint_names), columns, rows=rows)
+
+
+def write_solve_csv(handle: IO[str], solution: Any) -> None:
+    """One row per sample: time, FK tool position in the world frame, q, q̇, q̈, τ."""
+    handle.writelines(solve_csv_chunks(solution))
 
 
 CHECK_COLUMNS = ("arm", "check", "largest error", "tolerance", "unit", "result")

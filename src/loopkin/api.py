@@ -1,0 +1,339 @@
+"""The service layer: typed requests and results, and the rules about them, shared by the CLI and the HTTP app.
+
+Both front ends build a :class:`PlanRequest` or :class:`SolveRequest`, call :func:`plan` or :func:`solve` (or
+:func:`replay_page`), and present the result: the CLI as text, JSON and CSV files, the HTTP app as JSON, CSV and
+HTML bodies. Every rule about what may be asked lives here, not in a front end:
+
+- the defaults are the paper's example (Table 1, §3): B, M, E, Δ = 0.02 m, v_max = 0.25 m/s, dt = 1 ms;
+- solving needs at least :data:`SAMPLES_PER_SEGMENT` samples on every segment (the limit and finite-difference
+  checks run on the samples: a loop shorter than dt would go unseen);
+- ``branch`` and ``base`` apply to one arm only (the arms have different branches and bases); a front end's own
+  one-arm outputs (a CSV file) go through :meth:`SolveRequest.require_one_arm`;
+- a front end may cap the samples of one request (``max_samples``); beyond it :class:`TooManySamples`.
+
+Failures are :class:`~loopkin.errors.LoopkinError`\\ s whose words name parameters (``B``, ``vmax``, ``dt``,
+``arm``), never a CLI flag or an HTTP field; :func:`error_fields` gives their parts as plain data.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from loopkin.errors import (
+    InvalidInput,
+    JointLimitExceeded,
+    LoopkinError,
+    SingularConfiguration,
+    TooManySamples,
+    TrajectoryError,
+    UnknownName,
+    UnreachablePoint,
+)
+from loopkin.inputs import FloatArray
+from loopkin.output.records import plan_csv_chunks, plan_record, solve_csv_chunks, solve_record
+from loopkin.trajectory import SEGMENTS, CartesianSamples, LoopTrajectory, plan_loop
+
+if TYPE_CHECKING:
+    import pinocchio as pin
+
+    from loopkin.pipeline import ArmSolution
+    from loopkin.robots import Arm
+
+#: The paper's example (Table 1, §3): corner points [m], loop size Δ [m], loop speed [m/s]; sampled every 1 ms.
+PAPER_B = (0.5, 0.5, 1.0)
+PAPER_M = (0.54, 0.53, 1.0)
+PAPER_E = (0.54, 0.5, 1.0)
+PAPER_DELTA = 0.02  # [m]
+PAPER_VMAX = 0.25  # [m/s]
+DEFAULT_DT = 0.001  # [s]
+
+#: Solving needs at least this many samples on every segment (the joint-limit and finite-difference checks run on
+#: samples; a loop shorter than dt would go unseen).
+SAMPLES_PER_SEGMENT = 4
+#: The ``arm`` value that asks for every arm of the registry, side by side.
+ALL_ARMS = "all"
+
+
+@dataclass(frozen=True)
+class PlanRequest:
+    """The path options. Corner points ``B``, ``M``, ``E`` (3,) [m] in the world frame; the loop size as ``delta``
+    (distance M to the loop centre O1) [m] or ``radius`` [m] (neither: Δ of the paper); loop speed ``vmax``
+    [m/s]; sample period ``dt`` [s]. Defaults: the paper's example. Values are checked when planning."""
+
+    B: Sequence[float] = PAPER_B
+    M: Sequence[float] = PAPER_M
+    E: Sequence[float] = PAPER_E
+    delta: float | None = None
+    radius: float | None = None
+    vmax: float = PAPER_VMAX
+    dt: float = DEFAULT_DT
+
+    def trajectory(self) -> LoopTrajectory:
+        """The planned trajectory (paper §2); :class:`InvalidInput` for a bad option."""
+        delta = PAPER_DELTA if self.delta is None and self.radius is None else self.delta
+        return plan_loop(self.B, self.M, self.E, v_max=self.vmax, delta=delta, radius=self.radius)
+
+
+def _sample(trajectory: LoopTrajectory, dt: float, max_samples: int | None) -> CartesianSamples:
+    """Uniform samples at ``dt``, refused with :class:`TooManySamples` beyond ``max_samples`` (checked first)."""
+    if max_samples is not None and math.isfinite(dt) and dt > 0:
+        t_e = trajectory.timing.t_e
+        if t_e / dt + 2 > max_samples:
+            raise TooManySamples("dt", f"dt={dt:g} s gives {t_e / dt + 1:.3g} samples over {t_e:.6g} s",
+                                 f"dt >= {t_e / (max_samples - 2):.3g} s (at most {max_samples} samples per "
+                                 "request)")  # fmt: skip
+    return trajectory.sample_uniform(dt)
+
+
+def check_resolution(trajectory: LoopTrajectory, dt: float) -> None:
+    """Refuse a ``dt`` [s] that leaves the shortest segment with fewer than :data:`SAMPLES_PER_SEGMENT` samples
+    (peaks and limits are checked on the samples: every segment must have some)."""
+    shortest = trajectory.timing.shortest_segment
+    resolving = shortest / SAMPLES_PER_SEGMENT
+    if dt > resolving:
+        raise InvalidInput("dt", f"dt={dt:g} s would leave the shortest segment ({shortest:.3g} s) with fewer than "
+                           f"{SAMPLES_PER_SEGMENT} samples", f"dt <= {resolving:.3g} s")  # fmt: skip
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """A planned trajectory and its uniform samples."""
+
+    trajectory: LoopTrajectory
+    samples: CartesianSamples
+
+    def record(self) -> dict[str, Any]:
+        """The ``loopkin plan --json`` document (geometry, timing, lengths; SI units)."""
+        return plan_record(self.trajectory)
+
+    def columns(self) -> dict[str, Any]:
+        """The samples as columns (numpy arrays, no copies): ``t`` (N,) [s]; ``segment`` (N,) index into
+        ``segments``; ``position`` (N, 3) [m], ``velocity`` [m/s], ``acceleration`` [m/s²], ``jerk`` [m/s³];
+        ``distance`` (N,) [m] travelled since B."""
+        s = self.samples
+        return {"segments": list(SEGMENTS), "t": s.t, "segment": s.segment, "position": s.position,
+                "velocity": s.velocity, "acceleration": s.acceleration, "jerk": s.jerk,
+                "distance": s.distance}  # fmt: skip
+
+    def csv_chunks(self, rows: int = 4096) -> Iterator[str]:
+        """The ``loopkin plan --csv`` file in pieces of ``rows`` rows (the header first)."""
+        return plan_csv_chunks(self.samples, rows)
+
+
+def plan(request: PlanRequest, *, max_samples: int | None = None) -> PlanResult:
+    """Plan ``request`` and sample it every ``request.dt``; at most ``max_samples`` samples when given."""
+    trajectory = request.trajectory()
+    return PlanResult(trajectory, _sample(trajectory, request.dt, max_samples))
+
+
+#: How a front end obtains an arm: ``load(name, base)`` with ``base`` world_from_base or None (the default base).
+ArmLoader = Callable[[str, "pin.SE3 | None"], "Arm"]
+
+
+def _default_loader(name: str, base: pin.SE3 | None) -> Arm:
+    from loopkin.robots import load_arm
+
+    return load_arm(name, base)
+
+
+def arm_names() -> tuple[str, ...]:
+    """The names the registry knows (the values ``arm`` may take, besides :data:`ALL_ARMS`)."""
+    from loopkin.robots import ARM_NAMES
+
+    return tuple(ARM_NAMES)
+
+
+@dataclass(frozen=True)
+class SolveRequest:
+    """Plan ``path``, then solve ``arm`` (a registry name, or :data:`ALL_ARMS` for every arm) along it.
+
+    ``branch``: the IK branch to keep (one arm; None: the arm's default, the paper's); ``base``: x, y, z [m] and
+    optionally a turn about the vertical axis, yaw [rad] (one arm; None: the arm's default base); ``validate``: run
+    the cross-checks; ``enforce_limits``: refuse a motion that leaves the joint limits.
+    """
+
+    path: PlanRequest = field(default_factory=PlanRequest)
+    arm: str = ALL_ARMS
+    branch: str | None = None
+    base: Sequence[float] | None = None
+    validate: bool = True
+    enforce_limits: bool = True
+
+    @property
+    def arms(self) -> tuple[str, ...]:
+        """The arm names this request solves; :class:`UnknownArm` for a name the registry lacks."""
+        from loopkin.errors import UnknownArm
+
+        names = arm_names()
+        if self.arm == ALL_ARMS:
+            return names
+        if self.arm not in names:
+            raise UnknownArm("arm", str(self.arm), (*names, ALL_ARMS))
+        return (self.arm,)
+
+    def require_one_arm(self, parameter: str, problem: str) -> None:
+        """Refuse ``parameter`` (an option that applies to one arm) when this request solves several."""
+        if len(self.arms) > 1:
+            raise InvalidInput(parameter, problem, f"{parameter} together with a single arm")
+
+    def base_pose(self) -> pin.SE3 | None:
+        """world_from_base from ``base`` (x, y, z [m] or x, y, z, yaw [m, rad]), None for the default base."""
+        if self.base is None:
+            return None
+        from loopkin.robots import base_pose
+
+        values = tuple(self.base)
+        if len(values) not in (3, 4):
+            raise InvalidInput("base", f"got {len(values)} values", "x,y,z or x,y,z,yaw [m, rad]")
+        return base_pose(values[:3], float(values[3]) if len(values) == 4 else 0.0)
+
+    def check(self) -> tuple[str, ...]:
+        """Every rule that needs no planning; returns the arm names."""
+        names = self.arms
+        if self.branch is not None:
+            self.require_one_arm("branch", "the arms have different branches")
+        if self.base is not None:
+            self.require_one_arm("base", "each arm stands on its own base")
+        return names
+
+
+@dataclass(frozen=True)
+class SolveResult:
+    """The plan, its samples and one :class:`~loopkin.pipeline.ArmSolution` per arm, in request order."""
+
+    trajectory: LoopTrajectory
+    samples: CartesianSamples
+    solutions: tuple[ArmSolution, ...]
+
+    @property
+    def passed(self) -> bool:
+        """Every check of every arm passed."""
+        return all(s.passed for s in self.solutions)
+
+    def records(self) -> list[dict[str, Any]]:
+        """The ``loopkin solve --json`` document of each arm."""
+        return [solve_record(s) for s in self.solutions]
+
+    @staticmethod
+    def columns(solution: ArmSolution) -> dict[str, FloatArray]:
+        """One arm's motion as columns: ``t`` (N,) [s]; ``q``, ``qd``, ``qdd`` (N, nv) [rad or m, per s, per s²];
+        ``tau`` (N, nv) [N·m or N]; ``tool`` (N, 3) [m] the FK tool position in the world frame."""
+        m = solution.motion
+        return {"t": m.t, "q": m.q, "qd": m.qd, "qdd": m.qdd, "tau": solution.tau, "tool": solution.tool_world}
+
+    @staticmethod
+    def csv_chunks(solution: ArmSolution, rows: int = 4096) -> Iterator[str]:
+        """The ``loopkin solve --csv`` file of one arm in pieces of ``rows`` rows (the header first)."""
+        return solve_csv_chunks(solution, rows)
+
+
+def solve(
+    request: SolveRequest,
+    *,
+    max_samples: int | None = None,
+    load: ArmLoader = _default_loader,
+    num_threads: int | None = None,
+) -> SolveResult:
+    """Plan, check the sampling, and solve every arm of ``request``.
+
+    ``load`` obtains each arm (default :func:`loopkin.robots.load_arm`; a server passes arms loaded once);
+    ``num_threads`` goes to the torque stage (1 in anything concurrent).
+    """
+    from loopkin.pipeline import solve_arm
+
+    names = request.check()
+    base = request.base_pose()
+    trajectory = request.path.trajectory()
+    check_resolution(trajectory, request.path.dt)
+    samples = _sample(trajectory, request.path.dt, max_samples)
+    solutions = tuple(
+        solve_arm(trajectory, samples, load(name, base), request.branch, validate=request.validate,
+                  enforce_limits=request.enforce_limits, num_threads=num_threads)
+        for name in names
+    )  # fmt: skip
+    return SolveResult(trajectory, samples, solutions)
+
+
+def replay_page(
+    request: SolveRequest,
+    *,
+    speed: float = 1.0,
+    max_samples: int | None = None,
+    load: ArmLoader = _default_loader,
+    num_threads: int | None = None,
+) -> str:
+    """The self-contained replay HTML of the arms of ``request`` (``speed``: play K times slower). The replay
+    shows the motion only, so the arms are solved without the cross-checks."""
+    from dataclasses import replace
+
+    from loopkin.output.demo import replay_arms
+    from loopkin.output.replay import replay_html
+
+    result = solve(replace(request, validate=False), max_samples=max_samples, load=load, num_threads=num_threads)
+    return replay_html(replay_arms(result.trajectory, result.solutions), result.samples.t, speed=speed)
+
+
+def arm_record(name: str, load: ArmLoader = _default_loader) -> dict[str, Any]:
+    """What the registry knows about arm ``name``: joints (kind, unit), limits, IK branches, tool frame, default
+    base (4×4 world_from_base, row-major) and why it sits there. Unknown limits (``inf``) are None."""
+    arm = load(name, None)
+    spec, limits = arm.spec, arm.limits
+
+    def bound(values: FloatArray) -> list[float | None]:
+        return [float(v) if math.isfinite(v) else None for v in values]
+
+    return {
+        "name": spec.name,
+        "joints": [
+            {"name": joint, "kind": "revolute" if revolute else "prismatic", "unit": "rad" if revolute else "m"}
+            for joint, revolute in zip(spec.joint_names, spec.revolute, strict=True)
+        ],
+        "limits": {
+            "position_lower": bound(limits.lower),
+            "position_upper": bound(limits.upper),
+            **{q: bound(getattr(limits, q)) for q in ("velocity", "acceleration", "jerk", "effort")},
+        },
+        "branches": list(spec.branches),
+        "default_branch": spec.default_branch,
+        "tool_frame": spec.tool_frame,
+        "default_base": np.asarray(spec.default_base.homogeneous).tolist(),
+        "placement": spec.placement,
+    }
+
+
+def error_fields(error: LoopkinError) -> dict[str, Any]:
+    """The parts of ``error`` as plain data: ``kind`` (the class), ``parameter``, ``problem``, ``expected`` (what
+    would be valid, or what to do), ``message``; for a failure at one sample also ``sample``, ``t`` [s] and, where
+    the error has them, ``arm``, ``quantity``, ``joint``, ``value`` and ``limit``."""
+    out: dict[str, Any] = {"kind": type(error).__name__, "parameter": error.parameter}
+    if isinstance(error, InvalidInput):
+        out["problem"], out["expected"] = error.problem, error.valid
+    elif isinstance(error, UnknownName):
+        out["problem"] = f"unknown {error.parameter} {error.name!r}"
+        out["expected"] = "one of: " + ", ".join(error.available)
+        out["available"] = list(error.available)
+    else:  # "<parameter>: <problem>; <what to do>"
+        text = error.message
+        if error.parameter and text.startswith(f"{error.parameter}: "):
+            text = text[len(error.parameter) + 2 :]
+        problem, _, hint = text.rpartition("; ")
+        out["problem"], out["expected"] = (problem, hint) if problem else (text, None)
+    if isinstance(error, TrajectoryError):
+        out["sample"], out["t"] = error.sample, error.t
+    if isinstance(error, JointLimitExceeded):
+        out.update(arm=error.arm, quantity=error.quantity, joint=error.joint, value=error.value, limit=error.limit)
+    elif isinstance(error, UnreachablePoint):
+        out.update(arm=error.arm, quantity="distance outside the workspace", joint=None, value=error.distance,
+                   limit=0.0, point=list(error.point))  # fmt: skip
+    elif isinstance(error, SingularConfiguration):
+        out.update(arm=error.arm, quantity="Jacobian condition number", joint=None, value=error.condition,
+                   limit=error.limit)  # fmt: skip
+    elif isinstance(error, TrajectoryError) and hasattr(error, "arm"):
+        out["arm"] = error.arm
+    out["message"] = error.message
+    return out

@@ -1,0 +1,320 @@
+"""The FastAPI app: routes over :mod:`loopkin.api`, errors as ``{"error": {...}}``, a cap on bodies and samples.
+
+The handlers are thin: parse the body (:mod:`loopkin.service.models`), call the service layer in a worker thread
+(CPU work never runs on the event loop, so ``/health`` keeps answering), and write the result with orjson (numpy
+columns serialised from the arrays, no Python lists). Arms are loaded once per worker process
+(:class:`Engine`); Pinocchio runs on one thread inside a request (concurrency comes from requests and workers).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from functools import partial
+from typing import Any, TypeVar
+
+import anyio
+import numpy as np
+import orjson
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import HTMLResponse, Response, StreamingResponse
+from starlette.exceptions import HTTPException as StarletteHTTPException
+from starlette.types import ASGIApp, Message, Receive, Scope, Send
+
+from loopkin import __version__, api
+from loopkin.errors import LoopkinError, TooManySamples
+from loopkin.service import models
+
+#: The most samples one request may ask for (per arm): 100 s of motion at dt = 1 ms. A request beyond it gets 413.
+MAX_SAMPLES = 100_000
+#: The largest request body [bytes]; a request is a few hundred bytes. Larger bodies get 413 without being parsed.
+MAX_BODY_BYTES = 64 * 1024
+#: Worker threads per process that run the CPU-bound handlers (with the GIL, more would only interleave them).
+CPU_THREADS = 2
+JSON = "application/json"
+
+T = TypeVar("T")
+
+
+@dataclass
+class Engine:
+    """What one worker process holds: the arms on their default bases, loaded once, shared read-only by requests
+    (each request makes its own Pinocchio ``Data``), and the limiter of the CPU threads."""
+
+    arms: dict[str, Any] = field(default_factory=dict)
+    limiter: anyio.CapacityLimiter | None = None
+
+    def load(self, name: str, base: Any) -> Any:
+        """:data:`loopkin.api.ArmLoader`: the preloaded arm for the default base, a fresh copy for another."""
+        from loopkin.robots import load_arm
+
+        if base is not None:
+            return load_arm(name, base)
+        if name not in self.arms:
+            self.arms[name] = load_arm(name)
+        return self.arms[name]
+
+    def preload(self) -> None:
+        for name in api.arm_names():
+            self.load(name, None)
+
+    async def run(self, fn: Callable[..., T], *args: Any, **kwargs: Any) -> T:
+        """Run ``fn`` in a worker thread (at most :data:`CPU_THREADS` at once per process)."""
+        if self.limiter is None:
+            self.limiter = anyio.CapacityLimiter(CPU_THREADS)
+        return await anyio.to_thread.run_sync(partial(fn, *args, **kwargs), limiter=self.limiter)
+
+
+def dumps(document: Any) -> bytes:
+    """JSON bytes of ``document``; numpy arrays and scalars written by orjson directly, non-finite numbers as null."""
+    return orjson.dumps(document, option=orjson.OPT_SERIALIZE_NUMPY)
+
+
+def _contiguous(columns: dict[str, Any]) -> dict[str, Any]:
+    return {k: np.ascontiguousarray(v) if isinstance(v, np.ndarray) else v for k, v in columns.items()}
+
+
+def error_response(status: int, fields: dict[str, Any], headers: dict[str, str] | None = None) -> Response:
+    return Response(dumps({"error": fields}), status_code=status, media_type=JSON, headers=headers)
+
+
+def _loopkin_error(_: Request, error: Exception) -> Response:
+    assert isinstance(error, LoopkinError)
+    status = 413 if isinstance(error, TooManySamples) else 422
+    return error_response(status, api.error_fields(error))
+
+
+def _parameter(loc: tuple[Any, ...]) -> str:
+    parts = [str(p) for p in loc if p != "body"]
+    return ".".join(parts) if parts else "body"
+
+
+def _validation_error(_: Request, error: Exception) -> Response:
+    """Pydantic's first complaint in the library's format: the field, what is wrong, what it accepts."""
+    assert isinstance(error, RequestValidationError)
+    first = error.errors()[0]
+    kind, loc = first.get("type", ""), tuple(first.get("loc", ()))
+    if kind == "json_invalid":
+        position = loc[1] if len(loc) > 1 else "?"
+        problem = f"malformed JSON at byte {position} ({first.get('ctx', {}).get('error', 'decode error')})"
+        return error_response(400, {"kind": "MalformedBody", "parameter": "body", "problem": problem,
+                                    "expected": "one JSON object (Content-Type: application/json)",
+                                    "message": f"body: {problem}"})  # fmt: skip
+    parameter = _parameter(loc)
+    top = parameter.split(".")[0]
+    if kind == "extra_forbidden":
+        problem, expected = f"unknown field {parameter!r}", "only the fields of the request (see /docs)"
+    elif kind == "missing":
+        problem, expected = "is missing", models.EXPECTED.get(top, "a value (see /docs)")
+    elif parameter == "body":
+        problem, expected = first.get("msg", "invalid body"), "one JSON object with the fields of the request"
+    else:
+        problem = f"{first.get('msg', 'invalid value')} (got {type(first.get('input')).__name__})"
+        expected = models.EXPECTED.get(top, "see /docs")
+    return error_response(422, {"kind": "InvalidInput", "parameter": parameter, "problem": problem,
+                                "expected": expected, "message": f"{parameter}: {problem}; expected {expected}"})  # fmt: skip
+
+
+def _http_error(request: Request, error: Exception) -> Response:
+    assert isinstance(error, StarletteHTTPException)
+    status = error.status_code
+    route = f"{request.method} {request.url.path}"
+    problems = {404: f"no route {route}", 405: f"method not allowed: {route}",
+                400: "the body could not be parsed (too deeply nested, a number too long, not UTF-8?)"}  # fmt: skip
+    problem = problems.get(status, str(error.detail))
+    expected = {404: "one of: " + ", ".join(ROUTES), 405: "one of: " + ", ".join(ROUTES)}.get(
+        status, "one JSON object with the fields of the request (see /docs)"
+    )
+    parameter = "body" if status == 400 else None
+    fields = {"kind": "HTTPError", "parameter": parameter, "problem": problem, "expected": expected,
+              "message": problem}  # fmt: skip
+    return error_response(status, fields, headers=getattr(error, "headers", None))
+
+
+class BodyLimit:
+    """Pure ASGI middleware: refuse a request body larger than ``max_bytes`` with 413 before anything parses it.
+
+    A declared ``Content-Length`` over the cap is refused at once; a chunked body is counted as it arrives. The
+    rest of the body is read and dropped (for at most ``drain_seconds``), so that the client, still sending, reads
+    the 413 instead of a reset connection; the connection is then closed.
+    """
+
+    def __init__(self, app: ASGIApp, max_bytes: int, drain_seconds: float = 2.0) -> None:
+        self.app = app
+        self.max_bytes = max_bytes
+        self.drain_seconds = drain_seconds
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http":
+            await self.app(scope, receive, send)
+            return
+        declared = None
+        for key, value in scope.get("headers", ()):
+            if key == b"content-length":
+                try:
+                    declared = int(value)
+                except ValueError:
+                    declared = None
+        if declared is not None and declared > self.max_bytes:
+            await self._refuse(receive, send, declared, more=True)
+            return
+        received = 0
+        started = False
+        refused = False
+
+        async def counting_receive() -> Message:
+            nonlocal received, refused
+            message = await receive()
+            if message["type"] == "http.request":
+                received += len(message.get("body", b""))
+                if received > self.max_bytes and not started:
+                    refused = True
+                    await self._refuse(receive, send, received, more=message.get("more_body", False))
+                    return {"type": "http.disconnect"}
+            return message
+
+        async def tracking_send(message: Message) -> None:
+            nonlocal started
+            if refused:
+                return
+            if message["type"] == "http.response.start":
+                started = True
+            await send(message)
+
+        await self.app(scope, counting_receive, tracking_send)
+
+    async def _refuse(self, receive: Receive, send: Send, size: int, *, more: bool) -> None:
+        if more:
+            with anyio.move_on_after(self.drain_seconds):
+                while True:
+                    message = await receive()
+                    if message["type"] != "http.request" or not message.get("more_body", False):
+                        break
+        problem = f"the body has {size} bytes or more"
+        fields = {"kind": "TooLarge", "parameter": "body", "problem": problem,
+                  "expected": f"at most {self.max_bytes} bytes", "message": f"body: {problem}"}  # fmt: skip
+        body = dumps({"error": fields})
+        headers = [(b"content-type", JSON.encode()), (b"content-length", str(len(body)).encode()),
+                   (b"connection", b"close")]  # fmt: skip
+        await send({"type": "http.response.start", "status": 413, "headers": headers})
+        await send({"type": "http.response.body", "body": body})
+
+
+def _wants_csv(request: Request) -> bool:
+    """``Accept`` names text/csv before (or without) JSON."""
+    accept = request.headers.get("accept", "")
+    kinds = [part.split(";")[0].strip().lower() for part in accept.split(",")]
+    return "text/csv" in kinds and ("application/json" not in kinds or kinds.index("text/csv") < kinds.index(JSON))
+
+
+def _csv(chunks: Iterator[str]) -> StreamingResponse:
+    return StreamingResponse((c.encode() for c in chunks), media_type="text/csv; charset=utf-8")
+
+
+_ERRORS: dict[int | str, dict[str, Any]] = {
+    400: {"model": models.ErrorResponse, "description": "the body is not JSON"},
+    413: {"model": models.ErrorResponse, "description": f"body over {MAX_BODY_BYTES} bytes or over {MAX_SAMPLES} "
+          "samples"},  # fmt: skip
+    422: {"model": models.ErrorResponse, "description": "bad input, or a motion the arm cannot make"},
+}
+ROUTES = ("GET /health", "GET /arms", "POST /plan", "POST /solve", "POST /replay", "GET /docs", "GET /openapi.json")
+
+
+def create_app(engine: Engine | None = None) -> FastAPI:
+    """The app. Arms are loaded when it starts (per worker process)."""
+    engine = Engine() if engine is None else engine
+
+    from contextlib import asynccontextmanager
+
+    @asynccontextmanager
+    async def lifespan(_: FastAPI) -> Any:
+        engine.preload()
+        yield
+
+    app = FastAPI(
+        title="loopkin",
+        version=__version__,
+        description="Loop-corner trajectory planning (Boryga 2014) mapped to joint space with Pinocchio: the "
+        "same engine and rules as the `loopkin` CLI. SI units throughout (m, s, rad, N·m). No authentication: "
+        "serve on loopback.",
+        lifespan=lifespan,
+    )
+    app.state.engine = engine
+    app.add_exception_handler(LoopkinError, _loopkin_error)
+    app.add_exception_handler(RequestValidationError, _validation_error)
+    app.add_exception_handler(StarletteHTTPException, _http_error)
+    app.add_middleware(BodyLimit, max_bytes=MAX_BODY_BYTES)
+
+    @app.get("/health", response_model=models.Health)
+    async def health() -> Response:
+        """Liveness: version and the arms this worker has loaded. Never waits for CPU work."""
+        doc = {"status": "ok", "version": __version__, "arms_loaded": sorted(engine.arms), "pid": os.getpid()}
+        return Response(dumps(doc), media_type=JSON)
+
+    @app.get("/arms", responses={200: {"description": "arm name → joints, limits, branches, tool frame, base"}})
+    async def arms() -> Response:
+        """What the registry knows about every arm: joints (kind, unit), limits (unknown: null), IK branches,
+        tool frame, default base (4×4 world_from_base, row-major [m])."""
+        doc = {name: api.arm_record(name, engine.load) for name in api.arm_names()}
+        return Response(dumps(doc), media_type=JSON)
+
+    @app.post("/plan", response_model=models.PlanResponse,
+              responses={200: {"content": {"text/csv": {}}}, **_ERRORS})  # fmt: skip
+    async def plan(body: models.PlanBody, request: Request) -> Response:
+        """The plan of ``loopkin plan --json``; ``samples: true`` adds the samples as columns. With
+        ``Accept: text/csv``: the CSV of ``loopkin plan --csv``, streamed."""
+        csv = _wants_csv(request)
+        result = await engine.run(api.plan, body.path_request(), max_samples=MAX_SAMPLES)
+        if csv:
+            return _csv(result.csv_chunks())
+
+        def document() -> bytes:
+            doc = result.record()
+            if body.samples:
+                doc["samples"] = _contiguous(result.columns())
+            return dumps(doc)
+
+        return Response(await engine.run(document) if body.samples else document(), media_type=JSON)
+
+    @app.post("/solve", response_model=models.SolveResponse,
+              responses={200: {"content": {"text/csv": {}}}, **_ERRORS})  # fmt: skip
+    async def solve(body: models.SolveBody, request: Request) -> Response:
+        """One arm along the plan: ``loopkin solve --json --arm NAME``; ``samples: true`` adds the joint motion as
+        columns. With ``Accept: text/csv``: the CSV of ``loopkin solve --csv``, streamed. A motion the arm cannot
+        make (out of reach, singular, over a joint limit) is a 422 naming the quantity, joint, time, value, limit."""
+        csv = _wants_csv(request)
+        solve_request = body.solve_request()
+        if solve_request.arm == api.ALL_ARMS:
+            raise _one_arm()
+
+        def work() -> Any:
+            result = api.solve(solve_request, max_samples=MAX_SAMPLES, load=engine.load, num_threads=1)
+            solution = result.solutions[0]
+            if csv:
+                return solution
+            doc = result.records()[0]
+            if body.samples:
+                doc["samples"] = _contiguous(api.SolveResult.columns(solution))
+            return dumps(doc)
+
+        out = await engine.run(work)
+        if csv:
+            return _csv(api.SolveResult.csv_chunks(out))
+        return Response(out, media_type=JSON)
+
+    @app.post("/replay", response_class=HTMLResponse, responses=_ERRORS)  # type: ignore[arg-type]
+    async def replay(body: models.ReplayBody) -> Response:
+        """The self-contained replay page of ``loopkin replay --html`` (meshcat's viewer inlined; works offline)."""
+        page = await engine.run(api.replay_page, body.solve_request(), speed=body.speed, max_samples=MAX_SAMPLES,
+                                load=engine.load, num_threads=1)  # fmt: skip
+        return HTMLResponse(page)
+
+    return app
+
+
+def _one_arm() -> LoopkinError:
+    from loopkin.errors import UnknownArm
+
+    return UnknownArm("arm", api.ALL_ARMS, api.arm_names())

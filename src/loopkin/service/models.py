@@ -1,0 +1,272 @@
+"""The HTTP request bodies (validated) and response documents (for the OpenAPI description only: the handlers
+write their JSON directly with orjson, and the contract tests check that it matches these models).
+
+Types are checked strictly (a number is a JSON number, a flag is ``true``/``false``); the values themselves are
+checked by :mod:`loopkin.api`, so that HTTP and the CLI refuse the same inputs in the same words. Every field says
+its unit; the examples are the paper's (Table 1, §3).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from loopkin import api
+
+#: What each request field accepts, in the words of the library's errors (for type errors found by pydantic).
+EXPECTED = {
+    "B": "three numbers x,y,z [m]",
+    "M": "three numbers x,y,z [m]",
+    "E": "three numbers x,y,z [m]",
+    "delta": "a finite number > 0 [m]",
+    "radius": "a finite number > 0 [m]",
+    "vmax": "a finite number > 0 [m/s]",
+    "dt": "a finite number > 0 [s]",
+    "samples": "true or false",
+    "validate": "true or false",
+    "arm": "an arm name (GET /arms)",
+    "branch": "an IK branch name of the arm (GET /arms) or null",
+    "base": "x,y,z or x,y,z,yaw [m, rad] or null",
+    "speed": "a finite number > 0 (slow-down factor)",
+}
+
+_POINT = {"minItems": 3, "maxItems": 3}  # documented; the count is checked by loopkin.api in the library's words
+_STRICT = ConfigDict(extra="forbid", strict=True)
+PAPER_PATH = {"B": list(api.PAPER_B), "M": list(api.PAPER_M), "E": list(api.PAPER_E), "delta": api.PAPER_DELTA,
+              "vmax": api.PAPER_VMAX, "dt": api.DEFAULT_DT}  # fmt: skip
+
+
+class PathOptions(BaseModel):
+    """The loop corner B→M→E and how it is timed and sampled (paper §2). Defaults: the paper's example."""
+
+    model_config = _STRICT
+
+    B: list[float] = Field(default=list(api.PAPER_B), description="start point B [m], world frame, [x, y, z]",
+                           json_schema_extra=_POINT)  # fmt: skip
+    M: list[float] = Field(default=list(api.PAPER_M), description="corner point M [m], world frame, [x, y, z]",
+                           json_schema_extra=_POINT)  # fmt: skip
+    E: list[float] = Field(default=list(api.PAPER_E), description="end point E [m], world frame, [x, y, z]",
+                           json_schema_extra=_POINT)  # fmt: skip
+    delta: float | None = Field(default=None, description="distance from M to the loop centre O1 [m]; give delta "
+                                f"or radius, neither means delta = {api.PAPER_DELTA} m")  # fmt: skip
+    radius: float | None = Field(default=None, description="loop radius R [m], instead of delta")
+    vmax: float = Field(default=api.PAPER_VMAX, description="loop speed v_max [m/s]")
+    dt: float = Field(default=api.DEFAULT_DT, description="sample period [s]; samples at 0, dt, 2 dt, …, t_e")
+
+    def path_request(self) -> api.PlanRequest:
+        return api.PlanRequest(B=self.B, M=self.M, E=self.E, delta=self.delta, radius=self.radius, vmax=self.vmax,
+                               dt=self.dt)  # fmt: skip
+
+
+class PlanBody(PathOptions):
+    """``POST /plan``: the path options, and whether to return the samples."""
+
+    model_config = ConfigDict(json_schema_extra={"examples": [{**PAPER_PATH, "samples": False}]})
+
+    samples: bool = Field(default=False, description="also return the sampled motion as columns (no unit: a flag)")
+
+
+class SolveBody(PathOptions):
+    """``POST /solve``: the path options and one arm."""
+
+    model_config = ConfigDict(json_schema_extra={"examples": [{**PAPER_PATH, "arm": "anthropomorphic",
+                                                               "validate": True, "samples": False}]})  # fmt: skip
+
+    arm: str = Field(description="arm name, one of GET /arms (no unit)")
+    branch: str | None = Field(default=None, description="IK branch to keep along the path (no unit); null: the "
+                               "arm's default, the paper's formulas")  # fmt: skip
+    base: list[float] | None = Field(default=None, description="base position [m] and optional turn about the "
+                                     "vertical axis [rad]: [x, y, z] or [x, y, z, yaw]; null: the arm's default "
+                                     "base", json_schema_extra={"minItems": 3, "maxItems": 4})  # fmt: skip
+    validate_: bool = Field(default=True, alias="validate", description="run the cross-checks (no unit: a flag)")
+    samples: bool = Field(default=False, description="also return the joint motion as columns (no unit: a flag)")
+
+    def solve_request(self) -> api.SolveRequest:
+        return api.SolveRequest(path=self.path_request(), arm=self.arm, branch=self.branch, base=self.base,
+                                validate=self.validate_)  # fmt: skip
+
+
+class ReplayBody(PathOptions):
+    """``POST /replay``: the path options and the arms to replay."""
+
+    model_config = ConfigDict(json_schema_extra={"examples": [{**PAPER_PATH, "arm": "all", "speed": 1.0}]})
+
+    arm: str = Field(default=api.ALL_ARMS, description=f"arm name, one of GET /arms, or {api.ALL_ARMS!r} for "
+                     "every arm side by side (no unit)")  # fmt: skip
+    branch: str | None = Field(default=None, description="IK branch (one arm; no unit); null: the arm's default")
+    base: list[float] | None = Field(default=None, description="base [x, y, z] [m] or [x, y, z, yaw] [m, rad] "
+                                     "(one arm); null: the default base", json_schema_extra={"minItems": 3,
+                                                                                            "maxItems": 4})  # fmt: skip
+    speed: float = Field(default=1.0, description="play K times slower than real time (no unit: a factor)")
+
+    def solve_request(self) -> api.SolveRequest:
+        return api.SolveRequest(path=self.path_request(), arm=self.arm, branch=self.branch, base=self.base,
+                                validate=False)  # fmt: skip
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Responses (documentation and contract tests)
+
+_DOC = ConfigDict(extra="forbid")
+
+
+class Geometry(BaseModel):
+    model_config = _DOC
+    B: list[float] = Field(description="start point [m]")
+    M: list[float] = Field(description="corner point [m]")
+    E: list[float] = Field(description="end point [m]")
+    O1: list[float] = Field(description="loop centre [m]")
+    T1: list[float] = Field(description="where the loop starts, on M→ (B→M extended) [m]")
+    T2: list[float] = Field(description="where the loop ends, on the line E–M [m]")
+    R: float = Field(description="loop radius [m]")
+    delta: float = Field(description="distance M to O1 [m]")
+    beta: float = Field(description="loop angle β [rad]")
+    beta_b: float = Field(description="start angle β_b of the loop, Eq. (11) [rad]")
+
+
+class Timing(BaseModel):
+    model_config = _DOC
+    t_BM: float = Field(description="time on B→M, Eq. (5) [s]")
+    t_MT1: float = Field(description="time on M→T1, Eq. (8) [s]")
+    t_A: float = Field(description="time on the arc, Eq. (10) [s]")
+    t_T2M: float = Field(description="time on T2→M [s]")
+    t_ME: float = Field(description="time on M→E [s]")
+    p_BM: float = Field(description="coefficient p of the B→M polynomial [m/s⁹]")
+    p_ME: float = Field(description="coefficient p of the M→E polynomial [m/s⁹]")
+    tau: float = Field(description="time shift of the M→E profile, Eq. (13) [s]")
+    t_e: float = Field(description="total time, Eq. (14) [s]")
+    t_M1: float = Field(description="first pass through M [s]")
+    t_M2: float = Field(description="second pass through M [s]")
+
+
+class Lengths(BaseModel):
+    model_config = _DOC
+    BM: float = Field(description="length B→M [m]")
+    MT1: float = Field(description="length M→T1 [m]")
+    arc: float = Field(description="arc length T1→T2 [m]")
+    T2M: float = Field(description="length T2→M [m]")
+    ME: float = Field(description="length M→E [m]")
+    total: float = Field(description="whole path [m]")
+
+
+class PlanColumns(BaseModel):
+    model_config = _DOC
+    segments: list[str] = Field(description="segment names; `segment` holds indices into this list (no unit)")
+    t: list[float] = Field(description="(N,) sample times [s]")
+    segment: list[int] = Field(description="(N,) segment index of each sample (no unit)")
+    position: list[list[float]] = Field(description="(N, 3) tool position, world frame [m]")
+    velocity: list[list[float]] = Field(description="(N, 3) tool velocity [m/s]")
+    acceleration: list[list[float]] = Field(description="(N, 3) tool acceleration [m/s²]")
+    jerk: list[list[float]] = Field(description="(N, 3) tool jerk [m/s³]")
+    distance: list[float] = Field(description="(N,) path length travelled since B [m]")
+
+
+class PlanResponse(BaseModel):
+    """Exactly ``loopkin plan --json``, plus ``samples`` when asked for."""
+
+    model_config = _DOC
+    geometry: Geometry
+    timing: Timing
+    lengths: Lengths
+    samples: PlanColumns | None = Field(default=None, description="the samples (only with samples: true)")
+
+
+class CheckRecord(BaseModel):
+    model_config = _DOC
+    name: str = Field(description="check name (no unit)")
+    description: str = Field(description="what is compared (no unit)")
+    max_error: float | None = Field(description="largest error, in `unit` (null: not finite)")
+    tolerance: float = Field(description="tolerance, in `unit`")
+    unit: str = Field(description="unit of max_error and tolerance")
+    passed: bool = Field(description="max_error <= tolerance (no unit)")
+
+
+class Peak(BaseModel):
+    model_config = _DOC
+    abs_max: float = Field(description="largest |value| [rad, m per s^k, N·m or N]")
+    t: float = Field(description="time of the peak [s]")
+
+
+class Peaks(BaseModel):
+    model_config = _DOC
+    q_min: dict[str, float] = Field(description="smallest q per joint [rad or m]")
+    q_max: dict[str, float] = Field(description="largest q per joint [rad or m]")
+    qd: dict[str, Peak] = Field(description="peak |q̇| per joint [rad/s or m/s]")
+    qdd: dict[str, Peak] = Field(description="peak |q̈| per joint [rad/s² or m/s²]")
+    tau: dict[str, Peak] = Field(description="peak |τ| per joint [N·m or N]")
+    condition_number_max: float = Field(description="largest condition number of the position Jacobian (no unit)")
+
+
+class Limits(BaseModel):
+    model_config = _DOC
+    position_lower: dict[str, float] = Field(description="lower position limit per joint [rad or m]")
+    position_upper: dict[str, float] = Field(description="upper position limit per joint [rad or m]")
+    velocity: dict[str, float] = Field(description="velocity limit per joint [rad/s or m/s]")
+    effort: dict[str, float] = Field(description="effort limit per joint [N·m or N]")
+
+
+class SolveColumns(BaseModel):
+    model_config = _DOC
+    t: list[float] = Field(description="(N,) sample times [s]")
+    q: list[list[float]] = Field(description="(N, nv) joint positions [rad or m]")
+    qd: list[list[float]] = Field(description="(N, nv) joint velocities [rad/s or m/s]")
+    qdd: list[list[float]] = Field(description="(N, nv) joint accelerations [rad/s² or m/s²]")
+    tau: list[list[float]] = Field(description="(N, nv) joint torques or forces [N·m or N]")
+    tool: list[list[float]] = Field(description="(N, 3) FK tool position, world frame [m]")
+
+
+class SolveResponse(BaseModel):
+    """Exactly ``loopkin solve --json`` for one arm, plus ``samples`` when asked for."""
+
+    model_config = _DOC
+    arm: str = Field(description="arm name (no unit)")
+    urdf: str = Field(description="URDF file the model was built from (no unit)")
+    tool_frame: str = Field(description="tool frame name (no unit)")
+    base: list[list[float]] = Field(description="4×4 world_from_base, row-major [m for the translation]")
+    joints: list[str] = Field(description="joint names in q order (no unit)")
+    branch: str = Field(description="IK branch followed (no unit)")
+    checks: dict[str, CheckRecord] = Field(description="cross-checks by name (empty with validate: false)")
+    passed: bool = Field(description="every check passed (no unit)")
+    peaks: Peaks
+    limits: Limits
+    samples: SolveColumns | None = Field(default=None, description="the joint motion (only with samples: true)")
+
+
+class Health(BaseModel):
+    model_config = _DOC
+    status: str = Field(description='"ok" (no unit)')
+    version: str = Field(description="loopkin version (no unit)")
+    arms_loaded: list[str] = Field(description="arms whose models this worker holds (no unit)")
+    pid: int = Field(description="process id of the worker that answered (no unit)")
+
+
+class ErrorFields(BaseModel):
+    """What was wrong, in the same words as the CLI's one-line error; the numbers behind it where there are some."""
+
+    model_config = ConfigDict(extra="allow")
+    kind: str = Field(description="error class, e.g. InvalidInput, JointLimitExceeded (no unit)")
+    parameter: str | None = Field(description="the request field at fault (no unit)")
+    problem: str = Field(description="what is wrong (no unit)")
+    expected: str | None = Field(description="what would be valid, or what to do (no unit)")
+    message: str = Field(description="the whole one-line message (no unit)")
+    quantity: str | None = Field(default=None, description="infeasible motion: the quantity over its limit")
+    joint: str | None = Field(default=None, description="infeasible motion: the joint (no unit)")
+    t: float | None = Field(default=None, description="infeasible motion: time of the first bad sample [s]")
+    sample: int | None = Field(default=None, description="infeasible motion: index of the first bad sample")
+    value: float | None = Field(default=None, description="infeasible motion: the value [unit of the quantity]")
+    limit: float | None = Field(default=None, description="infeasible motion: the limit [unit of the quantity]")
+
+
+class ErrorResponse(BaseModel):
+    model_config = _DOC
+    error: ErrorFields
+
+
+def example(model: type[BaseModel]) -> dict[str, Any]:
+    """The first example body of a request model."""
+    extra = model.model_config.get("json_schema_extra")
+    assert isinstance(extra, dict)
+    examples = extra["examples"]
+    assert isinstance(examples, list)
+    return dict(examples[0])
