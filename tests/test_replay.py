@@ -11,11 +11,9 @@ import math
 import os
 import re
 import signal
-import socket
 import subprocess
 import sys
 import textwrap
-import time
 import urllib.request
 from collections.abc import Callable
 from pathlib import Path
@@ -36,6 +34,10 @@ from loopkin.trajectory import CartesianSamples, plan_loop
 BROWSER_DIR = Path(__file__).resolve().parent
 sys.path.insert(0, str(BROWSER_DIR))
 import browser  # noqa: E402 -- the helper lives beside the tests, not in the package
+from processes import children as _children  # noqa: E402
+from processes import gone as _gone  # noqa: E402
+from processes import listening as _listening  # noqa: E402
+from processes import port_free as _port_free  # noqa: E402
 
 #: Table 1 of the paper.
 B, M, E = (0.5, 0.5, 1.0), (0.54, 0.53, 1.0), (0.54, 0.5, 1.0)
@@ -335,60 +337,6 @@ replay = ReplayArm("cartesian", arm.model, arm.visual_model, arm.base, q, path, 
 serve_live([replay], t, wait_for_browser=False, zmq_url=sys.argv[1] if len(sys.argv) > 1 else None)
 print("serve_live returned", flush=True)
 """
-
-
-def _listening(pid: int) -> list[tuple[str, int]]:
-    """(address, port) of every TCP socket process ``pid`` listens on, IPv4 and IPv6 (from /proc)."""
-    inodes = set()
-    for fd in Path(f"/proc/{pid}/fd").iterdir():
-        try:
-            target = os.readlink(fd)
-        except OSError:
-            continue
-        if target.startswith("socket:["):
-            inodes.add(target[8:-1])
-    found = []
-    for table, width in (("/proc/net/tcp", 8), ("/proc/net/tcp6", 32)):
-        for row in Path(table).read_text().splitlines()[1:]:
-            fields = row.split()
-            local, state, inode = fields[1], fields[3], fields[9]
-            if state == "0A" and inode in inodes:  # 0A = LISTEN
-                address, port = local.split(":")
-                if width == 8:
-                    text = socket.inet_ntop(socket.AF_INET, bytes.fromhex(address)[::-1])
-                else:
-                    words = [bytes.fromhex(address[i : i + 8])[::-1] for i in range(0, 32, 8)]
-                    text = socket.inet_ntop(socket.AF_INET6, b"".join(words))
-                found.append((text, int(port, 16)))
-    return found
-
-
-def _children(pid: int) -> list[int]:
-    path = Path(f"/proc/{pid}/task/{pid}/children")
-    return [int(x) for x in path.read_text().split()] if path.exists() else []
-
-
-def _gone(pid: int, timeout: float) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        try:
-            state = Path(f"/proc/{pid}/stat").read_text().split(")")[-1].split()[0]
-        except FileNotFoundError:
-            return True
-        if state == "Z":  # exited, waiting to be reaped by a parent that is itself gone or exiting
-            return True
-        time.sleep(0.05)
-    return False
-
-
-def _port_free(port: int) -> bool:
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
-        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as servers bind; ignores TIME_WAIT leftovers
-        try:
-            probe.bind(("127.0.0.1", port))
-        except OSError:
-            return False
-    return True
 
 
 def _start_live(tmp_path: Path, *args: str) -> tuple[subprocess.Popen[str], str]:

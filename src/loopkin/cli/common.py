@@ -8,21 +8,14 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, NoReturn
 
-from loopkin.trajectory import LoopTrajectory, plan_loop
+from loopkin import api
+from loopkin.api import DEFAULT_DT, PAPER_B, PAPER_DELTA, PAPER_E, PAPER_M, PAPER_VMAX, SAMPLES_PER_SEGMENT
+from loopkin.trajectory import LoopTrajectory
 
-#: The paper's example (Table 1, §3).
-PAPER_B = (0.5, 0.5, 1.0)
-PAPER_M = (0.54, 0.53, 1.0)
-PAPER_E = (0.54, 0.5, 1.0)
-PAPER_DELTA = 0.02  # [m]
-PAPER_VMAX = 0.25  # [m/s]
-DEFAULT_DT = 0.001  # [s]
+__all__ = ["DEFAULT_DT", "PAPER_B", "PAPER_DELTA", "PAPER_E", "PAPER_M", "PAPER_VMAX", "SAMPLES_PER_SEGMENT"]
 
 EXIT_USAGE = 2
-ARM_CHOICES = ("anthropomorphic", "scara", "cartesian", "all")
-#: Solving needs at least this many samples on every segment (the joint-limit and finite-difference checks run on
-#: samples; a loop shorter than dt would go unseen).
-SAMPLES_PER_SEGMENT = 4
+ARM_CHOICES = ("anthropomorphic", "scara", "cartesian", api.ALL_ARMS)
 
 
 class Parser(argparse.ArgumentParser):
@@ -79,41 +72,46 @@ def arm_options() -> Parser:
     """The options every command that solves arms shares."""
     options = Parser(add_help=False)
     group = options.add_argument_group("arms")
-    group.add_argument("--arm", choices=ARM_CHOICES, default="all", help="which arm (default: all, side by side)")
+    group.add_argument(
+        "--arm", choices=ARM_CHOICES, default=api.ALL_ARMS, help="which arm (default: all, side by side)"
+    )
     group.add_argument("--branch", metavar="NAME", help="IK branch to keep along the path (default: the paper's)")
     group.add_argument("--base", type=parse_base, metavar="X,Y,Z[,YAW]", help="base position [m] and turn about z [rad]"
                        " (one arm; default: the arm's default base)")  # fmt: skip
     return options
 
 
+def plan_request(args: argparse.Namespace) -> api.PlanRequest:
+    """The path options as the service layer's request."""
+    return api.PlanRequest(B=args.B, M=args.M, E=args.E, delta=args.delta, radius=args.radius, vmax=args.vmax,
+                           dt=args.dt)  # fmt: skip
+
+
 def plan_from_args(args: argparse.Namespace) -> LoopTrajectory:
     """Plan the trajectory the plan options describe."""
-    delta = PAPER_DELTA if args.delta is None and args.radius is None else args.delta
-    return plan_loop(args.B, args.M, args.E, v_max=args.vmax, delta=delta, radius=args.radius)
+    return plan_request(args).trajectory()
 
 
-def solve_all(args: argparse.Namespace) -> tuple[LoopTrajectory, list[Any]]:
-    """Plan, then solve every arm ``--arm`` names (one, or all three)."""
+def solve_request(args: argparse.Namespace, *, validate: bool = True) -> api.SolveRequest:
+    """The plan and arm options as the service layer's request."""
+    return api.SolveRequest(path=plan_request(args), arm=args.arm, branch=args.branch, base=args.base,
+                            validate=validate)  # fmt: skip
+
+
+def solve_all(args: argparse.Namespace, *, validate: bool = True) -> api.SolveResult:
+    """Plan, then solve every arm ``--arm`` names (one, or all) with the service layer's rules; ``--csv`` (where
+    the command has it) holds one arm."""
     from loopkin.errors import InvalidInput
-    from loopkin.pipeline import solve_arm
-    from loopkin.robots import ARM_NAMES, base_pose, load_arm
 
-    names = list(ARM_NAMES) if args.arm == "all" else [args.arm]
-    if args.branch is not None and len(names) > 1:
-        raise InvalidInput("branch", "the arms have different branches", "--branch together with a single --arm")
-    if args.base is not None and len(names) > 1:
-        raise InvalidInput("base", "each arm stands on its own base", "--base together with a single --arm")
-    base = None if args.base is None else base_pose(args.base[:3], args.base[3] if len(args.base) == 4 else 0.0)
-    if getattr(args, "csv", None) is not None and len(names) > 1:
-        raise InvalidInput("csv", "one CSV file holds one arm", "--csv together with a single --arm")
-    plan = plan_from_args(args)
-    resolving = plan.timing.shortest_segment / SAMPLES_PER_SEGMENT
-    if args.dt > resolving:  # peaks and limits are checked on the samples: every segment must have some
-        raise InvalidInput("dt", f"dt={args.dt:g} s would leave the shortest segment "
-                           f"({plan.timing.shortest_segment:.3g} s) with fewer than {SAMPLES_PER_SEGMENT} samples",
-                           f"dt <= {resolving:.3g} s")  # fmt: skip
-    samples = plan.sample_uniform(args.dt)
-    return plan, [solve_arm(plan, samples, load_arm(name, base), args.branch) for name in names]
+    request = solve_request(args, validate=validate)
+    try:
+        request.check()
+        if getattr(args, "csv", None) is not None:
+            request.require_one_arm("csv", "one CSV file holds one arm")
+    except InvalidInput as error:  # the service layer names parameters; here they are options
+        flag = f"--{error.parameter}"
+        raise InvalidInput(str(error.parameter), error.problem, f"{flag} together with a single --arm") from None
+    return api.solve(request)
 
 
 def checks_table(solutions: Sequence[Any]) -> str:

@@ -6,22 +6,18 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from loopkin.cli.common import DEFAULT_DT, PAPER_B, PAPER_DELTA, PAPER_E, PAPER_M, PAPER_VMAX, Parsers, checks_table
-from loopkin.trajectory import plan_loop
+from loopkin import api
+from loopkin.cli.common import Parsers, checks_table
 
 
 def run(args: argparse.Namespace) -> int:
     from loopkin.output.demo import write_demo
-    from loopkin.pipeline import solve_arm
-    from loopkin.robots import ARM_NAMES, load_arm
 
-    plan = plan_loop(PAPER_B, PAPER_M, PAPER_E, v_max=PAPER_VMAX, delta=PAPER_DELTA)
-    samples = plan.sample_uniform(DEFAULT_DT)
-    solutions = [solve_arm(plan, samples, load_arm(name)) for name in ARM_NAMES]
-    out = write_demo(args.out, plan, solutions, force=args.force)
-    print(checks_table(solutions))
+    result = api.solve(api.SolveRequest())  # the paper's example, every arm
+    out = write_demo(args.out, result.trajectory, list(result.solutions), force=args.force)
+    print(checks_table(result.solutions))
     print(f"\nwrote {len(out.files)} files to {out.folder.resolve()}/ (open index.html)")
-    return 0 if all(s.passed for s in solutions) else 1
+    return 0 if result.passed else 1
 
 
 def register(commands: Any, parsers: Parsers) -> None:

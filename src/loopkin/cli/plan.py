@@ -7,7 +7,8 @@ import json
 from pathlib import Path
 from typing import Any
 
-from loopkin.cli.common import Parsers, plan_from_args
+from loopkin import api
+from loopkin.cli.common import Parsers, plan_request
 from loopkin.trajectory import LoopTrajectory
 
 
@@ -35,16 +36,15 @@ def plan_summary(plan: LoopTrajectory) -> str:
 
 def run(args: argparse.Namespace) -> int:
     from loopkin.output.files import atomic_write
-    from loopkin.output.records import plan_record, write_plan_csv
 
-    plan = plan_from_args(args)
-    samples = plan.sample_uniform(args.dt)
+    result = api.plan(plan_request(args))
+    samples = result.samples
     if args.csv is not None:
-        atomic_write(args.csv, lambda h: write_plan_csv(h, samples), parameter="csv", overwrite=args.force)
+        atomic_write(args.csv, lambda h: h.writelines(result.csv_chunks()), parameter="csv", overwrite=args.force)
     if args.json:
-        print(json.dumps(plan_record(plan)))
+        print(json.dumps(result.record()))
     else:
-        print(plan_summary(plan))
+        print(plan_summary(result.trajectory))
         print(f"  {len(samples)} samples at dt {args.dt:g} s" + (f", written to {args.csv}" if args.csv else ""))
     return 0
 

@@ -16,9 +16,9 @@ def run(args: argparse.Namespace) -> int:
 
     if args.html is None and args.force:
         raise InvalidInput("force", "--force only applies to --html", "--force together with --html PATH")
-    plan, solutions = solve_all(args)
-    arms = replay_arms(plan, solutions)
-    t = solutions[0].samples.t
+    result = solve_all(args, validate=False)  # the replay shows the motion only: no cross-checks
+    arms = replay_arms(result.trajectory, result.solutions)
+    t = result.samples.t
     if args.html is not None:
         path = write_replay_html(arms, t, args.html, speed=args.speed, overwrite=args.force)
         print(f"replay written to {path}")

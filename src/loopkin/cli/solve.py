@@ -7,24 +7,26 @@ import json
 from pathlib import Path
 from typing import Any
 
+from loopkin import api
 from loopkin.cli.common import Parsers, checks_table, solve_all
 
 
 def run(args: argparse.Namespace) -> int:
     from loopkin.output.files import atomic_write
-    from loopkin.output.records import solve_record, write_solve_csv
 
-    _, solutions = solve_all(args)
+    result = solve_all(args)
+    solutions = result.solutions
     if args.csv is not None:
-        atomic_write(args.csv, lambda h: write_solve_csv(h, solutions[0]), parameter="csv", overwrite=args.force)
+        chunks = result.csv_chunks(solutions[0])
+        atomic_write(args.csv, lambda h: h.writelines(chunks), parameter="csv", overwrite=args.force)
     if args.json:
-        records = [solve_record(sol) for sol in solutions]
-        print(json.dumps(records if args.arm == "all" else records[0]))
+        records = result.records()
+        print(json.dumps(records if args.arm == api.ALL_ARMS else records[0]))
     else:
         print(checks_table(solutions))
         if args.csv is not None:
             print(f"{len(solutions[0].motion)} samples written to {args.csv}")
-    return 0 if all(sol.passed for sol in solutions) else 1
+    return 0 if result.passed else 1
 
 
 def register(commands: Any, parsers: Parsers) -> None:

@@ -113,8 +113,10 @@ def _validation_error(_: Request, error: Exception) -> Response:
     else:
         problem = f"{first.get('msg', 'invalid value')} (got {type(first.get('input')).__name__})"
         expected = models.EXPECTED.get(top, "see /docs")
-    return error_response(422, {"kind": "InvalidInput", "parameter": parameter, "problem": problem,
-                                "expected": expected, "message": f"{parameter}: {problem}; expected {expected}"})  # fmt: skip
+    message = f"{parameter}: {problem}; expected {expected}"
+    fields = {"kind": "InvalidInput", "parameter": parameter, "problem": problem, "expected": expected,
+              "message": message}  # fmt: skip
+    return error_response(422, fields)
 
 
 def _http_error(request: Request, error: Exception) -> Response:
@@ -215,8 +217,7 @@ def _csv(chunks: Iterator[str]) -> StreamingResponse:
 
 _ERRORS: dict[int | str, dict[str, Any]] = {
     400: {"model": models.ErrorResponse, "description": "the body is not JSON"},
-    413: {"model": models.ErrorResponse, "description": f"body over {MAX_BODY_BYTES} bytes or over {MAX_SAMPLES} "
-          "samples"},  # fmt: skip
+    413: {"model": models.ErrorResponse, "description": f"body > {MAX_BODY_BYTES} bytes, or > {MAX_SAMPLES} samples"},
     422: {"model": models.ErrorResponse, "description": "bad input, or a motion the arm cannot make"},
 }
 ROUTES = ("GET /health", "GET /arms", "POST /plan", "POST /solve", "POST /replay", "GET /docs", "GET /openapi.json")
@@ -304,7 +305,7 @@ def create_app(engine: Engine | None = None) -> FastAPI:
             return _csv(api.SolveResult.csv_chunks(out))
         return Response(out, media_type=JSON)
 
-    @app.post("/replay", response_class=HTMLResponse, responses=_ERRORS)  # type: ignore[arg-type]
+    @app.post("/replay", response_class=HTMLResponse, responses=_ERRORS)
     async def replay(body: models.ReplayBody) -> Response:
         """The self-contained replay page of ``loopkin replay --html`` (meshcat's viewer inlined; works offline)."""
         page = await engine.run(api.replay_page, body.solve_request(), speed=body.speed, max_samples=MAX_SAMPLES,

@@ -11,6 +11,7 @@ from __future__ import annotations
 from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field
+from pydantic.config import JsonDict
 
 from loopkin import api
 
@@ -31,10 +32,11 @@ EXPECTED = {
     "speed": "a finite number > 0 (slow-down factor)",
 }
 
-_POINT = {"minItems": 3, "maxItems": 3}  # documented; the count is checked by loopkin.api in the library's words
+# Documented only: the count is checked by loopkin.api, in the library's words.
+_POINT: JsonDict = {"minItems": 3, "maxItems": 3}
 _STRICT = ConfigDict(extra="forbid", strict=True)
-PAPER_PATH = {"B": list(api.PAPER_B), "M": list(api.PAPER_M), "E": list(api.PAPER_E), "delta": api.PAPER_DELTA,
-              "vmax": api.PAPER_VMAX, "dt": api.DEFAULT_DT}  # fmt: skip
+PAPER_PATH: JsonDict = {"B": list(api.PAPER_B), "M": list(api.PAPER_M), "E": list(api.PAPER_E),
+                        "delta": api.PAPER_DELTA, "vmax": api.PAPER_VMAX, "dt": api.DEFAULT_DT}  # fmt: skip
 
 
 class PathOptions(BaseModel):
@@ -176,9 +178,9 @@ class CheckRecord(BaseModel):
     model_config = _DOC
     name: str = Field(description="check name (no unit)")
     description: str = Field(description="what is compared (no unit)")
-    max_error: float | None = Field(description="largest error, in `unit` (null: not finite)")
-    tolerance: float = Field(description="tolerance, in `unit`")
-    unit: str = Field(description="unit of max_error and tolerance")
+    max_error: float | None = Field(description="largest error [`unit`] (null: not finite)")
+    tolerance: float = Field(description="tolerance [`unit`]")
+    unit: str = Field(description="unit of max_error and tolerance (no unit itself)")
     passed: bool = Field(description="max_error <= tolerance (no unit)")
 
 
@@ -268,5 +270,5 @@ def example(model: type[BaseModel]) -> dict[str, Any]:
     extra = model.model_config.get("json_schema_extra")
     assert isinstance(extra, dict)
     examples = extra["examples"]
-    assert isinstance(examples, list)
+    assert isinstance(examples, list) and isinstance(examples[0], dict)
     return dict(examples[0])

@@ -1,0 +1,31 @@
+"""``loopkin serve``: the HTTP/JSON API (``loopkin.service``) on loopback, until Ctrl-C or SIGTERM."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from loopkin.cli.common import Parsers
+
+
+def _integer(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+
+
+def run(args: argparse.Namespace) -> int:
+    from loopkin.service.run import serve
+
+    serve(args.host, args.port, args.workers)
+    return 0
+
+
+def register(commands: Any, parsers: Parsers) -> None:
+    serve = commands.add_parser("serve", help="serve the HTTP/JSON API (plan, solve, replay) on loopback")
+    serve.add_argument("--host", default="127.0.0.1", metavar="ADDR",
+                       help="address to listen on (default 127.0.0.1; the API has no authentication)")  # fmt: skip
+    serve.add_argument("--port", type=_integer, default=8000, metavar="PORT", help="TCP port (default 8000; 0: any)")
+    serve.add_argument("--workers", type=_integer, default=1, metavar="N", help="worker processes (default 1)")
+    serve.set_defaults(run=run)

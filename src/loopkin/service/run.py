@@ -1,0 +1,75 @@
+"""Run the app under uvicorn: bind the socket first (so a busy port is a one-line error and port 0 works), then
+serve it from one process or from ``workers`` processes sharing the socket. Stops on SIGINT or SIGTERM."""
+
+from __future__ import annotations
+
+import ipaddress
+import socket
+import sys
+from collections.abc import Callable
+
+from loopkin.errors import InvalidInput
+
+#: The import string uvicorn's worker processes load the app from (a factory: arms are loaded in each worker).
+APP = "loopkin.service.app:create_app"
+MAX_WORKERS = 64
+
+
+def is_loopback(host: str) -> bool:
+    """``host`` names only this machine (127.0.0.0/8, ::1 or localhost)."""
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
+
+
+def bind(host: str, port: int) -> socket.socket:
+    """A listening-ready TCP socket bound to ``host``:``port`` (0: any free port); :class:`InvalidInput` if the
+    address cannot be used."""
+    if not 0 <= port <= 65535:
+        raise InvalidInput("port", f"{port} is not a TCP port", "a port in 0..65535 (0: any free port)")
+    try:
+        infos = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM, proto=socket.IPPROTO_TCP)
+    except (socket.gaierror, UnicodeError) as error:
+        raise InvalidInput("host", f"cannot resolve {host!r} ({error})", "an IP address or host name") from None
+    family, kind, proto, _, address = infos[0]
+    sock = socket.socket(family, kind, proto)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    try:
+        sock.bind(address)
+    except OSError as error:
+        sock.close()
+        raise InvalidInput("port", f"cannot listen on {host}:{port} ({error.strerror})",
+                           "a free port on an address of this machine") from None  # fmt: skip
+    return sock
+
+
+def serve(host: str = "127.0.0.1", port: int = 8000, workers: int = 1, *,
+          announce: Callable[[str], None] | None = None) -> None:  # fmt: skip
+    """Serve the API on ``host``:``port`` with ``workers`` processes until SIGINT or SIGTERM. ``announce`` gets
+    one line with the address once the socket is bound (default: stderr)."""
+    import uvicorn
+    from uvicorn.supervisors import Multiprocess
+
+    say = announce or (lambda line: print(line, file=sys.stderr, flush=True))
+    if not 1 <= workers <= MAX_WORKERS:
+        raise InvalidInput("workers", f"{workers} workers", f"1..{MAX_WORKERS} worker processes")
+    if not is_loopback(host):
+        say(f"loopkin serve: warning: listening on {host}, reachable from other machines; the API has no "
+            "authentication")  # fmt: skip
+    sock = bind(host, port)
+    bound_host, bound_port = sock.getsockname()[:2]
+    config = uvicorn.Config(APP, factory=True, host=bound_host, port=bound_port, workers=workers,
+                            access_log=False, log_level="warning", timeout_graceful_shutdown=5)  # fmt: skip
+    shown = f"[{bound_host}]" if ":" in bound_host else bound_host
+    say(f"loopkin serve: listening on http://{shown}:{bound_port} ({workers} worker{'s' * (workers > 1)}; "
+        "API docs at /docs); Ctrl-C to stop")  # fmt: skip
+    try:
+        if workers > 1:
+            Multiprocess(config, sockets=[sock]).run()
+        else:
+            uvicorn.Server(config).run(sockets=[sock])
+    finally:
+        sock.close()

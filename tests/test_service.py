@@ -1,0 +1,321 @@
+"""The HTTP API's contract through FastAPI's test client: every endpoint, every error class, and the bodies of
+``/plan`` and ``/solve`` equal to the CLI's JSON (and CSV, and replay page) for the same inputs."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from fastapi.testclient import TestClient
+
+from loopkin import __version__, api
+from loopkin.cli import main
+from loopkin.robots import ARM_NAMES, arm_spec
+from loopkin.service import models
+from loopkin.service.app import MAX_BODY_BYTES, MAX_SAMPLES, create_app
+
+
+@pytest.fixture(scope="module")
+def client() -> Iterator[TestClient]:
+    with TestClient(create_app()) as c:  # the context runs the lifespan: the arms are loaded
+        yield c
+
+
+def cli(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
+    try:
+        code = main(list(argv))
+    except SystemExit as stop:
+        code = int(stop.code or 0)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_health_names_version_and_loaded_arms(client: TestClient) -> None:
+    r = client.get("/health")
+    assert r.status_code == 200 and r.headers["content-type"] == "application/json"
+    doc = models.Health.model_validate(r.json())
+    assert doc.status == "ok" and doc.version == __version__ and sorted(doc.arms_loaded) == sorted(ARM_NAMES)
+
+
+def test_arms_lists_the_registry(client: TestClient, arms: dict[str, Any]) -> None:
+    r = client.get("/arms")
+    assert r.status_code == 200
+    doc = r.json()
+    assert list(doc) == list(ARM_NAMES)
+    for name, entry in doc.items():
+        spec, arm = arm_spec(name), arms[name]
+        assert [j["name"] for j in entry["joints"]] == list(spec.joint_names)
+        assert entry["branches"] == list(spec.branches) and entry["default_branch"] == spec.default_branch
+        assert entry["tool_frame"] == spec.tool_frame
+        np.testing.assert_array_equal(entry["default_base"], spec.default_base.homogeneous)
+        # Limits as the URDF gives them (Pinocchio's model), acceleration and jerk unknown (null).
+        np.testing.assert_array_equal(entry["limits"]["position_lower"], arm.model.lowerPositionLimit)
+        np.testing.assert_array_equal(entry["limits"]["velocity"], arm.model.velocityLimit)
+        np.testing.assert_array_equal(entry["limits"]["effort"], arm.model.effortLimit)
+        assert entry["limits"]["acceleration"] == [None] * arm.nq
+
+
+PLAN_CASES = [
+    ({}, []),
+    ({"B": [0, 0, 0], "M": [1, 0, 0], "E": [1, 1, 0], "radius": 0.1, "vmax": 2},
+     ["--B", "0,0,0", "--M", "1,0,0", "--E", "1,1,0", "--radius", "0.1", "--vmax", "2"]),
+    ({"delta": 0.01, "vmax": 0.1, "dt": 0.01}, ["--delta", "0.01", "--vmax", "0.1", "--dt", "0.01"]),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("body", "argv"), PLAN_CASES)
+def test_plan_equals_the_cli_json(client: TestClient, capsys: pytest.CaptureFixture[str], body: Any, argv: Any) -> None:
+    code, out, _ = cli(capsys, "plan", "--json", *argv)
+    r = client.post("/plan", json=body)
+    assert code == 0 and r.status_code == 200
+    assert r.json() == json.loads(out)  # exact: both write floats with their shortest round-trip repr
+    models.PlanResponse.model_validate(r.json())  # and the documented schema holds (extra fields forbidden)
+
+
+def test_plan_samples_are_the_planned_columns(client: TestClient) -> None:
+    r = client.post("/plan", json={"samples": True, "dt": 0.002})
+    doc = models.PlanResponse.model_validate(r.json())
+    assert doc.samples is not None
+    expected = api.plan(api.PlanRequest(dt=0.002)).samples
+    s = r.json()["samples"]
+    for name in ("t", "position", "velocity", "acceleration", "jerk", "distance"):
+        np.testing.assert_array_equal(np.array(s[name]), getattr(expected, name), err_msg=name)  # bit for bit
+    assert [s["segments"][i] for i in s["segment"]] == expected.segment_names
+
+
+@pytest.mark.parametrize(("path", "argv"), [("/plan", ["plan"]), ("/solve", ["solve", "--arm", "scara"])])
+def test_csv_is_the_cli_file(client: TestClient, capsys: pytest.CaptureFixture[str], tmp_path: Path, path: str,
+                             argv: list[str]) -> None:  # fmt: skip
+    out = tmp_path / "cli.csv"
+    code, _, _ = cli(capsys, *argv, "--dt", "0.0005", "--csv", str(out))
+    body = {"dt": 0.0005, **({"arm": "scara"} if path == "/solve" else {})}
+    r = client.post(path, json=body, headers={"Accept": "text/csv"})
+    assert code == 0 and r.status_code == 200 and r.headers["content-type"].startswith("text/csv")
+    assert r.content == out.read_bytes()  # byte for byte; 1628 rows, streamed in pieces of 4096 rows or fewer
+
+
+@pytest.mark.parametrize("name", ARM_NAMES)
+def test_solve_equals_the_cli_json(client: TestClient, capsys: pytest.CaptureFixture[str], name: str) -> None:
+    code, out, _ = cli(capsys, "solve", "--json", "--arm", name)
+    r = client.post("/solve", json={"arm": name})
+    assert code == 0 and r.status_code == 200
+    assert r.json() == json.loads(out)  # the service's single-threaded RNEA gives the same numbers, bit for bit
+    doc = models.SolveResponse.model_validate(r.json())
+    assert doc.passed and len(doc.checks) == 10 and doc.samples is None
+
+
+def test_solve_with_options_equals_the_cli_json(client: TestClient, capsys: pytest.CaptureFixture[str]) -> None:
+    argv = ["--arm", "anthropomorphic", "--branch", "front_elbow_up", "--base", "0.1,0.12,0.67,0.7", "--vmax", "0.2"]
+    code, out, err = cli(capsys, "solve", "--json", *argv)
+    body = {"arm": "anthropomorphic", "branch": "front_elbow_up", "base": [0.1, 0.12, 0.67, 0.7], "vmax": 0.2}
+    r = client.post("/solve", json=body)
+    assert code == 0, err
+    assert r.status_code == 200 and r.json() == json.loads(out)
+
+
+def test_solve_samples_are_the_joint_motion(client: TestClient, arms: dict[str, Any]) -> None:
+    r = client.post("/solve", json={"arm": "cartesian", "validate": False, "samples": True})
+    assert r.status_code == 200
+    doc = models.SolveResponse.model_validate(r.json())
+    assert doc.checks == {} and doc.samples is not None
+    s = r.json()["samples"]
+    result = api.solve(api.SolveRequest(arm="cartesian", validate=False))
+    (solution,) = result.solutions
+    for name, expected in api.SolveResult.columns(solution).items():
+        np.testing.assert_array_equal(np.array(s[name]), expected, err_msg=name)  # bit for bit
+    # Independent of the solver: the FK tool position is the planned path (1e-12 m: the IK's round-off).
+    np.testing.assert_allclose(np.array(s["tool"]), result.samples.position, atol=1e-12)
+
+
+def _without_uuids(page: str) -> list[bytes]:
+    """The page's meshcat commands (base64 msgpack, one per line), raw, with every UUID blanked."""
+    import base64
+    import re
+
+    encoded = re.findall(r'^"([A-Za-z0-9+/=]+)",?$', page, flags=re.MULTILINE)
+    uuid = re.compile(rb"[0-9a-f]{8}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{12}")
+    return [uuid.sub(b"-" * 36, base64.b64decode(item)) for item in encoded]
+
+
+def test_replay_is_the_cli_page(client: TestClient, capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    out = tmp_path / "replay.html"
+    code, _, _ = cli(capsys, "replay", "--arm", "scara", "--html", str(out), "--dt", "0.005", "--speed", "2")
+    r = client.post("/replay", json={"arm": "scara", "dt": 0.005, "speed": 2})
+    assert code == 0 and r.status_code == 200 and r.headers["content-type"].startswith("text/html")
+    page, expected = r.text, out.read_text(encoding="utf-8")
+    # The same page but for the random UUIDs meshcat gives each object: compare the decoded scene commands.
+    assert page.split("[", 1)[0] == expected.split("[", 1)[0]  # head and inlined viewer
+    assert _without_uuids(page) == _without_uuids(expected) and len(_without_uuids(page)) > 10
+
+
+# The CLI's bad inputs as JSON: the HTTP error carries the same one-line message as the CLI's stderr.
+SAME_WORDS = [
+    ("plan", {"E": [0.58, 0.56, 1]}, ["--E", "0.58,0.56,1"]),
+    ("plan", {"E": [0.54, 0.53, 1]}, ["--E", "0.54,0.53,1"]),
+    ("plan", {"delta": -1}, ["--delta", "-1"]),
+    ("plan", {"radius": 0}, ["--radius", "0"]),
+    ("plan", {"vmax": 1e-300}, ["--vmax", "1e-300"]),
+    ("plan", {"vmax": 1e300}, ["--vmax", "1e300"]),
+    ("plan", {"dt": 0}, ["--dt", "0"]),
+    ("plan", {"dt": -0.001}, ["--dt=-0.001"]),
+    ("solve", {"arm": "scara", "branch": "sideways"}, ["--arm", "scara", "--branch", "sideways"]),
+    ("solve", {"arm": "anthropomorphic", "B": [2, 2, 1]}, ["--arm", "anthropomorphic", "--B", "2,2,1"]),
+    ("solve", {"arm": "cartesian", "E": [0.54, 0.53, 1]}, ["--arm", "cartesian", "--E", "0.54,0.53,1"]),
+    ("solve", {"arm": "scara", "base": [0, 0, 0]}, ["--arm", "scara", "--base", "0,0,0"]),
+    ("solve", {"arm": "anthropomorphic", "radius": 1e-9}, ["--arm", "anthropomorphic", "--radius", "1e-9"]),
+    ("solve", {"arm": "scara", "dt": 0.1}, ["--arm", "scara", "--dt", "0.1"]),
+    ("solve", {"arm": "scara", "vmax": 5, "dt": 0.0005}, ["--arm", "scara", "--vmax", "5", "--dt", "0.0005"]),
+]
+
+
+@pytest.mark.parametrize(("command", "body", "argv"), SAME_WORDS)
+def test_errors_have_the_cli_words(client: TestClient, capsys: pytest.CaptureFixture[str], command: str,
+                                   body: Any, argv: list[str]) -> None:  # fmt: skip
+    code, out, err = cli(capsys, command, *argv)
+    r = client.post(f"/{command}", json=body)
+    assert code == 2 and out == ""
+    assert r.status_code == 422, r.text
+    e = r.json()["error"]
+    assert err == f"loopkin {command}: error: {e['message']}\n"
+    assert e["parameter"] and e["problem"] and e["parameter"] in e["message"]
+
+
+def test_infeasible_motion_names_quantity_joint_time_value_limit(client: TestClient) -> None:
+    r = client.post("/solve", json={"arm": "scara", "vmax": 5, "dt": 0.0005})
+    e = r.json()["error"]
+    assert r.status_code == 422 and e["kind"] == "JointLimitExceeded"
+    assert e["quantity"] == "velocity" and e["joint"] in arm_spec("scara").joint_names
+    assert abs(e["value"]) > abs(e["limit"]) > 0 and 0 <= e["t"] <= 10 and e["sample"] == round(e["t"] / 0.0005)
+    r = client.post("/solve", json={"arm": "scara", "base": [0, 0, 0]})
+    e = r.json()["error"]
+    assert r.status_code == 422 and e["kind"] == "UnreachablePoint" and e["sample"] == 0 and e["t"] == 0.0
+    assert e["quantity"] == "distance outside the workspace" and e["value"] == pytest.approx(0.635, abs=5e-4)
+
+
+@pytest.mark.parametrize(
+    ("path", "body", "parameter"),
+    [
+        ("/plan", {"B": [1, 2]}, "B"),
+        ("/plan", {"B": "0.5,0.5,1"}, "B"),
+        ("/plan", {"vmax": "1"}, "vmax"),
+        ("/plan", {"samples": 1}, "samples"),
+        ("/plan", {"v_max": 1}, "v_max"),
+        ("/plan", {"delta": 0.02, "radius": 0.01}, "delta"),
+        ("/plan", [1, 2, 3], "body"),
+        ("/solve", {}, "arm"),
+        ("/solve", {"arm": "puma"}, "arm"),
+        ("/solve", {"arm": "all"}, "arm"),
+        ("/solve", {"arm": "scara", "base": [0, 0]}, "base"),
+        ("/solve", {"arm": "scara", "validate": "yes"}, "validate"),
+        ("/replay", {"branch": "elbow_left"}, "branch"),
+        ("/replay", {"base": [0, 0, 1]}, "base"),
+        ("/replay", {"arm": "scara", "speed": 0}, "speed"),
+    ],
+)
+def test_bad_input_is_422_naming_the_field(client: TestClient, path: str, body: Any, parameter: str) -> None:
+    r = client.post(path, json=body)
+    assert r.status_code == 422, r.text
+    e = models.ErrorResponse.model_validate(r.json()).error
+    assert e.parameter == parameter and e.problem and e.expected, e
+
+
+def test_too_many_samples_and_too_large_bodies_are_413(client: TestClient) -> None:
+    r = client.post("/plan", json={"dt": 0.813681 / MAX_SAMPLES})  # t_e / dt + 1 > MAX_SAMPLES
+    e = r.json()["error"]
+    assert r.status_code == 413 and e["parameter"] == "dt" and str(MAX_SAMPLES) in e["expected"]
+    r = client.post("/solve", json={"arm": "scara", "dt": 1e-6})
+    assert r.status_code == 413 and r.json()["error"]["parameter"] == "dt"
+    big = b'{"B": [0.5, 0.5, 1.0]' + b" " * MAX_BODY_BYTES + b"}"
+    r = client.post("/plan", content=big, headers={"Content-Type": "application/json"})
+    assert r.status_code == 413 and r.json()["error"]["parameter"] == "body"
+
+
+@pytest.mark.parametrize(
+    ("content", "status"),
+    [
+        (b"{", 400),
+        (b'{"vmax": 0.25,}', 400),
+        (b"[" * 100_000 + b"]" * 100_000, 413),  # over the body cap before it is parsed
+        (b"[" * 30_000 + b"]" * 30_000, 400),  # too deep for the parser
+        (b'{"vmax": ' + b"9" * 5000 + b"}", 400),  # an integer literal too long to convert
+        (b'{"vmax": NaN}', 422),
+        (b'{"vmax": Infinity}', 422),
+        (b'{"vmax": 1e999}', 422),
+        (b'{"B": [0.5, 0.5, -Infinity]}', 422),
+        (b'{"vmax": 1' + b"0" * 400 + b"}", 422),  # a huge but convertible integer: out of range
+        (b"\xff\xfe", 400),
+    ],
+)
+def test_malformed_bodies_are_4xx(client: TestClient, content: bytes, status: int) -> None:
+    r = client.post("/plan", content=content, headers={"Content-Type": "application/json"})
+    assert r.status_code == status, r.text
+    assert r.json()["error"]["problem"]
+
+
+def test_unknown_routes_and_methods(client: TestClient) -> None:
+    r = client.get("/nope")
+    assert r.status_code == 404 and "POST /plan" in r.json()["error"]["expected"]
+    assert client.get("/plan").status_code == 405
+    assert client.post("/health").status_code == 405
+
+
+def _refs(prop: dict[str, Any]) -> list[str]:
+    """The schemas a property refers to: directly, through anyOf (nullable), or as a map's values."""
+    candidates = [prop, *prop.get("anyOf", []), prop.get("additionalProperties") or {}]
+    return [c["$ref"] for c in candidates if isinstance(c, dict) and "$ref" in c]
+
+
+def _leaves(schema: dict[str, Any], defs: dict[str, Any], seen: set[str]) -> Iterator[tuple[str, dict[str, Any]]]:
+    for name, prop in schema.get("properties", {}).items():
+        yield name, prop
+        for ref in _refs(prop):
+            if ref not in seen:
+                seen.add(ref)
+                yield from _leaves(defs[ref.split("/")[-1]], defs, seen)
+
+
+def test_openapi_documents_units_and_the_paper_example(client: TestClient) -> None:
+    spec = client.get("/openapi.json").json()
+    defs = spec["components"]["schemas"]
+    for model in ("PlanBody", "SolveBody", "ReplayBody", "PlanResponse", "SolveResponse"):
+        for name, prop in _leaves(defs[model], defs, set()):
+            if _refs(prop):
+                continue  # a nested object: its own fields are checked
+            text = prop.get("description", "")
+            assert "[" in text or "no unit" in text, f"{model}.{name} has no unit: {text!r}"
+    for path, model in (("/plan", models.PlanBody), ("/solve", models.SolveBody), ("/replay", models.ReplayBody)):
+        (example,) = defs[model.__name__]["examples"]
+        assert {k: example[k] for k in ("B", "M", "E", "delta", "vmax", "dt")} == {
+            "B": [0.5, 0.5, 1.0], "M": [0.54, 0.53, 1.0], "E": [0.54, 0.5, 1.0], "delta": 0.02, "vmax": 0.25,
+            "dt": 0.001}  # fmt: skip
+        assert client.post(path, json=example).status_code == 200  # the example runs as written
+    assert client.get("/docs").status_code == 200
+
+
+def test_health_answers_while_a_solve_runs() -> None:
+    """The CPU work runs in worker threads: /health is answered while a long solve is under way."""
+    import threading
+    import time
+
+    with TestClient(create_app()) as c:
+        done = threading.Event()
+
+        def slow() -> None:
+            c.post("/solve", json={"arm": "anthropomorphic", "dt": 0.00005})  # 16 274 samples, validated
+            done.set()
+
+        worker = threading.Thread(target=slow)
+        worker.start()
+        time.sleep(0.2)
+        answered_while_busy = 0
+        while not done.is_set():
+            start = time.perf_counter()
+            assert c.get("/health").status_code == 200
+            answered_while_busy += (time.perf_counter() - start < 0.5) and not done.is_set()
+            time.sleep(0.05)
+        worker.join()
+        assert answered_while_busy >= 3  # the solve takes about a second; /health answered during it
