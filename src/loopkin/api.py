@@ -237,7 +237,7 @@ def solve(
     *,
     max_samples: int | None = None,
     load: ArmLoader = _default_loader,
-    num_threads: int | None = None,
+    num_threads: int = 1,
 ) -> SolveResult:
     """Plan, check the sampling, and solve every arm of ``request``.
 
@@ -265,7 +265,7 @@ def replay_page(
     speed: float = 1.0,
     max_samples: int | None = None,
     load: ArmLoader = _default_loader,
-    num_threads: int | None = None,
+    num_threads: int = 1,
 ) -> str:
     """The self-contained replay HTML of the arms of ``request`` (``speed``: play K times slower). The replay
     shows the motion only, so the arms are solved without the cross-checks."""

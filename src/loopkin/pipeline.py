@@ -118,14 +118,14 @@ def solve_arm(
     *,
     validate: bool = True,
     enforce_limits: bool = True,
-    num_threads: int | None = None,
+    num_threads: int = 1,
 ) -> ArmSolution:
     """Map the planned tool motion to joint motion and torques of ``arm`` and (optionally) cross-check it.
 
     Raises the IK errors of :func:`loopkin.ik.analytic.solve_path` and, with ``enforce_limits``,
     :class:`JointLimitExceeded`. Limits and checks see only the given samples: sample every segment densely enough
     (the CLI requires at least 4 samples on the shortest segment) or a short loop can pass unseen.
-    ``num_threads`` goes to :func:`~loopkin.dynamics.rnea_torques` (pass 1 in anything concurrent: a service, a
+    ``num_threads`` goes to :func:`~loopkin.dynamics.rnea_torques` (keep 1 in anything concurrent: a service, a
     sweep).
     """
     model, frame = arm.model, arm.tool_frame_id
