@@ -1,0 +1,384 @@
+"""Export to controllers: every bag read back with ``rosbags``, every URScript program parsed back, the controller-rate
+CSV against the plan. Tolerances are beside each assertion."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import re
+from pathlib import Path
+from typing import Any
+
+import example_robot_data as erd
+import numpy as np
+import pinocchio as pin
+import pytest
+from rosbags.rosbag2 import Reader
+from rosbags.typesys import Stores, get_typestore
+from ruamel.yaml import YAML
+
+from loopkin.crosschecks import tool_positions
+from loopkin.errors import InvalidInput, JointLimitExceeded, OutputExists
+from loopkin.joint_motion import JointTrajectory
+from loopkin.limits import JointLimits
+from loopkin.output.export import joint_positions, resample, root_link
+from loopkin.output.export.rate_csv import rate_period, write_rate_csv
+from loopkin.output.export.rosbag import (
+    TOPIC_JOINT_STATES,
+    TOPIC_PATH,
+    TOPIC_TRAJECTORY,
+    TYPE_JOINT_STATE,
+    TYPE_PATH,
+    TYPE_TRAJECTORY,
+    write_folder_atomically,
+    write_rosbag,
+)
+from loopkin.output.export.urscript import (
+    SERVO_PERIOD,
+    UR_DH,
+    UR_JOINTS,
+    NotAUniversalRobot,
+    ServoParameters,
+    check_ur_conventions,
+    dh_tool_poses,
+    urscript_program,
+)
+from loopkin.pipeline import ArmSolution, solve_arm
+from loopkin.robots import Arm
+from loopkin.trajectory import LoopTrajectory, plan_loop
+
+STORE = get_typestore(Stores.ROS2_JAZZY)
+START_NS = 1_000_000_000  # DEFAULT_START_NS = 1 s
+
+
+@pytest.fixture(scope="module")
+def plan() -> LoopTrajectory:
+    return plan_loop([0.5, 0.5, 1.0], [0.54, 0.53, 1.0], [0.54, 0.5, 1.0], v_max=0.25, delta=0.02)
+
+
+@pytest.fixture(scope="module")
+def solutions(plan: LoopTrajectory, arms: dict[str, Arm]) -> dict[str, ArmSolution]:
+    """Each paper arm solved at 1 ms (validation is the pipeline's own tests' business; here only the data)."""
+    samples = plan.sample_uniform(0.001)
+    return {name: solve_arm(plan, samples, arm, validate=False) for name, arm in arms.items()}
+
+
+def read_bag(path: Path) -> tuple[dict[str, str], dict[str, list[tuple[int, Any]]], dict[str, str]]:
+    """(topic → type, topic → [(log time ns, message)], custom_data) of a rosbag2 folder."""
+    with Reader(path) as reader:
+        types = {c.topic: c.msgtype for c in reader.connections}
+        messages: dict[str, list[tuple[int, Any]]] = {topic: [] for topic in types}
+        for connection, stamp, raw in reader.messages():
+            messages[connection.topic].append((stamp, STORE.deserialize_cdr(raw, connection.msgtype)))
+    metadata = YAML(typ="safe").load((path / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    return types, messages, dict(metadata["custom_data"])
+
+
+def ns(time: Any) -> int:
+    return int(time.sec) * 1_000_000_000 + int(time.nanosec)
+
+
+def test_bag_reads_back_as_the_solve_result(tmp_path: Path, solutions: dict[str, ArmSolution], arm: Arm) -> None:
+    solution = solutions[arm.name]
+    m, n = solution.motion, len(solution.motion)
+    path = write_rosbag(tmp_path / "bag", solution)
+    assert sorted(p.name for p in path.iterdir()) == ["bag.mcap", "metadata.yaml"]
+    types, messages, custom = read_bag(path)
+    assert types == {TOPIC_TRAJECTORY: TYPE_TRAJECTORY, TOPIC_PATH: TYPE_PATH, TOPIC_JOINT_STATES: TYPE_JOINT_STATE}
+    expected_ns = START_NS + np.rint(m.t * 1e9).astype(np.int64)
+
+    [(stamp, trajectory)] = messages[TOPIC_TRAJECTORY]
+    assert stamp == START_NS and ns(trajectory.header.stamp) == 0  # 0: a JointTrajectoryController starts on receipt
+    assert trajectory.joint_names == list(arm.joint_names) and len(trajectory.points) == n
+    points = trajectory.points
+    # Positions, velocities, accelerations and efforts to 1e-12 (they are the same doubles, CDR is lossless).
+    np.testing.assert_allclose(np.array([p.positions for p in points]), m.q, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(np.array([p.velocities for p in points]), m.qd, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(np.array([p.accelerations for p in points]), m.qdd, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(np.array([p.effort for p in points]), solution.tau, rtol=0, atol=1e-12)
+    from_start = np.array([ns(p.time_from_start) for p in points])
+    assert np.abs(from_start - m.t * 1e9).max() <= 1.0  # times to 1 ns (rounded to the nearest: ≤ 0.5 ns + round-off)
+
+    states = messages[TOPIC_JOINT_STATES]
+    assert len(states) == n
+    log_times = np.array([s for s, _ in states])
+    header_times = np.array([ns(msg.header.stamp) for _, msg in states])
+    np.testing.assert_array_equal(log_times, expected_ns)
+    np.testing.assert_array_equal(header_times, expected_ns)
+    assert np.abs(header_times - START_NS - m.t * 1e9).max() <= 1.0  # 1 ns
+    assert all(msg.name == list(arm.joint_names) and msg.header.frame_id == "" for _, msg in states)
+    np.testing.assert_allclose(np.array([msg.position for _, msg in states]), m.q, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(np.array([msg.velocity for _, msg in states]), m.qd, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(np.array([msg.effort for _, msg in states]), solution.tau, rtol=0, atol=1e-12)
+
+    [(stamp, tool_path)] = messages[TOPIC_PATH]
+    assert stamp == START_NS and ns(tool_path.header.stamp) == START_NS
+    assert tool_path.header.frame_id == "base_link" == root_link(arm.model)
+    poses = tool_path.poses
+    assert all(p.header.frame_id == "base_link" for p in poses)
+    np.testing.assert_array_equal([ns(p.header.stamp) for p in poses], expected_ns)
+    in_base = np.array([[p.pose.position.x, p.pose.position.y, p.pose.position.z] for p in poses])
+    # The Path is the planned path (in the base frame): back in the world it equals the plan at the stamped times
+    # to 1e-12 m (one rigid transform each way, ~1e-16 m round-off).
+    planned = solution.samples.position
+    np.testing.assert_allclose(arm.to_world(in_base), planned, rtol=0, atol=1e-12)
+    # … and the solved arm's tool is there too (FK of the bag's joint positions, IK accuracy 1e-9 m).
+    fk = tool_positions(arm.model, arm.model.createData(), arm.tool_frame_id, np.array([p.positions for p in points]))
+    np.testing.assert_allclose(fk, in_base, rtol=0, atol=1e-9)
+    quaternions = np.array([[p.pose.orientation.x, p.pose.orientation.y, p.pose.orientation.z, p.pose.orientation.w]
+                            for p in poses])  # fmt: skip
+    np.testing.assert_array_equal(quaternions, np.tile([0.0, 0.0, 0.0, 1.0], (n, 1)))  # the paper's arms hold none
+
+    assert custom["loopkin.arm"] == arm.name and json.loads(custom["loopkin.joints"]) == list(arm.joint_names)
+    np.testing.assert_array_equal(json.loads(custom["loopkin.world_from_base"]), arm.base.homogeneous)
+
+
+def test_path_stamps_are_the_plan_times(
+    tmp_path: Path, plan: LoopTrajectory, solutions: dict[str, ArmSolution]
+) -> None:
+    """Independent of the solve: the plan sampled again at each pose's stamp gives that pose (1e-12 m)."""
+    solution = solutions["cartesian"]
+    _, messages, _ = read_bag(write_rosbag(tmp_path / "bag", solution, start_ns=1_700_000_000_250_000_001))
+    [(_, tool_path)] = messages[TOPIC_PATH]
+    t = (np.array([ns(p.header.stamp) for p in tool_path.poses]) - 1_700_000_000_250_000_001) * 1e-9
+    t[-1] = min(t[-1], plan.timing.t_e)  # the last stamp is t_e rounded to 1 ns, maybe past it
+    resampled = plan.sample(t).position  # within 1 ns of the sample times: the tool moves ≤ 0.25 m/s · 1 ns
+    in_base = np.array([[p.pose.position.x, p.pose.position.y, p.pose.position.z] for p in tool_path.poses])
+    np.testing.assert_allclose(solution.arm.to_world(in_base), resampled, rtol=0, atol=1e-9 * 0.25 + 1e-12)
+
+
+def test_bag_path_carries_a_held_orientation(tmp_path: Path, solutions: dict[str, ArmSolution]) -> None:
+    solution = solutions["anthropomorphic"]
+    n = len(solution.motion)
+    angle = np.linspace(0.0, 2.0, n)
+    world = np.array([pin.rpy.rpyToMatrix(0.3, -0.2, a) for a in angle])
+    _, messages, _ = read_bag(write_rosbag(tmp_path / "bag", solution, orientation=world))
+    [(_, tool_path)] = messages[TOPIC_PATH]
+    base_r = solution.arm.base_rotation
+    for pose, r_world in zip(tool_path.poses, world, strict=True):
+        o = pose.pose.orientation
+        r_bag = pin.Quaternion(o.w, o.x, o.y, o.z).toRotationMatrix()
+        np.testing.assert_allclose(base_r @ r_bag, r_world, rtol=0, atol=1e-12)  # quaternion round trip ~1e-16
+    with pytest.raises(InvalidInput, match="orientation"):
+        write_rosbag(tmp_path / "bad", solution, orientation=world[:-1])
+
+
+def test_bag_message_definitions_are_the_same_in_humble_and_jazzy() -> None:
+    humble = get_typestore(Stores.ROS2_HUMBLE)
+    for msgtype in (TYPE_TRAJECTORY, TYPE_PATH, TYPE_JOINT_STATE):
+        assert humble.generate_msgdef(msgtype, ros_version=2) == STORE.generate_msgdef(msgtype, ros_version=2)
+        assert humble.hash_rihs01(msgtype) == STORE.hash_rihs01(msgtype)
+
+
+def test_bag_folder_is_written_atomically_and_never_clobbered(
+    tmp_path: Path, solutions: dict[str, ArmSolution]
+) -> None:
+    solution = solutions["scara"]
+    path = write_rosbag(tmp_path / "bag", solution)
+    first = (path / "bag.mcap").read_bytes()
+    with pytest.raises(OutputExists, match="already exists"):
+        write_rosbag(path, solution)
+    write_rosbag(path, solution, start_ns=2_000_000_000, overwrite=True)  # a rosbag2 folder may be replaced with force
+    assert (path / "bag.mcap").read_bytes() != first
+    assert read_bag(path)[1][TOPIC_PATH][0][0] == 2_000_000_000
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("keep")
+    (tmp_path / "notes.txt").write_text("keep")
+    for other in (mine, tmp_path / "notes.txt"):  # never replaced, even with force
+        with pytest.raises(InvalidInput, match="not a rosbag2 folder"):
+            write_rosbag(other, solution, overwrite=True)
+    assert (mine / "notes.txt").read_text() == "keep" and (tmp_path / "notes.txt").read_text() == "keep"
+    with pytest.raises(InvalidInput, match="does not exist"):
+        write_rosbag(tmp_path / "missing" / "bag", solution)
+
+    def fail(folder: Path) -> None:
+        folder.mkdir()
+        (folder / "half.mcap").write_bytes(b"x")
+        raise RuntimeError("disk full")
+
+    with pytest.raises(RuntimeError):
+        write_folder_atomically(tmp_path / "half", fail, parameter="out")
+    assert not (tmp_path / "half").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bag", "mine", "notes.txt"]  # no temporary left behind
+
+
+def test_joint_positions_of_a_continuous_joint_are_angles() -> None:
+    model = pin.Model()
+    model.addJoint(0, pin.JointModelRUBZ(), pin.SE3.Identity(), "spin")
+    model.addJoint(1, pin.JointModelPX(), pin.SE3.Identity(), "slide")
+    theta = np.array([0.3, -2.0, 3.0])
+    q = np.column_stack([np.cos(theta), np.sin(theta), [0.1, 0.2, 0.3]])
+    np.testing.assert_allclose(joint_positions(model, q), np.column_stack([theta, [0.1, 0.2, 0.3]]), atol=1e-15)
+    free = pin.Model()
+    free.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "float")
+    with pytest.raises(InvalidInput, match="float"):
+        joint_positions(free, pin.neutral(free)[None])
+
+
+# ----------------------------------------------------------------------------------------------------- URScript
+
+
+def parse_urscript(text: str) -> list[tuple[str, list[float], dict[str, float | str]]]:
+    """A small parser of the URScript loopkin writes: every non-comment line is ``def NAME():``, ``end`` or a call
+    ``name(args)`` whose arguments are a list of numbers, numbers, ``key=number`` or one string. Returns
+    (command, list argument, other arguments) per line; anything else fails the test."""
+    number = r"-?\d+(?:\.\d*)?(?:[eE][-+]?\d+)?"
+    commands: list[tuple[str, list[float], dict[str, float | str]]] = []
+    for line in text.splitlines():
+        stripped = line.strip()
+        if not stripped or stripped.startswith("#"):
+            continue
+        if match := re.fullmatch(r"def (\w+)\(\):", stripped):
+            commands.append(("def", [], {"name": match[1]}))
+            continue
+        if stripped == "end":
+            commands.append(("end", [], {}))
+            continue
+        match = re.fullmatch(r"(\w+)\((.*)\)", stripped)
+        assert match, f"not a URScript call: {line!r}"
+        name, args = match[1], match[2]
+        vector: list[float] = []
+        options: dict[str, float | str] = {}
+        if text_arg := re.fullmatch(r'"([^"]*)"', args):
+            options["text"] = text_arg[1]
+        else:
+            if list_arg := re.match(rf"\[((?:{number}, )*{number})\](?:, )?", args):
+                vector = [float(x) for x in list_arg[1].split(", ")]
+                args = args[list_arg.end() :]
+            for k, part in enumerate(filter(None, args.split(", "))):
+                key, _, value = part.rpartition("=")
+                assert re.fullmatch(number, value), f"bad argument {part!r} in {line!r}"
+                options[key or str(k)] = float(value)
+        commands.append((name, vector, options))
+    return commands
+
+
+def ur5_motion(duration: float, amplitude: float) -> JointTrajectory:
+    """A smooth UR5 joint motion sampled every 2 ms and at its end: q = q0 + A (1 - cos(π t / T)) / 2."""
+    t = np.arange(0.0, duration, SERVO_PERIOD)
+    t = np.append(t, duration) if duration - t[-1] > 1e-9 else t
+    q0 = np.array([0.1, -1.2, 1.5, -1.9, -1.57, 0.3])
+    direction = np.array([1.0, -0.5, 0.8, 0.3, -0.2, 1.0])
+    w = np.pi / duration
+    s = 0.5 * amplitude * np.column_stack([1 - np.cos(w * t), w * np.sin(w * t), w * w * np.cos(w * t)])
+    return JointTrajectory(t=t, q=q0 + s[:, :1] * direction, qd=s[:, 1:2] * direction, qdd=s[:, 2:] * direction)
+
+
+@pytest.fixture(scope="module")
+def ur5_model() -> pin.Model:
+    return erd.load("ur5").model
+
+
+@pytest.fixture(scope="module")
+def ur5_limits(ur5_model: pin.Model) -> JointLimits:
+    return JointLimits.from_model(ur5_model, UR_JOINTS)
+
+
+def test_urscript_parses_as_movej_then_servoj_at_500_hz(ur5_limits: JointLimits) -> None:
+    motion = ur5_motion(0.8137, 0.5)
+    servo = ServoParameters()
+    program = urscript_program(motion, ur5_limits, name="loopkin_ur5")
+    commands = parse_urscript(program)
+    names = [c[0] for c in commands]
+    n = len(motion)
+    assert names == ["def", "textmsg", "movej", "textmsg", *["servoj"] * (n - 1), "stopj", "textmsg", "end"]
+    assert commands[0][2] == {"name": "loopkin_ur5"}
+    _, start, movej = commands[2]
+    np.testing.assert_array_equal(start, motion.q[0])  # exact: each double is written so that it parses back
+    assert movej == {"a": 0.5, "v": 0.5}
+    servoj = [c for c in commands if c[0] == "servoj"]
+    np.testing.assert_array_equal(np.array([c[1] for c in servoj]), motion.q[1:])  # exact, as above
+    assert all(c[2] == {"t": 0.002, "lookahead_time": 0.05, "gain": 500.0} for c in servoj)
+    assert servo.t == SERVO_PERIOD == 0.002
+    assert "# joints (UR order): shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint" in program
+
+
+def test_urscript_refuses_a_motion_beyond_the_limits(ur5_limits: JointLimits) -> None:
+    fast = ur5_motion(0.3, 1.0)  # peak |qd| = π/0.3 · 0.5 ≈ 5.2 rad/s on joints 1 and 6 (limits 3.15, 3.2 rad/s)
+    with pytest.raises(JointLimitExceeded, match="ur5 joint shoulder_pan_joint velocity") as error:
+        urscript_program(fast, ur5_limits, name="p", arm="ur5")
+    # The first sample past a limit: joint 1 (3.15 rad/s) crosses before joint 6 (3.2 rad/s), at
+    # |qd| = (π/0.6) sin(π t/0.3) = 3.15 → t ≈ 0.0613 s, the sample at 0.062 s.
+    assert error.value.limit == 3.15 and error.value.t == pytest.approx(0.062, abs=1e-12)
+    slow = ur5_motion(1.0, 0.5)  # |qdd| ≤ 0.5 · 0.5 · π² ≈ 2.47 rad/s² on joint 6
+    urscript_program(slow, ur5_limits, name="p")
+    tight = dataclasses.replace(ur5_limits, acceleration=np.full(6, 2.0))
+    with pytest.raises(JointLimitExceeded, match="acceleration") as error:
+        urscript_program(slow, tight, name="p")
+    assert error.value.value == pytest.approx(0.25 * np.pi**2, rel=1e-9)  # at t = 0, joint 6, |A w²/2|·1.0
+    assert urscript_program(slow, dataclasses.replace(ur5_limits, acceleration=np.full(6, 2.5)), name="p")
+
+
+def test_urscript_refuses_other_samplings_and_parameters(ur5_limits: JointLimits) -> None:
+    motion = ur5_motion(0.5, 0.2)
+    coarse = JointTrajectory(t=motion.t[::2], q=motion.q[::2], qd=motion.qd[::2], qdd=motion.qdd[::2])
+    with pytest.raises(InvalidInput, match=r"every 0\.002 s"):
+        urscript_program(coarse, ur5_limits, name="p")
+    for bad in ({"lookahead_time": 0.01}, {"gain": 50.0}, {"t": 0.001}):
+        with pytest.raises(InvalidInput):
+            ServoParameters(**bad)  # type: ignore[arg-type]
+    with pytest.raises(InvalidInput, match="movej_speed"):
+        urscript_program(motion, ur5_limits, name="p", movej_speed=5.0)
+    with pytest.raises(InvalidInput, match="name"):
+        urscript_program(motion, ur5_limits, name="p(); popup")
+
+
+def test_ur_conventions_match_the_dh_parameters(ur5_model: pin.Model) -> None:
+    """ur5/ur10 of example-robot-data are UR's own kinematics (max |difference| 1e-6, found ~1e-11): joint order
+    and signs as the controller's. The check can fail: erd.load('ur3') loads the UR5 URDF (example-robot-data
+    5.0.0 maps 'ur3' to its UR5 loader), a flipped joint axis, and a wrong joint order are all refused."""
+    from example_robot_data.robots_loader import UR3Loader
+
+    assert check_ur_conventions("ur5", ur5_model, UR_JOINTS, "ur5") < 1e-9
+    assert check_ur_conventions("ur10", erd.load("ur10").model, UR_JOINTS, "ur10") < 1e-9
+    assert check_ur_conventions("ur3", UR3Loader().robot.model, UR_JOINTS, "ur3") < 1e-9
+    with pytest.raises(NotAUniversalRobot, match="differ from ur3's DH"):
+        check_ur_conventions("ur3", erd.load("ur3").model, UR_JOINTS, "ur3")
+    with pytest.raises(NotAUniversalRobot, match="not UR's"):
+        check_ur_conventions("ur5", ur5_model, UR_JOINTS[::-1], "ur5")
+    with pytest.raises(NotAUniversalRobot, match="is not a UR arm"):
+        check_ur_conventions("scara", ur5_model, UR_JOINTS, "scara")
+    urdf = Path(erd.getModelPath("ur_description/urdf/ur5_robot.urdf")) / "ur_description/urdf/ur5_robot.urdf"
+    text = urdf.read_text()
+    wrist_2 = text.index('<joint name="wrist_2_joint"')
+    axis = text.index("<axis", wrist_2)
+    flipped_axis = text[axis : text.index("/>", axis)].replace('xyz="0 0 1', 'xyz="0 0 -1')
+    flipped = text[:axis] + flipped_axis + text[text.index("/>", axis) :]
+    assert flipped != text
+    with pytest.raises(NotAUniversalRobot, match="joint signs"):
+        check_ur_conventions("ur5", pin.buildModelFromXML(flipped), UR_JOINTS, "ur5")
+
+
+def test_dh_chain_against_a_closed_form() -> None:
+    """At q = 0 UR's DH chain is stretched out: tool at (a2 + a3, -d4 - d6, d1 - d5) (UR's zero pose, arm along -x)."""
+    d1, a2, a3, d4, d5, d6 = UR_DH["ur5"]
+    pose = dh_tool_poses(UR_DH["ur5"], np.zeros((1, 6)))[0]
+    np.testing.assert_allclose(pose[:3, 3], [a2 + a3, -d4 - d6, d1 - d5], atol=1e-15)
+
+
+# -------------------------------------------------------------------------------------------- controller-rate CSV
+
+
+def test_rate_csv_is_the_plan_solved_at_the_rate(tmp_path: Path, plan: LoopTrajectory, arms: dict[str, Arm]) -> None:
+    arm = arms["anthropomorphic"]
+    period = rate_period(250.0)
+    resampled = resample(plan, lambda samples: solve_arm(plan, samples, arm, validate=False), period)
+    path = write_rate_csv(tmp_path / "rate.csv", resampled)
+    table = np.loadtxt(path, delimiter=",", skiprows=1)
+    header = path.read_text().splitlines()[0].split(",")
+    t = table[:, 0]
+    n = int(np.floor(plan.timing.t_e / period + 1e-9))
+    np.testing.assert_allclose(t[:-1], np.arange(n + 1) * period, rtol=0, atol=1e-15)  # k / rate, then t_e
+    assert t[-1] == pytest.approx(plan.timing.t_e, abs=1e-14)
+    q = table[:, [header.index(f"q_{j}") for j in arm.joint_names]]
+    # Exact resampling: the rows' joint positions put the tool on the plan at the rows' times (FK of IK, 1e-9 m;
+    # the CSV's 15 significant digits add ≤ 1e-15 rad). A linear interpolation of 1 ms samples would miss the arc
+    # by up to R (1 - cos(ω dt / 2)) ≈ 1e-6 m at 250 Hz; this is tighter than that.
+    fk = arm.to_world(tool_positions(arm.model, arm.model.createData(), arm.tool_frame_id, q))
+    np.testing.assert_allclose(fk, plan.sample(t).position, rtol=0, atol=1e-9)
+    with pytest.raises(OutputExists):
+        write_rate_csv(path, resampled)
+    for bad in (0.0, -5.0, float("nan"), 1e5):
+        with pytest.raises(InvalidInput, match="rate"):
+            rate_period(bad)
