@@ -17,6 +17,7 @@ from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_typestore
 from ruamel.yaml import YAML
 
+from loopkin.cli import main
 from loopkin.crosschecks import tool_positions
 from loopkin.errors import InvalidInput, JointLimitExceeded, OutputExists
 from loopkin.joint_motion import JointTrajectory
@@ -382,3 +383,70 @@ def test_rate_csv_is_the_plan_solved_at_the_rate(tmp_path: Path, plan: LoopTraje
     for bad in (0.0, -5.0, float("nan"), 1e5):
         with pytest.raises(InvalidInput, match="rate"):
             rate_period(bad)
+
+
+# ----------------------------------------------------------------------------------------------------------- CLI
+
+
+def run_cli(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
+    """Run the CLI in-process; argparse's own errors exit through SystemExit, ours return the status."""
+    try:
+        code = main(list(argv))
+    except SystemExit as stop:
+        code = int(stop.code or 0)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_cli_export_rosbag_and_csv(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                   solutions: dict[str, ArmSolution]) -> None:  # fmt: skip
+    bag = tmp_path / "scara_bag"
+    code, out, err = run_cli(capsys, "export", "--arm", "scara", "--format", "rosbag", "--out", str(bag),
+                             "--start-time", "1700000000.000000001")  # fmt: skip
+    assert code == 0 and err == "" and "815 JointState" in out
+    types, messages, _ = read_bag(bag)
+    assert TOPIC_PATH in types and len(messages[TOPIC_JOINT_STATES]) == 815
+    expected = solutions["scara"]  # the same solve in-process (1 ms, paper's path): bag positions to 1e-12
+    [(stamp, trajectory)] = messages[TOPIC_TRAJECTORY]
+    assert stamp == 1_700_000_000_000_000_001  # the decimal start time exactly, to the nanosecond
+    np.testing.assert_allclose([p.positions for p in trajectory.points], expected.motion.q, rtol=0, atol=1e-12)
+    code, _, err = run_cli(capsys, "export", "--arm", "scara", "--format", "rosbag", "--out", str(bag))
+    assert code == 2 and err.count("\n") == 1 and "already exists" in err
+    csv_path = tmp_path / "rate.csv"
+    code, out, err = run_cli(capsys, "export", "--arm", "cartesian", "--format", "csv", "--rate", "125", "--out",
+                             str(csv_path))  # fmt: skip
+    assert code == 0 and err == "" and out.startswith("103 samples at 125 Hz")  # 0, 8 ms, …, 808 ms, t_e
+    assert len(csv_path.read_text().splitlines()) == 1 + 103
+
+
+@pytest.mark.parametrize(
+    ("argv", "words"),
+    [
+        (["--format", "xml", "--out", "x"], "invalid choice: 'xml'"),
+        (["--format", "rosbag"], "--out"),
+        (["--arm", "scara", "--out", "x"], "--format"),
+        (["--format", "rosbag", "--out", "x"], "one arm"),
+        (["--arm", "scara", "--format", "urscript", "--out", "x.script"], "UR arms only"),
+        (["--arm", "scara", "--format", "csv", "--out", "x.csv"], "--rate HZ"),
+        (["--arm", "scara", "--format", "csv", "--rate", "0", "--out", "x.csv"], "rate"),
+        (["--arm", "scara", "--format", "csv", "--rate", "fast", "--out", "x.csv"], "--rate"),
+        (["--arm", "scara", "--format", "rosbag", "--rate", "100", "--out", "b"], "does not apply"),
+        (["--arm", "scara", "--format", "csv", "--rate", "1", "--start-time", "5", "--out", "c"], "does not apply"),
+        (["--arm", "scara", "--format", "rosbag", "--start-time", "soon", "--out", "b"], "--start-time"),
+        (["--arm", "scara", "--format", "rosbag", "--start-time", "-1", "--out", "b"], "start_time"),
+        (["--arm", "scara", "--format", "rosbag", "--out", "/nonexistent-folder/bag"], "does not exist"),
+        (
+            ["--arm", "scara", "--format", "csv", "--rate", "100", "--out", "/nonexistent-folder/x.csv"],
+            "does not exist",
+        ),
+        (["--arm", "scara", "--vmax", "1", "--format", "rosbag", "--out", "b"], "effort 168.9"),  # theta1 > 120 N·m
+    ],
+)
+def test_cli_export_bad_input_is_one_line_and_status_2(argv: list[str], words: str, tmp_path: Path,
+                                                       capsys: pytest.CaptureFixture[str],
+                                                       monkeypatch: pytest.MonkeyPatch) -> None:  # fmt: skip
+    monkeypatch.chdir(tmp_path)
+    code, out, err = run_cli(capsys, "export", *argv)
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and err.startswith("loopkin export: error: ") and words in err, err
+    assert list(tmp_path.iterdir()) == []  # nothing written, no temporary left
