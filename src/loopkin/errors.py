@@ -6,6 +6,7 @@ be valid, so that the CLI can print it as one line. The numbers behind the messa
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 
@@ -141,6 +142,28 @@ class JointLimitExceeded(TrajectoryError):
         self.quantity = quantity
         self.value = value
         self.limit = limit
+
+
+class JerkImpulse(JointLimitExceeded):
+    """A joint's acceleration jumps (an impulse in jerk, not a large number) while the joint has a finite jerk
+    limit: no speed avoids it. ``jump`` is the size of the jump in acceleration [rad/s² or m/s²]."""
+
+    def __init__(self, *, arm: str, joint: str, sample: int, t: float, jump: float, limit: float) -> None:
+        TrajectoryError.__init__(
+            self,
+            f"path: {arm} joint {joint} acceleration jumps by {jump:.6g} at t={t:.6g} s, an impulse in jerk, "
+            f"while its jerk limit is {limit:.6g}; no speed avoids it: use a corner whose acceleration is continuous "
+            "or a limits file without a jerk limit",
+            sample=sample,
+            t=t,
+            parameter="path",
+        )
+        self.arm = arm
+        self.joint = joint
+        self.quantity = "jerk"
+        self.value = math.inf
+        self.limit = limit
+        self.jump = jump
 
 
 class OutputExists(LoopkinError):

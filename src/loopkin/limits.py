@@ -5,20 +5,42 @@ A :class:`JointLimits` holds, per joint (in the model's velocity order, ``nv`` e
 symmetric bounds on velocity, acceleration, jerk and effort. A bound that is not known is ``inf`` (never checked).
 Position limits are per configuration coordinate of one-DoF joints; for joints whose ``nq`` differs from ``nv``
 (continuous joints stored as cos/sin) the position range is ``-inf … inf``.
+
+Where the numbers come from: the URDF (position, velocity, effort), then a **limits file** per arm shipped with
+loopkin (``loopkin/limit_files/<arm>.toml``: acceleration and jerk where the manufacturer publishes them, each
+source stated in the file), then optionally a user's file (``--limits FILE``). A later source replaces the values
+it gives and keeps the others. A limits file is TOML with one table per joint::
+
+    source = "where the numbers come from"        # optional, free text
+    [sources]                                     # optional: per quantity, where its values come from
+    acceleration = "Franka Control Interface docs, 'Limits for Panda'"
+    [joints.panda_joint1]                         # one table per joint, keys from QUANTITIES and lower/upper
+    velocity = 2.175        # [rad/s]  (SI units throughout; inf = not limited)
+    acceleration = 15.0     # [rad/s²]
+    jerk = 7500.0           # [rad/s³]
 """
 
 from __future__ import annotations
 
+import dataclasses
+import math
+import tomllib
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
+from loopkin.errors import InvalidInput
 from loopkin.inputs import FloatArray, require_shape
 
 #: The quantities a joint can be limited in, in the order the limit check looks at them.
 QUANTITIES = ("position", "velocity", "acceleration", "jerk", "effort")
+#: The keys a joint's table in a limits file may hold (SI units: rad or m, per second to the power of the order).
+FILE_KEYS = ("lower", "upper", "velocity", "acceleration", "jerk", "effort")
 
 
 @dataclass(frozen=True)
@@ -102,7 +124,116 @@ class JointLimits:
                 return Violation(self.names[j], quantity, int(i), float(t[i]), value, limit)
         return None
 
+    def merged(self, table: LimitsTable) -> JointLimits:
+        """These limits with the values ``table`` gives replacing ours (the others kept); ``sources`` updated."""
+        unknown = sorted(set(table.joints) - set(self.names))
+        if unknown:
+            raise InvalidInput("limits", f"{table.origin} names joint(s) {', '.join(unknown)} that the arm lacks",
+                               f"joints among {', '.join(self.names)}")  # fmt: skip
+        arrays = {key: np.array(getattr(self, key), dtype=float) for key in FILE_KEYS}
+        sources = dict(self.sources)
+        for joint, values in table.joints.items():
+            j = self.names.index(joint)
+            for key, value in values.items():
+                arrays[key][j] = value
+                quantity = "position" if key in ("lower", "upper") else key
+                sources[quantity] = table.sources.get(quantity, table.origin)
+        bad = np.flatnonzero(arrays["lower"] >= arrays["upper"])
+        if bad.size:
+            j = int(bad[0])
+            raise InvalidInput("limits", f"joint {self.names[j]} has lower {arrays['lower'][j]:g} >= upper "
+                               f"{arrays['upper'][j]:g} after merging {table.origin}", "lower < upper")  # fmt: skip
+        return dataclasses.replace(self, **arrays, sources=sources)
+
     def items(self) -> Iterator[tuple[str, FloatArray, FloatArray]]:
         """(quantity, lower, upper) for every quantity."""
         for quantity in QUANTITIES:
             yield (quantity, *self.bounds(quantity))
+
+
+@dataclass(frozen=True)
+class LimitsTable:
+    """The contents of one limits file: ``joints`` maps joint name → {key in :data:`FILE_KEYS`: value [SI]};
+    ``sources`` maps quantity → where its values come from; ``origin`` names the file."""
+
+    joints: Mapping[str, Mapping[str, float]]
+    sources: Mapping[str, str]
+    origin: str
+
+
+def _number(origin: str, where: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise InvalidInput("limits", f"{origin}: {where} is {value!r}", "a number (SI units; inf = not limited)")
+    number = float(value)
+    if math.isnan(number):
+        raise InvalidInput("limits", f"{origin}: {where} is nan", "a number (SI units; inf = not limited)")
+    return number
+
+
+def parse_limits(text: str, origin: str) -> LimitsTable:
+    """Read a limits file's TOML ``text`` (``origin`` names it in errors); see the module docstring for the form."""
+    try:
+        document = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise InvalidInput("limits", f"{origin} is not valid TOML ({error})", "a TOML limits file") from None
+    extra = sorted(set(document) - {"source", "sources", "joints", "arm"})
+    if extra:
+        raise InvalidInput("limits", f"{origin} has unknown top-level key(s) {', '.join(extra)}",
+                           "only arm, source, [sources] and [joints.NAME] tables")  # fmt: skip
+    joints_doc = document.get("joints", {})
+    sources_doc = document.get("sources", {})
+    if not isinstance(joints_doc, dict) or not isinstance(sources_doc, dict):
+        raise InvalidInput("limits", f"{origin}: joints and sources must be tables", "[joints.NAME], [sources]")
+    joints: dict[str, dict[str, float]] = {}
+    for joint, values in joints_doc.items():
+        if not isinstance(values, dict):
+            raise InvalidInput("limits", f"{origin}: joints.{joint} is not a table", f"[joints.{joint}] with keys")
+        unknown = sorted(set(values) - set(FILE_KEYS) - {"source", "note"})
+        if unknown:
+            raise InvalidInput("limits", f"{origin}: joints.{joint} has unknown key(s) {', '.join(unknown)}",
+                               f"keys among {', '.join(FILE_KEYS)}")  # fmt: skip
+        parsed = {key: _number(origin, f"joints.{joint}.{key}", values[key]) for key in FILE_KEYS if key in values}
+        for key, value in parsed.items():
+            if key not in ("lower", "upper") and not value > 0.0:
+                raise InvalidInput("limits", f"{origin}: joints.{joint}.{key} is {value:g}",
+                                   "a bound > 0 (inf = not limited)")  # fmt: skip
+        joints[joint] = parsed
+    sources = {str(k): str(v) for k, v in sources_doc.items()}
+    unknown_sources = sorted(set(sources) - set(QUANTITIES))
+    if unknown_sources:
+        raise InvalidInput("limits", f"{origin}: [sources] names {', '.join(unknown_sources)}",
+                           f"quantities among {', '.join(QUANTITIES)}")  # fmt: skip
+    return LimitsTable(joints=joints, sources=sources, origin=origin)
+
+
+def read_limits_file(path: Path | str) -> LimitsTable:
+    """Parse the limits file at ``path``; a missing or unreadable file is an :class:`InvalidInput` on ``limits``."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as error:
+        raise InvalidInput("limits", f"cannot read {path} ({error.strerror})", "a readable TOML file") from None
+    except UnicodeDecodeError:
+        raise InvalidInput("limits", f"{path} is not UTF-8 text", "a TOML limits file") from None
+    return parse_limits(text, str(path))
+
+
+def shipped_limits(arm: str) -> LimitsTable | None:
+    """The limits file loopkin ships for ``arm`` (``loopkin/limit_files/<arm>.toml``), or None if there is none."""
+    resource = resources.files("loopkin") / "limit_files" / f"{arm}.toml"
+    if not resource.is_file():
+        return None
+    return parse_limits(resource.read_text(encoding="utf-8"), f"limit_files/{arm}.toml")
+
+
+def arm_limits(
+    arm: str, model: pin.Model, names: tuple[str, ...] | None = None, extra: Path | str | None = None
+) -> JointLimits:
+    """The limits of ``arm``: its URDF's (``model``), merged with the shipped limits file, then with ``extra``."""
+    limits = JointLimits.from_model(model, names)
+    shipped = shipped_limits(arm)
+    if shipped is not None:
+        limits = limits.merged(shipped)
+    if extra is not None:
+        limits = limits.merged(read_limits_file(extra))
+    return limits

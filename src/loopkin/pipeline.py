@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -20,7 +21,7 @@ from loopkin.crosschecks import (
     tool_positions,
 )
 from loopkin.dynamics import energies, rnea_torques
-from loopkin.errors import JointLimitExceeded
+from loopkin.errors import JerkImpulse, JointLimitExceeded
 from loopkin.ik.analytic import ik_branches, solve_path_conditioned, wrap_angle
 from loopkin.ik.numerical import solve_dls_path
 from loopkin.inputs import FloatArray
@@ -98,12 +99,104 @@ def numerical_ik_checks(arm: Arm, points_base: FloatArray) -> tuple[Check, Check
     )  # fmt: skip
 
 
-def check_limits(solution: ArmSolution) -> None:
+#: Step h of the differences of the chain's q̈ that give the joint jerk, as a fraction of the plan's shortest
+#: segment. q̈ is exact to round-off (~1e-15 relative), so the second-order differences err by ~h² q⁽⁵⁾/6 (~1e-9
+#: relative at 1e-4 of a segment; measured against the Cartesian arm's exact q‴ = J⁻¹ x‴ in the tests) plus
+#: round-off ~1e-15 / 1e-4 = 1e-11 relative.
+JERK_STEP = 1e-4
+#: A joint's acceleration counts as jumping at an acceleration jump of the path when |q̈(t+) − q̈(t−)| exceeds this
+#: fraction of the joint's largest |q̈| (q̈(t±) are taken 1e-9 of the shortest segment either side).
+JUMP_TOL = 1e-9
+
+
+def acceleration_jump_times(plan: Any) -> FloatArray:
+    """``(K,)`` times [s] where the plan's acceleration jumps: ``plan.acceleration_jumps`` when the plan has them,
+    else T1 and T2 of the loop (the centripetal acceleration v_max²/R switches on and off)."""
+    jumps = getattr(plan, "acceleration_jumps", None)
+    if jumps is not None:
+        return np.asarray(jumps, dtype=float).reshape(-1)
+    return np.asarray(plan.timing.boundaries[[2, 3]], dtype=float)
+
+
+def smooth_breaks(plan: Any) -> FloatArray:
+    """``(P + 1,)`` sorted times [s] that cut the plan into pieces on which the motion is smooth: its segment joins
+    (``timing.boundaries``) or, for a plan without them, its acceleration jumps, with the start and end."""
+    timing = getattr(plan, "timing", None)
+    boundaries = getattr(timing, "boundaries", None)
+    if boundaries is not None:
+        return np.asarray(boundaries, dtype=float)
+    return np.unique([0.0, *acceleration_jump_times(plan).tolist(), float(plan.duration)])
+
+
+def _shortest_segment(plan: Any) -> float:
+    timing = getattr(plan, "timing", None)
+    value = getattr(timing, "shortest_segment", None)
+    return float(plan.shortest_segment if value is None else value)
+
+
+@dataclass(frozen=True)
+class JointJerk:
+    """Joint jerk of a solved path.
+
+    ``jerk`` (N, nv) [rad/s³ or m/s³] at the samples, from the side of a join the sample belongs to;
+    ``jump_times`` (K,) [s] the path's acceleration jumps; ``jumps`` (K, nv) q̈(t+) − q̈(t−) there [rad/s² or
+    m/s²]; ``impulsive`` (K, nv) where a joint's acceleration really jumps (:data:`JUMP_TOL`): there its jerk is an
+    impulse of that size, not a number ``jerk`` can hold.
+    """
+
+    jerk: FloatArray
+    jump_times: FloatArray
+    jumps: FloatArray
+    impulsive: Any
+
+
+def joint_jerk(plan: Any, samples: CartesianSamples, arm: Arm, branch: str | None = None) -> JointJerk:
+    """q‴ at the samples: second-order differences of the chain's exact q̈ at t ± h (h = :data:`JERK_STEP` × the
+    shortest segment), one-sided (3 points) within h of a segment join so that no stencil straddles one."""
+    t = samples.t
+    breaks = smooth_breaks(plan)
+    shortest = _shortest_segment(plan)
+    h = JERK_STEP * shortest
+    piece = np.clip(np.searchsorted(breaks, t, side="left") - 1, 0, breaks.size - 2)
+    lo, hi = breaks[piece], breaks[piece + 1]
+    backward = t + h > hi
+    forward = ~backward & (t - h <= lo)
+    offsets = np.tile([-h, h], (t.size, 1))
+    weights = np.tile([0.0, -1.0, 1.0], (t.size, 1))
+    offsets[forward], weights[forward] = [h, 2 * h], [-3.0, 4.0, -1.0]
+    offsets[backward], weights[backward] = [-h, -2 * h], [3.0, -4.0, 1.0]
+    weights /= 2 * h
+    jump_times = acceleration_jump_times(plan)
+    side = 1e-9 * shortest
+    stencil = np.column_stack([t, t[:, None] + offsets])
+    wanted = np.concatenate([stencil.ravel(), jump_times, jump_times + side])
+    times, inverse = np.unique(np.clip(wanted, breaks[0], breaks[-1]), return_inverse=True)
+    qdd = solve_arm(plan, plan.sample(times), arm, branch, validate=False, enforce_limits=False).motion.qdd
+    at = qdd[inverse]
+    n, k = stencil.size, jump_times.size
+    jerk = np.einsum("ns,nsv->nv", weights, at[:n].reshape(t.size, 3, -1))
+    jumps = at[n + k :] - at[n : n + k]
+    scale = np.abs(at).max(axis=0)
+    impulsive = np.abs(jumps) > JUMP_TOL * np.where(scale > 0.0, scale, np.inf)
+    return JointJerk(jerk=jerk, jump_times=jump_times, jumps=jumps, impulsive=impulsive)
+
+
+def check_limits(solution: ArmSolution, jerk: JointJerk | None = None) -> None:
     """Raise :class:`JointLimitExceeded` for the first sample where a joint leaves its position range or exceeds
-    its velocity or effort limit (the arm's :class:`~loopkin.limits.JointLimits`)."""
-    m = solution.motion
-    values = {"position": m.q, "velocity": m.qd, "effort": solution.tau}
-    violation = solution.arm.limits.first_violation(m.t, values)
+    its velocity, acceleration, jerk (when ``jerk`` is given) or effort limit (the arm's
+    :class:`~loopkin.limits.JointLimits`), or :class:`JerkImpulse` where a jerk-limited joint's acceleration jumps."""
+    m, limits = solution.motion, solution.arm.limits
+    values = {"position": m.q, "velocity": m.qd, "acceleration": m.qdd, "effort": solution.tau}
+    if jerk is not None:
+        values["jerk"] = jerk.jerk
+    violation = limits.first_violation(m.t, values)
+    if jerk is not None and (violation is None or violation.quantity in ("jerk", "effort")):
+        bad = jerk.impulsive & np.isfinite(limits.jerk)[None, :]
+        if bad.any():
+            k, j = np.argwhere(bad)[0]
+            t_jump = float(jerk.jump_times[k])
+            raise JerkImpulse(arm=solution.arm.name, joint=limits.names[j], sample=int(np.searchsorted(m.t, t_jump)),
+                              t=t_jump, jump=float(jerk.jumps[k, j]), limit=float(limits.jerk[j]))  # fmt: skip
     if violation is not None:
         v = violation
         raise JointLimitExceeded(arm=solution.arm.name, joint=v.joint, quantity=v.quantity, sample=v.sample, t=v.t,
@@ -123,7 +216,8 @@ def solve_arm(
     """Map the planned tool motion to joint motion and torques of ``arm`` and (optionally) cross-check it.
 
     Raises the IK errors of :func:`loopkin.ik.analytic.solve_path` and, with ``enforce_limits``,
-    :class:`JointLimitExceeded`. Limits and checks see only the given samples: sample every segment densely enough
+    :class:`JointLimitExceeded` (acceleration, and jerk by :func:`joint_jerk` when the arm has a jerk limit) or
+    :class:`JerkImpulse`. Limits and checks see only the given samples: sample every segment densely enough
     (the CLI requires at least 4 samples on the shortest segment) or a short loop can pass unseen.
     ``num_threads`` goes to :func:`~loopkin.dynamics.rnea_torques` (keep 1 in anything concurrent: a service, a
     sweep).
@@ -143,7 +237,8 @@ def solve_arm(
     solution = ArmSolution(arm=arm, branch=branch, samples=samples, motion=motion, tau=tau, condition=condition,
                            checks=checks)  # fmt: skip
     if enforce_limits:
-        check_limits(solution)
+        jerk = joint_jerk(plan, samples, arm, branch) if np.isfinite(arm.limits.jerk).any() else None
+        check_limits(solution, jerk)
     return solution
 
 

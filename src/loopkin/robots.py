@@ -22,7 +22,7 @@ import pinocchio as pin
 
 from loopkin.errors import InvalidInput, UnknownArm, UnknownFrame
 from loopkin.inputs import FloatArray, as_number, as_point
-from loopkin.limits import JointLimits
+from loopkin.limits import JointLimits, arm_limits
 
 ARM_NAMES = ("anthropomorphic", "scara", "cartesian")
 
@@ -205,6 +205,7 @@ class Arm:
     visual_model: pin.GeometryModel
     tool_frame_id: int
     base: pin.SE3
+    limits_file: Path | None = None
 
     @property
     def name(self) -> str:
@@ -220,8 +221,9 @@ class Arm:
 
     @functools.cached_property
     def limits(self) -> JointLimits:
-        """The joint limits every consumer reads (limit check, fit, figures, service)."""
-        return JointLimits.from_model(self.model, self.joint_names)
+        """The joint limits every consumer reads (limit check, fit, figures, service): the URDF's, merged with the
+        limits file loopkin ships for the arm and then with ``limits_file`` (see :mod:`loopkin.limits`)."""
+        return arm_limits(self.spec.name, self.model, self.joint_names, self.limits_file)
 
     @property
     def base_rotation(self) -> FloatArray:
@@ -267,8 +269,9 @@ def _check_base(base: Any) -> pin.SE3:
     return pin.SE3(base)
 
 
-def load_arm(name: str, base: pin.SE3 | None = None) -> Arm:
-    """Load arm ``name`` mounted on ``base`` (world_from_base; default: the arm's ``default_base``).
+def load_arm(name: str, base: pin.SE3 | None = None, *, limits: Path | str | None = None) -> Arm:
+    """Load arm ``name`` mounted on ``base`` (world_from_base; default: the arm's ``default_base``), with the
+    limits of an extra limits file ``limits`` (TOML, :mod:`loopkin.limits`) merged over its own.
 
     The URDF is parsed once per process; every call returns fresh copies of the models, safe to modify.
     Raises :class:`UnknownArm` for a bad name and :class:`UnknownFrame` if the URDF lacks the tool frame.
@@ -281,10 +284,14 @@ def load_arm(name: str, base: pin.SE3 | None = None) -> Arm:
         raise UnknownFrame("frame", spec.tool_frame, [frame.name for frame in model.frames])
     gravity_base = placed.rotation.T @ WORLD_GRAVITY
     model.gravity = pin.Motion(gravity_base, np.zeros(3))
-    return Arm(
+    arm = Arm(
         spec=spec,
         model=model,
         visual_model=pin.GeometryModel(parsed_visual),
         tool_frame_id=int(model.getFrameId(spec.tool_frame)),
         base=placed,
+        limits_file=None if limits is None else Path(limits),
     )
+    if limits is not None:
+        _ = arm.limits  # read the file now: a bad file is an error of load_arm, not of a later stage
+    return arm

@@ -1,0 +1,416 @@
+"""How fast, where, and which corner: the fastest feasible speed in closed form (:func:`fit`), the base placement
+that maximises it (:func:`place`) and the corner strategies compared (:func:`compare`).
+
+**The scaling law.** For a fixed path geometry every segment time scales as 1/v_max (Eqs. 7-14: t_BM = 105 Δs /
+(64 v_max), p ∝ v_max⁹, ω = v_max/R), so the tool position at speed v and time t is x(u) with u = v t fixed. Then
+the joint positions q(u) do not depend on v, q̇ = v q′(u), q̈ = v² q″(u), q‴ = v³ q‴(u) (primes: d/du) and
+
+    τ = v² (M(q) q″ + C(q, q′) q′) + g(q) = v² (RNEA(q, q′, q″) − g(q)) + g(q),
+
+quadratic in v per sample and joint. So the largest v for which every joint stays within its limits is a minimum
+over samples and joints of closed-form bounds:
+
+    velocity      v ≤ q̇_max / |q′|             acceleration  v ≤ sqrt(q̈_max / |q″|)
+    jerk          v ≤ cbrt(q‴_max / |q‴|)      effort        v ≤ sqrt((τ_max − sign(b) g) / |b|),  b = RNEA − g
+
+(the effort bound solves the quadratic |v² b + g| ≤ τ_max; where |g| > τ_max gravity alone breaks the limit and no
+speed is feasible). Position limits do not depend on v: they hold at every speed or at none. Where the path's
+acceleration jumps (T1 and T2 of the paper's loop) a joint's q̈ jumps too and its jerk is an impulse: with a finite
+jerk limit that joint is infeasible at any speed, however slow (``jerk_impulses="infeasible"``, the default); with
+``jerk_impulses="ignore"`` the jerk limit is applied between the jumps only, and the result says so.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from loopkin.errors import InvalidInput, LoopkinError
+from loopkin.inputs import FloatArray
+from loopkin.limits import JointLimits
+from loopkin.pipeline import JointJerk, joint_jerk, smooth_breaks, solve_arm
+from loopkin.robots import Arm
+
+#: Samples of u along the whole path for the closed-form bounds (more on longer pieces, at least
+#: :data:`MIN_PER_PIECE` on each smooth piece, both ends of each piece included from their own side).
+FIT_SAMPLES = 1500
+MIN_PER_PIECE = 40
+#: Local minima of the sampled bound within this factor of the smallest are refined between their neighbours.
+REFINE_WITHIN = 1.02
+#: At most this many of them.
+REFINE_MAX = 6
+#: Brent's tolerance on u when refining, as a fraction of the bracket (two samples wide). The bound is smooth at its
+#: minimum, so an error δu in u moves v by O(δu²): far below 1e-12 relative.
+REFINE_XTOL = 1e-9
+#: The fitted speed is the exact minimum rounded down by this relative amount, so that ``solve`` — computing the same
+#: numbers through a different sequence of floating-point operations — passes at it.
+ROUND_DOWN = 1e-10
+#: Relative accuracy of the fitted speed: the velocity, acceleration and effort bounds are closed forms of the
+#: chain's exact q′, q″ (round-off ~1e-14); a jerk bound inherits the ~1e-8 relative error of the joint-jerk
+#: differences (:data:`loopkin.pipeline.JERK_STEP`), i.e. ~3e-9 in v (cube root).
+ACCURACY = {"velocity": 1e-12, "acceleration": 1e-12, "effort": 1e-12, "jerk": 1e-8, "position": 0.0}
+
+QUANTITY_ORDER = {"velocity": 1, "acceleration": 2, "jerk": 3, "effort": 2}  # power of v in each quantity
+
+
+def plan_duration(plan: Any) -> float:
+    """Duration [s] of a plan: ``plan.duration`` or, for the loop, ``plan.timing.t_e``."""
+    duration = getattr(plan, "duration", None)
+    return float(plan.timing.t_e if duration is None else duration)
+
+
+@dataclass(frozen=True)
+class UnitMotion:
+    """The joint motion along the path as functions of u = v·t [m], which do not depend on the speed v.
+
+    ``u`` (N,) [m]; ``t_ref`` (N,) the times [s] at the reference speed ``v_ref`` [m/s]; ``q`` (N, nq); ``dq`` q′
+    (N, nv) [rad/m or m/m]; ``ddq`` q″ (N, nv) [rad/m² or 1/m]; ``dddq`` q‴ (N, nv) [rad/m³ or 1/m²], NaN when not
+    computed; ``bias`` RNEA(q, q′, q″) − g(q) (N, nv) [N·s² or N·m·s²/m²]; ``gravity`` g(q) (N, nv) [N·m or N];
+    ``point`` (N, 3) tool position in the world [m]. ``jumps``: the joint jerk object's acceleration jumps (at
+    ``v_ref``), or None.
+    """
+
+    u: FloatArray
+    t_ref: FloatArray
+    v_ref: float
+    q: FloatArray
+    dq: FloatArray
+    ddq: FloatArray
+    dddq: FloatArray
+    bias: FloatArray
+    gravity: FloatArray
+    point: FloatArray
+    jumps: JointJerk | None = None
+
+    def __len__(self) -> int:
+        return int(self.u.shape[0])
+
+
+def unit_motion(plan: Any, arm: Arm, t: FloatArray, branch: str | None = None, *, jerk: bool = False) -> UnitMotion:
+    """Solve ``arm`` at times ``t`` (N,) [s] of ``plan`` (at its speed v_ref) and rescale to u = v_ref t."""
+    v_ref = float(plan.v_max)
+    samples = plan.sample(t)
+    solution = solve_arm(plan, samples, arm, branch, validate=False, enforce_limits=False)
+    m = solution.motion
+    model, data = arm.model, arm.model.createData()
+    gravity = np.array([pin.computeGeneralizedGravity(model, data, qi) for qi in m.q])
+    if jerk:
+        jj = joint_jerk(plan, samples, arm, branch)
+        dddq = jj.jerk / v_ref**3
+    else:
+        jj, dddq = None, np.full(m.qd.shape, np.nan)
+    return UnitMotion(u=t * v_ref, t_ref=t, v_ref=v_ref, q=m.q, dq=m.qd / v_ref, ddq=m.qdd / v_ref**2, dddq=dddq,
+                      bias=(solution.tau - gravity) / v_ref**2, gravity=gravity, point=samples.position,
+                      jumps=jj)  # fmt: skip
+
+
+def fit_times(plan: Any, n: int = FIT_SAMPLES) -> tuple[FloatArray, FloatArray]:
+    """``(N,)`` sample times [s] over ``plan`` and ``(N,)`` the index of the smooth piece each belongs to: uniform on
+    each piece between :func:`~loopkin.pipeline.smooth_breaks`, both ends included, the start of a piece taken just
+    inside it (1e-9 of the piece) so that both one-sided values at a join are seen."""
+    breaks = smooth_breaks(plan)
+    total = breaks[-1] - breaks[0]
+    times, pieces = [], []
+    for k in range(breaks.size - 1):
+        lo, hi = breaks[k], breaks[k + 1]
+        count = max(MIN_PER_PIECE, math.ceil(n * (hi - lo) / total))
+        tk = np.linspace(lo, hi, count)
+        if k > 0:
+            tk[0] = lo + 1e-9 * (hi - lo)
+        times.append(tk)
+        pieces.append(np.full(count, k))
+    return np.concatenate(times), np.concatenate(pieces)
+
+
+def _with_limits(arm: Arm, limits: JointLimits | None) -> JointLimits:
+    return arm.limits if limits is None else limits
+
+
+def speed_bounds(m: UnitMotion, limits: JointLimits) -> dict[str, FloatArray]:
+    """Per quantity, ``(N, nv)`` the largest speed [m/s] at which each sample and joint stays within its limit
+    (``inf`` where the quantity does not grow with speed; 0 for effort where gravity alone exceeds the limit)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        bounds = {
+            "velocity": limits.velocity / np.abs(m.dq),
+            "acceleration": np.sqrt(limits.acceleration / np.abs(m.ddq)),
+        }
+        if np.isfinite(limits.jerk).any():
+            bounds["jerk"] = np.cbrt(limits.jerk / np.abs(m.dddq))
+        b, g = m.bias, m.gravity
+        room = limits.effort - np.sign(b) * g  # |v² b + g| ≤ τ_max on the side v² b pushes towards
+        effort = np.sqrt(np.maximum(room, 0.0) / np.abs(b))
+        effort[np.abs(g) > limits.effort] = 0.0
+    for value in bounds.values():
+        value[np.isnan(value)] = np.inf  # 0/0: q′ = 0 with an infinite limit
+    effort[np.isnan(effort)] = np.inf
+    bounds["effort"] = effort
+    return bounds
+
+
+@dataclass(frozen=True)
+class Binding:
+    """The limit that binds the fitted speed: ``joint``, ``quantity``, time ``t`` [s] at that speed, ``u`` = v t [m],
+    ``value`` (signed, at that speed) and ``limit`` (the signed bound it reaches), tool ``point`` (3,) [m].
+    ``impulse`` is true when it is a jerk impulse at an acceleration jump (``value`` is then the jump in q̈)."""
+
+    joint: str
+    quantity: str
+    t: float
+    u: float
+    value: float
+    limit: float
+    point: FloatArray
+    impulse: bool = False
+    reason: str = ""
+
+    def record(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"joint": self.joint, "quantity": self.quantity, "t": _finite(self.t), "u": self.u,
+                               "value": _finite(self.value), "limit": _finite(self.limit),
+                               "point": self.point.tolist()}  # fmt: skip
+        if self.impulse:
+            out["impulse"] = True
+        if self.reason:
+            out["reason"] = self.reason
+        return out
+
+
+def _finite(x: float) -> float | None:
+    """JSON has no inf: unbounded or undefined numbers are null."""
+    return float(x) if math.isfinite(x) else None
+
+
+@dataclass(frozen=True)
+class Fit:
+    """The fastest feasible speed of one arm on one path.
+
+    ``v_max`` [m/s] (0 when no speed is feasible: ``feasible`` false, ``binding.reason`` says why); ``cycle_time``
+    [s] the path's duration at ``v_max`` (inf when infeasible); ``binding`` the limit that binds it;
+    ``utilisation`` joint → quantity → peak / limit at ``v_max`` (position: the largest |q − centre| / half-range;
+    None where the limit is infinite); ``sampled_v_max`` the minimum over the samples before refinement (the
+    refinement found the true minimum between samples, ``sampled_v_max ≥ v_max``); ``accuracy`` the relative
+    accuracy of ``v_max``; ``v_max_ignoring_impulses`` the speed the limits allow between the acceleration jumps
+    when jerk impulses make the path infeasible (else None); ``notes`` say how jerk was treated.
+    """
+
+    arm: str
+    base: pin.SE3
+    v_max: float
+    cycle_time: float
+    binding: Binding
+    utilisation: Mapping[str, Mapping[str, float | None]]
+    feasible: bool
+    sampled_v_max: float
+    accuracy: float
+    samples: int
+    limits: JointLimits
+    v_max_ignoring_impulses: float | None = None
+    notes: tuple[str, ...] = field(default_factory=tuple)
+
+    def record(self) -> dict[str, Any]:
+        """The ``loopkin fit --json`` document (SI units); other tools read ``v_max``, ``cycle_time``, ``binding``,
+        ``utilisation``, ``arm``, ``base``."""
+        return {
+            "arm": self.arm,
+            "base": base_record(self.base),
+            "v_max": self.v_max,
+            "cycle_time": _finite(self.cycle_time),
+            "feasible": self.feasible,
+            "binding": self.binding.record(),
+            "utilisation": {j: {q: _finite(r) if r is not None else None for q, r in u.items()}
+                            for j, u in self.utilisation.items()},  # fmt: skip
+            "sampled_v_max": _finite(self.sampled_v_max),
+            "accuracy": self.accuracy,
+            "samples": self.samples,
+            "v_max_ignoring_impulses": self.v_max_ignoring_impulses,
+            "limits_sources": dict(self.limits.sources),
+            "notes": list(self.notes),
+        }
+
+
+def base_record(base: pin.SE3) -> dict[str, Any]:
+    """A base as ``xyz`` [m], ``yaw`` [rad] (when it is a turn about z, else None), the ``option`` for ``--base``
+    and the 4×4 ``homogeneous`` world_from_base."""
+    rotation, xyz = np.asarray(base.rotation), np.asarray(base.translation)
+    yaw = math.atan2(rotation[1, 0], rotation[0, 0])
+    c, s = math.cos(yaw), math.sin(yaw)
+    pure = bool(np.allclose(rotation, [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]], atol=1e-12))
+    option = ",".join(f"{x:.6g}" for x in [*xyz, yaw]) if pure else None
+    return {"xyz": xyz.tolist(), "yaw": yaw if pure else None, "option": option,
+            "homogeneous": np.asarray(base.homogeneous).tolist()}  # fmt: skip
+
+
+def _utilisation(m: UnitMotion, limits: JointLimits, v: float, impulsive: Any) -> dict[str, dict[str, float | None]]:
+    scaled = {"velocity": v * m.dq, "acceleration": v**2 * m.ddq, "jerk": v**3 * m.dddq,
+              "effort": v**2 * m.bias + m.gravity}  # fmt: skip
+    centre, half = (limits.upper + limits.lower) / 2, (limits.upper - limits.lower) / 2
+    out: dict[str, dict[str, float | None]] = {}
+    for j, name in enumerate(limits.names):
+        row: dict[str, float | None] = {}
+        row["position"] = float(np.abs(m.q[:, j] - centre[j]).max() / half[j]) if np.isfinite(half[j]) else None
+        for quantity, values in scaled.items():
+            limit = float(getattr(limits, quantity)[j])
+            column = values[:, j]
+            if quantity == "jerk" and (np.isnan(column).all() or not math.isfinite(limit)):
+                row[quantity] = None
+            elif quantity == "jerk" and impulsive is not None and bool(impulsive[:, j].any()):
+                row[quantity] = math.inf  # an impulse
+            else:
+                row[quantity] = float(np.nanmax(np.abs(column)) / limit) if math.isfinite(limit) else None
+        out[name] = row
+    return out
+
+
+class _Evaluator:
+    """The smallest speed bound at one u inside a smooth piece (one extra solve per call): Brent's objective."""
+
+    def __init__(self, plan: Any, arm: Arm, branch: str | None, limits: JointLimits, jerk: bool) -> None:
+        self.plan, self.arm, self.branch, self.limits, self.jerk = plan, arm, branch, limits, jerk
+        self.points: list[UnitMotion] = []
+
+    def motion(self, u: float) -> UnitMotion:
+        m = unit_motion(self.plan, self.arm, np.array([u / self.plan.v_max]), self.branch, jerk=self.jerk)
+        self.points.append(m)
+        return m
+
+    def __call__(self, u: float) -> float:
+        bounds = speed_bounds(self.motion(u), self.limits)
+        return float(min(b.min() for b in bounds.values()))
+
+
+def _concat(parts: Sequence[UnitMotion]) -> UnitMotion:
+    first = parts[0]
+    cat = {name: np.concatenate([getattr(p, name) for p in parts])
+           for name in ("u", "t_ref", "q", "dq", "ddq", "dddq", "bias", "gravity", "point")}  # fmt: skip
+    return UnitMotion(v_ref=first.v_ref, jumps=first.jumps, **cat)
+
+
+def fit(
+    plan: Any,
+    arm: Arm,
+    branch: str | None = None,
+    *,
+    limits: JointLimits | None = None,
+    samples: int = FIT_SAMPLES,
+    refine: bool = True,
+    jerk_impulses: str = "infeasible",
+) -> Fit:
+    """The fastest feasible speed of ``arm`` along ``plan``'s path (any speed: the geometry is what counts).
+
+    ``limits`` default to the arm's; ``samples`` sets the u-grid (:func:`fit_times`); ``refine`` refines the
+    smallest local minima of the sampled bound between their neighbouring samples (scipy's bounded Brent);
+    ``jerk_impulses`` is ``"infeasible"`` (a jerk-limited joint whose acceleration jumps makes every speed
+    infeasible) or ``"ignore"`` (the jerk limit applies between the jumps only).
+    """
+    from scipy.optimize import minimize_scalar
+
+    if jerk_impulses not in ("infeasible", "ignore"):
+        raise InvalidInput("jerk_impulses", f"{jerk_impulses!r}", "'infeasible' or 'ignore'")
+    limits = _with_limits(arm, limits)
+    jerk = bool(np.isfinite(limits.jerk).any())
+    t, piece = fit_times(plan, samples)
+    m = unit_motion(plan, arm, t, branch, jerk=jerk)
+    v_ref, duration = m.v_ref, plan_duration(plan)
+    names = limits.names
+    notes: list[str] = []
+
+    def infeasible(binding: Binding, ignoring: float | None = None) -> Fit:
+        util = {n: {} for n in names}
+        return Fit(arm=arm.name, base=arm.base, v_max=0.0, cycle_time=math.inf, binding=binding, utilisation=util,
+                   feasible=False, sampled_v_max=0.0, accuracy=0.0, samples=len(m), limits=limits,
+                   v_max_ignoring_impulses=ignoring, notes=tuple(notes))  # fmt: skip
+
+    # Position limits hold at every speed or at none.
+    low, high = m.q < limits.lower, m.q > limits.upper
+    if (low | high).any():
+        i, j = np.argwhere(low | high)[0]
+        bound = limits.lower[j] if low[i, j] else limits.upper[j]
+        return infeasible(Binding(names[j], "position", math.inf, float(m.u[i]), float(m.q[i, j]), float(bound),
+                                  m.point[i], reason="a joint leaves its position range: no speed is feasible"))
+    # Gravity alone.
+    heavy = np.abs(m.gravity) > limits.effort
+    if heavy.any():
+        i, j = np.argwhere(heavy)[0]
+        g = float(m.gravity[i, j])
+        return infeasible(Binding(names[j], "effort", math.inf, float(m.u[i]), g, math.copysign(limits.effort[j], g),
+                                  m.point[i], reason="gravity alone exceeds the effort limit: no speed is feasible"))
+    impulsive = None
+    if jerk and m.jumps is not None:
+        impulsive = m.jumps.impulsive & np.isfinite(limits.jerk)[None, :]
+        if impulsive.any():
+            if jerk_impulses == "ignore":
+                notes.append("jerk limit applied between the acceleration jumps only (jerk_impulses='ignore'); at "
+                             f"t_ref = {np.round(m.jumps.jump_times, 6).tolist()} s the jerk is an impulse")
+            else:
+                ignoring = fit(plan, arm, branch, limits=limits, samples=samples, refine=refine,
+                               jerk_impulses="ignore")  # fmt: skip
+                k, j = np.argwhere(impulsive)[0]
+                t_jump = float(m.jumps.jump_times[k])
+                point = plan.sample(np.array([t_jump])).position[0]
+                reason = ("the acceleration jumps at this point (an impulse in jerk, not a large number) while the "
+                          "joint has a jerk limit: no speed is feasible; a corner with continuous acceleration is")
+                jump = float(m.jumps.jumps[k, j]) / v_ref**2
+                return infeasible(Binding(names[j], "jerk", math.inf, t_jump * v_ref, jump, float(limits.jerk[j]),
+                                          point, impulse=True, reason=reason + f" (q″ jumps by {jump:.6g} per m²)"),
+                                  ignoring=ignoring.v_max)  # fmt: skip
+
+    def smallest(bounds: Mapping[str, FloatArray]) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """(N,) smallest bound per sample, (N,) its joint, (N,) its quantity index."""
+        keys = list(bounds)
+        stack = np.stack([bounds[k] for k in keys])  # (Q, N, nv)
+        flat = stack.transpose(1, 0, 2).reshape(stack.shape[1], -1)
+        which = flat.argmin(axis=1)
+        return flat.min(axis=1), which % stack.shape[2], which // stack.shape[2]
+
+    bounds = speed_bounds(m, limits)
+    per_sample, _, _ = smallest(bounds)
+    if not np.isfinite(per_sample).any():
+        raise InvalidInput("limits", f"no finite limit of {arm.name} grows with speed along this path",
+                           "a velocity, acceleration, jerk or effort limit")  # fmt: skip
+    sampled = float(per_sample.min())
+    parts = [m]
+    if refine:
+        evaluate = _Evaluator(plan, arm, branch, limits, jerk)
+        interior = (per_sample[1:-1] <= per_sample[:-2]) & (per_sample[1:-1] <= per_sample[2:])
+        candidates = np.concatenate([[0], np.flatnonzero(interior) + 1, [len(m) - 1]])
+        candidates = candidates[per_sample[candidates] <= REFINE_WITHIN * sampled]
+        candidates = candidates[np.argsort(per_sample[candidates])][:REFINE_MAX]
+        for i in candidates:
+            lo_i, hi_i = max(i - 1, 0), min(i + 1, len(m) - 1)
+            if piece[lo_i] != piece[i]:
+                lo_i = i
+            if piece[hi_i] != piece[i]:
+                hi_i = i
+            if hi_i == lo_i:
+                continue
+            lo, hi = float(m.u[lo_i]), float(m.u[hi_i])
+            minimize_scalar(evaluate, bounds=(lo, hi), method="bounded",
+                            options={"xatol": REFINE_XTOL * (hi - lo)})  # fmt: skip
+        parts += evaluate.points
+    every = _concat(parts)
+    bounds = speed_bounds(every, limits)
+    per_sample, joint, quantity = smallest(bounds)
+    i = int(per_sample.argmin())
+    v_star = float(per_sample[i])
+    v_max = v_star * (1.0 - ROUND_DOWN)
+    j, qname = int(joint[i]), list(bounds)[int(quantity[i])]
+    value = {"velocity": v_star * every.dq, "acceleration": v_star**2 * every.ddq, "jerk": v_star**3 * every.dddq,
+             "effort": v_star**2 * every.bias + every.gravity}[qname][i, j]  # fmt: skip
+    binding = Binding(names[j], qname, float(every.u[i]) / v_max, float(every.u[i]), float(value),
+                      math.copysign(float(getattr(limits, qname)[j]), value), every.point[i])  # fmt: skip
+    return Fit(arm=arm.name, base=arm.base, v_max=v_max, cycle_time=duration * v_ref / v_max, binding=binding,
+               utilisation=_utilisation(every, limits, v_max, impulsive if jerk_impulses == "ignore" else None),
+               feasible=True, sampled_v_max=sampled, accuracy=max(ACCURACY[qname], ROUND_DOWN), samples=len(every),
+               limits=limits, notes=tuple(notes))  # fmt: skip
+
+
+PlanAt = Callable[[float], Any]
+"""A path at a given speed: ``plan_at(v_max)`` → plan (``plan_loop`` with fixed geometry, or any path)."""
+
+
+def _unused(_: LoopkinError) -> None:  # pragma: no cover - keeps the import for place/compare below
+    return None
