@@ -183,3 +183,23 @@ def test_replay_html_writes_a_self_contained_page_and_keeps_an_existing_one(tmp_
     assert code == 2 and "--force" in err and err.count("\n") == 1
     code, _, err = run(capsys, "replay", "--speed", "0", "--html", str(tmp_path / "x.html"))
     assert code == 2 and "speed" in err and err.count("\n") == 1
+
+
+def test_fit_json_keys_and_exit_status(capsys):
+    """``loopkin fit --json``: the keys other tools read; the SCARA binds on θ1's effort (the issue's 0.7 passes,
+    0.8 fails)."""
+    code, out, err = run(capsys, "fit", "--arm", "scara", "--json", "--samples", "300")
+    assert code == 0 and err == ""
+    doc = json.loads(out)
+    assert {"v_max", "cycle_time", "binding", "utilisation", "arm", "base"} <= set(doc)
+    assert (doc["binding"]["joint"], doc["binding"]["quantity"]) == ("theta1", "effort")
+    assert 0.7 < doc["v_max"] < 0.8 and doc["base"]["option"] == "0.05,0.05,0.785,0.785398"
+
+
+def test_fit_with_a_jerk_limit_reports_the_impulse_and_exits_1(tmp_path, capsys):
+    path = tmp_path / "jerk.toml"
+    path.write_text("[joints.theta1]\njerk = 500.0\n")
+    code, out, err = run(capsys, "fit", "--arm", "scara", "--limits", str(path), "--samples", "200")
+    assert code == 1 and "infeasible" in out and "impulse" in out
+    code, out, err = run(capsys, "fit", "--limits", str(path))
+    assert code == 2 and "limits" in err and len(err.strip().splitlines()) == 1

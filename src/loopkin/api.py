@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -153,14 +154,17 @@ class SolveRequest:
     """Plan ``path``, then solve ``arm`` (a registry name, or :data:`ALL_ARMS` for every arm) along it.
 
     ``branch``: the IK branch to keep (one arm; None: the arm's default, the paper's); ``base``: x, y, z [m] and
-    optionally a turn about the vertical axis, yaw [rad] (one arm; None: the arm's default base); ``validate``: run
-    the cross-checks; ``enforce_limits``: refuse a motion that leaves the joint limits.
+    optionally a turn about the vertical axis, yaw [rad] (one arm; None: the arm's default base); ``limits``: a
+    limits file (TOML, :mod:`loopkin.limits`) merged over the arm's own (one arm; a file the process can read, not
+    for untrusted callers); ``validate``: run the cross-checks; ``enforce_limits``: refuse a motion that leaves the
+    joint limits.
     """
 
     path: PlanRequest = field(default_factory=PlanRequest)
     arm: str = ALL_ARMS
     branch: str | None = None
     base: Sequence[float] | None = None
+    limits: str | Path | None = None
     validate: bool = True
     enforce_limits: bool = True
 
@@ -199,6 +203,8 @@ class SolveRequest:
             self.require_one_arm("branch", "the arms have different branches")
         if self.base is not None:
             self.require_one_arm("base", "each arm stands on its own base")
+        if self.limits is not None:
+            self.require_one_arm("limits", "a limits file names one arm's joints")
         return names
 
 
@@ -251,6 +257,11 @@ def solve(
     trajectory = request.path.trajectory()
     check_resolution(trajectory, request.path.dt)
     samples = _sample(trajectory, request.path.dt, max_samples)
+    if request.limits is not None:
+        from loopkin.robots import load_arm
+
+        limits_file = request.limits
+        load = lambda name, base: load_arm(name, base, limits=limits_file)  # noqa: E731 - the loader's signature
     solutions = tuple(
         solve_arm(trajectory, samples, load(name, base), request.branch, validate=request.validate,
                   enforce_limits=request.enforce_limits, num_threads=num_threads)

@@ -23,14 +23,14 @@ jerk limit that joint is infeasible at any speed, however slow (``jerk_impulses=
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
-from loopkin.errors import InvalidInput, LoopkinError
+from loopkin.errors import InvalidInput
 from loopkin.inputs import FloatArray
 from loopkin.limits import JointLimits
 from loopkin.pipeline import JointJerk, joint_jerk, smooth_breaks, solve_arm
@@ -221,8 +221,9 @@ class Fit:
             "cycle_time": _finite(self.cycle_time),
             "feasible": self.feasible,
             "binding": self.binding.record(),
-            "utilisation": {j: {q: _finite(r) if r is not None else None for q, r in u.items()}
-                            for j, u in self.utilisation.items()},  # fmt: skip
+            "utilisation": {
+                j: {q: None if r is None else _finite(r) for q, r in u.items()} for j, u in self.utilisation.items()
+            },
             "sampled_v_max": _finite(self.sampled_v_max),
             "accuracy": self.accuracy,
             "samples": self.samples,
@@ -319,7 +320,7 @@ def fit(
     notes: list[str] = []
 
     def infeasible(binding: Binding, ignoring: float | None = None) -> Fit:
-        util = {n: {} for n in names}
+        util: dict[str, dict[str, float | None]] = {n: {} for n in names}
         return Fit(arm=arm.name, base=arm.base, v_max=0.0, cycle_time=math.inf, binding=binding, utilisation=util,
                    feasible=False, sampled_v_max=0.0, accuracy=0.0, samples=len(m), limits=limits,
                    v_max_ignoring_impulses=ignoring, notes=tuple(notes))  # fmt: skip
@@ -329,30 +330,54 @@ def fit(
     if (low | high).any():
         i, j = np.argwhere(low | high)[0]
         bound = limits.lower[j] if low[i, j] else limits.upper[j]
-        return infeasible(Binding(names[j], "position", math.inf, float(m.u[i]), float(m.q[i, j]), float(bound),
-                                  m.point[i], reason="a joint leaves its position range: no speed is feasible"))
+        return infeasible(
+            Binding(
+                names[j],
+                "position",
+                math.inf,
+                float(m.u[i]),
+                float(m.q[i, j]),
+                float(bound),
+                m.point[i],
+                reason="a joint leaves its position range: no speed is feasible",
+            )
+        )
     # Gravity alone.
     heavy = np.abs(m.gravity) > limits.effort
     if heavy.any():
         i, j = np.argwhere(heavy)[0]
         g = float(m.gravity[i, j])
-        return infeasible(Binding(names[j], "effort", math.inf, float(m.u[i]), g, math.copysign(limits.effort[j], g),
-                                  m.point[i], reason="gravity alone exceeds the effort limit: no speed is feasible"))
+        return infeasible(
+            Binding(
+                names[j],
+                "effort",
+                math.inf,
+                float(m.u[i]),
+                g,
+                math.copysign(limits.effort[j], g),
+                m.point[i],
+                reason="gravity alone exceeds the effort limit: no speed is feasible",
+            )
+        )
     impulsive = None
     if jerk and m.jumps is not None:
         impulsive = m.jumps.impulsive & np.isfinite(limits.jerk)[None, :]
         if impulsive.any():
             if jerk_impulses == "ignore":
-                notes.append("jerk limit applied between the acceleration jumps only (jerk_impulses='ignore'); at "
-                             f"t_ref = {np.round(m.jumps.jump_times, 6).tolist()} s the jerk is an impulse")
+                notes.append(
+                    "jerk limit applied between the acceleration jumps only (jerk_impulses='ignore'); at "
+                    f"t_ref = {np.round(m.jumps.jump_times, 6).tolist()} s the jerk is an impulse"
+                )
             else:
                 ignoring = fit(plan, arm, branch, limits=limits, samples=samples, refine=refine,
                                jerk_impulses="ignore")  # fmt: skip
                 k, j = np.argwhere(impulsive)[0]
                 t_jump = float(m.jumps.jump_times[k])
                 point = plan.sample(np.array([t_jump])).position[0]
-                reason = ("the acceleration jumps at this point (an impulse in jerk, not a large number) while the "
-                          "joint has a jerk limit: no speed is feasible; a corner with continuous acceleration is")
+                reason = (
+                    "the acceleration jumps at this point (an impulse in jerk, not a large number) while the "
+                    "joint has a jerk limit: no speed is feasible; a corner with continuous acceleration is"
+                )
                 jump = float(m.jumps.jumps[k, j]) / v_ref**2
                 return infeasible(Binding(names[j], "jerk", math.inf, t_jump * v_ref, jump, float(limits.jerk[j]),
                                           point, impulse=True, reason=reason + f" (q″ jumps by {jump:.6g} per m²)"),
@@ -404,13 +429,5 @@ def fit(
                       math.copysign(float(getattr(limits, qname)[j]), value), every.point[i])  # fmt: skip
     return Fit(arm=arm.name, base=arm.base, v_max=v_max, cycle_time=duration * v_ref / v_max, binding=binding,
                utilisation=_utilisation(every, limits, v_max, impulsive if jerk_impulses == "ignore" else None),
-               feasible=True, sampled_v_max=sampled, accuracy=max(ACCURACY[qname], ROUND_DOWN), samples=len(every),
+               feasible=True, sampled_v_max=sampled, accuracy=max(ACCURACY[qname], ROUND_DOWN), samples=len(m),
                limits=limits, notes=tuple(notes))  # fmt: skip
-
-
-PlanAt = Callable[[float], Any]
-"""A path at a given speed: ``plan_at(v_max)`` → plan (``plan_loop`` with fixed geometry, or any path)."""
-
-
-def _unused(_: LoopkinError) -> None:  # pragma: no cover - keeps the import for place/compare below
-    return None

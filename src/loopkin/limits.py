@@ -143,7 +143,9 @@ class JointLimits:
             j = int(bad[0])
             raise InvalidInput("limits", f"joint {self.names[j]} has lower {arrays['lower'][j]:g} >= upper "
                                f"{arrays['upper'][j]:g} after merging {table.origin}", "lower < upper")  # fmt: skip
-        return dataclasses.replace(self, **arrays, sources=sources)
+        return dataclasses.replace(self, lower=arrays["lower"], upper=arrays["upper"], velocity=arrays["velocity"],
+                                   acceleration=arrays["acceleration"], jerk=arrays["jerk"], effort=arrays["effort"],
+                                   sources=sources)  # fmt: skip
 
     def items(self) -> Iterator[tuple[str, FloatArray, FloatArray]]:
         """(quantity, lower, upper) for every quantity."""

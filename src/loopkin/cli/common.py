@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, NoReturn
 
 from loopkin import api
@@ -78,6 +79,8 @@ def arm_options() -> Parser:
     group.add_argument("--branch", metavar="NAME", help="IK branch to keep along the path (default: the paper's)")
     group.add_argument("--base", type=parse_base, metavar="X,Y,Z[,YAW]", help="base position [m] and turn about z [rad]"
                        " (one arm; default: the arm's default base)")  # fmt: skip
+    group.add_argument("--limits", type=Path, metavar="FILE", help="joint limits file (TOML, one table per joint) "
+                       "merged over the URDF's and loopkin's own (one arm)")  # fmt: skip
     return options
 
 
@@ -92,10 +95,29 @@ def plan_from_args(args: argparse.Namespace) -> LoopTrajectory:
     return plan_request(args).trajectory()
 
 
+def arms_from_args(args: argparse.Namespace) -> list[Any]:
+    """Load every arm ``--arm`` names (one, or all three) on ``--base`` with ``--limits`` (one arm only)."""
+    from loopkin.errors import InvalidInput
+    from loopkin.robots import ARM_NAMES, base_pose, load_arm
+
+    names = list(ARM_NAMES) if args.arm == "all" else [args.arm]
+    if args.branch is not None and len(names) > 1:
+        raise InvalidInput("branch", "the arms have different branches", "--branch together with a single --arm")
+    if args.base is not None and len(names) > 1:
+        raise InvalidInput("base", "each arm stands on its own base", "--base together with a single --arm")
+    limits = getattr(args, "limits", None)
+    if limits is not None and len(names) > 1:
+        raise InvalidInput("limits", "a limits file names one arm's joints", "--limits together with a single --arm")
+    base = None if args.base is None else base_pose(args.base[:3], args.base[3] if len(args.base) == 4 else 0.0)
+    if getattr(args, "csv", None) is not None and len(names) > 1:
+        raise InvalidInput("csv", "one CSV file holds one arm", "--csv together with a single --arm")
+    return [load_arm(name, base, limits=limits) for name in names]
+
+
 def solve_request(args: argparse.Namespace, *, validate: bool = True) -> api.SolveRequest:
     """The plan and arm options as the service layer's request."""
     return api.SolveRequest(path=plan_request(args), arm=args.arm, branch=args.branch, base=args.base,
-                            validate=validate)  # fmt: skip
+                            limits=getattr(args, "limits", None), validate=validate)  # fmt: skip
 
 
 def solve_all(args: argparse.Namespace, *, validate: bool = True) -> api.SolveResult:

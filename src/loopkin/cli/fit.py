@@ -1,0 +1,52 @@
+"""``loopkin fit``: the fastest feasible loop speed of one arm or all three (closed form in v, refined)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from typing import Any
+
+from loopkin.cli.common import Parsers, arms_from_args, plan_from_args
+
+
+def positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 10:
+        raise argparse.ArgumentTypeError(f"{text!r} is too few; expected at least 10")
+    return value
+
+
+def add_fit_options(parser: Any) -> None:
+    """The options of the speed fit, shared by fit, place and compare."""
+    group = parser.add_argument_group("fit")
+    group.add_argument("--samples", type=positive_int, default=1500, metavar="N",
+                       help="samples along the path for the closed-form bounds (default 1500)")  # fmt: skip
+    group.add_argument("--jerk-impulses", choices=("infeasible", "ignore"), default="infeasible",
+                       help="where acceleration jumps and a joint has a jerk limit: no speed is feasible (default), "
+                       "or apply the jerk limit between the jumps only")  # fmt: skip
+
+
+def run(args: argparse.Namespace) -> int:
+    from loopkin.feasibility import fit
+    from loopkin.output.feasibility import fit_text
+
+    arms = arms_from_args(args)
+    plan = plan_from_args(args)
+    fits = [fit(plan, arm, args.branch, samples=args.samples, jerk_impulses=args.jerk_impulses) for arm in arms]
+    if args.json:
+        records = [f.record() for f in fits]
+        print(json.dumps(records if args.arm == "all" else records[0]))
+    else:
+        print(fit_text(fits))
+    return 0 if all(f.feasible for f in fits) else 1
+
+
+def register(commands: Any, parsers: Parsers) -> None:
+    fit = commands.add_parser("fit", parents=[parsers.plan, parsers.arm],
+                              help="fastest feasible v_max: which joint and limit bind it, utilisation")  # fmt: skip
+    add_fit_options(fit)
+    fit.add_argument("--json", action="store_true", help="print one JSON object (a list for --arm all)")
+    fit.set_defaults(run=run)

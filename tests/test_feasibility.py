@@ -1,0 +1,180 @@
+"""Fastest feasible speed: the scaling law it rests on, the closed-form bounds against bisections on ``solve``,
+pass at the fitted speed and fail just above it on the named limit, gravity and jerk impulses."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from loopkin.errors import JerkImpulse, JointLimitExceeded
+from loopkin.feasibility import Fit, fit, fit_times
+from loopkin.limits import LimitsTable
+from loopkin.pipeline import joint_jerk, solve_arm
+from loopkin.robots import Arm
+from loopkin.trajectory import LoopTrajectory, plan_loop
+
+B, M, E = (0.5, 0.5, 1.0), (0.54, 0.53, 1.0), (0.54, 0.5, 1.0)
+
+
+def _paper(v: float) -> LoopTrajectory:
+    return plan_loop(B, M, E, v_max=v, delta=0.02)
+
+
+def _passes(arm: Arm, plan: LoopTrajectory, t: np.ndarray) -> bool:
+    try:
+        solve_arm(plan, plan.sample(t), arm, validate=False)
+    except JointLimitExceeded:
+        return False
+    return True
+
+
+def _bisect(passes: Callable[[float], bool], lo: float, hi: float, rel: float) -> float:
+    """Largest passing speed in [lo, hi] (lo passes, hi fails) to ``rel`` relative."""
+    assert passes(lo) and not passes(hi)
+    while hi - lo > rel * lo:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if passes(mid) else (lo, mid)
+    return lo
+
+
+@pytest.mark.parametrize("factor", [2.0, 1.37])
+def test_scaling_law(arm: Arm, factor: float) -> None:
+    """q at speed kv sampled at t/k equals q at v at t; q̇ scales by k, q̈ by k², jerk by k³. Tolerance 1e-12
+    relative to each array's largest entry (measured: 0 for k = 2, exact in binary; ≤ 2e-14 for k = 1.37)."""
+    slow, fast = _paper(0.3), _paper(0.3 * factor)
+    t = slow.times(0.002)
+    s1, s2 = slow.sample(t), fast.sample(t / factor)
+    assert fast.timing.t_e == pytest.approx(slow.timing.t_e / factor, rel=1e-15)
+    np.testing.assert_array_equal(s1.segment, s2.segment)
+    for name, k in (("position", 0), ("velocity", 1), ("acceleration", 2), ("jerk", 3)):
+        a, b = factor**k * getattr(s1, name), getattr(s2, name)
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * np.abs(b).max())
+    m1 = solve_arm(slow, s1, arm, validate=False).motion
+    m2 = solve_arm(fast, s2, arm, validate=False).motion
+    for a, b in ((m1.q, m2.q), (factor * m1.qd, m2.qd), (factor**2 * m1.qdd, m2.qdd)):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * np.abs(b).max())
+
+
+def test_fit_passes_at_the_fitted_speed_and_fails_just_above_on_the_named_limit(arm: Arm) -> None:
+    """solve (dt 0.1 ms: the sampled peak is within ~1e-5 of the true one, well inside the 1e-3 step) passes at
+    the fitted speed and fails at 1.001× on the joint and quantity the fit names."""
+    result = fit(_paper(0.25), arm)
+    assert result.feasible and result.v_max > 0.0
+    at = _paper(result.v_max)
+    solve_arm(at, at.sample_uniform(1e-4), arm, validate=False)
+    above = _paper(1.001 * result.v_max)
+    with pytest.raises(JointLimitExceeded) as error:
+        solve_arm(above, above.sample_uniform(1e-4), arm, validate=False)
+    assert (error.value.joint, error.value.quantity) == (result.binding.joint, result.binding.quantity)
+    assert result.cycle_time == pytest.approx(at.timing.t_e, rel=1e-12)
+    ratio = result.utilisation[result.binding.joint][result.binding.quantity]
+    assert ratio == pytest.approx(1.0, abs=1e-9)  # the binding limit is used to its full (rounded down 1e-10)
+    assert all(r is None or r <= 1.0 + 1e-9 for u in result.utilisation.values() for r in u.values())
+
+
+def test_fit_agrees_with_a_plain_bisection_on_solve(arm: Arm) -> None:
+    """Refined fit vs bisection over v of solve on a uniform dt = 30 µs grid, bracket [0.01, 10] m/s, to 1e-8:
+    agree to 1e-6 relative. The grid can only miss peaks, so the bisection's speed is never below the fit's (less
+    the bisection's 1e-8). Measured: +1.6e-7 (anthropomorphic), +3.2e-7 (SCARA), -4e-9 (Cartesian); at dt = 50 µs
+    the anthropomorphic arm's grid misses its θ3 velocity peak by 1.5e-6, at 20 µs by 4e-9."""
+    result = fit(_paper(0.25), arm)
+
+    def passes(v: float) -> bool:
+        plan = _paper(v)
+        return _passes(arm, plan, plan.times(3e-5))
+
+    bisected = _bisect(passes, 0.01, 10.0, 1e-8)
+    assert bisected >= result.v_max * (1 - 1e-8)
+    assert bisected == pytest.approx(result.v_max, rel=1e-6)
+    assert result.sampled_v_max >= result.v_max  # refining can only find a lower minimum between samples
+
+
+@settings(max_examples=4)
+@given(
+    dB=st.lists(st.floats(-0.02, 0.02), min_size=3, max_size=3),
+    dE=st.lists(st.floats(-0.02, 0.02), min_size=3, max_size=3),
+    delta=st.floats(0.01, 0.03),
+)
+def test_closed_form_bound_equals_bisection_on_the_same_samples(
+    arms: dict[str, Arm], dB: list[float], dE: list[float], delta: float
+) -> None:
+    """On random corners near the paper's and every arm: the closed-form minimum over samples (no refinement)
+    equals a bisection on solve at the same u-grid (times u / v) to 1e-9 relative (bisection to 1e-11)."""
+    b, e = np.add(B, dB), np.add(E, dE)
+    plan = plan_loop(b, M, e, v_max=0.25, delta=delta)
+    t_ref, _ = fit_times(plan, 200)
+    for arm in arms.values():
+        result = fit(plan, arm, samples=200, refine=False)
+
+        def passes(v: float, arm: Arm = arm) -> bool:
+            at = plan_loop(b, M, e, v_max=v, delta=delta)
+            return _passes(arm, at, np.minimum(t_ref * 0.25 / v, at.timing.t_e))
+
+        bisected = _bisect(passes, 0.01, 20.0, 1e-11)
+        assert bisected == pytest.approx(result.v_max, rel=1e-9), arm.name
+
+
+def _table(joints: dict[str, dict[str, float]]) -> LimitsTable:
+    return LimitsTable(joints=joints, sources={}, origin="test")
+
+
+def test_gravity_alone_makes_every_speed_infeasible(arms: dict[str, Arm]) -> None:
+    """θ2 of the anthropomorphic arm holds the arm against gravity; below that torque no speed is feasible."""
+    arm = arms["anthropomorphic"]
+    plan = _paper(0.25)
+    gravity = np.abs(solve_arm(_paper(1e-3), _paper(1e-3).sample_uniform(0.5), arm, validate=False).tau).max(0)
+    limits = arm.limits.merged(_table({"theta2": {"effort": 0.5 * float(gravity[1])}}))
+    result = fit(plan, arm, limits=limits)
+    assert not result.feasible and result.v_max == 0.0 and math.isinf(result.cycle_time)
+    assert (result.binding.joint, result.binding.quantity) == ("theta2", "effort")
+    assert "gravity" in result.binding.reason
+
+
+def test_jerk_impulse_is_infeasible_at_any_speed_and_ignorable_on_request(arms: dict[str, Arm]) -> None:
+    """With a jerk limit, the loop's acceleration jumps at T1/T2 are impulses: infeasible at any speed, in fit and
+    in solve. Ignoring them, fit's jerk bound between the jumps agrees with a bisection on the sampled joint
+    jerk (same u-grid) to 1e-8 relative (the difference scheme's error, ~1e-8 in jerk, is the same in both)."""
+    arm = arms["scara"]
+    limits = arm.limits.merged(_table({"theta1": {"jerk": 200.0}, "theta2": {"jerk": 200.0}}))
+    plan = _paper(0.25)
+    result = fit(plan, arm, limits=limits)
+    assert not result.feasible and result.binding.impulse and result.binding.quantity == "jerk"
+    assert result.binding.u == pytest.approx(0.25 * plan.timing.boundaries[2], rel=1e-12)  # at T1, the first jump
+    assert math.isinf(result.binding.t)  # at no speed
+    ignoring = fit(plan, arm, limits=limits, samples=300, refine=False, jerk_impulses="ignore")
+    assert result.v_max_ignoring_impulses is not None and ignoring.feasible
+    assert ignoring.binding.quantity == "jerk"
+    t_ref, _ = fit_times(plan, 300)
+
+    def passes(v: float) -> bool:
+        at = _paper(v)
+        samples = at.sample(np.minimum(t_ref * 0.25 / v, at.timing.t_e))
+        jerk = joint_jerk(at, samples, arm)
+        return limits.first_violation(samples.t, {"jerk": jerk.jerk}) is None
+
+    assert _bisect(passes, 0.01, 5.0, 1e-10) == pytest.approx(ignoring.v_max, rel=1e-8)
+    with pytest.raises(JerkImpulse) as error:
+        solve_arm(plan, plan.sample_uniform(1e-3), _with(arm, limits), validate=False)
+    assert error.value.joint in ("theta1", "theta2") and "impulse" in str(error.value)
+
+
+def _with(arm: Arm, limits: object) -> Arm:
+    """The arm with other limits (the cached property set on this copy only)."""
+    import dataclasses
+
+    copy = dataclasses.replace(arm)
+    copy.__dict__["limits"] = limits
+    return copy
+
+
+def test_fit_record_has_the_keys_other_tools_read(arms: dict[str, Arm]) -> None:
+    record = fit(_paper(0.25), arms["cartesian"]).record()
+    assert {"v_max", "cycle_time", "binding", "utilisation", "arm", "base"} <= set(record)
+    assert {"joint", "quantity", "t", "value", "limit"} <= set(record["binding"])
+    assert set(record["utilisation"]) == {"lambda1", "lambda2", "lambda3"}
+    assert isinstance(Fit, type)
