@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,10 +13,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from loopkin.errors import JerkImpulse, JointLimitExceeded
-from loopkin.feasibility import Fit, fit, fit_times
+from loopkin.feasibility import fit, fit_times
 from loopkin.limits import LimitsTable
 from loopkin.pipeline import joint_jerk, solve_arm
-from loopkin.robots import Arm
+from loopkin.robots import Arm, load_arm
 from loopkin.trajectory import LoopTrajectory, plan_loop
 
 B, M, E = (0.5, 0.5, 1.0), (0.54, 0.53, 1.0), (0.54, 0.5, 1.0)
@@ -135,7 +136,7 @@ def test_gravity_alone_makes_every_speed_infeasible(arms: dict[str, Arm]) -> Non
     assert "gravity" in result.binding.reason
 
 
-def test_jerk_impulse_is_infeasible_at_any_speed_and_ignorable_on_request(arms: dict[str, Arm]) -> None:
+def test_jerk_impulse_is_infeasible_at_any_speed_and_ignorable_on_request(arms: dict[str, Arm], tmp_path: Path) -> None:
     """With a jerk limit, the loop's acceleration jumps at T1/T2 are impulses: infeasible at any speed, in fit and
     in solve. Ignoring them, fit's jerk bound between the jumps agrees with a bisection on the sampled joint
     jerk (same u-grid) to 1e-8 relative (the difference scheme's error, ~1e-8 in jerk, is the same in both)."""
@@ -158,18 +159,11 @@ def test_jerk_impulse_is_infeasible_at_any_speed_and_ignorable_on_request(arms: 
         return limits.first_violation(samples.t, {"jerk": jerk.jerk}) is None
 
     assert _bisect(passes, 0.01, 5.0, 1e-10) == pytest.approx(ignoring.v_max, rel=1e-8)
+    path = tmp_path / "jerk.toml"
+    path.write_text("[joints.theta1]\njerk = 200.0\n[joints.theta2]\njerk = 200.0\n")
     with pytest.raises(JerkImpulse) as error:
-        solve_arm(plan, plan.sample_uniform(1e-3), _with(arm, limits), validate=False)
+        solve_arm(plan, plan.sample_uniform(1e-3), load_arm("scara", limits=path), validate=False)
     assert error.value.joint in ("theta1", "theta2") and "impulse" in str(error.value)
-
-
-def _with(arm: Arm, limits: object) -> Arm:
-    """The arm with other limits (the cached property set on this copy only)."""
-    import dataclasses
-
-    copy = dataclasses.replace(arm)
-    copy.__dict__["limits"] = limits
-    return copy
 
 
 def test_fit_record_has_the_keys_other_tools_read(arms: dict[str, Arm]) -> None:
@@ -177,4 +171,3 @@ def test_fit_record_has_the_keys_other_tools_read(arms: dict[str, Arm]) -> None:
     assert {"v_max", "cycle_time", "binding", "utilisation", "arm", "base"} <= set(record)
     assert {"joint", "quantity", "t", "value", "limit"} <= set(record["binding"])
     assert set(record["utilisation"]) == {"lambda1", "lambda2", "lambda3"}
-    assert isinstance(Fit, type)
