@@ -203,3 +203,5 @@ def test_fit_with_a_jerk_limit_reports_the_impulse_and_exits_1(tmp_path, capsys)
     assert code == 1 and "infeasible" in out and "impulse" in out
     code, out, err = run(capsys, "fit", "--limits", str(path))
     assert code == 2 and "limits" in err and len(err.strip().splitlines()) == 1
+    code, out, err = run(capsys, "solve", "--arm", "scara", "--limits", str(path), "--dt", "0.002")
+    assert code == 2 and "theta1 acceleration jumps" in err and "impulse in jerk" in err  # solve reads the same file
