@@ -157,7 +157,8 @@ def check_power(
 ) -> Check:
     """Power balance τ·q̇ = d/dt (kinetic + potential energy), by central differences of the energy.
 
-    The power jumps with q̈ at T1 and T2, so stencils across them are left out; tolerance as in
+    The power jumps with q̈ where the path's acceleration jumps (T1 and T2 of a loop), so stencils across those
+    times are left out; tolerance as in
     :func:`check_finite_differences` (O(h²) with the third derivative estimated from the power itself).
     """
     power = np.einsum("ij,ij->i", tau, qd)

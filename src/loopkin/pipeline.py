@@ -26,8 +26,8 @@ from loopkin.ik.analytic import ik_branches, solve_path_conditioned, wrap_angle
 from loopkin.ik.numerical import solve_dls_path
 from loopkin.inputs import FloatArray
 from loopkin.joint_motion import JointTrajectory, joint_motion
+from loopkin.paths.path import CartesianSamples, Plan
 from loopkin.robots import Arm
-from loopkin.trajectory import CartesianSamples, LoopTrajectory
 
 #: Samples cold-started from the neutral pose in the numerical-IK check (evenly spread along the path).
 COLD_STARTS = 20
@@ -204,7 +204,7 @@ def check_limits(solution: ArmSolution, jerk: JointJerk | None = None) -> None:
 
 
 def solve_arm(
-    plan: LoopTrajectory,
+    plan: Plan,
     samples: CartesianSamples,
     arm: Arm,
     branch: str | None = None,
@@ -243,7 +243,7 @@ def solve_arm(
 
 
 def validation_checks(
-    plan: LoopTrajectory,
+    plan: Plan,
     arm: Arm,
     data: pin.Data,
     motion: JointTrajectory,
@@ -255,7 +255,7 @@ def validation_checks(
     """Every cross-check of one arm's solution (see :mod:`loopkin.crosschecks`)."""
     model, frame = arm.model, arm.tool_frame_id
     m = motion
-    jumps = plan.timing.boundaries[[2, 3]]  # T1, T2: q̈ jumps with the centripetal acceleration
+    jumps = plan.acceleration_jumps  # q̈ jumps where the path's acceleration does (T1, T2 of a loop)
     kinetic, potential = energies(model, data, m.q, m.qd)
     return (
         check_fk(model, data, frame, m.q, points_base),

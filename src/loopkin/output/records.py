@@ -30,11 +30,14 @@ def plan_record(plan: LoopTrajectory) -> dict[str, Any]:
     }
 
 
-def table_chunks(header: list[str], columns: list[FloatArray], segment: Any = None, rows: int = 4096) -> Iterator[str]:
+def table_chunks(
+    header: list[str], columns: list[FloatArray], segment: Any = None, rows: int = 4096, names: Any = SEGMENTS
+) -> Iterator[str]:
     """CSV text of float ``columns`` (each (N,)) in pieces: the header line, then ``rows`` rows at a time;
-    ``segment`` (N,) indices go in as names after ``t``. Joined, the pieces are :func:`write_table`'s file."""
+    ``segment`` (N,) indices into ``names`` go in as names after ``t``. Joined, the pieces are
+    :func:`write_table`'s file."""
     yield ",".join(header) + "\n"
-    names = None if segment is None else np.asarray(SEGMENTS)[segment]
+    names = None if segment is None else np.asarray(names)[segment]
     n = len(columns[0]) if columns else 0
     for start in range(0, n, rows):
         part = slice(start, start + rows)
@@ -56,7 +59,7 @@ def plan_csv_chunks(samples: CartesianSamples, rows: int = 4096) -> Iterator[str
     """The plan CSV (:data:`PLAN_CSV_HEADER`, one row per sample) in pieces of ``rows`` rows, header first."""
     s = samples
     columns = [s.t, *s.position.T, *s.velocity.T, *s.acceleration.T, *s.jerk.T]
-    return table_chunks(PLAN_CSV_HEADER, columns, segment=s.segment, rows=rows)
+    return table_chunks(PLAN_CSV_HEADER, columns, segment=s.segment, rows=rows, names=s.names)
 
 
 def write_plan_csv(handle: IO[str], samples: CartesianSamples) -> None:

@@ -1,0 +1,254 @@
+"""A path: a sequence of pieces (a segment and the speed law along it), sampled by one chain rule.
+
+``path.sample(t)`` finds each sample's piece, asks the piece's law for the canonical coordinate θ(t) and its rates,
+the segment for U^(k)(θ), and composes them (:func:`chain`). Nothing in the sampler knows which kind of segment or
+law a piece is; where the acceleration jumps is read off the pieces (:attr:`Path.acceleration_jumps`).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from loopkin.errors import InvalidInput, TooManySamples
+from loopkin.inputs import FloatArray, as_positive, as_times, require_shape
+from loopkin.paths.segments import Segment
+from loopkin.paths.timing import SpeedLaw
+
+#: The most samples one call may produce (10 million, ≈ 1.2 GB of float64 samples).
+MAX_SAMPLES = 10_000_000
+#: An acceleration step between two pieces larger than this, relative to the path's acceleration scale, is a jump.
+JUMP_TOLERANCE = 1e-9
+
+
+@dataclass(frozen=True)
+class CartesianSamples:
+    """Tool motion at N sample times, in the world frame.
+
+    ``t``: (N,) [s]; ``segment``: (N,) index into ``names``; ``position``: (N, 3) [m]; ``velocity``: (N, 3) [m/s];
+    ``acceleration``: (N, 3) [m/s²]; ``jerk``: (N, 3) [m/s³]; ``distance``: (N,) path length travelled since the
+    start [m]; ``names``: the path's segment names. A sample on a join belongs to the segment that ends there
+    (t = 0 belongs to the first).
+    """
+
+    t: FloatArray
+    segment: NDArray[np.int16]
+    position: FloatArray
+    velocity: FloatArray
+    acceleration: FloatArray
+    jerk: FloatArray
+    distance: FloatArray
+    names: tuple[str, ...] = ("BM", "MT1", "arc", "T2M", "ME")
+
+    def __post_init__(self) -> None:
+        require_shape("CartesianSamples.t", self.t, (None,))
+        n = self.t.shape[0]
+        for name in ("segment", "distance"):
+            require_shape(f"CartesianSamples.{name}", getattr(self, name), (n,))
+        for name in ("position", "velocity", "acceleration", "jerk"):
+            require_shape(f"CartesianSamples.{name}", getattr(self, name), (n, 3))
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    @property
+    def segment_names(self) -> list[str]:
+        return [self.names[i] for i in self.segment]
+
+
+@dataclass(frozen=True)
+class Piece:
+    """One named segment with the speed law along it."""
+
+    name: str
+    segment: Segment
+    law: SpeedLaw
+
+    @property
+    def duration(self) -> float:
+        return self.law.duration
+
+
+def chain(segment: Segment, law: SpeedLaw, elapsed: FloatArray, remaining: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """The chain rule, written once: ``(4, n, 3)`` position [m], velocity, acceleration, jerk in the world frame,
+    and the (n,) distance from the law's anchor [m], at times ``elapsed`` since the piece's start and ``remaining``
+    until its end (n,) [s].
+
+    With p = origin + Rot ρ U(θ(t)) and θ̇, θ̈, θ⃛ the law's rates in canonical units (Faà di Bruno):
+    ṗ = ρ θ̇ U′, p̈ = ρ θ̈ U′ + ρ θ̇² U″, p⃛ = ρ θ⃛ U′ + 3 ρ θ̇ θ̈ U″ + ρ θ̇³ U‴ (all rotated). On a straight U″ = 0.
+    """
+    origin, theta_ref = segment.anchor(law.from_end)
+    at = law.sample(elapsed, remaining, segment.rho)
+    k, rho = segment.sense, segment.rho
+    step = -(k * at.coordinate) if law.from_end else k * at.coordinate
+    theta = theta_ref + step if theta_ref else step  # adding a zero reference would turn −0 into +0
+    r1, r2, r3 = k * at.rate1, k * at.rate2, k * at.rate3
+    u = [segment.canonical(theta, order) for order in range(segment.orders + 1)]
+
+    def term(coefficient: Any, vectors: FloatArray) -> FloatArray:
+        c = np.asarray(coefficient)
+        return (c[:, None] if c.ndim else c) * vectors
+
+    local = np.empty((4, theta.size, 3))
+    local[0] = rho * u[0]
+    local[1] = term(rho * r1, u[1])
+    local[2] = term(rho * r2, u[1])
+    local[3] = term(rho * r3, u[1])
+    if not segment.straight:
+        local[2] = term(rho * r1**2, u[2]) + local[2]
+        local[3] = term(rho * r1**3, u[3]) + term(3 * rho * r1 * r2, u[2]) + local[3]
+    world = segment.to_world(local)
+    world[0] += origin
+    return world, at.distance
+
+
+def _selectors(t: FloatArray, segment: NDArray[np.int16], bounds: FloatArray) -> list[Any]:
+    """For each piece, what selects its samples: a slice when ``t`` is sorted (the usual case, and much cheaper to
+    index with), else a boolean mask."""
+    count = bounds.size - 1
+    if t.size < 2 or bool(np.all(t[1:] >= t[:-1])):
+        edges = [0, *np.searchsorted(t, bounds[1:-1], side="right").tolist(), t.size]
+        return [slice(edges[k], edges[k + 1]) for k in range(count)]
+    return [segment == k for k in range(count)]
+
+
+@dataclass(frozen=True)
+class PathTiming:
+    """Times of a path [s]: ``t_e`` the duration, ``boundaries`` (P + 1,) the start of each piece and the end."""
+
+    boundaries: FloatArray
+    shortest_segment: float
+
+    @property
+    def t_e(self) -> float:
+        return float(self.boundaries[-1])
+
+
+class Plan(Protocol):
+    """What downstream stages (solve, fit, study, export, service) may use of any plan: the 3-point loop
+    (:class:`loopkin.trajectory.LoopTrajectory`) and every polyline (:class:`loopkin.paths.polyline.PolylinePlan`)."""
+
+    @property
+    def v_max(self) -> float: ...
+
+    @property
+    def duration(self) -> float: ...
+
+    @property
+    def shortest_segment(self) -> float: ...
+
+    @property
+    def acceleration_jumps(self) -> FloatArray: ...
+
+    def sample(self, t: Any) -> CartesianSamples: ...
+
+    def times(self, dt: Any) -> FloatArray: ...
+
+    def sample_uniform(self, dt: Any) -> CartesianSamples: ...
+
+
+@dataclass(frozen=True)
+class Path:
+    """Pieces in travel order, tool speed ``v_max`` [m/s] on loops, blends and constant legs."""
+
+    pieces: tuple[Piece, ...]
+    v_max: float
+
+    def __post_init__(self) -> None:
+        if not self.pieces:
+            raise InvalidInput("path", "no segments", "at least one segment")
+        if len(self.pieces) > np.iinfo(np.int16).max:
+            raise InvalidInput("path", f"{len(self.pieces)} segments", f"at most {np.iinfo(np.int16).max}")
+
+    @functools.cached_property
+    def boundaries(self) -> FloatArray:
+        """``(P + 1,)`` start time of each piece and the end time [s]."""
+        return np.cumsum([0.0, *(p.duration for p in self.pieces)])
+
+    @functools.cached_property
+    def starts(self) -> FloatArray:
+        """``(P + 1,)`` path length at the start of each piece and the total [m]."""
+        return np.cumsum([0.0, *(p.segment.length for p in self.pieces)])
+
+    @property
+    def duration(self) -> float:
+        """Total time [s]."""
+        return float(self.boundaries[-1])
+
+    @property
+    def length(self) -> float:
+        """Total path length [m]."""
+        return float(self.starts[-1])
+
+    @property
+    def shortest_segment(self) -> float:
+        """Duration of the shortest piece [s]."""
+        return min(p.duration for p in self.pieces)
+
+    @property
+    def timing(self) -> PathTiming:
+        return PathTiming(boundaries=self.boundaries, shortest_segment=self.shortest_segment)
+
+    @property
+    def segment_names(self) -> tuple[str, ...]:
+        return tuple(p.name for p in self.pieces)
+
+    @functools.cached_property
+    def acceleration_jumps(self) -> FloatArray:
+        """Times [s] of the joins where the acceleration steps (a constant-speed straight meeting an arc: v²/R
+        switches on or off), found by evaluating both sides of every join."""
+        bounds = self.boundaries
+        left, right = [], []
+        for k in range(1, len(self.pieces)):
+            a, b = self.pieces[k - 1], self.pieces[k]
+            end = chain(a.segment, a.law, np.array([a.duration]), np.array([0.0]))[0][2, 0]
+            start = chain(b.segment, b.law, np.array([0.0]), np.array([b.duration]))[0][2, 0]
+            left.append(end)
+            right.append(start)
+        if not left:
+            return np.zeros(0)
+        steps = np.linalg.norm(np.array(left) - np.array(right), axis=1)
+        scale = max(float(np.abs(np.concatenate([left, right])).max()), self.v_max / self.duration)
+        return np.asarray(bounds[1:-1][steps > JUMP_TOLERANCE * scale])
+
+    def sample(self, t: Any) -> CartesianSamples:
+        """Sample position, velocity, acceleration and jerk at times ``t`` (N,) in [0, duration] [s]."""
+        bounds = self.boundaries
+        t = as_times("t", t, within=(0.0, float(bounds[-1])))
+        segment = np.searchsorted(bounds[1:-1], t, side="left").astype(np.int16)
+        out = np.empty((4, t.size, 3))  # position, velocity, acceleration, jerk stacked on the first axis
+        distance = np.empty(t.size)
+        starts = self.starts
+        for k, part in enumerate(_selectors(t, segment, bounds)):
+            tk = t[part]
+            if tk.size == 0:
+                continue
+            piece = self.pieces[k]
+            out[:, part], along = chain(piece.segment, piece.law, tk - bounds[k], bounds[k + 1] - tk)
+            distance[part] = starts[k + 1] - along if piece.law.from_end else starts[k] + along
+        return CartesianSamples(t=t, segment=segment, position=out[0], velocity=out[1], acceleration=out[2],
+                                jerk=out[3], distance=distance, names=self.segment_names)  # fmt: skip
+
+    def times(self, dt: Any) -> FloatArray:
+        """Uniform sample times 0, dt, 2 dt, … ending exactly at the end [s]."""
+        dt = as_positive("dt", dt, "s")
+        t_e = self.duration
+        steps = t_e / dt
+        if steps + 2 > MAX_SAMPLES:
+            raise TooManySamples("dt", f"dt={dt:g} s gives {steps + 1:.3g} samples over {t_e:.6g} s",
+                                 f"dt >= {t_e / (MAX_SAMPLES - 2):.3g} s (at most {MAX_SAMPLES} samples)")  # fmt: skip
+        n = math.floor(steps + 1e-9)
+        t: FloatArray = np.arange(n + 1) * dt
+        if t_e - t[-1] > 1e-9 * dt:
+            t = np.append(t, t_e)
+        t[-1] = t_e
+        return t
+
+    def sample_uniform(self, dt: Any) -> CartesianSamples:
+        """:meth:`sample` at :meth:`times` ``(dt)``."""
+        return self.sample(self.times(dt))
