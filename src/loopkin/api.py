@@ -37,7 +37,7 @@ from loopkin.errors import (
 )
 from loopkin.inputs import FloatArray
 from loopkin.output.records import plan_csv_chunks, plan_record, solve_csv_chunks, solve_record
-from loopkin.trajectory import SEGMENTS, CartesianSamples, LoopTrajectory, plan_loop
+from loopkin.trajectory import CartesianSamples, LoopTrajectory, plan_loop
 
 if TYPE_CHECKING:
     import pinocchio as pin
@@ -117,7 +117,7 @@ class PlanResult:
         ``segments``; ``position`` (N, 3) [m], ``velocity`` [m/s], ``acceleration`` [m/s²], ``jerk`` [m/s³];
         ``distance`` (N,) [m] travelled since B."""
         s = self.samples
-        return {"segments": list(SEGMENTS), "t": s.t, "segment": s.segment, "position": s.position,
+        return {"segments": list(s.names), "t": s.t, "segment": s.segment, "position": s.position,
                 "velocity": s.velocity, "acceleration": s.acceleration, "jerk": s.jerk,
                 "distance": s.distance}  # fmt: skip
 
