@@ -8,7 +8,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.loopkin-installed
 EXTRA  ?= test
 
-.PHONY: demo test lint bench browser clean
+.PHONY: demo test lint bench browser clean serve bench-service wrk
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -42,6 +42,28 @@ BENCH_OUT ?= bench-results.json
 bench: $(STAMP)
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[bench]'
 	$(BIN)/python benchmarks/run.py $(if $(QUICK),--quick) --out $(BENCH_OUT)
+
+# The HTTP API (loopkin serve) on loopback; HOST=0.0.0.0 serves other machines too (no authentication).
+HOST    ?= 127.0.0.1
+PORT    ?= 8000
+WORKERS ?= 2
+serve: $(STAMP)
+	$(BIN)/loopkin serve --host $(HOST) --port $(PORT) --workers $(WORKERS)
+
+# Load and soak of the HTTP API (benchmarks/bench_service.py) with Debian's wrk, installed here when missing:
+# per endpoint req/s, p50/p95/p99, errors, server RSS, against the same handlers in process. Loopback only, about
+# 7 minutes (SOAK=300 s of it; QUICK=1: about a minute). Prints a table and writes BENCH_SERVICE_OUT (JSON).
+BENCH_SERVICE_OUT ?= bench-service.json
+SOAK ?= 300
+bench-service: $(STAMP) wrk
+	$(BIN)/python benchmarks/bench_service.py $(if $(QUICK),--quick) --soak $(SOAK) --out $(BENCH_SERVICE_OUT)
+
+wrk:
+	@if command -v wrk >/dev/null 2>&1; then :; \
+	elif command -v apt-get >/dev/null 2>&1 && [ "$$(id -u)" = 0 ]; then \
+		echo "installing Debian's wrk for the service benchmark"; \
+		apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq wrk >/dev/null; \
+	else echo "wrk is missing and cannot be installed here (apt-get as root); install it to run bench-service"; exit 1; fi
 
 clean:
 	rm -rf $(VENV) loopkin-demo .pytest_cache .hypothesis .mypy_cache .ruff_cache

@@ -1,0 +1,356 @@
+"""The real ``loopkin serve`` as a subprocess on a free loopback port: it listens on 127.0.0.1 only, answers the
+paper's example over HTTP, refuses a battery of bad requests with 4xx (never 5xx) within a second while staying up,
+and stops on SIGINT or SIGTERM leaving no process and no listener behind."""
+
+from __future__ import annotations
+
+import json
+import os
+import queue
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from processes import children, gone, listening, port_free  # beside the tests (pytest puts tests/ on sys.path)
+
+pytestmark = pytest.mark.skipif(not Path("/proc/net/tcp").exists(), reason="needs Linux /proc for the sockets")
+
+LOOPKIN = str(Path(sys.executable).with_name("loopkin"))
+STARTUP_SECONDS = 90.0  # importing Pinocchio and FastAPI in each worker on a loaded 2-core machine
+
+
+class Server:
+    """A ``loopkin serve --port 0`` subprocess; its output lines are collected by a thread."""
+
+    def __init__(self, *args: str) -> None:
+        self.proc = subprocess.Popen([LOOPKIN, "serve", "--port", "0", *args], stdout=subprocess.PIPE,
+                                     stderr=subprocess.STDOUT, text=True)  # fmt: skip
+        self.lines: queue.Queue[str] = queue.Queue()
+        self.output: list[str] = []
+        threading.Thread(target=self._read, daemon=True).start()
+        self.port = self._wait_for_port()
+        self._wait_for_health()
+
+    def _read(self) -> None:
+        assert self.proc.stdout is not None
+        for line in self.proc.stdout:
+            self.output.append(line)
+            self.lines.put(line)
+
+    def _wait_for_port(self) -> int:
+        deadline = time.monotonic() + STARTUP_SECONDS
+        while time.monotonic() < deadline:
+            try:
+                line = self.lines.get(timeout=0.5)
+            except queue.Empty:
+                if self.proc.poll() is not None:
+                    break
+                continue
+            if "listening on http://127.0.0.1:" in line:
+                return int(line.split("http://127.0.0.1:")[1].split()[0])
+        raise AssertionError(f"no listening line: {''.join(self.output)}")
+
+    def _wait_for_health(self) -> None:
+        deadline = time.monotonic() + STARTUP_SECONDS
+        while time.monotonic() < deadline:
+            try:
+                if http(self.port, "GET", "/health", timeout=2.0)[0] == 200:
+                    return
+            except OSError:
+                pass
+            time.sleep(0.2)
+        raise AssertionError(f"/health never answered: {''.join(self.output)}")
+
+    def stop(self, signum: int = signal.SIGTERM) -> None:
+        if self.proc.poll() is None:
+            self.proc.send_signal(signum)
+            try:
+                self.proc.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+
+
+def _read_response(sock: socket.socket) -> tuple[int, dict[str, str], bytes]:
+    """Status, headers and body of one HTTP/1.1 response (Content-Length or read to close)."""
+    data = b""
+    while b"\r\n\r\n" not in data:
+        chunk = sock.recv(65536)
+        if not chunk:
+            raise ConnectionError(f"closed before a response: {data!r}")
+        data += chunk
+    head, body = data.split(b"\r\n\r\n", 1)
+    status_line, *header_lines = head.decode("latin-1").split("\r\n")
+    headers = {k.strip().lower(): v.strip() for k, v in (h.split(":", 1) for h in header_lines)}
+    length = int(headers.get("content-length", -1))
+    chunked = headers.get("transfer-encoding") == "chunked"
+    while (length < 0 and not (chunked and body.endswith(b"0\r\n\r\n"))) or len(body) < length:
+        chunk = sock.recv(65536)
+        if not chunk:
+            break
+        body += chunk
+    return int(status_line.split()[1]), headers, _dechunk(body) if chunked else body
+
+
+def _dechunk(data: bytes) -> bytes:
+    out, rest = b"", data
+    while rest:
+        size_line, rest = rest.split(b"\r\n", 1)
+        size = int(size_line, 16)
+        if size == 0:
+            break
+        out, rest = out + rest[:size], rest[size + 2 :]
+    return out
+
+
+def raw(port: int, request: bytes, *, stream: Iterator[bytes] | None = None,
+        timeout: float = 10.0) -> tuple[int, dict[str, str], bytes, float]:  # fmt: skip
+    """Send ``request`` bytes (then ``stream``'s chunks from a thread); return status, headers, body and the
+    seconds until the response was read."""
+    with socket.create_connection(("127.0.0.1", port), timeout=timeout) as sock:
+        start = time.perf_counter()
+        sock.sendall(request)
+        sender = None
+        if stream is not None:
+
+            def send_all() -> None:
+                try:
+                    for chunk in stream:
+                        sock.sendall(chunk)
+                except OSError:  # the server answered and closed: expected for a refused body
+                    pass
+
+            sender = threading.Thread(target=send_all, daemon=True)
+            sender.start()
+        status, headers, body = _read_response(sock)
+        elapsed = time.perf_counter() - start
+    if sender is not None:
+        sender.join(timeout=10)
+    return status, headers, body, elapsed
+
+
+def http(port: int, method: str, path: str, body: bytes | None = None, *, content_type: str | None = "application/json",
+         extra: str = "", timeout: float = 10.0) -> tuple[int, dict[str, str], bytes, float]:  # fmt: skip
+    lines = [f"{method} {path} HTTP/1.1", f"Host: 127.0.0.1:{port}", "Connection: close"]
+    if content_type:
+        lines.append(f"Content-Type: {content_type}")
+    if body is not None:
+        lines.append(f"Content-Length: {len(body)}")
+    head = ("\r\n".join(lines) + "\r\n" + extra + "\r\n").encode()
+    return raw(port, head + (body or b""), timeout=timeout)
+
+
+@pytest.fixture(scope="module")
+def server() -> Iterator[Server]:
+    s = Server("--workers", "2")
+    yield s
+    s.stop()
+
+
+def workers(pid: int) -> list[int]:
+    """The uvicorn worker processes among ``pid``'s children (not multiprocessing's resource tracker)."""
+    return [c for c in children(pid) if b"spawn_main" in Path(f"/proc/{c}/cmdline").read_bytes()]
+
+
+def _non_loopback_address() -> str | None:
+    """An address of this machine other than loopback, if it has one (the route to a public address)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        try:
+            probe.connect(("192.0.2.1", 9))  # TEST-NET-1: nothing is sent for UDP connect
+            address = str(probe.getsockname()[0])
+        except OSError:
+            return None
+    return None if address.startswith("127.") or address == "0.0.0.0" else address
+
+
+def test_listens_on_loopback_only_and_answers_the_paper_example(server: Server) -> None:
+    assert len(workers(server.proc.pid)) == 2
+    pids = [server.proc.pid, *children(server.proc.pid)]
+    sockets = {s for pid in pids for s in listening(pid)}
+    assert sockets == {("127.0.0.1", server.port)}, f"listens beyond loopback: {sockets}"
+    other = _non_loopback_address()
+    if other is not None:
+        with pytest.raises(OSError):
+            socket.create_connection((other, server.port), timeout=2).close()
+    status, _, body, _ = http(server.port, "POST", "/plan", b"{}")
+    assert status == 200 and json.loads(body)["timing"]["t_e"] == pytest.approx(0.813681, abs=1e-6)
+    status, _, body, _ = http(server.port, "POST", "/solve", json.dumps({"arm": "scara"}).encode())
+    assert status == 200 and json.loads(body)["passed"] is True
+    status, headers, body, _ = http(server.port, "POST", "/replay", json.dumps({"arm": "cartesian"}).encode())
+    assert status == 200 and headers["content-type"].startswith("text/html") and b"<html" in body[:200]
+    status, headers, body, _ = http(server.port, "POST", "/plan", b'{"dt": 0.01}', extra="Accept: text/csv\r\n")
+    assert status == 200 and body.startswith(b"t,segment,x,y,z") and body.count(b"\n") == 1 + 83  # header + samples
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# The bad-request battery: the CLI's bad inputs as JSON, wrong types, and malformed HTTP and bodies.
+
+CLI_BAD_INPUTS: list[tuple[str, Any]] = [
+    ("/plan", {"B": [1, 2]}), ("/plan", {"M": ["a", "b", "c"]}), ("/plan", {"E": [0.58, 0.56, 1]}),
+    ("/plan", {"E": [0.54, 0.53, 1]}), ("/plan", {"delta": -1}), ("/plan", {"radius": 0}),
+    ("/plan", {"delta": 1, "radius": 1}), ("/plan", {"vmax": 1e-300}), ("/plan", {"vmax": 1e300}),
+    ("/plan", {"dt": 0}), ("/plan", {"dt": 1e-9}), ("/plan", {"B": [1, 1, 1e7]}),
+    ("/solve", {"arm": "puma"}), ("/solve", {"arm": "scara", "branch": "sideways"}),
+    ("/solve", {"arm": "all", "branch": "elbow_left"}), ("/solve", {"arm": "anthropomorphic", "B": [2, 2, 1]}),
+    ("/solve", {"arm": "scara", "vmax": 5, "dt": 0.0005}), ("/solve", {"arm": "cartesian", "E": [0.54, 0.53, 1]}),
+    ("/solve", {"arm": "scara", "base": [0, 0, 0]}), ("/solve", {"arm": "scara", "base": [0, 0]}),
+    ("/solve", {"arm": "anthropomorphic", "radius": 1e-9}), ("/solve", {"arm": "scara", "dt": 0.1}),
+    ("/solve", {"arm": "scara", "base": [0, 0, 0.7, 1e400]}), ("/replay", {"base": [0, 0, 0.7]}),
+    ("/replay", {"arm": "scara", "speed": -1}), ("/solve", {"arm": "scara", "dt": 1e-7}),
+]  # fmt: skip
+WRONG_TYPES: list[tuple[str, Any]] = [
+    ("/plan", {"B": "0.5,0.5,1"}), ("/plan", {"B": {"x": 1}}), ("/plan", {"vmax": "0.25"}), ("/plan", {"vmax": True}),
+    ("/plan", {"vmax": None}), ("/plan", {"dt": [0.001]}), ("/plan", {"samples": "yes"}), ("/plan", {"samples": 1}),
+    ("/plan", {"v_max": 0.25}), ("/plan", [0.5, 0.5, 1]), ("/plan", "plan"), ("/plan", 42), ("/plan", None),
+    ("/solve", {}), ("/solve", {"arm": 1}), ("/solve", {"arm": ["scara"]}), ("/solve", {"arm": "scara", "validate": 0}),
+    ("/solve", {"arm": "scara", "base": "0,0,0"}), ("/solve", {"arm": "scara", "branch": 3}),
+    ("/replay", {"speed": "fast"}),
+]  # fmt: skip
+MALFORMED: list[tuple[str, bytes, str | None]] = [
+    ("empty body", b"", "application/json"),
+    ("truncated", b'{"vmax": 0.2', "application/json"),
+    ("trailing comma", b'{"vmax": 0.2,}', "application/json"),
+    ("single quotes", b"{'vmax': 0.2}", "application/json"),
+    ("NaN literal", b'{"vmax": NaN}', "application/json"),
+    ("Infinity literal", b'{"vmax": Infinity}', "application/json"),
+    ("-Infinity in a point", b'{"B": [0.5, -Infinity, 1]}', "application/json"),
+    ("overflowing float", b'{"vmax": 1e99999}', "application/json"),
+    ("400-digit integer", b'{"vmax": 1' + b"0" * 400 + b"}", "application/json"),
+    ("5000-digit integer", b'{"vmax": ' + b"9" * 5000 + b"}", "application/json"),
+    ("nested 30 000 deep", b"[" * 30_000 + b"]" * 30_000, "application/json"),
+    ("nested object 10 000 deep", b'{"a":' * 10_000 + b"1" + b"}" * 10_000, "application/json"),
+    ("not UTF-8", b'{"arm": "\xff\xfe"}', "application/json"),
+    ("NUL bytes", b"\x00" * 100, "application/json"),
+    ("text/plain", b'{"vmax": 0.2}', "text/plain"),
+    ("no content type", b'{"vmax": 0.2}', None),
+    ("form", b"vmax=0.2", "application/x-www-form-urlencoded"),
+    ("duplicate keys, second bad", b'{"vmax": 0.2, "vmax": -1}', "application/json"),
+    ("1 MB of spaces", b" " * 1_000_000, "application/json"),
+]
+
+
+def _battery() -> list[tuple[str, Any]]:
+    cases: list[tuple[str, Any]] = []
+    for path, body in CLI_BAD_INPUTS + WRONG_TYPES:
+        cases.append((f"{path} {json.dumps(body)[:60]}", ("json", path, body)))
+    for name, content, kind in MALFORMED:
+        cases.append((f"/plan {name}", ("bytes", "/plan", content, kind)))
+    cases += [
+        ("GET /nope", ("method", "GET", "/nope")),
+        ("GET /../../etc/passwd", ("method", "GET", "/../../etc/passwd")),
+        ("DELETE /plan", ("method", "DELETE", "/plan")),
+        ("GET /plan", ("method", "GET", "/plan")),
+        ("POST /health", ("method", "POST", "/health")),
+        ("garbage request line", ("raw", b"\x16\x03\x01\x02\x00\x01\x00\x01\xfc\x03\x03\r\n\r\n")),
+        ("bad Content-Length", ("raw", b"POST /plan HTTP/1.1\r\nHost: x\r\nContent-Length: -5\r\n\r\n")),
+        ("HTTP/1.1 without Host", ("raw", b"GET /health HTTP/1.1\r\n\r\n")),
+        ("header without colon", ("raw", b"GET /health HTTP/1.1\r\nHost: x\r\nnonsense\r\n\r\n")),
+    ]
+    return cases
+
+
+BATTERY = _battery()
+
+
+def _send(port: int, case: Any) -> tuple[int, bytes, float]:
+    kind = case[0]
+    if kind == "json":
+        status, _, body, elapsed = http(port, "POST", case[1], json.dumps(case[2]).encode())
+    elif kind == "bytes":
+        status, _, body, elapsed = http(port, "POST", case[1], case[2], content_type=case[3])
+    elif kind == "method":
+        status, _, body, elapsed = http(port, case[1], case[2], b"{}" if case[1] == "POST" else None)
+    else:
+        status, _, body, elapsed = raw(port, case[1])
+    return status, body, elapsed
+
+
+def test_bad_request_battery_is_4xx_within_a_second(server: Server) -> None:
+    assert len(BATTERY) >= 50
+    failures = []
+    for name, case in BATTERY:
+        try:
+            status, body, elapsed = _send(server.port, case)
+        except OSError as error:
+            failures.append(f"{name}: no response ({error})")
+            continue
+        if not 400 <= status < 500 or elapsed > 1.0:
+            failures.append(f"{name}: {status} after {elapsed:.2f} s: {body[:200]!r}")
+        elif body.startswith(b"{") and b'"error"' not in body:
+            failures.append(f"{name}: {status} without an error object: {body[:200]!r}")
+    assert not failures, "\n".join(failures)
+    assert http(server.port, "GET", "/health")[0] == 200
+    assert server.proc.poll() is None and len(workers(server.proc.pid)) == 2  # no worker died
+
+
+def test_100_mb_bodies_get_413_within_a_second(server: Server) -> None:
+    size = 100 * 1024 * 1024
+    chunk = b" " * (1 << 20)
+    head = (f"POST /plan HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: {size}\r\n"
+            "\r\n").encode()  # fmt: skip
+    status, _, body, elapsed = raw(server.port, head, stream=iter([chunk] * 100))
+    assert status == 413 and json.loads(body)["error"]["parameter"] == "body" and elapsed < 1.0, elapsed
+
+    def chunked() -> Iterator[bytes]:
+        for _ in range(100):
+            yield f"{len(chunk):x}\r\n".encode() + chunk + b"\r\n"
+        yield b"0\r\n\r\n"
+
+    head = b"POST /plan HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nTransfer-Encoding: chunked\r\n\r\n"
+    status, _, body, elapsed = raw(server.port, head, stream=chunked())
+    assert status == 413 and elapsed < 1.0, elapsed
+    assert http(server.port, "GET", "/health")[0] == 200
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# Stopping
+
+
+STOPS = [(signal.SIGINT, 1), (signal.SIGTERM, 1), (signal.SIGINT, 2), (signal.SIGTERM, 2)]
+
+
+@pytest.mark.parametrize(("signum", "count"), STOPS, ids=["INT-1", "TERM-1", "INT-2", "TERM-2"])
+def test_signals_stop_it_with_nothing_left(signum: int, count: int) -> None:
+    s = Server("--workers", str(count))
+    try:
+        assert len(workers(s.proc.pid)) == (0 if count == 1 else count)
+        pids = [s.proc.pid, *children(s.proc.pid)]
+        assert {x for pid in pids for x in listening(pid)} == {("127.0.0.1", s.port)}
+        s.proc.send_signal(signum)
+        s.proc.wait(timeout=30)
+        assert all(gone(pid, timeout=10.0) for pid in pids), f"processes left: {pids}"
+        assert port_free(s.port)
+        with pytest.raises(ConnectionRefusedError):
+            socket.create_connection(("127.0.0.1", s.port), timeout=2).close()
+        assert "Traceback" not in "".join(s.output), "".join(s.output)
+    finally:
+        s.stop(signal.SIGKILL)
+
+
+def test_bad_options_are_one_line_and_status_2() -> None:
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        busy = taken.getsockname()[1]
+        for argv, words in [(["--port", str(busy)], "cannot listen on 127.0.0.1"), (["--port", "70000"], "port"),
+                            (["--workers", "0"], "workers"), (["--port", "eighty"], "--port")]:  # fmt: skip
+            proc = subprocess.run([LOOPKIN, "serve", *argv], capture_output=True, text=True, timeout=60)
+            assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and words in proc.stderr, proc.stderr
+
+
+def test_another_host_is_served_only_with_a_warning() -> None:
+    """192.0.2.1 (TEST-NET-1) is not an address of this machine: the warning comes first, then the bind fails, so
+    the test never listens beyond loopback."""
+    proc = subprocess.run([LOOPKIN, "serve", "--host", "192.0.2.1", "--port", "0"], capture_output=True, text=True,
+                          timeout=60, env={**os.environ})  # fmt: skip
+    lines = proc.stderr.splitlines()
+    assert len(lines) == 2 and "warning" in lines[0] and "no authentication" in lines[0], proc.stderr
+    assert proc.returncode == 2 and "cannot listen on 192.0.2.1" in lines[1]
