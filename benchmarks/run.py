@@ -1,13 +1,14 @@
 """Run loopkin's benchmarks, print a table and write the rows as JSON.
 
-    python benchmarks/run.py [--quick] [--out PATH] [--only chain,ik,rnea,scaling]
+    python benchmarks/run.py [--quick] [--out PATH] [--only chain,ik,rnea,scaling,export]
 
 Benchmarks (each subject and its baseline are timed in the same run, interleaved, best of the repeats):
 
 - ``chain``: the whole chain per sample against the bare Pinocchio calls it needs (the floor), per arm;
 - ``ik``: warm-started numerical IK along the paper's path against Robotics Toolbox and IKPy, per arm;
 - ``rnea``: loopkin's torque stage against a per-sample ``pin.rnea`` loop and ``pin.rneaInParallel``;
-- ``scaling``: the whole chain for N = 1e3 … 1e6 samples, time and peak memory.
+- ``scaling``: the whole chain for N = 1e3 … 1e6 samples, time and peak memory;
+- ``export``: writing a rosbag2 and a controller-rate CSV against the solve they export.
 
 The peers come from the ``bench`` extra (``pip install -e '.[bench]'``, which ``make bench`` runs); without them
 their rows say "not installed" and the rest still runs.
@@ -24,12 +25,19 @@ from pathlib import Path
 
 # The sibling modules: Python puts this script's folder first on sys.path.
 import bench_chain
+import bench_export
 import bench_ik
 import bench_rnea
 import bench_scaling
 from common import Row, machine
 
-BENCHMARKS = {"chain": bench_chain.run, "ik": bench_ik.run, "rnea": bench_rnea.run, "scaling": bench_scaling.run}
+BENCHMARKS = {
+    "chain": bench_chain.run,
+    "ik": bench_ik.run,
+    "rnea": bench_rnea.run,
+    "scaling": bench_scaling.run,
+    "export": bench_export.run,
+}
 
 
 def _fmt(value: float | None, digits: int) -> str:

@@ -97,6 +97,8 @@ def test_bag_reads_back_as_the_solve_result(tmp_path: Path, solutions: dict[str,
     np.testing.assert_allclose(np.array([p.velocities for p in points]), m.qd, rtol=0, atol=1e-12)
     np.testing.assert_allclose(np.array([p.accelerations for p in points]), m.qdd, rtol=0, atol=1e-12)
     np.testing.assert_allclose(np.array([p.effort for p in points]), solution.tau, rtol=0, atol=1e-12)
+    # The plan starts and ends at rest, exactly: a JointTrajectoryController refuses a non-zero final velocity.
+    assert not np.any(points[0].velocities) and not np.any(points[-1].velocities)
     from_start = np.array([ns(p.time_from_start) for p in points])
     assert np.abs(from_start - m.t * 1e9).max() <= 1.0  # times to 1 ns (rounded to the nearest: ≤ 0.5 ns + round-off)
 
