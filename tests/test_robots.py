@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 
 from loopkin.errors import InvalidInput, UnknownArm, UnknownFrame
 from loopkin.inputs import FloatArray
-from loopkin.robots import ARM_NAMES, PAPER_LENGTHS, Arm, arm_spec, base_pose, load_arm, urdf_dir
+from loopkin.robots import ALL_ARM_NAMES, ARM_NAMES, PAPER_LENGTHS, Arm, arm_spec, base_pose, load_arm, urdf_dir
 
 FK = Callable[[Arm, FloatArray], FloatArray]
 
@@ -128,14 +128,14 @@ def test_urdf_paths_exist() -> None:
 def test_unknown_arm_lists_the_valid_names() -> None:
     with pytest.raises(UnknownArm) as info:
         load_arm("puma")
-    assert info.value.available == ARM_NAMES
+    assert info.value.available == ALL_ARM_NAMES
     assert "anthropomorphic" in str(info.value) and "'puma'" in str(info.value)
     with pytest.raises(UnknownArm):
         arm_spec("SCARA")
 
 
 def test_missing_tool_frame_raises_unknown_frame(monkeypatch: pytest.MonkeyPatch) -> None:
-    import loopkin.robots as robots
+    import loopkin.arms.registry as robots  # the registry calls the paper arms' parser
 
     xml = arm_spec("cartesian").urdf_path.read_text(encoding="utf-8")
     start, end = xml.index('  <link name="tool">'), xml.index('  <joint name="lambda1"')

@@ -7,6 +7,7 @@ tolerances are stated beside each check and in the README.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -59,10 +60,19 @@ def tool_positions(model: pin.Model, data: pin.Data, frame_id: int, q: FloatArra
     return out
 
 
-def check_fk(model: pin.Model, data: pin.Data, frame_id: int, q: FloatArray, target: FloatArray) -> Check:
-    """FK(q) against the planned positions (N, 3) [m], both in the base frame."""
+def check_fk(
+    model: pin.Model,
+    data: pin.Data,
+    frame_id: int,
+    q: FloatArray,
+    target: FloatArray,
+    tolerance: float = TOL_FK,
+    solver: str = "analytic",
+) -> Check:
+    """FK(q) against the planned positions (N, 3) [m], both in the base frame. ``tolerance``: :data:`TOL_FK` for a
+    closed form; a numerical IK is held to its own stopping tolerance."""
     error = np.linalg.norm(tool_positions(model, data, frame_id, q) - target, axis=1).max()
-    return Check("fk_position", "Pinocchio FK of the analytic IK vs planned position", float(error), TOL_FK, "m")
+    return Check("fk_position", f"Pinocchio FK of the {solver} IK vs planned position", float(error), tolerance, "m")
 
 
 def check_tool_motion(
@@ -165,3 +175,39 @@ def check_power(
     energy = (kinetic + potential)[:, None]
     check = check_finite_differences("power_balance", t, energy, power[:, None], jumps, "W")
     return Check("power_balance", "τ·q̇ vs d/dt (kinetic + potential energy)", check.max_error, check.tolerance, "W")
+
+
+TOL_ORIENTATION = 1e-9  # [rad], the numerical IK's stopping tolerance
+TOL_ANGULAR_VELOCITY = 1e-10  # [rad/s]
+TOL_ANGULAR_ACCELERATION = 1e-8  # [rad/s²]
+
+
+def check_orientation(model: pin.Model, data: pin.Data, frame_id: int, q: FloatArray, task: Any) -> Check:
+    """The tool orientation of FK(q) against the task's target: the rotation angle for ``fixed``, the angle between
+    the z axes for ``axis`` [rad]."""
+    error = 0.0
+    for qi in q:
+        pin.forwardKinematics(model, data, qi)
+        error = max(error, task.orientation_error(pin.updateFramePlacement(model, data, frame_id).rotation))
+    what = "rotation" if task.mode == "fixed" else "z axis"
+    return Check("fk_orientation", f"Pinocchio FK tool {what} vs target", error, TOL_ORIENTATION, "rad")
+
+
+def check_tool_angular(
+    model: pin.Model, data: pin.Data, frame_id: int, q: FloatArray, qd: FloatArray, qdd: FloatArray, task: Any
+) -> tuple[Check, Check]:
+    """Pinocchio's forward kinematics with (q, q̇, q̈): the held orientation rows of the tool's angular velocity
+    and acceleration (all of ω for ``fixed``, ω ⊥ z for ``axis``) are zero."""
+    rows = task.selector[3:, 3:]
+    w_err = a_err = 0.0
+    for i in range(q.shape[0]):
+        pin.forwardKinematics(model, data, q[i], qd[i], qdd[i])
+        w_err = max(w_err, float(np.abs(rows @ pin.getFrameVelocity(model, data, frame_id, _LWA).angular).max()))
+        alpha = pin.getFrameClassicalAcceleration(model, data, frame_id, _LWA).angular
+        a_err = max(a_err, float(np.abs(rows @ alpha).max()))
+    return (
+        Check("fk_angular_velocity", "held rows of the tool's angular velocity at (q, q̇)", w_err,
+              TOL_ANGULAR_VELOCITY, "rad/s"),
+        Check("fk_angular_acceleration", "held rows of the tool's angular acceleration at (q, q̇, q̈)", a_err,
+              TOL_ANGULAR_ACCELERATION, "rad/s²"),
+    )  # fmt: skip

@@ -60,13 +60,8 @@ def _collect(rows: list[Any], out: FloatArray) -> None:
 
 def position_jacobians(model: pin.Model, data: pin.Data, frame_id: int, q: FloatArray) -> FloatArray:
     """``(N, 3, nv)`` position rows of the tool frame Jacobian (LOCAL_WORLD_ALIGNED) at each q (N, nq), in the
-    model's world (the arm's base frame). One ``computeFrameJacobian`` per sample."""
-    jacobian = pin.computeFrameJacobian
-    out = np.empty((q.shape[0], 6, model.nv))
-    for start in range(0, q.shape[0], CHUNK):
-        chunk = q[start : start + CHUNK]
-        _collect([jacobian(model, data, qi, frame_id, _LWA) for qi in chunk], out[start : start + len(chunk)])
-    return out[:, :3]
+    model's world (the arm's base frame): the linear rows of :func:`frame_jacobians`."""
+    return frame_jacobians(model, data, frame_id, q)[:, :3]
 
 
 def drift_accelerations(model: pin.Model, data: pin.Data, frame_id: int, q: FloatArray, qd: FloatArray) -> FloatArray:
@@ -74,18 +69,10 @@ def drift_accelerations(model: pin.Model, data: pin.Data, frame_id: int, q: Floa
 
     Computed as the position rows of Pinocchio's LOCAL_WORLD_ALIGNED Jacobian time variation times q̇ (equal to
     ``getFrameClassicalAcceleration`` after ``forwardKinematics(q, q̇, 0)`` to round-off, and ~0.3 µs per sample
-    cheaper from Python: the returned array needs no ``Motion.linear`` conversion).
+    cheaper from Python: the returned array needs no ``Motion.linear`` conversion): the linear rows of
+    :func:`frame_drifts`.
     """
-    variation = pin.computeJointJacobiansTimeVariation
-    derivative = pin.getFrameJacobianTimeVariation
-    out = np.empty((q.shape[0], 6, model.nv))
-    for start in range(0, q.shape[0], CHUNK):
-        rows: list[FloatArray] = []
-        for qi, vi in zip(q[start : start + CHUNK], qd[start : start + CHUNK], strict=True):
-            variation(model, data, qi, vi)
-            rows.append(derivative(model, data, frame_id, _LWA))
-        _collect(rows, out[start : start + len(rows)])
-    return np.asarray(np.einsum("nij,nj->ni", out[:, :3], qd), dtype=float)
+    return np.ascontiguousarray(frame_drifts(model, data, frame_id, q, qd)[:, :3])
 
 
 def joint_motion(
@@ -114,3 +101,79 @@ def joint_motion(
     drift = drift_accelerations(model, data, frame_id, q, qd)
     qdd = apply3(inverse, acceleration - drift)
     return JointTrajectory(t=t, q=q, qd=qd, qdd=qdd)
+
+
+def frame_jacobians(model: pin.Model, data: pin.Data, frame_id: int, q: FloatArray) -> FloatArray:
+    """``(N, 6, nv)`` LWA frame Jacobians [v; ω] of the tool at each q (N, nq). One Pinocchio call per sample."""
+    jacobian = pin.computeFrameJacobian
+    out = np.empty((q.shape[0], 6, model.nv))
+    for start in range(0, q.shape[0], CHUNK):
+        chunk = q[start : start + CHUNK]
+        _collect([jacobian(model, data, qi, frame_id, _LWA) for qi in chunk], out[start : start + len(chunk)])
+    return out
+
+
+def frame_drifts(model: pin.Model, data: pin.Data, frame_id: int, q: FloatArray, qd: FloatArray) -> FloatArray:
+    """``(N, 6)`` J̇ q̇ of the LWA frame Jacobian: the tool's classical linear and angular acceleration at q̈ = 0."""
+    variation = pin.computeJointJacobiansTimeVariation
+    derivative = pin.getFrameJacobianTimeVariation
+    out = np.empty((q.shape[0], 6, model.nv))
+    for start in range(0, q.shape[0], CHUNK):
+        rows: list[FloatArray] = []
+        for qi, vi in zip(q[start : start + CHUNK], qd[start : start + CHUNK], strict=True):
+            variation(model, data, qi, vi)
+            rows.append(derivative(model, data, frame_id, _LWA))
+        _collect(rows, out[start : start + len(rows)])
+    return np.asarray(np.einsum("nij,nj->ni", out, qd), dtype=float)
+
+
+def task_joint_motion(
+    model: pin.Model,
+    data: pin.Data,
+    frame_id: int,
+    task: Any,
+    t: FloatArray,
+    q: FloatArray,
+    velocity: FloatArray,
+    acceleration: FloatArray,
+) -> tuple[JointTrajectory, FloatArray]:
+    """q̇ and q̈ of any arm (any nv) following a :class:`loopkin.ik.tasks.ToolTask` whose tool origin moves with
+    ``velocity`` (N, 3) [m/s] and ``acceleration`` (N, 3) [m/s²] (base frame) at configurations ``q`` (N, nq), with
+    the orientation rows held (ω = 0 and α = 0 along the task's rows: the target orientation is constant).
+
+    q̇ = J_aug⁻¹ [v; 0] and q̈ = J_aug⁻¹ ([a; 0] - [P J̇ q̇; 0]), J_aug = [P J; S] (see :mod:`loopkin.ik.tasks`),
+    batched over the samples (one ``np.linalg.solve`` on an (N, k, k) stack of the moving joints' columns). Returns
+    the :class:`JointTrajectory` and the (N,) condition numbers of those k × k task Jacobians.
+    """
+    n, k = q.shape[0], task.rows
+    active = task.active
+    J = frame_jacobians(model, data, frame_id, q)
+    # J_aug = [P J; S] is block triangular after ordering the held joints last: its held rows give q̇_held = 0
+    # exactly, the rest is the square k × k system of the moving joints.
+    A = np.einsum("kr,nrj->nkj", task.selector, J)[:, :, active]
+    rhs = np.zeros((n, k))
+    rhs[:, :3] = velocity
+    qd = np.zeros((n, model.nv))
+    qd[:, active] = np.linalg.solve(A, rhs[..., None])[..., 0]
+    drift = frame_drifts(model, data, frame_id, q, qd) @ task.selector.T  # (N, k)
+    rhs = -drift
+    rhs[:, :3] += acceleration
+    qdd = np.zeros((n, model.nv))
+    qdd[:, active] = np.linalg.solve(A, rhs[..., None])[..., 0]
+    return JointTrajectory(t=t, q=q, qd=qd, qdd=qdd), np.asarray(np.linalg.cond(A), dtype=float)
+
+
+def joint_coordinates(model: pin.Model, q: FloatArray) -> FloatArray:
+    """``(N, nv)`` joint positions [rad or m] of configurations ``q`` (N, nq): one-coordinate joints as they are,
+    continuous (cos, sin) joints as their angle, unwrapped along the samples (the first in [-π, π))."""
+    if model.nq == model.nv:
+        return q
+    out = np.empty((q.shape[0], model.nv))
+    for j in range(1, model.njoints):
+        joint = model.joints[j]
+        iq, iv = joint.idx_q, joint.idx_v
+        if joint.nq == 2 and joint.nv == 1:
+            out[:, iv] = np.unwrap(np.arctan2(q[:, iq + 1], q[:, iq]))
+        else:
+            out[:, iv : iv + joint.nv] = q[:, iq : iq + joint.nq]
+    return out

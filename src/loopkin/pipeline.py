@@ -1,4 +1,9 @@
-"""Run the stages in order: plan samples → analytic IK → q̇, q̈ (Jacobian and drift) → τ (RNEA) → checks."""
+"""Run the stages in order: plan samples → IK (analytic or numerical, on the tool task) → q̇, q̈ (Jacobian and
+drift) → τ (RNEA) → checks.
+
+The paper's three arms with the position task and their closed forms keep the 3×3 path (:func:`joint_motion`);
+every other combination (any arm, ``fixed``/``axis``/``free`` orientation, analytic UR or numerical IK) runs the
+task path: :func:`loopkin.ik.tasks.make_task`, then :func:`loopkin.joint_motion.task_joint_motion`."""
 
 from __future__ import annotations
 
@@ -10,24 +15,32 @@ import numpy as np
 import pinocchio as pin
 
 from loopkin.crosschecks import (
+    TOL_FK,
     TOL_NUMERICAL_IK,
     Check,
     check_crba,
     check_finite_differences,
     check_fk,
     check_gravity,
+    check_orientation,
     check_power,
+    check_tool_angular,
     check_tool_motion,
     tool_positions,
 )
 from loopkin.dynamics import energies, rnea_torques
-from loopkin.errors import JerkImpulse, JointLimitExceeded
-from loopkin.ik.analytic import ik_branches, solve_path_conditioned, wrap_angle
+from loopkin.errors import InvalidInput, JerkImpulse, JointLimitExceeded, SingularConfiguration, TrajectoryError, UnknownBranch
+from loopkin.ik.analytic import COND_LIMIT, ik_branches, solve_path_conditioned, wrap_angle
+from loopkin.ik.general import TOL_POSITION, solve_task_path
 from loopkin.ik.numerical import solve_dls_path
+from loopkin.ik.tasks import Orientation, ToolTask, corner_orientation, make_task, path_orientation
 from loopkin.inputs import FloatArray
-from loopkin.joint_motion import JointTrajectory, joint_motion
-from loopkin.paths.path import CartesianSamples, Plan
+from loopkin.joint_motion import JointTrajectory, joint_coordinates, joint_motion, task_joint_motion
 from loopkin.robots import Arm
+from loopkin.paths.path import CartesianSamples, Plan
+
+#: The IK solvers ``solve_arm(ik=...)`` accepts.
+IK_SOLVERS = ("analytic", "numerical")
 
 #: Samples cold-started from the neutral pose in the numerical-IK check (evenly spread along the path).
 COLD_STARTS = 20
@@ -47,6 +60,30 @@ class ArmSolution:
     tau: FloatArray
     condition: FloatArray
     checks: tuple[Check, ...]
+    ik: str = "analytic"
+    task: ToolTask | None = None
+
+    @property
+    def orientation_mode(self) -> str:
+        """ "fixed", "axis" or "free" (the paper's arms: "free")."""
+        return "free" if self.task is None else self.task.mode
+
+    @functools.cached_property
+    def joint_positions(self) -> FloatArray:
+        """(N, nv) joint positions [rad or m] (continuous joints as unwrapped angles)."""
+        return joint_coordinates(self.arm.model, self.motion.q)
+
+    @functools.cached_property
+    def tool_rotation_world(self) -> FloatArray:
+        """(N, 3) the tool's rotation vector [rad] in the world frame (log of world_R_tool), by FK of q."""
+        model = self.arm.model
+        data = model.createData()
+        out = np.empty((len(self.motion), 3))
+        base = self.arm.base_rotation
+        for i, qi in enumerate(self.motion.q):
+            pin.forwardKinematics(model, data, qi)
+            out[i] = pin.log3(base @ pin.updateFramePlacement(model, data, self.arm.tool_frame_id).rotation)
+        return out
 
     @functools.cached_property
     def tool_world(self) -> FloatArray:
@@ -150,9 +187,18 @@ class JointJerk:
     impulsive: Any
 
 
-def joint_jerk(plan: Any, samples: CartesianSamples, arm: Arm, branch: str | None = None) -> JointJerk:
+def joint_jerk(
+    plan: Any,
+    samples: CartesianSamples,
+    arm: Arm,
+    branch: str | None = None,
+    *,
+    ik: str | None = None,
+    orientation: Orientation | str | None = None,
+) -> JointJerk:
     """q‴ at the samples: second-order differences of the chain's exact q̈ at t ± h (h = :data:`JERK_STEP` × the
-    shortest segment), one-sided (3 points) within h of a segment join so that no stencil straddles one."""
+    shortest segment), one-sided (3 points) within h of a segment join so that no stencil straddles one. ``ik`` and
+    ``orientation`` as for :func:`solve_arm`."""
     t = samples.t
     breaks = smooth_breaks(plan)
     shortest = _shortest_segment(plan)
@@ -171,7 +217,8 @@ def joint_jerk(plan: Any, samples: CartesianSamples, arm: Arm, branch: str | Non
     stencil = np.column_stack([t, t[:, None] + offsets])
     wanted = np.concatenate([stencil.ravel(), jump_times, jump_times + side])
     times, inverse = np.unique(np.clip(wanted, breaks[0], breaks[-1]), return_inverse=True)
-    qdd = solve_arm(plan, plan.sample(times), arm, branch, validate=False, enforce_limits=False).motion.qdd
+    qdd = solve_arm(plan, plan.sample(times), arm, branch, validate=False, enforce_limits=False, ik=ik,
+                    orientation=orientation).motion.qdd  # fmt: skip
     at = qdd[inverse]
     n, k = stencil.size, jump_times.size
     jerk = np.einsum("ns,nsv->nv", weights, at[:n].reshape(t.size, 3, -1))
@@ -186,7 +233,7 @@ def check_limits(solution: ArmSolution, jerk: JointJerk | None = None) -> None:
     its velocity, acceleration, jerk (when ``jerk`` is given) or effort limit (the arm's
     :class:`~loopkin.limits.JointLimits`), or :class:`JerkImpulse` where a jerk-limited joint's acceleration jumps."""
     m, limits = solution.motion, solution.arm.limits
-    values = {"position": m.q, "velocity": m.qd, "acceleration": m.qdd, "effort": solution.tau}
+    values = {"position": solution.joint_positions, "velocity": m.qd, "acceleration": m.qdd, "effort": solution.tau}
     if jerk is not None:
         values["jerk"] = jerk.jerk
     violation = limits.first_violation(m.t, values)
@@ -211,17 +258,212 @@ def solve_arm(
     *,
     validate: bool = True,
     enforce_limits: bool = True,
+    ik: str | None = None,
+    orientation: Orientation | str | None = None,
     num_threads: int = 1,
 ) -> ArmSolution:
     """Map the planned tool motion to joint motion and torques of ``arm`` and (optionally) cross-check it.
 
-    Raises the IK errors of :func:`loopkin.ik.analytic.solve_path` and, with ``enforce_limits``,
-    :class:`JointLimitExceeded` (acceleration, and jerk by :func:`joint_jerk` when the arm has a jerk limit) or
-    :class:`JerkImpulse`. Limits and checks see only the given samples: sample every segment densely enough
-    (the CLI requires at least 4 samples on the shortest segment) or a short loop can pass unseen.
-    ``num_threads`` goes to :func:`~loopkin.dynamics.rnea_torques` (keep 1 in anything concurrent: a service, a
-    sweep).
+    ``ik``: "analytic" (the arm's closed form: the paper's arms, the UR family with ``fixed`` orientation) or
+    "numerical" (any arm); default analytic where the arm has it for the task. ``orientation``: a mode
+    ("fixed", "axis", "free") or an :class:`Orientation` (mode and world target); default the arm's mode
+    (``free`` below 6 joints, else ``fixed``) with the corner's default target (:func:`corner_orientation`).
+
+    Raises the IK errors (:class:`UnreachablePoint`, :class:`BranchLost`, :class:`SingularConfiguration`) and, with
+    ``enforce_limits``, :class:`JointLimitExceeded` (acceleration, and jerk by :func:`joint_jerk` when the arm has a
+    jerk limit) or :class:`JerkImpulse`. Limits and checks see only the given samples: sample every
+    segment densely enough (the CLI requires at least 4 samples on the shortest segment) or a short loop can pass
+    unseen. ``num_threads`` goes to :func:`~loopkin.dynamics.rnea_torques` (keep 1 in anything concurrent: a
+    service, a sweep).
     """
+    spec = arm.spec
+    wanted = orientation if isinstance(orientation, Orientation) else Orientation(orientation)
+    mode = wanted.mode or spec.default_orientation
+    if ik is not None and ik not in IK_SOLVERS:
+        raise InvalidInput("ik", f"unknown solver {ik!r}", "one of " + ", ".join(IK_SOLVERS))
+    if spec.source == "paper" and mode == "free" and ik in (None, "analytic"):
+        return _solve_paper(plan, samples, arm, branch, validate=validate, enforce_limits=enforce_limits,
+                            num_threads=num_threads)  # fmt: skip
+    analytic_ok = (spec.analytic == "ur" and mode == "fixed") or (spec.analytic == "paper" and mode == "free")
+    solver = ("analytic" if analytic_ok else "numerical") if ik is None else ik
+    if solver == "analytic" and not analytic_ok:
+        raise InvalidInput("ik", f"{arm.name} has no closed-form IK for orientation {mode!r}",
+                           "ik numerical" + (" or orientation fixed" if spec.analytic == "ur" else ""))  # fmt: skip
+    task = tool_task(plan, arm, wanted, mode)
+    model, frame = arm.model, arm.tool_frame_id
+    data = model.createData()
+    points_base = arm.to_base(samples.position)
+    name = spec.default_branch if branch is None else branch
+    if name not in spec.branches:
+        raise UnknownBranch("branch", str(name), spec.branches)
+    if solver == "analytic":
+        from loopkin.ik.ur import URGeometry, solve_path_ur
+
+        geometry = URGeometry.from_model(model, spec.tool_frame)
+        q = solve_path_ur(arm.name, geometry, task.rotation, points_base, samples.t, name, samples.position)
+    else:
+        q = numerical_path(arm, task, points_base, samples, name)
+    rotation = arm.base_rotation
+    velocity, acceleration = samples.velocity @ rotation, samples.acceleration @ rotation  # world → base
+    motion, condition = task_joint_motion(model, data, frame, task, samples.t, q, velocity, acceleration)
+    singular = np.flatnonzero(~(condition <= COND_LIMIT))
+    if singular.size:
+        k = int(singular[0])
+        raise SingularConfiguration(arm=arm.name, sample=k, t=float(samples.t[k]), condition=float(condition[k]),
+                                    limit=COND_LIMIT)  # fmt: skip
+    tau = rnea_torques(model, data, motion.q, motion.qd, motion.qdd, num_threads=num_threads)
+    checks: tuple[Check, ...] = ()
+    if validate:
+        checks = task_checks(plan, arm, task, solver, name, data, motion, tau, points_base, velocity, acceleration)
+    solution = ArmSolution(arm=arm, branch=name, samples=samples, motion=motion, tau=tau, condition=condition,
+                           checks=checks, ik=solver, task=task)  # fmt: skip
+    if enforce_limits:
+        limited = np.isfinite(arm.limits.jerk).any()
+        jerk = joint_jerk(plan, samples, arm, name, ik=solver, orientation=wanted) if limited else None
+        check_limits(solution, jerk)
+    return solution
+
+
+def tool_task(plan: Plan, arm: Arm, orientation: Orientation, mode: str) -> ToolTask:
+    """The arm's :class:`ToolTask` for ``mode``: target ``orientation.rotation`` or the corner's default, in the
+    base frame; redundant joints held at the home configuration (``arm.spec.hold_order``)."""
+    if orientation.rotation is not None:
+        world = orientation.rotation
+    elif hasattr(plan, "geometry"):
+        g = plan.geometry
+        world = corner_orientation(g.B, g.M, g.E, arm.base_translation)
+    else:
+        world = path_orientation(plan.sample(np.linspace(0.0, plan.duration, 64)).position, arm.base_translation)
+    home = np.array(arm.spec.neutral, dtype=float)
+    return make_task(arm.model, mode, arm.base_rotation.T @ world, arm.spec.hold_order, home)
+
+
+class IKNotConverged(TrajectoryError):
+    """The numerical IK did not reach a sample's target within its tolerances."""
+
+    def __init__(self, *, arm: str, sample: int, t: float, position_error: float, orientation_error: float) -> None:
+        super().__init__(
+            f"path: {arm} numerical IK did not converge at sample {sample}, t={t:.6g} s (left {position_error:.3g} m"
+            f", {orientation_error:.3g} rad); the pose may be out of reach or past a joint singularity — move the "
+            "base or the path, or choose another orientation",
+            sample=sample,
+            t=t,
+            parameter="path",
+        )
+        self.arm = arm
+
+
+def numerical_path(
+    arm: Arm, task: ToolTask, points_base: FloatArray, samples: CartesianSamples, branch: str
+) -> FloatArray:
+    """Numerical IK along the path, warm-started sample to sample. Sample 0 starts at the home configuration, or
+    (UR arms, a named branch other than the home's) at that analytic branch's solution."""
+    start = np.array(arm.spec.neutral, dtype=float)
+    if arm.spec.analytic == "ur" and branch != arm.spec.default_branch and task.mode == "fixed":
+        from loopkin.ik.ur import URGeometry, ur_branches
+
+        sol = ur_branches(URGeometry.from_model(arm.model, arm.spec.tool_frame), task.rotation, points_base[:1])
+        start = sol.branch(branch)[0]
+    result = solve_task_path(arm.model, arm.tool_frame_id, task, points_base, start)
+    if not result.all_converged:
+        k = int(np.flatnonzero(~result.success)[0])
+        raise IKNotConverged(arm=arm.name, sample=k, t=float(samples.t[k]),
+                             position_error=float(result.position_error[k]),
+                             orientation_error=float(result.orientation_error[k]))  # fmt: skip
+    return result.q
+
+
+def _wrapped_distance(model: pin.Model, a: FloatArray, b: FloatArray) -> FloatArray:
+    """(N,) largest |a ⊖ b| per row [rad or m] (``pin.difference``: angles compared on the circle)."""
+    return np.array([np.abs(pin.difference(model, bi, ai)).max() for ai, bi in zip(a, b, strict=True)])
+
+
+def _task_ik_checks(arm: Arm, task: ToolTask, solver: str, q: FloatArray, points_base: FloatArray) -> tuple[Check, ...]:
+    """Numerical IK against the path's solution. With a closed form (UR): the numerical IK warm-started from the home
+    along the path lands on an analytic branch (the check names it), and cold-started from the home at
+    :data:`COLD_STARTS` samples each lands on some analytic branch. Without one: the cold starts land on the path's
+    own solution (q(t) is a function of the path, not of the solver's history)."""
+    model = arm.model
+    home = np.array(arm.spec.neutral, dtype=float)
+    picks = np.unique(np.linspace(0, len(points_base) - 1, min(COLD_STARTS, len(points_base))).astype(int))
+    cold = np.empty((picks.size, model.nq))
+    cold_ok = True
+    for k, i in enumerate(picks):
+        one = solve_task_path(model, arm.tool_frame_id, task, points_base[i : i + 1], home)
+        cold[k], cold_ok = one.q[0], cold_ok and bool(one.success[0])
+    if arm.spec.analytic != "ur" or task.mode != "fixed":
+        error = float(_wrapped_distance(model, cold, q[picks]).max()) if cold_ok else float("inf")
+        return (Check("numerical_ik_cold", f"numerical IK from the home at {picks.size} samples vs the path's "
+                      "solution", error, TOL_NUMERICAL_IK, "rad|m"),)  # fmt: skip
+    from loopkin.ik.ur import BRANCHES, URGeometry, ur_branches
+
+    sol = ur_branches(URGeometry.from_model(model, arm.spec.tool_frame), task.rotation, points_base)
+    if solver == "analytic":
+        warm = solve_task_path(model, arm.tool_frame_id, task, points_base, home)
+        q_num = warm.q if warm.all_converged else None
+        label = "numerical IK warm-started along the path"
+    else:
+        q_num, label = q, "the path's numerical IK"
+    per_branch = {b: float(_wrapped_distance(model, q_num, sol.q[k]).max()) if q_num is not None else float("inf")
+                  for k, b in enumerate(BRANCHES) if np.isfinite(sol.q[k]).all()}  # fmt: skip
+    landed = min(per_branch, key=lambda b: per_branch[b]) if per_branch else "none"
+    nearest = np.min(np.stack([_wrapped_distance(model, cold, sol.q[k][picks]) for k in range(len(BRANCHES))
+                               if np.isfinite(sol.q[k][picks]).all()]), axis=0)  # fmt: skip
+    return (
+        Check("numerical_ik_warm", f"{label} vs analytic branch {landed}", per_branch.get(landed, float("inf")),
+              TOL_NUMERICAL_IK, "rad"),
+        Check("numerical_ik_cold", f"numerical IK from the home at {picks.size} samples vs nearest analytic branch",
+              float(nearest.max()) if cold_ok else float("inf"), TOL_NUMERICAL_IK, "rad"),
+    )  # fmt: skip
+
+
+def task_checks(
+    plan: Plan,
+    arm: Arm,
+    task: ToolTask,
+    solver: str,
+    branch: str,
+    data: pin.Data,
+    motion: JointTrajectory,
+    tau: FloatArray,
+    points_base: FloatArray,
+    velocity: FloatArray,
+    acceleration: FloatArray,
+) -> tuple[Check, ...]:
+    """Every cross-check of a task-path solution (see :mod:`loopkin.crosschecks`); the finite differences of q
+    run on the nv joint coordinates (continuous joints as unwrapped angles)."""
+    model, frame = arm.model, arm.tool_frame_id
+    m = motion
+    jumps = plan.acceleration_jumps  # q̈ jumps where the path's acceleration does (T1, T2 of a loop)
+    kinetic, potential = energies(model, data, m.q, m.qd)
+    orientation: tuple[Check, ...] = ()
+    if task.mode != "free":
+        orientation = (check_orientation(model, data, frame, m.q, task),
+                       *check_tool_angular(model, data, frame, m.q, m.qd, m.qdd, task))  # fmt: skip
+    return (
+        check_fk(model, data, frame, m.q, points_base, TOL_FK if solver == "analytic" else TOL_POSITION, solver),
+        *orientation,
+        *_task_ik_checks(arm, task, solver, m.q, points_base),
+        *check_tool_motion(model, data, frame, m.q, m.qd, m.qdd, velocity, acceleration),
+        check_finite_differences("fd_qd", m.t, joint_coordinates(model, m.q), m.qd, jumps, "rad/s|m/s"),
+        check_finite_differences("fd_qdd", m.t, m.qd, m.qdd, jumps, "rad/s²|m/s²"),
+        check_gravity(model, data, m.q),
+        check_crba(model, data, m.q, m.qd, m.qdd, tau),
+        check_power(m.t, tau, m.qd, kinetic, potential, jumps),
+    )
+
+
+def _solve_paper(
+    plan: Plan,
+    samples: CartesianSamples,
+    arm: Arm,
+    branch: str | None,
+    *,
+    validate: bool,
+    enforce_limits: bool,
+    num_threads: int,
+) -> ArmSolution:
+    """The paper's arms with their closed forms and the position task (the 3×3 path)."""
     model, frame = arm.model, arm.tool_frame_id
     data = model.createData()
     branch = arm.spec.default_branch if branch is None else branch

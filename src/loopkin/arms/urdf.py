@@ -1,0 +1,197 @@
+"""Your own arm from a URDF: parse it once per process, lock joints, find the tool frame, refuse what loopkin cannot
+drive (a floating or planar base joint, a closed chain, an unknown joint or frame) with one line listing what exists.
+
+Meshes (``package://`` or relative paths) are resolved against the URDF's folder and the ``package_dirs``.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from loopkin.errors import InvalidInput, UnknownFrame, UnknownName
+
+
+class UnknownJoint(UnknownName):
+    """A joint name (``lock``) is not in the model."""
+
+
+def _is_serial(joint: Any) -> bool:
+    """One-DoF revolute (any axis), prismatic, or continuous (cos/sin, nq = 2) joint."""
+    return bool(joint.nv == 1 and joint.shortname().startswith(("JointModelR", "JointModelP")))
+
+
+def _check_urdf(path: Path) -> None:
+    import xml.etree.ElementTree as ET
+
+    try:
+        root = ET.parse(path).getroot()
+    except (ET.ParseError, OSError) as error:
+        raise InvalidInput("urdf", f"{path} is not a readable URDF ({error})", "a URDF file") from None
+    children: dict[str, list[str]] = {}
+    for joint in root.iter("joint"):
+        kind = joint.get("type", "")
+        name = joint.get("name", "?")
+        if kind in ("floating", "planar"):
+            raise InvalidInput(
+                "urdf",
+                f"joint {name!r} of {path.name} is {kind}: a floating base",
+                "a fixed-base serial arm (revolute, continuous, prismatic and fixed joints)",
+            )
+        child = joint.find("child")
+        if child is not None:
+            children.setdefault(child.get("link", ""), []).append(name)
+    closed = {link: joints for link, joints in children.items() if len(joints) > 1}
+    if closed:
+        link, joints = next(iter(closed.items()))
+        raise InvalidInput("urdf", f"link {link!r} of {path.name} has several parent joints {joints}: a closed chain",
+                           "a tree of links (each link with at most one parent joint)")  # fmt: skip
+
+
+@functools.cache
+def parse_urdf(
+    path: str, package_dirs: tuple[str, ...] = (), locked: tuple[tuple[str, float], ...] = ()
+) -> tuple[pin.Model, pin.GeometryModel]:
+    """The model and visual geometry of the URDF at ``path`` with the ``locked`` joints (name, value [rad or m])
+    removed by ``pin.buildReducedModel``, parsed once per process. Callers must not modify the result: copy it."""
+    urdf = Path(path)
+    if not urdf.is_file():
+        raise InvalidInput("urdf", f"{path} does not exist", "the path of a URDF file")
+    _check_urdf(urdf)
+    dirs = [str(urdf.parent), *package_dirs]
+    try:
+        model = pin.buildModelFromUrdf(str(urdf))
+        visual = pin.buildGeomFromUrdf(model, str(urdf), pin.GeometryType.VISUAL, package_dirs=dirs)
+    except (RuntimeError, ValueError) as error:
+        first = str(error).splitlines()[0] if str(error) else type(error).__name__
+        raise InvalidInput("urdf", f"{urdf.name} could not be loaded ({first})",
+                           "a URDF whose meshes resolve (package_dirs for package:// paths)") from None  # fmt: skip
+    names = [model.names[j] for j in range(1, model.njoints)]
+    bad = [(model.names[j], model.joints[j].shortname()) for j in range(1, model.njoints)
+           if not _is_serial(model.joints[j])]  # fmt: skip
+    if bad:
+        raise InvalidInput("urdf", f"joints {bad} are not one-DoF joints", "revolute, continuous or prismatic joints")
+    if locked:
+        unknown = [name for name, _ in locked if name not in names]
+        if unknown:
+            raise UnknownJoint("lock", unknown[0], names)
+        q_ref = pin.neutral(model)
+        ids = []
+        for name, value in locked:
+            j = model.getJointId(name)
+            joint = model.joints[j]
+            if not math.isfinite(value):
+                raise InvalidInput("lock", f"{name}={value!r} is not finite", "JOINT=VALUE with a finite value")
+            if joint.nq == 2:  # continuous: cos/sin
+                q_ref[joint.idx_q : joint.idx_q + 2] = (math.cos(value), math.sin(value))
+            else:
+                q_ref[joint.idx_q] = value
+            ids.append(j)
+        model, (visual,) = pin.buildReducedModel(model, [visual], ids, q_ref)
+    return model, visual
+
+
+def frame_id(model: pin.Model, name: str) -> int:
+    """Index of frame ``name`` (a link, else any frame of that name); :class:`UnknownFrame` lists the links."""
+    if model.existFrame(name, pin.FrameType.BODY):
+        return int(model.getFrameId(name, pin.FrameType.BODY))
+    if model.existFrame(name):
+        return int(model.getFrameId(name))
+    links = [f.name for f in model.frames if f.type == pin.FrameType.BODY]
+    raise UnknownFrame("tool_frame", name, links)
+
+
+def parse_locks(items: Sequence[str]) -> Mapping[str, float]:
+    """``JOINT=VALUE`` strings → {joint: value [rad or m]}; :class:`InvalidInput` for a malformed one."""
+    out: dict[str, float] = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        try:
+            number = float(value)
+        except ValueError:
+            number = math.nan
+        if not sep or not name or not math.isfinite(number):
+            raise InvalidInput("lock", f"{item!r}", "JOINT=VALUE with a finite value [rad or m]")
+        out[name] = number
+    return MappingProxyType(out)
+
+
+def home_configuration(model: pin.Model) -> Any:
+    """A home for a URDF without one: every joint at the middle of its position range (0 where unbounded)."""
+    q = pin.neutral(model)
+    for j in range(1, model.njoints):
+        joint = model.joints[j]
+        if joint.nq == 1:
+            lo, hi = model.lowerPositionLimit[joint.idx_q], model.upperPositionLimit[joint.idx_q]
+            q[joint.idx_q] = 0.5 * (lo + hi) if np.isfinite(lo) and np.isfinite(hi) else 0.0
+    return q
+
+
+def urdf_spec(
+    path: Any,
+    tool_frame: str,
+    locked: Mapping[str, float] | None = None,
+    package_dirs: Sequence[str] = (),
+    home: Any = None,
+    hold_order: Sequence[str] | None = None,
+) -> Any:
+    """The :class:`~loopkin.arms.base.ArmSpec` of your own URDF: tool frame ``tool_frame`` (:class:`UnknownFrame`
+    lists the links), ``locked`` joints, ``home`` (nq,) (default: :func:`home_configuration`), ``hold_order`` for
+    redundancy (default: the joints from the tool back, so a 7-joint arm holds its last joint for a 6-D task). The
+    default base follows :func:`~loopkin.arms.base.aimed_base`; the arm has numerical IK only."""
+    from loopkin.arms.base import ArmSpec, aimed_base
+
+    urdf = Path(path).resolve()
+    locks = tuple((locked or {}).items())
+    model, _ = parse_urdf(str(urdf), tuple(str(Path(d).resolve()) for d in package_dirs), locks)
+    fid = frame_id(model, tool_frame)
+    q_home = home_configuration(model) if home is None else np.asarray(home, dtype=float)
+    if q_home.shape != (model.nq,) or not np.all(np.isfinite(q_home)):
+        raise InvalidInput("home", f"got shape {q_home.shape}", f"({model.nq},) finite joint positions")
+    names = tuple(model.names[j] for j in range(1, model.njoints))
+    order = tuple(reversed(names)) if hold_order is None else tuple(hold_order)
+    unknown = [n for n in order if n not in names]
+    if unknown:
+        raise UnknownJoint("hold", unknown[0], names)
+    base, placement = aimed_base(model, fid, q_home)
+    return ArmSpec(
+        name=urdf.stem,
+        urdf_path=urdf,
+        tool_frame=tool_frame,
+        joint_names=names,
+        revolute=tuple(not model.joints[j].shortname().startswith("JointModelP") for j in range(1, model.njoints)),
+        lengths=MappingProxyType({}),
+        branches=("home",),
+        default_branch="home",
+        default_base=base,
+        neutral=tuple(float(v) for v in q_home),
+        placement=placement,
+        source="urdf",
+        locked=MappingProxyType(dict(locks)),
+        package_dirs=tuple(str(Path(d).resolve()) for d in package_dirs),
+        hold_order=order,
+        analytic=None,
+        default_orientation="fixed" if model.nv >= 6 else "free",
+        limits_source="URDF",
+    )
+
+
+def load_urdf_arm(
+    path: Any,
+    tool_frame: str,
+    locked: Mapping[str, float] | None = None,
+    package_dirs: Sequence[str] = (),
+    base: pin.SE3 | None = None,
+    home: Any = None,
+) -> Any:
+    """Your own URDF as a loaded :class:`~loopkin.arms.base.Arm` on ``base`` (default: see :func:`urdf_spec`)."""
+    from loopkin.arms.registry import arm_from_spec
+
+    return arm_from_spec(urdf_spec(path, tool_frame, locked, package_dirs, home), base)
