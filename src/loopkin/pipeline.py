@@ -29,15 +29,22 @@ from loopkin.crosschecks import (
     tool_positions,
 )
 from loopkin.dynamics import energies, rnea_torques
-from loopkin.errors import InvalidInput, JerkImpulse, JointLimitExceeded, SingularConfiguration, TrajectoryError, UnknownBranch
+from loopkin.errors import (
+    InvalidInput,
+    JerkImpulse,
+    JointLimitExceeded,
+    SingularConfiguration,
+    TrajectoryError,
+    UnknownBranch,
+)
 from loopkin.ik.analytic import COND_LIMIT, ik_branches, solve_path_conditioned, wrap_angle
 from loopkin.ik.general import TOL_POSITION, solve_task_path
 from loopkin.ik.numerical import solve_dls_path
 from loopkin.ik.tasks import Orientation, ToolTask, corner_orientation, make_task, path_orientation
 from loopkin.inputs import FloatArray
 from loopkin.joint_motion import JointTrajectory, joint_coordinates, joint_motion, task_joint_motion
-from loopkin.robots import Arm
 from loopkin.paths.path import CartesianSamples, Plan
+from loopkin.robots import Arm
 
 #: The IK solvers ``solve_arm(ik=...)`` accepts.
 IK_SOLVERS = ("analytic", "numerical")
