@@ -13,8 +13,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from loopkin.errors import JerkImpulse, JointLimitExceeded
-from loopkin.feasibility import fit, fit_times
+from loopkin.feasibility import PLACE_SAMPLES, fit, fit_times, place
 from loopkin.limits import LimitsTable
+from loopkin.output.feasibility import place_text
 from loopkin.pipeline import joint_jerk, solve_arm
 from loopkin.robots import Arm, load_arm
 from loopkin.trajectory import LoopTrajectory, plan_loop
@@ -171,3 +172,47 @@ def test_fit_record_has_the_keys_other_tools_read(arms: dict[str, Arm]) -> None:
     assert {"v_max", "cycle_time", "binding", "utilisation", "arm", "base"} <= set(record)
     assert {"joint", "quantity", "t", "value", "limit"} <= set(record["binding"])
     assert set(record["utilisation"]) == {"lambda1", "lambda2", "lambda3"}
+
+
+QUICK = {"maxiter": 3, "popsize": 3, "starts": 2, "local_evaluations": 20}  # a small search: seconds, not minutes
+
+
+def test_place_improves_on_the_default_base_or_says_the_default_is_best() -> None:
+    """SCARA: the best placement's v_max, fitted again independently on load_arm(base=…), is what place reports and
+    at least the default base's; solve passes there at v_max and fails at 1.001× on the named limit."""
+    from loopkin.robots import base_pose
+
+    plan = _paper(0.25)
+    result = place(plan, "scara", **QUICK)
+    best, default = result.best[0], result.default
+    assert best.score >= default.score and default.fit is not None
+    assert default.score == pytest.approx(fit(plan, load_arm("scara")).v_max, rel=1e-12)
+    arm = load_arm("scara", base_pose(best.xyz, best.yaw))
+    again = fit(plan, arm)
+    assert best.fit is not None and again.v_max == pytest.approx(best.score, rel=1e-12)
+    assert result.improved == (best.score > default.score * (1 + 1e-6))
+    at, above = _paper(again.v_max), _paper(1.001 * again.v_max)
+    solve_arm(at, at.sample_uniform(1e-4), arm, validate=False)
+    with pytest.raises(JointLimitExceeded) as error:
+        solve_arm(above, above.sample_uniform(1e-4), arm, validate=False)
+    assert (error.value.joint, error.value.quantity) == (again.binding.joint, again.binding.quantity)
+    assert f"--base {best.option}" in place_text([result])
+    nowhere = place(plan, "scara", reach=0.0, yaw_range=0.0)
+    assert not nowhere.improved and "already the best" in place_text([nowhere])
+
+
+def test_place_by_manipulability_against_the_closed_form_jacobian() -> None:
+    """The smallest manipulability place reports equals |det J| from the paper's closed-form Jacobian (ik.analytic)
+    on the IK of the path at that base, to 1e-9 relative; it is at least the default base's."""
+    from loopkin.ik.analytic import position_jacobian
+    from loopkin.robots import base_pose
+
+    plan = _paper(0.25)
+    result = place(plan, "anthropomorphic", objective="manipulability", **QUICK)
+    best = result.best[0]
+    assert best.score >= result.default.score > 0
+    arm = load_arm("anthropomorphic", base_pose(best.xyz, best.yaw))
+    t, _ = fit_times(plan, PLACE_SAMPLES)
+    q = solve_arm(plan, plan.sample(t), arm, validate=False, enforce_limits=False).motion.q
+    det = np.abs(np.linalg.det(position_jacobian(arm, q)))
+    assert best.score == pytest.approx(det.min(), rel=1e-9)

@@ -22,6 +22,7 @@ jerk limit that joint is infeasible at any speed, however slow (``jerk_impulses=
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -30,6 +31,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from loopkin.dynamics import rnea_torques
 from loopkin.errors import InvalidInput
 from loopkin.inputs import FloatArray
 from loopkin.limits import JointLimits
@@ -71,8 +73,8 @@ class UnitMotion:
     ``u`` (N,) [m]; ``t_ref`` (N,) the times [s] at the reference speed ``v_ref`` [m/s]; ``q`` (N, nq); ``dq`` q′
     (N, nv) [rad/m or m/m]; ``ddq`` q″ (N, nv) [rad/m² or 1/m]; ``dddq`` q‴ (N, nv) [rad/m³ or 1/m²], NaN when not
     computed; ``bias`` RNEA(q, q′, q″) − g(q) (N, nv) [N·s² or N·m·s²/m²]; ``gravity`` g(q) (N, nv) [N·m or N];
-    ``point`` (N, 3) tool position in the world [m]. ``jumps``: the joint jerk object's acceleration jumps (at
-    ``v_ref``), or None.
+    ``point`` (N, 3) tool position in the world [m]; ``condition`` (N,) the position Jacobian's condition number;
+    ``jumps``: the joint jerk object's acceleration jumps (at ``v_ref``), or None.
     """
 
     u: FloatArray
@@ -85,6 +87,7 @@ class UnitMotion:
     bias: FloatArray
     gravity: FloatArray
     point: FloatArray
+    condition: FloatArray
     jumps: JointJerk | None = None
 
     def __len__(self) -> int:
@@ -98,7 +101,8 @@ def unit_motion(plan: Any, arm: Arm, t: FloatArray, branch: str | None = None, *
     solution = solve_arm(plan, samples, arm, branch, validate=False, enforce_limits=False)
     m = solution.motion
     model, data = arm.model, arm.model.createData()
-    gravity = np.array([pin.computeGeneralizedGravity(model, data, qi) for qi in m.q])
+    zero = np.zeros(m.qd.shape)
+    gravity = rnea_torques(model, data, m.q, zero, zero)  # g(q): RNEA at q̇ = q̈ = 0
     if jerk:
         jj = joint_jerk(plan, samples, arm, branch)
         dddq = jj.jerk / v_ref**3
@@ -106,7 +110,7 @@ def unit_motion(plan: Any, arm: Arm, t: FloatArray, branch: str | None = None, *
         jj, dddq = None, np.full(m.qd.shape, np.nan)
     return UnitMotion(u=t * v_ref, t_ref=t, v_ref=v_ref, q=m.q, dq=m.qd / v_ref, ddq=m.qdd / v_ref**2, dddq=dddq,
                       bias=(solution.tau - gravity) / v_ref**2, gravity=gravity, point=samples.position,
-                      jumps=jj)  # fmt: skip
+                      condition=solution.condition, jumps=jj)  # fmt: skip
 
 
 def fit_times(plan: Any, n: int = FIT_SAMPLES) -> tuple[FloatArray, FloatArray]:
@@ -210,6 +214,7 @@ class Fit:
     limits: JointLimits
     v_max_ignoring_impulses: float | None = None
     notes: tuple[str, ...] = field(default_factory=tuple)
+    max_condition: float = math.nan
 
     def record(self) -> dict[str, Any]:
         """The ``loopkin fit --json`` document (SI units); other tools read ``v_max``, ``cycle_time``, ``binding``,
@@ -228,6 +233,7 @@ class Fit:
             "accuracy": self.accuracy,
             "samples": self.samples,
             "v_max_ignoring_impulses": self.v_max_ignoring_impulses,
+            "max_condition": _finite(self.max_condition),
             "limits_sources": dict(self.limits.sources),
             "notes": list(self.notes),
         }
@@ -286,7 +292,7 @@ class _Evaluator:
 def _concat(parts: Sequence[UnitMotion]) -> UnitMotion:
     first = parts[0]
     cat = {name: np.concatenate([getattr(p, name) for p in parts])
-           for name in ("u", "t_ref", "q", "dq", "ddq", "dddq", "bias", "gravity", "point")}  # fmt: skip
+           for name in ("u", "t_ref", "q", "dq", "ddq", "dddq", "bias", "gravity", "point", "condition")}  # fmt: skip
     return UnitMotion(v_ref=first.v_ref, jumps=first.jumps, **cat)
 
 
@@ -323,7 +329,8 @@ def fit(
         util: dict[str, dict[str, float | None]] = {n: {} for n in names}
         return Fit(arm=arm.name, base=arm.base, v_max=0.0, cycle_time=math.inf, binding=binding, utilisation=util,
                    feasible=False, sampled_v_max=0.0, accuracy=0.0, samples=len(m), limits=limits,
-                   v_max_ignoring_impulses=ignoring, notes=tuple(notes))  # fmt: skip
+                   v_max_ignoring_impulses=ignoring, notes=tuple(notes),
+                   max_condition=float(m.condition.max()))  # fmt: skip
 
     # Position limits hold at every speed or at none.
     low, high = m.q < limits.lower, m.q > limits.upper
@@ -430,4 +437,209 @@ def fit(
     return Fit(arm=arm.name, base=arm.base, v_max=v_max, cycle_time=duration * v_ref / v_max, binding=binding,
                utilisation=_utilisation(every, limits, v_max, impulsive if jerk_impulses == "ignore" else None),
                feasible=True, sampled_v_max=sampled, accuracy=max(ACCURACY[qname], ROUND_DOWN), samples=len(m),
-               limits=limits, notes=tuple(notes))  # fmt: skip
+               limits=limits, notes=tuple(notes), max_condition=float(every.condition.max()))  # fmt: skip
+
+
+# --- Base placement ---------------------------------------------------------------------------------------------
+
+#: Placements whose position Jacobian's condition number exceeds this anywhere along the path count as singular
+#: (objective 0): near a singularity joint speeds blow up and the IK branch is ill-defined.
+PLACE_CONDITION_LIMIT = 100.0
+#: Samples of the fit inside the search (the best placements are re-fitted with :data:`FIT_SAMPLES` and refinement).
+PLACE_SAMPLES = 300
+OBJECTIVES = ("vmax", "manipulability")
+
+
+@dataclass(frozen=True)
+class Placement:
+    """One base placement: ``xyz`` (3,) [m] and ``yaw`` [rad] (world_from_base = translation · Rz(yaw));
+    ``score`` the objective (v_max [m/s] or the smallest manipulability |det J| [m³ or m³/rad…] along the path;
+    0 where the path is unreachable, singular or outside the position limits); ``fit`` the full fit at it (None
+    when not computed); ``reason`` why the score is 0, if it is."""
+
+    xyz: FloatArray
+    yaw: float
+    score: float
+    fit: Fit | None = None
+    min_manipulability: float = math.nan
+    reason: str = ""
+    at_edge: tuple[str, ...] = ()
+
+    @property
+    def option(self) -> str:
+        """The ``--base`` value of this placement."""
+        return ",".join(f"{x:.6g}" for x in [*self.xyz, self.yaw])
+
+    def record(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"xyz": self.xyz.tolist(), "yaw": self.yaw, "option": self.option, "score": self.score,
+                               "min_manipulability": _finite(self.min_manipulability)}  # fmt: skip
+        if self.fit is not None:
+            out["fit"] = self.fit.record()
+        if self.reason:
+            out["reason"] = self.reason
+        if self.at_edge:
+            out["at_edge"] = list(self.at_edge)
+        return out
+
+
+@dataclass(frozen=True)
+class PlaceResult:
+    """What :func:`place` found for ``arm``: ``best`` placements (best first, each re-fitted in full), ``default``
+    the arm's default base scored the same way; ``starts`` the local searches' end points (best first) and
+    ``agreeing`` how many of them reached the best score to 1e-3 relative — the evidence that it is the best the
+    search box holds (a best placement ``at_edge`` of the box says a larger box may hold a better one); ``bounds``
+    (4, 2) the box searched (x, y, z [m], yaw [rad]); ``evaluations`` objective calls."""
+
+    arm: str
+    objective: str
+    best: tuple[Placement, ...]
+    default: Placement
+    starts: tuple[Placement, ...]
+    agreeing: int
+    bounds: FloatArray
+    evaluations: int
+
+    @property
+    def improved(self) -> bool:
+        """Whether the best placement beats the default base (by more than 1e-6 relative)."""
+        return self.best[0].score > self.default.score * (1 + 1e-6)
+
+    def record(self) -> dict[str, Any]:
+        """The ``loopkin place --json`` document."""
+        return {"arm": self.arm, "objective": self.objective, "best": [p.record() for p in self.best],
+                "default": self.default.record(), "improved": self.improved, "base": self.best[0].option,
+                "starts": [p.record() for p in self.starts], "agreeing": self.agreeing,
+                "bounds": self.bounds.tolist(), "evaluations": self.evaluations}  # fmt: skip
+
+
+def min_manipulability(arm: Arm, q: FloatArray) -> float:
+    """The smallest manipulability sqrt(det(J Jᵀ)) of the tool's position Jacobian J over configurations q (N, nq)
+    [m³ for three revolute joints; units mix with prismatic ones] (Yoshikawa's measure)."""
+    from loopkin.joint_motion import position_jacobians
+
+    jac = position_jacobians(arm.model, arm.model.createData(), arm.tool_frame_id, q)
+    det = np.linalg.det(jac @ jac.transpose(0, 2, 1))
+    return float(np.sqrt(np.maximum(det, 0.0)).min())
+
+
+def _score(
+    plan: Any, name: str, x: FloatArray, objective: str, *, branch: str | None, limits: Any, samples: int,
+    full: bool = False,
+) -> Placement:  # fmt: skip
+    from loopkin.errors import LoopkinError
+    from loopkin.robots import base_pose, load_arm
+
+    xyz, yaw = np.array(x[:3], dtype=float), float(x[3])
+    try:
+        arm = load_arm(name, base_pose(xyz, yaw), limits=limits)
+        result = fit(plan, arm, branch, samples=FIT_SAMPLES if full else samples, refine=full)
+    except LoopkinError as error:
+        return Placement(xyz, yaw, 0.0, reason=str(error))
+    if not result.feasible:
+        return Placement(xyz, yaw, 0.0, result if full else None, reason=result.binding.reason)
+    if result.max_condition > PLACE_CONDITION_LIMIT:
+        reason = f"condition number {result.max_condition:.3g} > {PLACE_CONDITION_LIMIT:g}: too near a singularity"
+        return Placement(xyz, yaw, 0.0, result if full else None, reason=reason)
+    times, _ = fit_times(plan, samples)
+    manip = min_manipulability(arm, unit_motion(plan, arm, times, branch).q) if objective != "vmax" or full else 0.0
+    score = result.v_max if objective == "vmax" else manip
+    return Placement(xyz, yaw, score, result if full else None, min_manipulability=manip if manip else math.nan)
+
+
+def place(
+    plan: Any,
+    name: str,
+    *,
+    objective: str = "vmax",
+    around: pin.SE3 | None = None,
+    reach: float = 0.15,
+    yaw_range: float = math.pi / 2,
+    branch: str | None = None,
+    limits: Any = None,
+    samples: int = PLACE_SAMPLES,
+    popsize: int = 6,
+    maxiter: int = 12,
+    starts: int = 3,
+    local_evaluations: int = 80,
+    top: int = 3,
+    seed: int = 0,
+) -> PlaceResult:
+    """Search the base of arm ``name`` (x, y, z within ``reach`` [m] of ``around`` — default the arm's default
+    base — and yaw within ``yaw_range`` [rad] of its yaw) that maximises ``objective``: ``"vmax"`` (the fastest
+    feasible speed, :func:`fit`) or ``"manipulability"`` (the smallest along the path); placements whose path is
+    unreachable, leaves the position limits or passes within :data:`PLACE_CONDITION_LIMIT` of a singularity score 0.
+
+    scipy's differential evolution (population ``popsize`` × 4, ``maxiter`` generations, Latin hypercube start with
+    the default base as one member, seeded by ``seed``) explores the box; then bounded Nelder-Mead runs from the
+    ``starts`` best distinct members (``local_evaluations`` calls each). The ``top`` best end points are re-fitted with
+    :data:`FIT_SAMPLES` samples and refinement.
+    """
+    from scipy.optimize import differential_evolution, minimize
+    from scipy.stats import qmc
+
+    from loopkin.robots import arm_spec
+
+    if objective not in OBJECTIVES:
+        raise InvalidInput("objective", f"{objective!r}", " or ".join(OBJECTIVES))
+    for parameter, value in (("reach", reach), ("yaw_range", yaw_range)):
+        if not (math.isfinite(value) and value >= 0.0):
+            raise InvalidInput(parameter, f"{value!r}", "a finite number >= 0")
+    centre_pose = arm_spec(name).default_base if around is None else around
+    centre_rotation = np.asarray(centre_pose.rotation)
+    centre = np.array([*np.asarray(centre_pose.translation), math.atan2(centre_rotation[1, 0], centre_rotation[0, 0])])
+    half = np.array([reach, reach, reach, yaw_range])
+    bounds = np.column_stack([centre - half, centre + half])
+    free = half > 0.0
+    calls = 0
+
+    def score(x: FloatArray, full: bool = False) -> Placement:
+        nonlocal calls
+        calls += 1
+        return _score(plan, name, x, objective, branch=branch, limits=limits, samples=samples, full=full)
+
+    def negative(y: FloatArray) -> float:
+        x = centre.copy()
+        x[free] = y
+        return -score(x).score
+
+    default = score(centre, full=True)
+    dims = int(free.sum())
+    if dims == 0:
+        return PlaceResult(name, objective, (default,), default, (default,), 1, bounds, calls)
+    box = bounds[free]
+    population = popsize * dims
+    init = qmc.scale(qmc.LatinHypercube(d=dims, seed=seed).random(population), box[:, 0], box[:, 1])
+    init[0] = centre[free]
+    found = differential_evolution(negative, box, init=init, maxiter=maxiter, seed=seed, polish=False, tol=1e-8)
+    order = np.argsort(found.population_energies)
+    chosen: list[FloatArray] = []
+    for k in order:  # distinct starts: at least 5% of the box apart
+        y = found.population[k]
+        if found.population_energies[k] < 0 and all(np.abs((y - c) / (box[:, 1] - box[:, 0])).max() > 0.05
+                                                    for c in chosen):  # fmt: skip
+            chosen.append(y)
+        if len(chosen) == starts:
+            break
+    ends: list[Placement] = []
+    for y0 in chosen:
+        local = minimize(negative, y0, method="Nelder-Mead", bounds=box,
+                         options={"maxfev": local_evaluations, "xatol": 1e-5, "fatol": 1e-9})  # fmt: skip
+        x = centre.copy()
+        x[free] = local.x
+        ends.append(score(x))
+    ends.sort(key=lambda p: -p.score)
+    if not ends:
+        ends = [default]
+    best_score = ends[0].score
+    agreeing = sum(1 for p in ends if best_score > 0 and p.score >= best_score * (1 - 1e-3))
+
+    def edges(p: Placement) -> tuple[str, ...]:
+        x = np.array([*p.xyz, p.yaw])
+        near = free & (np.minimum(x - bounds[:, 0], bounds[:, 1] - x) <= 1e-3 * (bounds[:, 1] - bounds[:, 0]))
+        return tuple(n for n, e in zip(("x", "y", "z", "yaw"), near, strict=True) if e)
+
+    refitted = (score(np.array([*p.xyz, p.yaw]), full=True) for p in ends[:top])
+    best = tuple(sorted((dataclasses.replace(p, at_edge=edges(p)) for p in refitted), key=lambda p: -p.score))
+    if default.score >= best[0].score:
+        best = (default, *best)
+    return PlaceResult(name, objective, best, default, tuple(ends), agreeing, bounds, calls)

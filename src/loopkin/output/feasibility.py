@@ -58,3 +58,36 @@ def fit_text(fits: Sequence[Any]) -> str:
         lines += [f"  note: {n}" for n in f.notes]
         parts.append("\n".join(lines))
     return "\n\n".join(parts)
+
+
+PLACE_COLUMNS = ("arm", "rank", "--base X,Y,Z,YAW", "score", "v_max [m/s]", "cycle [s]", "binding", "min manip.",
+                 "max cond.", "note")  # fmt: skip
+
+
+def _placement_row(arm: str, rank: str, p: Any) -> tuple[str, ...]:
+    f = p.fit
+    feasible = f is not None and f.feasible
+    binding = f"{f.binding.joint} {f.binding.quantity}" if f is not None else "-"
+    note = p.reason[:60] if p.reason else ("at the box edge: " + ",".join(p.at_edge) if p.at_edge else "")
+    return (arm, rank, p.option, _num(p.score, 7), _num(f.v_max, 7) if feasible else "-",
+            _num(f.cycle_time) if feasible else "-", binding, _num(p.min_manipulability, 4),
+            _num(f.max_condition, 4) if f is not None else "-", note)  # fmt: skip
+
+
+def place_text(results: Sequence[Any]) -> str:
+    """The plain-text report of ``loopkin place``: best placements, the default base, the evidence."""
+    rows: list[tuple[str, ...]] = []
+    for r in results:
+        rows += [_placement_row(r.arm, str(k + 1), p) for k, p in enumerate(r.best)]
+        rows.append(_placement_row(r.arm, "default", r.default))
+    parts = [text_table(PLACE_COLUMNS, rows)]
+    for r in results:
+        starts = ", ".join(_num(p.score, 7) for p in r.starts)
+        verdict = (f"improves on the default base by {r.best[0].score / r.default.score - 1:+.3%}"
+                   if r.improved and r.default.score > 0 else
+                   "improves on the default base, which scores 0" if r.improved else
+                   "the default base is already the best found")  # fmt: skip
+        parts.append(f"{r.arm} ({r.objective}): {verdict}; {r.evaluations} evaluations; local searches from "
+                     f"{len(r.starts)} starts ended at {starts} ({r.agreeing} agree to 1e-3)\n"
+                     f"  chosen: --base {r.best[0].option}")  # fmt: skip
+    return "\n\n".join(parts)

@@ -1,0 +1,56 @@
+"""``loopkin place``: the base position and yaw that maximise the fastest feasible speed (or manipulability)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from typing import Any
+
+from loopkin.cli.common import Parsers, arms_from_args, parse_number, plan_from_args
+
+
+def run(args: argparse.Namespace) -> int:
+    from loopkin.feasibility import place
+    from loopkin.output.feasibility import place_text
+
+    arms = arms_from_args(args)  # checks --arm/--base/--limits and that the arms load
+    plan = plan_from_args(args)
+    results = [
+        place(plan, arm.name, objective=args.objective, around=arm.base if args.base is not None else None,
+              reach=args.reach, yaw_range=args.yaw_range, branch=args.branch, limits=args.limits, seed=args.seed,
+              maxiter=args.maxiter, popsize=args.popsize)
+        for arm in arms
+    ]  # fmt: skip
+    if args.json:
+        records = [r.record() for r in results]
+        print(json.dumps(records if args.arm == "all" else records[0]))
+    else:
+        print(place_text(results))
+    return 0 if all(r.best[0].score > 0 for r in results) else 1
+
+
+def _count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if not 1 <= value <= 1000:
+        raise argparse.ArgumentTypeError(f"{text!r} is out of range; expected 1 to 1000")
+    return value
+
+
+def register(commands: Any, parsers: Parsers) -> None:
+    place = commands.add_parser("place", parents=[parsers.plan, parsers.arm],
+                                help="base placement that maximises the fastest feasible speed")  # fmt: skip
+    group = place.add_argument_group("search")
+    group.add_argument("--objective", choices=("vmax", "manipulability"), default="vmax",
+                       help="maximise the fastest feasible v_max (default) or the smallest manipulability")  # fmt: skip
+    group.add_argument("--reach", type=parse_number, default=0.15, metavar="D",
+                       help="search x, y, z within D m of --base or the default base (default 0.15)")  # fmt: skip
+    group.add_argument("--yaw-range", type=parse_number, default=1.5707963267948966, metavar="A",
+                       help="search yaw within A rad of the base's (default pi/2)")  # fmt: skip
+    group.add_argument("--seed", type=int, default=0, help="seed of the differential evolution (default 0)")
+    group.add_argument("--maxiter", type=_count, default=12, metavar="N", help="generations (default 12)")
+    group.add_argument("--popsize", type=_count, default=6, metavar="K", help="population per dimension (default 6)")
+    place.add_argument("--json", action="store_true", help="print one JSON object (a list for --arm all)")
+    place.set_defaults(run=run)
