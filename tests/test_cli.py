@@ -205,3 +205,20 @@ def test_fit_with_a_jerk_limit_reports_the_impulse_and_exits_1(tmp_path, capsys)
     assert code == 2 and "limits" in err and len(err.strip().splitlines()) == 1
     code, out, err = run(capsys, "solve", "--arm", "scara", "--limits", str(path), "--dt", "0.002")
     assert code == 2 and "theta1 acceleration jumps" in err and "impulse in jerk" in err  # solve reads the same file
+
+
+def test_place_and_compare_from_the_command_line(tmp_path, capsys):
+    """place prints the chosen --base (JSON ``base``); compare writes its CSV and both figures, and refuses to
+    overwrite them without --force."""
+    code, out, err = run(capsys, "place", "--arm", "cartesian", "--json", "--maxiter", "2", "--popsize", "2")
+    doc = json.loads(out)
+    assert code == 0 and doc["base"] == doc["best"][0]["option"] and doc["best"][0]["score"] >= doc["default"]["score"]
+    files = [tmp_path / "c.csv", tmp_path / "c.png", tmp_path / "r.png"]
+    argv = ["compare", "--arm", "cartesian", "--samples", "200", "--radii", "0.005,0.01", "--csv", str(files[0]),
+            "--figure", str(files[1]), "--radius-figure", str(files[2])]  # fmt: skip
+    code, out, err = run(capsys, *argv)
+    assert code == 0 and all(f.stat().st_size > 0 for f in files) and "impulse in jerk" in out
+    rows = list(csv.DictReader(files[0].open()))
+    assert [(r["strategy"], r["speed"]) for r in rows] == [("loop", "fastest"), ("loop", "common")]
+    code, out, err = run(capsys, *argv)
+    assert code == 2 and "already exists" in err

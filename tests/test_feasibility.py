@@ -13,7 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from loopkin.errors import JerkImpulse, JointLimitExceeded
-from loopkin.feasibility import PLACE_SAMPLES, fit, fit_times, place
+from loopkin.feasibility import PLACE_SAMPLES, fit, fit_times, place, polyline_distance
 from loopkin.limits import LimitsTable
 from loopkin.output.feasibility import place_text
 from loopkin.pipeline import joint_jerk, solve_arm
@@ -216,3 +216,37 @@ def test_place_by_manipulability_against_the_closed_form_jacobian() -> None:
     q = solve_arm(plan, plan.sample(t), arm, validate=False, enforce_limits=False).motion.q
     det = np.abs(np.linalg.det(position_jacobian(arm, q)))
     assert best.score == pytest.approx(det.min(), rel=1e-9)
+
+
+def test_compare_rows_agree_with_plan_and_solve_run_separately(arms: dict[str, Arm]) -> None:
+    """Each compare row against plan_loop + solve_arm run here on the same samples (peaks and energy to 1e-12
+    relative: the same numbers), and against closed forms: the loop passes through M (|x − M| ≤ 1e-12 m), its
+    acceleration jumps by v²/R at T1 and T2 (1e-9 relative), its largest deviation from the polyline B–M–E matches
+    a 200 000-point dense sampling (1e-6 relative)."""
+    from loopkin.feasibility import COMPARE_PER_SEGMENT, COMPARE_SAMPLES, compare, corner_polyline
+
+    plan = _paper(0.25)
+    chosen = [arms["scara"], arms["cartesian"]]
+    result = compare({"loop": plan}, chosen, corner_polyline(plan), common_speed=0.25, samples=300)
+    assert len(result.fastest) == len(result.common) == 2
+    for row in result.rows:
+        arm = arms[row.arm]
+        at = _paper(row.v)
+        if row.speed == "fastest":
+            assert row.v == fit(plan, arm, samples=300).v_max
+        dt = min(at.shortest_segment / COMPARE_PER_SEGMENT, at.duration / COMPARE_SAMPLES)
+        samples = at.sample_uniform(dt)
+        solution = solve_arm(at, samples, arm, validate=False, enforce_limits=False)
+        tau, qd = solution.tau, solution.motion.qd
+        np.testing.assert_allclose(list(row.torque.values()), np.abs(tau).max(axis=0), rtol=1e-12)
+        np.testing.assert_allclose(
+            list(row.joint_acceleration.values()), np.abs(solution.motion.qdd).max(0), rtol=1e-12
+        )
+        power = np.maximum((tau * qd).sum(axis=1), 0.0)
+        assert row.energy == pytest.approx(np.trapezoid(power, samples.t), rel=1e-12)
+        assert row.cycle_time == at.timing.t_e and row.feasible
+        assert row.passes_corner and row.corner_distance <= 1e-12
+        assert row.jumps == 2 and row.acceleration_jumps == pytest.approx(row.v**2 / at.geometry.R, rel=1e-9)
+        dense = at.sample(np.linspace(0.0, at.timing.t_e, 200_001)).position
+        assert row.max_deviation == pytest.approx(polyline_distance(dense, corner_polyline(at)).max(), rel=1e-6)
+        assert row.max_deviation >= polyline_distance(dense, corner_polyline(at)).max() - 1e-15

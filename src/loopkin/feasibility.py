@@ -23,6 +23,7 @@ jerk limit that joint is infeasible at any speed, however slow (``jerk_impulses=
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -643,3 +644,248 @@ def place(
     if default.score >= best[0].score:
         best = (default, *best)
     return PlaceResult(name, objective, best, default, tuple(ends), agreeing, bounds, calls)
+
+
+# --- The corner strategies compared -------------------------------------------------------------------------------
+
+#: The corner strategies :func:`corner_plans` can build: the paper's loop.
+STRATEGIES = ("loop",)
+
+
+def corner_polyline(plan: Any) -> FloatArray:
+    """(K, 3) the sharp-cornered polyline [m] of a plan: B, M, E of the paper's loop."""
+    g = plan.geometry
+    return np.array([g.B, g.M, g.E], dtype=float)
+
+
+def corner_plans(plan: Any, strategies: Sequence[str]) -> tuple[dict[str, Any], dict[str, str]]:
+    """The plans of ``strategies`` through ``plan``'s corner (same points, loop size and speed), and the strategies
+    that cannot be built, with why."""
+    plans: dict[str, Any] = {}
+    missing: dict[str, str] = {}
+    for name in strategies:
+        if name == "loop":
+            plans[name] = plan
+        else:
+            missing[name] = "not a strategy loopkin can plan"
+    return plans, missing
+
+
+#: Samples over a compared plan (at least :data:`COMPARE_PER_SEGMENT` on its shortest segment).
+COMPARE_SAMPLES = 2000
+COMPARE_PER_SEGMENT = 20
+#: The tool passes through the corner point when it comes this close [m] (round-off of the plan is ~1e-16 m).
+PASS_TOL = 1e-9
+
+
+def with_speed(plan: Any, v_max: float) -> Any:
+    """The same path planned at speed ``v_max`` [m/s] (``plan.with_v_max``)."""
+    return plan.with_v_max(v_max)
+
+
+def polyline_distance(points: FloatArray, corner: FloatArray) -> FloatArray:
+    """(N,) distance [m] of points (N, 3) from the sharp-cornered polyline through ``corner`` (K, 3)."""
+    best = np.full(points.shape[0], np.inf)
+    for a, b in itertools.pairwise(corner):
+        d = b - a
+        s = np.clip((points - a) @ d / (d @ d), 0.0, 1.0)
+        best = np.minimum(best, np.linalg.norm(points - (a + s[:, None] * d), axis=1))
+    return best
+
+
+def _refine_extremum(plan: Any, t: FloatArray, values: FloatArray, f: Any, sign: float) -> float:
+    """The extremum of ``f(t)`` (a scalar function of time) near the sampled extremum of ``values`` (sign +1: min,
+    -1: max), refined by bounded Brent between its neighbouring samples."""
+    from scipy.optimize import minimize_scalar
+
+    i = int(np.argmin(sign * values))
+    lo, hi = t[max(i - 1, 0)], t[min(i + 1, t.size - 1)]
+    best = float(values[i])
+    if hi > lo:
+        found = minimize_scalar(lambda x: sign * f(x), bounds=(lo, hi), method="bounded",
+                                options={"xatol": 1e-12 * max(1.0, plan_duration(plan))})  # fmt: skip
+        best = min(best, float(found.fun) * sign) if sign > 0 else max(best, float(found.fun) * sign)
+    return best
+
+
+@dataclass(frozen=True)
+class Metrics:
+    """One strategy on one arm at one speed ``v`` [m/s] (``speed``: "fastest" or "common").
+
+    ``feasible``: within every limit (``violation`` names the first one left otherwise); ``cycle_time`` [s];
+    ``corner_distance`` [m] the tool's closest approach to the corner point, ``passes_corner`` whether it passes
+    through it (within :data:`PASS_TOL`); ``max_deviation`` [m] the largest distance from the sharp polyline;
+    ``tool_acceleration`` / ``tool_jerk`` peaks [m/s², m/s³] between jumps; ``acceleration_jumps`` the largest jump
+    of the tool acceleration [m/s²] (each an impulse in jerk) and ``jumps`` their number; per joint (name →)
+    ``joint_acceleration``, ``joint_jerk`` peaks between jumps, ``joint_acceleration_jumps`` largest jump,
+    ``torque`` peak [SI]; ``energy`` [J] = ∫ max(τ·q̇, 0) dt (motors never recover energy)."""
+
+    arm: str
+    strategy: str
+    speed: str
+    v: float
+    feasible: bool
+    violation: str
+    cycle_time: float
+    corner_distance: float
+    passes_corner: bool
+    max_deviation: float
+    tool_acceleration: float
+    tool_jerk: float
+    acceleration_jumps: float
+    jumps: int
+    joint_acceleration: Mapping[str, float]
+    joint_jerk: Mapping[str, float]
+    joint_acceleration_jumps: Mapping[str, float]
+    torque: Mapping[str, float]
+    energy: float
+
+    def record(self) -> dict[str, Any]:
+        out = dataclasses.asdict(self)
+        return {k: (_finite(v) if isinstance(v, float) else v) for k, v in out.items()}
+
+
+def strategy_metrics(
+    plan: Any, arm: Arm, corner: Any, *, strategy: str, speed: str, branch: str | None = None
+) -> Metrics:  # fmt: skip
+    """:class:`Metrics` of ``plan`` (at its own speed) on ``arm``; ``corner`` (K, 3) the sharp polyline [m]."""
+    from loopkin.errors import JointLimitExceeded
+    from loopkin.pipeline import check_limits
+
+    corner = np.asarray(corner, dtype=float)
+    duration = plan_duration(plan)
+    dt = min(float(plan.shortest_segment) / COMPARE_PER_SEGMENT, duration / COMPARE_SAMPLES)
+    samples = plan.sample_uniform(dt)
+    t = samples.t
+    solution = solve_arm(plan, samples, arm, branch, validate=False, enforce_limits=False)
+    jerk = joint_jerk(plan, samples, arm, branch)
+    violation = ""
+    try:
+        check_limits(solution, jerk if np.isfinite(arm.limits.jerk).any() else None)
+    except JointLimitExceeded as error:
+        violation = f"{error.joint} {error.quantity}" + (" impulse" if math.isinf(error.value) else "")
+    M = corner[1:-1]
+
+    def to_corner(x: float) -> float:
+        p = plan.sample(np.array([x])).position
+        return float(np.linalg.norm(p[:, None, :] - M[None], axis=2).min())
+
+    def off_line(x: float) -> float:
+        return float(polyline_distance(plan.sample(np.array([x])).position, corner)[0])
+
+    near = np.linalg.norm(samples.position[:, None, :] - M[None], axis=2).min(axis=1)
+    corner_distance = _refine_extremum(plan, t, near, to_corner, +1.0)
+    # Brent stops at ~1.5e-8 relative in t (scipy's bounded method), ~1e-9 m here; a corner met exactly at a join
+    # (the loop's M at t_M1 and t_M2) is found there instead.
+    breaks = smooth_breaks(plan)
+    corner_distance = min(corner_distance, float(np.linalg.norm(
+        plan.sample(breaks).position[:, None, :] - M[None], axis=2).min()))  # fmt: skip
+    deviation = _refine_extremum(plan, t, polyline_distance(samples.position, corner), off_line, -1.0)
+    jump_times = np.asarray(plan.acceleration_jumps, dtype=float)
+    side = 1e-9 * float(plan.shortest_segment)
+    if jump_times.size:
+        before, after = plan.sample(jump_times), plan.sample(np.minimum(jump_times + side, duration))
+        tool_jumps = np.linalg.norm(after.acceleration - before.acceleration, axis=1)
+    else:
+        tool_jumps = np.zeros(0)
+    names = arm.limits.names
+    m = solution.motion
+    power = np.maximum(np.einsum("nj,nj->n", solution.tau, m.qd), 0.0)
+    energy = float(np.sum(0.5 * (power[1:] + power[:-1]) * np.diff(t)))
+
+    def per_joint(values: FloatArray) -> dict[str, float]:
+        return {n: float(v) for n, v in zip(names, values, strict=True)}
+
+    return Metrics(
+        arm=arm.name, strategy=strategy, speed=speed, v=float(plan.v_max), feasible=not violation,
+        violation=violation, cycle_time=duration, corner_distance=corner_distance,
+        passes_corner=corner_distance <= PASS_TOL, max_deviation=deviation,
+        tool_acceleration=float(np.linalg.norm(samples.acceleration, axis=1).max()),
+        tool_jerk=float(np.linalg.norm(samples.jerk, axis=1).max()),
+        acceleration_jumps=float(tool_jumps.max()) if tool_jumps.size else 0.0,
+        jumps=int((tool_jumps > 1e-9 * max(1.0, float(np.abs(samples.acceleration).max()))).sum()),
+        joint_acceleration=per_joint(np.abs(m.qdd).max(axis=0)), joint_jerk=per_joint(np.abs(jerk.jerk).max(axis=0)),
+        joint_acceleration_jumps=per_joint(np.abs(jerk.jumps).max(axis=0) if jerk.jumps.size else np.zeros(len(names))),
+        torque=per_joint(np.abs(solution.tau).max(axis=0)), energy=energy,
+    )  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """Every strategy on every arm at its own fastest feasible speed (``fits``, ``fastest``) and at the common
+    speed ``common_speed`` [m/s] (``common``); ``missing`` strategies that could not be planned, with why."""
+
+    common_speed: float
+    fits: Mapping[tuple[str, str], Fit]
+    fastest: tuple[Metrics, ...]
+    common: tuple[Metrics, ...]
+    missing: Mapping[str, str]
+
+    @property
+    def rows(self) -> tuple[Metrics, ...]:
+        return self.fastest + self.common
+
+    def record(self) -> dict[str, Any]:
+        """The ``loopkin compare --json`` document."""
+        return {"common_speed": self.common_speed, "rows": [r.record() for r in self.rows],
+                "fits": [{"strategy": s, **f.record()} for (s, _), f in self.fits.items()],
+                "missing": dict(self.missing)}  # fmt: skip
+
+
+def compare(
+    plans: Mapping[str, Any], arms: Sequence[Arm], corner: Any, *, common_speed: float, branch: str | None = None,
+    samples: int = FIT_SAMPLES, jerk_impulses: str = "infeasible", missing: Mapping[str, str] | None = None,
+) -> Comparison:  # fmt: skip
+    """Compare the corner strategies ``plans`` (name → a plan of that strategy at any speed) on ``arms``: each at
+    its own fastest feasible speed (:func:`fit`) and all at ``common_speed`` [m/s]; ``corner`` (K, 3) is the sharp
+    polyline [m] the deviations are measured from."""
+    fits: dict[tuple[str, str], Fit] = {}
+    fastest: list[Metrics] = []
+    common: list[Metrics] = []
+    for arm in arms:
+        for name, plan in plans.items():
+            result = fit(plan, arm, branch, samples=samples, jerk_impulses=jerk_impulses)
+            fits[(name, arm.name)] = result
+            if result.feasible:
+                fastest.append(strategy_metrics(with_speed(plan, result.v_max), arm, corner, strategy=name,
+                                                speed="fastest", branch=branch))  # fmt: skip
+            common.append(strategy_metrics(with_speed(plan, common_speed), arm, corner, strategy=name,
+                                           speed="common", branch=branch))  # fmt: skip
+    return Comparison(common_speed, fits, tuple(fastest), tuple(common), dict(missing or {}))
+
+
+@dataclass(frozen=True)
+class RadiusSweep:
+    """The fastest feasible speed ``v_max`` (R,) [m/s] and ``cycle_time`` (R,) [s] of ``arm`` against the loop
+    radius ``radius`` (R,) [m] (NaN where the loop cannot be planned or no speed is feasible; ``binding`` says)."""
+
+    arm: str
+    radius: FloatArray
+    v_max: FloatArray
+    cycle_time: FloatArray
+    binding: tuple[str, ...]
+
+    def record(self) -> dict[str, Any]:
+        return {"arm": self.arm, "radius": self.radius.tolist(),
+                "v_max": [_finite(v) for v in self.v_max], "cycle_time": [_finite(c) for c in self.cycle_time],
+                "binding": list(self.binding)}  # fmt: skip
+
+
+def radius_sweep(
+    plan_with_radius: Any, arm: Arm, radii: Any, *, branch: str | None = None, samples: int = 600
+) -> RadiusSweep:  # fmt: skip
+    """:func:`fit` of ``plan_with_radius(R)`` (a loop of radius R [m]) for each of ``radii`` on ``arm``."""
+    from loopkin.errors import LoopkinError
+
+    radii = np.asarray(radii, dtype=float)
+    v, cycle, binding = np.full(radii.size, np.nan), np.full(radii.size, np.nan), []
+    for k, radius in enumerate(radii):
+        try:
+            result = fit(plan_with_radius(float(radius)), arm, branch, samples=samples)
+        except LoopkinError as error:
+            binding.append(f"not planned: {error}")
+            continue
+        if result.feasible:
+            v[k], cycle[k] = result.v_max, result.cycle_time
+        binding.append(f"{result.binding.joint} {result.binding.quantity}" + ("" if result.feasible else " (any v)"))
+    return RadiusSweep(arm.name, radii, v, cycle, tuple(binding))

@@ -95,7 +95,7 @@ def plan_from_args(args: argparse.Namespace) -> LoopTrajectory:
     return plan_request(args).trajectory()
 
 
-def arms_from_args(args: argparse.Namespace) -> list[Any]:
+def arms_from_args(args: argparse.Namespace, *, csv_holds_one_arm: bool = True) -> list[Any]:
     """Load every arm ``--arm`` names (one, or all three) on ``--base`` with ``--limits`` (one arm only)."""
     from loopkin.errors import InvalidInput
     from loopkin.robots import ARM_NAMES, base_pose, load_arm
@@ -109,7 +109,7 @@ def arms_from_args(args: argparse.Namespace) -> list[Any]:
     if limits is not None and len(names) > 1:
         raise InvalidInput("limits", "a limits file names one arm's joints", "--limits together with a single --arm")
     base = None if args.base is None else base_pose(args.base[:3], args.base[3] if len(args.base) == 4 else 0.0)
-    if getattr(args, "csv", None) is not None and len(names) > 1:
+    if csv_holds_one_arm and getattr(args, "csv", None) is not None and len(names) > 1:
         raise InvalidInput("csv", "one CSV file holds one arm", "--csv together with a single --arm")
     return [load_arm(name, base, limits=limits) for name in names]
 

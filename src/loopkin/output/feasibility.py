@@ -91,3 +91,116 @@ def place_text(results: Sequence[Any]) -> str:
                      f"{len(r.starts)} starts ended at {starts} ({r.agreeing} agree to 1e-3)\n"
                      f"  chosen: --base {r.best[0].option}")  # fmt: skip
     return "\n\n".join(parts)
+
+
+COMPARE_COLUMNS = ("arm", "strategy", "speed", "v [m/s]", "limits", "cycle [s]", "through M", "|x-M| min [m]",
+                   "deviation [m]", "|a| peak", "|a| jumps", "|jerk| peak", "joint qdd peak", "joint jerk peak",
+                   "joint tau peak", "energy [J]")  # fmt: skip
+CSV_COLUMNS = ("arm", "strategy", "speed", "v", "feasible", "violation", "cycle_time", "passes_corner",
+               "corner_distance", "max_deviation", "tool_acceleration", "acceleration_jumps", "jumps", "tool_jerk",
+               "energy")  # fmt: skip
+
+
+def _joints(values: Any) -> str:
+    return " ".join(f"{v:.4g}" for v in values.values())
+
+
+def compare_rows(comparison: Any) -> list[tuple[str, ...]]:
+    """One row of :data:`COMPARE_COLUMNS` per strategy, arm and speed."""
+    rows: list[tuple[str, ...]] = []
+    for r in comparison.rows:
+        jumps = f"{r.acceleration_jumps:.4g} ×{r.jumps} (impulse in jerk)" if r.jumps else "none"
+        rows.append((r.arm, r.strategy, r.speed, _num(r.v, 6), "ok" if r.feasible else f"exceeds: {r.violation}",
+                     _num(r.cycle_time, 5), "yes" if r.passes_corner else "no", f"{r.corner_distance:.2e}",
+                     _num(r.max_deviation, 4), _num(r.tool_acceleration, 4), jumps, _num(r.tool_jerk, 4),
+                     _joints(r.joint_acceleration), _joints(r.joint_jerk), _joints(r.torque),
+                     _num(r.energy, 4)))  # fmt: skip
+    return rows
+
+
+def compare_text(comparison: Any) -> str:
+    """The plain-text report of ``loopkin compare``."""
+    parts = [text_table(COMPARE_COLUMNS, compare_rows(comparison))]
+    for (strategy, arm), f in comparison.fits.items():
+        if not f.feasible:
+            extra = (f"; ignoring the impulses v_max would be {f.v_max_ignoring_impulses:.6g} m/s"
+                     if f.v_max_ignoring_impulses is not None else "")  # fmt: skip
+            parts.append(f"{arm} / {strategy}: no feasible speed: {f.binding.joint} {f.binding.quantity}: "
+                         f"{f.binding.reason}{extra}")  # fmt: skip
+    for strategy, why in comparison.missing.items():
+        parts.append(f"{strategy}: not compared ({why})")
+    parts.append("joint columns list the joints in model order; peaks of jerk are between the acceleration jumps "
+                 "(at a jump the jerk is an impulse, counted under |a| jumps)")  # fmt: skip
+    return "\n\n".join(parts)
+
+
+def write_compare_csv(handle: Any, comparison: Any) -> None:
+    """One row per strategy, arm and speed with :data:`CSV_COLUMNS`, then per-joint peaks as ``<kind>_<joint>``."""
+    rows = comparison.rows
+    joint_names = list(dict.fromkeys(n for r in rows for n in r.torque))
+    kinds = ("joint_acceleration", "joint_jerk", "joint_acceleration_jumps", "torque")
+    header = [*CSV_COLUMNS, *(f"{k}_{n}" for k in kinds for n in joint_names)]
+    handle.write(",".join(header) + "\n")
+    for r in rows:
+        cells = [str(getattr(r, c)) if isinstance(getattr(r, c), str | bool | int) else f"{getattr(r, c):.15g}"
+                 for c in CSV_COLUMNS]  # fmt: skip
+        cells += [f"{getattr(r, k)[n]:.15g}" if n in getattr(r, k) else "" for k in kinds for n in joint_names]
+        handle.write(",".join(cells) + "\n")
+
+
+_MARKERS = {"loop": "o", "clothoid_loop": "s", "clothoid-loop": "s", "blend": "^", "stop": "X"}
+
+
+def fig_tradeoff(comparison: Any) -> Any:
+    """Cycle time against the largest deviation from the sharp corner, each strategy at its fastest feasible speed:
+    one marker per strategy (shape) and arm (colour); infeasible strategies are listed in the title."""
+    from loopkin.output.plots import _figure
+
+    fig, ax = _figure(1, 1, height=4.2)
+    a = ax[0, 0]
+    arms = list(dict.fromkeys(arm for _, arm in comparison.fits))
+    for r in comparison.fastest:
+        colour = f"C{arms.index(r.arm)}"
+        a.scatter(r.max_deviation * 1e3, r.cycle_time, marker=_MARKERS.get(r.strategy, "D"), s=60, color=colour,
+                  edgecolor="k", lw=0.5, label=f"{r.arm} / {r.strategy}")  # fmt: skip
+        a.annotate(f"{r.v:.3g} m/s", (r.max_deviation * 1e3, r.cycle_time), fontsize=7, xytext=(4, 3),
+                   textcoords="offset points")  # fmt: skip
+    deviations = [r.max_deviation * 1e3 for r in comparison.fastest]
+    if deviations:
+        a.set_xlim(0.0, 1.2 * max(deviations) + 1e-3)
+    a.ticklabel_format(useOffset=False)
+    none = [f"{arm}/{s}" for (s, arm), f in comparison.fits.items() if not f.feasible]
+    a.set_xlabel("largest deviation from the sharp corner [mm]")
+    a.set_ylabel("cycle time at the fastest feasible speed [s]")
+    a.set_title("Which corner: cycle time vs corner deviation" + (f"\n(no feasible speed: {', '.join(none)})"
+                                                                     if none else ""), fontsize=10)  # fmt: skip
+    a.grid(True, lw=0.3)
+    a.legend(fontsize=7, loc="best")
+    return fig
+
+
+def fig_radius(sweeps: Sequence[Any], paper_radius: float | None = None) -> Any:
+    """Fastest feasible v_max and cycle time against the loop radius, one line per arm (the effect of loop size the
+    paper's conclusion leaves open, kinematically and dynamically within the limits)."""
+    from matplotlib.ticker import ScalarFormatter
+
+    from loopkin.output.plots import _figure
+
+    fig, ax = _figure(2, 1, height=3.0)
+    for k, s in enumerate(sweeps):
+        ax[0, 0].plot(s.radius * 1e3, s.v_max, marker="o", ms=3, color=f"C{k}", label=s.arm)
+        ax[1, 0].plot(s.radius * 1e3, s.cycle_time, marker="o", ms=3, color=f"C{k}", label=s.arm)
+    for a in ax[:, 0]:
+        if paper_radius is not None:
+            a.axvline(paper_radius * 1e3, color="0.5", lw=0.8, ls="--", label="the paper's R")
+        a.set_xscale("log")
+        a.xaxis.set_major_formatter(ScalarFormatter())
+        a.xaxis.set_minor_formatter(ScalarFormatter())
+        a.tick_params(axis="x", which="minor", labelsize=7)
+        a.grid(True, lw=0.3, which="both")
+        a.legend(fontsize=8, loc="best")
+    ax[0, 0].set_ylabel("fastest feasible v_max [m/s]")
+    ax[1, 0].set_ylabel("cycle time [s]")
+    ax[1, 0].set_xlabel("loop radius R [mm]")
+    ax[0, 0].set_title("Effect of loop size: fastest feasible speed and cycle time")
+    return fig

@@ -1,0 +1,90 @@
+"""``loopkin compare``: the corner strategies, each at its own fastest feasible speed and all at a common speed;
+the loop's fastest speed and cycle time against its radius."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+from loopkin.cli.common import Parsers, arms_from_args, parse_numbers, plan_from_args
+from loopkin.cli.fit import add_fit_options
+
+
+def parse_strategies(text: str) -> tuple[str, ...]:
+    from loopkin.feasibility import STRATEGIES
+
+    names = tuple(p.strip() for p in text.split(",") if p.strip())
+    for name in names:
+        if name not in STRATEGIES:
+            raise argparse.ArgumentTypeError(f"{name!r} is not a corner strategy; expected {', '.join(STRATEGIES)}")
+    if not names:
+        raise argparse.ArgumentTypeError("no strategy given; expected e.g. loop,blend,stop")
+    return names
+
+
+def parse_radii(text: str) -> tuple[float, ...]:
+    return parse_numbers(text, tuple(range(1, 101)), "1 to 100 radii R1,R2,… in metres")
+
+
+def run(args: argparse.Namespace) -> int:
+    from loopkin.feasibility import compare, corner_plans, corner_polyline, radius_sweep
+    from loopkin.output.feasibility import compare_text, fig_radius, fig_tradeoff, write_compare_csv
+    from loopkin.output.files import atomic_write
+    from loopkin.output.plots import save_figure
+
+    arms = arms_from_args(args, csv_holds_one_arm=False)  # the table holds every arm
+    plan = plan_from_args(args)
+    plans, missing = corner_plans(plan, args.strategies)
+    result = compare(plans, arms, corner_polyline(plan), common_speed=args.vmax, branch=args.branch,
+                     samples=args.samples, jerk_impulses=args.jerk_impulses, missing=missing)  # fmt: skip
+    sweeps = []
+    if args.radius_figure is not None or args.radii is not None:
+        radii = args.radii if args.radii is not None else tuple(plan.geometry.R * 2.0 ** (k / 2) for k in range(-4, 5))
+        g = plan.geometry
+        sweeps = [radius_sweep(lambda R: plan_with_radius(g, R, args.vmax), arm, radii, branch=args.branch)
+                  for arm in arms]  # fmt: skip
+    if args.csv is not None:
+        atomic_write(args.csv, lambda h: write_compare_csv(h, result), parameter="csv", overwrite=args.force)
+    if args.figure is not None:
+        save_figure(fig_tradeoff(result), args.figure, overwrite=args.force)
+    if args.radius_figure is not None:
+        save_figure(fig_radius(sweeps, plan.geometry.R), args.radius_figure, overwrite=args.force)
+    if args.json:
+        print(json.dumps({**result.record(), "radius_sweep": [s.record() for s in sweeps]}))
+    else:
+        print(compare_text(result))
+        for s in sweeps:
+            cells = "  ".join(f"R {r * 1e3:.3g} mm: {v:.4g} m/s, {c:.4g} s"
+                              for r, v, c in zip(s.radius, s.v_max, s.cycle_time, strict=True))  # fmt: skip
+            print(f"\n{s.arm}, fastest feasible speed and cycle time by loop radius: {cells}")
+        for what, path in (("CSV", args.csv), ("figure", args.figure), ("radius figure", args.radius_figure)):
+            if path is not None:
+                print(f"{what} written to {path}")
+    return 0
+
+
+def plan_with_radius(geometry: Any, radius: float, v_max: float) -> Any:
+    from loopkin.trajectory import plan_loop
+
+    return plan_loop(geometry.B, geometry.M, geometry.E, v_max=v_max, radius=radius)
+
+
+def register(commands: Any, parsers: Parsers) -> None:
+    from loopkin.feasibility import STRATEGIES
+
+    compare = commands.add_parser("compare", parents=[parsers.plan, parsers.arm],
+                                  help="corner strategies at their fastest feasible speed and at --vmax")  # fmt: skip
+    add_fit_options(compare)
+    group = compare.add_argument_group("compare")
+    group.add_argument("--strategies", type=parse_strategies, default=STRATEGIES, metavar="S,S,…",
+                       help=f"corner strategies to compare (default all: {','.join(STRATEGIES)})")  # fmt: skip
+    group.add_argument("--radii", type=parse_radii, metavar="R,R,…",
+                       help="loop radii [m] for the radius sweep (default 9, 0.25 to 4 × the plan's R)")  # fmt: skip
+    group.add_argument("--csv", type=Path, metavar="PATH", help="write the table as CSV")
+    group.add_argument("--figure", type=Path, metavar="PNG", help="write cycle time vs corner deviation")
+    group.add_argument("--radius-figure", type=Path, metavar="PNG", help="write v_max and cycle time vs loop radius")
+    group.add_argument("--force", action="store_true", help="overwrite existing output files")
+    compare.add_argument("--json", action="store_true", help="print one JSON object")
+    compare.set_defaults(run=run)
