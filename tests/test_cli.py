@@ -208,9 +208,11 @@ def test_fit_with_a_jerk_limit_reports_the_impulse_and_exits_1(tmp_path, capsys)
 
 
 def test_place_and_compare_from_the_command_line(tmp_path, capsys):
-    """place prints the chosen --base (JSON ``base``); compare writes its CSV and both figures, and refuses to
+    """place reports the chosen --base (JSON ``base``); compare writes its CSV and both figures, and refuses to
     overwrite them without --force."""
-    code, out, err = run(capsys, "place", "--arm", "cartesian", "--json", "--maxiter", "2", "--popsize", "2")
+    code, out, err = run(
+        capsys, "place", "--arm", "cartesian", "--json", "--maxiter", "2", "--popsize", "3", "--reach", "0"
+    )  # yaw only: a quick one-dimensional search
     doc = json.loads(out)
     assert code == 0 and doc["base"] == doc["best"][0]["option"] and doc["best"][0]["score"] >= doc["default"]["score"]
     files = [tmp_path / "c.csv", tmp_path / "c.png", tmp_path / "r.png"]

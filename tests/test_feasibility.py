@@ -80,18 +80,19 @@ def test_fit_passes_at_the_fitted_speed_and_fails_just_above_on_the_named_limit(
 
 
 def test_fit_agrees_with_a_plain_bisection_on_solve(arm: Arm) -> None:
-    """Refined fit vs bisection over v of solve on a uniform dt = 30 µs grid, bracket [0.01, 10] m/s, to 1e-8:
-    agree to 1e-6 relative. The grid can only miss peaks, so the bisection's speed is never below the fit's (less
-    the bisection's 1e-8). Measured: +1.6e-7 (anthropomorphic), +3.2e-7 (SCARA), -4e-9 (Cartesian); at dt = 50 µs
-    the anthropomorphic arm's grid misses its θ3 velocity peak by 1.5e-6, at 20 µs by 4e-9."""
+    """Refined fit vs bisection over v of solve on a uniform dt = 30 µs grid: agree to 1e-6 relative. The bracket
+    comes from a bisection at dt = 1 ms over [0.01, 10] m/s to 1e-3, widened by ±2% (checked: passes at its low
+    end, fails at its high end, at 30 µs); then bisection at 30 µs to 1e-7. The grid can only miss peaks, so the
+    bisection's speed is not below the fit's (less its 1e-7). Measured: +1.6e-7 (anthropomorphic), +3.2e-7 (SCARA),
+    -4e-9 (Cartesian); at dt = 50 µs the anthropomorphic arm's grid misses its θ3 velocity peak by 1.5e-6."""
     result = fit(_paper(0.25), arm)
 
-    def passes(v: float) -> bool:
-        plan = _paper(v)
-        return _passes(arm, plan, plan.times(3e-5))
+    def passes_at(dt: float) -> Callable[[float], bool]:
+        return lambda v: _passes(arm, _paper(v), _paper(v).times(dt))
 
-    bisected = _bisect(passes, 0.01, 10.0, 1e-8)
-    assert bisected >= result.v_max * (1 - 1e-8)
+    coarse = _bisect(passes_at(1e-3), 0.01, 10.0, 1e-3)
+    bisected = _bisect(passes_at(3e-5), 0.98 * coarse, 1.02 * coarse, 1e-7)
+    assert bisected >= result.v_max * (1 - 1e-7)
     assert bisected == pytest.approx(result.v_max, rel=1e-6)
     assert result.sampled_v_max >= result.v_max  # refining can only find a lower minimum between samples
 

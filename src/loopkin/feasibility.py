@@ -608,7 +608,7 @@ def place(
     if dims == 0:
         return PlaceResult(name, objective, (default,), default, (default,), 1, bounds, calls)
     box = bounds[free]
-    population = popsize * dims
+    population = max(popsize * dims, 5)  # scipy needs at least 5 members
     init = qmc.scale(qmc.LatinHypercube(d=dims, seed=seed).random(population), box[:, 0], box[:, 1])
     init[0] = centre[free]
     found = differential_evolution(negative, box, init=init, maxiter=maxiter, seed=seed, polish=False, tol=1e-8)
