@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from loopkin.errors import JerkImpulse, JointLimitExceeded
@@ -98,6 +98,7 @@ def test_fit_agrees_with_a_plain_bisection_on_solve(arm: Arm) -> None:
 
 
 @settings(max_examples=4)
+@example(dB=[0.0, 0.0, 0.0], dE=[-0.015625, 0.0, 0.0], delta=0.015625)  # once failed with times scaled by 0.25 / v
 @given(
     dB=st.lists(st.floats(-0.02, 0.02), min_size=3, max_size=3),
     dE=st.lists(st.floats(-0.02, 0.02), min_size=3, max_size=3),
@@ -107,7 +108,9 @@ def test_closed_form_bound_equals_bisection_on_the_same_samples(
     arms: dict[str, Arm], dB: list[float], dE: list[float], delta: float
 ) -> None:
     """On random corners near the paper's and every arm: the closed-form minimum over samples (no refinement)
-    equals a bisection on solve at the same u-grid (times u / v) to 1e-9 relative (bisection to 1e-11)."""
+    equals a bisection on solve at the same u-grid to 1e-9 relative (bisection to 1e-11). The grid at speed v is
+    fit_times of the plan at v (u / v, each join's two one-sided samples on their own sides: scaling the times by
+    0.25 / v instead lets round-off move a sample at a join to the other side of an acceleration jump)."""
     b, e = np.add(B, dB), np.add(E, dE)
     plan = plan_loop(b, M, e, v_max=0.25, delta=delta)
     t_ref, _ = fit_times(plan, 200)
@@ -116,7 +119,9 @@ def test_closed_form_bound_equals_bisection_on_the_same_samples(
 
         def passes(v: float, arm: Arm = arm) -> bool:
             at = plan_loop(b, M, e, v_max=v, delta=delta)
-            return _passes(arm, at, np.minimum(t_ref * 0.25 / v, at.timing.t_e))
+            t, _ = fit_times(at, 200)
+            np.testing.assert_allclose(t * v, t_ref * 0.25, rtol=1e-12)  # the same u-grid
+            return _passes(arm, at, t)
 
         bisected = _bisect(passes, 0.01, 20.0, 1e-11)
         assert bisected == pytest.approx(result.v_max, rel=1e-9), arm.name
@@ -152,11 +157,10 @@ def test_jerk_impulse_is_infeasible_at_any_speed_and_ignorable_on_request(arms: 
     ignoring = fit(plan, arm, limits=limits, samples=300, refine=False, jerk_impulses="ignore")
     assert result.v_max_ignoring_impulses is not None and ignoring.feasible
     assert ignoring.binding.quantity == "jerk"
-    t_ref, _ = fit_times(plan, 300)
 
     def passes(v: float) -> bool:
         at = _paper(v)
-        samples = at.sample(np.minimum(t_ref * 0.25 / v, at.timing.t_e))
+        samples = at.sample(fit_times(at, 300)[0])  # the same u-grid (see the closed-form test)
         jerk = joint_jerk(at, samples, arm)
         return limits.first_violation(samples.t, {"jerk": jerk.jerk}) is None
 
