@@ -37,7 +37,9 @@ from loopkin.errors import (
 )
 from loopkin.inputs import FloatArray
 from loopkin.output.records import plan_csv_chunks, plan_record, solve_csv_chunks, solve_record
-from loopkin.trajectory import CartesianSamples, LoopTrajectory, plan_loop
+from loopkin.paths.path import Plan
+from loopkin.paths.polyline import plan_polyline
+from loopkin.trajectory import CartesianSamples, plan_loop
 
 if TYPE_CHECKING:
     import pinocchio as pin
@@ -73,14 +75,34 @@ class PlanRequest:
     radius: float | None = None
     vmax: float = PAPER_VMAX
     dt: float = DEFAULT_DT
+    #: A polyline instead of B, M, E: (n, 3) waypoints [m], n ≥ 3, and one strategy for every corner or one each.
+    waypoints: Sequence[Sequence[float]] | None = None
+    corners: str | Sequence[str] = "loop"
+    #: Blend size: largest distance from the corner point [m] (or ``radius``).
+    tolerance: float | None = None
+    #: "none" or "clothoid" (loops and blends), with ``clothoid_length`` [m] or ``jerk_max`` [m/s³].
+    transition: str = "none"
+    clothoid_length: float | None = None
+    jerk_max: float | None = None
 
-    def trajectory(self) -> LoopTrajectory:
-        """The planned trajectory (paper §2); :class:`InvalidInput` for a bad option."""
-        delta = PAPER_DELTA if self.delta is None and self.radius is None else self.delta
-        return plan_loop(self.B, self.M, self.E, v_max=self.vmax, delta=delta, radius=self.radius)
+    @property
+    def is_polyline(self) -> bool:
+        """Whether this asks for more than the paper's loop (waypoints, other strategies or transitions)."""
+        return self.waypoints is not None or self.corners != "loop" or self.transition != "none" or (
+            self.tolerance is not None or self.clothoid_length is not None or self.jerk_max is not None)  # fmt: skip
+
+    def trajectory(self) -> Plan:
+        """The planned trajectory (paper §2, or a polyline); :class:`InvalidInput` for a bad option."""
+        if not self.is_polyline:
+            delta = PAPER_DELTA if self.delta is None and self.radius is None else self.delta
+            return plan_loop(self.B, self.M, self.E, v_max=self.vmax, delta=delta, radius=self.radius)
+        points = [self.B, self.M, self.E] if self.waypoints is None else self.waypoints
+        return plan_polyline(points, self.corners, v_max=self.vmax, delta=self.delta, radius=self.radius,
+                             tolerance=self.tolerance, transition=self.transition,
+                             clothoid_length=self.clothoid_length, jerk_max=self.jerk_max)  # fmt: skip
 
 
-def _sample(trajectory: LoopTrajectory, dt: float, max_samples: int | None) -> CartesianSamples:
+def _sample(trajectory: Plan, dt: float, max_samples: int | None) -> CartesianSamples:
     """Uniform samples at ``dt``, refused with :class:`TooManySamples` beyond ``max_samples`` (checked first)."""
     if max_samples is not None and math.isfinite(dt) and dt > 0:
         t_e = trajectory.timing.t_e
@@ -91,7 +113,7 @@ def _sample(trajectory: LoopTrajectory, dt: float, max_samples: int | None) -> C
     return trajectory.sample_uniform(dt)
 
 
-def check_resolution(trajectory: LoopTrajectory, dt: float) -> None:
+def check_resolution(trajectory: Plan, dt: float) -> None:
     """Refuse a ``dt`` [s] that leaves the shortest segment with fewer than :data:`SAMPLES_PER_SEGMENT` samples
     (peaks and limits are checked on the samples: every segment must have some)."""
     shortest = trajectory.timing.shortest_segment
@@ -105,7 +127,7 @@ def check_resolution(trajectory: LoopTrajectory, dt: float) -> None:
 class PlanResult:
     """A planned trajectory and its uniform samples."""
 
-    trajectory: LoopTrajectory
+    trajectory: Plan
     samples: CartesianSamples
 
     def record(self) -> dict[str, Any]:
@@ -212,7 +234,7 @@ class SolveRequest:
 class SolveResult:
     """The plan, its samples and one :class:`~loopkin.pipeline.ArmSolution` per arm, in request order."""
 
-    trajectory: LoopTrajectory
+    trajectory: Plan
     samples: CartesianSamples
     solutions: tuple[ArmSolution, ...]
 

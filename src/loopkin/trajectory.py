@@ -11,7 +11,7 @@ import numpy as np
 from loopkin.errors import InvalidInput
 from loopkin.geometry import CornerGeometry, corner_geometry
 from loopkin.inputs import FloatArray, as_positive
-from loopkin.paths.path import MAX_SAMPLES, CartesianSamples, Path, Piece
+from loopkin.paths.path import MAX_SAMPLES, CartesianSamples, CornerMark, Path, Piece
 from loopkin.paths.segments import Arc, Line
 from loopkin.paths.timing import Braking, Constant, StartUp
 from loopkin.timing import Poly7Law
@@ -103,6 +103,17 @@ class LoopTrajectory:
     @property
     def length(self) -> float:
         return self.geometry.total
+
+    @property
+    def markers(self) -> dict[str, FloatArray]:
+        """Named points for figures and the replay: B, M, E, T1, T2, O1."""
+        return {name: getattr(self.geometry, name) for name in ("B", "M", "E", "T1", "T2", "O1")}
+
+    @property
+    def marks(self) -> tuple[CornerMark, ...]:
+        """The loop period M→T1→T2→M and the two passes through M, as the paper's figures show them."""
+        tm = self.timing
+        return (CornerMark("loop M→T1→T2→M", (tm.t_M1, tm.t_M2), (("$t_{M1}$", tm.t_M1), ("$t_{M2}$", tm.t_M2))),)
 
     def with_v_max(self, v_max: float) -> LoopTrajectory:
         """The same corner and loop planned at another loop speed [m/s]."""

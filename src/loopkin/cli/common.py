@@ -11,7 +11,7 @@ from typing import Any, NoReturn
 
 from loopkin import api
 from loopkin.api import DEFAULT_DT, PAPER_B, PAPER_DELTA, PAPER_E, PAPER_M, PAPER_VMAX, SAMPLES_PER_SEGMENT
-from loopkin.trajectory import LoopTrajectory
+from loopkin.paths.path import Plan
 
 __all__ = ["DEFAULT_DT", "PAPER_B", "PAPER_DELTA", "PAPER_E", "PAPER_M", "PAPER_VMAX", "SAMPLES_PER_SEGMENT"]
 
@@ -52,6 +52,26 @@ def parse_number(text: str) -> float:
         raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
 
 
+def parse_waypoints(text: str) -> tuple[tuple[float, ...], ...]:
+    """``X,Y,Z;X,Y,Z;…`` as points (at least three)."""
+    points = tuple(parse_numbers(p, (3,), "X,Y,Z;X,Y,Z;… (three numbers per waypoint, in metres)")
+                   for p in text.split(";") if p.strip())  # fmt: skip
+    if len(points) < 3:
+        raise argparse.ArgumentTypeError(f"{text!r} has {len(points)} waypoint(s); expected at least 3")
+    return points
+
+
+def parse_strategies(text: str) -> tuple[str, ...]:
+    """``loop,stop,blend,…``: one corner strategy each."""
+    from loopkin.paths.corners import STRATEGIES
+
+    names = tuple(p.strip() for p in text.split(","))
+    for name in names:
+        if name not in STRATEGIES:
+            raise argparse.ArgumentTypeError(f"{name!r} is not a corner strategy; expected {', '.join(STRATEGIES)}")
+    return names
+
+
 def plan_options() -> Parser:
     """The options every command that plans a path shares (``parents=`` of each sub-parser)."""
     options = Parser(add_help=False)
@@ -66,6 +86,35 @@ def plan_options() -> Parser:
     size.add_argument("--radius", type=parse_number, metavar="R", help="loop radius [m], instead of --delta")
     group.add_argument("--vmax", type=parse_number, default=PAPER_VMAX, metavar="V", help="loop speed v_max [m/s]")
     group.add_argument("--dt", type=parse_number, default=DEFAULT_DT, metavar="DT", help="sample period [s]")
+    poly = options.add_argument_group("polylines (instead of B, M, E; see the README, 'Paths')")
+    poly.add_argument(
+        "--waypoints",
+        type=parse_waypoints,
+        metavar="X,Y,Z;X,Y,Z;…",
+        help="the path's waypoints [m], at least three (use --waypoints=… when the first is negative)",
+    )
+    which = poly.add_mutually_exclusive_group()
+    which.add_argument(
+        "--corner", choices=("loop", "blend", "stop"), help="the strategy at every corner (default loop)"
+    )
+    which.add_argument("--corners", type=parse_strategies, metavar="S,S,…", help="one strategy per corner, in order")
+    poly.add_argument(
+        "--tolerance",
+        type=parse_number,
+        metavar="EPS",
+        help="blend size: largest distance from the corner point [m] (default 0.005), or --radius",
+    )
+    poly.add_argument(
+        "--transition",
+        choices=("none", "clothoid"),
+        default="none",
+        help="clothoids between straights and arcs of loops and blends (default none)",
+    )
+    length = poly.add_mutually_exclusive_group()
+    length.add_argument("--clothoid-length", type=parse_number, metavar="L", help="clothoid length [m] "
+                        "(default min(R, R·Θ/2))")  # fmt: skip
+    length.add_argument("--jerk-max", type=parse_number, metavar="J", help="peak jerk on the clothoids [m/s³], "
+                        "instead of --clothoid-length")  # fmt: skip
     return options
 
 
@@ -86,11 +135,14 @@ def arm_options() -> Parser:
 
 def plan_request(args: argparse.Namespace) -> api.PlanRequest:
     """The path options as the service layer's request."""
+    corners = args.corners if args.corners is not None else (args.corner or "loop")
     return api.PlanRequest(B=args.B, M=args.M, E=args.E, delta=args.delta, radius=args.radius, vmax=args.vmax,
-                           dt=args.dt)  # fmt: skip
+                           dt=args.dt, waypoints=args.waypoints, corners=corners, tolerance=args.tolerance,
+                           transition=args.transition, clothoid_length=args.clothoid_length,
+                           jerk_max=args.jerk_max)  # fmt: skip
 
 
-def plan_from_args(args: argparse.Namespace) -> LoopTrajectory:
+def plan_from_args(args: argparse.Namespace) -> Plan:
     """Plan the trajectory the plan options describe."""
     return plan_request(args).trajectory()
 

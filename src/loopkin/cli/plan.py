@@ -9,14 +9,32 @@ from typing import Any
 
 from loopkin import api
 from loopkin.cli.common import Parsers, plan_request
-from loopkin.trajectory import LoopTrajectory
+from loopkin.paths.polyline import PolylinePlan
 
 
-def plan_summary(plan: LoopTrajectory) -> str:
+def vec(p: Any) -> str:
+    return "(" + ", ".join(f"{c:.6g}" for c in p) + ")"
+
+
+def polyline_summary(plan: PolylinePlan) -> str:
+    lines = [f"polyline plan: {len(plan.waypoints)} waypoints, {len(plan.corners)} corners, transition "
+             f"{plan.options.transition}, v_max {plan.v_max:.6g} m/s"]  # fmt: skip
+    for c in plan.corners:
+        geo = c.geometry
+        size = f"  R {geo['R']:.6g} m" if "R" in geo else ""
+        size += f"  L {geo['clothoid_length']:.6g} m" if "clothoid_length" in geo else ""
+        size += f"  misses it by {geo['miss']:.6g} m" if c.strategy == "blend" else ""
+        times = ", ".join(f"{t:.6g}" for t in c.passages)
+        lines.append(f"  {c.name} {c.strategy} at {vec(c.point)} m{size}; passes at t = {times} s")
+    lines.append(f"  length {plan.length:.6g} m, t_e {plan.duration:.6g} s, {len(plan.path.pieces)} segments, "
+                 f"acceleration jumps at {len(plan.acceleration_jumps)} joins")  # fmt: skip
+    return "\n".join(lines)
+
+
+def plan_summary(plan: Any) -> str:
+    if isinstance(plan, PolylinePlan):
+        return polyline_summary(plan)
     g, tm = plan.geometry, plan.timing
-
-    def vec(p: Any) -> str:
-        return "(" + ", ".join(f"{c:.6g}" for c in p) + ")"
 
     lines = [
         "loop-corner plan",

@@ -22,6 +22,7 @@ from loopkin.output.records import (
     write_plan_csv,
     write_solve_csv,
 )
+from loopkin.paths.path import Plan
 from loopkin.pipeline import ArmSolution
 from loopkin.trajectory import LoopTrajectory
 
@@ -56,12 +57,11 @@ def prepare_folder(folder: Path, *, force: bool) -> None:
     (folder / MARKER).write_text("written by loopkin demo; a rerun may overwrite the files in this folder\n")
 
 
-def replay_arms(plan: LoopTrajectory, solutions: Sequence[ArmSolution]) -> list[Any]:
+def replay_arms(plan: Plan, solutions: Sequence[ArmSolution]) -> list[Any]:
     """The replay module's view of solved arms: model, visuals, base, q (N, nq), path and markers."""
     from loopkin.output.replay import ReplayArm
 
-    g = plan.geometry
-    markers = {name: getattr(g, name) for name in ("B", "M", "E", "T1", "T2", "O1")}
+    markers = plan.markers
     return [
         ReplayArm(
             name=s.arm.name,
@@ -77,8 +77,18 @@ def replay_arms(plan: LoopTrajectory, solutions: Sequence[ArmSolution]) -> list[
     ]
 
 
-def _index_html(plan: LoopTrajectory, solutions: Sequence[ArmSolution], figures: Sequence[Path], replay: str) -> str:
-    tm, g = plan.timing, plan.geometry
+def _plan_paragraph(plan: Plan) -> str:
+    if isinstance(plan, LoopTrajectory):
+        tm, g = plan.timing, plan.geometry
+        return (f"B {g.B.tolist()}, M {g.M.tolist()}, E {g.E.tolist()} m; Δ = {g.delta:.4g} m, R = {g.R:.4g} m,\n"
+                f"v_max = {plan.v_max:.4g} m/s; t_e = {tm.t_e:.6g} s, passes through M at {tm.t_M1:.6g} s and "
+                f"{tm.t_M2:.6g} s.")  # fmt: skip
+    corners = "; ".join(f"{m.label} at " + ", ".join(f"{t:.4g}" for _, t in m.passages) + " s" for m in plan.marks)
+    return (f"A polyline of {plan.length:.4g} m at v_max = {plan.v_max:.4g} m/s, "
+            f"t_e = {plan.duration:.6g} s; corners: {corners}.")  # fmt: skip
+
+
+def _index_html(plan: Plan, solutions: Sequence[ArmSolution], figures: Sequence[Path], replay: str) -> str:
     images = "\n".join(
         f'<figure><img src="{f.name}" alt="{f.stem}"><figcaption>{f.stem}</figcaption></figure>' for f in figures
     )
@@ -90,9 +100,8 @@ def _index_html(plan: LoopTrajectory, solutions: Sequence[ArmSolution], figures:
     return f"""<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>loopkin demo</title><style>{style}</style></head>
 <body>
-<h1>loopkin demo: the paper's loop corner on three arms</h1>
-<p>B {g.B.tolist()}, M {g.M.tolist()}, E {g.E.tolist()} m; Δ = {g.delta:.4g} m, R = {g.R:.4g} m,
-v_max = {plan.v_max:.4g} m/s; t_e = {tm.t_e:.6g} s, passes through M at {tm.t_M1:.6g} s and {tm.t_M2:.6g} s.</p>
+<h1>loopkin demo: {"the paper's loop corner" if isinstance(plan, LoopTrajectory) else "a polyline"} on three arms</h1>
+<p>{_plan_paragraph(plan)}</p>
 <p><a href="{replay}">Replay the motion of the three arms in 3-D</a> (self-contained, works offline).
 Data: <a href="plan.json">plan.json</a>, <a href="solve.json">solve.json</a>, <a href="plan.csv">plan.csv</a>,
 {", ".join(f'<a href="{s.arm.name}.csv">{s.arm.name}.csv</a>' for s in solutions)}.</p>
@@ -106,9 +115,7 @@ Data: <a href="plan.json">plan.json</a>, <a href="solve.json">solve.json</a>, <a
 """
 
 
-def write_demo(
-    folder: Path, plan: LoopTrajectory, solutions: Sequence[ArmSolution], *, force: bool = False
-) -> DemoOutput:
+def write_demo(folder: Path, plan: Plan, solutions: Sequence[ArmSolution], *, force: bool = False) -> DemoOutput:
     """Write the plan and solve JSON, one CSV per arm, every figure, the replay HTML and ``index.html``."""
     from loopkin.output.plots import JOINT_QUANTITIES, fig_joints, plan_figures, save_figure
     from loopkin.output.replay import write_replay_html

@@ -17,11 +17,10 @@ from matplotlib.figure import Figure
 
 from loopkin.inputs import FloatArray
 from loopkin.output.files import atomic_write
-from loopkin.trajectory import CartesianSamples, LoopTrajectory
+from loopkin.paths.path import CartesianSamples, Plan
 
 DPI = 200  # print quality
 _AXES = ("x", "y", "z")
-_MARKERS = ("B", "M", "E", "T1", "T2", "O1")
 
 
 def _figure(rows: int = 1, cols: int = 1, height: float = 3.2) -> tuple[Figure, Any]:
@@ -30,24 +29,31 @@ def _figure(rows: int = 1, cols: int = 1, height: float = 3.2) -> tuple[Figure, 
     return fig, fig.subplots(rows, cols, squeeze=False)
 
 
-def _mark_loop(ax: Axes, plan: LoopTrajectory) -> None:
-    """Shade the loop period M→T1→T2→M and mark the two passes through M, as the paper does."""
-    tm = plan.timing
-    ax.axvspan(tm.t_M1, tm.t_M2, color="tab:orange", alpha=0.12, lw=0, label="loop M→T1→T2→M")
-    for t, name in ((tm.t_M1, "$t_{M1}$"), (tm.t_M2, "$t_{M2}$")):
-        ax.axvline(t, color="tab:orange", lw=0.8, ls="--")
-        ax.annotate(
-            name,
-            (t, 0.98),
-            xycoords=("data", "axes fraction"),
-            ha="left",
-            va="top",
-            fontsize=8,
-            xytext=(2, 0),
-            textcoords="offset points",
-        )
-    ax.set_xlim(0.0, tm.t_e)
+def _mark_loop(ax: Axes, plan: Plan) -> None:
+    """Shade every loop and blend (the loop period M→T1→T2→M of the paper) and mark every pass through a corner
+    point, as the paper does for its one loop."""
+    shaded = False
+    for mark in plan.marks:
+        if mark.span is not None:
+            ax.axvspan(
+                *mark.span,
+                color="tab:orange",
+                alpha=0.12,
+                lw=0,
+                label=mark.label if len(plan.marks) == 1 else ("loops and blends" if not shaded else None),
+            )
+            shaded = True
+        for name, t in mark.passages:
+            _passage(ax, t, name)
+    ax.set_xlim(0.0, plan.duration)
     ax.grid(True, lw=0.3)
+
+
+def _passage(ax: Axes, t: float, name: str) -> None:
+    """A dashed line at time ``t`` [s] labelled ``name`` at the top of the axes."""
+    ax.axvline(t, color="tab:orange", lw=0.8, ls="--")
+    ax.annotate(name, (t, 0.98), xycoords=("data", "axes fraction"), ha="left", va="top", fontsize=8, xytext=(2, 0),
+                textcoords="offset points")  # fmt: skip
 
 
 def _axes_used(samples: CartesianSamples) -> tuple[int, ...]:
@@ -56,17 +62,15 @@ def _axes_used(samples: CartesianSamples) -> tuple[int, ...]:
     return (0, 1, 2) if z_moves else (0, 1)
 
 
-def fig_path(plan: LoopTrajectory, samples: CartesianSamples) -> Figure:
+def fig_path(plan: Plan, samples: CartesianSamples) -> Figure:
     """Fig. 4: the path in xyz with B, M, E, T1, T2 and O1 marked."""
     fig = Figure(figsize=(6.5, 5.5), layout="constrained")
     FigureCanvasAgg(fig)
     ax = fig.add_subplot(projection="3d")
     p = samples.position
     ax.plot(p[:, 0], p[:, 1], p[:, 2], color="tab:blue", lw=1.5, label="path")
-    g = plan.geometry
-    for name in _MARKERS:
-        point = getattr(g, name)
-        ax.scatter(*point, s=18, color="k" if name != "O1" else "tab:red")
+    for name, point in plan.markers.items():
+        ax.scatter(*point, s=18, color="tab:red" if "O" in name else "k")
         ax.text(*point, f"  {name}", fontsize=9)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
@@ -80,7 +84,7 @@ def fig_path(plan: LoopTrajectory, samples: CartesianSamples) -> Figure:
     return fig
 
 
-def fig_positions(plan: LoopTrajectory, samples: CartesianSamples) -> Figure:
+def fig_positions(plan: Plan, samples: CartesianSamples) -> Figure:
     """Fig. 5: a) positions over time; b) position along the path."""
     fig, ax = _figure(2, 1)
     for k in _axes_used(samples):
@@ -98,7 +102,7 @@ def fig_positions(plan: LoopTrajectory, samples: CartesianSamples) -> Figure:
 
 
 def _vector_figure(
-    plan: LoopTrajectory, samples: CartesianSamples, values: FloatArray, symbol: str, unit: str, title: str
+    plan: Plan, samples: CartesianSamples, values: FloatArray, symbol: str, unit: str, title: str
 ) -> Figure:
     fig, ax = _figure(1, 1, height=3.6)
     a = ax[0, 0]
@@ -113,17 +117,17 @@ def _vector_figure(
     return fig
 
 
-def fig_velocities(plan: LoopTrajectory, samples: CartesianSamples) -> Figure:
+def fig_velocities(plan: Plan, samples: CartesianSamples) -> Figure:
     """Fig. 6: velocity components and resultant."""
     return _vector_figure(plan, samples, samples.velocity, "v", "m/s", "End-effector velocity (Fig. 6)")
 
 
-def fig_accelerations(plan: LoopTrajectory, samples: CartesianSamples) -> Figure:
+def fig_accelerations(plan: Plan, samples: CartesianSamples) -> Figure:
     """Fig. 7: acceleration components and resultant."""
     return _vector_figure(plan, samples, samples.acceleration, "a", "m/s²", "End-effector acceleration (Fig. 7)")
 
 
-def fig_jerk(plan: LoopTrajectory, samples: CartesianSamples) -> Figure:
+def fig_jerk(plan: Plan, samples: CartesianSamples) -> Figure:
     """The tool's jerk, which the paper does not show (zero at B, M and E)."""
     return _vector_figure(plan, samples, samples.jerk, "j", "m/s³", "End-effector jerk")
 
@@ -145,7 +149,7 @@ PAPER_FIGURES = {
 
 
 def fig_joints(
-    plan: LoopTrajectory,
+    plan: Plan,
     arm: str,
     t: FloatArray,
     values: FloatArray,
@@ -178,7 +182,7 @@ def save_figure(fig: Figure, path: Path, *, overwrite: bool = False) -> Path:
                         binary=True)  # fmt: skip
 
 
-def plan_figures(plan: LoopTrajectory, samples: CartesianSamples) -> dict[str, Figure]:
+def plan_figures(plan: Plan, samples: CartesianSamples) -> dict[str, Figure]:
     """Every Cartesian figure, by file stem."""
     return {
         "fig04_path": fig_path(plan, samples),

@@ -11,8 +11,12 @@ from loopkin.inputs import FloatArray
 from loopkin.trajectory import SEGMENTS, CartesianSamples, LoopTrajectory
 
 
-def plan_record(plan: LoopTrajectory) -> dict[str, Any]:
-    """The ``loopkin plan --json`` document: geometry, timing and lengths in SI units (m, s, rad)."""
+def plan_record(plan: Any) -> dict[str, Any]:
+    """The ``loopkin plan --json`` document: geometry, timing and lengths in SI units (m, s, rad); a polyline's
+    document is its own (:meth:`loopkin.paths.polyline.PolylinePlan.record`)."""
+    if not isinstance(plan, LoopTrajectory):
+        record: dict[str, Any] = plan.record()
+        return record
     g, tm = plan.geometry, plan.timing
     return {
         "geometry": {

@@ -102,8 +102,8 @@ class ReplayArm:
         path = as_points(f"{where} path", self.path, min_count=2)
         markers = {}
         for key, value in self.markers.items():
-            if key not in MARKER_NAMES:
-                raise InvalidInput(f"{where} markers", f"unknown marker {key!r}", f"names among {MARKER_NAMES}")
+            if not (isinstance(key, str) and key.replace(".", "").replace("_", "").isalnum()):  # a meshcat path part
+                raise InvalidInput(f"{where} markers", f"marker name {key!r}", "letters, digits, '.' and '_'")
             markers[key] = as_point(f"{where} markers[{key}]", value)
         if not 0 <= self.tool_frame_id < self.model.nframes:
             raise InvalidInput(
@@ -357,7 +357,7 @@ def _build_scene(vis: Any, arms: Sequence[ReplayArm], motions: Sequence[_Motion]
         line = mg.PointsGeometry(np.ascontiguousarray((arm.path + shift).T, dtype=np.float32))
         vis[f"{node}/path"].set_object(mg.Line(line, mg.LineBasicMaterial(color=PATH_COLOUR)))
         for key, point in arm.markers.items():
-            material = mg.MeshPhongMaterial(color=MARKER_COLOURS[key])
+            material = mg.MeshPhongMaterial(color=MARKER_COLOURS.get(key, MARKER_COLOURS.get(key[-2:], 0x444444)))
             vis[f"{node}/markers/{key}"].set_object(mg.Sphere(layout.radius), material)
             vis[f"{node}/markers/{key}"].set_transform(_translation(point + shift))
     # The camera orbits the world origin: move the world so that the scene centre sits there.

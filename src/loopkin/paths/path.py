@@ -61,9 +61,9 @@ class CartesianSamples:
         return [self.names[i] for i in self.segment]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Piece:
-    """One named segment with the speed law along it."""
+    """One named segment with the speed law along it (compared by identity: it holds arrays)."""
 
     name: str
     segment: Segment
@@ -118,6 +118,16 @@ def _selectors(t: FloatArray, segment: NDArray[np.int16], bounds: FloatArray) ->
 
 
 @dataclass(frozen=True)
+class CornerMark:
+    """What figures mark of one corner: ``label``, the ``span`` (start, end) [s] it runs at v_max (None for a
+    stop) and its ``passages``: (label, time [s]) of every pass through (or closest to) the corner point."""
+
+    label: str
+    span: tuple[float, float] | None
+    passages: tuple[tuple[str, float], ...]
+
+
+@dataclass(frozen=True)
 class PathTiming:
     """Times of a path [s]: ``t_e`` the duration, ``boundaries`` (P + 1,) the start of each piece and the end."""
 
@@ -140,6 +150,12 @@ class Plan(Protocol):
     def duration(self) -> float: ...
 
     @property
+    def length(self) -> float: ...
+
+    @property
+    def timing(self) -> Any: ...
+
+    @property
     def shortest_segment(self) -> float: ...
 
     @property
@@ -150,6 +166,12 @@ class Plan(Protocol):
     def times(self, dt: Any) -> FloatArray: ...
 
     def sample_uniform(self, dt: Any) -> CartesianSamples: ...
+
+    @property
+    def markers(self) -> dict[str, FloatArray]: ...
+
+    @property
+    def marks(self) -> tuple[CornerMark, ...]: ...
 
 
 @dataclass(frozen=True)

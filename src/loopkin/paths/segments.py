@@ -30,7 +30,7 @@ def _column(s: Any) -> FloatArray:
     return np.atleast_1d(np.asarray(s, dtype=float))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Segment:
     """A piece of path geometry (base class). ``origin``: (3,) [m]; ``rotation``: (3, 3) local → world, or None
     when the canonical curve is written in world coordinates; ``rho`` [m] the scale; ``theta_start`` and ``sense``
@@ -105,7 +105,7 @@ class Segment:
                 "end": self.point(self.length).tolist()}  # fmt: skip
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Line(Segment):
     """The straight segment from ``origin`` along ``direction`` (unit, (3,)) over ``length`` [m]: U(θ) = θ û."""
 
@@ -136,7 +136,7 @@ class Line(Segment):
         return np.zeros(_column(s).size)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Arc(Segment):
     """A circular arc of radius ``rho`` = R [m] about ``origin`` (the centre) in the plane of the first two columns
     of ``rotation``, from angle ``theta_start`` [rad] through ``length`` / R [rad]: U(θ) = (cos θ, sin θ, 0)."""
@@ -163,7 +163,7 @@ class Arc(Segment):
         return np.zeros(_column(s).size)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Clothoid(Segment):
     """A clothoid (Euler spiral): curvature linear in arc length. Canonical U(θ) = (C(θ), S(θ), 0) with curvature
     π θ; scaled by ``rho`` = a = √(π R L) it reaches 1/R after L. ``sense`` = +1 runs from the straight (κ = 0,
