@@ -271,7 +271,7 @@ def test_bad_inputs_are_named(replay_arms: dict[str, ReplayArm]) -> None:
         ("offsets", lambda: replay.replay_html([arm], t, offsets=[[0, 0]])),
         ("arms", lambda: replay.replay_html([], t)),
         ("q", lambda: ReplayArm("x", arm.model, arm.visual_model, arm.base, arm.q[:, :2], arm.path, {}, 0)),
-        ("markers", lambda: ReplayArm("x", arm.model, arm.visual_model, arm.base, arm.q, arm.path, {"Z": M}, 0)),
+        ("markers", lambda: ReplayArm("x", arm.model, arm.visual_model, arm.base, arm.q, arm.path, {"a/b": M}, 0)),
     ]
     for parameter, call in cases:
         with pytest.raises(InvalidInput) as raised:

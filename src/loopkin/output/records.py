@@ -8,14 +8,15 @@ from typing import IO, Any
 import numpy as np
 
 from loopkin.inputs import FloatArray
-from loopkin.trajectory import SEGMENTS, CartesianSamples, LoopTrajectory
+from loopkin.trajectory import SEGMENTS, CartesianSamples
 
 
 def plan_record(plan: Any) -> dict[str, Any]:
     """The ``loopkin plan --json`` document: geometry, timing and lengths in SI units (m, s, rad); a polyline's
     document is its own (:meth:`loopkin.paths.polyline.PolylinePlan.record`)."""
-    if not isinstance(plan, LoopTrajectory):
-        record: dict[str, Any] = plan.record()
+    own = getattr(plan, "record", None)
+    if callable(own):
+        record: dict[str, Any] = own()
         return record
     g, tm = plan.geometry, plan.timing
     return {
