@@ -1,0 +1,108 @@
+"""Tracking measures of one simulated run against the planned path's geometry."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from loopkin.crosschecks import tool_positions
+from loopkin.inputs import FloatArray
+from loopkin.robots import Arm
+from loopkin.study.simulate import Motion, Reference
+
+#: Nearest polyline vertices whose two adjacent segments are searched for the closest point.
+NEIGHBOURS = 4
+
+
+def distance_to_polyline(points: FloatArray, vertices: FloatArray) -> FloatArray:
+    """(N,) distance [m] from each of ``points`` (N, 3) to the polyline through ``vertices`` (V, 3).
+
+    The closest point is searched on the segments next to the :data:`NEIGHBOURS` nearest vertices (k-d tree), each
+    by exact projection. With the planned path sampled at spacing s, the polyline is within s²/(8 R) of a circle
+    of radius R (2·10⁻⁹ m at s = 12.5 µm, R = 9 mm).
+    """
+    if vertices.shape[0] < 2:
+        return np.asarray(np.linalg.norm(points - vertices[0], axis=1), dtype=float)
+    _, idx = cKDTree(vertices).query(points, k=min(NEIGHBOURS, vertices.shape[0]))
+    idx = np.atleast_2d(idx.T).T if idx.ndim == 1 else idx
+    best = np.full(points.shape[0], np.inf)
+    last = vertices.shape[0] - 1
+    for col in range(idx.shape[1]):
+        for offset in (-1, 0):  # segment (i-1, i) and (i, i+1)
+            a_i = np.clip(idx[:, col] + offset, 0, last - 1)
+            a, b = vertices[a_i], vertices[a_i + 1]
+            ab = b - a
+            length2 = np.einsum("ij,ij->i", ab, ab)
+            s = np.einsum("ij,ij->i", points - a, ab) / np.where(length2 > 0.0, length2, 1.0)
+            s = np.clip(np.where(length2 > 0.0, s, 0.0), 0.0, 1.0)
+            d = np.linalg.norm(points - (a + s[:, None] * ab), axis=1)
+            best = np.minimum(best, d)
+    return best
+
+
+@dataclass(frozen=True)
+class TrackingMeasures:
+    """One run's tracking measures, lengths in [m]:
+
+    ``path_max`` / ``path_rms``: largest / RMS (over the step times) distance from the simulated tool position to
+    the planned path's geometry; ``same_time_max``: largest distance to the planned point at the same time;
+    ``miss_M1`` / ``miss_M2``: closest approach of the simulated tool path to M around the first / second pass
+    (before / after the middle of the loop); ``loop_contour``: largest distance from the tool, between the two
+    planned passes through M, to the planned loop M→T1→arc→T2→M; ``torque_ratio``: largest |u_j| / effort limit_j
+    over joints and time, ``torque_joint`` the joint where it occurs."""
+
+    path_max: float
+    path_rms: float
+    same_time_max: float
+    miss_M1: float
+    miss_M2: float
+    loop_contour: float
+    torque_ratio: float
+    torque_joint: str
+
+
+def simulated_tool(arm: Arm, motion: Motion) -> FloatArray:
+    """(S, 3) tool positions [m] in the world frame by forward kinematics of the simulated link positions."""
+    model = arm.model
+    return arm.to_world(tool_positions(model, model.createData(), arm.tool_frame_id, motion.q))
+
+
+def step_rows(ref: Reference) -> FloatArray:
+    """Indices into the reference's stage grid of the simulation's logged rows (start of run, end of each step)."""
+    g = ref.grid
+    rows = [0]
+    for k, n in enumerate(g.steps):
+        rows.extend(g.start[k] + 2 * np.arange(1, n + 1))
+    return np.asarray(rows)
+
+
+def measure(plan: Any, arm: Arm, ref: Reference, motion: Motion) -> TrackingMeasures:
+    """All :class:`TrackingMeasures` of ``motion`` following ``ref`` (the plan ``plan``)."""
+    tool = simulated_tool(arm, motion)
+    path = ref.position
+    d_path = distance_to_polyline(tool, path)
+    planned_now = ref.position[step_rows(ref)]
+    tm = plan.timing
+    M = np.asarray(plan.geometry.M, dtype=float)
+    middle = 0.5 * (tm.t_M1 + tm.t_M2)
+    first = motion.t <= middle
+    miss = [float(distance_to_polyline(M[None, :], tool[part])[0]) for part in (first, ~first)]
+    in_loop_ref = (ref.grid.t >= tm.t_M1) & (ref.grid.t <= tm.t_M2)
+    in_loop = (motion.t >= tm.t_M1) & (motion.t <= tm.t_M2)
+    contour = distance_to_polyline(tool[in_loop], path[in_loop_ref])
+    effort = arm.limits.effort
+    ratio = np.abs(motion.u).max(axis=0) / effort
+    j = int(np.argmax(ratio))
+    return TrackingMeasures(
+        path_max=float(d_path.max()),
+        path_rms=float(np.sqrt(np.mean(d_path**2))),
+        same_time_max=float(np.linalg.norm(tool - planned_now, axis=1).max()),
+        miss_M1=miss[0],
+        miss_M2=miss[1],
+        loop_contour=float(contour.max()) if contour.size else float("nan"),
+        torque_ratio=float(ratio[j]),
+        torque_joint=arm.joint_names[j],
+    )
