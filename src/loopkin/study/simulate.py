@@ -1,22 +1,26 @@
 """Feedforward + motor PD on the flexible-joint arm (:mod:`loopkin.study.model`), integrated by fixed-step RK4.
 
 Reference (:func:`build_reference`): the planned tool motion mapped to q_d, q̇_d, q̈_d by loopkin's pipeline
-(analytic IK, Jacobian, drift) and τ_d = RNEA(q_d, q̇_d, q̈_d). For the link to follow q_d the spring must carry
-τ_d, so the motor leads by θ_d = q_d + K⁻¹ τ_d, with θ̇_d = q̇_d + K⁻¹ τ̇_d and θ̈_d = q̈_d + K⁻¹ τ̈_d; the motor
-feedforward is what the motor equation needs on (q_d, θ_d):
+(analytic IK, Jacobian, drift) and τ_d = RNEA(q_d, q̇_d, q̈_d). For the link to follow q_d the joint must carry
+τ_d: K e + D ė = τ_d with e = θ_d − q_d, so the motor leads by θ_d = q_d + e. Without damping e = K⁻¹ τ_d; with
+it we take the first-order correction (c = D K⁻¹, a time constant, 0.1-0.3 ms at the defaults):
 
-    u_ff = B θ̈_d + τ_d + D K⁻¹ τ̇_d.
+    e = K⁻¹ (τ_d − c τ̇_d),   ė = K⁻¹ (τ̇_d − c τ̈_d),   ë = K⁻¹ (τ̈_d − c τ⃛_d),
 
-The link then feels K(θ_d − q_d) + D(θ̇_d − q̇_d) = τ_d + D K⁻¹ τ̇_d: a residual D K⁻¹ τ̇_d on top of the rigid
-torque (0 for D = 0; it falls as 1/K at fixed D). The rigid reference (K = ∞) has one body per joint of inertia
-M(q) + B: u_ff = τ_d + B q̈_d, PD on the link (= motor) position.
+which leaves the link a residual K e + D ė − τ_d = −c² τ̈_d (instead of c τ̇_d for e = K⁻¹ τ_d alone; both fall as
+1/K at fixed D). The motor feedforward is what the motor equation needs on (q_d, θ_d):
 
-τ̇_d and τ̈_d: second-order finite differences (``np.gradient``, one-sided second order at the ends) of τ_d on the
-half-step grid, separately on each interval between the plan's acceleration jumps, so that no stencil straddles a
-jump. The loop's acceleration jumps at T1 and T2 (the centripetal acceleration v²/R switches on and off), so τ_d
-jumps there by Δτ and θ_d by K⁻¹ Δτ: a step in the motor reference whose derivative (an impulse in θ̇_d, a doublet
-in θ̈_d) no motor can follow. Those impulses are left out, the step is kept: the PD and the spring see it, and
-the transient that follows is the part of the tracking error that no feedforward removes.
+    u_ff = B (q̈_d + ë) + K e + D ė.
+
+The rigid reference (K = ∞) has one body per joint of inertia M(q) + B: u_ff = τ_d + B q̈_d, PD on the link
+(= motor) position.
+
+τ̇_d, τ̈_d, τ⃛_d: second-order finite differences (``np.gradient``, one-sided second order at the ends), applied in
+turn, of τ_d on the half-step grid, separately on each interval between the plan's acceleration jumps, so that no
+stencil straddles a jump. The loop's acceleration jumps at T1 and T2 (the centripetal acceleration v²/R switches
+on and off), so τ_d jumps there by Δτ and θ_d by K⁻¹ Δτ: a step in the motor reference whose derivatives (an
+impulse in θ̇_d, a doublet in θ̈_d) no motor can follow. Those impulses are left out, the step is kept: the PD and
+the spring see it, and the transient that follows is the part of the tracking error that no feedforward removes.
 
 Integration: classical RK4 at a fixed step h ≤ ``h_max`` (default 0.1 ms), each jump-free interval split into an
 integer number of equal steps (so steps start and end on the jumps and every stage sees one side of them; the
@@ -27,6 +31,7 @@ resolves the elastic oscillation. The error is O(h⁴) per unit time; tests show
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -83,7 +88,7 @@ def make_grid(duration: float, jumps: FloatArray, h_max: float) -> Grid:
     edges = np.concatenate([[0.0], jumps, [duration]])
     steps, hs, parts, starts = [], [], [], []
     offset = 0
-    for a, b in zip(edges[:-1], edges[1:], strict=True):
+    for a, b in itertools.pairwise(edges):
         n = max(1, math.ceil((b - a) / h_max - 1e-9))
         h = (b - a) / n
         t = a + np.arange(2 * n + 1) * (h / 2.0)
@@ -100,8 +105,9 @@ def make_grid(duration: float, jumps: FloatArray, h_max: float) -> Grid:
 
 @dataclass(frozen=True)
 class Reference:
-    """The planned motion on the stage grid: ``q_d``, ``qd_d``, ``qdd_d``, ``tau_d``, ``taud_d``, ``taudd_d``
-    (N, nv); ``position`` (N, 3) planned tool position [m] (world frame)."""
+    """The planned motion on the stage grid: ``q_d``, ``qd_d``, ``qdd_d``, ``tau_d`` and its first three time
+    derivatives ``taud_d``, ``taudd_d``, ``tauddd_d`` (N, nv); ``position`` (N, 3) planned tool position [m]
+    (world frame)."""
 
     grid: Grid
     q_d: FloatArray
@@ -110,6 +116,7 @@ class Reference:
     tau_d: FloatArray
     taud_d: FloatArray
     taudd_d: FloatArray
+    tauddd_d: FloatArray
     position: FloatArray
 
 
@@ -133,14 +140,16 @@ def build_reference(plan: Any, arm: Arm, grid: Grid) -> Reference:
     tau = rnea_torques(arm.model, arm.model.createData(), m.q, m.qd, m.qdd, num_threads=1)
     taud = _interval_gradient(grid, tau)
     taudd = _interval_gradient(grid, taud)
+    tauddd = _interval_gradient(grid, taudd)
     return Reference(grid=grid, q_d=m.q, qd_d=m.qd, qdd_d=m.qdd, tau_d=tau, taud_d=taud, taudd_d=taudd,
-                     position=samples.position)  # fmt: skip
+                     tauddd_d=tauddd, position=samples.position)  # fmt: skip
 
 
 @dataclass(frozen=True)
 class Motion:
     """Simulated motion at the step times: ``t`` (S,) [s]; ``q``, ``qd``, ``theta``, ``thetad``, ``u`` (S, nv)
-    (for the rigid reference θ = q); ``step`` (S,) the RK4 step that led to each row (0 for the first)."""
+    (for the rigid reference θ = q); ``step`` (S,) the RK4 step that led to each row (0 for the first). ``u`` is
+    the controller's torque at each logged state (at a jump time its right-hand limit)."""
 
     t: FloatArray
     q: FloatArray
@@ -156,12 +165,14 @@ def motor_reference(ref: Reference, drives: DriveParameters) -> tuple[FloatArray
     if drives.rigid:
         u_ff = ref.tau_d + drives.B * ref.qdd_d
         return ref.q_d, ref.qd_d, ref.qdd_d, u_ff
-    inv_k = 1.0 / drives.K
-    theta = ref.q_d + inv_k * ref.tau_d
-    thetad = ref.qd_d + inv_k * ref.taud_d
-    thetadd = ref.qdd_d + inv_k * ref.taudd_d
-    u_ff = drives.B * thetadd + ref.tau_d + drives.D * inv_k * ref.taud_d
-    return theta, thetad, thetadd, u_ff
+    K, D = drives.K, drives.D
+    c = D / K
+    e = (ref.tau_d - c * ref.taud_d) / K
+    ed = (ref.taud_d - c * ref.taudd_d) / K
+    edd = (ref.taudd_d - c * ref.tauddd_d) / K
+    thetadd = ref.qdd_d + edd
+    u_ff = drives.B * thetadd + K * e + D * ed
+    return ref.q_d + e, ref.qd_d + ed, thetadd, u_ff
 
 
 def link_acceleration(model: pin.Model, data: pin.Data, method: Dynamics) -> Callable[[Any, Any, Any], FloatArray]:
@@ -192,7 +203,7 @@ def stable_step(arm: Arm, drives: DriveParameters, pd: MotorPD, q0: FloatArray, 
 
 def simulate(
     ref: Reference,
-    arm: Arm,
+    model: pin.Model,
     drives: DriveParameters,
     pd: MotorPD,
     *,
@@ -201,8 +212,8 @@ def simulate(
     forcing: bool = True,
 ) -> Motion:
     """Integrate the closed loop over ``ref.grid`` by RK4, starting on the reference (or at ``x0`` = (q, q̇, θ, θ̇)
-    stacked, (4 nv,)). ``forcing=False``: u = 0 (free motion, for the energy test)."""
-    model = arm.model if not drives.rigid else _with_armature(arm.model, drives.B)
+    stacked, (4 nv,)). ``model``: the link side (an arm's ``.model``). ``forcing=False``: u = 0 (free motion)."""
+    model = model if not drives.rigid else _with_armature(model, drives.B)
     data = model.createData()
     accel = link_acceleration(model, data, dynamics)
     nv = model.nv
@@ -240,40 +251,19 @@ def simulate(
         for s in range(n):
             i = base + 2 * s
             k1, u1 = f(i, x)
-            if s == 0 and k == 0:
+            if row == 0:
                 states[0], torques[0], times[0] = x, u1, grid.t[0]
+            else:
+                torques[row] = u1  # u at the logged state (the controller's output there, right-hand limit)
             k2, _ = f(i + 1, x + 0.5 * h * k1)
             k3, _ = f(i + 1, x + 0.5 * h * k2)
-            k4, u4 = f(i + 2, x + h * k3)
+            k4, _ = f(i + 2, x + h * k3)
             x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
             row += 1
             states[row], times[row], step_h[row] = x, grid.t[i + 2], h
-            torques[row] = u4  # refined below: u at the new state
-    # u at each logged state (the torque the controller applies there), for the effort measure.
-    for r in range(total):
-        torques[r] = _torque_at(r, states[r], times, grid, u_ff, theta_d, thetad_d, kp, kd, nv, rigid)
+    torques[row] = f(grid.t.size - 1, x)[1]
     return Motion(t=times, q=states[:, :nv], qd=states[:, nv : 2 * nv], theta=states[:, 2 * nv : 3 * nv],
                   thetad=states[:, 3 * nv :], u=torques, step=step_h)  # fmt: skip
-
-
-def _torque_at(r: int, x: FloatArray, times: FloatArray, grid: Grid, u_ff: FloatArray, theta_d: FloatArray,
-               thetad_d: FloatArray, kp: FloatArray, kd: FloatArray, nv: int, rigid: bool) -> FloatArray:  # fmt: skip
-    i = _stage_index(r, grid)
-    pos = x[:nv] if rigid else x[2 * nv : 3 * nv]
-    vel = x[nv : 2 * nv] if rigid else x[3 * nv :]
-    return np.asarray(u_ff[i] + kp * (theta_d[i] - pos) + kd * (thetad_d[i] - vel), dtype=float)
-
-
-def _stage_index(r: int, grid: Grid) -> int:
-    """Index in ``grid.t`` of logged row ``r`` (row 0 is the start; row r ends step r)."""
-    if r == 0:
-        return 0
-    done = 0
-    for k, n in enumerate(grid.steps):
-        if r <= done + n:
-            return grid.start[k] + 2 * (r - done)
-        done += n
-    raise IndexError(r)
 
 
 def _with_armature(model: pin.Model, B: FloatArray) -> pin.Model:
@@ -282,9 +272,8 @@ def _with_armature(model: pin.Model, B: FloatArray) -> pin.Model:
     return rigid
 
 
-def energy(arm: Arm, drives: DriveParameters, motion: Motion) -> FloatArray:
+def energy(model: pin.Model, drives: DriveParameters, motion: Motion) -> FloatArray:
     """(S,) total energy [J]: link kinetic + gravity potential + motor kinetic ½ θ̇ᵀBθ̇ + spring ½ (θ−q)ᵀK(θ−q)."""
-    model = arm.model
     data = model.createData()
     out = np.empty(motion.t.size)
     for r in range(motion.t.size):
