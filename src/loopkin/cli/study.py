@@ -1,0 +1,118 @@
+"""``loopkin study tracking``: how loop size affects tracking on arms with elastic joints, swept on Dask."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+from loopkin.cli.common import ARM_CHOICES, PAPER_B, PAPER_E, PAPER_M, Parsers, parse_number, parse_point
+from loopkin.errors import InvalidInput
+
+#: The default sweep: loop radius 4-24 mm (the paper's is 9 mm), speed 0.15-0.45 m/s (the paper's 0.25),
+#: stiffness ×0.25, ×1, ×4 the default drives'.
+DEFAULT_RADIUS = "0.004:0.024:6"
+DEFAULT_VMAX = "0.15:0.45:4"
+DEFAULT_STIFFNESS = "0.25,1,4"
+
+
+def _range(text: str) -> tuple[float, ...]:
+    from loopkin.study.sweep import parse_range
+
+    try:
+        return parse_range("range", text)
+    except InvalidInput as error:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected {error.valid}") from None
+
+
+def _factors(text: str) -> tuple[float, ...]:
+    try:
+        values = tuple(float(p) for p in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not comma-separated numbers (inf for rigid)") from None
+    if not all(v > 0 and not math.isnan(v) for v in values) or len(set(values)) != len(values):
+        raise argparse.ArgumentTypeError(f"{text!r}: expected distinct stiffness factors > 0 (inf for rigid)")
+    return values
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected at least 1")
+    return value
+
+
+def run(args: argparse.Namespace) -> int:
+    from loopkin.robots import ARM_NAMES
+    from loopkin.study.evaluate import StudySettings
+    from loopkin.study.figures import write_figures
+    from loopkin.study.sweep import grid_points, read_table, run_sweep
+
+    for name, value in (("step", args.step), ("bandwidth", args.bandwidth), ("tolerance", args.tolerance)):
+        if not (value > 0 and math.isfinite(value)):
+            raise InvalidInput(name, f"{value!r}", "a finite number > 0")
+    if args.step > 1e-4:
+        raise InvalidInput("step", f"{args.step:g} s", "a largest RK4 step ≤ 1e-4 s (0.1 ms)")
+    arms = ARM_NAMES if args.arm == "all" else (args.arm,)
+    settings = StudySettings(B=tuple(args.B), M=tuple(args.M), E=tuple(args.E), h_max=args.step,
+                             f_c=args.bandwidth)  # fmt: skip
+    points = grid_points(arms, args.radius, args.vmax, args.stiffness)
+    where = f"the cluster at {args.scheduler}" if args.scheduler else "a LocalCluster on this machine"
+    print(f"{len(points)} simulations on {where}, writing to {args.out}/", file=sys.stderr)
+    try:
+        result = run_sweep(points, args.out, settings, scheduler=args.scheduler, workers=args.workers,
+                           resume=args.resume, progress=not args.quiet)  # fmt: skip
+    except KeyboardInterrupt:
+        kept = len(read_table(args.out))
+        print(f"loopkin study tracking: interrupted; {kept} of {len(points)} rows kept in {args.out}/ "
+              "(rerun with --resume to finish)", file=sys.stderr)  # fmt: skip
+        return 130
+    files = write_figures(args.out, result.rows, args.tolerance)
+    failed = sum(1 for row in result.rows if row["status"] != "ok")
+    print((args.out / "summary.md").read_text())
+    print(f"{result.evaluated} evaluated, {result.skipped} already done, {failed} refused by the pipeline; "
+          f"{result.seconds:.1f} s; wrote table.parquet, table.csv and {len(files)} figures/summaries "
+          f"to {Path(args.out).resolve()}/")  # fmt: skip
+    return 0
+
+
+def register(commands: Any, parsers: Parsers) -> None:
+    study = commands.add_parser("study", help="studies built on the pipeline (tracking with elastic joints)")
+    kinds = study.add_subparsers(dest="study", required=True, metavar="STUDY", parser_class=type(study))
+    tracking = kinds.add_parser(
+        "tracking",
+        help="sweep loop radius × speed × joint stiffness on Dask: tracking error with elastic joints",
+        description="Simulate the loop on arms with elastic joints (Spong's model, feedforward + motor PD) over "
+        "loop radius × speed × stiffness, on a Dask LocalCluster or an existing cluster (--scheduler).",
+    )
+    tracking.add_argument("--arm", choices=ARM_CHOICES, default="all", help="arm to sweep (default all)")
+    tracking.add_argument("--radius", type=_range, default=_range(DEFAULT_RADIUS), metavar="A:B:N",
+                          help=f"loop radii [m], N values from A to B (default {DEFAULT_RADIUS})")  # fmt: skip
+    tracking.add_argument("--vmax", type=_range, default=_range(DEFAULT_VMAX), metavar="A:B:N",
+                          help=f"loop speeds [m/s] (default {DEFAULT_VMAX})")  # fmt: skip
+    tracking.add_argument("--stiffness", type=_factors, default=_factors(DEFAULT_STIFFNESS), metavar="K1,K2,…",
+                          help="factors on each arm's default drive stiffness, inf = rigid reference "
+                          f"(default {DEFAULT_STIFFNESS})")  # fmt: skip
+    tracking.add_argument("--B", type=parse_point, default=PAPER_B, metavar="X,Y,Z", help="start point B [m]")
+    tracking.add_argument("--M", type=parse_point, default=PAPER_M, metavar="X,Y,Z", help="corner point M [m]")
+    tracking.add_argument("--E", type=parse_point, default=PAPER_E, metavar="X,Y,Z", help="end point E [m]")
+    tracking.add_argument("--out", type=Path, default=Path("loopkin-study"), metavar="DIR",
+                          help="output folder (default ./loopkin-study; new or empty unless --resume)")  # fmt: skip
+    tracking.add_argument("--scheduler", metavar="ADDRESS",
+                          help="a running dask scheduler (tcp://host:port); default: a LocalCluster")  # fmt: skip
+    tracking.add_argument("--workers", type=_positive_int, metavar="N",
+                          help="LocalCluster worker processes (default: one per core)")  # fmt: skip
+    tracking.add_argument("--resume", action="store_true", help="continue the sweep in --out, skipping done rows")
+    tracking.add_argument("--step", type=parse_number, default=1e-4, metavar="H",
+                          help="largest RK4 step [s] (default 1e-4; smaller where a joint mode needs it)")  # fmt: skip
+    tracking.add_argument("--bandwidth", type=parse_number, default=20.0, metavar="HZ",
+                          help="motor position loop bandwidth [Hz] (default 20)")  # fmt: skip
+    tracking.add_argument("--tolerance", type=parse_number, default=5e-5, metavar="M",
+                          help="path-error tolerance of the summary [m] (default 5e-5)")  # fmt: skip
+    tracking.add_argument("--quiet", action="store_true", help="no progress bar")
+    tracking.set_defaults(run=run)

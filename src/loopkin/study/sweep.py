@@ -1,0 +1,255 @@
+"""The tracking sweep on Dask: every (arm, radius, speed, stiffness) point evaluated on a ``dask.distributed``
+cluster, finished rows written as they arrive.
+
+Without a scheduler address :func:`run_sweep` starts a LocalCluster (one worker process per core, one thread each,
+on 127.0.0.1); with one it connects to an existing cluster (``dask scheduler`` + ``dask worker`` on any number of
+machines, each with loopkin installed): the same code path. Tasks carry only a :class:`StudyPoint` and the
+:class:`StudySettings`; workers build and cache their arm models (:func:`~loopkin.study.evaluate.cached_arm`).
+
+The folder holds ``study.json`` (the settings and the grid), ``table.parquet`` and ``table.csv`` (one row per
+finished point, in grid order), rewritten atomically at most every :data:`FLUSH_SECONDS` and at the end, so an
+interrupted sweep (Ctrl-C) keeps every row that finished; ``resume=True`` evaluates only the missing points.
+
+dask, distributed, pyarrow and tqdm (the ``study`` extra) are imported inside the functions that need them.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import time
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import IO, Any
+
+from loopkin.errors import InvalidInput, OutputExists
+from loopkin.output.files import atomic_write, atomic_write_text
+from loopkin.study.evaluate import COLUMNS, StudyPoint, StudySettings, evaluate
+
+#: The files of a sweep folder.
+SETTINGS_FILE = "study.json"
+PARQUET_FILE = "table.parquet"
+CSV_FILE = "table.csv"
+#: How long to wait for a scheduler given by address.
+CONNECT_TIMEOUT = "5s"
+#: Finished rows are flushed to disk at most this often [s] (and always at the end or on interrupt).
+FLUSH_SECONDS = 1.0
+
+_TEXT = {"arm", "status", "torque_joint"}
+_INT = {"steps"}
+
+
+def grid_points(
+    arms: Sequence[str], radii: Sequence[float], speeds: Sequence[float], stiffnesses: Sequence[float]
+) -> list[StudyPoint]:
+    """Every combination, in table order: arm, stiffness, speed, radius (radius varies fastest)."""
+    return [
+        StudyPoint(arm=a, radius=float(r), vmax=float(v), stiffness=float(k))
+        for a in arms
+        for k in stiffnesses
+        for v in speeds
+        for r in radii
+    ]
+
+
+def _schema() -> Any:
+    import pyarrow as pa
+
+    fields = [(c, pa.string() if c in _TEXT else pa.int64() if c in _INT else pa.float64()) for c in COLUMNS]
+    return pa.schema(fields)
+
+
+def _csv_value(value: Any) -> str:
+    if isinstance(value, float):
+        return repr(value)  # round-trips exactly; inf / nan as Python spells them
+    return str(value)
+
+
+def write_table(folder: Path, rows: Sequence[dict[str, Any]]) -> None:
+    """Write ``rows`` to ``table.parquet`` and ``table.csv`` in ``folder``, each atomically (replacing them)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    table = pa.Table.from_pylist([{c: row[c] for c in COLUMNS} for row in rows], schema=_schema())
+
+    def parquet(handle: IO[Any]) -> None:
+        pq.write_table(table, handle)
+
+    def text(handle: IO[Any]) -> None:
+        writer = csv.writer(handle, lineterminator="\n")
+        writer.writerow(COLUMNS)
+        for row in rows:
+            writer.writerow([_csv_value(row[c]) for c in COLUMNS])
+
+    atomic_write(folder / PARQUET_FILE, parquet, parameter="out", overwrite=True, binary=True)
+    atomic_write(folder / CSV_FILE, text, parameter="out", overwrite=True)
+
+
+def read_table(folder: Path) -> list[dict[str, Any]]:
+    """The rows of ``folder/table.parquet`` (empty if there is none)."""
+    import pyarrow.parquet as pq
+
+    path = Path(folder) / PARQUET_FILE
+    if not path.is_file():
+        return []
+    rows: list[dict[str, Any]] = pq.read_table(path).to_pylist()
+    return rows
+
+
+def _settings_record(settings: StudySettings, points: Sequence[StudyPoint]) -> dict[str, Any]:
+    return {"written_by": "loopkin study tracking", "settings": settings.record(), "points": len(points)}
+
+
+def prepare_folder(folder: Path, settings: StudySettings, points: Sequence[StudyPoint], *, resume: bool) -> None:
+    """Create ``folder`` for a new sweep, or check that a resumed one was made with the same settings."""
+    folder = Path(folder)
+    marker = folder / SETTINGS_FILE
+    if folder.exists() and not folder.is_dir():
+        raise InvalidInput("out", f"{folder} is a file", "a folder path")
+    if resume:
+        if not marker.is_file():
+            raise InvalidInput("resume", f"{folder} holds no sweep ({SETTINGS_FILE} missing)", "a folder of a sweep")
+        previous = json.loads(marker.read_text())
+        if previous.get("settings") != settings.record():
+            raise InvalidInput("resume", f"{folder} was swept with settings {previous.get('settings')}",
+                               f"the same settings ({settings.record()}) or another folder")  # fmt: skip
+    elif folder.is_dir() and any(folder.iterdir()):
+        raise OutputExists("out", str(folder), "it is not empty; resume that sweep or choose another folder")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise InvalidInput("out", f"cannot create {folder} ({error.strerror})", "a writable folder path") from None
+    text = json.dumps(_settings_record(settings, points), indent=2) + "\n"
+    atomic_write_text(marker, text, parameter="out", overwrite=True)
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """What :func:`run_sweep` did: every row now in the table (grid order), how many it evaluated and skipped."""
+
+    folder: Path
+    rows: tuple[dict[str, Any], ...]
+    evaluated: int
+    skipped: int
+    seconds: float
+
+
+def _client(scheduler: str | None, workers: int | None) -> tuple[Any, Any]:
+    """A dask Client on ``scheduler``, or on a new LocalCluster of ``workers`` single-threaded processes."""
+    import importlib
+    import logging
+
+    distributed: Any = importlib.import_module("distributed")  # untyped package: treat as Any
+    Client, LocalCluster = distributed.Client, distributed.LocalCluster
+    if scheduler is not None:
+        try:
+            return Client(scheduler, timeout=CONNECT_TIMEOUT), None
+        except (OSError, TimeoutError) as error:
+            valid = "the address of a running dask scheduler, e.g. tcp://127.0.0.1:8786"
+            raise InvalidInput("scheduler", f"cannot connect to {scheduler} ({error})", valid) from None
+    n = workers if workers is not None else len(os.sched_getaffinity(0))
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                           scheduler_port=0, dashboard_address="127.0.0.1:0", silence_logs=logging.WARNING)  # fmt: skip
+    return Client(cluster), cluster
+
+
+def run_sweep(
+    points: Sequence[StudyPoint],
+    folder: Path,
+    settings: StudySettings | None = None,
+    *,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    resume: bool = False,
+    progress: bool = True,
+    on_row: Callable[[dict[str, Any]], None] | None = None,
+) -> SweepResult:
+    """Evaluate ``points`` on Dask into ``folder`` (module docstring). ``workers``: LocalCluster size (default one
+    per core; ignored with ``scheduler``). ``on_row`` is called with each finished row (after it is stored).
+
+    On KeyboardInterrupt the pending tasks are cancelled, the finished rows written, and the interrupt re-raised.
+    """
+    import importlib
+
+    from tqdm import tqdm
+
+    as_completed: Any = importlib.import_module("distributed").as_completed
+
+    folder = Path(folder)
+    settings = StudySettings() if settings is None else settings
+    if len({p.key for p in points}) != len(points):
+        raise InvalidInput("points", "the grid has repeated points", "distinct (arm, radius, vmax, stiffness)")
+    prepare_folder(folder, settings, points, resume=resume)
+    wanted = {p.key for p in points}
+    done = {_key(row): row for row in read_table(folder) if _key(row) in wanted} if resume else {}
+    todo = [p for p in points if p.key not in done]
+    order = {p.key: i for i, p in enumerate(points)}
+    start = time.perf_counter()
+
+    def flush() -> None:
+        write_table(folder, sorted(done.values(), key=lambda row: order[_key(row)]))
+
+    client, cluster = _client(scheduler, workers) if todo else (None, None)
+    futures: list[Any] = []
+    try:
+        if client is not None:
+            futures = [client.submit(evaluate, p, settings, key=f"loopkin-study-{p.key}", pure=False) for p in todo]
+            last = time.perf_counter()
+            bar = tqdm(total=len(todo), desc="study tracking", unit="run", disable=not progress)
+            with bar:
+                for future in as_completed(futures):
+                    row = future.result()
+                    done[_key(row)] = row
+                    future.release()
+                    bar.update(1)
+                    if on_row is not None:
+                        on_row(row)
+                    if time.perf_counter() - last >= FLUSH_SECONDS:
+                        flush()
+                        last = time.perf_counter()
+    except KeyboardInterrupt:
+        if client is not None:
+            client.cancel(futures)
+        raise
+    finally:
+        flush()
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+    rows = tuple(sorted(done.values(), key=lambda row: order[_key(row)]))
+    return SweepResult(folder=folder, rows=rows, evaluated=len(todo), skipped=len(points) - len(todo),
+                       seconds=time.perf_counter() - start)  # fmt: skip
+
+
+def _key(row: dict[str, Any]) -> str:
+    return StudyPoint(row["arm"], float(row["radius"]), float(row["vmax"]), float(row["stiffness"])).key
+
+
+def evaluate_in_process(points: Iterable[StudyPoint], settings: StudySettings | None = None) -> list[dict[str, Any]]:
+    """The same rows by a plain loop in this process (the reference the Dask runs are compared with)."""
+    settings = StudySettings() if settings is None else settings
+    return [evaluate(p, settings) for p in points]
+
+
+def parse_range(parameter: str, text: str) -> tuple[float, ...]:
+    """``A:B:N`` → N evenly spaced values from A to B (both included); a single number → that value."""
+    parts = text.split(":")
+    try:
+        if len(parts) == 1:
+            values: tuple[float, ...] = (float(parts[0]),)
+        elif len(parts) == 3:
+            a, b, n = float(parts[0]), float(parts[1]), int(parts[2])
+            if n < 1 or (n == 1 and a != b):
+                raise ValueError
+            values = tuple(a + (b - a) * i / (n - 1) for i in range(n)) if n > 1 else (a,)
+        else:
+            raise ValueError
+    except ValueError:
+        raise InvalidInput(parameter, f"{text!r}", "A:B:N (N ≥ 2 values from A to B) or one number") from None
+    if not all(math.isfinite(v) and v > 0 for v in values):
+        raise InvalidInput(parameter, f"{text!r} gives {values}", "positive finite values")
+    return values

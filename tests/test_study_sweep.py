@@ -1,0 +1,128 @@
+"""The Dask sweep for real: a `dask scheduler` and one `dask worker` started as subprocesses on 127.0.0.1, the
+LocalCluster default, and interrupt + resume; each table compared exactly with the same points evaluated in this
+process. Points are cheap instances of the paper's loop (anthropomorphic arm, v_max 0.8-1 m/s, t_e ≈ 0.2-0.3 s,
+h = 0.1 ms: 2000-3000 RK4 steps each)."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+pytest.importorskip("distributed")
+
+from loopkin.cli import main
+from loopkin.study.evaluate import COLUMNS
+from loopkin.study.sweep import evaluate_in_process, grid_points, read_table, run_sweep
+
+ARGS = ["--arm", "anthropomorphic", "--radius", "0.006:0.012:2", "--vmax", "0.8:1.0:2", "--stiffness", "1",
+        "--quiet"]  # fmt: skip
+POINTS = grid_points(["anthropomorphic"], [0.006, 0.012], [0.8, 1.0], [1.0])
+DASK = str(Path(sys.executable).with_name("dask"))
+
+
+@pytest.fixture(scope="module")
+def expected() -> list[dict[str, Any]]:
+    return evaluate_in_process(POINTS)
+
+
+def _same(rows: list[dict[str, Any]], expected: list[dict[str, Any]]) -> None:
+    """Exactly equal rows (same floats bit for bit: the same code on the same libraries), NaN equal to NaN."""
+    assert len(rows) == len(expected)
+    for row, want in zip(rows, expected, strict=True):
+        for column in COLUMNS:
+            a, b = row[column], want[column]
+            assert a == b or (isinstance(a, float) and math.isnan(a) and math.isnan(b)), (column, a, b)
+
+
+@pytest.fixture(scope="module")
+def cluster(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
+    """A real scheduler and one single-threaded worker, each its own process, on loopback, free ports (port 0;
+    the scheduler writes its address to a scheduler file)."""
+    folder = tmp_path_factory.mktemp("dask")
+    scheduler_file = folder / "scheduler.json"
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    started: list[subprocess.Popen[bytes]] = []
+    log = open(folder / "dask.log", "wb")  # noqa: SIM115 (closed in the teardown below)
+    try:
+        started.append(subprocess.Popen(
+            [DASK, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard", "--scheduler-file",
+             str(scheduler_file)], stdout=log, stderr=subprocess.STDOUT, env=env, cwd=folder))  # fmt: skip
+        deadline = time.monotonic() + 60
+        while not scheduler_file.exists():
+            assert time.monotonic() < deadline, (folder / "dask.log").read_text()
+            assert started[0].poll() is None, (folder / "dask.log").read_text()
+            time.sleep(0.1)
+        address = json.loads(scheduler_file.read_text())["address"]
+        assert address.startswith("tcp://127.0.0.1:")
+        started.append(subprocess.Popen(
+            [DASK, "worker", address, "--nworkers", "1", "--nthreads", "1", "--host", "127.0.0.1",
+             "--no-dashboard"], stdout=log, stderr=subprocess.STDOUT, env=env, cwd=folder))  # fmt: skip
+        from distributed import Client
+
+        with Client(address, timeout="30s") as client:
+            client.wait_for_workers(1, timeout=60)
+            assert len(client.scheduler_info()["workers"]) == 1
+        yield address
+    finally:
+        for process in reversed(started):
+            process.terminate()
+            try:
+                process.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.wait()
+        log.close()
+
+
+def test_sweep_on_a_running_cluster_equals_in_process(cluster: str, expected, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    out = tmp_path / "sweep"
+    assert main(["study", "tracking", *ARGS, "--scheduler", cluster, "--out", str(out)]) == 0
+    _same(read_table(out), expected)
+    with (out / "table.csv").open() as handle:
+        assert handle.readline().strip().split(",") == list(COLUMNS)
+        assert len(handle.readlines()) == len(POINTS)
+    assert (out / "heatmap_anthropomorphic_k1.png").stat().st_size > 0
+    assert "anthropomorphic" in (out / "summary.md").read_text()
+
+
+def test_sweep_on_the_default_local_cluster_equals_in_process(expected, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    out = tmp_path / "sweep"
+    assert main(["study", "tracking", *ARGS, "--out", str(out)]) == 0
+    _same(read_table(out), expected)
+
+
+def test_interrupted_sweep_resumes_to_the_same_table(expected, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    """Ctrl-C after two finished rows (a KeyboardInterrupt raised where the rows arrive), then --resume."""
+    out = tmp_path / "sweep"
+    seen: list[str] = []
+
+    def interrupt_after_two(row: dict[str, Any]) -> None:
+        seen.append(row["arm"])
+        if len(seen) == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(POINTS, out, workers=1, progress=False, on_row=interrupt_after_two)
+    kept = read_table(out)
+    assert len(kept) == 2  # what was done is on disk
+    result = run_sweep(POINTS, out, workers=1, progress=False, resume=True)
+    assert (result.evaluated, result.skipped) == (2, 2)
+    _same(read_table(out), expected)
+
+
+def test_refuses_a_used_folder_and_a_missing_scheduler(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    (tmp_path / "mine.txt").write_text("keep me")
+    assert main(["study", "tracking", *ARGS, "--out", str(tmp_path)]) == 2
+    assert "not empty" in capsys.readouterr().err
+    assert (tmp_path / "mine.txt").read_text() == "keep me"
+    assert main(["study", "tracking", *ARGS, "--out", str(tmp_path / "new"), "--scheduler", "tcp://127.0.0.1:9"]) == 2
+    assert "scheduler: cannot connect" in capsys.readouterr().err
