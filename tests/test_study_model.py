@@ -11,8 +11,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from loopkin.api import PAPER_B, PAPER_E, PAPER_M
 from loopkin.study import simulate as S  # noqa: N812 (short alias for a module used on every line)
-from loopkin.study.evaluate import PAPER_B, PAPER_E, PAPER_M, cached_arm, start_configuration
+from loopkin.study.evaluate import cached_arm, start_configuration
 from loopkin.study.measures import distance_to_polyline, measure, step_rows
 from loopkin.study.model import DriveParameters, MotorPD, default_drives
 from loopkin.trajectory import plan_loop

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from loopkin.api import PAPER_B, PAPER_E, PAPER_M
 from loopkin.errors import LoopkinError
 from loopkin.pipeline import solve_arm
 from loopkin.robots import Arm, load_arm
@@ -30,12 +31,6 @@ from loopkin.study.simulate import (
     stable_step,
 )
 from loopkin.trajectory import LoopTrajectory, plan_loop
-
-#: The paper's path (Table 1) and loop speed [m/s].
-PAPER_B = (0.5, 0.5, 1.0)
-PAPER_M = (0.54, 0.53, 1.0)
-PAPER_E = (0.54, 0.5, 1.0)
-PAPER_VMAX = 0.25
 
 #: Columns of a result row, in table order: the point, then what was computed.
 POINT_COLUMNS = ("arm", "radius", "vmax", "stiffness")

@@ -40,7 +40,6 @@ from typing import Any, Literal
 import numpy as np
 import pinocchio as pin
 
-from loopkin.dynamics import rnea_torques
 from loopkin.errors import InvalidInput
 from loopkin.inputs import FloatArray
 from loopkin.pipeline import solve_arm
@@ -133,11 +132,9 @@ def build_reference(plan: Any, arm: Arm, grid: Grid) -> Reference:
     if arm.model.nq != arm.model.nv:
         raise InvalidInput("arm", f"{arm.name} has nq={arm.model.nq} != nv={arm.model.nv}", "joints with nq = nv")
     samples = plan.sample(grid.t)
-    solution = solve_arm(plan, samples, arm, validate=False, enforce_limits=False)
-    m = solution.motion
-    # τ_d again on one thread: solve_arm's RNEA uses the default thread count, and a sweep runs one simulation per
-    # core side by side (the same numbers bit for bit, see rnea_torques).
-    tau = rnea_torques(arm.model, arm.model.createData(), m.q, m.qd, m.qdd, num_threads=1)
+    # One thread: a sweep runs one simulation per core side by side.
+    solution = solve_arm(plan, samples, arm, validate=False, enforce_limits=False, num_threads=1)
+    m, tau = solution.motion, solution.tau
     taud = _interval_gradient(grid, tau)
     taudd = _interval_gradient(grid, taud)
     tauddd = _interval_gradient(grid, taudd)
