@@ -51,7 +51,9 @@ def solutions(erd_arms: dict[str, Arm], urdf_arm: Arm) -> dict[tuple[str, str, s
         plan = _plan(corner)
         samples = plan.sample_uniform(0.001)
         for name, arm in arms.items():
-            out[name, corner_name, "default"] = solve_arm(plan, samples, arm)
+            # The Panda's published acceleration and jerk limits (limit_files/panda.toml) refuse the loop at any
+            # speed (its acceleration jumps at T1, T2): these tests look at the kinematics, test_feasibility at that.
+            out[name, corner_name, "default"] = solve_arm(plan, samples, arm, enforce_limits=name != "panda")
         out["ur5", corner_name, "numerical"] = solve_arm(plan, samples, arms["ur5"], ik="numerical")
     return out
 
@@ -140,8 +142,8 @@ def test_q_is_a_function_of_the_path_not_of_dt(erd_arms: dict[str, Arm]) -> None
     """Panda on the tilted corner at dt = 1 ms and 0.5 ms: the same q, q̇, q̈ at the common times (1e-9 rad: two
     IK solves each within 1e-10 m of the same pose; q̇, q̈ 1e-7 relative through the same linear solves)."""
     plan = _plan(TILTED)
-    coarse = solve_arm(plan, plan.sample_uniform(0.001), erd_arms["panda"], validate=False)
-    fine = solve_arm(plan, plan.sample_uniform(0.0005), erd_arms["panda"], validate=False)
+    coarse = solve_arm(plan, plan.sample_uniform(0.001), erd_arms["panda"], validate=False, enforce_limits=False)
+    fine = solve_arm(plan, plan.sample_uniform(0.0005), erd_arms["panda"], validate=False, enforce_limits=False)
     k = np.searchsorted(fine.motion.t, coarse.motion.t - 1e-12)
     ok = k < len(fine.motion.t)
     k, c = k[ok], np.flatnonzero(ok)
@@ -154,7 +156,7 @@ def test_q_is_a_function_of_the_path_not_of_dt(erd_arms: dict[str, Arm]) -> None
 @pytest.mark.parametrize("name", ["ur5", "panda"])
 def test_axis_and_free_modes(erd_arms: dict[str, Arm], name: str, mode: str) -> None:
     plan = _plan(TILTED)
-    sol = solve_arm(plan, plan.sample_uniform(0.001), erd_arms[name], orientation=mode)
+    sol = solve_arm(plan, plan.sample_uniform(0.001), erd_arms[name], orientation=mode, enforce_limits=name != "panda")
     assert sol.orientation_mode == mode and sol.ik == "numerical"
     assert [c.name for c in sol.checks if not c.passed] == []
     assert ("fk_orientation" in {c.name for c in sol.checks}) == (mode == "axis")

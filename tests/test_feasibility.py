@@ -255,3 +255,24 @@ def test_compare_rows_agree_with_plan_and_solve_run_separately(arms: dict[str, A
         dense = at.sample(np.linspace(0.0, at.timing.t_e, 200_001)).position
         assert row.max_deviation == pytest.approx(polyline_distance(dense, corner_polyline(at)).max(), rel=1e-6)
         assert row.max_deviation >= polyline_distance(dense, corner_polyline(at)).max() - 1e-15
+
+
+def test_fit_on_the_ur5_passes_at_the_fitted_speed_and_fails_just_above() -> None:
+    arm = load_arm("ur5")
+    result = fit(_paper(0.25), arm, samples=600)
+    at, above = _paper(result.v_max), _paper(1.001 * result.v_max)
+    solve_arm(at, at.sample_uniform(1e-4), arm, validate=False)
+    with pytest.raises(JointLimitExceeded) as error:
+        solve_arm(above, above.sample_uniform(1e-4), arm, validate=False)
+    assert (error.value.joint, error.value.quantity) == (result.binding.joint, result.binding.quantity)
+
+
+def test_the_panda_refuses_the_loop_at_any_speed() -> None:
+    """Franka's jerk limits against the loop's acceleration jumps: fit finds no speed; between the jumps the
+    limits would allow some; solve at 90 % of that still refuses, naming the impulse."""
+    arm = load_arm("panda")
+    result = fit(_paper(0.25), arm, samples=300)
+    assert not result.feasible and result.binding.impulse and result.v_max_ignoring_impulses is not None
+    slow = _paper(0.9 * result.v_max_ignoring_impulses)
+    with pytest.raises(JerkImpulse, match="an impulse in jerk"):
+        solve_arm(slow, slow.sample_uniform(5e-3), arm, validate=False)

@@ -88,3 +88,25 @@ def test_a_missing_limits_file_is_an_input_error(tmp_path) -> None:
     with pytest.raises(InvalidInput, match="cannot read"):
         load_arm("scara", limits=tmp_path / "none.toml")
     assert parse_limits("", "empty").joints == {}
+
+
+def test_every_registered_arm_ships_a_limits_file_for_exactly_its_joints() -> None:
+    from loopkin.arms.registry import ALL_ARM_NAMES, arm_spec
+
+    for name in ALL_ARM_NAMES:
+        table = shipped_limits(name)
+        assert table is not None and set(table.joints) == set(arm_spec(name).joint_names), name
+        assert table.sources.get("acceleration") and table.sources.get("jerk"), name
+
+
+def test_panda_limits_are_frankas_table() -> None:
+    """Franka Control Interface documentation, limits for Panda; the URDF's position, velocity and effort limits
+    equal the same table (as the limits file states), acceleration and jerk come from the file."""
+    limits = load_arm("panda").limits
+    np.testing.assert_array_equal(limits.acceleration, [15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0])
+    np.testing.assert_array_equal(limits.jerk, [7500.0, 3750.0, 5000.0, 6250.0, 7500.0, 10000.0, 10000.0])
+    np.testing.assert_allclose(limits.velocity, [2.175] * 4 + [2.61] * 3, rtol=1e-12)
+    np.testing.assert_allclose(limits.effort, [87.0] * 4 + [12.0] * 3, rtol=1e-12)
+    np.testing.assert_allclose(limits.upper, [2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973], atol=1e-4)
+    np.testing.assert_allclose(limits.lower, [-2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973], atol=1e-4)
+    assert "Franka" in limits.sources["jerk"]

@@ -71,7 +71,8 @@ def plan_duration(plan: Any) -> float:
 class UnitMotion:
     """The joint motion along the path as functions of u = v·t [m], which do not depend on the speed v.
 
-    ``u`` (N,) [m]; ``t_ref`` (N,) the times [s] at the reference speed ``v_ref`` [m/s]; ``q`` (N, nq); ``dq`` q′
+    ``u`` (N,) [m]; ``t_ref`` (N,) the times [s] at the reference speed ``v_ref`` [m/s]; ``q`` (N, nq) the
+    configurations, ``position`` (N, nv) the joint positions [rad or m] (continuous joints unwrapped); ``dq`` q′
     (N, nv) [rad/m or m/m]; ``ddq`` q″ (N, nv) [rad/m² or 1/m]; ``dddq`` q‴ (N, nv) [rad/m³ or 1/m²], NaN when not
     computed; ``bias`` RNEA(q, q′, q″) − g(q) (N, nv) [N·s² or N·m·s²/m²]; ``gravity`` g(q) (N, nv) [N·m or N];
     ``point`` (N, 3) tool position in the world [m]; ``condition`` (N,) the position Jacobian's condition number;
@@ -82,6 +83,7 @@ class UnitMotion:
     t_ref: FloatArray
     v_ref: float
     q: FloatArray
+    position: FloatArray
     dq: FloatArray
     ddq: FloatArray
     dddq: FloatArray
@@ -109,7 +111,8 @@ def unit_motion(plan: Any, arm: Arm, t: FloatArray, branch: str | None = None, *
         dddq = jj.jerk / v_ref**3
     else:
         jj, dddq = None, np.full(m.qd.shape, np.nan)
-    return UnitMotion(u=t * v_ref, t_ref=t, v_ref=v_ref, q=m.q, dq=m.qd / v_ref, ddq=m.qdd / v_ref**2, dddq=dddq,
+    return UnitMotion(u=t * v_ref, t_ref=t, v_ref=v_ref, q=m.q, position=solution.joint_positions, dq=m.qd / v_ref,
+                      ddq=m.qdd / v_ref**2, dddq=dddq,
                       bias=(solution.tau - gravity) / v_ref**2, gravity=gravity, point=samples.position,
                       condition=solution.condition, jumps=jj)  # fmt: skip
 
@@ -255,11 +258,13 @@ def base_record(base: pin.SE3) -> dict[str, Any]:
 def _utilisation(m: UnitMotion, limits: JointLimits, v: float, impulsive: Any) -> dict[str, dict[str, float | None]]:
     scaled = {"velocity": v * m.dq, "acceleration": v**2 * m.ddq, "jerk": v**3 * m.dddq,
               "effort": v**2 * m.bias + m.gravity}  # fmt: skip
-    centre, half = (limits.upper + limits.lower) / 2, (limits.upper - limits.lower) / 2
+    finite = np.isfinite(limits.upper) & np.isfinite(limits.lower)
+    upper, lower = np.where(finite, limits.upper, 1.0), np.where(finite, limits.lower, -1.0)
+    centre, half = (upper + lower) / 2, np.where(finite, (upper - lower) / 2, np.inf)
     out: dict[str, dict[str, float | None]] = {}
     for j, name in enumerate(limits.names):
         row: dict[str, float | None] = {}
-        row["position"] = float(np.abs(m.q[:, j] - centre[j]).max() / half[j]) if np.isfinite(half[j]) else None
+        row["position"] = float(np.abs(m.position[:, j] - centre[j]).max() / half[j]) if np.isfinite(half[j]) else None
         for quantity, values in scaled.items():
             limit = float(getattr(limits, quantity)[j])
             column = values[:, j]
@@ -292,8 +297,8 @@ class _Evaluator:
 
 def _concat(parts: Sequence[UnitMotion]) -> UnitMotion:
     first = parts[0]
-    cat = {name: np.concatenate([getattr(p, name) for p in parts])
-           for name in ("u", "t_ref", "q", "dq", "ddq", "dddq", "bias", "gravity", "point", "condition")}  # fmt: skip
+    names = ("u", "t_ref", "q", "position", "dq", "ddq", "dddq", "bias", "gravity", "point", "condition")
+    cat = {name: np.concatenate([getattr(p, name) for p in parts]) for name in names}
     return UnitMotion(v_ref=first.v_ref, jumps=first.jumps, **cat)
 
 
@@ -334,7 +339,7 @@ def fit(
                    max_condition=float(m.condition.max()))  # fmt: skip
 
     # Position limits hold at every speed or at none.
-    low, high = m.q < limits.lower, m.q > limits.upper
+    low, high = m.position < limits.lower, m.position > limits.upper
     if (low | high).any():
         i, j = np.argwhere(low | high)[0]
         bound = limits.lower[j] if low[i, j] else limits.upper[j]
@@ -344,7 +349,7 @@ def fit(
                 "position",
                 math.inf,
                 float(m.u[i]),
-                float(m.q[i, j]),
+                float(m.position[i, j]),
                 float(bound),
                 m.point[i],
                 reason="a joint leaves its position range: no speed is feasible",
@@ -383,12 +388,12 @@ def fit(
                 t_jump = float(m.jumps.jump_times[k])
                 point = plan.sample(np.array([t_jump])).position[0]
                 reason = (
-                    "the acceleration jumps at this point (an impulse in jerk, not a large number) while the "
-                    "joint has a jerk limit: no speed is feasible; a corner with continuous acceleration is"
+                    "the acceleration jumps here (an impulse in jerk, not a large number) while the joint has a "
+                    "jerk limit: no speed is feasible; a corner whose acceleration is continuous avoids it"
                 )
                 jump = float(m.jumps.jumps[k, j]) / v_ref**2
                 return infeasible(Binding(names[j], "jerk", math.inf, t_jump * v_ref, jump, float(limits.jerk[j]),
-                                          point, impulse=True, reason=reason + f" (q″ jumps by {jump:.6g} per m²)"),
+                                          point, impulse=True, reason=reason + f" (q″ jumps by {jump:.6g} /m²)"),
                                   ignoring=ignoring.v_max)  # fmt: skip
 
     def smallest(bounds: Mapping[str, FloatArray]) -> tuple[FloatArray, FloatArray, FloatArray]:
