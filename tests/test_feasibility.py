@@ -224,21 +224,35 @@ def test_place_by_manipulability_against_the_closed_form_jacobian() -> None:
 
 
 def test_compare_rows_agree_with_plan_and_solve_run_separately(arms: dict[str, Arm]) -> None:
-    """Each compare row against plan_loop + solve_arm run here on the same samples (peaks and energy to 1e-12
-    relative: the same numbers), and against closed forms: the loop passes through M (|x − M| ≤ 1e-12 m), its
-    acceleration jumps by v²/R at T1 and T2 (1e-9 relative), its largest deviation from the polyline B–M–E matches
-    a 200 000-point dense sampling (1e-6 relative)."""
-    from loopkin.feasibility import COMPARE_PER_SEGMENT, COMPARE_SAMPLES, compare, corner_polyline
+    """Each compare row (every strategy, SCARA and Cartesian arm) against the strategy planned again here at the
+    row's speed and solve_arm on the same samples (peaks and energy to 1e-12 relative: the same numbers), and
+    against closed forms: the loop and the stop pass through M (|x − M| ≤ 1e-12 m), the blend misses it by its
+    tolerance (1e-9 relative); the loop's acceleration jumps by v²/R at T1 and T2 (1e-9 relative), the clothoid
+    loop's and the stop's never; the largest deviation from the polyline B–M–E is never below a 200 000-point dense
+    sampling and within 1e-4 of it (the distance to a polyline has a kink where two legs are equidistant, so
+    sampling converges only linearly there: 1.5e-5 measured on the blend), and for the blend equals the closed form
+    ε sin(∠BME/2) to 1e-7."""
+    from loopkin.feasibility import (
+        COMPARE_PER_SEGMENT,
+        COMPARE_SAMPLES,
+        STRATEGIES,
+        compare,
+        corner_plans,
+        corner_polyline,
+    )
 
-    plan = _paper(0.25)
+    points = [B, M, E]
+    plans, missing = corner_plans(points, STRATEGIES, v_max=0.25, delta=0.02, tolerance=0.004)
+    assert missing == {} and set(plans) == set(STRATEGIES)
     chosen = [arms["scara"], arms["cartesian"]]
-    result = compare({"loop": plan}, chosen, corner_polyline(plan), common_speed=0.25, samples=300)
-    assert len(result.fastest) == len(result.common) == 2
+    result = compare(plans, chosen, corner_polyline(points), common_speed=0.25, samples=300)
+    assert len(result.fastest) == len(result.common) == 2 * len(STRATEGIES)
     for row in result.rows:
         arm = arms[row.arm]
-        at = _paper(row.v)
+        again, _ = corner_plans(points, [row.strategy], v_max=row.v, delta=0.02, tolerance=0.004)
+        at = again[row.strategy]
         if row.speed == "fastest":
-            assert row.v == fit(plan, arm, samples=300).v_max
+            assert row.v == fit(plans[row.strategy], arm, samples=300).v_max
         dt = min(at.shortest_segment / COMPARE_PER_SEGMENT, at.duration / COMPARE_SAMPLES)
         samples = at.sample_uniform(dt)
         solution = solve_arm(at, samples, arm, validate=False, enforce_limits=False)
@@ -249,22 +263,50 @@ def test_compare_rows_agree_with_plan_and_solve_run_separately(arms: dict[str, A
         )
         power = np.maximum((tau * qd).sum(axis=1), 0.0)
         assert row.energy == pytest.approx(np.trapezoid(power, samples.t), rel=1e-12)
-        assert row.cycle_time == at.timing.t_e and row.feasible
-        assert row.passes_corner and row.corner_distance <= 1e-12
-        assert row.jumps == 2 and row.acceleration_jumps == pytest.approx(row.v**2 / at.geometry.R, rel=1e-9)
-        dense = at.sample(np.linspace(0.0, at.timing.t_e, 200_001)).position
-        assert row.max_deviation == pytest.approx(polyline_distance(dense, corner_polyline(at)).max(), rel=1e-6)
-        assert row.max_deviation >= polyline_distance(dense, corner_polyline(at)).max() - 1e-15
+        assert row.cycle_time == at.duration and row.feasible
+        if row.strategy == "blend":
+            assert not row.passes_corner and row.corner_distance == pytest.approx(0.004, rel=1e-9)
+        else:
+            assert row.passes_corner and row.corner_distance <= 1e-12
+        if row.strategy == "loop":
+            R = at.corners[0].geometry["R"]
+            assert row.jumps == 2 and row.acceleration_jumps == pytest.approx(row.v**2 / R, rel=1e-9)
+        if row.strategy in ("clothoid_loop", "stop"):
+            assert row.jumps == 0 and row.acceleration_jumps == 0.0
+        dense = polyline_distance(at.sample(np.linspace(0.0, at.duration, 200_001)).position, corner_polyline(at))
+        assert row.max_deviation == pytest.approx(dense.max(), rel=1e-4, abs=1e-15)
+        assert row.max_deviation >= dense.max() - 1e-15
+        if row.strategy == "blend":  # the fillet's midpoint, ε from M on the bisector: ε sin(∠BME / 2) from each leg
+            a, b = np.subtract(B, M), np.subtract(E, M)
+            half = 0.5 * np.arccos(a @ b / np.linalg.norm(a) / np.linalg.norm(b))
+            assert row.max_deviation == pytest.approx(0.004 * np.sin(half), rel=1e-7)
 
 
-def test_fit_on_the_ur5_passes_at_the_fitted_speed_and_fails_just_above() -> None:
+def test_fit_of_every_strategy_on_the_ur5_passes_at_the_fitted_speed_and_fails_just_above() -> None:
+    """Any path, not only the paper's loop: for each strategy solve (dt 0.1 ms) passes at the fitted speed and
+    fails at 1.001× on the named joint and quantity."""
+    from loopkin.feasibility import STRATEGIES, corner_plans
+
     arm = load_arm("ur5")
-    result = fit(_paper(0.25), arm, samples=600)
-    at, above = _paper(result.v_max), _paper(1.001 * result.v_max)
-    solve_arm(at, at.sample_uniform(1e-4), arm, validate=False)
-    with pytest.raises(JointLimitExceeded) as error:
-        solve_arm(above, above.sample_uniform(1e-4), arm, validate=False)
-    assert (error.value.joint, error.value.quantity) == (result.binding.joint, result.binding.quantity)
+    plans, _ = corner_plans([B, M, E], STRATEGIES, v_max=0.25, delta=0.02)
+    for name, plan in plans.items():
+        result = fit(plan, arm, samples=600)
+        at, above = plan.with_v_max(result.v_max), plan.with_v_max(1.001 * result.v_max)
+        solve_arm(at, at.sample_uniform(1e-4), arm, validate=False)
+        with pytest.raises(JointLimitExceeded) as error:
+            solve_arm(above, above.sample_uniform(1e-4), arm, validate=False)
+        assert (error.value.joint, error.value.quantity) == (result.binding.joint, result.binding.quantity), name
+
+
+def test_the_panda_takes_the_clothoid_loop_but_not_the_loop() -> None:
+    """The clothoid transitions make the acceleration continuous: the Panda's jerk limits then allow a speed."""
+    from loopkin.feasibility import corner_plans
+
+    plans, _ = corner_plans([B, M, E], ("loop", "clothoid_loop"), v_max=0.25, delta=0.02)
+    arm = load_arm("panda")
+    assert plans["clothoid_loop"].acceleration_jumps.size == 0
+    assert fit(plans["clothoid_loop"], arm, samples=300).feasible
+    assert not fit(plans["loop"], arm, samples=300).feasible
 
 
 def test_the_panda_refuses_the_loop_at_any_speed() -> None:

@@ -653,26 +653,54 @@ def place(
 
 # --- The corner strategies compared -------------------------------------------------------------------------------
 
-#: The corner strategies :func:`corner_plans` can build: the paper's loop.
-STRATEGIES = ("loop",)
+#: The corner strategies :func:`corner_plans` builds (issue 11's polylines): the paper's loop, the loop with clothoid
+#: transitions (continuous acceleration), a circular blend within a tolerance of the corner, an exact stop.
+STRATEGIES = ("loop", "clothoid_loop", "blend", "stop")
 
 
-def corner_polyline(plan: Any) -> FloatArray:
-    """(K, 3) the sharp-cornered polyline [m] of a plan: B, M, E of the paper's loop."""
-    g = plan.geometry
-    return np.array([g.B, g.M, g.E], dtype=float)
+def corner_polyline(plan_or_points: Any) -> FloatArray:
+    """(K, 3) the sharp-cornered polyline [m]: a plan's waypoints (B, M, E of the paper's loop), or the points."""
+    waypoints = getattr(plan_or_points, "waypoints", None)
+    if waypoints is None and hasattr(plan_or_points, "geometry"):
+        g = plan_or_points.geometry
+        waypoints = [g.B, g.M, g.E]
+    return np.asarray(plan_or_points if waypoints is None else waypoints, dtype=float)
 
 
-def corner_plans(plan: Any, strategies: Sequence[str]) -> tuple[dict[str, Any], dict[str, str]]:
-    """The plans of ``strategies`` through ``plan``'s corner (same points, loop size and speed), and the strategies
-    that cannot be built, with why."""
+def corner_plans(
+    points: Any, strategies: Sequence[str], *, v_max: float, delta: float | None = None,
+    radius: float | None = None, tolerance: float | None = None, clothoid_length: float | None = None,
+    jerk_max: float | None = None,
+) -> tuple[dict[str, Any], dict[str, str]]:  # fmt: skip
+    """The plans of ``strategies`` (:data:`STRATEGIES`) through ``points`` (K ≥ 3, (K, 3) [m]) at ``v_max`` [m/s]:
+    loops of Δ ``delta`` or radius ``radius`` (with clothoids of ``clothoid_length`` or peak jerk ``jerk_max`` for
+    ``clothoid_loop``), blends within ``tolerance`` of the corner; and the strategies that cannot be planned there,
+    with the planner's reason."""
+    from loopkin.errors import LoopkinError
+    from loopkin.paths.polyline import plan_polyline
+
     plans: dict[str, Any] = {}
     missing: dict[str, str] = {}
+    loop = {"delta": delta, "radius": radius}
+    options: dict[str, dict[str, Any]] = {
+        "loop": {"corners": "loop", **loop},
+        "clothoid_loop": {
+            "corners": "loop",
+            **loop,
+            "transition": "clothoid",
+            "clothoid_length": clothoid_length,
+            "jerk_max": jerk_max,
+        },
+        "blend": {"corners": "blend", "tolerance": tolerance},
+        "stop": {"corners": "stop"},
+    }
     for name in strategies:
-        if name == "loop":
-            plans[name] = plan
-        else:
-            missing[name] = "not a strategy loopkin can plan"
+        if name not in options:
+            raise InvalidInput("strategies", f"unknown strategy {name!r}", ", ".join(STRATEGIES))
+        try:
+            plans[name] = plan_polyline(points, v_max=v_max, **options[name])
+        except LoopkinError as error:
+            missing[name] = str(error)
     return plans, missing
 
 

@@ -8,7 +8,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from loopkin.cli.common import Parsers, arms_from_args, parse_numbers, plan_from_args
+from loopkin.cli.common import PAPER_DELTA, Parsers, arms_from_args, parse_numbers
 from loopkin.cli.fit import add_fit_options
 
 
@@ -28,29 +28,46 @@ def parse_radii(text: str) -> tuple[float, ...]:
     return parse_numbers(text, tuple(range(1, 101)), "1 to 100 radii R1,R2,… in metres")
 
 
+# The strategies' own options (--tolerance for blends, --clothoid-length / --jerk-max for the clothoid loop) are the
+# plan options of issue 11; --corner, --corners and --transition are refused: --strategies says which to compare.
+
+
 def run(args: argparse.Namespace) -> int:
+    from loopkin.errors import InvalidInput
     from loopkin.feasibility import compare, corner_plans, corner_polyline, radius_sweep
     from loopkin.output.feasibility import compare_text, fig_radius, fig_tradeoff, write_compare_csv
     from loopkin.output.files import atomic_write
     from loopkin.output.plots import save_figure
+    from loopkin.paths.polyline import plan_polyline
 
+    for option in ("corner", "corners"):
+        if getattr(args, option, None) is not None:
+            raise InvalidInput(option, "compare plans every strategy itself", "--strategies S,S,… instead")
+    if getattr(args, "transition", "none") != "none":
+        raise InvalidInput("transition", "compare plans every strategy itself", "--strategies clothoid_loop,…")
     arms = arms_from_args(args, csv_holds_one_arm=False)  # the table holds every arm
-    plan = plan_from_args(args)
-    plans, missing = corner_plans(plan, args.strategies)
-    result = compare(plans, arms, corner_polyline(plan), common_speed=args.vmax, branch=args.branch,
+    points = [args.B, args.M, args.E] if args.waypoints is None else list(args.waypoints)
+    delta = PAPER_DELTA if args.delta is None and args.radius is None else args.delta
+    plans, missing = corner_plans(points, args.strategies, v_max=args.vmax, delta=delta, radius=args.radius,
+                                  tolerance=args.tolerance, clothoid_length=args.clothoid_length,
+                                  jerk_max=args.jerk_max)  # fmt: skip
+    result = compare(plans, arms, corner_polyline(points), common_speed=args.vmax, branch=args.branch,
                      samples=args.samples, jerk_impulses=args.jerk_impulses, missing=missing)  # fmt: skip
     sweeps = []
-    if args.radius_figure is not None or args.radii is not None:
-        radii = args.radii if args.radii is not None else tuple(plan.geometry.R * 2.0 ** (k / 2) for k in range(-4, 5))
-        g = plan.geometry
-        sweeps = [radius_sweep(lambda R: plan_with_radius(g, R, args.vmax), arm, radii, branch=args.branch)
-                  for arm in arms]  # fmt: skip
+    loop = plans.get("loop")
+    if loop is not None and (args.radius_figure is not None or args.radii is not None):
+        paper_radius = float(loop.corners[0].geometry["R"])
+        radii = args.radii if args.radii is not None else tuple(paper_radius * 2.0 ** (k / 2) for k in range(-4, 5))
+        sweeps = [radius_sweep(lambda R: plan_polyline(points, "loop", v_max=args.vmax, radius=R), arm, radii,
+                               branch=args.branch) for arm in arms]  # fmt: skip
+    elif args.radius_figure is not None:
+        raise InvalidInput("radius_figure", "the radius sweep varies the loop", "--strategies with loop")
     if args.csv is not None:
         atomic_write(args.csv, lambda h: write_compare_csv(h, result), parameter="csv", overwrite=args.force)
     if args.figure is not None:
         save_figure(fig_tradeoff(result), args.figure, overwrite=args.force)
     if args.radius_figure is not None:
-        save_figure(fig_radius(sweeps, plan.geometry.R), args.radius_figure, overwrite=args.force)
+        save_figure(fig_radius(sweeps, paper_radius), args.radius_figure, overwrite=args.force)
     if args.json:
         print(json.dumps({**result.record(), "radius_sweep": [s.record() for s in sweeps]}))
     else:
@@ -63,12 +80,6 @@ def run(args: argparse.Namespace) -> int:
             if path is not None:
                 print(f"{what} written to {path}")
     return 0
-
-
-def plan_with_radius(geometry: Any, radius: float, v_max: float) -> Any:
-    from loopkin.trajectory import plan_loop
-
-    return plan_loop(geometry.B, geometry.M, geometry.E, v_max=v_max, radius=radius)
 
 
 def register(commands: Any, parsers: Parsers) -> None:
