@@ -174,8 +174,8 @@ def test_tool_rpy_target(erd_arms: dict[str, Arm]) -> None:
 
 def test_other_erd_arms(erd_arms: dict[str, Arm]) -> None:
     """UR3, UR10, z1 pass every check on the paper's corner within their limits; the Jaco2 (continuous joints, nq 9,
-    nv 6) passes every check but its joint 3 needs 0.635 rad/s at v_max = 0.25 m/s against a 0.628 rad/s limit,
-    which the limit check reports."""
+    nv 6) passes every check but its joint 3 needs up to 1.03 rad/s at v_max = 0.25 m/s against a 0.628 rad/s
+    limit, which the limit check reports."""
     plan = _plan(PAPER)
     samples = plan.sample_uniform(0.001)
     for name in ("ur3", "ur10", "z1"):

@@ -18,7 +18,7 @@ Failures are :class:`~loopkin.errors.LoopkinError`\\ s whose words name paramete
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -165,10 +165,17 @@ def _default_loader(name: str, base: pin.SE3 | None) -> Arm:
 
 
 def arm_names() -> tuple[str, ...]:
-    """The names the registry knows (the values ``arm`` may take, besides :data:`ALL_ARMS`)."""
+    """The arms :data:`ALL_ARMS` solves side by side: the paper's three."""
     from loopkin.robots import ARM_NAMES
 
     return tuple(ARM_NAMES)
+
+
+def registry_names() -> tuple[str, ...]:
+    """Every name ``arm`` may take besides :data:`ALL_ARMS`: the paper's three and the example-robot-data arms."""
+    from loopkin.robots import ALL_ARM_NAMES
+
+    return tuple(ALL_ARM_NAMES)
 
 
 @dataclass(frozen=True)
@@ -189,18 +196,50 @@ class SolveRequest:
     limits: str | Path | None = None
     validate: bool = True
     enforce_limits: bool = True
+    ik: str | None = None
+    orientation: str | None = None
+    tool_rpy: Sequence[float] | None = None
+    urdf: str | Path | None = None
+    tool_frame: str | None = None
+    lock: Mapping[str, float] | None = None
+    package_dirs: Sequence[str] = ()
 
     @property
     def arms(self) -> tuple[str, ...]:
         """The arm names this request solves; :class:`UnknownArm` for a name the registry lacks."""
         from loopkin.errors import UnknownArm
 
-        names = arm_names()
+        if self.urdf is not None:
+            if self.arm != ALL_ARMS:
+                raise InvalidInput("urdf", "a URDF is an arm of its own", "urdf without arm, or arm without urdf")
+            if not self.tool_frame:
+                raise InvalidInput("tool_frame", "a URDF needs its tool frame named", "tool_frame NAME with urdf")
+            return (Path(self.urdf).stem,)
+        if self.tool_frame is not None or self.lock or self.package_dirs:
+            raise InvalidInput("tool_frame", "tool_frame, lock and package_dirs belong to a URDF", "urdf PATH")
         if self.arm == ALL_ARMS:
-            return names
+            return arm_names()
+        names = registry_names()
         if self.arm not in names:
             raise UnknownArm("arm", str(self.arm), (*names, ALL_ARMS))
         return (self.arm,)
+
+    def orientation_target(self) -> Any:
+        """The :class:`~loopkin.ik.tasks.Orientation` of ``orientation`` and ``tool_rpy``."""
+        from loopkin.ik.tasks import Orientation
+
+        if self.tool_rpy is None:
+            return Orientation(self.orientation)
+        if self.orientation == "free":
+            raise InvalidInput("tool_rpy", "a free orientation has no target", "tool_rpy with orientation fixed/axis")
+        return Orientation.from_rpy(self.orientation, tuple(self.tool_rpy))
+
+    def load_urdf(self, base: pin.SE3 | None) -> Arm:
+        """Your own arm from ``urdf`` on ``base``."""
+        from loopkin.arms.urdf import load_urdf_arm
+
+        assert self.urdf is not None and self.tool_frame is not None
+        return load_urdf_arm(self.urdf, self.tool_frame, self.lock, tuple(self.package_dirs), base)
 
     def require_one_arm(self, parameter: str, problem: str) -> None:
         """Refuse ``parameter`` (an option that applies to one arm) when this request solves several."""
@@ -214,8 +253,12 @@ class SolveRequest:
         from loopkin.robots import base_pose
 
         values = tuple(self.base)
-        if len(values) not in (3, 4):
-            raise InvalidInput("base", f"got {len(values)} values", "x,y,z or x,y,z,yaw [m, rad]")
+        if len(values) not in (3, 4, 6):
+            raise InvalidInput("base", f"got {len(values)} values", "x,y,z or x,y,z,yaw or x,y,z,roll,pitch,yaw")
+        if len(values) == 6:
+            from loopkin.arms.base import base_pose_rpy
+
+            return base_pose_rpy(values[:3], values[3:])
         return base_pose(values[:3], float(values[3]) if len(values) == 4 else 0.0)
 
     def check(self) -> tuple[str, ...]:
@@ -227,6 +270,10 @@ class SolveRequest:
             self.require_one_arm("base", "each arm stands on its own base")
         if self.limits is not None:
             self.require_one_arm("limits", "a limits file names one arm's joints")
+        if self.ik is not None:
+            self.require_one_arm("ik", "the arms have different IK solvers")
+        if self.orientation is not None or self.tool_rpy is not None:
+            self.require_one_arm("orientation", "the orientation task is set per arm")
         return names
 
 
@@ -284,9 +331,13 @@ def solve(
 
         limits_file = request.limits
         load = lambda name, base: load_arm(name, base, limits=limits_file)  # noqa: E731 - the loader's signature
+    if request.urdf is not None:
+        load = lambda name, base: request.load_urdf(base)  # noqa: E731 - the loader's signature
+    orientation = request.orientation_target()
     solutions = tuple(
         solve_arm(trajectory, samples, load(name, base), request.branch, validate=request.validate,
-                  enforce_limits=request.enforce_limits, num_threads=num_threads)
+                  enforce_limits=request.enforce_limits, num_threads=num_threads, ik=request.ik,
+                  orientation=orientation)
         for name in names
     )  # fmt: skip
     return SolveResult(trajectory, samples, solutions)
@@ -322,6 +373,15 @@ def arm_record(name: str, load: ArmLoader = _default_loader) -> dict[str, Any]:
 
     return {
         "name": spec.name,
+        "source": spec.source,
+        "dof": int(arm.model.nv),
+        "nq": int(arm.model.nq),
+        "ik": list(spec.ik_solvers),
+        "default_orientation": spec.default_orientation,
+        "hold_order": list(spec.hold_order),
+        "locked": {str(k): float(v) for k, v in spec.locked.items()},
+        "limits_source": dict(limits.sources),
+        "urdf": str(spec.urdf_path),
         "joints": [
             {"name": joint, "kind": "revolute" if revolute else "prismatic", "unit": "rad" if revolute else "m"}
             for joint, revolute in zip(spec.joint_names, spec.revolute, strict=True)

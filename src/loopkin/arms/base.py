@@ -60,6 +60,16 @@ def aimed_base(model: pin.Model, frame_id: int, home: Any) -> tuple[pin.SE3, str
     return base_pose(position, yaw), placement
 
 
+def base_pose_rpy(position: Any, rpy: Any) -> pin.SE3:
+    """world_from_base for a base at ``position`` (3,) [m] turned by roll, pitch, yaw ``rpy`` (3,) [rad]
+    (R = Rz(yaw) Ry(pitch) Rx(roll)); gravity stays the world's (the arm's model gets it in the base frame)."""
+    p = as_point("base", position)
+    angles = [as_number("base", a, "rad") for a in rpy]
+    if len(angles) != 3 or max(abs(a) for a in angles) > MAX_YAW:
+        raise InvalidInput("base", f"roll, pitch, yaw {rpy!r}", f"three angles within ±{MAX_YAW:g} rad")
+    return pin.SE3(pin.rpy.rpyToMatrix(*angles), p)
+
+
 @dataclass(frozen=True)
 class ArmSpec:
     """What the registry knows about an arm before its URDF is parsed.

@@ -12,13 +12,13 @@ import os
 import sys
 from collections.abc import Callable, Sequence
 
-from loopkin.cli import compare, demo, export, fit, place, plan, replay, serve, solve, study
+from loopkin.cli import arms, compare, demo, export, fit, place, plan, replay, serve, solve, study
 from loopkin.cli.common import EXIT_USAGE, Parser, Parsers, arm_options, plan_options
 from loopkin.errors import LoopkinError
 
 #: The command modules, in the order of ``loopkin --help``. A new command is a module with ``register`` and one
 #: entry here.
-COMMANDS = (plan, solve, fit, place, compare, replay, export, demo, serve, study)
+COMMANDS = (plan, solve, fit, place, compare, replay, export, demo, serve, study, arms)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -16,7 +16,9 @@ from loopkin.paths.path import Plan
 __all__ = ["DEFAULT_DT", "PAPER_B", "PAPER_DELTA", "PAPER_E", "PAPER_M", "PAPER_VMAX", "SAMPLES_PER_SEGMENT"]
 
 EXIT_USAGE = 2
-ARM_CHOICES = ("anthropomorphic", "scara", "cartesian", api.ALL_ARMS)
+#: The paper's three, the example-robot-data arms (names as in loopkin.arms.erd), and "all" (the paper's three).
+ARM_CHOICES = ("anthropomorphic", "scara", "cartesian", "ur3", "ur5", "ur10", "panda", "xarm7", "kinova", "z1",
+               api.ALL_ARMS)  # fmt: skip
 
 
 class Parser(argparse.ArgumentParser):
@@ -42,7 +44,22 @@ def parse_point(text: str) -> tuple[float, ...]:
 
 
 def parse_base(text: str) -> tuple[float, ...]:
-    return parse_numbers(text, (3, 4), "X,Y,Z or X,Y,Z,YAW (m, rad)")
+    return parse_numbers(text, (3, 4, 6), "X,Y,Z or X,Y,Z,YAW or X,Y,Z,ROLL,PITCH,YAW (m, rad)")
+
+
+def parse_rpy(text: str) -> tuple[float, ...]:
+    return parse_numbers(text, (3,), "three angles ROLL,PITCH,YAW in radians")
+
+
+def parse_lock(text: str) -> tuple[str, float]:
+    name, sep, value = text.partition("=")
+    try:
+        number = float(value)
+    except ValueError:
+        number = float("nan")
+    if not sep or not name or number != number or abs(number) == float("inf"):
+        raise argparse.ArgumentTypeError(f"{text!r} is not JOINT=VALUE with a finite value (rad or m)")
+    return name, number
 
 
 def parse_number(text: str) -> float:
@@ -123,11 +140,27 @@ def arm_options() -> Parser:
     options = Parser(add_help=False)
     group = options.add_argument_group("arms")
     group.add_argument(
-        "--arm", choices=ARM_CHOICES, default=api.ALL_ARMS, help="which arm (default: all, side by side)"
+        "--arm", choices=ARM_CHOICES, default=api.ALL_ARMS, help="which arm (default: all = the paper's three, "
+        "side by side; `loopkin arms` lists them)"
     )
-    group.add_argument("--branch", metavar="NAME", help="IK branch to keep along the path (default: the paper's)")
-    group.add_argument("--base", type=parse_base, metavar="X,Y,Z[,YAW]", help="base position [m] and turn about z [rad]"
-                       " (one arm; default: the arm's default base)")  # fmt: skip
+    group.add_argument("--branch", metavar="NAME", help="IK branch to keep along the path (default: the paper's, "
+                       "or the home pose's)")  # fmt: skip
+    group.add_argument("--base", type=parse_base, metavar="X,Y,Z[,YAW|,R,P,Y]", help="base position [m] and turn "
+                       "about z, or roll, pitch, yaw [rad] (one arm; default: the arm's default base)")  # fmt: skip
+    group.add_argument("--ik", choices=("analytic", "numerical"), help="IK solver (one arm; default: the closed "
+                       "form where the arm has one for the task)")  # fmt: skip
+    group.add_argument("--orientation", choices=("fixed", "axis", "free"), help="tool task: hold the orientation "
+                       "(default for >= 6 joints), only the tool z axis, or position only (one arm)")  # fmt: skip
+    group.add_argument("--tool-rpy", type=parse_rpy, metavar="R,P,Y", help="tool orientation to hold, roll, pitch, "
+                       "yaw [rad] in the world frame (default: z against the corner's upward normal, x along "
+                       "B->M)")  # fmt: skip
+    own = options.add_argument_group("your own arm")
+    own.add_argument("--urdf", type=Path, metavar="PATH", help="a fixed-base serial arm's URDF (instead of --arm)")
+    own.add_argument("--tool-frame", metavar="NAME", help="the URDF's tool frame (link or frame name)")
+    own.add_argument("--lock", type=parse_lock, action="append", default=[], metavar="JOINT=VALUE",
+                     help="remove a joint, fixed at VALUE [rad or m] (repeatable)")  # fmt: skip
+    own.add_argument("--package-dir", action="append", default=[], metavar="DIR",
+                     help="folder that package:// mesh paths resolve against (repeatable)")  # fmt: skip
     group.add_argument("--limits", type=Path, metavar="FILE", help="joint limits file (TOML, one table per joint) "
                        "merged over the URDF's and loopkin's own (one arm)")  # fmt: skip
     return options
@@ -169,7 +202,10 @@ def arms_from_args(args: argparse.Namespace, *, csv_holds_one_arm: bool = True) 
 def solve_request(args: argparse.Namespace, *, validate: bool = True) -> api.SolveRequest:
     """The plan and arm options as the service layer's request."""
     return api.SolveRequest(path=plan_request(args), arm=args.arm, branch=args.branch, base=args.base,
-                            limits=getattr(args, "limits", None), validate=validate)  # fmt: skip
+                            limits=getattr(args, "limits", None), validate=validate, ik=args.ik,
+                            orientation=args.orientation, tool_rpy=args.tool_rpy, urdf=args.urdf,
+                            tool_frame=args.tool_frame, lock=dict(args.lock) or None,
+                            package_dirs=tuple(args.package_dir))  # fmt: skip
 
 
 def solve_all(args: argparse.Namespace, *, validate: bool = True) -> api.SolveResult:
@@ -183,7 +219,10 @@ def solve_all(args: argparse.Namespace, *, validate: bool = True) -> api.SolveRe
         if getattr(args, "csv", None) is not None:
             request.require_one_arm("csv", "one CSV file holds one arm")
     except InvalidInput as error:  # the service layer names parameters; here they are options
-        flag = f"--{error.parameter}"
+        flag = f"--{str(error.parameter).replace('_', '-')}"
+        if error.parameter in ("urdf", "tool_frame"):
+            raise InvalidInput(str(error.parameter), error.problem, "--urdf PATH --tool-frame NAME, without --arm, "
+                               "or --arm without --urdf options") from None  # fmt: skip
         raise InvalidInput(str(error.parameter), error.problem, f"{flag} together with a single --arm") from None
     return api.solve(request)
 

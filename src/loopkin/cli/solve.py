@@ -21,7 +21,7 @@ def run(args: argparse.Namespace) -> int:
         atomic_write(args.csv, lambda h: h.writelines(chunks), parameter="csv", overwrite=args.force)
     if args.json:
         records = result.records()
-        print(json.dumps(records if args.arm == api.ALL_ARMS else records[0]))
+        print(json.dumps(records if args.arm == api.ALL_ARMS and args.urdf is None else records[0]))
     else:
         print(checks_table(solutions))
         if args.csv is not None:

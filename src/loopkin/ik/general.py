@@ -8,7 +8,8 @@ joints stay on their circle), capped at ``max_step`` and shortened by backtracki
 c = 1e-4). The held joints are set to their home values first and never move.
 
 Success: position error ≤ ``tol_position`` (1e-10 m) and orientation error ≤ ``tol_orientation`` (1e-9 rad; the
-full rotation angle for ``fixed``, the angle between the z axes for ``axis``). Joint limits are not enforced here;
+full rotation angle for ``fixed``, the angle between the z axes for ``axis``); the iteration aims at 1/100 of both
+(:data:`AIM`). Joint limits are not enforced here;
 ``pipeline.check_limits`` reports them (clipping would stop the solver from finding the branch the equations give).
 """
 
@@ -27,6 +28,10 @@ from loopkin.inputs import FloatArray
 
 TOL_POSITION = 1e-10  # [m]
 TOL_ORIENTATION = 1e-9  # [rad]
+#: The iteration aims 100× below the tolerances (Newton converges quadratically: usually one step more at most),
+#: so that a solution is not just at its tolerance and checks against it have room; success is still judged on
+#: the tolerances, e.g. when round-off stops the line search short of the aim.
+AIM = 1e-2
 DAMPING = 1e-6
 _ARMIJO = 1e-4
 _MIN_ALPHA = 1.0 / 2**20
@@ -102,7 +107,8 @@ def _solve(
     merit = float(np.linalg.norm(e))
     it = 0
     dq = np.zeros(model.nv)
-    while not (ep <= tol_position and eo <= tol_orientation) and it < max_iter:
+    aim_p, aim_o = AIM * tol_position, AIM * tol_orientation
+    while not (ep <= aim_p and eo <= aim_o) and it < max_iter:
         it += 1
         Jr = (P @ config.jacobian)[:, active]
         step = Jr.T @ np.linalg.solve(Jr @ Jr.T + lam2 * eye, e)
@@ -117,9 +123,9 @@ def _solve(
             if merit_new <= (1.0 - _ARMIJO * alpha) * merit:
                 break
             alpha *= 0.5
-            if alpha < _MIN_ALPHA:  # no descent: a local minimum of the error (e.g. an unreachable target)
+            if alpha < _MIN_ALPHA:  # no descent: round-off near the solution, or a local minimum (unreachable)
                 config.update(q_prev)
-                return config.q, False, it, ep, eo
+                return config.q, bool(ep <= tol_position and eo <= tol_orientation), it, ep, eo
         e, ep, eo, merit = e_new, ep_new, eo_new, merit_new
     return config.q, bool(ep <= tol_position and eo <= tol_orientation), it, ep, eo
 

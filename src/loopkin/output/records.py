@@ -76,11 +76,32 @@ def _joint_map(names: Any, values: Any) -> dict[str, float]:
     return {str(n): float(v) for n, v in zip(names, values, strict=True)}
 
 
+def _bounds(names: Any, values: Any) -> dict[str, float | None]:
+    """Joint → bound, None where the bound is unknown (inf: JSON has no infinity)."""
+    return {str(n): (float(v) if np.isfinite(v) else None) for n, v in zip(names, values, strict=True)}
+
+
+def orientation_record(solution: Any) -> dict[str, Any]:
+    """The tool task of a solution: ``mode`` ("fixed", "axis", "free"), and for fixed/axis the ``target``
+    world_R_tool (3×3, row-major) and its rotation vector ``target_rotation_vector`` [rad] (world frame)."""
+    task = getattr(solution, "task", None)
+    if task is None or task.mode == "free":
+        return {"mode": "free"}
+    import pinocchio as pin
+
+    world = solution.arm.base_rotation @ task.rotation
+    return {"mode": task.mode, "target": world.tolist(), "target_rotation_vector": pin.log3(world).tolist()}
+
+
 def solve_record(solution: Any) -> dict[str, Any]:
-    """The ``loopkin solve --json`` document of one :class:`loopkin.pipeline.ArmSolution` (SI units)."""
-    arm, m, model = solution.arm, solution.motion, solution.arm.model
+    """The ``loopkin solve --json`` document of one :class:`loopkin.pipeline.ArmSolution` (SI units). Joint
+    positions are per joint (continuous joints as angles); ``orientation`` the tool task, ``ik`` the solver,
+    ``locked`` the joints removed from the URDF model (joint → value)."""
+    arm, m = solution.arm, solution.motion
     names = arm.joint_names
     t = m.t
+    q = solution.joint_positions
+    limits = arm.limits
 
     def peak(values: FloatArray) -> dict[str, dict[str, float]]:
         i = np.abs(values).argmax(axis=0)
@@ -92,37 +113,46 @@ def solve_record(solution: Any) -> dict[str, Any]:
         "tool_frame": arm.spec.tool_frame,
         "base": np.asarray(arm.base.homogeneous).tolist(),
         "joints": list(names),
+        "source": arm.spec.source,
+        "locked": {str(k): float(v) for k, v in arm.spec.locked.items()},
+        "orientation": orientation_record(solution),
+        "ik": solution.ik,
         "branch": solution.branch,
         "checks": {c.name: c.record() for c in solution.checks},
         "passed": solution.passed,
         "peaks": {
-            "q_min": _joint_map(names, m.q.min(axis=0)),
-            "q_max": _joint_map(names, m.q.max(axis=0)),
+            "q_min": _joint_map(names, q.min(axis=0)),
+            "q_max": _joint_map(names, q.max(axis=0)),
             "qd": peak(m.qd),
             "qdd": peak(m.qdd),
             "tau": peak(solution.tau),
             "condition_number_max": float(solution.condition.max()),
         },
         "limits": {
-            "position_lower": _joint_map(names, model.lowerPositionLimit),
-            "position_upper": _joint_map(names, model.upperPositionLimit),
-            "velocity": _joint_map(names, model.velocityLimit),
-            "effort": _joint_map(names, model.effortLimit),
+            "position_lower": _bounds(names, limits.lower),
+            "position_upper": _bounds(names, limits.upper),
+            "velocity": _bounds(names, limits.velocity),
+            "effort": _bounds(names, limits.effort),
         },
     }
 
 
-def solve_csv_header(joint_names: Any) -> list[str]:
-    """``t,x,y,z`` then ``q_<joint>``, ``qd_<joint>``, ``qdd_<joint>``, ``tau_<joint>`` in model order."""
-    return ["t", "x", "y", "z"] + [f"{kind}_{n}" for kind in ("q", "qd", "qdd", "tau") for n in joint_names]
+def solve_csv_header(joint_names: Any, orientation: bool = False) -> list[str]:
+    """``t,x,y,z`` (with ``orientation``: ``rx,ry,rz``, the tool's rotation vector in the world frame [rad]) then
+    ``q_<joint>``, ``qd_<joint>``, ``qdd_<joint>``, ``tau_<joint>`` in model order."""
+    head = ["t", "x", "y", "z", *(("rx", "ry", "rz") if orientation else ())]
+    return head + [f"{kind}_{n}" for kind in ("q", "qd", "qdd", "tau") for n in joint_names]
 
 
 def solve_csv_chunks(solution: Any, rows: int = 4096) -> Iterator[str]:
     """The solve CSV of one arm (:func:`solve_csv_header`) in pieces of ``rows`` rows, header first: time, FK tool
-    position in the world frame, q, q̇, q̈, τ."""
+    position (and, for a task with orientation, rotation vector) in the world frame, q (per joint), q̇, q̈, τ."""
     m = solution.motion
-    columns = [m.t, *solution.tool_world.T, *m.q.T, *m.qd.T, *m.qdd.T, *solution.tau.T]
-    return table_chunks(solve_csv_header(solution.arm.joint_names), columns, rows=rows)
+    oriented = getattr(solution, "orientation_mode", "free") != "free"
+    rotation = [*solution.tool_rotation_world.T] if oriented else []
+    columns = [m.t, *solution.tool_world.T, *rotation, *solution.joint_positions.T, *m.qd.T, *m.qdd.T,
+               *solution.tau.T]  # fmt: skip
+    return table_chunks(solve_csv_header(solution.arm.joint_names, oriented), columns, rows=rows)
 
 
 def write_solve_csv(handle: IO[str], solution: Any) -> None:
@@ -158,20 +188,20 @@ def peak_rows(solutions: Any) -> list[tuple[str, ...]]:
     """One row of :data:`PEAK_COLUMNS` per joint of each solution: ranges and peaks against the URDF limits."""
     rows: list[tuple[str, ...]] = []
     for s in solutions:
-        model, m = s.arm.model, s.motion
+        m, limits, q = s.motion, s.arm.limits, s.joint_positions
         for j, name in enumerate(s.arm.joint_names):
             units = "rad, rad/s, rad/s², N·m" if s.arm.spec.revolute[j] else "m, m/s, m/s², N"
             rows.append(
                 (
                     s.arm.name,
                     name,
-                    f"{m.q[:, j].min():.4g} … {m.q[:, j].max():.4g}",
-                    f"{model.lowerPositionLimit[j]:.3g} … {model.upperPositionLimit[j]:.3g}",
+                    f"{q[:, j].min():.4g} … {q[:, j].max():.4g}",
+                    f"{limits.lower[j]:.3g} … {limits.upper[j]:.3g}",
                     f"{np.abs(m.qd[:, j]).max():.4g}",
-                    f"{model.velocityLimit[j]:.3g}",
+                    f"{limits.velocity[j]:.3g}",
                     f"{np.abs(m.qdd[:, j]).max():.4g}",
                     f"{np.abs(s.tau[:, j]).max():.4g}",
-                    f"{model.effortLimit[j]:.4g}",
+                    f"{limits.effort[j]:.4g}",
                     units,
                 )
             )

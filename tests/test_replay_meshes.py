@@ -1,0 +1,63 @@
+"""Replay of real robots: the UR5's and the Panda's meshes (example-robot-data) drawn and moving in Chromium."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))
+import browser  # noqa: E402 -- the helper lives beside the tests, not in the package
+
+from loopkin.output.replay import ReplayArm, write_replay_html  # noqa: E402
+from loopkin.pipeline import solve_arm  # noqa: E402
+from loopkin.robots import load_arm  # noqa: E402
+from loopkin.trajectory import plan_loop  # noqa: E402
+
+DT = 0.01  # [s]
+
+
+def _replay(name: str, tmp_path: Path) -> tuple[Path, ReplayArm]:
+    plan = plan_loop((0.5, 0.5, 1.0), (0.54, 0.53, 1.0), (0.54, 0.5, 1.0), v_max=0.25, delta=0.02)
+    samples = plan.sample_uniform(DT)
+    arm = load_arm(name)
+    q = solve_arm(plan, samples, arm, validate=False, enforce_limits=False).motion.q
+    markers = {"B": np.array([0.5, 0.5, 1.0])}
+    replay = ReplayArm(name, arm.model, arm.visual_model, arm.base, q, samples.position, markers, arm.tool_frame_id)
+    return write_replay_html([replay], samples.t, tmp_path / f"{name}.html", speed=2.0), replay
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda"])
+def test_real_meshes_in_the_page(tmp_path: Path, name: str) -> None:
+    """Every visual of the URDF is a mesh file that exists, and the page inlines them (the paper arms' pages, made
+    of primitives, are ~0.5 MB; these are several MB)."""
+    page, replay = _replay(name, tmp_path)
+    paths = [Path(g.meshPath) for g in replay.visual_model.geometryObjects]
+    assert paths and all(p.suffix.lower() in (".dae", ".stl", ".obj") and p.is_file() for p in paths)
+    assert page.stat().st_size > 2_000_000
+
+
+@pytest.mark.browser
+@pytest.mark.parametrize("name", ["ur5", "panda"])
+def test_real_meshes_render_and_move_in_chromium(tmp_path: Path, name: str) -> None:
+    """Two screenshots: the robot's meshes drawn and moved (≥ 100 pixels changed), no JavaScript error.
+
+    The meshes (COLLADA) bring their own materials, white/grey/black; meshcat's sky is saturated blue. Robot pixels
+    are the unsaturated ones (HSV saturation < 0.2): ≥ 20 000 of the 1.2 M (the robot covers ~10⁵; meshcat's thin
+    grid lines ~5 000)."""
+    browser.require_chromium()
+    page, _ = _replay(name, tmp_path)
+    early, late = browser.screenshots([(page, tmp_path / "early.png", 150), (page, tmp_path / "late.png", 1100)])
+    images = []
+    for shot in (early, late):
+        assert shot.errors == (), f"JavaScript errors in {shot.png}: {shot.errors}"
+        rgb = browser.load_rgb(shot.png)
+        value = rgb.max(axis=-1).astype(float)
+        saturation = (value - rgb.min(axis=-1)) / np.maximum(value, 1.0)
+        robot = int((saturation < 0.2).sum())
+        assert robot > 20_000, f"{name} not drawn in {shot.png}: {robot} unsaturated pixels"
+        images.append(rgb.astype(int))
+    changed = (np.abs(images[0] - images[1]).sum(axis=-1) > 30).sum()
+    assert changed > 100, f"{name} did not move between {early.png} and {late.png}: {changed} pixels changed"
