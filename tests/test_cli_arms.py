@@ -10,9 +10,9 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 import pytest
-from urdf_maker import write
 
 from loopkin.cli import main
+from urdf_maker import write
 
 
 def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[Any, str, str]:
@@ -40,7 +40,7 @@ def test_arms_lists_every_arm(capsys: pytest.CaptureFixture[str]) -> None:
 def test_solve_ur5_csv_has_the_tool_rotation(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     """CSV columns t,x,y,z,rx,ry,rz,q_…; rx,ry,rz is the default target (z down, x along B→M) to 1e-9 rad."""
     path = tmp_path / "ur5.csv"
-    code, out, err = run(capsys, "solve", "--arm", "ur5", "--csv", str(path))
+    code, _, err = run(capsys, "solve", "--arm", "ur5", "--csv", str(path))
     assert code == 0, err
     rows = list(csv.reader(path.open()))
     assert rows[0][:8] == ["t", "x", "y", "z", "rx", "ry", "rz", "q_shoulder_pan_joint"]

@@ -9,12 +9,11 @@ import numpy as np
 import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
-import browser  # noqa: E402 -- the helper lives beside the tests, not in the package
-
-from loopkin.output.replay import ReplayArm, write_replay_html  # noqa: E402
-from loopkin.pipeline import solve_arm  # noqa: E402
-from loopkin.robots import load_arm  # noqa: E402
-from loopkin.trajectory import plan_loop  # noqa: E402
+import browser
+from loopkin.output.replay import ReplayArm, write_replay_html
+from loopkin.pipeline import solve_arm
+from loopkin.robots import load_arm
+from loopkin.trajectory import plan_loop
 
 DT = 0.01  # [s]
 

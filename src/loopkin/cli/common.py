@@ -140,8 +140,10 @@ def arm_options() -> Parser:
     options = Parser(add_help=False)
     group = options.add_argument_group("arms")
     group.add_argument(
-        "--arm", choices=ARM_CHOICES, default=api.ALL_ARMS, help="which arm (default: all = the paper's three, "
-        "side by side; `loopkin arms` lists them)"
+        "--arm",
+        choices=ARM_CHOICES,
+        default=api.ALL_ARMS,
+        help="which arm (default: all = the paper's three, side by side; `loopkin arms` lists them)",
     )
     group.add_argument("--branch", metavar="NAME", help="IK branch to keep along the path (default: the paper's, "
                        "or the home pose's)")  # fmt: skip
