@@ -239,7 +239,8 @@ class SolveRequest:
         from loopkin.arms.urdf import load_urdf_arm
 
         assert self.urdf is not None and self.tool_frame is not None
-        return load_urdf_arm(self.urdf, self.tool_frame, self.lock, tuple(self.package_dirs), base)
+        arm: Arm = load_urdf_arm(self.urdf, self.tool_frame, self.lock, tuple(self.package_dirs), base)
+        return arm
 
     def require_one_arm(self, parameter: str, problem: str) -> None:
         """Refuse ``parameter`` (an option that applies to one arm) when this request solves several."""

@@ -227,6 +227,12 @@ class SolveResponse(BaseModel):
     tool_frame: str = Field(description="tool frame name (no unit)")
     base: list[list[float]] = Field(description="4×4 world_from_base, row-major [m for the translation]")
     joints: list[str] = Field(description="joint names in q order (no unit)")
+    source: str = Field(description='where the arm comes from: "paper", "example-robot-data", "urdf" (no unit)')
+    locked: dict[str, float] = Field(description="joints removed from the URDF model, joint → value [rad or m]")
+    orientation: dict[str, Any] = Field(
+        description='tool task: mode "fixed"/"axis"/"free", target world_R_tool and its rotation vector [rad]'
+    )
+    ik: str = Field(description='IK solver: "analytic" or "numerical" (no unit)')
     branch: str = Field(description="IK branch followed (no unit)")
     checks: dict[str, CheckRecord] = Field(description="cross-checks by name (empty with validate: false)")
     passed: bool = Field(description="every check passed (no unit)")
