@@ -52,11 +52,11 @@ def test_solve_ur5_csv_has_the_tool_rotation(capsys: pytest.CaptureFixture[str],
 
 
 def test_solve_json_names_orientation_ik_locked(capsys: pytest.CaptureFixture[str]) -> None:
-    code, out, _ = run(capsys, "solve", "--arm", "panda", "--orientation", "axis", "--json")
+    code, out, _ = run(capsys, "solve", "--arm", "z1", "--orientation", "axis", "--json")
     assert code == 0
     doc = json.loads(out)
     assert doc["orientation"]["mode"] == "axis" and doc["ik"] == "numerical" and doc["passed"]
-    assert doc["locked"] == {"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0}
+    assert doc["locked"] == {"jointGripper": 0.0}
     code, out, _ = run(capsys, "solve", "--arm", "scara", "--json")
     assert json.loads(out)["orientation"] == {"mode": "free"} and json.loads(out)["ik"] == "analytic"
 
