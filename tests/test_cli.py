@@ -141,27 +141,24 @@ def test_solve_csv(tmp_path, capsys):
 
 
 @pytest.mark.parametrize(
-    ("argv", "words"),
+    ("argv", "words", "status"),
     [
-        (["--arm", "puma"], "--arm"),
-        (["--arm", "scara", "--branch", "sideways"], "elbow_left, elbow_right"),
-        (["--branch", "elbow_left"], "single --arm"),
-        (["--csv", "x.csv"], "single --arm"),
-        (["--arm", "anthropomorphic", "--B", "2,2,1"], "cannot reach sample 0"),
-        (["--arm", "scara", "--vmax", "5", "--dt", "0.0005"], "exceeds its limit"),
-        (["--arm", "cartesian", "--E", "0.54,0.53,1"], "coincide"),
-        (["--arm", "scara", "--base", "0,0,0"], "0.635 m outside its workspace"),
-        (["--arm", "scara", "--base", "0,0"], "--base"),
-        (["--base", "0,0,0.7"], "single --arm"),
-        (
-            ["--arm", "anthropomorphic", "--radius", "1e-9"],
-            "fewer than 4 samples",
-        ),  # the loop would fall between samples
+        (["--arm", "puma"], "--arm", 2),
+        (["--arm", "scara", "--branch", "sideways"], "elbow_left, elbow_right", 2),
+        (["--branch", "elbow_left"], "single --arm", 2),
+        (["--csv", "x.csv"], "single --arm", 2),
+        (["--arm", "anthropomorphic", "--B", "2,2,1"], "cannot reach sample 0", 1),  # infeasible, not bad input
+        (["--arm", "scara", "--vmax", "5", "--dt", "0.0005"], "exceeds its limit", 1),
+        (["--arm", "cartesian", "--E", "0.54,0.53,1"], "coincide", 2),
+        (["--arm", "scara", "--base", "0,0,0"], "0.635 m outside its workspace", 1),
+        (["--arm", "scara", "--base", "0,0"], "--base", 2),
+        (["--base", "0,0,0.7"], "single --arm", 2),
+        (["--arm", "anthropomorphic", "--radius", "1e-9"], "fewer than 4 samples", 2),  # loop between samples
     ],
 )
-def test_solve_bad_input_is_one_line_and_status_2(argv, words, capsys):
+def test_solve_bad_input_is_one_line(argv, words, status, capsys):
     code, out, err = run(capsys, "solve", *argv)
-    assert code == 2 and out == ""
+    assert code == status and out == ""
     assert err.count("\n") == 1 and err.startswith("loopkin solve: error: ") and words in err, err
 
 
@@ -181,8 +178,8 @@ def test_replay_html_writes_a_self_contained_page_and_keeps_an_existing_one(tmp_
     assert "<script" in page and "http://" not in page.replace("http://www.w3.org", "")
     code, _, err = run(capsys, "replay", "--arm", "cartesian", "--html", str(path))
     assert code == 2 and "--force" in err and err.count("\n") == 1
-    code, _, err = run(capsys, "replay", "--speed", "0", "--html", str(tmp_path / "x.html"))
-    assert code == 2 and "speed" in err and err.count("\n") == 1
+    code, _, err = run(capsys, "replay", "--slowdown", "0", "--html", str(tmp_path / "x.html"))
+    assert code == 2 and "--slowdown" in err and err.count("\n") == 1
 
 
 def test_fit_json_keys_and_exit_status(capsys):
@@ -204,7 +201,8 @@ def test_fit_with_a_jerk_limit_reports_the_impulse_and_exits_1(tmp_path, capsys)
     code, out, err = run(capsys, "fit", "--limits", str(path))
     assert code == 2 and "limits" in err and len(err.strip().splitlines()) == 1
     code, out, err = run(capsys, "solve", "--arm", "scara", "--limits", str(path), "--dt", "0.002")
-    assert code == 2 and "theta1 acceleration jumps" in err and "impulse in jerk" in err  # solve reads the same file
+    # solve reads the same file; an infeasible motion exits 1 (issue 8's exit-code rule)
+    assert code == 1 and "theta1 acceleration jumps" in err and "impulse in jerk" in err
 
 
 def test_place_and_compare_from_the_command_line(tmp_path, capsys):

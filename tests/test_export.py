@@ -449,6 +449,7 @@ def test_cli_export_bad_input_is_one_line_and_status_2(argv: list[str], words: s
                                                        monkeypatch: pytest.MonkeyPatch) -> None:  # fmt: skip
     monkeypatch.chdir(tmp_path)
     code, out, err = run_cli(capsys, "export", *argv)
-    assert code == 2 and out == ""
+    infeasible = "exceeds its limit" in err or "cannot reach" in err  # issue 8's rule: an infeasible motion exits 1
+    assert code == (1 if infeasible else 2) and out == ""
     assert err.count("\n") == 1 and err.startswith("loopkin export: error: ") and words in err, err
     assert list(tmp_path.iterdir()) == []  # nothing written, no temporary left

@@ -9,7 +9,7 @@ from matplotlib.figure import Figure
 from loopkin import OutputExists, plan_loop
 from loopkin.cli import main
 from loopkin.output import plots
-from loopkin.output.demo import MARKER, prepare_folder
+from loopkin.output.demo import MARKER, mark_folder, prepare_folder
 from loopkin.output.files import atomic_write, atomic_write_text
 
 PAPER = ((0.5, 0.5, 1.0), (0.54, 0.53, 1.0), (0.54, 0.5, 1.0))
@@ -27,7 +27,7 @@ def test_atomic_write_keeps_the_old_file_when_writing_fails(tmp_path):
     with pytest.raises(RuntimeError):
         atomic_write(path, explode, parameter="csv", overwrite=True)
     assert path.read_text() == "old\n" and sorted(p.name for p in tmp_path.iterdir()) == ["out.csv"]
-    with pytest.raises(OutputExists, match="--force"):
+    with pytest.raises(OutputExists, match="already exists"):
         atomic_write_text(path, "new\n", parameter="csv")
     atomic_write_text(path, "new\n", parameter="csv", overwrite=True)
     assert path.read_text() == "new\n"
@@ -72,12 +72,15 @@ def test_prepare_folder_refuses_a_users_folder(tmp_path):
     mine = tmp_path / "mine"
     mine.mkdir()
     (mine / "thesis.tex").write_text("precious")
-    with pytest.raises(OutputExists, match="--force"):
+    with pytest.raises(OutputExists, match="already exists"):
         prepare_folder(mine, force=False)
     prepare_folder(mine, force=True)
-    assert (mine / "thesis.tex").read_text() == "precious" and (mine / MARKER).exists()
+    assert (mine / "thesis.tex").read_text() == "precious"
+    assert not (mine / MARKER).exists()  # claimed only once a demo has been written (mark_folder)
     fresh = tmp_path / "new" / "deeper"
     prepare_folder(fresh, force=False)
+    (fresh / "plan.json").write_text("{}")
+    mark_folder(fresh)
     prepare_folder(fresh, force=False)  # ours now: a rerun is fine
     (tmp_path / "file").write_text("x")
     with pytest.raises(Exception, match="is a file"):

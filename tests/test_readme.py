@@ -34,3 +34,30 @@ def test_quick_start_command_runs(command, tmp_path):
 @pytest.mark.parametrize("code", PYTHON)
 def test_quick_start_python_runs(code):
     exec(compile(code, str(README), "exec"), {})
+
+
+def test_readme_cites_the_paper_correctly():
+    text = README.read_text(encoding="utf-8")
+    assert "Marek Boryga" in text and "Kołodziej" not in text
+    assert "60 (2014) 12, 804–814" in text and "10.5545/sv-jme.2014.1965" in text
+
+
+def test_readme_exit_code_table_is_the_cli_rule():
+    from loopkin.cli import common
+
+    text = README.read_text(encoding="utf-8")
+    table = text[text.index("### Exit codes") :].split("\n\n")[1]
+    statuses = [int(line.split("|")[1]) for line in table.splitlines()[2:]]
+    assert statuses == [common.EXIT_OK, common.EXIT_FAILED, common.EXIT_USAGE, common.EXIT_INTERRUPTED]
+    assert "limit" in table.splitlines()[3] and "bad input" in table.splitlines()[4]
+
+
+def test_packaging_truths():
+    """The license pyproject declares is the LICENSE file; CI runs the linters before the tests."""
+    import tomllib
+
+    root = README.parent
+    assert tomllib.loads((root / "pyproject.toml").read_text())["project"]["license"] == "BSD-3-Clause"
+    assert (root / "LICENSE").read_text().startswith("BSD 3-Clause License")
+    steps = [line.strip() for line in (root / ".ci" / "run").read_text().splitlines() if line.startswith("make")]
+    assert steps == ["make lint", "make test"]

@@ -24,7 +24,7 @@ import pinocchio as pin
 import pytest
 import umsgpack
 
-from loopkin.errors import InvalidInput, OutputExists
+from loopkin.errors import InvalidInput, OutputError, OutputExists
 from loopkin.ik.analytic import solve_path
 from loopkin.output import replay
 from loopkin.output.replay import MARKER_NAMES, PATH_COLOUR, ReplayArm, write_replay_html
@@ -106,7 +106,7 @@ def distance_to_polyline(points: np.ndarray, line: np.ndarray) -> np.ndarray:
 def test_page_is_self_contained_and_animates(tmp_path: Path, replay_arms: dict[str, ReplayArm]) -> None:
     arm = replay_arms["anthropomorphic"]
     t = np.arange(arm.q.shape[0]) * DT
-    out = write_replay_html([arm], t, tmp_path / "replay.html", speed=2.0)
+    out = write_replay_html([arm], t, tmp_path / "replay.html", slowdown=2.0)
     html = out.read_text(encoding="utf-8")
 
     assert re.search(r"<script[^>]*\bsrc\s*=", html, flags=re.IGNORECASE) is None, "no external script"
@@ -129,7 +129,7 @@ def test_page_is_self_contained_and_animates(tmp_path: Path, replay_arms: dict[s
     assert line["object"]["type"] == "Line"
     assert line["materials"][0]["color"] == PATH_COLOUR
 
-    # speed = 2: playback lasts twice the trajectory, key frames at 30 per second of playback (last key = end).
+    # slowdown = 2: playback lasts twice the trajectory, key frames at 30 per second of playback (last key = end).
     tool = clips[f"{root}/tool"]
     keys = [k["time"] for k in tool["tracks"][0]["keys"]]
     fps = tool["fps"]
@@ -142,7 +142,7 @@ def test_tool_sphere_rides_on_the_path(tmp_path: Path, replay_arms: dict[str, Re
     """The animated tool sphere, placed by the robot node's transform, stays on the planned path."""
     arm = replay_arms["scara"]
     t = np.arange(arm.q.shape[0]) * DT
-    html = replay.replay_html([arm], t, speed=1.0)
+    html = replay.replay_html([arm], t, slowdown=1.0)
     commands = decode_commands(html)
     # Under /meshcat (shifted as a whole by -centre) the robot node holds offset · world_from_base, offset 0 here.
     robot = matrix(by_path(commands, "set_transform")["/meshcat/loopkin/scara/robot"])
@@ -211,7 +211,7 @@ def test_existing_file_is_kept(tmp_path: Path, replay_arms: dict[str, ReplayArm]
     with pytest.raises(OutputExists) as raised:
         write_replay_html([arm], t, out)
     assert raised.value.parameter == "html" and raised.value.path == str(out)
-    assert "pass --force" in str(raised.value)
+    assert "already exists" in str(raised.value) and "--" not in str(raised.value)  # the CLI adds its option
     assert out.read_text(encoding="utf-8") == "mine"
     write_replay_html([arm], t, out, overwrite=True)
     assert out.read_text(encoding="utf-8").startswith("<!DOCTYPE html>")
@@ -221,19 +221,32 @@ def test_existing_file_is_kept(tmp_path: Path, replay_arms: dict[str, ReplayArm]
 def test_file_appearing_meanwhile_is_kept(
     tmp_path: Path, replay_arms: dict[str, ReplayArm], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """A file created after the first check but before the move is not replaced (the move is a hard link)."""
+    """A file created after atomic_write's own existence check, while the page is being written, is not replaced:
+    the final move is a hard link, which fails on an existing name."""
+    from loopkin.output import files
+
     arm = replay_arms["cartesian"]
     t = np.arange(arm.q.shape[0]) * DT
     out = tmp_path / "replay.html"
-    real = replay.atomic_write_text
+    moves: list[Path] = []
+    real_move = files._move_no_clobber
 
     def racing(path: Path, text: str, *, parameter: str, overwrite: bool) -> Path:
-        path.write_text("theirs", encoding="utf-8")
-        return real(path, text, parameter=parameter, overwrite=overwrite)
+        def write(handle: Any) -> None:
+            path.write_text("theirs", encoding="utf-8")  # another program, after the check, before the move
+            handle.write(text)
+
+        return files.atomic_write(path, write, parameter=parameter, overwrite=overwrite)
+
+    def spy(tmp: Path, path: Path, parameter: str) -> None:
+        moves.append(path)
+        real_move(tmp, path, parameter)
 
     monkeypatch.setattr(replay, "atomic_write_text", racing)
+    monkeypatch.setattr(files, "_move_no_clobber", spy)
     with pytest.raises(OutputExists):
         write_replay_html([arm], t, out)
+    assert moves == [out]  # the refusal came from the move itself, not from the check before writing
     assert out.read_text(encoding="utf-8") == "theirs"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["replay.html"]
 
@@ -253,7 +266,7 @@ def test_failed_write_leaves_nothing_behind(
 
     monkeypatch.setattr(os, "replace", fail)
     monkeypatch.setattr(os, "link", fail)
-    with pytest.raises(OSError, match="No space"):
+    with pytest.raises(OutputError, match="No space"):
         write_replay_html([arm], t, out, overwrite=overwrite)
     assert sorted(p.name for p in tmp_path.iterdir()) == (["replay.html"] if overwrite else [])
     if overwrite:
@@ -266,8 +279,8 @@ def test_bad_inputs_are_named(replay_arms: dict[str, ReplayArm]) -> None:
     cases: list[tuple[str, Callable[[], object]]] = [
         ("t", lambda: replay.replay_html([arm], t[::-1])),
         ("t", lambda: replay.replay_html([arm], t[:-1])),
-        ("speed", lambda: replay.replay_html([arm], t, speed=0.0)),
-        ("speed", lambda: replay.replay_html([arm], t, speed=1e6)),
+        ("slowdown", lambda: replay.replay_html([arm], t, slowdown=0.0)),
+        ("slowdown", lambda: replay.replay_html([arm], t, slowdown=1e6)),
         ("offsets", lambda: replay.replay_html([arm], t, offsets=[[0, 0]])),
         ("arms", lambda: replay.replay_html([], t)),
         ("q", lambda: ReplayArm("x", arm.model, arm.visual_model, arm.base, arm.q[:, :2], arm.path, {}, 0)),
@@ -295,7 +308,7 @@ def test_page_renders_and_moves_in_chromium(tmp_path: Path, replay_arms: dict[st
         geometry.meshColor = GREEN
     green = ReplayArm(arm.name, arm.model, painted, arm.base, arm.q, arm.path, arm.markers, arm.tool_frame_id)
     t = np.arange(arm.q.shape[0]) * DT
-    page = write_replay_html([green], t, tmp_path / "replay.html", speed=2.0)  # 1.63 s of playback
+    page = write_replay_html([green], t, tmp_path / "replay.html", slowdown=2.0)  # 1.63 s of playback
     broken = tmp_path / "broken.html"
     broken.write_text("<html><head></head><body><script>console.error('bad'); null.x;</script></body></html>")
 

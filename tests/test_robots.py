@@ -110,19 +110,29 @@ def test_limits_are_present_and_hold_gravity(arm: Arm) -> None:
     assert np.all(2.0 * gravity.max(axis=0) < model.effortLimit)
 
 
+GENERATOR = Path(__file__).resolve().parents[1] / "tools" / "generate_urdf.py"
+
+
 def test_generated_urdfs_are_up_to_date() -> None:
-    generators = runpy.run_path(str(urdf_dir() / "generate.py"))["GENERATORS"]
+    generators = runpy.run_path(str(GENERATOR))["GENERATORS"]
     assert set(generators) == set(ARM_NAMES)
     for name in ARM_NAMES:
         committed = (urdf_dir() / f"{name}.urdf").read_text(encoding="utf-8")
-        assert generators[name]() == committed, f"{name}.urdf is stale: run python urdf/generate.py"
+        assert generators[name]() == committed, f"{name}.urdf is stale: run python tools/generate_urdf.py"
 
 
 def test_urdf_paths_exist() -> None:
     for name in ARM_NAMES:
         path = arm_spec(name).urdf_path
         assert path.is_file() and path.parent == urdf_dir()
-    assert Path(urdf_dir(), "generate.py").is_file()
+    assert GENERATOR.is_file()
+
+
+def test_the_urdf_package_ships_no_python_module() -> None:
+    """urdf/ is installed as the package loopkin.urdf (data only): a script in it would become an importable
+    module loopkin.urdf.generate. The generator lives in tools/."""
+    repository_urdf = Path(__file__).resolve().parents[1] / "urdf"
+    assert sorted(p.name for p in repository_urdf.iterdir() if p.suffix != ".urdf") == []
 
 
 def test_unknown_arm_lists_the_valid_names() -> None:

@@ -143,7 +143,7 @@ def _without_uuids(page: str) -> list[bytes]:
 
 def test_replay_is_the_cli_page(client: TestClient, capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     out = tmp_path / "replay.html"
-    code, _, _ = cli(capsys, "replay", "--arm", "scara", "--html", str(out), "--dt", "0.005", "--speed", "2")
+    code, _, _ = cli(capsys, "replay", "--arm", "scara", "--html", str(out), "--dt", "0.005", "--slowdown", "2")
     r = client.post("/replay", json={"arm": "scara", "dt": 0.005, "speed": 2})
     assert code == 0 and r.status_code == 200 and r.headers["content-type"].startswith("text/html")
     page, expected = r.text, out.read_text(encoding="utf-8")
@@ -175,13 +175,21 @@ SAME_WORDS = [
 @pytest.mark.parametrize(("command", "body", "argv"), SAME_WORDS)
 def test_errors_have_the_cli_words(client: TestClient, capsys: pytest.CaptureFixture[str], command: str,
                                    body: Any, argv: list[str]) -> None:  # fmt: skip
+    from loopkin.cli.common import FLAGS, one_line
+
     code, out, err = cli(capsys, command, *argv)
     r = client.post(f"/{command}", json=body)
-    assert code == 2 and out == ""
     assert r.status_code == 422, r.text
     e = r.json()["error"]
-    assert err == f"loopkin {command}: error: {e['message']}\n"
-    assert e["parameter"] and e["problem"] and e["parameter"] in e["message"]
+    # Exit 1 for an infeasible motion, 2 for bad input (issue 8's rule); both front ends carry the library's words,
+    # the CLI with its option as the subject and the options of the hint appended.
+    infeasible = {"UnreachablePoint", "JointLimitExceeded", "SingularConfiguration", "BranchLost", "JerkImpulse"}
+    assert code == (1 if e["kind"] in infeasible else 2) and out == ""
+    http, parameter = e["message"], e["parameter"]
+    if parameter in FLAGS and parameter != "path" and http.startswith(f"{parameter}:"):
+        http = FLAGS[parameter] + http[len(parameter) :]
+    assert err.split(" (options: ")[0].rstrip("\n") == one_line(f"loopkin {command}: error: {http}")
+    assert e["parameter"] and e["problem"] and e["parameter"] in e["message"] and "--" not in e["message"]
 
 
 def test_infeasible_motion_names_quantity_joint_time_value_limit(client: TestClient) -> None:

@@ -280,16 +280,19 @@ class SolveRequest:
 
 @dataclass(frozen=True)
 class SolveResult:
-    """The plan, its samples and one :class:`~loopkin.pipeline.ArmSolution` per arm, in request order."""
+    """The plan, its samples and one :class:`~loopkin.pipeline.ArmSolution` per solved arm, in request order;
+    ``failed``: the :class:`~loopkin.errors.TrajectoryError` of each arm whose motion is infeasible (only with
+    ``solve(..., keep_going=True)``; otherwise the first one is raised)."""
 
     trajectory: Plan
     samples: CartesianSamples
     solutions: tuple[ArmSolution, ...]
+    failed: tuple[TrajectoryError, ...] = ()
 
     @property
     def passed(self) -> bool:
-        """Every check of every arm passed."""
-        return all(s.passed for s in self.solutions)
+        """Every arm solved and every check of every arm passed."""
+        return not self.failed and all(s.passed for s in self.solutions)
 
     def records(self) -> list[dict[str, Any]]:
         """The ``loopkin solve --json`` document of each arm."""
@@ -314,11 +317,14 @@ def solve(
     max_samples: int | None = None,
     load: ArmLoader = _default_loader,
     num_threads: int = 1,
+    keep_going: bool = False,
 ) -> SolveResult:
     """Plan, check the sampling, and solve every arm of ``request``.
 
     ``load`` obtains each arm (default :func:`loopkin.robots.load_arm`; a server passes arms loaded once);
-    ``num_threads`` goes to the torque stage (1 in anything concurrent).
+    ``num_threads`` goes to the torque stage (1 in anything concurrent); ``keep_going``: an arm whose motion is
+    infeasible (:class:`~loopkin.errors.TrajectoryError`) is recorded in ``failed`` and the other arms are still
+    solved, instead of raising at the first.
     """
     from loopkin.pipeline import solve_arm
 
@@ -335,24 +341,29 @@ def solve(
     if request.urdf is not None:
         load = lambda name, base: request.load_urdf(base)  # noqa: E731 - the loader's signature
     orientation = request.orientation_target()
-    solutions = tuple(
-        solve_arm(trajectory, samples, load(name, base), request.branch, validate=request.validate,
-                  enforce_limits=request.enforce_limits, num_threads=num_threads, ik=request.ik,
-                  orientation=orientation)
-        for name in names
-    )  # fmt: skip
-    return SolveResult(trajectory, samples, solutions)
+    solutions: list[ArmSolution] = []
+    failed: list[TrajectoryError] = []
+    for name in names:
+        try:
+            solutions.append(solve_arm(trajectory, samples, load(name, base), request.branch,
+                                       validate=request.validate, enforce_limits=request.enforce_limits,
+                                       num_threads=num_threads, ik=request.ik, orientation=orientation))  # fmt: skip
+        except TrajectoryError as error:
+            if not keep_going:
+                raise
+            failed.append(error)
+    return SolveResult(trajectory, samples, tuple(solutions), tuple(failed))
 
 
 def replay_page(
     request: SolveRequest,
     *,
-    speed: float = 1.0,
+    slowdown: float = 1.0,
     max_samples: int | None = None,
     load: ArmLoader = _default_loader,
     num_threads: int = 1,
 ) -> str:
-    """The self-contained replay HTML of the arms of ``request`` (``speed``: play K times slower). The replay
+    """The self-contained replay HTML of the arms of ``request`` (``slowdown``: play K times slower). The replay
     shows the motion only, so the arms are solved without the cross-checks."""
     from dataclasses import replace
 
@@ -360,7 +371,7 @@ def replay_page(
     from loopkin.output.replay import replay_html
 
     result = solve(replace(request, validate=False), max_samples=max_samples, load=load, num_threads=num_threads)
-    return replay_html(replay_arms(result.trajectory, result.solutions), result.samples.t, speed=speed)
+    return replay_html(replay_arms(result.trajectory, result.solutions), result.samples.t, slowdown=slowdown)
 
 
 def arm_record(name: str, load: ArmLoader = _default_loader) -> dict[str, Any]:

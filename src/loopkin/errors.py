@@ -1,7 +1,15 @@
 """Errors raised by loopkin.
 
 Every failure has its own subclass of :class:`LoopkinError`, and every message says what was wrong and what would
-be valid, so that the CLI can print it as one line. The numbers behind the message are kept as attributes.
+be valid, so that a front end can print it as one line. The numbers behind the message are kept as attributes.
+
+Messages name parameters as the API spells them (``vmax``, ``dt``, ``B``, ``base``), never a CLI flag or an HTTP
+field: the front ends map ``parameter`` and ``related`` (the other parameters a hint mentions) to their own words.
+
+Two kinds of failure: the input is wrong (:class:`InvalidInput`, :class:`UnknownName`, :class:`OutputExists`,
+:class:`OutputError`, :class:`ServerError`), or the input is fine but the motion it asks for is infeasible for the
+arm (:class:`TrajectoryError`: unreachable, singular, branch lost, joint limit exceeded). The CLI exits with 2 for
+the first kind and 1 for the second.
 """
 
 from __future__ import annotations
@@ -13,12 +21,14 @@ from collections.abc import Sequence
 class LoopkinError(Exception):
     """Base class of every error loopkin raises on purpose.
 
-    ``parameter`` names the input at fault (a CLI option or an API argument) when there is one.
+    ``parameter`` names the input at fault (an API argument) when there is one; ``related`` names the other
+    parameters the message's hint suggests changing.
     """
 
-    def __init__(self, message: str, *, parameter: str | None = None) -> None:
+    def __init__(self, message: str, *, parameter: str | None = None, related: Sequence[str] = ()) -> None:
         super().__init__(message)
         self.parameter = parameter
+        self.related = tuple(related)
 
     @property
     def message(self) -> str:
@@ -28,8 +38,8 @@ class LoopkinError(Exception):
 class InvalidInput(LoopkinError, ValueError):
     """An input is malformed: wrong shape, not finite, not positive, out of its range."""
 
-    def __init__(self, parameter: str, problem: str, valid: str) -> None:
-        super().__init__(f"{parameter}: {problem}; expected {valid}", parameter=parameter)
+    def __init__(self, parameter: str, problem: str, valid: str, *, related: Sequence[str] = ()) -> None:
+        super().__init__(f"{parameter}: {problem}; expected {valid}", parameter=parameter, related=related)
         self.problem = problem
         self.valid = valid
 
@@ -70,8 +80,10 @@ class UnknownFrame(UnknownName):
 class TrajectoryError(LoopkinError):
     """A failure tied to one sample of a trajectory: ``sample`` index and time ``t`` [s]."""
 
-    def __init__(self, message: str, *, sample: int, t: float, parameter: str | None = None) -> None:
-        super().__init__(message, parameter=parameter)
+    def __init__(
+        self, message: str, *, sample: int, t: float, parameter: str | None = None, related: Sequence[str] = ()
+    ) -> None:
+        super().__init__(message, parameter=parameter, related=related)
         self.sample = sample
         self.t = t
 
@@ -83,10 +95,11 @@ class UnreachablePoint(TrajectoryError):
         x, y, z = (float(c) for c in point)
         super().__init__(
             f"path: {arm} cannot reach sample {sample} at t={t:.6g} s, point ({x:.6g}, {y:.6g}, {z:.6g}) m is "
-            f"{distance:.3g} m outside its workspace; move the base (--base) or the path closer",
+            f"{distance:.3g} m outside its workspace; move the base or the path closer",
             sample=sample,
             t=t,
             parameter="path",
+            related=("base", "path"),
         )
         self.arm = arm
         self.point = (x, y, z)
@@ -103,6 +116,7 @@ class SingularConfiguration(TrajectoryError):
             sample=sample,
             t=t,
             parameter="path",
+            related=("base", "path"),
         )
         self.arm = arm
         self.condition = condition
@@ -115,27 +129,47 @@ class BranchLost(TrajectoryError):
     def __init__(self, *, arm: str, branch: str, sample: int, t: float, detail: str) -> None:
         super().__init__(
             f"branch: {arm} cannot keep branch {branch!r} at sample {sample}, t={t:.6g} s ({detail}); "
-            "choose another --branch or move the path",
+            "choose another branch or move the path",
             sample=sample,
             t=t,
             parameter="branch",
+            related=("branch", "path"),
         )
         self.arm = arm
         self.branch = branch
 
 
+#: What can bring each limited quantity back inside its limit (the hint of :class:`JointLimitExceeded`) and the
+#: parameters it names. Along a fixed path, joint velocities scale with v_max, accelerations with v_max², jerks with
+#: v_max³; positions do not depend on v_max, and the gravity part of the effort does not either.
+LIMIT_HINTS: dict[str, tuple[str, tuple[str, ...]]] = {
+    "position": ("a slower loop does not change joint positions: move the path or the base", ("path", "base")),
+    "velocity": ("joint velocities scale with the loop speed: lower vmax, or move the path or the base",
+                 ("vmax", "path", "base")),
+    "acceleration": ("joint accelerations scale with vmax²: lower vmax or make the loop larger (delta or radius)",
+                     ("vmax", "delta", "radius")),
+    "jerk": ("joint jerks scale with vmax³: lower vmax or make the loop larger (delta or radius)",
+             ("vmax", "delta", "radius")),
+    "effort": ("lower vmax (the inertial part scales with vmax²) or move the base or the path (the gravity part "
+               "does not depend on vmax)", ("vmax", "base", "path")),
+}  # fmt: skip
+
+
 class JointLimitExceeded(TrajectoryError):
-    """A joint position, velocity, acceleration or effort exceeds its limit at a sample."""
+    """A joint position, velocity, acceleration, jerk or effort exceeds its limit at a sample; the hint fits the
+    quantity (:data:`LIMIT_HINTS`)."""
 
     def __init__(
         self, *, arm: str, joint: str, quantity: str, sample: int, t: float, value: float, limit: float
     ) -> None:
+        hint, related = LIMIT_HINTS.get(quantity, ("move the path or the base", ("path", "base")))
         super().__init__(
             f"path: {arm} joint {joint} {quantity} {value:.6g} exceeds its limit {limit:.6g} at sample {sample}, "
-            f"t={t:.6g} s; lower --vmax or move the path",
+            f"t={t:.6g} s; {hint}",
             sample=sample,
             t=t,
             parameter="path",
+            related=related,
         )
         self.arm = arm
         self.joint = joint
@@ -169,13 +203,23 @@ class JerkImpulse(JointLimitExceeded):
 class OutputExists(LoopkinError):
     """An output path already holds something the user made; loopkin does not overwrite it unasked."""
 
-    def __init__(self, parameter: str, path: str, hint: str) -> None:
-        super().__init__(f"{parameter}: {path} already exists; {hint}", parameter=parameter)
+    def __init__(self, parameter: str, path: str, hint: str = "choose another path or allow overwriting") -> None:
+        super().__init__(f"{parameter}: {path} already exists; {hint}", parameter=parameter, related=("force",))
         self.path = path
 
 
+class OutputError(LoopkinError):
+    """An output could not be written (read-only folder, full disk, file-size limit…): ``path`` and the OS
+    ``reason``. Nothing was left at the path or beside it."""
+
+    def __init__(self, parameter: str, path: str, reason: str) -> None:
+        super().__init__(f"{parameter}: cannot write {path}: {reason}", parameter=parameter)
+        self.path = path
+        self.reason = reason
+
+
 class ServerError(LoopkinError):
-    """The meshcat server could not be started or did not answer."""
+    """The meshcat server could not be started, did not answer, or died."""
 
     def __init__(self, message: str) -> None:
-        super().__init__(message, parameter="zmq_url")
+        super().__init__(message, parameter="zmq_url", related=("zmq_url",))

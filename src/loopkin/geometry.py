@@ -86,7 +86,8 @@ def corner_geometry(
     """
     B, M, E = as_point("B", B), as_point("M", M), as_point("E", E)
     if (delta is None) == (radius is None):
-        raise InvalidInput("delta", "give exactly one of delta and radius", "either --delta D or --radius R [m]")
+        raise InvalidInput("delta", "give exactly one of delta and radius", "either delta or radius [m]",
+                           related=("delta", "radius"))  # fmt: skip
     a, d = M - B, M - E
     len_a, len_d = float(np.linalg.norm(a)), float(np.linalg.norm(d))
     if len_a < MIN_SEGMENT_LENGTH:

@@ -4,6 +4,8 @@ steps from parsed options to a plan and solved arms."""
 from __future__ import annotations
 
 import argparse
+import re
+import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -11,21 +13,123 @@ from typing import Any, NoReturn
 
 from loopkin import api
 from loopkin.api import DEFAULT_DT, PAPER_B, PAPER_DELTA, PAPER_E, PAPER_M, PAPER_VMAX, SAMPLES_PER_SEGMENT
+from loopkin.errors import LoopkinError, OutputError, TrajectoryError
 from loopkin.paths.path import Plan
 
 __all__ = ["DEFAULT_DT", "PAPER_B", "PAPER_DELTA", "PAPER_E", "PAPER_M", "PAPER_VMAX", "SAMPLES_PER_SEGMENT"]
 
+#: Exit statuses (README, "Exit codes"): success; a cross-check failed or the motion is infeasible (a joint limit
+#: exceeded, a point unreachable, a singular configuration, a branch lost); bad input or usage; interrupted.
+EXIT_OK = 0
+EXIT_FAILED = 1
 EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130
 #: The paper's three, the example-robot-data arms (names as in loopkin.arms.erd), and "all" (the paper's three).
 ARM_CHOICES = ("anthropomorphic", "scara", "cartesian", "ur3", "ur5", "ur10", "panda", "xarm7", "kinova", "z1",
                api.ALL_ARMS)  # fmt: skip
 
+#: API parameter names → the CLI's options. The library's messages name parameters (``vmax``); the CLI shows its
+#: options instead (the subject of a message) or beside a hint (``related`` parameters).
+FLAGS = {
+    "B": "--B",
+    "M": "--M",
+    "E": "--E",
+    "delta": "--delta",
+    "radius": "--radius",
+    "vmax": "--vmax",
+    "dt": "--dt",
+    "arm": "--arm",
+    "branch": "--branch",
+    "base": "--base",
+    "limits": "--limits",
+    "csv": "--csv",
+    "html": "--html",
+    "out": "--out",
+    "force": "--force",
+    "slowdown": "--slowdown",
+    "zmq_url": "--zmq-url",
+    "path": "--B/--M/--E",
+}
+
+
+def one_line(text: str) -> str:
+    """``text`` with every control character (newline, tab, escape…) written as its escape, so that a message
+    stays one line whatever a path or a URL holds."""
+    return "".join(c if c.isprintable() else c.encode("unicode_escape").decode("ascii") for c in text)
+
+
+def error_message(command: str, error: LoopkinError) -> str:
+    """The one line the CLI prints for a library error: the parameter shown as its option, the options that the
+    hint's parameters are, control characters escaped."""
+    text = str(error)
+    parameter = error.parameter
+    if parameter in FLAGS and parameter != "path" and text.startswith(f"{parameter}:"):
+        text = FLAGS[parameter] + text[len(parameter) :]
+    flags = [FLAGS[name] for name in error.related if name in FLAGS]
+    if flags:
+        text += f" (options: {', '.join(dict.fromkeys(flags))})"
+    return one_line(f"loopkin {command}: error: {text}")
+
+
+def exit_status(error: LoopkinError) -> int:
+    """:data:`EXIT_FAILED` for an infeasible motion, :data:`EXIT_USAGE` for everything else."""
+    return EXIT_FAILED if isinstance(error, TrajectoryError) else EXIT_USAGE
+
+
+def emit(text: str) -> None:
+    """Print ``text`` on standard output, flushed; a failing standard output (``> /dev/full``) is an
+    :class:`~loopkin.errors.OutputError` (one line, exit 2) instead of a traceback at exit."""
+    try:
+        print(text, flush=True)
+    except BrokenPipeError:
+        raise
+    except OSError as error:
+        raise OutputError("stdout", "standard output", error.strerror or str(error)) from None
+
+
+def report_failures(command: str, failures: Sequence[LoopkinError]) -> None:
+    """One line on stderr for each arm that could not follow the plan."""
+    for error in failures:
+        print(error_message(command, error), file=sys.stderr)
+
+
+#: One number as Python's float() reads it, for options whose value starts with a minus sign.
+_NUMBER = r"[-+]?(?:\d+\.?\d*(?:[eE][-+]?\d+)?|\.\d+(?:[eE][-+]?\d+)?|inf|nan|infinity)"
+
 
 class Parser(argparse.ArgumentParser):
-    """An argparse parser whose errors are one line on stderr and exit status 2."""
+    """An argparse parser whose errors are one line on stderr and exit status 2, and that reads ``-0.1,0.2,1`` (a
+    list of numbers with a leading minus) as an option's value, not as an option."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        kwargs.setdefault("formatter_class", HelpFormatter)
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = re.compile(rf"^-{_NUMBER}(?:,\s*{_NUMBER})*$", re.IGNORECASE)
 
     def error(self, message: str) -> NoReturn:
-        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+        self.exit(EXIT_USAGE, one_line(f"{self.prog}: error: {message}") + "\n")
+
+
+class HelpFormatter(argparse.HelpFormatter):
+    """Shows every option's default, and the IK branches of each arm under ``--branch`` (read from the registry
+    only when help is printed)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        if action.dest == "branch":
+            from loopkin.robots import ARM_NAMES, arm_spec
+
+            listing = "; ".join(
+                f"{name}: " + ", ".join(b + (" (default)" if b == arm_spec(name).default_branch else "")
+                                        for b in arm_spec(name).branches)
+                for name in ARM_NAMES
+            )  # fmt: skip
+            return f"{text} [{listing}]"
+        if "default" in text or action.default in (None, False, argparse.SUPPRESS) or not action.option_strings:
+            return text
+        default = action.default
+        shown = ",".join(f"{v:g}" for v in default) if isinstance(default, tuple) else f"{default}"
+        return f"{text} (default: {shown})"
 
 
 def parse_numbers(text: str, counts: tuple[int, ...], expected: str) -> tuple[float, ...]:
@@ -210,9 +314,10 @@ def solve_request(args: argparse.Namespace, *, validate: bool = True) -> api.Sol
                             package_dirs=tuple(args.package_dir))  # fmt: skip
 
 
-def solve_all(args: argparse.Namespace, *, validate: bool = True) -> api.SolveResult:
+def solve_all(args: argparse.Namespace, *, validate: bool = True, keep_going: bool = False) -> api.SolveResult:
     """Plan, then solve every arm ``--arm`` names (one, or all) with the service layer's rules; ``--csv`` (where
-    the command has it) holds one arm."""
+    the command has it) holds one arm. ``keep_going``: an arm whose motion is infeasible goes into the result's
+    ``failed`` instead of stopping the others."""
     from loopkin.errors import InvalidInput
 
     request = solve_request(args, validate=validate)
@@ -226,7 +331,7 @@ def solve_all(args: argparse.Namespace, *, validate: bool = True) -> api.SolveRe
             raise InvalidInput(str(error.parameter), error.problem, "--urdf PATH --tool-frame NAME, without --arm, "
                                "or --arm without --urdf options") from None  # fmt: skip
         raise InvalidInput(str(error.parameter), error.problem, f"{flag} together with a single --arm") from None
-    return api.solve(request)
+    return api.solve(request, keep_going=keep_going)
 
 
 def checks_table(solutions: Sequence[Any]) -> str:

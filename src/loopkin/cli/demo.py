@@ -7,23 +7,29 @@ from pathlib import Path
 from typing import Any
 
 from loopkin import api
-from loopkin.cli.common import Parsers, checks_table, plan_request
+from loopkin.cli.common import EXIT_FAILED, EXIT_OK, Parsers, checks_table, emit, plan_request, report_failures
 
 
 def run(args: argparse.Namespace) -> int:
     from loopkin.output.demo import write_demo
 
-    result = api.solve(api.SolveRequest(path=plan_request(args)))  # default: the paper's example, every arm
-    out = write_demo(args.out, result.trajectory, list(result.solutions), force=args.force)
-    print(checks_table(result.solutions))
-    print(f"\nwrote {len(out.files)} files to {out.folder.resolve()}/ (open index.html)")
-    return 0 if result.passed else 1
+    result = api.solve(api.SolveRequest(path=plan_request(args)), keep_going=True)  # every arm
+    if not result.solutions:  # nothing to show: the first arm's reason is the error
+        raise result.failed[0]
+    failures = [str(error) for error in result.failed]
+    out = write_demo(args.out, result.trajectory, list(result.solutions), force=args.force, failures=failures)
+    report_failures("demo", result.failed)
+    emit(checks_table(result.solutions))
+    emit(f"\nwrote {len(out.files)} files to {out.folder.resolve()}/ (open index.html)")
+    return EXIT_OK if result.passed else EXIT_FAILED
 
 
 def register(commands: Any, parsers: Parsers) -> None:
-    demo = commands.add_parser("demo", parents=[parsers.plan],
-                               help="the main job: plan, solve, validate, write every output")  # fmt: skip
-    demo.add_argument("--out", type=Path, default=Path("loopkin-demo"), metavar="DIR",
-                      help="output folder (default ./loopkin-demo)")  # fmt: skip
+    demo = commands.add_parser(
+        "demo", parents=[parsers.plan], help="the main job: plan, solve, validate, write every output",
+        description="Plan the corner (default: the paper's example), solve and cross-check the three arms, and "
+        "write the JSON, CSV, figures, replay and index.html into one folder.",
+    )  # fmt: skip
+    demo.add_argument("--out", type=Path, default=Path("loopkin-demo"), metavar="DIR", help="output folder")
     demo.add_argument("--force", action="store_true", help="write into a non-empty folder loopkin did not make")
     demo.set_defaults(run=run)

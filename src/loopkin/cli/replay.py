@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from loopkin.cli.common import Parsers, parse_number, solve_all
+from loopkin.cli.common import Parsers, emit, parse_number, solve_all
 
 
 def run(args: argparse.Namespace) -> int:
@@ -20,17 +20,18 @@ def run(args: argparse.Namespace) -> int:
     arms = replay_arms(result.trajectory, result.solutions)
     t = result.samples.t
     if args.html is not None:
-        path = write_replay_html(arms, t, args.html, speed=args.speed, overwrite=args.force)
-        print(f"replay written to {path}")
+        path = write_replay_html(arms, t, args.html, slowdown=args.slowdown, overwrite=args.force)
+        emit(f"replay written to {path}")
     else:
-        serve_live(arms, t, speed=args.speed, zmq_url=args.zmq_url)
+        serve_live(arms, t, slowdown=args.slowdown, zmq_url=args.zmq_url)
     return 0
 
 
 def register(commands: Any, parsers: Parsers) -> None:
     replay = commands.add_parser("replay", parents=[parsers.plan, parsers.arm], help="replay the motion in meshcat")
     replay.add_argument("--html", type=Path, metavar="PATH", help="write a self-contained HTML file instead")
-    replay.add_argument("--speed", type=parse_number, default=1.0, metavar="K", help="play K times slower (default 1)")
+    replay.add_argument("--slowdown", type=parse_number, default=1.0, metavar="K",
+                        help="play K times slower than real time (2: half speed)")  # fmt: skip
     replay.add_argument("--zmq-url", metavar="URL", help="use a running meshcat server (tcp://127.0.0.1:6000)")
     replay.add_argument("--force", action="store_true", help="overwrite an existing --html file")
     replay.set_defaults(run=run)

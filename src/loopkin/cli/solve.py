@@ -4,34 +4,56 @@ from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
 from typing import Any
 
 from loopkin import api
-from loopkin.cli.common import Parsers, checks_table, solve_all
+from loopkin.cli.common import EXIT_FAILED, EXIT_OK, Parsers, checks_table, emit, report_failures, solve_all
+from loopkin.errors import TrajectoryError
+
+
+def failure_record(error: TrajectoryError) -> dict[str, Any]:
+    """The JSON entry of an arm whose motion is infeasible: its name, ``passed: false`` and the error's fields
+    (:func:`loopkin.api.error_fields`)."""
+    return {"arm": getattr(error, "arm", None), "passed": False, "error": api.error_fields(error)}
 
 
 def run(args: argparse.Namespace) -> int:
-    from loopkin.output.files import atomic_write
+    from loopkin.errors import InvalidInput
+    from loopkin.output.files import STDOUT, write_output
 
-    result = solve_all(args)
+    if args.csv == STDOUT and args.json:
+        raise InvalidInput("csv", "the CSV and the JSON cannot both go to standard output", "--csv PATH with --json")
+    result = solve_all(args, keep_going=True)
     solutions = result.solutions
-    if args.csv is not None:
+    report_failures("solve", result.failed)
+    if not solutions and len(result.failed) == 1 and not args.json:  # one arm asked for, and it failed
+        return EXIT_FAILED
+    where = None
+    if args.csv is not None and solutions:
         chunks = result.csv_chunks(solutions[0])
-        atomic_write(args.csv, lambda h: h.writelines(chunks), parameter="csv", overwrite=args.force)
+        where = write_output(args.csv, lambda h: h.writelines(chunks), parameter="csv", overwrite=args.force)
     if args.json:
-        records = result.records()
-        print(json.dumps(records if args.arm == api.ALL_ARMS and args.urdf is None else records[0]))
-    else:
-        print(checks_table(solutions))
-        if args.csv is not None:
-            print(f"{len(solutions[0].motion)} samples written to {args.csv}")
-    return 0 if result.passed else 1
+        order = list(api.arm_names())
+        entries = [(s.arm.name, record) for s, record in zip(solutions, result.records(), strict=True)]
+        entries += [(getattr(e, "arm", ""), failure_record(e)) for e in result.failed]
+        entries.sort(key=lambda entry: order.index(entry[0]) if entry[0] in order else len(order))  # request order
+        records = [record for _, record in entries]
+        emit(json.dumps(records if args.arm == api.ALL_ARMS and args.urdf is None else records[0]))
+    elif args.csv != STDOUT and solutions:
+        emit(checks_table(solutions))
+        if where is not None:
+            emit(f"{len(solutions[0].motion)} samples written to {where}")
+    return EXIT_OK if result.passed else EXIT_FAILED
 
 
 def register(commands: Any, parsers: Parsers) -> None:
-    solve = commands.add_parser("solve", parents=[parsers.plan, parsers.arm], help="joint motion and torques (§4)")
+    solve = commands.add_parser(
+        "solve", parents=[parsers.plan, parsers.arm], help="joint motion and torques (§4)",
+        description="Map the planned tool motion to joint motion and torques of each arm and cross-check it. Exit "
+        "status 0: every arm solved and every check passed; 1: an arm's motion is infeasible (its one-line reason "
+        "on stderr, the other arms still reported) or a check failed; 2: bad input.",
+    )  # fmt: skip
     solve.add_argument("--json", action="store_true", help="print one JSON object (a list for --arm all)")
-    solve.add_argument("--csv", type=Path, metavar="PATH", help="write q, qd, qdd, tau per sample (one arm)")
+    solve.add_argument("--csv", metavar="PATH", help="write q, qd, qdd, tau per sample (one arm); - for stdout")
     solve.add_argument("--force", action="store_true", help="overwrite an existing --csv file")
     solve.set_defaults(run=run)

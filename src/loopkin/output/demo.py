@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import html
 import json
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -41,20 +42,29 @@ class DemoOutput:
 def prepare_folder(folder: Path, *, force: bool) -> None:
     """Create ``folder``, or accept it if it is empty or was made by ``loopkin demo``; else refuse unless ``force``.
 
-    With ``force`` files of the same names are replaced and nothing else in the folder is touched.
+    With ``force`` files of the same names are replaced and nothing else in the folder is touched. The ownership
+    marker is written by :func:`mark_folder` only once the whole demo has been written.
     """
     folder = Path(folder)
     if folder.exists() and not folder.is_dir():
         raise InvalidInput("out", f"{folder} is a file", "a folder path (new, empty, or made by loopkin demo)")
     if folder.is_dir() and any(folder.iterdir()) and not (folder / MARKER).exists() and not force:
         raise OutputExists(
-            "out", str(folder), "it is not empty and loopkin did not make it; pass --force or choose another --out"
+            "out",
+            str(folder),
+            "it is not empty and loopkin did not make it; choose another folder or allow writing into it",
         )
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as error:
         raise InvalidInput("out", f"cannot create {folder} ({error.strerror})", "a writable folder path") from None
-    (folder / MARKER).write_text("written by loopkin demo; a rerun may overwrite the files in this folder\n")
+
+
+def mark_folder(folder: Path) -> Path:
+    """Write the marker that lets a later ``loopkin demo`` rerun into ``folder``: only after a complete demo, so a
+    failed run never claims a folder."""
+    text = "written by loopkin demo; a rerun may overwrite the files in this folder\n"
+    return atomic_write_text(Path(folder) / MARKER, text, parameter="out", overwrite=True)
 
 
 def replay_arms(plan: Plan, solutions: Sequence[ArmSolution]) -> list[Any]:
@@ -88,10 +98,20 @@ def _plan_paragraph(plan: Plan) -> str:
             f"t_e = {plan.duration:.6g} s; corners: {corners}.")  # fmt: skip
 
 
-def _index_html(plan: Plan, solutions: Sequence[ArmSolution], figures: Sequence[Path], replay: str) -> str:
+def _index_html(
+    plan: Plan,
+    solutions: Sequence[ArmSolution],
+    figures: Sequence[Path],
+    replay: str,
+    failures: Sequence[str] = (),
+) -> str:
     images = "\n".join(
         f'<figure><img src="{f.name}" alt="{f.stem}"><figcaption>{f.stem}</figcaption></figure>' for f in figures
     )
+    failed_html = ""
+    if failures:
+        items = "".join(f"<li>{html.escape(line)}</li>" for line in failures)
+        failed_html = f"<h2>Arms that cannot follow this plan</h2>\n<ul>{items}</ul>\n"
     style = (
         "body{font-family:sans-serif;max-width:1100px;margin:auto;padding:1em}table{border-collapse:collapse;"
         "font-size:90%}td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}"
@@ -105,7 +125,7 @@ def _index_html(plan: Plan, solutions: Sequence[ArmSolution], figures: Sequence[
 <p><a href="{replay}">Replay the motion of the three arms in 3-D</a> (self-contained, works offline).
 Data: <a href="plan.json">plan.json</a>, <a href="solve.json">solve.json</a>, <a href="plan.csv">plan.csv</a>,
 {", ".join(f'<a href="{s.arm.name}.csv">{s.arm.name}.csv</a>' for s in solutions)}.</p>
-<h2>Checks</h2>
+{failed_html}<h2>Checks</h2>
 {html_table(CHECK_COLUMNS, check_rows(solutions))}
 <h2>Peaks and limits</h2>
 {html_table(PEAK_COLUMNS, peak_rows(solutions))}
@@ -115,14 +135,26 @@ Data: <a href="plan.json">plan.json</a>, <a href="solve.json">solve.json</a>, <a
 """
 
 
-def write_demo(folder: Path, plan: Plan, solutions: Sequence[ArmSolution], *, force: bool = False) -> DemoOutput:
-    """Write the plan and solve JSON, one CSV per arm, every figure, the replay HTML and ``index.html``."""
+def write_demo(
+    folder: Path,
+    plan: Plan,
+    solutions: Sequence[ArmSolution],
+    *,
+    force: bool = False,
+    failures: Sequence[str] = (),
+) -> DemoOutput:
+    """Write the plan and solve JSON, one CSV per arm, every figure, the replay HTML and ``index.html``.
+
+    ``solutions``: the arms that could follow the plan (at least one); ``failures``: one line per arm that could
+    not (listed in ``index.html``). The folder's marker is written last, after everything else succeeded."""
+    if not solutions:
+        raise InvalidInput("solutions", "no arm could follow the plan", "at least one solved arm")
     from loopkin.output.plots import JOINT_QUANTITIES, fig_joints, plan_figures, save_figure
     from loopkin.output.replay import write_replay_html
 
     folder = Path(folder)
     prepare_folder(folder, force=force)
-    ours = True  # the folder is ours now (marker written): files of the demo's names are replaced
+    ours = True  # the folder is new, empty, made by the demo, or forced: files of the demo's names are replaced
     written: list[Path] = []
 
     def text(name: str, content: str) -> None:
@@ -149,5 +181,6 @@ def write_demo(folder: Path, plan: Plan, solutions: Sequence[ArmSolution], *, fo
     written.extend(figures)
     replay = write_replay_html(replay_arms(plan, solutions), samples.t, folder / "replay.html", overwrite=ours)
     written.append(Path(replay))
-    text("index.html", _index_html(plan, solutions, figures, "replay.html"))
+    text("index.html", _index_html(plan, solutions, figures, "replay.html", failures))
+    mark_folder(folder)
     return DemoOutput(folder=folder, files=tuple(written))

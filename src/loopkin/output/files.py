@@ -1,48 +1,145 @@
-"""Atomic, no-clobber file output shared by every writer."""
+"""Atomic, no-clobber file output shared by every writer.
+
+:func:`atomic_write` guarantees that the target is either untouched or complete:
+
+- the content goes to a temporary file beside the target, named ``.NAME.PID.RANDOM.loopkin-tmp``, which is moved in
+  place only once fully written and flushed; any failure (a full disk, a file-size limit, a read-only folder, an
+  interrupt) removes it and raises :class:`~loopkin.errors.OutputError` (path and OS reason) or lets the interrupt
+  through. A temporary file left by a process that was killed outright (SIGKILL, power loss) is removed by the next
+  write into the same folder, once its process is gone (and the file is :data:`STALE_AFTER` seconds old);
+- an existing target is refused with :class:`~loopkin.errors.OutputExists` unless ``overwrite``; anything that is
+  not a regular file (a device, a FIFO, a socket, a folder) is never replaced, even with ``overwrite``;
+- a new file gets the mode the process's umask gives (0666 & ~umask); a replaced file keeps its mode.
+
+:data:`STDOUT` (``"-"``) as the path writes to standard output instead (:func:`write_output`).
+"""
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import os
-import tempfile
+import re
+import secrets
+import stat
+import sys
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import IO, Any
 
-from loopkin.errors import InvalidInput, OutputExists
+from loopkin.errors import InvalidInput, OutputError, OutputExists
 
-_HINT = "pass --force to overwrite it or choose another path"
+#: The path that means standard output.
+STDOUT = "-"
+#: Suffix of loopkin's temporary files (so that stale ones can be told from anything else).
+TMP_SUFFIX = ".loopkin-tmp"
+#: A temporary file is stale once its process is gone and it is at least this old [s].
+STALE_AFTER = 5.0
+_TMP_PATTERN = re.compile(r"^\..*\.(\d+)\.[0-9a-f]{8}" + re.escape(TMP_SUFFIX) + "$")
+#: Longest part of the target's name kept in the temporary name (file names are limited to 255 bytes).
+_NAME_KEEP = 180
+
+
+def _reason(error: OSError) -> str:
+    return error.strerror or (errno.errorcode.get(error.errno or 0) if error.errno else None) or str(error)
+
+
+def _kind(mode: int) -> str:
+    kinds = ((stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"), (stat.S_ISFIFO, "a FIFO"),
+             (stat.S_ISSOCK, "a socket"), (stat.S_ISDIR, "a directory"))  # fmt: skip
+    return next((name for test, name in kinds if test(mode)), "not a regular file")
+
+
+def remove_stale_temporaries(folder: Path) -> list[Path]:
+    """Remove loopkin temporary files in ``folder`` whose writing process no longer exists and that are at least
+    :data:`STALE_AFTER` s old; returns what was removed. Files of live processes (or of other users' processes,
+    which cannot be told apart) are kept."""
+    removed: list[Path] = []
+    try:
+        entries = list(os.scandir(folder))
+    except OSError:
+        return removed
+    now = time.time()
+    for entry in entries:
+        match = _TMP_PATTERN.match(entry.name)
+        if match is None:
+            continue
+        pid = int(match.group(1))
+        try:
+            os.kill(pid, 0)
+            continue  # alive (or recycled by another process: keep it, harmless)
+        except ProcessLookupError:
+            pass
+        except (PermissionError, OverflowError):
+            continue
+        try:
+            if now - entry.stat(follow_symlinks=False).st_mtime < STALE_AFTER or not entry.is_file():
+                continue
+            os.unlink(entry.path)
+            removed.append(Path(entry.path))
+        except OSError:
+            continue
+    return removed
+
+
+def _existing(path: Path, parameter: str, overwrite: bool) -> os.stat_result | None:
+    """The target's status when it exists (a regular file the caller may replace), else None."""
+    try:
+        status = os.stat(path)
+    except FileNotFoundError:
+        if os.path.lexists(path):  # a dangling symlink: replacing it would write somewhere unexpected
+            raise InvalidInput(parameter, f"{path} is a broken symbolic link", "a regular file path") from None
+        return None
+    except OSError as error:
+        raise OutputError(parameter, str(path), _reason(error)) from None
+    if stat.S_ISDIR(status.st_mode):
+        raise InvalidInput(parameter, f"{path} is a directory", "a file path")
+    if not stat.S_ISREG(status.st_mode):
+        raise InvalidInput(parameter, f"{path} is {_kind(status.st_mode)}, which loopkin does not replace",
+                           f"a regular file path (or {STDOUT} for standard output)")  # fmt: skip
+    if not overwrite:
+        raise OutputExists(parameter, str(path))
+    return status
 
 
 def atomic_write(
     path: Path, write: Callable[[IO[Any]], object], *, parameter: str, overwrite: bool = False, binary: bool = False
 ) -> Path:
-    """Write a file through ``write(handle)`` so that ``path`` is either untouched or complete.
+    """Write a file through ``write(handle)`` so that ``path`` is either untouched or complete (see the module).
 
-    The content goes to a temporary file in the same folder, which replaces ``path`` only once it is fully
-    written and flushed. An existing ``path`` is refused with :class:`OutputExists` unless ``overwrite``.
+    Raises :class:`OutputExists` for an existing file without ``overwrite``, :class:`InvalidInput` for a target that
+    is not a regular file or a folder that does not exist, :class:`OutputError` when the OS refuses the write.
     """
     path = Path(path)
-    if path.is_dir():
-        raise InvalidInput(parameter, f"{path} is a directory", "a file path")
-    if path.exists() and not overwrite:
-        raise OutputExists(parameter, str(path), _HINT)
+    existing = _existing(path, parameter, overwrite)
     folder = path.parent if str(path.parent) else Path(".")
     if not folder.is_dir():
         raise InvalidInput(parameter, f"folder {folder} does not exist", "a path in an existing folder")
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
-    tmp = Path(tmp_name)
+    remove_stale_temporaries(folder)
+    tmp = folder / f".{path.name[:_NAME_KEEP]}.{os.getpid()}.{secrets.token_hex(4)}{TMP_SUFFIX}"
+    created = False
     try:
+        # 0o666: the kernel applies the umask, as for any file the user creates; a replaced file keeps its mode.
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_CLOEXEC, 0o666)
+        created = True
+        if existing is not None:
+            os.fchmod(fd, stat.S_IMODE(existing.st_mode))
         with os.fdopen(fd, "wb") if binary else os.fdopen(fd, "w", newline="", encoding="utf-8") as handle:
             write(handle)
             handle.flush()
             os.fsync(handle.fileno())
-        os.chmod(tmp, 0o644)
         if overwrite:
+            _existing(path, parameter, overwrite)  # still a regular file (or gone) right before the swap
             os.replace(tmp, path)
         else:
             _move_no_clobber(tmp, path, parameter)
+    except OSError as error:
+        raise OutputError(parameter, str(path), _reason(error)) from None
     finally:
-        tmp.unlink(missing_ok=True)
+        if created:
+            with contextlib.suppress(OSError):
+                tmp.unlink(missing_ok=True)
     return path
 
 
@@ -52,11 +149,32 @@ def _move_no_clobber(tmp: Path, path: Path, parameter: str) -> None:
     try:
         os.link(tmp, path)
     except FileExistsError:
-        raise OutputExists(parameter, str(path), _HINT) from None
-    except OSError:
-        if path.exists():
-            raise OutputExists(parameter, str(path), _HINT) from None
+        raise OutputExists(parameter, str(path)) from None
+    except OSError as error:
+        if error.errno not in (errno.EPERM, errno.ENOTSUP, errno.EOPNOTSUPP, errno.EMLINK):
+            raise
+        if os.path.lexists(path):
+            raise OutputExists(parameter, str(path)) from None
         os.replace(tmp, path)
+
+
+def write_output(
+    path: Path | str, write: Callable[[IO[Any]], object], *, parameter: str, overwrite: bool = False,
+    binary: bool = False,
+) -> str:  # fmt: skip
+    """:func:`atomic_write`, or ``write`` on standard output when ``path`` is :data:`STDOUT`. Returns where it
+    went. A failing standard output raises :class:`OutputError` naming ``stdout``."""
+    if str(path) != STDOUT:
+        return str(atomic_write(Path(path), write, parameter=parameter, overwrite=overwrite, binary=binary))
+    try:
+        handle: IO[Any] = sys.stdout.buffer if binary else sys.stdout
+        write(handle)
+        handle.flush()
+    except BrokenPipeError:
+        raise
+    except OSError as error:
+        raise OutputError(parameter, "standard output", _reason(error)) from None
+    return "standard output"
 
 
 def atomic_write_text(path: Path, text: str, *, parameter: str, overwrite: bool = False) -> Path:

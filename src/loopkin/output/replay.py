@@ -35,7 +35,7 @@ import numpy as np
 import pinocchio as pin
 
 from loopkin.errors import InvalidInput, OutputExists, ServerError
-from loopkin.inputs import FloatArray, as_point, as_points, as_real_array
+from loopkin.inputs import FloatArray, as_number, as_point, as_points, as_real_array
 from loopkin.output.files import atomic_write_text
 
 #: The corner points drawn as markers, in path order.
@@ -162,29 +162,29 @@ def _check_times(t: Any, arms: Sequence[ReplayArm]) -> FloatArray:
     return times
 
 
-def _check_speed(speed: Any) -> float:
-    try:
-        value = float(speed)
-    except (TypeError, ValueError):
-        raise InvalidInput("speed", f"{speed!r} is not a number", "a finite slow-down factor > 0") from None
-    if not math.isfinite(value) or value <= 0.0:
-        raise InvalidInput("speed", f"{value!r}", "a finite slow-down factor > 0 (2 plays twice as slow)")
+def _check_slowdown(slowdown: Any) -> float:
+    valid = "a finite slow-down factor > 0 (2 plays twice as slow)"
+    value = as_number("slowdown", slowdown, "1")
+    if value <= 0.0:
+        raise InvalidInput("slowdown", f"{value!r}", valid)
     return value
 
 
-def _frame_times(t: FloatArray, speed: float, fps: float) -> tuple[FloatArray, FloatArray]:
-    """Key frames: playback times ``tau`` (F,) [s] from 0 to ``speed·(t_N − t_0)`` at ``fps``, and the trajectory
-    times ``s = t_0 + tau / speed`` (F,) [s] they show. The last frame is the trajectory's end."""
-    duration = speed * float(t[-1] - t[0])
+def _frame_times(t: FloatArray, slowdown: float, fps: float) -> tuple[FloatArray, FloatArray]:
+    """Key frames: playback times ``tau`` (F,) [s] from 0 to ``slowdown·(t_N − t_0)`` at ``fps``, and the
+    trajectory times ``s = t_0 + tau / slowdown`` (F,) [s] they show. The last frame is the trajectory's end."""
+    duration = slowdown * float(t[-1] - t[0])
     count = math.floor(duration * fps + 1e-9) + 1
     if count + 1 > MAX_FRAMES:
         raise InvalidInput(
-            "speed", f"{speed:g} makes {duration:.6g} s of playback ({count} frames)", f"at most {MAX_FRAMES} frames"
+            "slowdown",
+            f"{slowdown:g} makes {duration:.6g} s of playback ({count} frames)",
+            f"at most {MAX_FRAMES} frames",
         )
     tau = np.arange(count) / fps
     if duration - tau[-1] > 1e-9:
         tau = np.append(tau, duration)
-    s = np.minimum(t[0] + tau / speed, t[-1])
+    s = np.minimum(t[0] + tau / slowdown, t[-1])
     return tau, s
 
 
@@ -413,10 +413,10 @@ def _animation(motions: Sequence[_Motion], layout: _Layout, tau: FloatArray, fps
 
 
 def _prepare(
-    arms: Sequence[ReplayArm], t: Any, speed: Any, offsets: Any, fps: float
+    arms: Sequence[ReplayArm], t: Any, slowdown: Any, offsets: Any, fps: float
 ) -> tuple[list[_Motion], _Layout, FloatArray]:
     times = _check_times(t, arms)
-    slow = _check_speed(speed)
+    slow = _check_slowdown(slowdown)
     if not math.isfinite(fps) or fps <= 0.0:
         raise InvalidInput("fps", f"{fps!r}", "a finite frame rate > 0 [1/s]")
     tau, s = _frame_times(times, slow, fps)
@@ -460,14 +460,14 @@ def _viewer_js() -> str:
 
 
 def replay_html(
-    arms: Sequence[ReplayArm], t: Any, *, speed: float = 1.0, offsets: Any = None, fps: float = DEFAULT_FPS
+    arms: Sequence[ReplayArm], t: Any, *, slowdown: float = 1.0, offsets: Any = None, fps: float = DEFAULT_FPS
 ) -> str:
     """The replay page as a string: meshcat's viewer (three.js) inlined, the scene, and an animation that starts on
     load and loops. Parameters as :func:`write_replay_html`."""
     import base64
 
     meshcat = _import_meshcat()
-    motions, layout, tau = _prepare(arms, t, speed, offsets, fps)
+    motions, layout, tau = _prepare(arms, t, slowdown, offsets, fps)
     recorder = _SceneRecorder()
     vis = meshcat.Visualizer(window=recorder)
     _build_scene(vis, arms, motions, layout)
@@ -483,14 +483,14 @@ def write_replay_html(
     t: Any,
     out_path: Path,
     *,
-    speed: float = 1.0,
+    slowdown: float = 1.0,
     offsets: Any = None,
     overwrite: bool = False,
     fps: float = DEFAULT_FPS,
 ) -> Path:
     """Write one self-contained HTML file (works offline, no server) that replays the arms' motion.
 
-    ``t``: (N,) strictly increasing times [s] of every arm's ``q`` rows; ``speed``: slow-down factor K (playback
+    ``t``: (N,) strictly increasing times [s] of every arm's ``q`` rows; ``slowdown``: factor K (playback
     lasts K·(t_N − t_0)); ``offsets``: (A, 3) world shifts of each arm and its path [m], by default side by side
     along x, at least :data:`DEFAULT_SPACING` apart; ``fps``: key frames per second of playback.
 
@@ -499,8 +499,8 @@ def write_replay_html(
     """
     out_path = Path(out_path)
     if out_path.exists() and not overwrite:  # fail before the (slower) scene is built
-        raise OutputExists("html", str(out_path), "pass --force to overwrite it or choose another path")
-    page = replay_html(arms, t, speed=speed, offsets=offsets, fps=fps)
+        raise OutputExists("html", str(out_path))
+    page = replay_html(arms, t, slowdown=slowdown, offsets=offsets, fps=fps)
     return atomic_write_text(out_path, page, parameter="html", overwrite=overwrite)
 
 
@@ -622,7 +622,9 @@ class _ServerProcess:
                 self.log.seek(0)
                 detail = self.log.read().decode("utf-8", "replace").strip().splitlines()[-1:] or ["no output"]
                 state = "did not start in time" if not ready else f"exited with status {self.proc.returncode}"
-                raise ServerError(f"zmq_url: the meshcat server {state} ({detail[0]}); pass --zmq-url of a running one")
+                raise ServerError(
+                    f"zmq_url: the meshcat server {state} ({detail[0]}); give the zmq_url of a running one"
+                )
         return found
 
     def stop(self) -> None:
@@ -654,7 +656,7 @@ def _ask_web_url(zmq_url: str) -> str:
     except zmq.ZMQError as error:
         raise ServerError(
             f"zmq_url: no meshcat server answered at {zmq_url} ({error}); start one with meshcat-server or leave "
-            "--zmq-url out"
+            "zmq_url out"
         ) from None
     finally:
         socket.close()
@@ -690,7 +692,7 @@ def serve_live(
     arms: Sequence[ReplayArm],
     t: Any,
     *,
-    speed: float = 1.0,
+    slowdown: float = 1.0,
     zmq_url: str | None = None,
     open_browser: bool = False,
     offsets: Any = None,
@@ -703,7 +705,7 @@ def serve_live(
     the server at that ZMQ URL is used (and left running). Prints the web URL; with ``wait_for_browser`` the
     playback waits until a browser has the page open, on the server started here only: meshcat 0.3.2's own server
     stops answering after such a wait, so with ``zmq_url`` the replay starts at once. The motion is streamed at
-    ``fps`` frames per second in real time, ``speed`` times slower; afterwards the scene also holds it as an
+    ``fps`` frames per second in real time, ``slowdown`` times slower; afterwards the scene also holds it as an
     animation that the page's "Animations → play" button replays. Ctrl-C or SIGTERM ends the call (it returns
     normally) after stopping the server it started, so no server process or port is left behind. Other parameters
     as :func:`write_replay_html`.
@@ -711,7 +713,7 @@ def serve_live(
     import zmq
 
     meshcat = _import_meshcat()
-    motions, layout, tau = _prepare(arms, t, speed, offsets, fps)
+    motions, layout, tau = _prepare(arms, t, slowdown, offsets, fps)
     server: _ServerProcess | None = None
     window = None
     with _signals_stop():
@@ -741,8 +743,7 @@ def serve_live(
             pass
         except zmq.ZMQError as error:
             raise ServerError(
-                f"zmq_url: the meshcat server at {zmq_url} stopped answering ({error}); restart it or leave "
-                "--zmq-url out"
+                f"zmq_url: the meshcat server at {zmq_url} stopped answering ({error}); restart it or leave zmq_url out"
             ) from None
         finally:
             if window is not None:

@@ -24,7 +24,7 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from loopkin import __version__, api
-from loopkin.errors import LoopkinError, TooManySamples
+from loopkin.errors import InvalidInput, LoopkinError, TooManySamples
 from loopkin.service import models
 
 #: The most samples one request may ask for (per arm): 100 s of motion at dt = 1 ms. A request beyond it gets 413.
@@ -308,8 +308,13 @@ def create_app(engine: Engine | None = None) -> FastAPI:
     @app.post("/replay", response_class=HTMLResponse, responses=_ERRORS)
     async def replay(body: models.ReplayBody) -> Response:
         """The self-contained replay page of ``loopkin replay --html`` (meshcat's viewer inlined; works offline)."""
-        page = await engine.run(api.replay_page, body.solve_request(), speed=body.speed, max_samples=MAX_SAMPLES,
-                                load=engine.load, num_threads=1)  # fmt: skip
+        try:
+            page = await engine.run(api.replay_page, body.solve_request(), slowdown=body.speed,
+                                    max_samples=MAX_SAMPLES, load=engine.load, num_threads=1)  # fmt: skip
+        except InvalidInput as error:  # the library's parameter is slowdown; this API's field is speed
+            if error.parameter != "slowdown":
+                raise
+            raise InvalidInput("speed", error.problem, error.valid) from None
         return HTMLResponse(page)
 
     return app

@@ -56,7 +56,6 @@ DEFAULT_START_NS = 1_000_000_000
 MAX_START_NS = (2**31 - 1) * 1_000_000_000
 #: rosbag2 metadata version: 8 (Jazzy's; the oldest ``rosbags`` writes).
 BAG_VERSION: Literal[8] = 8
-_HINT = "pass --force to overwrite it or choose another path"
 
 
 def nanoseconds(t: Any) -> Any:
@@ -191,10 +190,11 @@ def write_folder_atomically(path: Path, fill: Any, *, parameter: str, overwrite:
         raise InvalidInput(parameter, f"folder {parent} does not exist", "a path in an existing folder")
     if path.exists() or path.is_symlink():
         if not overwrite:
-            raise OutputExists(parameter, str(path), _HINT)
+            raise OutputExists(parameter, str(path))
         if not (path.is_dir() and not path.is_symlink() and (path / "metadata.yaml").is_file()):
             raise InvalidInput(parameter, f"{path} exists and is not a rosbag2 folder",
-                               "a new path, or with --force an existing rosbag2 folder")  # fmt: skip
+                               "a new path, or an existing rosbag2 folder with overwriting allowed",
+                               related=("force",))  # fmt: skip
     work = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=parent))
     try:
         staged = work / path.name  # the bag's MCAP file is named after its folder
@@ -207,7 +207,7 @@ def write_folder_atomically(path: Path, fill: Any, *, parameter: str, overwrite:
         except OSError:
             if replaced.exists():
                 os.rename(replaced, path)
-            raise OutputExists(parameter, str(path), _HINT) from None
+            raise OutputExists(parameter, str(path)) from None
     finally:
         shutil.rmtree(work, ignore_errors=True)
     return path

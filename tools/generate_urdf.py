@@ -1,4 +1,4 @@
-"""Write the three URDFs of the paper's manipulators (§4) next to this script: ``python urdf/generate.py``.
+"""Write the three URDFs of the paper's manipulators (§4) into ``urdf/``: ``python tools/generate_urdf.py``.
 
 The generated files are committed; ``tests/test_robots.py`` checks that they match this script's output.
 
@@ -281,7 +281,7 @@ GENERATORS = {"anthropomorphic": anthropomorphic, "scara": scara, "cartesian": c
 
 
 def main() -> int:
-    here = Path(__file__).resolve().parent
+    here = Path(__file__).resolve().parents[1] / "urdf"
     for name, generate in GENERATORS.items():
         (here / f"{name}.urdf").write_text(generate(), encoding="utf-8")
         print(f"wrote {here / f'{name}.urdf'}")
