@@ -309,10 +309,11 @@ def test_library_messages_never_name_cli_flags() -> None:
         docstrings = {id(node.body[0].value) for node in ast.walk(tree)
                       if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef))
                       and node.body and isinstance(node.body[0], ast.Expr)}  # fmt: skip
-        for leaf in ast.walk(tree):
-            if isinstance(leaf, ast.Constant) and isinstance(leaf.value, str) and id(leaf) not in docstrings:
-                if flag.search(leaf.value) and not leaf.value.startswith("# "):  # a generated file's header
-                    offenders.append(f"{path.relative_to(SRC)}:{leaf.lineno}: {leaf.value!r}")
+        texts = [leaf for leaf in ast.walk(tree) if isinstance(leaf, ast.Constant) and isinstance(leaf.value, str)]
+        for leaf in texts:
+            # a generated file's header comment ("# loopkin export …") is not a message
+            if id(leaf) not in docstrings and flag.search(leaf.value) and not leaf.value.startswith("# "):
+                offenders.append(f"{path.relative_to(SRC)}:{leaf.lineno}: {leaf.value!r}")
     assert offenders == []
 
 
