@@ -298,22 +298,29 @@ def test_limit_hints_fit_the_quantity() -> None:
 
 
 def test_library_messages_never_name_cli_flags() -> None:
-    """No string outside loopkin.cli (docstrings aside) holds an ``--option`` word: the HTTP service reuses the
-    library's messages, and the CLI adds its own option names."""
+    """No error message outside loopkin.cli holds an ``--option`` word: the HTTP service reuses the library's
+    messages, and the CLI adds its own option names. Messages are every string in errors.py, inside a ``raise``, or
+    bound to a name with HINT in it (CLI text tables, such as place's ``--base`` column, are not messages)."""
     flag = re.compile(r"(?<![\w-])--[a-z]")
     offenders = []
     for path in SRC.rglob("*.py"):
         if "cli" in path.relative_to(SRC).parts:
             continue
         tree = ast.parse(path.read_text(encoding="utf-8"))
+        roots: list[ast.AST] = [tree] if path.name == "errors.py" else []
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Raise):
+                roots.append(node)
+            elif isinstance(node, ast.Assign) and any(isinstance(t, ast.Name) and "HINT" in t.id for t in node.targets):
+                roots.append(node.value)
         docstrings = {id(node.body[0].value) for node in ast.walk(tree)
                       if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef))
                       and node.body and isinstance(node.body[0], ast.Expr)}  # fmt: skip
-        texts = [leaf for leaf in ast.walk(tree) if isinstance(leaf, ast.Constant) and isinstance(leaf.value, str)]
-        for leaf in texts:
-            # a generated file's header comment ("# loopkin export …") is not a message
-            if id(leaf) not in docstrings and flag.search(leaf.value) and not leaf.value.startswith("# "):
-                offenders.append(f"{path.relative_to(SRC)}:{leaf.lineno}: {leaf.value!r}")
+        for root in roots:
+            for leaf in ast.walk(root):
+                text = leaf.value if isinstance(leaf, ast.Constant) and isinstance(leaf.value, str) else ""
+                if id(leaf) not in docstrings and flag.search(text):
+                    offenders.append(f"{path.relative_to(SRC)}:{leaf.lineno}: {text!r}")
     assert offenders == []
 
 

@@ -10,6 +10,7 @@ singular configuration, an IK branch lost); 2 bad input or usage (including an o
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import signal
 import sys
@@ -117,3 +118,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         _silence_stdout()
         return EXIT_USAGE
     return status
+
+
+def entry() -> None:
+    """The console script and ``python -m loopkin.cli``: :func:`main`, then exit with its status. An interrupted
+    command (status 130) leaves at once, without the interpreter's teardown of every loaded extension module
+    (~0.2-0.4 s with Pinocchio loaded, more on a busy machine): its files are already cleaned up and its streams are
+    flushed here."""
+    status = main()
+    if status == EXIT_INTERRUPTED:
+        for stream in (sys.stdout, sys.stderr):
+            with contextlib.suppress(Exception):
+                stream.flush()
+        os._exit(status)
+    sys.exit(status)

@@ -1,7 +1,5 @@
 """``python -m loopkin.cli``."""
 
-import sys
+from loopkin.cli import entry
 
-from loopkin.cli import main
-
-sys.exit(main())
+entry()

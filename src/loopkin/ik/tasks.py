@@ -148,7 +148,7 @@ def make_task(
     need = model.nv - TASK_ROWS[mode]
     if need < 0:
         raise InvalidInput("orientation", f"{mode} needs {TASK_ROWS[mode]} joints, the arm has {model.nv}",
-                           "--orientation free (position only) for this arm")  # fmt: skip
+                           "orientation free (position only) for this arm")  # fmt: skip
     names = tuple(hold_order[:need]) if held is None else tuple(held)
     if len(names) != need:
         raise InvalidInput("orientation", f"{mode} needs {need} held joint(s), the arm names {len(names)}",
