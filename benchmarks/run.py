@@ -27,6 +27,7 @@ from pathlib import Path
 import bench_chain
 import bench_export
 import bench_ik
+import bench_load
 import bench_rnea
 import bench_scaling
 from common import Row, machine
@@ -37,6 +38,7 @@ BENCHMARKS = {
     "rnea": bench_rnea.run,
     "scaling": bench_scaling.run,
     "export": bench_export.run,
+    "load": bench_load.run,
 }
 
 

@@ -430,3 +430,33 @@ def test_missing_chromium_skips_or_fails_on_ci(monkeypatch: pytest.MonkeyPatch, 
     outcome = pytest.fail.Exception if ci else pytest.skip.Exception
     with pytest.raises(outcome, match="apt-get install chromium"):
         browser.require_chromium()
+
+
+@pytest.mark.skipif(not Path("/proc").exists(), reason="needs Linux /proc to find the server process")
+def test_live_replay_notices_its_server_dying_while_waiting_for_a_browser() -> None:
+    """The meshcat server child is killed while the replay waits for a browser: the replay says so in one line
+    and exits non-zero within a second (polls every 0.2 s; 1.5 s allowed for process start-up of the exit path
+    on a loaded machine), instead of waiting forever."""
+    import time
+
+    proc = subprocess.Popen([sys.executable, "-m", "loopkin.cli", "replay", "--arm", "cartesian", "--dt", "0.01"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    try:
+        assert proc.stdout is not None
+        for line in proc.stdout:
+            if line.startswith("waiting for a browser"):
+                break
+        else:
+            raise AssertionError(proc.communicate(timeout=30))
+        (server,) = _children(proc.pid)
+        os.kill(server, signal.SIGKILL)  # the server this test's replay started
+        killed = time.monotonic()
+        _, err = proc.communicate(timeout=30)
+        took = time.monotonic() - killed
+        assert proc.returncode == 2, (proc.returncode, err)
+        assert err.count("\n") == 1 and "meshcat server exited" in err and "Traceback" not in err, err
+        assert took <= 1.5, f"{took:.2f} s"
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()

@@ -733,12 +733,13 @@ def serve_live(
                 webbrowser.open(web_url, new=2)
             if wait_for_browser and server is not None:
                 print("waiting for a browser to open the page ...", flush=True)
-                _wait_for_browser(window)
+                _wait_for_browser(window, server)
             _stream(vis, motions, layout, tau)
             vis.set_animation(_animation(motions, layout, tau, fps), play=False)
             print(f"replayed {tau[-1]:.3f} s; the scene stays until Ctrl-C", flush=True)
-            while True:
-                time.sleep(3600.0)
+            while True:  # keep the scene; notice a server that dies meanwhile
+                time.sleep(_SERVER_POLL)
+                _server_died(server)
         except (KeyboardInterrupt, _Stop):
             pass
         except zmq.ZMQError as error:
@@ -752,13 +753,27 @@ def serve_live(
                 server.stop()
 
 
-def _wait_for_browser(window: Any) -> None:
-    """Block until the server has a browser connected (meshcat's ``wait``, without its receive timeout)."""
+#: How often a waiting live replay looks whether its meshcat server is still alive [s].
+_SERVER_POLL = 0.2
+
+
+def _server_died(server: _ServerProcess | None) -> None:
+    """Raise :class:`ServerError` when the server this replay started has exited."""
+    if server is not None and server.proc.poll() is not None:
+        raise ServerError(f"zmq_url: the meshcat server exited (status {server.proc.returncode}) while the replay "
+                          "was running; start the replay again")  # fmt: skip
+
+
+def _wait_for_browser(window: Any, server: _ServerProcess | None = None) -> None:
+    """Block until the server has a browser connected (meshcat's ``wait``, without its receive timeout), looking
+    every :data:`_SERVER_POLL` s whether the server started here is still alive."""
     import zmq
 
-    window.zmq_socket.setsockopt(zmq.RCVTIMEO, -1)
-    window.wait()
-    window.zmq_socket.setsockopt(zmq.RCVTIMEO, int(_SERVER_TIMEOUT * 1000))
+    socket = window.zmq_socket
+    socket.send(b"wait")
+    while not socket.poll(int(_SERVER_POLL * 1000), zmq.POLLIN):
+        _server_died(server)
+    socket.recv()
 
 
 def _stream(vis: Any, motions: Sequence[_Motion], layout: _Layout, tau: FloatArray) -> None:
