@@ -128,3 +128,49 @@ def test_demo_csv_matches_solve_json(demo):
     header = (demo / "scara.csv").read_text().splitlines()[0].split(",")
     col = header.index("qd_theta1")
     assert np.abs(rows[:, col]).max() == pytest.approx(doc["peaks"]["qd"]["theta1"]["abs_max"], rel=1e-14)
+
+
+def test_joint_figures_mark_t1_t2_and_draw_the_limits():
+    """T1/T2 (where q̈ jumps) are dotted and labelled on every joint plot; finite limits are red dashed lines at
+    exactly ±limit [same unit as the curve]."""
+    from loopkin.robots import load_arm
+
+    plan = plan_loop(*PAPER, v_max=0.25, delta=0.02)
+    samples = plan.sample_uniform(0.002)
+    arm = load_arm("scara")
+    qd = np.zeros((len(samples), 3))
+    low, high = arm.limits.bounds("velocity")
+    fig = plots.fig_joints(plan, "scara", samples.t, qd, arm.joint_names, [False, False, True], "qd", (low, high))
+    t1, t2 = plan.acceleration_jumps
+    for j, ax in enumerate(fig.axes):
+        texts = {t.get_text() for t in ax.texts}
+        assert {"$T_1$", "$T_2$"} <= texts
+        vertical = {round(float(line.get_xdata()[0]), 12) for line in ax.lines if line.get_linestyle() == ":"}
+        assert vertical == {round(float(t1), 12), round(float(t2), 12)}
+        red = sorted(float(line.get_ydata()[0]) for line in ax.lines if line.get_label() == "limit")
+        assert red == [float(low[j]), float(high[j])]
+    bare = plots.fig_joints(plan, "scara", samples.t, qd, arm.joint_names, [False, False, True], "q")
+    assert not [line for ax in bare.axes for line in ax.lines if line.get_label() == "limit"]
+
+
+def test_vector_figures_name_the_quantity_and_fig4_has_an_equal_box():
+    plan = plan_loop(*PAPER, v_max=0.25, delta=0.02)
+    samples = plan.sample_uniform(0.002)
+    assert plots.fig_velocities(plan, samples).axes[0].get_ylabel() == "velocity [m/s]"
+    assert plots.fig_accelerations(plan, samples).axes[0].get_ylabel() == "acceleration [m/s²]"
+    ax = plots.fig_path(plan, samples).axes[0]
+    box = np.asarray(ax.get_box_aspect(), dtype=float)
+    np.testing.assert_allclose(box / box[0], [1.0, 1.0, 1.0], rtol=0, atol=1e-12)  # matplotlib scales the box
+    spans = [np.ptp(limits) for limits in (ax.get_xlim(), ax.get_ylim(), ax.get_zlim())]
+    np.testing.assert_allclose(spans, spans[0], rtol=1e-12)  # equal data ranges in an equal box
+
+
+def test_index_captions_say_what_each_figure_is_and_checks_are_explained(demo):
+    import re
+
+    page = (demo / "index.html").read_text()
+    captions = re.findall(r"<figcaption>(.*?)</figcaption>", page)
+    stems = sorted(p.stem for p in demo.glob("*.png"))
+    assert len(captions) == len(stems) and not set(captions) & set(stems)  # sentences, not file names
+    assert any("Fig. 4" in c for c in captions) and any("scara: joint velocities" in c for c in captions)
+    assert "<th>what it checks</th>" in page and "central differences" in page

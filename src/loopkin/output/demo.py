@@ -98,6 +98,42 @@ def _plan_paragraph(plan: Plan) -> str:
             f"t_e = {plan.duration:.6g} s; corners: {corners}.")  # fmt: skip
 
 
+#: What each Cartesian figure shows (index.html captions), by file stem.
+FIGURE_CAPTIONS = {
+    "fig04_path": "Fig. 4: the tool path in space, B → M → T1 → loop → T2 → M → E, with the loop centre O1.",
+    "fig05_positions": "Fig. 5: tool position components over time (a) and the distance along the path (b).",
+    "fig06_velocities": "Fig. 6: tool velocity components and speed |v|; |v| = v_max on the loop.",
+    "fig07_accelerations": "Fig. 7: tool acceleration components and magnitude; it jumps at T1 and T2 "
+    "(centripetal v_max²/R on the arc).",
+    "tool_jerk": "Tool jerk (not in the paper): zero at B, M and E; infinite (a jump in acceleration) at T1, T2.",
+}
+#: What each joint figure shows, by quantity (the file stem is ``<arm>_<quantity>``).
+JOINT_CAPTIONS = {
+    "q": "joint positions along the path",
+    "qd": "joint velocities, with the velocity limits (red dashed)",
+    "qdd": "joint accelerations; they jump at T1 and T2 (dotted)",
+    "tau": "joint torques/forces from RNEA, gravity included, with the effort limits (red dashed)",
+}
+
+
+def caption(stem: str) -> str:
+    """The caption of figure ``stem`` in index.html: what it shows, with the paper's figure number."""
+    if stem in FIGURE_CAPTIONS:
+        return FIGURE_CAPTIONS[stem]
+    arm, _, quantity = stem.rpartition("_")
+    from loopkin.output.plots import PAPER_FIGURES
+
+    number = PAPER_FIGURES.get(arm, {}).get(quantity)
+    text = JOINT_CAPTIONS.get(quantity, quantity)
+    return f"{arm}: {text}" + (f" (paper's Fig. {number})" if number else "") + "."
+
+
+def _explained_check_rows(solutions: Sequence[ArmSolution]) -> list[tuple[str, ...]]:
+    """:func:`check_rows` with each check's description (what it compares) as a last column."""
+    descriptions = [c.description for s in solutions for c in s.checks]
+    return [(*row, text) for row, text in zip(check_rows(solutions), descriptions, strict=True)]
+
+
 def _index_html(
     plan: Plan,
     solutions: Sequence[ArmSolution],
@@ -106,7 +142,9 @@ def _index_html(
     failures: Sequence[str] = (),
 ) -> str:
     images = "\n".join(
-        f'<figure><img src="{f.name}" alt="{f.stem}"><figcaption>{f.stem}</figcaption></figure>' for f in figures
+        f'<figure><img src="{f.name}" alt="{html.escape(caption(f.stem))}"><figcaption>{html.escape(caption(f.stem))}'
+        "</figcaption></figure>"
+        for f in figures
     )
     failed_html = ""
     if failures:
@@ -126,7 +164,7 @@ def _index_html(
 Data: <a href="plan.json">plan.json</a>, <a href="solve.json">solve.json</a>, <a href="plan.csv">plan.csv</a>,
 {", ".join(f'<a href="{s.arm.name}.csv">{s.arm.name}.csv</a>' for s in solutions)}.</p>
 {failed_html}<h2>Checks</h2>
-{html_table(CHECK_COLUMNS, check_rows(solutions))}
+{html_table((*CHECK_COLUMNS, "what it checks"), _explained_check_rows(solutions))}
 <h2>Peaks and limits</h2>
 {html_table(PEAK_COLUMNS, peak_rows(solutions))}
 <h2>Figures</h2>
@@ -175,8 +213,11 @@ def write_demo(
     for s in solutions:
         prismatic = [not r for r in s.arm.spec.revolute]
         values = {"q": s.motion.q, "qd": s.motion.qd, "qdd": s.motion.qdd, "tau": s.tau}
+        bounds = {"qd": "velocity", "qdd": "acceleration", "tau": "effort"}  # limit lines on these
         for quantity in JOINT_QUANTITIES:
-            fig = fig_joints(plan, s.arm.name, s.motion.t, values[quantity], s.arm.joint_names, prismatic, quantity)
+            limits = s.arm.limits.bounds(bounds[quantity]) if quantity in bounds else None
+            fig = fig_joints(plan, s.arm.name, s.motion.t, values[quantity], s.arm.joint_names, prismatic, quantity,
+                             limits)  # fmt: skip
             figures.append(save_figure(fig, folder / f"{s.arm.name}_{quantity}.png", overwrite=ours))
     written.extend(figures)
     replay = write_replay_html(replay_arms(plan, solutions), samples.t, folder / "replay.html", overwrite=ours)

@@ -18,6 +18,7 @@ from matplotlib.figure import Figure
 from loopkin.inputs import FloatArray
 from loopkin.output.files import atomic_write
 from loopkin.paths.path import CartesianSamples, Plan
+from loopkin.trajectory import LoopTrajectory
 
 DPI = 200  # print quality
 _AXES = ("x", "y", "z")
@@ -56,6 +57,18 @@ def _passage(ax: Axes, t: float, name: str) -> None:
                 textcoords="offset points")  # fmt: skip
 
 
+def _mark_tangent_points(ax: Axes, plan: Plan) -> None:
+    """Dotted lines where the acceleration jumps: T1 and T2 (labelled) for the paper's loop, every jump of any
+    other plan. The joint accelerations jump there too (the centripetal acceleration switches on and off)."""
+    jumps = [float(t) for t in plan.acceleration_jumps]
+    names = ["$T_1$", "$T_2$"] if isinstance(plan, LoopTrajectory) and len(jumps) == 2 else [None] * len(jumps)
+    for t, name in zip(jumps, names, strict=True):
+        ax.axvline(t, color="tab:green", lw=0.8, ls=":")
+        if name is not None:
+            ax.annotate(name, (t, 0.02), xycoords=("data", "axes fraction"), ha="left", va="bottom", fontsize=8,
+                        color="tab:green", xytext=(2, 0), textcoords="offset points")  # fmt: skip
+
+
 def _axes_used(samples: CartesianSamples) -> tuple[int, ...]:
     """x and y, as in the paper's planar figures, plus z when the path is not horizontal."""
     z_moves = np.ptp(samples.position[:, 2]) > 1e-12
@@ -81,6 +94,7 @@ def fig_path(plan: Plan, samples: CartesianSamples) -> Figure:
     ax.set_xlim(centre[0] - span, centre[0] + span)
     ax.set_ylim(centre[1] - span, centre[1] + span)
     ax.set_zlim(centre[2] - span, centre[2] + span)
+    ax.set_box_aspect((1.0, 1.0, 1.0))  # equal limits and an equal box: a circle looks round
     return fig
 
 
@@ -102,7 +116,7 @@ def fig_positions(plan: Plan, samples: CartesianSamples) -> Figure:
 
 
 def _vector_figure(
-    plan: Plan, samples: CartesianSamples, values: FloatArray, symbol: str, unit: str, title: str
+    plan: Plan, samples: CartesianSamples, values: FloatArray, symbol: str, name: str, unit: str, title: str
 ) -> Figure:
     fig, ax = _figure(1, 1, height=3.6)
     a = ax[0, 0]
@@ -110,26 +124,28 @@ def _vector_figure(
         a.plot(samples.t, values[:, k], lw=1.2, label=f"${symbol}_{_AXES[k]}$")
     a.plot(samples.t, np.linalg.norm(values, axis=1), color="k", lw=1.5, label=f"$|{symbol}|$")
     a.set_xlabel("t [s]")
-    a.set_ylabel(f"[{unit}]")
+    a.set_ylabel(f"{name} [{unit}]")
     a.set_title(title)
     _mark_loop(a, plan)
-    a.legend(fontsize=8, loc="best")
+    a.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))  # beside the axes: never over a curve
     return fig
 
 
 def fig_velocities(plan: Plan, samples: CartesianSamples) -> Figure:
     """Fig. 6: velocity components and resultant."""
-    return _vector_figure(plan, samples, samples.velocity, "v", "m/s", "End-effector velocity (Fig. 6)")
+    return _vector_figure(plan, samples, samples.velocity, "v", "velocity", "m/s", "End-effector velocity (Fig. 6)")
 
 
 def fig_accelerations(plan: Plan, samples: CartesianSamples) -> Figure:
     """Fig. 7: acceleration components and resultant."""
-    return _vector_figure(plan, samples, samples.acceleration, "a", "m/s²", "End-effector acceleration (Fig. 7)")
+    return _vector_figure(
+        plan, samples, samples.acceleration, "a", "acceleration", "m/s²", "End-effector acceleration (Fig. 7)"
+    )
 
 
 def fig_jerk(plan: Plan, samples: CartesianSamples) -> Figure:
     """The tool's jerk, which the paper does not show (zero at B, M and E)."""
-    return _vector_figure(plan, samples, samples.jerk, "j", "m/s³", "End-effector jerk")
+    return _vector_figure(plan, samples, samples.jerk, "j", "jerk", "m/s³", "End-effector jerk")
 
 
 #: (attribute, symbol, unit suffix, title) of each joint-space figure.
@@ -156,10 +172,13 @@ def fig_joints(
     joint_names: Sequence[str],
     prismatic: Sequence[bool],
     quantity: str,
+    limits: tuple[FloatArray, FloatArray] | None = None,
 ) -> Figure:
     """Joint displacements, velocities, accelerations (Figs. 9-11, 13-15, 17-19) or torques of one arm.
 
-    ``values`` is (N, nv); ``prismatic[i]`` selects the unit of joint i (m or rad; N or N·m for torques).
+    ``values`` is (N, nv); ``prismatic[i]`` selects the unit of joint i (m or rad; N or N·m for torques);
+    ``limits``: (nv,) lower and upper bounds of this quantity, drawn as red dashed lines where finite. The loop is
+    shaded, the passes through M dashed, T1 and T2 (where q̈ jumps) dotted.
     """
     _, suffix, title = JOINT_QUANTITIES[quantity]
     n = len(joint_names)
@@ -169,7 +188,12 @@ def fig_joints(
         a.plot(t, values[:, i], color=f"C{i}", lw=1.3)
         unit = ("N" if linear else "N·m") if quantity == "tau" else ("m" if linear else "rad") + suffix
         a.set_ylabel(f"{name} [{unit}]")
+        if limits is not None:
+            for bound in (limits[0][i], limits[1][i]):
+                if np.isfinite(bound):
+                    a.axhline(float(bound), color="tab:red", lw=0.9, ls="--", label="limit")
         _mark_loop(a, plan)
+        _mark_tangent_points(a, plan)
     ax[-1, 0].set_xlabel("t [s]")
     number = PAPER_FIGURES.get(arm, {}).get(quantity)
     ax[0, 0].set_title(f"{arm}: {title}" + (f" (Fig. {number})" if number else ""))
