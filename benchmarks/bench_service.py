@@ -163,6 +163,26 @@ def rss_mb(pid: int) -> float:
     return total / 1024
 
 
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU time of ``pid`` and its descendants [s] (/proc/<pid>/stat)."""
+    tick = os.sysconf("SC_CLK_TCK")
+    total = 0.0
+    for p in _tree(pid):
+        try:
+            fields = Path(f"/proc/{p}/stat").read_text().rsplit(")", 1)[1].split()
+        except FileNotFoundError:
+            continue
+        total += (int(fields[11]) + int(fields[12])) / tick  # utime, stime
+    return total
+
+
+def children_cpu_seconds() -> float:
+    import resource
+
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
 class Server:
     """``loopkin serve --port 0`` with its output in a temporary file (a pipe nobody reads would fill up with
     uvicorn's warnings about invalid requests and stall the server)."""
@@ -182,15 +202,19 @@ class Server:
                 raise RuntimeError(f"loopkin serve did not start: {Path(self.log.name).read_text()}")
             time.sleep(0.1)
         self.port = int(found[1])
-        while True:
+        # Every worker must answer before a run: a worker still starting has no listening socket, and the kernel
+        # would give its share of the connections to the others. Each new connection may land on any worker.
+        seen: set[int] = set()
+        while len(seen) < workers:
             try:
                 with urllib.request.urlopen(f"http://127.0.0.1:{self.port}/health", timeout=2) as r:
-                    if r.status == 200:
-                        break
+                    seen.add(json.loads(r.read())["pid"])
             except OSError:
                 if time.monotonic() > deadline:
                     raise
                 time.sleep(0.2)
+            if time.monotonic() > deadline:
+                raise RuntimeError(f"only workers {seen} answered")
 
     def stop(self) -> None:
         if self.proc.poll() is None:
@@ -228,21 +252,65 @@ def solve_work() -> bytes:
     return dumps(doc)
 
 
-WORK = {"plan": plan_work, "solve": solve_work}
+_APP: dict[str, Any] = {}
 
 
-def calls_per_second(name: str, seconds: float) -> tuple[float, list[float]]:
-    """Calls/s of ``WORK[name]`` in this process over ``seconds`` (after warm-up), and each call's time [s]."""
+def _app_call(path: str, body: bytes) -> int:
+    """One request through the whole app in this process (FastAPI, our handler, worker-thread hop), no network."""
+    import asyncio
+
+    if not _APP:
+        from loopkin.service.app import create_app
+
+        app = create_app()
+        app.state.engine.preload()
+        _APP.update(app=app, loop=asyncio.new_event_loop())
+    app, loop = _APP["app"], _APP["loop"]
+    length = str(len(body)).encode()
+    headers = [(b"host", b"bench"), (b"content-type", b"application/json"), (b"content-length", length)]
+    scope = {"type": "http", "asgi": {"version": "3.0"}, "http_version": "1.1", "method": "POST", "scheme": "http",
+             "path": path, "raw_path": path.encode(), "query_string": b"", "root_path": "", "headers": headers,
+             "client": ("127.0.0.1", 1), "server": ("127.0.0.1", 80)}  # fmt: skip
+    sent: list[dict[str, Any]] = []
+
+    async def receive() -> dict[str, Any]:
+        return {"type": "http.request", "body": body, "more_body": False}
+
+    async def send(message: dict[str, Any]) -> None:
+        sent.append(message)
+
+    loop.run_until_complete(app(scope, receive, send))
+    status = int(sent[0]["status"])
+    assert status == 200, sent
+    return status
+
+
+WORK = {
+    "plan": plan_work,
+    "solve": solve_work,
+    "plan_app": lambda: _app_call("/plan", json.dumps(PAPER).encode()),
+    "solve_app": lambda: _app_call("/solve", json.dumps(SOLVE).encode()),
+}
+
+
+def calls_per_second(name: str, seconds: float) -> dict[str, float]:
+    """``WORK[name]`` called in this process for ``seconds`` after warm-up: calls/s (wall), median and p99 of one
+    call [ms], and the CPU time of one call [ms] (process time: the load of other processes does not count)."""
     fn = WORK[name]
     for _ in range(3):
         fn()
     times = []
+    cpu = time.process_time()
     end = time.perf_counter() + seconds
     while time.perf_counter() < end:
         start = time.perf_counter()
         fn()
         times.append(time.perf_counter() - start)
-    return len(times) / sum(times), times
+    cpu = time.process_time() - cpu
+    times.sort()
+    p99 = times[min(len(times) - 1, int(0.99 * len(times)))]
+    return {"calls_per_s": len(times) / sum(times), "median_ms": statistics.median(times) * 1e3,
+            "p99_ms": p99 * 1e3, "cpu_ms": cpu / len(times) * 1e3}  # fmt: skip
 
 
 def _count_calls(name: str, seconds: float, queue: Any) -> None:
@@ -317,14 +385,8 @@ def main() -> int:
         0
     ]
 
-    print(f"in process (load average {load_before[0]:.1f}) …", file=sys.stderr)
-    inproc: dict[str, Any] = {}
-    for name in WORK:
-        rate, times = calls_per_second(name, run_s)
-        inproc[name] = {"calls_per_s": rate, "median_ms": statistics.median(times) * 1e3,
-                        "parallel_calls_per_s": parallel_calls_per_second(name, args.workers, run_s)}  # fmt: skip
-    results["in_process"] = inproc
     results["serialisation"] = serialisation()
+    baseline_s = min(3.0, run_s)
 
     print("starting loopkin serve …", file=sys.stderr)
     server = Server(args.workers)
@@ -333,21 +395,34 @@ def main() -> int:
         plan_mix = [("POST", "/plan", PAPER, 200)]
         solve_mix = [("POST", "/solve", SOLVE, 200)]
         health_mix: list[tuple[str, str, Any, int]] = [("GET", "/health", None, 200)]
-        loads = [("plan_32", plan_mix, 32), ("plan_4", plan_mix, 4), ("solve_16", solve_mix, 16),
-                 ("solve_2", solve_mix, 2), ("health_32", health_mix, 32)]  # fmt: skip
-        for label, mix, conns in loads:
-            before = rss_mb(server.proc.pid)
+        loads = [("plan_32", plan_mix, 32, "plan"), ("plan_4", plan_mix, 4, "plan"),
+                 ("solve_16", solve_mix, 16, "solve"), ("solve_2", solve_mix, 2, "solve"),
+                 ("health_32", health_mix, 32, None)]  # fmt: skip
+        for label, mix, conns, work in loads:
+            baseline: dict[str, Any] = {}
+            if work is not None:  # the same work in process, just before the run (the same minute's load)
+                print(f"in process: {work} (load average {os.getloadavg()[0]:.1f}) …", file=sys.stderr)
+                parallel = parallel_calls_per_second(work, args.workers, baseline_s)
+                app = calls_per_second(f"{work}_app", baseline_s)
+                baseline = {"work": calls_per_second(work, baseline_s), "app": app, "parallel_calls_per_s": parallel}
+            before, cpu0, wrk0 = rss_mb(server.proc.pid), cpu_seconds(server.proc.pid), children_cpu_seconds()
             print(f"wrk {label} ({run_s:g} s) …", file=sys.stderr)
             run = run_wrk(server.port, mix, conns, run_s)
-            run.update(rss_before_mb=before, rss_after_mb=rss_mb(server.proc.pid), loadavg=os.getloadavg()[0])
+            n = max(1, run["requests"])
+            run.update(rss_before_mb=before, rss_after_mb=rss_mb(server.proc.pid), loadavg=os.getloadavg()[0],
+                       server_cpu_ms=(cpu_seconds(server.proc.pid) - cpu0) / n * 1e3,
+                       wrk_cpu_ms=(children_cpu_seconds() - wrk0) / n * 1e3, in_process=baseline)  # fmt: skip
             runs[label] = run
         results["mix_statuses"] = check_mix(server.port)
         warm_s = min(30.0, soak_s / 5)
         print(f"soak warm-up ({warm_s:g} s) and soak ({soak_s:g} s) …", file=sys.stderr)
         run_wrk(server.port, MIX, 16, warm_s)
         before = rss_mb(server.proc.pid)
+        cpu0 = cpu_seconds(server.proc.pid)
         soak = run_wrk(server.port, MIX, 16, soak_s)
-        soak.update(rss_before_mb=before, rss_after_mb=rss_mb(server.proc.pid), loadavg=os.getloadavg()[0])
+        soak.update(rss_before_mb=before, rss_after_mb=rss_mb(server.proc.pid), loadavg=os.getloadavg()[0],
+                    server_cpu_ms=(cpu_seconds(server.proc.pid) - cpu0) / max(1, soak["requests"]) * 1e3,
+                    in_process={})  # fmt: skip
         runs["soak_16"] = soak
         health_after = run_wrk(server.port, [("GET", "/health", None, 200)], 1, 1)
         results["alive_after_soak"] = server.proc.poll() is None and health_after["requests"] > 0
@@ -391,59 +466,78 @@ def _version(dist: str) -> str | None:
 
 
 def targets(r: dict[str, Any]) -> dict[str, dict[str, Any]]:
-    runs, inproc = r["runs"], r["in_process"]
-    solve_one_ms = inproc["solve"]["median_ms"]
+    """Issue 10's targets against this run; each in-process baseline was measured just before its server run."""
+    runs = r["runs"]
+    solve_base = runs["solve_16"]["in_process"]["parallel_calls_per_s"]
+    solve_one_ms = runs["solve_2"]["in_process"]["work"]["median_ms"]
     soak = runs["soak_16"]
     growth = soak["rss_after_mb"] / soak["rss_before_mb"] - 1
+    mix = r["mix_statuses"]
     return {
-        "plan_rps_32": {"value": runs["plan_32"]["rps"], "target": ">= 1500 req/s",
-                        "met": runs["plan_32"]["rps"] >= 1500},
-        "plan_p99_4": {"value": runs["plan_4"]["p99_us"] / 1e3, "target": "<= 10 ms",
-                       "met": runs["plan_4"]["p99_us"] <= 10_000},
-        "solve_rps_16_vs_in_process": {"value": runs["solve_16"]["rps"] / inproc["solve"]["parallel_calls_per_s"],
-                                       "target": ">= 0.60 of in process (one process per worker)",
-                                       "met": runs["solve_16"]["rps"] >= 0.6 * inproc["solve"]["parallel_calls_per_s"]},
-        "solve_p99_2": {"value": runs["solve_2"]["p99_us"] / 1e3, "target": f"<= 2 x {solve_one_ms:.1f} + 5 ms",
-                        "met": runs["solve_2"]["p99_us"] / 1e3 <= 2 * solve_one_ms + 5},
-        "soak_5xx": {"value": soak["fivexx"], "target": "0", "met": soak["fivexx"] == 0},
-        "soak_socket_errors": {"value": soak["socket_errors"], "target": "0", "met": soak["socket_errors"] == 0},
-        "mix_statuses_as_expected": {"value": sum(m["status"] == m["expected"] for m in r["mix_statuses"]),
-                                     "target": f"{len(r['mix_statuses'])} of {len(r['mix_statuses'])}",
-                                     "met": all(m["status"] == m["expected"] for m in r["mix_statuses"])},
-        "soak_rss_growth": {"value": growth, "target": "<= 10 %", "met": growth <= 0.10},
+        "plan req/s, 32 conns": {"value": runs["plan_32"]["rps"], "target": ">= 1500 req/s",
+                                 "met": runs["plan_32"]["rps"] >= 1500},
+        "plan p99, 4 conns [ms]": {"value": runs["plan_4"]["p99_us"] / 1e3, "target": "<= 10 ms",
+                                   "met": runs["plan_4"]["p99_us"] <= 10_000},
+        "solve req/s, 16 conns / in process": {"value": runs["solve_16"]["rps"] / solve_base,
+                                               "target": f">= 0.60 of {solve_base:.0f}/s (one process per worker)",
+                                               "met": runs["solve_16"]["rps"] >= 0.6 * solve_base},
+        "solve p99, 2 conns [ms]": {"value": runs["solve_2"]["p99_us"] / 1e3,
+                                    "target": f"<= 2 x {solve_one_ms:.1f} + 5 ms",
+                                    "met": runs["solve_2"]["p99_us"] / 1e3 <= 2 * solve_one_ms + 5},
+        "soak 5xx": {"value": soak["fivexx"], "target": "0", "met": soak["fivexx"] == 0},
+        "soak socket errors": {"value": soak["socket_errors"], "target": "0", "met": soak["socket_errors"] == 0},
+        "soak RSS growth": {"value": growth, "target": "<= 10 %", "met": growth <= 0.10},
+        "mix statuses as expected": {"value": sum(m["status"] == m["expected"] for m in mix),
+                                     "target": f"{len(mix)} of {len(mix)}",
+                                     "met": all(m["status"] == m["expected"] for m in mix)},
+        "alive after soak": {"value": r["alive_after_soak"], "target": "True", "met": bool(r["alive_after_soak"])},
     }  # fmt: skip
 
 
 def table(r: dict[str, Any]) -> str:
+    """The results as Markdown tables."""
     m = r["machine"]
     lines = [
         f"machine: {m['cpu']}, {m['cores']} cores; Python {m['python']}; load average {r['loadavg_before'][0]:.1f} "
         f"before, {r['loadavg_after'][0]:.1f} after; {r['workers']} workers; {m['wrk']}",
         "",
-        "| run | conns | req/s | p50 ms | p95 ms | p99 ms | socket errors | non-2xx | 5xx | RSS before → after MB "
-        "| load |",
-        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | ---: |",
+        "| run | conns | req/s | p50 ms | p95 ms | p99 ms | socket errors | non-2xx | 5xx | server CPU ms/req "
+        "| wrk CPU ms/req | RSS MB before → after | load |",
+        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | ---: |",
     ]
     for label, run in r["runs"].items():
         lines.append(
             f"| {label} | {run['connections']} | {run['rps']:.0f} | {run['p50_us'] / 1e3:.2f} | "
             f"{run['p95_us'] / 1e3:.2f} | {run['p99_us'] / 1e3:.2f} | {run['socket_errors']} | {run['status']} | "
-            f"{run['fivexx']} | {run['rss_before_mb']:.0f} → {run['rss_after_mb']:.0f} | {run['loadavg']:.1f} |"
+            f"{run['fivexx']} | {run['server_cpu_ms']:.2f} | {run.get('wrk_cpu_ms', float('nan')):.2f} | "
+            f"{run['rss_before_mb']:.0f} → {run['rss_after_mb']:.0f} | {run['loadavg']:.1f} |"
         )
-    ip, ser = r["in_process"], r["serialisation"]
     lines += [
         "",
-        "| in process | calls/s (1 process) | median ms | calls/s (one process per worker, side by side) |",
-        "| --- | ---: | ---: | ---: |",
-        *[f"| {k} | {v['calls_per_s']:.0f} | {v['median_ms']:.2f} | {v['parallel_calls_per_s']:.0f} |"
-          for k, v in ip.items()],
+        "In process, just before each run (work: parse + plan/solve + JSON; app: the whole FastAPI app called "
+        "without network; parallel: the work in one process per worker side by side):",
         "",
-        f"/solve JSON with columns ({ser['orjson_numpy_mb']:.2f} MB): orjson from arrays {ser['orjson_numpy_ms']:.2f} "
-        f"ms, json.dumps(tolist) {ser['json_tolist_ms']:.2f} ms ({ser['speedup']:.1f}x)",
+        "| before run | work calls/s | work median ms | work p99 ms | work CPU ms | app calls/s | app CPU ms "
+        "| parallel calls/s |",
+        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    for label, run in r["runs"].items():
+        b = run["in_process"]
+        if b:
+            w, a = b["work"], b["app"]
+            lines.append(f"| {label} | {w['calls_per_s']:.0f} | {w['median_ms']:.2f} | {w['p99_ms']:.2f} | "
+                         f"{w['cpu_ms']:.3f} | {a['calls_per_s']:.0f} | {a['cpu_ms']:.3f} | "
+                         f"{b['parallel_calls_per_s']:.0f} |")  # fmt: skip
+    ser = r["serialisation"]
+    lines += [
+        "",
+        f"/solve JSON with columns ({ser['orjson_numpy_mb']:.2f} MB): orjson from the arrays "
+        f"{ser['orjson_numpy_ms']:.2f} ms, json.dumps of tolist() {ser['json_tolist_ms']:.2f} ms "
+        f"({ser['speedup']:.0f}x)",
         "",
         "| target | measured | wanted | met |",
         "| --- | ---: | --- | --- |",
-    ]  # fmt: skip
+    ]
     for name, t in r["targets"].items():
         value = t["value"]
         text = f"{value:.3g}" if isinstance(value, float) else str(value)

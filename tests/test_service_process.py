@@ -31,6 +31,7 @@ class Server:
     """A ``loopkin serve --port 0`` subprocess; its output lines are collected by a thread."""
 
     def __init__(self, *args: str) -> None:
+        self.args = args
         self.proc = subprocess.Popen([LOOPKIN, "serve", "--port", "0", *args], stdout=subprocess.PIPE,
                                      stderr=subprocess.STDOUT, text=True)  # fmt: skip
         self.lines: queue.Queue[str] = queue.Queue()
@@ -59,15 +60,19 @@ class Server:
         raise AssertionError(f"no listening line: {''.join(self.output)}")
 
     def _wait_for_health(self) -> None:
+        """Until every worker has answered /health (a worker still starting takes no connections)."""
+        count = int(self.args[self.args.index("--workers") + 1]) if "--workers" in self.args else 1
+        seen: set[int] = set()
         deadline = time.monotonic() + STARTUP_SECONDS
-        while time.monotonic() < deadline:
+        while len(seen) < count:
             try:
-                if http(self.port, "GET", "/health", timeout=2.0)[0] == 200:
-                    return
+                status, _, body, _ = http(self.port, "GET", "/health", timeout=2.0)
+                if status == 200:
+                    seen.add(json.loads(body)["pid"])
             except OSError:
-                pass
-            time.sleep(0.2)
-        raise AssertionError(f"/health never answered: {''.join(self.output)}")
+                time.sleep(0.2)
+            if time.monotonic() > deadline:
+                raise AssertionError(f"workers {seen} of {count} answered: {''.join(self.output)}")
 
     def stop(self, signum: int = signal.SIGTERM) -> None:
         if self.proc.poll() is None:

@@ -17,6 +17,7 @@ Failures are :class:`~loopkin.errors.LoopkinError`\\ s whose words name paramete
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -102,21 +103,22 @@ class PlanRequest:
                              clothoid_length=self.clothoid_length, jerk_max=self.jerk_max)  # fmt: skip
 
 
-def _sample(trajectory: Plan, dt: float, max_samples: int | None) -> CartesianSamples:
-    """Uniform samples at ``dt``, refused with :class:`TooManySamples` beyond ``max_samples`` (checked first)."""
+def _times(trajectory: Plan, dt: float, max_samples: int | None) -> FloatArray:
+    """Uniform sample times every ``dt`` [s], refused with :class:`TooManySamples` beyond ``max_samples``
+    (checked before the times are made)."""
     if max_samples is not None and math.isfinite(dt) and dt > 0:
-        t_e = trajectory.timing.t_e
+        t_e = trajectory.duration
         if t_e / dt + 2 > max_samples:
             raise TooManySamples("dt", f"dt={dt:g} s gives {t_e / dt + 1:.3g} samples over {t_e:.6g} s",
                                  f"dt >= {t_e / (max_samples - 2):.3g} s (at most {max_samples} samples per "
                                  "request)")  # fmt: skip
-    return trajectory.sample_uniform(dt)
+    return trajectory.times(dt)
 
 
 def check_resolution(trajectory: Plan, dt: float) -> None:
     """Refuse a ``dt`` [s] that leaves the shortest segment with fewer than :data:`SAMPLES_PER_SEGMENT` samples
     (peaks and limits are checked on the samples: every segment must have some)."""
-    shortest = trajectory.timing.shortest_segment
+    shortest = trajectory.shortest_segment
     resolving = shortest / SAMPLES_PER_SEGMENT
     if dt > resolving:
         raise InvalidInput("dt", f"dt={dt:g} s would leave the shortest segment ({shortest:.3g} s) with fewer than "
@@ -125,10 +127,16 @@ def check_resolution(trajectory: Plan, dt: float) -> None:
 
 @dataclass(frozen=True)
 class PlanResult:
-    """A planned trajectory and its uniform samples."""
+    """A planned trajectory and its uniform sample times ``times`` (N,) [s]; the samples are computed on first use
+    (a summary needs none)."""
 
     trajectory: Plan
-    samples: CartesianSamples
+    times: FloatArray
+
+    @functools.cached_property
+    def samples(self) -> CartesianSamples:
+        """The trajectory sampled at :attr:`times`."""
+        return self.trajectory.sample(self.times)
 
     def record(self) -> dict[str, Any]:
         """The ``loopkin plan --json`` document (geometry, timing, lengths; SI units)."""
@@ -149,9 +157,10 @@ class PlanResult:
 
 
 def plan(request: PlanRequest, *, max_samples: int | None = None) -> PlanResult:
-    """Plan ``request`` and sample it every ``request.dt``; at most ``max_samples`` samples when given."""
+    """Plan ``request`` with samples every ``request.dt`` (at most ``max_samples`` when given; :class:`TooManySamples`
+    beyond, as beyond the library's own cap), computed when first asked for."""
     trajectory = request.trajectory()
-    return PlanResult(trajectory, _sample(trajectory, request.dt, max_samples))
+    return PlanResult(trajectory, _times(trajectory, request.dt, max_samples))
 
 
 #: How a front end obtains an arm: ``load(name, base)`` with ``base`` world_from_base or None (the default base).
@@ -332,7 +341,7 @@ def solve(
     base = request.base_pose()
     trajectory = request.path.trajectory()
     check_resolution(trajectory, request.path.dt)
-    samples = _sample(trajectory, request.path.dt, max_samples)
+    samples = trajectory.sample(_times(trajectory, request.path.dt, max_samples))
     if request.limits is not None:
         from loopkin.robots import load_arm
 

@@ -58,7 +58,6 @@ def run(args: argparse.Namespace) -> int:
     if args.csv == STDOUT and args.json:
         raise InvalidInput("csv", "the CSV and the JSON cannot both go to standard output", "--csv PATH with --json")
     result = api.plan(plan_request(args))
-    samples = result.samples
     where = None
     if args.csv is not None:
         where = write_output(args.csv, lambda h: h.writelines(result.csv_chunks()), parameter="csv",
@@ -67,7 +66,7 @@ def run(args: argparse.Namespace) -> int:
         emit(json.dumps(result.record()))
     elif args.csv != STDOUT:  # the CSV on stdout is the whole output
         emit(plan_summary(result.trajectory))
-        emit(f"  {len(samples)} samples at dt {args.dt:g} s" + (f", written to {where}" if where else ""))
+        emit(f"  {len(result.times)} samples at dt {args.dt:g} s" + (f", written to {where}" if where else ""))
     return 0
 
 

@@ -138,9 +138,9 @@ def _http_error(request: Request, error: Exception) -> Response:
 class BodyLimit:
     """Pure ASGI middleware: refuse a request body larger than ``max_bytes`` with 413 before anything parses it.
 
-    A declared ``Content-Length`` over the cap is refused at once; a chunked body is counted as it arrives. The
-    rest of the body is read and dropped (for at most ``drain_seconds``), so that the client, still sending, reads
-    the 413 instead of a reset connection; the connection is then closed.
+    A declared ``Content-Length`` over the cap is refused at once; a chunked body is counted as it arrives. The 413
+    is sent at once; the rest of the body is then read and dropped (for at most ``drain_seconds``) before the
+    connection is closed, so that a client still sending reads the 413 instead of a reset connection.
     """
 
     def __init__(self, app: ASGIApp, max_bytes: int, drain_seconds: float = 2.0) -> None:
@@ -188,20 +188,23 @@ class BodyLimit:
         await self.app(scope, counting_receive, tracking_send)
 
     async def _refuse(self, receive: Receive, send: Send, size: int, *, more: bool) -> None:
-        if more:
-            with anyio.move_on_after(self.drain_seconds):
-                while True:
-                    message = await receive()
-                    if message["type"] != "http.request" or not message.get("more_body", False):
-                        break
         problem = f"the body has {size} bytes or more"
         fields = {"kind": "TooLarge", "parameter": "body", "problem": problem,
                   "expected": f"at most {self.max_bytes} bytes", "message": f"body: {problem}"}  # fmt: skip
         body = dumps({"error": fields})
         headers = [(b"content-type", JSON.encode()), (b"content-length", str(len(body)).encode()),
                    (b"connection", b"close")]  # fmt: skip
+        # The whole answer goes out first (the client has it at once); the response is completed only after the rest
+        # of the body was read and dropped, so that a client still sending is not reset before it reads the 413.
         await send({"type": "http.response.start", "status": 413, "headers": headers})
-        await send({"type": "http.response.body", "body": body})
+        await send({"type": "http.response.body", "body": body, "more_body": True})
+        if more:
+            with anyio.move_on_after(self.drain_seconds):
+                while True:
+                    message = await receive()
+                    if message["type"] != "http.request" or not message.get("more_body", False):
+                        break
+        await send({"type": "http.response.body", "body": b"", "more_body": False})
 
 
 def _wants_csv(request: Request) -> bool:
@@ -267,17 +270,20 @@ def create_app(engine: Engine | None = None) -> FastAPI:
         """The plan of ``loopkin plan --json``; ``samples: true`` adds the samples as columns. With
         ``Accept: text/csv``: the CSV of ``loopkin plan --csv``, streamed."""
         csv = _wants_csv(request)
+        if not (csv or body.samples):
+            # The summary is a closed form of bounded cost (no sampling: ~0.17 ms of CPU measured on the loaded
+            # 2-core machine): cheaper on the event loop than the hop to a worker thread (~0.25 ms more there).
+            return Response(dumps(api.plan(body.path_request(), max_samples=MAX_SAMPLES).record()), media_type=JSON)
         result = await engine.run(api.plan, body.path_request(), max_samples=MAX_SAMPLES)
         if csv:
             return _csv(result.csv_chunks())
 
         def document() -> bytes:
             doc = result.record()
-            if body.samples:
-                doc["samples"] = _contiguous(result.columns())
+            doc["samples"] = _contiguous(result.columns())
             return dumps(doc)
 
-        return Response(await engine.run(document) if body.samples else document(), media_type=JSON)
+        return Response(await engine.run(document), media_type=JSON)
 
     @app.post("/solve", response_model=models.SolveResponse,
               responses={200: {"content": {"text/csv": {}}}, **_ERRORS})  # fmt: skip
