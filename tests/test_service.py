@@ -289,7 +289,7 @@ def _leaves(schema: dict[str, Any], defs: dict[str, Any], seen: set[str]) -> Ite
 def test_openapi_documents_units_and_the_paper_example(client: TestClient) -> None:
     spec = client.get("/openapi.json").json()
     defs = spec["components"]["schemas"]
-    for model in ("PlanBody", "SolveBody", "ReplayBody", "PlanResponse", "SolveResponse"):
+    for model in ("PlanBody", "SolveBody", "ReplayBody", "PlanResponse", "PolylinePlanResponse", "SolveResponse"):
         for name, prop in _leaves(defs[model], defs, set()):
             if _refs(prop):
                 continue  # a nested object: its own fields are checked
@@ -327,3 +327,42 @@ def test_health_answers_while_a_solve_runs() -> None:
             time.sleep(0.05)
         worker.join()
         assert answered_while_busy >= 3  # the solve takes about a second; /health answered during it
+
+
+POLYLINE = [
+    ({"waypoints": [[0, 0, 0], [1, 0, 0], [1, 1, 0], [2, 1, 0]], "corners": "blend", "tolerance": 0.05},
+     ["--waypoints", "0,0,0;1,0,0;1,1,0;2,1,0", "--corner", "blend", "--tolerance", "0.05"]),
+    ({"waypoints": [[0, 0, 0], [1, 0, 0], [1, 1, 0]], "corners": ["loop"], "delta": 0.1, "transition": "clothoid",
+      "clothoid_length": 0.02}, ["--waypoints", "0,0,0;1,0,0;1,1,0", "--corners", "loop", "--delta", "0.1",
+                                 "--transition", "clothoid", "--clothoid-length", "0.02"]),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("body", "argv"), POLYLINE)
+def test_polyline_plan_equals_the_cli_json(client: TestClient, capsys: pytest.CaptureFixture[str], body: Any,
+                                           argv: list[str]) -> None:  # fmt: skip
+    code, out, err = cli(capsys, "plan", "--json", *argv)
+    r = client.post("/plan", json=body)
+    assert code == 0, err
+    assert r.status_code == 200 and r.json() == json.loads(out)
+    models.PolylinePlanResponse.model_validate(r.json())
+    r = client.post("/plan", json={**body, "samples": True, "dt": 0.01})
+    s = r.json()["samples"]
+    assert r.status_code == 200 and s["t"][-1] == pytest.approx(r.json()["totals"]["duration"], abs=1e-12)
+
+
+def test_any_registry_arm_by_name(client: TestClient) -> None:
+    r = client.get("/arms/ur5")
+    assert r.status_code == 200
+    doc = r.json()
+    assert doc["name"] == "ur5" and len(doc["joints"]) == 6 and all(j["unit"] == "rad" for j in doc["joints"])
+    assert client.get("/arms/puma").status_code == 422  # the registry's names are listed in the error
+    assert "ur5" in client.get("/arms/puma").json()["error"]["expected"]
+
+
+def test_solve_any_arm_equals_the_cli_json(client: TestClient, capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, err = cli(capsys, "solve", "--json", "--arm", "ur5", "--dt", "0.004")
+    r = client.post("/solve", json={"arm": "ur5", "dt": 0.004})
+    assert code in (0, 1), err
+    assert r.status_code == 200 and r.json() == json.loads(out)
+    models.SolveResponse.model_validate(r.json())

@@ -45,6 +45,7 @@ class Engine:
 
     arms: dict[str, Any] = field(default_factory=dict)
     limiter: anyio.CapacityLimiter | None = None
+    records: dict[str, bytes] = field(default_factory=dict)
 
     def load(self, name: str, base: Any) -> Any:
         """:data:`loopkin.api.ArmLoader`: the preloaded arm for the default base, a fresh copy for another."""
@@ -57,6 +58,7 @@ class Engine:
         return self.arms[name]
 
     def preload(self) -> None:
+        """The paper's arms (quick to load); the example-robot-data arms load on first use."""
         for name in api.arm_names():
             self.load(name, None)
 
@@ -223,7 +225,16 @@ _ERRORS: dict[int | str, dict[str, Any]] = {
     413: {"model": models.ErrorResponse, "description": f"body > {MAX_BODY_BYTES} bytes, or > {MAX_SAMPLES} samples"},
     422: {"model": models.ErrorResponse, "description": "bad input, or a motion the arm cannot make"},
 }
-ROUTES = ("GET /health", "GET /arms", "POST /plan", "POST /solve", "POST /replay", "GET /docs", "GET /openapi.json")
+ROUTES = (
+    "GET /health",
+    "GET /arms",
+    "GET /arms/{name}",
+    "POST /plan",
+    "POST /solve",
+    "POST /replay",
+    "GET /docs",
+    "GET /openapi.json",
+)
 
 
 def create_app(engine: Engine | None = None) -> FastAPI:
@@ -261,10 +272,22 @@ def create_app(engine: Engine | None = None) -> FastAPI:
     async def arms() -> Response:
         """What the registry knows about every arm: joints (kind, unit), limits (unknown: null), IK branches,
         tool frame, default base (4×4 world_from_base, row-major [m])."""
-        doc = {name: api.arm_record(name, engine.load) for name in api.arm_names()}
+        doc = {name: api.arm_record(name, engine.load) for name in api.arm_names()}  # loaded at start: quick
         return Response(dumps(doc), media_type=JSON)
 
-    @app.post("/plan", response_model=models.PlanResponse,
+    @app.get("/arms/{name}", responses={200: {"description": "one arm of the registry"}, **_ERRORS})
+    async def arm(name: str) -> Response:
+        """Any arm of the registry (the paper's three and the example-robot-data arms: GET /arms/ur5). An arm not
+        loaded yet is loaded in a worker thread (seconds for the meshes of the example-robot-data arms), once."""
+        if name not in engine.records:
+            if name not in api.registry_names():
+                from loopkin.errors import UnknownArm
+
+                raise UnknownArm("arm", name, api.registry_names())
+            engine.records[name] = await engine.run(lambda: dumps(api.arm_record(name, engine.load)))
+        return Response(engine.records[name], media_type=JSON)
+
+    @app.post("/plan", response_model=models.PlanResponse | models.PolylinePlanResponse,
               responses={200: {"content": {"text/csv": {}}}, **_ERRORS})  # fmt: skip
     async def plan(body: models.PlanBody, request: Request) -> Response:
         """The plan of ``loopkin plan --json``; ``samples: true`` adds the samples as columns. With

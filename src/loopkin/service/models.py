@@ -30,6 +30,15 @@ EXPECTED = {
     "branch": "an IK branch name of the arm (GET /arms) or null",
     "base": "x,y,z or x,y,z,yaw [m, rad] or null",
     "speed": "a finite number > 0 (slow-down factor)",
+    "waypoints": "a list of at least three points [[x, y, z], …] [m] or null",
+    "corners": "a strategy for every corner (loop, clothoid_loop, blend, stop) or a list, one per corner",
+    "tolerance": "a finite number > 0 [m] or null",
+    "transition": "none or clothoid",
+    "clothoid_length": "a finite number > 0 [m] or null",
+    "jerk_max": "a finite number > 0 [m/s³] or null",
+    "ik": "analytic, numerical or null",
+    "orientation": "fixed, axis, free or null",
+    "tool_rpy": "three angles roll, pitch, yaw [rad] or null",
 }
 
 # Documented only: the count is checked by loopkin.api, in the library's words.
@@ -55,10 +64,23 @@ class PathOptions(BaseModel):
     radius: float | None = Field(default=None, description="loop radius R [m], instead of delta")
     vmax: float = Field(default=api.PAPER_VMAX, description="loop speed v_max [m/s]")
     dt: float = Field(default=api.DEFAULT_DT, description="sample period [s]; samples at 0, dt, 2 dt, …, t_e")
+    waypoints: list[list[float]] | None = Field(default=None, description="a polyline instead of B, M, E: at least "
+                                                "three waypoints [[x, y, z], …] [m]")  # fmt: skip
+    corners: str | list[str] = Field(default="loop", description="corner strategy (no unit): loop, clothoid_loop, "
+                                     "blend or stop, for every corner or a list with one per corner")  # fmt: skip
+    tolerance: float | None = Field(default=None, description="blend size: largest distance from the corner point "
+                                    "[m] (or radius)")  # fmt: skip
+    transition: str = Field(default="none", description='"none" or "clothoid" between straights and arcs of loops '
+                            "and blends (no unit)")  # fmt: skip
+    clothoid_length: float | None = Field(default=None, description="clothoid length [m] (transition clothoid)")
+    jerk_max: float | None = Field(default=None, description="peak jerk on the clothoids [m/s³], instead of "
+                                   "clothoid_length")  # fmt: skip
 
     def path_request(self) -> api.PlanRequest:
         return api.PlanRequest(B=self.B, M=self.M, E=self.E, delta=self.delta, radius=self.radius, vmax=self.vmax,
-                               dt=self.dt)  # fmt: skip
+                               dt=self.dt, waypoints=self.waypoints, corners=self.corners, tolerance=self.tolerance,
+                               transition=self.transition, clothoid_length=self.clothoid_length,
+                               jerk_max=self.jerk_max)  # fmt: skip
 
 
 class PlanBody(PathOptions):
@@ -78,15 +100,23 @@ class SolveBody(PathOptions):
     arm: str = Field(description="arm name, one of GET /arms (no unit)")
     branch: str | None = Field(default=None, description="IK branch to keep along the path (no unit); null: the "
                                "arm's default, the paper's formulas")  # fmt: skip
-    base: list[float] | None = Field(default=None, description="base position [m] and optional turn about the "
-                                     "vertical axis [rad]: [x, y, z] or [x, y, z, yaw]; null: the arm's default "
-                                     "base", json_schema_extra={"minItems": 3, "maxItems": 4})  # fmt: skip
+    base: list[float] | None = Field(default=None, description="base position [m] and turn [rad]: [x, y, z], "
+                                     "[x, y, z, yaw] or [x, y, z, roll, pitch, yaw]; null: the arm's default base",
+                                     json_schema_extra={"minItems": 3, "maxItems": 6})  # fmt: skip
+    ik: str | None = Field(default=None, description='IK solver (no unit): "analytic" (the paper\'s arms, UR) or '
+                           '"numerical"; null: the arm\'s default')  # fmt: skip
+    orientation: str | None = Field(default=None, description='tool orientation task (no unit): "fixed", "axis" '
+                                    'or "free"; null: the arm\'s default')  # fmt: skip
+    tool_rpy: list[float] | None = Field(default=None, description="target tool orientation roll, pitch, yaw "
+                                         "[rad] (orientation fixed or axis)",
+                                         json_schema_extra={"minItems": 3, "maxItems": 3})  # fmt: skip
     validate_: bool = Field(default=True, alias="validate", description="run the cross-checks (no unit: a flag)")
     samples: bool = Field(default=False, description="also return the joint motion as columns (no unit: a flag)")
 
     def solve_request(self) -> api.SolveRequest:
         return api.SolveRequest(path=self.path_request(), arm=self.arm, branch=self.branch, base=self.base,
-                                validate=self.validate_)  # fmt: skip
+                                validate=self.validate_, ik=self.ik, orientation=self.orientation,
+                                tool_rpy=self.tool_rpy)  # fmt: skip
 
 
 class ReplayBody(PathOptions):
@@ -171,6 +201,21 @@ class PlanResponse(BaseModel):
     geometry: Geometry
     timing: Timing
     lengths: Lengths
+    samples: PlanColumns | None = Field(default=None, description="the samples (only with samples: true)")
+
+
+class PolylinePlanResponse(BaseModel):
+    """``loopkin plan --json`` of a polyline (waypoints, other corner strategies or clothoid transitions)."""
+
+    model_config = _DOC
+    waypoints: list[list[float]] = Field(description="the waypoints [m]")
+    v_max: float = Field(description="tool speed on loops, blends and constant legs [m/s]")
+    transition: str = Field(description='"none" or "clothoid" (no unit)')
+    corners: list[dict[str, Any]] = Field(description="per corner: name, waypoint, strategy, point [m], geometry "
+                                          "(lengths [m], angles [rad]), passages [s], span [s]")  # fmt: skip
+    segments: list[dict[str, Any]] = Field(description="per piece: name, kind, length [m], start/end [m], law, "
+                                           "t_start [s], duration [s]")  # fmt: skip
+    totals: dict[str, Any] = Field(description="length [m], duration [s], acceleration_jumps [s]")
     samples: PlanColumns | None = Field(default=None, description="the samples (only with samples: true)")
 
 
