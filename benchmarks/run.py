@@ -1,6 +1,6 @@
 """Run loopkin's benchmarks, print a table and write the rows as JSON.
 
-    python benchmarks/run.py [--quick] [--out PATH] [--only chain,ik,rnea,scaling,export]
+    python benchmarks/run.py [--quick] [--out PATH] [--only chain,ik,rnea,scaling,export,arms]
 
 Benchmarks (each subject and its baseline are timed in the same run, interleaved, best of the repeats):
 
@@ -8,7 +8,9 @@ Benchmarks (each subject and its baseline are timed in the same run, interleaved
 - ``ik``: warm-started numerical IK along the paper's path against Robotics Toolbox and IKPy, per arm;
 - ``rnea``: loopkin's torque stage against a per-sample ``pin.rnea`` loop and ``pin.rneaInParallel``;
 - ``scaling``: the whole chain for N = 1e3 … 1e6 samples, time and peak memory;
-- ``export``: writing a rosbag2 and a controller-rate CSV against the solve they export.
+- ``export``: writing a rosbag2 and a controller-rate CSV against the solve they export;
+- ``arms``: the UR5 chain with orientation vs the Pinocchio floor, UR5 numerical IK (warm vs RTB ``ik_LM``, cold on
+  10 000 random poses), the batched UR closed form, the Panda's 6-D IK.
 
 The peers come from the ``bench`` extra (``pip install -e '.[bench]'``, which ``make bench`` runs); without them
 their rows say "not installed" and the rest still runs.
@@ -24,6 +26,7 @@ import time
 from pathlib import Path
 
 # The sibling modules: Python puts this script's folder first on sys.path.
+import bench_arms
 import bench_chain
 import bench_export
 import bench_ik
@@ -39,6 +42,7 @@ BENCHMARKS = {
     "scaling": bench_scaling.run,
     "export": bench_export.run,
     "load": bench_load.run,
+    "arms": bench_arms.run,
 }
 
 

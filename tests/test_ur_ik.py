@@ -148,3 +148,21 @@ def test_shoulder_singularity_and_reach(urs: dict[str, Arm]) -> None:
     assert far.value.distance > 0.5
     with pytest.raises(UnknownBranch):
         solve_path_ur("ur5", g, down, on_cylinder, t, "lefty")
+
+
+def test_cold_numerical_ik_with_restarts_lands_on_a_branch(urs: dict[str, Arm]) -> None:
+    """solve_task_cold on 20 joint-uniform poses (no analytic seed; 1 s budget each so load cannot fail it): every
+    pose solved, and each solution is an analytic branch to 1e-9 rad."""
+    from loopkin.ik.general import solve_task_cold
+
+    arm = urs["ur5"]
+    g = URGeometry.from_model(arm.model)
+    home = np.array(arm.spec.neutral)
+    q = np.random.default_rng(7).uniform(-np.pi, np.pi, (20, 6))
+    data = arm.model.createData()
+    for k, Ti in enumerate(_poses(arm, q)):
+        task = make_task(arm.model, "fixed", Ti[:3, :3], arm.spec.hold_order, home)
+        qn, ok, *_ = solve_task_cold(arm.model, data, arm.tool_frame_id, task, Ti[:3, 3], home, budget=1.0, seed=k)
+        assert ok
+        branches = ur_branches(g, Ti[:3, :3], Ti[:3, 3]).q[:, 0]
+        assert np.nanmin(np.abs(_wrap(branches - qn)).max(axis=1)) <= 1e-9

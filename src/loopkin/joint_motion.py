@@ -142,25 +142,26 @@ def task_joint_motion(
     the orientation rows held (ω = 0 and α = 0 along the task's rows: the target orientation is constant).
 
     q̇ = J_aug⁻¹ [v; 0] and q̈ = J_aug⁻¹ ([a; 0] - [P J̇ q̇; 0]), J_aug = [P J; S] (see :mod:`loopkin.ik.tasks`),
-    batched over the samples (one ``np.linalg.solve`` on an (N, k, k) stack of the moving joints' columns). Returns
-    the :class:`JointTrajectory` and the (N,) condition numbers of those k × k task Jacobians.
+    batched over the samples (one ``np.linalg.inv`` on an (N, k, k) stack of the moving joints' columns). Returns
+    the :class:`JointTrajectory` and the (N,) Frobenius condition numbers of those k × k task Jacobians.
     """
-    n, k = q.shape[0], task.rows
+    n = q.shape[0]
     active = task.active
     J = frame_jacobians(model, data, frame_id, q)
     # J_aug = [P J; S] is block triangular after ordering the held joints last: its held rows give q̇_held = 0
-    # exactly, the rest is the square k × k system of the moving joints.
+    # exactly, the rest is the square k × k system of the moving joints, inverted once per sample (batched).
     A = np.einsum("kr,nrj->nkj", task.selector, J)[:, :, active]
-    rhs = np.zeros((n, k))
-    rhs[:, :3] = velocity
+    inverse = np.linalg.inv(A)
     qd = np.zeros((n, model.nv))
-    qd[:, active] = np.linalg.solve(A, rhs[..., None])[..., 0]
+    qd[:, active] = np.einsum("nij,nj->ni", inverse[:, :, :3], velocity)
     drift = frame_drifts(model, data, frame_id, q, qd) @ task.selector.T  # (N, k)
     rhs = -drift
     rhs[:, :3] += acceleration
     qdd = np.zeros((n, model.nv))
-    qdd[:, active] = np.linalg.solve(A, rhs[..., None])[..., 0]
-    return JointTrajectory(t=t, q=q, qd=qd, qdd=qdd), np.asarray(np.linalg.cond(A), dtype=float)
+    qdd[:, active] = np.einsum("nij,nj->ni", inverse, rhs)
+    # Frobenius condition number ‖A‖ ‖A⁻¹‖ (≥ the 2-norm one, at most k times it): no SVD per sample.
+    condition = np.linalg.norm(A, axis=(1, 2)) * np.linalg.norm(inverse, axis=(1, 2))
+    return JointTrajectory(t=t, q=q, qd=qd, qdd=qdd), np.asarray(condition, dtype=float)
 
 
 def joint_coordinates(model: pin.Model, q: FloatArray) -> FloatArray:

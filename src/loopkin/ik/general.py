@@ -33,6 +33,8 @@ TOL_ORIENTATION = 1e-9  # [rad]
 #: the tolerances, e.g. when round-off stops the line search short of the aim.
 AIM = 1e-2
 DAMPING = 1e-6
+#: Error-proportional damping of the cold solver (:func:`solve_task_cold`), λ² = DAMPING² + ADAPTIVE·|e|².
+ADAPTIVE = 1.0
 _ARMIJO = 1e-4
 _MIN_ALPHA = 1.0 / 2**20
 
@@ -95,6 +97,7 @@ def _solve(
     tol_orientation: float,
     max_iter: int,
     max_step: float,
+    adaptive: float = 0.0,
 ) -> tuple[FloatArray, bool, int, float, float]:
     held_q = list(task.held_q)
     q[held_q] = task.home[held_q]
@@ -111,7 +114,10 @@ def _solve(
     while not (ep <= aim_p and eo <= aim_o) and it < max_iter:
         it += 1
         Jr = (P @ config.jacobian)[:, active]
-        step = Jr.T @ np.linalg.solve(Jr @ Jr.T + lam2 * eye, e)
+        # With ``adaptive`` > 0 the damping grows with the error (λ² = λ0² + adaptive·|e|², Sugihara's
+        # Levenberg-Marquardt): long, well-damped steps far from the solution, Newton's close to it.
+        damping2 = lam2 + adaptive * merit * merit
+        step = Jr.T @ np.linalg.solve(Jr @ Jr.T + damping2 * eye, e)
         norm = float(np.linalg.norm(step))
         alpha = 1.0 if norm <= max_step else max_step / norm
         q_prev = config.q
@@ -167,3 +173,38 @@ def solve_task_path(
         previous, current = current, result
         q[k] = result
     return TaskIKResult(q=q, success=success, iterations=iterations, position_error=ep, orientation_error=eo)
+
+
+def solve_task_cold(
+    model: pin.Model,
+    data: pin.Data,
+    frame_id: int,
+    task: ToolTask,
+    target: Any,
+    q0: Any,
+    *,
+    budget: float = 5e-3,
+    max_iter: int = 30,
+    seed: int = 0,
+) -> tuple[FloatArray, bool, int, float, float]:
+    """:func:`solve_task` without a good seed: from ``q0``, then, while unsolved and within ``budget`` [s] of wall
+    time, from random configurations (numpy ``seed``; uniform in each joint's position range clipped to ±π; models
+    with continuous joints use ``pin.randomConfiguration``), as TRAC-IK restarts. The held joints stay at home.
+    Returns as :func:`solve_task`, the iterations summed over the attempts."""
+    import time
+
+    goal = np.asarray(target, dtype=float)
+    rng = np.random.default_rng(seed)
+    lower = np.maximum(np.asarray(model.lowerPositionLimit, dtype=float), -np.pi)
+    upper = np.minimum(np.asarray(model.upperPositionLimit, dtype=float), np.pi)
+    plain = model.nq == model.nv
+    start = time.perf_counter()
+    q = np.array(q0, dtype=float)
+    total = 0
+    while True:
+        q, ok, it, ep, eo = _solve(model, data, frame_id, task, goal, q, TOL_POSITION, TOL_ORIENTATION, max_iter, 0.5,
+                                   ADAPTIVE)  # fmt: skip
+        total += it
+        if ok or time.perf_counter() - start > budget:
+            return q, ok, total, ep, eo
+        q = rng.uniform(lower, upper) if plain else np.asarray(pin.randomConfiguration(model), dtype=float)

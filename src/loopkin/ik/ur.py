@@ -143,16 +143,32 @@ def _wrap(angle: FloatArray) -> FloatArray:
     return np.asarray((angle + np.pi) % (2.0 * np.pi) - np.pi, dtype=float)
 
 
-def ur_branches(geometry: URGeometry, rotation: Any, position: Any) -> URBranches:
-    """Every branch for tool0 poses ``rotation`` (N, 3, 3) or (3, 3) and ``position`` (N, 3) [m] in base_link."""
-    g = geometry
+#: Poses per chunk of the batched solution: the (8, chunk, 4, 4) temporaries stay in cache (measured: 10 000 poses
+#: in one go cost several times more per pose than in chunks of a few hundred).
+CHUNK = 256
+
+
+def ur_branches(geometry: URGeometry, rotation: Any, position: Any, only: str | None = None) -> URBranches:
+    """Every branch for tool0 poses ``rotation`` (N, 3, 3) or (3, 3) and ``position`` (N, 3) [m] in base_link;
+    with ``only`` a branch name, just that one (the arrays' branch axis then has length 1)."""
     p = np.atleast_2d(np.asarray(position, dtype=float))
     R = np.broadcast_to(np.asarray(rotation, dtype=float), (p.shape[0], 3, 3))
+    if p.shape[0] <= CHUNK:
+        return _branches(geometry, R, p, only)
+    parts = [_branches(geometry, R[i : i + CHUNK], p[i : i + CHUNK], only) for i in range(0, p.shape[0], CHUNK)]
+    return URBranches(q=np.concatenate([b.q for b in parts], axis=1),
+                      margin=np.concatenate([b.margin for b in parts]),
+                      merge=np.concatenate([b.merge for b in parts], axis=2))  # fmt: skip
+
+
+def _branches(geometry: URGeometry, R: FloatArray, p: FloatArray, only: str | None) -> URBranches:
+    g = geometry
     # Into the DH base: Rz(π)ᵀ flips x and y.
     flip = np.array([-1.0, -1.0, 1.0])
     p = p * flip
     R = R * flip[None, :, None]
-    s, e, w = (_SIGNS[:, k][:, None] for k in range(3))  # (8, 1) each
+    signs = _SIGNS if only is None else _SIGNS[[BRANCHES.index(only)]]
+    s, e, w = (signs[:, k][:, None] for k in range(3))  # (B, 1) each
     p05 = p - g.d6 * R[:, :, 2]
     rho = np.hypot(p05[:, 0], p05[:, 1])
     size = abs(g.a2) + abs(g.a3) + abs(g.d4)
@@ -226,8 +242,8 @@ def solve_path_ur(
     """
     if branch not in BRANCHES:
         raise UnknownBranch("branch", branch, BRANCHES)
-    sol = ur_branches(geometry, rotation, points_base)
-    k_branch = BRANCHES.index(branch)
+    sol = ur_branches(geometry, rotation, points_base, only=branch)
+    k_branch = 0
     q = sol.q[k_branch]
     unreachable: NDArray[np.bool_] = ~np.isfinite(q).all(axis=1)
     merged = sol.merge[:, k_branch] <= MERGE_TOL  # (3, N)

@@ -1,0 +1,184 @@
+"""Benchmark: real arms (example-robot-data), tool orientation held (``fixed``), on the paper's path (815 samples).
+
+- ``UR5 chain``: the whole chain per sample (plan sampling, analytic UR IK, q̇/q̈ by the task Jacobian and its
+  drift, RNEA; no checks) against the Pinocchio floor of the same calls (per sample one ``computeFrameJacobian``,
+  one ``computeJointJacobiansTimeVariation`` + ``getFrameJacobianTimeVariation``, one ``rnea``), in the same run.
+- ``UR5 warm numerical IK``: loopkin's task IK along the path (6-D, warm-started with the predictor) against Robotics
+  Toolbox's C++ ``ik_LM`` on the same URDF (meshes stripped: RTB's xacro cannot resolve example-robot-data's
+  ``package://`` paths; kinematics unchanged), full-pose mask, warm-started from its previous solution. Success is
+  judged here: Pinocchio FK within 1e-10 m and 1e-9 rad of the target.
+- ``UR5 cold numerical IK``: 10 000 random reachable poses (joint-uniform in ±π, FK'd), each solved from the home
+  configuration, then from random restarts while unsolved (``solve_task_cold``, as TRAC-IK); success within
+  1e-10 m / 1e-9 rad and 5 ms of wall time, the median time per pose.
+- ``UR5 analytic IK``: all 8 branches for the same 10 000 poses in one batched call, per pose.
+- ``Panda 6-D``: loopkin's task IK (joint 3 held, the redundancy rule) along the path, per sample.
+"""
+
+from __future__ import annotations
+
+import re
+import tempfile
+import time
+import warnings
+from functools import partial
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from common import PAPER_DT, Row, paper_plan, ratio, time_interleaved
+from loopkin.ik.general import TOL_ORIENTATION, TOL_POSITION, solve_task_cold, solve_task_path
+from loopkin.ik.tasks import Orientation, make_task
+from loopkin.ik.ur import URGeometry, ur_branches
+from loopkin.joint_motion import task_joint_motion
+from loopkin.pipeline import solve_arm, tool_task
+from loopkin.robots import Arm, load_arm
+
+COLD_POSES = 10_000
+COLD_BUDGET = 5e-3  # [s] per pose
+
+
+def _pose_errors(arm: Arm, q: Any, rotation: Any, targets: Any) -> tuple[Any, Any]:
+    """(N,) position [m] and rotation [rad] errors of FK(q) against the targets (base frame)."""
+    model, data, frame = arm.model, arm.model.createData(), arm.tool_frame_id
+    R = np.broadcast_to(rotation, (len(targets), 3, 3))
+    ep, eo = np.empty(len(targets)), np.empty(len(targets))
+    for k, qk in enumerate(np.asarray(q, dtype=float)):
+        pin.framesForwardKinematics(model, data, qk)
+        ep[k] = np.linalg.norm(data.oMf[frame].translation - targets[k])
+        eo[k] = np.linalg.norm(pin.log3(R[k].T @ data.oMf[frame].rotation))
+    return ep, eo
+
+
+def _floor(arm: Arm, q: Any, qd: Any, qdd: Any) -> None:
+    model, data, frame = arm.model, arm.model.createData(), arm.tool_frame_id
+    lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    for qi, vi, ai in zip(q, qd, qdd, strict=True):
+        pin.computeFrameJacobian(model, data, qi, frame, lwa)
+        pin.computeJointJacobiansTimeVariation(model, data, qi, vi)
+        pin.getFrameJacobianTimeVariation(model, data, frame, lwa)
+        pin.rnea(model, data, qi, vi, ai)
+
+
+def _rtb_ik_lm(arm: Arm) -> Any:
+    try:
+        import roboticstoolbox as rtb
+    except ImportError:
+        return None
+    text = Path(arm.spec.urdf_path).read_text(encoding="utf-8")
+    text = re.sub(r"<visual>.*?</visual>|<collision>.*?</collision>", "", text, flags=re.S)
+    folder = Path(tempfile.mkdtemp(prefix="loopkin-rtb-"))
+    path = folder / "ur5_no_meshes.urdf"
+    path.write_text(text, encoding="utf-8")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        robot = rtb.Robot.URDF(str(path))
+    ets = robot.ets(end=arm.spec.tool_frame)
+
+    def solve(rotation: Any, targets: Any, q0: Any) -> Any:
+        out = np.empty((len(targets), ets.n))
+        pose = np.eye(4)
+        pose[:3, :3] = rotation
+        q = np.array(q0, dtype=float)
+        for k, target in enumerate(targets):
+            pose[:3, 3] = target
+            q = ets.ik_LM(pose, q0=q, tol=1e-24, joint_limits=False).q
+            out[k] = q
+        return out
+
+    return solve
+
+
+def run(quick: bool) -> list[Row]:
+    repeats = 3 if quick else 11
+    plan = paper_plan()
+    samples = plan.sample_uniform(PAPER_DT)
+    n = len(samples)
+    rows: list[Row] = []
+    ur5 = load_arm("ur5")
+    task = tool_task(plan, ur5, Orientation(), "fixed")
+    targets = ur5.to_base(samples.position)
+    home = np.array(ur5.spec.neutral)
+
+    # 1. the whole chain against the floor
+    sol = solve_arm(plan, samples, ur5, validate=False)
+    m = sol.motion
+
+    def chain() -> Any:
+        return solve_arm(plan, plan.sample_uniform(PAPER_DT), ur5, validate=False, enforce_limits=False)
+
+    t = time_interleaved({"chain": chain, "floor": partial(_floor, ur5, m.q, m.qd, m.qdd)}, n, repeats)
+    rows.append(Row("UR5 chain (fixed)", "Pinocchio floor (J, J̇, RNEA per sample)", None, t["floor"].best_us, None,
+                    t["floor"].median_us, n))  # fmt: skip
+    chain_ratio = ratio(t["chain"].best_us, t["floor"].best_us)
+    rows.append(Row("UR5 chain (fixed)", "loopkin solve_arm, analytic IK, no checks", "Pinocchio floor",
+                    t["chain"].best_us, chain_ratio, t["chain"].median_us, n))  # fmt: skip
+    data = ur5.model.createData()
+    velocity, acceleration = samples.velocity @ ur5.base_rotation, samples.acceleration @ ur5.base_rotation
+    stage = time_interleaved({"motion": partial(task_joint_motion, ur5.model, data, ur5.tool_frame_id, task,
+                                                samples.t, m.q, velocity, acceleration)}, n, repeats)  # fmt: skip
+    rows.append(Row("UR5 chain (fixed)", "of which q̇, q̈ (task_joint_motion)", None, stage["motion"].best_us, None,
+                    stage["motion"].median_us, n))  # fmt: skip
+
+    # 2. warm numerical IK against RTB ik_LM
+    ours = partial(solve_task_path, ur5.model, ur5.tool_frame_id, task, targets, home)
+    subjects: dict[str, Any] = {"loopkin": lambda: ours().q}
+    rtb = _rtb_ik_lm(ur5)
+    if rtb is not None:
+        subjects["rtb"] = partial(rtb, task.rotation, targets, home)
+    t = time_interleaved(subjects, n, max(1, repeats // 3))
+    quality = {}
+    for key, timing in t.items():
+        ep, eo = _pose_errors(ur5, timing.result, task.rotation, targets)
+        quality[key] = {"success_rate": float(np.mean((ep <= TOL_POSITION) & (eo <= TOL_ORIENTATION))),
+                        "max_error_m": float(ep.max()), "max_error_rad": float(eo.max())}  # fmt: skip
+    if rtb is not None:
+        rows.append(Row("UR5 warm numerical IK (6-D)", "RTB ik_LM, C++", None, t["rtb"].best_us, None,
+                        t["rtb"].median_us, n, quality["rtb"]))  # fmt: skip
+    rows.append(Row("UR5 warm numerical IK (6-D)", "loopkin solve_task_path", "RTB ik_LM, C++" if rtb else None,
+                    t["loopkin"].best_us, ratio(t["loopkin"].best_us, t["rtb"].best_us) if rtb else None,
+                    t["loopkin"].median_us, n, quality["loopkin"]))  # fmt: skip
+
+    # 3. cold numerical IK and 4. batched analytic IK on random poses
+    count = 1000 if quick else COLD_POSES
+    rng = np.random.default_rng(0)
+    q_random = rng.uniform(-np.pi, np.pi, (count, 6))
+    poses = np.empty((count, 4, 4))
+    for k, qk in enumerate(q_random):
+        pin.framesForwardKinematics(ur5.model, data, qk)
+        poses[k] = data.oMf[ur5.tool_frame_id].homogeneous
+    times = np.empty(count)
+    ok = np.zeros(count, dtype=bool)
+    for k in range(count):
+        cold_task = make_task(ur5.model, "fixed", poses[k, :3, :3], ur5.spec.hold_order, home)
+        start = time.perf_counter()
+        _, success, *_ = solve_task_cold(ur5.model, data, ur5.tool_frame_id, cold_task, poses[k, :3, 3], home,
+                                         budget=COLD_BUDGET, seed=k)  # fmt: skip
+        times[k] = time.perf_counter() - start
+        ok[k] = success and times[k] <= COLD_BUDGET
+    median = float(np.median(times) * 1e6)
+    note = f"median {median / 1e3:.3f} ms, p99 {np.quantile(times, 0.99) * 1e3:.2f} ms"
+    subject = f"loopkin solve_task_cold (home, then restarts), {count} random poses"
+    rows.append(Row("UR5 cold numerical IK (6-D)", subject, None, median, None, median, count,
+                    {"success_rate": float(ok.mean()), "max_error_m": TOL_POSITION, "note": note}))  # fmt: skip
+    geometry = URGeometry.from_model(ur5.model)
+    batched = time_interleaved({"ur": partial(ur_branches, geometry, poses[:, :3, :3], poses[:, :3, 3])}, count,
+                               repeats)  # fmt: skip
+    rows.append(Row("UR5 analytic IK", "all 8 branches, batched", None, batched["ur"].best_us, None,
+                    batched["ur"].median_us, count, {"note": "per pose"}))  # fmt: skip
+
+    # 5. Panda 6-D along the path
+    panda = load_arm("panda")
+    panda_task = tool_task(plan, panda, Orientation(),
+                           "fixed")  # fmt: skip
+    panda_targets = panda.to_base(samples.position)
+    run_panda = partial(solve_task_path, panda.model, panda.tool_frame_id, panda_task, panda_targets,
+                        np.array(panda.spec.neutral))  # fmt: skip
+    t = time_interleaved({"panda": lambda: run_panda().q}, n, max(1, repeats // 3))
+    ep, eo = _pose_errors(panda, t["panda"].result, panda_task.rotation, panda_targets)
+    rows.append(Row("Panda warm numerical IK (6-D)", "loopkin solve_task_path (joint 3 held)", None,
+                    t["panda"].best_us, None, t["panda"].median_us, n,
+                    {"success_rate": float(np.mean((ep <= TOL_POSITION) & (eo <= TOL_ORIENTATION))),
+                     "max_error_m": float(ep.max())}))  # fmt: skip
+    return rows
