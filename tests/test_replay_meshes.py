@@ -25,7 +25,7 @@ def _replay(name: str, tmp_path: Path) -> tuple[Path, ReplayArm]:
     q = solve_arm(plan, samples, arm, validate=False, enforce_limits=False).motion.q
     markers = {"B": np.array([0.5, 0.5, 1.0])}
     replay = ReplayArm(name, arm.model, arm.visual_model, arm.base, q, samples.position, markers, arm.tool_frame_id)
-    return write_replay_html([replay], samples.t, tmp_path / f"{name}.html", speed=2.0), replay
+    return write_replay_html([replay], samples.t, tmp_path / f"{name}.html", slowdown=2.0), replay
 
 
 @pytest.mark.parametrize("name", ["ur5", "panda"])

@@ -78,12 +78,18 @@ def solve_task(
     Returns ``(q, success, iterations, position error [m], orientation error [rad])``; ``data`` is overwritten.
     """
     goal = np.asarray(target, dtype=float)
-    q = np.array(q0, dtype=float)
     if goal.shape != (3,) or not np.all(np.isfinite(goal)):
         raise InvalidInput("target", f"got {goal!r}", "three finite coordinates [m]")
+    q = _start(model, q0)
+    return _solve(model, data, frame_id, task, goal, q, tol_position, tol_orientation, max_iter, max_step)
+
+
+def _start(model: pin.Model, q0: Any) -> FloatArray:
+    """``q0`` as a fresh (nq,) array, or :class:`InvalidInput`."""
+    q = np.array(q0, dtype=float)
     if q.shape != (model.nq,) or not np.all(np.isfinite(q)):
         raise InvalidInput("q0", f"got shape {q.shape}", f"({model.nq},) finite joint positions")
-    return _solve(model, data, frame_id, task, goal, q, tol_position, tol_orientation, max_iter, max_step)
+    return q
 
 
 def _solve(
@@ -152,9 +158,7 @@ def solve_task_path(
     points = np.asarray(points_base, dtype=float)
     if points.ndim != 2 or points.shape[1] != 3 or not np.all(np.isfinite(points)):
         raise InvalidInput("points", f"got shape {points.shape}", "an (N, 3) array of finite points [m]")
-    start = np.array(q0, dtype=float)
-    if start.shape != (model.nq,) or not np.all(np.isfinite(start)):
-        raise InvalidInput("q0", f"got shape {start.shape}", f"({model.nq},) finite joint positions")
+    start = _start(model, q0)
     n = points.shape[0]
     data = model.createData()
     q = np.empty((n, model.nq))
