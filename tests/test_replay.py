@@ -242,7 +242,7 @@ def test_file_appearing_meanwhile_is_kept(
         moves.append(path)
         real_move(tmp, path, parameter)
 
-    monkeypatch.setattr(replay, "atomic_write_text", racing)
+    monkeypatch.setattr(replay.html, "atomic_write_text", racing)
     monkeypatch.setattr(files, "_move_no_clobber", spy)
     with pytest.raises(OutputExists):
         write_replay_html([arm], t, out)
@@ -434,9 +434,8 @@ def test_missing_chromium_skips_or_fails_on_ci(monkeypatch: pytest.MonkeyPatch, 
 
 @pytest.mark.skipif(not Path("/proc").exists(), reason="needs Linux /proc to find the server process")
 def test_live_replay_notices_its_server_dying_while_waiting_for_a_browser() -> None:
-    """The meshcat server child is killed while the replay waits for a browser: the replay says so in one line
-    and exits non-zero within a second (polls every 0.2 s; 1.5 s allowed for process start-up of the exit path
-    on a loaded machine), instead of waiting forever."""
+    """The meshcat server child is killed while the replay waits for a browser: within a second the replay says
+    so in one line and then exits non-zero, instead of waiting forever."""
     import time
 
     proc = subprocess.Popen([sys.executable, "-m", "loopkin.cli", "replay", "--arm", "cartesian", "--dt", "0.01"],
@@ -451,11 +450,15 @@ def test_live_replay_notices_its_server_dying_while_waiting_for_a_browser() -> N
         (server,) = _children(proc.pid)
         os.kill(server, signal.SIGKILL)  # the server this test's replay started
         killed = time.monotonic()
-        _, err = proc.communicate(timeout=30)
-        took = time.monotonic() - killed
-        assert proc.returncode == 2, (proc.returncode, err)
-        assert err.count("\n") == 1 and "meshcat server exited" in err and "Traceback" not in err, err
-        assert took <= 1.5, f"{took:.2f} s"
+        assert proc.stderr is not None
+        said = proc.stderr.readline()  # blocks until the replay says something
+        noticed = time.monotonic() - killed
+        rest = proc.stderr.read()
+        proc.wait(timeout=30)
+        assert proc.returncode == 2, (proc.returncode, said, rest)
+        assert "meshcat server exited" in said and rest == "", (said, rest)  # one line, no traceback
+        # polled every 0.2 s: noticed well within the issue's second (1.0 s allowed for a loaded machine)
+        assert noticed <= 1.0, f"{noticed:.2f} s"
     finally:
         if proc.poll() is None:
             proc.kill()

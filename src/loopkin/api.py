@@ -376,8 +376,7 @@ def replay_page(
     shows the motion only, so the arms are solved without the cross-checks."""
     from dataclasses import replace
 
-    from loopkin.output.demo import replay_arms
-    from loopkin.output.replay import replay_html
+    from loopkin.output.replay import replay_arms, replay_html
 
     result = solve(replace(request, validate=False), max_samples=max_samples, load=load, num_threads=num_threads)
     return replay_html(replay_arms(result.trajectory, result.solutions), result.samples.t, slowdown=slowdown)

@@ -11,8 +11,7 @@ from loopkin.cli.common import Parsers, emit, parse_number, solve_all
 
 def run(args: argparse.Namespace) -> int:
     from loopkin.errors import InvalidInput
-    from loopkin.output.demo import replay_arms
-    from loopkin.output.replay import serve_live, write_replay_html
+    from loopkin.output.replay import replay_arms, serve_live, write_replay_html
 
     if args.html is None and args.force:
         raise InvalidInput("force", "--force only applies to --html", "--force together with --html PATH")

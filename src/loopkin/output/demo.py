@@ -8,7 +8,6 @@ import json
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 from loopkin.errors import InvalidInput, OutputExists
 from loopkin.output.files import atomic_write, atomic_write_text
@@ -65,26 +64,6 @@ def mark_folder(folder: Path) -> Path:
     failed run never claims a folder."""
     text = "written by loopkin demo; a rerun may overwrite the files in this folder\n"
     return atomic_write_text(Path(folder) / MARKER, text, parameter="out", overwrite=True)
-
-
-def replay_arms(plan: Plan, solutions: Sequence[ArmSolution]) -> list[Any]:
-    """The replay module's view of solved arms: model, visuals, base, q (N, nq), path and markers."""
-    from loopkin.output.replay import ReplayArm
-
-    markers = plan.markers
-    return [
-        ReplayArm(
-            name=s.arm.name,
-            model=s.arm.model,
-            visual_model=s.arm.visual_model,
-            base=s.arm.base,
-            q=s.motion.q,
-            path=s.samples.position,
-            markers=markers,
-            tool_frame_id=s.arm.tool_frame_id,
-        )
-        for s in solutions
-    ]
 
 
 def _plan_paragraph(plan: Plan) -> str:
@@ -188,7 +167,7 @@ def write_demo(
     if not solutions:
         raise InvalidInput("solutions", "no arm could follow the plan", "at least one solved arm")
     from loopkin.output.plots import JOINT_QUANTITIES, fig_joints, plan_figures, save_figure
-    from loopkin.output.replay import write_replay_html
+    from loopkin.output.replay import replay_arms, write_replay_html
 
     folder = Path(folder)
     prepare_folder(folder, force=force)

@@ -1,0 +1,326 @@
+"""The live replay: a meshcat server bound to the loopback address only (with the meshcat 0.3.2 workarounds),
+streaming the motion in real time."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import os
+import select
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+import webbrowser
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import FrameType
+from typing import Any
+
+from loopkin.errors import ServerError
+from loopkin.inputs import FloatArray
+from loopkin.output.replay.motion import (
+    DEFAULT_FPS,
+    LOOPBACK,
+    ReplayArm,
+    _Layout,
+    _Motion,
+)
+from loopkin.output.replay.scene import (
+    _animation,
+    _build_scene,
+    _import_meshcat,
+    _prepare,
+    _show_frame,
+)
+
+#: How long to wait for the meshcat server to start or answer [s].
+_SERVER_TIMEOUT = 20.0
+
+# --------------------------------------------------------------------------------------------------------------------
+# Live server on the loopback address
+
+
+def _run_loopback_server() -> None:
+    """Entry point of the server subprocess: meshcat's ZMQ/WebSocket bridge, bound to 127.0.0.1 only.
+
+    meshcat 0.3.2 binds its ZMQ socket to the ``host`` it is given but its web server to every interface
+    (``app.listen(port)``); the application class below forces the loopback address. Ports are meshcat's: the
+    first free one from 6000 (ZMQ) and 7000 (web). Prints ``zmq_url=`` and ``web_url=`` lines, then serves until
+    SIGTERM/SIGINT or until its stdin closes (the parent died), so it never outlives the replay.
+    """
+    import tornado.web
+    import tornado.websocket
+
+    _import_meshcat()
+    from meshcat.servers import zmqserver
+
+    class LoopbackApplication(tornado.web.Application):
+        def listen(self, port: int, address: str | None = None, **kwargs: Any) -> Any:
+            return super().listen(port, address=LOOPBACK, **kwargs)
+
+    class LoopbackBridge(zmqserver.ZMQWebSocketBridge):  # type: ignore[misc]
+        def make_app(self) -> tornado.web.Application:
+            static = {"path": zmqserver.VIEWER_ROOT, "default_filename": zmqserver.VIEWER_HTML}
+            return LoopbackApplication(
+                [
+                    (r"/static/(.*)", zmqserver.StaticFileHandlerNoCache, static),
+                    (r"/", zmqserver.WebSocketHandler, {"bridge": self}),
+                ]
+            )
+
+        def wait_for_websockets(self) -> None:
+            # meshcat's version replies on the raw socket from a timer; ZMQStream then misses the next request
+            # (edge-triggered events) and the client hangs on its next command. Reply through the stream instead.
+            if self.websocket_pool:
+                self.zmq_stream.send(b"ok")
+            else:
+                self.ioloop.call_later(0.1, self.wait_for_websockets)
+
+        def forward_to_websockets(self, frames: Sequence[bytes]) -> None:
+            # meshcat's version raises when a browser has just closed its page, and the command then never gets
+            # its ZMQ reply: the client would wait forever. Skip (and forget) closed connections instead.
+            for websocket in list(self.websocket_pool):
+                try:
+                    websocket.write_message(frames[2], binary=True)
+                except tornado.websocket.WebSocketClosedError:
+                    self.websocket_pool.discard(websocket)
+
+    bridge = LoopbackBridge(host=LOOPBACK)
+    print(f"zmq_url={bridge.zmq_url}", flush=True)
+    print(f"web_url={bridge.web_url}", flush=True)
+    sys.stdout = open(os.devnull, "w")  # noqa: SIM115 -- the bridge prints per message; nobody reads it any more
+    loop = bridge.ioloop.asyncio_loop
+    for signum in (signal.SIGTERM, signal.SIGINT):
+        loop.add_signal_handler(signum, bridge.ioloop.stop)
+
+    def on_stdin() -> None:
+        if not os.read(sys.stdin.fileno(), 4096):
+            bridge.ioloop.stop()
+
+    with contextlib.suppress(OSError, ValueError):  # stdin not a pipe (run by hand): no parent to watch
+        loop.add_reader(sys.stdin.fileno(), on_stdin)
+    bridge.run()
+    bridge.zmq_socket.close(linger=0)
+
+
+@dataclass
+class _ServerProcess:
+    """The meshcat server subprocess started by :func:`serve_live`."""
+
+    proc: subprocess.Popen[bytes]
+    zmq_url: str
+    web_url: str
+    log: Any = field(repr=False)
+
+    @classmethod
+    def start(cls) -> _ServerProcess:
+        import loopkin
+
+        env = dict(os.environ)
+        src = str(Path(loopkin.__file__).resolve().parents[1])
+        env["PYTHONPATH"] = os.pathsep.join(p for p in (src, env.get("PYTHONPATH")) if p)
+        log = tempfile.TemporaryFile()  # noqa: SIM115 -- the server's stderr, closed by stop(); a file never blocks it
+        code = "from loopkin.output.replay.live import _run_loopback_server; _run_loopback_server()"
+        proc = subprocess.Popen(
+            [sys.executable, "-u", "-c", code],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            bufsize=0,  # unbuffered: select() on the pipe must see every line that readline() has not read
+            stderr=log,
+            env=env,
+            start_new_session=True,  # a Ctrl-C in the terminal reaches us, and we stop the server ourselves
+        )
+        server = cls(proc, "", "", log)
+        try:
+            lines = server._read_urls()
+        except BaseException:
+            server.stop()
+            raise
+        server.zmq_url, server.web_url = lines["zmq_url"], lines["web_url"]
+        return server
+
+    def _read_urls(self) -> dict[str, str]:
+        assert self.proc.stdout is not None
+        found: dict[str, str] = {}
+        deadline = time.monotonic() + _SERVER_TIMEOUT
+        while len(found) < 2:
+            remaining = deadline - time.monotonic()
+            ready, _, _ = select.select([self.proc.stdout], [], [], max(0.0, remaining))
+            line = self.proc.stdout.readline().decode("utf-8", "replace").strip() if ready else ""
+            if "=" in line:
+                key, value = line.split("=", 1)
+                found[key] = value
+            elif not ready or self.proc.poll() is not None:
+                self.log.seek(0)
+                detail = self.log.read().decode("utf-8", "replace").strip().splitlines()[-1:] or ["no output"]
+                state = "did not start in time" if not ready else f"exited with status {self.proc.returncode}"
+                raise ServerError(
+                    f"zmq_url: the meshcat server {state} ({detail[0]}); give the zmq_url of a running one"
+                )
+        return found
+
+    def stop(self) -> None:
+        """Terminate the server and wait for it (kill it after 5 s); its ports are free when this returns."""
+        if self.proc.poll() is None:
+            self.proc.terminate()
+            try:
+                self.proc.wait(timeout=5.0)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        for stream in (self.proc.stdin, self.proc.stdout):
+            if stream is not None:
+                stream.close()
+        self.log.close()
+
+
+def _ask_web_url(zmq_url: str) -> str:
+    """Ask the server at ``zmq_url`` for its web URL, or raise :class:`ServerError` after a timeout."""
+    import zmq
+
+    socket: Any = zmq.Context.instance().socket(zmq.REQ)
+    socket.setsockopt(zmq.LINGER, 0)
+    socket.setsockopt(zmq.RCVTIMEO, int(_SERVER_TIMEOUT * 1000))
+    try:
+        socket.connect(zmq_url)
+        socket.send(b"url")
+        return bytes(socket.recv()).decode("utf-8")
+    except zmq.ZMQError as error:
+        raise ServerError(
+            f"zmq_url: no meshcat server answered at {zmq_url} ({error}); start one with meshcat-server or leave "
+            "zmq_url out"
+        ) from None
+    finally:
+        socket.close()
+
+
+class _Stop(Exception):
+    """Raised by the SIGINT/SIGTERM handler to leave :func:`serve_live` through its clean-up."""
+
+
+@contextlib.contextmanager
+def _signals_stop() -> Iterator[None]:
+    """Turn SIGINT and SIGTERM into :class:`_Stop` while inside.
+
+    SIGINT is handled even where it was ignored (a process started in the background by a shell), so that Ctrl-C
+    or ``kill -INT`` always stops the replay. Main thread only: Python delivers signals there alone.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum: int, frame: FrameType | None) -> None:
+        raise _Stop
+
+    previous = {signum: signal.signal(signum, handler) for signum in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for signum, action in previous.items():
+            signal.signal(signum, action)
+
+
+def serve_live(
+    arms: Sequence[ReplayArm],
+    t: Any,
+    *,
+    slowdown: float = 1.0,
+    zmq_url: str | None = None,
+    open_browser: bool = False,
+    offsets: Any = None,
+    wait_for_browser: bool = True,
+    fps: float = DEFAULT_FPS,
+) -> None:
+    """Replay the arms live in meshcat, then keep the scene until Ctrl-C or SIGTERM.
+
+    Without ``zmq_url`` a meshcat server is started on 127.0.0.1 only (see :func:`_run_loopback_server`); with it,
+    the server at that ZMQ URL is used (and left running). Prints the web URL; with ``wait_for_browser`` the
+    playback waits until a browser has the page open, on the server started here only: meshcat 0.3.2's own server
+    stops answering after such a wait, so with ``zmq_url`` the replay starts at once. The motion is streamed at
+    ``fps`` frames per second in real time, ``slowdown`` times slower; afterwards the scene also holds it as an
+    animation that the page's "Animations → play" button replays. Ctrl-C or SIGTERM ends the call (it returns
+    normally) after stopping the server it started, so no server process or port is left behind. Other parameters
+    as :func:`write_replay_html`.
+    """
+    import zmq
+
+    meshcat = _import_meshcat()
+    motions, layout, tau = _prepare(arms, t, slowdown, offsets, fps)
+    server: _ServerProcess | None = None
+    window = None
+    with _signals_stop():
+        try:
+            if zmq_url is None:
+                server = _ServerProcess.start()
+                zmq_url, web_url = server.zmq_url, server.web_url
+            else:
+                web_url = _ask_web_url(zmq_url)
+            with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its own banner
+                vis = meshcat.Visualizer(zmq_url=zmq_url)
+            window = vis.window
+            window.zmq_socket.setsockopt(zmq.RCVTIMEO, int(_SERVER_TIMEOUT * 1000))
+            print(f"meshcat replay: open {web_url}  (Ctrl-C to stop)", flush=True)
+            _build_scene(vis, arms, motions, layout)
+            if open_browser:
+                webbrowser.open(web_url, new=2)
+            if wait_for_browser and server is not None:
+                print("waiting for a browser to open the page ...", flush=True)
+                _wait_for_browser(window, server)
+            _stream(vis, motions, layout, tau)
+            vis.set_animation(_animation(motions, layout, tau, fps), play=False)
+            print(f"replayed {tau[-1]:.3f} s; the scene stays until Ctrl-C", flush=True)
+            while True:  # keep the scene; notice a server that dies meanwhile
+                time.sleep(_SERVER_POLL)
+                _server_died(server)
+        except (KeyboardInterrupt, _Stop):
+            pass
+        except zmq.ZMQError as error:
+            raise ServerError(
+                f"zmq_url: the meshcat server at {zmq_url} stopped answering ({error}); restart it or leave zmq_url out"
+            ) from None
+        finally:
+            if window is not None:
+                window.zmq_socket.close(linger=0)
+            if server is not None:
+                server.stop()
+
+
+#: How often a waiting live replay looks whether its meshcat server is still alive [s].
+_SERVER_POLL = 0.2
+
+
+def _server_died(server: _ServerProcess | None) -> None:
+    """Raise :class:`ServerError` when the server this replay started has exited."""
+    if server is not None and server.proc.poll() is not None:
+        raise ServerError(f"zmq_url: the meshcat server exited (status {server.proc.returncode}) while the replay "
+                          "was running; start the replay again")  # fmt: skip
+
+
+def _wait_for_browser(window: Any, server: _ServerProcess | None = None) -> None:
+    """Block until the server has a browser connected (meshcat's ``wait``, without its receive timeout), looking
+    every :data:`_SERVER_POLL` s whether the server started here is still alive."""
+    import zmq
+
+    socket = window.zmq_socket
+    socket.send(b"wait")
+    while not socket.poll(int(_SERVER_POLL * 1000), zmq.POLLIN):
+        _server_died(server)
+    socket.recv()
+
+
+def _stream(vis: Any, motions: Sequence[_Motion], layout: _Layout, tau: FloatArray) -> None:
+    """Send the key frames in real time (a late frame is skipped rather than sent behind time)."""
+    start = time.monotonic()
+    last = tau.size - 1
+    for f in range(tau.size):
+        delay = start + float(tau[f]) - time.monotonic()
+        if delay > 0.0:
+            time.sleep(delay)
+        elif f < last and start + float(tau[f + 1]) < time.monotonic():
+            continue
+        for motion, label in zip(motions, layout.labels, strict=True):
+            _show_frame(vis, f"loopkin/{label}", motion, f)

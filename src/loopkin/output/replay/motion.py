@@ -1,0 +1,251 @@
+"""The replay's arms and their motion at the animation's key frames: pure numpy and Pinocchio, no meshcat.
+
+:class:`ReplayArm` is what the replay shows of a solved arm; :func:`replay_arms` builds them from solutions."""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from loopkin.errors import InvalidInput
+from loopkin.inputs import FloatArray, as_number, as_point, as_points, as_real_array
+
+#: The corner points drawn as markers, in path order.
+MARKER_NAMES = ("B", "M", "E", "T1", "T2", "O1")
+#: Marker colours (0xRRGGBB), chosen to stay apart in hue from each other and from the path.
+MARKER_COLOURS: Mapping[str, int] = {
+    "B": 0xE6194B,  # red
+    "M": 0xFFE119,  # yellow
+    "E": 0x4363D8,  # blue
+    "T1": 0x3CB44B,  # green
+    "T2": 0xF58231,  # orange
+    "O1": 0x000000,  # black
+}
+#: Colour of the planned path line (pure magenta: no URDF colour or marker is near it).
+PATH_COLOUR = 0xFF00FF
+#: The pedestal drawn under each base (grey), its radius and its gap below the base plate (so the two faces do not
+#: flicker against each other) [m].
+PEDESTAL_COLOUR = 0x777777
+PEDESTAL_RADIUS = 0.08
+PEDESTAL_GAP = 0.003
+#: Colour of the sphere riding on the tool frame.
+TOOL_COLOUR = 0xFFFFFF
+#: Distance between neighbouring arms' bases when several are shown [m] (at least; more if the arms are wider).
+DEFAULT_SPACING = 1.2
+#: Animation key frames per second of playback [1/s]; three.js interpolates between them.
+DEFAULT_FPS = 30.0
+#: The most key frames one replay may hold (20 min of playback at 30 fps).
+MAX_FRAMES = 36_000
+#: The loopback address the live server binds to; it never listens on other interfaces.
+LOOPBACK = "127.0.0.1"
+#: Vertical field of view of meshcat's default camera [deg].
+_CAMERA_FOV = 75.0
+#: Direction from the scene centre to the camera, world frame: in front (-y), a little to the right, above.
+_CAMERA_DIRECTION = np.array([0.35, -1.0, 0.65])
+
+
+@dataclass(frozen=True)
+class ReplayArm:
+    """One arm to replay: its models, where it stands, its joint trajectory and the path it should follow.
+
+    ``base``: world_from_base placement; ``q``: (N, nq) joint positions at the replay times ``t``; ``path``:
+    (K, 3) planned tool path in the world frame [m], drawn as a line (K ≥ 2, any sampling); ``markers``: some of
+    ``B, M, E, T1, T2, O1`` -> (3,) world [m]; ``tool_frame_id``: index of the tool frame in ``model.frames``.
+    """
+
+    name: str
+    model: pin.Model
+    visual_model: pin.GeometryModel
+    base: pin.SE3  # world_from_base: where the arm stands in the world
+    q: FloatArray
+    path: FloatArray
+    markers: Mapping[str, FloatArray]
+    tool_frame_id: int
+
+    def __post_init__(self) -> None:
+        where = f"arm {self.name!r}"
+        q = as_real_array(f"{where} q", self.q, f"(N, {self.model.nq}) joint positions")
+        if q.ndim != 2 or q.shape[1] != self.model.nq:
+            raise InvalidInput(f"{where} q", f"shape {q.shape}", f"(N, {self.model.nq}) joint positions")
+        if not np.all(np.isfinite(q)):
+            raise InvalidInput(f"{where} q", "contains NaN or infinity", "finite numbers")
+        path = as_points(f"{where} path", self.path, min_count=2)
+        markers = {}
+        for key, value in self.markers.items():
+            if not (isinstance(key, str) and key.replace(".", "").replace("_", "").isalnum()):  # a meshcat path part
+                raise InvalidInput(f"{where} markers", f"marker name {key!r}", "letters, digits, '.' and '_'")
+            markers[key] = as_point(f"{where} markers[{key}]", value)
+        if not 0 <= self.tool_frame_id < self.model.nframes:
+            raise InvalidInput(
+                f"{where} tool_frame_id", f"{self.tool_frame_id}", f"a frame index in [0, {self.model.nframes})"
+            )
+        if not isinstance(self.base, pin.SE3):
+            raise InvalidInput(f"{where} base", f"{type(self.base).__name__}", "a pinocchio.SE3 world_from_base")
+        object.__setattr__(self, "q", q)
+        object.__setattr__(self, "path", path)
+        object.__setattr__(self, "markers", markers)
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Motion sampled at the animation's key frames (pure numpy / Pinocchio, no meshcat)
+
+
+@dataclass(frozen=True)
+class _Motion:
+    """One arm's motion at F key frames, in the arm's base frame.
+
+    ``geometry_names``: G visual names; ``oMg``: (F, G, 4, 4) unscaled visual placements; ``scale``: (G, 3) mesh
+    scales; ``tool``: (F, 3) tool-frame origin [m]; ``joints``: (F, J, 3) joint origins [m] (for framing).
+    """
+
+    geometry_names: tuple[str, ...]
+    oMg: FloatArray
+    scale: FloatArray
+    tool: FloatArray
+    joints: FloatArray
+
+
+@dataclass(frozen=True)
+class _Layout:
+    """Where everything goes: ``offsets`` (A, 3) per arm [m], scene ``centre`` (3,) [m], camera ``eye`` (3,)
+    relative to the centre [m], marker ``radius`` [m], node ``labels`` per arm."""
+
+    offsets: FloatArray
+    centre: FloatArray
+    eye: FloatArray
+    radius: float
+    labels: tuple[str, ...]
+
+
+def _check_times(t: Any, arms: Sequence[ReplayArm]) -> FloatArray:
+    """``t`` as a finite, strictly increasing (N,) array [s] matching every arm's ``q``."""
+    times = np.asarray(t, dtype=float)
+    if times.ndim != 1 or times.shape[0] < 2:
+        raise InvalidInput("t", f"shape {times.shape}", "(N,) sample times [s] with N ≥ 2")
+    if not np.all(np.isfinite(times)) or np.any(np.diff(times) <= 0.0):
+        raise InvalidInput("t", "not finite and strictly increasing", "strictly increasing finite times [s]")
+    if not arms:
+        raise InvalidInput("arms", "no arm given", "at least one ReplayArm")
+    for arm in arms:
+        if arm.q.shape[0] != times.shape[0]:
+            raise InvalidInput(f"arm {arm.name!r} q", f"{arm.q.shape[0]} rows", f"one row per time, N = {times.size}")
+    return times
+
+
+def _check_slowdown(slowdown: Any) -> float:
+    valid = "a finite slow-down factor > 0 (2 plays twice as slow)"
+    value = as_number("slowdown", slowdown, "1")
+    if value <= 0.0:
+        raise InvalidInput("slowdown", f"{value!r}", valid)
+    return value
+
+
+def _frame_times(t: FloatArray, slowdown: float, fps: float) -> tuple[FloatArray, FloatArray]:
+    """Key frames: playback times ``tau`` (F,) [s] from 0 to ``slowdown·(t_N − t_0)`` at ``fps``, and the
+    trajectory times ``s = t_0 + tau / slowdown`` (F,) [s] they show. The last frame is the trajectory's end."""
+    duration = slowdown * float(t[-1] - t[0])
+    count = math.floor(duration * fps + 1e-9) + 1
+    if count + 1 > MAX_FRAMES:
+        raise InvalidInput(
+            "slowdown",
+            f"{slowdown:g} makes {duration:.6g} s of playback ({count} frames)",
+            f"at most {MAX_FRAMES} frames",
+        )
+    tau = np.arange(count) / fps
+    if duration - tau[-1] > 1e-9:
+        tau = np.append(tau, duration)
+    s = np.minimum(t[0] + tau / slowdown, t[-1])
+    return tau, s
+
+
+def _sample_motion(arm: ReplayArm, t: FloatArray, s: FloatArray) -> _Motion:
+    """Joint positions interpolated (on the configuration manifold) at times ``s`` and the placements they give."""
+    model, data = arm.model, arm.model.createData()
+    visuals = arm.visual_model
+    vdata = visuals.createData()
+    k = np.clip(np.searchsorted(t, s, side="right") - 1, 0, t.size - 2)
+    alpha = np.clip((s - t[k]) / (t[k + 1] - t[k]), 0.0, 1.0)
+    n_frames, n_geoms = s.size, visuals.ngeoms
+    oMg = np.empty((n_frames, n_geoms, 4, 4))
+    tool = np.empty((n_frames, 3))
+    joints = np.empty((n_frames, model.njoints, 3))
+    for f in range(n_frames):  # Pinocchio needs one sample at a time
+        q = pin.interpolate(model, arm.q[k[f]], arm.q[k[f] + 1], float(alpha[f]))
+        pin.forwardKinematics(model, data, q)
+        pin.updateGeometryPlacements(model, data, visuals, vdata)
+        for g in range(n_geoms):
+            oMg[f, g] = vdata.oMg[g].homogeneous
+        tool[f] = pin.updateFramePlacement(model, data, arm.tool_frame_id).translation
+        joints[f] = [placement.translation for placement in data.oMi]
+    names = tuple(obj.name for obj in visuals.geometryObjects)
+    scale = np.array([obj.meshScale for obj in visuals.geometryObjects], dtype=float).reshape(n_geoms, 3)
+    return _Motion(names, oMg, scale, tool, joints)
+
+
+def _world(arm: ReplayArm, points: FloatArray) -> FloatArray:
+    """(…, 3) points in the arm's base frame -> world frame [m]."""
+    R, p = np.asarray(arm.base.rotation), np.asarray(arm.base.translation)
+    return np.asarray(points @ R.T + p)
+
+
+def _labels(arms: Sequence[ReplayArm]) -> tuple[str, ...]:
+    """Unique meshcat node names, one per arm (meshcat paths split on '/')."""
+    labels: list[str] = []
+    for i, arm in enumerate(arms):
+        label = re.sub(r"[^A-Za-z0-9_.-]+", "_", arm.name) or "arm"
+        labels.append(label if label not in labels else f"{label}_{i}")
+    return tuple(labels)
+
+
+def _layout(arms: Sequence[ReplayArm], motions: Sequence[_Motion], offsets: Any) -> _Layout:
+    """Place the arms side by side along world x (unless ``offsets`` (A, 3) [m] is given) and frame the camera."""
+    clouds = [
+        np.vstack([_world(arm, m.joints.reshape(-1, 3)), _world(arm, m.tool), arm.path, *arm.markers.values()])
+        for arm, m in zip(arms, motions, strict=True)
+    ]
+    if offsets is None:
+        width = max(float(np.ptp(cloud[:, 0])) for cloud in clouds)
+        spacing = max(DEFAULT_SPACING, width + 0.3)
+        centres = [0.5 * (cloud[:, 0].min() + cloud[:, 0].max()) for cloud in clouds]
+        shifts = np.array([[i * spacing - (c - centres[0]), 0.0, 0.0] for i, c in enumerate(centres)])
+    else:
+        shifts = np.asarray(offsets, dtype=float)
+        if shifts.shape != (len(arms), 3) or not np.all(np.isfinite(shifts)):
+            raise InvalidInput("offsets", f"shape {shifts.shape}", f"({len(arms)}, 3) finite world offsets [m]")
+    everything = np.vstack([cloud + shift for cloud, shift in zip(clouds, shifts, strict=True)])
+    # Orbit (and zoom) about the middle of the paths, the part worth a closer look; see every arm from there.
+    centre = np.mean(
+        [0.5 * (arm.path.min(axis=0) + arm.path.max(axis=0)) + shift for arm, shift in zip(arms, shifts, strict=True)],
+        axis=0,
+    )
+    reach = float(np.linalg.norm(everything - centre, axis=1).max()) + 0.15  # [m] margin for link thickness
+    distance = reach / math.tan(math.radians(_CAMERA_FOV) / 2.0)  # the sphere of radius `reach` just fits
+    eye = distance * _CAMERA_DIRECTION / np.linalg.norm(_CAMERA_DIRECTION)
+    path_size = max(float(np.ptp(arm.path, axis=0).max()) for arm in arms)
+    radius = float(np.clip(max(0.06 * path_size, 0.004 * reach), 0.002, 0.03))
+    return _Layout(shifts, centre, eye, radius, _labels(arms))
+
+
+def replay_arms(plan: Any, solutions: Sequence[Any]) -> list[ReplayArm]:
+    """The replay's view of solved arms (:class:`~loopkin.pipeline.ArmSolution`): model, visuals, base, q (N, nq),
+    the planned path (N, 3) [m] and the plan's markers (``plan.markers``: name → (3,) [m])."""
+    markers = plan.markers
+    return [
+        ReplayArm(
+            name=s.arm.name,
+            model=s.arm.model,
+            visual_model=s.arm.visual_model,
+            base=s.arm.base,
+            q=s.motion.q,
+            path=s.samples.position,
+            markers=markers,
+            tool_frame_id=s.arm.tool_frame_id,
+        )
+        for s in solutions
+    ]

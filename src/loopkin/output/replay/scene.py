@@ -1,0 +1,199 @@
+"""The meshcat scene: arms, pedestals, path, markers, tool sphere, camera, and the animation (meshcat imported
+lazily, here only)."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import math
+from collections.abc import Iterator, Sequence
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from loopkin.errors import InvalidInput
+from loopkin.inputs import FloatArray
+from loopkin.output.replay.motion import (
+    MARKER_COLOURS,
+    PATH_COLOUR,
+    PEDESTAL_COLOUR,
+    PEDESTAL_GAP,
+    PEDESTAL_RADIUS,
+    TOOL_COLOUR,
+    ReplayArm,
+    _check_slowdown,
+    _check_times,
+    _frame_times,
+    _Layout,
+    _layout,
+    _Motion,
+    _sample_motion,
+)
+
+# --------------------------------------------------------------------------------------------------------------------
+# The meshcat scene
+
+
+def _import_meshcat() -> Any:
+    """Import meshcat (only here, lazily), without the pyzmq deprecation warning its server module raises."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="zmq.eventloop.ioloop is deprecated", category=DeprecationWarning)
+        import meshcat
+        import meshcat.servers.zmqserver  # the module that warns
+    return meshcat
+
+
+class _SceneRecorder:
+    """A stand-in for meshcat's ``ViewerWindow`` that keeps the scene instead of sending it to a server.
+
+    It stores the packed commands in the same tree the meshcat server keeps (one object, transform and property list
+    per path), so the HTML it writes replays exactly what a server would send to a browser.
+    """
+
+    def __init__(self) -> None:
+        from meshcat.servers.tree import SceneTree
+
+        self.tree = SceneTree()
+        self.animation: bytes | None = None
+
+    def send(self, command: Any) -> None:
+        import umsgpack
+        from meshcat.servers.tree import SceneTree, find_node
+
+        lowered = command.lower()
+        kind = lowered["type"]
+        data = umsgpack.packb(lowered)
+        path = [part for part in lowered["path"].split("/") if part]
+        if kind == "set_animation":
+            self.animation = data
+            return
+        if kind == "delete":
+            if not path:
+                self.tree = SceneTree()
+            else:
+                find_node(self.tree, path[:-1]).pop(path[-1], None)
+            return
+        node = find_node(self.tree, path)
+        if kind == "set_object":
+            node.object, node.properties = data, []
+        elif kind == "set_transform":
+            node.transform = data
+        elif kind == "set_property":
+            node.properties.append(data)
+        else:
+            raise ValueError(f"meshcat command {kind!r} cannot be kept in a static page")
+
+    def commands(self) -> Iterator[bytes]:
+        """Packed commands in the server's order (each node: object, properties, transform), the animation last."""
+        from meshcat.servers.tree import walk
+
+        for node in walk(self.tree):
+            if node.object is not None:
+                yield node.object
+            yield from node.properties
+            if node.transform is not None:
+                yield node.transform
+        if self.animation is not None:
+            yield self.animation
+
+
+def _translation(p: Any) -> FloatArray:
+    T = np.eye(4)
+    T[:3, 3] = p
+    return T
+
+
+def _build_scene(vis: Any, arms: Sequence[ReplayArm], motions: Sequence[_Motion], layout: _Layout) -> None:
+    """Draw every arm at its first key frame, its path, markers and tool sphere, and frame the camera."""
+    import meshcat.geometry as mg
+    from pinocchio.visualize import MeshcatVisualizer
+
+    vis["loopkin"].delete()
+    for arm, motion, shift, label in zip(arms, motions, layout.offsets, layout.labels, strict=True):
+        node = f"loopkin/{label}"
+        viz = MeshcatVisualizer(arm.model, collision_model=None, visual_model=arm.visual_model)
+        with contextlib.redirect_stdout(io.StringIO()):
+            viz.initViewer(viewer=vis)
+            viz.loadViewerModel(rootNodeName=f"{node}/robot")
+        vis[f"{node}/robot"].set_transform(_translation(shift) @ arm.base.homogeneous)
+        base = np.asarray(arm.base.translation) + shift
+        height = float(base[2]) - PEDESTAL_GAP
+        if height > 0.0:  # a pedestal from the floor (world z = 0) to just under the base, so the arm does not float
+            pedestal = mg.Cylinder(height, PEDESTAL_RADIUS)  # meshcat cylinders run along their y axis
+            vis[f"{node}/pedestal"].set_object(pedestal, mg.MeshPhongMaterial(color=PEDESTAL_COLOUR))
+            upright = _translation([base[0], base[1], height / 2])
+            upright[:3, :3] = [[1, 0, 0], [0, 0, -1], [0, 1, 0]]  # y → z
+            vis[f"{node}/pedestal"].set_transform(upright)
+        _show_frame(vis, node, motion, 0)
+        vis[f"{node}/robot/tool"].set_object(mg.Sphere(0.8 * layout.radius), mg.MeshPhongMaterial(color=TOOL_COLOUR))
+        line = mg.PointsGeometry(np.ascontiguousarray((arm.path + shift).T, dtype=np.float32))
+        vis[f"{node}/path"].set_object(mg.Line(line, mg.LineBasicMaterial(color=PATH_COLOUR)))
+        for key, point in arm.markers.items():
+            material = mg.MeshPhongMaterial(color=MARKER_COLOURS.get(key, MARKER_COLOURS.get(key[-2:], 0x444444)))
+            vis[f"{node}/markers/{key}"].set_object(mg.Sphere(layout.radius), material)
+            vis[f"{node}/markers/{key}"].set_transform(_translation(point + shift))
+    # The camera orbits the world origin: move the world so that the scene centre sits there.
+    shift_all = _translation(-layout.centre)
+    for path in ("/meshcat", "/Grid", "/Axes"):
+        vis[path].set_transform(shift_all)
+    x, y, z = (float(c) for c in layout.eye)
+    vis["/Cameras/default"].set_transform(np.eye(4))
+    vis["/Cameras/default/rotated/<object>"].set_property("position", [x, z, -y])  # the 'rotated' node is Rx(90°)
+
+
+def _show_frame(vis: Any, node: str, motion: _Motion, f: int) -> None:
+    """Place the visuals and the tool sphere of one arm at key frame ``f`` (live playback and first frame)."""
+    for g, name in enumerate(motion.geometry_names):
+        T = motion.oMg[f, g] @ np.diag([*motion.scale[g], 1.0])
+        vis[f"{node}/robot/visuals/{name}"].set_transform(T)
+    vis[f"{node}/robot/tool"].set_transform(_translation(motion.tool[f]))
+
+
+def _quaternions(rotations: FloatArray) -> FloatArray:
+    """(F, 3, 3) rotations -> (F, 4) quaternions (x, y, z, w) as three.js orders them, sign-continuous."""
+    quats = np.array([pin.Quaternion(R).coeffs() for R in rotations])
+    flips = np.cumprod(np.where(np.einsum("ij,ij->i", quats[1:], quats[:-1]) < 0.0, -1.0, 1.0))
+    quats[1:] *= flips[:, None]
+    return quats
+
+
+def _animation(motions: Sequence[_Motion], layout: _Layout, tau: FloatArray, fps: float) -> Any:
+    """A meshcat Animation driving each visual (position, quaternion) and each tool sphere (position)."""
+    from meshcat.animation import Animation, AnimationClip, AnimationTrack
+    from meshcat.path import Path as MeshcatPath
+
+    frames = [float(x) for x in tau * fps]  # three.js reads key times in frames of 1/fps
+    clips: dict[Any, Any] = {}
+
+    def clip(path: str, tracks: Sequence[tuple[str, str, FloatArray]]) -> None:
+        key = MeshcatPath(("meshcat", *path.split("/")))
+        clips[key] = AnimationClip(
+            tracks={name: AnimationTrack(name, kind, list(frames), values.tolist()) for name, kind, values in tracks},
+            fps=fps,
+        )
+
+    for motion, label in zip(motions, layout.labels, strict=True):
+        for g, name in enumerate(motion.geometry_names):
+            position = motion.oMg[:, g, :3, 3]
+            quaternion = _quaternions(motion.oMg[:, g, :3, :3])
+            clip(
+                f"loopkin/{label}/robot/visuals/{name}",
+                [("position", "vector3", position), ("quaternion", "quaternion", quaternion)],
+            )
+        clip(f"loopkin/{label}/robot/tool", [("position", "vector3", motion.tool)])
+    return Animation(clips=clips, default_framerate=fps)
+
+
+def _prepare(
+    arms: Sequence[ReplayArm], t: Any, slowdown: Any, offsets: Any, fps: float
+) -> tuple[list[_Motion], _Layout, FloatArray]:
+    times = _check_times(t, arms)
+    slow = _check_slowdown(slowdown)
+    if not math.isfinite(fps) or fps <= 0.0:
+        raise InvalidInput("fps", f"{fps!r}", "a finite frame rate > 0 [1/s]")
+    tau, s = _frame_times(times, slow, fps)
+    motions = [_sample_motion(arm, times, s) for arm in arms]
+    return motions, _layout(arms, motions, offsets), tau
