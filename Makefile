@@ -8,7 +8,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.loopkin-installed
 EXTRA  ?= test
 
-.PHONY: demo test lint bench browser clean serve bench-service wrk
+.PHONY: demo test lint bench browser clean serve bench-service wrk bench-study
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -67,3 +67,9 @@ wrk:
 
 clean:
 	rm -rf $(VENV) loopkin-demo .pytest_cache .hypothesis .mypy_cache .ruff_cache
+
+# The tracking study's benchmarks (benchmarks/bench_study.py): per-evaluation cost, LocalCluster 1 and 2 workers
+# against a plain loop and two plain processes over 200 evaluations, worker memory. QUICK=1: 40 evaluations.
+BENCH_STUDY_OUT ?= bench-study.json
+bench-study: $(STAMP)
+	$(BIN)/python benchmarks/bench_study.py $(if $(QUICK),--quick) --out $(BENCH_STUDY_OUT)

@@ -106,9 +106,19 @@ def test_demo_writes_everything(demo):
     solve = json.loads((demo / "solve.json").read_text())
     assert [d["arm"] for d in solve] == list(arms) and all(d["passed"] for d in solve)
     index = (demo / "index.html").read_text()
-    assert 'href="replay.html"' in index and index.count("<img") == 17 and "numerical_ik_warm" in index
+    # 17 figures of the solve, 1 of the tracking study's small instance (issue 13)
+    assert 'href="replay.html"' in index and index.count("<img") == 18 and "numerical_ik_warm" in index
     for png in demo.glob("*.png"):
         assert png.read_bytes()[:8] == PNG
+
+
+def test_demo_links_a_small_tracking_study(demo):
+    """``loopkin demo`` runs a small instance of ``loopkin study tracking`` (in-process) and links it."""
+    index = (demo / "index.html").read_text()
+    assert 'href="study/summary.md"' in index and 'src="study/error_vs_radius_anthropomorphic.png"' in index
+    rows = (demo / "study" / "table.csv").read_text().splitlines()
+    assert len(rows) == 1 + 6 and all(",ok," in row for row in rows[1:])  # 3 radii × 2 stiffnesses, all simulated
+    assert "Smallest loop radius" in (demo / "study" / "summary.md").read_text()
 
 
 def test_demo_reruns_into_its_own_folder_but_not_into_a_users(demo, tmp_path, capsys):

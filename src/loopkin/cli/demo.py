@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -17,11 +18,24 @@ def run(args: argparse.Namespace) -> int:
     if not result.solutions:  # nothing to show: the first arm's reason is the error
         raise result.failed[0]
     failures = [str(error) for error in result.failed]
-    out = write_demo(args.out, result.trajectory, list(result.solutions), force=args.force, failures=failures)
+    out = write_demo(args.out, result.trajectory, list(result.solutions), force=args.force, failures=failures,
+                     study=_study)  # fmt: skip
     report_failures("demo", result.failed)
     emit(checks_table(result.solutions))
     emit(f"\nwrote {len(out.files)} files to {out.folder.resolve()}/ (open index.html)")
     return EXIT_OK if result.passed else EXIT_FAILED
+
+
+def _study(folder: Path) -> list[Path]:
+    """The tracking study's small instance (issue 13), skipped with a note when the study extra is missing."""
+    try:
+        import pyarrow  # noqa: F401 (the study's table needs it)
+
+        from loopkin.study.instance import write_small_instance
+    except ImportError:
+        print("note: the tracking study needs the study extra (pip install 'loopkin[study]'); skipped", file=sys.stderr)
+        return []
+    return write_small_instance(folder)
 
 
 def register(commands: Any, parsers: Parsers) -> None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import functools
 import html
 import json
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -113,6 +113,29 @@ def _explained_check_rows(solutions: Sequence[ArmSolution]) -> list[tuple[str, .
     return [(*row, text) for row, text in zip(check_rows(solutions), descriptions, strict=True)]
 
 
+#: Sub-folder of the tracking study's small instance (``loopkin study tracking``, :mod:`loopkin.study`).
+STUDY_FOLDER = "study"
+
+
+def _study_html(folder: Path, files: Sequence[Path]) -> str:
+    """A section linking the tracking study's files (put at the end of the page's body; empty without them)."""
+    if not files:
+        return ""
+    links = ", ".join(f'<a href="{f.relative_to(folder).as_posix()}">{f.name}</a>' for f in files)
+    images = "\n".join(
+        f'<figure><img src="{f.relative_to(folder).as_posix()}" alt="{f.stem}"><figcaption>{f.stem}</figcaption>'
+        "</figure>"
+        for f in files
+        if f.name.startswith("error_vs_radius")
+    )
+    return (
+        "<section><h2>Tracking with elastic joints (a small instance of <code>loopkin study tracking</code>)</h2>\n"
+        f"<p>The paper's loop on the anthropomorphic arm with elastic joints, three loop radii at 0.25 m/s: {links}."
+        "</p>\n"
+        f"{images}</section>\n"
+    )
+
+
 def _index_html(
     plan: Plan,
     solutions: Sequence[ArmSolution],
@@ -159,11 +182,14 @@ def write_demo(
     *,
     force: bool = False,
     failures: Sequence[str] = (),
+    study: Callable[[Path], Sequence[Path]] | None = None,
 ) -> DemoOutput:
     """Write the plan and solve JSON, one CSV per arm, every figure, the replay HTML and ``index.html``.
 
     ``solutions``: the arms that could follow the plan (at least one); ``failures``: one line per arm that could
-    not (listed in ``index.html``). The folder's marker is written last, after everything else succeeded."""
+    not (listed in ``index.html``). The folder's marker is written last, after everything else succeeded.
+    ``study``, if given, writes the tracking study's small instance into a folder (``study/``) and returns its
+    files, summary first; ``index.html`` links them."""
     if not solutions:
         raise InvalidInput("solutions", "no arm could follow the plan", "at least one solved arm")
     from loopkin.output.plots import JOINT_QUANTITIES, fig_joints, plan_figures, save_figure
@@ -201,6 +227,9 @@ def write_demo(
     written.extend(figures)
     replay = write_replay_html(replay_arms(plan, solutions), samples.t, folder / "replay.html", overwrite=ours)
     written.append(Path(replay))
-    text("index.html", _index_html(plan, solutions, figures, "replay.html", failures))
+    study_files = list(study(folder / STUDY_FOLDER)) if study is not None else []  # issue-13: tracking study
+    written.extend(study_files)
+    page = _index_html(plan, solutions, figures, "replay.html", failures)
+    text("index.html", page.replace("</body></html>", _study_html(folder, study_files) + "</body></html>"))
     mark_folder(folder)
     return DemoOutput(folder=folder, files=tuple(written))

@@ -166,9 +166,11 @@ def run_sweep(
     resume: bool = False,
     progress: bool = True,
     on_row: Callable[[dict[str, Any]], None] | None = None,
+    client: Any = None,
 ) -> SweepResult:
     """Evaluate ``points`` on Dask into ``folder`` (module docstring). ``workers``: LocalCluster size (default one
     per core; ignored with ``scheduler``). ``on_row`` is called with each finished row (after it is stored).
+    ``client``: an open dask Client to use instead (left open; the benchmarks time sweeps without start-up).
 
     On KeyboardInterrupt the pending tasks are cancelled, the finished rows written, and the interrupt re-raised.
     """
@@ -192,7 +194,9 @@ def run_sweep(
     def flush() -> None:
         write_table(folder, sorted(done.values(), key=lambda row: order[_key(row)]))
 
-    client, cluster = _client(scheduler, workers) if todo else (None, None)
+    own, cluster = client is None, None
+    if own:
+        client, cluster = _client(scheduler, workers) if todo else (None, None)
     futures: list[Any] = []
     try:
         if client is not None:
@@ -216,9 +220,9 @@ def run_sweep(
         raise
     finally:
         flush()
-        if client is not None:
+        if own and client is not None:
             client.close()
-        if cluster is not None:
+        if own and cluster is not None:
             cluster.close()
     rows = tuple(sorted(done.values(), key=lambda row: order[_key(row)]))
     return SweepResult(folder=folder, rows=rows, evaluated=len(todo), skipped=len(points) - len(todo),
