@@ -8,6 +8,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -126,3 +127,24 @@ def test_refuses_a_used_folder_and_a_missing_scheduler(tmp_path: Path, capsys: p
     assert (tmp_path / "mine.txt").read_text() == "keep me"
     assert main(["study", "tracking", *ARGS, "--out", str(tmp_path / "new"), "--scheduler", "tcp://127.0.0.1:9"]) == 2
     assert "scheduler: cannot connect" in capsys.readouterr().err
+
+
+def test_ctrl_c_on_the_command_keeps_the_finished_rows(expected, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    """A real SIGINT to `loopkin study tracking` (1 worker) once the first rows are on disk: exit status 130, a
+    one-line message, the finished rows kept; `--resume` then completes the same table."""
+    out = tmp_path / "sweep"
+    command = [sys.executable, "-m", "loopkin.cli", "study", "tracking", *ARGS, "--workers", "1", "--out", str(out)]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 240
+    while not (out / "table.csv").exists() or len((out / "table.csv").read_text().splitlines()) < 2:
+        assert process.poll() is None, process.communicate()
+        assert time.monotonic() < deadline
+        time.sleep(0.05)
+    process.send_signal(signal.SIGINT)
+    _, err = process.communicate(timeout=120)
+    assert process.returncode == 130, err
+    kept = read_table(out)
+    assert 1 <= len(kept) < len(POINTS), "the sweep finished before the interrupt: nothing was tested"
+    assert f"{len(kept)} of {len(POINTS)} rows kept" in err
+    assert main(["study", "tracking", *ARGS, "--workers", "1", "--out", str(out), "--resume"]) == 0
+    _same(read_table(out), expected)
