@@ -123,8 +123,8 @@ def _study_html(folder: Path, files: Sequence[Path]) -> str:
         return ""
     links = ", ".join(f'<a href="{f.relative_to(folder).as_posix()}">{f.name}</a>' for f in files)
     images = "\n".join(
-        f'<figure><img src="{f.relative_to(folder).as_posix()}" alt="{f.stem}"><figcaption>{f.stem}</figcaption>'
-        "</figure>"
+        f'<p><img src="{f.relative_to(folder).as_posix()}" alt="{f.stem}"><br>Largest distance from the simulated tool '
+        "to the planned path against the loop radius, at the paper's speed, default and 4× stiffer drives.</p>"
         for f in files
         if f.name.startswith("error_vs_radius")
     )
