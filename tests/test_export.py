@@ -22,7 +22,7 @@ from loopkin.crosschecks import tool_positions
 from loopkin.errors import InvalidInput, JointLimitExceeded, OutputExists
 from loopkin.joint_motion import JointTrajectory
 from loopkin.limits import JointLimits
-from loopkin.output.export import joint_positions, resample, root_link
+from loopkin.output.export import resample, root_link, same_solver
 from loopkin.output.export.rate_csv import rate_period, write_rate_csv
 from loopkin.output.export.rosbag import (
     TOPIC_JOINT_STATES,
@@ -43,9 +43,10 @@ from loopkin.output.export.urscript import (
     check_ur_conventions,
     dh_tool_poses,
     urscript_program,
+    write_urscript,
 )
 from loopkin.pipeline import ArmSolution, solve_arm
-from loopkin.robots import Arm
+from loopkin.robots import Arm, load_arm
 from loopkin.trajectory import LoopTrajectory, plan_loop
 
 STORE = get_typestore(Stores.ROS2_JAZZY)
@@ -150,22 +151,6 @@ def test_path_stamps_are_the_plan_times(
     np.testing.assert_allclose(solution.arm.to_world(in_base), resampled, rtol=0, atol=1e-9 * 0.25 + 1e-12)
 
 
-def test_bag_path_carries_a_held_orientation(tmp_path: Path, solutions: dict[str, ArmSolution]) -> None:
-    solution = solutions["anthropomorphic"]
-    n = len(solution.motion)
-    angle = np.linspace(0.0, 2.0, n)
-    world = np.array([pin.rpy.rpyToMatrix(0.3, -0.2, a) for a in angle])
-    _, messages, _ = read_bag(write_rosbag(tmp_path / "bag", solution, orientation=world))
-    [(_, tool_path)] = messages[TOPIC_PATH]
-    base_r = solution.arm.base_rotation
-    for pose, r_world in zip(tool_path.poses, world, strict=True):
-        o = pose.pose.orientation
-        r_bag = pin.Quaternion(o.w, o.x, o.y, o.z).toRotationMatrix()
-        np.testing.assert_allclose(base_r @ r_bag, r_world, rtol=0, atol=1e-12)  # quaternion round trip ~1e-16
-    with pytest.raises(InvalidInput, match="orientation"):
-        write_rosbag(tmp_path / "bad", solution, orientation=world[:-1])
-
-
 def test_bag_message_definitions_are_the_same_in_humble_and_jazzy() -> None:
     humble = get_typestore(Stores.ROS2_HUMBLE)
     for msgtype in (TYPE_TRAJECTORY, TYPE_PATH, TYPE_JOINT_STATE):
@@ -204,19 +189,6 @@ def test_bag_folder_is_written_atomically_and_never_clobbered(
         write_folder_atomically(tmp_path / "half", fail, parameter="out")
     assert not (tmp_path / "half").exists()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bag", "mine", "notes.txt"]  # no temporary left behind
-
-
-def test_joint_positions_of_a_continuous_joint_are_angles() -> None:
-    model = pin.Model()
-    model.addJoint(0, pin.JointModelRUBZ(), pin.SE3.Identity(), "spin")
-    model.addJoint(1, pin.JointModelPX(), pin.SE3.Identity(), "slide")
-    theta = np.array([0.3, -2.0, 3.0])
-    q = np.column_stack([np.cos(theta), np.sin(theta), [0.1, 0.2, 0.3]])
-    np.testing.assert_allclose(joint_positions(model, q), np.column_stack([theta, [0.1, 0.2, 0.3]]), atol=1e-15)
-    free = pin.Model()
-    free.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "float")
-    with pytest.raises(InvalidInput, match="float"):
-        joint_positions(free, pin.neutral(free)[None])
 
 
 # ----------------------------------------------------------------------------------------------------- URScript
@@ -358,6 +330,94 @@ def test_dh_chain_against_a_closed_form() -> None:
     d1, a2, a3, d4, d5, d6 = UR_DH["ur5"]
     pose = dh_tool_poses(UR_DH["ur5"], np.zeros((1, 6)))[0]
     np.testing.assert_allclose(pose[:3, 3], [a2 + a3, -d4 - d6, d1 - d5], atol=1e-15)
+
+
+# ------------------------------------------------------------------------------------------ the UR5, end to end
+
+
+@pytest.fixture(scope="module")
+def ur5(plan: LoopTrajectory) -> tuple[ArmSolution, ArmSolution]:
+    """The UR5 (example-robot-data, tool0, fixed orientation, closed-form IK) solved at 1 ms with every check, and
+    again at 2 ms the way ``loopkin export --format urscript`` does (:func:`same_solver`)."""
+    arm = load_arm("ur5")
+    solution = solve_arm(plan, plan.sample_uniform(0.001), arm)
+    assert solution.passed and solution.orientation_mode == "fixed" and solution.ik == "analytic"
+    return solution, resample(plan, same_solver(plan, solution), SERVO_PERIOD)
+
+
+def test_ur5_bag_reads_back_with_the_held_orientation(tmp_path: Path, ur5: tuple[ArmSolution, ArmSolution]) -> None:
+    solution, _ = ur5
+    arm, m = solution.arm, solution.motion
+    _, messages, custom = read_bag(write_rosbag(tmp_path / "ur5_bag", solution))
+    [(_, trajectory)] = messages[TOPIC_TRAJECTORY]
+    assert trajectory.joint_names == list(UR_JOINTS)
+    for field, expected in (
+        ("positions", m.q),
+        ("velocities", m.qd),
+        ("accelerations", m.qdd),
+        ("effort", solution.tau),
+    ):
+        np.testing.assert_allclose([getattr(p, field) for p in trajectory.points], expected, rtol=0, atol=1e-12)
+    [(_, tool_path)] = messages[TOPIC_PATH]
+    assert tool_path.header.frame_id == root_link(arm.model) == "world"  # ur_description's root link
+    in_base = np.array([[p.pose.position.x, p.pose.position.y, p.pose.position.z] for p in tool_path.poses])
+    np.testing.assert_allclose(arm.to_world(in_base), solution.samples.position, rtol=0, atol=1e-12)
+    quaternions = [p.pose.orientation for p in tool_path.poses]
+    rotations = np.array([pin.Quaternion(o.w, o.x, o.y, o.z).toRotationMatrix() for o in quaternions])
+    assert solution.task is not None
+    # The fixed task's target, through a quaternion and back (round-off ~1e-16) …
+    np.testing.assert_allclose(rotations, np.broadcast_to(solution.task.rotation, rotations.shape), atol=1e-12)
+    # … and where the solved arm's tool0 points (Pinocchio FK of the bag's joint positions; IK to 1e-9 rad).
+    model, data = arm.model, arm.model.createData()
+    tool = arm.tool_frame_id
+    for k in range(0, len(m), 50):
+        pin.framesForwardKinematics(model, data, np.array(trajectory.points[k].positions))
+        np.testing.assert_allclose(data.oMf[tool].rotation, rotations[k], atol=1e-9)
+    assert custom["loopkin.orientation"] == "fixed" and custom["loopkin.arm"] == "ur5"
+
+
+def test_ur5_urscript_streams_the_plan_solved_every_2_ms(
+    tmp_path: Path, plan: LoopTrajectory, ur5: tuple[ArmSolution, ArmSolution]
+) -> None:
+    solution, resampled = ur5
+    arm = solution.arm
+    path = write_urscript(tmp_path / "ur5.script", resampled, ur="ur5")
+    commands = parse_urscript(path.read_text())
+    q = resampled.motion.q
+    assert [c[0] for c in commands] == ["def", "textmsg", "movej", "textmsg", *["servoj"] * (len(q) - 1), "stopj",
+                                        "textmsg", "end"]  # fmt: skip
+    np.testing.assert_array_equal(commands[2][1], q[0])  # exact (repr round trip)
+    servoj = np.array([c[1] for c in commands if c[0] == "servoj"])
+    np.testing.assert_array_equal(servoj, q[1:])  # exact
+    # The targets are the plan itself every 2 ms: times k · 2 ms and t_e, and tool0 (FK of every target) on the
+    # planned path at those times to 1e-9 m (IK accuracy; linear interpolation of the 1 ms solve would be off by
+    # up to ~1e-6 m on the loop).
+    t = resampled.motion.t
+    np.testing.assert_array_equal(t, plan.times(SERVO_PERIOD))
+    assert len(t) == 408 and t[-1] == plan.timing.t_e  # 0, 2 ms, … 0.812 s (407 times) and t_e = 0.8137 s
+    fk = arm.to_world(tool_positions(arm.model, arm.model.createData(), arm.tool_frame_id, np.vstack([q[0], servoj])))
+    np.testing.assert_allclose(fk, plan.sample(t).position, rtol=0, atol=1e-9)
+    # Same branch and task as the 1 ms solve: equal at the common times (t = 2k ms; the two grids' times differ by
+    # ≤ 1 ulp, so 1e-12 rad).
+    np.testing.assert_allclose(q[:-1], solution.motion.q[:-1:2], rtol=0, atol=1e-12)
+
+
+def test_ur5_urscript_is_refused_beyond_an_acceleration_limit(
+    tmp_path: Path, ur5: tuple[ArmSolution, ArmSolution]
+) -> None:
+    """The UR5's URDF gives no acceleration limit; with one of 10 rad/s² the program (peaks 14.5-17.2 rad/s² on
+    joints 1-3 at the loop's centripetal jumps) is refused and nothing is written."""
+    _, resampled = ur5
+    limits = dataclasses.replace(resampled.arm.limits, acceleration=np.full(6, 10.0))
+    with pytest.raises(JointLimitExceeded, match=r"ur5 joint \w+ acceleration") as error:
+        write_urscript(tmp_path / "ur5.script", resampled, ur="ur5", limits=limits)
+    assert abs(error.value.value) > 10.0 and not (tmp_path / "ur5.script").exists()
+    peak = np.abs(resampled.motion.qdd).max(axis=0)
+    assert peak[:3].min() > 14.0 and peak[:3].max() < 18.0  # the numbers in the docstring
+    write_urscript(tmp_path / "ur5.script", resampled, ur="ur5", limits=dataclasses.replace(limits,
+                   acceleration=np.full(6, 18.0)))  # fmt: skip
+    with pytest.raises(NotAUniversalRobot, match="differ from ur10's DH"):
+        write_urscript(tmp_path / "ur10.script", resampled, ur="ur10")  # a UR5 is not a UR10
 
 
 # -------------------------------------------------------------------------------------------- controller-rate CSV

@@ -30,9 +30,8 @@ def parse_start_time(text: str) -> int:
 
 def run(args: argparse.Namespace) -> int:
     from loopkin.errors import InvalidInput
-    from loopkin.output.export import resample
+    from loopkin.output.export import resample, same_solver
     from loopkin.output.export.urscript import SERVO_PERIOD, UR_DH, check_ur_conventions
-    from loopkin.pipeline import solve_arm
 
     if args.arm == "all":
         raise InvalidInput("arm", "an export holds one arm", "--arm NAME")
@@ -53,9 +52,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"loopkin export: error: {arm.name} failed the checks {failed} (see loopkin solve); nothing written",
               file=sys.stderr)  # fmt: skip
         return 1
-
-    def solve(samples: Any) -> Any:
-        return solve_arm(plan, samples, arm, solution.branch, validate=False)
+    solve = same_solver(plan, solution)
 
     if args.format == "rosbag":
         from loopkin.output.export.rosbag import DEFAULT_START_NS, write_rosbag

@@ -12,11 +12,9 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-import numpy as np
 import pinocchio as pin
 
-from loopkin.errors import InvalidInput
-from loopkin.inputs import FloatArray, as_positive
+from loopkin.inputs import as_positive
 from loopkin.pipeline import ArmSolution
 from loopkin.trajectory import CartesianSamples
 
@@ -27,29 +25,33 @@ FORMATS = ("rosbag", "urscript", "csv")
 Solver = Callable[[CartesianSamples], ArmSolution]
 
 
+def same_solver(plan: Any, solution: ArmSolution) -> Solver:
+    """A :data:`Solver` that solves ``solution``'s arm on other samples of ``plan`` as ``solution`` was solved: the
+    same branch, IK solver and tool task (mode and target orientation), without the cross-checks (the planning
+    solve ran them) but with the limit check."""
+    from loopkin.ik.tasks import Orientation
+    from loopkin.pipeline import solve_arm
+
+    arm, task = solution.arm, solution.task
+    if task is None:  # the paper's arms: position only, their closed form
+
+        def solve(samples: CartesianSamples) -> ArmSolution:
+            return solve_arm(plan, samples, arm, solution.branch, validate=False)
+
+        return solve
+    orientation = Orientation(task.mode, arm.base_rotation @ task.rotation)  # world_R_tool, as solve_arm takes it
+
+    def solve_task(samples: CartesianSamples) -> ArmSolution:
+        return solve_arm(plan, samples, arm, solution.branch, validate=False, ik=solution.ik, orientation=orientation)
+
+    return solve_task
+
+
 def resample(plan: Any, solve: Solver, period: float) -> ArmSolution:
     """The arm solved at ``plan.times(period)``: 0, T, 2T, … and the end time t_e (the last step may be shorter
     than ``period`` [s]). Exact: the plan is sampled at those times and solved, nothing is interpolated."""
     period = as_positive("rate", period, "s")
     return solve(plan.sample_uniform(period))
-
-
-def joint_positions(model: pin.Model, q: FloatArray) -> FloatArray:
-    """(N, nv) one position per joint [rad or m] from configurations ``q`` (N, nq): one-DoF joints as they are,
-    unbounded revolute joints (stored as cos θ, sin θ) as θ = atan2(sin, cos) ∈ (-π, π]. Other joints (free
-    flyers, spherical) have no single position a controller takes: :class:`InvalidInput`."""
-    q = np.atleast_2d(np.asarray(q, dtype=float))
-    out = np.empty((q.shape[0], model.nv))
-    for j in range(1, model.njoints):
-        joint = model.joints[j]
-        if joint.nq == joint.nv == 1:
-            out[:, joint.idx_v] = q[:, joint.idx_q]
-        elif joint.nq == 2 and joint.nv == 1:
-            out[:, joint.idx_v] = np.arctan2(q[:, joint.idx_q + 1], q[:, joint.idx_q])
-        else:
-            raise InvalidInput("arm", f"joint {model.names[j]} ({joint.shortname()}) has nq={joint.nq}, "
-                               f"nv={joint.nv}", "one-DoF joints (revolute, prismatic, continuous)")  # fmt: skip
-    return out
 
 
 def root_link(model: pin.Model) -> str:

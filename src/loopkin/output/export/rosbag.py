@@ -10,8 +10,9 @@ are the same, down to their RIHS01 hashes):
 - :data:`TOPIC_JOINT_STATES` ``sensor_msgs/msg/JointState``: one message per planning sample (``position``,
   ``velocity``, ``effort``), for ``robot_state_publisher`` and RViz.
 - :data:`TOPIC_PATH` ``nav_msgs/msg/Path``: one message, the planned tool positions, each pose stamped with the
-  time the tool is planned to be there. Orientation: the tool's orientation where the arm holds one (the
-  ``orientation`` argument), else the identity quaternion (the paper's 3-DoF arms hold none).
+  time the tool is planned to be there. Orientation (:func:`path_rotations`): with a ``fixed`` tool task the
+  planned target orientation; with ``axis`` (only the tool z axis is planned) the tool's orientation by FK of the
+  solved q; with ``free`` (the paper's 3-DoF arms, position only) the identity quaternion.
 
 Frames: the Path is expressed in the URDF's root link (:func:`~loopkin.output.export.root_link`, the arm's base
 frame, where ``robot_state_publisher`` roots the arm's TF tree), so the path sits on the arm in RViz with no extra
@@ -38,7 +39,7 @@ import numpy as np
 
 from loopkin.errors import InvalidInput, OutputExists
 from loopkin.inputs import FloatArray
-from loopkin.output.export import joint_positions, root_link
+from loopkin.output.export import root_link
 from loopkin.pipeline import ArmSolution
 
 if TYPE_CHECKING:
@@ -63,14 +64,27 @@ def nanoseconds(t: Any) -> Any:
     return np.rint(np.asarray(t, dtype=float) * 1e9).astype(np.int64)
 
 
+def path_rotations(solution: ArmSolution) -> FloatArray | None:
+    """(N, 3, 3) tool orientations base_R_tool along the path the bag's Path carries, or None (identity) when the
+    arm holds no orientation: the ``fixed`` task's target, or for ``axis`` the FK orientation of the solved q."""
+    mode, task = solution.orientation_mode, solution.task
+    if mode == "free" or task is None:
+        return None
+    n = len(solution.motion)
+    if mode == "fixed":
+        return np.broadcast_to(task.rotation, (n, 3, 3)).copy()
+    from scipy.spatial.transform import Rotation
+
+    world = Rotation.from_rotvec(solution.tool_rotation_world).as_matrix()
+    return np.asarray(np.einsum("ji,njk->nik", solution.arm.base_rotation, world), dtype=float)
+
+
 def _quaternions(rotations: FloatArray | None, n: int) -> FloatArray:
     """(n, 4) quaternions x, y, z, w of ``rotations`` (n, 3, 3), or the identity when None."""
     if rotations is None:
         return np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))
     from scipy.spatial.transform import Rotation
 
-    if rotations.shape != (n, 3, 3):
-        raise InvalidInput("orientation", f"got shape {rotations.shape}", f"({n}, 3, 3) rotation matrices")
     return np.asarray(Rotation.from_matrix(rotations).as_quat(), dtype=float)
 
 
@@ -80,6 +94,8 @@ def bag_metadata(solution: ArmSolution, start_ns: int) -> dict[str, str]:
     return {
         "loopkin.arm": arm.name,
         "loopkin.branch": solution.branch,
+        "loopkin.ik": solution.ik,
+        "loopkin.orientation": solution.orientation_mode,
         "loopkin.joints": json.dumps(list(arm.joint_names)),
         "loopkin.frame": root_link(arm.model),
         "loopkin.world_from_base": json.dumps(np.asarray(arm.base.homogeneous).tolist()),
@@ -92,14 +108,12 @@ def write_rosbag(
     path: Path,
     solution: ArmSolution,
     *,
-    orientation: FloatArray | None = None,
     start_ns: int = DEFAULT_START_NS,
     overwrite: bool = False,
 ) -> Path:
     """Write ``solution`` (one arm at the planning samples) as a rosbag2 folder ``path`` holding one MCAP file.
 
-    ``orientation``: (N, 3, 3) world-frame tool orientations along the path where the arm holds one (None: the
-    identity quaternion). ``start_ns`` [ns since the epoch] is plan time 0. The folder appears complete or not
+    ``start_ns`` [ns since the epoch] is plan time 0. The folder appears complete or not
     at all (written next to ``path`` under a temporary name, then renamed); an existing ``path`` is
     :class:`OutputExists` unless ``overwrite``, and even then only a rosbag2 folder (holding ``metadata.yaml``) is
     replaced.
@@ -112,7 +126,7 @@ def write_rosbag(
         raise InvalidInput("start_time", f"{start_ns!r} ns", f"an integer number of ns since the epoch in "
                            f"[0, {MAX_START_NS - t_end}]")  # fmt: skip
     store = get_typestore(Stores.ROS2_JAZZY)
-    messages = _messages(store, solution, orientation, start_ns)
+    messages = _messages(store, solution, start_ns)
     metadata = bag_metadata(solution, start_ns)
 
     def fill(folder: Path) -> None:
@@ -128,14 +142,14 @@ def write_rosbag(
     return write_folder_atomically(Path(path), fill, parameter="out", overwrite=overwrite)
 
 
-def _messages(store: Any, solution: ArmSolution, orientation: FloatArray | None, start_ns: int) -> list[Any]:
+def _messages(store: Any, solution: ArmSolution, start_ns: int) -> list[Any]:
     """[(topic, type, [(log time ns, message), …]), …] for the three topics."""
     types = store.types
     time, duration = types["builtin_interfaces/msg/Time"], types["builtin_interfaces/msg/Duration"]
     header = types["std_msgs/msg/Header"]
     arm, m = solution.arm, solution.motion
     names = list(arm.joint_names)
-    position = joint_positions(arm.model, m.q)
+    position = solution.joint_positions
     t_ns = nanoseconds(m.t)
     stamps = start_ns + t_ns
 
@@ -159,8 +173,7 @@ def _messages(store: Any, solution: ArmSolution, orientation: FloatArray | None,
 
     frame = root_link(arm.model)
     positions_base = arm.to_base(solution.samples.position)
-    rotations_base = None if orientation is None else np.einsum("ji,njk->nik", arm.base_rotation, orientation)
-    quaternions = _quaternions(rotations_base, len(m))
+    quaternions = _quaternions(path_rotations(solution), len(m))
     pose_stamped, pose = types["geometry_msgs/msg/PoseStamped"], types["geometry_msgs/msg/Pose"]
     point3, quaternion = types["geometry_msgs/msg/Point"], types["geometry_msgs/msg/Quaternion"]
     poses = [
