@@ -481,6 +481,34 @@ def test_cli_export_rosbag_and_csv(tmp_path: Path, capsys: pytest.CaptureFixture
     assert len(csv_path.read_text().splitlines()) == 1 + 103
 
 
+def test_cli_export_ur5_rosbag_and_urscript_read_back_exactly(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], ur5: tuple[ArmSolution, ArmSolution]
+) -> None:
+    """``loopkin export --arm ur5`` with the defaults (paper's path, fixed orientation, closed-form IK) against the
+    same solve in-process: the bag's points and the program's targets to 1e-12 (the same computation)."""
+    solution, resampled = ur5
+    code, out, err = run_cli(capsys, "export", "--arm", "ur5", "--format", "rosbag", "--out", str(tmp_path / "bag"))
+    assert code == 0 and err == "", err
+    _, messages, custom = read_bag(tmp_path / "bag")
+    [(_, trajectory)] = messages[TOPIC_TRAJECTORY]
+    np.testing.assert_allclose([p.positions for p in trajectory.points], solution.motion.q, rtol=0, atol=1e-12)
+    np.testing.assert_allclose([p.effort for p in trajectory.points], solution.tau, rtol=0, atol=1e-12)
+    assert custom["loopkin.orientation"] == "fixed" and custom["loopkin.ik"] == "analytic"
+    script = tmp_path / "ur5.script"
+    code, out, err = run_cli(capsys, "export", "--arm", "ur5", "--format", "urscript", "--out", str(script),
+                             "--gain", "800", "--lookahead-time", "0.1")  # fmt: skip
+    assert code == 0 and err == "" and "407 servoj targets" in out, err
+    assert "no acceleration limit is known for shoulder_pan_joint" in out  # the URDF gives none
+    servoj = [c for c in parse_urscript(script.read_text()) if c[0] == "servoj"]
+    np.testing.assert_allclose([c[1] for c in servoj], resampled.motion.q[1:], rtol=0, atol=1e-12)
+    assert {(c[2]["gain"], c[2]["lookahead_time"]) for c in servoj} == {(800.0, 0.1)}
+    code, _, err = run_cli(capsys, "export", "--arm", "ur5", "--format", "urscript", "--out", str(script),
+                           "--gain", "5000")  # fmt: skip
+    assert code == 2 and err.count("\n") == 1 and "gain" in err
+    code, _, err = run_cli(capsys, "export", "--arm", "ur5", "--format", "urscript", "--out", str(script))
+    assert code == 2 and "already exists" in err
+
+
 @pytest.mark.parametrize(
     ("argv", "words"),
     [
@@ -489,6 +517,7 @@ def test_cli_export_rosbag_and_csv(tmp_path: Path, capsys: pytest.CaptureFixture
         (["--arm", "scara", "--out", "x"], "--format"),
         (["--format", "rosbag", "--out", "x"], "one arm"),
         (["--arm", "scara", "--format", "urscript", "--out", "x.script"], "UR arms only"),
+        (["--arm", "panda", "--format", "urscript", "--out", "x.script"], "UR arms only"),
         (["--arm", "scara", "--format", "csv", "--out", "x.csv"], "--rate HZ"),
         (["--arm", "scara", "--format", "csv", "--rate", "0", "--out", "x.csv"], "rate"),
         (["--arm", "scara", "--format", "csv", "--rate", "fast", "--out", "x.csv"], "--rate"),

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import sys
 from decimal import Decimal, InvalidOperation
+from math import inf
 from pathlib import Path
 from typing import Any
 
@@ -71,6 +72,10 @@ def run(args: argparse.Namespace) -> int:
         path = write_urscript(args.out, resampled, ur=arm.name, servo=servo, overwrite=args.force)
         print(f"URScript written to {path}: movej to the start, {len(resampled.motion) - 1} servoj targets every "
               f"{SERVO_PERIOD:g} s (lookahead_time {servo.lookahead_time:g} s, gain {servo.gain:g})")  # fmt: skip
+        unknown = [name for name, a in zip(arm.limits.names, arm.limits.acceleration, strict=True) if a == inf]
+        if unknown:
+            print(f"note: no acceleration limit is known for {', '.join(unknown)} (not checked; give one with "
+                  "--limits FILE)")  # fmt: skip
     else:
         from loopkin.output.export.rate_csv import rate_period, write_rate_csv
 
