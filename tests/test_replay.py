@@ -332,6 +332,49 @@ def test_page_renders_and_moves_in_chromium(tmp_path: Path, replay_arms: dict[st
     assert changed > 200, f"the arm did not move between {early.png} and {late.png}: {changed} pixels changed"
 
 
+CYAN_TOOL = dict(hue=180.0, width=12.0, min_saturation=0.8, min_value=0.6)  # TOOL_COLOUR 0x00FFFF
+MAGENTA_PATH = dict(hue=300.0, width=15.0, min_saturation=0.5, min_value=0.5)  # PATH_COLOUR 0xFF00FF
+
+
+@pytest.mark.browser
+def test_loop_view_frames_the_path_and_the_tool_moves_along_it(
+    tmp_path: Path, replay_arms: dict[str, ReplayArm]
+) -> None:
+    """The SCARA's loop view (the arm whose quill hid the loop): the path's pixel bounding box spans ≥ 25 % of the
+    frame width, and the tool sphere is on the path (its centre ≤ 25 px from a path pixel) at two moments and moves
+    ≥ 40 px between them. Also: an unknown view is refused, and the page offers every preset and a clock."""
+    browser.require_chromium()
+    arms = [replay_arms[name] for name in ARM_NAMES]
+    t = np.arange(arms[0].q.shape[0]) * DT
+    with pytest.raises(InvalidInput, match="view"):
+        replay.replay_html(arms, t, view="loop-nobody")
+    page = write_replay_html(arms, t, tmp_path / "loop.html", slowdown=2.0, view="loop-scara")  # 1.63 s playback
+    text = page.read_text(encoding="utf-8")
+    for name in ("scene", *(f"loop-{name}" for name in ARM_NAMES)):
+        assert f'"name": "{name}"' in text
+    assert 'id="loopkin-time"' in text
+    early, late = browser.screenshots([(page, tmp_path / "early.png", 300), (page, tmp_path / "late.png", 900)])
+    centres = []
+    for shot in (early, late):
+        assert shot.errors == (), f"JavaScript errors in {shot.png}: {shot.errors}"
+        rgb = browser.load_rgb(shot.png)
+        path = browser.hue_mask(rgb, **MAGENTA_PATH)
+        columns = np.flatnonzero(path.any(axis=0))
+        assert columns.size, f"no path pixel in {shot.png}"
+        share = (columns[-1] - columns[0] + 1) / rgb.shape[1]
+        assert share >= 0.25, f"the path spans {share:.0%} of the frame width in {shot.png}, not ≥ 25 %"
+        tool = browser.hue_mask(rgb, **CYAN_TOOL)
+        assert tool.sum() >= 30, f"tool sphere not seen in {shot.png}: {tool.sum()} cyan pixels"
+        centre = np.argwhere(tool).mean(axis=0)  # (row, column) [px]
+        gap = np.linalg.norm(np.argwhere(path) - centre, axis=1).min()
+        assert gap <= 25.0, f"the tool sphere is {gap:.0f} px from the path in {shot.png}"
+        print(f"{shot.png.name}: path bbox {share:.1%} of the width, tool at {centre.round(1)}, {gap:.1f} px off")
+        centres.append(centre)
+    moved = float(np.linalg.norm(centres[1] - centres[0]))
+    print(f"tool moved {moved:.1f} px")
+    assert moved >= 40.0, f"the tool sphere moved {moved:.0f} px between {early.png} and {late.png}, not ≥ 40"
+
+
 # --------------------------------------------------------------------------------------------------------------------
 # The live server
 

@@ -34,8 +34,12 @@ PATH_COLOUR = 0xFF00FF
 PEDESTAL_COLOUR = 0x777777
 PEDESTAL_RADIUS = 0.08
 PEDESTAL_GAP = 0.003
-#: Colour of the sphere riding on the tool frame.
-TOOL_COLOUR = 0xFFFFFF
+#: Colour of the sphere riding on the tool frame (pure cyan: apart in hue from the path, markers and sky).
+TOOL_COLOUR = 0x00FFFF
+#: Radii of the path tube, the markers and the tool sphere in a view, as shares of the view's reach (the radius of
+#: the sphere it frames): the scene view's tube is ~1.5 px thick at 960 px, the loop view's ~5 px.
+TUBE_SHARE = {"scene": 0.003, "loop": 0.006}
+LOOP_MARKER_SHARE = 0.02
 #: Distance between neighbouring arms' bases when several are shown [m] (at least; more if the arms are wider).
 DEFAULT_SPACING = 1.2
 #: Animation key frames per second of playback [1/s]; three.js interpolates between them.
@@ -48,6 +52,9 @@ LOOPBACK = "127.0.0.1"
 _CAMERA_FOV = 75.0
 #: Direction from the scene centre to the camera, world frame: in front (-y), a little to the right, above.
 _CAMERA_DIRECTION = np.array([0.35, -1.0, 0.65])
+#: Direction from a loop's centre to the camera of its loop view: from below, in front, a little to the right (the
+#: arms reach the tool from above, so from below no link hides the path).
+_LOOP_DIRECTION = np.array([0.3, -0.6, -1.0])
 
 
 @dataclass(frozen=True)
@@ -114,13 +121,70 @@ class _Motion:
 @dataclass(frozen=True)
 class _Layout:
     """Where everything goes: ``offsets`` (A, 3) per arm [m], scene ``centre`` (3,) [m], camera ``eye`` (3,)
-    relative to the centre [m], marker ``radius`` [m], node ``labels`` per arm."""
+    relative to the centre [m], marker ``radius`` [m], node ``labels`` per arm, scene ``reach`` [m] (radius of the
+    sphere the scene view frames)."""
 
     offsets: FloatArray
     centre: FloatArray
     eye: FloatArray
     radius: float
     labels: tuple[str, ...]
+    reach: float = 1.0
+
+
+@dataclass(frozen=True)
+class _View:
+    """One camera preset, in the shifted world (scene centre at the origin): orbit ``target`` (3,) [m], camera
+    ``eye`` (3,) [m] (absolute), the ``reach`` [m] it frames, and the arm it frames (None: the whole scene)."""
+
+    name: str
+    target: FloatArray
+    eye: FloatArray
+    reach: float
+    arm: int | None
+
+
+def _views(arms: Sequence[ReplayArm], layout: _Layout) -> list[_View]:
+    """The whole-scene view, then one view per arm framing its path and markers (``loop-<label>``): the camera looks
+    from :data:`_LOOP_DIRECTION`, at the distance where the sphere holding path and markers (+10 %) just fits
+    the vertical field of view."""
+    views = [_View("scene", np.zeros(3), layout.eye.copy(), layout.reach, None)]
+    direction = _LOOP_DIRECTION / np.linalg.norm(_LOOP_DIRECTION)
+    for i, (arm, shift, label) in enumerate(zip(arms, layout.offsets, layout.labels, strict=True)):
+        points = np.vstack([arm.path, *arm.markers.values()]) + shift - layout.centre
+        target = 0.5 * (points.min(axis=0) + points.max(axis=0))
+        reach = 1.1 * float(np.linalg.norm(points - target, axis=1).max())
+        distance = reach / math.tan(math.radians(_CAMERA_FOV) / 2.0)
+        views.append(_View(f"loop-{label}", target, target + distance * direction, reach, i))
+    return views
+
+
+def _tube(path: FloatArray, radius: float, sides: int = 8, max_rings: int = 400) -> tuple[FloatArray, FloatArray]:
+    """A closed-side tube of ``radius`` [m] around the polyline ``path`` (K, 3) [m]: vertices (R·sides, 3) [m] and
+    triangles (2·(R−1)·sides, 3) (vertex indices). At most ``max_rings`` rings (evenly spaced path points); each
+    ring is normal to the local tangent, its frame carried along by projection (no twist)."""
+    keep = np.unique(np.linspace(0, path.shape[0] - 1, min(max_rings, path.shape[0])).round().astype(int))
+    points = path[keep]
+    steps = np.diff(points, axis=0)
+    points = points[np.r_[True, np.linalg.norm(steps, axis=1) > 1e-12]]
+    tangent = np.gradient(points, axis=0)
+    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
+    normals = np.empty_like(points)
+    seed = np.eye(3)[int(np.argmin(np.abs(tangent[0])))]
+    n = seed - tangent[0] * (seed @ tangent[0])
+    for k in range(points.shape[0]):  # carry the normal along: project the previous one on the new ring plane
+        n = n - tangent[k] * (n @ tangent[k])
+        n /= np.linalg.norm(n)
+        normals[k] = n
+    binormals = np.cross(tangent, normals)
+    angle = 2.0 * np.pi * np.arange(sides) / sides
+    ring = np.cos(angle)[None, :, None] * normals[:, None] + np.sin(angle)[None, :, None] * binormals[:, None]
+    vertices = (points[:, None] + radius * ring).reshape(-1, 3)
+    r, j = np.meshgrid(np.arange(points.shape[0] - 1), np.arange(sides), indexing="ij")
+    a, b = r * sides + j, r * sides + (j + 1) % sides
+    c, d = a + sides, b + sides
+    faces = np.concatenate([np.stack([a, b, c], -1).reshape(-1, 3), np.stack([b, d, c], -1).reshape(-1, 3)])
+    return vertices, faces
 
 
 def _check_times(t: Any, arms: Sequence[ReplayArm]) -> FloatArray:
@@ -229,7 +293,7 @@ def _layout(arms: Sequence[ReplayArm], motions: Sequence[_Motion], offsets: Any)
     eye = distance * _CAMERA_DIRECTION / np.linalg.norm(_CAMERA_DIRECTION)
     path_size = max(float(np.ptp(arm.path, axis=0).max()) for arm in arms)
     radius = float(np.clip(max(0.06 * path_size, 0.004 * reach), 0.002, 0.03))
-    return _Layout(shifts, centre, eye, radius, _labels(arms))
+    return _Layout(shifts, centre, eye, radius, _labels(arms), reach)
 
 
 def replay_arms(plan: Any, solutions: Sequence[Any]) -> list[ReplayArm]:

@@ -21,6 +21,7 @@ from loopkin.output.replay.motion import (
     PEDESTAL_GAP,
     PEDESTAL_RADIUS,
     TOOL_COLOUR,
+    TUBE_SHARE,
     ReplayArm,
     _check_slowdown,
     _check_times,
@@ -29,6 +30,8 @@ from loopkin.output.replay.motion import (
     _layout,
     _Motion,
     _sample_motion,
+    _tube,
+    _views,
 )
 
 # --------------------------------------------------------------------------------------------------------------------
@@ -112,7 +115,10 @@ def _build_scene(vis: Any, arms: Sequence[ReplayArm], motions: Sequence[_Motion]
     from pinocchio.visualize import MeshcatVisualizer
 
     vis["loopkin"].delete()
-    for arm, motion, shift, label in zip(arms, motions, layout.offsets, layout.labels, strict=True):
+    loop_views = _views(arms, layout)[1:]
+    for arm, motion, shift, label, loop_view in zip(
+        arms, motions, layout.offsets, layout.labels, loop_views, strict=True
+    ):
         node = f"loopkin/{label}"
         viz = MeshcatVisualizer(arm.model, collision_model=None, visual_model=arm.visual_model)
         with contextlib.redirect_stdout(io.StringIO()):
@@ -131,6 +137,12 @@ def _build_scene(vis: Any, arms: Sequence[ReplayArm], motions: Sequence[_Motion]
         vis[f"{node}/robot/tool"].set_object(mg.Sphere(0.8 * layout.radius), mg.MeshPhongMaterial(color=TOOL_COLOUR))
         line = mg.PointsGeometry(np.ascontiguousarray((arm.path + shift).T, dtype=np.float32))
         vis[f"{node}/path"].set_object(mg.Line(line, mg.LineBasicMaterial(color=PATH_COLOUR)))
+        # Two tubes around the path, one thick enough for the scene view, one for this arm's loop view; the page
+        # shows the one that fits the view (see html.py).
+        for kind, reach in (("scene", layout.reach), ("loop", loop_view.reach)):
+            vertices, faces = _tube(arm.path + shift, TUBE_SHARE[kind] * reach)
+            mesh = mg.TriangularMeshGeometry(vertices.astype(np.float32), faces.astype(np.uint32))
+            vis[f"{node}/tube_{kind}"].set_object(mesh, mg.MeshBasicMaterial(color=PATH_COLOUR))
         for key, point in arm.markers.items():
             material = mg.MeshPhongMaterial(color=MARKER_COLOURS.get(key, MARKER_COLOURS.get(key[-2:], 0x444444)))
             vis[f"{node}/markers/{key}"].set_object(mg.Sphere(layout.radius), material)
