@@ -87,3 +87,43 @@ def test_refuses_bad_corners(kwargs, parameter, words):
     assert words in str(info.value)
     if words in ("coincide", "straight through", "lies back"):
         assert isinstance(info.value, DegenerateCorner)
+
+
+# Issue 8 (corner geometry): derived sizes bounded like the inputs; near-reversal corners refused when the loop frame
+# loses orthonormality or the loop speed would leave v_max. Each case is accepted by main's planner before the fix
+# (tests/legacy_loop.py), which is what makes these tests fail on the old main.
+
+
+def _legacy():
+    import legacy_loop
+
+    return legacy_loop
+
+
+def test_derived_delta_is_bounded_like_the_inputs():
+    B, M, E = (0, 0, 0), (1, 0, 0), (0.99, 1.5e-11, 0)
+    old = _legacy().plan_loop(B, M, E, v_max=1000, radius=1)
+    assert old.geometry.delta > 1e9  # main accepted Δ = 1.33e9 m (O1 a million km away)
+    with pytest.raises(DegenerateCorner, match=r"radius: the corner gives Δ = 1.33e\+09 m, out of range"):
+        corner_geometry(B, M, E, radius=1)
+    with pytest.raises(InvalidInput, match="delta"):  # the same Δ given directly was always refused
+        corner_geometry(B, M, E, delta=1.3e9)
+
+
+def test_near_reversal_corner_whose_frame_is_not_orthonormal_is_refused():
+    B, M, E = (0, 0, 0), (1, 0, 0), (0.99, 1.5e-11, 0)
+    old = _legacy().plan_loop(B, M, E, v_max=1, radius=1e-4).geometry
+    error = np.abs(old.rotation.T @ old.rotation - np.eye(3)).max()
+    assert error > 1e-10  # main accepted a frame off orthonormal by 7.5e-10 (Δ = 1.3e5 m is within range)
+    with pytest.raises(DegenerateCorner, match="loop frame is off orthonormal by 7.5e-10"):
+        corner_geometry(B, M, E, radius=1e-4)
+
+
+def test_near_reversal_corner_whose_loop_speed_leaves_v_max_is_refused():
+    B, M, E = [-0.066, 0.385, -0.339], [0.526, -0.054, -0.369], [0.02224190309780094, 0.3195638596450205,
+                                                                   -0.34347171724769326]  # fmt: skip
+    old = _legacy().plan_loop(B, M, E, v_max=1, radius=1e-4)
+    arc = old.sample(np.linspace(*old.timing.boundaries[2:4], 2001))
+    assert np.abs(np.linalg.norm(arc.velocity, axis=1) - 1.0).max() > 1e-7  # main: |v| off v_max by 3e-7
+    with pytest.raises(DegenerateCorner, match="loop speed would leave v_max by 3e-07 relative"):
+        corner_geometry(B, M, E, radius=1e-4)

@@ -13,12 +13,50 @@ from typing import Any
 import numpy as np
 
 from loopkin.errors import DegenerateCorner, InvalidInput
-from loopkin.inputs import FloatArray, as_point, as_positive, require_shape
+from loopkin.inputs import MAX_MAGNITUDE, FloatArray, as_point, as_positive, require_shape
 
 #: Two points closer than this [m] count as coincident.
 MIN_SEGMENT_LENGTH = 1e-9
 #: A corner whose |â × d̂| (sine of the angle BME) is below this counts as collinear.
 MIN_CORNER_SINE = 1e-9
+
+
+#: Largest |RᵀR − I| of a loop frame (ξ̂ η̂ ζ̂): beyond it the arc leaves its circle by more than 1e-12 R. Near-reversal
+#: corners (angle BME → 0) lose orthogonality of ξ̂, η̂ as ~1e-16 / angle.
+TOL_FRAME = 1e-12
+#: Largest relative deviation of the loop speed |R ω (−sin φ ξ̂ + cos φ η̂)| from v_max along the arc.
+TOL_LOOP_SPEED = 1e-9
+
+
+def check_derived(parameter: str, points: dict[str, FloatArray]) -> None:
+    """Refuse derived lengths or points (Δ, O1, T1, T2) beyond ±MAX_MAGNITUDE, as the inputs are: a corner that is
+    nearly a reversal sends the loop centre far away for a given radius."""
+    for name, value in points.items():
+        if not np.all(np.isfinite(value)) or np.abs(value).max() > MAX_MAGNITUDE:
+            shown = float(value[0]) if value.size == 1 else value.tolist()
+            raise DegenerateCorner(parameter, f"the corner gives {name} = {shown:.3g} m, out of range"
+                                   if value.size == 1 else f"the corner gives {name} = {shown}, out of range",
+                                   f"derived lengths and points within ±{MAX_MAGNITUDE:g} m: a smaller {parameter} "
+                                   "or a wider corner angle BME")  # fmt: skip
+
+
+def check_frame(parameter: str, rotation: FloatArray) -> None:
+    """Refuse a loop frame that is not orthonormal to :data:`TOL_FRAME` (a near-reversal corner)."""
+    error = float(np.abs(rotation.T @ rotation - np.eye(3)).max())
+    if not error <= TOL_FRAME:
+        raise DegenerateCorner(parameter, f"the corner is so near a reversal that the loop frame is off orthonormal "
+                               f"by {error:.2g}", f"frames orthonormal to {TOL_FRAME:g}: a wider corner angle BME")  # fmt: skip
+
+
+def check_loop_speed(parameter: str, rotation: FloatArray, beta_b: float, beta: float) -> None:
+    """Refuse a loop whose speed along the arc (Eqs. 11-12: v_max times the world length of the local unit
+    tangent) would leave v_max by more than :data:`TOL_LOOP_SPEED` relative, checked at 65 angles."""
+    phi = beta_b + beta * np.linspace(0.0, 1.0, 65)
+    local = np.stack([-np.sin(phi), np.cos(phi), np.zeros_like(phi)], axis=1)
+    deviation = float(np.abs(np.linalg.norm(local @ rotation.T, axis=1) - 1.0).max())
+    if not deviation <= TOL_LOOP_SPEED:
+        raise DegenerateCorner(parameter, f"the corner is so near a reversal that the loop speed would leave v_max "
+                               f"by {deviation:.2g} relative", f"at most {TOL_LOOP_SPEED:g}: a wider corner angle BME")  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -124,6 +162,10 @@ def corner_geometry(
     eta /= np.linalg.norm(eta)
     T = np.eye(4)
     T[:3, 0], T[:3, 1], T[:3, 2], T[:3, 3] = xi, eta, np.cross(xi, eta), O1
+    size = "radius" if radius is not None else "delta"
+    check_derived(size, {"Δ": np.array([delta]), "O1": O1, "T1": T1, "T2": T2})
+    check_loop_speed(size, T[:3, :3], beta_b, beta)
+    check_frame(size, T[:3, :3])
     return CornerGeometry(
         B=B, M=M, E=E, O1=O1, T1=T1, T2=T2, a_hat=a_hat, d_hat=d_hat, b_hat=b_hat, T=T,
         R=R, delta=float(delta), beta=beta, beta_b=beta_b, corner_angle=corner_angle,

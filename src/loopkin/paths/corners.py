@@ -33,6 +33,7 @@ from scipy.optimize import brentq
 from scipy.special import fresnel
 
 from loopkin.errors import DegenerateCorner, InvalidInput
+from loopkin.geometry import check_frame
 from loopkin.inputs import MAX_MAGNITUDE, FloatArray
 from loopkin.paths.segments import Arc, Clothoid, Line, Segment
 
@@ -138,6 +139,9 @@ def turn(M: FloatArray, a_hat: FloatArray, e_hat: FloatArray, R: float, L: float
     side = _unit(e_hat - cosine * a_hat)  # in the plane, perpendicular to â, towards ê
     back = _unit(-a_hat + cosine * e_hat)  # perpendicular to ê, towards −â
     n_in, n_out = (-side, -back) if long_way else (side, back)
+    for frame in (np.column_stack([a_hat, n_in, np.cross(a_hat, n_in)]),
+                  np.column_stack([-e_hat, n_out, np.cross(-e_hat, n_out)])):  # fmt: skip
+        check_frame("corners", frame)
     xc, yc, tau = clothoid_offsets(R, L)
     x_M = xc + yc * math.tan(0.5 * angle)
     TS = M - x_M * a_hat
