@@ -44,8 +44,8 @@ def check_frame(parameter: str, rotation: FloatArray) -> None:
     """Refuse a loop frame that is not orthonormal to :data:`TOL_FRAME` (a near-reversal corner)."""
     error = float(np.abs(rotation.T @ rotation - np.eye(3)).max())
     if not error <= TOL_FRAME:
-        raise DegenerateCorner(parameter, f"the corner is so near a reversal that the loop frame is off orthonormal "
-                               f"by {error:.2g}", f"frames orthonormal to {TOL_FRAME:g}: a wider corner angle BME")  # fmt: skip
+        problem = f"the corner is so near a reversal that the loop frame is off orthonormal by {error:.2g}"
+        raise DegenerateCorner(parameter, problem, f"frames orthonormal to {TOL_FRAME:g}: a wider corner angle BME")
 
 
 def check_loop_speed(parameter: str, rotation: FloatArray, beta_b: float, beta: float) -> None:
@@ -55,8 +55,8 @@ def check_loop_speed(parameter: str, rotation: FloatArray, beta_b: float, beta: 
     local = np.stack([-np.sin(phi), np.cos(phi), np.zeros_like(phi)], axis=1)
     deviation = float(np.abs(np.linalg.norm(local @ rotation.T, axis=1) - 1.0).max())
     if not deviation <= TOL_LOOP_SPEED:
-        raise DegenerateCorner(parameter, f"the corner is so near a reversal that the loop speed would leave v_max "
-                               f"by {deviation:.2g} relative", f"at most {TOL_LOOP_SPEED:g}: a wider corner angle BME")  # fmt: skip
+        problem = f"the corner is so near a reversal that the loop speed would leave v_max by {deviation:.2g} relative"
+        raise DegenerateCorner(parameter, problem, f"at most {TOL_LOOP_SPEED:g}: a wider corner angle BME")
 
 
 @dataclass(frozen=True)
