@@ -115,7 +115,7 @@ def test_near_reversal_corner_whose_frame_is_not_orthonormal_is_refused():
     old = _legacy().plan_loop(B, M, E, v_max=1, radius=1e-4).geometry
     error = np.abs(old.rotation.T @ old.rotation - np.eye(3)).max()
     assert error > 1e-10  # main accepted a frame off orthonormal by 7.5e-10 (Δ = 1.3e5 m is within range)
-    with pytest.raises(DegenerateCorner, match="loop frame is off orthonormal by 7.5e-10"):
+    with pytest.raises(DegenerateCorner, match=r"loop frame is off orthonormal by 7\.5e-10"):
         corner_geometry(B, M, E, radius=1e-4)
 
 
@@ -125,5 +125,5 @@ def test_near_reversal_corner_whose_loop_speed_leaves_v_max_is_refused():
     old = _legacy().plan_loop(B, M, E, v_max=1, radius=1e-4)
     arc = old.sample(np.linspace(*old.timing.boundaries[2:4], 2001))
     assert np.abs(np.linalg.norm(arc.velocity, axis=1) - 1.0).max() > 1e-7  # main: |v| off v_max by 3e-7
-    with pytest.raises(DegenerateCorner, match="loop speed would leave v_max by 3e-07 relative"):
+    with pytest.raises(DegenerateCorner, match=r"loop speed would leave v_max by 3e-07 relative"):
         corner_geometry(B, M, E, radius=1e-4)
