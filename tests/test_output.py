@@ -49,7 +49,8 @@ def test_figures_have_labelled_axes_and_mark_the_loop(tmp_path):
     plan = plan_loop(*PAPER, v_max=0.25, delta=0.02)
     samples = plan.sample_uniform(0.002)
     figures = plots.plan_figures(plan, samples)
-    assert set(figures) == {"fig04_path", "fig05_positions", "fig06_velocities", "fig07_accelerations", "tool_jerk"}
+    assert set(figures) == {"fig04_path", "fig05_positions", "fig06_velocities", "fig07_accelerations", "tool_jerk",
+                            "fig07_accelerations_clothoid"}  # fmt: skip
     for name, fig in figures.items():
         assert isinstance(fig, Figure)
         for ax in fig.axes:
@@ -66,6 +67,20 @@ def test_figures_have_labelled_axes_and_mark_the_loop(tmp_path):
     assert "$a_z$" in labels
     path = plots.save_figure(fig, tmp_path / "a.png")
     assert path.read_bytes()[:8] == PNG
+
+
+def test_fig7_companion_has_no_acceleration_jump():
+    """The clothoid companion of Fig. 7: same corner and R, and its plotted |a| has no step (the paper's has two)."""
+    plan = plan_loop(*PAPER, v_max=0.25, delta=0.02)
+    companion = plots.clothoid_companion(plan)
+    assert companion.acceleration_jumps.size == 0 and plan.acceleration_jumps.size == 2
+    assert companion.corners[0].geometry["R"] == plan.geometry.R
+    fig = plots.fig_accelerations_clothoid(plan, 1e-4)
+    magnitude = next(line for line in fig.axes[0].lines if line.get_label() == "$|a|$").get_ydata()
+    step = np.abs(np.diff(magnitude)).max()
+    paper = np.abs(np.diff(np.linalg.norm(plan.sample_uniform(1e-4).acceleration, axis=1))).max()
+    # With dt = 1e-4 s the companion's |a| changes by at most jerk·dt (≈ 0.2 m/s² here); the paper's jumps by v²/R.
+    assert step < 0.05 * plan.v_max**2 / plan.geometry.R < paper
 
 
 def test_prepare_folder_refuses_a_users_folder(tmp_path):
@@ -100,14 +115,14 @@ def test_demo_writes_everything(demo):
     expected = {"plan.json", "solve.json", "plan.csv", "replay.html", "index.html", MARKER}
     expected |= {f"{a}.csv" for a in arms} | {f"{a}_{q}.png" for a in arms for q in ("q", "qd", "qdd", "tau")}
     expected |= {"fig04_path.png", "fig05_positions.png", "fig06_velocities.png", "fig07_accelerations.png",
-                 "tool_jerk.png"}  # fmt: skip
+                 "tool_jerk.png", "fig07_accelerations_clothoid.png"}  # fmt: skip
     assert expected <= names
     assert not [n for n in names if n.endswith(".tmp")]
     solve = json.loads((demo / "solve.json").read_text())
     assert [d["arm"] for d in solve] == list(arms) and all(d["passed"] for d in solve)
     index = (demo / "index.html").read_text()
-    # 17 figures of the solve, 1 of the tracking study's small instance (issue 13)
-    assert 'href="replay.html"' in index and index.count("<img") == 18 and "numerical_ik_warm" in index
+    # 18 figures of the solve (with Fig. 7's clothoid companion), 1 of the tracking study's small instance
+    assert 'href="replay.html"' in index and index.count("<img") == 19 and "numerical_ik_warm" in index
     for png in demo.glob("*.png"):
         assert png.read_bytes()[:8] == PNG
 

@@ -293,3 +293,40 @@ def test_with_v_max_keeps_the_geometry():
 def test_refusals_name_the_corner(waypoints, corners, options, match):
     with pytest.raises((InvalidInput, DegenerateCorner), match=match):
         plan_polyline(waypoints, corners, v_max=0.25, **options)
+
+
+FIVE = "0.45,0.35,0.95;0.55,0.4,1.0;0.5,0.55,1.05;0.4,0.5,1.0;0.45,0.42,0.95;0.55,0.5,1.0;0.6,0.45,1.05"
+
+
+def test_cli_plan_polyline_json_and_csv(tmp_path, capsys):
+    import json
+
+    from loopkin.cli import main
+
+    csv = tmp_path / "p.csv"
+    argv = ["plan", "--waypoints", FIVE, "--corners", "loop,blend,stop,loop,blend", "--transition", "clothoid",
+            "--radius", "0.01", "--vmax", "0.1", "--json", "--csv", str(csv)]  # fmt: skip
+    assert main(argv) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert [c["strategy"] for c in doc["corners"]] == ["loop", "blend", "stop", "loop", "blend"]
+    assert [len(c["passages"]) for c in doc["corners"]] == [2, 1, 1, 2, 1]
+    assert doc["totals"]["acceleration_jumps"] == [] and doc["totals"]["length"] > 0
+    names = {row.split(",")[1] for row in csv.read_text().splitlines()[1:]}
+    assert {"leg1", "c1.MT1", "c1.clothoid1", "c1.arc", "c1.clothoid2", "c1.T2M", "leg2", "c2.arc", "leg6"} <= names
+    assert "c3.arc" not in names  # a stop has no segments of its own
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--corners", "loop,blend"], "corners: 2 strategies for 5 corners"),
+        (["--corner", "blend", "--tolerance", "0.2"], "corners: the blend at c1 overruns leg1"),
+        (["--corner", "loop", "--clothoid-length", "0.01"], "transition: clothoid_length / jerk_max given"),
+    ],
+)
+def test_cli_refusals_are_one_line(extra, message, capsys):
+    from loopkin.cli import main
+
+    assert main(["plan", "--waypoints", FIVE, *extra]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err, err

@@ -18,6 +18,7 @@ from matplotlib.figure import Figure
 from loopkin.inputs import FloatArray
 from loopkin.output.files import atomic_write
 from loopkin.paths.path import CartesianSamples, Plan
+from loopkin.paths.polyline import PolylinePlan, plan_polyline
 from loopkin.trajectory import LoopTrajectory
 
 DPI = 200  # print quality
@@ -206,12 +207,32 @@ def save_figure(fig: Figure, path: Path, *, overwrite: bool = False) -> Path:
                         binary=True)  # fmt: skip
 
 
+def clothoid_companion(plan: LoopTrajectory) -> PolylinePlan:
+    """The same corner and loop radius with clothoid transitions (default length min(R, Rβ/2)): the loop that
+    keeps the acceleration continuous."""
+    g = plan.geometry
+    return plan_polyline([g.B, g.M, g.E], "loop", v_max=plan.v_max, radius=g.R, transition="clothoid")
+
+
+def fig_accelerations_clothoid(plan: LoopTrajectory, dt: float) -> Figure:
+    """Fig. 7's companion: the acceleration of :func:`clothoid_companion` (no jump at T1, T2)."""
+    companion = clothoid_companion(plan)
+    samples = companion.sample_uniform(dt)
+    L = companion.corners[0].geometry["clothoid_length"]
+    title = f"Acceleration, loop with clothoid transitions (L = {L * 1e3:.3g} mm; Fig. 7 companion)"
+    return _vector_figure(companion, samples, samples.acceleration, "a", "m/s²", title)
+
+
 def plan_figures(plan: Plan, samples: CartesianSamples) -> dict[str, Figure]:
-    """Every Cartesian figure, by file stem."""
-    return {
+    """Every Cartesian figure, by file stem; for the paper's loop also Fig. 7's clothoid companion."""
+    figures = {
         "fig04_path": fig_path(plan, samples),
         "fig05_positions": fig_positions(plan, samples),
         "fig06_velocities": fig_velocities(plan, samples),
         "fig07_accelerations": fig_accelerations(plan, samples),
         "tool_jerk": fig_jerk(plan, samples),
     }
+    if isinstance(plan, LoopTrajectory):
+        dt = float(np.median(np.diff(samples.t))) if len(samples) > 1 else plan.duration / 1000
+        figures["fig07_accelerations_clothoid"] = fig_accelerations_clothoid(plan, dt)
+    return figures
