@@ -330,3 +330,21 @@ def test_cli_refusals_are_one_line(extra, message, capsys):
     assert main(["plan", "--waypoints", FIVE, *extra]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and message in err, err
+
+
+def test_five_corner_clothoid_polyline_solves_on_every_arm_with_every_check_passing(arms):
+    """The issue's "done when": loop, blend, stop, loop, blend in 3-D with clothoid transitions, on the three
+    arms, every cross-check (FK, numerical IK, FK velocity/acceleration, finite differences with no excluded jump,
+    RNEA vs CRBA, power balance) within its tolerance."""
+    from loopkin.pipeline import solve_arm
+
+    points = [tuple(float(c) for c in p.split(",")) for p in FIVE.split(";")]
+    plan = plan_polyline(points, ["loop", "blend", "stop", "loop", "blend"], v_max=0.1, radius=0.01,
+                         transition="clothoid")  # fmt: skip
+    assert plan.acceleration_jumps.size == 0
+    samples = plan.sample_uniform(0.004)  # ≥ 4 samples on the shortest piece (a 6.4 mm clothoid, 64 ms)
+    assert plan.shortest_segment / 0.004 >= 4
+    for arm in arms.values():
+        solution = solve_arm(plan, samples, arm)
+        failed = [(c.name, c.max_error, c.tolerance) for c in solution.checks if not c.passed]
+        assert solution.passed and len(solution.checks) >= 10, (arm.name, failed)
