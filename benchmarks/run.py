@@ -1,6 +1,6 @@
 """Run loopkin's benchmarks, print a table and write the rows as JSON.
 
-    python benchmarks/run.py [--quick] [--out PATH] [--only chain,ik,rnea,scaling,export,arms]
+    python benchmarks/run.py [--quick] [--out PATH] [--only chain,ik,rnea,scaling,export,arms,paths]
 
 Benchmarks (each subject and its baseline are timed in the same run, interleaved, best of the repeats):
 
@@ -10,7 +10,8 @@ Benchmarks (each subject and its baseline are timed in the same run, interleaved
 - ``scaling``: the whole chain for N = 1e3 … 1e6 samples, time and peak memory;
 - ``export``: writing a rosbag2 and a controller-rate CSV against the solve they export;
 - ``arms``: the UR5 chain with orientation vs the Pinocchio floor, UR5 numerical IK (warm vs RTB ``ik_LM``, cold on
-  10 000 random poses), the batched UR closed form, the Panda's 6-D IK.
+  10 000 random poses), the batched UR closed form, the Panda's 6-D IK;
+- ``paths``: the path sampler against main's 3-point sampler it replaced, and on a 5-corner clothoid polyline.
 
 The peers come from the ``bench`` extra (``pip install -e '.[bench]'``, which ``make bench`` runs); without them
 their rows say "not installed" and the rest still runs.
@@ -31,6 +32,7 @@ import bench_chain
 import bench_export
 import bench_ik
 import bench_load
+import bench_paths
 import bench_rnea
 import bench_scaling
 from common import Row, machine
@@ -43,6 +45,7 @@ BENCHMARKS = {
     "export": bench_export.run,
     "load": bench_load.run,
     "arms": bench_arms.run,
+    "paths": bench_paths.run,
 }
 
 
