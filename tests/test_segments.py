@@ -17,8 +17,9 @@ SEGMENTS = {
     "line": Line.between(np.array([0.1, 0.2, 0.3]), np.array([0.4, 0.6, 0.3]), np.array([0.6, 0.8, 0.0]), 0.5),
     "arc": Arc(length=1.2 * R, origin=np.array([0.2, -0.1, 0.5]), rotation=FRAME, rho=R, theta_start=0.4),
     "clothoid_in": Clothoid(length=L, origin=np.array([0.0, 0.1, 0.2]), rotation=FRAME, rho=A, theta_start=0.0),
-    "clothoid_out": Clothoid(length=L, origin=np.array([0.0, 0.1, 0.2]), rotation=FRAME, rho=A, theta_start=THETA_L,
-                             sense=-1.0),  # fmt: skip
+    "clothoid_out": Clothoid(
+        length=L, origin=np.array([0.0, 0.1, 0.2]), rotation=FRAME, rho=A, theta_start=THETA_L, sense=-1.0
+    ),  # fmt: skip
 }
 
 
