@@ -19,7 +19,7 @@ SEGMENTS = {
     "clothoid_in": Clothoid(length=L, origin=np.array([0.0, 0.1, 0.2]), rotation=FRAME, rho=A, theta_start=0.0),
     "clothoid_out": Clothoid(
         length=L, origin=np.array([0.0, 0.1, 0.2]), rotation=FRAME, rho=A, theta_start=THETA_L, sense=-1.0
-    ),  # fmt: skip
+    ),
 }
 
 
