@@ -29,15 +29,17 @@ TOL_LOOP_SPEED = 1e-9
 
 
 def check_derived(parameter: str, points: dict[str, FloatArray]) -> None:
-    """Refuse derived lengths or points (Δ, O1, T1, T2) beyond ±MAX_MAGNITUDE, as the inputs are: a corner that is
-    nearly a reversal sends the loop centre far away for a given radius."""
+    """Refuse derived lengths or points as the inputs are: Δ (one value) beyond :data:`MAX_MAGNITUDE`, like
+    ``delta``; O1, T1, T2 beyond ±2 MAX_MAGNITUDE (M within the input bound plus at most Δ). A corner that is nearly
+    a reversal sends the loop centre far away for a given radius."""
     for name, value in points.items():
-        if not np.all(np.isfinite(value)) or np.abs(value).max() > MAX_MAGNITUDE:
+        bound = MAX_MAGNITUDE if value.size == 1 else 2.0 * MAX_MAGNITUDE
+        if not np.all(np.isfinite(value)) or np.abs(value).max() > bound:
             shown = float(value[0]) if value.size == 1 else value.tolist()
             raise DegenerateCorner(parameter, f"the corner gives {name} = {shown:.3g} m, out of range"
                                    if value.size == 1 else f"the corner gives {name} = {shown}, out of range",
-                                   f"derived lengths and points within ±{MAX_MAGNITUDE:g} m: a smaller {parameter} "
-                                   "or a wider corner angle BME")  # fmt: skip
+                                   f"Δ within {MAX_MAGNITUDE:g} m and O1, T1, T2 within ±{2 * MAX_MAGNITUDE:g} m: a "
+                                   f"smaller {parameter} or a wider corner angle BME")  # fmt: skip
 
 
 def check_frame(parameter: str, rotation: FloatArray) -> None:
