@@ -220,7 +220,7 @@ def fig_accelerations_clothoid(plan: LoopTrajectory, dt: float) -> Figure:
     samples = companion.sample_uniform(dt)
     L = companion.corners[0].geometry["clothoid_length"]
     title = f"Acceleration, loop with clothoid transitions (L = {L * 1e3:.3g} mm; Fig. 7 companion)"
-    return _vector_figure(companion, samples, samples.acceleration, "a", "m/s²", title)
+    return _vector_figure(companion, samples, samples.acceleration, "a", "acceleration", "m/s²", title)
 
 
 def plan_figures(plan: Plan, samples: CartesianSamples) -> dict[str, Figure]:
