@@ -121,8 +121,9 @@ def test_demo_writes_everything(demo):
     solve = json.loads((demo / "solve.json").read_text())
     assert [d["arm"] for d in solve] == list(arms) and all(d["passed"] for d in solve)
     index = (demo / "index.html").read_text()
-    # 18 figures of the solve (with Fig. 7's clothoid companion), 1 of the tracking study's small instance
-    assert 'href="replay.html"' in index and index.count("<img") == 19 and "numerical_ik_warm" in index
+    # 18 figures of the solve (with Fig. 7's clothoid companion), 1 of the tracking study's small instance, and
+    # the two of the "how fast / which corner" section (issue 12)
+    assert 'href="replay.html"' in index and index.count("<img") == 18 + 1 + 2 and "numerical_ik_warm" in index
     for png in demo.glob("*.png"):
         assert png.read_bytes()[:8] == PNG
 
@@ -134,6 +135,24 @@ def test_demo_links_a_small_tracking_study(demo):
     rows = (demo / "study" / "table.csv").read_text().splitlines()
     assert len(rows) == 1 + 6 and all(",ok," in row for row in rows[1:])  # 3 radii × 2 stiffnesses, all simulated
     assert "Smallest loop radius" in (demo / "study" / "summary.md").read_text()
+
+
+def test_demo_has_the_how_fast_which_corner_section(demo):
+    """feasibility.json's fits are loopkin.feasibility.fit's (same samples), compare.csv has every strategy on every
+    arm at both speeds, and the page shows the section with its two figures."""
+    from loopkin.feasibility import STRATEGIES, fit
+    from loopkin.output.feasibility import DEMO_SAMPLES
+    from loopkin.robots import load_arm
+
+    doc = json.loads((demo / "feasibility.json").read_text())
+    plan = plan_loop((0.5, 0.5, 1), (0.54, 0.53, 1), (0.54, 0.5, 1), v_max=0.25, delta=0.02)
+    scara = next(f for f in doc["fit"] if f["arm"] == "scara")
+    assert scara["v_max"] == fit(plan, load_arm("scara"), samples=DEMO_SAMPLES).v_max
+    assert {p["arm"] for p in doc["place"]} == {"anthropomorphic", "scara", "cartesian"}
+    rows = (demo / "compare.csv").read_text().splitlines()
+    assert len(rows) - 1 == 3 * len(STRATEGIES) * 2
+    index = (demo / "index.html").read_text()
+    assert "How fast / which corner" in index and 'src="which_corner.png"' in index and 'src="loop_size.png"' in index
 
 
 def test_demo_reruns_into_its_own_folder_but_not_into_a_users(demo, tmp_path, capsys):

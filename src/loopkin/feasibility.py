@@ -646,7 +646,7 @@ def place(
 
     refitted = (score(np.array([*p.xyz, p.yaw]), full=True) for p in ends[:top])
     best = tuple(sorted((dataclasses.replace(p, at_edge=edges(p)) for p in refitted), key=lambda p: -p.score))
-    if default.score >= best[0].score:
+    if default.score >= best[0].score * (1 - 1e-6):  # the default is as good (within 1e-6): keep it, say so
         best = (default, *best)
     return PlaceResult(name, objective, best, default, tuple(ends), agreeing, bounds, calls)
 

@@ -142,6 +142,7 @@ def _index_html(
     figures: Sequence[Path],
     replay: str,
     failures: Sequence[str] = (),
+    feasibility: str = "",
 ) -> str:
     images = "\n".join(
         f'<figure><img src="{f.name}" alt="{html.escape(caption(f.stem))}"><figcaption>{html.escape(caption(f.stem))}'
@@ -169,6 +170,7 @@ Data: <a href="plan.json">plan.json</a>, <a href="solve.json">solve.json</a>, <a
 {html_table((*CHECK_COLUMNS, "what it checks"), _explained_check_rows(solutions))}
 <h2>Peaks and limits</h2>
 {html_table(PEAK_COLUMNS, peak_rows(solutions))}
+{feasibility}
 <h2>Figures</h2>
 {images}
 </body></html>
@@ -229,7 +231,12 @@ def write_demo(
     written.append(Path(replay))
     study_files = list(study(folder / STUDY_FOLDER)) if study is not None else []  # issue-13: tracking study
     written.extend(study_files)
-    page = _index_html(plan, solutions, figures, "replay.html", failures)
+    # Issue 12's "how fast / which corner" section: fit, place, compare (loopkin.output.feasibility).
+    from loopkin.output.feasibility import feasibility_section
+
+    section, feasibility_files = feasibility_section(folder, plan, [s.arm for s in solutions], overwrite=ours)
+    written.extend(feasibility_files)
+    page = _index_html(plan, solutions, figures, "replay.html", failures, section)
     text("index.html", page.replace("</body></html>", _study_html(folder, study_files) + "</body></html>"))
     mark_folder(folder)
     return DemoOutput(folder=folder, files=tuple(written))

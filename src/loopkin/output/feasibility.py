@@ -204,3 +204,71 @@ def fig_radius(sweeps: Sequence[Any], paper_radius: float | None = None) -> Any:
     ax[1, 0].set_xlabel("loop radius R [mm]")
     ax[0, 0].set_title("Effect of loop size: fastest feasible speed and cycle time")
     return fig
+
+
+#: The demo's budgets: fewer samples and a smaller search than the commands' defaults, so the demo stays quick; the
+#: section says so and names the commands that run the full ones.
+DEMO_SAMPLES = 500
+DEMO_RADII = (0.25, 0.5, 1.0, 2.0, 4.0)  # × the plan's loop radius
+DEMO_PLACE = "popsize 3, 4 generations, 2 local searches of 30 evaluations, 200 samples"
+
+
+def feasibility_section(folder: Any, plan: Any, arms: Sequence[Any], *, overwrite: bool) -> tuple[str, list[Any]]:
+    """The demo's "how fast / which corner" section: fit, place and compare on ``plan``'s corner for ``arms``;
+    writes ``feasibility.json``, ``compare.csv``, ``which_corner.png`` and ``loop_size.png`` into ``folder`` and
+    returns the HTML and the files written."""
+    import html
+    import json
+    from pathlib import Path
+
+    from loopkin.feasibility import STRATEGIES, compare, corner_plans, corner_polyline, fit, place, radius_sweep
+    from loopkin.output.files import atomic_write, atomic_write_text
+    from loopkin.output.plots import save_figure
+    from loopkin.output.records import html_table
+    from loopkin.paths.polyline import plan_polyline
+
+    folder = Path(folder)
+    points = corner_polyline(plan)
+    geometry = getattr(plan, "geometry", None)
+    delta = getattr(geometry, "delta", None)
+    plans, missing = corner_plans(points, STRATEGIES, v_max=plan.v_max, delta=delta)
+    fits = [fit(plan, arm, samples=DEMO_SAMPLES) for arm in arms]
+    placements = [place(plan, arm.name, popsize=3, maxiter=4, starts=2, local_evaluations=30, samples=200)
+                  for arm in arms]  # fmt: skip
+    comparison = compare(plans, arms, points, common_speed=plan.v_max, samples=DEMO_SAMPLES, missing=missing)
+    written: list[Path] = []
+    sweeps = []
+    loop = plans.get("loop")
+    if loop is not None and len(points) == 3:
+        radius = float(loop.corners[0].geometry["R"])
+        sweeps = [radius_sweep(lambda R: plan_polyline(points, "loop", v_max=plan.v_max, radius=R), arm,
+                               [radius * k for k in DEMO_RADII], samples=DEMO_SAMPLES) for arm in arms]  # fmt: skip
+        written.append(save_figure(fig_radius(sweeps, radius), folder / "loop_size.png", overwrite=overwrite))
+    written.append(save_figure(fig_tradeoff(comparison), folder / "which_corner.png", overwrite=overwrite))
+    written.append(atomic_write(folder / "compare.csv", lambda h: write_compare_csv(h, comparison), parameter="out",
+                                overwrite=overwrite))  # fmt: skip
+    document = {"fit": [f.record() for f in fits], "place": [p.record() for p in placements],
+                "compare": comparison.record(), "radius_sweep": [s.record() for s in sweeps]}  # fmt: skip
+    text = json.dumps(document, indent=2) + "\n"
+    written.append(atomic_write_text(folder / "feasibility.json", text, parameter="out", overwrite=overwrite))
+
+    def pre(block: str) -> str:
+        return f"<pre>{html.escape(block)}</pre>"
+
+    figures = "".join(f'<figure><img src="{p.name}" alt="{p.stem}"></figure>' for p in written if p.suffix == ".png")
+    section = f"""<h2>How fast / which corner</h2>
+<p>The fastest feasible v_max of each arm on this path, in closed form over 1 m/s-scaled samples and refined between
+them (<code>loopkin fit</code>); the base placement that maximises it (<code>loopkin place</code>, here with a small
+search budget: {DEMO_PLACE}); and the corner strategies compared, each at its own fastest feasible speed and all at
+v_max = {plan.v_max:g} m/s (<code>loopkin compare</code>). Data: <a href="feasibility.json">feasibility.json</a>,
+<a href="compare.csv">compare.csv</a>.</p>
+<h3>Fastest feasible speed</h3>
+{html_table(FIT_COLUMNS, fit_rows(fits))}
+<h3>Base placement</h3>
+{pre(place_text(placements))}
+<h3>Corner strategies</h3>
+{html_table(COMPARE_COLUMNS, compare_rows(comparison))}
+{pre(compare_text(comparison).split(chr(10) * 2, 1)[1] if chr(10) * 2 in compare_text(comparison) else "")}
+{figures}
+"""
+    return section, written
