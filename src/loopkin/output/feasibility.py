@@ -167,7 +167,8 @@ def fig_tradeoff(comparison: Any) -> Any:
                    textcoords="offset points")  # fmt: skip
     deviations = [r.max_deviation * 1e3 for r in comparison.fastest]
     if deviations:
-        a.set_xlim(0.0, 1.2 * max(deviations) + 1e-3)
+        right = 1.2 * max(deviations) + 1e-3
+        a.set_xlim(-0.04 * right, right)  # markers at 0 (a stop passes through the corner) stay whole
     a.ticklabel_format(useOffset=False)
     none = [f"{arm}/{s}" for (s, arm), f in comparison.fits.items() if not f.feasible]
     a.set_xlabel("largest deviation from the sharp corner [mm]")
