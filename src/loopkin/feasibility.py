@@ -872,19 +872,27 @@ def compare(
     """Compare the corner strategies ``plans`` (name → a plan of that strategy at any speed) on ``arms``: each at
     its own fastest feasible speed (:func:`fit`) and all at ``common_speed`` [m/s]; ``corner`` (K, 3) is the sharp
     polyline [m] the deviations are measured from."""
+    from loopkin.errors import LoopkinError
+
     fits: dict[tuple[str, str], Fit] = {}
     fastest: list[Metrics] = []
     common: list[Metrics] = []
+    left_out = dict(missing or {})
     for arm in arms:
         for name, plan in plans.items():
-            result = fit(plan, arm, branch, samples=samples, jerk_impulses=jerk_impulses)
+            try:  # an arm that cannot follow a strategy (unreachable, singular, branch lost) is a row left out
+                result = fit(plan, arm, branch, samples=samples, jerk_impulses=jerk_impulses)
+                row = strategy_metrics(with_speed(plan, common_speed), arm, corner, strategy=name, speed="common",
+                                       branch=branch)  # fmt: skip
+            except LoopkinError as error:
+                left_out[f"{name} on {arm.name}"] = str(error)
+                continue
             fits[(name, arm.name)] = result
+            common.append(row)
             if result.feasible:
                 fastest.append(strategy_metrics(with_speed(plan, result.v_max), arm, corner, strategy=name,
                                                 speed="fastest", branch=branch))  # fmt: skip
-            common.append(strategy_metrics(with_speed(plan, common_speed), arm, corner, strategy=name,
-                                           speed="common", branch=branch))  # fmt: skip
-    return Comparison(common_speed, fits, tuple(fastest), tuple(common), dict(missing or {}))
+    return Comparison(common_speed, fits, tuple(fastest), tuple(common), left_out)
 
 
 @dataclass(frozen=True)

@@ -233,7 +233,7 @@ def feasibility_section(folder: Any, plan: Any, arms: Sequence[Any], *, overwrit
     geometry = getattr(plan, "geometry", None)
     delta = getattr(geometry, "delta", None)
     plans, missing = corner_plans(points, STRATEGIES, v_max=plan.v_max, delta=delta)
-    fits = [fit(plan, arm, samples=DEMO_SAMPLES) for arm in arms]
+    fits = [fit(plan, arm, samples=DEMO_SAMPLES) for arm in arms]  # the arms solved the plan already
     placements = [place(plan, arm.name, popsize=3, maxiter=4, starts=2, local_evaluations=30, samples=200)
                   for arm in arms]  # fmt: skip
     comparison = compare(plans, arms, points, common_speed=plan.v_max, samples=DEMO_SAMPLES, missing=missing)
