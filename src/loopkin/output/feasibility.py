@@ -256,7 +256,14 @@ def feasibility_section(folder: Any, plan: Any, arms: Sequence[Any], *, overwrit
     def pre(block: str) -> str:
         return f"<pre>{html.escape(block)}</pre>"
 
-    figures = "".join(f'<figure><img src="{p.name}" alt="{p.stem}"></figure>' for p in written if p.suffix == ".png")
+    captions = {
+        "which_corner": "Which corner: cycle time at the fastest feasible speed against the largest deviation from "
+        "the sharp corner, one marker per strategy (shape) and arm (colour).",
+        "loop_size": "Effect of loop size: the fastest feasible v_max and the cycle time against the loop radius, "
+        "per arm (the paper's R dashed).",
+    }
+    figures = "".join(f'<figure><img src="{p.name}" alt="{p.stem}"><figcaption>{html.escape(captions[p.stem])}'
+                      "</figcaption></figure>" for p in written if p.suffix == ".png")  # fmt: skip
     section = f"""<h2>How fast / which corner</h2>
 <p>The fastest feasible v_max of each arm on this path, in closed form over 1 m/s-scaled samples and refined between
 them (<code>loopkin fit</code>); the base placement that maximises it (<code>loopkin place</code>, here with a small
