@@ -22,7 +22,7 @@ pytest.importorskip("distributed")
 
 from loopkin.cli import main
 from loopkin.study.evaluate import COLUMNS
-from loopkin.study.sweep import evaluate_in_process, grid_points, read_table, run_sweep
+from loopkin.study.sweep import evaluate_in_process, grid_points, parse_range, read_table, run_sweep
 
 ARGS = ["--arm", "anthropomorphic", "--radius", "0.006:0.012:2", "--vmax", "0.8:1.0:2", "--stiffness", "1",
         "--quiet"]  # fmt: skip
@@ -129,11 +129,20 @@ def test_refuses_a_used_folder_and_a_missing_scheduler(tmp_path: Path, capsys: p
     assert "scheduler: cannot connect" in capsys.readouterr().err
 
 
-def test_ctrl_c_on_the_command_keeps_the_finished_rows(expected, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+#: A longer sweep (16 points, ~0.1 s each) for the real-SIGINT test: with the 4 points above, an idle machine
+#: finished the sweep between the first row on disk and the signal, and the test then tested nothing.
+LONG_ARGS = ["--arm", "anthropomorphic", "--radius", "0.006:0.012:4", "--vmax", "0.8:1.0:4", "--stiffness", "1",
+             "--quiet"]  # fmt: skip
+LONG_POINTS = grid_points(["anthropomorphic"], parse_range("radius", "0.006:0.012:4"),
+                          parse_range("vmax", "0.8:1.0:4"), [1.0])  # fmt: skip
+
+
+def test_ctrl_c_on_the_command_keeps_the_finished_rows(tmp_path: Path) -> None:
     """A real SIGINT to `loopkin study tracking` (1 worker) once the first rows are on disk: exit status 130, a
     one-line message, the finished rows kept; `--resume` then completes the same table."""
     out = tmp_path / "sweep"
-    command = [sys.executable, "-m", "loopkin.cli", "study", "tracking", *ARGS, "--workers", "1", "--out", str(out)]
+    command = [sys.executable, "-m", "loopkin.cli", "study", "tracking", *LONG_ARGS, "--workers", "1",
+               "--out", str(out)]  # fmt: skip
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 240
     while not (out / "table.csv").exists() or len((out / "table.csv").read_text().splitlines()) < 2:
@@ -144,7 +153,7 @@ def test_ctrl_c_on_the_command_keeps_the_finished_rows(expected, tmp_path: Path)
     _, err = process.communicate(timeout=120)
     assert process.returncode == 130, err
     kept = read_table(out)
-    assert 1 <= len(kept) < len(POINTS), "the sweep finished before the interrupt: nothing was tested"
-    assert f"{len(kept)} of {len(POINTS)} rows kept" in err
-    assert main(["study", "tracking", *ARGS, "--workers", "1", "--out", str(out), "--resume"]) == 0
-    _same(read_table(out), expected)
+    assert 1 <= len(kept) < len(LONG_POINTS), "the sweep finished before the interrupt: nothing was tested"
+    assert f"{len(kept)} of {len(LONG_POINTS)} rows kept" in err
+    assert main(["study", "tracking", *LONG_ARGS, "--workers", "1", "--out", str(out), "--resume"]) == 0
+    _same(read_table(out), evaluate_in_process(LONG_POINTS))
