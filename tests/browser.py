@@ -162,6 +162,30 @@ def screenshots(
         shutil.rmtree(work, ignore_errors=True)
 
 
+def dump_dom(page: Path, budget_ms: int, *, timeout: float = 90.0) -> str:
+    """The DOM of the local file ``page`` serialised after ``budget_ms`` of virtual time (``--dump-dom``)."""
+    chromium = require_chromium()
+    work = Path(tempfile.mkdtemp(prefix="loopkin-chromium-"))
+    try:
+        args = [
+            chromium,
+            *CHROMIUM_FLAGS,
+            f"--user-data-dir={work / 'profile'}",
+            f"--virtual-time-budget={int(budget_ms)}",
+            "--dump-dom",
+            page.resolve().as_uri(),
+        ]
+        try:
+            done = subprocess.run(args, capture_output=True, text=True, timeout=timeout, start_new_session=True)
+        except subprocess.TimeoutExpired as exc:
+            raise AssertionError(f"chromium --dump-dom took more than {timeout} s for {page}") from exc
+        tail = "\n".join(done.stderr.splitlines()[-15:])
+        assert done.returncode == 0 and done.stdout, f"chromium --dump-dom failed ({done.returncode}):\n{tail}"
+        return done.stdout
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
 def load_rgb(png: Path) -> NDArray[np.uint8]:
     """The screenshot as an (H, W, 3) uint8 array."""
     from PIL import Image

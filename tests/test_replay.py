@@ -340,22 +340,34 @@ MAGENTA_PATH = dict(hue=300.0, width=15.0, min_saturation=0.5, min_value=0.5)  #
 def test_loop_view_frames_the_path_and_the_tool_moves_along_it(
     tmp_path: Path, replay_arms: dict[str, ReplayArm]
 ) -> None:
-    """The SCARA's loop view (the arm whose quill hid the loop): the path's pixel bounding box spans ≥ 25 % of the
-    frame width, and the tool sphere is on the path (its centre ≤ 25 px from a path pixel) at two moments and moves
-    ≥ 40 px between them. Also: an unknown view is refused, and the page offers every preset and a clock."""
+    """The SCARA's loop view (the arm whose quill hid the loop), paused at two trajectory times (``at=``, one on the
+    straight B→M, one on the loop): the path's pixel bounding box spans ≥ 25 % of the frame width, the tool sphere is
+    seen (≥ 30 cyan pixels, it is drawn over the markers and links) on the path (its centre ≤ 25 px from a path pixel)
+    and moves ≥ 40 px between the two; the clock reads the paused time to the millisecond. Also: an unknown view and a
+    time outside the trajectory are refused, and the page offers every preset."""
     browser.require_chromium()
     arms = [replay_arms[name] for name in ARM_NAMES]
     t = np.arange(arms[0].q.shape[0]) * DT
     with pytest.raises(InvalidInput, match="view"):
         replay.replay_html(arms, t, view="loop-nobody")
-    page = write_replay_html(arms, t, tmp_path / "loop.html", slowdown=2.0, view="loop-scara")  # 1.63 s playback
-    text = page.read_text(encoding="utf-8")
+    with pytest.raises(InvalidInput, match="at"):
+        replay.replay_html(arms, t, at=t[-1] + 0.1)
+    times = (0.2 * t[-1], 0.6 * t[-1])  # [s] on B→M, and on the loop (between T1 and T2 for this plan)
+    pages = [
+        write_replay_html(arms, t, tmp_path / f"loop-{i}.html", slowdown=2.0, view="loop-scara", at=at)
+        for i, at in enumerate(times)
+    ]
+    text = pages[0].read_text(encoding="utf-8")
     for name in ("scene", *(f"loop-{name}" for name in ARM_NAMES)):
         assert f'"name": "{name}"' in text
-    assert 'id="loopkin-time"' in text
-    early, late = browser.screenshots([(page, tmp_path / "early.png", 300), (page, tmp_path / "late.png", 900)])
+    for page, at in zip(pages, times, strict=True):
+        dom = browser.dump_dom(page, 1500)
+        clock = re.search(r'id="loopkin-time">([^<]*)<', dom)
+        assert clock is not None, "no clock in the rendered page"
+        assert clock[1] == f"t = {at:.3f} s (paused)", f"clock reads {clock[1]!r} at {at} s"
+    shots = browser.screenshots([(page, tmp_path / f"at-{i}.png", 1500) for i, page in enumerate(pages)])
     centres = []
-    for shot in (early, late):
+    for shot in shots:
         assert shot.errors == (), f"JavaScript errors in {shot.png}: {shot.errors}"
         rgb = browser.load_rgb(shot.png)
         path = browser.hue_mask(rgb, **MAGENTA_PATH)
@@ -372,7 +384,20 @@ def test_loop_view_frames_the_path_and_the_tool_moves_along_it(
         centres.append(centre)
     moved = float(np.linalg.norm(centres[1] - centres[0]))
     print(f"tool moved {moved:.1f} px")
-    assert moved >= 40.0, f"the tool sphere moved {moved:.0f} px between {early.png} and {late.png}, not ≥ 40"
+    assert moved >= 40.0, f"the tool sphere moved {moved:.0f} px between {shots[0].png} and {shots[1].png}, not ≥ 40"
+
+
+@pytest.mark.browser
+def test_tool_sphere_is_seen_at_the_end_inside_the_e_marker(tmp_path: Path, replay_arms: dict[str, ReplayArm]) -> None:
+    """Paused at t_N, the tool sits inside the (larger) E marker; it is drawn over it, so ≥ 30 cyan pixels show."""
+    browser.require_chromium()
+    arms = [replay_arms[name] for name in ARM_NAMES]
+    t = np.arange(arms[0].q.shape[0]) * DT
+    page = write_replay_html(arms, t, tmp_path / "end.html", view="loop-scara", at=float(t[-1]))
+    (shot,) = browser.screenshots([(page, tmp_path / "end.png", 1500)])
+    assert shot.errors == (), f"JavaScript errors in {shot.png}: {shot.errors}"
+    tool = browser.hue_mask(browser.load_rgb(shot.png), **CYAN_TOOL)
+    assert tool.sum() >= 30, f"tool sphere not seen at the end in {shot.png}: {tool.sum()} cyan pixels"
 
 
 # --------------------------------------------------------------------------------------------------------------------

@@ -111,9 +111,16 @@ def test_length_and_time_add_up(plan):
     simpson = dt / 3 * (speed[0] + speed[-1] + 4 * speed[1:-1:2].sum() + 2 * speed[2:-1:2].sum())
     assert simpson == pytest.approx(g.total, rel=1e-6)  # the speed's kinks at T1, T2 cost Simpson its 4th order
     # The distance travelled is continuous, grows from 0 to the total, and its finite difference is the speed.
-    d = plan.sample(t).distance
+    samples = plan.sample(t)
+    d = samples.distance
     assert d[0] == 0.0 and d[-1] == pytest.approx(g.total, rel=1e-14) and np.all(np.diff(d) >= -1e-15)
-    np.testing.assert_allclose(np.diff(d) / dt, 0.5 * (speed[1:] + speed[:-1]), atol=1e-4 * plan.v_max)
+    # The trapezoid rule's error on one step is dt²/12 · d³s/dt³ somewhere in it (per unit time); |d³s/dt³| is the
+    # jerk on the straights and 0 on the loop, so it is at most the largest sampled jerk. The 5 % covers the jerk
+    # between samples; eps·d/dt the rounding of the difference. A fixed 1e-4·v_max failed on a short, fast B→M leg
+    # (0.026 s, where the error is 2.7e-3 m/s and the bound 2.72e-3).
+    jerk = np.linalg.norm(samples.jerk, axis=1).max()
+    bound = 1.05 * dt**2 / 12 * jerk + 4 * np.finfo(float).eps * g.total / dt
+    np.testing.assert_allclose(np.diff(d) / dt, 0.5 * (speed[1:] + speed[:-1]), rtol=0, atol=bound)
 
 
 def test_ME_segment_matches_the_paper_shift_tau():

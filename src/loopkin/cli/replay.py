@@ -15,11 +15,17 @@ def run(args: argparse.Namespace) -> int:
 
     if args.html is None and args.force:
         raise InvalidInput("force", "--force only applies to --html", "--force together with --html PATH")
+    if args.html is None and args.view != "scene":
+        raise InvalidInput("view", "camera presets are in the --html page only", "--view together with --html PATH")
+    if args.html is None and args.at is not None:
+        raise InvalidInput("at", "--at only applies to --html", "--at together with --html PATH")
     result = solve_all(args, validate=False)  # the replay shows the motion only: no cross-checks
     arms = replay_arms(result.trajectory, result.solutions)
     t = result.samples.t
     if args.html is not None:
-        path = write_replay_html(arms, t, args.html, slowdown=args.slowdown, overwrite=args.force)
+        path = write_replay_html(
+            arms, t, args.html, slowdown=args.slowdown, overwrite=args.force, view=args.view, at=args.at
+        )
         emit(f"replay written to {path}")
     else:
         serve_live(arms, t, slowdown=args.slowdown, zmq_url=args.zmq_url)
@@ -31,6 +37,10 @@ def register(commands: Any, parsers: Parsers) -> None:
     replay.add_argument("--html", type=Path, metavar="PATH", help="write a self-contained HTML file instead")
     replay.add_argument("--slowdown", type=parse_number, default=1.0, metavar="K",
                         help="play K times slower than real time (2: half speed)")  # fmt: skip
+    replay.add_argument("--view", default="scene", metavar="NAME",
+                        help="camera preset shown first: scene or loop-<arm> (a button for each)")  # fmt: skip
+    replay.add_argument("--at", type=parse_number, default=None, metavar="S",
+                        help="with --html: open paused at trajectory time S [s] (or #t=S in its URL)")  # fmt: skip
     replay.add_argument("--zmq-url", metavar="URL", help="use a running meshcat server (tcp://127.0.0.1:6000)")
     replay.add_argument("--force", action="store_true", help="overwrite an existing --html file")
     replay.set_defaults(run=run)

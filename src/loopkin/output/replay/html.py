@@ -69,10 +69,12 @@ var loopkin_config = {config};
 """
 
 
-#: The page's own controls: camera presets (buttons and ``#view=NAME`` in the URL), labels projected every frame
-#: (HTML over the canvas, at the drawn objects' origins), and the trajectory time t = t_0 + τ / slowdown of the
-#: playback time τ. Eye and target are meshcat's world (z up) shifted by −centre; the camera lives in the Rx(90°)
-#: 'rotated' node, so they are set as (x, z, −y).
+#: The page's own controls: camera presets (buttons and ``#view=NAME`` in the URL), a pause at a trajectory time
+#: (``#t=SECONDS``, or ``at=`` when the page is written), labels projected every frame (HTML over the canvas, at the
+#: drawn objects' origins), and the trajectory time t = t_0 + τ / slowdown of the playback time τ. The tool sphere is
+#: drawn over everything (no depth test, drawn last): it stays visible inside the B, M and E markers and behind the
+#: links. Eye and target are meshcat's world (z up) shifted by −centre; the camera lives in the Rx(90°) 'rotated'
+#: node, so they are set as (x, z, −y).
 _OVERLAY_JS = """
 (function () {
   const C = loopkin_config;
@@ -86,16 +88,35 @@ _OVERLAY_JS = """
     layer.appendChild(el);
     return { el: el, spec: spec };
   });
+  for (const arm of C.arms) {
+    const tool = node([arm.label, "robot", "tool", "<object>"]);
+    tool.renderOrder = 10;
+    tool.material.depthTest = false;
+    tool.material.depthWrite = false;
+  }
+  function params() {
+    const out = {};
+    for (const part of location.hash.replace(/^#/, "").split("&")) {
+      const eq = part.indexOf("=");
+      if (eq > 0) out[part.slice(0, eq)] = decodeURIComponent(part.slice(eq + 1));
+    }
+    return out;
+  }
+  function setHash(key, value) {
+    const p = params();
+    p[key] = value;
+    location.hash = Object.entries(p).map(([k, v]) => k + "=" + encodeURIComponent(v)).join("&");
+  }
   const bar = document.getElementById("loopkin-views");
   for (const view of C.views) {
     const button = document.createElement("button");
     button.textContent = view.title;
     button.dataset.view = view.name;
-    button.onclick = () => { location.hash = "view=" + view.name; };
+    button.onclick = () => setHash("view", view.name);
     bar.appendChild(button);
   }
   let current = C.views[0];
-  function apply(name) {
+  function applyView(name) {
     current = C.views.find((v) => v.name === name) || C.views[0];
     viewer.camera.position.set(...three(current.eye));
     viewer.controls.target.set(...three(current.target));
@@ -111,18 +132,31 @@ _OVERLAY_JS = """
     for (const b of bar.children) b.classList.toggle("on", b.dataset.view === current.name);
     viewer.set_dirty();
   }
-  function fromHash() {
-    const match = /view=([^&]+)/.exec(location.hash);
-    return match ? decodeURIComponent(match[1]) : C.default_view;
+  function applyTime(text) {
+    const animator = viewer.animator;
+    const t = text === undefined || text === null || text === "" ? NaN : Number(text);
+    if (!Number.isFinite(t)) {
+      if (!animator.playing) animator.play();
+      return;
+    }
+    const clamped = Math.min(Math.max(t, C.t0), C.t1);
+    animator.pause();
+    animator.seek((clamped - C.t0) * C.slowdown);
   }
-  window.addEventListener("hashchange", () => apply(fromHash()));
-  apply(fromHash());
+  function apply() {
+    const p = params();
+    applyView(p.view === undefined ? C.default_view : p.view);
+    applyTime(p.t === undefined ? C.at : p.t);
+  }
+  window.addEventListener("hashchange", apply);
+  apply();
   const clock = document.getElementById("loopkin-time");
   function frame() {
     requestAnimationFrame(frame);
     const action = viewer.animator.actions[0];
     const tau = action ? action.time : 0.0;
-    clock.textContent = "t = " + (C.t0 + tau / C.slowdown).toFixed(3) + " s";
+    const paused = viewer.animator.playing ? "" : " (paused)";
+    clock.textContent = "t = " + (C.t0 + tau / C.slowdown).toFixed(3) + " s" + paused;
     const cam = viewer.camera;
     const V = cam.matrixWorldInverse.elements, P = cam.projectionMatrix.elements;
     const w = layer.parentElement.clientWidth, h = window.innerHeight;
@@ -144,13 +178,21 @@ _OVERLAY_JS = """
 
 
 def _overlay_config(
-    arms: Sequence[ReplayArm], layout: _Layout, t0: float, slowdown: float, view: str
+    arms: Sequence[ReplayArm],
+    layout: _Layout,
+    span: tuple[float, float],
+    slowdown: float,
+    view: str,
+    at: float | None,
 ) -> dict[str, Any]:
-    """The page's views, labels and clock as JSON-ready data (see :data:`_OVERLAY_JS`)."""
+    """The page's views, labels, clock and pause time as JSON-ready data (see :data:`_OVERLAY_JS`)."""
     views = _views(arms, layout)
     names = [v.name for v in views]
     if view not in names:
         raise InvalidInput("view", repr(view), "one of " + ", ".join(names))
+    t0, t1 = span
+    if at is not None and not (np.isfinite(at) and t0 <= at <= t1):
+        raise InvalidInput("at", repr(at), f"a trajectory time in [{t0:g}, {t1:g}] s, or none to play")
 
     labels: list[dict[str, Any]] = []
     for arm, label, loop in zip(arms, layout.labels, views[1:], strict=True):
@@ -159,6 +201,8 @@ def _overlay_config(
             labels.append({"text": key, "node": [label, "markers", key], "views": [loop.name]})
     return {
         "t0": t0,
+        "t1": t1,
+        "at": at,
         "slowdown": slowdown,
         "default_view": view,
         "views": [
@@ -193,6 +237,7 @@ def replay_html(
     offsets: Any = None,
     fps: float = DEFAULT_FPS,
     view: str = "scene",
+    at: float | None = None,
 ) -> str:
     """The replay page as a string: meshcat's viewer (three.js) inlined, the scene, and an animation that starts on
     load and loops. Parameters as :func:`write_replay_html`."""
@@ -201,13 +246,14 @@ def replay_html(
 
     meshcat = _import_meshcat()
     motions, layout, tau = _prepare(arms, t, slowdown, offsets, fps)
+    times = np.asarray(t, dtype=float)
+    config = _overlay_config(arms, layout, (float(times[0]), float(times[-1])), float(slowdown), view, at)
     recorder = _SceneRecorder()
     vis = meshcat.Visualizer(window=recorder)
     _build_scene(vis, arms, motions, layout)
     # 10⁶ repetitions: the page loops "forever" (msgpack has no integer infinity).
     vis.set_animation(_animation(motions, layout, tau, fps), play=True, repetitions=1_000_000)
     commands = ",\n".join(f'"{base64.b64encode(c).decode("ascii")}"' for c in recorder.commands())
-    config = _overlay_config(arms, layout, float(np.asarray(t, dtype=float)[0]), float(slowdown), view)
     title = "loopkin replay: " + ", ".join(arm.name for arm in arms)
     return _HTML.format(
         title=html.escape(title),
@@ -228,6 +274,7 @@ def write_replay_html(
     overwrite: bool = False,
     fps: float = DEFAULT_FPS,
     view: str = "scene",
+    at: float | None = None,
 ) -> Path:
     """Write one self-contained HTML file (works offline, no server) that replays the arms' motion.
 
@@ -236,7 +283,9 @@ def write_replay_html(
     along x, at least :data:`DEFAULT_SPACING` apart; ``fps``: key frames per second of playback; ``view``: the
     camera preset shown first, ``"scene"`` (every arm) or ``"loop-<arm>"`` (one arm's path and markers, labelled
     B, M, E, T1, T2, O1); the page has a button per preset, ``#view=NAME`` in its URL picks one, and it shows the
-    trajectory time.
+    trajectory time; ``at``: a trajectory time [s] in [t_0, t_N] at which the page opens paused (``#t=SECONDS`` in
+    its URL does the same; without either it plays and loops). The tool sphere is drawn over everything, so it is
+    seen inside the B, M, E markers and behind links.
 
     The file is written to a temporary file in the same folder and moved in place; an existing file is refused with
     :class:`~loopkin.errors.OutputExists` unless ``overwrite``. Returns ``out_path``.
@@ -244,5 +293,5 @@ def write_replay_html(
     out_path = Path(out_path)
     if out_path.exists() and not overwrite:  # fail before the (slower) scene is built
         raise OutputExists("html", str(out_path))
-    page = replay_html(arms, t, slowdown=slowdown, offsets=offsets, fps=fps, view=view)
+    page = replay_html(arms, t, slowdown=slowdown, offsets=offsets, fps=fps, view=view, at=at)
     return atomic_write_text(out_path, page, parameter="html", overwrite=overwrite)
