@@ -1,29 +1,45 @@
 """Numerical IK for any fixed-base arm and any :class:`~loopkin.ik.tasks.ToolTask` (fixed, axis, free).
 
-Newton steps on the square system of :mod:`loopkin.ik.tasks` (task rows plus the held joints): with J_r the task
-rows of the LWA frame Jacobian restricted to the moving joints (k × k), one step is the damped least-squares step
-Δ = J_rᵀ (J_r J_rᵀ + λ² 1)⁻¹ e (λ = 1e-6: far below the smallest singular values on a useful path, so the step is
-Newton's to ~1e-12 relative, and still defined at a singularity), integrated with ``pin.integrate`` (continuous
-joints stay on their circle), capped at ``max_step`` and shortened by backtracking until |e| drops (Armijo,
-c = 1e-4). The held joints are set to their home values first and never move.
+The system is square (:mod:`loopkin.ik.tasks`: task rows plus the held joints): with J_r the task rows of the LWA
+frame Jacobian restricted to the moving joints (k × k) and e the task error, three solvers share one kinematics
+object (:class:`_Kinematics`: Pinocchio's frame Jacobian and live views of the tool placement, raw numpy, no SE(3)
+copies):
+
+- **along a path** (:func:`solve_task_path`): each sample starts from the quadratic extrapolation of the previous
+  three solutions and takes full Newton steps Δ = J_r⁻¹ e (LU, LAPACK ``dgesv``); a step that is singular, longer
+  than ``max_step`` or does not reduce |e| hands the sample to the damped solver below, from the same start;
+- **damped** (:func:`solve_task`, the fallback): the damped least-squares step Δ = J_rᵀ (J_r J_rᵀ + λ² 1)⁻¹ e
+  (λ = 1e-6: far below the smallest singular values on a useful path, so the step is Newton's to ~1e-12 relative,
+  and still defined at a singularity), capped at ``max_step`` and shortened by backtracking until |e| drops
+  (Armijo, c = 1e-4);
+- **cold** (:func:`solve_task_cold`): the damped solver with error-proportional damping (Levenberg-Marquardt) from
+  the starts nearest to the target pose (``q0`` and a table of random configurations within the joint limits,
+  :class:`ColdSeeds`), then random restarts, within a wall-time budget.
+
+Steps move q by ``pin.integrate`` (continuous joints stay on their circle; on models whose joints all have nq = nv
+that is q + Δ). The held joints are set to their home values first and never move.
 
 Success: position error ≤ ``tol_position`` (1e-10 m) and orientation error ≤ ``tol_orientation`` (1e-9 rad; the
-full rotation angle for ``fixed``, the angle between the z axes for ``axis``); the iteration aims at 1/100 of both
-(:data:`AIM`). Joint limits are not enforced here;
+full rotation angle for ``fixed``, the angle between the z axes for ``axis``), judged at the returned q; the
+iteration aims at 1/100 of both (:data:`AIM`). Joint limits are not enforced along a path;
 ``pipeline.check_limits`` reports them (clipping would stop the solver from finding the branch the equations give).
+The cold solver accepts only solutions within the position limits (revolute joints wrapped by 2π into them).
 """
 
 from __future__ import annotations
 
+import math
+import time
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
+from scipy.linalg.lapack import dgesv, dposv
 
 from loopkin.errors import InvalidInput
-from loopkin.ik.tasks import Configuration, ToolTask
+from loopkin.ik.tasks import ToolTask
 from loopkin.inputs import FloatArray
 
 TOL_POSITION = 1e-10  # [m]
@@ -35,8 +51,15 @@ AIM = 1e-2
 DAMPING = 1e-6
 #: Error-proportional damping of the cold solver (:func:`solve_task_cold`), λ² = DAMPING² + ADAPTIVE·|e|².
 ADAPTIVE = 1.0
+#: Newton steps a path sample may take before it is handed to the damped solver (from a good prediction one or two
+#: reach the aim).
+PATH_NEWTON_STEPS = 4
 _ARMIJO = 1e-4
 _MIN_ALPHA = 1.0 / 2**20
+#: The cold solver gives up a start after 6 halvings of a step (a local minimum): the next start is cheaper than
+#: more halvings (measured on 400 random UR5 poses: 99.5 % solved within 150 evaluations, against 99.0 % with 20).
+_COLD_MIN_ALPHA = 1.0 / 2**6
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 @dataclass(frozen=True)
@@ -55,9 +78,224 @@ class TaskIKResult:
         return bool(self.success.all())
 
 
-def _errors(task: ToolTask, config: Configuration, target: FloatArray) -> tuple[FloatArray, float, float]:
-    e = task.error(config.placement, target)
-    return e, float(np.linalg.norm(e[:3])), task.orientation_error(config.placement.rotation)
+@dataclass(frozen=True)
+class _ModelInfo:
+    """What the solvers need of a model beyond Pinocchio's calls: ``plain`` (every joint has nq = nv, so
+    q ⊕ Δ = q + Δ), ``revolute`` (nq,) (coordinates of 1-coordinate revolute joints: 2π turns give the same pose),
+    the position limits ``lower``, ``upper`` (nq,)."""
+
+    plain: bool
+    revolute: NDArray[np.bool_]
+    lower: FloatArray
+    upper: FloatArray
+
+
+_MODEL_INFO: dict[int, tuple[pin.Model, _ModelInfo]] = {}
+
+
+def _model_info(model: pin.Model) -> _ModelInfo:
+    hit = _MODEL_INFO.get(id(model))
+    if hit is not None and hit[0] is model:
+        return hit[1]
+    revolute = np.zeros(model.nq, dtype=bool)
+    for joint in model.joints[1:]:
+        name = joint.shortname()
+        if joint.nq == 1 and (name in ("JointModelRX", "JointModelRY", "JointModelRZ") or "Revolute" in name):
+            revolute[joint.idx_q] = True
+    info = _ModelInfo(plain=all(joint.nq == joint.nv for joint in model.joints), revolute=revolute,
+                      lower=np.array(model.lowerPositionLimit, dtype=float),
+                      upper=np.array(model.upperPositionLimit, dtype=float))  # fmt: skip
+    if len(_MODEL_INFO) >= 64:
+        _MODEL_INFO.clear()
+    _MODEL_INFO[id(model)] = (model, info)  # the model is kept alive with its entry, so the id stays its own
+    return info
+
+
+def _is_plain(model: pin.Model) -> bool:
+    return _model_info(model).plain
+
+
+class _Kinematics:
+    """One task's error and Jacobian on one model, on raw arrays: ``evaluate(q, goal)`` makes one Pinocchio call
+    (``computeFrameJacobian``, which also places the tool frame) and reads the placement through live views of
+    ``data.oMf`` (no SE(3) copies)."""
+
+    def __init__(self, model: pin.Model, data: pin.Data, frame_id: int, task: ToolTask) -> None:
+        self.model, self.data, self.frame_id, self.task = model, data, frame_id, task
+        self.mode = task.mode
+        self.rows = task.rows
+        self.target_R = np.ascontiguousarray(task.rotation)
+        self.selector = task.selector if task.mode == "axis" else None
+        self.active: NDArray[np.intp] | None = np.flatnonzero(task.active) if task.held else None
+        self.held_q = list(task.held_q)
+        self.home = np.asarray(task.home, dtype=float)
+        self.info = _model_info(model)
+        self.plain = self.info.plain
+        self.nv = model.nv
+        self.aim_p, self.aim_o = AIM * TOL_POSITION, AIM * TOL_ORIENTATION
+        placement = data.oMf[frame_id]
+        self.p = placement.translation  # live views into data: every later frame placement shows through
+        self.R = placement.rotation
+
+    def hold(self, q: FloatArray) -> None:
+        """Set the held joints of ``q`` (in place) to their home values."""
+        if self.held_q:
+            q[self.held_q] = self.home[self.held_q]
+
+    def evaluate(self, q: FloatArray, goal: FloatArray) -> tuple[FloatArray, FloatArray, float, float]:
+        """(J_r (k, k), e (k,) fresh, position error [m], orientation error [rad]) at ``q``."""
+        J = pin.computeFrameJacobian(self.model, self.data, q, self.frame_id, _LWA)
+        e = np.empty(self.rows)
+        e_p = e[:3]
+        np.subtract(goal, self.p, out=e_p)
+        ep = math.sqrt(e_p @ e_p)
+        if self.mode == "fixed":
+            w = pin.log3(self.target_R @ self.R.T)
+            e[3:] = w
+            eo = math.sqrt(w @ w)
+        elif self.mode == "axis":
+            z, z_t = self.R[:, 2], self.target_R[:, 2]
+            cross = np.cross(z, z_t)
+            e[3] = cross @ self.target_R[:, 0]
+            e[4] = cross @ self.target_R[:, 1]
+            eo = math.atan2(math.sqrt(cross @ cross), z @ z_t)
+            J = self.selector @ J
+        else:
+            eo = 0.0
+            J = J[:3]
+        if self.active is not None:
+            J = J[:, self.active]
+        return J, e, ep, eo
+
+    def evaluate_batch(self, Q: FloatArray, goals: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """:meth:`evaluate` at the rows of ``Q`` (M, nq) for ``goals`` (M, 3): J_r (M, k, k), e (M, k), position
+        and orientation errors (M,)."""
+        m = Q.shape[0]
+        J = np.empty((m, 6, self.nv))
+        p = np.empty((m, 3))
+        R = np.empty((m, 3, 3))
+        model, data, frame, pv, Rv = self.model, self.data, self.frame_id, self.p, self.R
+        for i in range(m):
+            J[i] = pin.computeFrameJacobian(model, data, Q[i], frame, _LWA)
+            p[i] = pv
+            R[i] = Rv
+        e = np.empty((m, self.rows))
+        e[:, :3] = goals - p
+        ep = np.sqrt(np.einsum("ij,ij->i", e[:, :3], e[:, :3]))
+        if self.mode == "fixed":
+            w = _log3_batch(self.target_R @ R.transpose(0, 2, 1))
+            e[:, 3:] = w
+            eo = np.sqrt(np.einsum("ij,ij->i", w, w))
+        elif self.mode == "axis":
+            z_t = self.target_R[:, 2]
+            cross = np.cross(R[:, :, 2], z_t)
+            e[:, 3] = cross @ self.target_R[:, 0]
+            e[:, 4] = cross @ self.target_R[:, 1]
+            eo = np.arctan2(np.sqrt(np.einsum("ij,ij->i", cross, cross)), R[:, :, 2] @ z_t)
+            J = self.selector @ J
+        else:
+            eo = np.zeros(m)
+            J = J[:, :3]
+        if self.active is not None:
+            J = J[:, :, self.active]
+        return J, e, ep, eo
+
+    def moved(self, q: FloatArray, step: FloatArray) -> FloatArray:
+        """q ⊕ step (step over the moving joints), a new array."""
+        if self.plain:
+            if self.active is None:
+                return q + step
+            out = q.copy()
+            out[self.active] += step
+            return out
+        dq = np.zeros(self.nv)
+        if self.active is None:
+            dq[:] = step
+        else:
+            dq[self.active] = step
+        return np.asarray(pin.integrate(self.model, q, dq), dtype=float)
+
+    def reached(self, ep: float, eo: float) -> bool:
+        return ep <= self.aim_p and eo <= self.aim_o
+
+
+def _damped_step(J: FloatArray, e: FloatArray, damping2: float) -> FloatArray:
+    """Δ = Jᵀ (J Jᵀ + λ² 1)⁻¹ e (Cholesky, LAPACK ``dposv``); least squares if that matrix is not positive definite
+    (λ too small at an exact singularity)."""
+    A = J @ J.T
+    A.flat[:: A.shape[0] + 1] += damping2
+    _, w, info = dposv(A, e)
+    if info != 0:
+        return np.asarray(np.linalg.lstsq(J, e, rcond=None)[0], dtype=float)
+    return np.asarray(J.T @ w, dtype=float)
+
+
+def _solve(
+    kin: _Kinematics,
+    goal: FloatArray,
+    q: FloatArray,
+    tol_position: float,
+    tol_orientation: float,
+    max_iter: int,
+    max_step: float,
+    adaptive: float = 0.0,
+    deadline: float = math.inf,
+    min_alpha: float = _MIN_ALPHA,
+) -> tuple[FloatArray, bool, int, float, float]:
+    """The damped solver from ``q`` (changed in place: held joints set): ``(q, success, iterations, position error
+    [m], orientation error [rad])``. Stops at the aim, after ``max_iter`` steps, when the line search finds no
+    descent (step fraction below ``min_alpha``), or once ``time.perf_counter()`` passes ``deadline`` [s]."""
+    kin.hold(q)
+    lam2 = DAMPING * DAMPING
+    aim_p, aim_o = AIM * tol_position, AIM * tol_orientation
+    J, e, ep, eo = kin.evaluate(q, goal)
+    merit = math.sqrt(e @ e)
+    it = 0
+    while not (ep <= aim_p and eo <= aim_o) and it < max_iter:
+        if deadline < math.inf and time.perf_counter() > deadline:
+            break
+        it += 1
+        # With ``adaptive`` > 0 the damping grows with the error (λ² = λ0² + adaptive·|e|², Sugihara's
+        # Levenberg-Marquardt): long, well-damped steps far from the solution, Newton's close to it.
+        step = _damped_step(J, e, lam2 + adaptive * merit * merit)
+        norm = math.sqrt(step @ step)
+        alpha = 1.0 if norm <= max_step else max_step / norm
+        while True:
+            trial = kin.moved(q, alpha * step)
+            J_new, e_new, ep_new, eo_new = kin.evaluate(trial, goal)
+            merit_new = math.sqrt(e_new @ e_new)
+            if merit_new <= (1.0 - _ARMIJO * alpha) * merit:
+                break
+            alpha *= 0.5
+            if alpha < min_alpha:  # no descent: round-off near the solution, or a local minimum (unreachable)
+                return q, bool(ep <= tol_position and eo <= tol_orientation), it, ep, eo
+        q, J, e, ep, eo, merit = trial, J_new, e_new, ep_new, eo_new, merit_new
+    return q, bool(ep <= tol_position and eo <= tol_orientation), it, ep, eo
+
+
+def _newton(
+    kin: _Kinematics, goal: FloatArray, q: FloatArray, max_step: float
+) -> tuple[FloatArray, int, float, float] | None:
+    """Full Newton steps from ``q`` until the aim: ``(q, steps, position error [m], orientation error [rad])``, or
+    None when a step is singular, longer than ``max_step`` (any joint), does not reduce |e| (Armijo) or
+    :data:`PATH_NEWTON_STEPS` do not reach the aim."""
+    J, e, ep, eo = kin.evaluate(q, goal)
+    merit = math.sqrt(e @ e)
+    for it in range(PATH_NEWTON_STEPS + 1):
+        if kin.reached(ep, eo):
+            return q, it, ep, eo
+        if it == PATH_NEWTON_STEPS:
+            return None
+        _, _, step, info = dgesv(J, e)
+        if info != 0 or not np.abs(step).max() <= max_step:
+            return None
+        q = kin.moved(q, step)
+        J, e, ep, eo = kin.evaluate(q, goal)
+        merit_new = math.sqrt(e @ e)
+        if not merit_new <= (1.0 - _ARMIJO) * merit:
+            return None
+        merit = merit_new
+    return None  # pragma: no cover - the loop returns
 
 
 def solve_task(
@@ -73,15 +311,20 @@ def solve_task(
     max_iter: int = 100,
     max_step: float = 0.5,
 ) -> tuple[FloatArray, bool, int, float, float]:
-    """Solve ``task`` for the tool position ``target`` (3,) [m] (base frame) from ``q0`` (nq,).
+    """Solve ``task`` for the tool position ``target`` (3,) [m] (base frame) from ``q0`` (nq,) with the damped
+    solver. Returns ``(q, success, iterations, position error [m], orientation error [rad])``; ``data`` is
+    overwritten."""
+    goal = _goal(target)
+    q = _start(model, q0)
+    kin = _Kinematics(model, data, frame_id, task)
+    return _solve(kin, goal, q, tol_position, tol_orientation, max_iter, max_step)
 
-    Returns ``(q, success, iterations, position error [m], orientation error [rad])``; ``data`` is overwritten.
-    """
-    goal = np.asarray(target, dtype=float)
+
+def _goal(target: Any) -> FloatArray:
+    goal = np.array(target, dtype=float)
     if goal.shape != (3,) or not np.all(np.isfinite(goal)):
         raise InvalidInput("target", f"got {goal!r}", "three finite coordinates [m]")
-    q = _start(model, q0)
-    return _solve(model, data, frame_id, task, goal, q, tol_position, tol_orientation, max_iter, max_step)
+    return goal
 
 
 def _start(model: pin.Model, q0: Any) -> FloatArray:
@@ -90,56 +333,6 @@ def _start(model: pin.Model, q0: Any) -> FloatArray:
     if q.shape != (model.nq,) or not np.all(np.isfinite(q)):
         raise InvalidInput("q0", f"got shape {q.shape}", f"({model.nq},) finite joint positions")
     return q
-
-
-def _solve(
-    model: pin.Model,
-    data: pin.Data,
-    frame_id: int,
-    task: ToolTask,
-    goal: FloatArray,
-    q: FloatArray,
-    tol_position: float,
-    tol_orientation: float,
-    max_iter: int,
-    max_step: float,
-    adaptive: float = 0.0,
-) -> tuple[FloatArray, bool, int, float, float]:
-    held_q = list(task.held_q)
-    q[held_q] = task.home[held_q]
-    active = task.active
-    P = task.selector
-    lam2 = DAMPING * DAMPING
-    eye = np.eye(task.rows)
-    config = Configuration(model, data, frame_id, q)
-    e, ep, eo = _errors(task, config, goal)
-    merit = float(np.linalg.norm(e))
-    it = 0
-    dq = np.zeros(model.nv)
-    aim_p, aim_o = AIM * tol_position, AIM * tol_orientation
-    while not (ep <= aim_p and eo <= aim_o) and it < max_iter:
-        it += 1
-        Jr = (P @ config.jacobian)[:, active]
-        # With ``adaptive`` > 0 the damping grows with the error (λ² = λ0² + adaptive·|e|², Sugihara's
-        # Levenberg-Marquardt): long, well-damped steps far from the solution, Newton's close to it.
-        damping2 = lam2 + adaptive * merit * merit
-        step = Jr.T @ np.linalg.solve(Jr @ Jr.T + damping2 * eye, e)
-        norm = float(np.linalg.norm(step))
-        alpha = 1.0 if norm <= max_step else max_step / norm
-        q_prev = config.q
-        while True:
-            dq[active] = alpha * step
-            config.update(pin.integrate(model, q_prev, dq))
-            e_new, ep_new, eo_new = _errors(task, config, goal)
-            merit_new = float(np.linalg.norm(e_new))
-            if merit_new <= (1.0 - _ARMIJO * alpha) * merit:
-                break
-            alpha *= 0.5
-            if alpha < _MIN_ALPHA:  # no descent: round-off near the solution, or a local minimum (unreachable)
-                config.update(q_prev)
-                return config.q, bool(ep <= tol_position and eo <= tol_orientation), it, ep, eo
-        e, ep, eo, merit = e_new, ep_new, eo_new, merit_new
-    return config.q, bool(ep <= tol_position and eo <= tol_orientation), it, ep, eo
 
 
 def solve_task_path(
@@ -152,31 +345,229 @@ def solve_task_path(
     predict: bool = True,
     max_iter: int = 100,
 ) -> TaskIKResult:
-    """:func:`solve_task` for every point of ``points_base`` (N, 3) [m] in order, each sample warm-started from the
-    previous solution (with ``predict``, from its linear extrapolation q_k-1 ⊕ (q_k-1 ⊖ q_k-2)). Sample 0 starts at
-    ``q0``. The result is the branch continued from sample 0 (the square system has isolated solutions)."""
+    """Solve ``task`` at every point of ``points_base`` (N, 3) [m] in order, each sample warm-started from the
+    previous solutions. Sample 0 starts at ``q0`` (damped solver). Then, with ``predict`` on models whose joints all
+    have nq = nv, blocks of samples at once (:func:`_path_block`: each start the quadratic extrapolation of the last
+    three solutions, Newton steps batched over the block); a sample a block cannot finish, and every sample
+    otherwise, is solved alone from the extrapolation of its predecessors (quadratic, 3 q_k-1 - 3 q_k-2 + q_k-3, or
+    linear, q_k-1 ⊕ (q_k-1 ⊖ q_k-2), on other models; without ``predict`` the previous solution): Newton steps, then
+    the damped solver (``max_iter`` steps) if they fail. A sample the Newton steps cannot finish (a poor start: a
+    jump in the path, a failed sample) restarts the history: the next samples extrapolate only from it on. The
+    result is the branch continued from sample 0 (the square system has isolated solutions; a block accepts a sample
+    only if its first Newton step moves no joint by more than :data:`BLOCK_FIRST_STEP`)."""
     points = np.asarray(points_base, dtype=float)
     if points.ndim != 2 or points.shape[1] != 3 or not np.all(np.isfinite(points)):
         raise InvalidInput("points", f"got shape {points.shape}", "an (N, 3) array of finite points [m]")
     start = _start(model, q0)
     n = points.shape[0]
-    data = model.createData()
-    q = np.empty((n, model.nq))
-    success = np.zeros(n, dtype=bool)
-    iterations = np.zeros(n, dtype=np.int64)
-    ep = np.empty(n)
-    eo = np.empty(n)
-    previous = current = start
-    for k in range(n):
-        guess = (
-            pin.integrate(model, current, pin.difference(model, previous, current)) if predict and k > 1 else current
-        )
-        result, success[k], iterations[k], ep[k], eo[k] = _solve(
-            model, data, frame_id, task, points[k], np.array(guess), TOL_POSITION, TOL_ORIENTATION, max_iter, 0.5
-        )
-        previous, current = current, result
-        q[k] = result
-    return TaskIKResult(q=q, success=success, iterations=iterations, position_error=ep, orientation_error=eo)
+    kin = _Kinematics(model, model.createData(), frame_id, task)
+    kin.hold(start)
+    out = TaskIKResult(q=np.empty((n, model.nq)), success=np.zeros(n, dtype=bool),
+                       iterations=np.zeros(n, dtype=np.int64), position_error=np.empty(n),
+                       orientation_error=np.empty(n))  # fmt: skip
+    q = out.q
+    batched = predict and kin.plain
+    size = BLOCK_START
+    smooth = 0  # the solutions from here on came from good predictions: the history a predictor may use
+    k = 0
+    while k < n:
+        history = k - smooth
+        if batched and history >= 3:
+            done = _path_block(kin, points, out, k, min(n, k + size))
+            if done:
+                k += done
+                size = min(BLOCK_MAX, 2 * size) if done == size else size
+                continue
+            size = max(BLOCK_START, size // 2)
+        if k == 0:
+            guess = start
+        elif not predict or history < 2:
+            guess = q[k - 1].copy()
+        elif not kin.plain:
+            guess = np.asarray(pin.integrate(model, q[k - 1], pin.difference(model, q[k - 2], q[k - 1])))
+        elif history == 2:
+            guess = 2.0 * q[k - 1] - q[k - 2]
+        else:
+            guess = 3.0 * (q[k - 1] - q[k - 2]) + q[k - 3]
+        goal = points[k]
+        fast = _newton(kin, goal, guess.copy(), 0.5) if k > 0 else None
+        if fast is not None:
+            q[k], out.iterations[k], out.position_error[k], out.orientation_error[k] = fast
+            out.success[k] = True
+        else:
+            q[k], out.success[k], out.iterations[k], out.position_error[k], out.orientation_error[k] = _solve(
+                kin, goal, guess, TOL_POSITION, TOL_ORIENTATION, max_iter, 0.5
+            )
+        if fast is None:
+            # a poor prediction (a jump in the path, a failed sample): extrapolating across it would throw the next
+            # starts further off (and can walk a joint through whole turns), so the history starts again here
+            smooth = k
+        k += 1
+    return out
+
+
+#: Samples per block of :func:`_path_block`: the first block, the largest (the block doubles after a block that
+#: finishes every sample, and halves after one that does not).
+BLOCK_START = 8
+BLOCK_MAX = 64
+#: Largest first Newton step [rad or m] (any joint) of a sample a block accepts: the extrapolated start must be
+#: close to the continued branch.
+BLOCK_FIRST_STEP = 0.05
+
+
+def _path_block(kin: _Kinematics, points: FloatArray, out: TaskIKResult, k: int, end: int) -> int:
+    """Solve samples k..end-1 (k ≥ 3) together: starts q_k-1 + d ∇q + d(d+1)/2 ∇²q (d = 1, 2, … samples ahead;
+    backward differences of the last three solutions), then full Newton steps batched over the samples (one
+    Pinocchio call per sample and step, the rest as (M, k, k) arrays). Writes the samples it finishes into ``out``
+    and returns how many, in order from k: it stops before the first sample whose step is singular or longer than
+    :data:`BLOCK_FIRST_STEP` (first step) or ``max_step`` 0.5, that does not reduce |e|, or that has not reached the
+    aim after :data:`PATH_NEWTON_STEPS` steps."""
+    q = out.q
+    m = end - k
+    d = np.arange(1, m + 1, dtype=float)[:, None]
+    first, second = q[k - 1] - q[k - 2], q[k - 1] - 2.0 * q[k - 2] + q[k - 3]
+    Q = q[k - 1] + d * first + (0.5 * d * (d + 1.0)) * second
+    goals = points[k:end]
+    alive = np.arange(m)
+    finished = np.zeros(m, dtype=bool)
+    failed = np.zeros(m, dtype=bool)
+    steps = np.zeros(m, dtype=np.int64)
+    ep = np.empty(m)
+    eo = np.empty(m)
+    merit_prev = np.full(m, np.inf)
+    for it in range(PATH_NEWTON_STEPS + 1):
+        J, e, ep_a, eo_a = kin.evaluate_batch(Q[alive], goals[alive])
+        merit = np.sqrt(np.einsum("ij,ij->i", e, e))
+        reached = (ep_a <= kin.aim_p) & (eo_a <= kin.aim_o)
+        ep[alive], eo[alive] = ep_a, eo_a
+        stuck = ~reached & ((merit > (1.0 - _ARMIJO) * merit_prev[alive]) | (it == PATH_NEWTON_STEPS))
+        finished[alive[reached]] = True
+        failed[alive[stuck]] = True
+        go = ~(reached | stuck)
+        if not go.any():
+            break
+        alive, J, e = alive[go], J[go], e[go]
+        merit_prev[alive] = merit[go]
+        try:
+            step = np.linalg.solve(J, e[:, :, None])[:, :, 0]
+        except np.linalg.LinAlgError:  # a singular sample: the ones before it go on alone
+            failed[alive] = True
+            break
+        longest = np.abs(step).max(axis=1)
+        bad = ~(longest <= (BLOCK_FIRST_STEP if it == 0 else 0.5))
+        failed[alive[bad]] = True
+        alive, step = alive[~bad], step[~bad]
+        if kin.active is None:
+            Q[alive] += step
+        else:
+            Q[np.ix_(alive, kin.active)] += step
+        steps[alive] += 1
+    good = finished & ~failed
+    count = m if good.all() else int(np.argmin(good))
+    sl = slice(k, k + count)
+    q[sl] = Q[:count]
+    out.success[sl] = True
+    out.iterations[sl] = steps[:count]
+    out.position_error[sl] = ep[:count]
+    out.orientation_error[sl] = eo[:count]
+    return count
+
+
+def _log3_batch(R: FloatArray) -> FloatArray:
+    """(M, 3) rotation vectors of rotations ``R`` (M, 3, 3): θ/sin θ · vee(R - Rᵀ)/2 with θ = atan2(|vee|, (tr R -
+    1)/2), exact to round-off for small angles; angles within 0.45 rad of π by ``pin.log3`` (there vee → 0)."""
+    v = 0.5 * np.stack([R[:, 2, 1] - R[:, 1, 2], R[:, 0, 2] - R[:, 2, 0], R[:, 1, 0] - R[:, 0, 1]], axis=1)
+    s = np.sqrt(np.einsum("ij,ij->i", v, v))
+    c = 0.5 * (R[:, 0, 0] + R[:, 1, 1] + R[:, 2, 2] - 1.0)
+    theta = np.arctan2(s, c)
+    # θ/sin θ = 1 + θ²/6 + O(θ⁴): below sin θ = 1e-8 the series is exact in double precision.
+    factor = np.where(s > 1e-8, theta / np.maximum(s, 1e-300), 1.0 + theta * theta / 6.0)
+    w: FloatArray = v * factor[:, None]
+    for i in np.flatnonzero(c < -0.9):
+        w[i] = pin.log3(R[i])
+    return w
+
+
+#: Random configurations in a cold seed table (:class:`ColdSeeds`) and the starts taken from it, nearest first,
+#: before random restarts.
+SEED_COUNT = 8192
+SEED_STARTS = 16
+#: Length [m] that weighs like 1 rad in the pose distance of :class:`ColdSeeds`.
+SEED_LENGTH = 0.5
+_SEED_RNG = 20261213  # the table's own stream: not the seed of any caller's poses
+
+
+def _wrap_into_limits(q: FloatArray, revolute: NDArray[np.bool_], lower: FloatArray, upper: FloatArray) -> bool:
+    """Move revolute joints of ``q`` (in place) by multiples of 2π into [lower, upper] where they are outside;
+    True if ``q`` then lies within all the limits."""
+    outside = (q < lower) | (q > upper)
+    if not outside.any():
+        return True
+    fix = outside & revolute
+    turns = np.ceil((lower[fix] - q[fix]) / (2.0 * np.pi))
+    q[fix] += 2.0 * np.pi * turns
+    return bool(np.all((q >= lower) & (q <= upper)))
+
+
+class ColdSeeds:
+    """Starts for the cold solver: :data:`SEED_COUNT` random configurations (uniform in each moving joint's
+    position range clipped to ±π, held joints at home; a fixed random stream) with their tool poses
+    (``features`` (count, 12), see :func:`_feature`), ranked for a target by the pose distance |Δp|²/L² + |ΔR|²_F/2
+    (L = :data:`SEED_LENGTH`; |ΔR|²_F/2 ≈ θ² for a small rotation angle θ), so the solver starts near a solution
+    instead of at a fixed home. Build it once per model and task (about 20 ms for the UR5): :func:`cold_seeds`
+    caches it."""
+
+    def __init__(self, model: pin.Model, frame_id: int, task: ToolTask, count: int = SEED_COUNT) -> None:
+        if not _is_plain(model):
+            raise InvalidInput("model", "seed tables need joints with nq = nv", "solve_task_cold without seeds")
+        rng = np.random.default_rng(_SEED_RNG)
+        lower = np.maximum(np.asarray(model.lowerPositionLimit, dtype=float), -np.pi)
+        upper = np.minimum(np.asarray(model.upperPositionLimit, dtype=float), np.pi)
+        q = rng.uniform(lower, upper, (count, model.nq))
+        held = list(task.held_q)
+        if held:
+            q[:, held] = np.asarray(task.home, dtype=float)[held]
+        data = model.createData()
+        features = np.empty((count, 12))
+        for k in range(count):
+            pin.framesForwardKinematics(model, data, q[k])
+            features[k] = _feature(data.oMf[frame_id].translation, data.oMf[frame_id].rotation, task.mode)
+        self.q = q
+        self.features = features
+        #: (count, 13) [-2 f_i, |f_i|²]: ``ranking @ [f, 1]`` is |f_i - f|² - |f|² in one product.
+        self.ranking = np.hstack([-2.0 * features, np.einsum("ij,ij->i", features, features)[:, None]])
+
+
+def _feature(position: Any, rotation: Any, mode: str) -> FloatArray:
+    """(12,) pose feature: position / L, then the rotation's columns / √2 (only z for ``axis``, none for ``free``)."""
+    out = np.zeros(12)
+    out[:3] = np.asarray(position) / SEED_LENGTH
+    R = np.asarray(rotation)
+    if mode == "fixed":
+        out[3:] = R.T.reshape(9) / math.sqrt(2.0)
+    elif mode == "axis":
+        out[3:6] = R[:, 2] / math.sqrt(2.0)
+    return out
+
+
+_SEED_CACHE: dict[tuple[Any, ...], tuple[pin.Model, ColdSeeds]] = {}
+
+
+def cold_seeds(model: pin.Model, frame_id: int, task: ToolTask) -> ColdSeeds | None:
+    """The cached :class:`ColdSeeds` of ``model``, ``frame_id`` and the task's held joints (None for models with
+    continuous joints)."""
+    if not _is_plain(model):
+        return None
+    held = tuple(task.held_q)
+    key = (id(model), frame_id, task.mode, held, tuple(np.asarray(task.home, dtype=float)[list(held)].tolist()))
+    hit = _SEED_CACHE.get(key)
+    if hit is not None and hit[0] is model:
+        return hit[1]
+    if len(_SEED_CACHE) >= 16:
+        _SEED_CACHE.clear()
+    seeds = ColdSeeds(model, frame_id, task)
+    _SEED_CACHE[key] = (model, seeds)  # the model is kept alive with its table, so the id stays its own
+    return seeds
 
 
 def solve_task_cold(
@@ -190,25 +581,82 @@ def solve_task_cold(
     budget: float = 5e-3,
     max_iter: int = 30,
     seed: int = 0,
+    seeds: ColdSeeds | bool | None = True,
 ) -> tuple[FloatArray, bool, int, float, float]:
-    """:func:`solve_task` without a good seed: from ``q0``, then, while unsolved and within ``budget`` [s] of wall
-    time, from random configurations (numpy ``seed``; uniform in each joint's position range clipped to ±π; models
-    with continuous joints use ``pin.randomConfiguration``), as TRAC-IK restarts. The held joints stay at home.
-    Returns as :func:`solve_task`, the iterations summed over the attempts."""
-    import time
-
-    goal = np.asarray(target, dtype=float)
-    rng = np.random.default_rng(seed)
-    lower = np.maximum(np.asarray(model.lowerPositionLimit, dtype=float), -np.pi)
-    upper = np.minimum(np.asarray(model.upperPositionLimit, dtype=float), np.pi)
-    plain = model.nq == model.nv
-    start = time.perf_counter()
-    q = np.array(q0, dtype=float)
+    """:func:`solve_task` without a good seed, within ``budget`` [s] of wall time (checked at every step): the
+    Levenberg-Marquardt solver (``max_iter`` steps per start) from ``q0`` or the seed of ``seeds`` nearest to the
+    target pose, whichever is nearer, then the other, then the next :data:`SEED_STARTS` seeds in order of pose
+    distance (``seeds`` True: the cached :func:`cold_seeds`; False or None: ``q0`` only), then from random
+    configurations (numpy ``seed``; uniform in each joint's position range clipped to ±π; models with continuous
+    joints use ``pin.randomConfiguration``), as TRAC-IK restarts. The held joints stay at home. A solution counts
+    only within the joint position limits (revolute joints wrapped by 2π into them). Returns as :func:`solve_task`
+    (the best attempt when none succeeds; iterations summed over the attempts). The budget starts once the seed
+    table is built (the first call for a model and task builds it)."""
+    goal = _goal(target)
+    start = _start(model, q0)
+    if not (math.isfinite(budget) and budget > 0.0):
+        raise InvalidInput("budget", f"{budget!r}", "a finite time > 0 [s]")
+    table = cold_seeds(model, frame_id, task) if seeds is True else (seeds or None)
+    deadline = time.perf_counter() + budget  # a table built on this call (once per model and task) is not counted
+    kin = _Kinematics(model, data, frame_id, task)
+    info = kin.info
+    starts = _ColdStarts(kin, table, goal, start, seed)
     total = 0
+    best: tuple[FloatArray, int, float, float] | None = None
     while True:
-        q, ok, it, ep, eo = _solve(model, data, frame_id, task, goal, q, TOL_POSITION, TOL_ORIENTATION, max_iter, 0.5,
-                                   ADAPTIVE)  # fmt: skip
+        q = starts.next()
+        q, ok, it, ep, eo = _solve(kin, goal, q, TOL_POSITION, TOL_ORIENTATION, max_iter, 0.5, ADAPTIVE, deadline,
+                                   _COLD_MIN_ALPHA)  # fmt: skip
         total += it
-        if ok or time.perf_counter() - start > budget:
-            return q, ok, total, ep, eo
-        q = rng.uniform(lower, upper) if plain else np.asarray(pin.randomConfiguration(model), dtype=float)
+        if ok and info.plain:
+            ok = _wrap_into_limits(q, info.revolute, info.lower, info.upper)
+        elif ok:
+            ok = bool(np.all((q >= info.lower) & (q <= info.upper)))
+        if ok:
+            return q, True, total, ep, eo
+        if best is None or ep + eo < best[2] + best[3]:
+            best = (q, total, ep, eo)
+        if time.perf_counter() > deadline:
+            return best[0], False, total, best[2], best[3]
+
+
+class _ColdStarts:
+    """The starts of :func:`solve_task_cold` in order: the nearer of ``q0`` and the nearest seed, the other, the next
+    seeds by pose distance, then random configurations (the ranking and the generator made only when needed)."""
+
+    def __init__(self, kin: _Kinematics, table: ColdSeeds | None, goal: FloatArray, q0: FloatArray, seed: int):
+        self.kin, self.table, self.q0, self.seed = kin, table, q0, seed
+        self.queue: list[FloatArray] = [q0]
+        self.ranked = False
+        self.taken = 0
+        self.rng: np.random.Generator | None = None
+        if table is not None:
+            f = np.append(_feature(goal, kin.target_R, kin.mode), 1.0)
+            d = table.ranking @ f
+            self.d = d
+            nearest = int(np.argmin(d))
+            kin.hold(q0)
+            pin.framesForwardKinematics(kin.model, kin.data, q0)
+            f0 = _feature(kin.p, kin.R, kin.mode)
+            d0 = float(f0 @ f0) - 2.0 * float(f0 @ f[:12])  # the same offset -|f|² as in d
+            seed_q = table.q[nearest]
+            self.queue = [q0, seed_q] if d0 <= d[nearest] else [seed_q, q0]
+            self.nearest = nearest
+
+    def next(self) -> FloatArray:
+        if self.queue:
+            return np.array(self.queue.pop(0), dtype=float)
+        if self.table is not None and not self.ranked:
+            self.ranked = True
+            count = min(SEED_STARTS + 1, self.d.size)
+            best = np.argpartition(self.d, count - 1)[:count]
+            best = best[np.argsort(self.d[best])]
+            self.queue = [self.table.q[i] for i in best if i != self.nearest][:SEED_STARTS]
+            if self.queue:
+                return np.array(self.queue.pop(0), dtype=float)
+        if self.rng is None:
+            self.rng = np.random.default_rng(self.seed)
+        info = self.kin.info
+        if info.plain:
+            return self.rng.uniform(np.maximum(info.lower, -np.pi), np.minimum(info.upper, np.pi))
+        return np.asarray(pin.randomConfiguration(self.kin.model), dtype=float)
