@@ -8,8 +8,9 @@
   ``package://`` paths; kinematics unchanged), full-pose mask, warm-started from its previous solution. Success is
   judged here: Pinocchio FK within 1e-10 m and 1e-9 rad of the target.
 - ``UR5 cold numerical IK``: 10 000 random reachable poses (joint-uniform in ±π, FK'd), each solved from the home
-  configuration, then from random restarts while unsolved (``solve_task_cold``, as TRAC-IK); success within
-  1e-10 m / 1e-9 rad and 5 ms of wall time, the median time per pose.
+  configuration or the seeds nearest in pose of a table of random configurations (its own random stream, built
+  once before the clock starts), then from random restarts while unsolved (``solve_task_cold``, as TRAC-IK);
+  success within 1e-10 m / 1e-9 rad and 5 ms of wall time, the median time per pose.
 - ``UR5 analytic IK``: all 8 branches for the same 10 000 poses in one batched call, per pose.
 - ``Panda 6-D``: loopkin's task IK (joint 3 held, the redundancy rule) along the path, per sample.
 """
@@ -28,7 +29,7 @@ import numpy as np
 import pinocchio as pin
 
 from common import PAPER_DT, Row, paper_plan, ratio, time_interleaved
-from loopkin.ik.general import TOL_ORIENTATION, TOL_POSITION, solve_task_cold, solve_task_path
+from loopkin.ik.general import SEED_COUNT, TOL_ORIENTATION, TOL_POSITION, cold_seeds, solve_task_cold, solve_task_path
 from loopkin.ik.tasks import Orientation, make_task
 from loopkin.ik.ur import URGeometry, ur_branches
 from loopkin.joint_motion import task_joint_motion
@@ -150,6 +151,9 @@ def run(quick: bool) -> list[Row]:
         poses[k] = data.oMf[ur5.tool_frame_id].homogeneous
     times = np.empty(count)
     ok = np.zeros(count, dtype=bool)
+    start = time.perf_counter()
+    cold_seeds(ur5.model, ur5.tool_frame_id, make_task(ur5.model, "fixed", np.eye(3), ur5.spec.hold_order, home))
+    table_ms = (time.perf_counter() - start) * 1e3
     for k in range(count):
         cold_task = make_task(ur5.model, "fixed", poses[k, :3, :3], ur5.spec.hold_order, home)
         start = time.perf_counter()
@@ -158,8 +162,9 @@ def run(quick: bool) -> list[Row]:
         times[k] = time.perf_counter() - start
         ok[k] = success and times[k] <= COLD_BUDGET
     median = float(np.median(times) * 1e6)
-    note = f"median {median / 1e3:.3f} ms, p99 {np.quantile(times, 0.99) * 1e3:.2f} ms"
-    subject = f"loopkin solve_task_cold (home, then restarts), {count} random poses"
+    note = (f"median {median / 1e3:.3f} ms, p99 {np.quantile(times, 0.99) * 1e3:.2f} ms; seed table "
+            f"({SEED_COUNT} configurations) built once in {table_ms:.0f} ms, not counted")  # fmt: skip
+    subject = f"loopkin solve_task_cold (home or nearest seeds, then restarts), {count} random poses"
     rows.append(Row("UR5 cold numerical IK (6-D)", subject, None, median, None, median, count,
                     {"success_rate": float(ok.mean()), "max_error_m": TOL_POSITION, "note": note}))  # fmt: skip
     geometry = URGeometry.from_model(ur5.model)

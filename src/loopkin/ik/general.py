@@ -180,8 +180,9 @@ class _Kinematics:
             p[i] = pv
             R[i] = Rv
         e = np.empty((m, self.rows))
-        e[:, :3] = goals - p
-        ep = np.sqrt(np.einsum("ij,ij->i", e[:, :3], e[:, :3]))
+        e_p = e[:, :3]
+        np.subtract(goals, p, out=e_p)
+        ep = np.sqrt(np.einsum("ij,ij->i", e_p, e_p))
         if self.mode == "fixed":
             w = _log3_batch(self.target_R @ R.transpose(0, 2, 1))
             e[:, 3:] = w
@@ -214,6 +215,10 @@ class _Kinematics:
         else:
             dq[self.active] = step
         return np.asarray(pin.integrate(self.model, q, dq), dtype=float)
+
+    def merit(self, e: FloatArray, ep: float, eo: float) -> float:
+        """|e| (for ``fixed`` e = [e_p; log], so |e| = hypot(|e_p|, θ) without another product)."""
+        return math.hypot(ep, eo) if self.mode == "fixed" else math.sqrt(e @ e)
 
     def reached(self, ep: float, eo: float) -> bool:
         return ep <= self.aim_p and eo <= self.aim_o
@@ -249,7 +254,7 @@ def _solve(
     lam2 = DAMPING * DAMPING
     aim_p, aim_o = AIM * tol_position, AIM * tol_orientation
     J, e, ep, eo = kin.evaluate(q, goal)
-    merit = math.sqrt(e @ e)
+    merit = kin.merit(e, ep, eo)
     it = 0
     while not (ep <= aim_p and eo <= aim_o) and it < max_iter:
         if deadline < math.inf and time.perf_counter() > deadline:
@@ -263,7 +268,7 @@ def _solve(
         while True:
             trial = kin.moved(q, alpha * step)
             J_new, e_new, ep_new, eo_new = kin.evaluate(trial, goal)
-            merit_new = math.sqrt(e_new @ e_new)
+            merit_new = kin.merit(e_new, ep_new, eo_new)
             if merit_new <= (1.0 - _ARMIJO * alpha) * merit:
                 break
             alpha *= 0.5
@@ -280,7 +285,7 @@ def _newton(
     None when a step is singular, longer than ``max_step`` (any joint), does not reduce |e| (Armijo) or
     :data:`PATH_NEWTON_STEPS` do not reach the aim."""
     J, e, ep, eo = kin.evaluate(q, goal)
-    merit = math.sqrt(e @ e)
+    merit = kin.merit(e, ep, eo)
     for it in range(PATH_NEWTON_STEPS + 1):
         if kin.reached(ep, eo):
             return q, it, ep, eo
@@ -291,7 +296,7 @@ def _newton(
             return None
         q = kin.moved(q, step)
         J, e, ep, eo = kin.evaluate(q, goal)
-        merit_new = math.sqrt(e @ e)
+        merit_new = kin.merit(e, ep, eo)
         if not merit_new <= (1.0 - _ARMIJO) * merit:
             return None
         merit = merit_new
@@ -373,7 +378,7 @@ def solve_task_path(
     while k < n:
         history = k - smooth
         if batched and history >= 3:
-            done = _path_block(kin, points, out, k, min(n, k + size))
+            done = _path_block(kin, points, out, k, min(n, k + size), history)
             if done:
                 k += done
                 size = min(BLOCK_MAX, 2 * size) if done == size else size
@@ -409,83 +414,92 @@ def solve_task_path(
 #: Samples per block of :func:`_path_block`: the first block, the largest (the block doubles after a block that
 #: finishes every sample, and halves after one that does not).
 BLOCK_START = 8
-BLOCK_MAX = 64
+BLOCK_MAX = 128
 #: Largest first Newton step [rad or m] (any joint) of a sample a block accepts: the extrapolated start must be
 #: close to the continued branch.
 BLOCK_FIRST_STEP = 0.05
 
 
-def _path_block(kin: _Kinematics, points: FloatArray, out: TaskIKResult, k: int, end: int) -> int:
-    """Solve samples k..end-1 (k ≥ 3) together: starts q_k-1 + d ∇q + d(d+1)/2 ∇²q (d = 1, 2, … samples ahead;
-    backward differences of the last three solutions), then full Newton steps batched over the samples (one
-    Pinocchio call per sample and step, the rest as (M, k, k) arrays). Writes the samples it finishes into ``out``
-    and returns how many, in order from k: it stops before the first sample whose step is singular or longer than
-    :data:`BLOCK_FIRST_STEP` (first step) or ``max_step`` 0.5, that does not reduce |e|, or that has not reached the
-    aim after :data:`PATH_NEWTON_STEPS` steps."""
+def _path_block(kin: _Kinematics, points: FloatArray, out: TaskIKResult, k: int, end: int, history: int) -> int:
+    """Solve samples k..end-1 together from the extrapolation of the last solutions, d = 1, 2, … samples ahead:
+    q_k-1 + d ∇q + d(d+1)/2 ∇²q (+ d(d+1)(d+2)/6 ∇³q when ``history`` ≥ 4; backward differences), then full
+    Newton steps batched over the samples (one Pinocchio call per sample and step, the rest as (M, k, k) arrays).
+    Writes the samples it finishes into ``out`` and returns how many, in order from k: it stops before the first
+    sample whose step is singular or longer than :data:`BLOCK_FIRST_STEP` (first step) or 0.5 (later steps), that
+    does not reduce |e| (Armijo), or that has not reached the aim after :data:`PATH_NEWTON_STEPS` steps."""
     q = out.q
     m = end - k
-    d = np.arange(1, m + 1, dtype=float)[:, None]
-    first, second = q[k - 1] - q[k - 2], q[k - 1] - 2.0 * q[k - 2] + q[k - 3]
-    Q = q[k - 1] + d * first + (0.5 * d * (d + 1.0)) * second
+    d = np.arange(1.0, m + 1.0)[:, None]
+    a, b, c = q[k - 1], q[k - 2], q[k - 3]
+    Q = a + d * (a - b) + (0.5 * d * (d + 1.0)) * (a - 2.0 * b + c)
+    if history >= 4:
+        Q += (d * (d + 1.0) * (d + 2.0) / 6.0) * (a - 3.0 * b + 3.0 * c - q[k - 4])
     goals = points[k:end]
-    alive = np.arange(m)
-    finished = np.zeros(m, dtype=bool)
-    failed = np.zeros(m, dtype=bool)
-    steps = np.zeros(m, dtype=np.int64)
-    ep = np.empty(m)
-    eo = np.empty(m)
+    idx = np.arange(m)
     merit_prev = np.full(m, np.inf)
+    limit = m  # the first sample that failed
+    aim_p, aim_o, active = kin.aim_p, kin.aim_o, kin.active
     for it in range(PATH_NEWTON_STEPS + 1):
-        J, e, ep_a, eo_a = kin.evaluate_batch(Q[alive], goals[alive])
-        merit = np.sqrt(np.einsum("ij,ij->i", e, e))
-        reached = (ep_a <= kin.aim_p) & (eo_a <= kin.aim_o)
-        ep[alive], eo[alive] = ep_a, eo_a
-        stuck = ~reached & ((merit > (1.0 - _ARMIJO) * merit_prev[alive]) | (it == PATH_NEWTON_STEPS))
-        finished[alive[reached]] = True
-        failed[alive[stuck]] = True
-        go = ~(reached | stuck)
-        if not go.any():
+        J, e, ep, eo = kin.evaluate_batch(Q, goals)
+        reached = (ep <= aim_p) & (eo <= aim_o)
+        if reached.any():
+            at = k + idx[reached]
+            q[at], out.iterations[at], out.position_error[at], out.orientation_error[at] = (
+                Q[reached],
+                it,
+                ep[reached],
+                eo[reached],
+            )
+        if reached.all():
             break
-        alive, J, e = alive[go], J[go], e[go]
-        merit_prev[alive] = merit[go]
+        merit = np.sqrt(np.einsum("ij,ij->i", e, e))
+        stuck = ~reached & ~(merit <= (1.0 - _ARMIJO) * merit_prev)
+        if it == PATH_NEWTON_STEPS:
+            stuck = ~reached
+        if stuck.any():
+            limit = min(limit, int(idx[stuck][0]))
+        keep = ~(reached | stuck) & (idx < limit)
+        if not keep.any():
+            break
+        idx, Q, goals, J, e, merit_prev = idx[keep], Q[keep], goals[keep], J[keep], e[keep], merit[keep]
         try:
             step = np.linalg.solve(J, e[:, :, None])[:, :, 0]
         except np.linalg.LinAlgError:  # a singular sample: the ones before it go on alone
-            failed[alive] = True
+            limit = min(limit, int(idx[0]))
             break
-        longest = np.abs(step).max(axis=1)
-        bad = ~(longest <= (BLOCK_FIRST_STEP if it == 0 else 0.5))
-        failed[alive[bad]] = True
-        alive, step = alive[~bad], step[~bad]
-        if kin.active is None:
-            Q[alive] += step
+        bad = ~(np.abs(step).max(axis=1) <= (BLOCK_FIRST_STEP if it == 0 else 0.5))
+        if bad.any():
+            limit = min(limit, int(idx[bad][0]))
+            keep = idx < limit
+            idx, Q, goals, merit_prev, step = idx[keep], Q[keep], goals[keep], merit_prev[keep], step[keep]
+            if not idx.size:
+                break
+        if active is None:
+            Q += step
         else:
-            Q[np.ix_(alive, kin.active)] += step
-        steps[alive] += 1
-    good = finished & ~failed
-    count = m if good.all() else int(np.argmin(good))
-    sl = slice(k, k + count)
-    q[sl] = Q[:count]
-    out.success[sl] = True
-    out.iterations[sl] = steps[:count]
-    out.position_error[sl] = ep[:count]
-    out.orientation_error[sl] = eo[:count]
-    return count
+            Q[:, active] += step
+    out.success[k : k + limit] = True
+    return limit
 
 
 def _log3_batch(R: FloatArray) -> FloatArray:
     """(M, 3) rotation vectors of rotations ``R`` (M, 3, 3): θ/sin θ · vee(R - Rᵀ)/2 with θ = atan2(|vee|, (tr R -
     1)/2), exact to round-off for small angles; angles within 0.45 rad of π by ``pin.log3`` (there vee → 0)."""
-    v = 0.5 * np.stack([R[:, 2, 1] - R[:, 1, 2], R[:, 0, 2] - R[:, 2, 0], R[:, 1, 0] - R[:, 0, 1]], axis=1)
+    v = 0.5 * (R[:, _VEE_A, _VEE_B] - R[:, _VEE_B, _VEE_A])
     s = np.sqrt(np.einsum("ij,ij->i", v, v))
-    c = 0.5 * (R[:, 0, 0] + R[:, 1, 1] + R[:, 2, 2] - 1.0)
-    theta = np.arctan2(s, c)
-    # θ/sin θ = 1 + θ²/6 + O(θ⁴): below sin θ = 1e-8 the series is exact in double precision.
-    factor = np.where(s > 1e-8, theta / np.maximum(s, 1e-300), 1.0 + theta * theta / 6.0)
+    c = 0.5 * (np.einsum("ijj->i", R) - 1.0)
+    # θ/sin θ = 1 + θ²/6 + O(θ⁴): below sin θ = 1e-8 it is 1 in double precision.
+    factor = np.ones_like(s)
+    np.divide(np.arctan2(s, c), s, out=factor, where=s > 1e-8)
     w: FloatArray = v * factor[:, None]
-    for i in np.flatnonzero(c < -0.9):
-        w[i] = pin.log3(R[i])
+    if c.min() < -0.9:
+        for i in np.flatnonzero(c < -0.9):
+            w[i] = pin.log3(R[i])
     return w
+
+
+_VEE_A = np.array([2, 0, 1])  # vee(R - Rᵀ) = (R21 - R12, R02 - R20, R10 - R01)
+_VEE_B = np.array([1, 2, 0])
 
 
 #: Random configurations in a cold seed table (:class:`ColdSeeds`) and the starts taken from it, nearest first,
