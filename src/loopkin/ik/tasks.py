@@ -1,4 +1,5 @@
-"""IK as tasks on a configuration (after pink's ``Configuration`` and ``Task.compute_error/compute_jacobian``).
+"""IK as tasks on a configuration (after pink's ``Configuration`` and ``Task.compute_error/compute_jacobian``; the
+solvers' kinematics object is ``loopkin.ik.general._Kinematics``).
 
 A :class:`ToolTask` says what the tool frame must do along the path and how redundancy is resolved:
 
@@ -34,8 +35,6 @@ from loopkin.inputs import FloatArray
 ORIENTATION_MODES = ("fixed", "axis", "free")
 #: Rows of each mode's task.
 TASK_ROWS = {"fixed": 6, "axis": 5, "free": 3}
-
-_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 def _rotation(parameter: str, value: Any) -> FloatArray:
@@ -203,20 +202,6 @@ class Orientation:
         if values.shape != (3,) or not np.all(np.isfinite(values)):
             raise InvalidInput("tool_rpy", f"got {rpy!r}", "three finite angles roll,pitch,yaw [rad]")
         return cls(mode, np.asarray(pin.rpy.rpyToMatrix(*values.tolist()), dtype=float))
-
-
-class Configuration:
-    """A configuration of a model with its tool-frame kinematics (after pink's ``Configuration``): ``q`` (nq,),
-    ``placement`` (pin.SE3, copied) and ``jacobian`` (6, nv) LWA, computed once per :meth:`update`."""
-
-    def __init__(self, model: pin.Model, data: pin.Data, frame_id: int, q: Any) -> None:
-        self.model, self.data, self.frame_id = model, data, frame_id
-        self.update(q)
-
-    def update(self, q: Any) -> None:
-        self.q = np.array(q, dtype=float)
-        self.jacobian = pin.computeFrameJacobian(self.model, self.data, self.q, self.frame_id, _LWA)
-        self.placement = pin.SE3(self.data.oMf[self.frame_id])
 
 
 def path_orientation(points: Any, base_position: Any) -> FloatArray:
