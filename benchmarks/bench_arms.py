@@ -6,7 +6,8 @@
 - ``UR5 warm numerical IK``: loopkin's task IK along the path (6-D, warm-started with the predictor) against Robotics
   Toolbox's C++ ``ik_LM`` on the same URDF (meshes stripped: RTB's xacro cannot resolve example-robot-data's
   ``package://`` paths; kinematics unchanged), full-pose mask, warm-started from its previous solution. Success is
-  judged here: Pinocchio FK within 1e-10 m and 1e-9 rad of the target.
+  judged here: Pinocchio FK within 1e-10 m and 1e-9 rad of the target. Beside it the floor of its Pinocchio calls:
+  one ``computeFrameJacobian`` per sample, times loopkin's evaluations per sample (Newton steps + 1).
 - ``UR5 cold numerical IK``: 10 000 random reachable poses (joint-uniform in ±π, FK'd), each solved from the home
   configuration or the seeds nearest in pose of a table of random configurations (its own random stream, built
   once before the clock starts), then from random restarts while unsolved (``solve_task_cold``, as TRAC-IK);
@@ -60,6 +61,14 @@ def _floor(arm: Arm, q: Any, qd: Any, qdd: Any) -> None:
         pin.computeJointJacobiansTimeVariation(model, data, qi, vi)
         pin.getFrameJacobianTimeVariation(model, data, frame, lwa)
         pin.rnea(model, data, qi, vi, ai)
+
+
+def _jacobians(arm: Arm, q: Any) -> None:
+    """One ``computeFrameJacobian`` per sample (it places the frame too): the least an evaluation costs."""
+    model, data, frame = arm.model, arm.model.createData(), arm.tool_frame_id
+    lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    for qi in q:
+        pin.computeFrameJacobian(model, data, qi, frame, lwa)
 
 
 def _rtb_ik_lm(arm: Arm) -> Any:
@@ -124,14 +133,14 @@ def run(quick: bool) -> list[Row]:
 
     # 2. warm numerical IK against RTB ik_LM
     ours = partial(solve_task_path, ur5.model, ur5.tool_frame_id, task, targets, home)
-    subjects: dict[str, Any] = {"loopkin": lambda: ours().q}
+    subjects: dict[str, Any] = {"loopkin": lambda: ours().q, "jacobian": partial(_jacobians, ur5, m.q)}
     rtb = _rtb_ik_lm(ur5)
     if rtb is not None:
         subjects["rtb"] = partial(rtb, task.rotation, targets, home)
     t = time_interleaved(subjects, n, max(1, repeats // 3))
     quality = {}
-    for key, timing in t.items():
-        ep, eo = _pose_errors(ur5, timing.result, task.rotation, targets)
+    for key in ("loopkin", "rtb") if rtb is not None else ("loopkin",):
+        ep, eo = _pose_errors(ur5, t[key].result, task.rotation, targets)
         quality[key] = {"success_rate": float(np.mean((ep <= TOL_POSITION) & (eo <= TOL_ORIENTATION))),
                         "max_error_m": float(ep.max()), "max_error_rad": float(eo.max())}  # fmt: skip
     if rtb is not None:
@@ -140,6 +149,10 @@ def run(quick: bool) -> list[Row]:
     rows.append(Row("UR5 warm numerical IK (6-D)", "loopkin solve_task_path", "RTB ik_LM, C++" if rtb else None,
                     t["loopkin"].best_us, ratio(t["loopkin"].best_us, t["rtb"].best_us) if rtb else None,
                     t["loopkin"].median_us, n, quality["loopkin"]))  # fmt: skip
+    evaluations = float(np.mean(ours().iterations + 1))  # one Jacobian per Newton step, one at the start
+    rows.append(Row("UR5 warm numerical IK (6-D)", "Pinocchio floor: computeFrameJacobian × evaluations", None,
+                    t["jacobian"].best_us * evaluations, None, t["jacobian"].median_us * evaluations, n,
+                    {"note": f"{evaluations:.2f} evaluations/sample × {t['jacobian'].best_us:.2f} µs"}))  # fmt: skip
 
     # 3. cold numerical IK and 4. batched analytic IK on random poses
     count = 1000 if quick else COLD_POSES
