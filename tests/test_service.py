@@ -366,3 +366,48 @@ def test_solve_any_arm_equals_the_cli_json(client: TestClient, capsys: pytest.Ca
     assert code in (0, 1), err
     assert r.status_code == 200 and r.json() == json.loads(out)
     models.SolveResponse.model_validate(r.json())
+
+
+@pytest.mark.parametrize("name", ["panda", "scara"])
+def test_limits_table_equals_the_cli_and_the_sources(client: TestClient, capsys: pytest.CaptureFixture[str],
+                                                     name: str) -> None:  # fmt: skip
+    """GET /arms/NAME/limits is ``loopkin arms --limits NAME --json``, and its numbers are the URDF's (Pinocchio's
+    model) and the shipped limits file's (read here with tomllib), unknown ones null."""
+    import math
+    import tomllib
+    from importlib import resources
+
+    from loopkin.robots import load_arm
+
+    code, out, err = cli(capsys, "arms", "--limits", name, "--json")
+    r = client.get(f"/arms/{name}/limits")
+    assert code == 0, err
+    assert r.status_code == 200 and r.json() == json.loads(out)
+    table = models.LimitsTable.model_validate(r.json()).model_dump()
+    arm = load_arm(name)
+    rows = table["joints"]
+    assert [row["joint"] for row in rows] == list(arm.spec.joint_names)
+    # Position, velocity and effort as the URDF gives them (one-DoF joints: q index = v index here).
+    np.testing.assert_array_equal([row["lower"] for row in rows], arm.model.lowerPositionLimit)
+    np.testing.assert_array_equal([row["upper"] for row in rows], arm.model.upperPositionLimit)
+    np.testing.assert_array_equal([row["velocity"] for row in rows], arm.model.velocityLimit)
+    np.testing.assert_array_equal([row["effort"] for row in rows], arm.model.effortLimit)
+    shipped = tomllib.loads((resources.files("loopkin") / "limit_files" / f"{name}.toml").read_text("utf-8"))
+    for row in rows:
+        for quantity in ("acceleration", "jerk"):
+            value = shipped["joints"][row["joint"]][quantity]
+            assert row[quantity] == (None if math.isinf(value) else value), (row["joint"], quantity)
+        kind = row["kind"]
+        assert row["units"]["position"] == ("rad" if kind == "revolute" else "m")
+        assert row["units"]["effort"] == ("N·m" if kind == "revolute" else "N")
+    assert table["sources"]["velocity"] == "URDF"
+    assert table["sources"]["acceleration"] == shipped["sources"]["acceleration"]
+    assert client.get("/arms/puma/limits").status_code == 422
+
+
+def test_arm_record_equals_the_cli(client: TestClient, capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, err = cli(capsys, "arms", "--json")
+    assert code == 0, err
+    records = {record["name"]: record for record in json.loads(out)}
+    for name in ("scara", "panda"):
+        assert client.get(f"/arms/{name}").json() == records[name]

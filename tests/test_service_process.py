@@ -316,6 +316,134 @@ def test_100_mb_bodies_get_413_within_a_second(server: Server) -> None:
 
 
 # ----------------------------------------------------------------------------------------------------------------
+# Slow clients (slowloris): every request must arrive whole within --request-timeout seconds.
+
+TIMEOUT = 1.0  # [s] the server's --request-timeout in these tests
+LATE = 2.0  # [s] how late the cut may come on a loaded machine (the event loop's timer runs behind a busy CPU)
+
+
+@pytest.fixture(scope="module")
+def slow_server() -> Iterator[Server]:
+    s = Server("--workers", "1", "--request-timeout", str(TIMEOUT))
+    yield s
+    s.stop()
+
+
+def _trickle(port: int, head: bytes, drip: bytes, *, every: float = 0.2, give_up: float = 10.0) -> tuple[bytes, float]:
+    """Send ``head``, then one byte of ``drip`` every ``every`` seconds (cycling); return what the server sent
+    before closing the connection and the seconds from connecting until it closed."""
+    with socket.create_connection(("127.0.0.1", port), timeout=give_up) as sock:
+        start = time.perf_counter()
+        sock.sendall(head)
+        sock.settimeout(every)
+        got, i = b"", 0
+        while time.perf_counter() - start < give_up:
+            try:
+                chunk = sock.recv(65536)
+            except TimeoutError:
+                try:
+                    sock.sendall(drip[i % len(drip) : i % len(drip) + 1])
+                except OSError:  # closed by the server while we were sending
+                    return got, time.perf_counter() - start
+                i += 1
+                continue
+            except ConnectionResetError:
+                return got, time.perf_counter() - start
+            if not chunk:
+                return got, time.perf_counter() - start
+            got += chunk
+    raise AssertionError(f"still connected after {give_up} s (got {got[:200]!r})")
+
+
+def _timeout_error(got: bytes) -> dict[str, Any]:
+    head, _, body = got.partition(b"\r\n\r\n")
+    assert head.startswith(b"HTTP/1.1 408 "), got[:200]
+    fields: dict[str, Any] = json.loads(body)["error"]
+    return fields
+
+
+@pytest.mark.parametrize(
+    ("what", "head", "drip"),
+    [
+        ("nothing at all", b"", b""),
+        ("the request line a byte at a time", b"", b"GET /health HTTP/1.1\r\n"),
+        ("headers a byte at a time", b"GET /health HTTP/1.1\r\nHost: x\r\n", b"X-Slow: aaaaaaaaaaaaaaaaaaaaaaaa"),
+    ],
+)
+def test_slow_headers_are_cut_off_at_the_request_timeout(slow_server: Server, what: str, head: bytes,
+                                                         drip: bytes) -> None:  # fmt: skip
+    got, elapsed = _trickle(slow_server.port, head, drip) if drip else _silent(slow_server.port)
+    assert TIMEOUT - 0.05 <= elapsed <= TIMEOUT + LATE, f"{what}: closed after {elapsed:.2f} s"
+    error = _timeout_error(got)
+    assert error["kind"] == "RequestTimeout" and error["parameter"] == "headers", error
+
+
+def _silent(port: int, give_up: float = 10.0) -> tuple[bytes, float]:
+    with socket.create_connection(("127.0.0.1", port), timeout=give_up) as sock:
+        start = time.perf_counter()
+        got = b""
+        while chunk := sock.recv(65536):
+            got += chunk
+        return got, time.perf_counter() - start
+
+
+def test_a_slow_body_is_cut_off_and_the_next_request_gets_its_own_clock(slow_server: Server) -> None:
+    body = json.dumps({"vmax": 0.2}).encode()
+    head = (f"POST /plan HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: "
+            f"{len(body) + 100}\r\n\r\n").encode()  # fmt: skip
+    got, elapsed = _trickle(slow_server.port, head, b" ")
+    assert TIMEOUT - 0.05 <= elapsed <= TIMEOUT + LATE, f"closed after {elapsed:.2f} s"
+    error = _timeout_error(got)
+    assert error["parameter"] == "body" and f"{TIMEOUT:g} s" in error["problem"], error
+    # A keep-alive connection: the first request is answered, then the clock runs again for the next one (any byte
+    # cancels uvicorn's own keep-alive timer, so a trickled second request would otherwise be held for ever).
+    first = b"GET /health HTTP/1.1\r\nHost: x\r\n\r\n"
+    got, elapsed = _trickle(slow_server.port, first, b"GET /health HTTP/1.1\r\nHost: x\r\n")
+    assert got.startswith(b"HTTP/1.1 200 ") and got.count(b"HTTP/1.1 ") == 2, got[:300]
+    assert _timeout_error(got[got.index(b"HTTP/1.1 408 ") :])["parameter"] == "headers"
+    assert TIMEOUT - 0.05 <= elapsed <= TIMEOUT + LATE, f"closed after {elapsed:.2f} s"
+
+
+def test_many_slow_clients_do_not_hold_the_server(slow_server: Server) -> None:
+    """300 connections dripping their headers: /health answers meanwhile, every one is closed after the timeout,
+    and the worker holds no connection afterwards."""
+    conns = []
+    start = time.perf_counter()
+    for _ in range(300):
+        sock = socket.create_connection(("127.0.0.1", slow_server.port), timeout=5)
+        sock.sendall(b"GET /health HTTP/1.1\r\nHost: x\r\n")
+        sock.setblocking(False)
+        conns.append(sock)
+    status, _, _, answered = http(slow_server.port, "GET", "/health", timeout=5)
+    assert status == 200 and answered < 1.0, answered
+    open_ = set(range(len(conns)))
+    while open_ and time.perf_counter() - start < TIMEOUT + LATE + 3.0:
+        for i in list(open_):
+            try:
+                conns[i].send(b"X")
+                if conns[i].recv(65536) == b"":
+                    open_.discard(i)
+            except BlockingIOError:
+                pass
+            except OSError:  # reset or broken pipe: closed by the server
+                open_.discard(i)
+        time.sleep(0.2)
+    elapsed = time.perf_counter() - start
+    for sock in conns:
+        sock.close()
+    assert not open_, f"{len(open_)} of {len(conns)} slow connections still open after {elapsed:.1f} s"
+    assert http(slow_server.port, "GET", "/health")[0] == 200
+
+
+def test_a_long_handler_is_not_cut_off(slow_server: Server) -> None:
+    """The clock stops once the request is in: a solve that takes longer than the timeout is answered."""
+    body = json.dumps({"arm": "anthropomorphic", "dt": 3e-5, "validate": True}).encode()
+    status, _, response, elapsed = http(slow_server.port, "POST", "/solve", body, timeout=120)
+    assert status == 200 and json.loads(response)["arm"] == "anthropomorphic"
+    assert elapsed > TIMEOUT, f"the solve took {elapsed:.2f} s: not longer than the timeout, nothing was tested"
+
+
+# ----------------------------------------------------------------------------------------------------------------
 # Stopping
 
 

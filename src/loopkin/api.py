@@ -419,6 +419,33 @@ def arm_record(name: str, load: ArmLoader = _default_loader) -> dict[str, Any]:
     }
 
 
+#: Units of each limit, for a revolute and a prismatic joint.
+LIMIT_UNITS = {
+    "revolute": {"position": "rad", "velocity": "rad/s", "acceleration": "rad/s²", "jerk": "rad/s³", "effort": "N·m"},
+    "prismatic": {"position": "m", "velocity": "m/s", "acceleration": "m/s²", "jerk": "m/s³", "effort": "N"},
+}
+
+
+def limits_table(name: str, load: ArmLoader = _default_loader) -> dict[str, Any]:
+    """The joint limits of arm ``name``, one row per joint (velocity order): ``lower``/``upper`` position,
+    ``velocity``, ``acceleration``, ``jerk``, ``effort`` (symmetric bounds ±value; None where no limit is known),
+    the joint's ``units``; and ``sources``: where each quantity's values come from (the URDF, the limits file
+    loopkin ships for the arm; None: nothing known)."""
+    from loopkin.limits import QUANTITIES
+
+    record = arm_record(name, load)
+    limits = record["limits"]
+    rows = []
+    for j, joint in enumerate(record["joints"]):
+        row: dict[str, Any] = {"joint": joint["name"], "kind": joint["kind"]}
+        row["lower"], row["upper"] = limits["position_lower"][j], limits["position_upper"][j]
+        row.update({q: limits[q][j] for q in QUANTITIES[1:]})
+        row["units"] = dict(LIMIT_UNITS[joint["kind"]])
+        rows.append(row)
+    sources = {q: record["limits_source"].get(q) for q in QUANTITIES}
+    return {"arm": record["name"], "joints": rows, "sources": sources}
+
+
 def error_fields(error: LoopkinError) -> dict[str, Any]:
     """The parts of ``error`` as plain data: ``kind`` (the class), ``parameter``, ``problem``, ``expected`` (what
     would be valid, or what to do), ``message``; for a failure at one sample also ``sample``, ``t`` [s] and, where

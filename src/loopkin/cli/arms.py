@@ -1,4 +1,5 @@
-"""``loopkin arms``: every arm loopkin knows, with its DOF, tool frame, limits source and IK solvers."""
+"""``loopkin arms``: every arm loopkin knows, with its DOF, tool frame, limits source and IK solvers;
+``loopkin arms --limits NAME``: one arm's joint-limits table."""
 
 from __future__ import annotations
 
@@ -6,7 +7,7 @@ import argparse
 import json
 from typing import Any
 
-from loopkin.cli.common import Parsers
+from loopkin.cli.common import ARM_CHOICES, Parsers
 
 ARM_COLUMNS = ("arm", "source", "dof", "tool frame", "ik", "orientation", "limits", "locked")
 
@@ -25,10 +26,34 @@ def rows(records: list[dict[str, Any]]) -> list[tuple[str, ...]]:
     ]  # fmt: skip
 
 
+LIMIT_COLUMNS = ("joint", "lower", "upper", "velocity", "acceleration", "jerk", "effort", "units")
+
+
+def limit_rows(table: dict[str, Any]) -> list[tuple[str, ...]]:
+    """One row of :data:`LIMIT_COLUMNS` per joint of a limits table (:func:`loopkin.api.limits_table`)."""
+
+    def cell(value: float | None) -> str:
+        return "-" if value is None else f"{value:g}"
+
+    return [
+        (r["joint"], *(cell(r[k]) for k in LIMIT_COLUMNS[1:-1]),
+         " ".join(dict.fromkeys(r["units"][q] for q in ("position", "velocity", "acceleration", "jerk", "effort"))))
+        for r in table["joints"]
+    ]  # fmt: skip
+
+
 def run(args: argparse.Namespace) -> int:
     from loopkin import api
     from loopkin.output.records import text_table
 
+    if args.limits is not None:
+        table = api.limits_table(args.limits)
+        if args.json:
+            print(json.dumps(table))
+        else:
+            sources = "\n".join(f"  {q}: {s or 'not known'}" for q, s in table["sources"].items())
+            print(f"{text_table(LIMIT_COLUMNS, limit_rows(table))}\n(-: no limit known)\nsources:\n{sources}")
+        return 0
     records = [api.arm_record(name) for name in api.registry_names()]
     if args.json:
         print(json.dumps(records))
@@ -39,5 +64,8 @@ def run(args: argparse.Namespace) -> int:
 
 def register(commands: Any, parsers: Parsers) -> None:
     arms = commands.add_parser("arms", help="list every arm: DOF, tool frame, limits source, IK solvers")
-    arms.add_argument("--json", action="store_true", help="print one JSON list of the arms' records")
+    arms.add_argument("--json", action="store_true", help="print one JSON list of the arms' records (with --limits: "
+                      "the limits table as one JSON object)")  # fmt: skip
+    arms.add_argument("--limits", metavar="ARM", choices=ARM_CHOICES[:-1], help="the joint-limits table of one arm: "
+                      "position, velocity, acceleration, jerk, effort and where each comes from")  # fmt: skip
     arms.set_defaults(run=run)

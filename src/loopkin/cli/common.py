@@ -48,6 +48,7 @@ FLAGS = {
     "force": "--force",
     "slowdown": "--slowdown",
     "zmq_url": "--zmq-url",
+    "request_timeout": "--request-timeout",
     "path": "--B/--M/--E",
 }
 

@@ -62,6 +62,18 @@ class Engine:
         for name in api.arm_names():
             self.load(name, None)
 
+    async def cached(self, name: str, document: Callable[[str, api.ArmLoader], dict[str, Any]]) -> bytes:
+        """The JSON of ``document(name, self.load)`` for a registry arm, made once (in a worker thread: an arm not
+        loaded yet takes seconds) and kept; an unknown name is :class:`~loopkin.errors.UnknownArm`."""
+        key = f"{document.__name__}:{name}"
+        if key not in self.records:
+            if name not in api.registry_names():
+                from loopkin.errors import UnknownArm
+
+                raise UnknownArm("arm", name, api.registry_names())
+            self.records[key] = await self.run(lambda: dumps(document(name, self.load)))
+        return self.records[key]
+
     async def run(self, fn: Callable[..., T], *args: Any, **kwargs: Any) -> T:
         """Run ``fn`` in a worker thread (at most :data:`CPU_THREADS` at once per process)."""
         if self.limiter is None:
@@ -209,6 +221,24 @@ class BodyLimit:
         await send({"type": "http.response.body", "body": b"", "more_body": False})
 
 
+class HostRequired:
+    """Pure ASGI middleware: an HTTP/1.1 request without a ``Host`` header gets 400, as RFC 9112 §3.2 requires of
+    a server (uvicorn's h11 parser refused it itself; httptools passes it on)."""
+
+    def __init__(self, app: ASGIApp) -> None:
+        self.app = app
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        headers = scope.get("headers", ())
+        if scope["type"] == "http" and scope.get("http_version") == "1.1" and not any(k == b"host" for k, _ in headers):
+            problem = "an HTTP/1.1 request without a Host header"
+            fields = {"kind": "MalformedRequest", "parameter": "Host", "problem": problem,
+                      "expected": "a Host header (RFC 9112 §3.2)", "message": f"Host: {problem}"}  # fmt: skip
+            await error_response(400, fields, headers={"connection": "close"})(scope, receive, send)
+            return
+        await self.app(scope, receive, send)
+
+
 def _wants_csv(request: Request) -> bool:
     """``Accept`` names text/csv before (or without) JSON."""
     accept = request.headers.get("accept", "")
@@ -229,6 +259,7 @@ ROUTES = (
     "GET /health",
     "GET /arms",
     "GET /arms/{name}",
+    "GET /arms/{name}/limits",
     "POST /plan",
     "POST /solve",
     "POST /replay",
@@ -261,6 +292,7 @@ def create_app(engine: Engine | None = None) -> FastAPI:
     app.add_exception_handler(RequestValidationError, _validation_error)
     app.add_exception_handler(StarletteHTTPException, _http_error)
     app.add_middleware(BodyLimit, max_bytes=MAX_BODY_BYTES)
+    app.add_middleware(HostRequired)  # added last: runs first
 
     @app.get("/health", response_model=models.Health)
     async def health() -> Response:
@@ -279,13 +311,14 @@ def create_app(engine: Engine | None = None) -> FastAPI:
     async def arm(name: str) -> Response:
         """Any arm of the registry (the paper's three and the example-robot-data arms: GET /arms/ur5). An arm not
         loaded yet is loaded in a worker thread (seconds for the meshes of the example-robot-data arms), once."""
-        if name not in engine.records:
-            if name not in api.registry_names():
-                from loopkin.errors import UnknownArm
+        return Response(await engine.cached(name, api.arm_record), media_type=JSON)
 
-                raise UnknownArm("arm", name, api.registry_names())
-            engine.records[name] = await engine.run(lambda: dumps(api.arm_record(name, engine.load)))
-        return Response(engine.records[name], media_type=JSON)
+    @app.get("/arms/{name}/limits", response_model=models.LimitsTable, responses=_ERRORS)
+    async def limits(name: str) -> Response:
+        """The joint-limits table of one arm (``loopkin arms --limits NAME --json``): per joint the position range
+        and the velocity, acceleration, jerk and effort bounds (null: none known) with their units, and where each
+        quantity comes from (the URDF, the limits file loopkin ships for the arm)."""
+        return Response(await engine.cached(name, api.limits_table), media_type=JSON)
 
     @app.post("/plan", response_model=models.PlanResponse | models.PolylinePlanResponse,
               responses={200: {"content": {"text/csv": {}}}, **_ERRORS})  # fmt: skip

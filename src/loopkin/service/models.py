@@ -286,6 +286,46 @@ class SolveResponse(BaseModel):
     samples: SolveColumns | None = Field(default=None, description="the joint motion (only with samples: true)")
 
 
+class JointUnits(BaseModel):
+    model_config = _DOC
+    position: str = Field(description='"rad" or "m" (no unit itself)')
+    velocity: str = Field(description='"rad/s" or "m/s" (no unit itself)')
+    acceleration: str = Field(description='"rad/s²" or "m/s²" (no unit itself)')
+    jerk: str = Field(description='"rad/s³" or "m/s³" (no unit itself)')
+    effort: str = Field(description='"N·m" or "N" (no unit itself)')
+
+
+class JointLimitsRow(BaseModel):
+    model_config = _DOC
+    joint: str = Field(description="joint name (no unit)")
+    kind: str = Field(description='"revolute" or "prismatic" (no unit)')
+    lower: float | None = Field(description="lower position limit [rad or m] (null: none known)")
+    upper: float | None = Field(description="upper position limit [rad or m] (null: none known)")
+    velocity: float | None = Field(description="velocity bound ± [rad/s or m/s] (null: none known)")
+    acceleration: float | None = Field(description="acceleration bound ± [rad/s² or m/s²] (null: none known)")
+    jerk: float | None = Field(description="jerk bound ± [rad/s³ or m/s³] (null: none known)")
+    effort: float | None = Field(description="effort bound ± [N·m or N] (null: none known)")
+    units: JointUnits
+
+
+class LimitSources(BaseModel):
+    model_config = _DOC
+    position: str | None = Field(description="where the position limits come from (no unit; null: nowhere)")
+    velocity: str | None = Field(description="where the velocity limits come from (no unit; null: nowhere)")
+    acceleration: str | None = Field(description="where the acceleration limits come from (no unit; null: nowhere)")
+    jerk: str | None = Field(description="where the jerk limits come from (no unit; null: nowhere)")
+    effort: str | None = Field(description="where the effort limits come from (no unit; null: nowhere)")
+
+
+class LimitsTable(BaseModel):
+    """Exactly ``loopkin arms --limits NAME --json``."""
+
+    model_config = _DOC
+    arm: str = Field(description="arm name (no unit)")
+    joints: list[JointLimitsRow] = Field(description="one row per joint, in q order")
+    sources: LimitSources
+
+
 class Health(BaseModel):
     model_config = _DOC
     status: str = Field(description='"ok" (no unit)')
