@@ -77,10 +77,8 @@ class PathOptions(BaseModel):
                                    "clothoid_length")  # fmt: skip
 
     def path_request(self) -> api.PlanRequest:
-        return api.PlanRequest(B=self.B, M=self.M, E=self.E, delta=self.delta, radius=self.radius, vmax=self.vmax,
-                               dt=self.dt, waypoints=self.waypoints, corners=self.corners, tolerance=self.tolerance,
-                               transition=self.transition, clothoid_length=self.clothoid_length,
-                               jerk_max=self.jerk_max)  # fmt: skip
+        """The library's request: these fields are :class:`loopkin.api.PlanRequest`'s, name for name."""
+        return api.PlanRequest(**{name: getattr(self, name) for name in PathOptions.model_fields})
 
 
 class PlanBody(PathOptions):
@@ -91,18 +89,34 @@ class PlanBody(PathOptions):
     samples: bool = Field(default=False, description="also return the sampled motion as columns (no unit: a flag)")
 
 
-class SolveBody(PathOptions):
+def _base(forms: str, most: int) -> Any:
+    """The ``base`` field: ``forms`` names the accepted lists, ``most`` their longest length."""
+    return Field(default=None, description=f"base position [m] and turn [rad]: {forms}; null: the arm's default base",
+                 json_schema_extra={"minItems": 3, "maxItems": most})  # fmt: skip
+
+
+class _ArmBody(PathOptions):
+    """The path options and one arm (or every arm), on an IK branch and a base."""
+
+    arm: str
+    branch: str | None = Field(default=None, description="IK branch to keep along the path (no unit; one arm); "
+                               "null: the arm's default, the paper's formulas")  # fmt: skip
+    base: list[float] | None
+
+    def solve_request(self, **options: Any) -> api.SolveRequest:
+        """The library's request for this body; ``options`` are the other :class:`loopkin.api.SolveRequest`
+        fields this body sets."""
+        return api.SolveRequest(path=self.path_request(), arm=self.arm, branch=self.branch, base=self.base, **options)
+
+
+class SolveBody(_ArmBody):
     """``POST /solve``: the path options and one arm."""
 
     model_config = ConfigDict(json_schema_extra={"examples": [{**PAPER_PATH, "arm": "anthropomorphic",
                                                                "validate": True, "samples": False}]})  # fmt: skip
 
     arm: str = Field(description="arm name, one of GET /arms (no unit)")
-    branch: str | None = Field(default=None, description="IK branch to keep along the path (no unit); null: the "
-                               "arm's default, the paper's formulas")  # fmt: skip
-    base: list[float] | None = Field(default=None, description="base position [m] and turn [rad]: [x, y, z], "
-                                     "[x, y, z, yaw] or [x, y, z, roll, pitch, yaw]; null: the arm's default base",
-                                     json_schema_extra={"minItems": 3, "maxItems": 6})  # fmt: skip
+    base: list[float] | None = _base("[x, y, z], [x, y, z, yaw] or [x, y, z, roll, pitch, yaw]", 6)
     ik: str | None = Field(default=None, description='IK solver (no unit): "analytic" (the paper\'s arms, UR) or '
                            '"numerical"; null: the arm\'s default')  # fmt: skip
     orientation: str | None = Field(default=None, description='tool orientation task (no unit): "fixed", "axis" '
@@ -113,28 +127,23 @@ class SolveBody(PathOptions):
     validate_: bool = Field(default=True, alias="validate", description="run the cross-checks (no unit: a flag)")
     samples: bool = Field(default=False, description="also return the joint motion as columns (no unit: a flag)")
 
-    def solve_request(self) -> api.SolveRequest:
-        return api.SolveRequest(path=self.path_request(), arm=self.arm, branch=self.branch, base=self.base,
-                                validate=self.validate_, ik=self.ik, orientation=self.orientation,
-                                tool_rpy=self.tool_rpy)  # fmt: skip
+    def solve_request(self, **options: Any) -> api.SolveRequest:
+        return super().solve_request(validate=self.validate_, ik=self.ik, orientation=self.orientation,
+                                     tool_rpy=self.tool_rpy, **options)  # fmt: skip
 
 
-class ReplayBody(PathOptions):
+class ReplayBody(_ArmBody):
     """``POST /replay``: the path options and the arms to replay."""
 
     model_config = ConfigDict(json_schema_extra={"examples": [{**PAPER_PATH, "arm": "all", "speed": 1.0}]})
 
     arm: str = Field(default=api.ALL_ARMS, description=f"arm name, one of GET /arms, or {api.ALL_ARMS!r} for "
                      "every arm side by side (no unit)")  # fmt: skip
-    branch: str | None = Field(default=None, description="IK branch (one arm; no unit); null: the arm's default")
-    base: list[float] | None = Field(default=None, description="base [x, y, z] [m] or [x, y, z, yaw] [m, rad] "
-                                     "(one arm); null: the default base", json_schema_extra={"minItems": 3,
-                                                                                            "maxItems": 4})  # fmt: skip
+    base: list[float] | None = _base("[x, y, z] or [x, y, z, yaw] (one arm)", 4)
     speed: float = Field(default=1.0, description="play K times slower than real time (no unit: a factor)")
 
-    def solve_request(self) -> api.SolveRequest:
-        return api.SolveRequest(path=self.path_request(), arm=self.arm, branch=self.branch, base=self.base,
-                                validate=False)  # fmt: skip
+    def solve_request(self, **options: Any) -> api.SolveRequest:
+        return super().solve_request(validate=False, **options)
 
 
 # ---------------------------------------------------------------------------------------------------------------
