@@ -181,3 +181,14 @@ def test_unsorted_times_give_the_same_samples(plan):
     inverse = np.argsort(np.argsort(t[order]))
     for name in ("segment", "position", "velocity", "acceleration", "jerk", "distance"):
         np.testing.assert_array_equal(getattr(b, name), getattr(a, name)[inverse], err_msg=name)
+
+
+@given(plans())
+def test_duration_length_and_shortest_segment_from_the_path_are_the_papers_to_the_bit(plan):
+    # The plan answers these from its Path (paths.path.OnPath); they must be the very numbers of Eqs. (7)-(14) and
+    # the corner geometry: exact equality, no tolerance (the same additions in the same order).
+    tm, g = plan.timing, plan.geometry
+    assert plan.duration == tm.t_e == float(tm.boundaries[-1])
+    assert plan.shortest_segment == tm.shortest_segment
+    assert plan.length == g.total
+    np.testing.assert_array_equal(plan.path.boundaries, tm.boundaries)

@@ -11,9 +11,10 @@ import numpy as np
 from loopkin.errors import InvalidInput
 from loopkin.geometry import CornerGeometry, corner_geometry
 from loopkin.inputs import FloatArray, as_positive
-from loopkin.paths.path import MAX_SAMPLES, CartesianSamples, CornerMark, Path, Piece
-from loopkin.paths.segments import Arc, Line
-from loopkin.paths.timing import Braking, Constant, StartUp
+from loopkin.paths import corners
+from loopkin.paths.path import MAX_SAMPLES, CartesianSamples, CornerMark, OnPath, Path, Piece
+from loopkin.paths.segments import Line
+from loopkin.paths.timing import Braking, StartUp
 from loopkin.timing import Poly7Law
 
 __all__ = ["MAX_SAMPLES", "SEGMENTS", "CartesianSamples", "LoopTiming", "LoopTrajectory", "plan_loop"]
@@ -60,9 +61,11 @@ class LoopTiming:
 
 
 @dataclass(frozen=True)
-class LoopTrajectory:
+class LoopTrajectory(OnPath):
     """The paper's plan: geometry, timing and the laws of its five segments, sampled as a :class:`Path` of pieces
-    BM (start-up half), MT1, arc, T2M (constant v_max) and ME (braking half). Build it with :func:`plan_loop`."""
+    BM (start-up half), MT1, arc, T2M (constant v_max) and ME (braking half). Build it with :func:`plan_loop`.
+    Sampling, duration (t_e), length, shortest segment and acceleration jumps (T1, T2) come from the path
+    (:class:`~loopkin.paths.path.OnPath`): the same numbers as ``timing`` and ``geometry`` give, bit for bit."""
 
     geometry: CornerGeometry
     timing: LoopTiming
@@ -72,37 +75,6 @@ class LoopTrajectory:
     path: Path
     #: How the loop size was given: ("delta", Δ) or ("radius", R), for :meth:`with_v_max`.
     size: tuple[str, float] = ("delta", 0.0)
-
-    def sample(self, t: Any) -> CartesianSamples:
-        """Sample position, velocity, acceleration and jerk at times ``t`` (N,) in [0, t_e] [s]."""
-        return self.path.sample(t)
-
-    def times(self, dt: Any) -> FloatArray:
-        """Uniform sample times 0, dt, 2 dt, … ending exactly at t_e [s]."""
-        return self.path.times(dt)
-
-    def sample_uniform(self, dt: Any) -> CartesianSamples:
-        """:meth:`sample` at :meth:`times` ``(dt)``."""
-        return self.path.sample_uniform(dt)
-
-    @property
-    def duration(self) -> float:
-        """t_e [s]."""
-        return self.timing.t_e
-
-    @property
-    def shortest_segment(self) -> float:
-        """Duration of the shortest of the five segments [s]."""
-        return self.timing.shortest_segment
-
-    @property
-    def acceleration_jumps(self) -> FloatArray:
-        """Times [s] where the acceleration jumps: T1 and T2, where v²/R switches on and off."""
-        return self.path.acceleration_jumps
-
-    @property
-    def length(self) -> float:
-        return self.geometry.total
 
     @property
     def markers(self) -> dict[str, FloatArray]:
@@ -151,11 +123,8 @@ def plan_loop(B: Any, M: Any, E: Any, *, v_max: float, delta: float | None = Non
 
 def loop_pieces(g: CornerGeometry, law_BM: Poly7Law, law_ME: Poly7Law, v_max: float) -> tuple[Piece, ...]:
     """The five pieces of the paper's plan: B→M start-up half, the loop M→T1→T2→M at v_max, M→E braking half."""
-    arc = Arc(length=g.arc, origin=g.O1, rotation=g.rotation, rho=g.R, theta_start=g.beta_b)  # Eqs. (11)-(12)
     return (
         Piece("BM", Line.between(g.B, g.M, g.a_hat, g.ds_BM), StartUp(law_BM)),
-        Piece("MT1", Line.between(g.M, g.T1, g.a_hat, g.ds_MT1), Constant(v_max, g.ds_MT1)),  # Eq. (8)
-        Piece("arc", arc, Constant(v_max, g.arc)),  # Eq. (10)
-        Piece("T2M", Line.between(g.T2, g.M, -g.d_hat, g.ds_T2M), Constant(v_max, g.ds_T2M)),
+        *corners.loop_pieces(g, v_max),
         Piece("ME", Line.between(g.M, g.E, -g.d_hat, g.ds_ME), Braking(law_ME)),
     )

@@ -167,6 +167,17 @@ def parse_lock(text: str) -> tuple[str, float]:
     return name, number
 
 
+def parse_whole(text: str, minimum: int, *, noun: str = "a whole number", below: str = " is too few; expected") -> int:
+    """An integer ≥ ``minimum``; else an argparse error, ``'TEXT' is not {noun}`` or ``'TEXT'{below} at least N``."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not {noun}") from None
+    if value < minimum:
+        raise argparse.ArgumentTypeError(f"{text!r}{below} at least {minimum}")
+    return value
+
+
 def parse_number(text: str) -> float:
     try:
         return float(text)

@@ -6,17 +6,11 @@ import argparse
 import json
 from typing import Any
 
-from loopkin.cli.common import Parsers, arms_from_args, plan_from_args
+from loopkin.cli.common import Parsers, arms_from_args, parse_whole, plan_from_args
 
 
 def positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if value < 10:
-        raise argparse.ArgumentTypeError(f"{text!r} is too few; expected at least 10")
-    return value
+    return parse_whole(text, 10)
 
 
 def add_fit_options(parser: Any) -> None:

@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from loopkin.cli.common import ARM_CHOICES, PAPER_B, PAPER_E, PAPER_M, Parsers, parse_number, parse_point
+from loopkin.cli.common import ARM_CHOICES, PAPER_B, PAPER_E, PAPER_M, Parsers, parse_number, parse_point, parse_whole
 from loopkin.errors import InvalidInput
 
 #: The default sweep: loop radius 4-24 mm (the paper's is 9 mm), speed 0.15-0.45 m/s (the paper's 0.25),
@@ -38,13 +38,7 @@ def _factors(text: str) -> tuple[float, ...]:
 
 
 def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected at least 1")
-    return value
+    return parse_whole(text, 1, noun="an integer", below=": expected")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -29,13 +29,14 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.optimize import brentq
 from scipy.special import fresnel
 
 from loopkin.errors import DegenerateCorner, InvalidInput
-from loopkin.geometry import check_frame
+from loopkin.geometry import CornerGeometry, check_frame
 from loopkin.inputs import MAX_MAGNITUDE, FloatArray
+from loopkin.paths.path import Piece
 from loopkin.paths.segments import Arc, Clothoid, Line, Segment
+from loopkin.paths.timing import Constant
 
 STRATEGIES = ("loop", "blend", "stop")
 TRANSITIONS = ("none", "clothoid")
@@ -189,6 +190,8 @@ def size_for(
         hi *= 2.0
         if hi > MAX_MAGNITUDE:
             raise InvalidInput(measure, f"no radius gives {measure} {target:g} m", "a smaller size")
+    from scipy.optimize import brentq  # here: importing scipy.optimize takes ~0.3 s, and only sizing needs it
+
     return float(brentq(f, lo, hi, xtol=1e-15 * hi, rtol=1e-15, maxiter=200))
 
 
@@ -196,3 +199,14 @@ def as_line(start: FloatArray, end: FloatArray) -> Line:
     d = end - start
     length = float(np.linalg.norm(d))
     return Line.between(start, end, d / length, length)
+
+
+def loop_pieces(g: CornerGeometry, v_max: float, prefix: str = "") -> list[Piece]:
+    """The paper's loop M→T1→T2→M at ``v_max`` [m/s] as three pieces named ``prefix`` + MT1, arc, T2M: on past M
+    along â to T1 (Eq. 8), round the arc of radius R about O1 from β_b (Eqs. 10-12), back from T2 to M along −d̂."""
+    arc = Arc(length=g.arc, origin=g.O1, rotation=g.rotation, rho=g.R, theta_start=g.beta_b)  # Eqs. (11)-(12)
+    return [
+        Piece(f"{prefix}MT1", Line.between(g.M, g.T1, g.a_hat, g.ds_MT1), Constant(v_max, g.ds_MT1)),  # Eq. (8)
+        Piece(f"{prefix}arc", arc, Constant(v_max, g.arc)),  # Eq. (10)
+        Piece(f"{prefix}T2M", Line.between(g.T2, g.M, -g.d_hat, g.ds_T2M), Constant(v_max, g.ds_T2M)),
+    ]

@@ -274,3 +274,42 @@ class Path:
     def sample_uniform(self, dt: Any) -> CartesianSamples:
         """:meth:`sample` at :meth:`times` ``(dt)``."""
         return self.sample(self.times(dt))
+
+
+class OnPath:
+    """The calls of a plan built on one :class:`Path` (its ``path``), answered by the path: sampling, the sample
+    times, duration, length, shortest piece and acceleration jumps."""
+
+    path: Path
+
+    def sample(self, t: Any) -> CartesianSamples:
+        """Sample position, velocity, acceleration and jerk at times ``t`` (N,) in [0, duration] [s]."""
+        return self.path.sample(t)
+
+    def times(self, dt: Any) -> FloatArray:
+        """Uniform sample times 0, dt, 2 dt, … ending exactly at the end [s]."""
+        return self.path.times(dt)
+
+    def sample_uniform(self, dt: Any) -> CartesianSamples:
+        """:meth:`sample` at :meth:`times` ``(dt)``."""
+        return self.path.sample_uniform(dt)
+
+    @property
+    def duration(self) -> float:
+        """Total time [s] (t_e of the paper's plan)."""
+        return self.path.duration
+
+    @property
+    def length(self) -> float:
+        """Total path length [m]."""
+        return self.path.length
+
+    @property
+    def shortest_segment(self) -> float:
+        """Duration of the shortest piece [s]."""
+        return self.path.shortest_segment
+
+    @property
+    def acceleration_jumps(self) -> FloatArray:
+        """Times [s] where the acceleration steps (T1 and T2 of a loop: v²/R switches on and off)."""
+        return self.path.acceleration_jumps

@@ -27,11 +27,12 @@ from loopkin.paths.corners import (
     as_line,
     check_bounded,
     corner_sine,
+    loop_pieces,
     size_for,
     turn,
 )
-from loopkin.paths.path import CartesianSamples, CornerMark, Path, PathTiming, Piece
-from loopkin.paths.segments import Arc, Line
+from loopkin.paths.path import CornerMark, OnPath, Path, PathTiming, Piece
+from loopkin.paths.segments import Line
 from loopkin.paths.timing import Braking, Constant, SpeedLaw, StartUp
 
 #: Loop size when neither a radius nor Δ is given: the paper's Δ [m].
@@ -81,7 +82,7 @@ class Corner:
 
 
 @dataclass(frozen=True)
-class PolylinePlan:
+class PolylinePlan(OnPath):
     """A planned polyline: the :class:`Path`, the waypoints (n, 3) [m], the corners and the options."""
 
     path: Path
@@ -96,33 +97,8 @@ class PolylinePlan:
         return self.path.v_max
 
     @property
-    def duration(self) -> float:
-        return self.path.duration
-
-    @property
-    def length(self) -> float:
-        return self.path.length
-
-    @property
-    def shortest_segment(self) -> float:
-        return self.path.shortest_segment
-
-    @property
-    def acceleration_jumps(self) -> FloatArray:
-        return self.path.acceleration_jumps
-
-    @property
     def timing(self) -> PathTiming:
         return self.path.timing
-
-    def sample(self, t: Any) -> CartesianSamples:
-        return self.path.sample(t)
-
-    def times(self, dt: Any) -> FloatArray:
-        return self.path.times(dt)
-
-    def sample_uniform(self, dt: Any) -> CartesianSamples:
-        return self.path.sample_uniform(dt)
 
     def with_v_max(self, v_max: float) -> PolylinePlan:
         """The same geometry (every loop and blend keeps its R and clothoid length) at another v_max [m/s]."""
@@ -295,17 +271,6 @@ def _leg_pieces(name: str, start: FloatArray, end: FloatArray, v0: float, v1: fl
             Piece(name, as_line(mid, end), Braking.over(0.5 * length, v))]  # fmt: skip
 
 
-def _paper_loop(points: FloatArray, k: int, how: str, size: float, v: float) -> tuple[CornerGeometry, list[Piece]]:
-    g = corner_geometry(points[k - 1], points[k], points[k + 1], **{how: size})
-    arc = Arc(length=g.arc, origin=g.O1, rotation=g.rotation, rho=g.R, theta_start=g.beta_b)  # Eqs. (11)-(12)
-    pieces = [
-        Piece(f"c{k}.MT1", Line.between(g.M, g.T1, g.a_hat, g.ds_MT1), Constant(v, g.ds_MT1)),
-        Piece(f"c{k}.arc", arc, Constant(v, g.arc)),
-        Piece(f"c{k}.T2M", Line.between(g.T2, g.M, -g.d_hat, g.ds_T2M), Constant(v, g.ds_T2M)),
-    ]
-    return g, pieces
-
-
 def _plan(
     points: FloatArray, options: PolylineOptions, sizes: Sequence[tuple[float, float] | None] | None
 ) -> PolylinePlan:
@@ -338,7 +303,8 @@ def _plan(
                 R, L, how = _resolve(points, k, options)
             if how is not None:
                 size = R if how == "radius" else (DEFAULT_DELTA if options.delta is None else options.delta)
-                g, loop = _paper_loop(points, k, how, size, v)
+                g = corner_geometry(points[k - 1], points[k], points[k + 1], **{how: size})
+                loop = loop_pieces(g, v, f"c{k}.")
                 built[k] = ("loop", g, loop, (g.R, 0.0))
                 continue
             t = turn(points[k], a_hat, e_hat, R, L, long_way=strategy == "loop")

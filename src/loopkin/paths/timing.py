@@ -17,7 +17,7 @@ so that the rates come out in the segment's canonical parameter (rad/s on an arc
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import ClassVar, Self
 
 import numpy as np
 
@@ -92,13 +92,15 @@ class Constant(SpeedLaw):
 
 
 @dataclass(frozen=True)
-class StartUp(SpeedLaw):
-    """The start-up half [0, t_f/2] of ``profile``: from rest to its peak speed over the segment."""
+class HalfProfile(SpeedLaw):
+    """Base of the two halves of the 7th-degree ``profile``: each lasts t_f/2 and runs between rest and the
+    profile's peak speed."""
 
     profile: Poly7Law
 
     @classmethod
-    def over(cls, length: float, v_max: float) -> StartUp:
+    def over(cls, length: float, v_max: float) -> Self:
+        """The half that covers ``length`` [m] and peaks at ``v_max`` [m/s] (Eqs. 7, 9)."""
         return cls(Poly7Law.for_segment(length, v_max))
 
     @property
@@ -106,49 +108,51 @@ class StartUp(SpeedLaw):
         return self.profile.t_half
 
     @property
+    def peak_speed(self) -> float:
+        """The profile's speed at t_f/2 [m/s]."""
+        return float(self.profile.sample(np.array([self.profile.t_half]))[1, 0])
+
+    def _rates(self, t: FloatArray, scale: float) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+        """Distance [m] and s, v, a, jerk of the start-up half at ``t`` [s], the last four in canonical units."""
+        s, v, a, j = self.profile.sample(t)
+        distance = s
+        if scale != 1.0:
+            s, v, a, j = s / scale, v / scale, a / scale, j / scale
+        return distance, s, v, a, j
+
+
+@dataclass(frozen=True)
+class StartUp(HalfProfile):
+    """The start-up half [0, t_f/2] of ``profile``: from rest to its peak speed over the segment."""
+
+    @property
     def v_start(self) -> float:
         return 0.0
 
     @property
     def v_end(self) -> float:
-        return float(self.profile.sample(np.array([self.profile.t_half]))[1, 0])
+        return self.peak_speed
 
     def sample(self, elapsed: FloatArray, remaining: FloatArray, scale: float) -> LawSample:
-        s, v, a, j = self.profile.sample(elapsed)
-        distance = s
-        if scale != 1.0:
-            s, v, a, j = s / scale, v / scale, a / scale, j / scale
-        return LawSample(distance, s, v, a, j)
+        return LawSample(*self._rates(elapsed, scale))
 
 
 @dataclass(frozen=True)
-class Braking(SpeedLaw):
+class Braking(HalfProfile):
     """The braking half [t_f/2, t_f] of ``profile``: from its peak speed to rest at the segment's end. Evaluated
     as the start-up half run backwards from the end (the profile is antisymmetric in a about t_f/2), so the stop is
     exact: distance still to go s(t_rem), speed v(t_rem), acceleration −a(t_rem), jerk j(t_rem)."""
 
-    profile: Poly7Law
     from_end: ClassVar[bool] = True
-
-    @classmethod
-    def over(cls, length: float, v_max: float) -> Braking:
-        return cls(Poly7Law.for_segment(length, v_max))
-
-    @property
-    def duration(self) -> float:
-        return self.profile.t_half
 
     @property
     def v_start(self) -> float:
-        return float(self.profile.sample(np.array([self.profile.t_half]))[1, 0])
+        return self.peak_speed
 
     @property
     def v_end(self) -> float:
         return 0.0
 
     def sample(self, elapsed: FloatArray, remaining: FloatArray, scale: float) -> LawSample:
-        s, v, a, j = self.profile.sample(remaining)
-        distance = s
-        if scale != 1.0:
-            s, v, a, j = s / scale, v / scale, a / scale, j / scale
+        distance, s, v, a, j = self._rates(remaining, scale)
         return LawSample(distance, s, v, -a, j)
