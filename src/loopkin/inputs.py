@@ -83,6 +83,8 @@ def as_points(parameter: str, value: Any, *, min_count: int = 1) -> FloatArray:
         points = points[None, :]
     if points.ndim != 2 or points.shape[1] != 3 or points.shape[0] < min_count:
         raise InvalidInput(parameter, f"got shape {points.shape}", valid)
+    if points.size and np.abs(points).max() <= MAX_MAGNITUDE:  # all finite and in range (NaN fails the test)
+        return points
     bad = ~np.isfinite(points).all(axis=1)
     if bad.any():
         k = int(np.flatnonzero(bad)[0])

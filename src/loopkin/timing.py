@@ -6,6 +6,7 @@ derivatives as a ``(4, N)`` array: s [m], v [m/s], a [m/s²], jerk [m/s³].
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,15 +50,21 @@ class Poly7Law:
         """Duration of one half of the profile [s] (t_BM or t_ME in the paper)."""
         return 0.5 * self.t_f
 
+    @functools.cached_property
+    def _scale(self) -> FloatArray:
+        """``(4, 1)`` p t_f⁹, p t_f⁸, p t_f⁷, p t_f⁶: the units of S, V, A, J."""
+        scale: FloatArray = self.p * self.t_f ** np.array([9.0, 8.0, 7.0, 6.0])
+        return scale[:, None]
+
     def sample(self, t: FloatArray) -> FloatArray:
         """``(4, N)`` array of s, v, a, jerk at times ``t`` (N,) [s] measured from the start of the profile."""
         u = np.asarray(t, dtype=float) / self.t_f
-        scale = self.p * self.t_f ** np.array([9.0, 8.0, 7.0, 6.0])
-        value = np.broadcast_to(_COEFFS[-1], (4, u.size)).copy()
+        value = np.empty((4, u.size))
+        value[...] = _COEFFS[-1]
         for coef in _COEFFS[-2::-1]:  # Horner, all four polynomials at once
             value *= u
             value += coef
-        return value * scale[:, None]
+        return value * self._scale
 
 
 @dataclass(frozen=True)

@@ -8,7 +8,8 @@ inside their strokes (read from the URDF); revolute joint limits are not part of
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+import functools
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from typing import Any, NamedTuple
 
@@ -50,9 +51,29 @@ class _Merge:
     detail: Callable[[float], str]
 
 
+class _Branches(Mapping[str, FloatArray]):
+    """Branch name → (N, nq) joint positions, each computed on first access from its maker (a path keeps one
+    branch: the others are never computed)."""
+
+    def __init__(self, makers: dict[str, Callable[[], FloatArray]]) -> None:
+        self._makers = makers
+        self._made: dict[str, FloatArray] = {}
+
+    def __getitem__(self, name: str) -> FloatArray:
+        if name not in self._made:
+            self._made[name] = self._makers[name]()
+        return self._made[name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._makers)
+
+    def __len__(self) -> int:
+        return len(self._makers)
+
+
 @dataclass(frozen=True)
 class _Solution:
-    q: dict[str, FloatArray]
+    q: Mapping[str, FloatArray]
     margin: FloatArray
     merges: tuple[_Merge, ...]
 
@@ -93,13 +114,17 @@ def _anthropomorphic(L: Mapping[str, float], p: FloatArray, lower: FloatArray, u
     # Eq. (19) in atan2 form: θ2 = atan2(A, u) - atan2(l3 sin θ3, l2 + l3 cos θ3), u = ±ρ the horizontal reach.
     psi = np.arctan2(l3 * s3, l2 + l3 * c3)
     alpha_front = np.arctan2(A, rho)
-    alpha_back = np.arctan2(A, -rho)
-    q = {
-        "front_elbow_down": np.stack([phi, alpha_front - psi, theta3], axis=1),
-        "front_elbow_up": np.stack([phi, alpha_front + psi, -theta3], axis=1),
-        "back_elbow_up": np.stack([phi + np.pi, alpha_back - psi, theta3], axis=1),
-        "back_elbow_down": np.stack([phi + np.pi, alpha_back + psi, -theta3], axis=1),
-    }
+
+    @functools.cache
+    def alpha_back() -> FloatArray:
+        return np.asarray(np.arctan2(A, -rho))
+
+    q = _Branches({
+        "front_elbow_down": lambda: np.stack([phi, alpha_front - psi, theta3], axis=1),
+        "front_elbow_up": lambda: np.stack([phi, alpha_front + psi, -theta3], axis=1),
+        "back_elbow_up": lambda: np.stack([phi + np.pi, alpha_back() - psi, theta3], axis=1),
+        "back_elbow_down": lambda: np.stack([phi + np.pi, alpha_back() + psi, -theta3], axis=1),
+    })  # fmt: skip
     merges = (
         _Merge(s3, lambda v: f"elbow straight or folded, |sin θ3| = {v:.3g}"),
         _Merge(rho / (l2 + l3), lambda v: f"wrist on the shoulder axis, {v * (l2 + l3):.3g} m from it"),
@@ -126,10 +151,10 @@ def _scara(L: Mapping[str, float], p: FloatArray, lower: FloatArray, upper: Floa
     # Eq. (25) this is atan2(y, x) + arcsin(...): Eq. (24) as printed has the sign of its arcsin term flipped.
     psi = np.arctan2(l2 * s2, l1 + l2 * c2)
     lam3 = np.where(ok, lam3, np.nan)
-    q = {
-        "elbow_left": np.stack([phi + psi, -theta2, lam3], axis=1),
-        "elbow_right": np.stack([phi - psi, theta2, lam3], axis=1),
-    }
+    q = _Branches({
+        "elbow_left": lambda: np.stack([phi + psi, -theta2, lam3], axis=1),
+        "elbow_right": lambda: np.stack([phi - psi, theta2, lam3], axis=1),
+    })  # fmt: skip
     merges = (_Merge(s2, lambda v: f"elbow straight or folded, |sin θ2| = {v:.3g}"),)
     return _Solution(q, margin, merges)
 
@@ -139,7 +164,7 @@ def _cartesian(L: Mapping[str, float], p: FloatArray, lower: FloatArray, upper: 
     margin = _signed_distance([_stroke_margin(q[:, k], lower[k], upper[k]) for k in range(3)])
     size = float(np.max(upper - lower))
     q[margin < -REACH_TOL * size] = np.nan
-    return _Solution({"only": q}, margin, ())
+    return _Solution(_Branches({"only": lambda: q}), margin, ())
 
 
 _SOLVERS = {"anthropomorphic": _anthropomorphic, "scara": _scara, "cartesian": _cartesian}
@@ -274,6 +299,19 @@ def solve_path_conditioned(
     # sample lies in [-π, π) (the same as wrapping each sample, then unwrapping).
     revolute = np.array(spec.revolute)
     q = q.copy()
-    angles = np.unwrap(q[:, revolute], axis=0)
-    q[:, revolute] = angles - 2.0 * np.pi * np.floor((angles[0] + np.pi) / (2.0 * np.pi))
+    if revolute.any():
+        angles = _unwrap(q[:, revolute])
+        q[:, revolute] = angles - 2.0 * np.pi * np.floor((angles[0] + np.pi) / (2.0 * np.pi))
     return q, cond
+
+
+def _unwrap(angles: FloatArray) -> FloatArray:
+    """``np.unwrap(angles, axis=0)`` (N, k) [rad], bit for bit, without its correction passes when no step between
+    samples reaches π (the usual case along a path): then every correction is +0.0 and unwrap returns the first row
+    and ``angles[1:] + 0.0``."""
+    step = np.abs(np.diff(angles, axis=0))
+    if not bool(np.all(step < np.pi)):  # a jump to unwrap (or NaN): numpy's own
+        return np.unwrap(angles, axis=0)
+    out = angles.copy()
+    out[1:] += 0.0  # as np.unwrap adds its (zero) corrections: −0.0 becomes +0.0
+    return out

@@ -10,14 +10,14 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, Protocol, TypeGuard
 
 import numpy as np
 from numpy.typing import NDArray
 
 from loopkin.errors import InvalidInput, TooManySamples
 from loopkin.inputs import FloatArray, as_positive, as_times, require_shape
-from loopkin.paths.segments import Segment
+from loopkin.paths.segments import Line, Segment
 from loopkin.paths.timing import SpeedLaw
 
 #: The most samples one call may produce (10 million, ≈ 1.2 GB of float64 samples).
@@ -88,7 +88,7 @@ def chain(segment: Segment, law: SpeedLaw, elapsed: FloatArray, remaining: Float
     step = -(k * at.coordinate) if law.from_end else k * at.coordinate
     theta = theta_ref + step if theta_ref else step  # adding a zero reference would turn −0 into +0
     r1, r2, r3 = k * at.rate1, k * at.rate2, k * at.rate3
-    u = [segment.canonical(theta, order) for order in range(segment.orders + 1)]
+    u = segment.canonicals(theta)
 
     def term(coefficient: Any, vectors: FloatArray) -> FloatArray:
         c = np.asarray(coefficient)
@@ -107,14 +107,32 @@ def chain(segment: Segment, law: SpeedLaw, elapsed: FloatArray, remaining: Float
     return world, at.distance
 
 
-def _selectors(t: FloatArray, segment: NDArray[np.int16], bounds: FloatArray) -> list[Any]:
-    """For each piece, what selects its samples: a slice when ``t`` is sorted (the usual case, and much cheaper to
-    index with), else a boolean mask."""
-    count = bounds.size - 1
-    if t.size < 2 or bool(np.all(t[1:] >= t[:-1])):
-        edges = [0, *np.searchsorted(t, bounds[1:-1], side="right").tolist(), t.size]
-        return [slice(edges[k], edges[k + 1]) for k in range(count)]
-    return [segment == k for k in range(count)]
+def _plain_line(segment: Segment) -> TypeGuard[Line]:
+    """Whether ``segment`` is a :class:`Line` in world coordinates with unit scale and sense (every line the plans
+    build), for which :func:`_line_into` gives :func:`chain`'s numbers."""
+    return type(segment) is Line and segment.rho == 1.0 and segment.sense == 1.0 and segment.rotation is None
+
+
+def _line_into(line: Line, law: SpeedLaw, elapsed: FloatArray, remaining: FloatArray, out: FloatArray) -> FloatArray:
+    """:func:`chain` on a plain line (see :func:`_plain_line`), written into ``out`` (4, n, 3); returns the
+    distance (n,) [m].
+
+    The same floating-point operations as :func:`chain`, less those that are exact identities there (ρ = sense =
+    1, no rotation, θ_ref = 0, U″ = U‴ = 0): p = θ û + anchor and d^k p/dt^k = θ^(k) û, so the samples are
+    bit for bit :func:`chain`'s (tests/test_segments.py compares them), at a fraction of the numpy calls.
+    """
+    at = law.sample(elapsed, remaining, 1.0)
+    direction = line.direction
+    anchor = line.end if law.from_end else line.origin
+    step = -at.coordinate if law.from_end else at.coordinate
+    np.multiply(step[:, None], direction, out=out[0])
+    out[0] += anchor
+    for order, rate in ((1, at.rate1), (2, at.rate2), (3, at.rate3)):
+        if isinstance(rate, np.ndarray) and rate.ndim:
+            np.multiply(rate[:, None], direction, out=out[order])
+        else:  # a constant rate (a float): one row, broadcast
+            out[order] = rate * direction
+    return at.distance
 
 
 @dataclass(frozen=True)
@@ -240,18 +258,37 @@ class Path:
 
     def sample(self, t: Any) -> CartesianSamples:
         """Sample position, velocity, acceleration and jerk at times ``t`` (N,) in [0, duration] [s]."""
+        return self._sample(as_times("t", t, within=(0.0, self.duration)), None)
+
+    def _sample(self, t: FloatArray, ordered: bool | None) -> CartesianSamples:
+        """:meth:`sample` at checked times ``t``; ``ordered``: whether ``t`` is known to be sorted (None: look)."""
         bounds = self.boundaries
-        t = as_times("t", t, within=(0.0, float(bounds[-1])))
-        segment = np.searchsorted(bounds[1:-1], t, side="left").astype(np.int16)
+        count = bounds.size - 1
+        if ordered is None:
+            ordered = t.size < 2 or bool(np.all(t[1:] >= t[:-1]))
         out = np.empty((4, t.size, 3))  # position, velocity, acceleration, jerk stacked on the first axis
         distance = np.empty(t.size)
         starts = self.starts
-        for k, part in enumerate(_selectors(t, segment, bounds)):
+        parts: list[Any]
+        if ordered:  # slices: much cheaper to index with than masks, and the piece indices follow from them
+            edges = [0, *np.searchsorted(t, bounds[1:-1], side="right").tolist(), t.size]
+            parts = [slice(edges[k], edges[k + 1]) for k in range(count)]
+            segment = np.empty(t.size, dtype=np.int16)
+            for k, part in enumerate(parts):
+                segment[part] = k
+        else:
+            segment = np.searchsorted(bounds[1:-1], t, side="left").astype(np.int16)
+            parts = [segment == k for k in range(count)]
+        for k, part in enumerate(parts):
             tk = t[part]
             if tk.size == 0:
                 continue
             piece = self.pieces[k]
-            out[:, part], along = chain(piece.segment, piece.law, tk - bounds[k], bounds[k + 1] - tk)
+            elapsed, remaining = tk - bounds[k], bounds[k + 1] - tk
+            if ordered and _plain_line(piece.segment):
+                along = _line_into(piece.segment, piece.law, elapsed, remaining, out[:, part])
+            else:
+                out[:, part], along = chain(piece.segment, piece.law, elapsed, remaining)
             distance[part] = starts[k + 1] - along if piece.law.from_end else starts[k] + along
         return CartesianSamples(t=t, segment=segment, position=out[0], velocity=out[1], acceleration=out[2],
                                 jerk=out[3], distance=distance, names=self.segment_names)  # fmt: skip
@@ -272,8 +309,8 @@ class Path:
         return t
 
     def sample_uniform(self, dt: Any) -> CartesianSamples:
-        """:meth:`sample` at :meth:`times` ``(dt)``."""
-        return self.sample(self.times(dt))
+        """:meth:`sample` at :meth:`times` ``(dt)`` (finite, sorted and within the plan by construction)."""
+        return self._sample(self.times(dt), True)
 
 
 class OnPath:

@@ -60,6 +60,10 @@ class Segment:
         """``(n, 3)`` U^(order)(θ) of the canonical curve, in the local frame."""
         raise NotImplementedError
 
+    def canonicals(self, theta: FloatArray) -> list[FloatArray]:
+        """``[U(θ), U′(θ), …]`` up to :attr:`orders`: :meth:`canonical` of each order (a curve may share work)."""
+        return [self.canonical(theta, order) for order in range(self.orders + 1)]
+
     @property
     def theta_end(self) -> float:
         return self.theta_start + self.sense * self.length / self.rho
@@ -144,10 +148,22 @@ class Arc(Segment):
     kind: ClassVar[str] = "arc"
 
     def canonical(self, theta: FloatArray, order: int) -> FloatArray:
-        c, s = np.cos(theta), np.sin(theta)
-        x, y = [(c, s), (-s, c), (-c, -s), (s, -c)][order]
-        out = np.zeros((theta.size, 3))
-        out[:, 0], out[:, 1] = x, y
+        return self._unit_circle(np.cos(theta), np.sin(theta), (order,))[0]
+
+    def canonicals(self, theta: FloatArray) -> list[FloatArray]:
+        return self._unit_circle(np.cos(theta), np.sin(theta), range(self.orders + 1))
+
+    @staticmethod
+    def _unit_circle(c: FloatArray, s: FloatArray, orders: Any) -> list[FloatArray]:
+        """d^k/dθ^k (cos θ, sin θ, 0) for each k in ``orders``, from c = cos θ and s = sin θ (n,)."""
+        minus_c, minus_s = -c, -s
+        table = [(c, s), (minus_s, c), (minus_c, minus_s), (s, minus_c)]
+        out = []
+        for order in orders:
+            x, y = table[order]
+            u = np.zeros((c.size, 3))
+            u[:, 0], u[:, 1] = x, y
+            out.append(u)
         return out
 
     @property
