@@ -95,10 +95,17 @@ def joint_motion(
     n = q.shape[0]
     require_shape("velocity", velocity, (n, 3))
     require_shape("acceleration", acceleration, (n, 3))
-    jac = position_jacobians(model, data, frame_id, q)
-    inverse = inverse3(np.ascontiguousarray(np.asarray(jac, dtype=float).transpose(1, 2, 0)))  # batched 3×3
+    jac = frame_jacobians(model, data, frame_id, q)
+    inverse = inverse3(np.ascontiguousarray(jac[:, :3].transpose(1, 2, 0)))  # batched 3×3
     qd = apply3(inverse, velocity)
-    drift = drift_accelerations(model, data, frame_id, q, qd)
+    # J̇ q̇ as in frame_drifts, by Pinocchio's one-call form of computeJointJacobiansTimeVariation +
+    # getFrameJacobianTimeVariation (frameJacobianTimeVariation: the same numbers, bit for bit, one call fewer).
+    variation = pin.frameJacobianTimeVariation
+    dJ = np.empty((n, 6, 3))
+    for start in range(0, n, CHUNK):
+        pairs = zip(q[start : start + CHUNK], qd[start : start + CHUNK], strict=True)
+        _collect([variation(model, data, qi, vi, frame_id, _LWA) for qi, vi in pairs], dJ[start : start + CHUNK])
+    drift = np.ascontiguousarray(np.asarray(np.einsum("nij,nj->ni", dJ, qd), dtype=float)[:, :3])
     qdd = apply3(inverse, acceleration - drift)
     return JointTrajectory(t=t, q=q, qd=qd, qdd=qdd)
 

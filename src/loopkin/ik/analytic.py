@@ -205,27 +205,29 @@ def position_jacobian(arm: Arm | ArmSpec | str, q: Any) -> FloatArray:
     """
     spec = _resolve(arm)
     q = np.atleast_2d(np.asarray(q, dtype=float))
-    J = np.zeros((q.shape[0], 3, 3))
+    J = np.zeros((3, 3, q.shape[0]))  # entry-major, returned as its (N, 3, 3) view: no copy for condition_numbers
     L = spec.lengths
     if spec.name == "anthropomorphic":
         l2, l3 = L["l2"], L["l3"]
         t1, t2, t23 = q[:, 0], q[:, 1], q[:, 1] + q[:, 2]
         c1, s1 = np.cos(t1), np.sin(t1)
+        s23 = np.sin(t23)
         w = l2 * np.cos(t2) + l3 * np.cos(t23)  # horizontal reach, Eqs. (15)-(16)
-        h = l2 * np.sin(t2) + l3 * np.sin(t23)
-        J[:, 0, 0], J[:, 1, 0] = -s1 * w, c1 * w
-        J[:, 0, 1], J[:, 1, 1], J[:, 2, 1] = -c1 * h, -s1 * h, w
-        J[:, 0, 2], J[:, 1, 2], J[:, 2, 2] = -c1 * l3 * np.sin(t23), -s1 * l3 * np.sin(t23), l3 * np.cos(t23)
+        h = l2 * np.sin(t2) + l3 * s23
+        J[0, 0], J[1, 0] = -s1 * w, c1 * w
+        J[0, 1], J[1, 1], J[2, 1] = -c1 * h, -s1 * h, w
+        J[0, 2], J[1, 2], J[2, 2] = -c1 * l3 * s23, -s1 * l3 * s23, l3 * np.cos(t23)
     elif spec.name == "scara":
         l1, l2 = L["l1"], L["l2"]
         t1, t12 = q[:, 0], q[:, 0] + q[:, 1]
-        J[:, 0, 0] = -l1 * np.sin(t1) - l2 * np.sin(t12)
-        J[:, 1, 0] = l1 * np.cos(t1) + l2 * np.cos(t12)
-        J[:, 0, 1], J[:, 1, 1] = -l2 * np.sin(t12), l2 * np.cos(t12)
-        J[:, 2, 2] = -1.0
+        s12, c12 = np.sin(t12), np.cos(t12)
+        J[0, 0] = -l1 * np.sin(t1) - l2 * s12
+        J[1, 0] = l1 * np.cos(t1) + l2 * c12
+        J[0, 1], J[1, 1] = -l2 * s12, l2 * c12
+        J[2, 2] = -1.0
     else:
-        J[:, 2, 0], J[:, 1, 1], J[:, 0, 2] = 1.0, 1.0, -1.0
-    return J
+        J[2, 0], J[1, 1], J[0, 2] = 1.0, 1.0, -1.0
+    return J.transpose(2, 0, 1)
 
 
 def _first(mask: NDArray[np.bool_]) -> int | None:
