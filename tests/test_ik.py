@@ -17,6 +17,7 @@ from loopkin.ik import (
     solve_dls,
     solve_dls_path,
     solve_path,
+    solve_path_conditioned,
 )
 from loopkin.inputs import FloatArray
 from loopkin.robots import ARM_NAMES, PAPER_LENGTHS, Arm, arm_spec, base_pose, load_arm
@@ -410,3 +411,13 @@ def test_ik_tolerance_clips_only_round_off(name: str) -> None:
     solution = ik_branches(spec, far)
     assert np.all(np.isnan(solution.q[spec.default_branch]))
     assert solution.margin[0] == pytest.approx(-1e-6, abs=1e-12)
+
+
+def test_solve_path_condition_numbers_are_the_per_sample_ones_bit_for_bit(
+    arm: Arm, paper_samples: CartesianSamples
+) -> None:
+    # solve_path_conditioned computes the Cartesian arm's (q-independent) condition number once: it must be the
+    # very number the per-sample computation gives at every sample (exact equality, no tolerance).
+    q, cond = solve_path_conditioned(arm, paper_samples.position, paper_samples.t)
+    expected = condition_numbers(position_jacobian(arm, q))
+    assert cond.tobytes() == expected.tobytes()

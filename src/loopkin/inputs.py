@@ -131,7 +131,7 @@ def require_shape(parameter: str, array: Any, shape: tuple[int | None, ...]) -> 
     """Raise :class:`InvalidInput` unless ``array`` has ``shape`` (``None`` matches any length on that axis).
 
     For the shape checks of the frozen dataclasses passed between stages."""
-    actual = tuple(np.shape(array))
+    actual = array.shape if isinstance(array, np.ndarray) else tuple(np.shape(array))
     if len(actual) != len(shape) or any(
         want is not None and got != want for got, want in zip(actual, shape, strict=True)
     ):

@@ -116,6 +116,8 @@ class JointLimits:
                 continue
             x = values[quantity]
             low, high = self.bounds(quantity)
+            if bool(np.all(low == -np.inf)) and bool(np.all(high == np.inf)):
+                continue  # not limited: no value (NaN neither) lies outside (-inf, inf)
             bad = (x < low) | (x > high)
             if bad.any():
                 i, j = np.argwhere(bad)[0]

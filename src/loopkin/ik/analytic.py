@@ -89,8 +89,11 @@ def _signed_distance(parts: list[FloatArray]) -> FloatArray:
     Inside every factor it is the smallest margin; outside it is minus the Euclidean norm of the violations.
     """
     d = np.stack(parts)
+    smallest: FloatArray = d.min(axis=0)
+    if bool(np.all(smallest >= 0.0)):  # inside everywhere: no violation to measure (the same numbers)
+        return smallest
     outside = np.sqrt(np.sum(np.minimum(d, 0.0) ** 2, axis=0))
-    return np.asarray(np.where(outside > 0.0, -outside, d.min(axis=0)), dtype=float)
+    return np.asarray(np.where(outside > 0.0, -outside, smallest), dtype=float)
 
 
 def _stroke_margin(value: FloatArray, lower: float, upper: float) -> FloatArray:
@@ -269,17 +272,24 @@ def solve_path_conditioned(
 
     solution = _solve(spec, arm.to_base(points))
     q = solution.q[name]
+    cond: FloatArray | None = None
+    if bool(np.isfinite(q).all()) and all(bool((m.value > MERGE_TOL).all()) for m in solution.merges):
+        cond = _conditions(spec, q)  # the usual case: every sample reachable, unmerged
+        if bool((cond <= cond_limit).all()):
+            return _continuous(spec, q), cond
     unreachable = np.asarray(~np.isfinite(q).all(axis=1), dtype=bool)
     merged = [m.value <= MERGE_TOL for m in solution.merges]
     any_merged: NDArray[np.bool_] = np.zeros(len(q), dtype=bool)
     for hit in merged:
         any_merged |= hit
     fine = ~unreachable & ~any_merged
-    if fine.all():  # the usual case: no copies through the mask
-        cond = condition_numbers(position_jacobian(spec, q))
+    if cond is not None:  # every sample was fine: some are singular
+        pass
+    elif fine.all():  # no copies through the mask
+        cond = _conditions(spec, q)
     else:
         cond = np.full(len(q), np.nan)
-        cond[fine] = condition_numbers(position_jacobian(spec, q[fine]))
+        cond[fine] = _conditions(spec, q[fine])
     singular: NDArray[np.bool_] = fine & ~(cond <= cond_limit)
 
     firsts = [i for i in (_first(unreachable), _first(any_merged), _first(singular)) if i is not None]
@@ -297,14 +307,27 @@ def solve_path_conditioned(
             arm=spec.name, sample=k, t=float(times[k]), condition=float(cond[k]), limit=float(cond_limit)
         )
 
-    # Continuous angles: unwrap the raw closed-form angles, then shift the path by whole turns so that its first
-    # sample lies in [-π, π) (the same as wrapping each sample, then unwrapping).
+    return _continuous(spec, q), cond
+
+
+def _conditions(spec: ArmSpec, q: FloatArray) -> FloatArray:
+    """(N,) condition numbers of the position Jacobian at ``q`` (N, nq). The Cartesian arm's Jacobian does not
+    depend on q (Eqs. 30-32 are linear), so its condition number is computed once and repeated: the same number
+    the per-sample computation gives at every sample (tests/test_ik.py checks it bit for bit)."""
+    if spec.name == "cartesian" and len(q):
+        return np.full(len(q), condition_numbers(position_jacobian(spec, q[:1]))[0])
+    return condition_numbers(position_jacobian(spec, q))
+
+
+def _continuous(spec: ArmSpec, q: FloatArray) -> FloatArray:
+    """A copy of ``q`` (N, nq) with continuous angles: the raw closed-form angles unwrapped, then the path shifted
+    by whole turns so that its first sample lies in [-π, π) (the same as wrapping each sample, then unwrapping)."""
     revolute = np.array(spec.revolute)
     q = q.copy()
     if revolute.any():
         angles = _unwrap(q[:, revolute])
         q[:, revolute] = angles - 2.0 * np.pi * np.floor((angles[0] + np.pi) / (2.0 * np.pi))
-    return q, cond
+    return q
 
 
 def _unwrap(angles: FloatArray) -> FloatArray:
