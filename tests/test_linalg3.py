@@ -85,3 +85,28 @@ def test_chunked_pinocchio_loops_match_one_chunk(arms, monkeypatch):
     chunked = jm.position_jacobians(model, data, frame, q), jm.drift_accelerations(model, data, frame, q, qd)
     for a, b in zip(whole, chunked, strict=True):
         np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("name", ["anthropomorphic", "scara", "cartesian"])
+def test_joint_motion_is_the_plain_composition_bit_for_bit(arms, name, monkeypatch):
+    """joint_motion's own loops (one frameJacobianTimeVariation call per sample, the drift's three linear rows
+    only) give exactly the numbers of J from position_jacobians, J̇ q̇ from drift_accelerations
+    (computeJointJacobiansTimeVariation + getFrameJacobianTimeVariation, six rows then sliced) and the batched
+    closed-form 3×3 solves: equality to the bit, also in chunks."""
+    import loopkin.joint_motion as jm
+
+    arm = arms[name]
+    model, data, frame = arm.model, arm.model.createData(), arm.tool_frame_id
+    n = 300
+    q = arm.lower + (arm.upper - arm.lower) * rng.uniform(0.1, 0.9, size=(n, 3))
+    q[::7] = np.round(q[::7], 1)  # some round configurations: exact zeros in J and J̇
+    velocity, acceleration = rng.normal(size=(n, 3)), rng.normal(size=(n, 3))
+    velocity[::5, 1] = -0.0
+    t = np.arange(n) * 1e-3
+    inverse = inverse3(np.ascontiguousarray(jm.position_jacobians(model, data, frame, q).transpose(1, 2, 0)))
+    qd = apply3(inverse, velocity)
+    qdd = apply3(inverse, acceleration - jm.drift_accelerations(model, data, frame, q, qd))
+    for chunk in (jm.CHUNK, 7):
+        monkeypatch.setattr(jm, "CHUNK", chunk)
+        motion = jm.joint_motion(model, data, frame, t, q, velocity, acceleration)
+        assert motion.qd.tobytes() == qd.tobytes() and motion.qdd.tobytes() == qdd.tobytes()

@@ -105,7 +105,8 @@ def joint_motion(
     for start in range(0, n, CHUNK):
         pairs = zip(q[start : start + CHUNK], qd[start : start + CHUNK], strict=True)
         _collect([variation(model, data, qi, vi, frame_id, _LWA) for qi, vi in pairs], dJ[start : start + CHUNK])
-    drift = np.ascontiguousarray(np.asarray(np.einsum("nij,nj->ni", dJ, qd), dtype=float)[:, :3])
+    # Only the three linear rows: the same sums as frame_drifts' six rows, then sliced (tests/test_linalg3.py).
+    drift = np.asarray(np.einsum("nij,nj->ni", dJ[:, :3], qd), dtype=float)
     qdd = apply3(inverse, acceleration - drift)
     return JointTrajectory(t=t, q=q, qd=qd, qdd=qdd)
 
