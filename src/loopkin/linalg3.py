@@ -15,10 +15,13 @@ def inverse3(J: FloatArray) -> FloatArray:
     """``(3, 3, N)`` inverses of ``J`` (3, 3, N) (entry-major: ``J[i, j]`` is entry (i, j) of every sample) by the
     adjugate over the determinant; inf/NaN where J is singular."""
     (a, b, c), (d, e, f), (g, h, i) = J
-    adj = np.empty_like(J)  # adj = cofactor matrixᵀ
-    adj[0, 0], adj[0, 1], adj[0, 2] = e * i - f * h, c * h - b * i, b * f - c * e
-    adj[1, 0], adj[1, 1], adj[1, 2] = f * g - d * i, a * i - c * g, c * d - a * f
-    adj[2, 0], adj[2, 1], adj[2, 2] = d * h - e * g, b * g - a * h, a * e - b * d
+    adj = np.empty(J.shape)  # adj = cofactor matrixᵀ (C order: its 9 rows are views), entry = p q − s u in place
+    cofactors = (((e, i), (f, h)), ((c, h), (b, i)), ((b, f), (c, e)),
+                 ((f, g), (d, i)), ((a, i), (c, g)), ((c, d), (a, f)),
+                 ((d, h), (e, g)), ((b, g), (a, h)), ((a, e), (b, d)))  # fmt: skip
+    for entry, ((p, q), (s, u)) in zip(adj.reshape(9, -1), cofactors, strict=True):
+        np.multiply(p, q, out=entry)
+        entry -= s * u
     det = a * adj[0, 0] + b * adj[1, 0] + c * adj[2, 0]
     with np.errstate(divide="ignore", invalid="ignore"):
         adj /= det

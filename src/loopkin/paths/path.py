@@ -289,7 +289,12 @@ class Path:
                 along = _line_into(piece.segment, piece.law, elapsed, remaining, out[:, part])
             else:
                 out[:, part], along = chain(piece.segment, piece.law, elapsed, remaining)
-            distance[part] = starts[k + 1] - along if piece.law.from_end else starts[k] + along
+            if not ordered:
+                distance[part] = starts[k + 1] - along if piece.law.from_end else starts[k] + along
+            elif piece.law.from_end:  # into the slice itself, no temporary
+                np.subtract(starts[k + 1], along, out=distance[part])
+            else:
+                np.add(starts[k], along, out=distance[part])
         return CartesianSamples(t=t, segment=segment, position=out[0], velocity=out[1], acceleration=out[2],
                                 jerk=out[3], distance=distance, names=self.segment_names)  # fmt: skip
 
