@@ -44,7 +44,12 @@ def polylines(draw, transition=None):
 
 
 def scales(plan):
-    s = plan.sample(np.linspace(0.0, plan.duration, 4001))
+    """v_max, peak |a| and peak |jerk|, from 4001 uniform samples and 101 on every piece: a corner can be far shorter
+    than the uniform step (a 0.3 mm clothoid blend at 1 m/s lasts 1 ms, its v²/R ≈ 3000 m/s² unseen by 4001 samples
+    over 5 s, which once made the continuity tolerance 1000 times too tight)."""
+    bounds = plan.path.boundaries
+    per_piece = np.linspace(bounds[:-1], bounds[1:], 101).ravel()
+    s = plan.sample(np.union1d(np.linspace(0.0, plan.duration, 4001), per_piece))
     return plan.v_max, np.linalg.norm(s.acceleration, axis=1).max(), np.linalg.norm(s.jerk, axis=1).max()
 
 
