@@ -11,7 +11,9 @@
 - ``UR5 cold numerical IK``: 10 000 random reachable poses (joint-uniform in ±π, FK'd), each solved from the home
   configuration or the seeds nearest in pose of a table of random configurations (its own random stream, built
   once before the clock starts), then from random restarts while unsolved (``solve_task_cold``, as TRAC-IK);
-  success within 1e-10 m / 1e-9 rad and 5 ms of wall time, the median time per pose.
+  success: the solver's flag, Pinocchio FK of its q within 1e-10 m / 1e-9 rad, and within 5 ms; the median time per
+  pose. Twice: the budget in wall time (as the issue states it), and in this thread's CPU time (``time.thread_time``:
+  what a loaded machine does not eat; under load, wall time includes waiting for a core).
 - ``UR5 analytic IK``: all 8 branches for the same 10 000 poses in one batched call, per pose.
 - ``Panda 6-D``: loopkin's task IK (joint 3 held, the redundancy rule) along the path, per sample.
 """
@@ -69,6 +71,26 @@ def _jacobians(arm: Arm, q: Any) -> None:
     lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
     for qi in q:
         pin.computeFrameJacobian(model, data, qi, frame, lwa)
+
+
+def _cold(arm: Arm, poses: Any, home: Any, clock: Any) -> tuple[Any, Any, tuple[float, float]]:
+    """Cold IK of every pose (4, 4) with a :data:`COLD_BUDGET` measured by ``clock``: (N,) times [s] by that clock,
+    (N,) success (the solver's flag, FK of its q within the tolerances, in time), the worst FK errors of the
+    successes ([m], [rad])."""
+    data = arm.model.createData()
+    count = len(poses)
+    times = np.empty(count)
+    flags = np.zeros(count, dtype=bool)
+    q = np.empty((count, arm.model.nq))
+    for k in range(count):
+        task = make_task(arm.model, "fixed", poses[k, :3, :3], arm.spec.hold_order, home)
+        start = clock()
+        q[k], flags[k], *_ = solve_task_cold(arm.model, data, arm.tool_frame_id, task, poses[k, :3, 3], home,
+                                             budget=COLD_BUDGET, seed=k, clock=clock)  # fmt: skip
+        times[k] = clock() - start
+    ep, eo = _pose_errors(arm, q, poses[:, :3, :3], poses[:, :3, 3])
+    ok = flags & (ep <= TOL_POSITION) & (eo <= TOL_ORIENTATION) & (times <= COLD_BUDGET)
+    return times, ok, (float(ep[ok].max(initial=0.0)), float(eo[ok].max(initial=0.0)))
 
 
 def _rtb_ik_lm(arm: Arm) -> Any:
@@ -162,24 +184,18 @@ def run(quick: bool) -> list[Row]:
     for k, qk in enumerate(q_random):
         pin.framesForwardKinematics(ur5.model, data, qk)
         poses[k] = data.oMf[ur5.tool_frame_id].homogeneous
-    times = np.empty(count)
-    ok = np.zeros(count, dtype=bool)
     start = time.perf_counter()
     cold_seeds(ur5.model, ur5.tool_frame_id, make_task(ur5.model, "fixed", np.eye(3), ur5.spec.hold_order, home))
     table_ms = (time.perf_counter() - start) * 1e3
-    for k in range(count):
-        cold_task = make_task(ur5.model, "fixed", poses[k, :3, :3], ur5.spec.hold_order, home)
-        start = time.perf_counter()
-        _, success, *_ = solve_task_cold(ur5.model, data, ur5.tool_frame_id, cold_task, poses[k, :3, 3], home,
-                                         budget=COLD_BUDGET, seed=k)  # fmt: skip
-        times[k] = time.perf_counter() - start
-        ok[k] = success and times[k] <= COLD_BUDGET
-    median = float(np.median(times) * 1e6)
-    note = (f"median {median / 1e3:.3f} ms, p99 {np.quantile(times, 0.99) * 1e3:.2f} ms; seed table "
-            f"({SEED_COUNT} configurations) built once in {table_ms:.0f} ms, not counted")  # fmt: skip
     subject = f"loopkin solve_task_cold (home or nearest seeds, then restarts), {count} random poses"
-    rows.append(Row("UR5 cold numerical IK (6-D)", subject, None, median, None, median, count,
-                    {"success_rate": float(ok.mean()), "max_error_m": TOL_POSITION, "note": note}))  # fmt: skip
+    for label, clock in (("wall time", time.perf_counter), ("CPU time", time.thread_time)):
+        times, ok, worst = _cold(ur5, poses, home, clock)
+        median = float(np.median(times) * 1e6)
+        note = (f"5 ms of {label}; median {median / 1e3:.3f} ms, p99 {np.quantile(times, 0.99) * 1e3:.2f} ms; seed "
+                f"table ({SEED_COUNT} configurations) built once in {table_ms:.0f} ms, not counted")  # fmt: skip
+        rows.append(Row("UR5 cold numerical IK (6-D)", f"{subject}, {label}", None, median, None, median, count,
+                        {"success_rate": float(ok.mean()), "max_error_m": worst[0], "max_error_rad": worst[1],
+                         "note": note}))  # fmt: skip
     geometry = URGeometry.from_model(ur5.model)
     batched = time_interleaved({"ur": partial(ur_branches, geometry, poses[:, :3, :3], poses[:, :3, 3])}, count,
                                repeats)  # fmt: skip

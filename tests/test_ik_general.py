@@ -135,7 +135,7 @@ def test_batched_log3_matches_pinocchio() -> None:
 def test_cold_solver_fails_explicitly_within_its_budget(ur5: Arm) -> None:
     """An unreachable pose (5 m away): no solution, the best attempt's errors returned (> 1 m), and the call returns
     after its 50 ms budget plus at most one step (without the budget it would restart forever; 0.5 s of slack for a
-    loaded machine)."""
+    loaded machine), by wall time and by CPU time."""
     task = make_task(ur5.model, "fixed", np.eye(3), ur5.spec.hold_order, ur5.spec.neutral)
     data = ur5.model.createData()
     cold_seeds(ur5.model, ur5.tool_frame_id, task)  # built before the clock starts, as the budget says
@@ -145,6 +145,11 @@ def test_cold_solver_fails_explicitly_within_its_budget(ur5: Arm) -> None:
     elapsed = time.perf_counter() - start
     assert not ok and ep > 1.0 and iterations > 0
     assert 0.05 <= elapsed <= 0.55
+    # the same with a budget of this thread's CPU time (what the benchmark also reports)
+    start = time.thread_time()
+    _, ok, *_ = solve_task_cold(ur5.model, data, ur5.tool_frame_id, task, [5.0, 0.0, 0.0], ur5.spec.neutral,
+                                budget=0.05, clock=time.thread_time)  # fmt: skip
+    assert not ok and 0.05 <= time.thread_time() - start <= 0.55
     with pytest.raises(InvalidInput, match="budget"):
         solve_task_cold(ur5.model, data, ur5.tool_frame_id, task, [0.3, 0.0, 0.3], ur5.spec.neutral, budget=0.0)
 

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -246,10 +247,11 @@ def _solve(
     adaptive: float = 0.0,
     deadline: float = math.inf,
     min_alpha: float = _MIN_ALPHA,
+    clock: Callable[[], float] = time.perf_counter,
 ) -> tuple[FloatArray, bool, int, float, float]:
     """The damped solver from ``q`` (changed in place: held joints set): ``(q, success, iterations, position error
     [m], orientation error [rad])``. Stops at the aim, after ``max_iter`` steps, when the line search finds no
-    descent (step fraction below ``min_alpha``), or once ``time.perf_counter()`` passes ``deadline`` [s]."""
+    descent (step fraction below ``min_alpha``), or once ``clock()`` passes ``deadline`` [s]."""
     kin.hold(q)
     lam2 = DAMPING * DAMPING
     aim_p, aim_o = AIM * tol_position, AIM * tol_orientation
@@ -257,7 +259,7 @@ def _solve(
     merit = kin.merit(e, ep, eo)
     it = 0
     while not (ep <= aim_p and eo <= aim_o) and it < max_iter:
-        if deadline < math.inf and time.perf_counter() > deadline:
+        if deadline < math.inf and clock() > deadline:
             break
         it += 1
         # With ``adaptive`` > 0 the damping grows with the error (λ² = λ0² + adaptive·|e|², Sugihara's
@@ -545,7 +547,7 @@ class ColdSeeds:
         features = np.empty((count, 12))
         for k in range(count):
             pin.framesForwardKinematics(model, data, q[k])
-            features[k] = _feature(data.oMf[frame_id].translation, data.oMf[frame_id].rotation, task.mode)
+            features[k] = _feature(data.oMf[frame_id].translation, data.oMf[frame_id].rotation, task.mode)[:12]
         self.q = q
         self.features = features
         #: (count, 13) [-2 f_i, |f_i|²]: ``ranking @ [f, 1]`` is |f_i - f|² - |f|² in one product.
@@ -553,15 +555,21 @@ class ColdSeeds:
 
 
 def _feature(position: Any, rotation: Any, mode: str) -> FloatArray:
-    """(12,) pose feature: position / L, then the rotation's columns / √2 (only z for ``axis``, none for ``free``)."""
-    out = np.zeros(12)
-    out[:3] = np.asarray(position) / SEED_LENGTH
-    R = np.asarray(rotation)
+    """(13,) pose feature: position / L, the rotation's columns / √2 (only z for ``axis``, none for ``free``), 1."""
+    out = np.zeros(13)
+    out[:3] = position
+    out[:3] *= 1.0 / SEED_LENGTH
     if mode == "fixed":
-        out[3:] = R.T.reshape(9) / math.sqrt(2.0)
+        out[3:12] = np.asarray(rotation).T.ravel()
+        out[3:12] *= _INV_SQRT2
     elif mode == "axis":
-        out[3:6] = R[:, 2] / math.sqrt(2.0)
+        out[3:6] = np.asarray(rotation)[:, 2]
+        out[3:6] *= _INV_SQRT2
+    out[12] = 1.0
     return out
+
+
+_INV_SQRT2 = 1.0 / math.sqrt(2.0)
 
 
 _SEED_CACHE: dict[tuple[Any, ...], tuple[pin.Model, ColdSeeds]] = {}
@@ -572,8 +580,8 @@ def cold_seeds(model: pin.Model, frame_id: int, task: ToolTask) -> ColdSeeds | N
     continuous joints)."""
     if not _is_plain(model):
         return None
-    held = tuple(task.held_q)
-    key = (id(model), frame_id, task.mode, held, tuple(np.asarray(task.home, dtype=float)[list(held)].tolist()))
+    held = task.held_q
+    key = (id(model), frame_id, task.mode, held, tuple(float(task.home[j]) for j in held))
     hit = _SEED_CACHE.get(key)
     if hit is not None and hit[0] is model:
         return hit[1]
@@ -596,6 +604,7 @@ def solve_task_cold(
     max_iter: int = 30,
     seed: int = 0,
     seeds: ColdSeeds | bool | None = True,
+    clock: Callable[[], float] = time.perf_counter,
 ) -> tuple[FloatArray, bool, int, float, float]:
     """:func:`solve_task` without a good seed, within ``budget`` [s] of wall time (checked at every step): the
     Levenberg-Marquardt solver (``max_iter`` steps per start) from ``q0`` or the seed of ``seeds`` nearest to the
@@ -605,13 +614,14 @@ def solve_task_cold(
     joints use ``pin.randomConfiguration``), as TRAC-IK restarts. The held joints stay at home. A solution counts
     only within the joint position limits (revolute joints wrapped by 2π into them). Returns as :func:`solve_task`
     (the best attempt when none succeeds; iterations summed over the attempts). The budget starts once the seed
-    table is built (the first call for a model and task builds it)."""
+    table is built (the first call for a model and task builds it). ``clock`` [s] measures it: wall time by
+    default; ``time.thread_time`` gives a budget of this thread's CPU time, which a loaded machine does not eat."""
     goal = _goal(target)
     start = _start(model, q0)
     if not (math.isfinite(budget) and budget > 0.0):
         raise InvalidInput("budget", f"{budget!r}", "a finite time > 0 [s]")
     table = cold_seeds(model, frame_id, task) if seeds is True else (seeds or None)
-    deadline = time.perf_counter() + budget  # a table built on this call (once per model and task) is not counted
+    deadline = clock() + budget  # a table built on this call (once per model and task) is not counted
     kin = _Kinematics(model, data, frame_id, task)
     info = kin.info
     starts = _ColdStarts(kin, table, goal, start, seed)
@@ -620,7 +630,7 @@ def solve_task_cold(
     while True:
         q = starts.next()
         q, ok, it, ep, eo = _solve(kin, goal, q, TOL_POSITION, TOL_ORIENTATION, max_iter, 0.5, ADAPTIVE, deadline,
-                                   _COLD_MIN_ALPHA)  # fmt: skip
+                                   _COLD_MIN_ALPHA, clock)  # fmt: skip
         total += it
         if ok and info.plain:
             ok = _wrap_into_limits(q, info.revolute, info.lower, info.upper)
@@ -630,7 +640,7 @@ def solve_task_cold(
             return q, True, total, ep, eo
         if best is None or ep + eo < best[2] + best[3]:
             best = (q, total, ep, eo)
-        if time.perf_counter() > deadline:
+        if clock() > deadline:
             return best[0], False, total, best[2], best[3]
 
 
@@ -645,14 +655,15 @@ class _ColdStarts:
         self.taken = 0
         self.rng: np.random.Generator | None = None
         if table is not None:
-            f = np.append(_feature(goal, kin.target_R, kin.mode), 1.0)
+            f = _feature(goal, kin.target_R, kin.mode)
             d = table.ranking @ f
             self.d = d
             nearest = int(np.argmin(d))
             kin.hold(q0)
             pin.framesForwardKinematics(kin.model, kin.data, q0)
             f0 = _feature(kin.p, kin.R, kin.mode)
-            d0 = float(f0 @ f0) - 2.0 * float(f0 @ f[:12])  # the same offset -|f|² as in d
+            f0[12] = 0.0
+            d0 = f0 @ (f0 - 2.0 * f)  # |f0|² - 2 f0·f: the same offset -|f|² as in d
             seed_q = table.q[nearest]
             self.queue = [q0, seed_q] if d0 <= d[nearest] else [seed_q, q0]
             self.nearest = nearest
