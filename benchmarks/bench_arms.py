@@ -159,7 +159,7 @@ def run(quick: bool) -> list[Row]:
     rtb = _rtb_ik_lm(ur5)
     if rtb is not None:
         subjects["rtb"] = partial(rtb, task.rotation, targets, home)
-    t = time_interleaved(subjects, n, max(1, repeats // 3))
+    t = time_interleaved(subjects, n, repeats)
     quality = {}
     for key in ("loopkin", "rtb") if rtb is not None else ("loopkin",):
         ep, eo = _pose_errors(ur5, t[key].result, task.rotation, targets)
@@ -209,7 +209,7 @@ def run(quick: bool) -> list[Row]:
     panda_targets = panda.to_base(samples.position)
     run_panda = partial(solve_task_path, panda.model, panda.tool_frame_id, panda_task, panda_targets,
                         np.array(panda.spec.neutral))  # fmt: skip
-    t = time_interleaved({"panda": lambda: run_panda().q}, n, max(1, repeats // 3))
+    t = time_interleaved({"panda": lambda: run_panda().q}, n, repeats)
     ep, eo = _pose_errors(panda, t["panda"].result, panda_task.rotation, panda_targets)
     rows.append(Row("Panda warm numerical IK (6-D)", "loopkin solve_task_path (joint 3 held)", None,
                     t["panda"].best_us, None, t["panda"].median_us, n,
