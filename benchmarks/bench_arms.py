@@ -16,6 +16,9 @@
   what a loaded machine does not eat; under load, wall time includes waiting for a core).
 - ``UR5 analytic IK``: all 8 branches for the same 10 000 poses in one batched call, per pose.
 - ``Panda 6-D``: loopkin's task IK (joint 3 held, the redundancy rule) along the path, per sample.
+
+The warm rows are also timed in this thread's CPU time (``time.thread_time``): on a loaded machine a call longer than
+a scheduler time slice (these take 10-40 ms) is preempted whatever the repeats, and wall time counts the wait.
 """
 
 from __future__ import annotations
@@ -71,6 +74,18 @@ def _jacobians(arm: Arm, q: Any) -> None:
     lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
     for qi in q:
         pin.computeFrameJacobian(model, data, qi, frame, lwa)
+
+
+def _cpu_best(subjects: dict[str, Any], samples: int, repeats: int) -> dict[str, float]:
+    """Best per-sample CPU time [µs] of this thread (``time.thread_time``) over ``repeats`` interleaved rounds: on a
+    loaded machine wall time also counts the waits for a core, which a call longer than a time slice cannot avoid."""
+    best = dict.fromkeys(subjects, float("inf"))
+    for _ in range(repeats):
+        for key, call in subjects.items():
+            start = time.thread_time()
+            call()
+            best[key] = min(best[key], (time.thread_time() - start) / samples * 1e6)
+    return best
 
 
 def _cold(arm: Arm, poses: Any, home: Any, clock: Any) -> tuple[Any, Any, tuple[float, float]]:
@@ -171,6 +186,13 @@ def run(quick: bool) -> list[Row]:
     rows.append(Row("UR5 warm numerical IK (6-D)", "loopkin solve_task_path", "RTB ik_LM, C++" if rtb else None,
                     t["loopkin"].best_us, ratio(t["loopkin"].best_us, t["rtb"].best_us) if rtb else None,
                     t["loopkin"].median_us, n, quality["loopkin"]))  # fmt: skip
+    cpu = _cpu_best({key: subjects[key] for key in ("loopkin", "rtb") if key in subjects}, n, repeats)
+    if rtb is not None:
+        rows.append(Row("UR5 warm numerical IK (6-D), CPU time", "RTB ik_LM, C++", None, cpu["rtb"], None, None, n,
+                        {"note": "this thread's CPU time (time.thread_time), best of the repeats"}))  # fmt: skip
+    rows.append(Row("UR5 warm numerical IK (6-D), CPU time", "loopkin solve_task_path",
+                    "RTB ik_LM, C++" if rtb else None, cpu["loopkin"],
+                    ratio(cpu["loopkin"], cpu["rtb"]) if rtb else None, None, n))  # fmt: skip
     evaluations = float(np.mean(ours().iterations + 1))  # one Jacobian per Newton step, one at the start
     rows.append(Row("UR5 warm numerical IK (6-D)", "Pinocchio floor: computeFrameJacobian × evaluations", None,
                     t["jacobian"].best_us * evaluations, None, t["jacobian"].median_us * evaluations, n,
@@ -211,8 +233,9 @@ def run(quick: bool) -> list[Row]:
                         np.array(panda.spec.neutral))  # fmt: skip
     t = time_interleaved({"panda": lambda: run_panda().q}, n, repeats)
     ep, eo = _pose_errors(panda, t["panda"].result, panda_task.rotation, panda_targets)
+    cpu = _cpu_best({"panda": run_panda}, n, repeats)
     rows.append(Row("Panda warm numerical IK (6-D)", "loopkin solve_task_path (joint 3 held)", None,
                     t["panda"].best_us, None, t["panda"].median_us, n,
                     {"success_rate": float(np.mean((ep <= TOL_POSITION) & (eo <= TOL_ORIENTATION))),
-                     "max_error_m": float(ep.max())}))  # fmt: skip
+                     "max_error_m": float(ep.max()), "note": f"CPU time {cpu['panda']:.1f} µs/sample"}))  # fmt: skip
     return rows

@@ -137,6 +137,8 @@ class _Kinematics:
         placement = data.oMf[frame_id]
         self.p = placement.translation  # live views into data: every later frame placement shows through
         self.R = placement.rotation
+        self.pose = _pose_view(self.R, self.p)
+        self.log_weights = _log_weights(self.target_R)
 
     def hold(self, q: FloatArray) -> None:
         """Set the held joints of ``q`` (in place) to their home values."""
@@ -170,30 +172,39 @@ class _Kinematics:
 
     def evaluate_batch(self, Q: FloatArray, goals: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """:meth:`evaluate` at the rows of ``Q`` (M, nq) for ``goals`` (M, 3): J_r (M, k, k), e (M, k), position
-        and orientation errors (M,)."""
+        and orientation errors (M,). The placements are kept as rows H (M, 12) = [R column-major, p]."""
         m = Q.shape[0]
         J = np.empty((m, 6, self.nv))
-        p = np.empty((m, 3))
-        R = np.empty((m, 3, 3))
-        model, data, frame, pv, Rv = self.model, self.data, self.frame_id, self.p, self.R
-        for i in range(m):
-            J[i] = pin.computeFrameJacobian(model, data, Q[i], frame, _LWA)
-            p[i] = pv
-            R[i] = Rv
+        H = np.empty((m, 12))
+        model, data, frame, pose = self.model, self.data, self.frame_id, self.pose
+        if pose is not None:
+            for i in range(m):
+                J[i] = pin.computeFrameJacobian(model, data, Q[i], frame, _LWA)
+                H[i] = pose
+        else:  # pragma: no cover - a Pinocchio whose SE3 does not store p right after R
+            for i in range(m):
+                J[i] = pin.computeFrameJacobian(model, data, Q[i], frame, _LWA)
+                H[i, :9] = self.R.ravel(order="F")
+                H[i, 9:] = self.p
         e = np.empty((m, self.rows))
         e_p = e[:, :3]
-        np.subtract(goals, p, out=e_p)
+        np.subtract(goals, H[:, 9:], out=e_p)
         ep = np.sqrt(np.einsum("ij,ij->i", e_p, e_p))
         if self.mode == "fixed":
-            w = _log3_batch(self.target_R @ R.transpose(0, 2, 1))
+            # vee(R* Rᵀ - R R*ᵀ) and tr(R* Rᵀ) are linear in R: one (M, 9) × (9, 4) product
+            parts = H[:, :9] @ self.log_weights
+            w, near = _log3_parts(parts[:, :3], parts[:, 3])
+            for i in near:
+                w[i] = pin.log3(self.target_R @ H[i, :9].reshape(3, 3))  # H[i, :9] as 3×3 (C order) is Rᵀ
             e[:, 3:] = w
             eo = np.sqrt(np.einsum("ij,ij->i", w, w))
         elif self.mode == "axis":
             z_t = self.target_R[:, 2]
-            cross = np.cross(R[:, :, 2], z_t)
+            z = H[:, 6:9]
+            cross = np.cross(z, z_t)
             e[:, 3] = cross @ self.target_R[:, 0]
             e[:, 4] = cross @ self.target_R[:, 1]
-            eo = np.arctan2(np.sqrt(np.einsum("ij,ij->i", cross, cross)), R[:, :, 2] @ z_t)
+            eo = np.arctan2(np.sqrt(np.einsum("ij,ij->i", cross, cross)), z @ z_t)
             J = self.selector @ J
         else:
             eo = np.zeros(m)
@@ -485,19 +496,49 @@ def _path_block(kin: _Kinematics, points: FloatArray, out: TaskIKResult, k: int,
 
 
 def _log3_batch(R: FloatArray) -> FloatArray:
-    """(M, 3) rotation vectors of rotations ``R`` (M, 3, 3): θ/sin θ · vee(R - Rᵀ)/2 with θ = atan2(|vee|, (tr R -
-    1)/2), exact to round-off for small angles; angles within 0.45 rad of π by ``pin.log3`` (there vee → 0)."""
-    v = 0.5 * (R[:, _VEE_A, _VEE_B] - R[:, _VEE_B, _VEE_A])
-    s = np.sqrt(np.einsum("ij,ij->i", v, v))
-    c = 0.5 * (np.einsum("ijj->i", R) - 1.0)
-    # θ/sin θ = 1 + θ²/6 + O(θ⁴): below sin θ = 1e-8 it is 1 in double precision.
-    factor = np.ones_like(s)
-    np.divide(np.arctan2(s, c), s, out=factor, where=s > 1e-8)
-    w: FloatArray = v * factor[:, None]
-    if c.min() < -0.9:
-        for i in np.flatnonzero(c < -0.9):
-            w[i] = pin.log3(R[i])
+    """(M, 3) rotation vectors of rotations ``R`` (M, 3, 3) (:func:`_log3_parts`; near π by ``pin.log3``)."""
+    w, near = _log3_parts(R[:, _VEE_A, _VEE_B] - R[:, _VEE_B, _VEE_A], np.trace(R, axis1=1, axis2=2))
+    for i in near:
+        w[i] = pin.log3(R[i])
     return w
+
+
+def _log3_parts(u: FloatArray, trace: FloatArray) -> tuple[FloatArray, NDArray[np.intp]]:
+    """Rotation vectors from u = vee(R - Rᵀ) = 2 sin θ · axis (M, 3) and tr R (M,): θ/(2 sin θ) · u with
+    θ = atan2(|u|, tr R - 1), exact to round-off for small angles. Also the indices of the angles within 0.45 rad
+    of π (tr R < -0.8; there u → 0 and the axis must come from R's symmetric part): the caller fills those in."""
+    s = np.sqrt(np.einsum("ij,ij->i", u, u))
+    c = trace - 1.0
+    # θ/(2 sin θ) = (1 + θ²/6 + O(θ⁴))/2: below 2 sin θ = 2e-8 it is 1/2 in double precision.
+    factor = np.full_like(s, 0.5)
+    np.divide(np.arctan2(s, c), s, out=factor, where=s > 2e-8)
+    w: FloatArray = u * factor[:, None]
+    near = np.flatnonzero(c < -1.8) if c.min() < -1.8 else _NONE
+    return w, near
+
+
+_NONE = np.zeros(0, dtype=np.intp)
+
+
+def _log_weights(target_R: FloatArray) -> FloatArray:
+    """(9, 4) W with [vee(R* Rᵀ - R R*ᵀ), tr(R* Rᵀ)] = vec(R) W, vec column-major (R*: ``target_R``)."""
+    W = np.empty((9, 4))
+    for index in range(9):
+        E = np.zeros((3, 3))
+        E[index % 3, index // 3] = 1.0
+        M = target_R @ E.T
+        W[index] = M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1], np.trace(M)
+    return W
+
+
+def _pose_view(R: FloatArray, p: FloatArray) -> FloatArray | None:
+    """A (12,) read-only view [R column-major, p] of a placement whose views R (3, 3) and p (3,) lie back to back
+    in memory (Pinocchio's SE3 stores the rotation, then the translation), or None if they do not."""
+    r0 = R.__array_interface__["data"][0]
+    if R.strides != (8, 24) or p.strides != (8,) or p.__array_interface__["data"][0] != r0 + 72:
+        return None
+    view: FloatArray = np.lib.stride_tricks.as_strided(R, shape=(12,), strides=(8,), writeable=False)
+    return view
 
 
 _VEE_A = np.array([2, 0, 1])  # vee(R - Rᵀ) = (R21 - R12, R02 - R20, R10 - R01)
