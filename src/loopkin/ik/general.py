@@ -137,8 +137,9 @@ class _Kinematics:
         placement = data.oMf[frame_id]
         self.p = placement.translation  # live views into data: every later frame placement shows through
         self.R = placement.rotation
-        self.pose = _pose_view(self.R, self.p)
-        self.log_weights = _log_weights(self.target_R)
+        self._batch_ready = False  # the batch's helpers are made on the first batch (the cold solver never needs them)
+        self._pose: FloatArray | None = None
+        self._log_weights = np.zeros((9, 4))
 
     def hold(self, q: FloatArray) -> None:
         """Set the held joints of ``q`` (in place) to their home values."""
@@ -176,7 +177,10 @@ class _Kinematics:
         m = Q.shape[0]
         J = np.empty((m, 6, self.nv))
         H = np.empty((m, 12))
-        model, data, frame, pose = self.model, self.data, self.frame_id, self.pose
+        if not self._batch_ready:
+            self._pose, self._log_weights = _pose_view(self.R, self.p), _log_weights(self.target_R)
+            self._batch_ready = True
+        model, data, frame, pose = self.model, self.data, self.frame_id, self._pose
         if pose is not None:
             for i in range(m):
                 J[i] = pin.computeFrameJacobian(model, data, Q[i], frame, _LWA)
@@ -192,7 +196,7 @@ class _Kinematics:
         ep = np.sqrt(np.einsum("ij,ij->i", e_p, e_p))
         if self.mode == "fixed":
             # vee(R* Rᵀ - R R*ᵀ) and tr(R* Rᵀ) are linear in R: one (M, 9) × (9, 4) product
-            parts = H[:, :9] @ self.log_weights
+            parts = H[:, :9] @ self._log_weights
             w, near = _log3_parts(parts[:, :3], parts[:, 3])
             for i in near:
                 w[i] = pin.log3(self.target_R @ H[i, :9].reshape(3, 3))  # H[i, :9] as 3×3 (C order) is Rᵀ
@@ -591,8 +595,11 @@ class ColdSeeds:
             features[k] = _feature(data.oMf[frame_id].translation, data.oMf[frame_id].rotation, task.mode)[:12]
         self.q = q
         self.features = features
-        #: (count, 13) [-2 f_i, |f_i|²]: ``ranking @ [f, 1]`` is |f_i - f|² - |f|² in one product.
-        self.ranking = np.hstack([-2.0 * features, np.einsum("ij,ij->i", features, features)[:, None]])
+        #: (count, 13) [-2 f_i, |f_i|²]: ``ranking @ [f, 1]`` is |f_i - f|² - |f|² in one product (float32: it only
+        #: orders the seeds, and half the bytes is a quarter less time).
+        self.ranking = np.hstack([-2.0 * features, np.einsum("ij,ij->i", features, features)[:, None]]).astype(
+            np.float32
+        )
 
 
 def _feature(position: Any, rotation: Any, mode: str) -> FloatArray:
@@ -697,7 +704,7 @@ class _ColdStarts:
         self.rng: np.random.Generator | None = None
         if table is not None:
             f = _feature(goal, kin.target_R, kin.mode)
-            d = table.ranking @ f
+            d = table.ranking @ f.astype(np.float32)
             self.d = d
             nearest = int(np.argmin(d))
             kin.hold(q0)
