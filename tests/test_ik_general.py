@@ -206,3 +206,29 @@ def test_wrap_into_limits() -> None:
     assert not _wrap_into_limits(q, revolute, lower, upper)
     q = np.array([0.0, 3.0, 0.5])  # 3 - 2π < 0: no turn brings it into [0, 2]
     assert not _wrap_into_limits(q, revolute, lower, upper)
+
+
+@pytest.mark.parametrize("mode", ["fixed", "axis", "free"])
+def test_batched_evaluation_matches_the_single_one(mode: str, panda: Arm) -> None:
+    """The batched task error and Jacobian (placements as [R column-major, p] rows, the rotation error's vee and
+    trace as one linear map) against the one-sample evaluation, on the Panda (a held joint) at 40 random
+    configurations whose tool rotations are anything up to π from the target: to 1e-12 (round-off of O(1) sums; the
+    near-π rows go through pin.log3 on both sides)."""
+    model = panda.model
+    home = np.array(panda.spec.neutral)
+    target = pin.rpy.rpyToMatrix(0.3, -0.2, 2.0)
+    task = make_task(model, mode, target, panda.spec.hold_order, home)
+    kin = general._Kinematics(model, model.createData(), panda.tool_frame_id, task)
+    rng = np.random.default_rng(2)
+    Q = rng.uniform(model.lowerPositionLimit, model.upperPositionLimit, (40, model.nq))
+    goals = rng.uniform(-0.5, 0.5, (40, 3))
+    J, e, ep, eo = kin.evaluate_batch(Q, goals)
+    angles = []
+    for i in range(len(Q)):
+        J1, e1, ep1, eo1 = kin.evaluate(Q[i], goals[i])
+        np.testing.assert_allclose(J[i], J1, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(e[i], e1, rtol=0, atol=1e-12)
+        np.testing.assert_allclose([ep[i], eo[i]], [ep1, eo1], rtol=0, atol=1e-12)
+        angles.append(np.linalg.norm(pin.log3(target.T @ kin.R)))
+    if mode == "fixed":
+        assert max(angles) > np.pi - 0.45  # the near-π branch was exercised
