@@ -5,9 +5,10 @@ frame Jacobian restricted to the moving joints (k × k) and e the task error, th
 object (:class:`_Kinematics`: Pinocchio's frame Jacobian and live views of the tool placement, raw numpy, no SE(3)
 copies):
 
-- **along a path** (:func:`solve_task_path`): each sample starts from the quadratic extrapolation of the previous
-  three solutions and takes full Newton steps Δ = J_r⁻¹ e (LU, LAPACK ``dgesv``); a step that is singular, longer
-  than ``max_step`` or does not reduce |e| hands the sample to the damped solver below, from the same start;
+- **along a path** (:func:`solve_task_path`): blocks of up to :data:`BLOCK_MAX` samples, each sample started from
+  the extrapolation of the previous solutions, take full Newton steps Δ = J_r⁻¹ e together (batched LU); a sample a
+  block cannot finish is solved alone by Newton steps (LAPACK ``dgesv``), and where a step is singular, longer than
+  ``max_step`` or does not reduce |e|, by the damped solver below, from the same start;
 - **damped** (:func:`solve_task`, the fallback): the damped least-squares step Δ = J_rᵀ (J_r J_rᵀ + λ² 1)⁻¹ e
   (λ = 1e-6: far below the smallest singular values on a useful path, so the step is Newton's to ~1e-12 relative,
   and still defined at a singularity), capped at ``max_step`` and shortened by backtracking until |e| drops
@@ -369,8 +370,8 @@ def solve_task_path(
 ) -> TaskIKResult:
     """Solve ``task`` at every point of ``points_base`` (N, 3) [m] in order, each sample warm-started from the
     previous solutions. Sample 0 starts at ``q0`` (damped solver). Then, with ``predict`` on models whose joints all
-    have nq = nv, blocks of samples at once (:func:`_path_block`: each start the quadratic extrapolation of the last
-    three solutions, Newton steps batched over the block); a sample a block cannot finish, and every sample
+    have nq = nv, blocks of samples at once (:func:`_path_block`: each start the cubic extrapolation of the last four
+    solutions, Newton steps batched over the block); a sample a block cannot finish, and every sample
     otherwise, is solved alone from the extrapolation of its predecessors (quadratic, 3 q_k-1 - 3 q_k-2 + q_k-3, or
     linear, q_k-1 ⊕ (q_k-1 ⊖ q_k-2), on other models; without ``predict`` the previous solution): Newton steps, then
     the damped solver (``max_iter`` steps) if they fail. A sample the Newton steps cannot finish (a poor start: a
