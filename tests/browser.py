@@ -16,6 +16,7 @@ works as well but is not needed. Chromium's own "GL Driver Message ... GPU stall
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
 import shutil
@@ -25,6 +26,7 @@ import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -212,3 +214,156 @@ def hue_mask(
     saturation = np.where(top > 0.0, chroma / np.where(top > 0.0, top, 1.0), 0.0)
     distance = np.abs((h - hue + 180.0) % 360.0 - 180.0)
     return (chroma > 0.0) & (distance <= width) & (saturation >= min_saturation) & (top >= min_value)
+
+
+class DevTools:
+    """A headless Chromium showing ``url``, driven over the DevTools protocol on a pipe (``--remote-debugging-pipe``:
+    fds 3 and 4, NUL-separated JSON; Chromium opens no port). For live pages, whose content arrives over time:
+    :meth:`evaluate` JavaScript, :meth:`wait_for` a condition, :meth:`screenshot` now. Console errors and uncaught
+    exceptions are collected in :attr:`errors`. Use as a context manager; closing kills Chromium's process group.
+    """
+
+    def __init__(self, url: str, *, size: tuple[int, int] = (1280, 960), timeout: float = 30.0) -> None:
+        import fcntl
+        import json
+
+        self._json = json
+        chromium = require_chromium()
+        self.timeout = timeout
+        self.errors: list[str] = []
+        self._work = Path(tempfile.mkdtemp(prefix="loopkin-chromium-"))
+        to_child, self._send_fd = os.pipe()
+        self._recv_fd, from_child = os.pipe()
+
+        def onto_3_and_4() -> None:  # in the child: the pipe ends Chromium expects at fds 3 (commands) and 4
+            high = [fcntl.fcntl(fd, fcntl.F_DUPFD, 10) for fd in (to_child, from_child)]
+            for target, fd in zip((3, 4), high, strict=True):
+                os.dup2(fd, target)
+                os.set_inheritable(target, True)
+
+        args = [
+            chromium,
+            *CHROMIUM_FLAGS,
+            "--remote-debugging-pipe",
+            f"--user-data-dir={self._work / 'profile'}",
+            f"--window-size={size[0]},{size[1]}",
+            url,
+        ]
+        self._log = (self._work / "log.txt").open("w+")
+        self.proc = subprocess.Popen(
+            args,
+            stdout=self._log,
+            stderr=self._log,
+            close_fds=False,  # keeps fds 3 and 4 made in onto_3_and_4 (Python's own fds are never inherited)
+            preexec_fn=onto_3_and_4,  # the test process runs no other thread meanwhile
+            start_new_session=True,
+        )
+        os.close(to_child)
+        os.close(from_child)
+        self._buffer = b""
+        self._next = 0
+        try:
+            targets = self._call("Target.getTargets")["targetInfos"]
+            page = next(t for t in targets if t["type"] == "page")
+            self._session = self._call("Target.attachToTarget", targetId=page["targetId"], flatten=True)["sessionId"]
+            self._call("Runtime.enable", session=True)
+            metrics = {"width": size[0], "height": size[1], "deviceScaleFactor": 1, "mobile": False}
+            self._call("Emulation.setDeviceMetricsOverride", session=True, **metrics)
+        except BaseException:
+            self.close()
+            raise
+
+    def __enter__(self) -> DevTools:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def _read(self, deadline: float) -> dict[str, Any]:
+        import select
+        import time
+
+        while b"\0" not in self._buffer:
+            ready, _, _ = select.select([self._recv_fd], [], [], max(0.0, deadline - time.monotonic()))
+            chunk = os.read(self._recv_fd, 1 << 20) if ready else b""
+            if not chunk:
+                raise AssertionError(f"no answer from chromium (exited: {self.proc.poll()}):\n{self.log_tail()}")
+            self._buffer += chunk
+        message, self._buffer = self._buffer.split(b"\0", 1)
+        decoded: dict[str, Any] = self._json.loads(message)
+        return decoded
+
+    def _call(self, method: str, *, session: bool = False, **params: object) -> dict[str, Any]:
+        import time
+
+        self._next += 1
+        message: dict[str, Any] = {"id": self._next, "method": method, "params": params}
+        if session:
+            message["sessionId"] = self._session
+        os.write(self._send_fd, self._json.dumps(message).encode("utf-8") + b"\0")
+        deadline = time.monotonic() + self.timeout
+        while True:
+            reply = self._read(deadline)
+            if reply.get("id") == self._next:
+                if "error" in reply:
+                    raise AssertionError(f"{method}: {reply['error']}")
+                result: dict[str, Any] = reply.get("result", {})
+                return result
+            self._note(reply)
+
+    def _note(self, event: dict[str, Any]) -> None:
+        params: dict[str, Any] = event.get("params", {})
+        if event.get("method") == "Runtime.exceptionThrown":
+            self.errors.append(str(params.get("exceptionDetails")))
+        elif event.get("method") == "Runtime.consoleAPICalled" and params.get("type") == "error":
+            self.errors.append(" ".join(str(a.get("value", a)) for a in params.get("args", [])))
+
+    def evaluate(self, expression: str) -> object:
+        """The value of the JavaScript ``expression`` in the page (JSON-serialisable values)."""
+        result: dict[str, Any] = self._call(
+            "Runtime.evaluate", session=True, expression=expression, returnByValue=True
+        )["result"]
+        if result.get("subtype") == "error":
+            raise AssertionError(f"{expression}: {result.get('description')}")
+        return result.get("value")
+
+    def wait_for(self, expression: str, timeout: float, what: str) -> object:
+        """Evaluate ``expression`` every 50 ms until it is truthy (then return it); fail after ``timeout`` [s]."""
+        import time
+
+        deadline = time.monotonic() + timeout
+        while True:
+            value = self.evaluate(expression)
+            if value:
+                return value
+            if time.monotonic() > deadline:
+                raise AssertionError(f"waited {timeout} s for {what}: {expression} is {value!r}")
+            time.sleep(0.05)
+
+    def screenshot(self, png: Path) -> Path:
+        """The page as it is now, written to ``png``."""
+        import base64
+
+        data = self._call("Page.captureScreenshot", session=True, format="png")["data"]
+        png.write_bytes(base64.b64decode(str(data)))
+        return png
+
+    def log_tail(self) -> str:
+        self._log.flush()
+        self._log.seek(0)
+        return "\n".join(self._log.read().splitlines()[-15:])
+
+    def close(self) -> None:
+        if self.proc.poll() is None:
+            with contextlib.suppress(OSError, AssertionError):
+                self._call("Browser.close")
+            try:
+                self.proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+                self.proc.wait()
+        for fd in (self._send_fd, self._recv_fd):
+            with contextlib.suppress(OSError):
+                os.close(fd)
+        self._log.close()
+        shutil.rmtree(self._work, ignore_errors=True)

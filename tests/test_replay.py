@@ -11,9 +11,11 @@ import math
 import os
 import re
 import signal
+import socket
 import subprocess
 import sys
 import textwrap
+import time
 import urllib.request
 from collections.abc import Callable
 from pathlib import Path
@@ -73,6 +75,12 @@ def decode_commands(html: str) -> list[dict[str, Any]]:
 
 def by_path(commands: list[dict[str, Any]], kind: str) -> dict[str, dict[str, Any]]:
     return {c["path"]: c for c in commands if c["type"] == kind}
+
+
+def overlay_config(commands: list[dict[str, Any]]) -> dict[str, Any]:
+    """The page overlay's settings, as the scene gives them (the one ``loopkin_config`` property)."""
+    (config,) = [c["value"] for c in commands if c["type"] == "set_property" and c["property"] == "loopkin_config"]
+    return dict(config)
 
 
 def matrix(command: dict[str, Any]) -> np.ndarray:
@@ -336,6 +344,25 @@ CYAN_TOOL = dict(hue=180.0, width=12.0, min_saturation=0.8, min_value=0.6)  # TO
 MAGENTA_PATH = dict(hue=300.0, width=15.0, min_saturation=0.5, min_value=0.5)  # PATH_COLOUR 0xFF00FF
 
 
+def path_and_tool_in_loop_view(png: Path) -> tuple[float, np.ndarray]:
+    """In the loop-view screenshot ``png``: the path's pixel bounding box spans ≥ 25 % of the frame width, and the
+    tool sphere is seen (≥ 30 cyan pixels; it is drawn over the markers and links) on the path (its centre ≤ 25 px
+    from a path pixel). Returns the path's share of the width and the tool's centre (row, column) [px]."""
+    rgb = browser.load_rgb(png)
+    path = browser.hue_mask(rgb, **MAGENTA_PATH)
+    columns = np.flatnonzero(path.any(axis=0))
+    assert columns.size, f"no path pixel in {png}"
+    share = (columns[-1] - columns[0] + 1) / rgb.shape[1]
+    assert share >= 0.25, f"the path spans {share:.0%} of the frame width in {png}, not ≥ 25 %"
+    tool = browser.hue_mask(rgb, **CYAN_TOOL)
+    assert tool.sum() >= 30, f"tool sphere not seen in {png}: {tool.sum()} cyan pixels"
+    centre = np.argwhere(tool).mean(axis=0)  # (row, column) [px]
+    gap = np.linalg.norm(np.argwhere(path) - centre, axis=1).min()
+    assert gap <= 25.0, f"the tool sphere is {gap:.0f} px from the path in {png}"
+    print(f"{png.name}: path bbox {share:.1%} of the width, tool at {centre.round(1)}, {gap:.1f} px off")
+    return float(share), centre
+
+
 @pytest.mark.browser
 def test_loop_view_frames_the_path_and_the_tool_moves_along_it(
     tmp_path: Path, replay_arms: dict[str, ReplayArm]
@@ -357,9 +384,9 @@ def test_loop_view_frames_the_path_and_the_tool_moves_along_it(
         write_replay_html(arms, t, tmp_path / f"loop-{i}.html", slowdown=2.0, view="loop-scara", at=at)
         for i, at in enumerate(times)
     ]
-    text = pages[0].read_text(encoding="utf-8")
-    for name in ("scene", *(f"loop-{name}" for name in ARM_NAMES)):
-        assert f'"name": "{name}"' in text
+    config = overlay_config(decode_commands(pages[0].read_text(encoding="utf-8")))
+    assert [v["name"] for v in config["views"]] == ["scene", *(f"loop-{name}" for name in ARM_NAMES)]
+    assert config["default_view"] == "loop-scara" and config["at"] == times[0] and config["seek"] is True
     for page, at in zip(pages, times, strict=True):
         dom = browser.dump_dom(page, 1500)
         clock = re.search(r'id="loopkin-time">([^<]*)<', dom)
@@ -369,19 +396,7 @@ def test_loop_view_frames_the_path_and_the_tool_moves_along_it(
     centres = []
     for shot in shots:
         assert shot.errors == (), f"JavaScript errors in {shot.png}: {shot.errors}"
-        rgb = browser.load_rgb(shot.png)
-        path = browser.hue_mask(rgb, **MAGENTA_PATH)
-        columns = np.flatnonzero(path.any(axis=0))
-        assert columns.size, f"no path pixel in {shot.png}"
-        share = (columns[-1] - columns[0] + 1) / rgb.shape[1]
-        assert share >= 0.25, f"the path spans {share:.0%} of the frame width in {shot.png}, not ≥ 25 %"
-        tool = browser.hue_mask(rgb, **CYAN_TOOL)
-        assert tool.sum() >= 30, f"tool sphere not seen in {shot.png}: {tool.sum()} cyan pixels"
-        centre = np.argwhere(tool).mean(axis=0)  # (row, column) [px]
-        gap = np.linalg.norm(np.argwhere(path) - centre, axis=1).min()
-        assert gap <= 25.0, f"the tool sphere is {gap:.0f} px from the path in {shot.png}"
-        print(f"{shot.png.name}: path bbox {share:.1%} of the width, tool at {centre.round(1)}, {gap:.1f} px off")
-        centres.append(centre)
+        centres.append(path_and_tool_in_loop_view(shot.png)[1])
     moved = float(np.linalg.norm(centres[1] - centres[0]))
     print(f"tool moved {moved:.1f} px")
     assert moved >= 40.0, f"the tool sphere moved {moved:.0f} px between {shots[0].png} and {shots[1].png}, not ≥ 40"
@@ -491,6 +506,132 @@ def test_live_replay_on_a_running_server_leaves_it_running(tmp_path: Path) -> No
     assert server.proc.returncode == 0
 
 
+def _hold_meshcat_ports() -> list[socket.socket]:
+    """Listen on meshcat's default ports 6000 (ZMQ) and 7000 (web) on loopback where they are free, so that a server
+    that still took them would fail to start."""
+    held = []
+    for port in (6000, 7000):
+        probe = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        try:
+            probe.bind(("127.0.0.1", port))
+            probe.listen()
+            held.append(probe)
+        except OSError:  # taken already: by another program, which serves the purpose as well
+            probe.close()
+    return held
+
+
+def _clock_seconds(text: str) -> float:
+    """The time the page's clock shows, from its text ``t = 0.123 s``."""
+    match = re.fullmatch(r"t = (\d+\.\d{3}) s", text)
+    assert match, f"the clock reads {text!r}"
+    return float(match[1])
+
+
+_CLOCK = "document.getElementById('loopkin-time').textContent"
+
+
+@pytest.mark.browser
+@pytest.mark.skipif(not Path("/proc/net/tcp").exists(), reason="needs Linux /proc to list listening sockets")
+def test_live_page_shows_the_loop_view_labels_and_clock(tmp_path: Path) -> None:
+    """``loopkin replay --arm all --view loop-scara`` (the real CLI and its own server, meshcat's ports 6000/7000
+    held by the test) opened in headless Chromium, driven over the DevTools pipe while the replay streams at
+    slowdown 8: in the SCARA's loop view, at two moments of the stream, the path's pixel bounding box spans ≥ 25 % of
+    the frame width and the tool sphere (≥ 30 cyan pixels) is on the path (centre ≤ 25 px from a path pixel) and
+    moves ≥ 40 px; the clock shows a time inside the trajectory that grows, and t_N once the stream has ended; the
+    labels B, M, E, T1, T2, O1 and the arm's name are shown inside the frame; the scene button brings the whole-scene
+    view (path still drawn, smaller). The server listens on 127.0.0.1 only and stops with the replay."""
+    browser.require_chromium()
+    t_end = plan_loop(B, M, E, v_max=0.25, delta=0.02).sample_uniform(DT).t[-1]  # the CLI's default plan at --dt
+    held = _hold_meshcat_ports()
+    command = ["replay", "--arm", "all", "--dt", str(DT), "--view", "loop-scara", "--slowdown", "8"]
+    proc = subprocess.Popen([sys.executable, "-m", "loopkin.cli", *command],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    try:
+        assert proc.stdout is not None
+        output = []
+        for line in proc.stdout:
+            output.append(line)
+            if line.startswith("waiting for a browser"):
+                break
+        else:
+            raise AssertionError(("".join(output), proc.communicate(timeout=30)))
+        url = re.search(r"open (http://127\.0\.0\.1:\d+/static/)", "".join(output))
+        assert url, output
+        (server,) = _children(proc.pid)
+        sockets = _listening(server)
+        assert len(sockets) == 2 and all(address == "127.0.0.1" for address, _ in sockets), sockets
+        assert not {port for _, port in sockets} & {6000, 7000}, f"meshcat's fixed ports: {sockets}"
+        for probe in held:
+            probe.close()
+
+        with browser.DevTools(url[1]) as page:
+            # The replay starts streaming once the page is connected; 0.2·t_N is on B→M, 0.6·t_N on the loop.
+            centres, seen, widths = [], [], []
+            for i, share in enumerate((0.2, 0.6)):
+                page.wait_for(f"Number(({_CLOCK}).split(' ')[2]) >= {share * t_end}", 60.0, f"t ≥ {share} t_N")
+                before = _clock_seconds(str(page.evaluate(_CLOCK)))
+                shot = page.screenshot(tmp_path / f"live-{i}.png")
+                after = _clock_seconds(str(page.evaluate(_CLOCK)))
+                assert 0.0 < before <= after < t_end, (before, after, t_end)
+                seen.append(before)
+                print(f"{shot.name} at t = {before:.3f}..{after:.3f} s")
+                width, centre = path_and_tool_in_loop_view(shot)
+                centres.append(centre)
+                widths.append(width)
+            moved = float(np.linalg.norm(centres[1] - centres[0]))
+            print(f"tool moved {moved:.1f} px")
+            assert moved >= 40.0, f"the tool sphere moved {moved:.0f} px between the two shots, not ≥ 40"
+            assert seen[1] > seen[0]
+
+            final = f"t = {t_end:.3f} s"
+            page.wait_for(f"{_CLOCK} === {final!r}", 60.0, "the clock to show t_N after the stream")
+            buttons = page.evaluate(
+                "[...document.querySelectorAll('#loopkin-views button')].map((b) => [b.dataset.view, b.className])"
+            )
+            assert buttons == [["scene", ""], *([f"loop-{n}", "on" if n == "scara" else ""] for n in ARM_NAMES)]
+            labels = page.evaluate(
+                "[...document.querySelectorAll('.loopkin-label')].filter((e) => e.style.display === 'block')"
+                ".map((e) => [e.textContent, parseFloat(e.style.left), parseFloat(e.style.top)])"
+            )
+            assert isinstance(labels, list)
+            inside = {text for text, x, y in labels if 0.0 <= x <= 1280.0 and 0.0 <= y <= 960.0}
+            assert {*MARKER_NAMES, "scara"} <= inside, f"labels shown in the frame: {labels}"
+
+            page.evaluate("document.querySelector('#loopkin-views button[data-view=scene]').click()")
+            page.wait_for("document.querySelector('button.on').dataset.view === 'scene'", 10.0, "the scene view")
+            time.sleep(0.5)  # a few frames drawn from the new camera
+            rgb = browser.load_rgb(page.screenshot(tmp_path / "live-scene.png"))
+            path = browser.hue_mask(rgb, **MAGENTA_PATH)
+            columns = np.flatnonzero(path.any(axis=0))
+            # three copies of the 6 cm path in a 2.6 m wide scene: each ~20 px wide, the tube ~1.5 px thick
+            assert path.sum() >= 30 and columns.size, f"path not drawn in the scene view: {path.sum()} pixels"
+            width = (columns[-1] - columns[0] + 1) / rgb.shape[1]
+            print(f"scene view: {path.sum()} path pixels spanning {width:.1%} of the width")
+            assert width < min(widths), "the scene view shows the paths smaller than the loop view"
+            assert page.errors == [], page.errors
+
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=15) == 0, proc.communicate()
+        assert _gone(server, timeout=10.0), f"server {server} outlived the replay"
+        assert all(_port_free(port) for _, port in sockets), f"ports still taken: {sockets}"
+    finally:
+        for probe in held:
+            probe.close()
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
+def test_live_replay_refuses_an_unknown_view_before_starting_a_server() -> None:
+    done = subprocess.run([sys.executable, "-m", "loopkin.cli", "replay", "--arm", "scara", "--dt", str(DT), "--view",
+                           "loop-nobody"], capture_output=True, text=True, timeout=120)  # fmt: skip
+    lines = done.stderr.splitlines()
+    assert done.returncode == 2 and len(lines) == 1, (done.returncode, done.stderr)
+    assert "--view" in lines[0] and "scene, loop-scara" in lines[0], lines[0]
+    assert "meshcat" not in done.stdout, "refused before any server started"
+
+
 @pytest.mark.parametrize("ci", ["", "true"])
 def test_missing_chromium_skips_or_fails_on_ci(monkeypatch: pytest.MonkeyPatch, ci: str) -> None:
     monkeypatch.setattr(browser, "find_chromium", lambda: None)
@@ -504,8 +645,6 @@ def test_missing_chromium_skips_or_fails_on_ci(monkeypatch: pytest.MonkeyPatch, 
 def test_live_replay_notices_its_server_dying_while_waiting_for_a_browser() -> None:
     """The meshcat server child is killed while the replay waits for a browser: within a second the replay says
     so in one line and then exits non-zero, instead of waiting forever."""
-    import time
-
     proc = subprocess.Popen([sys.executable, "-m", "loopkin.cli", "replay", "--arm", "cartesian", "--dt", "0.01"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
     try:

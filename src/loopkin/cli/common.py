@@ -49,6 +49,8 @@ FLAGS = {
     "slowdown": "--slowdown",
     "zmq_url": "--zmq-url",
     "request_timeout": "--request-timeout",
+    "view": "--view",
+    "at": "--at",
     "path": "--B/--M/--E",
 }
 

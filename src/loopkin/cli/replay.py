@@ -15,8 +15,6 @@ def run(args: argparse.Namespace) -> int:
 
     if args.html is None and args.force:
         raise InvalidInput("force", "--force only applies to --html", "--force together with --html PATH")
-    if args.html is None and args.view != "scene":
-        raise InvalidInput("view", "camera presets are in the --html page only", "--view together with --html PATH")
     if args.html is None and args.at is not None:
         raise InvalidInput("at", "--at only applies to --html", "--at together with --html PATH")
     result = solve_all(args, validate=False)  # the replay shows the motion only: no cross-checks
@@ -28,7 +26,7 @@ def run(args: argparse.Namespace) -> int:
         )
         emit(f"replay written to {path}")
     else:
-        serve_live(arms, t, slowdown=args.slowdown, zmq_url=args.zmq_url)
+        serve_live(arms, t, slowdown=args.slowdown, zmq_url=args.zmq_url, view=args.view)
     return 0
 
 

@@ -20,6 +20,8 @@ from pathlib import Path
 from types import FrameType
 from typing import Any
 
+import numpy as np
+
 from loopkin.errors import ServerError
 from loopkin.inputs import FloatArray
 from loopkin.output.replay.motion import (
@@ -33,7 +35,9 @@ from loopkin.output.replay.scene import (
     _animation,
     _build_scene,
     _import_meshcat,
+    _overlay_config,
     _prepare,
+    _publish_time,
     _show_frame,
 )
 
@@ -44,33 +48,75 @@ _SERVER_TIMEOUT = 20.0
 # Live server on the loopback address
 
 
+#: The live page: meshcat's viewer from the server's own static files, connected to its websocket, with the overlay.
+_LIVE_VIEWER = '<script src="main.min.js"></script>'
+_LIVE_SCENE = """try {
+    viewer.connect();
+} catch (e) {
+    console.info("Not connected to the meshcat websocket server: ", e);
+}"""
+
+
 def _run_loopback_server() -> None:
     """Entry point of the server subprocess: meshcat's ZMQ/WebSocket bridge, bound to 127.0.0.1 only.
 
     meshcat 0.3.2 binds its ZMQ socket to the ``host`` it is given but its web server to every interface
-    (``app.listen(port)``); the application class below forces the loopback address. Ports are meshcat's: the
-    first free one from 6000 (ZMQ) and 7000 (web). Prints ``zmq_url=`` and ``web_url=`` lines, then serves until
-    SIGTERM/SIGINT or until its stdin closes (the parent died), so it never outlives the replay.
+    (``app.listen(port)``); the application class below forces the loopback address. Both ports are free ones the
+    system picks (not meshcat's fixed 6000 and 7000, which another server may hold). The web server's page
+    (``/static/``) is loopkin's: meshcat's viewer plus the overlay (camera presets, labels, clock) the HTML file has.
+    Prints ``zmq_url=`` and ``web_url=`` lines, then serves until SIGTERM/SIGINT or until its stdin closes (the
+    parent died), so it never outlives the replay.
     """
+    import tornado.httpserver
+    import tornado.netutil
     import tornado.web
     import tornado.websocket
+    import umsgpack
+    import zmq
 
     _import_meshcat()
     from meshcat.servers import zmqserver
+    from meshcat.servers.tree import find_node
+
+    from loopkin.output.replay.page import page
+
+    live_page = page("loopkin replay (live)", _LIVE_VIEWER, _LIVE_SCENE).encode("utf-8")
 
     class LoopbackApplication(tornado.web.Application):
+        port = 0
+
         def listen(self, port: int, address: str | None = None, **kwargs: Any) -> Any:
-            return super().listen(port, address=LOOPBACK, **kwargs)
+            sockets = tornado.netutil.bind_sockets(port, address=LOOPBACK)
+            server = tornado.httpserver.HTTPServer(self, **kwargs)
+            server.add_sockets(sockets)
+            self.port = sockets[0].getsockname()[1]
+            return server
+
+    class PageHandler(tornado.web.RequestHandler):
+        def get(self) -> None:
+            self.set_header("Content-Type", "text/html; charset=utf-8")
+            self.set_header("Cache-Control", "no-store")
+            self.write(live_page)
 
     class LoopbackBridge(zmqserver.ZMQWebSocketBridge):  # type: ignore[misc]
         def make_app(self) -> tornado.web.Application:
             static = {"path": zmqserver.VIEWER_ROOT, "default_filename": zmqserver.VIEWER_HTML}
             return LoopbackApplication(
                 [
+                    (r"/static/(?:index\.html)?", PageHandler),
                     (r"/static/(.*)", zmqserver.StaticFileHandlerNoCache, static),
                     (r"/", zmqserver.WebSocketHandler, {"bridge": self}),
                 ]
             )
+
+        def handle_zmq(self, frames: Sequence[bytes]) -> None:
+            # meshcat keeps every set_property it is sent, to replay to each new page: the live clock's 30 per
+            # second would pile up. Keep the last value of each property of a node only.
+            if len(frames) == 3 and frames[0] == b"set_property":
+                node = find_node(self.tree, [part for part in frames[1].decode("utf-8").split("/") if part])
+                name = umsgpack.unpackb(frames[2])["property"]
+                node.properties = [p for p in node.properties if umsgpack.unpackb(p)["property"] != name]
+            super().handle_zmq(frames)
 
         def wait_for_websockets(self) -> None:
             # meshcat's version replies on the raw socket from a timer; ZMQStream then misses the next request
@@ -89,7 +135,10 @@ def _run_loopback_server() -> None:
                 except tornado.websocket.WebSocketClosedError:
                     self.websocket_pool.discard(websocket)
 
-    bridge = LoopbackBridge(host=LOOPBACK)
+    bridge = LoopbackBridge(zmq_url=f"tcp://{LOOPBACK}:*", host=LOOPBACK, port=0)
+    bridge.zmq_url = bridge.zmq_socket.getsockopt_string(zmq.LAST_ENDPOINT)  # the port ZMQ picked for '*'
+    bridge.fileserver_port = bridge.app.port
+    bridge.web_url = f"http://{LOOPBACK}:{bridge.fileserver_port}/static/"
     print(f"zmq_url={bridge.zmq_url}", flush=True)
     print(f"web_url={bridge.web_url}", flush=True)
     sys.stdout = open(os.devnull, "w")  # noqa: SIM115 -- the bridge prints per message; nobody reads it any more
@@ -234,6 +283,7 @@ def serve_live(
     offsets: Any = None,
     wait_for_browser: bool = True,
     fps: float = DEFAULT_FPS,
+    view: str = "scene",
 ) -> None:
     """Replay the arms live in meshcat, then keep the scene until Ctrl-C or SIGTERM.
 
@@ -243,13 +293,21 @@ def serve_live(
     stops answering after such a wait, so with ``zmq_url`` the replay starts at once. The motion is streamed at
     ``fps`` frames per second in real time, ``slowdown`` times slower; afterwards the scene also holds it as an
     animation that the page's "Animations → play" button replays. Ctrl-C or SIGTERM ends the call (it returns
-    normally) after stopping the server it started, so no server process or port is left behind. Other parameters
-    as :func:`write_replay_html`.
+    normally) after stopping the server it started, so no server process or port is left behind.
+
+    The page of the server started here (or of another loopkin server) has the HTML file's camera presets (``view``
+    is the one it opens with; a button for each, and ``#view=NAME`` in its URL), labels and clock: the clock shows
+    the trajectory time of the frame last sent, and the time of the page's animation once that is played. A plain
+    ``meshcat-server`` shows the scene without them. Other parameters as :func:`write_replay_html`.
     """
     import zmq
 
     meshcat = _import_meshcat()
     motions, layout, tau = _prepare(arms, t, slowdown, offsets, fps)
+    times = np.asarray(t, dtype=float)
+    span = (float(times[0]), float(times[-1]))
+    config = _overlay_config(arms, layout, span, float(slowdown), view, seek=False)
+    shown = np.minimum(span[0] + tau / float(slowdown), span[1])  # [s] the trajectory time of each key frame
     server: _ServerProcess | None = None
     window = None
     with _signals_stop():
@@ -264,13 +322,14 @@ def serve_live(
             window = vis.window
             window.zmq_socket.setsockopt(zmq.RCVTIMEO, int(_SERVER_TIMEOUT * 1000))
             print(f"meshcat replay: open {web_url}  (Ctrl-C to stop)", flush=True)
-            _build_scene(vis, arms, motions, layout)
+            _build_scene(vis, arms, motions, layout, config)
+            _publish_time(vis, span[0])
             if open_browser:
                 webbrowser.open(web_url, new=2)
             if wait_for_browser and server is not None:
                 print("waiting for a browser to open the page ...", flush=True)
                 _wait_for_browser(window, server)
-            _stream(vis, motions, layout, tau)
+            _stream(vis, motions, layout, tau, shown)
             vis.set_animation(_animation(motions, layout, tau, fps), play=False)
             print(f"replayed {tau[-1]:.3f} s; the scene stays until Ctrl-C", flush=True)
             while True:  # keep the scene; notice a server that dies meanwhile
@@ -312,8 +371,9 @@ def _wait_for_browser(window: Any, server: _ServerProcess | None = None) -> None
     socket.recv()
 
 
-def _stream(vis: Any, motions: Sequence[_Motion], layout: _Layout, tau: FloatArray) -> None:
-    """Send the key frames in real time (a late frame is skipped rather than sent behind time)."""
+def _stream(vis: Any, motions: Sequence[_Motion], layout: _Layout, tau: FloatArray, shown: FloatArray) -> None:
+    """Send the key frames at their playback times ``tau`` [s] in real time (a late frame is skipped rather than sent
+    behind time), each followed by the trajectory time ``shown`` [s] it shows, for the page's clock."""
     start = time.monotonic()
     last = tau.size - 1
     for f in range(tau.size):
@@ -324,3 +384,4 @@ def _stream(vis: Any, motions: Sequence[_Motion], layout: _Layout, tau: FloatArr
             continue
         for motion, label in zip(motions, layout.labels, strict=True):
             _show_frame(vis, f"loopkin/{label}", motion, f)
+        _publish_time(vis, float(shown[f]))

@@ -15,6 +15,7 @@ import pinocchio as pin
 from loopkin.errors import InvalidInput
 from loopkin.inputs import FloatArray
 from loopkin.output.replay.motion import (
+    LOOP_MARKER_SHARE,
     MARKER_COLOURS,
     PATH_COLOUR,
     PEDESTAL_COLOUR,
@@ -33,6 +34,7 @@ from loopkin.output.replay.motion import (
     _tube,
     _views,
 )
+from loopkin.output.replay.page import OVERLAY_NODE
 
 # --------------------------------------------------------------------------------------------------------------------
 # The meshcat scene
@@ -109,12 +111,74 @@ def _translation(p: Any) -> FloatArray:
     return T
 
 
-def _build_scene(vis: Any, arms: Sequence[ReplayArm], motions: Sequence[_Motion], layout: _Layout) -> None:
-    """Draw every arm at its first key frame, its path, markers and tool sphere, and frame the camera."""
+def _overlay_config(
+    arms: Sequence[ReplayArm],
+    layout: _Layout,
+    span: tuple[float, float],
+    slowdown: float,
+    view: str,
+    at: float | None = None,
+    *,
+    seek: bool = True,
+) -> dict[str, Any]:
+    """The page overlay's views, labels, clock and pause time as msgpack-ready data (see :data:`.page.OVERLAY_JS`).
+
+    ``span``: (t_0, t_N) [s]; ``view``: the preset shown first; ``at``: a trajectory time [s] to open paused at;
+    ``seek``: the page's animation is the playback (the HTML file), so ``at`` and ``#t=`` move it; the live replay
+    moves the arms itself and publishes its time instead.
+    """
+    views = _views(arms, layout)
+    names = [v.name for v in views]
+    if view not in names:
+        raise InvalidInput("view", repr(view), "one of " + ", ".join(names))
+    t0, t1 = span
+    if at is not None and not (np.isfinite(at) and t0 <= at <= t1):
+        raise InvalidInput("at", repr(at), f"a trajectory time in [{t0:g}, {t1:g}] s, or none to play")
+
+    labels: list[dict[str, Any]] = []
+    for arm, label, loop in zip(arms, layout.labels, views[1:], strict=True):
+        labels.append({"text": arm.name, "node": [label, "robot"], "views": None})  # at the arm's base
+        for key in arm.markers:
+            labels.append({"text": key, "node": [label, "markers", key], "views": [loop.name]})
+    return {
+        "t0": t0,
+        "t1": t1,
+        "at": at,
+        "seek": seek,
+        "slowdown": slowdown,
+        "default_view": view,
+        "views": [
+            {
+                "name": v.name,
+                "title": "scene" if v.arm is None else f"loop: {arms[v.arm].name}",
+                "target": [float(x) for x in v.target],
+                "eye": [float(x) for x in v.eye],
+                "arm": None if v.arm is None else layout.labels[v.arm],
+                "marker_scale": min(1.0, LOOP_MARKER_SHARE * v.reach / layout.radius),
+            }
+            for v in views
+        ],
+        "arms": [
+            {"label": label, "markers": list(arm.markers)} for arm, label in zip(arms, layout.labels, strict=True)
+        ],
+        "labels": labels,
+    }
+
+
+def _build_scene(
+    vis: Any,
+    arms: Sequence[ReplayArm],
+    motions: Sequence[_Motion],
+    layout: _Layout,
+    overlay: dict[str, Any] | None = None,
+) -> None:
+    """Draw every arm at its first key frame, its path, markers and tool sphere, and frame the camera; last, give
+    the page's overlay its settings (``overlay``, from :func:`_overlay_config`)."""
     import meshcat.geometry as mg
     from pinocchio.visualize import MeshcatVisualizer
 
     vis["loopkin"].delete()
+    vis[OVERLAY_NODE].delete()  # sent again last: a server replays its scene tree in the order nodes were made
     loop_views = _views(arms, layout)[1:]
     for arm, motion, shift, label, loop_view in zip(
         arms, motions, layout.offsets, layout.labels, loop_views, strict=True
@@ -154,6 +218,13 @@ def _build_scene(vis: Any, arms: Sequence[ReplayArm], motions: Sequence[_Motion]
     x, y, z = (float(c) for c in layout.eye)
     vis["/Cameras/default"].set_transform(np.eye(4))
     vis["/Cameras/default/rotated/<object>"].set_property("position", [x, z, -y])  # the 'rotated' node is Rx(90°)
+    if overlay is not None:
+        vis[OVERLAY_NODE].set_property("loopkin_config", overlay)
+
+
+def _publish_time(vis: Any, t: float) -> None:
+    """Tell the page's clock the trajectory time ``t`` [s] the arms are shown at (the live replay)."""
+    vis[OVERLAY_NODE].set_property("loopkin_time", float(t))
 
 
 def _show_frame(vis: Any, node: str, motion: _Motion, f: int) -> None:
