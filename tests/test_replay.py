@@ -623,6 +623,31 @@ def test_live_page_shows_the_loop_view_labels_and_clock(tmp_path: Path) -> None:
             proc.wait()
 
 
+def test_live_server_keeps_the_last_value_of_each_property() -> None:
+    """The live clock sets a property 30 times a second; loopkin's server keeps only its last value for pages that
+    open later (meshcat's own keeps every one), and other properties beside it."""
+    meshcat = replay.scene._import_meshcat()  # without pyzmq's deprecation warning
+    server = replay._ServerProcess.start()
+    try:
+        vis = meshcat.Visualizer(zmq_url=server.zmq_url)
+        node = vis["/loopkin_overlay"]
+        node.set_property("loopkin_config", {"views": []})
+        for k in range(100):
+            node.set_property("loopkin_time", 0.01 * k)
+        html = vis.window.get_scene()  # the server's scene tree, as a page opened now would get it
+        vis.window.zmq_socket.close(linger=0)
+    finally:
+        server.stop()
+    commands = [
+        umsgpack.unpackb(base64.b64decode(b))
+        for b in re.findall(r'fetch\("data:application/octet-binary;base64,([A-Za-z0-9+/=]+)"\)', html)
+    ]
+    kept = [
+        (c["property"], c["value"]) for c in commands if c["type"] == "set_property" and c["path"] == "/loopkin_overlay"
+    ]
+    assert kept == [("loopkin_config", {"views": []}), ("loopkin_time", 0.01 * 99)], kept
+
+
 def test_live_replay_refuses_an_unknown_view_before_starting_a_server() -> None:
     done = subprocess.run([sys.executable, "-m", "loopkin.cli", "replay", "--arm", "scara", "--dt", str(DT), "--view",
                            "loop-nobody"], capture_output=True, text=True, timeout=120)  # fmt: skip

@@ -9,7 +9,8 @@ shifted by ``-centre``, the middle of the paths: the camera then looks (and zoom
 grid and axes still mark the world's ``z = 0`` plane and origin.
 
 The package follows the pipeline: :mod:`.motion` (the arms and their motion, no meshcat), :mod:`.scene` (the
-meshcat scene and animation), :mod:`.html` (the self-contained page), :mod:`.live` (the loopback server).
+meshcat scene and animation), :mod:`.page` (the page both replays show: meshcat's viewer and loopkin's overlay of
+camera presets, labels and clock), :mod:`.html` (the self-contained page), :mod:`.live` (the loopback server).
 """
 
 from loopkin.output.replay.html import replay_html, write_replay_html

@@ -202,7 +202,7 @@ def _build_scene(
         line = mg.PointsGeometry(np.ascontiguousarray((arm.path + shift).T, dtype=np.float32))
         vis[f"{node}/path"].set_object(mg.Line(line, mg.LineBasicMaterial(color=PATH_COLOUR)))
         # Two tubes around the path, one thick enough for the scene view, one for this arm's loop view; the page
-        # shows the one that fits the view (see html.py).
+        # shows the one that fits the view (see page.py).
         for kind, reach in (("scene", layout.reach), ("loop", loop_view.reach)):
             vertices, faces = _tube(arm.path + shift, TUBE_SHARE[kind] * reach)
             mesh = mg.TriangularMeshGeometry(vertices.astype(np.float32), faces.astype(np.uint32))
