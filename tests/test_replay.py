@@ -528,7 +528,14 @@ def _clock_seconds(text: str) -> float:
     return float(match[1])
 
 
-_CLOCK = "document.getElementById('loopkin-time').textContent"
+#: The labels the page shows inside its 1280×960 frame: text → the (x, y) [px] they are placed at.
+_LABELS = """Object.fromEntries([...document.querySelectorAll('.loopkin-label')]
+  .filter((e) => e.style.display === 'block')
+  .map((e) => [e.textContent, [parseFloat(e.style.left), parseFloat(e.style.top)]])
+  .filter(([text, [x, y]]) => x >= 0 && x <= 1280 && y >= 0 && y <= 960))"""
+#: Hues [deg] of the markers' colours (MARKER_COLOURS) that stand apart from the sky, the arms, the path and the tool.
+MARKER_HUES = {"B": 345.4, "M": 52.2, "T1": 127.5, "T2": 24.8}
+_CLOCK = "(document.getElementById('loopkin-time')?.textContent ?? '')"  # '' while the page loads
 
 
 @pytest.mark.browser
@@ -566,15 +573,19 @@ def test_live_page_shows_the_loop_view_labels_and_clock(tmp_path: Path) -> None:
             probe.close()
 
         with browser.DevTools(url[1]) as page:
-            # The replay starts streaming once the page is connected; 0.2·t_N is on B→M, 0.6·t_N on the loop.
+            # The replay streams once the page is connected. A screenshot in software WebGL takes a while (the
+            # clock moved by up to 0.2 s of trajectory, 1.7 s of playback, during one under load), so the shots are
+            # taken when the clock has passed 0.1·t_N, then 0.25·t_N after the first (or the end).
             centres, seen, widths = [], [], []
-            for i, share in enumerate((0.2, 0.6)):
-                page.wait_for(f"Number(({_CLOCK}).split(' ')[2]) >= {share * t_end}", 60.0, f"t ≥ {share} t_N")
+            start = 0.1 * t_end
+            for i in range(2):
+                page.wait_for(f"Number(({_CLOCK}).split(' ')[2]) >= {min(start, t_end)}", 60.0, f"t ≥ {start} s")
                 before = _clock_seconds(str(page.evaluate(_CLOCK)))
                 shot = page.screenshot(tmp_path / f"live-{i}.png")
                 after = _clock_seconds(str(page.evaluate(_CLOCK)))
-                assert 0.0 < before <= after < t_end, (before, after, t_end)
-                seen.append(before)
+                assert 0.0 < before <= after <= round(t_end, 3), (before, after, t_end)  # the clock shows ms
+                seen.append(after)
+                start = after + 0.25 * t_end
                 print(f"{shot.name} at t = {before:.3f}..{after:.3f} s")
                 width, centre = path_and_tool_in_loop_view(shot)
                 centres.append(centre)
@@ -590,17 +601,21 @@ def test_live_page_shows_the_loop_view_labels_and_clock(tmp_path: Path) -> None:
                 "[...document.querySelectorAll('#loopkin-views button')].map((b) => [b.dataset.view, b.className])"
             )
             assert buttons == [["scene", ""], *([f"loop-{n}", "on" if n == "scara" else ""] for n in ARM_NAMES)]
-            labels = page.evaluate(
-                "[...document.querySelectorAll('.loopkin-label')].filter((e) => e.style.display === 'block')"
-                ".map((e) => [e.textContent, parseFloat(e.style.left), parseFloat(e.style.top)])"
-            )
-            assert isinstance(labels, list)
-            inside = {text for text, x, y in labels if 0.0 <= x <= 1280.0 and 0.0 <= y <= 960.0}
-            assert {*MARKER_NAMES, "scara"} <= inside, f"labels shown in the frame: {labels}"
+            labels = page.evaluate(_LABELS)
+            assert isinstance(labels, dict) and set(MARKER_NAMES) <= set(labels), f"labels in the loop view: {labels}"
+            rgb = browser.load_rgb(page.screenshot(tmp_path / "live-end.png"))
+            for name, hue in MARKER_HUES.items():  # each label at its marker (E is under the tool at t_N)
+                blob = browser.hue_mask(rgb, hue=hue, width=10.0, min_saturation=0.6, min_value=0.3)
+                assert blob.sum() >= 10, f"marker {name} not seen in live-end.png: {blob.sum()} pixels"
+                off = np.linalg.norm(np.argwhere(blob).mean(axis=0)[::-1] - labels[name])  # (x, y) [px]
+                print(f"label {name}: {off:.1f} px from its marker's centre ({blob.sum()} px)")
+                assert off <= 15.0, f"label {name} is {off:.0f} px from its marker"
 
             page.evaluate("document.querySelector('#loopkin-views button[data-view=scene]').click()")
             page.wait_for("document.querySelector('button.on').dataset.view === 'scene'", 10.0, "the scene view")
             time.sleep(0.5)  # a few frames drawn from the new camera
+            labels = page.evaluate(_LABELS)
+            assert isinstance(labels, dict) and set(labels) == set(ARM_NAMES), f"labels in the scene view: {labels}"
             rgb = browser.load_rgb(page.screenshot(tmp_path / "live-scene.png"))
             path = browser.hue_mask(rgb, **MAGENTA_PATH)
             columns = np.flatnonzero(path.any(axis=0))
