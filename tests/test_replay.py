@@ -543,7 +543,7 @@ _CLOCK = "(document.getElementById('loopkin-time')?.textContent ?? '')"  # '' wh
 def test_live_page_shows_the_loop_view_labels_and_clock(tmp_path: Path) -> None:
     """``loopkin replay --arm all --view loop-scara`` (the real CLI and its own server, meshcat's ports 6000/7000
     held by the test) opened in headless Chromium, driven over the DevTools pipe while the replay streams at
-    slowdown 8: in the SCARA's loop view, at two moments of the stream, the path's pixel bounding box spans ≥ 25 % of
+    slowdown 12: in the SCARA's loop view, at two moments of the stream, the path's pixel bounding box spans ≥ 25 % of
     the frame width and the tool sphere (≥ 30 cyan pixels) is on the path (centre ≤ 25 px from a path pixel) and
     moves ≥ 40 px; the clock shows a time inside the trajectory that grows, and t_N once the stream has ended; the
     labels B, M, E, T1, T2, O1 and the arm's name are shown inside the frame; the scene button brings the whole-scene
@@ -551,7 +551,7 @@ def test_live_page_shows_the_loop_view_labels_and_clock(tmp_path: Path) -> None:
     browser.require_chromium()
     t_end = plan_loop(B, M, E, v_max=0.25, delta=0.02).sample_uniform(DT).t[-1]  # the CLI's default plan at --dt
     held = _hold_meshcat_ports()
-    command = ["replay", "--arm", "all", "--dt", str(DT), "--view", "loop-scara", "--slowdown", "8"]
+    command = ["replay", "--arm", "all", "--dt", str(DT), "--view", "loop-scara", "--slowdown", "12"]
     proc = subprocess.Popen([sys.executable, "-m", "loopkin.cli", *command],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
     try:
@@ -573,9 +573,10 @@ def test_live_page_shows_the_loop_view_labels_and_clock(tmp_path: Path) -> None:
             probe.close()
 
         with browser.DevTools(url[1]) as page:
-            # The replay streams once the page is connected. A screenshot in software WebGL takes a while (the
-            # clock moved by up to 0.2 s of trajectory, 1.7 s of playback, during one under load), so the shots are
-            # taken when the clock has passed 0.1·t_N, then 0.25·t_N after the first (or the end).
+            # The replay streams once the page is connected (9.8 s at slowdown 12). A screenshot in software WebGL
+            # takes a while (the clock moved by 0.2–0.7 s of trajectory, 1.7–5.5 s of playback, during one at load
+            # average 5–10), so the shots are taken when the clock has passed 0.1·t_N, then 0.25·t_N after the first
+            # one ended (or at the end).
             centres, seen, widths = [], [], []
             start = 0.1 * t_end
             for i in range(2):
@@ -584,7 +585,7 @@ def test_live_page_shows_the_loop_view_labels_and_clock(tmp_path: Path) -> None:
                 shot = page.screenshot(tmp_path / f"live-{i}.png")
                 after = _clock_seconds(str(page.evaluate(_CLOCK)))
                 assert 0.0 < before <= after <= round(t_end, 3), (before, after, t_end)  # the clock shows ms
-                seen.append(after)
+                seen.append(before)
                 start = after + 0.25 * t_end
                 print(f"{shot.name} at t = {before:.3f}..{after:.3f} s")
                 width, centre = path_and_tool_in_loop_view(shot)
