@@ -545,7 +545,8 @@ def test_live_page_shows_the_loop_view_labels_and_clock(tmp_path: Path) -> None:
     held by the test) opened in headless Chromium, driven over the DevTools pipe while the replay streams at
     slowdown 12: in the SCARA's loop view, at two moments of the stream, the path's pixel bounding box spans ≥ 25 % of
     the frame width and the tool sphere (≥ 30 cyan pixels) is on the path (centre ≤ 25 px from a path pixel) and
-    moves ≥ 40 px; the clock shows a time inside the trajectory that grows, and t_N once the stream has ended; the
+    moves ≥ 40 px; the clock shows a time inside the trajectory that grows, t_N once the stream has ended, and the
+    time of meshcat's animation once that is played and moved; the
     labels B, M, E, T1, T2, O1 and the arm's name are shown inside the frame; the scene button brings the whole-scene
     view (path still drawn, smaller). The server listens on 127.0.0.1 only and stops with the replay."""
     browser.require_chromium()
@@ -604,6 +605,11 @@ def test_live_page_shows_the_loop_view_labels_and_clock(tmp_path: Path) -> None:
             assert buttons == [["scene", ""], *([f"loop-{n}", "on" if n == "scara" else ""] for n in ARM_NAMES)]
             labels = page.evaluate(_LABELS)
             assert isinstance(labels, dict) and set(MARKER_NAMES) <= set(labels), f"labels in the loop view: {labels}"
+            # meshcat's own animation, sent after the stream: once played and moved, the clock follows it
+            page.evaluate("viewer.animator.play(); viewer.animator.pause(); viewer.animator.seek(0.3 * 12); true")
+            page.wait_for(f"{_CLOCK} === 't = 0.300 s (paused)'", 10.0, "the clock to follow the animation")
+            page.evaluate("viewer.animator.seek(viewer.animator.duration); true")  # back to t_N, as the stream ended
+            page.wait_for(f"{_CLOCK} === {final + ' (paused)'!r}", 10.0, "the clock to follow the animation")
             rgb = browser.load_rgb(page.screenshot(tmp_path / "live-end.png"))
             for name, hue in MARKER_HUES.items():  # each label at its marker (E is under the tool at t_N)
                 blob = browser.hue_mask(rgb, hue=hue, width=10.0, min_saturation=0.6, min_value=0.3)

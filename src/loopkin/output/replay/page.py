@@ -163,16 +163,18 @@ OVERLAY_JS = """
       if (typeof published === "number") { shown = published; fromAnimation = false; }
     }
     const action = animator.actions[0];
-    if (animator.actions !== actions) {  // a new animation: it shows nothing until it plays or is moved
+    if (animator.actions !== actions) {  // a new animation
       actions = animator.actions;
       actionTime = action ? action.time : null;
     } else if (action && action.time !== actionTime) {
       actionTime = action.time;
-      shown = C.t0 + action.time / C.slowdown;
-      fromAnimation = true;
+      if (action.isScheduled()) {  // it moves the arms only once it has been played
+        shown = C.t0 + action.time / C.slowdown;
+        fromAnimation = true;
+      }
     }
-    if (wasPlaying && !animator.playing && !C.seek) {  // meshcat rewinds a finished animation, the arms stay at its end
-      shown = C.t1;
+    if (wasPlaying && !animator.playing && !C.seek && action && action.time === 0) {
+      shown = C.t1;  // meshcat rewinds a finished animation's time, but the arms stay at its end
     }
     wasPlaying = animator.playing;
     const paused = fromAnimation && !animator.playing ? " (paused)" : "";
