@@ -2,10 +2,13 @@
 
 - per-evaluation cost of one simulation of the paper's trajectory (R = 9 mm, v_max = 0.25 m/s, default drives), per
   arm, with its RK4 step and the cost per step;
-- the sweep's throughput over the same ≥ 200 cheap points: a plain in-process loop, then ``run_sweep`` on a
-  LocalCluster of 1 and of 2 single-threaded worker processes (cluster start-up timed apart, not counted), and two
-  plain processes each looping over half the points (the machine's own 2-way limit);
+- the sweep's throughput over the same ≥ 200 cheap points: a plain in-process loop, then ``run_sweep`` on the
+  LocalCluster the sweep itself starts (``loopkin.study.sweep.local_cluster``) of 1 and of 2 single-threaded worker
+  processes (cluster start-up timed apart, not counted), and two plain processes each looping over half the points
+  (the machine's own 2-way limit);
 - Dask's overhead = (1-worker sweep time) / (plain loop time) − 1, the 2-vs-1 speed-up against the 2-process limit;
+- for comparison, the same 1-worker sweep on a LocalCluster with Dask's stock worker settings (``dask1_stock_s``,
+  without ``sweep.WORKER_CONFIG``; ``--no-stock`` leaves it out);
 - resident memory of each worker after the sweep.
 
     python benchmarks/bench_study.py [--quick] [--rounds N] [--out PATH]
@@ -26,7 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from loopkin.study.evaluate import StudyPoint, evaluate
-from loopkin.study.sweep import grid_points, run_sweep
+from loopkin.study.sweep import grid_points, local_cluster, run_sweep
 
 
 def _load() -> str:
@@ -69,18 +72,26 @@ def _rss() -> int:
     return int(psutil.Process().memory_info().rss)
 
 
-def _dask(points: list[StudyPoint], n: int, out: dict[str, Any]) -> float:
+def _dask(points: list[StudyPoint], n: int, out: dict[str, Any], *, stock: bool = False) -> float:
+    """``run_sweep`` over ``points`` on a new LocalCluster of ``n`` workers: the sweep's own (``local_cluster``),
+    or with ``stock`` one with Dask's default worker settings; start-up and warm-up not counted."""
+    import logging
+
     from distributed import Client, LocalCluster
 
+    name = f"dask{n}" + ("_stock" if stock else "")
     start = time.perf_counter()
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           scheduler_port=0, dashboard_address="127.0.0.1:0")  # fmt: skip
+    if stock:
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1", scheduler_port=0,
+                               dashboard_address="127.0.0.1:0", silence_logs=logging.WARNING)  # fmt: skip
+    else:
+        cluster = local_cluster(n)
     client = Client(cluster)
-    out.setdefault(f"dask{n}_startup_s", []).append(time.perf_counter() - start)
+    out.setdefault(f"{name}_startup_s", []).append(time.perf_counter() - start)
     client.run(evaluate, points[0])  # warm-up on every worker, as for the pool
     with tempfile.TemporaryDirectory() as folder:
         result = run_sweep(points, Path(folder) / "sweep", progress=False, client=client)
-    out[f"dask{n}_worker_rss_mb"] = [v / 2**20 for v in client.run(_rss).values()]
+    out[f"{name}_worker_rss_mb"] = [v / 2**20 for v in client.run(_rss).values()]
     client.close()
     cluster.close()
     return result.seconds
@@ -101,7 +112,7 @@ def _two_processes(points: list[StudyPoint]) -> float:
         return time.perf_counter() - start
 
 
-def throughput(points: list[StudyPoint], rounds: int) -> dict[str, Any]:
+def throughput(points: list[StudyPoint], rounds: int, stock: bool = True) -> dict[str, Any]:
     """Each configuration ``rounds`` times, the order reversed every other round (so slow drift of the machine's
     load hits all alike); the best time of each is kept (and every time in ``*_all``)."""
     out: dict[str, Any] = {"evaluations": len(points), "load_before": _load()}
@@ -111,15 +122,19 @@ def throughput(points: list[StudyPoint], rounds: int) -> dict[str, Any]:
         "dask1_s": lambda: _dask(points, 1, out),
         "dask2_s": lambda: _dask(points, 2, out),
     }
+    if stock:
+        subjects["dask1_stock_s"] = lambda: _dask(points, 1, out, stock=True)
     times: dict[str, list[float]] = {name: [] for name in subjects}
     for r in range(rounds):
         for name in list(subjects) if r % 2 == 0 else list(subjects)[::-1]:
             times[name].append(subjects[name]())
     for name, values in times.items():
         out[name] = min(values)
-        out[name.replace("_s", "_all_s")] = values
+        out[name.removesuffix("_s") + "_all_s"] = values
     out["load_after"] = _load()
     out["dask_overhead"] = out["dask1_s"] / out["plain_loop_s"] - 1.0
+    if stock:
+        out["dask_overhead_stock_workers"] = out["dask1_stock_s"] / out["plain_loop_s"] - 1.0
     out["dask_speedup_2_over_1"] = out["dask1_s"] / out["dask2_s"]
     out["machine_limit_2_processes"] = out["plain_loop_s"] / out["two_processes_s"]
     out["speedup_vs_limit"] = out["dask_speedup_2_over_1"] / out["machine_limit_2_processes"]
@@ -131,12 +146,13 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--out", type=Path, default=Path("bench-study.json"))
     parser.add_argument("--rounds", type=int, default=2, help="repeats of each configuration (default 2)")
+    parser.add_argument("--no-stock", action="store_true", help="leave out the stock-settings 1-worker sweep")
     args = parser.parse_args()
     results = {
         "cpus": len(os.sched_getaffinity(0)),
         "python": sys.version.split()[0],
         "per_evaluation": per_evaluation(),
-        "throughput": throughput(_points(args.quick), args.rounds),
+        "throughput": throughput(_points(args.quick), args.rounds, stock=not args.no_stock),
     }
     print(json.dumps(results, indent=2))
     args.out.write_text(json.dumps(results, indent=2) + "\n")

@@ -22,7 +22,15 @@ pytest.importorskip("distributed")
 
 from loopkin.cli import main
 from loopkin.study.evaluate import COLUMNS
-from loopkin.study.sweep import evaluate_in_process, grid_points, parse_range, read_table, run_sweep
+from loopkin.study.sweep import (
+    WORKER_ENVIRONMENT,
+    evaluate_in_process,
+    grid_points,
+    local_cluster,
+    parse_range,
+    read_table,
+    run_sweep,
+)
 
 ARGS = ["--arm", "anthropomorphic", "--radius", "0.006:0.012:2", "--vmax", "0.8:1.0:2", "--stiffness", "1",
         "--quiet"]  # fmt: skip
@@ -47,10 +55,11 @@ def _same(rows: list[dict[str, Any]], expected: list[dict[str, Any]]) -> None:
 @pytest.fixture(scope="module")
 def cluster(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
     """A real scheduler and one single-threaded worker, each its own process, on loopback, free ports (port 0;
-    the scheduler writes its address to a scheduler file)."""
+    the scheduler writes its address to a scheduler file); the worker started as the README says, with the
+    sweep's worker settings as environment variables."""
     folder = tmp_path_factory.mktemp("dask")
     scheduler_file = folder / "scheduler.json"
-    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    env = {**os.environ, "OMP_NUM_THREADS": "1", **WORKER_ENVIRONMENT}
     started: list[subprocess.Popen[bytes]] = []
     log = open(folder / "dask.log", "wb")  # noqa: SIM115 (closed in the teardown below)
     try:
@@ -84,7 +93,39 @@ def cluster(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
         log.close()
 
 
+def _wakeups(dask_worker: Any) -> dict[str, float]:
+    """A worker's periodic callbacks: name → interval [ms]."""
+    return {name: callback.callback_time for name, callback in dask_worker.periodic_callbacks.items()}
+
+
+def _assert_quiet(client: Any) -> None:
+    """Every worker runs with the sweep's settings: no statistical profiler (Dask's default samples every 10 ms),
+    event-loop tick and memory monitor every 1000 ms (defaults 20 ms and 100 ms)."""
+    import cloudpickle
+
+    module = sys.modules[__name__]
+    cloudpickle.register_pickle_by_value(module)  # _wakeups by value: a worker cannot import the tests
+    try:
+        wakeups = client.run(_wakeups)
+    finally:
+        cloudpickle.unregister_pickle_by_value(module)
+    for address, callbacks in wakeups.items():
+        assert "profile" not in callbacks, (address, callbacks)
+        assert callbacks["tick"] == 1000 and callbacks["memory_monitor"] == 1000, (address, callbacks)
+
+
+def test_local_cluster_workers_get_the_sweep_settings() -> None:
+    from distributed import Client
+
+    with local_cluster(1) as cluster, Client(cluster) as client:
+        _assert_quiet(client)
+
+
 def test_sweep_on_a_running_cluster_equals_in_process(cluster: str, expected, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    from distributed import Client
+
+    with Client(cluster, timeout="30s") as client:
+        _assert_quiet(client)  # the README's environment variables reach a `dask worker` started by hand
     out = tmp_path / "sweep"
     assert main(["study", "tracking", *ARGS, "--scheduler", cluster, "--out", str(out)]) == 0
     _same(read_table(out), expected)
@@ -157,3 +198,10 @@ def test_ctrl_c_on_the_command_keeps_the_finished_rows(tmp_path: Path) -> None:
     assert f"{len(kept)} of {len(LONG_POINTS)} rows kept" in err
     assert main(["study", "tracking", *LONG_ARGS, "--workers", "1", "--out", str(out), "--resume"]) == 0
     _same(read_table(out), evaluate_in_process(LONG_POINTS))
+
+
+def test_readme_gives_the_worker_settings_for_a_cluster() -> None:
+    """The README's `dask worker` recipe names every variable of WORKER_ENVIRONMENT, with its value."""
+    readme = (Path(__file__).parents[1] / "README.md").read_text()
+    for name, value in WORKER_ENVIRONMENT.items():
+        assert f"{name}={value}" in readme, name

@@ -1,13 +1,15 @@
 """The tracking sweep on Dask: every (arm, radius, speed, stiffness) point evaluated on a ``dask.distributed``
 cluster, finished rows written as they arrive.
 
-Without a scheduler address :func:`run_sweep` starts a LocalCluster (one worker process per core, one thread each,
-on 127.0.0.1); with one it connects to an existing cluster (``dask scheduler`` + ``dask worker`` on any number of
-machines, each with loopkin installed): the same code path. Tasks carry only a :class:`StudyPoint` and the
-:class:`StudySettings`; workers build and cache their arm models (:func:`~loopkin.study.evaluate.cached_arm`).
+Without a scheduler address :func:`run_sweep` starts a LocalCluster (:func:`local_cluster`: one worker process per
+core, one thread each, on 127.0.0.1, with :data:`WORKER_CONFIG`); with one it connects to an existing cluster
+(``dask scheduler`` + ``dask worker`` on any number of machines, each with loopkin installed): the same code path.
+Tasks carry only a :class:`StudyPoint` and the :class:`StudySettings`; workers build and cache their arm models
+(:func:`~loopkin.study.evaluate.cached_arm`).
 
 The folder holds ``study.json`` (the settings and the grid), ``table.parquet`` and ``table.csv`` (one row per
-finished point, in grid order), rewritten atomically at most every :data:`FLUSH_SECONDS` and at the end, so an
+finished point, in grid order), rewritten atomically as rows arrive (at most every :data:`FLUSH_SECONDS`, and less
+often once rewriting a long table would take more than :data:`FLUSH_SHARE` of the time) and at the end, so an
 interrupted sweep (Ctrl-C) keeps every row that finished; ``resume=True`` evaluates only the missing points.
 
 dask, distributed, pyarrow and tqdm (the ``study`` extra) are imported inside the functions that need them.
@@ -37,6 +39,26 @@ CSV_FILE = "table.csv"
 CONNECT_TIMEOUT = "5s"
 #: Finished rows are flushed to disk at most this often [s] (and always at the end or on interrupt).
 FLUSH_SECONDS = 1.0
+#: ... and at most this share of the time goes to rewriting the table (a long table is rewritten less often).
+FLUSH_SHARE = 0.05
+#: Dask settings for the workers of the LocalCluster :func:`local_cluster` starts. A worker runs its task on one
+#: thread and its event loop on the main thread, and both need the GIL: every wake-up of the event loop takes the
+#: GIL from the simulation, and on an idle core such a hand-over costs far more than the callback itself. By
+#: default a worker's loop wakes ~150 times a second while a task runs: the statistical profiler every 10 ms (a
+#: dashboard feature; nobody looks at it in a sweep), the event-loop latency tick every 20 ms and the memory
+#: monitor every 100 ms. Measured on one worker running the study's evaluations (``benchmarks/bench_study.py``
+#: points): its event loop took ~10 % of the simulation's CPU time and ~60-80 thread switches per 0.1 s
+#: evaluation; with these settings ~3 % and ~4. Nothing else changes (the same numbers, bit for bit): memory
+#: limits are still enforced, every second.
+WORKER_CONFIG: dict[str, Any] = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.worker.memory.monitor-interval": "1s",
+}
+#: The same settings as environment variables, for ``dask worker`` processes you start yourself (README).
+WORKER_ENVIRONMENT = {
+    "DASK_" + key.upper().replace(".", "__").replace("-", "_"): str(value) for key, value in WORKER_CONFIG.items()
+}
 
 _TEXT = {"arm", "status", "torque_joint"}
 _INT = {"steps"}
@@ -137,22 +159,35 @@ class SweepResult:
     seconds: float
 
 
-def _client(scheduler: str | None, workers: int | None) -> tuple[Any, Any]:
-    """A dask Client on ``scheduler``, or on a new LocalCluster of ``workers`` single-threaded processes."""
+def local_cluster(workers: int | None = None) -> Any:
+    """A new ``distributed.LocalCluster`` of ``workers`` single-threaded worker processes (default one per core) on
+    127.0.0.1, free ports, its workers configured with :data:`WORKER_CONFIG`."""
     import importlib
     import logging
 
+    import dask
+
     distributed: Any = importlib.import_module("distributed")  # untyped package: treat as Any
-    Client, LocalCluster = distributed.Client, distributed.LocalCluster
+    n = workers if workers is not None else len(os.sched_getaffinity(0))
+    # The nannies take the configuration in force when they are made and hand it to the worker processes.
+    with dask.config.set(WORKER_CONFIG):
+        return distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                        scheduler_port=0, dashboard_address="127.0.0.1:0",
+                                        silence_logs=logging.WARNING)  # fmt: skip
+
+
+def _client(scheduler: str | None, workers: int | None) -> tuple[Any, Any]:
+    """A dask Client on ``scheduler``, or on a new :func:`local_cluster` of ``workers`` processes."""
+    import importlib
+
+    Client: Any = importlib.import_module("distributed").Client  # untyped package: treat as Any
     if scheduler is not None:
         try:
             return Client(scheduler, timeout=CONNECT_TIMEOUT), None
         except (OSError, TimeoutError) as error:
             valid = "the address of a running dask scheduler, e.g. tcp://127.0.0.1:8786"
             raise InvalidInput("scheduler", f"cannot connect to {scheduler} ({error})", valid) from None
-    n = workers if workers is not None else len(os.sched_getaffinity(0))
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           scheduler_port=0, dashboard_address="127.0.0.1:0", silence_logs=logging.WARNING)  # fmt: skip
+    cluster = local_cluster(workers)
     return Client(cluster), cluster
 
 
@@ -191,8 +226,11 @@ def run_sweep(
     order = {p.key: i for i, p in enumerate(points)}
     start = time.perf_counter()
 
-    def flush() -> None:
+    def flush() -> float:
+        """Rewrite the table; returns how long that took [s]."""
+        began = time.perf_counter()
         write_table(folder, sorted(done.values(), key=lambda row: order[_key(row)]))
+        return time.perf_counter() - began
 
     own, cluster = client is None, None
     if own:
@@ -201,18 +239,17 @@ def run_sweep(
     try:
         if client is not None:
             futures = [client.submit(evaluate, p, settings, key=f"loopkin-study-{p.key}", pure=False) for p in todo]
-            last = time.perf_counter()
+            last, wait = time.perf_counter(), FLUSH_SECONDS
             bar = tqdm(total=len(todo), desc="study tracking", unit="run", disable=not progress)
             with bar:
-                for future in as_completed(futures):
-                    row = future.result()
+                for future, row in as_completed(futures, with_results=True):  # gathered as they finish
                     done[_key(row)] = row
                     future.release()
                     bar.update(1)
                     if on_row is not None:
                         on_row(row)
-                    if time.perf_counter() - last >= FLUSH_SECONDS:
-                        flush()
+                    if time.perf_counter() - last >= wait:
+                        wait = max(FLUSH_SECONDS, flush() / FLUSH_SHARE)
                         last = time.perf_counter()
     except KeyboardInterrupt:
         if client is not None:
