@@ -9,6 +9,9 @@
 - Dask's overhead = (1-worker sweep time) / (plain loop time) − 1, the 2-vs-1 speed-up against the 2-process limit;
 - for comparison, the same 1-worker sweep on a LocalCluster with Dask's stock worker settings (``dask1_stock_s``,
   without ``sweep.WORKER_CONFIG``; ``--no-stock`` leaves it out);
+- CPU time, which the neighbours' load disturbs less than wall time: of the plain loop's process, and of the
+  worker processes of each sweep (the simulation thread and the event loop; not the scheduler and client, which run
+  in this process);
 - resident memory of each worker after the sweep.
 
     python benchmarks/bench_study.py [--quick] [--rounds N] [--out PATH]
@@ -89,17 +92,21 @@ def _dask(points: list[StudyPoint], n: int, out: dict[str, Any], *, stock: bool 
     client = Client(cluster)
     out.setdefault(f"{name}_startup_s", []).append(time.perf_counter() - start)
     client.run(evaluate, points[0])  # warm-up on every worker, as for the pool
+    cpu = client.run(time.process_time)
     with tempfile.TemporaryDirectory() as folder:
         result = run_sweep(points, Path(folder) / "sweep", progress=False, client=client)
+    cpu = {worker: seconds - cpu[worker] for worker, seconds in client.run(time.process_time).items()}
+    out.setdefault(f"{name}_worker_cpu_s", []).append(sum(cpu.values()))
     out[f"{name}_worker_rss_mb"] = [v / 2**20 for v in client.run(_rss).values()]
     client.close()
     cluster.close()
     return result.seconds
 
 
-def _plain(points: list[StudyPoint]) -> float:
-    start = time.perf_counter()
+def _plain(points: list[StudyPoint], out: dict[str, Any]) -> float:
+    start, cpu = time.perf_counter(), time.process_time()
     _loop(points)
+    out.setdefault("plain_loop_cpu_s", []).append(time.process_time() - cpu)
     return time.perf_counter() - start
 
 
@@ -117,7 +124,7 @@ def throughput(points: list[StudyPoint], rounds: int, stock: bool = True) -> dic
     load hits all alike); the best time of each is kept (and every time in ``*_all``)."""
     out: dict[str, Any] = {"evaluations": len(points), "load_before": _load()}
     subjects = {
-        "plain_loop_s": lambda: _plain(points),
+        "plain_loop_s": lambda: _plain(points, out),
         "two_processes_s": lambda: _two_processes(points),
         "dask1_s": lambda: _dask(points, 1, out),
         "dask2_s": lambda: _dask(points, 2, out),
@@ -135,6 +142,9 @@ def throughput(points: list[StudyPoint], rounds: int, stock: bool = True) -> dic
     out["dask_overhead"] = out["dask1_s"] / out["plain_loop_s"] - 1.0
     if stock:
         out["dask_overhead_stock_workers"] = out["dask1_stock_s"] / out["plain_loop_s"] - 1.0
+    plain_cpu = min(out["plain_loop_cpu_s"])
+    for name in ("dask1", "dask1_stock") if stock else ("dask1",):
+        out[f"{name}_cpu_overhead"] = min(out[f"{name}_worker_cpu_s"]) / plain_cpu - 1.0
     out["dask_speedup_2_over_1"] = out["dask1_s"] / out["dask2_s"]
     out["machine_limit_2_processes"] = out["plain_loop_s"] / out["two_processes_s"]
     out["speedup_vs_limit"] = out["dask_speedup_2_over_1"] / out["machine_limit_2_processes"]
