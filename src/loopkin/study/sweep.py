@@ -43,13 +43,13 @@ FLUSH_SECONDS = 1.0
 FLUSH_SHARE = 0.05
 #: Dask settings for the workers of the LocalCluster :func:`local_cluster` starts. A worker runs its task on one
 #: thread and its event loop on the main thread, and both need the GIL: every wake-up of the event loop takes the
-#: GIL from the simulation, and on an idle core such a hand-over costs far more than the callback itself. By
-#: default a worker's loop wakes ~150 times a second while a task runs: the statistical profiler every 10 ms (a
-#: dashboard feature; nobody looks at it in a sweep), the event-loop latency tick every 20 ms and the memory
-#: monitor every 100 ms. Measured on one worker running the study's evaluations (``benchmarks/bench_study.py``
-#: points): its event loop took ~10 % of the simulation's CPU time and ~60-80 thread switches per 0.1 s
-#: evaluation; with these settings ~3 % and ~4. Nothing else changes (the same numbers, bit for bit): memory
-#: limits are still enforced, every second.
+#: GIL from the simulation and hands it back. By default a worker's loop wakes ~160 times a second while a task
+#: runs: the statistical profiler every 10 ms (a dashboard feature; nobody looks at it in a sweep), the event-loop
+#: latency tick every 20 ms and the memory monitor every 100 ms. Measured on one worker running the benchmark's
+#: evaluations (``benchmarks/bench_study.py``, ~0.11 s each, load average 7-8): with the defaults its event loop
+#: took 7-11 % of the simulation's CPU time and 60-80 thread switches per evaluation; with these settings 3 % and 4
+#: (evaluations in one task), 6 % and 13 (one task each). Nothing else changes (the same numbers, bit for bit);
+#: memory limits are still enforced, every second.
 WORKER_CONFIG: dict[str, Any] = {
     "distributed.worker.profile.enabled": False,
     "distributed.admin.tick.interval": "1s",
