@@ -202,8 +202,8 @@ class Server:
                 raise RuntimeError(f"loopkin serve did not start: {Path(self.log.name).read_text()}")
             time.sleep(0.1)
         self.port = int(found[1])
-        # Every worker must answer before a run: a worker still starting has no listening socket, and the kernel
-        # would give its share of the connections to the others. Each new connection may land on any worker.
+        # Every worker must answer before a run: connections handed to a worker still starting wait until it runs.
+        # The supervisor hands each new connection to the worker with the fewest open ones.
         seen: set[int] = set()
         while len(seen) < workers:
             try:

@@ -9,8 +9,9 @@ then gets ``408`` with the usual ``{"error": {...}}`` body (when no response has
 closed; the request's handler, if it is waiting for the body, sees the client as gone. The time a handler takes
 after the request has arrived is not limited (the deadline stops when the last byte of the body is in).
 
-Works on uvicorn's h11 and httptools protocols alike: both hold the request in progress as ``self.cycle`` and mark
-its body complete with ``cycle.more_body = False``.
+Mixed into uvicorn's httptools protocol (:class:`HttpToolsWithDeadline`, what ``loopkin serve`` runs): it reads the
+request in progress as ``self.cycle`` and its body's end as ``cycle.more_body = False``, which uvicorn's h11
+protocol holds alike (untested there).
 """
 
 from __future__ import annotations
@@ -20,7 +21,6 @@ from collections.abc import Callable
 from typing import Any
 
 import orjson
-from uvicorn.protocols.http.h11_impl import H11Protocol
 from uvicorn.protocols.http.httptools_impl import HttpToolsProtocol
 
 from loopkin.service.run import DEFAULT_REQUEST_TIMEOUT
@@ -31,7 +31,7 @@ connection_closed: Callable[[], None] | None = None
 
 
 def timeout_response(seconds: float, *, headers_received: bool) -> bytes:
-    """The raw HTTP/1.1 408 (written to the socket directly: h11 cannot answer a request it has not parsed)."""
+    """The raw HTTP/1.1 408, written to the socket directly (there may be no parsed request to answer)."""
     part = "body" if headers_received else "headers"
     problem = f"the request's {part} did not arrive within {seconds:g} s"
     fields = {"kind": "RequestTimeout", "parameter": part, "problem": problem,
@@ -118,10 +118,6 @@ class RequestDeadline:
         super().connection_lost(exc)  # type: ignore[misc]
         if connection_closed is not None:
             connection_closed()
-
-
-class H11WithDeadline(RequestDeadline, H11Protocol):
-    """uvicorn's h11 protocol (pure Python) with the request deadline."""
 
 
 class HttpToolsWithDeadline(RequestDeadline, HttpToolsProtocol):
