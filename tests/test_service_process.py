@@ -435,6 +435,31 @@ def test_many_slow_clients_do_not_hold_the_server(slow_server: Server) -> None:
     assert http(slow_server.port, "GET", "/health")[0] == 200
 
 
+def test_the_timeout_reaches_every_worker() -> None:
+    """With 2 workers (the setting travels to each worker process): 4 keep-alive connections, each asked once for
+    /health (which names the worker that answered), then silent: each gets 408 after the timeout."""
+    s = Server("--workers", "2", "--request-timeout", str(TIMEOUT))
+    try:
+        conns = [socket.create_connection(("127.0.0.1", s.port), timeout=10) for _ in range(4)]
+        pids = set()
+        for sock in conns:
+            sock.sendall(b"GET /health HTTP/1.1\r\nHost: x\r\n\r\n")
+            status, _, body = _read_response(sock)
+            assert status == 200
+            pids.add(json.loads(body)["pid"])
+        assert len(pids) == 2, f"the 4 connections went to workers {pids}"
+        start = time.perf_counter()
+        for sock in conns:
+            got = b""
+            while chunk := sock.recv(65536):
+                got += chunk
+            elapsed = time.perf_counter() - start
+            assert _timeout_error(got)["parameter"] == "headers" and elapsed <= TIMEOUT + LATE, elapsed
+            sock.close()
+    finally:
+        s.stop()
+
+
 def test_a_long_handler_is_not_cut_off(slow_server: Server) -> None:
     """The clock stops once the request is in: a solve that takes longer than the timeout is answered."""
     body = json.dumps({"arm": "anthropomorphic", "dt": 3e-5, "validate": True}).encode()
