@@ -212,6 +212,10 @@ class SolveRequest:
     tool_frame: str | None = None
     lock: Mapping[str, float] | None = None
     package_dirs: Sequence[str] = ()
+    #: Joint → value [rad or m]: the joints the redundancy rule holds (first, in this order) and where; and joints
+    #: of the home configuration (the IK's start; the default base follows it). One arm.
+    hold: Mapping[str, float] | None = None
+    home: Mapping[str, float] | None = None
 
     @property
     def arms(self) -> tuple[str, ...]:
@@ -243,13 +247,31 @@ class SolveRequest:
             raise InvalidInput("tool_rpy", "a free orientation has no target", "tool_rpy with orientation fixed/axis")
         return Orientation.from_rpy(self.orientation, tuple(self.tool_rpy))
 
-    def load_urdf(self, base: pin.SE3 | None) -> Arm:
-        """Your own arm from ``urdf`` on ``base``."""
-        from loopkin.arms.urdf import load_urdf_arm
+    @property
+    def customised(self) -> bool:
+        """Whether an arm of this request differs from the registry's own (a URDF, limits, home or hold)."""
+        return self.urdf is not None or self.limits is not None or bool(self.home) or bool(self.hold)
 
-        assert self.urdf is not None and self.tool_frame is not None
-        arm: Arm = load_urdf_arm(self.urdf, self.tool_frame, self.lock, tuple(self.package_dirs), base)
+    def load_arm(self, name: str, base: pin.SE3 | None) -> Arm:
+        """Arm ``name`` of this request on ``base`` (world_from_base; None: its default): your own ``urdf`` or the
+        registry's, with ``home``, ``hold`` and ``limits`` applied (:func:`loopkin.arms.registry.with_home`)."""
+        from loopkin.arms.registry import arm_from_spec, arm_spec, with_home
+
+        if self.urdf is not None:
+            from loopkin.arms.urdf import urdf_spec
+
+            assert self.tool_frame is not None
+            spec = urdf_spec(self.urdf, self.tool_frame, self.lock, tuple(self.package_dirs))
+        else:
+            spec = arm_spec(name)
+        arm: Arm = arm_from_spec(with_home(spec, self.home, self.hold), base, limits=self.limits)
         return arm
+
+    def load_arms(self) -> list[Arm]:
+        """Every arm of this request (:meth:`check` first), on ``base`` or its default base."""
+        names = self.check()
+        base = self.base_pose()
+        return [self.load_arm(name, base) for name in names]
 
     def require_one_arm(self, parameter: str, problem: str) -> None:
         """Refuse ``parameter`` (an option that applies to one arm) when this request solves several."""
@@ -284,6 +306,10 @@ class SolveRequest:
             self.require_one_arm("ik", "the arms have different IK solvers")
         if self.orientation is not None or self.tool_rpy is not None:
             self.require_one_arm("orientation", "the orientation task is set per arm")
+        if self.hold:
+            self.require_one_arm("hold", "the arms have different joints")
+        if self.home:
+            self.require_one_arm("home", "the arms have different joints")
         return names
 
 
@@ -342,13 +368,8 @@ def solve(
     trajectory = request.path.trajectory()
     check_resolution(trajectory, request.path.dt)
     samples = trajectory.sample(_times(trajectory, request.path.dt, max_samples))
-    if request.limits is not None:
-        from loopkin.robots import load_arm
-
-        limits_file = request.limits
-        load = lambda name, base: load_arm(name, base, limits=limits_file)  # noqa: E731 - the loader's signature
-    if request.urdf is not None:
-        load = lambda name, base: request.load_urdf(base)  # noqa: E731 - the loader's signature
+    if request.customised:
+        load = request.load_arm
     orientation = request.orientation_target()
     solutions: list[ArmSolution] = []
     failed: list[TrajectoryError] = []
@@ -399,6 +420,7 @@ def arm_record(name: str, load: ArmLoader = _default_loader) -> dict[str, Any]:
         "ik": list(spec.ik_solvers),
         "default_orientation": spec.default_orientation,
         "hold_order": list(spec.hold_order),
+        "held": list(spec.held),
         "locked": {str(k): float(v) for k, v in spec.locked.items()},
         "limits_source": dict(limits.sources),
         "urdf": str(spec.urdf_path),

@@ -187,10 +187,12 @@ class JerkImpulse(JointLimitExceeded):
             self,
             f"path: {arm} joint {joint} acceleration jumps by {jump:.6g} at t={t:.6g} s, an impulse in jerk, "
             f"while its jerk limit is {limit:.6g}; no speed avoids it: use a corner whose acceleration is continuous "
+            "(clothoid transitions, or a stop) at a speed the limits allow (the fastest feasible speed says which), "
             "or a limits file without a jerk limit",
             sample=sample,
             t=t,
             parameter="path",
+            related=("transition", "corner", "vmax", "limits"),
         )
         self.arm = arm
         self.joint = joint

@@ -22,12 +22,13 @@ jerk limit that joint is infeasible at any speed, however slow (``jerk_impulses=
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import itertools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
@@ -38,6 +39,10 @@ from loopkin.inputs import FloatArray
 from loopkin.limits import JointLimits
 from loopkin.pipeline import JointJerk, joint_jerk, smooth_breaks, solve_arm
 from loopkin.robots import Arm
+
+if TYPE_CHECKING:
+    from loopkin.arms.base import ArmSpec
+    from loopkin.ik.tasks import Orientation
 
 #: Samples of u along the whole path for the closed-form bounds (more on longer pieces, at least
 #: :data:`MIN_PER_PIECE` on each smooth piece, both ends of each piece included from their own side).
@@ -76,7 +81,8 @@ class UnitMotion:
     (N, nv) [rad/m or m/m]; ``ddq`` q″ (N, nv) [rad/m² or 1/m]; ``dddq`` q‴ (N, nv) [rad/m³ or 1/m²], NaN when not
     computed; ``bias`` RNEA(q, q′, q″) − g(q) (N, nv) [N·s² or N·m·s²/m²]; ``gravity`` g(q) (N, nv) [N·m or N];
     ``point`` (N, 3) tool position in the world [m]; ``condition`` (N,) the position Jacobian's condition number;
-    ``jumps``: the joint jerk object's acceleration jumps (at ``v_ref``), or None.
+    ``jumps``: the joint jerk object's acceleration jumps (at ``v_ref``), or None; ``ik`` the solver and
+    ``orientation`` the task mode it was solved with.
     """
 
     u: FloatArray
@@ -92,29 +98,37 @@ class UnitMotion:
     point: FloatArray
     condition: FloatArray
     jumps: JointJerk | None = None
+    ik: str = "analytic"
+    orientation: str = "free"
 
     def __len__(self) -> int:
         return int(self.u.shape[0])
 
 
-def unit_motion(plan: Any, arm: Arm, t: FloatArray, branch: str | None = None, *, jerk: bool = False) -> UnitMotion:
-    """Solve ``arm`` at times ``t`` (N,) [s] of ``plan`` (at its speed v_ref) and rescale to u = v_ref t."""
+def unit_motion(
+    plan: Any, arm: Arm, t: FloatArray, branch: str | None = None, *, jerk: bool = False, ik: str | None = None,
+    orientation: Orientation | str | None = None,
+) -> UnitMotion:  # fmt: skip
+    """Solve ``arm`` at times ``t`` (N,) [s] of ``plan`` (at its speed v_ref) and rescale to u = v_ref t; ``ik`` and
+    ``orientation`` as for :func:`~loopkin.pipeline.solve_arm`."""
     v_ref = float(plan.v_max)
     samples = plan.sample(t)
-    solution = solve_arm(plan, samples, arm, branch, validate=False, enforce_limits=False)
+    solution = solve_arm(plan, samples, arm, branch, validate=False, enforce_limits=False, ik=ik,
+                         orientation=orientation)  # fmt: skip
     m = solution.motion
     model, data = arm.model, arm.model.createData()
     zero = np.zeros(m.qd.shape)
     gravity = rnea_torques(model, data, m.q, zero, zero)  # g(q): RNEA at q̇ = q̈ = 0
     if jerk:
-        jj = joint_jerk(plan, samples, arm, branch)
+        jj = joint_jerk(plan, samples, arm, branch, ik=ik, orientation=orientation)
         dddq = jj.jerk / v_ref**3
     else:
         jj, dddq = None, np.full(m.qd.shape, np.nan)
     return UnitMotion(u=t * v_ref, t_ref=t, v_ref=v_ref, q=m.q, position=solution.joint_positions, dq=m.qd / v_ref,
                       ddq=m.qdd / v_ref**2, dddq=dddq,
                       bias=(solution.tau - gravity) / v_ref**2, gravity=gravity, point=samples.position,
-                      condition=solution.condition, jumps=jj)  # fmt: skip
+                      condition=solution.condition, jumps=jj, ik=solution.ik,
+                      orientation=solution.orientation_mode)  # fmt: skip
 
 
 def fit_times(plan: Any, n: int = FIT_SAMPLES) -> tuple[FloatArray, FloatArray]:
@@ -202,7 +216,8 @@ class Fit:
     None where the limit is infinite); ``sampled_v_max`` the minimum over the samples before refinement (the
     refinement found the true minimum between samples, ``sampled_v_max ≥ v_max``); ``accuracy`` the relative
     accuracy of ``v_max``; ``v_max_ignoring_impulses`` the speed the limits allow between the acceleration jumps
-    when jerk impulses make the path infeasible (else None); ``notes`` say how jerk was treated.
+    when jerk impulses make the path infeasible (else None); ``notes`` say how jerk was treated; ``ik`` and
+    ``orientation`` the IK solver and tool task mode the motion was solved with.
     """
 
     arm: str
@@ -219,6 +234,8 @@ class Fit:
     v_max_ignoring_impulses: float | None = None
     notes: tuple[str, ...] = field(default_factory=tuple)
     max_condition: float = math.nan
+    ik: str = "analytic"
+    orientation: str = "free"
 
     def record(self) -> dict[str, Any]:
         """The ``loopkin fit --json`` document (SI units); other tools read ``v_max``, ``cycle_time``, ``binding``,
@@ -240,6 +257,8 @@ class Fit:
             "max_condition": _finite(self.max_condition),
             "limits_sources": dict(self.limits.sources),
             "notes": list(self.notes),
+            "ik": self.ik,
+            "orientation": self.orientation,
         }
 
 
@@ -281,12 +300,13 @@ def _utilisation(m: UnitMotion, limits: JointLimits, v: float, impulsive: Any) -
 class _Evaluator:
     """The smallest speed bound at one u inside a smooth piece (one extra solve per call): Brent's objective."""
 
-    def __init__(self, plan: Any, arm: Arm, branch: str | None, limits: JointLimits, jerk: bool) -> None:
-        self.plan, self.arm, self.branch, self.limits, self.jerk = plan, arm, branch, limits, jerk
+    def __init__(self, plan: Any, arm: Arm, branch: str | None, limits: JointLimits, jerk: bool, task: Any) -> None:
+        self.plan, self.arm, self.branch, self.limits, self.jerk, self.task = plan, arm, branch, limits, jerk, task
         self.points: list[UnitMotion] = []
 
     def motion(self, u: float) -> UnitMotion:
-        m = unit_motion(self.plan, self.arm, np.array([u / self.plan.v_max]), self.branch, jerk=self.jerk)
+        m = unit_motion(self.plan, self.arm, np.array([u / self.plan.v_max]), self.branch, jerk=self.jerk,
+                        **self.task)  # fmt: skip
         self.points.append(m)
         return m
 
@@ -299,7 +319,7 @@ def _concat(parts: Sequence[UnitMotion]) -> UnitMotion:
     first = parts[0]
     names = ("u", "t_ref", "q", "position", "dq", "ddq", "dddq", "bias", "gravity", "point", "condition")
     cat = {name: np.concatenate([getattr(p, name) for p in parts]) for name in names}
-    return UnitMotion(v_ref=first.v_ref, jumps=first.jumps, **cat)
+    return UnitMotion(v_ref=first.v_ref, jumps=first.jumps, ik=first.ik, orientation=first.orientation, **cat)
 
 
 def fit(
@@ -311,13 +331,16 @@ def fit(
     samples: int = FIT_SAMPLES,
     refine: bool = True,
     jerk_impulses: str = "infeasible",
+    ik: str | None = None,
+    orientation: Orientation | str | None = None,
 ) -> Fit:
     """The fastest feasible speed of ``arm`` along ``plan``'s path (any speed: the geometry is what counts).
 
     ``limits`` default to the arm's; ``samples`` sets the u-grid (:func:`fit_times`); ``refine`` refines the
     smallest local minima of the sampled bound between their neighbouring samples (scipy's bounded Brent);
     ``jerk_impulses`` is ``"infeasible"`` (a jerk-limited joint whose acceleration jumps makes every speed
-    infeasible) or ``"ignore"`` (the jerk limit applies between the jumps only).
+    infeasible) or ``"ignore"`` (the jerk limit applies between the jumps only); ``ik`` and ``orientation`` (the
+    tool task) as for :func:`~loopkin.pipeline.solve_arm`.
     """
     from scipy.optimize import minimize_scalar
 
@@ -326,7 +349,8 @@ def fit(
     limits = _with_limits(arm, limits)
     jerk = bool(np.isfinite(limits.jerk).any())
     t, piece = fit_times(plan, samples)
-    m = unit_motion(plan, arm, t, branch, jerk=jerk)
+    task = {"ik": ik, "orientation": orientation}
+    m = unit_motion(plan, arm, t, branch, jerk=jerk, **task)
     v_ref, duration = m.v_ref, plan_duration(plan)
     names = limits.names
     notes: list[str] = []
@@ -335,8 +359,8 @@ def fit(
         util: dict[str, dict[str, float | None]] = {n: {} for n in names}
         return Fit(arm=arm.name, base=arm.base, v_max=0.0, cycle_time=math.inf, binding=binding, utilisation=util,
                    feasible=False, sampled_v_max=0.0, accuracy=0.0, samples=len(m), limits=limits,
-                   v_max_ignoring_impulses=ignoring, notes=tuple(notes),
-                   max_condition=float(m.condition.max()))  # fmt: skip
+                   v_max_ignoring_impulses=ignoring, notes=tuple(notes), max_condition=float(m.condition.max()),
+                   ik=m.ik, orientation=m.orientation)  # fmt: skip
 
     # Position limits hold at every speed or at none.
     low, high = m.position < limits.lower, m.position > limits.upper
@@ -383,7 +407,7 @@ def fit(
                 )
             else:
                 ignoring = fit(plan, arm, branch, limits=limits, samples=samples, refine=refine,
-                               jerk_impulses="ignore")  # fmt: skip
+                               jerk_impulses="ignore", **task)  # fmt: skip
                 k, j = np.argwhere(impulsive)[0]
                 t_jump = float(m.jumps.jump_times[k])
                 point = plan.sample(np.array([t_jump])).position[0]
@@ -412,7 +436,7 @@ def fit(
     sampled = float(per_sample.min())
     parts = [m]
     if refine:
-        evaluate = _Evaluator(plan, arm, branch, limits, jerk)
+        evaluate = _Evaluator(plan, arm, branch, limits, jerk, task)
         interior = (per_sample[1:-1] <= per_sample[:-2]) & (per_sample[1:-1] <= per_sample[2:])
         candidates = np.concatenate([[0], np.flatnonzero(interior) + 1, [len(m) - 1]])
         candidates = candidates[per_sample[candidates] <= REFINE_WITHIN * sampled]
@@ -443,7 +467,8 @@ def fit(
     return Fit(arm=arm.name, base=arm.base, v_max=v_max, cycle_time=duration * v_ref / v_max, binding=binding,
                utilisation=_utilisation(every, limits, v_max, impulsive if jerk_impulses == "ignore" else None),
                feasible=True, sampled_v_max=sampled, accuracy=max(ACCURACY[qname], ROUND_DOWN), samples=len(m),
-               limits=limits, notes=tuple(notes), max_condition=float(every.condition.max()))  # fmt: skip
+               limits=limits, notes=tuple(notes), max_condition=float(every.condition.max()), ik=m.ik,
+               orientation=m.orientation)  # fmt: skip
 
 
 # --- Base placement ---------------------------------------------------------------------------------------------
@@ -529,16 +554,17 @@ def min_manipulability(arm: Arm, q: FloatArray) -> float:
 
 
 def _score(
-    plan: Any, name: str, x: FloatArray, objective: str, *, branch: str | None, limits: Any, samples: int,
-    full: bool = False,
+    plan: Any, spec: ArmSpec, x: FloatArray, objective: str, *, branch: str | None, limits: Any, samples: int,
+    full: bool = False, task: Mapping[str, Any],
 ) -> Placement:  # fmt: skip
+    from loopkin.arms.registry import arm_from_spec
     from loopkin.errors import LoopkinError
-    from loopkin.robots import base_pose, load_arm
+    from loopkin.robots import base_pose
 
     xyz, yaw = np.array(x[:3], dtype=float), float(x[3])
     try:
-        arm = load_arm(name, base_pose(xyz, yaw), limits=limits)
-        result = fit(plan, arm, branch, samples=FIT_SAMPLES if full else samples, refine=full)
+        arm = arm_from_spec(spec, base_pose(xyz, yaw), limits=limits)
+        result = fit(plan, arm, branch, samples=FIT_SAMPLES if full else samples, refine=full, **task)
     except LoopkinError as error:
         return Placement(xyz, yaw, 0.0, reason=str(error))
     if not result.feasible:
@@ -547,14 +573,16 @@ def _score(
         reason = f"condition number {result.max_condition:.3g} > {PLACE_CONDITION_LIMIT:g}: too near a singularity"
         return Placement(xyz, yaw, 0.0, result if full else None, reason=reason)
     times, _ = fit_times(plan, samples)
-    manip = min_manipulability(arm, unit_motion(plan, arm, times, branch).q) if objective != "vmax" or full else 0.0
+    manip = (
+        min_manipulability(arm, unit_motion(plan, arm, times, branch, **task).q) if objective != "vmax" or full else 0.0
+    )
     score = result.v_max if objective == "vmax" else manip
     return Placement(xyz, yaw, score, result if full else None, min_manipulability=manip if manip else math.nan)
 
 
 def place(
     plan: Any,
-    name: str,
+    name: str | ArmSpec,
     *,
     objective: str = "vmax",
     around: pin.SE3 | None = None,
@@ -569,6 +597,8 @@ def place(
     local_evaluations: int = 80,
     top: int = 3,
     seed: int = 0,
+    ik: str | None = None,
+    orientation: Orientation | str | None = None,
 ) -> PlaceResult:
     """Search the base of arm ``name`` (x, y, z within ``reach`` [m] of ``around`` — default the arm's default
     base — and yaw within ``yaw_range`` [rad] of its yaw) that maximises ``objective``: ``"vmax"`` (the fastest
@@ -579,6 +609,9 @@ def place(
     the default base as one member, seeded by ``seed``) explores the box; then bounded Nelder-Mead runs from the
     ``starts`` best distinct members (``local_evaluations`` calls each). The ``top`` best end points are re-fitted with
     :data:`FIT_SAMPLES` samples and refinement.
+
+    ``name`` is a registry name or an :class:`~loopkin.arms.base.ArmSpec` (your own URDF, a changed home); ``ik``
+    and ``orientation`` set the tool task as for :func:`~loopkin.pipeline.solve_arm`.
     """
     from scipy.optimize import differential_evolution, minimize
     from scipy.stats import qmc
@@ -590,7 +623,10 @@ def place(
     for parameter, value in (("reach", reach), ("yaw_range", yaw_range)):
         if not (math.isfinite(value) and value >= 0.0):
             raise InvalidInput(parameter, f"{value!r}", "a finite number >= 0")
-    centre_pose = arm_spec(name).default_base if around is None else around
+    spec = arm_spec(name) if isinstance(name, str) else name
+    name = spec.name
+    task = {"ik": ik, "orientation": orientation}
+    centre_pose = spec.default_base if around is None else around
     centre_rotation = np.asarray(centre_pose.rotation)
     centre = np.array([*np.asarray(centre_pose.translation), math.atan2(centre_rotation[1, 0], centre_rotation[0, 0])])
     half = np.array([reach, reach, reach, yaw_range])
@@ -601,7 +637,7 @@ def place(
     def score(x: FloatArray, full: bool = False) -> Placement:
         nonlocal calls
         calls += 1
-        return _score(plan, name, x, objective, branch=branch, limits=limits, samples=samples, full=full)
+        return _score(plan, spec, x, objective, branch=branch, limits=limits, samples=samples, full=full, task=task)
 
     def negative(y: FloatArray) -> float:
         x = centre.copy()
@@ -779,9 +815,11 @@ class Metrics:
 
 
 def strategy_metrics(
-    plan: Any, arm: Arm, corner: Any, *, strategy: str, speed: str, branch: str | None = None
+    plan: Any, arm: Arm, corner: Any, *, strategy: str, speed: str, branch: str | None = None, ik: str | None = None,
+    orientation: Orientation | str | None = None,
 ) -> Metrics:  # fmt: skip
-    """:class:`Metrics` of ``plan`` (at its own speed) on ``arm``; ``corner`` (K, 3) the sharp polyline [m]."""
+    """:class:`Metrics` of ``plan`` (at its own speed) on ``arm``; ``corner`` (K, 3) the sharp polyline [m]; ``ik``
+    and ``orientation`` as for :func:`~loopkin.pipeline.solve_arm`."""
     from loopkin.errors import JointLimitExceeded
     from loopkin.pipeline import check_limits
 
@@ -790,8 +828,9 @@ def strategy_metrics(
     dt = min(float(plan.shortest_segment) / COMPARE_PER_SEGMENT, duration / COMPARE_SAMPLES)
     samples = plan.sample_uniform(dt)
     t = samples.t
-    solution = solve_arm(plan, samples, arm, branch, validate=False, enforce_limits=False)
-    jerk = joint_jerk(plan, samples, arm, branch)
+    solution = solve_arm(plan, samples, arm, branch, validate=False, enforce_limits=False, ik=ik,
+                         orientation=orientation)  # fmt: skip
+    jerk = joint_jerk(plan, samples, arm, branch, ik=ik, orientation=orientation)
     violation = ""
     try:
         check_limits(solution, jerk if np.isfinite(arm.limits.jerk).any() else None)
@@ -868,12 +907,15 @@ class Comparison:
 def compare(
     plans: Mapping[str, Any], arms: Sequence[Arm], corner: Any, *, common_speed: float, branch: str | None = None,
     samples: int = FIT_SAMPLES, jerk_impulses: str = "infeasible", missing: Mapping[str, str] | None = None,
+    ik: str | None = None, orientation: Orientation | str | None = None,
 ) -> Comparison:  # fmt: skip
     """Compare the corner strategies ``plans`` (name → a plan of that strategy at any speed) on ``arms``: each at
     its own fastest feasible speed (:func:`fit`) and all at ``common_speed`` [m/s]; ``corner`` (K, 3) is the sharp
-    polyline [m] the deviations are measured from."""
+    polyline [m] the deviations are measured from; ``ik`` and ``orientation`` as for
+    :func:`~loopkin.pipeline.solve_arm`."""
     from loopkin.errors import LoopkinError
 
+    task = {"ik": ik, "orientation": orientation}
     fits: dict[tuple[str, str], Fit] = {}
     fastest: list[Metrics] = []
     common: list[Metrics] = []
@@ -881,9 +923,9 @@ def compare(
     for arm in arms:
         for name, plan in plans.items():
             try:  # an arm that cannot follow a strategy (unreachable, singular, branch lost) is a row left out
-                result = fit(plan, arm, branch, samples=samples, jerk_impulses=jerk_impulses)
+                result = fit(plan, arm, branch, samples=samples, jerk_impulses=jerk_impulses, **task)
                 row = strategy_metrics(with_speed(plan, common_speed), arm, corner, strategy=name, speed="common",
-                                       branch=branch)  # fmt: skip
+                                       branch=branch, **task)  # fmt: skip
             except LoopkinError as error:
                 left_out[f"{name} on {arm.name}"] = str(error)
                 continue
@@ -891,7 +933,7 @@ def compare(
             common.append(row)
             if result.feasible:
                 fastest.append(strategy_metrics(with_speed(plan, result.v_max), arm, corner, strategy=name,
-                                                speed="fastest", branch=branch))  # fmt: skip
+                                                speed="fastest", branch=branch, **task))  # fmt: skip
     return Comparison(common_speed, fits, tuple(fastest), tuple(common), left_out)
 
 
@@ -913,16 +955,19 @@ class RadiusSweep:
 
 
 def radius_sweep(
-    plan_with_radius: Any, arm: Arm, radii: Any, *, branch: str | None = None, samples: int = 600
+    plan_with_radius: Any, arm: Arm, radii: Any, *, branch: str | None = None, samples: int = 600,
+    ik: str | None = None, orientation: Orientation | str | None = None,
 ) -> RadiusSweep:  # fmt: skip
-    """:func:`fit` of ``plan_with_radius(R)`` (a loop of radius R [m]) for each of ``radii`` on ``arm``."""
+    """:func:`fit` of ``plan_with_radius(R)`` (a loop of radius R [m]) for each of ``radii`` on ``arm`` (``ik``
+    and ``orientation`` as for :func:`~loopkin.pipeline.solve_arm`)."""
     from loopkin.errors import LoopkinError
 
     radii = np.asarray(radii, dtype=float)
     v, cycle, binding = np.full(radii.size, np.nan), np.full(radii.size, np.nan), []
     for k, radius in enumerate(radii):
         try:
-            result = fit(plan_with_radius(float(radius)), arm, branch, samples=samples)
+            result = fit(plan_with_radius(float(radius)), arm, branch, samples=samples, ik=ik,
+                         orientation=orientation)  # fmt: skip
         except LoopkinError as error:
             binding.append(f"not planned: {error}")
             continue
@@ -930,3 +975,18 @@ def radius_sweep(
             v[k], cycle[k] = result.v_max, result.cycle_time
         binding.append(f"{result.binding.joint} {result.binding.quantity}" + ("" if result.feasible else " (any v)"))
     return RadiusSweep(arm.name, radii, v, cycle, tuple(binding))
+
+
+def check_task(
+    plan: Any, arm: Arm, branch: str | None = None, *, ik: str | None = None,
+    orientation: Orientation | str | None = None,
+) -> None:  # fmt: skip
+    """Refuse a tool task the arm cannot take (``ik`` and ``orientation`` as for :func:`~loopkin.pipeline.solve_arm`:
+    a closed form it lacks, more task rows than joints, joints to hold that the task does not leave) with the
+    solver's own :class:`InvalidInput`, by solving the path's first sample; a motion that merely fails there
+    (:class:`~loopkin.errors.TrajectoryError`) is left to the search or the fit to report."""
+    from loopkin.errors import TrajectoryError
+
+    with contextlib.suppress(TrajectoryError):
+        solve_arm(plan, plan.sample(np.array([0.0])), arm, branch, validate=False, enforce_limits=False, ik=ik,
+                  orientation=orientation)  # fmt: skip

@@ -41,7 +41,7 @@ from loopkin.errors import (
 from loopkin.ik.analytic import COND_LIMIT, ik_branches, solve_path_conditioned, wrap_angle
 from loopkin.ik.general import TOL_POSITION, solve_task_path
 from loopkin.ik.numerical import solve_dls_path
-from loopkin.ik.tasks import Orientation, ToolTask, corner_orientation, make_task, path_orientation
+from loopkin.ik.tasks import TASK_ROWS, Orientation, ToolTask, corner_orientation, make_task, path_orientation
 from loopkin.inputs import FloatArray
 from loopkin.joint_motion import JointTrajectory, joint_coordinates, joint_motion, task_joint_motion
 from loopkin.paths.path import CartesianSamples, Plan
@@ -245,7 +245,9 @@ def check_limits(solution: ArmSolution, jerk: JointJerk | None = None) -> None:
     if jerk is not None:
         values["jerk"] = jerk.jerk
     violation = limits.first_violation(m.t, values)
-    if jerk is not None and (violation is None or violation.quantity in ("jerk", "effort")):
+    # An impulse is reported before a velocity, acceleration or effort excess: no speed avoids it, while the hint
+    # of those (lower vmax) would only lead to it. A position excess, which no speed avoids either, comes first.
+    if jerk is not None and (violation is None or violation.quantity != "position"):
         bad = jerk.impulsive & np.isfinite(limits.jerk)[None, :]
         if bad.any():
             k, j = np.argwhere(bad)[0]
@@ -343,7 +345,20 @@ def tool_task(plan: Plan, arm: Arm, orientation: Orientation, mode: str) -> Tool
     else:
         world = path_orientation(plan.sample(np.linspace(0.0, plan.duration, 64)).position, arm.base_translation)
     home = np.array(arm.spec.neutral, dtype=float)
+    check_held(arm, mode)
     return make_task(arm.model, mode, arm.base_rotation.T @ world, arm.spec.hold_order, home)
+
+
+def check_held(arm: Arm, mode: str) -> None:
+    """Refuse joints named to hold (``arm.spec.held``) beyond the nv - k that task ``mode`` (k rows) leaves."""
+    held = arm.spec.held
+    rows = TASK_ROWS.get(mode, 0)
+    free = max(arm.model.nv - rows, 0)
+    if len(held) > free:
+        raise InvalidInput("hold", f"orientation {mode} ({rows} task rows) leaves {arm.name}'s {arm.model.nv} joints "
+                           f"{free} to hold, {len(held)} named ({', '.join(held)})",
+                           f"at most {free} joint(s) to hold, or an orientation with fewer rows (axis: 5, free: 3)",
+                           related=("orientation",))  # fmt: skip
 
 
 class IKNotConverged(TrajectoryError):

@@ -78,7 +78,9 @@ class ArmSpec:
     lengths [m]); ``lengths``: the paper's link lengths [m]; ``branches``: the IK branch names, ``default_branch``
     the one the paper's formulas give; ``default_base``: world_from_base (treat as read-only, copy before
     changing); ``neutral``: a non-singular home configuration (nq,) inside the limits, a cold start for numerical
-    IK; ``placement``: why the default base sits where it does.
+    IK; ``placement``: why the default base sits where it does; ``hold_order``: the joints the redundancy rule holds
+    at their home values, first first; ``held``: those of them the user named (all must be held, see
+    :func:`loopkin.arms.registry.with_home`).
     """
 
     name: str
@@ -96,6 +98,7 @@ class ArmSpec:
     locked: Mapping[str, float] = field(default_factory=lambda: MappingProxyType({}))
     package_dirs: tuple[str, ...] = ()
     hold_order: tuple[str, ...] = ()
+    held: tuple[str, ...] = ()
     analytic: str | None = "paper"
     default_orientation: str = "free"
     limits_source: str = "URDF"
@@ -141,7 +144,9 @@ class Arm:
     def limits(self) -> JointLimits:
         """The joint limits every consumer reads (limit check, fit, figures, service): the URDF's, merged with the
         limits file loopkin ships for the arm and then with ``limits_file`` (see :mod:`loopkin.limits`)."""
-        return arm_limits(self.spec.name, self.model, self.joint_names, self.limits_file)
+        # Your own URDF gets no shipped file, whatever its name (a "panda.urdf" of yours is not Franka's Panda).
+        shipped = "" if self.spec.source == "urdf" else self.spec.name
+        return arm_limits(shipped, self.model, self.joint_names, self.limits_file)
 
     @property
     def base_rotation(self) -> FloatArray:

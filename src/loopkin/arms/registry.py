@@ -3,16 +3,19 @@
 
 from __future__ import annotations
 
+import dataclasses
+import math
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
 from loopkin.arms import erd
-from loopkin.arms.base import WORLD_GRAVITY, Arm, ArmSpec, _check_base
+from loopkin.arms.base import WORLD_GRAVITY, Arm, ArmSpec, _check_base, aimed_base
 from loopkin.arms.paper import ARM_NAMES, _parsed, _spec
-from loopkin.arms.urdf import frame_id, parse_urdf
-from loopkin.errors import UnknownArm
+from loopkin.arms.urdf import UnknownJoint, frame_id, parse_urdf
+from loopkin.errors import InvalidInput, UnknownArm
 
 #: Every arm by name: the paper's three, then example-robot-data's.
 ALL_ARM_NAMES = ARM_NAMES + erd.ERD_ARM_NAMES
@@ -64,3 +67,60 @@ def arm_from_spec(spec: ArmSpec, base: pin.SE3 | None = None, *, limits: Path | 
     if limits is not None:
         _ = arm.limits  # read the file now: a bad file is an error of load_arm, not of a later stage
     return arm
+
+
+def with_home(
+    spec: ArmSpec, home: Mapping[str, float] | None = None, hold: Mapping[str, float] | None = None
+) -> ArmSpec:
+    """``spec`` with some joints of its home configuration set (``home``: joint → value [rad or m], continuous
+    joints as angles) and the redundancy rule told which joints to hold and where (``hold``: joint → value; these
+    are held first, in the order given, at that value, then the arm's own hold list fills what the task leaves).
+
+    The default base follows the new home by the arm's rule (:func:`~loopkin.arms.base.aimed_base`: the home puts
+    the tool at the corner's centre); pass a base to keep one fixed. The paper's three arms solve in closed form and
+    have no joint to hold: :class:`InvalidInput`. An unknown joint is :class:`UnknownJoint` (listing the joints), a
+    value outside the joint's position limits :class:`InvalidInput` (naming them).
+    """
+    if not home and not hold:
+        return spec
+    given = {"home": dict(home or {}), "hold": dict(hold or {})}
+    first = "hold" if given["hold"] else "home"
+    if spec.source == "paper":
+        raise InvalidInput(first, f"{spec.name} is one of the paper's arms: closed-form IK, no joint to hold",
+                           "hold and home with an example-robot-data arm or your own urdf")  # fmt: skip
+    model, _ = parsed_models(spec)
+    names = spec.joint_names
+    q = np.array(spec.neutral, dtype=float)
+    for parameter, values in given.items():
+        for name, value in values.items():
+            if name not in names:
+                raise UnknownJoint(parameter, str(name), names)
+            joint = model.joints[model.getJointId(name)]
+            value = float(value)
+            unit = "rad" if spec.revolute[names.index(name)] else "m"
+            if not math.isfinite(value):
+                raise InvalidInput(parameter, f"{name}={value!r} is not finite", f"{name}=VALUE, a number [{unit}]")
+            if joint.nq == 2:  # continuous: cos, sin
+                q[joint.idx_q : joint.idx_q + 2] = (math.cos(value), math.sin(value))
+                continue
+            lo, hi = float(model.lowerPositionLimit[joint.idx_q]), float(model.upperPositionLimit[joint.idx_q])
+            if not lo <= value <= hi:
+                raise InvalidInput(parameter, f"{name}={value:g} is outside the joint's position limits "
+                                   f"[{lo:g}, {hi:g}] {unit}", f"{name}=VALUE within [{lo:g}, {hi:g}]")  # fmt: skip
+            q[joint.idx_q] = value
+    for name in set(given["home"]) & set(given["hold"]):
+        if given["home"][name] != given["hold"][name]:
+            raise InvalidInput("hold", f"{name} is given home {given['home'][name]:g} and hold {given['hold'][name]:g}",
+                               "one value per joint (a held joint is held at its home value)")  # fmt: skip
+    held = tuple(given["hold"])
+    order = held + tuple(n for n in spec.hold_order if n not in held)
+    base, placement = aimed_base(model, frame_id(model, spec.tool_frame), q)
+    branches, default_branch = spec.branches, spec.default_branch
+    if spec.analytic == "ur":
+        from loopkin.ik.ur import URGeometry, branch_of
+
+        default_branch = branch_of(URGeometry.from_model(model, spec.tool_frame), q)
+        branches = (default_branch, *(b for b in spec.branches if b != default_branch))
+    return dataclasses.replace(spec, neutral=tuple(float(v) for v in q), hold_order=order, held=held,
+                               default_base=base, placement=placement + " (home set by home/hold)",
+                               branches=branches, default_branch=default_branch)  # fmt: skip

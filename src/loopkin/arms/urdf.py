@@ -20,7 +20,11 @@ from loopkin.errors import InvalidInput, UnknownFrame, UnknownName
 
 
 class UnknownJoint(UnknownName):
-    """A joint name (``lock``) is not in the model."""
+    """A joint name (``lock``, ``hold``, ``home``) is not in the model; ``available`` lists its joints."""
+
+    def __init__(self, parameter: str, name: str, available: Sequence[str]) -> None:
+        super().__init__(parameter, name, available)
+        self.args = (f"{parameter}: unknown joint {name!r}; choose one of: {', '.join(available)}",)
 
 
 def _is_serial(joint: Any) -> bool:

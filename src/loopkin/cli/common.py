@@ -52,6 +52,16 @@ FLAGS = {
     "view": "--view",
     "at": "--at",
     "path": "--B/--M/--E",
+    "transition": "--transition",
+    "corner": "--corner",
+    "orientation": "--orientation",
+    "tool_rpy": "--tool-rpy",
+    "ik": "--ik",
+    "urdf": "--urdf",
+    "tool_frame": "--tool-frame",
+    "lock": "--lock",
+    "hold": "--hold",
+    "home": "--home",
 }
 
 
@@ -281,6 +291,12 @@ def arm_options() -> Parser:
                      help="remove a joint, fixed at VALUE [rad or m] (repeatable)")  # fmt: skip
     own.add_argument("--package-dir", action="append", default=[], metavar="DIR",
                      help="folder that package:// mesh paths resolve against (repeatable)")  # fmt: skip
+    own.add_argument("--hold", type=parse_lock, action="append", default=[], metavar="JOINT=VALUE",
+                     help="redundancy: hold this joint at VALUE [rad or m] (repeatable, held in this order; also "
+                     "for the example-robot-data arms)")  # fmt: skip
+    own.add_argument("--home", type=parse_lock, action="append", default=[], metavar="JOINT=VALUE",
+                     help="set a joint of the home configuration (the IK's start; the default base follows it; "
+                     "repeatable; also for the example-robot-data arms)")  # fmt: skip
     group.add_argument("--limits", type=Path, metavar="FILE", help="joint limits file (TOML, one table per joint) "
                        "merged over the URDF's and loopkin's own (one arm)")  # fmt: skip
     return options
@@ -301,22 +317,41 @@ def plan_from_args(args: argparse.Namespace) -> Plan:
 
 
 def arms_from_args(args: argparse.Namespace, *, csv_holds_one_arm: bool = True) -> list[Any]:
-    """Load every arm ``--arm`` names (one, or all three) on ``--base`` with ``--limits`` (one arm only)."""
+    """Load every arm the arm options name (``--arm``: one, or all three; or ``--urdf``) on ``--base`` with
+    ``--limits``, ``--home`` and ``--hold``, by the service layer's rules (:meth:`loopkin.api.SolveRequest.check`)."""
     from loopkin.errors import InvalidInput
-    from loopkin.robots import ARM_NAMES, base_pose, load_arm
 
-    names = list(ARM_NAMES) if args.arm == "all" else [args.arm]
-    if args.branch is not None and len(names) > 1:
-        raise InvalidInput("branch", "the arms have different branches", "--branch together with a single --arm")
-    if args.base is not None and len(names) > 1:
-        raise InvalidInput("base", "each arm stands on its own base", "--base together with a single --arm")
-    limits = getattr(args, "limits", None)
-    if limits is not None and len(names) > 1:
-        raise InvalidInput("limits", "a limits file names one arm's joints", "--limits together with a single --arm")
-    base = None if args.base is None else base_pose(args.base[:3], args.base[3] if len(args.base) == 4 else 0.0)
-    if csv_holds_one_arm and getattr(args, "csv", None) is not None and len(names) > 1:
-        raise InvalidInput("csv", "one CSV file holds one arm", "--csv together with a single --arm")
-    return [load_arm(name, base, limits=limits) for name in names]
+    request = solve_request(args)
+    try:
+        request.check()
+        if csv_holds_one_arm and getattr(args, "csv", None) is not None:
+            request.require_one_arm("csv", "one CSV file holds one arm")
+    except InvalidInput as error:
+        raise _as_options(error) from None
+    return request.load_arms()
+
+
+def task_options(args: argparse.Namespace, plan: Plan, arms: Sequence[Any]) -> dict[str, Any]:
+    """``--ik``, ``--orientation`` and ``--tool-rpy`` as the keyword arguments ``ik`` and ``orientation`` of fit,
+    place and compare, checked on each arm before any of them runs (a combination an arm cannot take is one line,
+    exit 2: :func:`loopkin.feasibility.check_task`)."""
+    from loopkin.feasibility import check_task
+
+    task = {"ik": args.ik, "orientation": solve_request(args).orientation_target()}
+    for arm in arms:
+        check_task(plan, arm, args.branch, **task)
+    return task
+
+
+def _as_options(error: Any) -> Any:
+    """A request rule's :class:`InvalidInput` with the CLI's words for what would be valid."""
+    from loopkin.errors import InvalidInput
+
+    flag = f"--{str(error.parameter).replace('_', '-')}"
+    if error.parameter in ("urdf", "tool_frame"):
+        return InvalidInput(str(error.parameter), error.problem, "--urdf PATH --tool-frame NAME, without --arm, "
+                            "or --arm without --urdf options")  # fmt: skip
+    return InvalidInput(str(error.parameter), error.problem, f"{flag} together with a single --arm")
 
 
 def solve_request(args: argparse.Namespace, *, validate: bool = True) -> api.SolveRequest:
@@ -325,7 +360,21 @@ def solve_request(args: argparse.Namespace, *, validate: bool = True) -> api.Sol
                             limits=getattr(args, "limits", None), validate=validate, ik=args.ik,
                             orientation=args.orientation, tool_rpy=args.tool_rpy, urdf=args.urdf,
                             tool_frame=args.tool_frame, lock=dict(args.lock) or None,
-                            package_dirs=tuple(args.package_dir))  # fmt: skip
+                            package_dirs=tuple(args.package_dir), hold=_joint_values(args, "hold"),
+                            home=_joint_values(args, "home"))  # fmt: skip
+
+
+def _joint_values(args: argparse.Namespace, option: str) -> dict[str, float] | None:
+    """``--hold``/``--home`` JOINT=VALUE pairs as a dict (None when absent); a joint named twice is refused."""
+    from loopkin.errors import InvalidInput
+
+    pairs = getattr(args, option, None) or []
+    out: dict[str, float] = {}
+    for name, value in pairs:
+        if name in out:
+            raise InvalidInput(option, f"joint {name!r} is named twice", f"each joint once in --{option}")
+        out[name] = value
+    return out or None
 
 
 def solve_all(args: argparse.Namespace, *, validate: bool = True, keep_going: bool = False) -> api.SolveResult:
@@ -340,11 +389,7 @@ def solve_all(args: argparse.Namespace, *, validate: bool = True, keep_going: bo
         if getattr(args, "csv", None) is not None:
             request.require_one_arm("csv", "one CSV file holds one arm")
     except InvalidInput as error:  # the service layer names parameters; here they are options
-        flag = f"--{str(error.parameter).replace('_', '-')}"
-        if error.parameter in ("urdf", "tool_frame"):
-            raise InvalidInput(str(error.parameter), error.problem, "--urdf PATH --tool-frame NAME, without --arm, "
-                               "or --arm without --urdf options") from None  # fmt: skip
-        raise InvalidInput(str(error.parameter), error.problem, f"{flag} together with a single --arm") from None
+        raise _as_options(error) from None
     return api.solve(request, keep_going=keep_going)
 
 

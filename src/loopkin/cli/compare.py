@@ -8,7 +8,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from loopkin.cli.common import PAPER_DELTA, Parsers, arms_from_args, parse_numbers
+from loopkin.cli.common import PAPER_DELTA, Parsers, arms_from_args, parse_numbers, task_options
 from loopkin.cli.fit import add_fit_options
 
 
@@ -51,15 +51,16 @@ def run(args: argparse.Namespace) -> int:
     plans, missing = corner_plans(points, args.strategies, v_max=args.vmax, delta=delta, radius=args.radius,
                                   tolerance=args.tolerance, clothoid_length=args.clothoid_length,
                                   jerk_max=args.jerk_max)  # fmt: skip
+    task = task_options(args, next(iter(plans.values())), arms) if plans else {}
     result = compare(plans, arms, corner_polyline(points), common_speed=args.vmax, branch=args.branch,
-                     samples=args.samples, jerk_impulses=args.jerk_impulses, missing=missing)  # fmt: skip
+                     samples=args.samples, jerk_impulses=args.jerk_impulses, missing=missing, **task)  # fmt: skip
     sweeps = []
     loop = plans.get("loop")
     if loop is not None and (args.radius_figure is not None or args.radii is not None):
         paper_radius = float(loop.corners[0].geometry["R"])
         radii = args.radii if args.radii is not None else tuple(paper_radius * 2.0 ** (k / 2) for k in range(-4, 5))
         sweeps = [radius_sweep(lambda R: plan_polyline(points, "loop", v_max=args.vmax, radius=R), arm, radii,
-                               branch=args.branch) for arm in arms]  # fmt: skip
+                               branch=args.branch, **task) for arm in arms]  # fmt: skip
     elif args.radius_figure is not None:
         raise InvalidInput("radius_figure", "the radius sweep varies the loop", "--strategies with loop")
     if args.csv is not None:

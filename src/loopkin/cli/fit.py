@@ -6,7 +6,7 @@ import argparse
 import json
 from typing import Any
 
-from loopkin.cli.common import Parsers, arms_from_args, parse_whole, plan_from_args
+from loopkin.cli.common import Parsers, arms_from_args, parse_whole, plan_from_args, task_options
 
 
 def positive_int(text: str) -> int:
@@ -29,10 +29,12 @@ def run(args: argparse.Namespace) -> int:
 
     arms = arms_from_args(args)
     plan = plan_from_args(args)
-    fits = [fit(plan, arm, args.branch, samples=args.samples, jerk_impulses=args.jerk_impulses) for arm in arms]
+    task = task_options(args, plan, arms)
+    fits = [fit(plan, arm, args.branch, samples=args.samples, jerk_impulses=args.jerk_impulses, **task)
+            for arm in arms]  # fmt: skip
     if args.json:
         records = [f.record() for f in fits]
-        print(json.dumps(records if args.arm == "all" else records[0]))
+        print(json.dumps(records if args.arm == "all" and args.urdf is None else records[0]))
     else:
         print(fit_text(fits))
     return 0 if all(f.feasible for f in fits) else 1

@@ -6,24 +6,25 @@ import argparse
 import json
 from typing import Any
 
-from loopkin.cli.common import Parsers, arms_from_args, parse_number, plan_from_args
+from loopkin.cli.common import Parsers, arms_from_args, parse_number, plan_from_args, task_options
 
 
 def run(args: argparse.Namespace) -> int:
     from loopkin.feasibility import place
     from loopkin.output.feasibility import place_text
 
-    arms = arms_from_args(args)  # checks --arm/--base/--limits and that the arms load
+    arms = arms_from_args(args)  # checks --arm/--base/--limits/--urdf/--home/--hold and that the arms load
     plan = plan_from_args(args)
+    task = task_options(args, plan, arms)
     results = [
-        place(plan, arm.name, objective=args.objective, around=arm.base if args.base is not None else None,
+        place(plan, arm.spec, objective=args.objective, around=arm.base if args.base is not None else None,
               reach=args.reach, yaw_range=args.yaw_range, branch=args.branch, limits=args.limits, seed=args.seed,
-              maxiter=args.maxiter, popsize=args.popsize)
+              maxiter=args.maxiter, popsize=args.popsize, **task)
         for arm in arms
     ]  # fmt: skip
     if args.json:
         records = [r.record() for r in results]
-        print(json.dumps(records if args.arm == "all" else records[0]))
+        print(json.dumps(records if args.arm == "all" and args.urdf is None else records[0]))
     else:
         print(place_text(results))
     return 0 if all(r.best[0].score > 0 for r in results) else 1

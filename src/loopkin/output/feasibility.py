@@ -52,6 +52,7 @@ def fit_text(fits: Sequence[Any]) -> str:
         lines = [f"{f.arm}: " + (f.binding.reason if not f.feasible else
                                  f"v_max accurate to {f.accuracy:.0e} relative; the {f.samples} samples alone gave "
                                  f"{f.sampled_v_max:.9g} m/s (+{f.sampled_v_max / f.v_max - 1:.2e})")]  # fmt: skip
+        lines.append(f"  tool task: orientation {f.orientation}, {f.ik} IK")
         if f.v_max_ignoring_impulses is not None:
             lines.append(f"  ignoring the jerk impulses (jerk limit between the jumps only) v_max would be "
                          f"{f.v_max_ignoring_impulses:.7g} m/s")  # fmt: skip

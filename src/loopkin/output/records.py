@@ -103,12 +103,15 @@ def orientation_record(solution: Any) -> dict[str, Any]:
 def solve_record(solution: Any) -> dict[str, Any]:
     """The ``loopkin solve --json`` document of one :class:`loopkin.pipeline.ArmSolution` (SI units). Joint
     positions are per joint (continuous joints as angles); ``orientation`` the tool task, ``ik`` the solver,
-    ``locked`` the joints removed from the URDF model (joint → value)."""
+    ``locked`` the joints removed from the URDF model (joint → value), ``held`` the joints the redundancy rule holds
+    (joint → value)."""
     arm, m = solution.arm, solution.motion
     names = arm.joint_names
     t = m.t
     q = solution.joint_positions
     limits = arm.limits
+    task = getattr(solution, "task", None)
+    held = {} if task is None else {names[v]: float(q[0, v]) for v in task.held}
 
     def peak(values: FloatArray) -> dict[str, dict[str, float]]:
         i = np.abs(values).argmax(axis=0)
@@ -123,6 +126,7 @@ def solve_record(solution: Any) -> dict[str, Any]:
         "source": arm.spec.source,
         "locked": {str(k): float(v) for k, v in arm.spec.locked.items()},
         "orientation": orientation_record(solution),
+        "held": held,
         "ik": solution.ik,
         "branch": solution.branch,
         "checks": {c.name: c.record() for c in solution.checks},
