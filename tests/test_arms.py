@@ -174,15 +174,15 @@ def test_tool_rpy_target(erd_arms: dict[str, Arm]) -> None:
 
 def test_other_erd_arms(erd_arms: dict[str, Arm]) -> None:
     """UR3, UR10, z1 pass every check on the paper's corner within their limits; the Jaco2 (continuous joints, nq 9,
-    nv 6) passes every check but its joint 3 needs up to 1.03 rad/s at v_max = 0.25 m/s against a 0.628 rad/s
-    limit, which the limit check reports."""
+    nv 6) passes every check but its joints 1 and 3 need up to 0.709 rad/s at v_max = 0.25 m/s against a 0.628
+    rad/s limit (no base avoids it: README, "Default bases"), which the limit check reports."""
     plan = _plan(PAPER)
     samples = plan.sample_uniform(0.001)
     for name in ("ur3", "ur10", "z1"):
         assert solve_arm(plan, samples, erd_arms[name]).passed, name
     jaco = solve_arm(plan, samples, erd_arms["kinova"], enforce_limits=False)
     assert jaco.passed and jaco.joint_positions.shape == (len(samples), 6)
-    with pytest.raises(JointLimitExceeded, match="j2s6s200_joint_3 velocity"):
+    with pytest.raises(JointLimitExceeded, match=r"j2s6s200_joint_[13] velocity"):
         solve_arm(plan, samples, erd_arms["kinova"], validate=False)
 
 

@@ -81,3 +81,33 @@ def test_own_urdf(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     assert code == 2 and "--tool-frame" in err
     code, _, err = run(capsys, "solve", "--arm", "panda", "--ik", "analytic")
     assert code == 2 and err.count("\n") == 1 and "numerical" in err
+
+
+@pytest.mark.parametrize("name", ["ur3", "ur5", "ur10", "xarm7", "z1"])
+def test_default_base_runs_the_paper_corner(capsys: pytest.CaptureFixture[str], name: str) -> None:
+    """`loopkin solve --arm NAME` out of the box: the paper's corner at its 0.25 m/s, inside every limit (solve's
+    limit check), every cross-check passing (exit 0)."""
+    code, out, err = run(capsys, "solve", "--arm", name, "--json")
+    assert code == 0 and err == "", err
+    doc = json.loads(out)
+    assert doc["passed"] and all(c["passed"] for c in doc["checks"].values())
+
+
+@pytest.mark.parametrize(
+    ("name", "words", "way_through"),
+    [
+        ("kinova", ["j2s6s200_joint_1 velocity", "--vmax", "loopkin fit"], ["--vmax", "0.22"]),
+        ("panda", ["impulse in jerk", "--transition", "--corner", "loopkin fit"],
+         ["--transition", "clothoid", "--vmax", "0.14"]),
+    ],
+)  # fmt: skip
+def test_arms_no_base_helps_say_the_way_through(
+    capsys: pytest.CaptureFixture[str], name: str, words: list[str], way_through: list[str]
+) -> None:
+    """The Jaco2 (joint velocities) and the Panda (jerk impulses) cannot run the paper's loop at 0.25 m/s from any
+    base (README, "Default bases"): solve exits 1 with one line naming the limit and the options that help; the
+    way it names passes every check (exit 0)."""
+    code, out, err = run(capsys, "solve", "--arm", name)
+    assert code == 1 and err.count("\n") == 1 and all(w in err for w in words), err
+    code, out, err = run(capsys, "solve", "--arm", name, *way_through, "--json")
+    assert code == 0 and json.loads(out)["passed"], err

@@ -44,16 +44,16 @@ def test_hold_names_the_held_joints_and_their_values(capsys: pytest.CaptureFixtu
     so the bound is 0) and every check still passes; the other joints move differently."""
     default = _solve(capsys, urdf, "--orientation", "axis")
     held = _solve(capsys, urdf, "--orientation", "axis", "--hold", "j6=0.5")
-    assert default["held"] == {"j6": 0.0} and held["held"] == {"j6": 0.5}
+    assert default["orientation"]["held"] == {"j6": 0.0} and held["orientation"]["held"] == {"j6": 0.5}
     assert held["passed"] and held["peaks"]["q_min"]["j6"] == held["peaks"]["q_max"]["j6"] == 0.5
     # The same tool path with the spin held elsewhere: j1 differs (by more than round-off, 1e-6 rad).
     assert abs(held["peaks"]["q_max"]["j1"] - default["peaks"]["q_max"]["j1"]) > 1e-6
     three = _solve(capsys, urdf, "--orientation", "free", "--hold", "j4=0.3", "--hold", "j5=0.2", "--hold", "j6=-0.1")
-    assert three["passed"] and three["held"] == {"j4": 0.3, "j5": 0.2, "j6": -0.1}
+    assert three["passed"] and three["orientation"]["held"] == {"j4": 0.3, "j5": 0.2, "j6": -0.1}
     assert all(three["peaks"]["q_min"][j] == three["peaks"]["q_max"][j] for j in ("j4", "j5", "j6"))
     # Fewer names than the task leaves: the arm's own hold list (from the tool back) fills the rest.
     two = _solve(capsys, urdf, "--orientation", "free", "--hold", "j4=0.3")
-    assert list(two["held"]) == ["j4", "j6", "j5"] and two["held"]["j4"] == 0.3
+    assert list(two["orientation"]["held"]) == ["j4", "j6", "j5"] and two["orientation"]["held"]["j4"] == 0.3
 
 
 def test_home_moves_the_default_base_by_the_rule(capsys: pytest.CaptureFixture[str], urdf: Path) -> None:
@@ -76,7 +76,7 @@ def test_home_moves_the_default_base_by_the_rule(capsys: pytest.CaptureFixture[s
 def test_hold_on_a_registry_arm(capsys: pytest.CaptureFixture[str]) -> None:
     code, out, err = run(capsys, "solve", "--arm", "xarm7", "--hold", "joint3=0.1", "--json")
     doc = json.loads(out)
-    assert code == 0 and doc["passed"] and doc["held"] == {"joint3": 0.1}, err
+    assert code == 0 and doc["passed"] and doc["orientation"]["held"] == {"joint3": 0.1}, err
     assert doc["peaks"]["q_min"]["joint3"] == doc["peaks"]["q_max"]["joint3"] == 0.1
 
 

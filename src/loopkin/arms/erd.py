@@ -67,7 +67,10 @@ _ENTRIES = {
         "KinovaLoader",
         "j2s6s200_end_effector",
         (),
-        (0.5489, 4.1234, 1.6012, -1.1087, 5.0202, -0.5465),  # angles; stored as cos/sin (joints 1, 4, 6)
+        # Angles (stored as cos/sin for joints 1, 4, 6): the tool-down pose at the corner's centre from the base
+        # `loopkin place --arm kinova --reach 0.4 --yaw-range 3.14159 --maxiter 20 --popsize 8 --seed 1` found
+        # (README, "Default bases": no base lets the Jaco2 run the loop at 0.25 m/s; this one allows 0.2215 m/s).
+        (2.6065, 4.8593, 1.5785, 4.6961, 4.7147, 0.1392),
         ("j2s6s200_joint_6", "j2s6s200_joint_5", "j2s6s200_joint_4"),
         None,
         "Kinova Jaco2 j2s6s200 (continuous joints 1, 4, 6: nq 9, nv 6)",

@@ -81,7 +81,15 @@ def error_message(command: str, error: LoopkinError) -> str:
     flags = [FLAGS[name] for name in error.related if name in FLAGS]
     if flags:
         text += f" (options: {', '.join(dict.fromkeys(flags))})"
+    from loopkin.errors import JointLimitExceeded
+
+    if isinstance(error, JointLimitExceeded) and error.quantity != "position" and command in SPEED_HINTED:
+        text += "; `loopkin fit` with the same options gives the fastest speed within every limit"
     return one_line(f"loopkin {command}: error: {text}")
+
+
+#: The commands whose joint-limit failures point at ``loopkin fit`` (the way to the fastest feasible speed).
+SPEED_HINTED = ("solve", "replay", "demo", "export")
 
 
 def exit_status(error: LoopkinError) -> int:

@@ -89,29 +89,30 @@ def _bounds(names: Any, values: Any) -> dict[str, float | None]:
 
 
 def orientation_record(solution: Any) -> dict[str, Any]:
-    """The tool task of a solution: ``mode`` ("fixed", "axis", "free"), and for fixed/axis the ``target``
-    world_R_tool (3×3, row-major) and its rotation vector ``target_rotation_vector`` [rad] (world frame)."""
+    """The tool task of a solution: ``mode`` ("fixed", "axis", "free"), for fixed/axis the ``target`` world_R_tool
+    (3×3, row-major) and its rotation vector ``target_rotation_vector`` [rad] (world frame), and where the arm has
+    more joints than the task rows, ``held``: the joints the redundancy rule holds, joint → value [rad or m]."""
     task = getattr(solution, "task", None)
+    held = {} if task is None else {solution.arm.joint_names[v]: float(solution.joint_positions[0, v])
+                                    for v in task.held}  # fmt: skip
     if task is None or task.mode == "free":
-        return {"mode": "free"}
+        return {"mode": "free", **({"held": held} if held else {})}
     import pinocchio as pin
 
     world = solution.arm.base_rotation @ task.rotation
-    return {"mode": task.mode, "target": world.tolist(), "target_rotation_vector": pin.log3(world).tolist()}
+    out = {"mode": task.mode, "target": world.tolist(), "target_rotation_vector": pin.log3(world).tolist()}
+    return {**out, "held": held} if held else out
 
 
 def solve_record(solution: Any) -> dict[str, Any]:
     """The ``loopkin solve --json`` document of one :class:`loopkin.pipeline.ArmSolution` (SI units). Joint
     positions are per joint (continuous joints as angles); ``orientation`` the tool task, ``ik`` the solver,
-    ``locked`` the joints removed from the URDF model (joint → value), ``held`` the joints the redundancy rule holds
-    (joint → value)."""
+    ``locked`` the joints removed from the URDF model (joint → value)."""
     arm, m = solution.arm, solution.motion
     names = arm.joint_names
     t = m.t
     q = solution.joint_positions
     limits = arm.limits
-    task = getattr(solution, "task", None)
-    held = {} if task is None else {names[v]: float(q[0, v]) for v in task.held}
 
     def peak(values: FloatArray) -> dict[str, dict[str, float]]:
         i = np.abs(values).argmax(axis=0)
@@ -126,7 +127,6 @@ def solve_record(solution: Any) -> dict[str, Any]:
         "source": arm.spec.source,
         "locked": {str(k): float(v) for k, v in arm.spec.locked.items()},
         "orientation": orientation_record(solution),
-        "held": held,
         "ik": solution.ik,
         "branch": solution.branch,
         "checks": {c.name: c.record() for c in solution.checks},
