@@ -349,7 +349,7 @@ def fit(
     limits = _with_limits(arm, limits)
     jerk = bool(np.isfinite(limits.jerk).any())
     t, piece = fit_times(plan, samples)
-    task = {"ik": ik, "orientation": orientation}
+    task: dict[str, Any] = {"ik": ik, "orientation": orientation}
     m = unit_motion(plan, arm, t, branch, jerk=jerk, **task)
     v_ref, duration = m.v_ref, plan_duration(plan)
     names = limits.names
@@ -625,7 +625,7 @@ def place(
             raise InvalidInput(parameter, f"{value!r}", "a finite number >= 0")
     spec = arm_spec(name) if isinstance(name, str) else name
     name = spec.name
-    task = {"ik": ik, "orientation": orientation}
+    task: dict[str, Any] = {"ik": ik, "orientation": orientation}
     centre_pose = spec.default_base if around is None else around
     centre_rotation = np.asarray(centre_pose.rotation)
     centre = np.array([*np.asarray(centre_pose.translation), math.atan2(centre_rotation[1, 0], centre_rotation[0, 0])])
@@ -915,7 +915,7 @@ def compare(
     :func:`~loopkin.pipeline.solve_arm`."""
     from loopkin.errors import LoopkinError
 
-    task = {"ik": ik, "orientation": orientation}
+    task: dict[str, Any] = {"ik": ik, "orientation": orientation}
     fits: dict[tuple[str, str], Fit] = {}
     fastest: list[Metrics] = []
     common: list[Metrics] = []
