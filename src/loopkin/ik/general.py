@@ -412,6 +412,7 @@ def solve_task_path(
             guess = 2.0 * q[k - 1] - q[k - 2]
         else:
             guess = 3.0 * (q[k - 1] - q[k - 2]) + q[k - 3]
+        kin.hold(guess)
         goal = points[k]
         fast = _newton(kin, goal, guess.copy(), 0.5) if k > 0 else None
         if fast is not None:
@@ -452,6 +453,8 @@ def _path_block(kin: _Kinematics, points: FloatArray, out: TaskIKResult, k: int,
     Q = a + d * (a - b) + (0.5 * d * (d + 1.0)) * (a - 2.0 * b + c)
     if history >= 4:
         Q += (d * (d + 1.0) * (d + 2.0) / 6.0) * (a - 3.0 * b + 3.0 * c - q[k - 4])
+    if kin.held_q:  # the cubic difference of a constant is round-off (3·0.3 ≠ 0.9), times d³/6: reset them exactly
+        Q[:, kin.held_q] = kin.home[kin.held_q]
     goals = points[k:end]
     idx = np.arange(m)
     merit_prev = np.full(m, np.inf)
