@@ -116,7 +116,7 @@ class JointLimits:
                 continue
             x = values[quantity]
             low, high = self.bounds(quantity)
-            if bool(np.all(low == -np.inf)) and bool(np.all(high == np.inf)):
+            if (low == -np.inf).all() and (high == np.inf).all():
                 continue  # not limited: no value (NaN neither) lies outside (-inf, inf)
             bad = (x < low) | (x > high)
             if bad.any():

@@ -47,7 +47,7 @@ def _largest_eigenvalue(s00: FloatArray, s01: FloatArray, s02: FloatArray, s11: 
     p = np.sqrt((b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * off) / 6.0)
     det_b = b00 * (b11 * b22 - s12 * s12) - s01 * (s01 * b22 - s12 * s02) + s02 * (s01 * s12 - b11 * s02)
     with np.errstate(divide="ignore", invalid="ignore"):
-        r = np.clip(det_b / (2.0 * p**3), -1.0, 1.0)
+        r = np.minimum(np.maximum(det_b / (2.0 * p**3), -1.0), 1.0)  # np.clip's numbers, without its wrapper
     largest = mean + 2.0 * p * np.cos(np.arccos(r) / 3.0)
     return np.asarray(np.where(p > 0.0, largest, mean), dtype=float)
 

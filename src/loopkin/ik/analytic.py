@@ -83,6 +83,11 @@ def wrap_angle(angle: FloatArray) -> FloatArray:
     return np.asarray((angle + np.pi) % (2.0 * np.pi) - np.pi, dtype=float)
 
 
+def _clip1(x: FloatArray) -> FloatArray:
+    """``np.clip(x, -1, 1)``: the same numbers (NaN kept), without np.clip's Python wrapper."""
+    return np.asarray(np.minimum(np.maximum(x, -1.0), 1.0), dtype=float)
+
+
 def _signed_distance(parts: list[FloatArray]) -> FloatArray:
     """Signed distance [m] to a product of sets along orthogonal directions, from the per-direction margins.
 
@@ -110,7 +115,7 @@ def _anthropomorphic(L: Mapping[str, float], p: FloatArray, lower: FloatArray, u
     margin = np.minimum(r - abs(l2 - l3), (l2 + l3) - r)
     ok = margin >= -REACH_TOL * (l2 + l3)
     C, D = 2.0 * l2 * l3, l2**2 + l3**2
-    c3 = np.where(ok, np.clip((B + A**2 - D) / C, -1.0, 1.0), np.nan)  # Eq. (20)
+    c3 = np.where(ok, _clip1((B + A**2 - D) / C), np.nan)  # Eq. (20)
     s3 = np.sqrt(1.0 - c3**2)
     theta3 = np.arctan2(s3, c3)  # = arccos(c3) ≥ 0
     phi = np.where(ok, np.arctan2(y, x), np.nan)  # Eq. (18), quadrant-correct
@@ -146,7 +151,7 @@ def _scara(L: Mapping[str, float], p: FloatArray, lower: FloatArray, upper: Floa
     )
     ok = margin >= -REACH_TOL * (l1 + l2)
     C, D = 2.0 * l1 * l2, l1**2 + l2**2
-    c2 = np.where(ok, np.clip((B - D) / C, -1.0, 1.0), np.nan)  # Eq. (25)
+    c2 = np.where(ok, _clip1((B - D) / C), np.nan)  # Eq. (25)
     s2 = np.sqrt(1.0 - c2**2)
     theta2 = np.arctan2(s2, c2)  # = arccos(c2) ≥ 0
     phi = np.arctan2(y, x)
