@@ -51,3 +51,36 @@ def test_clothoid_heading_change_is_L_over_2R():
     seg = SEGMENTS["clothoid_in"]
     t0, t1 = seg.tangent([0.0])[0], seg.tangent([L])[0]
     assert math.acos(np.clip(t0 @ t1, -1, 1)) == pytest.approx(L / (2 * R), rel=1e-12)
+
+
+@pytest.mark.parametrize("law_name", ["constant", "startup", "braking"])
+def test_line_fast_path_is_the_chain_rule_bit_for_bit(law_name):
+    # The sampler's line path (paths.path._line_into) leaves out chain()'s identity operations (×1, +0, no
+    # rotation); its samples and distances must be chain()'s to the bit, signed zeros included.
+    from loopkin.paths.path import _line_into, _plain_line, chain
+    from loopkin.paths.timing import Braking, Constant, StartUp
+
+    rng = np.random.default_rng(11)
+    for _ in range(200):
+        start, end = rng.uniform(-2.0, 2.0, 3), rng.uniform(-2.0, 2.0, 3)
+        if rng.random() < 0.5:  # an axis-parallel leg: exact zeros in d
+            k = rng.integers(3)
+            end[k] = start[k]
+        d = end - start
+        length = float(np.linalg.norm(d))
+        if length < 1e-6:
+            continue
+        direction = d / length
+        direction[np.abs(direction) < 0.2] = rng.choice([0.0, -0.0])  # exact (signed) zeros in û
+        line = Line.between(start, end, direction, length)
+        v = float(rng.uniform(0.01, 5.0))
+        law = {"constant": Constant(v, length), "startup": StartUp.over(length, v), "braking": Braking.over(length, v)}
+        law = law[law_name]
+        elapsed = np.sort(rng.uniform(0.0, law.duration, 257))
+        elapsed[0], elapsed[-1] = 0.0, law.duration
+        remaining = law.duration - elapsed
+        assert _plain_line(line)
+        expected, along = chain(line, law, elapsed, remaining)
+        out = np.empty((4, elapsed.size, 3))
+        got = _line_into(line, law, elapsed, remaining, out)
+        assert out.tobytes() == expected.tobytes() and got.tobytes() == along.tobytes()
