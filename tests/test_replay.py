@@ -403,6 +403,24 @@ def test_loop_view_frames_the_path_and_the_tool_moves_along_it(
 
 
 @pytest.mark.browser
+def test_every_arms_loop_view_shows_its_loop(tmp_path: Path, replay_arms: dict[str, ReplayArm]) -> None:
+    """The other two arms' loop views (the SCARA's is tested above), paused on the loop: the path is seen across
+    ≥ 25 % of the width with the tool on it, although their links come between the camera and the loop (they are
+    drawn over them)."""
+    browser.require_chromium()
+    arms = [replay_arms[name] for name in ARM_NAMES]
+    t = np.arange(arms[0].q.shape[0]) * DT
+    names = [name for name in ARM_NAMES if name != "scara"]
+    pages = [
+        write_replay_html(arms, t, tmp_path / f"{name}.html", view=f"loop-{name}", at=0.6 * t[-1]) for name in names
+    ]
+    shots = browser.screenshots([(page, page.with_suffix(".png"), 1500) for page in pages])
+    for shot in shots:
+        assert shot.errors == (), f"JavaScript errors in {shot.png}: {shot.errors}"
+        path_and_tool_in_loop_view(shot.png)
+
+
+@pytest.mark.browser
 def test_tool_sphere_is_seen_at_the_end_inside_the_e_marker(tmp_path: Path, replay_arms: dict[str, ReplayArm]) -> None:
     """Paused at t_N, the tool sits inside the (larger) E marker; it is drawn over it, so ≥ 30 cyan pixels show."""
     browser.require_chromium()

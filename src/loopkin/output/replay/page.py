@@ -43,11 +43,12 @@ var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
 #: The page's own controls, set up (again) whenever the scene's ``loopkin_config`` arrives or changes: camera
 #: presets (buttons and ``#view=NAME`` in the URL), a pause at a trajectory time (``#t=SECONDS``, or the config's
 #: ``at``; in the HTML page only, whose animation is the playback), labels projected every frame (HTML over the canvas,
-#: at the drawn objects' origins), and the trajectory time. The clock shows whichever changed last: the time the live
-#: replay publishes (``loopkin_time``) or the animation's, t = t_0 + τ / slowdown of its playback time τ. The tool
-#: sphere is drawn over everything (no depth test, drawn last): it stays visible inside the B, M and E markers and
-#: behind the links. Eye and target are meshcat's world (z up) shifted by −centre; the camera lives in the Rx(90°)
-#: 'rotated' node, so they are set as (x, z, −y).
+#: at the drawn objects' origins), and the trajectory time. In a loop view the arm's path and markers are drawn over
+#: its links (from below, the flange and wrist of some arms hide the loop). The clock shows whichever changed last:
+#: the time the live replay publishes (``loopkin_time``) or the animation's, t = t_0 + τ / slowdown of its playback
+#: time τ. The tool sphere is drawn over everything (no depth test, drawn last): it stays visible inside the B, M and
+#: E markers and behind the links. Eye and target are meshcat's world (z up) shifted by −centre; the camera lives in
+#: the Rx(90°) 'rotated' node, so they are set as (x, z, −y).
 OVERLAY_JS = """
 (function () {
   const three = (p) => [p[0], p[2], -p[1]];
@@ -124,9 +125,16 @@ OVERLAY_JS = """
         const o = object([arm.label, ...path]);
         if (o !== undefined) change(o);
       };
+      const overAll = (o, order) => {  // drawn over the links (after them, no depth test): nothing hides it
+        o.renderOrder = close ? order : 0;
+        o.material.depthTest = !close;
+      };
       set(["tube_scene"], (o) => { o.visible = !close; });  // the tube sized for this view
       set(["tube_loop"], (o) => { o.visible = close; });
-      for (const key of arm.markers) set(["markers", key, "<object>"], (o) => o.scale.setScalar(scale));
+      set(["tube_loop", "<object>"], (o) => overAll(o, 8));
+      for (const key of arm.markers) {
+        set(["markers", key, "<object>"], (o) => { o.scale.setScalar(scale); overAll(o, 9); });
+      }
       set(["robot", "tool", "<object>"], (o) => o.scale.setScalar(scale));
     }
     for (const b of bar.children) b.classList.toggle("on", b.dataset.view === current.name);
