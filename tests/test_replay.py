@@ -623,7 +623,9 @@ def test_live_page_shows_the_loop_view_labels_and_clock(tmp_path: Path) -> None:
             assert buttons == [["scene", ""], *([f"loop-{n}", "on" if n == "scara" else ""] for n in ARM_NAMES)]
             labels = page.evaluate(_LABELS)
             assert isinstance(labels, dict) and set(MARKER_NAMES) <= set(labels), f"labels in the loop view: {labels}"
-            # meshcat's own animation, sent after the stream: once played and moved, the clock follows it
+            # meshcat's own animation, sent after the stream (it may arrive after the last time): once played and
+            # moved, the clock follows it
+            page.wait_for("viewer.animator.actions.length > 0", 30.0, "the animation sent after the stream")
             page.evaluate("viewer.animator.play(); viewer.animator.pause(); viewer.animator.seek(0.3 * 12); true")
             page.wait_for(f"{_CLOCK} === 't = 0.300 s (paused)'", 10.0, "the clock to follow the animation")
             page.evaluate("viewer.animator.seek(viewer.animator.duration); true")  # back to t_N, as the stream ended

@@ -170,18 +170,19 @@ OVERLAY_JS = """
       published = node.object.loopkin_time;
       if (typeof published === "number") { shown = published; fromAnimation = false; }
     }
-    const action = animator.actions[0];
+    // the animation's time as meshcat shows it: the latest of its actions (a clip may be shorter than the others)
+    const now = animator.actions.length ? Math.max(...animator.actions.map((a) => a.time)) : null;
     if (animator.actions !== actions) {  // a new animation
       actions = animator.actions;
-      actionTime = action ? action.time : null;
-    } else if (action && action.time !== actionTime) {
-      actionTime = action.time;
-      if (action.isScheduled()) {  // it moves the arms only once it has been played
-        shown = C.t0 + action.time / C.slowdown;
+      actionTime = now;
+    } else if (now !== null && now !== actionTime) {
+      actionTime = now;
+      if (animator.actions.some((a) => a.isScheduled())) {  // it moves the arms only once it has been played
+        shown = C.t0 + now / C.slowdown;
         fromAnimation = true;
       }
     }
-    if (wasPlaying && !animator.playing && !C.seek && action && action.time === 0) {
+    if (wasPlaying && !animator.playing && !C.seek && now === 0) {
       shown = C.t1;  // meshcat rewinds a finished animation's time, but the arms stay at its end
     }
     wasPlaying = animator.playing;
