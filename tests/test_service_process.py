@@ -462,7 +462,9 @@ def test_the_timeout_reaches_every_worker() -> None:
 
 def test_a_long_handler_is_not_cut_off(slow_server: Server) -> None:
     """The clock stops once the request is in: a solve that takes longer than the timeout is answered."""
-    body = json.dumps({"arm": "anthropomorphic", "dt": 3e-5, "validate": True}).encode()
+    # dt = 10 µs: about 81 400 samples (under the 100 000 cap), several seconds with the checks even on an idle machine
+    # (at 30 µs an idle machine could answer within the 1 s timeout, leaving nothing tested)
+    body = json.dumps({"arm": "anthropomorphic", "dt": 1e-5, "validate": True}).encode()
     status, _, response, elapsed = http(slow_server.port, "POST", "/solve", body, timeout=120)
     assert status == 200 and json.loads(response)["arm"] == "anthropomorphic"
     assert elapsed > TIMEOUT, f"the solve took {elapsed:.2f} s: not longer than the timeout, nothing was tested"
