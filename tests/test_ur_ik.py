@@ -131,6 +131,28 @@ def test_singularities_lose_the_branch(urs: dict[str, Arm], joint: int, value: f
     assert info.value.sample == 20
 
 
+def test_exact_wrist_singularity_is_a_lost_branch_not_out_of_reach(urs: dict[str, Arm]) -> None:
+    """Poses with θ5 = 0 or π exactly (axes 4 and 6 parallel, only θ4 + θ6 defined): every wrist branch that passes
+    the shoulder test is reported reachable with |sin θ5| ≤ MERGE_TOL, and a path on it raises BranchLost naming the
+    wrist — never UnreachablePoint (the closed form's θ6 and θ234 are 0/0 there)."""
+    from loopkin.ik.ur import MERGE_TOL
+
+    g = URGeometry.from_model(urs["ur5"].model)
+    rng = np.random.default_rng(8)
+    q = rng.uniform(-np.pi, np.pi, (10, 6))
+    q[:, 2] = rng.uniform(0.5, 2.5, 10) * rng.choice([-1, 1], 10)  # elbow well away from stretched or folded
+    q[:5, 4], q[5:, 4] = 0.0, np.pi
+    T = fk(g, q)
+    for Tk, qk in zip(T, q, strict=True):
+        branch = branch_of(g, np.where(np.arange(6) == 4, qk[4] + 0.1, qk))  # a branch that is there nearby
+        k = BRANCHES.index(branch)
+        sol = ur_branches(g, Tk[:3, :3], Tk[:3, 3])
+        assert sol.reachable[k, 0]
+        assert sol.merge[2, k, 0] <= MERGE_TOL
+        with pytest.raises(BranchLost, match="wrist"):
+            solve_path_ur("ur5", g, Tk[:3, :3], Tk[None, :3, 3], np.zeros(1), branch)
+
+
 def test_shoulder_singularity_and_reach(urs: dict[str, Arm]) -> None:
     """Wrist centre on the cylinder ρ = d4 around the base axis: BranchLost (shoulder); inside it or beyond the
     reach: UnreachablePoint with the distance."""
