@@ -153,23 +153,33 @@ def task_joint_motion(
     batched over the samples (one ``np.linalg.inv`` on an (N, k, k) stack of the moving joints' columns). Returns
     the :class:`JointTrajectory` and the (N,) Frobenius condition numbers of those k × k task Jacobians.
     """
-    n = q.shape[0]
-    active = task.active
     J = frame_jacobians(model, data, frame_id, q)
     # J_aug = [P J; S] is block triangular after ordering the held joints last: its held rows give q̇_held = 0
     # exactly, the rest is the square k × k system of the moving joints, inverted once per sample (batched).
-    A = np.einsum("kr,nrj->nkj", task.selector, J)[:, :, active]
+    # ``fixed`` and ``free`` select rows of J (P = [I 0]): sliced, not multiplied.
+    k = task.rows
+    rows = J[:, :k] if task.mode in ("fixed", "free") else task.selector @ J
+    held = len(task.held) > 0
+    active = task.active
+    A = rows[:, :, active] if held else rows
     inverse = np.linalg.inv(A)
-    qd = np.zeros((n, model.nv))
-    qd[:, active] = np.einsum("nij,nj->ni", inverse[:, :, :3], velocity)
-    drift = frame_drifts(model, data, frame_id, q, qd) @ task.selector.T  # (N, k)
-    rhs = -drift
+    qd_active = np.einsum("nij,nj->ni", inverse[:, :, :3], velocity)
+    qd = _scatter(qd_active, active, model.nv) if held else qd_active
+    drift = frame_drifts(model, data, frame_id, q, qd)  # (N, 6)
+    rhs = -(drift[:, :k] if task.mode in ("fixed", "free") else drift @ task.selector.T)  # (N, k)
     rhs[:, :3] += acceleration
-    qdd = np.zeros((n, model.nv))
-    qdd[:, active] = np.einsum("nij,nj->ni", inverse, rhs)
+    qdd_active = np.einsum("nij,nj->ni", inverse, rhs)
+    qdd = _scatter(qdd_active, active, model.nv) if held else qdd_active
     # Frobenius condition number ‖A‖ ‖A⁻¹‖ (≥ the 2-norm one, at most k times it): no SVD per sample.
-    condition = np.linalg.norm(A, axis=(1, 2)) * np.linalg.norm(inverse, axis=(1, 2))
+    condition = np.sqrt(np.einsum("nij,nij->n", A, A) * np.einsum("nij,nij->n", inverse, inverse))
     return JointTrajectory(t=t, q=q, qd=qd, qdd=qdd), np.asarray(condition, dtype=float)
+
+
+def _scatter(values: FloatArray, active: Any, nv: int) -> FloatArray:
+    """(N, nv) with ``values`` (N, k) in the ``active`` columns and zeros in the held ones."""
+    out = np.zeros((values.shape[0], nv))
+    out[:, active] = values
+    return out
 
 
 def joint_coordinates(model: pin.Model, q: FloatArray) -> FloatArray:

@@ -314,5 +314,6 @@ def solve_path_ur(
         which = int(np.flatnonzero(merged[:, k])[0])
         detail = f"{_MERGE_NAMES[which]} singularity: " + _MERGE_DETAIL[which].format(sol.merge[which, k_branch, k])
         raise BranchLost(arm=arm_name, branch=branch, sample=k, t=float(t[k]), detail=detail)
-    angles = np.unwrap(q, axis=0)
+    # Continuous along the path: np.unwrap only where some step is more than π (mostly none; it costs ~0.1 µs/sample).
+    angles = np.unwrap(q, axis=0) if q.shape[0] > 1 and np.abs(np.diff(q, axis=0)).max() > np.pi else q
     return np.asarray(angles - 2.0 * np.pi * np.floor((angles[0] + np.pi) / (2.0 * np.pi)), dtype=float)
