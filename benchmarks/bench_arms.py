@@ -2,7 +2,8 @@
 
 - ``UR5 chain``: the whole chain per sample (plan sampling, analytic UR IK, q̇/q̈ by the task Jacobian and its
   drift, RNEA; no checks) against the Pinocchio floor of the same calls (per sample one ``computeFrameJacobian``,
-  one ``computeJointJacobiansTimeVariation`` + ``getFrameJacobianTimeVariation``, one ``rnea``), in the same run.
+  one ``computeJointJacobiansTimeVariation`` + ``getFrameJacobianTimeVariation``, one ``rnea``), in the same run;
+  then its stages one by one (plan sampling, the closed form for one branch, q̇/q̈, τ).
 - ``UR5 warm numerical IK``: loopkin's task IK along the path (6-D, warm-started with the predictor) against Robotics
   Toolbox's C++ ``ik_LM`` on the same URDF (meshes stripped: RTB's xacro cannot resolve example-robot-data's
   ``package://`` paths; kinematics unchanged), full-pose mask, warm-started from its previous solution. Success is
@@ -35,9 +36,10 @@ import numpy as np
 import pinocchio as pin
 
 from common import PAPER_DT, Row, paper_plan, ratio, time_interleaved
+from loopkin.dynamics import rnea_torques
 from loopkin.ik.general import SEED_COUNT, TOL_ORIENTATION, TOL_POSITION, cold_seeds, solve_task_cold, solve_task_path
 from loopkin.ik.tasks import Orientation, make_task
-from loopkin.ik.ur import URGeometry, ur_branches
+from loopkin.ik.ur import URGeometry, solve_path_ur, ur_branches
 from loopkin.joint_motion import task_joint_motion
 from loopkin.pipeline import solve_arm, tool_task
 from loopkin.robots import Arm, load_arm
@@ -163,10 +165,19 @@ def run(quick: bool) -> list[Row]:
                     t["chain"].best_us, chain_ratio, t["chain"].median_us, n))  # fmt: skip
     data = ur5.model.createData()
     velocity, acceleration = samples.velocity @ ur5.base_rotation, samples.acceleration @ ur5.base_rotation
-    stage = time_interleaved({"motion": partial(task_joint_motion, ur5.model, data, ur5.tool_frame_id, task,
-                                                samples.t, m.q, velocity, acceleration)}, n, repeats)  # fmt: skip
-    rows.append(Row("UR5 chain (fixed)", "of which q̇, q̈ (task_joint_motion)", None, stage["motion"].best_us, None,
-                    stage["motion"].median_us, n))  # fmt: skip
+    geometry = URGeometry.from_model(ur5.model)
+    branch = ur5.spec.default_branch
+    stages = {
+        "plan sampling (sample_uniform)": partial(plan.sample_uniform, PAPER_DT),
+        "analytic IK, one branch (solve_path_ur)": partial(solve_path_ur, "ur5", geometry, task.rotation, targets,
+                                                           samples.t, branch),
+        "q̇, q̈ (task_joint_motion)": partial(task_joint_motion, ur5.model, data, ur5.tool_frame_id, task, samples.t,
+                                             m.q, velocity, acceleration),
+        "τ (rnea_torques, 1 thread)": partial(rnea_torques, ur5.model, data, m.q, m.qd, m.qdd),
+    }  # fmt: skip
+    stage = time_interleaved(stages, n, repeats)
+    for name, timing in stage.items():
+        rows.append(Row("UR5 chain (fixed)", f"of which {name}", None, timing.best_us, None, timing.median_us, n))
 
     # 2. warm numerical IK against RTB ik_LM
     ours = partial(solve_task_path, ur5.model, ur5.tool_frame_id, task, targets, home)
@@ -218,7 +229,6 @@ def run(quick: bool) -> list[Row]:
         rows.append(Row("UR5 cold numerical IK (6-D)", f"{subject}, {label}", None, median, None, median, count,
                         {"success_rate": float(ok.mean()), "max_error_m": worst[0], "max_error_rad": worst[1],
                          "note": note}))  # fmt: skip
-    geometry = URGeometry.from_model(ur5.model)
     batched = time_interleaved({"ur": partial(ur_branches, geometry, poses[:, :3, :3], poses[:, :3, 3])}, count,
                                repeats)  # fmt: skip
     rows.append(Row("UR5 analytic IK", "all 8 branches, batched", None, batched["ur"].best_us, None,
