@@ -147,7 +147,8 @@ def _wrap(angle: FloatArray) -> FloatArray:
 
 
 #: Poses per chunk of the batched solution: the chunk's (signs…, chunk) temporaries stay in cache (measured on 10 000
-#: poses, 8 branches: 1.7 µs per pose in chunks of 512, 1.4 µs in chunks of 4096, 1.6 µs in one go).
+#: poses, 8 branches, load average ≈ 5 on 2 cores: 0.95 µs per pose in chunks of 512, 0.68 in chunks of 2048, 1.02 in
+#: chunks of 4096, 1.33 in one go).
 CHUNK = 2048
 
 
