@@ -152,6 +152,42 @@ def test_q_is_a_function_of_the_path_not_of_dt(erd_arms: dict[str, Arm]) -> None
     np.testing.assert_allclose(fine.motion.qd[k], coarse.motion.qd[c], atol=1e-7 * np.abs(coarse.motion.qd).max())
 
 
+@pytest.mark.parametrize(("name", "mode"), [("ur5", "fixed"), ("ur5", "axis"), ("panda", "fixed"), ("xarm7", "axis")])
+def test_task_joint_motion_is_the_plain_composition(erd_arms: dict[str, Arm], name: str, mode: str) -> None:
+    """task_joint_motion's shortcuts (J's rows sliced for fixed/free, no scatter without held joints, one
+    frameJacobianTimeVariation call per sample) against the plain formulas: J_aug = P J with the held columns
+    dropped, q̇ = J_aug⁻¹ [v; 0] and q̈ = J_aug⁻¹ (P ([a; 0] - J̇ q̇)) by np.linalg.solve, J̇ q̇ from frame_drifts
+    (computeJointJacobiansTimeVariation + getFrameJacobianTimeVariation). 1e-12 relative: the inverse against solve
+    differ in round-off only (task Jacobian condition numbers ≤ ~15 on this path)."""
+    from loopkin.joint_motion import frame_drifts, frame_jacobians, task_joint_motion
+
+    arm = erd_arms[name]
+    plan = _plan(TILTED)
+    samples = plan.sample_uniform(0.002)
+    sol = solve_arm(plan, samples, arm, validate=False, enforce_limits=False, orientation=mode)
+    task, q = sol.task, sol.motion.q
+    assert task is not None
+    model, data, frame = arm.model, arm.model.createData(), arm.tool_frame_id
+    v, a = samples.velocity @ arm.base_rotation, samples.acceleration @ arm.base_rotation
+    motion, condition = task_joint_motion(model, data, frame, task, samples.t, q, v, a)
+    active = task.active
+    P = task.selector
+    A = np.einsum("kr,nrj->nkj", P, frame_jacobians(model, data, frame, q))[:, :, active]
+    six = np.zeros((len(q), 6))
+    six[:, :3] = v
+    qd = np.zeros_like(motion.qd)
+    qd[:, active] = np.linalg.solve(A, (six @ P.T)[..., None])[..., 0]
+    six[:, :3] = a
+    rhs = (six - frame_drifts(model, data, frame, q, qd)) @ P.T
+    qdd = np.zeros_like(motion.qdd)
+    qdd[:, active] = np.linalg.solve(A, rhs[..., None])[..., 0]
+    np.testing.assert_allclose(motion.qd, qd, rtol=0, atol=1e-12 * np.abs(qd).max())
+    np.testing.assert_allclose(motion.qdd, qdd, rtol=0, atol=1e-12 * np.abs(qdd).max())
+    inverse = np.linalg.inv(A)
+    expected = np.linalg.norm(A, axis=(1, 2)) * np.linalg.norm(inverse, axis=(1, 2))
+    np.testing.assert_allclose(condition, expected, rtol=1e-12)
+
+
 @pytest.mark.parametrize("mode", ["axis", "free"])
 @pytest.mark.parametrize("name", ["ur5", "panda"])
 def test_axis_and_free_modes(erd_arms: dict[str, Arm], name: str, mode: str) -> None:

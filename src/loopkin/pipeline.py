@@ -301,7 +301,7 @@ def solve_arm(
                            "ik numerical" + (" or orientation fixed" if spec.analytic == "ur" else ""))  # fmt: skip
     task = tool_task(plan, arm, wanted, mode)
     model, frame = arm.model, arm.tool_frame_id
-    data = model.createData()
+    data = scratch_data(model)
     points_base = arm.to_base(samples.position)
     name = spec.default_branch if branch is None else branch
     if name not in spec.branches:
