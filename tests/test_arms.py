@@ -154,11 +154,11 @@ def test_q_is_a_function_of_the_path_not_of_dt(erd_arms: dict[str, Arm]) -> None
 
 @pytest.mark.parametrize(("name", "mode"), [("ur5", "fixed"), ("ur5", "axis"), ("panda", "fixed"), ("xarm7", "axis")])
 def test_task_joint_motion_is_the_plain_composition(erd_arms: dict[str, Arm], name: str, mode: str) -> None:
-    """task_joint_motion's shortcuts (J's rows sliced for fixed/free, no scatter without held joints, one
-    frameJacobianTimeVariation call per sample) against the plain formulas: J_aug = P J with the held columns
-    dropped, q̇ = J_aug⁻¹ [v; 0] and q̈ = J_aug⁻¹ (P ([a; 0] - J̇ q̇)) by np.linalg.solve, J̇ q̇ from frame_drifts
-    (computeJointJacobiansTimeVariation + getFrameJacobianTimeVariation). 1e-12 relative: the inverse against solve
-    differ in round-off only (task Jacobian condition numbers ≤ ~15 on this path)."""
+    """task_joint_motion's shortcuts (J's rows sliced for fixed/free, no scatter without held joints, one batched
+    inverse) against the plain formulas: J_aug = P J with the held columns dropped, q̇ = J_aug⁻¹ [v; 0] and
+    q̈ = J_aug⁻¹ (P ([a; 0] - J̇ q̇)) by np.linalg.solve, J̇ q̇ from frame_drifts, the condition numbers by
+    np.linalg.norm. 1e-12 relative: the inverse against solve differ in round-off only (task Jacobian condition
+    numbers ≤ ~15 on this path)."""
     from loopkin.joint_motion import frame_drifts, frame_jacobians, task_joint_motion
 
     arm = erd_arms[name]

@@ -135,17 +135,6 @@ def frame_drifts(model: pin.Model, data: pin.Data, frame_id: int, q: FloatArray,
     return np.asarray(np.einsum("nij,nj->ni", out, qd), dtype=float)
 
 
-def _drifts_one_call(model: pin.Model, data: pin.Data, frame_id: int, q: FloatArray, qd: FloatArray) -> FloatArray:
-    """:func:`frame_drifts` by Pinocchio's one-call ``frameJacobianTimeVariation`` per sample (the same numbers bit for
-    bit, tested; one Python call fewer per sample)."""
-    variation = pin.frameJacobianTimeVariation
-    out = np.empty((q.shape[0], 6, model.nv))
-    for start in range(0, q.shape[0], CHUNK):
-        pairs = zip(q[start : start + CHUNK], qd[start : start + CHUNK], strict=True)
-        _collect([variation(model, data, qi, vi, frame_id, _LWA) for qi, vi in pairs], out[start : start + CHUNK])
-    return np.asarray(np.einsum("nij,nj->ni", out, qd), dtype=float)
-
-
 def task_joint_motion(
     model: pin.Model,
     data: pin.Data,
@@ -176,7 +165,9 @@ def task_joint_motion(
     inverse = np.linalg.inv(A)
     qd_active = np.einsum("nij,nj->ni", inverse[:, :, :3], velocity)
     qd = _scatter(qd_active, active, model.nv) if held else qd_active
-    drift = _drifts_one_call(model, data, frame_id, q, qd)  # (N, 6)
+    # Two calls per sample (computeJointJacobiansTimeVariation + getFrameJacobianTimeVariation): for the UR5 the
+    # one-call frameJacobianTimeVariation measured slower (1.38 against 1.21 µs/sample, best of 150, load ≈ 16).
+    drift = frame_drifts(model, data, frame_id, q, qd)  # (N, 6)
     rhs = -(drift[:, :k] if task.mode in ("fixed", "free") else drift @ task.selector.T)  # (N, k)
     rhs[:, :3] += acceleration
     qdd_active = np.einsum("nij,nj->ni", inverse, rhs)
