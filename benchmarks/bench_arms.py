@@ -157,7 +157,10 @@ def run(quick: bool) -> list[Row]:
     def chain() -> Any:
         return solve_arm(plan, plan.sample_uniform(PAPER_DT), ur5, validate=False, enforce_limits=False)
 
-    t = time_interleaved({"chain": chain, "floor": partial(_floor, ur5, m.q, m.qd, m.qdd)}, n, repeats)
+    # The chain and its floor take ~5 and ~3 ms a call: many repeats cost little and let the best of them find the
+    # moments the shared machine left this process alone (with 11, one load burst could take every repeat).
+    fast_repeats = 40 if quick else 300
+    t = time_interleaved({"chain": chain, "floor": partial(_floor, ur5, m.q, m.qd, m.qdd)}, n, fast_repeats)
     rows.append(Row("UR5 chain (fixed)", "Pinocchio floor (J, J̇, RNEA per sample)", None, t["floor"].best_us, None,
                     t["floor"].median_us, n))  # fmt: skip
     chain_ratio = ratio(t["chain"].best_us, t["floor"].best_us)
@@ -175,7 +178,7 @@ def run(quick: bool) -> list[Row]:
                                              m.q, velocity, acceleration),
         "τ (rnea_torques, 1 thread)": partial(rnea_torques, ur5.model, data, m.q, m.qd, m.qdd),
     }  # fmt: skip
-    stage = time_interleaved(stages, n, repeats)
+    stage = time_interleaved(stages, n, fast_repeats)
     for name, timing in stage.items():
         rows.append(Row("UR5 chain (fixed)", f"of which {name}", None, timing.best_us, None, timing.median_us, n))
 
@@ -230,7 +233,7 @@ def run(quick: bool) -> list[Row]:
                         {"success_rate": float(ok.mean()), "max_error_m": worst[0], "max_error_rad": worst[1],
                          "note": note}))  # fmt: skip
     batched = time_interleaved({"ur": partial(ur_branches, geometry, poses[:, :3, :3], poses[:, :3, 3])}, count,
-                               repeats)  # fmt: skip
+                               fast_repeats // 4)  # fmt: skip
     rows.append(Row("UR5 analytic IK", "all 8 branches, batched", None, batched["ur"].best_us, None,
                     batched["ur"].median_us, count, {"note": "per pose"}))  # fmt: skip
 
