@@ -8,19 +8,9 @@ import sys
 import numpy as np
 import pytest
 
+from cli_run import run  # the helper beside the tests
 from loopkin import plan_loop
-from loopkin.cli import main
 from loopkin.output.records import PLAN_CSV_HEADER
-
-
-def run(capsys, *argv):
-    """Run the CLI in-process; argparse's own errors exit through SystemExit, ours return the status."""
-    try:
-        code = main(list(argv))
-    except SystemExit as stop:
-        code = stop.code
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def test_plan_json_has_the_contract_keys_and_values(capsys):

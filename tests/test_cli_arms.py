@@ -5,23 +5,13 @@ from __future__ import annotations
 import csv
 import json
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
-from loopkin.cli import main
+from cli_run import run
 from urdf_maker import write
-
-
-def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[Any, str, str]:
-    try:
-        code = main(list(argv))
-    except SystemExit as stop:
-        code = stop.code
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def test_arms_lists_every_arm(capsys: pytest.CaptureFixture[str]) -> None:

@@ -12,18 +12,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from cli_run import run
 from loopkin.arms.base import PAPER_CENTRE, PAPER_HEADING
-from loopkin.cli import main
 from urdf_maker import write
-
-
-def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[Any, str, str]:
-    try:
-        code = main(list(argv))
-    except SystemExit as stop:
-        code = stop.code
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 @pytest.fixture(scope="module")
