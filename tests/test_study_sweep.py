@@ -168,6 +168,7 @@ def test_refuses_a_used_folder_and_a_missing_scheduler(tmp_path: Path, capsys: p
     assert (tmp_path / "mine.txt").read_text() == "keep me"
     assert main(["study", "tracking", *ARGS, "--out", str(tmp_path / "new"), "--scheduler", "tcp://127.0.0.1:9"]) == 2
     assert "scheduler: cannot connect" in capsys.readouterr().err
+    assert not (tmp_path / "new").exists()  # nothing written before the cluster answers: a rerun needs no --resume
 
 
 #: A longer sweep (16 points, ~0.1 s each) for the real-SIGINT test: with the 4 points above, an idle machine

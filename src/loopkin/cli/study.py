@@ -84,7 +84,8 @@ def register(commands: Any, parsers: Parsers) -> None:
         description="Simulate the loop on arms with elastic joints (Spong's model, feedforward + motor PD) over "
         "loop radius × speed × stiffness, on a Dask LocalCluster or an existing cluster (--scheduler).",
     )
-    tracking.add_argument("--arm", choices=ARM_CHOICES, default="all", help="arm to sweep (default all)")
+    tracking.add_argument("--arm", choices=ARM_CHOICES, default="all",
+                          help="arm to sweep (default all: the paper's three arms)")  # fmt: skip
     tracking.add_argument("--radius", type=_range, default=_range(DEFAULT_RADIUS), metavar="A:B:N",
                           help=f"loop radii [m], N values from A to B (default {DEFAULT_RADIUS})")  # fmt: skip
     tracking.add_argument("--vmax", type=_range, default=_range(DEFAULT_VMAX), metavar="A:B:N",

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
 
-from loopkin.errors import InvalidInput, OutputExists
+from loopkin.errors import InvalidInput, LoopkinError, OutputExists
 from loopkin.output.files import atomic_write, atomic_write_text
 from loopkin.study.evaluate import COLUMNS, StudyPoint, StudySettings, evaluate
 
@@ -125,8 +125,9 @@ def _settings_record(settings: StudySettings, points: Sequence[StudyPoint]) -> d
     return {"written_by": "loopkin study tracking", "settings": settings.record(), "points": len(points)}
 
 
-def prepare_folder(folder: Path, settings: StudySettings, points: Sequence[StudyPoint], *, resume: bool) -> None:
-    """Create ``folder`` for a new sweep, or check that a resumed one was made with the same settings."""
+def check_folder(folder: Path, settings: StudySettings, *, resume: bool) -> None:
+    """Raise if ``folder`` cannot take a new sweep (or, with ``resume``, is not a sweep with the same settings);
+    writes nothing."""
     folder = Path(folder)
     marker = folder / SETTINGS_FILE
     if folder.exists() and not folder.is_dir():
@@ -140,12 +141,18 @@ def prepare_folder(folder: Path, settings: StudySettings, points: Sequence[Study
                                f"the same settings ({settings.record()}) or another folder")  # fmt: skip
     elif folder.is_dir() and any(folder.iterdir()):
         raise OutputExists("out", str(folder), "it is not empty; resume that sweep or choose another folder")
+
+
+def prepare_folder(folder: Path, settings: StudySettings, points: Sequence[StudyPoint], *, resume: bool) -> None:
+    """Create ``folder`` for a new sweep, or check that a resumed one was made with the same settings."""
+    folder = Path(folder)
+    check_folder(folder, settings, resume=resume)
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as error:
         raise InvalidInput("out", f"cannot create {folder} ({error.strerror})", "a writable folder path") from None
     text = json.dumps(_settings_record(settings, points), indent=2) + "\n"
-    atomic_write_text(marker, text, parameter="out", overwrite=True)
+    atomic_write_text(folder / SETTINGS_FILE, text, parameter="out", overwrite=True)
 
 
 @dataclass(frozen=True)
@@ -219,12 +226,20 @@ def run_sweep(
     settings = StudySettings() if settings is None else settings
     if len({p.key for p in points}) != len(points):
         raise InvalidInput("points", "the grid has repeated points", "distinct (arm, radius, vmax, stiffness)")
-    prepare_folder(folder, settings, points, resume=resume)
+    check_folder(folder, settings, resume=resume)
     wanted = {p.key for p in points}
     done = {_key(row): row for row in read_table(folder) if _key(row) in wanted} if resume else {}
     todo = [p for p in points if p.key not in done]
     order = {p.key: i for i, p in enumerate(points)}
     start = time.perf_counter()
+    own, cluster = client is None, None
+    if own:  # connect before writing anything: an unreachable scheduler leaves no folder behind
+        client, cluster = _client(scheduler, workers) if todo else (None, None)
+    try:
+        prepare_folder(folder, settings, points, resume=resume)
+    except LoopkinError:
+        _close(client if own else None, cluster)
+        raise
 
     def flush() -> float:
         """Rewrite the table; returns how long that took [s]."""
@@ -232,9 +247,6 @@ def run_sweep(
         write_table(folder, sorted(done.values(), key=lambda row: order[_key(row)]))
         return time.perf_counter() - began
 
-    own, cluster = client is None, None
-    if own:
-        client, cluster = _client(scheduler, workers) if todo else (None, None)
     futures: list[Any] = []
     try:
         if client is not None:
@@ -257,13 +269,18 @@ def run_sweep(
         raise
     finally:
         flush()
-        if own and client is not None:
-            client.close()
-        if own and cluster is not None:
-            cluster.close()
+        _close(client if own else None, cluster)
     rows = tuple(sorted(done.values(), key=lambda row: order[_key(row)]))
     return SweepResult(folder=folder, rows=rows, evaluated=len(todo), skipped=len(points) - len(todo),
                        seconds=time.perf_counter() - start)  # fmt: skip
+
+
+def _close(client: Any, cluster: Any) -> None:
+    """Close the ``client`` and ``cluster`` the sweep opened (either may be None)."""
+    if client is not None:
+        client.close()
+    if cluster is not None:
+        cluster.close()
 
 
 def _key(row: dict[str, Any]) -> str:
