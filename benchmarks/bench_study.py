@@ -220,6 +220,10 @@ def throughput(points: list[StudyPoint], rounds: int, block: int, stock: bool = 
     out["plain_process_vs_plain"] = _ratio_stats(times["plain_process"], times["plain"])
     out["dask1_vs_plain"] = _ratio_stats(times["dask1"], times["plain"])
     out["dask_overhead"] = out["dask1_vs_plain"]["of_totals"] - 1.0
+    # The parent also hosts the clusters' schedulers (idle between their blocks, but their event loops share this
+    # process's GIL with the plain loop): the plain process is the stricter baseline.
+    out["dask1_vs_plain_process"] = _ratio_stats(times["dask1"], times["plain_process"])
+    out["dask_overhead_vs_plain_process"] = out["dask1_vs_plain_process"]["of_totals"] - 1.0
     if stock:
         out["dask1_stock_vs_plain"] = _ratio_stats(times["dask1_stock"], times["plain"])
         out["dask_overhead_stock_workers"] = out["dask1_stock_vs_plain"]["of_totals"] - 1.0
