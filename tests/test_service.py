@@ -169,6 +169,14 @@ SAME_WORDS = [
     ("solve", {"arm": "anthropomorphic", "radius": 1e-9}, ["--arm", "anthropomorphic", "--radius", "1e-9"]),
     ("solve", {"arm": "scara", "dt": 0.1}, ["--arm", "scara", "--dt", "0.1"]),
     ("solve", {"arm": "scara", "vmax": 5, "dt": 0.0005}, ["--arm", "scara", "--vmax", "5", "--dt", "0.0005"]),
+    ("solve", {"arm": "xarm7", "hold": {"joint9": 0.1}}, ["--arm", "xarm7", "--hold", "joint9=0.1"]),
+    ("solve", {"arm": "xarm7", "home": {"joint2": 9}}, ["--arm", "xarm7", "--home", "joint2=9"]),
+    (
+        "solve",
+        {"arm": "xarm7", "home": {"joint2": 0.1}, "hold": {"joint2": 0.2}},
+        ["--arm", "xarm7", "--home", "joint2=0.1", "--hold", "joint2=0.2"],
+    ),
+    ("solve", {"arm": "scara", "home": {"theta1": 0}}, ["--arm", "scara", "--home", "theta1=0"]),
 ]
 
 
@@ -411,3 +419,146 @@ def test_arm_record_equals_the_cli(client: TestClient, capsys: pytest.CaptureFix
     records = {record["name"]: record for record in json.loads(out)}
     for name in ("scara", "panda"):
         assert client.get(f"/arms/{name}").json() == records[name]
+
+
+# Peaks of the paper's example on the anthropomorphic arm (read from its own solve) and the limit that each case sets
+# just under one of them (5 % of the peak): the one quantity tightened fails on that joint, the others keep theirs.
+LIMIT_CASES = [  # (joint, file key, quantity, peak field in the JSON)
+    ("theta1", "velocity", "velocity", "qd"),
+    ("theta2", "acceleration", "acceleration", "qdd"),
+    ("theta3", "effort", "effort", "tau"),
+    ("theta2", "upper", "position", "q_max"),
+]
+
+
+def _peak(doc: dict[str, Any], field: str, joint: str) -> float:
+    value = doc["peaks"][field][joint]
+    return float(value if field.startswith("q_") else value["abs_max"])
+
+
+@pytest.mark.parametrize(("joint", "key", "quantity", "peak"), LIMIT_CASES)
+def test_body_limits_fail_a_passing_solve_as_the_cli_limits_file_does(
+    client: TestClient, capsys: pytest.CaptureFixture[str], tmp_path: Path, joint: str, key: str, quantity: str,
+    peak: str,
+) -> None:  # fmt: skip
+    """A limit 5 % under the motion's peak, in the body and in a TOML file given to ``loopkin solve --limits``: the
+    same 422 (JointLimitExceeded on that joint and quantity, the CLI's words); 5 % over it: both pass with the same
+    JSON, whose limits show the new value."""
+    from loopkin.cli.common import one_line
+
+    passing = client.post("/solve", json={"arm": "anthropomorphic"}).json()
+    assert passing["passed"]
+    top = _peak(passing, peak, joint)
+    assert top != 0
+    for margin, fails in ((-0.05, True), (0.05, False)):
+        value = top + margin * abs(top)  # q_max may be negative: below it is top - 5 % of |top|
+        path = tmp_path / f"{margin}.toml"
+        path.write_text(f"[joints.{joint}]\n{key} = {value!r}\n")  # repr: the same float in TOML and JSON
+        code, out, err = cli(capsys, "solve", "--json", "--arm", "anthropomorphic", "--limits", str(path))
+        body = {"arm": "anthropomorphic", "limits": {"joints": [{"joint": joint, key: value}]}}
+        r = client.post("/solve", json=body)
+        if fails:
+            e = r.json()["error"]
+            assert r.status_code == 422 and code == 1
+            assert (e["kind"], e["joint"], e["quantity"]) == ("JointLimitExceeded", joint, quantity)
+            if key == "upper":
+                assert e["limit"] == value and e["value"] > value
+            else:  # a symmetric bound, crossed on either side
+                assert abs(e["limit"]) == value and abs(e["value"]) > value
+            assert json.loads(out)["error"] == e  # --json: the same error document, field for field
+            assert err.split(" (options: ")[0].rstrip("\n") == one_line(f"loopkin solve: error: {e['message']}")
+        else:
+            assert r.status_code == 200 and code == 0, (r.text, err)
+            assert r.json() == json.loads(out) and r.json()["passed"]
+            if key in ("velocity", "effort", "upper"):  # the quantities the solve JSON lists
+                listed = "position_upper" if key == "upper" else key
+                assert r.json()["limits"][listed][joint] == value
+
+
+def test_the_limits_table_sent_back_changes_nothing(client: TestClient) -> None:
+    """GET /arms/NAME/limits sent back whole (null: not limited, as the table means it) gives the same solve."""
+    for name, extra in (("scara", {}), ("ur5", {"dt": 0.004})):
+        table = client.get(f"/arms/{name}/limits").json()
+        plain = client.post("/solve", json={"arm": name, **extra})
+        again = client.post("/solve", json={"arm": name, "limits": table, **extra})
+        assert plain.status_code == again.status_code == 200 and again.json() == plain.json()
+
+
+@pytest.mark.parametrize(
+    ("limits", "parameter", "fragment"),
+    [
+        ({"joints": [{"joint": "theta9", "velocity": 1}]}, "limits.joints.0.joint", "theta1, theta2, theta3"),
+        ({"joints": [{"joint": "theta1", "velocity": -1}]}, "limits.joints.0.velocity", "> 0 [rad/s]"),
+        ({"joints": [{"joint": "theta1", "jerk": 0}]}, "limits.joints.0.jerk", "> 0 [rad/s³]"),
+        ({"joints": [{"joint": "theta1", "speed": 1}]}, "limits.joints.0.speed", "velocity, acceleration, jerk"),
+        ({"joints": [{"joint": "theta1", "effort": "1"}]}, "limits.joints.0.effort", "a finite number > 0"),
+        ({"joints": [{"velocity": 1}]}, "limits.joints.0.joint", "a joint name"),
+        ({"joints": [{"joint": "theta1"}, {"joint": "theta1"}]}, "limits.joints.1.joint", "one row per joint"),
+        ({"joints": [{"joint": "theta1", "kind": "prismatic"}]}, "limits.joints.0.kind", "'revolute'"),
+        ({"joints": [{"joint": "theta1", "units": {"position": "m"}}]}, "limits.joints.0.units", "rad/s"),
+        ({"joints": [{"joint": "theta1", "lower": 1, "upper": 0}]}, "limits", "lower < upper"),
+        ({"arm": "scara"}, "limits.arm", "'anthropomorphic'"),
+        ({"sources": {"speed": "mine"}}, "limits.sources.speed", "velocity, acceleration"),
+        ({"colour": 1}, "limits.colour", "GET /arms/{name}/limits"),
+        ([1], "limits", "GET /arms/{name}/limits"),
+    ],
+)
+def test_bad_body_limits_are_one_line_naming_the_field(client: TestClient, limits: Any, parameter: str,
+                                                       fragment: str) -> None:  # fmt: skip
+    r = client.post("/solve", json={"arm": "anthropomorphic", "limits": limits})
+    assert r.status_code == 422, r.text
+    e = models.ErrorResponse.model_validate(r.json()).error
+    assert e.parameter == parameter and fragment in (e.expected or "") + e.problem, e
+    assert "\n" not in e.message and e.message.startswith(f"{parameter}: ")
+
+
+@pytest.mark.parametrize("literal", [b"Infinity", b"-Infinity", b"NaN", b"1e999"])
+def test_non_finite_body_limits_are_refused(client: TestClient, literal: bytes) -> None:
+    content = b'{"arm": "anthropomorphic", "limits": {"joints": [{"joint": "theta1", "velocity": ' + literal + b"}]}}"
+    r = client.post("/solve", content=content, headers={"Content-Type": "application/json"})
+    e = r.json()["error"]
+    assert r.status_code == 422 and e["parameter"] == "limits.joints.0.velocity" and "null" in e["expected"], e
+
+
+def test_body_limits_belong_to_one_arm_on_replay(client: TestClient) -> None:
+    r = client.post("/replay", json={"limits": {"joints": []}})  # arm "all"
+    assert r.status_code == 422 and r.json()["error"]["parameter"] == "limits"
+    tight = {"joints": [{"joint": "theta1", "velocity": 0.001}]}
+    r = client.post("/replay", json={"arm": "scara", "limits": tight, "dt": 0.005})
+    e = r.json()["error"]
+    assert r.status_code == 422 and (e["joint"], e["quantity"]) == ("theta1", "velocity")
+
+
+def test_openapi_documents_body_limits_hold_and_home(client: TestClient) -> None:
+    """The request's limits rows have the fields of GET /arms/{name}/limits's rows (so a table can be sent back),
+    each with its unit; hold and home are documented on /solve and /replay."""
+    spec = client.get("/openapi.json").json()
+    defs = spec["components"]["schemas"]
+    for body in ("SolveBody", "ReplayBody"):
+        props = defs[body]["properties"]
+        assert _refs(props["limits"]) == ["#/components/schemas/LimitsBody"]
+        assert {"hold", "home"} <= set(props) and "[rad or m]" in props["hold"]["description"]
+    assert set(defs["LimitsBody"]["properties"]) == set(defs["LimitsTable"]["properties"])
+    assert set(defs["LimitsRow"]["properties"]) == set(defs["JointLimitsRow"]["properties"])
+    for name, prop in defs["LimitsRow"]["properties"].items():
+        assert "[" in prop["description"] or "no unit" in prop["description"], name
+
+
+@pytest.mark.parametrize(
+    ("body", "argv"),
+    [
+        ({"hold": {"joint3": 0.1}}, ["--hold", "joint3=0.1"]),
+        ({"home": {"joint3": 0.3}, "hold": {"joint3": 0.3}}, ["--home", "joint3=0.3", "--hold", "joint3=0.3"]),
+        ({"home": {"joint2": 0.2}, "orientation": "axis"}, ["--home", "joint2=0.2", "--orientation", "axis"]),
+    ],
+)
+def test_hold_and_home_equal_the_cli_json(client: TestClient, capsys: pytest.CaptureFixture[str], body: Any,
+                                          argv: list[str]) -> None:  # fmt: skip
+    code, out, err = cli(capsys, "solve", "--json", "--arm", "xarm7", "--dt", "0.004", *argv)
+    r = client.post("/solve", json={"arm": "xarm7", "dt": 0.004, **body})
+    assert code in (0, 1), err
+    assert r.status_code == 200 and r.json() == json.loads(out)
+    plain = client.post("/solve", json={"arm": "xarm7", "dt": 0.004}).json()
+    assert r.json()["peaks"] != plain["peaks"]  # the options changed the motion
+    if "hold" in body:
+        assert r.json()["orientation"]["held"] == body["hold"]

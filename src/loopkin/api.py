@@ -45,6 +45,8 @@ from loopkin.trajectory import CartesianSamples, plan_loop
 if TYPE_CHECKING:
     import pinocchio as pin
 
+    from loopkin.arms.base import ArmSpec
+    from loopkin.limits import LimitsTable
     from loopkin.pipeline import ArmSolution
     from loopkin.robots import Arm
 
@@ -193,16 +195,17 @@ class SolveRequest:
 
     ``branch``: the IK branch to keep (one arm; None: the arm's default, the paper's); ``base``: x, y, z [m] and
     optionally a turn about the vertical axis, yaw [rad] (one arm; None: the arm's default base); ``limits``: a
-    limits file (TOML, :mod:`loopkin.limits`) merged over the arm's own (one arm; a file the process can read, not
-    for untrusted callers); ``validate``: run the cross-checks; ``enforce_limits``: refuse a motion that leaves the
-    joint limits.
+    limits file (TOML, :mod:`loopkin.limits`; a file the process can read, not for untrusted callers) or a
+    :class:`LimitsDocument` (the table of :func:`limits_table`, e.g. from a request body), merged over the arm's own
+    per joint and quantity (one arm); ``validate``: run the cross-checks; ``enforce_limits``: refuse a motion that
+    leaves the joint limits.
     """
 
     path: PlanRequest = field(default_factory=PlanRequest)
     arm: str = ALL_ARMS
     branch: str | None = None
     base: Sequence[float] | None = None
-    limits: str | Path | None = None
+    limits: str | Path | LimitsDocument | None = None
     validate: bool = True
     enforce_limits: bool = True
     ik: str | None = None
@@ -264,7 +267,8 @@ class SolveRequest:
             spec = urdf_spec(self.urdf, self.tool_frame, self.lock, tuple(self.package_dirs))
         else:
             spec = arm_spec(name)
-        arm: Arm = arm_from_spec(with_home(spec, self.home, self.hold), base, limits=self.limits)
+        limits = self.limits.table(spec) if isinstance(self.limits, LimitsDocument) else self.limits
+        arm: Arm = arm_from_spec(with_home(spec, self.home, self.hold), base, limits=limits)
         return arm
 
     def load_arms(self) -> list[Arm]:
@@ -466,6 +470,77 @@ def limits_table(name: str, load: ArmLoader = _default_loader) -> dict[str, Any]
         rows.append(row)
     sources = {q: record["limits_source"].get(q) for q in QUANTITIES}
     return {"arm": record["name"], "joints": rows, "sources": sources}
+
+
+@dataclass(frozen=True)
+class LimitsDocument:
+    """Limits to merge over an arm's own, in the form :func:`limits_table` gives them (``GET /arms/{name}/limits``):
+    ``joints``: rows ``{"joint": NAME, QUANTITY: value, ...}`` with any of ``lower``, ``upper`` (position [rad or
+    m]), ``velocity``, ``acceleration``, ``jerk``, ``effort`` (symmetric bounds, > 0, in the joint's units); a
+    value that is None means not limited (a limits file's ``inf``), a key that is absent keeps the arm's value, as a
+    limits file does. ``kind`` and ``units``, when a row has them (a table sent back as it came), must be the
+    joint's. ``sources``: quantity → where its values come from (None: not said). ``arm``, when given, must be the
+    arm solved. ``parameter`` names the document in errors (each field as ``limits.joints.2.velocity``)."""
+
+    joints: Sequence[Mapping[str, Any]] = ()
+    sources: Mapping[str, str | None] | None = None
+    arm: str | None = None
+    parameter: str = "limits"
+
+    def table(self, spec: ArmSpec) -> LimitsTable:
+        """The :class:`~loopkin.limits.LimitsTable` of this document for arm ``spec``; every field checked (one
+        :class:`InvalidInput` naming it and what would be valid)."""
+        from loopkin.arms.urdf import UnknownJoint
+        from loopkin.limits import FILE_KEYS, QUANTITIES, LimitsTable
+
+        p = self.parameter
+        if self.arm is not None and self.arm != spec.name:
+            raise InvalidInput(f"{p}.arm", f"is {self.arm!r}, but the request solves {spec.name}",
+                               f"{spec.name!r} (or no arm)")  # fmt: skip
+        keys = ("joint", "kind", *FILE_KEYS, "units")
+        joints: dict[str, dict[str, float]] = {}
+        for i, row in enumerate(self.joints):
+            where = f"{p}.joints.{i}"
+            unknown = sorted(set(row) - set(keys))
+            if unknown:
+                raise InvalidInput(f"{where}.{unknown[0]}", f"unknown quantity {unknown[0]!r}",
+                                   f"keys among {', '.join(keys)}")  # fmt: skip
+            name = row.get("joint")
+            if name not in spec.joint_names:
+                raise UnknownJoint(f"{where}.joint", str(name), spec.joint_names)
+            if name in joints:
+                raise InvalidInput(f"{where}.joint", f"joint {name} is given twice", "one row per joint")
+            kind = "revolute" if spec.revolute[spec.joint_names.index(name)] else "prismatic"
+            units = LIMIT_UNITS[kind]
+            if row.get("kind", kind) != kind:
+                raise InvalidInput(f"{where}.kind", f"is {row['kind']!r}, but {name} is {kind}", f"{kind!r} (or none)")
+            if row.get("units", units) != units:
+                raise InvalidInput(f"{where}.units", f"are {row['units']!r}, but {name} is {kind}",
+                                   f"{units} (or none)")  # fmt: skip
+            values: dict[str, float] = {}
+            for key in FILE_KEYS:
+                if key not in row:
+                    continue
+                quantity = "position" if key in ("lower", "upper") else key
+                value = row[key]
+                if value is None:
+                    values[key] = -math.inf if key == "lower" else math.inf
+                    continue
+                bound = key not in ("lower", "upper")
+                valid = (f"a finite number > 0 [{units[quantity]}] (null: not limited)" if bound else
+                         f"a finite number [{units[quantity]}] (null: not limited)")  # fmt: skip
+                if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+                    raise InvalidInput(f"{where}.{key}", f"is {value!r}", valid)
+                if bound and not value > 0.0:
+                    raise InvalidInput(f"{where}.{key}", f"is {value:g}", valid)
+                values[key] = float(value)
+            joints[str(name)] = values
+        sources = {str(k): v for k, v in (self.sources or {}).items() if v is not None}
+        unknown = sorted(set(sources) - set(QUANTITIES))
+        if unknown:
+            raise InvalidInput(f"{p}.sources.{unknown[0]}", f"unknown quantity {unknown[0]!r}",
+                               f"quantities among {', '.join(QUANTITIES)}")  # fmt: skip
+        return LimitsTable(joints=joints, sources=sources, origin=f"the request's {p}")
 
 
 def error_fields(error: LoopkinError) -> dict[str, Any]:

@@ -231,13 +231,14 @@ def shipped_limits(arm: str) -> LimitsTable | None:
 
 
 def arm_limits(
-    arm: str, model: pin.Model, names: tuple[str, ...] | None = None, extra: Path | str | None = None
+    arm: str, model: pin.Model, names: tuple[str, ...] | None = None, extra: Path | str | LimitsTable | None = None
 ) -> JointLimits:
-    """The limits of ``arm``: its URDF's (``model``), merged with the shipped limits file, then with ``extra``."""
+    """The limits of ``arm``: its URDF's (``model``), merged with the shipped limits file, then with ``extra`` (a
+    limits file, or a table already read)."""
     limits = JointLimits.from_model(model, names)
     shipped = shipped_limits(arm)
     if shipped is not None:
         limits = limits.merged(shipped)
     if extra is not None:
-        limits = limits.merged(read_limits_file(extra))
+        limits = limits.merged(extra if isinstance(extra, LimitsTable) else read_limits_file(extra))
     return limits

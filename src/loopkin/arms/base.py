@@ -16,7 +16,7 @@ import pinocchio as pin
 
 from loopkin.errors import InvalidInput
 from loopkin.inputs import FloatArray, as_number, as_point
-from loopkin.limits import JointLimits, arm_limits
+from loopkin.limits import JointLimits, LimitsTable, arm_limits
 
 #: Gravity in the world frame [m/s²] (z up).
 WORLD_GRAVITY = np.array([0.0, 0.0, -9.81])
@@ -126,7 +126,8 @@ class Arm:
     visual_model: pin.GeometryModel
     tool_frame_id: int
     base: pin.SE3
-    limits_file: Path | None = None
+    #: Limits merged over the arm's own: a limits file, or a table already read (:mod:`loopkin.limits`).
+    extra_limits: Path | LimitsTable | None = None
 
     @property
     def name(self) -> str:
@@ -143,10 +144,10 @@ class Arm:
     @functools.cached_property
     def limits(self) -> JointLimits:
         """The joint limits every consumer reads (limit check, fit, figures, service): the URDF's, merged with the
-        limits file loopkin ships for the arm and then with ``limits_file`` (see :mod:`loopkin.limits`)."""
+        limits file loopkin ships for the arm and then with ``extra_limits`` (see :mod:`loopkin.limits`)."""
         # Your own URDF gets no shipped file, whatever its name (a "panda.urdf" of yours is not Franka's Panda).
         shipped = "" if self.spec.source == "urdf" else self.spec.name
-        return arm_limits(shipped, self.model, self.joint_names, self.limits_file)
+        return arm_limits(shipped, self.model, self.joint_names, self.extra_limits)
 
     @property
     def base_rotation(self) -> FloatArray:

@@ -16,6 +16,7 @@ from loopkin.arms.base import WORLD_GRAVITY, Arm, ArmSpec, _check_base, aimed_ba
 from loopkin.arms.paper import ARM_NAMES, _parsed, _spec
 from loopkin.arms.urdf import UnknownJoint, frame_id, parse_urdf
 from loopkin.errors import InvalidInput, UnknownArm
+from loopkin.limits import LimitsTable
 
 #: Every arm by name: the paper's three, then example-robot-data's.
 ALL_ARM_NAMES = ARM_NAMES + erd.ERD_ARM_NAMES
@@ -39,9 +40,10 @@ def parsed_models(spec: ArmSpec) -> tuple[pin.Model, pin.GeometryModel]:
     return parse_urdf(str(spec.urdf_path), spec.package_dirs, tuple(spec.locked.items()))
 
 
-def load_arm(name: str, base: pin.SE3 | None = None, *, limits: Path | str | None = None) -> Arm:
+def load_arm(name: str, base: pin.SE3 | None = None, *, limits: Path | str | LimitsTable | None = None) -> Arm:
     """Load arm ``name`` mounted on ``base`` (world_from_base; default: the arm's ``default_base``), with the
-    limits of an extra limits file ``limits`` (TOML, :mod:`loopkin.limits`) merged over its own.
+    limits of an extra limits file ``limits`` (TOML, :mod:`loopkin.limits`, or a table already read) merged over
+    its own.
 
     The URDF is parsed once per process; every call returns fresh copies of the models, safe to modify.
     Raises :class:`UnknownArm` for a bad name and :class:`UnknownFrame` if the URDF lacks the tool frame.
@@ -49,7 +51,7 @@ def load_arm(name: str, base: pin.SE3 | None = None, *, limits: Path | str | Non
     return arm_from_spec(arm_spec(name), base, limits=limits)
 
 
-def arm_from_spec(spec: ArmSpec, base: pin.SE3 | None = None, *, limits: Path | str | None = None) -> Arm:
+def arm_from_spec(spec: ArmSpec, base: pin.SE3 | None = None, *, limits: Path | str | LimitsTable | None = None) -> Arm:
     """:func:`load_arm` for any registry entry (the paper's arms, example-robot-data, your own URDF)."""
     placed = _check_base(spec.default_base if base is None else base)
     parsed_model, parsed_visual = parsed_models(spec)
@@ -62,7 +64,7 @@ def arm_from_spec(spec: ArmSpec, base: pin.SE3 | None = None, *, limits: Path | 
         visual_model=pin.GeometryModel(parsed_visual),
         tool_frame_id=frame_id(model, spec.tool_frame),
         base=placed,
-        limits_file=None if limits is None else Path(limits),
+        extra_limits=limits if limits is None or isinstance(limits, LimitsTable) else Path(limits),
     )
     if limits is not None:
         _ = arm.limits  # read the file now: a bad file is an error of load_arm, not of a later stage

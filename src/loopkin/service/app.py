@@ -105,6 +105,13 @@ def _parameter(loc: tuple[Any, ...]) -> str:
     return ".".join(parts) if parts else "body"
 
 
+def _expected(parameter: str, default: str) -> str:
+    """What field ``parameter`` accepts (:data:`models.EXPECTED`, list indices as ``*``: ``limits.joints.2.upper``
+    → ``limits.joints.*.upper``), else what its top-level field accepts, else ``default``."""
+    parts = ["*" if p.isdigit() else p for p in parameter.split(".") if p]
+    return models.EXPECTED.get(".".join(parts)) or models.EXPECTED.get(parts[0] if parts else "", default)
+
+
 def _validation_error(_: Request, error: Exception) -> Response:
     """Pydantic's first complaint in the library's format: the field, what is wrong, what it accepts."""
     assert isinstance(error, RequestValidationError)
@@ -117,16 +124,16 @@ def _validation_error(_: Request, error: Exception) -> Response:
                                     "expected": "one JSON object (Content-Type: application/json)",
                                     "message": f"body: {problem}"})  # fmt: skip
     parameter = _parameter(loc)
-    top = parameter.split(".")[0]
     if kind == "extra_forbidden":
-        problem, expected = f"unknown field {parameter!r}", "only the fields of the request (see /docs)"
+        problem = f"unknown field {parameter!r}"
+        expected = _expected(parameter.rpartition(".")[0], "only the fields of the request (see /docs)")
     elif kind == "missing":
-        problem, expected = "is missing", models.EXPECTED.get(top, "a value (see /docs)")
+        problem, expected = "is missing", _expected(parameter, "a value (see /docs)")
     elif parameter == "body":
         problem, expected = first.get("msg", "invalid body"), "one JSON object with the fields of the request"
     else:
         problem = f"{first.get('msg', 'invalid value')} (got {type(first.get('input')).__name__})"
-        expected = models.EXPECTED.get(top, "see /docs")
+        expected = _expected(parameter, "see /docs")
     message = f"{parameter}: {problem}; expected {expected}"
     fields = {"kind": "InvalidInput", "parameter": parameter, "problem": problem, "expected": expected,
               "message": message}  # fmt: skip

@@ -15,6 +15,7 @@ from pydantic.config import JsonDict
 
 from loopkin import api
 
+_BOUND = "a finite number > 0 [rad or m per s^k, N·m or N] or null (not limited)"
 #: What each request field accepts, in the words of the library's errors (for type errors found by pydantic).
 EXPECTED = {
     "B": "three numbers x,y,z [m]",
@@ -39,6 +40,17 @@ EXPECTED = {
     "ik": "analytic, numerical or null",
     "orientation": "fixed, axis, free or null",
     "tool_rpy": "three angles roll, pitch, yaw [rad] or null",
+    "limits": "a limits table as GET /arms/{name}/limits gives it: {joints: [{joint, lower, upper, velocity, "
+    "acceleration, jerk, effort}, …], sources} (numbers in the joint's units; null: not limited)",
+    "limits.joints.*": "a row's keys among joint, kind, lower, upper, velocity, acceleration, jerk, effort, units",
+    "limits.joints.*.joint": "a joint name of the arm (GET /arms/{name}/limits)",
+    "limits.joints.*.kind": "the joint's kind, revolute or prismatic, or none",
+    "limits.joints.*.units": "the joint's units as GET /arms/{name}/limits gives them, or none",
+    **{f"limits.joints.*.{end}": "a finite number [rad or m] or null (not limited)" for end in ("lower", "upper")},
+    **{f"limits.joints.*.{q}": _BOUND for q in ("velocity", "acceleration", "jerk", "effort")},
+    "limits.sources": "quantity → text, quantities among position, velocity, acceleration, jerk, effort",
+    "hold": "an object joint → value [rad or m] (held first, in the order given) or null",
+    "home": "an object joint → value [rad or m] or null",
 }
 
 # Documented only: the count is checked by loopkin.api, in the library's words.
@@ -89,6 +101,46 @@ class PlanBody(PathOptions):
     samples: bool = Field(default=False, description="also return the sampled motion as columns (no unit: a flag)")
 
 
+_LIMIT = "(null: not limited; absent: the arm's own value)"
+
+
+class LimitsRow(BaseModel):
+    """One joint's row of a limits table, as ``GET /arms/{name}/limits`` gives it; only the values given replace
+    the arm's."""
+
+    model_config = _STRICT
+
+    joint: str = Field(description="joint name, one of the arm's (GET /arms/{name}/limits) (no unit)")
+    kind: str | None = Field(default=None, description='"revolute" or "prismatic": if given, the joint\'s own '
+                             "(no unit)")  # fmt: skip
+    lower: float | None = Field(default=None, description=f"lower position limit [rad or m] {_LIMIT}")
+    upper: float | None = Field(default=None, description=f"upper position limit [rad or m] {_LIMIT}")
+    velocity: float | None = Field(default=None, description=f"velocity bound ±, > 0 [rad/s or m/s] {_LIMIT}")
+    acceleration: float | None = Field(default=None, description=f"acceleration bound ±, > 0 [rad/s² or m/s²] "
+                                       f"{_LIMIT}")  # fmt: skip
+    jerk: float | None = Field(default=None, description=f"jerk bound ±, > 0 [rad/s³ or m/s³] {_LIMIT}")
+    effort: float | None = Field(default=None, description=f"effort bound ±, > 0 [N·m or N] {_LIMIT}")
+    units: dict[str, str] | None = Field(default=None, description="the joint's units as GET /arms/{name}/limits "
+                                         "gives them: if given, the joint's own (no unit)")  # fmt: skip
+
+
+class LimitsBody(BaseModel):
+    """Joint limits merged over the arm's own, per joint and quantity, as ``loopkin solve --limits FILE`` merges a
+    limits file: the table of ``GET /arms/{name}/limits`` (sent back whole or in part)."""
+
+    model_config = _STRICT
+
+    arm: str | None = Field(default=None, description="if given, the arm solved (no unit)")
+    joints: list[LimitsRow] = Field(default=[], description="one row per joint to change (no unit: a list)")
+    sources: dict[str, str | None] | None = Field(default=None, description="quantity → where its values come "
+                                                  "from (no unit; null: not said)")  # fmt: skip
+
+    def document(self) -> api.LimitsDocument:
+        """The library's form: only the fields given (an absent value keeps the arm's; null is not limited)."""
+        given = self.model_dump(exclude_unset=True)
+        return api.LimitsDocument(joints=given.get("joints", ()), sources=given.get("sources"), arm=self.arm)
+
+
 def _base(forms: str, most: int) -> Any:
     """The ``base`` field: ``forms`` names the accepted lists, ``most`` their longest length."""
     return Field(default=None, description=f"base position [m] and turn [rad]: {forms}; null: the arm's default base",
@@ -102,11 +154,22 @@ class _ArmBody(PathOptions):
     branch: str | None = Field(default=None, description="IK branch to keep along the path (no unit; one arm); "
                                "null: the arm's default, the paper's formulas")  # fmt: skip
     base: list[float] | None
+    limits: LimitsBody | None = Field(default=None, description="joint limits merged over the arm's own, per joint "
+                                      "and quantity (one arm; `loopkin solve --limits FILE`); null: the arm's "
+                                      "own")  # fmt: skip
+    hold: dict[str, float] | None = Field(default=None, description="redundancy: joint → value [rad or m], the "
+                                          "joints to hold first, in this order, and where (one arm; not the "
+                                          "paper's; `--hold`)")  # fmt: skip
+    home: dict[str, float] | None = Field(default=None, description="joint → value [rad or m] of the home "
+                                          "configuration, the IK's start; the default base follows it (one arm; "
+                                          "not the paper's; `--home`)")  # fmt: skip
 
     def solve_request(self, **options: Any) -> api.SolveRequest:
         """The library's request for this body; ``options`` are the other :class:`loopkin.api.SolveRequest`
         fields this body sets."""
-        return api.SolveRequest(path=self.path_request(), arm=self.arm, branch=self.branch, base=self.base, **options)
+        limits = None if self.limits is None else self.limits.document()
+        return api.SolveRequest(path=self.path_request(), arm=self.arm, branch=self.branch, base=self.base,
+                                limits=limits, hold=self.hold, home=self.home, **options)  # fmt: skip
 
 
 class SolveBody(_ArmBody):
