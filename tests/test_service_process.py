@@ -5,6 +5,7 @@ and stops on SIGINT or SIGTERM leaving no process and no listener behind."""
 from __future__ import annotations
 
 import json
+import math
 import os
 import queue
 import signal
@@ -97,12 +98,13 @@ def _read_response(sock: socket.socket) -> tuple[int, dict[str, str], bytes]:
     headers = {k.strip().lower(): v.strip() for k, v in (h.split(":", 1) for h in header_lines)}
     length = int(headers.get("content-length", -1))
     chunked = headers.get("transfer-encoding") == "chunked"
-    while (length < 0 and not (chunked and body.endswith(b"0\r\n\r\n"))) or len(body) < length:
-        chunk = sock.recv(65536)
+    received = bytearray(body)  # appended in place: a 20 MB body read without quadratic copying
+    while (length < 0 and not (chunked and received.endswith(b"0\r\n\r\n"))) or len(received) < length:
+        chunk = sock.recv(1 << 20)
         if not chunk:
             break
-        body += chunk
-    return int(status_line.split()[1]), headers, _dechunk(body) if chunked else body
+        received += chunk
+    return int(status_line.split()[1]), headers, _dechunk(bytes(received)) if chunked else bytes(received)
 
 
 def _dechunk(data: bytes) -> bytes:
@@ -468,6 +470,69 @@ def test_a_long_handler_is_not_cut_off(slow_server: Server) -> None:
     status, _, response, elapsed = http(slow_server.port, "POST", "/solve", body, timeout=120)
     assert status == 200 and json.loads(response)["arm"] == "anthropomorphic"
     assert elapsed > TIMEOUT, f"the solve took {elapsed:.2f} s: not longer than the timeout, nothing was tested"
+
+
+def _server_end(port: int, client_port: int) -> tuple[str, int] | None:
+    """The server's end of the loopback connection from ``client_port``: its TCP state (hex, as /proc/net/tcp
+    writes it: 01 established) and the bytes in its send queue; None once the server holds no such socket."""
+    for row in Path("/proc/net/tcp").read_text().splitlines()[1:]:
+        fields = row.split()
+        local, remote, state, queues = fields[1], fields[2], fields[3], fields[4]
+        if int(local.split(":")[1], 16) == port and int(remote.split(":")[1], 16) == client_port:
+            return state, int(queues.split(":")[0], 16)
+    return None
+
+
+# dt = 10 µs: about 81 400 samples of the SCARA with their columns, ~22 MB of JSON (~10 MB of CSV): more than the
+# kernel's socket buffers (tcp_wmem/rmem up to 4 MB each here) and uvicorn's 64 KiB high-water mark together hold.
+BIG_SOLVE = json.dumps({"arm": "scara", "dt": 1e-5, "samples": True, "validate": False}).encode()
+
+
+@pytest.mark.parametrize("accept", ["application/json", "text/csv"])
+def test_a_client_that_never_reads_is_dropped_after_the_timeout(slow_server: Server, accept: str) -> None:
+    """A client sends a large /solve and reads nothing: the server's end of the connection fills up and is reset
+    within the timeout of the worker's writing stopping, its unsent bytes dropped (the client can read only what
+    the kernel had passed on, short of the body), while /health answers on other connections to the same (only)
+    worker. Without the write deadline uvicorn held the connection and ~20 MB for as long as the client waited."""
+    port = slow_server.port
+    head = (f"POST /solve HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nAccept: {accept}\r\n"
+            f"Content-Length: {len(BIG_SOLVE)}\r\n\r\n").encode()  # fmt: skip
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as sock:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)  # the client's kernel takes little on its behalf
+        sock.connect(("127.0.0.1", port))
+        client_port = sock.getsockname()[1]
+        sock.sendall(head + BIG_SOLVE)
+        deadline = time.monotonic() + 120  # the solve itself: seconds on a loaded machine
+        while (end := _server_end(port, client_port)) is None or end[1] == 0:
+            assert time.monotonic() < deadline, f"the response never started: {end}"
+            time.sleep(0.02)
+        stalled = time.monotonic()  # the server has bytes it cannot send: the worker's writing is paused
+        for _ in range(3):
+            status, _, _, answered = http(port, "GET", "/health", timeout=5)
+            assert status == 200 and answered < 1.0, answered
+        while (end := _server_end(port, client_port)) is not None:
+            held = time.monotonic() - stalled
+            assert held <= TIMEOUT + LATE, f"the server still holds the connection after {held:.2f} s: {end}"
+            time.sleep(0.02)
+        got = b""
+        sock.settimeout(5)
+        try:
+            while chunk := sock.recv(1 << 20):
+                got += chunk
+        except ConnectionResetError:
+            pass
+    head_part, _, body = got.partition(b"\r\n\r\n")
+    assert head_part.startswith(b"HTTP/1.1 200 ")
+    assert len(body) < 5_000_000, f"read {len(body)} bytes: more than the kernel could have held for the client"
+    # A client that reads gets all of it, with the same timeout (its writing never stays paused that long).
+    status, headers, body, _ = http(port, "POST", "/solve", BIG_SOLVE, extra=f"Accept: {accept}\r\n", timeout=120)
+    assert status == 200
+    samples = math.floor(0.813681 / 1e-5) + 2  # t = 0, dt, 2 dt, …, and t_e (the paper's example: 0.813681 s)
+    if accept == "text/csv":
+        assert body.count(b"\n") == 1 + samples  # the header, then every sample
+    else:
+        assert len(body) == int(headers["content-length"]) and len(json.loads(body)["samples"]["t"]) == samples
+    assert http(port, "GET", "/health")[0] == 200
 
 
 # ----------------------------------------------------------------------------------------------------------------

@@ -37,6 +37,7 @@ def register(commands: Any, parsers: Parsers) -> None:
     serve.add_argument("--port", type=_integer, default=8000, metavar="PORT", help="TCP port (default 8000; 0: any)")
     serve.add_argument("--workers", type=_integer, default=1, metavar="N", help="worker processes (default 1)")
     serve.add_argument("--request-timeout", type=_number, default=DEFAULT_REQUEST_TIMEOUT, metavar="S",
-                       help="seconds a client has to send each whole request, headers and body; a slower one gets "
-                       f"408 and is disconnected (default {DEFAULT_REQUEST_TIMEOUT:g})")  # fmt: skip
+                       help="seconds a client has to send each whole request, headers and body (a slower one gets "
+                       "408 and is disconnected), and to read on while its response waits to be sent (one that "
+                       f"does not is disconnected) (default {DEFAULT_REQUEST_TIMEOUT:g})")  # fmt: skip
     serve.set_defaults(run=run)

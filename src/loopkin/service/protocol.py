@@ -1,4 +1,5 @@
-"""uvicorn's HTTP protocol with a deadline for receiving each request (against slow clients: slowloris).
+"""uvicorn's HTTP protocol with a deadline for receiving each request (against slow clients: slowloris) and one for
+a client that does not read its response.
 
 uvicorn closes a keep-alive connection that stays silent for ``timeout_keep_alive`` seconds, but any byte that
 arrives cancels that timer, and a new connection has none: a client that sends its request line, its headers or its
@@ -9,6 +10,15 @@ then gets ``408`` with the usual ``{"error": {...}}`` body (when no response has
 closed; the request's handler, if it is waiting for the body, sees the client as gone. The time a handler takes
 after the request has arrived is not limited (the deadline stops when the last byte of the body is in).
 
+The write side has a deadline too. uvicorn stops writing when the transport's buffer passes its high-water mark
+(64 KiB, beyond what the kernel's socket buffer holds) and waits, without a timeout, until the client has read it
+down; its keep-alive timer then only calls ``close()``, which waits for the buffer to be sent. A client that sends a
+request and never reads the answer (a 20 MB ``/solve`` with samples) held the connection and the unsent bytes in
+the worker for ever. Here a connection whose writing stays paused for ``request_timeout`` seconds (the client read
+less than the 48 KiB between the high- and low-water marks in that time) is aborted: the buffer dropped, the
+socket reset (with linger 0, so that the kernel drops its queue too), the handler's further sends dropped (uvicorn
+sees the client as gone).
+
 Mixed into uvicorn's httptools protocol (:class:`HttpToolsWithDeadline`, what ``loopkin serve`` runs): it reads the
 request in progress as ``self.cycle`` and its body's end as ``cycle.more_body = False``, which uvicorn's h11
 protocol holds alike (untested there).
@@ -17,6 +27,8 @@ protocol holds alike (untested there).
 from __future__ import annotations
 
 import asyncio
+import socket
+import struct
 from collections.abc import Callable
 from typing import Any
 
@@ -57,6 +69,7 @@ class RequestDeadline:
         self.request_timeout = float(getattr(config, "request_timeout", DEFAULT_REQUEST_TIMEOUT))
         self._deadline: asyncio.TimerHandle | None = None
         self._received: Any = None  # the last request whose body arrived whole
+        self._stalled: asyncio.TimerHandle | None = None  # while writing is paused: when to give up
 
     def _arm(self) -> None:
         self._disarm()
@@ -101,6 +114,31 @@ class RequestDeadline:
             return
         self.transport.close()
 
+    def pause_writing(self) -> None:
+        """The transport's buffer is over its high-water mark: the client has until the timeout to read it down."""
+        super().pause_writing()  # type: ignore[misc]
+        if self._stalled is None:
+            self._stalled = self.loop.call_later(self.request_timeout, self._write_stalled)
+
+    def resume_writing(self) -> None:
+        super().resume_writing()  # type: ignore[misc]
+        self._unstall()
+
+    def _unstall(self) -> None:
+        if self._stalled is not None:
+            self._stalled.cancel()
+            self._stalled = None
+
+    def _write_stalled(self) -> None:
+        """Writing stayed paused for the timeout: drop the connection and what it still buffers (``close()`` would
+        wait for the client to read it)."""
+        self._stalled = None
+        sock = self.transport.get_extra_info("socket")
+        if sock is not None:  # linger 0: the kernel resets the connection and frees its send queue at once (a plain
+            # close leaves the socket orphaned in FIN-WAIT-1, still holding its megabytes, until TCP gives up)
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack("ii", 1, 0))
+        self.transport.abort()  # connection_lost follows: the cycle is marked disconnected, its drain released
+
     def connection_made(self, transport: asyncio.BaseTransport) -> None:
         super().connection_made(transport)  # type: ignore[misc]
         self._update()
@@ -115,6 +153,7 @@ class RequestDeadline:
 
     def connection_lost(self, exc: Exception | None) -> None:
         self._disarm()
+        self._unstall()
         super().connection_lost(exc)  # type: ignore[misc]
         if connection_closed is not None:
             connection_closed()
