@@ -457,8 +457,6 @@ def task_checks(
     run on the nv joint coordinates (continuous joints as unwrapped angles)."""
     model, frame = arm.model, arm.tool_frame_id
     m = motion
-    jumps = plan.acceleration_jumps  # q̈ jumps where the path's acceleration does (T1, T2 of a loop)
-    kinetic, potential = energies(model, data, m.q, m.qd)
     orientation: tuple[Check, ...] = ()
     if task.mode != "free":
         orientation = (check_orientation(model, data, frame, m.q, task),
@@ -467,8 +465,30 @@ def task_checks(
         check_fk(model, data, frame, m.q, points_base, TOL_FK if solver == "analytic" else TOL_POSITION, solver),
         *orientation,
         *_task_ik_checks(arm, task, solver, m.q, points_base),
+        *_motion_checks(plan, arm, data, m, tau, velocity, acceleration, joint_coordinates(model, m.q)),
+    )
+
+
+def _motion_checks(
+    plan: Plan,
+    arm: Arm,
+    data: pin.Data,
+    motion: JointTrajectory,
+    tau: FloatArray,
+    velocity: FloatArray,
+    acceleration: FloatArray,
+    coordinates: FloatArray,
+) -> tuple[Check, ...]:
+    """The checks every solution gets after those of its IK: the tool's velocity and acceleration (base frame) by
+    the Jacobian, q̇ and q̈ against finite differences of ``coordinates`` (N, nv) [rad or m] and of q̇, gravity, the
+    CRBA and the power balance."""
+    model, frame = arm.model, arm.tool_frame_id
+    m = motion
+    jumps = plan.acceleration_jumps  # q̈ jumps where the path's acceleration does (T1, T2 of a loop)
+    kinetic, potential = energies(model, data, m.q, m.qd)
+    return (
         *check_tool_motion(model, data, frame, m.q, m.qd, m.qdd, velocity, acceleration),
-        check_finite_differences("fd_qd", m.t, joint_coordinates(model, m.q), m.qd, jumps, "rad/s|m/s"),
+        check_finite_differences("fd_qd", m.t, coordinates, m.qd, jumps, "rad/s|m/s"),
         check_finite_differences("fd_qdd", m.t, m.qd, m.qdd, jumps, "rad/s²|m/s²"),
         check_gravity(model, data, m.q),
         check_crba(model, data, m.q, m.qd, m.qdd, tau),
@@ -539,18 +559,9 @@ def validation_checks(
     velocity: FloatArray,
     acceleration: FloatArray,
 ) -> tuple[Check, ...]:
-    """Every cross-check of one arm's solution (see :mod:`loopkin.crosschecks`)."""
-    model, frame = arm.model, arm.tool_frame_id
-    m = motion
-    jumps = plan.acceleration_jumps  # q̈ jumps where the path's acceleration does (T1, T2 of a loop)
-    kinetic, potential = energies(model, data, m.q, m.qd)
+    """Every cross-check of one arm's solution on the paper's path (see :mod:`loopkin.crosschecks`)."""
     return (
-        check_fk(model, data, frame, m.q, points_base),
+        check_fk(arm.model, data, arm.tool_frame_id, motion.q, points_base),
         *numerical_ik_checks(arm, points_base),
-        *check_tool_motion(model, data, frame, m.q, m.qd, m.qdd, velocity, acceleration),
-        check_finite_differences("fd_qd", m.t, m.q, m.qd, jumps, "rad/s|m/s"),
-        check_finite_differences("fd_qdd", m.t, m.qd, m.qdd, jumps, "rad/s²|m/s²"),
-        check_gravity(model, data, m.q),
-        check_crba(model, data, m.q, m.qd, m.qdd, tau),
-        check_power(m.t, tau, m.qd, kinetic, potential, jumps),
+        *_motion_checks(plan, arm, data, motion, tau, velocity, acceleration, motion.q),
     )

@@ -187,13 +187,25 @@ def parse_lock(text: str) -> tuple[str, float]:
     return name, number
 
 
-def parse_whole(text: str, minimum: int, *, noun: str = "a whole number", below: str = " is too few; expected") -> int:
-    """An integer ≥ ``minimum``; else an argparse error, ``'TEXT' is not {noun}`` or ``'TEXT'{below} at least N``."""
+def parse_whole(
+    text: str,
+    minimum: int | None = None,
+    maximum: int | None = None,
+    *,
+    noun: str = "a whole number",
+    below: str = " is too few; expected",
+) -> int:
+    """An integer, ≥ ``minimum`` and ≤ ``maximum`` where given; else an argparse error: ``'TEXT' is not {noun}``,
+    with both bounds ``'TEXT' is out of range; expected MIN to MAX``, else ``'TEXT'{below} at least MIN``. (A range
+    the command checks itself, with its own words, is left to it: no bounds.)"""
     try:
         value = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not {noun}") from None
-    if value < minimum:
+    if minimum is not None and maximum is not None:
+        if not minimum <= value <= maximum:
+            raise argparse.ArgumentTypeError(f"{text!r} is out of range; expected {minimum} to {maximum}")
+    elif minimum is not None and value < minimum:
         raise argparse.ArgumentTypeError(f"{text!r}{below} at least {minimum}")
     return value
 

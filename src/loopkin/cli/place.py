@@ -6,7 +6,7 @@ import argparse
 import json
 from typing import Any
 
-from loopkin.cli.common import Parsers, arms_from_args, parse_number, plan_from_args, task_options
+from loopkin.cli.common import Parsers, arms_from_args, parse_number, parse_whole, plan_from_args, task_options
 
 
 def run(args: argparse.Namespace) -> int:
@@ -31,13 +31,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if not 1 <= value <= 1000:
-        raise argparse.ArgumentTypeError(f"{text!r} is out of range; expected 1 to 1000")
-    return value
+    return parse_whole(text, 1, 1000)
 
 
 def register(commands: Any, parsers: Parsers) -> None:

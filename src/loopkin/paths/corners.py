@@ -44,7 +44,8 @@ TRANSITIONS = ("none", "clothoid")
 MIN_CORNER_SINE = 1e-9
 
 
-def _unit(v: FloatArray) -> FloatArray:
+def unit(v: FloatArray) -> FloatArray:
+    """``v`` (3,) divided by its length (not checked for zero: the callers pass directions of checked legs)."""
     out: FloatArray = v / np.linalg.norm(v)
     return out
 
@@ -137,8 +138,8 @@ def turn(M: FloatArray, a_hat: FloatArray, e_hat: FloatArray, R: float, L: float
         raise InvalidInput("clothoid_length", f"L={L:.6g} m exceeds {limit} at this corner",
                            f"a clothoid length <= {limit} (R = {R:.6g} m, Θ = {angle:.6g} rad)")  # fmt: skip
     L = min(L, R * angle)
-    side = _unit(e_hat - cosine * a_hat)  # in the plane, perpendicular to â, towards ê
-    back = _unit(-a_hat + cosine * e_hat)  # perpendicular to ê, towards −â
+    side = unit(e_hat - cosine * a_hat)  # in the plane, perpendicular to â, towards ê
+    back = unit(-a_hat + cosine * e_hat)  # perpendicular to ê, towards −â
     n_in, n_out = (-side, -back) if long_way else (side, back)
     for frame in (np.column_stack([a_hat, n_in, np.cross(a_hat, n_in)]),
                   np.column_stack([-e_hat, n_out, np.cross(-e_hat, n_out)])):  # fmt: skip

@@ -30,6 +30,7 @@ from loopkin.paths.corners import (
     loop_pieces,
     size_for,
     turn,
+    unit,
 )
 from loopkin.paths.path import CornerMark, OnPath, Path, PathTiming, Piece
 from loopkin.paths.segments import Line
@@ -222,7 +223,7 @@ def _resolve(points: FloatArray, k: int, options: PolylineOptions) -> tuple[floa
     """(R, L, how) for corner k (1-based): how is "delta"/"radius" for a plain loop (the paper's own fit)."""
     strategy = options.corners[k - 1]
     name = f"c{k}"
-    a_hat, e_hat = _unit(points[k] - points[k - 1]), _unit(points[k + 1] - points[k])
+    a_hat, e_hat = unit(points[k] - points[k - 1]), unit(points[k + 1] - points[k])
     long_way = strategy == "loop"
     L_of_R = _clothoid_length(options, name, options.v_max)
     deflection = math.acos(float(np.clip(a_hat @ e_hat, -1.0, 1.0)))
@@ -250,11 +251,6 @@ def _resolve(points: FloatArray, k: int, options: PolylineOptions) -> tuple[floa
     if long_way and options.transition == "none":
         return R, 0.0, "radius"
     return R, float(L_of_R(R)), None
-
-
-def _unit(v: FloatArray) -> FloatArray:
-    out: FloatArray = v / np.linalg.norm(v)
-    return out
 
 
 def _leg_pieces(name: str, start: FloatArray, end: FloatArray, v0: float, v1: float, v: float) -> list[Piece]:
@@ -288,7 +284,7 @@ def _plan(
         if strategy == "stop":
             built[k] = ("stop", None, [], None)
             continue
-        a_hat, e_hat = _unit(points[k] - points[k - 1]), _unit(points[k + 1] - points[k])
+        a_hat, e_hat = unit(points[k] - points[k - 1]), unit(points[k + 1] - points[k])
         if corner_sine(a_hat, e_hat) < MIN_CORNER_SINE:
             straight = a_hat @ e_hat > 0
             raise DegenerateCorner("corners", f"corner {name} (waypoint {k}): the legs are collinear ("
