@@ -17,7 +17,7 @@ from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_typestore
 from ruamel.yaml import YAML
 
-from loopkin.cli import main
+from cli_run import run as run_cli  # the in-process CLI runner beside the tests
 from loopkin.crosschecks import tool_positions
 from loopkin.errors import InvalidInput, JointLimitExceeded, OutputExists
 from loopkin.joint_motion import JointTrajectory
@@ -448,16 +448,6 @@ def test_rate_csv_is_the_plan_solved_at_the_rate(tmp_path: Path, plan: LoopTraje
 
 
 # ----------------------------------------------------------------------------------------------------------- CLI
-
-
-def run_cli(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
-    """Run the CLI in-process; argparse's own errors exit through SystemExit, ours return the status."""
-    try:
-        code = main(list(argv))
-    except SystemExit as stop:
-        code = int(stop.code or 0)
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def test_cli_export_rosbag_and_csv(tmp_path: Path, capsys: pytest.CaptureFixture[str],

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 from fastapi.testclient import TestClient
 
+from cli_run import run as cli  # the in-process CLI runner beside the tests
 from loopkin import __version__, api
-from loopkin.cli import main
 from loopkin.robots import ARM_NAMES, arm_spec
 from loopkin.service import models
 from loopkin.service.app import MAX_BODY_BYTES, MAX_SAMPLES, create_app
@@ -23,15 +23,6 @@ from loopkin.service.app import MAX_BODY_BYTES, MAX_SAMPLES, create_app
 def client() -> Iterator[TestClient]:
     with TestClient(create_app()) as c:  # the context runs the lifespan: the arms are loaded
         yield c
-
-
-def cli(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
-    try:
-        code = main(list(argv))
-    except SystemExit as stop:
-        code = int(stop.code or 0)
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def test_health_names_version_and_loaded_arms(client: TestClient) -> None:
@@ -562,3 +553,15 @@ def test_hold_and_home_equal_the_cli_json(client: TestClient, capsys: pytest.Cap
     assert r.json()["peaks"] != plain["peaks"]  # the options changed the motion
     if "hold" in body:
         assert r.json()["orientation"]["held"] == body["hold"]
+
+
+def test_hold_and_home_reach_the_rules_on_replay(client: TestClient, capsys: pytest.CaptureFixture[str],
+                                                 tmp_path: Path) -> None:  # fmt: skip
+    """/replay takes hold and home as /solve does: refused on a paper arm in the CLI's words."""
+    page = tmp_path / "replay.html"
+    code, _, err = cli(capsys, "replay", "--arm", "scara", "--hold", "theta1=0", "--html", str(page))
+    assert not page.exists()
+    r = client.post("/replay", json={"arm": "scara", "hold": {"theta1": 0}})
+    e = r.json()["error"]
+    assert r.status_code == 422 and code == 2 and e["parameter"] == "hold"
+    assert f"--hold: {e['problem']}" in err
