@@ -141,6 +141,10 @@ def write_figures(folder: Path, rows: Sequence[dict[str, Any]], tolerance: float
             ax.loglog([r["radius"] * 1e3 for r in line], [max(r["path_max"], 1e-12) * 1e3 for r in line], "o-",
                       label=_label(k))  # fmt: skip
         ax.axhline(tolerance * 1e3, color="k", ls=":", lw=1, label=f"tolerance {tolerance * 1e3:g} mm")
+        ticks = sorted({r["radius"] * 1e3 for r in mine})
+        if len(ticks) <= 8:  # the swept radii, in plain millimetres on the log axis
+            ax.set_xticks(ticks, labels=[f"{t:.3g}" for t in ticks])
+            ax.set_xticks([], minor=True)
         ax.set(xlabel="loop radius R [mm]", ylabel="largest path error [mm]", title=f"{arm} at v_max = {v:g} m/s")
         ax.legend(fontsize=8)
         written.append(save_figure(fig, folder / f"error_vs_radius_{arm}.png", overwrite=True))
