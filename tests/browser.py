@@ -213,7 +213,8 @@ def hue_mask(
     h = 60.0 * h
     saturation = np.where(top > 0.0, chroma / np.where(top > 0.0, top, 1.0), 0.0)
     distance = np.abs((h - hue + 180.0) % 360.0 - 180.0)
-    return (chroma > 0.0) & (distance <= width) & (saturation >= min_saturation) & (top >= min_value)
+    mask = (chroma > 0.0) & (distance <= width) & (saturation >= min_saturation) & (top >= min_value)
+    return np.asarray(mask, dtype=np.bool_)
 
 
 class DevTools:
@@ -223,7 +224,7 @@ class DevTools:
     exceptions are collected in :attr:`errors`. Use as a context manager; closing kills Chromium's process group.
     """
 
-    def __init__(self, url: str, *, size: tuple[int, int] = (1280, 960), timeout: float = 30.0) -> None:
+    def __init__(self, url: str, *, size: tuple[int, int] = (1280, 960), timeout: float = 120.0) -> None:
         import fcntl
         import json
 
@@ -318,10 +319,11 @@ class DevTools:
         elif event.get("method") == "Runtime.consoleAPICalled" and params.get("type") == "error":
             self.errors.append(" ".join(str(a.get("value", a)) for a in params.get("args", [])))
 
-    def evaluate(self, expression: str) -> object:
-        """The value of the JavaScript ``expression`` in the page (JSON-serialisable values)."""
+    def evaluate(self, expression: str, *, await_promise: bool = False) -> object:
+        """The value of the JavaScript ``expression`` in the page (JSON-serialisable values); with
+        ``await_promise``, the value the promise it gives resolves to."""
         result: dict[str, Any] = self._call(
-            "Runtime.evaluate", session=True, expression=expression, returnByValue=True
+            "Runtime.evaluate", session=True, expression=expression, returnByValue=True, awaitPromise=await_promise
         )["result"]
         if result.get("subtype") == "error":
             raise AssertionError(f"{expression}: {result.get('description')}")
@@ -339,6 +341,16 @@ class DevTools:
             if time.monotonic() > deadline:
                 raise AssertionError(f"waited {timeout} s for {what}: {expression} is {value!r}")
             time.sleep(0.05)
+
+    def frames(self, count: int = 3) -> None:
+        """Return once the page has drawn ``count`` more animation frames: whatever its ``requestAnimationFrame``
+        callbacks do (the overlay's clock and labels, meshcat's render) has then run since this call, however slowly
+        the machine draws (a fixed sleep would guess at that)."""
+        step = "() => (--left > 0 ? requestAnimationFrame(step) : done(true))"
+        script = (
+            f"new Promise((done) => {{ let left = {int(count)}; const step = {step}; requestAnimationFrame(step) }})"
+        )
+        self.evaluate(script, await_promise=True)
 
     def screenshot(self, png: Path) -> Path:
         """The page as it is now, written to ``png``."""
@@ -367,3 +379,51 @@ class DevTools:
                 os.close(fd)
         self._log.close()
         shutil.rmtree(self._work, ignore_errors=True)
+
+
+#: The replay page's clock (``t = 0.123 s``, or ``t = 0.123 s (paused)``; ``''`` while the page loads).
+CLOCK = "(document.getElementById('loopkin-time')?.textContent ?? '')"
+
+#: True, and the page's animation paused, if it is playing and its clock reads a time in [{lo}, {hi}] [s].
+_PAUSE_INSIDE = """(() => {{
+  const m = /^t = (\\d+\\.\\d+) s$/.exec({clock});
+  if (m === null || !viewer.animator.playing || Number(m[1]) < {lo} || Number(m[1]) > {hi}) return false;
+  viewer.animator.pause();
+  return true;
+}})()"""
+
+
+def shots_while_playing(
+    page: Path, moments: Sequence[tuple[Path, float, float]], *, timeout: float = 120.0
+) -> tuple[list[float], list[str]]:
+    """Screenshots of loopkin's replay HTML ``page`` as it plays its animation by itself (looping), at moments the
+    page's clock tells, not at guessed delays (``--virtual-time-budget`` puts the animation at a different phase in
+    every run: 150 ms showed it at t = 0.16-0.41 s, 1100 ms at 0.06-0.48 s in four runs each).
+
+    In one :class:`DevTools` Chromium, for each ``(png, lo, hi)``: wait until the playing animation shows a trajectory
+    time in [``lo``, ``hi``] [s], pause it there (in the same script that read the clock), let the page draw the
+    paused frame, screenshot it to ``png``, then let it play on. A pause that lands outside the window (the clock
+    read one frame before) is let go and the next pass waited for. ``timeout`` [s] bounds each moment's wait only.
+    Returns the paused times [s] as the clock reads them (to the millisecond) and the JavaScript errors logged.
+    """
+    import time
+
+    paused = re.compile(r"t = (\d+\.\d{3}) s \(paused\)")
+    with DevTools(page.resolve().as_uri()) as tab:
+        times = []
+        for png, lo, hi in moments:
+            deadline = time.monotonic() + timeout
+            while True:
+                remaining = max(0.0, deadline - time.monotonic())
+                tab.wait_for(_PAUSE_INSIDE.format(clock=CLOCK, lo=lo, hi=hi), remaining, f"t in [{lo}, {hi}] s")
+                tab.frames()
+                text = str(tab.evaluate(CLOCK))
+                match = paused.fullmatch(text)
+                assert match, f"the paused page's clock reads {text!r}"
+                if lo <= float(match[1]) <= hi:
+                    break
+                tab.evaluate("viewer.animator.play(); true")
+            tab.screenshot(png)
+            times.append(float(match[1]))
+            tab.evaluate("viewer.animator.play(); true")
+        return times, list(tab.errors)

@@ -35,6 +35,18 @@ def listening(pid: int) -> list[tuple[str, int]]:
     return found
 
 
+def sockets(pid: int) -> int:
+    """How many sockets (TCP, UDP or Unix: its connections, listeners and the event loop's own) process ``pid``
+    has open (from /proc)."""
+    count = 0
+    for fd in Path(f"/proc/{pid}/fd").iterdir():
+        try:
+            count += os.readlink(fd).startswith("socket:[")
+        except OSError:  # closed meanwhile
+            continue
+    return count
+
+
 def children(pid: int) -> list[int]:
     path = Path(f"/proc/{pid}/task/{pid}/children")
     return [int(x) for x in path.read_text().split()] if path.exists() else []

@@ -308,7 +308,8 @@ GREEN = np.array([0.0, 1.0, 0.0, 1.0])  # the arm is painted pure green for the 
 
 @pytest.mark.browser
 def test_page_renders_and_moves_in_chromium(tmp_path: Path, replay_arms: dict[str, ReplayArm]) -> None:
-    """Two screenshots at different moments: arm and path drawn, the arm moved, no JavaScript error."""
+    """Two screenshots at different moments of the page's own playback (paused there when its clock shows a time
+    early on, then one later on, t_N / 4 or more apart): arm and path drawn, the arm moved, no JavaScript error."""
     browser.require_chromium()
     arm = replay_arms["anthropomorphic"]
     painted = pin.GeometryModel(arm.visual_model)
@@ -320,24 +321,29 @@ def test_page_renders_and_moves_in_chromium(tmp_path: Path, replay_arms: dict[st
     broken = tmp_path / "broken.html"
     broken.write_text("<html><head></head><body><script>console.error('bad'); null.x;</script></body></html>")
 
-    early, late, control = browser.screenshots(
-        [(page, tmp_path / "early.png", 150), (page, tmp_path / "late.png", 1100), (broken, tmp_path / "x.png", 100)]
-    )
+    (control,) = browser.screenshots([(broken, tmp_path / "x.png", 100)])
     assert len(control.errors) >= 2, f"the error hook must see console.error and the TypeError: {control.console}"
+    with browser.DevTools(broken.resolve().as_uri()) as tab:
+        tab.wait_for("document.readyState === 'complete'", 60.0, "the broken page to load")
+        assert len(tab.errors) >= 2, f"DevTools must report console.error and the TypeError: {tab.errors}"
 
+    early, late = tmp_path / "early.png", tmp_path / "late.png"
+    moments = [(early, 0.05 * t[-1], 0.3 * t[-1]), (late, 0.55 * t[-1], 0.85 * t[-1])]  # [s] of the trajectory
+    times, errors = browser.shots_while_playing(page, moments)
+    assert errors == [], f"JavaScript errors in {page}: {errors}"
+    print(f"paused at t = {times} s")
     images = []
-    for shot in (early, late):
-        assert shot.errors == (), f"JavaScript errors in {shot.png}: {shot.errors}"
-        rgb = browser.load_rgb(shot.png)
+    for png in (early, late):
+        rgb = browser.load_rgb(png)
         robot = browser.hue_mask(rgb, hue=120.0, width=10.0, min_saturation=0.85, min_value=0.15).sum()
         path = browser.hue_mask(rgb, hue=300.0, width=15.0, min_saturation=0.5, min_value=0.5).sum()
         # ≥ 5000 px of arm (it covers ~10⁵ at 1280×960; meshcat's green y axis adds ~300); ≥ 5 px of the 6 cm loop
         # (≈ 25 px, part of it hidden behind the tool).
-        assert robot > 5000, f"arm not drawn in {shot.png}: {robot} green pixels"
-        assert path >= 5, f"path not drawn in {shot.png}: {path} magenta pixels"
+        assert robot > 5000, f"arm not drawn in {png}: {robot} green pixels"
+        assert path >= 5, f"path not drawn in {png}: {path} magenta pixels"
         images.append(rgb.astype(int))
     changed = (np.abs(images[0] - images[1]).sum(axis=-1) > 30).sum()
-    assert changed > 200, f"the arm did not move between {early.png} and {late.png}: {changed} pixels changed"
+    assert changed > 200, f"the arm did not move between {early} and {late}: {changed} pixels changed"
 
 
 CYAN_TOOL = dict(hue=180.0, width=12.0, min_saturation=0.8, min_value=0.6)  # TOOL_COLOUR 0x00FFFF
@@ -553,7 +559,7 @@ _LABELS = """Object.fromEntries([...document.querySelectorAll('.loopkin-label')]
   .filter(([text, [x, y]]) => x >= 0 && x <= 1280 && y >= 0 && y <= 960))"""
 #: Hues [deg] of the markers' colours (MARKER_COLOURS) that stand apart from the sky, the arms, the path and the tool.
 MARKER_HUES = {"B": 345.4, "M": 52.2, "T1": 127.5, "T2": 24.8}
-_CLOCK = "(document.getElementById('loopkin-time')?.textContent ?? '')"  # '' while the page loads
+_CLOCK = browser.CLOCK  # '' while the page loads
 
 
 @pytest.mark.browser
@@ -625,11 +631,15 @@ def test_live_page_shows_the_loop_view_labels_and_clock(tmp_path: Path) -> None:
             assert isinstance(labels, dict) and set(MARKER_NAMES) <= set(labels), f"labels in the loop view: {labels}"
             # meshcat's own animation, sent after the stream (it may arrive after the last time): once played and
             # moved, the clock follows it
-            page.wait_for("viewer.animator.actions.length > 0", 30.0, "the animation sent after the stream")
+            page.wait_for("viewer.animator.actions.length > 0", 60.0, "the animation sent after the stream")
+            # the overlay notes a new animation in its next frame and follows only later changes of its time: moved
+            # before that frame (this script runs within milliseconds of the animation's arrival), the clock would
+            # never follow it
+            page.frames()
             page.evaluate("viewer.animator.play(); viewer.animator.pause(); viewer.animator.seek(0.3 * 12); true")
-            page.wait_for(f"{_CLOCK} === 't = 0.300 s (paused)'", 10.0, "the clock to follow the animation")
+            page.wait_for(f"{_CLOCK} === 't = 0.300 s (paused)'", 60.0, "the clock to follow the animation")
             page.evaluate("viewer.animator.seek(viewer.animator.duration); true")  # back to t_N, as the stream ended
-            page.wait_for(f"{_CLOCK} === {final + ' (paused)'!r}", 10.0, "the clock to follow the animation")
+            page.wait_for(f"{_CLOCK} === {final + ' (paused)'!r}", 60.0, "the clock to follow the animation")
             rgb = browser.load_rgb(page.screenshot(tmp_path / "live-end.png"))
             for name, hue in MARKER_HUES.items():  # each label at its marker (E is under the tool at t_N)
                 blob = browser.hue_mask(rgb, hue=hue, width=10.0, min_saturation=0.6, min_value=0.3)
@@ -639,8 +649,8 @@ def test_live_page_shows_the_loop_view_labels_and_clock(tmp_path: Path) -> None:
                 assert off <= 15.0, f"label {name} is {off:.0f} px from its marker"
 
             page.evaluate("document.querySelector('#loopkin-views button[data-view=scene]').click()")
-            page.wait_for("document.querySelector('button.on').dataset.view === 'scene'", 10.0, "the scene view")
-            time.sleep(0.5)  # a few frames drawn from the new camera
+            page.wait_for("document.querySelector('button.on').dataset.view === 'scene'", 60.0, "the scene view")
+            page.frames()  # labels placed from the new camera (meshcat renders it, then the overlay projects)
             labels = page.evaluate(_LABELS)
             assert isinstance(labels, dict) and set(labels) == set(ARM_NAMES), f"labels in the scene view: {labels}"
             rgb = browser.load_rgb(page.screenshot(tmp_path / "live-scene.png"))

@@ -41,22 +41,27 @@ def test_real_meshes_in_the_page(tmp_path: Path, name: str) -> None:
 @pytest.mark.browser
 @pytest.mark.parametrize("name", ["ur5", "panda"])
 def test_real_meshes_render_and_move_in_chromium(tmp_path: Path, name: str) -> None:
-    """Two screenshots: the robot's meshes drawn and moved (≥ 100 pixels changed), no JavaScript error.
+    """Two screenshots at different moments of the page's own playback (early on, and t_N / 4 or more later, as
+    its clock shows): the robot's meshes drawn and moved (≥ 100 pixels changed), no JavaScript error.
 
     The meshes (COLLADA) bring their own materials, white/grey/black; meshcat's sky is saturated blue. Robot pixels
     are the unsaturated ones (HSV saturation < 0.2): ≥ 20 000 of the 1.2 M (the robot covers ~10⁵; meshcat's thin
     grid lines ~5 000)."""
     browser.require_chromium()
-    page, _ = _replay(name, tmp_path)
-    early, late = browser.screenshots([(page, tmp_path / "early.png", 150), (page, tmp_path / "late.png", 1100)])
+    page, replay = _replay(name, tmp_path)
+    t_end = (replay.q.shape[0] - 1) * DT
+    early, late = tmp_path / "early.png", tmp_path / "late.png"
+    times, errors = browser.shots_while_playing(page, [(early, 0.05 * t_end, 0.3 * t_end),
+                                                       (late, 0.55 * t_end, 0.85 * t_end)])  # fmt: skip
+    assert errors == [], f"JavaScript errors in {page}: {errors}"
+    print(f"paused at t = {times} s")
     images = []
-    for shot in (early, late):
-        assert shot.errors == (), f"JavaScript errors in {shot.png}: {shot.errors}"
-        rgb = browser.load_rgb(shot.png)
+    for png in (early, late):
+        rgb = browser.load_rgb(png)
         value = rgb.max(axis=-1).astype(float)
         saturation = (value - rgb.min(axis=-1)) / np.maximum(value, 1.0)
         robot = int((saturation < 0.2).sum())
-        assert robot > 20_000, f"{name} not drawn in {shot.png}: {robot} unsaturated pixels"
+        assert robot > 20_000, f"{name} not drawn in {png}: {robot} unsaturated pixels"
         images.append(rgb.astype(int))
     changed = (np.abs(images[0] - images[1]).sum(axis=-1) > 30).sum()
-    assert changed > 100, f"{name} did not move between {early.png} and {late.png}: {changed} pixels changed"
+    assert changed > 100, f"{name} did not move between {early} and {late}: {changed} pixels changed"

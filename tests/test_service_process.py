@@ -20,7 +20,7 @@ from typing import Any
 
 import pytest
 
-from processes import children, gone, listening, port_free  # beside the tests (pytest puts tests/ on sys.path)
+from processes import children, gone, listening, port_free, sockets  # beside the tests (pytest puts tests/ on sys.path)
 
 pytestmark = pytest.mark.skipif(not Path("/proc/net/tcp").exists(), reason="needs Linux /proc for the sockets")
 
@@ -331,11 +331,20 @@ def slow_server() -> Iterator[Server]:
     s.stop()
 
 
+def _connect(port: int, timeout: float) -> tuple[float, socket.socket]:
+    """A connection to the server, and the time [s, perf_counter] just before connecting: the server's clock starts
+    when it accepts, after that moment. (Read after connecting, the time could be later than the server's start: on
+    a busy machine the test may run again only some 100 ms after the kernel completed the connection, and a cut at
+    the timeout would then seem early.)"""
+    start = time.perf_counter()
+    return start, socket.create_connection(("127.0.0.1", port), timeout=timeout)
+
+
 def _trickle(port: int, head: bytes, drip: bytes, *, every: float = 0.2, give_up: float = 10.0) -> tuple[bytes, float]:
     """Send ``head``, then one byte of ``drip`` every ``every`` seconds (cycling); return what the server sent
-    before closing the connection and the seconds from connecting until it closed."""
-    with socket.create_connection(("127.0.0.1", port), timeout=give_up) as sock:
-        start = time.perf_counter()
+    before closing the connection and the seconds from starting to connect until it closed (see :func:`_connect`)."""
+    start, sock = _connect(port, give_up)
+    with sock:
         sock.sendall(head)
         sock.settimeout(every)
         got, i = b"", 0
@@ -381,8 +390,8 @@ def test_slow_headers_are_cut_off_at_the_request_timeout(slow_server: Server, wh
 
 
 def _silent(port: int, give_up: float = 10.0) -> tuple[bytes, float]:
-    with socket.create_connection(("127.0.0.1", port), timeout=give_up) as sock:
-        start = time.perf_counter()
+    start, sock = _connect(port, give_up)
+    with sock:
         got = b""
         while chunk := sock.recv(65536):
             got += chunk
@@ -406,35 +415,68 @@ def test_a_slow_body_is_cut_off_and_the_next_request_gets_its_own_clock(slow_ser
     assert TIMEOUT - 0.05 <= elapsed <= TIMEOUT + LATE, f"closed after {elapsed:.2f} s"
 
 
-def test_many_slow_clients_do_not_hold_the_server(slow_server: Server) -> None:
-    """300 connections dripping their headers: /health answers meanwhile, every one is closed after the timeout,
-    and the worker holds no connection afterwards."""
-    conns = []
-    start = time.perf_counter()
-    for _ in range(300):
-        sock = socket.create_connection(("127.0.0.1", slow_server.port), timeout=5)
-        sock.sendall(b"GET /health HTTP/1.1\r\nHost: x\r\n")
-        sock.setblocking(False)
-        conns.append(sock)
-    status, _, _, answered = http(slow_server.port, "GET", "/health", timeout=5)
-    assert status == 200 and answered < 1.0, answered
-    open_ = set(range(len(conns)))
-    while open_ and time.perf_counter() - start < TIMEOUT + LATE + 3.0:
-        for i in list(open_):
-            try:
-                conns[i].send(b"X")
-                if conns[i].recv(65536) == b"":
+#: [s] the --request-timeout of the many-slow-clients test: long enough that /health, asked once the 300 slow
+#: connections are open, is answered before the first could be cut even on a busy machine (it takes 0.1-1.3 s there)
+MANY_TIMEOUT = 5.0
+
+
+def test_many_slow_clients_do_not_hold_the_server() -> None:
+    """300 connections dripping their headers: /health is answered while every one of them is still open, every one
+    is closed after the timeout, and the server holds no more sockets afterwards than before."""
+    s = Server("--workers", "1", "--request-timeout", str(MANY_TIMEOUT))
+    try:
+        before = sockets(s.proc.pid)
+        conns = []
+        start = time.perf_counter()  # before the first connection: the server cuts none before start + MANY_TIMEOUT
+        for _ in range(300):
+            sock = socket.create_connection(("127.0.0.1", s.port), timeout=30)
+            sock.sendall(b"GET /health HTTP/1.1\r\nHost: x\r\n")
+            sock.setblocking(False)
+            conns.append(sock)
+        made = time.perf_counter()
+        status, _, _, _ = http(s.port, "GET", "/health", timeout=30)
+        answered = time.perf_counter() - start
+        assert status == 200
+        # "meanwhile": none of the 300 has been cut yet (nor can have been, before the timeout)
+        assert answered < MANY_TIMEOUT, f"/health answered after {answered:.2f} s, when the slow ones may be cut"
+        held = sum(_still_open(sock) for sock in conns)
+        assert held == len(conns), f"only {held} of {len(conns)} slow connections open when /health answered"
+        open_ = set(range(len(conns)))
+        while open_ and time.perf_counter() - made < MANY_TIMEOUT + LATE + 1.0:  # + 1 s: polled every 0.2 s
+            for i in list(open_):
+                try:
+                    conns[i].send(b"X")
+                    if conns[i].recv(65536) == b"":
+                        open_.discard(i)
+                except BlockingIOError:
+                    pass
+                except OSError:  # reset or broken pipe: closed by the server
                     open_.discard(i)
-            except BlockingIOError:
-                pass
-            except OSError:  # reset or broken pipe: closed by the server
-                open_.discard(i)
-        time.sleep(0.2)
-    elapsed = time.perf_counter() - start
-    for sock in conns:
-        sock.close()
-    assert not open_, f"{len(open_)} of {len(conns)} slow connections still open after {elapsed:.1f} s"
-    assert http(slow_server.port, "GET", "/health")[0] == 200
+            time.sleep(0.2)
+        elapsed = time.perf_counter() - start
+        for sock in conns:
+            sock.close()
+        assert not open_, f"{len(open_)} of {len(conns)} slow connections still open after {elapsed:.1f} s"
+        assert http(s.port, "GET", "/health")[0] == 200
+        after = sockets(s.proc.pid)  # the /health connection just answered may still be closing: wait for it
+        deadline = time.monotonic() + 30.0
+        while after > before and time.monotonic() < deadline:
+            time.sleep(0.1)
+            after = sockets(s.proc.pid)
+        assert after <= before, f"the server holds {after} sockets, {before} before the slow clients"
+    finally:
+        s.stop()
+
+
+def _still_open(sock: socket.socket) -> bool:
+    """Whether the server has neither closed nor answered ``sock`` (non-blocking; reads nothing)."""
+    try:
+        sock.recv(1, socket.MSG_PEEK)
+    except BlockingIOError:  # nothing to read: still waiting for the rest of its request
+        return True
+    except OSError:  # reset
+        return False
+    return False  # the 408 or the end of the stream
 
 
 def test_the_timeout_reaches_every_worker() -> None:
@@ -467,7 +509,8 @@ def test_a_long_handler_is_not_cut_off(slow_server: Server) -> None:
     # dt = 10 µs: about 81 400 samples (under the 100 000 cap), several seconds with the checks even on an idle machine
     # (at 30 µs an idle machine could answer within the 1 s timeout, leaving nothing tested)
     body = json.dumps({"arm": "anthropomorphic", "dt": 1e-5, "validate": True}).encode()
-    status, _, response, elapsed = http(slow_server.port, "POST", "/solve", body, timeout=120)
+    # 600 s only bounds a hang: the solve took 10-32 s at load 7-11 (a few seconds idle)
+    status, _, response, elapsed = http(slow_server.port, "POST", "/solve", body, timeout=600)
     assert status == 200 and json.loads(response)["arm"] == "anthropomorphic"
     assert elapsed > TIMEOUT, f"the solve took {elapsed:.2f} s: not longer than the timeout, nothing was tested"
 
