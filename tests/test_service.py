@@ -263,6 +263,29 @@ def test_malformed_bodies_are_4xx(client: TestClient, content: bytes, status: in
     assert r.json()["error"]["problem"]
 
 
+@pytest.mark.parametrize(
+    ("path", "content", "parameter"),
+    [
+        ("/plan", b'{"vmax": 0.25, "vmax": 0.3}', "vmax"),
+        ("/solve", b'{"arm": "xarm7", "hold": {"joint2": 0.1, "joint2": 0.2}}', "hold.joint2"),
+        ("/solve", b'{"arm": "xarm7", "home": {"joint3": 0.3}, "hold": {"joint3": 0.3, "joint3": 0.3}}', "hold.joint3"),
+        ("/plan", b'{"B": [0.5, 0.5, 1], "corner": {"x": 1, "x": 1}}', "corner.x"),
+        ("/solve", b'{"arm": "scara", "limits": {"joints": [{"joint": "theta1", "effort": 1, "effort": 2}]}}',
+         "limits.joints.0.effort"),
+    ],
+)  # fmt: skip
+def test_a_key_given_twice_is_422_naming_it(client: TestClient, path: str, content: bytes, parameter: str) -> None:
+    """JSON parsers keep the last of two equal keys; the service refuses them (the CLI refuses --hold j=1 --hold
+    j=2), naming the key's path, even when both values are equal and whatever else the body holds."""
+    r = client.post(path, content=content, headers={"Content-Type": "application/json"})
+    assert r.status_code == 422, r.text
+    error = r.json()["error"]
+    assert error["parameter"] == parameter and "twice" in error["message"], error
+    once = content.replace(b', "joint2": 0.2', b"").replace(b', "vmax": 0.3', b"")
+    if once != content:  # the same body with the key once is not refused for it
+        assert "twice" not in client.post(path, content=once, headers={"Content-Type": "application/json"}).text
+
+
 def test_unknown_routes_and_methods(client: TestClient) -> None:
     r = client.get("/nope")
     assert r.status_code == 404 and "POST /plan" in r.json()["error"]["expected"]

@@ -8,6 +8,7 @@ columns serialised from the arrays, no Python lists). Arms are loaded once per w
 
 from __future__ import annotations
 
+import json
 import os
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
@@ -17,7 +18,7 @@ from typing import Any, TypeVar
 import anyio
 import numpy as np
 import orjson
-from fastapi import FastAPI, Request
+from fastapi import Depends, FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import HTMLResponse, Response, StreamingResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
@@ -154,6 +155,43 @@ def _http_error(request: Request, error: Exception) -> Response:
     fields = {"kind": "HTTPError", "parameter": parameter, "problem": problem, "expected": expected,
               "message": problem}  # fmt: skip
     return error_response(status, fields, headers=getattr(error, "headers", None))
+
+
+class _Pairs(list[tuple[str, Any]]):
+    """A JSON object as the list of its (key, value) pairs, duplicates kept (``json.loads``'s object_pairs_hook)."""
+
+
+def _first_repeated_key(node: Any, path: tuple[str, ...] = ()) -> str | None:
+    """The dotted path of the first key that appears twice in one object of ``node`` (depth first), else None."""
+    if isinstance(node, _Pairs):
+        seen: set[str] = set()
+        for key, value in node:
+            if key in seen:
+                return ".".join((*path, key))
+            seen.add(key)
+            if (found := _first_repeated_key(value, (*path, key))) is not None:
+                return found
+    elif isinstance(node, list):
+        for i, value in enumerate(node):
+            if (found := _first_repeated_key(value, (*path, str(i)))) is not None:
+                return found
+    return None
+
+
+async def unique_keys(request: Request) -> None:
+    """Refuse a JSON body in which one object names a key twice (``{"hold": {"j": 1, "j": 2}}``): every JSON parser,
+    pydantic's too, silently keeps the last value, where the CLI refuses ``--hold j=1 --hold j=2``. FastAPI has read
+    and parsed the body before this runs (a malformed one is already a 400), so this is a second parse of a few
+    hundred bytes."""
+    body = await request.body()
+    if not body:
+        return
+    try:
+        parsed = json.loads(body, object_pairs_hook=_Pairs)
+    except (ValueError, RecursionError):
+        return  # not JSON this parser takes: FastAPI's own parse and validation answer it
+    if (repeated := _first_repeated_key(parsed)) is not None:
+        raise InvalidInput(repeated, "is given twice in one JSON object", "each key once (a parser keeps the last)")
 
 
 class BodyLimit:
@@ -293,6 +331,7 @@ def create_app(engine: Engine | None = None) -> FastAPI:
         "same engine and rules as the `loopkin` CLI. SI units throughout (m, s, rad, N·m). No authentication: "
         "serve on loopback.",
         lifespan=lifespan,
+        dependencies=[Depends(unique_keys)],
     )
     app.state.engine = engine
     app.add_exception_handler(LoopkinError, _loopkin_error)
