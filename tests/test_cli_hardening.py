@@ -354,3 +354,32 @@ def test_version_and_help() -> None:
     assert "--slowdown" in replay and "--speed" not in replay
     top = cli("--help").stdout
     assert "``" not in top and "130" in top
+
+
+def test_help_never_shows_a_python_value_as_a_default() -> None:
+    """Every command's --help: no "(default: [])" (what the repeatable options showed) nor any other Python list or
+    tuple; the repeatable options say what giving none means (in-process, the same parser as the command line)."""
+    import argparse
+
+    from loopkin.cli.common import Parser
+
+    parser = build_parser()
+    (commands,) = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    seen = 0
+    for name, command in commands.choices.items():
+        text = " ".join(command.format_help().split())  # argparse wraps to the terminal's width
+        assert not re.search(r"default: *[\[(]", text), (name, re.findall(r"\(default: *[\[(][^)]*\)", text))
+        seen += "--lock JOINT=VALUE" in text
+    assert seen >= 5, "the commands that take an arm (solve, replay, fit, place, compare, export) were looked at"
+    solve = " ".join(commands.choices["solve"].format_help().split())
+    assert "remove a joint, fixed at VALUE [rad or m] (repeatable) (default: none)" in solve
+    assert "besides the URDF's own (repeatable) (default: none)" in solve
+    assert "default: the arm's own list at its home values" in solve and "hold_order" in solve
+    # the rule itself, on an option of each kind
+    probe = Parser(prog="probe")
+    probe.add_argument("--none", action="append", default=[], help="a repeatable option")
+    probe.add_argument("--some", action="append", default=["a", "b"], help="one preset")
+    probe.add_argument("--point", default=(0.5, 0.25), help="a point")
+    text = " ".join(probe.format_help().split())
+    assert "a repeatable option (default: none)" in text and "one preset (default: a, b)" in text
+    assert "a point (default: 0.5,0.25)" in text

@@ -149,6 +149,8 @@ class HelpFormatter(argparse.HelpFormatter):
         if "default" in text or action.default in (None, False, argparse.SUPPRESS) or not action.option_strings:
             return text
         default = action.default
+        if isinstance(default, list):  # a repeatable option (action="append"): what it means to give none
+            return f"{text} (default: none)" if not default else f"{text} (default: {', '.join(map(str, default))})"
         shown = ",".join(f"{v:g}" for v in default) if isinstance(default, tuple) else f"{default}"
         return f"{text} (default: {shown})"
 
@@ -310,10 +312,12 @@ def arm_options() -> Parser:
     own.add_argument("--lock", type=parse_lock, action="append", default=[], metavar="JOINT=VALUE",
                      help="remove a joint, fixed at VALUE [rad or m] (repeatable)")  # fmt: skip
     own.add_argument("--package-dir", action="append", default=[], metavar="DIR",
-                     help="folder that package:// mesh paths resolve against (repeatable)")  # fmt: skip
+                     help="folder that package:// mesh paths resolve against, besides the URDF's own "
+                     "(repeatable)")  # fmt: skip
     own.add_argument("--hold", type=parse_lock, action="append", default=[], metavar="JOINT=VALUE",
-                     help="redundancy: hold this joint at VALUE [rad or m] (repeatable, held in this order; also "
-                     "for the example-robot-data arms)")  # fmt: skip
+                     help="redundancy: hold this joint at VALUE [rad or m] (repeatable, held in this order, before "
+                     "the arm's own hold list; also for the example-robot-data arms; default: the arm's own list "
+                     "at its home values, hold_order in `loopkin arms --json`)")  # fmt: skip
     own.add_argument("--home", type=parse_lock, action="append", default=[], metavar="JOINT=VALUE",
                      help="set a joint of the home configuration (the IK's start; the default base follows it; "
                      "repeatable; also for the example-robot-data arms)")  # fmt: skip
