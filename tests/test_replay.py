@@ -675,6 +675,137 @@ def test_live_page_shows_the_loop_view_labels_and_clock(tmp_path: Path) -> None:
             proc.wait()
 
 
+def _live_cli(*args: str) -> subprocess.Popen[str]:
+    return subprocess.Popen([sys.executable, "-m", "loopkin.cli", "replay", "--arm", "all", "--dt", str(DT), *args],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+
+
+def _read_until(proc: subprocess.Popen[str], prefix: str, timeout: float = 120.0) -> str:
+    """The replay's output up to and including its first line starting with ``prefix`` (``timeout`` [s] bounds a
+    hang only: it reads in a thread, the output arrives when the machine gets to it)."""
+    import threading
+
+    assert proc.stdout is not None
+    stdout = proc.stdout
+    lines: list[str] = []
+    found = threading.Event()
+
+    def read() -> None:
+        for line in stdout:
+            lines.append(line)
+            if line.startswith(prefix):
+                found.set()
+                return
+
+    threading.Thread(target=read, daemon=True).start()
+    if not found.wait(timeout):
+        raise AssertionError(f"no line starting {prefix!r} within {timeout} s: {''.join(lines)!r}")
+    return "".join(lines)
+
+
+def _stop_live(proc: subprocess.Popen[str]) -> None:
+    proc.send_signal(signal.SIGINT)
+    assert proc.wait(timeout=60) == 0, proc.communicate()
+
+
+@pytest.mark.browser
+def test_live_replay_at_opens_paused_there(tmp_path: Path) -> None:
+    """``loopkin replay --at S`` without --html streams nothing and waits for no browser: the page opens paused at
+    t = S (the clock says so) with the SCARA's tool where the HTML page paused at S shows it (≤ 5 px: the same scene
+    and camera drawn by the same code), and ``#t=`` in its URL moves it (≥ 40 px, as between the HTML page's two
+    times in the test above). ``--at`` outside the trajectory is refused in one line before any server starts."""
+    browser.require_chromium()
+    at, later = 0.51, 0.2  # [s] (0.51: between two key frames, 1/30 s apart at slowdown 1)
+    refused = subprocess.run([sys.executable, "-m", "loopkin.cli", "replay", "--arm", "scara", "--dt", str(DT),
+                              "--at", "5"], capture_output=True, text=True, timeout=120)  # fmt: skip
+    lines = refused.stderr.splitlines()
+    assert refused.returncode == 2 and len(lines) == 1 and "at" in lines[0], refused.stderr
+    assert "meshcat" not in refused.stdout, "refused before any server started"
+
+    html = tmp_path / "at.html"
+    done = subprocess.run([sys.executable, "-m", "loopkin.cli", "replay", "--arm", "all", "--dt", str(DT), "--view",
+                           "loop-scara", "--at", str(at), "--html", str(html)], capture_output=True, text=True,
+                          timeout=300)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    (shot,) = browser.screenshots([(html, tmp_path / "html.png", 1500)])
+    assert shot.errors == (), shot.errors
+    _, expected = path_and_tool_in_loop_view(shot.png)
+
+    proc = _live_cli("--view", "loop-scara", "--at", str(at))
+    try:
+        output = _read_until(proc, "paused at")
+        assert "waiting for a browser" not in output, output
+        url = re.search(r"open (http://127\.0\.0\.1:\d+/static/)", output)
+        assert url, output
+        with browser.DevTools(url[1]) as page:
+            page.wait_for(f"{_CLOCK} === 't = {at:.3f} s (paused)'", 60.0, f"the clock to show t = {at} s paused")
+            page.frames()
+            _, centre = path_and_tool_in_loop_view(page.screenshot(tmp_path / "live-at.png"))
+            off = float(np.linalg.norm(centre - expected))
+            print(f"live tool {off:.1f} px from the HTML page's at t = {at} s")
+            assert off <= 5.0, f"the live page paused at {at} s shows the tool {off:.1f} px from the HTML page's"
+            page.evaluate(f"location.hash = 'view=loop-scara&t={later}'; true")
+            page.wait_for(f"{_CLOCK} === 't = {later:.3f} s (paused)'", 60.0, f"the clock to show t = {later} s")
+            page.frames()
+            _, moved_to = path_and_tool_in_loop_view(page.screenshot(tmp_path / "live-later.png"))
+            moved = float(np.linalg.norm(moved_to - centre))
+            assert moved >= 40.0, f"#t={later} moved the tool {moved:.0f} px, not ≥ 40"
+            assert page.errors == [], page.errors
+        _stop_live(proc)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
+@pytest.mark.browser
+def test_a_page_opened_after_the_live_stream_shows_the_scene_and_the_final_pose(tmp_path: Path) -> None:
+    """A first page starts the stream (at real speed); once it has ended and that page is closed, a second page
+    gets the whole scene from the server: the clock at t_N, the SCARA's tool at the E marker (its centre ≤ 15 px
+    from E's label, which sits at the marker's origin), every marker labelled; the scene view shows every arm's name
+    and the three paths; and meshcat's animation, moved to t = 0.3 s, moves the tool (≥ 40 px) with the clock."""
+    browser.require_chromium()
+    t_end = plan_loop(B, M, E, v_max=0.25, delta=0.02).sample_uniform(DT).t[-1]
+    final = f"t = {t_end:.3f} s"
+    proc = _live_cli("--view", "loop-scara")
+    try:
+        url = re.search(r"open (http://127\.0\.0\.1:\d+/static/)", _read_until(proc, "waiting for a browser"))
+        assert url
+        with browser.DevTools(url[1]) as first:
+            _read_until(proc, "replayed")
+            first.wait_for("viewer.animator.actions.length > 0", 60.0, "the animation, sent after the stream")
+        with browser.DevTools(url[1]) as page:
+            page.wait_for(f"{_CLOCK} === {final!r} && viewer.animator.actions.length > 0", 60.0, "the scene")
+            page.frames()
+            labels = page.evaluate(_LABELS)
+            assert isinstance(labels, dict) and set(MARKER_NAMES) <= set(labels), f"labels in the loop view: {labels}"
+            _, tool = path_and_tool_in_loop_view(page.screenshot(tmp_path / "late-end.png"))
+            off = float(np.linalg.norm(tool[::-1] - labels["E"]))  # (x, y) [px]
+            print(f"tool {off:.1f} px from E")
+            assert off <= 15.0, f"the late page shows the tool {off:.0f} px from E, not at the end of the motion"
+
+            page.evaluate("viewer.animator.play(); viewer.animator.pause(); viewer.animator.seek(0.3); true")
+            page.wait_for(f"{_CLOCK} === 't = 0.300 s (paused)'", 60.0, "the clock to follow the animation")
+            page.frames()
+            _, moved_to = path_and_tool_in_loop_view(page.screenshot(tmp_path / "late-0.3.png"))
+            moved = float(np.linalg.norm(moved_to - tool))
+            assert moved >= 40.0, f"the animation moved the tool {moved:.0f} px in the late page, not ≥ 40"
+
+            page.evaluate("document.querySelector('#loopkin-views button[data-view=scene]').click()")
+            page.wait_for("document.querySelector('button.on').dataset.view === 'scene'", 60.0, "the scene view")
+            page.frames()
+            labels = page.evaluate(_LABELS)
+            assert isinstance(labels, dict) and set(labels) == set(ARM_NAMES), f"labels in the scene view: {labels}"
+            path = browser.hue_mask(browser.load_rgb(page.screenshot(tmp_path / "late-scene.png")), **MAGENTA_PATH)
+            assert path.sum() >= 30, f"paths not drawn in the late page's scene view: {path.sum()} pixels"
+            assert page.errors == [], page.errors
+        _stop_live(proc)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
 def test_live_server_keeps_the_last_value_of_each_property() -> None:
     """The live clock sets a property 30 times a second; loopkin's server keeps only its last value for pages that
     open later (meshcat's own keeps every one), and other properties beside it."""

@@ -15,8 +15,6 @@ def run(args: argparse.Namespace) -> int:
 
     if args.html is None and args.force:
         raise InvalidInput("force", "--force only applies to --html", "--force together with --html PATH")
-    if args.html is None and args.at is not None:
-        raise InvalidInput("at", "--at only applies to --html", "--at together with --html PATH")
     result = solve_all(args, validate=False)  # the replay shows the motion only: no cross-checks
     arms = replay_arms(result.trajectory, result.solutions)
     t = result.samples.t
@@ -26,7 +24,7 @@ def run(args: argparse.Namespace) -> int:
         )
         emit(f"replay written to {path}")
     else:
-        serve_live(arms, t, slowdown=args.slowdown, zmq_url=args.zmq_url, view=args.view)
+        serve_live(arms, t, slowdown=args.slowdown, zmq_url=args.zmq_url, view=args.view, at=args.at)
     return 0
 
 
@@ -38,7 +36,8 @@ def register(commands: Any, parsers: Parsers) -> None:
     replay.add_argument("--view", default="scene", metavar="NAME",
                         help="camera preset shown first: scene or loop-<arm> (a button for each)")  # fmt: skip
     replay.add_argument("--at", type=parse_number, default=None, metavar="S",
-                        help="with --html: open paused at trajectory time S [s] (or #t=S in its URL)")  # fmt: skip
+                        help="open the page paused at trajectory time S [s] (or #t=S in its URL); live: nothing "
+                        "is streamed, the page opens paused there")  # fmt: skip
     replay.add_argument("--zmq-url", metavar="URL", help="use a running meshcat server (tcp://127.0.0.1:6000)")
     replay.add_argument("--force", action="store_true", help="overwrite an existing --html file")
     replay.set_defaults(run=run)

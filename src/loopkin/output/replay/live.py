@@ -284,6 +284,7 @@ def serve_live(
     wait_for_browser: bool = True,
     fps: float = DEFAULT_FPS,
     view: str = "scene",
+    at: float | None = None,
 ) -> None:
     """Replay the arms live in meshcat, then keep the scene until Ctrl-C or SIGTERM.
 
@@ -298,7 +299,10 @@ def serve_live(
     The page of the server started here (or of another loopkin server) has the HTML file's camera presets (``view``
     is the one it opens with; a button for each, and ``#view=NAME`` in its URL), labels and clock: the clock shows
     the trajectory time of the frame last sent, and the time of the page's animation once that is played. A plain
-    ``meshcat-server`` shows the scene without them. Other parameters as :func:`write_replay_html`.
+    ``meshcat-server`` shows the scene without them. With ``at`` (a trajectory time [s] in [t_0, t_N]) nothing is
+    streamed and no browser waited for: the arms are placed at the key frame nearest ``at`` and the page opens
+    paused at ``at`` as the HTML file does (its animation moved there; "Animations → play" plays on from there, and
+    ``#t=SECONDS`` in its URL moves it). Other parameters as :func:`write_replay_html`.
     """
     import zmq
 
@@ -306,7 +310,8 @@ def serve_live(
     motions, layout, tau = _prepare(arms, t, slowdown, offsets, fps)
     times = np.asarray(t, dtype=float)
     span = (float(times[0]), float(times[-1]))
-    config = _overlay_config(arms, layout, span, float(slowdown), view, seek=False)
+    # seek: the page's animation is the playback (only when paused at ``at``: otherwise the stream moves the arms)
+    config = _overlay_config(arms, layout, span, float(slowdown), view, at, seek=at is not None)
     shown = np.minimum(span[0] + tau / float(slowdown), span[1])  # [s] the trajectory time of each key frame
     server: _ServerProcess | None = None
     window = None
@@ -323,15 +328,25 @@ def serve_live(
             window.zmq_socket.setsockopt(zmq.RCVTIMEO, int(_SERVER_TIMEOUT * 1000))
             print(f"meshcat replay: open {web_url}  (Ctrl-C to stop)", flush=True)
             _build_scene(vis, arms, motions, layout, config)
-            _publish_time(vis, span[0])
+            if at is None:
+                _publish_time(vis, span[0])
+            else:  # for a plain meshcat page; loopkin's page moves the animation to ``at`` itself
+                nearest = int(np.argmin(np.abs(shown - at)))
+                for motion, label in zip(motions, layout.labels, strict=True):
+                    _show_frame(vis, f"loopkin/{label}", motion, nearest)
+                _publish_time(vis, float(at))
             if open_browser:
                 webbrowser.open(web_url, new=2)
-            if wait_for_browser and server is not None:
+            if at is None and wait_for_browser and server is not None:
                 print("waiting for a browser to open the page ...", flush=True)
                 _wait_for_browser(window, server)
-            _stream(vis, motions, layout, tau, shown)
+            if at is None:
+                _stream(vis, motions, layout, tau, shown)
             vis.set_animation(_animation(motions, layout, tau, fps), play=False)
-            print(f"replayed {tau[-1]:.3f} s; the scene stays until Ctrl-C", flush=True)
+            if at is None:
+                print(f"replayed {tau[-1]:.3f} s; the scene stays until Ctrl-C", flush=True)
+            else:
+                print(f"paused at t = {at:g} s; the scene stays until Ctrl-C", flush=True)
             while True:  # keep the scene; notice a server that dies meanwhile
                 time.sleep(_SERVER_POLL)
                 _server_died(server)

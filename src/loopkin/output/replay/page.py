@@ -42,7 +42,8 @@ var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
 
 #: The page's own controls, set up (again) whenever the scene's ``loopkin_config`` arrives or changes: camera
 #: presets (buttons and ``#view=NAME`` in the URL), a pause at a trajectory time (``#t=SECONDS``, or the config's
-#: ``at``; in the HTML page only, whose animation is the playback), labels projected every frame (HTML over the canvas,
+#: ``at``; where the animation is the playback: the HTML page, and the live one paused at ``at``, whose animation
+#: arrives after the config and is paused when it does), labels projected every frame (HTML over the canvas,
 #: at the drawn objects' origins), and the trajectory time. In a loop view the arm's path and markers are drawn over
 #: its links (from below, the flange and wrist of some arms hide the loop). The clock shows whichever changed last:
 #: the time the live replay publishes (``loopkin_time``) or the animation's, t = t_0 + τ / slowdown of its playback
@@ -149,6 +150,7 @@ OVERLAY_JS = """
       return;
     }
     const clamped = Math.min(Math.max(t, C.t0), C.t1);
+    animator.play();  // an animation never played (the live one) moves nothing when only seeked
     animator.pause();
     animator.seek((clamped - C.t0) * C.slowdown);
     shown = clamped;
@@ -172,9 +174,10 @@ OVERLAY_JS = """
     }
     // the animation's time as meshcat shows it: the latest of its actions (a clip may be shorter than the others)
     const now = animator.actions.length ? Math.max(...animator.actions.map((a) => a.time)) : null;
-    if (animator.actions !== actions) {  // a new animation
+    if (animator.actions !== actions) {  // a new animation (live: after the config; paused at `at` if asked)
       actions = animator.actions;
-      actionTime = now;
+      if (C.seek) applyTime(params().t === undefined ? C.at : params().t);
+      actionTime = animator.actions.length ? Math.max(...animator.actions.map((a) => a.time)) : null;
     } else if (now !== null && now !== actionTime) {
       actionTime = now;
       if (animator.actions.some((a) => a.isScheduled())) {  // it moves the arms only once it has been played

@@ -124,8 +124,8 @@ def _overlay_config(
     """The page overlay's views, labels, clock and pause time as msgpack-ready data (see :data:`.page.OVERLAY_JS`).
 
     ``span``: (t_0, t_N) [s]; ``view``: the preset shown first; ``at``: a trajectory time [s] to open paused at;
-    ``seek``: the page's animation is the playback (the HTML file), so ``at`` and ``#t=`` move it; the live replay
-    moves the arms itself and publishes its time instead.
+    ``seek``: the page's animation is the playback (the HTML file, and the live replay paused at ``at``), so ``at``
+    and ``#t=`` move it; the live replay that streams moves the arms itself and publishes its time instead.
     """
     views = _views(arms, layout)
     names = [v.name for v in views]
