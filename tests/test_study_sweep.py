@@ -206,3 +206,41 @@ def test_readme_gives_the_worker_settings_for_a_cluster() -> None:
     readme = (Path(__file__).parents[1] / "README.md").read_text()
     for name, value in WORKER_ENVIRONMENT.items():
         assert f"{name}={value}" in readme, name
+
+
+def test_a_failing_gather_is_raised_not_waited_for(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A gather that fails (here the client's ``_gather`` raising the AssertionError tornado raised once in
+    bench_study.py) ends the sweep with that error and the finished rows on disk. With ``as_completed(...,
+    with_results=True)`` the error was lost inside the event loop and the sweep waited for ever
+    (dask/distributed#7331); the sweep runs in a thread here so that such a hang fails the test after 120 s."""
+    import threading
+
+    from distributed import Client, LocalCluster
+
+    failures = {"left": 1}
+    real_gather = Client._gather
+
+    async def failing_gather(self: Any, *args: Any, **kwargs: Any) -> Any:
+        if failures["left"]:
+            failures["left"] -= 1
+            raise AssertionError("injected: a failed write on the scheduler comm")
+        return await real_gather(self, *args, **kwargs)
+
+    monkeypatch.setattr(Client, "_gather", failing_gather)
+    outcome: dict[str, BaseException | None] = {}
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp", host="127.0.0.1",
+                      scheduler_port=0, dashboard_address=None) as cluster, Client(cluster) as client:  # fmt: skip
+
+        def sweep() -> None:
+            try:
+                run_sweep(POINTS[:2], tmp_path / "sweep", progress=False, client=client)
+                outcome["error"] = None
+            except BaseException as error:  # the test inspects whatever the sweep raised
+                outcome["error"] = error
+
+        thread = threading.Thread(target=sweep, daemon=True)
+        thread.start()
+        thread.join(timeout=120)
+        assert not thread.is_alive(), "the sweep hung after a failed gather"
+    assert isinstance(outcome["error"], AssertionError) and "injected" in str(outcome["error"])
+    assert (tmp_path / "sweep" / "table.parquet").is_file()  # flushed on the way out (the rows gathered so far)

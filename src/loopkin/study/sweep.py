@@ -254,12 +254,18 @@ def run_sweep(
             last, wait = time.perf_counter(), FLUSH_SECONDS
             bar = tqdm(total=len(todo), desc="study tracking", unit="run", disable=not progress)
             with bar:
-                for future, row in as_completed(futures, with_results=True):  # gathered as they finish
-                    done[_key(row)] = row
-                    future.release()
-                    bar.update(1)
-                    if on_row is not None:
-                        on_row(row)
+                # Finished futures in batches, each gathered here: an error while gathering (a task's own, or the
+                # connection's) is raised in this thread. Not ``as_completed(..., with_results=True)``: it gathers
+                # inside the event loop, and a gather that raises anything but CancelledError there is lost, so
+                # the iteration waits for ever (dask/distributed#7331; seen here once in bench_study.py, a
+                # tornado write AssertionError, and the sweep hung with the worker idle).
+                for batch in as_completed(futures).batches():
+                    for future, row in zip(batch, client.gather(batch), strict=True):
+                        done[_key(row)] = row
+                        future.release()
+                        bar.update(1)
+                        if on_row is not None:
+                            on_row(row)
                     if time.perf_counter() - last >= wait:
                         wait = max(FLUSH_SECONDS, flush() / FLUSH_SHARE)
                         last = time.perf_counter()
