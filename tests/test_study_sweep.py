@@ -228,8 +228,9 @@ def test_a_failing_gather_is_raised_not_waited_for(tmp_path: Path, monkeypatch: 
 
     monkeypatch.setattr(Client, "_gather", failing_gather)
     outcome: dict[str, BaseException | None] = {}
-    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp", host="127.0.0.1",
-                      scheduler_port=0, dashboard_address=None) as cluster, Client(cluster) as client:  # fmt: skip
+    in_process = LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp", host="127.0.0.1",
+                              scheduler_port=0, dashboard_address="127.0.0.1:0")  # fmt: skip
+    with in_process as cluster, Client(cluster) as client:
 
         def sweep() -> None:
             try:
