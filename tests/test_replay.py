@@ -744,18 +744,25 @@ def test_live_replay_at_opens_paused_there(tmp_path: Path) -> None:
             off = float(np.linalg.norm(centre - expected))
             print(f"live tool {off:.1f} px from the HTML page's at t = {at} s")
             assert off <= 5.0, f"the live page paused at {at} s shows the tool {off:.1f} px from the HTML page's"
-            page.evaluate(f"location.hash = 'view=loop-scara&t={later}'; true")
-            page.wait_for(f"{_CLOCK} === 't = {later:.3f} s (paused)'", 60.0, f"the clock to show t = {later} s")
-            page.frames()
-            _, moved_to = path_and_tool_in_loop_view(page.screenshot(tmp_path / "live-later.png"))
-            moved = float(np.linalg.norm(moved_to - centre))
-            assert moved >= 40.0, f"#t={later} moved the tool {moved:.0f} px, not ≥ 40"
+            _moves_the_tool(page, f"location.hash = 'view=loop-scara&t={later}'; true", later, centre,
+                            tmp_path / "live-later.png")  # fmt: skip
             assert page.errors == [], page.errors
         _stop_live(proc)
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+
+
+def _moves_the_tool(page: Any, script: str, t: float, start: Any, shot: Path) -> None:
+    """Run ``script`` in ``page`` (it moves the replay to time ``t`` [s]), wait for the clock to read t paused, and
+    check that the tool moved ≥ 40 px from ``start`` ((x, y) [px]) in the loop view's screenshot ``shot``."""
+    page.evaluate(script)
+    page.wait_for(f"{_CLOCK} === 't = {t:.3f} s (paused)'", 60.0, f"the clock to show t = {t} s")
+    page.frames()
+    _, moved_to = path_and_tool_in_loop_view(page.screenshot(shot))
+    moved = float(np.linalg.norm(moved_to - start))
+    assert moved >= 40.0, f"{script!r} moved the tool {moved:.0f} px, not ≥ 40"
 
 
 @pytest.mark.browser
@@ -784,12 +791,8 @@ def test_a_page_opened_after_the_live_stream_shows_the_scene_and_the_final_pose(
             print(f"tool {off:.1f} px from E")
             assert off <= 15.0, f"the late page shows the tool {off:.0f} px from E, not at the end of the motion"
 
-            page.evaluate("viewer.animator.play(); viewer.animator.pause(); viewer.animator.seek(0.3); true")
-            page.wait_for(f"{_CLOCK} === 't = 0.300 s (paused)'", 60.0, "the clock to follow the animation")
-            page.frames()
-            _, moved_to = path_and_tool_in_loop_view(page.screenshot(tmp_path / "late-0.3.png"))
-            moved = float(np.linalg.norm(moved_to - tool))
-            assert moved >= 40.0, f"the animation moved the tool {moved:.0f} px in the late page, not ≥ 40"
+            _moves_the_tool(page, "viewer.animator.play(); viewer.animator.pause(); viewer.animator.seek(0.3); true",
+                            0.3, tool, tmp_path / "late-0.3.png")  # fmt: skip
 
             page.evaluate("document.querySelector('#loopkin-views button[data-view=scene]').click()")
             page.wait_for("document.querySelector('button.on').dataset.view === 'scene'", 60.0, "the scene view")
