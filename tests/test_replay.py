@@ -17,7 +17,8 @@ import sys
 import textwrap
 import time
 import urllib.request
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -708,6 +709,18 @@ def _stop_live(proc: subprocess.Popen[str]) -> None:
     assert proc.wait(timeout=60) == 0, proc.communicate()
 
 
+@contextmanager
+def _live(*args: str) -> Iterator[subprocess.Popen[str]]:
+    """The live replay (:func:`_live_cli`), killed on the way out if the test did not stop it (:func:`_stop_live`)."""
+    proc = _live_cli(*args)
+    try:
+        yield proc
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
 @pytest.mark.browser
 def test_live_replay_at_opens_paused_there(tmp_path: Path) -> None:
     """``loopkin replay --at S`` without --html streams nothing and waits for no browser: the page opens paused at
@@ -731,8 +744,7 @@ def test_live_replay_at_opens_paused_there(tmp_path: Path) -> None:
     assert shot.errors == (), shot.errors
     _, expected = path_and_tool_in_loop_view(shot.png)
 
-    proc = _live_cli("--view", "loop-scara", "--at", str(at))
-    try:
+    with _live("--view", "loop-scara", "--at", str(at)) as proc:
         output = _read_until(proc, "paused at")
         assert "waiting for a browser" not in output, output
         url = re.search(r"open (http://127\.0\.0\.1:\d+/static/)", output)
@@ -748,10 +760,6 @@ def test_live_replay_at_opens_paused_there(tmp_path: Path) -> None:
                             tmp_path / "live-later.png")  # fmt: skip
             assert page.errors == [], page.errors
         _stop_live(proc)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
 
 
 def _moves_the_tool(page: Any, script: str, t: float, start: Any, shot: Path) -> None:
@@ -774,8 +782,7 @@ def test_a_page_opened_after_the_live_stream_shows_the_scene_and_the_final_pose(
     browser.require_chromium()
     t_end = plan_loop(B, M, E, v_max=0.25, delta=0.02).sample_uniform(DT).t[-1]
     final = f"t = {t_end:.3f} s"
-    proc = _live_cli("--view", "loop-scara")
-    try:
+    with _live("--view", "loop-scara") as proc:
         url = re.search(r"open (http://127\.0\.0\.1:\d+/static/)", _read_until(proc, "waiting for a browser"))
         assert url
         with browser.DevTools(url[1]) as first:
@@ -803,10 +810,6 @@ def test_a_page_opened_after_the_live_stream_shows_the_scene_and_the_final_pose(
             assert path.sum() >= 30, f"paths not drawn in the late page's scene view: {path.sum()} pixels"
             assert page.errors == [], page.errors
         _stop_live(proc)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
 
 
 def test_live_server_keeps_the_last_value_of_each_property() -> None:
