@@ -24,6 +24,7 @@ from loopkin.cli import main
 from loopkin.study.evaluate import COLUMNS
 from loopkin.study.sweep import (
     WORKER_ENVIRONMENT,
+    batch_size,
     evaluate_in_process,
     grid_points,
     local_cluster,
@@ -199,6 +200,48 @@ def test_ctrl_c_on_the_command_keeps_the_finished_rows(tmp_path: Path) -> None:
     assert f"{len(kept)} of {len(LONG_POINTS)} rows kept" in err
     assert main(["study", "tracking", *LONG_ARGS, "--workers", "1", "--out", str(out), "--resume"]) == 0
     _same(read_table(out), evaluate_in_process(LONG_POINTS))
+
+
+def test_batch_size_aims_at_the_task_time_and_shares_the_tail() -> None:
+    assert batch_size(None, 100, 4) == 1  # nothing timed yet
+    assert batch_size(0.12, 100, 4, task_seconds=0) == 1  # one point per task
+    assert batch_size(0.12, 100, 4) == 8  # int(1.0 / 0.12)
+    assert batch_size(0.12, 10, 4) == 3  # ceil(10 / 4): the last tasks end together
+    assert batch_size(5.0, 100, 4) == 1  # a point longer than a task: one per task
+    assert batch_size(1e-12, 1, 4) == 1
+    for per_point in (1e-6, 0.01, 0.3, 2.0):
+        for remaining in (1, 2, 7, 50, 1000):
+            for slots in (1, 2, 4, 16):
+                n = batch_size(per_point, remaining, slots)
+                assert 1 <= n <= max(1, -(-remaining // slots)), (per_point, remaining, slots, n)
+                assert n == 1 or n * per_point <= 1.0, (per_point, remaining, slots, n)
+
+
+def _task_sizes(sweep: Any) -> list[int]:
+    """Run ``sweep(client)`` on a fresh 1-worker LocalCluster; the number of points of every task it ran (the
+    ``+N`` ending the sweep's task keys, from the scheduler's task stream)."""
+    from distributed import Client, get_task_stream
+
+    with local_cluster(1) as cluster, Client(cluster) as client:
+        with get_task_stream(client) as stream:
+            sweep(client)
+        keys = [str(record["key"]) for record in stream.data]
+    assert keys and all(key.startswith("loopkin-study-") for key in keys), keys
+    return [int(key.rsplit("+", 1)[1]) for key in keys]
+
+
+def test_cheap_points_are_batched_into_longer_tasks_with_the_same_rows(tmp_path: Path) -> None:
+    """16 points of ~0.1 s with tasks of 5 s aimed at: the first two tasks (one per slot: 1 worker thread, 2 in
+    flight) hold one point each, to time them; later ones several, an even share of what is left at the end; every
+    point once; the table equal to the in-process loop's. With ``task_seconds=0`` every task holds one point."""
+    expected = evaluate_in_process(LONG_POINTS)
+    sizes = _task_sizes(lambda c: run_sweep(LONG_POINTS, tmp_path / "a", progress=False, client=c, task_seconds=5))
+    assert sum(sizes) == len(LONG_POINTS) and sorted(sizes)[:2] == [1, 1] and max(sizes) >= 2, sizes
+    assert len(sizes) < len(LONG_POINTS), sizes
+    _same(read_table(tmp_path / "a"), expected)
+    sizes = _task_sizes(lambda c: run_sweep(LONG_POINTS, tmp_path / "b", progress=False, client=c, task_seconds=0))
+    assert sizes == [1] * len(LONG_POINTS), sizes
+    _same(read_table(tmp_path / "b"), expected)
 
 
 def test_readme_gives_the_worker_settings_for_a_cluster() -> None:

@@ -4,8 +4,11 @@ cluster, finished rows written as they arrive.
 Without a scheduler address :func:`run_sweep` starts a LocalCluster (:func:`local_cluster`: one worker process per
 core, one thread each, on 127.0.0.1, with :data:`WORKER_CONFIG`); with one it connects to an existing cluster
 (``dask scheduler`` + ``dask worker`` on any number of machines, each with loopkin installed): the same code path.
-Tasks carry only a :class:`StudyPoint` and the :class:`StudySettings`; workers build and cache their arm models
-(:func:`~loopkin.study.evaluate.cached_arm`).
+Tasks carry only parameters: a few consecutive :class:`StudyPoint` s and the :class:`StudySettings`; workers build
+and cache their arm models (:func:`~loopkin.study.evaluate.cached_arm`). The first tasks hold one point each; later
+ones as many as take about :data:`TASK_SECONDS` at the cost the last points took (:func:`batch_size`), so that
+Dask's cost per task stays a small share of the sweep's time. :data:`IN_FLIGHT` tasks per worker thread are kept
+submitted, new ones as others finish.
 
 The folder holds ``study.json`` (the settings and the grid), ``table.parquet`` and ``table.csv`` (one row per
 finished point, in grid order), rewritten atomically as rows arrive (at most every :data:`FLUSH_SECONDS`, and less
@@ -22,6 +25,7 @@ import json
 import math
 import os
 import time
+from collections import deque
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -41,6 +45,16 @@ CONNECT_TIMEOUT = "5s"
 FLUSH_SECONDS = 1.0
 #: ... and at most this share of the time goes to rewriting the table (a long table is rewritten less often).
 FLUSH_SHARE = 0.05
+#: A task takes as many consecutive points as take about this long [s] (:func:`batch_size`). Dask's cost per task
+#: (the client's, the scheduler's and the worker's event loops handling it, which on a small machine take the GIL
+#: and the cores from the simulation) is then a small share: on the benchmark's cheap points (~0.1 s each, 1
+#: worker, 2 cores; README, Performance) one point per task took 1.17x the time of plain processes, batched 1.11x.
+TASK_SECONDS = 1.0
+#: Tasks kept submitted per worker thread: one running, one queued behind it, so a worker never waits for the
+#: client to send the next.
+IN_FLIGHT = 2
+#: The cost of a point is estimated from this many most recently finished tasks.
+RECENT_TASKS = 8
 #: Dask settings for the workers of the LocalCluster :func:`local_cluster` starts. A worker runs its task on one
 #: thread and its event loop on the main thread, and both need the GIL: every wake-up of the event loop takes the
 #: GIL from the simulation and hands it back. By default a worker's loop wakes ~160 times a second while a task
@@ -119,6 +133,24 @@ def read_table(folder: Path) -> list[dict[str, Any]]:
         return []
     rows: list[dict[str, Any]] = pq.read_table(path).to_pylist()
     return rows
+
+
+def evaluate_points(points: Sequence[StudyPoint], settings: StudySettings) -> tuple[list[dict[str, Any]], float]:
+    """One task: the rows of ``points`` (:func:`~loopkin.study.evaluate.evaluate` each, in order) and the seconds
+    they took."""
+    start = time.perf_counter()
+    rows = [evaluate(p, settings) for p in points]
+    return rows, time.perf_counter() - start
+
+
+def batch_size(seconds_per_point: float | None, remaining: int, slots: int, task_seconds: float = TASK_SECONDS) -> int:
+    """How many of the ``remaining`` points the next task takes: as many as take ``task_seconds`` at
+    ``seconds_per_point`` (at least 1; 1 while no point has been timed, or with ``task_seconds`` 0), but no more than
+    an even share of them over the ``slots`` tasks in flight, so that the last tasks end together."""
+    if seconds_per_point is None or task_seconds <= 0:
+        return 1
+    by_time = max(1, int(task_seconds / max(seconds_per_point, 1e-9)))
+    return max(1, min(by_time, math.ceil(remaining / max(slots, 1))))
 
 
 def _settings_record(settings: StudySettings, points: Sequence[StudyPoint]) -> dict[str, Any]:
@@ -209,10 +241,12 @@ def run_sweep(
     progress: bool = True,
     on_row: Callable[[dict[str, Any]], None] | None = None,
     client: Any = None,
+    task_seconds: float = TASK_SECONDS,
 ) -> SweepResult:
     """Evaluate ``points`` on Dask into ``folder`` (module docstring). ``workers``: LocalCluster size (default one
     per core; ignored with ``scheduler``). ``on_row`` is called with each finished row (after it is stored).
     ``client``: an open dask Client to use instead (left open; the benchmarks time sweeps without start-up).
+    ``task_seconds``: the work per task :func:`batch_size` aims at (0: one point per task).
 
     On KeyboardInterrupt the pending tasks are cancelled, the finished rows written, and the interrupt re-raised.
     """
@@ -248,9 +282,24 @@ def run_sweep(
         return time.perf_counter() - began
 
     futures: list[Any] = []
+    pending = deque(todo)
+    recent: deque[tuple[int, float]] = deque(maxlen=RECENT_TASKS)  # (points, seconds) of the last finished tasks
+    finished = as_completed()
+
+    def submit() -> None:
+        """Top the tasks in flight up to IN_FLIGHT per worker thread (the cluster's size read each time: workers
+        may join or leave a running cluster)."""
+        slots = IN_FLIGHT * max(1, sum(client.nthreads().values()))
+        while pending and finished.count() < slots:
+            per_point = sum(s for _, s in recent) / sum(n for n, _ in recent) if recent else None
+            chunk = [pending.popleft() for _ in range(batch_size(per_point, len(pending), slots, task_seconds))]
+            key = f"loopkin-study-{chunk[0].key}+{len(chunk)}"
+            futures.append(client.submit(evaluate_points, chunk, settings, key=key, pure=False))
+            finished.add(futures[-1])
+
     try:
         if client is not None:
-            futures = [client.submit(evaluate, p, settings, key=f"loopkin-study-{p.key}", pure=False) for p in todo]
+            submit()
             last, wait = time.perf_counter(), FLUSH_SECONDS
             bar = tqdm(total=len(todo), desc="study tracking", unit="run", disable=not progress)
             with bar:
@@ -259,13 +308,18 @@ def run_sweep(
                 # inside the event loop, and a gather that raises anything but CancelledError there is lost, so
                 # the iteration waits for ever (dask/distributed#7331; seen here once in bench_study.py, a
                 # tornado write AssertionError, and the sweep hung with the worker idle).
-                for batch in as_completed(futures).batches():
-                    for future, row in zip(batch, client.gather(batch), strict=True):
-                        done[_key(row)] = row
+                for batch in finished.batches():
+                    results = client.gather(batch)
+                    for future, (rows, seconds) in zip(batch, results, strict=True):
                         future.release()
-                        bar.update(1)
-                        if on_row is not None:
-                            on_row(row)
+                        recent.append((len(rows), seconds))
+                    submit()
+                    for rows, _ in results:
+                        for row in rows:
+                            done[_key(row)] = row
+                            bar.update(1)
+                            if on_row is not None:
+                                on_row(row)
                     if time.perf_counter() - last >= wait:
                         wait = max(FLUSH_SECONDS, flush() / FLUSH_SHARE)
                         last = time.perf_counter()
