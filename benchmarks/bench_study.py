@@ -6,13 +6,18 @@
   of ``--block`` (default 20) and every block is run, one configuration after the other (the order reversed every
   other block), as
 
-  - ``plain``: a plain loop in this process;
-  - ``plain_process``: a plain loop in a separate plain process (no Dask in it: a second baseline, whose ratio to
-    ``plain`` shows how finely this machine can measure at all);
+  - ``plain``: a plain loop in this process (which only hands out the blocks: every other configuration runs in
+    processes of its own);
+  - ``plain_process`` and ``plain_process_b``: the same loop in each of two separate plain processes (no Dask in
+    them: the baseline a worker process is compared with; the two differ by up to ~10 % on this machine, as any two
+    processes do, from where their memory happens to lie, so both are timed and their ratio reported);
   - ``dask1``: ``run_sweep`` on the LocalCluster the sweep itself starts (``loopkin.study.sweep.local_cluster``) of
-    1 single-threaded worker, writing its table into a fresh folder, as a real sweep of one block would;
-  - ``dask1_stock``: the same on a 1-worker LocalCluster with Dask's stock worker settings (``--no-stock`` leaves
-    it out);
+    1 single-threaded worker, writing its table into a fresh folder, as a real sweep of one block would; the
+    cluster's scheduler and client in a process of their own, as in ``loopkin study tracking`` (in one process
+    with other clusters' schedulers, the client answered late enough to leave the worker idle: +16-25 % against
+    +4 % alone);
+  - ``dask1_per_point``: the same with one point per task (``task_seconds=0``), to show what batching saves;
+  - ``dask1_stock`` (with ``--stock``): the same on a 1-worker LocalCluster with Dask's stock worker settings;
   - ``dask2``: ``run_sweep`` on a 2-worker LocalCluster;
   - ``two_processes``: two plain processes each looping over half the block (the machine's own 2-way limit).
 
@@ -21,12 +26,15 @@
   drifts by up to ±30 % over seconds to minutes (a virtual machine's neighbours), and only configurations timed
   side by side can be compared. Totals are sums over all blocks; each ratio is given as the ratio of totals and as
   the median (with the range) of the per-block ratios;
-- Dask's overhead = (1-worker sweep time) / (plain loop time) − 1, the 2-vs-1 speed-up (``dask1 / dask2``) against
-  the 2-process limit (``plain / two_processes``);
-- CPU time of the plain loop and of each cluster's worker processes (simulation thread and event loop);
+- Dask's overhead = (1-worker sweep time) / (plain loop time) − 1, against the loop in this process and against the
+  mean of the two plain processes (per block); the 2-vs-1 speed-up (``dask1 / dask2``) against the 2-process limit
+  (the mean of ``plain_process`` and ``plain_process_b`` over ``two_processes``: the same processes, alone and
+  together);
+- CPU time of each configuration's process(es) over its blocks (a cluster's: its workers', simulation thread and
+  event loop);
 - each worker's resident memory after the blocks.
 
-    python benchmarks/bench_study.py [--quick] [--rounds N] [--block N] [--no-stock] [--out PATH]
+    python benchmarks/bench_study.py [--quick] [--rounds N] [--block N] [--stock] [--out PATH]
 
 ``--rounds N``: the points N times over (default 1: 200 evaluations per configuration). ``--quick``: 40 points
 instead of 200 (a smoke run; the overhead criterion is stated for ≥ 200).
@@ -89,39 +97,69 @@ def _rss() -> int:
     return int(psutil.Process().memory_info().rss)
 
 
-def _serve(connection: Any) -> None:
-    """A plain process (no Dask): loop over the points it is sent, answer with the wall time, until sent None."""
-    while (points := connection.recv()) is not None:
-        start = time.perf_counter()
-        _loop(points)
-        connection.send(time.perf_counter() - start)
+def _serve_plain(connection: Any) -> None:
+    """A plain process (no Dask), serving :class:`_Server` requests: ``run`` loops over the points."""
+    _serve(connection, lambda points, options: _loop(points), _loop, lambda: [_rss()], time.process_time)
 
 
-class _PlainProcess:
-    """A spawned plain process running :func:`_serve`."""
+def _serve_sweep(connection: Any, workers: int, stock: bool) -> None:
+    """A sweep's own process, as ``loopkin study tracking`` is one: a LocalCluster of ``workers`` (the sweep's own,
+    or with ``stock`` Dask's default settings) and its client in this process; ``run`` is ``run_sweep`` on the
+    points into a fresh folder. CPU seconds are the workers' (simulation thread and event loop)."""
+    cluster, client = _cluster(workers, stock=stock)
 
-    def __init__(self) -> None:
+    def sweep(points: list[StudyPoint], options: dict[str, Any]) -> None:
+        with tempfile.TemporaryDirectory() as folder:
+            run_sweep(points, Path(folder) / "sweep", progress=False, client=client, **options)
+
+    with cluster, client:
+        _serve(connection, sweep, lambda points: client.run(_loop, points),  # warm-up on every worker
+               lambda: list(client.run(_rss).values()), lambda: _worker_cpu(client))  # fmt: skip
+
+
+def _serve(connection: Any, run: Any, warm: Any, rss: Any, cpu: Any) -> None:
+    """Answer requests until sent None: ("warm", points) → None; ("run", points, options) → (wall, CPU) seconds;
+    ("rss",) → resident bytes of the processes doing the work."""
+    while (request := connection.recv()) is not None:
+        if request[0] == "warm":
+            warm(request[1])
+            connection.send(None)
+        elif request[0] == "run":
+            before, start = cpu(), time.perf_counter()
+            run(request[1], request[2])
+            connection.send((time.perf_counter() - start, cpu() - before))
+        else:
+            connection.send(rss())
+
+
+class _Server:
+    """A spawned process running ``target(connection, *args)`` (:func:`_serve_plain` or :func:`_serve_sweep`). Not
+    a daemon: a sweep's process starts the nannies' worker processes."""
+
+    def __init__(self, target: Any, *args: Any) -> None:
         context = multiprocessing.get_context("spawn")
         self.connection, child = context.Pipe()
-        self.process = context.Process(target=_serve, args=(child,), daemon=True)
+        self.process = context.Process(target=target, args=(child, *args))
         self.process.start()
 
-    def send(self, points: list[StudyPoint]) -> None:
-        self.connection.send(points)
+    def ask(self, *request: Any) -> Any:
+        self.connection.send(request)
+        return self.connection.recv()
 
-    def receive(self) -> float:
-        seconds: float = self.connection.recv()
-        return seconds
+    def start(self, points: list[StudyPoint], **options: Any) -> None:
+        self.connection.send(("run", points, options))
 
-    def cpu_seconds(self) -> float:
-        import psutil
-
-        times = psutil.Process(self.process.pid).cpu_times()
-        return float(times.user + times.system)
+    def result(self) -> tuple[float, float]:
+        wall, cpu = self.connection.recv()
+        return float(wall), float(cpu)
 
     def close(self) -> None:
-        self.connection.send(None)
-        self.process.join(timeout=10)
+        try:
+            self.connection.send(None)
+            self.process.join(timeout=60)
+        finally:
+            if self.process.is_alive():
+                self.process.kill()
 
 
 def _cluster(n: int, *, stock: bool) -> tuple[Any, Any]:
@@ -148,88 +186,83 @@ def _ratio_stats(numerator: list[float], denominator: list[float]) -> dict[str, 
             "min": ratios[0], "max": ratios[-1]}  # fmt: skip
 
 
-def throughput(points: list[StudyPoint], rounds: int, block: int, stock: bool = True) -> dict[str, Any]:
+def throughput(points: list[StudyPoint], rounds: int, block: int, stock: bool = False) -> dict[str, Any]:
     """Every configuration on every block of ``points`` (``rounds`` times over), interleaved (module docstring)."""
     out: dict[str, Any] = {"evaluations": len(points) * rounds, "block": block, "load_before": _load()}
-    started = time.perf_counter()
-    plain_a, plain_b = _PlainProcess(), _PlainProcess()
-    for proc in (plain_a, plain_b):
-        proc.send(points[:2])  # warm-up: imports, arm cache
-    for proc in (plain_a, plain_b):
-        proc.receive()
-    out["plain_processes_startup_s"] = time.perf_counter() - started
-    clusters: dict[str, tuple[Any, Any]] = {}
-    for name, n, is_stock in [("dask1", 1, False), ("dask2", 2, False)] + ([("dask1_stock", 1, True)] if stock else []):
-        started = time.perf_counter()
-        clusters[name] = _cluster(n, stock=is_stock)
-        out[f"{name}_startup_s"] = time.perf_counter() - started
-        clusters[name][1].run(evaluate, points[0])  # warm-up on every worker, as for the plain processes
-    _loop(points[:2])
+    servers: dict[str, _Server] = {}
+    try:
+        for name, target, args in [("plain_a", _serve_plain, ()), ("plain_b", _serve_plain, ()),
+                                   ("dask1", _serve_sweep, (1, False)), ("dask2", _serve_sweep, (2, False))] + (
+                                   [("dask1_stock", _serve_sweep, (1, True))] if stock else []):  # fmt: skip
+            started = time.perf_counter()
+            servers[name] = _Server(target, *args)
+            servers[name].ask("warm", points[:2])  # imports, the arm cache, every worker
+            out[f"{name}_startup_s"] = time.perf_counter() - started
+        _loop(points[:2])
 
-    def plain(chunk: list[StudyPoint]) -> float:
-        start = time.perf_counter()
-        _loop(chunk)
-        return time.perf_counter() - start
+        def plain(chunk: list[StudyPoint]) -> tuple[float, float]:
+            cpu, start = time.process_time(), time.perf_counter()
+            _loop(chunk)
+            return time.perf_counter() - start, time.process_time() - cpu
 
-    def plain_process(chunk: list[StudyPoint]) -> float:
-        plain_a.send(chunk)
-        return plain_a.receive()
+        def on(name: str, **options: Any) -> Any:
+            def run(chunk: list[StudyPoint]) -> tuple[float, float]:
+                servers[name].start(chunk, **options)
+                return servers[name].result()
 
-    def two_processes(chunk: list[StudyPoint]) -> float:
-        half = len(chunk) // 2
-        start = time.perf_counter()
-        plain_a.send(chunk[:half])
-        plain_b.send(chunk[half:])
-        plain_a.receive()
-        plain_b.receive()
-        return time.perf_counter() - start
+            return run
 
-    def sweep(name: str) -> Any:
-        def run(chunk: list[StudyPoint]) -> float:
-            with tempfile.TemporaryDirectory() as folder:
-                return run_sweep(chunk, Path(folder) / "sweep", progress=False, client=clusters[name][1]).seconds
+        def two_processes(chunk: list[StudyPoint]) -> tuple[float, float]:
+            half = len(chunk) // 2
+            start = time.perf_counter()
+            servers["plain_a"].start(chunk[:half])
+            servers["plain_b"].start(chunk[half:])
+            cpu = servers["plain_a"].result()[1] + servers["plain_b"].result()[1]
+            return time.perf_counter() - start, cpu
 
-        return run
-
-    subjects = {"plain": plain, "plain_process": plain_process, **{name: sweep(name) for name in clusters},
-                "two_processes": two_processes}  # fmt: skip
-    times: dict[str, list[float]] = {name: [] for name in subjects}
-    cpu_before = {name: _worker_cpu(client) for name, (_, client) in clusters.items()}
-    plain_cpu = 0.0
-    process_cpu = plain_a.cpu_seconds()
-    blocks = [points[i : i + block] for _ in range(rounds) for i in range(0, len(points), block)]
-    for b, chunk in enumerate(blocks):
-        for name in list(subjects) if b % 2 == 0 else list(subjects)[::-1]:
-            cpu = time.process_time()
-            times[name].append(subjects[name](chunk))
-            if name == "plain":
-                plain_cpu += time.process_time() - cpu
-    out["load_after"] = _load()
-    out["plain_cpu_s"] = plain_cpu
-    for name, (cluster, client) in clusters.items():
-        out[f"{name}_worker_cpu_s"] = _worker_cpu(client) - cpu_before[name]
-        out[f"{name}_worker_rss_mb"] = [v / 2**20 for v in client.run(_rss).values()]
-        client.close()
-        cluster.close()
-    out["plain_process_cpu_s_incl_two_processes"] = plain_a.cpu_seconds() - process_cpu
-    plain_a.close()
-    plain_b.close()
+        subjects = {"plain": plain, "plain_process": on("plain_a"), "plain_process_b": on("plain_b"),
+                    "dask1": on("dask1"), "dask1_per_point": on("dask1", task_seconds=0), "dask2": on("dask2"),
+                    **({"dask1_stock": on("dask1_stock")} if stock else {}),
+                    "two_processes": two_processes}  # fmt: skip
+        times: dict[str, list[float]] = {name: [] for name in subjects}
+        cpu: dict[str, float] = dict.fromkeys(subjects, 0.0)
+        blocks = [points[i : i + block] for _ in range(rounds) for i in range(0, len(points), block)]
+        for b, chunk in enumerate(blocks):
+            for name in list(subjects) if b % 2 == 0 else list(subjects)[::-1]:
+                wall, used = subjects[name](chunk)
+                times[name].append(wall)
+                cpu[name] += used
+        out["load_after"] = _load()
+        for name in subjects:
+            out[f"{name}_cpu_s"] = cpu[name]
+        for name, server in servers.items():
+            out[f"{name}_rss_mb"] = [v / 2**20 for v in server.ask("rss")]
+    finally:
+        for server in servers.values():
+            server.close()
     for name, values in times.items():
         out[f"{name}_s"] = sum(values)
         out[f"{name}_blocks_s"] = values
     out["plain_process_vs_plain"] = _ratio_stats(times["plain_process"], times["plain"])
     out["dask1_vs_plain"] = _ratio_stats(times["dask1"], times["plain"])
     out["dask_overhead"] = out["dask1_vs_plain"]["of_totals"] - 1.0
-    # The parent also hosts the clusters' schedulers (idle between their blocks, but their event loops share this
-    # process's GIL with the plain loop): the plain process is the stricter baseline.
+    # A worker is a process of its own: the plain processes are its baseline. Any two processes here run the same
+    # loop a few per cent apart (where their memory lies), hence two, and the ratio of the pair.
     out["dask1_vs_plain_process"] = _ratio_stats(times["dask1"], times["plain_process"])
     out["dask_overhead_vs_plain_process"] = out["dask1_vs_plain_process"]["of_totals"] - 1.0
+    out["plain_process_b_vs_plain_process"] = _ratio_stats(times["plain_process_b"], times["plain_process"])
+    both = [(a + b) / 2 for a, b in zip(times["plain_process"], times["plain_process_b"], strict=True)]
+    out["dask1_vs_plain_processes"] = _ratio_stats(times["dask1"], both)
+    out["dask_overhead_vs_plain_processes"] = out["dask1_vs_plain_processes"]["of_totals"] - 1.0
+    out["dask1_per_point_vs_plain_processes"] = _ratio_stats(times["dask1_per_point"], both)
+    out["dask1_per_point_vs_dask1"] = _ratio_stats(times["dask1_per_point"], times["dask1"])
     if stock:
         out["dask1_stock_vs_plain"] = _ratio_stats(times["dask1_stock"], times["plain"])
         out["dask_overhead_stock_workers"] = out["dask1_stock_vs_plain"]["of_totals"] - 1.0
-    out["dask1_cpu_overhead"] = out["dask1_worker_cpu_s"] / plain_cpu - 1.0
+    out["dask1_cpu_vs_plain_processes"] = 2 * cpu["dask1"] / (cpu["plain_process"] + cpu["plain_process_b"])
     out["dask_speedup_2_over_1"] = out["dask1_s"] / out["dask2_s"]
-    out["machine_limit_2_processes"] = out["plain_s"] / out["two_processes_s"]
+    # Two plain processes against one (the mean of the two alone): what 2 cores give these processes here.
+    out["machine_limit_2_processes"] = (out["plain_process_s"] + out["plain_process_b_s"]) / 2 / out["two_processes_s"]
     out["speedup_vs_limit"] = out["dask_speedup_2_over_1"] / out["machine_limit_2_processes"]
     return out
 
@@ -240,13 +273,13 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=Path("bench-study.json"))
     parser.add_argument("--rounds", type=int, default=1, help="times over the points (default 1)")
     parser.add_argument("--block", type=int, default=20, help="points per interleaved block (default 20)")
-    parser.add_argument("--no-stock", action="store_true", help="leave out the stock-settings 1-worker sweep")
+    parser.add_argument("--stock", action="store_true", help="add a 1-worker sweep with Dask's stock settings")
     args = parser.parse_args()
     results = {
         "cpus": len(os.sched_getaffinity(0)),
         "python": sys.version.split()[0],
         "per_evaluation": per_evaluation(),
-        "throughput": throughput(_points(args.quick), args.rounds, args.block, stock=not args.no_stock),
+        "throughput": throughput(_points(args.quick), args.rounds, args.block, stock=args.stock),
     }
     print(json.dumps(results, indent=2))
     args.out.write_text(json.dumps(results, indent=2) + "\n")
