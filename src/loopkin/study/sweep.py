@@ -290,8 +290,8 @@ def run_sweep(
         """Top the tasks in flight up to IN_FLIGHT per worker thread (the cluster's size read each time: workers
         may join or leave a running cluster)."""
         slots = IN_FLIGHT * max(1, sum(client.nthreads().values()))
+        per_point = sum(s for _, s in recent) / sum(n for n, _ in recent) if recent else None
         while pending and finished.count() < slots:
-            per_point = sum(s for _, s in recent) / sum(n for n, _ in recent) if recent else None
             chunk = [pending.popleft() for _ in range(batch_size(per_point, len(pending), slots, task_seconds))]
             key = f"loopkin-study-{chunk[0].key}+{len(chunk)}"
             futures.append(client.submit(evaluate_points, chunk, settings, key=key, pure=False))
