@@ -165,7 +165,8 @@ def test_interrupted_sweep_resumes_to_the_same_table(expected, tmp_path: Path) -
 def test_refuses_a_used_folder_and_a_missing_scheduler(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     (tmp_path / "mine.txt").write_text("keep me")
     assert main(["study", "tracking", *ARGS, "--out", str(tmp_path)]) == 2
-    assert "not empty" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "not empty" in err and "(options: --resume)" in err and "--force" not in err, err  # it has no --force
     assert (tmp_path / "mine.txt").read_text() == "keep me"
     assert main(["study", "tracking", *ARGS, "--out", str(tmp_path / "new"), "--scheduler", "tcp://127.0.0.1:9"]) == 2
     assert "scheduler: cannot connect" in capsys.readouterr().err

@@ -205,8 +205,9 @@ class JerkImpulse(JointLimitExceeded):
 class OutputExists(LoopkinError):
     """An output path already holds something the user made; loopkin does not overwrite it unasked."""
 
-    def __init__(self, parameter: str, path: str, hint: str = "choose another path or allow overwriting") -> None:
-        super().__init__(f"{parameter}: {path} already exists; {hint}", parameter=parameter, related=("force",))
+    def __init__(self, parameter: str, path: str, hint: str = "choose another path or allow overwriting",
+                 related: tuple[str, ...] = ("force",)) -> None:  # fmt: skip
+        super().__init__(f"{parameter}: {path} already exists; {hint}", parameter=parameter, related=related)
         self.path = path
 
 

@@ -46,6 +46,7 @@ FLAGS = {
     "html": "--html",
     "out": "--out",
     "force": "--force",
+    "resume": "--resume",
     "slowdown": "--slowdown",
     "zmq_url": "--zmq-url",
     "request_timeout": "--request-timeout",

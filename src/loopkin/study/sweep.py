@@ -172,7 +172,8 @@ def check_folder(folder: Path, settings: StudySettings, *, resume: bool) -> None
             raise InvalidInput("resume", f"{folder} was swept with settings {previous.get('settings')}",
                                f"the same settings ({settings.record()}) or another folder")  # fmt: skip
     elif folder.is_dir() and any(folder.iterdir()):
-        raise OutputExists("out", str(folder), "it is not empty; resume that sweep or choose another folder")
+        raise OutputExists("out", str(folder), "it is not empty; resume that sweep or choose another folder",
+                           related=("resume",))  # fmt: skip
 
 
 def prepare_folder(folder: Path, settings: StudySettings, points: Sequence[StudyPoint], *, resume: bool) -> None:
