@@ -46,9 +46,10 @@ FLUSH_SECONDS = 1.0
 #: ... and at most this share of the time goes to rewriting the table (a long table is rewritten less often).
 FLUSH_SHARE = 0.05
 #: A task takes as many consecutive points as take about this long [s] (:func:`batch_size`). Dask's cost per task
-#: (the client's, the scheduler's and the worker's event loops handling it, which on a small machine take the GIL
-#: and the cores from the simulation) is then a small share: on the benchmark's cheap points (~0.1 s each, 1
-#: worker, 2 cores; README, Performance) one point per task took 1.17x the time of plain processes, batched 1.11x.
+#: (its messages between client, scheduler and worker; 1.4-3 ms of the worker's own CPU per task, measured with
+#: trivial tasks) is then a small share: on the benchmark's cheap points (~0.1 s each, 1 worker, 2 cores; README,
+#: Performance) one point per task took 1.17x (run C) and 1.15x (run D) the time of plain processes, batched 1.11x
+#: and 1.09x.
 TASK_SECONDS = 1.0
 #: Tasks kept submitted per worker thread: one running, one queued behind it, so a worker never waits for the
 #: client to send the next.
