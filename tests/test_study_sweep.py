@@ -5,9 +5,11 @@ h = 0.1 ms: 2000-3000 RK4 steps each)."""
 
 from __future__ import annotations
 
+import contextvars
 import json
 import math
 import os
+import shlex
 import signal
 import subprocess
 import sys
@@ -21,9 +23,10 @@ import pytest
 pytest.importorskip("distributed")
 
 from loopkin.cli import main
-from loopkin.study.evaluate import COLUMNS
+from loopkin.study.evaluate import COLUMNS, StudySettings
 from loopkin.study.sweep import (
     WORKER_ENVIRONMENT,
+    WORKER_MALLOC,
     batch_size,
     evaluate_in_process,
     grid_points,
@@ -60,7 +63,10 @@ def cluster(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
     sweep's worker settings as environment variables."""
     folder = tmp_path_factory.mktemp("dask")
     scheduler_file = folder / "scheduler.json"
-    env = {**os.environ, "OMP_NUM_THREADS": "1", **WORKER_ENVIRONMENT}
+    # Without the malloc variables of this process (a nanny writes them into its parent's environment, and Dask
+    # lets the environment override its configuration): the README's recipe alone must set them.
+    env = {**{k: v for k, v in os.environ.items() if k not in WORKER_MALLOC}, "OMP_NUM_THREADS": "1",
+           **WORKER_ENVIRONMENT}  # fmt: skip
     started: list[subprocess.Popen[bytes]] = []
     log = open(folder / "dask.log", "wb")  # noqa: SIM115 (closed in the teardown below)
     try:
@@ -99,25 +105,47 @@ def _wakeups(dask_worker: Any) -> dict[str, float]:
     return {name: callback.callback_time for name, callback in dask_worker.periodic_callbacks.items()}
 
 
+def _malloc() -> tuple[dict[str, str | None], int]:
+    """A worker's glibc malloc variables, and the page faults of making and freeing a 1 MiB array 20 times."""
+    import resource
+
+    import numpy as np
+
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+    for _ in range(20):
+        np.ones(1 << 17)  # 1 MiB, written through: 256 fresh pages if it is a new mapping each time
+    faults = resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before
+    return {name: os.environ.get(name) for name in WORKER_MALLOC}, faults
+
+
 def _assert_quiet(client: Any) -> None:
     """Every worker runs with the sweep's settings: no statistical profiler (Dask's default samples every 10 ms),
-    event-loop tick and memory monitor every 1000 ms (defaults 20 ms and 100 ms)."""
+    event-loop tick and memory monitor every 1000 ms (defaults 20 ms and 100 ms); and glibc's malloc keeps large
+    freed blocks for reuse (WORKER_MALLOC). Under Dask's own MALLOC_TRIM_THRESHOLD_=65536 every 1 MiB array is a
+    new mapping (20 x 256 = 5 120 page faults); with WORKER_MALLOC the first one's pages are reused: fewer than
+    4 x 256 faults are allowed."""
     import cloudpickle
 
     module = sys.modules[__name__]
     cloudpickle.register_pickle_by_value(module)  # _wakeups by value: a worker cannot import the tests
     try:
         wakeups = client.run(_wakeups)
+        malloc = client.run(_malloc)
     finally:
         cloudpickle.unregister_pickle_by_value(module)
     for address, callbacks in wakeups.items():
         assert "profile" not in callbacks, (address, callbacks)
         assert callbacks["tick"] == 1000 and callbacks["memory_monitor"] == 1000, (address, callbacks)
+    for address, (variables, faults) in malloc.items():
+        assert variables == {name: str(value) for name, value in WORKER_MALLOC.items()}, (address, variables)
+        assert faults < 4 * 256, (address, faults)
 
 
-def test_local_cluster_workers_get_the_sweep_settings() -> None:
+def test_local_cluster_workers_get_the_sweep_settings(monkeypatch: pytest.MonkeyPatch) -> None:
     from distributed import Client
 
+    for name in WORKER_MALLOC:  # as in a fresh process (Dask lets the environment override its configuration)
+        monkeypatch.delenv(name, raising=False)
     with local_cluster(1) as cluster, Client(cluster) as client:
         _assert_quiet(client)
 
@@ -245,11 +273,33 @@ def test_cheap_points_are_batched_into_longer_tasks_with_the_same_rows(tmp_path:
     _same(read_table(tmp_path / "b"), expected)
 
 
+def test_a_task_evaluates_its_points_in_an_empty_context(monkeypatch: pytest.MonkeyPatch) -> None:
+    """evaluate_points evaluates in a new, empty contextvars.Context whatever its caller's context holds (a Dask
+    task's holds the worker's variables), and returns the rows in order."""
+    import loopkin.study.sweep as sweep
+
+    seen: list[int] = []
+
+    def evaluate(point: Any, settings: Any) -> dict[str, Any]:
+        seen.append(len(contextvars.copy_context()))
+        return {"radius": point.radius}
+
+    monkeypatch.setattr(sweep, "evaluate", evaluate)
+    caller = contextvars.copy_context()
+    caller.run(contextvars.ContextVar("the caller's").set, 1)
+    rows, seconds = caller.run(sweep.evaluate_points, POINTS, StudySettings())
+    assert len(caller) >= 1 and seen == [0] * len(POINTS)
+    assert [row["radius"] for row in rows] == [p.radius for p in POINTS] and seconds >= 0
+
+
 def test_readme_gives_the_worker_settings_for_a_cluster() -> None:
-    """The README's `dask worker` recipe names every variable of WORKER_ENVIRONMENT, with its value."""
+    """The README's `dask worker` command, read as the shell reads it, sets exactly WORKER_ENVIRONMENT."""
     readme = (Path(__file__).parents[1] / "README.md").read_text()
-    for name, value in WORKER_ENVIRONMENT.items():
-        assert f"{name}={value}" in readme, name
+    commands = [c for c in readme.split("```sh\n") if "dask worker tcp://SCHEDULER" in c.split("```")[0]]
+    assert len(commands) == 1, "one sh block with the dask worker command"
+    words = shlex.split(commands[0].split("```")[0].replace("\\\n", " "))
+    settings = dict(word.split("=", 1) for word in words[: words.index("dask")])
+    assert settings == WORKER_ENVIRONMENT
 
 
 def test_a_failing_gather_is_raised_not_waited_for(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

@@ -20,6 +20,7 @@ dask, distributed, pyarrow and tqdm (the ``study`` extra) are imported inside th
 
 from __future__ import annotations
 
+import contextvars
 import csv
 import json
 import math
@@ -65,14 +66,34 @@ RECENT_TASKS = 8
 #: took 7-11 % of the simulation's CPU time and 60-80 thread switches per evaluation; with these settings 3 % and 4
 #: (evaluations in one task), 6 % and 13 (one task each). Nothing else changes (the same numbers, bit for bit);
 #: memory limits are still enforced, every second.
+#:
+#: The nanny also starts each worker with :data:`WORKER_MALLOC` in its environment.
 WORKER_CONFIG: dict[str, Any] = {
     "distributed.worker.profile.enabled": False,
     "distributed.admin.tick.interval": "1s",
     "distributed.worker.memory.monitor-interval": "1s",
 }
-#: The same settings as environment variables, for ``dask worker`` processes you start yourself (README).
+#: glibc's malloc settings for a worker process, read by glibc when the process starts. Dask's nanny starts its
+#: workers with ``MALLOC_TRIM_THRESHOLD_=65536`` so that they hand freed memory back to the system at once; that
+#: also fixes glibc's mmap threshold at 128 KiB, so every array over 128 KiB that an evaluation makes (the
+#: reference and the simulated motion, on grids of thousands of samples) is a fresh mapping whose pages fault in
+#: again: 1 100 page faults per evaluation against 116, and 3.5-4 % more CPU time (``mallopt`` alternated per
+#: block in one process; README, Performance). These are the ceilings glibc's own adaptive thresholds reach (mmap
+#: 32 MiB, trim twice that), so a worker keeps at most 64 MiB of freed memory for reuse.
+WORKER_MALLOC: dict[str, int] = {"MALLOC_MMAP_THRESHOLD_": 32 << 20, "MALLOC_TRIM_THRESHOLD_": 64 << 20}
+_PRE_SPAWN = "distributed.nanny.pre-spawn-environ"
+
+
+def _environment_name(key: str) -> str:
+    return "DASK_" + key.upper().replace(".", "__").replace("-", "_")
+
+
+#: :data:`WORKER_CONFIG` and :data:`WORKER_MALLOC` as environment variables, for ``dask worker`` processes you
+#: start yourself (README). The malloc settings travel as one dict for the nanny's pre-spawn environment: Dask
+#: lower-cases the names in ``DASK_...`` variables, and glibc's are upper case.
 WORKER_ENVIRONMENT = {
-    "DASK_" + key.upper().replace(".", "__").replace("-", "_"): str(value) for key, value in WORKER_CONFIG.items()
+    **{_environment_name(key): str(value) for key, value in WORKER_CONFIG.items()},
+    _environment_name(_PRE_SPAWN): repr(WORKER_MALLOC),
 }
 
 _TEXT = {"arm", "status", "torque_joint"}
@@ -138,9 +159,16 @@ def read_table(folder: Path) -> list[dict[str, Any]]:
 
 def evaluate_points(points: Sequence[StudyPoint], settings: StudySettings) -> tuple[list[dict[str, Any]], float]:
     """One task: the rows of ``points`` (:func:`~loopkin.study.evaluate.evaluate` each, in order) and the seconds
-    they took."""
+    they took.
+
+    The points are evaluated in a new, empty :class:`contextvars.Context`. A Dask task runs in a copy of its
+    worker's context, and numpy reads two context variables (its error state and its memory handler) on every
+    ufunc call and every array it allocates; neither is set, so each read searches the context's hash trie and
+    falls back to the default. In an empty context that search ends at once; in a worker's (two variables) it
+    took 2.9-4.5 % more instructions per evaluation (callgrind, against a plain process), and 1-7 % more CPU time
+    depending on the worker process (README, Performance). The rows are the same either way."""
     start = time.perf_counter()
-    rows = [evaluate(p, settings) for p in points]
+    rows = contextvars.Context().run(lambda: [evaluate(p, settings) for p in points])
     return rows, time.perf_counter() - start
 
 
@@ -202,7 +230,7 @@ class SweepResult:
 
 def local_cluster(workers: int | None = None) -> Any:
     """A new ``distributed.LocalCluster`` of ``workers`` single-threaded worker processes (default one per core) on
-    127.0.0.1, free ports, its workers configured with :data:`WORKER_CONFIG`."""
+    127.0.0.1, free ports, its workers configured with :data:`WORKER_CONFIG` and started with :data:`WORKER_MALLOC`."""
     import importlib
     import logging
 
@@ -211,7 +239,7 @@ def local_cluster(workers: int | None = None) -> Any:
     distributed: Any = importlib.import_module("distributed")  # untyped package: treat as Any
     n = workers if workers is not None else len(os.sched_getaffinity(0))
     # The nannies take the configuration in force when they are made and hand it to the worker processes.
-    with dask.config.set(WORKER_CONFIG):
+    with dask.config.set({**WORKER_CONFIG, **{f"{_PRE_SPAWN}.{name}": value for name, value in WORKER_MALLOC.items()}}):
         return distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
                                         scheduler_port=0, dashboard_address="127.0.0.1:0",
                                         silence_logs=logging.WARNING)  # fmt: skip
