@@ -32,9 +32,15 @@
   together);
 - CPU time of each configuration's process(es) over its blocks (a cluster's: its workers', simulation thread and
   event loop);
-- each worker's resident memory after the blocks.
+- each worker's resident memory after the blocks;
+- with ``--causes``, the two costs a Dask worker used to add, each timed inside one process, alternating per block
+  of 10 evaluations (so that no process-to-process spread enters): glibc's malloc settings (Dask's nanny sets
+  ``MALLOC_TRIM_THRESHOLD_=65536``, which also fixes the mmap threshold at 128 KiB) against
+  ``loopkin.study.sweep.WORKER_MALLOC``, switched with ``mallopt`` in a plain process, CPU time and page faults;
+  and, in one worker of the sweep's LocalCluster, evaluations in the task's own context (a copy of the worker's)
+  against a new, empty ``contextvars.Context`` (what ``evaluate_points`` does), CPU time of the simulation thread.
 
-    python benchmarks/bench_study.py [--quick] [--rounds N] [--block N] [--stock] [--out PATH]
+    python benchmarks/bench_study.py [--quick] [--rounds N] [--block N] [--stock] [--causes] [--out PATH]
 
 ``--rounds N``: the points N times over (default 1: 200 evaluations per configuration). ``--quick``: 40 points
 instead of 200 (a smoke run; the overhead criterion is stated for ≥ 200).
@@ -267,6 +273,80 @@ def throughput(points: list[StudyPoint], rounds: int, block: int, stock: bool = 
     return out
 
 
+def _malloc_ab(points: list[StudyPoint], block: int) -> dict[str, Any]:
+    """In this (plain) process: ``points`` in blocks, each block once with Dask's malloc settings and once with
+    WORKER_MALLOC (``mallopt``; the order reversed every other block). CPU seconds and page faults per mode."""
+    import ctypes
+    import resource
+
+    from loopkin.study.sweep import WORKER_MALLOC
+
+    libc = ctypes.CDLL("libc.so.6")
+    m_trim_threshold, m_mmap_threshold = -1, -3  # glibc's mallopt parameters
+    ours = (WORKER_MALLOC["MALLOC_TRIM_THRESHOLD_"], WORKER_MALLOC["MALLOC_MMAP_THRESHOLD_"])
+    modes = {"dask": (65536, 128 << 10), "worker_malloc": ours}
+    cpu: dict[str, list[float]] = {mode: [] for mode in modes}
+    faults = dict.fromkeys(modes, 0)
+    _loop(points[:2])
+    for b, start in enumerate(range(0, len(points), block)):
+        for mode in list(modes) if b % 2 == 0 else list(modes)[::-1]:
+            trim, mmap = modes[mode]
+            if libc.mallopt(m_trim_threshold, trim) != 1 or libc.mallopt(m_mmap_threshold, mmap) != 1:
+                raise RuntimeError("mallopt refused the settings")
+            libc.malloc_trim(0)
+            before, flt = time.thread_time(), resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+            _loop(points[start : start + block])
+            cpu[mode].append(time.thread_time() - before)
+            faults[mode] += resource.getrusage(resource.RUSAGE_SELF).ru_minflt - flt
+    return {"cpu_s": {m: sum(v) for m, v in cpu.items()},
+            "faults_per_evaluation": {m: f / len(points) for m, f in faults.items()},
+            "dask_vs_worker_malloc": _ratio_stats(cpu["dask"], cpu["worker_malloc"])}  # fmt: skip
+
+
+def _context_ab(points: list[StudyPoint], block: int) -> dict[str, Any]:
+    """In a task on a worker: ``points`` in blocks, each block once in the task's context and once in a new, empty
+    one (the order reversed every other block). CPU seconds of the simulation thread per mode."""
+    import contextvars
+
+    cpu: dict[str, list[float]] = {"task_context": [], "empty_context": []}
+    variables = len(contextvars.copy_context())
+    for b, start in enumerate(range(0, len(points), block)):
+        for mode in list(cpu) if b % 2 == 0 else list(cpu)[::-1]:
+            chunk = points[start : start + block]
+            before = time.thread_time()
+            _loop(chunk) if mode == "task_context" else contextvars.Context().run(_loop, chunk)
+            cpu[mode].append(time.thread_time() - before)
+    return {"variables_in_task_context": variables, "cpu_s": {m: sum(v) for m, v in cpu.items()},
+            "task_vs_empty_context": _ratio_stats(cpu["task_context"], cpu["empty_context"])}  # fmt: skip
+
+
+def _serve_causes(connection: Any) -> None:
+    """``connection`` gets the points and block, and sends back both measurements of ``--causes``."""
+    from distributed import Client
+
+    points, block = connection.recv()
+    result: dict[str, Any] = {"malloc": _malloc_ab(points, block)}
+    with local_cluster(2) as cluster, Client(cluster) as client:  # two workers: two samples of the context's cost
+        client.run(_loop, points[:2])
+        futures = [client.submit(_context_ab, points, block, workers=[address], pure=False)
+                   for address in client.scheduler_info()["workers"]]  # fmt: skip
+        result["context"] = client.gather(futures)
+    connection.send(result)
+
+
+def causes(points: list[StudyPoint], block: int = 10) -> dict[str, Any]:
+    """The ``--causes`` measurements (module docstring), in a spawned process of their own."""
+    server = _Server(_serve_causes)
+    try:
+        server.connection.send((points, block))
+        result: dict[str, Any] = server.connection.recv()
+    finally:
+        server.process.join(timeout=60)
+        if server.process.is_alive():
+            server.process.kill()
+    return result
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true")
@@ -274,13 +354,16 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=1, help="times over the points (default 1)")
     parser.add_argument("--block", type=int, default=20, help="points per interleaved block (default 20)")
     parser.add_argument("--stock", action="store_true", help="add a 1-worker sweep with Dask's stock settings")
+    parser.add_argument("--causes", action="store_true", help="time the malloc and context costs (docstring)")
     args = parser.parse_args()
-    results = {
+    results: dict[str, Any] = {
         "cpus": len(os.sched_getaffinity(0)),
         "python": sys.version.split()[0],
         "per_evaluation": per_evaluation(),
         "throughput": throughput(_points(args.quick), args.rounds, args.block, stock=args.stock),
     }
+    if args.causes:
+        results["causes"] = causes(_points(args.quick))
     print(json.dumps(results, indent=2))
     args.out.write_text(json.dumps(results, indent=2) + "\n")
 
