@@ -73,13 +73,14 @@ WORKER_CONFIG: dict[str, Any] = {
     "distributed.admin.tick.interval": "1s",
     "distributed.worker.memory.monitor-interval": "1s",
 }
-#: glibc's malloc settings for a worker process, read by glibc when the process starts. Dask's nanny starts its
-#: workers with ``MALLOC_TRIM_THRESHOLD_=65536`` so that they hand freed memory back to the system at once; that
-#: also fixes glibc's mmap threshold at 128 KiB, so every array over 128 KiB that an evaluation makes (the
-#: reference and the simulated motion, on grids of thousands of samples) is a fresh mapping whose pages fault in
-#: again: 1 100 page faults per evaluation against 116, and 3.5-4 % more CPU time (``mallopt`` alternated per
-#: block in one process; README, Performance). These are the ceilings glibc's own adaptive thresholds reach (mmap
-#: 32 MiB, trim twice that), so a worker keeps at most 64 MiB of freed memory for reuse.
+#: glibc's malloc settings for a worker process, read by glibc when the process starts. Dask's nanny starts its workers
+#: with ``MALLOC_TRIM_THRESHOLD_=65536`` so that they hand freed memory back to the system as soon as 64 KiB at the
+#: heap's top are free; that also fixes glibc's mmap threshold at 128 KiB, so every array over 128 KiB that an
+#: evaluation makes (they hold thousands of samples: the simulated state alone, 12 columns, is 0.1-0.8 MB) is a fresh
+#: mapping whose pages fault in again: 910-1 143 page faults per evaluation against 117, and 3.5-6.5 % more CPU time
+#: (per-block medians 2 %; ``mallopt`` alternated per block in one process; README, Performance). These are the ceilings
+#: glibc's own adaptive thresholds reach (mmap 32 MiB, trim twice that), so a worker keeps at most 64 MiB of freed
+#: memory for reuse.
 WORKER_MALLOC: dict[str, int] = {"MALLOC_MMAP_THRESHOLD_": 32 << 20, "MALLOC_TRIM_THRESHOLD_": 64 << 20}
 _PRE_SPAWN = "distributed.nanny.pre-spawn-environ"
 
