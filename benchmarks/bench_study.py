@@ -273,9 +273,21 @@ def throughput(points: list[StudyPoint], rounds: int, block: int, stock: bool = 
     return out
 
 
+def _alternated(points: list[StudyPoint], block: int, modes: dict[str, Any]) -> dict[str, list[float]]:
+    """``points`` in blocks, each block once per mode (the order reversed every other block): ``modes[name](chunk)``
+    runs one. The thread's CPU seconds per mode and block."""
+    cpu: dict[str, list[float]] = {name: [] for name in modes}
+    for b, start in enumerate(range(0, len(points), block)):
+        for name in list(modes) if b % 2 == 0 else list(modes)[::-1]:
+            before = time.thread_time()
+            modes[name](points[start : start + block])
+            cpu[name].append(time.thread_time() - before)
+    return cpu
+
+
 def _malloc_ab(points: list[StudyPoint], block: int) -> dict[str, Any]:
-    """In this (plain) process: ``points`` in blocks, each block once with Dask's malloc settings and once with
-    WORKER_MALLOC (``mallopt``; the order reversed every other block). CPU seconds and page faults per mode."""
+    """In this (plain) process: each block once with Dask's malloc settings and once with WORKER_MALLOC
+    (``mallopt``). CPU seconds and page faults per mode."""
     import ctypes
     import resource
 
@@ -283,39 +295,37 @@ def _malloc_ab(points: list[StudyPoint], block: int) -> dict[str, Any]:
 
     libc = ctypes.CDLL("libc.so.6")
     m_trim_threshold, m_mmap_threshold = -1, -3  # glibc's mallopt parameters
-    ours = (WORKER_MALLOC["MALLOC_TRIM_THRESHOLD_"], WORKER_MALLOC["MALLOC_MMAP_THRESHOLD_"])
-    modes = {"dask": (65536, 128 << 10), "worker_malloc": ours}
-    cpu: dict[str, list[float]] = {mode: [] for mode in modes}
-    faults = dict.fromkeys(modes, 0)
-    _loop(points[:2])
-    for b, start in enumerate(range(0, len(points), block)):
-        for mode in list(modes) if b % 2 == 0 else list(modes)[::-1]:
-            trim, mmap = modes[mode]
+    faults = {"dask": 0, "worker_malloc": 0}
+
+    def run(mode: str, trim: int, mmap: int) -> Any:
+        def loop(chunk: list[StudyPoint]) -> None:
             if libc.mallopt(m_trim_threshold, trim) != 1 or libc.mallopt(m_mmap_threshold, mmap) != 1:
                 raise RuntimeError("mallopt refused the settings")
             libc.malloc_trim(0)
-            before, flt = time.thread_time(), resource.getrusage(resource.RUSAGE_SELF).ru_minflt
-            _loop(points[start : start + block])
-            cpu[mode].append(time.thread_time() - before)
-            faults[mode] += resource.getrusage(resource.RUSAGE_SELF).ru_minflt - flt
+            before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+            _loop(chunk)
+            faults[mode] += resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before
+
+        return loop
+
+    _loop(points[:2])
+    cpu = _alternated(points, block, {
+        "dask": run("dask", 65536, 128 << 10),
+        "worker_malloc": run("worker_malloc", WORKER_MALLOC["MALLOC_TRIM_THRESHOLD_"],
+                             WORKER_MALLOC["MALLOC_MMAP_THRESHOLD_"])})  # fmt: skip
     return {"cpu_s": {m: sum(v) for m, v in cpu.items()},
             "faults_per_evaluation": {m: f / len(points) for m, f in faults.items()},
             "dask_vs_worker_malloc": _ratio_stats(cpu["dask"], cpu["worker_malloc"])}  # fmt: skip
 
 
 def _context_ab(points: list[StudyPoint], block: int) -> dict[str, Any]:
-    """In a task on a worker: ``points`` in blocks, each block once in the task's context and once in a new, empty
-    one (the order reversed every other block). CPU seconds of the simulation thread per mode."""
+    """In a task on a worker: each block once in the task's context and once in a new, empty one. CPU seconds of
+    the simulation thread per mode."""
     import contextvars
 
-    cpu: dict[str, list[float]] = {"task_context": [], "empty_context": []}
     variables = len(contextvars.copy_context())
-    for b, start in enumerate(range(0, len(points), block)):
-        for mode in list(cpu) if b % 2 == 0 else list(cpu)[::-1]:
-            chunk = points[start : start + block]
-            before = time.thread_time()
-            _loop(chunk) if mode == "task_context" else contextvars.Context().run(_loop, chunk)
-            cpu[mode].append(time.thread_time() - before)
+    modes = {"task_context": _loop, "empty_context": lambda chunk: contextvars.Context().run(_loop, chunk)}
+    cpu = _alternated(points, block, modes)
     return {"variables_in_task_context": variables, "cpu_s": {m: sum(v) for m, v in cpu.items()},
             "task_vs_empty_context": _ratio_stats(cpu["task_context"], cpu["empty_context"])}  # fmt: skip
 
