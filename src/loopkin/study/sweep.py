@@ -77,10 +77,10 @@ WORKER_CONFIG: dict[str, Any] = {
 #: with ``MALLOC_TRIM_THRESHOLD_=65536`` so that they hand freed memory back to the system as soon as 64 KiB at the
 #: heap's top are free; that also fixes glibc's mmap threshold at 128 KiB, so every array over 128 KiB that an
 #: evaluation makes (they hold thousands of samples: the simulated state alone, 12 columns, is 0.1-0.8 MB) is a fresh
-#: mapping whose pages fault in again: 910-1 143 page faults per evaluation against 117, and 3.5-6.5 % more CPU time
-#: (per-block medians 2 %; ``mallopt`` alternated per block in one process; README, Performance). These are the ceilings
-#: glibc's own adaptive thresholds reach (mmap 32 MiB, trim twice that), so a worker keeps at most 64 MiB of freed
-#: memory for reuse.
+#: mapping whose pages fault in again: 910-1 143 page faults per evaluation against 117, and 2.2-6.5 % more CPU time
+#: (per-block medians 2-3 %; ``mallopt`` alternated per block in one process; README, Performance). These are the
+#: ceilings glibc's own adaptive thresholds reach (mmap 32 MiB, trim twice that), so a worker keeps at most 64 MiB of
+#: freed memory for reuse.
 WORKER_MALLOC: dict[str, int] = {"MALLOC_MMAP_THRESHOLD_": 32 << 20, "MALLOC_TRIM_THRESHOLD_": 64 << 20}
 _PRE_SPAWN = "distributed.nanny.pre-spawn-environ"
 
@@ -166,7 +166,7 @@ def evaluate_points(points: Sequence[StudyPoint], settings: StudySettings) -> tu
     worker's context, and numpy reads two context variables (its error state and its memory handler) on every
     ufunc call and every array it allocates; neither is set, so each read searches the context's hash trie and
     falls back to the default. In an empty context that search ends at once; in a worker's (two variables) it
-    took 2.9-4.5 % more instructions per evaluation (callgrind, against a plain process), and 1-7 % more CPU time
+    took 2.9-4.5 % more instructions per evaluation (callgrind, against a plain process), and 1-9 % more CPU time
     depending on the worker process (README, Performance). The rows are the same either way."""
     start = time.perf_counter()
     rows = contextvars.Context().run(lambda: [evaluate(p, settings) for p in points])
