@@ -7,6 +7,7 @@ analytic IK. The HTML tests decode the page's meshcat commands (base64 msgpack) 
 from __future__ import annotations
 
 import base64
+import json
 import math
 import os
 import re
@@ -325,7 +326,9 @@ def test_page_renders_and_moves_in_chromium(tmp_path: Path, replay_arms: dict[st
     (control,) = browser.screenshots([(broken, tmp_path / "x.png", 100)])
     assert len(control.errors) >= 2, f"the error hook must see console.error and the TypeError: {control.console}"
     with browser.DevTools(broken.resolve().as_uri()) as tab:
-        tab.wait_for("document.readyState === 'complete'", 60.0, "the broken page to load")
+        # Chromium's first document is about:blank, already 'complete': wait for the broken page itself.
+        loaded = f"location.href === {json.dumps(broken.resolve().as_uri())} && document.readyState === 'complete'"
+        tab.wait_for(loaded, 60.0, "the broken page to load")
         assert len(tab.errors) >= 2, f"DevTools must report console.error and the TypeError: {tab.errors}"
 
     early, late = tmp_path / "early.png", tmp_path / "late.png"
