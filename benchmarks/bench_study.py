@@ -40,7 +40,15 @@
   and, in one worker of the sweep's LocalCluster, evaluations in the task's own context (a copy of the worker's)
   against a new, empty ``contextvars.Context`` (what ``evaluate_points`` does), CPU time of the simulation thread.
 
-    python benchmarks/bench_study.py [--quick] [--rounds N] [--block N] [--stock] [--causes] [--out PATH]
+- with ``--runs N``, the throughput measurement N times over, each run with fresh processes and clusters (every
+  process keeps its own speed from start to end, a few per cent from any other's, so one run draws each
+  configuration's processes once), the order of the configurations reversed every other run (so that a drift of
+  the machine over a run does not favour the configurations timed first), and the runs taken together
+  (``pooled``): every ratio of the totals over all runs, the spread of the per-run figures, and the verdict of
+  the rule fixed before the runs it judges (``JUDGED_RUNS`` and the constants beside it). The judging run is
+  ``--runs 10 --block 200``: 2 000 evaluations in ten sweeps of 200 per configuration.
+
+    python benchmarks/bench_study.py [--quick] [--rounds N] [--block N] [--runs N] [--stock] [--causes] [--out PATH]
 
 ``--rounds N``: the points N times over (default 1: 200 evaluations per configuration). ``--quick``: 40 points
 instead of 200 (a smoke run; the overhead criterion is stated for ≥ 200).
@@ -192,9 +200,12 @@ def _ratio_stats(numerator: list[float], denominator: list[float]) -> dict[str, 
             "min": ratios[0], "max": ratios[-1]}  # fmt: skip
 
 
-def throughput(points: list[StudyPoint], rounds: int, block: int, stock: bool = False) -> dict[str, Any]:
-    """Every configuration on every block of ``points`` (``rounds`` times over), interleaved (module docstring)."""
-    out: dict[str, Any] = {"evaluations": len(points) * rounds, "block": block, "load_before": _load()}
+def throughput(points: list[StudyPoint], rounds: int, block: int, stock: bool = False,
+               reverse: bool = False) -> dict[str, Any]:  # fmt: skip
+    """Every configuration on every block of ``points`` (``rounds`` times over), interleaved (module docstring);
+    with ``reverse``, the first block runs them in reverse order."""
+    out: dict[str, Any] = {"evaluations": len(points) * rounds, "block": block, "load_before": _load(),
+                           "reversed": reverse}  # fmt: skip
     servers: dict[str, _Server] = {}
     try:
         for name, target, args in [("plain_a", _serve_plain, ()), ("plain_b", _serve_plain, ()),
@@ -234,7 +245,7 @@ def throughput(points: list[StudyPoint], rounds: int, block: int, stock: bool = 
         cpu: dict[str, float] = dict.fromkeys(subjects, 0.0)
         blocks = [points[i : i + block] for _ in range(rounds) for i in range(0, len(points), block)]
         for b, chunk in enumerate(blocks):
-            for name in list(subjects) if b % 2 == 0 else list(subjects)[::-1]:
+            for name in list(subjects) if (b + reverse) % 2 == 0 else list(subjects)[::-1]:
                 wall, used = subjects[name](chunk)
                 times[name].append(wall)
                 cpu[name] += used
@@ -270,6 +281,55 @@ def throughput(points: list[StudyPoint], rounds: int, block: int, stock: bool = 
     # Two plain processes against one (the mean of the two alone): what 2 cores give these processes here.
     out["machine_limit_2_processes"] = (out["plain_process_s"] + out["plain_process_b_s"]) / 2 / out["two_processes_s"]
     out["speedup_vs_limit"] = out["dask_speedup_2_over_1"] / out["machine_limit_2_processes"]
+    return out
+
+
+#: The rule by which ``--runs`` judges issue 13's two targets, fixed before the runs it judges (module docstring):
+#: at least JUDGED_RUNS runs of at least JUDGED_EVALUATIONS evaluations each, every run with fresh processes and
+#: clusters; Dask's overhead (1-worker sweep against the loop in the benchmark's process) by the totals over all
+#: runs ≤ OVERHEAD_TARGET, and the 2-worker speed-up over 1, by the totals, within SPEEDUP_TOLERANCE of the
+#: 2-process limit by the totals.
+JUDGED_RUNS = 10
+JUDGED_EVALUATIONS = 200
+OVERHEAD_TARGET = 0.10
+SPEEDUP_TOLERANCE = 0.10
+
+
+def _spread(values: list[float]) -> dict[str, float]:
+    mean = statistics.fmean(values)
+    sd = statistics.stdev(values) if len(values) > 1 else float("nan")
+    over = sum(v > OVERHEAD_TARGET for v in values)
+    return {"mean": mean, "sd": sd, "se": sd / len(values) ** 0.5, "median": statistics.median(values),
+            "min": min(values), "max": max(values), "over_target": over}  # fmt: skip
+
+
+def pooled(runs: list[dict[str, Any]]) -> dict[str, Any]:
+    """``throughput`` results of separate runs taken together: each ratio of the totals over every run, the spread
+    of the per-run figures, and the verdict of the rule above (``None``: too few runs or evaluations to judge)."""
+
+    def total(key: str) -> float:
+        return sum(run[key] for run in runs)
+
+    both = total("plain_process_s") / 2 + total("plain_process_b_s") / 2
+    speedup = total("dask1_s") / total("dask2_s")
+    limit = both / total("two_processes_s")
+    out: dict[str, Any] = {
+        "runs": len(runs),
+        "evaluations": sum(run["evaluations"] for run in runs),
+        "dask_overhead": total("dask1_s") / total("plain_s") - 1.0,
+        "dask_overhead_vs_plain_processes": total("dask1_s") / both - 1.0,
+        "dask1_cpu_vs_plain_processes": 2 * total("dask1_cpu_s") / (total("plain_process_cpu_s")
+                                                                    + total("plain_process_b_cpu_s")),
+        "plain_processes_vs_plain": both / total("plain_s"),
+        "dask_speedup_2_over_1": speedup,
+        "machine_limit_2_processes": limit,
+        "speedup_vs_limit": speedup / limit,
+        "per_run_dask_overhead": _spread([run["dask_overhead"] for run in runs]),
+        "per_run_dask_overhead_vs_plain_processes": _spread([run["dask_overhead_vs_plain_processes"] for run in runs]),
+    }  # fmt: skip
+    judged = len(runs) >= JUDGED_RUNS and min(run["evaluations"] for run in runs) >= JUDGED_EVALUATIONS
+    out["overhead_target_met"] = out["dask_overhead"] <= OVERHEAD_TARGET if judged else None
+    out["speedup_target_met"] = abs(out["speedup_vs_limit"] - 1.0) <= SPEEDUP_TOLERANCE if judged else None
     return out
 
 
@@ -365,13 +425,24 @@ def main() -> None:
     parser.add_argument("--block", type=int, default=20, help="points per interleaved block (default 20)")
     parser.add_argument("--stock", action="store_true", help="add a 1-worker sweep with Dask's stock settings")
     parser.add_argument("--causes", action="store_true", help="time the malloc and context costs (docstring)")
+    parser.add_argument("--runs", type=int, default=1, help="separate runs, fresh processes each (default 1)")
     args = parser.parse_args()
+    for name in ("rounds", "block", "runs"):
+        if getattr(args, name) < 1:
+            parser.error(f"--{name} must be a positive integer, got {getattr(args, name)}")
     results: dict[str, Any] = {
         "cpus": len(os.sched_getaffinity(0)),
         "python": sys.version.split()[0],
         "per_evaluation": per_evaluation(),
-        "throughput": throughput(_points(args.quick), args.rounds, args.block, stock=args.stock),
     }
+    runs = []
+    for run in range(args.runs):
+        runs.append(throughput(_points(args.quick), args.rounds, args.block, stock=args.stock, reverse=run % 2 == 1))
+        if args.runs > 1:
+            print(f"run {run + 1}/{args.runs}: Dask's overhead {runs[-1]['dask_overhead']:+.1%}", file=sys.stderr)
+    results["throughput"] = runs[0] if args.runs == 1 else runs
+    if args.runs > 1:
+        results["pooled"] = pooled(runs)
     if args.causes:
         results["causes"] = causes(_points(args.quick))
     print(json.dumps(results, indent=2))
