@@ -8,6 +8,7 @@ import json
 import math
 import os
 import queue
+import shlex
 import signal
 import socket
 import subprocess
@@ -195,6 +196,60 @@ def test_listens_on_loopback_only_and_answers_the_paper_example(server: Server) 
     assert status == 200 and headers["content-type"].startswith("text/html") and b"<html" in body[:200]
     status, headers, body, _ = http(server.port, "POST", "/plan", b'{"dt": 0.01}', extra="Accept: text/csv\r\n")
     assert status == 200 and body.startswith(b"t,segment,x,y,z") and body.count(b"\n") == 1 + 83  # header + samples
+
+
+def _readme_requests() -> list[tuple[str, str, list[str], bytes | None, int]]:
+    """The curl commands of the README's service example: method, path, headers, body, and the status the README
+    says (``# 422`` in the line's comment; else 200). Continuation lines are joined; ``> FILE`` ends a command."""
+    text = (Path(__file__).parents[1] / "README.md").read_text()
+    block = text.split("```sh\nloopkin serve --port 8000")[1].split("```")[0].replace("\\\n", " ")
+    requests = []
+    for line in block.splitlines():
+        if not line.startswith("curl "):
+            continue
+        words = shlex.split(line, comments=True)
+        words = words[: words.index(">")] if ">" in words else words
+        method, headers, body, url = "GET", [], None, None
+        k = 1
+        while k < len(words):
+            flag = words[k]
+            if flag in ("-X", "-H", "-d"):
+                value = words[k + 1]
+                if flag == "-X":
+                    method = value
+                elif flag == "-H":
+                    headers.append(value)
+                else:
+                    body = value.encode()
+                k += 2
+            elif flag == "-s":
+                k += 1
+            else:
+                assert url is None and flag.startswith("localhost:8000/"), f"unexpected curl argument {flag!r}"
+                url, k = flag, k + 1
+        assert url is not None, line
+        requests.append((method, url.removeprefix("localhost:8000"), headers, body, 422 if "# 422" in line else 200))
+    return requests
+
+
+def test_the_readme_service_example_runs_as_written(server: Server) -> None:
+    """Every curl command of the README's example, sent to the real server: the status the README gives (200, or
+    the 422 it says), and the body the kind it says (JSON, CSV, the replay page)."""
+    requests = _readme_requests()
+    assert len(requests) >= 8 and {r[1] for r in requests} >= {"/health", "/plan", "/solve", "/replay", "/fit"}
+    for method, path, headers, body, expected in requests:
+        content = next((h.split(":", 1)[1].strip() for h in headers if h.lower().startswith("content-type:")), None)
+        extra = "".join(f"{h}\r\n" for h in headers if not h.lower().startswith("content-type:"))
+        status, got, answer, _ = http(server.port, method, path, body, content_type=content, extra=extra)
+        assert status == expected, (method, path, body, answer[:300])
+        kind = got["content-type"]
+        if "Accept: text/csv" in headers:
+            assert kind.startswith("text/csv") and answer.startswith(b"t,")
+        elif path == "/replay":
+            assert kind.startswith("text/html") and b"<html" in answer[:200]
+        else:
+            doc = json.loads(answer)
+            assert ("error" in doc) == (expected != 200), doc
 
 
 # ----------------------------------------------------------------------------------------------------------------

@@ -46,6 +46,7 @@ if TYPE_CHECKING:
     import pinocchio as pin
 
     from loopkin.arms.base import ArmSpec
+    from loopkin.feasibility import Fit
     from loopkin.limits import LimitsTable
     from loopkin.pipeline import ArmSolution
     from loopkin.robots import Arm
@@ -387,6 +388,48 @@ def solve(
                 raise
             failed.append(error)
     return SolveResult(trajectory, samples, tuple(solutions), tuple(failed))
+
+
+#: The fewest samples :func:`fit` takes along the path (``loopkin fit --samples``).
+FIT_MIN_SAMPLES = 10
+
+
+def fit(
+    request: SolveRequest,
+    *,
+    samples: int | None = None,
+    jerk_impulses: str = "infeasible",
+    max_samples: int | None = None,
+    load: ArmLoader = _default_loader,
+) -> list[Fit]:
+    """``loopkin fit``: the fastest feasible speed of every arm of ``request`` along its path (its ``vmax`` does
+    not matter: the geometry does), with which joint and limit bind it (:func:`loopkin.feasibility.fit`).
+
+    ``samples``: the grid along the path for the closed-form bounds (default
+    :data:`loopkin.feasibility.FIT_SAMPLES`; ≥ :data:`FIT_MIN_SAMPLES`; at most
+    ``max_samples`` where a front end caps it, beyond that :class:`TooManySamples`); ``jerk_impulses`` as for
+    :func:`loopkin.feasibility.fit`; ``load`` as for :func:`solve`. The tool task (``ik``, ``orientation``,
+    ``tool_rpy``) is checked on every arm before any fit runs.
+    """
+    from loopkin.feasibility import FIT_SAMPLES, check_task
+    from loopkin.feasibility import fit as fit_arm
+
+    samples = FIT_SAMPLES if samples is None else samples
+    if isinstance(samples, bool) or not isinstance(samples, int) or samples < FIT_MIN_SAMPLES:
+        raise InvalidInput("samples", f"got {samples!r}", f"a whole number of at least {FIT_MIN_SAMPLES}")
+    if max_samples is not None and samples > max_samples:
+        raise TooManySamples("samples", f"{samples} samples along the path", f"at most {max_samples}")
+    names = request.check()
+    base = request.base_pose()
+    trajectory = request.path.trajectory()
+    if request.customised:
+        load = request.load_arm
+    task: dict[str, Any] = {"ik": request.ik, "orientation": request.orientation_target()}
+    arms = [load(name, base) for name in names]
+    for arm in arms:
+        check_task(trajectory, arm, request.branch, **task)
+    return [fit_arm(trajectory, arm, request.branch, samples=samples, jerk_impulses=jerk_impulses, **task)
+            for arm in arms]  # fmt: skip
 
 
 def replay_page(

@@ -307,6 +307,7 @@ ROUTES = (
     "GET /arms/{name}/limits",
     "POST /plan",
     "POST /solve",
+    "POST /fit",
     "POST /replay",
     "GET /docs",
     "GET /openapi.json",
@@ -412,6 +413,28 @@ def create_app(engine: Engine | None = None) -> FastAPI:
         if csv:
             return _csv(api.SolveResult.csv_chunks(out))
         return Response(out, media_type=JSON)
+
+    @app.post("/fit", response_model=models.FitResponse, responses=_ERRORS)
+    async def fit(body: models.FitBody) -> Response:
+        """How fast one arm can go along the path: ``loopkin fit --json --arm NAME``. The fastest feasible loop
+        speed (closed form in v, refined between samples), the joint and limit that bind it, the utilisation of
+        every limit at that speed, the cycle time. A path no speed makes feasible is 200 with ``feasible: false``
+        and the reason; a path the arm cannot follow at all (out of reach, singular) is a 422."""
+        fit_request = body.solve_request()
+        if fit_request.arm == api.ALL_ARMS:
+            raise _one_arm()
+
+        def work() -> bytes:
+            (result,) = api.fit(fit_request, samples=body.fit_samples, jerk_impulses=body.jerk_impulses,
+                                max_samples=MAX_SAMPLES, load=engine.load)  # fmt: skip
+            return dumps(result.record())
+
+        try:
+            return Response(await engine.run(work), media_type=JSON)
+        except InvalidInput as error:  # the library's parameter is samples; this API's field is fit_samples
+            if error.parameter != "samples":
+                raise
+            raise type(error)("fit_samples", error.problem, error.valid) from None
 
     @app.post("/replay", response_class=HTMLResponse, responses=_ERRORS)
     async def replay(body: models.ReplayBody) -> Response:

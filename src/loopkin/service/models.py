@@ -49,6 +49,8 @@ EXPECTED = {
     **{f"limits.joints.*.{end}": "a finite number [rad or m] or null (not limited)" for end in ("lower", "upper")},
     **{f"limits.joints.*.{q}": _BOUND for q in ("velocity", "acceleration", "jerk", "effort")},
     "limits.sources": "quantity → text, quantities among position, velocity, acceleration, jerk, effort",
+    "fit_samples": f"a whole number of at least {api.FIT_MIN_SAMPLES} (samples along the path)",
+    "jerk_impulses": "infeasible or ignore",
     "hold": "an object joint → value [rad or m] (held first, in the order given) or null",
     "home": "an object joint → value [rad or m] or null",
 }
@@ -172,11 +174,8 @@ class _ArmBody(PathOptions):
                                 limits=limits, hold=self.hold, home=self.home, **options)  # fmt: skip
 
 
-class SolveBody(_ArmBody):
-    """``POST /solve``: the path options and one arm."""
-
-    model_config = ConfigDict(json_schema_extra={"examples": [{**PAPER_PATH, "arm": "anthropomorphic",
-                                                               "validate": True, "samples": False}]})  # fmt: skip
+class _TaskBody(_ArmBody):
+    """The path options and one arm with its tool task (IK solver, orientation)."""
 
     arm: str = Field(description="arm name, one of GET /arms (no unit)")
     base: list[float] | None = _base("[x, y, z], [x, y, z, yaw] or [x, y, z, roll, pitch, yaw]", 6)
@@ -187,12 +186,36 @@ class SolveBody(_ArmBody):
     tool_rpy: list[float] | None = Field(default=None, description="target tool orientation roll, pitch, yaw "
                                          "[rad] (orientation fixed or axis)",
                                          json_schema_extra={"minItems": 3, "maxItems": 3})  # fmt: skip
+
+    def solve_request(self, **options: Any) -> api.SolveRequest:
+        return super().solve_request(ik=self.ik, orientation=self.orientation, tool_rpy=self.tool_rpy, **options)
+
+
+class SolveBody(_TaskBody):
+    """``POST /solve``: the path options and one arm."""
+
+    model_config = ConfigDict(json_schema_extra={"examples": [{**PAPER_PATH, "arm": "anthropomorphic",
+                                                               "validate": True, "samples": False}]})  # fmt: skip
+
     validate_: bool = Field(default=True, alias="validate", description="run the cross-checks (no unit: a flag)")
     samples: bool = Field(default=False, description="also return the joint motion as columns (no unit: a flag)")
 
     def solve_request(self, **options: Any) -> api.SolveRequest:
-        return super().solve_request(validate=self.validate_, ik=self.ik, orientation=self.orientation,
-                                     tool_rpy=self.tool_rpy, **options)  # fmt: skip
+        return super().solve_request(validate=self.validate_, **options)
+
+
+class FitBody(_TaskBody):
+    """``POST /fit``: the path options and one arm; the fastest feasible speed along the path (its ``vmax`` does
+    not matter: the geometry does)."""
+
+    model_config = ConfigDict(json_schema_extra={"examples": [{**PAPER_PATH, "arm": "anthropomorphic",
+                                                               "fit_samples": 1500}]})  # fmt: skip
+
+    fit_samples: int = Field(default=1500, description="samples along the path for the closed-form bounds (no "
+                             "unit: a count; `loopkin fit --samples N`)")  # fmt: skip
+    jerk_impulses: str = Field(default="infeasible", description='where the acceleration jumps and a joint has a '
+                               'jerk limit (no unit): "infeasible" (no speed is feasible) or "ignore" (the jerk '
+                               "limit applies between the jumps only)")  # fmt: skip
 
 
 class ReplayBody(_ArmBody):
@@ -356,6 +379,53 @@ class SolveResponse(BaseModel):
     peaks: Peaks
     limits: Limits
     samples: SolveColumns | None = Field(default=None, description="the joint motion (only with samples: true)")
+
+
+class Base(BaseModel):
+    model_config = _DOC
+    xyz: list[float] = Field(description="base position, world frame [m]")
+    yaw: float | None = Field(description="turn about the vertical axis [rad] (null: not a pure turn about z)")
+    option: str | None = Field(description="the same base as the value of `--base` [m, rad] (null: not a pure "
+                               "turn about z)")  # fmt: skip
+    homogeneous: list[list[float]] = Field(description="4×4 world_from_base, row-major [m for the translation]")
+
+
+class BindingRecord(BaseModel):
+    model_config = _DOC
+    joint: str = Field(description="the joint whose limit binds the speed (no unit)")
+    quantity: str = Field(description="position, velocity, acceleration, jerk or effort (no unit)")
+    t: float | None = Field(description="time of the binding sample at the fitted speed [s]")
+    u: float = Field(description="path parameter of the binding sample, v t [m]")
+    value: float | None = Field(description="the quantity there, signed [rad or m per s^k, N·m or N]")
+    limit: float | None = Field(description="the signed bound it reaches [unit of the quantity]")
+    point: list[float] = Field(description="tool position there, world frame [m]")
+    impulse: bool | None = Field(default=None, description="a jerk impulse at an acceleration jump (no unit)")
+    reason: str | None = Field(default=None, description="why no speed is feasible (no unit; infeasible only)")
+
+
+class FitResponse(BaseModel):
+    """Exactly ``loopkin fit --json`` for one arm."""
+
+    model_config = _DOC
+    arm: str = Field(description="arm name (no unit)")
+    base: Base
+    v_max: float = Field(description="fastest feasible loop speed [m/s] (0: none is feasible)")
+    cycle_time: float | None = Field(description="the path's duration at v_max [s] (null: infeasible)")
+    feasible: bool = Field(description="some speed is feasible (no unit)")
+    binding: BindingRecord
+    utilisation: dict[str, dict[str, float | None]] = Field(description="joint → quantity → peak / limit at v_max "
+                                                            "(no unit; null: not limited)")  # fmt: skip
+    sampled_v_max: float | None = Field(description="the smallest bound over the samples, before refinement [m/s]")
+    accuracy: float = Field(description="relative accuracy of v_max (no unit)")
+    samples: int = Field(description="samples along the path (no unit: a count)")
+    v_max_ignoring_impulses: float | None = Field(description="the speed the limits allow between the "
+                                                  "acceleration jumps when jerk impulses make the path infeasible "
+                                                  "[m/s] (else null)")  # fmt: skip
+    max_condition: float | None = Field(description="largest condition number of the task Jacobian (no unit)")
+    limits_sources: dict[str, str | None] = Field(description="quantity → where its limits come from (no unit)")
+    notes: list[str] = Field(description="how jerk was treated (no unit)")
+    ik: str = Field(description='IK solver: "analytic" or "numerical" (no unit)')
+    orientation: str = Field(description='tool task mode: "fixed", "axis" or "free" (no unit)')
 
 
 class JointUnits(BaseModel):

@@ -1,0 +1,165 @@
+"""``POST /fit`` (how fast one arm can go along the path) through FastAPI's test client: the body equal to
+``loopkin fit --json`` for the same inputs, the fitted speed checked over HTTP with ``/solve`` (passes at it, fails
+just above on the named limit), the scaling of the speed with a velocity limit sent in the body, an infeasible
+path, and every bad input as one line naming the field."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+from fastapi.testclient import TestClient
+
+from cli_run import run as cli  # the in-process CLI runner beside the tests
+from loopkin.robots import ARM_NAMES, arm_spec
+from loopkin.service import models
+from loopkin.service.app import create_app
+
+
+@pytest.fixture(scope="module")
+def client() -> Iterator[TestClient]:
+    with TestClient(create_app()) as c:  # the context runs the lifespan: the arms are loaded
+        yield c
+
+
+@pytest.mark.parametrize("name", [*ARM_NAMES, "ur5"])
+def test_fit_equals_the_cli_json(client: TestClient, capsys: pytest.CaptureFixture[str], name: str) -> None:
+    code, out, err = cli(capsys, "fit", "--json", "--arm", name)
+    r = client.post("/fit", json={"arm": name})
+    assert code == 0, err
+    assert r.status_code == 200 and r.json() == json.loads(out)  # the same numbers, bit for bit
+    doc = models.FitResponse.model_validate(r.json())  # the documented schema holds (extra fields forbidden)
+    joints = arm_spec(name).joint_names if name in ARM_NAMES else list(doc.utilisation)
+    assert doc.feasible and doc.v_max > 0 and doc.binding.joint in joints and doc.samples >= 1500
+
+
+def test_fit_with_options_equals_the_cli_json(client: TestClient, capsys: pytest.CaptureFixture[str]) -> None:
+    argv = ["--arm", "anthropomorphic", "--branch", "front_elbow_up", "--base", "0.1,0.12,0.67,0.7", "--radius",
+            "0.012", "--samples", "400", "--jerk-impulses", "ignore"]  # fmt: skip
+    body = {"arm": "anthropomorphic", "branch": "front_elbow_up", "base": [0.1, 0.12, 0.67, 0.7], "radius": 0.012,
+            "fit_samples": 400, "jerk_impulses": "ignore"}  # fmt: skip
+    code, out, err = cli(capsys, "fit", "--json", *argv)
+    r = client.post("/fit", json=body)
+    assert code == 0, err
+    assert r.status_code == 200 and r.json() == json.loads(out)
+    assert r.json()["base"]["option"] == "0.1,0.12,0.67,0.7" and r.json()["samples"] >= 400
+
+
+def _binding_error(client: TestClient, body: dict[str, Any]) -> dict[str, Any] | None:
+    r = client.post("/solve", json={**body, "validate": False})
+    if r.status_code == 200:
+        return None
+    assert r.status_code == 422, r.text
+    error: dict[str, Any] = r.json()["error"]
+    return error
+
+
+@pytest.mark.parametrize("name", ARM_NAMES)
+def test_solve_passes_at_the_fitted_speed_and_fails_just_above(client: TestClient, name: str) -> None:
+    """The speed /fit gives, sent to /solve (dt 0.1 ms: the sampled peak is within ~1e-5 of the true one, well
+    inside the 1e-3 step): passes at it, fails at 1.001× it on the joint and quantity /fit names."""
+    fitted = client.post("/fit", json={"arm": name}).json()
+    v, binding = fitted["v_max"], fitted["binding"]
+    assert _binding_error(client, {"arm": name, "vmax": v, "dt": 1e-4}) is None
+    error = _binding_error(client, {"arm": name, "vmax": 1.001 * v, "dt": 1e-4})
+    assert error is not None and error["kind"] == "JointLimitExceeded"
+    assert (error["joint"], error["quantity"]) == (binding["joint"], binding["quantity"])
+
+
+def test_a_velocity_limit_in_the_body_scales_the_speed(client: TestClient, capsys: pytest.CaptureFixture[str],
+                                                       tmp_path: Path) -> None:  # fmt: skip
+    """Joint velocity is v × (a function of the path alone), so halving the binding joint's velocity limit halves
+    the fastest speed where velocity binds (to the fit's refinement accuracy, stated in the response: 1e-6
+    relative allowed). The body limits give the CLI's ``--limits FILE`` answer."""
+    plain = client.post("/fit", json={"arm": "anthropomorphic"}).json()
+    joint, quantity = plain["binding"]["joint"], plain["binding"]["quantity"]
+    assert quantity == "velocity"
+    limit = client.get("/arms/anthropomorphic/limits").json()
+    (row,) = [j for j in limit["joints"] if j["joint"] == joint]
+    half = row["velocity"] / 2
+    body = {"arm": "anthropomorphic", "limits": {"joints": [{"joint": joint, "velocity": half}]}}
+    r = client.post("/fit", json=body)
+    assert r.status_code == 200, r.text
+    tight = r.json()
+    assert (tight["binding"]["joint"], tight["binding"]["quantity"]) == (joint, "velocity")
+    assert tight["v_max"] == pytest.approx(plain["v_max"] / 2, rel=1e-6)
+    path = tmp_path / "half.toml"
+    path.write_text(f"[joints.{joint}]\nvelocity = {half!r}\n")
+    code, out, err = cli(capsys, "fit", "--json", "--arm", "anthropomorphic", "--limits", str(path))
+    assert code == 0, err
+    from_file = json.loads(out)
+    # Where the velocity limits come from differs, as it should: the file's path, the request's limits.
+    assert from_file["limits_sources"].pop("velocity") == str(path)
+    assert tight["limits_sources"].pop("velocity") == "the request's limits"
+    assert from_file == tight
+
+
+def test_a_path_no_speed_makes_feasible_is_200_with_the_reason(client: TestClient,
+                                                               capsys: pytest.CaptureFixture[str],
+                                                               tmp_path: Path) -> None:  # fmt: skip
+    """An effort limit below what gravity alone needs (the anthropomorphic shoulder holds its links up): no speed
+    is feasible. 200 with ``feasible: false``, ``v_max`` 0 and the reason, as ``loopkin fit`` (which exits 1)."""
+    body = {"arm": "anthropomorphic", "limits": {"joints": [{"joint": "theta2", "effort": 1e-3}]}}
+    r = client.post("/fit", json=body)
+    assert r.status_code == 200, r.text
+    doc = models.FitResponse.model_validate(r.json())
+    assert not doc.feasible and doc.v_max == 0 and doc.cycle_time is None
+    assert doc.binding.joint == "theta2" and doc.binding.quantity == "effort" and doc.binding.reason
+    path = tmp_path / "weak.toml"
+    path.write_text("[joints.theta2]\neffort = 1e-3\n")
+    code, out, _ = cli(capsys, "fit", "--json", "--arm", "anthropomorphic", "--limits", str(path))
+    from_file, doc_json = json.loads(out), r.json()
+    assert from_file["limits_sources"].pop("effort") == str(path)
+    assert doc_json["limits_sources"].pop("effort") == "the request's limits"
+    assert code == 1 and from_file == doc_json
+
+
+@pytest.mark.parametrize(
+    ("body", "status", "parameter", "fragment"),
+    [
+        ({"arm": "scara", "fit_samples": 5}, 422, "fit_samples", "at least 10"),
+        ({"arm": "scara", "fit_samples": "many"}, 422, "fit_samples", "a whole number"),
+        ({"arm": "scara", "fit_samples": 1.5}, 422, "fit_samples", "a whole number"),
+        ({"arm": "scara", "fit_samples": True}, 422, "fit_samples", "a whole number"),
+        ({"arm": "scara", "fit_samples": 10**6}, 413, "fit_samples", "at most 100000"),
+        ({"arm": "scara", "jerk_impulses": "maybe"}, 422, "jerk_impulses", "'infeasible' or 'ignore'"),
+        ({"arm": "scara", "jerk_impulses": 1}, 422, "jerk_impulses", "infeasible or ignore"),
+        ({"arm": "all"}, 422, "arm", "anthropomorphic"),
+        ({"arm": "puma"}, 422, "arm", "anthropomorphic"),
+        ({}, 422, "arm", "an arm name"),
+        ({"arm": "scara", "samples": True}, 422, "samples", "only the fields"),
+        ({"arm": "scara", "base": [0, 0]}, 422, "base", "x,y,z"),
+        ({"arm": "scara", "ik": "magic"}, 422, "ik", "analytic"),
+        ({"arm": "scara", "radius": -1}, 422, "radius", "> 0"),
+    ],
+)
+def test_bad_fit_input_is_one_line_naming_the_field(client: TestClient, body: Any, status: int, parameter: str,
+                                                    fragment: str) -> None:  # fmt: skip
+    r = client.post("/fit", json=body)
+    assert r.status_code == status, r.text
+    e = models.ErrorResponse.model_validate(r.json()).error
+    assert e.parameter == parameter and fragment in f"{e.problem}; {e.expected}", e
+    assert "\n" not in e.message and e.message.startswith(f"{parameter}: ")
+
+
+def test_an_arm_that_cannot_follow_the_path_is_422(client: TestClient) -> None:
+    r = client.post("/fit", json={"arm": "scara", "base": [0, 0, 0]})  # the path is out of the SCARA's reach
+    e = r.json()["error"]
+    assert r.status_code == 422 and e["kind"] == "UnreachablePoint"
+    assert e["quantity"] == "distance outside the workspace" and e["value"] > 0
+
+
+def test_the_route_list_of_the_404_answer_is_every_route_served() -> None:
+    """A 404 or 405 names the routes (``ROUTES``): exactly those the app serves, /fit among them."""
+    from fastapi.routing import APIRoute
+
+    from loopkin.service.app import ROUTES
+
+    app = create_app()
+    served = {f"{method} {route.path}" for route in app.routes if isinstance(route, APIRoute)
+              for method in route.methods}  # fmt: skip
+    documented = {"GET /docs", "GET /openapi.json"}  # FastAPI's own, not APIRoutes
+    assert served == set(ROUTES) - documented and "POST /fit" in served
