@@ -46,7 +46,7 @@ if TYPE_CHECKING:
     import pinocchio as pin
 
     from loopkin.arms.base import ArmSpec
-    from loopkin.feasibility import Fit
+    from loopkin.feasibility import Comparison, Fit, RadiusSweep
     from loopkin.limits import LimitsTable
     from loopkin.pipeline import ArmSolution
     from loopkin.robots import Arm
@@ -394,6 +394,18 @@ def solve(
 FIT_MIN_SAMPLES = 10
 
 
+def _fit_samples(samples: int | None, max_samples: int | None) -> int:
+    """``samples`` of :func:`fit` and :func:`compare` (None: the default), checked."""
+    from loopkin.feasibility import FIT_SAMPLES
+
+    samples = FIT_SAMPLES if samples is None else samples
+    if isinstance(samples, bool) or not isinstance(samples, int) or samples < FIT_MIN_SAMPLES:
+        raise InvalidInput("samples", f"got {samples!r}", f"a whole number of at least {FIT_MIN_SAMPLES}")
+    if max_samples is not None and samples > max_samples:
+        raise TooManySamples("samples", f"{samples} samples along the path", f"at most {max_samples}")
+    return samples
+
+
 def fit(
     request: SolveRequest,
     *,
@@ -411,14 +423,10 @@ def fit(
     :func:`loopkin.feasibility.fit`; ``load`` as for :func:`solve`. The tool task (``ik``, ``orientation``,
     ``tool_rpy``) is checked on every arm before any fit runs.
     """
-    from loopkin.feasibility import FIT_SAMPLES, check_task
+    from loopkin.feasibility import check_task
     from loopkin.feasibility import fit as fit_arm
 
-    samples = FIT_SAMPLES if samples is None else samples
-    if isinstance(samples, bool) or not isinstance(samples, int) or samples < FIT_MIN_SAMPLES:
-        raise InvalidInput("samples", f"got {samples!r}", f"a whole number of at least {FIT_MIN_SAMPLES}")
-    if max_samples is not None and samples > max_samples:
-        raise TooManySamples("samples", f"{samples} samples along the path", f"at most {max_samples}")
+    samples = _fit_samples(samples, max_samples)
     names = request.check()
     base = request.base_pose()
     trajectory = request.path.trajectory()
@@ -430,6 +438,95 @@ def fit(
         check_task(trajectory, arm, request.branch, **task)
     return [fit_arm(trajectory, arm, request.branch, samples=samples, jerk_impulses=jerk_impulses, **task)
             for arm in arms]  # fmt: skip
+
+
+#: The most loop radii one radius sweep of :func:`compare` takes.
+MAX_RADII = 100
+
+
+@dataclass(frozen=True)
+class CompareResult:
+    """:func:`compare`'s answer: ``comparison`` (every strategy on every arm, at its fastest feasible speed and at
+    the request's ``vmax``), ``sweeps`` (per arm, the loop's fastest speed and cycle time against its radius; empty
+    unless asked for) and ``loop_radius`` [m], the radius of the loop compared (None: no loop was planned)."""
+
+    comparison: Comparison
+    sweeps: tuple[RadiusSweep, ...]
+    loop_radius: float | None
+
+    def record(self) -> dict[str, Any]:
+        """The ``loopkin compare --json`` document."""
+        return {**self.comparison.record(), "radius_sweep": [s.record() for s in self.sweeps]}
+
+
+def compare(
+    request: SolveRequest,
+    *,
+    strategies: Sequence[str] | None = None,
+    radii: Sequence[float] | None = None,
+    sweep: bool = False,
+    samples: int | None = None,
+    jerk_impulses: str = "infeasible",
+    max_samples: int | None = None,
+    load: ArmLoader = _default_loader,
+    arms: Sequence[Arm] | None = None,
+) -> CompareResult:
+    """``loopkin compare``: the corner ``strategies`` (default all of :data:`loopkin.feasibility.STRATEGIES`)
+    through the request's corner points (B, M, E or its waypoints), on every arm of the request, each at its own
+    fastest feasible speed and all at the request's ``vmax`` (:func:`loopkin.feasibility.compare`).
+
+    The request's loop size (``delta`` or ``radius``), ``tolerance`` (blends), ``clothoid_length`` or ``jerk_max``
+    (the clothoid loop) shape the strategies; its ``corners`` and ``transition`` are refused (each strategy is
+    planned here). ``radii`` [m] (1 to :data:`MAX_RADII`, each > 0), or ``sweep`` for the default radii (9, from
+    0.25 to 4 × the loop's, by factors of √2), add the loop's radius sweep per arm. ``samples``,
+    ``jerk_impulses`` and ``max_samples`` as for :func:`fit`; ``arms``: the request's arms, already loaded by a
+    front end that checked them (else loaded here with ``load``, as :func:`solve` does).
+    """
+    from loopkin.feasibility import STRATEGIES, check_task, corner_plans, corner_polyline, radius_sweep
+    from loopkin.feasibility import compare as compare_arms
+
+    path = request.path
+    if path.corners != "loop":
+        raise InvalidInput("corners", "compare plans every strategy itself", "strategies S,S,… instead")
+    if path.transition != "none":
+        raise InvalidInput("transition", "compare plans every strategy itself", "strategies clothoid_loop,… instead")
+    samples = _fit_samples(samples, max_samples)
+    chosen = STRATEGIES if strategies is None else tuple(strategies)
+    if not chosen:
+        raise InvalidInput("strategies", "no strategy given", f"some of {', '.join(STRATEGIES)}")
+    if radii is not None:
+        values = tuple(radii)
+        if not 1 <= len(values) <= MAX_RADII or not all(math.isfinite(r) and r > 0 for r in values):
+            raise InvalidInput("radii", f"got {len(values)} values: {list(values)[:5]}",
+                               f"1 to {MAX_RADII} radii, each a finite number > 0 [m]")  # fmt: skip
+    if arms is None:
+        names = request.check()
+        base = request.base_pose()
+        if request.customised:
+            load = request.load_arm
+        arms = [load(name, base) for name in names]
+    points = [path.B, path.M, path.E] if path.waypoints is None else list(path.waypoints)
+    delta = PAPER_DELTA if path.delta is None and path.radius is None else path.delta
+    plans, missing = corner_plans(points, chosen, v_max=path.vmax, delta=delta, radius=path.radius,
+                                  tolerance=path.tolerance, clothoid_length=path.clothoid_length,
+                                  jerk_max=path.jerk_max)  # fmt: skip
+    task: dict[str, Any] = {"ik": request.ik, "orientation": request.orientation_target()}
+    if plans:
+        for arm in arms:
+            check_task(next(iter(plans.values())), arm, request.branch, **task)
+    comparison = compare_arms(plans, arms, corner_polyline(points), common_speed=path.vmax, branch=request.branch,
+                              samples=samples, jerk_impulses=jerk_impulses, missing=missing, **task)  # fmt: skip
+    loop = plans.get("loop")
+    loop_radius = None if loop is None else float(loop.corners[0].geometry["R"])
+    sweeps: list[RadiusSweep] = []
+    if sweep or radii is not None:
+        if loop_radius is None:
+            raise InvalidInput("radii", "the radius sweep varies the loop, and no loop was planned",
+                               "strategies with loop")  # fmt: skip
+        swept = tuple(radii) if radii is not None else tuple(loop_radius * 2.0 ** (k / 2) for k in range(-4, 5))
+        sweeps = [radius_sweep(lambda R: plan_polyline(points, "loop", v_max=path.vmax, radius=R), arm, swept,
+                               branch=request.branch, **task) for arm in arms]  # fmt: skip
+    return CompareResult(comparison, tuple(sweeps), loop_radius)
 
 
 def replay_page(

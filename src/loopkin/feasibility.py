@@ -47,6 +47,8 @@ if TYPE_CHECKING:
 #: Samples of u along the whole path for the closed-form bounds (more on longer pieces, at least
 #: :data:`MIN_PER_PIECE` on each smooth piece, both ends of each piece included from their own side).
 FIT_SAMPLES = 1500
+#: How :func:`fit` treats jerk impulses (acceleration jumps on a jerk-limited joint).
+JERK_IMPULSES = ("infeasible", "ignore")
 MIN_PER_PIECE = 40
 #: Local minima of the sampled bound within this factor of the smallest are refined between their neighbours.
 REFINE_WITHIN = 1.02
@@ -344,7 +346,7 @@ def fit(
     """
     from scipy.optimize import minimize_scalar
 
-    if jerk_impulses not in ("infeasible", "ignore"):
+    if jerk_impulses not in JERK_IMPULSES:
         raise InvalidInput("jerk_impulses", f"{jerk_impulses!r}", "'infeasible' or 'ignore'")
     limits = _with_limits(arm, limits)
     jerk = bool(np.isfinite(limits.jerk).any())
@@ -915,6 +917,8 @@ def compare(
     :func:`~loopkin.pipeline.solve_arm`."""
     from loopkin.errors import LoopkinError
 
+    if jerk_impulses not in JERK_IMPULSES:  # checked here: a fit's bad input would be a row left out below
+        raise InvalidInput("jerk_impulses", f"{jerk_impulses!r}", "'infeasible' or 'ignore'")
     task: dict[str, Any] = {"ik": ik, "orientation": orientation}
     fits: dict[tuple[str, str], Fit] = {}
     fastest: list[Metrics] = []

@@ -63,6 +63,9 @@ FLAGS = {
     "lock": "--lock",
     "hold": "--hold",
     "home": "--home",
+    "strategies": "--strategies",
+    "radii": "--radii",
+    "radius_figure": "--radius-figure",
 }
 
 

@@ -8,7 +8,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from loopkin.cli.common import PAPER_DELTA, Parsers, arms_from_args, parse_numbers, task_options
+from loopkin.cli.common import Parsers, arms_from_args, parse_numbers, solve_request
 from loopkin.cli.fit import add_fit_options
 
 
@@ -33,12 +33,11 @@ def parse_radii(text: str) -> tuple[float, ...]:
 
 
 def run(args: argparse.Namespace) -> int:
+    from loopkin import api
     from loopkin.errors import InvalidInput
-    from loopkin.feasibility import compare, corner_plans, corner_polyline, radius_sweep
     from loopkin.output.feasibility import compare_text, fig_radius, fig_tradeoff, write_compare_csv
     from loopkin.output.files import atomic_write
     from loopkin.output.plots import save_figure
-    from loopkin.paths.polyline import plan_polyline
 
     for option in ("corner", "corners"):
         if getattr(args, option, None) is not None:
@@ -46,31 +45,24 @@ def run(args: argparse.Namespace) -> int:
     if getattr(args, "transition", "none") != "none":
         raise InvalidInput("transition", "compare plans every strategy itself", "--strategies clothoid_loop,…")
     arms = arms_from_args(args, csv_holds_one_arm=False)  # the table holds every arm
-    points = [args.B, args.M, args.E] if args.waypoints is None else list(args.waypoints)
-    delta = PAPER_DELTA if args.delta is None and args.radius is None else args.delta
-    plans, missing = corner_plans(points, args.strategies, v_max=args.vmax, delta=delta, radius=args.radius,
-                                  tolerance=args.tolerance, clothoid_length=args.clothoid_length,
-                                  jerk_max=args.jerk_max)  # fmt: skip
-    task = task_options(args, next(iter(plans.values())), arms) if plans else {}
-    result = compare(plans, arms, corner_polyline(points), common_speed=args.vmax, branch=args.branch,
-                     samples=args.samples, jerk_impulses=args.jerk_impulses, missing=missing, **task)  # fmt: skip
-    sweeps = []
-    loop = plans.get("loop")
-    if loop is not None and (args.radius_figure is not None or args.radii is not None):
-        paper_radius = float(loop.corners[0].geometry["R"])
-        radii = args.radii if args.radii is not None else tuple(paper_radius * 2.0 ** (k / 2) for k in range(-4, 5))
-        sweeps = [radius_sweep(lambda R: plan_polyline(points, "loop", v_max=args.vmax, radius=R), arm, radii,
-                               branch=args.branch, **task) for arm in arms]  # fmt: skip
-    elif args.radius_figure is not None:
-        raise InvalidInput("radius_figure", "the radius sweep varies the loop", "--strategies with loop")
+    try:
+        answer = api.compare(solve_request(args), strategies=args.strategies, radii=args.radii,
+                             sweep=args.radius_figure is not None, samples=args.samples,
+                             jerk_impulses=args.jerk_impulses, arms=arms)  # fmt: skip
+    except InvalidInput as error:
+        if error.parameter == "radii" and args.radii is None:  # the sweep was asked for by --radius-figure
+            raise InvalidInput("radius_figure", error.problem, "--strategies with loop") from None
+        raise
+    result, sweeps, paper_radius = answer.comparison, answer.sweeps, answer.loop_radius
     if args.csv is not None:
         atomic_write(args.csv, lambda h: write_compare_csv(h, result), parameter="csv", overwrite=args.force)
     if args.figure is not None:
         save_figure(fig_tradeoff(result), args.figure, overwrite=args.force)
     if args.radius_figure is not None:
+        assert paper_radius is not None  # the sweep was made: a loop was planned
         save_figure(fig_radius(sweeps, paper_radius), args.radius_figure, overwrite=args.force)
     if args.json:
-        print(json.dumps({**result.record(), "radius_sweep": [s.record() for s in sweeps]}))
+        print(json.dumps(answer.record()))
     else:
         print(compare_text(result))
         for s in sweeps:

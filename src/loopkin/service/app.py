@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Callable, Iterator
+from collections.abc import Awaitable, Callable, Iterator
 from dataclasses import dataclass, field
 from functools import partial
 from typing import Any, TypeVar
@@ -308,6 +308,7 @@ ROUTES = (
     "POST /plan",
     "POST /solve",
     "POST /fit",
+    "POST /compare",
     "POST /replay",
     "GET /docs",
     "GET /openapi.json",
@@ -429,12 +430,25 @@ def create_app(engine: Engine | None = None) -> FastAPI:
                                 max_samples=MAX_SAMPLES, load=engine.load)  # fmt: skip
             return dumps(result.record())
 
-        try:
-            return Response(await engine.run(work), media_type=JSON)
-        except InvalidInput as error:  # the library's parameter is samples; this API's field is fit_samples
-            if error.parameter != "samples":
-                raise
-            raise type(error)("fit_samples", error.problem, error.valid) from None
+        return await _fit_samples_named(engine.run(work))
+
+    @app.post("/compare", response_model=models.CompareResponse, responses=_ERRORS)
+    async def compare(body: models.CompareBody) -> Response:
+        """Which corner strategy: ``loopkin compare --json``. Each strategy (the paper's loop, the clothoid loop,
+        a blend, a stop) at its own fastest feasible speed and all at ``vmax``, on one arm or the paper's three:
+        cycle time, deviation from the corner, tool and joint acceleration and jerk, jumps, torque, energy; with
+        ``radii`` or ``radius_sweep``, the loop's fastest speed and cycle time against its radius."""
+        request = body.solve_request()
+        if "corners" in body.model_fields_set:  # the body's default is the paper's loop: refuse it only if sent
+            raise InvalidInput("corners", "compare plans every strategy itself", "strategies [S, …] instead")
+
+        def work() -> bytes:
+            result = api.compare(request, strategies=body.strategies, radii=body.radii, sweep=body.radius_sweep,
+                                 samples=body.fit_samples, jerk_impulses=body.jerk_impulses,
+                                 max_samples=MAX_SAMPLES, load=engine.load)  # fmt: skip
+            return dumps(result.record())
+
+        return await _fit_samples_named(engine.run(work))
 
     @app.post("/replay", response_class=HTMLResponse, responses=_ERRORS)
     async def replay(body: models.ReplayBody) -> Response:
@@ -449,6 +463,17 @@ def create_app(engine: Engine | None = None) -> FastAPI:
         return HTMLResponse(page)
 
     return app
+
+
+async def _fit_samples_named(work: Awaitable[bytes]) -> Response:
+    """The JSON ``work`` makes; the library's ``samples`` (of fit and compare) named as this API's ``fit_samples``
+    in an error."""
+    try:
+        return Response(await work, media_type=JSON)
+    except InvalidInput as error:
+        if error.parameter != "samples":
+            raise
+        raise type(error)("fit_samples", error.problem, error.valid) from None
 
 
 def _one_arm() -> LoopkinError:

@@ -51,6 +51,9 @@ EXPECTED = {
     "limits.sources": "quantity → text, quantities among position, velocity, acceleration, jerk, effort",
     "fit_samples": f"a whole number of at least {api.FIT_MIN_SAMPLES} (samples along the path)",
     "jerk_impulses": "infeasible or ignore",
+    "strategies": "a list of corner strategies among loop, clothoid_loop, blend, stop, or null (all)",
+    "radii": "a list of 1 to 100 loop radii [m], each a finite number > 0, or null",
+    "radius_sweep": "true or false",
     "hold": "an object joint → value [rad or m] (held first, in the order given) or null",
     "home": "an object joint → value [rad or m] or null",
 }
@@ -216,6 +219,28 @@ class FitBody(_TaskBody):
     jerk_impulses: str = Field(default="infeasible", description='where the acceleration jumps and a joint has a '
                                'jerk limit (no unit): "infeasible" (no speed is feasible) or "ignore" (the jerk '
                                "limit applies between the jumps only)")  # fmt: skip
+
+
+class CompareBody(_TaskBody):
+    """``POST /compare``: the corner strategies through the corner points (B, M, E or the waypoints), each at its
+    own fastest feasible speed and all at ``vmax``, on one arm or every arm."""
+
+    model_config = ConfigDict(json_schema_extra={"examples": [{**PAPER_PATH, "arm": "all", "fit_samples": 1500,
+                                                               "strategies": ["loop", "blend", "stop"]}]})  # fmt: skip
+
+    arm: str = Field(default=api.ALL_ARMS, description=f"arm name, one of GET /arms, or {api.ALL_ARMS!r} for "
+                     "the paper's three in one table (no unit)")  # fmt: skip
+    strategies: list[str] | None = Field(default=None, description="corner strategies to compare (no unit): "
+                                         "loop, clothoid_loop, blend, stop; null: all")  # fmt: skip
+    radii: list[float] | None = Field(default=None, description="loop radii [m] for the loop's radius sweep "
+                                      "(fastest speed and cycle time against the radius); null: none, unless "
+                                      "radius_sweep")  # fmt: skip
+    radius_sweep: bool = Field(default=False, description="add the radius sweep at the default radii, 9 from "
+                               "0.25 to 4 × the loop's (no unit: a flag)")  # fmt: skip
+    fit_samples: int = Field(default=1500, description="samples along the path for the closed-form bounds (no "
+                             "unit: a count; `loopkin compare --samples N`)")  # fmt: skip
+    jerk_impulses: str = Field(default="infeasible", description='"infeasible" or "ignore", as for /fit (no '
+                               "unit)")  # fmt: skip
 
 
 class ReplayBody(_ArmBody):
@@ -426,6 +451,33 @@ class FitResponse(BaseModel):
     notes: list[str] = Field(description="how jerk was treated (no unit)")
     ik: str = Field(description='IK solver: "analytic" or "numerical" (no unit)')
     orientation: str = Field(description='tool task mode: "fixed", "axis" or "free" (no unit)')
+
+
+class RadiusSweepRecord(BaseModel):
+    model_config = _DOC
+    arm: str = Field(description="arm name (no unit)")
+    radius: list[float] = Field(description="(R,) loop radii [m]")
+    v_max: list[float | None] = Field(description="(R,) fastest feasible speed at each radius [m/s] (null: none)")
+    cycle_time: list[float | None] = Field(description="(R,) cycle time at that speed [s] (null: infeasible)")
+    binding: list[str] = Field(description="(R,) the joint and limit that bind it, or why not planned (no unit)")
+
+
+class CompareResponse(BaseModel):
+    """Exactly ``loopkin compare --json``."""
+
+    model_config = _DOC
+    common_speed: float = Field(description="the request's vmax, the speed every strategy is also compared at [m/s]")
+    rows: list[dict[str, Any]] = Field(description="per arm, strategy and speed (fastest, common): v [m/s], "
+                                       "feasible, violation, cycle_time [s], corner_distance [m], passes_corner, "
+                                       "max_deviation [m], tool_acceleration [m/s²], tool_jerk [m/s³], "
+                                       "acceleration_jumps [m/s²], jumps, per joint joint_acceleration, joint_jerk, "
+                                       "joint_acceleration_jumps, torque [SI], energy [J]")  # fmt: skip
+    fits: list[dict[str, Any]] = Field(description="per strategy and arm: its `strategy` and the /fit document "
+                                       "(v_max [m/s], cycle_time [s], binding, utilisation, …)")  # fmt: skip
+    missing: dict[str, str] = Field(description="strategies (on an arm) that could not be planned or followed, "
+                                    "and why (no unit)")  # fmt: skip
+    radius_sweep: list[RadiusSweepRecord] = Field(description="per arm, the loop's radius sweep (empty unless "
+                                                  "asked for) [m, m/s, s]")  # fmt: skip
 
 
 class JointUnits(BaseModel):

@@ -1,7 +1,8 @@
-"""``POST /fit`` (how fast one arm can go along the path) through FastAPI's test client: the body equal to
-``loopkin fit --json`` for the same inputs, the fitted speed checked over HTTP with ``/solve`` (passes at it, fails
-just above on the named limit), the scaling of the speed with a velocity limit sent in the body, an infeasible
-path, and every bad input as one line naming the field."""
+"""``POST /fit`` (how fast one arm can go along the path) and ``POST /compare`` (which corner strategy) through
+FastAPI's test client: the bodies equal to ``loopkin fit --json`` and ``loopkin compare --json`` for the same
+inputs; the fitted speed checked over HTTP with ``/solve`` (passes at it, fails just above on the named limit); the
+scaling of the speed with a velocity limit sent in the body; the loop strategy of /compare and its radius sweep at
+the plan's radius against /fit of the same loop; an infeasible path; every bad input as one line naming the field."""
 
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ import pytest
 from fastapi.testclient import TestClient
 
 from cli_run import run as cli  # the in-process CLI runner beside the tests
+from loopkin.feasibility import STRATEGIES
 from loopkin.robots import ARM_NAMES, arm_spec
 from loopkin.service import models
 from loopkin.service.app import create_app
@@ -162,4 +164,80 @@ def test_the_route_list_of_the_404_answer_is_every_route_served() -> None:
     served = {f"{method} {route.path}" for route in app.routes if isinstance(route, APIRoute)
               for method in route.methods}  # fmt: skip
     documented = {"GET /docs", "GET /openapi.json"}  # FastAPI's own, not APIRoutes
-    assert served == set(ROUTES) - documented and "POST /fit" in served
+    assert served == set(ROUTES) - documented and {"POST /fit", "POST /compare"} <= served
+
+
+def test_compare_equals_the_cli_json(client: TestClient, capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, err = cli(capsys, "compare", "--json")  # every strategy on the paper's three arms
+    r = client.post("/compare", json={})
+    assert code == 0, err
+    assert r.status_code == 200 and r.json() == json.loads(out)
+    doc = models.CompareResponse.model_validate(r.json())
+    assert {(row["arm"], row["strategy"]) for row in doc.rows} == {(a, s) for a in ARM_NAMES for s in STRATEGIES}
+    assert doc.common_speed == 0.25 and doc.radius_sweep == [] and doc.missing == {}
+
+
+def test_compare_with_options_equals_the_cli_json(client: TestClient, capsys: pytest.CaptureFixture[str]) -> None:
+    argv = ["--arm", "cartesian", "--samples", "200", "--strategies", "loop,stop", "--radii", "0.005,0.01",
+            "--vmax", "0.3"]  # fmt: skip
+    body = {"arm": "cartesian", "fit_samples": 200, "strategies": ["loop", "stop"], "radii": [0.005, 0.01],
+            "vmax": 0.3}  # fmt: skip
+    code, out, err = cli(capsys, "compare", "--json", *argv)
+    r = client.post("/compare", json=body)
+    assert code == 0, err
+    assert r.status_code == 200 and r.json() == json.loads(out)
+    assert [(row["strategy"], row["speed"]) for row in r.json()["rows"]] == [
+        ("loop", "fastest"), ("stop", "fastest"), ("loop", "common"), ("stop", "common")]  # fmt: skip
+    (sweep,) = r.json()["radius_sweep"]
+    assert sweep["arm"] == "cartesian" and sweep["radius"] == [0.005, 0.01]
+
+
+@pytest.mark.parametrize("name", ARM_NAMES)
+def test_the_loop_of_compare_and_its_radius_sweep_agree_with_fit(client: TestClient, name: str) -> None:
+    """Two other routes to the same number: /compare's loop strategy (planned as a polyline corner) and its
+    radius sweep at the plan's own radius (the middle of the default 9) against /fit of the paper's loop (the
+    paper's planner) at the same samples: the fastest speed agrees to 1e-9 relative (measured: equal to the last
+    bits or within ~1e-15; both refine to ~1e-10)."""
+    r = client.post("/compare", json={"arm": name, "strategies": ["loop"], "radius_sweep": True, "fit_samples": 600})
+    assert r.status_code == 200, r.text
+    doc = r.json()
+    (loop_fit,) = [f for f in doc["fits"] if f["strategy"] == "loop"]
+    (sweep,) = doc["radius_sweep"]
+    radius = client.post("/plan", json={}).json()["geometry"]["R"]
+    assert len(sweep["radius"]) == 9 and sweep["radius"][4] == pytest.approx(radius, rel=1e-15)
+    assert sweep["radius"][0] == pytest.approx(radius / 4, rel=1e-15)
+    assert sweep["radius"][-1] == pytest.approx(radius * 4, rel=1e-15)
+    fitted = client.post("/fit", json={"arm": name, "fit_samples": 600}).json()
+    assert loop_fit["v_max"] == pytest.approx(fitted["v_max"], rel=1e-9)
+    assert (loop_fit["binding"]["joint"], loop_fit["binding"]["quantity"]) == (
+        fitted["binding"]["joint"], fitted["binding"]["quantity"])  # fmt: skip
+    at_radius = client.post("/fit", json={"arm": name, "fit_samples": 600, "radius": sweep["radius"][4]}).json()
+    assert sweep["v_max"][4] == pytest.approx(at_radius["v_max"], rel=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("body", "parameter", "fragment"),
+    [
+        ({"corners": "blend"}, "corners", "strategies"),
+        ({"transition": "clothoid"}, "transition", "clothoid_loop"),
+        ({"strategies": []}, "strategies", "loop, clothoid_loop, blend, stop"),
+        ({"strategies": ["zigzag"]}, "strategies", "unknown strategy 'zigzag'"),
+        ({"strategies": "loop"}, "strategies", "a list of corner strategies"),
+        ({"radii": []}, "radii", "1 to 100 radii"),
+        ({"radii": [0.01, -1]}, "radii", "each a finite number > 0"),
+        ({"radii": [0.01] * 101}, "radii", "1 to 100 radii"),
+        ({"strategies": ["blend", "stop"], "radii": [0.01]}, "radii", "strategies with loop"),
+        ({"radius_sweep": "yes"}, "radius_sweep", "true or false"),
+        ({"fit_samples": 5}, "fit_samples", "at least 10"),
+        ({"jerk_impulses": "maybe"}, "jerk_impulses", "'infeasible' or 'ignore'"),
+        ({"base": [0, 0, 1]}, "base", "a single arm"),
+        ({"arm": "puma"}, "arm", "anthropomorphic"),
+    ],
+)
+def test_bad_compare_input_is_one_line_naming_the_field(client: TestClient, body: Any, parameter: str,
+                                                        fragment: str) -> None:  # fmt: skip
+    r = client.post("/compare", json=body)
+    assert r.status_code == 422, r.text
+    e = models.ErrorResponse.model_validate(r.json()).error
+    assert e.parameter == parameter and fragment in f"{e.problem}; {e.expected}", e
+    assert "\n" not in e.message and e.message.startswith(f"{parameter}: ")
