@@ -236,7 +236,8 @@ def test_the_readme_service_example_runs_as_written(server: Server) -> None:
     """Every curl command of the README's example, sent to the real server: the status the README gives (200, or
     the 422 it says), and the body the kind it says (JSON, CSV, the replay page)."""
     requests = _readme_requests()
-    assert len(requests) >= 8 and {r[1] for r in requests} >= {"/health", "/plan", "/solve", "/replay", "/fit", "/compare"}
+    routes = {"/health", "/plan", "/solve", "/replay", "/fit", "/compare"}
+    assert len(requests) >= 9 and {r[1] for r in requests} >= routes
     for method, path, headers, body, expected in requests:
         content = next((h.split(":", 1)[1].strip() for h in headers if h.lower().startswith("content-type:")), None)
         extra = "".join(f"{h}\r\n" for h in headers if not h.lower().startswith("content-type:"))
