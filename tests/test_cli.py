@@ -195,6 +195,25 @@ def test_fit_with_a_jerk_limit_reports_the_impulse_and_exits_1(tmp_path, capsys)
     assert code == 1 and "theta1 acceleration jumps" in err and "impulse in jerk" in err
 
 
+@pytest.mark.parametrize(
+    ("argv", "words"),
+    [
+        (["place", "--seed", "-1"], "--seed: got -1; expected a whole number from 0 to 4294967295"),  # was a traceback
+        (["place", "--seed", str(2**32)], "--seed: got 4294967296"),
+        (["place", "--reach", "-0.1"], "--reach"),
+        (["place", "--maxiter", "0"], "--maxiter"),
+        (["compare", "--strategies", "loop", "--radii", "0.01", "--corner", "blend"], "--corner"),
+        (["compare", "--strategies", "blend,stop", "--radii", "0.01"], "--radii: the radius sweep varies the loop"),
+        (["compare", "--strategies", "stop", "--radius-figure", "r.png"], "--radius-figure: the radius sweep"),
+    ],
+)
+def test_place_and_compare_bad_input_is_one_line_and_status_2(argv, words, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    code, out, err = run(capsys, *argv, "--arm", "cartesian")
+    assert code == 2 and out == "" and not list(tmp_path.iterdir())  # nothing written
+    assert err.count("\n") == 1 and err.startswith(f"loopkin {argv[0]}: error: ") and words in err, err
+
+
 def test_place_and_compare_from_the_command_line(tmp_path, capsys):
     """place reports the chosen --base (JSON ``base``); compare writes its CSV and both figures, and refuses to
     overwrite them without --force."""

@@ -1,8 +1,16 @@
-"""The 3-point loop on the path machinery reproduces main's output byte for byte (issue 11).
+"""The 3-point loop on the path machinery reproduces main's output (issue 11).
 
-Two references, both made by main's code before the path rewrite: golden files of ``loopkin plan --json --csv``
-(tests/golden, written by tests/golden/make_golden.py at commit 3530b4a) and a frozen copy of main's planner
-(tests/legacy_loop.py), compared on random 3-D corners.
+Two references, both made by main's code before the path rewrite: a frozen copy of main's planner
+(tests/legacy_loop.py), run here and compared byte for byte on the golden cases and on random 3-D corners; and golden
+files of ``loopkin plan --json --csv`` (tests/golden, written by tests/golden/make_golden.py at commit 3530b4a on
+an Intel Xeon), compared number by number.
+
+Why not the golden files byte for byte: numpy picks its sin/cos/exp kernels by CPU (on the AMD EPYC of 2026-12-21,
+AVX512_ICL), so the same code prints some numbers one digit apart in the 15th significant figure on another
+machine. There the frozen planner differs from the golden files exactly as the new one does (checked: the paper's
+CSV from legacy_loop.py and from the new planner are identical there, and both differ from tests/golden/paper.csv in
+65 of 815 rows). Measured there, the largest difference: 1.3e-14 of a CSV column's largest magnitude, 1.0e-14
+relative in the JSON (corner4's ``timing.tau``); the tolerance is 1e-13 of each.
 """
 
 import io
@@ -10,6 +18,7 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -24,13 +33,60 @@ GOLDEN = Path(__file__).parent / "golden"
 sys.path.insert(0, str(GOLDEN))
 from make_golden import CASES  # noqa: E402
 
+#: Golden numbers: the largest difference allowed, relative to the number (JSON) or to its CSV column's largest |value|.
+GOLDEN_RTOL = 1e-13
+
+
+def _leaves(doc, path=""):
+    """(path, value) of every number, string and flag in a JSON document, in order."""
+    if isinstance(doc, dict):
+        for key, value in doc.items():
+            yield from _leaves(value, f"{path}.{key}")
+    elif isinstance(doc, list):
+        for k, value in enumerate(doc):
+            yield from _leaves(value, f"{path}[{k}]")
+    else:
+        yield path, doc
+
+
+def _table(text):
+    """The header, the segment column and the numbers (N, 13) of a plan CSV."""
+    header, *rows = (line.split(",") for line in text.splitlines())
+    numbers = np.array([[float(v) for k, v in enumerate(r) if k != 1] for r in rows])
+    return header, [r[1] for r in rows], numbers
+
 
 @pytest.mark.parametrize(("name", "options"), CASES, ids=[c[0] for c in CASES])
-def test_plan_json_and_csv_are_byte_identical_to_main(name, options, tmp_path, capsys):
+def test_plan_json_and_csv_match_main_golden_files(name, options, tmp_path, capsys):
     csv = tmp_path / "plan.csv"
     assert main(["plan", "--json", "--csv", str(csv), *options]) == 0
-    assert capsys.readouterr().out == (GOLDEN / f"{name}.json").read_text()
-    assert csv.read_bytes() == (GOLDEN / f"{name}.csv").read_bytes()
+    new = list(_leaves(json.loads(capsys.readouterr().out)))
+    old = list(_leaves(json.loads((GOLDEN / f"{name}.json").read_text())))
+    assert [p for p, _ in new] == [p for p, _ in old]  # the same keys, in the same order
+    for (path, a), (_, b) in zip(new, old, strict=True):
+        if isinstance(b, float):
+            assert a == pytest.approx(b, rel=GOLDEN_RTOL, abs=0), path
+        else:
+            assert a == b and type(a) is type(b), path
+    (h1, s1, x1), (h2, s2, x2) = _table(csv.read_text()), _table((GOLDEN / f"{name}.csv").read_text())
+    assert h1 == h2 and s1 == s2 and x1.shape == x2.shape
+    scale = np.abs(x2).max(axis=0)
+    assert (np.abs(x1 - x2) <= GOLDEN_RTOL * scale).all(), np.abs(x1 - x2).max(axis=0) / np.maximum(scale, 1e-300)
+
+
+@pytest.mark.parametrize(("name", "options"), CASES, ids=[c[0] for c in CASES])
+def test_plan_json_and_csv_are_byte_identical_to_the_frozen_planner(name, options, tmp_path, capsys):
+    """The golden cases, planned by main's frozen planner on this machine: the CLI's files byte for byte."""
+    csv = tmp_path / "plan.csv"
+    assert main(["plan", "--json", "--csv", str(csv), *options]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    g = doc["geometry"]
+    size = {"radius": g["R"]} if "--radius" in options else {"delta": g["delta"]}
+    dt = float(options[options.index("--dt") + 1]) if "--dt" in options else 0.001
+    old = legacy_loop.plan_loop(g["B"], g["M"], g["E"], v_max=float(options[options.index("--vmax") + 1])
+                                if "--vmax" in options else 0.25, **size)  # fmt: skip
+    assert json.dumps(plan_record(old)) == json.dumps(doc)
+    assert csv.read_text() == legacy_csv(old, dt)
 
 
 def legacy_csv(plan, dt):

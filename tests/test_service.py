@@ -311,15 +311,24 @@ def _leaves(schema: dict[str, Any], defs: dict[str, Any], seen: set[str]) -> Ite
 def test_openapi_documents_units_and_the_paper_example(client: TestClient) -> None:
     spec = client.get("/openapi.json").json()
     defs = spec["components"]["schemas"]
-    for model in ("PlanBody", "SolveBody", "ReplayBody", "FitBody", "CompareBody", "PlanResponse",
-                  "PolylinePlanResponse", "SolveResponse", "FitResponse", "CompareResponse"):  # fmt: skip
+    bodies = ("PlanBody", "SolveBody", "ReplayBody", "FitBody", "CompareBody", "PlaceBody")
+    answers = (
+        "PlanResponse",
+        "PolylinePlanResponse",
+        "SolveResponse",
+        "FitResponse",
+        "CompareResponse",
+        "PlaceResponse",
+    )
+    for model in bodies + answers:
         for name, prop in _leaves(defs[model], defs, set()):
             if _refs(prop):
                 continue  # a nested object: its own fields are checked
             text = prop.get("description", "")
             assert "[" in text or "no unit" in text, f"{model}.{name} has no unit: {text!r}"
     for path, model in (("/plan", models.PlanBody), ("/solve", models.SolveBody), ("/replay", models.ReplayBody),
-                        ("/fit", models.FitBody), ("/compare", models.CompareBody)):  # fmt: skip
+                        ("/fit", models.FitBody), ("/compare", models.CompareBody),
+                        ("/place", models.PlaceBody)):  # fmt: skip
         (example,) = defs[model.__name__]["examples"]
         assert {k: example[k] for k in ("B", "M", "E", "delta", "vmax", "dt")} == {
             "B": [0.5, 0.5, 1.0], "M": [0.54, 0.53, 1.0], "E": [0.54, 0.5, 1.0], "delta": 0.02, "vmax": 0.25,

@@ -164,7 +164,7 @@ def test_the_route_list_of_the_404_answer_is_every_route_served() -> None:
     served = {f"{method} {route.path}" for route in app.routes if isinstance(route, APIRoute)
               for method in route.methods}  # fmt: skip
     documented = {"GET /docs", "GET /openapi.json"}  # FastAPI's own, not APIRoutes
-    assert served == set(ROUTES) - documented and {"POST /fit", "POST /compare"} <= served
+    assert served == set(ROUTES) - documented and {"POST /fit", "POST /compare", "POST /place"} <= served
 
 
 def test_compare_equals_the_cli_json(client: TestClient, capsys: pytest.CaptureFixture[str]) -> None:
@@ -237,6 +237,65 @@ def test_the_loop_of_compare_and_its_radius_sweep_agree_with_fit(client: TestCli
 def test_bad_compare_input_is_one_line_naming_the_field(client: TestClient, body: Any, parameter: str,
                                                         fragment: str) -> None:  # fmt: skip
     r = client.post("/compare", json=body)
+    assert r.status_code == 422, r.text
+    e = models.ErrorResponse.model_validate(r.json()).error
+    assert e.parameter == parameter and fragment in f"{e.problem}; {e.expected}", e
+    assert "\n" not in e.message and e.message.startswith(f"{parameter}: ")
+
+
+SEARCH = {"maxiter": 4, "popsize": 3}  # a small search: ~80 fits, under a second
+
+
+@pytest.mark.parametrize(("name", "extra", "argv"), [
+    ("scara", {}, []),
+    ("cartesian", {"reach": 0, "objective": "manipulability", "seed": 7}, ["--reach", "0", "--objective",
+                                                                           "manipulability", "--seed", "7"]),
+])  # fmt: skip
+def test_place_equals_the_cli_json(client: TestClient, capsys: pytest.CaptureFixture[str], name: str,
+                                   extra: dict[str, Any], argv: list[str]) -> None:  # fmt: skip
+    code, out, err = cli(capsys, "place", "--json", "--arm", name, "--maxiter", "4", "--popsize", "3", *argv)
+    r = client.post("/place", json={"arm": name, **SEARCH, **extra})
+    assert code == 0, err
+    assert r.status_code == 200 and r.json() == json.loads(out)  # the same seeded search, the same numbers
+    doc = models.PlaceResponse.model_validate(r.json())
+    assert doc.best[0].score >= doc.default.score and doc.base == doc.best[0].option
+    assert doc.objective == extra.get("objective", "vmax")
+
+
+def test_the_placement_found_is_what_fit_gives_at_that_base(client: TestClient) -> None:
+    """The best base /place reports, sent back to /fit as ``base`` (x, y, z, yaw): the same fastest speed as the
+    placement's own fit (1e-9 relative: the same fit at the same pose), which beats the default base's; and
+    /solve at the placement passes at that speed."""
+    doc = client.post("/place", json={"arm": "scara", **SEARCH}).json()
+    best = doc["best"][0]
+    base = [*best["xyz"], best["yaw"]]
+    fitted = client.post("/fit", json={"arm": "scara", "base": base}).json()
+    assert fitted["v_max"] == pytest.approx(best["fit"]["v_max"], rel=1e-9) and best["score"] == best["fit"]["v_max"]
+    default = client.post("/fit", json={"arm": "scara"}).json()
+    assert doc["improved"] == (fitted["v_max"] > default["v_max"] * (1 + 1e-6))
+    assert default["v_max"] == pytest.approx(doc["default"]["score"], rel=1e-9)
+    r = client.post("/solve", json={"arm": "scara", "base": base, "vmax": fitted["v_max"], "validate": False})
+    assert r.status_code == 200, r.text
+
+
+@pytest.mark.parametrize(
+    ("body", "parameter", "fragment"),
+    [
+        ({"objective": "speed"}, "objective", "vmax or manipulability"),
+        ({"reach": -0.1}, "reach", ">= 0"),
+        ({"yaw_range": "wide"}, "yaw_range", ">= 0 [rad]"),
+        ({"seed": -1}, "seed", "from 0 to 4294967295"),
+        ({"seed": 1.5}, "seed", "from 0 to 4294967295"),
+        ({"maxiter": 0}, "maxiter", "from 1 to 1000"),
+        ({"popsize": 1001}, "popsize", "from 1 to 1000"),
+        ({"maxiter": 1000}, "maxiter", "at most 2500"),
+        ({"arm": "all"}, "arm", "anthropomorphic"),
+        ({"arm": "scara", "base": [0, 0]}, "base", "x,y,z"),
+    ],
+)
+def test_bad_place_input_is_one_line_naming_the_field(client: TestClient, body: Any, parameter: str,
+                                                      fragment: str) -> None:  # fmt: skip
+    r = client.post("/place", json={"arm": "scara", **body})
     assert r.status_code == 422, r.text
     e = models.ErrorResponse.model_validate(r.json()).error
     assert e.parameter == parameter and fragment in f"{e.problem}; {e.expected}", e

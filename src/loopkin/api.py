@@ -46,7 +46,7 @@ if TYPE_CHECKING:
     import pinocchio as pin
 
     from loopkin.arms.base import ArmSpec
-    from loopkin.feasibility import Comparison, Fit, RadiusSweep
+    from loopkin.feasibility import Comparison, Fit, PlaceResult, RadiusSweep
     from loopkin.limits import LimitsTable
     from loopkin.pipeline import ArmSolution
     from loopkin.robots import Arm
@@ -256,10 +256,10 @@ class SolveRequest:
         """Whether an arm of this request differs from the registry's own (a URDF, limits, home or hold)."""
         return self.urdf is not None or self.limits is not None or bool(self.home) or bool(self.hold)
 
-    def load_arm(self, name: str, base: pin.SE3 | None) -> Arm:
-        """Arm ``name`` of this request on ``base`` (world_from_base; None: its default): your own ``urdf`` or the
-        registry's, with ``home``, ``hold`` and ``limits`` applied (:func:`loopkin.arms.registry.with_home`)."""
-        from loopkin.arms.registry import arm_from_spec, arm_spec, with_home
+    def arm_spec(self, name: str) -> tuple[ArmSpec, str | Path | LimitsTable | None]:
+        """The entry of arm ``name`` of this request, your own ``urdf`` or the registry's, with ``home`` and
+        ``hold`` applied (:func:`loopkin.arms.registry.with_home`), and the ``limits`` to merge over its own."""
+        from loopkin.arms.registry import arm_spec, with_home
 
         if self.urdf is not None:
             from loopkin.arms.urdf import urdf_spec
@@ -269,7 +269,14 @@ class SolveRequest:
         else:
             spec = arm_spec(name)
         limits = self.limits.table(spec) if isinstance(self.limits, LimitsDocument) else self.limits
-        arm: Arm = arm_from_spec(with_home(spec, self.home, self.hold), base, limits=limits)
+        return with_home(spec, self.home, self.hold), limits
+
+    def load_arm(self, name: str, base: pin.SE3 | None) -> Arm:
+        """Arm ``name`` of this request (:meth:`arm_spec`) on ``base`` (world_from_base; None: its default)."""
+        from loopkin.arms.registry import arm_from_spec
+
+        spec, limits = self.arm_spec(name)
+        arm: Arm = arm_from_spec(spec, base, limits=limits)
         return arm
 
     def load_arms(self) -> list[Arm]:
@@ -527,6 +534,57 @@ def compare(
         sweeps = [radius_sweep(lambda R: plan_polyline(points, "loop", v_max=path.vmax, radius=R), arm, swept,
                                branch=request.branch, **task) for arm in arms]  # fmt: skip
     return CompareResult(comparison, tuple(sweeps), loop_radius)
+
+
+def place_evaluations(maxiter: int, popsize: int, dimensions: int = 4) -> int:
+    """The objective calls a :func:`place` search of ``maxiter`` generations and ``popsize`` per dimension makes
+    at most: the differential evolution's population over its first and ``maxiter`` further generations, and the
+    local searches' budget (:func:`loopkin.feasibility.place`'s defaults)."""
+    return popsize * dimensions * (maxiter + 1) + 3 * 80
+
+
+def place(
+    request: SolveRequest,
+    *,
+    objective: str = "vmax",
+    reach: float = 0.15,
+    yaw_range: float = math.pi / 2,
+    seed: int = 0,
+    maxiter: int = 12,
+    popsize: int = 6,
+    max_evaluations: int | None = None,
+) -> list[PlaceResult]:
+    """``loopkin place``: for every arm of ``request``, the base (x, y, z within ``reach`` [m] of the request's
+    ``base`` or the arm's default base, yaw within ``yaw_range`` [rad] of its yaw) that maximises ``objective``
+    (``"vmax"``, the fastest feasible speed, or ``"manipulability"``), by :func:`loopkin.feasibility.place`
+    (differential evolution of ``maxiter`` generations, ``popsize`` per dimension, seeded by ``seed``, then local
+    searches). ``maxiter`` and ``popsize`` are whole numbers from 1 to 1000; a front end may cap the search's
+    objective calls (:func:`place_evaluations`) at ``max_evaluations``. The tool task is checked first.
+    """
+    from loopkin.arms.registry import arm_from_spec
+    from loopkin.feasibility import check_task
+    from loopkin.feasibility import place as place_arm
+
+    for parameter, value, low, high in (("maxiter", maxiter, 1, 1000), ("popsize", popsize, 1, 1000),
+                                        ("seed", seed, 0, 2**32 - 1)):  # fmt: skip
+        if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+            raise InvalidInput(parameter, f"got {value!r}", f"a whole number from {low} to {high}")
+    if max_evaluations is not None and place_evaluations(maxiter, popsize) > max_evaluations:
+        raise InvalidInput("maxiter", f"a search of up to {place_evaluations(maxiter, popsize)} fits (maxiter "
+                           f"{maxiter}, popsize {popsize})", f"at most {max_evaluations}: (maxiter + 1) × popsize "
+                           f"× 4 + 240 ≤ {max_evaluations}", related=("popsize",))  # fmt: skip
+    names = request.check()
+    base = request.base_pose()
+    trajectory = request.path.trajectory()
+    task: dict[str, Any] = {"ik": request.ik, "orientation": request.orientation_target()}
+    entries = [request.arm_spec(name) for name in names]
+    arms = [arm_from_spec(spec, base, limits=limits) for spec, limits in entries]
+    for arm in arms:
+        check_task(trajectory, arm, request.branch, **task)
+    return [place_arm(trajectory, spec, objective=objective, around=arm.base if base is not None else None,
+                      reach=reach, yaw_range=yaw_range, branch=request.branch, limits=limits, seed=seed,
+                      maxiter=maxiter, popsize=popsize, **task)
+            for (spec, limits), arm in zip(entries, arms, strict=True)]  # fmt: skip
 
 
 def replay_page(

@@ -66,6 +66,12 @@ FLAGS = {
     "strategies": "--strategies",
     "radii": "--radii",
     "radius_figure": "--radius-figure",
+    "objective": "--objective",
+    "reach": "--reach",
+    "yaw_range": "--yaw-range",
+    "seed": "--seed",
+    "maxiter": "--maxiter",
+    "popsize": "--popsize",
 }
 
 

@@ -6,22 +6,16 @@ import argparse
 import json
 from typing import Any
 
-from loopkin.cli.common import Parsers, arms_from_args, parse_number, parse_whole, plan_from_args, task_options
+from loopkin.cli.common import Parsers, arms_from_args, parse_number, parse_whole, solve_request
 
 
 def run(args: argparse.Namespace) -> int:
-    from loopkin.feasibility import place
+    from loopkin import api
     from loopkin.output.feasibility import place_text
 
-    arms = arms_from_args(args)  # checks --arm/--base/--limits/--urdf/--home/--hold and that the arms load
-    plan = plan_from_args(args)
-    task = task_options(args, plan, arms)
-    results = [
-        place(plan, arm.spec, objective=args.objective, around=arm.base if args.base is not None else None,
-              reach=args.reach, yaw_range=args.yaw_range, branch=args.branch, limits=args.limits, seed=args.seed,
-              maxiter=args.maxiter, popsize=args.popsize, **task)
-        for arm in arms
-    ]  # fmt: skip
+    arms_from_args(args)  # checks --arm/--base/--limits/--urdf/--home/--hold, in the CLI's words, and that they load
+    results = api.place(solve_request(args), objective=args.objective, reach=args.reach, yaw_range=args.yaw_range,
+                        seed=args.seed, maxiter=args.maxiter, popsize=args.popsize)  # fmt: skip
     if args.json:
         records = [r.record() for r in results]
         print(json.dumps(records if args.arm == "all" and args.urdf is None else records[0]))

@@ -30,6 +30,8 @@ from loopkin.service import models
 
 #: The most samples one request may ask for (per arm): 100 s of motion at dt = 1 ms. A request beyond it gets 413.
 MAX_SAMPLES = 100_000
+#: The most objective calls one /place search may plan (the default search plans 552: ~2-4 s here).
+MAX_PLACE_EVALUATIONS = 2500
 #: The largest request body [bytes]; a request is a few hundred bytes. Larger bodies get 413 without being parsed.
 MAX_BODY_BYTES = 64 * 1024
 #: Worker threads per process that run the CPU-bound handlers (with the GIL, more would only interleave them).
@@ -309,6 +311,7 @@ ROUTES = (
     "POST /solve",
     "POST /fit",
     "POST /compare",
+    "POST /place",
     "POST /replay",
     "GET /docs",
     "GET /openapi.json",
@@ -449,6 +452,25 @@ def create_app(engine: Engine | None = None) -> FastAPI:
             return dumps(result.record())
 
         return await _fit_samples_named(engine.run(work))
+
+    @app.post("/place", response_model=models.PlaceResponse, responses=_ERRORS)
+    async def place(body: models.PlaceBody) -> Response:
+        """Where to put the work: ``loopkin place --json --arm NAME``. The base (x, y, z within ``reach`` of
+        ``base`` or the arm's default, yaw within ``yaw_range``) that maximises the fastest feasible speed (or the
+        smallest manipulability): a seeded differential evolution, then local searches; the best placements
+        re-fitted in full, the default base scored the same way, how many local searches agree. A search may plan
+        at most MAX_PLACE_EVALUATIONS fits: (maxiter + 1) × popsize × 4 + 240."""
+        request = body.solve_request()
+        if request.arm == api.ALL_ARMS:
+            raise _one_arm()
+
+        def work() -> bytes:
+            (result,) = api.place(request, objective=body.objective, reach=body.reach, yaw_range=body.yaw_range,
+                                  seed=body.seed, maxiter=body.maxiter, popsize=body.popsize,
+                                  max_evaluations=MAX_PLACE_EVALUATIONS)  # fmt: skip
+            return dumps(result.record())
+
+        return Response(await engine.run(work), media_type=JSON)
 
     @app.post("/replay", response_class=HTMLResponse, responses=_ERRORS)
     async def replay(body: models.ReplayBody) -> Response:

@@ -8,6 +8,7 @@ its unit; the examples are the paper's (Table 1, §3).
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field
@@ -54,6 +55,12 @@ EXPECTED = {
     "strategies": "a list of corner strategies among loop, clothoid_loop, blend, stop, or null (all)",
     "radii": "a list of 1 to 100 loop radii [m], each a finite number > 0, or null",
     "radius_sweep": "true or false",
+    "objective": "vmax or manipulability",
+    "reach": "a finite number >= 0 [m]",
+    "yaw_range": "a finite number >= 0 [rad]",
+    "seed": "a whole number from 0 to 4294967295",
+    "maxiter": "a whole number from 1 to 1000",
+    "popsize": "a whole number from 1 to 1000",
     "hold": "an object joint → value [rad or m] (held first, in the order given) or null",
     "home": "an object joint → value [rad or m] or null",
 }
@@ -241,6 +248,23 @@ class CompareBody(_TaskBody):
                              "unit: a count; `loopkin compare --samples N`)")  # fmt: skip
     jerk_impulses: str = Field(default="infeasible", description='"infeasible" or "ignore", as for /fit (no '
                                "unit)")  # fmt: skip
+
+
+class PlaceBody(_TaskBody):
+    """``POST /place``: the path options and one arm; where to put its base (x, y, z and yaw) so that it goes
+    fastest along the path (or keeps the most manipulability)."""
+
+    model_config = ConfigDict(json_schema_extra={"examples": [{**PAPER_PATH, "arm": "scara", "reach": 0.15,
+                                                               "maxiter": 4, "popsize": 3}]})  # fmt: skip
+
+    objective: str = Field(default="vmax", description='what to maximise (no unit): "vmax", the fastest feasible '
+                           'speed, or "manipulability", the smallest along the path')  # fmt: skip
+    reach: float = Field(default=0.15, description="search x, y, z within this distance of `base` or the arm's "
+                         "default base [m]")  # fmt: skip
+    yaw_range: float = Field(default=math.pi / 2, description="search yaw within this angle of the base's [rad]")
+    seed: int = Field(default=0, description="seed of the differential evolution (no unit)")
+    maxiter: int = Field(default=12, description="generations of the differential evolution (no unit: a count)")
+    popsize: int = Field(default=6, description="population per searched dimension (no unit: a count)")
 
 
 class ReplayBody(_ArmBody):
@@ -478,6 +502,37 @@ class CompareResponse(BaseModel):
                                     "and why (no unit)")  # fmt: skip
     radius_sweep: list[RadiusSweepRecord] = Field(description="per arm, the loop's radius sweep (empty unless "
                                                   "asked for) [m, m/s, s]")  # fmt: skip
+
+
+class PlacementRecord(BaseModel):
+    model_config = _DOC
+    xyz: list[float] = Field(description="base position, world frame [m]")
+    yaw: float = Field(description="turn about the vertical axis [rad]")
+    option: str = Field(description="the same base as `base` / `--base` takes it, x,y,z,yaw [m, rad]")
+    score: float = Field(description="the objective there: v_max [m/s] or manipulability [m³…] (0: infeasible)")
+    min_manipulability: float | None = Field(description="smallest manipulability along the path [m³ for three "
+                                             "revolute joints] (null: not computed)")  # fmt: skip
+    fit: FitResponse | None = Field(default=None, description="the full /fit document there (the best and the "
+                                    "default placements) [m/s, s]")  # fmt: skip
+    reason: str | None = Field(default=None, description="why the score is 0 (no unit)")
+    at_edge: list[str] | None = Field(default=None, description="coordinates at the edge of the search box: a "
+                                      "larger box may hold a better base (no unit)")  # fmt: skip
+
+
+class PlaceResponse(BaseModel):
+    """Exactly ``loopkin place --json`` for one arm."""
+
+    model_config = _DOC
+    arm: str = Field(description="arm name (no unit)")
+    objective: str = Field(description='"vmax" or "manipulability" (no unit)')
+    best: list[PlacementRecord] = Field(description="the best placements, best first, each re-fitted in full")
+    default: PlacementRecord
+    improved: bool = Field(description="the best beats the default base by more than 1e-6 relative (no unit)")
+    base: str = Field(description="the best placement as `base` / `--base` takes it, x,y,z,yaw [m, rad]")
+    starts: list[PlacementRecord] = Field(description="the local searches' end points, best first")
+    agreeing: int = Field(description="how many of them reached the best score to 1e-3 relative (no unit)")
+    bounds: list[list[float]] = Field(description="(4, 2) the box searched: x, y, z [m], yaw [rad]")
+    evaluations: int = Field(description="objective calls (no unit: a count)")
 
 
 class JointUnits(BaseModel):
