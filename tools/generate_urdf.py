@@ -107,14 +107,17 @@ def _f(values: tuple[float, ...] | list[float]) -> str:
 
 
 def _link_xml(name: str, solids: list[Solid]) -> str:
-    masses = np.array([s.mass for s in solids])
+    # Sums with math.fsum and elementwise numpy only: numpy's reductions and BLAS (a matrix product, a dot) pick
+    # their kernels by CPU and round differently on different machines (the committed files must not depend on it).
     coms = np.array([s.com for s in solids])
-    mass = float(masses.sum())
-    com = masses @ coms / mass
+    mass = math.fsum(s.mass for s in solids)
+    com = np.array([math.fsum(s.mass * float(c[k]) for s, c in zip(solids, coms, strict=True)) for k in range(3)])
+    com = com / mass
     inertia = np.zeros((3, 3))
     for s, c in zip(solids, coms, strict=True):
         d = c - com
-        inertia += s.inertia + s.mass * (d @ d * np.eye(3) - np.outer(d, d))  # parallel-axis theorem
+        dd = math.fsum(float(x) * float(x) for x in d)
+        inertia += s.inertia + s.mass * (dd * np.eye(3) - np.outer(d, d))  # parallel-axis theorem
     i = inertia
     lines = [
         f'  <link name="{name}">',

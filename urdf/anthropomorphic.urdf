@@ -21,7 +21,7 @@
   </link>
   <link name="link1">
     <inertial>
-      <origin xyz="0 0 0.209" rpy="0 0 0"/>
+      <origin xyz="0 0 0.20899999999999996" rpy="0 0 0"/>
       <mass value="4.198738581522757"/>
       <inertia ixx="0.058043362150970584" ixy="0" ixz="0" iyy="0.0584072528280359" iyz="0" izz="0.012442261996579102"/>
     </inertial>

@@ -525,11 +525,12 @@ class PlaceResponse(BaseModel):
     model_config = _DOC
     arm: str = Field(description="arm name (no unit)")
     objective: str = Field(description='"vmax" or "manipulability" (no unit)')
-    best: list[PlacementRecord] = Field(description="the best placements, best first, each re-fitted in full")
+    best: list[PlacementRecord] = Field(description="the best placements, best first, each re-fitted in full "
+                                        "[m, rad, m/s]")  # fmt: skip
     default: PlacementRecord
     improved: bool = Field(description="the best beats the default base by more than 1e-6 relative (no unit)")
     base: str = Field(description="the best placement as `base` / `--base` takes it, x,y,z,yaw [m, rad]")
-    starts: list[PlacementRecord] = Field(description="the local searches' end points, best first")
+    starts: list[PlacementRecord] = Field(description="the local searches' end points, best first [m, rad, m/s]")
     agreeing: int = Field(description="how many of them reached the best score to 1e-3 relative (no unit)")
     bounds: list[list[float]] = Field(description="(4, 2) the box searched: x, y, z [m], yaw [rad]")
     evaluations: int = Field(description="objective calls (no unit: a count)")
