@@ -413,6 +413,15 @@ def _fit_samples(samples: int | None, max_samples: int | None) -> int:
     return samples
 
 
+def _request_arms(request: SolveRequest, load: ArmLoader) -> list[Arm]:
+    """Every arm of ``request`` (:meth:`SolveRequest.check` first) on its base, by ``load`` unless the request
+    customises them (then :meth:`SolveRequest.load_arm`)."""
+    names = request.check()
+    base = request.base_pose()
+    loader = request.load_arm if request.customised else load
+    return [loader(name, base) for name in names]
+
+
 def fit(
     request: SolveRequest,
     *,
@@ -420,6 +429,7 @@ def fit(
     jerk_impulses: str = "infeasible",
     max_samples: int | None = None,
     load: ArmLoader = _default_loader,
+    arms: Sequence[Arm] | None = None,
 ) -> list[Fit]:
     """``loopkin fit``: the fastest feasible speed of every arm of ``request`` along its path (its ``vmax`` does
     not matter: the geometry does), with which joint and limit bind it (:func:`loopkin.feasibility.fit`).
@@ -427,20 +437,16 @@ def fit(
     ``samples``: the grid along the path for the closed-form bounds (default
     :data:`loopkin.feasibility.FIT_SAMPLES`; ≥ :data:`FIT_MIN_SAMPLES`; at most
     ``max_samples`` where a front end caps it, beyond that :class:`TooManySamples`); ``jerk_impulses`` as for
-    :func:`loopkin.feasibility.fit`; ``load`` as for :func:`solve`. The tool task (``ik``, ``orientation``,
-    ``tool_rpy``) is checked on every arm before any fit runs.
+    :func:`loopkin.feasibility.fit`; ``load`` and ``arms`` as for :func:`compare`. The tool task (``ik``,
+    ``orientation``, ``tool_rpy``) is checked on every arm before any fit runs.
     """
     from loopkin.feasibility import check_task
     from loopkin.feasibility import fit as fit_arm
 
     samples = _fit_samples(samples, max_samples)
-    names = request.check()
-    base = request.base_pose()
+    arms = _request_arms(request, load) if arms is None else arms
     trajectory = request.path.trajectory()
-    if request.customised:
-        load = request.load_arm
     task: dict[str, Any] = {"ik": request.ik, "orientation": request.orientation_target()}
-    arms = [load(name, base) for name in names]
     for arm in arms:
         check_task(trajectory, arm, request.branch, **task)
     return [fit_arm(trajectory, arm, request.branch, samples=samples, jerk_impulses=jerk_impulses, **task)
@@ -506,12 +512,7 @@ def compare(
         if not 1 <= len(values) <= MAX_RADII or not all(math.isfinite(r) and r > 0 for r in values):
             raise InvalidInput("radii", f"got {len(values)} values: {list(values)[:5]}",
                                f"1 to {MAX_RADII} radii, each a finite number > 0 [m]")  # fmt: skip
-    if arms is None:
-        names = request.check()
-        base = request.base_pose()
-        if request.customised:
-            load = request.load_arm
-        arms = [load(name, base) for name in names]
+    arms = _request_arms(request, load) if arms is None else arms
     points = [path.B, path.M, path.E] if path.waypoints is None else list(path.waypoints)
     delta = PAPER_DELTA if path.delta is None and path.radius is None else path.delta
     plans, missing = corner_plans(points, chosen, v_max=path.vmax, delta=delta, radius=path.radius,

@@ -14,7 +14,6 @@ from typing import Any, NoReturn
 from loopkin import api
 from loopkin.api import DEFAULT_DT, PAPER_B, PAPER_DELTA, PAPER_E, PAPER_M, PAPER_VMAX, SAMPLES_PER_SEGMENT
 from loopkin.errors import LoopkinError, OutputError, TrajectoryError
-from loopkin.paths.path import Plan
 
 __all__ = ["DEFAULT_DT", "PAPER_B", "PAPER_DELTA", "PAPER_E", "PAPER_M", "PAPER_VMAX", "SAMPLES_PER_SEGMENT"]
 
@@ -345,11 +344,6 @@ def plan_request(args: argparse.Namespace) -> api.PlanRequest:
                            jerk_max=args.jerk_max)  # fmt: skip
 
 
-def plan_from_args(args: argparse.Namespace) -> Plan:
-    """Plan the trajectory the plan options describe."""
-    return plan_request(args).trajectory()
-
-
 def arms_from_args(args: argparse.Namespace, *, csv_holds_one_arm: bool = True) -> list[Any]:
     """Load every arm the arm options name (``--arm``: one, or all three; or ``--urdf``) on ``--base`` with
     ``--limits``, ``--home`` and ``--hold``, by the service layer's rules (:meth:`loopkin.api.SolveRequest.check`)."""
@@ -363,18 +357,6 @@ def arms_from_args(args: argparse.Namespace, *, csv_holds_one_arm: bool = True) 
     except InvalidInput as error:
         raise _as_options(error) from None
     return request.load_arms()
-
-
-def task_options(args: argparse.Namespace, plan: Plan, arms: Sequence[Any]) -> dict[str, Any]:
-    """``--ik``, ``--orientation`` and ``--tool-rpy`` as the keyword arguments ``ik`` and ``orientation`` of fit,
-    place and compare, checked on each arm before any of them runs (a combination an arm cannot take is one line,
-    exit 2: :func:`loopkin.feasibility.check_task`)."""
-    from loopkin.feasibility import check_task
-
-    task = {"ik": args.ik, "orientation": solve_request(args).orientation_target()}
-    for arm in arms:
-        check_task(plan, arm, args.branch, **task)
-    return task
 
 
 def _as_options(error: Any) -> Any:

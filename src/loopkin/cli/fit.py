@@ -6,7 +6,7 @@ import argparse
 import json
 from typing import Any
 
-from loopkin.cli.common import Parsers, arms_from_args, parse_whole, plan_from_args, task_options
+from loopkin.cli.common import Parsers, arms_from_args, parse_whole, solve_request
 
 
 def positive_int(text: str) -> int:
@@ -24,14 +24,11 @@ def add_fit_options(parser: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from loopkin.feasibility import fit
+    from loopkin import api
     from loopkin.output.feasibility import fit_text
 
-    arms = arms_from_args(args)
-    plan = plan_from_args(args)
-    task = task_options(args, plan, arms)
-    fits = [fit(plan, arm, args.branch, samples=args.samples, jerk_impulses=args.jerk_impulses, **task)
-            for arm in arms]  # fmt: skip
+    arms = arms_from_args(args)  # the arm options checked in the CLI's words
+    fits = api.fit(solve_request(args), samples=args.samples, jerk_impulses=args.jerk_impulses, arms=arms)
     if args.json:
         records = [f.record() for f in fits]
         print(json.dumps(records if args.arm == "all" and args.urdf is None else records[0]))
