@@ -538,9 +538,10 @@ def compare(
 
 
 def place_evaluations(maxiter: int, popsize: int, dimensions: int = 4) -> int:
-    """The objective calls a :func:`place` search of ``maxiter`` generations and ``popsize`` per dimension makes
-    at most: the differential evolution's population over its first and ``maxiter`` further generations, and the
-    local searches' budget (:func:`loopkin.feasibility.place`'s defaults)."""
+    """The objective calls a :func:`place` search of ``maxiter`` generations and ``popsize`` per dimension plans:
+    the differential evolution's population over its first and ``maxiter`` further generations, and the local
+    searches' budget (:func:`loopkin.feasibility.place`'s defaults). The final re-fits of the best points and of the
+    default base come on top (the SCARA's default search: 559 made, 552 planned)."""
     return popsize * dimensions * (maxiter + 1) + 3 * 80
 
 

@@ -30,7 +30,8 @@ from loopkin.service import models
 
 #: The most samples one request may ask for (per arm): 100 s of motion at dt = 1 ms. A request beyond it gets 413.
 MAX_SAMPLES = 100_000
-#: The most objective calls one /place search may plan (the default search plans 552: ~2-4 s here).
+#: The most objective calls one /place search may plan (:func:`loopkin.api.place_evaluations`; the default search
+#: plans 552 and took 1.7 s on the SCARA over HTTP, 2026-12-21).
 MAX_PLACE_EVALUATIONS = 2500
 #: The largest request body [bytes]; a request is a few hundred bytes. Larger bodies get 413 without being parsed.
 MAX_BODY_BYTES = 64 * 1024
