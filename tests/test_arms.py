@@ -222,6 +222,24 @@ def test_other_erd_arms(erd_arms: dict[str, Arm]) -> None:
         solve_arm(plan, samples, erd_arms["kinova"], validate=False)
 
 
+def test_ur3_limits_are_the_ur3s_not_the_ur10s(erd_arms: dict[str, Arm]) -> None:
+    """example-robot-data's ur3_robot.urdf carries the UR10's speeds and torques; loopkin's ur3 limits file puts
+    Universal Robots' UR3 values over them. Checked against the arm's own physics: the published torques hold the
+    UR3's own weight (its URDF's inertias, no payload) at 2000 random configurations, with at least a factor 1.5 to
+    spare on every joint (the UR3 carries 3 kg; measured: 3.2 × on the shoulder, 4.9 × on the elbow), while being at
+    most a fifth of the UR10's on the shoulder; its wrists turn at 360°/s, twice the UR10's."""
+    ur3, ur10 = erd_arms["ur3"], erd_arms["ur10"]
+    model, data = ur3.model, ur3.model.createData()
+    rng = np.random.default_rng(11)
+    q = rng.uniform(np.maximum(ur3.lower, -np.pi), np.minimum(ur3.upper, np.pi), size=(2000, model.nq))
+    gravity = np.abs(np.array([pin.computeGeneralizedGravity(model, data, qk) for qk in q])).max(axis=0)
+    effort, velocity = ur3.limits.effort, ur3.limits.velocity  # what solve, fit and the service check against
+    assert np.all(1.5 * gravity < effort), (gravity, effort)
+    assert effort[1] <= ur10.limits.effort[1] / 5 and np.all(effort < model.effortLimit)  # not the URDF's
+    assert np.all(velocity[3:] > 1.9 * ur10.limits.velocity[3:])  # the UR3's wrists: 360°/s, the UR10's 180°/s
+    assert "UR3 User Manual" in ur3.limits.sources["velocity"] and "torques" in ur3.limits.sources["effort"]
+
+
 def test_checks_can_fail(solutions: dict[tuple[str, str, str], ArmSolution]) -> None:
     """Mutation: the Panda's q̈ without the drift term J̇q̇ fails the FD and acceleration checks."""
     sol = solutions["panda", "paper", "default"]
