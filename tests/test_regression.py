@@ -80,13 +80,16 @@ def test_plan_json_and_csv_are_byte_identical_to_the_frozen_planner(name, option
     csv = tmp_path / "plan.csv"
     assert main(["plan", "--json", "--csv", str(csv), *options]) == 0
     doc = json.loads(capsys.readouterr().out)
-    g = doc["geometry"]
+    g = doc["geometry"]  # the corner points and loop size as planned (JSON floats read back exactly)
     size = {"radius": g["R"]} if "--radius" in options else {"delta": g["delta"]}
-    dt = float(options[options.index("--dt") + 1]) if "--dt" in options else 0.001
-    old = legacy_loop.plan_loop(g["B"], g["M"], g["E"], v_max=float(options[options.index("--vmax") + 1])
-                                if "--vmax" in options else 0.25, **size)  # fmt: skip
+    old = legacy_loop.plan_loop(g["B"], g["M"], g["E"], v_max=_option(options, "--vmax", 0.25), **size)
     assert json.dumps(plan_record(old)) == json.dumps(doc)
-    assert csv.read_text() == legacy_csv(old, dt)
+    assert csv.read_text() == legacy_csv(old, _option(options, "--dt", 0.001))
+
+
+def _option(options, flag, default):
+    """The number after ``flag`` in the golden case's ``options``, or ``default``."""
+    return float(options[options.index(flag) + 1]) if flag in options else default
 
 
 def legacy_csv(plan, dt):
