@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from loopkin.budget import Budget, current
 from loopkin.errors import (
     InvalidInput,
     JointLimitExceeded,
@@ -159,10 +160,12 @@ class PlanResult:
         return plan_csv_chunks(self.samples, rows)
 
 
-def plan(request: PlanRequest, *, max_samples: int | None = None) -> PlanResult:
+def plan(request: PlanRequest, *, max_samples: int | None = None, budget: Budget | None = None) -> PlanResult:
     """Plan ``request`` with samples every ``request.dt`` (at most ``max_samples`` when given; :class:`TooManySamples`
-    beyond, as beyond the library's own cap), computed when first asked for."""
+    beyond, as beyond the library's own cap, or beyond the memory ``budget``: :mod:`loopkin.budget`), computed when
+    first asked for."""
     trajectory = request.trajectory()
+    current(budget).check_samples(trajectory.duration, request.dt, ())
     return PlanResult(trajectory, _times(trajectory, request.dt, max_samples))
 
 
@@ -365,13 +368,15 @@ def solve(
     load: ArmLoader = _default_loader,
     num_threads: int = 1,
     keep_going: bool = False,
+    budget: Budget | None = None,
 ) -> SolveResult:
     """Plan, check the sampling, and solve every arm of ``request``.
 
     ``load`` obtains each arm (default :func:`loopkin.robots.load_arm`; a server passes arms loaded once);
     ``num_threads`` goes to the torque stage (1 in anything concurrent); ``keep_going``: an arm whose motion is
     infeasible (:class:`~loopkin.errors.TrajectoryError`) is recorded in ``failed`` and the other arms are still
-    solved, instead of raising at the first.
+    solved, instead of raising at the first. A request over the memory ``budget`` (default: the environment's,
+    :mod:`loopkin.budget`) is refused before anything is sampled (:class:`~loopkin.budget.OverBudget`).
     """
     from loopkin.pipeline import solve_arm
 
@@ -379,6 +384,7 @@ def solve(
     base = request.base_pose()
     trajectory = request.path.trajectory()
     check_resolution(trajectory, request.path.dt)
+    current(budget).check_samples(trajectory.duration, request.path.dt, _joints(request, names))
     samples = trajectory.sample(_times(trajectory, request.path.dt, max_samples))
     if request.customised:
         load = request.load_arm
@@ -395,6 +401,15 @@ def solve(
                 raise
             failed.append(error)
     return SolveResult(trajectory, samples, tuple(solutions), tuple(failed))
+
+
+def _joints(request: SolveRequest, names: Sequence[str]) -> list[int]:
+    """The joint count of each arm of ``request`` for the memory estimate (a URDF's is not known before it is
+    parsed: :data:`loopkin.budget.DEFAULT_JOINTS`)."""
+    from loopkin.arms.registry import arm_spec
+    from loopkin.budget import DEFAULT_JOINTS
+
+    return [DEFAULT_JOINTS if request.urdf is not None else len(arm_spec(name).joint_names) for name in names]
 
 
 #: The fewest samples :func:`fit` takes along the path (``loopkin fit --samples``).
@@ -430,6 +445,7 @@ def fit(
     max_samples: int | None = None,
     load: ArmLoader = _default_loader,
     arms: Sequence[Arm] | None = None,
+    budget: Budget | None = None,
 ) -> list[Fit]:
     """``loopkin fit``: the fastest feasible speed of every arm of ``request`` along its path (its ``vmax`` does
     not matter: the geometry does), with which joint and limit bind it (:func:`loopkin.feasibility.fit`).
@@ -445,6 +461,7 @@ def fit(
 
     samples = _fit_samples(samples, max_samples)
     arms = _request_arms(request, load) if arms is None else arms
+    current(budget).check_fit(samples, [int(arm.model.nv) for arm in arms])
     trajectory = request.path.trajectory()
     task: dict[str, Any] = {"ik": request.ik, "orientation": request.orientation_target()}
     for arm in arms:
@@ -483,6 +500,7 @@ def compare(
     max_samples: int | None = None,
     load: ArmLoader = _default_loader,
     arms: Sequence[Arm] | None = None,
+    budget: Budget | None = None,
 ) -> CompareResult:
     """``loopkin compare``: the corner ``strategies`` (default all of :data:`loopkin.feasibility.STRATEGIES`)
     through the request's corner points (B, M, E or its waypoints), on every arm of the request, each at its own
@@ -518,6 +536,14 @@ def compare(
     plans, missing = corner_plans(points, chosen, v_max=path.vmax, delta=delta, radius=path.radius,
                                   tolerance=path.tolerance, clothoid_length=path.clothoid_length,
                                   jerk_max=path.jerk_max)  # fmt: skip
+    if not plans:  # nothing to compare: refuse with the planner's own words, as plan and solve do
+        from dataclasses import replace
+
+        replace(path, tolerance=None, clothoid_length=None, jerk_max=None).trajectory()
+        name, reason = next(iter(missing.items()))
+        raise InvalidInput("strategies", f"none can be planned through these points ({name}: {reason})",
+                           "strategies the points allow, or other points")  # fmt: skip
+    current(budget).check_fit(samples, [int(arm.model.nv) for arm in arms], fits=len(plans))
     task: dict[str, Any] = {"ik": request.ik, "orientation": request.orientation_target()}
     if plans:
         for arm in arms:
@@ -596,6 +622,7 @@ def replay_page(
     max_samples: int | None = None,
     load: ArmLoader = _default_loader,
     num_threads: int = 1,
+    budget: Budget | None = None,
 ) -> str:
     """The self-contained replay HTML of the arms of ``request`` (``slowdown``: play K times slower). The replay
     shows the motion only, so the arms are solved without the cross-checks."""
@@ -603,7 +630,8 @@ def replay_page(
 
     from loopkin.output.replay import replay_arms, replay_html
 
-    result = solve(replace(request, validate=False), max_samples=max_samples, load=load, num_threads=num_threads)
+    result = solve(replace(request, validate=False), max_samples=max_samples, load=load, num_threads=num_threads,
+                   budget=budget)  # fmt: skip
     return replay_html(replay_arms(result.trajectory, result.solutions), result.samples.t, slowdown=slowdown)
 
 

@@ -163,6 +163,8 @@ class LimitsTable:
     joints: Mapping[str, Mapping[str, float]]
     sources: Mapping[str, str]
     origin: str
+    #: The file's ``arm`` key: the arm it is for (None: not said).
+    arm: str | None = None
 
 
 def _number(origin: str, where: str, value: Any) -> float:
@@ -207,13 +209,22 @@ def parse_limits(text: str, origin: str) -> LimitsTable:
     if unknown_sources:
         raise InvalidInput("limits", f"{origin}: [sources] names {', '.join(unknown_sources)}",
                            f"quantities among {', '.join(QUANTITIES)}")  # fmt: skip
-    return LimitsTable(joints=joints, sources=sources, origin=origin)
+    arm = document.get("arm")
+    if arm is not None and not isinstance(arm, str):
+        raise InvalidInput("limits", f"{origin}: arm is {arm!r}", "the arm's name as a string")
+    return LimitsTable(joints=joints, sources=sources, origin=origin, arm=arm)
 
 
 def read_limits_file(path: Path | str) -> LimitsTable:
     """Parse the limits file at ``path``; a missing or unreadable file is an :class:`InvalidInput` on ``limits``."""
+    import stat
+
     path = Path(path)
     try:
+        mode = path.stat().st_mode
+        if not stat.S_ISREG(mode):  # a FIFO would block the read for ever, a device never end
+            kind = "a directory" if stat.S_ISDIR(mode) else "a FIFO" if stat.S_ISFIFO(mode) else "not a regular file"
+            raise InvalidInput("limits", f"{path} is {kind}", "a regular TOML file")
         text = path.read_text(encoding="utf-8")
     except OSError as error:
         raise InvalidInput("limits", f"cannot read {path} ({error.strerror})", "a readable TOML file") from None
@@ -240,5 +251,9 @@ def arm_limits(
     if shipped is not None:
         limits = limits.merged(shipped)
     if extra is not None:
-        limits = limits.merged(extra if isinstance(extra, LimitsTable) else read_limits_file(extra))
+        table = extra if isinstance(extra, LimitsTable) else read_limits_file(extra)
+        if arm and table.arm is not None and table.arm != arm:  # your own URDF (arm ""): not checked
+            raise InvalidInput("limits", f"{table.origin} is for arm {table.arm!r}, not {arm}",
+                               f"a limits file for {arm} (arm = {arm!r}, or no arm key)")  # fmt: skip
+        limits = limits.merged(table)
     return limits

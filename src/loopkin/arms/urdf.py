@@ -6,9 +6,13 @@ Meshes (``package://`` or relative paths) are resolved against the URDF's folder
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import math
-from collections.abc import Mapping, Sequence
+import os
+import sys
+import tempfile
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
@@ -59,6 +63,46 @@ def _check_urdf(path: Path) -> None:
                            "a tree of links (each link with at most one parent joint)")  # fmt: skip
 
 
+@contextlib.contextmanager
+def _captured_stderr() -> Iterator[Callable[[], list[str]]]:
+    """Point file descriptor 2 at a temporary file while the block runs (C++ libraries write there directly);
+    yields a function returning the lines captured."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile() as capture:
+        lines: list[str] = []
+        os.dup2(capture.fileno(), 2)
+        try:
+            yield lambda: lines
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            capture.seek(0)
+            lines.extend(capture.read(1 << 16).decode("utf-8", "replace").splitlines())
+
+
+def _missing_mesh(urdf: Path, dirs: Sequence[str]) -> str | None:
+    """The first visual mesh file of ``urdf`` that is found neither beside it nor under ``dirs`` (None: all are)."""
+    import xml.etree.ElementTree as ET
+
+    try:
+        root = ET.parse(urdf).getroot()
+    except (ET.ParseError, OSError):
+        return None
+    for mesh in root.iter("mesh"):
+        name = mesh.get("filename", "")
+        if name.startswith("file://"):
+            name = name[len("file://") :]
+        if name.startswith("package://"):
+            rest = name[len("package://") :]
+            candidates = [Path(d) / rest for d in dirs] + [Path(d) / rest.partition("/")[2] for d in dirs]
+        else:
+            candidates = [Path(name) if Path(name).is_absolute() else urdf.parent / name]
+        if name and not any(c.is_file() for c in candidates):
+            return mesh.get("filename", "")
+    return None
+
+
 @functools.cache
 def parse_urdf(
     path: str, package_dirs: tuple[str, ...] = (), locked: tuple[tuple[str, float], ...] = ()
@@ -67,16 +111,36 @@ def parse_urdf(
     removed by ``pin.buildReducedModel``, parsed once per process. Callers must not modify the result: copy it."""
     urdf = Path(path)
     if not urdf.is_file():
-        raise InvalidInput("urdf", f"{path} does not exist", "the path of a URDF file")
+        kind = "a directory" if urdf.is_dir() else "not a regular file" if urdf.exists() else "does not exist"
+        raise InvalidInput("urdf", f"{path} {kind}" if kind == "does not exist" else f"{path} is {kind}",
+                           "the path of a URDF file")  # fmt: skip
     _check_urdf(urdf)
     dirs = [str(urdf.parent), *package_dirs]
-    try:
-        model = pin.buildModelFromUrdf(str(urdf))
-        visual = pin.buildGeomFromUrdf(model, str(urdf), pin.GeometryType.VISUAL, package_dirs=dirs)
-    except (RuntimeError, ValueError) as error:
-        first = str(error).splitlines()[0] if str(error) else type(error).__name__
-        raise InvalidInput("urdf", f"{urdf.name} could not be loaded ({first})",
-                           "a URDF whose meshes resolve (package_dirs for package:// paths)") from None  # fmt: skip
+    with _captured_stderr() as noise:  # urdfdom and assimp print to the C++ stderr: kept out of the one line
+        try:
+            model = pin.buildModelFromUrdf(str(urdf))
+            visual = pin.buildGeomFromUrdf(model, str(urdf), pin.GeometryType.VISUAL, package_dirs=dirs)
+        except (RuntimeError, ValueError) as error:
+            failure: Exception | None = error
+        else:
+            failure = None
+    if failure is not None:
+        mesh = _missing_mesh(urdf, dirs)
+        if mesh is not None:
+            raise InvalidInput("urdf", f"{urdf.name}: mesh {mesh} not found", "meshes that exist (package_dirs "
+                               "for package:// paths)", related=("urdf",)) from None  # fmt: skip
+        said = [line.strip() for line in noise() if line.strip()]
+        first = str(failure).splitlines()[0] if str(failure) else type(failure).__name__
+        detail = said[0] if said else first
+        raise InvalidInput("urdf", f"{urdf.name} could not be loaded ({detail})",
+                           "a well-formed URDF whose meshes resolve (package_dirs for package:// paths)",
+                           ) from None  # fmt: skip
+    for j in range(1, model.njoints):
+        joint = model.joints[j]
+        lower, upper = model.lowerPositionLimit[joint.idx_q], model.upperPositionLimit[joint.idx_q]
+        if joint.nq == 1 and lower > upper:
+            raise InvalidInput("urdf", f"joint {model.names[j]} of {urdf.name} has lower limit {lower:g} > upper "
+                               f"{upper:g}", "lower <= upper in each joint's <limit>")  # fmt: skip
     names = [model.names[j] for j in range(1, model.njoints)]
     bad = [(model.names[j], model.joints[j].shortname()) for j in range(1, model.njoints)
            if not _is_serial(model.joints[j])]  # fmt: skip

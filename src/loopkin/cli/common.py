@@ -65,12 +65,20 @@ FLAGS = {
     "strategies": "--strategies",
     "radii": "--radii",
     "radius_figure": "--radius-figure",
+    "figure": "--figure",
+    "clothoid_length": "--clothoid-length",
+    "jerk_max": "--jerk-max",
     "objective": "--objective",
     "reach": "--reach",
     "yaw_range": "--yaw-range",
     "seed": "--seed",
     "maxiter": "--maxiter",
     "popsize": "--popsize",
+    "max_memory": "--max-memory",
+    "samples": "--samples",
+    "workers": "--workers",
+    "step": "--step",
+    "scheduler": "--scheduler",
 }
 
 
@@ -228,6 +236,33 @@ def parse_number(text: str) -> float:
         raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
 
 
+def parse_memory(text: str) -> int:
+    """``--max-memory``: a size in bytes (``4G``, ``512M``; :func:`loopkin.budget.parse_size`)."""
+    from loopkin.budget import parse_size
+    from loopkin.errors import InvalidInput
+
+    try:
+        return parse_size("max_memory", text)
+    except InvalidInput as error:
+        raise argparse.ArgumentTypeError(f"{error.problem}; expected {error.valid}") from None
+
+
+def add_memory_option(parser: Any) -> None:
+    """``--max-memory SIZE``: the memory budget of the command (:mod:`loopkin.budget`)."""
+    from loopkin.budget import DEFAULT_MAX_MEMORY, ENVIRONMENT, size_text
+
+    parser.add_argument("--max-memory", type=parse_memory, metavar="SIZE",
+                        help=f"refuse what would need more memory than SIZE (e.g. 8G; default ${ENVIRONMENT} or "
+                        f"{size_text(DEFAULT_MAX_MEMORY)})")  # fmt: skip
+
+
+def budget_from_args(args: argparse.Namespace) -> Any:
+    """The :class:`~loopkin.budget.Budget` of ``--max-memory`` (else ``LOOPKIN_MAX_MEMORY``, else the default)."""
+    from loopkin.budget import Budget
+
+    return Budget.resolve(getattr(args, "max_memory", None))
+
+
 def parse_waypoints(text: str) -> tuple[tuple[float, ...], ...]:
     """``X,Y,Z;X,Y,Z;…`` as points (at least three)."""
     points = tuple(parse_numbers(p, (3,), "X,Y,Z;X,Y,Z;… (three numbers per waypoint, in metres)")
@@ -291,6 +326,7 @@ def plan_options() -> Parser:
                         "(default min(R, R·Θ/2))")  # fmt: skip
     length.add_argument("--jerk-max", type=parse_number, metavar="J", help="peak jerk on the clothoids [m/s³], "
                         "instead of --clothoid-length")  # fmt: skip
+    add_memory_option(options.add_argument_group("resources"))
     return options
 
 
@@ -406,7 +442,7 @@ def solve_all(args: argparse.Namespace, *, validate: bool = True, keep_going: bo
             request.require_one_arm("csv", "one CSV file holds one arm")
     except InvalidInput as error:  # the service layer names parameters; here they are options
         raise _as_options(error) from None
-    return api.solve(request, keep_going=keep_going)
+    return api.solve(request, keep_going=keep_going, budget=budget_from_args(args))
 
 
 def checks_table(solutions: Sequence[Any]) -> str:

@@ -8,7 +8,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from loopkin.cli.common import Parsers, arms_from_args, parse_numbers, solve_request
+from loopkin.cli.common import Parsers, arms_from_args, budget_from_args, parse_numbers, solve_request
 from loopkin.cli.fit import add_fit_options
 
 
@@ -36,8 +36,8 @@ def run(args: argparse.Namespace) -> int:
     from loopkin import api
     from loopkin.errors import InvalidInput
     from loopkin.output.feasibility import compare_text, fig_radius, fig_tradeoff, write_compare_csv
-    from loopkin.output.files import atomic_write
-    from loopkin.output.plots import save_figure
+    from loopkin.output.files import OutputSet
+    from loopkin.output.plots import DPI
 
     for option in ("corner", "corners"):
         if getattr(args, option, None) is not None:
@@ -48,19 +48,25 @@ def run(args: argparse.Namespace) -> int:
     try:
         answer = api.compare(solve_request(args), strategies=args.strategies, radii=args.radii,
                              sweep=args.radius_figure is not None, samples=args.samples,
-                             jerk_impulses=args.jerk_impulses, arms=arms)  # fmt: skip
+                             jerk_impulses=args.jerk_impulses, arms=arms,
+                             budget=budget_from_args(args))  # fmt: skip
     except InvalidInput as error:
         if error.parameter == "radii" and args.radii is None:  # the sweep was asked for by --radius-figure
             raise InvalidInput("radius_figure", error.problem, "--strategies with loop") from None
         raise
     result, sweeps, paper_radius = answer.comparison, answer.sweeps, answer.loop_radius
-    if args.csv is not None:
-        atomic_write(args.csv, lambda h: write_compare_csv(h, result), parameter="csv", overwrite=args.force)
-    if args.figure is not None:
-        save_figure(fig_tradeoff(result), args.figure, overwrite=args.force)
-    if args.radius_figure is not None:
-        assert paper_radius is not None  # the sweep was made: a loop was planned
-        save_figure(fig_radius(sweeps, paper_radius), args.radius_figure, overwrite=args.force)
+    with OutputSet() as outputs:  # every file or none (a full disk on the second leaves no first)
+        if args.csv is not None:
+            outputs.add(args.csv, lambda h: write_compare_csv(h, result), parameter="csv", overwrite=args.force)
+        if args.figure is not None:
+            figure = fig_tradeoff(result)
+            outputs.add(args.figure, lambda h: figure.savefig(h, format="png", dpi=DPI), parameter="figure",
+                        overwrite=args.force, binary=True)  # fmt: skip
+        if args.radius_figure is not None:
+            assert paper_radius is not None  # the sweep was made: a loop was planned
+            radius = fig_radius(sweeps, paper_radius)
+            outputs.add(args.radius_figure, lambda h: radius.savefig(h, format="png", dpi=DPI),
+                        parameter="radius_figure", overwrite=args.force, binary=True)  # fmt: skip
     if args.json:
         print(json.dumps(answer.record()))
     else:

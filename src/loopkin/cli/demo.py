@@ -8,13 +8,23 @@ from pathlib import Path
 from typing import Any
 
 from loopkin import api
-from loopkin.cli.common import EXIT_FAILED, EXIT_OK, Parsers, checks_table, emit, plan_request, report_failures
+from loopkin.cli.common import (
+    EXIT_FAILED,
+    EXIT_OK,
+    Parsers,
+    budget_from_args,
+    checks_table,
+    emit,
+    plan_request,
+    report_failures,
+)
 
 
 def run(args: argparse.Namespace) -> int:
     from loopkin.output.demo import write_demo
 
-    result = api.solve(api.SolveRequest(path=plan_request(args)), keep_going=True)  # every arm
+    result = api.solve(api.SolveRequest(path=plan_request(args)), keep_going=True,
+                       budget=budget_from_args(args))  # every arm  # fmt: skip
     if not result.solutions:  # nothing to show: the first arm's reason is the error
         raise result.failed[0]
     failures = [str(error) for error in result.failed]

@@ -6,7 +6,7 @@ import argparse
 import json
 from typing import Any
 
-from loopkin.cli.common import Parsers, arms_from_args, parse_whole, solve_request
+from loopkin.cli.common import Parsers, arms_from_args, budget_from_args, parse_whole, solve_request
 
 
 def positive_int(text: str) -> int:
@@ -28,7 +28,8 @@ def run(args: argparse.Namespace) -> int:
     from loopkin.output.feasibility import fit_text
 
     arms = arms_from_args(args)  # the arm options checked in the CLI's words
-    fits = api.fit(solve_request(args), samples=args.samples, jerk_impulses=args.jerk_impulses, arms=arms)
+    fits = api.fit(solve_request(args), samples=args.samples, jerk_impulses=args.jerk_impulses, arms=arms,
+                   budget=budget_from_args(args))  # fmt: skip
     if args.json:
         records = [f.record() for f in fits]
         print(json.dumps(records if args.arm == "all" and args.urdf is None else records[0]))

@@ -7,7 +7,7 @@ import json
 from typing import Any
 
 from loopkin import api
-from loopkin.cli.common import Parsers, emit, plan_request
+from loopkin.cli.common import Parsers, budget_from_args, emit, plan_request
 from loopkin.paths.polyline import PolylinePlan
 
 
@@ -57,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.csv == STDOUT and args.json:
         raise InvalidInput("csv", "the CSV and the JSON cannot both go to standard output", "--csv PATH with --json")
-    result = api.plan(plan_request(args))
+    result = api.plan(plan_request(args), budget=budget_from_args(args))
     where = None
     if args.csv is not None:
         where = write_output(args.csv, lambda h: h.writelines(result.csv_chunks()), parameter="csv",

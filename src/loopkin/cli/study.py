@@ -8,7 +8,18 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from loopkin.cli.common import ARM_CHOICES, PAPER_B, PAPER_E, PAPER_M, Parsers, parse_number, parse_point, parse_whole
+from loopkin.cli.common import (
+    ARM_CHOICES,
+    PAPER_B,
+    PAPER_E,
+    PAPER_M,
+    Parsers,
+    add_memory_option,
+    budget_from_args,
+    parse_number,
+    parse_point,
+    parse_whole,
+)
 from loopkin.errors import InvalidInput
 
 #: The default sweep: loop radius 4-24 mm (the paper's is 9 mm), speed 0.15-0.45 m/s (the paper's 0.25),
@@ -45,6 +56,7 @@ def run(args: argparse.Namespace) -> int:
     from loopkin.robots import ARM_NAMES
     from loopkin.study.evaluate import StudySettings
     from loopkin.study.figures import write_figures
+    from loopkin.study.folder import check_budget
     from loopkin.study.sweep import grid_points, read_table, run_sweep
 
     for name, value in (("step", args.step), ("bandwidth", args.bandwidth), ("tolerance", args.tolerance)):
@@ -55,12 +67,19 @@ def run(args: argparse.Namespace) -> int:
     arms = ARM_NAMES if args.arm == "all" else (args.arm,)
     settings = StudySettings(B=tuple(args.B), M=tuple(args.M), E=tuple(args.E), h_max=args.step,
                              f_c=args.bandwidth)  # fmt: skip
+    budget = budget_from_args(args)
+    check_budget(arms, args.radius, args.vmax, len(args.stiffness), settings, workers=args.workers,
+                 scheduler=args.scheduler, budget=budget)  # before the grid is made  # fmt: skip
     points = grid_points(arms, args.radius, args.vmax, args.stiffness)
     where = f"the cluster at {args.scheduler}" if args.scheduler else "a LocalCluster on this machine"
-    print(f"{len(points)} simulations on {where}, writing to {args.out}/", file=sys.stderr)
+
+    def banner(todo: int) -> None:  # once every check passed: an error is never preceded by it
+        print(f"{len(points)} simulations on {where}, writing to {args.out}/", file=sys.stderr)
+
     try:
         result = run_sweep(points, args.out, settings, scheduler=args.scheduler, workers=args.workers,
-                           resume=args.resume, progress=not args.quiet)  # fmt: skip
+                           resume=args.resume, progress=not args.quiet, budget=budget,
+                           on_start=banner)  # fmt: skip
     except KeyboardInterrupt:
         kept = len(read_table(args.out))
         print(f"loopkin study tracking: interrupted; {kept} of {len(points)} rows kept in {args.out}/ "
@@ -110,4 +129,5 @@ def register(commands: Any, parsers: Parsers) -> None:
     tracking.add_argument("--tolerance", type=parse_number, default=5e-5, metavar="M",
                           help="path-error tolerance of the summary [m] (default 5e-5)")  # fmt: skip
     tracking.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_memory_option(tracking)
     tracking.set_defaults(run=run)

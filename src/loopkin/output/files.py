@@ -21,10 +21,12 @@ import errno
 import os
 import re
 import secrets
+import shutil
 import stat
 import sys
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
 
@@ -52,9 +54,9 @@ def _kind(mode: int) -> str:
 
 
 def remove_stale_temporaries(folder: Path) -> list[Path]:
-    """Remove loopkin temporary files in ``folder`` whose writing process no longer exists and that are at least
-    :data:`STALE_AFTER` s old; returns what was removed. Files of live processes (or of other users' processes,
-    which cannot be told apart) are kept."""
+    """Remove loopkin temporary files and folders (:func:`temporary_folder`) in ``folder`` whose writing process no
+    longer exists and that are at least :data:`STALE_AFTER` s old; returns what was removed. Those of live
+    processes (or of other users' processes, which cannot be told apart) are kept, and so is anything else."""
     removed: list[Path] = []
     try:
         entries = list(os.scandir(folder))
@@ -74,13 +76,32 @@ def remove_stale_temporaries(folder: Path) -> list[Path]:
         except (PermissionError, OverflowError):
             continue
         try:
-            if now - entry.stat(follow_symlinks=False).st_mtime < STALE_AFTER or not entry.is_file():
+            if now - entry.stat(follow_symlinks=False).st_mtime < STALE_AFTER:
                 continue
-            os.unlink(entry.path)
+            if entry.is_dir(follow_symlinks=False):
+                shutil.rmtree(entry.path)
+            elif entry.is_file(follow_symlinks=False):
+                os.unlink(entry.path)
+            else:
+                continue
             removed.append(Path(entry.path))
         except OSError:
             continue
     return removed
+
+
+def temporary_folder(path: Path, parameter: str) -> Path:
+    """A new, empty folder beside ``path`` named ``.NAME.PID.RANDOM.loopkin-tmp`` (mode 0700), for output that is
+    a folder (written inside, then renamed); stale ones of killed processes are removed first
+    (:func:`remove_stale_temporaries`). :class:`OutputError` when the OS refuses (a read-only folder…)."""
+    folder = path.parent if str(path.parent) else Path(".")
+    remove_stale_temporaries(folder)
+    work = _tmp_name(path)
+    try:
+        os.mkdir(work, 0o700)
+    except OSError as error:
+        raise OutputError(parameter, str(path), _reason(error)) from None
+    return work
 
 
 def _existing(path: Path, parameter: str, overwrite: bool) -> os.stat_result | None:
@@ -103,21 +124,78 @@ def _existing(path: Path, parameter: str, overwrite: bool) -> os.stat_result | N
     return status
 
 
-def atomic_write(
-    path: Path, write: Callable[[IO[Any]], object], *, parameter: str, overwrite: bool = False, binary: bool = False
-) -> Path:
-    """Write a file through ``write(handle)`` so that ``path`` is either untouched or complete (see the module).
+@dataclass
+class Staged:
+    """One output written in full to its temporary file ``tmp`` beside ``path``, not yet moved in place."""
 
-    Raises :class:`OutputExists` for an existing file without ``overwrite``, :class:`InvalidInput` for a target that
-    is not a regular file or a folder that does not exist, :class:`OutputError` when the OS refuses the write.
-    """
+    path: Path
+    tmp: Path
+    parameter: str
+    overwrite: bool
+    backup: Path | None = None
+    placed: bool = False
+
+    def commit(self, *, keep_backup: bool = False) -> None:
+        """Move the file in place (no-clobber unless ``overwrite``). ``keep_backup``: a file it replaces stays
+        linked at :attr:`backup` until :meth:`forget`, so that :meth:`undo` can put it back."""
+        path = self.path
+        try:
+            if self.overwrite:
+                existing = _existing(path, self.parameter, self.overwrite)  # still a regular file (or gone)
+                if keep_backup and existing is not None:
+                    self.backup = _tmp_name(path)
+                    os.link(path, self.backup)
+                os.replace(self.tmp, path)
+            else:
+                _move_no_clobber(self.tmp, path, self.parameter)
+            self.placed = True
+        except OSError as error:
+            raise OutputError(self.parameter, str(path), _reason(error)) from None
+        finally:
+            self.discard()
+
+    def undo(self) -> None:
+        """Take back a committed file: the replaced one back in place, or a new one removed."""
+        if not self.placed:
+            return
+        with contextlib.suppress(OSError):
+            if self.backup is not None:
+                os.replace(self.backup, self.path)
+                self.backup = None
+            else:
+                self.path.unlink()
+        self.placed = False
+
+    def forget(self) -> None:
+        """Drop the backup of a replaced file (the transaction is complete)."""
+        if self.backup is not None:
+            with contextlib.suppress(OSError):
+                self.backup.unlink()
+            self.backup = None
+
+    def discard(self) -> None:
+        """Remove the temporary file (if still there)."""
+        with contextlib.suppress(OSError):
+            self.tmp.unlink(missing_ok=True)
+
+
+def _tmp_name(path: Path) -> Path:
+    folder = path.parent if str(path.parent) else Path(".")
+    return folder / f".{path.name[:_NAME_KEEP]}.{os.getpid()}.{secrets.token_hex(4)}{TMP_SUFFIX}"
+
+
+def stage(
+    path: Path, write: Callable[[IO[Any]], object], *, parameter: str, overwrite: bool = False, binary: bool = False
+) -> Staged:
+    """Write ``path``'s content in full to a temporary file beside it (the checks of :func:`atomic_write`); the
+    caller commits (:meth:`Staged.commit`) or discards it. A failure leaves nothing behind."""
     path = Path(path)
     existing = _existing(path, parameter, overwrite)
     folder = path.parent if str(path.parent) else Path(".")
     if not folder.is_dir():
         raise InvalidInput(parameter, f"folder {folder} does not exist", "a path in an existing folder")
     remove_stale_temporaries(folder)
-    tmp = folder / f".{path.name[:_NAME_KEEP]}.{os.getpid()}.{secrets.token_hex(4)}{TMP_SUFFIX}"
+    tmp = _tmp_name(path)
     created = False
     try:
         # 0o666: the kernel applies the umask, as for any file the user creates; a replaced file keeps its mode.
@@ -129,18 +207,86 @@ def atomic_write(
             write(handle)
             handle.flush()
             os.fsync(handle.fileno())
-        if overwrite:
-            _existing(path, parameter, overwrite)  # still a regular file (or gone) right before the swap
-            os.replace(tmp, path)
-        else:
-            _move_no_clobber(tmp, path, parameter)
     except OSError as error:
-        raise OutputError(parameter, str(path), _reason(error)) from None
-    finally:
         if created:
             with contextlib.suppress(OSError):
                 tmp.unlink(missing_ok=True)
-    return path
+        raise OutputError(parameter, str(path), _reason(error)) from None
+    except BaseException:
+        if created:
+            with contextlib.suppress(OSError):
+                tmp.unlink(missing_ok=True)
+        raise
+    return Staged(path, tmp, parameter, overwrite)
+
+
+def atomic_write(
+    path: Path, write: Callable[[IO[Any]], object], *, parameter: str, overwrite: bool = False, binary: bool = False
+) -> Path:
+    """Write a file through ``write(handle)`` so that ``path`` is either untouched or complete (see the module).
+
+    Raises :class:`OutputExists` for an existing file without ``overwrite``, :class:`InvalidInput` for a target that
+    is not a regular file or a folder that does not exist, :class:`OutputError` when the OS refuses the write.
+    """
+    staged = stage(path, write, parameter=parameter, overwrite=overwrite, binary=binary)
+    staged.commit()
+    return staged.path
+
+
+class OutputSet:
+    """The outputs of one command as one transaction: every file is written in full first (:meth:`add`), then all
+    are moved in place (:meth:`commit`); a failure anywhere leaves none of them, and every file they would have
+    replaced as it was.
+
+    Example::
+
+        with OutputSet() as outputs:
+            outputs.add(Path("c.csv"), write_csv, parameter="csv")
+            outputs.add(Path("c.png"), write_png, parameter="figure", binary=True)
+        # both written, or neither (and the error names the output that failed)
+    """
+
+    def __init__(self) -> None:
+        self._staged: list[Staged] = []
+
+    def add(
+        self, path: Path, write: Callable[[IO[Any]], object], *, parameter: str, overwrite: bool = False,
+        binary: bool = False,
+    ) -> None:  # fmt: skip
+        """Stage one output (:func:`stage`); nothing is in place before :meth:`commit`."""
+        self._staged.append(stage(path, write, parameter=parameter, overwrite=overwrite, binary=binary))
+
+    def commit(self) -> list[Path]:
+        """Move every staged output in place; on a failure take back those already moved and re-raise."""
+        done: list[Staged] = []
+        try:
+            for staged in self._staged:
+                staged.commit(keep_backup=True)
+                done.append(staged)
+        except BaseException:
+            for staged in reversed(done):
+                staged.undo()
+            self.discard()
+            raise
+        for staged in done:
+            staged.forget()
+        self._staged = []
+        return [s.path for s in done]
+
+    def discard(self) -> None:
+        """Remove every staged temporary file."""
+        for staged in self._staged:
+            staged.discard()
+        self._staged = []
+
+    def __enter__(self) -> OutputSet:
+        return self
+
+    def __exit__(self, kind: type[BaseException] | None, error: BaseException | None, trace: Any) -> None:
+        if kind is None:
+            self.commit()
+        else:
+            self.discard()
 
 
 def _move_no_clobber(tmp: Path, path: Path, parameter: str) -> None:

@@ -189,7 +189,14 @@ def plan_polyline(
     options = PolylineOptions(corners=strategies, v_max=as_positive("vmax", v_max, "m/s"), delta=delta,
                               radius=radius, tolerance=tolerance, transition=transition,
                               clothoid_length=clothoid_length, jerk_max=jerk_max)  # fmt: skip
-    return _plan(points, options, None)
+    try:  # a clothoid far too short (or a jerk far too low) overflows the float range of its rates
+        plan = _plan(points, options, None)
+        plan.acceleration_jumps  # noqa: B018 (evaluates every join: the rates there must be finite)
+    except (OverflowError, ZeroDivisionError):
+        name, value = ("jerk_max", jerk_max) if jerk_max is not None else ("clothoid_length", clothoid_length)
+        raise InvalidInput(name, f"{name}={value!r} gives clothoids whose curvature rates overflow the float range",
+                           f"a larger {name} (or the default)") from None  # fmt: skip
+    return plan
 
 
 def _clothoid_length(options: PolylineOptions, name: str, v: float) -> Any:

@@ -32,14 +32,21 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
 
-from loopkin.errors import InvalidInput, LoopkinError, OutputExists
+from loopkin.budget import Budget
+from loopkin.errors import InvalidInput, LoopkinError
 from loopkin.output.files import atomic_write, atomic_write_text
 from loopkin.study.evaluate import COLUMNS, StudyPoint, StudySettings, evaluate
+from loopkin.study.folder import (
+    CSV_FILE,
+    PARQUET_FILE,
+    SETTINGS_FILE,
+    check_budget,
+    check_folder,
+    check_kept,
+    read_table,
+)
 
-#: The files of a sweep folder.
-SETTINGS_FILE = "study.json"
-PARQUET_FILE = "table.parquet"
-CSV_FILE = "table.csv"
+__all__ = ["CSV_FILE", "PARQUET_FILE", "SETTINGS_FILE", "check_folder", "read_table"]
 #: How long to wait for a scheduler given by address.
 CONNECT_TIMEOUT = "5s"
 #: Finished rows are flushed to disk at most this often [s] (and always at the end or on interrupt).
@@ -147,17 +154,6 @@ def write_table(folder: Path, rows: Sequence[dict[str, Any]]) -> None:
     atomic_write(folder / CSV_FILE, text, parameter="out", overwrite=True)
 
 
-def read_table(folder: Path) -> list[dict[str, Any]]:
-    """The rows of ``folder/table.parquet`` (empty if there is none)."""
-    import pyarrow.parquet as pq
-
-    path = Path(folder) / PARQUET_FILE
-    if not path.is_file():
-        return []
-    rows: list[dict[str, Any]] = pq.read_table(path).to_pylist()
-    return rows
-
-
 def evaluate_points(points: Sequence[StudyPoint], settings: StudySettings) -> tuple[list[dict[str, Any]], float]:
     """One task: the rows of ``points`` (:func:`~loopkin.study.evaluate.evaluate` each, in order) and the seconds
     they took.
@@ -185,25 +181,6 @@ def batch_size(seconds_per_point: float | None, remaining: int, slots: int, task
 
 def _settings_record(settings: StudySettings, points: Sequence[StudyPoint]) -> dict[str, Any]:
     return {"written_by": "loopkin study tracking", "settings": settings.record(), "points": len(points)}
-
-
-def check_folder(folder: Path, settings: StudySettings, *, resume: bool) -> None:
-    """Raise if ``folder`` cannot take a new sweep (or, with ``resume``, is not a sweep with the same settings);
-    writes nothing."""
-    folder = Path(folder)
-    marker = folder / SETTINGS_FILE
-    if folder.exists() and not folder.is_dir():
-        raise InvalidInput("out", f"{folder} is a file", "a folder path")
-    if resume:
-        if not marker.is_file():
-            raise InvalidInput("resume", f"{folder} holds no sweep ({SETTINGS_FILE} missing)", "a folder of a sweep")
-        previous = json.loads(marker.read_text())
-        if previous.get("settings") != settings.record():
-            raise InvalidInput("resume", f"{folder} was swept with settings {previous.get('settings')}",
-                               f"the same settings ({settings.record()}) or another folder")  # fmt: skip
-    elif folder.is_dir() and any(folder.iterdir()):
-        raise OutputExists("out", str(folder), "it is not empty; resume that sweep or choose another folder",
-                           related=("resume",))  # fmt: skip
 
 
 def prepare_folder(folder: Path, settings: StudySettings, points: Sequence[StudyPoint], *, resume: bool) -> None:
@@ -254,9 +231,10 @@ def _client(scheduler: str | None, workers: int | None) -> tuple[Any, Any]:
     if scheduler is not None:
         try:
             return Client(scheduler, timeout=CONNECT_TIMEOUT), None
-        except (OSError, TimeoutError) as error:
+        except (OSError, TimeoutError, ValueError, TypeError) as error:  # ValueError: not an address at all
             valid = "the address of a running dask scheduler, e.g. tcp://127.0.0.1:8786"
-            raise InvalidInput("scheduler", f"cannot connect to {scheduler} ({error})", valid) from None
+            reason = str(error).splitlines()[0] if str(error) else type(error).__name__
+            raise InvalidInput("scheduler", f"cannot connect to {scheduler} ({reason})", valid) from None
     cluster = local_cluster(workers)
     return Client(cluster), cluster
 
@@ -273,11 +251,18 @@ def run_sweep(
     on_row: Callable[[dict[str, Any]], None] | None = None,
     client: Any = None,
     task_seconds: float = TASK_SECONDS,
+    budget: Budget | None = None,
+    on_start: Callable[[int], None] | None = None,
 ) -> SweepResult:
     """Evaluate ``points`` on Dask into ``folder`` (module docstring). ``workers``: LocalCluster size (default one
     per core; ignored with ``scheduler``). ``on_row`` is called with each finished row (after it is stored).
     ``client``: an open dask Client to use instead (left open; the benchmarks time sweeps without start-up).
-    ``task_seconds``: the work per task :func:`batch_size` aims at (0: one point per task).
+    ``task_seconds``: the work per task :func:`batch_size` aims at (0: one point per task). ``budget``: the memory
+    budget (:func:`~loopkin.study.folder.check_budget`, checked first); ``on_start`` is called with the number of
+    points to evaluate once every check passed, the cluster answered and the folder is ready (a front end's banner).
+
+    With ``resume``, a grid that leaves out finished rows of the folder is refused
+    (:func:`~loopkin.study.folder.check_kept`); one that adds points is merged.
 
     On KeyboardInterrupt the pending tasks are cancelled, the finished rows written, and the interrupt re-raised.
     """
@@ -291,9 +276,14 @@ def run_sweep(
     settings = StudySettings() if settings is None else settings
     if len({p.key for p in points}) != len(points):
         raise InvalidInput("points", "the grid has repeated points", "distinct (arm, radius, vmax, stiffness)")
+    check_budget(sorted({p.arm for p in points}), sorted({p.radius for p in points}),
+                 sorted({p.vmax for p in points}), len({p.stiffness for p in points}), settings,
+                 workers=None if client is not None else workers, scheduler=scheduler if client is None else "client",
+                 budget=budget)  # fmt: skip
     check_folder(folder, settings, resume=resume)
-    wanted = {p.key for p in points}
-    done = {_key(row): row for row in read_table(folder) if _key(row) in wanted} if resume else {}
+    kept = read_table(folder) if resume else []
+    check_kept(folder, kept, points)
+    done = {_key(row): row for row in kept}
     todo = [p for p in points if p.key not in done]
     order = {p.key: i for i, p in enumerate(points)}
     start = time.perf_counter()
@@ -305,6 +295,8 @@ def run_sweep(
     except LoopkinError:
         _close(client if own else None, cluster)
         raise
+    if on_start is not None:
+        on_start(len(todo))
 
     def flush() -> float:
         """Rewrite the table; returns how long that took [s]."""
@@ -315,11 +307,12 @@ def run_sweep(
     futures: list[Any] = []
     pending = deque(todo)
     recent: deque[tuple[int, float]] = deque(maxlen=RECENT_TASKS)  # (points, seconds) of the last finished tasks
-    finished = as_completed()
+    finished = as_completed() if client is not None else None  # as_completed() needs a client
 
     def submit() -> None:
         """Top the tasks in flight up to IN_FLIGHT per worker thread (the cluster's size read each time: workers
         may join or leave a running cluster)."""
+        assert finished is not None
         slots = IN_FLIGHT * max(1, sum(client.nthreads().values()))
         per_point = sum(s for _, s in recent) / sum(n for n, _ in recent) if recent else None
         while pending and finished.count() < slots:
@@ -329,7 +322,7 @@ def run_sweep(
             finished.add(futures[-1])
 
     try:
-        if client is not None:
+        if client is not None and finished is not None:
             submit()
             last, wait = time.perf_counter(), FLUSH_SECONDS
             bar = tqdm(total=len(todo), desc="study tracking", unit="run", disable=not progress)

@@ -31,15 +31,15 @@ from __future__ import annotations
 import json
 import os
 import shutil
-import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from loopkin.errors import InvalidInput, OutputExists
+from loopkin.errors import InvalidInput, OutputError, OutputExists
 from loopkin.inputs import FloatArray
 from loopkin.output.export import root_link
+from loopkin.output.files import temporary_folder
 from loopkin.pipeline import ArmSolution
 
 if TYPE_CHECKING:
@@ -192,11 +192,14 @@ def _messages(store: Any, solution: ArmSolution, start_ns: int) -> list[Any]:
 
 def write_folder_atomically(path: Path, fill: Any, *, parameter: str, overwrite: bool = False) -> Path:
     """Create folder ``path`` through ``fill(folder)`` (which must create ``folder``) so that ``path`` is either
-    untouched or complete: ``fill`` works on a temporary name in the same parent folder, renamed at the end.
+    untouched or complete: ``fill`` works inside a temporary folder beside it
+    (:func:`~loopkin.output.files.temporary_folder`, ``.NAME.PID.RANDOM.loopkin-tmp``; those of killed processes
+    are removed by the next export into the same folder), renamed at the end.
 
     Without ``overwrite`` an existing ``path`` is refused (:class:`OutputExists`); a folder that appears between
     the check and the rename is refused too, unless it is empty (``rename`` replaces an empty folder). With
     ``overwrite`` only a rosbag2 folder (holding ``metadata.yaml``) is replaced, never a file or another folder.
+    A write the OS refuses (a read-only folder, a full disk, a file-size limit) is :class:`OutputError`.
     """
     parent = path.parent if str(path.parent) else Path(".")
     if not parent.is_dir():
@@ -208,13 +211,24 @@ def write_folder_atomically(path: Path, fill: Any, *, parameter: str, overwrite:
             raise InvalidInput(parameter, f"{path} exists and is not a rosbag2 folder",
                                "a new path, or an existing rosbag2 folder with overwriting allowed",
                                related=("force",))  # fmt: skip
-    work = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=parent))
+    work = temporary_folder(path, parameter)
     try:
         staged = work / path.name  # the bag's MCAP file is named after its folder
-        fill(staged)
+        try:
+            fill(staged)
+        except OSError as error:
+            raise OutputError(parameter, str(path), _reason(error)) from None
+        except Exception as error:  # rosbags wraps the OS error of a write (WriterError from write_record)
+            cause = error.__cause__ or error.__context__
+            if not isinstance(cause, OSError):
+                raise
+            raise OutputError(parameter, str(path), _reason(cause)) from None
         replaced = work / "replaced"
-        if overwrite and path.exists():
-            os.rename(path, replaced)
+        try:
+            if overwrite and path.exists():
+                os.rename(path, replaced)
+        except OSError as error:
+            raise OutputError(parameter, str(path), _reason(error)) from None
         try:
             os.rename(staged, path)
         except OSError:
@@ -224,3 +238,7 @@ def write_folder_atomically(path: Path, fill: Any, *, parameter: str, overwrite:
     finally:
         shutil.rmtree(work, ignore_errors=True)
     return path
+
+
+def _reason(error: OSError) -> str:
+    return error.strerror or str(error)
