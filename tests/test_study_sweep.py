@@ -209,9 +209,15 @@ LONG_POINTS = grid_points(["anthropomorphic"], parse_range("radius", "0.006:0.01
                           parse_range("vmax", "0.8:1.0:4"), [1.0])  # fmt: skip
 
 
+#: How long an interrupted sweep may take to stop [s] (measured 0.5 s, 2 cores, load ~4).
+STOP_SECONDS = 1.5
+
+
 def test_ctrl_c_on_the_command_keeps_the_finished_rows(tmp_path: Path) -> None:
     """A real SIGINT to `loopkin study tracking` (1 worker) once the first rows are on disk: exit status 130, a
-    one-line message, the finished rows kept; `--resume` then completes the same table."""
+    one-line message, the finished rows kept; `--resume` then completes the same table. It stops within
+    STOP_SECONDS (0.5 s measured; it was 2.2-3.6 s while the LocalCluster waited for the running evaluation) and
+    without distributed's warnings."""
     out = tmp_path / "sweep"
     command = [sys.executable, "-m", "loopkin.cli", "study", "tracking", *LONG_ARGS, "--workers", "1",
                "--out", str(out)]  # fmt: skip
@@ -221,9 +227,13 @@ def test_ctrl_c_on_the_command_keeps_the_finished_rows(tmp_path: Path) -> None:
         assert process.poll() is None, process.communicate()
         assert time.monotonic() < deadline
         time.sleep(0.05)
+    signalled = time.monotonic()
     process.send_signal(signal.SIGINT)
     _, err = process.communicate(timeout=120)
+    stopped = time.monotonic() - signalled
     assert process.returncode == 130, err
+    assert stopped < STOP_SECONDS, f"{stopped:.2f} s to stop"
+    assert "WARNING" not in err and "distributed" not in err, err
     kept = read_table(out)
     assert 1 <= len(kept) < len(LONG_POINTS), "the sweep finished before the interrupt: nothing was tested"
     assert f"{len(kept)} of {len(LONG_POINTS)} rows kept" in err

@@ -12,21 +12,22 @@ few requests or a sweep run side by side; ``--max-memory SIZE`` (CLI) or the env
 :data:`ENVIRONMENT` (``LOOPKIN_MAX_MEMORY``, CLI and service) sets another: bytes, or a number with a unit ``K``,
 ``M``, ``G``, ``T`` (powers of 1024, ``GiB`` and ``GB`` alike), e.g. ``8G``. The option beats the variable.
 
-Calibration (peak RSS by ``resource.getrusage`` in a fresh process, after a warm-up of the same kind, so that the
-libraries and arm models already loaded are not counted; tests/test_budget.py measures each one again and requires
-measured ≤ estimate ≤ 3 × measured):
+Calibration (peak RSS in a fresh process, after a warm-up of the same kind and with the peak reset by
+``/proc/self/clear_refs``, so that the interpreter, the libraries and the arm models already loaded are not
+counted; tests/test_budget.py measures each case again and requires measured ≤ estimate ≤ 3 × measured):
 
-- a plan's samples (``plan --csv``): 152 B per sample measured (paper's path, dt = 1 µs) →
-  :data:`PLAN_SAMPLE_BYTES` = 200;
-- solving one arm (IK, q̇, q̈, τ, checks; every arm's solution is kept): 605 B per sample on the 3-joint
-  anthropomorphic arm, 1 090 B on the 6-joint UR5 → :data:`ARM_SAMPLE_BYTES` + :data:`JOINT_SAMPLE_BYTES` × joints
-  = 200 + 220 × nv (860 and 1 520 B);
+- a plan's samples (``plan --csv``): 147 B per sample measured (the paper's path, dt = 2 µs) →
+  :data:`PLAN_SAMPLE_BYTES` = 200 (ratio 1.36);
+- solving (IK, q̇, q̈, τ, checks; every arm's solution is kept), with the plan: 781 B per sample on the 3-joint
+  anthropomorphic arm, 1 058 B on the 6-joint UR5 → 200 + :data:`ARM_SAMPLE_BYTES` + :data:`JOINT_SAMPLE_BYTES` ×
+  joints per arm = 200 + 200 + 220 × nv (1 060 and 1 720 B: ratios 1.36 and 1.63);
 - a fit (``fit``, ``compare``: the arms and strategies are fitted one after the other, nothing kept between them):
-  880-917 B per sample (3 joints, one or all three arms alike) → 300 + 250 × nv (1 050 B);
-- the tracking study: a LocalCluster worker process is 207 MiB after evaluating the paper's arms →
-  :data:`WORKER_BYTES` = 320 MiB; one evaluation 1 190-1 264 B per RK4 step (3 joints) → 400 + 400 × nv (1 600 B);
-  each grid point costs the client :data:`POINT_BYTES`; a worker holds ~9 of the client's file descriptors (24 for
-  one worker, 51 for four), counted as :data:`WORKER_FILES` against ``RLIMIT_NOFILE``.
+  912 B per sample (3 joints), 1 526 B (UR5) → 300 + 250 × nv (1 050 and 1 800 B: ratios 1.15 and 1.18);
+- the tracking study: one evaluation 1 233 B per RK4 step (3 joints) → (400 + 400 × nv) × :data:`STEP_MARGIN`
+  (2 000 B: ratio 1.62); a LocalCluster worker process is 207 MiB after evaluating the paper's arms →
+  :data:`WORKER_BYTES` = 320 MiB; each grid point costs the client :data:`POINT_BYTES`; a worker holds ~9 of the
+  client's file descriptors (24 for one worker, 51 for four), counted as :data:`WORKER_FILES` against
+  ``RLIMIT_NOFILE``.
 
 The estimate ignores what the process already holds (interpreter, Pinocchio, the arm models: ~130-190 MB).
 """

@@ -20,6 +20,7 @@ dask, distributed, pyarrow and tqdm (the ``study`` extra) are imported inside th
 
 from __future__ import annotations
 
+import contextlib
 import contextvars
 import csv
 import json
@@ -348,6 +349,8 @@ def run_sweep(
                         wait = max(FLUSH_SECONDS, flush() / FLUSH_SHARE)
                         last = time.perf_counter()
     except KeyboardInterrupt:
+        if own and cluster is not None:
+            _kill_workers(cluster)  # before the cancel: a graceful close would wait for the running task
         if client is not None:
             client.cancel(futures)
         raise
@@ -357,6 +360,22 @@ def run_sweep(
     rows = tuple(sorted(done.values(), key=lambda row: order[_key(row)]))
     return SweepResult(folder=folder, rows=rows, evaluated=len(todo), skipped=len(points) - len(todo),
                        seconds=time.perf_counter() - start)  # fmt: skip
+
+
+def _kill_workers(cluster: Any) -> None:
+    """SIGKILL the worker processes of our own LocalCluster, with distributed's logging silenced: an interrupted
+    sweep then stops in ~0.1 s (measured 0.08 s to close, against 3.1 s waiting for the running evaluation, and
+    no "ended with CancelledError" warnings). Their results are not wanted; the finished rows are on their way to
+    disk."""
+    import logging
+    import signal
+
+    logging.getLogger("distributed").setLevel(logging.CRITICAL)
+    for nanny in list(cluster.workers.values()):
+        pid = nanny.pid
+        if pid:
+            with contextlib.suppress(OSError):
+                os.kill(pid, signal.SIGKILL)
 
 
 def _close(client: Any, cluster: Any) -> None:
