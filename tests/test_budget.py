@@ -218,3 +218,18 @@ def test_the_service_answers_413_over_the_budget(monkeypatch: pytest.MonkeyPatch
         answer = client.post("/solve", json=body)
     assert answer.status_code == 413, answer.text
     assert answer.json()["error"]["parameter"] == "dt" and "memory budget of 16 MiB" in answer.text, answer.text
+
+
+def test_export_at_a_controller_rate_is_within_the_budget(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """`export --format csv --rate 10000` (8 138 samples of the UR5, ~13 MiB estimated) under a 10 MiB budget is
+    refused naming --rate and the highest rate that fits; that rate is written; nothing is left by the refusal."""
+    from cli_run import run as cli
+
+    out = tmp_path / "ur5.csv"
+    argv = ["export", "--arm", "ur5", "--format", "csv", "--out", str(out), "--max-memory", "10M"]
+    code, _, err = cli(capsys, *argv, "--rate", "10000")
+    assert code == 2 and "loopkin export: error: --rate: 10000 Hz gives" in err and err.count("\n") == 1, err
+    assert not out.exists()
+    highest = float(re.search(r"rate <= ([0-9.e+]+) Hz", err).group(1))  # type: ignore[union-attr]
+    code, _, err = cli(capsys, *argv, "--rate", f"{highest:g}")
+    assert code == 0 and out.is_file(), err

@@ -328,3 +328,15 @@ def test_clothoids_that_overflow_are_one_line(option: str, value: str, capsys: p
         code, _, err = cli(capsys, command, "--transition", "clothoid", option, value)
         line = _one_line(err)
         assert code == 2 and f"error: {option}:" in line and "overflow the float range" in line, line
+
+
+def test_service_refuses_overflowing_clothoids_with_422() -> None:
+    """Was a 500 on /plan (OverflowError in paths/path.py chain)."""
+    from fastapi.testclient import TestClient
+
+    from loopkin.service.app import create_app
+
+    with TestClient(create_app()) as client:
+        for field, value in (("clothoid_length", 1e-300), ("jerk_max", 1e-200)):
+            answer = client.post("/plan", json={"transition": "clothoid", field: value})
+            assert answer.status_code == 422 and answer.json()["error"]["parameter"] == field, answer.text

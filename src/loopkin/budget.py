@@ -153,6 +153,17 @@ class Budget:
                                estimate, f"dt >= {_up(smallest):.3g} s")  # fmt: skip
         return estimate
 
+    def check_rate(self, duration: float, rate: float, joints: Sequence[int]) -> float:
+        """:meth:`check_samples` for a plan of ``duration`` [s] resampled at ``rate`` [Hz] (a controller's), the
+        message naming ``rate`` and the highest rate that fits."""
+        try:
+            return self.check_samples(duration, 1.0 / rate, joints)
+        except OverBudget as error:
+            per_sample = PLAN_SAMPLE_BYTES + sum(ARM_SAMPLE_BYTES + JOINT_SAMPLE_BYTES * n for n in joints)
+            highest = max(self.max_memory / per_sample - 1, 1.0) / duration
+            raise self._refuse("rate", f"{rate:g} Hz gives {duration * rate + 1:.3g} samples over {duration:.6g} s, "
+                               "which", error.estimate, f"rate <= {_down(highest):.3g} Hz") from None  # fmt: skip
+
     def check_fit(self, samples: int, joints: Sequence[int], fits: int = 1) -> float:
         """Refuse ``fits`` fits of ``samples`` along the path on each of the arms of ``joints`` (one after the
         other) when one would not fit; returns the estimate [bytes]. The message names ``samples`` and the most
@@ -211,6 +222,14 @@ class Budget:
 def current(budget: Budget | None) -> Budget:
     """``budget``, or when None the budget of the environment (:meth:`Budget.resolve`)."""
     return Budget.resolve() if budget is None else budget
+
+
+def _down(value: float) -> float:
+    """``value`` rounded down in its third significant digit (so that the printed bound fits)."""
+    if value <= 0 or not math.isfinite(value):
+        return value
+    scale = 10.0 ** (math.floor(math.log10(value)) - 2)
+    return float(math.floor(value / scale) * scale)
 
 
 def _up(value: float) -> float:

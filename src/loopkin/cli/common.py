@@ -68,6 +68,7 @@ FLAGS = {
     "figure": "--figure",
     "clothoid_length": "--clothoid-length",
     "jerk_max": "--jerk-max",
+    "rate": "--rate",
     "objective": "--objective",
     "reach": "--reach",
     "yaw_range": "--yaw-range",

@@ -15,7 +15,7 @@ from math import inf
 from pathlib import Path
 from typing import Any
 
-from loopkin.cli.common import Parsers, parse_number, solve_all
+from loopkin.cli.common import Parsers, budget_from_args, parse_number, solve_all
 
 
 def parse_start_time(text: str) -> int:
@@ -79,7 +79,8 @@ def run(args: argparse.Namespace) -> int:
     else:
         from loopkin.output.export.rate_csv import rate_period, write_rate_csv
 
-        resampled = resample(plan, solve, rate_period(args.rate))
+        resampled = resample(plan, solve, rate_period(args.rate), joints=int(arm.model.nv),
+                             budget=budget_from_args(args))  # fmt: skip
         path = write_rate_csv(args.out, resampled, overwrite=args.force)
         print(f"{len(resampled.motion)} samples at {args.rate:g} Hz written to {path}")
     return 0

@@ -144,7 +144,10 @@ class Staged:
                 existing = _existing(path, self.parameter, self.overwrite)  # still a regular file (or gone)
                 if keep_backup and existing is not None:
                     self.backup = _tmp_name(path)
-                    os.link(path, self.backup)
+                    try:
+                        os.link(path, self.backup)
+                    except OSError:  # a file system without hard links: a copy
+                        shutil.copy2(path, self.backup)
                 os.replace(self.tmp, path)
             else:
                 _move_no_clobber(self.tmp, path, self.parameter)
@@ -153,6 +156,8 @@ class Staged:
             raise OutputError(self.parameter, str(path), _reason(error)) from None
         finally:
             self.discard()
+            if not self.placed:
+                self.forget()  # the file it would have replaced is still in place
 
     def undo(self) -> None:
         """Take back a committed file: the replaced one back in place, or a new one removed."""

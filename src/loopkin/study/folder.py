@@ -29,8 +29,12 @@ CSV_FILE = "table.csv"
 _GRID = (("arm", "arm"), ("radius", "radius"), ("vmax", "vmax"), ("stiffness", "stiffness"))
 
 
+#: The options a corrupt folder's message points at.
+START_OVER = ("out", "resume")
+
+
 def _start_over(folder: Path) -> str:
-    return f"a readable sweep; to start over, remove {folder} or choose another --out without --resume"
+    return f"a readable sweep; to start over, remove {folder} or sweep into another out folder without resume"
 
 
 def read_settings(folder: Path) -> dict[str, Any]:
@@ -40,10 +44,11 @@ def read_settings(folder: Path) -> dict[str, Any]:
         record = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, ValueError) as error:
         reason = getattr(error, "strerror", None) or str(error).splitlines()[0]
-        raise InvalidInput("resume", f"{path} cannot be read ({reason})", _start_over(Path(folder))) from None
+        raise InvalidInput("resume", f"{path} cannot be read ({reason})", _start_over(Path(folder)),
+                           related=START_OVER) from None  # fmt: skip
     if not isinstance(record, dict) or not isinstance(record.get("settings"), dict):
         raise InvalidInput("resume", f"{path} is not a sweep's settings (no 'settings' object)",
-                           _start_over(Path(folder)))  # fmt: skip
+                           _start_over(Path(folder)), related=START_OVER)  # fmt: skip
     return record
 
 
@@ -61,10 +66,12 @@ def read_table(folder: Path) -> list[dict[str, Any]]:
         rows: list[dict[str, Any]] = pq.read_table(path).to_pylist()
     except (OSError, ValueError) as error:  # pyarrow's ArrowInvalid is a ValueError, ArrowIOError an OSError
         reason = str(error).splitlines()[0] if str(error) else type(error).__name__
-        raise InvalidInput("resume", f"{path} cannot be read ({reason})", _start_over(Path(folder))) from None
+        raise InvalidInput("resume", f"{path} cannot be read ({reason})", _start_over(Path(folder)),
+                           related=START_OVER) from None  # fmt: skip
     missing = [c for c in COLUMNS if rows and c not in rows[0]]
     if missing:
-        raise InvalidInput("resume", f"{path} lacks the columns {', '.join(missing)}", _start_over(Path(folder)))
+        raise InvalidInput("resume", f"{path} lacks the columns {', '.join(missing)}", _start_over(Path(folder)),
+                           related=START_OVER)  # fmt: skip
     return rows
 
 
@@ -109,7 +116,7 @@ def check_kept(folder: Path, rows: Sequence[dict[str, Any]], points: Sequence[St
     what = "; ".join(differences) or "other combinations of the same values"
     raise InvalidInput("resume", f"{folder} holds {len(dropped)} finished row(s) outside this grid ({what})",
                        "the sweep's grid, or one that contains it (rows are added, never dropped), or another "
-                       "--out", related=("radius", "vmax", "arm"))  # fmt: skip
+                       "out folder", related=("radius", "vmax", "arm", "out"))  # fmt: skip
 
 
 def _point(row: dict[str, Any]) -> StudyPoint:

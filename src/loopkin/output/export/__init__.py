@@ -14,6 +14,7 @@ from typing import Any
 
 import pinocchio as pin
 
+from loopkin.budget import Budget, current
 from loopkin.inputs import as_positive
 from loopkin.pipeline import ArmSolution
 from loopkin.trajectory import CartesianSamples
@@ -47,10 +48,15 @@ def same_solver(plan: Any, solution: ArmSolution) -> Solver:
     return solve_task
 
 
-def resample(plan: Any, solve: Solver, period: float) -> ArmSolution:
+def resample(plan: Any, solve: Solver, period: float, *, joints: int | None = None,
+             budget: Budget | None = None) -> ArmSolution:  # fmt: skip
     """The arm solved at ``plan.times(period)``: 0, T, 2T, … and the end time t_e (the last step may be shorter
-    than ``period`` [s]). Exact: the plan is sampled at those times and solved, nothing is interpolated."""
+    than ``period`` [s]). Exact: the plan is sampled at those times and solved, nothing is interpolated. With
+    ``joints`` (the arm's) the samples are first checked against the memory ``budget``
+    (:meth:`loopkin.budget.Budget.check_rate`)."""
     period = as_positive("rate", period, "s")
+    if joints is not None:
+        current(budget).check_rate(plan.duration, 1.0 / period, [joints])
     return solve(plan.sample_uniform(period))
 
 
