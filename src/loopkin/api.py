@@ -165,8 +165,9 @@ def plan(request: PlanRequest, *, max_samples: int | None = None, budget: Budget
     beyond, as beyond the library's own cap, or beyond the memory ``budget``: :mod:`loopkin.budget`), computed when
     first asked for."""
     trajectory = request.trajectory()
+    times = _times(trajectory, request.dt, max_samples)  # the caps first (times alone are at most 80 MB)
     current(budget).check_samples(trajectory.duration, request.dt, ())
-    return PlanResult(trajectory, _times(trajectory, request.dt, max_samples))
+    return PlanResult(trajectory, times)
 
 
 #: How a front end obtains an arm: ``load(name, base)`` with ``base`` world_from_base or None (the default base).
@@ -384,8 +385,9 @@ def solve(
     base = request.base_pose()
     trajectory = request.path.trajectory()
     check_resolution(trajectory, request.path.dt)
+    times = _times(trajectory, request.path.dt, max_samples)  # the caps first (times alone are at most 80 MB)
     current(budget).check_samples(trajectory.duration, request.path.dt, _joints(request, names))
-    samples = trajectory.sample(_times(trajectory, request.path.dt, max_samples))
+    samples = trajectory.sample(times)
     if request.customised:
         load = request.load_arm
     orientation = request.orientation_target()
