@@ -217,11 +217,14 @@ def test_ctrl_c_on_the_command_keeps_the_finished_rows(tmp_path: Path) -> None:
     """A real SIGINT to `loopkin study tracking` (1 worker) once the first rows are on disk: exit status 130, a
     one-line message, the finished rows kept; `--resume` then completes the same table. It stops within
     STOP_SECONDS (0.5 s measured; it was 2.2-3.6 s while the LocalCluster waited for the running evaluation) and
-    without distributed's warnings."""
+    without distributed's warnings, and leaves nothing in Dask's scratch space (its own here: the killed worker's
+    folder and .dirlock file were left behind)."""
     out = tmp_path / "sweep"
     command = [sys.executable, "-m", "loopkin.cli", "study", "tracking", *LONG_ARGS, "--workers", "1",
                "--out", str(out)]  # fmt: skip
-    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    scratch = tmp_path / "scratch"
+    env = {**os.environ, "DASK_TEMPORARY_DIRECTORY": str(scratch)}
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
     deadline = time.monotonic() + 240
     while not (out / "table.csv").exists() or len((out / "table.csv").read_text().splitlines()) < 2:
         assert process.poll() is None, process.communicate()
@@ -234,6 +237,9 @@ def test_ctrl_c_on_the_command_keeps_the_finished_rows(tmp_path: Path) -> None:
     assert process.returncode == 130, err
     assert stopped < STOP_SECONDS, f"{stopped:.2f} s to stop"
     assert "WARNING" not in err and "distributed" not in err, err
+    assert (scratch / "dask-scratch-space").is_dir()  # the worker used this scratch space
+    left = sorted(p.name for p in scratch.rglob("worker-*"))
+    assert left == [], left
     kept = read_table(out)
     assert 1 <= len(kept) < len(LONG_POINTS), "the sweep finished before the interrupt: nothing was tested"
     assert f"{len(kept)} of {len(LONG_POINTS)} rows kept" in err

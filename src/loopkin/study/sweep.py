@@ -306,6 +306,7 @@ def run_sweep(
         return time.perf_counter() - began
 
     futures: list[Any] = []
+    killed: list[str] = []
     pending = deque(todo)
     recent: deque[tuple[int, float]] = deque(maxlen=RECENT_TASKS)  # (points, seconds) of the last finished tasks
     finished = as_completed() if client is not None else None  # as_completed() needs a client
@@ -350,32 +351,48 @@ def run_sweep(
                         last = time.perf_counter()
     except KeyboardInterrupt:
         if own and cluster is not None:
-            _kill_workers(cluster)  # before the cancel: a graceful close would wait for the running task
+            killed = _kill_workers(cluster)  # before the cancel: a graceful close would wait for the running task
         if client is not None:
             client.cancel(futures)
         raise
     finally:
         flush()
         _close(client if own else None, cluster)
+        _remove_worker_dirs(killed)
     rows = tuple(sorted(done.values(), key=lambda row: order[_key(row)]))
     return SweepResult(folder=folder, rows=rows, evaluated=len(todo), skipped=len(points) - len(todo),
                        seconds=time.perf_counter() - start)  # fmt: skip
 
 
-def _kill_workers(cluster: Any) -> None:
+def _kill_workers(cluster: Any) -> list[str]:
     """SIGKILL the worker processes of our own LocalCluster, with distributed's logging silenced: an interrupted
     sweep then stops in ~0.1 s (measured 0.08 s to close, against 3.1 s waiting for the running evaluation, and
     no "ended with CancelledError" warnings). Their results are not wanted; the finished rows are on their way to
-    disk."""
+    disk. Returns the workers' scratch folders (:func:`_remove_worker_dirs` once the cluster is closed)."""
     import logging
     import signal
 
     logging.getLogger("distributed").setLevel(logging.CRITICAL)
+    folders = []
     for nanny in list(cluster.workers.values()):
-        pid = nanny.pid
+        pid, folder = nanny.pid, nanny.worker_dir
+        if folder:
+            folders.append(str(folder))
         if pid:
             with contextlib.suppress(OSError):
                 os.kill(pid, signal.SIGKILL)
+    return folders
+
+
+def _remove_worker_dirs(folders: Sequence[str]) -> None:
+    """Remove what killed workers leave in Dask's scratch space: their folder and its ``.dirlock`` file (a worker
+    removes both itself when it closes; the next Dask start would purge them)."""
+    import shutil
+
+    for folder in folders:
+        shutil.rmtree(folder, ignore_errors=True)
+        with contextlib.suppress(OSError):
+            os.unlink(folder + ".dirlock")
 
 
 def _close(client: Any, cluster: Any) -> None:
