@@ -238,14 +238,13 @@ def test_compare_rows_agree_with_plan_and_solve_run_separately(arms: dict[str, A
         STRATEGIES,
         compare,
         corner_plans,
-        corner_polyline,
     )
 
     points = [B, M, E]
     plans, missing = corner_plans(points, STRATEGIES, v_max=0.25, delta=0.02, tolerance=0.004)
     assert missing == {} and set(plans) == set(STRATEGIES)
     chosen = [arms["scara"], arms["cartesian"]]
-    result = compare(plans, chosen, corner_polyline(points), common_speed=0.25, samples=300)
+    result = compare(plans, chosen, np.asarray(points, dtype=float), common_speed=0.25, samples=300)
     assert len(result.fastest) == len(result.common) == 2 * len(STRATEGIES)
     for row in result.rows:
         arm = arms[row.arm]
@@ -273,7 +272,7 @@ def test_compare_rows_agree_with_plan_and_solve_run_separately(arms: dict[str, A
             assert row.jumps == 2 and row.acceleration_jumps == pytest.approx(row.v**2 / R, rel=1e-9)
         if row.strategy in ("clothoid_loop", "stop"):
             assert row.jumps == 0 and row.acceleration_jumps == 0.0
-        dense = polyline_distance(at.sample(np.linspace(0.0, at.duration, 200_001)).position, corner_polyline(at))
+        dense = polyline_distance(at.sample(np.linspace(0.0, at.duration, 200_001)).position, at.waypoints)
         assert row.max_deviation == pytest.approx(dense.max(), rel=1e-4, abs=1e-15)
         assert row.max_deviation >= dense.max() - 1e-15
         if row.strategy == "blend":  # the fillet's midpoint, ε from M on the bisector: ε sin(∠BME / 2) from each leg

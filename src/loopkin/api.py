@@ -38,7 +38,7 @@ from loopkin.errors import (
 )
 from loopkin.inputs import FloatArray
 from loopkin.output.records import plan_csv_chunks, plan_record, solve_csv_chunks, solve_record
-from loopkin.paths.path import Plan
+from loopkin.paths.plan import Plan
 from loopkin.paths.polyline import plan_polyline
 from loopkin.trajectory import CartesianSamples, plan_loop
 
@@ -495,7 +495,7 @@ def compare(
     ``jerk_impulses`` and ``max_samples`` as for :func:`fit`; ``arms``: the request's arms, already loaded by a
     front end that checked them (else loaded here with ``load``, as :func:`solve` does).
     """
-    from loopkin.feasibility import STRATEGIES, check_task, corner_plans, corner_polyline, radius_sweep
+    from loopkin.feasibility import STRATEGIES, check_task, corner_plans, radius_sweep
     from loopkin.feasibility import compare as compare_arms
 
     path = request.path
@@ -522,8 +522,9 @@ def compare(
     if plans:
         for arm in arms:
             check_task(next(iter(plans.values())), arm, request.branch, **task)
-    comparison = compare_arms(plans, arms, corner_polyline(points), common_speed=path.vmax, branch=request.branch,
-                              samples=samples, jerk_impulses=jerk_impulses, missing=missing, **task)  # fmt: skip
+    comparison = compare_arms(plans, arms, np.asarray(points, dtype=float), common_speed=path.vmax,
+                              branch=request.branch, samples=samples, jerk_impulses=jerk_impulses, missing=missing,
+                              **task)  # fmt: skip
     loop = plans.get("loop")
     loop_radius = None if loop is None else float(loop.corners[0].geometry["R"])
     sweeps: list[RadiusSweep] = []

@@ -26,7 +26,7 @@ import contextlib
 import dataclasses
 import itertools
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -37,6 +37,8 @@ from loopkin.dynamics import rnea_torques
 from loopkin.errors import InvalidInput
 from loopkin.inputs import FloatArray
 from loopkin.limits import JointLimits
+from loopkin.paths.plan import Plan
+from loopkin.paths.strategies import compare_names, compare_variants
 from loopkin.pipeline import JointJerk, joint_jerk, smooth_breaks, solve_arm
 from loopkin.robots import Arm
 
@@ -66,12 +68,6 @@ ROUND_DOWN = 1e-10
 ACCURACY = {"velocity": 1e-12, "acceleration": 1e-12, "effort": 1e-12, "jerk": 1e-8, "position": 0.0}
 
 QUANTITY_ORDER = {"velocity": 1, "acceleration": 2, "jerk": 3, "effort": 2}  # power of v in each quantity
-
-
-def plan_duration(plan: Any) -> float:
-    """Duration [s] of a plan: ``plan.duration`` or, for the loop, ``plan.timing.t_e``."""
-    duration = getattr(plan, "duration", None)
-    return float(plan.timing.t_e if duration is None else duration)
 
 
 @dataclass(frozen=True)
@@ -108,7 +104,7 @@ class UnitMotion:
 
 
 def unit_motion(
-    plan: Any, arm: Arm, t: FloatArray, branch: str | None = None, *, jerk: bool = False, ik: str | None = None,
+    plan: Plan, arm: Arm, t: FloatArray, branch: str | None = None, *, jerk: bool = False, ik: str | None = None,
     orientation: Orientation | str | None = None,
 ) -> UnitMotion:  # fmt: skip
     """Solve ``arm`` at times ``t`` (N,) [s] of ``plan`` (at its speed v_ref) and rescale to u = v_ref t; ``ik`` and
@@ -133,7 +129,7 @@ def unit_motion(
                       orientation=solution.orientation_mode)  # fmt: skip
 
 
-def fit_times(plan: Any, n: int = FIT_SAMPLES) -> tuple[FloatArray, FloatArray]:
+def fit_times(plan: Plan, n: int = FIT_SAMPLES) -> tuple[FloatArray, FloatArray]:
     """``(N,)`` sample times [s] over ``plan`` and ``(N,)`` the index of the smooth piece each belongs to: uniform on
     each piece between :func:`~loopkin.pipeline.smooth_breaks`, both ends included, the start of a piece taken just
     inside it (1e-9 of the piece) so that both one-sided values at a join are seen."""
@@ -302,7 +298,7 @@ def _utilisation(m: UnitMotion, limits: JointLimits, v: float, impulsive: Any) -
 class _Evaluator:
     """The smallest speed bound at one u inside a smooth piece (one extra solve per call): Brent's objective."""
 
-    def __init__(self, plan: Any, arm: Arm, branch: str | None, limits: JointLimits, jerk: bool, task: Any) -> None:
+    def __init__(self, plan: Plan, arm: Arm, branch: str | None, limits: JointLimits, jerk: bool, task: Any) -> None:
         self.plan, self.arm, self.branch, self.limits, self.jerk, self.task = plan, arm, branch, limits, jerk, task
         self.points: list[UnitMotion] = []
 
@@ -325,7 +321,7 @@ def _concat(parts: Sequence[UnitMotion]) -> UnitMotion:
 
 
 def fit(
-    plan: Any,
+    plan: Plan,
     arm: Arm,
     branch: str | None = None,
     *,
@@ -353,7 +349,7 @@ def fit(
     t, piece = fit_times(plan, samples)
     task: dict[str, Any] = {"ik": ik, "orientation": orientation}
     m = unit_motion(plan, arm, t, branch, jerk=jerk, **task)
-    v_ref, duration = m.v_ref, plan_duration(plan)
+    v_ref, duration = m.v_ref, plan.duration
     names = limits.names
     notes: list[str] = []
 
@@ -556,7 +552,7 @@ def min_manipulability(arm: Arm, q: FloatArray) -> float:
 
 
 def _score(
-    plan: Any, spec: ArmSpec, x: FloatArray, objective: str, *, branch: str | None, limits: Any, samples: int,
+    plan: Plan, spec: ArmSpec, x: FloatArray, objective: str, *, branch: str | None, limits: Any, samples: int,
     full: bool = False, task: Mapping[str, Any],
 ) -> Placement:  # fmt: skip
     from loopkin.arms.registry import arm_from_spec
@@ -583,7 +579,7 @@ def _score(
 
 
 def place(
-    plan: Any,
+    plan: Plan,
     name: str | ArmSpec,
     *,
     objective: str = "vmax",
@@ -691,25 +687,17 @@ def place(
 
 # --- The corner strategies compared -------------------------------------------------------------------------------
 
-#: The corner strategies :func:`corner_plans` builds (issue 11's polylines): the paper's loop, the loop with clothoid
-#: transitions (continuous acceleration), a circular blend within a tolerance of the corner, an exact stop.
-STRATEGIES = ("loop", "clothoid_loop", "blend", "stop")
-
-
-def corner_polyline(plan_or_points: Any) -> FloatArray:
-    """(K, 3) the sharp-cornered polyline [m]: a plan's waypoints (B, M, E of the paper's loop), or the points."""
-    waypoints = getattr(plan_or_points, "waypoints", None)
-    if waypoints is None and hasattr(plan_or_points, "geometry"):
-        g = plan_or_points.geometry
-        waypoints = [g.B, g.M, g.E]
-    return np.asarray(plan_or_points if waypoints is None else waypoints, dtype=float)
+#: The corner strategies :func:`corner_plans` builds (issue 11's polylines), from the strategy registry
+#: (:func:`loopkin.paths.strategies.compare_names`): the paper's loop, the loop with clothoid transitions
+#: (continuous acceleration), a circular blend within a tolerance of the corner, an exact stop.
+STRATEGIES = compare_names()
 
 
 def corner_plans(
     points: Any, strategies: Sequence[str], *, v_max: float, delta: float | None = None,
     radius: float | None = None, tolerance: float | None = None, clothoid_length: float | None = None,
     jerk_max: float | None = None,
-) -> tuple[dict[str, Any], dict[str, str]]:  # fmt: skip
+) -> tuple[dict[str, Plan], dict[str, str]]:  # fmt: skip
     """The plans of ``strategies`` (:data:`STRATEGIES`) through ``points`` (K ≥ 3, (K, 3) [m]) at ``v_max`` [m/s]:
     loops of Δ ``delta`` or radius ``radius`` (with clothoids of ``clothoid_length`` or peak jerk ``jerk_max`` for
     ``clothoid_loop``), blends within ``tolerance`` of the corner; and the strategies that cannot be planned there,
@@ -717,26 +705,18 @@ def corner_plans(
     from loopkin.errors import LoopkinError
     from loopkin.paths.polyline import plan_polyline
 
-    plans: dict[str, Any] = {}
+    plans: dict[str, Plan] = {}
     missing: dict[str, str] = {}
-    loop = {"delta": delta, "radius": radius}
-    options: dict[str, dict[str, Any]] = {
-        "loop": {"corners": "loop", **loop},
-        "clothoid_loop": {
-            "corners": "loop",
-            **loop,
-            "transition": "clothoid",
-            "clothoid_length": clothoid_length,
-            "jerk_max": jerk_max,
-        },
-        "blend": {"corners": "blend", "tolerance": tolerance},
-        "stop": {"corners": "stop"},
-    }
+    given: dict[str, float | None] = {"delta": delta, "radius": radius, "tolerance": tolerance,
+                                      "clothoid_length": clothoid_length, "jerk_max": jerk_max}  # fmt: skip
+    variants = compare_variants()
     for name in strategies:
-        if name not in options:
-            raise InvalidInput("strategies", f"unknown strategy {name!r}", ", ".join(STRATEGIES))
+        if name not in variants:
+            raise InvalidInput("strategies", f"unknown strategy {name!r}", ", ".join(variants))
+        corner, variant = variants[name]
+        keywords = {k: given[k] for k in variant.keywords}
         try:
-            plans[name] = plan_polyline(points, v_max=v_max, **options[name])
+            plans[name] = plan_polyline(points, corner.name, v_max=v_max, transition=variant.transition, **keywords)
         except LoopkinError as error:
             missing[name] = str(error)
     return plans, missing
@@ -749,11 +729,6 @@ COMPARE_PER_SEGMENT = 20
 PASS_TOL = 1e-9
 
 
-def with_speed(plan: Any, v_max: float) -> Any:
-    """The same path planned at speed ``v_max`` [m/s] (``plan.with_v_max``)."""
-    return plan.with_v_max(v_max)
-
-
 def polyline_distance(points: FloatArray, corner: FloatArray) -> FloatArray:
     """(N,) distance [m] of points (N, 3) from the sharp-cornered polyline through ``corner`` (K, 3)."""
     best = np.full(points.shape[0], np.inf)
@@ -764,7 +739,7 @@ def polyline_distance(points: FloatArray, corner: FloatArray) -> FloatArray:
     return best
 
 
-def _refine_extremum(plan: Any, t: FloatArray, values: FloatArray, f: Any, sign: float) -> float:
+def _refine_extremum(plan: Plan, t: FloatArray, values: FloatArray, f: Any, sign: float) -> float:
     """The extremum of ``f(t)`` (a scalar function of time) near the sampled extremum of ``values`` (sign +1: min,
     -1: max), refined by bounded Brent between its neighbouring samples."""
     from scipy.optimize import minimize_scalar
@@ -774,7 +749,7 @@ def _refine_extremum(plan: Any, t: FloatArray, values: FloatArray, f: Any, sign:
     best = float(values[i])
     if hi > lo:
         found = minimize_scalar(lambda x: sign * f(x), bounds=(lo, hi), method="bounded",
-                                options={"xatol": 1e-12 * max(1.0, plan_duration(plan))})  # fmt: skip
+                                options={"xatol": 1e-12 * max(1.0, plan.duration)})  # fmt: skip
         best = min(best, float(found.fun) * sign) if sign > 0 else max(best, float(found.fun) * sign)
     return best
 
@@ -817,7 +792,7 @@ class Metrics:
 
 
 def strategy_metrics(
-    plan: Any, arm: Arm, corner: Any, *, strategy: str, speed: str, branch: str | None = None, ik: str | None = None,
+    plan: Plan, arm: Arm, corner: Any, *, strategy: str, speed: str, branch: str | None = None, ik: str | None = None,
     orientation: Orientation | str | None = None,
 ) -> Metrics:  # fmt: skip
     """:class:`Metrics` of ``plan`` (at its own speed) on ``arm``; ``corner`` (K, 3) the sharp polyline [m]; ``ik``
@@ -826,7 +801,7 @@ def strategy_metrics(
     from loopkin.pipeline import check_limits
 
     corner = np.asarray(corner, dtype=float)
-    duration = plan_duration(plan)
+    duration = plan.duration
     dt = min(float(plan.shortest_segment) / COMPARE_PER_SEGMENT, duration / COMPARE_SAMPLES)
     samples = plan.sample_uniform(dt)
     t = samples.t
@@ -907,7 +882,7 @@ class Comparison:
 
 
 def compare(
-    plans: Mapping[str, Any], arms: Sequence[Arm], corner: Any, *, common_speed: float, branch: str | None = None,
+    plans: Mapping[str, Plan], arms: Sequence[Arm], corner: Any, *, common_speed: float, branch: str | None = None,
     samples: int = FIT_SAMPLES, jerk_impulses: str = "infeasible", missing: Mapping[str, str] | None = None,
     ik: str | None = None, orientation: Orientation | str | None = None,
 ) -> Comparison:  # fmt: skip
@@ -928,7 +903,7 @@ def compare(
         for name, plan in plans.items():
             try:  # an arm that cannot follow a strategy (unreachable, singular, branch lost) is a row left out
                 result = fit(plan, arm, branch, samples=samples, jerk_impulses=jerk_impulses, **task)
-                row = strategy_metrics(with_speed(plan, common_speed), arm, corner, strategy=name, speed="common",
+                row = strategy_metrics(plan.with_v_max(common_speed), arm, corner, strategy=name, speed="common",
                                        branch=branch, **task)  # fmt: skip
             except LoopkinError as error:
                 left_out[f"{name} on {arm.name}"] = str(error)
@@ -936,7 +911,7 @@ def compare(
             fits[(name, arm.name)] = result
             common.append(row)
             if result.feasible:
-                fastest.append(strategy_metrics(with_speed(plan, result.v_max), arm, corner, strategy=name,
+                fastest.append(strategy_metrics(plan.with_v_max(result.v_max), arm, corner, strategy=name,
                                                 speed="fastest", branch=branch, **task))  # fmt: skip
     return Comparison(common_speed, fits, tuple(fastest), tuple(common), left_out)
 
@@ -959,7 +934,7 @@ class RadiusSweep:
 
 
 def radius_sweep(
-    plan_with_radius: Any, arm: Arm, radii: Any, *, branch: str | None = None, samples: int = 600,
+    plan_with_radius: Callable[[float], Plan], arm: Arm, radii: Any, *, branch: str | None = None, samples: int = 600,
     ik: str | None = None, orientation: Orientation | str | None = None,
 ) -> RadiusSweep:  # fmt: skip
     """:func:`fit` of ``plan_with_radius(R)`` (a loop of radius R [m]) for each of ``radii`` on ``arm`` (``ik``
@@ -982,7 +957,7 @@ def radius_sweep(
 
 
 def check_task(
-    plan: Any, arm: Arm, branch: str | None = None, *, ik: str | None = None,
+    plan: Plan, arm: Arm, branch: str | None = None, *, ik: str | None = None,
     orientation: Orientation | str | None = None,
 ) -> None:  # fmt: skip
     """Refuse a tool task the arm cannot take (``ik`` and ``orientation`` as for :func:`~loopkin.pipeline.solve_arm`:

@@ -44,7 +44,8 @@ from loopkin.ik.numerical import solve_dls_path
 from loopkin.ik.tasks import TASK_ROWS, Orientation, ToolTask, corner_orientation, make_task, path_orientation
 from loopkin.inputs import FloatArray
 from loopkin.joint_motion import JointTrajectory, joint_coordinates, joint_motion, task_joint_motion
-from loopkin.paths.path import CartesianSamples, Plan
+from loopkin.paths.path import CartesianSamples
+from loopkin.paths.plan import Plan
 from loopkin.robots import Arm
 
 #: The IK solvers ``solve_arm(ik=...)`` accepts.
@@ -154,29 +155,20 @@ JERK_STEP = 1e-4
 JUMP_TOL = 1e-9
 
 
-def acceleration_jump_times(plan: Any) -> FloatArray:
-    """``(K,)`` times [s] where the plan's acceleration jumps: ``plan.acceleration_jumps`` when the plan has them,
-    else T1 and T2 of the loop (the centripetal acceleration v_max²/R switches on and off)."""
-    jumps = getattr(plan, "acceleration_jumps", None)
-    if jumps is not None:
-        return np.asarray(jumps, dtype=float).reshape(-1)
-    return np.asarray(plan.timing.boundaries[[2, 3]], dtype=float)
+def acceleration_jump_times(plan: Plan) -> FloatArray:
+    """``(K,)`` times [s] where the plan's acceleration jumps (T1 and T2 of a loop: the centripetal acceleration
+    v_max²/R switches on and off)."""
+    return np.asarray(plan.acceleration_jumps, dtype=float).reshape(-1)
 
 
-def smooth_breaks(plan: Any) -> FloatArray:
+def smooth_breaks(plan: Plan) -> FloatArray:
     """``(P + 1,)`` sorted times [s] that cut the plan into pieces on which the motion is smooth: its segment joins
-    (``timing.boundaries``) or, for a plan without them, its acceleration jumps, with the start and end."""
-    timing = getattr(plan, "timing", None)
-    boundaries = getattr(timing, "boundaries", None)
-    if boundaries is not None:
-        return np.asarray(boundaries, dtype=float)
-    return np.unique([0.0, *acceleration_jump_times(plan).tolist(), float(plan.duration)])
+    (``timing.boundaries``) with the start and end."""
+    return np.asarray(plan.timing.boundaries, dtype=float)
 
 
-def _shortest_segment(plan: Any) -> float:
-    timing = getattr(plan, "timing", None)
-    value = getattr(timing, "shortest_segment", None)
-    return float(plan.shortest_segment if value is None else value)
+def _shortest_segment(plan: Plan) -> float:
+    return float(plan.timing.shortest_segment)
 
 
 @dataclass(frozen=True)
@@ -196,7 +188,7 @@ class JointJerk:
 
 
 def joint_jerk(
-    plan: Any,
+    plan: Plan,
     samples: CartesianSamples,
     arm: Arm,
     branch: str | None = None,
@@ -339,8 +331,7 @@ def tool_task(plan: Plan, arm: Arm, orientation: Orientation, mode: str) -> Tool
     base frame; redundant joints held at the home configuration (``arm.spec.hold_order``)."""
     if orientation.rotation is not None:
         world = orientation.rotation
-    elif hasattr(plan, "geometry"):
-        g = plan.geometry
+    elif (g := plan.geometry) is not None:  # the paper's corner: its own frame
         world = corner_orientation(g.B, g.M, g.E, arm.base_translation)
     else:
         world = path_orientation(plan.sample(np.linspace(0.0, plan.duration, 64)).position, arm.base_translation)

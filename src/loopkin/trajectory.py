@@ -1,4 +1,5 @@
-"""The piecewise loop trajectory B→M→T1→T2→M→E (paper §2.3-§2.5) and its vectorised sampling."""
+"""The paper's loop trajectory B→M→T1→T2→M→E (§2.3-§2.5): a polyline of three waypoints with one loop corner,
+with the paper's timing, geometry and segment names kept as its view (:class:`PaperLoop`)."""
 
 from __future__ import annotations
 
@@ -11,13 +12,22 @@ import numpy as np
 from loopkin.errors import InvalidInput
 from loopkin.geometry import CornerGeometry, corner_geometry
 from loopkin.inputs import FloatArray, as_positive
-from loopkin.paths import corners
-from loopkin.paths.path import MAX_SAMPLES, CartesianSamples, CornerMark, OnPath, Path, Piece
-from loopkin.paths.segments import Line
-from loopkin.paths.timing import Braking, StartUp
+from loopkin.paths.path import MAX_SAMPLES, CartesianSamples, CornerMark
+from loopkin.paths.plan import Plan, PlanView
+from loopkin.paths.polyline import Naming, build_plan
+from loopkin.paths.strategies import PolylineOptions
 from loopkin.timing import Poly7Law
 
-__all__ = ["MAX_SAMPLES", "SEGMENTS", "CartesianSamples", "LoopTiming", "LoopTrajectory", "plan_loop"]
+__all__ = [
+    "MAX_SAMPLES",
+    "SEGMENTS",
+    "CartesianSamples",
+    "LoopTiming",
+    "LoopTrajectory",
+    "PaperLoop",
+    "loop_record",
+    "plan_loop",
+]
 
 #: Segment names in path order; ``CartesianSamples.segment`` holds indices into this tuple.
 SEGMENTS = ("BM", "MT1", "arc", "T2M", "ME")
@@ -61,42 +71,122 @@ class LoopTiming:
 
 
 @dataclass(frozen=True)
-class LoopTrajectory(OnPath):
-    """The paper's plan: geometry, timing and the laws of its five segments, sampled as a :class:`Path` of pieces
-    BM (start-up half), MT1, arc, T2M (constant v_max) and ME (braking half). Build it with :func:`plan_loop`.
-    Sampling, duration (t_e), length, shortest segment and acceleration jumps (T1, T2) come from the path
-    (:class:`~loopkin.paths.path.OnPath`): the same numbers as ``timing`` and ``geometry`` give, bit for bit."""
+class PaperLoop(PlanView):
+    """The paper's view of its three-point plan (a :class:`~loopkin.paths.plan.Plan` through B, M, E with one
+    loop corner, pieces BM, MT1, arc, T2M, ME): its ``geometry``, its ``timing`` named as in §2.3-§2.5, the laws
+    ``law_BM`` and ``law_ME`` of its two halves, and how the loop size was given (``size``: ("delta", Δ) or
+    ("radius", R) [m], for :meth:`with_v_max`). The path's own numbers (duration, boundaries, jumps) equal
+    ``timing``'s bit for bit."""
 
     geometry: CornerGeometry
-    timing: LoopTiming
-    v_max: float
+    loop_timing: LoopTiming
     law_BM: Poly7Law
     law_ME: Poly7Law
-    path: Path
-    #: How the loop size was given: ("delta", Δ) or ("radius", R), for :meth:`with_v_max`.
     size: tuple[str, float] = ("delta", 0.0)
 
-    @property
-    def markers(self) -> dict[str, FloatArray]:
-        """Named points for figures and the replay: B, M, E, T1, T2, O1."""
-        return {name: getattr(self.geometry, name) for name in ("B", "M", "E", "T1", "T2", "O1")}
+    def corner_geometry(self) -> CornerGeometry:
+        return self.geometry
 
-    @property
-    def marks(self) -> tuple[CornerMark, ...]:
+    def timing(self, plan: Plan) -> LoopTiming:
+        return self.loop_timing
+
+    def markers(self, plan: Plan) -> dict[str, FloatArray]:
+        """Named points for figures and the replay: B, M, E, T1, T2, O1."""
+        g = self.geometry
+        return {"B": g.B, "M": g.M, "E": g.E, "T1": g.T1, "T2": g.T2, "O1": g.O1}
+
+    def marks(self, plan: Plan) -> tuple[CornerMark, ...]:
         """The loop period M→T1→T2→M and the two passes through M, as the paper's figures show them."""
-        tm = self.timing
+        tm = self.loop_timing
         return (CornerMark("loop M→T1→T2→M", (tm.t_M1, tm.t_M2), (("$t_{M1}$", tm.t_M1), ("$t_{M2}$", tm.t_M2))),)
 
-    def with_v_max(self, v_max: float) -> LoopTrajectory:
+    def jump_labels(self, plan: Plan) -> tuple[str | None, ...]:
+        """T1 and T2, where the centripetal acceleration v_max²/R switches on and off."""
+        count = len(plan.acceleration_jumps)
+        return ("$T_1$", "$T_2$") if count == 2 else (None,) * count
+
+    def record(self, plan: Plan) -> dict[str, Any]:
+        """The ``loopkin plan --json`` document: geometry, timing and lengths in SI units (m, s, rad)."""
+        return loop_record(self.geometry, self.loop_timing)
+
+    def summary(self, plan: Plan) -> str:
+        """The ``loopkin plan`` text summary of the paper's corner."""
+        g, tm = self.geometry, self.loop_timing
+        lines = [
+            "loop-corner plan",
+            f"  B {_vec(g.B)}  M {_vec(g.M)}  E {_vec(g.E)} m",
+            f"  O1 {_vec(g.O1)}  T1 {_vec(g.T1)}  T2 {_vec(g.T2)} m",
+            f"  R {g.R:.6g} m  delta {g.delta:.6g} m  beta {g.beta:.6g} rad  beta_b {g.beta_b:.6g} rad",
+            f"  lengths [m]: BM {g.ds_BM:.6g}  MT1 {g.ds_MT1:.6g}  arc {g.arc:.6g}  T2M {g.ds_T2M:.6g}"
+            f"  ME {g.ds_ME:.6g}  total {g.total:.6g}",
+            f"  times [s]: t_BM {tm.t_BM:.6g}  t_MT1 {tm.t_MT1:.6g}  t_A {tm.t_A:.6g}  t_T2M {tm.t_T2M:.6g}"
+            f"  t_ME {tm.t_ME:.6g}",
+            f"  p_BM {tm.p_BM:.6g} m/s^9  p_ME {tm.p_ME:.6g} m/s^9  tau {tm.tau:.6g} s",
+            f"  t_e {tm.t_e:.6g} s; passes through M at t_M1 {tm.t_M1:.6g} s and t_M2 {tm.t_M2:.6g} s",
+            f"  v_max {plan.v_max:.6g} m/s",
+        ]
+        return "\n".join(lines)
+
+    def with_v_max(self, plan: Plan, v_max: float) -> Plan:
         """The same corner and loop planned at another loop speed [m/s]."""
         g = self.geometry
         kind, size = self.size
         return plan_loop(g.B, g.M, g.E, v_max=v_max, **{kind: size})
 
 
+def loop_record(g: CornerGeometry, tm: LoopTiming) -> dict[str, Any]:
+    """The paper's ``loopkin plan --json`` document of corner ``g`` timed by ``tm``: geometry, timing and lengths
+    in SI units (m, s, rad)."""
+    return {
+        "geometry": {"B": g.B.tolist(), "M": g.M.tolist(), "E": g.E.tolist(), "O1": g.O1.tolist(),
+                     "T1": g.T1.tolist(), "T2": g.T2.tolist(), "R": g.R, "delta": g.delta, "beta": g.beta,
+                     "beta_b": g.beta_b},
+        "timing": {"t_BM": tm.t_BM, "t_MT1": tm.t_MT1, "t_A": tm.t_A, "t_T2M": tm.t_T2M, "t_ME": tm.t_ME,
+                   "p_BM": tm.p_BM, "p_ME": tm.p_ME, "tau": tm.tau, "t_e": tm.t_e, "t_M1": tm.t_M1, "t_M2": tm.t_M2},
+        "lengths": {"BM": g.ds_BM, "MT1": g.ds_MT1, "arc": g.arc, "T2M": g.ds_T2M, "ME": g.ds_ME, "total": g.total},
+    }  # fmt: skip
+
+
+def _vec(p: Any) -> str:
+    return "(" + ", ".join(f"{c:.6g}" for c in p) + ")"
+
+
+#: The paper's plan type: every plan is a :class:`~loopkin.paths.plan.Plan` (this name is kept for the README's API).
+LoopTrajectory = Plan
+#: Piece names of the paper's plan: legs BM and ME, the loop's pieces unprefixed.
+PAPER_NAMING = Naming(legs=("BM", "ME"), prefixed=False, last_leg_backwards=True)
+
+
 def plan_loop(B: Any, M: Any, E: Any, *, v_max: float, delta: float | None = None,
-              radius: float | None = None) -> LoopTrajectory:  # fmt: skip
-    """Plan the loop trajectory through the corner B→M→E at loop speed ``v_max`` [m/s] (paper §2)."""
+              radius: float | None = None) -> Plan:  # fmt: skip
+    """Plan the loop trajectory through the corner B→M→E at loop speed ``v_max`` [m/s] (paper §2): the polyline
+    B, M, E with one loop corner of Δ ``delta`` or radius ``radius`` [m], seen through :class:`PaperLoop`.
+
+    Parameters
+    ----------
+    B, M, E : array_like, (3,) [m]
+        Start, corner point and end.
+    v_max : float
+        Loop speed [m/s].
+    delta, radius : float, optional
+        Exactly one: |M O1| = Δ [m] or the loop radius R [m].
+
+    Returns
+    -------
+    Plan
+        Pieces BM, MT1, arc, T2M, ME; ``timing`` a :class:`LoopTiming`, ``geometry`` the :class:`CornerGeometry`.
+
+    Raises
+    ------
+    InvalidInput, DegenerateCorner
+        Naming the parameter (B, E, delta, radius, vmax) and what would be valid.
+
+    Examples
+    --------
+    >>> plan = plan_loop([0, 0, 0], [0.1, 0, 0], [0.1, 0.1, 0], v_max=0.25, delta=0.02)
+    >>> plan.path.segment_names
+    ('BM', 'MT1', 'arc', 'T2M', 'ME')
+    """
     v_max = as_positive("vmax", v_max, "m/s")
     g = corner_geometry(B, M, E, delta=delta, radius=radius)
     try:
@@ -116,15 +206,8 @@ def plan_loop(B: Any, M: Any, E: Any, *, v_max: float, delta: float | None = Non
                            "a loop speed and path lengths that give a finite, positive plan")  # fmt: skip
     timing = LoopTiming(t_BM=t_BM, t_MT1=t_MT1, t_A=t_A, t_T2M=t_T2M, t_ME=t_ME, p_BM=law_BM.p, p_ME=law_ME.p,
                         tau=tau, t_e=t_e)  # fmt: skip
-    path = Path(pieces=loop_pieces(g, law_BM, law_ME, v_max), v_max=v_max)
     size = ("delta", float(delta)) if delta is not None else ("radius", float(radius))  # type: ignore[arg-type]
-    return LoopTrajectory(geometry=g, timing=timing, v_max=v_max, law_BM=law_BM, law_ME=law_ME, path=path, size=size)
-
-
-def loop_pieces(g: CornerGeometry, law_BM: Poly7Law, law_ME: Poly7Law, v_max: float) -> tuple[Piece, ...]:
-    """The five pieces of the paper's plan: B→M start-up half, the loop M→T1→T2→M at v_max, M→E braking half."""
-    return (
-        Piece("BM", Line.between(g.B, g.M, g.a_hat, g.ds_BM), StartUp(law_BM)),
-        *corners.loop_pieces(g, v_max),
-        Piece("ME", Line.between(g.M, g.E, -g.d_hat, g.ds_ME), Braking(law_ME)),
-    )
+    view = PaperLoop(geometry=g, loop_timing=timing, law_BM=law_BM, law_ME=law_ME, size=size)
+    options = PolylineOptions(corners=("loop",), v_max=v_max, delta=delta, radius=radius)
+    points = np.array([g.B, g.M, g.E])
+    return build_plan(points, options, None, PAPER_NAMING, view)

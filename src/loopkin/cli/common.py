@@ -239,8 +239,9 @@ def parse_waypoints(text: str) -> tuple[tuple[float, ...], ...]:
 
 def parse_strategies(text: str) -> tuple[str, ...]:
     """``loop,stop,blend,…``: one corner strategy each."""
-    from loopkin.paths.corners import STRATEGIES
+    from loopkin.paths.strategies import strategy_names
 
+    STRATEGIES = strategy_names()
     names = tuple(p.strip() for p in text.split(","))
     for name in names:
         if name not in STRATEGIES:

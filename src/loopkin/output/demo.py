@@ -22,9 +22,8 @@ from loopkin.output.records import (
     write_plan_csv,
     write_solve_csv,
 )
-from loopkin.paths.path import Plan
+from loopkin.paths.plan import Plan
 from loopkin.pipeline import ArmSolution
-from loopkin.trajectory import LoopTrajectory
 
 #: The file that marks a folder as written by ``loopkin demo`` (so a rerun may overwrite it).
 MARKER = ".loopkin-demo"
@@ -67,11 +66,12 @@ def mark_folder(folder: Path) -> Path:
 
 
 def _plan_paragraph(plan: Plan) -> str:
-    if isinstance(plan, LoopTrajectory):
-        tm, g = plan.timing, plan.geometry
+    g = plan.geometry
+    if g is not None:  # the paper's corner: passes through M at t_M1 and t_M2
+        t_M1, t_M2 = plan.corners[0].passages
         return (f"B {g.B.tolist()}, M {g.M.tolist()}, E {g.E.tolist()} m; Δ = {g.delta:.4g} m, R = {g.R:.4g} m,\n"
-                f"v_max = {plan.v_max:.4g} m/s; t_e = {tm.t_e:.6g} s, passes through M at {tm.t_M1:.6g} s and "
-                f"{tm.t_M2:.6g} s.")  # fmt: skip
+                f"v_max = {plan.v_max:.4g} m/s; t_e = {plan.timing.t_e:.6g} s, passes through M at {t_M1:.6g} s and "
+                f"{t_M2:.6g} s.")  # fmt: skip
     corners = "; ".join(f"{m.label} at " + ", ".join(f"{t:.4g}" for _, t in m.passages) + " s" for m in plan.marks)
     return (f"A polyline of {plan.length:.4g} m at v_max = {plan.v_max:.4g} m/s, "
             f"t_e = {plan.duration:.6g} s; corners: {corners}.")  # fmt: skip
@@ -161,7 +161,7 @@ def _index_html(
     return f"""<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>loopkin demo</title><style>{style}</style></head>
 <body>
-<h1>loopkin demo: {"the paper's loop corner" if isinstance(plan, LoopTrajectory) else "a polyline"} on three arms</h1>
+<h1>loopkin demo: {"the paper's loop corner" if plan.geometry is not None else "a polyline"} on three arms</h1>
 <p>{_plan_paragraph(plan)}</p>
 <p><a href="{replay}">Replay the motion of the three arms in 3-D</a> (self-contained, works offline).
 Data: <a href="plan.json">plan.json</a>, <a href="solve.json">solve.json</a>, <a href="plan.csv">plan.csv</a>,

@@ -8,6 +8,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from loopkin.output.records import text_table
+from loopkin.paths.plan import Plan
 
 FIT_COLUMNS = ("arm", "v_max [m/s]", "cycle [s]", "binding joint", "quantity", "t [s]", "value", "limit")
 UTILISATION_COLUMNS = ("arm", "joint", "position", "velocity", "acceleration", "jerk", "effort")
@@ -215,7 +216,7 @@ DEMO_RADII = (0.25, 0.5, 1.0, 2.0, 4.0)  # × the plan's loop radius
 DEMO_PLACE = "popsize 3, 4 generations, 2 local searches of 30 evaluations, 200 samples"
 
 
-def feasibility_section(folder: Any, plan: Any, arms: Sequence[Any], *, overwrite: bool) -> tuple[str, list[Any]]:
+def feasibility_section(folder: Any, plan: Plan, arms: Sequence[Any], *, overwrite: bool) -> tuple[str, list[Any]]:
     """The demo's "how fast / which corner" section: fit, place and compare on ``plan``'s corner for ``arms``;
     writes ``feasibility.json``, ``compare.csv``, ``which_corner.png`` and ``loop_size.png`` into ``folder`` and
     returns the HTML and the files written."""
@@ -223,16 +224,15 @@ def feasibility_section(folder: Any, plan: Any, arms: Sequence[Any], *, overwrit
     import json
     from pathlib import Path
 
-    from loopkin.feasibility import STRATEGIES, compare, corner_plans, corner_polyline, fit, place, radius_sweep
+    from loopkin.feasibility import STRATEGIES, compare, corner_plans, fit, place, radius_sweep
     from loopkin.output.files import atomic_write, atomic_write_text
     from loopkin.output.plots import save_figure
     from loopkin.output.records import html_table
     from loopkin.paths.polyline import plan_polyline
 
     folder = Path(folder)
-    points = corner_polyline(plan)
-    geometry = getattr(plan, "geometry", None)
-    delta = getattr(geometry, "delta", None)
+    points = plan.waypoints
+    delta = None if plan.geometry is None else plan.geometry.delta
     plans, missing = corner_plans(points, STRATEGIES, v_max=plan.v_max, delta=delta)
     fits = [fit(plan, arm, samples=DEMO_SAMPLES) for arm in arms]  # the arms solved the plan already
     placements = [place(plan, arm.name, popsize=3, maxiter=4, starts=2, local_evaluations=30, samples=200)

@@ -15,11 +15,12 @@ from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from loopkin.errors import InvalidInput
 from loopkin.inputs import FloatArray
 from loopkin.output.files import atomic_write
-from loopkin.paths.path import CartesianSamples, Plan
-from loopkin.paths.polyline import PolylinePlan, plan_polyline
-from loopkin.trajectory import LoopTrajectory
+from loopkin.paths.path import CartesianSamples
+from loopkin.paths.plan import Plan
+from loopkin.paths.polyline import plan_polyline
 
 DPI = 200  # print quality
 _AXES = ("x", "y", "z")
@@ -62,7 +63,7 @@ def _mark_tangent_points(ax: Axes, plan: Plan) -> None:
     """Dotted lines where the acceleration jumps: T1 and T2 (labelled) for the paper's loop, every jump of any
     other plan. The joint accelerations jump there too (the centripetal acceleration switches on and off)."""
     jumps = [float(t) for t in plan.acceleration_jumps]
-    names = ["$T_1$", "$T_2$"] if isinstance(plan, LoopTrajectory) and len(jumps) == 2 else [None] * len(jumps)
+    names = plan.jump_labels
     for t, name in zip(jumps, names, strict=True):
         ax.axvline(t, color="tab:green", lw=0.8, ls=":")
         if name is not None:
@@ -207,14 +208,17 @@ def save_figure(fig: Figure, path: Path, *, overwrite: bool = False) -> Path:
                         binary=True)  # fmt: skip
 
 
-def clothoid_companion(plan: LoopTrajectory) -> PolylinePlan:
+def clothoid_companion(plan: Plan) -> Plan:
     """The same corner and loop radius with clothoid transitions (default length min(R, Rβ/2)): the loop that
-    keeps the acceleration continuous."""
+    keeps the acceleration continuous. ``plan`` is the paper's loop (:class:`InvalidInput` for another plan)."""
     g = plan.geometry
+    if g is None:
+        raise InvalidInput("plan", "a polyline has no paper corner to give clothoid transitions",
+                           "the paper's three-point loop (plan_loop)")  # fmt: skip
     return plan_polyline([g.B, g.M, g.E], "loop", v_max=plan.v_max, radius=g.R, transition="clothoid")
 
 
-def fig_accelerations_clothoid(plan: LoopTrajectory, dt: float) -> Figure:
+def fig_accelerations_clothoid(plan: Plan, dt: float) -> Figure:
     """Fig. 7's companion: the acceleration of :func:`clothoid_companion` (no jump at T1, T2)."""
     companion = clothoid_companion(plan)
     samples = companion.sample_uniform(dt)
@@ -232,7 +236,7 @@ def plan_figures(plan: Plan, samples: CartesianSamples) -> dict[str, Figure]:
         "fig07_accelerations": fig_accelerations(plan, samples),
         "tool_jerk": fig_jerk(plan, samples),
     }
-    if isinstance(plan, LoopTrajectory):
+    if plan.geometry is not None:  # the paper's corner
         dt = float(np.median(np.diff(samples.t))) if len(samples) > 1 else plan.duration / 1000
         figures["fig07_accelerations_clothoid"] = fig_accelerations_clothoid(plan, dt)
     return figures

@@ -3,36 +3,24 @@
 from __future__ import annotations
 
 from collections.abc import Iterator
-from typing import IO, Any
+from typing import IO, Any, cast
 
 import numpy as np
 
 from loopkin.inputs import FloatArray
-from loopkin.trajectory import SEGMENTS, CartesianSamples
+from loopkin.paths.plan import Plan
+from loopkin.trajectory import SEGMENTS, CartesianSamples, LoopTiming, loop_record
 
 
-def plan_record(plan: Any) -> dict[str, Any]:
-    """The ``loopkin plan --json`` document: geometry, timing and lengths in SI units (m, s, rad); a polyline's
-    document is its own (:meth:`loopkin.paths.polyline.PolylinePlan.record`)."""
-    own = getattr(plan, "record", None)
-    if callable(own):
-        record: dict[str, Any] = own()
-        return record
-    g, tm = plan.geometry, plan.timing
-    return {
-        "geometry": {
-            **{name: getattr(g, name).tolist() for name in ("B", "M", "E", "O1", "T1", "T2")},
-            "R": g.R,
-            "delta": g.delta,
-            "beta": g.beta,
-            "beta_b": g.beta_b,
-        },
-        "timing": {
-            name: getattr(tm, name)
-            for name in ("t_BM", "t_MT1", "t_A", "t_T2M", "t_ME", "p_BM", "p_ME", "tau", "t_e", "t_M1", "t_M2")
-        },
-        "lengths": {"BM": g.ds_BM, "MT1": g.ds_MT1, "arc": g.arc, "T2M": g.ds_T2M, "ME": g.ds_ME, "total": g.total},
-    }
+def plan_record(plan: Plan) -> dict[str, Any]:
+    """The ``loopkin plan --json`` document, in SI units (m, s, rad): for a plan with the paper's corner geometry
+    (the three-point loop, and main's frozen planner in tests/legacy_loop.py) its geometry, timing and lengths
+    (:func:`loopkin.trajectory.loop_record`), else the plan's own (:meth:`loopkin.paths.plan.Plan.record`:
+    waypoints, corners, segments)."""
+    g = plan.geometry
+    if g is None:
+        return plan.record()
+    return loop_record(g, cast(LoopTiming, plan.timing))  # the paper's corner carries the paper's timing
 
 
 def table_chunks(

@@ -38,7 +38,6 @@ from loopkin.paths.path import Piece
 from loopkin.paths.segments import Arc, Clothoid, Line, Segment
 from loopkin.paths.timing import Constant
 
-STRATEGIES = ("loop", "blend", "stop")
 TRANSITIONS = ("none", "clothoid")
 #: |â × ê| below this: the legs are (anti)parallel and a loop or blend cannot be fitted.
 MIN_CORNER_SINE = 1e-9

@@ -10,7 +10,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
-from typing import Any, Protocol, TypeGuard
+from typing import Any, TypeGuard
 
 import numpy as np
 from numpy.typing import NDArray
@@ -155,41 +155,6 @@ class PathTiming:
     @property
     def t_e(self) -> float:
         return float(self.boundaries[-1])
-
-
-class Plan(Protocol):
-    """What downstream stages (solve, fit, study, export, service) may use of any plan: the 3-point loop
-    (:class:`loopkin.trajectory.LoopTrajectory`) and every polyline (:class:`loopkin.paths.polyline.PolylinePlan`)."""
-
-    @property
-    def v_max(self) -> float: ...
-
-    @property
-    def duration(self) -> float: ...
-
-    @property
-    def length(self) -> float: ...
-
-    @property
-    def timing(self) -> Any: ...
-
-    @property
-    def shortest_segment(self) -> float: ...
-
-    @property
-    def acceleration_jumps(self) -> FloatArray: ...
-
-    def sample(self, t: Any) -> CartesianSamples: ...
-
-    def times(self, dt: Any) -> FloatArray: ...
-
-    def sample_uniform(self, dt: Any) -> CartesianSamples: ...
-
-    @property
-    def markers(self) -> dict[str, FloatArray]: ...
-
-    @property
-    def marks(self) -> tuple[CornerMark, ...]: ...
 
 
 @dataclass(frozen=True)

@@ -1,14 +1,15 @@
-"""Polylines: waypoints W0 … W(n−1) with a strategy at every corner (loop, blend, stop), as one :class:`Path`.
+"""Polylines: waypoints W0 … W(n−1) with a strategy at every corner (loop, blend, stop), as one :class:`Plan`.
 
 Legs are named ``leg1`` … ``leg(n−1)``, corners ``c1`` … ``c(n−2)`` (corner ck at waypoint Wk) and the pieces of
 a corner ``ck.MT1``, ``ck.arc``, ``ck.T2M`` (a loop), ``ck.arc`` (a blend), with ``ck.clothoid1`` / ``ck.clothoid2``
-around the arc when the transitions are clothoids. Each leg's law follows from the speeds at its ends: 0 at the
-path's ends and at stops, v_max at loops and blends (see :mod:`loopkin.paths.timing`).
+around the arc when the transitions are clothoids. Each corner is built by its strategy object
+(:mod:`loopkin.paths.strategies`); each leg's law follows from the speeds its end corners ask for
+(:meth:`~loopkin.paths.strategies.CornerStrategy.leg_speed`): 0 at the path's ends and at stops, v_max at loops
+and blends (see :mod:`loopkin.paths.timing`).
 """
 
 from __future__ import annotations
 
-import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
@@ -17,131 +18,61 @@ from typing import Any
 import numpy as np
 
 from loopkin.errors import DegenerateCorner, InvalidInput
-from loopkin.geometry import MIN_SEGMENT_LENGTH, CornerGeometry, corner_geometry
+from loopkin.geometry import MIN_SEGMENT_LENGTH
 from loopkin.inputs import FloatArray, as_points, as_positive
-from loopkin.paths.corners import (
-    MIN_CORNER_SINE,
-    STRATEGIES,
-    TRANSITIONS,
-    Turn,
-    as_line,
-    check_bounded,
-    corner_sine,
-    loop_pieces,
-    size_for,
-    turn,
-    unit,
-)
-from loopkin.paths.path import CornerMark, OnPath, Path, PathTiming, Piece
+from loopkin.paths.corners import Turn, as_line
+from loopkin.paths.path import Path, Piece
+from loopkin.paths.plan import POLYLINE_VIEW, Plan, PlanView
 from loopkin.paths.segments import Line
+from loopkin.paths.strategies import (
+    DEFAULT_DELTA,
+    DEFAULT_TOLERANCE,
+    TRANSITIONS,
+    BuiltCorner,
+    Corner,
+    CornerSite,
+    CornerStrategy,
+    PolylineOptions,
+    strategy,
+)
 from loopkin.paths.timing import Braking, Constant, SpeedLaw, StartUp
 
-#: Loop size when neither a radius nor Δ is given: the paper's Δ [m].
-DEFAULT_DELTA = 0.02
-#: Blend size when neither a radius nor a tolerance is given [m].
-DEFAULT_TOLERANCE = 0.005
 #: The most waypoints a polyline may have.
 MAX_WAYPOINTS = 1000
+#: The plan type of a polyline (kept as a name: every plan is a :class:`~loopkin.paths.plan.Plan`).
+PolylinePlan = Plan
 
 
 @dataclass(frozen=True)
-class PolylineOptions:
-    """What a polyline plan was asked for: ``corners`` one strategy per corner; loop size ``delta`` or ``radius``
-    [m]; blend size ``tolerance`` or ``radius`` [m]; ``transition`` "none" or "clothoid" with ``clothoid_length``
-    [m] or ``jerk_max`` [m/s³] (neither: L = min(R, R Θ / 2))."""
+class Naming:
+    """How the pieces are named and the legs written: legs ``leg1`` … and corner pieces ``c1.MT1`` …, or the
+    given ``legs`` and unprefixed corner pieces (the paper's BM, MT1, arc, T2M, ME). ``last_leg_backwards``: the
+    last leg's direction is written as minus the unit vector from its end to its start (the paper's −d̂ of Eq. 4,
+    whose signed zeros its outputs carry) instead of the unit vector from its start to its end."""
 
-    corners: tuple[str, ...]
-    v_max: float
-    delta: float | None = None
-    radius: float | None = None
-    tolerance: float | None = None
-    transition: str = "none"
-    clothoid_length: float | None = None
-    jerk_max: float | None = None
+    legs: tuple[str, ...] = ()
+    prefixed: bool = True
+    last_leg_backwards: bool = False
 
+    def line(self, j: int, count: int, start: FloatArray, end: FloatArray) -> Line:
+        """The straight of leg ``j`` (1-based) of ``count`` from ``start`` to ``end`` (3,) [m]."""
+        if not (self.last_leg_backwards and j == count):
+            return as_line(start, end)
+        back = start - end
+        length = float(np.linalg.norm(back))
+        return Line.between(start, end, -(back / length), length)
 
-@dataclass(frozen=True)
-class Corner:
-    """One corner as planned: ``name`` (c1 …), ``waypoint`` index, ``strategy``, ``point`` (3,) [m], ``geometry``
-    (plain data: radius, centre, tangent points …), ``passages`` the times [s] the tool passes the corner point
-    (a loop twice, a stop once at rest) or comes closest to it (a blend), ``span`` the (start, end) times [s] of
-    the loop or blend (None for a stop), ``markers`` named points for figures."""
+    def leg(self, j: int) -> str:
+        """Name of leg ``j`` (1-based)."""
+        return self.legs[j - 1] if self.legs else f"leg{j}"
 
-    name: str
-    waypoint: int
-    strategy: str
-    point: FloatArray
-    geometry: dict[str, Any]
-    passages: tuple[float, ...]
-    span: tuple[float, float] | None
-    markers: dict[str, FloatArray]
-
-    def record(self) -> dict[str, Any]:
-        return {"name": self.name, "waypoint": self.waypoint, "strategy": self.strategy, "point": self.point.tolist(),
-                "geometry": self.geometry, "passages": list(self.passages),
-                "span": None if self.span is None else list(self.span)}  # fmt: skip
+    def prefix(self, k: int) -> str:
+        """Prefix of corner ``k``'s pieces."""
+        return f"c{k}." if self.prefixed else ""
 
 
-@dataclass(frozen=True)
-class PolylinePlan(OnPath):
-    """A planned polyline: the :class:`Path`, the waypoints (n, 3) [m], the corners and the options."""
-
-    path: Path
-    waypoints: FloatArray
-    corners: tuple[Corner, ...]
-    options: PolylineOptions
-    #: The (R, L) [m] each corner was built with (None for stops), so :meth:`with_v_max` keeps the geometry.
-    sizes: tuple[tuple[float, float] | None, ...] = ()
-
-    @property
-    def v_max(self) -> float:
-        return self.path.v_max
-
-    @property
-    def timing(self) -> PathTiming:
-        return self.path.timing
-
-    def with_v_max(self, v_max: float) -> PolylinePlan:
-        """The same geometry (every loop and blend keeps its R and clothoid length) at another v_max [m/s]."""
-        return _plan(self.waypoints, replace(self.options, v_max=as_positive("vmax", v_max, "m/s")), self.sizes)
-
-    @functools.cached_property
-    def markers(self) -> dict[str, FloatArray]:
-        """Named points for figures and the replay: the ends, every corner point, every loop centre."""
-        out = {"start": self.waypoints[0]}
-        for c in self.corners:
-            out |= c.markers
-        out["end"] = self.waypoints[-1]
-        return out
-
-    @property
-    def marks(self) -> tuple[CornerMark, ...]:
-        """Every corner for the figures: loops and blends shaded over their span, every passage marked."""
-        return tuple(
-            CornerMark(f"{c.name} {c.strategy}", c.span,
-                       tuple((c.name if len(c.passages) == 1 else f"{c.name}.{i + 1}", t)
-                             for i, t in enumerate(c.passages)))
-            for c in self.corners
-        )  # fmt: skip
-
-    def record(self) -> dict[str, Any]:
-        """The ``loopkin plan --json`` document of a polyline (SI units)."""
-        bounds = self.path.boundaries
-        segments = [
-            {"name": p.name, **p.segment.record(), "law": type(p.law).__name__.lower(), "t_start": float(bounds[k]),
-             "duration": p.duration}
-            for k, p in enumerate(self.path.pieces)
-        ]  # fmt: skip
-        o = self.options
-        return {
-            "waypoints": self.waypoints.tolist(),
-            "v_max": self.v_max,
-            "transition": o.transition,
-            "corners": [c.record() for c in self.corners],
-            "segments": segments,
-            "totals": {"length": self.length, "duration": self.duration,
-                       "acceleration_jumps": self.acceleration_jumps.tolist()},
-        }  # fmt: skip
+#: The piece names of every general polyline: leg1 …, c1.MT1 ….
+POLYLINE_NAMING = Naming()
 
 
 def plan_polyline(
@@ -168,8 +99,7 @@ def plan_polyline(
         raise InvalidInput("corners", f"{len(strategies)} strategies for {count} corners",
                            f"one strategy, or {count} (one per corner)")  # fmt: skip
     for k, s in enumerate(strategies, start=1):
-        if s not in STRATEGIES:
-            raise InvalidInput("corners", f"corner c{k}: unknown strategy {s!r}", " or ".join(STRATEGIES))
+        strategy(s, f"c{k}")
     if transition not in TRANSITIONS:
         raise InvalidInput("transition", f"unknown transition {transition!r}", " or ".join(TRANSITIONS))
     for name, value in (("delta", delta), ("radius", radius), ("tolerance", tolerance)):
@@ -189,73 +119,12 @@ def plan_polyline(
     options = PolylineOptions(corners=strategies, v_max=as_positive("vmax", v_max, "m/s"), delta=delta,
                               radius=radius, tolerance=tolerance, transition=transition,
                               clothoid_length=clothoid_length, jerk_max=jerk_max)  # fmt: skip
-    return _plan(points, options, None)
+    return build_plan(points, options)
 
 
-def _clothoid_length(options: PolylineOptions, name: str, v: float) -> Any:
-    """L as a function of R for this plan's transition options."""
-    if options.transition == "none":
-        return lambda R: 0.0
-    if options.clothoid_length is not None:
-        return lambda R: options.clothoid_length
-    if options.jerk_max is not None:
-        J = options.jerk_max
-
-        def from_jerk(R: float) -> float:
-            # Peak jerk on a clothoid at speed v: v³ √(1/(R L)² + 1/R⁴) = J  →  L = 1 / (R √(J²/v⁶ − 1/R⁴)).
-            excess = (J / v**3) ** 2 - 1.0 / R**4
-            if excess <= 0.0:
-                raise InvalidInput("jerk_max", f"jerk_max={J:g} m/s³ is below v³/R² = "
-                                   f"{v**3 / R**2:.6g} m/s³, the jerk of the arc itself",
-                                   f"jerk_max > {v**3 / R**2:.6g} m/s³, a larger radius or a lower vmax")  # fmt: skip
-            return 1.0 / (R * math.sqrt(excess))
-
-        return from_jerk
-    return None  # the default, min(R, R Θ / 2), needs Θ: resolved by the caller
-
-
-def _smallest_radius(options: PolylineOptions) -> float:
-    """Below this radius [m] no clothoid keeps the peak jerk within ``jerk_max`` (the arc alone has v³/R²)."""
-    return 0.0 if options.jerk_max is None else math.sqrt(options.v_max**3 / options.jerk_max)
-
-
-def _resolve(points: FloatArray, k: int, options: PolylineOptions) -> tuple[float, float, str | None]:
-    """(R, L, how) for corner k (1-based): how is "delta"/"radius" for a plain loop (the paper's own fit)."""
-    strategy = options.corners[k - 1]
-    name = f"c{k}"
-    a_hat, e_hat = unit(points[k] - points[k - 1]), unit(points[k + 1] - points[k])
-    long_way = strategy == "loop"
-    L_of_R = _clothoid_length(options, name, options.v_max)
-    deflection = math.acos(float(np.clip(a_hat @ e_hat, -1.0, 1.0)))
-    angle = 2 * math.pi - deflection if long_way else deflection
-    if L_of_R is None:
-
-        def L_of_R(R: float) -> float:
-            return min(R, 0.5 * R * angle)
-
-    if options.radius is not None:
-        R = options.radius
-    elif long_way:
-        target = DEFAULT_DELTA if options.delta is None else options.delta
-        if options.transition == "none":
-            return 0.0, 0.0, "delta"
-        R = size_for(target, "delta", a_hat, e_hat, L_of_R, True, _smallest_radius(options))
-    else:
-        target = DEFAULT_TOLERANCE if options.tolerance is None else options.tolerance
-        if options.transition == "none":
-            # A plain fillet: |M centre| − R = ε with |M centre| = R / cos(Θ/2)  →  R = ε cos(Θ/2) / (1 − cos(Θ/2)).
-            half = math.cos(0.5 * angle)
-            R = target * half / (1.0 - half)
-        else:
-            R = size_for(target, "miss", a_hat, e_hat, L_of_R, False, _smallest_radius(options))
-    if long_way and options.transition == "none":
-        return R, 0.0, "radius"
-    return R, float(L_of_R(R)), None
-
-
-def _leg_pieces(name: str, start: FloatArray, end: FloatArray, v0: float, v1: float, v: float) -> list[Piece]:
-    line = as_line(start, end)
-    length = line.length
+def _leg_pieces(name: str, line: Line, v0: float, v1: float, v: float) -> list[Piece]:
+    """The pieces of leg ``name`` along ``line`` between the speeds ``v0`` and ``v1`` (each 0 or ``v``) [m/s]."""
+    start, end, length = line.origin, line.end, line.length
     law: SpeedLaw
     if v0 and v1:
         return [Piece(name, line, Constant(v, length))]
@@ -267,9 +136,23 @@ def _leg_pieces(name: str, start: FloatArray, end: FloatArray, v0: float, v1: fl
             Piece(name, as_line(mid, end), Braking.over(0.5 * length, v))]  # fmt: skip
 
 
-def _plan(
-    points: FloatArray, options: PolylineOptions, sizes: Sequence[tuple[float, float] | None] | None
-) -> PolylinePlan:
+def replan(plan: Plan, v_max: float) -> Plan:
+    """``plan``'s waypoints, corners and sizes (every loop and blend keeps its R and clothoid length) planned at
+    another speed ``v_max`` [m/s]."""
+    options = replace(plan.options, v_max=as_positive("vmax", v_max, "m/s"))
+    return build_plan(plan.waypoints, options, plan.sizes)
+
+
+def build_plan(
+    points: FloatArray,
+    options: PolylineOptions,
+    sizes: Sequence[tuple[float, float] | None] | None = None,
+    naming: Naming = POLYLINE_NAMING,
+    view: PlanView = POLYLINE_VIEW,
+) -> Plan:
+    """The :class:`Plan` through checked ``points`` (n, 3) [m]: each corner built by its strategy (keeping
+    ``sizes[k − 1]``, the (R, L) [m] of corner k, when given), the legs timed between the speeds their end corners
+    ask for, the pieces named by ``naming``; the plan presents itself through ``view``."""
     v = options.v_max
     n = len(points)
     for j in range(n - 1):
@@ -277,105 +160,74 @@ def _plan(
         if gap < MIN_SEGMENT_LENGTH:
             raise DegenerateCorner("waypoints", f"waypoints {j} and {j + 1} coincide ({gap:.3g} m apart)",
                                    f"consecutive waypoints at least {MIN_SEGMENT_LENGTH:g} m apart")  # fmt: skip
-    strategies = options.corners
-    built: dict[int, tuple[str, Any, list[Piece], tuple[float, float] | None]] = {}
+    sites: list[CornerSite] = []
+    chosen: list[CornerStrategy] = []
+    built: list[BuiltCorner] = []
     for k in range(1, n - 1):
-        strategy, name = strategies[k - 1], f"c{k}"
-        if strategy == "stop":
-            built[k] = ("stop", None, [], None)
-            continue
-        a_hat, e_hat = unit(points[k] - points[k - 1]), unit(points[k + 1] - points[k])
-        if corner_sine(a_hat, e_hat) < MIN_CORNER_SINE:
-            straight = a_hat @ e_hat > 0
-            raise DegenerateCorner("corners", f"corner {name} (waypoint {k}): the legs are collinear ("
-                                   + ("the path runs straight on" if straight else "a full reversal")
-                                   + f"), so a {strategy} cannot be fitted",
-                                   f"a stop at {name}, or waypoint {k} off the line")  # fmt: skip
-        try:
-            if sizes is not None and sizes[k - 1] is not None:
-                R, L = sizes[k - 1]  # type: ignore[misc]
-                how = "radius" if strategy == "loop" and options.transition == "none" else None
-            else:
-                R, L, how = _resolve(points, k, options)
-            if how is not None:
-                size = R if how == "radius" else (DEFAULT_DELTA if options.delta is None else options.delta)
-                g = corner_geometry(points[k - 1], points[k], points[k + 1], **{how: size})
-                loop = loop_pieces(g, v, f"c{k}.")
-                built[k] = ("loop", g, loop, (g.R, 0.0))
-                continue
-            t = turn(points[k], a_hat, e_hat, R, L, long_way=strategy == "loop")
-        except InvalidInput as error:  # say which corner
-            raise type(error)(error.parameter or "corners", f"corner {name} (waypoint {k}): {error.problem}",
-                              error.valid) from None  # fmt: skip
-        check_bounded("corners", {f"{name} centre": t.centre, f"{name} TS": t.TS, f"{name} ST": t.ST},
-                      "a corner that is not nearly straight or reversed")  # fmt: skip
-        curve = [Piece(f"{name}.{label}", seg, Constant(v, seg.length)) for label, seg in t.segments()]
-        if strategy == "loop":
-            if t.x_M > 0.0:
-                raise InvalidInput("clothoid_length", f"corner {name} (waypoint {k}): with L={t.L:.6g} m the "
-                                   "loop's tangent points fall before the corner point",
-                                   "a shorter clothoid or a larger radius")  # fmt: skip
-            reach = -t.x_M
-            curve = [Piece(f"{name}.MT1", Line.between(t.M, t.TS, a_hat, reach), Constant(v, reach)), *curve,
-                     Piece(f"{name}.T2M", Line.between(t.ST, t.M, e_hat, reach), Constant(v, reach))]  # fmt: skip
-        built[k] = (strategy, t, curve, (t.R, t.L))
+        site = CornerSite(f"c{k}", naming.prefix(k), k, points[k - 1], points[k], points[k + 1], options,
+                          None if sizes is None else sizes[k - 1])  # fmt: skip
+        sites.append(site)
+        chosen.append(strategy(options.corners[k - 1], site.name))
+        built.append(chosen[-1].build(site))
     pieces: list[Piece] = []
-    owners: list[int] = []  # for each piece: the corner it belongs to (0 for legs)
+    first: list[int] = []  # index of each corner's first piece
     for j in range(n - 1):
-        start_kind = built[j][0] if j >= 1 else "end"
-        end_kind = built[j + 1][0] if j + 1 <= n - 2 else "end"
-        start = built[j][1].ST if start_kind == "blend" else points[j]
-        end = built[j + 1][1].TS if end_kind == "blend" else points[j + 1]
+        start_at = chosen[j - 1] if j >= 1 else None  # the corner at the leg's start (None: the path's start)
+        end_at = chosen[j] if j + 1 <= n - 2 else None
+        start = built[j - 1].exit if start_at is not None else points[j]
+        end = built[j].entry if end_at is not None else points[j + 1]
         full = float(np.linalg.norm(points[j + 1] - points[j]))
         remaining = float((end - start) @ (points[j + 1] - points[j])) / full
         if remaining < MIN_SEGMENT_LENGTH:
-            blends = [f"c{i}" for i, kind in ((j, start_kind), (j + 1, end_kind)) if kind == "blend"]
-            problem = (f"the blends at {' and '.join(blends)} overlap on leg{j + 1}" if len(blends) == 2
-                       else f"the blend at {blends[0]} overruns leg{j + 1}" if remaining < 0 and blends
-                       else f"leg{j + 1} is too short ({max(remaining, 0.0):.3g} m) for its law")  # fmt: skip
-            raise DegenerateCorner("corners", f"{problem} ({full:.6g} m long, {full - remaining:.6g} m used)",
+            raise DegenerateCorner("corners", f"{_short_leg(j, start_at, end_at, remaining)} ({full:.6g} m long, "
+                                   f"{full - remaining:.6g} m used)",
                                    "smaller blends (tolerance or radius), or waypoints farther apart")  # fmt: skip
-        v0 = v if start_kind in ("loop", "blend") else 0.0
-        v1 = v if end_kind in ("loop", "blend") else 0.0
+        v0 = 0.0 if start_at is None else start_at.leg_speed(v)
+        v1 = 0.0 if end_at is None else end_at.leg_speed(v)
         try:
-            leg = _leg_pieces(f"leg{j + 1}", start, end, v0, v1, v)
+            pieces += _leg_pieces(naming.leg(j + 1), naming.line(j + 1, n - 1, start, end), v0, v1, v)
         except (OverflowError, ZeroDivisionError):
             raise InvalidInput("vmax", f"v_max={v:g} m/s gives a plan of leg{j + 1} that cannot be computed",
                                "a speed and leg lengths that give a finite, positive plan") from None  # fmt: skip
-        pieces += leg
-        owners += [0] * len(leg)
-        if j + 1 <= n - 2:
-            pieces += built[j + 1][2]
-            owners += [j + 1] * len(built[j + 1][2])
+        if end_at is not None:
+            first.append(len(pieces))
+            pieces += built[j].pieces
     path = Path(pieces=tuple(pieces), v_max=v)
     if not (math.isfinite(path.duration) and path.duration > 0):
         raise InvalidInput("vmax", f"v_max={v:g} m/s gives a plan of {path.duration:.3g} s that cannot be computed",
                            "a speed and path lengths that give a finite, positive plan")  # fmt: skip
     bounds = path.boundaries
-    corners = []
-    for k in range(1, n - 1):
-        strategy, geo, _, _ = built[k]
-        mine = [i for i, owner in enumerate(owners) if owner == k]
-        name = f"c{k}"
-        markers = {name: points[k]}
-        if strategy == "stop":
-            stop = next(i for i, owner in enumerate(owners) if owner == 0 and pieces[i].name == f"leg{k + 1}")
-            corners.append(Corner(name, k, "stop", points[k], {}, (float(bounds[stop]),), None, markers))
-            continue
-        span = (float(bounds[mine[0]]), float(bounds[mine[-1] + 1]))
-        if isinstance(geo, CornerGeometry):
-            record = {"R": geo.R, "delta": geo.delta, "beta": geo.beta, "beta_b": geo.beta_b, "O1": geo.O1.tolist(),
-                      "T1": geo.T1.tolist(), "T2": geo.T2.tolist()}  # fmt: skip
-            markers[f"{name}.O1"] = geo.O1
-            passages: tuple[float, ...] = span
-        else:
-            record = geo.record() | {"delta": geo.centre_distance, "miss": geo.miss}
-            markers[f"{name}.O"] = geo.centre
-            arc = next(i for i in mine if pieces[i].name.endswith(".arc"))
-            passages = span if strategy == "loop" else (float(bounds[arc] + 0.5 * pieces[arc].duration),)
-        corners.append(Corner(name, k, strategy, points[k], record, passages, span, markers))
-    sizes_out = tuple(built[k][3] for k in range(1, n - 1))
-    return PolylinePlan(path=path, waypoints=points, corners=tuple(corners), options=options, sizes=sizes_out)
+    corners = tuple(
+        s.corner(site, b, bounds[i : i + len(b.pieces) + 1])
+        for s, site, b, i in zip(chosen, sites, built, first, strict=True)
+    )
+    return Plan(path=path, waypoints=points, corners=corners, options=options, sizes=tuple(b.size for b in built),
+                view=view)  # fmt: skip
 
 
-__all__ = ["DEFAULT_DELTA", "DEFAULT_TOLERANCE", "Corner", "PolylineOptions", "PolylinePlan", "Turn", "plan_polyline"]
+def _short_leg(j: int, start_at: CornerStrategy | None, end_at: CornerStrategy | None, remaining: float) -> str:
+    """Why leg j + 1 has no room: the corners that cut it (blends) overlap or overrun it, or it is too short."""
+    cutters = [(f"c{i}", s) for i, s in ((j, start_at), (j + 1, end_at)) if s is not None and s.cuts_legs]
+    names = " and ".join(name for name, _ in cutters)
+    if len(cutters) == 2:
+        kind = cutters[0][1].name if cutters[0][1].name == cutters[1][1].name else "corner"
+        return f"the {kind}s at {names} overlap on leg{j + 1}"
+    if remaining < 0 and cutters:
+        return f"the {cutters[0][1].name} at {names} overruns leg{j + 1}"
+    return f"leg{j + 1} is too short ({max(remaining, 0.0):.3g} m) for its law"
+
+
+__all__ = [
+    "DEFAULT_DELTA",
+    "DEFAULT_TOLERANCE",
+    "MAX_WAYPOINTS",
+    "Corner",
+    "Naming",
+    "Plan",
+    "PolylineOptions",
+    "PolylinePlan",
+    "Turn",
+    "build_plan",
+    "plan_polyline",
+    "replan",
+]

@@ -16,6 +16,7 @@ import numpy as np
 
 from loopkin.api import PAPER_B, PAPER_E, PAPER_M
 from loopkin.errors import LoopkinError
+from loopkin.paths.plan import Plan
 from loopkin.pipeline import solve_arm
 from loopkin.robots import Arm, load_arm
 from loopkin.study.measures import TrackingMeasures, measure
@@ -30,7 +31,7 @@ from loopkin.study.simulate import (
     simulate,
     stable_step,
 )
-from loopkin.trajectory import LoopTrajectory, plan_loop
+from loopkin.trajectory import plan_loop
 
 #: Columns of a result row, in table order: the point, then what was computed.
 POINT_COLUMNS = ("arm", "radius", "vmax", "stiffness")
@@ -88,7 +89,7 @@ class Run:
     """Everything one evaluation computed."""
 
     point: StudyPoint
-    plan: LoopTrajectory
+    plan: Plan
     arm: Arm
     drives: DriveParameters
     pd: MotorPD
@@ -103,7 +104,7 @@ def cached_arm(name: str) -> Arm:
     return load_arm(name)
 
 
-def start_configuration(plan: LoopTrajectory, arm: Arm) -> Any:
+def start_configuration(plan: Plan, arm: Arm) -> Any:
     """(nq,) the arm's configuration at the start of the plan (the pipeline's IK at t = 0)."""
     samples = plan.sample(np.array([0.0]))
     return solve_arm(plan, samples, arm, validate=False, enforce_limits=False).motion.q[0]

@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from scipy.spatial import cKDTree
 
 from loopkin.crosschecks import tool_positions
 from loopkin.inputs import FloatArray
+from loopkin.paths.plan import Plan
 from loopkin.robots import Arm
 from loopkin.study.simulate import Motion, Reference
 
@@ -79,19 +79,21 @@ def step_rows(ref: Reference) -> FloatArray:
     return np.asarray(rows)
 
 
-def measure(plan: Any, arm: Arm, ref: Reference, motion: Motion) -> TrackingMeasures:
-    """All :class:`TrackingMeasures` of ``motion`` following ``ref`` (the plan ``plan``)."""
+def measure(plan: Plan, arm: Arm, ref: Reference, motion: Motion) -> TrackingMeasures:
+    """All :class:`TrackingMeasures` of ``motion`` following ``ref`` (the plan ``plan``; its first corner is the
+    loop measured: M its point, t_M1 and t_M2 its first and last passage)."""
     tool = simulated_tool(arm, motion)
     path = ref.position
     d_path = distance_to_polyline(tool, path)
     planned_now = ref.position[step_rows(ref)]
-    tm = plan.timing
-    M = np.asarray(plan.geometry.M, dtype=float)
-    middle = 0.5 * (tm.t_M1 + tm.t_M2)
+    loop = plan.corners[0]
+    M = np.asarray(loop.point, dtype=float)
+    t_M1, t_M2 = loop.passages[0], loop.passages[-1]
+    middle = 0.5 * (t_M1 + t_M2)
     first = motion.t <= middle
     miss = [float(distance_to_polyline(M[None, :], tool[part])[0]) for part in (first, ~first)]
-    in_loop_ref = (ref.grid.t >= tm.t_M1) & (ref.grid.t <= tm.t_M2)
-    in_loop = (motion.t >= tm.t_M1) & (motion.t <= tm.t_M2)
+    in_loop_ref = (ref.grid.t >= t_M1) & (ref.grid.t <= t_M2)
+    in_loop = (motion.t >= t_M1) & (motion.t <= t_M2)
     contour = distance_to_polyline(tool[in_loop], path[in_loop_ref])
     effort = arm.limits.effort
     ratio = np.abs(motion.u).max(axis=0) / effort

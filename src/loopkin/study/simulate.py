@@ -42,6 +42,7 @@ import pinocchio as pin
 
 from loopkin.errors import InvalidInput
 from loopkin.inputs import FloatArray
+from loopkin.paths.plan import Plan
 from loopkin.pipeline import solve_arm
 from loopkin.robots import Arm
 from loopkin.study.model import DriveParameters, MotorPD, link_inertias
@@ -55,14 +56,11 @@ STABILITY = 0.3
 Dynamics = Literal["aba", "crba"]
 
 
-def acceleration_jumps(plan: Any) -> FloatArray:
-    """Times [s] inside (0, t_e) where the plan's acceleration jumps: ``plan.acceleration_jumps`` when the plan has
-    it (general paths), else the loop's T1 and T2."""
-    jumps = getattr(plan, "acceleration_jumps", None)
-    if jumps is None:
-        jumps = plan.timing.boundaries[[2, 3]]
-    duration = float(getattr(plan, "duration", plan.timing.t_e))
-    return np.array(sorted(float(t) for t in np.atleast_1d(jumps) if 0.0 < t < duration), dtype=float)
+def acceleration_jumps(plan: Plan) -> FloatArray:
+    """Times [s] inside (0, t_e) where the plan's acceleration jumps (the loop's T1 and T2)."""
+    duration = plan.duration
+    return np.array(sorted(float(t) for t in np.atleast_1d(plan.acceleration_jumps) if 0.0 < t < duration),
+                    dtype=float)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -127,7 +125,7 @@ def _interval_gradient(grid: Grid, x: FloatArray) -> FloatArray:
     return out
 
 
-def build_reference(plan: Any, arm: Arm, grid: Grid) -> Reference:
+def build_reference(plan: Plan, arm: Arm, grid: Grid) -> Reference:
     """q_d, q̇_d, q̈_d, τ_d and τ_d's first two derivatives at every stage time of ``grid``."""
     if arm.model.nq != arm.model.nv:
         raise InvalidInput("arm", f"{arm.name} has nq={arm.model.nq} != nv={arm.model.nv}", "joints with nq = nv")

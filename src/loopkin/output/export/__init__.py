@@ -10,11 +10,11 @@ period (:meth:`~loopkin.trajectory.LoopTrajectory.sample_uniform`) and the arm i
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
 
 import pinocchio as pin
 
 from loopkin.inputs import as_positive
+from loopkin.paths.plan import Plan
 from loopkin.pipeline import ArmSolution
 from loopkin.trajectory import CartesianSamples
 
@@ -25,7 +25,7 @@ FORMATS = ("rosbag", "urscript", "csv")
 Solver = Callable[[CartesianSamples], ArmSolution]
 
 
-def same_solver(plan: Any, solution: ArmSolution) -> Solver:
+def same_solver(plan: Plan, solution: ArmSolution) -> Solver:
     """A :data:`Solver` that solves ``solution``'s arm on other samples of ``plan`` as ``solution`` was solved: the
     same branch, IK solver and tool task (mode and target orientation), without the cross-checks (the planning
     solve ran them) but with the limit check."""
@@ -47,7 +47,7 @@ def same_solver(plan: Any, solution: ArmSolution) -> Solver:
     return solve_task
 
 
-def resample(plan: Any, solve: Solver, period: float) -> ArmSolution:
+def resample(plan: Plan, solve: Solver, period: float) -> ArmSolution:
     """The arm solved at ``plan.times(period)``: 0, T, 2T, … and the end time t_e (the last step may be shorter
     than ``period`` [s]). Exact: the plan is sampled at those times and solved, nothing is interpolated."""
     period = as_positive("rate", period, "s")

@@ -15,6 +15,7 @@ import pinocchio as pin
 
 from loopkin.errors import InvalidInput
 from loopkin.inputs import FloatArray, as_number, as_point, as_points, as_real_array
+from loopkin.paths.plan import Plan
 
 #: The corner points drawn as markers, in path order.
 MARKER_NAMES = ("B", "M", "E", "T1", "T2", "O1")
@@ -296,7 +297,7 @@ def _layout(arms: Sequence[ReplayArm], motions: Sequence[_Motion], offsets: Any)
     return _Layout(shifts, centre, eye, radius, _labels(arms), reach)
 
 
-def replay_arms(plan: Any, solutions: Sequence[Any]) -> list[ReplayArm]:
+def replay_arms(plan: Plan, solutions: Sequence[Any]) -> list[ReplayArm]:
     """The replay's view of solved arms (:class:`~loopkin.pipeline.ArmSolution`): model, visuals, base, q (N, nq),
     the planned path (N, 3) [m] and the plan's markers (``plan.markers``: name → (3,) [m])."""
     markers = plan.markers
