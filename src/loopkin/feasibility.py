@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import itertools
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -35,6 +34,7 @@ import pinocchio as pin
 
 from loopkin.dynamics import rnea_torques
 from loopkin.errors import InvalidInput
+from loopkin.geometry import polyline_distance
 from loopkin.inputs import FloatArray
 from loopkin.limits import JointLimits
 from loopkin.paths.plan import Plan
@@ -727,16 +727,6 @@ COMPARE_SAMPLES = 2000
 COMPARE_PER_SEGMENT = 20
 #: The tool passes through the corner point when it comes this close [m] (round-off of the plan is ~1e-16 m).
 PASS_TOL = 1e-9
-
-
-def polyline_distance(points: FloatArray, corner: FloatArray) -> FloatArray:
-    """(N,) distance [m] of points (N, 3) from the sharp-cornered polyline through ``corner`` (K, 3)."""
-    best = np.full(points.shape[0], np.inf)
-    for a, b in itertools.pairwise(corner):
-        d = b - a
-        s = np.clip((points - a) @ d / (d @ d), 0.0, 1.0)
-        best = np.minimum(best, np.linalg.norm(points - (a + s[:, None] * d), axis=1))
-    return best
 
 
 def _refine_extremum(plan: Plan, t: FloatArray, values: FloatArray, f: Any, sign: float) -> float:

@@ -6,6 +6,7 @@ loop angle β, its start angle β_b, the local frame ξηζ of Eq. (12) and the 
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -173,3 +174,42 @@ def corner_geometry(
         R=R, delta=float(delta), beta=beta, beta_b=beta_b, corner_angle=corner_angle,
         ds_BM=len_a, ds_MT1=ds_MT1, ds_ME=len_d,
     )  # fmt: skip
+
+
+def polyline_distance(points: FloatArray, vertices: FloatArray, *, near: int | None = None) -> FloatArray:
+    """(N,) distance [m] from each of ``points`` (N, 3) to the polyline through ``vertices`` (V, 3), by exact
+    projection onto its segments.
+
+    ``near`` None searches every segment (a sharp-cornered polyline of a few waypoints); ``near=k`` only the
+    segments next to the k nearest vertices (k-d tree), for a densely sampled path: with the path sampled at
+    spacing s, that polyline is within s²/(8 R) of a circle of radius R (2·10⁻⁹ m at s = 12.5 µm, R = 9 mm).
+
+    Examples
+    --------
+    >>> polyline_distance(np.array([[0.5, 1.0, 0.0]]), np.array([[0.0, 0, 0], [1, 0, 0], [1, 1, 0]])).tolist()
+    [0.5]
+    """
+    if vertices.shape[0] < 2:
+        return np.asarray(np.linalg.norm(points - vertices[0], axis=1), dtype=float)
+    best = np.full(points.shape[0], np.inf)
+    if near is None:
+        for a, b in itertools.pairwise(vertices):
+            d = b - a
+            s = np.clip((points - a) @ d / (d @ d), 0.0, 1.0)
+            best = np.minimum(best, np.linalg.norm(points - (a + s[:, None] * d), axis=1))
+        return best
+    from scipy.spatial import cKDTree  # here: only the densely sampled search needs it
+
+    _, idx = cKDTree(vertices).query(points, k=min(near, vertices.shape[0]))
+    idx = np.atleast_2d(idx.T).T if idx.ndim == 1 else idx
+    last = vertices.shape[0] - 1
+    for col in range(idx.shape[1]):
+        for offset in (-1, 0):  # segment (i-1, i) and (i, i+1)
+            a_i = np.clip(idx[:, col] + offset, 0, last - 1)
+            a, b = vertices[a_i], vertices[a_i + 1]
+            ab = b - a
+            length2 = np.einsum("ij,ij->i", ab, ab)
+            s = np.einsum("ij,ij->i", points - a, ab) / np.where(length2 > 0.0, length2, 1.0)
+            s = np.clip(np.where(length2 > 0.0, s, 0.0), 0.0, 1.0)
+            best = np.minimum(best, np.linalg.norm(points - (a + s[:, None] * ab), axis=1))
+    return best

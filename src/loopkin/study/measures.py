@@ -5,9 +5,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from loopkin.crosschecks import tool_positions
+from loopkin.geometry import polyline_distance
 from loopkin.inputs import FloatArray
 from loopkin.paths.plan import Plan
 from loopkin.robots import Arm
@@ -18,29 +18,9 @@ NEIGHBOURS = 4
 
 
 def distance_to_polyline(points: FloatArray, vertices: FloatArray) -> FloatArray:
-    """(N,) distance [m] from each of ``points`` (N, 3) to the polyline through ``vertices`` (V, 3).
-
-    The closest point is searched on the segments next to the :data:`NEIGHBOURS` nearest vertices (k-d tree), each
-    by exact projection. With the planned path sampled at spacing s, the polyline is within s²/(8 R) of a circle
-    of radius R (2·10⁻⁹ m at s = 12.5 µm, R = 9 mm).
-    """
-    if vertices.shape[0] < 2:
-        return np.asarray(np.linalg.norm(points - vertices[0], axis=1), dtype=float)
-    _, idx = cKDTree(vertices).query(points, k=min(NEIGHBOURS, vertices.shape[0]))
-    idx = np.atleast_2d(idx.T).T if idx.ndim == 1 else idx
-    best = np.full(points.shape[0], np.inf)
-    last = vertices.shape[0] - 1
-    for col in range(idx.shape[1]):
-        for offset in (-1, 0):  # segment (i-1, i) and (i, i+1)
-            a_i = np.clip(idx[:, col] + offset, 0, last - 1)
-            a, b = vertices[a_i], vertices[a_i + 1]
-            ab = b - a
-            length2 = np.einsum("ij,ij->i", ab, ab)
-            s = np.einsum("ij,ij->i", points - a, ab) / np.where(length2 > 0.0, length2, 1.0)
-            s = np.clip(np.where(length2 > 0.0, s, 0.0), 0.0, 1.0)
-            d = np.linalg.norm(points - (a + s[:, None] * ab), axis=1)
-            best = np.minimum(best, d)
-    return best
+    """(N,) distance [m] from each of ``points`` (N, 3) to the densely sampled path ``vertices`` (V, 3):
+    :func:`loopkin.geometry.polyline_distance` on the segments next to the :data:`NEIGHBOURS` nearest vertices."""
+    return polyline_distance(points, vertices, near=NEIGHBOURS)
 
 
 @dataclass(frozen=True)
