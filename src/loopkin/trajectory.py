@@ -210,4 +210,4 @@ def plan_loop(B: Any, M: Any, E: Any, *, v_max: float, delta: float | None = Non
     view = PaperLoop(geometry=g, loop_timing=timing, law_BM=law_BM, law_ME=law_ME, size=size)
     options = PolylineOptions(corners=("loop",), v_max=v_max, delta=delta, radius=radius)
     points = np.array([g.B, g.M, g.E])
-    return build_plan(points, options, None, PAPER_NAMING, view)
+    return build_plan(points, options, None, PAPER_NAMING, view, (g,))

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from loopkin.errors import DegenerateCorner, InvalidInput
-from loopkin.geometry import MIN_SEGMENT_LENGTH
+from loopkin.geometry import MIN_SEGMENT_LENGTH, CornerGeometry
 from loopkin.inputs import FloatArray, as_points, as_positive
 from loopkin.paths.corners import Turn, as_line
 from loopkin.paths.path import Path, Piece
@@ -149,10 +149,12 @@ def build_plan(
     sizes: Sequence[tuple[float, float] | None] | None = None,
     naming: Naming = POLYLINE_NAMING,
     view: PlanView = POLYLINE_VIEW,
+    fitted: Sequence[CornerGeometry | None] | None = None,
 ) -> Plan:
     """The :class:`Plan` through checked ``points`` (n, 3) [m]: each corner built by its strategy (keeping
     ``sizes[k − 1]``, the (R, L) [m] of corner k, when given), the legs timed between the speeds their end corners
-    ask for, the pieces named by ``naming``; the plan presents itself through ``view``."""
+    ask for, the pieces named by ``naming``; the plan presents itself through ``view``. ``fitted[k − 1]``: corner
+    k's loop geometry when the caller has fitted it already (the paper's plan)."""
     v = options.v_max
     n = len(points)
     for j in range(n - 1):
@@ -165,7 +167,8 @@ def build_plan(
     built: list[BuiltCorner] = []
     for k in range(1, n - 1):
         site = CornerSite(f"c{k}", naming.prefix(k), k, points[k - 1], points[k], points[k + 1], options,
-                          None if sizes is None else sizes[k - 1])  # fmt: skip
+                          None if sizes is None else sizes[k - 1],
+                          None if fitted is None else fitted[k - 1])  # fmt: skip
         sites.append(site)
         chosen.append(strategy(options.corners[k - 1], site.name))
         built.append(chosen[-1].build(site))

@@ -15,6 +15,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from loopkin.errors import InvalidInput
+from loopkin.geometry import CornerGeometry
 from loopkin.inputs import FloatArray
 from loopkin.paths.path import Piece
 
@@ -45,7 +46,9 @@ class CornerSite:
     """The corner a strategy is asked to turn: waypoint ``waypoint`` (index k ≥ 1) named ``name`` (``c1`` …),
     its pieces named ``prefix`` + label (``c1.arc``; the paper's plan uses no prefix); ``before``, ``point``,
     ``after`` (3,) [m] the waypoints k−1, k, k+1; ``options`` the plan's; ``size`` the (R, L) [m] to keep (from
-    :meth:`loopkin.paths.plan.Plan.with_v_max`) or None to size the corner from the options."""
+    :meth:`loopkin.paths.plan.Plan.with_v_max`) or None to size the corner from the options; ``fitted`` the
+    paper's loop geometry of this corner and options when the caller has fitted it already
+    (:func:`loopkin.trajectory.plan_loop`)."""
 
     name: str
     prefix: str
@@ -55,6 +58,7 @@ class CornerSite:
     after: FloatArray
     options: PolylineOptions
     size: tuple[float, float] | None = None
+    fitted: CornerGeometry | None = None
 
     @property
     def a_hat(self) -> FloatArray:

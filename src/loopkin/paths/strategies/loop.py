@@ -10,7 +10,7 @@ from __future__ import annotations
 from typing import ClassVar
 
 from loopkin.errors import InvalidInput
-from loopkin.geometry import corner_geometry
+from loopkin.geometry import CornerGeometry, corner_geometry
 from loopkin.inputs import FloatArray
 from loopkin.paths.corners import loop_pieces, size_for, turn
 from loopkin.paths.path import Piece
@@ -45,6 +45,8 @@ class Loop(CornerStrategy):
         return (float(times[0]), float(times[-1]))  # t_M1 and t_M2: the loop's span
 
     def build(self, site: CornerSite) -> BuiltCorner:
+        if site.fitted is not None:  # the paper's loop, fitted (and checked) by its caller
+            return self._plain(site, site.fitted)
         check_turnable(site, self.name)
         options, v, name = site.options, site.v_max, site.name
         plain = options.transition == "none"
@@ -56,11 +58,7 @@ class Loop(CornerStrategy):
                 R, L, how = self._resolve(site)
             if how is not None:  # the paper's own fit, by Δ or R
                 size = R if how == "radius" else (DEFAULT_DELTA if options.delta is None else options.delta)
-                g = corner_geometry(site.before, site.point, site.after, **{how: size})
-                record = {"R": g.R, "delta": g.delta, "beta": g.beta, "beta_b": g.beta_b, "O1": g.O1.tolist(),
-                          "T1": g.T1.tolist(), "T2": g.T2.tolist()}  # fmt: skip
-                return BuiltCorner(tuple(loop_pieces(g, v, site.prefix)), site.point, site.point, (g.R, 0.0), record,
-                                   {name: site.point, f"{name}.O1": g.O1})  # fmt: skip
+                return self._plain(site, corner_geometry(site.before, site.point, site.after, **{how: size}))
             t = turn(site.point, site.a_hat, site.e_hat, R, L, long_way=True)
         except InvalidInput as error:  # say which corner
             raise site.located(error) from None
@@ -78,6 +76,14 @@ class Loop(CornerStrategy):
         record = t.record() | {"delta": t.centre_distance, "miss": t.miss}
         return BuiltCorner(tuple(pieces), site.point, site.point, (t.R, t.L), record,
                            {name: site.point, f"{name}.O": t.centre})  # fmt: skip
+
+    @staticmethod
+    def _plain(site: CornerSite, g: CornerGeometry) -> BuiltCorner:
+        """The paper's own loop of geometry ``g`` at ``site`` (Eqs. 4-12)."""
+        record = {"R": g.R, "delta": g.delta, "beta": g.beta, "beta_b": g.beta_b, "O1": g.O1.tolist(),
+                  "T1": g.T1.tolist(), "T2": g.T2.tolist()}  # fmt: skip
+        return BuiltCorner(tuple(loop_pieces(g, site.v_max, site.prefix)), site.point, site.point, (g.R, 0.0), record,
+                           {site.name: site.point, f"{site.name}.O1": g.O1})  # fmt: skip
 
     @staticmethod
     def _resolve(site: CornerSite) -> tuple[float, float, str | None]:
