@@ -77,3 +77,35 @@ def test_a_strategy_from_the_tests_folder_plans_a_polyline(dwell) -> None:
     slower = plan.with_v_max(V_MAX / 2)
     assert slower.duration == pytest.approx(2 * stop.duration + DWELL, rel=1e-12)
     assert plan.record()["corners"][1]["strategy"] == "dwell"
+
+
+def test_the_papers_loop_is_the_three_point_polyline_with_one_loop_corner() -> None:
+    """plan_loop is plan_polyline through B, M, E with a loop corner, seen through the paper's view: the same
+    pieces' times bit for bit, the same samples (exactly equal, signed zeros aside), the paper's segment names."""
+    from loopkin.output.records import plan_record
+    from loopkin.trajectory import LoopTiming, plan_loop
+
+    B, M, E = WAYPOINTS[:3]
+    paper = plan_loop(B, M, E, v_max=V_MAX, delta=0.02)
+    polyline = plan_polyline([B, M, E], "loop", v_max=V_MAX, delta=0.02)
+    assert paper.path.segment_names == ("BM", "MT1", "arc", "T2M", "ME")
+    assert polyline.path.segment_names == ("leg1", "c1.MT1", "c1.arc", "c1.T2M", "leg2")
+    np.testing.assert_array_equal(paper.path.boundaries, polyline.path.boundaries)
+    np.testing.assert_array_equal(paper.timing.boundaries, paper.path.boundaries)  # LoopTiming's own cumsum
+    t = paper.times(1e-3)
+    a, b = paper.sample(t), polyline.sample(t)
+    for name in ("position", "velocity", "acceleration", "jerk", "distance"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+    assert isinstance(paper.timing, LoopTiming) and paper.geometry is not None and polyline.geometry is None
+    assert paper.corners[0].passages == (paper.timing.t_M1, paper.timing.t_M2)
+    assert set(plan_record(paper)) == {"geometry", "timing", "lengths"}
+    assert set(plan_record(polyline)) == {"waypoints", "v_max", "transition", "corners", "segments", "totals"}
+    faster = paper.with_v_max(2 * V_MAX)
+    assert plan_record(faster) == plan_record(plan_loop(B, M, E, v_max=2 * V_MAX, delta=0.02))
+
+
+def test_the_clothoid_companion_figure_asks_for_the_papers_corner() -> None:
+    from loopkin.output.plots import clothoid_companion
+
+    with pytest.raises(InvalidInput, match="plan: a polyline has no paper corner"):
+        clothoid_companion(plan_polyline(WAYPOINTS, "loop", v_max=V_MAX))
