@@ -241,11 +241,11 @@ def parse_strategies(text: str) -> tuple[str, ...]:
     """``loop,stop,blend,…``: one corner strategy each."""
     from loopkin.paths.strategies import strategy_names
 
-    STRATEGIES = strategy_names()
+    known = strategy_names()
     names = tuple(p.strip() for p in text.split(","))
     for name in names:
-        if name not in STRATEGIES:
-            raise argparse.ArgumentTypeError(f"{name!r} is not a corner strategy; expected {', '.join(STRATEGIES)}")
+        if name not in known:
+            raise argparse.ArgumentTypeError(f"{name!r} is not a corner strategy; expected {', '.join(known)}")
     return names
 
 
