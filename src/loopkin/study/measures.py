@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from loopkin.crosschecks import tool_positions
+from loopkin.geometry import polyline_distance
 from loopkin.inputs import FloatArray
+from loopkin.paths.plan import Plan
 from loopkin.robots import Arm
 from loopkin.study.simulate import Motion, Reference
 
@@ -18,29 +18,9 @@ NEIGHBOURS = 4
 
 
 def distance_to_polyline(points: FloatArray, vertices: FloatArray) -> FloatArray:
-    """(N,) distance [m] from each of ``points`` (N, 3) to the polyline through ``vertices`` (V, 3).
-
-    The closest point is searched on the segments next to the :data:`NEIGHBOURS` nearest vertices (k-d tree), each
-    by exact projection. With the planned path sampled at spacing s, the polyline is within s²/(8 R) of a circle
-    of radius R (2·10⁻⁹ m at s = 12.5 µm, R = 9 mm).
-    """
-    if vertices.shape[0] < 2:
-        return np.asarray(np.linalg.norm(points - vertices[0], axis=1), dtype=float)
-    _, idx = cKDTree(vertices).query(points, k=min(NEIGHBOURS, vertices.shape[0]))
-    idx = np.atleast_2d(idx.T).T if idx.ndim == 1 else idx
-    best = np.full(points.shape[0], np.inf)
-    last = vertices.shape[0] - 1
-    for col in range(idx.shape[1]):
-        for offset in (-1, 0):  # segment (i-1, i) and (i, i+1)
-            a_i = np.clip(idx[:, col] + offset, 0, last - 1)
-            a, b = vertices[a_i], vertices[a_i + 1]
-            ab = b - a
-            length2 = np.einsum("ij,ij->i", ab, ab)
-            s = np.einsum("ij,ij->i", points - a, ab) / np.where(length2 > 0.0, length2, 1.0)
-            s = np.clip(np.where(length2 > 0.0, s, 0.0), 0.0, 1.0)
-            d = np.linalg.norm(points - (a + s[:, None] * ab), axis=1)
-            best = np.minimum(best, d)
-    return best
+    """(N,) distance [m] from each of ``points`` (N, 3) to the densely sampled path ``vertices`` (V, 3):
+    :func:`loopkin.geometry.polyline_distance` on the segments next to the :data:`NEIGHBOURS` nearest vertices."""
+    return polyline_distance(points, vertices, near=NEIGHBOURS)
 
 
 @dataclass(frozen=True)
@@ -79,19 +59,21 @@ def step_rows(ref: Reference) -> FloatArray:
     return np.asarray(rows)
 
 
-def measure(plan: Any, arm: Arm, ref: Reference, motion: Motion) -> TrackingMeasures:
-    """All :class:`TrackingMeasures` of ``motion`` following ``ref`` (the plan ``plan``)."""
+def measure(plan: Plan, arm: Arm, ref: Reference, motion: Motion) -> TrackingMeasures:
+    """All :class:`TrackingMeasures` of ``motion`` following ``ref`` (the plan ``plan``; its first corner is the
+    loop measured: M its point, t_M1 and t_M2 its first and last passage)."""
     tool = simulated_tool(arm, motion)
     path = ref.position
     d_path = distance_to_polyline(tool, path)
     planned_now = ref.position[step_rows(ref)]
-    tm = plan.timing
-    M = np.asarray(plan.geometry.M, dtype=float)
-    middle = 0.5 * (tm.t_M1 + tm.t_M2)
+    loop = plan.corners[0]
+    M = np.asarray(loop.point, dtype=float)
+    t_M1, t_M2 = loop.passages[0], loop.passages[-1]
+    middle = 0.5 * (t_M1 + t_M2)
     first = motion.t <= middle
     miss = [float(distance_to_polyline(M[None, :], tool[part])[0]) for part in (first, ~first)]
-    in_loop_ref = (ref.grid.t >= tm.t_M1) & (ref.grid.t <= tm.t_M2)
-    in_loop = (motion.t >= tm.t_M1) & (motion.t <= tm.t_M2)
+    in_loop_ref = (ref.grid.t >= t_M1) & (ref.grid.t <= t_M2)
+    in_loop = (motion.t >= t_M1) & (motion.t <= t_M2)
     contour = distance_to_polyline(tool[in_loop], path[in_loop_ref])
     effort = arm.limits.effort
     ratio = np.abs(motion.u).max(axis=0) / effort
