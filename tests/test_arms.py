@@ -15,8 +15,9 @@ from loopkin.arms.base import PAPER_CENTRE, PAPER_HEADING
 from loopkin.arms.erd import ERD_ARM_NAMES
 from loopkin.arms.urdf import UnknownJoint, load_urdf_arm, parse_locks
 from loopkin.errors import InvalidInput, JointLimitExceeded, UnknownFrame
+from loopkin.ik.registry import path_ik
 from loopkin.ik.tasks import Orientation, corner_orientation
-from loopkin.pipeline import ArmSolution, solve_arm, task_checks
+from loopkin.pipeline import ArmSolution, solve_arm, stage_checks
 from loopkin.robots import Arm, load_arm
 from loopkin.trajectory import LoopTrajectory, plan_loop
 from urdf_maker import write
@@ -249,7 +250,8 @@ def test_checks_can_fail(solutions: dict[tuple[str, str, str], ArmSolution]) -> 
     motion = type(m)(t=m.t, q=m.q, qd=m.qd, qdd=wrong)
     assert sol.task is not None
     rotation = arm.base_rotation
-    checks = task_checks(_plan(PAPER), arm, sol.task, sol.ik, sol.branch, arm.model.createData(), motion, sol.tau,
+    stage = path_ik(arm, sol.task.mode, sol.ik)
+    checks = stage_checks(_plan(PAPER), arm, stage, sol.task, arm.model.createData(), motion, sol.tau,
                          arm.to_base(sol.samples.position), sol.samples.velocity @ rotation,
                          sol.samples.acceleration @ rotation)  # fmt: skip
     failed = {c.name for c in checks if not c.passed}

@@ -8,7 +8,8 @@ import pinocchio as pin
 import pytest
 
 from loopkin import JointLimitExceeded, plan_loop
-from loopkin.pipeline import solve_arm, validation_checks
+from loopkin.ik.registry import path_ik
+from loopkin.pipeline import solve_arm, stage_checks
 from loopkin.robots import ARM_NAMES, load_arm
 
 PAPER = ((0.5, 0.5, 1.0), (0.54, 0.53, 1.0), (0.54, 0.5, 1.0))
@@ -83,7 +84,8 @@ def test_checks_catch_a_wrong_answer(plan, samples):
     args = (arm.to_base(samples.position), samples.velocity @ rotation, samples.acceleration @ rotation)
 
     def failed(motion, tau):
-        return {c.name for c in validation_checks(plan, arm, data, motion, tau, *args) if not c.passed}
+        stage = path_ik(arm, "free", None)  # the paper's closed form, as solve_arm chose
+        return {c.name for c in stage_checks(plan, arm, stage, None, data, motion, tau, *args) if not c.passed}
 
     assert failed(m, sol.tau) == set()
     bad_qd = dataclasses.replace(m, qd=m.qd * (1 + 1e-3))

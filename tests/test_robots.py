@@ -154,7 +154,7 @@ def test_missing_tool_frame_raises_unknown_frame(monkeypatch: pytest.MonkeyPatch
     xml = xml[:start] + xml[xml.index("</joint>", start) + len("</joint>\n") :]
     model = pin.buildModelFromXML(xml)
     assert not model.existFrame("tool")
-    monkeypatch.setattr(robots, "_parsed", lambda name: (model, pin.GeometryModel()))
+    monkeypatch.setattr(robots, "paper_models", lambda name: (model, pin.GeometryModel()))
     with pytest.raises(UnknownFrame) as info:
         load_arm("cartesian")
     assert "link3" in info.value.available

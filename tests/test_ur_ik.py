@@ -7,7 +7,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from loopkin.arms.erd import _urdf_path
+from loopkin.arms.erd import urdf_path
 from loopkin.errors import BranchLost, UnknownBranch, UnreachablePoint
 from loopkin.ik.general import solve_task
 from loopkin.ik.tasks import make_task
@@ -45,7 +45,7 @@ def test_urdf_is_rz_pi_times_dh(urs: dict[str, Arm], name: str) -> None:
     g = URGeometry.from_model(arm.model)
     q = np.random.default_rng(3).uniform(-np.pi, np.pi, (200, 6))
     np.testing.assert_allclose(fk(g, q), _poses(arm, q), atol=FK_ATOL)
-    raw = pin.buildModelFromUrdf(str(_urdf_path(f"UR{name[2:]}Loader")[0]))
+    raw = pin.buildModelFromUrdf(str(urdf_path(f"UR{name[2:]}Loader")[0]))
     data = raw.createData()
     tool = raw.getFrameId("tool0")
     for qi, T in zip(q[:20], fk(g, q[:20]), strict=True):

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from loopkin.dynamics import rnea_torques
+from loopkin.dynamics import energies, rnea_torques
 from loopkin.inputs import FloatArray
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -211,3 +211,37 @@ def check_tool_angular(
         Check("fk_angular_acceleration", "held rows of the tool's angular acceleration at (q, q̇, q̈)", a_err,
               TOL_ANGULAR_ACCELERATION, "rad/s²"),
     )  # fmt: skip
+
+
+def motion_checks(
+    model: pin.Model,
+    data: pin.Data,
+    frame_id: int,
+    q: FloatArray,
+    t: FloatArray,
+    qd: FloatArray,
+    qdd: FloatArray,
+    tau: FloatArray,
+    velocity: FloatArray,
+    acceleration: FloatArray,
+    coordinates: FloatArray,
+    jumps: FloatArray,
+) -> tuple[Check, ...]:
+    """The checks every solution gets after those of its IK: the tool's velocity and acceleration (base frame,
+    ``velocity``, ``acceleration`` (N, 3) [m/s, m/s²]) by the Jacobian, q̇ and q̈ against finite differences of
+    ``coordinates`` (N, nv) [rad or m] and of q̇ (not across the path's acceleration ``jumps`` (K,) [s], where q̈
+    jumps too), gravity, the CRBA and the power balance."""
+    kinetic, potential = energies(model, data, q, qd)
+    return (
+        *check_tool_motion(model, data, frame_id, q, qd, qdd, velocity, acceleration),
+        check_finite_differences("fd_qd", t, coordinates, qd, jumps, "rad/s|m/s"),
+        check_finite_differences("fd_qdd", t, qd, qdd, jumps, "rad/s²|m/s²"),
+        check_gravity(model, data, q),
+        check_crba(model, data, q, qd, qdd, tau),
+        check_power(t, tau, qd, kinetic, potential, jumps),
+    )
+
+
+def wrapped_distance(model: pin.Model, a: FloatArray, b: FloatArray) -> FloatArray:
+    """(N,) largest |a ⊖ b| per row [rad or m] (``pin.difference``: angles compared on the circle)."""
+    return np.array([np.abs(pin.difference(model, bi, ai)).max() for ai, bi in zip(a, b, strict=True)])

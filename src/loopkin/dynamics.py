@@ -77,3 +77,25 @@ def energies(model: pin.Model, data: pin.Data, q: FloatArray, qd: FloatArray) ->
         kinetic[i] = pin.computeKineticEnergy(model, data, q[i], qd[i])
         potential[i] = pin.computePotentialEnergy(model, data, q[i])
     return kinetic, potential
+
+
+#: Per-thread scratch ``pin.Data``: (model, its structure, data) by id(model). The entry holds the model itself, so
+#: its id cannot be reused while cached; two threads never share a Data.
+_SCRATCH = threading.local()
+_SCRATCH_SIZE = 8
+
+
+def scratch_data(model: pin.Model) -> pin.Data:
+    """This thread's reusable ``pin.Data`` for ``model`` (made on first use, ~45 µs for a paper arm, about 0.05 µs
+    per sample of the paper's path). Safe to reuse: every Pinocchio call of the stages and checks recomputes what it
+    reads from (q, q̇, q̈) (the CRBA's unfilled lower triangle is not read: the check mirrors the upper one); a
+    model whose joint or frame counts changed gets a new Data."""
+    cache: dict[int, tuple[pin.Model, tuple[int, ...], pin.Data]] = getattr(_SCRATCH, "cache", None) or {}
+    _SCRATCH.cache = cache
+    shape = (model.njoints, model.nframes, model.nq, model.nv)
+    entry = cache.get(id(model))
+    if entry is None or entry[0] is not model or entry[1] != shape:
+        if len(cache) >= _SCRATCH_SIZE:
+            cache.clear()
+        entry = cache[id(model)] = (model, shape, model.createData())
+    return entry[2]

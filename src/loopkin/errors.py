@@ -155,6 +155,24 @@ LIMIT_HINTS: dict[str, tuple[str, tuple[str, ...]]] = {
 }  # fmt: skip
 
 
+class IKNotConverged(TrajectoryError):
+    """The numerical IK did not reach a sample's target within its tolerances (``position_error`` [m],
+    ``orientation_error`` [rad] left)."""
+
+    def __init__(self, *, arm: str, sample: int, t: float, position_error: float, orientation_error: float) -> None:
+        super().__init__(
+            f"path: {arm} numerical IK did not converge at sample {sample}, t={t:.6g} s (left {position_error:.3g} m"
+            f", {orientation_error:.3g} rad); the pose may be out of reach or past a joint singularity — move the "
+            "base or the path, or choose another orientation",
+            sample=sample,
+            t=t,
+            parameter="path",
+        )
+        self.arm = arm
+        self.position_error = position_error
+        self.orientation_error = orientation_error
+
+
 class JointLimitExceeded(TrajectoryError):
     """A joint position, velocity, acceleration, jerk or effort exceeds its limit at a sample; the hint fits the
     quantity (:data:`LIMIT_HINTS`)."""

@@ -13,6 +13,7 @@ costs ~6 µs from Python, the batched closed form ~0.1 µs per sample.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -198,3 +199,64 @@ def joint_coordinates(model: pin.Model, q: FloatArray) -> FloatArray:
         else:
             out[:, iv : iv + joint.nv] = q[:, iq : iq + joint.nq]
     return out
+
+
+#: Step h of the differences of the chain's q̈ that give the joint jerk, as a fraction of the plan's shortest
+#: segment. q̈ is exact to round-off (~1e-15 relative), so the second-order differences err by ~h² q⁽⁵⁾/6 (~1e-9
+#: relative at 1e-4 of a segment; measured against the Cartesian arm's exact q‴ = J⁻¹ x‴ in the tests) plus
+#: round-off ~1e-15 / 1e-4 = 1e-11 relative.
+JERK_STEP = 1e-4
+#: A joint's acceleration counts as jumping at an acceleration jump of the path when |q̈(t+) − q̈(t−)| exceeds this
+#: fraction of the joint's largest |q̈| (q̈(t±) are taken 1e-9 of the shortest segment either side).
+JUMP_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class JointJerk:
+    """Joint jerk of a solved path.
+
+    ``jerk`` (N, nv) [rad/s³ or m/s³] at the samples, from the side of a join the sample belongs to;
+    ``jump_times`` (K,) [s] the path's acceleration jumps; ``jumps`` (K, nv) q̈(t+) − q̈(t−) there [rad/s² or
+    m/s²]; ``impulsive`` (K, nv) where a joint's acceleration really jumps (:data:`JUMP_TOL`): there its jerk is an
+    impulse of that size, not a number ``jerk`` can hold.
+    """
+
+    jerk: FloatArray
+    jump_times: FloatArray
+    jumps: FloatArray
+    impulsive: Any
+
+
+def joint_jerk_from_qdd(
+    t: FloatArray,
+    breaks: FloatArray,
+    shortest: float,
+    jump_times: FloatArray,
+    qdd_at: Callable[[FloatArray], FloatArray],
+) -> JointJerk:
+    """q‴ at the sample times ``t`` (N,) [s]: second-order differences of the exact q̈ that ``qdd_at`` (times (M,)
+    [s] → (M, nv)) gives at t ± h (h = :data:`JERK_STEP` × ``shortest`` [s], the plan's shortest segment),
+    one-sided (3 points) within h of a break of ``breaks`` (P + 1,) [s] (the pieces on which the motion is smooth)
+    so that no stencil straddles one; q̈ either side of each acceleration jump of ``jump_times`` (K,) [s]."""
+    h = JERK_STEP * shortest
+    piece = np.clip(np.searchsorted(breaks, t, side="left") - 1, 0, breaks.size - 2)
+    lo, hi = breaks[piece], breaks[piece + 1]
+    backward = t + h > hi
+    forward = ~backward & (t - h <= lo)
+    offsets = np.tile([-h, h], (t.size, 1))
+    weights = np.tile([0.0, -1.0, 1.0], (t.size, 1))
+    offsets[forward], weights[forward] = [h, 2 * h], [-3.0, 4.0, -1.0]
+    offsets[backward], weights[backward] = [-h, -2 * h], [3.0, -4.0, 1.0]
+    weights /= 2 * h
+    side = 1e-9 * shortest
+    stencil = np.column_stack([t, t[:, None] + offsets])
+    wanted = np.concatenate([stencil.ravel(), jump_times, jump_times + side])
+    times, inverse = np.unique(np.clip(wanted, breaks[0], breaks[-1]), return_inverse=True)
+    qdd = qdd_at(times)
+    at = qdd[inverse]
+    n, k = stencil.size, jump_times.size
+    jerk = np.einsum("ns,nsv->nv", weights, at[:n].reshape(t.size, 3, -1))
+    jumps = at[n + k :] - at[n : n + k]
+    scale = np.abs(at).max(axis=0)
+    impulsive = np.abs(jumps) > JUMP_TOL * np.where(scale > 0.0, scale, np.inf)
+    return JointJerk(jerk=jerk, jump_times=jump_times, jumps=jumps, impulsive=impulsive)

@@ -1,2 +1,2 @@
-"""Arms: the paper's three (:mod:`loopkin.robots`), example-robot-data serial arms (:mod:`loopkin.arms.erd`) and
+"""Arms: the paper's three (:mod:`loopkin.arms.paper`), example-robot-data serial arms (:mod:`loopkin.arms.erd`) and
 your own URDF (:mod:`loopkin.arms.urdf`), each one :class:`loopkin.robots.ArmSpec` entry."""

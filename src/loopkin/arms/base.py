@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from loopkin.errors import InvalidInput
+from loopkin.errors import InvalidInput, UnknownFrame
 from loopkin.inputs import FloatArray, as_number, as_point
 from loopkin.limits import JointLimits, LimitsTable, arm_limits
 
@@ -80,7 +80,7 @@ class ArmSpec:
     changing); ``neutral``: a non-singular home configuration (nq,) inside the limits, a cold start for numerical
     IK; ``placement``: why the default base sits where it does; ``hold_order``: the joints the redundancy rule holds
     at their home values, first first; ``held``: those of them the user named (all must be held, see
-    :func:`loopkin.arms.registry.with_home`).
+    :func:`loopkin.robots.with_home`).
     """
 
     name: str
@@ -180,7 +180,9 @@ class Arm:
         return np.asarray(p @ self.base_rotation.T + self.base_translation, dtype=float)
 
 
-def _check_base(base: Any) -> pin.SE3:
+def validate_base(base: Any) -> pin.SE3:
+    """A copy of ``base`` (world_from_base) after checking it is a finite proper rigid transform;
+    :class:`InvalidInput` (parameter ``base``) otherwise."""
     if not isinstance(base, pin.SE3):
         raise InvalidInput("base", f"got {type(base).__name__}", "a pinocchio.SE3 world_from_base")
     rotation = np.asarray(base.rotation)
@@ -191,3 +193,42 @@ def _check_base(base: Any) -> pin.SE3:
     if not np.allclose(rotation.T @ rotation, np.eye(3), atol=1e-9) or np.linalg.det(rotation) < 0.0:
         raise InvalidInput("base", "the rotation is not a proper rotation matrix", "R with RᵀR = I, det R = 1")
     return pin.SE3(base)
+
+
+def frame_id(model: pin.Model, name: str) -> int:
+    """Index of frame ``name`` (a link, else any frame of that name); :class:`UnknownFrame` lists the links."""
+    if model.existFrame(name, pin.FrameType.BODY):
+        return int(model.getFrameId(name, pin.FrameType.BODY))
+    if model.existFrame(name):
+        return int(model.getFrameId(name))
+    links = [f.name for f in model.frames if f.type == pin.FrameType.BODY]
+    raise UnknownFrame("tool_frame", name, links)
+
+
+def build_arm(
+    spec: ArmSpec,
+    parsed: tuple[pin.Model, pin.GeometryModel],
+    base: pin.SE3 | None = None,
+    *,
+    limits: Path | str | LimitsTable | None = None,
+) -> Arm:
+    """The :class:`Arm` of ``spec`` on ``base`` (world_from_base; default ``spec.default_base``) from its parsed
+    (read-only) model and visual geometry ``parsed``: fresh copies of both, gravity expressed in the base frame,
+    the extra ``limits`` (a limits file or a table) read now so that a bad file is an error of loading.
+
+    Raises :class:`InvalidInput` for a bad base and :class:`UnknownFrame` if the model lacks the tool frame.
+    """
+    placed = validate_base(spec.default_base if base is None else base)
+    model = pin.Model(parsed[0])
+    model.gravity = pin.Motion(placed.rotation.T @ WORLD_GRAVITY, np.zeros(3))
+    arm = Arm(
+        spec=spec,
+        model=model,
+        visual_model=pin.GeometryModel(parsed[1]),
+        tool_frame_id=frame_id(model, spec.tool_frame),
+        base=placed,
+        extra_limits=limits if limits is None or isinstance(limits, LimitsTable) else Path(limits),
+    )
+    if limits is not None:
+        _ = arm.limits  # read the file now: a bad file is an error of load_arm, not of a later stage
+    return arm

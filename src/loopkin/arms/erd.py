@@ -21,7 +21,9 @@ from types import MappingProxyType
 import numpy as np
 import pinocchio as pin
 
-from loopkin.arms.base import ArmSpec, aimed_base
+from loopkin.arms.base import ArmSpec, aimed_base, frame_id
+from loopkin.arms.ur_kinematics import BRANCHES, URGeometry, branch_of
+from loopkin.arms.urdf import parse_urdf
 
 _H = math.pi / 2
 _UR_HOME = (0.0, -_H, _H, -_H, -_H, 0.0)  # upper arm up, forearm level, tool down
@@ -92,7 +94,9 @@ _ENTRIES = {
 ERD_ARM_NAMES = tuple(_ENTRIES)
 
 
-def _urdf_path(loader_name: str) -> tuple[Path, str]:
+def urdf_path(loader_name: str) -> tuple[Path, str]:
+    """The URDF of example-robot-data's loader class ``loader_name`` and the folder its ``package://`` meshes
+    resolve from."""
     from example_robot_data import robots_loader
 
     loader = getattr(robots_loader, loader_name)
@@ -123,17 +127,13 @@ def _snap_quarter_turns(model: pin.Model) -> None:
 def erd_models(name: str) -> tuple[pin.Model, pin.GeometryModel]:
     """Model and visual geometry of example-robot-data arm ``name`` (locked joints removed; UR placements snapped
     to exact quarter turns), once per process. Read-only: copy before changing."""
-    from loopkin.arms.urdf import parse_urdf
-
     entry = _ENTRIES[name]
-    path, root = _urdf_path(entry.loader)
+    path, root = urdf_path(entry.loader)
     model, visual = parse_urdf(str(path), (root,), entry.locked)
     if entry.analytic == "ur":
         model = pin.Model(model)
         _snap_quarter_turns(model)
     if entry.added_tool is not None:
-        from loopkin.arms.urdf import frame_id
-
         parent_name, rpy = entry.added_tool
         model = pin.Model(model)
         parent = model.frames[frame_id(model, parent_name)]
@@ -155,14 +155,12 @@ def configuration(model: pin.Model, angles: tuple[float, ...]) -> tuple[float, .
 @functools.cache
 def erd_spec(name: str) -> ArmSpec:
     """The registry entry of example-robot-data arm ``name`` (see the module docstring for its base)."""
-    from loopkin.arms.urdf import frame_id
-
     entry = _ENTRIES[name]
     model, _ = erd_models(name)
     home = configuration(model, entry.home)
     default_base, placement = aimed_base(model, frame_id(model, entry.tool_frame), home)
     joint_names = tuple(model.names[j] for j in range(1, model.njoints))
-    path, root = _urdf_path(entry.loader)
+    path, root = urdf_path(entry.loader)
     return ArmSpec(
         name=name,
         urdf_path=path,
@@ -190,7 +188,5 @@ def _branches(name: str, entry: _Entry, model: pin.Model, home: tuple[float, ...
     continued from the home configuration)."""
     if entry.analytic != "ur":
         return ("home",)
-    from loopkin.ik.ur import BRANCHES, URGeometry, branch_of
-
     default = branch_of(URGeometry.from_model(model, entry.tool_frame), home)
     return (default, *(b for b in BRANCHES if b != default))

@@ -102,7 +102,8 @@ _BRANCHES = {
 
 
 @functools.cache
-def _spec(name: str) -> ArmSpec:
+def paper_spec(name: str) -> ArmSpec:
+    """The registry entry of the paper's arm ``name`` (one of :data:`ARM_NAMES`)."""
     position, yaw, placement = _PLACEMENTS[name]
     joint_names, revolute = _JOINTS[name]
     branches, default_branch, neutral = _BRANCHES[name]
@@ -122,10 +123,10 @@ def _spec(name: str) -> ArmSpec:
 
 
 @functools.cache
-def _parsed(name: str) -> tuple[pin.Model, pin.GeometryModel]:
+def paper_models(name: str) -> tuple[pin.Model, pin.GeometryModel]:
     """Parse the URDF of ``name`` (model and visuals) once per process. Callers must not modify the result: copy
     it first."""
-    path = str(_spec(name).urdf_path)
+    path = str(paper_spec(name).urdf_path)
     model = pin.buildModelFromUrdf(path)
     visual = pin.buildGeomFromUrdf(model, path, pin.GeometryType.VISUAL)
     return model, visual
@@ -135,5 +136,5 @@ def position_limits(name: str) -> tuple[FloatArray, FloatArray]:
     """Lower and upper joint position limits (nq,) [rad or m] of arm ``name``, as read from its URDF."""
     if name not in ARM_NAMES:
         raise UnknownArm("arm", str(name), ARM_NAMES)
-    model = _parsed(name)[0]
+    model = paper_models(name)[0]
     return np.array(model.lowerPositionLimit, dtype=float), np.array(model.upperPositionLimit, dtype=float)

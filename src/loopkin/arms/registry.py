@@ -12,9 +12,10 @@ import numpy as np
 import pinocchio as pin
 
 from loopkin.arms import erd
-from loopkin.arms.base import WORLD_GRAVITY, Arm, ArmSpec, _check_base, aimed_base
-from loopkin.arms.paper import ARM_NAMES, _parsed, _spec
-from loopkin.arms.urdf import UnknownJoint, frame_id, parse_urdf
+from loopkin.arms.base import Arm, ArmSpec, aimed_base, build_arm, frame_id
+from loopkin.arms.paper import ARM_NAMES, paper_models, paper_spec
+from loopkin.arms.ur_kinematics import URGeometry, branch_of
+from loopkin.arms.urdf import UnknownJoint, parse_urdf
 from loopkin.errors import InvalidInput, UnknownArm
 from loopkin.limits import LimitsTable
 
@@ -28,13 +29,13 @@ def arm_spec(name: str) -> ArmSpec:
         return erd.erd_spec(name)
     if name not in ARM_NAMES:
         raise UnknownArm("arm", str(name), ALL_ARM_NAMES)
-    return _spec(name)
+    return paper_spec(name)
 
 
 def parsed_models(spec: ArmSpec) -> tuple[pin.Model, pin.GeometryModel]:
     """The parsed (cached, read-only) model and visual geometry of ``spec``'s arm."""
     if spec.source == "paper":
-        return _parsed(spec.name)
+        return paper_models(spec.name)
     if spec.source == "example-robot-data":
         return erd.erd_models(spec.name)
     return parse_urdf(str(spec.urdf_path), spec.package_dirs, tuple(spec.locked.items()))
@@ -53,22 +54,7 @@ def load_arm(name: str, base: pin.SE3 | None = None, *, limits: Path | str | Lim
 
 def arm_from_spec(spec: ArmSpec, base: pin.SE3 | None = None, *, limits: Path | str | LimitsTable | None = None) -> Arm:
     """:func:`load_arm` for any registry entry (the paper's arms, example-robot-data, your own URDF)."""
-    placed = _check_base(spec.default_base if base is None else base)
-    parsed_model, parsed_visual = parsed_models(spec)
-    model = pin.Model(parsed_model)
-    gravity_base = placed.rotation.T @ WORLD_GRAVITY
-    model.gravity = pin.Motion(gravity_base, np.zeros(3))
-    arm = Arm(
-        spec=spec,
-        model=model,
-        visual_model=pin.GeometryModel(parsed_visual),
-        tool_frame_id=frame_id(model, spec.tool_frame),
-        base=placed,
-        extra_limits=limits if limits is None or isinstance(limits, LimitsTable) else Path(limits),
-    )
-    if limits is not None:
-        _ = arm.limits  # read the file now: a bad file is an error of load_arm, not of a later stage
-    return arm
+    return build_arm(spec, parsed_models(spec), base, limits=limits)
 
 
 def with_home(
@@ -119,8 +105,6 @@ def with_home(
     base, placement = aimed_base(model, frame_id(model, spec.tool_frame), q)
     branches, default_branch = spec.branches, spec.default_branch
     if spec.analytic == "ur":
-        from loopkin.ik.ur import URGeometry, branch_of
-
         default_branch = branch_of(URGeometry.from_model(model, spec.tool_frame), q)
         branches = (default_branch, *(b for b in spec.branches if b != default_branch))
     return dataclasses.replace(spec, neutral=tuple(float(v) for v in q), hold_order=order, held=held,

@@ -16,7 +16,8 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from loopkin.errors import InvalidInput, UnknownFrame, UnknownName
+from loopkin.arms.base import Arm, ArmSpec, aimed_base, build_arm, frame_id
+from loopkin.errors import InvalidInput, UnknownName
 
 
 class UnknownJoint(UnknownName):
@@ -102,16 +103,6 @@ def parse_urdf(
     return model, visual
 
 
-def frame_id(model: pin.Model, name: str) -> int:
-    """Index of frame ``name`` (a link, else any frame of that name); :class:`UnknownFrame` lists the links."""
-    if model.existFrame(name, pin.FrameType.BODY):
-        return int(model.getFrameId(name, pin.FrameType.BODY))
-    if model.existFrame(name):
-        return int(model.getFrameId(name))
-    links = [f.name for f in model.frames if f.type == pin.FrameType.BODY]
-    raise UnknownFrame("tool_frame", name, links)
-
-
 def parse_locks(items: Sequence[str]) -> Mapping[str, float]:
     """``JOINT=VALUE`` strings → {joint: value [rad or m]}; :class:`InvalidInput` for a malformed one."""
     out: dict[str, float] = {}
@@ -145,13 +136,11 @@ def urdf_spec(
     package_dirs: Sequence[str] = (),
     home: Any = None,
     hold_order: Sequence[str] | None = None,
-) -> Any:
+) -> ArmSpec:
     """The :class:`~loopkin.arms.base.ArmSpec` of your own URDF: tool frame ``tool_frame`` (:class:`UnknownFrame`
     lists the links), ``locked`` joints, ``home`` (nq,) (default: :func:`home_configuration`), ``hold_order`` for
     redundancy (default: the joints from the tool back, so a 7-joint arm holds its last joint for a 6-D task). The
     default base follows :func:`~loopkin.arms.base.aimed_base`; the arm has numerical IK only."""
-    from loopkin.arms.base import ArmSpec, aimed_base
-
     urdf = Path(path).resolve()
     locks = tuple((locked or {}).items())
     model, _ = parse_urdf(str(urdf), tuple(str(Path(d).resolve()) for d in package_dirs), locks)
@@ -194,8 +183,7 @@ def load_urdf_arm(
     package_dirs: Sequence[str] = (),
     base: pin.SE3 | None = None,
     home: Any = None,
-) -> Any:
+) -> Arm:
     """Your own URDF as a loaded :class:`~loopkin.arms.base.Arm` on ``base`` (default: see :func:`urdf_spec`)."""
-    from loopkin.arms.registry import arm_from_spec
-
-    return arm_from_spec(urdf_spec(path, tool_frame, locked, package_dirs, home), base)
+    spec = urdf_spec(path, tool_frame, locked, package_dirs, home)
+    return build_arm(spec, parse_urdf(str(spec.urdf_path), spec.package_dirs, tuple(spec.locked.items())), base)

@@ -1,4 +1,5 @@
-"""Closed-form inverse kinematics of the paper's three arms (Eqs. 18-20, 24-26, 30-32), vectorised over samples.
+"""Closed-form inverse kinematics of the paper's three arms (Eqs. 18-20, 24-26, 30-32), vectorised over samples, and
+their IK family (:class:`PaperClosedForm`: the position task, the 3×3 joint motion).
 
 Every branch is returned. Cosines and sines that the formulas feed to arccos/arcsin are clipped to [-1, 1] only for
 points at most :data:`REACH_TOL` outside the workspace; farther points are reported unreachable (NaN joints and a
@@ -14,12 +15,20 @@ from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 import numpy as np
+import pinocchio as pin
 from numpy.typing import NDArray
 
+from loopkin.arms.base import Arm, ArmSpec
+from loopkin.arms.paper import position_limits
+from loopkin.arms.registry import arm_spec
+from loopkin.crosschecks import TOL_NUMERICAL_IK, Check, check_fk
 from loopkin.errors import BranchLost, InvalidInput, SingularConfiguration, UnknownBranch, UnreachablePoint
+from loopkin.ik.family import AnalyticFamily, IKPath, PathPoints, cold_picks
+from loopkin.ik.numerical import solve_dls_path
+from loopkin.ik.tasks import ToolTask
 from loopkin.inputs import FloatArray, as_points
+from loopkin.joint_motion import JointTrajectory, joint_motion
 from loopkin.linalg3 import condition_numbers
-from loopkin.robots import Arm, ArmSpec, arm_spec, position_limits
 
 #: Relative tolerance on the reach: a point up to REACH_TOL × (arm size) [m] outside the workspace is taken as on
 #: its boundary (its arccos/arcsin argument is clipped); round-off in the inputs is ~1e-16 relative.
@@ -345,3 +354,85 @@ def _unwrap(angles: FloatArray) -> FloatArray:
     out = angles.copy()
     out[1:] += 0.0  # as np.unwrap adds its (zero) corrections: −0.0 becomes +0.0
     return out
+
+
+def _branch_errors(arm: Arm, q: FloatArray, points_base: FloatArray) -> dict[str, FloatArray]:
+    """Per analytic branch, (N,) largest |Δq| between ``q`` (N, nq) and that branch at the same points
+    (revolute angles wrapped, so a 2π turn counts as the same configuration)."""
+    revolute = np.array(arm.spec.revolute)
+    errors = {}
+    for name, q_branch in ik_branches(arm, points_base).q.items():
+        diff = q - q_branch
+        diff[:, revolute] = wrap_angle(diff[:, revolute])
+        errors[name] = np.abs(diff).max(axis=1)
+    return errors
+
+
+def numerical_ik_checks(arm: Arm, points_base: FloatArray) -> tuple[Check, Check]:
+    """Damped least squares on Pinocchio's Jacobian against the analytic branches.
+
+    Warm-started along the path from the neutral pose (each sample from the previous solution), it must follow
+    one analytic branch over the whole path: the check reports the branch it lands on and the largest difference.
+    Cold-started from the neutral pose at :data:`~loopkin.ik.family.COLD_STARTS` samples, each must land on some
+    analytic branch. A sample where DLS reports no convergence makes the error infinite.
+    """
+    neutral = np.array(arm.spec.neutral, dtype=float)
+    warm = solve_dls_path(arm, points_base, neutral)
+    per_branch = {name: float(e.max()) for name, e in _branch_errors(arm, warm.q, points_base).items()}
+    landed = min(per_branch, key=lambda name: per_branch[name])
+    warm_error = per_branch[landed] if warm.success.all() else float("inf")
+    picks = cold_picks(len(points_base))
+    cold_q = np.empty((picks.size, len(neutral)))
+    cold_ok = np.empty(picks.size, dtype=bool)
+    for k, i in enumerate(picks):
+        one = solve_dls_path(arm, points_base[i : i + 1], neutral)
+        cold_q[k], cold_ok[k] = one.q[0], one.success[0]
+    nearest = np.min(np.stack(list(_branch_errors(arm, cold_q, points_base[picks]).values())), axis=0)
+    cold_error = float(nearest.max()) if cold_ok.all() else float("inf")
+    return (
+        Check("numerical_ik_warm", f"DLS IK warm-started along the path vs analytic branch {landed}", warm_error,
+              TOL_NUMERICAL_IK, "rad|m"),
+        Check("numerical_ik_cold", f"DLS IK from the neutral pose at {picks.size} samples vs nearest analytic branch",
+              cold_error, TOL_NUMERICAL_IK, "rad|m"),
+    )  # fmt: skip
+
+
+class PaperClosedForm(AnalyticFamily):
+    """The paper's three arms (``spec.analytic == "paper"``) with the position task (orientation ``free``): the
+    closed forms above on the tool positions, q̇ and q̈ by the 3×3 position Jacobian
+    (:func:`~loopkin.joint_motion.joint_motion`), checked against DLS on Pinocchio's Jacobian.
+
+    Example
+    -------
+    >>> from loopkin.robots import arm_spec
+    >>> PaperClosedForm().supports(arm_spec("scara"), "free")
+    True
+    """
+
+    modes = ("free",)
+
+    def uses_task(self) -> bool:
+        return False
+
+    def solve(self, arm: Arm, task: ToolTask | None, points: PathPoints, branch: str) -> IKPath:
+        q, condition = solve_path_conditioned(arm, points.world, points.t, branch)
+        return IKPath(q, condition)
+
+    def joint_motion(
+        self,
+        arm: Arm,
+        data: pin.Data,
+        task: ToolTask | None,
+        t: FloatArray,
+        path: IKPath,
+        velocity: FloatArray,
+        acceleration: FloatArray,
+    ) -> tuple[JointTrajectory, FloatArray]:
+        assert path.condition is not None
+        return joint_motion(arm.model, data, arm.tool_frame_id, t, path.q, velocity, acceleration), path.condition
+
+    def checks(
+        self, arm: Arm, task: ToolTask | None, data: pin.Data, motion: JointTrajectory, points_base: FloatArray
+    ) -> tuple[Check, ...]:
+        fk = check_fk(arm.model, data, arm.tool_frame_id, motion.q, points_base)
+        return (fk, *numerical_ik_checks(arm, points_base))

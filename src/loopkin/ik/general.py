@@ -23,7 +23,8 @@ that is q + Δ). The held joints are set to their home values first and never mo
 Success: position error ≤ ``tol_position`` (1e-10 m) and orientation error ≤ ``tol_orientation`` (1e-9 rad; the
 full rotation angle for ``fixed``, the angle between the z axes for ``axis``), judged at the returned q; the
 iteration aims at 1/100 of both (:data:`AIM`). Joint limits are not enforced along a path;
-``pipeline.check_limits`` reports them (clipping would stop the solver from finding the branch the equations give).
+``loopkin.enforce.enforce_joint_limits`` reports them (clipping would stop the solver from finding the branch the
+equations give).
 The cold solver accepts only solutions within the position limits (revolute joints wrapped by 2π into them).
 """
 

@@ -22,9 +22,9 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from loopkin.arms.base import Arm
 from loopkin.errors import InvalidInput
 from loopkin.inputs import FloatArray, as_point, as_points, as_real_array, require_shape
-from loopkin.robots import Arm
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _ARMIJO = 1e-4  # sufficient-decrease constant of the line search

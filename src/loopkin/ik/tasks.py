@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from loopkin.arms.base import Arm
 from loopkin.errors import InvalidInput
 from loopkin.inputs import FloatArray
 
@@ -221,3 +222,16 @@ def path_orientation(points: Any, base_position: Any) -> FloatArray:
     M = p[0] + x
     E = M + np.cross(n, x)  # B, M, E in the plane, turning left about n
     return corner_orientation(p[0], M, E, base_position)
+
+
+def validate_held(arm: Arm, mode: str) -> None:
+    """Refuse joints named to hold (``arm.spec.held``) beyond the nv - k that task ``mode`` (k rows) leaves:
+    :class:`InvalidInput` (parameter ``hold``) with the number that would fit."""
+    held = arm.spec.held
+    rows = TASK_ROWS.get(mode, 0)
+    free = max(arm.model.nv - rows, 0)
+    if len(held) > free:
+        raise InvalidInput("hold", f"orientation {mode} ({rows} task rows) leaves {arm.name}'s {arm.model.nv} joints "
+                           f"{free} to hold, {len(held)} named ({', '.join(held)})",
+                           f"at most {free} joint(s) to hold, or an orientation with fewer rows (axis: 5, free: 3)",
+                           related=("orientation",))  # fmt: skip
