@@ -35,7 +35,7 @@ from typing import Any
 import orjson
 from uvicorn.protocols.http.httptools_impl import HttpToolsProtocol
 
-from loopkin.service.run import DEFAULT_REQUEST_TIMEOUT
+from loopkin.service.defaults import DEFAULT_REQUEST_TIMEOUT
 
 #: Called when a connection closes, in a worker that the supervisor hands connections to
 #: (:mod:`loopkin.service.workers`: it counts each worker's open connections).

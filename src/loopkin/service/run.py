@@ -11,15 +11,25 @@ import sys
 from collections.abc import Callable
 
 from loopkin.errors import InvalidInput
+from loopkin.service.defaults import DEFAULT_REQUEST_TIMEOUT
 
 #: The import string uvicorn's worker processes load the app from (a factory: arms are loaded in each worker).
 APP = "loopkin.service.app:create_app"
 #: uvicorn's httptools protocol (llhttp, in C) with a deadline for receiving each request (slow clients).
 PROTOCOL = "loopkin.service.protocol:HttpToolsWithDeadline"
 MAX_WORKERS = 64
-#: Seconds a client has to send one whole request: request line, headers and body (slowloris) [s].
-DEFAULT_REQUEST_TIMEOUT = 10.0
 MAX_REQUEST_TIMEOUT = 3600.0
+
+__all__ = [
+    "APP",
+    "DEFAULT_REQUEST_TIMEOUT",
+    "MAX_REQUEST_TIMEOUT",
+    "MAX_WORKERS",
+    "PROTOCOL",
+    "bind",
+    "is_loopback",
+    "serve",
+]
 
 
 def is_loopback(host: str) -> bool:
