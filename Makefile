@@ -34,6 +34,7 @@ lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks
 	$(BIN)/ruff format --check src tests benchmarks
 	$(BIN)/mypy
+	$(BIN)/lint-imports
 
 # Benchmarks (benchmarks/run.py): the chain against the Pinocchio floor, numerical IK against Robotics Toolbox and
 # IKPy (the bench extra, installed here), RNEA, scaling. QUICK=1: reduced repeats, under a minute. Prints a table and
