@@ -16,11 +16,11 @@ from loopkin.ik.general import (
     TOL_ORIENTATION,
     TOL_POSITION,
     ColdSeeds,
-    _log3_batch,
-    _wrap_into_limits,
     cold_seeds,
+    log3_batch,
     solve_task_cold,
     solve_task_path,
+    wrap_into_limits,
 )
 from loopkin.ik.tasks import Orientation, ToolTask, make_task
 from loopkin.pipeline import tool_task
@@ -98,13 +98,13 @@ def test_path_recovers_after_a_jump_and_reports_an_unreachable_sample(
     points = p0 + np.outer(s, [0.0, 1.0, 0.0])
     points[60:] += [0.2, 0.0, 0.0]
     damped: list[int] = []
-    solve = general._solve
+    solve = general.damped_solve
 
     def spy(kin: object, goal: np.ndarray, *args: object) -> object:
         damped.append(int(np.argmin(np.linalg.norm(points - goal, axis=1))))
         return solve(kin, goal, *args)  # type: ignore[arg-type]
 
-    monkeypatch.setattr(general, "_solve", spy)
+    monkeypatch.setattr(general, "damped_solve", spy)
     fast = solve_task_path(ur5.model, ur5.tool_frame_id, task, points, home)
     assert 60 in damped
     plain = solve_task_path(ur5.model, ur5.tool_frame_id, task, points, home, predict=False)
@@ -119,7 +119,7 @@ def test_path_recovers_after_a_jump_and_reports_an_unreachable_sample(
 
 
 def test_batched_log3_matches_pinocchio() -> None:
-    """_log3_batch against pin.log3 on random rotations of every size of angle: tiny (1e-14..1e-6 rad, where the
+    """log3_batch against pin.log3 on random rotations of every size of angle: tiny (1e-14..1e-6 rad, where the
     series branch works), generic, and within 1e-6 of π (the pin.log3 branch); to 1e-12 rad (round-off of a 3×3
     product of O(1) entries, amplified near π)."""
     rng = np.random.default_rng(3)
@@ -129,7 +129,7 @@ def test_batched_log3_matches_pinocchio() -> None:
                              np.pi - 10.0 ** rng.uniform(-9, -6, 100)])  # fmt: skip
     R = np.stack([pin.exp3(a * u) for a, u in zip(angles, axes, strict=True)])
     expected = np.stack([pin.log3(r) for r in R])
-    np.testing.assert_allclose(_log3_batch(R), expected, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(log3_batch(R), expected, rtol=0, atol=1e-12)
 
 
 def test_cold_solver_fails_explicitly_within_its_budget(ur5: Arm) -> None:
@@ -200,12 +200,12 @@ def test_wrap_into_limits() -> None:
     revolute = np.array([True, True, False])
     lower, upper = np.array([-np.pi, 0.0, 0.0]), np.array([np.pi, 2.0, 1.0])
     q = np.array([7.0, -5.0, 0.5])
-    assert _wrap_into_limits(q, revolute, lower, upper)
+    assert wrap_into_limits(q, revolute, lower, upper)
     np.testing.assert_allclose(q, [7.0 - 2 * np.pi, -5.0 + 2 * np.pi, 0.5], rtol=0, atol=1e-15)
     q = np.array([0.0, 1.0, 1.5])
-    assert not _wrap_into_limits(q, revolute, lower, upper)
+    assert not wrap_into_limits(q, revolute, lower, upper)
     q = np.array([0.0, 3.0, 0.5])  # 3 - 2π < 0: no turn brings it into [0, 2]
-    assert not _wrap_into_limits(q, revolute, lower, upper)
+    assert not wrap_into_limits(q, revolute, lower, upper)
 
 
 @pytest.mark.parametrize("mode", ["fixed", "axis", "free"])
@@ -218,7 +218,7 @@ def test_batched_evaluation_matches_the_single_one(mode: str, panda: Arm) -> Non
     home = np.array(panda.spec.neutral)
     target = pin.rpy.rpyToMatrix(0.3, -0.2, 2.0)
     task = make_task(model, mode, target, panda.spec.hold_order, home)
-    kin = general._Kinematics(model, model.createData(), panda.tool_frame_id, task)
+    kin = general.TaskKinematics(model, model.createData(), panda.tool_frame_id, task)
     rng = np.random.default_rng(2)
     Q = rng.uniform(model.lowerPositionLimit, model.upperPositionLimit, (40, model.nq))
     goals = rng.uniform(-0.5, 0.5, (40, 3))

@@ -1,0 +1,106 @@
+"""The cold-seed table: random configurations with their tool poses, ranked by pose distance to a target, so that the
+cold solver (:mod:`loopkin.ik.cold`) starts near a solution instead of at a fixed home."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from loopkin.errors import InvalidInput
+from loopkin.ik.kinematics import is_plain
+from loopkin.ik.tasks import ToolTask
+from loopkin.inputs import FloatArray
+
+#: Random configurations in a cold seed table (:class:`ColdSeeds`) and the starts taken from it, nearest first,
+#: before random restarts.
+SEED_COUNT = 8192
+SEED_STARTS = 16
+#: Length [m] that weighs like 1 rad in the pose distance of :class:`ColdSeeds`.
+SEED_LENGTH = 0.5
+_SEED_RNG = 20261213  # the table's own stream: not the seed of any caller's poses
+
+
+def wrap_into_limits(q: FloatArray, revolute: NDArray[np.bool_], lower: FloatArray, upper: FloatArray) -> bool:
+    """Move revolute joints of ``q`` (in place) by multiples of 2π into [lower, upper] where they are outside;
+    True if ``q`` then lies within all the limits."""
+    outside = (q < lower) | (q > upper)
+    if not outside.any():
+        return True
+    fix = outside & revolute
+    turns = np.ceil((lower[fix] - q[fix]) / (2.0 * np.pi))
+    q[fix] += 2.0 * np.pi * turns
+    return bool(np.all((q >= lower) & (q <= upper)))
+
+
+class ColdSeeds:
+    """Starts for the cold solver: :data:`SEED_COUNT` random configurations (uniform in each moving joint's
+    position range clipped to ±π, held joints at home; a fixed random stream) with their tool poses
+    (``features`` (count, 12), see :func:`pose_feature`), ranked for a target by the pose distance |Δp|²/L² + |ΔR|²_F/2
+    (L = :data:`SEED_LENGTH`; |ΔR|²_F/2 ≈ θ² for a small rotation angle θ), so the solver starts near a solution
+    instead of at a fixed home. Build it once per model and task (about 20 ms for the UR5): :func:`cold_seeds`
+    caches it."""
+
+    def __init__(self, model: pin.Model, frame_id: int, task: ToolTask, count: int = SEED_COUNT) -> None:
+        if not is_plain(model):
+            raise InvalidInput("model", "seed tables need joints with nq = nv", "solve_task_cold without seeds")
+        rng = np.random.default_rng(_SEED_RNG)
+        lower = np.maximum(np.asarray(model.lowerPositionLimit, dtype=float), -np.pi)
+        upper = np.minimum(np.asarray(model.upperPositionLimit, dtype=float), np.pi)
+        q = rng.uniform(lower, upper, (count, model.nq))
+        held = list(task.held_q)
+        if held:
+            q[:, held] = np.asarray(task.home, dtype=float)[held]
+        data = model.createData()
+        features = np.empty((count, 12))
+        for k in range(count):
+            pin.framesForwardKinematics(model, data, q[k])
+            features[k] = pose_feature(data.oMf[frame_id].translation, data.oMf[frame_id].rotation, task.mode)[:12]
+        self.q = q
+        self.features = features
+        #: (count, 13) [-2 f_i, |f_i|²]: ``ranking @ [f, 1]`` is |f_i - f|² - |f|² in one product (float32: it only
+        #: orders the seeds, and half the bytes is a quarter less time).
+        self.ranking = np.hstack([-2.0 * features, np.einsum("ij,ij->i", features, features)[:, None]]).astype(
+            np.float32
+        )
+
+
+def pose_feature(position: Any, rotation: Any, mode: str) -> FloatArray:
+    """(13,) pose feature: position / L, the rotation's columns / √2 (only z for ``axis``, none for ``free``), 1."""
+    out = np.zeros(13)
+    out[:3] = position
+    out[:3] *= 1.0 / SEED_LENGTH
+    if mode == "fixed":
+        out[3:12] = np.asarray(rotation).T.ravel()
+        out[3:12] *= _INV_SQRT2
+    elif mode == "axis":
+        out[3:6] = np.asarray(rotation)[:, 2]
+        out[3:6] *= _INV_SQRT2
+    out[12] = 1.0
+    return out
+
+
+_INV_SQRT2 = 1.0 / math.sqrt(2.0)
+
+
+_SEED_CACHE: dict[tuple[Any, ...], tuple[pin.Model, ColdSeeds]] = {}
+
+
+def cold_seeds(model: pin.Model, frame_id: int, task: ToolTask) -> ColdSeeds | None:
+    """The cached :class:`ColdSeeds` of ``model``, ``frame_id`` and the task's held joints (None for models with
+    continuous joints)."""
+    if not is_plain(model):
+        return None
+    held = task.held_q
+    key = (id(model), frame_id, task.mode, held, tuple(float(task.home[j]) for j in held))
+    hit = _SEED_CACHE.get(key)
+    if hit is not None and hit[0] is model:
+        return hit[1]
+    if len(_SEED_CACHE) >= 16:
+        _SEED_CACHE.clear()
+    seeds = ColdSeeds(model, frame_id, task)
+    _SEED_CACHE[key] = (model, seeds)  # the model is kept alive with its table, so the id stays its own
+    return seeds
