@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
@@ -80,7 +80,9 @@ class ArmSpec:
     changing); ``neutral``: a non-singular home configuration (nq,) inside the limits, a cold start for numerical
     IK; ``placement``: why the default base sits where it does; ``hold_order``: the joints the redundancy rule holds
     at their home values, first first; ``held``: those of them the user named (all must be held, see
-    :func:`loopkin.robots.with_home`).
+    :func:`loopkin.robots.with_home`); ``branch_namer``: where the branches depend on the home (the UR family),
+    ``(model, tool_frame, home) -> branch names``, the home's branch first (:func:`loopkin.robots.with_home` asks it
+    again for a new home); None where they do not.
     """
 
     name: str
@@ -102,6 +104,7 @@ class ArmSpec:
     analytic: str | None = "paper"
     default_orientation: str = "free"
     limits_source: str = "URDF"
+    branch_namer: Callable[[pin.Model, str, tuple[float, ...]], tuple[str, ...]] | None = None
 
     @property
     def nq(self) -> int:

@@ -22,7 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from loopkin.arms.base import ArmSpec, aimed_base, frame_id
-from loopkin.arms.ur_kinematics import BRANCHES, URGeometry, branch_of
+from loopkin.arms.ur_kinematics import home_branches
 from loopkin.arms.urdf import parse_urdf
 
 _H = math.pi / 2
@@ -180,6 +180,7 @@ def erd_spec(name: str) -> ArmSpec:
         analytic=entry.analytic,
         default_orientation="fixed" if model.nv >= 6 else "free",
         limits_source="URDF",
+        branch_namer=home_branches if entry.analytic == "ur" else None,
     )
 
 
@@ -188,5 +189,4 @@ def _branches(name: str, entry: _Entry, model: pin.Model, home: tuple[float, ...
     continued from the home configuration)."""
     if entry.analytic != "ur":
         return ("home",)
-    default = branch_of(URGeometry.from_model(model, entry.tool_frame), home)
-    return (default, *(b for b in BRANCHES if b != default))
+    return home_branches(model, entry.tool_frame, home)

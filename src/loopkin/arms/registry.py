@@ -5,8 +5,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
+from types import MappingProxyType
 
 import numpy as np
 import pinocchio as pin
@@ -14,7 +15,6 @@ import pinocchio as pin
 from loopkin.arms import erd
 from loopkin.arms.base import Arm, ArmSpec, aimed_base, build_arm, frame_id
 from loopkin.arms.paper import ARM_NAMES, paper_models, paper_spec
-from loopkin.arms.ur_kinematics import URGeometry, branch_of
 from loopkin.arms.urdf import UnknownJoint, parse_urdf
 from loopkin.errors import InvalidInput, UnknownArm
 from loopkin.limits import LimitsTable
@@ -32,13 +32,17 @@ def arm_spec(name: str) -> ArmSpec:
     return paper_spec(name)
 
 
+#: How each source's arms are parsed: ``ArmSpec.source`` → (spec → (model, visual geometry)), cached, read-only.
+MODEL_SOURCES: Mapping[str, Callable[[ArmSpec], tuple[pin.Model, pin.GeometryModel]]] = MappingProxyType({
+    "paper": lambda spec: paper_models(spec.name),
+    "example-robot-data": lambda spec: erd.erd_models(spec.name),
+    "urdf": lambda spec: parse_urdf(str(spec.urdf_path), spec.package_dirs, tuple(spec.locked.items())),
+})  # fmt: skip
+
+
 def parsed_models(spec: ArmSpec) -> tuple[pin.Model, pin.GeometryModel]:
-    """The parsed (cached, read-only) model and visual geometry of ``spec``'s arm."""
-    if spec.source == "paper":
-        return paper_models(spec.name)
-    if spec.source == "example-robot-data":
-        return erd.erd_models(spec.name)
-    return parse_urdf(str(spec.urdf_path), spec.package_dirs, tuple(spec.locked.items()))
+    """The parsed (cached, read-only) model and visual geometry of ``spec``'s arm (:data:`MODEL_SOURCES`)."""
+    return MODEL_SOURCES[spec.source](spec)
 
 
 def load_arm(name: str, base: pin.SE3 | None = None, *, limits: Path | str | LimitsTable | None = None) -> Arm:
@@ -104,8 +108,9 @@ def with_home(
     order = held + tuple(n for n in spec.hold_order if n not in held)
     base, placement = aimed_base(model, frame_id(model, spec.tool_frame), q)
     branches, default_branch = spec.branches, spec.default_branch
-    if spec.analytic == "ur":
-        default_branch = branch_of(URGeometry.from_model(model, spec.tool_frame), q)
+    if spec.branch_namer is not None:
+        named = spec.branch_namer(model, spec.tool_frame, tuple(float(v) for v in q))
+        default_branch = named[0]
         branches = (default_branch, *(b for b in spec.branches if b != default_branch))
     return dataclasses.replace(spec, neutral=tuple(float(v) for v in q), hold_order=order, held=held,
                                default_base=base, placement=placement + " (home set by home/hold)",

@@ -274,3 +274,10 @@ def branch_of(geometry: URGeometry, q: Any) -> str:
     sol = ur_branches(geometry, T[:3, :3], T[:3, 3])
     d = np.abs(_wrap(sol.q[:, 0] - q)).max(axis=1)
     return BRANCHES[int(np.nanargmin(d))]
+
+
+def home_branches(model: pin.Model, tool_frame: str, home: tuple[float, ...]) -> tuple[str, ...]:
+    """The eight branch names of a UR ``model``, the one configuration ``home`` (6,) [rad] lies on first (an
+    :attr:`~loopkin.arms.base.ArmSpec.branch_namer`)."""
+    default = branch_of(URGeometry.from_model(model, tool_frame), home)
+    return (default, *(b for b in BRANCHES if b != default))

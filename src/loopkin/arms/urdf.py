@@ -33,7 +33,7 @@ def _is_serial(joint: Any) -> bool:
     return bool(joint.nv == 1 and joint.shortname().startswith(("JointModelR", "JointModelP")))
 
 
-def _check_urdf(path: Path) -> None:
+def _validate_urdf(path: Path) -> None:
     import xml.etree.ElementTree as ET
 
     try:
@@ -69,7 +69,7 @@ def parse_urdf(
     urdf = Path(path)
     if not urdf.is_file():
         raise InvalidInput("urdf", f"{path} does not exist", "the path of a URDF file")
-    _check_urdf(urdf)
+    _validate_urdf(urdf)
     dirs = [str(urdf.parent), *package_dirs]
     try:
         model = pin.buildModelFromUrdf(str(urdf))

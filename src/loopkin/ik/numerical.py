@@ -52,7 +52,7 @@ class IKPathResult:
         return bool(self.success.all())
 
 
-def _check_options(tol: float, max_iter: int, damping: float, max_step: float) -> None:
+def _validate_options(tol: float, max_iter: int, damping: float, max_step: float) -> None:
     if not (math.isfinite(tol) and tol > 0.0):
         raise InvalidInput("tol", f"{tol!r}", "a finite tolerance > 0 [m]")
     if int(max_iter) != max_iter or max_iter < 1:
@@ -195,7 +195,7 @@ def _kinematics(model: pin.Model, data: pin.Data, frame_id: int, damping: float,
     return _General(model, data, frame_id, damping)
 
 
-def _check_start(model: pin.Model, q0: Any) -> FloatArray:
+def _validate_start(model: pin.Model, q0: Any) -> FloatArray:
     start = as_real_array("q0", q0, f"({model.nq},) finite joint positions")
     if start.shape != (model.nq,) or not np.all(np.isfinite(start)):
         raise InvalidInput("q0", f"got shape {start.shape}", f"({model.nq},) finite joint positions")
@@ -222,9 +222,9 @@ def solve_dls(
     kinematics for a 3-DoF model too (the same iteration; for tests). Returns
     ``(q (nq,), success, iterations, error [m])``.
     """
-    _check_options(tol, max_iter, damping, max_step)
+    _validate_options(tol, max_iter, damping, max_step)
     goal = as_point("target", target)
-    q = _check_start(model, q0)
+    q = _validate_start(model, q0)
     if not 0 <= frame_id < model.nframes:
         raise InvalidInput("frame_id", f"{frame_id!r}", f"a frame index in [0, {model.nframes})")
     kin = _kinematics(model, data, frame_id, damping, general)
@@ -255,10 +255,10 @@ def solve_dls_path(
     ``predict`` at its linear extrapolation q_k-1 ⊕ (q_k-1 ⊖ q_k-2) (about one Newton step per sample instead of
     two on a finely sampled path). One ``pin.Data`` is reused for the whole path.
     """
-    _check_options(tol, max_iter, damping, max_step)
+    _validate_options(tol, max_iter, damping, max_step)
     points = as_points("points", points_base)
     model = arm.model
-    start = _check_start(model, q0)
+    start = _validate_start(model, q0)
     kin = _kinematics(model, model.createData(), arm.tool_frame_id, damping, general)
     n = points.shape[0]
     q = np.empty((n, model.nq))

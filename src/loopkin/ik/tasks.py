@@ -1,5 +1,5 @@
 """IK as tasks on a configuration (after pink's ``Configuration`` and ``Task.compute_error/compute_jacobian``; the
-solvers' kinematics object is ``loopkin.ik.general._Kinematics``).
+solvers' kinematics object is :class:`loopkin.ik.kinematics.TaskKinematics`).
 
 A :class:`ToolTask` says what the tool frame must do along the path and how redundancy is resolved:
 
