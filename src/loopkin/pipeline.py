@@ -213,7 +213,7 @@ def solve_arm(
     if name not in arm.spec.branches:
         raise UnknownBranch("branch", str(name), arm.spec.branches)
     data = scratch_data(arm.model)
-    points = PathPoints(t=samples.t, world=samples.position, base=arm.to_base(samples.position))
+    points = PathPoints(t=samples.t, world=samples.position, arm=arm)
     # IK
     path = stage.solve(arm, task, points, name)
     # Joint motion: q̇, q̈ from the tool's velocity and acceleration in the base frame.

@@ -16,6 +16,7 @@ Example
 
 from __future__ import annotations
 
+import functools
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -55,11 +56,16 @@ class IKPath:
 @dataclass(frozen=True)
 class PathPoints:
     """The samples of a path as the IK stage sees them: ``t`` (N,) [s], ``world`` (N, 3) [m] tool positions in the
-    world frame and ``base`` (N, 3) [m] the same in the arm's base frame."""
+    world frame and (:attr:`base`) the same in the base frame of ``arm``."""
 
     t: FloatArray
     world: FloatArray
-    base: FloatArray
+    arm: Arm
+
+    @functools.cached_property
+    def base(self) -> FloatArray:
+        """(N, 3) [m] the tool positions in the arm's base frame (computed on first use)."""
+        return self.arm.to_base(self.world)
 
 
 def cold_picks(n: int) -> FloatArray:
