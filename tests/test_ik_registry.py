@@ -122,3 +122,25 @@ def test_a_wrong_closed_form_fails_its_checks(toy: Arm, paper_plan) -> None:  # 
         registry.register(FAMILY, family)
     failed = {c.name for c in sol.checks if not c.passed}
     assert {"fk_position", "numerical_ik_warm", "numerical_ik_cold"} <= failed
+
+
+def test_old_import_paths_still_work() -> None:
+    """The names that moved keep their old import paths (README and callers): the same objects."""
+    from loopkin import enforce, errors, joint_motion
+    from loopkin.arms import registry as arms_registry
+    from loopkin.arms import ur_kinematics
+    from loopkin.arms.urdf import load_urdf_arm
+    from loopkin.ik import cold, seeds
+    from loopkin.ik.general import SEED_COUNT, ColdSeeds, cold_seeds, solve_task_cold
+    from loopkin.ik.ur import BRANCHES, URGeometry, branch_of, ur_branches
+    from loopkin.pipeline import IKNotConverged, JointJerk, check_limits
+    from loopkin.robots import load_arm as front_door_load_arm
+    from loopkin.robots import load_urdf_arm as front_door_load_urdf_arm
+
+    assert check_limits is enforce.enforce_joint_limits
+    assert IKNotConverged is errors.IKNotConverged and JointJerk is joint_motion.JointJerk
+    assert solve_task_cold is cold.solve_task_cold and cold_seeds is seeds.cold_seeds
+    assert ColdSeeds is seeds.ColdSeeds and SEED_COUNT == seeds.SEED_COUNT
+    assert ur_branches is ur_kinematics.ur_branches and branch_of is ur_kinematics.branch_of
+    assert BRANCHES == ur_kinematics.BRANCHES and URGeometry is ur_kinematics.URGeometry
+    assert front_door_load_arm is arms_registry.load_arm and front_door_load_urdf_arm is load_urdf_arm
