@@ -133,3 +133,24 @@ def test_gravity_check_catches_a_wrong_torque_stage(monkeypatch, plan, samples):
     monkeypatch.setattr(dynamics, "_pool", lambda model, threads: pin.ModelPool(stale, threads))
     bad = check_gravity(arm.model, arm.model.createData(), q)
     assert not bad.passed and bad.max_error > 1e-3  # [N·m|N] ~0.3 of the gravity torque
+
+
+def test_joint_jerk_from_qdd_against_a_closed_form():
+    """joint_jerk_from_qdd on q̈(t) = (sin 3t, t³) with a break at t = 0.5 s, where the second joint's q̈ jumps by
+    +1 (the sample at the break belongs to the piece before it): q‴ = (3 cos 3t, 3t²) at every sample, one-sided
+    next to the break and the ends (error O(h²) ≈ 1e-9 of the
+    peaks at h = 1e-4 × 0.5 s), and the jump found at the break on the second joint only."""
+    from loopkin.joint_motion import JERK_STEP, joint_jerk_from_qdd
+
+    def qdd_at(times):
+        return np.column_stack([np.sin(3 * times), times**3 + (times > 0.5)])  # the join's value: the left side's
+
+    t = np.linspace(0.0, 1.0, 201)
+    breaks = np.array([0.0, 0.5, 1.0])
+    jj = joint_jerk_from_qdd(t, breaks, 0.5, np.array([0.5]), qdd_at)
+    exact = np.column_stack([3 * np.cos(3 * t), 3 * t**2])
+    h = JERK_STEP * 0.5
+    # Central differences err by h² q⁽⁵⁾/6, one-sided ones by h² q⁽⁵⁾/3: ≤ 27 h²/3 ≈ 2e-8; round-off ~1e-16 / h.
+    np.testing.assert_allclose(jj.jerk, exact, rtol=0, atol=27 * h**2 / 3 + 1e-10)
+    np.testing.assert_allclose(jj.jumps, [[0.0, 1.0]], rtol=0, atol=1e-6)  # q̈ taken 1e-9 × 0.5 s either side
+    assert jj.impulsive.tolist() == [[False, True]]
