@@ -54,8 +54,9 @@ check_limits = enforce_joint_limits
 class ArmSolution:
     """One arm following the plan. ``motion`` holds q, q̇, q̈ (N, nv); ``tau`` (N, nv) [N·m or N];
     ``tool_world`` (N, 3) [m] is Pinocchio's FK of q in the world frame (computed on first use); ``condition``
-    (N,) the position
-    Jacobian's condition number; ``checks`` the cross-checks (empty when not validated)."""
+    (N,) the condition number of the Jacobian the IK stage solved with; ``checks`` the cross-checks (empty when not
+    validated); ``ik`` the IK stage's solver ("analytic" or "numerical"); ``task`` the tool task (None for a closed
+    form on the tool position alone)."""
 
     arm: Arm
     branch: str
