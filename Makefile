@@ -8,7 +8,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.loopkin-installed
 EXTRA  ?= test
 
-.PHONY: demo test lint bench browser clean serve bench-service wrk bench-study
+.PHONY: demo test docs lint bench browser clean serve bench-service wrk bench-study
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -18,8 +18,13 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(BIN)/loopkin demo --out loopkin-demo
 
-test: $(STAMP) browser
+test: $(STAMP) browser docs
 	$(BIN)/python -m pytest
+
+# The documentation site (MkDocs Material, docs/ and mkdocs.yml) into site/: offline, strict (a broken link, a
+# missing anchor or reference fails); the CLI and HTTP references are generated from the code as it builds.
+docs: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 $(BIN)/python -m mkdocs build --strict
 
 # Debian's chromium for the replay test in a real browser; installed only when missing and apt-get is usable.
 browser:
@@ -66,7 +71,7 @@ wrk:
 	else echo "wrk is missing and cannot be installed here (apt-get as root); install it to run bench-service"; exit 1; fi
 
 clean:
-	rm -rf $(VENV) loopkin-demo .pytest_cache .hypothesis .mypy_cache .ruff_cache
+	rm -rf $(VENV) loopkin-demo site .pytest_cache .hypothesis .mypy_cache .ruff_cache
 
 # The tracking study's benchmarks (benchmarks/bench_study.py): per-evaluation cost, LocalCluster 1 and 2 workers
 # against a plain loop and two plain processes over 200 evaluations, worker memory. QUICK=1: 40 evaluations.
