@@ -338,11 +338,52 @@ def fit(
 ) -> Fit:
     """The fastest feasible speed of ``arm`` along ``plan``'s path (any speed: the geometry is what counts).
 
-    ``limits`` default to the arm's; ``samples`` sets the u-grid (:func:`fit_times`); ``refine`` refines the
-    smallest local minima of the sampled bound between their neighbouring samples (scipy's bounded Brent);
-    ``jerk_impulses`` is ``"infeasible"`` (a jerk-limited joint whose acceleration jumps makes every speed
-    infeasible) or ``"ignore"`` (the jerk limit applies between the jumps only); ``ik`` and ``orientation`` (the
-    tool task) as for :func:`~loopkin.pipeline.solve_arm`.
+    Every segment time scales as 1/v, so q̇ = v q′, q̈ = v² q″, joint jerk = v³ q‴ and τ = v² b + g: one solve
+    gives every joint's bound on v in closed form, and the fastest feasible speed is their minimum.
+
+    Parameters
+    ----------
+    plan : Plan
+        The corner or polyline, planned at any speed.
+    arm : Arm
+        From :func:`~loopkin.robots.load_arm` or :func:`~loopkin.arms.urdf.load_urdf_arm`.
+    branch : str, optional
+        IK branch, as for :func:`~loopkin.pipeline.solve_arm`.
+    limits : JointLimits, optional
+        Default the arm's (velocity [rad/s or m/s], acceleration, jerk, effort [N·m or N]).
+    samples : int
+        Size of the u-grid (:func:`fit_times`, default 1500).
+    refine : bool
+        Refine the smallest local minima of the sampled bound between their neighbouring samples (scipy's
+        bounded Brent).
+    jerk_impulses : str
+        ``"infeasible"`` (a jerk-limited joint whose acceleration jumps makes every speed infeasible) or
+        ``"ignore"`` (the jerk limit applies between the jumps only).
+    ik, orientation
+        The IK and the tool task, as for :func:`~loopkin.pipeline.solve_arm`.
+
+    Returns
+    -------
+    Fit
+        ``v_max`` [m/s] (None when no speed is feasible), ``cycle_time`` [s], ``binding`` (joint, quantity, time,
+        value, limit) and the ``utilisation`` of every limit at ``v_max``.
+
+    Raises
+    ------
+    InvalidInput
+        An unknown ``jerk_impulses`` value, too few samples, or an IK the arm does not have for the task.
+    UnreachablePoint, SingularConfiguration, BranchLost
+        As :func:`~loopkin.pipeline.solve_arm`: the path itself is out of reach or singular.
+
+    Examples
+    --------
+    >>> import loopkin
+    >>> from loopkin.feasibility import fit
+    >>> from loopkin.robots import load_arm
+    >>> plan = loopkin.plan_loop((0.5, 0.5, 1), (0.54, 0.53, 1), (0.54, 0.5, 1), v_max=0.25, delta=0.02)
+    >>> fastest = fit(plan, load_arm("scara"))
+    >>> round(fastest.v_max, 5), fastest.binding.joint, fastest.binding.quantity
+    (0.77431, 'theta1', 'effort')
     """
     from scipy.optimize import minimize_scalar
 

@@ -119,10 +119,36 @@ class CornerGeometry:
 def corner_geometry(
     B: Any, M: Any, E: Any, *, delta: float | None = None, radius: float | None = None
 ) -> CornerGeometry:
-    """Fit the loop to the corner B→M→E. Give exactly one of ``delta`` (|MO1| [m]) or ``radius`` (R [m]).
+    """Fit the loop to the corner B→M→E (paper §2.2): its centre, radius, tangent points and local frame.
 
-    Raises :class:`DegenerateCorner` for coincident or collinear points and :class:`InvalidInput` for anything
-    that is not three finite numbers or a finite positive length.
+    Parameters
+    ----------
+    B, M, E : array_like, shape (3,)
+        Start, corner and end point [m], world frame.
+    delta : float, optional
+        Distance |MO1| from M to the loop centre [m], > 0. Give exactly one of ``delta`` and ``radius``.
+    radius : float, optional
+        Loop radius R [m], > 0; then Δ = R / sin(φ/2) with φ the angle BME.
+
+    Returns
+    -------
+    CornerGeometry
+        Points O1, T1, T2 (3,) [m], R, Δ, β, β_b, the segment lengths [m] and the transform ``T`` (4, 4) of Eq. (12).
+
+    Raises
+    ------
+    DegenerateCorner
+        For coincident or collinear points.
+    InvalidInput
+        For anything that is not three finite numbers or a finite positive length, or both or neither of
+        ``delta`` and ``radius``.
+
+    Examples
+    --------
+    >>> from loopkin import corner_geometry
+    >>> g = corner_geometry((0.5, 0.5, 1), (0.54, 0.53, 1), (0.54, 0.5, 1), delta=0.02)
+    >>> g.O1.round(6).tolist(), round(g.R, 8)
+    ([0.548944, 0.547889, 1.0], 0.00894427)
     """
     B, M, E = as_point("B", B), as_point("M", M), as_point("E", E)
     if (delta is None) == (radius is None):

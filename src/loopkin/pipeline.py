@@ -274,17 +274,61 @@ def solve_arm(
 ) -> ArmSolution:
     """Map the planned tool motion to joint motion and torques of ``arm`` and (optionally) cross-check it.
 
-    ``ik``: "analytic" (the arm's closed form: the paper's arms, the UR family with ``fixed`` orientation) or
-    "numerical" (any arm); default analytic where the arm has it for the task. ``orientation``: a mode
-    ("fixed", "axis", "free") or an :class:`Orientation` (mode and world target); default the arm's mode
-    (``free`` below 6 joints, else ``fixed``) with the corner's default target (:func:`corner_orientation`).
+    IK along the path (one branch, continuous), q̇ and q̈ from the task Jacobian and its drift, τ by RNEA, then
+    the cross-checks (FK of the IK, a second IK, finite differences, RNEA against CRBA, the power balance) and the
+    joint limits. Limits and checks see only the given samples: sample every segment densely enough (the CLI
+    requires at least 4 samples on the shortest segment) or a short loop can pass unseen.
 
-    Raises the IK errors (:class:`UnreachablePoint`, :class:`BranchLost`, :class:`SingularConfiguration`) and, with
-    ``enforce_limits``, :class:`JointLimitExceeded` (acceleration, and jerk by :func:`joint_jerk` when the arm has a
-    jerk limit) or :class:`JerkImpulse`. Limits and checks see only the given samples: sample every
-    segment densely enough (the CLI requires at least 4 samples on the shortest segment) or a short loop can pass
-    unseen. ``num_threads`` goes to :func:`~loopkin.dynamics.rnea_torques` (keep 1 in anything concurrent: a
-    service, a sweep).
+    Parameters
+    ----------
+    plan : Plan
+        A plan from :func:`~loopkin.plan_loop` or :func:`~loopkin.paths.polyline.plan_polyline`.
+    samples : CartesianSamples
+        The plan sampled at N times (``plan.sample_uniform(dt)``), arrays (N, 3) [m, m/s, m/s², m/s³].
+    arm : Arm
+        From :func:`~loopkin.robots.load_arm` or :func:`~loopkin.arms.urdf.load_urdf_arm`.
+    branch : str, optional
+        The IK branch to keep (the paper's arms and the UR family); default the arm's (the paper's).
+    validate : bool
+        Run the cross-checks (``checks`` is empty without them).
+    enforce_limits : bool
+        Refuse a motion over a joint limit (position, velocity, acceleration, jerk, effort).
+    ik : str, optional
+        ``"analytic"`` (the arm's closed form: the paper's arms, the UR family with ``fixed`` orientation) or
+        ``"numerical"`` (any arm); default analytic where the arm has it for the task.
+    orientation : str or Orientation, optional
+        A mode (``"fixed"``, ``"axis"``, ``"free"``) or an :class:`Orientation` (mode and world target); default the
+        arm's mode (``free`` below 6 joints, else ``fixed``) with the corner's default target.
+    num_threads : int
+        Threads of :func:`~loopkin.dynamics.rnea_torques` (keep 1 in anything concurrent: a service, a sweep).
+
+    Returns
+    -------
+    ArmSolution
+        ``motion.q``, ``motion.qd``, ``motion.qdd`` (N, nv) [rad or m, /s, /s²], ``tau`` (N, nv) [N·m or N],
+        ``condition`` (N,), ``checks`` (each with ``name``, ``max_error``, ``tolerance``, ``passed``).
+
+    Raises
+    ------
+    UnreachablePoint
+        A sample out of the arm's reach (sample, time, point, how far out).
+    BranchLost, SingularConfiguration
+        The IK branch merges with another, or the task Jacobian's condition number passes 1e6.
+    JointLimitExceeded
+        With ``enforce_limits``: joint, quantity, time, value and limit; :class:`JerkImpulse` where the
+        acceleration jumps on a joint with a jerk limit.
+    InvalidInput
+        An unknown ``ik`` or orientation mode, or an IK the arm does not have for the task.
+
+    Examples
+    --------
+    >>> import loopkin
+    >>> from loopkin.pipeline import solve_arm
+    >>> from loopkin.robots import load_arm
+    >>> plan = loopkin.plan_loop((0.5, 0.5, 1), (0.54, 0.53, 1), (0.54, 0.5, 1), v_max=0.25, delta=0.02)
+    >>> scara = solve_arm(plan, plan.sample_uniform(0.001), load_arm("scara"))
+    >>> scara.motion.q.shape, scara.passed
+    ((815, 3), True)
     """
     spec = arm.spec
     wanted = orientation if isinstance(orientation, Orientation) else Orientation(orientation)

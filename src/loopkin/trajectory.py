@@ -96,7 +96,49 @@ class LoopTrajectory(OnPath):
 
 def plan_loop(B: Any, M: Any, E: Any, *, v_max: float, delta: float | None = None,
               radius: float | None = None) -> LoopTrajectory:  # fmt: skip
-    """Plan the loop trajectory through the corner B→M→E at loop speed ``v_max`` [m/s] (paper §2)."""
+    """Plan the loop trajectory through the corner B→M→E at loop speed ``v_max`` (paper §2).
+
+    The tool starts at rest at B, accelerates along B→M with the paper's 7th-degree law (Eqs. 1–9), runs on past
+    M to T1, round the loop to T2 and back through M at constant speed ``v_max`` (Eqs. 8, 10), and brakes along
+    M→E to rest at E (Eq. 13). Acceleration and jerk are zero at B, at both passes through M and at E.
+
+    Parameters
+    ----------
+    B, M, E : array_like, shape (3,)
+        Start point, corner point and end point [m], world frame. They must make a corner (not collinear,
+        not coincident).
+    v_max : float
+        Loop speed [m/s], > 0: the peak speed on B→M and M→E and the constant speed on the loop.
+    delta : float, optional
+        Distance |MO1| from the corner to the loop centre [m], > 0. Give exactly one of ``delta`` and ``radius``.
+    radius : float, optional
+        Loop radius R [m], > 0, instead of ``delta`` (then Δ = R / sin(φ/2), φ the angle BME).
+
+    Returns
+    -------
+    LoopTrajectory
+        The plan: ``geometry`` (:class:`CornerGeometry`), ``timing`` (:class:`LoopTiming`), and
+        ``sample(t)`` / ``sample_uniform(dt)`` giving :class:`CartesianSamples` with (N, 3) arrays.
+
+    Raises
+    ------
+    DegenerateCorner
+        B, M, E coincide or are collinear (no corner to loop around).
+    InvalidInput
+        A point is not three finite numbers, a length or speed is not finite and positive, both or neither of
+        ``delta`` and ``radius`` are given, or the speed gives times beyond the float range.
+
+    Examples
+    --------
+    The paper's example (Table 1):
+
+    >>> import loopkin
+    >>> plan = loopkin.plan_loop((0.5, 0.5, 1), (0.54, 0.53, 1), (0.54, 0.5, 1), v_max=0.25, delta=0.02)
+    >>> round(plan.geometry.R, 6), round(plan.timing.t_BM, 6), round(plan.timing.t_e, 5)
+    (0.008944, 0.328125, 0.81368)
+    >>> plan.sample_uniform(0.001).position.shape
+    (815, 3)
+    """
     v_max = as_positive("vmax", v_max, "m/s")
     g = corner_geometry(B, M, E, delta=delta, radius=radius)
     try:

@@ -41,12 +41,39 @@ def parsed_models(spec: ArmSpec) -> tuple[pin.Model, pin.GeometryModel]:
 
 
 def load_arm(name: str, base: pin.SE3 | None = None, *, limits: Path | str | LimitsTable | None = None) -> Arm:
-    """Load arm ``name`` mounted on ``base`` (world_from_base; default: the arm's ``default_base``), with the
-    limits of an extra limits file ``limits`` (TOML, :mod:`loopkin.limits`, or a table already read) merged over
-    its own.
+    """Load an arm of the registry, mounted on its default base or on ``base``.
 
     The URDF is parsed once per process; every call returns fresh copies of the models, safe to modify.
-    Raises :class:`UnknownArm` for a bad name and :class:`UnknownFrame` if the URDF lacks the tool frame.
+
+    Parameters
+    ----------
+    name : str
+        A registry name: ``anthropomorphic``, ``scara``, ``cartesian`` (the paper's), ``ur3``, ``ur5``, ``ur10``,
+        ``panda``, ``xarm7``, ``kinova``, ``z1`` (``loopkin arms`` lists them).
+    base : pinocchio.SE3, optional
+        world_from_base placement [m, rad]; default the arm's ``default_base`` (the corner in its workspace).
+    limits : path, str or LimitsTable, optional
+        An extra limits file (TOML, see :mod:`loopkin.limits`) or a table already read, merged over the arm's own
+        limits per joint and quantity.
+
+    Returns
+    -------
+    Arm
+        The Pinocchio model and data, tool frame, base, limits and IK solvers of the arm.
+
+    Raises
+    ------
+    UnknownArm
+        For a name not in the registry (the message lists the names).
+    UnknownFrame
+        If the URDF lacks the tool frame.
+
+    Examples
+    --------
+    >>> from loopkin.robots import load_arm
+    >>> scara = load_arm("scara")
+    >>> scara.model.nq, scara.spec.default_orientation
+    (3, 'free')
     """
     return arm_from_spec(arm_spec(name), base, limits=limits)
 

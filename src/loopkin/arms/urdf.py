@@ -195,7 +195,44 @@ def load_urdf_arm(
     base: pin.SE3 | None = None,
     home: Any = None,
 ) -> Any:
-    """Your own URDF as a loaded :class:`~loopkin.arms.base.Arm` on ``base`` (default: see :func:`urdf_spec`)."""
+    """Your own URDF as a loaded arm, with the numerical IK and the redundancy rule of the registry's arms.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The URDF file. Meshes resolve relative to it and to ``package_dirs``.
+    tool_frame : str
+        The frame that follows the path (a link or frame of the URDF).
+    locked : mapping of str to float, optional
+        Joints to fix, with their values [rad or m] (fingers, rails).
+    package_dirs : sequence of str
+        Folders for ``package://`` mesh paths.
+    base : pinocchio.SE3, optional
+        world_from_base [m, rad]; default: placed so that the home configuration puts the tool at the centre of
+        the paper's corner, turned about the vertical only.
+    home : mapping of str to float, optional
+        Joints of the home configuration [rad or m] (default: the middle of each joint's range).
+
+    Returns
+    -------
+    Arm
+        The loaded arm, named after the file.
+
+    Raises
+    ------
+    UnknownFrame
+        The tool frame is not in the URDF (the message lists the frames).
+    InvalidInput
+        The file cannot be read, a joint to lock is unknown, the chain has a floating or planar joint or is
+        closed.
+
+    Examples
+    --------
+    >>> from loopkin.arms.urdf import load_urdf_arm
+    >>> arm = load_urdf_arm("examples/my_arm.urdf", "tool")  # from the top of a checkout
+    >>> arm.name, arm.model.nv
+    ('my_arm', 6)
+    """
     from loopkin.arms.registry import arm_from_spec
 
     return arm_from_spec(urdf_spec(path, tool_frame, locked, package_dirs, home), base)

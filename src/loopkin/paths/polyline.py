@@ -156,9 +156,51 @@ def plan_polyline(
     clothoid_length: float | None = None,
     jerk_max: float | None = None,
 ) -> PolylinePlan:
-    """Plan the polyline through ``waypoints`` (n ≥ 3, (n, 3) [m]) with ``corners`` (one strategy for all, or one
-    per corner) at speed ``v_max`` [m/s]. Raises :class:`InvalidInput` / :class:`DegenerateCorner` naming the
-    corner or leg that does not work."""
+    """Plan the polyline through ``waypoints`` with a strategy at every corner, at speed ``v_max``.
+
+    Each leg's law follows from the speeds at its ends (the paper's start-up half, braking half, full rest-to-rest
+    profile, or constant speed); loops and blends run at ``v_max``; a stop comes to rest at its corner.
+
+    Parameters
+    ----------
+    waypoints : array_like, shape (n, 3)
+        The polyline's points W0 … W(n−1) [m], world frame, n ≥ 3; corner k is at waypoint Wk.
+    corners : str or sequence of str
+        ``"loop"``, ``"blend"`` or ``"stop"`` for every corner, or one per corner (n − 2 of them).
+    v_max : float
+        Speed on loops and blends and the peak speed of the legs [m/s], > 0.
+    delta, radius : float, optional
+        Loop size: |MO1| or the radius [m] (default Δ = 0.02 m); ``radius`` also sizes blends.
+    tolerance : float, optional
+        Blend size: the largest distance from the corner point [m] (default 0.005 m).
+    transition : str
+        ``"none"`` or ``"clothoid"``: clothoids between straights and arcs, so the acceleration never jumps.
+    clothoid_length : float, optional
+        Clothoid length L [m] (default min(R, RΘ/2)); or ``jerk_max`` [m/s³], the peak jerk on the clothoids.
+    jerk_max : float, optional
+        Peak jerk on the clothoids [m/s³], instead of ``clothoid_length``; must exceed v³/R².
+
+    Returns
+    -------
+    PolylinePlan
+        The plan: ``sample(t)``, ``sample_uniform(dt)``, ``duration`` [s], ``length`` [m], ``acceleration_jumps``,
+        ``with_v_max(v)``; segment names ``leg1`` …, ``c1.arc`` ….
+
+    Raises
+    ------
+    InvalidInput
+        Fewer than three waypoints, an unknown strategy, the wrong number of strategies, a leg too short for its
+        law, a clothoid too long or a jerk bound too low; the message names the corner or leg.
+    DegenerateCorner
+        Consecutive duplicate waypoints, or a loop or blend at a corner whose legs are collinear.
+
+    Examples
+    --------
+    >>> from loopkin.paths.polyline import plan_polyline
+    >>> plan = plan_polyline([(0, 0, 1), (0.1, 0, 1), (0.1, 0.1, 1), (0.2, 0.1, 1)], ["loop", "stop"], v_max=0.1)
+    >>> round(plan.length, 6), len(plan.acceleration_jumps) > 0
+    (0.394928, True)
+    """
     points = as_points("waypoints", waypoints, min_count=3)
     if len(points) > MAX_WAYPOINTS:
         raise InvalidInput("waypoints", f"{len(points)} waypoints", f"at most {MAX_WAYPOINTS}")
