@@ -199,9 +199,10 @@ def test_listens_on_loopback_only_and_answers_the_paper_example(server: Server) 
 
 
 def _readme_requests() -> list[tuple[str, str, list[str], bytes | None, int]]:
-    """The curl commands of the README's service example: method, path, headers, body, and the status the README
-    says (``# 422`` in the line's comment; else 200). Continuation lines are joined; ``> FILE`` ends a command."""
-    text = (Path(__file__).parents[1] / "README.md").read_text()
+    """The curl commands of the docs' service example (docs/howto/service.md, moved from the README): method, path,
+    headers, body, and the status the page says (``# 422`` in the line's comment; else 200). Continuation lines are
+    joined; ``> FILE`` ends a command."""
+    text = (Path(__file__).parents[1] / "docs" / "howto" / "service.md").read_text()
     block = text.split("```sh\nloopkin serve --port 8000")[1].split("```")[0].replace("\\\n", " ")
     requests = []
     for line in block.splitlines():

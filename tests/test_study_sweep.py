@@ -293,11 +293,13 @@ def test_a_task_evaluates_its_points_in_an_empty_context(monkeypatch: pytest.Mon
 
 
 def test_readme_gives_the_worker_settings_for_a_cluster() -> None:
-    """The README's `dask worker` command, read as the shell reads it, sets exactly WORKER_ENVIRONMENT."""
-    readme = (Path(__file__).parents[1] / "README.md").read_text()
-    commands = [c for c in readme.split("```sh\n") if "dask worker tcp://SCHEDULER" in c.split("```")[0]]
-    assert len(commands) == 1, "one sh block with the dask worker command"
-    words = shlex.split(commands[0].split("```")[0].replace("\\\n", " "))
+    """The docs' `dask worker` command (docs/howto/study.md, moved from the README), read as the shell reads it,
+    sets exactly WORKER_ENVIRONMENT."""
+    page = (Path(__file__).parents[1] / "docs" / "howto" / "study.md").read_text()
+    shell = [block.split("```")[0].replace("\\\n", " ") for block in page.split("```sh\n")[1:]]
+    commands = [line for block in shell for line in block.splitlines() if "dask worker tcp://" in line]
+    assert len(commands) == 1, "one dask worker command in the sh blocks"
+    words = shlex.split(commands[0])
     settings = dict(word.split("=", 1) for word in words[: words.index("dask")])
     assert settings == WORKER_ENVIRONMENT
 
