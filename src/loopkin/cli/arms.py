@@ -8,6 +8,7 @@ import json
 from typing import Any
 
 from loopkin.cli.common import ARM_CHOICES, Parsers
+from loopkin.params import ALL_ARMS, ARM_ALIASES, arm_name
 
 ARM_COLUMNS = ("arm", "source", "dof", "tool frame", "ik", "orientation", "limits", "locked")
 
@@ -59,6 +60,7 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(records))
     else:
         print(text_table(ARM_COLUMNS, rows(records)))
+        print("aliases: " + ", ".join(f"{alias} = {name}" for alias, name in ARM_ALIASES.items()))
     return 0
 
 
@@ -66,6 +68,7 @@ def register(commands: Any, parsers: Parsers) -> None:
     arms = commands.add_parser("arms", help="list every arm: DOF, tool frame, limits source, IK solvers")
     arms.add_argument("--json", action="store_true", help="print one JSON list of the arms' records (with --limits: "
                       "the limits table as one JSON object)")  # fmt: skip
-    arms.add_argument("--limits", metavar="ARM", choices=ARM_CHOICES[:-1], help="the joint-limits table of one arm: "
-                      "position, velocity, acceleration, jerk, effort and where each comes from")  # fmt: skip
+    arms.add_argument("--limits", metavar="ARM", type=arm_name, choices=[a for a in ARM_CHOICES if a != ALL_ARMS],
+                      help="the joint-limits table of one arm: position, velocity, acceleration, jerk, effort and "
+                      "where each comes from")  # fmt: skip
     arms.set_defaults(run=run)

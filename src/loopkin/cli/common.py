@@ -12,10 +12,24 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 from loopkin import api
-from loopkin.api import DEFAULT_DT, PAPER_B, PAPER_DELTA, PAPER_E, PAPER_M, PAPER_VMAX, SAMPLES_PER_SEGMENT
-from loopkin.errors import LoopkinError, OutputError, TrajectoryError
+from loopkin.api import SAMPLES_PER_SEGMENT
+from loopkin.errors import InvalidInput, LoopkinError, OutputError, TrajectoryError
+from loopkin.paper import DEFAULT_DT, PAPER_B, PAPER_DELTA, PAPER_E, PAPER_M, PAPER_VMAX
+from loopkin.params import (
+    ALL_ARMS,
+    ARM_ALIASES,
+    ARM_NAMES,
+    NEGATIVE_VALUE,
+    PARAMS,
+    flag,
+    parse_float,
+    parse_floats,
+    parse_whole,
+)
+from loopkin.paths.corners import STRATEGIES
 
-__all__ = ["DEFAULT_DT", "PAPER_B", "PAPER_DELTA", "PAPER_E", "PAPER_M", "PAPER_VMAX", "SAMPLES_PER_SEGMENT"]
+__all__ = ["DEFAULT_DT", "PAPER_B", "PAPER_DELTA", "PAPER_E", "PAPER_M", "PAPER_VMAX", "SAMPLES_PER_SEGMENT",
+           "parse_whole"]  # fmt: skip
 
 #: Exit statuses (README, "Exit codes"): success; a cross-check failed or the motion is infeasible (a joint limit
 #: exceeded, a point unreachable, a singular configuration, a branch lost); bad input or usage; interrupted.
@@ -23,54 +37,33 @@ EXIT_OK = 0
 EXIT_FAILED = 1
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
-#: The paper's three, the example-robot-data arms (names as in loopkin.arms.erd), and "all" (the paper's three).
-ARM_CHOICES = ("anthropomorphic", "scara", "cartesian", "ur3", "ur5", "ur10", "panda", "xarm7", "kinova", "z1",
-               api.ALL_ARMS)  # fmt: skip
+#: ``--arm``'s choices: every registry name, its aliases, and "all" (the paper's three); from the parameter table.
+ARM_CHOICES = (*ARM_NAMES, *ARM_ALIASES, ALL_ARMS)
 
-#: API parameter names → the CLI's options. The library's messages name parameters (``vmax``); the CLI shows its
+#: API parameter names → the CLI's options: every row of the parameter table (:mod:`loopkin.params`), and the
+#: options that are not request parameters. The library's messages name parameters (``vmax``); the CLI shows its
 #: options instead (the subject of a message) or beside a hint (``related`` parameters).
 FLAGS = {
-    "B": "--B",
-    "M": "--M",
-    "E": "--E",
-    "delta": "--delta",
-    "radius": "--radius",
-    "vmax": "--vmax",
-    "dt": "--dt",
-    "arm": "--arm",
-    "branch": "--branch",
-    "base": "--base",
+    # start_time: the bag writer's message gives nanoseconds, where --start-time takes seconds; it keeps its name.
+    **{name: param.flag for name, param in PARAMS.items() if name != "start_time"},
     "limits": "--limits",
     "csv": "--csv",
     "html": "--html",
     "out": "--out",
     "force": "--force",
     "resume": "--resume",
-    "slowdown": "--slowdown",
     "zmq_url": "--zmq-url",
     "request_timeout": "--request-timeout",
     "view": "--view",
     "at": "--at",
     "path": "--B/--M/--E",
-    "transition": "--transition",
     "corner": "--corner",
-    "orientation": "--orientation",
-    "tool_rpy": "--tool-rpy",
-    "ik": "--ik",
     "urdf": "--urdf",
     "tool_frame": "--tool-frame",
     "lock": "--lock",
     "hold": "--hold",
     "home": "--home",
-    "strategies": "--strategies",
-    "radii": "--radii",
     "radius_figure": "--radius-figure",
-    "objective": "--objective",
-    "reach": "--reach",
-    "yaw_range": "--yaw-range",
-    "seed": "--seed",
-    "maxiter": "--maxiter",
-    "popsize": "--popsize",
 }
 
 
@@ -123,18 +116,15 @@ def report_failures(command: str, failures: Sequence[LoopkinError]) -> None:
         print(error_message(command, error), file=sys.stderr)
 
 
-#: One number as Python's float() reads it, for options whose value starts with a minus sign.
-_NUMBER = r"[-+]?(?:\d+\.?\d*(?:[eE][-+]?\d+)?|\.\d+(?:[eE][-+]?\d+)?|inf|nan|infinity)"
-
-
 class Parser(argparse.ArgumentParser):
-    """An argparse parser whose errors are one line on stderr and exit status 2, and that reads ``-0.1,0.2,1`` (a
-    list of numbers with a leading minus) as an option's value, not as an option."""
+    """An argparse parser whose errors are one line on stderr and exit status 2, and that reads every value that
+    starts with a minus sign and a number (``-0.1,0.2,1``, ``-0.1,0.4,0.9;0.5,0.5,1;…``, ``-1:1:3``) as an option's
+    value, not as an option (:data:`loopkin.params.NEGATIVE_VALUE`)."""
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         kwargs.setdefault("formatter_class", HelpFormatter)
         super().__init__(*args, **kwargs)
-        self._negative_number_matcher = re.compile(rf"^-{_NUMBER}(?:,\s*{_NUMBER})*$", re.IGNORECASE)
+        self._negative_number_matcher = NEGATIVE_VALUE
 
     def error(self, message: str) -> NoReturn:
         self.exit(EXIT_USAGE, one_line(f"{self.prog}: error: {message}") + "\n")
@@ -166,25 +156,11 @@ class HelpFormatter(argparse.HelpFormatter):
 
 def parse_numbers(text: str, counts: tuple[int, ...], expected: str) -> tuple[float, ...]:
     """Comma-separated floats, as many as one of ``counts``; else an argparse error naming what was ``expected``."""
-    try:
-        values = tuple(float(p) for p in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not numbers; expected {expected}") from None
-    if len(values) not in counts:
-        raise argparse.ArgumentTypeError(f"{text!r} has {len(values)} values; expected {expected}")
-    return values
+    return parse_floats(text, counts, expected)
 
 
 def parse_point(text: str) -> tuple[float, ...]:
-    return parse_numbers(text, (3,), "three numbers X,Y,Z in metres")
-
-
-def parse_base(text: str) -> tuple[float, ...]:
-    return parse_numbers(text, (3, 4, 6), "X,Y,Z or X,Y,Z,YAW or X,Y,Z,ROLL,PITCH,YAW (m, rad)")
-
-
-def parse_rpy(text: str) -> tuple[float, ...]:
-    return parse_numbers(text, (3,), "three angles ROLL,PITCH,YAW in radians")
+    return parse_floats(text, (3,), "three numbers X,Y,Z in metres")
 
 
 def parse_lock(text: str) -> tuple[str, float]:
@@ -198,123 +174,43 @@ def parse_lock(text: str) -> tuple[str, float]:
     return name, number
 
 
-def parse_whole(
-    text: str,
-    minimum: int | None = None,
-    maximum: int | None = None,
-    *,
-    noun: str = "a whole number",
-    below: str = " is too few; expected",
-) -> int:
-    """An integer, ≥ ``minimum`` and ≤ ``maximum`` where given; else an argparse error: ``'TEXT' is not {noun}``,
-    with both bounds ``'TEXT' is out of range; expected MIN to MAX``, else ``'TEXT'{below} at least MIN``. (A range
-    the command checks itself, with its own words, is left to it: no bounds.)"""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not {noun}") from None
-    if minimum is not None and maximum is not None:
-        if not minimum <= value <= maximum:
-            raise argparse.ArgumentTypeError(f"{text!r} is out of range; expected {minimum} to {maximum}")
-    elif minimum is not None and value < minimum:
-        raise argparse.ArgumentTypeError(f"{text!r}{below} at least {minimum}")
-    return value
-
-
 def parse_number(text: str) -> float:
-    try:
-        return float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-
-
-def parse_waypoints(text: str) -> tuple[tuple[float, ...], ...]:
-    """``X,Y,Z;X,Y,Z;…`` as points (at least three)."""
-    points = tuple(parse_numbers(p, (3,), "X,Y,Z;X,Y,Z;… (three numbers per waypoint, in metres)")
-                   for p in text.split(";") if p.strip())  # fmt: skip
-    if len(points) < 3:
-        raise argparse.ArgumentTypeError(f"{text!r} has {len(points)} waypoint(s); expected at least 3")
-    return points
-
-
-def parse_strategies(text: str) -> tuple[str, ...]:
-    """``loop,stop,blend,…``: one corner strategy each."""
-    from loopkin.paths.corners import STRATEGIES
-
-    names = tuple(p.strip() for p in text.split(","))
-    for name in names:
-        if name not in STRATEGIES:
-            raise argparse.ArgumentTypeError(f"{name!r} is not a corner strategy; expected {', '.join(STRATEGIES)}")
-    return names
+    return parse_float(text)
 
 
 def plan_options() -> Parser:
-    """The options every command that plans a path shares (``parents=`` of each sub-parser)."""
+    """The options every command that plans a path shares (``parents=`` of each sub-parser), from the parameter
+    table (:mod:`loopkin.params`)."""
     options = Parser(add_help=False)
     group = options.add_argument_group("plan (defaults: the paper's example, Table 1)")
-    group.add_argument("--B", type=parse_point, default=PAPER_B, metavar="X,Y,Z", help="start point B [m]")
-    group.add_argument("--M", type=parse_point, default=PAPER_M, metavar="X,Y,Z", help="corner point M [m]")
-    group.add_argument("--E", type=parse_point, default=PAPER_E, metavar="X,Y,Z", help="end point E [m]")
+    for name in ("B", "M", "E"):
+        PARAMS[name].add_to(group)
     size = group.add_mutually_exclusive_group()
-    size.add_argument(
-        "--delta", type=parse_number, metavar="D", help=f"distance M to loop centre O1 [m] (default {PAPER_DELTA})"
-    )
-    size.add_argument("--radius", type=parse_number, metavar="R", help="loop radius [m], instead of --delta")
-    group.add_argument("--vmax", type=parse_number, default=PAPER_VMAX, metavar="V", help="loop speed v_max [m/s]")
-    group.add_argument("--dt", type=parse_number, default=DEFAULT_DT, metavar="DT", help="sample period [s]")
+    PARAMS["delta"].add_to(size)
+    PARAMS["radius"].add_to(size)
+    PARAMS["vmax"].add_to(group)
+    PARAMS["dt"].add_to(group)
     poly = options.add_argument_group("polylines (instead of B, M, E; see the README, 'Paths')")
-    poly.add_argument(
-        "--waypoints",
-        type=parse_waypoints,
-        metavar="X,Y,Z;X,Y,Z;…",
-        help="the path's waypoints [m], at least three (use --waypoints=… when the first is negative)",
-    )
+    PARAMS["waypoints"].add_to(poly)
     which = poly.add_mutually_exclusive_group()
-    which.add_argument(
-        "--corner", choices=("loop", "blend", "stop"), help="the strategy at every corner (default loop)"
-    )
-    which.add_argument("--corners", type=parse_strategies, metavar="S,S,…", help="one strategy per corner, in order")
-    poly.add_argument(
-        "--tolerance",
-        type=parse_number,
-        metavar="EPS",
-        help="blend size: largest distance from the corner point [m] (default 0.005), or --radius",
-    )
-    poly.add_argument(
-        "--transition",
-        choices=("none", "clothoid"),
-        default="none",
-        help="clothoids between straights and arcs of loops and blends (default none)",
-    )
+    which.add_argument("--corner", choices=STRATEGIES,
+                       help="the strategy at every corner (default loop)")  # fmt: skip
+    PARAMS["corners"].add_to(which, default=None, help="one strategy per corner, in order")
+    PARAMS["tolerance"].add_to(poly, help="blend size: largest distance from the corner point [m] (default 0.005), "
+                               "or --radius")  # fmt: skip
+    PARAMS["transition"].add_to(poly)
     length = poly.add_mutually_exclusive_group()
-    length.add_argument("--clothoid-length", type=parse_number, metavar="L", help="clothoid length [m] "
-                        "(default min(R, R·Θ/2))")  # fmt: skip
-    length.add_argument("--jerk-max", type=parse_number, metavar="J", help="peak jerk on the clothoids [m/s³], "
-                        "instead of --clothoid-length")  # fmt: skip
+    PARAMS["clothoid_length"].add_to(length)
+    PARAMS["jerk_max"].add_to(length)
     return options
 
 
 def arm_options() -> Parser:
-    """The options every command that solves arms shares."""
+    """The options every command that solves arms shares, from the parameter table (:mod:`loopkin.params`)."""
     options = Parser(add_help=False)
     group = options.add_argument_group("arms")
-    group.add_argument(
-        "--arm",
-        choices=ARM_CHOICES,
-        default=api.ALL_ARMS,
-        help="which arm (default: all = the paper's three, side by side; `loopkin arms` lists them)",
-    )
-    group.add_argument("--branch", metavar="NAME", help="IK branch to keep along the path (default: the paper's, "
-                       "or the home pose's)")  # fmt: skip
-    group.add_argument("--base", type=parse_base, metavar="X,Y,Z[,YAW|,R,P,Y]", help="base position [m] and turn "
-                       "about z, or roll, pitch, yaw [rad] (one arm; default: the arm's default base)")  # fmt: skip
-    group.add_argument("--ik", choices=("analytic", "numerical"), help="IK solver (one arm; default: the closed "
-                       "form where the arm has one for the task)")  # fmt: skip
-    group.add_argument("--orientation", choices=("fixed", "axis", "free"), help="tool task: hold the orientation "
-                       "(default for >= 6 joints), only the tool z axis, or position only (one arm)")  # fmt: skip
-    group.add_argument("--tool-rpy", type=parse_rpy, metavar="R,P,Y", help="tool orientation to hold, roll, pitch, "
-                       "yaw [rad] in the world frame (default: z against the corner's upward normal, x along "
-                       "B->M)")  # fmt: skip
+    for name in ("arm", "branch", "base", "ik", "orientation", "tool_rpy"):
+        PARAMS[name].add_to(group)
     own = options.add_argument_group("your own arm")
     own.add_argument("--urdf", type=Path, metavar="PATH", help="a fixed-base serial arm's URDF (instead of --arm)")
     own.add_argument("--tool-frame", metavar="NAME", help="the URDF's tool frame (link or frame name)")
@@ -337,7 +233,7 @@ def arm_options() -> Parser:
 
 def plan_request(args: argparse.Namespace) -> api.PlanRequest:
     """The path options as the service layer's request."""
-    corners = args.corners if args.corners is not None else (args.corner or "loop")
+    corners = args.corners if args.corners is not None else args.corner  # None: not given (the loop)
     return api.PlanRequest(B=args.B, M=args.M, E=args.E, delta=args.delta, radius=args.radius, vmax=args.vmax,
                            dt=args.dt, waypoints=args.waypoints, corners=corners, tolerance=args.tolerance,
                            transition=args.transition, clothoid_length=args.clothoid_length,
@@ -357,6 +253,21 @@ def arms_from_args(args: argparse.Namespace, *, csv_holds_one_arm: bool = True) 
     except InvalidInput as error:
         raise _as_options(error) from None
     return request.load_arms()
+
+
+def in_option_words(error: InvalidInput) -> InvalidInput:
+    """``error`` (a rule of :mod:`loopkin.api` that names its parameter and ``related`` ones in what would be
+    valid) with those names written as the CLI's options: ``rate HZ with format csv`` → ``--rate HZ with --format
+    csv``."""
+    valid = error.valid
+    for name in (error.parameter, *error.related):
+        if name is not None:
+            valid = re.sub(rf"(?<![\w-]){re.escape(name)}\b", flag(name), valid)
+    problem = error.problem
+    for name in (error.parameter, *error.related):
+        if name is not None:
+            problem = re.sub(rf"^{re.escape(name)}\b", flag(name), problem)
+    return InvalidInput(str(error.parameter), problem, valid)
 
 
 def _as_options(error: Any) -> Any:
@@ -397,6 +308,12 @@ def solve_all(args: argparse.Namespace, *, validate: bool = True, keep_going: bo
     """Plan, then solve every arm ``--arm`` names (one, or all) with the service layer's rules; ``--csv`` (where
     the command has it) holds one arm. ``keep_going``: an arm whose motion is infeasible goes into the result's
     ``failed`` instead of stopping the others."""
+    return api.solve(checked_request(args, validate=validate), keep_going=keep_going)
+
+
+def checked_request(args: argparse.Namespace, *, validate: bool = True) -> api.SolveRequest:
+    """:func:`solve_request`, its rules checked (:meth:`loopkin.api.SolveRequest.check`; ``--csv``, where the
+    command has it, holds one arm) and refused in the CLI's words."""
     from loopkin.errors import InvalidInput
 
     request = solve_request(args, validate=validate)
@@ -406,7 +323,7 @@ def solve_all(args: argparse.Namespace, *, validate: bool = True, keep_going: bo
             request.require_one_arm("csv", "one CSV file holds one arm")
     except InvalidInput as error:  # the service layer names parameters; here they are options
         raise _as_options(error) from None
-    return api.solve(request, keep_going=keep_going)
+    return request
 
 
 def checks_table(solutions: Sequence[Any]) -> str:

@@ -8,28 +8,13 @@ import json
 from pathlib import Path
 from typing import Any
 
-from loopkin.cli.common import Parsers, arms_from_args, parse_numbers, solve_request
+from loopkin.cli.common import Parsers, arms_from_args, solve_request
 from loopkin.cli.fit import add_fit_options
-
-
-def parse_strategies(text: str) -> tuple[str, ...]:
-    from loopkin.feasibility import STRATEGIES
-
-    names = tuple(p.strip() for p in text.split(",") if p.strip())
-    for name in names:
-        if name not in STRATEGIES:
-            raise argparse.ArgumentTypeError(f"{name!r} is not a corner strategy; expected {', '.join(STRATEGIES)}")
-    if not names:
-        raise argparse.ArgumentTypeError("no strategy given; expected e.g. loop,blend,stop")
-    return names
-
-
-def parse_radii(text: str) -> tuple[float, ...]:
-    return parse_numbers(text, tuple(range(1, 101)), "1 to 100 radii R1,R2,… in metres")
-
+from loopkin.params import PARAMS
 
 # The strategies' own options (--tolerance for blends, --clothoid-length / --jerk-max for the clothoid loop) are the
-# plan options of issue 11; --corner, --corners and --transition are refused: --strategies says which to compare.
+# plan options of issue 11; --corner, --corners and --transition are refused by loopkin.api.compare (its one rule):
+# --strategies says which to compare.
 
 
 def run(args: argparse.Namespace) -> int:
@@ -39,15 +24,10 @@ def run(args: argparse.Namespace) -> int:
     from loopkin.output.files import atomic_write
     from loopkin.output.plots import save_figure
 
-    for option in ("corner", "corners"):
-        if getattr(args, option, None) is not None:
-            raise InvalidInput(option, "compare plans every strategy itself", "--strategies S,S,… instead")
-    if getattr(args, "transition", "none") != "none":
-        raise InvalidInput("transition", "compare plans every strategy itself", "--strategies clothoid_loop,…")
     arms = arms_from_args(args, csv_holds_one_arm=False)  # the table holds every arm
     try:
         answer = api.compare(solve_request(args), strategies=args.strategies, radii=args.radii,
-                             sweep=args.radius_figure is not None, samples=args.samples,
+                             sweep=args.radius_figure is not None, fit_samples=args.fit_samples,
                              jerk_impulses=args.jerk_impulses, arms=arms)  # fmt: skip
     except InvalidInput as error:
         if error.parameter == "radii" and args.radii is None:  # the sweep was asked for by --radius-figure
@@ -76,16 +56,12 @@ def run(args: argparse.Namespace) -> int:
 
 
 def register(commands: Any, parsers: Parsers) -> None:
-    from loopkin.feasibility import STRATEGIES
-
     compare = commands.add_parser("compare", parents=[parsers.plan, parsers.arm],
                                   help="corner strategies at their fastest feasible speed and at --vmax")  # fmt: skip
     add_fit_options(compare)
     group = compare.add_argument_group("compare")
-    group.add_argument("--strategies", type=parse_strategies, default=STRATEGIES, metavar="S,S,…",
-                       help=f"corner strategies to compare (default all: {','.join(STRATEGIES)})")  # fmt: skip
-    group.add_argument("--radii", type=parse_radii, metavar="R,R,…",
-                       help="loop radii [m] for the radius sweep (default 9, 0.25 to 4 × the plan's R)")  # fmt: skip
+    PARAMS["strategies"].add_to(group)
+    PARAMS["radii"].add_to(group)
     group.add_argument("--csv", type=Path, metavar="PATH", help="write the table as CSV")
     group.add_argument("--figure", type=Path, metavar="PNG", help="write cycle time vs corner deviation")
     group.add_argument("--radius-figure", type=Path, metavar="PNG", help="write v_max and cycle time vs loop radius")

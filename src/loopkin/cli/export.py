@@ -11,11 +11,11 @@ from __future__ import annotations
 import argparse
 import sys
 from decimal import Decimal, InvalidOperation
-from math import inf
 from pathlib import Path
 from typing import Any
 
-from loopkin.cli.common import Parsers, parse_number, solve_all
+from loopkin.api.export import check_export
+from loopkin.cli.common import Parsers, parse_number, solve_request
 
 
 def parse_start_time(text: str) -> int:
@@ -30,58 +30,25 @@ def parse_start_time(text: str) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Solve and write by :func:`loopkin.api.export.export_to` (the rules of every front end)."""
+    from loopkin.api.export import ChecksFailed, export_to
+    from loopkin.cli.common import checked_request, error_message, in_option_words
     from loopkin.errors import InvalidInput
-    from loopkin.output.export import resample, same_solver
-    from loopkin.output.export.urscript import SERVO_PERIOD, UR_DH, check_ur_conventions
 
-    if args.arm == "all":
-        raise InvalidInput("arm", "an export holds one arm", "--arm NAME")
-    if args.rate is not None and args.format != "csv":
-        raise InvalidInput("rate", f"--rate does not apply to {args.format}", "--rate together with --format csv")
-    if args.format == "csv" and args.rate is None:
-        raise InvalidInput("rate", "the CSV needs a controller rate", "--rate HZ with --format csv")
-    if args.start_time is not None and args.format != "rosbag":
-        raise InvalidInput("start_time", f"--start-time does not apply to {args.format}",
-                           "--start-time together with --format rosbag")  # fmt: skip
-    if args.format == "urscript" and args.arm not in UR_DH:
-        raise InvalidInput("arm", f"URScript runs on UR arms only, not {args.arm}", f"--arm one of {', '.join(UR_DH)}")
-    result = solve_all(args)
-    plan, [solution] = result.trajectory, result.solutions
-    arm = solution.arm
-    if not solution.passed:
-        failed = ", ".join(c.name for c in solution.checks if not c.passed)
-        print(f"loopkin export: error: {arm.name} failed the checks {failed} (see loopkin solve); nothing written",
-              file=sys.stderr)  # fmt: skip
+    try:
+        check_export(solve_request(args), args.format, rate=args.rate, start_time=args.start_time)
+    except InvalidInput as error:
+        raise in_option_words(error) from None
+    request = checked_request(args)  # the arm options checked in the CLI's words
+    try:
+        result = export_to(args.out, request, args.format, rate=args.rate, start_time=args.start_time,
+                           lookahead_time=args.lookahead_time, gain=args.gain, overwrite=args.force)  # fmt: skip
+    except ChecksFailed as error:
+        print(error_message("export", error), file=sys.stderr)
         return 1
-    solve = same_solver(plan, solution)
-
-    if args.format == "rosbag":
-        from loopkin.output.export.rosbag import DEFAULT_START_NS, write_rosbag
-
-        start_ns = DEFAULT_START_NS if args.start_time is None else args.start_time
-        path = write_rosbag(args.out, solution, start_ns=start_ns, overwrite=args.force)
-        n = len(solution.motion)
-        print(f"rosbag2 (MCAP) written to {path}/: 1 JointTrajectory ({n} points), 1 Path ({n} poses), {n} "
-              f"JointState; plan time 0 at {start_ns} ns")  # fmt: skip
-    elif args.format == "urscript":
-        from loopkin.output.export.urscript import ServoParameters, write_urscript
-
-        check_ur_conventions(arm.name, arm.model, arm.joint_names, arm.name)  # before the second solve
-        servo = ServoParameters(lookahead_time=args.lookahead_time, gain=args.gain)
-        resampled = resample(plan, solve, SERVO_PERIOD)
-        path = write_urscript(args.out, resampled, ur=arm.name, servo=servo, overwrite=args.force)
-        print(f"URScript written to {path}: movej to the start, {len(resampled.motion) - 1} servoj targets every "
-              f"{SERVO_PERIOD:g} s (lookahead_time {servo.lookahead_time:g} s, gain {servo.gain:g})")  # fmt: skip
-        unknown = [name for name, a in zip(arm.limits.names, arm.limits.acceleration, strict=True) if a == inf]
-        if unknown:
-            print(f"note: no acceleration limit is known for {', '.join(unknown)} (not checked; give one with "
-                  "--limits FILE)")  # fmt: skip
-    else:
-        from loopkin.output.export.rate_csv import rate_period, write_rate_csv
-
-        resampled = resample(plan, solve, rate_period(args.rate))
-        path = write_rate_csv(args.out, resampled, overwrite=args.force)
-        print(f"{len(resampled.motion)} samples at {args.rate:g} Hz written to {path}")
+    print(result.summary)
+    for note in result.notes:
+        print(note)
     return 0
 
 

@@ -6,21 +6,15 @@ import argparse
 import json
 from typing import Any
 
-from loopkin.cli.common import Parsers, arms_from_args, parse_whole, solve_request
-
-
-def positive_int(text: str) -> int:
-    return parse_whole(text, 10)
+from loopkin.cli.common import Parsers, arms_from_args, solve_request
+from loopkin.params import PARAMS
 
 
 def add_fit_options(parser: Any) -> None:
-    """The options of the speed fit, shared by fit, place and compare."""
+    """The options of the speed fit, shared by fit and compare (``--fit-samples``, old spelling ``--samples``)."""
     group = parser.add_argument_group("fit")
-    group.add_argument("--samples", type=positive_int, default=1500, metavar="N",
-                       help="samples along the path for the closed-form bounds (default 1500)")  # fmt: skip
-    group.add_argument("--jerk-impulses", choices=("infeasible", "ignore"), default="infeasible",
-                       help="where acceleration jumps and a joint has a jerk limit: no speed is feasible (default), "
-                       "or apply the jerk limit between the jumps only")  # fmt: skip
+    PARAMS["fit_samples"].add_to(group)
+    PARAMS["jerk_impulses"].add_to(group)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -28,7 +22,7 @@ def run(args: argparse.Namespace) -> int:
     from loopkin.output.feasibility import fit_text
 
     arms = arms_from_args(args)  # the arm options checked in the CLI's words
-    fits = api.fit(solve_request(args), samples=args.samples, jerk_impulses=args.jerk_impulses, arms=arms)
+    fits = api.fit(solve_request(args), fit_samples=args.fit_samples, jerk_impulses=args.jerk_impulses, arms=arms)
     if args.json:
         records = [f.record() for f in fits]
         print(json.dumps(records if args.arm == "all" and args.urdf is None else records[0]))

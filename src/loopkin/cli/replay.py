@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from loopkin.cli.common import Parsers, emit, parse_number, solve_all
+from loopkin.params import PARAMS
 
 
 def run(args: argparse.Namespace) -> int:
@@ -31,8 +32,7 @@ def run(args: argparse.Namespace) -> int:
 def register(commands: Any, parsers: Parsers) -> None:
     replay = commands.add_parser("replay", parents=[parsers.plan, parsers.arm], help="replay the motion in meshcat")
     replay.add_argument("--html", type=Path, metavar="PATH", help="write a self-contained HTML file instead")
-    replay.add_argument("--slowdown", type=parse_number, default=1.0, metavar="K",
-                        help="play K times slower than real time (2: half speed)")  # fmt: skip
+    PARAMS["slowdown"].add_to(replay)
     replay.add_argument("--view", default="scene", metavar="NAME",
                         help="camera preset shown first: scene or loop-<arm> (a button for each)")  # fmt: skip
     replay.add_argument("--at", type=parse_number, default=None, metavar="S",

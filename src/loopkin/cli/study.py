@@ -10,6 +10,7 @@ from typing import Any
 
 from loopkin.cli.common import ARM_CHOICES, PAPER_B, PAPER_E, PAPER_M, Parsers, parse_number, parse_point, parse_whole
 from loopkin.errors import InvalidInput
+from loopkin.params import parse_swept
 
 #: The default sweep: loop radius 4-24 mm (the paper's is 9 mm), speed 0.15-0.45 m/s (the paper's 0.25),
 #: stiffness ×0.25, ×1, ×4 the default drives'.
@@ -18,20 +19,18 @@ DEFAULT_VMAX = "0.15:0.45:4"
 DEFAULT_STIFFNESS = "0.25,1,4"
 
 
-def _range(text: str) -> tuple[float, ...]:
-    from loopkin.study.sweep import parse_range
-
-    try:
-        return parse_range("range", text)
-    except InvalidInput as error:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected {error.valid}") from None
+def _positive_values(text: str) -> tuple[float, ...]:
+    """A swept option's values (:func:`loopkin.params.parse_swept`: ``a,b,c`` or ``start:stop:count``), each a
+    finite number > 0."""
+    values = parse_swept(text, "A,B,C or START:STOP:COUNT (COUNT ≥ 2 values from START to STOP) or one number")
+    if not all(math.isfinite(v) and v > 0 for v in values):
+        raise argparse.ArgumentTypeError(f"{text!r} gives {values}: expected positive finite values")
+    return values
 
 
 def _factors(text: str) -> tuple[float, ...]:
-    try:
-        values = tuple(float(p) for p in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not comma-separated numbers (inf for rigid)") from None
+    """Stiffness factors, in the same list syntax as every swept option: each > 0 (inf: rigid), distinct."""
+    values = parse_swept(text, "K1,K2,… or START:STOP:COUNT (inf for rigid)")
     if not all(v > 0 and not math.isnan(v) for v in values) or len(set(values)) != len(values):
         raise argparse.ArgumentTypeError(f"{text!r}: expected distinct stiffness factors > 0 (inf for rigid)")
     return values
@@ -86,11 +85,17 @@ def register(commands: Any, parsers: Parsers) -> None:
     )
     tracking.add_argument("--arm", choices=ARM_CHOICES, default="all",
                           help="arm to sweep (default all: the paper's three arms)")  # fmt: skip
-    tracking.add_argument("--radius", type=_range, default=_range(DEFAULT_RADIUS), metavar="A:B:N",
-                          help=f"loop radii [m], N values from A to B (default {DEFAULT_RADIUS})")  # fmt: skip
-    tracking.add_argument("--vmax", type=_range, default=_range(DEFAULT_VMAX), metavar="A:B:N",
-                          help=f"loop speeds [m/s] (default {DEFAULT_VMAX})")  # fmt: skip
-    tracking.add_argument("--stiffness", type=_factors, default=_factors(DEFAULT_STIFFNESS), metavar="K1,K2,…",
+    tracking.add_argument("--radius", type=_positive_values, default=_positive_values(DEFAULT_RADIUS),
+                          metavar="A,B,…|A:B:N", help="loop radii [m]: a list, or N values from A to B "
+                          f"(default {DEFAULT_RADIUS})")  # fmt: skip
+    tracking.add_argument(
+        "--vmax",
+        type=_positive_values,
+        default=_positive_values(DEFAULT_VMAX),
+        metavar="A,B,…|A:B:N",
+        help=f"loop speeds [m/s], as --radius (default {DEFAULT_VMAX})",
+    )
+    tracking.add_argument("--stiffness", type=_factors, default=_factors(DEFAULT_STIFFNESS), metavar="K1,K2,…|A:B:N",
                           help="factors on each arm's default drive stiffness, inf = rigid reference "
                           f"(default {DEFAULT_STIFFNESS})")  # fmt: skip
     tracking.add_argument("--B", type=parse_point, default=PAPER_B, metavar="X,Y,Z", help="start point B [m]")

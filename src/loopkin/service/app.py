@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Awaitable, Callable, Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from functools import partial
 from typing import Any, TypeVar
@@ -26,7 +26,7 @@ from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from loopkin import __version__, api
 from loopkin.errors import InvalidInput, LoopkinError, TooManySamples
-from loopkin.service import models
+from loopkin.service import export_route, models
 
 #: The most samples one request may ask for (per arm): 100 s of motion at dt = 1 ms. A request beyond it gets 413.
 MAX_SAMPLES = 100_000
@@ -314,6 +314,7 @@ ROUTES = (
     "POST /compare",
     "POST /place",
     "POST /replay",
+    "POST /export",
     "GET /docs",
     "GET /openapi.json",
 )
@@ -343,6 +344,7 @@ def create_app(engine: Engine | None = None) -> FastAPI:
     app.add_exception_handler(LoopkinError, _loopkin_error)
     app.add_exception_handler(RequestValidationError, _validation_error)
     app.add_exception_handler(StarletteHTTPException, _http_error)
+    export_route.add_to(app)
     app.add_middleware(BodyLimit, max_bytes=MAX_BODY_BYTES)
     app.add_middleware(HostRequired)  # added last: runs first
 
@@ -430,11 +432,11 @@ def create_app(engine: Engine | None = None) -> FastAPI:
             raise _one_arm()
 
         def work() -> bytes:
-            (result,) = api.fit(fit_request, samples=body.fit_samples, jerk_impulses=body.jerk_impulses,
+            (result,) = api.fit(fit_request, fit_samples=body.fit_samples, jerk_impulses=body.jerk_impulses,
                                 max_samples=MAX_SAMPLES, load=engine.load)  # fmt: skip
             return dumps(result.record())
 
-        return await _fit_samples_named(engine.run(work))
+        return Response(await engine.run(work), media_type=JSON)
 
     @app.post("/compare", response_model=models.CompareResponse, responses=_ERRORS)
     async def compare(body: models.CompareBody) -> Response:
@@ -443,16 +445,14 @@ def create_app(engine: Engine | None = None) -> FastAPI:
         cycle time, deviation from the corner, tool and joint acceleration and jerk, jumps, torque, energy; with
         ``radii`` or ``radius_sweep``, the loop's fastest speed and cycle time against its radius."""
         request = body.solve_request()
-        if "corners" in body.model_fields_set:  # the body's default is the paper's loop: refuse it only if sent
-            raise InvalidInput("corners", "compare plans every strategy itself", "strategies [S, …] instead")
 
         def work() -> bytes:
             result = api.compare(request, strategies=body.strategies, radii=body.radii, sweep=body.radius_sweep,
-                                 samples=body.fit_samples, jerk_impulses=body.jerk_impulses,
+                                 fit_samples=body.fit_samples, jerk_impulses=body.jerk_impulses,
                                  max_samples=MAX_SAMPLES, load=engine.load)  # fmt: skip
             return dumps(result.record())
 
-        return await _fit_samples_named(engine.run(work))
+        return Response(await engine.run(work), media_type=JSON)
 
     @app.post("/place", response_model=models.PlaceResponse, responses=_ERRORS)
     async def place(body: models.PlaceBody) -> Response:
@@ -476,27 +476,11 @@ def create_app(engine: Engine | None = None) -> FastAPI:
     @app.post("/replay", response_class=HTMLResponse, responses=_ERRORS)
     async def replay(body: models.ReplayBody) -> Response:
         """The self-contained replay page of ``loopkin replay --html`` (meshcat's viewer inlined; works offline)."""
-        try:
-            page = await engine.run(api.replay_page, body.solve_request(), slowdown=body.speed,
-                                    max_samples=MAX_SAMPLES, load=engine.load, num_threads=1)  # fmt: skip
-        except InvalidInput as error:  # the library's parameter is slowdown; this API's field is speed
-            if error.parameter != "slowdown":
-                raise
-            raise InvalidInput("speed", error.problem, error.valid) from None
+        page = await engine.run(api.replay_page, body.solve_request(), slowdown=body.slowdown,
+                                max_samples=MAX_SAMPLES, load=engine.load, num_threads=1)  # fmt: skip
         return HTMLResponse(page)
 
     return app
-
-
-async def _fit_samples_named(work: Awaitable[bytes]) -> Response:
-    """The JSON ``work`` makes; the library's ``samples`` (of fit and compare) named as this API's ``fit_samples``
-    in an error."""
-    try:
-        return Response(await work, media_type=JSON)
-    except InvalidInput as error:
-        if error.parameter != "samples":
-            raise
-        raise type(error)("fit_samples", error.problem, error.valid) from None
 
 
 def _one_arm() -> LoopkinError:

@@ -1,75 +1,41 @@
 """The HTTP request bodies (validated) and response documents (for the OpenAPI description only: the handlers
 write their JSON directly with orjson, and the contract tests check that it matches these models).
 
-Types are checked strictly (a number is a JSON number, a flag is ``true``/``false``); the values themselves are
-checked by :mod:`loopkin.api`, so that HTTP and the CLI refuse the same inputs in the same words. Every field says
-its unit; the examples are the paper's (Table 1, §3).
+Every request field is made from its row of the parameter table (:mod:`loopkin.params`): its default, its
+description with the unit, and what the schema says of it (bounds, choices, list lengths), so that what the server
+refuses the schema forbids. Types are checked strictly here (a number is a JSON number, a flag is
+``true``/``false``); the values themselves are checked by :mod:`loopkin.api`, so that HTTP and the CLI refuse the
+same inputs in the same words. The examples are the paper's (Table 1, §3).
 """
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field
 from pydantic.config import JsonDict
 
 from loopkin import api
+from loopkin.paper import DEFAULT_DT, PAPER_B, PAPER_DELTA, PAPER_E, PAPER_M, PAPER_VMAX
+from loopkin.params import ALL_ARMS, ARM_ALIASES, ARM_NAMES, EXPECTED, ONE_ARM, PARAMS
+from loopkin.paths.corners import STRATEGIES
 
-_BOUND = "a finite number > 0 [rad or m per s^k, N·m or N] or null (not limited)"
-#: What each request field accepts, in the words of the library's errors (for type errors found by pydantic).
-EXPECTED = {
-    "B": "three numbers x,y,z [m]",
-    "M": "three numbers x,y,z [m]",
-    "E": "three numbers x,y,z [m]",
-    "delta": "a finite number > 0 [m]",
-    "radius": "a finite number > 0 [m]",
-    "vmax": "a finite number > 0 [m/s]",
-    "dt": "a finite number > 0 [s]",
-    "samples": "true or false",
-    "validate": "true or false",
-    "arm": "an arm name (GET /arms)",
-    "branch": "an IK branch name of the arm (GET /arms) or null",
-    "base": "x,y,z or x,y,z,yaw [m, rad] or null",
-    "speed": "a finite number > 0 (slow-down factor)",
-    "waypoints": "a list of at least three points [[x, y, z], …] [m] or null",
-    "corners": "a strategy for every corner (loop, clothoid_loop, blend, stop) or a list, one per corner",
-    "tolerance": "a finite number > 0 [m] or null",
-    "transition": "none or clothoid",
-    "clothoid_length": "a finite number > 0 [m] or null",
-    "jerk_max": "a finite number > 0 [m/s³] or null",
-    "ik": "analytic, numerical or null",
-    "orientation": "fixed, axis, free or null",
-    "tool_rpy": "three angles roll, pitch, yaw [rad] or null",
-    "limits": "a limits table as GET /arms/{name}/limits gives it: {joints: [{joint, lower, upper, velocity, "
-    "acceleration, jerk, effort}, …], sources} (numbers in the joint's units; null: not limited)",
-    "limits.joints.*": "a row's keys among joint, kind, lower, upper, velocity, acceleration, jerk, effort, units",
-    "limits.joints.*.joint": "a joint name of the arm (GET /arms/{name}/limits)",
-    "limits.joints.*.kind": "the joint's kind, revolute or prismatic, or none",
-    "limits.joints.*.units": "the joint's units as GET /arms/{name}/limits gives them, or none",
-    **{f"limits.joints.*.{end}": "a finite number [rad or m] or null (not limited)" for end in ("lower", "upper")},
-    **{f"limits.joints.*.{q}": _BOUND for q in ("velocity", "acceleration", "jerk", "effort")},
-    "limits.sources": "quantity → text, quantities among position, velocity, acceleration, jerk, effort",
-    "fit_samples": f"a whole number of at least {api.FIT_MIN_SAMPLES} (samples along the path)",
-    "jerk_impulses": "infeasible or ignore",
-    "strategies": "a list of corner strategies among loop, clothoid_loop, blend, stop, or null (all)",
-    "radii": "a list of 1 to 100 loop radii [m], each a finite number > 0, or null",
-    "radius_sweep": "true or false",
-    "objective": "vmax or manipulability",
-    "reach": "a finite number >= 0 [m]",
-    "yaw_range": "a finite number >= 0 [rad]",
-    "seed": "a whole number from 0 to 4294967295",
-    "maxiter": "a whole number from 1 to 1000",
-    "popsize": "a whole number from 1 to 1000",
-    "hold": "an object joint → value [rad or m] (held first, in the order given) or null",
-    "home": "an object joint → value [rad or m] or null",
-}
+__all__ = ["EXPECTED"]
 
-# Documented only: the count is checked by loopkin.api, in the library's words.
-_POINT: JsonDict = {"minItems": 3, "maxItems": 3}
 _STRICT = ConfigDict(extra="forbid", strict=True)
-PAPER_PATH: JsonDict = {"B": list(api.PAPER_B), "M": list(api.PAPER_M), "E": list(api.PAPER_E),
-                        "delta": api.PAPER_DELTA, "vmax": api.PAPER_VMAX, "dt": api.DEFAULT_DT}  # fmt: skip
+PAPER_PATH: JsonDict = {"B": list(PAPER_B), "M": list(PAPER_M), "E": list(PAPER_E), "delta": PAPER_DELTA,
+                        "vmax": PAPER_VMAX, "dt": DEFAULT_DT}  # fmt: skip
+#: The schema of ``corners``: one strategy for every corner, or a list with one per corner (or null: loop).
+_CORNERS: JsonDict = {"anyOf": [{"type": "string", "enum": list(STRATEGIES)},
+                                {"type": "array", "items": {"type": "string", "enum": list(STRATEGIES)},
+                                 "minItems": 1},
+                                {"type": "null"}]}  # fmt: skip
+#: ``arm`` names one arm (its aliases too), or every arm of the paper.
+_ONE_ARM: JsonDict = {"enum": [*ARM_NAMES, *ARM_ALIASES]}
+_ANY_ARM: JsonDict = {"enum": [*ARM_NAMES, *ARM_ALIASES, ALL_ARMS]}
+#: With ``arm: all`` (or no arm, whose default is all) none of the one-arm fields may be given (but as null).
+_ALL_ARMS_RULE: JsonDict = {"if": {"properties": {"arm": {"const": ALL_ARMS}}},
+                            "then": {"properties": {name: {"type": "null"} for name in ONE_ARM}}}  # fmt: skip
 
 
 class PathOptions(BaseModel):
@@ -77,28 +43,19 @@ class PathOptions(BaseModel):
 
     model_config = _STRICT
 
-    B: list[float] = Field(default=list(api.PAPER_B), description="start point B [m], world frame, [x, y, z]",
-                           json_schema_extra=_POINT)  # fmt: skip
-    M: list[float] = Field(default=list(api.PAPER_M), description="corner point M [m], world frame, [x, y, z]",
-                           json_schema_extra=_POINT)  # fmt: skip
-    E: list[float] = Field(default=list(api.PAPER_E), description="end point E [m], world frame, [x, y, z]",
-                           json_schema_extra=_POINT)  # fmt: skip
-    delta: float | None = Field(default=None, description="distance from M to the loop centre O1 [m]; give delta "
-                                f"or radius, neither means delta = {api.PAPER_DELTA} m")  # fmt: skip
-    radius: float | None = Field(default=None, description="loop radius R [m], instead of delta")
-    vmax: float = Field(default=api.PAPER_VMAX, description="loop speed v_max [m/s]")
-    dt: float = Field(default=api.DEFAULT_DT, description="sample period [s]; samples at 0, dt, 2 dt, …, t_e")
-    waypoints: list[list[float]] | None = Field(default=None, description="a polyline instead of B, M, E: at least "
-                                                "three waypoints [[x, y, z], …] [m]")  # fmt: skip
-    corners: str | list[str] = Field(default="loop", description="corner strategy (no unit): loop, clothoid_loop, "
-                                     "blend or stop, for every corner or a list with one per corner")  # fmt: skip
-    tolerance: float | None = Field(default=None, description="blend size: largest distance from the corner point "
-                                    "[m] (or radius)")  # fmt: skip
-    transition: str = Field(default="none", description='"none" or "clothoid" between straights and arcs of loops '
-                            "and blends (no unit)")  # fmt: skip
-    clothoid_length: float | None = Field(default=None, description="clothoid length [m] (transition clothoid)")
-    jerk_max: float | None = Field(default=None, description="peak jerk on the clothoids [m/s³], instead of "
-                                   "clothoid_length")  # fmt: skip
+    B: list[float] = PARAMS["B"].field()
+    M: list[float] = PARAMS["M"].field()
+    E: list[float] = PARAMS["E"].field()
+    delta: float | None = PARAMS["delta"].field()
+    radius: float | None = PARAMS["radius"].field()
+    vmax: float = PARAMS["vmax"].field()
+    dt: float = PARAMS["dt"].field()
+    waypoints: list[list[float]] | None = PARAMS["waypoints"].field()
+    corners: str | list[str] | None = PARAMS["corners"].field(default=None, json_schema_extra=_CORNERS)
+    tolerance: float | None = PARAMS["tolerance"].field()
+    transition: str = PARAMS["transition"].field()
+    clothoid_length: float | None = PARAMS["clothoid_length"].field()
+    jerk_max: float | None = PARAMS["jerk_max"].field()
 
     def path_request(self) -> api.PlanRequest:
         """The library's request: these fields are :class:`loopkin.api.PlanRequest`'s, name for name."""
@@ -153,18 +110,11 @@ class LimitsBody(BaseModel):
         return api.LimitsDocument(joints=given.get("joints", ()), sources=given.get("sources"), arm=self.arm)
 
 
-def _base(forms: str, most: int) -> Any:
-    """The ``base`` field: ``forms`` names the accepted lists, ``most`` their longest length."""
-    return Field(default=None, description=f"base position [m] and turn [rad]: {forms}; null: the arm's default base",
-                 json_schema_extra={"minItems": 3, "maxItems": most})  # fmt: skip
-
-
 class _ArmBody(PathOptions):
     """The path options and one arm (or every arm), on an IK branch and a base."""
 
     arm: str
-    branch: str | None = Field(default=None, description="IK branch to keep along the path (no unit; one arm); "
-                               "null: the arm's default, the paper's formulas")  # fmt: skip
+    branch: str | None = PARAMS["branch"].field()
     base: list[float] | None
     limits: LimitsBody | None = Field(default=None, description="joint limits merged over the arm's own, per joint "
                                       "and quantity (one arm; `loopkin solve --limits FILE`); null: the arm's "
@@ -187,15 +137,11 @@ class _ArmBody(PathOptions):
 class _TaskBody(_ArmBody):
     """The path options and one arm with its tool task (IK solver, orientation)."""
 
-    arm: str = Field(description="arm name, one of GET /arms (no unit)")
-    base: list[float] | None = _base("[x, y, z], [x, y, z, yaw] or [x, y, z, roll, pitch, yaw]", 6)
-    ik: str | None = Field(default=None, description='IK solver (no unit): "analytic" (the paper\'s arms, UR) or '
-                           '"numerical"; null: the arm\'s default')  # fmt: skip
-    orientation: str | None = Field(default=None, description='tool orientation task (no unit): "fixed", "axis" '
-                                    'or "free"; null: the arm\'s default')  # fmt: skip
-    tool_rpy: list[float] | None = Field(default=None, description="target tool orientation roll, pitch, yaw "
-                                         "[rad] (orientation fixed or axis)",
-                                         json_schema_extra={"minItems": 3, "maxItems": 3})  # fmt: skip
+    arm: str = PARAMS["arm"].field(default=..., json_schema_extra=_ONE_ARM)
+    base: list[float] | None = PARAMS["base"].field()
+    ik: str | None = PARAMS["ik"].field(optional=True)
+    orientation: str | None = PARAMS["orientation"].field(optional=True)
+    tool_rpy: list[float] | None = PARAMS["tool_rpy"].field()
 
     def solve_request(self, **options: Any) -> api.SolveRequest:
         return super().solve_request(ik=self.ik, orientation=self.orientation, tool_rpy=self.tool_rpy, **options)
@@ -221,33 +167,30 @@ class FitBody(_TaskBody):
     model_config = ConfigDict(json_schema_extra={"examples": [{**PAPER_PATH, "arm": "anthropomorphic",
                                                                "fit_samples": 1500}]})  # fmt: skip
 
-    fit_samples: int = Field(default=1500, description="samples along the path for the closed-form bounds (no "
-                             "unit: a count; `loopkin fit --samples N`)")  # fmt: skip
-    jerk_impulses: str = Field(default="infeasible", description='where the acceleration jumps and a joint has a '
-                               'jerk limit (no unit): "infeasible" (no speed is feasible) or "ignore" (the jerk '
-                               "limit applies between the jumps only)")  # fmt: skip
+    fit_samples: int = PARAMS["fit_samples"].field()
+    jerk_impulses: str = PARAMS["jerk_impulses"].field()
 
 
 class CompareBody(_TaskBody):
     """``POST /compare``: the corner strategies through the corner points (B, M, E or the waypoints), each at its
-    own fastest feasible speed and all at ``vmax``, on one arm or every arm."""
+    own fastest feasible speed and all at ``vmax``, on one arm or every arm (then no one-arm field)."""
 
     model_config = ConfigDict(json_schema_extra={"examples": [{**PAPER_PATH, "arm": "all", "fit_samples": 1500,
-                                                               "strategies": ["loop", "blend", "stop"]}]})  # fmt: skip
+                                                               "strategies": ["loop", "blend", "stop"]}],
+                                                 **_ALL_ARMS_RULE})  # fmt: skip
 
-    arm: str = Field(default=api.ALL_ARMS, description=f"arm name, one of GET /arms, or {api.ALL_ARMS!r} for "
-                     "the paper's three in one table (no unit)")  # fmt: skip
-    strategies: list[str] | None = Field(default=None, description="corner strategies to compare (no unit): "
-                                         "loop, clothoid_loop, blend, stop; null: all")  # fmt: skip
-    radii: list[float] | None = Field(default=None, description="loop radii [m] for the loop's radius sweep "
-                                      "(fastest speed and cycle time against the radius); null: none, unless "
-                                      "radius_sweep")  # fmt: skip
+    arm: str = PARAMS["arm"].field(json_schema_extra=_ANY_ARM)
+    corners: str | list[str] | None = PARAMS["corners"].field(default=None, json_schema_extra={
+        "anyOf": [{"type": "null"}], "description": "compare plans every strategy itself: `strategies` instead (null "
+        "only; no unit)"})  # fmt: skip
+    transition: str = PARAMS["transition"].field(json_schema_extra={"enum": ["none"]})
+    strategies: list[str] | None = PARAMS["strategies"].field()
+    radii: list[float] | None = PARAMS["radii"].field(json_schema_extra={
+        **PARAMS["radii"].kind.schema(), "items": {"exclusiveMinimum": 0.0, "maximum": 1e6}})  # fmt: skip
     radius_sweep: bool = Field(default=False, description="add the radius sweep at the default radii, 9 from "
                                "0.25 to 4 × the loop's (no unit: a flag)")  # fmt: skip
-    fit_samples: int = Field(default=1500, description="samples along the path for the closed-form bounds (no "
-                             "unit: a count; `loopkin compare --samples N`)")  # fmt: skip
-    jerk_impulses: str = Field(default="infeasible", description='"infeasible" or "ignore", as for /fit (no '
-                               "unit)")  # fmt: skip
+    fit_samples: int = PARAMS["fit_samples"].field()
+    jerk_impulses: str = PARAMS["jerk_impulses"].field()
 
 
 class PlaceBody(_TaskBody):
@@ -257,28 +200,39 @@ class PlaceBody(_TaskBody):
     model_config = ConfigDict(json_schema_extra={"examples": [{**PAPER_PATH, "arm": "scara", "reach": 0.15,
                                                                "maxiter": 4, "popsize": 3}]})  # fmt: skip
 
-    objective: str = Field(default="vmax", description='what to maximise (no unit): "vmax", the fastest feasible '
-                           'speed, or "manipulability", the smallest along the path')  # fmt: skip
-    reach: float = Field(default=0.15, description="search x, y, z within this distance of `base` or the arm's "
-                         "default base [m]")  # fmt: skip
-    yaw_range: float = Field(default=math.pi / 2, description="search yaw within this angle of the base's [rad]")
-    seed: int = Field(default=0, description="seed of the differential evolution (no unit)")
-    maxiter: int = Field(default=12, description="generations of the differential evolution (no unit: a count)")
-    popsize: int = Field(default=6, description="population per searched dimension (no unit: a count)")
+    objective: str = PARAMS["objective"].field()
+    reach: float = PARAMS["reach"].field()
+    yaw_range: float = PARAMS["yaw_range"].field()
+    seed: int = PARAMS["seed"].field()
+    maxiter: int = PARAMS["maxiter"].field()
+    popsize: int = PARAMS["popsize"].field()
 
 
 class ReplayBody(_ArmBody):
-    """``POST /replay``: the path options and the arms to replay."""
+    """``POST /replay``: the path options and the arms to replay (one arm, or every arm: then no one-arm field)."""
 
-    model_config = ConfigDict(json_schema_extra={"examples": [{**PAPER_PATH, "arm": "all", "speed": 1.0}]})
+    model_config = ConfigDict(json_schema_extra={"examples": [{**PAPER_PATH, "arm": "all", "slowdown": 1.0}],
+                                                 **_ALL_ARMS_RULE})  # fmt: skip
 
-    arm: str = Field(default=api.ALL_ARMS, description=f"arm name, one of GET /arms, or {api.ALL_ARMS!r} for "
-                     "every arm side by side (no unit)")  # fmt: skip
-    base: list[float] | None = _base("[x, y, z] or [x, y, z, yaw] (one arm)", 4)
-    speed: float = Field(default=1.0, description="play K times slower than real time (no unit: a factor)")
+    arm: str = PARAMS["arm"].field(json_schema_extra=_ANY_ARM)
+    base: list[float] | None = PARAMS["base"].field(json_schema_extra={**PARAMS["base"].kind.schema(), "maxItems": 4})
+    slowdown: float = PARAMS["slowdown"].field(gt=0.0, le=1e6, allow_inf_nan=False)
 
     def solve_request(self, **options: Any) -> api.SolveRequest:
         return super().solve_request(validate=False, **options)
+
+
+class ExportBody(_TaskBody):
+    """``POST /export``: the path options and one arm; its motion for a controller, as ``loopkin export`` writes
+    it: the CSV (``format: csv``, at ``rate``) and the URScript as text, the rosbag2 folder as a zip."""
+
+    model_config = ConfigDict(json_schema_extra={"examples": [{**PAPER_PATH, "arm": "ur5", "format": "urscript"}]})
+
+    format: str = PARAMS["format"].field(default=...)
+    rate: float | None = PARAMS["rate"].field()
+    start_time: float | None = PARAMS["start_time"].field()
+    lookahead_time: float | None = PARAMS["lookahead_time"].field()
+    gain: float | None = PARAMS["gain"].field()
 
 
 # ---------------------------------------------------------------------------------------------------------------

@@ -14,8 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from loopkin.api import PAPER_B, PAPER_E, PAPER_M
 from loopkin.errors import LoopkinError
+from loopkin.paper import PAPER_B, PAPER_E, PAPER_M
 from loopkin.pipeline import solve_arm
 from loopkin.robots import Arm, load_arm
 from loopkin.study.measures import TrackingMeasures, measure

@@ -14,8 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from loopkin.api import PAPER_VMAX
 from loopkin.output.files import atomic_write_text
+from loopkin.paper import PAPER_VMAX
 
 #: Default tolerance on the largest path error [m]: 0.05 mm, the order of the ISO 9283 pose repeatability that
 #: makers state for arms of this size (±0.02-0.05 mm).

@@ -1,0 +1,236 @@
+"""How fast, which corner, where to stand: :func:`fit`, :func:`compare` and :func:`place` over a request, by
+:mod:`loopkin.feasibility`."""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+from loopkin.errors import (
+    InvalidInput,
+    TooManySamples,
+)
+from loopkin.paths.polyline import plan_polyline
+
+if TYPE_CHECKING:
+    from loopkin.feasibility import Comparison, Fit, PlaceResult, RadiusSweep
+    from loopkin.robots import Arm
+from loopkin.api.arms import ArmLoader, default_loader
+from loopkin.api.requests import PlanRequest, SolveRequest
+from loopkin.inputs import FloatArray, as_point, as_points
+from loopkin.paper import PAPER_DELTA
+
+#: The fewest samples :func:`fit` takes along the path (``loopkin fit --fit-samples``).
+FIT_MIN_SAMPLES = 10
+
+
+def _fit_samples(fit_samples: int | None, samples: int | None, max_samples: int | None) -> int:
+    """``fit_samples`` of :func:`fit` and :func:`compare` (None: the default; ``samples``: its old spelling, kept one
+    release), checked; errors name ``fit_samples``."""
+    from loopkin.feasibility import FIT_SAMPLES
+
+    if samples is not None:
+        if fit_samples is not None:
+            raise InvalidInput("fit_samples", "given twice (fit_samples and its old name samples)", "fit_samples")
+        warnings.warn("samples= is now fit_samples=", DeprecationWarning, stacklevel=3)
+        fit_samples = samples
+    value = FIT_SAMPLES if fit_samples is None else fit_samples
+    if isinstance(value, bool) or not isinstance(value, int) or value < FIT_MIN_SAMPLES:
+        raise InvalidInput("fit_samples", f"got {value!r}", f"a whole number of at least {FIT_MIN_SAMPLES}")
+    if max_samples is not None and value > max_samples:
+        raise TooManySamples("fit_samples", f"{value} samples along the path", f"at most {max_samples}")
+    return value
+
+
+def _request_arms(request: SolveRequest, load: ArmLoader) -> list[Arm]:
+    """Every arm of ``request`` (:meth:`SolveRequest.check` first) on its base, by ``load`` unless the request
+    customises them (then :meth:`SolveRequest.load_arm`)."""
+    names = request.check()
+    base = request.base_pose()
+    loader = request.load_arm if request.customised else load
+    return [loader(name, base) for name in names]
+
+
+def fit(
+    request: SolveRequest,
+    *,
+    fit_samples: int | None = None,
+    jerk_impulses: str = "infeasible",
+    max_samples: int | None = None,
+    samples: int | None = None,
+    load: ArmLoader = default_loader,
+    arms: Sequence[Arm] | None = None,
+) -> list[Fit]:
+    """``loopkin fit``: the fastest feasible speed of every arm of ``request`` along its path (its ``vmax`` does
+    not matter: the geometry does), with which joint and limit bind it (:func:`loopkin.feasibility.fit`).
+
+    ``fit_samples``: the grid along the path for the closed-form bounds (default
+    :data:`loopkin.feasibility.FIT_SAMPLES`; ≥ :data:`FIT_MIN_SAMPLES`; at most
+    ``max_samples`` where a front end caps it, beyond that :class:`TooManySamples`; ``samples``: its old name,
+    deprecated); ``jerk_impulses`` as for
+    :func:`loopkin.feasibility.fit`; ``load`` and ``arms`` as for :func:`compare`. The tool task (``ik``,
+    ``orientation``, ``tool_rpy``) is checked on every arm before any fit runs.
+    """
+    from loopkin.feasibility import check_task
+    from loopkin.feasibility import fit as fit_arm
+
+    grid = _fit_samples(fit_samples, samples, max_samples)
+    arms = _request_arms(request, load) if arms is None else arms
+    trajectory = request.path.trajectory()
+    task: dict[str, Any] = {"ik": request.ik, "orientation": request.orientation_target()}
+    for arm in arms:
+        check_task(trajectory, arm, request.branch, **task)
+    return [fit_arm(trajectory, arm, request.branch, samples=grid, jerk_impulses=jerk_impulses, **task)
+            for arm in arms]  # fmt: skip
+
+
+#: The most loop radii one radius sweep of :func:`compare` takes.
+MAX_RADII = 100
+
+
+@dataclass(frozen=True)
+class CompareResult:
+    """:func:`compare`'s answer: ``comparison`` (every strategy on every arm, at its fastest feasible speed and at
+    the request's ``vmax``), ``sweeps`` (per arm, the loop's fastest speed and cycle time against its radius; empty
+    unless asked for) and ``loop_radius`` [m], the radius of the loop compared (None: no loop was planned)."""
+
+    comparison: Comparison
+    sweeps: tuple[RadiusSweep, ...]
+    loop_radius: float | None
+
+    def record(self) -> dict[str, Any]:
+        """The ``loopkin compare --json`` document."""
+        return {**self.comparison.record(), "radius_sweep": [s.record() for s in self.sweeps]}
+
+
+def corner_points(path: PlanRequest) -> list[FloatArray]:
+    """The corner points of ``path``: B, M, E (each (3,) [m]) or its waypoints ((n, 3) [m], n ≥ 3), checked as
+    planning checks them (finite, the right shape, within ±1e6 m), so that a malformed point is the same
+    :class:`InvalidInput` on every front end and every command."""
+    path.check()
+    if path.waypoints is None:
+        return [as_point(name, value) for name, value in (("B", path.B), ("M", path.M), ("E", path.E))]
+    return list(as_points("waypoints", path.waypoints, min_count=3))
+
+
+def compare(
+    request: SolveRequest,
+    *,
+    strategies: Sequence[str] | None = None,
+    radii: Sequence[float] | None = None,
+    sweep: bool = False,
+    fit_samples: int | None = None,
+    jerk_impulses: str = "infeasible",
+    max_samples: int | None = None,
+    samples: int | None = None,
+    load: ArmLoader = default_loader,
+    arms: Sequence[Arm] | None = None,
+) -> CompareResult:
+    """``loopkin compare``: the corner ``strategies`` (default all of :data:`loopkin.feasibility.STRATEGIES`)
+    through the request's corner points (B, M, E or its waypoints), on every arm of the request, each at its own
+    fastest feasible speed and all at the request's ``vmax`` (:func:`loopkin.feasibility.compare`).
+
+    The request's loop size (``delta`` or ``radius``), ``tolerance`` (blends), ``clothoid_length`` or ``jerk_max``
+    (the clothoid loop) shape the strategies; its ``corners`` and ``transition`` are refused (each strategy is
+    planned here). ``radii`` [m] (1 to :data:`MAX_RADII`, each > 0), or ``sweep`` for the default radii (9, from
+    0.25 to 4 × the loop's, by factors of √2), add the loop's radius sweep per arm. ``fit_samples``,
+    ``jerk_impulses`` and ``max_samples`` as for :func:`fit`; ``arms``: the request's arms, already loaded by a
+    front end that checked them (else loaded here with ``load``, as :func:`solve` does).
+    """
+    from loopkin.feasibility import STRATEGIES, check_task, corner_plans, corner_polyline, radius_sweep
+    from loopkin.feasibility import compare as compare_arms
+
+    path = request.path
+    if path.corners is not None:  # the one rule of every front end: each strategy is planned here
+        raise InvalidInput("corners", "compare plans every strategy itself", "strategies instead",
+                           related=("strategies",))  # fmt: skip
+    if path.transition != "none":
+        raise InvalidInput("transition", "compare plans every strategy itself", "strategies with clothoid_loop "
+                           "instead", related=("strategies",))  # fmt: skip
+    grid = _fit_samples(fit_samples, samples, max_samples)
+    chosen = STRATEGIES if strategies is None else tuple(strategies)
+    if not chosen:
+        raise InvalidInput("strategies", "no strategy given", f"some of {', '.join(STRATEGIES)}")
+    if radii is not None:
+        values = tuple(radii)
+        if not 1 <= len(values) <= MAX_RADII or not all(math.isfinite(r) and r > 0 for r in values):
+            raise InvalidInput("radii", f"got {len(values)} values: {list(values)[:5]}",
+                               f"1 to {MAX_RADII} radii, each a finite number > 0 [m]")  # fmt: skip
+    arms = _request_arms(request, load) if arms is None else arms
+    points = corner_points(path)
+    delta = PAPER_DELTA if path.delta is None and path.radius is None else path.delta
+    plans, missing = corner_plans(points, chosen, v_max=path.vmax, delta=delta, radius=path.radius,
+                                  tolerance=path.tolerance, clothoid_length=path.clothoid_length,
+                                  jerk_max=path.jerk_max)  # fmt: skip
+    task: dict[str, Any] = {"ik": request.ik, "orientation": request.orientation_target()}
+    if plans:
+        for arm in arms:
+            check_task(next(iter(plans.values())), arm, request.branch, **task)
+    comparison = compare_arms(plans, arms, corner_polyline(points), common_speed=path.vmax, branch=request.branch,
+                              samples=grid, jerk_impulses=jerk_impulses, missing=missing, **task)  # fmt: skip
+    loop = plans.get("loop")
+    loop_radius = None if loop is None else float(loop.corners[0].geometry["R"])
+    sweeps: list[RadiusSweep] = []
+    if sweep or radii is not None:
+        if loop_radius is None:
+            raise InvalidInput("radii", "the radius sweep varies the loop, and no loop was planned",
+                               "strategies with loop")  # fmt: skip
+        swept = tuple(radii) if radii is not None else tuple(loop_radius * 2.0 ** (k / 2) for k in range(-4, 5))
+        sweeps = [radius_sweep(lambda R: plan_polyline(points, "loop", v_max=path.vmax, radius=R), arm, swept,
+                               branch=request.branch, **task) for arm in arms]  # fmt: skip
+    return CompareResult(comparison, tuple(sweeps), loop_radius)
+
+
+def place_evaluations(maxiter: int, popsize: int, dimensions: int = 4) -> int:
+    """The objective calls a :func:`place` search of ``maxiter`` generations and ``popsize`` per dimension plans:
+    the differential evolution's population over its first and ``maxiter`` further generations, and the local
+    searches' budget (:func:`loopkin.feasibility.place`'s defaults). The final re-fits of the best points and of the
+    default base come on top (the SCARA's default search: 559 made, 552 planned)."""
+    return popsize * dimensions * (maxiter + 1) + 3 * 80
+
+
+def place(
+    request: SolveRequest,
+    *,
+    objective: str = "vmax",
+    reach: float = 0.15,
+    yaw_range: float = math.pi / 2,
+    seed: int = 0,
+    maxiter: int = 12,
+    popsize: int = 6,
+    max_evaluations: int | None = None,
+) -> list[PlaceResult]:
+    """``loopkin place``: for every arm of ``request``, the base (x, y, z within ``reach`` [m] of the request's
+    ``base`` or the arm's default base, yaw within ``yaw_range`` [rad] of its yaw) that maximises ``objective``
+    (``"vmax"``, the fastest feasible speed, or ``"manipulability"``), by :func:`loopkin.feasibility.place`
+    (differential evolution of ``maxiter`` generations, ``popsize`` per dimension, seeded by ``seed``, then local
+    searches). ``maxiter`` and ``popsize`` are whole numbers from 1 to 1000; a front end may cap the search's
+    objective calls (:func:`place_evaluations`) at ``max_evaluations``. The tool task is checked first.
+    """
+    from loopkin.arms.registry import arm_from_spec
+    from loopkin.feasibility import check_task
+    from loopkin.feasibility import place as place_arm
+
+    for parameter, value, low, high in (("maxiter", maxiter, 1, 1000), ("popsize", popsize, 1, 1000),
+                                        ("seed", seed, 0, 2**32 - 1)):  # fmt: skip
+        if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+            raise InvalidInput(parameter, f"got {value!r}", f"a whole number from {low} to {high}")
+    if max_evaluations is not None and place_evaluations(maxiter, popsize) > max_evaluations:
+        raise InvalidInput("maxiter", f"a search of up to {place_evaluations(maxiter, popsize)} fits (maxiter "
+                           f"{maxiter}, popsize {popsize})", f"at most {max_evaluations}: (maxiter + 1) × popsize "
+                           f"× 4 + 240 ≤ {max_evaluations}", related=("popsize",))  # fmt: skip
+    names = request.check()
+    base = request.base_pose()
+    trajectory = request.path.trajectory()
+    task: dict[str, Any] = {"ik": request.ik, "orientation": request.orientation_target()}
+    entries = [request.arm_spec(name) for name in names]
+    arms = [arm_from_spec(spec, base, limits=limits) for spec, limits in entries]
+    for arm in arms:
+        check_task(trajectory, arm, request.branch, **task)
+    return [place_arm(trajectory, spec, objective=objective, around=arm.base if base is not None else None,
+                      reach=reach, yaw_range=yaw_range, branch=request.branch, limits=limits, seed=seed,
+                      maxiter=maxiter, popsize=popsize, **task)
+            for (spec, limits), arm in zip(entries, arms, strict=True)]  # fmt: skip

@@ -1,0 +1,175 @@
+"""Plan and solve a request: :func:`plan` (the samples of the path), :func:`solve` (every arm along it) and
+:func:`replay_page` (the replay HTML of the solved arms)."""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+from loopkin.errors import (
+    InvalidInput,
+    TooManySamples,
+    TrajectoryError,
+)
+from loopkin.inputs import FloatArray
+from loopkin.output.records import plan_csv_chunks, plan_record, solve_csv_chunks, solve_record
+from loopkin.paths.path import Plan
+from loopkin.trajectory import CartesianSamples
+
+if TYPE_CHECKING:
+    from loopkin.pipeline import ArmSolution
+from loopkin.api.arms import ArmLoader, default_loader
+from loopkin.api.requests import SAMPLES_PER_SEGMENT, PlanRequest, SolveRequest
+
+
+def _times(trajectory: Plan, dt: float, max_samples: int | None) -> FloatArray:
+    """Uniform sample times every ``dt`` [s], refused with :class:`TooManySamples` beyond ``max_samples``
+    (checked before the times are made)."""
+    if max_samples is not None and math.isfinite(dt) and dt > 0:
+        t_e = trajectory.duration
+        if t_e / dt + 2 > max_samples:
+            raise TooManySamples("dt", f"dt={dt:g} s gives {t_e / dt + 1:.3g} samples over {t_e:.6g} s",
+                                 f"dt >= {t_e / (max_samples - 2):.3g} s (at most {max_samples} samples per "
+                                 "request)")  # fmt: skip
+    return trajectory.times(dt)
+
+
+def check_resolution(trajectory: Plan, dt: float) -> None:
+    """Refuse a ``dt`` [s] that leaves the shortest segment with fewer than :data:`SAMPLES_PER_SEGMENT` samples
+    (peaks and limits are checked on the samples: every segment must have some)."""
+    shortest = trajectory.shortest_segment
+    resolving = shortest / SAMPLES_PER_SEGMENT
+    if dt > resolving:
+        raise InvalidInput("dt", f"dt={dt:g} s would leave the shortest segment ({shortest:.3g} s) with fewer than "
+                           f"{SAMPLES_PER_SEGMENT} samples", f"dt <= {resolving:.3g} s")  # fmt: skip
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """A planned trajectory and its uniform sample times ``times`` (N,) [s]; the samples are computed on first use
+    (a summary needs none)."""
+
+    trajectory: Plan
+    times: FloatArray
+
+    @functools.cached_property
+    def samples(self) -> CartesianSamples:
+        """The trajectory sampled at :attr:`times`."""
+        return self.trajectory.sample(self.times)
+
+    def record(self) -> dict[str, Any]:
+        """The ``loopkin plan --json`` document (geometry, timing, lengths; SI units)."""
+        return plan_record(self.trajectory)
+
+    def columns(self) -> dict[str, Any]:
+        """The samples as columns (numpy arrays, no copies): ``t`` (N,) [s]; ``segment`` (N,) index into
+        ``segments``; ``position`` (N, 3) [m], ``velocity`` [m/s], ``acceleration`` [m/s²], ``jerk`` [m/s³];
+        ``distance`` (N,) [m] travelled since B."""
+        s = self.samples
+        return {"segments": list(s.names), "t": s.t, "segment": s.segment, "position": s.position,
+                "velocity": s.velocity, "acceleration": s.acceleration, "jerk": s.jerk,
+                "distance": s.distance}  # fmt: skip
+
+    def csv_chunks(self, rows: int = 4096) -> Iterator[str]:
+        """The ``loopkin plan --csv`` file in pieces of ``rows`` rows (the header first)."""
+        return plan_csv_chunks(self.samples, rows)
+
+
+def plan(request: PlanRequest, *, max_samples: int | None = None) -> PlanResult:
+    """Plan ``request`` with samples every ``request.dt`` (at most ``max_samples`` when given; :class:`TooManySamples`
+    beyond, as beyond the library's own cap), computed when first asked for."""
+    trajectory = request.trajectory()
+    return PlanResult(trajectory, _times(trajectory, request.dt, max_samples))
+
+
+@dataclass(frozen=True)
+class SolveResult:
+    """The plan, its samples and one :class:`~loopkin.pipeline.ArmSolution` per solved arm, in request order;
+    ``failed``: the :class:`~loopkin.errors.TrajectoryError` of each arm whose motion is infeasible (only with
+    ``solve(..., keep_going=True)``; otherwise the first one is raised)."""
+
+    trajectory: Plan
+    samples: CartesianSamples
+    solutions: tuple[ArmSolution, ...]
+    failed: tuple[TrajectoryError, ...] = ()
+
+    @property
+    def passed(self) -> bool:
+        """Every arm solved and every check of every arm passed."""
+        return not self.failed and all(s.passed for s in self.solutions)
+
+    def records(self) -> list[dict[str, Any]]:
+        """The ``loopkin solve --json`` document of each arm."""
+        return [solve_record(s) for s in self.solutions]
+
+    @staticmethod
+    def columns(solution: ArmSolution) -> dict[str, FloatArray]:
+        """One arm's motion as columns: ``t`` (N,) [s]; ``q``, ``qd``, ``qdd`` (N, nv) [rad or m, per s, per s²];
+        ``tau`` (N, nv) [N·m or N]; ``tool`` (N, 3) [m] the FK tool position in the world frame."""
+        m = solution.motion
+        return {"t": m.t, "q": m.q, "qd": m.qd, "qdd": m.qdd, "tau": solution.tau, "tool": solution.tool_world}
+
+    @staticmethod
+    def csv_chunks(solution: ArmSolution, rows: int = 4096) -> Iterator[str]:
+        """The ``loopkin solve --csv`` file of one arm in pieces of ``rows`` rows (the header first)."""
+        return solve_csv_chunks(solution, rows)
+
+
+def solve(
+    request: SolveRequest,
+    *,
+    max_samples: int | None = None,
+    load: ArmLoader = default_loader,
+    num_threads: int = 1,
+    keep_going: bool = False,
+) -> SolveResult:
+    """Plan, check the sampling, and solve every arm of ``request``.
+
+    ``load`` obtains each arm (default :func:`loopkin.robots.load_arm`; a server passes arms loaded once);
+    ``num_threads`` goes to the torque stage (1 in anything concurrent); ``keep_going``: an arm whose motion is
+    infeasible (:class:`~loopkin.errors.TrajectoryError`) is recorded in ``failed`` and the other arms are still
+    solved, instead of raising at the first.
+    """
+    from loopkin.pipeline import solve_arm
+
+    names = request.check()
+    base = request.base_pose()
+    trajectory = request.path.trajectory()
+    check_resolution(trajectory, request.path.dt)
+    samples = trajectory.sample(_times(trajectory, request.path.dt, max_samples))
+    if request.customised:
+        load = request.load_arm
+    orientation = request.orientation_target()
+    solutions: list[ArmSolution] = []
+    failed: list[TrajectoryError] = []
+    for name in names:
+        try:
+            solutions.append(solve_arm(trajectory, samples, load(name, base), request.branch,
+                                       validate=request.validate, enforce_limits=request.enforce_limits,
+                                       num_threads=num_threads, ik=request.ik, orientation=orientation))  # fmt: skip
+        except TrajectoryError as error:
+            if not keep_going:
+                raise
+            failed.append(error)
+    return SolveResult(trajectory, samples, tuple(solutions), tuple(failed))
+
+
+def replay_page(
+    request: SolveRequest,
+    *,
+    slowdown: float = 1.0,
+    max_samples: int | None = None,
+    load: ArmLoader = default_loader,
+    num_threads: int = 1,
+) -> str:
+    """The self-contained replay HTML of the arms of ``request`` (``slowdown``: play K times slower). The replay
+    shows the motion only, so the arms are solved without the cross-checks."""
+    from dataclasses import replace
+
+    from loopkin.output.replay import replay_arms, replay_html
+
+    result = solve(replace(request, validate=False), max_samples=max_samples, load=load, num_threads=num_threads)
+    return replay_html(replay_arms(result.trajectory, result.solutions), result.samples.t, slowdown=slowdown)

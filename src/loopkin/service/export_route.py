@@ -1,0 +1,43 @@
+"""``POST /export``: one arm's motion for a controller, by :func:`loopkin.api.export` (the rules of
+``loopkin export``): the CSV and the URScript as text, the rosbag2 folder as a zip archive. Added to the app with
+``export_route.add_to(app)``."""
+
+from __future__ import annotations
+
+from decimal import Decimal
+from typing import Any
+
+from fastapi import FastAPI, Request
+from fastapi.responses import Response
+
+from loopkin import api
+from loopkin.service import models
+
+_CONTENT: dict[int | str, dict[str, Any]] = {
+    200: {"content": {media: {} for media in api.export_media_types().values()},
+          "description": "the file `loopkin export --out` writes (rosbag: its folder as a zip)"},
+    413: {"model": models.ErrorResponse, "description": "too many samples"},
+    422: {"model": models.ErrorResponse, "description": "bad input, a motion the arm cannot make, or a failed check"},
+}  # fmt: skip
+
+
+def add_to(app: FastAPI) -> None:
+    """Serve ``POST /export`` on ``app`` (a route of its own, listed with the app's others)."""
+    app.add_api_route("/export", export, methods=["POST"], response_class=Response, responses=_CONTENT)
+
+
+async def export(body: models.ExportBody, request: Request) -> Response:
+    """One arm's motion for a controller, exactly as ``loopkin export --format F --out PATH`` writes it: ``csv``
+    (the solve CSV at ``rate`` [Hz]) and ``urscript`` (a servoj program for UR arms) as text, ``rosbag`` (the
+    rosbag2 folder, MCAP) as a zip archive of its files. The arm is solved with every cross-check first; a failed
+    check is a 422 and nothing is exported."""
+    from loopkin.service.app import MAX_SAMPLES
+
+    engine = request.app.state.engine
+    start_ns = None if body.start_time is None else int(Decimal(repr(body.start_time)) * 1_000_000_000)
+    result = await engine.run(api.export, body.solve_request(), body.format, rate=body.rate, start_time=start_ns,
+                              lookahead_time=body.lookahead_time, gain=body.gain, load=engine.load,
+                              max_samples=MAX_SAMPLES)  # fmt: skip
+    suffix = ".zip" if body.format == "rosbag" else ""
+    disposition = f'attachment; filename="{result.path.name}{suffix}"'
+    return Response(result.content, media_type=result.media_type, headers={"Content-Disposition": disposition})
