@@ -7,6 +7,7 @@ import argparse
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from decimal import Decimal, InvalidOperation
 from typing import Any
 
 from loopkin.errors import InvalidInput
@@ -116,6 +117,29 @@ class Number(Kind):
 
 
 @dataclass(frozen=True)
+class EpochTime(Number):
+    """A time as seconds since the epoch, ≥ 0; on the CLI decimal text read exactly to the nanosecond, so parsed
+    into integer nanoseconds (:meth:`nanoseconds`, also for a JSON number)."""
+
+    low: float | None = 0.0
+    high: float | None = None
+    closed: bool = True
+
+    def parse(self, text: str) -> int:
+        try:
+            seconds = Decimal(text)
+        except InvalidOperation:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
+        if not seconds.is_finite():
+            raise argparse.ArgumentTypeError(f"{text!r} is not a finite number of seconds")
+        return int((seconds * 1_000_000_000).to_integral_value())
+
+    def nanoseconds(self, seconds: float) -> int:
+        """``seconds`` (a JSON number) as integer nanoseconds, through its shortest decimal text."""
+        return self.parse(repr(seconds))
+
+
+@dataclass(frozen=True)
 class Whole(Kind):
     """A whole number from ``low`` to ``high`` (None: unbounded); ``checked``: the CLI's parser checks the bounds."""
 
@@ -148,7 +172,7 @@ class Floats(Kind):
 
     def schema(self) -> dict[str, Any]:
         return {"minItems": min(self.counts), "maxItems": max(self.counts),
-                "items": {"minimum": -self.high, "maximum": self.high}}  # fmt: skip
+                "items": {"type": "number", "minimum": -self.high, "maximum": self.high}}  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -166,7 +190,8 @@ class Points(Kind):
         return points
 
     def schema(self) -> dict[str, Any]:
-        point = {"minItems": 3, "maxItems": 3, "items": {"minimum": -MAX_MAGNITUDE, "maximum": MAX_MAGNITUDE}}
+        point = {"type": "array", "minItems": 3, "maxItems": 3,
+                 "items": {"type": "number", "minimum": -MAX_MAGNITUDE, "maximum": MAX_MAGNITUDE}}  # fmt: skip
         return {"minItems": self.least, "items": point}
 
 
@@ -205,7 +230,7 @@ class Names(Kind):
         return names
 
     def schema(self) -> dict[str, Any]:
-        return {"minItems": 1, "items": {"enum": list(self.choices)}}
+        return {"minItems": 1, "items": {"type": "string", "enum": list(self.choices)}}
 
 
 @dataclass(frozen=True)

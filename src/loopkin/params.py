@@ -32,6 +32,7 @@ from loopkin.inputs import MAX_MAGNITUDE
 from loopkin.paper import DEFAULT_DT, PAPER_B, PAPER_DELTA, PAPER_E, PAPER_M, PAPER_VMAX
 from loopkin.param_kinds import (
     Choice,
+    EpochTime,
     Flag,
     Floats,
     Kind,
@@ -280,7 +281,7 @@ _ROWS = (
     ),
     Param(
         "start_time",
-        Number(0.0, None, closed=True),
+        EpochTime(),
         "rosbag: plan time 0 as seconds since the epoch (default 1)",
         "a finite number of seconds >= 0 (format rosbag only)",
         "s",
@@ -289,16 +290,19 @@ _ROWS = (
     Param(
         "lookahead_time",
         Number(),
-        "urscript: servoj lookahead_time (default 0.05)",
+        "urscript: servoj lookahead_time (UR allows 0.03-0.2)",
         "a finite number > 0 [s] (format urscript only)",
         "s",
+        0.05,
         metavar="S",
     ),
     Param(
         "gain",
         Number(),
-        "urscript: servoj gain (default 500; UR allows 100-2000)",
+        "urscript: servoj gain (UR allows 100-2000)",
         "a finite number > 0 (format urscript only)",
+        "",
+        500.0,
         metavar="K",
     ),
     Param(
@@ -341,7 +345,8 @@ def arm_name(name: str) -> str:
     return ARM_ALIASES.get(name, name)
 
 
-__all__ = ["ALL_ARMS", "ARM_ALIASES", "ARM_NAMES", "COMPARE_STRATEGIES", "EXPECTED", "MIN_CLOTHOID_LENGTH",
-           "MIN_JERK", "NEGATIVE_VALUE", "ONE_ARM", "PARAMS", "Choice", "Flag", "Floats", "Kind", "Names", "Number",
-           "Param", "Points", "Whole", "arm_name", "flag", "parse_float", "parse_floats", "parse_swept",
-           "parse_whole"]  # fmt: skip
+__all__ = [
+    "ALL_ARMS", "ARM_ALIASES", "ARM_NAMES", "COMPARE_STRATEGIES", "EXPECTED", "MIN_CLOTHOID_LENGTH", "MIN_JERK",
+    "NEGATIVE_VALUE", "ONE_ARM", "PARAMS", "Choice", "EpochTime", "Flag", "Floats", "Kind", "Names", "Number",
+    "Param", "Points", "Whole", "arm_name", "flag", "parse_float", "parse_floats", "parse_swept", "parse_whole",
+]  # fmt: skip

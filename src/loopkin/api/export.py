@@ -21,6 +21,7 @@ from loopkin.api.arms import ArmLoader, default_loader
 from loopkin.api.requests import ALL_ARMS, SolveRequest
 from loopkin.api.solve import solve
 from loopkin.errors import InvalidInput, LoopkinError
+from loopkin.params import PARAMS
 
 #: The formats, in the order ``loopkin export --format`` lists them, and the media type of each as bytes.
 MEDIA_TYPES = {"rosbag": "application/zip", "urscript": "text/plain; charset=utf-8", "csv": "text/csv; charset=utf-8"}
@@ -62,7 +63,7 @@ def check_export(request: SolveRequest, format: str, *, rate: float | None = Non
     from loopkin.output.export.urscript import UR_DH
 
     if format not in FORMATS:
-        raise InvalidInput("format", f"unknown format {format!r}", " or ".join(FORMATS))
+        raise InvalidInput("format", f"unknown format {format!r}", PARAMS["format"].expected)
     if request.arm == ALL_ARMS and request.urdf is None:
         raise InvalidInput("arm", "an export holds one arm", "arm NAME")
     if rate is not None and format != "csv":

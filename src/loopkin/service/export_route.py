@@ -4,13 +4,13 @@
 
 from __future__ import annotations
 
-from decimal import Decimal
 from typing import Any
 
 from fastapi import FastAPI, Request
 from fastapi.responses import Response
 
 from loopkin import api
+from loopkin.param_kinds import EpochTime
 from loopkin.service import models
 
 _CONTENT: dict[int | str, dict[str, Any]] = {
@@ -34,7 +34,7 @@ async def export(body: models.ExportBody, request: Request) -> Response:
     from loopkin.service.app import MAX_SAMPLES
 
     engine = request.app.state.engine
-    start_ns = None if body.start_time is None else int(Decimal(repr(body.start_time)) * 1_000_000_000)
+    start_ns = None if body.start_time is None else EpochTime().nanoseconds(body.start_time)
     result = await engine.run(api.export, body.solve_request(), body.format, rate=body.rate, start_time=start_ns,
                               lookahead_time=body.lookahead_time, gain=body.gain, load=engine.load,
                               max_samples=MAX_SAMPLES)  # fmt: skip

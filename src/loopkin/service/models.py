@@ -137,7 +137,8 @@ class _ArmBody(PathOptions):
 class _TaskBody(_ArmBody):
     """The path options and one arm with its tool task (IK solver, orientation)."""
 
-    arm: str = PARAMS["arm"].field(default=..., json_schema_extra=_ONE_ARM)
+    arm: str = PARAMS["arm"].field(default=..., json_schema_extra=_ONE_ARM, description="which arm, one of GET "
+                                   "/arms or an alias (no unit)")  # fmt: skip
     base: list[float] | None = PARAMS["base"].field()
     ik: str | None = PARAMS["ik"].field(optional=True)
     orientation: str | None = PARAMS["orientation"].field(optional=True)
@@ -185,8 +186,8 @@ class CompareBody(_TaskBody):
         "only; no unit)"})  # fmt: skip
     transition: str = PARAMS["transition"].field(json_schema_extra={"enum": ["none"]})
     strategies: list[str] | None = PARAMS["strategies"].field()
-    radii: list[float] | None = PARAMS["radii"].field(json_schema_extra={
-        **PARAMS["radii"].kind.schema(), "items": {"exclusiveMinimum": 0.0, "maximum": 1e6}})  # fmt: skip
+    radii: list[float] | None = PARAMS["radii"].field(json_schema_extra={**PARAMS["radii"].kind.schema(), "items": {
+        "type": "number", "exclusiveMinimum": 0.0, "maximum": 1e6}})  # fmt: skip
     radius_sweep: bool = Field(default=False, description="add the radius sweep at the default radii, 9 from "
                                "0.25 to 4 × the loop's (no unit: a flag)")  # fmt: skip
     fit_samples: int = PARAMS["fit_samples"].field()
