@@ -14,7 +14,15 @@ import pytest
 from cli_run import run
 from loopkin import api
 from loopkin.cli import build_parser
-from loopkin.params import ARM_ALIASES, ARM_NAMES, COMPARE_STRATEGIES, MIN_CLOTHOID_LENGTH, MIN_JERK, PARAMS
+from loopkin.params import (
+    ARM_ALIASES,
+    ARM_NAMES,
+    COMPARE_STRATEGIES,
+    MIN_CLOTHOID_LENGTH,
+    MIN_JERK,
+    MIN_SPEED,
+    PARAMS,
+)
 
 
 def _commands() -> dict[str, argparse.ArgumentParser]:
@@ -224,6 +232,22 @@ def test_tiny_clothoid_numbers_are_one_line_naming_the_option(command: str, argv
     assert code == 2 and out == "", err
     assert err.count("\n") == 1 and err.startswith(f"loopkin {command}: error: {flag}: "), err
     assert "out of range; expected a finite number from" in err
+
+
+@pytest.mark.parametrize("argv", [["--vmax", "1e-300"], ["--B", "1e300,0,0"], ["--vmax", "-1"]])
+def test_compare_refuses_what_plan_refuses(argv: list[str], capsys: pytest.CaptureFixture[str]) -> None:
+    """``compare --vmax 1e-300`` or ``--B 1e300,0,0`` exited 0 with an empty table; now the table's (or the
+    point's) bound, as ``plan`` says it."""
+    code, out, err = run(capsys, "compare", "--arm", "scara", "--fit-samples", "100", *argv)
+    assert code == 2 and out == "", err
+    assert err.startswith(f"loopkin compare: error: {argv[0]}: ") and "out of range" in err, err
+    assert err.partition(": error: ")[2] == run(capsys, "plan", *argv)[2].partition(": error: ")[2]
+
+
+def test_the_slowest_speed_in_the_table_plans(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, err = run(capsys, "plan", "--json", "--vmax", repr(MIN_SPEED), "--dt", "100")
+    assert code == 0, err
+    assert json.loads(out)["timing"]["t_e"] > 1e4
 
 
 def test_the_smallest_clothoid_length_in_the_table_plans(capsys: pytest.CaptureFixture[str]) -> None:

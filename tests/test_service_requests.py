@@ -97,7 +97,7 @@ def test_the_schema_states_lengths_and_bounds(schemas: dict[str, Any]) -> None:
         assert plan[point]["items"] == {"type": "number", "minimum": -1e6, "maximum": 1e6}
     waypoints = plan["waypoints"]
     assert waypoints["minItems"] == 3 and waypoints["items"]["minItems"] == waypoints["items"]["maxItems"] == 3
-    assert (plan["vmax"]["exclusiveMinimum"], plan["vmax"]["maximum"]) == (0.0, 1e6)
+    assert (plan["vmax"]["minimum"], plan["vmax"]["maximum"]) == (1e-6, 1e6)
     assert plan["clothoid_length"]["minimum"] == MIN_CLOTHOID_LENGTH
     solve = schemas["SolveBody"]["properties"]
     assert (solve["base"]["minItems"], solve["base"]["maxItems"]) == (3, 6)
@@ -127,6 +127,8 @@ FORBIDDEN = [
     ("/plan", {"corners": "zigzag"}, "corners"),
     ("/plan", {"transition": "spline"}, "transition"),
     ("/plan", {"vmax": 2e6}, "vmax"),
+    ("/plan", {"vmax": 1e-300}, "vmax"),
+    ("/compare", {"vmax": 1e-300}, "vmax"),
     ("/plan", {"dt": 0}, "dt"),
     ("/compare", {"corners": "loop"}, "corners"),
     ("/compare", {"transition": "clothoid"}, "transition"),

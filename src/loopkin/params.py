@@ -53,6 +53,9 @@ from loopkin.paths.corners import STRATEGIES, TRANSITIONS
 #: the clothoid's series overflow (1e-300 m and 1e-200 m/s³ did).
 MIN_CLOTHOID_LENGTH = 1e-9
 MIN_JERK = 1e-6
+#: The slowest tool speed accepted [m/s]: with legs of at most 3.5e6 m (coordinates within ±1e6 m) the paper's
+#: t_BM⁹ stays below 1e113, far inside the float range (v = 1e-300 m/s overflowed it; compare gave an empty table).
+MIN_SPEED = 1e-6
 #: The arms by name (the paper's three, then example-robot-data's; a test holds this to the registry) and the value
 #: that asks for every arm of the paper side by side.
 ARM_NAMES = ("anthropomorphic", "scara", "cartesian", "ur3", "ur5", "ur10", "panda", "xarm7", "kinova", "z1")
@@ -82,7 +85,15 @@ _ROWS = (
         metavar="D",
     ),
     Param("radius", Number(), "loop radius R, instead of {delta}", _M, "m", metavar="R"),
-    Param("vmax", Number(), "loop speed v_max", "a finite number > 0 [m/s]", "m/s", PAPER_VMAX, metavar="V"),
+    Param(
+        "vmax",
+        Number(MIN_SPEED, closed=True),
+        "loop speed v_max",
+        f"a finite number from {MIN_SPEED:g} to {MAX_MAGNITUDE:g} [m/s]",
+        "m/s",
+        PAPER_VMAX,
+        metavar="V",
+    ),
     Param("dt", Number(), "sample period", "a finite number > 0 [s]", "s", DEFAULT_DT, metavar="DT"),
     Param(
         "waypoints",
@@ -347,6 +358,7 @@ def arm_name(name: str) -> str:
 
 __all__ = [
     "ALL_ARMS", "ARM_ALIASES", "ARM_NAMES", "COMPARE_STRATEGIES", "EXPECTED", "MIN_CLOTHOID_LENGTH", "MIN_JERK",
+    "MIN_SPEED",
     "NEGATIVE_VALUE", "ONE_ARM", "PARAMS", "Choice", "EpochTime", "Flag", "Floats", "Kind", "Names", "Number",
     "Param", "Points", "Whole", "arm_name", "flag", "parse_float", "parse_floats", "parse_swept", "parse_whole",
 ]  # fmt: skip

@@ -66,8 +66,9 @@ class PlanRequest:
 
     def check(self) -> None:
         """The rules of the parameter table (:mod:`loopkin.params`) that planning does not check itself: the
-        clothoid's length and peak jerk within their bounds (its series overflow below them)."""
-        for name in ("clothoid_length", "jerk_max"):
+        speed, the clothoid's length and peak jerk within their bounds (the plan's powers and the clothoid's series
+        overflow below them)."""
+        for name in ("vmax", "clothoid_length", "jerk_max"):
             PARAMS[name].check(getattr(self, name))
 
     def trajectory(self) -> Plan:
