@@ -214,11 +214,16 @@ class Choice(Kind):
 
 @dataclass(frozen=True)
 class Names(Kind):
-    """A list of names among ``choices``; on the CLI comma-separated."""
+    """A list of names among those ``names()`` gives (read when used: a registry may grow); on the CLI
+    comma-separated."""
 
-    choices: tuple[str, ...] = ()
+    names: Callable[[], tuple[str, ...]] = tuple
     noun: str = "a corner strategy"
     python: type = list
+
+    @property
+    def choices(self) -> tuple[str, ...]:
+        return self.names()
 
     def parse(self, text: str) -> tuple[str, ...]:
         names = tuple(p.strip() for p in text.split(",") if p.strip())

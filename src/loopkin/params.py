@@ -47,7 +47,7 @@ from loopkin.param_kinds import (
     parse_swept,
     parse_whole,
 )
-from loopkin.paths.corners import STRATEGIES, TRANSITIONS
+from loopkin.paths.corners import TRANSITIONS
 
 #: The smallest clothoid length [m] and peak clothoid jerk [m/s³] accepted: far below any cell's, far above where
 #: the clothoid's series overflow (1e-300 m and 1e-200 m/s³ did).
@@ -64,6 +64,21 @@ ALL_ARMS = "all"
 ARM_ALIASES = {"jaco2": "kinova"}
 #: The corner strategies :func:`loopkin.api.compare` compares (a test holds this to loopkin.feasibility's).
 COMPARE_STRATEGIES = ("loop", "clothoid_loop", "blend", "stop")
+
+
+def corner_strategies() -> tuple[str, ...]:
+    """What a corner may be: the planner's strategies (``corners``, ``--corners``, ``--corner``)."""
+    from loopkin.paths.corners import STRATEGIES
+
+    return STRATEGIES
+
+
+def compare_strategies() -> tuple[str, ...]:
+    """What ``compare`` plans (``strategies``): the corner strategies and their variants (``clothoid_loop``)."""
+    return COMPARE_STRATEGIES
+
+
+STRATEGIES = corner_strategies()
 ONE_ARM = ("branch", "base", "limits", "ik", "orientation", "tool_rpy", "hold", "home")
 
 #: A value that starts with a minus sign and then a number: a value, never an option (``--B -0.1,0,1``,
@@ -105,7 +120,7 @@ _ROWS = (
     ),
     Param(
         "corners",
-        Names(STRATEGIES),
+        Names(corner_strategies),
         f"corner strategy, one for every corner or one each: {', '.join(STRATEGIES)}",
         f"a strategy for every corner ({', '.join(STRATEGIES)}) or a list, one per corner",
         "",
@@ -209,7 +224,7 @@ _ROWS = (
     ),
     Param(
         "strategies",
-        Names(COMPARE_STRATEGIES),
+        Names(compare_strategies),
         "corner strategies to compare (default all)",
         f"a list of corner strategies among {', '.join(COMPARE_STRATEGIES)}, or null (all)",
         metavar="S,S,…",
@@ -358,7 +373,7 @@ def arm_name(name: str) -> str:
 
 __all__ = [
     "ALL_ARMS", "ARM_ALIASES", "ARM_NAMES", "COMPARE_STRATEGIES", "EXPECTED", "MIN_CLOTHOID_LENGTH", "MIN_JERK",
-    "MIN_SPEED",
-    "NEGATIVE_VALUE", "ONE_ARM", "PARAMS", "Choice", "EpochTime", "Flag", "Floats", "Kind", "Names", "Number",
-    "Param", "Points", "Whole", "arm_name", "flag", "parse_float", "parse_floats", "parse_swept", "parse_whole",
+    "MIN_SPEED", "NEGATIVE_VALUE", "ONE_ARM", "PARAMS", "STRATEGIES", "Choice", "EpochTime", "Flag", "Floats",
+    "Kind", "Names", "Number", "Param", "Points", "Whole", "arm_name", "compare_strategies", "corner_strategies",
+    "flag", "parse_float", "parse_floats", "parse_swept", "parse_whole",
 ]  # fmt: skip

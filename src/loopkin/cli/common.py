@@ -21,12 +21,12 @@ from loopkin.params import (
     ARM_NAMES,
     NEGATIVE_VALUE,
     PARAMS,
+    corner_strategies,
     flag,
     parse_float,
     parse_floats,
     parse_whole,
 )
-from loopkin.paths.corners import STRATEGIES
 
 __all__ = ["DEFAULT_DT", "PAPER_B", "PAPER_DELTA", "PAPER_E", "PAPER_M", "PAPER_VMAX", "SAMPLES_PER_SEGMENT",
            "parse_whole"]  # fmt: skip
@@ -193,7 +193,7 @@ def plan_options() -> Parser:
     poly = options.add_argument_group("polylines (instead of B, M, E; see the README, 'Paths')")
     PARAMS["waypoints"].add_to(poly)
     which = poly.add_mutually_exclusive_group()
-    which.add_argument("--corner", choices=STRATEGIES,
+    which.add_argument("--corner", choices=corner_strategies(),
                        help="the strategy at every corner (default loop)")  # fmt: skip
     PARAMS["corners"].add_to(which, default=None, help="one strategy per corner, in order")
     PARAMS["tolerance"].add_to(poly, help="blend size: largest distance from the corner point [m] (default 0.005), "

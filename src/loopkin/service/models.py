@@ -17,8 +17,7 @@ from pydantic.config import JsonDict
 
 from loopkin import api
 from loopkin.paper import DEFAULT_DT, PAPER_B, PAPER_DELTA, PAPER_E, PAPER_M, PAPER_VMAX
-from loopkin.params import ALL_ARMS, ARM_ALIASES, ARM_NAMES, EXPECTED, ONE_ARM, PARAMS
-from loopkin.paths.corners import STRATEGIES
+from loopkin.params import ALL_ARMS, ARM_ALIASES, ARM_NAMES, EXPECTED, ONE_ARM, PARAMS, corner_strategies
 
 __all__ = ["EXPECTED"]
 
@@ -26,8 +25,8 @@ _STRICT = ConfigDict(extra="forbid", strict=True)
 PAPER_PATH: JsonDict = {"B": list(PAPER_B), "M": list(PAPER_M), "E": list(PAPER_E), "delta": PAPER_DELTA,
                         "vmax": PAPER_VMAX, "dt": DEFAULT_DT}  # fmt: skip
 #: The schema of ``corners``: one strategy for every corner, or a list with one per corner (or null: loop).
-_CORNERS: JsonDict = {"anyOf": [{"type": "string", "enum": list(STRATEGIES)},
-                                {"type": "array", "items": {"type": "string", "enum": list(STRATEGIES)},
+_CORNERS: JsonDict = {"anyOf": [{"type": "string", "enum": list(corner_strategies())},
+                                {"type": "array", "items": {"type": "string", "enum": list(corner_strategies())},
                                  "minItems": 1},
                                 {"type": "null"}]}  # fmt: skip
 #: ``arm`` names one arm (its aliases too), or every arm of the paper.
