@@ -102,8 +102,15 @@ def test_the_schema_states_lengths_and_bounds(schemas: dict[str, Any]) -> None:
     solve = schemas["SolveBody"]["properties"]
     assert (solve["base"]["minItems"], solve["base"]["maxItems"]) == (3, 6)
     assert (schemas["ReplayBody"]["properties"]["base"]["maxItems"]) == 4
-    fit = schemas["FitBody"]["properties"]["fit_samples"]
-    assert fit["minimum"] == 10 and fit["default"] == 1500
+    from loopkin.service.app import MAX_SAMPLES
+
+    for body in ("FitBody", "CompareBody"):
+        fit = schemas[body]["properties"]["fit_samples"]
+        assert (
+            (fit["minimum"], fit["maximum"], fit["default"])
+            == (10, MAX_SAMPLES, 1500)
+            == (10, models.MAX_SAMPLES, 1500)
+        )
     place = schemas["PlaceBody"]["properties"]
     assert (place["maxiter"]["minimum"], place["maxiter"]["maximum"]) == (1, 1000)
     assert (place["seed"]["minimum"], place["seed"]["maximum"]) == (0, 2**32 - 1)
@@ -225,3 +232,10 @@ def test_post_export_refuses_by_the_cli_rules(client: TestClient, body: dict[str
     assert r.status_code == 422, r.text
     e = _error(r)
     assert e.parameter == parameter and words in e.message, e
+
+
+def test_fit_samples_beyond_the_schemas_maximum_is_413_naming_it(client: TestClient) -> None:
+    """The schema's ``maximum`` is the server's cap: one more is refused (413, too large) naming ``fit_samples``,
+    with no renaming of the library's parameter."""
+    r = client.post("/fit", json={"arm": "scara", "fit_samples": models.MAX_SAMPLES + 1})
+    assert r.status_code == 413 and _error(r).parameter == "fit_samples", r.text

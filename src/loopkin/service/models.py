@@ -22,6 +22,10 @@ from loopkin.params import ALL_ARMS, ARM_ALIASES, ARM_NAMES, EXPECTED, ONE_ARM, 
 __all__ = ["EXPECTED"]
 
 _STRICT = ConfigDict(extra="forbid", strict=True)
+#: The most samples one request may ask for (loopkin.service.app.MAX_SAMPLES; a test holds them equal): the
+#: schema's bound on ``fit_samples``, which the server answers with 413 beyond.
+MAX_SAMPLES = 100_000
+_FIT_SAMPLES: JsonDict = {**PARAMS["fit_samples"].kind.schema(), "maximum": MAX_SAMPLES}
 PAPER_PATH: JsonDict = {"B": list(PAPER_B), "M": list(PAPER_M), "E": list(PAPER_E), "delta": PAPER_DELTA,
                         "vmax": PAPER_VMAX, "dt": DEFAULT_DT}  # fmt: skip
 #: The schema of ``corners``: one strategy for every corner, or a list with one per corner (or null: loop).
@@ -167,7 +171,7 @@ class FitBody(_TaskBody):
     model_config = ConfigDict(json_schema_extra={"examples": [{**PAPER_PATH, "arm": "anthropomorphic",
                                                                "fit_samples": 1500}]})  # fmt: skip
 
-    fit_samples: int = PARAMS["fit_samples"].field()
+    fit_samples: int = PARAMS["fit_samples"].field(json_schema_extra=_FIT_SAMPLES)
     jerk_impulses: str = PARAMS["jerk_impulses"].field()
 
 
@@ -189,7 +193,7 @@ class CompareBody(_TaskBody):
         "type": "number", "exclusiveMinimum": 0.0, "maximum": 1e6}})  # fmt: skip
     radius_sweep: bool = Field(default=False, description="add the radius sweep at the default radii, 9 from "
                                "0.25 to 4 × the loop's (no unit: a flag)")  # fmt: skip
-    fit_samples: int = PARAMS["fit_samples"].field()
+    fit_samples: int = PARAMS["fit_samples"].field(json_schema_extra=_FIT_SAMPLES)
     jerk_impulses: str = PARAMS["jerk_impulses"].field()
 
 
