@@ -271,7 +271,10 @@ class Param:
     def text(self, spell: Callable[[str], str], unitless: str = "") -> str:
         """The help with the unit (``unitless`` where it has none), other parameters spelt by ``spell``."""
         words = self.help.format_map(_Spelled(spell))
-        return f"{words} [{self.unit}]" if self.unit else words + unitless
+        if not self.unit:
+            return words + unitless
+        aside = words.find(" (")  # the unit goes before a parenthesis: "clothoid length [m] (default …)"
+        return f"{words} [{self.unit}]" if aside < 0 else f"{words[:aside]} [{self.unit}]{words[aside:]}"
 
     def add_to(self, parser: Any, **overrides: Any) -> argparse.Action:
         """Add this parameter's option (and its old spellings) to ``parser`` (a parser or an argument group)."""
