@@ -167,10 +167,11 @@ def test_the_compare_strategies_are_the_feasibility_layers() -> None:
     assert COMPARE_STRATEGIES == STRATEGIES
 
 
-#: Options that are not the table's parameter of the same name (study's own sweep and summary tolerance).
+#: Options that are not the table's parameter of the same name: study's own sweep and summary tolerance, and
+#: ``arms --limits NAME`` (an arm whose table to print, where ``--limits FILE`` elsewhere is a limits file).
 NOT_THE_TABLES = {("study tracking", "radius"), ("study tracking", "vmax"), ("study tracking", "tolerance"),
                   ("study tracking", "arm"), ("study tracking", "B"), ("study tracking", "M"),
-                  ("study tracking", "E")}  # fmt: skip
+                  ("study tracking", "E"), ("arms", "limits")}  # fmt: skip
 
 
 def test_cli_options_are_made_from_the_table() -> None:
@@ -183,9 +184,11 @@ def test_cli_options_are_made_from_the_table() -> None:
             if param is None or not action.option_strings or (command, action.dest) in NOT_THE_TABLES:
                 continue
             assert action.option_strings == [param.flag, *(f"--{a.replace('_', '-')}" for a in param.cli_aliases)]
+            made = param.kind.cli_options(param.metavar)  # what the row's kind gives argparse
             if action.dest != "corners":  # --corners: None means "not given" (compare refuses any given)
-                assert action.default == param.default, (command, action.dest)
-            assert action.type == param.kind.parse, (command, action.dest)
+                default = param.default if param.default is not None else made.get("default")
+                assert action.default == default, (command, action.dest)
+            assert action.type == made.get("type"), (command, action.dest)
             if action.dest not in ("corners", "tolerance"):  # their CLI help names the CLI's own --corner, --radius
                 assert action.help == param.text(lambda name: PARAMS[name].flag), (command, action.dest)
             checked += 1

@@ -8,6 +8,7 @@ import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from decimal import Decimal, InvalidOperation
+from pathlib import Path
 from typing import Any
 
 from loopkin.errors import InvalidInput
@@ -236,6 +237,49 @@ class Names(Kind):
 
     def schema(self) -> dict[str, Any]:
         return {"minItems": 1, "items": {"type": "string", "enum": list(self.choices)}}
+
+
+def parse_pair(text: str) -> tuple[str, float]:
+    """``JOINT=VALUE`` with a finite value [rad or m]; else an argparse error."""
+    name, sep, value = text.partition("=")
+    try:
+        number = float(value)
+    except ValueError:
+        number = math.nan
+    if not sep or not name or not math.isfinite(number):
+        raise argparse.ArgumentTypeError(f"{text!r} is not JOINT=VALUE with a finite value (rad or m)")
+    return name, number
+
+
+@dataclass(frozen=True)
+class Pairs(Kind):
+    """Joint → value [rad or m]: on the CLI ``JOINT=VALUE``, repeatable (in order); over HTTP an object."""
+
+    python: type = dict
+
+    def parse(self, text: str) -> tuple[str, float]:
+        return parse_pair(text)
+
+    def cli_options(self, metavar: str | None) -> dict[str, Any]:
+        return {"type": self.parse, "action": "append", "default": [], "metavar": metavar or "JOINT=VALUE"}
+
+
+@dataclass(frozen=True)
+class Texts(Kind):
+    """Text, repeatable on the CLI (in order)."""
+
+    python: type = list
+
+    def cli_options(self, metavar: str | None) -> dict[str, Any]:
+        return {"action": "append", "default": [], "metavar": metavar}
+
+
+@dataclass(frozen=True)
+class FilePath(Kind):
+    """A file on this machine (the CLI only: the service never reads a path it is sent)."""
+
+    def parse(self, text: str) -> Path:
+        return Path(text)
 
 
 @dataclass(frozen=True)

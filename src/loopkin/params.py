@@ -33,13 +33,16 @@ from loopkin.paper import DEFAULT_DT, PAPER_B, PAPER_DELTA, PAPER_E, PAPER_M, PA
 from loopkin.param_kinds import (
     Choice,
     EpochTime,
+    FilePath,
     Flag,
     Floats,
     Kind,
     Names,
     Number,
+    Pairs,
     Param,
     Points,
+    Texts,
     Whole,
     flag,
     parse_float,
@@ -332,6 +335,57 @@ _ROWS = (
         metavar="K",
     ),
     Param(
+        "urdf",
+        FilePath(),
+        "a fixed-base serial arm's URDF (instead of {arm})",
+        "a URDF file whose meshes resolve",
+        metavar="PATH",
+    ),
+    Param(
+        "tool_frame",
+        Kind(),
+        "the URDF's tool frame (link or frame name)",
+        "a link or frame of the URDF",
+        metavar="NAME",
+    ),
+    Param(
+        "lock",
+        Pairs(),
+        "remove a joint, fixed at VALUE [rad or m] (repeatable)",
+        "JOINT=VALUE, a joint of the URDF and a finite value [rad or m]",
+    ),
+    Param(
+        "package_dir",
+        Texts(),
+        "folder that package:// mesh paths resolve against, besides the URDF's own (repeatable)",
+        "a folder",
+        metavar="DIR",
+    ),
+    Param(
+        "hold",
+        Pairs(),
+        "redundancy: hold this joint at VALUE [rad or m] (repeatable, held in this order, "
+        "before the arm's own hold list; also for the example-robot-data arms; default: the arm's own list at "
+        "its home values, hold_order in `loopkin arms --json`)",
+        "an object joint → value [rad or m] (held first, in the order given) or null",
+    ),
+    Param(
+        "home",
+        Pairs(),
+        "set a joint of the home configuration (the IK's start; the default base follows it; "
+        "repeatable; also for the example-robot-data arms)",
+        "an object joint → value [rad or m] or null",
+    ),
+    Param(
+        "limits",
+        FilePath(),
+        "joint limits file (TOML, one table per joint) merged over the URDF's and loopkin's own (one arm)",
+        "a limits table as GET /arms/{name}/limits gives it: {joints: [{joint, "
+        "lower, upper, velocity, acceleration, jerk, effort}, …], sources} (numbers in the joint's units; null: "
+        "not limited)",
+        metavar="FILE",
+    ),
+    Param(
         "slowdown",
         Number(),
         "play K times slower than real time (2: half speed)",
@@ -352,8 +406,6 @@ EXPECTED: dict[str, str] = {
     "samples": "true or false",
     "validate": "true or false",
     "radius_sweep": "true or false",
-    "limits": "a limits table as GET /arms/{name}/limits gives it: {joints: [{joint, lower, upper, velocity, "
-    "acceleration, jerk, effort}, …], sources} (numbers in the joint's units; null: not limited)",
     "limits.joints.*": "a row's keys among joint, kind, lower, upper, velocity, acceleration, jerk, effort, units",
     "limits.joints.*.joint": "a joint name of the arm (GET /arms/{name}/limits)",
     "limits.joints.*.kind": "the joint's kind, revolute or prismatic, or none",
@@ -361,8 +413,6 @@ EXPECTED: dict[str, str] = {
     **{f"limits.joints.*.{end}": "a finite number [rad or m] or null (not limited)" for end in ("lower", "upper")},
     **{f"limits.joints.*.{q}": _BOUND for q in ("velocity", "acceleration", "jerk", "effort")},
     "limits.sources": "quantity → text, quantities among position, velocity, acceleration, jerk, effort",
-    "hold": "an object joint → value [rad or m] (held first, in the order given) or null",
-    "home": "an object joint → value [rad or m] or null",
 }
 
 

@@ -8,13 +8,13 @@ import re
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any, NoReturn
 
 from loopkin import api
 from loopkin.api import SAMPLES_PER_SEGMENT
 from loopkin.errors import InvalidInput, LoopkinError, OutputError, TrajectoryError
 from loopkin.paper import DEFAULT_DT, PAPER_B, PAPER_DELTA, PAPER_E, PAPER_M, PAPER_VMAX
+from loopkin.param_kinds import parse_pair
 from loopkin.params import (
     ALL_ARMS,
     ARM_ALIASES,
@@ -164,14 +164,8 @@ def parse_point(text: str) -> tuple[float, ...]:
 
 
 def parse_lock(text: str) -> tuple[str, float]:
-    name, sep, value = text.partition("=")
-    try:
-        number = float(value)
-    except ValueError:
-        number = float("nan")
-    if not sep or not name or number != number or abs(number) == float("inf"):
-        raise argparse.ArgumentTypeError(f"{text!r} is not JOINT=VALUE with a finite value (rad or m)")
-    return name, number
+    """``JOINT=VALUE`` (``--lock``, ``--hold``, ``--home``): :func:`loopkin.param_kinds.parse_pair`."""
+    return parse_pair(text)
 
 
 def parse_number(text: str) -> float:
@@ -212,22 +206,9 @@ def arm_options() -> Parser:
     for name in ("arm", "branch", "base", "ik", "orientation", "tool_rpy"):
         PARAMS[name].add_to(group)
     own = options.add_argument_group("your own arm")
-    own.add_argument("--urdf", type=Path, metavar="PATH", help="a fixed-base serial arm's URDF (instead of --arm)")
-    own.add_argument("--tool-frame", metavar="NAME", help="the URDF's tool frame (link or frame name)")
-    own.add_argument("--lock", type=parse_lock, action="append", default=[], metavar="JOINT=VALUE",
-                     help="remove a joint, fixed at VALUE [rad or m] (repeatable)")  # fmt: skip
-    own.add_argument("--package-dir", action="append", default=[], metavar="DIR",
-                     help="folder that package:// mesh paths resolve against, besides the URDF's own "
-                     "(repeatable)")  # fmt: skip
-    own.add_argument("--hold", type=parse_lock, action="append", default=[], metavar="JOINT=VALUE",
-                     help="redundancy: hold this joint at VALUE [rad or m] (repeatable, held in this order, before "
-                     "the arm's own hold list; also for the example-robot-data arms; default: the arm's own list "
-                     "at its home values, hold_order in `loopkin arms --json`)")  # fmt: skip
-    own.add_argument("--home", type=parse_lock, action="append", default=[], metavar="JOINT=VALUE",
-                     help="set a joint of the home configuration (the IK's start; the default base follows it; "
-                     "repeatable; also for the example-robot-data arms)")  # fmt: skip
-    group.add_argument("--limits", type=Path, metavar="FILE", help="joint limits file (TOML, one table per joint) "
-                       "merged over the URDF's and loopkin's own (one arm)")  # fmt: skip
+    for name in ("urdf", "tool_frame", "lock", "package_dir", "hold", "home"):
+        PARAMS[name].add_to(own)
+    PARAMS["limits"].add_to(group)
     return options
 
 
