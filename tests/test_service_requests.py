@@ -239,3 +239,31 @@ def test_fit_samples_beyond_the_schemas_maximum_is_413_naming_it(client: TestCli
     with no renaming of the library's parameter."""
     r = client.post("/fit", json={"arm": "scara", "fit_samples": models.MAX_SAMPLES + 1})
     assert r.status_code == 413 and _error(r).parameter == "fit_samples", r.text
+
+
+#: Request fields that are not made from the table: flags of one route, nested documents, and the fields whose
+#: HTTP form differs from the CLI's (a joint → value object where the CLI repeats JOINT=VALUE; the limits as a
+#: document where the CLI reads a file).
+NOT_FROM_THE_TABLE = {"samples", "validate", "radius_sweep", "limits", "hold", "home"}
+
+
+def test_every_request_field_is_made_from_the_table() -> None:
+    """The HTTP request fields carry their table row's default and description (with the unit, other parameters
+    named as fields); the schema's words cannot drift from the CLI's options."""
+    bodies = (models.PlanBody, models.SolveBody, models.FitBody, models.CompareBody, models.PlaceBody,
+              models.ReplayBody, models.ExportBody)  # fmt: skip
+    checked = 0
+    for body in bodies:
+        for name, info in body.model_fields.items():
+            name = info.alias or name
+            if name in NOT_FROM_THE_TABLE:
+                continue
+            param = PARAMS[name]  # a KeyError is a field made by hand
+            overridden = (body, name) in {(models.CompareBody, "corners")} or (name == "arm" and info.is_required())
+            if not overridden:
+                assert info.description == param.text(str, " (no unit)"), (body.__name__, name)
+            if not info.is_required() and name != "corners":
+                default = list(param.default) if isinstance(param.default, tuple) else param.default
+                assert info.default == default, (body.__name__, name)
+            checked += 1
+    assert checked >= 120, checked
