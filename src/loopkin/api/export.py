@@ -92,13 +92,42 @@ def export_to(
     load: ArmLoader = default_loader,
     max_samples: int | None = None,
 ) -> ExportResult:
-    """Solve ``request`` (one arm, every check) and write it in ``format`` (``rosbag``, ``urscript``, ``csv``) at
-    ``path`` atomically (:class:`~loopkin.errors.OutputExists` for an existing output unless ``overwrite``).
+    """Solve ``request`` (one arm, every check) and write it in ``format`` at ``path`` atomically.
 
-    ``rate`` [Hz]: the CSV's controller rate; ``start_time`` [ns since the epoch]: the bag's plan time 0 (default
-    :data:`loopkin.output.export.rosbag.DEFAULT_START_NS`); ``lookahead_time`` [s] and ``gain``: URScript's servoj
-    parameters (default :data:`~loopkin.output.export.urscript.LOOKAHEAD_TIME`, ``GAIN``). Raises
-    :class:`ChecksFailed` when a cross-check fails (nothing written)."""
+    Parameters
+    ----------
+    path : Path
+        The file to write (a folder for ``rosbag``); an existing output is refused unless ``overwrite``.
+    request : SolveRequest
+        The path and the one arm to solve (``arm`` a registry name or alias, or ``urdf``).
+    format : str
+        ``"rosbag"`` (rosbag2 folder, MCAP), ``"urscript"`` (servoj program, UR arms only) or ``"csv"``.
+    rate : float, optional
+        The CSV's controller rate [Hz] (``csv`` only, and required there).
+    start_time : int, optional
+        The bag's plan time 0 [ns since the epoch] (``rosbag`` only; default
+        :data:`loopkin.output.export.rosbag.DEFAULT_START_NS`).
+    lookahead_time, gain : float, optional
+        URScript's servoj ``lookahead_time`` [s] and ``gain`` (default 0.05 s and 500).
+    overwrite : bool
+        Replace an existing output (only one of the same kind).
+    load, max_samples
+        As for :func:`loopkin.api.solve`.
+
+    Returns
+    -------
+    ExportResult
+        Where it was written and the line ``loopkin export`` prints (``content`` empty).
+
+    Raises
+    ------
+    InvalidInput
+        A rule of :func:`check_export` (one arm, rate with csv, start_time with rosbag, UR arms for URScript).
+    ChecksFailed
+        A cross-check of the solved motion failed; nothing is written.
+    loopkin.errors.OutputExists
+        ``path`` exists and ``overwrite`` is false.
+    """
     from loopkin.output.export import resample, same_solver
 
     check_export(request, format, rate=rate, start_time=start_time)
@@ -157,12 +186,27 @@ def export(
     load: ArmLoader = default_loader,
     max_samples: int | None = None,
 ) -> ExportResult:
-    """:func:`export_to` into a temporary folder, returned as bytes in :attr:`ExportResult.content`: the CSV and the
-    URScript as the file ``loopkin export`` writes, byte for byte; the rosbag2 folder as a zip archive of its files
-    (``NAME/metadata.yaml``, ``NAME/NAME_0.mcap``). Nothing is left on disk.
+    """:func:`export_to` into a temporary folder, returned as bytes; nothing is left on disk.
 
-    Example
+    Parameters
+    ----------
+    request, format, rate, start_time, lookahead_time, gain, load, max_samples
+        As for :func:`export_to`.
+
+    Returns
     -------
+    ExportResult
+        ``content``: the CSV and the URScript as the file ``loopkin export`` writes, byte for byte; the rosbag2
+        folder as a zip archive of its files (``loopkin_bag/metadata.yaml``, ``loopkin_bag/loopkin_bag_0.mcap``);
+        ``media_type``: ``text/csv``, ``text/plain`` or ``application/zip``; ``path``: the file's name.
+
+    Raises
+    ------
+    InvalidInput, ChecksFailed
+        As for :func:`export_to`.
+
+    Examples
+    --------
     >>> from loopkin import api
     >>> out = api.export(api.SolveRequest(arm="ur5"), "urscript")  # doctest: +SKIP
     >>> out.content.startswith(b"def loopkin_ur5")  # doctest: +SKIP

@@ -14,7 +14,6 @@ from loopkin import api
 from loopkin.api import SAMPLES_PER_SEGMENT
 from loopkin.errors import InvalidInput, LoopkinError, OutputError, TrajectoryError
 from loopkin.paper import DEFAULT_DT, PAPER_B, PAPER_DELTA, PAPER_E, PAPER_M, PAPER_VMAX
-from loopkin.param_kinds import parse_pair
 from loopkin.params import (
     ALL_ARMS,
     ARM_ALIASES,
@@ -27,6 +26,7 @@ from loopkin.params import (
     parse_floats,
     parse_whole,
 )
+from loopkin.params.kinds import parse_pair
 
 __all__ = ["DEFAULT_DT", "PAPER_B", "PAPER_DELTA", "PAPER_E", "PAPER_M", "PAPER_VMAX", "SAMPLES_PER_SEGMENT",
            "parse_whole"]  # fmt: skip
@@ -164,7 +164,7 @@ def parse_point(text: str) -> tuple[float, ...]:
 
 
 def parse_lock(text: str) -> tuple[str, float]:
-    """``JOINT=VALUE`` (``--lock``, ``--hold``, ``--home``): :func:`loopkin.param_kinds.parse_pair`."""
+    """``JOINT=VALUE`` (``--lock``, ``--hold``, ``--home``): :func:`loopkin.params.kinds.parse_pair`."""
     return parse_pair(text)
 
 

@@ -10,7 +10,7 @@ from fastapi import FastAPI, Request
 from fastapi.responses import Response
 
 from loopkin import api
-from loopkin.param_kinds import EpochTime
+from loopkin.params.kinds import EpochTime
 from loopkin.service import models
 
 _CONTENT: dict[int | str, dict[str, Any]] = {

@@ -1,5 +1,5 @@
-"""The kinds of loopkin's parameters and one row of their table (:class:`Param`): how a value is parsed from the
-command line, what JSON schema says of it, how it is checked; the table itself is :mod:`loopkin.params`."""
+"""The kinds of loopkin's parameters: how a value is parsed from the command line, what JSON schema says of it, how
+it is checked. A row of the table is :class:`loopkin.params.row.Param`; the table itself is :mod:`loopkin.params`."""
 
 from __future__ import annotations
 
@@ -288,82 +288,3 @@ class Flag(Kind):
 
     def cli_options(self, metavar: str | None) -> dict[str, Any]:
         return {"action": "store_true"}
-
-
-@dataclass(frozen=True)
-class Param:
-    """One parameter: ``name`` (Python keyword and JSON field), ``kind``, ``default``, ``unit`` ("" for none),
-    ``help`` (one line, other parameters as ``{name}``), ``expected`` (what its errors say would be valid),
-    ``metavar`` (the CLI's placeholder); old spellings, accepted one release: ``cli_aliases`` (options, without
-    ``--``) and ``json_aliases`` (HTTP fields)."""
-
-    name: str
-    kind: Kind
-    help: str
-    expected: str
-    unit: str = ""
-    default: Any = None
-    metavar: str | None = None
-    cli_aliases: tuple[str, ...] = ()
-    json_aliases: tuple[str, ...] = ()
-
-    @property
-    def flag(self) -> str:
-        """The CLI option: ``--`` and the name with ``-`` for ``_`` (``--clothoid-length``)."""
-        return "--" + self.name.replace("_", "-")
-
-    def text(self, spell: Callable[[str], str], unitless: str = "") -> str:
-        """The help with the unit (``unitless`` where it has none), other parameters spelt by ``spell``."""
-        words = self.help.format_map(_Spelled(spell))
-        if not self.unit:
-            return words + unitless
-        aside = words.find(" (")  # the unit goes before a parenthesis: "clothoid length [m] (default …)"
-        return f"{words} [{self.unit}]" if aside < 0 else f"{words[:aside]} [{self.unit}]{words[aside:]}"
-
-    def add_to(self, parser: Any, **overrides: Any) -> argparse.Action:
-        """Add this parameter's option (and its old spellings) to ``parser`` (a parser or an argument group)."""
-        options: dict[str, Any] = {"dest": self.name, "help": self.text(flag), **self.kind.cli_options(self.metavar)}
-        if self.default is not None:
-            options["default"] = self.default
-        options.update(overrides)
-        aliases = tuple("--" + a.replace("_", "-") for a in self.cli_aliases)
-        action: argparse.Action = parser.add_argument(self.flag, *aliases, **options)
-        return action
-
-    def field(self, *, optional: bool = False, **overrides: Any) -> Any:
-        """A pydantic ``Field`` of this parameter: default, description with the unit, the schema's bounds,
-        choices and shape (``optional``: null is allowed too)."""
-        from pydantic import AliasChoices, Field
-
-        schema = self.kind.schema()
-        if optional and "enum" in schema:
-            schema["enum"] = [*schema["enum"], None]
-        options: dict[str, Any] = {"description": self.text(str, " (no unit)"), "json_schema_extra": schema or None}
-        if self.json_aliases:
-            options["validation_alias"] = AliasChoices(self.name, *self.json_aliases)
-        if "default_factory" not in overrides:
-            default = overrides.pop("default", self.default)
-            options["default"] = list(default) if isinstance(default, tuple) else default
-        options.update(overrides)
-        return Field(**options)
-
-    def check(self, value: Any) -> Any:
-        """``value`` if this parameter's kind admits it (numbers: finite and within the bounds); else
-        :class:`InvalidInput` naming it and :attr:`expected`. None (not given) passes."""
-        return value if value is None else self.kind.check(self.name, value, self.expected)
-
-
-class _Spelled(dict[str, str]):
-    """``{name}`` in a help text → ``spell(name)``."""
-
-    def __init__(self, spell: Callable[[str], str]) -> None:
-        super().__init__()
-        self.spell = spell
-
-    def __missing__(self, name: str) -> str:
-        return self.spell(name)
-
-
-def flag(name: str) -> str:
-    """The CLI option of parameter ``name``: ``--`` and the name with ``-`` for ``_``."""
-    return "--" + name.replace("_", "-")

@@ -30,7 +30,7 @@ import re
 
 from loopkin.inputs import MAX_MAGNITUDE
 from loopkin.paper import DEFAULT_DT, PAPER_B, PAPER_DELTA, PAPER_E, PAPER_M, PAPER_VMAX
-from loopkin.param_kinds import (
+from loopkin.params.kinds import (
     Choice,
     EpochTime,
     FilePath,
@@ -40,16 +40,24 @@ from loopkin.param_kinds import (
     Names,
     Number,
     Pairs,
-    Param,
     Points,
     Texts,
     Whole,
-    flag,
     parse_float,
     parse_floats,
     parse_swept,
     parse_whole,
 )
+from loopkin.params.names import (
+    ALL_ARMS,
+    ARM_ALIASES,
+    ARM_NAMES,
+    COMPARE_STRATEGIES,
+    arm_name,
+    compare_strategies,
+    corner_strategies,
+)
+from loopkin.params.row import Param, flag
 from loopkin.paths.corners import TRANSITIONS
 
 #: The smallest clothoid length [m] and peak clothoid jerk [m/s³] accepted: far below any cell's, far above where
@@ -59,28 +67,6 @@ MIN_JERK = 1e-6
 #: The slowest tool speed accepted [m/s]: with legs of at most 3.5e6 m (coordinates within ±1e6 m) the paper's
 #: t_BM⁹ stays below 1e113, far inside the float range (v = 1e-300 m/s overflowed it; compare gave an empty table).
 MIN_SPEED = 1e-6
-#: The arms by name (the paper's three, then example-robot-data's; a test holds this to the registry) and the value
-#: that asks for every arm of the paper side by side.
-ARM_NAMES = ("anthropomorphic", "scara", "cartesian", "ur3", "ur5", "ur10", "panda", "xarm7", "kinova", "z1")
-ALL_ARMS = "all"
-#: Other names of the arms (the README's, the maker's): alias → registry name.
-ARM_ALIASES = {"jaco2": "kinova"}
-#: The corner strategies :func:`loopkin.api.compare` compares (a test holds this to loopkin.feasibility's).
-COMPARE_STRATEGIES = ("loop", "clothoid_loop", "blend", "stop")
-
-
-def corner_strategies() -> tuple[str, ...]:
-    """What a corner may be: the planner's strategies (``corners``, ``--corners``, ``--corner``)."""
-    from loopkin.paths.corners import STRATEGIES
-
-    return STRATEGIES
-
-
-def compare_strategies() -> tuple[str, ...]:
-    """What ``compare`` plans (``strategies``): the corner strategies and their variants (``clothoid_loop``)."""
-    return COMPARE_STRATEGIES
-
-
 STRATEGIES = corner_strategies()
 ONE_ARM = ("branch", "base", "limits", "ik", "orientation", "tool_rpy", "hold", "home")
 
@@ -414,11 +400,6 @@ EXPECTED: dict[str, str] = {
     **{f"limits.joints.*.{q}": _BOUND for q in ("velocity", "acceleration", "jerk", "effort")},
     "limits.sources": "quantity → text, quantities among position, velocity, acceleration, jerk, effort",
 }
-
-
-def arm_name(name: str) -> str:
-    """The registry name of arm ``name`` (an alias such as ``jaco2`` → ``kinova``; other names unchanged)."""
-    return ARM_ALIASES.get(name, name)
 
 
 __all__ = [
