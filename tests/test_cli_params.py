@@ -170,8 +170,7 @@ def test_the_compare_strategies_are_the_feasibility_layers() -> None:
 #: Options that are not the table's parameter of the same name: study's own sweep and summary tolerance, and
 #: ``arms --limits NAME`` (an arm whose table to print, where ``--limits FILE`` elsewhere is a limits file).
 NOT_THE_TABLES = {("study tracking", "radius"), ("study tracking", "vmax"), ("study tracking", "tolerance"),
-                  ("study tracking", "arm"), ("study tracking", "B"), ("study tracking", "M"),
-                  ("study tracking", "E"), ("arms", "limits")}  # fmt: skip
+                  ("study tracking", "arm"), ("arms", "limits")}  # fmt: skip
 
 
 def test_cli_options_are_made_from_the_table() -> None:

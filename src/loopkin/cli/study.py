@@ -8,9 +8,9 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from loopkin.cli.common import ARM_CHOICES, PAPER_B, PAPER_E, PAPER_M, Parsers, parse_number, parse_point, parse_whole
+from loopkin.cli.common import Parsers, parse_number, parse_whole
 from loopkin.errors import InvalidInput
-from loopkin.params import parse_swept
+from loopkin.params import PARAMS, parse_swept
 
 #: The default sweep: loop radius 4-24 mm (the paper's is 9 mm), speed 0.15-0.45 m/s (the paper's 0.25),
 #: stiffness ×0.25, ×1, ×4 the default drives'.
@@ -83,8 +83,7 @@ def register(commands: Any, parsers: Parsers) -> None:
         description="Simulate the loop on arms with elastic joints (Spong's model, feedforward + motor PD) over "
         "loop radius × speed × stiffness, on a Dask LocalCluster or an existing cluster (--scheduler).",
     )
-    tracking.add_argument("--arm", choices=ARM_CHOICES, default="all",
-                          help="arm to sweep (default all: the paper's three arms)")  # fmt: skip
+    PARAMS["arm"].add_to(tracking, help="arm to sweep (all: the paper's three arms)")
     tracking.add_argument("--radius", type=_positive_values, default=_positive_values(DEFAULT_RADIUS),
                           metavar="A,B,…|A:B:N", help="loop radii [m]: a list, or N values from A to B "
                           f"(default {DEFAULT_RADIUS})")  # fmt: skip
@@ -98,9 +97,8 @@ def register(commands: Any, parsers: Parsers) -> None:
     tracking.add_argument("--stiffness", type=_factors, default=_factors(DEFAULT_STIFFNESS), metavar="K1,K2,…|A:B:N",
                           help="factors on each arm's default drive stiffness, inf = rigid reference "
                           f"(default {DEFAULT_STIFFNESS})")  # fmt: skip
-    tracking.add_argument("--B", type=parse_point, default=PAPER_B, metavar="X,Y,Z", help="start point B [m]")
-    tracking.add_argument("--M", type=parse_point, default=PAPER_M, metavar="X,Y,Z", help="corner point M [m]")
-    tracking.add_argument("--E", type=parse_point, default=PAPER_E, metavar="X,Y,Z", help="end point E [m]")
+    for name in ("B", "M", "E"):
+        PARAMS[name].add_to(tracking)
     tracking.add_argument("--out", type=Path, default=Path("loopkin-study"), metavar="DIR",
                           help="output folder (default ./loopkin-study; new or empty unless --resume)")  # fmt: skip
     tracking.add_argument("--scheduler", metavar="ADDRESS",
