@@ -17,7 +17,7 @@ from fastapi.testclient import TestClient
 from cli_run import run as cli
 from loopkin.feasibility import STRATEGIES as COMPARE_STRATEGIES
 from loopkin.params import ARM_ALIASES, MIN_CLOTHOID_LENGTH, ONE_ARM, PARAMS
-from loopkin.paths.corners import STRATEGIES
+from loopkin.paths.strategies import strategy_names
 from loopkin.robots import ALL_ARM_NAMES
 from loopkin.service import models
 from loopkin.service.app import create_app
@@ -40,7 +40,7 @@ def _error(r: Any) -> models.ErrorFields:
 
 
 #: Malformed points, each refused as on /plan (POST /compare answered 500 text/plain for them: a ragged array in
-#: feasibility.corner_polyline).
+#: feasibility.corner_polyline, since replaced by Plan members).
 MALFORMED = [({"E": []}, "E"), ({"B": [0, 0, 0, 0]}, "B"), ({"M": [0.5, 0.5]}, "M"),
              ({"waypoints": [[0, 0, 0], [1, 0], [1, 1, 0]]}, "waypoints"), ({"waypoints": []}, "waypoints"),
              ({"waypoints": [[0, 0, 0], [1, 0, 0]]}, "waypoints"), ({"B": [1e300, 0, 0]}, "B")]  # fmt: skip
@@ -85,7 +85,8 @@ def test_the_schema_names_every_arm_and_strategy(schemas: dict[str, Any]) -> Non
     strategies = schemas["CompareBody"]["properties"]["strategies"]  # items and minItems apply to the list form
     assert strategies["items"]["enum"] == list(COMPARE_STRATEGIES) and strategies["minItems"] == 1
     corners = schemas["PlanBody"]["properties"]["corners"]["anyOf"]
-    assert corners[0]["enum"] == list(STRATEGIES) and corners[1]["items"]["enum"] == list(STRATEGIES)
+    names = list(strategy_names())
+    assert corners[0]["enum"] == names == ["loop", "blend", "stop"] and corners[1]["items"]["enum"] == names
     assert schemas["CompareBody"]["properties"]["corners"]["anyOf"] == [{"type": "null"}]
     assert schemas["CompareBody"]["properties"]["transition"]["enum"] == ["none"]
 

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any
 from loopkin.errors import (
     InvalidInput,
 )
-from loopkin.paths.path import Plan
+from loopkin.paths.plan import Plan
 from loopkin.paths.polyline import plan_polyline
 from loopkin.trajectory import plan_loop
 

@@ -16,7 +16,7 @@ from loopkin.errors import (
 )
 from loopkin.inputs import FloatArray
 from loopkin.output.records import plan_csv_chunks, plan_record, solve_csv_chunks, solve_record
-from loopkin.paths.path import Plan
+from loopkin.paths.plan import Plan
 from loopkin.trajectory import CartesianSamples
 
 if TYPE_CHECKING:

@@ -9,20 +9,24 @@ ARM_NAMES = ("anthropomorphic", "scara", "cartesian", "ur3", "ur5", "ur10", "pan
 ALL_ARMS = "all"
 #: Other names of the arms (the README's, the maker's): alias → registry name.
 ARM_ALIASES = {"jaco2": "kinova"}
-#: The corner strategies :func:`loopkin.api.compare` compares (a test holds this to loopkin.feasibility's).
-COMPARE_STRATEGIES = ("loop", "clothoid_loop", "blend", "stop")
 
 
 def corner_strategies() -> tuple[str, ...]:
     """What a corner may be: the planner's strategies (``corners``, ``--corners``, ``--corner``)."""
-    from loopkin.paths.corners import STRATEGIES
+    from loopkin.paths.strategies import strategy_names
 
-    return STRATEGIES
+    return strategy_names()
 
 
 def compare_strategies() -> tuple[str, ...]:
     """What ``compare`` plans (``strategies``): the corner strategies and their variants (``clothoid_loop``)."""
-    return COMPARE_STRATEGIES
+    from loopkin.paths.strategies import compare_names
+
+    return compare_names()
+
+
+#: The corner strategies :func:`loopkin.api.compare` compares, as the registry has them at import.
+COMPARE_STRATEGIES = compare_strategies()
 
 
 def arm_name(name: str) -> str:
