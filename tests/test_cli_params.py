@@ -277,3 +277,20 @@ def test_every_row_is_complete(param: Any) -> None:
     """A row names its unit (or none), says what would be valid, and helps in one line."""
     assert param.expected and param.help and "\n" not in param.help
     assert param.flag == "--" + param.name.replace("_", "-")
+
+
+def test_a_registered_strategy_is_a_choice_of_corners_at_once() -> None:
+    """``--corners`` reads the strategy registry when it parses (Names kind), so a strategy registered from outside
+    (tests/toy_strategy.py's ``dwell``) is accepted without touching the table; refused again once removed."""
+    from loopkin.paths import strategies
+    from toy_strategy import Dwell
+
+    argv = ["plan", "--waypoints", "0,0,0;1,0,0;1,1,0;2,1,0", "--corners", "loop,dwell"]
+    strategies.register(Dwell())
+    try:
+        assert build_parser().parse_args(argv).corners == ("loop", "dwell")
+        assert "dwell" in PARAMS["corners"].kind.choices  # type: ignore[attr-defined]
+    finally:
+        strategies.unregister("dwell")
+    with pytest.raises(SystemExit):
+        build_parser().parse_args(argv)
