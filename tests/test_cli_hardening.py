@@ -383,3 +383,11 @@ def test_help_never_shows_a_python_value_as_a_default() -> None:
     text = " ".join(probe.format_help().split())
     assert "a repeatable option (default: none)" in text and "one preset (default: a, b)" in text
     assert "a point (default: 0.5,0.25)" in text
+
+
+def test_python_dash_m_loopkin_is_the_loopkin_command(tmp_path: Path) -> None:
+    """``python -m loopkin`` runs the same CLI as ``loopkin`` (and ``python -m loopkin.cli``): same output."""
+    short = subprocess.run([sys.executable, "-W", "error", "-m", "loopkin", "plan", "--json"], capture_output=True,
+                           text=True, timeout=120, cwd=tmp_path)  # fmt: skip
+    assert short.returncode == 0, short.stderr
+    assert short.stdout == cli("plan", "--json", cwd=tmp_path).stdout

@@ -1,0 +1,5 @@
+"""``python -m loopkin``: the ``loopkin`` command."""
+
+from loopkin.cli import entry
+
+entry()
