@@ -317,3 +317,55 @@ def test_the_panda_refuses_the_loop_at_any_speed() -> None:
     slow = _paper(0.9 * result.v_max_ignoring_impulses)
     with pytest.raises(JerkImpulse, match="an impulse in jerk"):
         solve_arm(slow, slow.sample_uniform(5e-3), arm, validate=False)
+
+
+def test_dry_run_refuses_a_task_the_arm_cannot_take_and_leaves_a_failing_motion_to_the_fit() -> None:
+    """The Panda has no closed form: the dry run raises the solver's InvalidInput naming ``ik``; a SCARA 10 m away
+    cannot reach the path (solve_arm raises a TrajectoryError there), which the dry run leaves to the fit; the old
+    name ``check_task`` is the same function."""
+    import loopkin.feasibility as feasibility
+    from loopkin.errors import InvalidInput, TrajectoryError
+    from loopkin.feasibility import dry_run
+    from loopkin.robots import base_pose
+
+    plan = _paper(0.25)
+    assert feasibility.check_task is dry_run
+    with pytest.raises(InvalidInput) as error:
+        dry_run(plan, load_arm("panda"), ik="analytic")
+    assert error.value.parameter == "ik"
+    far = load_arm("scara", base_pose(np.array([10.0, 0.0, 0.0]), 0.0))
+    with pytest.raises(TrajectoryError):
+        solve_arm(plan, plan.sample(np.array([0.0])), far, validate=False, enforce_limits=False)
+    assert dry_run(plan, far) is None
+    assert dry_run(plan, load_arm("scara")) is None
+
+
+def test_feasibility_rooms_are_small_share_no_private_names_and_re_export_the_public_api() -> None:
+    """Each module of the feasibility package is at most 400 lines, imports no ``_name`` from another loopkin
+    module, and every name of ``__all__`` resolves to the object its room defines (the README's
+    ``from loopkin.feasibility import fit`` keeps working)."""
+    import ast
+    import importlib
+
+    import loopkin.feasibility as feasibility
+
+    folder = Path(feasibility.__file__).parent
+    modules = sorted(folder.glob("*.py"))
+    assert {p.stem for p in modules} >= {"__init__", "motion", "fit", "place", "compare", "sweep"}
+    for path in modules:
+        source = path.read_text()
+        assert source.count("\n") <= 400, path.name
+        for node in ast.walk(ast.parse(source)):
+            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("loopkin"):
+                private = [a.name for a in node.names if a.name.startswith("_") and a.name != "__future__"]
+                assert not private, (path.name, node.module, private)
+    for name in feasibility.__all__:
+        value = getattr(feasibility, name)
+        home = getattr(value, "__module__", None)
+        if home is not None and home.startswith("loopkin.feasibility."):
+            assert getattr(importlib.import_module(home), value.__name__) is value, name  # check_task: dry_run
+    assert feasibility.fit.__module__ == "loopkin.feasibility.fit"
+    assert feasibility.place.__module__ == "loopkin.feasibility.place"
+    assert feasibility.compare.__module__ == "loopkin.feasibility.compare"
+    assert feasibility.radius_sweep.__module__ == "loopkin.feasibility.sweep"
+    assert feasibility.STRATEGIES == ("loop", "clothoid_loop", "blend", "stop")

@@ -1,48 +1,63 @@
 """How fast, where, and which corner: the fastest feasible speed in closed form (:func:`fit`), the base placement
 that maximises it (:func:`place`), the corner strategies compared (:func:`compare`) and the loop radius swept
-(:func:`radius_sweep`). Every public name is importable from here (``from loopkin.feasibility import fit``)."""
+(:func:`radius_sweep`).
+
+One room per idea: :mod:`~loopkin.feasibility.motion` (the speed-free joint motion u = v·t and its closed-form
+speed bounds, the dry-run solve), :mod:`~loopkin.feasibility.fit`, :mod:`~loopkin.feasibility.place`,
+:mod:`~loopkin.feasibility.compare` and :mod:`~loopkin.feasibility.sweep`. Every public name is importable from
+here, as before the split (``from loopkin.feasibility import fit``).
+"""
 
 from __future__ import annotations
 
-from loopkin.feasibility.fit import (
-    ACCURACY,
+from loopkin.feasibility.compare import (
     COMPARE_PER_SEGMENT,
     COMPARE_SAMPLES,
-    FIT_SAMPLES,
-    JERK_IMPULSES,
-    MIN_PER_PIECE,
-    OBJECTIVES,
     PASS_TOL,
-    PLACE_CONDITION_LIMIT,
-    PLACE_SAMPLES,
+    STRATEGIES,
+    Comparison,
+    Metrics,
+    compare,
+    corner_plans,
+    strategy_metrics,
+)
+from loopkin.feasibility.fit import (
+    ACCURACY,
+    JERK_IMPULSES,
     QUANTITY_ORDER,
     REFINE_MAX,
     REFINE_WITHIN,
     REFINE_XTOL,
     ROUND_DOWN,
-    STRATEGIES,
     Binding,
-    Comparison,
     Fit,
-    Metrics,
-    Placement,
-    PlaceResult,
-    RadiusSweep,
-    UnitMotion,
     base_record,
-    check_task,
-    compare,
-    corner_plans,
     fit,
+    json_number,
+)
+from loopkin.feasibility.motion import (
+    FIT_SAMPLES,
+    MIN_PER_PIECE,
+    UnitMotion,
+    dry_run,
     fit_times,
-    min_manipulability,
-    place,
-    radius_sweep,
     speed_bounds,
-    strategy_metrics,
     unit_motion,
 )
+from loopkin.feasibility.place import (
+    OBJECTIVES,
+    PLACE_CONDITION_LIMIT,
+    PLACE_SAMPLES,
+    Placement,
+    PlaceResult,
+    min_manipulability,
+    place,
+)
+from loopkin.feasibility.sweep import RadiusSweep, radius_sweep
 from loopkin.geometry import polyline_distance
+
+#: The old name of :func:`dry_run` (a dry-run solve of the tool task on the path's first sample), kept one release.
+check_task = dry_run
 
 __all__ = [
     "ACCURACY",
@@ -73,8 +88,10 @@ __all__ = [
     "check_task",
     "compare",
     "corner_plans",
+    "dry_run",
     "fit",
     "fit_times",
+    "json_number",
     "min_manipulability",
     "place",
     "polyline_distance",

@@ -1,5 +1,5 @@
-"""How fast, where, and which corner: the fastest feasible speed in closed form (:func:`fit`), the base placement
-that maximises it (:func:`place`) and the corner strategies compared (:func:`compare`).
+"""How fast: the fastest feasible speed of an arm on a path in closed form (:func:`fit`), the limit that binds it
+(:class:`Binding`) and each joint's utilisation at it (:class:`Fit`).
 
 **The scaling law.** For a fixed path geometry every segment time scales as 1/v_max (Eqs. 7-14: t_BM = 105 Δs /
 (64 v_max), p ∝ v_max⁹, ω = v_max/R), so the tool position at speed v and time t is x(u) with u = v t fixed. Then
@@ -22,36 +22,26 @@ jerk limit that joint is infeasible at any speed, however slow (``jerk_impulses=
 
 from __future__ import annotations
 
-import contextlib
-import dataclasses
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
 
-from loopkin.dynamics import rnea_torques
 from loopkin.errors import InvalidInput
-from loopkin.geometry import polyline_distance
+from loopkin.feasibility.motion import FIT_SAMPLES, UnitMotion, fit_times, speed_bounds, unit_motion
 from loopkin.inputs import FloatArray
 from loopkin.limits import JointLimits
 from loopkin.paths.plan import Plan
-from loopkin.paths.strategies import compare_names, compare_variants
-from loopkin.pipeline import JointJerk, joint_jerk, smooth_breaks, solve_arm
 from loopkin.robots import Arm
 
 if TYPE_CHECKING:
-    from loopkin.arms.base import ArmSpec
     from loopkin.ik.tasks import Orientation
 
-#: Samples of u along the whole path for the closed-form bounds (more on longer pieces, at least
-#: :data:`MIN_PER_PIECE` on each smooth piece, both ends of each piece included from their own side).
-FIT_SAMPLES = 1500
 #: How :func:`fit` treats jerk impulses (acceleration jumps on a jerk-limited joint).
 JERK_IMPULSES = ("infeasible", "ignore")
-MIN_PER_PIECE = 40
 #: Local minima of the sampled bound within this factor of the smallest are refined between their neighbours.
 REFINE_WITHIN = 1.02
 #: At most this many of them.
@@ -70,106 +60,8 @@ ACCURACY = {"velocity": 1e-12, "acceleration": 1e-12, "effort": 1e-12, "jerk": 1
 QUANTITY_ORDER = {"velocity": 1, "acceleration": 2, "jerk": 3, "effort": 2}  # power of v in each quantity
 
 
-@dataclass(frozen=True)
-class UnitMotion:
-    """The joint motion along the path as functions of u = v·t [m], which do not depend on the speed v.
-
-    ``u`` (N,) [m]; ``t_ref`` (N,) the times [s] at the reference speed ``v_ref`` [m/s]; ``q`` (N, nq) the
-    configurations, ``position`` (N, nv) the joint positions [rad or m] (continuous joints unwrapped); ``dq`` q′
-    (N, nv) [rad/m or m/m]; ``ddq`` q″ (N, nv) [rad/m² or 1/m]; ``dddq`` q‴ (N, nv) [rad/m³ or 1/m²], NaN when not
-    computed; ``bias`` RNEA(q, q′, q″) − g(q) (N, nv) [N·s² or N·m·s²/m²]; ``gravity`` g(q) (N, nv) [N·m or N];
-    ``point`` (N, 3) tool position in the world [m]; ``condition`` (N,) the position Jacobian's condition number;
-    ``jumps``: the joint jerk object's acceleration jumps (at ``v_ref``), or None; ``ik`` the solver and
-    ``orientation`` the task mode it was solved with.
-    """
-
-    u: FloatArray
-    t_ref: FloatArray
-    v_ref: float
-    q: FloatArray
-    position: FloatArray
-    dq: FloatArray
-    ddq: FloatArray
-    dddq: FloatArray
-    bias: FloatArray
-    gravity: FloatArray
-    point: FloatArray
-    condition: FloatArray
-    jumps: JointJerk | None = None
-    ik: str = "analytic"
-    orientation: str = "free"
-
-    def __len__(self) -> int:
-        return int(self.u.shape[0])
-
-
-def unit_motion(
-    plan: Plan, arm: Arm, t: FloatArray, branch: str | None = None, *, jerk: bool = False, ik: str | None = None,
-    orientation: Orientation | str | None = None,
-) -> UnitMotion:  # fmt: skip
-    """Solve ``arm`` at times ``t`` (N,) [s] of ``plan`` (at its speed v_ref) and rescale to u = v_ref t; ``ik`` and
-    ``orientation`` as for :func:`~loopkin.pipeline.solve_arm`."""
-    v_ref = float(plan.v_max)
-    samples = plan.sample(t)
-    solution = solve_arm(plan, samples, arm, branch, validate=False, enforce_limits=False, ik=ik,
-                         orientation=orientation)  # fmt: skip
-    m = solution.motion
-    model, data = arm.model, arm.model.createData()
-    zero = np.zeros(m.qd.shape)
-    gravity = rnea_torques(model, data, m.q, zero, zero)  # g(q): RNEA at q̇ = q̈ = 0
-    if jerk:
-        jj = joint_jerk(plan, samples, arm, branch, ik=ik, orientation=orientation)
-        dddq = jj.jerk / v_ref**3
-    else:
-        jj, dddq = None, np.full(m.qd.shape, np.nan)
-    return UnitMotion(u=t * v_ref, t_ref=t, v_ref=v_ref, q=m.q, position=solution.joint_positions, dq=m.qd / v_ref,
-                      ddq=m.qdd / v_ref**2, dddq=dddq,
-                      bias=(solution.tau - gravity) / v_ref**2, gravity=gravity, point=samples.position,
-                      condition=solution.condition, jumps=jj, ik=solution.ik,
-                      orientation=solution.orientation_mode)  # fmt: skip
-
-
-def fit_times(plan: Plan, n: int = FIT_SAMPLES) -> tuple[FloatArray, FloatArray]:
-    """``(N,)`` sample times [s] over ``plan`` and ``(N,)`` the index of the smooth piece each belongs to: uniform on
-    each piece between :func:`~loopkin.pipeline.smooth_breaks`, both ends included, the start of a piece taken just
-    inside it (1e-9 of the piece) so that both one-sided values at a join are seen."""
-    breaks = smooth_breaks(plan)
-    total = breaks[-1] - breaks[0]
-    times, pieces = [], []
-    for k in range(breaks.size - 1):
-        lo, hi = breaks[k], breaks[k + 1]
-        count = max(MIN_PER_PIECE, math.ceil(n * (hi - lo) / total))
-        tk = np.linspace(lo, hi, count)
-        if k > 0:
-            tk[0] = lo + 1e-9 * (hi - lo)
-        times.append(tk)
-        pieces.append(np.full(count, k))
-    return np.concatenate(times), np.concatenate(pieces)
-
-
 def _with_limits(arm: Arm, limits: JointLimits | None) -> JointLimits:
     return arm.limits if limits is None else limits
-
-
-def speed_bounds(m: UnitMotion, limits: JointLimits) -> dict[str, FloatArray]:
-    """Per quantity, ``(N, nv)`` the largest speed [m/s] at which each sample and joint stays within its limit
-    (``inf`` where the quantity does not grow with speed; 0 for effort where gravity alone exceeds the limit)."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        bounds = {
-            "velocity": limits.velocity / np.abs(m.dq),
-            "acceleration": np.sqrt(limits.acceleration / np.abs(m.ddq)),
-        }
-        if np.isfinite(limits.jerk).any():
-            bounds["jerk"] = np.cbrt(limits.jerk / np.abs(m.dddq))
-        b, g = m.bias, m.gravity
-        room = limits.effort - np.sign(b) * g  # |v² b + g| ≤ τ_max on the side v² b pushes towards
-        effort = np.sqrt(np.maximum(room, 0.0) / np.abs(b))
-        effort[np.abs(g) > limits.effort] = 0.0
-    for value in bounds.values():
-        value[np.isnan(value)] = np.inf  # 0/0: q′ = 0 with an infinite limit
-    effort[np.isnan(effort)] = np.inf
-    bounds["effort"] = effort
-    return bounds
 
 
 @dataclass(frozen=True)
@@ -189,8 +81,8 @@ class Binding:
     reason: str = ""
 
     def record(self) -> dict[str, Any]:
-        out: dict[str, Any] = {"joint": self.joint, "quantity": self.quantity, "t": _finite(self.t), "u": self.u,
-                               "value": _finite(self.value), "limit": _finite(self.limit),
+        out: dict[str, Any] = {"joint": self.joint, "quantity": self.quantity, "t": json_number(self.t), "u": self.u,
+                               "value": json_number(self.value), "limit": json_number(self.limit),
                                "point": self.point.tolist()}  # fmt: skip
         if self.impulse:
             out["impulse"] = True
@@ -199,7 +91,7 @@ class Binding:
         return out
 
 
-def _finite(x: float) -> float | None:
+def json_number(x: float) -> float | None:
     """JSON has no inf: unbounded or undefined numbers are null."""
     return float(x) if math.isfinite(x) else None
 
@@ -242,17 +134,17 @@ class Fit:
             "arm": self.arm,
             "base": base_record(self.base),
             "v_max": self.v_max,
-            "cycle_time": _finite(self.cycle_time),
+            "cycle_time": json_number(self.cycle_time),
             "feasible": self.feasible,
             "binding": self.binding.record(),
             "utilisation": {
-                j: {q: None if r is None else _finite(r) for q, r in u.items()} for j, u in self.utilisation.items()
+                j: {q: None if r is None else json_number(r) for q, r in u.items()} for j, u in self.utilisation.items()
             },
-            "sampled_v_max": _finite(self.sampled_v_max),
+            "sampled_v_max": json_number(self.sampled_v_max),
             "accuracy": self.accuracy,
             "samples": self.samples,
             "v_max_ignoring_impulses": self.v_max_ignoring_impulses,
-            "max_condition": _finite(self.max_condition),
+            "max_condition": json_number(self.max_condition),
             "limits_sources": dict(self.limits.sources),
             "notes": list(self.notes),
             "ik": self.ik,
@@ -467,495 +359,3 @@ def fit(
                feasible=True, sampled_v_max=sampled, accuracy=max(ACCURACY[qname], ROUND_DOWN), samples=len(m),
                limits=limits, notes=tuple(notes), max_condition=float(every.condition.max()), ik=m.ik,
                orientation=m.orientation)  # fmt: skip
-
-
-# --- Base placement ---------------------------------------------------------------------------------------------
-
-#: Placements whose position Jacobian's condition number exceeds this anywhere along the path count as singular
-#: (objective 0): near a singularity joint speeds blow up and the IK branch is ill-defined.
-PLACE_CONDITION_LIMIT = 100.0
-#: Samples of the fit inside the search (the best placements are re-fitted with :data:`FIT_SAMPLES` and refinement).
-PLACE_SAMPLES = 300
-OBJECTIVES = ("vmax", "manipulability")
-
-
-@dataclass(frozen=True)
-class Placement:
-    """One base placement: ``xyz`` (3,) [m] and ``yaw`` [rad] (world_from_base = translation · Rz(yaw));
-    ``score`` the objective (v_max [m/s] or the smallest manipulability |det J| [m³ or m³/rad…] along the path;
-    0 where the path is unreachable, singular or outside the position limits); ``fit`` the full fit at it (None
-    when not computed); ``reason`` why the score is 0, if it is."""
-
-    xyz: FloatArray
-    yaw: float
-    score: float
-    fit: Fit | None = None
-    min_manipulability: float = math.nan
-    reason: str = ""
-    at_edge: tuple[str, ...] = ()
-
-    @property
-    def option(self) -> str:
-        """The ``--base`` value of this placement."""
-        return ",".join(f"{x:.6g}" for x in [*self.xyz, self.yaw])
-
-    def record(self) -> dict[str, Any]:
-        out: dict[str, Any] = {"xyz": self.xyz.tolist(), "yaw": self.yaw, "option": self.option, "score": self.score,
-                               "min_manipulability": _finite(self.min_manipulability)}  # fmt: skip
-        if self.fit is not None:
-            out["fit"] = self.fit.record()
-        if self.reason:
-            out["reason"] = self.reason
-        if self.at_edge:
-            out["at_edge"] = list(self.at_edge)
-        return out
-
-
-@dataclass(frozen=True)
-class PlaceResult:
-    """What :func:`place` found for ``arm``: ``best`` placements (best first, each re-fitted in full), ``default``
-    the arm's default base scored the same way; ``starts`` the local searches' end points (best first) and
-    ``agreeing`` how many of them reached the best score to 1e-3 relative — the evidence that it is the best the
-    search box holds (a best placement ``at_edge`` of the box says a larger box may hold a better one); ``bounds``
-    (4, 2) the box searched (x, y, z [m], yaw [rad]); ``evaluations`` objective calls."""
-
-    arm: str
-    objective: str
-    best: tuple[Placement, ...]
-    default: Placement
-    starts: tuple[Placement, ...]
-    agreeing: int
-    bounds: FloatArray
-    evaluations: int
-
-    @property
-    def improved(self) -> bool:
-        """Whether the best placement beats the default base (by more than 1e-6 relative)."""
-        return self.best[0].score > self.default.score * (1 + 1e-6)
-
-    def record(self) -> dict[str, Any]:
-        """The ``loopkin place --json`` document."""
-        return {"arm": self.arm, "objective": self.objective, "best": [p.record() for p in self.best],
-                "default": self.default.record(), "improved": self.improved, "base": self.best[0].option,
-                "starts": [p.record() for p in self.starts], "agreeing": self.agreeing,
-                "bounds": self.bounds.tolist(), "evaluations": self.evaluations}  # fmt: skip
-
-
-def min_manipulability(arm: Arm, q: FloatArray) -> float:
-    """The smallest manipulability sqrt(det(J Jᵀ)) of the tool's position Jacobian J over configurations q (N, nq)
-    [m³ for three revolute joints; units mix with prismatic ones] (Yoshikawa's measure)."""
-    from loopkin.joint_motion import position_jacobians
-
-    jac = position_jacobians(arm.model, arm.model.createData(), arm.tool_frame_id, q)
-    det = np.linalg.det(jac @ jac.transpose(0, 2, 1))
-    return float(np.sqrt(np.maximum(det, 0.0)).min())
-
-
-def _score(
-    plan: Plan, spec: ArmSpec, x: FloatArray, objective: str, *, branch: str | None, limits: Any, samples: int,
-    full: bool = False, task: Mapping[str, Any],
-) -> Placement:  # fmt: skip
-    from loopkin.arms.registry import arm_from_spec
-    from loopkin.errors import LoopkinError
-    from loopkin.robots import base_pose
-
-    xyz, yaw = np.array(x[:3], dtype=float), float(x[3])
-    try:
-        arm = arm_from_spec(spec, base_pose(xyz, yaw), limits=limits)
-        result = fit(plan, arm, branch, samples=FIT_SAMPLES if full else samples, refine=full, **task)
-    except LoopkinError as error:
-        return Placement(xyz, yaw, 0.0, reason=str(error))
-    if not result.feasible:
-        return Placement(xyz, yaw, 0.0, result if full else None, reason=result.binding.reason)
-    if result.max_condition > PLACE_CONDITION_LIMIT:
-        reason = f"condition number {result.max_condition:.3g} > {PLACE_CONDITION_LIMIT:g}: too near a singularity"
-        return Placement(xyz, yaw, 0.0, result if full else None, reason=reason)
-    times, _ = fit_times(plan, samples)
-    manip = (
-        min_manipulability(arm, unit_motion(plan, arm, times, branch, **task).q) if objective != "vmax" or full else 0.0
-    )
-    score = result.v_max if objective == "vmax" else manip
-    return Placement(xyz, yaw, score, result if full else None, min_manipulability=manip if manip else math.nan)
-
-
-def place(
-    plan: Plan,
-    name: str | ArmSpec,
-    *,
-    objective: str = "vmax",
-    around: pin.SE3 | None = None,
-    reach: float = 0.15,
-    yaw_range: float = math.pi / 2,
-    branch: str | None = None,
-    limits: Any = None,
-    samples: int = PLACE_SAMPLES,
-    popsize: int = 6,
-    maxiter: int = 12,
-    starts: int = 3,
-    local_evaluations: int = 80,
-    top: int = 3,
-    seed: int = 0,
-    ik: str | None = None,
-    orientation: Orientation | str | None = None,
-) -> PlaceResult:
-    """Search the base of arm ``name`` (x, y, z within ``reach`` [m] of ``around`` — default the arm's default
-    base — and yaw within ``yaw_range`` [rad] of its yaw) that maximises ``objective``: ``"vmax"`` (the fastest
-    feasible speed, :func:`fit`) or ``"manipulability"`` (the smallest along the path); placements whose path is
-    unreachable, leaves the position limits or passes within :data:`PLACE_CONDITION_LIMIT` of a singularity score 0.
-
-    scipy's differential evolution (population ``popsize`` × 4, ``maxiter`` generations, Latin hypercube start with
-    the default base as one member, seeded by ``seed``) explores the box; then bounded Nelder-Mead runs from the
-    ``starts`` best distinct members (``local_evaluations`` calls each). The ``top`` best end points are re-fitted with
-    :data:`FIT_SAMPLES` samples and refinement.
-
-    ``name`` is a registry name or an :class:`~loopkin.arms.base.ArmSpec` (your own URDF, a changed home); ``ik``
-    and ``orientation`` set the tool task as for :func:`~loopkin.pipeline.solve_arm`.
-    """
-    from scipy.optimize import differential_evolution, minimize
-    from scipy.stats import qmc
-
-    from loopkin.robots import arm_spec
-
-    if objective not in OBJECTIVES:
-        raise InvalidInput("objective", f"{objective!r}", " or ".join(OBJECTIVES))
-    for parameter, value in (("reach", reach), ("yaw_range", yaw_range)):
-        if not (math.isfinite(value) and value >= 0.0):
-            raise InvalidInput(parameter, f"{value!r}", "a finite number >= 0")
-    spec = arm_spec(name) if isinstance(name, str) else name
-    name = spec.name
-    task: dict[str, Any] = {"ik": ik, "orientation": orientation}
-    centre_pose = spec.default_base if around is None else around
-    centre_rotation = np.asarray(centre_pose.rotation)
-    centre = np.array([*np.asarray(centre_pose.translation), math.atan2(centre_rotation[1, 0], centre_rotation[0, 0])])
-    half = np.array([reach, reach, reach, yaw_range])
-    bounds = np.column_stack([centre - half, centre + half])
-    free = half > 0.0
-    calls = 0
-
-    def score(x: FloatArray, full: bool = False) -> Placement:
-        nonlocal calls
-        calls += 1
-        return _score(plan, spec, x, objective, branch=branch, limits=limits, samples=samples, full=full, task=task)
-
-    def negative(y: FloatArray) -> float:
-        x = centre.copy()
-        x[free] = y
-        return -score(x).score
-
-    default = score(centre, full=True)
-    dims = int(free.sum())
-    if dims == 0:
-        return PlaceResult(name, objective, (default,), default, (default,), 1, bounds, calls)
-    box = bounds[free]
-    population = max(popsize * dims, 5)  # scipy needs at least 5 members
-    init = qmc.scale(qmc.LatinHypercube(d=dims, seed=seed).random(population), box[:, 0], box[:, 1])
-    init[0] = centre[free]
-    found = differential_evolution(negative, box, init=init, maxiter=maxiter, seed=seed, polish=False, tol=1e-8)
-    order = np.argsort(found.population_energies)
-    chosen: list[FloatArray] = []
-    for k in order:  # distinct starts: at least 5% of the box apart
-        y = found.population[k]
-        if found.population_energies[k] < 0 and all(np.abs((y - c) / (box[:, 1] - box[:, 0])).max() > 0.05
-                                                    for c in chosen):  # fmt: skip
-            chosen.append(y)
-        if len(chosen) == starts:
-            break
-    ends: list[Placement] = []
-    for y0 in chosen:
-        local = minimize(negative, y0, method="Nelder-Mead", bounds=box,
-                         options={"maxfev": local_evaluations, "xatol": 1e-5, "fatol": 1e-9})  # fmt: skip
-        x = centre.copy()
-        x[free] = local.x
-        ends.append(score(x))
-    ends.sort(key=lambda p: -p.score)
-    if not ends:
-        ends = [default]
-    best_score = ends[0].score
-    agreeing = sum(1 for p in ends if best_score > 0 and p.score >= best_score * (1 - 1e-3))
-
-    def edges(p: Placement) -> tuple[str, ...]:
-        x = np.array([*p.xyz, p.yaw])
-        near = free & (np.minimum(x - bounds[:, 0], bounds[:, 1] - x) <= 1e-3 * (bounds[:, 1] - bounds[:, 0]))
-        return tuple(n for n, e in zip(("x", "y", "z", "yaw"), near, strict=True) if e)
-
-    refitted = (score(np.array([*p.xyz, p.yaw]), full=True) for p in ends[:top])
-    best = tuple(sorted((dataclasses.replace(p, at_edge=edges(p)) for p in refitted), key=lambda p: -p.score))
-    if default.score >= best[0].score * (1 - 1e-6):  # the default is as good (within 1e-6): keep it, say so
-        best = (default, *best)
-    return PlaceResult(name, objective, best, default, tuple(ends), agreeing, bounds, calls)
-
-
-# --- The corner strategies compared -------------------------------------------------------------------------------
-
-#: The corner strategies :func:`corner_plans` builds (issue 11's polylines), from the strategy registry
-#: (:func:`loopkin.paths.strategies.compare_names`): the paper's loop, the loop with clothoid transitions
-#: (continuous acceleration), a circular blend within a tolerance of the corner, an exact stop.
-STRATEGIES = compare_names()
-
-
-def corner_plans(
-    points: Any, strategies: Sequence[str], *, v_max: float, delta: float | None = None,
-    radius: float | None = None, tolerance: float | None = None, clothoid_length: float | None = None,
-    jerk_max: float | None = None,
-) -> tuple[dict[str, Plan], dict[str, str]]:  # fmt: skip
-    """The plans of ``strategies`` (:data:`STRATEGIES`) through ``points`` (K ≥ 3, (K, 3) [m]) at ``v_max`` [m/s]:
-    loops of Δ ``delta`` or radius ``radius`` (with clothoids of ``clothoid_length`` or peak jerk ``jerk_max`` for
-    ``clothoid_loop``), blends within ``tolerance`` of the corner; and the strategies that cannot be planned there,
-    with the planner's reason."""
-    from loopkin.errors import LoopkinError
-    from loopkin.paths.polyline import plan_polyline
-
-    plans: dict[str, Plan] = {}
-    missing: dict[str, str] = {}
-    given: dict[str, float | None] = {"delta": delta, "radius": radius, "tolerance": tolerance,
-                                      "clothoid_length": clothoid_length, "jerk_max": jerk_max}  # fmt: skip
-    variants = compare_variants()
-    for name in strategies:
-        if name not in variants:
-            raise InvalidInput("strategies", f"unknown strategy {name!r}", ", ".join(variants))
-        corner, variant = variants[name]
-        keywords = {k: given[k] for k in variant.keywords}
-        try:
-            plans[name] = plan_polyline(points, corner.name, v_max=v_max, transition=variant.transition, **keywords)
-        except LoopkinError as error:
-            missing[name] = str(error)
-    return plans, missing
-
-
-#: Samples over a compared plan (at least :data:`COMPARE_PER_SEGMENT` on its shortest segment).
-COMPARE_SAMPLES = 2000
-COMPARE_PER_SEGMENT = 20
-#: The tool passes through the corner point when it comes this close [m] (round-off of the plan is ~1e-16 m).
-PASS_TOL = 1e-9
-
-
-def _refine_extremum(plan: Plan, t: FloatArray, values: FloatArray, f: Any, sign: float) -> float:
-    """The extremum of ``f(t)`` (a scalar function of time) near the sampled extremum of ``values`` (sign +1: min,
-    -1: max), refined by bounded Brent between its neighbouring samples."""
-    from scipy.optimize import minimize_scalar
-
-    i = int(np.argmin(sign * values))
-    lo, hi = t[max(i - 1, 0)], t[min(i + 1, t.size - 1)]
-    best = float(values[i])
-    if hi > lo:
-        found = minimize_scalar(lambda x: sign * f(x), bounds=(lo, hi), method="bounded",
-                                options={"xatol": 1e-12 * max(1.0, plan.duration)})  # fmt: skip
-        best = min(best, float(found.fun) * sign) if sign > 0 else max(best, float(found.fun) * sign)
-    return best
-
-
-@dataclass(frozen=True)
-class Metrics:
-    """One strategy on one arm at one speed ``v`` [m/s] (``speed``: "fastest" or "common").
-
-    ``feasible``: within every limit (``violation`` names the first one left otherwise); ``cycle_time`` [s];
-    ``corner_distance`` [m] the tool's closest approach to the corner point, ``passes_corner`` whether it passes
-    through it (within :data:`PASS_TOL`); ``max_deviation`` [m] the largest distance from the sharp polyline;
-    ``tool_acceleration`` / ``tool_jerk`` peaks [m/s², m/s³] between jumps; ``acceleration_jumps`` the largest jump
-    of the tool acceleration [m/s²] (each an impulse in jerk) and ``jumps`` their number; per joint (name →)
-    ``joint_acceleration``, ``joint_jerk`` peaks between jumps, ``joint_acceleration_jumps`` largest jump,
-    ``torque`` peak [SI]; ``energy`` [J] = ∫ max(τ·q̇, 0) dt (motors never recover energy)."""
-
-    arm: str
-    strategy: str
-    speed: str
-    v: float
-    feasible: bool
-    violation: str
-    cycle_time: float
-    corner_distance: float
-    passes_corner: bool
-    max_deviation: float
-    tool_acceleration: float
-    tool_jerk: float
-    acceleration_jumps: float
-    jumps: int
-    joint_acceleration: Mapping[str, float]
-    joint_jerk: Mapping[str, float]
-    joint_acceleration_jumps: Mapping[str, float]
-    torque: Mapping[str, float]
-    energy: float
-
-    def record(self) -> dict[str, Any]:
-        out = dataclasses.asdict(self)
-        return {k: (_finite(v) if isinstance(v, float) else v) for k, v in out.items()}
-
-
-def strategy_metrics(
-    plan: Plan, arm: Arm, corner: Any, *, strategy: str, speed: str, branch: str | None = None, ik: str | None = None,
-    orientation: Orientation | str | None = None,
-) -> Metrics:  # fmt: skip
-    """:class:`Metrics` of ``plan`` (at its own speed) on ``arm``; ``corner`` (K, 3) the sharp polyline [m]; ``ik``
-    and ``orientation`` as for :func:`~loopkin.pipeline.solve_arm`."""
-    from loopkin.errors import JointLimitExceeded
-    from loopkin.pipeline import check_limits
-
-    corner = np.asarray(corner, dtype=float)
-    duration = plan.duration
-    dt = min(float(plan.shortest_segment) / COMPARE_PER_SEGMENT, duration / COMPARE_SAMPLES)
-    samples = plan.sample_uniform(dt)
-    t = samples.t
-    solution = solve_arm(plan, samples, arm, branch, validate=False, enforce_limits=False, ik=ik,
-                         orientation=orientation)  # fmt: skip
-    jerk = joint_jerk(plan, samples, arm, branch, ik=ik, orientation=orientation)
-    violation = ""
-    try:
-        check_limits(solution, jerk if np.isfinite(arm.limits.jerk).any() else None)
-    except JointLimitExceeded as error:
-        violation = f"{error.joint} {error.quantity}" + (" impulse" if math.isinf(error.value) else "")
-    M = corner[1:-1]
-
-    def to_corner(x: float) -> float:
-        p = plan.sample(np.array([x])).position
-        return float(np.linalg.norm(p[:, None, :] - M[None], axis=2).min())
-
-    def off_line(x: float) -> float:
-        return float(polyline_distance(plan.sample(np.array([x])).position, corner)[0])
-
-    near = np.linalg.norm(samples.position[:, None, :] - M[None], axis=2).min(axis=1)
-    corner_distance = _refine_extremum(plan, t, near, to_corner, +1.0)
-    # Brent stops at ~1.5e-8 relative in t (scipy's bounded method), ~1e-9 m here; a corner met exactly at a join
-    # (the loop's M at t_M1 and t_M2) is found there instead.
-    breaks = smooth_breaks(plan)
-    corner_distance = min(corner_distance, float(np.linalg.norm(
-        plan.sample(breaks).position[:, None, :] - M[None], axis=2).min()))  # fmt: skip
-    deviation = _refine_extremum(plan, t, polyline_distance(samples.position, corner), off_line, -1.0)
-    jump_times = np.asarray(plan.acceleration_jumps, dtype=float)
-    side = 1e-9 * float(plan.shortest_segment)
-    if jump_times.size:
-        before, after = plan.sample(jump_times), plan.sample(np.minimum(jump_times + side, duration))
-        tool_jumps = np.linalg.norm(after.acceleration - before.acceleration, axis=1)
-    else:
-        tool_jumps = np.zeros(0)
-    names = arm.limits.names
-    m = solution.motion
-    power = np.maximum(np.einsum("nj,nj->n", solution.tau, m.qd), 0.0)
-    energy = float(np.sum(0.5 * (power[1:] + power[:-1]) * np.diff(t)))
-
-    def per_joint(values: FloatArray) -> dict[str, float]:
-        return {n: float(v) for n, v in zip(names, values, strict=True)}
-
-    return Metrics(
-        arm=arm.name, strategy=strategy, speed=speed, v=float(plan.v_max), feasible=not violation,
-        violation=violation, cycle_time=duration, corner_distance=corner_distance,
-        passes_corner=corner_distance <= PASS_TOL, max_deviation=deviation,
-        tool_acceleration=float(np.linalg.norm(samples.acceleration, axis=1).max()),
-        tool_jerk=float(np.linalg.norm(samples.jerk, axis=1).max()),
-        acceleration_jumps=float(tool_jumps.max()) if tool_jumps.size else 0.0,
-        jumps=int((tool_jumps > 1e-9 * max(1.0, float(np.abs(samples.acceleration).max()))).sum()),
-        joint_acceleration=per_joint(np.abs(m.qdd).max(axis=0)), joint_jerk=per_joint(np.abs(jerk.jerk).max(axis=0)),
-        joint_acceleration_jumps=per_joint(np.abs(jerk.jumps).max(axis=0) if jerk.jumps.size else np.zeros(len(names))),
-        torque=per_joint(np.abs(solution.tau).max(axis=0)), energy=energy,
-    )  # fmt: skip
-
-
-@dataclass(frozen=True)
-class Comparison:
-    """Every strategy on every arm at its own fastest feasible speed (``fits``, ``fastest``) and at the common
-    speed ``common_speed`` [m/s] (``common``); ``missing`` strategies that could not be planned, with why."""
-
-    common_speed: float
-    fits: Mapping[tuple[str, str], Fit]
-    fastest: tuple[Metrics, ...]
-    common: tuple[Metrics, ...]
-    missing: Mapping[str, str]
-
-    @property
-    def rows(self) -> tuple[Metrics, ...]:
-        return self.fastest + self.common
-
-    def record(self) -> dict[str, Any]:
-        """The ``loopkin compare --json`` document."""
-        return {"common_speed": self.common_speed, "rows": [r.record() for r in self.rows],
-                "fits": [{"strategy": s, **f.record()} for (s, _), f in self.fits.items()],
-                "missing": dict(self.missing)}  # fmt: skip
-
-
-def compare(
-    plans: Mapping[str, Plan], arms: Sequence[Arm], corner: Any, *, common_speed: float, branch: str | None = None,
-    samples: int = FIT_SAMPLES, jerk_impulses: str = "infeasible", missing: Mapping[str, str] | None = None,
-    ik: str | None = None, orientation: Orientation | str | None = None,
-) -> Comparison:  # fmt: skip
-    """Compare the corner strategies ``plans`` (name → a plan of that strategy at any speed) on ``arms``: each at
-    its own fastest feasible speed (:func:`fit`) and all at ``common_speed`` [m/s]; ``corner`` (K, 3) is the sharp
-    polyline [m] the deviations are measured from; ``ik`` and ``orientation`` as for
-    :func:`~loopkin.pipeline.solve_arm`."""
-    from loopkin.errors import LoopkinError
-
-    if jerk_impulses not in JERK_IMPULSES:  # checked here: a fit's bad input would be a row left out below
-        raise InvalidInput("jerk_impulses", f"{jerk_impulses!r}", "'infeasible' or 'ignore'")
-    task: dict[str, Any] = {"ik": ik, "orientation": orientation}
-    fits: dict[tuple[str, str], Fit] = {}
-    fastest: list[Metrics] = []
-    common: list[Metrics] = []
-    left_out = dict(missing or {})
-    for arm in arms:
-        for name, plan in plans.items():
-            try:  # an arm that cannot follow a strategy (unreachable, singular, branch lost) is a row left out
-                result = fit(plan, arm, branch, samples=samples, jerk_impulses=jerk_impulses, **task)
-                row = strategy_metrics(plan.with_v_max(common_speed), arm, corner, strategy=name, speed="common",
-                                       branch=branch, **task)  # fmt: skip
-            except LoopkinError as error:
-                left_out[f"{name} on {arm.name}"] = str(error)
-                continue
-            fits[(name, arm.name)] = result
-            common.append(row)
-            if result.feasible:
-                fastest.append(strategy_metrics(plan.with_v_max(result.v_max), arm, corner, strategy=name,
-                                                speed="fastest", branch=branch, **task))  # fmt: skip
-    return Comparison(common_speed, fits, tuple(fastest), tuple(common), left_out)
-
-
-@dataclass(frozen=True)
-class RadiusSweep:
-    """The fastest feasible speed ``v_max`` (R,) [m/s] and ``cycle_time`` (R,) [s] of ``arm`` against the loop
-    radius ``radius`` (R,) [m] (NaN where the loop cannot be planned or no speed is feasible; ``binding`` says)."""
-
-    arm: str
-    radius: FloatArray
-    v_max: FloatArray
-    cycle_time: FloatArray
-    binding: tuple[str, ...]
-
-    def record(self) -> dict[str, Any]:
-        return {"arm": self.arm, "radius": self.radius.tolist(),
-                "v_max": [_finite(v) for v in self.v_max], "cycle_time": [_finite(c) for c in self.cycle_time],
-                "binding": list(self.binding)}  # fmt: skip
-
-
-def radius_sweep(
-    plan_with_radius: Callable[[float], Plan], arm: Arm, radii: Any, *, branch: str | None = None, samples: int = 600,
-    ik: str | None = None, orientation: Orientation | str | None = None,
-) -> RadiusSweep:  # fmt: skip
-    """:func:`fit` of ``plan_with_radius(R)`` (a loop of radius R [m]) for each of ``radii`` on ``arm`` (``ik``
-    and ``orientation`` as for :func:`~loopkin.pipeline.solve_arm`)."""
-    from loopkin.errors import LoopkinError
-
-    radii = np.asarray(radii, dtype=float)
-    v, cycle, binding = np.full(radii.size, np.nan), np.full(radii.size, np.nan), []
-    for k, radius in enumerate(radii):
-        try:
-            result = fit(plan_with_radius(float(radius)), arm, branch, samples=samples, ik=ik,
-                         orientation=orientation)  # fmt: skip
-        except LoopkinError as error:
-            binding.append(f"not planned: {error}")
-            continue
-        if result.feasible:
-            v[k], cycle[k] = result.v_max, result.cycle_time
-        binding.append(f"{result.binding.joint} {result.binding.quantity}" + ("" if result.feasible else " (any v)"))
-    return RadiusSweep(arm.name, radii, v, cycle, tuple(binding))
-
-
-def check_task(
-    plan: Plan, arm: Arm, branch: str | None = None, *, ik: str | None = None,
-    orientation: Orientation | str | None = None,
-) -> None:  # fmt: skip
-    """Refuse a tool task the arm cannot take (``ik`` and ``orientation`` as for :func:`~loopkin.pipeline.solve_arm`:
-    a closed form it lacks, more task rows than joints, joints to hold that the task does not leave) with the
-    solver's own :class:`InvalidInput`, by solving the path's first sample; a motion that merely fails there
-    (:class:`~loopkin.errors.TrajectoryError`) is left to the search or the fit to report."""
-    from loopkin.errors import TrajectoryError
-
-    with contextlib.suppress(TrajectoryError):
-        solve_arm(plan, plan.sample(np.array([0.0])), arm, branch, validate=False, enforce_limits=False, ik=ik,
-                  orientation=orientation)  # fmt: skip
