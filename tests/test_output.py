@@ -140,8 +140,8 @@ def test_demo_links_a_small_tracking_study(demo):
 def test_demo_has_the_how_fast_which_corner_section(demo):
     """feasibility.json's fits are loopkin.feasibility.fit's (same samples), compare.csv has every strategy on every
     arm at both speeds, and the page shows the section with its two figures."""
+    from loopkin.demo_run import DEMO_SAMPLES
     from loopkin.feasibility import STRATEGIES, fit
-    from loopkin.output.feasibility import DEMO_SAMPLES
     from loopkin.robots import load_arm
 
     doc = json.loads((demo / "feasibility.json").read_text())

@@ -12,14 +12,18 @@ from loopkin.cli.common import EXIT_FAILED, EXIT_OK, Parsers, checks_table, emit
 
 
 def run(args: argparse.Namespace) -> int:
-    from loopkin.output.demo import write_demo
+    from loopkin.demo_run import feasibility_report
+    from loopkin.output.demo import prepare_folder, write_demo
 
-    result = api.solve(api.SolveRequest(path=plan_request(args)), keep_going=True)  # every arm
+    request = api.SolveRequest(path=plan_request(args))
+    result = api.solve(request, keep_going=True)  # every arm
     if not result.solutions:  # nothing to show: the first arm's reason is the error
         raise result.failed[0]
     failures = [str(error) for error in result.failed]
+    prepare_folder(args.out, force=args.force)  # refuse a user's folder before the feasibility section's minute
+    feasibility = feasibility_report(request, result)
     out = write_demo(args.out, result.trajectory, list(result.solutions), force=args.force, failures=failures,
-                     study=_study)  # fmt: skip
+                     study=_study, feasibility=feasibility)  # fmt: skip
     report_failures("demo", result.failed)
     emit(checks_table(result.solutions))
     emit(f"\nwrote {len(out.files)} files to {out.folder.resolve()}/ (open index.html)")

@@ -4,8 +4,9 @@ that maximises it (:func:`place`), the corner strategies compared (:func:`compar
 
 One room per idea: :mod:`~loopkin.feasibility.motion` (the speed-free joint motion u = v·t and its closed-form
 speed bounds, the dry-run solve), :mod:`~loopkin.feasibility.fit`, :mod:`~loopkin.feasibility.place`,
-:mod:`~loopkin.feasibility.compare` and :mod:`~loopkin.feasibility.sweep`. Every public name is importable from
-here, as before the split (``from loopkin.feasibility import fit``).
+:mod:`~loopkin.feasibility.compare`, :mod:`~loopkin.feasibility.sweep` and :mod:`~loopkin.feasibility.report` (the
+four together, as one record). Every public name is importable from here, as before the split
+(``from loopkin.feasibility import fit``).
 """
 
 from __future__ import annotations
@@ -53,6 +54,7 @@ from loopkin.feasibility.place import (
     min_manipulability,
     place,
 )
+from loopkin.feasibility.report import FeasibilityReport
 from loopkin.feasibility.sweep import RadiusSweep, radius_sweep
 from loopkin.geometry import polyline_distance
 
@@ -78,6 +80,7 @@ __all__ = [
     "STRATEGIES",
     "Binding",
     "Comparison",
+    "FeasibilityReport",
     "Fit",
     "Metrics",
     "PlaceResult",

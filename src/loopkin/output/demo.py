@@ -8,6 +8,7 @@ import json
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from loopkin.errors import InvalidInput, OutputExists
 from loopkin.output.files import atomic_write, atomic_write_text
@@ -24,6 +25,9 @@ from loopkin.output.records import (
 )
 from loopkin.paths.plan import Plan
 from loopkin.pipeline import ArmSolution
+
+if TYPE_CHECKING:
+    from loopkin.feasibility.report import FeasibilityReport
 
 #: The file that marks a folder as written by ``loopkin demo`` (so a rerun may overwrite it).
 MARKER = ".loopkin-demo"
@@ -185,13 +189,15 @@ def write_demo(
     force: bool = False,
     failures: Sequence[str] = (),
     study: Callable[[Path], Sequence[Path]] | None = None,
+    feasibility: FeasibilityReport | None = None,
 ) -> DemoOutput:
     """Write the plan and solve JSON, one CSV per arm, every figure, the replay HTML and ``index.html``.
 
     ``solutions``: the arms that could follow the plan (at least one); ``failures``: one line per arm that could
     not (listed in ``index.html``). The folder's marker is written last, after everything else succeeded.
     ``study``, if given, writes the tracking study's small instance into a folder (``study/``) and returns its
-    files, summary first; ``index.html`` links them."""
+    files, summary first; ``index.html`` links them. ``feasibility``, if given, is drawn as the "how fast / which
+    corner" section (:func:`loopkin.demo_run.feasibility_report` computes it)."""
     if not solutions:
         raise InvalidInput("solutions", "no arm could follow the plan", "at least one solved arm")
     from loopkin.output.plots import JOINT_QUANTITIES, fig_joints, plan_figures, save_figure
@@ -231,11 +237,13 @@ def write_demo(
     written.append(Path(replay))
     study_files = list(study(folder / STUDY_FOLDER)) if study is not None else []  # issue-13: tracking study
     written.extend(study_files)
-    # Issue 12's "how fast / which corner" section: fit, place, compare (loopkin.output.feasibility).
+    # Issue 12's "how fast / which corner" section, drawn from the fits, placements and comparison given.
     from loopkin.output.feasibility import feasibility_section
 
-    section, feasibility_files = feasibility_section(folder, plan, [s.arm for s in solutions], overwrite=ours)
-    written.extend(feasibility_files)
+    section = ""
+    if feasibility is not None:
+        section, feasibility_files = feasibility_section(folder, feasibility, overwrite=ours)
+        written.extend(feasibility_files)
     page = _index_html(plan, solutions, figures, "replay.html", failures, section)
     text("index.html", page.replace("</body></html>", _study_html(folder, study_files) + "</body></html>"))
     mark_folder(folder)

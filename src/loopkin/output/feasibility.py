@@ -5,10 +5,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from loopkin.output.records import text_table
-from loopkin.paths.plan import Plan
+
+if TYPE_CHECKING:
+    from loopkin.feasibility.report import FeasibilityReport
 
 FIT_COLUMNS = ("arm", "v_max [m/s]", "cycle [s]", "binding joint", "quantity", "t [s]", "value", "limit")
 UTILISATION_COLUMNS = ("arm", "joint", "position", "velocity", "acceleration", "jerk", "effort")
@@ -121,8 +123,14 @@ def compare_rows(comparison: Any) -> list[tuple[str, ...]]:
 
 
 def compare_text(comparison: Any) -> str:
-    """The plain-text report of ``loopkin compare``."""
-    parts = [text_table(COMPARE_COLUMNS, compare_rows(comparison))]
+    """The plain-text report of ``loopkin compare``: the table of :func:`compare_rows`, then :func:`compare_notes`."""
+    return "\n\n".join([text_table(COMPARE_COLUMNS, compare_rows(comparison)), *compare_notes(comparison)])
+
+
+def compare_notes(comparison: Any) -> list[str]:
+    """The paragraphs under the comparison's table: each strategy with no feasible speed on an arm and why, each
+    strategy not compared and why, and how to read the joint columns."""
+    parts: list[str] = []
     for (strategy, arm), f in comparison.fits.items():
         if not f.feasible:
             extra = (f"; ignoring the impulses v_max would be {f.v_max_ignoring_impulses:.6g} m/s"
@@ -133,7 +141,7 @@ def compare_text(comparison: Any) -> str:
         parts.append(f"{strategy}: not compared ({why})")
     parts.append("joint columns list the joints in model order; peaks of jerk are between the acceleration jumps "
                  "(at a jump the jerk is an impulse, counted under |a| jumps)")  # fmt: skip
-    return "\n\n".join(parts)
+    return parts
 
 
 def write_compare_csv(handle: Any, comparison: Any) -> None:
@@ -209,49 +217,29 @@ def fig_radius(sweeps: Sequence[Any], paper_radius: float | None = None) -> Any:
     return fig
 
 
-#: The demo's budgets: fewer samples and a smaller search than the commands' defaults, so the demo stays quick; the
-#: section says so and names the commands that run the full ones.
-DEMO_SAMPLES = 500
-DEMO_RADII = (0.25, 0.5, 1.0, 2.0, 4.0)  # × the plan's loop radius
-DEMO_PLACE = "popsize 3, 4 generations, 2 local searches of 30 evaluations, 200 samples"
-
-
-def feasibility_section(folder: Any, plan: Plan, arms: Sequence[Any], *, overwrite: bool) -> tuple[str, list[Any]]:
-    """The demo's "how fast / which corner" section: fit, place and compare on ``plan``'s corner for ``arms``;
-    writes ``feasibility.json``, ``compare.csv``, ``which_corner.png`` and ``loop_size.png`` into ``folder`` and
-    returns the HTML and the files written."""
+def feasibility_section(folder: Any, report: FeasibilityReport, *, overwrite: bool) -> tuple[str, list[Any]]:
+    """The demo's "how fast / which corner" section of ``report`` (computed by the caller:
+    :func:`loopkin.demo_run.feasibility_report`): writes ``feasibility.json``, ``compare.csv``,
+    ``which_corner.png`` and, when the loop was swept, ``loop_size.png`` into ``folder`` and returns the HTML and
+    the files written."""
     import html
     import json
     from pathlib import Path
 
-    from loopkin.feasibility import STRATEGIES, compare, corner_plans, fit, place, radius_sweep
     from loopkin.output.files import atomic_write, atomic_write_text
     from loopkin.output.plots import save_figure
     from loopkin.output.records import html_table
-    from loopkin.paths.polyline import plan_polyline
 
     folder = Path(folder)
-    points = plan.waypoints
-    delta = None if plan.geometry is None else plan.geometry.delta
-    plans, missing = corner_plans(points, STRATEGIES, v_max=plan.v_max, delta=delta)
-    fits = [fit(plan, arm, samples=DEMO_SAMPLES) for arm in arms]  # the arms solved the plan already
-    placements = [place(plan, arm.name, popsize=3, maxiter=4, starts=2, local_evaluations=30, samples=200)
-                  for arm in arms]  # fmt: skip
-    comparison = compare(plans, arms, points, common_speed=plan.v_max, samples=DEMO_SAMPLES, missing=missing)
+    comparison = report.comparison
     written: list[Path] = []
-    sweeps = []
-    loop = plans.get("loop")
-    if loop is not None and len(points) == 3:
-        radius = float(loop.corners[0].geometry["R"])
-        sweeps = [radius_sweep(lambda R: plan_polyline(points, "loop", v_max=plan.v_max, radius=R), arm,
-                               [radius * k for k in DEMO_RADII], samples=DEMO_SAMPLES) for arm in arms]  # fmt: skip
-        written.append(save_figure(fig_radius(sweeps, radius), folder / "loop_size.png", overwrite=overwrite))
+    if report.sweeps:
+        written.append(save_figure(fig_radius(report.sweeps, report.loop_radius), folder / "loop_size.png",
+                                   overwrite=overwrite))  # fmt: skip
     written.append(save_figure(fig_tradeoff(comparison), folder / "which_corner.png", overwrite=overwrite))
     written.append(atomic_write(folder / "compare.csv", lambda h: write_compare_csv(h, comparison), parameter="out",
                                 overwrite=overwrite))  # fmt: skip
-    document = {"fit": [f.record() for f in fits], "place": [p.record() for p in placements],
-                "compare": comparison.record(), "radius_sweep": [s.record() for s in sweeps]}  # fmt: skip
-    text = json.dumps(document, indent=2) + "\n"
+    text = json.dumps(report.record(), indent=2) + "\n"
     written.append(atomic_write_text(folder / "feasibility.json", text, parameter="out", overwrite=overwrite))
 
     def pre(block: str) -> str:
@@ -263,21 +251,23 @@ def feasibility_section(folder: Any, plan: Plan, arms: Sequence[Any], *, overwri
         "loop_size": "Effect of loop size: the fastest feasible v_max and the cycle time against the loop radius, "
         "per arm (the paper's R dashed).",
     }
+    budget, speed = report.budget, report.common_speed
+    notes = "\n\n".join(compare_notes(comparison))  # the paragraphs under the table, as compare_text prints them
     figures = "".join(f'<figure><img src="{p.name}" alt="{p.stem}"><figcaption>{html.escape(captions[p.stem])}'
                       "</figcaption></figure>" for p in written if p.suffix == ".png")  # fmt: skip
     section = f"""<h2>How fast / which corner</h2>
 <p>The fastest feasible v_max of each arm on this path, in closed form over 1 m/s-scaled samples and refined between
 them (<code>loopkin fit</code>); the base placement that maximises it (<code>loopkin place</code>, here with a small
-search budget: {DEMO_PLACE}); and the corner strategies compared, each at its own fastest feasible speed and all at
-v_max = {plan.v_max:g} m/s (<code>loopkin compare</code>). Data: <a href="feasibility.json">feasibility.json</a>,
+search budget: {budget}); and the corner strategies compared, each at its own fastest feasible speed and all at
+v_max = {speed:g} m/s (<code>loopkin compare</code>). Data: <a href="feasibility.json">feasibility.json</a>,
 <a href="compare.csv">compare.csv</a>.</p>
 <h3>Fastest feasible speed</h3>
-{html_table(FIT_COLUMNS, fit_rows(fits))}
+{html_table(FIT_COLUMNS, fit_rows(report.fits))}
 <h3>Base placement</h3>
-{pre(place_text(placements))}
+{pre(place_text(report.placements))}
 <h3>Corner strategies</h3>
 {html_table(COMPARE_COLUMNS, compare_rows(comparison))}
-{pre(compare_text(comparison).split(chr(10) * 2, 1)[1] if chr(10) * 2 in compare_text(comparison) else "")}
+{pre(notes)}
 {figures}
 """
     return section, written

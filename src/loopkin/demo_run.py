@@ -1,0 +1,69 @@
+"""The demo's computations that its output only draws: the "how fast / which corner" section's fits, base
+placements, corner strategies compared and loop radius swept (:func:`feasibility_report`), with the demo's small
+budgets."""
+
+from __future__ import annotations
+
+from loopkin import api
+from loopkin.feasibility import STRATEGIES, compare, corner_plans, place, radius_sweep
+from loopkin.feasibility.report import FeasibilityReport
+from loopkin.paths.polyline import plan_polyline
+
+#: The demo's budgets: fewer samples and a smaller search than the commands' defaults, so the demo stays quick; the
+#: section says so and names the commands that run the full ones.
+DEMO_SAMPLES = 500
+DEMO_RADII = (0.25, 0.5, 1.0, 2.0, 4.0)  # × the plan's loop radius
+DEMO_PLACE = "popsize 3, 4 generations, 2 local searches of 30 evaluations, 200 samples"
+
+
+def feasibility_report(request: api.SolveRequest, result: api.SolveResult) -> FeasibilityReport:
+    """Fit, place and compare on the corner of ``result`` (``request`` solved) for the arms that followed it.
+
+    Parameters
+    ----------
+    request : api.SolveRequest
+        The demo's request (its path; the arms' tool task).
+    result : api.SolveResult
+        ``api.solve(request)``: its plan and the arms that could follow it (at least one).
+
+    Returns
+    -------
+    FeasibilityReport
+        Per arm the fastest feasible speed (:func:`loopkin.api.fit`, :data:`DEMO_SAMPLES` samples) and the best base
+        (:func:`loopkin.feasibility.place` with the budget :data:`DEMO_PLACE`); every strategy of
+        :data:`loopkin.feasibility.STRATEGIES` through the plan's waypoints compared at its fastest speed and at
+        the plan's ``v_max`` [m/s]; for a 3-point corner with a loop, the loop's radius swept over
+        :data:`DEMO_RADII` × its radius [m].
+
+    Raises
+    ------
+    LoopkinError
+        As :func:`loopkin.api.fit` and :func:`loopkin.feasibility.place` raise (a strategy that cannot be planned
+        or an arm that cannot follow one is a row left out of the comparison, not an error).
+
+    Examples
+    --------
+    >>> from loopkin import api
+    >>> request = api.SolveRequest(path=api.PlanRequest())  # doctest: +SKIP
+    >>> report = feasibility_report(request, api.solve(request))  # doctest: +SKIP
+    >>> sorted(report.record())  # doctest: +SKIP
+    ['compare', 'fit', 'place', 'radius_sweep']
+    """
+    plan = result.trajectory
+    arms = [s.arm for s in result.solutions]
+    points = plan.waypoints
+    delta = None if plan.geometry is None else plan.geometry.delta
+    plans, missing = corner_plans(points, STRATEGIES, v_max=plan.v_max, delta=delta)
+    fits = api.fit(request, samples=DEMO_SAMPLES, arms=arms)  # the arms solved the plan already
+    placements = [place(plan, arm.name, popsize=3, maxiter=4, starts=2, local_evaluations=30, samples=200)
+                  for arm in arms]  # fmt: skip
+    comparison = compare(plans, arms, points, common_speed=plan.v_max, samples=DEMO_SAMPLES, missing=missing)
+    sweeps = []
+    radius = None
+    loop = plans.get("loop")
+    if loop is not None and len(points) == 3:
+        radius = float(loop.corners[0].geometry["R"])
+        sweeps = [radius_sweep(lambda R: plan_polyline(points, "loop", v_max=plan.v_max, radius=R), arm,
+                               [radius * k for k in DEMO_RADII], samples=DEMO_SAMPLES) for arm in arms]  # fmt: skip
+    return FeasibilityReport(tuple(fits), tuple(placements), comparison, tuple(sweeps), radius, plan.v_max,
+                             DEMO_PLACE)  # fmt: skip
