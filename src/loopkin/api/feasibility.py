@@ -76,7 +76,7 @@ def fit(
     :func:`loopkin.feasibility.fit`; ``load`` and ``arms`` as for :func:`compare`. The tool task (``ik``,
     ``orientation``, ``tool_rpy``) is checked on every arm before any fit runs.
     """
-    from loopkin.feasibility import check_task
+    from loopkin.feasibility import dry_run
     from loopkin.feasibility import fit as fit_arm
 
     grid = _fit_samples(fit_samples, samples, max_samples)
@@ -84,7 +84,7 @@ def fit(
     trajectory = request.path.trajectory()
     task: dict[str, Any] = {"ik": request.ik, "orientation": request.orientation_target()}
     for arm in arms:
-        check_task(trajectory, arm, request.branch, **task)
+        dry_run(trajectory, arm, request.branch, **task)
     return [fit_arm(trajectory, arm, request.branch, samples=grid, jerk_impulses=jerk_impulses, **task)
             for arm in arms]  # fmt: skip
 
@@ -142,7 +142,7 @@ def compare(
     ``jerk_impulses`` and ``max_samples`` as for :func:`fit`; ``arms``: the request's arms, already loaded by a
     front end that checked them (else loaded here with ``load``, as :func:`solve` does).
     """
-    from loopkin.feasibility import STRATEGIES, check_task, corner_plans, radius_sweep
+    from loopkin.feasibility import STRATEGIES, dry_run, corner_plans, radius_sweep
     from loopkin.feasibility import compare as compare_arms
 
     path = request.path
@@ -170,7 +170,7 @@ def compare(
     task: dict[str, Any] = {"ik": request.ik, "orientation": request.orientation_target()}
     if plans:
         for arm in arms:
-            check_task(next(iter(plans.values())), arm, request.branch, **task)
+            dry_run(next(iter(plans.values())), arm, request.branch, **task)
     comparison = compare_arms(plans, arms, np.asarray(points, dtype=float), common_speed=path.vmax,
                               branch=request.branch, samples=grid, jerk_impulses=jerk_impulses, missing=missing,
                               **task)  # fmt: skip
@@ -214,7 +214,7 @@ def place(
     objective calls (:func:`place_evaluations`) at ``max_evaluations``. The tool task is checked first.
     """
     from loopkin.arms.registry import arm_from_spec
-    from loopkin.feasibility import check_task
+    from loopkin.feasibility import dry_run
     from loopkin.feasibility import place as place_arm
 
     for parameter, value, low, high in (("maxiter", maxiter, 1, 1000), ("popsize", popsize, 1, 1000),
@@ -232,7 +232,7 @@ def place(
     entries = [request.arm_spec(name) for name in names]
     arms = [arm_from_spec(spec, base, limits=limits) for spec, limits in entries]
     for arm in arms:
-        check_task(trajectory, arm, request.branch, **task)
+        dry_run(trajectory, arm, request.branch, **task)
     return [place_arm(trajectory, spec, objective=objective, around=arm.base if base is not None else None,
                       reach=reach, yaw_range=yaw_range, branch=request.branch, limits=limits, seed=seed,
                       maxiter=maxiter, popsize=popsize, **task)

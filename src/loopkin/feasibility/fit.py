@@ -1,0 +1,402 @@
+"""How fast: the fastest feasible speed of an arm on a path in closed form (:func:`fit`), the limit that binds it
+(:class:`Binding`) and each joint's utilisation at it (:class:`Fit`).
+
+**The scaling law.** For a fixed path geometry every segment time scales as 1/v_max (Eqs. 7-14: t_BM = 105 Δs /
+(64 v_max), p ∝ v_max⁹, ω = v_max/R), so the tool position at speed v and time t is x(u) with u = v t fixed. Then
+the joint positions q(u) do not depend on v, q̇ = v q′(u), q̈ = v² q″(u), q‴ = v³ q‴(u) (primes: d/du) and
+
+    τ = v² (M(q) q″ + C(q, q′) q′) + g(q) = v² (RNEA(q, q′, q″) − g(q)) + g(q),
+
+quadratic in v per sample and joint. So the largest v for which every joint stays within its limits is a minimum
+over samples and joints of closed-form bounds:
+
+    velocity      v ≤ q̇_max / |q′|             acceleration  v ≤ sqrt(q̈_max / |q″|)
+    jerk          v ≤ cbrt(q‴_max / |q‴|)      effort        v ≤ sqrt((τ_max − sign(b) g) / |b|),  b = RNEA − g
+
+(the effort bound solves the quadratic |v² b + g| ≤ τ_max; where |g| > τ_max gravity alone breaks the limit and no
+speed is feasible). Position limits do not depend on v: they hold at every speed or at none. Where the path's
+acceleration jumps (T1 and T2 of the paper's loop) a joint's q̈ jumps too and its jerk is an impulse: with a finite
+jerk limit that joint is infeasible at any speed, however slow (``jerk_impulses="infeasible"``, the default); with
+``jerk_impulses="ignore"`` the jerk limit is applied between the jumps only, and the result says so.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pinocchio as pin
+
+from loopkin.errors import InvalidInput
+from loopkin.feasibility.motion import FIT_SAMPLES, UnitMotion, fit_times, speed_bounds, unit_motion
+from loopkin.inputs import FloatArray
+from loopkin.limits import JointLimits
+from loopkin.paths.plan import Plan
+from loopkin.robots import Arm
+
+if TYPE_CHECKING:
+    from loopkin.ik.tasks import Orientation
+
+#: How :func:`fit` treats jerk impulses (acceleration jumps on a jerk-limited joint).
+JERK_IMPULSES = ("infeasible", "ignore")
+#: Local minima of the sampled bound within this factor of the smallest are refined between their neighbours.
+REFINE_WITHIN = 1.02
+#: At most this many of them.
+REFINE_MAX = 6
+#: Brent's tolerance on u when refining, as a fraction of the bracket (two samples wide). The bound is smooth at its
+#: minimum, so an error δu in u moves v by O(δu²): far below 1e-12 relative.
+REFINE_XTOL = 1e-9
+#: The fitted speed is the exact minimum rounded down by this relative amount, so that ``solve`` — computing the same
+#: numbers through a different sequence of floating-point operations — passes at it.
+ROUND_DOWN = 1e-10
+#: Relative accuracy of the fitted speed: the velocity, acceleration and effort bounds are closed forms of the
+#: chain's exact q′, q″ (round-off ~1e-14); a jerk bound inherits the ~1e-8 relative error of the joint-jerk
+#: differences (:data:`loopkin.pipeline.JERK_STEP`), i.e. ~3e-9 in v (cube root).
+ACCURACY = {"velocity": 1e-12, "acceleration": 1e-12, "effort": 1e-12, "jerk": 1e-8, "position": 0.0}
+
+QUANTITY_ORDER = {"velocity": 1, "acceleration": 2, "jerk": 3, "effort": 2}  # power of v in each quantity
+
+
+def _with_limits(arm: Arm, limits: JointLimits | None) -> JointLimits:
+    return arm.limits if limits is None else limits
+
+
+@dataclass(frozen=True)
+class Binding:
+    """The limit that binds the fitted speed: ``joint``, ``quantity``, time ``t`` [s] at that speed, ``u`` = v t [m],
+    ``value`` (signed, at that speed) and ``limit`` (the signed bound it reaches), tool ``point`` (3,) [m].
+    ``impulse`` is true when it is a jerk impulse at an acceleration jump (``value`` is then the jump in q̈)."""
+
+    joint: str
+    quantity: str
+    t: float
+    u: float
+    value: float
+    limit: float
+    point: FloatArray
+    impulse: bool = False
+    reason: str = ""
+
+    def record(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"joint": self.joint, "quantity": self.quantity, "t": json_number(self.t), "u": self.u,
+                               "value": json_number(self.value), "limit": json_number(self.limit),
+                               "point": self.point.tolist()}  # fmt: skip
+        if self.impulse:
+            out["impulse"] = True
+        if self.reason:
+            out["reason"] = self.reason
+        return out
+
+
+def json_number(x: float) -> float | None:
+    """JSON has no inf: unbounded or undefined numbers are null."""
+    return float(x) if math.isfinite(x) else None
+
+
+@dataclass(frozen=True)
+class Fit:
+    """The fastest feasible speed of one arm on one path.
+
+    ``v_max`` [m/s] (0 when no speed is feasible: ``feasible`` false, ``binding.reason`` says why); ``cycle_time``
+    [s] the path's duration at ``v_max`` (inf when infeasible); ``binding`` the limit that binds it;
+    ``utilisation`` joint → quantity → peak / limit at ``v_max`` (position: the largest |q − centre| / half-range;
+    None where the limit is infinite); ``sampled_v_max`` the minimum over the samples before refinement (the
+    refinement found the true minimum between samples, ``sampled_v_max ≥ v_max``); ``accuracy`` the relative
+    accuracy of ``v_max``; ``v_max_ignoring_impulses`` the speed the limits allow between the acceleration jumps
+    when jerk impulses make the path infeasible (else None); ``notes`` say how jerk was treated; ``ik`` and
+    ``orientation`` the IK solver and tool task mode the motion was solved with.
+    """
+
+    arm: str
+    base: pin.SE3
+    v_max: float
+    cycle_time: float
+    binding: Binding
+    utilisation: Mapping[str, Mapping[str, float | None]]
+    feasible: bool
+    sampled_v_max: float
+    accuracy: float
+    samples: int
+    limits: JointLimits
+    v_max_ignoring_impulses: float | None = None
+    notes: tuple[str, ...] = field(default_factory=tuple)
+    max_condition: float = math.nan
+    ik: str = "analytic"
+    orientation: str = "free"
+
+    def record(self) -> dict[str, Any]:
+        """The ``loopkin fit --json`` document (SI units); other tools read ``v_max``, ``cycle_time``, ``binding``,
+        ``utilisation``, ``arm``, ``base``."""
+        return {
+            "arm": self.arm,
+            "base": base_record(self.base),
+            "v_max": self.v_max,
+            "cycle_time": json_number(self.cycle_time),
+            "feasible": self.feasible,
+            "binding": self.binding.record(),
+            "utilisation": {
+                j: {q: None if r is None else json_number(r) for q, r in u.items()} for j, u in self.utilisation.items()
+            },
+            "sampled_v_max": json_number(self.sampled_v_max),
+            "accuracy": self.accuracy,
+            "samples": self.samples,
+            "v_max_ignoring_impulses": self.v_max_ignoring_impulses,
+            "max_condition": json_number(self.max_condition),
+            "limits_sources": dict(self.limits.sources),
+            "notes": list(self.notes),
+            "ik": self.ik,
+            "orientation": self.orientation,
+        }
+
+
+def base_record(base: pin.SE3) -> dict[str, Any]:
+    """A base as ``xyz`` [m], ``yaw`` [rad] (when it is a turn about z, else None), the ``option`` for ``--base``
+    and the 4×4 ``homogeneous`` world_from_base."""
+    rotation, xyz = np.asarray(base.rotation), np.asarray(base.translation)
+    yaw = math.atan2(rotation[1, 0], rotation[0, 0])
+    c, s = math.cos(yaw), math.sin(yaw)
+    pure = bool(np.allclose(rotation, [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]], atol=1e-12))
+    option = ",".join(f"{x:.6g}" for x in [*xyz, yaw]) if pure else None
+    return {"xyz": xyz.tolist(), "yaw": yaw if pure else None, "option": option,
+            "homogeneous": np.asarray(base.homogeneous).tolist()}  # fmt: skip
+
+
+def _utilisation(m: UnitMotion, limits: JointLimits, v: float, impulsive: Any) -> dict[str, dict[str, float | None]]:
+    scaled = {"velocity": v * m.dq, "acceleration": v**2 * m.ddq, "jerk": v**3 * m.dddq,
+              "effort": v**2 * m.bias + m.gravity}  # fmt: skip
+    finite = np.isfinite(limits.upper) & np.isfinite(limits.lower)
+    upper, lower = np.where(finite, limits.upper, 1.0), np.where(finite, limits.lower, -1.0)
+    centre, half = (upper + lower) / 2, np.where(finite, (upper - lower) / 2, np.inf)
+    out: dict[str, dict[str, float | None]] = {}
+    for j, name in enumerate(limits.names):
+        row: dict[str, float | None] = {}
+        row["position"] = float(np.abs(m.position[:, j] - centre[j]).max() / half[j]) if np.isfinite(half[j]) else None
+        for quantity, values in scaled.items():
+            limit = float(getattr(limits, quantity)[j])
+            column = values[:, j]
+            if quantity == "jerk" and (np.isnan(column).all() or not math.isfinite(limit)):
+                row[quantity] = None
+            elif quantity == "jerk" and impulsive is not None and bool(impulsive[:, j].any()):
+                row[quantity] = math.inf  # an impulse
+            else:
+                row[quantity] = float(np.nanmax(np.abs(column)) / limit) if math.isfinite(limit) else None
+        out[name] = row
+    return out
+
+
+class _Evaluator:
+    """The smallest speed bound at one u inside a smooth piece (one extra solve per call): Brent's objective."""
+
+    def __init__(self, plan: Plan, arm: Arm, branch: str | None, limits: JointLimits, jerk: bool, task: Any) -> None:
+        self.plan, self.arm, self.branch, self.limits, self.jerk, self.task = plan, arm, branch, limits, jerk, task
+        self.points: list[UnitMotion] = []
+
+    def motion(self, u: float) -> UnitMotion:
+        m = unit_motion(self.plan, self.arm, np.array([u / self.plan.v_max]), self.branch, jerk=self.jerk,
+                        **self.task)  # fmt: skip
+        self.points.append(m)
+        return m
+
+    def __call__(self, u: float) -> float:
+        bounds = speed_bounds(self.motion(u), self.limits)
+        return float(min(b.min() for b in bounds.values()))
+
+
+def _concat(parts: Sequence[UnitMotion]) -> UnitMotion:
+    first = parts[0]
+    names = ("u", "t_ref", "q", "position", "dq", "ddq", "dddq", "bias", "gravity", "point", "condition")
+    cat = {name: np.concatenate([getattr(p, name) for p in parts]) for name in names}
+    return UnitMotion(v_ref=first.v_ref, jumps=first.jumps, ik=first.ik, orientation=first.orientation, **cat)
+
+
+def fit(
+    plan: Plan,
+    arm: Arm,
+    branch: str | None = None,
+    *,
+    limits: JointLimits | None = None,
+    samples: int = FIT_SAMPLES,
+    refine: bool = True,
+    jerk_impulses: str = "infeasible",
+    ik: str | None = None,
+    orientation: Orientation | str | None = None,
+) -> Fit:
+    """The fastest feasible speed of ``arm`` along ``plan``'s path (any speed: the geometry is what counts).
+
+    Every segment time scales as 1/v, so q̇ = v q′, q̈ = v² q″, joint jerk = v³ q‴ and τ = v² b + g: one solve
+    gives every joint's bound on v in closed form, and the fastest feasible speed is their minimum.
+
+    Parameters
+    ----------
+    plan : Plan
+        The corner or polyline, planned at any speed.
+    arm : Arm
+        From :func:`~loopkin.robots.load_arm` or :func:`~loopkin.arms.urdf.load_urdf_arm`.
+    branch : str, optional
+        IK branch, as for :func:`~loopkin.pipeline.solve_arm`.
+    limits : JointLimits, optional
+        Default the arm's (velocity [rad/s or m/s], acceleration, jerk, effort [N·m or N]).
+    samples : int
+        Size of the u-grid (:func:`fit_times`, default 1500).
+    refine : bool
+        Refine the smallest local minima of the sampled bound between their neighbouring samples (scipy's
+        bounded Brent).
+    jerk_impulses : str
+        ``"infeasible"`` (a jerk-limited joint whose acceleration jumps makes every speed infeasible) or
+        ``"ignore"`` (the jerk limit applies between the jumps only).
+    ik, orientation
+        The IK and the tool task, as for :func:`~loopkin.pipeline.solve_arm`.
+
+    Returns
+    -------
+    Fit
+        ``v_max`` [m/s] (None when no speed is feasible), ``cycle_time`` [s], ``binding`` (joint, quantity, time,
+        value, limit) and the ``utilisation`` of every limit at ``v_max``.
+
+    Raises
+    ------
+    InvalidInput
+        An unknown ``jerk_impulses`` value, too few samples, or an IK the arm does not have for the task.
+    UnreachablePoint, SingularConfiguration, BranchLost
+        As :func:`~loopkin.pipeline.solve_arm`: the path itself is out of reach or singular.
+
+    Examples
+    --------
+    >>> import loopkin
+    >>> from loopkin.feasibility import fit
+    >>> from loopkin.robots import load_arm
+    >>> plan = loopkin.plan_loop((0.5, 0.5, 1), (0.54, 0.53, 1), (0.54, 0.5, 1), v_max=0.25, delta=0.02)
+    >>> fastest = fit(plan, load_arm("scara"))
+    >>> round(fastest.v_max, 5), fastest.binding.joint, fastest.binding.quantity
+    (0.77431, 'theta1', 'effort')
+    """
+    from scipy.optimize import minimize_scalar
+
+    if jerk_impulses not in JERK_IMPULSES:
+        raise InvalidInput("jerk_impulses", f"{jerk_impulses!r}", "'infeasible' or 'ignore'")
+    limits = _with_limits(arm, limits)
+    jerk = bool(np.isfinite(limits.jerk).any())
+    t, piece = fit_times(plan, samples)
+    task: dict[str, Any] = {"ik": ik, "orientation": orientation}
+    m = unit_motion(plan, arm, t, branch, jerk=jerk, **task)
+    v_ref, duration = m.v_ref, plan.duration
+    names = limits.names
+    notes: list[str] = []
+
+    def infeasible(binding: Binding, ignoring: float | None = None) -> Fit:
+        util: dict[str, dict[str, float | None]] = {n: {} for n in names}
+        return Fit(arm=arm.name, base=arm.base, v_max=0.0, cycle_time=math.inf, binding=binding, utilisation=util,
+                   feasible=False, sampled_v_max=0.0, accuracy=0.0, samples=len(m), limits=limits,
+                   v_max_ignoring_impulses=ignoring, notes=tuple(notes), max_condition=float(m.condition.max()),
+                   ik=m.ik, orientation=m.orientation)  # fmt: skip
+
+    # Position limits hold at every speed or at none.
+    low, high = m.position < limits.lower, m.position > limits.upper
+    if (low | high).any():
+        i, j = np.argwhere(low | high)[0]
+        bound = limits.lower[j] if low[i, j] else limits.upper[j]
+        return infeasible(
+            Binding(
+                names[j],
+                "position",
+                math.inf,
+                float(m.u[i]),
+                float(m.position[i, j]),
+                float(bound),
+                m.point[i],
+                reason="a joint leaves its position range: no speed is feasible",
+            )
+        )
+    # Gravity alone.
+    heavy = np.abs(m.gravity) > limits.effort
+    if heavy.any():
+        i, j = np.argwhere(heavy)[0]
+        g = float(m.gravity[i, j])
+        return infeasible(
+            Binding(
+                names[j],
+                "effort",
+                math.inf,
+                float(m.u[i]),
+                g,
+                math.copysign(limits.effort[j], g),
+                m.point[i],
+                reason="gravity alone exceeds the effort limit: no speed is feasible",
+            )
+        )
+    impulsive = None
+    if jerk and m.jumps is not None:
+        impulsive = m.jumps.impulsive & np.isfinite(limits.jerk)[None, :]
+        if impulsive.any():
+            if jerk_impulses == "ignore":
+                notes.append(
+                    "jerk limit applied between the acceleration jumps only (jerk_impulses='ignore'); at "
+                    f"t_ref = {np.round(m.jumps.jump_times, 6).tolist()} s the jerk is an impulse"
+                )
+            else:
+                ignoring = fit(plan, arm, branch, limits=limits, samples=samples, refine=refine,
+                               jerk_impulses="ignore", **task)  # fmt: skip
+                k, j = np.argwhere(impulsive)[0]
+                t_jump = float(m.jumps.jump_times[k])
+                point = plan.sample(np.array([t_jump])).position[0]
+                reason = (
+                    "the acceleration jumps here (an impulse in jerk, not a large number) while the joint has a "
+                    "jerk limit: no speed is feasible; a corner whose acceleration is continuous avoids it"
+                )
+                jump = float(m.jumps.jumps[k, j]) / v_ref**2
+                return infeasible(Binding(names[j], "jerk", math.inf, t_jump * v_ref, jump, float(limits.jerk[j]),
+                                          point, impulse=True, reason=reason + f" (q″ jumps by {jump:.6g} /m²)"),
+                                  ignoring=ignoring.v_max)  # fmt: skip
+
+    def smallest(bounds: Mapping[str, FloatArray]) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """(N,) smallest bound per sample, (N,) its joint, (N,) its quantity index."""
+        keys = list(bounds)
+        stack = np.stack([bounds[k] for k in keys])  # (Q, N, nv)
+        flat = stack.transpose(1, 0, 2).reshape(stack.shape[1], -1)
+        which = flat.argmin(axis=1)
+        return flat.min(axis=1), which % stack.shape[2], which // stack.shape[2]
+
+    bounds = speed_bounds(m, limits)
+    per_sample, _, _ = smallest(bounds)
+    if not np.isfinite(per_sample).any():
+        raise InvalidInput("limits", f"no finite limit of {arm.name} grows with speed along this path",
+                           "a velocity, acceleration, jerk or effort limit")  # fmt: skip
+    sampled = float(per_sample.min())
+    parts = [m]
+    if refine:
+        evaluate = _Evaluator(plan, arm, branch, limits, jerk, task)
+        interior = (per_sample[1:-1] <= per_sample[:-2]) & (per_sample[1:-1] <= per_sample[2:])
+        candidates = np.concatenate([[0], np.flatnonzero(interior) + 1, [len(m) - 1]])
+        candidates = candidates[per_sample[candidates] <= REFINE_WITHIN * sampled]
+        candidates = candidates[np.argsort(per_sample[candidates])][:REFINE_MAX]
+        for i in candidates:
+            lo_i, hi_i = max(i - 1, 0), min(i + 1, len(m) - 1)
+            if piece[lo_i] != piece[i]:
+                lo_i = i
+            if piece[hi_i] != piece[i]:
+                hi_i = i
+            if hi_i == lo_i:
+                continue
+            lo, hi = float(m.u[lo_i]), float(m.u[hi_i])
+            minimize_scalar(evaluate, bounds=(lo, hi), method="bounded",
+                            options={"xatol": REFINE_XTOL * (hi - lo)})  # fmt: skip
+        parts += evaluate.points
+    every = _concat(parts)
+    bounds = speed_bounds(every, limits)
+    per_sample, joint, quantity = smallest(bounds)
+    i = int(per_sample.argmin())
+    v_star = float(per_sample[i])
+    v_max = v_star * (1.0 - ROUND_DOWN)
+    j, qname = int(joint[i]), list(bounds)[int(quantity[i])]
+    value = {"velocity": v_star * every.dq, "acceleration": v_star**2 * every.ddq, "jerk": v_star**3 * every.dddq,
+             "effort": v_star**2 * every.bias + every.gravity}[qname][i, j]  # fmt: skip
+    binding = Binding(names[j], qname, float(every.u[i]) / v_max, float(every.u[i]), float(value),
+                      math.copysign(float(getattr(limits, qname)[j]), value), every.point[i])  # fmt: skip
+    return Fit(arm=arm.name, base=arm.base, v_max=v_max, cycle_time=duration * v_ref / v_max, binding=binding,
+               utilisation=_utilisation(every, limits, v_max, impulsive if jerk_impulses == "ignore" else None),
+               feasible=True, sampled_v_max=sampled, accuracy=max(ACCURACY[qname], ROUND_DOWN), samples=len(m),
+               limits=limits, notes=tuple(notes), max_condition=float(every.condition.max()), ik=m.ik,
+               orientation=m.orientation)  # fmt: skip
