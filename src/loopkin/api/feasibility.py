@@ -142,7 +142,7 @@ def compare(
     ``jerk_impulses`` and ``max_samples`` as for :func:`fit`; ``arms``: the request's arms, already loaded by a
     front end that checked them (else loaded here with ``load``, as :func:`solve` does).
     """
-    from loopkin.feasibility import STRATEGIES, dry_run, corner_plans, radius_sweep
+    from loopkin.feasibility import STRATEGIES, corner_plans, dry_run, radius_sweep
     from loopkin.feasibility import compare as compare_arms
 
     path = request.path
