@@ -226,9 +226,6 @@ def fit(
 ) -> Fit:
     """The fastest feasible speed of ``arm`` along ``plan``'s path (any speed: the geometry is what counts).
 
-    Every segment time scales as 1/v, so q̇ = v q′, q̈ = v² q″, joint jerk = v³ q‴ and τ = v² b + g: one solve
-    gives every joint's bound on v in closed form, and the fastest feasible speed is their minimum.
-
     Parameters
     ----------
     plan : Plan
