@@ -68,7 +68,7 @@ def run(n, warm):
     elif kind == "solve":
         api.solve(api.SolveRequest(arm=arm, path=api.PlanRequest(dt=1e-3 if warm else n)))
     elif kind == "fit":
-        api.fit(request, samples=200 if warm else int(n))
+        api.fit(request, fit_samples=200 if warm else int(n))
     else:
         evaluate(StudyPoint(arm, 0.009, 0.25, 1.0), StudySettings(h_max=1e-4 if warm else n))
 def status(key):  # [bytes]
@@ -130,8 +130,8 @@ STUDY = ["study", "tracking", "--quiet", "--arm", "anthropomorphic"]
 @pytest.mark.parametrize(
     ("argv", "option"),
     [
-        (["fit", "--samples", "1000000000"], "--samples"),
-        (["compare", "--samples", "10000000"], "--samples"),
+        (["fit", "--fit-samples", "1000000000"], "--fit-samples"),
+        (["compare", "--samples", "10000000"], "--fit-samples"),  # the old spelling, named by the new
         (["solve", "--dt", "1e-7"], "--dt"),
         ([*STUDY, "--radius", "0.004:0.024:100000", "--vmax", "0.15:0.45:100000"], "points"),
         ([*STUDY, "--workers", "10000"], "--workers"),

@@ -323,11 +323,25 @@ def test_a_urdf_with_lower_above_upper_is_refused_at_load(tmp_path: Path, capsys
 
 @pytest.mark.parametrize(("option", "value"), [("--clothoid-length", "1e-300"), ("--jerk-max", "1e-200")])
 def test_clothoids_that_overflow_are_one_line(option: str, value: str, capsys: pytest.CaptureFixture[str]) -> None:
-    """Was a 35-line OverflowError traceback from paths/path.py chain (and HTTP 500)."""
+    """Was a 35-line OverflowError traceback from paths/path.py chain (and HTTP 500). The front ends refuse these
+    by the parameter table's lower bounds (loopkin.params.MIN_CLOTHOID_LENGTH, MIN_JERK) before planning."""
     for command in ("plan", "solve"):
         code, _, err = cli(capsys, command, "--transition", "clothoid", option, value)
         line = _one_line(err)
-        assert code == 2 and f"error: {option}:" in line and "overflow the float range" in line, line
+        assert code == 2 and f"error: {option}: {value} is out of range" in line, line
+
+
+@pytest.mark.parametrize(("name", "value"), [("clothoid_length", 1e-300), ("jerk_max", 1e-200)])
+def test_the_planner_itself_refuses_clothoids_that_overflow(name: str, value: float) -> None:
+    """plan_polyline called directly (no parameter table in between) refuses the overflow in one InvalidInput
+    naming the parameter, instead of an OverflowError."""
+    from loopkin.errors import InvalidInput
+    from loopkin.paths.polyline import plan_polyline
+
+    with pytest.raises(InvalidInput) as refused:
+        plan_polyline([(0, 0, 1), (0.1, 0, 1), (0.1, 0.1, 1)], "loop", v_max=0.25, transition="clothoid",
+                      **{name: value})  # fmt: skip
+    assert refused.value.parameter == name and "overflow the float range" in str(refused.value), refused.value
 
 
 def test_service_refuses_overflowing_clothoids_with_422() -> None:

@@ -166,15 +166,15 @@ class Budget:
 
     def check_fit(self, samples: int, joints: Sequence[int], fits: int = 1) -> float:
         """Refuse ``fits`` fits of ``samples`` along the path on each of the arms of ``joints`` (one after the
-        other) when one would not fit; returns the estimate [bytes]. The message names ``samples`` and the most
+        other) when one would not fit; returns the estimate [bytes]. The message names ``fit_samples`` and the most
         that fit."""
         per_sample = FIT_SAMPLE_BYTES + FIT_JOINT_SAMPLE_BYTES * max(joints, default=DEFAULT_JOINTS)
         estimate = float(samples) * per_sample
         if estimate > self.max_memory:
             most = int(self.max_memory // per_sample)
             work = float(samples) * max(len(joints), 1) * fits
-            raise self._refuse("samples", f"{samples} samples along the path ({work:.3g} IK solves in all)", estimate,
-                               f"at most {most} samples")  # fmt: skip
+            raise self._refuse("fit_samples", f"{samples} samples along the path ({work:.3g} IK solves in all)",
+                               estimate, f"at most {most} samples")  # fmt: skip
         return estimate
 
     def check_study(

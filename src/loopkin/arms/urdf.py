@@ -20,7 +20,8 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from loopkin.errors import InvalidInput, UnknownFrame, UnknownName
+from loopkin.arms.base import Arm, ArmSpec, aimed_base, build_arm, frame_id
+from loopkin.errors import InvalidInput, UnknownName
 
 
 class UnknownJoint(UnknownName):
@@ -36,7 +37,7 @@ def _is_serial(joint: Any) -> bool:
     return bool(joint.nv == 1 and joint.shortname().startswith(("JointModelR", "JointModelP")))
 
 
-def _check_urdf(path: Path) -> None:
+def _validate_urdf(path: Path) -> None:
     import xml.etree.ElementTree as ET
 
     try:
@@ -114,7 +115,7 @@ def parse_urdf(
         kind = "a directory" if urdf.is_dir() else "not a regular file" if urdf.exists() else "does not exist"
         raise InvalidInput("urdf", f"{path} {kind}" if kind == "does not exist" else f"{path} is {kind}",
                            "the path of a URDF file")  # fmt: skip
-    _check_urdf(urdf)
+    _validate_urdf(urdf)
     dirs = [str(urdf.parent), *package_dirs]
     with _captured_stderr() as noise:  # urdfdom and assimp print to the C++ stderr: kept out of the one line
         try:
@@ -166,16 +167,6 @@ def parse_urdf(
     return model, visual
 
 
-def frame_id(model: pin.Model, name: str) -> int:
-    """Index of frame ``name`` (a link, else any frame of that name); :class:`UnknownFrame` lists the links."""
-    if model.existFrame(name, pin.FrameType.BODY):
-        return int(model.getFrameId(name, pin.FrameType.BODY))
-    if model.existFrame(name):
-        return int(model.getFrameId(name))
-    links = [f.name for f in model.frames if f.type == pin.FrameType.BODY]
-    raise UnknownFrame("tool_frame", name, links)
-
-
 def parse_locks(items: Sequence[str]) -> Mapping[str, float]:
     """``JOINT=VALUE`` strings → {joint: value [rad or m]}; :class:`InvalidInput` for a malformed one."""
     out: dict[str, float] = {}
@@ -209,13 +200,11 @@ def urdf_spec(
     package_dirs: Sequence[str] = (),
     home: Any = None,
     hold_order: Sequence[str] | None = None,
-) -> Any:
+) -> ArmSpec:
     """The :class:`~loopkin.arms.base.ArmSpec` of your own URDF: tool frame ``tool_frame`` (:class:`UnknownFrame`
     lists the links), ``locked`` joints, ``home`` (nq,) (default: :func:`home_configuration`), ``hold_order`` for
     redundancy (default: the joints from the tool back, so a 7-joint arm holds its last joint for a 6-D task). The
     default base follows :func:`~loopkin.arms.base.aimed_base`; the arm has numerical IK only."""
-    from loopkin.arms.base import ArmSpec, aimed_base
-
     urdf = Path(path).resolve()
     locks = tuple((locked or {}).items())
     model, _ = parse_urdf(str(urdf), tuple(str(Path(d).resolve()) for d in package_dirs), locks)
@@ -258,8 +247,44 @@ def load_urdf_arm(
     package_dirs: Sequence[str] = (),
     base: pin.SE3 | None = None,
     home: Any = None,
-) -> Any:
-    """Your own URDF as a loaded :class:`~loopkin.arms.base.Arm` on ``base`` (default: see :func:`urdf_spec`)."""
-    from loopkin.arms.registry import arm_from_spec
+) -> Arm:
+    """Your own URDF as a loaded arm, with the numerical IK and the redundancy rule of the registry's arms.
 
-    return arm_from_spec(urdf_spec(path, tool_frame, locked, package_dirs, home), base)
+    Parameters
+    ----------
+    path : str or path-like
+        The URDF file. Meshes resolve relative to it and to ``package_dirs``.
+    tool_frame : str
+        The frame that follows the path (a link or frame of the URDF).
+    locked : mapping of str to float, optional
+        Joints to fix, with their values [rad or m] (fingers, rails).
+    package_dirs : sequence of str
+        Folders for ``package://`` mesh paths.
+    base : pinocchio.SE3, optional
+        world_from_base [m, rad]; default: placed so that the home configuration puts the tool at the centre of
+        the paper's corner, turned about the vertical only.
+    home : mapping of str to float, optional
+        Joints of the home configuration [rad or m] (default: the middle of each joint's range).
+
+    Returns
+    -------
+    Arm
+        The loaded arm, named after the file.
+
+    Raises
+    ------
+    UnknownFrame
+        The tool frame is not in the URDF (the message lists the frames).
+    InvalidInput
+        The file cannot be read, a joint to lock is unknown, the chain has a floating or planar joint or is
+        closed.
+
+    Examples
+    --------
+    >>> from loopkin.arms.urdf import load_urdf_arm
+    >>> arm = load_urdf_arm("examples/my_arm.urdf", "tool")  # from the top of a checkout
+    >>> arm.name, arm.model.nv
+    ('my_arm', 6)
+    """
+    spec = urdf_spec(path, tool_frame, locked, package_dirs, home)
+    return build_arm(spec, parse_urdf(str(spec.urdf_path), spec.package_dirs, tuple(spec.locked.items())), base)
