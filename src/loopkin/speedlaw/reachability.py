@@ -1,0 +1,284 @@
+"""Time-optimal x = ṡ² on a grid by reachability (controllable sets backward, greedy forward), exact per interval.
+
+The law is piecewise (:mod:`loopkin.speedlaw.law`): on inner interval i, [s_i, s_{i+1}] of length Δ_i, s̈ = u_i is
+constant, so x(s) is linear, x(σ) = (1 − w) x_i + w x_{i+1} with w = (σ − s_i)/Δ_i and u_i = (x_{i+1} − x_i)/(2 Δ_i)
+(the two end ramps have other coefficients, also linear in the nodes). A constraint
+lo ≤ A(σ) u + B(σ) x(σ) + C(σ) ≤ hi at ANY point σ of the interval is then a linear inequality in the two node
+values, α x_i + β x_{i+1} ≤ γ, with α = −A/(2Δ) + B (1 − w), β = A/(2Δ) + B w (and the mirrored row for lo).
+Both ends of every interval are constrained with that interval's s̈ (the acceleration steps at every node, and both
+one-sided values must hold, unlike TOPP-RA's collocation which checks s_i only), and the caller adds interior points
+where a dense check finds a violation (:mod:`loopkin.speedlaw.solver`).
+
+Why reachability (Pham & Pham, T-RO 2018) rather than one LP: the problem is a chain of 2-variable LPs, and the
+time-optimal profile is the pointwise largest feasible x, which the two passes find exactly:
+
+- backward: K_N = {0} (rest at the end), K_i = {x_i : ∃ x_{i+1} ∈ K_{i+1} satisfying interval i's rows}, an interval
+  [lo_i, hi_i] found by Fourier–Motzkin elimination of x_{i+1}. The pairs of rows that do not involve K_{i+1} are
+  eliminated once for all intervals, vectorised (:class:`IntervalProblem`); only the pairs with K_{i+1}'s two bounds
+  are left to the sequential pass (a few vector operations per interval);
+- forward: x_0 = 0, then x_{i+1} the largest value in K_{i+1} compatible with x_i (one min per interval).
+
+tests/test_speed_law.py solves the same rows with HiGHS (maximise Σ x) and compares.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from loopkin.inputs import FloatArray
+from loopkin.speedlaw.law import Coefficients
+
+#: Relative slack when comparing a controllable set's bounds (round-off of the elimination).
+SLACK = 1e-12
+#: Intervals per chunk of the vectorised elimination (bounds memory: chunk × rows² floats).
+CHUNK = 256
+
+
+class Unreachable(Exception):
+    """No feasible x on interval ``interval`` (internal: the caller turns it into a :class:`LoopkinError`)."""
+
+    def __init__(self, interval: int) -> None:
+        super().__init__(interval)
+        self.interval = interval
+
+
+@dataclass(frozen=True)
+class Inequalities:
+    """Rows γ_lo′ ≤ … per interval, as pairs: α x_i + β x_{i+1} ≤ γ_hi and −(α x_i + β x_{i+1}) ≤ γ_lo;
+    ``alpha``, ``beta``, ``hi``, ``lo`` (I, K) with γ = inf for a missing side or padding; ``kind`` (I, K) the
+    row kind index (for reporting what binds)."""
+
+    alpha: FloatArray
+    beta: FloatArray
+    hi: FloatArray
+    lo: FloatArray
+    kind: NDArray[np.intp]
+
+    def subset(self, index: NDArray[np.intp]) -> Inequalities:
+        """The rows of the intervals ``index``."""
+        return Inequalities(self.alpha[index], self.beta[index], self.hi[index], self.lo[index], self.kind[index])
+
+
+def inequalities(
+    law: Coefficients, A: FloatArray, B: FloatArray, C: FloatArray, lo: FloatArray, hi: FloatArray,
+    use: NDArray[np.bool_] | None = None,
+) -> Inequalities:  # fmt: skip
+    """The rows of I intervals whose s̈ and x at the constraint points are ``law`` (I, P) in the node values, from
+    coefficients ``A``, ``B``, ``C`` (I, P, R) (NaN for padding points) and kind bounds ``lo``, ``hi`` (R,); only
+    the (point, kind) entries where ``use`` (I, P, R) is true (default all), packed to the left of each row."""
+    alpha = A * law.u0[:, :, None] + B * law.x0[:, :, None]
+    beta = A * law.u1[:, :, None] + B * law.x1[:, :, None]
+    with np.errstate(invalid="ignore"):
+        g_hi = np.where(np.isnan(C), np.inf, hi - C)
+        g_lo = np.where(np.isnan(C), np.inf, C - lo)
+    n = A.shape[0]
+    keep = ~np.isnan(alpha) & (True if use is None else use)
+    kinds = np.broadcast_to(np.arange(A.shape[2]), A.shape)
+    flat = keep.reshape(n, -1)
+    width = max(1, int(flat.sum(axis=1).max(initial=0)))
+    order = np.argsort(~flat, axis=1, kind="stable")[:, :width]
+    live = np.take_along_axis(flat, order, axis=1)
+
+    def pack(values: FloatArray, fill: float) -> FloatArray:
+        return np.where(live, np.take_along_axis(values.reshape(n, -1), order, axis=1), fill)
+
+    return Inequalities(alpha=pack(alpha, 0.0), beta=pack(beta, 0.0), hi=pack(g_hi, np.inf), lo=pack(g_lo, np.inf),
+                        kind=np.take_along_axis(kinds.reshape(n, -1), order, axis=1))  # fmt: skip
+
+
+def _ratio(num: FloatArray, den: FloatArray, where: NDArray[np.bool_], fill: float) -> FloatArray:
+    out = np.full(np.broadcast(num, den).shape, fill)
+    np.divide(num, den, out=out, where=where)
+    return out
+
+
+@dataclass
+class Elimination:
+    """Per interval (I,) the bounds on x_i that hold whatever K_{i+1} is (``upper``, ``lower``), and the rows left
+    for the sequential pass: x_{i+1} ≤ gp − ap x_i and x_{i+1} ≥ −gn + ap x_i (I, K), inf where absent."""
+
+    upper: FloatArray
+    lower: FloatArray
+    gp: FloatArray
+    gn: FloatArray
+    ap: FloatArray
+
+
+def eliminate(rows: Inequalities) -> Elimination:
+    """Fourier–Motzkin elimination of x_{i+1} from each interval's rows, less the two bounds of K_{i+1}.
+
+    Each pair of rows (α, β, γ_hi, γ_lo) gives, with ap = α/β: an upper bound x_{i+1} ≤ gp − ap x_i and a lower
+    bound x_{i+1} ≥ −gn + ap x_i (gp, gn = γ_hi/|β|, γ_lo/|β| as the sign of β sorts them); rows with β = 0 bound
+    x_i alone. Pairing the upper bound of row p with the lower of row n: (ap_p − ap_n) x_i ≤ gp_p + gn_n.
+    """
+    a, b = rows.alpha, rows.beta
+    flat = b == 0.0
+    mag = np.abs(b)
+    up_gamma = np.where(b > 0.0, rows.hi, rows.lo)
+    down_gamma = np.where(b > 0.0, rows.lo, rows.hi)
+    gp = _ratio(up_gamma, mag, ~flat, np.inf)
+    gn = _ratio(down_gamma, mag, ~flat, np.inf)
+    ap = _ratio(a, b, ~flat, 0.0)
+    with np.errstate(invalid="ignore"):
+        upper = np.minimum(np.min(_ratio(rows.hi, a, flat & (a > 0.0), np.inf), axis=1),
+                           np.min(_ratio(rows.lo, -a, flat & (a < 0.0), np.inf), axis=1))  # fmt: skip
+        lower = np.maximum(np.max(_ratio(rows.hi, a, flat & (a < 0.0), -np.inf), axis=1),
+                           np.max(_ratio(-rows.lo, a, flat & (a > 0.0), -np.inf), axis=1))  # fmt: skip
+    broken = np.any(flat & (a == 0.0) & ((rows.hi < 0.0) | (rows.lo < 0.0)), axis=1)
+    for start in range(0, a.shape[0], CHUNK):
+        part = slice(start, start + CHUNK)
+        coef = ap[part, :, None] - ap[part, None, :]
+        rhs = gp[part, :, None] + gn[part, None, :]
+        finite = np.isfinite(rhs)
+        pos, neg = finite & (coef > 0.0), finite & (coef < 0.0)
+        upper[part] = np.minimum(upper[part], np.min(_ratio(rhs, coef, pos, np.inf), axis=(1, 2)))
+        lower[part] = np.maximum(lower[part], np.max(_ratio(rhs, coef, neg, -np.inf), axis=(1, 2)))
+        broken[part] |= np.any(finite & (coef == 0.0) & (rhs < 0.0), axis=(1, 2))
+    return Elimination(upper=np.where(broken, -np.inf, upper), lower=np.maximum(lower, 0.0), gp=gp, gn=gn, ap=ap)
+
+
+@dataclass(frozen=True)
+class Envelope:
+    """Per row i, the columns ``start[i]:start[i+1]`` of the flat lists ``E``, ``F``, ``H`` (see :func:`envelope`)."""
+
+    start: list[int]
+    E: list[float]
+    F: list[float]
+    H: list[float]
+
+
+def envelope(E: FloatArray, F: FloatArray, H: FloatArray, reach: FloatArray, sign: float) -> Envelope:
+    """Per row i, the columns of E + F y + H y′ that can be the envelope — the min (``sign`` = −1) or the max
+    (+1) over the columns — for some y, y′ in [0, ``reach``_i]: a column whose best value over that box is worse
+    than another column's worst never is. Python lists, for the sequential passes."""
+    r = np.where(np.isfinite(reach), reach, np.inf)[:, None]
+    with np.errstate(invalid="ignore"):
+        big = E + np.where(F > 0.0, F * r, 0.0) + np.where(H > 0.0, H * r, 0.0)
+        small = E + np.where(F < 0.0, F * r, 0.0) + np.where(H < 0.0, H * r, 0.0)
+    big, small = np.nan_to_num(big, nan=np.inf), np.nan_to_num(small, nan=-np.inf)
+    if sign < 0.0:
+        keep = np.isfinite(E) & (small <= np.min(big, axis=1, keepdims=True))
+    else:
+        keep = np.isfinite(E) & (big >= np.max(small, axis=1, keepdims=True))
+    start = np.concatenate([[0], np.cumsum(keep.sum(axis=1))]).tolist()
+    return Envelope(start=start, E=E[keep].tolist(), F=F[keep].tolist(), H=H[keep].tolist())
+
+
+def _pad(a: FloatArray, width: int, fill: float) -> FloatArray:
+    return a if a.shape[1] >= width else np.pad(a, ((0, 0), (0, width - a.shape[1])), constant_values=fill)
+
+
+class IntervalProblem:
+    """The eliminated rows of every interval, ready for :meth:`solve`; :meth:`update` replaces some intervals'."""
+
+    def __init__(self, rows: Inequalities) -> None:
+        self.rows = rows
+        self.e = eliminate(rows)
+
+    def update(self, index: NDArray[np.intp], rows: Inequalities) -> None:
+        """Replace the rows of the intervals ``index`` by ``rows`` (all the points of those intervals)."""
+        width = max(self.rows.alpha.shape[1], rows.alpha.shape[1])
+        old, new = self.rows, rows
+
+        def merge(a: Any, b: Any, fill: float) -> Any:
+            out = _pad(a, width, fill).copy()
+            out[index] = _pad(b, width, fill)
+            return out
+
+        self.rows = Inequalities(alpha=merge(old.alpha, new.alpha, 0.0), beta=merge(old.beta, new.beta, 0.0),
+                                 hi=merge(old.hi, new.hi, np.inf), lo=merge(old.lo, new.lo, np.inf),
+                                 kind=merge(old.kind, new.kind, 0))  # fmt: skip
+        part = eliminate(rows)
+        e = self.e
+        k = max(e.gp.shape[1], part.gp.shape[1])
+        gp, gn, ap = _pad(e.gp, k, np.inf).copy(), _pad(e.gn, k, np.inf).copy(), _pad(e.ap, k, 0.0).copy()
+        gp[index], gn[index], ap[index] = _pad(part.gp, k, np.inf), _pad(part.gn, k, np.inf), _pad(part.ap, k, 0.0)
+        e.upper[index], e.lower[index] = part.upper, part.lower
+        self.e = Elimination(upper=e.upper, lower=e.lower, gp=gp, gn=gn, ap=ap)
+
+    @property
+    def intervals(self) -> int:
+        return int(self.e.gp.shape[0])
+
+    def controllable(self, fix_lo: FloatArray, fix_hi: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """(I + 1,) lower and upper bounds of the controllable sets K_i, with each node's x also kept within
+        [``fix_lo``, ``fix_hi``] (I + 1,); raises :class:`Unreachable` at the first interval (from the end) where
+        K_i is empty.
+
+        Against K_{i+1} = [lo′, hi′]: an upper-bound row x_{i+1} ≤ gp − ap x_i needs ap x_i ≤ gp − lo′, a
+        lower-bound row x_{i+1} ≥ −gn − ap x_i needs −ap x_i ≤ gn + hi′; each is a bound on x_i of the form
+        E + F lo′ + H hi′ (an upper one where the coefficient of x_i is positive, else a lower one).
+        """
+        e = self.e
+        n = self.intervals
+        lo, hi = np.empty(n + 1), np.empty(n + 1)
+        lo[n], hi[n] = fix_lo[n], fix_hi[n]
+        nz = e.ap != 0.0
+        inv = _ratio(np.ones_like(e.ap), e.ap, nz, 0.0)
+        # Row p: x ≤ or ≥ (gp − lo′)/ap; row n: x ≥ or ≤ −(gn + hi′)/ap.
+        with np.errstate(invalid="ignore"):
+            E = np.concatenate([e.gp * inv, -e.gn * inv], axis=1)
+        F = np.concatenate([-inv, np.zeros_like(inv)], axis=1)
+        H = np.concatenate([np.zeros_like(inv), -inv], axis=1)
+        coef = np.concatenate([e.ap, -e.ap], axis=1)
+        present = np.concatenate([np.isfinite(e.gp), np.isfinite(e.gn)], axis=1) & (coef != 0.0)
+        up, down = present & (coef > 0.0), present & (coef < 0.0)
+        cu, cd = up.any(axis=0), down.any(axis=0)
+        U, UF, UH = np.where(up, E, np.inf)[:, cu], np.where(up, F, 0.0)[:, cu], np.where(up, H, 0.0)[:, cu]
+        L, LF, LH = np.where(down, E, -np.inf)[:, cd], np.where(down, F, 0.0)[:, cd], np.where(down, H, 0.0)[:, cd]
+        flat = e.ap == 0.0
+        gp0 = np.min(np.where(flat, e.gp, np.inf), axis=1).tolist()  # needs gp ≥ lo′
+        gn0 = np.min(np.where(flat, e.gn, np.inf), axis=1).tolist()  # needs gn ≥ −hi′
+        # hi′ (and lo′ ≤ hi′) of interval i lies in [0, reach_i]: keep only the rows that can attain the envelope.
+        reach = np.minimum(np.append(e.upper[1:], np.inf), fix_hi[1:])
+        reach[-1] = fix_hi[-1]
+        up_env, low_env = envelope(U, UF, UH, reach, -1.0), envelope(L, LF, LH, reach, 1.0)
+        us, uE, uF, uH = up_env.start, up_env.E, up_env.F, up_env.H
+        ls, lE, lF, lH = low_env.start, low_env.E, low_env.F, low_env.H
+        upper_s, lower_s = e.upper.tolist(), e.lower.tolist()
+        fl, fh = fix_lo.tolist(), fix_hi.tolist()
+        lo_next, hi_next = float(lo[n]), float(hi[n])
+        for i in range(n - 1, -1, -1):
+            if gp0[i] < lo_next - SLACK * abs(lo_next) or gn0[i] < -hi_next - SLACK * abs(hi_next):
+                raise Unreachable(i)
+            upper = min(upper_s[i], fh[i])
+            for k in range(us[i], us[i + 1]):
+                v = uE[k] + uF[k] * lo_next + uH[k] * hi_next
+                if v < upper:
+                    upper = v
+            lower = max(lower_s[i], fl[i])
+            for k in range(ls[i], ls[i + 1]):
+                v = lE[k] + lF[k] * lo_next + lH[k] * hi_next
+                if v > lower:
+                    lower = v
+            if not lower <= upper:
+                if not lower - upper <= SLACK * max(abs(upper), abs(lower), 1e-300):
+                    raise Unreachable(i)
+                lower = upper
+            lo[i] = lo_next = lower
+            hi[i] = hi_next = upper
+        return lo, hi
+
+    def solve(self, fix_lo: FloatArray, fix_hi: FloatArray) -> FloatArray:
+        """(I + 1,) the largest feasible x at every node (x_0 within its fix, rest at the end by ``fix_*[-1]``)."""
+        lo, hi = self.controllable(fix_lo, fix_hi)
+        x = np.empty(lo.size)
+        x[0] = xi = float(lo[0])
+        keep = np.isfinite(self.e.gp).any(axis=0)
+        gp, ap = self.e.gp[:, keep], self.e.ap[:, keep]
+        # x_i ∈ [0, hi_i]: the rows that can attain min_p (gp − ap x_i) there.
+        cand = envelope(gp, -ap, np.zeros_like(ap), hi[:-1], -1.0)
+        cs, cE, cF = cand.start, cand.E, cand.F
+        lo_l, hi_l = lo.tolist(), hi.tolist()
+        for i in range(self.intervals):
+            reach = hi_l[i + 1]
+            for k in range(cs[i], cs[i + 1]):
+                v = cE[k] + cF[k] * xi
+                if v < reach:
+                    reach = v
+            x[i + 1] = xi = max(reach, lo_l[i + 1])
+        return x

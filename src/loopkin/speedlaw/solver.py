@@ -1,0 +1,350 @@
+"""The ``fastest`` speed law: time-optimal s(t) along a plan's path under an arm's limits, exact between gridpoints.
+
+Algorithm (second order: joint velocity, acceleration, effort, tool speed):
+
+1. a grid of ``gridpoints`` intervals over the path's arc length, with nodes at every piece join (so the one-sided
+   q″ at a curvature step, T1 and T2 of a loop, each constrain their own side) and at the ends of held stretches;
+2. the joint path (IK, q′, q″, RNEA split) at both ends of every interval and at ``check`` − 1 interior points;
+3. reachability with both ends of each interval as constraints (:mod:`loopkin.speedlaw.reachability`);
+4. refinement: every constraint is evaluated at the interior points with the solved (x_i, u_i) — exact, since x is
+   linear on the interval — and the worst violated point of each violated interval and kind becomes a constraint of
+   that interval; re-solve; repeat until no interior point exceeds a limit by more than :data:`TOLERANCE` relative.
+
+Corner speed: at a loop corner M (passed twice), ``corner_speed`` V fixes x = V² at both passages; ``corner_hold``
+D fixes it over the last D metres of the leg into M and the first D metres of the leg out of it (u = 0 there, so
+the tool speed is V exactly).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from loopkin.errors import InvalidInput, LoopkinError
+from loopkin.inputs import FloatArray, as_positive
+from loopkin.limits import JointLimits
+from loopkin.paths.segments import Line
+from loopkin.robots import Arm
+from loopkin.speedlaw.constraints import Kinds, kinds, rows
+from loopkin.speedlaw.joint_path import PathPlan, joint_path
+from loopkin.speedlaw.law import Active, Coefficients, NodeLaw, coefficients
+from loopkin.speedlaw.reachability import IntervalProblem, Unreachable, inequalities
+
+#: Default number of grid intervals over the path.
+GRIDPOINTS = 3000
+#: The first and last intervals are this fraction of the grid's spacing, reached in RAMP_STEPS geometric steps.
+RAMP = 1e-4
+RAMP_STEPS = 4
+#: Default interior check points per interval, plus one (``check`` = 4: w = 1/4, 1/2, 3/4).
+CHECK = 4
+#: A limit counts as exceeded at an interior point above limit·(1 + TOLERANCE) (the tests allow 1e-9).
+TOLERANCE = 1e-11
+#: The solver tightens every bound by this fraction so that round-off stays inside the limits.
+MARGIN = 1e-12
+#: At most this many refinement rounds (cuts and probes).
+MAX_ROUNDS = 40
+#: Rows within this fraction of their bound somewhere on an interval are probed for their peak between points.
+NEAR = 1e-5
+#: A probe is made where the parabola predicts the row above its bound by more than this fraction.
+PROBE_LEVEL = 1e-12
+#: A probe closer than this fraction of its stencil's width to an existing point is not made (converged).
+CONVERGED = 1e-3
+#: A row binds where it is within this fraction of its bound.
+ACTIVE = 1e-6
+
+
+class SpeedLawInfeasible(LoopkinError):
+    """No speed law satisfies the limits (and the corner speed): ``joint``, ``quantity``, ``limit`` and the arc
+    length ``s`` [m] where it binds."""
+
+    def __init__(self, message: str, *, joint: str, quantity: str, limit: float, s: float, parameter: str) -> None:
+        super().__init__(message, parameter=parameter)
+        self.joint, self.quantity, self.limit, self.s = joint, quantity, limit, s
+
+
+@dataclass(frozen=True)
+class CornerHold:
+    """Stretches [m] of arc length where x = V² is fixed: ``stretches`` ((start, end), …), ``speed`` V [m/s]."""
+
+    speed: float
+    stretches: tuple[tuple[float, float], ...]
+
+
+def held_stretches(plan: PathPlan, corner_speed: float | None, hold: float | None) -> CornerHold | None:
+    """The held stretches of ``plan`` for ``corner_speed`` V [m/s] and ``hold`` D [m] (see the module docstring).
+
+    Raises :class:`InvalidInput` naming ``corner_speed`` (not positive and finite, or the plan has no loop corner)
+    or ``corner_hold`` (given without a corner speed, not positive, or longer than a leg next to M).
+    """
+    if corner_speed is None:
+        if hold is not None:
+            raise InvalidInput("corner_hold", "given without corner_speed", "corner_speed V with corner_hold D")
+        return None
+    speed = as_positive("corner_speed", corner_speed, "m/s")
+    d = 0.0 if hold is None else as_positive("corner_hold", hold, "m")
+    loops = [m for m in plan.marks if len(m.passages) == 2]
+    if not loops:
+        raise InvalidInput("corner_speed", "the path has no loop corner", "a path with at least one loop corner")
+    path = plan.path
+    starts = path.starts
+    stretches: list[tuple[float, float]] = []
+    for mark in loops:
+        s1, s2 = (float(v) for v in plan.sample(np.array([t for _, t in mark.passages])).distance)
+        into = int(np.argmin(np.abs(starts[1:] - s1)))  # the piece that ends at the first passage
+        out = int(np.argmin(np.abs(starts[:-1] - s2)))  # the piece that starts at the second
+        for k, label in ((into, "into"), (out, "out of")):
+            segment = path.pieces[k].segment
+            if d > 0.0 and (not isinstance(segment, Line) or segment.length < d):
+                raise InvalidInput("corner_hold", f"{d:g} m is longer than the straight leg {label} {mark.label} "
+                                   f"({segment.length:.6g} m)", f"corner_hold <= {segment.length:.6g} m")  # fmt: skip
+        stretches += [(s1 - d, s1), (s2, s2 + d)]
+    return CornerHold(speed=speed, stretches=tuple(stretches))
+
+
+def _grid(plan: PathPlan, gridpoints: int, held: CornerHold | None) -> tuple[FloatArray, NDArray[np.intp]]:
+    """(I + 1,) nodes [m] and (I,) the piece of each interval: about ``gridpoints`` intervals, uniform in s
+    between the breaks (piece joins and held-stretch ends)."""
+    starts = plan.path.starts
+    length = float(starts[-1])
+    extra = [v for st in (held.stretches if held else ()) for v in st]
+    breaks = np.unique(np.clip(np.concatenate([starts, extra]), 0.0, length))
+    nodes: list[FloatArray] = [np.array([0.0])]
+    pieces: list[NDArray[np.intp]] = []
+    for lo, hi in itertools.pairwise(breaks):
+        if hi - lo <= 1e-12 * length:
+            continue
+        count = max(2, math.ceil(gridpoints * (hi - lo) / length))
+        nodes.append(np.linspace(lo, hi, count + 1)[1:])
+        k = int(np.clip(np.searchsorted(starts, 0.5 * (lo + hi), side="right") - 1, 0, len(starts) - 2))
+        pieces.append(np.full(count, k))
+    s = np.concatenate(nodes)
+    s[-1] = length
+    piece = np.concatenate(pieces)
+    # Short intervals at both ends (RAMP × the first interval, then ×10 up to it): the constant-jerk ramps from and
+    # to rest cost time ∝ √Δ, so they are made short.
+    d0, d1 = s[1] - s[0], s[-1] - s[-2]
+    head = d0 * RAMP ** (np.arange(RAMP_STEPS, 0, -1) / RAMP_STEPS)
+    tail = length - d1 * RAMP ** (np.arange(1, RAMP_STEPS + 1) / RAMP_STEPS)
+    s = np.concatenate([[0.0], head, s[1:-1], tail, [length]])
+    piece = np.concatenate([np.full(RAMP_STEPS, piece[0]), piece, np.full(RAMP_STEPS, piece[-1])])
+    return s, piece
+
+
+def _evaluate(plan: PathPlan, arm: Arm, s: FloatArray, piece: NDArray[np.intp], w: FloatArray, limits: JointLimits,
+              kind: Kinds, options: dict[str, Any]) -> tuple[FloatArray, FloatArray, FloatArray]:  # fmt: skip
+    """(I, P, R) A, B, C at fractions ``w`` (P,) of every interval."""
+    delta = np.diff(s)
+    sigma = (s[:-1, None] + w[None, :] * delta[:, None]).ravel()
+    pieces = np.repeat(piece, w.size)
+    samples = joint_path(plan, arm, pieces, sigma, **options)
+    r = rows(samples, limits, kind)
+    shape = (s.size - 1, w.size, len(kind))
+    return r.A.reshape(shape), r.B.reshape(shape), r.C.reshape(shape)
+
+
+def _violation(A: FloatArray, B: FloatArray, C: FloatArray, w: FloatArray, s: FloatArray, x: FloatArray,
+               kind: Kinds) -> FloatArray:  # fmt: skip
+    """(I, P, R) how far each row exceeds its bound at the points, relative to the bound (≤ 0 when within)."""
+    c = coefficients(np.diff(s), w)
+    u = c.u0 * x[:-1, None] + c.u1 * x[1:, None]
+    xs = c.x0 * x[:-1, None] + c.x1 * x[1:, None]
+    value = A * u[:, :, None] + B * xs[:, :, None] + C
+    scale = np.maximum(np.abs(kind.hi), np.where(np.isfinite(kind.lo), np.abs(kind.lo), 0.0))
+    with np.errstate(invalid="ignore"):
+        over = np.maximum(value - kind.hi, kind.lo - value) / scale
+    return np.asarray(np.nan_to_num(over, nan=-np.inf))
+
+
+def _fail(plan_s: FloatArray, problem: IntervalProblem, interval: int, kind: Kinds,
+          held: CornerHold | None) -> LoopkinError:  # fmt: skip
+    """The error for an empty controllable set at ``interval``: the kind whose rows alone allow the least x there."""
+    rows_ = problem.rows
+    i = interval
+    best, best_r = math.inf, 0
+    for r in range(len(kind)):
+        mask = rows_.kind[i] == r
+        sum_ab = rows_.alpha[i][mask] + rows_.beta[i][mask]  # x_i = x_{i+1}: u = 0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            limit = np.where(sum_ab > 0.0, rows_.hi[i][mask] / sum_ab,
+                             np.where(sum_ab < 0.0, rows_.lo[i][mask] / -sum_ab, np.inf))  # fmt: skip
+        value = float(np.min(limit, initial=np.inf))
+        if value < best:
+            best, best_r = value, r
+    s = float(plan_s[i])
+    if held is not None:
+        v = held.speed
+        allowed = math.sqrt(max(best, 0.0))
+        if v > allowed and any(lo - 1e-12 <= s <= hi + 1e-12 for lo, hi in held.stretches):
+            return InvalidInput("corner_speed", f"{v:g} m/s is above what {kind.label(best_r)} allows at "
+                                f"s = {s:.6g} m ({allowed:.6g} m/s)", f"corner_speed <= {allowed:.6g} m/s")  # fmt: skip
+        return SpeedLawInfeasible(
+            f"corner_speed: {v:g} m/s cannot be reached or left within the limits near s = {s:.6g} m "
+            f"({kind.label(best_r)} binds); lower corner_speed or corner_hold",
+            joint=kind.joint[best_r], quantity=kind.quantity[best_r], limit=float(kind.limit[best_r]), s=s,
+            parameter="corner_speed")  # fmt: skip
+    return SpeedLawInfeasible(
+        f"limits: no speed satisfies {kind.label(best_r)} at s = {s:.6g} m, even at rest (gravity alone exceeds it)",
+        joint=kind.joint[best_r], quantity=kind.quantity[best_r], limit=float(kind.limit[best_r]), s=s,
+        parameter="limits")  # fmt: skip
+
+
+def _binding(s: FloatArray, viol: FloatArray, kind: Kinds) -> tuple[Active, ...]:
+    """Per kind, the stretches of intervals where some point is within :data:`ACTIVE` of the bound."""
+    near = np.max(viol, axis=1) > -ACTIVE  # (I, R)
+    out = []
+    for r in range(len(kind)):
+        on = np.flatnonzero(near[:, r])
+        if on.size == 0:
+            continue
+        cuts = np.flatnonzero(np.diff(on) > 1) + 1
+        stretches = tuple((float(s[g[0]]), float(s[g[-1] + 1])) for g in np.split(on, cuts))
+        out.append(Active(kind.joint[r], kind.quantity[r], float(kind.limit[r]), stretches))
+    return tuple(out)
+
+
+def fastest(
+    plan: PathPlan, arm: Arm, *, gridpoints: int = GRIDPOINTS, limits: JointLimits | None = None,
+    tool_speed_max: float | None = None, corner_speed: float | None = None, corner_hold: float | None = None,
+    check: int = CHECK, branch: str | None = None, ik: str | None = None, orientation: str | None = None,
+) -> NodeLaw:  # fmt: skip
+    """The time-optimal speed law of ``plan`` for ``arm`` (see the module docstring).
+
+    Parameters
+    ----------
+    plan : the planned path (its geometry only: the paper's law along it is not used).
+    arm : the arm; ``limits`` replaces ``arm.limits`` (velocity, acceleration, effort are used).
+    gridpoints : about this many grid intervals (≥ 2 per piece).
+    tool_speed_max : optional bound on the tool speed [m/s].
+    corner_speed, corner_hold : the process speed V [m/s] at every loop corner and the hold D [m] (module docstring).
+    check : interior check points per interval, plus one (≥ 2).
+    branch, ik, orientation : as for :func:`~loopkin.pipeline.solve_arm`.
+
+    Returns
+    -------
+    NodeLaw : ``law(t, order)``, ``duration`` [s], ``binding``.
+
+    Raises
+    ------
+    InvalidInput : a bad bound, grid or corner option (naming it), a corner speed above what the limits allow at M.
+    SpeedLawInfeasible : the limits (with the corner speed) leave no motion; names the binding joint and limit.
+
+    Examples
+    --------
+    >>> law = fastest(plan_loop(B, M, E, v_max=0.25, delta=0.02), load_arm("scara"))  # doctest: +SKIP
+    >>> law.duration, law(0.05, 1)  # doctest: +SKIP
+    """
+    if not (isinstance(gridpoints, int) and 2 <= gridpoints <= 1_000_000):
+        raise InvalidInput("gridpoints", f"{gridpoints!r}", "an integer in [2, 1000000]")
+    if not (isinstance(check, int) and 2 <= check <= 64):
+        raise InvalidInput("check", f"{check!r}", "an integer in [2, 64]")
+    tool = None if tool_speed_max is None else as_positive("tool_speed_max", tool_speed_max, "m/s")
+    held = held_stretches(plan, corner_speed, corner_hold)
+    table = arm.limits if limits is None else limits
+    kind = kinds(table, tool)
+    margin_kind = Kinds(kind.joint, kind.quantity, kind.lo * (1.0 - MARGIN), kind.hi * (1.0 - MARGIN), kind.limit)
+    options = {"branch": branch, "ik": ik, "orientation": orientation}
+    s, piece = _grid(plan, gridpoints, held)
+    ends = np.array([0.0, 1.0])
+    inner = np.arange(1, check) / check
+    A0, B0, C0 = _evaluate(plan, arm, s, piece, np.concatenate([ends, inner]), table, kind, options)
+    fix_lo, fix_hi = np.zeros(s.size), np.full(s.size, np.inf)
+    fix_hi[0] = fix_hi[-1] = 0.0
+    if held is not None:
+        for lo, hi in held.stretches:
+            on = (s >= lo - 1e-12) & (s <= hi + 1e-12)
+            fix_lo[on] = fix_hi[on] = held.speed**2
+    n = s.size - 1
+    # Every point of every interval: fractions w (I, P), coefficients (I, P, R), and whether it is a constraint
+    # (else a check point). NaN pads intervals with fewer points.
+    w = np.tile(np.concatenate([ends, inner]), (n, 1))
+    A, B, C = A0, B0, C0
+    con = np.zeros(A.shape, dtype=bool)  # (I, P, R): which (point, kind) entries are constraints
+    con[:, :2] = True
+    rounds = 0
+
+    def constraint_rows(index: NDArray[np.intp]) -> Any:
+        law = coefficients(np.diff(s), w)
+        part = Coefficients(law.u0[index], law.u1[index], law.x0[index], law.x1[index])
+        return inequalities(part, A[index], B[index], C[index], margin_kind.lo, margin_kind.hi, con[index])
+
+    problem = IntervalProblem(constraint_rows(np.arange(n)))
+    while True:
+        try:
+            x = problem.solve(fix_lo, fix_hi)
+        except Unreachable as e:
+            raise _fail(s, problem, e.interval, kind, held) from None
+        viol = _violation(A, B, C, w, s, x, kind)  # (I, P, R)
+        checks = np.where(con, -np.inf, viol)
+        bad = checks.max(axis=1) > TOLERANCE  # (I, R)
+        probes = _probes(w, viol)
+        if (not bad.any() and probes[0].size == 0) or rounds >= MAX_ROUNDS:
+            break
+        rounds += 1
+        # Cuts: the worst violated check point of each (interval, kind) becomes a constraint.
+        rows_i, kinds_r = np.nonzero(bad)
+        con[rows_i, checks.argmax(axis=1)[rows_i, kinds_r], kinds_r] = True
+        changed = [rows_i]
+        # Probes: where the violation's parabola peaks, on the true functions (new IK points), made constraints.
+        at_i, at_w, at_r = probes
+        if at_i.size:
+            order = np.lexsort((at_w, at_i))
+            at_i, at_w, at_r = at_i[order], at_w[order], at_r[order]
+            sigma = s[at_i] + at_w * np.diff(s)[at_i]
+            got = rows(joint_path(plan, arm, piece[at_i], sigma, **options), table, kind)
+            slot = np.zeros(n, dtype=int)
+            np.add.at(slot, at_i, 1)
+            free = np.isnan(w).sum(axis=1)
+            extra = max(0, int((slot - free).max()))
+            if extra:
+                w = np.concatenate([w, np.full((n, extra), np.nan)], axis=1)
+                con = np.concatenate([con, np.zeros((n, extra, len(kind)), dtype=bool)], axis=1)
+                A, B, C = (np.concatenate([m, np.full((n, extra, len(kind)), np.nan)], axis=1) for m in (A, B, C))
+            first_free = w.shape[1] - np.isnan(w).sum(axis=1)
+            rank = np.arange(at_i.size) - np.searchsorted(at_i, at_i)
+            col = first_free[at_i] + rank
+            w[at_i, col], A[at_i, col], B[at_i, col], C[at_i, col] = at_w, got.A, got.B, got.C
+            con[at_i, col, at_r] = True
+            changed.append(at_i)
+        index = np.unique(np.concatenate(changed))
+        problem.update(index, constraint_rows(index))
+    viol = _violation(A, B, C, w, s, x, kind)
+    return NodeLaw(s=s, x=x, piece=piece, binding=_binding(s, viol, kind), refinements=rounds)
+
+
+def _probes(w: FloatArray, viol: FloatArray) -> tuple[NDArray[np.intp], FloatArray, NDArray[np.intp]]:
+    """(interval, w, kind) of the points to evaluate next: for each (interval, kind) within :data:`NEAR` of its
+    bound, the vertex of the parabola through the three points around its worst point, where that parabola rises
+    above the bound (:data:`PROBE_LEVEL`) and no point is already that close (:data:`CONVERGED` of its width)."""
+    near = np.nan_to_num(viol, nan=-np.inf).max(axis=1) > -NEAR  # (I, R)
+    ii, rr = np.nonzero(near)
+    if ii.size == 0:
+        return np.zeros(0, dtype=np.intp), np.zeros(0), np.zeros(0, dtype=np.intp)
+    ww = w[ii]  # (K, P)
+    vv = viol[ii, :, rr]  # (K, P)
+    order = np.argsort(np.where(np.isnan(ww), np.inf, ww), axis=1)
+    ws = np.take_along_axis(ww, order, axis=1)
+    vs = np.nan_to_num(np.take_along_axis(vv, order, axis=1), nan=-np.inf)
+    count = (~np.isnan(ws)).sum(axis=1)
+    j = np.clip(vs.argmax(axis=1), 1, count - 2)
+    k = np.arange(ii.size)
+    (w0, w1, w2), (v0, v1, v2) = ((ws[k, j + d] for d in (-1, 0, 1)), (vs[k, j + d] for d in (-1, 0, 1)))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        denom = (w0 - w1) * (w0 - w2) * (w1 - w2)
+        a = (w2 * (v1 - v0) + w1 * (v0 - v2) + w0 * (v2 - v1)) / denom
+        b = (w2**2 * (v0 - v1) + w1**2 * (v2 - v0) + w0**2 * (v1 - v2)) / denom
+        vertex = np.clip(-b / (2.0 * a), w0, w2)
+        peak = v1 + a * (vertex - w1) ** 2 + (2.0 * a * w1 + b) * (vertex - w1)  # the parabola at its vertex
+    gap = np.min(np.nan_to_num(np.abs(ws - vertex[:, None]), nan=np.inf), axis=1)
+    take = (a < 0.0) & np.isfinite(vertex) & (peak > PROBE_LEVEL) & (gap > CONVERGED * (w2 - w0))
+    return ii[take], vertex[take], rr[take]
+
+
+def names(binding: Sequence[Active]) -> list[str]:
+    """``joint quantity`` of each binding limit, for reports."""
+    return [f"{a.joint} {a.quantity}" for a in binding]
