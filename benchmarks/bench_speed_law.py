@@ -1,0 +1,182 @@
+"""Benchmark: loopkin's ``fastest`` speed law against TOPP-RA 0.6.10 on the same joint path and limits (issue 24).
+
+For each arm (the paper's three and the UR5) on the paper's corner: the joint path q(s) by arc length from loopkin's
+IK (:func:`loopkin.speedlaw.joint_path.joint_path`), given to TOPP-RA as a cubic spline through 3001 samples (its
+``SplineInterpolator``) with the same joint velocity, acceleration and effort limits (``pin.rnea`` as its inverse
+dynamics), solved on 3000 gridpoints (``ParametrizeConstAccel``). Reported side by side, timed in one run
+(interleaved repeats, best of them):
+
+- cycle time [s] and the ratio loopkin / TOPP-RA;
+- the worst limit use at a 10× finer check (0.1 ms uniform in time) — loopkin's law composed with the plan and
+  solved like ``solve`` (:func:`loopkin.speedlaw.utilisation`), TOPP-RA's trajectory through ``pin.rnea`` on its
+  own spline — as (peak / limit − 1): positive means exceeded;
+- the compute time [s] of each (loopkin: IK of the joint path included; TOPP-RA: spline, constraints, solve);
+- loopkin's paper law (``fit``: fastest constant v) for reference;
+- ``--corner-speed 0.25 --corner-hold 0.02``: loopkin's cycle time and the tool speed's largest deviation from 0.25
+  m/s on the held stretches.
+
+Run: ``PYTHONPATH=src python benchmarks/bench_speed_law.py [--quick] [--json FILE]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from common import machine, paper_plan
+from loopkin.feasibility import fit
+from loopkin.robots import ARM_NAMES, Arm, load_arm
+from loopkin.speedlaw import NodeLaw, cartesian, fastest, held_stretches, utilisation
+from loopkin.speedlaw.joint_path import PathPlan, joint_path
+
+GRIDPOINTS = 3000
+FINE_DT = 1e-4  # [s]: 10× finer than the CLI's default 1 ms
+
+
+def path_samples(plan: PathPlan, arm: Arm, count: int) -> tuple[np.ndarray, np.ndarray]:
+    """(count,) arc lengths [m] and (count, nq) joint positions of loopkin's IK along the plan."""
+    starts = plan.path.starts
+    s = np.linspace(0.0, float(starts[-1]), count)
+    piece = np.clip(np.searchsorted(starts, s, side="right") - 1, 0, len(plan.path.pieces) - 1)
+    return s, joint_path(plan, arm, piece, s).q
+
+
+def toppra_solve(s: np.ndarray, q: np.ndarray, arm: Arm, gridpoints: int) -> Any:
+    """TOPP-RA's time-optimal trajectory on the spline through (s, q) under the arm's limits."""
+    import toppra
+    import toppra.algorithm as algo
+    import toppra.constraint as constraint
+
+    toppra.setup_logging("WARNING")
+    limits = arm.limits
+    path = toppra.SplineInterpolator(s, q)
+    cons: list[Any] = []
+    v = limits.velocity
+    if np.isfinite(v).all():
+        cons.append(constraint.JointVelocityConstraint(np.column_stack([-v, v])))
+    a = limits.acceleration
+    if np.isfinite(a).all():
+        cons.append(constraint.JointAccelerationConstraint(np.column_stack([-a, a])))
+    tau = limits.effort
+    if np.isfinite(tau).all():
+        model, data = arm.model, arm.model.createData()
+
+        def inv_dyn(qi: Any, vi: Any, ai: Any) -> Any:
+            return pin.rnea(model, data, qi, vi, ai)
+
+        cons.append(constraint.JointTorqueConstraint(inv_dyn, np.column_stack([-tau, tau]), np.zeros(len(tau))))
+    grid = np.linspace(0.0, float(s[-1]), gridpoints + 1)
+    instance = algo.TOPPRA(cons, path, gridpoints=grid, parametrizer="ParametrizeConstAccel")
+    return instance.compute_trajectory(0, 0)
+
+
+def toppra_use(traj: Any, arm: Arm, dt: float) -> float:
+    """The worst (peak / limit − 1) of TOPP-RA's trajectory over velocity, acceleration and effort at step ``dt``."""
+    t = np.linspace(0.0, traj.duration, int(np.ceil(traj.duration / dt)) + 1)
+    q, qd, qdd = traj(t, 0), traj(t, 1), traj(t, 2)
+    model, data = arm.model, arm.model.createData()
+    tau = np.array([pin.rnea(model, data, a, b, c) for a, b, c in zip(q, qd, qdd, strict=True)])
+    lim = arm.limits
+    worst = -1.0
+    for values, bound in ((qd, lim.velocity), (qdd, lim.acceleration), (tau, lim.effort)):
+        finite = np.isfinite(bound)
+        if finite.any():
+            worst = max(worst, float((np.abs(values[:, finite]) / bound[finite]).max()) - 1.0)
+    return worst
+
+
+def best_time(fn: Callable[[], Any], repeats: int) -> tuple[float, Any]:
+    times, out = [], None
+    for _ in range(repeats):
+        start = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - start)
+    return min(times), out
+
+
+def held_deviation(plan: PathPlan, law: NodeLaw, speed: float, hold: float) -> float:
+    """The largest |tool speed − ``speed``| [m/s] at 10 µs steps over the held stretches."""
+    held = held_stretches(plan, speed, hold)
+    assert held is not None
+    t = law.times_uniform(1e-5)
+    samples = cartesian(plan, law, t)
+    on = np.zeros(t.size, dtype=bool)
+    for lo, hi in held.stretches:
+        on |= (samples.distance >= lo) & (samples.distance <= hi)
+    return float(np.abs(np.linalg.norm(samples.velocity[on], axis=1) - speed).max())
+
+
+def run(quick: bool) -> list[dict[str, Any]]:
+    plan = paper_plan()
+    repeats = 1 if quick else 3
+    out: list[dict[str, Any]] = []
+    for name in (*ARM_NAMES, "ur5"):
+        arm = load_arm(name)
+        s, q = path_samples(plan, arm, GRIDPOINTS + 1)
+        ours_time: list[float] = []
+        theirs_time: list[float] = []
+        law = traj = None
+        for _ in range(repeats):  # interleaved
+            t_ours, law = best_time(lambda arm=arm: fastest(plan, arm, gridpoints=GRIDPOINTS), 1)
+            t_theirs, traj = best_time(lambda arm=arm, s=s, q=q: toppra_solve(s, q, arm, GRIDPOINTS), 1)
+            ours_time.append(t_ours)
+            theirs_time.append(t_theirs)
+        assert law is not None and traj is not None
+        use = utilisation(plan, arm, law, law.times_uniform(FINE_DT))
+        paper = fit(plan, arm)
+        corner = fastest(plan, arm, gridpoints=GRIDPOINTS, corner_speed=0.25, corner_hold=0.02)
+        row = {
+            "arm": name,
+            "fastest_s": law.duration,
+            "toppra_s": float(traj.duration),
+            "ratio": law.duration / float(traj.duration),
+            "fastest_excess_fine": use.worst - 1.0,
+            "toppra_excess_fine": toppra_use(traj, arm, FINE_DT),
+            "fastest_compute_s": min(ours_time),
+            "toppra_compute_s": min(theirs_time),
+            "paper_fit_s": paper.cycle_time,
+            "binding": [f"{a.joint} {a.quantity}" for a in law.binding],
+            "corner_s": corner.duration,
+            "corner_speed_error": held_deviation(plan, corner, 0.25, 0.02),
+        }
+        out.append(row)
+        print(json.dumps(row), file=sys.stderr, flush=True)
+    return out
+
+
+def table(rows: list[dict[str, Any]]) -> str:
+    lines = [
+        "| arm | paper law (fit) [s] | fastest [s] | TOPP-RA [s] | fastest / TOPP-RA | excess at 0.1 ms: fastest | "
+        "TOPP-RA | compute [s]: fastest | TOPP-RA | corner 0.25 m/s, hold 0.02 m [s] | held speed error [m/s] |",
+        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['arm']} | {r['paper_fit_s']:.4f} | {r['fastest_s']:.5f} | {r['toppra_s']:.5f} | {r['ratio']:.4f} | "
+            f"{r['fastest_excess_fine']:+.1e} | {r['toppra_excess_fine']:+.1e} | {r['fastest_compute_s']:.3f} | "
+            f"{r['toppra_compute_s']:.3f} | {r['corner_s']:.5f} | {r['corner_speed_error']:.1e} |"
+        )
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
+    parser.add_argument("--quick", action="store_true", help="one repeat instead of three")
+    parser.add_argument("--json", help="write the rows and the machine to this file")
+    args = parser.parse_args()
+    rows = run(args.quick)
+    print(table(rows))
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as f:
+            json.dump({"machine": machine(), "rows": rows}, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()

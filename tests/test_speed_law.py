@@ -1,0 +1,318 @@
+"""The ``fastest`` speed law (issue 24): its effort model, its derivatives, its limits at and between samples, its
+positions on the path, its corner speed, its bad inputs, and two independent solvers beside it (HiGHS on the same
+rows; TOPP-RA on the same joint path and limits).
+
+Tolerances are written beside each assertion. Grids are coarser than the default (3000) where the property does not
+depend on it, to keep the file fast; the limits are exact at any grid size (the refinement checks between nodes).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from scipy.optimize import linprog
+from scipy.spatial import cKDTree
+
+from loopkin.crosschecks import tool_positions
+from loopkin.errors import InvalidInput
+from loopkin.paths.polyline import plan_polyline
+from loopkin.robots import Arm, load_arm
+from loopkin.speedlaw import NodeLaw, SpeedLawInfeasible, cartesian, fastest, held_stretches, utilisation
+from loopkin.speedlaw.constraints import kinds, rows
+from loopkin.speedlaw.joint_path import joint_path
+from loopkin.speedlaw.law import coefficients
+from loopkin.speedlaw.reachability import IntervalProblem, inequalities
+from loopkin.trajectory import LoopTrajectory, plan_loop
+
+GRID = 800  # intervals, for the tests where the grid size does not matter
+#: A limit counts as held at value ≤ limit · (1 + EXCESS) (issue 24: 1e-9 relative).
+EXCESS = 1e-9
+ARMS = ("scara", "anthropomorphic", "cartesian", "ur5")
+
+
+@pytest.fixture(scope="module")
+def plan() -> LoopTrajectory:
+    return plan_loop([0.5, 0.5, 1.0], [0.54, 0.53, 1.0], [0.54, 0.5, 1.0], v_max=0.25, delta=0.02)
+
+
+@pytest.fixture(scope="module")
+def speed_arms() -> dict[str, Arm]:
+    return {name: load_arm(name) for name in ARMS}
+
+
+@pytest.fixture(scope="module")
+def laws(plan: LoopTrajectory, speed_arms: dict[str, Arm]) -> dict[str, NodeLaw]:
+    return {name: fastest(plan, arm, gridpoints=GRID) for name, arm in speed_arms.items()}
+
+
+def _everywhere(plan: LoopTrajectory, n: int) -> tuple[np.ndarray, np.ndarray]:
+    starts = plan.path.starts
+    s = np.linspace(0.0, plan.length, n)
+    return np.clip(np.searchsorted(starts, s, side="right") - 1, 0, len(plan.path.pieces) - 1), s
+
+
+@pytest.mark.parametrize("name", ["scara", "ur5", "anthropomorphic"])
+def test_effort_split_matches_rnea(plan: LoopTrajectory, speed_arms: dict[str, Arm], name: str) -> None:
+    """τ = a s̈ + b ṡ² + c equals pin.rnea(q, q′ ṡ, q′ s̈ + q″ ṡ²) at random (ṡ, s̈), to 1e-9 of the torque scale."""
+    arm = speed_arms[name]
+    piece, s = _everywhere(plan, 200)
+    jp = joint_path(plan, arm, piece, s)
+    rng = np.random.default_rng(7)
+    sd, sdd = rng.uniform(0.0, 1.0, s.size), rng.uniform(-20.0, 20.0, s.size)
+    model, data = arm.model, arm.model.createData()
+    ours = jp.a * sdd[:, None] + jp.b * (sd**2)[:, None] + jp.c
+    theirs = np.array([pin.rnea(model, data, jp.q[k], jp.dq[k] * sd[k], jp.dq[k] * sdd[k] + jp.ddq[k] * sd[k] ** 2)
+                       for k in range(s.size)])  # fmt: skip
+    np.testing.assert_allclose(ours, theirs, rtol=0.0, atol=1e-9 * np.abs(theirs).max())
+
+
+def test_law_derivatives_by_finite_differences(laws: dict[str, NodeLaw]) -> None:
+    """ṡ, s̈, s⃛ against central differences of s, ṡ, s̈ at the middle of every interval (h = 1e-3 of it; s⃛ is
+    piecewise constant, so the differences are exact up to round-off: 1e-6 relative to each rate's scale)."""
+    law = laws["scara"]
+    nodes = law.times
+    t = 0.5 * (nodes[:-1] + nodes[1:])
+    h = 1e-3 * np.diff(nodes)
+    for order in range(3):
+        ahead, behind = law(t + h, order), law(t - h, order)
+        difference = (ahead - behind) / (2 * h)
+        exact = law(t, order + 1)
+        scale = np.abs(exact).max()
+        np.testing.assert_allclose(difference, exact, rtol=0.0, atol=1e-6 * scale, err_msg=f"order {order + 1}")
+
+
+def test_cartesian_samples_by_finite_differences(plan: LoopTrajectory, laws: dict[str, NodeLaw]) -> None:
+    """The composed tool velocity and acceleration against central differences of the composed positions and
+    velocities inside every interval (h = 1e-3 of it; 1e-5 of the peak, the O(h²) of the path's curvature)."""
+    law = laws["ur5"]
+    nodes = law.times
+    t = 0.5 * (nodes[:-1] + nodes[1:])
+    h = 1e-3 * np.diff(nodes)[:, None]
+    at, ahead, behind = (cartesian(plan, law, x) for x in (t, t + h[:, 0], t - h[:, 0]))
+    for name, lower in (("velocity", "position"), ("acceleration", "velocity")):
+        difference = (getattr(ahead, lower) - getattr(behind, lower)) / (2 * h)
+        exact = getattr(at, name)
+        np.testing.assert_allclose(difference, exact, rtol=0.0, atol=1e-5 * np.abs(exact).max(), err_msg=name)
+
+
+@pytest.mark.parametrize("name", ARMS)
+@pytest.mark.parametrize("dt", [1e-3, 1e-4])
+def test_limits_hold_at_user_and_ten_times_finer_sampling(
+    plan: LoopTrajectory, speed_arms: dict[str, Arm], laws: dict[str, NodeLaw], name: str, dt: float
+) -> None:
+    """Joint velocity, acceleration and effort, solved as ``solve`` does at uniform times, ≤ limit·(1 + 1e-9), and
+    some limit is reached (within 1e-6): the law is as fast as the limits allow somewhere."""
+    use = utilisation(plan, speed_arms[name], laws[name], laws[name].times_uniform(dt))
+    assert use.worst <= 1.0 + EXCESS
+    if dt == 1e-4:
+        assert use.worst >= 1.0 - 1e-6
+
+
+@pytest.mark.parametrize("name", ["scara", "ur5"])
+def test_limits_hold_on_both_sides_of_every_node(
+    plan: LoopTrajectory, speed_arms: dict[str, Arm], laws: dict[str, NodeLaw], name: str
+) -> None:
+    """s̈ steps at every node: both one-sided values (1e-10 s either side) hold every limit (1e-9 relative)."""
+    law = laws[name]
+    t = np.clip(np.concatenate([law.times - 1e-10, law.times + 1e-10]), 0.0, law.duration)
+    assert utilisation(plan, speed_arms[name], law, t).worst <= 1.0 + EXCESS
+
+
+def _polyline_distance(dense: np.ndarray, j: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """(N,) distance [m] of each point to the chords of ``dense`` either side of its nearest vertex ``j``."""
+    out = np.full(points.shape[0], np.inf)
+    for lo in (j - 1, j):
+        a, b = dense[np.clip(lo, 0, len(dense) - 1)], dense[np.clip(lo + 1, 0, len(dense) - 1)]
+        ab = b - a
+        length2 = np.einsum("ij,ij->i", ab, ab)
+        f = np.clip(np.einsum("ij,ij->i", points - a, ab) / np.where(length2 > 0, length2, 1.0), 0.0, 1.0)
+        out = np.minimum(out, np.linalg.norm(a + f[:, None] * ab - points, axis=1))
+    return out
+
+
+def test_positions_on_the_planned_path(plan: LoopTrajectory, speed_arms: dict[str, Arm],
+                                       laws: dict[str, NodeLaw]) -> None:  # fmt: skip
+    """Every composed position is within 1e-9 m of the plan's own path (its paper-law samples every 0.5 µs: chord
+    sag < 1e-12 m), and FK of the solved joints within 1e-9 m of it."""
+    dense = plan.sample_uniform(5e-7).position
+    tree = cKDTree(dense)
+    for name in ("scara", "ur5"):
+        arm, law = speed_arms[name], laws[name]
+        use = utilisation(plan, arm, law, law.times_uniform(1e-4))
+        points = use.solution.samples.position
+        _, j = tree.query(points)
+        assert _polyline_distance(dense, j, points).max() <= 1e-9
+        fk = tool_positions(arm.model, arm.model.createData(), arm.tool_frame_id, use.solution.motion.q)
+        np.testing.assert_allclose(fk, arm.to_base(points), rtol=0.0, atol=1e-9)
+
+
+def test_starts_and_ends_at_rest_with_zero_acceleration(plan: LoopTrajectory, laws: dict[str, NodeLaw]) -> None:
+    """ṡ = s̈ = 0 at t = 0 and at the end (1e-12), s runs from 0 to the path's length (1e-12 m), the tool's velocity
+    and acceleration vanish there (1e-12)."""
+    for law in laws.values():
+        at = law.sample([0.0, law.duration])
+        np.testing.assert_allclose(at.s, [0.0, plan.length], rtol=0.0, atol=1e-12)
+        np.testing.assert_allclose(at.sd, 0.0, atol=1e-12)
+        np.testing.assert_allclose(at.sdd, 0.0, atol=1e-12)
+        ends = cartesian(plan, law, [0.0, law.duration])
+        np.testing.assert_allclose(ends.velocity, 0.0, atol=1e-12)
+        np.testing.assert_allclose(ends.acceleration, 0.0, atol=1e-12)
+
+
+def test_reachability_matches_highs_on_the_same_rows(plan: LoopTrajectory, speed_arms: dict[str, Arm]) -> None:
+    """The two-pass reachability answer against HiGHS's LP max Σ x_i over the same rows (3 points per interval):
+    both feasible (1e-9 of the largest right-hand side), and the same duration to 1e-5 relative, the nodes to 1e-3
+    of max x. They are not equal: with rows at interior points (mixing x_i and x_{i+1} with both signs) the
+    feasible set is not closed under the pointwise max, so neither the greedy answer nor the LP's is exactly the
+    time-optimal one on this grid (measured: durations 1.3e-6 apart, the LP's shorter)."""
+    arm = speed_arms["scara"]
+    n = 300
+    s = np.linspace(0.0, plan.length, n + 1)
+    piece = np.clip(np.searchsorted(plan.path.starts, 0.5 * (s[:-1] + s[1:]), side="right") - 1, 0, 4)
+    w = np.tile([0.0, 0.5, 1.0], (n, 1))
+    kind = kinds(arm.limits, None)
+    sigma = (s[:-1, None] + w * np.diff(s)[:, None]).ravel()
+    r = rows(joint_path(plan, arm, np.repeat(piece, 3), sigma), arm.limits, kind)
+    shape = (n, 3, len(kind))
+    A, B, C = (m.reshape(shape) for m in (r.A, r.B, r.C))
+    ineq = inequalities(coefficients(np.diff(s), w), A, B, C, kind.lo, kind.hi)
+    fix_lo, fix_hi = np.zeros(n + 1), np.full(n + 1, np.inf)
+    fix_hi[[0, -1]] = 0.0
+    ours = IntervalProblem(ineq).solve(fix_lo, fix_hi)
+    # The same rows as one LP: α x_i + β x_{i+1} ≤ γ_hi and −(…) ≤ γ_lo.
+    i = np.repeat(np.arange(n), ineq.alpha.shape[1])
+    a, b = ineq.alpha.ravel(), ineq.beta.ravel()
+    rows_ub, rhs = [], []
+    for sign, gamma in ((1.0, ineq.hi.ravel()), (-1.0, ineq.lo.ravel())):
+        keep = np.isfinite(gamma)
+        m = np.zeros((int(keep.sum()), n + 1))
+        m[np.arange(m.shape[0]), i[keep]] = sign * a[keep]
+        m[np.arange(m.shape[0]), i[keep] + 1] += sign * b[keep]
+        rows_ub.append(m)
+        rhs.append(gamma[keep])
+    bounds = [(lo, None if hi == np.inf else hi) for lo, hi in zip(fix_lo, fix_hi, strict=True)]
+    lp = linprog(-np.ones(n + 1), A_ub=np.vstack(rows_ub), b_ub=np.concatenate(rhs), bounds=bounds, method="highs")
+    assert lp.status == 0
+    a_ub, b_ub = np.vstack(rows_ub), np.concatenate(rhs)
+    for x in (ours, lp.x):
+        assert (a_ub @ x - b_ub).max() <= 1e-9 * np.abs(b_ub).max()
+    np.testing.assert_allclose(ours, lp.x, rtol=0.0, atol=1e-3 * ours.max())
+
+    def duration(x: np.ndarray) -> float:
+        v, d = np.sqrt(np.maximum(x, 0.0)), np.diff(s)
+        dt = 2 * d / (v[:-1] + v[1:])
+        dt[0], dt[-1] = 3 * d[0] / v[1], 3 * d[-1] / v[-2]  # the constant-jerk end ramps
+        return float(dt.sum())
+
+    assert duration(ours) == pytest.approx(duration(lp.x), rel=1e-5)
+    assert duration(ours) == pytest.approx(NodeLaw(s=s, x=ours, piece=piece).duration, rel=1e-12)
+
+
+def test_duration_matches_toppra(plan: LoopTrajectory, speed_arms: dict[str, Arm]) -> None:
+    """On the same joint path and limits, the duration is within [0.99, 1.01] of TOPP-RA 0.6.10's at 3000
+    gridpoints (which checks limits at its gridpoints only; ours hold between them too)."""
+    toppra = pytest.importorskip("toppra")
+    import toppra.algorithm as algo
+    import toppra.constraint as constraint
+
+    arm = speed_arms["scara"]
+    piece, s = _everywhere(plan, 3001)
+    q = joint_path(plan, arm, piece, s).q
+    v, tau = arm.limits.velocity, arm.limits.effort
+    model, data = arm.model, arm.model.createData()
+    cons = [constraint.JointVelocityConstraint(np.column_stack([-v, v])),
+            constraint.JointTorqueConstraint(lambda a, b, c: pin.rnea(model, data, a, b, c),
+                                             np.column_stack([-tau, tau]), np.zeros(3))]  # fmt: skip
+    grid = np.linspace(0.0, plan.length, 3001)
+    traj = algo.TOPPRA(cons, toppra.SplineInterpolator(s, q), gridpoints=grid,
+                       parametrizer="ParametrizeConstAccel").compute_trajectory(0, 0)  # fmt: skip
+    ours = fastest(plan, arm, gridpoints=3000).duration
+    assert 0.99 <= ours / traj.duration <= 1.01
+
+
+def test_corner_speed_is_exact_on_the_held_stretches(plan: LoopTrajectory, speed_arms: dict[str, Arm]) -> None:
+    """With corner_speed 0.25 m/s and corner_hold 0.02 m the tool speed is 0.25 m/s (1e-9) at 10 µs steps over the
+    last 2 cm into M and the first 2 cm out of it, and at both passages of M; the limits still hold (1e-9)."""
+    arm = speed_arms["scara"]
+    law = fastest(plan, arm, gridpoints=GRID, corner_speed=0.25, corner_hold=0.02)
+    held = held_stretches(plan, 0.25, 0.02)
+    assert held is not None
+    np.testing.assert_allclose(held.stretches, [(0.03, 0.05), (0.12217033, 0.14217033)], atol=1e-8)
+    t = law.times_uniform(1e-5)
+    samples = cartesian(plan, law, t)
+    speed = np.linalg.norm(samples.velocity, axis=1)
+    on = np.zeros(t.size, dtype=bool)
+    for lo, hi in held.stretches:
+        on |= (samples.distance >= lo) & (samples.distance <= hi)
+    assert on.sum() > 1000
+    np.testing.assert_allclose(speed[on], 0.25, rtol=0.0, atol=1e-9)
+    m = np.interp([0.05, held.stretches[1][0]], law.s, law.speed)
+    np.testing.assert_allclose(m, 0.25, atol=1e-9)
+    assert utilisation(plan, arm, law, t[::10]).worst <= 1.0 + EXCESS
+    assert law.duration > fastest(plan, arm, gridpoints=GRID).duration
+
+
+def test_tool_speed_bound(plan: LoopTrajectory, speed_arms: dict[str, Arm]) -> None:
+    """tool_speed_max 0.3 m/s: the tool never exceeds it (1e-9 relative, 10 µs steps), and the law cannot beat the
+    length over that speed."""
+    law = fastest(plan, speed_arms["cartesian"], gridpoints=GRID, tool_speed_max=0.3)
+    samples = cartesian(plan, law, law.times_uniform(1e-5))
+    assert np.linalg.norm(samples.velocity, axis=1).max() <= 0.3 * (1 + EXCESS)
+    assert law.duration >= plan.length / 0.3
+
+
+def test_binding_names_the_active_limits(laws: dict[str, NodeLaw], plan: LoopTrajectory) -> None:
+    """SCARA: θ1's effort binds (as it does the paper's law), with stretches inside the path."""
+    binding = {(a.joint, a.quantity): a for a in laws["scara"].binding}
+    assert ("theta1", "effort") in binding
+    for active in binding.values():
+        for lo, hi in active.stretches:
+            assert 0.0 <= lo < hi <= plan.length + 1e-12
+
+
+@pytest.mark.parametrize(
+    ("options", "parameter"),
+    [
+        ({"corner_speed": -1.0}, "corner_speed"),
+        ({"corner_speed": float("nan")}, "corner_speed"),
+        ({"corner_speed": float("inf")}, "corner_speed"),
+        ({"corner_hold": 0.01}, "corner_hold"),
+        ({"corner_speed": 0.25, "corner_hold": 0.04}, "corner_hold"),  # the leg out of M is 0.03 m
+        ({"corner_speed": 0.25, "corner_hold": -0.01}, "corner_hold"),
+        ({"corner_speed": 50.0}, "corner_speed"),  # above what the limits allow at M
+        ({"tool_speed_max": 0.0}, "tool_speed_max"),
+        ({"gridpoints": 1}, "gridpoints"),
+    ],
+)
+def test_bad_input_names_the_parameter(plan: LoopTrajectory, speed_arms: dict[str, Arm], options: dict[str, float],
+                                       parameter: str) -> None:  # fmt: skip
+    with pytest.raises(InvalidInput) as caught:
+        fastest(plan, speed_arms["scara"], **{"gridpoints": 200, **options})  # type: ignore[arg-type]
+    assert caught.value.parameter == parameter
+    assert "\n" not in caught.value.message
+
+
+def test_corner_speed_above_the_limits_names_the_joint(plan: LoopTrajectory, speed_arms: dict[str, Arm]) -> None:
+    with pytest.raises(InvalidInput, match=r"corner_speed: 50 m/s is above what theta\d (velocity|effort) limit"):
+        fastest(plan, speed_arms["scara"], gridpoints=200, corner_speed=50.0)
+
+
+def test_corner_speed_without_a_loop_corner(speed_arms: dict[str, Arm]) -> None:
+    blend = plan_polyline([[0.5, 0.5, 1.0], [0.54, 0.53, 1.0], [0.54, 0.5, 1.0]], "blend", v_max=0.25, radius=0.005)
+    with pytest.raises(InvalidInput, match="corner_speed: the path has no loop corner"):
+        fastest(blend, speed_arms["scara"], gridpoints=200, corner_speed=0.25)
+
+
+def test_gravity_beyond_the_effort_limit_is_a_one_line_error(plan: LoopTrajectory,
+                                                              speed_arms: dict[str, Arm]) -> None:  # fmt: skip
+    """An effort limit below the arm's own weight: no motion exists, and the error names the joint and limit."""
+    arm = speed_arms["anthropomorphic"]
+    weak = dataclasses.replace(arm.limits, effort=np.array([150.0, 1.0, 1.0]))
+    with pytest.raises(SpeedLawInfeasible) as caught:
+        fastest(plan, arm, gridpoints=200, limits=weak)
+    assert caught.value.quantity == "effort"
+    assert caught.value.joint in ("theta2", "theta3")
+    assert "\n" not in caught.value.message
