@@ -70,18 +70,18 @@ class Coefficients:
     x1: FloatArray
 
 
-def coefficients(delta: FloatArray, w: FloatArray, first: bool = True, last: bool = True) -> Coefficients:
-    """The :class:`Coefficients` of I intervals of lengths ``delta`` (I,) [m] at fractions ``w`` (I, P) (NaN
-    allowed: padding), the first and the last interval being ramps when ``first``/``last`` (module docstring)."""
-    d = delta[:, None]
+def coefficients(delta: FloatArray, w: FloatArray, index: NDArray[np.intp] | None = None) -> Coefficients:
+    """The :class:`Coefficients` at fractions ``w`` (K, P) (NaN allowed: padding) of the intervals ``index`` (K,)
+    (default all: K = I) of a grid with interval lengths ``delta`` (I,) [m]; the first and the last interval of
+    the grid are the end ramps (module docstring)."""
+    at = np.arange(delta.size) if index is None else index
+    d = delta[at][:, None]
     u1 = np.broadcast_to(1.0 / (2.0 * d), w.shape).copy()
     u0, x0, x1 = -u1, 1.0 - w, w.copy()
-    if first:
-        wf = w[0]
-        u0[0], u1[0], x0[0], x1[0] = 0.0, (2.0 / 3.0) * np.cbrt(wf) / delta[0], 0.0, wf ** (4.0 / 3.0)
-    if last:
-        wl = 1.0 - w[-1]
-        u0[-1], u1[-1], x0[-1], x1[-1] = -(2.0 / 3.0) * np.cbrt(wl) / delta[-1], 0.0, wl ** (4.0 / 3.0), 0.0
+    head, tail = at == 0, at == delta.size - 1
+    wf, wl = w[head], 1.0 - w[tail]
+    u0[head], u1[head], x0[head], x1[head] = 0.0, (2.0 / 3.0) * np.cbrt(wf) / delta[0], 0.0, wf ** (4.0 / 3.0)
+    u0[tail], u1[tail], x0[tail], x1[tail] = -(2.0 / 3.0) * np.cbrt(wl) / delta[-1], 0.0, wl ** (4.0 / 3.0), 0.0
     return Coefficients(u0=u0, u1=u1, x0=x0, x1=x1)
 
 

@@ -33,7 +33,7 @@ from loopkin.paths.segments import Line
 from loopkin.robots import Arm
 from loopkin.speedlaw.constraints import Kinds, kinds, rows
 from loopkin.speedlaw.joint_path import PathPlan, joint_path
-from loopkin.speedlaw.law import Active, Coefficients, NodeLaw, coefficients
+from loopkin.speedlaw.law import Active, NodeLaw, coefficients
 from loopkin.speedlaw.reachability import IntervalProblem, Unreachable, inequalities
 
 #: Default number of grid intervals over the path.
@@ -41,10 +41,10 @@ GRIDPOINTS = 3000
 #: The first and last intervals are this fraction of the grid's spacing, reached in RAMP_STEPS geometric steps.
 RAMP = 1e-4
 RAMP_STEPS = 4
-#: Default interior check points per interval, plus one (``check`` = 4: w = 1/4, 1/2, 3/4).
-CHECK = 4
+#: Default interior check points per interval, plus one (``check`` = 2: the midpoint; probes find the peaks).
+CHECK = 2
 #: A limit counts as exceeded at an interior point above limit·(1 + TOLERANCE) (the tests allow 1e-9).
-TOLERANCE = 1e-11
+TOLERANCE = 1e-10
 #: The solver tightens every bound by this fraction so that round-off stays inside the limits.
 MARGIN = 1e-12
 #: At most this many refinement rounds (cuts and probes).
@@ -52,7 +52,7 @@ MAX_ROUNDS = 40
 #: Rows within this fraction of their bound somewhere on an interval are probed for their peak between points.
 NEAR = 1e-5
 #: A probe is made where the parabola predicts the row above its bound by more than this fraction.
-PROBE_LEVEL = 1e-12
+PROBE_LEVEL = 1e-10
 #: A probe closer than this fraction of its stencil's width to an existing point is not made (converged).
 CONVERGED = 1e-3
 #: A row binds where it is within this fraction of its bound.
@@ -149,11 +149,13 @@ def _evaluate(plan: PathPlan, arm: Arm, s: FloatArray, piece: NDArray[np.intp], 
 
 
 def _violation(A: FloatArray, B: FloatArray, C: FloatArray, w: FloatArray, s: FloatArray, x: FloatArray,
-               kind: Kinds) -> FloatArray:  # fmt: skip
-    """(I, P, R) how far each row exceeds its bound at the points, relative to the bound (≤ 0 when within)."""
-    c = coefficients(np.diff(s), w)
-    u = c.u0 * x[:-1, None] + c.u1 * x[1:, None]
-    xs = c.x0 * x[:-1, None] + c.x1 * x[1:, None]
+               kind: Kinds, index: NDArray[np.intp] | None = None) -> FloatArray:  # fmt: skip
+    """(I, P, R) how far each row exceeds its bound at the points, relative to the bound (≤ 0 when within); with
+    ``index``, the points are those of the intervals ``index`` (one row each)."""
+    at = np.arange(s.size - 1) if index is None else index
+    c = coefficients(np.diff(s), w, at)
+    u = c.u0 * x[at, None] + c.u1 * x[at + 1, None]
+    xs = c.x0 * x[at, None] + c.x1 * x[at + 1, None]
     value = A * u[:, :, None] + B * xs[:, :, None] + C
     scale = np.maximum(np.abs(kind.hi), np.where(np.isfinite(kind.lo), np.abs(kind.lo), 0.0))
     with np.errstate(invalid="ignore"):
@@ -267,10 +269,10 @@ def fastest(
     con = np.zeros(A.shape, dtype=bool)  # (I, P, R): which (point, kind) entries are constraints
     con[:, :2] = True
     rounds = 0
+    done = np.zeros((n, len(kind)), dtype=bool)  # (interval, kind) whose peak a probe found within its bound
 
     def constraint_rows(index: NDArray[np.intp]) -> Any:
-        law = coefficients(np.diff(s), w)
-        part = Coefficients(law.u0[index], law.u1[index], law.x0[index], law.x1[index])
+        part = coefficients(np.diff(s), w[index], index)
         return inequalities(part, A[index], B[index], C[index], margin_kind.lo, margin_kind.hi, con[index])
 
     problem = IntervalProblem(constraint_rows(np.arange(n)))
@@ -282,14 +284,14 @@ def fastest(
         viol = _violation(A, B, C, w, s, x, kind)  # (I, P, R)
         checks = np.where(con, -np.inf, viol)
         bad = checks.max(axis=1) > TOLERANCE  # (I, R)
-        probes = _probes(w, viol)
+        probes = _probes(w, viol, done)
         if (not bad.any() and probes[0].size == 0) or rounds >= MAX_ROUNDS:
             break
         rounds += 1
-        # Cuts: the worst violated check point of each (interval, kind) becomes a constraint.
-        rows_i, kinds_r = np.nonzero(bad)
-        con[rows_i, checks.argmax(axis=1)[rows_i, kinds_r], kinds_r] = True
-        changed = [rows_i]
+        # Cuts: every violated check point becomes a constraint of its kind.
+        over = checks > TOLERANCE
+        con |= over
+        changed = [np.flatnonzero(over.any(axis=(1, 2)))]
         # Probes: where the violation's parabola peaks, on the true functions (new IK points), made constraints.
         at_i, at_w, at_r = probes
         if at_i.size:
@@ -309,19 +311,27 @@ def fastest(
             rank = np.arange(at_i.size) - np.searchsorted(at_i, at_i)
             col = first_free[at_i] + rank
             w[at_i, col], A[at_i, col], B[at_i, col], C[at_i, col] = at_w, got.A, got.B, got.C
-            con[at_i, col, at_r] = True
-            changed.append(at_i)
+            # A probe within its bound means the peak was found: that (interval, kind) is done.
+            value = _violation(A[at_i, col][:, None], B[at_i, col][:, None], C[at_i, col][:, None],
+                               w[at_i, col][:, None], s, x, kind, at_i)[:, 0, :]  # fmt: skip
+            hit = value[np.arange(at_i.size), at_r] > TOLERANCE
+            con[at_i[hit], col[hit], at_r[hit]] = True
+            done[at_i[~hit], at_r[~hit]] = True
+            changed.append(at_i[hit])
         index = np.unique(np.concatenate(changed))
-        problem.update(index, constraint_rows(index))
+        if index.size:
+            problem.update(index, constraint_rows(index))
     viol = _violation(A, B, C, w, s, x, kind)
     return NodeLaw(s=s, x=x, piece=piece, binding=_binding(s, viol, kind), refinements=rounds)
 
 
-def _probes(w: FloatArray, viol: FloatArray) -> tuple[NDArray[np.intp], FloatArray, NDArray[np.intp]]:
+def _probes(
+    w: FloatArray, viol: FloatArray, done: NDArray[np.bool_]
+) -> tuple[NDArray[np.intp], FloatArray, NDArray[np.intp]]:
     """(interval, w, kind) of the points to evaluate next: for each (interval, kind) within :data:`NEAR` of its
     bound, the vertex of the parabola through the three points around its worst point, where that parabola rises
     above the bound (:data:`PROBE_LEVEL`) and no point is already that close (:data:`CONVERGED` of its width)."""
-    near = np.nan_to_num(viol, nan=-np.inf).max(axis=1) > -NEAR  # (I, R)
+    near = (np.nan_to_num(viol, nan=-np.inf).max(axis=1) > -NEAR) & ~done  # (I, R)
     ii, rr = np.nonzero(near)
     if ii.size == 0:
         return np.zeros(0, dtype=np.intp), np.zeros(0), np.zeros(0, dtype=np.intp)
