@@ -18,13 +18,15 @@ from scipy.spatial import cKDTree
 
 from loopkin.crosschecks import tool_positions
 from loopkin.errors import InvalidInput
-from loopkin.paths.polyline import plan_polyline
+from loopkin.paths.polyline import PolylinePlan, plan_polyline
 from loopkin.robots import Arm, load_arm
 from loopkin.speedlaw import NodeLaw, SpeedLawInfeasible, cartesian, fastest, held_stretches, utilisation
 from loopkin.speedlaw.constraints import kinds, rows
+from loopkin.speedlaw.jerk import fastest_jerk, jerk_use
 from loopkin.speedlaw.joint_path import joint_path
 from loopkin.speedlaw.law import coefficients
 from loopkin.speedlaw.reachability import IntervalProblem, inequalities
+from loopkin.speedlaw.smooth import SmoothLaw
 from loopkin.trajectory import LoopTrajectory, plan_loop
 
 GRID = 800  # intervals, for the tests where the grid size does not matter
@@ -316,3 +318,77 @@ def test_gravity_beyond_the_effort_limit_is_a_one_line_error(plan: LoopTrajector
     assert caught.value.quantity == "effort"
     assert caught.value.joint in ("theta2", "theta3")
     assert "\n" not in caught.value.message
+
+
+# --- The jerk-limited law (sequential LP on a C¹ x(s); :mod:`loopkin.speedlaw.jerk`) -----------------------------
+
+JERK_GRID = 80
+
+
+@pytest.fixture(scope="module")
+def panda() -> Arm:
+    return load_arm("panda")
+
+
+@pytest.fixture(scope="module")
+def clothoid_plan() -> PolylinePlan:
+    return plan_polyline([[0.5, 0.5, 1.0], [0.54, 0.53, 1.0], [0.54, 0.5, 1.0]], "loop", v_max=0.25, delta=0.02,
+                         transition="clothoid")  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def jerk_laws(plan: LoopTrajectory, clothoid_plan: PolylinePlan, panda: Arm) -> dict[str, SmoothLaw]:
+    return {"corner": fastest_jerk(plan, panda, gridpoints=JERK_GRID),
+            "clothoid": fastest_jerk(clothoid_plan, panda, gridpoints=JERK_GRID)}  # fmt: skip
+
+
+@pytest.mark.parametrize("which", ["corner", "clothoid"])
+def test_jerk_law_holds_the_pandas_table_at_fine_sampling(plan: LoopTrajectory, clothoid_plan: PolylinePlan,
+                                                          panda: Arm, jerk_laws: dict[str, SmoothLaw],
+                                                          which: str) -> None:  # fmt: skip
+    """The Panda's own table (velocity, acceleration, jerk, effort) at 20 µs steps: ≤ limit·(1 + 1e-9), q‴ by
+    differences of the chain's q″; acceleration or jerk reaches its limit somewhere (within 1 %)."""
+    path = plan if which == "corner" else clothoid_plan
+    law = jerk_laws[which]
+    use = jerk_use(path, panda, law, law.times_uniform(2e-5))
+    assert use.worst <= 1.0 + EXCESS
+    assert max(use.ratio["acceleration"].max(), use.ratio["jerk"].max()) >= 0.99
+
+
+def test_jerk_law_is_checked_by_solve_too(plan: LoopTrajectory, panda: Arm, jerk_laws: dict[str, SmoothLaw]) -> None:
+    """The same law composed and solved as ``solve`` does (numerical IK, J⁻¹ chain): velocity, acceleration and
+    effort ≤ limit·(1 + 1e-9) at 0.1 ms."""
+    law = jerk_laws["corner"]
+    assert utilisation(plan, panda, law, law.times_uniform(1e-4)).worst <= 1.0 + EXCESS
+
+
+def test_jerk_law_comes_to_rest_at_curvature_steps(plan: LoopTrajectory, clothoid_plan: PolylinePlan,
+                                                    jerk_laws: dict[str, SmoothLaw]) -> None:  # fmt: skip
+    """Without clothoids q″ steps at T1 and T2, so the law stops there (ṡ = 0 at those s, 1e-12 m/s); with them it
+    runs through (ṡ > 0 everywhere inside the path)."""
+    law = jerk_laws["corner"]
+    t1t2 = plan.sample(plan.acceleration_jumps).distance
+    np.testing.assert_allclose(np.interp(t1t2, law.s, np.sqrt(law.x)), 0.0, atol=1e-12)
+    smooth = jerk_laws["clothoid"]
+    assert np.all(smooth.x[1:-1] > 0.0)
+
+
+def test_jerk_law_acceleration_is_continuous_and_derivatives_match(jerk_laws: dict[str, SmoothLaw]) -> None:
+    """s̈ is continuous at every node (1e-6 of its peak across ±1e-9 s); ṡ, s̈, s⃛ match central differences of s, ṡ,
+    s̈ at interval middles (h = 1e-4 of the interval; 1e-5 of each rate's peak)."""
+    law = jerk_laws["clothoid"]
+    nodes = law.times[1:-1]
+    left, right = law(nodes - 1e-9, 2), law(nodes + 1e-9, 2)
+    peak = np.abs(law(law.times_uniform(1e-4), 2)).max()
+    np.testing.assert_allclose(left, right, rtol=0.0, atol=1e-6 * peak)
+    t = 0.5 * (law.times[:-1] + law.times[1:])
+    h = 1e-4 * np.diff(law.times)
+    for order in range(3):
+        difference = (law(t + h, order) - law(t - h, order)) / (2 * h)
+        exact = law(t, order + 1)
+        np.testing.assert_allclose(difference, exact, rtol=0.0, atol=1e-5 * np.abs(exact).max(), err_msg=str(order))
+
+
+def test_jerk_law_needs_a_jerk_limit(plan: LoopTrajectory, speed_arms: dict[str, Arm]) -> None:
+    with pytest.raises(InvalidInput, match="limits: no joint has a jerk limit"):
+        fastest_jerk(plan, speed_arms["scara"], gridpoints=JERK_GRID)

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -43,6 +43,16 @@ class LawSamples:
     sddd: FloatArray
     interval: NDArray[np.intp]
     piece: NDArray[np.intp]
+
+
+class TimeLaw(Protocol):
+    """What :func:`cartesian` and :mod:`loopkin.speedlaw.verify` read of a speed law (:class:`NodeLaw`, and the
+    jerk-limited :class:`~loopkin.speedlaw.smooth.SmoothLaw`)."""
+
+    @property
+    def duration(self) -> float: ...
+
+    def sample(self, t: Any) -> LawSamples: ...
 
 
 @dataclass(frozen=True)
@@ -176,7 +186,7 @@ class NodeLaw:
         return t
 
 
-def cartesian(plan: PathPlan, law: NodeLaw, t: Any) -> CartesianSamples:
+def cartesian(plan: PathPlan, law: TimeLaw, t: Any) -> CartesianSamples:
     """The tool motion of ``plan`` timed by ``law`` at times ``t`` (N,) [s]."""
     at = law.sample(t)
     rates = np.stack([at.s, at.sd, at.sdd, at.sddd])

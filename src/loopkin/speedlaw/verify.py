@@ -13,7 +13,7 @@ from loopkin.limits import JointLimits
 from loopkin.pipeline import ArmSolution, solve_arm
 from loopkin.robots import Arm
 from loopkin.speedlaw.joint_path import PathPlan
-from loopkin.speedlaw.law import NodeLaw, cartesian
+from loopkin.speedlaw.law import TimeLaw, cartesian
 
 
 @dataclass(frozen=True)
@@ -31,13 +31,13 @@ class Utilisation:
         return max(float(np.max(r, initial=0.0)) for r in self.ratio.values())
 
 
-def solve_law(plan: PathPlan, arm: Arm, law: NodeLaw, t: Any, **options: Any) -> ArmSolution:
+def solve_law(plan: PathPlan, arm: Arm, law: TimeLaw, t: Any, **options: Any) -> ArmSolution:
     """``arm`` solved along ``plan`` timed by ``law`` at times ``t`` (N,) [s] (no limit enforcement, no checks)."""
     samples = cartesian(plan, law, t)
     return solve_arm(plan, samples, arm, validate=False, enforce_limits=False, **options)
 
 
-def utilisation(plan: PathPlan, arm: Arm, law: NodeLaw, t: Any, limits: JointLimits | None = None,
+def utilisation(plan: PathPlan, arm: Arm, law: TimeLaw, t: Any, limits: JointLimits | None = None,
                 **options: Any) -> Utilisation:  # fmt: skip
     """How close ``law`` comes to each limit of ``limits`` (default the arm's) at times ``t`` [s]."""
     table = arm.limits if limits is None else limits

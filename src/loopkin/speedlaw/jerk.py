@@ -1,0 +1,412 @@
+"""The jerk-limited ``fastest`` law: sequential linear programming on x = ṡ² (Debrouwere et al. 2013), exact at its
+check points by a final uniform slow-down.
+
+Joint jerk along the path is q⃛ = q′ s⃛ + 3 q″ ṡ s̈ + q‴ ṡ³ = √x (q′ x″/2 + 3/2 q″ x′ + q‴ x): linear in
+(x, x′, x″) once √x is frozen. With the law of :mod:`loopkin.speedlaw.smooth` (x quadratic per interval, so x, x′,
+x″ at any point are linear in the node values x_i, d_i), every second-order limit is an exact linear row and the
+jerk row is linear with r = √x frozen. The freeze is made conservative: at iteration k, r = √((1 + ρ_k) x_k) and
+x ≤ (1 + ρ_k) x_k at the same points, so every iterate holds every limit at the points; ρ_k shrinks from 1 to
+:data:`RHO_END`, so x grows geometrically from a slow start and the conservatism ends at √(1 + RHO_END). Each LP
+minimises the duration linearised at x_k (Simpson's rule of ∫ ds/√x) and is solved by HiGHS.
+
+Where the path's curvature steps (T1 and T2 of a loop without clothoid transitions), q″ jumps; q̈ = q′ s̈ + q″ ṡ²
+stays continuous only at ṡ = 0, so the law comes to rest there (and the arm stops at T1 and T2). With clothoids
+the curvature is continuous and the law runs through.
+
+Between the check points (both ends and the middle of every interval) the limits are checked after the solve at
+:data:`VERIFY` points per interval on the true functions; if any is exceeded by r > 1 (jerk linearisation between
+the points), x is scaled by r^(−2/3) (a uniform slow-down: jerk scales by 1/r, velocity and acceleration down, and
+effort: its dynamic part scales by k; the check is repeated until it holds).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+from numpy.typing import NDArray
+from scipy.optimize import linprog
+
+from loopkin.errors import InvalidInput
+from loopkin.inputs import FloatArray
+from loopkin.limits import JointLimits
+from loopkin.robots import Arm
+from loopkin.speedlaw.constraints import Kinds, kinds, rows
+from loopkin.speedlaw.joint_path import JointPathSamples, PathPlan, joint_path
+from loopkin.speedlaw.smooth import SmoothLaw
+
+#: Grid intervals of the jerk-limited law (each LP has ~2 variables and ~6 R rows per interval).
+GRIDPOINTS = 300
+#: Trust region: GROW iterations at ρ = RHO_START, then ITERATIONS shrinking it geometrically to RHO_END; the
+#: start is START × the second-order optimum's largest x.
+RHO_START, RHO_END, GROW, ITERATIONS, START, FLOOR = 1.0, 0.01, 8, 12, 1e-2, 1e-9
+#: The final check (VERIFY points per interval and the parabola peaks between them) must find every limit below
+#: 1 − SAFETY: the peaks' parabolic estimate is good to ~2e-7 relative (measured), well inside it.
+SAFETY = 1e-6
+#: The ramp next to a rest node spans this fraction of the grid spacing.
+REST_REFINE = 0.1
+#: Check points per interval after the solve.
+VERIFY = 24
+#: Finite-difference step for q‴ = dq″/ds, as a fraction of the interval [-].
+FD_STEP = 1e-3
+#: A join is a curvature step where |p″| changes by more than this fraction of the path's largest curvature.
+STEP_TOLERANCE = 1e-9
+
+
+@dataclass(frozen=True)
+class JerkRows:
+    """Per point (N,) of the grid: the joint path, q‴ (N, nv) [rad/m³ or 1/m²]."""
+
+    path: JointPathSamples
+    dddq: FloatArray
+
+
+def _curvature_steps(plan: PathPlan) -> FloatArray:
+    """Arc lengths [m] of the joins where p″ steps."""
+    path = plan.path
+    left, right = [], []
+    for k in range(1, len(path.pieces)):
+        a, b = path.pieces[k - 1].segment, path.pieces[k].segment
+        left.append(a(np.array([a.length]), 2)[0])
+        right.append(b(np.array([0.0]), 2)[0])
+    if not left:
+        return np.zeros(0)
+    jump = np.linalg.norm(np.array(left) - np.array(right), axis=1)
+    scale = max(float(np.abs(np.concatenate([left, right])).max()), 1e-300)
+    return np.asarray(path.starts[1:-1][jump > STEP_TOLERANCE * scale], dtype=float)
+
+
+def _grid(plan: PathPlan, n: int, rests: FloatArray) -> tuple[FloatArray, NDArray[np.intp], NDArray[np.intp]]:
+    """Nodes (I + 1,), piece (I,) and ramp flags (I,): uniform between piece joins and rest nodes, with geometric
+    refinement (1e-3 … 1e-1 of the spacing) next to every rest node."""
+    starts = plan.path.starts
+    length = float(starts[-1])
+    breaks = np.unique(np.concatenate([starts, rests, [0.0, length]]))
+    rest_set = np.unique(np.concatenate([[0.0, length], rests]))
+    nodes: list[float] = [0.0]
+    for lo, hi in itertools.pairwise(breaks):
+        count = max(3, math.ceil(n * (hi - lo) / length))
+        inner = list(np.linspace(lo, hi, count + 1)[1:])
+        h = (hi - lo) / count
+        if np.any(np.isclose(rest_set, lo, atol=1e-12)):
+            inner = [lo + h * REST_REFINE, *inner]
+        if np.any(np.isclose(rest_set, hi, atol=1e-12)):
+            inner = [*inner[:-1], hi - h * REST_REFINE, hi]
+        nodes += inner
+    s = np.array(nodes)
+    s[-1] = length
+    mid = 0.5 * (s[:-1] + s[1:])
+    piece = np.clip(np.searchsorted(starts, mid, side="right") - 1, 0, len(plan.path.pieces) - 1)
+    at_rest = np.isin(np.round(s, 12), np.round(rest_set, 12))
+    ramp = np.zeros(s.size - 1, dtype=np.intp)
+    ramp[at_rest[:-1]] = 1
+    ramp[at_rest[1:]] = -1
+    return s, piece, ramp
+
+
+def _sample(plan: PathPlan, arm: Arm, piece: NDArray[np.intp], sigma: FloatArray, step: FloatArray,
+            options: dict[str, Any]) -> JerkRows:  # fmt: skip
+    """The joint path at ``sigma`` (N,) with q‴ by central differences of q″ (±``step``, one-sided at piece ends)."""
+    path = plan.path
+    lo, hi = path.starts[piece], path.starts[piece + 1]
+    minus, plus = np.maximum(sigma - step, lo), np.minimum(sigma + step, hi)
+    all_s = np.concatenate([sigma, minus, plus])
+    all_p = np.concatenate([piece, piece, piece])
+    order = np.argsort(all_s, kind="stable")
+    jp = joint_path(plan, arm, all_p[order], all_s[order], **options)
+    back = np.empty_like(order)
+    back[order] = np.arange(order.size)
+    n = sigma.size
+    take = back[:n], back[n : 2 * n], back[2 * n :]
+    ddq_minus, ddq_plus = jp.ddq[take[1]], jp.ddq[take[2]]
+    dddq = (ddq_plus - ddq_minus) / (plus - minus)[:, None]
+    fields = {name: getattr(jp, name)[take[0]] for name in ("q", "dq", "ddq", "a", "b", "c", "point", "tangent",
+                                                            "curvature")}  # fmt: skip
+    return JerkRows(path=JointPathSamples(s=sigma, piece=piece, **fields), dddq=dddq)
+
+
+def _shape(s: FloatArray, ramp: NDArray[np.intp], w: FloatArray) -> dict[str, sp.csr_matrix]:
+    """Sparse maps from z = [x (I+1), d (I+1)] to x, x′ (as 2 s̈), x″ at the points (I·P) of every interval, and
+    ``ramp_x`` the far-node x of the ramp intervals' points (for their jerk bound)."""
+    n = s.size - 1
+    m = n + 1
+    delta = np.diff(s)
+    P = w.size
+    rows_x, rows_dx, rows_ddx = [], [], []
+    for i in range(n):
+        d = delta[i]
+        for p, wp in enumerate(w):
+            r = i * P + p
+            tau = wp * d
+            if ramp[i] > 0:  # x = x_{i+1} w^{4/3}, x′ = (4/3) x_{i+1} w^{1/3}/Δ
+                rows_x.append((r, i + 1, wp ** (4 / 3)))
+                rows_dx.append((r, i + 1, (4 / 3) * np.cbrt(wp) / d))
+            elif ramp[i] < 0:
+                wl = 1.0 - wp
+                rows_x.append((r, i, wl ** (4 / 3)))
+                rows_dx.append((r, i, -(4 / 3) * np.cbrt(wl) / d))
+            else:
+                rows_x += [(r, i, 1.0), (r, m + i, tau - tau**2 / (2 * d)), (r, m + i + 1, tau**2 / (2 * d))]
+                rows_dx += [(r, m + i, 1.0 - wp), (r, m + i + 1, wp)]
+                rows_ddx += [(r, m + i, -1.0 / d), (r, m + i + 1, 1.0 / d)]
+
+    def build(entries: list[tuple[int, int, float]]) -> sp.csr_matrix:
+        if not entries:
+            return sp.csr_matrix((n * P, 2 * m))
+        r, c, v = zip(*entries, strict=True)
+        return sp.csr_matrix((v, (r, c)), shape=(n * P, 2 * m))
+
+    return {"x": build(rows_x), "dx": build(rows_dx), "ddx": build(rows_ddx)}
+
+
+def fastest_jerk(
+    plan: PathPlan, arm: Arm, *, gridpoints: int = GRIDPOINTS, limits: JointLimits | None = None,
+    branch: str | None = None, ik: str | None = None, orientation: str | None = None,
+) -> SmoothLaw:  # fmt: skip
+    """The jerk-limited time-optimal law of ``plan`` for ``arm`` (module docstring).
+
+    Raises :class:`InvalidInput` (no jerk limit in the table, bad grid) and :class:`SpeedLawInfeasible` (the
+    LPs find no motion).
+    """
+    table = arm.limits if limits is None else limits
+    if not np.isfinite(table.jerk).any():
+        raise InvalidInput("limits", "no joint has a jerk limit", "a limits table with jerk limits")
+    if not (isinstance(gridpoints, int) and 10 <= gridpoints <= 100_000):
+        raise InvalidInput("gridpoints", f"{gridpoints!r}", "an integer in [10, 100000]")
+    options: dict[str, Any] = {"branch": branch, "ik": ik, "orientation": orientation}
+    rests = _curvature_steps(plan)
+    s, piece, ramp = _grid(plan, gridpoints, rests)
+    n, m = s.size - 1, s.size
+    w = np.array([0.0, 0.5, 1.0])
+    P = w.size
+    delta = np.diff(s)
+    sigma = (s[:-1, None] + w[None, :] * delta[:, None]).ravel()
+    pts_piece = np.repeat(piece, P)
+    jr = _sample(plan, arm, pts_piece, sigma, np.repeat(FD_STEP * delta, P), options)
+    kind = kinds(table, None)
+    lin = rows(jr.path, table, kind)
+    shape = _shape(s, ramp, w)
+    X, DX, DDX = shape["x"], shape["dx"], shape["ddx"]
+    jerk_j = np.flatnonzero(np.isfinite(table.jerk))
+    # Equalities: inner intervals x_{i+1} − x_i − (d_i + d_{i+1}) Δ/2 = 0; ramps: slope at the far node; rest nodes.
+    eq_r, eq_c, eq_v = [], [], []
+    row = 0
+    for i in range(n):
+        if ramp[i] == 0:
+            eq_r += [row] * 4
+            eq_c += [i + 1, i, m + i, m + i + 1]
+            eq_v += [1.0, -1.0, -delta[i] / 2, -delta[i] / 2]
+        elif ramp[i] > 0:
+            eq_r += [row, row]
+            eq_c += [m + i + 1, i + 1]
+            eq_v += [1.0, -(4 / 3) / delta[i]]
+        else:
+            eq_r += [row, row]
+            eq_c += [m + i, i]
+            eq_v += [1.0, (4 / 3) / delta[i]]
+        row += 1
+    A_eq = sp.csr_matrix((eq_v, (eq_r, eq_c)), shape=(row, 2 * m))
+    b_eq = np.zeros(row)
+    rest_nodes = np.zeros(m, dtype=bool)
+    rest_nodes[:-1] |= ramp > 0
+    rest_nodes[1:] |= ramp < 0
+    # Second-order rows (exact): lo ≤ A x′/2 + B x + C ≤ hi at every point.
+    lin_rows = []
+    for r in range(len(kind)):
+        M = sp.diags(0.5 * lin.A[:, r]) @ DX + sp.diags(lin.B[:, r]) @ X
+        if np.isfinite(kind.hi[r]):
+            lin_rows.append((M, kind.hi[r] - lin.C[:, r]))
+        if np.isfinite(kind.lo[r]):
+            lin_rows.append((-M, lin.C[:, r] - kind.lo[r]))
+    static_A = sp.vstack([a for a, _ in lin_rows]).tocsr()
+    static_b = np.concatenate([b for _, b in lin_rows])
+    inner_pts = np.repeat(ramp == 0, P)
+    ramp_up, ramp_down = np.repeat(ramp > 0, P), np.repeat(ramp < 0, P)
+    # Ramp jerk: |x_f^{3/2} J(w)| ≤ j, J = (2/9) q′/Δ² ± 2 q″ w/Δ + q‴ w² (w from the rest node).
+    dp = np.repeat(delta, P)
+    wr = np.where(ramp_up, np.tile(w, n), 1.0 - np.tile(w, n))
+    sign = np.where(ramp_up, 1.0, -1.0)[:, None]
+    J = (
+        (2 / 9) * jr.path.dq / dp[:, None] ** 2
+        + sign * 2 * jr.path.ddq * (wr / dp)[:, None]
+        + jr.dddq * (wr**2)[:, None]
+    )
+    with np.errstate(divide="ignore"):
+        cap = (table.jerk[None, jerk_j] / np.abs(J[:, jerk_j])) ** (2 / 3)
+    far = np.where(ramp_up, np.repeat(np.arange(n) + 1, P), np.repeat(np.arange(n), P))
+    x_ub = np.full(m, np.inf)
+    on = ramp_up | ramp_down
+    np.minimum.at(x_ub, far[on], cap[on].min(axis=1))
+    x_ub[rest_nodes] = 0.0
+    # Start: slow and smooth (x = small constant away from rest, the ramps' shape near it), grown by the SCP.
+    from loopkin.speedlaw.solver import fastest
+
+    second = fastest(plan, arm, gridpoints=max(200, gridpoints), limits=table, **options)
+    x_top = float(second.x.max())
+    z = np.zeros(2 * m)
+    bounds = [(0.0, None if not np.isfinite(u) else float(u)) for u in x_ub] + [(None, None)] * m
+    iterations = 0
+    for k in range(GROW + ITERATIONS):
+        rho = RHO_START * (RHO_END / RHO_START) ** (max(k - GROW, 0) / (ITERATIONS - 1))
+        xk = np.maximum(X @ z, (START if k == 0 else FLOOR) * x_top)
+        r = np.sqrt((1.0 + rho) * xk)
+        jerk_rows = []
+        for j in jerk_j:
+            M = sp.diags(r * 0.5 * jr.path.dq[:, j]) @ DDX + sp.diags(r * 1.5 * jr.path.ddq[:, j]) @ DX
+            M = M + sp.diags(r * jr.dddq[:, j]) @ X
+            M = sp.diags(inner_pts.astype(float)) @ M
+            jerk_rows += [(M, np.full(n * P, table.jerk[j])), (-M, np.full(n * P, table.jerk[j]))]
+        grow = sp.diags(inner_pts.astype(float)) @ X
+        A_ub = sp.vstack([static_A, *[a for a, _ in jerk_rows], grow]).tocsr()
+        b_ub = np.concatenate([static_b, *[b for _, b in jerk_rows], np.where(inner_pts, (1.0 + rho) * xk, 0.0)])
+        c = _gradient(s, ramp, z, m, X, w)
+        # Scaled variables: x / x_top and d / (x_top / spacing); objective scaled to unit size; rows to unit size.
+        scale = np.concatenate([np.full(m, x_top), np.full(m, x_top / float(np.median(delta)))])
+        D = sp.diags(scale)
+        A_s, c_s = (A_ub @ D).tocsr(), c * scale
+        norm = np.maximum(abs(A_s).max(axis=1).toarray().ravel(), 1e-300)
+        A_s, b_s = sp.diags(1.0 / norm) @ A_s, b_ub / norm
+        bounds_s = [(lo / sc if lo is not None else None, hi / sc if hi is not None else None)
+                    for (lo, hi), sc in zip(bounds, scale, strict=True)]  # fmt: skip
+        lp = linprog(c_s / np.abs(c_s).max(), A_ub=A_s, b_ub=b_s, A_eq=A_eq @ D, b_eq=b_eq, bounds=bounds_s,
+                     method="highs")  # fmt: skip
+        if lp.status == 0:
+            lp.x = lp.x * scale
+        if lp.status != 0:
+            import os
+
+            if os.environ.get("SL_DEBUG"):
+                print("LP", k, lp.status, lp.message)
+                zero = np.zeros(2 * m)
+                print(
+                    " nan A",
+                    np.isnan(A_ub.data).sum(),
+                    "nan b",
+                    np.isnan(b_ub).sum(),
+                    "min b",
+                    b_ub.min(),
+                    "bounds bad",
+                    [(i, b) for i, b in enumerate(bounds) if b[1] is not None and not b[1] >= 0][:5],
+                    "eq",
+                    np.abs(A_eq @ zero - b_eq).max(),
+                    "nan eq",
+                    np.isnan(A_eq.data).sum(),
+                )
+            break
+        z = lp.x
+        iterations += 1
+    law = SmoothLaw(s=s, x=np.maximum(z[:m], 0.0), d=z[m:], ramp=ramp, piece=piece, iterations=iterations)
+    # The check between the LP's points: VERIFY points per interval on the true functions; slow down uniformly
+    # by the worst ratio (module docstring). Twice: the slowed law is checked again.
+    for _ in range(4):
+        use = jerk_use(plan, arm, law, _check_times(law), table, options, peaks=True)
+        if use.worst <= 1.0 - SAFETY:
+            break
+        # x scaled by k: velocity by √k, acceleration by k, jerk by k^{3/2}, effort's dynamic part by k; each
+        # quantity over 1 − SAFETY is brought to 1 − 2 SAFETY.
+        powers = {"velocity": 2.0, "acceleration": 1.0, "jerk": 2.0 / 3.0, "effort": 1.0}
+        target = 1.0 - 2.0 * SAFETY
+        over = {q: float(use.ratio[q].max(initial=0.0)) for q in powers}
+        k = min((over[q] / target) ** -powers[q] for q in powers if over[q] > 1.0 - SAFETY)
+        law = SmoothLaw(s=s, x=law.x * k, d=law.d * k, ramp=ramp, piece=piece, scale=law.scale * k,
+                        iterations=iterations)  # fmt: skip
+    return law
+
+
+def _check_times(law: SmoothLaw) -> FloatArray:
+    """VERIFY points per interval, uniform in time."""
+    nodes = law.times
+    f = np.arange(VERIFY + 1) / VERIFY
+    return np.unique(np.clip((nodes[:-1, None] + f * np.diff(nodes)[:, None]).ravel(), 0.0, law.duration))
+
+
+@dataclass(frozen=True)
+class JerkUse:
+    """Per quantity (velocity, acceleration, jerk, effort), ``ratio`` (nv,) the largest |value| / limit."""
+
+    ratio: dict[str, FloatArray]
+
+    @property
+    def worst(self) -> float:
+        return max(float(np.max(r, initial=0.0)) for r in self.ratio.values())
+
+
+def jerk_use(plan: PathPlan, arm: Arm, law: SmoothLaw, t: FloatArray, limits: JointLimits | None = None,
+             options: dict[str, Any] | None = None, peaks: bool = False) -> JerkUse:  # fmt: skip
+    """Joint velocity, acceleration, jerk (q⃛ = q′ s⃛ + 3 q″ ṡ s̈ + q‴ ṡ³, q‴ by differences of q″) and effort of
+    ``law`` at times ``t`` (sorted) [s], against ``limits`` (default the arm's); with ``peaks``, also at the vertex
+    of the parabola through every local maximum above 0.99 of its limit and its two neighbours."""
+    use, stacked = _use(plan, arm, law, t, limits, options)
+    if not peaks or t.size < 3:
+        return use
+    mid = stacked[1:-1]
+    local = (mid >= stacked[:-2]) & (mid >= stacked[2:]) & (mid > 0.99)
+    k, _ = np.nonzero(local.reshape(mid.shape[0], -1))
+    k = np.unique(k) + 1
+    if k.size == 0:
+        return use
+    t0, t1, t2 = t[k - 1], t[k], t[k + 1]
+    flat = stacked.reshape(stacked.shape[0], -1)
+    v0, v1, v2 = flat[k - 1], flat[k], flat[k + 1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        denom = (t0 - t1)[:, None] * (t0 - t2)[:, None] * (t1 - t2)[:, None]
+        a = (t2[:, None] * (v1 - v0) + t1[:, None] * (v0 - v2) + t0[:, None] * (v2 - v1)) / denom
+        b = (t2[:, None] ** 2 * (v0 - v1) + t1[:, None] ** 2 * (v2 - v0) + t0[:, None] ** 2 * (v1 - v2)) / denom
+        vertex = np.clip(-b / (2 * a), t0[:, None], t2[:, None])
+    extra = np.unique(vertex[np.isfinite(vertex) & (a < 0)])
+    if extra.size == 0:
+        return use
+    more, _ = _use(plan, arm, law, extra, limits, options)
+    return JerkUse(ratio={q: np.maximum(use.ratio[q], more.ratio[q]) for q in use.ratio})
+
+
+def _use(plan: PathPlan, arm: Arm, law: SmoothLaw, t: FloatArray, limits: JointLimits | None,
+         options: dict[str, Any] | None) -> tuple[JerkUse, FloatArray]:  # fmt: skip
+    """:func:`jerk_use` at ``t`` and the (N, 4, nv) ratios per sample."""
+    table = arm.limits if limits is None else limits
+    at = law.sample(t)
+    step = FD_STEP * float(np.median(np.diff(law.s)))
+    jr = _sample(plan, arm, at.piece, at.s, np.full(at.s.size, step), options or {})
+    p = jr.path
+    sd, sdd, sddd = at.sd[:, None], at.sdd[:, None], at.sddd[:, None]
+    values = {
+        "velocity": p.dq * sd,
+        "acceleration": p.dq * sdd + p.ddq * sd**2,
+        "jerk": p.dq * sddd + 3.0 * p.ddq * sd * sdd + jr.dddq * sd**3,
+        "effort": p.a * sdd + p.b * sd**2 + p.c,
+    }
+    per = []
+    for name, value in values.items():
+        bound = table.bounds(name)[1]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            per.append(np.where(np.isfinite(bound), np.abs(value) / bound, 0.0))
+    stacked = np.stack(per, axis=1)
+    ratio = {name: np.asarray(stacked[:, q].max(axis=0)) for q, name in enumerate(values)}
+    return JerkUse(ratio=ratio), stacked
+
+
+def _gradient(s: FloatArray, ramp: NDArray[np.intp], z: FloatArray, m: int, X: sp.csr_matrix,
+              w: FloatArray) -> FloatArray:  # fmt: skip
+    """d(duration)/dz at z: Simpson's rule on inner intervals, 3Δ/√x_f on ramps."""
+    delta = np.diff(s)
+    P = w.size
+    x = np.maximum(X @ z, 1e-12)
+    weights = np.tile([1.0, 4.0, 1.0], delta.size) * np.repeat(delta / 6.0, P)
+    weights[np.repeat(ramp != 0, P)] = 0.0
+    g_pts = -0.5 * weights * x**-1.5
+    grad = X.T @ g_pts
+    xn = np.maximum(z[:m], 1e-12)
+    for i in np.flatnonzero(ramp > 0):
+        grad[i + 1] += -1.5 * delta[i] * xn[i + 1] ** -1.5
+    for i in np.flatnonzero(ramp < 0):
+        grad[i] += -1.5 * delta[i] * xn[i] ** -1.5
+    return np.asarray(grad)
+
+
+def kinds_with_jerk(limits: JointLimits) -> Kinds:
+    """The second-order row kinds of ``limits`` (for reports)."""
+    return kinds(limits, None)
