@@ -13,7 +13,10 @@ dynamics), solved on 3000 gridpoints (``ParametrizeConstAccel``). Reported side 
 - the compute time [s] of each (loopkin: IK of the joint path included; TOPP-RA: spline, constraints, solve);
 - loopkin's paper law (``fit``: fastest constant v) for reference;
 - ``--corner-speed 0.25 --corner-hold 0.02``: loopkin's cycle time and the tool speed's largest deviation from 0.25
-  m/s on the held stretches.
+  m/s on the held stretches;
+- with jerk limits (the Panda's own table, with and without clothoid transitions; the UR5 with 2000 rad/s³ on every
+  joint, which makes the paper's law infeasible): the jerk-limited law's cycle time against the jerk-free optimum
+  and the paper's law (``fit``), its worst limit use at 20 µs, its compute time.
 
 Run: ``PYTHONPATH=src python benchmarks/bench_speed_law.py [--quick] [--json FILE]``.
 """
@@ -21,6 +24,7 @@ Run: ``PYTHONPATH=src python benchmarks/bench_speed_law.py [--quick] [--json FIL
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 import time
@@ -30,10 +34,11 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from common import machine, paper_plan
+from common import PAPER_CORNER, machine, paper_plan
 from loopkin.feasibility import fit
+from loopkin.paths.polyline import plan_polyline
 from loopkin.robots import ARM_NAMES, Arm, load_arm
-from loopkin.speedlaw import NodeLaw, cartesian, fastest, held_stretches, utilisation
+from loopkin.speedlaw import NodeLaw, cartesian, fastest, fastest_jerk, held_stretches, jerk_use, utilisation
 from loopkin.speedlaw.joint_path import PathPlan, joint_path
 
 GRIDPOINTS = 3000
@@ -151,6 +156,43 @@ def run(quick: bool) -> list[dict[str, Any]]:
     return out
 
 
+def run_jerk(gridpoints: int) -> list[dict[str, Any]]:
+    """The jerk-limited rows (module docstring)."""
+    corner = paper_plan()
+    clothoid = plan_polyline([list(p) for p in PAPER_CORNER], "loop", v_max=0.25, delta=0.02, transition="clothoid")
+    panda, ur5 = load_arm("panda"), load_arm("ur5")
+    ur5_limits = dataclasses.replace(ur5.limits, jerk=np.full(6, 2000.0))
+    out = []
+    for label, plan, arm, limits in (("panda, paper corner", corner, panda, None),
+                                     ("panda, clothoid transitions", clothoid, panda, None),
+                                     ("ur5, jerk 2000 rad/s³", corner, ur5, ur5_limits)):  # fmt: skip
+        start = time.perf_counter()
+        law = fastest_jerk(plan, arm, gridpoints=gridpoints, limits=limits)
+        compute = time.perf_counter() - start
+        use = jerk_use(plan, arm, law, law.times_uniform(2e-5), limits)
+        free = fastest(plan, arm, gridpoints=GRIDPOINTS, limits=limits)
+        paper = fit(plan, arm, limits=limits)
+        row = {"case": label, "jerk_law_s": law.duration, "jerk_free_s": free.duration,
+               "paper_fit_s": paper.cycle_time, "worst_use_20us": use.worst, "compute_s": compute,
+               "iterations": law.iterations, "slow_down": law.scale,
+               "stops": int((law.ramp != 0).sum() // 2 - 1)}  # fmt: skip
+        out.append(row)
+        print(json.dumps(row), file=sys.stderr, flush=True)
+    return out
+
+
+def jerk_table(rows: list[dict[str, Any]]) -> str:
+    lines = [
+        "| case | jerk-limited fastest [s] | jerk-free fastest [s] | paper law (fit) [s] | worst use at 20 µs | "
+        "compute [s] | stops inside the path |",
+        "| --- | ---: | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    for r in rows:
+        lines.append(f"| {r['case']} | {r['jerk_law_s']:.4f} | {r['jerk_free_s']:.4f} | {r['paper_fit_s']:.4f} | "
+                     f"{r['worst_use_20us']:.9f} | {r['compute_s']:.2f} | {r['stops']} |")  # fmt: skip
+    return "\n".join(lines)
+
+
 def table(rows: list[dict[str, Any]]) -> str:
     lines = [
         "| arm | paper law (fit) [s] | fastest [s] | TOPP-RA [s] | fastest / TOPP-RA | excess at 0.1 ms: fastest | "
@@ -170,12 +212,18 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
     parser.add_argument("--quick", action="store_true", help="one repeat instead of three")
     parser.add_argument("--json", help="write the rows and the machine to this file")
+    parser.add_argument("--jerk-gridpoints", type=int, default=300, help="grid of the jerk-limited law")
+    parser.add_argument("--skip-jerk", action="store_true", help="only the second-order rows")
     args = parser.parse_args()
     rows = run(args.quick)
+    jerk_rows = [] if args.skip_jerk else run_jerk(args.jerk_gridpoints)
     print(table(rows))
+    if jerk_rows:
+        print()
+        print(jerk_table(jerk_rows))
     if args.json:
         with open(args.json, "w", encoding="utf-8") as f:
-            json.dump({"machine": machine(), "rows": rows}, f, indent=1)
+            json.dump({"machine": machine(), "rows": rows, "jerk_rows": jerk_rows}, f, indent=1)
 
 
 if __name__ == "__main__":

@@ -22,7 +22,8 @@ from loopkin.paths.polyline import PolylinePlan, plan_polyline
 from loopkin.robots import Arm, load_arm
 from loopkin.speedlaw import NodeLaw, SpeedLawInfeasible, cartesian, fastest, held_stretches, utilisation
 from loopkin.speedlaw.constraints import kinds, rows
-from loopkin.speedlaw.jerk import fastest_jerk, jerk_use
+from loopkin.speedlaw.jerk import fastest_jerk
+from loopkin.speedlaw.jerk_check import jerk_use
 from loopkin.speedlaw.joint_path import joint_path
 from loopkin.speedlaw.law import coefficients
 from loopkin.speedlaw.reachability import IntervalProblem, inequalities

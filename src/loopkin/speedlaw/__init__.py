@@ -3,22 +3,29 @@
 Pipeline: :mod:`.joint_path` (q(s), q′, q″, the RNEA split) → :mod:`.constraints` (limits as rows in (s̈, ṡ²)) →
 :mod:`.reachability` (controllable sets, greedy pass) → :mod:`.solver` (grid, refinement between gridpoints, corner
 speed) → :mod:`.law` (``law(t, order)``, composition with the plan) → :mod:`.verify` (limits measured as ``solve``
-would).
+would). Jerk limits: :mod:`.jerk` (sequential LP on a C¹ x(s)) → :mod:`.smooth` (its law) → :mod:`.jerk_check`.
 """
 
+from loopkin.speedlaw.jerk import fastest_jerk
+from loopkin.speedlaw.jerk_check import JerkUse, jerk_use
 from loopkin.speedlaw.law import Active, LawSamples, NodeLaw, cartesian
+from loopkin.speedlaw.smooth import SmoothLaw
 from loopkin.speedlaw.solver import SpeedLawInfeasible, fastest, held_stretches
 from loopkin.speedlaw.verify import Utilisation, solve_law, utilisation
 
 __all__ = [
     "Active",
+    "JerkUse",
     "LawSamples",
     "NodeLaw",
+    "SmoothLaw",
     "SpeedLawInfeasible",
     "Utilisation",
     "cartesian",
     "fastest",
+    "fastest_jerk",
     "held_stretches",
+    "jerk_use",
     "solve_law",
     "utilisation",
 ]

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -35,8 +34,9 @@ from loopkin.errors import InvalidInput
 from loopkin.inputs import FloatArray
 from loopkin.limits import JointLimits
 from loopkin.robots import Arm
-from loopkin.speedlaw.constraints import Kinds, kinds, rows
-from loopkin.speedlaw.joint_path import JointPathSamples, PathPlan, joint_path
+from loopkin.speedlaw.constraints import kinds, rows
+from loopkin.speedlaw.jerk_check import FD_STEP, check_times, jerk_path, jerk_use
+from loopkin.speedlaw.joint_path import PathPlan
 from loopkin.speedlaw.smooth import SmoothLaw
 
 #: Grid intervals of the jerk-limited law (each LP has ~2 variables and ~6 R rows per interval).
@@ -49,20 +49,8 @@ RHO_START, RHO_END, GROW, ITERATIONS, START, FLOOR = 1.0, 0.01, 8, 12, 1e-2, 1e-
 SAFETY = 1e-6
 #: The ramp next to a rest node spans this fraction of the grid spacing.
 REST_REFINE = 0.1
-#: Check points per interval after the solve.
-VERIFY = 24
-#: Finite-difference step for q‴ = dq″/ds, as a fraction of the interval [-].
-FD_STEP = 1e-3
 #: A join is a curvature step where |p″| changes by more than this fraction of the path's largest curvature.
 STEP_TOLERANCE = 1e-9
-
-
-@dataclass(frozen=True)
-class JerkRows:
-    """Per point (N,) of the grid: the joint path, q‴ (N, nv) [rad/m³ or 1/m²]."""
-
-    path: JointPathSamples
-    dddq: FloatArray
 
 
 def _curvature_steps(plan: PathPlan) -> FloatArray:
@@ -106,27 +94,6 @@ def _grid(plan: PathPlan, n: int, rests: FloatArray) -> tuple[FloatArray, NDArra
     ramp[at_rest[:-1]] = 1
     ramp[at_rest[1:]] = -1
     return s, piece, ramp
-
-
-def _sample(plan: PathPlan, arm: Arm, piece: NDArray[np.intp], sigma: FloatArray, step: FloatArray,
-            options: dict[str, Any]) -> JerkRows:  # fmt: skip
-    """The joint path at ``sigma`` (N,) with q‴ by central differences of q″ (±``step``, one-sided at piece ends)."""
-    path = plan.path
-    lo, hi = path.starts[piece], path.starts[piece + 1]
-    minus, plus = np.maximum(sigma - step, lo), np.minimum(sigma + step, hi)
-    all_s = np.concatenate([sigma, minus, plus])
-    all_p = np.concatenate([piece, piece, piece])
-    order = np.argsort(all_s, kind="stable")
-    jp = joint_path(plan, arm, all_p[order], all_s[order], **options)
-    back = np.empty_like(order)
-    back[order] = np.arange(order.size)
-    n = sigma.size
-    take = back[:n], back[n : 2 * n], back[2 * n :]
-    ddq_minus, ddq_plus = jp.ddq[take[1]], jp.ddq[take[2]]
-    dddq = (ddq_plus - ddq_minus) / (plus - minus)[:, None]
-    fields = {name: getattr(jp, name)[take[0]] for name in ("q", "dq", "ddq", "a", "b", "c", "point", "tangent",
-                                                            "curvature")}  # fmt: skip
-    return JerkRows(path=JointPathSamples(s=sigma, piece=piece, **fields), dddq=dddq)
 
 
 def _shape(s: FloatArray, ramp: NDArray[np.intp], w: FloatArray) -> dict[str, sp.csr_matrix]:
@@ -186,7 +153,7 @@ def fastest_jerk(
     delta = np.diff(s)
     sigma = (s[:-1, None] + w[None, :] * delta[:, None]).ravel()
     pts_piece = np.repeat(piece, P)
-    jr = _sample(plan, arm, pts_piece, sigma, np.repeat(FD_STEP * delta, P), options)
+    jr = jerk_path(plan, arm, pts_piece, sigma, np.repeat(FD_STEP * delta, P), options)
     kind = kinds(table, None)
     lin = rows(jr.path, table, kind)
     shape = _shape(s, ramp, w)
@@ -303,7 +270,7 @@ def fastest_jerk(
     # The check between the LP's points: VERIFY points per interval on the true functions; slow down uniformly
     # by the worst ratio (module docstring). Twice: the slowed law is checked again.
     for _ in range(4):
-        use = jerk_use(plan, arm, law, _check_times(law), table, options, peaks=True)
+        use = jerk_use(plan, arm, law, check_times(law), table, options, peaks=True)
         if use.worst <= 1.0 - SAFETY:
             break
         # x scaled by k: velocity by √k, acceleration by k, jerk by k^{3/2}, effort's dynamic part by k; each
@@ -315,78 +282,6 @@ def fastest_jerk(
         law = SmoothLaw(s=s, x=law.x * k, d=law.d * k, ramp=ramp, piece=piece, scale=law.scale * k,
                         iterations=iterations)  # fmt: skip
     return law
-
-
-def _check_times(law: SmoothLaw) -> FloatArray:
-    """VERIFY points per interval, uniform in time."""
-    nodes = law.times
-    f = np.arange(VERIFY + 1) / VERIFY
-    return np.unique(np.clip((nodes[:-1, None] + f * np.diff(nodes)[:, None]).ravel(), 0.0, law.duration))
-
-
-@dataclass(frozen=True)
-class JerkUse:
-    """Per quantity (velocity, acceleration, jerk, effort), ``ratio`` (nv,) the largest |value| / limit."""
-
-    ratio: dict[str, FloatArray]
-
-    @property
-    def worst(self) -> float:
-        return max(float(np.max(r, initial=0.0)) for r in self.ratio.values())
-
-
-def jerk_use(plan: PathPlan, arm: Arm, law: SmoothLaw, t: FloatArray, limits: JointLimits | None = None,
-             options: dict[str, Any] | None = None, peaks: bool = False) -> JerkUse:  # fmt: skip
-    """Joint velocity, acceleration, jerk (q⃛ = q′ s⃛ + 3 q″ ṡ s̈ + q‴ ṡ³, q‴ by differences of q″) and effort of
-    ``law`` at times ``t`` (sorted) [s], against ``limits`` (default the arm's); with ``peaks``, also at the vertex
-    of the parabola through every local maximum above 0.99 of its limit and its two neighbours."""
-    use, stacked = _use(plan, arm, law, t, limits, options)
-    if not peaks or t.size < 3:
-        return use
-    mid = stacked[1:-1]
-    local = (mid >= stacked[:-2]) & (mid >= stacked[2:]) & (mid > 0.99)
-    k, _ = np.nonzero(local.reshape(mid.shape[0], -1))
-    k = np.unique(k) + 1
-    if k.size == 0:
-        return use
-    t0, t1, t2 = t[k - 1], t[k], t[k + 1]
-    flat = stacked.reshape(stacked.shape[0], -1)
-    v0, v1, v2 = flat[k - 1], flat[k], flat[k + 1]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        denom = (t0 - t1)[:, None] * (t0 - t2)[:, None] * (t1 - t2)[:, None]
-        a = (t2[:, None] * (v1 - v0) + t1[:, None] * (v0 - v2) + t0[:, None] * (v2 - v1)) / denom
-        b = (t2[:, None] ** 2 * (v0 - v1) + t1[:, None] ** 2 * (v2 - v0) + t0[:, None] ** 2 * (v1 - v2)) / denom
-        vertex = np.clip(-b / (2 * a), t0[:, None], t2[:, None])
-    extra = np.unique(vertex[np.isfinite(vertex) & (a < 0)])
-    if extra.size == 0:
-        return use
-    more, _ = _use(plan, arm, law, extra, limits, options)
-    return JerkUse(ratio={q: np.maximum(use.ratio[q], more.ratio[q]) for q in use.ratio})
-
-
-def _use(plan: PathPlan, arm: Arm, law: SmoothLaw, t: FloatArray, limits: JointLimits | None,
-         options: dict[str, Any] | None) -> tuple[JerkUse, FloatArray]:  # fmt: skip
-    """:func:`jerk_use` at ``t`` and the (N, 4, nv) ratios per sample."""
-    table = arm.limits if limits is None else limits
-    at = law.sample(t)
-    step = FD_STEP * float(np.median(np.diff(law.s)))
-    jr = _sample(plan, arm, at.piece, at.s, np.full(at.s.size, step), options or {})
-    p = jr.path
-    sd, sdd, sddd = at.sd[:, None], at.sdd[:, None], at.sddd[:, None]
-    values = {
-        "velocity": p.dq * sd,
-        "acceleration": p.dq * sdd + p.ddq * sd**2,
-        "jerk": p.dq * sddd + 3.0 * p.ddq * sd * sdd + jr.dddq * sd**3,
-        "effort": p.a * sdd + p.b * sd**2 + p.c,
-    }
-    per = []
-    for name, value in values.items():
-        bound = table.bounds(name)[1]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            per.append(np.where(np.isfinite(bound), np.abs(value) / bound, 0.0))
-    stacked = np.stack(per, axis=1)
-    ratio = {name: np.asarray(stacked[:, q].max(axis=0)) for q, name in enumerate(values)}
-    return JerkUse(ratio=ratio), stacked
 
 
 def _gradient(s: FloatArray, ramp: NDArray[np.intp], z: FloatArray, m: int, X: sp.csr_matrix,
@@ -405,8 +300,3 @@ def _gradient(s: FloatArray, ramp: NDArray[np.intp], z: FloatArray, m: int, X: s
     for i in np.flatnonzero(ramp < 0):
         grad[i] += -1.5 * delta[i] * xn[i] ** -1.5
     return np.asarray(grad)
-
-
-def kinds_with_jerk(limits: JointLimits) -> Kinds:
-    """The second-order row kinds of ``limits`` (for reports)."""
-    return kinds(limits, None)

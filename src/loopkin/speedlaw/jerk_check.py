@@ -1,0 +1,125 @@
+"""Joint jerk along a timed path, and the limit check of a jerk-limited law (:mod:`loopkin.speedlaw.jerk`).
+
+q‴ = dq″/ds by central differences of the chain's exact q″ (one-sided at piece ends), and
+q⃛ = q′ s⃛ + 3 q″ ṡ s̈ + q‴ ṡ³.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from loopkin.inputs import FloatArray
+from loopkin.limits import JointLimits
+from loopkin.robots import Arm
+from loopkin.speedlaw.joint_path import JointPathSamples, PathPlan, joint_path
+from loopkin.speedlaw.smooth import SmoothLaw
+
+#: Finite-difference step for q‴ = dq″/ds, as a fraction of the interval [-].
+FD_STEP = 1e-3
+#: Check points per interval after the solve.
+VERIFY = 24
+
+
+@dataclass(frozen=True)
+class JerkRows:
+    """Per point (N,) of the grid: the joint path, q‴ (N, nv) [rad/m³ or 1/m²]."""
+
+    path: JointPathSamples
+    dddq: FloatArray
+
+
+def jerk_path(plan: PathPlan, arm: Arm, piece: NDArray[np.intp], sigma: FloatArray, step: FloatArray,
+            options: dict[str, Any]) -> JerkRows:  # fmt: skip
+    """The joint path at ``sigma`` (N,) with q‴ by central differences of q″ (±``step``, one-sided at piece ends)."""
+    path = plan.path
+    lo, hi = path.starts[piece], path.starts[piece + 1]
+    minus, plus = np.maximum(sigma - step, lo), np.minimum(sigma + step, hi)
+    all_s = np.concatenate([sigma, minus, plus])
+    all_p = np.concatenate([piece, piece, piece])
+    order = np.argsort(all_s, kind="stable")
+    jp = joint_path(plan, arm, all_p[order], all_s[order], **options)
+    back = np.empty_like(order)
+    back[order] = np.arange(order.size)
+    n = sigma.size
+    take = back[:n], back[n : 2 * n], back[2 * n :]
+    ddq_minus, ddq_plus = jp.ddq[take[1]], jp.ddq[take[2]]
+    dddq = (ddq_plus - ddq_minus) / (plus - minus)[:, None]
+    fields = {name: getattr(jp, name)[take[0]] for name in ("q", "dq", "ddq", "a", "b", "c", "point", "tangent",
+                                                            "curvature")}  # fmt: skip
+    return JerkRows(path=JointPathSamples(s=sigma, piece=piece, **fields), dddq=dddq)
+
+
+def check_times(law: SmoothLaw) -> FloatArray:
+    """VERIFY points per interval, uniform in time."""
+    nodes = law.times
+    f = np.arange(VERIFY + 1) / VERIFY
+    return np.unique(np.clip((nodes[:-1, None] + f * np.diff(nodes)[:, None]).ravel(), 0.0, law.duration))
+
+
+@dataclass(frozen=True)
+class JerkUse:
+    """Per quantity (velocity, acceleration, jerk, effort), ``ratio`` (nv,) the largest |value| / limit."""
+
+    ratio: dict[str, FloatArray]
+
+    @property
+    def worst(self) -> float:
+        return max(float(np.max(r, initial=0.0)) for r in self.ratio.values())
+
+
+def jerk_use(plan: PathPlan, arm: Arm, law: SmoothLaw, t: FloatArray, limits: JointLimits | None = None,
+             options: dict[str, Any] | None = None, peaks: bool = False) -> JerkUse:  # fmt: skip
+    """Joint velocity, acceleration, jerk (q⃛ = q′ s⃛ + 3 q″ ṡ s̈ + q‴ ṡ³, q‴ by differences of q″) and effort of
+    ``law`` at times ``t`` (sorted) [s], against ``limits`` (default the arm's); with ``peaks``, also at the vertex
+    of the parabola through every local maximum above 0.99 of its limit and its two neighbours."""
+    use, stacked = _use(plan, arm, law, t, limits, options)
+    if not peaks or t.size < 3:
+        return use
+    mid = stacked[1:-1]
+    local = (mid >= stacked[:-2]) & (mid >= stacked[2:]) & (mid > 0.99)
+    k, _ = np.nonzero(local.reshape(mid.shape[0], -1))
+    k = np.unique(k) + 1
+    if k.size == 0:
+        return use
+    t0, t1, t2 = t[k - 1], t[k], t[k + 1]
+    flat = stacked.reshape(stacked.shape[0], -1)
+    v0, v1, v2 = flat[k - 1], flat[k], flat[k + 1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        denom = (t0 - t1)[:, None] * (t0 - t2)[:, None] * (t1 - t2)[:, None]
+        a = (t2[:, None] * (v1 - v0) + t1[:, None] * (v0 - v2) + t0[:, None] * (v2 - v1)) / denom
+        b = (t2[:, None] ** 2 * (v0 - v1) + t1[:, None] ** 2 * (v2 - v0) + t0[:, None] ** 2 * (v1 - v2)) / denom
+        vertex = np.clip(-b / (2 * a), t0[:, None], t2[:, None])
+    extra = np.unique(vertex[np.isfinite(vertex) & (a < 0)])
+    if extra.size == 0:
+        return use
+    more, _ = _use(plan, arm, law, extra, limits, options)
+    return JerkUse(ratio={q: np.maximum(use.ratio[q], more.ratio[q]) for q in use.ratio})
+
+
+def _use(plan: PathPlan, arm: Arm, law: SmoothLaw, t: FloatArray, limits: JointLimits | None,
+         options: dict[str, Any] | None) -> tuple[JerkUse, FloatArray]:  # fmt: skip
+    """:func:`jerk_use` at ``t`` and the (N, 4, nv) ratios per sample."""
+    table = arm.limits if limits is None else limits
+    at = law.sample(t)
+    step = FD_STEP * float(np.median(np.diff(law.s)))
+    jr = jerk_path(plan, arm, at.piece, at.s, np.full(at.s.size, step), options or {})
+    p = jr.path
+    sd, sdd, sddd = at.sd[:, None], at.sdd[:, None], at.sddd[:, None]
+    values = {
+        "velocity": p.dq * sd,
+        "acceleration": p.dq * sdd + p.ddq * sd**2,
+        "jerk": p.dq * sddd + 3.0 * p.ddq * sd * sdd + jr.dddq * sd**3,
+        "effort": p.a * sdd + p.b * sd**2 + p.c,
+    }
+    per = []
+    for name, value in values.items():
+        bound = table.bounds(name)[1]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            per.append(np.where(np.isfinite(bound), np.abs(value) / bound, 0.0))
+    stacked = np.stack(per, axis=1)
+    ratio = {name: np.asarray(stacked[:, q].max(axis=0)) for q, name in enumerate(values)}
+    return JerkUse(ratio=ratio), stacked
