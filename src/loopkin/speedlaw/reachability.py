@@ -178,6 +178,9 @@ class IntervalProblem:
     def __init__(self, rows: Inequalities) -> None:
         self.rows = rows
         self.e = eliminate(rows)
+        # The last pass's answers, reused where an interval's rows and its neighbour's set did not change.
+        self._dirty = np.ones(self.intervals, dtype=bool)
+        self._last: tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray] | None = None
 
     def update(self, index: NDArray[np.intp], rows: Inequalities) -> None:
         """Replace the rows of the intervals ``index`` by ``rows`` (all the points of those intervals)."""
@@ -199,6 +202,7 @@ class IntervalProblem:
         gp[index], gn[index], ap[index] = _pad(part.gp, k, np.inf), _pad(part.gn, k, np.inf), _pad(part.ap, k, 0.0)
         e.upper[index], e.lower[index] = part.upper, part.lower
         self.e = Elimination(upper=e.upper, lower=e.lower, gp=gp, gn=gn, ap=ap)
+        self._dirty[index] = True
 
     @property
     def intervals(self) -> int:
@@ -242,7 +246,15 @@ class IntervalProblem:
         upper_s, lower_s = e.upper.tolist(), e.lower.tolist()
         fl, fh = fix_lo.tolist(), fix_hi.tolist()
         lo_next, hi_next = float(lo[n]), float(hi[n])
+        last = self._last
+        same_fix = last is not None and np.array_equal(last[3], fix_lo) and np.array_equal(last[4], fix_hi)
+        dirty = self._dirty.tolist() if same_fix else [True] * n
+        old_lo, old_hi = (last[0].tolist(), last[1].tolist()) if last is not None and same_fix else ([], [])
         for i in range(n - 1, -1, -1):
+            if not dirty[i] and lo_next == old_lo[i + 1] and hi_next == old_hi[i + 1]:
+                lo[i] = lo_next = old_lo[i]
+                hi[i] = hi_next = old_hi[i]
+                continue
             if gp0[i] < lo_next - SLACK * abs(lo_next) or gn0[i] < -hi_next - SLACK * abs(hi_next):
                 raise Unreachable(i)
             upper = min(upper_s[i], fh[i])
@@ -266,6 +278,10 @@ class IntervalProblem:
     def solve(self, fix_lo: FloatArray, fix_hi: FloatArray) -> FloatArray:
         """(I + 1,) the largest feasible x at every node (x_0 within its fix, rest at the end by ``fix_*[-1]``)."""
         lo, hi = self.controllable(fix_lo, fix_hi)
+        last = self._last
+        same = last is not None and np.array_equal(last[3], fix_lo) and np.array_equal(last[4], fix_hi)
+        dirty = self._dirty.tolist() if same else [True] * self.intervals
+        old = (last[0].tolist(), last[1].tolist(), last[2].tolist()) if last is not None and same else None
         x = np.empty(lo.size)
         x[0] = xi = float(lo[0])
         keep = np.isfinite(self.e.gp).any(axis=0)
@@ -275,10 +291,16 @@ class IntervalProblem:
         cs, cE, cF = cand.start, cand.E, cand.F
         lo_l, hi_l = lo.tolist(), hi.tolist()
         for i in range(self.intervals):
+            if old is not None and not dirty[i] and xi == old[2][i] and lo_l[i + 1] == old[0][i + 1] \
+                    and hi_l[i + 1] == old[1][i + 1]:  # fmt: skip
+                x[i + 1] = xi = old[2][i + 1]
+                continue
             reach = hi_l[i + 1]
             for k in range(cs[i], cs[i + 1]):
                 v = cE[k] + cF[k] * xi
                 if v < reach:
                     reach = v
             x[i + 1] = xi = max(reach, lo_l[i + 1])
+        self._last = (lo, hi, x.copy(), fix_lo.copy(), fix_hi.copy())
+        self._dirty[:] = False
         return x
