@@ -19,6 +19,7 @@ from scipy.spatial import cKDTree
 from loopkin.crosschecks import tool_positions
 from loopkin.errors import InvalidInput
 from loopkin.paths.polyline import PolylinePlan, plan_polyline
+from loopkin.pipeline import solve_arm
 from loopkin.robots import Arm, load_arm
 from loopkin.speedlaw import NodeLaw, SpeedLawInfeasible, cartesian, fastest, held_stretches, utilisation
 from loopkin.speedlaw.constraints import kinds, rows
@@ -28,6 +29,7 @@ from loopkin.speedlaw.joint_path import joint_path
 from loopkin.speedlaw.law import coefficients
 from loopkin.speedlaw.reachability import IntervalProblem, inequalities
 from loopkin.speedlaw.smooth import SmoothLaw
+from loopkin.speedlaw.timed import timed
 from loopkin.trajectory import LoopTrajectory, plan_loop
 
 GRID = 800  # intervals, for the tests where the grid size does not matter
@@ -393,3 +395,27 @@ def test_jerk_law_acceleration_is_continuous_and_derivatives_match(jerk_laws: di
 def test_jerk_law_needs_a_jerk_limit(plan: LoopTrajectory, speed_arms: dict[str, Arm]) -> None:
     with pytest.raises(InvalidInput, match="limits: no joint has a jerk limit"):
         fastest_jerk(plan, speed_arms["scara"], gridpoints=JERK_GRID)
+
+
+# --- The hook for solve/fit: a plan retimed by the law runs through solve_arm unchanged ---------------------------
+
+
+@pytest.mark.parametrize("name", ["scara", "ur5"])
+def test_solve_passes_every_check_on_the_fastest_law(plan: LoopTrajectory, speed_arms: dict[str, Arm],
+                                                     laws: dict[str, NodeLaw], name: str) -> None:  # fmt: skip
+    """``solve_arm`` with its cross-checks (FK, IK, tool motion, finite differences of q̇ and q̈, gravity, CRBA, power
+    balance) and its own limit check (≤ limit, no tolerance) passes on the retimed plan at 0.1 ms, FK on the path."""
+    arm = speed_arms[name]
+    tp = timed(plan, laws[name])
+    solution = solve_arm(tp, tp.sample_uniform(1e-4), arm, validate=True, enforce_limits=True)
+    assert solution.passed, [c.name for c in solution.checks if not c.passed]
+
+
+def test_solve_passes_every_check_on_the_jerk_law(plan: LoopTrajectory, panda: Arm,
+                                                  jerk_laws: dict[str, SmoothLaw]) -> None:  # fmt: skip
+    """The Panda's jerk-limited law through ``solve_arm`` at 1 ms: every cross-check and the limit check, joint jerk
+    by the pipeline's own differences included (the acceleration is continuous: no jerk impulse)."""
+    tp = timed(plan, jerk_laws["corner"])
+    assert tp.acceleration_jumps.size == 0
+    solution = solve_arm(tp, tp.sample_uniform(1e-3), panda, validate=True, enforce_limits=True)
+    assert solution.passed, [c.name for c in solution.checks if not c.passed]

@@ -11,6 +11,7 @@ from loopkin.speedlaw.jerk_check import JerkUse, jerk_use
 from loopkin.speedlaw.law import Active, LawSamples, NodeLaw, cartesian
 from loopkin.speedlaw.smooth import SmoothLaw
 from loopkin.speedlaw.solver import SpeedLawInfeasible, fastest, held_stretches
+from loopkin.speedlaw.timed import TimedPlan, timed
 from loopkin.speedlaw.verify import Utilisation, solve_law, utilisation
 
 __all__ = [
@@ -20,6 +21,7 @@ __all__ = [
     "NodeLaw",
     "SmoothLaw",
     "SpeedLawInfeasible",
+    "TimedPlan",
     "Utilisation",
     "cartesian",
     "fastest",
@@ -27,5 +29,6 @@ __all__ = [
     "held_stretches",
     "jerk_use",
     "solve_law",
+    "timed",
     "utilisation",
 ]

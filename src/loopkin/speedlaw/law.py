@@ -52,6 +52,12 @@ class TimeLaw(Protocol):
     @property
     def duration(self) -> float: ...
 
+    @property
+    def times(self) -> FloatArray: ...
+
+    @property
+    def acceleration_jumps(self) -> FloatArray: ...
+
     def sample(self, t: Any) -> LawSamples: ...
 
 
@@ -145,6 +151,11 @@ class NodeLaw:
     def duration(self) -> float:
         """Total time [s]."""
         return float(self.times[-1])
+
+    @property
+    def acceleration_jumps(self) -> FloatArray:
+        """Times [s] where s̈ steps: every node (s̈ is constant on each interval)."""
+        return self.times
 
     def sample(self, t: Any) -> LawSamples:
         """s, ṡ, s̈, s⃛ at times ``t`` (N,) in [0, duration] [s]."""

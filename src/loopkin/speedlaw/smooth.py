@@ -77,6 +77,11 @@ class SmoothLaw:
     def duration(self) -> float:
         return float(self.times[-1])
 
+    @property
+    def acceleration_jumps(self) -> FloatArray:
+        """None: s̈ is continuous (x is C¹, and the ramps start and end at rest with s̈ = 0)."""
+        return np.zeros(0)
+
     def sample(self, t: Any) -> LawSamples:
         """s, ṡ, s̈, s⃛ at times ``t`` (N,) in [0, duration] [s]."""
         t = as_times("t", t, within=(0.0, self.duration))

@@ -43,16 +43,18 @@ RAMP = 1e-4
 RAMP_STEPS = 4
 #: Default interior check points per interval, plus one (``check`` = 2: the midpoint; probes find the peaks).
 CHECK = 2
-#: A limit counts as exceeded at an interior point above limit·(1 + TOLERANCE) (the tests allow 1e-9).
-TOLERANCE = 1e-10
-#: The solver tightens every bound by this fraction so that round-off stays inside the limits.
-MARGIN = 1e-12
+#: A point counts as violated above limit·(1 + TOLERANCE): TOLERANCE < 0 keeps every limit strictly held, so that
+#: ``solve``'s own limit check (value ≤ limit, no tolerance), computing the same motion through other floating-point
+#: operations, passes.
+TOLERANCE = -1e-9
+#: The solver tightens every bound by this fraction (below TOLERANCE: the rows alone keep the nodes inside).
+MARGIN = 2e-9
 #: At most this many refinement rounds (cuts and probes).
 MAX_ROUNDS = 40
 #: Rows within this fraction of their bound somewhere on an interval are probed for their peak between points.
 NEAR = 1e-5
-#: A probe is made where the parabola predicts the row above its bound by more than this fraction.
-PROBE_LEVEL = 1e-10
+#: A probe is made where the parabola predicts the row above limit·(1 + PROBE_LEVEL).
+PROBE_LEVEL = TOLERANCE
 #: A probe closer than this fraction of its stencil's width to an existing point is not made (converged).
 CONVERGED = 1e-3
 #: A row binds where it is within this fraction of its bound.
