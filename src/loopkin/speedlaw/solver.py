@@ -269,7 +269,7 @@ def fastest(
     w = np.tile(np.concatenate([ends, inner]), (n, 1))
     A, B, C = A0, B0, C0
     con = np.zeros(A.shape, dtype=bool)  # (I, P, R): which (point, kind) entries are constraints
-    con[:, :2] = True
+    con[:, :3] = True  # both ends and the midpoint (w = 0, 1, 1/2) from the start: one refinement round fewer
     rounds = 0
     done = np.zeros((n, len(kind)), dtype=bool)  # (interval, kind) whose peak a probe found within its bound
 
