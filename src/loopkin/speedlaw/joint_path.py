@@ -16,24 +16,19 @@ are kept (q″ steps where the curvature steps, at T1 and T2 of a loop without c
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 from loopkin.dynamics import rnea_torques
 from loopkin.inputs import FloatArray, require_shape
-from loopkin.paths.path import CartesianSamples, Path, Plan
+from loopkin.paths.path import CartesianSamples
+from loopkin.paths.plan import Plan
 from loopkin.pipeline import scratch_data, solve_arm
 from loopkin.robots import Arm
 
-
-class PathPlan(Plan, Protocol):
-    """A :class:`~loopkin.paths.path.Plan` built on one :class:`~loopkin.paths.path.Path` (every plan loopkin
-    makes: the 3-point loop and the polylines)."""
-
-    @property
-    def path(self) -> Path: ...
+#: The plan a speed law is computed for: the one plan type (issue 22), whose ``path`` gives the geometry.
+PathPlan = Plan
 
 
 @dataclass(frozen=True)

@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from loopkin.geometry import CornerGeometry
 from loopkin.inputs import FloatArray, as_positive, as_times
 from loopkin.paths.path import CartesianSamples, CornerMark, Path, PathTiming
 from loopkin.speedlaw.joint_path import PathPlan
@@ -33,13 +34,14 @@ class TimedPlan:
         return self.plan.path
 
     @property
-    def geometry(self) -> Any:
-        """The 3-point loop's geometry (AttributeError for a polyline, as on the plan itself)."""
-        return self.plan.geometry  # type: ignore[attr-defined]
+    def geometry(self) -> CornerGeometry | None:
+        """The paper's corner geometry for its 3-point loop, else None (as on the plan: ``solve`` orients the tool
+        by it, so the retimed plan is solved with the same task as the plan itself)."""
+        return self.plan.geometry
 
     @property
     def v_max(self) -> float:
-        return self.plan.v_max
+        return float(self.plan.v_max)
 
     @property
     def duration(self) -> float:
@@ -47,7 +49,7 @@ class TimedPlan:
 
     @property
     def length(self) -> float:
-        return self.plan.length
+        return float(self.plan.length)
 
     @functools.cached_property
     def timing(self) -> PathTiming:
@@ -81,7 +83,8 @@ class TimedPlan:
 
     @property
     def markers(self) -> dict[str, FloatArray]:
-        return self.plan.markers
+        markers: dict[str, FloatArray] = self.plan.markers
+        return markers
 
     @property
     def marks(self) -> tuple[CornerMark, ...]:
