@@ -43,7 +43,7 @@ from loopkin.speedlaw.smooth import SmoothLaw
 GRIDPOINTS = 300
 #: Trust region: GROW iterations at ρ = RHO_START, then ITERATIONS shrinking it geometrically to RHO_END; the
 #: start is START × the second-order optimum's largest x.
-RHO_START, RHO_END, GROW, ITERATIONS, START, FLOOR = 1.0, 0.01, 8, 12, 1e-2, 1e-9
+RHO_START, RHO_END, GROW, ITERATIONS, START, FLOOR = 1.0, 0.01, 4, 8, 0.1, 1e-9
 #: The final check (VERIFY points per interval and the parabola peaks between them) must find every limit below
 #: 1 − SAFETY: the peaks' parabolic estimate is good to ~2e-7 relative (measured), well inside it.
 SAFETY = 1e-6
@@ -182,13 +182,18 @@ def fastest_jerk(
     rest_nodes[:-1] |= ramp > 0
     rest_nodes[1:] |= ramp < 0
     # Second-order rows (exact): lo ≤ A x′/2 + B x + C ≤ hi at every point.
+    # x and x′ are continuous, so the end of an interval repeats the start of the next one: only the last
+    # interval's end is kept (the jerk rows keep both: x″ steps at the nodes).
+    keep = np.ones(n * P, dtype=bool)
+    keep[P - 1 : (n - 1) * P : P] = False
+    Xk, DXk = X[keep], DX[keep]
     lin_rows = []
     for r in range(len(kind)):
-        M = sp.diags(0.5 * lin.A[:, r]) @ DX + sp.diags(lin.B[:, r]) @ X
+        M = sp.diags(0.5 * lin.A[keep, r]) @ DXk + sp.diags(lin.B[keep, r]) @ Xk
         if np.isfinite(kind.hi[r]):
-            lin_rows.append((M, kind.hi[r] - lin.C[:, r]))
+            lin_rows.append((M, kind.hi[r] - lin.C[keep, r]))
         if np.isfinite(kind.lo[r]):
-            lin_rows.append((-M, lin.C[:, r] - kind.lo[r]))
+            lin_rows.append((-M, lin.C[keep, r] - kind.lo[r]))
     static_A = sp.vstack([a for a, _ in lin_rows]).tocsr()
     static_b = np.concatenate([b for _, b in lin_rows])
     inner_pts = np.repeat(ramp == 0, P)
