@@ -23,6 +23,7 @@ tests/test_speed_law.py solves the same rows with HiGHS (maximise Σ x) and comp
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 from typing import Any
 
@@ -141,20 +142,14 @@ def eliminate(rows: Inequalities) -> Elimination:
     return Elimination(upper=np.where(broken, -np.inf, upper), lower=np.maximum(lower, 0.0), gp=gp, gn=gn, ap=ap)
 
 
-@dataclass(frozen=True)
-class Envelope:
-    """Per row i, the columns ``start[i]:start[i+1]`` of the flat lists ``E``, ``F``, ``H`` (see :func:`envelope`)."""
-
-    start: list[int]
-    E: list[float]
-    F: list[float]
-    H: list[float]
+Columns = list[list[tuple[float, float, float]]]
 
 
-def envelope(E: FloatArray, F: FloatArray, H: FloatArray, reach: FloatArray, sign: float) -> Envelope:
-    """Per row i, the columns of E + F y + H y′ that can be the envelope — the min (``sign`` = −1) or the max
-    (+1) over the columns — for some y, y′ in [0, ``reach``_i]: a column whose best value over that box is worse
-    than another column's worst never is. Python lists, for the sequential passes."""
+def envelope(E: FloatArray, F: FloatArray, H: FloatArray, reach: FloatArray, sign: float) -> Columns:
+    """Per row i, the columns (E, F, H) of E + F y + H y′ that can be the envelope — the min (``sign`` = −1) or the
+    max (+1) over the columns — for some y, y′ in [0, ``reach``_i]: a column whose best value over that box is
+    worse than another column's worst never is. Python lists of tuples, for the sequential passes; a larger
+    ``reach`` keeps more columns (a superset: the envelope is the same)."""
     r = np.where(np.isfinite(reach), reach, np.inf)[:, None]
     with np.errstate(invalid="ignore"):
         big = E + np.where(F > 0.0, F * r, 0.0) + np.where(H > 0.0, H * r, 0.0)
@@ -165,7 +160,8 @@ def envelope(E: FloatArray, F: FloatArray, H: FloatArray, reach: FloatArray, sig
     else:
         keep = np.isfinite(E) & (big >= np.max(small, axis=1, keepdims=True))
     start = np.concatenate([[0], np.cumsum(keep.sum(axis=1))]).tolist()
-    return Envelope(start=start, E=E[keep].tolist(), F=F[keep].tolist(), H=H[keep].tolist())
+    flat = list(zip(E[keep].tolist(), F[keep].tolist(), H[keep].tolist(), strict=True))
+    return [flat[a:b] for a, b in itertools.pairwise(start)]
 
 
 def _pad(a: FloatArray, width: int, fill: float) -> FloatArray:
@@ -173,14 +169,27 @@ def _pad(a: FloatArray, width: int, fill: float) -> FloatArray:
 
 
 class IntervalProblem:
-    """The eliminated rows of every interval, ready for :meth:`solve`; :meth:`update` replaces some intervals'."""
+    """The eliminated rows of every interval, ready for :meth:`solve`; :meth:`update` replaces some intervals'.
+
+    The sequential passes read per-interval Python lists (the envelope columns of :func:`envelope`), built once
+    and rebuilt by :meth:`update` only for the intervals it replaces: a refinement round costs in proportion to
+    what it changed, plus one skip test per unchanged interval.
+    """
 
     def __init__(self, rows: Inequalities) -> None:
         self.rows = rows
         self.e = eliminate(rows)
+        n = self.intervals
         # The last pass's answers, reused where an interval's rows and its neighbour's set did not change.
-        self._dirty = np.ones(self.intervals, dtype=bool)
+        self._dirty = np.ones(n, dtype=bool)
         self._last: tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray] | None = None
+        # Per interval: the backward pass's upper and lower columns, the forward pass's, and the flat rows' bounds.
+        self._up: Columns = [[] for _ in range(n)]
+        self._low: Columns = [[] for _ in range(n)]
+        self._cand: Columns = [[] for _ in range(n)]
+        self._gp0: list[float] = [0.0] * n
+        self._gn0: list[float] = [0.0] * n
+        self._fix: tuple[FloatArray, FloatArray] | None = None
 
     def update(self, index: NDArray[np.intp], rows: Inequalities) -> None:
         """Replace the rows of the intervals ``index`` by ``rows`` (all the points of those intervals)."""
@@ -203,53 +212,74 @@ class IntervalProblem:
         e.upper[index], e.lower[index] = part.upper, part.lower
         self.e = Elimination(upper=e.upper, lower=e.lower, gp=gp, gn=gn, ap=ap)
         self._dirty[index] = True
+        if self._fix is not None:
+            self._columns(index, *self._fix)
 
     @property
     def intervals(self) -> int:
         return int(self.e.gp.shape[0])
 
-    def controllable(self, fix_lo: FloatArray, fix_hi: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """(I + 1,) lower and upper bounds of the controllable sets K_i, with each node's x also kept within
-        [``fix_lo``, ``fix_hi``] (I + 1,); raises :class:`Unreachable` at the first interval (from the end) where
-        K_i is empty.
+    def _columns(self, index: NDArray[np.intp], fix_lo: FloatArray, fix_hi: FloatArray) -> None:
+        """Rebuild the per-interval lists of the intervals ``index`` (sorted) for the fixes ``fix_lo``, ``fix_hi``.
 
         Against K_{i+1} = [lo′, hi′]: an upper-bound row x_{i+1} ≤ gp − ap x_i needs ap x_i ≤ gp − lo′, a
         lower-bound row x_{i+1} ≥ −gn − ap x_i needs −ap x_i ≤ gn + hi′; each is a bound on x_i of the form
-        E + F lo′ + H hi′ (an upper one where the coefficient of x_i is positive, else a lower one).
+        E + F lo′ + H hi′ (an upper one where the coefficient of x_i is positive, else a lower one). hi′ (and
+        lo′ ≤ hi′) lies in [0, reach], reach = min(upper_{i+1}, fix_hi_{i+1}) at the time of the build: later
+        updates only lower upper_{i+1}, so the columns kept stay a superset of the ones that can bind.
         """
+        e = self.e
+        gp, gn, ap = e.gp[index], e.gn[index], e.ap[index]
+        nz = ap != 0.0
+        inv = _ratio(np.ones_like(ap), ap, nz, 0.0)
+        with np.errstate(invalid="ignore"):
+            E = np.concatenate([gp * inv, -gn * inv], axis=1)
+        F = np.concatenate([-inv, np.zeros_like(inv)], axis=1)
+        H = np.concatenate([np.zeros_like(inv), -inv], axis=1)
+        coef = np.concatenate([ap, -ap], axis=1)
+        present = np.concatenate([np.isfinite(gp), np.isfinite(gn)], axis=1) & (coef != 0.0)
+        up, down = present & (coef > 0.0), present & (coef < 0.0)
+        U, UF, UH = np.where(up, E, np.inf), np.where(up, F, 0.0), np.where(up, H, 0.0)
+        L, LF, LH = np.where(down, E, -np.inf), np.where(down, F, 0.0), np.where(down, H, 0.0)
+        flat = ap == 0.0
+        gp0 = np.min(np.where(flat, gp, np.inf), axis=1).tolist()  # needs gp ≥ lo′
+        gn0 = np.min(np.where(flat, gn, np.inf), axis=1).tolist()  # needs gn ≥ −hi′
+        upper_all = np.append(np.minimum(e.upper[1:], fix_hi[1:-1]), fix_hi[-1])
+        reach = upper_all[index]
+        up_cols, low_cols = envelope(U, UF, UH, reach, -1.0), envelope(L, LF, LH, reach, 1.0)
+        # The forward pass: x_i ∈ [0, hi_i] with hi_i ≤ min(upper_i, fix_hi_i), the rows that can attain
+        # min_p (gp − ap x_i) there.
+        cand = envelope(np.where(np.isfinite(gp), gp, np.inf), -ap, np.zeros_like(ap),
+                        np.minimum(e.upper[index], fix_hi[index]), -1.0)  # fmt: skip
+        for j, i in enumerate(index.tolist()):
+            self._up[i], self._low[i], self._cand[i] = up_cols[j], low_cols[j], cand[j]
+            self._gp0[i], self._gn0[i] = gp0[j], gn0[j]
+
+    def _prepare(self, fix_lo: FloatArray, fix_hi: FloatArray) -> bool:
+        """Build every interval's lists if the fixes changed; whether the last pass's answers can be reused."""
+        fix = self._fix
+        if fix is not None and np.array_equal(fix[0], fix_lo) and np.array_equal(fix[1], fix_hi):
+            return self._last is not None
+        self._fix = (fix_lo.copy(), fix_hi.copy())
+        self._columns(np.arange(self.intervals), fix_lo, fix_hi)
+        return False
+
+    def controllable(self, fix_lo: FloatArray, fix_hi: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """(I + 1,) lower and upper bounds of the controllable sets K_i, with each node's x also kept within
+        [``fix_lo``, ``fix_hi``] (I + 1,); raises :class:`Unreachable` at the first interval (from the end) where
+        K_i is empty (the bounds on x_i against K_{i+1}: :meth:`_columns`)."""
+        reuse = self._prepare(fix_lo, fix_hi)
         e = self.e
         n = self.intervals
         lo, hi = np.empty(n + 1), np.empty(n + 1)
         lo[n], hi[n] = fix_lo[n], fix_hi[n]
-        nz = e.ap != 0.0
-        inv = _ratio(np.ones_like(e.ap), e.ap, nz, 0.0)
-        # Row p: x ≤ or ≥ (gp − lo′)/ap; row n: x ≥ or ≤ −(gn + hi′)/ap.
-        with np.errstate(invalid="ignore"):
-            E = np.concatenate([e.gp * inv, -e.gn * inv], axis=1)
-        F = np.concatenate([-inv, np.zeros_like(inv)], axis=1)
-        H = np.concatenate([np.zeros_like(inv), -inv], axis=1)
-        coef = np.concatenate([e.ap, -e.ap], axis=1)
-        present = np.concatenate([np.isfinite(e.gp), np.isfinite(e.gn)], axis=1) & (coef != 0.0)
-        up, down = present & (coef > 0.0), present & (coef < 0.0)
-        cu, cd = up.any(axis=0), down.any(axis=0)
-        U, UF, UH = np.where(up, E, np.inf)[:, cu], np.where(up, F, 0.0)[:, cu], np.where(up, H, 0.0)[:, cu]
-        L, LF, LH = np.where(down, E, -np.inf)[:, cd], np.where(down, F, 0.0)[:, cd], np.where(down, H, 0.0)[:, cd]
-        flat = e.ap == 0.0
-        gp0 = np.min(np.where(flat, e.gp, np.inf), axis=1).tolist()  # needs gp ≥ lo′
-        gn0 = np.min(np.where(flat, e.gn, np.inf), axis=1).tolist()  # needs gn ≥ −hi′
-        # hi′ (and lo′ ≤ hi′) of interval i lies in [0, reach_i]: keep only the rows that can attain the envelope.
-        reach = np.minimum(np.append(e.upper[1:], np.inf), fix_hi[1:])
-        reach[-1] = fix_hi[-1]
-        up_env, low_env = envelope(U, UF, UH, reach, -1.0), envelope(L, LF, LH, reach, 1.0)
-        us, uE, uF, uH = up_env.start, up_env.E, up_env.F, up_env.H
-        ls, lE, lF, lH = low_env.start, low_env.E, low_env.F, low_env.H
+        ups, lows, gp0, gn0 = self._up, self._low, self._gp0, self._gn0
         upper_s, lower_s = e.upper.tolist(), e.lower.tolist()
         fl, fh = fix_lo.tolist(), fix_hi.tolist()
         lo_next, hi_next = float(lo[n]), float(hi[n])
         last = self._last
-        same_fix = last is not None and np.array_equal(last[3], fix_lo) and np.array_equal(last[4], fix_hi)
-        dirty = self._dirty.tolist() if same_fix else [True] * n
-        old_lo, old_hi = (last[0].tolist(), last[1].tolist()) if last is not None and same_fix else ([], [])
+        dirty = self._dirty.tolist() if reuse else [True] * n
+        old_lo, old_hi = (last[0].tolist(), last[1].tolist()) if last is not None and reuse else ([], [])
         for i in range(n - 1, -1, -1):
             if not dirty[i] and lo_next == old_lo[i + 1] and hi_next == old_hi[i + 1]:
                 lo[i] = lo_next = old_lo[i]
@@ -258,13 +288,13 @@ class IntervalProblem:
             if gp0[i] < lo_next - SLACK * abs(lo_next) or gn0[i] < -hi_next - SLACK * abs(hi_next):
                 raise Unreachable(i)
             upper = min(upper_s[i], fh[i])
-            for k in range(us[i], us[i + 1]):
-                v = uE[k] + uF[k] * lo_next + uH[k] * hi_next
+            for a, b, c in ups[i]:
+                v = a + b * lo_next + c * hi_next
                 if v < upper:
                     upper = v
             lower = max(lower_s[i], fl[i])
-            for k in range(ls[i], ls[i + 1]):
-                v = lE[k] + lF[k] * lo_next + lH[k] * hi_next
+            for a, b, c in lows[i]:
+                v = a + b * lo_next + c * hi_next
                 if v > lower:
                     lower = v
             if not lower <= upper:
@@ -279,16 +309,12 @@ class IntervalProblem:
         """(I + 1,) the largest feasible x at every node (x_0 within its fix, rest at the end by ``fix_*[-1]``)."""
         lo, hi = self.controllable(fix_lo, fix_hi)
         last = self._last
-        same = last is not None and np.array_equal(last[3], fix_lo) and np.array_equal(last[4], fix_hi)
-        dirty = self._dirty.tolist() if same else [True] * self.intervals
-        old = (last[0].tolist(), last[1].tolist(), last[2].tolist()) if last is not None and same else None
+        reuse = last is not None and np.array_equal(last[3], fix_lo) and np.array_equal(last[4], fix_hi)
+        dirty = self._dirty.tolist() if reuse else [True] * self.intervals
+        old = (last[0].tolist(), last[1].tolist(), last[2].tolist()) if last is not None and reuse else None
         x = np.empty(lo.size)
         x[0] = xi = float(lo[0])
-        keep = np.isfinite(self.e.gp).any(axis=0)
-        gp, ap = self.e.gp[:, keep], self.e.ap[:, keep]
-        # x_i ∈ [0, hi_i]: the rows that can attain min_p (gp − ap x_i) there.
-        cand = envelope(gp, -ap, np.zeros_like(ap), hi[:-1], -1.0)
-        cs, cE, cF = cand.start, cand.E, cand.F
+        cands = self._cand
         lo_l, hi_l = lo.tolist(), hi.tolist()
         for i in range(self.intervals):
             if old is not None and not dirty[i] and xi == old[2][i] and lo_l[i + 1] == old[0][i + 1] \
@@ -296,8 +322,8 @@ class IntervalProblem:
                 x[i + 1] = xi = old[2][i + 1]
                 continue
             reach = hi_l[i + 1]
-            for k in range(cs[i], cs[i + 1]):
-                v = cE[k] + cF[k] * xi
+            for a, b, _ in cands[i]:
+                v = a + b * xi
                 if v < reach:
                     reach = v
             x[i + 1] = xi = max(reach, lo_l[i + 1])

@@ -144,10 +144,17 @@ def _evaluate(plan: PathPlan, arm: Arm, s: FloatArray, piece: NDArray[np.intp], 
     delta = np.diff(s)
     sigma = (s[:-1, None] + w[None, :] * delta[:, None]).ravel()
     pieces = np.repeat(piece, w.size)
-    samples = joint_path(plan, arm, pieces, sigma, **options)
+    # A node shared by two intervals of one piece is solved once (the IK is pointwise), in order of arc length.
+    order = np.lexsort((sigma, pieces))
+    first = np.ones(sigma.size, dtype=bool)
+    first[1:] = (np.diff(sigma[order]) != 0.0) | (np.diff(pieces[order]) != 0)
+    unique = order[first]
+    back = np.empty(sigma.size, dtype=np.intp)
+    back[order] = np.cumsum(first) - 1
+    samples = joint_path(plan, arm, pieces[unique], sigma[unique], **options)
     r = rows(samples, limits, kind)
     shape = (s.size - 1, w.size, len(kind))
-    return r.A.reshape(shape), r.B.reshape(shape), r.C.reshape(shape)
+    return r.A[back].reshape(shape), r.B[back].reshape(shape), r.C[back].reshape(shape)
 
 
 def _violation(A: FloatArray, B: FloatArray, C: FloatArray, w: FloatArray, s: FloatArray, x: FloatArray,
