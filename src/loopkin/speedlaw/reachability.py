@@ -257,12 +257,11 @@ class IntervalProblem:
 
     def _prepare(self, fix_lo: FloatArray, fix_hi: FloatArray) -> bool:
         """Build every interval's lists if the fixes changed; whether the last pass's answers can be reused."""
-        fix = self._fix
-        if fix is not None and np.array_equal(fix[0], fix_lo) and np.array_equal(fix[1], fix_hi):
-            return self._last is not None
-        self._fix = (fix_lo.copy(), fix_hi.copy())
-        self._columns(np.arange(self.intervals), fix_lo, fix_hi)
-        return False
+        fix, last = self._fix, self._last
+        if fix is None or not (np.array_equal(fix[0], fix_lo) and np.array_equal(fix[1], fix_hi)):
+            self._fix = (fix_lo.copy(), fix_hi.copy())
+            self._columns(np.arange(self.intervals), fix_lo, fix_hi)
+        return last is not None and np.array_equal(last[3], fix_lo) and np.array_equal(last[4], fix_hi)
 
     def controllable(self, fix_lo: FloatArray, fix_hi: FloatArray) -> tuple[FloatArray, FloatArray]:
         """(I + 1,) lower and upper bounds of the controllable sets K_i, with each node's x also kept within
@@ -271,28 +270,43 @@ class IntervalProblem:
         reuse = self._prepare(fix_lo, fix_hi)
         e = self.e
         n = self.intervals
-        lo, hi = np.empty(n + 1), np.empty(n + 1)
-        lo[n], hi[n] = fix_lo[n], fix_hi[n]
+        lo: list[float] = [0.0] * (n + 1)
+        hi: list[float] = [0.0] * (n + 1)
+        lo[n], hi[n] = float(fix_lo[n]), float(fix_hi[n])
         ups, lows, gp0, gn0 = self._up, self._low, self._gp0, self._gn0
         upper_s, lower_s = e.upper.tolist(), e.lower.tolist()
         fl, fh = fix_lo.tolist(), fix_hi.tolist()
-        lo_next, hi_next = float(lo[n]), float(hi[n])
+        lo_next, hi_next = lo[n], hi[n]
         last = self._last
-        dirty = self._dirty.tolist() if reuse else [True] * n
+        dirty = self._dirty if reuse else np.ones(n, dtype=bool)
+        dirty_l = dirty.tolist()
+        # The last dirty interval at or before each: an unchanged stretch between two is copied whole.
+        before = np.maximum.accumulate(np.where(dirty, np.arange(n), -1)).tolist()
         old_lo, old_hi = (last[0].tolist(), last[1].tolist()) if last is not None and reuse else ([], [])
-        for i in range(n - 1, -1, -1):
-            if not dirty[i] and lo_next == old_lo[i + 1] and hi_next == old_hi[i + 1]:
-                lo[i] = lo_next = old_lo[i]
-                hi[i] = hi_next = old_hi[i]
+        i = n - 1
+        while i >= 0:
+            if not dirty_l[i] and lo_next == old_lo[i + 1] and hi_next == old_hi[i + 1]:
+                # Same rows, same K_{i+1}: the same K_i, and so on down to the next dirty interval.
+                j = before[i]
+                lo[j + 1 : i + 1] = old_lo[j + 1 : i + 1]
+                hi[j + 1 : i + 1] = old_hi[j + 1 : i + 1]
+                lo_next, hi_next = lo[j + 1], hi[j + 1]
+                i = j
                 continue
-            if gp0[i] < lo_next - SLACK * abs(lo_next) or gn0[i] < -hi_next - SLACK * abs(hi_next):
+            # (Comparisons inline, not abs/min/max calls: this loop is the solver's hot path.)
+            if gp0[i] < lo_next - SLACK * (lo_next if lo_next >= 0.0 else -lo_next) or \
+                    gn0[i] < -hi_next - SLACK * (hi_next if hi_next >= 0.0 else -hi_next):  # fmt: skip
                 raise Unreachable(i)
-            upper = min(upper_s[i], fh[i])
+            upper, v = upper_s[i], fh[i]
+            if v < upper:
+                upper = v
             for a, b, c in ups[i]:
                 v = a + b * lo_next + c * hi_next
                 if v < upper:
                     upper = v
-            lower = max(lower_s[i], fl[i])
+            lower, v = lower_s[i], fl[i]
+            if v > lower:
+                lower = v
             for a, b, c in lows[i]:
                 v = a + b * lo_next + c * hi_next
                 if v > lower:
@@ -303,30 +317,46 @@ class IntervalProblem:
                 lower = upper
             lo[i] = lo_next = lower
             hi[i] = hi_next = upper
-        return lo, hi
+            i -= 1
+        return np.array(lo), np.array(hi)
 
     def solve(self, fix_lo: FloatArray, fix_hi: FloatArray) -> FloatArray:
         """(I + 1,) the largest feasible x at every node (x_0 within its fix, rest at the end by ``fix_*[-1]``)."""
         lo, hi = self.controllable(fix_lo, fix_hi)
         last = self._last
+        n = self.intervals
         reuse = last is not None and np.array_equal(last[3], fix_lo) and np.array_equal(last[4], fix_hi)
-        dirty = self._dirty.tolist() if reuse else [True] * self.intervals
-        old = (last[0].tolist(), last[1].tolist(), last[2].tolist()) if last is not None and reuse else None
-        x = np.empty(lo.size)
+        x: list[float] = [0.0] * (n + 1)
         x[0] = xi = float(lo[0])
         cands = self._cand
         lo_l, hi_l = lo.tolist(), hi.tolist()
-        for i in range(self.intervals):
-            if old is not None and not dirty[i] and xi == old[2][i] and lo_l[i + 1] == old[0][i + 1] \
-                    and hi_l[i + 1] == old[1][i + 1]:  # fmt: skip
-                x[i + 1] = xi = old[2][i + 1]
+        if last is not None and reuse:
+            old_x = last[2].tolist()
+            changed = self._dirty | (lo[1:] != last[0][1:]) | (hi[1:] != last[1][1:])
+        else:
+            old_x = []
+            changed = np.ones(n, dtype=bool)
+        changed_l = changed.tolist()
+        # The first changed interval at or after each (n past the last).
+        after = np.minimum.accumulate(np.where(changed, np.arange(n), n)[::-1])[::-1].tolist()
+        i = 0
+        while i < n:
+            if not changed_l[i] and xi == old_x[i]:
+                # Same rows, same K_{i+1}, same x_i: the same x_{i+1}, and so on up to the next changed interval.
+                j = after[i]
+                x[i + 1 : j + 1] = old_x[i + 1 : j + 1]
+                xi = x[j]
+                i = j
                 continue
             reach = hi_l[i + 1]
             for a, b, _ in cands[i]:
                 v = a + b * xi
                 if v < reach:
                     reach = v
-            x[i + 1] = xi = max(reach, lo_l[i + 1])
-        self._last = (lo, hi, x.copy(), fix_lo.copy(), fix_hi.copy())
+            v = lo_l[i + 1]
+            x[i + 1] = xi = v if v > reach else reach
+            i += 1
+        out = np.array(x)
+        self._last = (lo, hi, out.copy(), fix_lo.copy(), fix_hi.copy())
         self._dirty[:] = False
-        return x
+        return out
