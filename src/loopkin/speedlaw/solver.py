@@ -57,6 +57,8 @@ NEAR = 1e-5
 PROBE_LEVEL = TOLERANCE
 #: A probe closer than this fraction of its stencil's width to an existing point is not made (converged).
 CONVERGED = 1e-3
+#: Extra probe points for an (interval, kind) probed before (:func:`_burst`).
+BURST = 3
 #: A row binds where it is within this fraction of its bound.
 ACTIVE = 1e-6
 
@@ -279,6 +281,7 @@ def fastest(
     con[:, :3] = True  # both ends and the midpoint (w = 0, 1, 1/2) from the start: one refinement round fewer
     rounds = 0
     done = np.zeros((n, len(kind)), dtype=bool)  # (interval, kind) whose peak a probe found within its bound
+    probed = np.zeros((n, len(kind)), dtype=int)  # (interval, kind): how many probes were made
 
     def constraint_rows(index: NDArray[np.intp]) -> Any:
         part = coefficients(np.diff(s), w[index], index)
@@ -304,6 +307,8 @@ def fastest(
         # Probes: where the violation's parabola peaks, on the true functions (new IK points), made constraints.
         at_i, at_w, at_r = probes
         if at_i.size:
+            at_i, at_w, at_r = _burst(w, at_i, at_w, at_r, probed)
+            np.add.at(probed, (at_i, at_r), 1)
             order = np.lexsort((at_w, at_i))
             at_i, at_w, at_r = at_i[order], at_w[order], at_r[order]
             sigma = s[at_i] + at_w * np.diff(s)[at_i]
@@ -332,6 +337,23 @@ def fastest(
             problem.update(index, constraint_rows(index))
     viol = _violation(A, B, C, w, s, x, kind)
     return NodeLaw(s=s, x=x, piece=piece, binding=_binding(s, viol, kind), refinements=rounds)
+
+
+def _burst(w: FloatArray, at_i: NDArray[np.intp], at_w: FloatArray, at_r: NDArray[np.intp],
+           probed: NDArray[np.intp]) -> tuple[NDArray[np.intp], FloatArray, NDArray[np.intp]]:  # fmt: skip
+    """The probes (interval, w, kind) with, for each (interval, kind) probed before (a peak the parabolas approach
+    slowly, as next to a node), :data:`BURST` more points between the vertex and the nearest point, at 1/4, 1/16…
+    of that distance from the nearest: one round instead of as many halvings. Every point is a true constraint
+    point (the limits hold everywhere), so the answer is the one the halvings approach."""
+    again = probed[at_i, at_r] > 0
+    if not again.any():
+        return at_i, at_w, at_r
+    ii, ww, rr = at_i[again], at_w[again], at_r[again]
+    near = np.take_along_axis(w[ii], np.nanargmin(np.abs(w[ii] - ww[:, None]), axis=1)[:, None], axis=1)[:, 0]
+    steps = 0.25 ** np.arange(1, BURST + 1)
+    extra = near[:, None] + (ww - near)[:, None] * steps[None, :]
+    return (np.concatenate([at_i, np.repeat(ii, BURST)]), np.concatenate([at_w, extra.ravel()]),
+            np.concatenate([at_r, np.repeat(rr, BURST)]))  # fmt: skip
 
 
 def _probes(
