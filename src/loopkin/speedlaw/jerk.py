@@ -222,19 +222,21 @@ def fastest_jerk(
     z = np.zeros(2 * m)
     bounds = [(0.0, None if not np.isfinite(u) else float(u)) for u in x_ub] + [(None, None)] * m
     iterations = 0
+    # Jerk rows at inner points, without the frozen √x factor: ±(q′/2 x″ + 3/2 q″ x′ + q‴ x) per joint (built once).
+    inner_f = inner_pts.astype(float)
+    frozen = [sp.diags(inner_f * 0.5 * jr.path.dq[:, j]) @ DDX + sp.diags(inner_f * 1.5 * jr.path.ddq[:, j]) @ DX
+              + sp.diags(inner_f * jr.dddq[:, j]) @ X for j in jerk_j]  # fmt: skip
+    jerk_frozen = sp.vstack([b for M in frozen for b in (M, -M)]).tocsr()
+    jerk_b = np.repeat(table.jerk[jerk_j], 2 * n * P)
+    grow = sp.diags(inner_f) @ X
     for k in range(GROW + ITERATIONS):
         rho = RHO_START * (RHO_END / RHO_START) ** (max(k - GROW, 0) / (ITERATIONS - 1))
         xk = np.maximum(X @ z, (START if k == 0 else FLOOR) * x_top)
         r = np.sqrt((1.0 + rho) * xk)
-        jerk_rows = []
-        for j in jerk_j:
-            M = sp.diags(r * 0.5 * jr.path.dq[:, j]) @ DDX + sp.diags(r * 1.5 * jr.path.ddq[:, j]) @ DX
-            M = M + sp.diags(r * jr.dddq[:, j]) @ X
-            M = sp.diags(inner_pts.astype(float)) @ M
-            jerk_rows += [(M, np.full(n * P, table.jerk[j])), (-M, np.full(n * P, table.jerk[j]))]
-        grow = sp.diags(inner_pts.astype(float)) @ X
-        A_ub = sp.vstack([static_A, *[a for a, _ in jerk_rows], grow]).tocsr()
-        b_ub = np.concatenate([static_b, *[b for _, b in jerk_rows], np.where(inner_pts, (1.0 + rho) * xk, 0.0)])
+        # The linearised jerk rows are the frozen ones scaled per point by r = √((1 + ρ) x_k).
+        jerk_A = sp.diags(np.tile(r, 2 * len(jerk_j))) @ jerk_frozen
+        A_ub = sp.vstack([static_A, jerk_A, grow]).tocsr()
+        b_ub = np.concatenate([static_b, jerk_b, np.where(inner_pts, (1.0 + rho) * xk, 0.0)])
         c = _gradient(s, ramp, z, m, X, w)
         # Scaled variables: x / x_top and d / (x_top / spacing); objective scaled to unit size; rows to unit size.
         scale = np.concatenate([np.full(m, x_top), np.full(m, x_top / float(np.median(delta)))])
