@@ -27,7 +27,7 @@ from loopkin.speedlaw.jerk import fastest_jerk
 from loopkin.speedlaw.jerk_check import jerk_use
 from loopkin.speedlaw.joint_path import joint_path
 from loopkin.speedlaw.law import coefficients
-from loopkin.speedlaw.reachability import IntervalProblem, inequalities
+from loopkin.speedlaw.reachability import Inequalities, IntervalProblem, inequalities
 from loopkin.speedlaw.smooth import SmoothLaw
 from loopkin.speedlaw.timed import timed
 from loopkin.trajectory import LoopTrajectory, plan_loop
@@ -419,3 +419,41 @@ def test_solve_passes_every_check_on_the_jerk_law(plan: LoopTrajectory, panda: A
     assert tp.acceleration_jumps.size == 0
     solution = solve_arm(tp, tp.sample_uniform(1e-3), panda, validate=True, enforce_limits=True)
     assert solution.passed, [c.name for c in solution.checks if not c.passed]
+
+
+def test_reachability_updates_match_a_fresh_solve(plan: LoopTrajectory, speed_arms: dict[str, Arm]) -> None:
+    """The refinement's incremental path (rows of some intervals replaced, the per-interval columns rebuilt only
+    there, unchanged stretches of both passes copied from the last answer) gives the answer a fresh problem on the
+    same rows gives, to 1e-12 relative of max x; with a fixed stretch of nodes (a held corner speed) too."""
+    arm = speed_arms["ur5"]
+    n = 400
+    s = np.linspace(0.0, plan.length, n + 1)
+    piece = np.clip(np.searchsorted(plan.path.starts, 0.5 * (s[:-1] + s[1:]), side="right") - 1, 0, 4)
+    w = np.tile([0.0, 1.0, 0.5, 0.25, 0.75], (n, 1))
+    kind = kinds(arm.limits, None)
+    sigma = (s[:-1, None] + w * np.diff(s)[:, None]).ravel()
+    r = rows(joint_path(plan, arm, np.repeat(piece, w.shape[1]), sigma), arm.limits, kind)
+    shape = (n, w.shape[1], len(kind))
+    A, B, C = (m.reshape(shape) for m in (r.A, r.B, r.C))
+    use = np.zeros(shape, dtype=bool)
+    use[:, :2] = True  # both ends first, as the solver starts
+
+    def ineq(index: np.ndarray) -> Inequalities:
+        part = coefficients(np.diff(s), w[index], index)
+        return inequalities(part, A[index], B[index], C[index], kind.lo, kind.hi, use[index])
+
+    for fixed in (False, True):
+        fix_lo, fix_hi = np.zeros(n + 1), np.full(n + 1, np.inf)
+        fix_hi[[0, -1]] = 0.0
+        if fixed:
+            free = IntervalProblem(ineq(np.arange(n))).solve(fix_lo, fix_hi)
+            fix_lo[150:171] = fix_hi[150:171] = 0.5 * free[150:171].min()
+        problem = IntervalProblem(ineq(np.arange(n)))
+        problem.solve(fix_lo, fix_hi)
+        for index in (np.arange(3, n, 7), np.arange(200, 260), np.array([0, n - 1])):
+            use[index, 2:] = True
+            problem.update(index, ineq(index))
+            ours = problem.solve(fix_lo, fix_hi)
+            fresh = IntervalProblem(ineq(np.arange(n))).solve(fix_lo, fix_hi)
+            np.testing.assert_allclose(ours, fresh, rtol=0.0, atol=1e-12 * fresh.max())
+        use[:, 2:] = False
