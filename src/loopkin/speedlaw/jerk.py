@@ -35,7 +35,7 @@ from loopkin.inputs import FloatArray
 from loopkin.limits import JointLimits
 from loopkin.robots import Arm
 from loopkin.speedlaw.constraints import kinds, rows
-from loopkin.speedlaw.jerk_check import FD_STEP, check_times, jerk_path, jerk_use
+from loopkin.speedlaw.jerk_check import FD_STEP, JerkUse, check_times, jerk_path, jerk_use
 from loopkin.speedlaw.joint_path import PathPlan
 from loopkin.speedlaw.smooth import SmoothLaw
 
@@ -276,8 +276,11 @@ def fastest_jerk(
     law = SmoothLaw(s=s, x=np.maximum(z[:m], 0.0), d=z[m:], ramp=ramp, piece=piece, iterations=iterations)
     # The check between the LP's points: VERIFY points per interval on the true functions; slow down uniformly
     # by the worst ratio (module docstring). Twice: the slowed law is checked again.
+    use: JerkUse | None = None
     for _ in range(4):
-        use = jerk_use(plan, arm, law, check_times(law), table, options, peaks=True)
+        # A slowed law reaches the same arc lengths at its own check times: the joint path is reused.
+        use = jerk_use(plan, arm, law, check_times(law), table, options, peaks=True,
+                       path=None if use is None else use.path)  # fmt: skip
         if use.worst <= 1.0 - SAFETY:
             break
         # x scaled by k: velocity by √k, acceleration by k, jerk by k^{3/2}, effort's dynamic part by k; each

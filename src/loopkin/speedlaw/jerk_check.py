@@ -62,9 +62,11 @@ def check_times(law: SmoothLaw) -> FloatArray:
 
 @dataclass(frozen=True)
 class JerkUse:
-    """Per quantity (velocity, acceleration, jerk, effort), ``ratio`` (nv,) the largest |value| / limit."""
+    """Per quantity (velocity, acceleration, jerk, effort), ``ratio`` (nv,) the largest |value| / limit; ``path``
+    the joint path at the checked samples (their arc lengths), reusable for the same law scaled in x."""
 
     ratio: dict[str, FloatArray]
+    path: JerkRows | None = None
 
     @property
     def worst(self) -> float:
@@ -72,11 +74,14 @@ class JerkUse:
 
 
 def jerk_use(plan: PathPlan, arm: Arm, law: SmoothLaw, t: FloatArray, limits: JointLimits | None = None,
-             options: dict[str, Any] | None = None, peaks: bool = False) -> JerkUse:  # fmt: skip
+             options: dict[str, Any] | None = None, peaks: bool = False,
+             path: JerkRows | None = None) -> JerkUse:  # fmt: skip
     """Joint velocity, acceleration, jerk (q⃛ = q′ s⃛ + 3 q″ ṡ s̈ + q‴ ṡ³, q‴ by differences of q″) and effort of
     ``law`` at times ``t`` (sorted) [s], against ``limits`` (default the arm's); with ``peaks``, also at the vertex
-    of the parabola through every local maximum above 0.99 of its limit and its two neighbours."""
-    use, stacked = _use(plan, arm, law, t, limits, options)
+    of the parabola through every local maximum above 0.99 of its limit and its two neighbours. ``path``: the
+    joint path of an earlier check (:attr:`JerkUse.path`), used where ``law`` reaches the same arc lengths at
+    ``t`` (1e-12 of the path's length, same pieces) — a law scaled in x at its own check times — else solved anew."""
+    use, stacked = _use(plan, arm, law, t, limits, options, path)
     if not peaks or t.size < 3:
         return use
     mid = stacked[1:-1]
@@ -96,17 +101,22 @@ def jerk_use(plan: PathPlan, arm: Arm, law: SmoothLaw, t: FloatArray, limits: Jo
     extra = np.unique(vertex[np.isfinite(vertex) & (a < 0)])
     if extra.size == 0:
         return use
-    more, _ = _use(plan, arm, law, extra, limits, options)
-    return JerkUse(ratio={q: np.maximum(use.ratio[q], more.ratio[q]) for q in use.ratio})
+    more, _ = _use(plan, arm, law, extra, limits, options, None)
+    return JerkUse(ratio={q: np.maximum(use.ratio[q], more.ratio[q]) for q in use.ratio}, path=use.path)
 
 
 def _use(plan: PathPlan, arm: Arm, law: SmoothLaw, t: FloatArray, limits: JointLimits | None,
-         options: dict[str, Any] | None) -> tuple[JerkUse, FloatArray]:  # fmt: skip
+         options: dict[str, Any] | None, path: JerkRows | None) -> tuple[JerkUse, FloatArray]:  # fmt: skip
     """:func:`jerk_use` at ``t`` and the (N, 4, nv) ratios per sample."""
     table = arm.limits if limits is None else limits
     at = law.sample(t)
     step = FD_STEP * float(np.median(np.diff(law.s)))
-    jr = jerk_path(plan, arm, at.piece, at.s, np.full(at.s.size, step), options or {})
+    same = (path is not None and path.path.s.shape == at.s.shape and np.array_equal(path.path.piece, at.piece)
+            and bool(np.all(np.abs(path.path.s - at.s) <= 1e-12 * float(law.s[-1]))))  # fmt: skip
+    if path is not None and same:
+        jr = path
+    else:
+        jr = jerk_path(plan, arm, at.piece, at.s, np.full(at.s.size, step), options or {})
     p = jr.path
     sd, sdd, sddd = at.sd[:, None], at.sdd[:, None], at.sddd[:, None]
     values = {
@@ -122,4 +132,4 @@ def _use(plan: PathPlan, arm: Arm, law: SmoothLaw, t: FloatArray, limits: JointL
             per.append(np.where(np.isfinite(bound), np.abs(value) / bound, 0.0))
     stacked = np.stack(per, axis=1)
     ratio = {name: np.asarray(stacked[:, q].max(axis=0)) for q, name in enumerate(values)}
-    return JerkUse(ratio=ratio), stacked
+    return JerkUse(ratio=ratio, path=jr), stacked
