@@ -24,7 +24,7 @@ from loopkin.robots import Arm, load_arm
 from loopkin.speedlaw import NodeLaw, SpeedLawInfeasible, cartesian, fastest, held_stretches, utilisation
 from loopkin.speedlaw.constraints import kinds, rows
 from loopkin.speedlaw.jerk import fastest_jerk
-from loopkin.speedlaw.jerk_check import jerk_use
+from loopkin.speedlaw.jerk_check import check_times, jerk_use
 from loopkin.speedlaw.joint_path import joint_path
 from loopkin.speedlaw.law import coefficients
 from loopkin.speedlaw.reachability import Inequalities, IntervalProblem, inequalities
@@ -457,3 +457,21 @@ def test_reachability_updates_match_a_fresh_solve(plan: LoopTrajectory, speed_ar
             fresh = IntervalProblem(ineq(np.arange(n))).solve(fix_lo, fix_hi)
             np.testing.assert_allclose(ours, fresh, rtol=0.0, atol=1e-12 * fresh.max())
         use[:, 2:] = False
+
+
+def test_jerk_check_reuses_the_path_for_a_slowed_law(plan: LoopTrajectory, panda: Arm,
+                                                     jerk_laws: dict[str, SmoothLaw]) -> None:  # fmt: skip
+    """The final check's shortcut: the law slowed uniformly (x, x′ × 0.9) reaches the first check's arc lengths at
+    its own check times, so that check's joint path is reused (the same object) and gives the ratios (value /
+    limit) a fresh check gives within 1e-9 of the limit (a joint at rest shows round-off, 1e-16, either way); a
+    check at other times is solved anew."""
+    law = jerk_laws["corner"]
+    first = jerk_use(plan, panda, law, check_times(law))
+    slow = dataclasses.replace(law, x=law.x * 0.9, d=law.d * 0.9, scale=law.scale * 0.9)
+    reused = jerk_use(plan, panda, slow, check_times(slow), path=first.path)
+    fresh = jerk_use(plan, panda, slow, check_times(slow))
+    assert reused.path is first.path and fresh.path is not first.path
+    for q in fresh.ratio:
+        np.testing.assert_allclose(reused.ratio[q], fresh.ratio[q], rtol=0.0, atol=1e-9)
+    other = jerk_use(plan, panda, law, law.times_uniform(1e-3), path=first.path)
+    assert other.path is not first.path
