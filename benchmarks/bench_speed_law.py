@@ -10,7 +10,8 @@ dynamics), solved on 3000 gridpoints (``ParametrizeConstAccel``). Reported side 
 - the worst limit use at a 10× finer check (0.1 ms uniform in time) — loopkin's law composed with the plan and
   solved like ``solve`` (:func:`loopkin.speedlaw.utilisation`), TOPP-RA's trajectory through ``pin.rnea`` on its
   own spline — as (peak / limit − 1): positive means exceeded;
-- the compute time [s] of each (loopkin: IK of the joint path included; TOPP-RA: spline, constraints, solve);
+- the compute time [s] of each (loopkin: IK of the joint path included; TOPP-RA: spline, constraints, solve;
+  wall clock, best of the repeats) and their ratio;
 - loopkin's paper law (``fit``: fastest constant v) for reference;
 - ``--corner-speed 0.25 --corner-hold 0.02``: loopkin's cycle time and the tool speed's largest deviation from 0.25
   m/s on the held stretches;
@@ -146,6 +147,7 @@ def run(quick: bool) -> list[dict[str, Any]]:
             "toppra_excess_fine": toppra_use(traj, arm, FINE_DT),
             "fastest_compute_s": min(ours_time),
             "toppra_compute_s": min(theirs_time),
+            "compute_ratio": min(ours_time) / min(theirs_time),
             "paper_fit_s": paper.cycle_time,
             "binding": [f"{a.joint} {a.quantity}" for a in law.binding],
             "corner_s": corner.duration,
@@ -196,14 +198,16 @@ def jerk_table(rows: list[dict[str, Any]]) -> str:
 def table(rows: list[dict[str, Any]]) -> str:
     lines = [
         "| arm | paper law (fit) [s] | fastest [s] | TOPP-RA [s] | fastest / TOPP-RA | excess at 0.1 ms: fastest | "
-        "TOPP-RA | compute [s]: fastest | TOPP-RA | corner 0.25 m/s, hold 0.02 m [s] | held speed error [m/s] |",
-        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+        "TOPP-RA | compute [s]: fastest | TOPP-RA | compute: fastest / TOPP-RA | corner 0.25 m/s, hold 0.02 m [s] | "
+        "held speed error [m/s] |",
+        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
     ]
     for r in rows:
         lines.append(
             f"| {r['arm']} | {r['paper_fit_s']:.4f} | {r['fastest_s']:.5f} | {r['toppra_s']:.5f} | {r['ratio']:.4f} | "
             f"{r['fastest_excess_fine']:+.1e} | {r['toppra_excess_fine']:+.1e} | {r['fastest_compute_s']:.3f} | "
-            f"{r['toppra_compute_s']:.3f} | {r['corner_s']:.5f} | {r['corner_speed_error']:.1e} |"
+            f"{r['toppra_compute_s']:.3f} | {r['compute_ratio']:.2f} | {r['corner_s']:.5f} | "
+            f"{r['corner_speed_error']:.1e} |"
         )
     return "\n".join(lines)
 

@@ -8,7 +8,11 @@ Algorithm (second order: joint velocity, acceleration, effort, tool speed):
 3. reachability with both ends of each interval as constraints (:mod:`loopkin.speedlaw.reachability`);
 4. refinement: every constraint is evaluated at the interior points with the solved (x_i, u_i) — exact, since x is
    linear on the interval — and the worst violated point of each violated interval and kind becomes a constraint of
-   that interval; re-solve; repeat until no interior point exceeds a limit by more than :data:`TOLERANCE` relative.
+   that interval; where a row comes within :data:`NEAR` of its bound, the peak of the parabola through the worst
+   point and its neighbours is probed on the true functions (new IK points; a peak probed a second time gets
+   :data:`BURST` more points towards its nearest point at once); re-solve (only the intervals whose rows changed
+   are rebuilt, :class:`~loopkin.speedlaw.reachability.IntervalProblem`); repeat until no interior point exceeds
+   a limit by more than :data:`TOLERANCE` relative.
 
 Corner speed: at a loop corner M (passed twice), ``corner_speed`` V fixes x = V² at both passages; ``corner_hold``
 D fixes it over the last D metres of the leg into M and the first D metres of the leg out of it (u = 0 there, so
