@@ -23,7 +23,6 @@ tests/test_speed_law.py solves the same rows with HiGHS (maximise Σ x) and comp
 
 from __future__ import annotations
 
-import itertools
 from dataclasses import dataclass
 from typing import Any
 
@@ -142,14 +141,10 @@ def eliminate(rows: Inequalities) -> Elimination:
     return Elimination(upper=np.where(broken, -np.inf, upper), lower=np.maximum(lower, 0.0), gp=gp, gn=gn, ap=ap)
 
 
-Columns = list[list[tuple[float, float, float]]]
-
-
-def envelope(E: FloatArray, F: FloatArray, H: FloatArray, reach: FloatArray, sign: float) -> Columns:
-    """Per row i, the columns (E, F, H) of E + F y + H y′ that can be the envelope — the min (``sign`` = −1) or the
-    max (+1) over the columns — for some y, y′ in [0, ``reach``_i]: a column whose best value over that box is
-    worse than another column's worst never is. Python lists of tuples, for the sequential passes; a larger
-    ``reach`` keeps more columns (a superset: the envelope is the same)."""
+def envelope(E: FloatArray, F: FloatArray, H: FloatArray, reach: FloatArray, sign: float) -> NDArray[np.bool_]:
+    """Per row i, the columns of E + F y + H y′ that can be the envelope — the min (``sign`` = −1) or the max
+    (+1) over the columns — for some y, y′ in [0, ``reach``_i]: a column whose best value over that box is worse
+    than another column's worst never is. A larger ``reach`` keeps more columns (a superset: the same envelope)."""
     r = np.where(np.isfinite(reach), reach, np.inf)[:, None]
     with np.errstate(invalid="ignore"):
         big = E + np.where(F > 0.0, F * r, 0.0) + np.where(H > 0.0, H * r, 0.0)
@@ -159,9 +154,33 @@ def envelope(E: FloatArray, F: FloatArray, H: FloatArray, reach: FloatArray, sig
         keep = np.isfinite(E) & (small <= np.min(big, axis=1, keepdims=True))
     else:
         keep = np.isfinite(E) & (big >= np.max(small, axis=1, keepdims=True))
-    start = np.concatenate([[0], np.cumsum(keep.sum(axis=1))]).tolist()
-    flat = list(zip(E[keep].tolist(), F[keep].tolist(), H[keep].tolist(), strict=True))
-    return [flat[a:b] for a, b in itertools.pairwise(start)]
+    return np.asarray(keep, dtype=bool)
+
+
+class Columns:
+    """Per interval, its envelope columns (E, F, H) as the span ``start[i]:stop[i]`` of flat Python lists, for
+    the sequential passes; :meth:`put` appends an interval's new columns (the old span is left unused)."""
+
+    def __init__(self, n: int) -> None:
+        self.E: list[float] = []
+        self.F: list[float] = []
+        self.H: list[float] = []
+        self.start: list[int] = [0] * n
+        self.stop: list[int] = [0] * n
+
+    def put(self, index: NDArray[np.intp], keep: NDArray[np.bool_], E: FloatArray, F: FloatArray,
+            H: FloatArray) -> None:  # fmt: skip
+        """Set the columns of the intervals ``index`` (K,) to those of ``E``, ``F``, ``H`` (K, C) where ``keep``."""
+        if index.size == len(self.start):
+            self.E, self.F, self.H = [], [], []
+        base = len(self.E)
+        self.E += E[keep].tolist()
+        self.F += F[keep].tolist()
+        self.H += H[keep].tolist()
+        stop = base + np.cumsum(keep.sum(axis=1))
+        start = np.concatenate([[base], stop[:-1]])
+        for i, lo, hi in zip(index.tolist(), start.tolist(), stop.tolist(), strict=True):
+            self.start[i], self.stop[i] = lo, hi
 
 
 def _pad(a: FloatArray, width: int, fill: float) -> FloatArray:
@@ -184,9 +203,7 @@ class IntervalProblem:
         self._dirty = np.ones(n, dtype=bool)
         self._last: tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray] | None = None
         # Per interval: the backward pass's upper and lower columns, the forward pass's, and the flat rows' bounds.
-        self._up: Columns = [[] for _ in range(n)]
-        self._low: Columns = [[] for _ in range(n)]
-        self._cand: Columns = [[] for _ in range(n)]
+        self._up, self._low, self._cand = Columns(n), Columns(n), Columns(n)
         self._gp0: list[float] = [0.0] * n
         self._gn0: list[float] = [0.0] * n
         self._fix: tuple[FloatArray, FloatArray] | None = None
@@ -246,13 +263,17 @@ class IntervalProblem:
         gn0 = np.min(np.where(flat, gn, np.inf), axis=1).tolist()  # needs gn ≥ −hi′
         upper_all = np.append(np.minimum(e.upper[1:], fix_hi[1:-1]), fix_hi[-1])
         reach = upper_all[index]
-        up_cols, low_cols = envelope(U, UF, UH, reach, -1.0), envelope(L, LF, LH, reach, 1.0)
+        self._up.put(index, envelope(U, UF, UH, reach, -1.0), U, UF, UH)
+        self._low.put(index, envelope(L, LF, LH, reach, 1.0), L, LF, LH)
         # The forward pass: x_i ∈ [0, hi_i] with hi_i ≤ min(upper_i, fix_hi_i), the rows that can attain
         # min_p (gp − ap x_i) there.
-        cand = envelope(np.where(np.isfinite(gp), gp, np.inf), -ap, np.zeros_like(ap),
-                        np.minimum(e.upper[index], fix_hi[index]), -1.0)  # fmt: skip
+        cE, zero, cap = (
+            np.where(np.isfinite(gp), gp, np.inf),
+            np.zeros_like(ap),
+            np.minimum(e.upper[index], fix_hi[index]),
+        )
+        self._cand.put(index, envelope(cE, -ap, zero, cap, -1.0), cE, -ap, zero)
         for j, i in enumerate(index.tolist()):
-            self._up[i], self._low[i], self._cand[i] = up_cols[j], low_cols[j], cand[j]
             self._gp0[i], self._gn0[i] = gp0[j], gn0[j]
 
     def _prepare(self, fix_lo: FloatArray, fix_hi: FloatArray) -> bool:
@@ -273,7 +294,9 @@ class IntervalProblem:
         lo: list[float] = [0.0] * (n + 1)
         hi: list[float] = [0.0] * (n + 1)
         lo[n], hi[n] = float(fix_lo[n]), float(fix_hi[n])
-        ups, lows, gp0, gn0 = self._up, self._low, self._gp0, self._gn0
+        gp0, gn0 = self._gp0, self._gn0
+        uE, uF, uH, us, ue = self._up.E, self._up.F, self._up.H, self._up.start, self._up.stop
+        lE, lF, lH, ls, le = self._low.E, self._low.F, self._low.H, self._low.start, self._low.stop
         upper_s, lower_s = e.upper.tolist(), e.lower.tolist()
         fl, fh = fix_lo.tolist(), fix_hi.tolist()
         lo_next, hi_next = lo[n], hi[n]
@@ -300,15 +323,15 @@ class IntervalProblem:
             upper, v = upper_s[i], fh[i]
             if v < upper:
                 upper = v
-            for a, b, c in ups[i]:
-                v = a + b * lo_next + c * hi_next
+            for k in range(us[i], ue[i]):
+                v = uE[k] + uF[k] * lo_next + uH[k] * hi_next
                 if v < upper:
                     upper = v
             lower, v = lower_s[i], fl[i]
             if v > lower:
                 lower = v
-            for a, b, c in lows[i]:
-                v = a + b * lo_next + c * hi_next
+            for k in range(ls[i], le[i]):
+                v = lE[k] + lF[k] * lo_next + lH[k] * hi_next
                 if v > lower:
                     lower = v
             if not lower <= upper:
@@ -328,7 +351,7 @@ class IntervalProblem:
         reuse = last is not None and np.array_equal(last[3], fix_lo) and np.array_equal(last[4], fix_hi)
         x: list[float] = [0.0] * (n + 1)
         x[0] = xi = float(lo[0])
-        cands = self._cand
+        cE, cF, cs, ce = self._cand.E, self._cand.F, self._cand.start, self._cand.stop
         lo_l, hi_l = lo.tolist(), hi.tolist()
         if last is not None and reuse:
             old_x = last[2].tolist()
@@ -349,8 +372,8 @@ class IntervalProblem:
                 i = j
                 continue
             reach = hi_l[i + 1]
-            for a, b, _ in cands[i]:
-                v = a + b * xi
+            for k in range(cs[i], ce[i]):
+                v = cE[k] + cF[k] * xi
                 if v < reach:
                     reach = v
             v = lo_l[i + 1]
