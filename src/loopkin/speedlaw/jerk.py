@@ -250,26 +250,7 @@ def fastest_jerk(
                      method="highs")  # fmt: skip
         if lp.status == 0:
             lp.x = lp.x * scale
-        if lp.status != 0:
-            import os
-
-            if os.environ.get("SL_DEBUG"):
-                print("LP", k, lp.status, lp.message)
-                zero = np.zeros(2 * m)
-                print(
-                    " nan A",
-                    np.isnan(A_ub.data).sum(),
-                    "nan b",
-                    np.isnan(b_ub).sum(),
-                    "min b",
-                    b_ub.min(),
-                    "bounds bad",
-                    [(i, b) for i, b in enumerate(bounds) if b[1] is not None and not b[1] >= 0][:5],
-                    "eq",
-                    np.abs(A_eq @ zero - b_eq).max(),
-                    "nan eq",
-                    np.isnan(A_eq.data).sum(),
-                )
+        if lp.status != 0:  # keep the last feasible iterate (the start is the feasible slow profile)
             break
         z = lp.x
         iterations += 1
