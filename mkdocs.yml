@@ -87,5 +87,5 @@ nav:
       - CLI notes: reference/cli-notes.md
       - HTTP API: reference/http.md
       - Python API: reference/python.md
-      - Files and exit codes: reference/files.md
+      - Files, limits and exit codes: reference/files.md
   - Performance: performance.md
