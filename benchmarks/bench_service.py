@@ -267,7 +267,7 @@ def _app_call(path: str, body: bytes) -> int:
         _APP.update(app=app, loop=asyncio.new_event_loop())
     app, loop = _APP["app"], _APP["loop"]
     length = str(len(body)).encode()
-    headers = [(b"host", b"bench"), (b"content-type", b"application/json"), (b"content-length", length)]
+    headers = [(b"host", b"127.0.0.1"), (b"content-type", b"application/json"), (b"content-length", length)]
     scope = {"type": "http", "asgi": {"version": "3.0"}, "http_version": "1.1", "method": "POST", "scheme": "http",
              "path": path, "raw_path": path.encode(), "query_string": b"", "root_path": "", "headers": headers,
              "client": ("127.0.0.1", 1), "server": ("127.0.0.1", 80)}  # fmt: skip

@@ -21,8 +21,17 @@ from loopkin.service.app import MAX_BODY_BYTES, MAX_SAMPLES, create_app
 
 @pytest.fixture(scope="module")
 def client() -> Iterator[TestClient]:
-    with TestClient(create_app()) as c:  # the context runs the lifespan: the arms are loaded
+    # the context runs the lifespan (the arms are loaded); 127.0.0.1: a Host the app answers to (not "testserver")
+    with TestClient(create_app(), base_url="http://127.0.0.1") as c:
         yield c
+
+
+def over_http(cli_json: str) -> Any:
+    """The CLI's JSON document of one arm as the service writes it: the same, but its URDF named by the file's name
+    (the service gives no server path unless asked: GET /health?verbose)."""
+    doc = json.loads(cli_json)
+    assert Path(doc["urdf"]).is_absolute()  # the CLI's is a path of this machine
+    return {**doc, "urdf": Path(doc["urdf"]).name}
 
 
 def test_health_names_version_and_loaded_arms(client: TestClient) -> None:
@@ -94,7 +103,7 @@ def test_solve_equals_the_cli_json(client: TestClient, capsys: pytest.CaptureFix
     code, out, _ = cli(capsys, "solve", "--json", "--arm", name)
     r = client.post("/solve", json={"arm": name})
     assert code == 0 and r.status_code == 200
-    assert r.json() == json.loads(out)  # the service's single-threaded RNEA gives the same numbers, bit for bit
+    assert r.json() == over_http(out)  # the service's single-threaded RNEA gives the same numbers, bit for bit
     doc = models.SolveResponse.model_validate(r.json())
     assert doc.passed and len(doc.checks) == 10 and doc.samples is None
 
@@ -105,7 +114,7 @@ def test_solve_with_options_equals_the_cli_json(client: TestClient, capsys: pyte
     body = {"arm": "anthropomorphic", "branch": "front_elbow_up", "base": [0.1, 0.12, 0.67, 0.7], "vmax": 0.2}
     r = client.post("/solve", json=body)
     assert code == 0, err
-    assert r.status_code == 200 and r.json() == json.loads(out)
+    assert r.status_code == 200 and r.json() == over_http(out)
 
 
 def test_solve_samples_are_the_joint_motion(client: TestClient, arms: dict[str, Any]) -> None:
@@ -342,7 +351,7 @@ def test_health_answers_while_a_solve_runs() -> None:
     import threading
     import time
 
-    with TestClient(create_app()) as c:
+    with TestClient(create_app(), base_url="http://127.0.0.1") as c:
         done = threading.Event()
 
         def slow() -> None:
@@ -397,7 +406,7 @@ def test_solve_any_arm_equals_the_cli_json(client: TestClient, capsys: pytest.Ca
     code, out, err = cli(capsys, "solve", "--json", "--arm", "ur5", "--dt", "0.004")
     r = client.post("/solve", json={"arm": "ur5", "dt": 0.004})
     assert code in (0, 1), err
-    assert r.status_code == 200 and r.json() == json.loads(out)
+    assert r.status_code == 200 and r.json() == over_http(out)
     models.SolveResponse.model_validate(r.json())
 
 
@@ -443,7 +452,7 @@ def test_arm_record_equals_the_cli(client: TestClient, capsys: pytest.CaptureFix
     assert code == 0, err
     records = {record["name"]: record for record in json.loads(out)}
     for name in ("scara", "panda"):
-        assert client.get(f"/arms/{name}").json() == records[name]
+        assert client.get(f"/arms/{name}").json() == {**records[name], "urdf": Path(records[name]["urdf"]).name}
 
 
 # Peaks of the paper's example on the anthropomorphic arm (read from its own solve) and the limit that each case sets
@@ -494,7 +503,7 @@ def test_body_limits_fail_a_passing_solve_as_the_cli_limits_file_does(
             assert err.split(" (options: ")[0].rstrip("\n") == one_line(f"loopkin solve: error: {e['message']}")
         else:
             assert r.status_code == 200 and code == 0, (r.text, err)
-            assert r.json() == json.loads(out) and r.json()["passed"]
+            assert r.json() == over_http(out) and r.json()["passed"]
             if key in ("velocity", "effort", "upper"):  # the quantities the solve JSON lists
                 listed = "position_upper" if key == "upper" else key
                 assert r.json()["limits"][listed][joint] == value
@@ -582,7 +591,7 @@ def test_hold_and_home_equal_the_cli_json(client: TestClient, capsys: pytest.Cap
     code, out, err = cli(capsys, "solve", "--json", "--arm", "xarm7", "--dt", "0.004", *argv)
     r = client.post("/solve", json={"arm": "xarm7", "dt": 0.004, **body})
     assert code in (0, 1), err
-    assert r.status_code == 200 and r.json() == json.loads(out)
+    assert r.status_code == 200 and r.json() == over_http(out)
     plain = client.post("/solve", json={"arm": "xarm7", "dt": 0.004}).json()
     assert r.json()["peaks"] != plain["peaks"]  # the options changed the motion
     if "hold" in body:

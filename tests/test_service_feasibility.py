@@ -23,7 +23,8 @@ from loopkin.service.app import create_app
 
 @pytest.fixture(scope="module")
 def client() -> Iterator[TestClient]:
-    with TestClient(create_app()) as c:  # the context runs the lifespan: the arms are loaded
+    # the context runs the lifespan (the arms are loaded); 127.0.0.1: a Host the app answers to (not "testserver")
+    with TestClient(create_app(), base_url="http://127.0.0.1") as c:
         yield c
 
 
@@ -163,7 +164,7 @@ def test_the_route_list_of_the_404_answer_is_every_route_served() -> None:
     app = create_app()
     served = {f"{method} {route.path}" for route in app.routes if isinstance(route, APIRoute)
               for method in route.methods}  # fmt: skip
-    documented = {"GET /docs", "GET /openapi.json"}  # FastAPI's own, not APIRoutes
+    documented = {"GET /docs", "GET /redoc", "GET /docs/assets/{name}", "GET /openapi.json"}  # not APIRoutes
     assert served == set(ROUTES) - documented and {"POST /fit", "POST /compare", "POST /place"} <= served
 
 

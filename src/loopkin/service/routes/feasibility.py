@@ -1,0 +1,85 @@
+"""Feasibility: ``POST /fit`` (how fast one arm can go), ``POST /compare`` (which corner strategy), ``POST /place``
+(where to put the work)."""
+
+from __future__ import annotations
+
+from collections.abc import Awaitable
+
+from fastapi.responses import Response
+
+from loopkin import api
+from loopkin.errors import InvalidInput
+from loopkin.service import models, responses
+from loopkin.service.engine import JSON, MAX_PLACE_EVALUATIONS, MAX_SAMPLES, dumps
+from loopkin.service.routes import Held, errors, room
+from loopkin.service.routes.motion import one_arm
+
+router = room()
+
+
+async def _fit_samples_named(work: Awaitable[bytes]) -> Response:
+    """The JSON ``work`` makes; the library's ``samples`` (of fit and compare) named as this API's ``fit_samples``
+    in an error."""
+    try:
+        return Response(await work, media_type=JSON)
+    except InvalidInput as error:
+        if error.parameter != "samples":
+            raise
+        raise type(error)("fit_samples", error.problem, error.valid) from None
+
+
+@router.post("/fit", response_model=responses.FitResponse, responses=errors())
+async def fit(body: models.FitBody, held: Held) -> Response:
+    """How fast one arm can go along the path: ``loopkin fit --json --arm NAME``. The fastest feasible loop
+    speed (closed form in v, refined between samples), the joint and limit that bind it, the utilisation of
+    every limit at that speed, the cycle time. A path no speed makes feasible is 200 with ``feasible: false``
+    and the reason; a path the arm cannot follow at all (out of reach, singular) is a 422."""
+    fit_request = body.solve_request()
+    if fit_request.arm == api.ALL_ARMS:
+        raise one_arm()
+
+    def work() -> bytes:
+        (result,) = api.fit(fit_request, samples=body.fit_samples, jerk_impulses=body.jerk_impulses,
+                            max_samples=MAX_SAMPLES, load=held.load)  # fmt: skip
+        return dumps(result.record())
+
+    return await _fit_samples_named(held.run(work))
+
+
+@router.post("/compare", response_model=responses.CompareResponse, responses=errors())
+async def compare(body: models.CompareBody, held: Held) -> Response:
+    """Which corner strategy: ``loopkin compare --json``. Each strategy (the paper's loop, the clothoid loop,
+    a blend, a stop) at its own fastest feasible speed and all at ``vmax``, on one arm or the paper's three:
+    cycle time, deviation from the corner, tool and joint acceleration and jerk, jumps, torque, energy; with
+    ``radii`` or ``radius_sweep``, the loop's fastest speed and cycle time against its radius."""
+    request = body.solve_request()
+    if "corners" in body.model_fields_set:  # the body's default is the paper's loop: refuse it only if sent
+        raise InvalidInput("corners", "compare plans every strategy itself", "strategies [S, …] instead")
+
+    def work() -> bytes:
+        result = api.compare(request, strategies=body.strategies, radii=body.radii, sweep=body.radius_sweep,
+                             samples=body.fit_samples, jerk_impulses=body.jerk_impulses,
+                             max_samples=MAX_SAMPLES, load=held.load)  # fmt: skip
+        return dumps(result.record())
+
+    return await _fit_samples_named(held.run(work))
+
+
+@router.post("/place", response_model=responses.PlaceResponse, responses=errors())
+async def place(body: models.PlaceBody, held: Held) -> Response:
+    """Where to put the work: ``loopkin place --json --arm NAME``. The base (x, y, z within ``reach`` of
+    ``base`` or the arm's default, yaw within ``yaw_range``) that maximises the fastest feasible speed (or the
+    smallest manipulability): a seeded differential evolution, then local searches; the best placements
+    re-fitted in full, the default base scored the same way, how many local searches agree. A search may plan
+    at most MAX_PLACE_EVALUATIONS fits: (maxiter + 1) × popsize × 4 + 240."""
+    request = body.solve_request()
+    if request.arm == api.ALL_ARMS:
+        raise one_arm()
+
+    def work() -> bytes:
+        (result,) = api.place(request, objective=body.objective, reach=body.reach, yaw_range=body.yaw_range,
+                              seed=body.seed, maxiter=body.maxiter, popsize=body.popsize,
+                              max_evaluations=MAX_PLACE_EVALUATIONS)  # fmt: skip
+        return dumps(result.record())
+
+    return Response(await held.run(work), media_type=JSON)
