@@ -7,13 +7,10 @@ from __future__ import annotations
 import json
 import math
 import os
-import queue
 import shlex
 import signal
 import socket
 import subprocess
-import sys
-import threading
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -22,138 +19,9 @@ from typing import Any
 import pytest
 
 from processes import children, gone, listening, port_free, sockets  # beside the tests (pytest puts tests/ on sys.path)
+from served import LOOPKIN, Server, http, raw, read_response
 
 pytestmark = pytest.mark.skipif(not Path("/proc/net/tcp").exists(), reason="needs Linux /proc for the sockets")
-
-LOOPKIN = str(Path(sys.executable).with_name("loopkin"))
-STARTUP_SECONDS = 90.0  # importing Pinocchio and FastAPI in each worker on a loaded 2-core machine
-
-
-class Server:
-    """A ``loopkin serve --port 0`` subprocess; its output lines are collected by a thread."""
-
-    def __init__(self, *args: str) -> None:
-        self.args = args
-        self.proc = subprocess.Popen([LOOPKIN, "serve", "--port", "0", *args], stdout=subprocess.PIPE,
-                                     stderr=subprocess.STDOUT, text=True)  # fmt: skip
-        self.lines: queue.Queue[str] = queue.Queue()
-        self.output: list[str] = []
-        threading.Thread(target=self._read, daemon=True).start()
-        self.port = self._wait_for_port()
-        self._wait_for_health()
-
-    def _read(self) -> None:
-        assert self.proc.stdout is not None
-        for line in self.proc.stdout:
-            self.output.append(line)
-            self.lines.put(line)
-
-    def _wait_for_port(self) -> int:
-        deadline = time.monotonic() + STARTUP_SECONDS
-        while time.monotonic() < deadline:
-            try:
-                line = self.lines.get(timeout=0.5)
-            except queue.Empty:
-                if self.proc.poll() is not None:
-                    break
-                continue
-            if "listening on http://127.0.0.1:" in line:
-                return int(line.split("http://127.0.0.1:")[1].split()[0])
-        raise AssertionError(f"no listening line: {''.join(self.output)}")
-
-    def _wait_for_health(self) -> None:
-        """Until every worker has answered /health (a worker still starting takes no connections)."""
-        count = int(self.args[self.args.index("--workers") + 1]) if "--workers" in self.args else 1
-        seen: set[int] = set()
-        deadline = time.monotonic() + STARTUP_SECONDS
-        while len(seen) < count:
-            try:
-                status, _, body, _ = http(self.port, "GET", "/health", timeout=2.0)
-                if status == 200:
-                    seen.add(json.loads(body)["pid"])
-            except OSError:
-                time.sleep(0.2)
-            if time.monotonic() > deadline:
-                raise AssertionError(f"workers {seen} of {count} answered: {''.join(self.output)}")
-
-    def stop(self, signum: int = signal.SIGTERM) -> None:
-        if self.proc.poll() is None:
-            self.proc.send_signal(signum)
-            try:
-                self.proc.wait(timeout=30)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
-
-
-def _read_response(sock: socket.socket) -> tuple[int, dict[str, str], bytes]:
-    """Status, headers and body of one HTTP/1.1 response (Content-Length or read to close)."""
-    data = b""
-    while b"\r\n\r\n" not in data:
-        chunk = sock.recv(65536)
-        if not chunk:
-            raise ConnectionError(f"closed before a response: {data!r}")
-        data += chunk
-    head, body = data.split(b"\r\n\r\n", 1)
-    status_line, *header_lines = head.decode("latin-1").split("\r\n")
-    headers = {k.strip().lower(): v.strip() for k, v in (h.split(":", 1) for h in header_lines)}
-    length = int(headers.get("content-length", -1))
-    chunked = headers.get("transfer-encoding") == "chunked"
-    received = bytearray(body)  # appended in place: a 20 MB body read without quadratic copying
-    while (length < 0 and not (chunked and received.endswith(b"0\r\n\r\n"))) or len(received) < length:
-        chunk = sock.recv(1 << 20)
-        if not chunk:
-            break
-        received += chunk
-    return int(status_line.split()[1]), headers, _dechunk(bytes(received)) if chunked else bytes(received)
-
-
-def _dechunk(data: bytes) -> bytes:
-    out, rest = b"", data
-    while rest:
-        size_line, rest = rest.split(b"\r\n", 1)
-        size = int(size_line, 16)
-        if size == 0:
-            break
-        out, rest = out + rest[:size], rest[size + 2 :]
-    return out
-
-
-def raw(port: int, request: bytes, *, stream: Iterator[bytes] | None = None,
-        timeout: float = 10.0) -> tuple[int, dict[str, str], bytes, float]:  # fmt: skip
-    """Send ``request`` bytes (then ``stream``'s chunks from a thread); return status, headers, body and the
-    seconds until the response was read."""
-    with socket.create_connection(("127.0.0.1", port), timeout=timeout) as sock:
-        start = time.perf_counter()
-        sock.sendall(request)
-        sender = None
-        if stream is not None:
-
-            def send_all() -> None:
-                try:
-                    for chunk in stream:
-                        sock.sendall(chunk)
-                except OSError:  # the server answered and closed: expected for a refused body
-                    pass
-
-            sender = threading.Thread(target=send_all, daemon=True)
-            sender.start()
-        status, headers, body = _read_response(sock)
-        elapsed = time.perf_counter() - start
-    if sender is not None:
-        sender.join(timeout=10)
-    return status, headers, body, elapsed
-
-
-def http(port: int, method: str, path: str, body: bytes | None = None, *, content_type: str | None = "application/json",
-         extra: str = "", timeout: float = 10.0) -> tuple[int, dict[str, str], bytes, float]:  # fmt: skip
-    lines = [f"{method} {path} HTTP/1.1", f"Host: 127.0.0.1:{port}", "Connection: close"]
-    if content_type:
-        lines.append(f"Content-Type: {content_type}")
-    if body is not None:
-        lines.append(f"Content-Length: {len(body)}")
-    head = ("\r\n".join(lines) + "\r\n" + extra + "\r\n").encode()
-    return raw(port, head + (body or b""), timeout=timeout)
 
 
 @pytest.fixture(scope="module")
@@ -357,8 +225,8 @@ def test_bad_request_battery_is_4xx_within_a_second(server: Server) -> None:
 def test_100_mb_bodies_get_413_within_a_second(server: Server) -> None:
     size = 100 * 1024 * 1024
     chunk = b" " * (1 << 20)
-    head = (f"POST /plan HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: {size}\r\n"
-            "\r\n").encode()  # fmt: skip
+    head = (f"POST /plan HTTP/1.1\r\nHost: 127.0.0.1:{server.port}\r\nContent-Type: application/json\r\n"
+            f"Content-Length: {size}\r\n\r\n").encode()  # fmt: skip
     status, _, body, elapsed = raw(server.port, head, stream=iter([chunk] * 100))
     assert status == 413 and json.loads(body)["error"]["parameter"] == "body" and elapsed < 1.0, elapsed
 
@@ -367,7 +235,8 @@ def test_100_mb_bodies_get_413_within_a_second(server: Server) -> None:
             yield f"{len(chunk):x}\r\n".encode() + chunk + b"\r\n"
         yield b"0\r\n\r\n"
 
-    head = b"POST /plan HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nTransfer-Encoding: chunked\r\n\r\n"
+    head = (f"POST /plan HTTP/1.1\r\nHost: 127.0.0.1:{server.port}\r\nContent-Type: application/json\r\n"
+            "Transfer-Encoding: chunked\r\n\r\n").encode()  # fmt: skip
     status, _, body, elapsed = raw(server.port, head, stream=chunked())
     assert status == 413 and elapsed < 1.0, elapsed
     assert http(server.port, "GET", "/health")[0] == 200
@@ -456,16 +325,17 @@ def _silent(port: int, give_up: float = 10.0) -> tuple[bytes, float]:
 
 def test_a_slow_body_is_cut_off_and_the_next_request_gets_its_own_clock(slow_server: Server) -> None:
     body = json.dumps({"vmax": 0.2}).encode()
-    head = (f"POST /plan HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: "
-            f"{len(body) + 100}\r\n\r\n").encode()  # fmt: skip
+    head = (f"POST /plan HTTP/1.1\r\nHost: 127.0.0.1:{slow_server.port}\r\nContent-Type: application/json\r\n"
+            f"Content-Length: {len(body) + 100}\r\n\r\n").encode()  # fmt: skip
     got, elapsed = _trickle(slow_server.port, head, b" ")
     assert TIMEOUT - 0.05 <= elapsed <= TIMEOUT + LATE, f"closed after {elapsed:.2f} s"
     error = _timeout_error(got)
     assert error["parameter"] == "body" and f"{TIMEOUT:g} s" in error["problem"], error
     # A keep-alive connection: the first request is answered, then the clock runs again for the next one (any byte
     # cancels uvicorn's own keep-alive timer, so a trickled second request would otherwise be held for ever).
-    first = b"GET /health HTTP/1.1\r\nHost: x\r\n\r\n"
-    got, elapsed = _trickle(slow_server.port, first, b"GET /health HTTP/1.1\r\nHost: x\r\n")
+    host = f"Host: 127.0.0.1:{slow_server.port}\r\n".encode()
+    first = b"GET /health HTTP/1.1\r\n" + host + b"\r\n"
+    got, elapsed = _trickle(slow_server.port, first, b"GET /health HTTP/1.1\r\n" + host)
     assert got.startswith(b"HTTP/1.1 200 ") and got.count(b"HTTP/1.1 ") == 2, got[:300]
     assert _timeout_error(got[got.index(b"HTTP/1.1 408 ") :])["parameter"] == "headers"
     assert TIMEOUT - 0.05 <= elapsed <= TIMEOUT + LATE, f"closed after {elapsed:.2f} s"
@@ -486,7 +356,7 @@ def test_many_slow_clients_do_not_hold_the_server() -> None:
         start = time.perf_counter()  # before the first connection: the server cuts none before start + MANY_TIMEOUT
         for _ in range(300):
             sock = socket.create_connection(("127.0.0.1", s.port), timeout=30)
-            sock.sendall(b"GET /health HTTP/1.1\r\nHost: x\r\n")
+            sock.sendall(f"GET /health HTTP/1.1\r\nHost: 127.0.0.1:{s.port}\r\n".encode())
             sock.setblocking(False)
             conns.append(sock)
         made = time.perf_counter()
@@ -543,8 +413,8 @@ def test_the_timeout_reaches_every_worker() -> None:
         conns = [socket.create_connection(("127.0.0.1", s.port), timeout=10) for _ in range(4)]
         pids = set()
         for sock in conns:
-            sock.sendall(b"GET /health HTTP/1.1\r\nHost: x\r\n\r\n")
-            status, _, body = _read_response(sock)
+            sock.sendall(f"GET /health?verbose HTTP/1.1\r\nHost: 127.0.0.1:{s.port}\r\n\r\n".encode())
+            status, _, body = read_response(sock)
             assert status == 200
             pids.add(json.loads(body)["pid"])
         assert len(pids) == 2, f"the 4 connections went to workers {pids}"
@@ -594,8 +464,8 @@ def test_a_client_that_never_reads_is_dropped_after_the_timeout(slow_server: Ser
     the kernel had passed on, short of the body), while /health answers on other connections to the same (only)
     worker. Without the write deadline uvicorn held the connection and ~20 MB for as long as the client waited."""
     port = slow_server.port
-    head = (f"POST /solve HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nAccept: {accept}\r\n"
-            f"Content-Length: {len(BIG_SOLVE)}\r\n\r\n").encode()  # fmt: skip
+    head = (f"POST /solve HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nContent-Type: application/json\r\n"
+            f"Accept: {accept}\r\nContent-Length: {len(BIG_SOLVE)}\r\n\r\n").encode()  # fmt: skip
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as sock:
         sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)  # the client's kernel takes little on its behalf
         sock.connect(("127.0.0.1", port))
@@ -649,7 +519,8 @@ def test_signals_stop_it_with_nothing_left(signum: int, count: int) -> None:
         pids = [s.proc.pid, *children(s.proc.pid)]
         assert {x for pid in pids for x in listening(pid)} == {("127.0.0.1", s.port)}
         s.proc.send_signal(signum)
-        s.proc.wait(timeout=30)
+        # one status however many workers: 130, as every interrupted loopkin command (with 2 workers it was 0)
+        assert s.proc.wait(timeout=30) == 130, "".join(s.output)
         assert all(gone(pid, timeout=10.0) for pid in pids), f"processes left: {pids}"
         assert port_free(s.port)
         with pytest.raises(ConnectionRefusedError):
@@ -670,11 +541,21 @@ def test_bad_options_are_one_line_and_status_2() -> None:
             assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and words in proc.stderr, proc.stderr
 
 
-def test_another_host_is_served_only_with_a_warning() -> None:
-    """192.0.2.1 (TEST-NET-1) is not an address of this machine: the warning comes first, then the bind fails, so
-    the test never listens beyond loopback."""
-    proc = subprocess.run([LOOPKIN, "serve", "--host", "192.0.2.1", "--port", "0"], capture_output=True, text=True,
-                          timeout=60, env={**os.environ})  # fmt: skip
-    lines = proc.stderr.splitlines()
-    assert len(lines) == 2 and "warning" in lines[0] and "no authentication" in lines[0], proc.stderr
-    assert proc.returncode == 2 and "cannot listen on 192.0.2.1" in lines[1]
+def test_another_host_needs_a_token_and_is_served_only_with_a_warning(tmp_path: Path) -> None:
+    """Beyond loopback a token is required: without one, ``serve`` refuses at once (one line, status 2, nothing
+    bound); with one, the warning comes first, then the bind fails (192.0.2.1, TEST-NET-1, is not an address of this
+    machine), so the test never listens beyond loopback."""
+    env = {k: v for k, v in os.environ.items() if k != "LOOPKIN_TOKEN"}
+    for host in ("192.0.2.1", "0.0.0.0", "::"):
+        proc = subprocess.run([LOOPKIN, "serve", "--host", host, "--port", "0"], capture_output=True, text=True,
+                              timeout=60, env=env)  # fmt: skip
+        assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr
+        assert "--token-file" in proc.stderr and "LOOPKIN_TOKEN" in proc.stderr and host in proc.stderr
+    token = tmp_path / "token"
+    token.write_text("0123456789abcdef0123456789abcdef\n")
+    for extra, variables in ((["--token-file", str(token)], {}), ([], {"LOOPKIN_TOKEN": "0123456789abcdef01"})):
+        proc = subprocess.run([LOOPKIN, "serve", "--host", "192.0.2.1", "--port", "0", *extra], capture_output=True,
+                              text=True, timeout=60, env={**env, **variables})  # fmt: skip
+        lines = proc.stderr.splitlines()
+        assert len(lines) == 2 and "warning" in lines[0] and "needs the token" in lines[0], proc.stderr
+        assert proc.returncode == 2 and "cannot listen on 192.0.2.1" in lines[1]

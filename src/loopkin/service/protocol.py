@@ -35,6 +35,7 @@ from typing import Any
 import orjson
 from uvicorn.protocols.http.httptools_impl import HttpToolsProtocol
 
+from loopkin.service import security
 from loopkin.service.run import DEFAULT_REQUEST_TIMEOUT
 
 #: Called when a connection closes, in a worker that the supervisor hands connections to
@@ -51,7 +52,7 @@ def timeout_response(seconds: float, *, headers_received: bool) -> bytes:
               "message": f"{part}: {problem}"}  # fmt: skip
     body = orjson.dumps({"error": fields})
     head = (b"HTTP/1.1 408 Request Timeout\r\ncontent-type: application/json\r\nconnection: close\r\n"
-            b"content-length: " + str(len(body)).encode() + b"\r\n\r\n")  # fmt: skip
+            + security.header_lines() + b"content-length: " + str(len(body)).encode() + b"\r\n\r\n")  # fmt: skip
     return head + body
 
 

@@ -1,14 +1,19 @@
 """Run the app under uvicorn: bind the socket first (so a busy port is a one-line error and port 0 works), then
 serve it from one process, or from ``workers`` processes to which the supervisor hands the connections
-(:mod:`loopkin.service.workers`). Stops on SIGINT or SIGTERM."""
+(:mod:`loopkin.service.workers`). Stops on SIGINT or SIGTERM, with one and with several workers alike: the
+connections drained, then :class:`KeyboardInterrupt` (``loopkin serve`` exits 130, as every interrupted command).
+
+A server that listens beyond loopback needs a token (:mod:`loopkin.service.security`); its settings (the Host names
+it answers to, the token, the CPU-time cap of one request) reach the workers in the environment."""
 
 from __future__ import annotations
 
 import ipaddress
 import math
+import os
 import socket
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 from loopkin.errors import InvalidInput
 
@@ -54,12 +59,19 @@ def bind(host: str, port: int) -> socket.socket:
 
 
 def serve(host: str = "127.0.0.1", port: int = 8000, workers: int = 1, *,
-          request_timeout: float = DEFAULT_REQUEST_TIMEOUT,
+          request_timeout: float = DEFAULT_REQUEST_TIMEOUT, token: str | None = None,
+          cpu_seconds: float | None = None, allow_hosts: Sequence[str] = (),
           announce: Callable[[str], None] | None = None) -> None:  # fmt: skip
-    """Serve the API on ``host``:``port`` with ``workers`` processes until SIGINT or SIGTERM. A client has
-    ``request_timeout`` seconds to send each whole request (:mod:`loopkin.service.protocol`). ``announce`` gets
-    one line with the address once the sockets are bound (default: stderr)."""
+    """Serve the API on ``host``:``port`` with ``workers`` processes until SIGINT or SIGTERM (then
+    :class:`KeyboardInterrupt`). A client has ``request_timeout`` seconds to send each whole request
+    (:mod:`loopkin.service.protocol`). ``token``: the bearer token every operation needs (required when ``host``
+    is not loopback). ``cpu_seconds``: the CPU time one request may use [s] (default
+    :data:`~loopkin.service.security.DEFAULT_CPU_SECONDS`). ``allow_hosts``: ``Host`` names answered besides the
+    loopback names and the bound address. ``announce`` gets one line with the address once the sockets are bound
+    (default: stderr)."""
     import uvicorn
+
+    from loopkin.service import security
 
     say = announce or (lambda line: print(line, file=sys.stderr, flush=True))
     if not 1 <= workers <= MAX_WORKERS:
@@ -67,11 +79,23 @@ def serve(host: str = "127.0.0.1", port: int = 8000, workers: int = 1, *,
     if not (math.isfinite(request_timeout) and 0 < request_timeout <= MAX_REQUEST_TIMEOUT):
         raise InvalidInput("request_timeout", f"{request_timeout:g} s",
                            f"a number of seconds > 0 and <= {MAX_REQUEST_TIMEOUT:g}")  # fmt: skip
+    cpu_seconds = security.check_cpu_seconds(security.DEFAULT_CPU_SECONDS if cpu_seconds is None else cpu_seconds)
+    for name in allow_hosts:
+        if not name or any(c.isspace() or c in "/,@" for c in name):
+            raise InvalidInput("allow_host", f"{name!r} is not a host name", "a name or name:port (no spaces)")
     if not is_loopback(host):
-        say(f"loopkin serve: warning: listening on {host}, reachable from other machines; the API has no "
-            "authentication")  # fmt: skip
+        if token is None:
+            raise InvalidInput("token_file", f"listening on {host}, reachable from other machines, needs a token",
+                               f"--token-file PATH or the environment variable {security.TOKEN_VARIABLE} "
+                               "(or --host 127.0.0.1)")  # fmt: skip
+        say(f"loopkin serve: warning: listening on {host}, reachable from other machines; every operation needs "
+            "the token")  # fmt: skip
     sock = bind(host, port)
     bound_host, bound_port = sock.getsockname()[:2]
+    settings = security.server_settings(bound_host, bound_port, token=token, cpu_seconds=cpu_seconds,
+                                        extra_hosts=allow_hosts)  # fmt: skip
+    previous = os.environ.get(security.SETTINGS_VARIABLE)
+    os.environ[security.SETTINGS_VARIABLE] = settings.to_environment()  # read by create_app, in each worker
     config = uvicorn.Config(APP, factory=True, host=bound_host, port=bound_port, workers=workers, http=PROTOCOL,
                             access_log=False, log_level="warning", timeout_graceful_shutdown=5)  # fmt: skip
     config.request_timeout = request_timeout  # type: ignore[attr-defined]  # read by the protocol, in each worker
@@ -82,8 +106,15 @@ def serve(host: str = "127.0.0.1", port: int = 8000, workers: int = 1, *,
         if workers > 1:  # the supervisor accepts and hands each connection to the least busy worker
             from loopkin.service.workers import Dispatcher
 
-            Dispatcher(config, sock).run()
+            dispatcher = Dispatcher(config, sock)
+            dispatcher.run()
+            if dispatcher.stopped_by is not None:  # as one worker does (uvicorn raises the signal again)
+                raise KeyboardInterrupt
         else:
             uvicorn.Server(config).run(sockets=[sock])
     finally:
         sock.close()
+        if previous is None:
+            os.environ.pop(security.SETTINGS_VARIABLE, None)
+        else:
+            os.environ[security.SETTINGS_VARIABLE] = previous

@@ -24,11 +24,12 @@ import os
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
-
-import orjson
-from starlette.types import ASGIApp, Message, Receive, Scope, Send
+from typing import TYPE_CHECKING
 
 from loopkin.errors import InvalidInput
+
+if TYPE_CHECKING:  # the CLI reads this module's defaults without the service extra installed
+    from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 #: The environment variable ``loopkin serve`` hands its settings to the workers in (JSON; see :class:`Settings`).
 SETTINGS_VARIABLE = "LOOPKIN_SERVICE_SETTINGS"
@@ -159,7 +160,7 @@ def error_body(kind: str, parameter: str | None, problem: str, expected: str) ->
     """The JSON of the API's ``{"error": {...}}`` answer."""
     message = f"{parameter}: {problem}" if parameter else problem
     fields = {"kind": kind, "parameter": parameter, "problem": problem, "expected": expected, "message": message}
-    return orjson.dumps({"error": fields})
+    return json.dumps({"error": fields}, ensure_ascii=False, separators=(",", ":")).encode()
 
 
 async def send_error(send: Send, status: int, body: bytes, headers: Iterable[tuple[bytes, bytes]] = ()) -> None:
@@ -185,6 +186,17 @@ def policy(path: str) -> str:
     return API_POLICY
 
 
+def headers(path: str) -> list[tuple[bytes, bytes]]:
+    """The headers :class:`SecurityHeaders` adds to the answer to ``path``."""
+    return [(b"x-content-type-options", b"nosniff"), (b"x-frame-options", b"DENY"),
+            (b"referrer-policy", b"no-referrer"), (b"content-security-policy", policy(path).encode())]  # fmt: skip
+
+
+def header_lines(path: str = "") -> bytes:
+    """:func:`headers` as raw HTTP/1.1 header lines (for an answer written to the socket directly: the 408)."""
+    return b"".join(key + b": " + value + b"\r\n" for key, value in headers(path))
+
+
 class SecurityHeaders:
     """Pure ASGI middleware: the headers of the module docstring added to every answer that does not set them."""
 
@@ -195,9 +207,7 @@ class SecurityHeaders:
         if scope["type"] != "http":
             await self.app(scope, receive, send)
             return
-        added = [(b"x-content-type-options", b"nosniff"), (b"x-frame-options", b"DENY"),
-                 (b"referrer-policy", b"no-referrer"),
-                 (b"content-security-policy", policy(scope.get("path", "")).encode())]  # fmt: skip
+        added = headers(str(scope.get("path", "")))
 
         async def with_headers(message: Message) -> None:
             if message["type"] == "http.response.start":

@@ -19,6 +19,7 @@ import asyncio
 import contextlib
 import logging
 import selectors
+import signal
 import socket
 import sys
 import threading
@@ -108,6 +109,7 @@ class Dispatcher(Multiprocess):
         listener.listen(config.backlog)
         self.pairs = [socket.socketpair(socket.AF_UNIX, socket.SOCK_STREAM) for _ in range(config.workers)]
         self.open = [0] * config.workers  # open connections per worker, as far as the supervisor knows
+        self.stopped_by: int | None = None  # the signal that stopped the server, if one did
 
     def _process(self, idx: int) -> Process:
         process = HandedProcess(self.config, [self.pairs[idx][1]])
@@ -164,6 +166,14 @@ class Dispatcher(Multiprocess):
             old.join()
             self.open[idx] = 0
             self.processes[idx] = self._process(idx)
+
+    def handle_int(self) -> None:
+        self.stopped_by = signal.SIGINT
+        super().handle_int()
+
+    def handle_term(self) -> None:
+        self.stopped_by = signal.SIGTERM
+        super().handle_term()
 
     def handle_ttin(self) -> None:
         logger.warning("SIGTTIN ignored: the number of workers is fixed when loopkin serve starts")
