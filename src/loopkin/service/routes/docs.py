@@ -8,6 +8,7 @@ so that the pages run under the Content-Security-Policy of :mod:`loopkin.service
 
 from __future__ import annotations
 
+import functools
 from importlib import resources
 from pathlib import Path
 
@@ -48,6 +49,9 @@ REDOC_PAGE = f"""<!DOCTYPE html>
 </body></html>
 """
 _PACKAGED = ("swagger-ui-bundle.js", "swagger-ui.css", "redoc.standalone.js")
+#: The one outside address in the packaged bundles: ReDoc's sidebar logo (its ``<img>`` hides itself when the image
+#: does not load). Served as an empty data URL, so that the page asks no other server.
+_REDOC_LOGO = b"https://cdn.redoc.ly/redoc/logo-mini.svg"
 _TYPES = {".js": "text/javascript; charset=utf-8", ".css": "text/css; charset=utf-8"}
 
 
@@ -73,7 +77,17 @@ async def asset(request: Request) -> Response:
     if name not in _PACKAGED:
         raise HTTPException(404)
     path = asset_folder() / name
+    if name == "redoc.standalone.js":
+        return Response(_redoc_bundle(), media_type=_TYPES[".js"], headers=cache)
     return FileResponse(path, media_type=_TYPES[path.suffix], headers=cache)
+
+
+@functools.cache
+def _redoc_bundle() -> bytes:
+    """ReDoc's standalone bundle without its outside address (:data:`_REDOC_LOGO`), read once."""
+    bundle = (asset_folder() / "redoc.standalone.js").read_bytes()
+    assert bundle.count(_REDOC_LOGO) == 1, "the pinned ReDoc bundle changed: check its outside addresses"
+    return bundle.replace(_REDOC_LOGO, b"data:,")
 
 
 async def openapi(request: Request) -> Response:
