@@ -8,8 +8,9 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
+from fastapi import Path as PathParameter
 from fastapi import Request
 from fastapi.responses import Response
 
@@ -23,6 +24,12 @@ router = room()
 _VERBOSE = [{"name": "verbose", "in": "query", "required": False, "schema": {"type": "string"},
              "description": "present (any value, or none): add the worker's pid and the server paths of the URDFs "
              "it loaded (no unit)"}]  # fmt: skip
+
+
+#: The path parameter of an arm: documented as one of the registry's names (an unknown one is a 422 UnknownArm
+#: listing them, in the library's words, not pydantic's).
+ArmName = Annotated[str, PathParameter(description="arm name, one of the registry (GET /arms; no unit)",
+                                       json_schema_extra={"enum": list(api.registry_names())})]  # fmt: skip
 
 
 def public_urdf(record: dict[str, Any]) -> dict[str, Any]:
@@ -56,14 +63,14 @@ def _public_record(name: str, load: api.ArmLoader) -> dict[str, Any]:
 
 
 @router.get("/arms/{name}", responses={200: {"description": "one arm of the registry"}, **errors()})
-async def arm(name: str, held: Held) -> Response:
+async def arm(name: ArmName, held: Held) -> Response:
     """Any arm of the registry (the paper's three and the example-robot-data arms: GET /arms/ur5). An arm not
     loaded yet is loaded in a worker thread (seconds for the meshes of the example-robot-data arms), once."""
     return Response(await held.cached(name, _public_record), media_type=JSON)
 
 
 @router.get("/arms/{name}/limits", response_model=responses.LimitsTable, responses=errors())
-async def limits(name: str, held: Held) -> Response:
+async def limits(name: ArmName, held: Held) -> Response:
     """The joint-limits table of one arm (``loopkin arms --limits NAME --json``): per joint the position range
     and the velocity, acceleration, jerk and effort bounds (null: none known) with their units, and where each
     quantity comes from (the URDF, the limits file loopkin ships for the arm)."""
