@@ -238,7 +238,7 @@ def test_a_request_over_the_cpu_cap_is_refused_and_the_worker_serves_on(server: 
     error = _error(answer)
     assert status == 422 and headers["content-type"] == "application/json", (status, answer[:300])
     assert error["kind"] == "CpuTimeExceeded" and error["parameter"] == "body", error
-    assert f"more than {CPU_LIMIT:g} s of CPU time" in error["problem"] and "--cpu-limit" in error["expected"]
+    assert f"more than {CPU_LIMIT:g} s of CPU time" in error["problem"] and "cpu_limit" in error["expected"]
     assert elapsed < 30.0, elapsed
     used = float(error["problem"].split("stopped after ")[1].split(" s")[0])
     assert CPU_LIMIT <= used <= CPU_LIMIT + 1.0, used  # stopped at its next Python step after the cap

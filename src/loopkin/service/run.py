@@ -85,9 +85,9 @@ def serve(host: str = "127.0.0.1", port: int = 8000, workers: int = 1, *,
             raise InvalidInput("allow_host", f"{name!r} is not a host name", "a name or name:port (no spaces)")
     if not is_loopback(host):
         if token is None:
-            raise InvalidInput("token_file", f"listening on {host}, reachable from other machines, needs a token",
-                               f"--token-file PATH or the environment variable {security.TOKEN_VARIABLE} "
-                               "(or --host 127.0.0.1)")  # fmt: skip
+            raise InvalidInput("host", f"{host} is reachable from other machines, and no token was given",
+                               f"a token (token_file, or the environment variable {security.TOKEN_VARIABLE}) or a "
+                               "loopback address such as 127.0.0.1", related=("token_file",))  # fmt: skip
         say(f"loopkin serve: warning: listening on {host}, reachable from other machines; every operation needs "
             "the token")  # fmt: skip
     sock = bind(host, port)

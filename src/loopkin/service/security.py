@@ -232,7 +232,7 @@ class HostAllowList:
         if host is not None and not self.settings.allows(host.decode("latin-1")):
             allowed = ", ".join(self.settings.hosts)
             body = error_body("HostNotAllowed", "Host", "this server does not answer to that Host header",
-                              f"one of: {allowed} (loopkin serve --allow-host NAME adds one)")  # fmt: skip
+                              f"one of: {allowed} (the server's allow_host setting adds one)")  # fmt: skip
             await send_error(send, 400, body, [(b"connection", b"close")])
             return
         await self.app(scope, receive, send)
