@@ -608,3 +608,43 @@ def test_hold_and_home_reach_the_rules_on_replay(client: TestClient, capsys: pyt
     e = r.json()["error"]
     assert r.status_code == 422 and code == 2 and e["parameter"] == "hold"
     assert f"--hold: {e['problem']}" in err
+
+
+def test_openapi_documents_every_error_status_as_json(client: TestClient) -> None:
+    """Every operation documents the errors the server can give it (400 malformed or foreign Host, 401 token, 408
+    request timeout, 413 too large; 422 where it takes input), each as a JSON ErrorResponse, /replay included (its
+    errors were documented as text/html); 200 is JSON, also CSV for /plan and /solve, and only HTML for /replay."""
+    spec = client.get("/openapi.json").json()
+    error = {"$ref": "#/components/schemas/ErrorResponse"}
+    assert len(spec["paths"]) == 10
+    for path, item in spec["paths"].items():
+        for method, operation in item.items():
+            answers = operation["responses"]
+            takes_input = method == "post" or "{name}" in path
+            assert set(answers) == {"200", "400", "401", "408", "413", *(["422"] if takes_input else [])}, path
+            for status, answer in answers.items():
+                if status != "200":
+                    assert answer["content"] == {"application/json": {"schema": error}}, (path, status, answer)
+                    assert answer["description"] and answer["description"] != "Validation Error", (path, status)
+            kinds = set(answers["200"]["content"])
+            expected = {"/replay": {"text/html"}, "/plan": {"application/json", "text/csv"},
+                        "/solve": {"application/json", "text/csv"}}.get(path, {"application/json"})  # fmt: skip
+            assert kinds == expected, (path, kinds)
+    assert "HTTPValidationError" not in spec["components"]["schemas"]  # FastAPI's own 422 body is never sent
+    # the answers say so too: a /replay error is JSON
+    r = client.post("/replay", json={"speed": -1})
+    assert r.status_code == 422 and r.headers["content-type"] == "application/json" and r.json()["error"]
+
+
+def test_the_route_table_is_read_from_the_app() -> None:
+    """The routes a 404 lists are the app's own, however they were added (nothing typed by hand to forget)."""
+    from fastapi.responses import PlainTextResponse
+
+    from loopkin.service.app import ROUTES
+    from loopkin.service.security import local_settings
+
+    app = create_app(settings=local_settings())
+    app.add_api_route("/extra", lambda: PlainTextResponse("x"), methods=["PUT"])
+    with TestClient(app, base_url="http://127.0.0.1") as c:
+        listed = c.get("/nope").json()["error"]["expected"].removeprefix("one of: ").split(", ")
+    assert listed == [*ROUTES, "PUT /extra"] and "POST /plan" in ROUTES and "GET /redoc" in ROUTES
