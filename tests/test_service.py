@@ -648,3 +648,10 @@ def test_the_route_table_is_read_from_the_app() -> None:
     with TestClient(app, base_url="http://127.0.0.1") as c:
         listed = c.get("/nope").json()["error"]["expected"].removeprefix("one of: ").split(", ")
     assert listed == [*ROUTES, "PUT /extra"] and "POST /plan" in ROUTES and "GET /redoc" in ROUTES
+
+
+def test_arm_documents_match_their_models(client: TestClient) -> None:
+    """GET /arms and GET /arms/{name} answer what their response models say (every field, nothing else)."""
+    for name, doc in client.get("/arms").json().items():
+        assert models.ArmRecord.model_validate(doc).name == name
+    assert models.ArmRecord.model_validate(client.get("/arms/panda").json()).urdf == "panda.urdf"

@@ -283,6 +283,8 @@ class ReplayBody(_ArmBody):
 
 # The response documents moved to loopkin.service.responses; re-exported here for existing imports.
 from loopkin.service.responses import (  # noqa: E402, F401
+    ArmLimits,
+    ArmRecord,
     Base,
     BindingRecord,
     CheckRecord,
@@ -293,6 +295,7 @@ from loopkin.service.responses import (  # noqa: E402, F401
     Geometry,
     Health,
     JointLimitsRow,
+    JointRecord,
     JointUnits,
     Lengths,
     Limits,

@@ -137,7 +137,10 @@ class SolveResponse(BaseModel):
 
     model_config = _DOC
     arm: str = Field(description="arm name (no unit)")
-    urdf: str = Field(description="URDF file the model was built from (no unit)")
+    urdf: str = Field(
+        description="the URDF file's name the model was built from (no unit; its server path only with "
+        "GET /health?verbose)"
+    )
     tool_frame: str = Field(description="tool frame name (no unit)")
     base: list[list[float]] = Field(description="4×4 world_from_base, row-major [m for the translation]")
     joints: list[str] = Field(description="joint names in q order (no unit)")
@@ -299,6 +302,47 @@ class LimitsTable(BaseModel):
     arm: str = Field(description="arm name (no unit)")
     joints: list[JointLimitsRow] = Field(description="one row per joint, in q order")
     sources: LimitSources
+
+
+class JointRecord(BaseModel):
+    model_config = _DOC
+    name: str = Field(description="joint name (no unit)")
+    kind: str = Field(description='"revolute" or "prismatic" (no unit)')
+    unit: str = Field(description='unit of its position: "rad" or "m" (no unit itself)')
+
+
+class ArmLimits(BaseModel):
+    model_config = _DOC
+    position_lower: list[float | None] = Field(description="(nq,) lower position limits [rad or m] (null: none)")
+    position_upper: list[float | None] = Field(description="(nq,) upper position limits [rad or m] (null: none)")
+    velocity: list[float | None] = Field(description="(nv,) velocity bounds ± [rad/s or m/s] (null: none)")
+    acceleration: list[float | None] = Field(description="(nv,) acceleration bounds ± [rad/s² or m/s²] (null: none)")
+    jerk: list[float | None] = Field(description="(nv,) jerk bounds ± [rad/s³ or m/s³] (null: none)")
+    effort: list[float | None] = Field(description="(nv,) effort bounds ± [N·m or N] (null: none)")
+
+
+class ArmRecord(BaseModel):
+    """One arm of the registry (``loopkin arms --json``, but ``urdf`` is the file's name only)."""
+
+    model_config = _DOC
+    name: str = Field(description="arm name (no unit)")
+    source: str = Field(description='where the arm comes from: "paper" or "example-robot-data" (no unit)')
+    dof: int = Field(description="degrees of freedom, nv (no unit: a count)")
+    nq: int = Field(description="configuration size (no unit: a count)")
+    ik: list[str] = Field(description='IK solvers it has: "analytic", "numerical" (no unit)')
+    default_orientation: str = Field(description='tool task by default: "fixed", "axis" or "free" (no unit)')
+    hold_order: list[str] = Field(description="joints held still first when the task has fewer rows (no unit)")
+    held: list[str] = Field(description="joints held by default (no unit)")
+    locked: dict[str, float] = Field(description="joints removed from the URDF model, joint → value [rad or m]")
+    limits_source: dict[str, str] = Field(description="quantity → where its limits come from (no unit)")
+    urdf: str = Field(description="the URDF file's name (no unit; its server path only with GET /health?verbose)")
+    joints: list[JointRecord] = Field(description="the joints in q order")
+    limits: ArmLimits
+    branches: list[str] = Field(description="IK branch names (no unit)")
+    default_branch: str = Field(description="the branch followed by default (no unit)")
+    tool_frame: str = Field(description="tool frame name (no unit)")
+    default_base: list[list[float]] = Field(description="4×4 world_from_base, row-major [m for the translation]")
+    placement: str = Field(description="why the default base sits where it does (no unit)")
 
 
 class Health(BaseModel):

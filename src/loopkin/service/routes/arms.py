@@ -49,8 +49,9 @@ async def health(request: Request, held: Held) -> Response:
     return Response(dumps(doc), media_type=JSON)
 
 
-@router.get("/arms", responses={200: {"description": "arm name → joints, limits, branches, tool frame, base"},
-                                **errors(PLAIN)})  # fmt: skip
+@router.get("/arms", response_model=dict[str, responses.ArmRecord],
+            responses={200: {"description": "arm name → joints, limits, branches, tool frame, base"},
+                       **errors(PLAIN)})  # fmt: skip
 async def arms(held: Held) -> Response:
     """What the registry knows about every arm: joints (kind, unit), limits (unknown: null), IK branches,
     tool frame, default base (4×4 world_from_base, row-major [m]); ``urdf``: the file's name."""
@@ -62,7 +63,8 @@ def _public_record(name: str, load: api.ArmLoader) -> dict[str, Any]:
     return public_urdf(api.arm_record(name, load))
 
 
-@router.get("/arms/{name}", responses={200: {"description": "one arm of the registry"}, **errors()})
+@router.get("/arms/{name}", response_model=responses.ArmRecord,
+            responses={200: {"description": "one arm of the registry"}, **errors()})  # fmt: skip
 async def arm(name: ArmName, held: Held) -> Response:
     """Any arm of the registry (the paper's three and the example-robot-data arms: GET /arms/ur5). An arm not
     loaded yet is loaded in a worker thread (seconds for the meshes of the example-robot-data arms), once."""
