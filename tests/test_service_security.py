@@ -110,6 +110,9 @@ def _answers(server: Server) -> Iterator[tuple[str, int, dict[str, str]]]:
     status, headers, _, _ = http(port, "POST", "/plan", b'{"dt": 0.01}', extra="Accept: text/csv\r\n")
     yield "csv", status, headers
     yield ("400 host", *_get(port, "/health", "evil.example")[:2])
+    status, headers, body, _ = raw(port, b"\x16\x03\x01\x02\x00\x01\x00\x01\xfc\x03\x03\r\n\r\n")  # TLS on plain HTTP
+    assert _error(body)["kind"] == "MalformedRequest" and headers["content-type"] == "application/json", body
+    yield "400 unparsable", status, headers
     head = (f"POST /plan HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nContent-Type: application/json\r\n"
             f"Content-Length: {1 << 20}\r\n\r\n").encode()  # fmt: skip
     status, headers, _, _ = raw(port, head)
@@ -145,7 +148,7 @@ def test_every_answer_has_nosniff_deny_and_a_csp(server: Server) -> None:
             assert directives["default-src"] == "'none'" and "script-src" not in directives, (what, policy)
     assert seen == {"health": 200, "plan": 200, "422": 422, "400 JSON": 400, "404": 404, "405": 405, "docs": 200,
                     "redoc": 200, "asset": 200, "openapi": 200, "replay": 200, "csv": 200, "400 host": 400,
-                    "413": 413, "408": 408}, seen  # fmt: skip
+                    "400 unparsable": 400, "413": 413, "408": 408}, seen  # fmt: skip
 
 
 # ----------------------------------------------------------------------------------------------------------------

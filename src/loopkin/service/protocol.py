@@ -161,4 +161,12 @@ class RequestDeadline:
 
 
 class HttpToolsWithDeadline(RequestDeadline, HttpToolsProtocol):
-    """uvicorn's httptools protocol (llhttp, C) with the request deadline."""
+    """uvicorn's httptools protocol (llhttp, C) with the request deadline, and its answer to a request it cannot
+    parse in the API's form: JSON ``{"error": {...}}`` with the security headers (uvicorn's is plain text)."""
+
+    def send_400_response(self, msg: str) -> None:
+        body = security.error_body("MalformedRequest", None, msg.rstrip("."), "an HTTP/1.1 request")
+        head = (b"HTTP/1.1 400 Bad Request\r\ncontent-type: application/json\r\nconnection: close\r\n"
+                + security.header_lines() + b"content-length: " + str(len(body)).encode() + b"\r\n\r\n")  # fmt: skip
+        self.transport.write(head + body)
+        self.transport.close()
