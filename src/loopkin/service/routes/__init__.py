@@ -32,8 +32,9 @@ def errors(statuses: tuple[int, ...] = WITH_INPUT) -> dict[int | str, dict[str, 
     return {status: {"model": ErrorResponse, "description": ERROR_WORDS[status]} for status in statuses}
 
 
-def engine(request: Request) -> Engine:
-    """The :class:`Engine` of the app answering ``request`` (a dependency of the handlers)."""
+async def engine(request: Request) -> Engine:
+    """The :class:`Engine` of the app answering ``request`` (a dependency of the handlers; async, so that FastAPI
+    does not hop to a worker thread to call it: that hop made a /plan 3x slower in-process)."""
     held: Engine = request.app.state.engine
     return held
 
