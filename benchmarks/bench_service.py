@@ -207,7 +207,7 @@ class Server:
         seen: set[int] = set()
         while len(seen) < workers:
             try:
-                with urllib.request.urlopen(f"http://127.0.0.1:{self.port}/health", timeout=2) as r:
+                with urllib.request.urlopen(f"http://127.0.0.1:{self.port}/health?verbose", timeout=2) as r:
                     seen.add(json.loads(r.read())["pid"])
             except OSError:
                 if time.monotonic() > deadline:
