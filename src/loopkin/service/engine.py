@@ -50,7 +50,7 @@ class CpuTimeExceeded(InvalidInput):
         problem = f"the request needed more than {limit:g} s of CPU time (stopped after {used:.2f} s)"
         valid = (
             "a request that needs less: fewer samples (a larger dt), arms, strategies, radii or fit_samples, "
-            "a smaller place search, or a server started with a larger --cpu-limit"
+            "a smaller place search, or a server started with a larger cpu_limit (loopkin serve --cpu-limit)"
         )
         super().__init__("body", problem, valid)
         self.limit = limit

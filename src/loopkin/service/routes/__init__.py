@@ -20,7 +20,7 @@ ERROR_WORDS = {
     408: "the request did not arrive whole within the server's --request-timeout",
     413: f"the body has more than {MAX_BODY_BYTES} bytes, or the request asks for more than {MAX_SAMPLES} samples",
     422: "bad input, a motion the arm cannot make, or work that needs more CPU time than the server allows "
-    "(--cpu-limit)",
+    "(loopkin serve --cpu-limit)",
 }
 #: The error statuses of a route without a body or parameters, and of one with them.
 PLAIN = (400, 401, 408, 413)
