@@ -82,6 +82,12 @@ def test_a_foreign_host_is_400_and_the_loopback_names_are_served(server: Server)
     assert status == 400 and _error(body)["kind"] == "HostNotAllowed" and elapsed < 1.0, (body, elapsed)
 
 
+def test_a_server_without_a_token_documents_none(server: Server) -> None:
+    spec = json.loads(http(server.port, "GET", "/openapi.json")[2])
+    assert "securitySchemes" not in spec["components"]
+    assert all("security" not in op for item in spec["paths"].values() for op in item.values())
+
+
 def test_no_header_is_reflected_into_a_redirect(server: Server) -> None:
     """The trailing-slash redirect reflected Host into ``Location``; there is no redirect now: /plan/ is a 404."""
     for method, path in (("GET", "/health/"), ("POST", "/plan/"), ("GET", "/arms/"), ("GET", "/docs/")):
@@ -205,6 +211,11 @@ def test_a_token_is_required_where_set_and_compared_exactly(guarded: Server) -> 
     # open without the token: liveness, and the documentation (trying an operation there needs the token)
     for path in ("/health", "/docs", "/redoc", "/openapi.json", "/docs/assets/swagger-init.js"):
         assert http(port, "GET", path)[0] == 200, path
+    # the OpenAPI document says so (Swagger UI's "Authorize"); the loopback server without a token says nothing
+    spec = json.loads(http(port, "GET", "/openapi.json")[2])
+    assert spec["components"]["securitySchemes"]["bearer"]["scheme"] == "bearer"
+    required = {path: op.get("security") for path, item in spec["paths"].items() for op in item.values()}
+    assert required.pop("/health") is None and all(s == [{"bearer": []}] for s in required.values()), required
     # the Host check comes first: a foreign Host is 400 even with the right token
     assert _get(port, "/health", "evil.example", good)[0] == 400
 

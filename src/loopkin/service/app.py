@@ -84,6 +84,8 @@ def create_app(engine: Engine | None = None, settings: security.Settings | None 
                   redirect_slashes=False)  # fmt: skip
     app.state.engine = engine
     app.state.settings = settings
+    if settings.token is not None:
+        _document_token(app)
     app.add_exception_handler(LoopkinError, handlers.loopkin_error)
     app.add_exception_handler(RequestValidationError, handlers.validation_error)
     app.add_exception_handler(StarletteHTTPException, handlers.http_error)
@@ -190,6 +192,27 @@ class HostRequired:
             await error_response(400, fields, headers={"connection": "close"})(scope, receive, send)
             return
         await self.app(scope, receive, send)
+
+
+def _document_token(app: FastAPI) -> None:
+    """The OpenAPI document of a server with a token: a bearer scheme every operation requires (Swagger UI then
+    offers "Authorize"; GET /health answers without it, as :class:`~loopkin.service.security.BearerToken` lets it)."""
+    made = app.openapi
+
+    def openapi() -> dict[str, Any]:
+        if app.openapi_schema is None:
+            doc = made()
+            doc.setdefault("components", {})["securitySchemes"] = {
+                "bearer": {"type": "http", "scheme": "bearer", "description": "the server's token (no unit)"}
+            }
+            for path, item in doc["paths"].items():
+                for operation in item.values():
+                    if path != "/health":
+                        operation["security"] = [{"bearer": []}]
+            app.openapi_schema = doc
+        return app.openapi_schema
+
+    app.openapi = openapi  # type: ignore[method-assign]
 
 
 #: Every route the app serves, ``"METHOD /path"`` (read from the app: :func:`loopkin.service.routes.route_names`).
