@@ -6,9 +6,9 @@ The handlers are thin: parse the body (:mod:`loopkin.service.models`), call the 
 :class:`~loopkin.service.engine.Engine`), and write the result with orjson. Arms are loaded once per worker
 process; Pinocchio runs on one thread inside a request (concurrency comes from requests and workers).
 
-Middleware, outermost first: :class:`~loopkin.service.security.SecurityHeaders` (nosniff, DENY, a CSP on every
-answer), :class:`HostRequired`, :class:`~loopkin.service.security.HostAllowList` (DNS rebinding),
-:class:`~loopkin.service.security.BearerToken`, :class:`BodyLimit`.
+Middleware, outermost first: :class:`~loopkin.service.security.Guard` (nosniff, DENY, a CSP on every answer; 400
+without a Host header or with one not allowed: DNS rebinding; 401 without the token, if the server has one), then
+:class:`BodyLimit`.
 """
 
 from __future__ import annotations
@@ -36,7 +36,7 @@ from loopkin.service.engine import (  # noqa: F401  (the names this module has a
     dumps,
 )
 from loopkin.service.engine import contiguous as _contiguous  # noqa: F401  (benchmarks/bench_service.py)
-from loopkin.service.handlers import error_response, route_names
+from loopkin.service.handlers import route_names
 from loopkin.service.routes import arms, docs, feasibility, motion
 
 DESCRIPTION = (
@@ -97,10 +97,7 @@ def create_app(engine: Engine | None = None, settings: security.Settings | None 
     app.add_route("/openapi.json", docs.openapi, methods=["GET"], include_in_schema=False)
     # Added innermost first: each add_middleware wraps the app built so far.
     app.add_middleware(BodyLimit, max_bytes=MAX_BODY_BYTES)
-    app.add_middleware(security.BearerToken, token=settings.token)
-    app.add_middleware(security.HostAllowList, settings=settings)
-    app.add_middleware(HostRequired)
-    app.add_middleware(security.SecurityHeaders)  # added last: runs first, so every answer gets its headers
+    app.add_middleware(security.Guard, settings=settings)  # added last: runs first, so every answer gets its headers
     return app
 
 
@@ -176,27 +173,9 @@ class BodyLimit:
         await send({"type": "http.response.body", "body": b"", "more_body": False})
 
 
-class HostRequired:
-    """Pure ASGI middleware: an HTTP/1.1 request without a ``Host`` header gets 400, as RFC 9112 §3.2 requires of
-    a server (uvicorn's h11 parser refused it itself; httptools passes it on)."""
-
-    def __init__(self, app: ASGIApp) -> None:
-        self.app = app
-
-    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
-        headers = scope.get("headers", ())
-        if scope["type"] == "http" and scope.get("http_version") == "1.1" and not any(k == b"host" for k, _ in headers):
-            problem = "an HTTP/1.1 request without a Host header"
-            fields = {"kind": "MalformedRequest", "parameter": "Host", "problem": problem,
-                      "expected": "a Host header (RFC 9112 §3.2)", "message": f"Host: {problem}"}  # fmt: skip
-            await error_response(400, fields, headers={"connection": "close"})(scope, receive, send)
-            return
-        await self.app(scope, receive, send)
-
-
 def _document_token(app: FastAPI) -> None:
     """The OpenAPI document of a server with a token: a bearer scheme every operation requires (Swagger UI then
-    offers "Authorize"; GET /health answers without it, as :class:`~loopkin.service.security.BearerToken` lets it)."""
+    offers "Authorize"; GET /health answers without it, as :class:`~loopkin.service.security.Guard` lets it)."""
     made = app.openapi
 
     def openapi() -> dict[str, Any]:

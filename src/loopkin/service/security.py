@@ -1,13 +1,15 @@
 """What makes the service safe to expose: the settings a server runs with, and pure ASGI middleware that applies
 them to every request before the app sees it.
 
-- :class:`SecurityHeaders` (outermost): ``X-Content-Type-Options: nosniff``, ``X-Frame-Options: DENY``,
+One middleware, :class:`Guard` (outermost), does it all:
+
+- every answer: ``X-Content-Type-Options: nosniff``, ``X-Frame-Options: DENY``,
   ``Referrer-Policy: no-referrer`` and a Content-Security-Policy on every answer, the errors of the other
   middleware included (the API's JSON: nothing may load; the documentation pages: their own scripts and styles,
   ``'self'`` only; the replay page: its inlined viewer, and nothing from the network).
-- :class:`HostAllowList`: a ``Host`` header that is not one of :attr:`Settings.hosts` gets 400 (DNS rebinding: a
+- a ``Host`` header that is not one of :attr:`Settings.hosts` gets 400 (DNS rebinding: a
   web page whose name points at 127.0.0.1 must not reach a loopback service).
-- :class:`BearerToken`: when the server has a token (``--token-file``, ``LOOPKIN_TOKEN``), every request but the
+- when the server has a token (``--token-file``, ``LOOPKIN_TOKEN``), every request but the
   documentation and a plain ``/health`` needs ``Authorization: Bearer TOKEN`` (compared in constant time), else
   401 with ``WWW-Authenticate: Bearer``.
 
@@ -170,13 +172,6 @@ async def send_error(send: Send, status: int, body: bytes, headers: Iterable[tup
     await send({"type": "http.response.body", "body": body, "more_body": False})
 
 
-def _header(scope: Scope, name: bytes) -> bytes | None:
-    for key, value in scope.get("headers", ()):
-        if key == name:
-            return bytes(value)
-    return None
-
-
 def policy(path: str) -> str:
     """The Content-Security-Policy of the answer to ``path``."""
     if path == "/replay":
@@ -187,7 +182,7 @@ def policy(path: str) -> str:
 
 
 def headers(path: str) -> list[tuple[bytes, bytes]]:
-    """The headers :class:`SecurityHeaders` adds to the answer to ``path``."""
+    """The headers :class:`Guard` adds to the answer to ``path``."""
     return [(b"x-content-type-options", b"nosniff"), (b"x-frame-options", b"DENY"),
             (b"referrer-policy", b"no-referrer"), (b"content-security-policy", policy(path).encode())]  # fmt: skip
 
@@ -197,54 +192,21 @@ def header_lines(path: str = "") -> bytes:
     return b"".join(key + b": " + value + b"\r\n" for key, value in headers(path))
 
 
-class SecurityHeaders:
-    """Pure ASGI middleware: the headers of the module docstring added to every answer that does not set them."""
-
-    def __init__(self, app: ASGIApp) -> None:
-        self.app = app
-
-    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
-        if scope["type"] != "http":
-            await self.app(scope, receive, send)
-            return
-        added = headers(str(scope.get("path", "")))
-
-        async def with_headers(message: Message) -> None:
-            if message["type"] == "http.response.start":
-                present = {key.lower() for key, _ in message.get("headers", ())}
-                message = {**message, "headers": [*message.get("headers", ()),
-                                                  *(h for h in added if h[0] not in present)]}  # fmt: skip
-            await send(message)
-
-        await self.app(scope, receive, with_headers)
+_HEADERS = {path_policy: [*headers("")[:3], (b"content-security-policy", path_policy.encode())]
+            for path_policy in (API_POLICY, DOCS_POLICY, REPLAY_POLICY)}  # fmt: skip
 
 
-class HostAllowList:
-    """Pure ASGI middleware: 400 for a request whose ``Host`` header ``settings`` does not allow (a missing one is
-    left to :class:`loopkin.service.app.HostRequired`)."""
+class Guard:
+    """Pure ASGI middleware, one layer for every request (each layer costs ~10 µs): the headers of the module
+    docstring added to every answer that does not set them; then 400 for an HTTP/1.1 request without a ``Host``
+    header (RFC 9112 §3.2: uvicorn's h11 parser refused it itself, httptools passes it on) or with one ``settings``
+    does not allow; then, when ``settings`` has a token, 401 for a request without ``Authorization: Bearer TOKEN``
+    (compared with :func:`hmac.compare_digest`), except on :data:`OPEN_PATHS` and a plain ``GET /health``."""
 
     def __init__(self, app: ASGIApp, settings: Settings) -> None:
         self.app = app
         self.settings = settings
-
-    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
-        host = _header(scope, b"host") if scope["type"] == "http" else None
-        if host is not None and not self.settings.allows(host.decode("latin-1")):
-            allowed = ", ".join(self.settings.hosts)
-            body = error_body("HostNotAllowed", "Host", "this server does not answer to that Host header",
-                              f"one of: {allowed} (the server's allow_host setting adds one)")  # fmt: skip
-            await send_error(send, 400, body, [(b"connection", b"close")])
-            return
-        await self.app(scope, receive, send)
-
-
-class BearerToken:
-    """Pure ASGI middleware: when ``token`` is set, 401 for a request without ``Authorization: Bearer TOKEN``
-    (compared with :func:`hmac.compare_digest`), except on :data:`OPEN_PATHS` and a plain ``GET /health``."""
-
-    def __init__(self, app: ASGIApp, token: str | None) -> None:
-        self.app = app
-        self.expected = None if token is None else f"Bearer {token}".encode()
+        self.expected = None if settings.token is None else f"Bearer {settings.token}".encode()
 
     def _open(self, scope: Scope) -> bool:
         path = str(scope.get("path", ""))
@@ -253,14 +215,43 @@ class BearerToken:
         return any(path == p or path.startswith(p + "/") for p in OPEN_PATHS)
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
-        if self.expected is None or scope["type"] != "http" or self._open(scope):
+        if scope["type"] != "http":
             await self.app(scope, receive, send)
             return
-        given = _header(scope, b"authorization") or b""
-        if hmac.compare_digest(given, self.expected):
-            await self.app(scope, receive, send)
+        added = _HEADERS[policy(str(scope.get("path", "")))]
+
+        async def with_headers(message: Message) -> None:
+            if message["type"] == "http.response.start":
+                present = {key.lower() for key, _ in message.get("headers", ())}
+                message = {
+                    **message,
+                    "headers": [*message.get("headers", ()), *(h for h in added if h[0] not in present)],
+                }
+            await send(message)
+
+        host = authorization = None
+        for key, value in scope.get("headers", ()):
+            if key == b"host":
+                host = bytes(value)
+            elif key == b"authorization":
+                authorization = bytes(value)
+        if host is None:
+            if scope.get("http_version") == "1.1":
+                problem = "an HTTP/1.1 request without a Host header"
+                body = error_body("MalformedRequest", "Host", problem, "a Host header (RFC 9112 §3.2)")
+                await send_error(with_headers, 400, body, [(b"connection", b"close")])
+                return
+        elif not self.settings.allows(host.decode("latin-1")):
+            allowed = ", ".join(self.settings.hosts)
+            body = error_body("HostNotAllowed", "Host", "this server does not answer to that Host header",
+                              f"one of: {allowed} (the server's allow_host setting adds one)")  # fmt: skip
+            await send_error(with_headers, 400, body, [(b"connection", b"close")])
             return
-        problem = "a wrong token" if given else "no token"
-        body = error_body("Unauthorized", "Authorization", problem,
-                          "the header Authorization: Bearer TOKEN with the server's token")  # fmt: skip
-        await send_error(send, 401, body, [(b"www-authenticate", b'Bearer realm="loopkin"')])
+        needed = self.expected is not None and not self._open(scope)
+        if needed and not hmac.compare_digest(authorization or b"", self.expected or b""):
+            problem = "a wrong token" if authorization else "no token"
+            body = error_body("Unauthorized", "Authorization", problem,
+                              "the header Authorization: Bearer TOKEN with the server's token")  # fmt: skip
+            await send_error(with_headers, 401, body, [(b"www-authenticate", b'Bearer realm="loopkin"')])
+            return
+        await self.app(scope, receive, with_headers)

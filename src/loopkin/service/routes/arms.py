@@ -39,9 +39,10 @@ def public_urdf(record: dict[str, Any]) -> dict[str, Any]:
 
 @router.get("/health", response_model=responses.Health, responses=errors(PLAIN),
             openapi_extra={"parameters": _VERBOSE})  # fmt: skip
-async def health(request: Request, held: Held) -> Response:
+async def health(request: Request) -> Response:
     """Liveness: version and the arms this worker has loaded. Never waits for CPU work. With ``?verbose``: the
     worker's pid and the server paths of the URDFs it loaded."""
+    held = request.app.state.engine  # not the Held dependency: the cheapest route stays cheap
     doc: dict[str, Any] = {"status": "ok", "version": __version__, "arms_loaded": sorted(held.arms)}
     if "verbose" in request.query_params:
         doc["pid"] = os.getpid()
