@@ -267,3 +267,21 @@ def test_a_request_over_the_cpu_cap_is_refused_and_the_worker_serves_on(server: 
     assert status == 422 and _error(answer)["kind"] == "CpuTimeExceeded", answer[:300]
     assert http(port, "POST", "/plan", b"{}")[0] == 200
     assert time.perf_counter() - start < 120.0
+
+
+def test_a_stop_never_lands_inside_an_import() -> None:
+    """At a 0.3 s cap the first /place searches were stopped while SciPy imported ``scipy.stats``: the half-made
+    module stayed in ``sys.modules`` and every later /place was a 500 (``NameError`` in ``scipy.ndimage``; seen as
+    422 422 500 500 …). The stop now waits for an import to finish: every answer is the documented 422."""
+    s = Server("--workers", "1", "--cpu-limit", "0.3", env={"LOOPKIN_TOKEN": ""})
+    try:
+        statuses = []
+        for _ in range(8):
+            status, _, answer, _ = http(s.port, "POST", "/place", b'{"arm": "anthropomorphic"}', timeout=120)
+            statuses.append(status)
+            assert status != 422 or _error(answer)["kind"] == "CpuTimeExceeded", answer[:300]
+        assert statuses == [422] * 8, statuses
+        assert http(s.port, "POST", "/solve", b'{"arm": "scara", "dt": 0.01}', timeout=120)[0] == 200
+        assert "Traceback" not in "".join(s.output), "".join(s.output)[-3000:]
+    finally:
+        s.stop()

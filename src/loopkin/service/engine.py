@@ -4,7 +4,8 @@ one request) and how answers are written (:func:`dumps`: orjson, numpy columns s
 The CPU-time cap: a request's work runs in one worker thread; every 50 ms the event loop reads that thread's CPU
 clock (``pthread_getcpuclockid``), and once it passes :attr:`Engine.cpu_seconds` it raises an exception in the
 thread (``PyThreadState_SetAsyncExc``), which stops the work at its next Python step (a single numpy, Pinocchio or
-SciPy call finishes first). The request is answered 422 :class:`CpuTimeExceeded`; the worker goes on serving.
+SciPy call finishes first; a module being imported is finished first too, since a half-made module would break every
+later request). The request is answered 422 :class:`CpuTimeExceeded`; the worker goes on serving.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import ctypes
+import sys
 import threading
 import time
 from collections.abc import Callable
@@ -97,9 +99,20 @@ class _Watch:
                 self.last = time.clock_gettime(self.clock) - self.started
         return self.last
 
+    def importing(self) -> bool:
+        """Whether the thread is importing a module now (a stop there would leave a half-made module in
+        ``sys.modules``, and every later request that imports it would fail: seen with ``scipy.stats``)."""
+        frame = sys._current_frames().get(self.ident) if self.ident is not None else None
+        while frame is not None:
+            if frame.f_code.co_filename.startswith("<frozen importlib"):
+                return True
+            frame = frame.f_back
+        return False
+
     def stop(self) -> None:
+        """Raise :class:`_Stop` in the thread, unless it is importing (then the next poll tries again)."""
         with self.lock:
-            if self.ident is not None and not self.stopped:
+            if self.ident is not None and not self.stopped and not self.importing():
                 self.stopped = True
                 ctypes.pythonapi.PyThreadState_SetAsyncExc(ctypes.c_ulong(self.ident), ctypes.py_object(_Stop))
 
@@ -164,16 +177,23 @@ class Engine:
             nonlocal timer
             if watch.running and watch.used() > self.cpu_seconds:
                 watch.stop()
-            else:
+            if not watch.stopped:
                 timer = loop.call_later(CPU_POLL_SECONDS, police)
 
         timer = loop.call_later(CPU_POLL_SECONDS, police)
         try:
-            return await anyio.to_thread.run_sync(watched, limiter=self.limiter)
-        except _Stop:
-            raise CpuTimeExceeded(self.cpu_seconds, watch.used()) from None
+            result = await anyio.to_thread.run_sync(watched, limiter=self.limiter)
+        except BaseException:
+            # Whatever the stop turned into where it landed (a library may catch it and raise its own error, or
+            # swallow it and return what it had): the request ran out of CPU time.
+            if watch.stopped:
+                raise CpuTimeExceeded(self.cpu_seconds, watch.used()) from None
+            raise
         finally:
             timer.cancel()
+        if watch.stopped:
+            raise CpuTimeExceeded(self.cpu_seconds, watch.used())
+        return result
 
 
 def dumps(document: Any) -> bytes:
