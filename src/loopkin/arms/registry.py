@@ -5,16 +5,17 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
+from types import MappingProxyType
 
 import numpy as np
 import pinocchio as pin
 
 from loopkin.arms import erd
-from loopkin.arms.base import WORLD_GRAVITY, Arm, ArmSpec, _check_base, aimed_base
-from loopkin.arms.paper import ARM_NAMES, _parsed, _spec
-from loopkin.arms.urdf import UnknownJoint, frame_id, parse_urdf
+from loopkin.arms.base import Arm, ArmSpec, aimed_base, build_arm, frame_id
+from loopkin.arms.paper import ARM_NAMES, paper_models, paper_spec
+from loopkin.arms.urdf import UnknownJoint, parse_urdf
 from loopkin.errors import InvalidInput, UnknownArm
 from loopkin.limits import LimitsTable
 
@@ -28,47 +29,63 @@ def arm_spec(name: str) -> ArmSpec:
         return erd.erd_spec(name)
     if name not in ARM_NAMES:
         raise UnknownArm("arm", str(name), ALL_ARM_NAMES)
-    return _spec(name)
+    return paper_spec(name)
+
+
+#: How each source's arms are parsed: ``ArmSpec.source`` → (spec → (model, visual geometry)), cached, read-only.
+MODEL_SOURCES: Mapping[str, Callable[[ArmSpec], tuple[pin.Model, pin.GeometryModel]]] = MappingProxyType({
+    "paper": lambda spec: paper_models(spec.name),
+    "example-robot-data": lambda spec: erd.erd_models(spec.name),
+    "urdf": lambda spec: parse_urdf(str(spec.urdf_path), spec.package_dirs, tuple(spec.locked.items())),
+})  # fmt: skip
 
 
 def parsed_models(spec: ArmSpec) -> tuple[pin.Model, pin.GeometryModel]:
-    """The parsed (cached, read-only) model and visual geometry of ``spec``'s arm."""
-    if spec.source == "paper":
-        return _parsed(spec.name)
-    if spec.source == "example-robot-data":
-        return erd.erd_models(spec.name)
-    return parse_urdf(str(spec.urdf_path), spec.package_dirs, tuple(spec.locked.items()))
+    """The parsed (cached, read-only) model and visual geometry of ``spec``'s arm (:data:`MODEL_SOURCES`)."""
+    return MODEL_SOURCES[spec.source](spec)
 
 
 def load_arm(name: str, base: pin.SE3 | None = None, *, limits: Path | str | LimitsTable | None = None) -> Arm:
-    """Load arm ``name`` mounted on ``base`` (world_from_base; default: the arm's ``default_base``), with the
-    limits of an extra limits file ``limits`` (TOML, :mod:`loopkin.limits`, or a table already read) merged over
-    its own.
+    """Load an arm of the registry, mounted on its default base or on ``base``.
 
     The URDF is parsed once per process; every call returns fresh copies of the models, safe to modify.
-    Raises :class:`UnknownArm` for a bad name and :class:`UnknownFrame` if the URDF lacks the tool frame.
+
+    Parameters
+    ----------
+    name : str
+        A registry name: ``anthropomorphic``, ``scara``, ``cartesian`` (the paper's), ``ur3``, ``ur5``, ``ur10``,
+        ``panda``, ``xarm7``, ``kinova``, ``z1`` (``loopkin arms`` lists them).
+    base : pinocchio.SE3, optional
+        world_from_base placement [m, rad]; default the arm's ``default_base`` (the corner in its workspace).
+    limits : path, str or LimitsTable, optional
+        An extra limits file (TOML, see :mod:`loopkin.limits`) or a table already read, merged over the arm's own
+        limits per joint and quantity.
+
+    Returns
+    -------
+    Arm
+        The Pinocchio model and data, tool frame, base, limits and IK solvers of the arm.
+
+    Raises
+    ------
+    UnknownArm
+        For a name not in the registry (the message lists the names).
+    UnknownFrame
+        If the URDF lacks the tool frame.
+
+    Examples
+    --------
+    >>> from loopkin.robots import load_arm
+    >>> scara = load_arm("scara")
+    >>> scara.model.nq, scara.spec.default_orientation
+    (3, 'free')
     """
     return arm_from_spec(arm_spec(name), base, limits=limits)
 
 
 def arm_from_spec(spec: ArmSpec, base: pin.SE3 | None = None, *, limits: Path | str | LimitsTable | None = None) -> Arm:
     """:func:`load_arm` for any registry entry (the paper's arms, example-robot-data, your own URDF)."""
-    placed = _check_base(spec.default_base if base is None else base)
-    parsed_model, parsed_visual = parsed_models(spec)
-    model = pin.Model(parsed_model)
-    gravity_base = placed.rotation.T @ WORLD_GRAVITY
-    model.gravity = pin.Motion(gravity_base, np.zeros(3))
-    arm = Arm(
-        spec=spec,
-        model=model,
-        visual_model=pin.GeometryModel(parsed_visual),
-        tool_frame_id=frame_id(model, spec.tool_frame),
-        base=placed,
-        extra_limits=limits if limits is None or isinstance(limits, LimitsTable) else Path(limits),
-    )
-    if limits is not None:
-        _ = arm.limits  # read the file now: a bad file is an error of load_arm, not of a later stage
-    return arm
+    return build_arm(spec, parsed_models(spec), base, limits=limits)
 
 
 def with_home(
@@ -118,10 +135,9 @@ def with_home(
     order = held + tuple(n for n in spec.hold_order if n not in held)
     base, placement = aimed_base(model, frame_id(model, spec.tool_frame), q)
     branches, default_branch = spec.branches, spec.default_branch
-    if spec.analytic == "ur":
-        from loopkin.ik.ur import URGeometry, branch_of
-
-        default_branch = branch_of(URGeometry.from_model(model, spec.tool_frame), q)
+    if spec.branch_namer is not None:
+        named = spec.branch_namer(model, spec.tool_frame, tuple(float(v) for v in q))
+        default_branch = named[0]
         branches = (default_branch, *(b for b in spec.branches if b != default_branch))
     return dataclasses.replace(spec, neutral=tuple(float(v) for v in q), hold_order=order, held=held,
                                default_base=base, placement=placement + " (home set by home/hold)",

@@ -24,7 +24,7 @@ from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from loopkin import __version__
 from loopkin.errors import LoopkinError
-from loopkin.service import handlers, security
+from loopkin.service import export_route, handlers, security
 from loopkin.service.engine import (  # noqa: F401  (the names this module has always offered)
     CPU_THREADS,
     JSON,
@@ -91,6 +91,7 @@ def create_app(engine: Engine | None = None, settings: security.Settings | None 
     app.add_exception_handler(StarletteHTTPException, handlers.http_error)
     for room in (arms, motion, feasibility):  # added as they are (include_router would nest them out of app.routes)
         app.router.routes.extend(room.router.routes)
+    export_route.add_to(app)
     app.add_route("/docs", docs.swagger_page, methods=["GET"], include_in_schema=False)
     app.add_route("/redoc", docs.redoc_page, methods=["GET"], include_in_schema=False)
     app.add_route(docs.ASSETS + "/{name}", docs.asset, methods=["GET"], include_in_schema=False)

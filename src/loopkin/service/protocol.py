@@ -36,7 +36,7 @@ import orjson
 from uvicorn.protocols.http.httptools_impl import HttpToolsProtocol
 
 from loopkin.service import security
-from loopkin.service.run import DEFAULT_REQUEST_TIMEOUT
+from loopkin.service.defaults import DEFAULT_REQUEST_TIMEOUT
 
 #: Called when a connection closes, in a worker that the supervisor hands connections to
 #: (:mod:`loopkin.service.workers`: it counts each worker's open connections).

@@ -3,29 +3,15 @@
 
 from __future__ import annotations
 
-from collections.abc import Awaitable
-
 from fastapi.responses import Response
 
 from loopkin import api
-from loopkin.errors import InvalidInput
 from loopkin.service import models, responses
 from loopkin.service.engine import JSON, MAX_PLACE_EVALUATIONS, MAX_SAMPLES, dumps
 from loopkin.service.routes import Held, errors, room
 from loopkin.service.routes.motion import one_arm
 
 router = room()
-
-
-async def _fit_samples_named(work: Awaitable[bytes]) -> Response:
-    """The JSON ``work`` makes; the library's ``samples`` (of fit and compare) named as this API's ``fit_samples``
-    in an error."""
-    try:
-        return Response(await work, media_type=JSON)
-    except InvalidInput as error:
-        if error.parameter != "samples":
-            raise
-        raise type(error)("fit_samples", error.problem, error.valid) from None
 
 
 @router.post("/fit", response_model=responses.FitResponse, responses=errors())
@@ -43,7 +29,7 @@ async def fit(body: models.FitBody, held: Held) -> Response:
                             max_samples=MAX_SAMPLES, load=held.load)  # fmt: skip
         return dumps(result.record())
 
-    return await _fit_samples_named(held.run(work))
+    return Response(await held.run(work), media_type=JSON)
 
 
 @router.post("/compare", response_model=responses.CompareResponse, responses=errors())
@@ -53,16 +39,14 @@ async def compare(body: models.CompareBody, held: Held) -> Response:
     cycle time, deviation from the corner, tool and joint acceleration and jerk, jumps, torque, energy; with
     ``radii`` or ``radius_sweep``, the loop's fastest speed and cycle time against its radius."""
     request = body.solve_request()
-    if "corners" in body.model_fields_set:  # the body's default is the paper's loop: refuse it only if sent
-        raise InvalidInput("corners", "compare plans every strategy itself", "strategies [S, …] instead")
 
     def work() -> bytes:
         result = api.compare(request, strategies=body.strategies, radii=body.radii, sweep=body.radius_sweep,
-                             samples=body.fit_samples, jerk_impulses=body.jerk_impulses,
+                             fit_samples=body.fit_samples, jerk_impulses=body.jerk_impulses,
                              max_samples=MAX_SAMPLES, load=held.load)  # fmt: skip
         return dumps(result.record())
 
-    return await _fit_samples_named(held.run(work))
+    return Response(await held.run(work), media_type=JSON)
 
 
 @router.post("/place", response_model=responses.PlaceResponse, responses=errors())

@@ -10,7 +10,7 @@ from fastapi import Request
 from fastapi.responses import Response, StreamingResponse
 
 from loopkin import api
-from loopkin.errors import InvalidInput, LoopkinError, UnknownArm
+from loopkin.errors import LoopkinError, UnknownArm
 from loopkin.service import models, responses
 from loopkin.service.engine import JSON, MAX_SAMPLES, contiguous, dumps
 from loopkin.service.routes import Held, errors, room
@@ -94,11 +94,6 @@ _PAGE: dict[int | str, dict[str, Any]] = {200: {"description": "the replay page"
 @router.post("/replay", response_class=Response, responses={**_PAGE, **errors()})
 async def replay(body: models.ReplayBody, held: Held) -> Response:
     """The self-contained replay page of ``loopkin replay --html`` (meshcat's viewer inlined; works offline)."""
-    try:
-        page = await held.run(api.replay_page, body.solve_request(), slowdown=body.speed,
-                              max_samples=MAX_SAMPLES, load=held.load, num_threads=1)  # fmt: skip
-    except InvalidInput as error:  # the library's parameter is slowdown; this API's field is speed
-        if error.parameter != "slowdown":
-            raise
-        raise InvalidInput("speed", error.problem, error.valid) from None
+    page = await held.run(api.replay_page, body.solve_request(), slowdown=body.slowdown, max_samples=MAX_SAMPLES,
+                          load=held.load, num_threads=1)  # fmt: skip
     return Response(page, media_type="text/html")  # text/html; charset=utf-8
