@@ -616,7 +616,7 @@ def test_openapi_documents_every_error_status_as_json(client: TestClient) -> Non
     errors were documented as text/html); 200 is JSON, also CSV for /plan and /solve, and only HTML for /replay."""
     spec = client.get("/openapi.json").json()
     error = {"$ref": "#/components/schemas/ErrorResponse"}
-    assert len(spec["paths"]) == 10
+    assert len(spec["paths"]) == 11
     for path, item in spec["paths"].items():
         for method, operation in item.items():
             answers = operation["responses"]
@@ -628,7 +628,8 @@ def test_openapi_documents_every_error_status_as_json(client: TestClient) -> Non
                     assert answer["description"] and answer["description"] != "Validation Error", (path, status)
             kinds = set(answers["200"]["content"])
             expected = {"/replay": {"text/html"}, "/plan": {"application/json", "text/csv"},
-                        "/solve": {"application/json", "text/csv"}}.get(path, {"application/json"})  # fmt: skip
+                        "/solve": {"application/json", "text/csv"},
+                        "/export": set(api.export_media_types().values())}.get(path, {"application/json"})  # fmt: skip
             assert kinds == expected, (path, kinds)
     assert "HTTPValidationError" not in spec["components"]["schemas"]  # FastAPI's own 422 body is never sent
     # the answers say so too: a /replay error is JSON

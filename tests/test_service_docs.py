@@ -80,7 +80,7 @@ def _check_traffic(tab: Watched, port: int) -> None:
 
 def test_swagger_ui_renders_every_operation_offline(server: Server) -> None:
     operations = _operations(server.port)
-    assert len(operations) == 10, operations
+    assert len(operations) == 11, operations
     with Watched(f"http://127.0.0.1:{server.port}/docs") as tab:
         script = """Array.from(document.querySelectorAll('.opblock')).map((b) => [
             b.querySelector('.opblock-summary-method')?.textContent.trim(),

@@ -54,11 +54,11 @@ def _run(server: Server, tmp_path: Path, *options: str) -> str:
 
 def test_schemathesis_finds_nothing_at_the_boundaries(server: Server, tmp_path: Path) -> None:
     output = _run(server, tmp_path, "--phases", "examples,coverage", "--include-path-regex", QUICK)
-    assert "7 selected / 10 total" in output and "Coverage" in output, output[-3000:]
+    assert "7 selected / 11 total" in output and "Coverage" in output, output[-3000:]
     assert server.proc.poll() is None
 
 
 def test_schemathesis_finds_nothing_fuzzing_every_operation(server: Server, tmp_path: Path) -> None:
     output = _run(server, tmp_path, "--phases", "examples,fuzzing,stateful", "--max-examples", "10")
-    assert "10 selected / 10 total" in output and "Fuzzing" in output, output[-3000:]
+    assert "11 selected / 11 total" in output and "Fuzzing" in output, output[-3000:]
     assert server.proc.poll() is None

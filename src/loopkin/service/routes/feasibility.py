@@ -25,7 +25,7 @@ async def fit(body: models.FitBody, held: Held) -> Response:
         raise one_arm()
 
     def work() -> bytes:
-        (result,) = api.fit(fit_request, samples=body.fit_samples, jerk_impulses=body.jerk_impulses,
+        (result,) = api.fit(fit_request, fit_samples=body.fit_samples, jerk_impulses=body.jerk_impulses,
                             max_samples=MAX_SAMPLES, load=held.load)  # fmt: skip
         return dumps(result.record())
 
