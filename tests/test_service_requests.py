@@ -25,7 +25,7 @@ from loopkin.service.app import create_app
 
 @pytest.fixture(scope="module")
 def client() -> Iterator[TestClient]:
-    with TestClient(create_app()) as c:
+    with TestClient(create_app(), base_url="http://127.0.0.1") as c:  # a Host the app answers to
         yield c
 
 

@@ -41,7 +41,15 @@ def server() -> Iterator[Server]:
     s.stop()
 
 
+#: 413 is a refusal too: a body asking for more samples than the server's cap (``fit_samples`` over the schema's
+#: maximum) is answered 413 naming the field, as documented; schemathesis's default list of refusals leaves it out.
+CONFIG = """[checks.negative_data_rejection]
+expected-statuses = [400, 401, 403, 404, 405, 406, 409, 413, 415, 422, 428, 429]
+"""
+
+
 def _run(server: Server, tmp_path: Path, *options: str) -> str:
+    (tmp_path / "schemathesis.toml").write_text(CONFIG)
     command = [SCHEMATHESIS, "run", f"http://127.0.0.1:{server.port}/openapi.json", "--seed", str(SEED),
                "--workers", "1", "--no-color", "--exclude-checks", "positive_data_acceptance",
                "--request-timeout", "60", *options]  # fmt: skip
