@@ -24,10 +24,10 @@ from loopkin.robots import Arm, load_arm
 from loopkin.speedlaw import NodeLaw, SpeedLawInfeasible, cartesian, fastest, held_stretches, utilisation
 from loopkin.speedlaw.constraints import kinds, rows
 from loopkin.speedlaw.jerk import fastest_jerk
-from loopkin.speedlaw.jerk_check import jerk_use
+from loopkin.speedlaw.jerk_check import check_times, jerk_use
 from loopkin.speedlaw.joint_path import joint_path
 from loopkin.speedlaw.law import coefficients
-from loopkin.speedlaw.reachability import IntervalProblem, inequalities
+from loopkin.speedlaw.reachability import Inequalities, IntervalProblem, inequalities
 from loopkin.speedlaw.smooth import SmoothLaw
 from loopkin.speedlaw.timed import timed
 from loopkin.trajectory import LoopTrajectory, plan_loop
@@ -419,3 +419,59 @@ def test_solve_passes_every_check_on_the_jerk_law(plan: LoopTrajectory, panda: A
     assert tp.acceleration_jumps.size == 0
     solution = solve_arm(tp, tp.sample_uniform(1e-3), panda, validate=True, enforce_limits=True)
     assert solution.passed, [c.name for c in solution.checks if not c.passed]
+
+
+def test_reachability_updates_match_a_fresh_solve(plan: LoopTrajectory, speed_arms: dict[str, Arm]) -> None:
+    """The refinement's incremental path (rows of some intervals replaced, the per-interval columns rebuilt only
+    there, unchanged stretches of both passes copied from the last answer) gives the answer a fresh problem on the
+    same rows gives, to 1e-12 relative of max x; with a fixed stretch of nodes (a held corner speed) too."""
+    arm = speed_arms["ur5"]
+    n = 400
+    s = np.linspace(0.0, plan.length, n + 1)
+    piece = np.clip(np.searchsorted(plan.path.starts, 0.5 * (s[:-1] + s[1:]), side="right") - 1, 0, 4)
+    w = np.tile([0.0, 1.0, 0.5, 0.25, 0.75], (n, 1))
+    kind = kinds(arm.limits, None)
+    sigma = (s[:-1, None] + w * np.diff(s)[:, None]).ravel()
+    r = rows(joint_path(plan, arm, np.repeat(piece, w.shape[1]), sigma), arm.limits, kind)
+    shape = (n, w.shape[1], len(kind))
+    A, B, C = (m.reshape(shape) for m in (r.A, r.B, r.C))
+    use = np.zeros(shape, dtype=bool)
+    use[:, :2] = True  # both ends first, as the solver starts
+
+    def ineq(index: np.ndarray) -> Inequalities:
+        part = coefficients(np.diff(s), w[index], index)
+        return inequalities(part, A[index], B[index], C[index], kind.lo, kind.hi, use[index])
+
+    for fixed in (False, True):
+        fix_lo, fix_hi = np.zeros(n + 1), np.full(n + 1, np.inf)
+        fix_hi[[0, -1]] = 0.0
+        if fixed:
+            free = IntervalProblem(ineq(np.arange(n))).solve(fix_lo, fix_hi)
+            fix_lo[150:171] = fix_hi[150:171] = 0.5 * free[150:171].min()
+        problem = IntervalProblem(ineq(np.arange(n)))
+        problem.solve(fix_lo, fix_hi)
+        for index in (np.arange(3, n, 7), np.arange(200, 260), np.array([0, n - 1])):
+            use[index, 2:] = True
+            problem.update(index, ineq(index))
+            ours = problem.solve(fix_lo, fix_hi)
+            fresh = IntervalProblem(ineq(np.arange(n))).solve(fix_lo, fix_hi)
+            np.testing.assert_allclose(ours, fresh, rtol=0.0, atol=1e-12 * fresh.max())
+        use[:, 2:] = False
+
+
+def test_jerk_check_reuses_the_path_for_a_slowed_law(plan: LoopTrajectory, panda: Arm,
+                                                     jerk_laws: dict[str, SmoothLaw]) -> None:  # fmt: skip
+    """The final check's shortcut: the law slowed uniformly (x, x′ × 0.9) reaches the first check's arc lengths at
+    its own check times, so that check's joint path is reused (the same object) and gives the ratios (value /
+    limit) a fresh check gives within 1e-9 of the limit (a joint at rest shows round-off, 1e-16, either way); a
+    check at other times is solved anew."""
+    law = jerk_laws["corner"]
+    first = jerk_use(plan, panda, law, check_times(law))
+    slow = dataclasses.replace(law, x=law.x * 0.9, d=law.d * 0.9, scale=law.scale * 0.9)
+    reused = jerk_use(plan, panda, slow, check_times(slow), path=first.path)
+    fresh = jerk_use(plan, panda, slow, check_times(slow))
+    assert reused.path is first.path and fresh.path is not first.path
+    for q in fresh.ratio:
+        np.testing.assert_allclose(reused.ratio[q], fresh.ratio[q], rtol=0.0, atol=1e-9)
+    other = jerk_use(plan, panda, law, law.times_uniform(1e-3), path=first.path)
+    assert other.path is not first.path

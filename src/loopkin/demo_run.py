@@ -54,7 +54,7 @@ def feasibility_report(request: api.SolveRequest, result: api.SolveResult) -> Fe
     points = plan.waypoints
     delta = None if plan.geometry is None else plan.geometry.delta
     plans, missing = corner_plans(points, STRATEGIES, v_max=plan.v_max, delta=delta)
-    fits = api.fit(request, samples=DEMO_SAMPLES, arms=arms)  # the arms solved the plan already
+    fits = api.fit(request, fit_samples=DEMO_SAMPLES, arms=arms)  # the arms solved the plan already
     placements = [place(plan, arm.name, popsize=3, maxiter=4, starts=2, local_evaluations=30, samples=200)
                   for arm in arms]  # fmt: skip
     comparison = compare(plans, arms, points, common_speed=plan.v_max, samples=DEMO_SAMPLES, missing=missing)

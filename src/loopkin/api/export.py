@@ -20,6 +20,7 @@ from pathlib import Path
 from loopkin.api.arms import ArmLoader, default_loader
 from loopkin.api.requests import ALL_ARMS, SolveRequest
 from loopkin.api.solve import solve
+from loopkin.budget import Budget
 from loopkin.errors import InvalidInput, LoopkinError
 from loopkin.params import PARAMS
 
@@ -91,6 +92,7 @@ def export_to(
     overwrite: bool = False,
     load: ArmLoader = default_loader,
     max_samples: int | None = None,
+    budget: Budget | None = None,
 ) -> ExportResult:
     """Solve ``request`` (one arm, every check) and write it in ``format`` at ``path`` atomically.
 
@@ -111,8 +113,9 @@ def export_to(
         URScript's servoj ``lookahead_time`` [s] and ``gain`` (default 0.05 s and 500).
     overwrite : bool
         Replace an existing output (only one of the same kind).
-    load, max_samples
-        As for :func:`loopkin.api.solve`.
+    load, max_samples, budget
+        As for :func:`loopkin.api.solve` (the budget also bounds the CSV's resampling at ``rate``:
+        :meth:`loopkin.budget.Budget.check_rate`).
 
     Returns
     -------
@@ -131,7 +134,7 @@ def export_to(
     from loopkin.output.export import resample, same_solver
 
     check_export(request, format, rate=rate, start_time=start_time)
-    result = solve(request, load=load, max_samples=max_samples)
+    result = solve(request, load=load, max_samples=max_samples, budget=budget)
     plan, [solution] = result.trajectory, result.solutions
     arm = solution.arm
     if not solution.passed:
@@ -170,7 +173,7 @@ def export_to(
     from loopkin.output.export.rate_csv import rate_period, write_rate_csv
 
     assert rate is not None  # check_export: csv has a rate
-    resampled = resample(plan, solver, rate_period(rate))
+    resampled = resample(plan, solver, rate_period(rate), joints=int(arm.model.nv), budget=budget)
     written = write_rate_csv(path, resampled, overwrite=overwrite)
     return ExportResult(written, f"{len(resampled.motion)} samples at {rate:g} Hz written to {written}")
 
@@ -185,12 +188,13 @@ def export(
     gain: float | None = None,
     load: ArmLoader = default_loader,
     max_samples: int | None = None,
+    budget: Budget | None = None,
 ) -> ExportResult:
     """:func:`export_to` into a temporary folder, returned as bytes; nothing is left on disk.
 
     Parameters
     ----------
-    request, format, rate, start_time, lookahead_time, gain, load, max_samples
+    request, format, rate, start_time, lookahead_time, gain, load, max_samples, budget
         As for :func:`export_to`.
 
     Returns
@@ -216,7 +220,7 @@ def export(
     with tempfile.TemporaryDirectory(prefix="loopkin-export-") as folder:
         path = Path(folder) / name
         result = export_to(path, request, format, rate=rate, start_time=start_time, lookahead_time=lookahead_time,
-                           gain=gain, load=load, max_samples=max_samples)  # fmt: skip
+                           gain=gain, load=load, max_samples=max_samples, budget=budget)  # fmt: skip
         if path.is_dir():
             buffer = io.BytesIO()
             with zipfile.ZipFile(buffer, "w", compression=zipfile.ZIP_DEFLATED) as archive:

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from loopkin.budget import Budget, current
 from loopkin.errors import (
     InvalidInput,
     TooManySamples,
@@ -65,6 +66,7 @@ def fit(
     samples: int | None = None,
     load: ArmLoader = default_loader,
     arms: Sequence[Arm] | None = None,
+    budget: Budget | None = None,
 ) -> list[Fit]:
     """``loopkin fit``: the fastest feasible speed of every arm of ``request`` along its path (its ``vmax`` does
     not matter: the geometry does), with which joint and limit bind it (:func:`loopkin.feasibility.fit`).
@@ -81,6 +83,7 @@ def fit(
 
     grid = _fit_samples(fit_samples, samples, max_samples)
     arms = _request_arms(request, load) if arms is None else arms
+    current(budget).check_fit(grid, [int(arm.model.nv) for arm in arms])
     trajectory = request.path.trajectory()
     task: dict[str, Any] = {"ik": request.ik, "orientation": request.orientation_target()}
     for arm in arms:
@@ -130,6 +133,7 @@ def compare(
     samples: int | None = None,
     load: ArmLoader = default_loader,
     arms: Sequence[Arm] | None = None,
+    budget: Budget | None = None,
 ) -> CompareResult:
     """``loopkin compare``: the corner ``strategies`` (default all of :data:`loopkin.feasibility.STRATEGIES`)
     through the request's corner points (B, M, E or its waypoints), on every arm of the request, each at its own
@@ -167,6 +171,14 @@ def compare(
     plans, missing = corner_plans(points, chosen, v_max=path.vmax, delta=delta, radius=path.radius,
                                   tolerance=path.tolerance, clothoid_length=path.clothoid_length,
                                   jerk_max=path.jerk_max)  # fmt: skip
+    if not plans:  # nothing to compare: refuse with the planner's own words, as plan and solve do
+        from dataclasses import replace
+
+        replace(path, tolerance=None, clothoid_length=None, jerk_max=None).trajectory()
+        name, reason = next(iter(missing.items()))
+        raise InvalidInput("strategies", f"none can be planned through these points ({name}: {reason})",
+                           "strategies the points allow, or other points")  # fmt: skip
+    current(budget).check_fit(grid, [int(arm.model.nv) for arm in arms], fits=len(plans))
     task: dict[str, Any] = {"ik": request.ik, "orientation": request.orientation_target()}
     if plans:
         for arm in arms:

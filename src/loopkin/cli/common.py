@@ -67,6 +67,10 @@ FLAGS = {
     "hold": "--hold",
     "home": "--home",
     "radius_figure": "--radius-figure",
+    "figure": "--figure",
+    "workers": "--workers",
+    "step": "--step",
+    "scheduler": "--scheduler",
 }
 
 
@@ -175,6 +179,13 @@ def parse_number(text: str) -> float:
     return parse_float(text)
 
 
+def budget_from_args(args: argparse.Namespace) -> Any:
+    """The :class:`~loopkin.budget.Budget` of ``--max-memory`` (else ``LOOPKIN_MAX_MEMORY``, else the default)."""
+    from loopkin.budget import Budget
+
+    return Budget.resolve(getattr(args, "max_memory", None))
+
+
 def plan_options() -> Parser:
     """The options every command that plans a path shares (``parents=`` of each sub-parser), from the parameter
     table (:mod:`loopkin.params`)."""
@@ -199,6 +210,7 @@ def plan_options() -> Parser:
     length = poly.add_mutually_exclusive_group()
     PARAMS["clothoid_length"].add_to(length)
     PARAMS["jerk_max"].add_to(length)
+    PARAMS["max_memory"].add_to(options.add_argument_group("resources"))
     return options
 
 
@@ -292,7 +304,7 @@ def solve_all(args: argparse.Namespace, *, validate: bool = True, keep_going: bo
     """Plan, then solve every arm ``--arm`` names (one, or all) with the service layer's rules; ``--csv`` (where
     the command has it) holds one arm. ``keep_going``: an arm whose motion is infeasible goes into the result's
     ``failed`` instead of stopping the others."""
-    return api.solve(checked_request(args, validate=validate), keep_going=keep_going)
+    return api.solve(checked_request(args, validate=validate), keep_going=keep_going, budget=budget_from_args(args))
 
 
 def checked_request(args: argparse.Namespace, *, validate: bool = True) -> api.SolveRequest:

@@ -8,7 +8,16 @@ from pathlib import Path
 from typing import Any
 
 from loopkin import api
-from loopkin.cli.common import EXIT_FAILED, EXIT_OK, Parsers, checks_table, emit, plan_request, report_failures
+from loopkin.cli.common import (
+    EXIT_FAILED,
+    EXIT_OK,
+    Parsers,
+    budget_from_args,
+    checks_table,
+    emit,
+    plan_request,
+    report_failures,
+)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -16,7 +25,7 @@ def run(args: argparse.Namespace) -> int:
     from loopkin.output.demo import prepare_folder, write_demo
 
     request = api.SolveRequest(path=plan_request(args))
-    result = api.solve(request, keep_going=True)  # every arm
+    result = api.solve(request, keep_going=True, budget=budget_from_args(args))  # every arm
     if not result.solutions:  # nothing to show: the first arm's reason is the error
         raise result.failed[0]
     failures = [str(error) for error in result.failed]

@@ -28,6 +28,7 @@ from __future__ import annotations
 import math
 import re
 
+from loopkin.budget import DEFAULT_MAX_MEMORY, ENVIRONMENT, size_text
 from loopkin.inputs import MAX_MAGNITUDE
 from loopkin.paper import DEFAULT_DT, PAPER_B, PAPER_DELTA, PAPER_E, PAPER_M, PAPER_VMAX
 from loopkin.params.kinds import (
@@ -41,6 +42,7 @@ from loopkin.params.kinds import (
     Number,
     Pairs,
     Points,
+    Size,
     Texts,
     Whole,
     parse_float,
@@ -380,6 +382,15 @@ _ROWS = (
         1.0,
         metavar="K",
         json_aliases=("speed",),
+    ),
+    Param(
+        "max_memory",
+        Size(),
+        f"memory budget: refuse what would need more (e.g. 8G; default ${ENVIRONMENT} or "
+        f"{size_text(DEFAULT_MAX_MEMORY)}; CLI only, the service reads ${ENVIRONMENT})",
+        "a size in bytes, or with a unit K, M, G or T (powers of 1024), e.g. 4G",
+        "bytes",
+        metavar="SIZE",
     ),
 )
 PARAMS: dict[str, Param] = {p.name: p for p in _ROWS}

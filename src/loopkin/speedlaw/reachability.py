@@ -141,20 +141,10 @@ def eliminate(rows: Inequalities) -> Elimination:
     return Elimination(upper=np.where(broken, -np.inf, upper), lower=np.maximum(lower, 0.0), gp=gp, gn=gn, ap=ap)
 
 
-@dataclass(frozen=True)
-class Envelope:
-    """Per row i, the columns ``start[i]:start[i+1]`` of the flat lists ``E``, ``F``, ``H`` (see :func:`envelope`)."""
-
-    start: list[int]
-    E: list[float]
-    F: list[float]
-    H: list[float]
-
-
-def envelope(E: FloatArray, F: FloatArray, H: FloatArray, reach: FloatArray, sign: float) -> Envelope:
+def envelope(E: FloatArray, F: FloatArray, H: FloatArray, reach: FloatArray, sign: float) -> NDArray[np.bool_]:
     """Per row i, the columns of E + F y + H y′ that can be the envelope — the min (``sign`` = −1) or the max
     (+1) over the columns — for some y, y′ in [0, ``reach``_i]: a column whose best value over that box is worse
-    than another column's worst never is. Python lists, for the sequential passes."""
+    than another column's worst never is. A larger ``reach`` keeps more columns (a superset: the same envelope)."""
     r = np.where(np.isfinite(reach), reach, np.inf)[:, None]
     with np.errstate(invalid="ignore"):
         big = E + np.where(F > 0.0, F * r, 0.0) + np.where(H > 0.0, H * r, 0.0)
@@ -164,8 +154,33 @@ def envelope(E: FloatArray, F: FloatArray, H: FloatArray, reach: FloatArray, sig
         keep = np.isfinite(E) & (small <= np.min(big, axis=1, keepdims=True))
     else:
         keep = np.isfinite(E) & (big >= np.max(small, axis=1, keepdims=True))
-    start = np.concatenate([[0], np.cumsum(keep.sum(axis=1))]).tolist()
-    return Envelope(start=start, E=E[keep].tolist(), F=F[keep].tolist(), H=H[keep].tolist())
+    return np.asarray(keep, dtype=bool)
+
+
+class Columns:
+    """Per interval, its envelope columns (E, F, H) as the span ``start[i]:stop[i]`` of flat Python lists, for
+    the sequential passes; :meth:`put` appends an interval's new columns (the old span is left unused)."""
+
+    def __init__(self, n: int) -> None:
+        self.E: list[float] = []
+        self.F: list[float] = []
+        self.H: list[float] = []
+        self.start: list[int] = [0] * n
+        self.stop: list[int] = [0] * n
+
+    def put(self, index: NDArray[np.intp], keep: NDArray[np.bool_], E: FloatArray, F: FloatArray,
+            H: FloatArray) -> None:  # fmt: skip
+        """Set the columns of the intervals ``index`` (K,) to those of ``E``, ``F``, ``H`` (K, C) where ``keep``."""
+        if index.size == len(self.start):
+            self.E, self.F, self.H = [], [], []
+        base = len(self.E)
+        self.E += E[keep].tolist()
+        self.F += F[keep].tolist()
+        self.H += H[keep].tolist()
+        stop = base + np.cumsum(keep.sum(axis=1))
+        start = np.concatenate([[base], stop[:-1]])
+        for i, lo, hi in zip(index.tolist(), start.tolist(), stop.tolist(), strict=True):
+            self.start[i], self.stop[i] = lo, hi
 
 
 def _pad(a: FloatArray, width: int, fill: float) -> FloatArray:
@@ -173,14 +188,25 @@ def _pad(a: FloatArray, width: int, fill: float) -> FloatArray:
 
 
 class IntervalProblem:
-    """The eliminated rows of every interval, ready for :meth:`solve`; :meth:`update` replaces some intervals'."""
+    """The eliminated rows of every interval, ready for :meth:`solve`; :meth:`update` replaces some intervals'.
+
+    The sequential passes read per-interval Python lists (the envelope columns of :func:`envelope`), built once
+    and rebuilt by :meth:`update` only for the intervals it replaces: a refinement round costs in proportion to
+    what it changed, plus one skip test per unchanged interval.
+    """
 
     def __init__(self, rows: Inequalities) -> None:
         self.rows = rows
         self.e = eliminate(rows)
+        n = self.intervals
         # The last pass's answers, reused where an interval's rows and its neighbour's set did not change.
-        self._dirty = np.ones(self.intervals, dtype=bool)
+        self._dirty = np.ones(n, dtype=bool)
         self._last: tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray] | None = None
+        # Per interval: the backward pass's upper and lower columns, the forward pass's, and the flat rows' bounds.
+        self._up, self._low, self._cand = Columns(n), Columns(n), Columns(n)
+        self._gp0: list[float] = [0.0] * n
+        self._gn0: list[float] = [0.0] * n
+        self._fix: tuple[FloatArray, FloatArray] | None = None
 
     def update(self, index: NDArray[np.intp], rows: Inequalities) -> None:
         """Replace the rows of the intervals ``index`` by ``rows`` (all the points of those intervals)."""
@@ -203,67 +229,108 @@ class IntervalProblem:
         e.upper[index], e.lower[index] = part.upper, part.lower
         self.e = Elimination(upper=e.upper, lower=e.lower, gp=gp, gn=gn, ap=ap)
         self._dirty[index] = True
+        if self._fix is not None:
+            self._columns(index, *self._fix)
 
     @property
     def intervals(self) -> int:
         return int(self.e.gp.shape[0])
 
-    def controllable(self, fix_lo: FloatArray, fix_hi: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """(I + 1,) lower and upper bounds of the controllable sets K_i, with each node's x also kept within
-        [``fix_lo``, ``fix_hi``] (I + 1,); raises :class:`Unreachable` at the first interval (from the end) where
-        K_i is empty.
+    def _columns(self, index: NDArray[np.intp], fix_lo: FloatArray, fix_hi: FloatArray) -> None:
+        """Rebuild the per-interval lists of the intervals ``index`` (sorted) for the fixes ``fix_lo``, ``fix_hi``.
 
         Against K_{i+1} = [lo′, hi′]: an upper-bound row x_{i+1} ≤ gp − ap x_i needs ap x_i ≤ gp − lo′, a
         lower-bound row x_{i+1} ≥ −gn − ap x_i needs −ap x_i ≤ gn + hi′; each is a bound on x_i of the form
-        E + F lo′ + H hi′ (an upper one where the coefficient of x_i is positive, else a lower one).
+        E + F lo′ + H hi′ (an upper one where the coefficient of x_i is positive, else a lower one). hi′ (and
+        lo′ ≤ hi′) lies in [0, reach], reach = min(upper_{i+1}, fix_hi_{i+1}) at the time of the build: later
+        updates only lower upper_{i+1}, so the columns kept stay a superset of the ones that can bind.
         """
         e = self.e
-        n = self.intervals
-        lo, hi = np.empty(n + 1), np.empty(n + 1)
-        lo[n], hi[n] = fix_lo[n], fix_hi[n]
-        nz = e.ap != 0.0
-        inv = _ratio(np.ones_like(e.ap), e.ap, nz, 0.0)
-        # Row p: x ≤ or ≥ (gp − lo′)/ap; row n: x ≥ or ≤ −(gn + hi′)/ap.
+        gp, gn, ap = e.gp[index], e.gn[index], e.ap[index]
+        nz = ap != 0.0
+        inv = _ratio(np.ones_like(ap), ap, nz, 0.0)
         with np.errstate(invalid="ignore"):
-            E = np.concatenate([e.gp * inv, -e.gn * inv], axis=1)
+            E = np.concatenate([gp * inv, -gn * inv], axis=1)
         F = np.concatenate([-inv, np.zeros_like(inv)], axis=1)
         H = np.concatenate([np.zeros_like(inv), -inv], axis=1)
-        coef = np.concatenate([e.ap, -e.ap], axis=1)
-        present = np.concatenate([np.isfinite(e.gp), np.isfinite(e.gn)], axis=1) & (coef != 0.0)
+        coef = np.concatenate([ap, -ap], axis=1)
+        present = np.concatenate([np.isfinite(gp), np.isfinite(gn)], axis=1) & (coef != 0.0)
         up, down = present & (coef > 0.0), present & (coef < 0.0)
-        cu, cd = up.any(axis=0), down.any(axis=0)
-        U, UF, UH = np.where(up, E, np.inf)[:, cu], np.where(up, F, 0.0)[:, cu], np.where(up, H, 0.0)[:, cu]
-        L, LF, LH = np.where(down, E, -np.inf)[:, cd], np.where(down, F, 0.0)[:, cd], np.where(down, H, 0.0)[:, cd]
-        flat = e.ap == 0.0
-        gp0 = np.min(np.where(flat, e.gp, np.inf), axis=1).tolist()  # needs gp ≥ lo′
-        gn0 = np.min(np.where(flat, e.gn, np.inf), axis=1).tolist()  # needs gn ≥ −hi′
-        # hi′ (and lo′ ≤ hi′) of interval i lies in [0, reach_i]: keep only the rows that can attain the envelope.
-        reach = np.minimum(np.append(e.upper[1:], np.inf), fix_hi[1:])
-        reach[-1] = fix_hi[-1]
-        up_env, low_env = envelope(U, UF, UH, reach, -1.0), envelope(L, LF, LH, reach, 1.0)
-        us, uE, uF, uH = up_env.start, up_env.E, up_env.F, up_env.H
-        ls, lE, lF, lH = low_env.start, low_env.E, low_env.F, low_env.H
+        U, UF, UH = np.where(up, E, np.inf), np.where(up, F, 0.0), np.where(up, H, 0.0)
+        L, LF, LH = np.where(down, E, -np.inf), np.where(down, F, 0.0), np.where(down, H, 0.0)
+        flat = ap == 0.0
+        gp0 = np.min(np.where(flat, gp, np.inf), axis=1).tolist()  # needs gp ≥ lo′
+        gn0 = np.min(np.where(flat, gn, np.inf), axis=1).tolist()  # needs gn ≥ −hi′
+        upper_all = np.append(np.minimum(e.upper[1:], fix_hi[1:-1]), fix_hi[-1])
+        reach = upper_all[index]
+        self._up.put(index, envelope(U, UF, UH, reach, -1.0), U, UF, UH)
+        self._low.put(index, envelope(L, LF, LH, reach, 1.0), L, LF, LH)
+        # The forward pass: x_i ∈ [0, hi_i] with hi_i ≤ min(upper_i, fix_hi_i), the rows that can attain
+        # min_p (gp − ap x_i) there.
+        cE, zero, cap = (
+            np.where(np.isfinite(gp), gp, np.inf),
+            np.zeros_like(ap),
+            np.minimum(e.upper[index], fix_hi[index]),
+        )
+        self._cand.put(index, envelope(cE, -ap, zero, cap, -1.0), cE, -ap, zero)
+        for j, i in enumerate(index.tolist()):
+            self._gp0[i], self._gn0[i] = gp0[j], gn0[j]
+
+    def _prepare(self, fix_lo: FloatArray, fix_hi: FloatArray) -> bool:
+        """Build every interval's lists if the fixes changed; whether the last pass's answers can be reused."""
+        fix, last = self._fix, self._last
+        if fix is None or not (np.array_equal(fix[0], fix_lo) and np.array_equal(fix[1], fix_hi)):
+            self._fix = (fix_lo.copy(), fix_hi.copy())
+            self._columns(np.arange(self.intervals), fix_lo, fix_hi)
+        return last is not None and np.array_equal(last[3], fix_lo) and np.array_equal(last[4], fix_hi)
+
+    def controllable(self, fix_lo: FloatArray, fix_hi: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """(I + 1,) lower and upper bounds of the controllable sets K_i, with each node's x also kept within
+        [``fix_lo``, ``fix_hi``] (I + 1,); raises :class:`Unreachable` at the first interval (from the end) where
+        K_i is empty (the bounds on x_i against K_{i+1}: :meth:`_columns`)."""
+        reuse = self._prepare(fix_lo, fix_hi)
+        e = self.e
+        n = self.intervals
+        lo: list[float] = [0.0] * (n + 1)
+        hi: list[float] = [0.0] * (n + 1)
+        lo[n], hi[n] = float(fix_lo[n]), float(fix_hi[n])
+        gp0, gn0 = self._gp0, self._gn0
+        uE, uF, uH, us, ue = self._up.E, self._up.F, self._up.H, self._up.start, self._up.stop
+        lE, lF, lH, ls, le = self._low.E, self._low.F, self._low.H, self._low.start, self._low.stop
         upper_s, lower_s = e.upper.tolist(), e.lower.tolist()
         fl, fh = fix_lo.tolist(), fix_hi.tolist()
-        lo_next, hi_next = float(lo[n]), float(hi[n])
+        lo_next, hi_next = lo[n], hi[n]
         last = self._last
-        same_fix = last is not None and np.array_equal(last[3], fix_lo) and np.array_equal(last[4], fix_hi)
-        dirty = self._dirty.tolist() if same_fix else [True] * n
-        old_lo, old_hi = (last[0].tolist(), last[1].tolist()) if last is not None and same_fix else ([], [])
-        for i in range(n - 1, -1, -1):
-            if not dirty[i] and lo_next == old_lo[i + 1] and hi_next == old_hi[i + 1]:
-                lo[i] = lo_next = old_lo[i]
-                hi[i] = hi_next = old_hi[i]
+        dirty = self._dirty if reuse else np.ones(n, dtype=bool)
+        dirty_l = dirty.tolist()
+        # The last dirty interval at or before each: an unchanged stretch between two is copied whole.
+        before = np.maximum.accumulate(np.where(dirty, np.arange(n), -1)).tolist()
+        old_lo, old_hi = (last[0].tolist(), last[1].tolist()) if last is not None and reuse else ([], [])
+        i = n - 1
+        while i >= 0:
+            if not dirty_l[i] and lo_next == old_lo[i + 1] and hi_next == old_hi[i + 1]:
+                # Same rows, same K_{i+1}: the same K_i, and so on down to the next dirty interval.
+                j = before[i]
+                lo[j + 1 : i + 1] = old_lo[j + 1 : i + 1]
+                hi[j + 1 : i + 1] = old_hi[j + 1 : i + 1]
+                lo_next, hi_next = lo[j + 1], hi[j + 1]
+                i = j
                 continue
-            if gp0[i] < lo_next - SLACK * abs(lo_next) or gn0[i] < -hi_next - SLACK * abs(hi_next):
+            # (Comparisons inline, not abs/min/max calls: this loop is the solver's hot path.)
+            if gp0[i] < lo_next - SLACK * (lo_next if lo_next >= 0.0 else -lo_next) or \
+                    gn0[i] < -hi_next - SLACK * (hi_next if hi_next >= 0.0 else -hi_next):  # fmt: skip
                 raise Unreachable(i)
-            upper = min(upper_s[i], fh[i])
-            for k in range(us[i], us[i + 1]):
+            upper, v = upper_s[i], fh[i]
+            if v < upper:
+                upper = v
+            for k in range(us[i], ue[i]):
                 v = uE[k] + uF[k] * lo_next + uH[k] * hi_next
                 if v < upper:
                     upper = v
-            lower = max(lower_s[i], fl[i])
-            for k in range(ls[i], ls[i + 1]):
+            lower, v = lower_s[i], fl[i]
+            if v > lower:
+                lower = v
+            for k in range(ls[i], le[i]):
                 v = lE[k] + lF[k] * lo_next + lH[k] * hi_next
                 if v > lower:
                     lower = v
@@ -273,34 +340,46 @@ class IntervalProblem:
                 lower = upper
             lo[i] = lo_next = lower
             hi[i] = hi_next = upper
-        return lo, hi
+            i -= 1
+        return np.array(lo), np.array(hi)
 
     def solve(self, fix_lo: FloatArray, fix_hi: FloatArray) -> FloatArray:
         """(I + 1,) the largest feasible x at every node (x_0 within its fix, rest at the end by ``fix_*[-1]``)."""
         lo, hi = self.controllable(fix_lo, fix_hi)
         last = self._last
-        same = last is not None and np.array_equal(last[3], fix_lo) and np.array_equal(last[4], fix_hi)
-        dirty = self._dirty.tolist() if same else [True] * self.intervals
-        old = (last[0].tolist(), last[1].tolist(), last[2].tolist()) if last is not None and same else None
-        x = np.empty(lo.size)
+        n = self.intervals
+        reuse = last is not None and np.array_equal(last[3], fix_lo) and np.array_equal(last[4], fix_hi)
+        x: list[float] = [0.0] * (n + 1)
         x[0] = xi = float(lo[0])
-        keep = np.isfinite(self.e.gp).any(axis=0)
-        gp, ap = self.e.gp[:, keep], self.e.ap[:, keep]
-        # x_i ∈ [0, hi_i]: the rows that can attain min_p (gp − ap x_i) there.
-        cand = envelope(gp, -ap, np.zeros_like(ap), hi[:-1], -1.0)
-        cs, cE, cF = cand.start, cand.E, cand.F
+        cE, cF, cs, ce = self._cand.E, self._cand.F, self._cand.start, self._cand.stop
         lo_l, hi_l = lo.tolist(), hi.tolist()
-        for i in range(self.intervals):
-            if old is not None and not dirty[i] and xi == old[2][i] and lo_l[i + 1] == old[0][i + 1] \
-                    and hi_l[i + 1] == old[1][i + 1]:  # fmt: skip
-                x[i + 1] = xi = old[2][i + 1]
+        if last is not None and reuse:
+            old_x = last[2].tolist()
+            changed = self._dirty | (lo[1:] != last[0][1:]) | (hi[1:] != last[1][1:])
+        else:
+            old_x = []
+            changed = np.ones(n, dtype=bool)
+        changed_l = changed.tolist()
+        # The first changed interval at or after each (n past the last).
+        after = np.minimum.accumulate(np.where(changed, np.arange(n), n)[::-1])[::-1].tolist()
+        i = 0
+        while i < n:
+            if not changed_l[i] and xi == old_x[i]:
+                # Same rows, same K_{i+1}, same x_i: the same x_{i+1}, and so on up to the next changed interval.
+                j = after[i]
+                x[i + 1 : j + 1] = old_x[i + 1 : j + 1]
+                xi = x[j]
+                i = j
                 continue
             reach = hi_l[i + 1]
-            for k in range(cs[i], cs[i + 1]):
+            for k in range(cs[i], ce[i]):
                 v = cE[k] + cF[k] * xi
                 if v < reach:
                     reach = v
-            x[i + 1] = xi = max(reach, lo_l[i + 1])
-        self._last = (lo, hi, x.copy(), fix_lo.copy(), fix_hi.copy())
+            v = lo_l[i + 1]
+            x[i + 1] = xi = v if v > reach else reach
+            i += 1
+        out = np.array(x)
+        self._last = (lo, hi, out.copy(), fix_lo.copy(), fix_hi.copy())
         self._dirty[:] = False
-        return x
+        return out
