@@ -12,12 +12,12 @@ from fastapi.responses import Response
 from loopkin import api
 from loopkin.params.kinds import EpochTime
 from loopkin.service import models
+from loopkin.service.routes import errors
 
 _CONTENT: dict[int | str, dict[str, Any]] = {
     200: {"content": {media: {} for media in api.export_media_types().values()},
           "description": "the file `loopkin export --out` writes (rosbag: its folder as a zip)"},
-    413: {"model": models.ErrorResponse, "description": "too many samples"},
-    422: {"model": models.ErrorResponse, "description": "bad input, a motion the arm cannot make, or a failed check"},
+    **errors(),  # 400, 401, 408, 413, 422 as the other routes (422 also: a failed check)
 }  # fmt: skip
 
 
@@ -31,7 +31,7 @@ async def export(body: models.ExportBody, request: Request) -> Response:
     (the solve CSV at ``rate`` [Hz]) and ``urscript`` (a servoj program for UR arms) as text, ``rosbag`` (the
     rosbag2 folder, MCAP) as a zip archive of its files. The arm is solved with every cross-check first; a failed
     check is a 422 and nothing is exported."""
-    from loopkin.service.app import MAX_SAMPLES
+    from loopkin.service.engine import MAX_SAMPLES
 
     engine = request.app.state.engine
     start_ns = None if body.start_time is None else EpochTime().nanoseconds(body.start_time)
