@@ -29,6 +29,7 @@ from loopkin.api.feasibility import (
     FIT_MIN_SAMPLES,
     MAX_RADII,
     CompareResult,
+    FastestFit,
     compare,
     fit,
     place,
@@ -36,12 +37,14 @@ from loopkin.api.feasibility import (
 )
 from loopkin.api.requests import ALL_ARMS, SAMPLES_PER_SEGMENT, LimitsDocument, PlanRequest, SolveRequest
 from loopkin.api.solve import PlanResult, SolveResult, check_resolution, plan, replay_page, solve
+from loopkin.api.speed import FASTEST_DT, SPEED_LAWS, SpeedRequest
 from loopkin.paper import DEFAULT_DT, PAPER_B, PAPER_DELTA, PAPER_E, PAPER_M, PAPER_VMAX
 
 __all__ = [
-    "ALL_ARMS", "DEFAULT_DT", "FIT_MIN_SAMPLES", "LIMIT_UNITS", "MAX_RADII", "PAPER_B", "PAPER_DELTA", "PAPER_E",
-    "PAPER_M", "PAPER_VMAX", "SAMPLES_PER_SEGMENT", "ArmLoader", "ChecksFailed", "CompareResult", "ExportResult",
-    "LimitsDocument", "PlanRequest", "PlanResult", "SolveRequest", "SolveResult", "arm_names", "arm_record",
+    "ALL_ARMS", "DEFAULT_DT", "FASTEST_DT", "FIT_MIN_SAMPLES", "LIMIT_UNITS", "MAX_RADII", "PAPER_B", "PAPER_DELTA",
+    "PAPER_E", "PAPER_M", "PAPER_VMAX", "SAMPLES_PER_SEGMENT", "SPEED_LAWS", "ArmLoader", "ChecksFailed",
+    "CompareResult", "ExportResult", "FastestFit", "LimitsDocument", "PlanRequest", "PlanResult", "SolveRequest",
+    "SolveResult", "SpeedRequest", "arm_names", "arm_record",
     "check_resolution", "compare", "default_loader", "error_fields", "export", "export_media_types", "export_to",
     "fit", "limits_table", "place", "place_evaluations", "plan", "registry_names", "replay_page", "solve",
 ]  # fmt: skip

@@ -23,6 +23,7 @@ if TYPE_CHECKING:
     from loopkin.limits import LimitsTable
     from loopkin.robots import Arm
 from loopkin.api.arms import LIMIT_UNITS, arm_names, registry_names
+from loopkin.api.speed import SpeedRequest
 from loopkin.paper import DEFAULT_DT, PAPER_B, PAPER_DELTA, PAPER_E, PAPER_M, PAPER_VMAX
 from loopkin.params import ALL_ARMS as PARAM_ALL_ARMS
 from loopkin.params import PARAMS, arm_name
@@ -115,6 +116,8 @@ class SolveRequest:
     #: of the home configuration (the IK's start; the default base follows it). One arm.
     hold: Mapping[str, float] | None = None
     home: Mapping[str, float] | None = None
+    #: The speed law and its options (:mod:`loopkin.api.speed`; default the paper's law).
+    speed: SpeedRequest = field(default_factory=SpeedRequest)
 
     @property
     def arms(self) -> tuple[str, ...]:

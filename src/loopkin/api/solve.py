@@ -23,6 +23,7 @@ if TYPE_CHECKING:
     from loopkin.pipeline import ArmSolution
 from loopkin.api.arms import ArmLoader, default_loader
 from loopkin.api.requests import SAMPLES_PER_SEGMENT, PlanRequest, SolveRequest
+from loopkin.api.speed import SpeedLaw
 
 
 def _times(trajectory: Plan, dt: float, max_samples: int | None) -> FloatArray:
@@ -95,6 +96,10 @@ class SolveResult:
     samples: CartesianSamples
     solutions: tuple[ArmSolution, ...]
     failed: tuple[TrajectoryError, ...] = ()
+    #: Per solution, what the speed law adds to its JSON under ``speed_law`` (empty or None: the paper's law, the
+    #: output as before). With ``speed_law="fastest"`` each arm has its own retimed plan: ``trajectory`` and
+    #: ``samples`` are the first arm's, each solution's motion its own.
+    speed: tuple[dict[str, Any] | None, ...] = ()
 
     @property
     def passed(self) -> bool:
@@ -103,7 +108,11 @@ class SolveResult:
 
     def records(self) -> list[dict[str, Any]]:
         """The ``loopkin solve --json`` document of each arm."""
-        return [solve_record(s) for s in self.solutions]
+        records = [solve_record(s) for s in self.solutions]
+        for record, speed in zip(records, self.speed, strict=False):
+            if speed is not None:
+                record["speed_law"] = speed
+        return records
 
     @staticmethod
     def columns(solution: ArmSolution) -> dict[str, FloatArray]:
@@ -136,6 +145,10 @@ def solve(
     from loopkin.pipeline import solve_arm
 
     names = request.check()
+    law = request.speed.law()
+    if law.name != "paper":
+        return solve_retimed(request, law, max_samples=max_samples, load=load, num_threads=num_threads,
+                             keep_going=keep_going)  # fmt: skip
     base = request.base_pose()
     trajectory = request.path.trajectory()
     check_resolution(trajectory, request.path.dt)
@@ -155,6 +168,50 @@ def solve(
                 raise
             failed.append(error)
     return SolveResult(trajectory, samples, tuple(solutions), tuple(failed))
+
+
+def solve_retimed(
+    request: SolveRequest,
+    law: SpeedLaw,
+    *,
+    max_samples: int | None = None,
+    load: ArmLoader = default_loader,
+    num_threads: int = 1,
+    keep_going: bool = False,
+) -> SolveResult:
+    """:func:`solve` under a speed law other than the paper's: the plan retimed per arm by ``law`` under that
+    arm's limits (:mod:`loopkin.api.speed`), sampled every ``law.dt(dt)`` [s], then solved and checked as
+    :func:`solve` does (same options)."""
+    from loopkin.pipeline import solve_arm
+
+    names = request.check()
+    base = request.base_pose()
+    plan_ = request.path.trajectory()
+    dt = law.dt(request.path.dt)
+    if request.customised:
+        load = request.load_arm
+    orientation = request.orientation_target()
+    solutions: list[ArmSolution] = []
+    failed: list[TrajectoryError] = []
+    speed: list[dict[str, Any] | None] = []
+    first: tuple[Any, CartesianSamples] | None = None
+    for name in names:
+        try:
+            arm = load(name, base)
+            trajectory = law.timed(plan_, arm, request.speed, branch=request.branch, ik=request.ik,
+                                   orientation=orientation)  # fmt: skip
+            samples = trajectory.sample(_times(trajectory, dt, max_samples))
+            solutions.append(solve_arm(trajectory, samples, arm, request.branch, validate=request.validate,
+                                       enforce_limits=request.enforce_limits, num_threads=num_threads,
+                                       ik=request.ik, orientation=orientation))  # fmt: skip
+            speed.append(law.record(trajectory, dt, request.speed))
+            first = first or (trajectory, samples)
+        except TrajectoryError as error:
+            if not keep_going:
+                raise
+            failed.append(error)
+    trajectory, samples = first if first is not None else (plan_, plan_.sample(plan_.times(dt)))
+    return SolveResult(trajectory, samples, tuple(solutions), tuple(failed), tuple(speed))
 
 
 def replay_page(

@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import replace
 from typing import Any
 
 from loopkin.cli.common import Parsers, arms_from_args, solve_request
+from loopkin.cli.solve import add_speed_options, speed_request
 from loopkin.params import PARAMS
 
 
@@ -17,15 +19,30 @@ def add_fit_options(parser: Any) -> None:
     PARAMS["jerk_impulses"].add_to(group)
 
 
+def fastest_text(fits: Any) -> str:
+    """One paragraph per arm of ``fit --speed-law fastest``: the cycle time and where each limit binds."""
+    blocks = []
+    for f in fits:
+        lines = [f"{f.arm}: fastest law, cycle time {f.cycle_time:.6g} s, peak tool speed {f.tool_speed:.6g} m/s"]
+        for b in f.binding:
+            where = ", ".join(f"{lo:.4g}-{hi:.4g} m" for lo, hi in b["stretches"])
+            lines.append(f"  {b['joint']} {b['quantity']} (limit {b['limit']:g}) binds at s = {where}")
+        blocks.append("\n".join(lines))
+    return "\n\n".join(blocks)
+
+
 def run(args: argparse.Namespace) -> int:
     from loopkin import api
     from loopkin.output.feasibility import fit_text
 
     arms = arms_from_args(args)  # the arm options checked in the CLI's words
-    fits = api.fit(solve_request(args), fit_samples=args.fit_samples, jerk_impulses=args.jerk_impulses, arms=arms)
+    request = replace(solve_request(args), speed=speed_request(args))
+    fits = api.fit(request, fit_samples=args.fit_samples, jerk_impulses=args.jerk_impulses, arms=arms)
     if args.json:
         records = [f.record() for f in fits]
         print(json.dumps(records if args.arm == "all" and args.urdf is None else records[0]))
+    elif request.speed.speed_law != "paper":
+        print(fastest_text(fits))
     else:
         print(fit_text(fits))
     return 0 if all(f.feasible for f in fits) else 1
@@ -35,5 +52,6 @@ def register(commands: Any, parsers: Parsers) -> None:
     fit = commands.add_parser("fit", parents=[parsers.plan, parsers.arm],
                               help="fastest feasible v_max: which joint and limit bind it, utilisation")  # fmt: skip
     add_fit_options(fit)
+    add_speed_options(fit)
     fit.add_argument("--json", action="store_true", help="print one JSON object (a list for --arm all)")
     fit.set_defaults(run=run)

@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import replace
 from typing import Any
 
 from loopkin import api
-from loopkin.cli.common import EXIT_FAILED, EXIT_OK, Parsers, checks_table, emit, report_failures, solve_all
+from loopkin.cli.common import EXIT_FAILED, EXIT_OK, Parsers, checked_request, checks_table, emit, report_failures
 from loopkin.errors import TrajectoryError
+from loopkin.params import PARAMS
 
 
 def failure_record(error: TrajectoryError) -> dict[str, Any]:
@@ -17,13 +19,30 @@ def failure_record(error: TrajectoryError) -> dict[str, Any]:
     return {"arm": getattr(error, "arm", None), "passed": False, "error": api.error_fields(error)}
 
 
+#: The speed-law options (:mod:`loopkin.api.speed`), shared by solve and fit.
+SPEED_OPTIONS = ("speed_law", "corner_speed", "corner_hold", "tool_speed_max")
+
+
+def add_speed_options(parser: Any) -> None:
+    """``--speed-law``, ``--corner-speed``, ``--corner-hold``, ``--tool-speed-max`` from the parameter table."""
+    group = parser.add_argument_group("speed law (default the paper's; fastest: time-optimal under the limits)")
+    for name in SPEED_OPTIONS:
+        PARAMS[name].add_to(group)
+
+
+def speed_request(args: argparse.Namespace) -> api.SpeedRequest:
+    """The speed-law options as the service layer's request."""
+    return api.SpeedRequest(speed_law=args.speed_law, corner_speed=args.corner_speed, corner_hold=args.corner_hold,
+                            tool_speed_max=args.tool_speed_max)  # fmt: skip
+
+
 def run(args: argparse.Namespace) -> int:
     from loopkin.errors import InvalidInput
     from loopkin.output.files import STDOUT, write_output
 
     if args.csv == STDOUT and args.json:
         raise InvalidInput("csv", "the CSV and the JSON cannot both go to standard output", "--csv PATH with --json")
-    result = solve_all(args, keep_going=True)
+    result = api.solve(replace(checked_request(args), speed=speed_request(args)), keep_going=True)
     solutions = result.solutions
     report_failures("solve", result.failed)
     if not solutions and len(result.failed) == 1 and not args.json:  # one arm asked for, and it failed
@@ -41,6 +60,10 @@ def run(args: argparse.Namespace) -> int:
         emit(json.dumps(records if args.arm == api.ALL_ARMS and args.urdf is None else records[0]))
     elif args.csv != STDOUT and solutions:
         emit(checks_table(solutions))
+        for solution, speed in zip(solutions, result.speed, strict=False):
+            if speed is not None:
+                emit(f"{solution.arm.name}: speed law {speed['name']}, cycle time {speed['duration']:.6g} s, "
+                     f"sampled every {speed['dt']:g} s")  # fmt: skip
         if where is not None:
             emit(f"{len(solutions[0].motion)} samples written to {where}")
     return EXIT_OK if result.passed else EXIT_FAILED
@@ -56,4 +79,5 @@ def register(commands: Any, parsers: Parsers) -> None:
     solve.add_argument("--json", action="store_true", help="print one JSON object (a list for --arm all)")
     solve.add_argument("--csv", metavar="PATH", help="write q, qd, qdd, tau per sample (one arm); - for stdout")
     solve.add_argument("--force", action="store_true", help="overwrite an existing --csv file")
+    add_speed_options(solve)
     solve.set_defaults(run=run)

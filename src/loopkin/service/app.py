@@ -421,7 +421,7 @@ def create_app(engine: Engine | None = None) -> FastAPI:
             return _csv(api.SolveResult.csv_chunks(out))
         return Response(out, media_type=JSON)
 
-    @app.post("/fit", response_model=models.FitResponse, responses=_ERRORS)
+    @app.post("/fit", response_model=models.FitResponse | models.FastestFitResponse, responses=_ERRORS)
     async def fit(body: models.FitBody) -> Response:
         """How fast one arm can go along the path: ``loopkin fit --json --arm NAME``. The fastest feasible loop
         speed (closed form in v, refined between samples), the joint and limit that bind it, the utilisation of

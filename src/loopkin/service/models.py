@@ -151,7 +151,20 @@ class _TaskBody(_ArmBody):
         return super().solve_request(ik=self.ik, orientation=self.orientation, tool_rpy=self.tool_rpy, **options)
 
 
-class SolveBody(_TaskBody):
+class _SpeedFields(BaseModel):
+    """The speed law (:mod:`loopkin.api.speed`): the paper's (default) or the fastest, with its options."""
+
+    speed_law: str = PARAMS["speed_law"].field()
+    corner_speed: float | None = PARAMS["corner_speed"].field()
+    corner_hold: float | None = PARAMS["corner_hold"].field()
+    tool_speed_max: float | None = PARAMS["tool_speed_max"].field()
+
+    def speed_request(self) -> api.SpeedRequest:
+        return api.SpeedRequest(speed_law=self.speed_law, corner_speed=self.corner_speed,
+                                corner_hold=self.corner_hold, tool_speed_max=self.tool_speed_max)  # fmt: skip
+
+
+class SolveBody(_TaskBody, _SpeedFields):
     """``POST /solve``: the path options and one arm."""
 
     model_config = ConfigDict(json_schema_extra={"examples": [{**PAPER_PATH, "arm": "anthropomorphic",
@@ -161,10 +174,10 @@ class SolveBody(_TaskBody):
     samples: bool = Field(default=False, description="also return the joint motion as columns (no unit: a flag)")
 
     def solve_request(self, **options: Any) -> api.SolveRequest:
-        return super().solve_request(validate=self.validate_, **options)
+        return super().solve_request(validate=self.validate_, speed=self.speed_request(), **options)
 
 
-class FitBody(_TaskBody):
+class FitBody(_TaskBody, _SpeedFields):
     """``POST /fit``: the path options and one arm; the fastest feasible speed along the path (its ``vmax`` does
     not matter: the geometry does)."""
 
@@ -173,6 +186,9 @@ class FitBody(_TaskBody):
 
     fit_samples: int = PARAMS["fit_samples"].field(json_schema_extra=_FIT_SAMPLES)
     jerk_impulses: str = PARAMS["jerk_impulses"].field()
+
+    def solve_request(self, **options: Any) -> api.SolveRequest:
+        return super().solve_request(speed=self.speed_request(), **options)
 
 
 class CompareBody(_TaskBody):
@@ -386,6 +402,9 @@ class SolveResponse(BaseModel):
     peaks: Peaks
     limits: Limits
     samples: SolveColumns | None = Field(default=None, description="the joint motion (only with samples: true)")
+    speed_law: dict[str, Any] | None = Field(default=None, description="speed_law fastest only: name, dt [s] the "
+                                             "motion was sampled at, duration [s], corner_speed [m/s], corner_hold "
+                                             "[m], tool_speed_max [m/s]")  # fmt: skip
 
 
 class Base(BaseModel):
@@ -433,6 +452,23 @@ class FitResponse(BaseModel):
     notes: list[str] = Field(description="how jerk was treated (no unit)")
     ik: str = Field(description='IK solver: "analytic" or "numerical" (no unit)')
     orientation: str = Field(description='tool task mode: "fixed", "axis" or "free" (no unit)')
+
+
+class FastestFitResponse(BaseModel):
+    """Exactly ``loopkin fit --speed-law fastest --json`` for one arm."""
+
+    model_config = _DOC
+    arm: str = Field(description="arm name (no unit)")
+    speed_law: dict[str, Any] = Field(description="the law and its options, as in SolveResponse.speed_law")
+    cycle_time: float = Field(description="the time-optimal law's duration [s]")
+    feasible: bool = Field(description="true: an infeasible law is a 422 (no unit)")
+    binding: list[dict[str, Any]] = Field(description="each active limit: joint, quantity, limit, stretches "
+                                          "[[s0, s1], …] of arc length [m] where it binds")  # fmt: skip
+    utilisation: dict[str, dict[str, float | None]] = Field(
+        description="joint → quantity → peak / limit over the motion sampled every dt (no unit; null: not limited)"
+    )
+    tool_speed_peak: float = Field(description="largest tool speed of that motion [m/s]")
+    dt: float = Field(description="sample period of the utilisation [s]")
 
 
 class RadiusSweepRecord(BaseModel):
