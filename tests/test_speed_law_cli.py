@@ -244,3 +244,21 @@ def test_http_bad_speed_options_are_422(server: Any, body: dict[str, Any], param
         status, doc = _post(server, path, {"arm": "scara", **body})
         assert status == 422, doc
         assert doc["error"]["parameter"] == parameter, doc
+
+
+def test_jerk_limited_arm_gets_the_jerk_law_and_holds_its_jerk_table() -> None:
+    """The Panda's table has jerk limits: the fastest law is the jerk-limited one (it comes to rest at T1 and T2 of
+    the paper's loop, whose curvature steps). Joint jerk checked independently of the law, by differences of the
+    solved q̈ (J⁻¹ chain) at 0.1 ms: a difference quotient is a mean of q⃛, so it stays within the limit; slack
+    1e-9 relative plus 1e-6 rad/s³ (q̈'s rounding, ~1e-12 rad/s², over dt = 1e-4 s)."""
+    result = api.solve(api.SolveRequest(arm="panda", speed=api.SpeedRequest(speed_law="fastest")))
+    (solution,) = result.solutions
+    assert solution.passed
+    limit = solution.arm.limits.jerk
+    assert np.isfinite(limit).all()
+    m = solution.motion
+    jerk = np.diff(m.qdd, axis=0) / np.diff(m.t)[:, None]
+    assert np.all(np.abs(jerk) <= limit * (1 + LIMIT_SLACK) + 1e-6)
+    assert np.abs(jerk / limit).max() > 0.9  # the jerk limit is used (it binds somewhere)
+    with pytest.raises(InvalidInput, match=r"^corner_speed: panda's limits have jerk limits"):
+        api.solve(api.SolveRequest(arm="panda", speed=api.SpeedRequest(speed_law="fastest", corner_speed=0.2)))
