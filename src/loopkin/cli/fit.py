@@ -8,7 +8,8 @@ from dataclasses import replace
 from typing import Any
 
 from loopkin.cli.common import Parsers, arms_from_args, solve_request
-from loopkin.cli.solve import add_speed_options, speed_request
+from loopkin.cli.solve import add_speed_options, in_speed_words, speed_request
+from loopkin.errors import InvalidInput
 from loopkin.params import PARAMS
 
 
@@ -37,7 +38,10 @@ def run(args: argparse.Namespace) -> int:
 
     arms = arms_from_args(args)  # the arm options checked in the CLI's words
     request = replace(solve_request(args), speed=speed_request(args))
-    fits = api.fit(request, fit_samples=args.fit_samples, jerk_impulses=args.jerk_impulses, arms=arms)
+    try:
+        fits = api.fit(request, fit_samples=args.fit_samples, jerk_impulses=args.jerk_impulses, arms=arms)
+    except InvalidInput as error:
+        raise in_speed_words(error) from None
     if args.json:
         records = [f.record() for f in fits]
         print(json.dumps(records if args.arm == "all" and args.urdf is None else records[0]))

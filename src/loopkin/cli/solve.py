@@ -8,8 +8,17 @@ from dataclasses import replace
 from typing import Any
 
 from loopkin import api
-from loopkin.cli.common import EXIT_FAILED, EXIT_OK, Parsers, checked_request, checks_table, emit, report_failures
-from loopkin.errors import TrajectoryError
+from loopkin.cli.common import (
+    EXIT_FAILED,
+    EXIT_OK,
+    Parsers,
+    checked_request,
+    checks_table,
+    emit,
+    in_option_words,
+    report_failures,
+)
+from loopkin.errors import InvalidInput, TrajectoryError
 from loopkin.params import PARAMS
 
 
@@ -36,13 +45,21 @@ def speed_request(args: argparse.Namespace) -> api.SpeedRequest:
                             tool_speed_max=args.tool_speed_max)  # fmt: skip
 
 
+def in_speed_words(error: InvalidInput) -> InvalidInput:
+    """A speed-law refusal (naming one of :data:`SPEED_OPTIONS`) with what would be valid in the CLI's options
+    (``corner_speed with speed_law fastest`` → ``--corner-speed with --speed-law fastest``); others unchanged."""
+    return in_option_words(error) if error.parameter in SPEED_OPTIONS else error
+
+
 def run(args: argparse.Namespace) -> int:
-    from loopkin.errors import InvalidInput
     from loopkin.output.files import STDOUT, write_output
 
     if args.csv == STDOUT and args.json:
         raise InvalidInput("csv", "the CSV and the JSON cannot both go to standard output", "--csv PATH with --json")
-    result = api.solve(replace(checked_request(args), speed=speed_request(args)), keep_going=True)
+    try:
+        result = api.solve(replace(checked_request(args), speed=speed_request(args)), keep_going=True)
+    except InvalidInput as error:
+        raise in_speed_words(error) from None
     solutions = result.solutions
     report_failures("solve", result.failed)
     if not solutions and len(result.failed) == 1 and not args.json:  # one arm asked for, and it failed
