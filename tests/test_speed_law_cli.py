@@ -262,3 +262,19 @@ def test_jerk_limited_arm_gets_the_jerk_law_and_holds_its_jerk_table() -> None:
     assert np.abs(jerk / limit).max() > 0.9  # the jerk limit is used (it binds somewhere)
     with pytest.raises(InvalidInput, match=r"^corner_speed: panda's limits have jerk limits"):
         api.solve(api.SolveRequest(arm="panda", speed=api.SpeedRequest(speed_law="fastest", corner_speed=0.2)))
+
+
+def test_why_the_fastest_law_is_sampled_finer() -> None:
+    """The reason for :data:`loopkin.api.FASTEST_DT`: at 1 ms the finite-difference cross-checks of ``solve`` fail on
+    the fastest law (its acceleration steps at every grid node, tens of µs apart), at 0.1 ms they pass."""
+    from loopkin.api.speed import FASTEST
+    from loopkin.pipeline import solve_arm
+    from loopkin.robots import load_arm
+
+    arm = load_arm("scara")
+    plan = FASTEST.timed(api.PlanRequest().trajectory(), arm, api.SpeedRequest(speed_law="fastest"))
+    coarse = solve_arm(plan, plan.sample(plan.times(1e-3)), arm, enforce_limits=False)
+    failed = {c.name for c in coarse.checks if not c.passed}
+    assert failed and failed <= {"fd_qd", "fd_qdd", "power_balance"}, failed
+    fine = solve_arm(plan, plan.sample(plan.times(api.FASTEST_DT)), arm)
+    assert fine.passed
