@@ -14,7 +14,7 @@ from loopkin.service.routes.motion import one_arm
 router = room()
 
 
-@router.post("/fit", response_model=responses.FitResponse, responses=errors())
+@router.post("/fit", response_model=responses.FitResponse | responses.FastestFitResponse, responses=errors())
 async def fit(body: models.FitBody, held: Held) -> Response:
     """How fast one arm can go along the path: ``loopkin fit --json --arm NAME``. The fastest feasible loop
     speed (closed form in v, refined between samples), the joint and limit that bind it, the utilisation of
