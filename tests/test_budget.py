@@ -212,7 +212,7 @@ def test_the_service_answers_413_over_the_budget(monkeypatch: pytest.MonkeyPatch
     from loopkin.service.app import create_app
 
     body = {"arm": "anthropomorphic", "dt": 2e-5}
-    with TestClient(create_app()) as client:
+    with TestClient(create_app(), base_url="http://127.0.0.1") as client:  # the Host allow-list
         assert client.post("/solve", json=body).status_code == 200
         monkeypatch.setenv(ENVIRONMENT, "16M")
         answer = client.post("/solve", json=body)

@@ -245,7 +245,7 @@ def test_service_compare_refuses_what_plan_refuses() -> None:
 
     from loopkin.service.app import create_app
 
-    with TestClient(create_app()) as client:
+    with TestClient(create_app(), base_url="http://127.0.0.1") as client:  # the Host allow-list
         for body in ({"B": [0.54, 0.53, 1.0]}, {"vmax": 1e-300}):
             plan, compare = client.post("/plan", json=body), client.post("/compare", json={**body, "arm": "scara"})
             assert plan.status_code == compare.status_code == 422, (compare.status_code, compare.text)
@@ -350,7 +350,7 @@ def test_service_refuses_overflowing_clothoids_with_422() -> None:
 
     from loopkin.service.app import create_app
 
-    with TestClient(create_app()) as client:
+    with TestClient(create_app(), base_url="http://127.0.0.1") as client:  # the Host allow-list
         for field, value in (("clothoid_length", 1e-300), ("jerk_max", 1e-200)):
             answer = client.post("/plan", json={"transition": "clothoid", field: value})
             assert answer.status_code == 422 and answer.json()["error"]["parameter"] == field, answer.text

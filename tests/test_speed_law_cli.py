@@ -217,7 +217,8 @@ def _post(server: Any, path: str, body: dict[str, Any]) -> tuple[int, Any]:
 def test_http_solve_and_fit_equal_the_cli(server: Any, fastest_scara: dict[str, Any],
                                           capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
     status, doc = _post(server, "/solve", {"arm": "scara", "speed_law": "fastest"})
-    assert status == 200 and doc == fastest_scara
+    # the service names the URDF by its file name only (no server path unless asked: GET /health?verbose)
+    assert status == 200 and doc == {**fastest_scara, "urdf": Path(fastest_scara["urdf"]).name}
     code, out, err = cli(capsys, "fit", "--arm", "scara", "--speed-law", "fastest", "--corner-speed", "0.25",
                          "--json")  # fmt: skip
     assert code == 0, err
