@@ -156,6 +156,9 @@ class SolveResponse(BaseModel):
     peaks: Peaks
     limits: Limits
     samples: SolveColumns | None = Field(default=None, description="the joint motion (only with samples: true)")
+    speed_law: dict[str, Any] | None = Field(default=None, description="speed_law fastest only: name, dt [s] the "
+                                             "motion was sampled at, duration [s], corner_speed [m/s], corner_hold "
+                                             "[m], tool_speed_max [m/s]")  # fmt: skip
 
 
 class Base(BaseModel):
@@ -203,6 +206,23 @@ class FitResponse(BaseModel):
     notes: list[str] = Field(description="how jerk was treated (no unit)")
     ik: str = Field(description='IK solver: "analytic" or "numerical" (no unit)')
     orientation: str = Field(description='tool task mode: "fixed", "axis" or "free" (no unit)')
+
+
+class FastestFitResponse(BaseModel):
+    """Exactly ``loopkin fit --speed-law fastest --json`` for one arm."""
+
+    model_config = _DOC
+    arm: str = Field(description="arm name (no unit)")
+    speed_law: dict[str, Any] = Field(description="the law and its options, as in SolveResponse.speed_law")
+    cycle_time: float = Field(description="the time-optimal law's duration [s]")
+    feasible: bool = Field(description="true: an infeasible law is a 422 (no unit)")
+    binding: list[dict[str, Any]] = Field(description="each active limit: joint, quantity, limit, stretches "
+                                          "[[s0, s1], …] of arc length [m] where it binds")  # fmt: skip
+    utilisation: dict[str, dict[str, float | None]] = Field(
+        description="joint → quantity → peak / limit over the motion sampled every dt (no unit; null: not limited)"
+    )
+    tool_speed_peak: float = Field(description="largest tool speed of that motion [m/s]")
+    dt: float = Field(description="sample period of the utilisation [s]")
 
 
 class RadiusSweepRecord(BaseModel):
