@@ -10,12 +10,15 @@ import json
 import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from loopkin.api import PAPER_VMAX
 from loopkin.output.files import atomic_write_text
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 #: Default tolerance on the largest path error [m]: 0.05 mm, the order of the ISO 9283 pose repeatability that
 #: makers state for arms of this size (±0.02-0.05 mm).
@@ -97,10 +100,74 @@ def _paper_speed(speeds: Sequence[float]) -> float:
     return min(speeds, key=lambda v: abs(v - PAPER_VMAX))
 
 
+MEASURES: tuple[tuple[str, Callable[[dict[str, Any]], float]], ...] = (
+    ("largest path error", lambda r: float(r["path_max"])),
+    ("miss at M", miss_at_M),
+)
+
+
+def heatmap_figure(arm: str, stiffness: float, cell: Sequence[dict[str, Any]]) -> Figure:
+    """The two panels (largest path error, miss at M) of one arm and stiffness over radius × speed.
+
+    Parameters
+    ----------
+    arm, stiffness
+        The arm's name and the joint stiffness factor (``inf``: rigid), for the titles.
+    cell
+        The sweep's ``ok`` rows of that arm and stiffness (keys ``radius`` [m], ``vmax`` [m/s], ``path_max`` [m],
+        ``miss_M1``, ``miss_M2`` [m]).
+
+    Returns
+    -------
+    Figure
+        With both radius and speed swept, a ``pcolormesh`` per panel on a log colour scale [mm], cells centred on
+        the swept values (shape (speeds, radii)); with one of them a single value, a line plot of the measure [mm]
+        over the other (log scale where every value is positive): a one-row heatmap would have no height.
+
+    Example
+    -------
+    >>> rows = [{"radius": r, "vmax": 0.25, "path_max": 1e-5 * r / 0.006, "miss_M1": 0.0, "miss_M2": 1e-6}
+    ...         for r in (0.006, 0.012)]
+    >>> fig = heatmap_figure("scara", 1.0, rows)
+    >>> [len(ax.lines) for ax in fig.axes]
+    [1, 1]
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.colors import LogNorm
+    from matplotlib.figure import Figure
+
+    radii = sorted({r["radius"] for r in cell})
+    speeds = sorted({r["vmax"] for r in cell})
+    fig = Figure(figsize=(10, 3.8), layout="constrained")
+    FigureCanvasAgg(fig)
+    for ax, (title, value) in zip(fig.subplots(1, 2), MEASURES, strict=True):
+        grid = np.full((len(speeds), len(radii)), np.nan)
+        for r in cell:
+            grid[speeds.index(r["vmax"]), radii.index(r["radius"])] = value(r) * 1e3
+        positive = grid[np.isfinite(grid) & (grid > 0)]
+        name = f"{arm}, {_label(stiffness)}: {title}"
+        if len(speeds) > 1 and len(radii) > 1:
+            norm = LogNorm(vmin=positive.min(), vmax=positive.max()) if positive.size else None
+            image = ax.pcolormesh(np.array(radii) * 1e3, speeds, grid, shading="nearest", norm=norm)
+            fig.colorbar(image, ax=ax, label=f"{title} [mm]")
+            ax.set(xlabel="loop radius R [mm]", ylabel="v_max [m/s]", title=name)
+            continue
+        if len(speeds) == 1:
+            x, y, xlabel = np.array(radii) * 1e3, grid[0], "loop radius R [mm]"
+            name += f" at v_max = {speeds[0]:g} m/s"
+        else:
+            x, y, xlabel = np.array(speeds), grid[:, 0], "v_max [m/s]"
+            name += f" at R = {radii[0] * 1e3:.3g} mm"
+        ax.plot(x, y, "o-")
+        if positive.size == np.isfinite(y).sum() and positive.size:
+            ax.set_yscale("log")
+        ax.set(xlabel=xlabel, ylabel=f"{title} [mm]", title=name)
+    return fig
+
+
 def write_figures(folder: Path, rows: Sequence[dict[str, Any]], tolerance: float = TOLERANCE) -> list[Path]:
     """Heatmaps, error-vs-radius plots, ``summary.md`` and ``summary.json`` into ``folder`` (replacing them)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.colors import LogNorm
     from matplotlib.figure import Figure
 
     from loopkin.output.plots import save_figure
@@ -112,23 +179,7 @@ def write_figures(folder: Path, rows: Sequence[dict[str, Any]], tolerance: float
         mine = [r for r in good if r["arm"] == arm]
         for k in sorted({r["stiffness"] for r in mine}):
             cell = [r for r in mine if r["stiffness"] == k]
-            radii = sorted({r["radius"] for r in cell})
-            speeds = sorted({r["vmax"] for r in cell})
-            fig = Figure(figsize=(10, 3.8), layout="constrained")
-            FigureCanvasAgg(fig)
-            measures: list[tuple[str, Callable[[dict[str, Any]], float]]] = [
-                ("largest path error", lambda r: float(r["path_max"])),
-                ("miss at M", miss_at_M),
-            ]
-            for ax, (title, value) in zip(fig.subplots(1, 2), measures, strict=True):
-                grid = np.full((len(speeds), len(radii)), np.nan)
-                for r in cell:
-                    grid[speeds.index(r["vmax"]), radii.index(r["radius"])] = value(r) * 1e3
-                positive = grid[np.isfinite(grid) & (grid > 0)]
-                norm = LogNorm(vmin=positive.min(), vmax=positive.max()) if positive.size else None
-                image = ax.pcolormesh(np.array(radii) * 1e3, speeds, grid, shading="nearest", norm=norm)
-                fig.colorbar(image, ax=ax, label=f"{title} [mm]")
-                ax.set(xlabel="loop radius R [mm]", ylabel="v_max [m/s]", title=f"{arm}, {_label(k)}: {title}")
+            fig = heatmap_figure(arm, k, cell)
             stem = f"heatmap_{arm}_{_slug(k)}"
             written.append(save_figure(fig, folder / f"{stem}.png", overwrite=True))
         speeds_all = sorted({r["vmax"] for r in mine})
