@@ -115,7 +115,18 @@ def _version(dist: str) -> str | None:
 def machine() -> dict[str, Any]:
     """CPU, cores, OS, Python and the versions of every library the benchmarks touch."""
     affinity = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None
-    libraries = ["loopkin", "pin", "numpy", "scipy", "roboticstoolbox-python", "spatialmath-python", "ikpy"]
+    libraries = [
+        "loopkin",
+        "pin",
+        "numpy",
+        "scipy",
+        "roboticstoolbox-python",
+        "spatialmath-python",
+        "ikpy",
+        "pytracik",
+        "ik-geo",
+        "eaik",
+    ]
     return {
         "cpu": _cpu_model(),
         "cores": os.cpu_count(),

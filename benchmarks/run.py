@@ -1,11 +1,13 @@
 """Run loopkin's benchmarks, print a table and write the rows as JSON.
 
-    python benchmarks/run.py [--quick] [--out PATH] [--only chain,ik,rnea,scaling,export,arms,paths]
+    python benchmarks/run.py [--quick] [--out PATH] [--only chain,ik,ik_peers,rnea,scaling,export,arms,paths]
 
 Benchmarks (each subject and its baseline are timed in the same run, interleaved, best of the repeats):
 
 - ``chain``: the whole chain per sample against the bare Pinocchio calls it needs (the floor), per arm;
 - ``ik``: warm-started numerical IK along the paper's path against Robotics Toolbox and IKPy, per arm;
+- ``ik_peers``: UR5 cold IK against TRAC-IK (3000 random poses, zero seed, 5 ms) and the UR closed form (all 8
+  branches) against IK-Geo and EAIK, every answer checked by Pinocchio's FK;
 - ``rnea``: loopkin's torque stage against a per-sample ``pin.rnea`` loop and ``pin.rneaInParallel``;
 - ``scaling``: the whole chain for N = 1e3 … 1e6 samples, time and peak memory;
 - ``export``: writing a rosbag2 and a controller-rate CSV against the solve they export;
@@ -31,6 +33,7 @@ import bench_arms
 import bench_chain
 import bench_export
 import bench_ik
+import bench_ik_peers
 import bench_load
 import bench_paths
 import bench_rnea
@@ -40,6 +43,7 @@ from common import Row, machine
 BENCHMARKS = {
     "chain": bench_chain.run,
     "ik": bench_ik.run,
+    "ik_peers": bench_ik_peers.run,
     "rnea": bench_rnea.run,
     "scaling": bench_scaling.run,
     "export": bench_export.run,
