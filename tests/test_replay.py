@@ -887,3 +887,79 @@ def test_live_replay_notices_its_server_dying_while_waiting_for_a_browser() -> N
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Framing of a single arm (issue 23): projected as three.js's PerspectiveCamera does, from the page's own views
+
+
+def _project(points: np.ndarray, view: dict[str, Any], width: int, height: int) -> tuple[np.ndarray, np.ndarray]:
+    """(P, 2) pixel coordinates (x right, y down) of ``points`` (P, 3) in the shifted world (meshcat's, z up) seen
+    from ``view``'s eye towards its target with world z up and a vertical field of view of 75° (meshcat's camera;
+    three.js's ``fov`` is vertical), and (P,) whether each lies in front of the camera and inside the frame."""
+    eye, target = np.asarray(view["eye"], dtype=float), np.asarray(view["target"], dtype=float)
+    forward = (target - eye) / np.linalg.norm(target - eye)
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    d = points - eye
+    depth = d @ forward
+    half = math.tan(math.radians(75.0) / 2.0)
+    x = (d @ right) / (depth * half * width / height)
+    y = (d @ up) / (depth * half)
+    pixels = np.stack([(x + 1.0) / 2.0 * width, (1.0 - y) / 2.0 * height], axis=1)
+    return pixels, (depth > 0) & (np.abs(x) <= 1.0) & (np.abs(y) <= 1.0)
+
+
+#: Radius of the disc the UR5's base stands on [m] (its mounting flange is 149 mm across, UR5 User Manual).
+BASE_RADIUS = 0.075
+
+
+@pytest.fixture(scope="module")
+def ur5_replay() -> tuple[ReplayArm, np.ndarray]:
+    """The UR5 on its default base following the paper's corner (what `loopkin replay --arm ur5` shows)."""
+    from loopkin import api
+
+    result = api.solve(api.SolveRequest(path=api.PlanRequest(dt=DT), arm="ur5", validate=False))
+    (arm,) = replay.replay_arms(result.trajectory, result.solutions)
+    return arm, result.samples.t
+
+
+@pytest.mark.parametrize(("width", "height"), [(800, 600), (1280, 800)])  # Chromium's default window; a laptop's
+def test_single_arm_scene_view_frames_base_arm_and_loop(
+    ur5_replay: tuple[ReplayArm, np.ndarray], width: int, height: int
+) -> None:
+    """The scene view (the page's first) of a single arm has inside the frame, with 2 % of the frame to spare: the
+    base (its origin and a disc of :data:`BASE_RADIUS` around it, where the base's mesh stands), every joint origin
+    along the motion, the tool path and the loop's bounding box (its 8 corners). The loop view has the loop ≥ 60 px
+    across (its projected bounding box's larger side)."""
+    arm, t = ur5_replay
+    commands = decode_commands(replay.replay_html([arm], t))
+    centre = -matrix(by_path(commands, "set_transform")["/meshcat"])[:3, 3]
+    robot = matrix(by_path(commands, "set_transform")[f"/meshcat/loopkin/{arm.name}/robot"])
+    offset = robot[:3, 3] - np.asarray(arm.base.translation)  # 0 for one arm
+    views = {v["name"]: v for v in overlay_config(commands)["views"]}
+    o1, t1 = (np.asarray(arm.markers[k], dtype=float) for k in ("O1", "T1"))
+    radius = float(np.linalg.norm(t1 - o1))
+    loop = arm.path[np.linalg.norm(arm.path - o1, axis=1) <= radius * (1 + 1e-6)]
+    assert len(loop) >= 10, "the samples on the loop's circle (15 at dt = 10 ms)"
+    lo, hi = loop.min(axis=0), loop.max(axis=0)
+    box = np.array([[(lo, hi)[i][0], (lo, hi)[j][1], (lo, hi)[k][2]] for i in (0, 1) for j in (0, 1) for k in (0, 1)])
+    data = arm.model.createData()
+    joints = []
+    for q in arm.q[::5]:
+        pin.forwardKinematics(arm.model, data, q)
+        joints += [arm.base.act(m.translation) for m in data.oMi]
+    angles = np.linspace(0.0, 2.0 * np.pi, 16, endpoint=False)
+    disc = BASE_RADIUS * np.stack([np.cos(angles), np.sin(angles), np.zeros_like(angles)], axis=1)
+    base = np.vstack([[0.0, 0.0, 0.0], disc]) @ np.asarray(arm.base.rotation).T + np.asarray(arm.base.translation)
+    parts = {"base": base, "joints": np.array(joints), "path": arm.path, "loop box": box}
+    for name, points in parts.items():
+        pixels, inside = _project(points + offset - centre, views["scene"], width, height)
+        margin = 0.02 * np.array([width, height])
+        within = np.all((pixels >= margin) & (pixels <= np.array([width, height]) - margin), axis=1)
+        assert inside.all() and within.all(), f"{name} outside the scene view at {width}x{height}: {pixels[~within]}"
+    pixels, inside = _project(loop + offset - centre, views[f"loop-{arm.name}"], width, height)
+    across = float(np.ptp(pixels, axis=0).max())
+    print(f"{width}x{height}: loop {across:.0f} px across in the loop view")
+    assert inside.all() and across >= 60.0, across

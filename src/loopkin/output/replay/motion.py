@@ -269,10 +269,11 @@ def _labels(arms: Sequence[ReplayArm]) -> tuple[str, ...]:
 
 def _layout(arms: Sequence[ReplayArm], motions: Sequence[_Motion], offsets: Any) -> _Layout:
     """Place the arms side by side along world x (unless ``offsets`` (A, 3) [m] is given) and frame the camera."""
-    clouds = [
-        np.vstack([_world(arm, m.joints.reshape(-1, 3)), _world(arm, m.tool), arm.path, *arm.markers.values()])
+    clouds = [  # the base's origin too: the base's mesh stands on it, below the first joint
+        np.vstack([_world(arm, np.zeros((1, 3))), _world(arm, m.joints.reshape(-1, 3)), _world(arm, m.tool),
+                   arm.path, *arm.markers.values()])
         for arm, m in zip(arms, motions, strict=True)
-    ]
+    ]  # fmt: skip
     if offsets is None:
         width = max(float(np.ptp(cloud[:, 0])) for cloud in clouds)
         spacing = max(DEFAULT_SPACING, width + 0.3)
@@ -289,7 +290,9 @@ def _layout(arms: Sequence[ReplayArm], motions: Sequence[_Motion], offsets: Any)
         axis=0,
     )
     reach = float(np.linalg.norm(everything - centre, axis=1).max()) + 0.15  # [m] margin for link thickness
-    distance = reach / math.tan(math.radians(_CAMERA_FOV) / 2.0)  # the sphere of radius `reach` just fits
+    # The sphere of radius `reach` just fits the vertical field of view: its silhouette touches the frustum's sides
+    # at the distance reach / sin(fov / 2) (at reach / tan(fov / 2), only its central section would fit).
+    distance = reach / math.sin(math.radians(_CAMERA_FOV) / 2.0)
     eye = distance * _CAMERA_DIRECTION / np.linalg.norm(_CAMERA_DIRECTION)
     path_size = max(float(np.ptp(arm.path, axis=0).max()) for arm in arms)
     radius = float(np.clip(max(0.06 * path_size, 0.004 * reach), 0.002, 0.03))
