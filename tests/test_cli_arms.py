@@ -84,20 +84,22 @@ def test_default_base_runs_the_paper_corner(capsys: pytest.CaptureFixture[str], 
 
 
 @pytest.mark.parametrize(
-    ("name", "words", "way_through"),
+    ("name", "paper", "words", "way_through"),
     [
-        ("kinova", ["j2s6s200_joint_1 velocity", "--vmax", "loopkin fit"], ["--vmax", "0.22"]),
-        ("panda", ["impulse in jerk", "--transition", "--corner", "loopkin fit"],
+        ("kinova", [], ["j2s6s200_joint_1 velocity", "--vmax", "loopkin fit"], ["--vmax", "0.22"]),
+        ("panda", ["--transition", "none", "--vmax", "0.25"], ["impulse in jerk", "--transition", "--corner",
+                                                               "loopkin fit"],
          ["--transition", "clothoid", "--vmax", "0.14"]),
     ],
 )  # fmt: skip
 def test_arms_no_base_helps_say_the_way_through(
-    capsys: pytest.CaptureFixture[str], name: str, words: list[str], way_through: list[str]
+    capsys: pytest.CaptureFixture[str], name: str, paper: list[str], words: list[str], way_through: list[str]
 ) -> None:
     """The Jaco2 (joint velocities) and the Panda (jerk impulses) cannot run the paper's loop at 0.25 m/s from any
     base (README, "Default bases"): solve exits 1 with one line naming the limit and the options that help; the
-    way it names passes every check (exit 0)."""
-    code, out, err = run(capsys, "solve", "--arm", name)
+    way it names passes every check (exit 0). (The Panda's own defaults are that way, issue 23: the paper's
+    settings are given explicitly.)"""
+    code, out, err = run(capsys, "solve", "--arm", name, *paper)
     assert code == 1 and err.count("\n") == 1 and all(w in err for w in words), err
     code, out, err = run(capsys, "solve", "--arm", name, *way_through, "--json")
     assert code == 0 and json.loads(out)["passed"], err

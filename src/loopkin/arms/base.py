@@ -80,7 +80,9 @@ class ArmSpec:
     changing); ``neutral``: a non-singular home configuration (nq,) inside the limits, a cold start for numerical
     IK; ``placement``: why the default base sits where it does; ``hold_order``: the joints the redundancy rule holds
     at their home values, first first; ``held``: those of them the user named (all must be held, see
-    :func:`loopkin.arms.registry.with_home`).
+    :func:`loopkin.arms.registry.with_home`); ``plan_defaults``: path options (``vmax`` [m/s], ``transition``) the
+    CLI uses for this arm where the user gives none, because the paper's defaults exceed its limits (the Panda's
+    jerk limit refuses the paper's acceleration jumps).
     """
 
     name: str
@@ -102,6 +104,7 @@ class ArmSpec:
     analytic: str | None = "paper"
     default_orientation: str = "free"
     limits_source: str = "URDF"
+    plan_defaults: Mapping[str, float | str] = field(default_factory=lambda: MappingProxyType({}))
 
     @property
     def nq(self) -> int:

@@ -39,6 +39,8 @@ class _Entry:
     note: str
     #: (parent frame, rotation parent_R_tool as roll, pitch, yaw [rad]): a tool frame loopkin adds to the model.
     added_tool: tuple[str, tuple[float, float, float]] | None = None
+    #: Path options where the user gives none (:attr:`loopkin.arms.base.ArmSpec.plan_defaults`).
+    plan_defaults: tuple[tuple[str, float | str], ...] = ()
 
 
 _ENTRIES = {
@@ -53,6 +55,9 @@ _ENTRIES = {
         ("panda_joint3", "panda_joint7", "panda_joint6", "panda_joint5"),
         None,
         "Franka Emika Panda, fingers locked closed (0 m)",
+        # Its jerk limits (7500 rad/s³) refuse any jump in acceleration: clothoid transitions; at them `loopkin fit
+        # --arm panda --transition clothoid` gives 0.1456 m/s (panda_joint2's acceleration), 0.14 leaves 4 %.
+        plan_defaults=(("transition", "clothoid"), ("vmax", 0.14)),
     ),
     "xarm7": _Entry(
         "xArm7Loader",
@@ -182,6 +187,7 @@ def erd_spec(name: str) -> ArmSpec:
         analytic=entry.analytic,
         default_orientation="fixed" if model.nv >= 6 else "free",
         limits_source="URDF",
+        plan_defaults=MappingProxyType(dict(entry.plan_defaults)),
     )
 
 

@@ -9,21 +9,62 @@ from typing import Any
 
 from loopkin.cli.common import ARM_CHOICES, Parsers
 
-ARM_COLUMNS = ("arm", "source", "dof", "tool frame", "ik", "orientation", "limits", "locked")
+ARM_COLUMNS = ("arm", "source", "dof", "tool frame", "ik", "orientation")
+#: Width of ``loopkin arms``'s text [characters]: the notes under the table wrap to it.
+WIDTH = 100
+#: The limit quantities named in the notes, and the ones the URDF gives (not repeated per arm when it does).
+QUANTITIES = ("position", "velocity", "acceleration", "jerk", "effort")
+URDF_QUANTITIES = ("position", "velocity", "effort")
 
 
 def rows(records: list[dict[str, Any]]) -> list[tuple[str, ...]]:
-    """One row of :data:`ARM_COLUMNS` per arm record (:func:`loopkin.api.arm_record`)."""
-
-    def limits(r: dict[str, Any]) -> str:
-        sources = r["limits_source"]
-        return ", ".join(f"{k}: {v}" for k, v in sources.items() if k in ("position", "velocity", "effort"))
-
+    """One row of :data:`ARM_COLUMNS` per arm record (:func:`loopkin.api.arm_record`); the long texts (limits
+    sources, locked joints, the arm's own defaults) are in :func:`notes`."""
     return [
-        (r["name"], r["source"], str(r["dof"]), r["tool_frame"], "+".join(r["ik"]), r["default_orientation"],
-         limits(r), ", ".join(f"{k}={v:g}" for k, v in r["locked"].items()) or "-")
+        (r["name"], r["source"], str(r["dof"]), r["tool_frame"], "+".join(r["ik"]), r["default_orientation"])
         for r in records
-    ]  # fmt: skip
+    ]
+
+
+def _limited(record: dict[str, Any], quantity: str) -> bool:
+    bounds = record["limits"]
+    values = bounds["position_lower"] + bounds["position_upper"] if quantity == "position" else bounds[quantity]
+    return any(v is not None for v in values)
+
+
+def notes(records: list[dict[str, Any]], plan_defaults: dict[str, dict[str, Any]]) -> list[str]:
+    """The notes under ``loopkin arms``'s table, each wrapped to :data:`WIDTH`: where each arm's limits come from
+    (beyond the URDF's position, velocity and effort), its locked joints, and the path options it runs with where
+    the user gives none (``plan_defaults``: arm → option → value, :attr:`loopkin.arms.base.ArmSpec.plan_defaults`)."""
+    import textwrap
+
+    def wrap(text: str) -> str:
+        return textwrap.fill(text, WIDTH, initial_indent="  ", subsequent_indent="    ", break_on_hyphens=False)
+
+    sources = []
+    for r in records:
+        named = [f"{q}: {r['limits_source'][q]}" for q in QUANTITIES
+                 if _limited(r, q) and (q not in URDF_QUANTITIES or r["limits_source"].get(q) != "URDF")]  # fmt: skip
+        if named:
+            sources.append(wrap(f"{r['name']}: " + "; ".join(named)))
+    locked = [f"{r['name']}: " + ", ".join(f"{k}={v:g}" for k, v in r["locked"].items()) for r in records
+              if r["locked"]]  # fmt: skip
+    defaults = [f"{name}: " + " ".join(f"--{k} {v}" for k, v in sorted(own.items()))
+                for name, own in plan_defaults.items() if own]  # fmt: skip
+    out = [
+        textwrap.fill(
+            "limits: position, velocity and effort from the URDF, acceleration and jerk not limited, "
+            "unless stated here (the values: `loopkin arms --limits ARM`):",
+            WIDTH,
+        ),
+        *sources,
+    ]
+    if locked:
+        out += ["locked joints (removed from the model, fixed at these values):", wrap("; ".join(locked))]
+    if defaults:
+        out += ["path options these arms run with unless you give them (the paper's speed or corner exceeds limits):",
+                *(wrap(d) for d in defaults)]  # fmt: skip
+    return out
 
 
 LIMIT_COLUMNS = ("joint", "lower", "upper", "velocity", "acceleration", "jerk", "effort", "units")
@@ -58,7 +99,10 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(records))
     else:
-        print(text_table(ARM_COLUMNS, rows(records)))
+        from loopkin.robots import arm_spec
+
+        own = {name: dict(arm_spec(name).plan_defaults) for name in api.registry_names()}
+        print("\n".join([text_table(ARM_COLUMNS, rows(records)), "", *notes(records, own)]))
     return 0
 
 

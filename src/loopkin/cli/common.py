@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import re
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NoReturn
@@ -80,9 +80,9 @@ def one_line(text: str) -> str:
     return "".join(c if c.isprintable() else c.encode("unicode_escape").decode("ascii") for c in text)
 
 
-def error_message(command: str, error: LoopkinError) -> str:
+def error_message(command: str, error: LoopkinError, hint: str | None = None) -> str:
     """The one line the CLI prints for a library error: the parameter shown as its option, the options that the
-    hint's parameters are, control characters escaped."""
+    hint's parameters are, control characters escaped; ``hint`` (a command that works) ends it where given."""
     text = str(error)
     parameter = error.parameter
     if parameter in FLAGS and parameter != "path" and text.startswith(f"{parameter}:"):
@@ -92,7 +92,9 @@ def error_message(command: str, error: LoopkinError) -> str:
         text += f" (options: {', '.join(dict.fromkeys(flags))})"
     from loopkin.errors import JointLimitExceeded
 
-    if isinstance(error, JointLimitExceeded) and error.quantity != "position" and command in SPEED_HINTED:
+    if hint is not None:
+        text += f"; {hint}"
+    elif isinstance(error, JointLimitExceeded) and error.quantity != "position" and command in SPEED_HINTED:
         text += "; `loopkin fit` with the same options gives the fastest speed within every limit"
     return one_line(f"loopkin {command}: error: {text}")
 
@@ -117,10 +119,12 @@ def emit(text: str) -> None:
         raise OutputError("stdout", "standard output", error.strerror or str(error)) from None
 
 
-def report_failures(command: str, failures: Sequence[LoopkinError]) -> None:
-    """One line on stderr for each arm that could not follow the plan."""
+def report_failures(
+    command: str, failures: Sequence[LoopkinError], advice: Callable[[LoopkinError], str | None] | None = None
+) -> None:
+    """One line on stderr for each arm that could not follow the plan, ending with ``advice(error)`` where given."""
     for error in failures:
-        print(error_message(command, error), file=sys.stderr)
+        print(error_message(command, error, advice(error) if advice is not None else None), file=sys.stderr)
 
 
 #: One number as Python's float() reads it, for options whose value starts with a minus sign.
@@ -260,7 +264,8 @@ def plan_options() -> Parser:
         "--delta", type=parse_number, metavar="D", help=f"distance M to loop centre O1 [m] (default {PAPER_DELTA})"
     )
     size.add_argument("--radius", type=parse_number, metavar="R", help="loop radius [m], instead of --delta")
-    group.add_argument("--vmax", type=parse_number, default=PAPER_VMAX, metavar="V", help="loop speed v_max [m/s]")
+    group.add_argument("--vmax", type=parse_number, metavar="V", help=f"loop speed v_max [m/s] (default {PAPER_VMAX}, "
+                       "or the arm's own where `loopkin arms` states one)")  # fmt: skip
     group.add_argument("--dt", type=parse_number, default=DEFAULT_DT, metavar="DT", help="sample period [s]")
     poly = options.add_argument_group("polylines (instead of B, M, E; see the README, 'Paths')")
     poly.add_argument(
@@ -283,8 +288,8 @@ def plan_options() -> Parser:
     poly.add_argument(
         "--transition",
         choices=("none", "clothoid"),
-        default="none",
-        help="clothoids between straights and arcs of loops and blends (default none)",
+        help="clothoids between straights and arcs of loops and blends (default none, or the arm's own where "
+        "`loopkin arms` states one)",
     )
     length = poly.add_mutually_exclusive_group()
     length.add_argument("--clothoid-length", type=parse_number, metavar="L", help="clothoid length [m] "
@@ -338,10 +343,24 @@ def arm_options() -> Parser:
 def plan_request(args: argparse.Namespace) -> api.PlanRequest:
     """The path options as the service layer's request."""
     corners = args.corners if args.corners is not None else (args.corner or "loop")
-    return api.PlanRequest(B=args.B, M=args.M, E=args.E, delta=args.delta, radius=args.radius, vmax=args.vmax,
+    own = arm_plan_defaults(args)
+    vmax = args.vmax if args.vmax is not None else float(own.get("vmax", PAPER_VMAX))
+    transition = args.transition if args.transition is not None else str(own.get("transition", "none"))
+    return api.PlanRequest(B=args.B, M=args.M, E=args.E, delta=args.delta, radius=args.radius, vmax=vmax,
                            dt=args.dt, waypoints=args.waypoints, corners=corners, tolerance=args.tolerance,
-                           transition=args.transition, clothoid_length=args.clothoid_length,
+                           transition=transition, clothoid_length=args.clothoid_length,
                            jerk_max=args.jerk_max)  # fmt: skip
+
+
+def arm_plan_defaults(args: argparse.Namespace) -> dict[str, float | str]:
+    """The path options the one registry arm ``--arm`` names uses where the user gives none
+    (:attr:`loopkin.arms.base.ArmSpec.plan_defaults`); empty for all arms, ``--urdf`` and commands without arms."""
+    name = getattr(args, "arm", None)
+    if name in (None, api.ALL_ARMS) or getattr(args, "urdf", None) is not None:
+        return {}
+    from loopkin.robots import arm_spec
+
+    return dict(arm_spec(name).plan_defaults)
 
 
 def arms_from_args(args: argparse.Namespace, *, csv_holds_one_arm: bool = True) -> list[Any]:

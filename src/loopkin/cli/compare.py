@@ -42,8 +42,9 @@ def run(args: argparse.Namespace) -> int:
     for option in ("corner", "corners"):
         if getattr(args, option, None) is not None:
             raise InvalidInput(option, "compare plans every strategy itself", "--strategies S,S,… instead")
-    if getattr(args, "transition", "none") != "none":
+    if args.transition not in (None, "none"):
         raise InvalidInput("transition", "compare plans every strategy itself", "--strategies clothoid_loop,…")
+    args = argparse.Namespace(**{**vars(args), "transition": "none"})  # not the arm's own: each strategy is planned
     arms = arms_from_args(args, csv_holds_one_arm=False)  # the table holds every arm
     try:
         answer = api.compare(solve_request(args), strategies=args.strategies, radii=args.radii,
@@ -64,11 +65,14 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(answer.record()))
     else:
-        print(compare_text(result))
-        for s in sweeps:
-            cells = "  ".join(f"R {r * 1e3:.3g} mm: {v:.4g} m/s, {c:.4g} s"
-                              for r, v, c in zip(s.radius, s.v_max, s.cycle_time, strict=True))  # fmt: skip
-            print(f"\n{s.arm}, fastest feasible speed and cycle time by loop radius: {cells}")
+        from loopkin.output.records import text_table
+
+        print(compare_text(result, verbose=args.verbose))
+        if sweeps:
+            rows: list[tuple[str, ...]] = [(s.arm, f"{r * 1e3:.3g}", f"{v:.4g}", f"{c:.4g}") for s in sweeps
+                    for r, v, c in zip(s.radius, s.v_max, s.cycle_time, strict=True)]  # fmt: skip
+            print("\nfastest feasible speed and cycle time by loop radius:\n"
+                  + text_table(("arm", "R [mm]", "v_max [m/s]", "cycle [s]"), rows))  # fmt: skip
         for what, path in (("CSV", args.csv), ("figure", args.figure), ("radius figure", args.radius_figure)):
             if path is not None:
                 print(f"{what} written to {path}")
@@ -91,4 +95,5 @@ def register(commands: Any, parsers: Parsers) -> None:
     group.add_argument("--radius-figure", type=Path, metavar="PNG", help="write v_max and cycle time vs loop radius")
     group.add_argument("--force", action="store_true", help="overwrite existing output files")
     compare.add_argument("--json", action="store_true", help="print one JSON object")
+    compare.add_argument("--verbose", action="store_true", help="also the joint peaks, one row per joint")
     compare.set_defaults(run=run)

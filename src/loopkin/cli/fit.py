@@ -33,8 +33,30 @@ def run(args: argparse.Namespace) -> int:
         records = [f.record() for f in fits]
         print(json.dumps(records if args.arm == "all" and args.urdf is None else records[0]))
     else:
-        print(fit_text(fits))
+        units = {
+            (arm.name, joint): f"{'rad' if revolute else 'm'}/s³"
+            for arm in arms
+            for joint, revolute in zip(arm.spec.joint_names, arm.spec.revolute, strict=True)
+        }
+        print(fit_text(fits, units, _advice(args, fits)))
     return 0 if all(f.feasible for f in fits) else 1
+
+
+def _advice(args: argparse.Namespace, fits: list[Any]) -> dict[str, str]:
+    """Per infeasible registry arm, the options that make it feasible and the speed they allow (computed by
+    :func:`loopkin.cli.advice.working_options`), as a line of the report."""
+    from loopkin.cli.advice import working_options
+
+    out: dict[str, str] = {}
+    for f in fits:
+        if f.feasible or args.urdf is not None:
+            continue
+        working = working_options(args, f.arm)
+        if working is not None:
+            changed = " ".join(f"{flag} {value}" for flag, value in working.options[:-1])
+            out[f.arm] = (f"fix: with {changed} the fastest feasible speed is {working.fitted:.7g} m/s: "
+                          f"`{working.command('solve')}` runs")  # fmt: skip
+    return out
 
 
 def register(commands: Any, parsers: Parsers) -> None:

@@ -25,7 +25,9 @@ def run(args: argparse.Namespace) -> int:
         raise InvalidInput("csv", "the CSV and the JSON cannot both go to standard output", "--csv PATH with --json")
     result = solve_all(args, keep_going=True)
     solutions = result.solutions
-    report_failures("solve", result.failed)
+    from loopkin.cli.advice import working_hint
+
+    report_failures("solve", result.failed, lambda error: working_hint("solve", args, error))
     if not solutions and len(result.failed) == 1 and not args.json:  # one arm asked for, and it failed
         return EXIT_FAILED
     where = None

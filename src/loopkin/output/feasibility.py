@@ -4,7 +4,7 @@ functions only, so the text commands start fast)."""
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from loopkin.output.records import text_table
@@ -21,15 +21,21 @@ def _num(x: float | None, digits: int = 6) -> str:
     return f"{x:.{digits}g}"
 
 
-def fit_rows(fits: Sequence[Any]) -> list[tuple[str, ...]]:
-    """One row of :data:`FIT_COLUMNS` per :class:`loopkin.feasibility.Fit`."""
+def fit_rows(fits: Sequence[Any], units: Mapping[tuple[str, str], str] | None = None) -> list[tuple[str, ...]]:
+    """One row of :data:`FIT_COLUMNS` per :class:`loopkin.feasibility.Fit`. A jerk impulse (no speed feasible: the
+    acceleration jumps on a jerk-limited joint) reads as what it is, an unbounded jerk at every speed against the
+    limit in its own units (``units[(arm, joint)]``, e.g. ``rad/s³``, where given), not as the jump in q″ [1/m²]."""
     rows: list[tuple[str, ...]] = []
     for f in fits:
         b = f.binding
         v = _num(f.v_max, 7) if f.feasible else "infeasible"
+        if b.impulse:
+            unit = (units or {}).get((f.arm, b.joint))
+            rows.append((f.arm, v, "-", b.joint, "jerk", "every speed", "unbounded at jumps",
+                         _num(abs(b.limit)) + (f" {unit}" if unit else "")))  # fmt: skip
+            continue
         t = _num(b.t) if math.isfinite(b.t) else "any speed"
-        rows.append((f.arm, v, _num(f.cycle_time), b.joint, b.quantity + (" impulse" if b.impulse else ""), t,
-                     _num(b.value), _num(b.limit)))  # fmt: skip
+        rows.append((f.arm, v, _num(f.cycle_time), b.joint, b.quantity, t, _num(b.value), _num(b.limit)))
     return rows
 
 
@@ -42,9 +48,12 @@ def utilisation_rows(fits: Sequence[Any]) -> list[tuple[str, ...]]:
     ]
 
 
-def fit_text(fits: Sequence[Any]) -> str:
-    """The plain-text report of ``loopkin fit``: speeds and bindings, utilisation, notes."""
-    parts = [text_table(FIT_COLUMNS, fit_rows(fits))]
+def fit_text(
+    fits: Sequence[Any], units: Mapping[tuple[str, str], str] | None = None, advice: Mapping[str, str] | None = None
+) -> str:
+    """The plain-text report of ``loopkin fit``: speeds and bindings (jerk limits in ``units``, see
+    :func:`fit_rows`), utilisation, notes, and per arm ``advice[arm]`` (what to change) where given."""
+    parts = [text_table(FIT_COLUMNS, fit_rows(fits, units))]
     if any(f.feasible for f in fits):
         parts.append("utilisation (peak / limit) at v_max:\n" + text_table(UTILISATION_COLUMNS, utilisation_rows(
             [f for f in fits if f.feasible])))  # fmt: skip
@@ -57,6 +66,8 @@ def fit_text(fits: Sequence[Any]) -> str:
             lines.append(f"  ignoring the jerk impulses (jerk limit between the jumps only) v_max would be "
                          f"{f.v_max_ignoring_impulses:.7g} m/s")  # fmt: skip
         lines += [f"  note: {n}" for n in f.notes]
+        if advice is not None and f.arm in advice:
+            lines.append(f"  {advice[f.arm]}")
         parts.append("\n".join(lines))
     return "\n\n".join(parts)
 
@@ -119,9 +130,46 @@ def compare_rows(comparison: Any) -> list[tuple[str, ...]]:
     return rows
 
 
-def compare_text(comparison: Any) -> str:
-    """The plain-text report of ``loopkin compare``."""
-    parts = [text_table(COMPARE_COLUMNS, compare_rows(comparison))]
+#: ``loopkin compare``'s text, two tables that fit 100 columns (the joint peaks, one row per joint, with
+#: ``--verbose``; every column is in ``--json`` and ``--csv``).
+COMPARE_TOOL_COLUMNS = ("arm", "strategy", "speed", "v [m/s]", "cycle [s]", "through M", "|x-M| [m]",
+                        "deviation [m]")  # fmt: skip
+COMPARE_PEAK_COLUMNS = ("arm", "strategy", "speed", "|a| peak", "|a| jumps", "|jerk| peak", "energy [J]", "limits")
+COMPARE_JOINT_COLUMNS = ("arm", "strategy", "speed", "joint", "qdd peak", "jerk peak", "tau peak")
+
+
+def compare_tool_rows(comparison: Any) -> list[tuple[str, ...]]:
+    """One row of :data:`COMPARE_TOOL_COLUMNS` per strategy, arm and speed (the cells of :func:`compare_rows`)."""
+    return [(r.arm, r.strategy, r.speed, _num(r.v, 6), _num(r.cycle_time, 5), "yes" if r.passes_corner else "no",
+             f"{r.corner_distance:.2e}", _num(r.max_deviation, 4)) for r in comparison.rows]  # fmt: skip
+
+
+def compare_peak_rows(comparison: Any) -> list[tuple[str, ...]]:
+    """One row of :data:`COMPARE_PEAK_COLUMNS` per strategy, arm and speed; ``limits`` "ok" or "exceeds" (which
+    limit: :func:`compare_notes`); the jumps of |a| as "size ×count" (each an impulse in jerk)."""
+    return [(r.arm, r.strategy, r.speed, _num(r.tool_acceleration, 4),
+             f"{r.acceleration_jumps:.4g} ×{r.jumps}" if r.jumps else "none", _num(r.tool_jerk, 4),
+             _num(r.energy, 4), "ok" if r.feasible else "exceeds") for r in comparison.rows]  # fmt: skip
+
+
+def compare_joint_rows(comparison: Any) -> list[tuple[str, ...]]:
+    """One row of :data:`COMPARE_JOINT_COLUMNS` per strategy, arm, speed and joint."""
+    return [(r.arm, r.strategy, r.speed, joint, _num(r.joint_acceleration[joint], 4), _num(r.joint_jerk[joint], 4),
+             _num(r.torque[joint], 4)) for r in comparison.rows for joint in r.joint_acceleration]  # fmt: skip
+
+
+#: The last note under the demo's compare table (joint columns there, one per kind, joints in model order).
+COMPARE_TABLE_NOTE = ("joint columns list the joints in model order; peaks of jerk are between the acceleration jumps "
+                      "(at a jump the jerk is an impulse, counted under |a| jumps)")  # fmt: skip
+#: The last note under ``loopkin compare``'s text tables.
+COMPARE_TEXT_NOTE = ("speed: fastest = each strategy at its own fastest feasible speed, common = all at --vmax; |a| "
+                     "jumps: size ×number of the jumps in tool acceleration (at a jump the jerk is an impulse in jerk; "
+                     "|jerk| peak is between the jumps); the joint peaks: --verbose, --json or --csv")  # fmt: skip
+
+
+def compare_notes(comparison: Any) -> list[str]:
+    """The paragraphs under a compare table: the strategies without a feasible speed, those not compared."""
+    parts = []
     for (strategy, arm), f in comparison.fits.items():
         if not f.feasible:
             extra = (f"; ignoring the impulses v_max would be {f.v_max_ignoring_impulses:.6g} m/s"
@@ -130,8 +178,23 @@ def compare_text(comparison: Any) -> str:
                          f"{f.binding.reason}{extra}")  # fmt: skip
     for strategy, why in comparison.missing.items():
         parts.append(f"{strategy}: not compared ({why})")
-    parts.append("joint columns list the joints in model order; peaks of jerk are between the acceleration jumps "
-                 "(at a jump the jerk is an impulse, counted under |a| jumps)")  # fmt: skip
+    return parts
+
+
+def compare_text(comparison: Any, verbose: bool = False) -> str:
+    """The plain-text report of ``loopkin compare``: the tool table, the peaks table (and with ``verbose`` the
+    joint peaks, one row per joint), the limits exceeded, :func:`compare_notes` and :data:`COMPARE_TEXT_NOTE`, each
+    line within 100 columns where the names allow."""
+    import textwrap
+
+    parts = [text_table(COMPARE_TOOL_COLUMNS, compare_tool_rows(comparison)),
+             text_table(COMPARE_PEAK_COLUMNS, compare_peak_rows(comparison))]  # fmt: skip
+    if verbose:
+        parts.append(text_table(COMPARE_JOINT_COLUMNS, compare_joint_rows(comparison)))
+    exceeded = [f"{r.arm} / {r.strategy} at the {r.speed} speed exceeds: {r.violation}"
+                for r in comparison.rows if not r.feasible]  # fmt: skip
+    parts += [textwrap.fill(note, 100, subsequent_indent="  ", break_on_hyphens=False)
+              for note in [*exceeded, *compare_notes(comparison), COMPARE_TEXT_NOTE]]  # fmt: skip
     return "\n\n".join(parts)
 
 
@@ -277,7 +340,7 @@ v_max = {plan.v_max:g} m/s (<code>loopkin compare</code>). Data: <a href="feasib
 {pre(place_text(placements))}
 <h3>Corner strategies</h3>
 {html_table(COMPARE_COLUMNS, compare_rows(comparison))}
-{pre(compare_text(comparison).split(chr(10) * 2, 1)[1] if chr(10) * 2 in compare_text(comparison) else "")}
+{pre((chr(10) * 2).join([*compare_notes(comparison), COMPARE_TABLE_NOTE]))}
 {figures}
 """
     return section, written
