@@ -227,8 +227,6 @@ def fig_tradeoff(comparison: Any) -> Any:
         colour = f"C{arms.index(r.arm)}"
         a.scatter(r.max_deviation * 1e3, r.cycle_time, marker=_MARKERS.get(r.strategy, "D"), s=60, color=colour,
                   edgecolor="k", lw=0.5, label=f"{r.arm} / {r.strategy}")  # fmt: skip
-        a.annotate(f"{r.v:.3g} m/s", (r.max_deviation * 1e3, r.cycle_time), fontsize=7, xytext=(4, 3),
-                   textcoords="offset points")  # fmt: skip
     deviations = [r.max_deviation * 1e3 for r in comparison.fastest]
     if deviations:
         right = 1.2 * max(deviations) + 1e-3
@@ -240,8 +238,54 @@ def fig_tradeoff(comparison: Any) -> Any:
     a.set_title("Which corner: cycle time vs corner deviation" + (f"\n(no feasible speed: {', '.join(none)})"
                                                                      if none else ""), fontsize=10)  # fmt: skip
     a.grid(True, lw=0.3)
-    a.legend(fontsize=7, loc="best")
+    legend = a.legend(fontsize=7, loc="best")
+    place_labels(fig, a, [(f"{r.v:.3g} m/s", r.max_deviation * 1e3, r.cycle_time) for r in comparison.fastest],
+                 avoid=[legend])  # fmt: skip
     return fig
+
+
+#: Where :func:`place_labels` tries a label, in order: offsets [points] from its point and the alignment there
+#: (right and up first, as before), then further up and down.
+LABEL_SPOTS = tuple(
+    ((dx, dy), ("left" if dx > 0 else "right"), ("bottom" if dy >= 0 else "top"))
+    for dy in (3, -3, 11, -11, 19, -19, 27, -27)
+    for dx in (4, -4)
+)
+
+
+def place_labels(fig: Any, ax: Any, labels: Sequence[tuple[str, float, float]], *, avoid: Sequence[Any] = (),
+                 fontsize: float = 7) -> list[Any]:  # fmt: skip
+    """Annotate ``ax`` with each (text, x, y) in data units at the first of :data:`LABEL_SPOTS` where its box
+    (as the renderer measures it, after the figure's layout) overlaps no label placed before, none of the artists
+    ``avoid`` (e.g. the legend) and stays inside the axes; where no spot is free, the first. Returns the texts."""
+    fig.canvas.draw()  # the constrained layout settles the axes before the boxes are measured
+    renderer = fig.canvas.get_renderer()
+    frame = ax.get_window_extent(renderer)
+    taken = [artist.get_window_extent(renderer) for artist in avoid]
+    texts = []
+    for text, x, y in labels:
+        for k, (offset, ha, va) in enumerate(LABEL_SPOTS):
+            label = ax.annotate(text, (x, y), xytext=offset, textcoords="offset points", fontsize=fontsize, ha=ha,
+                                va=va)  # fmt: skip
+            box = label.get_window_extent(renderer)
+            inside = frame.x0 <= box.x0 and box.x1 <= frame.x1 and frame.y0 <= box.y0 and box.y1 <= frame.y1
+            if inside and not any(box.overlaps(other) for other in taken):
+                break
+            if k < len(LABEL_SPOTS) - 1:
+                label.remove()
+            else:  # nowhere free: the first spot
+                label.remove()
+                offset, ha, va = LABEL_SPOTS[0]
+                label = ax.annotate(text, (x, y), xytext=offset, textcoords="offset points", fontsize=fontsize,
+                                    ha=ha, va=va)  # fmt: skip
+                box = label.get_window_extent(renderer)
+        taken.append(box)
+        texts.append(label)
+    return texts
+
+
+#: The most swept radii :func:`fig_radius` labels one by one on its log axis.
+RADIUS_TICKS = 12
 
 
 def fig_radius(sweeps: Sequence[Any], paper_radius: float | None = None) -> Any:
@@ -255,13 +299,18 @@ def fig_radius(sweeps: Sequence[Any], paper_radius: float | None = None) -> Any:
     for k, s in enumerate(sweeps):
         ax[0, 0].plot(s.radius * 1e3, s.v_max, marker="o", ms=3, color=f"C{k}", label=s.arm)
         ax[1, 0].plot(s.radius * 1e3, s.cycle_time, marker="o", ms=3, color=f"C{k}", label=s.arm)
+    swept = sorted({float(r) * 1e3 for s in sweeps for r in s.radius})
     for a in ax[:, 0]:
         if paper_radius is not None:
             a.axvline(paper_radius * 1e3, color="0.5", lw=0.8, ls="--", label="the paper's R")
         a.set_xscale("log")
-        a.xaxis.set_major_formatter(ScalarFormatter())
-        a.xaxis.set_minor_formatter(ScalarFormatter())
-        a.tick_params(axis="x", which="minor", labelsize=7)
+        if 0 < len(swept) <= RADIUS_TICKS:  # the swept radii, one size of label (no "9" beside a larger "10")
+            a.set_xticks(swept, labels=[f"{r:.3g}" for r in swept])
+            a.set_xticks([], minor=True)
+        else:
+            a.xaxis.set_major_formatter(ScalarFormatter())
+            a.xaxis.set_minor_formatter(ScalarFormatter())
+            a.tick_params(axis="x", which="minor", labelsize=7)
         a.grid(True, lw=0.3, which="both")
         a.legend(fontsize=8, loc="best")
     ax[0, 0].set_ylabel("fastest feasible v_max [m/s]")
