@@ -218,3 +218,58 @@ def test_index_captions_say_what_each_figure_is_and_checks_are_explained(demo):
     assert len(captions) == len(stems) and not set(captions) & set(stems)  # sentences, not file names
     assert any("Fig. 4" in c for c in captions) and any("scara: joint velocities" in c for c in captions)
     assert "<th>what it checks</th>" in page and "central differences" in page
+
+
+#: A script run after the page loads: the document's scroll width, the window's inner width, and every element whose
+#: content is wider than its box without being a scroll container of its own (text cut off or pushed out), written
+#: into the DOM for ``--dump-dom``.
+_MEASURE = """<script>
+window.addEventListener("load", function () {
+  var cut = [];
+  document.querySelectorAll("body *").forEach(function (e) {
+    var scrolls = ["auto", "scroll"].indexOf(getComputedStyle(e).overflowX) >= 0;
+    if (!scrolls && e.clientWidth > 0 && e.scrollWidth > e.clientWidth + 1) {
+      cut.push(e.tagName + " " + e.scrollWidth + ">" + e.clientWidth + " " + e.textContent.slice(0, 40));
+    }
+  });
+  var out = document.createElement("pre");
+  out.id = "loopkin-measure";
+  out.textContent = JSON.stringify({scroll: document.documentElement.scrollWidth, inner: window.innerWidth,
+                                    cut: cut});
+  document.body.appendChild(out);
+});
+</script>"""
+
+
+@pytest.mark.browser
+def test_demo_page_has_no_horizontal_overflow_at_1280_px(demo) -> None:  # type: ignore[no-untyped-def]
+    """index.html in headless Chromium, 1280 × 800 px: the document is no wider than the window and no element's
+    text runs past its box (tables may scroll inside their own box)."""
+    import re
+    import shutil
+    import subprocess
+    import sys
+    import tempfile
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    import browser
+
+    chromium = browser.require_chromium()
+    page = demo / "measure-index.html"  # beside index.html: its images load the same
+    page.write_text((demo / "index.html").read_text(encoding="utf-8").replace("</body>", _MEASURE + "</body>"))
+    work = Path(tempfile.mkdtemp(prefix="loopkin-chromium-"))
+    try:
+        done = subprocess.run([chromium, *browser.CHROMIUM_FLAGS, f"--user-data-dir={work}", "--window-size=1280,800",
+                               "--virtual-time-budget=3000", "--dump-dom", page.resolve().as_uri()],
+                              capture_output=True, text=True, timeout=90, start_new_session=True)  # fmt: skip
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+        page.unlink()
+    found = re.search(r'id="loopkin-measure">([^<]*)<', done.stdout)
+    assert found is not None, done.stderr[-2000:]
+    import html as html_module
+
+    measured = json.loads(html_module.unescape(found[1]))
+    assert measured["inner"] == 1280, measured
+    assert measured["scroll"] <= measured["inner"] and measured["cut"] == [], measured

@@ -157,6 +157,10 @@ def _index_html(
         "body{font-family:sans-serif;max-width:1100px;margin:auto;padding:1em}table{border-collapse:collapse;"
         "font-size:90%}td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}"
         "img{max-width:100%}figure{margin:1em 0}"
+        # No horizontal overflow (issue 23): wide tables scroll in their own box, text blocks wrap (at 80 % the
+        # placement table's 125 columns fit the 1100 px column).
+        "table{display:block;max-width:100%;overflow-x:auto}"
+        "pre{font-size:80%;white-space:pre-wrap;overflow-wrap:anywhere}"
     )
     return f"""<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>loopkin demo</title><style>{style}</style></head>
