@@ -264,8 +264,8 @@ def plan_options() -> Parser:
         "--delta", type=parse_number, metavar="D", help=f"distance M to loop centre O1 [m] (default {PAPER_DELTA})"
     )
     size.add_argument("--radius", type=parse_number, metavar="R", help="loop radius [m], instead of --delta")
-    group.add_argument("--vmax", type=parse_number, metavar="V", help=f"loop speed v_max [m/s] (default {PAPER_VMAX}, "
-                       "or the arm's own where `loopkin arms` states one)")  # fmt: skip
+    group.add_argument("--vmax", type=parse_number, metavar="V", help=f"loop speed v_max [m/s] "
+                       f"(default: {PAPER_VMAX}), or the arm's own where 'loopkin arms' states one")  # fmt: skip
     group.add_argument("--dt", type=parse_number, default=DEFAULT_DT, metavar="DT", help="sample period [s]")
     poly = options.add_argument_group("polylines (instead of B, M, E; see the README, 'Paths')")
     poly.add_argument(
@@ -288,8 +288,8 @@ def plan_options() -> Parser:
     poly.add_argument(
         "--transition",
         choices=("none", "clothoid"),
-        help="clothoids between straights and arcs of loops and blends (default none, or the arm's own where "
-        "`loopkin arms` states one)",
+        help="clothoids between straights and arcs of loops and blends (default: none), or the arm's own where "
+        "'loopkin arms' states one",
     )
     length = poly.add_mutually_exclusive_group()
     length.add_argument("--clothoid-length", type=parse_number, metavar="L", help="clothoid length [m] "
