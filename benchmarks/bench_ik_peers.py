@@ -7,9 +7,13 @@ the target pose, position [m] and rotation angle [rad].
 - **Cold numerical IK** (issue 23's target: success ≥ TRAC-IK's, median ≤ 0.7× its median): loopkin's
   ``solve_task_cold`` (6-D pose task, seed table, then restarts) against TRAC-IK (``pytracik`` 0.0.3, the URDF's
   ``base_link`` → ``tool0`` chain, ``SolveType.Speed``), both from the zero configuration with a 5 ms wall-time
-  budget per pose. Success: within 5 ms and FK within the tolerance. loopkin is held to 1e-10 m / 1e-9 rad.
+  budget per pose, interleaved pose by pose (load hits all alike). Success: within 5 ms and FK within the
+  tolerance. loopkin is held to 1e-10 m / 1e-9 rad.
   TRAC-IK twice: at its default ``eps`` = 1e-5 (judged at 1e-5 m / 1e-5 rad: what its flag promises) and at
   ``eps`` = 1e-10 (judged at loopkin's 1e-10 m / 1e-9 rad: the same accuracy).
+  Wall time is what the issue's target names; on a loaded machine TRAC-IK's two threads (KDL and SQP, run
+  concurrently) wait for a core and its wall median inflates (here 10x its CPU time at load ≈ 8 on 2 cores), so
+  each row also gives the median process CPU time and the loopkin rows their ratio in it.
 - **Closed form, all 8 branches** (target: ≤ 0.3× the faster peer per pose): loopkin's ``ur_branches`` (batched,
   numpy) against IK-Geo (``ik-geo`` 1.0.3, ``get_ik`` per pose) and EAIK (``eaik`` 1.2.2: ``IK`` per pose and
   ``IK_batched``). Frames: EAIK's ``UrdfRobot`` reads the same URDF but ends at the last joint's origin with the
@@ -64,52 +68,74 @@ def _poses(judge: _Judge, count: int) -> tuple[Any, Any]:
     return np.array([judge.pose(qk) for qk in q]), q
 
 
-def _cold_loopkin(arm: Arm, judge: _Judge, poses: Any) -> tuple[Any, Any, Any]:
-    """(N,) wall times [s], (N,) success and (N,) FK position errors [m] of ``solve_task_cold`` from the zero
-    configuration."""
+def _loopkin_solver(arm: Arm) -> Any:
+    """(k, pose) -> (q, flag): ``solve_task_cold`` from the zero configuration (the seed table built here, before
+    any clock starts; the task is made outside the timed call)."""
     zero = np.zeros(arm.model.nq)
     data = arm.model.createData()
     cold_seeds(arm.model, arm.tool_frame_id, make_task(arm.model, "fixed", np.eye(3), arm.spec.hold_order, zero))
-    times, ok, worst = np.empty(len(poses)), np.zeros(len(poses), dtype=bool), np.zeros(len(poses))
-    for k, pose in enumerate(poses):
+
+    def prepare(k: int, pose: Any) -> Any:
         task = make_task(arm.model, "fixed", pose[:3, :3], arm.spec.hold_order, zero)
-        start = time.perf_counter()
-        q, flag, *_ = solve_task_cold(arm.model, data, arm.tool_frame_id, task, pose[:3, 3], zero, budget=BUDGET,
-                                      seed=k)  # fmt: skip
-        times[k] = time.perf_counter() - start
-        ep, eo = judge.errors(q, pose)
-        ok[k] = flag and ep <= TOL_POSITION and eo <= TOL_ORIENTATION and times[k] <= BUDGET
-        worst[k] = ep
-    return times, ok, worst
+
+        def solve() -> tuple[Any, bool]:
+            q, flag, *_ = solve_task_cold(arm.model, data, arm.tool_frame_id, task, pose[:3, 3], zero,
+                                          budget=BUDGET, seed=k)  # fmt: skip
+            return q, bool(flag)
+
+        return solve
+
+    return prepare
 
 
-def _cold_tracik(arm: Arm, judge: _Judge, poses: Any, eps: float, tol: tuple[float, float]) -> tuple[Any, Any, Any]:
-    """(N,) wall times [s], (N,) success and (N,) FK position errors [m] of TRAC-IK (Speed) from the zero
-    configuration."""
+def _tracik_solver(arm: Arm, eps: float) -> Any:
+    """(k, pose) -> (q, flag): TRAC-IK (``SolveType.Speed``, :data:`BUDGET`, ``eps``) from the zero configuration."""
     import pytracik
 
     urdf = Path(arm.spec.urdf_path).read_text(encoding="utf-8")
     solver = pytracik.TRAC_IK("base_link", arm.spec.tool_frame, urdf, BUDGET, eps, pytracik.SolveType.Speed)
     zero = np.zeros(6)
-    times, ok, worst = np.empty(len(poses)), np.zeros(len(poses), dtype=bool), np.zeros(len(poses))
-    for k, pose in enumerate(poses):
+
+    def prepare(k: int, pose: Any) -> Any:
         x, y, z, w = pin.Quaternion(pose[:3, :3]).coeffs()  # Pinocchio's order: x, y, z, w
         p = pose[:3, 3]
-        start = time.perf_counter()
-        answer = pytracik.ik(solver, zero, p[0], p[1], p[2], x, y, z, w)
-        times[k] = time.perf_counter() - start
-        ep, eo = judge.errors(answer[1:], pose)
-        ok[k] = bool(answer[0]) and ep <= tol[0] and eo <= tol[1] and times[k] <= BUDGET
-        worst[k] = ep
-    return times, ok, worst
+
+        def solve() -> tuple[Any, bool]:
+            answer = pytracik.ik(solver, zero, p[0], p[1], p[2], x, y, z, w)
+            return answer[1:], bool(answer[0])
+
+        return solve
+
+    return prepare
+
+
+def _cold(solvers: dict[str, tuple[Any, tuple[float, float]]], judge: _Judge, poses: Any) -> dict[str, Any]:
+    """Per solver, (N,) wall times [s], (N,) success (its flag, within :data:`BUDGET`, FK within its tolerance (m,
+    rad)), (N,) FK position errors [m] and (N,) process CPU times [s] (every thread's: TRAC-IK runs two). Interleaved
+    pose by pose, so load on the shared machine hits all alike."""
+    n = len(poses)
+    out = {name: (np.empty(n), np.zeros(n, dtype=bool), np.zeros(n), np.empty(n)) for name in solvers}
+    for k, pose in enumerate(poses):
+        for name, (prepare, (tol_p, tol_o)) in solvers.items():
+            solve = prepare(k, pose)
+            cpu, start = time.process_time(), time.perf_counter()
+            q, flag = solve()
+            elapsed, used = time.perf_counter() - start, time.process_time() - cpu
+            ep, eo = judge.errors(q, pose)
+            times, ok, worst, cpu_times = out[name]
+            times[k], ok[k], worst[k] = elapsed, flag and ep <= tol_p and eo <= tol_o and elapsed <= BUDGET, ep
+            cpu_times[k] = used
+    return out
 
 
 def _cold_row(label: str, baseline: str | None, result: Any, base_median: float | None, note: str) -> Row:
-    times, ok, error = result
+    times, ok, error, cpu = result
     median = float(np.median(times) * 1e6)
     extra = {"success_rate": float(ok.mean()), "max_error_m": float(error[ok].max(initial=0.0)),
+             "cpu_median_us": float(np.median(cpu) * 1e6),
              "note": f"{100 * ok.mean():.2f} % solved, median {median / 1e3:.3f} ms, p99 "
-                     f"{np.quantile(times, 0.99) * 1e3:.2f} ms; {note}"}  # fmt: skip
+                     f"{np.quantile(times, 0.99) * 1e3:.2f} ms, median process CPU time "
+                     f"{np.median(cpu) * 1e3:.3f} ms; {note}"}  # fmt: skip
     return Row("UR5 cold IK vs TRAC-IK", label, baseline, median, None if base_median is None else
                ratio(median, base_median), median, len(times), extra)  # fmt: skip
 
@@ -192,31 +218,39 @@ def run(quick: bool) -> list[Row]:
     poses, q_true = _poses(judge, POSES)
     rows: list[Row] = []
 
-    # 1. cold numerical IK against TRAC-IK
-    ours_cold = _cold_loopkin(arm, judge, poses)
-    t_ours, ok_ours = ours_cold[0], ours_cold[1]
+    # 1. cold numerical IK against TRAC-IK, pose by pose interleaved
+    ours_label = "loopkin solve_task_cold"
+    solvers: dict[str, tuple[Any, tuple[float, float]]] = {ours_label: (_loopkin_solver(arm),
+                                                                        (TOL_POSITION, TOL_ORIENTATION))}  # fmt: skip
+    runs = {
+        "TRAC-IK Speed, eps 1e-5 (default)": (TRACIK_DEFAULT_EPS, (TRACIK_DEFAULT_EPS, TRACIK_DEFAULT_EPS)),
+        "TRAC-IK Speed, eps 1e-10": (TOL_POSITION, (TOL_POSITION, TOL_ORIENTATION)),
+    }
     try:
-        import pytracik  # noqa: F401
+        for label, (eps, tol) in runs.items():
+            solvers[label] = (_tracik_solver(arm, eps), tol)
     except ImportError:
         rows.append(Row("UR5 cold IK vs TRAC-IK", "TRAC-IK", None, float("nan"), None, samples=POSES,
                         extra={"note": "not installed: pip install -e '.[bench]'"}))  # fmt: skip
-        rows.append(_cold_row("loopkin solve_task_cold", None, ours_cold, None, "1e-10 m / 1e-9 rad"))
-    else:
-        runs = {
-            "TRAC-IK Speed, eps 1e-5 (default)": (TRACIK_DEFAULT_EPS, (TRACIK_DEFAULT_EPS, TRACIK_DEFAULT_EPS)),
-            "TRAC-IK Speed, eps 1e-10": (TOL_POSITION, (TOL_POSITION, TOL_ORIENTATION)),
-        }
-        for label, (eps, tol) in runs.items():
-            peer = _cold_tracik(arm, judge, poses, eps, tol)
-            t_peer, ok_peer = peer[0], peer[1]
-            median_peer = float(np.median(t_peer) * 1e6)
-            rows.append(_cold_row(label, None, peer, None, f"judged at {tol[0]:g} m / {tol[1]:g} rad"))
-            target = (f"target: success ≥ {100 * ok_peer.mean():.2f} % "
-                      f"({'met' if ok_ours.mean() >= ok_peer.mean() else 'missed'}), median ≤ "
-                      f"{COLD_TARGET * median_peer / 1e3:.3f} ms "
-                      f"({'met' if np.median(t_ours) * 1e6 <= COLD_TARGET * median_peer else 'missed'})")  # fmt: skip
-            rows.append(_cold_row("loopkin solve_task_cold", label, ours_cold, median_peer,
-                                  f"judged at 1e-10 m / 1e-9 rad; {target}"))  # fmt: skip
+    results = _cold(solvers, judge, poses)
+    ours_cold = results[ours_label]
+    t_ours, ok_ours = ours_cold[0], ours_cold[1]
+    if len(solvers) == 1:
+        rows.append(_cold_row(ours_label, None, ours_cold, None, "1e-10 m / 1e-9 rad"))
+    for label, (_, tol) in list(solvers.items())[1:]:
+        peer = results[label]
+        t_peer, ok_peer = peer[0], peer[1]
+        median_peer = float(np.median(t_peer) * 1e6)
+        rows.append(_cold_row(label, None, peer, None, f"judged at {tol[0]:g} m / {tol[1]:g} rad"))
+        cpu_ratio = float(np.median(ours_cold[3]) / np.median(peer[3]))
+        target = (f"target: success ≥ {100 * ok_peer.mean():.2f} % "
+                  f"({'met' if ok_ours.mean() >= ok_peer.mean() else 'missed'}), median ≤ "
+                  f"{COLD_TARGET * median_peer / 1e3:.3f} ms "
+                  f"({'met' if np.median(t_ours) * 1e6 <= COLD_TARGET * median_peer else 'missed'}); in process CPU "
+                  f"time (load-proof; TRAC-IK's two threads both counted) the medians' ratio is {cpu_ratio:.2f} "
+                  f"({'met' if cpu_ratio <= COLD_TARGET else 'missed'})")  # fmt: skip
+        rows.append(_cold_row(ours_label, label, ours_cold, median_peer,
+                              f"judged at 1e-10 m / 1e-9 rad; {target}"))  # fmt: skip
 
     # 2. the closed form, all 8 branches, against IK-Geo and EAIK
     geometry = URGeometry.from_model(arm.model)
