@@ -5,10 +5,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from loopkin.output.records import text_table
-from loopkin.paths.plan import Plan
+
+if TYPE_CHECKING:
+    from loopkin.feasibility.report import FeasibilityReport
 
 FIT_COLUMNS = ("arm", "v_max [m/s]", "cycle [s]", "binding joint", "quantity", "t [s]", "value", "limit")
 UTILISATION_COLUMNS = ("arm", "joint", "position", "velocity", "acceleration", "jerk", "effort")
@@ -147,7 +149,7 @@ def compare_tool_rows(comparison: Any) -> list[tuple[str, ...]]:
 
 def compare_peak_rows(comparison: Any) -> list[tuple[str, ...]]:
     """One row of :data:`COMPARE_PEAK_COLUMNS` per strategy, arm and speed; ``limits`` "ok" or "exceeds" (which
-    limit: :func:`compare_notes`); the jumps of |a| as "size ×count" (each an impulse in jerk)."""
+    limit: :func:`compare_text`); the jumps of |a| as "size ×count" (each an impulse in jerk)."""
     return [(r.arm, r.strategy, r.speed, _num(r.tool_acceleration, 4),
              f"{r.acceleration_jumps:.4g} ×{r.jumps}" if r.jumps else "none", _num(r.tool_jerk, 4),
              _num(r.energy, 4), "ok" if r.feasible else "exceeds") for r in comparison.rows]  # fmt: skip
@@ -168,9 +170,10 @@ COMPARE_TEXT_NOTE = ("speed: fastest = each strategy at its own fastest feasible
                      "|jerk| peak is between the jumps); the joint peaks: --verbose, --json or --csv")  # fmt: skip
 
 
-def compare_notes(comparison: Any) -> list[str]:
-    """The paragraphs under a compare table: the strategies without a feasible speed, those not compared."""
-    parts = []
+def strategy_notes(comparison: Any) -> list[str]:
+    """The paragraphs on the strategies under a compare table (text and page alike): each strategy with no feasible
+    speed on an arm and why, each strategy not compared and why."""
+    parts: list[str] = []
     for (strategy, arm), f in comparison.fits.items():
         if not f.feasible:
             extra = (f"; ignoring the impulses v_max would be {f.v_max_ignoring_impulses:.6g} m/s"
@@ -182,9 +185,15 @@ def compare_notes(comparison: Any) -> list[str]:
     return parts
 
 
+def compare_notes(comparison: Any) -> list[str]:
+    """The paragraphs under the comparison's table on the demo page (its joint columns one per kind):
+    :func:`strategy_notes`, then how to read the joint columns (:data:`COMPARE_TABLE_NOTE`)."""
+    return [*strategy_notes(comparison), COMPARE_TABLE_NOTE]
+
+
 def compare_text(comparison: Any, verbose: bool = False) -> str:
     """The plain-text report of ``loopkin compare``: the tool table, the peaks table (and with ``verbose`` the
-    joint peaks, one row per joint), the limits exceeded, :func:`compare_notes` and :data:`COMPARE_TEXT_NOTE`, each
+    joint peaks, one row per joint), the limits exceeded, :func:`strategy_notes` and :data:`COMPARE_TEXT_NOTE`, each
     line within 100 columns where the names allow."""
     import textwrap
 
@@ -195,7 +204,7 @@ def compare_text(comparison: Any, verbose: bool = False) -> str:
     exceeded = [f"{r.arm} / {r.strategy} at the {r.speed} speed exceeds: {r.violation}"
                 for r in comparison.rows if not r.feasible]  # fmt: skip
     parts += [textwrap.fill(note, 100, subsequent_indent="  ", break_on_hyphens=False)
-              for note in [*exceeded, *compare_notes(comparison), COMPARE_TEXT_NOTE]]  # fmt: skip
+              for note in [*exceeded, *strategy_notes(comparison), COMPARE_TEXT_NOTE]]  # fmt: skip
     return "\n\n".join(parts)
 
 
@@ -321,49 +330,29 @@ def fig_radius(sweeps: Sequence[Any], paper_radius: float | None = None) -> Any:
     return fig
 
 
-#: The demo's budgets: fewer samples and a smaller search than the commands' defaults, so the demo stays quick; the
-#: section says so and names the commands that run the full ones.
-DEMO_SAMPLES = 500
-DEMO_RADII = (0.25, 0.5, 1.0, 2.0, 4.0)  # × the plan's loop radius
-DEMO_PLACE = "popsize 3, 4 generations, 2 local searches of 30 evaluations, 200 samples"
-
-
-def feasibility_section(folder: Any, plan: Plan, arms: Sequence[Any], *, overwrite: bool) -> tuple[str, list[Any]]:
-    """The demo's "how fast / which corner" section: fit, place and compare on ``plan``'s corner for ``arms``;
-    writes ``feasibility.json``, ``compare.csv``, ``which_corner.png`` and ``loop_size.png`` into ``folder`` and
-    returns the HTML and the files written."""
+def feasibility_section(folder: Any, report: FeasibilityReport, *, overwrite: bool) -> tuple[str, list[Any]]:
+    """The demo's "how fast / which corner" section of ``report`` (computed by the caller:
+    :func:`loopkin.demo_run.feasibility_report`): writes ``feasibility.json``, ``compare.csv``,
+    ``which_corner.png`` and, when the loop was swept, ``loop_size.png`` into ``folder`` and returns the HTML and
+    the files written."""
     import html
     import json
     from pathlib import Path
 
-    from loopkin.feasibility import STRATEGIES, compare, corner_plans, fit, place, radius_sweep
     from loopkin.output.files import atomic_write, atomic_write_text
     from loopkin.output.plots import save_figure
     from loopkin.output.records import html_table
-    from loopkin.paths.polyline import plan_polyline
 
     folder = Path(folder)
-    points = plan.waypoints
-    delta = None if plan.geometry is None else plan.geometry.delta
-    plans, missing = corner_plans(points, STRATEGIES, v_max=plan.v_max, delta=delta)
-    fits = [fit(plan, arm, samples=DEMO_SAMPLES) for arm in arms]  # the arms solved the plan already
-    placements = [place(plan, arm.name, popsize=3, maxiter=4, starts=2, local_evaluations=30, samples=200)
-                  for arm in arms]  # fmt: skip
-    comparison = compare(plans, arms, points, common_speed=plan.v_max, samples=DEMO_SAMPLES, missing=missing)
+    comparison = report.comparison
     written: list[Path] = []
-    sweeps = []
-    loop = plans.get("loop")
-    if loop is not None and len(points) == 3:
-        radius = float(loop.corners[0].geometry["R"])
-        sweeps = [radius_sweep(lambda R: plan_polyline(points, "loop", v_max=plan.v_max, radius=R), arm,
-                               [radius * k for k in DEMO_RADII], samples=DEMO_SAMPLES) for arm in arms]  # fmt: skip
-        written.append(save_figure(fig_radius(sweeps, radius), folder / "loop_size.png", overwrite=overwrite))
+    if report.sweeps:
+        written.append(save_figure(fig_radius(report.sweeps, report.loop_radius), folder / "loop_size.png",
+                                   overwrite=overwrite))  # fmt: skip
     written.append(save_figure(fig_tradeoff(comparison), folder / "which_corner.png", overwrite=overwrite))
     written.append(atomic_write(folder / "compare.csv", lambda h: write_compare_csv(h, comparison), parameter="out",
                                 overwrite=overwrite))  # fmt: skip
-    document = {"fit": [f.record() for f in fits], "place": [p.record() for p in placements],
-                "compare": comparison.record(), "radius_sweep": [s.record() for s in sweeps]}  # fmt: skip
-    text = json.dumps(document, indent=2) + "\n"
+    text = json.dumps(report.record(), indent=2) + "\n"
     written.append(atomic_write_text(folder / "feasibility.json", text, parameter="out", overwrite=overwrite))
 
     def pre(block: str) -> str:
@@ -375,21 +364,23 @@ def feasibility_section(folder: Any, plan: Plan, arms: Sequence[Any], *, overwri
         "loop_size": "Effect of loop size: the fastest feasible v_max and the cycle time against the loop radius, "
         "per arm (the paper's R dashed).",
     }
+    budget, speed = report.budget, report.common_speed
+    notes = "\n\n".join(compare_notes(comparison))  # the paragraphs under the table (compare_text: strategy_notes)
     figures = "".join(f'<figure><img src="{p.name}" alt="{p.stem}"><figcaption>{html.escape(captions[p.stem])}'
                       "</figcaption></figure>" for p in written if p.suffix == ".png")  # fmt: skip
     section = f"""<h2>How fast / which corner</h2>
 <p>The fastest feasible v_max of each arm on this path, in closed form over 1 m/s-scaled samples and refined between
 them (<code>loopkin fit</code>); the base placement that maximises it (<code>loopkin place</code>, here with a small
-search budget: {DEMO_PLACE}); and the corner strategies compared, each at its own fastest feasible speed and all at
-v_max = {plan.v_max:g} m/s (<code>loopkin compare</code>). Data: <a href="feasibility.json">feasibility.json</a>,
+search budget: {budget}); and the corner strategies compared, each at its own fastest feasible speed and all at
+v_max = {speed:g} m/s (<code>loopkin compare</code>). Data: <a href="feasibility.json">feasibility.json</a>,
 <a href="compare.csv">compare.csv</a>.</p>
 <h3>Fastest feasible speed</h3>
-{html_table(FIT_COLUMNS, fit_rows(fits))}
+{html_table(FIT_COLUMNS, fit_rows(report.fits))}
 <h3>Base placement</h3>
-{pre(place_text(placements))}
+{pre(place_text(report.placements))}
 <h3>Corner strategies</h3>
 {html_table(COMPARE_COLUMNS, compare_rows(comparison))}
-{pre((chr(10) * 2).join([*compare_notes(comparison), COMPARE_TABLE_NOTE]))}
+{pre(notes)}
 {figures}
 """
     return section, written

@@ -14,8 +14,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from loopkin.api import PAPER_VMAX
 from loopkin.output.files import atomic_write_text
+from loopkin.paper import PAPER_VMAX
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
