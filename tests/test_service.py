@@ -21,8 +21,17 @@ from loopkin.service.app import MAX_BODY_BYTES, MAX_SAMPLES, create_app
 
 @pytest.fixture(scope="module")
 def client() -> Iterator[TestClient]:
-    with TestClient(create_app()) as c:  # the context runs the lifespan: the arms are loaded
+    # the context runs the lifespan (the arms are loaded); 127.0.0.1: a Host the app answers to (not "testserver")
+    with TestClient(create_app(), base_url="http://127.0.0.1") as c:
         yield c
+
+
+def over_http(cli_json: str) -> Any:
+    """The CLI's JSON document of one arm as the service writes it: the same, but its URDF named by the file's name
+    (the service gives no server path unless asked: GET /health?verbose)."""
+    doc = json.loads(cli_json)
+    assert Path(doc["urdf"]).is_absolute()  # the CLI's is a path of this machine
+    return {**doc, "urdf": Path(doc["urdf"]).name}
 
 
 def test_health_names_version_and_loaded_arms(client: TestClient) -> None:
@@ -94,7 +103,7 @@ def test_solve_equals_the_cli_json(client: TestClient, capsys: pytest.CaptureFix
     code, out, _ = cli(capsys, "solve", "--json", "--arm", name)
     r = client.post("/solve", json={"arm": name})
     assert code == 0 and r.status_code == 200
-    assert r.json() == json.loads(out)  # the service's single-threaded RNEA gives the same numbers, bit for bit
+    assert r.json() == over_http(out)  # the service's single-threaded RNEA gives the same numbers, bit for bit
     doc = models.SolveResponse.model_validate(r.json())
     assert doc.passed and len(doc.checks) == 10 and doc.samples is None
 
@@ -105,7 +114,7 @@ def test_solve_with_options_equals_the_cli_json(client: TestClient, capsys: pyte
     body = {"arm": "anthropomorphic", "branch": "front_elbow_up", "base": [0.1, 0.12, 0.67, 0.7], "vmax": 0.2}
     r = client.post("/solve", json=body)
     assert code == 0, err
-    assert r.status_code == 200 and r.json() == json.loads(out)
+    assert r.status_code == 200 and r.json() == over_http(out)
 
 
 def test_solve_samples_are_the_joint_motion(client: TestClient, arms: dict[str, Any]) -> None:
@@ -342,7 +351,7 @@ def test_health_answers_while_a_solve_runs() -> None:
     import threading
     import time
 
-    with TestClient(create_app()) as c:
+    with TestClient(create_app(), base_url="http://127.0.0.1") as c:
         done = threading.Event()
 
         def slow() -> None:
@@ -397,7 +406,7 @@ def test_solve_any_arm_equals_the_cli_json(client: TestClient, capsys: pytest.Ca
     code, out, err = cli(capsys, "solve", "--json", "--arm", "ur5", "--dt", "0.004")
     r = client.post("/solve", json={"arm": "ur5", "dt": 0.004})
     assert code in (0, 1), err
-    assert r.status_code == 200 and r.json() == json.loads(out)
+    assert r.status_code == 200 and r.json() == over_http(out)
     models.SolveResponse.model_validate(r.json())
 
 
@@ -443,7 +452,7 @@ def test_arm_record_equals_the_cli(client: TestClient, capsys: pytest.CaptureFix
     assert code == 0, err
     records = {record["name"]: record for record in json.loads(out)}
     for name in ("scara", "panda"):
-        assert client.get(f"/arms/{name}").json() == records[name]
+        assert client.get(f"/arms/{name}").json() == {**records[name], "urdf": Path(records[name]["urdf"]).name}
 
 
 # Peaks of the paper's example on the anthropomorphic arm (read from its own solve) and the limit that each case sets
@@ -494,7 +503,7 @@ def test_body_limits_fail_a_passing_solve_as_the_cli_limits_file_does(
             assert err.split(" (options: ")[0].rstrip("\n") == one_line(f"loopkin solve: error: {e['message']}")
         else:
             assert r.status_code == 200 and code == 0, (r.text, err)
-            assert r.json() == json.loads(out) and r.json()["passed"]
+            assert r.json() == over_http(out) and r.json()["passed"]
             if key in ("velocity", "effort", "upper"):  # the quantities the solve JSON lists
                 listed = "position_upper" if key == "upper" else key
                 assert r.json()["limits"][listed][joint] == value
@@ -582,7 +591,7 @@ def test_hold_and_home_equal_the_cli_json(client: TestClient, capsys: pytest.Cap
     code, out, err = cli(capsys, "solve", "--json", "--arm", "xarm7", "--dt", "0.004", *argv)
     r = client.post("/solve", json={"arm": "xarm7", "dt": 0.004, **body})
     assert code in (0, 1), err
-    assert r.status_code == 200 and r.json() == json.loads(out)
+    assert r.status_code == 200 and r.json() == over_http(out)
     plain = client.post("/solve", json={"arm": "xarm7", "dt": 0.004}).json()
     assert r.json()["peaks"] != plain["peaks"]  # the options changed the motion
     if "hold" in body:
@@ -599,3 +608,51 @@ def test_hold_and_home_reach_the_rules_on_replay(client: TestClient, capsys: pyt
     e = r.json()["error"]
     assert r.status_code == 422 and code == 2 and e["parameter"] == "hold"
     assert f"--hold: {e['problem']}" in err
+
+
+def test_openapi_documents_every_error_status_as_json(client: TestClient) -> None:
+    """Every operation documents the errors the server can give it (400 malformed or foreign Host, 401 token, 408
+    request timeout, 413 too large; 422 where it takes input), each as a JSON ErrorResponse, /replay included (its
+    errors were documented as text/html); 200 is JSON, also CSV for /plan and /solve, and only HTML for /replay."""
+    spec = client.get("/openapi.json").json()
+    error = {"$ref": "#/components/schemas/ErrorResponse"}
+    assert len(spec["paths"]) == 11
+    for path, item in spec["paths"].items():
+        for method, operation in item.items():
+            answers = operation["responses"]
+            takes_input = method == "post" or "{name}" in path
+            assert set(answers) == {"200", "400", "401", "408", "413", *(["422"] if takes_input else [])}, path
+            for status, answer in answers.items():
+                if status != "200":
+                    assert answer["content"] == {"application/json": {"schema": error}}, (path, status, answer)
+                    assert answer["description"] and answer["description"] != "Validation Error", (path, status)
+            kinds = set(answers["200"]["content"])
+            expected = {"/replay": {"text/html"}, "/plan": {"application/json", "text/csv"},
+                        "/solve": {"application/json", "text/csv"},
+                        "/export": set(api.export_media_types().values())}.get(path, {"application/json"})  # fmt: skip
+            assert kinds == expected, (path, kinds)
+    assert "HTTPValidationError" not in spec["components"]["schemas"]  # FastAPI's own 422 body is never sent
+    # the answers say so too: a /replay error is JSON
+    r = client.post("/replay", json={"speed": -1})
+    assert r.status_code == 422 and r.headers["content-type"] == "application/json" and r.json()["error"]
+
+
+def test_the_route_table_is_read_from_the_app() -> None:
+    """The routes a 404 lists are the app's own, however they were added (nothing typed by hand to forget)."""
+    from fastapi.responses import PlainTextResponse
+
+    from loopkin.service.app import ROUTES
+    from loopkin.service.security import local_settings
+
+    app = create_app(settings=local_settings())
+    app.add_api_route("/extra", lambda: PlainTextResponse("x"), methods=["PUT"])
+    with TestClient(app, base_url="http://127.0.0.1") as c:
+        listed = c.get("/nope").json()["error"]["expected"].removeprefix("one of: ").split(", ")
+    assert listed == [*ROUTES, "PUT /extra"] and "POST /plan" in ROUTES and "GET /redoc" in ROUTES
+
+
+def test_arm_documents_match_their_models(client: TestClient) -> None:
+    """GET /arms and GET /arms/{name} answer what their response models say (every field, nothing else)."""
+    for name, doc in client.get("/arms").json().items():
+        assert models.ArmRecord.model_validate(doc).name == name
+    assert models.ArmRecord.model_validate(client.get("/arms/panda").json()).urdf == "panda.urdf"

@@ -5,10 +5,11 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+from loopkin.budget import Budget, current
 from loopkin.errors import (
     InvalidInput,
     TooManySamples,
@@ -78,11 +79,14 @@ class PlanResult:
         return plan_csv_chunks(self.samples, rows)
 
 
-def plan(request: PlanRequest, *, max_samples: int | None = None) -> PlanResult:
+def plan(request: PlanRequest, *, max_samples: int | None = None, budget: Budget | None = None) -> PlanResult:
     """Plan ``request`` with samples every ``request.dt`` (at most ``max_samples`` when given; :class:`TooManySamples`
-    beyond, as beyond the library's own cap), computed when first asked for."""
+    beyond, as beyond the library's own cap, or beyond the memory ``budget``: :mod:`loopkin.budget`), computed when
+    first asked for."""
     trajectory = request.trajectory()
-    return PlanResult(trajectory, _times(trajectory, request.dt, max_samples))
+    times = _times(trajectory, request.dt, max_samples)  # the caps first (times alone are at most 80 MB)
+    current(budget).check_samples(trajectory.duration, request.dt, ())
+    return PlanResult(trajectory, times)
 
 
 @dataclass(frozen=True)
@@ -125,13 +129,15 @@ def solve(
     load: ArmLoader = default_loader,
     num_threads: int = 1,
     keep_going: bool = False,
+    budget: Budget | None = None,
 ) -> SolveResult:
     """Plan, check the sampling, and solve every arm of ``request``.
 
     ``load`` obtains each arm (default :func:`loopkin.robots.load_arm`; a server passes arms loaded once);
     ``num_threads`` goes to the torque stage (1 in anything concurrent); ``keep_going``: an arm whose motion is
     infeasible (:class:`~loopkin.errors.TrajectoryError`) is recorded in ``failed`` and the other arms are still
-    solved, instead of raising at the first.
+    solved, instead of raising at the first. A request over the memory ``budget`` (default: the environment's,
+    :mod:`loopkin.budget`) is refused before anything is sampled (:class:`~loopkin.budget.OverBudget`).
     """
     from loopkin.pipeline import solve_arm
 
@@ -139,7 +145,9 @@ def solve(
     base = request.base_pose()
     trajectory = request.path.trajectory()
     check_resolution(trajectory, request.path.dt)
-    samples = trajectory.sample(_times(trajectory, request.path.dt, max_samples))
+    times = _times(trajectory, request.path.dt, max_samples)  # the caps first (times alone are at most 80 MB)
+    current(budget).check_samples(trajectory.duration, request.path.dt, _joints(request, names))
+    samples = trajectory.sample(times)
     if request.customised:
         load = request.load_arm
     orientation = request.orientation_target()
@@ -157,6 +165,15 @@ def solve(
     return SolveResult(trajectory, samples, tuple(solutions), tuple(failed))
 
 
+def _joints(request: SolveRequest, names: Sequence[str]) -> list[int]:
+    """The joint count of each arm of ``request`` for the memory estimate (a URDF's is not known before it is
+    parsed: :data:`loopkin.budget.DEFAULT_JOINTS`)."""
+    from loopkin.arms.registry import arm_spec
+    from loopkin.budget import DEFAULT_JOINTS
+
+    return [DEFAULT_JOINTS if request.urdf is not None else len(arm_spec(name).joint_names) for name in names]
+
+
 def replay_page(
     request: SolveRequest,
     *,
@@ -164,6 +181,7 @@ def replay_page(
     max_samples: int | None = None,
     load: ArmLoader = default_loader,
     num_threads: int = 1,
+    budget: Budget | None = None,
 ) -> str:
     """The self-contained replay HTML of the arms of ``request`` (``slowdown``: play K times slower). The replay
     shows the motion only, so the arms are solved without the cross-checks."""
@@ -171,5 +189,6 @@ def replay_page(
 
     from loopkin.output.replay import replay_arms, replay_html
 
-    result = solve(replace(request, validate=False), max_samples=max_samples, load=load, num_threads=num_threads)
+    result = solve(replace(request, validate=False), max_samples=max_samples, load=load, num_threads=num_threads,
+                   budget=budget)  # fmt: skip
     return replay_html(replay_arms(result.trajectory, result.solutions), result.samples.t, slowdown=slowdown)

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from loopkin.api.export import check_export
-from loopkin.cli.common import Parsers, solve_request
+from loopkin.cli.common import Parsers, budget_from_args, solve_request
 from loopkin.params import PARAMS
 
 
@@ -36,7 +36,8 @@ def run(args: argparse.Namespace) -> int:
     request = checked_request(args)  # the arm options checked in the CLI's words
     try:
         result = export_to(args.out, request, args.format, rate=args.rate, start_time=args.start_time,
-                           lookahead_time=args.lookahead_time, gain=args.gain, overwrite=args.force)  # fmt: skip
+                           lookahead_time=args.lookahead_time, gain=args.gain, overwrite=args.force,
+                           budget=budget_from_args(args))  # fmt: skip
     except ChecksFailed as error:
         print(error_message("export", error), file=sys.stderr)
         return 1

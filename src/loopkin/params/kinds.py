@@ -283,6 +283,22 @@ class FilePath(Kind):
 
 
 @dataclass(frozen=True)
+class Size(Kind):
+    """A size in bytes: a whole number, or a number with a unit K, M, G, T (powers of 1024), at least 1 MiB
+    (:func:`loopkin.budget.parse_size`)."""
+
+    python: type = int
+
+    def parse(self, text: str) -> int:
+        from loopkin.budget import parse_size
+
+        try:
+            return parse_size("max_memory", text)
+        except InvalidInput as error:
+            raise argparse.ArgumentTypeError(f"{error.problem}; expected {error.valid}") from None
+
+
+@dataclass(frozen=True)
 class Flag(Kind):
     python: type = bool
 

@@ -35,6 +35,7 @@ from typing import Any
 import orjson
 from uvicorn.protocols.http.httptools_impl import HttpToolsProtocol
 
+from loopkin.service import security
 from loopkin.service.defaults import DEFAULT_REQUEST_TIMEOUT
 
 #: Called when a connection closes, in a worker that the supervisor hands connections to
@@ -51,7 +52,7 @@ def timeout_response(seconds: float, *, headers_received: bool) -> bytes:
               "message": f"{part}: {problem}"}  # fmt: skip
     body = orjson.dumps({"error": fields})
     head = (b"HTTP/1.1 408 Request Timeout\r\ncontent-type: application/json\r\nconnection: close\r\n"
-            b"content-length: " + str(len(body)).encode() + b"\r\n\r\n")  # fmt: skip
+            + security.header_lines() + b"content-length: " + str(len(body)).encode() + b"\r\n\r\n")  # fmt: skip
     return head + body
 
 
@@ -160,4 +161,12 @@ class RequestDeadline:
 
 
 class HttpToolsWithDeadline(RequestDeadline, HttpToolsProtocol):
-    """uvicorn's httptools protocol (llhttp, C) with the request deadline."""
+    """uvicorn's httptools protocol (llhttp, C) with the request deadline, and its answer to a request it cannot
+    parse in the API's form: JSON ``{"error": {...}}`` with the security headers (uvicorn's is plain text)."""
+
+    def send_400_response(self, msg: str) -> None:
+        body = security.error_body("MalformedRequest", None, msg.rstrip("."), "an HTTP/1.1 request")
+        head = (b"HTTP/1.1 400 Bad Request\r\ncontent-type: application/json\r\nconnection: close\r\n"
+                + security.header_lines() + b"content-length: " + str(len(body)).encode() + b"\r\n\r\n")  # fmt: skip
+        self.transport.write(head + body)
+        self.transport.close()
