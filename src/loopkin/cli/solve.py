@@ -61,7 +61,9 @@ def run(args: argparse.Namespace) -> int:
     except InvalidInput as error:
         raise in_speed_words(error) from None
     solutions = result.solutions
-    report_failures("solve", result.failed)
+    from loopkin.cli.advice import working_hint
+
+    report_failures("solve", result.failed, lambda error: working_hint("solve", args, error))
     if not solutions and len(result.failed) == 1 and not args.json:  # one arm asked for, and it failed
         return EXIT_FAILED
     where = None

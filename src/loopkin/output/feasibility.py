@@ -4,7 +4,7 @@ functions only, so the text commands start fast)."""
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
 from loopkin.output.records import text_table
@@ -24,15 +24,21 @@ def _num(x: float | None, digits: int = 6) -> str:
     return f"{x:.{digits}g}"
 
 
-def fit_rows(fits: Sequence[Any]) -> list[tuple[str, ...]]:
-    """One row of :data:`FIT_COLUMNS` per :class:`loopkin.feasibility.Fit`."""
+def fit_rows(fits: Sequence[Any], units: Mapping[tuple[str, str], str] | None = None) -> list[tuple[str, ...]]:
+    """One row of :data:`FIT_COLUMNS` per :class:`loopkin.feasibility.Fit`. A jerk impulse (no speed feasible: the
+    acceleration jumps on a jerk-limited joint) reads as what it is, an unbounded jerk at every speed against the
+    limit in its own units (``units[(arm, joint)]``, e.g. ``rad/s³``, where given), not as the jump in q″ [1/m²]."""
     rows: list[tuple[str, ...]] = []
     for f in fits:
         b = f.binding
         v = _num(f.v_max, 7) if f.feasible else "infeasible"
+        if b.impulse:
+            unit = (units or {}).get((f.arm, b.joint))
+            rows.append((f.arm, v, "-", b.joint, "jerk", "every speed", "unbounded at jumps",
+                         _num(abs(b.limit)) + (f" {unit}" if unit else "")))  # fmt: skip
+            continue
         t = _num(b.t) if math.isfinite(b.t) else "any speed"
-        rows.append((f.arm, v, _num(f.cycle_time), b.joint, b.quantity + (" impulse" if b.impulse else ""), t,
-                     _num(b.value), _num(b.limit)))  # fmt: skip
+        rows.append((f.arm, v, _num(f.cycle_time), b.joint, b.quantity, t, _num(b.value), _num(b.limit)))
     return rows
 
 
@@ -45,9 +51,12 @@ def utilisation_rows(fits: Sequence[Any]) -> list[tuple[str, ...]]:
     ]
 
 
-def fit_text(fits: Sequence[Any]) -> str:
-    """The plain-text report of ``loopkin fit``: speeds and bindings, utilisation, notes."""
-    parts = [text_table(FIT_COLUMNS, fit_rows(fits))]
+def fit_text(
+    fits: Sequence[Any], units: Mapping[tuple[str, str], str] | None = None, advice: Mapping[str, str] | None = None
+) -> str:
+    """The plain-text report of ``loopkin fit``: speeds and bindings (jerk limits in ``units``, see
+    :func:`fit_rows`), utilisation, notes, and per arm ``advice[arm]`` (what to change) where given."""
+    parts = [text_table(FIT_COLUMNS, fit_rows(fits, units))]
     if any(f.feasible for f in fits):
         parts.append("utilisation (peak / limit) at v_max:\n" + text_table(UTILISATION_COLUMNS, utilisation_rows(
             [f for f in fits if f.feasible])))  # fmt: skip
@@ -60,6 +69,8 @@ def fit_text(fits: Sequence[Any]) -> str:
             lines.append(f"  ignoring the jerk impulses (jerk limit between the jumps only) v_max would be "
                          f"{f.v_max_ignoring_impulses:.7g} m/s")  # fmt: skip
         lines += [f"  note: {n}" for n in f.notes]
+        if advice is not None and f.arm in advice:
+            lines.append(f"  {advice[f.arm]}")
         parts.append("\n".join(lines))
     return "\n\n".join(parts)
 
@@ -122,14 +133,46 @@ def compare_rows(comparison: Any) -> list[tuple[str, ...]]:
     return rows
 
 
-def compare_text(comparison: Any) -> str:
-    """The plain-text report of ``loopkin compare``: the table of :func:`compare_rows`, then :func:`compare_notes`."""
-    return "\n\n".join([text_table(COMPARE_COLUMNS, compare_rows(comparison)), *compare_notes(comparison)])
+#: ``loopkin compare``'s text, two tables that fit 100 columns (the joint peaks, one row per joint, with
+#: ``--verbose``; every column is in ``--json`` and ``--csv``).
+COMPARE_TOOL_COLUMNS = ("arm", "strategy", "speed", "v [m/s]", "cycle [s]", "through M", "|x-M| [m]",
+                        "deviation [m]")  # fmt: skip
+COMPARE_PEAK_COLUMNS = ("arm", "strategy", "speed", "|a| peak", "|a| jumps", "|jerk| peak", "energy [J]", "limits")
+COMPARE_JOINT_COLUMNS = ("arm", "strategy", "speed", "joint", "qdd peak", "jerk peak", "tau peak")
 
 
-def compare_notes(comparison: Any) -> list[str]:
-    """The paragraphs under the comparison's table: each strategy with no feasible speed on an arm and why, each
-    strategy not compared and why, and how to read the joint columns."""
+def compare_tool_rows(comparison: Any) -> list[tuple[str, ...]]:
+    """One row of :data:`COMPARE_TOOL_COLUMNS` per strategy, arm and speed (the cells of :func:`compare_rows`)."""
+    return [(r.arm, r.strategy, r.speed, _num(r.v, 6), _num(r.cycle_time, 5), "yes" if r.passes_corner else "no",
+             f"{r.corner_distance:.2e}", _num(r.max_deviation, 4)) for r in comparison.rows]  # fmt: skip
+
+
+def compare_peak_rows(comparison: Any) -> list[tuple[str, ...]]:
+    """One row of :data:`COMPARE_PEAK_COLUMNS` per strategy, arm and speed; ``limits`` "ok" or "exceeds" (which
+    limit: :func:`compare_text`); the jumps of |a| as "size ×count" (each an impulse in jerk)."""
+    return [(r.arm, r.strategy, r.speed, _num(r.tool_acceleration, 4),
+             f"{r.acceleration_jumps:.4g} ×{r.jumps}" if r.jumps else "none", _num(r.tool_jerk, 4),
+             _num(r.energy, 4), "ok" if r.feasible else "exceeds") for r in comparison.rows]  # fmt: skip
+
+
+def compare_joint_rows(comparison: Any) -> list[tuple[str, ...]]:
+    """One row of :data:`COMPARE_JOINT_COLUMNS` per strategy, arm, speed and joint."""
+    return [(r.arm, r.strategy, r.speed, joint, _num(r.joint_acceleration[joint], 4), _num(r.joint_jerk[joint], 4),
+             _num(r.torque[joint], 4)) for r in comparison.rows for joint in r.joint_acceleration]  # fmt: skip
+
+
+#: The last note under the demo's compare table (joint columns there, one per kind, joints in model order).
+COMPARE_TABLE_NOTE = ("joint columns list the joints in model order; peaks of jerk are between the acceleration jumps "
+                      "(at a jump the jerk is an impulse, counted under |a| jumps)")  # fmt: skip
+#: The last note under ``loopkin compare``'s text tables.
+COMPARE_TEXT_NOTE = ("speed: fastest = each strategy at its own fastest feasible speed, common = all at --vmax; |a| "
+                     "jumps: size ×number of the jumps in tool acceleration (at a jump the jerk is an impulse in jerk; "
+                     "|jerk| peak is between the jumps); the joint peaks: --verbose, --json or --csv")  # fmt: skip
+
+
+def strategy_notes(comparison: Any) -> list[str]:
+    """The paragraphs on the strategies under a compare table (text and page alike): each strategy with no feasible
+    speed on an arm and why, each strategy not compared and why."""
     parts: list[str] = []
     for (strategy, arm), f in comparison.fits.items():
         if not f.feasible:
@@ -139,9 +182,30 @@ def compare_notes(comparison: Any) -> list[str]:
                          f"{f.binding.reason}{extra}")  # fmt: skip
     for strategy, why in comparison.missing.items():
         parts.append(f"{strategy}: not compared ({why})")
-    parts.append("joint columns list the joints in model order; peaks of jerk are between the acceleration jumps "
-                 "(at a jump the jerk is an impulse, counted under |a| jumps)")  # fmt: skip
     return parts
+
+
+def compare_notes(comparison: Any) -> list[str]:
+    """The paragraphs under the comparison's table on the demo page (its joint columns one per kind):
+    :func:`strategy_notes`, then how to read the joint columns (:data:`COMPARE_TABLE_NOTE`)."""
+    return [*strategy_notes(comparison), COMPARE_TABLE_NOTE]
+
+
+def compare_text(comparison: Any, verbose: bool = False) -> str:
+    """The plain-text report of ``loopkin compare``: the tool table, the peaks table (and with ``verbose`` the
+    joint peaks, one row per joint), the limits exceeded, :func:`strategy_notes` and :data:`COMPARE_TEXT_NOTE`, each
+    line within 100 columns where the names allow."""
+    import textwrap
+
+    parts = [text_table(COMPARE_TOOL_COLUMNS, compare_tool_rows(comparison)),
+             text_table(COMPARE_PEAK_COLUMNS, compare_peak_rows(comparison))]  # fmt: skip
+    if verbose:
+        parts.append(text_table(COMPARE_JOINT_COLUMNS, compare_joint_rows(comparison)))
+    exceeded = [f"{r.arm} / {r.strategy} at the {r.speed} speed exceeds: {r.violation}"
+                for r in comparison.rows if not r.feasible]  # fmt: skip
+    parts += [textwrap.fill(note, 100, subsequent_indent="  ", break_on_hyphens=False)
+              for note in [*exceeded, *strategy_notes(comparison), COMPARE_TEXT_NOTE]]  # fmt: skip
+    return "\n\n".join(parts)
 
 
 def write_compare_csv(handle: Any, comparison: Any) -> None:
@@ -173,8 +237,6 @@ def fig_tradeoff(comparison: Any) -> Any:
         colour = f"C{arms.index(r.arm)}"
         a.scatter(r.max_deviation * 1e3, r.cycle_time, marker=_MARKERS.get(r.strategy, "D"), s=60, color=colour,
                   edgecolor="k", lw=0.5, label=f"{r.arm} / {r.strategy}")  # fmt: skip
-        a.annotate(f"{r.v:.3g} m/s", (r.max_deviation * 1e3, r.cycle_time), fontsize=7, xytext=(4, 3),
-                   textcoords="offset points")  # fmt: skip
     deviations = [r.max_deviation * 1e3 for r in comparison.fastest]
     if deviations:
         right = 1.2 * max(deviations) + 1e-3
@@ -186,8 +248,54 @@ def fig_tradeoff(comparison: Any) -> Any:
     a.set_title("Which corner: cycle time vs corner deviation" + (f"\n(no feasible speed: {', '.join(none)})"
                                                                      if none else ""), fontsize=10)  # fmt: skip
     a.grid(True, lw=0.3)
-    a.legend(fontsize=7, loc="best")
+    legend = a.legend(fontsize=7, loc="best")
+    place_labels(fig, a, [(f"{r.v:.3g} m/s", r.max_deviation * 1e3, r.cycle_time) for r in comparison.fastest],
+                 avoid=[legend])  # fmt: skip
     return fig
+
+
+#: Where :func:`place_labels` tries a label, in order: offsets [points] from its point and the alignment there
+#: (right and up first, as before), then further up and down.
+LABEL_SPOTS = tuple(
+    ((dx, dy), ("left" if dx > 0 else "right"), ("bottom" if dy >= 0 else "top"))
+    for dy in (3, -3, 11, -11, 19, -19, 27, -27)
+    for dx in (4, -4)
+)
+
+
+def place_labels(fig: Any, ax: Any, labels: Sequence[tuple[str, float, float]], *, avoid: Sequence[Any] = (),
+                 fontsize: float = 7) -> list[Any]:  # fmt: skip
+    """Annotate ``ax`` with each (text, x, y) in data units at the first of :data:`LABEL_SPOTS` where its box
+    (as the renderer measures it, after the figure's layout) overlaps no label placed before, none of the artists
+    ``avoid`` (e.g. the legend) and stays inside the axes; where no spot is free, the first. Returns the texts."""
+    fig.canvas.draw()  # the constrained layout settles the axes before the boxes are measured
+    renderer = fig.canvas.get_renderer()
+    frame = ax.get_window_extent(renderer)
+    taken = [artist.get_window_extent(renderer) for artist in avoid]
+    texts = []
+    for text, x, y in labels:
+        for k, (offset, ha, va) in enumerate(LABEL_SPOTS):
+            label = ax.annotate(text, (x, y), xytext=offset, textcoords="offset points", fontsize=fontsize, ha=ha,
+                                va=va)  # fmt: skip
+            box = label.get_window_extent(renderer)
+            inside = frame.x0 <= box.x0 and box.x1 <= frame.x1 and frame.y0 <= box.y0 and box.y1 <= frame.y1
+            if inside and not any(box.overlaps(other) for other in taken):
+                break
+            if k < len(LABEL_SPOTS) - 1:
+                label.remove()
+            else:  # nowhere free: the first spot
+                label.remove()
+                offset, ha, va = LABEL_SPOTS[0]
+                label = ax.annotate(text, (x, y), xytext=offset, textcoords="offset points", fontsize=fontsize,
+                                    ha=ha, va=va)  # fmt: skip
+                box = label.get_window_extent(renderer)
+        taken.append(box)
+        texts.append(label)
+    return texts
+
+
+#: The most swept radii :func:`fig_radius` labels one by one on its log axis.
+RADIUS_TICKS = 12
 
 
 def fig_radius(sweeps: Sequence[Any], paper_radius: float | None = None) -> Any:
@@ -201,13 +309,18 @@ def fig_radius(sweeps: Sequence[Any], paper_radius: float | None = None) -> Any:
     for k, s in enumerate(sweeps):
         ax[0, 0].plot(s.radius * 1e3, s.v_max, marker="o", ms=3, color=f"C{k}", label=s.arm)
         ax[1, 0].plot(s.radius * 1e3, s.cycle_time, marker="o", ms=3, color=f"C{k}", label=s.arm)
+    swept = sorted({float(r) * 1e3 for s in sweeps for r in s.radius})
     for a in ax[:, 0]:
         if paper_radius is not None:
             a.axvline(paper_radius * 1e3, color="0.5", lw=0.8, ls="--", label="the paper's R")
         a.set_xscale("log")
-        a.xaxis.set_major_formatter(ScalarFormatter())
-        a.xaxis.set_minor_formatter(ScalarFormatter())
-        a.tick_params(axis="x", which="minor", labelsize=7)
+        if 0 < len(swept) <= RADIUS_TICKS:  # the swept radii, one size of label (no "9" beside a larger "10")
+            a.set_xticks(swept, labels=[f"{r:.3g}" for r in swept])
+            a.set_xticks([], minor=True)
+        else:
+            a.xaxis.set_major_formatter(ScalarFormatter())
+            a.xaxis.set_minor_formatter(ScalarFormatter())
+            a.tick_params(axis="x", which="minor", labelsize=7)
         a.grid(True, lw=0.3, which="both")
         a.legend(fontsize=8, loc="best")
     ax[0, 0].set_ylabel("fastest feasible v_max [m/s]")
@@ -252,7 +365,7 @@ def feasibility_section(folder: Any, report: FeasibilityReport, *, overwrite: bo
         "per arm (the paper's R dashed).",
     }
     budget, speed = report.budget, report.common_speed
-    notes = "\n\n".join(compare_notes(comparison))  # the paragraphs under the table, as compare_text prints them
+    notes = "\n\n".join(compare_notes(comparison))  # the paragraphs under the table (compare_text: strategy_notes)
     figures = "".join(f'<figure><img src="{p.name}" alt="{p.stem}"><figcaption>{html.escape(captions[p.stem])}'
                       "</figcaption></figure>" for p in written if p.suffix == ".png")  # fmt: skip
     section = f"""<h2>How fast / which corner</h2>

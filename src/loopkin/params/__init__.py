@@ -99,6 +99,7 @@ _ROWS = (
         "m/s",
         PAPER_VMAX,
         metavar="V",
+        arm_default=True,
     ),
     Param("dt", Number(), "sample period", "a finite number > 0 [s]", "s", DEFAULT_DT, metavar="DT"),
     Param(
@@ -133,6 +134,7 @@ _ROWS = (
         " or ".join(TRANSITIONS),
         "",
         "none",
+        arm_default=True,
     ),
     Param(
         "clothoid_length",
