@@ -268,6 +268,30 @@ def _labels(arms: Sequence[ReplayArm]) -> tuple[str, ...]:
     return tuple(labels)
 
 
+#: The scene view frames windows at least this wide for their height (Chromium's default 800×600 is 4:3).
+_FRAME_ASPECT = 4.0 / 3.0
+#: Share of the half-frame kept free at its edges, and the margin [m] around each point for the links' thickness.
+_FRAME_SPARE, _FRAME_MARGIN = 0.06, 0.08
+
+
+def _framing_distance(points: FloatArray) -> float:
+    """The camera distance [m] from the orbit centre, along :data:`_CAMERA_DIRECTION`, at which every one of
+    ``points`` (P, 3) [m] (relative to the centre, z up) projects inside the frame with :data:`_FRAME_SPARE` to
+    spare: for a point at depth d in front of the camera, |up| + margin ≤ tan(fov/2) d and |right| + margin ≤
+    tan(fov/2) · aspect · d (three.js's fov is vertical). Tighter than a bounding sphere, which frames a wide
+    layout with empty space above and below."""
+    back = _CAMERA_DIRECTION / np.linalg.norm(_CAMERA_DIRECTION)  # from the centre towards the eye
+    forward = -back
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    half = math.tan(math.radians(_CAMERA_FOV) / 2.0) * (1.0 - _FRAME_SPARE)
+    depth_offset = points @ forward  # depth = distance + this
+    need_up = (np.abs(points @ up) + _FRAME_MARGIN) / half - depth_offset
+    need_right = (np.abs(points @ right) + _FRAME_MARGIN) / (half * _FRAME_ASPECT) - depth_offset
+    return float(max(need_up.max(), need_right.max()))
+
+
 def _layout(arms: Sequence[ReplayArm], motions: Sequence[_Motion], offsets: Any) -> _Layout:
     """Place the arms side by side along world x (unless ``offsets`` (A, 3) [m] is given) and frame the camera."""
     clouds = [  # the base's origin too: the base's mesh stands on it, below the first joint
@@ -291,10 +315,7 @@ def _layout(arms: Sequence[ReplayArm], motions: Sequence[_Motion], offsets: Any)
         axis=0,
     )
     reach = float(np.linalg.norm(everything - centre, axis=1).max()) + 0.15  # [m] margin for link thickness
-    # The sphere of radius `reach` just fits the vertical field of view: its silhouette touches the frustum's sides
-    # at the distance reach / sin(fov / 2) (at reach / tan(fov / 2), only its central section would fit).
-    distance = reach / math.sin(math.radians(_CAMERA_FOV) / 2.0)
-    eye = distance * _CAMERA_DIRECTION / np.linalg.norm(_CAMERA_DIRECTION)
+    eye = _framing_distance(everything - centre) * _CAMERA_DIRECTION / np.linalg.norm(_CAMERA_DIRECTION)
     path_size = max(float(np.ptp(arm.path, axis=0).max()) for arm in arms)
     radius = float(np.clip(max(0.06 * path_size, 0.004 * reach), 0.002, 0.03))
     return _Layout(shifts, centre, eye, radius, _labels(arms), reach)
