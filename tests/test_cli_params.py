@@ -186,10 +186,14 @@ def test_cli_options_are_made_from_the_table() -> None:
             made = param.kind.cli_options(param.metavar)  # what the row's kind gives argparse
             if action.dest != "corners":  # --corners: None means "not given" (compare refuses any given)
                 default = param.default if param.default is not None else made.get("default")
+                if param.arm_default:  # --vmax, --transition: None until the request is built (the arm's own)
+                    default = None
                 assert action.default == default, (command, action.dest)
             assert action.type == made.get("type"), (command, action.dest)
             if action.dest not in ("corners", "tolerance"):  # their CLI help names the CLI's own --corner, --radius
-                assert action.help == param.text(lambda name: PARAMS[name].flag), (command, action.dest)
+                own = (f" (default: {param.default}), or the arm's own where 'loopkin arms' states one"
+                       if param.arm_default else "")  # fmt: skip
+                assert action.help == param.text(lambda name: PARAMS[name].flag) + own, (command, action.dest)
             checked += 1
     assert checked >= 150, checked
 

@@ -4,13 +4,20 @@ loopkin.output.feasibility, its text rendered in parts rather than cut out of a 
 from __future__ import annotations
 
 import ast
+import html
 import json
 from pathlib import Path
 
 import numpy as np
 
 from loopkin.feasibility import FeasibilityReport, compare, corner_plans, fit, radius_sweep
-from loopkin.output.feasibility import compare_notes, compare_text, feasibility_section
+from loopkin.output.feasibility import (
+    COMPARE_TABLE_NOTE,
+    compare_notes,
+    compare_text,
+    feasibility_section,
+    strategy_notes,
+)
 from loopkin.paths.polyline import plan_polyline
 from loopkin.robots import load_arm
 
@@ -31,15 +38,20 @@ def _report() -> FeasibilityReport:
 
 
 def test_the_section_draws_and_writes_the_report_it_is_given(tmp_path: Path) -> None:
-    """feasibility.json is the report's record exactly; the page shows the notes under the comparison's table as
-    compare_text prints them (the old cut ``compare_text(...).split("\\n\\n", 1)[1]`` gives the same text), the
-    budget and the common speed; the four files are written, loop_size.png only when the loop was swept."""
+    """feasibility.json is the report's record exactly; the page shows the notes under the comparison's table:
+    the strategies' notes word for word as compare_text prints them (there wrapped to 100 columns, under its two
+    tables), then how to read the page's joint columns; the budget and the common speed; the four files are
+    written, loop_size.png only when the loop was swept."""
     report = _report()
     section, written = feasibility_section(tmp_path, report, overwrite=False)
     assert sorted(p.name for p in written) == ["compare.csv", "feasibility.json", "loop_size.png", "which_corner.png"]
     assert json.loads((tmp_path / "feasibility.json").read_text()) == json.loads(json.dumps(report.record()))
     notes = compare_notes(report.comparison)
-    assert "\n\n".join(notes) == compare_text(report.comparison).split("\n\n", 1)[1]
+    assert notes == [*strategy_notes(report.comparison), COMPARE_TABLE_NOTE]
+    printed = compare_text(report.comparison).split("\n\n")
+    assert [" ".join(p.split()) for p in printed[-len(notes) : -1]] == notes[:-1]  # the text's last note: its own
+    shown = html.escape("\n\n".join(notes))
+    assert f"<pre>{shown}</pre>" in section
     assert any(n.startswith("stop: not compared (left out here") for n in notes)
     assert "search budget: no search (a test))" in section and "v_max = 0.25 m/s" in section
     assert "stop: not compared (left out here (a test of the notes))" in section

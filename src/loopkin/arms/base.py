@@ -82,7 +82,9 @@ class ArmSpec:
     at their home values, first first; ``held``: those of them the user named (all must be held, see
     :func:`loopkin.robots.with_home`); ``branch_namer``: where the branches depend on the home (the UR family),
     ``(model, tool_frame, home) -> branch names``, the home's branch first (:func:`loopkin.robots.with_home` asks it
-    again for a new home); None where they do not.
+    again for a new home); None where they do not; ``plan_defaults``: path options (``vmax`` [m/s], ``transition``)
+    used for this arm where the user gives none, because the paper's defaults exceed its limits (the Panda's jerk
+    limit refuses the paper's acceleration jumps).
     """
 
     name: str
@@ -105,6 +107,7 @@ class ArmSpec:
     default_orientation: str = "free"
     limits_source: str = "URDF"
     branch_namer: Callable[[pin.Model, str, tuple[float, ...]], tuple[str, ...]] | None = None
+    plan_defaults: Mapping[str, float | str] = field(default_factory=lambda: MappingProxyType({}))
 
     @property
     def nq(self) -> int:

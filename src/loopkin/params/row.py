@@ -4,7 +4,7 @@ it is made into a CLI option (:meth:`Param.add_to`) and an HTTP request field (:
 from __future__ import annotations
 
 import argparse
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -16,7 +16,10 @@ class Param:
     """One parameter: ``name`` (Python keyword and JSON field), ``kind``, ``default``, ``unit`` ("" for none),
     ``help`` (one line, other parameters as ``{name}``), ``expected`` (what its errors say would be valid),
     ``metavar`` (the CLI's placeholder); old spellings, accepted one release: ``cli_aliases`` (options, without
-    ``--``) and ``json_aliases`` (HTTP fields)."""
+    ``--``) and ``json_aliases`` (HTTP fields); ``arm_default``: an arm's own value
+    (:attr:`loopkin.arms.base.ArmSpec.plan_defaults`) takes the table's default's place where the user gives none
+    (the CLI option is left None and :meth:`given_or` resolves it where the request is built; the HTTP field keeps
+    the table's default)."""
 
     name: str
     kind: Kind
@@ -27,6 +30,7 @@ class Param:
     metavar: str | None = None
     cli_aliases: tuple[str, ...] = ()
     json_aliases: tuple[str, ...] = ()
+    arm_default: bool = False
 
     @property
     def flag(self) -> str:
@@ -68,12 +72,42 @@ class Param:
         300
         """
         options: dict[str, Any] = {"dest": self.name, "help": self.text(flag), **self.kind.cli_options(self.metavar)}
-        if self.default is not None:
+        if self.arm_default:  # left None: the arm's own value or the table's, resolved by given_or
+            options["help"] += f" (default: {self.default}), or the arm's own where 'loopkin arms' states one"
+        elif self.default is not None:
             options["default"] = self.default
         options.update(overrides)
         aliases = tuple("--" + a.replace("_", "-") for a in self.cli_aliases)
         action: argparse.Action = parser.add_argument(self.flag, *aliases, **options)
         return action
+
+    def given_or(self, value: Any, own: Mapping[str, Any]) -> Any:
+        """The value to use: ``value`` where the user gave one (not None), else the arm's own ``own[name]`` where
+        :attr:`arm_default` allows it, else the table's default.
+
+        Parameters
+        ----------
+        value : Any
+            What the user gave (None: nothing).
+        own : Mapping[str, Any]
+            The arm's own path options (:attr:`loopkin.arms.base.ArmSpec.plan_defaults`; empty for none).
+
+        Returns
+        -------
+        Any
+            ``value``, the arm's own value or :attr:`default`.
+
+        Examples
+        --------
+        >>> from loopkin.params import PARAMS
+        >>> PARAMS["vmax"].given_or(None, {"vmax": 0.14}), PARAMS["vmax"].given_or(0.3, {"vmax": 0.14})
+        (0.14, 0.3)
+        >>> PARAMS["vmax"].given_or(None, {})
+        0.25
+        """
+        if value is not None:
+            return value
+        return own.get(self.name, self.default) if self.arm_default else self.default
 
     def field(self, *, optional: bool = False, **overrides: Any) -> Any:
         """A pydantic ``Field`` of this parameter, for a request model's annotation.
