@@ -80,6 +80,7 @@ nav:
       - Two misprints: method/misprints.md
       - Arms, IK and checks: method/arms.md
       - How fast, where, which corner: method/feasibility.md
+      - The fastest speed law: method/speed-law.md
       - Figures and replay: method/figures.md
       - The tracking study's model: method/study.md
   - Reference:
