@@ -49,7 +49,8 @@ bench: $(STAMP)
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[bench]'
 	$(BIN)/python benchmarks/run.py $(if $(QUICK),--quick) --out $(BENCH_OUT)
 
-# The HTTP API (loopkin serve) on loopback; HOST=0.0.0.0 serves other machines too (no authentication).
+# The HTTP API (loopkin serve) on loopback; HOST=0.0.0.0 serves other machines too, and then needs a token
+# (LOOPKIN_TOKEN or `loopkin serve --token-file`: serve refuses to start beyond loopback without one).
 HOST    ?= 127.0.0.1
 PORT    ?= 8000
 WORKERS ?= 2
