@@ -106,18 +106,13 @@ class PlanView:
         return "\n".join(lines)
 
     def with_v_max(self, plan: Plan, v_max: float) -> Plan:
-        """The same geometry (every loop and blend keeps its R and clothoid length) at another v_max [m/s]."""
-        from loopkin.paths.polyline import replan  # the builder imports this module
-
-        return replan(plan, v_max)
+        """The same geometry at another v_max [m/s]: each view knows its builder (the general polyline's is
+        :class:`loopkin.paths.polyline.PolylineView`, the paper's :class:`loopkin.trajectory.PaperLoop`)."""
+        raise NotImplementedError(f"{type(self).__name__} cannot re-plan")
 
 
 def _vec(p: Any) -> str:
     return "(" + ", ".join(f"{c:.6g}" for c in p) + ")"
-
-
-#: The view of every general polyline.
-POLYLINE_VIEW = PlanView()
 
 
 @dataclass(frozen=True)
@@ -139,8 +134,8 @@ class Plan(OnPath):
     waypoints: FloatArray
     corners: tuple[Corner, ...]
     options: PolylineOptions
-    sizes: tuple[tuple[float, float] | None, ...] = ()
-    view: PlanView = POLYLINE_VIEW
+    sizes: tuple[tuple[float, float] | None, ...]
+    view: PlanView
 
     @property
     def v_max(self) -> float:

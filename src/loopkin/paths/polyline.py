@@ -22,7 +22,7 @@ from loopkin.geometry import MIN_SEGMENT_LENGTH, CornerGeometry
 from loopkin.inputs import FloatArray, as_points, as_positive
 from loopkin.paths.corners import Turn, as_line
 from loopkin.paths.path import Path, Piece
-from loopkin.paths.plan import POLYLINE_VIEW, Plan, PlanView
+from loopkin.paths.plan import Plan, PlanView
 from loopkin.paths.segments import Line
 from loopkin.paths.strategies import (
     DEFAULT_DELTA,
@@ -183,6 +183,19 @@ def _leg_pieces(name: str, line: Line, v0: float, v1: float, v: float) -> list[P
     mid = start + 0.5 * length * line.direction  # rest to rest: start-up half, then braking half
     return [Piece(name, as_line(start, mid), StartUp.over(0.5 * length, v)),
             Piece(name, as_line(mid, end), Braking.over(0.5 * length, v))]  # fmt: skip
+
+
+class PolylineView(PlanView):
+    """The general polyline's view: :class:`~loopkin.paths.plan.PlanView`'s documents, re-planned by
+    :func:`replan`."""
+
+    def with_v_max(self, plan: Plan, v_max: float) -> Plan:
+        """The same geometry (every loop and blend keeps its R and clothoid length) at another v_max [m/s]."""
+        return replan(plan, v_max)
+
+
+#: The view of every general polyline.
+POLYLINE_VIEW = PolylineView()
 
 
 def replan(plan: Plan, v_max: float) -> Plan:
