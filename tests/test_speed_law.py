@@ -219,7 +219,7 @@ def test_reachability_matches_highs_on_the_same_rows(plan: LoopTrajectory, speed
 def test_duration_matches_toppra(plan: LoopTrajectory, speed_arms: dict[str, Arm]) -> None:
     """On the same joint path and limits, the duration is within [0.99, 1.01] of TOPP-RA 0.6.10's at 3000
     gridpoints (which checks limits at its gridpoints only; ours hold between them too)."""
-    toppra = pytest.importorskip("toppra")
+    import toppra  # in the test extra: the check runs in every `make test`
     import toppra.algorithm as algo
     import toppra.constraint as constraint
 
