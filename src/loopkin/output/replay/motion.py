@@ -268,28 +268,21 @@ def _labels(arms: Sequence[ReplayArm]) -> tuple[str, ...]:
     return tuple(labels)
 
 
-#: The scene view frames windows at least this wide for their height (Chromium's default 800×600 is 4:3).
-_FRAME_ASPECT = 4.0 / 3.0
-#: Share of the half-frame kept free at its edges, and the margin [m] around each point for the links' thickness.
-_FRAME_SPARE, _FRAME_MARGIN = 0.06, 0.08
+#: Degrees of the vertical half field of view kept free, and the margin [m] around each point for the links.
+_FRAME_SPARE_DEG, _FRAME_MARGIN = 2.5, 0.08
 
 
 def _framing_distance(points: FloatArray) -> float:
     """The camera distance [m] from the orbit centre, along :data:`_CAMERA_DIRECTION`, at which every one of
-    ``points`` (P, 3) [m] (relative to the centre, z up) projects inside the frame with :data:`_FRAME_SPARE` to
-    spare: for a point at depth d in front of the camera, |up| + margin ≤ tan(fov/2) d and |right| + margin ≤
-    tan(fov/2) · aspect · d (three.js's fov is vertical). Tighter than a bounding sphere, which frames a wide
-    layout with empty space above and below."""
+    ``points`` (P, 3) [m] (relative to the centre) lies inside the cone of half-angle fov/2 − :data:`_FRAME_SPARE_DEG`
+    around the view axis (three.js's fov is vertical, so the cone is inside the frame of any window at least as wide
+    as it is tall): for a point at depth d in front of the camera and distance r off the axis, r + margin ≤
+    tan(half) d. Tighter than a bounding sphere, whose farthest points set the distance for all the others."""
     back = _CAMERA_DIRECTION / np.linalg.norm(_CAMERA_DIRECTION)  # from the centre towards the eye
-    forward = -back
-    right = np.cross(forward, [0.0, 0.0, 1.0])
-    right /= np.linalg.norm(right)
-    up = np.cross(right, forward)
-    half = math.tan(math.radians(_CAMERA_FOV) / 2.0) * (1.0 - _FRAME_SPARE)
-    depth_offset = points @ forward  # depth = distance + this
-    need_up = (np.abs(points @ up) + _FRAME_MARGIN) / half - depth_offset
-    need_right = (np.abs(points @ right) + _FRAME_MARGIN) / (half * _FRAME_ASPECT) - depth_offset
-    return float(max(need_up.max(), need_right.max()))
+    along = points @ back  # depth = distance − along
+    off_axis = np.linalg.norm(points - np.outer(along, back), axis=1)
+    half = math.tan(math.radians(_CAMERA_FOV / 2.0 - _FRAME_SPARE_DEG))
+    return float(((off_axis + _FRAME_MARGIN) / half + along).max())
 
 
 def _layout(arms: Sequence[ReplayArm], motions: Sequence[_Motion], offsets: Any) -> _Layout:
