@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from matplotlib.collections import QuadMesh
 from matplotlib.figure import Figure
+from matplotlib.text import Text
 
 from loopkin.study import figures
 
@@ -74,6 +75,25 @@ def test_heatmaps_draw_every_swept_point(
         for ax in panels:
             _drawn_panel(ax, radii, speeds)
             assert ax.get_title() and ax.get_xlabel() and ax.get_ylabel()
+        _titles_apart_and_inside(fig)
+
+
+def _titles_apart_and_inside(fig: Any) -> None:
+    """The figure's title and the two panels' titles, as the renderer lays them out: no two boxes overlap (1 px
+    apart at least) and each lies inside the figure (the demo's first figures had the panels' long titles run
+    into each other and off the right edge)."""
+    renderer = fig.canvas.get_renderer()
+    fig.draw_without_rendering()
+    heading = [t for t in fig.findobj(Text) if t.get_text() and t.get_text() == fig.get_suptitle()]
+    texts = heading[:1] + [ax.title for ax in fig.axes if ax.get_label() != "<colorbar>"]
+    boxes = [t.get_window_extent(renderer) for t in texts]
+    assert len(boxes) == 3, "a figure title and two panel titles"
+    width, height = fig.bbox.width, fig.bbox.height
+    for i, a in enumerate(boxes):
+        assert a.x0 >= 0 and a.y0 >= 0 and a.x1 <= width and a.y1 <= height, (a, width, height)
+        for b in boxes[i + 1 :]:
+            apart = a.x1 + 1 <= b.x0 or b.x1 + 1 <= a.x0 or a.y1 + 1 <= b.y0 or b.y1 + 1 <= a.y0
+            assert apart, (a, b)
 
 
 def test_a_single_point_still_draws(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

@@ -140,28 +140,31 @@ def heatmap_figure(arm: str, stiffness: float, cell: Sequence[dict[str, Any]]) -
     speeds = sorted({r["vmax"] for r in cell})
     fig = Figure(figsize=(10, 3.8), layout="constrained")
     FigureCanvasAgg(fig)
+    heading = f"{arm}, {_label(stiffness)}"  # the figure's title; each panel's is its measure alone
+    if len(speeds) == 1:
+        heading += f" at v_max = {speeds[0]:g} m/s"
+    elif len(radii) == 1:
+        heading += f" at R = {radii[0] * 1e3:.3g} mm"
+    fig.suptitle(heading)
     for ax, (title, value) in zip(fig.subplots(1, 2), MEASURES, strict=True):
         grid = np.full((len(speeds), len(radii)), np.nan)
         for r in cell:
             grid[speeds.index(r["vmax"]), radii.index(r["radius"])] = value(r) * 1e3
         positive = grid[np.isfinite(grid) & (grid > 0)]
-        name = f"{arm}, {_label(stiffness)}: {title}"
         if len(speeds) > 1 and len(radii) > 1:
             norm = LogNorm(vmin=positive.min(), vmax=positive.max()) if positive.size else None
             image = ax.pcolormesh(np.array(radii) * 1e3, speeds, grid, shading="nearest", norm=norm)
             fig.colorbar(image, ax=ax, label=f"{title} [mm]")
-            ax.set(xlabel="loop radius R [mm]", ylabel="v_max [m/s]", title=name)
+            ax.set(xlabel="loop radius R [mm]", ylabel="v_max [m/s]", title=title)
             continue
         if len(speeds) == 1:
             x, y, xlabel = np.array(radii) * 1e3, grid[0], "loop radius R [mm]"
-            name += f" at v_max = {speeds[0]:g} m/s"
         else:
             x, y, xlabel = np.array(speeds), grid[:, 0], "v_max [m/s]"
-            name += f" at R = {radii[0] * 1e3:.3g} mm"
         ax.plot(x, y, "o-")
         if positive.size == np.isfinite(y).sum() and positive.size:
             ax.set_yscale("log")
-        ax.set(xlabel=xlabel, ylabel=f"{title} [mm]", title=name)
+        ax.set(xlabel=xlabel, ylabel=f"{title} [mm]", title=title)
     return fig
 
 
