@@ -18,6 +18,7 @@ from typing import Any
 
 import pytest
 
+from loopkin import api
 from processes import children, gone, listening, port_free, sockets  # beside the tests (pytest puts tests/ on sys.path)
 from served import LOOPKIN, Server, http, raw, read_response
 
@@ -117,6 +118,9 @@ def test_the_readme_service_example_runs_as_written(server: Server) -> None:
             assert kind.startswith("text/csv") and answer.startswith(b"t,")
         elif path == "/replay":
             assert kind.startswith("text/html") and b"<html" in answer[:200]
+        elif path == "/export" and expected == 200:  # the file loopkin export writes: the page's is a URScript
+            fmt = json.loads(body or b"{}")["format"]
+            assert kind.startswith(api.export_media_types()[fmt]) and b"def " in answer, (kind, answer[:200])
         else:
             doc = json.loads(answer)
             assert ("error" in doc) == (expected != 200), doc
