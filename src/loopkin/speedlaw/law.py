@@ -101,8 +101,34 @@ def coefficients(delta: FloatArray, w: FloatArray, index: NDArray[np.intp] | Non
     return Coefficients(u0=u0, u1=u1, x0=x0, x1=x1)
 
 
+class SampledLaw:
+    """The calls every speed law answers from its own ``sample(t)`` and ``duration`` (one call for every
+    time-parametrised thing: ``law(t, order)``, as a path's ``path(s, order)``)."""
+
+    @property
+    def duration(self) -> float:
+        raise NotImplementedError
+
+    def sample(self, t: Any) -> LawSamples:
+        raise NotImplementedError
+
+    def __call__(self, t: Any, order: int = 0) -> FloatArray:
+        """(N,) d^order s / dt^order at times ``t`` [s] (order 0..3: m, m/s, m/s², m/s³)."""
+        at = self.sample(t)
+        return (at.s, at.sd, at.sdd, at.sddd)[order]
+
+    def times_uniform(self, dt: float) -> FloatArray:
+        """Times 0, dt, 2 dt, … ending exactly at the end [s]."""
+        n = int(np.floor(self.duration / dt + 1e-9))
+        t: FloatArray = np.arange(n + 1, dtype=np.float64) * float(dt)
+        if self.duration - t[-1] > 1e-9 * dt:
+            t = np.append(t, self.duration)
+        t[-1] = self.duration
+        return t
+
+
 @dataclass(frozen=True, eq=False)
-class NodeLaw:
+class NodeLaw(SampledLaw):
     """The law on a grid: ``s`` (I + 1,) nodes [m], ``x`` (I + 1,) ṡ² there [m²/s²], ``piece`` (I,) the path piece of
     each interval; ``binding`` where each limit is active; ``refinements`` how many rounds of interior points the
     solver added."""
@@ -181,20 +207,6 @@ class NodeLaw:
             sddd[on] = (2.0 / 9.0) * v**3 / d**2
         return LawSamples(t=t, s=s, sd=np.maximum(sd, 0.0), sdd=sdd, sddd=sddd, interval=i,
                           piece=self.piece[i])  # fmt: skip
-
-    def __call__(self, t: Any, order: int = 0) -> FloatArray:
-        """(N,) d^order s / dt^order at times ``t`` [s] (order 0..3: m, m/s, m/s², m/s³)."""
-        at = self.sample(t)
-        return (at.s, at.sd, at.sdd, at.sddd)[order]
-
-    def times_uniform(self, dt: float) -> FloatArray:
-        """Times 0, dt, 2 dt, … ending exactly at the end [s]."""
-        n = int(np.floor(self.duration / dt + 1e-9))
-        t: FloatArray = np.arange(n + 1, dtype=np.float64) * float(dt)
-        if self.duration - t[-1] > 1e-9 * dt:
-            t = np.append(t, self.duration)
-        t[-1] = self.duration
-        return t
 
 
 def cartesian(plan: PathPlan, law: TimeLaw, t: Any) -> CartesianSamples:

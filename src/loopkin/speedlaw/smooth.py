@@ -21,14 +21,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from loopkin.inputs import FloatArray, as_times, require_shape
-from loopkin.speedlaw.law import Active, LawSamples
+from loopkin.speedlaw.law import Active, LawSamples, SampledLaw
 
 _NODES, _WEIGHTS = np.polynomial.legendre.leggauss(16)
 _NEWTON = 30
 
 
 @dataclass(frozen=True, eq=False)
-class SmoothLaw:
+class SmoothLaw(SampledLaw):
     """``s``, ``x``, ``d`` (I + 1,) nodes [m], ṡ² [m²/s²] and dx/ds [m/s²·2]; ``ramp`` (I,) +1 where the interval
     leaves a rest node, −1 where it arrives at one, 0 for an inner (quadratic) interval; ``piece`` (I,) the path
     piece of each interval; ``binding`` where each limit is active; ``scale`` the final uniform slow-down factor on x
@@ -120,17 +120,3 @@ class SmoothLaw:
             sdd[on] = 0.5 * dx
             sddd[on] = 0.5 * ddx * sd[on]
         return LawSamples(t=t, s=s, sd=sd, sdd=sdd, sddd=sddd, interval=i, piece=self.piece[i])
-
-    def __call__(self, t: Any, order: int = 0) -> FloatArray:
-        """(N,) d^order s / dt^order at times ``t`` [s]."""
-        at = self.sample(t)
-        return (at.s, at.sd, at.sdd, at.sddd)[order]
-
-    def times_uniform(self, dt: float) -> FloatArray:
-        """Times 0, dt, 2 dt, … ending exactly at the end [s]."""
-        n = int(np.floor(self.duration / dt + 1e-9))
-        t: FloatArray = np.arange(n + 1, dtype=np.float64) * float(dt)
-        if self.duration - t[-1] > 1e-9 * dt:
-            t = np.append(t, self.duration)
-        t[-1] = self.duration
-        return t
