@@ -23,7 +23,7 @@ FIVE = [(0.45, 0.35, 0.95), (0.55, 0.4, 1.0), (0.5, 0.55, 1.05), (0.4, 0.5, 1.0)
 def run(quick: bool) -> list[Row]:
     new = paper_plan()
     old = legacy_loop.plan_loop(*PAPER_CORNER, v_max=0.25, delta=0.02)
-    five = plan_polyline(FIVE, ["loop", "blend", "stop", "loop", "blend"], v_max=0.1, radius=0.01,
+    five = plan_polyline(FIVE, ["loop", "blend", "stop", "loop", "blend"], vmax=0.1, radius=0.01,
                          transition="clothoid")  # fmt: skip
     rows: list[Row] = []
     for n, repeats in ((1_000, 21 if quick else 101), (100_000, 3 if quick else 11)):

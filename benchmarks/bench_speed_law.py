@@ -161,7 +161,7 @@ def run(quick: bool) -> list[dict[str, Any]]:
 def run_jerk(gridpoints: int) -> list[dict[str, Any]]:
     """The jerk-limited rows (module docstring)."""
     corner = paper_plan()
-    clothoid = plan_polyline([list(p) for p in PAPER_CORNER], "loop", v_max=0.25, delta=0.02, transition="clothoid")
+    clothoid = plan_polyline([list(p) for p in PAPER_CORNER], "loop", vmax=0.25, delta=0.02, transition="clothoid")
     panda, ur5 = load_arm("panda"), load_arm("ur5")
     ur5_limits = dataclasses.replace(ur5.limits, jerk=np.full(6, 2000.0))
     out = []

@@ -28,7 +28,7 @@ PAPER_DT = 0.001  # [s]
 
 
 def paper_plan() -> LoopTrajectory:
-    return plan_loop(*PAPER_CORNER, v_max=0.25, delta=0.02)
+    return plan_loop(*PAPER_CORNER, vmax=0.25, delta=0.02)
 
 
 @dataclass

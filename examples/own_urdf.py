@@ -23,7 +23,7 @@ HERE = Path(__file__).resolve().parent
 def main(argv: list[str]) -> None:
     urdf, frame = (argv[0], argv[1]) if len(argv) == 2 else (str(HERE / "my_arm.urdf"), "tool")
     arm = load_urdf_arm(urdf, frame)  # numerical IK; base placed so that its home puts the tool at the corner
-    plan = loopkin.plan_loop((0.5, 0.5, 1), (0.54, 0.53, 1), (0.54, 0.5, 1), v_max=0.25, delta=0.02)
+    plan = loopkin.plan_loop((0.5, 0.5, 1), (0.54, 0.53, 1), (0.54, 0.5, 1), vmax=0.25, delta=0.02)
     solution = solve_arm(plan, plan.sample_uniform(0.001), arm)
     print(f"{arm.name}: {arm.model.nv} joints, tool frame {frame!r}, orientation {solution.orientation_mode}")
     for check in solution.checks:

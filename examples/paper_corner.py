@@ -18,7 +18,7 @@ B, M, E = (0.5, 0.5, 1.0), (0.54, 0.53, 1.0), (0.54, 0.5, 1.0)  # [m], world fra
 
 
 def main() -> None:
-    plan = loopkin.plan_loop(B, M, E, v_max=0.25, delta=0.02)
+    plan = loopkin.plan_loop(B, M, E, vmax=0.25, delta=0.02)
     g, t = plan.geometry, plan.timing
     print(f"loop radius R = {g.R:.6f} m, centre O1 = {np.round(g.O1, 4).tolist()} m")
     print(f"t_BM = {t.t_BM:.6f} s, t_A = {t.t_A:.6f} s, t_e = {t.t_e:.5f} s")

@@ -26,7 +26,7 @@ WAYPOINTS = [  # [m], world frame
 
 def main() -> None:
     plan = plan_polyline(
-        WAYPOINTS, ["loop", "blend", "stop", "loop", "blend"], v_max=0.1, radius=0.01, transition="clothoid"
+        WAYPOINTS, ["loop", "blend", "stop", "loop", "blend"], vmax=0.1, radius=0.01, transition="clothoid"
     )
     print(f"{len(WAYPOINTS)} waypoints, length {plan.length:.6f} m, duration {plan.duration:.4f} s")
     print(f"acceleration jumps: {len(plan.acceleration_jumps)}")

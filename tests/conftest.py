@@ -38,7 +38,7 @@ def arm(request: pytest.FixtureRequest, arms: dict[str, Arm]) -> Arm:
 @pytest.fixture(scope="session")
 def paper_samples() -> CartesianSamples:
     """Table 1's path (B, M, E, Δ = 0.02 m, v_max = 0.25 m/s) sampled every 1 ms in the world frame: 815 samples."""
-    return plan_loop([0.5, 0.5, 1.0], [0.54, 0.53, 1.0], [0.54, 0.5, 1.0], v_max=0.25, delta=0.02).sample_uniform(0.001)
+    return plan_loop([0.5, 0.5, 1.0], [0.54, 0.53, 1.0], [0.54, 0.5, 1.0], vmax=0.25, delta=0.02).sample_uniform(0.001)
 
 
 @pytest.fixture(scope="session")

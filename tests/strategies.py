@@ -30,5 +30,5 @@ def plans(draw):
     v_max = draw(st.floats(min_value=0.01, max_value=5.0))
     size = draw(st.floats(min_value=1e-3, max_value=0.5))
     if draw(st.booleans()):
-        return plan_loop(B, M, E, v_max=v_max, delta=size)
-    return plan_loop(B, M, E, v_max=v_max, radius=size)
+        return plan_loop(B, M, E, vmax=v_max, delta=size)
+    return plan_loop(B, M, E, vmax=v_max, radius=size)

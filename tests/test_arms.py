@@ -40,7 +40,7 @@ def urdf_arm(tmp_path_factory: pytest.TempPathFactory) -> Arm:
 
 
 def _plan(corner: tuple[tuple[float, ...], ...]) -> LoopTrajectory:
-    return plan_loop(*corner, v_max=0.25, delta=0.02)
+    return plan_loop(*corner, vmax=0.25, delta=0.02)
 
 
 @pytest.fixture(scope="session")

@@ -21,7 +21,7 @@ def test_plan_json_has_the_contract_keys_and_values(capsys):
     assert set(doc["geometry"]) == {"B", "M", "E", "O1", "T1", "T2", "R", "delta", "beta", "beta_b"}
     assert set(doc["timing"]) == {"t_BM", "t_MT1", "t_A", "t_T2M", "t_ME", "p_BM", "p_ME", "tau", "t_e", "t_M1", "t_M2"}
     assert set(doc["lengths"]) == {"BM", "MT1", "arc", "T2M", "ME", "total"}
-    plan = plan_loop((0.5, 0.5, 1), (0.54, 0.53, 1), (0.54, 0.5, 1), v_max=0.25, delta=0.02)
+    plan = plan_loop((0.5, 0.5, 1), (0.54, 0.53, 1), (0.54, 0.5, 1), vmax=0.25, delta=0.02)
     assert doc["timing"]["t_e"] == plan.timing.t_e and doc["geometry"]["O1"] == plan.geometry.O1.tolist()
 
 
@@ -41,7 +41,7 @@ def test_plan_csv_rows(tmp_path, capsys):
     with path.open() as handle:
         rows = list(csv.reader(handle))
     assert rows[0] == PLAN_CSV_HEADER
-    plan = plan_loop((0.5, 0.5, 1), (0.54, 0.53, 1), (0.54, 0.5, 1), v_max=0.25, delta=0.02)
+    plan = plan_loop((0.5, 0.5, 1), (0.54, 0.53, 1), (0.54, 0.5, 1), vmax=0.25, delta=0.02)
     expected = plan.sample_uniform(0.01)
     assert len(rows) - 1 == len(expected)
     assert [r[1] for r in rows[1:]] == expected.segment_names
@@ -126,7 +126,7 @@ def test_solve_csv(tmp_path, capsys):
     joints = ["theta1", "theta2", "theta3"]
     assert rows[0] == ["t", "x", "y", "z"] + [f"{k}_{j}" for k in ("q", "qd", "qdd", "tau") for j in joints]
     values = np.array(rows[1:], dtype=float)
-    plan = plan_loop((0.5, 0.5, 1), (0.54, 0.53, 1), (0.54, 0.5, 1), v_max=0.25, delta=0.02)
+    plan = plan_loop((0.5, 0.5, 1), (0.54, 0.53, 1), (0.54, 0.5, 1), vmax=0.25, delta=0.02)
     np.testing.assert_allclose(values[:, 1:4], plan.sample(values[:, 0]).position, atol=1e-12)  # FK, world [m]
 
 

@@ -339,7 +339,7 @@ def test_the_planner_itself_refuses_clothoids_that_overflow(name: str, value: fl
     from loopkin.paths.polyline import plan_polyline
 
     with pytest.raises(InvalidInput) as refused:
-        plan_polyline([(0, 0, 1), (0.1, 0, 1), (0.1, 0.1, 1)], "loop", v_max=0.25, transition="clothoid",
+        plan_polyline([(0, 0, 1), (0.1, 0, 1), (0.1, 0.1, 1)], "loop", vmax=0.25, transition="clothoid",
                       **{name: value})  # fmt: skip
     assert refused.value.parameter == name and "overflow the float range" in str(refused.value), refused.value
 

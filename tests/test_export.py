@@ -55,7 +55,7 @@ START_NS = 1_000_000_000  # DEFAULT_START_NS = 1 s
 
 @pytest.fixture(scope="module")
 def plan() -> LoopTrajectory:
-    return plan_loop([0.5, 0.5, 1.0], [0.54, 0.53, 1.0], [0.54, 0.5, 1.0], v_max=0.25, delta=0.02)
+    return plan_loop([0.5, 0.5, 1.0], [0.54, 0.53, 1.0], [0.54, 0.5, 1.0], vmax=0.25, delta=0.02)
 
 
 @pytest.fixture(scope="module")

@@ -24,7 +24,7 @@ B, M, E = (0.5, 0.5, 1.0), (0.54, 0.53, 1.0), (0.54, 0.5, 1.0)
 
 
 def _paper(v: float) -> LoopTrajectory:
-    return plan_loop(B, M, E, v_max=v, delta=0.02)
+    return plan_loop(B, M, E, vmax=v, delta=0.02)
 
 
 def _passes(arm: Arm, plan: LoopTrajectory, t: np.ndarray) -> bool:
@@ -112,13 +112,13 @@ def test_closed_form_bound_equals_bisection_on_the_same_samples(
     fit_times of the plan at v (u / v, each join's two one-sided samples on their own sides: scaling the times by
     0.25 / v instead lets round-off move a sample at a join to the other side of an acceleration jump)."""
     b, e = np.add(B, dB), np.add(E, dE)
-    plan = plan_loop(b, M, e, v_max=0.25, delta=delta)
+    plan = plan_loop(b, M, e, vmax=0.25, delta=delta)
     t_ref, _ = fit_times(plan, 200)
     for arm in arms.values():
         result = fit(plan, arm, samples=200, refine=False)
 
         def passes(v: float, arm: Arm = arm) -> bool:
-            at = plan_loop(b, M, e, v_max=v, delta=delta)
+            at = plan_loop(b, M, e, vmax=v, delta=delta)
             t, _ = fit_times(at, 200)
             np.testing.assert_allclose(t * v, t_ref * 0.25, rtol=1e-12)  # the same u-grid
             return _passes(arm, at, t)
@@ -290,7 +290,7 @@ def test_fit_of_every_strategy_on_the_ur5_passes_at_the_fitted_speed_and_fails_j
     plans, _ = corner_plans([B, M, E], STRATEGIES, v_max=0.25, delta=0.02)
     for name, plan in plans.items():
         result = fit(plan, arm, samples=600)
-        at, above = plan.with_v_max(result.v_max), plan.with_v_max(1.001 * result.v_max)
+        at, above = plan.with_vmax(result.v_max), plan.with_vmax(1.001 * result.v_max)
         solve_arm(at, at.sample_uniform(1e-4), arm, validate=False)
         with pytest.raises(JointLimitExceeded) as error:
             solve_arm(above, above.sample_uniform(1e-4), arm, validate=False)

@@ -55,7 +55,7 @@ def _fk_errors(arm: Arm, task: ToolTask, q: np.ndarray, targets: np.ndarray) -> 
 
 
 def _path(arm: Arm, samples: CartesianSamples) -> tuple[ToolTask, np.ndarray]:
-    plan = plan_loop([0.5, 0.5, 1.0], [0.54, 0.53, 1.0], [0.54, 0.5, 1.0], v_max=0.25, delta=0.02)
+    plan = plan_loop([0.5, 0.5, 1.0], [0.54, 0.53, 1.0], [0.54, 0.5, 1.0], vmax=0.25, delta=0.02)
     return tool_task(plan, arm, Orientation(), "fixed"), arm.to_base(samples.position)
 
 

@@ -36,7 +36,7 @@ def toy(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Arm]:
 
 @pytest.fixture(scope="module")
 def paper_plan():  # type: ignore[no-untyped-def]
-    plan = plan_loop(*PAPER, v_max=0.25, delta=0.02)
+    plan = plan_loop(*PAPER, vmax=0.25, delta=0.02)
     return plan, plan.sample_uniform(0.001)
 
 

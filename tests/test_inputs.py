@@ -35,7 +35,7 @@ BAD_POINTS: list[tuple[Any, str]] = [
 
 @pytest.fixture(scope="module")
 def plan():
-    return plan_loop(*PAPER, v_max=0.25, delta=0.02)
+    return plan_loop(*PAPER, vmax=0.25, delta=0.02)
 
 
 @pytest.mark.parametrize(("value", "word"), BAD_POINTS)
@@ -46,7 +46,7 @@ def test_every_point_entry_refuses_the_same_inputs(arms: dict[str, Arm], value: 
     arm = arms["scara"]
     many = [value, value] if word != "shape" else [[0.5, 0.5], [0.5, 0.5]]
     entries: list[tuple[str, Callable[[], object]]] = [
-        ("B", lambda: plan_loop(value, PAPER[1], PAPER[2], v_max=0.25, delta=0.02)),
+        ("B", lambda: plan_loop(value, PAPER[1], PAPER[2], vmax=0.25, delta=0.02)),
         ("points", lambda: ik_branches(arm, many)),
         ("points", lambda: solve_path(arm, many, [0.0, 1.0])),
         ("points", lambda: solve_dls_path(arm, many, arm.spec.neutral)),

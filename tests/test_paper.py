@@ -21,7 +21,7 @@ PAPER = {"B": (0.5, 0.5, 1.0), "M": (0.54, 0.53, 1.0), "E": (0.54, 0.5, 1.0)}
 
 @pytest.fixture(scope="module")
 def plan():
-    return plan_loop(PAPER["B"], PAPER["M"], PAPER["E"], v_max=0.25, delta=0.02)
+    return plan_loop(PAPER["B"], PAPER["M"], PAPER["E"], vmax=0.25, delta=0.02)
 
 
 def printed(value: float, text: str) -> bool:

@@ -38,7 +38,7 @@ def polylines(draw, transition=None):
         else {"tolerance": draw(st.floats(0.001, 0.005))}
     )
     try:
-        return plan_polyline(points, corners, v_max=v_max, transition=transition, **size)
+        return plan_polyline(points, corners, vmax=v_max, transition=transition, **size)
     except LoopkinError:  # a blend that does not fit a short leg: refused, as it must be (tested below)
         assume(False)
 
@@ -180,7 +180,7 @@ def test_clothoid_peak_jerk(plan):
 def test_clothoid_loop_geometry_by_integrating_the_curvature():
     """The Fresnel closed form (corners.turn) against integrating κ(s): heading ψ = ∫κ ds, position = ∫(cos ψ,
     sin ψ) ds in the plane of the corner (Gauss-Legendre, 64 nodes per piece, exact to rounding here)."""
-    plan = plan_polyline([(0.5, 0.5, 1.0), (0.54, 0.53, 1.0), (0.54, 0.5, 1.0)], "loop", v_max=0.25, radius=0.01,
+    plan = plan_polyline([(0.5, 0.5, 1.0), (0.54, 0.53, 1.0), (0.54, 0.5, 1.0)], "loop", vmax=0.25, radius=0.01,
                          transition="clothoid", clothoid_length=0.012)  # fmt: skip
     pieces = {p.name: p.segment for p in plan.path.pieces}
     mt1 = pieces["c1.MT1"]
@@ -221,7 +221,7 @@ def test_plain_turn_reproduces_the_papers_loop():
     from loopkin.paths.corners import turn
 
     B, M, E = np.array([0.5, 0.5, 1.0]), np.array([0.54, 0.53, 1.0]), np.array([0.54, 0.5, 1.2])
-    paper = plan_loop(B, M, E, v_max=0.25, radius=0.01).geometry
+    paper = plan_loop(B, M, E, vmax=0.25, radius=0.01).geometry
     t = turn(M, (M - B) / np.linalg.norm(M - B), (E - M) / np.linalg.norm(E - M), 0.01, 0.0, long_way=True)
     np.testing.assert_allclose([t.centre, t.TS, t.ST], [paper.O1, paper.T1, paper.T2], atol=1e-15)  # [m]
     assert t.centre_distance == pytest.approx(paper.delta, rel=1e-14)
@@ -230,7 +230,7 @@ def test_plain_turn_reproduces_the_papers_loop():
 
 def test_three_point_loop_as_a_polyline_matches_the_paper_plan():
     B, M, E = (0.5, 0.5, 1.0), (0.54, 0.53, 1.0), (0.54, 0.5, 1.0)
-    paper, poly = plan_loop(B, M, E, v_max=0.25, delta=0.02), plan_polyline([B, M, E], "loop", v_max=0.25, delta=0.02)
+    paper, poly = plan_loop(B, M, E, vmax=0.25, delta=0.02), plan_polyline([B, M, E], "loop", vmax=0.25, delta=0.02)
     assert poly.path.segment_names == ("leg1", "c1.MT1", "c1.arc", "c1.T2M", "leg2")
     assert poly.duration == pytest.approx(paper.timing.t_e, rel=1e-15)
     t = paper.times(0.001)
@@ -243,12 +243,12 @@ def test_three_point_loop_as_a_polyline_matches_the_paper_plan():
 def test_leg_laws():
     """0→0: the full rest-to-rest profile (peak v_max at mid-leg); v→v: constant; 0→v and v→0: the halves."""
     W = [(0, 0, 0), (1, 0, 0), (1, 1, 0), (2, 1, 0)]
-    plan = plan_polyline(W, ["stop", "stop"], v_max=0.5)
+    plan = plan_polyline(W, ["stop", "stop"], vmax=0.5)
     legs = [p for p in plan.path.pieces if p.name == "leg2"]
     assert [type(p.law).__name__ for p in legs] == ["StartUp", "Braking"]
     mid = plan.path.boundaries[plan.path.pieces.index(legs[1])]
     np.testing.assert_allclose(np.linalg.norm(plan.sample([mid]).velocity), 0.5, rtol=1e-12)
-    plan = plan_polyline(W, ["blend", "blend"], v_max=0.5, tolerance=0.01)
+    plan = plan_polyline(W, ["blend", "blend"], vmax=0.5, tolerance=0.01)
     laws = {p.name: type(p.law).__name__ for p in plan.path.pieces}
     assert laws == {"leg1": "StartUp", "c1.arc": "Constant", "leg2": "Constant", "c2.arc": "Constant",
                     "leg3": "Braking"}  # fmt: skip
@@ -256,8 +256,8 @@ def test_leg_laws():
 
 def test_with_v_max_keeps_the_geometry():
     W = [(0, 0, 0), (0.4, 0, 0.1), (0.4, 0.4, 0), (0.8, 0.5, 0.2)]
-    plan = plan_polyline(W, ["loop", "blend"], v_max=0.3, tolerance=0.004, transition="clothoid", jerk_max=2000.0)
-    faster = plan.with_v_max(0.6)
+    plan = plan_polyline(W, ["loop", "blend"], vmax=0.3, tolerance=0.004, transition="clothoid", jerk_max=2000.0)
+    faster = plan.with_vmax(0.6)
     assert faster.length == pytest.approx(plan.length, rel=1e-13)
     assert faster.duration < plan.duration
     for a, b in zip(plan.corners, faster.corners, strict=True):
@@ -297,7 +297,7 @@ def test_with_v_max_keeps_the_geometry():
 )
 def test_refusals_name_the_corner(waypoints, corners, options, match):
     with pytest.raises((InvalidInput, DegenerateCorner), match=match):
-        plan_polyline(waypoints, corners, v_max=0.25, **options)
+        plan_polyline(waypoints, corners, vmax=0.25, **options)
 
 
 FIVE = "0.45,0.35,0.95;0.55,0.4,1.0;0.5,0.55,1.05;0.4,0.5,1.0;0.45,0.42,0.95;0.55,0.5,1.0;0.6,0.45,1.05"
@@ -344,7 +344,7 @@ def test_five_corner_clothoid_polyline_solves_on_every_arm_with_every_check_pass
     from loopkin.pipeline import solve_arm
 
     points = [tuple(float(c) for c in p.split(",")) for p in FIVE.split(";")]
-    plan = plan_polyline(points, ["loop", "blend", "stop", "loop", "blend"], v_max=0.1, radius=0.01,
+    plan = plan_polyline(points, ["loop", "blend", "stop", "loop", "blend"], vmax=0.1, radius=0.01,
                          transition="clothoid")  # fmt: skip
     assert plan.acceleration_jumps.size == 0
     samples = plan.sample_uniform(0.004)  # ≥ 4 samples on the shortest piece (a 6.4 mm clothoid, 64 ms)

@@ -105,7 +105,7 @@ def legacy_csv(plan, dt):
 def test_random_corners_are_byte_identical_to_main(corner, v_max, size, by_radius):
     B, M, E = corner
     kwargs = {"radius" if by_radius else "delta": size}
-    old, new = legacy_loop.plan_loop(B, M, E, v_max=v_max, **kwargs), plan_loop(B, M, E, v_max=v_max, **kwargs)
+    old, new = legacy_loop.plan_loop(B, M, E, v_max=v_max, **kwargs), plan_loop(B, M, E, vmax=v_max, **kwargs)
     assert json.dumps(plan_record(new)) == json.dumps(plan_record(old))
     dt = old.timing.t_e / 400  # ~400 samples, every segment hit
     handle = io.StringIO()

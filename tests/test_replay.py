@@ -50,7 +50,7 @@ DT = 0.01  # [s] replay samples: 82 of them over the 0.81 s loop
 
 @pytest.fixture(scope="module")
 def samples_and_markers() -> tuple[CartesianSamples, dict[str, np.ndarray]]:
-    plan = plan_loop(B, M, E, v_max=0.25, delta=0.02)
+    plan = plan_loop(B, M, E, vmax=0.25, delta=0.02)
     markers = {name: np.asarray(getattr(plan.geometry, name), dtype=float) for name in MARKER_NAMES}
     return plan.sample_uniform(DT), markers
 
@@ -578,7 +578,7 @@ def test_live_page_shows_the_loop_view_labels_and_clock(tmp_path: Path) -> None:
     labels B, M, E, T1, T2, O1 and the arm's name are shown inside the frame; the scene button brings the whole-scene
     view (path still drawn, smaller). The server listens on 127.0.0.1 only and stops with the replay."""
     browser.require_chromium()
-    t_end = plan_loop(B, M, E, v_max=0.25, delta=0.02).sample_uniform(DT).t[-1]  # the CLI's default plan at --dt
+    t_end = plan_loop(B, M, E, vmax=0.25, delta=0.02).sample_uniform(DT).t[-1]  # the CLI's default plan at --dt
     held = _hold_meshcat_ports()
     command = ["replay", "--arm", "all", "--dt", str(DT), "--view", "loop-scara", "--slowdown", "12"]
     proc = subprocess.Popen([sys.executable, "-m", "loopkin.cli", *command],
@@ -783,7 +783,7 @@ def test_a_page_opened_after_the_live_stream_shows_the_scene_and_the_final_pose(
     from E's label, which sits at the marker's origin), every marker labelled; the scene view shows every arm's name
     and the three paths; and meshcat's animation, moved to t = 0.3 s, moves the tool (≥ 40 px) with the clock."""
     browser.require_chromium()
-    t_end = plan_loop(B, M, E, v_max=0.25, delta=0.02).sample_uniform(DT).t[-1]
+    t_end = plan_loop(B, M, E, vmax=0.25, delta=0.02).sample_uniform(DT).t[-1]
     final = f"t = {t_end:.3f} s"
     with _live("--view", "loop-scara") as proc:
         url = re.search(r"open (http://127\.0\.0\.1:\d+/static/)", _read_until(proc, "waiting for a browser"))

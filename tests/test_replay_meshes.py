@@ -19,7 +19,7 @@ DT = 0.01  # [s]
 
 
 def _replay(name: str, tmp_path: Path) -> tuple[Path, ReplayArm]:
-    plan = plan_loop((0.5, 0.5, 1.0), (0.54, 0.53, 1.0), (0.54, 0.5, 1.0), v_max=0.25, delta=0.02)
+    plan = plan_loop((0.5, 0.5, 1.0), (0.54, 0.53, 1.0), (0.54, 0.5, 1.0), vmax=0.25, delta=0.02)
     samples = plan.sample_uniform(DT)
     arm = load_arm(name)
     q = solve_arm(plan, samples, arm, validate=False, enforce_limits=False).motion.q

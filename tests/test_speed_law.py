@@ -40,7 +40,7 @@ ARMS = ("scara", "anthropomorphic", "cartesian", "ur5")
 
 @pytest.fixture(scope="module")
 def plan() -> LoopTrajectory:
-    return plan_loop([0.5, 0.5, 1.0], [0.54, 0.53, 1.0], [0.54, 0.5, 1.0], v_max=0.25, delta=0.02)
+    return plan_loop([0.5, 0.5, 1.0], [0.54, 0.53, 1.0], [0.54, 0.5, 1.0], vmax=0.25, delta=0.02)
 
 
 @pytest.fixture(scope="module")
@@ -306,7 +306,7 @@ def test_corner_speed_above_the_limits_names_the_joint(plan: LoopTrajectory, spe
 
 
 def test_corner_speed_without_a_loop_corner(speed_arms: dict[str, Arm]) -> None:
-    blend = plan_polyline([[0.5, 0.5, 1.0], [0.54, 0.53, 1.0], [0.54, 0.5, 1.0]], "blend", v_max=0.25, radius=0.005)
+    blend = plan_polyline([[0.5, 0.5, 1.0], [0.54, 0.53, 1.0], [0.54, 0.5, 1.0]], "blend", vmax=0.25, radius=0.005)
     with pytest.raises(InvalidInput, match="corner_speed: the path has no loop corner"):
         fastest(blend, speed_arms["scara"], gridpoints=200, corner_speed=0.25)
 
@@ -335,7 +335,7 @@ def panda() -> Arm:
 
 @pytest.fixture(scope="module")
 def clothoid_plan() -> PolylinePlan:
-    return plan_polyline([[0.5, 0.5, 1.0], [0.54, 0.53, 1.0], [0.54, 0.5, 1.0]], "loop", v_max=0.25, delta=0.02,
+    return plan_polyline([[0.5, 0.5, 1.0], [0.54, 0.53, 1.0], [0.54, 0.5, 1.0]], "loop", vmax=0.25, delta=0.02,
                          transition="clothoid")  # fmt: skip
 
 

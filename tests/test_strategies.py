@@ -41,7 +41,7 @@ def test_unknown_and_duplicate_strategies_are_refused_by_name() -> None:
     with pytest.raises(
         InvalidInput, match=r"corners: corner c2: unknown strategy 'dwell'; expected loop or blend or stop"
     ):
-        plan_polyline(WAYPOINTS, ["loop", "dwell"], v_max=V_MAX)
+        plan_polyline(WAYPOINTS, ["loop", "dwell"], vmax=V_MAX)
     with pytest.raises(InvalidInput, match="cannot register 'stop'"):
         strategies.register(strategies.strategy("stop"))
 
@@ -50,8 +50,8 @@ def test_a_strategy_from_the_tests_folder_plans_a_polyline(dwell) -> None:
     """``dwell`` at c2: the plan is the ``stop`` plan with the tool held at W2 for DWELL seconds, sample for sample
     (1e-12 m: the same laws, shifted by DWELL in time), at rest on both sides of the dwell, and continuous."""
     assert "dwell" in strategies.strategy_names()
-    plan = plan_polyline(WAYPOINTS, ["loop", "dwell"], v_max=V_MAX)
-    stop = plan_polyline(WAYPOINTS, ["loop", "stop"], v_max=V_MAX)
+    plan = plan_polyline(WAYPOINTS, ["loop", "dwell"], vmax=V_MAX)
+    stop = plan_polyline(WAYPOINTS, ["loop", "stop"], vmax=V_MAX)
     assert plan.duration == pytest.approx(stop.duration + DWELL, rel=1e-12)
     c2 = plan.corners[1]
     assert c2.strategy == "dwell" and c2.record()["geometry"] == {"dwell": DWELL}
@@ -74,7 +74,7 @@ def test_a_strategy_from_the_tests_folder_plans_a_polyline(dwell) -> None:
     steps = np.linalg.norm(np.diff(got.position, axis=0), axis=1)
     assert steps.max() <= V_MAX * (t[1] - t[0]) + 1e-12
     # Re-planned at another speed: the legs scale as 1/v, the dwell stays.
-    slower = plan.with_v_max(V_MAX / 2)
+    slower = plan.with_vmax(V_MAX / 2)
     assert slower.duration == pytest.approx(2 * stop.duration + DWELL, rel=1e-12)
     assert plan.record()["corners"][1]["strategy"] == "dwell"
 
@@ -86,8 +86,8 @@ def test_the_papers_loop_is_the_three_point_polyline_with_one_loop_corner() -> N
     from loopkin.trajectory import LoopTiming, plan_loop
 
     B, M, E = WAYPOINTS[:3]
-    paper = plan_loop(B, M, E, v_max=V_MAX, delta=0.02)
-    polyline = plan_polyline([B, M, E], "loop", v_max=V_MAX, delta=0.02)
+    paper = plan_loop(B, M, E, vmax=V_MAX, delta=0.02)
+    polyline = plan_polyline([B, M, E], "loop", vmax=V_MAX, delta=0.02)
     assert paper.path.segment_names == ("BM", "MT1", "arc", "T2M", "ME")
     assert polyline.path.segment_names == ("leg1", "c1.MT1", "c1.arc", "c1.T2M", "leg2")
     np.testing.assert_array_equal(paper.path.boundaries, polyline.path.boundaries)
@@ -100,12 +100,12 @@ def test_the_papers_loop_is_the_three_point_polyline_with_one_loop_corner() -> N
     assert paper.corners[0].passages == (paper.timing.t_M1, paper.timing.t_M2)
     assert set(plan_record(paper)) == {"geometry", "timing", "lengths"}
     assert set(plan_record(polyline)) == {"waypoints", "v_max", "transition", "corners", "segments", "totals"}
-    faster = paper.with_v_max(2 * V_MAX)
-    assert plan_record(faster) == plan_record(plan_loop(B, M, E, v_max=2 * V_MAX, delta=0.02))
+    faster = paper.with_vmax(2 * V_MAX)
+    assert plan_record(faster) == plan_record(plan_loop(B, M, E, vmax=2 * V_MAX, delta=0.02))
 
 
 def test_the_clothoid_companion_figure_asks_for_the_papers_corner() -> None:
     from loopkin.output.plots import clothoid_companion
 
     with pytest.raises(InvalidInput, match="plan: a polyline has no paper corner"):
-        clothoid_companion(plan_polyline(WAYPOINTS, "loop", v_max=V_MAX))
+        clothoid_companion(plan_polyline(WAYPOINTS, "loop", vmax=V_MAX))

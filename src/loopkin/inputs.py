@@ -7,8 +7,11 @@ strings and other objects are refused rather than converted.
 
 from __future__ import annotations
 
+import functools
 import math
-from typing import Any
+import warnings
+from collections.abc import Callable
+from typing import Any, ParamSpec, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -16,6 +19,9 @@ from numpy.typing import NDArray
 from loopkin.errors import InvalidInput
 
 FloatArray = NDArray[np.float64]
+
+_P = ParamSpec("_P")
+_R = TypeVar("_R")
 
 #: The largest coordinate or length loopkin accepts [m] (and speed [m/s]): far beyond any robot cell, far below
 #: where squares and ninth powers of the plan overflow.
@@ -137,3 +143,37 @@ def require_shape(parameter: str, array: Any, shape: tuple[int | None, ...]) -> 
     ):
         expected = "(" + ", ".join("N" if s is None else str(s) for s in shape) + ("," if len(shape) == 1 else "") + ")"
         raise InvalidInput(parameter, f"got shape {actual}", f"shape {expected}")
+
+
+def renamed_keyword(old: str, new: str) -> Callable[[Callable[_P, _R]], Callable[_P, _R]]:
+    """A decorator: the function also takes its keyword ``new`` under its old spelling ``old`` for one release,
+    with a :class:`DeprecationWarning` naming ``new``; both at once is :class:`InvalidInput` naming ``new``.
+
+    The signature (and so the documentation and type checking) shows ``new`` only.
+
+    Examples
+    --------
+    >>> import warnings
+    >>> @renamed_keyword("v_max", "vmax")
+    ... def speed(*, vmax: float) -> float:
+    ...     return vmax
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     speed(v_max=0.25), str(caught[0].message)
+    (0.25, 'v_max= is now vmax= (the old spelling goes in the next release)')
+    """
+
+    def decorate(function: Callable[_P, _R]) -> Callable[_P, _R]:
+        @functools.wraps(function)
+        def wrapper(*args: _P.args, **kwargs: _P.kwargs) -> _R:
+            if old in kwargs:
+                if new in kwargs:
+                    raise InvalidInput(new, f"given twice ({new} and its old name {old})", new)
+                warnings.warn(f"{old}= is now {new}= (the old spelling goes in the next release)",
+                              DeprecationWarning, stacklevel=2)  # fmt: skip
+                kwargs[new] = kwargs.pop(old)
+            return function(*args, **kwargs)
+
+        return wrapper
+
+    return decorate

@@ -204,7 +204,7 @@ def solve_arm(
     >>> import loopkin
     >>> from loopkin.pipeline import solve_arm
     >>> from loopkin.robots import load_arm
-    >>> plan = loopkin.plan_loop((0.5, 0.5, 1), (0.54, 0.53, 1), (0.54, 0.5, 1), v_max=0.25, delta=0.02)
+    >>> plan = loopkin.plan_loop((0.5, 0.5, 1), (0.54, 0.53, 1), (0.54, 0.5, 1), vmax=0.25, delta=0.02)
     >>> scara = solve_arm(plan, plan.sample_uniform(0.001), load_arm("scara"))
     >>> scara.motion.q.shape, scara.passed
     ((815, 3), True)

@@ -11,7 +11,7 @@ import numpy as np
 
 from loopkin.errors import InvalidInput
 from loopkin.geometry import CornerGeometry, corner_geometry
-from loopkin.inputs import FloatArray, as_positive
+from loopkin.inputs import FloatArray, as_positive, renamed_keyword
 from loopkin.paths.path import MAX_SAMPLES, CartesianSamples, CornerMark
 from loopkin.paths.plan import Plan, PlanView
 from loopkin.paths.polyline import Naming, build_plan
@@ -75,7 +75,7 @@ class PaperLoop(PlanView):
     """The paper's view of its three-point plan (a :class:`~loopkin.paths.plan.Plan` through B, M, E with one
     loop corner, pieces BM, MT1, arc, T2M, ME): its ``geometry``, its ``timing`` named as in §2.3-§2.5, the laws
     ``law_BM`` and ``law_ME`` of its two halves, and how the loop size was given (``size``: ("delta", Δ) or
-    ("radius", R) [m], for :meth:`with_v_max`). The path's own numbers (duration, boundaries, jumps) equal
+    ("radius", R) [m], for :meth:`with_vmax`). The path's own numbers (duration, boundaries, jumps) equal
     ``timing``'s bit for bit."""
 
     geometry: CornerGeometry
@@ -127,11 +127,11 @@ class PaperLoop(PlanView):
         ]
         return "\n".join(lines)
 
-    def with_v_max(self, plan: Plan, v_max: float) -> Plan:
+    def with_vmax(self, plan: Plan, vmax: float) -> Plan:
         """The same corner and loop planned at another loop speed [m/s]."""
         g = self.geometry
         kind, size = self.size
-        return plan_loop(g.B, g.M, g.E, v_max=v_max, **{kind: size})
+        return plan_loop(g.B, g.M, g.E, vmax=vmax, **{kind: size})
 
 
 def loop_record(g: CornerGeometry, tm: LoopTiming) -> dict[str, Any]:
@@ -157,12 +157,13 @@ LoopTrajectory = Plan
 PAPER_NAMING = Naming(legs=("BM", "ME"), prefixed=False, last_leg_backwards=True)
 
 
-def plan_loop(B: Any, M: Any, E: Any, *, v_max: float, delta: float | None = None,
+@renamed_keyword("v_max", "vmax")
+def plan_loop(B: Any, M: Any, E: Any, *, vmax: float, delta: float | None = None,
               radius: float | None = None) -> Plan:  # fmt: skip
-    """Plan the loop trajectory through the corner B→M→E at loop speed ``v_max`` (paper §2).
+    """Plan the loop trajectory through the corner B→M→E at loop speed ``vmax`` (paper §2).
 
     The tool starts at rest at B, accelerates along B→M with the paper's 7th-degree law (Eqs. 1–9), runs on past
-    M to T1, round the loop to T2 and back through M at constant speed ``v_max`` (Eqs. 8, 10), and brakes along
+    M to T1, round the loop to T2 and back through M at constant speed ``vmax`` (Eqs. 8, 10), and brakes along
     M→E to rest at E (Eq. 13). Acceleration and jerk are zero at B, at both passes through M and at E.
 
     Parameters
@@ -170,8 +171,9 @@ def plan_loop(B: Any, M: Any, E: Any, *, v_max: float, delta: float | None = Non
     B, M, E : array_like, shape (3,)
         Start point, corner point and end point [m], world frame. They must make a corner (not collinear,
         not coincident).
-    v_max : float
-        Loop speed [m/s], > 0: the peak speed on B→M and M→E and the constant speed on the loop.
+    vmax : float
+        Loop speed v_max [m/s], > 0: the peak speed on B→M and M→E and the constant speed on the loop (``v_max=``,
+        its old spelling, still works for one release with a :class:`DeprecationWarning`).
     delta : float, optional
         Distance |MO1| from the corner to the loop centre [m], > 0. Give exactly one of ``delta`` and ``radius``.
     radius : float, optional
@@ -197,13 +199,13 @@ def plan_loop(B: Any, M: Any, E: Any, *, v_max: float, delta: float | None = Non
     The paper's example (Table 1):
 
     >>> import loopkin
-    >>> plan = loopkin.plan_loop((0.5, 0.5, 1), (0.54, 0.53, 1), (0.54, 0.5, 1), v_max=0.25, delta=0.02)
+    >>> plan = loopkin.plan_loop((0.5, 0.5, 1), (0.54, 0.53, 1), (0.54, 0.5, 1), vmax=0.25, delta=0.02)
     >>> round(plan.geometry.R, 6), round(plan.timing.t_BM, 6), round(plan.timing.t_e, 5)
     (0.008944, 0.328125, 0.81368)
     >>> plan.sample_uniform(0.001).position.shape
     (815, 3)
     """
-    v_max = as_positive("vmax", v_max, "m/s")
+    v_max = as_positive("vmax", vmax, "m/s")
     g = corner_geometry(B, M, E, delta=delta, radius=radius)
     try:
         law_BM = Poly7Law.for_segment(g.ds_BM, v_max)

@@ -78,10 +78,10 @@ class PlanRequest:
         self.check()
         if not self.is_polyline:
             delta = PAPER_DELTA if self.delta is None and self.radius is None else self.delta
-            return plan_loop(self.B, self.M, self.E, v_max=self.vmax, delta=delta, radius=self.radius)
+            return plan_loop(self.B, self.M, self.E, vmax=self.vmax, delta=delta, radius=self.radius)
         points = [self.B, self.M, self.E] if self.waypoints is None else self.waypoints
         corners = "loop" if self.corners is None else self.corners
-        return plan_polyline(points, corners, v_max=self.vmax, delta=self.delta, radius=self.radius,
+        return plan_polyline(points, corners, vmax=self.vmax, delta=self.delta, radius=self.radius,
                              tolerance=self.tolerance, transition=self.transition,
                              clothoid_length=self.clothoid_length, jerk_max=self.jerk_max)  # fmt: skip
 

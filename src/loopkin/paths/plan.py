@@ -11,6 +11,7 @@ figures' marks and labels, the text summary, how it is re-planned at another spe
 from __future__ import annotations
 
 import functools
+import warnings
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Protocol
 
@@ -105,8 +106,8 @@ class PlanView:
                      f"acceleration jumps at {len(plan.acceleration_jumps)} joins")  # fmt: skip
         return "\n".join(lines)
 
-    def with_v_max(self, plan: Plan, v_max: float) -> Plan:
-        """The same geometry at another v_max [m/s]: each view knows its builder (the general polyline's is
+    def with_vmax(self, plan: Plan, vmax: float) -> Plan:
+        """The same geometry at another speed ``vmax`` [m/s]: each view knows its builder (the general polyline's is
         :class:`loopkin.paths.polyline.PolylineView`, the paper's :class:`loopkin.trajectory.PaperLoop`)."""
         raise NotImplementedError(f"{type(self).__name__} cannot re-plan")
 
@@ -119,14 +120,14 @@ def _vec(p: Any) -> str:
 class Plan(OnPath):
     """A planned path: the :class:`~loopkin.paths.path.Path` (sampling, duration, length, jumps come from it),
     the ``waypoints`` (n, 3) [m], the ``corners`` (n − 2 of them) and the ``options`` it was planned with;
-    ``sizes`` the (R, L) [m] each corner was built with (None: nothing to keep), so :meth:`with_v_max` keeps the
+    ``sizes`` the (R, L) [m] each corner was built with (None: nothing to keep), so :meth:`with_vmax` keeps the
     geometry; ``view`` how it presents itself (:class:`PlanView`).
 
     Examples
     --------
     >>> from loopkin.paths.polyline import plan_polyline
-    >>> plan = plan_polyline([[0, 0, 0], [0.1, 0, 0], [0.1, 0.1, 0]], "stop", v_max=0.1)
-    >>> [c.strategy for c in plan.corners], round(plan.duration, 6) == round(plan.with_v_max(0.2).duration * 2, 6)
+    >>> plan = plan_polyline([[0, 0, 0], [0.1, 0, 0], [0.1, 0.1, 0]], "stop", vmax=0.1)
+    >>> [c.strategy for c in plan.corners], round(plan.duration, 6) == round(plan.with_vmax(0.2).duration * 2, 6)
     (['stop'], True)
     """
 
@@ -175,6 +176,12 @@ class Plan(OnPath):
         """The ``loopkin plan`` text summary."""
         return self.view.summary(self)
 
+    def with_vmax(self, vmax: float) -> Plan:
+        """The same path geometry planned at another speed ``vmax`` [m/s]."""
+        return self.view.with_vmax(self, vmax)
+
     def with_v_max(self, v_max: float) -> Plan:
-        """The same path geometry planned at another speed ``v_max`` [m/s]."""
-        return self.view.with_v_max(self, v_max)
+        """Deprecated: the old spelling of :meth:`with_vmax` (kept one release, with a DeprecationWarning)."""
+        warnings.warn("with_v_max is now with_vmax (the old spelling goes in the next release)", DeprecationWarning,
+                      stacklevel=2)  # fmt: skip
+        return self.with_vmax(v_max)

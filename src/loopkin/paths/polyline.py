@@ -19,7 +19,7 @@ import numpy as np
 
 from loopkin.errors import DegenerateCorner, InvalidInput
 from loopkin.geometry import MIN_SEGMENT_LENGTH, CornerGeometry
-from loopkin.inputs import FloatArray, as_points, as_positive
+from loopkin.inputs import FloatArray, as_points, as_positive, renamed_keyword
 from loopkin.paths.corners import Turn, as_line
 from loopkin.paths.path import Path, Piece
 from loopkin.paths.plan import Plan, PlanView
@@ -75,11 +75,12 @@ class Naming:
 POLYLINE_NAMING = Naming()
 
 
+@renamed_keyword("v_max", "vmax")
 def plan_polyline(
     waypoints: Any,
     corners: str | Sequence[str] = "loop",
     *,
-    v_max: float,
+    vmax: float,
     delta: float | None = None,
     radius: float | None = None,
     tolerance: float | None = None,
@@ -87,7 +88,7 @@ def plan_polyline(
     clothoid_length: float | None = None,
     jerk_max: float | None = None,
 ) -> PolylinePlan:
-    """Plan the polyline through ``waypoints`` with a strategy at every corner, at speed ``v_max``.
+    """Plan the polyline through ``waypoints`` with a strategy at every corner, at speed ``vmax``.
 
     Each leg's law follows from the speeds at its ends (the paper's start-up half, braking half, full rest-to-rest
     profile, or constant speed); loops and blends run at ``v_max``; a stop comes to rest at its corner.
@@ -98,8 +99,9 @@ def plan_polyline(
         The polyline's points W0 … W(n−1) [m], world frame, n ≥ 3; corner k is at waypoint Wk.
     corners : str or sequence of str
         ``"loop"``, ``"blend"`` or ``"stop"`` for every corner, or one per corner (n − 2 of them).
-    v_max : float
-        Speed on loops and blends and the peak speed of the legs [m/s], > 0.
+    vmax : float
+        Speed v_max on loops and blends and the peak speed of the legs [m/s], > 0 (``v_max=``, its old spelling,
+        still works for one release with a :class:`DeprecationWarning`).
     delta, radius : float, optional
         Loop size: |MO1| or the radius [m] (default Δ = 0.02 m); ``radius`` also sizes blends.
     tolerance : float, optional
@@ -115,7 +117,7 @@ def plan_polyline(
     -------
     PolylinePlan
         The plan: ``sample(t)``, ``sample_uniform(dt)``, ``duration`` [s], ``length`` [m], ``acceleration_jumps``,
-        ``with_v_max(v)``; segment names ``leg1`` …, ``c1.arc`` ….
+        ``with_vmax(v)``; segment names ``leg1`` …, ``c1.arc`` ….
 
     Raises
     ------
@@ -128,7 +130,7 @@ def plan_polyline(
     Examples
     --------
     >>> from loopkin.paths.polyline import plan_polyline
-    >>> plan = plan_polyline([(0, 0, 1), (0.1, 0, 1), (0.1, 0.1, 1), (0.2, 0.1, 1)], ["loop", "stop"], v_max=0.1)
+    >>> plan = plan_polyline([(0, 0, 1), (0.1, 0, 1), (0.1, 0.1, 1), (0.2, 0.1, 1)], ["loop", "stop"], vmax=0.1)
     >>> round(plan.length, 6), len(plan.acceleration_jumps) > 0
     (0.394928, True)
     """
@@ -158,7 +160,7 @@ def plan_polyline(
                            "transition clothoid")  # fmt: skip
     clothoid_length = None if clothoid_length is None else as_positive("clothoid_length", clothoid_length, "m")
     jerk_max = None if jerk_max is None else as_positive("jerk_max", jerk_max, "m/s³")
-    options = PolylineOptions(corners=strategies, v_max=as_positive("vmax", v_max, "m/s"), delta=delta,
+    options = PolylineOptions(corners=strategies, v_max=as_positive("vmax", vmax, "m/s"), delta=delta,
                               radius=radius, tolerance=tolerance, transition=transition,
                               clothoid_length=clothoid_length, jerk_max=jerk_max)  # fmt: skip
     try:  # a clothoid far too short (or a jerk far too low) overflows the float range of its rates
@@ -189,9 +191,9 @@ class PolylineView(PlanView):
     """The general polyline's view: :class:`~loopkin.paths.plan.PlanView`'s documents, re-planned by
     :func:`replan`."""
 
-    def with_v_max(self, plan: Plan, v_max: float) -> Plan:
-        """The same geometry (every loop and blend keeps its R and clothoid length) at another v_max [m/s]."""
-        return replan(plan, v_max)
+    def with_vmax(self, plan: Plan, vmax: float) -> Plan:
+        """The same geometry (every loop and blend keeps its R and clothoid length) at another speed [m/s]."""
+        return replan(plan, vmax)
 
 
 #: The view of every general polyline.

@@ -112,7 +112,7 @@ def start_configuration(plan: Plan, arm: Arm) -> Any:
 
 def run_point(point: StudyPoint, settings: StudySettings = StudySettings()) -> Run:
     """Plan, simulate and measure ``point`` (raises the pipeline's errors, e.g. an unreachable loop)."""
-    plan = plan_loop(settings.B, settings.M, settings.E, v_max=point.vmax, radius=point.radius)
+    plan = plan_loop(settings.B, settings.M, settings.E, vmax=point.vmax, radius=point.radius)
     arm = cached_arm(point.arm)
     q0 = start_configuration(plan, arm)
     drives = default_drives(arm, q0)

@@ -133,7 +133,7 @@ def longest_duration(settings: StudySettings, radii: Sequence[float], speeds: Se
         return longest
     for radius in {min(radii), max(radii)}:
         try:
-            plan = plan_loop(settings.B, settings.M, settings.E, v_max=min(speeds), radius=radius)
+            plan = plan_loop(settings.B, settings.M, settings.E, vmax=min(speeds), radius=radius)
         except LoopkinError:
             continue
         longest = max(longest, float(plan.timing.t_e))

@@ -46,7 +46,7 @@ class CornerSite:
     """The corner a strategy is asked to turn: waypoint ``waypoint`` (index k ≥ 1) named ``name`` (``c1`` …),
     its pieces named ``prefix`` + label (``c1.arc``; the paper's plan uses no prefix); ``before``, ``point``,
     ``after`` (3,) [m] the waypoints k−1, k, k+1; ``options`` the plan's; ``size`` the (R, L) [m] to keep (from
-    :meth:`loopkin.paths.plan.Plan.with_v_max`) or None to size the corner from the options; ``fitted`` the
+    :meth:`loopkin.paths.plan.Plan.with_vmax`) or None to size the corner from the options; ``fitted`` the
     paper's loop geometry of this corner and options when the caller has fitted it already
     (:func:`loopkin.trajectory.plan_loop`)."""
 
