@@ -63,7 +63,7 @@ def feasibility_report(request: api.SolveRequest, result: api.SolveResult) -> Fe
     loop = plans.get("loop")
     if loop is not None and len(points) == 3:
         radius = float(loop.corners[0].geometry["R"])
-        sweeps = [radius_sweep(lambda R: plan_polyline(points, "loop", v_max=plan.v_max, radius=R), arm,
+        sweeps = [radius_sweep(lambda R: plan_polyline(points, "loop", vmax=plan.v_max, radius=R), arm,
                                [radius * k for k in DEMO_RADII], samples=DEMO_SAMPLES) for arm in arms]  # fmt: skip
     return FeasibilityReport(tuple(fits), tuple(placements), comparison, tuple(sweeps), radius, plan.v_max,
                              DEMO_PLACE)  # fmt: skip

@@ -252,7 +252,7 @@ def compare(
             raise InvalidInput("radii", "the radius sweep varies the loop, and no loop was planned",
                                "strategies with loop")  # fmt: skip
         swept = tuple(radii) if radii is not None else tuple(loop_radius * 2.0 ** (k / 2) for k in range(-4, 5))
-        sweeps = [radius_sweep(lambda R: plan_polyline(points, "loop", v_max=path.vmax, radius=R), arm, swept,
+        sweeps = [radius_sweep(lambda R: plan_polyline(points, "loop", vmax=path.vmax, radius=R), arm, swept,
                                branch=request.branch, **task) for arm in arms]  # fmt: skip
     return CompareResult(comparison, tuple(sweeps), loop_radius)
 

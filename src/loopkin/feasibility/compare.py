@@ -53,7 +53,7 @@ def corner_plans(
         corner, variant = variants[name]
         keywords = {k: given[k] for k in variant.keywords}
         try:
-            plans[name] = plan_polyline(points, corner.name, v_max=v_max, transition=variant.transition, **keywords)
+            plans[name] = plan_polyline(points, corner.name, vmax=v_max, transition=variant.transition, **keywords)
         except LoopkinError as error:
             missing[name] = str(error)
     return plans, missing
@@ -230,7 +230,7 @@ def compare(
         for name, plan in plans.items():
             try:  # an arm that cannot follow a strategy (unreachable, singular, branch lost) is a row left out
                 result = fit(plan, arm, branch, samples=samples, jerk_impulses=jerk_impulses, **task)
-                row = strategy_metrics(plan.with_v_max(common_speed), arm, corner, strategy=name, speed="common",
+                row = strategy_metrics(plan.with_vmax(common_speed), arm, corner, strategy=name, speed="common",
                                        branch=branch, **task)  # fmt: skip
             except LoopkinError as error:
                 left_out[f"{name} on {arm.name}"] = str(error)
@@ -238,6 +238,6 @@ def compare(
             fits[(name, arm.name)] = result
             common.append(row)
             if result.feasible:
-                fastest.append(strategy_metrics(plan.with_v_max(result.v_max), arm, corner, strategy=name,
+                fastest.append(strategy_metrics(plan.with_vmax(result.v_max), arm, corner, strategy=name,
                                                 speed="fastest", branch=branch, **task))  # fmt: skip
     return Comparison(common_speed, fits, tuple(fastest), tuple(common), left_out)

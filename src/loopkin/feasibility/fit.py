@@ -265,7 +265,7 @@ def fit(
     >>> import loopkin
     >>> from loopkin.feasibility import fit
     >>> from loopkin.robots import load_arm
-    >>> plan = loopkin.plan_loop((0.5, 0.5, 1), (0.54, 0.53, 1), (0.54, 0.5, 1), v_max=0.25, delta=0.02)
+    >>> plan = loopkin.plan_loop((0.5, 0.5, 1), (0.54, 0.53, 1), (0.54, 0.5, 1), vmax=0.25, delta=0.02)
     >>> fastest = fit(plan, load_arm("scara"))
     >>> round(fastest.v_max, 5), fastest.binding.joint, fastest.binding.quantity
     (0.77431, 'theta1', 'effort')

@@ -156,7 +156,7 @@ def dry_run(
     --------
     >>> from loopkin.robots import load_arm
     >>> from loopkin.trajectory import plan_loop
-    >>> dry_run(plan_loop((0.5, 0.5, 1), (0.54, 0.53, 1), (0.54, 0.5, 1), v_max=0.25, delta=0.02),
+    >>> dry_run(plan_loop((0.5, 0.5, 1), (0.54, 0.53, 1), (0.54, 0.5, 1), vmax=0.25, delta=0.02),
     ...         load_arm("scara"))  # nothing raised: the SCARA takes the free-orientation task
     """
     from loopkin.errors import TrajectoryError

@@ -215,7 +215,7 @@ def clothoid_companion(plan: Plan) -> Plan:
     if g is None:
         raise InvalidInput("plan", "a polyline has no paper corner to give clothoid transitions",
                            "the paper's three-point loop (plan_loop)")  # fmt: skip
-    return plan_polyline([g.B, g.M, g.E], "loop", v_max=plan.v_max, radius=g.R, transition="clothoid")
+    return plan_polyline([g.B, g.M, g.E], "loop", vmax=plan.v_max, radius=g.R, transition="clothoid")
 
 
 def fig_accelerations_clothoid(plan: Plan, dt: float) -> Figure:
