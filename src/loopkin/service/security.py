@@ -29,19 +29,16 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from loopkin.errors import InvalidInput
+from loopkin.params.serve import DEFAULT_CPU_SECONDS as DEFAULT_CPU_SECONDS  # the table's (cpu_limit's default)
+from loopkin.params.serve import TOKEN_VARIABLE as TOKEN_VARIABLE  # the variable a token may be given in
 
 if TYPE_CHECKING:  # the CLI reads this module's defaults without the service extra installed
     from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 #: The environment variable ``loopkin serve`` hands its settings to the workers in (JSON; see :class:`Settings`).
 SETTINGS_VARIABLE = "LOOPKIN_SERVICE_SETTINGS"
-#: The environment variable a token may be given in (instead of ``--token-file``).
-TOKEN_VARIABLE = "LOOPKIN_TOKEN"
 #: The names of this machine a loopback server answers to (with its port) by default.
 LOOPBACK_NAMES = ("localhost", "127.0.0.1", "[::1]")
-#: The CPU time one request may use by default [s] (a default /place search takes ~1.7 s, a solve of the paper's
-#: example at dt = 10 µs with its checks ~5 s on this machine).
-DEFAULT_CPU_SECONDS = 30.0
 MAX_CPU_SECONDS = 3600.0
 #: Shortest token accepted [characters]: 16 random bytes as hex or base64 are 22 or more.
 MIN_TOKEN_LENGTH = 16

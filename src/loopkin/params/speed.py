@@ -1,0 +1,66 @@
+"""The rows of how fast: the closed-form fit's samples and jerk rule, and the speed law along the path (the
+paper's or the fastest one, its corner speed and hold, its tool-speed bound)."""
+
+from __future__ import annotations
+
+from loopkin.params.kinds import (
+    Choice,
+    Number,
+    Whole,
+)
+from loopkin.params.row import Param
+
+SPEED_ROWS = (
+    Param(
+        "fit_samples",
+        Whole(10),
+        "samples along the path for the closed-form bounds",
+        "a whole number of at least 10 (samples along the path)",
+        "",
+        1500,
+        metavar="N",
+        cli_aliases=("samples",),
+    ),
+    Param(
+        "jerk_impulses",
+        Choice(("infeasible", "ignore")),
+        "where acceleration jumps and a joint has a jerk "
+        "limit: no speed is feasible (infeasible), or the jerk limit applies between the jumps only (ignore)",
+        "infeasible or ignore",
+        "",
+        "infeasible",
+    ),
+    Param(
+        "speed_law",
+        Choice(("paper", "fastest")),
+        "speed law along the path: the paper's (constant {vmax}) or "
+        "the time-optimal one under the arm's limits (solve and fit)",
+        "paper or fastest",
+        "",
+        "paper",
+    ),
+    Param(
+        "corner_speed",
+        Number(),
+        "fastest law: pass every loop corner M at this tool speed, both passages",
+        "a finite number > 0 [m/s], at most what the limits allow at M, with speed_law fastest",
+        "m/s",
+        metavar="V",
+    ),
+    Param(
+        "corner_hold",
+        Number(),
+        "fastest law: hold {corner_speed} over this length of the legs on each side of M",
+        "a finite number > 0 [m], at most the straight leg next to M, with corner_speed",
+        "m",
+        metavar="D",
+    ),
+    Param(
+        "tool_speed_max",
+        Number(),
+        "fastest law: bound on the tool speed",
+        "a finite number > 0 [m/s], with speed_law fastest",
+        "m/s",
+        metavar="V",
+    ),
+)
