@@ -5,21 +5,26 @@ finished point). Reading them never ends in a traceback: a file that cannot be r
 :class:`~loopkin.errors.InvalidInput` naming it and how to start over. A resumed sweep keeps every finished row:
 a grid that would leave some out is refused, naming the values that differ (a grid that only adds points is merged).
 
+:func:`write_table` writes the table (each file atomically), :func:`prepare_folder` makes the folder of a new
+sweep or checks a resumed one.
+
 Before a sweep starts, :func:`check_budget` estimates its memory (:mod:`loopkin.budget`: grid points, RK4 steps of
 the longest simulation, worker processes) and refuses one that would not fit.
 """
 
 from __future__ import annotations
 
+import csv
 import json
 import os
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 from loopkin.budget import Budget, current
 from loopkin.errors import InvalidInput, LoopkinError, OutputExists
-from loopkin.study.evaluate import StudyPoint, StudySettings
+from loopkin.output.files import atomic_write, atomic_write_text
+from loopkin.study.evaluate import COLUMNS, StudyPoint, StudySettings
 
 #: The files of a sweep folder.
 SETTINGS_FILE = "study.json"
@@ -163,3 +168,56 @@ def check_budget(
     from loopkin.study.simulate import H_MAX
 
     return current(budget).check_study(points, duration, settings.h_max, joints, local, largest_step=H_MAX)
+
+
+_TEXT = {"arm", "status", "torque_joint"}
+_INT = {"steps"}
+
+
+def _schema() -> Any:
+    import pyarrow as pa
+
+    fields = [(c, pa.string() if c in _TEXT else pa.int64() if c in _INT else pa.float64()) for c in COLUMNS]
+    return pa.schema(fields)
+
+
+def _csv_value(value: Any) -> str:
+    if isinstance(value, float):
+        return repr(value)  # round-trips exactly; inf / nan as Python spells them
+    return str(value)
+
+
+def write_table(folder: Path, rows: Sequence[dict[str, Any]]) -> None:
+    """Write ``rows`` to ``table.parquet`` and ``table.csv`` in ``folder``, each atomically (replacing them)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    table = pa.Table.from_pylist([{c: row[c] for c in COLUMNS} for row in rows], schema=_schema())
+
+    def parquet(handle: IO[Any]) -> None:
+        pq.write_table(table, handle)
+
+    def text(handle: IO[Any]) -> None:
+        writer = csv.writer(handle, lineterminator="\n")
+        writer.writerow(COLUMNS)
+        for row in rows:
+            writer.writerow([_csv_value(row[c]) for c in COLUMNS])
+
+    atomic_write(folder / PARQUET_FILE, parquet, parameter="out", overwrite=True, binary=True)
+    atomic_write(folder / CSV_FILE, text, parameter="out", overwrite=True)
+
+
+def _settings_record(settings: StudySettings, points: Sequence[StudyPoint]) -> dict[str, Any]:
+    return {"written_by": "loopkin study tracking", "settings": settings.record(), "points": len(points)}
+
+
+def prepare_folder(folder: Path, settings: StudySettings, points: Sequence[StudyPoint], *, resume: bool) -> None:
+    """Create ``folder`` for a new sweep, or check that a resumed one was made with the same settings."""
+    folder = Path(folder)
+    check_folder(folder, settings, resume=resume)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise InvalidInput("out", f"cannot create {folder} ({error.strerror})", "a writable folder path") from None
+    text = json.dumps(_settings_record(settings, points), indent=2) + "\n"
+    atomic_write_text(folder / SETTINGS_FILE, text, parameter="out", overwrite=True)

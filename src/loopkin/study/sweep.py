@@ -20,23 +20,29 @@ dask, distributed, pyarrow and tqdm (the ``study`` extra) are imported inside th
 
 from __future__ import annotations
 
-import contextlib
 import contextvars
-import csv
-import json
 import math
-import os
 import time
 from collections import deque
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import IO, Any
+from typing import Any
 
 from loopkin.budget import Budget
 from loopkin.errors import InvalidInput, LoopkinError
-from loopkin.output.files import atomic_write, atomic_write_text
-from loopkin.study.evaluate import COLUMNS, StudyPoint, StudySettings, evaluate
+from loopkin.study.cluster import (
+    CONNECT_TIMEOUT,
+    WORKER_CONFIG,
+    WORKER_ENVIRONMENT,
+    WORKER_MALLOC,
+    close,
+    connect,
+    kill_workers,
+    local_cluster,
+    remove_worker_dirs,
+)
+from loopkin.study.evaluate import StudyPoint, StudySettings, evaluate
 from loopkin.study.folder import (
     CSV_FILE,
     PARQUET_FILE,
@@ -44,12 +50,15 @@ from loopkin.study.folder import (
     check_budget,
     check_folder,
     check_kept,
+    prepare_folder,
     read_table,
+    write_table,
 )
 
-__all__ = ["CSV_FILE", "PARQUET_FILE", "SETTINGS_FILE", "check_folder", "read_table"]
-#: How long to wait for a scheduler given by address.
-CONNECT_TIMEOUT = "5s"
+#: Names that lived here before the cluster (:mod:`loopkin.study.cluster`) and the folder's files
+#: (:mod:`loopkin.study.folder`) had modules of their own; still importable from here.
+__all__ = ["CONNECT_TIMEOUT", "CSV_FILE", "PARQUET_FILE", "SETTINGS_FILE", "WORKER_CONFIG", "WORKER_ENVIRONMENT",
+           "WORKER_MALLOC", "check_folder", "local_cluster", "prepare_folder", "read_table", "write_table"]  # fmt: skip
 #: Finished rows are flushed to disk at most this often [s] (and always at the end or on interrupt).
 FLUSH_SECONDS = 1.0
 #: ... and at most this share of the time goes to rewriting the table (a long table is rewritten less often).
@@ -65,48 +74,6 @@ TASK_SECONDS = 1.0
 IN_FLIGHT = 2
 #: The cost of a point is estimated from this many most recently finished tasks.
 RECENT_TASKS = 8
-#: Dask settings for the workers of the LocalCluster :func:`local_cluster` starts. A worker runs its task on one
-#: thread and its event loop on the main thread, and both need the GIL: every wake-up of the event loop takes the
-#: GIL from the simulation and hands it back. By default a worker's loop wakes ~160 times a second while a task
-#: runs: the statistical profiler every 10 ms (a dashboard feature; nobody looks at it in a sweep), the event-loop
-#: latency tick every 20 ms and the memory monitor every 100 ms. Measured on one worker running the benchmark's
-#: evaluations (``benchmarks/bench_study.py``, ~0.11 s each, load average 7-8): with the defaults its event loop
-#: took 7-11 % of the simulation's CPU time and 60-80 thread switches per evaluation; with these settings 3 % and 4
-#: (evaluations in one task), 6 % and 13 (one task each). Nothing else changes (the same numbers, bit for bit);
-#: memory limits are still enforced, every second.
-#:
-#: The nanny also starts each worker with :data:`WORKER_MALLOC` in its environment.
-WORKER_CONFIG: dict[str, Any] = {
-    "distributed.worker.profile.enabled": False,
-    "distributed.admin.tick.interval": "1s",
-    "distributed.worker.memory.monitor-interval": "1s",
-}
-#: glibc's malloc settings for a worker process, read by glibc when the process starts. Dask's nanny starts its workers
-#: with ``MALLOC_TRIM_THRESHOLD_=65536`` so that they hand freed memory back to the system as soon as 64 KiB at the
-#: heap's top are free; that also fixes glibc's mmap threshold at 128 KiB, so every array over 128 KiB that an
-#: evaluation makes (they hold thousands of samples: the simulated state alone, 12 columns, is 0.1-0.8 MB) is a fresh
-#: mapping whose pages fault in again: 910-1 143 page faults per evaluation against 117, and 2.2-6.5 % more CPU time
-#: (per-block medians 2-3 %; ``mallopt`` alternated per block in one process; README, Performance). These are the
-#: ceilings glibc's own adaptive thresholds reach (mmap 32 MiB, trim twice that), so a worker keeps at most 64 MiB of
-#: freed memory for reuse.
-WORKER_MALLOC: dict[str, int] = {"MALLOC_MMAP_THRESHOLD_": 32 << 20, "MALLOC_TRIM_THRESHOLD_": 64 << 20}
-_PRE_SPAWN = "distributed.nanny.pre-spawn-environ"
-
-
-def _environment_name(key: str) -> str:
-    return "DASK_" + key.upper().replace(".", "__").replace("-", "_")
-
-
-#: :data:`WORKER_CONFIG` and :data:`WORKER_MALLOC` as environment variables, for ``dask worker`` processes you
-#: start yourself (README). The malloc settings travel as one dict for the nanny's pre-spawn environment: Dask
-#: lower-cases the names in ``DASK_...`` variables, and glibc's are upper case.
-WORKER_ENVIRONMENT = {
-    **{_environment_name(key): str(value) for key, value in WORKER_CONFIG.items()},
-    _environment_name(_PRE_SPAWN): repr(WORKER_MALLOC),
-}
-
-_TEXT = {"arm", "status", "torque_joint"}
-_INT = {"steps"}
 
 
 def grid_points(
@@ -120,39 +87,6 @@ def grid_points(
         for v in speeds
         for r in radii
     ]
-
-
-def _schema() -> Any:
-    import pyarrow as pa
-
-    fields = [(c, pa.string() if c in _TEXT else pa.int64() if c in _INT else pa.float64()) for c in COLUMNS]
-    return pa.schema(fields)
-
-
-def _csv_value(value: Any) -> str:
-    if isinstance(value, float):
-        return repr(value)  # round-trips exactly; inf / nan as Python spells them
-    return str(value)
-
-
-def write_table(folder: Path, rows: Sequence[dict[str, Any]]) -> None:
-    """Write ``rows`` to ``table.parquet`` and ``table.csv`` in ``folder``, each atomically (replacing them)."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
-    table = pa.Table.from_pylist([{c: row[c] for c in COLUMNS} for row in rows], schema=_schema())
-
-    def parquet(handle: IO[Any]) -> None:
-        pq.write_table(table, handle)
-
-    def text(handle: IO[Any]) -> None:
-        writer = csv.writer(handle, lineterminator="\n")
-        writer.writerow(COLUMNS)
-        for row in rows:
-            writer.writerow([_csv_value(row[c]) for c in COLUMNS])
-
-    atomic_write(folder / PARQUET_FILE, parquet, parameter="out", overwrite=True, binary=True)
-    atomic_write(folder / CSV_FILE, text, parameter="out", overwrite=True)
 
 
 def evaluate_points(points: Sequence[StudyPoint], settings: StudySettings) -> tuple[list[dict[str, Any]], float]:
@@ -180,22 +114,6 @@ def batch_size(seconds_per_point: float | None, remaining: int, slots: int, task
     return max(1, min(by_time, math.ceil(remaining / max(slots, 1))))
 
 
-def _settings_record(settings: StudySettings, points: Sequence[StudyPoint]) -> dict[str, Any]:
-    return {"written_by": "loopkin study tracking", "settings": settings.record(), "points": len(points)}
-
-
-def prepare_folder(folder: Path, settings: StudySettings, points: Sequence[StudyPoint], *, resume: bool) -> None:
-    """Create ``folder`` for a new sweep, or check that a resumed one was made with the same settings."""
-    folder = Path(folder)
-    check_folder(folder, settings, resume=resume)
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as error:
-        raise InvalidInput("out", f"cannot create {folder} ({error.strerror})", "a writable folder path") from None
-    text = json.dumps(_settings_record(settings, points), indent=2) + "\n"
-    atomic_write_text(folder / SETTINGS_FILE, text, parameter="out", overwrite=True)
-
-
 @dataclass(frozen=True)
 class SweepResult:
     """What :func:`run_sweep` did: every row now in the table (grid order), how many it evaluated and skipped."""
@@ -205,39 +123,6 @@ class SweepResult:
     evaluated: int
     skipped: int
     seconds: float
-
-
-def local_cluster(workers: int | None = None) -> Any:
-    """A new ``distributed.LocalCluster`` of ``workers`` single-threaded worker processes (default one per core) on
-    127.0.0.1, free ports, its workers configured with :data:`WORKER_CONFIG` and started with :data:`WORKER_MALLOC`."""
-    import importlib
-    import logging
-
-    import dask
-
-    distributed: Any = importlib.import_module("distributed")  # untyped package: treat as Any
-    n = workers if workers is not None else len(os.sched_getaffinity(0))
-    # The nannies take the configuration in force when they are made and hand it to the worker processes.
-    with dask.config.set({**WORKER_CONFIG, **{f"{_PRE_SPAWN}.{name}": value for name, value in WORKER_MALLOC.items()}}):
-        return distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                        scheduler_port=0, dashboard_address="127.0.0.1:0",
-                                        silence_logs=logging.WARNING)  # fmt: skip
-
-
-def _client(scheduler: str | None, workers: int | None) -> tuple[Any, Any]:
-    """A dask Client on ``scheduler``, or on a new :func:`local_cluster` of ``workers`` processes."""
-    import importlib
-
-    Client: Any = importlib.import_module("distributed").Client  # untyped package: treat as Any
-    if scheduler is not None:
-        try:
-            return Client(scheduler, timeout=CONNECT_TIMEOUT), None
-        except (OSError, TimeoutError, ValueError, TypeError) as error:  # ValueError: not an address at all
-            valid = "the address of a running dask scheduler, e.g. tcp://127.0.0.1:8786"
-            reason = str(error).splitlines()[0] if str(error) else type(error).__name__
-            raise InvalidInput("scheduler", f"cannot connect to {scheduler} ({reason})", valid) from None
-    cluster = local_cluster(workers)
-    return Client(cluster), cluster
 
 
 def run_sweep(
@@ -290,11 +175,11 @@ def run_sweep(
     start = time.perf_counter()
     own, cluster = client is None, None
     if own:  # connect before writing anything: an unreachable scheduler leaves no folder behind
-        client, cluster = _client(scheduler, workers) if todo else (None, None)
+        client, cluster = connect(scheduler, workers) if todo else (None, None)
     try:
         prepare_folder(folder, settings, points, resume=resume)
     except LoopkinError:
-        _close(client if own else None, cluster)
+        close(client if own else None, cluster)
         raise
     if on_start is not None:
         on_start(len(todo))
@@ -351,56 +236,17 @@ def run_sweep(
                         last = time.perf_counter()
     except KeyboardInterrupt:
         if own and cluster is not None:
-            killed = _kill_workers(cluster)  # before the cancel: a graceful close would wait for the running task
+            killed = kill_workers(cluster)  # before the cancel: a graceful close would wait for the running task
         if client is not None:
             client.cancel(futures)
         raise
     finally:
         flush()
-        _close(client if own else None, cluster)
-        _remove_worker_dirs(killed)
+        close(client if own else None, cluster)
+        remove_worker_dirs(killed)
     rows = tuple(sorted(done.values(), key=lambda row: order[_key(row)]))
     return SweepResult(folder=folder, rows=rows, evaluated=len(todo), skipped=len(points) - len(todo),
                        seconds=time.perf_counter() - start)  # fmt: skip
-
-
-def _kill_workers(cluster: Any) -> list[str]:
-    """SIGKILL the worker processes of our own LocalCluster, with distributed's logging silenced: an interrupted
-    sweep then stops in ~0.1 s (measured 0.08 s to close, against 3.1 s waiting for the running evaluation, and
-    no "ended with CancelledError" warnings). Their results are not wanted; the finished rows are on their way to
-    disk. Returns the workers' scratch folders (:func:`_remove_worker_dirs` once the cluster is closed)."""
-    import logging
-    import signal
-
-    logging.getLogger("distributed").setLevel(logging.CRITICAL)
-    folders = []
-    for nanny in list(cluster.workers.values()):
-        pid, folder = nanny.pid, nanny.worker_dir
-        if folder:
-            folders.append(str(folder))
-        if pid:
-            with contextlib.suppress(OSError):
-                os.kill(pid, signal.SIGKILL)
-    return folders
-
-
-def _remove_worker_dirs(folders: Sequence[str]) -> None:
-    """Remove what killed workers leave in Dask's scratch space: their folder and its ``.dirlock`` file (a worker
-    removes both itself when it closes; the next Dask start would purge them)."""
-    import shutil
-
-    for folder in folders:
-        shutil.rmtree(folder, ignore_errors=True)
-        with contextlib.suppress(OSError):
-            os.unlink(folder + ".dirlock")
-
-
-def _close(client: Any, cluster: Any) -> None:
-    """Close the ``client`` and ``cluster`` the sweep opened (either may be None)."""
-    if client is not None:
-        client.close()
-    if cluster is not None:
-        cluster.close()
 
 
 def _key(row: dict[str, Any]) -> str:
