@@ -14,7 +14,7 @@ from loopkin.geometry import CornerGeometry, corner_geometry
 from loopkin.inputs import FloatArray, as_positive, renamed_keyword
 from loopkin.paths.path import MAX_SAMPLES, CartesianSamples, CornerMark
 from loopkin.paths.plan import Plan, PlanView
-from loopkin.paths.polyline import Naming, build_plan
+from loopkin.paths.polyline import Naming, build_plan, plan_polyline
 from loopkin.paths.strategies import PolylineOptions
 from loopkin.timing import Poly7Law
 
@@ -84,8 +84,17 @@ class PaperLoop(PlanView):
     law_ME: Poly7Law
     size: tuple[str, float] = ("delta", 0.0)
 
+    title = "the paper's loop corner"
+
     def corner_geometry(self) -> CornerGeometry:
         return self.geometry
+
+    def loop_delta(self) -> float:
+        return self.geometry.delta
+
+    def clothoid_companion(self, plan: Plan) -> Plan:
+        g = self.geometry
+        return plan_polyline([g.B, g.M, g.E], "loop", vmax=plan.v_max, radius=g.R, transition="clothoid")
 
     def timing(self, plan: Plan) -> LoopTiming:
         return self.loop_timing

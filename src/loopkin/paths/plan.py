@@ -46,8 +46,21 @@ class PlanView:
     Subclasses override what they show differently.
     """
 
+    #: What the plan is, in a title ("loopkin demo: a polyline on three arms").
+    title = "a polyline"
+
     def corner_geometry(self) -> CornerGeometry | None:
         """The corner's :class:`~loopkin.geometry.CornerGeometry` when the plan is the paper's loop, else None."""
+        return None
+
+    def loop_delta(self) -> float | None:
+        """Δ [m] to plan the other corner strategies with when comparing them on this plan's waypoints: the
+        paper's loop's own; None for a polyline (the strategies' defaults)."""
+        return None
+
+    def clothoid_companion(self, plan: Plan) -> Plan | None:
+        """The same corner and loop radius with clothoid transitions (Fig. 7's companion), for the paper's loop;
+        None for a polyline (it chooses its transitions itself)."""
         return None
 
     def timing(self, plan: Plan) -> PlanTiming:
@@ -152,6 +165,24 @@ class Plan(OnPath):
     def geometry(self) -> CornerGeometry | None:
         """The paper's corner geometry (B, M, E, O1, T1, T2, R, Δ …) for its three-point loop, else None."""
         return self.view.corner_geometry()
+
+    @property
+    def title(self) -> str:
+        """What the plan is, in a title: "the paper's loop corner" or "a polyline"."""
+        return self.view.title
+
+    @property
+    def loop_delta(self) -> float | None:
+        """Δ [m] to compare the corner strategies on this plan's waypoints with: the paper's loop's |MO1|; None for
+        a polyline (each strategy's default size)."""
+        return self.view.loop_delta()
+
+    @functools.cached_property
+    def clothoid_companion(self) -> Plan | None:
+        """The same corner and loop radius R with clothoid transitions (default length min(R, Rβ/2)): the loop that
+        keeps the acceleration continuous, Fig. 7's companion (planned once). For the paper's loop; None for a
+        polyline."""
+        return self.view.clothoid_companion(self)
 
     @functools.cached_property
     def markers(self) -> dict[str, FloatArray]:
