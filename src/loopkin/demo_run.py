@@ -52,7 +52,7 @@ def feasibility_report(request: api.SolveRequest, result: api.SolveResult) -> Fe
     plan = result.trajectory
     arms = [s.arm for s in result.solutions]
     points = plan.waypoints
-    delta = None if plan.geometry is None else plan.geometry.delta
+    delta = plan.loop_delta
     plans, missing = corner_plans(points, STRATEGIES, v_max=plan.v_max, delta=delta)
     fits = api.fit(request, fit_samples=DEMO_SAMPLES, arms=arms)  # the arms solved the plan already
     placements = [place(plan, arm.name, popsize=3, maxiter=4, starts=2, local_evaluations=30, samples=200)

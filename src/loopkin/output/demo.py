@@ -169,7 +169,7 @@ def _index_html(
     return f"""<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>loopkin demo</title><style>{style}</style></head>
 <body>
-<h1>loopkin demo: {"the paper's loop corner" if plan.geometry is not None else "a polyline"} on three arms</h1>
+<h1>loopkin demo: {plan.title} on three arms</h1>
 <p>{_plan_paragraph(plan)}</p>
 <p><a href="{replay}">Replay the motion of the three arms in 3-D</a> (self-contained, works offline).
 Data: <a href="plan.json">plan.json</a>, <a href="solve.json">solve.json</a>, <a href="plan.csv">plan.csv</a>,

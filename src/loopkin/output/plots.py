@@ -20,7 +20,6 @@ from loopkin.inputs import FloatArray
 from loopkin.output.files import atomic_write
 from loopkin.paths.path import CartesianSamples
 from loopkin.paths.plan import Plan
-from loopkin.paths.polyline import plan_polyline
 
 DPI = 200  # print quality
 _AXES = ("x", "y", "z")
@@ -211,11 +210,11 @@ def save_figure(fig: Figure, path: Path, *, overwrite: bool = False) -> Path:
 def clothoid_companion(plan: Plan) -> Plan:
     """The same corner and loop radius with clothoid transitions (default length min(R, Rβ/2)): the loop that
     keeps the acceleration continuous. ``plan`` is the paper's loop (:class:`InvalidInput` for another plan)."""
-    g = plan.geometry
-    if g is None:
+    companion = plan.clothoid_companion
+    if companion is None:
         raise InvalidInput("plan", "a polyline has no paper corner to give clothoid transitions",
                            "the paper's three-point loop (plan_loop)")  # fmt: skip
-    return plan_polyline([g.B, g.M, g.E], "loop", vmax=plan.v_max, radius=g.R, transition="clothoid")
+    return companion
 
 
 def fig_accelerations_clothoid(plan: Plan, dt: float) -> Figure:
@@ -236,7 +235,7 @@ def plan_figures(plan: Plan, samples: CartesianSamples) -> dict[str, Figure]:
         "fig07_accelerations": fig_accelerations(plan, samples),
         "tool_jerk": fig_jerk(plan, samples),
     }
-    if plan.geometry is not None:  # the paper's corner
+    if plan.clothoid_companion is not None:  # the paper's corner
         dt = float(np.median(np.diff(samples.t))) if len(samples) > 1 else plan.duration / 1000
         figures["fig07_accelerations_clothoid"] = fig_accelerations_clothoid(plan, dt)
     return figures
