@@ -193,13 +193,13 @@ def test_analytic_jacobian_equals_pinocchio(arm: Arm) -> None:
     np.testing.assert_allclose(position_jacobian(arm, q), expected, rtol=0, atol=1e-14)  # round-off only
 
 
-def test_ik_branches_accepts_name_spec_or_arm(arms: dict[str, Arm]) -> None:
+def test_ik_branches_accepts_spec_or_arm(arms: dict[str, Arm]) -> None:
     point = np.array([[0.4, 0.1, 0.5]])
-    by_name = ik_branches("anthropomorphic", point)
-    for handle in (arm_spec("anthropomorphic"), arms["anthropomorphic"]):
-        other = ik_branches(handle, point)
-        for name in by_name.q:
-            np.testing.assert_array_equal(other.q[name], by_name.q[name])
+    by_spec = ik_branches(arm_spec("anthropomorphic"), point)
+    other = ik_branches(arms["anthropomorphic"], point)
+    for name in by_spec.q:
+        np.testing.assert_array_equal(other.q[name], by_spec.q[name])
+    assert arm_spec("scara").spec == arm_spec("scara")  # a registry entry is its own spec
 
 
 # --------------------------------------------------------------------------------------------------- numerical
@@ -314,17 +314,17 @@ def test_unreachable_distance_combines_reach_and_stroke(arms: dict[str, Arm]) ->
     L = PAPER_LENGTHS["scara"]
     z = L["lambda1"] + L["lambda2"] - 0.3 - 0.04  # λ3 = 0.34 m, stroke 0-0.3 m
     point = np.array([[0.99, 0.0, z]])
-    margin = ik_branches("scara", point).margin
+    margin = ik_branches(arm_spec("scara"), point).margin
     assert margin[0] == pytest.approx(-0.05, abs=1e-12)
     arm = arms["scara"]
     with pytest.raises(UnreachablePoint) as info:
         solve_path(arm, arm.to_world(point), [0.25])
     assert info.value.distance == pytest.approx(0.05, abs=1e-12) and info.value.sample == 0
     # Cartesian: λ2 1 cm and λ3 2 cm beyond their ±0.25 m strokes
-    margin = ik_branches("cartesian", [[-0.27, 0.26, 0.5]]).margin
+    margin = ik_branches(arm_spec("cartesian"), [[-0.27, 0.26, 0.5]]).margin
     assert margin[0] == pytest.approx(-math.hypot(0.01, 0.02), abs=1e-12)
     # inside: the distance to the nearest face (λ1 = 0.26 m, 0.24 from its upper limit 0.5 m)
-    assert ik_branches("cartesian", [[0.0, 0.0, 0.5]]).margin[0] == pytest.approx(0.24, abs=1e-12)
+    assert ik_branches(arm_spec("cartesian"), [[0.0, 0.0, 0.5]]).margin[0] == pytest.approx(0.24, abs=1e-12)
 
 
 def test_wrist_on_the_shoulder_axis_loses_the_branch(arms: dict[str, Arm]) -> None:
@@ -356,7 +356,7 @@ def test_near_singular_sample_reports_its_condition_number(arms: dict[str, Arm])
     points = arm.to_world([[0.5, 0.2, 0.2], [near[0], near[1], L["lambda1"] + L["lambda2"] - 0.1]])
     with pytest.raises(SingularConfiguration) as info:
         solve_path(arm, points, [0.0, 0.5])
-    expected = np.linalg.cond(position_jacobian("scara", q_near)[0])
+    expected = np.linalg.cond(position_jacobian(arm_spec("scara"), q_near)[0])
     assert info.value.sample == 1 and info.value.t == 0.5
     # arccos near 1 recovers θ2 = 1e-6 from the point with relative error ~1e-16 / θ2² = 1e-4
     assert info.value.condition == pytest.approx(expected, rel=1e-3)

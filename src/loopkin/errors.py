@@ -34,6 +34,13 @@ class LoopkinError(Exception):
     def message(self) -> str:
         return str(self.args[0])
 
+    @property
+    def slower_arm(self) -> str | None:
+        """The arm whose motion a lower speed can make feasible (a velocity, acceleration, jerk or effort limit
+        exceeded: :class:`JointLimitExceeded`); None for every other failure (a slower loop does not change joint
+        positions, reach or singularities)."""
+        return None
+
 
 class InvalidInput(LoopkinError, ValueError):
     """An input is malformed: wrong shape, not finite, not positive, out of its range."""
@@ -194,6 +201,11 @@ class JointLimitExceeded(TrajectoryError):
         self.quantity = quantity
         self.value = value
         self.limit = limit
+
+    @property
+    def slower_arm(self) -> str | None:
+        """The arm, unless the limit is a position one (joint positions do not depend on the speed)."""
+        return None if self.quantity == "position" else self.arm
 
 
 class JerkImpulse(JointLimitExceeded):

@@ -114,6 +114,11 @@ class ArmSpec:
         return len(self.neutral)
 
     @property
+    def spec(self) -> ArmSpec:
+        """This entry itself: an :class:`Arm` and its entry both answer ``spec`` (for functions that take either)."""
+        return self
+
+    @property
     def ik_solvers(self) -> tuple[str, ...]:
         """The IK solvers the arm has: "analytic" where it has a closed form, and always "numerical"."""
         return ("analytic", "numerical") if self.analytic else ("numerical",)

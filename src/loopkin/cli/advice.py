@@ -13,7 +13,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from loopkin.errors import JointLimitExceeded, LoopkinError
+from loopkin.errors import LoopkinError
 
 
 @dataclass(frozen=True)
@@ -53,7 +53,7 @@ def working_options(args: argparse.Namespace, arm: str) -> Working | None:
     from loopkin import api
     from loopkin.cli.common import plan_request, solve_request
 
-    one = _with(args, arm=arm) if getattr(args, "urdf", None) is None else args
+    one = _with(args, arm=arm) if args.urdf is None else args  # fit and solve both take the arm options
     options: list[tuple[str, str]] = []
     (fit,) = api.fit(solve_request(one, validate=False))[:1]
     if not fit.feasible and fit.binding.impulse and plan_request(one).transition != "clothoid":
@@ -73,10 +73,8 @@ def working_hint(command: str, args: argparse.Namespace, error: LoopkinError) ->
     from loopkin import api
     from loopkin.cli.common import solve_request
 
-    if not isinstance(error, JointLimitExceeded) or error.quantity == "position":
-        return None
-    arm = getattr(error, "arm", None) or getattr(args, "arm", None)
-    if not isinstance(arm, str):
+    arm = error.slower_arm
+    if arm is None:  # not a limit a lower speed can cure
         return None
     try:
         working = working_options(args, arm)

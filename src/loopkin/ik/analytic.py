@@ -18,7 +18,6 @@ from numpy.typing import NDArray
 
 from loopkin.arms.base import Arm, ArmSpec
 from loopkin.arms.paper import position_limits
-from loopkin.arms.registry import arm_spec
 from loopkin.crosschecks import TOL_NUMERICAL_IK, Check, check_fk
 from loopkin.errors import BranchLost, InvalidInput, SingularConfiguration, UnknownBranch, UnreachablePoint
 from loopkin.ik.family import AnalyticFamily, IKPath, PathPoints, cold_picks
@@ -50,25 +49,17 @@ def wrap_angle(angle: FloatArray) -> FloatArray:
     return np.asarray((angle + np.pi) % (2.0 * np.pi) - np.pi, dtype=float)
 
 
-def _resolve(arm: Arm | ArmSpec | str) -> ArmSpec:
-    if isinstance(arm, Arm):
-        return arm.spec
-    if isinstance(arm, ArmSpec):
-        return arm
-    return arm_spec(arm)
-
-
 def _solve(spec: ArmSpec, points_base: FloatArray) -> ClosedForm:
     lower, upper = position_limits(spec.name)
     return CLOSED_FORMS[spec.name](spec.lengths, points_base, lower, upper)
 
 
-def ik_branches(arm: Arm | ArmSpec | str, points_base: Any) -> IKBranches:
+def ik_branches(arm: Arm | ArmSpec, points_base: Any) -> IKBranches:
     """Every closed-form IK branch of ``arm`` for ``points_base`` (N, 3) [m] given in the arm's base frame.
 
     Returns :class:`IKBranches` (``q`` per branch name in ``spec.branches`` order, ``margin``).
     """
-    spec = _resolve(arm)
+    spec = arm.spec  # an arm and its registry entry both answer spec (an ArmSpec: itself)
     solution = _solve(spec, as_points("points", points_base))
     revolute = np.array(spec.revolute)
     q = {}
@@ -78,12 +69,12 @@ def ik_branches(arm: Arm | ArmSpec | str, points_base: Any) -> IKBranches:
     return IKBranches(q, solution.margin)
 
 
-def position_jacobian(arm: Arm | ArmSpec | str, q: Any) -> FloatArray:
+def position_jacobian(arm: Arm | ArmSpec, q: Any) -> FloatArray:
     """Analytic 3×3 position Jacobians ∂p/∂q (N, 3, 3) [m/rad or m/m] of the tool point in the base frame.
 
     Equals the first three rows of Pinocchio's LOCAL_WORLD_ALIGNED frame Jacobian of the tool frame.
     """
-    spec = _resolve(arm)
+    spec = arm.spec  # an arm and its registry entry both answer spec (an ArmSpec: itself)
     q = np.atleast_2d(np.asarray(q, dtype=float))
     J = np.zeros((3, 3, q.shape[0]))  # entry-major, returned as its (N, 3, 3) view: no copy for condition_numbers
     L = spec.lengths
