@@ -242,13 +242,14 @@ def plan_work() -> bytes:
 
 def solve_work() -> bytes:
     """What POST /solve does for the solve benchmark's body (columns included)."""
-    from loopkin.service.app import _contiguous, dumps
+    from loopkin.service.app import dumps
+    from loopkin.service.engine import contiguous
     from loopkin.service.models import SolveBody
 
     body = SolveBody.model_validate_json(json.dumps(SOLVE))
     result = api.solve(body.solve_request(), max_samples=100_000, num_threads=1)
     doc = result.records()[0]
-    doc["samples"] = _contiguous(api.SolveResult.columns(result.solutions[0]))
+    doc["samples"] = contiguous(api.SolveResult.columns(result.solutions[0]))
     return dumps(doc)
 
 
@@ -339,10 +340,11 @@ def parallel_calls_per_second(name: str, processes: int, seconds: float) -> floa
 
 def serialisation() -> dict[str, float]:
     """/solve's document with columns: orjson from the arrays against json.dumps of tolist() [ms, MB]."""
-    from loopkin.service.app import _contiguous, dumps
+    from loopkin.service.app import dumps
+    from loopkin.service.engine import contiguous
 
     result = api.solve(api.SolveRequest(arm="anthropomorphic", validate=False), num_threads=1)
-    columns = _contiguous(api.SolveResult.columns(result.solutions[0]))
+    columns = contiguous(api.SolveResult.columns(result.solutions[0]))
     doc = {**result.records()[0], "samples": columns}
 
     def plain() -> bytes:

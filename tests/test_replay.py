@@ -515,7 +515,7 @@ def test_live_server_is_loopback_only_and_stops(tmp_path: Path, signum: int) -> 
 
 
 def test_live_replay_on_a_running_server_leaves_it_running(tmp_path: Path) -> None:
-    server = replay._ServerProcess.start()
+    server = replay.ServerProcess.start()
     try:
         proc, output = _start_live(tmp_path, server.zmq_url)
         try:
@@ -528,7 +528,7 @@ def test_live_replay_on_a_running_server_leaves_it_running(tmp_path: Path) -> No
                 proc.kill()
                 proc.wait()
         assert server.proc.poll() is None, "the server it was given is still running"
-        assert replay._ask_web_url(server.zmq_url) == server.web_url, "and still answering"
+        assert replay.ask_web_url(server.zmq_url) == server.web_url, "and still answering"
     finally:
         server.stop()
     assert server.proc.returncode == 0
@@ -818,8 +818,8 @@ def test_a_page_opened_after_the_live_stream_shows_the_scene_and_the_final_pose(
 def test_live_server_keeps_the_last_value_of_each_property() -> None:
     """The live clock sets a property 30 times a second; loopkin's server keeps only its last value for pages that
     open later (meshcat's own keeps every one), and other properties beside it."""
-    meshcat = replay.scene._import_meshcat()  # without pyzmq's deprecation warning
-    server = replay._ServerProcess.start()
+    meshcat = replay.scene.import_meshcat()  # without pyzmq's deprecation warning
+    server = replay.ServerProcess.start()
     try:
         vis = meshcat.Visualizer(zmq_url=server.zmq_url)
         node = vis["/loopkin_overlay"]

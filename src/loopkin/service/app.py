@@ -35,7 +35,6 @@ from loopkin.service.engine import (  # noqa: F401  (the names this module has a
     Engine,
     dumps,
 )
-from loopkin.service.engine import contiguous as _contiguous  # noqa: F401  (benchmarks/bench_service.py)
 from loopkin.service.handlers import route_names
 from loopkin.service.routes import arms, docs, feasibility, motion
 

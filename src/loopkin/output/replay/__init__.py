@@ -14,7 +14,7 @@ camera presets, labels and clock), :mod:`.html` (the self-contained page), :mod:
 """
 
 from loopkin.output.replay.html import replay_html, write_replay_html
-from loopkin.output.replay.live import _ask_web_url, _run_loopback_server, _ServerProcess, serve_live
+from loopkin.output.replay.live import ServerProcess, ask_web_url, run_loopback_server, serve_live
 from loopkin.output.replay.motion import (
     DEFAULT_FPS,
     DEFAULT_SPACING,
@@ -27,7 +27,7 @@ from loopkin.output.replay.motion import (
     ReplayArm,
     replay_arms,
 )
-from loopkin.output.replay.scene import _SceneRecorder
+from loopkin.output.replay.scene import SceneRecorder
 
 __all__ = [
     "DEFAULT_FPS",
@@ -39,12 +39,12 @@ __all__ = [
     "PATH_COLOUR",
     "TOOL_COLOUR",
     "ReplayArm",
-    "_SceneRecorder",
-    "_ServerProcess",
-    "_ask_web_url",
-    "_run_loopback_server",
+    "SceneRecorder",
+    "ServerProcess",
+    "ask_web_url",
     "replay_arms",
     "replay_html",
+    "run_loopback_server",
     "serve_live",
     "write_replay_html",
 ]

@@ -13,12 +13,12 @@ from loopkin.output.files import atomic_write_text
 from loopkin.output.replay.motion import DEFAULT_FPS, ReplayArm
 from loopkin.output.replay.page import page
 from loopkin.output.replay.scene import (
-    _animation,
-    _build_scene,
-    _import_meshcat,
-    _overlay_config,
-    _prepare,
-    _SceneRecorder,
+    SceneRecorder,
+    build_animation,
+    build_scene,
+    import_meshcat,
+    overlay_settings,
+    prepare_scene,
 )
 
 # --------------------------------------------------------------------------------------------------------------------
@@ -53,15 +53,15 @@ def replay_html(
     load and loops. Parameters as :func:`write_replay_html`."""
     import base64
 
-    meshcat = _import_meshcat()
-    motions, layout, tau = _prepare(arms, t, slowdown, offsets, fps)
+    meshcat = import_meshcat()
+    motions, layout, tau = prepare_scene(arms, t, slowdown, offsets, fps)
     times = np.asarray(t, dtype=float)
-    config = _overlay_config(arms, layout, (float(times[0]), float(times[-1])), float(slowdown), view, at)
-    recorder = _SceneRecorder()
+    config = overlay_settings(arms, layout, (float(times[0]), float(times[-1])), float(slowdown), view, at)
+    recorder = SceneRecorder()
     vis = meshcat.Visualizer(window=recorder)
-    _build_scene(vis, arms, motions, layout, config)
+    build_scene(vis, arms, motions, layout, config)
     # 10⁶ repetitions: the page loops "forever" (msgpack has no integer infinity).
-    vis.set_animation(_animation(motions, layout, tau, fps), play=True, repetitions=1_000_000)
+    vis.set_animation(build_animation(motions, layout, tau, fps), play=True, repetitions=1_000_000)
     commands = ",\n".join(f'"{base64.b64encode(c).decode("ascii")}"' for c in recorder.commands())
     title = "loopkin replay: " + ", ".join(arm.name for arm in arms)
     viewer = f"<script>\n{_viewer_js()}\n</script>"

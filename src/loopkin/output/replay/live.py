@@ -28,17 +28,17 @@ from loopkin.output.replay.motion import (
     DEFAULT_FPS,
     LOOPBACK,
     ReplayArm,
-    _Layout,
-    _Motion,
+    ReplayLayout,
+    ReplayMotion,
 )
 from loopkin.output.replay.scene import (
-    _animation,
-    _build_scene,
-    _import_meshcat,
-    _overlay_config,
-    _prepare,
-    _publish_time,
-    _show_frame,
+    build_animation,
+    build_scene,
+    import_meshcat,
+    overlay_settings,
+    prepare_scene,
+    publish_time,
+    show_frame,
 )
 
 #: How long to wait for the meshcat server to start or answer [s].
@@ -57,7 +57,7 @@ _LIVE_SCENE = """try {
 }"""
 
 
-def _run_loopback_server() -> None:
+def run_loopback_server() -> None:
     """Entry point of the server subprocess: meshcat's ZMQ/WebSocket bridge, bound to 127.0.0.1 only.
 
     meshcat 0.3.2 binds its ZMQ socket to the ``host`` it is given but its web server to every interface
@@ -74,7 +74,7 @@ def _run_loopback_server() -> None:
     import umsgpack
     import zmq
 
-    _import_meshcat()
+    import_meshcat()
     from meshcat.servers import zmqserver
     from meshcat.servers.tree import find_node
 
@@ -157,8 +157,9 @@ def _run_loopback_server() -> None:
 
 
 @dataclass
-class _ServerProcess:
-    """The meshcat server subprocess started by :func:`serve_live`."""
+class ServerProcess:
+    """The meshcat server subprocess started by :func:`serve_live` (:meth:`start`): its ``zmq_url`` and
+    ``web_url``, and :meth:`stop`. Public for the tests and tools that start a loopback server of their own."""
 
     proc: subprocess.Popen[bytes]
     zmq_url: str
@@ -166,14 +167,14 @@ class _ServerProcess:
     log: Any = field(repr=False)
 
     @classmethod
-    def start(cls) -> _ServerProcess:
+    def start(cls) -> ServerProcess:
         import loopkin
 
         env = dict(os.environ)
         src = str(Path(loopkin.__file__).resolve().parents[1])
         env["PYTHONPATH"] = os.pathsep.join(p for p in (src, env.get("PYTHONPATH")) if p)
         log = tempfile.TemporaryFile()  # noqa: SIM115 -- the server's stderr, closed by stop(); a file never blocks it
-        code = "from loopkin.output.replay.live import _run_loopback_server; _run_loopback_server()"
+        code = "from loopkin.output.replay.live import run_loopback_server; run_loopback_server()"
         proc = subprocess.Popen(
             [sys.executable, "-u", "-c", code],
             stdin=subprocess.PIPE,
@@ -227,8 +228,9 @@ class _ServerProcess:
         self.log.close()
 
 
-def _ask_web_url(zmq_url: str) -> str:
-    """Ask the server at ``zmq_url`` for its web URL, or raise :class:`ServerError` after a timeout."""
+def ask_web_url(zmq_url: str) -> str:
+    """Ask the meshcat server at ``zmq_url`` (``tcp://HOST:PORT``) for its web URL, or raise :class:`ServerError`
+    after a timeout; :func:`serve_live` does it for a ``zmq_url`` the user gives."""
     import zmq
 
     socket: Any = zmq.Context.instance().socket(zmq.REQ)
@@ -288,7 +290,7 @@ def serve_live(
 ) -> None:
     """Replay the arms live in meshcat, then keep the scene until Ctrl-C or SIGTERM.
 
-    Without ``zmq_url`` a meshcat server is started on 127.0.0.1 only (see :func:`_run_loopback_server`); with it,
+    Without ``zmq_url`` a meshcat server is started on 127.0.0.1 only (see :func:`run_loopback_server`); with it,
     the server at that ZMQ URL is used (and left running). Prints the web URL; with ``wait_for_browser`` the
     playback waits until a browser has the page open, on the server started here only: meshcat 0.3.2's own server
     stops answering after such a wait, so with ``zmq_url`` the replay starts at once. The motion is streamed at
@@ -306,35 +308,35 @@ def serve_live(
     """
     import zmq
 
-    meshcat = _import_meshcat()
-    motions, layout, tau = _prepare(arms, t, slowdown, offsets, fps)
+    meshcat = import_meshcat()
+    motions, layout, tau = prepare_scene(arms, t, slowdown, offsets, fps)
     times = np.asarray(t, dtype=float)
     span = (float(times[0]), float(times[-1]))
     # seek: the page's animation is the playback (only when paused at ``at``: otherwise the stream moves the arms)
-    config = _overlay_config(arms, layout, span, float(slowdown), view, at, seek=at is not None)
+    config = overlay_settings(arms, layout, span, float(slowdown), view, at, seek=at is not None)
     shown = np.minimum(span[0] + tau / float(slowdown), span[1])  # [s] the trajectory time of each key frame
-    server: _ServerProcess | None = None
+    server: ServerProcess | None = None
     window = None
     with _signals_stop():
         try:
             if zmq_url is None:
-                server = _ServerProcess.start()
+                server = ServerProcess.start()
                 zmq_url, web_url = server.zmq_url, server.web_url
             else:
-                web_url = _ask_web_url(zmq_url)
+                web_url = ask_web_url(zmq_url)
             with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its own banner
                 vis = meshcat.Visualizer(zmq_url=zmq_url)
             window = vis.window
             window.zmq_socket.setsockopt(zmq.RCVTIMEO, int(_SERVER_TIMEOUT * 1000))
             print(f"meshcat replay: open {web_url}  (Ctrl-C to stop)", flush=True)
-            _build_scene(vis, arms, motions, layout, config)
+            build_scene(vis, arms, motions, layout, config)
             if at is None:
-                _publish_time(vis, span[0])
+                publish_time(vis, span[0])
             else:  # for a plain meshcat page; loopkin's page moves the animation to ``at`` itself
                 nearest = int(np.argmin(np.abs(shown - at)))
                 for motion, label in zip(motions, layout.labels, strict=True):
-                    _show_frame(vis, f"loopkin/{label}", motion, nearest)
-                _publish_time(vis, float(at))
+                    show_frame(vis, f"loopkin/{label}", motion, nearest)
+                publish_time(vis, float(at))
             if open_browser:
                 webbrowser.open(web_url, new=2)
             if at is None and wait_for_browser and server is not None:
@@ -342,7 +344,7 @@ def serve_live(
                 _wait_for_browser(window, server)
             if at is None:
                 _stream(vis, motions, layout, tau, shown)
-            vis.set_animation(_animation(motions, layout, tau, fps), play=False)
+            vis.set_animation(build_animation(motions, layout, tau, fps), play=False)
             if at is None:
                 print(f"replayed {tau[-1]:.3f} s; the scene stays until Ctrl-C", flush=True)
             else:
@@ -367,14 +369,14 @@ def serve_live(
 _SERVER_POLL = 0.2
 
 
-def _server_died(server: _ServerProcess | None) -> None:
+def _server_died(server: ServerProcess | None) -> None:
     """Raise :class:`ServerError` when the server this replay started has exited."""
     if server is not None and server.proc.poll() is not None:
         raise ServerError(f"zmq_url: the meshcat server exited (status {server.proc.returncode}) while the replay "
                           "was running; start the replay again")  # fmt: skip
 
 
-def _wait_for_browser(window: Any, server: _ServerProcess | None = None) -> None:
+def _wait_for_browser(window: Any, server: ServerProcess | None = None) -> None:
     """Block until the server has a browser connected (meshcat's ``wait``, without its receive timeout), looking
     every :data:`_SERVER_POLL` s whether the server started here is still alive."""
     import zmq
@@ -386,7 +388,9 @@ def _wait_for_browser(window: Any, server: _ServerProcess | None = None) -> None
     socket.recv()
 
 
-def _stream(vis: Any, motions: Sequence[_Motion], layout: _Layout, tau: FloatArray, shown: FloatArray) -> None:
+def _stream(
+    vis: Any, motions: Sequence[ReplayMotion], layout: ReplayLayout, tau: FloatArray, shown: FloatArray
+) -> None:
     """Send the key frames at their playback times ``tau`` [s] in real time (a late frame is skipped rather than sent
     behind time), each followed by the trajectory time ``shown`` [s] it shows, for the page's clock."""
     start = time.monotonic()
@@ -398,5 +402,5 @@ def _stream(vis: Any, motions: Sequence[_Motion], layout: _Layout, tau: FloatArr
         elif f < last and start + float(tau[f + 1]) < time.monotonic():
             continue
         for motion, label in zip(motions, layout.labels, strict=True):
-            _show_frame(vis, f"loopkin/{label}", motion, f)
-        _publish_time(vis, float(shown[f]))
+            show_frame(vis, f"loopkin/{label}", motion, f)
+        publish_time(vis, float(shown[f]))

@@ -105,7 +105,7 @@ class ReplayArm:
 
 
 @dataclass(frozen=True)
-class _Motion:
+class ReplayMotion:
     """One arm's motion at F key frames, in the arm's base frame.
 
     ``geometry_names``: G visual names; ``oMg``: (F, G, 4, 4) unscaled visual placements; ``scale``: (G, 3) mesh
@@ -120,7 +120,7 @@ class _Motion:
 
 
 @dataclass(frozen=True)
-class _Layout:
+class ReplayLayout:
     """Where everything goes: ``offsets`` (A, 3) per arm [m], scene ``centre`` (3,) [m], camera ``eye`` (3,)
     relative to the centre [m], marker ``radius`` [m], node ``labels`` per arm, scene ``reach`` [m] (radius of the
     sphere the scene view frames)."""
@@ -145,7 +145,7 @@ class _View:
     arm: int | None
 
 
-def _views(arms: Sequence[ReplayArm], layout: _Layout) -> list[_View]:
+def camera_views(arms: Sequence[ReplayArm], layout: ReplayLayout) -> list[_View]:
     """The whole-scene view, then one view per arm framing its path and markers (``loop-<label>``): the camera looks
     from :data:`_LOOP_DIRECTION`, at the distance where the sphere holding path and markers (+10 %) just fits
     the vertical field of view."""
@@ -160,7 +160,7 @@ def _views(arms: Sequence[ReplayArm], layout: _Layout) -> list[_View]:
     return views
 
 
-def _tube(path: FloatArray, radius: float, sides: int = 8, max_rings: int = 400) -> tuple[FloatArray, FloatArray]:
+def tube_mesh(path: FloatArray, radius: float, sides: int = 8, max_rings: int = 400) -> tuple[FloatArray, FloatArray]:
     """A closed-side tube of ``radius`` [m] around the polyline ``path`` (K, 3) [m]: vertices (R·sides, 3) [m] and
     triangles (2·(R−1)·sides, 3) (vertex indices). At most ``max_rings`` rings (evenly spaced path points); each
     ring is normal to the local tangent, its frame carried along by projection (no twist)."""
@@ -188,7 +188,7 @@ def _tube(path: FloatArray, radius: float, sides: int = 8, max_rings: int = 400)
     return vertices, faces
 
 
-def _check_times(t: Any, arms: Sequence[ReplayArm]) -> FloatArray:
+def check_times(t: Any, arms: Sequence[ReplayArm]) -> FloatArray:
     """``t`` as a finite, strictly increasing (N,) array [s] matching every arm's ``q``."""
     times = np.asarray(t, dtype=float)
     if times.ndim != 1 or times.shape[0] < 2:
@@ -203,7 +203,8 @@ def _check_times(t: Any, arms: Sequence[ReplayArm]) -> FloatArray:
     return times
 
 
-def _check_slowdown(slowdown: Any) -> float:
+def check_slowdown(slowdown: Any) -> float:
+    """``slowdown`` as a float > 0 (the playback's slow-down factor); else :class:`InvalidInput` naming it."""
     valid = "a finite slow-down factor > 0 (2 plays twice as slow)"
     value = as_number("slowdown", slowdown, "1")
     if value <= 0.0:
@@ -211,7 +212,7 @@ def _check_slowdown(slowdown: Any) -> float:
     return value
 
 
-def _frame_times(t: FloatArray, slowdown: float, fps: float) -> tuple[FloatArray, FloatArray]:
+def frame_times(t: FloatArray, slowdown: float, fps: float) -> tuple[FloatArray, FloatArray]:
     """Key frames: playback times ``tau`` (F,) [s] from 0 to ``slowdown·(t_N − t_0)`` at ``fps``, and the
     trajectory times ``s = t_0 + tau / slowdown`` (F,) [s] they show. The last frame is the trajectory's end."""
     duration = slowdown * float(t[-1] - t[0])
@@ -229,7 +230,7 @@ def _frame_times(t: FloatArray, slowdown: float, fps: float) -> tuple[FloatArray
     return tau, s
 
 
-def _sample_motion(arm: ReplayArm, t: FloatArray, s: FloatArray) -> _Motion:
+def sample_motion(arm: ReplayArm, t: FloatArray, s: FloatArray) -> ReplayMotion:
     """Joint positions interpolated (on the configuration manifold) at times ``s`` and the placements they give."""
     model, data = arm.model, arm.model.createData()
     visuals = arm.visual_model
@@ -250,7 +251,7 @@ def _sample_motion(arm: ReplayArm, t: FloatArray, s: FloatArray) -> _Motion:
         joints[f] = [placement.translation for placement in data.oMi]
     names = tuple(obj.name for obj in visuals.geometryObjects)
     scale = np.array([obj.meshScale for obj in visuals.geometryObjects], dtype=float).reshape(n_geoms, 3)
-    return _Motion(names, oMg, scale, tool, joints)
+    return ReplayMotion(names, oMg, scale, tool, joints)
 
 
 def _world(arm: ReplayArm, points: FloatArray) -> FloatArray:
@@ -285,7 +286,7 @@ def _framing_distance(points: FloatArray) -> float:
     return float(((off_axis + _FRAME_MARGIN) / half + along).max())
 
 
-def _layout(arms: Sequence[ReplayArm], motions: Sequence[_Motion], offsets: Any) -> _Layout:
+def lay_out(arms: Sequence[ReplayArm], motions: Sequence[ReplayMotion], offsets: Any) -> ReplayLayout:
     """Place the arms side by side along world x (unless ``offsets`` (A, 3) [m] is given) and frame the camera."""
     clouds = [  # the base's origin too: the base's mesh stands on it, below the first joint
         np.vstack([_world(arm, np.zeros((1, 3))), _world(arm, m.joints.reshape(-1, 3)), _world(arm, m.tool),
@@ -311,7 +312,7 @@ def _layout(arms: Sequence[ReplayArm], motions: Sequence[_Motion], offsets: Any)
     eye = _framing_distance(everything - centre) * _CAMERA_DIRECTION / np.linalg.norm(_CAMERA_DIRECTION)
     path_size = max(float(np.ptp(arm.path, axis=0).max()) for arm in arms)
     radius = float(np.clip(max(0.06 * path_size, 0.004 * reach), 0.002, 0.03))
-    return _Layout(shifts, centre, eye, radius, _labels(arms), reach)
+    return ReplayLayout(shifts, centre, eye, radius, _labels(arms), reach)
 
 
 def replay_arms(plan: Plan, solutions: Sequence[Any]) -> list[ReplayArm]:

@@ -24,15 +24,15 @@ from loopkin.output.replay.motion import (
     TOOL_COLOUR,
     TUBE_SHARE,
     ReplayArm,
-    _check_slowdown,
-    _check_times,
-    _frame_times,
-    _Layout,
-    _layout,
-    _Motion,
-    _sample_motion,
-    _tube,
-    _views,
+    ReplayLayout,
+    ReplayMotion,
+    camera_views,
+    check_slowdown,
+    check_times,
+    frame_times,
+    lay_out,
+    sample_motion,
+    tube_mesh,
 )
 from loopkin.output.replay.page import OVERLAY_NODE
 
@@ -40,7 +40,7 @@ from loopkin.output.replay.page import OVERLAY_NODE
 # The meshcat scene
 
 
-def _import_meshcat() -> Any:
+def import_meshcat() -> Any:
     """Import meshcat (only here, lazily), without the pyzmq deprecation warning its server module raises."""
     import warnings
 
@@ -51,8 +51,9 @@ def _import_meshcat() -> Any:
     return meshcat
 
 
-class _SceneRecorder:
-    """A stand-in for meshcat's ``ViewerWindow`` that keeps the scene instead of sending it to a server.
+class SceneRecorder:
+    """A stand-in for meshcat's ``ViewerWindow`` that keeps the scene instead of sending it to a server (the
+    self-contained page, :mod:`loopkin.output.replay.html`, is written from it).
 
     It stores the packed commands in the same tree the meshcat server keeps (one object, transform and property list
     per path), so the HTML it writes replays exactly what a server would send to a browser.
@@ -111,9 +112,9 @@ def _translation(p: Any) -> FloatArray:
     return T
 
 
-def _overlay_config(
+def overlay_settings(
     arms: Sequence[ReplayArm],
-    layout: _Layout,
+    layout: ReplayLayout,
     span: tuple[float, float],
     slowdown: float,
     view: str,
@@ -127,7 +128,7 @@ def _overlay_config(
     ``seek``: the page's animation is the playback (the HTML file, and the live replay paused at ``at``), so ``at``
     and ``#t=`` move it; the live replay that streams moves the arms itself and publishes its time instead.
     """
-    views = _views(arms, layout)
+    views = camera_views(arms, layout)
     names = [v.name for v in views]
     if view not in names:
         raise InvalidInput("view", repr(view), "one of " + ", ".join(names))
@@ -165,21 +166,21 @@ def _overlay_config(
     }
 
 
-def _build_scene(
+def build_scene(
     vis: Any,
     arms: Sequence[ReplayArm],
-    motions: Sequence[_Motion],
-    layout: _Layout,
+    motions: Sequence[ReplayMotion],
+    layout: ReplayLayout,
     overlay: dict[str, Any] | None = None,
 ) -> None:
     """Draw every arm at its first key frame, its path, markers and tool sphere, and frame the camera; last, give
-    the page's overlay its settings (``overlay``, from :func:`_overlay_config`)."""
+    the page's overlay its settings (``overlay``, from :func:`overlay_settings`)."""
     import meshcat.geometry as mg
     from pinocchio.visualize import MeshcatVisualizer
 
     vis["loopkin"].delete()
     vis[OVERLAY_NODE].delete()  # sent again last: a server replays its scene tree in the order nodes were made
-    loop_views = _views(arms, layout)[1:]
+    loop_views = camera_views(arms, layout)[1:]
     for arm, motion, shift, label, loop_view in zip(
         arms, motions, layout.offsets, layout.labels, loop_views, strict=True
     ):
@@ -197,14 +198,14 @@ def _build_scene(
             upright = _translation([base[0], base[1], height / 2])
             upright[:3, :3] = [[1, 0, 0], [0, 0, -1], [0, 1, 0]]  # y → z
             vis[f"{node}/pedestal"].set_transform(upright)
-        _show_frame(vis, node, motion, 0)
+        show_frame(vis, node, motion, 0)
         vis[f"{node}/robot/tool"].set_object(mg.Sphere(0.8 * layout.radius), mg.MeshPhongMaterial(color=TOOL_COLOUR))
         line = mg.PointsGeometry(np.ascontiguousarray((arm.path + shift).T, dtype=np.float32))
         vis[f"{node}/path"].set_object(mg.Line(line, mg.LineBasicMaterial(color=PATH_COLOUR)))
         # Two tubes around the path, one thick enough for the scene view, one for this arm's loop view; the page
         # shows the one that fits the view (see page.py).
         for kind, reach in (("scene", layout.reach), ("loop", loop_view.reach)):
-            vertices, faces = _tube(arm.path + shift, TUBE_SHARE[kind] * reach)
+            vertices, faces = tube_mesh(arm.path + shift, TUBE_SHARE[kind] * reach)
             mesh = mg.TriangularMeshGeometry(vertices.astype(np.float32), faces.astype(np.uint32))
             vis[f"{node}/tube_{kind}"].set_object(mesh, mg.MeshBasicMaterial(color=PATH_COLOUR))
         for key, point in arm.markers.items():
@@ -222,12 +223,12 @@ def _build_scene(
         vis[OVERLAY_NODE].set_property("loopkin_config", overlay)
 
 
-def _publish_time(vis: Any, t: float) -> None:
+def publish_time(vis: Any, t: float) -> None:
     """Tell the page's clock the trajectory time ``t`` [s] the arms are shown at (the live replay)."""
     vis[OVERLAY_NODE].set_property("loopkin_time", float(t))
 
 
-def _show_frame(vis: Any, node: str, motion: _Motion, f: int) -> None:
+def show_frame(vis: Any, node: str, motion: ReplayMotion, f: int) -> None:
     """Place the visuals and the tool sphere of one arm at key frame ``f`` (live playback and first frame)."""
     for g, name in enumerate(motion.geometry_names):
         T = motion.oMg[f, g] @ np.diag([*motion.scale[g], 1.0])
@@ -243,7 +244,7 @@ def _quaternions(rotations: FloatArray) -> FloatArray:
     return quats
 
 
-def _animation(motions: Sequence[_Motion], layout: _Layout, tau: FloatArray, fps: float) -> Any:
+def build_animation(motions: Sequence[ReplayMotion], layout: ReplayLayout, tau: FloatArray, fps: float) -> Any:
     """A meshcat Animation driving each visual (position, quaternion) and each tool sphere (position)."""
     from meshcat.animation import Animation, AnimationClip, AnimationTrack
     from meshcat.path import Path as MeshcatPath
@@ -270,13 +271,15 @@ def _animation(motions: Sequence[_Motion], layout: _Layout, tau: FloatArray, fps
     return Animation(clips=clips, default_framerate=fps)
 
 
-def _prepare(
+def prepare_scene(
     arms: Sequence[ReplayArm], t: Any, slowdown: Any, offsets: Any, fps: float
-) -> tuple[list[_Motion], _Layout, FloatArray]:
-    times = _check_times(t, arms)
-    slow = _check_slowdown(slowdown)
+) -> tuple[list[ReplayMotion], ReplayLayout, FloatArray]:
+    """What both replays show, checked: each arm's motion at the key frames, where everything goes, and the key
+    frames' playback times ``tau`` (F,) [s] (``slowdown`` times slower than ``t``, at ``fps``)."""
+    times = check_times(t, arms)
+    slow = check_slowdown(slowdown)
     if not math.isfinite(fps) or fps <= 0.0:
         raise InvalidInput("fps", f"{fps!r}", "a finite frame rate > 0 [1/s]")
-    tau, s = _frame_times(times, slow, fps)
-    motions = [_sample_motion(arm, times, s) for arm in arms]
-    return motions, _layout(arms, motions, offsets), tau
+    tau, s = frame_times(times, slow, fps)
+    motions = [sample_motion(arm, times, s) for arm in arms]
+    return motions, lay_out(arms, motions, offsets), tau
