@@ -228,9 +228,9 @@ _MARKERS = {"loop": "o", "clothoid_loop": "s", "clothoid-loop": "s", "blend": "^
 def fig_tradeoff(comparison: Any) -> Any:
     """Cycle time against the largest deviation from the sharp corner, each strategy at its fastest feasible speed:
     one marker per strategy (shape) and arm (colour); infeasible strategies are listed in the title."""
-    from loopkin.output.plots import _figure
+    from loopkin.output.plots import new_figure
 
-    fig, ax = _figure(1, 1, height=4.2)
+    fig, ax = new_figure(1, 1, height=4.2)
     a = ax[0, 0]
     arms = list(dict.fromkeys(arm for _, arm in comparison.fits))
     for r in comparison.fastest:
@@ -303,9 +303,9 @@ def fig_radius(sweeps: Sequence[Any], paper_radius: float | None = None) -> Any:
     paper's conclusion leaves open, kinematically and dynamically within the limits)."""
     from matplotlib.ticker import ScalarFormatter
 
-    from loopkin.output.plots import _figure
+    from loopkin.output.plots import new_figure
 
-    fig, ax = _figure(2, 1, height=3.0)
+    fig, ax = new_figure(2, 1, height=3.0)
     for k, s in enumerate(sweeps):
         ax[0, 0].plot(s.radius * 1e3, s.v_max, marker="o", ms=3, color=f"C{k}", label=s.arm)
         ax[1, 0].plot(s.radius * 1e3, s.cycle_time, marker="o", ms=3, color=f"C{k}", label=s.arm)

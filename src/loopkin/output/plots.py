@@ -25,7 +25,9 @@ DPI = 200  # print quality
 _AXES = ("x", "y", "z")
 
 
-def _figure(rows: int = 1, cols: int = 1, height: float = 3.2) -> tuple[Figure, Any]:
+def new_figure(rows: int = 1, cols: int = 1, height: float = 3.2) -> tuple[Figure, Any]:
+    """A blank figure 7.5 in wide and ``height`` in per row, with a ``rows`` × ``cols`` array of axes (always 2-D);
+    every loopkin figure starts here (also :mod:`loopkin.output.feasibility`'s)."""
     fig = Figure(figsize=(7.5, height * rows), layout="constrained")
     FigureCanvasAgg(fig)
     return fig, fig.subplots(rows, cols, squeeze=False)
@@ -101,7 +103,7 @@ def fig_path(plan: Plan, samples: CartesianSamples) -> Figure:
 
 def fig_positions(plan: Plan, samples: CartesianSamples) -> Figure:
     """Fig. 5: a) positions over time; b) position along the path."""
-    fig, ax = _figure(2, 1)
+    fig, ax = new_figure(2, 1)
     for k in _axes_used(samples):
         ax[0, 0].plot(samples.t, samples.position[:, k], label=f"$s_{_AXES[k]}$")
     ax[0, 0].set_ylabel("position [m]")
@@ -119,7 +121,7 @@ def fig_positions(plan: Plan, samples: CartesianSamples) -> Figure:
 def _vector_figure(
     plan: Plan, samples: CartesianSamples, values: FloatArray, symbol: str, name: str, unit: str, title: str
 ) -> Figure:
-    fig, ax = _figure(1, 1, height=3.6)
+    fig, ax = new_figure(1, 1, height=3.6)
     a = ax[0, 0]
     for k in _axes_used(samples):
         a.plot(samples.t, values[:, k], lw=1.2, label=f"${symbol}_{_AXES[k]}$")
@@ -183,7 +185,7 @@ def fig_joints(
     """
     _, suffix, title = JOINT_QUANTITIES[quantity]
     n = len(joint_names)
-    fig, ax = _figure(n, 1, height=2.2)
+    fig, ax = new_figure(n, 1, height=2.2)
     for i, (name, linear) in enumerate(zip(joint_names, prismatic, strict=True)):
         a = ax[i, 0]
         a.plot(t, values[:, i], color=f"C{i}", lw=1.3)
