@@ -1,15 +1,18 @@
 """``loopkin compare``: the corner strategies, each at its own fastest feasible speed and all at a common speed;
-the loop's fastest speed and cycle time against its radius."""
+the loop's fastest speed and cycle time against its radius; with ``--speed-law fastest``, each strategy under both
+speed laws (the paper's at its fastest feasible speed, the time-optimal one) beside each other."""
 
 from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 from loopkin.cli.common import Parsers, arms_from_args, budget_from_args, solve_request
 from loopkin.cli.fit import add_fit_options
+from loopkin.cli.solve import add_speed_options, in_speed_words, speed_request
 from loopkin.params import PARAMS
 
 # The strategies' own options (--tolerance for blends, --clothoid-length / --jerk-max for the clothoid loop) are the
@@ -27,19 +30,22 @@ def run(args: argparse.Namespace) -> int:
     if args.transition is None:  # not the arm's own (ArmSpec.plan_defaults): each strategy is planned itself
         args = argparse.Namespace(**{**vars(args), "transition": "none"})
     arms = arms_from_args(args, csv_holds_one_arm=False)  # the table holds every arm
+    request = replace(solve_request(args), speed=speed_request(args))
     try:
-        answer = api.compare(solve_request(args), strategies=args.strategies, radii=args.radii,
+        answer = api.compare(request, strategies=args.strategies, radii=args.radii,
                              sweep=args.radius_figure is not None, fit_samples=args.fit_samples,
                              jerk_impulses=args.jerk_impulses, arms=arms,
                              budget=budget_from_args(args))  # fmt: skip
     except InvalidInput as error:
         if error.parameter == "radii" and args.radii is None:  # the sweep was asked for by --radius-figure
             raise InvalidInput("radius_figure", error.problem, "--strategies with loop") from None
-        raise
+        raise in_speed_words(error) from None
     result, sweeps, paper_radius = answer.comparison, answer.sweeps, answer.loop_radius
+    laws = answer.laws if answer.speed is not None else None  # the table of both laws: --speed-law fastest only
     with OutputSet() as outputs:  # every file or none (a full disk on the second leaves no first)
         if args.csv is not None:
-            outputs.add(args.csv, lambda h: write_compare_csv(h, result), parameter="csv", overwrite=args.force)
+            outputs.add(args.csv, lambda h: write_compare_csv(h, result, laws), parameter="csv",
+                        overwrite=args.force)  # fmt: skip
         if args.figure is not None:
             figure = fig_tradeoff(result)
             outputs.add(args.figure, lambda h: figure.savefig(h, format="png", dpi=DPI), parameter="figure",
@@ -54,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         from loopkin.output.records import text_table
 
-        print(compare_text(result, verbose=args.verbose))
+        print(compare_text(result, verbose=args.verbose, laws=laws))
         if sweeps:
             rows: list[tuple[str, ...]] = [(s.arm, f"{r * 1e3:.3g}", f"{v:.4g}", f"{c:.4g}") for s in sweeps
                     for r, v, c in zip(s.radius, s.v_max, s.cycle_time, strict=True)]  # fmt: skip
@@ -70,6 +76,7 @@ def register(commands: Any, parsers: Parsers) -> None:
     compare = commands.add_parser("compare", parents=[parsers.plan, parsers.arm],
                                   help="corner strategies at their fastest feasible speed and at --vmax")  # fmt: skip
     add_fit_options(compare)
+    add_speed_options(compare)
     group = compare.add_argument_group("compare")
     PARAMS["strategies"].add_to(group)
     PARAMS["radii"].add_to(group)

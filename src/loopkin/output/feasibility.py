@@ -191,34 +191,104 @@ def compare_notes(comparison: Any) -> list[str]:
     return [*strategy_notes(comparison), COMPARE_TABLE_NOTE]
 
 
-def compare_text(comparison: Any, verbose: bool = False) -> str:
+#: ``loopkin compare --speed-law fastest``'s third table: each strategy on each arm under both speed laws.
+LAW_COLUMNS = ("arm", "strategy", "paper [s]", "fastest [s]", "ratio", "fastest law binds")
+#: How :func:`law_binds` writes a limit's quantity (the stretches where it binds: ``--json``).
+LAW_QUANTITIES = {"velocity": "qd", "acceleration": "qdd", "effort": "tau", "jerk": "jerk"}
+#: The note under the table of :data:`LAW_COLUMNS`.
+LAW_TEXT_NOTE = ("paper [s]: the paper's law at each strategy's own fastest feasible speed (speed fastest above); "
+                 "fastest [s]: the time-optimal law of the same path under the same limits (jerk-limited where the "
+                 "arm's limits have jerk limits; with --corner-speed it also passes every loop corner at that speed, "
+                 "which can take longer than the paper's law); ratio: fastest / paper; fastest law binds: the "
+                 "limits it runs at somewhere, by quantity (qd velocity, qdd acceleration, tau effort) and joint "
+                 "(-: not reported, as by the jerk-limited law); where along the path: --json or --csv")  # fmt: skip
+
+
+def law_binds(binding: Sequence[Mapping[str, Any]]) -> str:
+    """The limits a fastest law binds, grouped by quantity in the order met: ``qd theta3; tau theta1 theta2``."""
+    groups: dict[str, list[str]] = {}
+    for b in binding:
+        quantity = str(b["quantity"])
+        joints = groups.setdefault(LAW_QUANTITIES.get(quantity, quantity), [])
+        if b["joint"] != "tool":
+            joints.append(str(b["joint"]))
+    return "; ".join(" ".join([quantity, *joints]) for quantity, joints in groups.items()) or "-"
+
+
+def law_rows(laws: Sequence[Any]) -> list[tuple[str, ...]]:
+    """One row of :data:`LAW_COLUMNS` per :class:`loopkin.api.feasibility.LawComparison` (``-`` where the fastest
+    law was skipped: :func:`law_notes` says why)."""
+    rows: list[tuple[str, ...]] = []
+    for law in laws:
+        paper = "infeasible" if law.paper_cycle_time is None else _num(law.paper_cycle_time, 5)
+        if law.fastest is None:
+            rows.append((law.arm, law.strategy, paper, "-", "-", "skipped"))
+            continue
+        ratio = "-" if law.ratio is None else f"{law.ratio:.3f}"
+        rows.append((law.arm, law.strategy, paper, _num(law.cycle_time, 5), ratio, law_binds(law.fastest.binding)))
+    return rows
+
+
+def law_notes(laws: Sequence[Any]) -> list[str]:
+    """One paragraph per strategy and arm the fastest law skipped, with why."""
+    return [f"{law.arm} / {law.strategy}: fastest law skipped: {law.skipped}" for law in laws if law.fastest is None]
+
+
+def compare_text(comparison: Any, verbose: bool = False, laws: Sequence[Any] | None = None) -> str:
     """The plain-text report of ``loopkin compare``: the tool table, the peaks table (and with ``verbose`` the
-    joint peaks, one row per joint), the limits exceeded, :func:`strategy_notes` and :data:`COMPARE_TEXT_NOTE`, each
-    line within 100 columns where the names allow."""
+    joint peaks, one row per joint), with ``laws`` (``--speed-law fastest``) the table of both speed laws
+    (:func:`law_rows`), the limits exceeded, :func:`strategy_notes`, :func:`law_notes` and :data:`LAW_TEXT_NOTE`
+    and :data:`COMPARE_TEXT_NOTE`, each line within 100 columns where the names allow."""
     import textwrap
 
     parts = [text_table(COMPARE_TOOL_COLUMNS, compare_tool_rows(comparison)),
              text_table(COMPARE_PEAK_COLUMNS, compare_peak_rows(comparison))]  # fmt: skip
     if verbose:
         parts.append(text_table(COMPARE_JOINT_COLUMNS, compare_joint_rows(comparison)))
+    if laws is not None:
+        parts.append(text_table(LAW_COLUMNS, law_rows(laws)))
     exceeded = [f"{r.arm} / {r.strategy} at the {r.speed} speed exceeds: {r.violation}"
                 for r in comparison.rows if not r.feasible]  # fmt: skip
+    notes = [*exceeded, *strategy_notes(comparison)]
+    if laws is not None:
+        notes += [*law_notes(laws), LAW_TEXT_NOTE]
     parts += [textwrap.fill(note, 100, subsequent_indent="  ", break_on_hyphens=False)
-              for note in [*exceeded, *strategy_notes(comparison), COMPARE_TEXT_NOTE]]  # fmt: skip
+              for note in [*notes, COMPARE_TEXT_NOTE]]  # fmt: skip
     return "\n\n".join(parts)
 
 
-def write_compare_csv(handle: Any, comparison: Any) -> None:
-    """One row per strategy, arm and speed with :data:`CSV_COLUMNS`, then per-joint peaks as ``<kind>_<joint>``."""
+#: The columns ``loopkin compare --speed-law fastest --csv`` adds to every row: the fastest law of the row's
+#: strategy on its arm (its cycle time [s], the limits it binds as ``joint quantity`` joined by ``;``, why it was
+#: skipped; empty where it does not apply).
+LAW_CSV_COLUMNS = ("fastest_law_cycle_time", "fastest_law_binding", "fastest_law_skipped")
+
+
+def _law_cells(law: Any) -> list[str]:
+    if law is None:  # the arm could not follow the strategy: no fit, no law
+        return ["", "", ""]
+    if law.fastest is None:
+        return ["", "", str(law.skipped).replace(",", ";")]
+    binding = ";".join(f"{b['joint']} {b['quantity']}" for b in law.fastest.binding)
+    return [f"{law.cycle_time:.15g}", binding, ""]
+
+
+def write_compare_csv(handle: Any, comparison: Any, laws: Sequence[Any] | None = None) -> None:
+    """One row per strategy, arm and speed with :data:`CSV_COLUMNS`, then per-joint peaks as ``<kind>_<joint>``;
+    with ``laws`` (``--speed-law fastest``), :data:`LAW_CSV_COLUMNS` last."""
     rows = comparison.rows
     joint_names = list(dict.fromkeys(n for r in rows for n in r.torque))
     kinds = ("joint_acceleration", "joint_jerk", "joint_acceleration_jumps", "torque")
     header = [*CSV_COLUMNS, *(f"{k}_{n}" for k in kinds for n in joint_names)]
+    if laws is not None:
+        header += LAW_CSV_COLUMNS
+    by_row = {(law.arm, law.strategy): law for law in laws or ()}
     handle.write(",".join(header) + "\n")
     for r in rows:
         cells = [str(getattr(r, c)) if isinstance(getattr(r, c), str | bool | int) else f"{getattr(r, c):.15g}"
                  for c in CSV_COLUMNS]  # fmt: skip
         cells += [f"{getattr(r, k)[n]:.15g}" if n in getattr(r, k) else "" for k in kinds for n in joint_names]
+        if laws is not None:
+            cells += _law_cells(by_row.get((r.arm, r.strategy)))
         handle.write(",".join(cells) + "\n")
 
 

@@ -191,9 +191,10 @@ class FitBody(_TaskBody, _SpeedFields):
         return super().solve_request(speed=self.speed_request(), **options)
 
 
-class CompareBody(_TaskBody):
+class CompareBody(_TaskBody, _SpeedFields):
     """``POST /compare``: the corner strategies through the corner points (B, M, E or the waypoints), each at its
-    own fastest feasible speed and all at ``vmax``, on one arm or every arm (then no one-arm field)."""
+    own fastest feasible speed and all at ``vmax``, on one arm or every arm (then no one-arm field); with
+    ``speed_law: "fastest"`` each also under the time-optimal law (``corner_speed``: loop corners only)."""
 
     model_config = ConfigDict(json_schema_extra={"examples": [{**PAPER_PATH, "arm": "all", "fit_samples": 1500,
                                                                "strategies": ["loop", "blend", "stop"]}],
@@ -211,6 +212,9 @@ class CompareBody(_TaskBody):
                                "0.25 to 4 × the loop's (no unit: a flag)")  # fmt: skip
     fit_samples: int = PARAMS["fit_samples"].field(json_schema_extra=_FIT_SAMPLES)
     jerk_impulses: str = PARAMS["jerk_impulses"].field()
+
+    def solve_request(self, **options: Any) -> api.SolveRequest:
+        return super().solve_request(speed=self.speed_request(), **options)
 
 
 class PlaceBody(_TaskBody):

@@ -250,6 +250,15 @@ class CompareResponse(BaseModel):
                                     "and why (no unit)")  # fmt: skip
     radius_sweep: list[RadiusSweepRecord] = Field(description="per arm, the loop's radius sweep (empty unless "
                                                   "asked for) [m, m/s, s]")  # fmt: skip
+    speed_law: dict[str, Any] | None = Field(default=None, description="speed_law fastest only: name, dt [s], "
+                                             "corner_speed [m/s], corner_hold [m], tool_speed_max [m/s]")  # fmt: skip
+    fastest_law: list[dict[str, Any]] | None = Field(default=None, description="speed_law fastest only: per arm "
+                                                     "and strategy its `strategy`, the /fit document of the "
+                                                     "fastest law (cycle_time [s], binding, …; cycle_time null "
+                                                     "where skipped), paper_cycle_time [s] (the paper's law at "
+                                                     "its fastest feasible speed; null: none), paper_binding, "
+                                                     "ratio (no unit), skipped (why not timed; null: "
+                                                     "timed)")  # fmt: skip
 
 
 class PlacementRecord(BaseModel):

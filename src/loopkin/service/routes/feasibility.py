@@ -37,7 +37,11 @@ async def compare(body: models.CompareBody, held: Held) -> Response:
     """Which corner strategy: ``loopkin compare --json``. Each strategy (the paper's loop, the clothoid loop,
     a blend, a stop) at its own fastest feasible speed and all at ``vmax``, on one arm or the paper's three:
     cycle time, deviation from the corner, tool and joint acceleration and jerk, jumps, torque, energy; with
-    ``radii`` or ``radius_sweep``, the loop's fastest speed and cycle time against its radius."""
+    ``radii`` or ``radius_sweep``, the loop's fastest speed and cycle time against its radius. With
+    ``speed_law: "fastest"`` (``loopkin compare --speed-law fastest --json``), each strategy on each arm also
+    under the time-optimal law (``fastest_law``: its cycle time and where each limit binds, beside the paper's
+    law's); under ``corner_speed`` a strategy without a loop corner is skipped with the reason in its entry,
+    and a request whose strategies have none is a 422."""
     request = body.solve_request()
 
     def work() -> bytes:

@@ -1,0 +1,212 @@
+"""``compare --speed-law fastest``: each corner strategy under both speed laws (issue 24), in the CLI, its CSV and
+over HTTP.
+
+What is checked, and against what:
+
+- the fastest law of every strategy on every paper arm is no slower than the paper's law at the strategy's own
+  fastest feasible speed (``fit``'s cycle time: the paper's law is a feasible law of the same path, so the optimum
+  cannot be slower; 1e-9 relative);
+- each entry is ``fit --speed-law fastest`` of the same plan (``--corner``/``--transition`` of the strategy): cycle
+  time within 1e-12 relative, the same binding limits and stretches;
+- the paper's side of the table is ``compare``'s own fits, and the rows and fits of the document are those of plain
+  ``compare`` (the fastest law only adds ``speed_law`` and ``fastest_law``); ``--speed-law paper`` prints what
+  ``compare`` prints;
+- the text stays within 100 columns; the CSV's added columns are the JSON's numbers;
+- ``POST /compare`` with ``speed_law`` answers the CLI's JSON; ``corner_speed``: strategies without a loop corner
+  skipped with why, none with one refused in one line naming the parameter (exit 2, HTTP 422).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+from fastapi.testclient import TestClient
+
+from cli_run import run as cli  # the in-process CLI runner beside the tests
+from loopkin.cli import main
+from loopkin.feasibility import STRATEGIES
+from loopkin.paths.strategies import compare_variants
+from loopkin.robots import ARM_NAMES
+from loopkin.service import models
+from loopkin.service.app import create_app
+
+#: The optimum against a feasible law of the same path: never slower, up to round-off (relative).
+NOT_SLOWER = 1e-9
+#: compare's fastest law against fit's of the same plan (relative): the same computation.
+SAME = 1e-12
+
+
+@pytest.fixture(scope="module")
+def client() -> Iterator[TestClient]:
+    with TestClient(create_app(), base_url="http://127.0.0.1") as c:
+        yield c
+
+
+def _json(capsys: pytest.CaptureFixture[str], *argv: str) -> Any:
+    code, out, err = cli(capsys, *argv)
+    assert code == 0, err
+    return json.loads(out)
+
+
+@pytest.fixture(scope="module")
+def both(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict[str, Any], dict[str, Any], Path]:
+    """``compare --json`` and ``compare --speed-law fastest --json --csv`` on the paper's corner and three arms (the
+    CLI in-process, module-scoped: its standard output captured here rather than by ``capsys``)."""
+
+    def run(*argv: str) -> dict[str, Any]:
+        out = io.StringIO()
+        with contextlib.redirect_stdout(out):
+            assert main(list(argv)) == 0
+        document: dict[str, Any] = json.loads(out.getvalue())
+        return document
+
+    csv = tmp_path_factory.mktemp("compare") / "compare.csv"
+    return run("compare", "--json"), run("compare", "--speed-law", "fastest", "--json", "--csv", str(csv)), csv
+
+
+def test_the_fastest_law_adds_and_changes_nothing(both: tuple[dict[str, Any], dict[str, Any], Path]) -> None:
+    paper, fastest, _ = both
+    assert "speed_law" not in paper and "fastest_law" not in paper  # the default document as before
+    assert {k: v for k, v in fastest.items() if k not in ("speed_law", "fastest_law")} == paper
+    assert fastest["speed_law"]["name"] == "fastest" and fastest["speed_law"]["corner_speed"] is None
+    entries = fastest["fastest_law"]
+    assert [(e["arm"], e["strategy"]) for e in entries] == [(a, s) for a in ARM_NAMES for s in STRATEGIES]
+    fits = {(f["arm"], f["strategy"]): f for f in paper["fits"]}
+    for e in entries:
+        fit = fits[(e["arm"], e["strategy"])]
+        assert e["paper_cycle_time"] == fit["cycle_time"] and e["skipped"] is None
+        assert e["paper_binding"] == f"{fit['binding']['joint']} {fit['binding']['quantity']}"
+
+
+def test_the_fastest_law_is_never_slower_than_the_papers(both: tuple[dict[str, Any], dict[str, Any], Path]) -> None:
+    """On the paper's three arms every strategy has a feasible paper's law, and the optimum is at most its cycle
+    (measured: 0.33 to 0.71 of it)."""
+    _, fastest, _ = both
+    for e in fastest["fastest_law"]:
+        assert e["feasible"] and e["paper_cycle_time"] is not None, e
+        assert e["cycle_time"] <= e["paper_cycle_time"] * (1 + NOT_SLOWER), (e["arm"], e["strategy"])
+        assert e["ratio"] == pytest.approx(e["cycle_time"] / e["paper_cycle_time"], rel=1e-15)
+        assert e["binding"], (e["arm"], e["strategy"])  # some limit binds the optimum
+
+
+@pytest.mark.parametrize("strategy", STRATEGIES)
+def test_each_entry_is_fit_fastest_of_the_same_plan(
+    both: tuple[dict[str, Any], dict[str, Any], Path], capsys: pytest.CaptureFixture[str], strategy: str
+) -> None:
+    corner, variant = compare_variants()[strategy]
+    fits = _json(capsys, "fit", "--arm", "all", "--speed-law", "fastest", "--corner", corner.name, "--transition",
+                 variant.transition, "--json")  # fmt: skip
+    entries = {e["arm"]: e for e in both[1]["fastest_law"] if e["strategy"] == strategy}
+    assert [f["arm"] for f in fits] == list(entries) == list(ARM_NAMES)
+    for f in fits:
+        e = entries[f["arm"]]
+        assert e["cycle_time"] == pytest.approx(f["cycle_time"], rel=SAME, abs=0)
+        assert e["binding"] == f["binding"] and e["utilisation"] == f["utilisation"]
+        assert e["speed_law"] == f["speed_law"] and e["dt"] == f["dt"]
+
+
+def test_the_text_table_and_the_csv(both: tuple[dict[str, Any], dict[str, Any], Path],
+                                    capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
+    _, fastest, csv = both
+    code, out, err = cli(capsys, "compare", "--arm", "scara", "--strategies", "loop,stop", "--speed-law", "fastest")
+    assert code == 0, err
+    lines = out.splitlines()
+    assert max(len(line) for line in lines) <= 100
+    header = next(i for i, line in enumerate(lines) if line.startswith("arm") and "fastest law binds" in line)
+    entries = {(e["arm"], e["strategy"]): e for e in fastest["fastest_law"]}
+    for line in lines[header + 1 : header + 3]:
+        arm, strategy, paper, optimum, ratio, binds = line.split(maxsplit=5)
+        e = entries[(arm, strategy)]
+        assert float(paper) == pytest.approx(e["paper_cycle_time"], rel=1e-4)  # 5 significant digits
+        assert float(optimum) == pytest.approx(e["cycle_time"], rel=1e-4)
+        assert float(ratio) == pytest.approx(e["ratio"], abs=6e-4)  # 3 decimals
+        short = {"velocity": "qd", "acceleration": "qdd", "effort": "tau"}
+        groups = [group.split() for group in binds.split("; ")]  # "qd theta2; tau theta1 theta2"
+        shown = {(quantity, joint) for quantity, *joints in groups for joint in joints}
+        assert shown == {(short[b["quantity"]], b["joint"]) for b in e["binding"]}, binds
+    rows = [line.split(",") for line in csv.read_text().splitlines()]
+    head = rows[0]
+    assert head[-3:] == ["fastest_law_cycle_time", "fastest_law_binding", "fastest_law_skipped"]
+    for row in rows[1:]:
+        cell = dict(zip(head, row, strict=True))
+        e = entries[(cell["arm"], cell["strategy"])]
+        assert float(cell["fastest_law_cycle_time"]) == pytest.approx(e["cycle_time"], rel=1e-14)  # 15 digits
+        assert cell["fastest_law_binding"] == ";".join(f"{b['joint']} {b['quantity']}" for b in e["binding"])
+        assert cell["fastest_law_skipped"] == ""
+    assert len(rows) - 1 == 2 * len(entries)  # both speeds per strategy and arm, as without the law
+
+
+def test_paper_prints_what_compare_prints(capsys: pytest.CaptureFixture[str]) -> None:
+    argv = ("compare", "--arm", "cartesian", "--strategies", "stop", "--fit-samples", "200")
+    code, plain, err = cli(capsys, *argv)
+    assert code == 0, err
+    code, paper, err = cli(capsys, *argv, "--speed-law", "paper")
+    assert code == 0, err
+    assert paper == plain and "fastest law binds" not in plain
+
+
+def test_http_answers_the_clis_json(client: TestClient, capsys: pytest.CaptureFixture[str]) -> None:
+    body = {"arm": "scara", "strategies": ["loop", "stop"], "fit_samples": 300, "speed_law": "fastest"}
+    expected = _json(capsys, "compare", "--arm", "scara", "--strategies", "loop,stop", "--fit-samples", "300",
+                     "--speed-law", "fastest", "--json")  # fmt: skip
+    r = client.post("/compare", json=body)
+    assert r.status_code == 200, r.text
+    assert r.json() == expected  # the same numbers, bit for bit
+    doc = models.CompareResponse.model_validate(r.json())  # the documented schema holds (extra fields forbidden)
+    assert doc.fastest_law is not None and len(doc.fastest_law) == 2
+
+
+def test_corner_speed_skips_the_strategies_without_a_loop_corner(
+    client: TestClient, capsys: pytest.CaptureFixture[str]
+) -> None:
+    argv = ["--arm", "scara", "--strategies", "loop,stop", "--fit-samples", "300", "--speed-law", "fastest",
+            "--corner-speed", "0.25", "--corner-hold", "0.02"]  # fmt: skip
+    doc = _json(capsys, "compare", *argv, "--json")
+    loop, stop = doc["fastest_law"]
+    assert loop["strategy"] == "loop" and loop["skipped"] is None
+    assert loop["speed_law"]["corner_speed"] == 0.25 and loop["speed_law"]["corner_hold"] == 0.02
+    fit = _json(capsys, "fit", "--arm", "scara", "--speed-law", "fastest", "--corner", "loop", "--corner-speed",
+                "0.25", "--corner-hold", "0.02", "--json")  # fmt: skip
+    assert loop["cycle_time"] == pytest.approx(fit["cycle_time"], rel=SAME, abs=0)
+    assert stop["strategy"] == "stop" and stop["cycle_time"] is None and "no loop corner" in stop["skipped"]
+    code, out, err = cli(capsys, "compare", *argv)
+    assert code == 0, err
+    assert "scara / stop: fastest law skipped: no loop corner" in out
+    body = {"arm": "scara", "strategies": ["loop", "stop"], "fit_samples": 300, "speed_law": "fastest",
+            "corner_speed": 0.25, "corner_hold": 0.02}  # fmt: skip
+    r = client.post("/compare", json=body)
+    assert r.status_code == 200 and r.json() == doc
+
+
+@pytest.mark.parametrize(("argv", "option"), [
+    (["--strategies", "blend,stop", "--speed-law", "fastest", "--corner-speed", "0.25"], "--corner-speed"),
+    (["--corner-speed", "0.25"], "--corner-speed"),  # the paper's law takes no corner speed
+    (["--speed-law", "fastest", "--corner-speed", "5"], "--corner-speed"),  # above what the SCARA allows at M
+    (["--speed-law", "fastest", "--corner-hold", "0.02"], "--corner-hold"),  # a hold without a speed
+    (["--speed-law", "quickest"], "--speed-law"),
+])  # fmt: skip
+def test_bad_speed_law_input_is_one_line(capsys: pytest.CaptureFixture[str], tmp_path: Path, argv: list[str],
+                                         option: str) -> None:  # fmt: skip
+    csv = tmp_path / "out.csv"
+    code, out, err = cli(capsys, "compare", "--arm", "scara", "--fit-samples", "200", "--csv", str(csv), *argv)
+    assert code == 2 and out == "" and err.count("\n") == 1, err
+    assert option in err and "Traceback" not in err
+    assert not csv.exists()
+
+
+@pytest.mark.parametrize(("body", "parameter"), [
+    ({"strategies": ["blend", "stop"], "speed_law": "fastest", "corner_speed": 0.25}, "corner_speed"),
+    ({"strategies": ["stop"], "corner_speed": 0.25}, "corner_speed"),
+    ({"strategies": ["stop"], "speed_law": "quickest"}, "speed_law"),
+])  # fmt: skip
+def test_bad_speed_law_input_over_http_is_a_422(client: TestClient, body: dict[str, Any], parameter: str) -> None:
+    r = client.post("/compare", json={"arm": "scara", "fit_samples": 200, **body})
+    assert r.status_code == 422, r.text
+    e = models.ErrorResponse.model_validate(r.json()).error
+    assert e.parameter == parameter and "\n" not in e.message and e.message.startswith(f"{parameter}: ")
