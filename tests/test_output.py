@@ -122,8 +122,9 @@ def test_demo_writes_everything(demo):
     assert [d["arm"] for d in solve] == list(arms) and all(d["passed"] for d in solve)
     index = (demo / "index.html").read_text()
     # 18 figures of the solve (with Fig. 7's clothoid companion), 1 of the tracking study's small instance, and
-    # the two of the "how fast / which corner" section (issue 12)
-    assert 'href="replay.html"' in index and index.count("<img") == 18 + 1 + 2 and "numerical_ik_warm" in index
+    # the three of the "how fast / which corner" section (issue 12; issue 24's speed laws)
+    assert 'href="replay.html"' in index and index.count("<img") == 18 + 1 + 3 and "numerical_ik_warm" in index
+    assert 'src="speed_laws.png"' in index and 'href="speed_laws.json"' in index
     for png in demo.glob("*.png"):
         assert png.read_bytes()[:8] == PNG
 

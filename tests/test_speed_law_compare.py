@@ -25,6 +25,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 from fastapi.testclient import TestClient
 
@@ -210,3 +211,131 @@ def test_bad_speed_law_input_over_http_is_a_422(client: TestClient, body: dict[s
     assert r.status_code == 422, r.text
     e = models.ErrorResponse.model_validate(r.json()).error
     assert e.parameter == parameter and "\n" not in e.message and e.message.startswith(f"{parameter}: ")
+
+
+# The demo's figure of both laws (issue 24): computed by loopkin.demo_run.law_profiles, drawn by
+# loopkin.output.feasibility.fig_speed_laws, written and linked by feasibility_section.
+
+
+@pytest.fixture(scope="module")
+def profiles() -> tuple[Any, ...]:
+    """Both laws along the paper's corner for the SCARA and the Cartesian arm, as the demo computes them."""
+    from loopkin import api
+    from loopkin.demo_run import DEMO_SAMPLES, law_profiles
+    from loopkin.robots import load_arm
+
+    request = api.SolveRequest(path=api.PlanRequest())
+    arms = [load_arm("scara"), load_arm("cartesian")]
+    fits = api.fit(request, fit_samples=DEMO_SAMPLES, arms=arms)
+    return law_profiles(request, request.path.trajectory(), arms, fits)
+
+
+def test_the_profiles_are_both_laws_of_the_path(profiles: tuple[Any, ...]) -> None:
+    """Against independent computations: the fastest law's cycle and bindings are `fit --speed-law fastest`'s
+    (1e-12 relative; equal), its distance runs from 0 to the path's length (1e-9 m) and its tool speed, |v| of the
+    composed geometry, is the law's own ṡ (the path is by arc length; 1e-9 relative); the paper's curve peaks at
+    the fitted v_max (1e-9 relative) and lasts `fit`'s cycle time."""
+    from loopkin import api
+    from loopkin.api.speed import FASTEST, SpeedRequest
+    from loopkin.robots import load_arm
+
+    request = api.SolveRequest(path=api.PlanRequest())
+    plan = request.path.trajectory()
+    for p in profiles:
+        arm = load_arm(p.arm)
+        (fastest,) = api.fit(api.SolveRequest(arm=p.arm, speed=SpeedRequest(speed_law="fastest")))
+        assert p.cycle_time == pytest.approx(fastest.cycle_time, rel=SAME, abs=0)
+        assert [dict(b) for b in p.binding] == list(fastest.binding)
+        law = FASTEST.solve(plan, arm, SpeedRequest(speed_law="fastest"))
+        at = law.sample(p.t)
+        np.testing.assert_allclose(p.distance, at.s, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(p.speed, at.sd, rtol=1e-9, atol=1e-12)
+        assert p.distance[0] == pytest.approx(0.0, abs=1e-12) and p.t[-1] == pytest.approx(p.cycle_time, rel=1e-15)
+        assert p.distance[-1] == pytest.approx(plan.length, abs=1e-9)
+        (paper,) = api.fit(api.SolveRequest(arm=p.arm), fit_samples=500)
+        assert p.paper_v == paper.v_max and p.paper_cycle_time == paper.cycle_time
+        assert p.paper_speed.max() == pytest.approx(paper.v_max, rel=1e-9)
+        assert p.paper_distance[-1] == pytest.approx(plan.length, abs=1e-9)
+        assert p.ratio == pytest.approx(p.cycle_time / p.paper_cycle_time, rel=1e-15) and p.ratio < 1.0
+
+
+def test_the_figure_draws_both_laws_and_the_bindings(profiles: tuple[Any, ...]) -> None:
+    from matplotlib.text import Text
+
+    from loopkin.output.feasibility import fig_speed_laws
+    from loopkin.output.plots import DPI
+
+    fig = fig_speed_laws(profiles)
+    axes = fig.axes
+    assert len(axes) == len(profiles)
+    for ax, p in zip(axes, profiles, strict=True):
+        lines = {line.get_label(): line for line in ax.lines}
+        paper = next(line for label, line in lines.items() if label.startswith("paper's law at"))
+        fastest = next(line for label, line in lines.items() if label.startswith("fastest law:"))
+        np.testing.assert_array_equal(paper.get_xdata(), p.paper_distance * 1e3)
+        np.testing.assert_array_equal(paper.get_ydata(), p.paper_speed)
+        np.testing.assert_array_equal(fastest.get_xdata(), p.distance * 1e3)
+        np.testing.assert_array_equal(fastest.get_ydata(), p.speed)
+        assert f"{p.cycle_time:.4g} s" in fastest.get_label() and f"{p.paper_cycle_time:.4g} s" in paper.get_label()
+        assert f"it binds: {p.paper_binding}" in lines
+        lo, hi = ax.get_ylim()
+        x0, x1 = ax.get_xlim()
+        for line in (paper, fastest):  # every sample inside the axes
+            y = np.asarray(line.get_ydata(), dtype=float)
+            x = np.asarray(line.get_xdata(), dtype=float)
+            assert lo <= y.min() and y.max() <= hi and x0 <= x.min() and x.max() <= x1
+        bars = ax.collections
+        assert len(bars) == len(p.binding) > 0  # one row of bars per binding limit, each labelled
+        for collection, b in zip(bars, p.binding, strict=True):
+            assert collection.get_label() == f"fastest law binds: {b['joint']} {b['quantity']}"
+            spans = sorted((float(path.vertices[:, 0].min()), float(path.vertices[:, 0].max()))
+                           for path in collection.get_paths())  # fmt: skip
+            expected = sorted((lo_ * 1e3, hi_ * 1e3) for lo_, hi_ in b["stretches"])
+            np.testing.assert_allclose(spans, expected, rtol=0, atol=1e-9)  # [mm]
+            # under the speed axis (y < 0), inside the axes
+            assert all(lo <= path.vertices[:, 1].min() and path.vertices[:, 1].max() < 0 for path in
+                       collection.get_paths())  # fmt: skip
+    # every title, label and legend inside the figure, the titles apart (as the study figures' test)
+    fig.set_dpi(DPI)
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    heading = [t for t in fig.findobj(Text) if t.get_text() and t.get_text() == fig.get_suptitle()]
+    titles = heading[:1] + [ax.title for ax in axes]
+    assert len(titles) == 1 + len(axes) and all(t.get_text() for t in titles)
+    texts = [*titles, *(ax.yaxis.label for ax in axes), axes[-1].xaxis.label]
+    boxes = [t.get_window_extent(renderer) for t in texts] + [ax.get_legend().get_window_extent(renderer)
+                                                               for ax in axes]  # fmt: skip
+    width, height = fig.bbox.width, fig.bbox.height
+    for box in boxes:
+        assert box.x0 >= 0 and box.y0 >= 0 and box.x1 <= width and box.y1 <= height, (box, width, height)
+    title_boxes = boxes[: len(titles)]
+    for i, a in enumerate(title_boxes):
+        for b in title_boxes[i + 1 :]:
+            assert a.x1 + 1 <= b.x0 or b.x1 + 1 <= a.x0 or a.y1 + 1 <= b.y0 or b.y1 + 1 <= a.y0, (a, b)
+
+
+def test_the_demo_section_writes_and_links_the_figure(profiles: tuple[Any, ...], tmp_path: Path) -> None:
+    from dataclasses import replace
+
+    from loopkin.feasibility import compare, corner_plans
+    from loopkin.feasibility.report import FeasibilityReport
+    from loopkin.output.feasibility import feasibility_section
+    from loopkin.robots import load_arm
+
+    points = [(0.5, 0.5, 1.0), (0.54, 0.53, 1.0), (0.54, 0.5, 1.0)]
+    plans, _ = corner_plans(points, ("stop",), v_max=0.25, delta=0.02)
+    comparison = compare(plans, [load_arm("scara")], np.array(points), common_speed=0.25, samples=200)
+    report = FeasibilityReport((), (), comparison, (), None, 0.25, "none", profiles)
+    section, written = feasibility_section(tmp_path, report, overwrite=False)
+    assert sorted(p.name for p in written) == ["compare.csv", "feasibility.json", "speed_laws.json",
+                                               "speed_laws.png", "which_corner.png"]  # fmt: skip
+    assert (tmp_path / "speed_laws.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert json.loads((tmp_path / "speed_laws.json").read_text()) == json.loads(
+        json.dumps([p.record() for p in profiles]))  # fmt: skip
+    assert 'src="speed_laws.png"' in section and 'href="speed_laws.json"' in section
+    assert "<h3>The paper's law against the fastest law</h3>" in section
+    for p in profiles:
+        assert f"<td>{p.arm}</td>" in section and f"<td>{p.cycle_time:.5g}</td>" in section
+    (tmp_path / "none").mkdir()
+    _, files = feasibility_section(tmp_path / "none", replace(report, laws=()), overwrite=False)
+    assert "speed_laws.png" not in {p.name for p in files}  # nothing of the laws when none were computed

@@ -54,7 +54,7 @@ from loopkin.feasibility.place import (
     min_manipulability,
     place,
 )
-from loopkin.feasibility.report import FeasibilityReport
+from loopkin.feasibility.report import FeasibilityReport, LawProfile
 from loopkin.feasibility.sweep import RadiusSweep, radius_sweep
 from loopkin.geometry import polyline_distance
 
@@ -82,6 +82,7 @@ __all__ = [
     "Comparison",
     "FeasibilityReport",
     "Fit",
+    "LawProfile",
     "Metrics",
     "PlaceResult",
     "Placement",

@@ -7,6 +7,8 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
 from loopkin.output.records import text_table
 
 if TYPE_CHECKING:
@@ -364,6 +366,62 @@ def place_labels(fig: Any, ax: Any, labels: Sequence[tuple[str, float, float]], 
     return texts
 
 
+#: The page's table of both speed laws per arm (:func:`law_profile_rows`).
+LAW_PAGE_COLUMNS = ("arm", "paper's law v [m/s]", "paper's law cycle [s]", "paper's law binds",
+                    "fastest law cycle [s]", "ratio", "fastest law binds")  # fmt: skip
+
+
+def law_profile_rows(laws: Sequence[Any]) -> list[tuple[str, ...]]:
+    """One row of :data:`LAW_PAGE_COLUMNS` per :class:`loopkin.feasibility.LawProfile`."""
+    rows: list[tuple[str, ...]] = []
+    for law in laws:
+        feasible = law.paper_cycle_time is not None
+        rows.append((law.arm, _num(law.paper_v, 5) if feasible else "infeasible",
+                     _num(law.paper_cycle_time, 5) if feasible else "-", law.paper_binding,
+                     _num(law.cycle_time, 5), "-" if law.ratio is None else f"{law.ratio:.3f}",
+                     law_binds(law.binding)))  # fmt: skip
+    return rows
+
+
+def fig_speed_laws(laws: Sequence[Any]) -> Any:
+    """Tool speed against the distance along the path, one panel per arm: the paper's law at its fastest feasible
+    constant speed (its binding limit marked) and the fastest law, with the stretches where each limit binds the
+    fastest law as bars under the speed axis (:class:`loopkin.feasibility.LawProfile`, computed by the caller)."""
+    from matplotlib.ticker import MaxNLocator
+
+    from loopkin.output.plots import _figure
+
+    fig, grid = _figure(max(len(laws), 1), 1, height=2.6)
+    axes = grid[:, 0]
+    for ax, law in zip(axes, laws, strict=False):
+        top = float(max(np.max(law.speed), np.max(law.paper_speed) if law.paper_speed is not None else 0.0)) * 1.08
+        if law.paper_speed is not None:
+            ax.plot(law.paper_distance * 1e3, law.paper_speed, color="C0", lw=1.2,
+                    label=f"paper's law at {law.paper_v:.4g} m/s: {law.paper_cycle_time:.4g} s")  # fmt: skip
+            if law.paper_binding_distance is not None:
+                at = float(np.interp(law.paper_binding_distance, law.paper_distance, law.paper_speed))
+                ax.plot([law.paper_binding_distance * 1e3], [at], ls="none", marker="o", ms=5, color="C0",
+                        label=f"it binds: {law.paper_binding}")  # fmt: skip
+        ax.plot(law.distance * 1e3, law.speed, color="C3", lw=1.2, label=f"fastest law: {law.cycle_time:.4g} s")
+        height = 0.1 * top
+        for k, b in enumerate(law.binding):
+            bars = [(lo * 1e3, (hi - lo) * 1e3) for lo, hi in b["stretches"]]
+            ax.broken_barh(bars, (-(k + 1) * height * 1.2, height), color=f"C{(k + 4) % 10}",
+                           label=f"fastest law binds: {b['joint']} {b['quantity']}")  # fmt: skip
+        ax.set_ylim(-(len(law.binding) + 0.2) * height * 1.2, top)
+        ax.set_yticks([v for v in MaxNLocator(5).tick_values(0.0, top) if 0.0 <= v <= top])
+        ax.axhline(0.0, color="0.3", lw=0.6)
+        ax.set_ylabel("tool speed [m/s]")
+        paper = ("no constant speed feasible" if law.paper_cycle_time is None else
+                 f"paper's law {law.paper_cycle_time:.4g} s")  # fmt: skip
+        ax.set_title(f"{law.arm}: {paper}, fastest law {law.cycle_time:.4g} s", fontsize=9)
+        ax.grid(True, lw=0.3)
+        ax.legend(fontsize=6.5, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    axes[-1].set_xlabel("distance along the path [mm]")
+    fig.suptitle("Tool speed along the path: the paper's law against the fastest law", fontsize=10)
+    return fig
+
+
 #: The most swept radii :func:`fig_radius` labels one by one on its log axis.
 RADIUS_TICKS = 12
 
@@ -420,6 +478,10 @@ def feasibility_section(folder: Any, report: FeasibilityReport, *, overwrite: bo
         written.append(save_figure(fig_radius(report.sweeps, report.loop_radius), folder / "loop_size.png",
                                    overwrite=overwrite))  # fmt: skip
     written.append(save_figure(fig_tradeoff(comparison), folder / "which_corner.png", overwrite=overwrite))
+    if report.laws:
+        written.append(save_figure(fig_speed_laws(report.laws), folder / "speed_laws.png", overwrite=overwrite))
+        laws_text = json.dumps([law.record() for law in report.laws], indent=2) + "\n"
+        written.append(atomic_write_text(folder / "speed_laws.json", laws_text, parameter="out", overwrite=overwrite))
     written.append(atomic_write(folder / "compare.csv", lambda h: write_compare_csv(h, comparison), parameter="out",
                                 overwrite=overwrite))  # fmt: skip
     text = json.dumps(report.record(), indent=2) + "\n"
@@ -433,9 +495,21 @@ def feasibility_section(folder: Any, report: FeasibilityReport, *, overwrite: bo
         "the sharp corner, one marker per strategy (shape) and arm (colour).",
         "loop_size": "Effect of loop size: the fastest feasible v_max and the cycle time against the loop radius, "
         "per arm (the paper's R dashed).",
+        "speed_laws": "Tool speed along the path, per arm: the paper's law at its fastest feasible constant speed "
+        "(the limit that binds it marked) against the fastest law, time-optimal under the same limits; the bars "
+        "under the axis show where each limit binds the fastest law.",
     }
     budget, speed = report.budget, report.common_speed
     notes = "\n\n".join(compare_notes(comparison))  # the paragraphs under the table (compare_text: strategy_notes)
+    laws = ""
+    if report.laws:
+        laws = f"""<h3>The paper's law against the fastest law</h3>
+<p>The paper's law moves at one constant speed, the arm's fastest feasible one, so one limit binds at one instant;
+the fastest law (<code>--speed-law fastest</code>) retimes the same path under the same limits so that some limit
+binds all along it (<code>loopkin compare --speed-law fastest</code> does so for every corner strategy). Data:
+<a href="speed_laws.json">speed_laws.json</a>.</p>
+{html_table(LAW_PAGE_COLUMNS, law_profile_rows(report.laws))}
+"""
     figures = "".join(f'<figure><img src="{p.name}" alt="{p.stem}"><figcaption>{html.escape(captions[p.stem])}'
                       "</figcaption></figure>" for p in written if p.suffix == ".png")  # fmt: skip
     section = f"""<h2>How fast / which corner</h2>
@@ -451,6 +525,6 @@ v_max = {speed:g} m/s (<code>loopkin compare</code>). Data: <a href="feasibility
 <h3>Corner strategies</h3>
 {html_table(COMPARE_COLUMNS, compare_rows(comparison))}
 {pre(notes)}
-{figures}
+{laws}{figures}
 """
     return section, written
