@@ -13,7 +13,10 @@ What is checked, and against what:
   ``compare`` prints;
 - the text stays within 100 columns; the CSV's added columns are the JSON's numbers;
 - ``POST /compare`` with ``speed_law`` answers the CLI's JSON; ``corner_speed``: strategies without a loop corner
-  skipped with why, none with one refused in one line naming the parameter (exit 2, HTTP 422).
+  skipped with why, none with one refused in one line naming the parameter (exit 2, HTTP 422); ``tool_speed_max``
+  reaches every strategy;
+- the demo's figure of both laws: its data against ``fit`` and the law's own ṡ, both laws and every binding
+  stretch drawn, titles, labels and legends inside the figure; the section writes and links it.
 """
 
 from __future__ import annotations
@@ -183,6 +186,19 @@ def test_corner_speed_skips_the_strategies_without_a_loop_corner(
             "corner_speed": 0.25, "corner_hold": 0.02}  # fmt: skip
     r = client.post("/compare", json=body)
     assert r.status_code == 200 and r.json() == doc
+
+
+def test_a_tool_speed_bound_reaches_every_strategy(capsys: pytest.CaptureFixture[str]) -> None:
+    """``--tool-speed-max`` applies to a strategy without a loop corner too: the entry is ``fit``'s with the same
+    bound (1e-12 relative), and slower than without it (the unbounded SCARA peaks at 2.3 m/s on the stop)."""
+    argv = ["--arm", "scara", "--strategies", "stop", "--fit-samples", "200", "--speed-law", "fastest"]
+    (bounded,) = _json(capsys, "compare", *argv, "--tool-speed-max", "1.0", "--json")["fastest_law"]
+    (free,) = _json(capsys, "compare", *argv, "--json")["fastest_law"]
+    fit = _json(capsys, "fit", "--arm", "scara", "--corner", "stop", "--speed-law", "fastest", "--tool-speed-max",
+                "1.0", "--json")  # fmt: skip
+    assert bounded["cycle_time"] == pytest.approx(fit["cycle_time"], rel=SAME, abs=0)
+    assert bounded["tool_speed_peak"] <= 1.0 * (1 + 1e-9) < free["tool_speed_peak"]
+    assert bounded["cycle_time"] > free["cycle_time"] and bounded["speed_law"]["tool_speed_max"] == 1.0
 
 
 @pytest.mark.parametrize(("argv", "option"), [
