@@ -7,7 +7,9 @@ x″ at any point are linear in the node values x_i, d_i), every second-order li
 jerk row is linear with r = √x frozen. The freeze is made conservative: at iteration k, r = √((1 + ρ_k) x_k) and
 x ≤ (1 + ρ_k) x_k at the same points, so every iterate holds every limit at the points; ρ_k shrinks from 1 to
 :data:`RHO_END`, so x grows geometrically from a slow start and the conservatism ends at √(1 + RHO_END). Each LP
-minimises the duration linearised at x_k (Simpson's rule of ∫ ds/√x) and is solved by HiGHS.
+minimises the duration linearised at x_k (Simpson's rule of ∫ ds/√x) and is solved by HiGHS (highspy). The jerk
+rows are stored divided by r, so their coefficients are the same in every round and only their bounds (±j/r) and
+the trust bounds change: one HiGHS model is kept, and each round's dual simplex starts from the last basis.
 
 Where the path's curvature steps (T1 and T2 of a loop without clothoid transitions), q″ jumps; q̈ = q′ s̈ + q″ ṡ²
 stays continuous only at ṡ = 0, so the law comes to rest there (and the arm stops at T1 and T2). With clothoids
@@ -25,10 +27,10 @@ import itertools
 import math
 from typing import Any
 
+import highspy
 import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
-from scipy.optimize import linprog
 
 from loopkin.errors import InvalidInput
 from loopkin.inputs import FloatArray
@@ -187,15 +189,13 @@ def fastest_jerk(
     keep = np.ones(n * P, dtype=bool)
     keep[P - 1 : (n - 1) * P : P] = False
     Xk, DXk = X[keep], DX[keep]
-    lin_rows = []
+    blocks, lows, highs = [], [], []
     for r in range(len(kind)):
-        M = sp.diags(0.5 * lin.A[keep, r]) @ DXk + sp.diags(lin.B[keep, r]) @ Xk
-        if np.isfinite(kind.hi[r]):
-            lin_rows.append((M, kind.hi[r] - lin.C[keep, r]))
-        if np.isfinite(kind.lo[r]):
-            lin_rows.append((-M, lin.C[keep, r] - kind.lo[r]))
-    static_A = sp.vstack([a for a, _ in lin_rows]).tocsr()
-    static_b = np.concatenate([b for _, b in lin_rows])
+        blocks.append(sp.diags(0.5 * lin.A[keep, r]) @ DXk + sp.diags(lin.B[keep, r]) @ Xk)
+        lows.append(kind.lo[r] - lin.C[keep, r])
+        highs.append(kind.hi[r] - lin.C[keep, r])
+    static_A = sp.vstack(blocks).tocsr()
+    static_lo, static_hi = np.concatenate(lows), np.concatenate(highs)
     inner_pts = np.repeat(ramp == 0, P)
     ramp_up, ramp_down = np.repeat(ramp > 0, P), np.repeat(ramp < 0, P)
     # Ramp jerk: |x_f^{3/2} J(w)| ≤ j, J = (2/9) q′/Δ² ± 2 q″ w/Δ + q‴ w² (w from the rest node).
@@ -219,40 +219,39 @@ def fastest_jerk(
 
     second = fastest(plan, arm, gridpoints=max(200, gridpoints), limits=table, **options)
     x_top = float(second.x.max())
+    # Scaled variables: x / x_top and d / (x_top / spacing).
+    scale = np.concatenate([np.full(m, x_top), np.full(m, x_top / float(np.median(delta)))])
+    D = sp.diags(scale)
+    # Jerk rows at inner points, without the frozen √x factor: q′/2 x″ + 3/2 q″ x′ + q‴ x per joint, within
+    # ±j/r (r = √((1 + ρ) x_k) per point: the row divided by r, so its coefficients stay fixed and only its bounds
+    # change between rounds). Trust rows: x ≤ (1 + ρ) x_k at inner points.
+    inner = np.flatnonzero(inner_pts)
+    frozen = [(sp.diags(0.5 * jr.path.dq[inner, j]) @ DDX[inner] + sp.diags(1.5 * jr.path.ddq[inner, j]) @ DX[inner]
+               + sp.diags(jr.dddq[inner, j]) @ X[inner]) for j in jerk_j]  # fmt: skip
+    col_hi = np.where(np.isfinite(x_ub), x_ub, np.inf)
+    lp = _LP(
+        [(A_eq, b_eq, b_eq), (static_A, static_lo, static_hi)]
+        + [(M, None, None) for M in frozen]
+        + [(X[inner], None, None)],
+        D,
+        np.concatenate([np.zeros(m), np.full(m, -np.inf)]),
+        np.concatenate([col_hi, np.full(m, np.inf)]),
+    )
     z = np.zeros(2 * m)
-    bounds = [(0.0, None if not np.isfinite(u) else float(u)) for u in x_ub] + [(None, None)] * m
     iterations = 0
-    # Jerk rows at inner points, without the frozen √x factor: ±(q′/2 x″ + 3/2 q″ x′ + q‴ x) per joint (built once).
-    inner_f = inner_pts.astype(float)
-    frozen = [sp.diags(inner_f * 0.5 * jr.path.dq[:, j]) @ DDX + sp.diags(inner_f * 1.5 * jr.path.ddq[:, j]) @ DX
-              + sp.diags(inner_f * jr.dddq[:, j]) @ X for j in jerk_j]  # fmt: skip
-    jerk_frozen = sp.vstack([b for M in frozen for b in (M, -M)]).tocsr()
-    jerk_b = np.repeat(table.jerk[jerk_j], 2 * n * P)
-    grow = sp.diags(inner_f) @ X
+    jerk_rows = np.concatenate([lp.block(2 + q) for q in range(len(jerk_j))])
+    trust_rows = lp.block(2 + len(jerk_j))
     for k in range(GROW + ITERATIONS):
         rho = RHO_START * (RHO_END / RHO_START) ** (max(k - GROW, 0) / (ITERATIONS - 1))
-        xk = np.maximum(X @ z, (START if k == 0 else FLOOR) * x_top)
+        xk = np.maximum(X[inner] @ z, (START if k == 0 else FLOOR) * x_top)
         r = np.sqrt((1.0 + rho) * xk)
-        # The linearised jerk rows are the frozen ones scaled per point by r = √((1 + ρ) x_k).
-        jerk_A = sp.diags(np.tile(r, 2 * len(jerk_j))) @ jerk_frozen
-        A_ub = sp.vstack([static_A, jerk_A, grow]).tocsr()
-        b_ub = np.concatenate([static_b, jerk_b, np.where(inner_pts, (1.0 + rho) * xk, 0.0)])
-        c = _gradient(s, ramp, z, m, X, w)
-        # Scaled variables: x / x_top and d / (x_top / spacing); objective scaled to unit size; rows to unit size.
-        scale = np.concatenate([np.full(m, x_top), np.full(m, x_top / float(np.median(delta)))])
-        D = sp.diags(scale)
-        A_s, c_s = (A_ub @ D).tocsr(), c * scale
-        norm = np.maximum(abs(A_s).max(axis=1).toarray().ravel(), 1e-300)
-        A_s, b_s = sp.diags(1.0 / norm) @ A_s, b_ub / norm
-        bounds_s = [(lo / sc if lo is not None else None, hi / sc if hi is not None else None)
-                    for (lo, hi), sc in zip(bounds, scale, strict=True)]  # fmt: skip
-        lp = linprog(c_s / np.abs(c_s).max(), A_ub=A_s, b_ub=b_s, A_eq=A_eq @ D, b_eq=b_eq, bounds=bounds_s,
-                     method="highs")  # fmt: skip
-        if lp.status == 0:
-            lp.x = lp.x * scale
-        if lp.status != 0:  # keep the last feasible iterate (the start is the feasible slow profile)
+        bound = np.concatenate([table.jerk[j] / r for j in jerk_j])
+        lp.bounds(np.concatenate([jerk_rows, trust_rows]), np.concatenate([-bound, np.full(inner.size, -np.inf)]),
+                  np.concatenate([bound, (1.0 + rho) * xk]))  # fmt: skip
+        got = lp.solve(_gradient(s, ramp, z, m, X, w))
+        if got is None:  # keep the last feasible iterate (the start is the feasible slow profile)
             break
-        z = lp.x
+        z = got
         iterations += 1
     law = SmoothLaw(s=s, x=np.maximum(z[:m], 0.0), d=z[m:], ramp=ramp, piece=piece, iterations=iterations)
     # The check between the LP's points: VERIFY points per interval on the true functions; slow down uniformly
@@ -291,3 +290,64 @@ def _gradient(s: FloatArray, ramp: NDArray[np.intp], z: FloatArray, m: int, X: s
     for i in np.flatnonzero(ramp < 0):
         grad[i] += -1.5 * delta[i] * xn[i] ** -1.5
     return np.asarray(grad)
+
+
+class _LP:
+    """One HiGHS model kept across the rounds of the sequential LP: the rows never change, only their bounds and
+    the objective do, so each round starts the dual simplex from the last round's basis (a warm start).
+
+    ``blocks``: (matrix (R, 2m) in the unscaled variables z, lower (R,) or None, upper (R,) or None), stacked in
+    order; ``D`` the diagonal variable scaling (z = D z_s); ``col_lo``, ``col_hi`` bounds on z. Every row is
+    normalised by its largest coefficient (in the scaled variables), once; :meth:`bounds` takes bounds in the
+    rows' own units and scales them the same way."""
+
+    def __init__(self, blocks: list[tuple[sp.csr_matrix, FloatArray | None, FloatArray | None]], D: sp.dia_matrix,
+                 col_lo: FloatArray, col_hi: FloatArray) -> None:  # fmt: skip
+        A = sp.vstack([M for M, _, _ in blocks]).tocsr() @ D
+        norm = np.maximum(abs(A).max(axis=1).toarray().ravel(), 1e-300)
+        A = (sp.diags(1.0 / norm) @ A).tocsc()
+        self.norm = norm
+        self.scale = D.diagonal()
+        sizes = [M.shape[0] for M, _, _ in blocks]
+        self.starts = np.concatenate([[0], np.cumsum(sizes)])
+        lo = np.concatenate(
+            [np.full(n, -np.inf) if b is None else b for (_, b, _), n in zip(blocks, sizes, strict=True)]
+        )
+        hi = np.concatenate(
+            [np.full(n, np.inf) if b is None else b for (_, _, b), n in zip(blocks, sizes, strict=True)]
+        )
+        lp = highspy.HighsLp()
+        lp.num_col_, lp.num_row_ = A.shape[1], A.shape[0]
+        lp.col_cost_ = np.zeros(A.shape[1])
+        lp.col_lower_, lp.col_upper_ = _finite(col_lo / self.scale), _finite(col_hi / self.scale)
+        lp.row_lower_, lp.row_upper_ = _finite(lo / norm), _finite(hi / norm)
+        lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+        lp.a_matrix_.start_, lp.a_matrix_.index_, lp.a_matrix_.value_ = A.indptr, A.indices, A.data
+        self.highs = highspy.Highs()
+        self.highs.setOptionValue("output_flag", False)
+        self.highs.passModel(lp)
+
+    def block(self, b: int) -> NDArray[np.int32]:
+        """The row indices of block ``b``."""
+        return np.arange(self.starts[b], self.starts[b + 1], dtype=np.int32)
+
+    def bounds(self, index: NDArray[np.int32], lo: FloatArray, hi: FloatArray) -> None:
+        """New bounds ``lo`` ≤ row ≤ ``hi`` of the rows ``index`` (in the rows' own units)."""
+        norm = self.norm[index]
+        self.highs.changeRowsBounds(index.size, index, _finite(lo / norm), _finite(hi / norm))
+
+    def solve(self, cost: FloatArray) -> FloatArray | None:
+        """The minimiser z of ``cost`` · z (unscaled), or None when HiGHS finds no optimum."""
+        c = cost * self.scale
+        c = c / max(float(np.abs(c).max()), 1e-300)
+        n = c.size
+        self.highs.changeColsCost(n, np.arange(n, dtype=np.int32), c)
+        self.highs.run()
+        if self.highs.getModelStatus() != highspy.HighsModelStatus.kOptimal:
+            return None
+        return np.asarray(self.highs.getSolution().col_value) * self.scale
+
+
+def _finite(v: FloatArray) -> FloatArray:
+    """``v`` with ±inf as HiGHS's infinity."""
+    return np.clip(v, -highspy.kHighsInf, highspy.kHighsInf)
