@@ -261,8 +261,6 @@ def test_jerk_limited_arm_gets_the_jerk_law_and_holds_its_jerk_table() -> None:
     jerk = np.diff(m.qdd, axis=0) / np.diff(m.t)[:, None]
     assert np.all(np.abs(jerk) <= limit * (1 + LIMIT_SLACK) + 1e-6)
     assert np.abs(jerk / limit).max() > 0.9  # the jerk limit is used (it binds somewhere)
-    with pytest.raises(InvalidInput, match=r"^corner_speed: panda's limits have jerk limits"):
-        api.solve(api.SolveRequest(arm="panda", speed=api.SpeedRequest(speed_law="fastest", corner_speed=0.2)))
 
 
 def test_why_the_fastest_law_is_sampled_finer() -> None:

@@ -120,14 +120,9 @@ class FastestLaw:
         from loopkin.speedlaw import fastest, fastest_jerk
 
         table = arm.limits if limits is None else limits
-        if np.isfinite(table.jerk).any():
-            for name in FASTEST_ONLY:
-                if getattr(request, name) is not None:
-                    raise InvalidInput(name, f"{arm.name}'s limits have jerk limits, and the jerk-limited law does "
-                                       "not take it yet", f"{name} on an arm without jerk limits")  # fmt: skip
-            return fastest_jerk(plan, arm, limits=table, **task)
-        return fastest(plan, arm, limits=table, tool_speed_max=request.tool_speed_max,
-                       corner_speed=request.corner_speed, corner_hold=request.corner_hold, **task)  # fmt: skip
+        law = fastest_jerk if np.isfinite(table.jerk).any() else fastest
+        return law(plan, arm, limits=table, tool_speed_max=request.tool_speed_max,
+                   corner_speed=request.corner_speed, corner_hold=request.corner_hold, **task)  # fmt: skip
 
     def retime(self, plan: Plan, arm: Arm, request: SpeedRequest, *, limits: JointLimits | None = None,
                **task: Any) -> TimedPlan:  # fmt: skip

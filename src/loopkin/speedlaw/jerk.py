@@ -19,6 +19,13 @@ Between the check points (both ends and the middle of every interval) the limits
 :data:`VERIFY` points per interval on the true functions; if any is exceeded by r > 1 (jerk linearisation between
 the points), x is scaled by r^(−2/3) (a uniform slow-down: jerk scales by 1/r, velocity and acceleration down, and
 effort: its dynamic part scales by k; the check is repeated until it holds).
+
+Corner speed V (``corner_speed``, ``corner_hold`` D, as :func:`~loopkin.speedlaw.fastest`): x = V² at both passages
+of every loop corner, and x = V², x′ = 0 at every node of the held stretches (their ends are grid nodes), so x ≡ V²
+there; at those points √x is known (V), not frozen. The first LP starts from the second-order law under the same
+hold instead of the slow start (V² may be far above it). A uniform slow-down would move V, so with held stretches
+the final check re-solves the last LP with the bounds of each quantity over its limit tightened instead. The tool
+speed bound ``tool_speed_max`` is the row x ≤ V_tool² (|p′| = 1).
 """
 
 from __future__ import annotations
@@ -33,13 +40,14 @@ import scipy.sparse as sp
 from numpy.typing import NDArray
 
 from loopkin.errors import InvalidInput
-from loopkin.inputs import FloatArray
+from loopkin.inputs import FloatArray, as_positive
 from loopkin.limits import JointLimits
 from loopkin.robots import Arm
 from loopkin.speedlaw.constraints import kinds, rows
-from loopkin.speedlaw.jerk_check import FD_STEP, JerkUse, check_times, jerk_path, jerk_use
+from loopkin.speedlaw.jerk_check import FD_STEP, JerkRows, JerkUse, check_times, jerk_path, jerk_use
 from loopkin.speedlaw.joint_path import PathPlan
 from loopkin.speedlaw.smooth import SmoothLaw
+from loopkin.speedlaw.solver import CornerHold, SpeedLawInfeasible, fastest, held_stretches
 
 #: Grid intervals of the jerk-limited law (each LP has ~2 variables and ~6 R rows per interval).
 GRIDPOINTS = 300
@@ -51,6 +59,8 @@ RHO_START, RHO_END, GROW, ITERATIONS, START, FLOOR = 1.0, 0.01, 4, 8, 0.1, 1e-9
 SAFETY = 1e-6
 #: The ramp next to a rest node spans this fraction of the grid spacing.
 REST_REFINE = 0.1
+#: How each checked quantity scales with x (a uniform slow-down x → k x scales it by k^(1/power)).
+POWERS = {"velocity": 2.0, "acceleration": 1.0, "jerk": 2.0 / 3.0, "effort": 1.0, "tool speed": 2.0}
 #: A join is a curvature step where |p″| changes by more than this fraction of the path's largest curvature.
 STEP_TOLERANCE = 1e-9
 
@@ -70,15 +80,19 @@ def _curvature_steps(plan: PathPlan) -> FloatArray:
     return np.asarray(path.starts[1:-1][jump > STEP_TOLERANCE * scale], dtype=float)
 
 
-def _grid(plan: PathPlan, n: int, rests: FloatArray) -> tuple[FloatArray, NDArray[np.intp], NDArray[np.intp]]:
-    """Nodes (I + 1,), piece (I,) and ramp flags (I,): uniform between piece joins and rest nodes, with geometric
-    refinement (1e-3 … 1e-1 of the spacing) next to every rest node."""
+def _grid(plan: PathPlan, n: int, rests: FloatArray,
+          held: CornerHold | None = None) -> tuple[FloatArray, NDArray[np.intp], NDArray[np.intp]]:  # fmt: skip
+    """Nodes (I + 1,), piece (I,) and ramp flags (I,): uniform between piece joins, rest nodes and the ends of held
+    stretches, with geometric refinement (1e-3 … 1e-1 of the spacing) next to every rest node."""
     starts = plan.path.starts
     length = float(starts[-1])
-    breaks = np.unique(np.concatenate([starts, rests, [0.0, length]]))
+    extra = [v for st in (held.stretches if held else ()) for v in st]
+    breaks = np.unique(np.concatenate([starts, rests, extra, [0.0, length]]))
     rest_set = np.unique(np.concatenate([[0.0, length], rests]))
     nodes: list[float] = [0.0]
     for lo, hi in itertools.pairwise(breaks):
+        if hi - lo <= 1e-12 * length:
+            continue
         count = max(3, math.ceil(n * (hi - lo) / length))
         inner = list(np.linspace(lo, hi, count + 1)[1:])
         h = (hi - lo) / count
@@ -134,21 +148,35 @@ def _shape(s: FloatArray, ramp: NDArray[np.intp], w: FloatArray) -> dict[str, sp
 
 def fastest_jerk(
     plan: PathPlan, arm: Arm, *, gridpoints: int = GRIDPOINTS, limits: JointLimits | None = None,
+    tool_speed_max: float | None = None, corner_speed: float | None = None, corner_hold: float | None = None,
     branch: str | None = None, ik: str | None = None, orientation: str | None = None,
 ) -> SmoothLaw:  # fmt: skip
     """The jerk-limited time-optimal law of ``plan`` for ``arm`` (module docstring).
 
-    Raises :class:`InvalidInput` (no jerk limit in the table, bad grid) and :class:`SpeedLawInfeasible` (the
-    LPs find no motion).
+    ``tool_speed_max`` [m/s] bounds the tool speed (x ≤ V², |p′| = 1 along the arc length); ``corner_speed`` V
+    [m/s] and ``corner_hold`` D [m] fix x = V² at both passages of every loop corner M and over D metres of the
+    legs on each side (x′ = 0 there too, so the tool moves at V exactly), as :func:`~loopkin.speedlaw.fastest`.
+
+    Raises :class:`InvalidInput` (no jerk limit in the table, bad grid, a bad bound or corner option, a corner
+    speed above what the limits allow at M, naming the binding joint and limit) and :class:`SpeedLawInfeasible`
+    (the LPs find no motion).
     """
     table = arm.limits if limits is None else limits
     if not np.isfinite(table.jerk).any():
         raise InvalidInput("limits", "no joint has a jerk limit", "a limits table with jerk limits")
     if not (isinstance(gridpoints, int) and 10 <= gridpoints <= 100_000):
         raise InvalidInput("gridpoints", f"{gridpoints!r}", "an integer in [10, 100000]")
+    tool = None if tool_speed_max is None else as_positive("tool_speed_max", tool_speed_max, "m/s")
+    held = held_stretches(plan, corner_speed, corner_hold)
     options: dict[str, Any] = {"branch": branch, "ik": ik, "orientation": orientation}
     rests = _curvature_steps(plan)
-    s, piece, ramp = _grid(plan, gridpoints, rests)
+    if held is not None:
+        for lo, hi in held.stretches:
+            at = rests[(rests >= lo - 1e-12) & (rests <= hi + 1e-12)]
+            if at.size:
+                raise InvalidInput("corner_speed", f"the path's curvature steps at s = {at[0]:.6g} m, where the "
+                                   "jerk-limited law must stop", "clothoid transitions")  # fmt: skip
+    s, piece, ramp = _grid(plan, gridpoints, rests, held)
     n, m = s.size - 1, s.size
     w = np.array([0.0, 0.5, 1.0])
     P = w.size
@@ -156,7 +184,7 @@ def fastest_jerk(
     sigma = (s[:-1, None] + w[None, :] * delta[:, None]).ravel()
     pts_piece = np.repeat(piece, P)
     jr = jerk_path(plan, arm, pts_piece, sigma, np.repeat(FD_STEP * delta, P), options)
-    kind = kinds(table, None)
+    kind = kinds(table, tool)
     lin = rows(jr.path, table, kind)
     shape = _shape(s, ramp, w)
     X, DX, DDX = shape["x"], shape["dx"], shape["ddx"]
@@ -215,10 +243,30 @@ def fastest_jerk(
     np.minimum.at(x_ub, far[on], cap[on].min(axis=1))
     x_ub[rest_nodes] = 0.0
     # Start: slow and smooth (x = small constant away from rest, the ramps' shape near it), grown by the SCP.
-    from loopkin.speedlaw.solver import fastest
-
-    second = fastest(plan, arm, gridpoints=max(200, gridpoints), limits=table, **options)
+    # The second-order law under the same bounds: its largest x scales the start, and it refuses a corner speed
+    # above what the second-order limits allow at M (naming the binding joint and limit).
+    second = fastest(plan, arm, gridpoints=max(200, gridpoints), limits=table, tool_speed_max=tool,
+                     corner_speed=corner_speed, corner_hold=corner_hold, **options)  # fmt: skip
     x_top = float(second.x.max())
+    # Held stretches: x = V² at their nodes, x′ = 0 too where the stretch has a length; the points there have x
+    # = V² exactly (``fixed``), so √x is not frozen but known, and no trust row applies.
+    col_lo = np.concatenate([np.zeros(m), np.full(m, -np.inf)])
+    col_hi = np.concatenate([np.where(np.isfinite(x_ub), x_ub, np.inf), np.full(m, np.inf)])
+    fixed = np.zeros(n * P, dtype=bool)
+    if held is not None:
+        v2 = held.speed**2
+        for lo, hi in held.stretches:
+            nodes = np.flatnonzero((s >= lo - 1e-12) & (s <= hi + 1e-12))
+            col_lo[nodes] = col_hi[nodes] = v2
+            if hi - lo > 1e-12:
+                col_lo[m + nodes] = col_hi[m + nodes] = 0.0
+            fixed |= (sigma >= lo - 1e-12) & (sigma <= hi + 1e-12)
+        # Points of intervals inside a stretch of positive length: x′ = x″ = 0, so the jerk is V³ q‴ exactly.
+        steady = np.zeros(n * P, dtype=bool)
+        for lo, hi in held.stretches:
+            if hi - lo > 1e-12:
+                steady |= np.repeat((s[:-1] >= lo - 1e-12) & (s[1:] <= hi + 1e-12), P)
+        _check_held(held, jr, table, jerk_j, steady)
     # Scaled variables: x / x_top and d / (x_top / spacing).
     scale = np.concatenate([np.full(m, x_top), np.full(m, x_top / float(np.median(delta)))])
     D = sp.diags(scale)
@@ -228,50 +276,133 @@ def fastest_jerk(
     inner = np.flatnonzero(inner_pts)
     frozen = [(sp.diags(0.5 * jr.path.dq[inner, j]) @ DDX[inner] + sp.diags(1.5 * jr.path.ddq[inner, j]) @ DX[inner]
                + sp.diags(jr.dddq[inner, j]) @ X[inner]) for j in jerk_j]  # fmt: skip
-    col_hi = np.where(np.isfinite(x_ub), x_ub, np.inf)
     lp = _LP(
         [(A_eq, b_eq, b_eq), (static_A, static_lo, static_hi)]
         + [(M, None, None) for M in frozen]
         + [(X[inner], None, None)],
         D,
-        np.concatenate([np.zeros(m), np.full(m, -np.inf)]),
-        np.concatenate([col_hi, np.full(m, np.inf)]),
+        col_lo,
+        col_hi,
     )
+    fixed_inner = fixed[inner]
     z = np.zeros(2 * m)
+    accepted = (np.zeros(0), np.zeros(0))
     iterations = 0
     jerk_rows = np.concatenate([lp.block(2 + q) for q in range(len(jerk_j))])
     trust_rows = lp.block(2 + len(jerk_j))
     for k in range(GROW + ITERATIONS):
         rho = RHO_START * (RHO_END / RHO_START) ** (max(k - GROW, 0) / (ITERATIONS - 1))
         xk = np.maximum(X[inner] @ z, (START if k == 0 else FLOOR) * x_top)
-        r = np.sqrt((1.0 + rho) * xk)
-        bound = np.concatenate([table.jerk[j] / r for j in jerk_j])
+        u = (1.0 + rho) * xk
+        if k == 0 and held is not None:
+            # From V² on the held stretches a slow start is out of reach: start from the second-order law's x
+            # instead, above every feasible x (it is the largest under fewer limits), so no trust margin is needed.
+            u = np.maximum(np.interp(sigma[inner], second.s, second.x), FLOOR * x_top)
+        u[fixed_inner] = held.speed**2 if held is not None else 0.0
+        bound = np.concatenate([table.jerk[j] / np.sqrt(u) for j in jerk_j])
+        trust = np.where(fixed_inner, np.inf, u)
         lp.bounds(np.concatenate([jerk_rows, trust_rows]), np.concatenate([-bound, np.full(inner.size, -np.inf)]),
-                  np.concatenate([bound, (1.0 + rho) * xk]))  # fmt: skip
+                  np.concatenate([bound, trust]))  # fmt: skip
         got = lp.solve(_gradient(s, ramp, z, m, X, w))
+        if got is None and k == 0 and held is not None:
+            raise _unreached(held, lp, [lp.block(2 + q) for q in range(len(jerk_j))], bound, table, jerk_j,
+                             _gradient(s, ramp, z, m, X, w))  # fmt: skip
         if got is None:  # keep the last feasible iterate (the start is the feasible slow profile)
             break
-        z = got
+        z, accepted = got, (bound, trust)
         iterations += 1
     law = SmoothLaw(s=s, x=np.maximum(z[:m], 0.0), d=z[m:], ramp=ramp, piece=piece, iterations=iterations)
     # The check between the LP's points: VERIFY points per interval on the true functions; slow down uniformly
-    # by the worst ratio (module docstring). Twice: the slowed law is checked again.
+    # by the worst ratio (module docstring), or with held stretches (whose speed must stay V) re-solve the last LP
+    # with the bounds of each quantity over its limit tightened by that ratio. The new law is checked again.
     use: JerkUse | None = None
+    target = 1.0 - 2.0 * SAFETY
+    tight = dict.fromkeys(POWERS, 1.0)
+    per_kind = keep.sum()
     for _ in range(4):
         # A slowed law reaches the same arc lengths at its own check times: the joint path is reused.
         use = jerk_use(plan, arm, law, check_times(law), table, options, peaks=True,
-                       path=None if use is None else use.path)  # fmt: skip
+                       path=None if use is None else use.path, tool_speed_max=tool)  # fmt: skip
         if use.worst <= 1.0 - SAFETY:
             break
-        # x scaled by k: velocity by √k, acceleration by k, jerk by k^{3/2}, effort's dynamic part by k; each
-        # quantity over 1 − SAFETY is brought to 1 − 2 SAFETY.
-        powers = {"velocity": 2.0, "acceleration": 1.0, "jerk": 2.0 / 3.0, "effort": 1.0}
-        target = 1.0 - 2.0 * SAFETY
-        over = {q: float(use.ratio[q].max(initial=0.0)) for q in powers}
-        k = min((over[q] / target) ** -powers[q] for q in powers if over[q] > 1.0 - SAFETY)
-        law = SmoothLaw(s=s, x=law.x * k, d=law.d * k, ramp=ramp, piece=piece, scale=law.scale * k,
-                        iterations=iterations)  # fmt: skip
+        over = {q: float(use.ratio[q].max(initial=0.0)) for q in POWERS if q in use.ratio}
+        if held is None:
+            # x scaled by k: velocity and tool speed by √k, acceleration by k, jerk by k^{3/2}, effort's dynamic
+            # part by k; each quantity over 1 − SAFETY is brought to 1 − 2 SAFETY.
+            k = min((over[q] / target) ** -POWERS[q] for q in over if over[q] > 1.0 - SAFETY)
+            law = SmoothLaw(s=s, x=law.x * k, d=law.d * k, ramp=ramp, piece=piece, scale=law.scale * k,
+                            iterations=iterations)  # fmt: skip
+            continue
+        for q in over:
+            if over[q] > 1.0 - SAFETY:
+                tight[q] *= target / over[q]
+        for r in range(len(kind)):
+            f = tight[kind.quantity[r]] ** (2.0 if kind.quantity[r] in ("velocity", "tool speed") else 1.0)
+            index = lp.block(1)[r * per_kind : (r + 1) * per_kind]
+            lp.bounds(index, kind.lo[r] * f - lin.C[keep, r], kind.hi[r] * f - lin.C[keep, r])
+        bound, trust = accepted  # the round that gave z
+        lp.bounds(trust_rows, np.full(trust.size, -np.inf), trust)
+        lp.bounds(jerk_rows, -bound * tight["jerk"], bound * tight["jerk"])
+        lp.columns(np.flatnonzero(np.isfinite(x_ub) & (col_lo[:m] != col_hi[:m])),
+                   x_ub[np.isfinite(x_ub) & (col_lo[:m] != col_hi[:m])] * tight["jerk"] ** (2.0 / 3.0))  # fmt: skip
+        got = lp.solve(_gradient(s, ramp, z, m, X, w))
+        if got is None:
+            raise _unreached(held, lp, [lp.block(2 + q) for q in range(len(jerk_j))], bound * tight["jerk"], table,
+                             jerk_j, _gradient(s, ramp, z, m, X, w))  # fmt: skip
+        z = got
+        law = SmoothLaw(s=s, x=np.maximum(z[:m], 0.0), d=z[m:], ramp=ramp, piece=piece, iterations=iterations)
+        use = None
     return law
+
+
+def _check_held(held: CornerHold, jr: JerkRows, table: JointLimits, jerk_j: NDArray[np.intp],
+                steady: NDArray[np.bool_]) -> None:  # fmt: skip
+    """Refuse a corner speed whose jerk on the held stretches, V³ |q‴| (x′ = x″ = 0 there), exceeds a limit."""
+    if not steady.any():
+        return
+    v = held.speed
+    dddq = np.abs(jr.dddq[steady][:, jerk_j])
+    with np.errstate(divide="ignore"):
+        allowed = np.cbrt(table.jerk[jerk_j][None, :] / dddq)
+    p, j = np.unravel_index(int(np.argmin(allowed)), allowed.shape)
+    best = float(allowed[p, j])
+    if v > best:
+        name = table.names[int(jerk_j[j])]
+        raise InvalidInput("corner_speed", f"{v:g} m/s is above what {name} jerk limit {table.jerk[jerk_j[j]]:.6g} "
+                           f"[rad/s³ or m/s³] allows on the held stretch at s = {float(jr.path.s[steady][p]):.6g} m "
+                           f"({best:.6g} m/s)", f"corner_speed <= {best:.6g} m/s")  # fmt: skip
+
+
+def _unreached(held: CornerHold, lp: _LP, blocks: list[NDArray[np.int32]], bound: FloatArray, table: JointLimits,
+               jerk_j: NDArray[np.intp], cost: FloatArray) -> SpeedLawInfeasible:  # fmt: skip
+    """The error for a corner speed the jerk-limited law cannot reach or leave (the LP has no solution): the joint
+    whose jerk rows alone (every other joint's jerk rows lifted) still leave no solution binds; else all of them
+    together do. ``bound`` the jerk rows' bounds of the failed solve (one block per joint, in order)."""
+    v = held.speed
+    corner = held.stretches[0][1]
+    parts = np.split(bound, np.cumsum([b.size for b in blocks])[:-1])
+    binding: list[int] = []
+    for q in range(len(blocks)):
+        for o, (rows_o, b) in enumerate(zip(blocks, parts, strict=True)):
+            on = o == q
+            lp.bounds(rows_o, -b if on else np.full(b.size, -np.inf), b if on else np.full(b.size, np.inf))
+        if lp.solve(cost) is None:
+            binding.append(q)
+            break
+    for rows_o, b in zip(blocks, parts, strict=True):  # the model as it was
+        lp.bounds(rows_o, -b, b)
+    if binding:
+        j = int(jerk_j[binding[0]])
+        joint, limit = table.names[j], float(table.jerk[j])
+        what = f"{joint} jerk limit {limit:.6g} [rad/s³ or m/s³] binds"
+    else:
+        j = int(jerk_j[int(np.argmin(table.jerk[jerk_j]))])
+        joint, limit = "all", float(table.jerk[j])
+        what = "the jerk limits of several joints together bind"
+    return SpeedLawInfeasible(
+        f"corner_speed: the jerk-limited law finds no motion that reaches and leaves {v:g} m/s within the jerk "
+        f"limits near the corner at s = {corner:.6g} m ({what}); lower corner_speed or corner_hold",
+        joint=joint, quantity="jerk", limit=limit, s=corner, parameter="corner_speed")  # fmt: skip
 
 
 def _gradient(s: FloatArray, ramp: NDArray[np.intp], z: FloatArray, m: int, X: sp.csr_matrix,
@@ -306,8 +437,8 @@ class _LP:
         A = sp.vstack([M for M, _, _ in blocks]).tocsr() @ D
         norm = np.maximum(abs(A).max(axis=1).toarray().ravel(), 1e-300)
         A = (sp.diags(1.0 / norm) @ A).tocsc()
-        self.norm = norm
-        self.scale = D.diagonal()
+        self.norm: FloatArray = norm
+        self.scale: FloatArray = np.asarray(D.diagonal(), dtype=float)
         sizes = [M.shape[0] for M, _, _ in blocks]
         self.starts = np.concatenate([[0], np.cumsum(sizes)])
         lo = np.concatenate(
@@ -323,7 +454,7 @@ class _LP:
         lp.row_lower_, lp.row_upper_ = _finite(lo / norm), _finite(hi / norm)
         lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
         lp.a_matrix_.start_, lp.a_matrix_.index_, lp.a_matrix_.value_ = A.indptr, A.indices, A.data
-        self.highs = highspy.Highs()
+        self.highs: Any = highspy.Highs()  # type: ignore[no-untyped-call]  # (highspy leaves it unannotated)
         self.highs.setOptionValue("output_flag", False)
         self.highs.passModel(lp)
 
@@ -336,6 +467,11 @@ class _LP:
         norm = self.norm[index]
         self.highs.changeRowsBounds(index.size, index, _finite(lo / norm), _finite(hi / norm))
 
+    def columns(self, index: NDArray[np.intp], hi: FloatArray) -> None:
+        """New upper bounds ``hi`` on the x columns ``index`` (lower bound 0)."""
+        idx = index.astype(np.int32)
+        self.highs.changeColsBounds(idx.size, idx, np.zeros(idx.size), _finite(hi / self.scale[index]))
+
     def solve(self, cost: FloatArray) -> FloatArray | None:
         """The minimiser z of ``cost`` · z (unscaled), or None when HiGHS finds no optimum."""
         c = cost * self.scale
@@ -345,7 +481,7 @@ class _LP:
         self.highs.run()
         if self.highs.getModelStatus() != highspy.HighsModelStatus.kOptimal:
             return None
-        return np.asarray(self.highs.getSolution().col_value) * self.scale
+        return np.asarray(self.highs.getSolution().col_value, dtype=float) * self.scale
 
 
 def _finite(v: FloatArray) -> FloatArray:

@@ -62,8 +62,9 @@ def check_times(law: SmoothLaw) -> FloatArray:
 
 @dataclass(frozen=True)
 class JerkUse:
-    """Per quantity (velocity, acceleration, jerk, effort), ``ratio`` (nv,) the largest |value| / limit; ``path``
-    the joint path at the checked samples (their arc lengths), reusable for the same law scaled in x."""
+    """Per quantity (velocity, acceleration, jerk, effort; ``tool speed`` (1,) where a tool speed bound was given),
+    ``ratio`` (nv,) the largest |value| / limit; ``path`` the joint path at the checked samples (their arc
+    lengths), reusable for the same law scaled in x."""
 
     ratio: dict[str, FloatArray]
     path: JerkRows | None = None
@@ -74,25 +75,25 @@ class JerkUse:
 
 
 def jerk_use(plan: PathPlan, arm: Arm, law: SmoothLaw, t: FloatArray, limits: JointLimits | None = None,
-             options: dict[str, Any] | None = None, peaks: bool = False,
-             path: JerkRows | None = None) -> JerkUse:  # fmt: skip
+             options: dict[str, Any] | None = None, peaks: bool = False, path: JerkRows | None = None,
+             tool_speed_max: float | None = None) -> JerkUse:  # fmt: skip
     """Joint velocity, acceleration, jerk (q⃛ = q′ s⃛ + 3 q″ ṡ s̈ + q‴ ṡ³, q‴ by differences of q″) and effort of
     ``law`` at times ``t`` (sorted) [s], against ``limits`` (default the arm's); with ``peaks``, also at the vertex
     of the parabola through every local maximum above 0.99 of its limit and its two neighbours. ``path``: the
     joint path of an earlier check (:attr:`JerkUse.path`), used where ``law`` reaches the same arc lengths at
-    ``t`` (1e-12 of the path's length, same pieces) — a law scaled in x at its own check times — else solved anew."""
-    use, stacked = _use(plan, arm, law, t, limits, options, path)
+    ``t`` (1e-12 of the path's length, same pieces) — a law scaled in x at its own check times — else solved anew.
+    ``tool_speed_max`` [m/s]: the tool speed |p′| ṡ is checked against it too."""
+    use, stacked = _use(plan, arm, law, t, limits, options, path, tool_speed_max)
     if not peaks or t.size < 3:
         return use
     mid = stacked[1:-1]
     local = (mid >= stacked[:-2]) & (mid >= stacked[2:]) & (mid > 0.99)
-    k, _ = np.nonzero(local.reshape(mid.shape[0], -1))
+    k, _ = np.nonzero(local)
     k = np.unique(k) + 1
     if k.size == 0:
         return use
     t0, t1, t2 = t[k - 1], t[k], t[k + 1]
-    flat = stacked.reshape(stacked.shape[0], -1)
-    v0, v1, v2 = flat[k - 1], flat[k], flat[k + 1]
+    v0, v1, v2 = stacked[k - 1], stacked[k], stacked[k + 1]
     with np.errstate(divide="ignore", invalid="ignore"):
         denom = (t0 - t1)[:, None] * (t0 - t2)[:, None] * (t1 - t2)[:, None]
         a = (t2[:, None] * (v1 - v0) + t1[:, None] * (v0 - v2) + t0[:, None] * (v2 - v1)) / denom
@@ -101,13 +102,14 @@ def jerk_use(plan: PathPlan, arm: Arm, law: SmoothLaw, t: FloatArray, limits: Jo
     extra = np.unique(vertex[np.isfinite(vertex) & (a < 0)])
     if extra.size == 0:
         return use
-    more, _ = _use(plan, arm, law, extra, limits, options, None)
+    more, _ = _use(plan, arm, law, extra, limits, options, None, tool_speed_max)
     return JerkUse(ratio={q: np.maximum(use.ratio[q], more.ratio[q]) for q in use.ratio}, path=use.path)
 
 
 def _use(plan: PathPlan, arm: Arm, law: SmoothLaw, t: FloatArray, limits: JointLimits | None,
-         options: dict[str, Any] | None, path: JerkRows | None) -> tuple[JerkUse, FloatArray]:  # fmt: skip
-    """:func:`jerk_use` at ``t`` and the (N, 4, nv) ratios per sample."""
+         options: dict[str, Any] | None, path: JerkRows | None,
+         tool_speed_max: float | None) -> tuple[JerkUse, FloatArray]:  # fmt: skip
+    """:func:`jerk_use` at ``t`` and the (N, K) ratios per sample (every quantity's columns side by side)."""
     table = arm.limits if limits is None else limits
     at = law.sample(t)
     step = FD_STEP * float(np.median(np.diff(law.s)))
@@ -125,11 +127,12 @@ def _use(plan: PathPlan, arm: Arm, law: SmoothLaw, t: FloatArray, limits: JointL
         "jerk": p.dq * sddd + 3.0 * p.ddq * sd * sdd + jr.dddq * sd**3,
         "effort": p.a * sdd + p.b * sd**2 + p.c,
     }
-    per = []
+    per = {}
     for name, value in values.items():
         bound = table.bounds(name)[1]
         with np.errstate(divide="ignore", invalid="ignore"):
-            per.append(np.where(np.isfinite(bound), np.abs(value) / bound, 0.0))
-    stacked = np.stack(per, axis=1)
-    ratio = {name: np.asarray(stacked[:, q].max(axis=0)) for q, name in enumerate(values)}
-    return JerkUse(ratio=ratio, path=jr), stacked
+            per[name] = np.where(np.isfinite(bound), np.abs(value) / bound, 0.0)
+    if tool_speed_max is not None:
+        per["tool speed"] = (np.linalg.norm(p.tangent, axis=1) * at.sd / tool_speed_max)[:, None]
+    ratio = {name: np.asarray(r.max(axis=0)) for name, r in per.items()}
+    return JerkUse(ratio=ratio, path=jr), np.concatenate(list(per.values()), axis=1)

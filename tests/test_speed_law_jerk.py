@@ -1,0 +1,178 @@
+"""The jerk-limited ``fastest`` law with a held corner speed and a tool speed bound (issue 24).
+
+What is checked, and against what:
+
+- ``corner_speed`` V with ``corner_hold`` D on the Panda (its own jerk table) with clothoid transitions: the tool
+  speed composed from the path and the law is V to 1e-9 m/s on both held stretches; every limit (velocity,
+  acceleration, jerk, effort) holds at 20 µs steps to 1e-9 relative; s̈ is continuous at every node, the motion
+  starts and ends at rest with zero acceleration; the cycle is not shorter than the jerk-free law's under the same
+  hold (a second algorithm, with fewer limits);
+- the same request through ``solve``: every cross-check and the limit check pass, the solved tool's speed on the
+  held stretches is V (1e-9), and joint jerk by differences of the solved q̈ stays within the table;
+- ``tool_speed_max``: the composed tool speed stays below it (1e-9 relative) and reaches it (1e-3);
+- infeasible corner speeds are one line naming ``corner_speed`` and the binding joint and limit, exit 2 (HTTP 422).
+
+Why V = 0.1 m/s, D = 0.01 m on the Panda with clothoids: the brief's values; they are feasible (the Panda runs the
+paper's corner through its loop with clothoids, and 0.1 m/s is well under the 0.81 m/s its joint 1 velocity allows
+at M); 50 m/s is refused by its velocity limits.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fastapi.testclient import TestClient
+
+from cli_run import run as cli  # the in-process CLI runner beside the tests
+from loopkin import api
+from loopkin.errors import InvalidInput
+from loopkin.paths.polyline import PolylinePlan, plan_polyline
+from loopkin.robots import Arm, load_arm
+from loopkin.speedlaw import SmoothLaw, SpeedLawInfeasible, cartesian, fastest, fastest_jerk, held_stretches, jerk_use
+
+#: The paper's corner B, M, E [m].
+CORNER = [[0.5, 0.5, 1.0], [0.54, 0.53, 1.0], [0.54, 0.5, 1.0]]
+V, D = 0.1, 0.01
+#: Grid of the laws solved here directly (the API's default is 300).
+GRID = 100
+#: Relative slack of a limit: the law holds every limit strictly below it.
+EXCESS = 1e-9
+
+
+@pytest.fixture(scope="module")
+def panda() -> Arm:
+    return load_arm("panda")
+
+
+@pytest.fixture(scope="module")
+def clothoid() -> PolylinePlan:
+    return plan_polyline(CORNER, "loop", v_max=0.25, delta=0.02, transition="clothoid")
+
+
+@pytest.fixture(scope="module")
+def held_law(clothoid: PolylinePlan, panda: Arm) -> SmoothLaw:
+    return fastest_jerk(clothoid, panda, gridpoints=GRID, corner_speed=V, corner_hold=D)
+
+
+def _inside(distance: np.ndarray, stretches: tuple[tuple[float, float], ...]) -> np.ndarray:
+    inside = np.zeros(distance.size, dtype=bool)
+    for lo, hi in stretches:
+        inside |= (distance > lo + 1e-9) & (distance < hi - 1e-9)
+    return inside
+
+
+def test_held_corner_speed_is_exact(clothoid: PolylinePlan, held_law: SmoothLaw) -> None:
+    """The tool speed |p′(s)| ṡ composed at 10 µs steps is V to 1e-9 m/s on both held stretches (each sampled)."""
+    held = held_stretches(clothoid, V, D)
+    assert held is not None and len(held.stretches) == 2
+    tool = cartesian(clothoid, held_law, held_law.times_uniform(1e-5))
+    for stretch in held.stretches:
+        inside = _inside(tool.distance, (stretch,))
+        assert inside.sum() > 100
+        np.testing.assert_allclose(np.linalg.norm(tool.velocity[inside], axis=1), V, rtol=0.0, atol=1e-9)
+
+
+def test_held_law_holds_the_jerk_table_and_is_smooth(clothoid: PolylinePlan, panda: Arm,
+                                                     held_law: SmoothLaw) -> None:  # fmt: skip
+    """Every limit at 20 µs steps ≤ limit·(1 + 1e-9), q‴ by differences of the chain's q″, and some limit within 1 %
+    of its bound (time-optimal: it binds); s̈ continuous at every node (1e-6 of its peak across ±1e-9 s, the held
+    stretches' ends included); ṡ = s̈ = 0 at both ends (1e-12); not faster than the jerk-free law under the same
+    hold (which has fewer limits)."""
+    use = jerk_use(clothoid, panda, held_law, held_law.times_uniform(2e-5))
+    assert use.worst <= 1.0 + EXCESS, {q: float(r.max()) for q, r in use.ratio.items()}
+    assert use.worst >= 0.99
+    nodes = held_law.times[1:-1]
+    peak = np.abs(held_law(held_law.times_uniform(1e-4), 2)).max()
+    np.testing.assert_allclose(held_law(nodes - 1e-9, 2), held_law(nodes + 1e-9, 2), rtol=0.0, atol=1e-6 * peak)
+    ends = np.array([0.0, held_law.duration])
+    for order in (1, 2):
+        np.testing.assert_allclose(held_law(ends, order), 0.0, atol=1e-12)
+    free = fastest(clothoid, panda, corner_speed=V, corner_hold=D)
+    assert held_law.duration >= free.duration  # measured 0.93 s against 0.76 s
+
+
+def test_held_corner_speed_through_solve(panda: Arm) -> None:
+    """``solve`` of the Panda with clothoids and the held corner: every cross-check and the limit check pass at the
+    law's 0.1 ms; the solved tool speed (checked by fk_velocity against the plan to 1e-10 m/s) is V to 1e-9 on the
+    held stretches; joint jerk by differences of the solved q̈ ≤ limit·(1 + 1e-9) + 1e-6 rad/s³ (a difference
+    quotient is a mean of q⃛; 1e-6: q̈'s rounding over dt = 1e-4 s)."""
+    path = api.PlanRequest(waypoints=CORNER, transition="clothoid")
+    speed = api.SpeedRequest(speed_law="fastest", corner_speed=V, corner_hold=D)
+    result = api.solve(api.SolveRequest(path=path, arm="panda", speed=speed))
+    (solution,) = result.solutions
+    assert solution.passed, [c.name for c in solution.checks if not c.passed]
+    held = held_stretches(path.trajectory(), V, D)
+    assert held is not None
+    inside = _inside(solution.samples.distance, held.stretches)
+    assert inside.sum() > 100
+    np.testing.assert_allclose(np.linalg.norm(solution.samples.velocity[inside], axis=1), V, rtol=0.0, atol=1e-9)
+    m = solution.motion
+    jerk = np.diff(m.qdd, axis=0) / np.diff(m.t)[:, None]
+    assert np.all(np.abs(jerk) <= panda.limits.jerk * (1 + EXCESS) + 1e-6)
+    assert result.records()[0]["speed_law"]["corner_speed"] == V
+
+
+def test_tool_speed_bound_with_jerk_limits(clothoid: PolylinePlan, panda: Arm) -> None:
+    """``tool_speed_max`` 0.2 m/s: the composed tool speed at 10 µs ≤ 0.2·(1 + 1e-9) and ≥ 0.2·(1 − 1e-3) somewhere
+    (it binds: the Panda's corner alone reaches 0.29 m/s); the law's own check counts it too."""
+    law = fastest_jerk(clothoid, panda, gridpoints=GRID, tool_speed_max=0.2)
+    speed = np.linalg.norm(cartesian(clothoid, law, law.times_uniform(1e-5)).velocity, axis=1)
+    assert speed.max() <= 0.2 * (1 + EXCESS)
+    assert speed.max() >= 0.2 * (1 - 1e-3)
+    use = jerk_use(clothoid, panda, law, law.times_uniform(2e-5), tool_speed_max=0.2)
+    assert use.worst <= 1.0 + EXCESS and "tool speed" in use.ratio
+
+
+UR5_JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint",
+              "wrist_3_joint")  # fmt: skip
+
+
+def test_infeasible_corner_speed_names_the_binding_joint(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    """The UR5 with 5 rad/s³ on every joint cannot reach 0.25 m/s in the 0.03 m before the held stretch nor stop
+    from it in the 0.01 m after (a jerk-limited stop from 0.25 m/s at ~1 m/s³ of tool jerk takes ~0.1 m); the
+    Panda's velocity limits allow at most 0.81 m/s at M, so 50 m/s is refused: each one line naming --corner-speed
+    and the binding joint and limit, exit 2, nothing on stdout or in the CSV asked for."""
+    limits = tmp_path / "jerk.toml"
+    limits.write_text("".join(f"[joints.{j}]\njerk = 5.0\n" for j in UR5_JOINTS))
+    out_csv = tmp_path / "motion.csv"
+    cases = (
+        (["--arm", "ur5", "--limits", str(limits), "--corner-hold", "0.02", "--corner-speed", "0.25"],
+         "jerk limit 5 [rad/s³ or m/s³] binds"),
+        (["--arm", "panda", "--transition", "clothoid", "--corner-hold", "0.01", "--corner-speed", "50"],
+         "50 m/s is above what panda_joint1 velocity limit 2.175"),
+    )  # fmt: skip
+    for options, expected in cases:
+        code, out, err = cli(capsys, "solve", "--speed-law", "fastest", "--csv", str(out_csv), *options)
+        assert code == 2 and out == "", (code, out, err)
+        assert err.count("\n") == 1 and "--corner-speed: " in err and expected in err, err
+        assert not out_csv.exists()
+
+
+def test_infeasible_corner_speed_is_422() -> None:
+    from loopkin.service.app import create_app
+
+    body = {"arm": "ur5", "limits": {"joints": [{"joint": j, "jerk": 5.0} for j in UR5_JOINTS]},
+            "speed_law": "fastest", "corner_speed": 0.25, "corner_hold": 0.02}  # fmt: skip
+    with TestClient(create_app(), base_url="http://127.0.0.1") as client:
+        answer = client.post("/solve", json=body)
+    assert answer.status_code == 422, answer.text
+    error = answer.json()["error"]
+    assert error["parameter"] == "corner_speed" and "jerk limit 5 [rad/s³ or m/s³] binds" in error["message"], error
+
+
+def test_corner_jerk_on_the_held_stretch_is_refused(panda: Arm, clothoid: PolylinePlan) -> None:
+    """A jerk table so low that V³ |q‴| on the held stretch (where x′ = x″ = 0) exceeds it: refused before any LP,
+    naming corner_speed, the joint and the largest V it allows; just below that V the check passes (the law may
+    still find no way to reach it: SpeedLawInfeasible, not this refusal)."""
+    weak = dataclasses.replace(panda.limits, jerk=np.full(panda.limits.jerk.size, 1e-3))
+    with pytest.raises(InvalidInput) as caught:
+        fastest_jerk(clothoid, panda, gridpoints=GRID, limits=weak, corner_speed=V, corner_hold=D)
+    message = caught.value.message
+    assert caught.value.parameter == "corner_speed" and "jerk limit 0.001" in message and "\n" not in message
+    allowed = float(message.rsplit("corner_speed <= ", 1)[1].split()[0])
+    assert 0.0 < allowed < V
+    with pytest.raises(SpeedLawInfeasible):
+        fastest_jerk(clothoid, panda, gridpoints=GRID, limits=weak, corner_speed=0.999 * allowed, corner_hold=D)
