@@ -17,7 +17,9 @@ dynamics), solved on 3000 gridpoints (``ParametrizeConstAccel``). Reported side 
   m/s on the held stretches;
 - with jerk limits (the Panda's own table, with and without clothoid transitions; the UR5 with 2000 rad/s³ on every
   joint, which makes the paper's law infeasible): the jerk-limited law's cycle time against the jerk-free optimum
-  and the paper's law (``fit``), its worst limit use at 20 µs, its compute time.
+  and the paper's law (``fit``), its worst limit use at 20 µs, its compute time (wall clock and process time, best
+  of two runs); and with a held corner speed (the Panda with clothoids at 0.1 m/s held 0.01 m, the UR5 at 0.25 m/s
+  held 0.02 m): the cycle time against the jerk-free law under the same hold, the held speed's largest error.
 
 Run: ``PYTHONPATH=src python benchmarks/bench_speed_law.py [--quick] [--json FILE]``.
 """
@@ -39,7 +41,7 @@ from common import PAPER_CORNER, machine, paper_plan
 from loopkin.feasibility import fit
 from loopkin.paths.polyline import plan_polyline
 from loopkin.robots import ARM_NAMES, Arm, load_arm
-from loopkin.speedlaw import NodeLaw, cartesian, fastest, fastest_jerk, held_stretches, jerk_use, utilisation
+from loopkin.speedlaw import NodeLaw, SmoothLaw, cartesian, fastest, fastest_jerk, held_stretches, jerk_use, utilisation
 from loopkin.speedlaw.joint_path import PathPlan, joint_path
 
 GRIDPOINTS = 3000
@@ -107,7 +109,7 @@ def best_time(fn: Callable[[], Any], repeats: int) -> tuple[float, Any]:
     return min(times), out
 
 
-def held_deviation(plan: PathPlan, law: NodeLaw, speed: float, hold: float) -> float:
+def held_deviation(plan: PathPlan, law: NodeLaw | SmoothLaw, speed: float, hold: float) -> float:
     """The largest |tool speed − ``speed``| [m/s] at 10 µs steps over the held stretches."""
     held = held_stretches(plan, speed, hold)
     assert held is not None
@@ -158,26 +160,34 @@ def run(quick: bool) -> list[dict[str, Any]]:
     return out
 
 
-def run_jerk(gridpoints: int) -> list[dict[str, Any]]:
+def run_jerk(gridpoints: int, quick: bool) -> list[dict[str, Any]]:
     """The jerk-limited rows (module docstring)."""
     corner = paper_plan()
     clothoid = plan_polyline([list(p) for p in PAPER_CORNER], "loop", v_max=0.25, delta=0.02, transition="clothoid")
     panda, ur5 = load_arm("panda"), load_arm("ur5")
     ur5_limits = dataclasses.replace(ur5.limits, jerk=np.full(6, 2000.0))
     out = []
-    for label, plan, arm, limits in (("panda, paper corner", corner, panda, None),
-                                     ("panda, clothoid transitions", clothoid, panda, None),
-                                     ("ur5, jerk 2000 rad/s³", corner, ur5, ur5_limits)):  # fmt: skip
-        start = time.perf_counter()
-        law = fastest_jerk(plan, arm, gridpoints=gridpoints, limits=limits)
-        compute = time.perf_counter() - start
+    cases = (("panda, paper corner", corner, panda, None, None),
+             ("panda, clothoid transitions", clothoid, panda, None, None),
+             ("ur5, jerk 2000 rad/s³", corner, ur5, ur5_limits, None),
+             ("panda, clothoids, corner 0.1 m/s held 0.01 m", clothoid, panda, None, (0.1, 0.01)),
+             ("ur5, jerk 2000 rad/s³, corner 0.25 m/s held 0.02 m", corner, ur5, ur5_limits, (0.25, 0.02)))  # fmt: skip
+    for label, plan, arm, limits, hold in cases:
+        speed = {} if hold is None else {"corner_speed": hold[0], "corner_hold": hold[1]}
+        wall, cpu = [], []
+        for _ in range(1 if quick else 2):  # best of the repeats, wall clock and process time
+            start, start_cpu = time.perf_counter(), time.process_time()
+            law = fastest_jerk(plan, arm, gridpoints=gridpoints, limits=limits, **speed)
+            wall.append(time.perf_counter() - start)
+            cpu.append(time.process_time() - start_cpu)
         use = jerk_use(plan, arm, law, law.times_uniform(2e-5), limits)
-        free = fastest(plan, arm, gridpoints=GRIDPOINTS, limits=limits)
-        paper = fit(plan, arm, limits=limits)
+        free = fastest(plan, arm, gridpoints=GRIDPOINTS, limits=limits, **speed)
+        paper = fit(plan, arm, limits=limits) if hold is None else None
         row = {"case": label, "jerk_law_s": law.duration, "jerk_free_s": free.duration,
-               "paper_fit_s": paper.cycle_time, "worst_use_20us": use.worst, "compute_s": compute,
-               "iterations": law.iterations, "slow_down": law.scale,
-               "stops": int((law.ramp != 0).sum() // 2 - 1)}  # fmt: skip
+               "paper_fit_s": None if paper is None else paper.cycle_time, "worst_use_20us": use.worst,
+               "compute_s": min(wall), "compute_cpu_s": min(cpu), "iterations": law.iterations,
+               "slow_down": law.scale, "stops": int((law.ramp != 0).sum() // 2 - 1),
+               "held_speed_error": None if hold is None else held_deviation(plan, law, *hold)}  # fmt: skip
         out.append(row)
         print(json.dumps(row), file=sys.stderr, flush=True)
     return out
@@ -186,12 +196,15 @@ def run_jerk(gridpoints: int) -> list[dict[str, Any]]:
 def jerk_table(rows: list[dict[str, Any]]) -> str:
     lines = [
         "| case | jerk-limited fastest [s] | jerk-free fastest [s] | paper law (fit) [s] | worst use at 20 µs | "
-        "compute [s] | stops inside the path |",
-        "| --- | ---: | ---: | ---: | ---: | ---: | ---: |",
+        "compute [s] wall | CPU | stops inside the path | held speed error [m/s] |",
+        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
     ]
     for r in rows:
-        lines.append(f"| {r['case']} | {r['jerk_law_s']:.4f} | {r['jerk_free_s']:.4f} | {r['paper_fit_s']:.4f} | "
-                     f"{r['worst_use_20us']:.9f} | {r['compute_s']:.2f} | {r['stops']} |")  # fmt: skip
+        paper = "—" if r["paper_fit_s"] is None else f"{r['paper_fit_s']:.4f}"
+        held = "—" if r["held_speed_error"] is None else f"{r['held_speed_error']:.1e}"
+        lines.append(f"| {r['case']} | {r['jerk_law_s']:.4f} | {r['jerk_free_s']:.4f} | {paper} | "
+                     f"{r['worst_use_20us']:.9f} | {r['compute_s']:.2f} | {r['compute_cpu_s']:.2f} | {r['stops']} | "
+                     f"{held} |")  # fmt: skip
     return "\n".join(lines)
 
 
@@ -218,10 +231,12 @@ def main() -> None:
     parser.add_argument("--json", help="write the rows and the machine to this file")
     parser.add_argument("--jerk-gridpoints", type=int, default=300, help="grid of the jerk-limited law")
     parser.add_argument("--skip-jerk", action="store_true", help="only the second-order rows")
+    parser.add_argument("--jerk-only", action="store_true", help="only the jerk-limited rows")
     args = parser.parse_args()
-    rows = run(args.quick)
-    jerk_rows = [] if args.skip_jerk else run_jerk(args.jerk_gridpoints)
-    print(table(rows))
+    rows = [] if args.jerk_only else run(args.quick)
+    jerk_rows = [] if args.skip_jerk else run_jerk(args.jerk_gridpoints, args.quick)
+    if rows:
+        print(table(rows))
     if jerk_rows:
         print()
         print(jerk_table(jerk_rows))
