@@ -32,6 +32,7 @@ from loopkin.errors import InvalidInput
 from loopkin.paths.polyline import PolylinePlan, plan_polyline
 from loopkin.robots import Arm, load_arm
 from loopkin.speedlaw import SmoothLaw, SpeedLawInfeasible, cartesian, fastest, fastest_jerk, held_stretches, jerk_use
+from loopkin.speedlaw.jerk_check import check_times
 
 #: The paper's corner B, M, E [m].
 CORNER = [[0.5, 0.5, 1.0], [0.54, 0.53, 1.0], [0.54, 0.5, 1.0]]
@@ -176,3 +177,17 @@ def test_corner_jerk_on_the_held_stretch_is_refused(panda: Arm, clothoid: Polyli
     assert 0.0 < allowed < V
     with pytest.raises(SpeedLawInfeasible):
         fastest_jerk(clothoid, panda, gridpoints=GRID, limits=weak, corner_speed=0.999 * allowed, corner_hold=D)
+
+
+def test_final_check_differences_agree_with_the_stencil(clothoid: PolylinePlan, panda: Arm,
+                                                         held_law: SmoothLaw) -> None:  # fmt: skip
+    """The law's own final check takes q‴ by differences of q″ between its dense check samples (one IK solve per
+    sample); the ±step stencil (three per sample, as the tests' checks) gives the same largest use of every limit
+    per joint within 1e-7 (a tenth of the check's safety margin 1e-6), on the same samples."""
+    t = check_times(held_law)
+    stencil = jerk_use(clothoid, panda, held_law, t)
+    differences = jerk_use(clothoid, panda, held_law, t, stencil=False)
+    assert differences.path is not None and stencil.path is not None
+    assert not np.array_equal(differences.path.dddq, stencil.path.dddq)  # two computations
+    for q in stencil.ratio:
+        np.testing.assert_allclose(differences.ratio[q], stencil.ratio[q], rtol=0.0, atol=1e-7, err_msg=q)

@@ -16,9 +16,11 @@ stays continuous only at ṡ = 0, so the law comes to rest there (and the arm st
 the curvature is continuous and the law runs through.
 
 Between the check points (both ends and the middle of every interval) the limits are checked after the solve at
-:data:`VERIFY` points per interval on the true functions; if any is exceeded by r > 1 (jerk linearisation between
-the points), x is scaled by r^(−2/3) (a uniform slow-down: jerk scales by 1/r, velocity and acceleration down, and
-effort: its dynamic part scales by k; the check is repeated until it holds).
+:data:`VERIFY` points per interval on the true functions (q‴ there by differences of q″ between those points, one
+IK solve per point: it agrees with the ±step stencil of the tests' checks to ~1e-8 of a limit); if any is exceeded
+by r > 1 (jerk linearisation between the points), x is scaled by r^(−2/3) (a uniform slow-down: jerk scales by
+1/r, velocity and acceleration down, and effort: its dynamic part scales by k; the check is repeated until it
+holds).
 
 Corner speed V (``corner_speed``, ``corner_hold`` D, as :func:`~loopkin.speedlaw.fastest`): x = V² at both passages
 of every loop corner, and x = V², x′ = 0 at every node of the held stretches (their ends are grid nodes), so x ≡ V²
@@ -322,7 +324,7 @@ def fastest_jerk(
     for _ in range(4):
         # A slowed law reaches the same arc lengths at its own check times: the joint path is reused.
         use = jerk_use(plan, arm, law, check_times(law), table, options, peaks=True,
-                       path=None if use is None else use.path, tool_speed_max=tool)  # fmt: skip
+                       path=None if use is None else use.path, tool_speed_max=tool, stencil=False)  # fmt: skip
         if use.worst <= 1.0 - SAFETY:
             break
         over = {q: float(use.ratio[q].max(initial=0.0)) for q in POWERS if q in use.ratio}

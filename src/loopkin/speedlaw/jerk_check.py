@@ -53,6 +53,21 @@ def jerk_path(plan: PathPlan, arm: Arm, piece: NDArray[np.intp], sigma: FloatArr
     return JerkRows(path=JointPathSamples(s=sigma, piece=piece, **fields), dddq=dddq)
 
 
+def neighbour_path(plan: PathPlan, arm: Arm, piece: NDArray[np.intp], sigma: FloatArray,
+                   options: dict[str, Any]) -> JerkRows | None:  # fmt: skip
+    """The joint path at ``sigma`` (N,), sorted and dense (as the final check's samples, :data:`VERIFY` per
+    interval), with q‴ by second-order differences of q″ between the samples themselves (non-uniform spacing;
+    one-sided at each piece's first and last sample): one IK solve per sample instead of three. None where a
+    piece has fewer than 3 samples or two at the same arc length (then :func:`jerk_path` is used)."""
+    cuts = np.flatnonzero(np.diff(piece) != 0) + 1
+    groups = np.split(np.arange(sigma.size), cuts)
+    if any(g.size < 3 or np.any(np.diff(sigma[g]) <= 0.0) for g in groups):
+        return None
+    jp = joint_path(plan, arm, piece, sigma, **options)
+    dddq = np.concatenate([np.gradient(jp.ddq[g], sigma[g], axis=0, edge_order=2) for g in groups])
+    return JerkRows(path=jp, dddq=dddq)
+
+
 def check_times(law: SmoothLaw) -> FloatArray:
     """VERIFY points per interval, uniform in time."""
     nodes = law.times
@@ -76,14 +91,16 @@ class JerkUse:
 
 def jerk_use(plan: PathPlan, arm: Arm, law: SmoothLaw, t: FloatArray, limits: JointLimits | None = None,
              options: dict[str, Any] | None = None, peaks: bool = False, path: JerkRows | None = None,
-             tool_speed_max: float | None = None) -> JerkUse:  # fmt: skip
+             tool_speed_max: float | None = None, stencil: bool = True) -> JerkUse:  # fmt: skip
     """Joint velocity, acceleration, jerk (q⃛ = q′ s⃛ + 3 q″ ṡ s̈ + q‴ ṡ³, q‴ by differences of q″) and effort of
     ``law`` at times ``t`` (sorted) [s], against ``limits`` (default the arm's); with ``peaks``, also at the vertex
     of the parabola through every local maximum above 0.99 of its limit and its two neighbours. ``path``: the
     joint path of an earlier check (:attr:`JerkUse.path`), used where ``law`` reaches the same arc lengths at
     ``t`` (1e-12 of the path's length, same pieces) — a law scaled in x at its own check times — else solved anew.
-    ``tool_speed_max`` [m/s]: the tool speed |p′| ṡ is checked against it too."""
-    use, stacked = _use(plan, arm, law, t, limits, options, path, tool_speed_max)
+    ``tool_speed_max`` [m/s]: the tool speed |p′| ṡ is checked against it too. ``stencil`` False: q‴ at ``t`` by
+    differences between the samples themselves (:func:`neighbour_path`, for dense samples: the final check of
+    :func:`~loopkin.speedlaw.fastest_jerk`), else by the ±step stencil of :func:`jerk_path` (the peaks always)."""
+    use, stacked = _use(plan, arm, law, t, limits, options, path, tool_speed_max, stencil)
     if not peaks or t.size < 3:
         return use
     mid = stacked[1:-1]
@@ -102,13 +119,13 @@ def jerk_use(plan: PathPlan, arm: Arm, law: SmoothLaw, t: FloatArray, limits: Jo
     extra = np.unique(vertex[np.isfinite(vertex) & (a < 0)])
     if extra.size == 0:
         return use
-    more, _ = _use(plan, arm, law, extra, limits, options, None, tool_speed_max)
+    more, _ = _use(plan, arm, law, extra, limits, options, None, tool_speed_max, True)
     return JerkUse(ratio={q: np.maximum(use.ratio[q], more.ratio[q]) for q in use.ratio}, path=use.path)
 
 
 def _use(plan: PathPlan, arm: Arm, law: SmoothLaw, t: FloatArray, limits: JointLimits | None,
          options: dict[str, Any] | None, path: JerkRows | None,
-         tool_speed_max: float | None) -> tuple[JerkUse, FloatArray]:  # fmt: skip
+         tool_speed_max: float | None, stencil: bool) -> tuple[JerkUse, FloatArray]:  # fmt: skip
     """:func:`jerk_use` at ``t`` and the (N, K) ratios per sample (every quantity's columns side by side)."""
     table = arm.limits if limits is None else limits
     at = law.sample(t)
@@ -118,7 +135,8 @@ def _use(plan: PathPlan, arm: Arm, law: SmoothLaw, t: FloatArray, limits: JointL
     if path is not None and same:
         jr = path
     else:
-        jr = jerk_path(plan, arm, at.piece, at.s, np.full(at.s.size, step), options or {})
+        found = None if stencil else neighbour_path(plan, arm, at.piece, at.s, options or {})
+        jr = found or jerk_path(plan, arm, at.piece, at.s, np.full(at.s.size, step), options or {})
     p = jr.path
     sd, sdd, sddd = at.sd[:, None], at.sdd[:, None], at.sddd[:, None]
     values = {
