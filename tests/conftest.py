@@ -16,7 +16,8 @@ from hypothesis import settings
 from loopkin.crosschecks import tool_positions as fk_positions
 from loopkin.inputs import FloatArray
 from loopkin.robots import ARM_NAMES, Arm, load_arm
-from loopkin.trajectory import CartesianSamples, plan_loop
+from loopkin.trajectory import CartesianSamples, Plan, plan_loop
+from paper_corner import CORNER, DELTA, VMAX
 
 settings.register_profile("local", deadline=None)
 settings.register_profile("ci", deadline=None, derandomize=True, print_blob=True)
@@ -36,9 +37,15 @@ def arm(request: pytest.FixtureRequest, arms: dict[str, Arm]) -> Arm:
 
 
 @pytest.fixture(scope="session")
-def paper_samples() -> CartesianSamples:
+def paper_plan() -> Plan:
+    """Table 1's plan (B, M, E, Δ = 0.02 m, v_max = 0.25 m/s; tests/paper_corner.py). Shared: do not modify it."""
+    return plan_loop(*CORNER, v_max=VMAX, delta=DELTA)
+
+
+@pytest.fixture(scope="session")
+def paper_samples(paper_plan: Plan) -> CartesianSamples:
     """Table 1's path (B, M, E, Δ = 0.02 m, v_max = 0.25 m/s) sampled every 1 ms in the world frame: 815 samples."""
-    return plan_loop([0.5, 0.5, 1.0], [0.54, 0.53, 1.0], [0.54, 0.5, 1.0], v_max=0.25, delta=0.02).sample_uniform(0.001)
+    return paper_plan.sample_uniform(0.001)
 
 
 @pytest.fixture(scope="session")
