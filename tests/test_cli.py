@@ -2,18 +2,15 @@
 
 import csv
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
-from cli_run import run  # the helper beside the tests
-from loopkin import plan_loop
+from cli_run import run, spawn  # the helpers beside the tests
 from loopkin.output.records import PLAN_CSV_HEADER
 
 
-def test_plan_json_has_the_contract_keys_and_values(capsys):
+def test_plan_json_has_the_contract_keys_and_values(capsys, paper_plan):
     code, out, err = run(capsys, "plan", "--json")
     assert code == 0 and err == ""
     doc = json.loads(out)
@@ -21,8 +18,7 @@ def test_plan_json_has_the_contract_keys_and_values(capsys):
     assert set(doc["geometry"]) == {"B", "M", "E", "O1", "T1", "T2", "R", "delta", "beta", "beta_b"}
     assert set(doc["timing"]) == {"t_BM", "t_MT1", "t_A", "t_T2M", "t_ME", "p_BM", "p_ME", "tau", "t_e", "t_M1", "t_M2"}
     assert set(doc["lengths"]) == {"BM", "MT1", "arc", "T2M", "ME", "total"}
-    plan = plan_loop((0.5, 0.5, 1), (0.54, 0.53, 1), (0.54, 0.5, 1), v_max=0.25, delta=0.02)
-    assert doc["timing"]["t_e"] == plan.timing.t_e and doc["geometry"]["O1"] == plan.geometry.O1.tolist()
+    assert doc["timing"]["t_e"] == paper_plan.timing.t_e and doc["geometry"]["O1"] == paper_plan.geometry.O1.tolist()
 
 
 def test_plan_options_reach_the_planner(capsys):
@@ -34,15 +30,14 @@ def test_plan_options_reach_the_planner(capsys):
     assert doc["timing"]["t_MT1"] == pytest.approx(0.1 / 2, rel=1e-12)  # tangent length R at a right angle
 
 
-def test_plan_csv_rows(tmp_path, capsys):
+def test_plan_csv_rows(tmp_path, capsys, paper_plan):
     path = tmp_path / "plan.csv"
     code, out, _ = run(capsys, "plan", "--csv", str(path), "--dt", "0.01")
     assert code == 0 and str(path) in out
     with path.open() as handle:
         rows = list(csv.reader(handle))
     assert rows[0] == PLAN_CSV_HEADER
-    plan = plan_loop((0.5, 0.5, 1), (0.54, 0.53, 1), (0.54, 0.5, 1), v_max=0.25, delta=0.02)
-    expected = plan.sample_uniform(0.01)
+    expected = paper_plan.sample_uniform(0.01)
     assert len(rows) - 1 == len(expected)
     assert [r[1] for r in rows[1:]] == expected.segment_names
     values = np.array([[float(x) for i, x in enumerate(r) if i != 1] for r in rows[1:]])
@@ -89,12 +84,10 @@ def test_bad_input_is_one_line_and_status_2(argv, words, capsys):
 
 def test_console_script_gives_no_traceback(tmp_path):
     """The installed entry point, as a user runs it."""
-    proc = subprocess.run([sys.executable, "-m", "loopkin.cli", "plan", "--E", "0.58,0.56,1"], capture_output=True,
-                          text=True, cwd=tmp_path, timeout=60)  # fmt: skip
+    proc = spawn("plan", "--E", "0.58,0.56,1", cwd=tmp_path, timeout=60)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr and proc.stderr.count("\n") == 1
     assert "collinear" in proc.stderr
-    proc = subprocess.run([sys.executable, "-m", "loopkin.cli", "plan"], capture_output=True, text=True,
-                          cwd=tmp_path, timeout=60)  # fmt: skip
+    proc = spawn("plan", cwd=tmp_path, timeout=60)
     assert proc.returncode == 0 and "t_e 0.813681 s" in proc.stdout
 
 
@@ -117,7 +110,7 @@ def test_solve_json_for_all_arms_is_a_list(capsys):
     assert code == 0 and [d["arm"] for d in docs] == ["anthropomorphic", "scara", "cartesian"]
 
 
-def test_solve_csv(tmp_path, capsys):
+def test_solve_csv(tmp_path, capsys, paper_plan):
     path = tmp_path / "rrr.csv"
     code, _, _ = run(capsys, "solve", "--arm", "anthropomorphic", "--csv", str(path), "--dt", "0.01")
     assert code == 0
@@ -126,8 +119,7 @@ def test_solve_csv(tmp_path, capsys):
     joints = ["theta1", "theta2", "theta3"]
     assert rows[0] == ["t", "x", "y", "z"] + [f"{k}_{j}" for k in ("q", "qd", "qdd", "tau") for j in joints]
     values = np.array(rows[1:], dtype=float)
-    plan = plan_loop((0.5, 0.5, 1), (0.54, 0.53, 1), (0.54, 0.5, 1), v_max=0.25, delta=0.02)
-    np.testing.assert_allclose(values[:, 1:4], plan.sample(values[:, 0]).position, atol=1e-12)  # FK, world [m]
+    np.testing.assert_allclose(values[:, 1:4], paper_plan.sample(values[:, 0]).position, atol=1e-12)  # FK, world [m]
 
 
 @pytest.mark.parametrize(
