@@ -14,7 +14,6 @@ import re
 import signal
 import stat
 import subprocess
-import sys
 import time
 import warnings
 from collections.abc import Iterator
@@ -23,7 +22,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from loopkin.cli import build_parser, main
+from cli_run import run, spawn, start
+from loopkin.cli import build_parser
 from loopkin.errors import JointLimitExceeded
 from loopkin.output import files
 from loopkin.robots import ARM_NAMES, arm_spec
@@ -35,8 +35,7 @@ BIG_DT = "2e-6"
 
 def cli(*argv: str, timeout: float = 120, **kwargs: object) -> subprocess.CompletedProcess[str]:
     """``python -m loopkin.cli ARGV`` in a fresh process, warnings turned into errors (-W error)."""
-    return subprocess.run([sys.executable, "-W", "error", "-m", "loopkin.cli", *argv], capture_output=True,
-                          text=True, timeout=timeout, **kwargs)  # type: ignore[call-overload]  # fmt: skip
+    return spawn(*argv, warnings_as_errors=True, timeout=timeout, **kwargs)
 
 
 def one_line(stderr: str) -> bool:
@@ -99,11 +98,7 @@ def test_bad_input_battery_is_one_line_each_with_warnings_as_errors(tmp_path: Pa
         warnings.simplefilter("error")
         with np.errstate(all="warn"):
             for argv, status in BATTERY:
-                try:
-                    code = main(argv)
-                except SystemExit as stop:  # argparse's own errors
-                    code = stop.code
-                _, err = capsys.readouterr()
+                code, _, err = run(capsys, *argv)  # argparse's own errors included
                 assert code == status, (argv, code, err)
                 assert (code == 0 and err == "") or one_line(err), (argv, err)
 
@@ -166,8 +161,7 @@ def test_read_only_folder_is_one_line(tmp_path: Path) -> None:
 
 def test_file_size_limit_is_one_line(tmp_path: Path) -> None:
     target = tmp_path / "plan.csv"
-    proc = subprocess.run(["prlimit", "--fsize=65536", sys.executable, "-m", "loopkin.cli", "plan", "--csv",
-                           str(target), "--dt", "1e-4"], capture_output=True, text=True, timeout=120)  # fmt: skip
+    proc = spawn("plan", "--csv", str(target), "--dt", "1e-4", prefix=["prlimit", "--fsize=65536"])
     assert proc.returncode == 2 and one_line(proc.stderr), proc.stderr
     assert "File too large" in proc.stderr and entries(tmp_path) == []
 
@@ -175,8 +169,7 @@ def test_file_size_limit_is_one_line(tmp_path: Path) -> None:
 @pytest.mark.parametrize("argv", [["plan", "--json"], ["plan"]])
 def test_full_standard_output_is_one_line(argv: list[str]) -> None:
     with open("/dev/full", "w") as full:
-        proc = subprocess.run([sys.executable, "-m", "loopkin.cli", *argv], stdout=full, stderr=subprocess.PIPE,
-                              text=True, timeout=120)  # fmt: skip
+        proc = spawn(*argv, stdout=full)
     assert proc.returncode == 2 and one_line(proc.stderr), proc.stderr
     assert "standard output" in proc.stderr and "No space left on device" in proc.stderr
 
@@ -234,8 +227,8 @@ def test_demo_takes_the_plan_options(tmp_path: Path) -> None:
 
 def start_big_write(folder: Path) -> tuple[subprocess.Popen[str], Path]:
     """Start ``plan --csv`` of ~400 000 rows and return once its temporary file holds some rows."""
-    proc = subprocess.Popen([sys.executable, "-m", "loopkin.cli", "plan", "--csv", str(folder / "big.csv"), "--dt",
-                             BIG_DT], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    proc = start("plan", "--csv", str(folder / "big.csv"), "--dt", BIG_DT, stdout=subprocess.PIPE,
+                 stderr=subprocess.PIPE)  # fmt: skip
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:
         temps = [p for p in folder.iterdir() if p.name.endswith(files.TMP_SUFFIX)]
@@ -387,7 +380,6 @@ def test_help_never_shows_a_python_value_as_a_default() -> None:
 
 def test_python_dash_m_loopkin_is_the_loopkin_command(tmp_path: Path) -> None:
     """``python -m loopkin`` runs the same CLI as ``loopkin`` (and ``python -m loopkin.cli``): same output."""
-    short = subprocess.run([sys.executable, "-W", "error", "-m", "loopkin", "plan", "--json"], capture_output=True,
-                           text=True, timeout=120, cwd=tmp_path)  # fmt: skip
+    short = spawn("plan", "--json", module="loopkin", warnings_as_errors=True, cwd=tmp_path)
     assert short.returncode == 0, short.stderr
     assert short.stdout == cli("plan", "--json", cwd=tmp_path).stdout
