@@ -5,7 +5,9 @@ In-process (the usual way; the pytest ``capsys`` fixture collects what it prints
 
 - :func:`run` ``(status, stdout, stderr)``; argparse's own errors exit through ``SystemExit``, whose code is the
   status;
-- :func:`run_ok` asserts status 0 (the message is stderr) and returns stdout; :func:`run_json` parses it as JSON.
+- :func:`run_ok` asserts status 0 (the message is stderr) and returns stdout; :func:`run_json` parses it as JSON;
+- :func:`run_redirected` is :func:`run` without ``capsys``, for fixtures wider than one test (``capsys`` is
+  per test): it collects stdout and stderr itself.
 
 In a fresh interpreter, only where the process itself is what is tested (signals, resource limits, exit status and
 stderr of a new interpreter, ``-W error`` at import time, ``python -m loopkin``):
@@ -18,6 +20,8 @@ stderr of a new interpreter, ``-W error`` at import time, ``python -m loopkin``)
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import os
 import subprocess
@@ -55,6 +59,17 @@ def run_ok(capsys: pytest.CaptureFixture[str], *argv: str) -> str:
 def run_json(capsys: pytest.CaptureFixture[str], *argv: str) -> Any:
     """Run the CLI in-process, assert it exits 0 and return its stdout parsed as JSON (give ``--json``)."""
     return json.loads(run_ok(capsys, *argv))
+
+
+def run_redirected(*argv: str) -> tuple[Any, str, str]:
+    """:func:`run` without ``capsys``: ``sys.stdout`` and ``sys.stderr`` redirected to strings while it runs."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = main(list(argv))
+        except SystemExit as stop:
+            code = stop.code
+    return code, out.getvalue(), err.getvalue()
 
 
 def environment(base: Mapping[str, str] | None = None, **extra: str) -> dict[str, str]:
