@@ -10,7 +10,6 @@ import resource
 import shutil
 import signal
 import subprocess
-import sys
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -19,14 +18,9 @@ import pytest
 
 import urdf_maker
 from cli_run import run as cli
+from cli_run import run_redirected, spawn, start
 from loopkin.errors import InvalidInput
 from loopkin.output.files import TMP_SUFFIX, OutputSet
-
-SRC = str(Path(__file__).resolve().parents[1] / "src")
-
-
-def _env() -> dict[str, str]:
-    return {**os.environ, "PYTHONPATH": SRC + os.pathsep + os.environ.get("PYTHONPATH", "")}
 
 
 def _run(*argv: str, fsize: int | None = None, timeout: float = 120) -> subprocess.CompletedProcess[str]:
@@ -37,8 +31,7 @@ def _run(*argv: str, fsize: int | None = None, timeout: float = 120) -> subproce
         if fsize is not None:
             resource.setrlimit(resource.RLIMIT_FSIZE, (fsize, fsize))
 
-    return subprocess.run([sys.executable, "-m", "loopkin.cli", *argv], capture_output=True, text=True,
-                          env=_env(), preexec_fn=limit, timeout=timeout)  # fmt: skip
+    return spawn(*argv, preexec_fn=limit, timeout=timeout)
 
 
 def _one_line(err: str) -> str:
@@ -60,10 +53,9 @@ ARGS = ["study", "tracking", "--arm", "anthropomorphic", "--radius", "0.006:0.01
 def finished(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A complete 4-point sweep, run for real on a LocalCluster of one worker."""
     pytest.importorskip("distributed")
-    from loopkin.cli import main
-
     out = tmp_path_factory.mktemp("study") / "sweep"
-    assert main([*ARGS, "--out", str(out)]) == 0
+    code, _, err = run_redirected(*ARGS, "--out", str(out))
+    assert code == 0, err
     return out
 
 
@@ -169,8 +161,8 @@ def test_a_killed_export_leaves_a_temporary_folder_the_next_one_removes(tmp_path
     set back by STALE_AFTER here instead of waiting), and keeps a live process's and anything else."""
     from loopkin.output.files import STALE_AFTER
 
-    command = [sys.executable, "-m", "loopkin.cli", *EXPORT, "--dt", "1e-4", "--out", str(tmp_path / "bag")]
-    process = subprocess.Popen(command, env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    process = start(*EXPORT, "--dt", "1e-4", "--out", str(tmp_path / "bag"), stdout=subprocess.DEVNULL,
+                    stderr=subprocess.DEVNULL)  # fmt: skip
     deadline = time.monotonic() + 120
     while not [p for p in tmp_path.iterdir() if p.name.endswith(TMP_SUFFIX)]:
         assert process.poll() is None and time.monotonic() < deadline, "the export ended before it was killed"
