@@ -16,6 +16,8 @@ from pathlib import Path
 import pytest
 from fastapi.testclient import TestClient
 
+from cli_run import environment, spawn
+from cli_run import run as cli
 from loopkin import api
 from loopkin.budget import (
     DEFAULT_MAX_MEMORY,
@@ -27,7 +29,6 @@ from loopkin.budget import (
 )
 from loopkin.errors import InvalidInput
 
-SRC = str(Path(__file__).resolve().parents[1] / "src")
 #: The address space a refused request may use (the interpreter, numpy, Pinocchio and the arms take ~1.5 GiB of
 #: it); the requests below would need 5-10 000 GiB if they ran.
 ADDRESS_SPACE = 6 * GIB
@@ -36,9 +37,7 @@ REFUSAL_SECONDS = 60
 
 
 def _env(**extra: str) -> dict[str, str]:
-    env = {k: v for k, v in os.environ.items() if k != ENVIRONMENT}
-    env["PYTHONPATH"] = SRC + os.pathsep + env.get("PYTHONPATH", "")
-    return {**env, **extra}
+    return environment({k: v for k, v in os.environ.items() if k != ENVIRONMENT}, **extra)
 
 
 def _limited() -> None:
@@ -47,8 +46,7 @@ def _limited() -> None:
 
 def _cli(*argv: str, env: dict[str, str] | None = None) -> tuple[int, str, str, float]:
     start = time.monotonic()
-    done = subprocess.run([sys.executable, "-m", "loopkin.cli", *argv], capture_output=True, text=True,
-                          env=env or _env(), preexec_fn=_limited, timeout=REFUSAL_SECONDS)  # fmt: skip
+    done = spawn(*argv, env=env or _env(), preexec_fn=_limited, timeout=REFUSAL_SECONDS)
     return done.returncode, done.stdout, done.stderr, time.monotonic() - start
 
 
@@ -223,8 +221,6 @@ def test_the_service_answers_413_over_the_budget(monkeypatch: pytest.MonkeyPatch
 def test_export_at_a_controller_rate_is_within_the_budget(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """`export --format csv --rate 10000` (8 138 samples of the UR5, ~13 MiB estimated) under a 10 MiB budget is
     refused naming --rate and the highest rate that fits; that rate is written; nothing is left by the refusal."""
-    from cli_run import run as cli
-
     out = tmp_path / "ur5.csv"
     argv = ["export", "--arm", "ur5", "--format", "csv", "--out", str(out), "--max-memory", "10M"]
     code, _, err = cli(capsys, *argv, "--rate", "10000")
