@@ -17,8 +17,6 @@ What is checked, and against what:
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -27,16 +25,13 @@ import numpy as np
 import pytest
 
 from cli_run import run as cli  # the in-process CLI runner beside the tests
+from cli_run import run_json, spawn
 from loopkin import api
 from loopkin.errors import InvalidInput
 from loopkin.speedlaw import held_stretches
 
 #: Relative slack of a limit: the law holds every limit strictly (speedlaw's TOLERANCE is −1e-9).
 LIMIT_SLACK = 1e-9
-
-
-def _loopkin(*argv: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "loopkin", *argv], capture_output=True, text=True, timeout=300)
 
 
 def _peaks_within_limits(record: dict[str, Any]) -> None:
@@ -53,16 +48,16 @@ def _peaks_within_limits(record: dict[str, Any]) -> None:
 
 @pytest.fixture(scope="module")
 def fastest_scara() -> dict[str, Any]:
-    run = _loopkin("solve", "--arm", "scara", "--speed-law", "fastest", "--json")
+    run = spawn("solve", "--arm", "scara", "--speed-law", "fastest", "--json", module="loopkin", timeout=300)
     assert run.returncode == 0, run.stderr
     record: dict[str, Any] = json.loads(run.stdout)
     return record
 
 
-def test_cli_fastest_solve_beats_the_paper_fit_and_holds_every_limit(fastest_scara: dict[str, Any]) -> None:
-    paper = _loopkin("fit", "--arm", "scara", "--json")
-    assert paper.returncode == 0, paper.stderr
-    paper_cycle = json.loads(paper.stdout)["cycle_time"]
+def test_cli_fastest_solve_beats_the_paper_fit_and_holds_every_limit(
+    fastest_scara: dict[str, Any], capsys: pytest.CaptureFixture[str]
+) -> None:
+    paper_cycle = run_json(capsys, "fit", "--arm", "scara", "--json")["cycle_time"]
     law = fastest_scara["speed_law"]
     assert law["name"] == "fastest" and law["dt"] == api.FASTEST_DT
     assert law["duration"] < paper_cycle  # measured 0.1235 s against 0.2627 s
