@@ -22,7 +22,7 @@ import pytest
 
 pytest.importorskip("distributed")
 
-from loopkin.cli import main
+from cli_run import environment, run, run_ok, start
 from loopkin.study.evaluate import COLUMNS, StudySettings
 from loopkin.study.sweep import (
     WORKER_ENVIRONMENT,
@@ -150,13 +150,13 @@ def test_local_cluster_workers_get_the_sweep_settings(monkeypatch: pytest.Monkey
         _assert_quiet(client)
 
 
-def test_sweep_on_a_running_cluster_equals_in_process(cluster: str, expected, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+def test_sweep_on_a_running_cluster_equals_in_process(cluster: str, expected, tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
     from distributed import Client
 
     with Client(cluster, timeout="30s") as client:
         _assert_quiet(client)  # the README's environment variables reach a `dask worker` started by hand
     out = tmp_path / "sweep"
-    assert main(["study", "tracking", *ARGS, "--scheduler", cluster, "--out", str(out)]) == 0
+    run_ok(capsys, "study", "tracking", *ARGS, "--scheduler", cluster, "--out", str(out))
     _same(read_table(out), expected)
     with (out / "table.csv").open() as handle:
         assert handle.readline().strip().split(",") == list(COLUMNS)
@@ -165,9 +165,9 @@ def test_sweep_on_a_running_cluster_equals_in_process(cluster: str, expected, tm
     assert "anthropomorphic" in (out / "summary.md").read_text()
 
 
-def test_sweep_on_the_default_local_cluster_equals_in_process(expected, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+def test_sweep_on_the_default_local_cluster_equals_in_process(expected, tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
     out = tmp_path / "sweep"
-    assert main(["study", "tracking", *ARGS, "--out", str(out)]) == 0
+    run_ok(capsys, "study", "tracking", *ARGS, "--out", str(out))
     _same(read_table(out), expected)
 
 
@@ -192,12 +192,13 @@ def test_interrupted_sweep_resumes_to_the_same_table(expected, tmp_path: Path) -
 
 def test_refuses_a_used_folder_and_a_missing_scheduler(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     (tmp_path / "mine.txt").write_text("keep me")
-    assert main(["study", "tracking", *ARGS, "--out", str(tmp_path)]) == 2
-    err = capsys.readouterr().err
+    code, _, err = run(capsys, "study", "tracking", *ARGS, "--out", str(tmp_path))
+    assert code == 2, err
     assert "not empty" in err and "(options: --resume)" in err and "--force" not in err, err  # it has no --force
     assert (tmp_path / "mine.txt").read_text() == "keep me"
-    assert main(["study", "tracking", *ARGS, "--out", str(tmp_path / "new"), "--scheduler", "tcp://127.0.0.1:9"]) == 2
-    assert "scheduler: cannot connect" in capsys.readouterr().err
+    code, _, err = run(capsys, "study", "tracking", *ARGS, "--out", str(tmp_path / "new"), "--scheduler",
+                       "tcp://127.0.0.1:9")  # fmt: skip
+    assert code == 2 and "scheduler: cannot connect" in err, err
     assert not (tmp_path / "new").exists()  # nothing written before the cluster answers: a rerun needs no --resume
 
 
@@ -216,18 +217,16 @@ LONG_POINTS = grid_points(["anthropomorphic"], parse_range("radius", "0.006:0.01
 STOP_SECONDS = 5.0
 
 
-def test_ctrl_c_on_the_command_keeps_the_finished_rows(tmp_path: Path) -> None:
+def test_ctrl_c_on_the_command_keeps_the_finished_rows(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """A real SIGINT to `loopkin study tracking` (1 worker) once the first rows are on disk: exit status 130, a
     one-line message, the finished rows kept; `--resume` then completes the same table. It stops within
     STOP_SECONDS (0.4-0.5 s measured; it was 2.2-3.6 s while the LocalCluster waited for the running evaluation)
     and without distributed's warnings, and leaves nothing in Dask's scratch space (its own here: the killed worker's
     folder and .dirlock file were left behind)."""
     out = tmp_path / "sweep"
-    command = [sys.executable, "-m", "loopkin.cli", "study", "tracking", *LONG_ARGS, "--workers", "1",
-               "--out", str(out)]  # fmt: skip
     scratch = tmp_path / "scratch"
-    env = {**os.environ, "DASK_TEMPORARY_DIRECTORY": str(scratch)}
-    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    process = start("study", "tracking", *LONG_ARGS, "--workers", "1", "--out", str(out), stdout=subprocess.PIPE,
+                    stderr=subprocess.PIPE, env=environment(DASK_TEMPORARY_DIRECTORY=str(scratch)))  # fmt: skip
     deadline = time.monotonic() + 240
     while not (out / "table.csv").exists() or len((out / "table.csv").read_text().splitlines()) < 2:
         assert process.poll() is None, process.communicate()
@@ -246,7 +245,7 @@ def test_ctrl_c_on_the_command_keeps_the_finished_rows(tmp_path: Path) -> None:
     kept = read_table(out)
     assert 1 <= len(kept) < len(LONG_POINTS), "the sweep finished before the interrupt: nothing was tested"
     assert f"{len(kept)} of {len(LONG_POINTS)} rows kept" in err
-    assert main(["study", "tracking", *LONG_ARGS, "--workers", "1", "--out", str(out), "--resume"]) == 0
+    run_ok(capsys, "study", "tracking", *LONG_ARGS, "--workers", "1", "--out", str(out), "--resume")
     _same(read_table(out), evaluate_in_process(LONG_POINTS))
 
 
