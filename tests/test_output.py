@@ -6,13 +6,13 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
+from cli_run import run, run_ok, run_redirected
 from loopkin import OutputExists, plan_loop
-from loopkin.cli import main
 from loopkin.output import plots
 from loopkin.output.demo import MARKER, mark_folder, prepare_folder
 from loopkin.output.files import atomic_write, atomic_write_text
+from paper_corner import CORNER, DELTA, VMAX
 
-PAPER = ((0.5, 0.5, 1.0), (0.54, 0.53, 1.0), (0.54, 0.5, 1.0))
 PNG = b"\x89PNG\r\n\x1a\n"
 
 
@@ -46,7 +46,7 @@ def test_atomic_write_never_replaces_a_file_that_appears_meanwhile(tmp_path):
 
 
 def test_figures_have_labelled_axes_and_mark_the_loop(tmp_path):
-    plan = plan_loop(*PAPER, v_max=0.25, delta=0.02)
+    plan = plan_loop(*CORNER, v_max=VMAX, delta=DELTA)
     samples = plan.sample_uniform(0.002)
     figures = plots.plan_figures(plan, samples)
     assert set(figures) == {"fig04_path", "fig05_positions", "fig06_velocities", "fig07_accelerations", "tool_jerk",
@@ -71,7 +71,7 @@ def test_figures_have_labelled_axes_and_mark_the_loop(tmp_path):
 
 def test_fig7_companion_has_no_acceleration_jump():
     """The clothoid companion of Fig. 7: same corner and R, and its plotted |a| has no step (the paper's has two)."""
-    plan = plan_loop(*PAPER, v_max=0.25, delta=0.02)
+    plan = plan_loop(*CORNER, v_max=VMAX, delta=DELTA)
     companion = plots.clothoid_companion(plan)
     assert companion.acceleration_jumps.size == 0 and plan.acceleration_jumps.size == 2
     assert companion.corners[0].geometry["R"] == plan.geometry.R
@@ -105,7 +105,8 @@ def test_prepare_folder_refuses_a_users_folder(tmp_path):
 @pytest.fixture(scope="module")
 def demo(tmp_path_factory):
     out = tmp_path_factory.mktemp("demo") / "loopkin-demo"
-    assert main(["demo", "--out", str(out)]) == 0
+    code, _, err = run_redirected("demo", "--out", str(out))
+    assert code == 0, err
     return out
 
 
@@ -145,7 +146,7 @@ def test_demo_has_the_how_fast_which_corner_section(demo):
     from loopkin.robots import load_arm
 
     doc = json.loads((demo / "feasibility.json").read_text())
-    plan = plan_loop((0.5, 0.5, 1), (0.54, 0.53, 1), (0.54, 0.5, 1), v_max=0.25, delta=0.02)
+    plan = plan_loop(*CORNER, v_max=VMAX, delta=DELTA)
     scara = next(f for f in doc["fit"] if f["arm"] == "scara")
     assert scara["v_max"] == fit(plan, load_arm("scara"), samples=DEMO_SAMPLES).v_max
     assert {p["arm"] for p in doc["place"]} == {"anthropomorphic", "scara", "cartesian"}
@@ -156,12 +157,12 @@ def test_demo_has_the_how_fast_which_corner_section(demo):
 
 
 def test_demo_reruns_into_its_own_folder_but_not_into_a_users(demo, tmp_path, capsys):
-    assert main(["demo", "--out", str(demo)]) == 0
+    run_ok(capsys, "demo", "--out", str(demo))
     mine = tmp_path / "mine"
     mine.mkdir()
     (mine / "notes.txt").write_text("mine")
-    assert main(["demo", "--out", str(mine)]) == 2
-    err = capsys.readouterr().err
+    code, _, err = run(capsys, "demo", "--out", str(mine))
+    assert code == 2, err
     assert err.count("\n") == 1 and "--force" in err and (mine / "notes.txt").read_text() == "mine"
     assert sorted(p.name for p in mine.iterdir()) == ["notes.txt"]
 
@@ -179,7 +180,7 @@ def test_joint_figures_mark_t1_t2_and_draw_the_limits():
     exactly ±limit [same unit as the curve]."""
     from loopkin.robots import load_arm
 
-    plan = plan_loop(*PAPER, v_max=0.25, delta=0.02)
+    plan = plan_loop(*CORNER, v_max=VMAX, delta=DELTA)
     samples = plan.sample_uniform(0.002)
     arm = load_arm("scara")
     qd = np.zeros((len(samples), 3))
@@ -198,7 +199,7 @@ def test_joint_figures_mark_t1_t2_and_draw_the_limits():
 
 
 def test_vector_figures_name_the_quantity_and_fig4_has_an_equal_box():
-    plan = plan_loop(*PAPER, v_max=0.25, delta=0.02)
+    plan = plan_loop(*CORNER, v_max=VMAX, delta=DELTA)
     samples = plan.sample_uniform(0.002)
     assert plots.fig_velocities(plan, samples).axes[0].get_ylabel() == "velocity [m/s]"
     assert plots.fig_accelerations(plan, samples).axes[0].get_ylabel() == "acceleration [m/s²]"
