@@ -10,9 +10,12 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
+import paper_corner
+from cli_run import run, run_json
 from loopkin import DegenerateCorner, InvalidInput, LoopkinError
 from loopkin.paths.polyline import plan_polyline
 from loopkin.trajectory import plan_loop
+from paper_corner import CORNER, DELTA, VMAX
 
 ON_PATH = 1e-12  # [m]
 
@@ -180,8 +183,7 @@ def test_clothoid_peak_jerk(plan):
 def test_clothoid_loop_geometry_by_integrating_the_curvature():
     """The Fresnel closed form (corners.turn) against integrating κ(s): heading ψ = ∫κ ds, position = ∫(cos ψ,
     sin ψ) ds in the plane of the corner (Gauss-Legendre, 64 nodes per piece, exact to rounding here)."""
-    plan = plan_polyline([(0.5, 0.5, 1.0), (0.54, 0.53, 1.0), (0.54, 0.5, 1.0)], "loop", v_max=0.25, radius=0.01,
-                         transition="clothoid", clothoid_length=0.012)  # fmt: skip
+    plan = plan_polyline(CORNER, "loop", v_max=VMAX, radius=0.01, transition="clothoid", clothoid_length=0.012)
     pieces = {p.name: p.segment for p in plan.path.pieces}
     mt1 = pieces["c1.MT1"]
     x_hat = mt1.direction
@@ -220,8 +222,8 @@ def test_plain_turn_reproduces_the_papers_loop():
     """corners.turn with L = 0 against the paper's fit (geometry.corner_geometry): O1, T1, T2, Δ."""
     from loopkin.paths.corners import turn
 
-    B, M, E = np.array([0.5, 0.5, 1.0]), np.array([0.54, 0.53, 1.0]), np.array([0.54, 0.5, 1.2])
-    paper = plan_loop(B, M, E, v_max=0.25, radius=0.01).geometry
+    B, M, E = np.array(paper_corner.B), np.array(paper_corner.M), np.array([0.54, 0.5, 1.2])  # E lifted 0.2 m
+    paper = plan_loop(B, M, E, v_max=VMAX, radius=0.01).geometry
     t = turn(M, (M - B) / np.linalg.norm(M - B), (E - M) / np.linalg.norm(E - M), 0.01, 0.0, long_way=True)
     np.testing.assert_allclose([t.centre, t.TS, t.ST], [paper.O1, paper.T1, paper.T2], atol=1e-15)  # [m]
     assert t.centre_distance == pytest.approx(paper.delta, rel=1e-14)
@@ -229,8 +231,8 @@ def test_plain_turn_reproduces_the_papers_loop():
 
 
 def test_three_point_loop_as_a_polyline_matches_the_paper_plan():
-    B, M, E = (0.5, 0.5, 1.0), (0.54, 0.53, 1.0), (0.54, 0.5, 1.0)
-    paper, poly = plan_loop(B, M, E, v_max=0.25, delta=0.02), plan_polyline([B, M, E], "loop", v_max=0.25, delta=0.02)
+    paper = plan_loop(*CORNER, v_max=VMAX, delta=DELTA)
+    poly = plan_polyline(CORNER, "loop", v_max=VMAX, delta=DELTA)
     assert poly.path.segment_names == ("leg1", "c1.MT1", "c1.arc", "c1.T2M", "leg2")
     assert poly.duration == pytest.approx(paper.timing.t_e, rel=1e-15)
     t = paper.times(0.001)
@@ -304,15 +306,10 @@ FIVE = "0.45,0.35,0.95;0.55,0.4,1.0;0.5,0.55,1.05;0.4,0.5,1.0;0.45,0.42,0.95;0.5
 
 
 def test_cli_plan_polyline_json_and_csv(tmp_path, capsys):
-    import json
-
-    from loopkin.cli import main
-
     csv = tmp_path / "p.csv"
     argv = ["plan", "--waypoints", FIVE, "--corners", "loop,blend,stop,loop,blend", "--transition", "clothoid",
             "--radius", "0.01", "--vmax", "0.1", "--json", "--csv", str(csv)]  # fmt: skip
-    assert main(argv) == 0
-    doc = json.loads(capsys.readouterr().out)
+    doc = run_json(capsys, *argv)
     assert [c["strategy"] for c in doc["corners"]] == ["loop", "blend", "stop", "loop", "blend"]
     assert [len(c["passages"]) for c in doc["corners"]] == [2, 1, 1, 2, 1]
     assert doc["totals"]["acceleration_jumps"] == [] and doc["totals"]["length"] > 0
@@ -330,11 +327,8 @@ def test_cli_plan_polyline_json_and_csv(tmp_path, capsys):
     ],
 )
 def test_cli_refusals_are_one_line(extra, message, capsys):
-    from loopkin.cli import main
-
-    assert main(["plan", "--waypoints", FIVE, *extra]) == 2
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and message in err, err
+    code, _, err = run(capsys, "plan", "--waypoints", FIVE, *extra)
+    assert code == 2 and err.count("\n") == 1 and message in err, err
 
 
 def test_five_corner_clothoid_polyline_solves_on_every_arm_with_every_check_passing(arms):
