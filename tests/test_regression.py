@@ -24,9 +24,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import legacy_loop
-from loopkin.cli import main
+from cli_run import run_json
 from loopkin.output.records import PLAN_CSV_HEADER, plan_record, write_plan_csv, write_table
 from loopkin.trajectory import plan_loop
+from paper_corner import VMAX
 from strategies import corners
 
 GOLDEN = Path(__file__).parent / "golden"
@@ -59,8 +60,7 @@ def _table(text):
 @pytest.mark.parametrize(("name", "options"), CASES, ids=[c[0] for c in CASES])
 def test_plan_json_and_csv_match_main_golden_files(name, options, tmp_path, capsys):
     csv = tmp_path / "plan.csv"
-    assert main(["plan", "--json", "--csv", str(csv), *options]) == 0
-    new = list(_leaves(json.loads(capsys.readouterr().out)))
+    new = list(_leaves(run_json(capsys, "plan", "--json", "--csv", str(csv), *options)))
     old = list(_leaves(json.loads((GOLDEN / f"{name}.json").read_text())))
     assert [p for p, _ in new] == [p for p, _ in old]  # the same keys, in the same order
     for (path, a), (_, b) in zip(new, old, strict=True):
@@ -78,11 +78,10 @@ def test_plan_json_and_csv_match_main_golden_files(name, options, tmp_path, caps
 def test_plan_json_and_csv_are_byte_identical_to_the_frozen_planner(name, options, tmp_path, capsys):
     """The golden cases, planned by main's frozen planner on this machine: the CLI's files byte for byte."""
     csv = tmp_path / "plan.csv"
-    assert main(["plan", "--json", "--csv", str(csv), *options]) == 0
-    doc = json.loads(capsys.readouterr().out)
+    doc = run_json(capsys, "plan", "--json", "--csv", str(csv), *options)
     g = doc["geometry"]  # the corner points and loop size as planned (JSON floats read back exactly)
     size = {"radius": g["R"]} if "--radius" in options else {"delta": g["delta"]}
-    old = legacy_loop.plan_loop(g["B"], g["M"], g["E"], v_max=_option(options, "--vmax", 0.25), **size)
+    old = legacy_loop.plan_loop(g["B"], g["M"], g["E"], v_max=_option(options, "--vmax", VMAX), **size)
     assert json.dumps(plan_record(old)) == json.dumps(doc)
     assert csv.read_text() == legacy_csv(old, _option(options, "--dt", 0.001))
 
