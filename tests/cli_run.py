@@ -35,6 +35,8 @@ import pytest
 from loopkin.cli import main
 
 SRC = str(Path(__file__).resolve().parents[1] / "src")
+#: The ``loopkin`` console script of this interpreter's environment (the command a user types).
+LOOPKIN = str(Path(sys.executable).with_name("loopkin"))
 #: A fresh interpreter's run may take this long before it is killed and the test fails [s].
 TIMEOUT = 120.0
 
@@ -80,22 +82,36 @@ def environment(base: Mapping[str, str] | None = None, **extra: str) -> dict[str
     return {**env, **extra}
 
 
-def command(*argv: str, module: str = "loopkin.cli", warnings_as_errors: bool = False,
-            prefix: Sequence[str] = ()) -> list[str]:  # fmt: skip
-    """``[*prefix, python, (-W error), -m, module, *argv]``: ``prefix`` runs it under another program (e.g.
-    ``prlimit --fsize=65536``)."""
+def command(
+    *argv: str,
+    module: str = "loopkin.cli",
+    warnings_as_errors: bool = False,
+    prefix: Sequence[str] = (),
+    script: bool = False,
+) -> list[str]:
+    """``[*prefix, python, (-W error), -m, module, *argv]``, or ``[*prefix, loopkin, *argv]`` with ``script`` (the
+    console script, :data:`LOOPKIN`); ``prefix`` runs it under another program (e.g. ``prlimit --fsize=65536``)."""
+    if script:
+        return [*prefix, LOOPKIN, *argv]
     return [*prefix, sys.executable, *(["-W", "error"] if warnings_as_errors else []), "-m", module, *argv]
 
 
-def spawn(*argv: str, module: str = "loopkin.cli", warnings_as_errors: bool = False, prefix: Sequence[str] = (),
-          timeout: float = TIMEOUT, **kwargs: Any) -> subprocess.CompletedProcess[str]:  # fmt: skip
-    """Run ``python -m loopkin.cli ARGV`` in a fresh interpreter to the end, text output captured (unless
-    ``stdout``/``stderr`` are given), in :func:`environment` (unless ``env`` is given); ``kwargs`` go to
-    :func:`subprocess.run` (``cwd``, ``preexec_fn``, ``umask``, ...)."""
+def spawn(
+    *argv: str,
+    module: str = "loopkin.cli",
+    warnings_as_errors: bool = False,
+    prefix: Sequence[str] = (),
+    script: bool = False,
+    timeout: float = TIMEOUT,
+    **kwargs: Any,
+) -> subprocess.CompletedProcess[str]:
+    """Run ``python -m loopkin.cli ARGV`` (or with ``script`` the ``loopkin`` console script) in a fresh process
+    to the end, text output captured (unless ``stdout``/``stderr`` are given), in :func:`environment` (unless
+    ``env`` is given); ``kwargs`` go to :func:`subprocess.run` (``cwd``, ``preexec_fn``, ``umask``, ...)."""
     kwargs.setdefault("stdout", subprocess.PIPE)
     kwargs.setdefault("stderr", subprocess.PIPE)
     kwargs.setdefault("env", environment())
-    argv_ = command(*argv, module=module, warnings_as_errors=warnings_as_errors, prefix=prefix)
+    argv_ = command(*argv, module=module, warnings_as_errors=warnings_as_errors, prefix=prefix, script=script)
     done: subprocess.CompletedProcess[str] = subprocess.run(argv_, text=True, timeout=timeout, **kwargs)
     return done
 
