@@ -9,13 +9,12 @@ import queue
 import signal
 import socket
 import subprocess
-import sys
 import threading
 import time
 from collections.abc import Iterator
-from pathlib import Path
 
-LOOPKIN = str(Path(sys.executable).with_name("loopkin"))
+from cli_run import LOOPKIN
+
 STARTUP_SECONDS = 90.0  # importing Pinocchio and FastAPI in each worker on a loaded 2-core machine
 
 
