@@ -10,7 +10,6 @@ import os
 import shlex
 import signal
 import socket
-import subprocess
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -18,9 +17,10 @@ from typing import Any
 
 import pytest
 
+from cli_run import spawn
 from loopkin import api
 from processes import children, gone, listening, port_free, sockets  # beside the tests (pytest puts tests/ on sys.path)
-from served import LOOPKIN, Server, http, raw, read_response
+from served import Server, http, raw, read_response
 
 pytestmark = pytest.mark.skipif(not Path("/proc/net/tcp").exists(), reason="needs Linux /proc for the sockets")
 
@@ -542,7 +542,7 @@ def test_bad_options_are_one_line_and_status_2() -> None:
         busy = taken.getsockname()[1]
         for argv, words in [(["--port", str(busy)], "cannot listen on 127.0.0.1"), (["--port", "70000"], "port"),
                             (["--workers", "0"], "workers"), (["--port", "eighty"], "--port")]:  # fmt: skip
-            proc = subprocess.run([LOOPKIN, "serve", *argv], capture_output=True, text=True, timeout=60)
+            proc = spawn("serve", *argv, script=True, timeout=60)
             assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and words in proc.stderr, proc.stderr
 
 
@@ -552,15 +552,14 @@ def test_another_host_needs_a_token_and_is_served_only_with_a_warning(tmp_path: 
     machine), so the test never listens beyond loopback."""
     env = {k: v for k, v in os.environ.items() if k != "LOOPKIN_TOKEN"}
     for host in ("192.0.2.1", "0.0.0.0", "::"):
-        proc = subprocess.run([LOOPKIN, "serve", "--host", host, "--port", "0"], capture_output=True, text=True,
-                              timeout=60, env=env)  # fmt: skip
+        proc = spawn("serve", "--host", host, "--port", "0", script=True, timeout=60, env=env)
         assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr
         assert "--token-file" in proc.stderr and "LOOPKIN_TOKEN" in proc.stderr and host in proc.stderr
     token = tmp_path / "token"
     token.write_text("0123456789abcdef0123456789abcdef\n")
     for extra, variables in ((["--token-file", str(token)], {}), ([], {"LOOPKIN_TOKEN": "0123456789abcdef01"})):
-        proc = subprocess.run([LOOPKIN, "serve", "--host", "192.0.2.1", "--port", "0", *extra], capture_output=True,
-                              text=True, timeout=60, env={**env, **variables})  # fmt: skip
+        proc = spawn("serve", "--host", "192.0.2.1", "--port", "0", *extra, script=True, timeout=60,
+                     env={**env, **variables})  # fmt: skip
         lines = proc.stderr.splitlines()
         assert len(lines) == 2 and "warning" in lines[0] and "needs the token" in lines[0], proc.stderr
         assert proc.returncode == 2 and "cannot listen on 192.0.2.1" in lines[1]

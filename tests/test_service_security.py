@@ -9,7 +9,6 @@ from __future__ import annotations
 import json
 import os
 import socket
-import subprocess
 import sys
 import time
 from collections.abc import Iterator
@@ -19,7 +18,8 @@ from typing import Any
 import pytest
 
 import loopkin
-from served import LOOPKIN, Server, http, raw
+from cli_run import spawn
+from served import Server, http, raw
 
 pytestmark = pytest.mark.skipif(not Path("/proc/net/tcp").exists(), reason="needs Linux /proc")
 
@@ -230,8 +230,7 @@ def test_bad_token_settings_are_one_line_and_status_2(tmp_path: Path) -> None:
              (["--cpu-limit", "0"], env, "--cpu-limit: 0 s"), (["--cpu-limit", "nan"], env, "--cpu-limit"),
              (["--allow-host", "a b"], env, "--allow-host")]  # fmt: skip
     for argv, variables, words in cases:
-        proc = subprocess.run([LOOPKIN, "serve", "--port", "0", *argv], capture_output=True, text=True, timeout=60,
-                              env=variables)  # fmt: skip
+        proc = spawn("serve", "--port", "0", *argv, script=True, timeout=60, env=variables)
         assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and words in proc.stderr, (argv, proc.stderr)
 
 
