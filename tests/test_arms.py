@@ -20,9 +20,9 @@ from loopkin.ik.tasks import Orientation, corner_orientation
 from loopkin.pipeline import ArmSolution, solve_arm, stage_checks
 from loopkin.robots import Arm, load_arm
 from loopkin.trajectory import LoopTrajectory, plan_loop
+from paper_corner import CORNER, DELTA, VMAX
 from urdf_maker import write
 
-PAPER = ((0.5, 0.5, 1.0), (0.54, 0.53, 1.0), (0.54, 0.5, 1.0))
 #: A corner tilted out of the horizontal (its plane's normal is 26° off vertical), same size as the paper's.
 TILTED = ((0.5, 0.5, 1.0), (0.54, 0.53, 1.02), (0.54, 0.5, 1.035))
 
@@ -40,7 +40,7 @@ def urdf_arm(tmp_path_factory: pytest.TempPathFactory) -> Arm:
 
 
 def _plan(corner: tuple[tuple[float, ...], ...]) -> LoopTrajectory:
-    return plan_loop(*corner, v_max=0.25, delta=0.02)
+    return plan_loop(*corner, v_max=VMAX, delta=DELTA)
 
 
 @pytest.fixture(scope="session")
@@ -48,7 +48,7 @@ def solutions(erd_arms: dict[str, Arm], urdf_arm: Arm) -> dict[tuple[str, str, s
     """(arm, corner, ik) → solution with every check, for the arms the issue names, on both corners."""
     out = {}
     arms = {"ur5": erd_arms["ur5"], "panda": erd_arms["panda"], "xarm7": erd_arms["xarm7"], "urdf": urdf_arm}
-    for corner_name, corner in (("paper", PAPER), ("tilted", TILTED)):
+    for corner_name, corner in (("paper", CORNER), ("tilted", TILTED)):
         plan = _plan(corner)
         samples = plan.sample_uniform(0.001)
         for name, arm in arms.items():
@@ -120,7 +120,7 @@ def test_ur5_analytic_and_numerical_agree(solutions: dict[tuple[str, str, str], 
 def test_tool_holds_the_default_orientation(solutions: dict[tuple[str, str, str], ArmSolution], corner: str) -> None:
     """Tool z along -n̂ (plane normal, upward), x along B→M, in the world frame, to 1e-9 rad along the path."""
     sol = solutions["panda", corner, "default"]
-    B, M, E = (np.array(p) for p in (PAPER if corner == "paper" else TILTED))
+    B, M, E = (np.array(p) for p in (CORNER if corner == "paper" else TILTED))
     n = np.cross(M - B, E - M)
     n /= np.linalg.norm(n) * np.sign(n[2])
     target = corner_orientation(B, M, E, sol.arm.base_translation)
@@ -201,7 +201,7 @@ def test_axis_and_free_modes(erd_arms: dict[str, Arm], name: str, mode: str) -> 
 
 def test_tool_rpy_target(erd_arms: dict[str, Arm]) -> None:
     """A --tool-rpy target (tool tilted 10° about world x from pointing down) is held to 1e-9 rad."""
-    plan = _plan(PAPER)
+    plan = _plan(CORNER)
     target = Orientation.from_rpy("fixed", (np.pi + 0.1745, 0.0, PAPER_HEADING))
     sol = solve_arm(plan, plan.sample_uniform(0.001), erd_arms["ur5"], orientation=target)
     assert sol.passed
@@ -213,7 +213,7 @@ def test_other_erd_arms(erd_arms: dict[str, Arm]) -> None:
     """UR3, UR10, z1 pass every check on the paper's corner within their limits; the Jaco2 (continuous joints, nq 9,
     nv 6) passes every check but its joints 1 and 3 need up to 0.709 rad/s at v_max = 0.25 m/s against a 0.628
     rad/s limit (no base avoids it: README, "Default bases"), which the limit check reports."""
-    plan = _plan(PAPER)
+    plan = _plan(CORNER)
     samples = plan.sample_uniform(0.001)
     for name in ("ur3", "ur10", "z1"):
         assert solve_arm(plan, samples, erd_arms[name]).passed, name
@@ -251,7 +251,7 @@ def test_checks_can_fail(solutions: dict[tuple[str, str, str], ArmSolution]) -> 
     assert sol.task is not None
     rotation = arm.base_rotation
     stage = path_ik(arm, sol.task.mode, sol.ik)
-    checks = stage_checks(_plan(PAPER), arm, stage, sol.task, arm.model.createData(), motion, sol.tau,
+    checks = stage_checks(_plan(CORNER), arm, stage, sol.task, arm.model.createData(), motion, sol.tau,
                          arm.to_base(sol.samples.position), sol.samples.velocity @ rotation,
                          sol.samples.acceleration @ rotation)  # fmt: skip
     failed = {c.name for c in checks if not c.passed}
@@ -287,7 +287,7 @@ def test_own_urdf_lock(tmp_path: Path) -> None:
     """Locking j6 leaves a 5-joint arm (default: position task), which passes every check on the paper's corner."""
     arm = load_urdf_arm(write(tmp_path), "tool", locked=parse_locks(["j6=0.3"]))
     assert arm.model.nv == 5 and arm.spec.default_orientation == "free"
-    plan = _plan(PAPER)
+    plan = _plan(CORNER)
     assert solve_arm(plan, plan.sample_uniform(0.001), arm).passed
     with pytest.raises(InvalidInput, match="JOINT=VALUE"):
         parse_locks(["j6"])
