@@ -20,21 +20,20 @@ from loopkin.output.feasibility import (
 )
 from loopkin.paths.polyline import plan_polyline
 from loopkin.robots import load_arm
-
-B, M, E = (0.5, 0.5, 1.0), (0.54, 0.53, 1.0), (0.54, 0.5, 1.0)
+from paper_corner import DELTA, VMAX, B, E, M
 
 
 def _report() -> FeasibilityReport:
     """A small report of the SCARA on the paper's corner: two strategies, 200 samples, two radii, no placement."""
     arm = load_arm("scara")
-    plans, missing = corner_plans([B, M, E], ("loop", "stop"), v_max=0.25, delta=0.02)
+    plans, missing = corner_plans([B, M, E], ("loop", "stop"), v_max=VMAX, delta=DELTA)
     plans, missing = {"loop": plans["loop"]}, {**missing, "stop": "left out here (a test of the notes)"}
-    comparison = compare(plans, [arm], np.array([B, M, E]), common_speed=0.25, samples=200, missing=missing)
+    comparison = compare(plans, [arm], np.array([B, M, E]), common_speed=VMAX, samples=200, missing=missing)
     radius = float(plans["loop"].corners[0].geometry["R"])
-    sweeps = (radius_sweep(lambda R: plan_polyline([B, M, E], "loop", v_max=0.25, radius=R), arm,
+    sweeps = (radius_sweep(lambda R: plan_polyline([B, M, E], "loop", v_max=VMAX, radius=R), arm,
                            [radius, 2 * radius], samples=200),)  # fmt: skip
     fits = (fit(plans["loop"], arm, samples=200),)
-    return FeasibilityReport(fits, (), comparison, sweeps, radius, 0.25, "no search (a test)")
+    return FeasibilityReport(fits, (), comparison, sweeps, radius, VMAX, "no search (a test)")
 
 
 def test_the_section_draws_and_writes_the_report_it_is_given(tmp_path: Path) -> None:
@@ -55,7 +54,7 @@ def test_the_section_draws_and_writes_the_report_it_is_given(tmp_path: Path) -> 
     assert any(n.startswith("stop: not compared (left out here") for n in notes)
     assert "search budget: no search (a test))" in section and "v_max = 0.25 m/s" in section
     assert "stop: not compared (left out here (a test of the notes))" in section
-    unswept = FeasibilityReport(report.fits, (), report.comparison, (), None, 0.25, "none")
+    unswept = FeasibilityReport(report.fits, (), report.comparison, (), None, VMAX, "none")
     (tmp_path / "unswept").mkdir()
     _, files = feasibility_section(tmp_path / "unswept", unswept, overwrite=False)
     assert sorted(p.name for p in files) == ["compare.csv", "feasibility.json", "which_corner.png"]
