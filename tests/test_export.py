@@ -48,6 +48,7 @@ from loopkin.output.export.urscript import (
 from loopkin.pipeline import ArmSolution, solve_arm
 from loopkin.robots import Arm, load_arm
 from loopkin.trajectory import LoopTrajectory, plan_loop
+from paper_corner import CORNER, DELTA, VMAX
 
 STORE = get_typestore(Stores.ROS2_JAZZY)
 START_NS = 1_000_000_000  # DEFAULT_START_NS = 1 s
@@ -55,7 +56,7 @@ START_NS = 1_000_000_000  # DEFAULT_START_NS = 1 s
 
 @pytest.fixture(scope="module")
 def plan() -> LoopTrajectory:
-    return plan_loop([0.5, 0.5, 1.0], [0.54, 0.53, 1.0], [0.54, 0.5, 1.0], v_max=0.25, delta=0.02)
+    return plan_loop(*CORNER, v_max=VMAX, delta=DELTA)
 
 
 @pytest.fixture(scope="module")
@@ -146,9 +147,9 @@ def test_path_stamps_are_the_plan_times(
     [(_, tool_path)] = messages[TOPIC_PATH]
     t = (np.array([ns(p.header.stamp) for p in tool_path.poses]) - 1_700_000_000_250_000_001) * 1e-9
     t[-1] = min(t[-1], plan.timing.t_e)  # the last stamp is t_e rounded to 1 ns, maybe past it
-    resampled = plan.sample(t).position  # within 1 ns of the sample times: the tool moves ≤ 0.25 m/s · 1 ns
+    resampled = plan.sample(t).position  # within 1 ns of the sample times: the tool moves ≤ VMAX (0.25 m/s) · 1 ns
     in_base = np.array([[p.pose.position.x, p.pose.position.y, p.pose.position.z] for p in tool_path.poses])
-    np.testing.assert_allclose(solution.arm.to_world(in_base), resampled, rtol=0, atol=1e-9 * 0.25 + 1e-12)
+    np.testing.assert_allclose(solution.arm.to_world(in_base), resampled, rtol=0, atol=1e-9 * VMAX + 1e-12)
 
 
 def test_bag_message_definitions_are_the_same_in_humble_and_jazzy() -> None:
