@@ -19,12 +19,11 @@ from loopkin.output.feasibility import place_text
 from loopkin.pipeline import joint_jerk, solve_arm
 from loopkin.robots import Arm, load_arm
 from loopkin.trajectory import LoopTrajectory, plan_loop
-
-B, M, E = (0.5, 0.5, 1.0), (0.54, 0.53, 1.0), (0.54, 0.5, 1.0)
+from paper_corner import DELTA, VMAX, B, E, M
 
 
 def _paper(v: float) -> LoopTrajectory:
-    return plan_loop(B, M, E, v_max=v, delta=0.02)
+    return plan_loop(B, M, E, v_max=v, delta=DELTA)
 
 
 def _passes(arm: Arm, plan: LoopTrajectory, t: np.ndarray) -> bool:
@@ -65,7 +64,7 @@ def test_scaling_law(arm: Arm, factor: float) -> None:
 def test_fit_passes_at_the_fitted_speed_and_fails_just_above_on_the_named_limit(arm: Arm) -> None:
     """solve (dt 0.1 ms: the sampled peak is within ~1e-5 of the true one, well inside the 1e-3 step) passes at
     the fitted speed and fails at 1.001× on the joint and quantity the fit names."""
-    result = fit(_paper(0.25), arm)
+    result = fit(_paper(VMAX), arm)
     assert result.feasible and result.v_max > 0.0
     at = _paper(result.v_max)
     solve_arm(at, at.sample_uniform(1e-4), arm, validate=False)
@@ -85,7 +84,7 @@ def test_fit_agrees_with_a_plain_bisection_on_solve(arm: Arm) -> None:
     end, fails at its high end, at 30 µs); then bisection at 30 µs to 1e-7. The grid can only miss peaks, so the
     bisection's speed is not below the fit's (less its 1e-7). Measured: +1.6e-7 (anthropomorphic), +3.2e-7 (SCARA),
     -4e-9 (Cartesian); at dt = 50 µs the anthropomorphic arm's grid misses its θ3 velocity peak by 1.5e-6."""
-    result = fit(_paper(0.25), arm)
+    result = fit(_paper(VMAX), arm)
 
     def passes_at(dt: float) -> Callable[[float], bool]:
         return lambda v: _passes(arm, _paper(v), _paper(v).times(dt))
@@ -112,7 +111,7 @@ def test_closed_form_bound_equals_bisection_on_the_same_samples(
     fit_times of the plan at v (u / v, each join's two one-sided samples on their own sides: scaling the times by
     0.25 / v instead lets round-off move a sample at a join to the other side of an acceleration jump)."""
     b, e = np.add(B, dB), np.add(E, dE)
-    plan = plan_loop(b, M, e, v_max=0.25, delta=delta)
+    plan = plan_loop(b, M, e, v_max=VMAX, delta=delta)
     t_ref, _ = fit_times(plan, 200)
     for arm in arms.values():
         result = fit(plan, arm, samples=200, refine=False)
@@ -120,7 +119,7 @@ def test_closed_form_bound_equals_bisection_on_the_same_samples(
         def passes(v: float, arm: Arm = arm) -> bool:
             at = plan_loop(b, M, e, v_max=v, delta=delta)
             t, _ = fit_times(at, 200)
-            np.testing.assert_allclose(t * v, t_ref * 0.25, rtol=1e-12)  # the same u-grid
+            np.testing.assert_allclose(t * v, t_ref * VMAX, rtol=1e-12)  # the same u-grid
             return _passes(arm, at, t)
 
         bisected = _bisect(passes, 0.01, 20.0, 1e-11)
@@ -134,7 +133,7 @@ def _table(joints: dict[str, dict[str, float]]) -> LimitsTable:
 def test_gravity_alone_makes_every_speed_infeasible(arms: dict[str, Arm]) -> None:
     """θ2 of the anthropomorphic arm holds the arm against gravity; below that torque no speed is feasible."""
     arm = arms["anthropomorphic"]
-    plan = _paper(0.25)
+    plan = _paper(VMAX)
     gravity = np.abs(solve_arm(_paper(1e-3), _paper(1e-3).sample_uniform(0.5), arm, validate=False).tau).max(0)
     limits = arm.limits.merged(_table({"theta2": {"effort": 0.5 * float(gravity[1])}}))
     result = fit(plan, arm, limits=limits)
@@ -149,10 +148,10 @@ def test_jerk_impulse_is_infeasible_at_any_speed_and_ignorable_on_request(arms: 
     jerk (same u-grid) to 1e-8 relative (the difference scheme's error, ~1e-8 in jerk, is the same in both)."""
     arm = arms["scara"]
     limits = arm.limits.merged(_table({"theta1": {"jerk": 200.0}, "theta2": {"jerk": 200.0}}))
-    plan = _paper(0.25)
+    plan = _paper(VMAX)
     result = fit(plan, arm, limits=limits)
     assert not result.feasible and result.binding.impulse and result.binding.quantity == "jerk"
-    assert result.binding.u == pytest.approx(0.25 * plan.timing.boundaries[2], rel=1e-12)  # at T1, the first jump
+    assert result.binding.u == pytest.approx(VMAX * plan.timing.boundaries[2], rel=1e-12)  # at T1, the first jump
     assert math.isinf(result.binding.t)  # at no speed
     ignoring = fit(plan, arm, limits=limits, samples=300, refine=False, jerk_impulses="ignore")
     assert result.v_max_ignoring_impulses is not None and ignoring.feasible
@@ -173,7 +172,7 @@ def test_jerk_impulse_is_infeasible_at_any_speed_and_ignorable_on_request(arms: 
 
 
 def test_fit_record_has_the_keys_other_tools_read(arms: dict[str, Arm]) -> None:
-    record = fit(_paper(0.25), arms["cartesian"]).record()
+    record = fit(_paper(VMAX), arms["cartesian"]).record()
     assert {"v_max", "cycle_time", "binding", "utilisation", "arm", "base"} <= set(record)
     assert {"joint", "quantity", "t", "value", "limit"} <= set(record["binding"])
     assert set(record["utilisation"]) == {"lambda1", "lambda2", "lambda3"}
@@ -187,7 +186,7 @@ def test_place_improves_on_the_default_base_or_says_the_default_is_best() -> Non
     at least the default base's; solve passes there at v_max and fails at 1.001× on the named limit."""
     from loopkin.robots import base_pose
 
-    plan = _paper(0.25)
+    plan = _paper(VMAX)
     result = place(plan, "scara", **QUICK)
     best, default = result.best[0], result.default
     assert best.score >= default.score and default.fit is not None
@@ -212,7 +211,7 @@ def test_place_by_manipulability_against_the_closed_form_jacobian() -> None:
     from loopkin.ik.analytic import position_jacobian
     from loopkin.robots import base_pose
 
-    plan = _paper(0.25)
+    plan = _paper(VMAX)
     result = place(plan, "anthropomorphic", objective="manipulability", **QUICK)
     best = result.best[0]
     assert best.score >= result.default.score > 0
@@ -241,14 +240,14 @@ def test_compare_rows_agree_with_plan_and_solve_run_separately(arms: dict[str, A
     )
 
     points = [B, M, E]
-    plans, missing = corner_plans(points, STRATEGIES, v_max=0.25, delta=0.02, tolerance=0.004)
+    plans, missing = corner_plans(points, STRATEGIES, v_max=VMAX, delta=DELTA, tolerance=0.004)
     assert missing == {} and set(plans) == set(STRATEGIES)
     chosen = [arms["scara"], arms["cartesian"]]
-    result = compare(plans, chosen, np.asarray(points, dtype=float), common_speed=0.25, samples=300)
+    result = compare(plans, chosen, np.asarray(points, dtype=float), common_speed=VMAX, samples=300)
     assert len(result.fastest) == len(result.common) == 2 * len(STRATEGIES)
     for row in result.rows:
         arm = arms[row.arm]
-        again, _ = corner_plans(points, [row.strategy], v_max=row.v, delta=0.02, tolerance=0.004)
+        again, _ = corner_plans(points, [row.strategy], v_max=row.v, delta=DELTA, tolerance=0.004)
         at = again[row.strategy]
         if row.speed == "fastest":
             assert row.v == fit(plans[row.strategy], arm, samples=300).v_max
@@ -287,7 +286,7 @@ def test_fit_of_every_strategy_on_the_ur5_passes_at_the_fitted_speed_and_fails_j
     from loopkin.feasibility import STRATEGIES, corner_plans
 
     arm = load_arm("ur5")
-    plans, _ = corner_plans([B, M, E], STRATEGIES, v_max=0.25, delta=0.02)
+    plans, _ = corner_plans([B, M, E], STRATEGIES, v_max=VMAX, delta=DELTA)
     for name, plan in plans.items():
         result = fit(plan, arm, samples=600)
         at, above = plan.with_v_max(result.v_max), plan.with_v_max(1.001 * result.v_max)
@@ -301,7 +300,7 @@ def test_the_panda_takes_the_clothoid_loop_but_not_the_loop() -> None:
     """The clothoid transitions make the acceleration continuous: the Panda's jerk limits then allow a speed."""
     from loopkin.feasibility import corner_plans
 
-    plans, _ = corner_plans([B, M, E], ("loop", "clothoid_loop"), v_max=0.25, delta=0.02)
+    plans, _ = corner_plans([B, M, E], ("loop", "clothoid_loop"), v_max=VMAX, delta=DELTA)
     arm = load_arm("panda")
     assert plans["clothoid_loop"].acceleration_jumps.size == 0
     assert fit(plans["clothoid_loop"], arm, samples=300).feasible
@@ -312,7 +311,7 @@ def test_the_panda_refuses_the_loop_at_any_speed() -> None:
     """Franka's jerk limits against the loop's acceleration jumps: fit finds no speed; between the jumps the
     limits would allow some; solve at 90 % of that still refuses, naming the impulse."""
     arm = load_arm("panda")
-    result = fit(_paper(0.25), arm, samples=300)
+    result = fit(_paper(VMAX), arm, samples=300)
     assert not result.feasible and result.binding.impulse and result.v_max_ignoring_impulses is not None
     slow = _paper(0.9 * result.v_max_ignoring_impulses)
     with pytest.raises(JerkImpulse, match="an impulse in jerk"):
@@ -328,7 +327,7 @@ def test_dry_run_refuses_a_task_the_arm_cannot_take_and_leaves_a_failing_motion_
     from loopkin.feasibility import dry_run
     from loopkin.robots import base_pose
 
-    plan = _paper(0.25)
+    plan = _paper(VMAX)
     assert feasibility.check_task is dry_run
     with pytest.raises(InvalidInput) as error:
         dry_run(plan, load_arm("panda"), ik="analytic")
