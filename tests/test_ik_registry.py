@@ -18,10 +18,7 @@ from loopkin.ik.family import NumericalIK
 from loopkin.ik.ur import URClosedForm
 from loopkin.pipeline import ArmSolution, solve_arm
 from loopkin.robots import Arm, load_arm
-from loopkin.trajectory import plan_loop
 from toy_arm import FAMILY, ToyCylindrical, toy_spec
-
-PAPER = ((0.5, 0.5, 1.0), (0.54, 0.53, 1.0), (0.54, 0.5, 1.0))
 
 
 @pytest.fixture(scope="module")
@@ -35,13 +32,13 @@ def toy(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Arm]:
 
 
 @pytest.fixture(scope="module")
-def paper_plan():  # type: ignore[no-untyped-def]
-    plan = plan_loop(*PAPER, v_max=0.25, delta=0.02)
-    return plan, plan.sample_uniform(0.001)
+def paper_path(paper_plan, paper_samples):  # type: ignore[no-untyped-def]
+    """The paper's plan and its samples every 1 ms (conftest's session fixtures)."""
+    return paper_plan, paper_samples
 
 
-def _solve(toy: Arm, paper_plan, **kwargs) -> ArmSolution:  # type: ignore[no-untyped-def]
-    plan, samples = paper_plan
+def _solve(toy: Arm, paper_path, **kwargs) -> ArmSolution:  # type: ignore[no-untyped-def]
+    plan, samples = paper_path
     return solve_arm(plan, samples, toy, **kwargs)
 
 
@@ -54,11 +51,11 @@ def test_the_registry_finds_each_family_by_the_arm() -> None:
         registry.path_ik(load_arm("ur5"), "axis", "analytic")
 
 
-def test_toy_family_solves_the_paper_corner(toy: Arm, paper_plan) -> None:  # type: ignore[no-untyped-def]
+def test_toy_family_solves_the_paper_corner(toy: Arm, paper_path) -> None:  # type: ignore[no-untyped-def]
     """Through solve_arm: the toy's closed form is chosen, FK(IK(x)) = x on every sample (1e-12 m: the closed form
     is exact to round-off of O(1 m) coordinates) and every cross-check passes (among them the numerical IK landing
     on a toy branch, warm and cold, within 1e-9)."""
-    sol = _solve(toy, paper_plan)
+    sol = _solve(toy, paper_path)
     assert sol.ik == "analytic" and sol.branch == "front"
     assert sol.passed, [c for c in sol.checks if not c.passed]
     names = {c.name for c in sol.checks}
@@ -70,35 +67,35 @@ def test_toy_family_solves_the_paper_corner(toy: Arm, paper_plan) -> None:  # ty
     np.testing.assert_allclose(sol.motion.q[:, 2], np.hypot(target[:, 0], target[:, 1]), rtol=0, atol=1e-15)
 
 
-def test_toy_family_agrees_with_the_numerical_ik(toy: Arm, paper_plan) -> None:  # type: ignore[no-untyped-def]
+def test_toy_family_agrees_with_the_numerical_ik(toy: Arm, paper_path) -> None:  # type: ignore[no-untyped-def]
     """The numerical IK along the same path lands on the toy's front branch: |Δq| ≤ 1e-9 rad or m (its stopping
     tolerance is 1e-10 m at a radius ≈ 0.5 m, so ~2e-10 rad; measured 2e-12), and q̇, q̈ agree to 1e-9 of their
     peaks (measured 8e-13)."""
-    analytic = _solve(toy, paper_plan)
-    numerical = _solve(toy, paper_plan, ik="numerical")
+    analytic = _solve(toy, paper_path)
+    numerical = _solve(toy, paper_path, ik="numerical")
     assert numerical.ik == "numerical" and numerical.passed
     np.testing.assert_allclose(numerical.motion.q, analytic.motion.q, rtol=0, atol=1e-9)
     for got, want in ((numerical.motion.qd, analytic.motion.qd), (numerical.motion.qdd, analytic.motion.qdd)):
         np.testing.assert_allclose(got, want, rtol=0, atol=1e-9 * np.abs(want).max())
 
 
-def test_toy_back_branch(toy: Arm, paper_plan) -> None:  # type: ignore[no-untyped-def]
+def test_toy_back_branch(toy: Arm, paper_path) -> None:  # type: ignore[no-untyped-def]
     """The other branch reaches the same points (FK within 1e-12 m) with the slide reversed (r < 0)."""
-    back = _solve(toy, paper_plan, branch="back", enforce_limits=False)
-    front = _solve(toy, paper_plan)
+    back = _solve(toy, paper_path, branch="back", enforce_limits=False)
+    front = _solve(toy, paper_path)
     assert back.passed, [c for c in back.checks if not c.passed]
     assert (back.motion.q[:, 2] < 0).all() and (front.motion.q[:, 2] > 0).all()
     fk = tool_positions(toy.model, toy.model.createData(), toy.tool_frame_id, back.motion.q)
     np.testing.assert_allclose(fk, toy.to_base(back.samples.position), rtol=0, atol=1e-12)
 
 
-def test_without_its_family_the_toy_arm_is_solved_numerically(toy: Arm, paper_plan) -> None:  # type: ignore[no-untyped-def]
+def test_without_its_family_the_toy_arm_is_solved_numerically(toy: Arm, paper_path) -> None:  # type: ignore[no-untyped-def]
     family = registry.FAMILIES.pop(FAMILY)
     try:
-        sol = _solve(toy, paper_plan)
+        sol = _solve(toy, paper_path)
         assert sol.ik == "numerical"
         with pytest.raises(InvalidInput, match="no closed-form IK"):
-            _solve(toy, paper_plan, ik="analytic")
+            _solve(toy, paper_path, ik="analytic")
     finally:
         registry.register(FAMILY, family)
 
@@ -112,12 +109,12 @@ class _Shifted(ToyCylindrical):
         return out
 
 
-def test_a_wrong_closed_form_fails_its_checks(toy: Arm, paper_plan) -> None:  # type: ignore[no-untyped-def]
+def test_a_wrong_closed_form_fails_its_checks(toy: Arm, paper_path) -> None:  # type: ignore[no-untyped-def]
     """Mutation: 1e-6 m off in the lift fails FK (tolerance 1e-12 m) and both numerical-IK checks (1e-9)."""
     family = registry.FAMILIES[FAMILY]
     registry.register(FAMILY, _Shifted())
     try:
-        sol = _solve(toy, paper_plan, enforce_limits=False)
+        sol = _solve(toy, paper_path, enforce_limits=False)
     finally:
         registry.register(FAMILY, family)
     failed = {c.name for c in sol.checks if not c.passed}
