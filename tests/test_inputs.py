@@ -17,8 +17,7 @@ from loopkin.ik.analytic import ik_branches, solve_path
 from loopkin.ik.numerical import IKPathResult, solve_dls, solve_dls_path
 from loopkin.joint_motion import JointTrajectory, joint_motion
 from loopkin.robots import Arm, base_pose, load_arm
-
-PAPER = ((0.5, 0.5, 1.0), (0.54, 0.53, 1.0), (0.54, 0.5, 1.0))
+from paper_corner import CORNER, DELTA, VMAX
 
 #: Points that are not three finite real coordinates in range, each with the word the message must contain.
 BAD_POINTS: list[tuple[Any, str]] = [
@@ -35,7 +34,7 @@ BAD_POINTS: list[tuple[Any, str]] = [
 
 @pytest.fixture(scope="module")
 def plan():
-    return plan_loop(*PAPER, v_max=0.25, delta=0.02)
+    return plan_loop(*CORNER, v_max=VMAX, delta=DELTA)
 
 
 @pytest.mark.parametrize(("value", "word"), BAD_POINTS)
@@ -46,7 +45,7 @@ def test_every_point_entry_refuses_the_same_inputs(arms: dict[str, Arm], value: 
     arm = arms["scara"]
     many = [value, value] if word != "shape" else [[0.5, 0.5], [0.5, 0.5]]
     entries: list[tuple[str, Callable[[], object]]] = [
-        ("B", lambda: plan_loop(value, PAPER[1], PAPER[2], v_max=0.25, delta=0.02)),
+        ("B", lambda: plan_loop(value, CORNER[1], CORNER[2], v_max=VMAX, delta=DELTA)),
         ("points", lambda: ik_branches(arm, many)),
         ("points", lambda: solve_path(arm, many, [0.0, 1.0])),
         ("points", lambda: solve_dls_path(arm, many, arm.spec.neutral)),
@@ -77,17 +76,17 @@ def test_sample_times_must_be_real_numbers(plan, t: Any) -> None:
 @pytest.mark.parametrize(
     ("kwargs", "parameter"),
     [
-        ({"v_max": True, "delta": 0.02}, "vmax"),
-        ({"v_max": 0.25 + 0j, "delta": 0.02}, "vmax"),
-        ({"v_max": "0.25", "delta": 0.02}, "vmax"),
-        ({"v_max": np.array([0.25]), "delta": 0.02}, "vmax"),
-        ({"v_max": 0.25, "delta": True}, "delta"),
-        ({"v_max": 0.25, "radius": 1j}, "radius"),
+        ({"v_max": True, "delta": DELTA}, "vmax"),
+        ({"v_max": VMAX + 0j, "delta": DELTA}, "vmax"),
+        ({"v_max": str(VMAX), "delta": DELTA}, "vmax"),
+        ({"v_max": np.array([VMAX]), "delta": DELTA}, "vmax"),
+        ({"v_max": VMAX, "delta": True}, "delta"),
+        ({"v_max": VMAX, "radius": 1j}, "radius"),
     ],
 )
 def test_plan_numbers_must_be_real(kwargs: dict[str, Any], parameter: str) -> None:
     with pytest.raises(InvalidInput) as info:
-        plan_loop(*PAPER, **kwargs)
+        plan_loop(*CORNER, **kwargs)
     assert info.value.parameter == parameter
 
 
