@@ -11,13 +11,12 @@ from loopkin import JointLimitExceeded, plan_loop
 from loopkin.ik.registry import path_ik
 from loopkin.pipeline import solve_arm, stage_checks
 from loopkin.robots import ARM_NAMES, load_arm
-
-PAPER = ((0.5, 0.5, 1.0), (0.54, 0.53, 1.0), (0.54, 0.5, 1.0))
+from paper_corner import CORNER, DELTA, VMAX
 
 
 @pytest.fixture(scope="module")
 def plan():
-    return plan_loop(*PAPER, v_max=0.25, delta=0.02)
+    return plan_loop(*CORNER, v_max=VMAX, delta=DELTA)
 
 
 @pytest.fixture(scope="module")
@@ -109,7 +108,7 @@ def test_rnea_gravity_in_a_rotated_base():
 
 
 def test_joint_limit_violation_is_reported(plan):
-    fast = plan_loop(*PAPER, v_max=2.0, delta=0.02)  # 8× the paper's speed: θ3 of the RRR arm > 180°/s
+    fast = plan_loop(*CORNER, v_max=8 * VMAX, delta=DELTA)  # 8× the paper's speed: θ3 of the RRR arm > 180°/s
     with pytest.raises(JointLimitExceeded) as info:
         solve_arm(fast, fast.sample_uniform(0.001), load_arm("anthropomorphic"), validate=False)
     error = info.value
