@@ -14,12 +14,13 @@ from loopkin.output.replay import ReplayArm, write_replay_html
 from loopkin.pipeline import solve_arm
 from loopkin.robots import load_arm
 from loopkin.trajectory import plan_loop
+from paper_corner import CORNER, DELTA, VMAX
 
 DT = 0.01  # [s]
 
 
 def _replay(name: str, tmp_path: Path) -> tuple[Path, ReplayArm]:
-    plan = plan_loop((0.5, 0.5, 1.0), (0.54, 0.53, 1.0), (0.54, 0.5, 1.0), v_max=0.25, delta=0.02)
+    plan = plan_loop(*CORNER, v_max=VMAX, delta=DELTA)
     samples = plan.sample_uniform(DT)
     arm = load_arm(name)
     q = solve_arm(plan, samples, arm, validate=False, enforce_limits=False).motion.q
