@@ -26,6 +26,7 @@ from loopkin.ik.tasks import Orientation, ToolTask, make_task
 from loopkin.pipeline import tool_task
 from loopkin.robots import Arm, load_arm
 from loopkin.trajectory import CartesianSamples, plan_loop
+from paper_corner import CORNER, DELTA, VMAX
 
 #: Two converged solutions of the same square system (each within 1e-12 m / 1e-11 rad of the target) differ by
 #: about cond(J)·1e-12; 1e-10 rad leaves two orders for the conditioning of a useful path (cond ≤ 1e3 here).
@@ -55,7 +56,7 @@ def _fk_errors(arm: Arm, task: ToolTask, q: np.ndarray, targets: np.ndarray) -> 
 
 
 def _path(arm: Arm, samples: CartesianSamples) -> tuple[ToolTask, np.ndarray]:
-    plan = plan_loop([0.5, 0.5, 1.0], [0.54, 0.53, 1.0], [0.54, 0.5, 1.0], v_max=0.25, delta=0.02)
+    plan = plan_loop(*CORNER, v_max=VMAX, delta=DELTA)
     return tool_task(plan, arm, Orientation(), "fixed"), arm.to_base(samples.position)
 
 
