@@ -10,10 +10,11 @@ import pytest
 from loopkin import InvalidInput
 from loopkin.paths import strategies
 from loopkin.paths.polyline import plan_polyline
+from paper_corner import CORNER, DELTA, VMAX
 from toy_strategy import DWELL, Dwell  # the toy strategy beside the tests
 
-WAYPOINTS = np.array([[0.5, 0.5, 1.0], [0.54, 0.53, 1.0], [0.54, 0.5, 1.0], [0.5, 0.48, 1.02]])
-V_MAX = 0.25
+WAYPOINTS = np.array([*CORNER, (0.5, 0.48, 1.02)])  # the paper's corner and a fourth point
+V_MAX = VMAX
 
 
 @pytest.fixture
@@ -86,8 +87,8 @@ def test_the_papers_loop_is_the_three_point_polyline_with_one_loop_corner() -> N
     from loopkin.trajectory import LoopTiming, plan_loop
 
     B, M, E = WAYPOINTS[:3]
-    paper = plan_loop(B, M, E, v_max=V_MAX, delta=0.02)
-    polyline = plan_polyline([B, M, E], "loop", v_max=V_MAX, delta=0.02)
+    paper = plan_loop(B, M, E, v_max=V_MAX, delta=DELTA)
+    polyline = plan_polyline([B, M, E], "loop", v_max=V_MAX, delta=DELTA)
     assert paper.path.segment_names == ("BM", "MT1", "arc", "T2M", "ME")
     assert polyline.path.segment_names == ("leg1", "c1.MT1", "c1.arc", "c1.T2M", "leg2")
     np.testing.assert_array_equal(paper.path.boundaries, polyline.path.boundaries)
@@ -101,7 +102,7 @@ def test_the_papers_loop_is_the_three_point_polyline_with_one_loop_corner() -> N
     assert set(plan_record(paper)) == {"geometry", "timing", "lengths"}
     assert set(plan_record(polyline)) == {"waypoints", "v_max", "transition", "corners", "segments", "totals"}
     faster = paper.with_v_max(2 * V_MAX)
-    assert plan_record(faster) == plan_record(plan_loop(B, M, E, v_max=2 * V_MAX, delta=0.02))
+    assert plan_record(faster) == plan_record(plan_loop(B, M, E, v_max=2 * V_MAX, delta=DELTA))
 
 
 def test_the_clothoid_companion_figure_asks_for_the_papers_corner() -> None:
