@@ -11,12 +11,12 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from loopkin.api import PAPER_B, PAPER_E, PAPER_M
 from loopkin.study import simulate as S  # noqa: N812 (short alias for a module used on every line)
 from loopkin.study.evaluate import cached_arm, start_configuration
 from loopkin.study.measures import distance_to_polyline, measure, step_rows
 from loopkin.study.model import DriveParameters, MotorPD, default_drives
 from loopkin.trajectory import plan_loop
+from paper_corner import CORNER
 
 # A fast instance of the paper's loop (R = 9 mm as in Table 1, v_max = 0.5 m/s: t_e = 0.41 s).
 RADIUS, VMAX = 0.009, 0.5
@@ -25,7 +25,7 @@ RADIUS, VMAX = 0.009, 0.5
 @pytest.fixture(scope="module")
 def setup():  # type: ignore[no-untyped-def]
     arm = cached_arm("anthropomorphic")
-    plan = plan_loop(PAPER_B, PAPER_M, PAPER_E, v_max=VMAX, radius=RADIUS)
+    plan = plan_loop(*CORNER, v_max=VMAX, radius=RADIUS)
     q0 = start_configuration(plan, arm)
     return arm, plan, q0, default_drives(arm, q0)
 
