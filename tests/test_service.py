@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from fastapi.testclient import TestClient
 
+import paper_corner
 from cli_run import run as cli  # the in-process CLI runner beside the tests
 from loopkin import __version__, api
 from loopkin.robots import ARM_NAMES, arm_spec
@@ -340,8 +341,8 @@ def test_openapi_documents_units_and_the_paper_example(client: TestClient) -> No
                         ("/place", models.PlaceBody)):  # fmt: skip
         (example,) = defs[model.__name__]["examples"]
         assert {k: example[k] for k in ("B", "M", "E", "delta", "vmax", "dt")} == {
-            "B": [0.5, 0.5, 1.0], "M": [0.54, 0.53, 1.0], "E": [0.54, 0.5, 1.0], "delta": 0.02, "vmax": 0.25,
-            "dt": 0.001}  # fmt: skip
+            "B": list(paper_corner.B), "M": list(paper_corner.M), "E": list(paper_corner.E),
+            "delta": paper_corner.DELTA, "vmax": paper_corner.VMAX, "dt": 0.001}  # fmt: skip
         assert client.post(path, json=example).status_code == 200  # the example runs as written
     assert client.get("/docs").status_code == 200
 
