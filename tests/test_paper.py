@@ -16,12 +16,26 @@ import pytest
 from loopkin import plan_loop
 from loopkin.timing import PEAK_SPEED_FACTOR
 
+#: Table 1 as printed in the paper: the one place the tests type the corner (the others take it from
+#: loopkin.paper through tests/paper_corner.py; test_the_library_holds_table_1 ties the two).
 PAPER = {"B": (0.5, 0.5, 1.0), "M": (0.54, 0.53, 1.0), "E": (0.54, 0.5, 1.0)}
+PAPER_DELTA, PAPER_VMAX = 0.02, 0.25  # [m], [m/s]
 
 
 @pytest.fixture(scope="module")
 def plan():
-    return plan_loop(PAPER["B"], PAPER["M"], PAPER["E"], v_max=0.25, delta=0.02)
+    return plan_loop(PAPER["B"], PAPER["M"], PAPER["E"], v_max=PAPER_VMAX, delta=PAPER_DELTA)
+
+
+def test_the_library_holds_table_1():
+    """loopkin.paper (every command's default; tests/paper_corner.py) is Table 1 exactly, as typed above."""
+    import paper_corner
+    from loopkin import paper
+
+    assert (PAPER["B"], PAPER["M"], PAPER["E"]) == (paper.PAPER_B, paper.PAPER_M, paper.PAPER_E)
+    assert (paper.PAPER_DELTA, paper.PAPER_VMAX) == (PAPER_DELTA, PAPER_VMAX)
+    assert (PAPER["B"], PAPER["M"], PAPER["E"]) == paper_corner.CORNER
+    assert (paper_corner.DELTA, paper_corner.VMAX) == (PAPER_DELTA, PAPER_VMAX)
 
 
 def printed(value: float, text: str) -> bool:
@@ -81,8 +95,8 @@ def test_p_BM_is_a_digit_swap_of_the_printed_value(plan):
     assert printed(p, "4.46516e4")
     # Independent check: with p_BM the peak speed of Eq. (6) is v_max; with the printed value it is not.
     t_f = 2 * plan.timing.t_BM
-    assert p * t_f**8 / PEAK_SPEED_FACTOR == pytest.approx(0.25, rel=1e-12)
-    assert abs(4.46156e4 * t_f**8 / PEAK_SPEED_FACTOR - 0.25) > 1e-4  # the printed value misses v_max by 2e-4
+    assert p * t_f**8 / PEAK_SPEED_FACTOR == pytest.approx(PAPER_VMAX, rel=1e-12)
+    assert abs(4.46156e4 * t_f**8 / PEAK_SPEED_FACTOR - PAPER_VMAX) > 1e-4  # the printed value misses v_max by 2e-4
 
 
 def test_t_e_is_the_sum_of_rounded_times(plan):
