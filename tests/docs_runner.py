@@ -112,7 +112,9 @@ def _bash(script: str, cwd: Path, timeout: float = TIMEOUT) -> tuple[str, int]:
     return (text if status != -1 else f"{text}\n[timed out after {timeout} s]"), status
 
 
-def _run_command(command: str, cwd: Path) -> tuple[str, int]:
+def run_command(command: str, cwd: Path) -> tuple[str, int]:
+    """Run one ``$`` command of a page with bash in ``cwd``: (what it printed, stdout then stderr; its exit status).
+    A :data:`SHARED` command runs once per session and its files are copied into ``cwd``."""
     if command not in SHARED:
         return _bash(command, cwd)
     if command not in _shared:
@@ -156,20 +158,39 @@ def matches(want: str, got: str) -> bool:
     return re.fullmatch(pattern, text) is not None
 
 
-def _console(block: Block, cwd: Path, page: str) -> list[Failure]:
-    failures = []
+@dataclass(frozen=True)
+class Example:
+    """One ``$`` command of a console block: the page's line it is on (1-based), the command, what the page shows
+    it prints (``want``, for :func:`matches`; empty: not checked) and the exit status the page gives it."""
+
+    line: int
+    command: str
+    want: str
+    status: int
+
+
+def console_examples(block: Block) -> list[Example]:
+    """The ``$`` commands of a console block, each with the lines after it up to the next ``$`` line."""
     lines = block.text.splitlines()
     starts = [i for i, line in enumerate(lines) if line.startswith("$ ")]
-    if not starts:
-        return [Failure(page, block.line, "a console block without a `$ ` command")]
+    examples = []
     for k, i in enumerate(starts):
         command = lines[i][2:]
         end = starts[k + 1] if k + 1 < len(starts) else len(lines)
-        want = "\n".join(lines[i + 1 : end]).rstrip() + "\n"
         match = _EXIT.search(command)
-        expected = int(match["status"]) if match else 0
-        got, status = _run_command(command, cwd)
-        line = block.line + 1 + i
+        want = "\n".join(lines[i + 1 : end]).rstrip() + "\n"
+        examples.append(Example(block.line + 1 + i, command, want, int(match["status"]) if match else 0))
+    return examples
+
+
+def _console(block: Block, cwd: Path, page: str) -> list[Failure]:
+    failures = []
+    examples = console_examples(block)
+    if not examples:
+        return [Failure(page, block.line, "a console block without a `$ ` command")]
+    for example in examples:
+        command, want, expected, line = example.command, example.want, example.status, example.line
+        got, status = run_command(command, cwd)
         if status != expected:
             failures.append(Failure(page, line, f"`{command}` exited {status}, the page says {expected}:\n{got}"))
         elif want.strip() and not matches(want, got):
