@@ -43,6 +43,7 @@ TIMEOUT = 120.0
 
 def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[Any, str, str]:
     """Run the CLI in-process; argparse's own errors exit through SystemExit, ours return the status."""
+    code: Any
     try:
         code = main(list(argv))
     except SystemExit as stop:
@@ -66,6 +67,7 @@ def run_json(capsys: pytest.CaptureFixture[str], *argv: str) -> Any:
 def run_redirected(*argv: str) -> tuple[Any, str, str]:
     """:func:`run` without ``capsys``: ``sys.stdout`` and ``sys.stderr`` redirected to strings while it runs."""
     out, err = io.StringIO(), io.StringIO()
+    code: Any
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
         try:
             code = main(list(argv))
