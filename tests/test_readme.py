@@ -88,7 +88,8 @@ def ran(tmp_path_factory: pytest.TempPathFactory) -> Ran:
     commands = {e.command: run_command(e.command, folder) for e in EXAMPLES}
     (block,) = PYTHON
     test = doctest.DocTestParser().get_doctest(block.text, {"__name__": "__docs__"}, "README", "README", block.line)
-    recorder, report = _Recorder(), []
+    recorder = _Recorder()
+    report: list[str] = []
     runner = doctest.DocTestRunner(checker=recorder, optionflags=docs_runner.FLAGS)
     runner.run(test, out=report.append)
     return Ran(folder, commands, recorder.seen, runner.failures, "".join(report))
