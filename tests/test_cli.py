@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from cli_run import run, spawn  # the helpers beside the tests
+from cli_run import run, run_json, spawn  # the helpers beside the tests
 from loopkin.output.records import PLAN_CSV_HEADER
 
 
@@ -92,9 +92,7 @@ def test_console_script_gives_no_traceback(tmp_path):
 
 
 def test_solve_json_for_one_arm(capsys):
-    code, out, err = run(capsys, "solve", "--arm", "scara", "--json")
-    assert code == 0, err
-    doc = json.loads(out)
+    doc = run_json(capsys, "solve", "--arm", "scara", "--json")
     assert {"arm", "urdf", "tool_frame", "base", "joints", "branch", "checks", "peaks", "limits"} <= set(doc)
     assert doc["arm"] == "scara" and doc["joints"] == ["theta1", "theta2", "lambda3"]
     assert doc["urdf"].endswith("scara.urdf") and doc["tool_frame"] == "tool"
