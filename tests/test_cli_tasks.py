@@ -12,7 +12,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from cli_run import run
+from cli_run import run, run_json
 from loopkin.arms.base import PAPER_CENTRE, PAPER_HEADING
 from urdf_maker import write
 
@@ -23,9 +23,7 @@ def urdf(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def _solve(capsys: pytest.CaptureFixture[str], urdf: Path, *options: str) -> dict[str, Any]:
-    code, out, err = run(capsys, "solve", "--urdf", str(urdf), "--tool-frame", "tool", "--json", *options)
-    assert code == 0, err
-    doc: dict[str, Any] = json.loads(out)
+    doc: dict[str, Any] = run_json(capsys, "solve", "--urdf", str(urdf), "--tool-frame", "tool", "--json", *options)
     return doc
 
 
@@ -102,9 +100,7 @@ def test_hold_and_home_refused_where_they_mean_nothing(capsys: pytest.CaptureFix
 
 
 def _fit(capsys: pytest.CaptureFixture[str], *options: str) -> dict[str, Any]:
-    code, out, err = run(capsys, "fit", "--samples", "300", "--json", *options)
-    assert code == 0, err
-    doc: dict[str, Any] = json.loads(out)
+    doc: dict[str, Any] = run_json(capsys, "fit", "--samples", "300", "--json", *options)
     return doc
 
 
@@ -145,12 +141,8 @@ def test_fit_and_place_take_your_own_urdf(capsys: pytest.CaptureFixture[str], ur
 def test_compare_takes_the_tool_task(capsys: pytest.CaptureFixture[str]) -> None:
     """UR5, loop and stop: position only changes each strategy's fastest speed; each fit says its task."""
     common = ("compare", "--arm", "ur5", "--samples", "200", "--strategies", "loop,stop", "--json")
-    code, out, err = run(capsys, *common)
-    assert code == 0, err
-    fixed = json.loads(out)
-    code, out, err = run(capsys, *common, "--orientation", "free")
-    assert code == 0, err
-    free = json.loads(out)
+    fixed = run_json(capsys, *common)
+    free = run_json(capsys, *common, "--orientation", "free")
     assert {f["orientation"] for f in fixed["fits"]} == {"fixed"} and {f["orientation"] for f in free["fits"]} == {
         "free"
     }
