@@ -9,7 +9,7 @@ import shlex
 
 import pytest
 
-from cli_run import run
+from cli_run import run, run_json
 
 WIDTH = 100  # [characters] the widest line a table may print (issue 23)
 
@@ -22,9 +22,7 @@ def _backticked_command(text: str) -> list[str]:
 
 
 def test_panda_solves_out_of_the_box(capsys: pytest.CaptureFixture[str]) -> None:
-    code, out, err = run(capsys, "solve", "--arm", "panda", "--json")
-    assert code == 0, err
-    doc = json.loads(out)
+    doc = run_json(capsys, "solve", "--arm", "panda", "--json")
     assert doc["passed"] and doc["arm"] == "panda", doc.get("error")
 
 
