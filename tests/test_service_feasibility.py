@@ -15,6 +15,7 @@ import pytest
 from fastapi.testclient import TestClient
 
 from cli_run import run as cli  # the in-process CLI runner beside the tests
+from cli_run import run_json
 from loopkin.feasibility import STRATEGIES
 from loopkin.robots import ARM_NAMES, arm_spec
 from loopkin.service import models
@@ -91,9 +92,7 @@ def test_a_velocity_limit_in_the_body_scales_the_speed(client: TestClient, capsy
     assert tight["v_max"] == pytest.approx(plain["v_max"] / 2, rel=1e-6)
     path = tmp_path / "half.toml"
     path.write_text(f"[joints.{joint}]\nvelocity = {half!r}\n")
-    code, out, err = cli(capsys, "fit", "--json", "--arm", "anthropomorphic", "--limits", str(path))
-    assert code == 0, err
-    from_file = json.loads(out)
+    from_file = run_json(capsys, "fit", "--json", "--arm", "anthropomorphic", "--limits", str(path))
     # Where the velocity limits come from differs, as it should: the file's path, the request's limits.
     assert from_file["limits_sources"].pop("velocity") == str(path)
     assert tight["limits_sources"].pop("velocity") == "the request's limits"
