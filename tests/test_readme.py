@@ -128,6 +128,7 @@ def test_a_changed_number_in_a_command_output_fails(ran: Ran, example: Example) 
     """The README with any one shown number changed (its last digit) no longer matches what the command printed:
     no number is hidden from the comparison by a wildcard or the whitespace rule."""
     got, _ = ran.commands[example.command]
+    assert matches(example.want, got)  # as shown, it matches: a failed run cannot pass this test
     numbers = list(NUMBER.finditer(example.want))
     assert numbers
     unnoticed = [n.group() for n in numbers if matches(_changed(example.want, n), got)]
@@ -139,6 +140,7 @@ def test_a_changed_number_in_the_python_output_fails(ran: Ran) -> None:
     checker = doctest.OutputChecker()
     changed = 0
     for want, got in ran.python:
+        assert checker.check_output(want, got, docs_runner.FLAGS), (want, got)  # as shown, it matches
         for number in NUMBER.finditer(want):
             assert not checker.check_output(_changed(want, number), got, docs_runner.FLAGS), (want, number.group())
             changed += 1
