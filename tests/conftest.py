@@ -39,7 +39,7 @@ def arm(request: pytest.FixtureRequest, arms: dict[str, Arm]) -> Arm:
 @pytest.fixture(scope="session")
 def paper_plan() -> Plan:
     """Table 1's plan (B, M, E, Δ = 0.02 m, v_max = 0.25 m/s; tests/paper_corner.py). Shared: do not modify it."""
-    return plan_loop(*CORNER, v_max=VMAX, delta=DELTA)
+    return plan_loop(*CORNER, vmax=VMAX, delta=DELTA)
 
 
 @pytest.fixture(scope="session")

@@ -40,7 +40,7 @@ def urdf_arm(tmp_path_factory: pytest.TempPathFactory) -> Arm:
 
 
 def _plan(corner: tuple[tuple[float, ...], ...]) -> LoopTrajectory:
-    return plan_loop(*corner, v_max=VMAX, delta=DELTA)
+    return plan_loop(*corner, vmax=VMAX, delta=DELTA)
 
 
 @pytest.fixture(scope="session")

@@ -30,7 +30,7 @@ def _report() -> FeasibilityReport:
     plans, missing = {"loop": plans["loop"]}, {**missing, "stop": "left out here (a test of the notes)"}
     comparison = compare(plans, [arm], np.array([B, M, E]), common_speed=VMAX, samples=200, missing=missing)
     radius = float(plans["loop"].corners[0].geometry["R"])
-    sweeps = (radius_sweep(lambda R: plan_polyline([B, M, E], "loop", v_max=VMAX, radius=R), arm,
+    sweeps = (radius_sweep(lambda R: plan_polyline([B, M, E], "loop", vmax=VMAX, radius=R), arm,
                            [radius, 2 * radius], samples=200),)  # fmt: skip
     fits = (fit(plans["loop"], arm, samples=200),)
     return FeasibilityReport(fits, (), comparison, sweeps, radius, VMAX, "no search (a test)")

@@ -56,7 +56,7 @@ START_NS = 1_000_000_000  # DEFAULT_START_NS = 1 s
 
 @pytest.fixture(scope="module")
 def plan() -> LoopTrajectory:
-    return plan_loop(*CORNER, v_max=VMAX, delta=DELTA)
+    return plan_loop(*CORNER, vmax=VMAX, delta=DELTA)
 
 
 @pytest.fixture(scope="module")

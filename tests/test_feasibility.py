@@ -23,7 +23,7 @@ from paper_corner import DELTA, VMAX, B, E, M
 
 
 def _paper(v: float) -> LoopTrajectory:
-    return plan_loop(B, M, E, v_max=v, delta=DELTA)
+    return plan_loop(B, M, E, vmax=v, delta=DELTA)
 
 
 def _passes(arm: Arm, plan: LoopTrajectory, t: np.ndarray) -> bool:
@@ -111,7 +111,7 @@ def test_closed_form_bound_equals_bisection_on_the_same_samples(
     fit_times of the plan at v (u / v, each join's two one-sided samples on their own sides: scaling the times by
     0.25 / v instead lets round-off move a sample at a join to the other side of an acceleration jump)."""
     b, e = np.add(B, dB), np.add(E, dE)
-    plan = plan_loop(b, M, e, v_max=VMAX, delta=delta)
+    plan = plan_loop(b, M, e, vmax=VMAX, delta=delta)
     t_ref, _ = fit_times(plan, 200)
     for arm in arms.values():
         result = fit(plan, arm, samples=200, refine=False)

@@ -56,7 +56,7 @@ def _fk_errors(arm: Arm, task: ToolTask, q: np.ndarray, targets: np.ndarray) -> 
 
 
 def _path(arm: Arm, samples: CartesianSamples) -> tuple[ToolTask, np.ndarray]:
-    plan = plan_loop(*CORNER, v_max=VMAX, delta=DELTA)
+    plan = plan_loop(*CORNER, vmax=VMAX, delta=DELTA)
     return tool_task(plan, arm, Orientation(), "fixed"), arm.to_base(samples.position)
 
 

@@ -34,7 +34,7 @@ BAD_POINTS: list[tuple[Any, str]] = [
 
 @pytest.fixture(scope="module")
 def plan():
-    return plan_loop(*CORNER, v_max=VMAX, delta=DELTA)
+    return plan_loop(*CORNER, vmax=VMAX, delta=DELTA)
 
 
 @pytest.mark.parametrize(("value", "word"), BAD_POINTS)
@@ -45,7 +45,7 @@ def test_every_point_entry_refuses_the_same_inputs(arms: dict[str, Arm], value: 
     arm = arms["scara"]
     many = [value, value] if word != "shape" else [[0.5, 0.5], [0.5, 0.5]]
     entries: list[tuple[str, Callable[[], object]]] = [
-        ("B", lambda: plan_loop(value, CORNER[1], CORNER[2], v_max=VMAX, delta=DELTA)),
+        ("B", lambda: plan_loop(value, CORNER[1], CORNER[2], vmax=VMAX, delta=DELTA)),
         ("points", lambda: ik_branches(arm, many)),
         ("points", lambda: solve_path(arm, many, [0.0, 1.0])),
         ("points", lambda: solve_dls_path(arm, many, arm.spec.neutral)),

@@ -46,7 +46,7 @@ def test_atomic_write_never_replaces_a_file_that_appears_meanwhile(tmp_path):
 
 
 def test_figures_have_labelled_axes_and_mark_the_loop(tmp_path):
-    plan = plan_loop(*CORNER, v_max=VMAX, delta=DELTA)
+    plan = plan_loop(*CORNER, vmax=VMAX, delta=DELTA)
     samples = plan.sample_uniform(0.002)
     figures = plots.plan_figures(plan, samples)
     assert set(figures) == {"fig04_path", "fig05_positions", "fig06_velocities", "fig07_accelerations", "tool_jerk",
@@ -71,7 +71,7 @@ def test_figures_have_labelled_axes_and_mark_the_loop(tmp_path):
 
 def test_fig7_companion_has_no_acceleration_jump():
     """The clothoid companion of Fig. 7: same corner and R, and its plotted |a| has no step (the paper's has two)."""
-    plan = plan_loop(*CORNER, v_max=VMAX, delta=DELTA)
+    plan = plan_loop(*CORNER, vmax=VMAX, delta=DELTA)
     companion = plots.clothoid_companion(plan)
     assert companion.acceleration_jumps.size == 0 and plan.acceleration_jumps.size == 2
     assert companion.corners[0].geometry["R"] == plan.geometry.R
@@ -147,7 +147,7 @@ def test_demo_has_the_how_fast_which_corner_section(demo):
     from loopkin.robots import load_arm
 
     doc = json.loads((demo / "feasibility.json").read_text())
-    plan = plan_loop(*CORNER, v_max=VMAX, delta=DELTA)
+    plan = plan_loop(*CORNER, vmax=VMAX, delta=DELTA)
     scara = next(f for f in doc["fit"] if f["arm"] == "scara")
     assert scara["v_max"] == fit(plan, load_arm("scara"), samples=DEMO_SAMPLES).v_max
     assert {p["arm"] for p in doc["place"]} == {"anthropomorphic", "scara", "cartesian"}
@@ -181,7 +181,7 @@ def test_joint_figures_mark_t1_t2_and_draw_the_limits():
     exactly ±limit [same unit as the curve]."""
     from loopkin.robots import load_arm
 
-    plan = plan_loop(*CORNER, v_max=VMAX, delta=DELTA)
+    plan = plan_loop(*CORNER, vmax=VMAX, delta=DELTA)
     samples = plan.sample_uniform(0.002)
     arm = load_arm("scara")
     qd = np.zeros((len(samples), 3))
@@ -200,7 +200,7 @@ def test_joint_figures_mark_t1_t2_and_draw_the_limits():
 
 
 def test_vector_figures_name_the_quantity_and_fig4_has_an_equal_box():
-    plan = plan_loop(*CORNER, v_max=VMAX, delta=DELTA)
+    plan = plan_loop(*CORNER, vmax=VMAX, delta=DELTA)
     samples = plan.sample_uniform(0.002)
     assert plots.fig_velocities(plan, samples).axes[0].get_ylabel() == "velocity [m/s]"
     assert plots.fig_accelerations(plan, samples).axes[0].get_ylabel() == "acceleration [m/s²]"

@@ -24,7 +24,7 @@ PAPER_DELTA, PAPER_VMAX = 0.02, 0.25  # [m], [m/s]
 
 @pytest.fixture(scope="module")
 def plan():
-    return plan_loop(PAPER["B"], PAPER["M"], PAPER["E"], v_max=PAPER_VMAX, delta=PAPER_DELTA)
+    return plan_loop(PAPER["B"], PAPER["M"], PAPER["E"], vmax=PAPER_VMAX, delta=PAPER_DELTA)
 
 
 def test_the_library_holds_table_1():

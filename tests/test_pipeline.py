@@ -16,7 +16,7 @@ from paper_corner import CORNER, DELTA, VMAX
 
 @pytest.fixture(scope="module")
 def plan():
-    return plan_loop(*CORNER, v_max=VMAX, delta=DELTA)
+    return plan_loop(*CORNER, vmax=VMAX, delta=DELTA)
 
 
 @pytest.fixture(scope="module")
@@ -108,7 +108,7 @@ def test_rnea_gravity_in_a_rotated_base():
 
 
 def test_joint_limit_violation_is_reported(plan):
-    fast = plan_loop(*CORNER, v_max=8 * VMAX, delta=DELTA)  # 8× the paper's speed: θ3 of the RRR arm > 180°/s
+    fast = plan_loop(*CORNER, vmax=8 * VMAX, delta=DELTA)  # 8× the paper's speed: θ3 of the RRR arm > 180°/s
     with pytest.raises(JointLimitExceeded) as info:
         solve_arm(fast, fast.sample_uniform(0.001), load_arm("anthropomorphic"), validate=False)
     error = info.value

@@ -183,7 +183,7 @@ def test_clothoid_peak_jerk(plan):
 def test_clothoid_loop_geometry_by_integrating_the_curvature():
     """The Fresnel closed form (corners.turn) against integrating κ(s): heading ψ = ∫κ ds, position = ∫(cos ψ,
     sin ψ) ds in the plane of the corner (Gauss-Legendre, 64 nodes per piece, exact to rounding here)."""
-    plan = plan_polyline(CORNER, "loop", v_max=VMAX, radius=0.01, transition="clothoid", clothoid_length=0.012)
+    plan = plan_polyline(CORNER, "loop", vmax=VMAX, radius=0.01, transition="clothoid", clothoid_length=0.012)
     pieces = {p.name: p.segment for p in plan.path.pieces}
     mt1 = pieces["c1.MT1"]
     x_hat = mt1.direction
@@ -223,7 +223,7 @@ def test_plain_turn_reproduces_the_papers_loop():
     from loopkin.paths.corners import turn
 
     B, M, E = np.array(paper_corner.B), np.array(paper_corner.M), np.array([0.54, 0.5, 1.2])  # E lifted 0.2 m
-    paper = plan_loop(B, M, E, v_max=VMAX, radius=0.01).geometry
+    paper = plan_loop(B, M, E, vmax=VMAX, radius=0.01).geometry
     t = turn(M, (M - B) / np.linalg.norm(M - B), (E - M) / np.linalg.norm(E - M), 0.01, 0.0, long_way=True)
     np.testing.assert_allclose([t.centre, t.TS, t.ST], [paper.O1, paper.T1, paper.T2], atol=1e-15)  # [m]
     assert t.centre_distance == pytest.approx(paper.delta, rel=1e-14)
@@ -231,8 +231,8 @@ def test_plain_turn_reproduces_the_papers_loop():
 
 
 def test_three_point_loop_as_a_polyline_matches_the_paper_plan():
-    paper = plan_loop(*CORNER, v_max=VMAX, delta=DELTA)
-    poly = plan_polyline(CORNER, "loop", v_max=VMAX, delta=DELTA)
+    paper = plan_loop(*CORNER, vmax=VMAX, delta=DELTA)
+    poly = plan_polyline(CORNER, "loop", vmax=VMAX, delta=DELTA)
     assert poly.path.segment_names == ("leg1", "c1.MT1", "c1.arc", "c1.T2M", "leg2")
     assert poly.duration == pytest.approx(paper.timing.t_e, rel=1e-15)
     t = paper.times(0.001)

@@ -20,7 +20,7 @@ DT = 0.01  # [s]
 
 
 def _replay(name: str, tmp_path: Path) -> tuple[Path, ReplayArm]:
-    plan = plan_loop(*CORNER, v_max=VMAX, delta=DELTA)
+    plan = plan_loop(*CORNER, vmax=VMAX, delta=DELTA)
     samples = plan.sample_uniform(DT)
     arm = load_arm(name)
     q = solve_arm(plan, samples, arm, validate=False, enforce_limits=False).motion.q

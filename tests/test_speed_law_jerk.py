@@ -50,7 +50,7 @@ def panda() -> Arm:
 
 @pytest.fixture(scope="module")
 def clothoid() -> PolylinePlan:
-    return plan_polyline(CORNER, "loop", v_max=0.25, delta=0.02, transition="clothoid")
+    return plan_polyline(CORNER, "loop", vmax=0.25, delta=0.02, transition="clothoid")
 
 
 @pytest.fixture(scope="module")

@@ -87,8 +87,8 @@ def test_the_papers_loop_is_the_three_point_polyline_with_one_loop_corner() -> N
     from loopkin.trajectory import LoopTiming, plan_loop
 
     B, M, E = WAYPOINTS[:3]
-    paper = plan_loop(B, M, E, v_max=V_MAX, delta=DELTA)
-    polyline = plan_polyline([B, M, E], "loop", v_max=V_MAX, delta=DELTA)
+    paper = plan_loop(B, M, E, vmax=V_MAX, delta=DELTA)
+    polyline = plan_polyline([B, M, E], "loop", vmax=V_MAX, delta=DELTA)
     assert paper.path.segment_names == ("BM", "MT1", "arc", "T2M", "ME")
     assert polyline.path.segment_names == ("leg1", "c1.MT1", "c1.arc", "c1.T2M", "leg2")
     np.testing.assert_array_equal(paper.path.boundaries, polyline.path.boundaries)
@@ -101,8 +101,8 @@ def test_the_papers_loop_is_the_three_point_polyline_with_one_loop_corner() -> N
     assert paper.corners[0].passages == (paper.timing.t_M1, paper.timing.t_M2)
     assert set(plan_record(paper)) == {"geometry", "timing", "lengths"}
     assert set(plan_record(polyline)) == {"waypoints", "v_max", "transition", "corners", "segments", "totals"}
-    faster = paper.with_v_max(2 * V_MAX)
-    assert plan_record(faster) == plan_record(plan_loop(B, M, E, v_max=2 * V_MAX, delta=DELTA))
+    faster = paper.with_vmax(2 * V_MAX)
+    assert plan_record(faster) == plan_record(plan_loop(B, M, E, vmax=2 * V_MAX, delta=DELTA))
 
 
 def test_the_clothoid_companion_figure_asks_for_the_papers_corner() -> None:

@@ -25,7 +25,7 @@ RADIUS, VMAX = 0.009, 0.5
 @pytest.fixture(scope="module")
 def setup():  # type: ignore[no-untyped-def]
     arm = cached_arm("anthropomorphic")
-    plan = plan_loop(*CORNER, v_max=VMAX, radius=RADIUS)
+    plan = plan_loop(*CORNER, vmax=VMAX, radius=RADIUS)
     q0 = start_configuration(plan, arm)
     return arm, plan, q0, default_drives(arm, q0)
 

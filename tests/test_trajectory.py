@@ -126,7 +126,7 @@ def test_length_and_time_add_up(plan):
 
 def test_ME_segment_matches_the_paper_shift_tau():
     """Eq. (13): the braking half of Eq. (3) shifted by τ, evaluated directly, gives the same M→E motion."""
-    plan = plan_loop(*CORNER, v_max=VMAX, delta=DELTA)
+    plan = plan_loop(*CORNER, vmax=VMAX, delta=DELTA)
     tm, g = plan.timing, plan.geometry
     t = np.linspace(tm.t_M2, tm.t_e, 200)
     law = Poly7Law(p=tm.p_ME, t_f=2 * tm.t_ME)
@@ -140,7 +140,7 @@ def test_ME_segment_matches_the_paper_shift_tau():
 
 
 def test_uniform_sampling_ends_exactly_at_t_e():
-    plan = plan_loop(*CORNER, v_max=VMAX, delta=DELTA)
+    plan = plan_loop(*CORNER, vmax=VMAX, delta=DELTA)
     t = plan.times(0.001)
     assert t[0] == 0.0 and t[-1] == plan.timing.t_e and len(t) == 815
     np.testing.assert_allclose(np.diff(t[:-1]), 0.001, rtol=1e-9)
@@ -153,20 +153,20 @@ def test_uniform_sampling_ends_exactly_at_t_e():
 
 @pytest.mark.parametrize("dt", [0.0, -1e-3, math.nan, "x"])
 def test_bad_dt(dt):
-    plan = plan_loop(*CORNER, v_max=VMAX, delta=DELTA)
+    plan = plan_loop(*CORNER, vmax=VMAX, delta=DELTA)
     with pytest.raises(InvalidInput, match="dt"):
         plan.times(dt)
 
 
 def test_too_many_samples():
-    plan = plan_loop(*CORNER, v_max=VMAX, delta=DELTA)
+    plan = plan_loop(*CORNER, vmax=VMAX, delta=DELTA)
     with pytest.raises(TooManySamples, match="at most 10000000 samples"):
         plan.times(1e-8)
 
 
 @pytest.mark.parametrize("t", [[-0.1], [1.0], [math.nan]])
 def test_times_outside_the_plan(t):
-    plan = plan_loop(*CORNER, v_max=VMAX, delta=DELTA)
+    plan = plan_loop(*CORNER, vmax=VMAX, delta=DELTA)
     with pytest.raises(InvalidInput, match=r"\[0, 0.813681\] s"):
         plan.sample(t)
 
