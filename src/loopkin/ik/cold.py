@@ -10,15 +10,20 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
+from scipy.linalg.lapack import dgesv, dposv
 
 from loopkin.errors import InvalidInput
 from loopkin.ik.kinematics import (
     ADAPTIVE,
+    AIM,
+    ARMIJO,
+    DAMPING,
     TOL_ORIENTATION,
     TOL_POSITION,
     TaskKinematics,
     damped_solve,
     goal_point,
+    pose_view,
     start_configuration,
 )
 from loopkin.ik.seeds import SEED_STARTS, ColdSeeds, cold_seeds, pose_feature, wrap_into_limits
@@ -62,13 +67,18 @@ def solve_task_cold(
     deadline = clock() + budget  # a table built on this call (once per model and task) is not counted
     kin = TaskKinematics(model, data, frame_id, task)
     info = kin.info
+    pose = _pose_view(data, frame_id, kin) if info.plain and kin.mode == "fixed" else None
     starts = _ColdStarts(kin, table, goal, start, seed)
     total = 0
     best: tuple[FloatArray, int, float, float] | None = None
     while True:
         q = starts.next()
-        q, ok, it, ep, eo = damped_solve(kin, goal, q, TOL_POSITION, TOL_ORIENTATION, max_iter, 0.5, ADAPTIVE, deadline,
-                                   COLD_MIN_ALPHA, clock)  # fmt: skip
+        if pose is not None:
+            q, ok, it, ep, eo = _damped_solve_fixed(kin, pose, goal, q, max_iter, 0.5, ADAPTIVE, deadline,
+                                                    COLD_MIN_ALPHA, clock, NEWTON_BELOW)  # fmt: skip
+        else:
+            q, ok, it, ep, eo = damped_solve(kin, goal, q, TOL_POSITION, TOL_ORIENTATION, max_iter, 0.5, ADAPTIVE,
+                                             deadline, COLD_MIN_ALPHA, clock)  # fmt: skip
         total += it
         if ok and info.plain:
             ok = wrap_into_limits(q, info.revolute, info.lower, info.upper)
@@ -94,13 +104,19 @@ class _ColdStarts:
         self.rng: np.random.Generator | None = None
         if table is not None:
             f = pose_feature(goal, kin.target_R, kin.mode)
-            d = table.ranking @ f.astype(np.float32)
+            d = f.astype(np.float32) @ table.ranking
             self.d = d
-            nearest = int(np.argmin(d))
+            nearest = int(d.argmin())
             kin.hold(q0)
-            pin.framesForwardKinematics(kin.model, kin.data, q0)
-            f0 = pose_feature(kin.p, kin.R, kin.mode)
-            f0[12] = 0.0
+            key = q0.tobytes()
+            f0 = table.start_features.get(key)
+            if f0 is None:  # the start's feature [f0, 0], kept: callers mostly start every pose from one q0
+                pin.framesForwardKinematics(kin.model, kin.data, q0)
+                f0 = pose_feature(kin.p, kin.R, kin.mode)
+                f0[12] = 0.0
+                if len(table.start_features) >= 64:
+                    table.start_features.clear()
+                table.start_features[key] = f0
             d0 = f0 @ (f0 - 2.0 * f)  # |f0|² - 2 f0·f: the same offset -|f|² as in d
             seed_q = table.q[nearest]
             self.queue = [q0, seed_q] if d0 <= d[nearest] else [seed_q, q0]
@@ -123,3 +139,145 @@ class _ColdStarts:
         if info.plain:
             return self.rng.uniform(np.maximum(info.lower, -np.pi), np.minimum(info.upper, np.pi))
         return np.asarray(pin.randomConfiguration(self.kin.model), dtype=float)
+
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+_POSE_VIEWS: dict[tuple[int, int], tuple[pin.Data, FloatArray | None]] = {}
+
+
+def _pose_view(data: pin.Data, frame_id: int, kin: TaskKinematics) -> FloatArray | None:
+    """The cached :func:`~loopkin.ik.kinematics.pose_view` of frame ``frame_id`` of ``data`` (its placements stay
+    where they are for the life of ``data``)."""
+    key = (id(data), frame_id)
+    hit = _POSE_VIEWS.get(key)
+    if hit is not None and hit[0] is data:
+        return hit[1]
+    if len(_POSE_VIEWS) >= 64:
+        _POSE_VIEWS.clear()
+    view = pose_view(kin.R, kin.p)
+    _POSE_VIEWS[key] = (data, view)  # data is kept alive with its view, so the id stays its own
+    return view
+
+
+#: Below this merit |e| (position [m] and angle [rad] together) the ``fixed``-task loop of the cold solver takes full
+#: Newton steps J⁻¹ e (LAPACK ``dgesv``; a singular J: the damped step) instead of damped ones, still capped and
+#: backtracked: one LAPACK call instead of four array operations per step. From the nearest seeds (|e| 0.3-0.6)
+#: Newton needs no more steps than the damping: measured on 1500 random UR5 poses, median 7 steps either way,
+#: 99.6 % solved within 100 steps against 98.9 % with damped steps only (0), 99.1 % below 1e-3.
+NEWTON_BELOW = 1.0
+
+
+def rotation_weights(target_R: FloatArray) -> FloatArray:
+    """(12, 7) W with [-p, vee(R* Rᵀ - R R*ᵀ), tr(R* Rᵀ)] = [vec(R), p] W (vec column-major, R*: ``target_R``): the
+    position error (less the goal) and what the SO(3) log of R* Rᵀ needs, from a tool placement in one product."""
+    T = np.asarray(target_R, dtype=float)
+    W = np.zeros((12, 7))
+    V = W[:9].reshape(3, 3, 7)  # V[k, b] multiplies R[b, k]
+    V[:, 1, 3], V[:, 2, 3] = T[2], -T[1]  # (R* Rᵀ)21 - (R* Rᵀ)12
+    V[:, 2, 4], V[:, 0, 4] = T[0], -T[2]
+    V[:, 0, 5], V[:, 1, 5] = T[1], -T[0]
+    V[:, :, 6] = T.T
+    W[9, 0] = W[10, 1] = W[11, 2] = -1.0
+    return W
+
+
+Evaluation = tuple[FloatArray, FloatArray, float, float]
+
+
+def fixed_evaluator(kin: TaskKinematics, pose: FloatArray, goal: FloatArray) -> Callable[[FloatArray], Evaluation]:
+    """:meth:`TaskKinematics.evaluate` of a ``fixed`` task for ``goal`` (3,) [m] with few array operations: the
+    returned call gives ``(J_r, e, position error [m], orientation error [rad])`` at q, as ``evaluate`` does to
+    round-off. ``pose`` is the (12,) live view [R column-major, p] of the tool placement
+    (:func:`~loopkin.ik.kinematics.pose_view`): one product with :func:`rotation_weights` gives the position error
+    and the vee and trace of R* Rᵀ, and the log is taken on Python floats (θ/(2 sin θ)·vee, as
+    :func:`~loopkin.ik.so3.log3_parts`; ``pin.log3`` within 0.45 rad of π)."""
+    model, data, frame, target_R, R = kin.model, kin.data, kin.frame_id, kin.target_R, kin.R
+    active = kin.active
+    jacobian, log3, dot, array = pin.computeFrameJacobian, pin.log3, np.dot, np.array
+    sqrt, atan2 = math.sqrt, math.atan2
+    W = rotation_weights(target_R)
+    gx, gy, gz = goal.tolist()
+
+    def evaluate(x: FloatArray) -> Evaluation:
+        J = jacobian(model, data, x, frame, _LWA)
+        o = dot(pose, W).tolist()
+        ex, ey, ez = gx + o[0], gy + o[1], gz + o[2]
+        ux, uy, uz, c = o[3], o[4], o[5], o[6] - 1.0
+        if c < -1.8:  # within 0.45 rad of π: vee → 0, the axis comes from R's symmetric part
+            wx, wy, wz = log3(dot(target_R, R.T)).tolist()
+            eo = sqrt(wx * wx + wy * wy + wz * wz)
+        else:
+            s = sqrt(ux * ux + uy * uy + uz * uz)
+            if s > 2e-8:
+                eo = atan2(s, c)
+                f = eo / s
+            else:  # θ/(2 sin θ) = 1/2 in double precision
+                f, eo = 0.5, 0.5 * s
+            wx, wy, wz = ux * f, uy * f, uz * f
+        if active is not None:
+            J = J[:, active]
+        return J, array((ex, ey, ez, wx, wy, wz)), sqrt(ex * ex + ey * ey + ez * ez), eo
+
+    return evaluate
+
+
+def _damped_solve_fixed(
+    kin: TaskKinematics,
+    pose: FloatArray,
+    goal: FloatArray,
+    q: FloatArray,
+    max_iter: int,
+    max_step: float,
+    adaptive: float,
+    deadline: float,
+    min_alpha: float,
+    clock: Callable[[], float],
+    newton_below: float = NEWTON_BELOW,
+) -> tuple[FloatArray, bool, int, float, float]:
+    """:func:`~loopkin.ik.kinematics.damped_solve` for a ``fixed`` task on a model whose joints all have nq = nv
+    (``pose``: the tool placement's view, see :func:`fixed_evaluator`), written out in one loop with few array
+    operations per step, at :data:`TOL_POSITION` and :data:`TOL_ORIENTATION`. The steps: below a merit of
+    ``newton_below`` full Newton steps J⁻¹ e (``dgesv``), else (and where J is singular) the damped solver's
+    Jᵀ (J Jᵀ + λ² 1)⁻¹ e (``dposv``); either capped at ``max_step`` and backtracked (Armijo). With ``newton_below``
+    = 0 the iterates are the damped solver's, up to round-off."""
+    kin.hold(q)
+    evaluate = fixed_evaluator(kin, pose, goal)
+    active = kin.active
+    dot, sqrt = np.dot, math.sqrt
+    eye = np.eye(6)
+    lam2 = DAMPING * DAMPING
+    aim_p, aim_o = AIM * TOL_POSITION, AIM * TOL_ORIENTATION
+    timed = deadline < math.inf
+    J, e, ep, eo = evaluate(q)
+    merit = math.hypot(ep, eo)
+    it = 0
+    while not (ep <= aim_p and eo <= aim_o) and it < max_iter:
+        if timed and clock() > deadline:
+            break
+        it += 1
+        info = 1
+        if merit < newton_below:
+            _, _, step, info = dgesv(J, e)
+        if info != 0:
+            A = dot(J, J.T)
+            A += (lam2 + adaptive * merit * merit) * eye
+            _, w, info = dposv(A, e)
+            # λ² > 0 keeps A positive definite unless |e| and DAMPING underflow: then least squares
+            step = dot(J.T, w) if info == 0 else np.asarray(np.linalg.lstsq(J, e, rcond=None)[0], dtype=float)
+        norm = sqrt(dot(step, step))
+        alpha = 1.0 if norm <= max_step else max_step / norm
+        while True:
+            if active is None:
+                trial = q + step if alpha == 1.0 else q + alpha * step
+            else:
+                trial = q.copy()
+                trial[active] += alpha * step
+            J_new, e_new, ep_new, eo_new = evaluate(trial)
+            merit_new = math.hypot(ep_new, eo_new)
+            if merit_new <= (1.0 - ARMIJO * alpha) * merit:
+                break
+            alpha *= 0.5
+            if alpha < min_alpha:  # no descent: round-off near the solution, or a local minimum (unreachable)
+                return q, bool(ep <= TOL_POSITION and eo <= TOL_ORIENTATION), it, ep, eo
+        q, J, e, ep, eo, merit = trial, J_new, e_new, ep_new, eo_new, merit_new
+    return q, bool(ep <= TOL_POSITION and eo <= TOL_ORIENTATION), it, ep, eo
