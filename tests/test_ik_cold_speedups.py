@@ -136,7 +136,8 @@ def test_fast_loop_without_newton_steps_is_the_damped_solver(arm_name: str, ur5:
         view = pose_view(kin.R, kin.p)
         assert view is not None
         start = table.q[cold._ColdStarts(kin, table, goal, home.copy(), 0).nearest]
-        fast = cold._damped_solve_fixed(kin, view, goal, start.copy(), 30, 0.5, ADAPTIVE, math.inf, COLD_MIN_ALPHA,
+        evaluate = cold.fixed_evaluator(kin, view, goal)
+        fast = cold._damped_solve_fixed(kin, evaluate, start.copy(), 30, 0.5, ADAPTIVE, math.inf, COLD_MIN_ALPHA,
                                         time.perf_counter, 0.0)  # fmt: skip
         ref = damped_solve(kin, goal, start.copy(), TOL_POSITION, TOL_ORIENTATION, 30, 0.5, ADAPTIVE, math.inf,
                            COLD_MIN_ALPHA)  # fmt: skip

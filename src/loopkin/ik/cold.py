@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import NDArray
 from scipy.linalg.lapack import dgesv, dposv
 
 from loopkin.errors import InvalidInput
@@ -68,13 +69,14 @@ def solve_task_cold(
     kin = TaskKinematics(model, data, frame_id, task)
     info = kin.info
     pose = _pose_view(data, frame_id, kin) if info.plain and kin.mode == "fixed" else None
+    evaluate = fixed_evaluator(kin, pose, goal) if pose is not None else None
     starts = _ColdStarts(kin, table, goal, start, seed)
     total = 0
     best: tuple[FloatArray, int, float, float] | None = None
     while True:
         q = starts.next()
-        if pose is not None:
-            q, ok, it, ep, eo = _damped_solve_fixed(kin, pose, goal, q, max_iter, 0.5, ADAPTIVE, deadline,
+        if evaluate is not None:
+            q, ok, it, ep, eo = _damped_solve_fixed(kin, evaluate, q, max_iter, 0.5, ADAPTIVE, deadline,
                                                     COLD_MIN_ALPHA, clock, NEWTON_BELOW)  # fmt: skip
         else:
             q, ok, it, ep, eo = damped_solve(kin, goal, q, TOL_POSITION, TOL_ORIENTATION, max_iter, 0.5, ADAPTIVE,
@@ -109,15 +111,15 @@ class _ColdStarts:
             nearest = int(d.argmin())
             kin.hold(q0)
             key = q0.tobytes()
-            f0 = table.start_features.get(key)
-            if f0 is None:  # the start's feature [f0, 0], kept: callers mostly start every pose from one q0
+            hit = table.start_features.get(key)
+            if hit is None:  # the start's feature [f0, 0] and |f0|², kept: callers mostly start every pose from one q0
                 pin.framesForwardKinematics(kin.model, kin.data, q0)
                 f0 = pose_feature(kin.p, kin.R, kin.mode)
                 f0[12] = 0.0
                 if len(table.start_features) >= 64:
                     table.start_features.clear()
-                table.start_features[key] = f0
-            d0 = f0 @ (f0 - 2.0 * f)  # |f0|² - 2 f0·f: the same offset -|f|² as in d
+                hit = table.start_features[key] = (f0, float(f0 @ f0))
+            d0 = hit[1] - 2.0 * float(hit[0] @ f)  # |f0|² - 2 f0·f: the same offset -|f|² as in d
             seed_q = table.q[nearest]
             self.queue = [q0, seed_q] if d0 <= d[nearest] else [seed_q, q0]
             self.nearest = nearest
@@ -169,38 +171,59 @@ NEWTON_BELOW = 1.0
 
 def rotation_weights(target_R: FloatArray) -> FloatArray:
     """(12, 7) W with [-p, vee(R* Rᵀ - R R*ᵀ), tr(R* Rᵀ)] = [vec(R), p] W (vec column-major, R*: ``target_R``): the
-    position error (less the goal) and what the SO(3) log of R* Rᵀ needs, from a tool placement in one product."""
-    T = np.asarray(target_R, dtype=float)
-    W = np.zeros((12, 7))
-    V = W[:9].reshape(3, 3, 7)  # V[k, b] multiplies R[b, k]
-    V[:, 1, 3], V[:, 2, 3] = T[2], -T[1]  # (R* Rᵀ)21 - (R* Rᵀ)12
-    V[:, 2, 4], V[:, 0, 4] = T[0], -T[2]
-    V[:, 0, 5], V[:, 1, 5] = T[1], -T[0]
-    V[:, :, 6] = T.T
-    W[9, 0] = W[10, 1] = W[11, 2] = -1.0
+    position error (less the goal) and what the SO(3) log of R* Rᵀ needs, from a tool placement in one product.
+    The entries of R* go where :data:`_W_TO`, :data:`_W_FROM` and :data:`_W_SIGN` say (built once below from the
+    products written out)."""
+    W = _W_BASE.copy()
+    W.ravel()[_W_TO] = np.asarray(target_R, dtype=float).ravel()[_W_FROM] * _W_SIGN
     return W
 
 
-Evaluation = tuple[FloatArray, FloatArray, float, float]
+def _weight_layout() -> tuple[FloatArray, NDArray[np.intp], NDArray[np.intp], FloatArray]:
+    """W's constant part (-1 on the position rows) and where each entry of R* (C order) goes, with its sign: row
+    3k + b of W multiplies R[b, k]; (R* Rᵀ)ab = Σ_k R*[a, k] R[b, k]."""
+    base = np.zeros((12, 7))
+    base[9, 0] = base[10, 1] = base[11, 2] = -1.0
+    to, source, sign = [], [], []
+    for k in range(3):
+        for col, (plus, minus) in enumerate(((2, 1), (0, 2), (1, 0))):  # vee: (M21 - M12, M02 - M20, M10 - M01)
+            for a, b, s in ((plus, minus, 1.0), (minus, plus, -1.0)):  # +M[a, b]: R[b, k] times R*[a, k]
+                to.append((3 * k + b) * 7 + 3 + col)
+                source.append(3 * a + k)
+                sign.append(s)
+        for b in range(3):  # tr M = Σ R*[b, k] R[b, k]
+            to.append((3 * k + b) * 7 + 6)
+            source.append(3 * b + k)
+            sign.append(1.0)
+    return base, np.array(to), np.array(source), np.array(sign)
+
+
+_W_BASE, _W_TO, _W_FROM, _W_SIGN = _weight_layout()
+_EYE6 = np.eye(6)
+_EYE6.flags.writeable = False
+
+
+#: (J_r (6, k), e (6 floats, a list: LAPACK takes it as it is), position error [m], orientation error [rad]).
+Evaluation = tuple[FloatArray, list[float], float, float]
 
 
 def fixed_evaluator(kin: TaskKinematics, pose: FloatArray, goal: FloatArray) -> Callable[[FloatArray], Evaluation]:
     """:meth:`TaskKinematics.evaluate` of a ``fixed`` task for ``goal`` (3,) [m] with few array operations: the
     returned call gives ``(J_r, e, position error [m], orientation error [rad])`` at q, as ``evaluate`` does to
-    round-off. ``pose`` is the (12,) live view [R column-major, p] of the tool placement
+    round-off (e as a list of floats). ``pose`` is the (12,) live view [R column-major, p] of the tool placement
     (:func:`~loopkin.ik.kinematics.pose_view`): one product with :func:`rotation_weights` gives the position error
     and the vee and trace of R* Rᵀ, and the log is taken on Python floats (θ/(2 sin θ)·vee, as
     :func:`~loopkin.ik.so3.log3_parts`; ``pin.log3`` within 0.45 rad of π)."""
     model, data, frame, target_R, R = kin.model, kin.data, kin.frame_id, kin.target_R, kin.R
     active = kin.active
-    jacobian, log3, dot, array = pin.computeFrameJacobian, pin.log3, np.dot, np.array
+    jacobian, log3, dot = pin.computeFrameJacobian, pin.log3, np.dot
     sqrt, atan2 = math.sqrt, math.atan2
     W = rotation_weights(target_R)
     gx, gy, gz = goal.tolist()
 
     def evaluate(x: FloatArray) -> Evaluation:
         J = jacobian(model, data, x, frame, _LWA)
-        o = dot(pose, W).tolist()
+        o = pose.dot(W).tolist()
         ex, ey, ez = gx + o[0], gy + o[1], gz + o[2]
         ux, uy, uz, c = o[3], o[4], o[5], o[6] - 1.0
         if c < -1.8:  # within 0.45 rad of π: vee → 0, the axis comes from R's symmetric part
@@ -216,15 +239,14 @@ def fixed_evaluator(kin: TaskKinematics, pose: FloatArray, goal: FloatArray) -> 
             wx, wy, wz = ux * f, uy * f, uz * f
         if active is not None:
             J = J[:, active]
-        return J, array((ex, ey, ez, wx, wy, wz)), sqrt(ex * ex + ey * ey + ez * ez), eo
+        return J, [ex, ey, ez, wx, wy, wz], sqrt(ex * ex + ey * ey + ez * ez), eo
 
     return evaluate
 
 
 def _damped_solve_fixed(
     kin: TaskKinematics,
-    pose: FloatArray,
-    goal: FloatArray,
+    evaluate: Callable[[FloatArray], Evaluation],
     q: FloatArray,
     max_iter: int,
     max_step: float,
@@ -235,16 +257,14 @@ def _damped_solve_fixed(
     newton_below: float = NEWTON_BELOW,
 ) -> tuple[FloatArray, bool, int, float, float]:
     """:func:`~loopkin.ik.kinematics.damped_solve` for a ``fixed`` task on a model whose joints all have nq = nv
-    (``pose``: the tool placement's view, see :func:`fixed_evaluator`), written out in one loop with few array
+    (``evaluate``: the task's :func:`fixed_evaluator`), written out in one loop with few array
     operations per step, at :data:`TOL_POSITION` and :data:`TOL_ORIENTATION`. The steps: below a merit of
     ``newton_below`` full Newton steps J⁻¹ e (``dgesv``), else (and where J is singular) the damped solver's
     Jᵀ (J Jᵀ + λ² 1)⁻¹ e (``dposv``); either capped at ``max_step`` and backtracked (Armijo). With ``newton_below``
     = 0 the iterates are the damped solver's, up to round-off."""
     kin.hold(q)
-    evaluate = fixed_evaluator(kin, pose, goal)
     active = kin.active
-    dot, sqrt = np.dot, math.sqrt
-    eye = np.eye(6)
+    dot, sqrt, eye = np.dot, math.sqrt, _EYE6
     lam2 = DAMPING * DAMPING
     aim_p, aim_o = AIM * TOL_POSITION, AIM * TOL_ORIENTATION
     timed = deadline < math.inf
@@ -264,7 +284,7 @@ def _damped_solve_fixed(
             _, w, info = dposv(A, e)
             # λ² > 0 keeps A positive definite unless |e| and DAMPING underflow: then least squares
             step = dot(J.T, w) if info == 0 else np.asarray(np.linalg.lstsq(J, e, rcond=None)[0], dtype=float)
-        norm = sqrt(dot(step, step))
+        norm = sqrt(step.dot(step))
         alpha = 1.0 if norm <= max_step else max_step / norm
         while True:
             if active is None:

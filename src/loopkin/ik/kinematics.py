@@ -91,9 +91,7 @@ class TaskKinematics:
         self.plain = self.info.plain
         self.nv = model.nv
         self.aim_p, self.aim_o = AIM * TOL_POSITION, AIM * TOL_ORIENTATION
-        placement = data.oMf[frame_id]
-        self.p = placement.translation  # live views into data: every later frame placement shows through
-        self.R = placement.rotation
+        self.p, self.R = placement_views(data, frame_id)
         self._batch_ready = False  # the batch's helpers are made on the first batch (the cold solver never needs them)
         self._pose: FloatArray | None = None
         self._log_weights = np.zeros((9, 4))
@@ -197,6 +195,25 @@ class TaskKinematics:
         return ep <= self.aim_p and eo <= self.aim_o
 
 
+_PLACEMENT_VIEWS: dict[tuple[int, int], tuple[pin.Data, FloatArray, FloatArray]] = {}
+
+
+def placement_views(data: pin.Data, frame_id: int) -> tuple[FloatArray, FloatArray]:
+    """Live views (p (3,), R (3, 3)) of ``data.oMf[frame_id]``: every later frame placement shows through. Cached per
+    ``data`` and frame (Pinocchio allocates the placements once per ``data``; making the views costs more than a
+    Jacobian)."""
+    key = (id(data), frame_id)
+    hit = _PLACEMENT_VIEWS.get(key)
+    if hit is not None and hit[0] is data:
+        return hit[1], hit[2]
+    if len(_PLACEMENT_VIEWS) >= 64:
+        _PLACEMENT_VIEWS.clear()
+    placement = data.oMf[frame_id]
+    p, R = placement.translation, placement.rotation
+    _PLACEMENT_VIEWS[key] = (data, p, R)  # data is kept alive with its views, so the id stays its own
+    return p, R
+
+
 def pose_view(R: FloatArray, p: FloatArray) -> FloatArray | None:
     """A (12,) read-only view [R column-major, p] of a placement whose views R (3, 3) and p (3,) lie back to back
     in memory (Pinocchio's SE3 stores the rotation, then the translation), or None if they do not."""
@@ -264,7 +281,7 @@ def damped_solve(
 
 def goal_point(target: Any) -> FloatArray:
     goal = np.array(target, dtype=float)
-    if goal.shape != (3,) or not np.all(np.isfinite(goal)):
+    if goal.shape != (3,) or not np.isfinite(goal).all():
         raise InvalidInput("target", f"got {goal!r}", "three finite coordinates [m]")
     return goal
 
@@ -272,6 +289,6 @@ def goal_point(target: Any) -> FloatArray:
 def start_configuration(model: pin.Model, q0: Any) -> FloatArray:
     """``q0`` as a fresh (nq,) array, or :class:`InvalidInput`."""
     q = np.array(q0, dtype=float)
-    if q.shape != (model.nq,) or not np.all(np.isfinite(q)):
+    if q.shape != (model.nq,) or not np.isfinite(q).all():
         raise InvalidInput("q0", f"got shape {q.shape}", f"({model.nq},) finite joint positions")
     return q

@@ -27,6 +27,8 @@ _SEED_RNG = 20261213  # the table's own stream: not the seed of any caller's pos
 def wrap_into_limits(q: FloatArray, revolute: NDArray[np.bool_], lower: FloatArray, upper: FloatArray) -> bool:
     """Move revolute joints of ``q`` (in place) by multiples of 2π into [lower, upper] where they are outside;
     True if ``q`` then lies within all the limits."""
+    if all(lo <= x <= hi for x, lo, hi in zip(q.tolist(), lower.tolist(), upper.tolist(), strict=True)):
+        return True  # on Python floats: cheaper than the arrays below for a handful of joints
     outside = (q < lower) | (q > upper)
     if not outside.any():
         return True
@@ -67,25 +69,22 @@ class ColdSeeds:
         self.ranking = np.ascontiguousarray(
             np.hstack([-2.0 * features, np.einsum("ij,ij->i", features, features)[:, None]]).T, dtype=np.float32
         )
-        #: Features [f0, 0] (13,) of the solver's start configurations, by their bytes (filled by the cold solver).
-        self.start_features: dict[bytes, FloatArray] = {}
+        #: Features [f0, 0] (13,) of the solver's start configurations and |f0|², by the starts' bytes (filled by the
+        #: cold solver).
+        self.start_features: dict[bytes, tuple[FloatArray, float]] = {}
 
 
 def pose_feature(position: Any, rotation: Any, mode: str) -> FloatArray:
     """(13,) pose feature: position / L, the rotation's columns / √2 (only z for ``axis``, none for ``free``), 1."""
-    out = np.zeros(13)
-    out[:3] = position
-    out[:3] *= 1.0 / SEED_LENGTH
+    scaled = np.multiply(position, 1.0 / SEED_LENGTH)
     if mode == "fixed":
-        out[3:12] = np.asarray(rotation).T.ravel()
-        out[3:12] *= _INV_SQRT2
-    elif mode == "axis":
-        out[3:6] = np.asarray(rotation)[:, 2]
-        out[3:6] *= _INV_SQRT2
-    out[12] = 1.0
-    return out
+        return np.concatenate((scaled, np.multiply(np.asarray(rotation).T.ravel(), _INV_SQRT2), _ONE))
+    if mode == "axis":
+        return np.concatenate((scaled, np.multiply(np.asarray(rotation)[:, 2], _INV_SQRT2), _ZEROS_6, _ONE))
+    return np.concatenate((scaled, _ZEROS_9, _ONE))
 
 
+_ONE, _ZEROS_6, _ZEROS_9 = np.ones(1), np.zeros(6), np.zeros(9)
 _INV_SQRT2 = 1.0 / math.sqrt(2.0)
 
 
