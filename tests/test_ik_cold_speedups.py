@@ -23,6 +23,7 @@ from loopkin.ik.general import (
     solve_task_cold,
 )
 from loopkin.ik.kinematics import pose_view
+from loopkin.ik.seeds import SEED_CELL_OVERLAP
 from loopkin.ik.so3 import log_weights
 from loopkin.ik.tasks import make_task
 from loopkin.robots import load_arm
@@ -185,3 +186,28 @@ def test_seed_ranking_orders_by_pose_distance(ur5: Arm) -> None:
         nearest = int(np.argmin(f.astype(np.float32) @ table.ranking))
         exact = np.sum((table.features - f[:12]) ** 2, axis=1)
         assert exact[nearest] <= exact.min() * (1.0 + 1e-5) + 1e-6
+
+
+def test_seed_cells_cover_the_table_and_hold_the_nearest_seed(ur5: Arm) -> None:
+    """Every seed is in a cell (SEED_CELL_OVERLAP of them), and the nearest seed of the target's nearest cell, the
+    cold solver's first seed, is the table's nearest (exact, float64) on at least 88 % of 500 random targets
+    (measured 92 % on another 2000) and at most 1.15× its pose distance at the 95th percentile (measured 1.07)."""
+    model = ur5.model
+    task = make_task(model, "fixed", np.eye(3), ur5.spec.hold_order, np.zeros(model.nq))
+    table = cold_seeds(model, ur5.tool_frame_id, task)
+    assert table is not None
+    counts = np.bincount(np.concatenate(table.cell_index), minlength=len(table.q))
+    np.testing.assert_array_equal(counts, SEED_CELL_OVERLAP)
+    rng = np.random.default_rng(8)
+    exact_hits, ratios = 0, []
+    for _ in range(500):
+        target = _fk(ur5, rng.uniform(-np.pi, np.pi, model.nq))
+        f = cold.pose_feature(target.translation, target.rotation, "fixed")
+        f32 = f.astype(np.float32)
+        cell = int(np.argmin(f32 @ table.center_ranking))
+        got = int(table.cell_index[cell][int(np.argmin(f32 @ table.cell_ranking[cell]))])
+        exact = np.sum((table.features - f[:12]) ** 2, axis=1)
+        exact_hits += bool(exact[got] <= exact.min() * (1.0 + 1e-5) + 1e-6)
+        ratios.append(math.sqrt(exact[got] / exact.min()))
+    assert exact_hits >= 0.88 * 500
+    assert np.percentile(ratios, 95) <= 1.15

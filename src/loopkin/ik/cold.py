@@ -106,9 +106,11 @@ class _ColdStarts:
         self.rng: np.random.Generator | None = None
         if table is not None:
             f = pose_feature(goal, kin.target_R, kin.mode)
-            d = f.astype(np.float32) @ table.ranking
-            self.d = d
-            nearest = int(d.argmin())
+            self.f32 = f32 = f.astype(np.float32)
+            cell = int((f32 @ table.center_ranking).argmin())  # the nearest seed is nearly always in this cell
+            dc = f32 @ table.cell_ranking[cell]
+            j = int(dc.argmin())
+            nearest = int(table.cell_index[cell][j])
             kin.hold(q0)
             key = q0.tobytes()
             hit = table.start_features.get(key)
@@ -121,7 +123,7 @@ class _ColdStarts:
                 hit = table.start_features[key] = (f0, float(f0 @ f0))
             d0 = hit[1] - 2.0 * float(hit[0] @ f)  # |f0|² - 2 f0·f: the same offset -|f|² as in d
             seed_q = table.q[nearest]
-            self.queue = [q0, seed_q] if d0 <= d[nearest] else [seed_q, q0]
+            self.queue = [q0, seed_q] if d0 <= dc[j] else [seed_q, q0]
             self.nearest = nearest
 
     def next(self) -> FloatArray:
@@ -129,9 +131,10 @@ class _ColdStarts:
             return np.array(self.queue.pop(0), dtype=float)
         if self.table is not None and not self.ranked:
             self.ranked = True
-            count = min(SEED_STARTS + 1, self.d.size)
-            best = np.argpartition(self.d, count - 1)[:count]
-            best = best[np.argsort(self.d[best])]
+            d = self.f32 @ self.table.ranking  # the whole table, now that the nearest cell's seed did not do
+            count = min(SEED_STARTS + 1, d.size)
+            best = np.argpartition(d, count - 1)[:count]
+            best = best[np.argsort(d[best])]
             self.queue = [self.table.q[i] for i in best if i != self.nearest][:SEED_STARTS]
             if self.queue:
                 return np.array(self.queue.pop(0), dtype=float)

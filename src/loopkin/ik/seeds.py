@@ -21,6 +21,9 @@ SEED_COUNT = 8192
 SEED_STARTS = 16
 #: Length [m] that weighs like 1 rad in the pose distance of :class:`ColdSeeds`.
 SEED_LENGTH = 0.5
+#: Cells of a seed table (:meth:`ColdSeeds._cells`) and how many cells each seed is in (its nearest centres).
+SEED_CELLS = 64
+SEED_CELL_OVERLAP = 3
 _SEED_RNG = 20261213  # the table's own stream: not the seed of any caller's poses
 
 
@@ -43,8 +46,8 @@ class ColdSeeds:
     position range clipped to ±π, held joints at home; a fixed random stream) with their tool poses
     (``features`` (count, 12), see :func:`pose_feature`), ranked for a target by the pose distance |Δp|²/L² + |ΔR|²_F/2
     (L = :data:`SEED_LENGTH`; |ΔR|²_F/2 ≈ θ² for a small rotation angle θ), so the solver starts near a solution
-    instead of at a fixed home. Build it once per model and task (about 20 ms for the UR5): :func:`cold_seeds`
-    caches it."""
+    instead of at a fixed home. Build it once per model and task (0.13 s of CPU for the UR5 under load, 0.07 s
+    of it the cells): :func:`cold_seeds` caches it."""
 
     def __init__(self, model: pin.Model, frame_id: int, task: ToolTask, count: int = SEED_COUNT) -> None:
         if not is_plain(model):
@@ -69,9 +72,37 @@ class ColdSeeds:
         self.ranking = np.ascontiguousarray(
             np.hstack([-2.0 * features, np.einsum("ij,ij->i", features, features)[:, None]]).T, dtype=np.float32
         )
+        self._cells(features)
         #: Features [f0, 0] (13,) of the solver's start configurations and |f0|², by the starts' bytes (filled by the
         #: cold solver).
         self.start_features: dict[bytes, tuple[FloatArray, float]] = {}
+
+    def _cells(self, features: FloatArray) -> None:
+        """The table cut into :data:`SEED_CELLS` cells around centres in feature space (Lloyd's k-means, 8 rounds
+        from the first seeds), each seed in the cells of its :data:`SEED_CELL_OVERLAP` nearest centres, so that the
+        nearest seed of a target is found, nearly always, in its nearest centre's cell: a product over ~1/20 of the
+        table, which also stays in cache between solves. ``center_ranking`` (13, cells) and ``cell_ranking[c]``
+        (13, n_c) are laid out as :attr:`ranking`; ``cell_index[c]`` (n_c,) are the cell's rows of the table."""
+        cells = min(SEED_CELLS, len(features))
+        centers = features[:cells].copy()
+        for _ in range(8):
+            d = np.einsum("ij,ij->i", features, features)[:, None] - 2.0 * features @ centers.T
+            d += np.einsum("ij,ij->i", centers, centers)[None, :]
+            owner = np.argmin(d, axis=1)
+            for c in range(cells):
+                members = features[owner == c]
+                if len(members):
+                    centers[c] = members.mean(axis=0)
+        d = -2.0 * features @ centers.T + np.einsum("ij,ij->i", centers, centers)[None, :]
+        near = np.argsort(d, axis=1)[:, : min(SEED_CELL_OVERLAP, cells)]
+
+        def ranking_of(f: FloatArray) -> NDArray[np.float32]:
+            return np.ascontiguousarray(np.hstack([-2.0 * f, np.einsum("ij,ij->i", f, f)[:, None]]).T,
+                                        dtype=np.float32)  # fmt: skip
+
+        self.center_ranking = ranking_of(centers)
+        self.cell_index = [np.flatnonzero((near == c).any(axis=1)) for c in range(cells)]
+        self.cell_ranking = [ranking_of(features[index]) for index in self.cell_index]
 
 
 def pose_feature(position: Any, rotation: Any, mode: str) -> FloatArray:
