@@ -1,5 +1,7 @@
 """The cold numerical IK (:func:`solve_task_cold`): Levenberg-Marquardt from the nearest seeds of the cold-seed table
-(:mod:`loopkin.ik.seeds`), then random restarts, within a wall-time budget."""
+(:mod:`loopkin.ik.seeds`), then random restarts, within a wall-time budget. A ``fixed`` task on a model whose joints
+all have nq = nv runs a written-out loop (:func:`fixed_evaluator`, :func:`_damped_solve_fixed`: few array operations
+per step, full Newton steps while the error is below :data:`NEWTON_BELOW`); other tasks the general damped solver."""
 
 from __future__ import annotations
 
@@ -51,7 +53,8 @@ def solve_task_cold(
     clock: Callable[[], float] = time.perf_counter,
 ) -> tuple[FloatArray, bool, int, float, float]:
     """:func:`solve_task` without a good seed, within ``budget`` [s] of wall time (checked at every step): the
-    Levenberg-Marquardt solver (``max_iter`` steps per start) from ``q0`` or the seed of ``seeds`` nearest to the
+    Levenberg-Marquardt solver (``max_iter`` steps per start; for a ``fixed`` task on a model with nq = nv, full
+    Newton steps while |e| < :data:`NEWTON_BELOW`) from ``q0`` or the seed of ``seeds`` nearest to the
     target pose, whichever is nearer, then the other, then the next :data:`SEED_STARTS` seeds in order of pose
     distance (``seeds`` True: the cached :func:`cold_seeds`; False or None: ``q0`` only), then from random
     configurations (numpy ``seed``; uniform in each joint's position range clipped to ±π; models with continuous
@@ -157,7 +160,7 @@ def _pose_view(data: pin.Data, frame_id: int, kin: TaskKinematics) -> FloatArray
     hit = _POSE_VIEWS.get(key)
     if hit is not None and hit[0] is data:
         return hit[1]
-    if len(_POSE_VIEWS) >= 64:
+    if len(_POSE_VIEWS) >= 16:
         _POSE_VIEWS.clear()
     view = pose_view(kin.R, kin.p)
     _POSE_VIEWS[key] = (data, view)  # data is kept alive with its view, so the id stays its own

@@ -17,7 +17,8 @@ placement, raw numpy, no SE(3) copies); the damped and cold solvers live in :mod
   (Armijo, c = 1e-4);
 - **cold** (:func:`solve_task_cold`): the damped solver with error-proportional damping (Levenberg-Marquardt) from
   the starts nearest to the target pose (``q0`` and a table of random configurations within the joint limits,
-  :class:`ColdSeeds`), then random restarts, within a wall-time budget.
+  :class:`ColdSeeds`), then random restarts, within a wall-time budget (a ``fixed`` task on a model with nq = nv:
+  a written-out loop, full Newton steps while |e| < 1).
 
 Steps move q by ``pin.integrate`` (continuous joints stay on their circle; on models whose joints all have nq = nv
 that is q + Δ). The held joints are set to their home values first and never move.

@@ -206,7 +206,7 @@ def placement_views(data: pin.Data, frame_id: int) -> tuple[FloatArray, FloatArr
     hit = _PLACEMENT_VIEWS.get(key)
     if hit is not None and hit[0] is data:
         return hit[1], hit[2]
-    if len(_PLACEMENT_VIEWS) >= 64:
+    if len(_PLACEMENT_VIEWS) >= 16:  # each entry keeps a pin.Data alive
         _PLACEMENT_VIEWS.clear()
     placement = data.oMf[frame_id]
     p, R = placement.translation, placement.rotation
