@@ -19,8 +19,10 @@ from loopkin.inputs import FloatArray
 #: before random restarts.
 SEED_COUNT = 8192
 SEED_STARTS = 16
-#: Length [m] that weighs like 1 rad in the pose distance of :class:`ColdSeeds`.
-SEED_LENGTH = 0.5
+#: Length [m] that weighs like 1 rad in the pose distance of :class:`ColdSeeds`. 0.25 m: the nearest seed so weighed
+#: needs fewer Newton steps than with 0.5 m (UR5, 2 × 1500 random poses: mean 10.9 / 11.8 against 12.2 / 12.4
+#: steps, ≤ 6 steps for 49.1 / 48.8 % against 45.0 / 46.6 %; 0.1 m and 1 m were worse).
+SEED_LENGTH = 0.25
 #: Cells of a seed table (:meth:`ColdSeeds._cells`) and how many cells each seed is in (its nearest centres).
 SEED_CELLS = 64
 SEED_CELL_OVERLAP = 3
