@@ -198,6 +198,8 @@ def test_seed_cells_cover_the_table_and_hold_the_nearest_seed(ur5: Arm) -> None:
     assert table is not None
     counts = np.bincount(np.concatenate(table.cell_index), minlength=len(table.q))
     np.testing.assert_array_equal(counts, SEED_CELL_OVERLAP)
+    assert all(index.size for index in table.cell_index)
+    assert table.center_ranking.shape == (13, len(table.cell_index))
     rng = np.random.default_rng(8)
     exact_hits, ratios = 0, []
     for _ in range(500):

@@ -102,9 +102,11 @@ class ColdSeeds:
             return np.ascontiguousarray(np.hstack([-2.0 * f, np.einsum("ij,ij->i", f, f)[:, None]]).T,
                                         dtype=np.float32)  # fmt: skip
 
-        self.center_ranking = ranking_of(centers)
-        self.cell_index = [np.flatnonzero((near == c).any(axis=1)) for c in range(cells)]
-        self.cell_ranking = [ranking_of(features[index]) for index in self.cell_index]
+        index = [np.flatnonzero((near == c).any(axis=1)) for c in range(cells)]
+        kept = [c for c in range(cells) if index[c].size]  # a centre no seed has among its nearest: no cell
+        self.center_ranking = ranking_of(centers[kept])
+        self.cell_index = [index[c] for c in kept]
+        self.cell_ranking = [ranking_of(features[i]) for i in self.cell_index]
 
 
 def pose_feature(position: Any, rotation: Any, mode: str) -> FloatArray:
