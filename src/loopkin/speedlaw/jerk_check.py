@@ -136,7 +136,9 @@ def _use(plan: PathPlan, arm: Arm, law: SmoothLaw, t: FloatArray, limits: JointL
         jr = path
     else:
         found = None if stencil else neighbour_path(plan, arm, at.piece, at.s, options or {})
-        jr = found or jerk_path(plan, arm, at.piece, at.s, np.full(at.s.size, step), options or {})
+        if found is None:
+            found = jerk_path(plan, arm, at.piece, at.s, np.full(at.s.size, step), options or {})
+        jr = found
     p = jr.path
     sd, sdd, sddd = at.sd[:, None], at.sdd[:, None], at.sddd[:, None]
     values = {
