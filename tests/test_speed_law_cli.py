@@ -182,10 +182,8 @@ def test_fastest_options_with_the_paper_law_are_refused(capsys: pytest.CaptureFi
         assert f"{option[0]}: the paper's law moves at vmax everywhere" in err, err
 
 
-def test_plan_has_no_speed_law(capsys: pytest.CaptureFixture[str]) -> None:
-    """``plan`` has no arm, and the fastest law needs one: the option is not offered (argparse's one line)."""
-    code, _, err = cli(capsys, "plan", "--speed-law", "fastest")
-    assert code == 2 and "unrecognized arguments: --speed-law" in err
+# ``plan --speed-law fastest`` times the path for ``--arm`` (and without one is a one-line refusal naming --arm):
+# tests/test_speed_law_wiring.py.
 
 
 def test_python_api_refuses_bad_laws() -> None:

@@ -6,6 +6,13 @@ the URScript as text, the rosbag2 folder as a zip archive of its files. Both sol
 first with every cross-check and limit check, as ``solve`` does, and write nothing when a check fails
 (:class:`ChecksFailed`); URScript and CSV then solve the plan again at their own period (exact resampling,
 :mod:`loopkin.output.export`).
+
+Under ``speed_law="fastest"`` (``request.speed``) the plan is the one the law retimed for the arm
+(:class:`loopkin.speedlaw.TimedPlan`): the arm is solved and checked at the law's own period
+(:data:`loopkin.api.speed.FASTEST_DT` or ``dt`` if finer), which is what the rosbag2 holds; the URScript (its
+servo period) and the CSV (``rate``) are the retimed plan sampled exactly at their own period and solved again
+there, with the limit check: the controller's rate stays the rate asked for, and its samples are samples of the
+motion that was checked at the finer period. A note says the law's cycle time and period.
 """
 
 from __future__ import annotations
@@ -141,6 +148,11 @@ def export_to(
         failed = tuple(c for c in solution.checks if not c.passed)
         raise ChecksFailed(arm.name, tuple(c.name for c in failed), tuple(float(c.max_error) for c in failed))
     solver = same_solver(plan, solution)
+    speed = result.speed[0] if result.speed else None
+    timed: tuple[str, ...] = ()  # what the speed law says (the paper's: nothing, the output as before)
+    if speed is not None:
+        timed = (f"speed law {speed['name']}: cycle time {speed['duration']:.6g} s, solved and checked every "
+                 f"{speed['dt']:g} s",)  # fmt: skip
     if format == "rosbag":
         from loopkin.output.export.rosbag import DEFAULT_START_NS, write_rosbag
 
@@ -148,7 +160,7 @@ def export_to(
         written = write_rosbag(path, solution, start_ns=start_ns, overwrite=overwrite)
         n = len(solution.motion)
         return ExportResult(written, f"rosbag2 (MCAP) written to {written}/: 1 JointTrajectory ({n} points), 1 Path "
-                            f"({n} poses), {n} JointState; plan time 0 at {start_ns} ns")  # fmt: skip
+                            f"({n} poses), {n} JointState; plan time 0 at {start_ns} ns", timed)  # fmt: skip
     if format == "urscript":
         from loopkin.output.export.urscript import (
             GAIN,
@@ -167,6 +179,7 @@ def export_to(
         unknown = [name for name, a in zip(arm.limits.names, arm.limits.acceleration, strict=True) if a == inf]
         notes = (f"note: no acceleration limit is known for {', '.join(unknown)} (not checked; give one with "
                  "--limits FILE)",) if unknown else ()  # fmt: skip
+        notes = (*notes, *timed)
         return ExportResult(written, f"URScript written to {written}: movej to the start, {len(resampled.motion) - 1} "
                             f"servoj targets every {SERVO_PERIOD:g} s (lookahead_time {servo.lookahead_time:g} s, "
                             f"gain {servo.gain:g})", notes)  # fmt: skip
@@ -175,7 +188,7 @@ def export_to(
     assert rate is not None  # check_export: csv has a rate
     resampled = resample(plan, solver, rate_period(rate), joints=int(arm.model.nv), budget=budget)
     written = write_rate_csv(path, resampled, overwrite=overwrite)
-    return ExportResult(written, f"{len(resampled.motion)} samples at {rate:g} Hz written to {written}")
+    return ExportResult(written, f"{len(resampled.motion)} samples at {rate:g} Hz written to {written}", timed)
 
 
 def export(

@@ -23,8 +23,8 @@ from loopkin.trajectory import CartesianSamples
 if TYPE_CHECKING:
     from loopkin.pipeline import ArmSolution
 from loopkin.api.arms import ArmLoader, default_loader
-from loopkin.api.requests import SAMPLES_PER_SEGMENT, PlanRequest, SolveRequest
-from loopkin.api.speed import SpeedLaw
+from loopkin.api.requests import ALL_ARMS, SAMPLES_PER_SEGMENT, PlanRequest, SolveRequest
+from loopkin.api.speed import SpeedRequest
 
 
 def _times(trajectory: Plan, dt: float, max_samples: int | None) -> FloatArray:
@@ -39,10 +39,12 @@ def _times(trajectory: Plan, dt: float, max_samples: int | None) -> FloatArray:
     return trajectory.times(dt)
 
 
-def check_resolution(trajectory: Plan, dt: float) -> None:
+def check_resolution(trajectory: Plan, dt: float, *, shortest: float | None = None) -> None:
     """Refuse a ``dt`` [s] that leaves the shortest segment with fewer than :data:`SAMPLES_PER_SEGMENT` samples
-    (peaks and limits are checked on the samples: every segment must have some)."""
-    shortest = trajectory.shortest_segment
+    (peaks and limits are checked on the samples: every segment must have some). ``shortest`` [s]: that segment's
+    duration as the speed law times it (:meth:`loopkin.api.speed.SpeedLaw.shortest_segment`; default the plan's
+    own)."""
+    shortest = trajectory.shortest_segment if shortest is None else shortest
     resolving = shortest / SAMPLES_PER_SEGMENT
     if dt > resolving:
         raise InvalidInput("dt", f"dt={dt:g} s would leave the shortest segment ({shortest:.3g} s) with fewer than "
@@ -52,10 +54,14 @@ def check_resolution(trajectory: Plan, dt: float) -> None:
 @dataclass(frozen=True)
 class PlanResult:
     """A planned trajectory and its uniform sample times ``times`` (N,) [s]; the samples are computed on first use
-    (a summary needs none)."""
+    (a summary needs none). Under a speed law other than the paper's, ``trajectory`` is the plan as the law timed it
+    for the request's arm, ``planned`` the plan before (its geometry and lengths), ``speed`` what the JSON adds under
+    ``speed_law`` (as :attr:`SolveResult.speed`); None: the paper's law, the output as before."""
 
     trajectory: Plan
     times: FloatArray
+    speed: dict[str, Any] | None = None
+    planned: Plan | None = None
 
     @functools.cached_property
     def samples(self) -> CartesianSamples:
@@ -63,8 +69,12 @@ class PlanResult:
         return self.trajectory.sample(self.times)
 
     def record(self) -> dict[str, Any]:
-        """The ``loopkin plan --json`` document (geometry, timing, lengths; SI units)."""
-        return plan_record(self.trajectory)
+        """The ``loopkin plan --json`` document (geometry, timing, lengths; SI units; ``speed_law``: the law's
+        record, whose ``duration`` is the retimed plan's)."""
+        record = plan_record(self.trajectory if self.planned is None else self.planned)
+        if self.speed is not None:
+            record["speed_law"] = self.speed
+        return record
 
     def columns(self) -> dict[str, Any]:
         """The samples as columns (numpy arrays, no copies): ``t`` (N,) [s]; ``segment`` (N,) index into
@@ -80,14 +90,38 @@ class PlanResult:
         return plan_csv_chunks(self.samples, rows)
 
 
-def plan(request: PlanRequest, *, max_samples: int | None = None, budget: Budget | None = None) -> PlanResult:
+def plan(
+    request: PlanRequest,
+    *,
+    max_samples: int | None = None,
+    budget: Budget | None = None,
+    speed: SpeedRequest | None = None,
+    arm: str = ALL_ARMS,
+    load: ArmLoader = default_loader,
+) -> PlanResult:
     """Plan ``request`` with samples every ``request.dt`` (at most ``max_samples`` when given; :class:`TooManySamples`
     beyond, as beyond the library's own cap, or beyond the memory ``budget``: :mod:`loopkin.budget`), computed when
-    first asked for."""
-    trajectory = request.trajectory()
-    times = _times(trajectory, request.dt, max_samples)  # the caps first (times alone are at most 80 MB)
-    current(budget).check_samples(trajectory.duration, request.dt, ())
-    return PlanResult(trajectory, times)
+    first asked for.
+
+    ``speed`` (default the paper's law): the speed law that times the path; a law that times it per arm (``fastest``)
+    needs one ``arm`` (a registry name or alias; the default, :data:`ALL_ARMS`, is refused: the law times the path
+    for an arm), on its default base with its own limits (``load`` obtains it), and samples every
+    ``law.dt(request.dt)`` [s]; one arm with the paper's law is refused (its plan is every arm's).
+    """
+    speed = SpeedRequest() if speed is None else speed
+    law = speed.law()
+    planned = request.trajectory()
+    if arm != ALL_ARMS and not law.per_arm:
+        raise InvalidInput("arm", f"speed_law {law.name} plans the same path for every arm",
+                           f"arm {ALL_ARMS}, or arm NAME with speed_law fastest", related=("speed_law",))  # fmt: skip
+    one = None if arm == ALL_ARMS else SolveRequest(path=request, arm=arm).arms[0]  # UnknownArm for a bad name
+    dt = law.dt(request.dt)
+    trajectory = law.timed(planned, None if one is None else load(one, None), speed)
+    times = _times(trajectory, dt, max_samples)  # the caps first (times alone are at most 80 MB)
+    current(budget).check_samples(trajectory.duration, dt, ())
+    if not law.per_arm:
+        return PlanResult(trajectory, times)
+    return PlanResult(trajectory, times, law.record(trajectory, dt, speed), planned)
 
 
 @dataclass(frozen=True)
@@ -152,75 +186,32 @@ def solve(
 
     names = request.check()
     law = request.speed.law()
-    if law.name != "paper":
-        return solve_retimed(request, law, max_samples=max_samples, load=load, num_threads=num_threads,
-                             keep_going=keep_going, budget=budget)  # fmt: skip
-    base = request.base_pose()
-    trajectory = request.path.trajectory()
-    check_resolution(trajectory, request.path.dt)
-    times = _times(trajectory, request.path.dt, max_samples)  # the caps first (times alone are at most 80 MB)
-    current(budget).check_samples(trajectory.duration, request.path.dt, _joints(request, names))
-    samples = trajectory.sample(times)
-    if request.customised:
-        load = request.load_arm
-    orientation = request.orientation_target()
-    solutions: list[ArmSolution] = []
-    failed: list[TrajectoryError] = []
-    for name in names:
-        try:
-            solutions.append(solve_arm(trajectory, samples, load(name, base), request.branch,
-                                       validate=request.validate, enforce_limits=request.enforce_limits,
-                                       num_threads=num_threads, ik=request.ik, orientation=orientation))  # fmt: skip
-        except TrajectoryError as error:
-            if not keep_going:
-                raise
-            failed.append(error)
-    return SolveResult(trajectory, samples, tuple(solutions), tuple(failed))
-
-
-def _joints(request: SolveRequest, names: Sequence[str]) -> list[int]:
-    """The joint count of each arm of ``request`` for the memory estimate (a URDF's is not known before it is
-    parsed: :data:`loopkin.budget.DEFAULT_JOINTS`)."""
-    from loopkin.arms.registry import arm_spec
-    from loopkin.budget import DEFAULT_JOINTS
-
-    return [DEFAULT_JOINTS if request.urdf is not None else len(arm_spec(name).joint_names) for name in names]
-
-
-def solve_retimed(
-    request: SolveRequest,
-    law: SpeedLaw,
-    *,
-    max_samples: int | None = None,
-    load: ArmLoader = default_loader,
-    num_threads: int = 1,
-    keep_going: bool = False,
-    budget: Budget | None = None,
-) -> SolveResult:
-    """:func:`solve` under a speed law other than the paper's: the plan retimed per arm by ``law`` under that
-    arm's limits (:mod:`loopkin.api.speed`), sampled every ``law.dt(dt)`` [s], then solved and checked as
-    :func:`solve` does (same options)."""
-    from loopkin.pipeline import solve_arm
-
-    names = request.check()
     base = request.base_pose()
     plan_ = request.path.trajectory()
     dt = law.dt(request.path.dt)
+
+    def sampled(trajectory: Plan, joints: list[int]) -> tuple[Plan, CartesianSamples]:
+        """``trajectory`` checked at ``dt`` (resolution, sample cap, memory budget) and sampled."""
+        check_resolution(trajectory, dt, shortest=law.shortest_segment(trajectory))
+        times = _times(trajectory, dt, max_samples)  # the caps first (times alone are at most 80 MB)
+        current(budget).check_samples(trajectory.duration, dt, joints)
+        return trajectory, trajectory.sample(times)
+
+    # A law that times the plan once for every arm (the paper's) is checked and sampled before any arm is loaded.
+    shared = None if law.per_arm else sampled(law.timed(plan_, None, request.speed), _joints(request, names))
     if request.customised:
         load = request.load_arm
     orientation = request.orientation_target()
     solutions: list[ArmSolution] = []
     failed: list[TrajectoryError] = []
     speed: list[dict[str, Any] | None] = []
-    first: tuple[Any, CartesianSamples] | None = None
+    first = shared
     for name in names:
         try:
             arm = load(name, base)
-            trajectory = law.timed(plan_, arm, request.speed, branch=request.branch, ik=request.ik,
-                                   orientation=orientation)  # fmt: skip
-            times = _times(trajectory, dt, max_samples)
-            current(budget).check_samples(trajectory.duration, dt, _joints(request, [name]))
-            samples = trajectory.sample(times)
+            trajectory, samples = shared or sampled(
+                law.timed(plan_, arm, request.speed, branch=request.branch, ik=request.ik, orientation=orientation),
+                _joints(request, [name]))  # fmt: skip
             solutions.append(solve_arm(trajectory, samples, arm, request.branch, validate=request.validate,
                                        enforce_limits=request.enforce_limits, num_threads=num_threads,
                                        ik=request.ik, orientation=orientation))  # fmt: skip
@@ -234,6 +225,39 @@ def solve_retimed(
     return SolveResult(trajectory, samples, tuple(solutions), tuple(failed), tuple(speed))
 
 
+def _joints(request: SolveRequest, names: Sequence[str]) -> list[int]:
+    """The joint count of each arm of ``request`` for the memory estimate (a URDF's is not known before it is
+    parsed: :data:`loopkin.budget.DEFAULT_JOINTS`)."""
+    from loopkin.arms.registry import arm_spec
+    from loopkin.budget import DEFAULT_JOINTS
+
+    return [DEFAULT_JOINTS if request.urdf is not None else len(arm_spec(name).joint_names) for name in names]
+
+
+def replay_motion(result: SolveResult) -> tuple[list[Any], FloatArray]:
+    """The replay's arms (:class:`~loopkin.output.replay.ReplayArm`) and their one clock ``t`` (N,) [s]. Under a law
+    that times each arm on its own (``fastest``) the arms' durations differ: the clock is the longest motion's (every
+    arm is sampled at the same period from 0, so each shorter clock is its start), and an arm that has arrived stays
+    at its last sample, at rest there, until the clock ends."""
+    from dataclasses import replace
+
+    import numpy as np
+
+    from loopkin.output.replay import replay_arms
+
+    arms, t = replay_arms(result.trajectory, result.solutions), result.samples.t
+    if all(len(arm.q) == len(t) for arm in arms):  # one clock already (the paper's law: the plan's samples)
+        return arms, t
+    t = max((s.motion.t for s in result.solutions), key=len)
+    padded = []
+    for arm in arms:
+        n = len(arm.q)
+        if n < t.size:
+            arm = replace(arm, q=np.concatenate([arm.q[:-1], np.repeat(arm.q[-1:], t.size - n + 1, axis=0)]))
+        padded.append(arm)
+    return padded, t
+
+
 def replay_page(
     request: SolveRequest,
     *,
@@ -244,11 +268,12 @@ def replay_page(
     budget: Budget | None = None,
 ) -> str:
     """The self-contained replay HTML of the arms of ``request`` (``slowdown``: play K times slower). The replay
-    shows the motion only, so the arms are solved without the cross-checks."""
+    shows the motion only, so the arms are solved without the cross-checks (:func:`replay_motion`: one clock)."""
     from dataclasses import replace
 
-    from loopkin.output.replay import replay_arms, replay_html
+    from loopkin.output.replay import replay_html
 
     result = solve(replace(request, validate=False), max_samples=max_samples, load=load, num_threads=num_threads,
                    budget=budget)  # fmt: skip
-    return replay_html(replay_arms(result.trajectory, result.solutions), result.samples.t, slowdown=slowdown)
+    arms, t = replay_motion(result)
+    return replay_html(arms, t, slowdown=slowdown)

@@ -22,6 +22,7 @@ from loopkin.errors import InvalidInput
 from loopkin.params import PARAMS
 
 if TYPE_CHECKING:
+    from loopkin.inputs import FloatArray
     from loopkin.limits import JointLimits
     from loopkin.paths.plan import Plan
     from loopkin.robots import Arm
@@ -65,13 +66,22 @@ class SpeedLaw(Protocol):
     def check(self, request: SpeedRequest) -> None:
         """Refuse options this law does not take (:class:`InvalidInput`)."""
 
+    @property
+    def per_arm(self) -> bool:
+        """Whether the law times the plan for each arm (under its limits), or once for every arm."""
+
     def dt(self, dt: float) -> float:
         """The sample period [s] this law is solved at when ``dt`` [s] is asked for."""
 
-    def timed(self, plan: Plan, arm: Arm, request: SpeedRequest, *, limits: JointLimits | None = None,
+    def shortest_segment(self, trajectory: Plan) -> float:
+        """The duration [s] of the shortest segment of the path as ``trajectory`` (a plan this law timed) passes
+        it: what ``dt`` must resolve (:func:`loopkin.api.solve.check_resolution`)."""
+
+    def timed(self, plan: Plan, arm: Arm | None, request: SpeedRequest, *, limits: JointLimits | None = None,
               **task: Any) -> Plan:  # fmt: skip
-        """``plan`` timed for ``arm`` (``task``: ``branch``, ``ik``, ``orientation`` as for ``solve_arm``): a plan,
-        or an object that answers every call ``solve_arm`` makes of one (:class:`loopkin.speedlaw.TimedPlan`)."""
+        """``plan`` timed for ``arm`` (``task``: ``branch``, ``ik``, ``orientation`` as for ``solve_arm``; None: for
+        every arm, which only a law that is not :attr:`per_arm` takes): a plan, or an object that answers every
+        call ``solve_arm`` makes of one (:class:`loopkin.speedlaw.TimedPlan`)."""
 
     def record(self, plan: Plan, dt: float, request: SpeedRequest) -> dict[str, Any] | None:
         """What the JSON of ``solve`` adds under ``speed_law`` (None: nothing, the output as before)."""
@@ -82,6 +92,7 @@ class PaperLaw:
     """The paper's law: the plan as planned (7th-degree ramps, constant ``vmax`` wherever the tool moves)."""
 
     name: str = "paper"
+    per_arm: bool = False
 
     def check(self, request: SpeedRequest) -> None:
         for name in FASTEST_ONLY:
@@ -92,7 +103,10 @@ class PaperLaw:
     def dt(self, dt: float) -> float:
         return dt
 
-    def timed(self, plan: Plan, arm: Arm, request: SpeedRequest, *, limits: JointLimits | None = None,
+    def shortest_segment(self, trajectory: Plan) -> float:
+        return trajectory.shortest_segment
+
+    def timed(self, plan: Plan, arm: Arm | None, request: SpeedRequest, *, limits: JointLimits | None = None,
               **task: Any) -> Plan:  # fmt: skip
         return plan
 
@@ -105,6 +119,7 @@ class FastestLaw:
     """The time-optimal law under the arm's limits (module docstring)."""
 
     name: str = "fastest"
+    per_arm: bool = True
 
     def check(self, request: SpeedRequest) -> None:
         if request.corner_hold is not None and request.corner_speed is None:
@@ -113,6 +128,11 @@ class FastestLaw:
 
     def dt(self, dt: float) -> float:
         return min(dt, FASTEST_DT)
+
+    def shortest_segment(self, trajectory: Plan) -> float:
+        # The retimed plan's own segments are the law's grid intervals (tens of µs: finite differences must not
+        # straddle them); what dt must resolve are the path's segments, timed by the law.
+        return float(np.diff(segment_times(cast("TimedPlan", trajectory))).min())
 
     def solve(self, plan: Plan, arm: Arm, request: SpeedRequest, *, limits: JointLimits | None = None,
               **task: Any) -> NodeLaw | SmoothLaw:  # fmt: skip
@@ -136,14 +156,32 @@ class FastestLaw:
 
         return timed(plan, self.solve(plan, arm, request, limits=limits, **task))
 
-    def timed(self, plan: Plan, arm: Arm, request: SpeedRequest, *, limits: JointLimits | None = None,
+    def timed(self, plan: Plan, arm: Arm | None, request: SpeedRequest, *, limits: JointLimits | None = None,
               **task: Any) -> Plan:  # fmt: skip
+        if arm is None:
+            raise InvalidInput("arm", f"speed_law {self.name} times the path for an arm",
+                               f"arm NAME with speed_law {self.name}", related=("speed_law",))  # fmt: skip
         # A TimedPlan answers every call solve_arm and the cross-checks make of a Plan (loopkin.speedlaw.timed).
         return cast("Plan", self.retime(plan, arm, request, limits=limits, **task))
 
     def record(self, plan: Plan, dt: float, request: SpeedRequest) -> dict[str, Any] | None:
         return {"name": self.name, "dt": dt, "duration": plan.duration, "corner_speed": request.corner_speed,
                 "corner_hold": request.corner_hold, "tool_speed_max": request.tool_speed_max}  # fmt: skip
+
+
+def segment_times(trajectory: TimedPlan) -> FloatArray:
+    """(P + 1,) the times [s] at which ``trajectory``'s law reaches the start of each segment of its path and the
+    end: s(t) = start, solved by bisection on the law (s is non-decreasing), to 1e-15 of the duration."""
+    starts = np.asarray(trajectory.plan.path.starts, dtype=np.float64)
+    law, duration = trajectory.law, trajectory.duration
+    lo, hi = np.zeros(starts.size), np.full(starts.size, duration)
+    for _ in range(60):  # 2⁻⁶⁰ of the duration
+        mid = 0.5 * (lo + hi)
+        below = law.sample(mid).s < starts
+        lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
+    times = 0.5 * (lo + hi)
+    times[0], times[-1] = 0.0, duration
+    return np.asarray(np.maximum.accumulate(times))
 
 
 #: The fastest law (:func:`loopkin.api.feasibility.fit` asks it for its binding limits).

@@ -3,7 +3,8 @@ controller rate.
 
 The arm is first solved at the planning period ``--dt`` with every cross-check and limit check, as ``solve`` does;
 nothing is written when a check fails. URScript and CSV then solve the plan again at their own period (exact
-resampling, see :mod:`loopkin.output.export`).
+resampling, see :mod:`loopkin.output.export`). With ``--speed-law fastest`` the plan is the one the law retimed for
+the arm (:mod:`loopkin.api.export`).
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from typing import Any
 
 from loopkin.api.export import check_export
 from loopkin.cli.common import Parsers, budget_from_args, solve_request
+from loopkin.cli.solve import add_speed_options, in_speed_words, with_speed
 from loopkin.params import PARAMS
 
 
@@ -33,7 +35,7 @@ def run(args: argparse.Namespace) -> int:
         check_export(solve_request(args), args.format, rate=args.rate, start_time=args.start_time)
     except InvalidInput as error:
         raise in_option_words(error) from None
-    request = checked_request(args)  # the arm options checked in the CLI's words
+    request = with_speed(checked_request(args), args)  # the arm options checked in the CLI's words
     try:
         result = export_to(args.out, request, args.format, rate=args.rate, start_time=args.start_time,
                            lookahead_time=args.lookahead_time, gain=args.gain, overwrite=args.force,
@@ -41,6 +43,8 @@ def run(args: argparse.Namespace) -> int:
     except ChecksFailed as error:
         print(error_message("export", error), file=sys.stderr)
         return 1
+    except InvalidInput as error:
+        raise in_speed_words(error) from None
     print(result.summary)
     for note in result.notes:
         print(note)
@@ -56,4 +60,5 @@ def register(commands: Any, parsers: Parsers) -> None:
     group.add_argument("--force", action="store_true", help="overwrite an existing output")
     for name in ("rate", "start_time", "lookahead_time", "gain"):
         PARAMS[name].add_to(group)
+    add_speed_options(export)
     export.set_defaults(run=run)

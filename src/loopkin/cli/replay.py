@@ -6,19 +6,20 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from loopkin.cli.common import Parsers, emit, parse_number, solve_all
+from loopkin.cli.common import Parsers, emit, parse_number
+from loopkin.cli.solve import add_speed_options, solve_with_speed
 from loopkin.params import PARAMS
 
 
 def run(args: argparse.Namespace) -> int:
+    from loopkin.api.solve import replay_motion
     from loopkin.errors import InvalidInput
-    from loopkin.output.replay import replay_arms, serve_live, write_replay_html
+    from loopkin.output.replay import serve_live, write_replay_html
 
     if args.html is None and args.force:
         raise InvalidInput("force", "--force only applies to --html", "--force together with --html PATH")
-    result = solve_all(args, validate=False)  # the replay shows the motion only: no cross-checks
-    arms = replay_arms(result.trajectory, result.solutions)
-    t = result.samples.t
+    result = solve_with_speed(args, validate=False)  # the replay shows the motion only: no cross-checks
+    arms, t = replay_motion(result)  # one clock (the fastest law: each arm's own duration)
     if args.html is not None:
         path = write_replay_html(
             arms, t, args.html, slowdown=args.slowdown, overwrite=args.force, view=args.view, at=args.at
@@ -40,4 +41,5 @@ def register(commands: Any, parsers: Parsers) -> None:
                         "is streamed, the page opens paused there")  # fmt: skip
     replay.add_argument("--zmq-url", metavar="URL", help="use a running meshcat server (tcp://127.0.0.1:6000)")
     replay.add_argument("--force", action="store_true", help="overwrite an existing --html file")
+    add_speed_options(replay)
     replay.set_defaults(run=run)

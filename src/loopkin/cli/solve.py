@@ -51,6 +51,23 @@ def in_speed_words(error: InvalidInput) -> InvalidInput:
     return in_option_words(error) if error.parameter in SPEED_OPTIONS else error
 
 
+def with_speed(request: api.SolveRequest, args: argparse.Namespace) -> api.SolveRequest:
+    """``request`` (the arm options checked, :func:`loopkin.cli.common.checked_request`) with the speed-law
+    options."""
+    return replace(request, speed=speed_request(args))
+
+
+def solve_with_speed(args: argparse.Namespace, *, validate: bool = True) -> api.SolveResult:
+    """Plan and solve every arm the options name under the speed law they name (as
+    :func:`loopkin.cli.common.solve_all`, whose rules it keeps), a refusal in the CLI's words."""
+    from loopkin.cli.common import budget_from_args
+
+    try:
+        return api.solve(with_speed(checked_request(args, validate=validate), args), budget=budget_from_args(args))
+    except InvalidInput as error:
+        raise in_speed_words(error) from None
+
+
 def run(args: argparse.Namespace) -> int:
     from loopkin.output.files import STDOUT, write_output
 

@@ -65,12 +65,28 @@ class PathOptions(BaseModel):
         return api.PlanRequest(**{name: getattr(self, name) for name in PathOptions.model_fields})
 
 
-class PlanBody(PathOptions):
-    """``POST /plan``: the path options, and whether to return the samples."""
+class _SpeedFields(BaseModel):
+    """The speed law (:mod:`loopkin.api.speed`): the paper's (default) or the fastest, with its options."""
+
+    speed_law: str = PARAMS["speed_law"].field()
+    corner_speed: float | None = PARAMS["corner_speed"].field()
+    corner_hold: float | None = PARAMS["corner_hold"].field()
+    tool_speed_max: float | None = PARAMS["tool_speed_max"].field()
+
+    def speed_request(self) -> api.SpeedRequest:
+        return api.SpeedRequest(speed_law=self.speed_law, corner_speed=self.corner_speed,
+                                corner_hold=self.corner_hold, tool_speed_max=self.tool_speed_max)  # fmt: skip
+
+
+class PlanBody(PathOptions, _SpeedFields):
+    """``POST /plan``: the path options, whether to return the samples, and the speed law (``speed_law: fastest``
+    times the path for one ``arm``, on its default base with its own limits)."""
 
     model_config = ConfigDict(json_schema_extra={"examples": [{**PAPER_PATH, "samples": False}]})
 
     samples: bool = Field(default=False, description="also return the sampled motion as columns (no unit: a flag)")
+    #: speed_law fastest: the one arm it times the path for, on its default base with its own limits.
+    arm: str = PARAMS["arm"].field(json_schema_extra=_ANY_ARM)
 
 
 _LIMIT = "(null: not limited; absent: the arm's own value)"
@@ -151,19 +167,6 @@ class _TaskBody(_ArmBody):
         return super().solve_request(ik=self.ik, orientation=self.orientation, tool_rpy=self.tool_rpy, **options)
 
 
-class _SpeedFields(BaseModel):
-    """The speed law (:mod:`loopkin.api.speed`): the paper's (default) or the fastest, with its options."""
-
-    speed_law: str = PARAMS["speed_law"].field()
-    corner_speed: float | None = PARAMS["corner_speed"].field()
-    corner_hold: float | None = PARAMS["corner_hold"].field()
-    tool_speed_max: float | None = PARAMS["tool_speed_max"].field()
-
-    def speed_request(self) -> api.SpeedRequest:
-        return api.SpeedRequest(speed_law=self.speed_law, corner_speed=self.corner_speed,
-                                corner_hold=self.corner_hold, tool_speed_max=self.tool_speed_max)  # fmt: skip
-
-
 class SolveBody(_TaskBody, _SpeedFields):
     """``POST /solve``: the path options and one arm."""
 
@@ -228,7 +231,7 @@ class PlaceBody(_TaskBody):
     popsize: int = PARAMS["popsize"].field()
 
 
-class ReplayBody(_ArmBody):
+class ReplayBody(_ArmBody, _SpeedFields):
     """``POST /replay``: the path options and the arms to replay (one arm, or every arm: then no one-arm field)."""
 
     model_config = ConfigDict(json_schema_extra={"examples": [{**PAPER_PATH, "arm": "all", "slowdown": 1.0}],
@@ -239,10 +242,10 @@ class ReplayBody(_ArmBody):
     slowdown: float = PARAMS["slowdown"].field(gt=0.0, le=1e6, allow_inf_nan=False)
 
     def solve_request(self, **options: Any) -> api.SolveRequest:
-        return super().solve_request(validate=False, **options)
+        return super().solve_request(validate=False, speed=self.speed_request(), **options)
 
 
-class ExportBody(_TaskBody):
+class ExportBody(_TaskBody, _SpeedFields):
     """``POST /export``: the path options and one arm; its motion for a controller, as ``loopkin export`` writes
     it: the CSV (``format: csv``, at ``rate``) and the URScript as text, the rosbag2 folder as a zip."""
 
@@ -253,6 +256,9 @@ class ExportBody(_TaskBody):
     start_time: float | None = PARAMS["start_time"].field()
     lookahead_time: float | None = PARAMS["lookahead_time"].field()
     gain: float | None = PARAMS["gain"].field()
+
+    def solve_request(self, **options: Any) -> api.SolveRequest:
+        return super().solve_request(speed=self.speed_request(), **options)
 
 
 # The response documents moved to loopkin.service.responses; re-exported here for existing imports.

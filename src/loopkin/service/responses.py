@@ -70,6 +70,8 @@ class PlanResponse(BaseModel):
     geometry: Geometry
     timing: Timing
     lengths: Lengths
+    speed_law: dict[str, Any] | None = Field(default=None, description="speed_law fastest only: as in "
+                                             "SolveResponse.speed_law (duration [s]: the retimed plan's)")  # fmt: skip
     samples: PlanColumns | None = Field(default=None, description="the samples (only with samples: true)")
 
 
@@ -85,6 +87,8 @@ class PolylinePlanResponse(BaseModel):
     segments: list[dict[str, Any]] = Field(description="per piece: name, kind, length [m], start/end [m], law, "
                                            "t_start [s], duration [s]")  # fmt: skip
     totals: dict[str, Any] = Field(description="length [m], duration [s], acceleration_jumps [s]")
+    speed_law: dict[str, Any] | None = Field(default=None, description="speed_law fastest only: as in "
+                                             "SolveResponse.speed_law (duration [s]: the retimed plan's)")  # fmt: skip
     samples: PlanColumns | None = Field(default=None, description="the samples (only with samples: true)")
 
 

@@ -42,15 +42,21 @@ def one_arm() -> LoopkinError:
              responses={200: {"content": {"text/csv": _TEXT}}, **errors()})  # fmt: skip
 async def plan(body: models.PlanBody, request: Request, held: Held) -> Response:
     """The plan of ``loopkin plan --json``; ``samples: true`` adds the samples as columns. With
-    ``Accept: text/csv``: the CSV of ``loopkin plan --csv``, streamed."""
+    ``Accept: text/csv``: the CSV of ``loopkin plan --csv``, streamed. ``speed_law: fastest`` times the path for
+    ``arm`` (``loopkin plan --speed-law fastest --arm NAME``): the samples are the retimed tool motion and the
+    document adds ``speed_law`` (its ``duration`` the law's)."""
     csv = wants_csv(request)
-    if not (csv or body.samples):
+    speed = body.speed_request()
+    if not (csv or body.samples or body.arm != api.ALL_ARMS or speed.law().per_arm):
         # The summary is a closed form of bounded cost (no sampling: ~0.17 ms of CPU measured on the loaded
         # 2-core machine): cheaper on the event loop than the hop to a worker thread (~0.25 ms more there).
         return Response(dumps(api.plan(body.path_request(), max_samples=MAX_SAMPLES).record()), media_type=JSON)
-    result = await held.run(api.plan, body.path_request(), max_samples=MAX_SAMPLES)
+    result = await held.run(api.plan, body.path_request(), max_samples=MAX_SAMPLES, speed=speed, arm=body.arm,
+                            load=held.load)  # fmt: skip
     if csv:
         return _csv(result.csv_chunks())
+    if not body.samples:  # the fastest law's summary: its record (the law is solved, the samples are not made)
+        return Response(dumps(result.record()), media_type=JSON)
 
     def document() -> bytes:
         doc = result.record()
