@@ -351,7 +351,8 @@ def test_version_and_help() -> None:
         for branch in arm_spec(name).branches:
             assert branch in solve, branch
     replay = cli("replay", "--help").stdout
-    assert "--slowdown" in replay and "--speed" not in replay
+    # the old spelling --speed is not offered (--speed-law, the speed law's option, is another option)
+    assert "--slowdown" in replay and re.search(r"--speed(?![-\w])", replay) is None
     top = cli("--help").stdout
     assert "``" not in top and "130" in top
 
