@@ -237,6 +237,9 @@ def test_http_plan_takes_the_speed_law_and_an_arm(client: Any, capsys: pytest.Ca
     answer = client.post("/plan", json={"speed_law": "fastest", "arm": "cartesian", "samples": True})
     samples = answer.json()["samples"]
     assert answer.status_code == 200 and samples["t"][-1] == json.loads(text)["speed_law"]["duration"]
+    _, csv_text, _ = cli(capsys, "plan", "--speed-law", "fastest", "--arm", "cartesian", "--csv", "-")
+    answer = client.post("/plan", json={"speed_law": "fastest", "arm": "cartesian"}, headers={"Accept": "text/csv"})
+    assert answer.status_code == 200 and answer.text == csv_text  # the CLI's CSV, byte for byte
     answer = client.post("/plan", json={"speed_law": "fastest"})
     assert answer.status_code == 422
     error = answer.json()["error"]
