@@ -30,7 +30,8 @@ async def export(body: models.ExportBody, request: Request) -> Response:
     """One arm's motion for a controller, exactly as ``loopkin export --format F --out PATH`` writes it: ``csv``
     (the solve CSV at ``rate`` [Hz]) and ``urscript`` (a servoj program for UR arms) as text, ``rosbag`` (the
     rosbag2 folder, MCAP) as a zip archive of its files. The arm is solved with every cross-check first; a failed
-    check is a 422 and nothing is exported."""
+    check is a 422 and nothing is exported. ``speed_law: fastest`` exports the retimed motion
+    (:mod:`loopkin.api.export`)."""
     from loopkin.service.engine import MAX_SAMPLES
 
     engine = request.app.state.engine

@@ -99,7 +99,8 @@ _PAGE: dict[int | str, dict[str, Any]] = {200: {"description": "the replay page"
 
 @router.post("/replay", response_class=Response, responses={**_PAGE, **errors()})
 async def replay(body: models.ReplayBody, held: Held) -> Response:
-    """The self-contained replay page of ``loopkin replay --html`` (meshcat's viewer inlined; works offline)."""
+    """The self-contained replay page of ``loopkin replay --html`` (meshcat's viewer inlined; works offline); with
+    ``speed_law: fastest`` each arm's retimed motion, on one clock (the slowest arm's)."""
     page = await held.run(api.replay_page, body.solve_request(), slowdown=body.slowdown, max_samples=MAX_SAMPLES,
                           load=held.load, num_threads=1)  # fmt: skip
     return Response(page, media_type="text/html")  # text/html; charset=utf-8
