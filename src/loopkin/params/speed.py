@@ -34,7 +34,7 @@ SPEED_ROWS = (
         "speed_law",
         Choice(("paper", "fastest")),
         "speed law along the path: the paper's (constant {vmax}) or "
-        "the time-optimal one under the arm's limits (solve and fit)",
+        "the time-optimal one under the arm's limits",
         "paper or fastest",
         "",
         "paper",
