@@ -33,8 +33,7 @@ SPEED_ROWS = (
     Param(
         "speed_law",
         Choice(("paper", "fastest")),
-        "speed law along the path: the paper's (constant {vmax}) or "
-        "the time-optimal one under the arm's limits",
+        "speed law along the path: the paper's (constant {vmax}) or the time-optimal one under the arm's limits",
         "paper or fastest",
         "",
         "paper",
