@@ -389,9 +389,9 @@ def fig_speed_laws(laws: Sequence[Any]) -> Any:
     fastest law as bars under the speed axis (:class:`loopkin.feasibility.LawProfile`, computed by the caller)."""
     from matplotlib.ticker import MaxNLocator
 
-    from loopkin.output.plots import _figure
+    from loopkin.output.plots import new_figure
 
-    fig, grid = _figure(max(len(laws), 1), 1, height=2.6)
+    fig, grid = new_figure(max(len(laws), 1), 1, height=2.6)
     axes = grid[:, 0]
     for ax, law in zip(axes, laws, strict=False):
         top = float(max(np.max(law.speed), np.max(law.paper_speed) if law.paper_speed is not None else 0.0)) * 1.08
