@@ -16,7 +16,7 @@
     cluster's scheduler and client in a process of their own, as in ``loopkin study tracking`` (in one process
     with other clusters' schedulers, the client answered late enough to leave the worker idle: +16-25 % against
     +4 % alone);
-  - ``dask1_per_point``: the same with one point per task (``task_seconds=0``), to show what batching saves;
+  - ``dask1_per_point``: the same with one point per batch (``batch_seconds=0``), to show what batching saves;
   - ``dask1_stock`` (with ``--stock``): the same on a 1-worker LocalCluster with Dask's stock worker settings;
   - ``dask2``: ``run_sweep`` on a 2-worker LocalCluster;
   - ``two_processes``: two plain processes each looping over half the block (the machine's own 2-way limit).
@@ -238,7 +238,7 @@ def throughput(points: list[StudyPoint], rounds: int, block: int, stock: bool = 
             return time.perf_counter() - start, cpu
 
         subjects = {"plain": plain, "plain_process": on("plain_a"), "plain_process_b": on("plain_b"),
-                    "dask1": on("dask1"), "dask1_per_point": on("dask1", task_seconds=0), "dask2": on("dask2"),
+                    "dask1": on("dask1"), "dask1_per_point": on("dask1", batch_seconds=0), "dask2": on("dask2"),
                     **({"dask1_stock": on("dask1_stock")} if stock else {}),
                     "two_processes": two_processes}  # fmt: skip
         times: dict[str, list[float]] = {name: [] for name in subjects}

@@ -60,3 +60,15 @@ def test_new_spelling_warns_nothing():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         plan_polyline(W, "stop", vmax=0.2).with_vmax(0.1)
+
+
+def test_the_sweeps_batch_knob_is_batch_seconds_and_task_seconds_an_alias():
+    """'task' is the IK's tool task; the sweep's unit of work is a batch (one Dask task)."""
+    from loopkin.study import sweep
+
+    assert sweep.TASK_SECONDS is sweep.BATCH_SECONDS
+    assert "batch_seconds" in inspect.signature(sweep.run_sweep).parameters
+    # 1 s of work at 0.12 s a point is 8 points; an even share of 100 over 4 slots (25) does not cut it
+    assert sweep.batch_size(0.12, 100, 4, batch_seconds=1.0) == 8
+    with pytest.warns(DeprecationWarning, match="task_seconds= is now batch_seconds="):
+        assert sweep.batch_size(0.12, 100, 4, task_seconds=1.0) == 8

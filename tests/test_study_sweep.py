@@ -252,7 +252,7 @@ def test_ctrl_c_on_the_command_keeps_the_finished_rows(tmp_path: Path) -> None:
 
 def test_batch_size_aims_at_the_task_time_and_shares_the_tail() -> None:
     assert batch_size(None, 100, 4) == 1  # nothing timed yet
-    assert batch_size(0.12, 100, 4, task_seconds=0) == 1  # one point per task
+    assert batch_size(0.12, 100, 4, batch_seconds=0) == 1  # one point per batch
     assert batch_size(0.12, 100, 4) == 8  # int(1.0 / 0.12)
     assert batch_size(0.12, 10, 4) == 3  # ceil(10 / 4): the last tasks end together
     assert batch_size(5.0, 100, 4) == 1  # a point longer than a task: one per task
@@ -281,13 +281,13 @@ def _task_sizes(sweep: Any) -> list[int]:
 def test_cheap_points_are_batched_into_longer_tasks_with_the_same_rows(tmp_path: Path) -> None:
     """16 points of ~0.1 s with tasks of 5 s aimed at: the first two tasks (one per slot: 1 worker thread, 2 in
     flight) hold one point each, to time them; later ones several, an even share of what is left at the end; every
-    point once; the table equal to the in-process loop's. With ``task_seconds=0`` every task holds one point."""
+    point once; the table equal to the in-process loop's. With ``batch_seconds=0`` every batch holds one point."""
     expected = evaluate_in_process(LONG_POINTS)
-    sizes = _task_sizes(lambda c: run_sweep(LONG_POINTS, tmp_path / "a", progress=False, client=c, task_seconds=5))
+    sizes = _task_sizes(lambda c: run_sweep(LONG_POINTS, tmp_path / "a", progress=False, client=c, batch_seconds=5))
     assert sum(sizes) == len(LONG_POINTS) and sorted(sizes)[:2] == [1, 1] and max(sizes) >= 2, sizes
     assert len(sizes) < len(LONG_POINTS), sizes
     _same(read_table(tmp_path / "a"), expected)
-    sizes = _task_sizes(lambda c: run_sweep(LONG_POINTS, tmp_path / "b", progress=False, client=c, task_seconds=0))
+    sizes = _task_sizes(lambda c: run_sweep(LONG_POINTS, tmp_path / "b", progress=False, client=c, batch_seconds=0))
     assert sizes == [1] * len(LONG_POINTS), sizes
     _same(read_table(tmp_path / "b"), expected)
 

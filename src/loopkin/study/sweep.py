@@ -5,10 +5,11 @@ Without a scheduler address :func:`run_sweep` starts a LocalCluster (:func:`loca
 core, one thread each, on 127.0.0.1, with :data:`WORKER_CONFIG`); with one it connects to an existing cluster
 (``dask scheduler`` + ``dask worker`` on any number of machines, each with loopkin installed): the same code path.
 Tasks carry only parameters: a few consecutive :class:`StudyPoint` s and the :class:`StudySettings`; workers build
-and cache their arm models (:func:`~loopkin.study.evaluate.cached_arm`). The first tasks hold one point each; later
-ones as many as take about :data:`TASK_SECONDS` at the cost the last points took (:func:`batch_size`), so that
-Dask's cost per task stays a small share of the sweep's time. :data:`IN_FLIGHT` tasks per worker thread are kept
-submitted, new ones as others finish.
+and cache their arm models (:func:`~loopkin.study.evaluate.cached_arm`). The points go out in batches, each one Dask
+task (here "task" is Dask's word; elsewhere in loopkin it is the IK's tool task): the first batches hold one point
+each, later ones as many as take about :data:`BATCH_SECONDS` at the cost the last points took (:func:`batch_size`),
+so that Dask's cost per task stays a small share of the sweep's time. :data:`IN_FLIGHT` batches per worker thread
+are kept submitted, new ones as others finish.
 
 The folder holds ``study.json`` (the settings and the grid), ``table.parquet`` and ``table.csv`` (one row per
 finished point, in grid order), rewritten atomically as rows arrive (at most every :data:`FLUSH_SECONDS`, and less
@@ -31,6 +32,7 @@ from typing import Any
 
 from loopkin.budget import Budget
 from loopkin.errors import InvalidInput, LoopkinError
+from loopkin.inputs import renamed_keyword
 from loopkin.study.cluster import (
     CONNECT_TIMEOUT,
     WORKER_CONFIG,
@@ -63,17 +65,19 @@ __all__ = ["CONNECT_TIMEOUT", "CSV_FILE", "PARQUET_FILE", "SETTINGS_FILE", "WORK
 FLUSH_SECONDS = 1.0
 #: ... and at most this share of the time goes to rewriting the table (a long table is rewritten less often).
 FLUSH_SHARE = 0.05
-#: A task takes as many consecutive points as take about this long [s] (:func:`batch_size`). Dask's cost per task
-#: (its messages between client, scheduler and worker; 1.4-3 ms of the worker's own CPU per task, measured with
-#: trivial tasks) is then a small share: on the benchmark's cheap points (~0.1 s each, 1 worker, 2 cores; README,
-#: Performance) one point per task took 1.17x (run C) and 1.15x (run D) the time of plain processes, batched 1.11x
-#: and 1.09x.
-TASK_SECONDS = 1.0
-#: Tasks kept submitted per worker thread: one running, one queued behind it, so a worker never waits for the
+#: A batch (one Dask task) takes as many consecutive points as take about this long [s] (:func:`batch_size`).
+#: Dask's cost per task (its messages between client, scheduler and worker; 1.4-3 ms of the worker's own CPU per
+#: task, measured with trivial tasks) is then a small share: on the benchmark's cheap points (~0.1 s each, 1 worker,
+#: 2 cores; README, Performance) one point per task took 1.17x (run C) and 1.15x (run D) the time of plain
+#: processes, batched 1.11x and 1.09x.
+BATCH_SECONDS = 1.0
+#: The old name of :data:`BATCH_SECONDS` (kept one release).
+TASK_SECONDS = BATCH_SECONDS
+#: Batches kept submitted per worker thread: one running, one queued behind it, so a worker never waits for the
 #: client to send the next.
 IN_FLIGHT = 2
-#: The cost of a point is estimated from this many most recently finished tasks.
-RECENT_TASKS = 8
+#: The cost of a point is estimated from this many most recently finished batches.
+RECENT_BATCHES = 8
 
 
 def grid_points(
@@ -90,8 +94,8 @@ def grid_points(
 
 
 def evaluate_points(points: Sequence[StudyPoint], settings: StudySettings) -> tuple[list[dict[str, Any]], float]:
-    """One task: the rows of ``points`` (:func:`~loopkin.study.evaluate.evaluate` each, in order) and the seconds
-    they took.
+    """One batch (one Dask task): the rows of ``points`` (:func:`~loopkin.study.evaluate.evaluate` each, in order)
+    and the seconds they took.
 
     The points are evaluated in a new, empty :class:`contextvars.Context`. A Dask task runs in a copy of its
     worker's context, and numpy reads two context variables (its error state and its memory handler) on every
@@ -104,13 +108,16 @@ def evaluate_points(points: Sequence[StudyPoint], settings: StudySettings) -> tu
     return rows, time.perf_counter() - start
 
 
-def batch_size(seconds_per_point: float | None, remaining: int, slots: int, task_seconds: float = TASK_SECONDS) -> int:
-    """How many of the ``remaining`` points the next task takes: as many as take ``task_seconds`` at
-    ``seconds_per_point`` (at least 1; 1 while no point has been timed, or with ``task_seconds`` 0), but no more than
-    an even share of them over the ``slots`` tasks in flight, so that the last tasks end together."""
-    if seconds_per_point is None or task_seconds <= 0:
+@renamed_keyword("task_seconds", "batch_seconds")
+def batch_size(seconds_per_point: float | None, remaining: int, slots: int,
+               batch_seconds: float = BATCH_SECONDS) -> int:  # fmt: skip
+    """How many of the ``remaining`` points the next batch takes: as many as take ``batch_seconds`` at
+    ``seconds_per_point`` (at least 1; 1 while no point has been timed, or with ``batch_seconds`` 0), but no more
+    than an even share of them over the ``slots`` batches in flight, so that the last batches end together
+    (``task_seconds=``: the old spelling, one release)."""
+    if seconds_per_point is None or batch_seconds <= 0:
         return 1
-    by_time = max(1, int(task_seconds / max(seconds_per_point, 1e-9)))
+    by_time = max(1, int(batch_seconds / max(seconds_per_point, 1e-9)))
     return max(1, min(by_time, math.ceil(remaining / max(slots, 1))))
 
 
@@ -125,6 +132,7 @@ class SweepResult:
     seconds: float
 
 
+@renamed_keyword("task_seconds", "batch_seconds")
 def run_sweep(
     points: Sequence[StudyPoint],
     folder: Path,
@@ -136,21 +144,22 @@ def run_sweep(
     progress: bool = True,
     on_row: Callable[[dict[str, Any]], None] | None = None,
     client: Any = None,
-    task_seconds: float = TASK_SECONDS,
+    batch_seconds: float = BATCH_SECONDS,
     budget: Budget | None = None,
     on_start: Callable[[int], None] | None = None,
 ) -> SweepResult:
     """Evaluate ``points`` on Dask into ``folder`` (module docstring). ``workers``: LocalCluster size (default one
     per core; ignored with ``scheduler``). ``on_row`` is called with each finished row (after it is stored).
     ``client``: an open dask Client to use instead (left open; the benchmarks time sweeps without start-up).
-    ``task_seconds``: the work per task :func:`batch_size` aims at (0: one point per task). ``budget``: the memory
+    ``batch_seconds``: the work per batch :func:`batch_size` aims at (0: one point per batch; ``task_seconds``, its old
+    spelling, one release). ``budget``: the memory
     budget (:func:`~loopkin.study.folder.check_budget`, checked first); ``on_start`` is called with the number of
     points to evaluate once every check passed, the cluster answered and the folder is ready (a front end's banner).
 
     With ``resume``, a grid that leaves out finished rows of the folder is refused
     (:func:`~loopkin.study.folder.check_kept`); one that adds points is merged.
 
-    On KeyboardInterrupt the pending tasks are cancelled, the finished rows written, and the interrupt re-raised.
+    On KeyboardInterrupt the pending batches are cancelled, the finished rows written, and the interrupt re-raised.
     """
     import importlib
 
@@ -193,17 +202,17 @@ def run_sweep(
     futures: list[Any] = []
     killed: list[str] = []
     pending = deque(todo)
-    recent: deque[tuple[int, float]] = deque(maxlen=RECENT_TASKS)  # (points, seconds) of the last finished tasks
+    recent: deque[tuple[int, float]] = deque(maxlen=RECENT_BATCHES)  # (points, seconds) of the last finished batches
     finished = as_completed() if client is not None else None  # as_completed() needs a client
 
     def submit() -> None:
-        """Top the tasks in flight up to IN_FLIGHT per worker thread (the cluster's size read each time: workers
+        """Top the batches in flight up to IN_FLIGHT per worker thread (the cluster's size read each time: workers
         may join or leave a running cluster)."""
         assert finished is not None
         slots = IN_FLIGHT * max(1, sum(client.nthreads().values()))
         per_point = sum(s for _, s in recent) / sum(n for n, _ in recent) if recent else None
         while pending and finished.count() < slots:
-            chunk = [pending.popleft() for _ in range(batch_size(per_point, len(pending), slots, task_seconds))]
+            chunk = [pending.popleft() for _ in range(batch_size(per_point, len(pending), slots, batch_seconds))]
             key = f"loopkin-study-{chunk[0].key}+{len(chunk)}"
             futures.append(client.submit(evaluate_points, chunk, settings, key=key, pure=False))
             finished.add(futures[-1])
