@@ -26,7 +26,7 @@ from hypothesis import strategies as st
 import legacy_loop
 from loopkin.cli import main
 from loopkin.output.records import PLAN_CSV_HEADER, plan_record, write_plan_csv, write_table
-from loopkin.trajectory import plan_loop
+from loopkin.trajectory import loop_record, plan_loop
 from strategies import corners
 
 GOLDEN = Path(__file__).parent / "golden"
@@ -83,7 +83,7 @@ def test_plan_json_and_csv_are_byte_identical_to_the_frozen_planner(name, option
     g = doc["geometry"]  # the corner points and loop size as planned (JSON floats read back exactly)
     size = {"radius": g["R"]} if "--radius" in options else {"delta": g["delta"]}
     old = legacy_loop.plan_loop(g["B"], g["M"], g["E"], v_max=_option(options, "--vmax", 0.25), **size)
-    assert json.dumps(plan_record(old)) == json.dumps(doc)
+    assert json.dumps(loop_record(old.geometry, old.timing)) == json.dumps(doc)  # main's planner, main's record
     assert csv.read_text() == legacy_csv(old, _option(options, "--dt", 0.001))
 
 
@@ -106,7 +106,7 @@ def test_random_corners_are_byte_identical_to_main(corner, v_max, size, by_radiu
     B, M, E = corner
     kwargs = {"radius" if by_radius else "delta": size}
     old, new = legacy_loop.plan_loop(B, M, E, v_max=v_max, **kwargs), plan_loop(B, M, E, vmax=v_max, **kwargs)
-    assert json.dumps(plan_record(new)) == json.dumps(plan_record(old))
+    assert json.dumps(plan_record(new)) == json.dumps(loop_record(old.geometry, old.timing))
     dt = old.timing.t_e / 400  # ~400 samples, every segment hit
     handle = io.StringIO()
     write_plan_csv(handle, new.sample_uniform(dt))

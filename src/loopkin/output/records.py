@@ -3,24 +3,20 @@
 from __future__ import annotations
 
 from collections.abc import Iterator
-from typing import IO, Any, cast
+from typing import IO, Any
 
 import numpy as np
 
 from loopkin.inputs import FloatArray
 from loopkin.paths.plan import Plan
-from loopkin.trajectory import SEGMENTS, CartesianSamples, LoopTiming, loop_record
+from loopkin.trajectory import SEGMENTS, CartesianSamples
 
 
 def plan_record(plan: Plan) -> dict[str, Any]:
-    """The ``loopkin plan --json`` document, in SI units (m, s, rad): for a plan with the paper's corner geometry
-    (the three-point loop, and main's frozen planner in tests/legacy_loop.py) its geometry, timing and lengths
-    (:func:`loopkin.trajectory.loop_record`), else the plan's own (:meth:`loopkin.paths.plan.Plan.record`:
-    waypoints, corners, segments)."""
-    g = plan.geometry
-    if g is None:
-        return plan.record()
-    return loop_record(g, cast(LoopTiming, plan.timing))  # the paper's corner carries the paper's timing
+    """The ``loopkin plan --json`` document, in SI units (m, s, rad), as the plan's view writes it
+    (:meth:`loopkin.paths.plan.Plan.record`): the paper's loop its geometry, timing and lengths
+    (:func:`loopkin.trajectory.loop_record`), a polyline its waypoints, corners and segments."""
+    return plan.record()
 
 
 def table_chunks(
