@@ -45,3 +45,18 @@ def test_the_clothoid_companion_keeps_the_corner_and_radius_and_the_acceleration
     a_old = plan.sample(np.arange(0.0, plan.duration, dt)).acceleration
     assert np.abs(np.diff(a_old, axis=0)).max() > 6.0  # the check can fail: the plain loop jumps
     assert plan_polyline(W, "loop", vmax=0.25).clothoid_companion is None
+
+
+def test_the_default_tool_frame_comes_from_the_plans_frame_corner():
+    """The paper's loop: its own B, M, E. A polyline: a corner in its best-fit plane; for a horizontal one the
+    tool z axis points down (against the upward normal) and x runs along the first leg."""
+    from loopkin.ik.tasks import corner_orientation
+
+    paper = plan_loop(B, M, E, vmax=0.25, delta=0.02)
+    for got, want in zip(paper.frame_corner, (B, M, E), strict=True):
+        np.testing.assert_array_equal(got, want)
+    flat = plan_polyline([(0, 0, 1), (0.3, 0, 1), (0.3, 0.2, 1), (0.5, 0.3, 1)], ["blend", "loop"], vmax=0.25)
+    R = corner_orientation(*flat.frame_corner, base_position=(0, 0, 0))
+    np.testing.assert_allclose(R[:, 2], [0, 0, -1], atol=1e-12)  # z along -ẑ
+    np.testing.assert_allclose(R[:, 0], [1, 0, 0], atol=1e-12)  # x along the first leg (+x)
+    np.testing.assert_allclose(R.T @ R, np.eye(3), atol=1e-12)

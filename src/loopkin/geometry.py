@@ -239,3 +239,23 @@ def polyline_distance(points: FloatArray, vertices: FloatArray, *, near: int | N
             s = np.clip(np.where(length2 > 0.0, s, 0.0), 0.0, 1.0)
             best = np.minimum(best, np.linalg.norm(points - (a + s[:, None] * ab), axis=1))
     return best
+
+
+def plane_corner(points: Any) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """A corner B, M, E (3,) [m] in the best-fit plane of ``points`` (N, 3) [m] along a path, turning left about its
+    normal (the least principal axis; a straight path counts as horizontal): B the first point, M one step along the
+    first displacement (projected into the plane). The default tool frame of any path is the one of this corner
+    (:func:`loopkin.ik.tasks.corner_orientation`); :class:`InvalidInput` for a path that does not move."""
+    p = np.asarray(points, dtype=float)
+    centred = p - p.mean(axis=0)
+    _, s, vt = np.linalg.svd(centred, full_matrices=False)
+    # 1e-9 of the path's extent: below it the points are collinear and define no plane.
+    n = vt[2] if s[1] > 1e-9 * max(s[0], 1e-300) else np.array([0.0, 0.0, 1.0])
+    first = p[np.argmax(np.linalg.norm(p - p[0], axis=1) > 1e-9 * max(float(s[0]), 1e-300))]
+    x = first - p[0]
+    x = x - (x @ n) * n
+    if np.linalg.norm(x) == 0.0:
+        raise InvalidInput("path", "the path does not move", "a path with some length")
+    M = p[0] + x
+    E = M + np.cross(n, x)  # B, M, E in the plane, turning left about n
+    return p[0], M, E

@@ -21,7 +21,7 @@ from loopkin.errors import IKNotConverged, SingularConfiguration, UnknownBranch
 from loopkin.ik.analytic import COND_LIMIT
 from loopkin.ik.family import COLD_STARTS, PathIK, PathPoints
 from loopkin.ik.registry import IK_SOLVERS, path_ik
-from loopkin.ik.tasks import Orientation, ToolTask, corner_orientation, make_task, path_orientation, validate_held
+from loopkin.ik.tasks import Orientation, ToolTask, corner_orientation, make_task, validate_held
 from loopkin.inputs import FloatArray
 from loopkin.joint_motion import JERK_STEP, JUMP_TOL, JointJerk, JointTrajectory, joint_coordinates, joint_jerk_from_qdd
 from loopkin.paths.path import CartesianSamples
@@ -273,10 +273,8 @@ def tool_task(plan: Plan, arm: Arm, orientation: Orientation, mode: str) -> Tool
     base frame; redundant joints held at the home configuration (``arm.spec.hold_order``)."""
     if orientation.rotation is not None:
         world = orientation.rotation
-    elif (g := plan.geometry) is not None:  # the paper's corner: its own frame
-        world = corner_orientation(g.B, g.M, g.E, arm.base_translation)
-    else:
-        world = path_orientation(plan.sample(np.linspace(0.0, plan.duration, 64)).position, arm.base_translation)
+    else:  # the paper's corner its own frame, a polyline its best-fit plane's
+        world = corner_orientation(*plan.frame_corner, arm.base_translation)
     home = np.array(arm.spec.neutral, dtype=float)
     validate_held(arm, mode)
     return make_task(arm.model, mode, arm.base_rotation.T @ world, arm.spec.hold_order, home)

@@ -89,6 +89,10 @@ class PaperLoop(PlanView):
     def corner_geometry(self) -> CornerGeometry:
         return self.geometry
 
+    def frame_corner(self, plan: Plan) -> tuple[FloatArray, FloatArray, FloatArray]:
+        g = self.geometry
+        return g.B, g.M, g.E
+
     def loop_delta(self) -> float:
         return self.geometry.delta
 

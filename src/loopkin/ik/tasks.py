@@ -31,6 +31,7 @@ import pinocchio as pin
 
 from loopkin.arms.base import Arm
 from loopkin.errors import InvalidInput
+from loopkin.geometry import plane_corner
 from loopkin.inputs import FloatArray
 
 ORIENTATION_MODES = ("fixed", "axis", "free")
@@ -209,19 +210,7 @@ def path_orientation(points: Any, base_position: Any) -> FloatArray:
     """:func:`corner_orientation` for any path given by points (N, 3) [m] along it: the plane is the best-fit plane
     of the points (its normal the least principal axis; a straight path counts as horizontal), x along the first
     displacement."""
-    p = np.asarray(points, dtype=float)
-    centred = p - p.mean(axis=0)
-    _, s, vt = np.linalg.svd(centred, full_matrices=False)
-    # 1e-9 of the path's extent: below it the points are collinear and define no plane.
-    n = vt[2] if s[1] > 1e-9 * max(s[0], 1e-300) else np.array([0.0, 0.0, 1.0])
-    first = p[np.argmax(np.linalg.norm(p - p[0], axis=1) > 1e-9 * max(float(s[0]), 1e-300))]
-    x = first - p[0]
-    x = x - (x @ n) * n
-    if np.linalg.norm(x) == 0.0:
-        raise InvalidInput("path", "the path does not move", "a path with some length")
-    M = p[0] + x
-    E = M + np.cross(n, x)  # B, M, E in the plane, turning left about n
-    return corner_orientation(p[0], M, E, base_position)
+    return corner_orientation(*plane_corner(points), base_position)
 
 
 def validate_held(arm: Arm, mode: str) -> None:

@@ -15,6 +15,9 @@ import warnings
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Protocol
 
+import numpy as np
+
+from loopkin.geometry import plane_corner
 from loopkin.inputs import FloatArray
 from loopkin.paths.path import CornerMark, OnPath, Path
 from loopkin.paths.strategies import strategy
@@ -52,6 +55,11 @@ class PlanView:
     def corner_geometry(self) -> CornerGeometry | None:
         """The corner's :class:`~loopkin.geometry.CornerGeometry` when the plan is the paper's loop, else None."""
         return None
+
+    def frame_corner(self, plan: Plan) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """The corner B, M, E (3,) [m] the default tool frame is made from: for a polyline, the corner in the
+        best-fit plane of 64 samples along it (:func:`loopkin.geometry.plane_corner`)."""
+        return plane_corner(plan.sample(np.linspace(0.0, plan.duration, 64)).position)
 
     def loop_delta(self) -> float | None:
         """Δ [m] to plan the other corner strategies with when comparing them on this plan's waypoints: the
@@ -170,6 +178,12 @@ class Plan(OnPath):
     def title(self) -> str:
         """What the plan is, in a title: "the paper's loop corner" or "a polyline"."""
         return self.view.title
+
+    @property
+    def frame_corner(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """The corner B, M, E (3,) [m] whose plane and first leg give the default tool orientation
+        (:func:`loopkin.ik.tasks.corner_orientation`): the paper's own corner, or a polyline's best-fit one."""
+        return self.view.frame_corner(self)
 
     @property
     def loop_delta(self) -> float | None:
