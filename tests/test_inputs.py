@@ -77,12 +77,12 @@ def test_sample_times_must_be_real_numbers(plan, t: Any) -> None:
 @pytest.mark.parametrize(
     ("kwargs", "parameter"),
     [
-        ({"v_max": True, "delta": 0.02}, "vmax"),
-        ({"v_max": 0.25 + 0j, "delta": 0.02}, "vmax"),
-        ({"v_max": "0.25", "delta": 0.02}, "vmax"),
-        ({"v_max": np.array([0.25]), "delta": 0.02}, "vmax"),
-        ({"v_max": 0.25, "delta": True}, "delta"),
-        ({"v_max": 0.25, "radius": 1j}, "radius"),
+        ({"vmax": True, "delta": 0.02}, "vmax"),
+        ({"vmax": 0.25 + 0j, "delta": 0.02}, "vmax"),
+        ({"vmax": "0.25", "delta": 0.02}, "vmax"),
+        ({"vmax": np.array([0.25]), "delta": 0.02}, "vmax"),
+        ({"vmax": 0.25, "delta": True}, "delta"),
+        ({"vmax": 0.25, "radius": 1j}, "radius"),
     ],
 )
 def test_plan_numbers_must_be_real(kwargs: dict[str, Any], parameter: str) -> None:

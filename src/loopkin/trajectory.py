@@ -13,7 +13,7 @@ from loopkin.errors import InvalidInput
 from loopkin.geometry import CornerGeometry, corner_geometry
 from loopkin.inputs import FloatArray, as_positive, renamed_keyword
 from loopkin.paths.path import MAX_SAMPLES, CartesianSamples, CornerMark
-from loopkin.paths.plan import Plan, PlanView
+from loopkin.paths.plan import Plan, PlanView, SampledMotion
 from loopkin.paths.polyline import Naming, build_plan, plan_polyline
 from loopkin.paths.strategies import PolylineOptions
 from loopkin.timing import Poly7Law
@@ -89,7 +89,7 @@ class PaperLoop(PlanView):
     def corner_geometry(self) -> CornerGeometry:
         return self.geometry
 
-    def frame_corner(self, plan: Plan) -> tuple[FloatArray, FloatArray, FloatArray]:
+    def frame_corner(self, plan: SampledMotion) -> tuple[FloatArray, FloatArray, FloatArray]:
         g = self.geometry
         return g.B, g.M, g.E
 

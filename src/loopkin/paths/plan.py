@@ -19,7 +19,7 @@ import numpy as np
 
 from loopkin.geometry import plane_corner
 from loopkin.inputs import FloatArray
-from loopkin.paths.path import CornerMark, OnPath, Path
+from loopkin.paths.path import CartesianSamples, CornerMark, OnPath, Path
 from loopkin.paths.strategies import strategy
 from loopkin.paths.strategies.base import Corner, PolylineOptions
 
@@ -42,6 +42,16 @@ class PlanTiming(Protocol):
     def t_e(self) -> float: ...
 
 
+class SampledMotion(Protocol):
+    """What :meth:`PlanView.frame_corner` samples: a plan, or a plan retimed by a speed law
+    (:class:`loopkin.speedlaw.timed.TimedPlan`), answering ``duration`` [s] and ``sample(t)``."""
+
+    @property
+    def duration(self) -> float: ...
+
+    def sample(self, t: Any) -> CartesianSamples: ...
+
+
 class PlanView:
     """How a plan presents itself: its JSON document, marks, markers, summary, timing and re-planning.
 
@@ -56,9 +66,10 @@ class PlanView:
         """The corner's :class:`~loopkin.geometry.CornerGeometry` when the plan is the paper's loop, else None."""
         return None
 
-    def frame_corner(self, plan: Plan) -> tuple[FloatArray, FloatArray, FloatArray]:
+    def frame_corner(self, plan: SampledMotion) -> tuple[FloatArray, FloatArray, FloatArray]:
         """The corner B, M, E (3,) [m] the default tool frame is made from: for a polyline, the corner in the
-        best-fit plane of 64 samples along it (:func:`loopkin.geometry.plane_corner`)."""
+        best-fit plane of 64 samples along ``plan`` (the plan, or the plan retimed:
+        :func:`loopkin.geometry.plane_corner`)."""
         return plane_corner(plan.sample(np.linspace(0.0, plan.duration, 64)).position)
 
     def loop_delta(self) -> float | None:
