@@ -40,6 +40,12 @@ class TimedPlan:
         return self.plan.geometry
 
     @property
+    def frame_corner(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """The corner the default tool frame is made from, as the plan's view makes it of this retimed motion (the
+        paper's B, M, E; a polyline's best-fit corner of 64 samples of this motion)."""
+        return self.plan.view.frame_corner(self)
+
+    @property
     def v_max(self) -> float:
         return float(self.plan.v_max)
 
