@@ -76,12 +76,12 @@ def test_sample_times_must_be_real_numbers(plan, t: Any) -> None:
 @pytest.mark.parametrize(
     ("kwargs", "parameter"),
     [
-        ({"v_max": True, "delta": DELTA}, "vmax"),
-        ({"v_max": VMAX + 0j, "delta": DELTA}, "vmax"),
-        ({"v_max": str(VMAX), "delta": DELTA}, "vmax"),
-        ({"v_max": np.array([VMAX]), "delta": DELTA}, "vmax"),
-        ({"v_max": VMAX, "delta": True}, "delta"),
-        ({"v_max": VMAX, "radius": 1j}, "radius"),
+        ({"vmax": True, "delta": DELTA}, "vmax"),
+        ({"vmax": VMAX + 0j, "delta": DELTA}, "vmax"),
+        ({"vmax": str(VMAX), "delta": DELTA}, "vmax"),
+        ({"vmax": np.array([VMAX]), "delta": DELTA}, "vmax"),
+        ({"vmax": VMAX, "delta": True}, "delta"),
+        ({"vmax": VMAX, "radius": 1j}, "radius"),
     ],
 )
 def test_plan_numbers_must_be_real(kwargs: dict[str, Any], parameter: str) -> None:
