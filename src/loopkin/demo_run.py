@@ -97,7 +97,7 @@ def law_profiles(request: api.SolveRequest, plan: Plan, arms: Sequence[Arm], fit
         paper_distance = paper_speed = None
         paper_at: float | None = None
         if fit.feasible:
-            paper = plan.with_v_max(fit.v_max)
+            paper = plan.with_vmax(fit.v_max)
             at = paper.sample(np.linspace(0.0, paper.duration, samples))
             paper_distance, paper_speed = at.distance, np.linalg.norm(at.velocity, axis=1)
             paper_at = float(paper.sample(np.array([fit.binding.t])).distance[0])
