@@ -35,10 +35,11 @@ from loopkin.inputs import FloatArray, as_positive
 from loopkin.limits import JointLimits
 from loopkin.paths.segments import Line
 from loopkin.robots import Arm
+from loopkin.speedlaw import kernels
 from loopkin.speedlaw.constraints import Kinds, kinds, rows
 from loopkin.speedlaw.joint_path import PathPlan, joint_path
 from loopkin.speedlaw.law import Active, NodeLaw, coefficients
-from loopkin.speedlaw.reachability import IntervalProblem, Unreachable, inequalities
+from loopkin.speedlaw.reachability import Inequalities, IntervalProblem, Unreachable, inequalities
 
 #: Default number of grid intervals over the path.
 GRIDPOINTS = 3000
@@ -63,6 +64,8 @@ PROBE_LEVEL = TOLERANCE
 CONVERGED = 1e-3
 #: Extra probe points for an (interval, kind) probed before (:func:`_burst`).
 BURST = 3
+#: Empty point columns per interval for the probes, kept ahead (fewer reallocations).
+SPARE = 4
 #: A row binds where it is within this fraction of its bound.
 ACTIVE = 1e-6
 
@@ -178,11 +181,11 @@ def _violation(A: FloatArray, B: FloatArray, C: FloatArray, w: FloatArray, s: Fl
     return np.asarray(np.nan_to_num(over, nan=-np.inf))
 
 
-def _fail(plan_s: FloatArray, problem: IntervalProblem, interval: int, kind: Kinds,
+def _fail(plan_s: FloatArray, rows_: Inequalities, interval: int, kind: Kinds,
           held: CornerHold | None) -> LoopkinError:  # fmt: skip
-    """The error for an empty controllable set at ``interval``: the kind whose rows alone allow the least x there."""
-    rows_ = problem.rows
-    i = interval
+    """The error for an empty controllable set at ``interval`` (``rows_`` its rows, alone): the kind whose rows
+    alone allow the least x there."""
+    i = 0
     best, best_r = math.inf, 0
     for r in range(len(kind)):
         mask = rows_.kind[i] == r
@@ -193,7 +196,7 @@ def _fail(plan_s: FloatArray, problem: IntervalProblem, interval: int, kind: Kin
         value = float(np.min(limit, initial=np.inf))
         if value < best:
             best, best_r = value, r
-    s = float(plan_s[i])
+    s = float(plan_s[interval])
     if held is not None:
         v = held.speed
         allowed = math.sqrt(max(best, 0.0))
@@ -211,9 +214,10 @@ def _fail(plan_s: FloatArray, problem: IntervalProblem, interval: int, kind: Kin
         parameter="limits")  # fmt: skip
 
 
-def _binding(s: FloatArray, viol: FloatArray, kind: Kinds) -> tuple[Active, ...]:
-    """Per kind, the stretches of intervals where some point is within :data:`ACTIVE` of the bound."""
-    near = np.max(viol, axis=1) > -ACTIVE  # (I, R)
+def _binding(s: FloatArray, worst: FloatArray, kind: Kinds) -> tuple[Active, ...]:
+    """Per kind, the stretches of intervals where some point is within :data:`ACTIVE` of the bound (``worst``
+    (I, R) each row's largest relative use over the interval's points)."""
+    near = worst > -ACTIVE  # (I, R)
     out = []
     for r in range(len(kind)):
         on = np.flatnonzero(near[:, r])
@@ -278,50 +282,55 @@ def fastest(
             fix_lo[on] = fix_hi[on] = held.speed**2
     n = s.size - 1
     # Every point of every interval: fractions w (I, P), coefficients (I, P, R), and whether it is a constraint
-    # (else a check point). NaN pads intervals with fewer points.
-    w = np.tile(np.concatenate([ends, inner]), (n, 1))
-    A, B, C = A0, B0, C0
+    # (else a check point). NaN pads intervals with fewer points; SPARE empty columns are kept for the probes.
+    w = np.full((n, A0.shape[1] + SPARE), np.nan)
+    w[:, : A0.shape[1]] = np.concatenate([ends, inner])
+    A, B, C = (np.full((n, w.shape[1], len(kind)), np.nan) for _ in range(3))
+    A[:, : A0.shape[1]], B[:, : A0.shape[1]], C[:, : A0.shape[1]] = A0, B0, C0
     con = np.zeros(A.shape, dtype=bool)  # (I, P, R): which (point, kind) entries are constraints
     con[:, :3] = True  # both ends and the midpoint (w = 0, 1, 1/2) from the start: one refinement round fewer
     rounds = 0
     done = np.zeros((n, len(kind)), dtype=bool)  # (interval, kind) whose peak a probe found within its bound
     probed = np.zeros((n, len(kind)), dtype=int)  # (interval, kind): how many probes were made
-
-    def constraint_rows(index: NDArray[np.intp]) -> Any:
-        part = coefficients(np.diff(s), w[index], index)
-        return inequalities(part, A[index], B[index], C[index], margin_kind.lo, margin_kind.hi, con[index])
-
-    problem = IntervalProblem(constraint_rows(np.arange(n)))
+    delta = np.diff(s)
+    law = coefficients(delta, w)
+    problem = IntervalProblem.from_points(law, A, B, C, con, margin_kind.lo, margin_kind.hi)
+    scale = np.maximum(np.abs(kind.hi), np.where(np.isfinite(kind.lo), np.abs(kind.lo), 0.0))
+    worst = np.zeros((n, len(kind)))
+    probe_i, probe_w, probe_r = np.zeros(n * len(kind), dtype=np.intp), np.zeros(n * len(kind)), \
+        np.zeros(n * len(kind), dtype=np.intp)  # fmt: skip
     while True:
         try:
             x = problem.solve(fix_lo, fix_hi)
         except Unreachable as e:
-            raise _fail(s, problem, e.interval, kind, held) from None
-        viol = _violation(A, B, C, w, s, x, kind)  # (I, P, R)
-        checks = np.where(con, -np.inf, viol)
-        bad = checks.max(axis=1) > TOLERANCE  # (I, R)
-        probes = _probes(w, viol, done)
-        if (not bad.any() and probes[0].size == 0) or rounds >= MAX_ROUNDS:
+            i = np.array([e.interval])
+            rows_i = inequalities(coefficients(delta, w[i], i), A[i], B[i], C[i], margin_kind.lo, margin_kind.hi,
+                                  con[i])  # fmt: skip
+            raise _fail(s, rows_i, e.interval, kind, held) from None
+        # Cuts (every violated check point becomes a constraint of its kind, in ``con``) and probes (where the
+        # violation's parabola peaks), found in one compiled pass over every point.
+        changed = np.zeros(n, dtype=bool)
+        cuts, count = kernels.check(A, B, C, w, law.u0, law.u1, law.x0, law.x1, x, kind.lo, kind.hi, scale, con,
+                                    done, TOLERANCE, PROBE_LEVEL, NEAR, CONVERGED, changed, worst, probe_i, probe_w,
+                                    probe_r)  # fmt: skip
+        if (cuts == 0 and count == 0) or rounds >= MAX_ROUNDS:
             break
         rounds += 1
-        # Cuts: every violated check point becomes a constraint of its kind.
-        over = checks > TOLERANCE
-        con |= over
-        changed = [np.flatnonzero(over.any(axis=(1, 2)))]
-        # Probes: where the violation's parabola peaks, on the true functions (new IK points), made constraints.
-        at_i, at_w, at_r = probes
-        if at_i.size:
+        # Probes: on the true functions (new IK points), made constraints where they exceed the bound.
+        at_i, at_w, at_r = probe_i[:count].copy(), probe_w[:count].copy(), probe_r[:count].copy()
+        if count:
             at_i, at_w, at_r = _burst(w, at_i, at_w, at_r, probed)
             np.add.at(probed, (at_i, at_r), 1)
             order = np.lexsort((at_w, at_i))
             at_i, at_w, at_r = at_i[order], at_w[order], at_r[order]
-            sigma = s[at_i] + at_w * np.diff(s)[at_i]
+            sigma = s[at_i] + at_w * delta[at_i]
             got = rows(joint_path(plan, arm, piece[at_i], sigma, **options), table, kind)
             slot = np.zeros(n, dtype=int)
             np.add.at(slot, at_i, 1)
             free = np.isnan(w).sum(axis=1)
             extra = max(0, int((slot - free).max()))
             if extra:
+                extra += SPARE
                 w = np.concatenate([w, np.full((n, extra), np.nan)], axis=1)
                 con = np.concatenate([con, np.zeros((n, extra, len(kind)), dtype=bool)], axis=1)
                 A, B, C = (np.concatenate([m, np.full((n, extra, len(kind)), np.nan)], axis=1) for m in (A, B, C))
@@ -335,12 +344,13 @@ def fastest(
             hit = value[np.arange(at_i.size), at_r] > TOLERANCE
             con[at_i[hit], col[hit], at_r[hit]] = True
             done[at_i[~hit], at_r[~hit]] = True
-            changed.append(at_i[hit])
-        index = np.unique(np.concatenate(changed))
+            changed[at_i[hit]] = True
+            law = coefficients(delta, w)
+        index = np.flatnonzero(changed)
         if index.size:
-            problem.update(index, constraint_rows(index))
-    viol = _violation(A, B, C, w, s, x, kind)
-    return NodeLaw(s=s, x=x, piece=piece, binding=_binding(s, viol, kind), refinements=rounds)
+            part = coefficients(delta, w[index], index)
+            problem.update_points(index, part, A[index], B[index], C[index], con[index])
+    return NodeLaw(s=s, x=x, piece=piece, binding=_binding(s, worst, kind), refinements=rounds)
 
 
 def _burst(w: FloatArray, at_i: NDArray[np.intp], at_w: FloatArray, at_r: NDArray[np.intp],
@@ -358,36 +368,6 @@ def _burst(w: FloatArray, at_i: NDArray[np.intp], at_w: FloatArray, at_r: NDArra
     extra = near[:, None] + (ww - near)[:, None] * steps[None, :]
     return (np.concatenate([at_i, np.repeat(ii, BURST)]), np.concatenate([at_w, extra.ravel()]),
             np.concatenate([at_r, np.repeat(rr, BURST)]))  # fmt: skip
-
-
-def _probes(
-    w: FloatArray, viol: FloatArray, done: NDArray[np.bool_]
-) -> tuple[NDArray[np.intp], FloatArray, NDArray[np.intp]]:
-    """(interval, w, kind) of the points to evaluate next: for each (interval, kind) within :data:`NEAR` of its
-    bound, the vertex of the parabola through the three points around its worst point, where that parabola rises
-    above the bound (:data:`PROBE_LEVEL`) and no point is already that close (:data:`CONVERGED` of its width)."""
-    near = (np.nan_to_num(viol, nan=-np.inf).max(axis=1) > -NEAR) & ~done  # (I, R)
-    ii, rr = np.nonzero(near)
-    if ii.size == 0:
-        return np.zeros(0, dtype=np.intp), np.zeros(0), np.zeros(0, dtype=np.intp)
-    ww = w[ii]  # (K, P)
-    vv = viol[ii, :, rr]  # (K, P)
-    order = np.argsort(np.where(np.isnan(ww), np.inf, ww), axis=1)
-    ws = np.take_along_axis(ww, order, axis=1)
-    vs = np.nan_to_num(np.take_along_axis(vv, order, axis=1), nan=-np.inf)
-    count = (~np.isnan(ws)).sum(axis=1)
-    j = np.clip(vs.argmax(axis=1), 1, count - 2)
-    k = np.arange(ii.size)
-    (w0, w1, w2), (v0, v1, v2) = ((ws[k, j + d] for d in (-1, 0, 1)), (vs[k, j + d] for d in (-1, 0, 1)))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        denom = (w0 - w1) * (w0 - w2) * (w1 - w2)
-        a = (w2 * (v1 - v0) + w1 * (v0 - v2) + w0 * (v2 - v1)) / denom
-        b = (w2**2 * (v0 - v1) + w1**2 * (v2 - v0) + w0**2 * (v1 - v2)) / denom
-        vertex = np.clip(-b / (2.0 * a), w0, w2)
-        peak = v1 + a * (vertex - w1) ** 2 + (2.0 * a * w1 + b) * (vertex - w1)  # the parabola at its vertex
-    gap = np.min(np.nan_to_num(np.abs(ws - vertex[:, None]), nan=np.inf), axis=1)
-    take = (a < 0.0) & np.isfinite(vertex) & (peak > PROBE_LEVEL) & (gap > CONVERGED * (w2 - w0))
-    return ii[take], vertex[take], rr[take]
 
 
 def names(binding: Sequence[Active]) -> list[str]:
