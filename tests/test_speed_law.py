@@ -21,7 +21,7 @@ from loopkin.errors import InvalidInput
 from loopkin.paths.polyline import PolylinePlan, plan_polyline
 from loopkin.pipeline import solve_arm
 from loopkin.robots import Arm, load_arm
-from loopkin.speedlaw import NodeLaw, SpeedLawInfeasible, cartesian, fastest, held_stretches, utilisation
+from loopkin.speedlaw import NodeLaw, SpeedLawInfeasible, cartesian, fastest, held_stretches, solve_law, utilisation
 from loopkin.speedlaw.constraints import kinds, rows
 from loopkin.speedlaw.jerk import fastest_jerk
 from loopkin.speedlaw.jerk_check import check_times, jerk_use
@@ -269,6 +269,104 @@ def test_tool_speed_bound(plan: LoopTrajectory, speed_arms: dict[str, Arm]) -> N
     assert law.duration >= plan.length / 0.3
 
 
+@pytest.fixture(scope="module")
+def acc_law(plan: LoopTrajectory, speed_arms: dict[str, Arm]) -> NodeLaw:
+    return fastest(plan, speed_arms["ur5"], gridpoints=GRID, tool_acc_max=TOOL_ACC)
+
+
+TOOL_ACC = 20.0  # [m/s²]: the UR5's free law reaches ~105 m/s² on the paper's corner
+
+
+def test_tool_acceleration_bound_holds_everywhere_and_binds(plan: LoopTrajectory, speed_arms: dict[str, Arm],
+                                                            acc_law: NodeLaw) -> None:  # fmt: skip
+    """tool_acc_max 20 m/s² on the UR5: |p̈| composed from the law ≤ 20·(1 + 1e-9) at 10 µs steps (100× finer than
+    the CLI's 1 ms) and on both sides of every node (1e-10 s), where s̈ steps; it binds (some sample within 1e-6
+    relative of 20: the straight legs, where the polygon is exact) and costs time; the joint limits still hold at
+    0.1 ms (1e-9); the binding list names it once."""
+    law = acc_law
+    t = np.concatenate([law.times_uniform(1e-5), np.clip(np.concatenate([law.times - 1e-10, law.times + 1e-10]),
+                                                         0.0, law.duration)])  # fmt: skip
+    a = np.linalg.norm(cartesian(plan, law, t).acceleration, axis=1)
+    assert a.max() <= TOOL_ACC * (1 + EXCESS)
+    assert a.max() >= TOOL_ACC * (1 - 1e-6)
+    assert law.duration > fastest(plan, speed_arms["ur5"], gridpoints=GRID).duration
+    assert utilisation(plan, speed_arms["ur5"], law, law.times_uniform(1e-4)).worst <= 1.0 + EXCESS
+    assert [(b.joint, b.quantity) for b in law.binding].count(("tool", "tool acceleration")) == 1
+
+
+def test_tool_acceleration_matches_finite_differences_of_fk(plan: LoopTrajectory, speed_arms: dict[str, Arm],
+                                                           acc_law: NodeLaw) -> None:  # fmt: skip
+    """The tool acceleration the bound limits (the law composed with the path, p′ s̈ + p″ ṡ²) against central
+    differences (h = 10 µs) of FK positions of the joints solved at t − h, t, t + h, at the middle of 200 grid
+    intervals longer than 4 h (s̈ is constant inside one): 1e-3 m/s² (truncation h²/12 · d⁴p/dt⁴ ≈ 1e-4 m/s² on the
+    loop, round-off ≈ 1e-6 m/s²), against |p̈| up to 20 m/s²."""
+    arm, law, h = speed_arms["ur5"], acc_law, 1e-5
+    mid = 0.5 * (law.times[:-1] + law.times[1:])
+    mid = mid[np.diff(law.times) > 4 * h]
+    mid = mid[np.linspace(0, mid.size - 1, 200).astype(int)]
+    data = arm.model.createData()
+    fk = [tool_positions(arm.model, data, arm.tool_frame_id, solve_law(plan, arm, law, mid + d).motion.q)
+          for d in (-h, 0.0, h)]  # fmt: skip
+    difference = (fk[2] - 2 * fk[1] + fk[0]) / h**2  # base frame
+    exact = cartesian(plan, law, mid).acceleration  # world frame
+    rotated = arm.to_base(exact) - arm.to_base(np.zeros_like(exact))
+    assert np.linalg.norm(exact, axis=1).max() > 0.5 * TOOL_ACC
+    np.testing.assert_allclose(difference, rotated, rtol=0.0, atol=1e-3)
+
+
+@pytest.mark.parametrize("sides", [4, 16])
+def test_tool_acceleration_rows_are_an_inscribed_polygon(plan: LoopTrajectory, speed_arms: dict[str, Arm],
+                                                         sides: int) -> None:  # fmt: skip
+    """The rows of the bound at 500 points of the path, at random (s̈, ṡ²): the largest |row| over the polygon's
+    normals lies in [cos(π/2n), 1] × |p′ s̈ + p″ ṡ²| (1e-12 relative), with p̈ computed in 3-D from the path's own
+    p′, p″: every row within a_max·cos(π/2n) implies |p̈| ≤ a_max, and a direction along a vertex loses nothing."""
+    piece, s = _everywhere(plan, 500)
+    samples = joint_path(plan, speed_arms["ur5"], piece, s)
+    kind = kinds(speed_arms["ur5"].limits, None, 1.0, sides)
+    acc = [r for r, q in enumerate(kind.quantity) if q == "tool acceleration"]
+    r = rows(samples, speed_arms["ur5"].limits, kind)
+    rng = np.random.default_rng(7)
+    u, x = rng.normal(0.0, 10.0, s.size), rng.uniform(0.0, 2.0, s.size)
+    p_dd = samples.tangent * u[:, None] + samples.curvature * x[:, None]
+    norm = np.linalg.norm(p_dd, axis=1)
+    largest = np.abs(r.values(u, x)[:, acc]).max(axis=1)
+    assert np.all(largest <= norm * (1 + 1e-12))
+    assert np.all(largest >= norm * np.cos(np.pi / (2 * sides)) * (1 - 1e-12))
+    assert np.allclose(kind.hi[acc], np.cos(np.pi / (2 * sides)), rtol=0.0, atol=1e-15)
+
+
+def test_reachability_polygons_against_highs_per_interval(plan: LoopTrajectory, speed_arms: dict[str, Arm]) -> None:
+    """The controllable sets of the solver's own grid (with its short end ramps, where |α| ≈ |β| ≈ 10⁷ leave a
+    sliver between nearly parallel rows) against HiGHS maximising and minimising x_i over interval i's rows with
+    x_{i+1} in the next set, on the first and last 8 intervals and 40 others: the same bounds to 1e-9 of max x
+    (a corrupted sliver polygon once gave 1.7 m²/s² where the LP gives 1.4e-5)."""
+    from loopkin.speedlaw.solver import _evaluate, _grid
+
+    arm = speed_arms["anthropomorphic"]
+    s, piece = _grid(plan, 3000, None)  # the default grid: its end ramps are the shortest intervals
+    kind = kinds(arm.limits, None)
+    w0 = np.array([0.0, 1.0, 0.5])
+    A, B, C = _evaluate(plan, arm, s, piece, w0, arm.limits, kind, {})
+    n = s.size - 1
+    ineq = inequalities(coefficients(np.diff(s), np.tile(w0, (n, 1))), A, B, C, kind.lo, kind.hi)
+    fix_lo, fix_hi = np.zeros(n + 1), np.full(n + 1, np.inf)
+    fix_hi[[0, -1]] = 0.0
+    lo, hi = IntervalProblem(ineq).controllable(fix_lo, fix_hi)
+    picked = np.unique(np.concatenate([np.arange(8), np.arange(n - 8, n), np.linspace(8, n - 9, 40).astype(int)]))
+    for i in picked:
+        a, b = ineq.alpha[i], ineq.beta[i]
+        keep_hi, keep_lo = np.isfinite(ineq.hi[i]), np.isfinite(ineq.lo[i])
+        m = np.vstack([np.column_stack([a, b])[keep_hi], -np.column_stack([a, b])[keep_lo]])
+        rhs = np.concatenate([ineq.hi[i][keep_hi], ineq.lo[i][keep_lo]])
+        bounds = [(0.0, None if fix_hi[i] == np.inf else fix_hi[i]), (lo[i + 1], hi[i + 1])]
+        got = []
+        for sign in (-1.0, 1.0):
+            lp = linprog([sign, 0.0], A_ub=m, b_ub=rhs, bounds=bounds, method="highs")
+            assert lp.status == 0
+            got.append(lp.x[0])
+        np.testing.assert_allclose([hi[i], lo[i]], got, rtol=0.0, atol=1e-9 * hi.max(), err_msg=f"interval {i}")
+
+
 def test_binding_names_the_active_limits(laws: dict[str, NodeLaw], plan: LoopTrajectory) -> None:
     """SCARA: θ1's effort binds (as it does the paper's law), with stretches inside the path."""
     binding = {(a.joint, a.quantity): a for a in laws["scara"].binding}
@@ -289,6 +387,10 @@ def test_binding_names_the_active_limits(laws: dict[str, NodeLaw], plan: LoopTra
         ({"corner_speed": 0.25, "corner_hold": -0.01}, "corner_hold"),
         ({"corner_speed": 50.0}, "corner_speed"),  # above what the limits allow at M
         ({"tool_speed_max": 0.0}, "tool_speed_max"),
+        ({"tool_acc_max": 0.0}, "tool_acc_max"),
+        ({"tool_acc_max": -1.0}, "tool_acc_max"),
+        ({"tool_acc_max": float("nan")}, "tool_acc_max"),
+        ({"tool_acc_max": float("inf")}, "tool_acc_max"),
         ({"gridpoints": 1}, "gridpoints"),
     ],
 )

@@ -155,6 +155,10 @@ def test_the_paper_law_is_the_default_byte_for_byte(capsys: pytest.CaptureFixtur
         (["--corner-speed", "inf"], "--corner-speed: "),
         (["--corner-speed", "nan"], "--corner-speed: "),
         (["--tool-speed-max", "0"], "--tool-speed-max: 0.0 is out of range"),
+        (["--tool-acc-max", "0"], "--tool-acc-max: 0.0 is out of range"),
+        (["--tool-acc-max", "-2"], "--tool-acc-max: -2.0 is out of range"),
+        (["--tool-acc-max", "nan"], "--tool-acc-max: "),
+        (["--tool-acc-max", "inf"], "--tool-acc-max: "),
         (["--corner-speed", "0.25", "--corner-hold", "-0.01"], "--corner-hold: -0.01 is out of range"),
         (["--corner-speed", "50"], "--corner-speed: 50 m/s is above what theta2 velocity"),
         (["--corner-speed", "0.25", "--corner-hold", "5"], "--corner-hold: 5 m is longer than the straight leg"),
@@ -173,13 +177,20 @@ def test_bad_speed_options_are_one_line_exit_2_nothing_written(
     assert not out_csv.exists()
 
 
-@pytest.mark.parametrize("option", [["--corner-speed", "0.25"], ["--tool-speed-max", "1"]])
+@pytest.mark.parametrize("option", [["--corner-speed", "0.25"], ["--tool-speed-max", "1"], ["--tool-acc-max", "20"]])
 def test_fastest_options_with_the_paper_law_are_refused(capsys: pytest.CaptureFixture[str],
                                                         option: list[str]) -> None:  # fmt: skip
     for command in ("solve", "fit"):
         code, out, err = cli(capsys, command, "--arm", "scara", *option)
         assert code == 2 and out == "" and err.count("\n") == 1
         assert f"{option[0]}: the paper's law moves at vmax everywhere" in err, err
+
+
+def test_tool_acc_max_with_jerk_limits_is_refused_one_line(capsys: pytest.CaptureFixture[str]) -> None:
+    """The Panda's table has jerk limits, and the jerk-limited law takes no tool bounds: one line, exit 2."""
+    code, out, err = cli(capsys, "fit", "--arm", "panda", "--speed-law", "fastest", "--tool-acc-max", "20")
+    assert code == 2 and out == "" and err.count("\n") == 1
+    assert "--tool-acc-max: panda's limits have jerk limits" in err, err
 
 
 def test_plan_has_no_speed_law(capsys: pytest.CaptureFixture[str]) -> None:
@@ -237,6 +248,8 @@ def test_http_solve_and_fit_equal_the_cli(server: Any, fastest_scara: dict[str, 
         ({"speed_law": "fastest", "corner_speed": 50.0}, "corner_speed"),
         ({"speed_law": "fastest", "corner_speed": 0.25, "corner_hold": 5.0}, "corner_hold"),
         ({"speed_law": "fastest", "tool_speed_max": -1.0}, "tool_speed_max"),
+        ({"speed_law": "fastest", "tool_acc_max": 0.0}, "tool_acc_max"),
+        ({"speed_law": "fastest", "tool_acc_max": -3.0}, "tool_acc_max"),
         ({"speed_law": "fast"}, "speed_law"),
     ],
 )

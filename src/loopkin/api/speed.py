@@ -1,5 +1,5 @@
 """Which speed law times the path of a request: :class:`SpeedRequest` (``speed_law``, ``corner_speed``,
-``corner_hold``, ``tool_speed_max``) and the laws it names, one object each in :data:`SPEED_LAWS`.
+``corner_hold``, ``tool_speed_max``, ``tool_acc_max``) and the laws it names, one object each in :data:`SPEED_LAWS`.
 
 ``paper`` (the default) keeps the plan as it is: every output byte for byte as before. ``fastest`` retimes the
 plan per arm by the time-optimal law of :mod:`loopkin.speedlaw` under that arm's limits table: the jerk-limited
@@ -30,19 +30,21 @@ if TYPE_CHECKING:
 #: The coarsest sample period [s] of the fastest law (module docstring).
 FASTEST_DT = 1e-4
 #: The fields that only the fastest law takes.
-FASTEST_ONLY = ("corner_speed", "corner_hold", "tool_speed_max")
+FASTEST_ONLY = ("corner_speed", "corner_hold", "tool_speed_max", "tool_acc_max")
 
 
 @dataclass(frozen=True)
 class SpeedRequest:
     """The speed law of a request: ``speed_law`` (a name of :data:`SPEED_LAWS`), the process speed
     ``corner_speed`` V [m/s] at every loop corner M and its hold ``corner_hold`` D [m] along the legs, and a tool
-    speed bound ``tool_speed_max`` [m/s] (the last three: fastest law only; None: not given)."""
+    speed bound ``tool_speed_max`` [m/s] and tool acceleration bound ``tool_acc_max`` [m/s²] (the last four: fastest
+    law only; None: not given)."""
 
     speed_law: str = "paper"
     corner_speed: float | None = None
     corner_hold: float | None = None
     tool_speed_max: float | None = None
+    tool_acc_max: float | None = None
 
     def law(self) -> SpeedLaw:
         """The law this request names, its options checked (:class:`InvalidInput` naming the parameter)."""
@@ -127,7 +129,8 @@ class FastestLaw:
                                        "not take it yet", f"{name} on an arm without jerk limits")  # fmt: skip
             return fastest_jerk(plan, arm, limits=table, **task)
         return fastest(plan, arm, limits=table, tool_speed_max=request.tool_speed_max,
-                       corner_speed=request.corner_speed, corner_hold=request.corner_hold, **task)  # fmt: skip
+                       tool_acc_max=request.tool_acc_max, corner_speed=request.corner_speed,
+                       corner_hold=request.corner_hold, **task)  # fmt: skip
 
     def retime(self, plan: Plan, arm: Arm, request: SpeedRequest, *, limits: JointLimits | None = None,
                **task: Any) -> TimedPlan:  # fmt: skip
@@ -142,8 +145,11 @@ class FastestLaw:
         return cast("Plan", self.retime(plan, arm, request, limits=limits, **task))
 
     def record(self, plan: Plan, dt: float, request: SpeedRequest) -> dict[str, Any] | None:
-        return {"name": self.name, "dt": dt, "duration": plan.duration, "corner_speed": request.corner_speed,
-                "corner_hold": request.corner_hold, "tool_speed_max": request.tool_speed_max}  # fmt: skip
+        record = {"name": self.name, "dt": dt, "duration": plan.duration, "corner_speed": request.corner_speed,
+                  "corner_hold": request.corner_hold, "tool_speed_max": request.tool_speed_max}  # fmt: skip
+        if request.tool_acc_max is not None:  # only when given: every earlier answer stays as it was
+            record["tool_acc_max"] = request.tool_acc_max
+        return record
 
 
 #: The fastest law (:func:`loopkin.api.feasibility.fit` asks it for its binding limits).

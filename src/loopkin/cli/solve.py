@@ -29,11 +29,12 @@ def failure_record(error: TrajectoryError) -> dict[str, Any]:
 
 
 #: The speed-law options (:mod:`loopkin.api.speed`), shared by solve and fit.
-SPEED_OPTIONS = ("speed_law", "corner_speed", "corner_hold", "tool_speed_max")
+SPEED_OPTIONS = ("speed_law", "corner_speed", "corner_hold", "tool_speed_max", "tool_acc_max")
 
 
 def add_speed_options(parser: Any) -> None:
-    """``--speed-law``, ``--corner-speed``, ``--corner-hold``, ``--tool-speed-max`` from the parameter table."""
+    """``--speed-law``, ``--corner-speed``, ``--corner-hold``, ``--tool-speed-max``, ``--tool-acc-max`` from the
+    parameter table."""
     group = parser.add_argument_group("speed law (default the paper's; fastest: time-optimal under the limits)")
     for name in SPEED_OPTIONS:
         PARAMS[name].add_to(group)
@@ -42,7 +43,7 @@ def add_speed_options(parser: Any) -> None:
 def speed_request(args: argparse.Namespace) -> api.SpeedRequest:
     """The speed-law options as the service layer's request."""
     return api.SpeedRequest(speed_law=args.speed_law, corner_speed=args.corner_speed, corner_hold=args.corner_hold,
-                            tool_speed_max=args.tool_speed_max)  # fmt: skip
+                            tool_speed_max=args.tool_speed_max, tool_acc_max=args.tool_acc_max)  # fmt: skip
 
 
 def in_speed_words(error: InvalidInput) -> InvalidInput:

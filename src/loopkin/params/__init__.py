@@ -249,6 +249,14 @@ _ROWS = (
         metavar="V",
     ),
     Param(
+        "tool_acc_max",
+        Number(),
+        "fastest law: bound on the tool's acceleration |a| (held everywhere, not only at gridpoints)",
+        "a finite number > 0 [m/s²], with speed_law fastest",
+        "m/s²",
+        metavar="A",
+    ),
+    Param(
         "strategies",
         Names(compare_strategies),
         "corner strategies to compare (default all)",

@@ -158,10 +158,12 @@ class _SpeedFields(BaseModel):
     corner_speed: float | None = PARAMS["corner_speed"].field()
     corner_hold: float | None = PARAMS["corner_hold"].field()
     tool_speed_max: float | None = PARAMS["tool_speed_max"].field()
+    tool_acc_max: float | None = PARAMS["tool_acc_max"].field()
 
     def speed_request(self) -> api.SpeedRequest:
         return api.SpeedRequest(speed_law=self.speed_law, corner_speed=self.corner_speed,
-                                corner_hold=self.corner_hold, tool_speed_max=self.tool_speed_max)  # fmt: skip
+                                corner_hold=self.corner_hold, tool_speed_max=self.tool_speed_max,
+                                tool_acc_max=self.tool_acc_max)  # fmt: skip
 
 
 class SolveBody(_TaskBody, _SpeedFields):

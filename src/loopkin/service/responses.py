@@ -158,7 +158,8 @@ class SolveResponse(BaseModel):
     samples: SolveColumns | None = Field(default=None, description="the joint motion (only with samples: true)")
     speed_law: dict[str, Any] | None = Field(default=None, description="speed_law fastest only: name, dt [s] the "
                                              "motion was sampled at, duration [s], corner_speed [m/s], corner_hold "
-                                             "[m], tool_speed_max [m/s]")  # fmt: skip
+                                             "[m], tool_speed_max [m/s], tool_acc_max [m/s²] (only when "
+                                             "given)")  # fmt: skip
 
 
 class Base(BaseModel):

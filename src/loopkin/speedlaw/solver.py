@@ -1,6 +1,6 @@
 """The ``fastest`` speed law: time-optimal s(t) along a plan's path under an arm's limits, exact between gridpoints.
 
-Algorithm (second order: joint velocity, acceleration, effort, tool speed):
+Algorithm (second order: joint velocity, acceleration, effort, tool speed and acceleration):
 
 1. a grid of ``gridpoints`` intervals over the path's arc length, with nodes at every piece join (so the one-sided
    q″ at a curvature step, T1 and T2 of a loop, each constrain their own side) and at the ends of held stretches;
@@ -21,6 +21,7 @@ the tool speed is V exactly).
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 from collections.abc import Sequence
@@ -36,7 +37,7 @@ from loopkin.limits import JointLimits
 from loopkin.paths.segments import Line
 from loopkin.robots import Arm
 from loopkin.speedlaw import kernels
-from loopkin.speedlaw.constraints import Kinds, kinds, rows
+from loopkin.speedlaw.constraints import TOOL_ACC_SIDES, Kinds, kinds, rows
 from loopkin.speedlaw.joint_path import PathPlan, joint_path
 from loopkin.speedlaw.law import Active, NodeLaw, coefficients
 from loopkin.speedlaw.reachability import Inequalities, IntervalProblem, Unreachable, inequalities
@@ -219,13 +220,16 @@ def _binding(s: FloatArray, worst: FloatArray, kind: Kinds) -> tuple[Active, ...
     (I, R) each row's largest relative use over the interval's points)."""
     near = worst > -ACTIVE  # (I, R)
     out = []
-    for r in range(len(kind)):
-        on = np.flatnonzero(near[:, r])
+    # One entry per limit: the rows of one limit (the tool-acceleration polygon's) are merged.
+    limits = dict.fromkeys(zip(kind.joint, kind.quantity, strict=True))
+    for joint, quantity in limits:
+        of = [r for r in range(len(kind)) if (kind.joint[r], kind.quantity[r]) == (joint, quantity)]
+        on = np.flatnonzero(near[:, of].any(axis=1))
         if on.size == 0:
             continue
         cuts = np.flatnonzero(np.diff(on) > 1) + 1
         stretches = tuple((float(s[g[0]]), float(s[g[-1] + 1])) for g in np.split(on, cuts))
-        out.append(Active(kind.joint[r], kind.quantity[r], float(kind.limit[r]), stretches))
+        out.append(Active(joint, quantity, float(kind.limit[of[0]]), stretches))
     return tuple(out)
 
 
@@ -233,6 +237,7 @@ def fastest(
     plan: PathPlan, arm: Arm, *, gridpoints: int = GRIDPOINTS, limits: JointLimits | None = None,
     tool_speed_max: float | None = None, corner_speed: float | None = None, corner_hold: float | None = None,
     check: int = CHECK, branch: str | None = None, ik: str | None = None, orientation: str | None = None,
+    tool_acc_max: float | None = None, tool_acc_sides: int = TOOL_ACC_SIDES,
 ) -> NodeLaw:  # fmt: skip
     """The time-optimal speed law of ``plan`` for ``arm`` (see the module docstring).
 
@@ -242,6 +247,8 @@ def fastest(
     arm : the arm; ``limits`` replaces ``arm.limits`` (velocity, acceleration, effort are used).
     gridpoints : about this many grid intervals (≥ 2 per piece).
     tool_speed_max : optional bound on the tool speed [m/s].
+    tool_acc_max : optional bound on the tool's acceleration |p̈| [m/s²], as ``tool_acc_sides`` two-sided rows of a
+        polygon inscribed in the disc |p̈| ≤ tool_acc_max (:mod:`loopkin.speedlaw.constraints`: never above it).
     corner_speed, corner_hold : the process speed V [m/s] at every loop corner and the hold D [m] (module docstring).
     check : interior check points per interval, plus one (≥ 2).
     branch, ik, orientation : as for :func:`~loopkin.pipeline.solve_arm`.
@@ -265,10 +272,13 @@ def fastest(
     if not (isinstance(check, int) and 2 <= check <= 64):
         raise InvalidInput("check", f"{check!r}", "an integer in [2, 64]")
     tool = None if tool_speed_max is None else as_positive("tool_speed_max", tool_speed_max, "m/s")
+    acc = None if tool_acc_max is None else as_positive("tool_acc_max", tool_acc_max, "m/s²")
+    if not (isinstance(tool_acc_sides, int) and 2 <= tool_acc_sides <= 1024):
+        raise InvalidInput("tool_acc_sides", f"{tool_acc_sides!r}", "an integer in [2, 1024]")
     held = held_stretches(plan, corner_speed, corner_hold)
     table = arm.limits if limits is None else limits
-    kind = kinds(table, tool)
-    margin_kind = Kinds(kind.joint, kind.quantity, kind.lo * (1.0 - MARGIN), kind.hi * (1.0 - MARGIN), kind.limit)
+    kind = kinds(table, tool, acc, tool_acc_sides)
+    margin_kind = dataclasses.replace(kind, lo=kind.lo * (1.0 - MARGIN), hi=kind.hi * (1.0 - MARGIN))
     options = {"branch": branch, "ik": ik, "orientation": orientation}
     s, piece = _grid(plan, gridpoints, held)
     ends = np.array([0.0, 1.0])
