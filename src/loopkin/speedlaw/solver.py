@@ -65,8 +65,9 @@ PROBE_LEVEL = TOLERANCE
 CONVERGED = 1e-3
 #: Extra probe points for an (interval, kind) probed before (:func:`_burst`).
 BURST = 3
-#: Empty point columns per interval for the probes, kept ahead (fewer reallocations).
-SPARE = 4
+#: Empty point columns per interval for the probes, kept ahead (measured on the paper's corner: an interval takes
+#: at most 17 probe points, most none or one).
+SPARE = 16
 #: A row binds where it is within this fraction of its bound.
 ACTIVE = 1e-6
 
@@ -295,8 +296,8 @@ def fastest(
     # (else a check point). NaN pads intervals with fewer points; SPARE empty columns are kept for the probes.
     w = np.full((n, A0.shape[1] + SPARE), np.nan)
     w[:, : A0.shape[1]] = np.concatenate([ends, inner])
-    A, B, C = (np.full((n, w.shape[1], len(kind)), np.nan) for _ in range(3))
-    A[:, : A0.shape[1]], B[:, : A0.shape[1]], C[:, : A0.shape[1]] = A0, B0, C0
+    # A, B, C are read only where w is a number (and ``con`` only true there): the spare columns stay unwritten.
+    A, B, C = _room((A0, B0, C0), w.shape[1])
     con = np.zeros(A.shape, dtype=bool)  # (I, P, R): which (point, kind) entries are constraints
     con[:, :3] = True  # both ends and the midpoint (w = 0, 1, 1/2) from the start: one refinement round fewer
     rounds = 0
@@ -314,7 +315,9 @@ def fastest(
             x = problem.solve(fix_lo, fix_hi)
         except Unreachable as e:
             i = np.array([e.interval])
-            rows_i = inequalities(coefficients(delta, w[i], i), A[i], B[i], C[i], margin_kind.lo, margin_kind.hi,
+            pad = np.isnan(w[i])[:, :, None]
+            A_i, B_i, C_i = (np.where(pad, np.nan, m[i]) for m in (A, B, C))
+            rows_i = inequalities(coefficients(delta, w[i], i), A_i, B_i, C_i, margin_kind.lo, margin_kind.hi,
                                   con[i])  # fmt: skip
             raise _fail(s, rows_i, e.interval, kind, held) from None
         # Cuts (every violated check point becomes a constraint of its kind, in ``con``) and probes (where the
@@ -340,10 +343,10 @@ def fastest(
             free = np.isnan(w).sum(axis=1)
             extra = max(0, int((slot - free).max()))
             if extra:
-                extra += SPARE
+                extra = max(extra + SPARE, w.shape[1])  # doubling: rare, and few times
                 w = np.concatenate([w, np.full((n, extra), np.nan)], axis=1)
                 con = np.concatenate([con, np.zeros((n, extra, len(kind)), dtype=bool)], axis=1)
-                A, B, C = (np.concatenate([m, np.full((n, extra, len(kind)), np.nan)], axis=1) for m in (A, B, C))
+                A, B, C = _room((A, B, C), w.shape[1])
             first_free = w.shape[1] - np.isnan(w).sum(axis=1)
             rank = np.arange(at_i.size) - np.searchsorted(at_i, at_i)
             col = first_free[at_i] + rank
@@ -361,6 +364,16 @@ def fastest(
             part = coefficients(delta, w[index], index)
             problem.update_points(index, part, A[index], B[index], C[index], con[index])
     return NodeLaw(s=s, x=x, piece=piece, binding=_binding(s, worst, kind), refinements=rounds)
+
+
+def _room(arrays: tuple[FloatArray, ...], width: int) -> tuple[FloatArray, ...]:
+    """The (I, P, R) ``arrays`` copied into (I, ``width``, R) ones whose further columns are left unwritten."""
+    out = []
+    for m in arrays:
+        room = np.empty((m.shape[0], width, m.shape[2]))
+        room[:, : m.shape[1]] = m
+        out.append(room)
+    return tuple(out)
 
 
 def _burst(w: FloatArray, at_i: NDArray[np.intp], at_w: FloatArray, at_r: NDArray[np.intp],
