@@ -116,6 +116,17 @@ def test_limits_hold_at_user_and_ten_times_finer_sampling(
         assert use.worst >= 1.0 - 1e-6
 
 
+def test_limits_hold_at_the_default_grid_where_a_peak_drifts(plan: LoopTrajectory,
+                                                             speed_arms: dict[str, Arm]) -> None:  # fmt: skip
+    """The anthropomorphic arm at the default 3000 intervals: θ3's velocity peaks inside an interval at a point
+    that moves towards the interval's start as x changes between refinement rounds; every limit still holds at
+    0.1 ms (1e-9 relative). (The refinement once took one probe within the bound, out of a burst, as the peak
+    found, and left θ3 4.7e-9 over its limit there.)"""
+    arm = speed_arms["anthropomorphic"]
+    law = fastest(plan, arm)
+    assert utilisation(plan, arm, law, law.times_uniform(1e-4)).worst <= 1.0 + EXCESS
+
+
 @pytest.mark.parametrize("name", ["scara", "ur5"])
 def test_limits_hold_on_both_sides_of_every_node(
     plan: LoopTrajectory, speed_arms: dict[str, Arm], laws: dict[str, NodeLaw], name: str

@@ -67,7 +67,7 @@ CONVERGED = 1e-3
 BURST = 3
 #: Empty point columns per interval for the probes, kept ahead (measured on the paper's corner: an interval takes
 #: at most 17 probe points, most none or one).
-SPARE = 16
+SPARE = 20
 #: A row binds where it is within this fraction of its bound.
 ACTIVE = 1e-6
 
@@ -150,8 +150,9 @@ def _grid(plan: PathPlan, gridpoints: int, held: CornerHold | None) -> tuple[Flo
 
 
 def _evaluate(plan: PathPlan, arm: Arm, s: FloatArray, piece: NDArray[np.intp], w: FloatArray, limits: JointLimits,
-              kind: Kinds, options: dict[str, Any]) -> tuple[FloatArray, FloatArray, FloatArray]:  # fmt: skip
-    """(I, P, R) A, B, C at fractions ``w`` (P,) of every interval."""
+              kind: Kinds, options: dict[str, Any], width: int = 0) -> tuple[FloatArray, ...]:  # fmt: skip
+    """(I, P, R) A, B, C at fractions ``w`` (P,) of every interval; with ``width`` > P, (I, width, R) arrays whose
+    further columns are left unwritten (room for more points)."""
     delta = np.diff(s)
     sigma = (s[:-1, None] + w[None, :] * delta[:, None]).ravel()
     pieces = np.repeat(piece, w.size)
@@ -165,7 +166,14 @@ def _evaluate(plan: PathPlan, arm: Arm, s: FloatArray, piece: NDArray[np.intp], 
     samples = joint_path(plan, arm, pieces[unique], sigma[unique], **options)
     r = rows(samples, limits, kind)
     shape = (s.size - 1, w.size, len(kind))
-    return r.A[back].reshape(shape), r.B[back].reshape(shape), r.C[back].reshape(shape)
+    if width <= w.size:
+        return r.A[back].reshape(shape), r.B[back].reshape(shape), r.C[back].reshape(shape)
+    out = []
+    for m in (r.A, r.B, r.C):
+        room = np.empty((shape[0], width, shape[2]))
+        np.take(m, back.reshape(shape[:2]), axis=0, out=room[:, : w.size])
+        out.append(room)
+    return tuple(out)
 
 
 def _violation(A: FloatArray, B: FloatArray, C: FloatArray, w: FloatArray, s: FloatArray, x: FloatArray,
@@ -284,7 +292,8 @@ def fastest(
     s, piece = _grid(plan, gridpoints, held)
     ends = np.array([0.0, 1.0])
     inner = np.arange(1, check) / check
-    A0, B0, C0 = _evaluate(plan, arm, s, piece, np.concatenate([ends, inner]), table, kind, options)
+    w0 = np.concatenate([ends, inner])
+    A, B, C = _evaluate(plan, arm, s, piece, w0, table, kind, options, w0.size + SPARE)
     fix_lo, fix_hi = np.zeros(s.size), np.full(s.size, np.inf)
     fix_hi[0] = fix_hi[-1] = 0.0
     if held is not None:
@@ -294,10 +303,9 @@ def fastest(
     n = s.size - 1
     # Every point of every interval: fractions w (I, P), coefficients (I, P, R), and whether it is a constraint
     # (else a check point). NaN pads intervals with fewer points; SPARE empty columns are kept for the probes.
-    w = np.full((n, A0.shape[1] + SPARE), np.nan)
-    w[:, : A0.shape[1]] = np.concatenate([ends, inner])
+    w = np.full((n, w0.size + SPARE), np.nan)
+    w[:, : w0.size] = w0
     # A, B, C are read only where w is a number (and ``con`` only true there): the spare columns stay unwritten.
-    A, B, C = _room((A0, B0, C0), w.shape[1])
     con = np.zeros(A.shape, dtype=bool)  # (I, P, R): which (point, kind) entries are constraints
     con[:, :3] = True  # both ends and the midpoint (w = 0, 1, 1/2) from the start: one refinement round fewer
     rounds = 0
@@ -351,12 +359,17 @@ def fastest(
             rank = np.arange(at_i.size) - np.searchsorted(at_i, at_i)
             col = first_free[at_i] + rank
             w[at_i, col], A[at_i, col], B[at_i, col], C[at_i, col] = at_w, got.A, got.B, got.C
-            # A probe within its bound means the peak was found: that (interval, kind) is done.
+            # Where every probe of an (interval, kind) is within its bound, the peak was found: that pair is done.
+            # (Not where only some are: the burst's points bracket a peak that moves as x changes between rounds,
+            # and one of them within the bound says nothing of the peak beyond it.)
             value = _violation(A[at_i, col][:, None], B[at_i, col][:, None], C[at_i, col][:, None],
                                w[at_i, col][:, None], s, x, kind, at_i)[:, 0, :]  # fmt: skip
             hit = value[np.arange(at_i.size), at_r] > TOLERANCE
             con[at_i[hit], col[hit], at_r[hit]] = True
-            done[at_i[~hit], at_r[~hit]] = True
+            struck = np.zeros((n, len(kind)), dtype=bool)
+            struck[at_i[hit], at_r[hit]] = True
+            miss = ~struck[at_i, at_r]
+            done[at_i[miss], at_r[miss]] = True
             changed[at_i[hit]] = True
             law = coefficients(delta, w)
         index = np.flatnonzero(changed)
