@@ -11,7 +11,11 @@ dynamics), solved on 3000 gridpoints (``ParametrizeConstAccel``). Reported side 
   solved like ``solve`` (:func:`loopkin.speedlaw.utilisation`), TOPP-RA's trajectory through ``pin.rnea`` on its
   own spline — as (peak / limit − 1): positive means exceeded;
 - the compute time [s] of each (loopkin: IK of the joint path included; TOPP-RA: spline, constraints, solve;
-  wall clock, best of the repeats) and their ratio;
+  best of the repeats after one untimed warm-up each, which also loads loopkin's compiled kernels) and their
+  ratio, as wall clock and as process CPU time (both run on one thread; on a shared machine the CPU time is the
+  one that other work does not inflate);
+- ``--tool-acc-max`` at half the free law's peak tool acceleration: cycle time with the default polygon (16
+  two-sided rows) against a polygon four times finer (64), the cost of its conservatism;
 - loopkin's paper law (``fit``: fastest constant v) for reference;
 - ``--corner-speed 0.25 --corner-hold 0.02``: loopkin's cycle time and the tool speed's largest deviation from 0.25
   m/s on the held stretches;
@@ -98,13 +102,18 @@ def toppra_use(traj: Any, arm: Arm, dt: float) -> float:
     return worst
 
 
-def best_time(fn: Callable[[], Any], repeats: int) -> tuple[float, Any]:
-    times, out = [], None
-    for _ in range(repeats):
-        start = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - start)
-    return min(times), out
+def timed_call(fn: Callable[[], Any]) -> tuple[float, float, Any]:
+    """(wall [s], process CPU [s], result) of one call."""
+    wall, cpu = time.perf_counter(), time.process_time()
+    out = fn()
+    return time.perf_counter() - wall, time.process_time() - cpu, out
+
+
+def peak_tool_acceleration(plan: PathPlan, law: NodeLaw) -> float:
+    """The largest |tool acceleration| [m/s²] at 10 µs steps and on both sides of every node."""
+    t = np.concatenate([law.times_uniform(1e-5), np.clip(np.concatenate([law.times - 1e-10, law.times + 1e-10]),
+                                                         0.0, law.duration)])  # fmt: skip
+    return float(np.linalg.norm(cartesian(plan, law, t).acceleration, axis=1).max())
 
 
 def held_deviation(plan: PathPlan, law: NodeLaw, speed: float, hold: float) -> float:
@@ -128,13 +137,23 @@ def run(quick: bool) -> list[dict[str, Any]]:
         s, q = path_samples(plan, arm, GRIDPOINTS + 1)
         ours_time: list[float] = []
         theirs_time: list[float] = []
+        ours_cpu: list[float] = []
+        theirs_cpu: list[float] = []
+        fastest(plan, arm, gridpoints=GRIDPOINTS)  # warm-up (untimed), as TOPP-RA's next line
+        toppra_solve(s, q, arm, GRIDPOINTS)
         law = traj = None
         for _ in range(repeats):  # interleaved
-            t_ours, law = best_time(lambda arm=arm: fastest(plan, arm, gridpoints=GRIDPOINTS), 1)
-            t_theirs, traj = best_time(lambda arm=arm, s=s, q=q: toppra_solve(s, q, arm, GRIDPOINTS), 1)
+            t_ours, c_ours, law = timed_call(lambda arm=arm: fastest(plan, arm, gridpoints=GRIDPOINTS))
+            t_theirs, c_theirs, traj = timed_call(lambda arm=arm, s=s, q=q: toppra_solve(s, q, arm, GRIDPOINTS))
             ours_time.append(t_ours)
             theirs_time.append(t_theirs)
+            ours_cpu.append(c_ours)
+            theirs_cpu.append(c_theirs)
         assert law is not None and traj is not None
+        peak = peak_tool_acceleration(plan, law)
+        bound = 0.5 * peak
+        acc16 = fastest(plan, arm, gridpoints=GRIDPOINTS, tool_acc_max=bound)
+        acc64 = fastest(plan, arm, gridpoints=GRIDPOINTS, tool_acc_max=bound, tool_acc_sides=64)
         use = utilisation(plan, arm, law, law.times_uniform(FINE_DT))
         paper = fit(plan, arm)
         corner = fastest(plan, arm, gridpoints=GRIDPOINTS, corner_speed=0.25, corner_hold=0.02)
@@ -148,6 +167,13 @@ def run(quick: bool) -> list[dict[str, Any]]:
             "fastest_compute_s": min(ours_time),
             "toppra_compute_s": min(theirs_time),
             "compute_ratio": min(ours_time) / min(theirs_time),
+            "fastest_cpu_s": min(ours_cpu),
+            "toppra_cpu_s": min(theirs_cpu),
+            "cpu_ratio": min(ours_cpu) / min(theirs_cpu),
+            "tool_acc_max": bound,
+            "tool_acc_16_s": acc16.duration,
+            "tool_acc_64_s": acc64.duration,
+            "tool_acc_peak_16": peak_tool_acceleration(plan, acc16) / bound,
             "paper_fit_s": paper.cycle_time,
             "binding": [f"{a.joint} {a.quantity}" for a in law.binding],
             "corner_s": corner.duration,
@@ -198,16 +224,20 @@ def jerk_table(rows: list[dict[str, Any]]) -> str:
 def table(rows: list[dict[str, Any]]) -> str:
     lines = [
         "| arm | paper law (fit) [s] | fastest [s] | TOPP-RA [s] | fastest / TOPP-RA | excess at 0.1 ms: fastest | "
-        "TOPP-RA | compute [s]: fastest | TOPP-RA | compute: fastest / TOPP-RA | corner 0.25 m/s, hold 0.02 m [s] | "
-        "held speed error [m/s] |",
-        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+        "TOPP-RA | compute [s]: fastest | TOPP-RA | compute: fastest / TOPP-RA | CPU [s]: fastest | TOPP-RA | "
+        "CPU: fastest / TOPP-RA | corner 0.25 m/s, hold 0.02 m [s] | held speed error [m/s] | tool acc. bound "
+        "[m/s²] | cycle: 16 rows | 64 rows | peak / bound |",
+        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: "
+        "| ---: | ---: | ---: | ---: | ---: |",
     ]
     for r in rows:
         lines.append(
             f"| {r['arm']} | {r['paper_fit_s']:.4f} | {r['fastest_s']:.5f} | {r['toppra_s']:.5f} | {r['ratio']:.4f} | "
             f"{r['fastest_excess_fine']:+.1e} | {r['toppra_excess_fine']:+.1e} | {r['fastest_compute_s']:.3f} | "
-            f"{r['toppra_compute_s']:.3f} | {r['compute_ratio']:.2f} | {r['corner_s']:.5f} | "
-            f"{r['corner_speed_error']:.1e} |"
+            f"{r['toppra_compute_s']:.3f} | {r['compute_ratio']:.2f} | {r['fastest_cpu_s']:.3f} | "
+            f"{r['toppra_cpu_s']:.3f} | {r['cpu_ratio']:.2f} | {r['corner_s']:.5f} | {r['corner_speed_error']:.1e} | "
+            f"{r['tool_acc_max']:.4g} | {r['tool_acc_16_s']:.6f} | {r['tool_acc_64_s']:.6f} | "
+            f"{r['tool_acc_peak_16']:.10f} |"
         )
     return "\n".join(lines)
 
