@@ -264,24 +264,28 @@ def polygons_points(U0: Any, U1: Any, X0: Any, X1: Any, A: Any, B: Any, C: Any, 
 
 
 @njit
-def check(A: Any, B: Any, C: Any, w: Any, U0: Any, U1: Any, X0: Any, X1: Any, x: Any, lo: Any, hi: Any,
+def check(active: Any, A: Any, B: Any, C: Any, w: Any, U0: Any, U1: Any, X0: Any, X1: Any, x: Any, lo: Any, hi: Any,
           scale: Any, con: Any, done: Any, tolerance: float, level: float, near: float, converged: float, changed: Any,
           worst_out: Any, probe_i: Any, probe_w: Any, probe_r: Any) -> tuple[int, int]:  # fmt: skip
-    """One refinement check of the law ``x`` at every point of every interval (``A``, ``B``, ``C`` (I, P, R) at
-    fractions ``w`` (I, P), NaN for padding; ``U0`` … ``X1`` (I, P) the law's coefficients).
+    """One refinement check of the law ``x`` at every point of the intervals where ``active`` (I,) is true
+    (``A``, ``B``, ``C`` (I, P, R) at fractions ``w`` (I, P), NaN for padding; ``U0`` … ``X1`` (I, P) the law's
+    coefficients).
 
     A row's use at a point is (value − hi, lo − value)⁺ / ``scale`` (relative, ≤ 0 within). Cuts: every check
     point (``con`` false) above ``tolerance`` becomes a constraint (``con`` set, ``changed``[i] set). Probes:
     for each (interval, kind) not ``done`` within ``near`` of its bound somewhere, the vertex of the parabola
     through its worst point and the two around it (by w), where the parabola opens down, peaks above ``level``
     and no point is closer than ``converged`` × the stencil's width; written to ``probe_*``.
-    ``worst_out`` (I, R): each row's largest use over the interval's points. Returns (the number of cuts, the
+    ``worst_out`` (I, R): each row's largest use over the interval's points (left as it is where not active).
+    Returns (the number of cuts, the
     number of probes)."""
     n_int, n_pt, n_kind = A.shape
     order = np.empty(n_pt, dtype=np.intp)
     u, xs, v = np.empty(n_pt), np.empty(n_pt), np.empty(n_pt)
     cuts, probes = 0, 0
     for i in range(n_int):
+        if not active[i]:
+            continue
         # The interval's valid points, sorted by w (insertion sort: a handful of points).
         m = 0
         for p in range(n_pt):

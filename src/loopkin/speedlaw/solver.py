@@ -65,9 +65,9 @@ PROBE_LEVEL = TOLERANCE
 CONVERGED = 1e-3
 #: Extra probe points for an (interval, kind) probed before (:func:`_burst`).
 BURST = 3
-#: Empty point columns per interval for the probes, kept ahead (measured on the paper's corner: an interval takes
-#: at most 17 probe points, most none or one).
-SPARE = 20
+#: Empty point columns per interval for the probes, kept ahead (measured on the paper's corner at the default grid:
+#: an interval takes at most 25 probe points, most none or one; more double the room).
+SPARE = 28
 #: A row binds where it is within this fraction of its bound.
 ACTIVE = 1e-6
 
@@ -313,6 +313,8 @@ def fastest(
     probed = np.zeros((n, len(kind)), dtype=int)  # (interval, kind): how many probes were made
     delta = np.diff(s)
     law = coefficients(delta, w)
+    changed = np.ones(n, dtype=bool)  # every interval is checked first
+    x_last = np.full(s.size, np.nan)
     problem = IntervalProblem.from_points(law, A, B, C, con, margin_kind.lo, margin_kind.hi)
     scale = np.maximum(np.abs(kind.hi), np.where(np.isfinite(kind.lo), np.abs(kind.lo), 0.0))
     worst = np.zeros((n, len(kind)))
@@ -329,11 +331,14 @@ def fastest(
                                   con[i])  # fmt: skip
             raise _fail(s, rows_i, e.interval, kind, held) from None
         # Cuts (every violated check point becomes a constraint of its kind, in ``con``) and probes (where the
-        # violation's parabola peaks), found in one compiled pass over every point.
+        # violation's parabola peaks), found in one compiled pass over the points of the intervals whose points or
+        # node values changed since the last check: elsewhere its outcome stands (cuts made, probes made and judged).
+        active = changed | (x[:-1] != x_last[:-1]) | (x[1:] != x_last[1:])
+        x_last = x
         changed = np.zeros(n, dtype=bool)
-        cuts, count = kernels.check(A, B, C, w, law.u0, law.u1, law.x0, law.x1, x, kind.lo, kind.hi, scale, con,
-                                    done, TOLERANCE, PROBE_LEVEL, NEAR, CONVERGED, changed, worst, probe_i, probe_w,
-                                    probe_r)  # fmt: skip
+        cuts, count = kernels.check(active, A, B, C, w, law.u0, law.u1, law.x0, law.x1, x, kind.lo, kind.hi, scale,
+                                    con, done, TOLERANCE, PROBE_LEVEL, NEAR, CONVERGED, changed, worst, probe_i,
+                                    probe_w, probe_r)  # fmt: skip
         if (cuts == 0 and count == 0) or rounds >= MAX_ROUNDS:
             break
         rounds += 1
@@ -371,11 +376,17 @@ def fastest(
             miss = ~struck[at_i, at_r]
             done[at_i[miss], at_r[miss]] = True
             changed[at_i[hit]] = True
-            law = coefficients(delta, w)
+            if extra:
+                law = coefficients(delta, w)
+            else:  # the coefficients of the new points
+                new = np.unique(at_i)
+                part = coefficients(delta, w[new], new)
+                law.u0[new], law.u1[new], law.x0[new], law.x1[new] = part.u0, part.u1, part.x0, part.x1
         index = np.flatnonzero(changed)
         if index.size:
             part = coefficients(delta, w[index], index)
             problem.update_points(index, part, A[index], B[index], C[index], con[index])
+        changed[at_i] = True  # a new point, even within its bound, is checked again (the other kinds' stencils)
     return NodeLaw(s=s, x=x, piece=piece, binding=_binding(s, worst, kind), refinements=rounds)
 
 
