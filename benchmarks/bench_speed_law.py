@@ -23,7 +23,7 @@ dynamics), solved on 3000 gridpoints (``ParametrizeConstAccel``). Reported side 
   joint, which makes the paper's law infeasible): the jerk-limited law's cycle time against the jerk-free optimum
   and the paper's law (``fit``), its worst limit use at 20 µs, its compute time.
 
-Run: ``PYTHONPATH=src python benchmarks/bench_speed_law.py [--quick] [--json FILE]``.
+Run: ``PYTHONPATH=src python benchmarks/bench_speed_law.py [--quick] [--repeats N] [--json FILE]``.
 """
 
 from __future__ import annotations
@@ -128,9 +128,9 @@ def held_deviation(plan: PathPlan, law: NodeLaw, speed: float, hold: float) -> f
     return float(np.abs(np.linalg.norm(samples.velocity[on], axis=1) - speed).max())
 
 
-def run(quick: bool) -> list[dict[str, Any]]:
+def run(quick: bool, repeats: int = 3) -> list[dict[str, Any]]:
     plan = paper_plan()
-    repeats = 1 if quick else 3
+    repeats = 1 if quick else repeats
     out: list[dict[str, Any]] = []
     for name in (*ARM_NAMES, "ur5"):
         arm = load_arm(name)
@@ -244,12 +244,13 @@ def table(rows: list[dict[str, Any]]) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
-    parser.add_argument("--quick", action="store_true", help="one repeat instead of three")
+    parser.add_argument("--quick", action="store_true", help="one repeat instead of --repeats")
+    parser.add_argument("--repeats", type=int, default=3, help="timed repeats of each side (best reported)")
     parser.add_argument("--json", help="write the rows and the machine to this file")
     parser.add_argument("--jerk-gridpoints", type=int, default=300, help="grid of the jerk-limited law")
     parser.add_argument("--skip-jerk", action="store_true", help="only the second-order rows")
     args = parser.parse_args()
-    rows = run(args.quick)
+    rows = run(args.quick, args.repeats)
     jerk_rows = [] if args.skip_jerk else run_jerk(args.jerk_gridpoints)
     print(table(rows))
     if jerk_rows:
