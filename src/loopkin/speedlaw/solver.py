@@ -10,9 +10,10 @@ Algorithm (second order: joint velocity, acceleration, effort, tool speed and ac
    linear on the interval — and the worst violated point of each violated interval and kind becomes a constraint of
    that interval; where a row comes within :data:`NEAR` of its bound, the peak of the parabola through the worst
    point and its neighbours is probed on the true functions (new IK points; a peak probed a second time gets
-   :data:`BURST` more points towards its nearest point at once); re-solve (only the intervals whose rows changed
-   are rebuilt, :class:`~loopkin.speedlaw.reachability.IntervalProblem`); repeat until no interior point exceeds
-   a limit by more than :data:`TOLERANCE` relative.
+   :data:`BURST` more points on each side at once); re-solve (only the intervals whose rows changed are rebuilt,
+   :class:`~loopkin.speedlaw.reachability.IntervalProblem`; only the intervals whose points or node values changed
+   are checked again); repeat until no interior point exceeds a limit by more than :data:`TOLERANCE` relative and
+   no (interval, kind) near its bound has a probe left whose every point was not within it.
 
 Corner speed: at a loop corner M (passed twice), ``corner_speed`` V fixes x = V² at both passages; ``corner_hold``
 D fixes it over the last D metres of the leg into M and the first D metres of the leg out of it (u = 0 there, so
@@ -63,8 +64,8 @@ NEAR = 1e-5
 PROBE_LEVEL = TOLERANCE
 #: A probe closer than this fraction of its stencil's width to an existing point is not made (converged).
 CONVERGED = 1e-3
-#: Extra probe points for an (interval, kind) probed before (:func:`_burst`).
-BURST = 3
+#: Extra probe points on each side of the vertex for an (interval, kind) probed before (:func:`_burst`).
+BURST = 2
 #: Empty point columns per interval for the probes, kept ahead (measured on the paper's corner at the default grid:
 #: an interval takes at most 25 probe points, most none or one; more double the room).
 SPARE = 28
@@ -403,18 +404,23 @@ def _room(arrays: tuple[FloatArray, ...], width: int) -> tuple[FloatArray, ...]:
 def _burst(w: FloatArray, at_i: NDArray[np.intp], at_w: FloatArray, at_r: NDArray[np.intp],
            probed: NDArray[np.intp]) -> tuple[NDArray[np.intp], FloatArray, NDArray[np.intp]]:  # fmt: skip
     """The probes (interval, w, kind) with, for each (interval, kind) probed before (a peak the parabolas approach
-    slowly, as next to a node), :data:`BURST` more points between the vertex and the nearest point, at 1/4, 1/16…
-    of that distance from the nearest: one round instead of as many halvings. Every point is a true constraint
+    slowly, as next to a node, or one that moves as x changes between rounds), :data:`BURST` more points on each
+    side of the vertex, between it and the nearest existing point there, at 1/4, 1/16… of that distance from the
+    point: one round instead of as many halvings, whichever way the peak moves. Every point is a true constraint
     point (the limits hold everywhere), so the answer is the one the halvings approach."""
     again = probed[at_i, at_r] > 0
     if not again.any():
         return at_i, at_w, at_r
     ii, ww, rr = at_i[again], at_w[again], at_r[again]
-    near = np.take_along_axis(w[ii], np.nanargmin(np.abs(w[ii] - ww[:, None]), axis=1)[:, None], axis=1)[:, 0]
+    wi = w[ii]
+    with np.errstate(invalid="ignore"):  # NaN: unused columns
+        below = np.nanmax(np.where(wi < ww[:, None], wi, -np.inf), axis=1)  # w = 0 is always a point
+        above = np.nanmin(np.where(wi > ww[:, None], wi, np.inf), axis=1)  # and w = 1
     steps = 0.25 ** np.arange(1, BURST + 1)
-    extra = near[:, None] + (ww - near)[:, None] * steps[None, :]
-    return (np.concatenate([at_i, np.repeat(ii, BURST)]), np.concatenate([at_w, extra.ravel()]),
-            np.concatenate([at_r, np.repeat(rr, BURST)]))  # fmt: skip
+    extra = np.concatenate([below[:, None] + (ww - below)[:, None] * steps[None, :],
+                            above[:, None] + (ww - above)[:, None] * steps[None, :]], axis=1)  # fmt: skip
+    return (np.concatenate([at_i, np.repeat(ii, 2 * BURST)]), np.concatenate([at_w, extra.ravel()]),
+            np.concatenate([at_r, np.repeat(rr, 2 * BURST)]))  # fmt: skip
 
 
 def names(binding: Sequence[Active]) -> list[str]:
