@@ -68,12 +68,12 @@ class JointPathSamples:
 
 def geometric_samples(
     plan: PathPlan, piece: NDArray[np.intp], s: FloatArray, rates: FloatArray, t: FloatArray | None = None,
-    *, jerk: bool = True,
+    *, with_jerk: bool = True,
 ) -> CartesianSamples:  # fmt: skip
     """The tool motion of ``plan`` at arc lengths ``s`` (N,) [m] (each on its ``piece``), moving with ``rates``
     (4, N): ṡ [m/s], s̈ [m/s²], s⃛ [m/s³] in rows 1..3 (row 0 is ignored), composed by Faà di Bruno:
     v = p′ ṡ, a = p″ ṡ² + p′ s̈, j = p‴ ṡ³ + 3 p″ ṡ s̈ + p′ s⃛. ``t`` (N,) [s] the sample times (default ``s``).
-    Positions are the segments' own p(s): exactly on the geometric path. ``jerk=False``: the jerk is left zero
+    Positions are the segments' own p(s): exactly on the geometric path. ``with_jerk=False``: the jerk is left zero
     (p‴ not evaluated), for a caller that reads only positions, velocities and accelerations."""
     path = plan.path
     starts = path.starts
@@ -82,7 +82,7 @@ def geometric_samples(
         part = piece == k
         segment = path.pieces[int(k)].segment
         local = np.clip(s[part] - starts[k], 0.0, segment.length)
-        for order in range(4 if jerk else 3):
+        for order in range(4 if with_jerk else 3):
             derivs[order, part] = segment(local, order)
     sd, sdd, sddd = rates[1][:, None], rates[2][:, None], rates[3][:, None]
     velocity = derivs[1] * sd
@@ -105,7 +105,7 @@ def joint_path(
     n = s.size
     rates = np.zeros((4, n))
     rates[1] = 1.0
-    samples = geometric_samples(plan, piece, s, rates, jerk=False)  # solve_arm without limits reads no jerk
+    samples = geometric_samples(plan, piece, s, rates, with_jerk=False)  # solve_arm without limits reads no jerk
     solution = solve_arm(plan, samples, arm, branch, validate=False, enforce_limits=False, ik=ik,
                          orientation=orientation)  # fmt: skip
     m = solution.motion
