@@ -1,6 +1,6 @@
 """The ``fastest`` speed law: time-optimal s(t) along a plan's path under an arm's limits, exact between gridpoints.
 
-Algorithm (second order: joint velocity, acceleration, effort, tool speed):
+Algorithm (second order: joint velocity, acceleration, effort, tool speed and acceleration):
 
 1. a grid of ``gridpoints`` intervals over the path's arc length, with nodes at every piece join (so the one-sided
    q″ at a curvature step, T1 and T2 of a loop, each constrain their own side) and at the ends of held stretches;
@@ -10,9 +10,10 @@ Algorithm (second order: joint velocity, acceleration, effort, tool speed):
    linear on the interval — and the worst violated point of each violated interval and kind becomes a constraint of
    that interval; where a row comes within :data:`NEAR` of its bound, the peak of the parabola through the worst
    point and its neighbours is probed on the true functions (new IK points; a peak probed a second time gets
-   :data:`BURST` more points towards its nearest point at once); re-solve (only the intervals whose rows changed
-   are rebuilt, :class:`~loopkin.speedlaw.reachability.IntervalProblem`); repeat until no interior point exceeds
-   a limit by more than :data:`TOLERANCE` relative.
+   :data:`BURST` more points on each side at once); re-solve (only the intervals whose rows changed are rebuilt,
+   :class:`~loopkin.speedlaw.reachability.IntervalProblem`; only the intervals whose points or node values changed
+   are checked again); repeat until no interior point exceeds a limit by more than :data:`TOLERANCE` relative and
+   no (interval, kind) near its bound has a probe left whose every point was not within it.
 
 Corner speed: at a loop corner M (passed twice), ``corner_speed`` V fixes x = V² at both passages; ``corner_hold``
 D fixes it over the last D metres of the leg into M and the first D metres of the leg out of it (u = 0 there, so
@@ -21,6 +22,7 @@ the tool speed is V exactly).
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 from collections.abc import Sequence
@@ -35,10 +37,11 @@ from loopkin.inputs import FloatArray, as_positive
 from loopkin.limits import JointLimits
 from loopkin.paths.segments import Line
 from loopkin.robots import Arm
-from loopkin.speedlaw.constraints import Kinds, kinds, rows
+from loopkin.speedlaw import kernels
+from loopkin.speedlaw.constraints import TOOL_ACC_SIDES, Kinds, kinds, rows
 from loopkin.speedlaw.joint_path import PathPlan, joint_path
 from loopkin.speedlaw.law import Active, NodeLaw, coefficients
-from loopkin.speedlaw.reachability import IntervalProblem, Unreachable, inequalities
+from loopkin.speedlaw.reachability import Inequalities, IntervalProblem, Unreachable, inequalities
 
 #: Default number of grid intervals over the path.
 GRIDPOINTS = 3000
@@ -61,8 +64,11 @@ NEAR = 1e-5
 PROBE_LEVEL = TOLERANCE
 #: A probe closer than this fraction of its stencil's width to an existing point is not made (converged).
 CONVERGED = 1e-3
-#: Extra probe points for an (interval, kind) probed before (:func:`_burst`).
-BURST = 3
+#: Extra probe points on each side of the vertex for an (interval, kind) probed before (:func:`_burst`).
+BURST = 2
+#: Empty point columns per interval for the probes, kept ahead (measured on the paper's corner at the default grid:
+#: an interval takes at most 25 probe points, most none or one; more double the room).
+SPARE = 28
 #: A row binds where it is within this fraction of its bound.
 ACTIVE = 1e-6
 
@@ -145,8 +151,9 @@ def _grid(plan: PathPlan, gridpoints: int, held: CornerHold | None) -> tuple[Flo
 
 
 def _evaluate(plan: PathPlan, arm: Arm, s: FloatArray, piece: NDArray[np.intp], w: FloatArray, limits: JointLimits,
-              kind: Kinds, options: dict[str, Any]) -> tuple[FloatArray, FloatArray, FloatArray]:  # fmt: skip
-    """(I, P, R) A, B, C at fractions ``w`` (P,) of every interval."""
+              kind: Kinds, options: dict[str, Any], width: int = 0) -> tuple[FloatArray, ...]:  # fmt: skip
+    """(I, P, R) A, B, C at fractions ``w`` (P,) of every interval; with ``width`` > P, (I, width, R) arrays whose
+    further columns are left unwritten (room for more points)."""
     delta = np.diff(s)
     sigma = (s[:-1, None] + w[None, :] * delta[:, None]).ravel()
     pieces = np.repeat(piece, w.size)
@@ -160,7 +167,14 @@ def _evaluate(plan: PathPlan, arm: Arm, s: FloatArray, piece: NDArray[np.intp], 
     samples = joint_path(plan, arm, pieces[unique], sigma[unique], **options)
     r = rows(samples, limits, kind)
     shape = (s.size - 1, w.size, len(kind))
-    return r.A[back].reshape(shape), r.B[back].reshape(shape), r.C[back].reshape(shape)
+    if width <= w.size:
+        return r.A[back].reshape(shape), r.B[back].reshape(shape), r.C[back].reshape(shape)
+    out = []
+    for m in (r.A, r.B, r.C):
+        room = np.empty((shape[0], width, shape[2]))
+        np.take(m, back.reshape(shape[:2]), axis=0, out=room[:, : w.size])
+        out.append(room)
+    return tuple(out)
 
 
 def _violation(A: FloatArray, B: FloatArray, C: FloatArray, w: FloatArray, s: FloatArray, x: FloatArray,
@@ -178,11 +192,11 @@ def _violation(A: FloatArray, B: FloatArray, C: FloatArray, w: FloatArray, s: Fl
     return np.asarray(np.nan_to_num(over, nan=-np.inf))
 
 
-def _fail(plan_s: FloatArray, problem: IntervalProblem, interval: int, kind: Kinds,
+def _fail(plan_s: FloatArray, rows_: Inequalities, interval: int, kind: Kinds,
           held: CornerHold | None) -> LoopkinError:  # fmt: skip
-    """The error for an empty controllable set at ``interval``: the kind whose rows alone allow the least x there."""
-    rows_ = problem.rows
-    i = interval
+    """The error for an empty controllable set at ``interval`` (``rows_`` its rows, alone): the kind whose rows
+    alone allow the least x there."""
+    i = 0
     best, best_r = math.inf, 0
     for r in range(len(kind)):
         mask = rows_.kind[i] == r
@@ -193,7 +207,7 @@ def _fail(plan_s: FloatArray, problem: IntervalProblem, interval: int, kind: Kin
         value = float(np.min(limit, initial=np.inf))
         if value < best:
             best, best_r = value, r
-    s = float(plan_s[i])
+    s = float(plan_s[interval])
     if held is not None:
         v = held.speed
         allowed = math.sqrt(max(best, 0.0))
@@ -211,17 +225,21 @@ def _fail(plan_s: FloatArray, problem: IntervalProblem, interval: int, kind: Kin
         parameter="limits")  # fmt: skip
 
 
-def _binding(s: FloatArray, viol: FloatArray, kind: Kinds) -> tuple[Active, ...]:
-    """Per kind, the stretches of intervals where some point is within :data:`ACTIVE` of the bound."""
-    near = np.max(viol, axis=1) > -ACTIVE  # (I, R)
+def _binding(s: FloatArray, worst: FloatArray, kind: Kinds) -> tuple[Active, ...]:
+    """Per kind, the stretches of intervals where some point is within :data:`ACTIVE` of the bound (``worst``
+    (I, R) each row's largest relative use over the interval's points)."""
+    near = worst > -ACTIVE  # (I, R)
     out = []
-    for r in range(len(kind)):
-        on = np.flatnonzero(near[:, r])
+    # One entry per limit: the rows of one limit (the tool-acceleration polygon's) are merged.
+    limits = dict.fromkeys(zip(kind.joint, kind.quantity, strict=True))
+    for joint, quantity in limits:
+        of = [r for r in range(len(kind)) if (kind.joint[r], kind.quantity[r]) == (joint, quantity)]
+        on = np.flatnonzero(near[:, of].any(axis=1))
         if on.size == 0:
             continue
         cuts = np.flatnonzero(np.diff(on) > 1) + 1
         stretches = tuple((float(s[g[0]]), float(s[g[-1] + 1])) for g in np.split(on, cuts))
-        out.append(Active(kind.joint[r], kind.quantity[r], float(kind.limit[r]), stretches))
+        out.append(Active(joint, quantity, float(kind.limit[of[0]]), stretches))
     return tuple(out)
 
 
@@ -229,6 +247,7 @@ def fastest(
     plan: PathPlan, arm: Arm, *, gridpoints: int = GRIDPOINTS, limits: JointLimits | None = None,
     tool_speed_max: float | None = None, corner_speed: float | None = None, corner_hold: float | None = None,
     check: int = CHECK, branch: str | None = None, ik: str | None = None, orientation: str | None = None,
+    tool_acc_max: float | None = None, tool_acc_sides: int = TOOL_ACC_SIDES,
 ) -> NodeLaw:  # fmt: skip
     """The time-optimal speed law of ``plan`` for ``arm`` (see the module docstring).
 
@@ -238,6 +257,8 @@ def fastest(
     arm : the arm; ``limits`` replaces ``arm.limits`` (velocity, acceleration, effort are used).
     gridpoints : about this many grid intervals (≥ 2 per piece).
     tool_speed_max : optional bound on the tool speed [m/s].
+    tool_acc_max : optional bound on the tool's acceleration |p̈| [m/s²], as ``tool_acc_sides`` two-sided rows of a
+        polygon inscribed in the disc |p̈| ≤ tool_acc_max (:mod:`loopkin.speedlaw.constraints`: never above it).
     corner_speed, corner_hold : the process speed V [m/s] at every loop corner and the hold D [m] (module docstring).
     check : interior check points per interval, plus one (≥ 2).
     branch, ik, orientation : as for :func:`~loopkin.pipeline.solve_arm`.
@@ -261,15 +282,19 @@ def fastest(
     if not (isinstance(check, int) and 2 <= check <= 64):
         raise InvalidInput("check", f"{check!r}", "an integer in [2, 64]")
     tool = None if tool_speed_max is None else as_positive("tool_speed_max", tool_speed_max, "m/s")
+    acc = None if tool_acc_max is None else as_positive("tool_acc_max", tool_acc_max, "m/s²")
+    if not (isinstance(tool_acc_sides, int) and 2 <= tool_acc_sides <= 1024):
+        raise InvalidInput("tool_acc_sides", f"{tool_acc_sides!r}", "an integer in [2, 1024]")
     held = held_stretches(plan, corner_speed, corner_hold)
     table = arm.limits if limits is None else limits
-    kind = kinds(table, tool)
-    margin_kind = Kinds(kind.joint, kind.quantity, kind.lo * (1.0 - MARGIN), kind.hi * (1.0 - MARGIN), kind.limit)
+    kind = kinds(table, tool, acc, tool_acc_sides)
+    margin_kind = dataclasses.replace(kind, lo=kind.lo * (1.0 - MARGIN), hi=kind.hi * (1.0 - MARGIN))
     options = {"branch": branch, "ik": ik, "orientation": orientation}
     s, piece = _grid(plan, gridpoints, held)
     ends = np.array([0.0, 1.0])
     inner = np.arange(1, check) / check
-    A0, B0, C0 = _evaluate(plan, arm, s, piece, np.concatenate([ends, inner]), table, kind, options)
+    w0 = np.concatenate([ends, inner])
+    A, B, C = _evaluate(plan, arm, s, piece, w0, table, kind, options, w0.size + SPARE)
     fix_lo, fix_hi = np.zeros(s.size), np.full(s.size, np.inf)
     fix_hi[0] = fix_hi[-1] = 0.0
     if held is not None:
@@ -278,116 +303,124 @@ def fastest(
             fix_lo[on] = fix_hi[on] = held.speed**2
     n = s.size - 1
     # Every point of every interval: fractions w (I, P), coefficients (I, P, R), and whether it is a constraint
-    # (else a check point). NaN pads intervals with fewer points.
-    w = np.tile(np.concatenate([ends, inner]), (n, 1))
-    A, B, C = A0, B0, C0
+    # (else a check point). NaN pads intervals with fewer points; SPARE empty columns are kept for the probes.
+    w = np.full((n, w0.size + SPARE), np.nan)
+    w[:, : w0.size] = w0
+    # A, B, C are read only where w is a number (and ``con`` only true there): the spare columns stay unwritten.
     con = np.zeros(A.shape, dtype=bool)  # (I, P, R): which (point, kind) entries are constraints
     con[:, :3] = True  # both ends and the midpoint (w = 0, 1, 1/2) from the start: one refinement round fewer
     rounds = 0
     done = np.zeros((n, len(kind)), dtype=bool)  # (interval, kind) whose peak a probe found within its bound
     probed = np.zeros((n, len(kind)), dtype=int)  # (interval, kind): how many probes were made
-
-    def constraint_rows(index: NDArray[np.intp]) -> Any:
-        part = coefficients(np.diff(s), w[index], index)
-        return inequalities(part, A[index], B[index], C[index], margin_kind.lo, margin_kind.hi, con[index])
-
-    problem = IntervalProblem(constraint_rows(np.arange(n)))
+    delta = np.diff(s)
+    law = coefficients(delta, w)
+    changed = np.ones(n, dtype=bool)  # every interval is checked first
+    x_last = np.full(s.size, np.nan)
+    problem = IntervalProblem.from_points(law, A, B, C, con, margin_kind.lo, margin_kind.hi)
+    scale = np.maximum(np.abs(kind.hi), np.where(np.isfinite(kind.lo), np.abs(kind.lo), 0.0))
+    worst = np.zeros((n, len(kind)))
+    probe_i, probe_w, probe_r = np.zeros(n * len(kind), dtype=np.intp), np.zeros(n * len(kind)), \
+        np.zeros(n * len(kind), dtype=np.intp)  # fmt: skip
     while True:
         try:
             x = problem.solve(fix_lo, fix_hi)
         except Unreachable as e:
-            raise _fail(s, problem, e.interval, kind, held) from None
-        viol = _violation(A, B, C, w, s, x, kind)  # (I, P, R)
-        checks = np.where(con, -np.inf, viol)
-        bad = checks.max(axis=1) > TOLERANCE  # (I, R)
-        probes = _probes(w, viol, done)
-        if (not bad.any() and probes[0].size == 0) or rounds >= MAX_ROUNDS:
+            i = np.array([e.interval])
+            pad = np.isnan(w[i])[:, :, None]
+            A_i, B_i, C_i = (np.where(pad, np.nan, m[i]) for m in (A, B, C))
+            rows_i = inequalities(coefficients(delta, w[i], i), A_i, B_i, C_i, margin_kind.lo, margin_kind.hi,
+                                  con[i])  # fmt: skip
+            raise _fail(s, rows_i, e.interval, kind, held) from None
+        # Cuts (every violated check point becomes a constraint of its kind, in ``con``) and probes (where the
+        # violation's parabola peaks), found in one compiled pass over the points of the intervals whose points or
+        # node values changed since the last check: elsewhere its outcome stands (cuts made, probes made and judged).
+        active = changed | (x[:-1] != x_last[:-1]) | (x[1:] != x_last[1:])
+        x_last = x
+        changed = np.zeros(n, dtype=bool)
+        cuts, count = kernels.check(active, A, B, C, w, law.u0, law.u1, law.x0, law.x1, x, kind.lo, kind.hi, scale,
+                                    con, done, TOLERANCE, PROBE_LEVEL, NEAR, CONVERGED, changed, worst, probe_i,
+                                    probe_w, probe_r)  # fmt: skip
+        if (cuts == 0 and count == 0) or rounds >= MAX_ROUNDS:
             break
         rounds += 1
-        # Cuts: every violated check point becomes a constraint of its kind.
-        over = checks > TOLERANCE
-        con |= over
-        changed = [np.flatnonzero(over.any(axis=(1, 2)))]
-        # Probes: where the violation's parabola peaks, on the true functions (new IK points), made constraints.
-        at_i, at_w, at_r = probes
-        if at_i.size:
+        # Probes: on the true functions (new IK points), made constraints where they exceed the bound.
+        at_i, at_w, at_r = probe_i[:count].copy(), probe_w[:count].copy(), probe_r[:count].copy()
+        if count:
             at_i, at_w, at_r = _burst(w, at_i, at_w, at_r, probed)
             np.add.at(probed, (at_i, at_r), 1)
             order = np.lexsort((at_w, at_i))
             at_i, at_w, at_r = at_i[order], at_w[order], at_r[order]
-            sigma = s[at_i] + at_w * np.diff(s)[at_i]
+            sigma = s[at_i] + at_w * delta[at_i]
             got = rows(joint_path(plan, arm, piece[at_i], sigma, **options), table, kind)
             slot = np.zeros(n, dtype=int)
             np.add.at(slot, at_i, 1)
             free = np.isnan(w).sum(axis=1)
             extra = max(0, int((slot - free).max()))
             if extra:
+                extra = max(extra + SPARE, w.shape[1])  # doubling: rare, and few times
                 w = np.concatenate([w, np.full((n, extra), np.nan)], axis=1)
                 con = np.concatenate([con, np.zeros((n, extra, len(kind)), dtype=bool)], axis=1)
-                A, B, C = (np.concatenate([m, np.full((n, extra, len(kind)), np.nan)], axis=1) for m in (A, B, C))
+                A, B, C = _room((A, B, C), w.shape[1])
             first_free = w.shape[1] - np.isnan(w).sum(axis=1)
             rank = np.arange(at_i.size) - np.searchsorted(at_i, at_i)
             col = first_free[at_i] + rank
             w[at_i, col], A[at_i, col], B[at_i, col], C[at_i, col] = at_w, got.A, got.B, got.C
-            # A probe within its bound means the peak was found: that (interval, kind) is done.
+            # Where every probe of an (interval, kind) is within its bound, the peak was found: that pair is done.
+            # (Not where only some are: the burst's points bracket a peak that moves as x changes between rounds,
+            # and one of them within the bound says nothing of the peak beyond it.)
             value = _violation(A[at_i, col][:, None], B[at_i, col][:, None], C[at_i, col][:, None],
                                w[at_i, col][:, None], s, x, kind, at_i)[:, 0, :]  # fmt: skip
             hit = value[np.arange(at_i.size), at_r] > TOLERANCE
             con[at_i[hit], col[hit], at_r[hit]] = True
-            done[at_i[~hit], at_r[~hit]] = True
-            changed.append(at_i[hit])
-        index = np.unique(np.concatenate(changed))
+            struck = np.zeros((n, len(kind)), dtype=bool)
+            struck[at_i[hit], at_r[hit]] = True
+            miss = ~struck[at_i, at_r]
+            done[at_i[miss], at_r[miss]] = True
+            changed[at_i[hit]] = True
+            if extra:
+                law = coefficients(delta, w)
+            else:  # the coefficients of the new points
+                new = np.unique(at_i)
+                part = coefficients(delta, w[new], new)
+                law.u0[new], law.u1[new], law.x0[new], law.x1[new] = part.u0, part.u1, part.x0, part.x1
+        index = np.flatnonzero(changed)
         if index.size:
-            problem.update(index, constraint_rows(index))
-    viol = _violation(A, B, C, w, s, x, kind)
-    return NodeLaw(s=s, x=x, piece=piece, binding=_binding(s, viol, kind), refinements=rounds)
+            part = coefficients(delta, w[index], index)
+            problem.update_points(index, part, A[index], B[index], C[index], con[index])
+        changed[at_i] = True  # a new point, even within its bound, is checked again (the other kinds' stencils)
+    return NodeLaw(s=s, x=x, piece=piece, binding=_binding(s, worst, kind), refinements=rounds)
+
+
+def _room(arrays: tuple[FloatArray, ...], width: int) -> tuple[FloatArray, ...]:
+    """The (I, P, R) ``arrays`` copied into (I, ``width``, R) ones whose further columns are left unwritten."""
+    out = []
+    for m in arrays:
+        room = np.empty((m.shape[0], width, m.shape[2]))
+        room[:, : m.shape[1]] = m
+        out.append(room)
+    return tuple(out)
 
 
 def _burst(w: FloatArray, at_i: NDArray[np.intp], at_w: FloatArray, at_r: NDArray[np.intp],
            probed: NDArray[np.intp]) -> tuple[NDArray[np.intp], FloatArray, NDArray[np.intp]]:  # fmt: skip
     """The probes (interval, w, kind) with, for each (interval, kind) probed before (a peak the parabolas approach
-    slowly, as next to a node), :data:`BURST` more points between the vertex and the nearest point, at 1/4, 1/16…
-    of that distance from the nearest: one round instead of as many halvings. Every point is a true constraint
+    slowly, as next to a node, or one that moves as x changes between rounds), :data:`BURST` more points on each
+    side of the vertex, between it and the nearest existing point there, at 1/4, 1/16… of that distance from the
+    point: one round instead of as many halvings, whichever way the peak moves. Every point is a true constraint
     point (the limits hold everywhere), so the answer is the one the halvings approach."""
     again = probed[at_i, at_r] > 0
     if not again.any():
         return at_i, at_w, at_r
     ii, ww, rr = at_i[again], at_w[again], at_r[again]
-    near = np.take_along_axis(w[ii], np.nanargmin(np.abs(w[ii] - ww[:, None]), axis=1)[:, None], axis=1)[:, 0]
+    wi = w[ii]
+    with np.errstate(invalid="ignore"):  # NaN: unused columns
+        below = np.nanmax(np.where(wi < ww[:, None], wi, -np.inf), axis=1)  # w = 0 is always a point
+        above = np.nanmin(np.where(wi > ww[:, None], wi, np.inf), axis=1)  # and w = 1
     steps = 0.25 ** np.arange(1, BURST + 1)
-    extra = near[:, None] + (ww - near)[:, None] * steps[None, :]
-    return (np.concatenate([at_i, np.repeat(ii, BURST)]), np.concatenate([at_w, extra.ravel()]),
-            np.concatenate([at_r, np.repeat(rr, BURST)]))  # fmt: skip
-
-
-def _probes(
-    w: FloatArray, viol: FloatArray, done: NDArray[np.bool_]
-) -> tuple[NDArray[np.intp], FloatArray, NDArray[np.intp]]:
-    """(interval, w, kind) of the points to evaluate next: for each (interval, kind) within :data:`NEAR` of its
-    bound, the vertex of the parabola through the three points around its worst point, where that parabola rises
-    above the bound (:data:`PROBE_LEVEL`) and no point is already that close (:data:`CONVERGED` of its width)."""
-    near = (np.nan_to_num(viol, nan=-np.inf).max(axis=1) > -NEAR) & ~done  # (I, R)
-    ii, rr = np.nonzero(near)
-    if ii.size == 0:
-        return np.zeros(0, dtype=np.intp), np.zeros(0), np.zeros(0, dtype=np.intp)
-    ww = w[ii]  # (K, P)
-    vv = viol[ii, :, rr]  # (K, P)
-    order = np.argsort(np.where(np.isnan(ww), np.inf, ww), axis=1)
-    ws = np.take_along_axis(ww, order, axis=1)
-    vs = np.nan_to_num(np.take_along_axis(vv, order, axis=1), nan=-np.inf)
-    count = (~np.isnan(ws)).sum(axis=1)
-    j = np.clip(vs.argmax(axis=1), 1, count - 2)
-    k = np.arange(ii.size)
-    (w0, w1, w2), (v0, v1, v2) = ((ws[k, j + d] for d in (-1, 0, 1)), (vs[k, j + d] for d in (-1, 0, 1)))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        denom = (w0 - w1) * (w0 - w2) * (w1 - w2)
-        a = (w2 * (v1 - v0) + w1 * (v0 - v2) + w0 * (v2 - v1)) / denom
-        b = (w2**2 * (v0 - v1) + w1**2 * (v2 - v0) + w0**2 * (v1 - v2)) / denom
-        vertex = np.clip(-b / (2.0 * a), w0, w2)
-        peak = v1 + a * (vertex - w1) ** 2 + (2.0 * a * w1 + b) * (vertex - w1)  # the parabola at its vertex
-    gap = np.min(np.nan_to_num(np.abs(ws - vertex[:, None]), nan=np.inf), axis=1)
-    take = (a < 0.0) & np.isfinite(vertex) & (peak > PROBE_LEVEL) & (gap > CONVERGED * (w2 - w0))
-    return ii[take], vertex[take], rr[take]
+    extra = np.concatenate([below[:, None] + (ww - below)[:, None] * steps[None, :],
+                            above[:, None] + (ww - above)[:, None] * steps[None, :]], axis=1)  # fmt: skip
+    return (np.concatenate([at_i, np.repeat(ii, 2 * BURST)]), np.concatenate([at_w, extra.ravel()]),
+            np.concatenate([at_r, np.repeat(rr, 2 * BURST)]))  # fmt: skip
 
 
 def names(binding: Sequence[Active]) -> list[str]:
