@@ -54,7 +54,8 @@ class Kinds:
         """``joint quantity limit`` of row kind ``r``, for messages."""
         units = {"velocity": "rad/s or m/s", "acceleration": "rad/s² or m/s²", "effort": "N·m or N",
                  "tool speed": "m/s", "tool acceleration": "m/s²"}  # fmt: skip
-        return f"{self.joint[r]} {self.quantity[r]} limit {self.limit[r]:.6g} [{units[self.quantity[r]]}]"
+        what = self.quantity[r] if self.joint[r] == "tool" else f"{self.joint[r]} {self.quantity[r]}"  # not "tool tool"
+        return f"{what} limit {self.limit[r]:.6g} [{units[self.quantity[r]]}]"
 
 
 @dataclass(frozen=True)

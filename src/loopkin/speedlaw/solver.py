@@ -274,7 +274,7 @@ def fastest(
 
     Examples
     --------
-    >>> law = fastest(plan_loop(B, M, E, v_max=0.25, delta=0.02), load_arm("scara"))  # doctest: +SKIP
+    >>> law = fastest(plan_loop(B, M, E, vmax=0.25, delta=0.02), load_arm("scara"))  # doctest: +SKIP
     >>> law.duration, law(0.05, 1)  # doctest: +SKIP
     """
     if not (isinstance(gridpoints, int) and 2 <= gridpoints <= 1_000_000):
