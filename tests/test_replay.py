@@ -930,9 +930,10 @@ def test_single_arm_scene_view_frames_base_arm_and_loop(
     ur5_replay: tuple[ReplayArm, np.ndarray], width: int, height: int
 ) -> None:
     """The scene view (the page's first) of a single arm has inside the frame, with 2 % of the frame to spare: the
-    base (its origin and a disc of :data:`BASE_RADIUS` around it, where the base's mesh stands), every joint origin
-    along the motion, the tool path and the loop's bounding box (its 8 corners). The loop view has the loop ≥ 60 px
-    across (its projected bounding box's larger side)."""
+    base (its origin and a disc of :data:`BASE_RADIUS` around it, where the base's mesh stands), the pedestal's foot
+    (the bottom rim of the cylinder the page draws under the base, from its own geometry and placement), every
+    joint origin along the motion, the tool path and the loop's bounding box (its 8 corners). The loop view has the
+    loop ≥ 60 px across (its projected bounding box's larger side)."""
     arm, t = ur5_replay
     commands = decode_commands(replay.replay_html([arm], t))
     centre = -matrix(by_path(commands, "set_transform")["/meshcat"])[:3, 3]
@@ -953,7 +954,15 @@ def test_single_arm_scene_view_frames_base_arm_and_loop(
     angles = np.linspace(0.0, 2.0 * np.pi, 16, endpoint=False)
     disc = BASE_RADIUS * np.stack([np.cos(angles), np.sin(angles), np.zeros_like(angles)], axis=1)
     base = np.vstack([[0.0, 0.0, 0.0], disc]) @ np.asarray(arm.base.rotation).T + np.asarray(arm.base.translation)
-    parts = {"base": base, "joints": np.array(joints), "path": arm.path, "loop box": box}
+    # The pedestal as drawn: a three.js cylinder along its y axis, turned upright; its foot is the rim at -height/2.
+    (cylinder,) = by_path(commands, "set_object")[f"/meshcat/loopkin/{arm.name}/pedestal"]["object"]["geometries"]
+    upright = matrix(by_path(commands, "set_transform")[f"/meshcat/loopkin/{arm.name}/pedestal"])
+    rim = np.stack([np.cos(angles), np.full_like(angles, -cylinder["height"] / 2), np.sin(angles)], axis=1)
+    rim[:, [0, 2]] *= cylinder["radiusBottom"]
+    foot = rim @ upright[:3, :3].T + upright[:3, 3]  # the world (meshcat's node is already shifted by the offset)
+    np.testing.assert_allclose(foot[:, 2], 0.0, atol=1e-9)  # [m] it stands on the floor
+    parts = {"base": base, "pedestal foot": foot - offset, "joints": np.array(joints), "path": arm.path,
+             "loop box": box}  # fmt: skip
     for name, points in parts.items():
         pixels, inside = _project(points + offset - centre, views["scene"], width, height)
         margin = 0.02 * np.array([width, height])

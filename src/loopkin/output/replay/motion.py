@@ -259,6 +259,22 @@ def _world(arm: ReplayArm, points: FloatArray) -> FloatArray:
     return np.asarray(points @ R.T + p)
 
 
+def pedestal_height(base: FloatArray) -> float:
+    """Height [m] of the pedestal drawn under a base at world ``base`` (3,) [m]: from the floor (world z = 0) to
+    :data:`PEDESTAL_GAP` under it, so the arm does not float; 0 or less: none (a base on or below the floor)."""
+    return float(base[2]) - PEDESTAL_GAP
+
+
+def pedestal_foot(base: FloatArray, sides: int = 32) -> FloatArray:
+    """(sides, 3) points [m] on the rim of the pedestal's foot under a base at world ``base`` (3,) [m] (the circle of
+    :data:`PEDESTAL_RADIUS` on the floor; within 0.4 mm of every point of it at 32 sides); (0, 3) without one."""
+    if pedestal_height(base) <= 0.0:
+        return np.zeros((0, 3))
+    angles = np.linspace(0.0, 2.0 * np.pi, sides, endpoint=False)
+    rim = PEDESTAL_RADIUS * np.stack([np.cos(angles), np.sin(angles), np.zeros(sides)], axis=1)
+    return np.asarray(rim + np.array([float(base[0]), float(base[1]), 0.0]))
+
+
 def _labels(arms: Sequence[ReplayArm]) -> tuple[str, ...]:
     """Unique meshcat node names, one per arm (meshcat paths split on '/')."""
     labels: list[str] = []
@@ -301,7 +317,9 @@ def _layout(arms: Sequence[ReplayArm], motions: Sequence[_Motion], offsets: Any)
         shifts = np.asarray(offsets, dtype=float)
         if shifts.shape != (len(arms), 3) or not np.all(np.isfinite(shifts)):
             raise InvalidInput("offsets", f"shape {shifts.shape}", f"({len(arms)}, 3) finite world offsets [m]")
-    everything = np.vstack([cloud + shift for cloud, shift in zip(clouds, shifts, strict=True)])
+    # The pedestal under each base is part of the scene too: its foot on the floor, below the base's own mesh.
+    feet = [pedestal_foot(np.asarray(arm.base.translation) + shift) for arm, shift in zip(arms, shifts, strict=True)]
+    everything = np.vstack([*(cloud + shift for cloud, shift in zip(clouds, shifts, strict=True)), *feet])
     # Orbit (and zoom) about the middle of the paths, the part worth a closer look; see every arm from there.
     centre = np.mean(
         [0.5 * (arm.path.min(axis=0) + arm.path.max(axis=0)) + shift for arm, shift in zip(arms, shifts, strict=True)],

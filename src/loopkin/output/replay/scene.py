@@ -19,7 +19,6 @@ from loopkin.output.replay.motion import (
     MARKER_COLOURS,
     PATH_COLOUR,
     PEDESTAL_COLOUR,
-    PEDESTAL_GAP,
     PEDESTAL_RADIUS,
     TOOL_COLOUR,
     TUBE_SHARE,
@@ -33,6 +32,7 @@ from loopkin.output.replay.motion import (
     _sample_motion,
     _tube,
     _views,
+    pedestal_height,
 )
 from loopkin.output.replay.page import OVERLAY_NODE
 
@@ -190,7 +190,7 @@ def _build_scene(
             viz.loadViewerModel(rootNodeName=f"{node}/robot")
         vis[f"{node}/robot"].set_transform(_translation(shift) @ arm.base.homogeneous)
         base = np.asarray(arm.base.translation) + shift
-        height = float(base[2]) - PEDESTAL_GAP
+        height = pedestal_height(base)
         if height > 0.0:  # a pedestal from the floor (world z = 0) to just under the base, so the arm does not float
             pedestal = mg.Cylinder(height, PEDESTAL_RADIUS)  # meshcat cylinders run along their y axis
             vis[f"{node}/pedestal"].set_object(pedestal, mg.MeshPhongMaterial(color=PEDESTAL_COLOUR))
