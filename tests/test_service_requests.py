@@ -261,10 +261,14 @@ def test_every_request_field_is_made_from_the_table() -> None:
                 continue
             param = PARAMS[name]  # a KeyError is a field made by hand
             overridden = (body, name) in {(models.CompareBody, "corners")} or (name == "arm" and info.is_required())
+            # vmax, transition: null, the one arm's own or the table's (compare plans each strategy: "none" only)
+            arms_own = param.arm_default and (body, name) != (models.CompareBody, "transition")
+            table = f'"{param.default}"' if isinstance(param.default, str) else param.default
+            own = f" (null, the default: the one arm's own where `loopkin arms` states one, else {table})"
             if not overridden:
-                assert info.description == param.text(str, " (no unit)"), (body.__name__, name)
+                assert info.description == param.text(str, " (no unit)") + (own if arms_own else ""), (body, name)
             if not info.is_required() and name != "corners":
                 default = list(param.default) if isinstance(param.default, tuple) else param.default
-                assert info.default == default, (body.__name__, name)
+                assert info.default == (None if arms_own else default), (body.__name__, name)
             checked += 1
     assert checked >= 120, checked

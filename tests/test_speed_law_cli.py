@@ -252,7 +252,8 @@ def test_jerk_limited_arm_gets_the_jerk_law_and_holds_its_jerk_table() -> None:
     the paper's loop, whose curvature steps). Joint jerk checked independently of the law, by differences of the
     solved q̈ (J⁻¹ chain) at 0.1 ms: a difference quotient is a mean of q⃛, so it stays within the limit; slack
     1e-9 relative plus 1e-6 rad/s³ (q̈'s rounding, ~1e-12 rad/s², over dt = 1e-4 s)."""
-    result = api.solve(api.SolveRequest(arm="panda", speed=api.SpeedRequest(speed_law="fastest")))
+    paper = api.PlanRequest(vmax=0.25, transition="none")  # the paper's loop, not the Panda's own clothoids
+    result = api.solve(api.SolveRequest(paper, arm="panda", speed=api.SpeedRequest(speed_law="fastest")))
     (solution,) = result.solutions
     assert solution.passed
     limit = solution.arm.limits.jerk

@@ -211,7 +211,7 @@ def compare(
     if path.corners is not None:  # the one rule of every front end: each strategy is planned here
         raise InvalidInput("corners", "compare plans every strategy itself", "strategies instead",
                            related=("strategies",))  # fmt: skip
-    if path.transition != "none":
+    if request.given_path.transition not in (None, "none"):  # one given; the arm's own (plan_defaults) is not used
         raise InvalidInput("transition", "compare plans every strategy itself", "strategies with clothoid_loop "
                            "instead", related=("strategies",))  # fmt: skip
     grid = _fit_samples(fit_samples, samples, max_samples)
@@ -226,13 +226,13 @@ def compare(
     arms = _request_arms(request, load) if arms is None else arms
     points = corner_points(path)
     delta = PAPER_DELTA if path.delta is None and path.radius is None else path.delta
-    plans, missing = corner_plans(points, chosen, v_max=path.vmax, delta=delta, radius=path.radius,
+    plans, missing = corner_plans(points, chosen, v_max=path.loop_speed, delta=delta, radius=path.radius,
                                   tolerance=path.tolerance, clothoid_length=path.clothoid_length,
                                   jerk_max=path.jerk_max)  # fmt: skip
     if not plans:  # nothing to compare: refuse with the planner's own words, as plan and solve do
         from dataclasses import replace
 
-        replace(path, tolerance=None, clothoid_length=None, jerk_max=None).trajectory()
+        replace(path, tolerance=None, transition=None, clothoid_length=None, jerk_max=None).trajectory()
         name, reason = next(iter(missing.items()))
         raise InvalidInput("strategies", f"none can be planned through these points ({name}: {reason})",
                            "strategies the points allow, or other points")  # fmt: skip
@@ -241,7 +241,7 @@ def compare(
     if plans:
         for arm in arms:
             dry_run(next(iter(plans.values())), arm, request.branch, **task)
-    comparison = compare_arms(plans, arms, np.asarray(points, dtype=float), common_speed=path.vmax,
+    comparison = compare_arms(plans, arms, np.asarray(points, dtype=float), common_speed=path.loop_speed,
                               branch=request.branch, samples=grid, jerk_impulses=jerk_impulses, missing=missing,
                               **task)  # fmt: skip
     loop = plans.get("loop")
@@ -252,7 +252,7 @@ def compare(
             raise InvalidInput("radii", "the radius sweep varies the loop, and no loop was planned",
                                "strategies with loop")  # fmt: skip
         swept = tuple(radii) if radii is not None else tuple(loop_radius * 2.0 ** (k / 2) for k in range(-4, 5))
-        sweeps = [radius_sweep(lambda R: plan_polyline(points, "loop", v_max=path.vmax, radius=R), arm, swept,
+        sweeps = [radius_sweep(lambda R: plan_polyline(points, "loop", v_max=path.loop_speed, radius=R), arm, swept,
                                branch=request.branch, **task) for arm in arms]  # fmt: skip
     return CompareResult(comparison, tuple(sweeps), loop_radius)
 

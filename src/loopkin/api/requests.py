@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -24,7 +24,7 @@ if TYPE_CHECKING:
     from loopkin.robots import Arm
 from loopkin.api.arms import LIMIT_UNITS, arm_names, registry_names
 from loopkin.api.speed import SpeedRequest
-from loopkin.paper import DEFAULT_DT, PAPER_B, PAPER_DELTA, PAPER_E, PAPER_M, PAPER_VMAX
+from loopkin.paper import DEFAULT_DT, PAPER_B, PAPER_DELTA, PAPER_E, PAPER_M
 from loopkin.params import ALL_ARMS as PARAM_ALL_ARMS
 from loopkin.params import PARAMS, arm_name
 
@@ -39,14 +39,19 @@ ALL_ARMS = PARAM_ALL_ARMS
 class PlanRequest:
     """The path options. Corner points ``B``, ``M``, ``E`` (3,) [m] in the world frame; the loop size as ``delta``
     (distance M to the loop centre O1) [m] or ``radius`` [m] (neither: Δ of the paper); loop speed ``vmax``
-    [m/s]; sample period ``dt`` [s]. Defaults: the paper's example. Values are checked when planning."""
+    [m/s]; sample period ``dt`` [s]. Defaults: the paper's example. Values are checked when planning.
+
+    ``vmax`` and ``transition`` None: not given. Solving one registry arm (:class:`SolveRequest`) they are that
+    arm's own where it has them (:attr:`loopkin.arms.base.ArmSpec.plan_defaults`, stated by ``loopkin arms``: the
+    Panda's clothoid transitions at 0.14 m/s), else, and for a plan alone, the paper's: 0.25 m/s, no transitions
+    (:meth:`given_or`). A value given always wins."""
 
     B: Sequence[float] = PAPER_B
     M: Sequence[float] = PAPER_M
     E: Sequence[float] = PAPER_E
     delta: float | None = None
     radius: float | None = None
-    vmax: float = PAPER_VMAX
+    vmax: float | None = None
     dt: float = DEFAULT_DT
     #: A polyline instead of B, M, E: (n, 3) waypoints [m], n ≥ 3, and one strategy for every corner or one each.
     #: ``corners`` None: not given, the loop at every corner (compare refuses any that is given).
@@ -54,16 +59,43 @@ class PlanRequest:
     corners: str | Sequence[str] | None = None
     #: Blend size: largest distance from the corner point [m] (or ``radius``).
     tolerance: float | None = None
-    #: "none" or "clothoid" (loops and blends), with ``clothoid_length`` [m] or ``jerk_max`` [m/s³].
-    transition: str = "none"
+    #: "none" or "clothoid" (loops and blends), with ``clothoid_length`` [m] or ``jerk_max`` [m/s³]; None: not given.
+    transition: str | None = None
     clothoid_length: float | None = None
     jerk_max: float | None = None
+
+    def given_or(self, own: Mapping[str, float | str]) -> PlanRequest:
+        """This request with ``vmax`` and ``transition`` where not given (None) taken from ``own`` (an arm's
+        :attr:`~loopkin.arms.base.ArmSpec.plan_defaults`; empty: none), else from the parameter table (the paper's
+        0.25 m/s, no transitions); the values given are kept.
+
+        Examples
+        --------
+        >>> from loopkin.api import PlanRequest
+        >>> r = PlanRequest().given_or({"vmax": 0.14, "transition": "clothoid"})
+        >>> r.vmax, r.transition
+        (0.14, 'clothoid')
+        >>> r = PlanRequest(vmax=0.3).given_or({"vmax": 0.14})
+        >>> r.vmax, r.transition
+        (0.3, 'none')
+        """
+        vmax = PARAMS["vmax"].given_or(self.vmax, own)
+        transition = PARAMS["transition"].given_or(self.transition, own)
+        if (vmax, transition) == (self.vmax, self.transition):
+            return self
+        return replace(self, vmax=vmax, transition=transition)
+
+    @property
+    def loop_speed(self) -> float:
+        """``vmax`` [m/s], or the table's default (the paper's) where not given."""
+        return float(PARAMS["vmax"].given_or(self.vmax, {}))
 
     @property
     def is_polyline(self) -> bool:
         """Whether this asks for more than the paper's loop (waypoints, other strategies or transitions)."""
-        return self.waypoints is not None or self.corners not in (None, "loop") or self.transition != "none" or (
-            self.tolerance is not None or self.clothoid_length is not None or self.jerk_max is not None)  # fmt: skip
+        return self.waypoints is not None or self.corners not in (None, "loop") or (
+            self.transition not in (None, "none") or self.tolerance is not None or self.clothoid_length is not None
+            or self.jerk_max is not None)  # fmt: skip
 
     def check(self) -> None:
         """The rules of the parameter table (:mod:`loopkin.params`) that planning does not check itself: the
@@ -76,13 +108,14 @@ class PlanRequest:
         """The planned trajectory (paper §2, or a polyline); :class:`InvalidInput` for a bad option (the clothoid's
         length and jerk within the bounds of :mod:`loopkin.params`, where its series would overflow)."""
         self.check()
+        vmax, transition = self.loop_speed, str(PARAMS["transition"].given_or(self.transition, {}))
         if not self.is_polyline:
             delta = PAPER_DELTA if self.delta is None and self.radius is None else self.delta
-            return plan_loop(self.B, self.M, self.E, v_max=self.vmax, delta=delta, radius=self.radius)
+            return plan_loop(self.B, self.M, self.E, v_max=vmax, delta=delta, radius=self.radius)
         points = [self.B, self.M, self.E] if self.waypoints is None else self.waypoints
         corners = "loop" if self.corners is None else self.corners
-        return plan_polyline(points, corners, v_max=self.vmax, delta=self.delta, radius=self.radius,
-                             tolerance=self.tolerance, transition=self.transition,
+        return plan_polyline(points, corners, v_max=vmax, delta=self.delta, radius=self.radius,
+                             tolerance=self.tolerance, transition=transition,
                              clothoid_length=self.clothoid_length, jerk_max=self.jerk_max)  # fmt: skip
 
 
@@ -96,6 +129,21 @@ class SolveRequest:
     :class:`LimitsDocument` (the table of :func:`limits_table`, e.g. from a request body), merged over the arm's own
     per joint and quantity (one arm); ``validate``: run the cross-checks; ``enforce_limits``: refuse a motion that
     leaves the joint limits.
+
+    ``path``, once made, is the path as solved: its ``vmax`` and ``transition`` not given (None) are the one
+    registry arm's own (:attr:`plan_defaults`: the Panda's clothoid transitions at 0.14 m/s), else the paper's
+    (0.25 m/s, no transitions: for ``arm`` :data:`ALL_ARMS`, a ``urdf``, and every arm without its own);
+    ``given_path`` is the path as given.
+
+    Examples
+    --------
+    >>> from loopkin.api import PlanRequest, SolveRequest
+    >>> SolveRequest(arm="panda").path.vmax, SolveRequest(arm="panda").path.transition
+    (0.14, 'clothoid')
+    >>> SolveRequest(PlanRequest(vmax=0.1), arm="panda").path.vmax, SolveRequest(arm="ur5").path.vmax
+    (0.1, 0.25)
+    >>> SolveRequest(arm="all").path.vmax
+    0.25
     """
 
     path: PlanRequest = field(default_factory=PlanRequest)
@@ -118,6 +166,26 @@ class SolveRequest:
     home: Mapping[str, float] | None = None
     #: The speed law and its options (:mod:`loopkin.api.speed`; default the paper's law).
     speed: SpeedRequest = field(default_factory=SpeedRequest)
+    #: The path as given (``path`` before the arm's own options were filled in).
+    given_path: PlanRequest = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "given_path", self.path)
+        object.__setattr__(self, "path", self.path.given_or(self.plan_defaults))
+
+    @property
+    def plan_defaults(self) -> Mapping[str, float | str]:
+        """The path options of the one registry arm ``arm`` names where none is given
+        (:attr:`loopkin.arms.base.ArmSpec.plan_defaults`); empty for :data:`ALL_ARMS` (the arms share one path: the
+        paper's speed), a ``urdf``, and a name the registry lacks (refused by :attr:`arms`)."""
+        if self.urdf is not None or self.arm == ALL_ARMS or not isinstance(self.arm, str):
+            return {}
+        name = arm_name(self.arm)
+        if name not in registry_names():
+            return {}
+        from loopkin.arms.registry import arm_spec
+
+        return arm_spec(name).plan_defaults
 
     @property
     def arms(self) -> tuple[str, ...]:

@@ -51,12 +51,12 @@ def working_options(args: argparse.Namespace, arm: str) -> Working | None:
     options of a command): the fitted speed, after clothoid transitions where jerk impulses forbid every speed.
     None when no such change is found (an unreachable point, a fit that finds no speed either)."""
     from loopkin import api
-    from loopkin.cli.common import plan_request, solve_request
+    from loopkin.cli.common import solve_request
 
     one = _with(args, arm=arm) if getattr(args, "urdf", None) is None else args
     options: list[tuple[str, str]] = []
     (fit,) = api.fit(solve_request(one, validate=False))[:1]
-    if not fit.feasible and fit.binding.impulse and plan_request(one).transition != "clothoid":
+    if not fit.feasible and fit.binding.impulse and solve_request(one).path.transition != "clothoid":
         one = _with(one, transition="clothoid")
         options.append(("--transition", "clothoid"))
         (fit,) = api.fit(solve_request(one, validate=False))[:1]

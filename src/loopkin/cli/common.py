@@ -232,26 +232,13 @@ def arm_options() -> Parser:
 
 
 def plan_request(args: argparse.Namespace) -> api.PlanRequest:
-    """The path options as the service layer's request."""
+    """The path options as the service layer's request; ``--vmax`` and ``--transition`` not given stay None, for
+    the request's one rule (:class:`loopkin.api.SolveRequest`: the one arm's own, else the paper's)."""
     corners = args.corners if args.corners is not None else args.corner  # None: not given (the loop)
-    own = arm_plan_defaults(args)  # --vmax and --transition where not given: the arm's own, else the table's
-    vmax = PARAMS["vmax"].given_or(args.vmax, own)
-    transition = PARAMS["transition"].given_or(args.transition, own)
-    return api.PlanRequest(B=args.B, M=args.M, E=args.E, delta=args.delta, radius=args.radius, vmax=vmax,
+    return api.PlanRequest(B=args.B, M=args.M, E=args.E, delta=args.delta, radius=args.radius, vmax=args.vmax,
                            dt=args.dt, waypoints=args.waypoints, corners=corners, tolerance=args.tolerance,
-                           transition=transition, clothoid_length=args.clothoid_length,
+                           transition=args.transition, clothoid_length=args.clothoid_length,
                            jerk_max=args.jerk_max)  # fmt: skip
-
-
-def arm_plan_defaults(args: argparse.Namespace) -> dict[str, float | str]:
-    """The path options the one registry arm ``--arm`` names uses where the user gives none
-    (:attr:`loopkin.arms.base.ArmSpec.plan_defaults`); empty for all arms, ``--urdf`` and commands without arms."""
-    name = getattr(args, "arm", None)
-    if name in (None, api.ALL_ARMS) or getattr(args, "urdf", None) is not None:
-        return {}
-    from loopkin.robots import arm_spec
-
-    return dict(arm_spec(name).plan_defaults)
 
 
 def arms_from_args(args: argparse.Namespace, *, csv_holds_one_arm: bool = True) -> list[Any]:

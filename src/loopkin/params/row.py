@@ -18,8 +18,8 @@ class Param:
     ``metavar`` (the CLI's placeholder); old spellings, accepted one release: ``cli_aliases`` (options, without
     ``--``) and ``json_aliases`` (HTTP fields); ``arm_default``: an arm's own value
     (:attr:`loopkin.arms.base.ArmSpec.plan_defaults`) takes the table's default's place where the user gives none
-    (the CLI option is left None and :meth:`given_or` resolves it where the request is built; the HTTP field keeps
-    the table's default)."""
+    (the CLI option and the HTTP field are left None, null in JSON, and :meth:`given_or` resolves them where the
+    request is made: :class:`loopkin.api.SolveRequest`)."""
 
     name: str
     kind: Kind
@@ -129,9 +129,12 @@ class Param:
         Examples
         --------
         >>> from loopkin.params import PARAMS
-        >>> info = PARAMS["vmax"].field()
+        >>> info = PARAMS["dt"].field()
         >>> info.default, info.json_schema_extra
-        (0.25, {'minimum': 1e-06, 'maximum': 1000000.0})
+        (0.001, {'exclusiveMinimum': 0.0, 'maximum': 1000000.0})
+        >>> info = PARAMS["vmax"].field()  # the arm's own or the table's, resolved by given_or
+        >>> info.default, info.description  # doctest: +ELLIPSIS
+        (None, "loop speed v_max [m/s] (null, the default: the one arm's own ... else 0.25)")
         """
         from pydantic import AliasChoices, Field
 
@@ -141,6 +144,13 @@ class Param:
         options: dict[str, Any] = {"description": self.text(str, " (no unit)"), "json_schema_extra": schema or None}
         if self.json_aliases:
             options["validation_alias"] = AliasChoices(self.name, *self.json_aliases)
+        if self.arm_default and "default" not in overrides:  # null: resolved by given_or with the arm's own
+            overrides["default"] = None
+            table = f'"{self.default}"' if isinstance(self.default, str) else self.default
+            options["description"] += (f" (null, the default: the one arm's own where `loopkin arms` states one, "
+                                       f"else {table})")  # fmt: skip
+            if "enum" in schema and None not in schema["enum"]:
+                schema["enum"] = [*schema["enum"], None]
         if "default_factory" not in overrides:
             default = overrides.pop("default", self.default)
             options["default"] = list(default) if isinstance(default, tuple) else default

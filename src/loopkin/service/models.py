@@ -51,12 +51,12 @@ class PathOptions(BaseModel):
     E: list[float] = PARAMS["E"].field()
     delta: float | None = PARAMS["delta"].field()
     radius: float | None = PARAMS["radius"].field()
-    vmax: float = PARAMS["vmax"].field()
+    vmax: float | None = PARAMS["vmax"].field()
     dt: float = PARAMS["dt"].field()
     waypoints: list[list[float]] | None = PARAMS["waypoints"].field()
     corners: str | list[str] | None = PARAMS["corners"].field(default=None, json_schema_extra=_CORNERS)
     tolerance: float | None = PARAMS["tolerance"].field()
-    transition: str = PARAMS["transition"].field()
+    transition: str | None = PARAMS["transition"].field()
     clothoid_length: float | None = PARAMS["clothoid_length"].field()
     jerk_max: float | None = PARAMS["jerk_max"].field()
 
@@ -203,7 +203,7 @@ class CompareBody(_TaskBody):
     corners: str | list[str] | None = PARAMS["corners"].field(default=None, json_schema_extra={
         "anyOf": [{"type": "null"}], "description": "compare plans every strategy itself: `strategies` instead (null "
         "only; no unit)"})  # fmt: skip
-    transition: str = PARAMS["transition"].field(json_schema_extra={"enum": ["none"]})
+    transition: str = PARAMS["transition"].field(default="none", json_schema_extra={"enum": ["none"]})
     strategies: list[str] | None = PARAMS["strategies"].field()
     radii: list[float] | None = PARAMS["radii"].field(json_schema_extra={**PARAMS["radii"].kind.schema(), "items": {
         "type": "number", "exclusiveMinimum": 0.0, "maximum": 1e6}})  # fmt: skip
