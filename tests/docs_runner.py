@@ -21,22 +21,40 @@ the top of a checkout), with the venv's ``loopkin`` first on ``PATH`` and this c
 Ports: the pages use the commands' usual ports (8000 for ``loopkin serve``, 8786 for ``dask scheduler``); the
 runner replaces them with free loopback ports, so runs on a shared machine do not collide.
 
-The full demo takes ~30 s; its result (:data:`SHARED` commands) is computed once per test session and its files
-copied into each page's directory that runs it again.
+The full demo takes ~30 s; its result (:data:`SHARED` commands) is computed once per test session (in a folder
+that every process of the session shares, under a lock) and its files copied into each page's directory that runs
+it again.
+
+Speed (tests/test_docs.py took ~5.5 min): most of it is the examples' own work (the Panda's jerk-limited law, the
+study sweeps, the service), and ~0.6 s of CPU per command is Python importing loopkin, Pinocchio, NumPy, SciPy and
+Matplotlib. So a console line that is a plain ``loopkin ARGS`` (no quotes, pipes, redirections, variables or globs:
+:data:`PLAIN`) runs in a fork of a Python that has already imported them (:data:`_SERVER`): the same program, argv,
+environment and directory as from bash, stdout and stderr to files, its own process group (killed when it ends or
+after ``timeout``), the exit status as bash gives it; anything else runs in bash. Pages are independent (each its
+own directory, namespace and ports), so :func:`run_pages` runs several at once in a pool of processes, the slowest
+first (:data:`SLOW`).
 """
 
 from __future__ import annotations
 
+import atexit
+import concurrent.futures
 import contextlib
 import doctest
+import fcntl
+import hashlib
+import json
+import multiprocessing
 import os
 import re
+import shlex
 import shutil
 import signal
 import socket
 import subprocess
 import sys
 import tempfile
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -53,6 +71,57 @@ PORTS = ("8000", "8786")
 CHECKOUT = ("examples", "urdf")
 FLAGS = doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE
 TIMEOUT = 240.0  # [s] per command or block
+
+#: The environment variable naming the folder of the :data:`SHARED` runs (made once, inherited by the pool).
+SHARED_FOLDER = "LOOPKIN_DOCS_SHARED"
+#: The pages that take longest (measured: 80–140 s and 46–84 s of a ~5 min run under load), started first so that
+#: no slow page is left running alone at the end.
+SLOW = ("howto/paper-corner.md", "howto/study.md", "howto/service.md", "getting-started.md", "howto/polyline.md")
+#: Pages run at once by :func:`run_pages` (the machine's two cores).
+WORKERS = 2
+
+#: A console line run in a fork of the preloaded Python: ``loopkin`` and plain words (a ``# exit N`` comment after).
+PLAIN = re.compile(r"^loopkin(?P<args>(?: [^|;&<>$`()\\*?\"'#~{}\[\]!]*)?)(?:#\s*exit\s+\d+)?\s*$")
+#: Subcommands that keep running (servers): always from bash.
+NOT_FORKED = frozenset({"serve"})
+#: The preloaded Python: reads one job a line (JSON: argv, cwd, out, err, timeout) and answers its exit status.
+_SERVER = """
+import json, os, signal, sys, time
+import loopkin.api, loopkin.cli, matplotlib.pyplot, numpy, pinocchio, scipy.optimize  # what every command imports
+from loopkin.cli import entry
+
+for line in sys.stdin:
+    job = json.loads(line)
+    pid = os.fork()
+    if pid == 0:  # the command: its own process group, directory, streams and argv; exits as the console script does
+        os.setpgid(0, 0)
+        os.chdir(job["cwd"])
+        for fd, path, flags in ((0, os.devnull, os.O_RDONLY), (1, job["out"], os.O_WRONLY | os.O_TRUNC),
+                                (2, job["err"], os.O_WRONLY | os.O_TRUNC)):
+            opened = os.open(path, flags)
+            os.dup2(opened, fd)
+            os.close(opened)
+        sys.stdin = open(os.devnull)
+        sys.argv = job["argv"]
+        entry()
+        sys.exit(0)
+    deadline = time.monotonic() + job["timeout"]
+    while not (done := os.waitpid(pid, os.WNOHANG))[0] and time.monotonic() < deadline:
+        time.sleep(0.01)
+    if not done[0]:
+        os.killpg(pid, signal.SIGKILL)
+        done = os.waitpid(pid, 0)
+        code = -1
+    else:
+        code = os.waitstatus_to_exitcode(done[1])
+        code = 128 - code if code < 0 else code  # killed by signal N: bash says 128 + N
+    try:
+        os.killpg(pid, signal.SIGTERM)  # what it left running, as bash's process group is
+    except ProcessLookupError:
+        pass
+    print(json.dumps({"status": code}), flush=True)
+"""
+_server: list[subprocess.Popen[str]] = []
 
 _FENCE = re.compile(r"^```(?P<lang>[\w-]*)[^\n]*\n(?P<body>.*?)^```\s*$", flags=re.M | re.S)
 _EXIT = re.compile(r"#\s*exit\s+(?P<status>\d+)\s*$")
@@ -112,13 +181,72 @@ def _bash(script: str, cwd: Path, timeout: float = TIMEOUT) -> tuple[str, int]:
     return (text if status != -1 else f"{text}\n[timed out after {timeout} s]"), status
 
 
+def _shared_folder() -> Path:
+    """The folder of the :data:`SHARED` runs of this session (made on first use and put in the environment, so that
+    the processes of :func:`run_pages` share it)."""
+    folder = os.environ.get(SHARED_FOLDER)
+    if not folder:
+        folder = tempfile.mkdtemp(prefix="loopkin-docs-shared-")
+        os.environ[SHARED_FOLDER] = folder
+    return Path(folder)
+
+
+def _forked(argv: list[str], cwd: Path, timeout: float = TIMEOUT) -> tuple[str, int]:
+    """Run ``loopkin ARGV`` in a fork of the preloaded Python (:data:`_SERVER`, started on first use, one per
+    process); (its output, its exit status) as :func:`_bash` gives them."""
+    if not _server or _server[0].poll() is not None:
+        _server[:] = [subprocess.Popen([sys.executable, "-c", _SERVER], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                       env=environment(), cwd=ROOT, text=True)]  # fmt: skip
+        atexit.register(_stop_server, _server[0])
+    server = _server[0]
+    assert server.stdin is not None and server.stdout is not None
+    with tempfile.NamedTemporaryFile("w+") as out, tempfile.NamedTemporaryFile("w+") as err:
+        program = str(Path(sys.executable).with_name("loopkin"))
+        job = {"argv": [program, *argv], "cwd": str(cwd), "out": out.name, "err": err.name, "timeout": timeout}
+        server.stdin.write(json.dumps(job) + "\n")
+        server.stdin.flush()
+        answer = json.loads(server.stdout.readline())
+        text = out.read() + err.read()
+    status = int(answer["status"])
+    return (text if status != -1 else f"{text}\n[timed out after {timeout} s]"), status
+
+
+def _stop_server(server: subprocess.Popen[str]) -> None:
+    """End the preloaded Python (its input closed, it leaves its loop) and wait for it: nothing is left running."""
+    with contextlib.suppress(OSError, ValueError):
+        if server.stdin is not None:
+            server.stdin.close()
+    try:
+        server.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        server.kill()
+        server.wait()
+
+
+def _run(command: str, cwd: Path) -> tuple[str, int]:
+    """A console line: in a fork of the preloaded Python if it is a plain ``loopkin`` command, else in bash."""
+    plain = PLAIN.match(command)
+    argv = shlex.split(plain["args"]) if plain else []
+    if plain and argv and argv[0] not in NOT_FORKED:
+        return _forked(argv, cwd)
+    return _bash(command, cwd)
+
+
 def _run_command(command: str, cwd: Path) -> tuple[str, int]:
     if command not in SHARED:
-        return _bash(command, cwd)
+        return _run(command, cwd)
     if command not in _shared:
-        home = Path(tempfile.mkdtemp(prefix="loopkin-docs-shared-"))
-        output, status = _bash(command, home)
-        _shared[command] = (output, status, home)
+        folder = _shared_folder()
+        key = hashlib.sha256(command.encode()).hexdigest()[:16]
+        home, result = folder / key, folder / f"{key}.json"
+        with open(folder / f"{key}.lock", "w") as lock:  # the first process runs it, the others wait and read it
+            fcntl.flock(lock, fcntl.LOCK_EX)
+            if not result.exists():
+                home.mkdir()
+                output, status = _run(command, home)
+                result.write_text(json.dumps({"output": output, "status": status}), encoding="utf-8")
+        done = json.loads(result.read_text(encoding="utf-8"))
+        _shared[command] = (done["output"], done["status"], home)
     output, status, home = _shared[command]
     for entry in home.iterdir():
         target = cwd / entry.name
@@ -183,6 +311,7 @@ def run_page(path: Path, workdir: Path, namespace: dict[str, Any] | None = None)
     for port in PORTS:
         text = re.sub(rf"\b{port}\b", str(free_port()), text)
     page = str(path.relative_to(ROOT))
+    _shared_folder()  # before the environment is saved: the folder stays named after the page
     for name in CHECKOUT:  # the pages' commands run as from the top of a checkout
         if not (workdir / name).exists():
             (workdir / name).symlink_to(ROOT / name, target_is_directory=True)
@@ -225,3 +354,25 @@ def run_page(path: Path, workdir: Path, namespace: dict[str, Any] | None = None)
 def pages() -> list[Path]:
     """Every Markdown page of the site (the generated references have no examples of their own)."""
     return sorted(p for p in DOCS.rglob("*.md") if "hooks" not in p.parts)
+
+
+def run_pages(jobs: Sequence[tuple[Path, Path]], workers: int = WORKERS) -> list[list[Failure] | BaseException]:
+    """:func:`run_page` for each (page, working directory) of ``jobs``, ``workers`` pages at once, each in a process
+    of its own (a page changes the process's directory and environment while it runs; fresh interpreters, as the
+    test process may hold threads); the :data:`SLOW` pages are started first. In ``jobs``' order: each page's
+    failures, or the exception that stopped it."""
+    _shared_folder()  # named in the environment before the pool starts, so its processes share the SHARED runs
+    order = sorted(range(len(jobs)), key=lambda i: _slowness(jobs[i][0]))
+    context = multiprocessing.get_context("spawn")
+    results: list[list[Failure] | BaseException] = [[] for _ in jobs]
+    with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+        futures = {pool.submit(run_page, *jobs[i]): i for i in order}
+        for future in concurrent.futures.as_completed(futures):
+            error = future.exception()
+            results[futures[future]] = future.result() if error is None else error
+    return results
+
+
+def _slowness(path: Path) -> int:
+    name = path.relative_to(DOCS).as_posix() if path.is_relative_to(DOCS) else path.name
+    return SLOW.index(name) if name in SLOW else len(SLOW)

@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from docs_runner import DOCS, ROOT, Block, blocks, environment, free_port, matches, pages, run_page
+from docs_runner import DOCS, ROOT, Block, Failure, blocks, environment, free_port, matches, pages, run_page, run_pages
 
 MKDOCS = [sys.executable, "-m", "mkdocs"]
 
@@ -186,9 +186,25 @@ def test_every_how_to_page_has_examples_that_run() -> None:
         assert runnable, f"{page.name} has no example the tests run"
 
 
+#: Page → its failures, or the exception that stopped it.
+Runs = dict[Path, list[Failure] | BaseException]
+
+
+@pytest.fixture(scope="module")
+def page_runs(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> Runs:
+    """Every page this session's tests ask for, run at once in a pool (docs_runner.run_pages), each in a directory of
+    its own."""
+    wanted = [item.callspec.params["page"] for item in request.session.items
+              if getattr(item, "originalname", None) == "test_page_examples_print_what_the_page_says"]  # fmt: skip
+    jobs = [(page, tmp_path_factory.mktemp(page.stem)) for page in wanted]
+    return dict(zip(wanted, run_pages(jobs), strict=True))
+
+
 @pytest.mark.parametrize("page", PAGES, ids=[p.relative_to(DOCS).as_posix() for p in PAGES])
-def test_page_examples_print_what_the_page_says(page: Path, tmp_path: Path) -> None:
-    failures = run_page(page, tmp_path)
+def test_page_examples_print_what_the_page_says(page: Path, page_runs: Runs) -> None:
+    failures = page_runs[page]
+    if isinstance(failures, BaseException):
+        raise failures
     assert not failures, "\n\n".join(map(str, failures))
 
 
@@ -212,6 +228,25 @@ def test_the_runner_catches_what_is_wrong(tmp_path: Path) -> None:
         docs_runner.ROOT = here
     lines = sorted(f.line for f in failures)
     assert lines == [5, 9, 12, 18, 23, 27], "\n".join(map(str, failures))
+
+
+def test_a_plain_command_runs_forked_as_from_bash(tmp_path: Path) -> None:
+    """A plain ``loopkin`` line gives from the preloaded fork what it gives from bash: output, exit status and the
+    files it writes; a line with shell syntax goes to bash; a command past its timeout is stopped (status -1)."""
+    import docs_runner
+
+    for k, command in enumerate(("loopkin plan --csv plan.csv", "loopkin plan --E 0.58,0.56,1  # exit 2")):
+        forked, bashed = tmp_path / f"forked{k}", tmp_path / f"bash{k}"
+        forked.mkdir()
+        bashed.mkdir()
+        assert docs_runner.PLAIN.match(command), command
+        assert docs_runner._run(command, forked) == docs_runner._bash(command, bashed), command
+        assert {p.name: p.read_bytes() for p in forked.iterdir()} == {p.name: p.read_bytes() for p in bashed.iterdir()}
+    for shell in ("loopkin plan | head -2", 'loopkin plan --waypoints "0,0,0;1,0,0;1,1,0"', "loopkin plan > x",
+                  "X=1 loopkin plan", "loopkin plan $HOME"):  # fmt: skip
+        assert not docs_runner.PLAIN.match(shell), shell
+    text, status = docs_runner._forked(["arms"], tmp_path, timeout=0.2)  # `loopkin arms` loads every arm: seconds
+    assert status == -1 and text.endswith("[timed out after 0.2 s]"), (status, text[-200:])
 
 
 def test_matching_by_lines() -> None:
