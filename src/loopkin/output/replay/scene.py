@@ -19,7 +19,6 @@ from loopkin.output.replay.motion import (
     MARKER_COLOURS,
     PATH_COLOUR,
     PEDESTAL_COLOUR,
-    PEDESTAL_GAP,
     PEDESTAL_RADIUS,
     TOOL_COLOUR,
     TUBE_SHARE,
@@ -31,6 +30,7 @@ from loopkin.output.replay.motion import (
     check_times,
     frame_times,
     lay_out,
+    pedestal_height,
     sample_motion,
     tube_mesh,
 )
@@ -191,7 +191,7 @@ def build_scene(
             viz.loadViewerModel(rootNodeName=f"{node}/robot")
         vis[f"{node}/robot"].set_transform(_translation(shift) @ arm.base.homogeneous)
         base = np.asarray(arm.base.translation) + shift
-        height = float(base[2]) - PEDESTAL_GAP
+        height = pedestal_height(base)
         if height > 0.0:  # a pedestal from the floor (world z = 0) to just under the base, so the arm does not float
             pedestal = mg.Cylinder(height, PEDESTAL_RADIUS)  # meshcat cylinders run along their y axis
             vis[f"{node}/pedestal"].set_object(pedestal, mg.MeshPhongMaterial(color=PEDESTAL_COLOUR))
