@@ -233,8 +233,9 @@ def _run(command: str, cwd: Path) -> tuple[str, int]:
 
 
 def run_command(command: str, cwd: Path) -> tuple[str, int]:
-    """Run one ``$`` command of a page with bash in ``cwd``: (what it printed, stdout then stderr; its exit status).
-    A :data:`SHARED` command runs once per session and its files are copied into ``cwd``."""
+    """Run one ``$`` command of a page in ``cwd`` (:func:`_run`: bash, or a fork of the preloaded Python for a plain
+    ``loopkin`` line): (what it printed, stdout then stderr; its exit status). A :data:`SHARED` command runs once per
+    session (across the processes of :func:`run_pages`) and its files are copied into ``cwd``."""
     if command not in SHARED:
         return _run(command, cwd)
     if command not in _shared:
