@@ -144,7 +144,7 @@ CLI_BAD_INPUTS: list[tuple[str, Any]] = [
 ]  # fmt: skip
 WRONG_TYPES: list[tuple[str, Any]] = [
     ("/plan", {"B": "0.5,0.5,1"}), ("/plan", {"B": {"x": 1}}), ("/plan", {"vmax": "0.25"}), ("/plan", {"vmax": True}),
-    ("/plan", {"vmax": None}), ("/plan", {"dt": [0.001]}), ("/plan", {"samples": "yes"}), ("/plan", {"samples": 1}),
+    ("/plan", {"dt": None}), ("/plan", {"dt": [0.001]}), ("/plan", {"samples": "yes"}), ("/plan", {"samples": 1}),
     ("/plan", {"v_max": 0.25}), ("/plan", [0.5, 0.5, 1]), ("/plan", "plan"), ("/plan", 42), ("/plan", None),
     ("/solve", {}), ("/solve", {"arm": 1}), ("/solve", {"arm": ["scara"]}), ("/solve", {"arm": "scara", "validate": 0}),
     ("/solve", {"arm": "scara", "base": "0,0,0"}), ("/solve", {"arm": "scara", "branch": 3}),
