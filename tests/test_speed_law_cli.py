@@ -181,11 +181,17 @@ def test_fastest_options_with_the_paper_law_are_refused(capsys: pytest.CaptureFi
         assert f"{option[0]}: the paper's law moves at vmax everywhere" in err, err
 
 
-def test_tool_acc_max_with_jerk_limits_is_refused_one_line(capsys: pytest.CaptureFixture[str]) -> None:
-    """The Panda's table has jerk limits, and the jerk-limited law takes no tool bounds: one line, exit 2."""
-    code, out, err = cli(capsys, "fit", "--arm", "panda", "--speed-law", "fastest", "--tool-acc-max", "20")
-    assert code == 2 and out == "" and err.count("\n") == 1
-    assert "--tool-acc-max: panda's limits have jerk limits" in err, err
+def test_tool_acc_max_with_jerk_limits(capsys: pytest.CaptureFixture[str]) -> None:
+    """The Panda's table has jerk limits: ``--tool-acc-max`` 3 m/s² is taken by the jerk-limited law (the bound
+    itself, at fine sampling: tests/test_speed_law_jerk.py); the answer records it, lists it among the binding
+    limits (limit 3, stretches within the path) and is slower than the law without it."""
+    fit = run_json(capsys, "fit", "--arm", "panda", "--speed-law", "fastest", "--tool-acc-max", "3", "--json")
+    assert fit["feasible"] and fit["speed_law"]["tool_acc_max"] == 3.0
+    acc = [b for b in fit["binding"] if (b["joint"], b["quantity"]) == ("tool", "tool acceleration")]
+    assert len(acc) == 1 and acc[0]["limit"] == 3.0 and acc[0]["stretches"], fit["binding"]
+    free = run_json(capsys, "fit", "--arm", "panda", "--speed-law", "fastest", "--json")
+    assert fit["cycle_time"] > free["cycle_time"]
+    assert "tool_acc_max" not in free["speed_law"]
 
 
 # ``plan --speed-law fastest`` times the path for ``--arm`` (and without one is a one-line refusal naming --arm):

@@ -32,7 +32,8 @@ from loopkin.errors import InvalidInput
 from loopkin.paths.polyline import PolylinePlan, plan_polyline
 from loopkin.robots import Arm, load_arm
 from loopkin.speedlaw import SmoothLaw, SpeedLawInfeasible, cartesian, fastest, fastest_jerk, held_stretches, jerk_use
-from loopkin.speedlaw.jerk_check import check_times
+from loopkin.speedlaw.jerk import ACTIVE, POWERS
+from loopkin.speedlaw.jerk_check import JerkUse, check_times
 
 #: The paper's corner B, M, E [m].
 CORNER = [[0.5, 0.5, 1.0], [0.54, 0.53, 1.0], [0.54, 0.5, 1.0]]
@@ -191,3 +192,106 @@ def test_final_check_differences_agree_with_the_stencil(clothoid: PolylinePlan, 
     assert not np.array_equal(differences.path.dddq, stencil.path.dddq)  # two computations
     for q in stencil.ratio:
         np.testing.assert_allclose(differences.ratio[q], stencil.ratio[q], rtol=0.0, atol=1e-7, err_msg=q)
+
+
+# --- where each limit binds, and the tool acceleration bound (issue 24) -------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def free_law(clothoid: PolylinePlan, panda: Arm) -> SmoothLaw:
+    return fastest_jerk(clothoid, panda, gridpoints=GRID)
+
+
+#: Resolution of the binding comparison: an interval's largest use measured on the law's own check samples (24 per
+#: interval and the parabola peaks) and on 10 µs samples (~600 per interval) may differ by this (relative to a
+#: limit) where a peak lies between check samples; on the Panda's corner no interval differs at all (measured).
+RESOLUTION = 1e-4
+
+
+def _interval_peaks(law: SmoothLaw, use: JerkUse, quantity: str) -> np.ndarray:
+    """(I, K) the largest use of ``quantity`` per grid interval [s_i, s_i+1] (closed: the quantity is continuous)
+    and column among ``use``'s samples; for jerk (x″ steps at the nodes) per interval the samples are in."""
+    per = use.per[quantity]
+    peak = np.zeros((law.s.size - 1, per.shape[1]))
+    if quantity == "jerk":
+        np.maximum.at(peak, use.interval, per)
+        return peak
+    for i in range(peak.shape[0]):
+        inside = (use.s >= law.s[i] - 1e-12) & (use.s <= law.s[i + 1] + 1e-12)
+        peak[i] = per[inside].max(axis=0, initial=0.0)
+    return peak
+
+
+def test_binding_of_the_jerk_law_matches_dense_sampling(clothoid: PolylinePlan, panda: Arm,
+                                                        free_law: SmoothLaw) -> None:  # fmt: skip
+    """The Panda with clothoids: the law reports where each limit binds (before: nothing), and an independent
+    measurement agrees. At 10 µs steps (q‴ by the ±step stencil, not the law's differences between its check
+    samples), per grid interval (closed, but for jerk) and limit, the largest use is at or above the level
+    (1 − ACTIVE) × scale^(1/p) exactly in the intervals the law reports, up to RESOLUTION (an interval whose
+    measured peak is within 1e-4 of the level may fall either way). Joint 2's acceleration and jerk both bind
+    (the law is time-optimal under them); no velocity or effort limit comes within 1 % (measured peaks 0.61 and
+    0.26 of their limits)."""
+    law = free_law
+    t = np.unique(np.concatenate([law.times_uniform(1e-5), law.times]))
+    use = jerk_use(clothoid, panda, law, t)
+    reported = {(b.joint, b.quantity): b for b in law.binding}
+    table = panda.limits
+    seen = 0
+    for quantity in ("velocity", "acceleration", "jerk", "effort"):
+        level = (1.0 - ACTIVE) * law.scale ** (1.0 / POWERS[quantity])
+        peak = _interval_peaks(law, use, quantity)
+        for j, joint in enumerate(table.names):
+            on = np.zeros(law.s.size - 1, dtype=bool)
+            if (joint, quantity) in reported:
+                b = reported[(joint, quantity)]
+                assert b.limit == float(table.bounds(quantity)[1][j])
+                mid = 0.5 * (law.s[:-1] + law.s[1:])
+                for lo, hi in b.stretches:
+                    on |= (mid > lo) & (mid < hi)
+                seen += 1
+            measured = peak[:, j] >= level
+            differ = on != measured
+            assert np.all(np.abs(peak[differ, j] - level) <= RESOLUTION), (joint, quantity, peak[differ, j], level)
+    assert seen == len(law.binding)
+    assert {("panda_joint2", "acceleration"), ("panda_joint2", "jerk")} <= set(reported)
+    assert not any(q in ("velocity", "effort") for _, q in reported)
+
+
+def test_fit_reports_the_jerk_law_binding() -> None:
+    """``fit --speed-law fastest`` on the Panda (jerk limits) lists the law's binding limits (before: an empty list),
+    each with its stretches [m] within the path; the cycle time is the law's."""
+    path = api.PlanRequest(waypoints=CORNER, transition="clothoid")
+    request = api.SolveRequest(path=path, arm="panda", speed=api.SpeedRequest(speed_law="fastest"))
+    (fit,) = api.fit(request)
+    record = fit.record()
+    assert record["binding"], record
+    length = path.trajectory().path.starts[-1]
+    for b in record["binding"]:
+        assert set(b) == {"joint", "quantity", "limit", "stretches"}
+        assert all(0.0 <= lo < hi <= length + 1e-12 for lo, hi in b["stretches"]), b
+    assert ("panda_joint2", "jerk") in {(b["joint"], b["quantity"]) for b in record["binding"]}
+
+
+TOOL_ACC = 3.0  # [m/s²]: the Panda's jerk-limited law reaches 5.08 m/s² at the tool on the clothoid corner
+
+
+def test_tool_acceleration_bound_with_jerk_limits(clothoid: PolylinePlan, panda: Arm, free_law: SmoothLaw) -> None:
+    """``tool_acc_max`` 3 m/s² on the Panda with clothoids (jerk limits): |p̈| composed from the path and the law at
+    10 µs steps and on both sides of every node (1e-10 s) ≤ 3·(1 + 1e-9); it binds (≥ 3·(1 − 1e-3) somewhere,
+    measured 1.4e-4 below) and costs time against the free law; every joint limit (jerk included) holds at 20 µs
+    (1e-9); the binding list names it once; s̈ stays continuous at the nodes (1e-6 of its peak)."""
+    law = fastest_jerk(clothoid, panda, gridpoints=GRID, tool_acc_max=TOOL_ACC)
+    t = np.concatenate([law.times_uniform(1e-5), np.clip(np.concatenate([law.times - 1e-10, law.times + 1e-10]),
+                                                         0.0, law.duration)])  # fmt: skip
+    a = np.linalg.norm(cartesian(clothoid, law, t).acceleration, axis=1)
+    assert a.max() <= TOOL_ACC * (1 + EXCESS)
+    assert a.max() >= TOOL_ACC * (1 - 1e-3)
+    free = np.linalg.norm(cartesian(clothoid, free_law, free_law.times_uniform(1e-5)).acceleration, axis=1)
+    assert free.max() > 1.5 * TOOL_ACC  # the bound is not idle
+    assert law.duration > free_law.duration
+    use = jerk_use(clothoid, panda, law, law.times_uniform(2e-5), tool_acc_max=TOOL_ACC)
+    assert use.worst <= 1.0 + EXCESS, {q: float(r.max()) for q, r in use.ratio.items()}
+    assert [(b.joint, b.quantity) for b in law.binding].count(("tool", "tool acceleration")) == 1
+    nodes = law.times[1:-1]
+    peak = np.abs(law(law.times_uniform(1e-4), 2)).max()
+    np.testing.assert_allclose(law(nodes - 1e-9, 2), law(nodes + 1e-9, 2), rtol=0.0, atol=1e-6 * peak)

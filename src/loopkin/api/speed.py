@@ -143,11 +143,9 @@ class FastestLaw:
 
         table = arm.limits if limits is None else limits
         if np.isfinite(table.jerk).any():
-            if request.tool_acc_max is not None:
-                raise InvalidInput("tool_acc_max", f"{arm.name}'s limits have jerk limits, and the jerk-limited law "
-                                   "does not take it yet", "tool_acc_max on an arm without jerk limits")  # fmt: skip
             return fastest_jerk(plan, arm, limits=table, tool_speed_max=request.tool_speed_max,
-                                corner_speed=request.corner_speed, corner_hold=request.corner_hold, **task)  # fmt: skip
+                                tool_acc_max=request.tool_acc_max, corner_speed=request.corner_speed,
+                                corner_hold=request.corner_hold, **task)  # fmt: skip
         return fastest(plan, arm, limits=table, tool_speed_max=request.tool_speed_max,
                        tool_acc_max=request.tool_acc_max, corner_speed=request.corner_speed,
                        corner_hold=request.corner_hold, **task)  # fmt: skip

@@ -202,8 +202,9 @@ LAW_TEXT_NOTE = ("paper [s]: the paper's law at each strategy's own fastest feas
                  "fastest [s]: the time-optimal law of the same path under the same limits (jerk-limited where the "
                  "arm's limits have jerk limits; with --corner-speed it also passes every loop corner at that speed, "
                  "which can take longer than the paper's law); ratio: fastest / paper; fastest law binds: the "
-                 "limits it runs at somewhere, by quantity (qd velocity, qdd acceleration, tau effort) and joint "
-                 "(-: not reported, as by the jerk-limited law); where along the path: --json or --csv")  # fmt: skip
+                 "limits it runs at somewhere, by quantity (qd velocity, qdd acceleration, jerk, tau effort) and "
+                 "joint (within 1e-6 of the limit; under jerk limits within 1 %, the jerk-limited law's margin); "
+                 "where along the path: --json or --csv")  # fmt: skip
 
 
 def law_binds(binding: Sequence[Mapping[str, Any]]) -> str:

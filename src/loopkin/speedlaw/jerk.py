@@ -32,6 +32,7 @@ speed bound ``tool_speed_max`` is the row x ≤ V_tool² (|p′| = 1).
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 from typing import Any
@@ -48,6 +49,7 @@ from loopkin.robots import Arm
 from loopkin.speedlaw.constraints import kinds, rows
 from loopkin.speedlaw.jerk_check import FD_STEP, JerkRows, JerkUse, check_times, jerk_path, jerk_use
 from loopkin.speedlaw.joint_path import PathPlan
+from loopkin.speedlaw.law import Active
 from loopkin.speedlaw.smooth import SmoothLaw
 from loopkin.speedlaw.solver import CornerHold, SpeedLawInfeasible, fastest, held_stretches
 
@@ -62,7 +64,12 @@ SAFETY = 1e-6
 #: The ramp next to a rest node spans this fraction of the grid spacing.
 REST_REFINE = 0.1
 #: How each checked quantity scales with x (a uniform slow-down x → k x scales it by k^(1/power)).
-POWERS = {"velocity": 2.0, "acceleration": 1.0, "jerk": 2.0 / 3.0, "effort": 1.0, "tool speed": 2.0}
+POWERS = {"velocity": 2.0, "acceleration": 1.0, "jerk": 2.0 / 3.0, "effort": 1.0, "tool speed": 2.0,
+          "tool acceleration": 1.0}  # fmt: skip
+#: A limit is active (:func:`binding`) where its use is within this fraction of the highest the law reaches: the
+#: jerk rows hold √x frozen at √((1 + RHO_END) x_k), so where jerk binds it runs up to 1 − 1/√(1 + RHO_END) ≈
+#: 0.5 % below its limit; the second-order limits bind at the LP's points to ~1e-6 (SAFETY).
+ACTIVE = 1e-2
 #: A join is a curvature step where |p″| changes by more than this fraction of the path's largest curvature.
 STEP_TOLERANCE = 1e-9
 
@@ -152,10 +159,13 @@ def fastest_jerk(
     plan: PathPlan, arm: Arm, *, gridpoints: int = GRIDPOINTS, limits: JointLimits | None = None,
     tool_speed_max: float | None = None, corner_speed: float | None = None, corner_hold: float | None = None,
     branch: str | None = None, ik: str | None = None, orientation: str | None = None,
+    tool_acc_max: float | None = None,
 ) -> SmoothLaw:  # fmt: skip
     """The jerk-limited time-optimal law of ``plan`` for ``arm`` (module docstring).
 
-    ``tool_speed_max`` [m/s] bounds the tool speed (x ≤ V², |p′| = 1 along the arc length); ``corner_speed`` V
+    ``tool_speed_max`` [m/s] bounds the tool speed (x ≤ V², |p′| = 1 along the arc length), ``tool_acc_max``
+    [m/s²] the tool acceleration |p′ s̈ + p″ ṡ²| (the second-order law's inscribed polygon,
+    :mod:`loopkin.speedlaw.constraints`, with s̈ = x′/2; the final check measures the true norm); ``corner_speed`` V
     [m/s] and ``corner_hold`` D [m] fix x = V² at both passages of every loop corner M and over D metres of the
     legs on each side (x′ = 0 there too, so the tool moves at V exactly), as :func:`~loopkin.speedlaw.fastest`.
 
@@ -169,6 +179,7 @@ def fastest_jerk(
     if not (isinstance(gridpoints, int) and 10 <= gridpoints <= 100_000):
         raise InvalidInput("gridpoints", f"{gridpoints!r}", "an integer in [10, 100000]")
     tool = None if tool_speed_max is None else as_positive("tool_speed_max", tool_speed_max, "m/s")
+    acc = None if tool_acc_max is None else as_positive("tool_acc_max", tool_acc_max, "m/s²")
     held = held_stretches(plan, corner_speed, corner_hold)
     options: dict[str, Any] = {"branch": branch, "ik": ik, "orientation": orientation}
     rests = _curvature_steps(plan)
@@ -186,7 +197,7 @@ def fastest_jerk(
     sigma = (s[:-1, None] + w[None, :] * delta[:, None]).ravel()
     pts_piece = np.repeat(piece, P)
     jr = jerk_path(plan, arm, pts_piece, sigma, np.repeat(FD_STEP * delta, P), options)
-    kind = kinds(table, tool)
+    kind = kinds(table, tool, acc)
     lin = rows(jr.path, table, kind)
     shape = _shape(s, ramp, w)
     X, DX, DDX = shape["x"], shape["dx"], shape["ddx"]
@@ -248,7 +259,7 @@ def fastest_jerk(
     # The second-order law under the same bounds: its largest x scales the start, and it refuses a corner speed
     # above what the second-order limits allow at M (naming the binding joint and limit).
     second = fastest(plan, arm, gridpoints=max(200, gridpoints), limits=table, tool_speed_max=tool,
-                     corner_speed=corner_speed, corner_hold=corner_hold, **options)  # fmt: skip
+                     tool_acc_max=acc, corner_speed=corner_speed, corner_hold=corner_hold, **options)  # fmt: skip
     x_top = float(second.x.max())
     # Held stretches: x = V² at their nodes, x′ = 0 too where the stretch has a length; the points there have x
     # = V² exactly (``fixed``), so √x is not frozen but known, and no trust row applies.
@@ -321,10 +332,13 @@ def fastest_jerk(
     target = 1.0 - 2.0 * SAFETY
     tight = dict.fromkeys(POWERS, 1.0)
     per_kind = keep.sum()
+    checked: SmoothLaw | None = None  # the law ``use`` measured
     for _ in range(4):
         # A slowed law reaches the same arc lengths at its own check times: the joint path is reused.
         use = jerk_use(plan, arm, law, check_times(law), table, options, peaks=True,
-                       path=None if use is None else use.path, tool_speed_max=tool, stencil=False)  # fmt: skip
+                       path=None if use is None else use.path, tool_speed_max=tool, stencil=False,
+                       tool_acc_max=acc)  # fmt: skip
+        checked = law
         if use.worst <= 1.0 - SAFETY:
             break
         over = {q: float(use.ratio[q].max(initial=0.0)) for q in POWERS if q in use.ratio}
@@ -354,7 +368,45 @@ def fastest_jerk(
         z = got
         law = SmoothLaw(s=s, x=np.maximum(z[:m], 0.0), d=z[m:], ramp=ramp, piece=piece, iterations=iterations)
         use = None
-    return law
+    if use is None or checked is not law:  # the last round changed the law after its check: measure it again
+        use = jerk_use(plan, arm, law, check_times(law), table, options, peaks=True, tool_speed_max=tool,
+                       stencil=False, tool_acc_max=acc)  # fmt: skip
+    return dataclasses.replace(law, binding=binding(law, use, table, tool, acc))
+
+
+def binding(law: SmoothLaw, use: JerkUse, table: JointLimits, tool_speed_max: float | None = None,
+            tool_acc_max: float | None = None) -> tuple[Active, ...]:  # fmt: skip
+    """Where each limit of the jerk-limited ``law`` is active, measured: per limit, the stretches of grid
+    intervals (merged where adjacent) with a sample of ``use`` (the law's final check, :func:`jerk_use` per
+    sample) whose use is at least (1 − :data:`ACTIVE`) × the highest the law reaches, ``law.scale`` ^ (1/p) (1
+    without a final slow-down; p of :data:`POWERS`). A sample at a node counts for both intervals beside it, but
+    for jerk (x″ steps at the nodes). In the order velocity, acceleration, jerk, effort (joint by joint), tool
+    speed, tool acceleration: the second-order law's record (:class:`~loopkin.speedlaw.law.Active`)."""
+    out = []
+    # Samples at a node (1e-12 of the path's length) count for the interval before it too (continuous quantities).
+    i = use.interval
+    at_node = (i > 0) & (np.abs(use.s - law.s[i]) <= 1e-12 * float(law.s[-1]))
+    at_end = (i < law.s.size - 2) & (np.abs(use.s - law.s[i + 1]) <= 1e-12 * float(law.s[-1]))
+    tools = {"tool speed": tool_speed_max, "tool acceleration": tool_acc_max}
+    limits: dict[str, list[float | None]] = {q: [tools[q]] if q in tools else [float(v) for v in table.bounds(q)[1]]
+                                             for q in use.per}  # fmt: skip
+    for quantity, per in use.per.items():
+        level = (1.0 - ACTIVE) * law.scale ** (1.0 / POWERS[quantity])
+        for j, limit in enumerate(limits[quantity]):
+            if limit is None or not np.isfinite(limit):
+                continue
+            near = per[:, j] >= level
+            on = i[near]
+            if quantity != "jerk":
+                on = np.concatenate([on, i[near & at_node] - 1, i[near & at_end] + 1])
+            on = np.unique(on)
+            if on.size == 0:
+                continue
+            cuts = np.flatnonzero(np.diff(on) > 1) + 1
+            stretches = tuple((float(law.s[g[0]]), float(law.s[g[-1] + 1])) for g in np.split(on, cuts))
+            joint = "tool" if quantity.startswith("tool") else table.names[j]
+            out.append(Active(joint, quantity, float(limit), stretches))
+    return tuple(out)
 
 
 def _check_held(held: CornerHold, jr: JerkRows, table: JointLimits, jerk_j: NDArray[np.intp],

@@ -6,7 +6,7 @@ q⃛ = q′ s⃛ + 3 q″ ṡ s̈ + q‴ ṡ³.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -77,12 +77,17 @@ def check_times(law: SmoothLaw) -> FloatArray:
 
 @dataclass(frozen=True)
 class JerkUse:
-    """Per quantity (velocity, acceleration, jerk, effort; ``tool speed`` (1,) where a tool speed bound was given),
-    ``ratio`` (nv,) the largest |value| / limit; ``path`` the joint path at the checked samples (their arc
-    lengths), reusable for the same law scaled in x."""
+    """Per quantity (velocity, acceleration, jerk, effort; ``tool speed`` and ``tool acceleration`` (1,) where a
+    tool bound was given), ``ratio`` (nv,) the largest |value| / limit; ``path`` the joint path at the checked
+    samples (their arc lengths), reusable for the same law scaled in x; ``per`` the same quantities per sample
+    (N, nv) (0 where not limited), ``interval`` (N,) the law's grid interval of each sample and ``s`` (N,) its arc
+    length [m] (where the limits are active: :func:`~loopkin.speedlaw.jerk.binding`)."""
 
     ratio: dict[str, FloatArray]
     path: JerkRows | None = None
+    per: dict[str, FloatArray] = field(default_factory=dict)
+    interval: NDArray[np.intp] = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
+    s: FloatArray = field(default_factory=lambda: np.zeros(0))
 
     @property
     def worst(self) -> float:
@@ -91,16 +96,18 @@ class JerkUse:
 
 def jerk_use(plan: PathPlan, arm: Arm, law: SmoothLaw, t: FloatArray, limits: JointLimits | None = None,
              options: dict[str, Any] | None = None, peaks: bool = False, path: JerkRows | None = None,
-             tool_speed_max: float | None = None, stencil: bool = True) -> JerkUse:  # fmt: skip
+             tool_speed_max: float | None = None, stencil: bool = True,
+             tool_acc_max: float | None = None) -> JerkUse:  # fmt: skip
     """Joint velocity, acceleration, jerk (q⃛ = q′ s⃛ + 3 q″ ṡ s̈ + q‴ ṡ³, q‴ by differences of q″) and effort of
     ``law`` at times ``t`` (sorted) [s], against ``limits`` (default the arm's); with ``peaks``, also at the vertex
     of the parabola through every local maximum above 0.99 of its limit and its two neighbours. ``path``: the
     joint path of an earlier check (:attr:`JerkUse.path`), used where ``law`` reaches the same arc lengths at
     ``t`` (1e-12 of the path's length, same pieces) — a law scaled in x at its own check times — else solved anew.
-    ``tool_speed_max`` [m/s]: the tool speed |p′| ṡ is checked against it too. ``stencil`` False: q‴ at ``t`` by
+    ``tool_speed_max`` [m/s]: the tool speed |p′| ṡ is checked against it too, ``tool_acc_max`` [m/s²]: the tool
+    acceleration |p′ s̈ + p″ ṡ²| (the true norm, not the law's inscribed polygon). ``stencil`` False: q‴ at ``t`` by
     differences between the samples themselves (:func:`neighbour_path`, for dense samples: the final check of
     :func:`~loopkin.speedlaw.fastest_jerk`), else by the ±step stencil of :func:`jerk_path` (the peaks always)."""
-    use, stacked = _use(plan, arm, law, t, limits, options, path, tool_speed_max, stencil)
+    use, stacked = _use(plan, arm, law, t, limits, options, path, tool_speed_max, stencil, tool_acc_max)
     if not peaks or t.size < 3:
         return use
     mid = stacked[1:-1]
@@ -119,13 +126,17 @@ def jerk_use(plan: PathPlan, arm: Arm, law: SmoothLaw, t: FloatArray, limits: Jo
     extra = np.unique(vertex[np.isfinite(vertex) & (a < 0)])
     if extra.size == 0:
         return use
-    more, _ = _use(plan, arm, law, extra, limits, options, None, tool_speed_max, True)
-    return JerkUse(ratio={q: np.maximum(use.ratio[q], more.ratio[q]) for q in use.ratio}, path=use.path)
+    more, _ = _use(plan, arm, law, extra, limits, options, None, tool_speed_max, True, tool_acc_max)
+    return JerkUse(ratio={q: np.maximum(use.ratio[q], more.ratio[q]) for q in use.ratio}, path=use.path,
+                   per={q: np.concatenate([use.per[q], more.per[q]]) for q in use.per},
+                   interval=np.concatenate([use.interval, more.interval]),
+                   s=np.concatenate([use.s, more.s]))  # fmt: skip
 
 
 def _use(plan: PathPlan, arm: Arm, law: SmoothLaw, t: FloatArray, limits: JointLimits | None,
          options: dict[str, Any] | None, path: JerkRows | None,
-         tool_speed_max: float | None, stencil: bool) -> tuple[JerkUse, FloatArray]:  # fmt: skip
+         tool_speed_max: float | None, stencil: bool,
+         tool_acc_max: float | None = None) -> tuple[JerkUse, FloatArray]:  # fmt: skip
     """:func:`jerk_use` at ``t`` and the (N, K) ratios per sample (every quantity's columns side by side)."""
     table = arm.limits if limits is None else limits
     at = law.sample(t)
@@ -154,5 +165,9 @@ def _use(plan: PathPlan, arm: Arm, law: SmoothLaw, t: FloatArray, limits: JointL
             per[name] = np.where(np.isfinite(bound), np.abs(value) / bound, 0.0)
     if tool_speed_max is not None:
         per["tool speed"] = (np.linalg.norm(p.tangent, axis=1) * at.sd / tool_speed_max)[:, None]
+    if tool_acc_max is not None:  # p̈ = p′ s̈ + p″ ṡ²
+        tool_acc = p.tangent * at.sdd[:, None] + p.curvature * (at.sd**2)[:, None]
+        per["tool acceleration"] = (np.linalg.norm(tool_acc, axis=1) / tool_acc_max)[:, None]
     ratio = {name: np.asarray(r.max(axis=0)) for name, r in per.items()}
-    return JerkUse(ratio=ratio, path=jr), np.concatenate(list(per.values()), axis=1)
+    use = JerkUse(ratio=ratio, path=jr, per=per, interval=np.asarray(at.interval, dtype=np.intp), s=at.s)
+    return use, np.concatenate(list(per.values()), axis=1)
