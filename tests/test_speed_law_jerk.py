@@ -29,6 +29,7 @@ from fastapi.testclient import TestClient
 from cli_run import run as cli  # the in-process CLI runner beside the tests
 from loopkin import api
 from loopkin.errors import InvalidInput
+from loopkin.output.feasibility import law_binds
 from loopkin.paths.polyline import PolylinePlan, plan_polyline
 from loopkin.robots import Arm, load_arm
 from loopkin.speedlaw import SmoothLaw, SpeedLawInfeasible, cartesian, fastest, fastest_jerk, held_stretches, jerk_use
@@ -259,7 +260,7 @@ def test_binding_of_the_jerk_law_matches_dense_sampling(clothoid: PolylinePlan, 
 
 def test_fit_reports_the_jerk_law_binding() -> None:
     """``fit --speed-law fastest`` on the Panda (jerk limits) lists the law's binding limits (before: an empty list),
-    each with its stretches [m] within the path; the cycle time is the law's."""
+    each with its stretches [m] within the path, and ``compare``'s table names them (before: ``-``)."""
     path = api.PlanRequest(waypoints=CORNER, transition="clothoid")
     request = api.SolveRequest(path=path, arm="panda", speed=api.SpeedRequest(speed_law="fastest"))
     (fit,) = api.fit(request)
@@ -270,6 +271,8 @@ def test_fit_reports_the_jerk_law_binding() -> None:
         assert set(b) == {"joint", "quantity", "limit", "stretches"}
         assert all(0.0 <= lo < hi <= length + 1e-12 for lo, hi in b["stretches"]), b
     assert ("panda_joint2", "jerk") in {(b["joint"], b["quantity"]) for b in record["binding"]}
+    # compare --speed-law fastest's table column (before: "-")
+    assert "jerk panda_joint2" in law_binds(record["binding"])
 
 
 TOOL_ACC = 3.0  # [m/s²]: the Panda's jerk-limited law reaches 5.08 m/s² at the tool on the clothoid corner

@@ -27,7 +27,13 @@ of every loop corner, and x = V², x′ = 0 at every node of the held stretches 
 there; at those points √x is known (V), not frozen. The first LP starts from the second-order law under the same
 hold instead of the slow start (V² may be far above it). A uniform slow-down would move V, so with held stretches
 the final check re-solves the last LP with the bounds of each quantity over its limit tightened instead. The tool
-speed bound ``tool_speed_max`` is the row x ≤ V_tool² (|p′| = 1).
+speed bound ``tool_speed_max`` is the row x ≤ V_tool² (|p′| = 1). The tool acceleration bound ``tool_acc_max``: a =
+p′ s̈ + p″ ṡ² = p′ x′/2 + p″ x is linear in (x, x′), so the second-order law's inscribed polygon
+(:mod:`loopkin.speedlaw.constraints`) gives exact rows at the points; the final check measures the true |a|.
+
+Where each limit binds (:attr:`SmoothLaw.binding`, :func:`binding`) is measured on the final check's samples: within
+:data:`ACTIVE` of the highest use the law reaches (looser than the second-order law's 1e-6: the frozen √x leaves
+jerk up to 0.5 % below its limit where it binds).
 """
 
 from __future__ import annotations
