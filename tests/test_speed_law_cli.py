@@ -290,3 +290,23 @@ def test_why_the_fastest_law_is_sampled_finer() -> None:
     assert failed and failed <= {"fd_qd", "fd_qdd", "power_balance"}, failed
     fine = solve_arm(plan, plan.sample(plan.times(api.FASTEST_DT)), arm)
     assert fine.passed
+
+
+def test_a_binding_tool_bound_is_named_once_in_fits_text(capsys: pytest.CaptureFixture[str]) -> None:
+    """``fit``'s text names a tool bound as "tool speed", not "tool tool speed" (the row's joint is ``tool``), and
+    the JSON of the same run lists it as binding with joint ``tool``."""
+    options = ("fit", "--arm", "scara", "--speed-law", "fastest", "--tool-speed-max", "1")
+    code, out, err = cli(capsys, *options)
+    assert code == 0, err
+    assert "\n  tool speed (limit 1) binds at s = " in out, out
+    assert "tool tool" not in out
+    record = run_json(capsys, *options, "--json")
+    assert [b["quantity"] for b in record["binding"] if b["joint"] == "tool"] == ["tool speed"]
+
+
+def test_a_held_corner_speed_over_the_tool_bound_names_the_tool_speed_limit(capsys: pytest.CaptureFixture[str]) -> None:
+    """A corner speed the tool bound forbids: one line naming --corner-speed and the "tool speed limit"."""
+    code, out, err = cli(capsys, "solve", "--arm", "scara", "--speed-law", "fastest", "--tool-speed-max", "0.2",
+                         "--corner-speed", "0.25")  # fmt: skip
+    assert code == 2 and out == "" and err.count("\n") == 1, err
+    assert "--corner-speed" in err and "tool tool" not in err, err

@@ -27,7 +27,8 @@ def fastest_text(fits: Any) -> str:
         lines = [f"{f.arm}: fastest law, cycle time {f.cycle_time:.6g} s, peak tool speed {f.tool_speed:.6g} m/s"]
         for b in f.binding:
             where = ", ".join(f"{lo:.4g}-{hi:.4g} m" for lo, hi in b["stretches"])
-            lines.append(f"  {b['joint']} {b['quantity']} (limit {b['limit']:g}) binds at s = {where}")
+            what = b["quantity"] if b["joint"] == "tool" else f"{b['joint']} {b['quantity']}"  # not "tool tool speed"
+            lines.append(f"  {what} (limit {b['limit']:g}) binds at s = {where}")
         blocks.append("\n".join(lines))
     return "\n\n".join(blocks)
 
