@@ -18,14 +18,21 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 from numpy.typing import NDArray
 
-from loopkin.dynamics import rnea_torques
+from loopkin.dynamics import rnea_torques, scratch_data
+from loopkin.errors import SingularConfiguration, UnknownBranch
+from loopkin.ik.analytic import COND_LIMIT
+from loopkin.ik.family import PathPoints
+from loopkin.ik.registry import path_ik
+from loopkin.ik.tasks import Orientation
 from loopkin.inputs import FloatArray, require_shape
 from loopkin.paths.path import CartesianSamples
 from loopkin.paths.plan import Plan
-from loopkin.pipeline import scratch_data, solve_arm
+from loopkin.pipeline import tool_task
 from loopkin.robots import Arm
+from loopkin.speedlaw import kernels
 
 #: The plan a speed law is computed for: the one plan type (issue 22), whose ``path`` gives the geometry.
 PathPlan = Plan
@@ -93,28 +100,122 @@ def geometric_samples(
                             names=path.segment_names)  # fmt: skip
 
 
+@dataclass(frozen=True)
+class ChainArrays:
+    """A serial chain's joints and bodies as arrays for :func:`loopkin.speedlaw.kernels.chain_rnea` (its docstring
+    names them), from a Pinocchio model whose joints are all one-coordinate revolute or prismatic ones."""
+
+    parent: NDArray[np.int64]
+    kind: NDArray[np.int64]
+    axis: FloatArray
+    rotation: FloatArray
+    translation: FloatArray
+    mass: FloatArray
+    com: FloatArray
+    inertia: FloatArray
+    armature: FloatArray
+    gravity: FloatArray
+
+    @classmethod
+    def of(cls, model: pin.Model) -> ChainArrays | None:
+        """The arrays of ``model``, or None where a joint is of another type (the caller then uses ``pin.rnea``)."""
+        nj = model.njoints
+        if model.nq != model.nv or model.nv != nj - 1 or bool(np.asarray(model.gravity.angular).any()):
+            return None
+        kind = np.zeros(nj, dtype=np.int64)
+        axis = np.zeros((nj, 3))
+        for j in range(1, nj):
+            joint = model.joints[j]
+            name = joint.shortname()
+            if joint.idx_q != j - 1 or joint.idx_v != j - 1 or name not in _JOINTS:
+                return None
+            kind[j] = 0 if name.startswith("JointModelR") else 1
+            axis[j] = _JOINTS[name] if name[-1] in "XYZ" else np.asarray(joint.extract().axis, dtype=float)
+        placements, inertias = model.jointPlacements, model.inertias
+        return cls(parent=np.array(model.parents, dtype=np.int64), kind=kind, axis=axis,
+                   rotation=np.array([placements[j].rotation for j in range(nj)]),
+                   translation=np.array([placements[j].translation for j in range(nj)]),
+                   mass=np.array([inertias[j].mass for j in range(nj)]),
+                   com=np.array([inertias[j].lever for j in range(nj)]),
+                   inertia=np.array([inertias[j].inertia for j in range(nj)]),
+                   armature=np.array(model.armature, dtype=float), gravity=np.array(model.gravity.linear))  # fmt: skip
+
+    def efforts(self, q: FloatArray, dq: FloatArray, ddq: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """(a, b, c) of the module docstring at q, q′, q″ (N, nv), in one compiled pass."""
+        c, a, b = (np.empty(dq.shape) for _ in range(3))
+        q, dq, ddq = (np.ascontiguousarray(x, dtype=float) for x in (q, dq, ddq))
+        kernels.chain_rnea(q, dq, ddq, self.parent, self.kind, self.axis, self.rotation, self.translation, self.mass,
+                           self.com, self.inertia, self.armature, self.gravity, c, a, b)  # fmt: skip
+        return a, b, c
+
+
+#: The joint types :class:`ChainArrays` handles: the aligned ones with their axis, the unaligned ones (own axis).
+_JOINTS: dict[str, FloatArray] = {
+    **{f"JointModel{k}{x}": np.eye(3)[i] for k in ("R", "P") for i, x in enumerate("XYZ")},
+    "JointModelRevoluteUnaligned": np.zeros(3), "JointModelPrismaticUnaligned": np.zeros(3),
+}  # fmt: skip
+
+
+class JointPathSolver:
+    """:func:`joint_path` with its setup made once, for a caller that solves one plan and arm at many point sets
+    (the ``fastest`` law's refinement rounds): the IK stage, the tool task (its orientation), the branch and, for
+    a chain of revolute and prismatic joints, the arrays of the compiled effort split.
+
+    Each call does what :func:`~loopkin.pipeline.solve_arm` does without checks and limits (the same IK and joint
+    motion, so q, q′, q″ are its numbers bit for bit, and the same errors); the effort coefficients come from one
+    compiled RNEA pass per sample (:func:`loopkin.speedlaw.kernels.chain_rnea`) instead of three Pinocchio
+    batches, equal to them to round-off (≤ 1e-14 relative, tests/test_speed_law.py), or from those batches where
+    the chain has another joint type.
+    """
+
+    def __init__(self, plan: PathPlan, arm: Arm, *, branch: str | None = None, ik: str | None = None,
+                 orientation: Orientation | str | None = None) -> None:  # fmt: skip
+        wanted = orientation if isinstance(orientation, Orientation) else Orientation(orientation)
+        mode = wanted.mode or arm.spec.default_orientation
+        self.plan, self.arm = plan, arm
+        self.stage = path_ik(arm, mode, ik)
+        self.task = tool_task(plan, arm, wanted, mode) if self.stage.uses_task() else None
+        self.branch = arm.spec.default_branch if branch is None else branch
+        if self.branch not in arm.spec.branches:
+            raise UnknownBranch("branch", str(self.branch), arm.spec.branches)
+        self.chain = ChainArrays.of(arm.model)
+
+    def __call__(self, piece: NDArray[np.intp], s: FloatArray) -> JointPathSamples:
+        """The joint path at arc lengths ``s`` (N,) [m], sorted, each on its ``piece`` (N,) (see :func:`joint_path`)."""
+        n = s.size
+        rates = np.zeros((4, n))
+        rates[1] = 1.0
+        samples = geometric_samples(self.plan, piece, s, rates, with_jerk=False)  # the IK reads no jerk
+        arm = self.arm
+        data = scratch_data(arm.model)
+        path = self.stage.solve(arm, self.task, PathPoints(t=samples.t, world=samples.position, arm=arm), self.branch)
+        rotation = arm.base_rotation
+        velocity, acceleration = samples.velocity @ rotation, samples.acceleration @ rotation  # world → base
+        m, condition = self.stage.joint_motion(arm, data, self.task, samples.t, path, velocity, acceleration)
+        singular = np.flatnonzero(~(condition <= COND_LIMIT))
+        if singular.size:
+            k = int(singular[0])
+            raise SingularConfiguration(arm=arm.name, sample=k, t=float(samples.t[k]), condition=float(condition[k]),
+                                        limit=COND_LIMIT)  # fmt: skip
+        if self.chain is not None:
+            a, b, gravity = self.chain.efforts(m.q, m.qd, m.qdd)
+        else:
+            zero = np.zeros(m.qd.shape)
+            gravity = rnea_torques(arm.model, data, m.q, zero, zero)
+            a = rnea_torques(arm.model, data, m.q, zero, m.qd) - gravity
+            b = rnea_torques(arm.model, data, m.q, m.qd, m.qdd) - gravity
+        return JointPathSamples(s=s, piece=piece, q=m.q, dq=m.qd, ddq=m.qdd, a=a, b=b, c=gravity,
+                                point=samples.position, tangent=samples.velocity,
+                                curvature=samples.acceleration)  # fmt: skip
+
+
 def joint_path(
     plan: PathPlan, arm: Arm, piece: NDArray[np.intp], s: FloatArray, *, branch: str | None = None,
     ik: str | None = None, orientation: str | None = None,
 ) -> JointPathSamples:  # fmt: skip
     """Solve ``arm`` along ``plan`` at arc lengths ``s`` (N,) [m], sorted, each on its ``piece`` (N,), at unit
-    speed (ṡ = 1, s̈ = 0), and split the effort by RNEA (see the module docstring).
+    speed (ṡ = 1, s̈ = 0), and split the effort by RNEA (see the module docstring; :class:`JointPathSolver`).
 
     Raises the IK errors of :func:`~loopkin.pipeline.solve_arm` (unreachable, singular, branch lost).
     """
-    n = s.size
-    rates = np.zeros((4, n))
-    rates[1] = 1.0
-    samples = geometric_samples(plan, piece, s, rates, with_jerk=False)  # solve_arm without limits reads no jerk
-    solution = solve_arm(plan, samples, arm, branch, validate=False, enforce_limits=False, ik=ik,
-                         orientation=orientation)  # fmt: skip
-    m = solution.motion
-    model = arm.model
-    data = scratch_data(model)
-    zero = np.zeros(m.qd.shape)
-    gravity = rnea_torques(model, data, m.q, zero, zero)
-    a = rnea_torques(model, data, m.q, zero, m.qd) - gravity
-    b = solution.tau - gravity
-    return JointPathSamples(s=s, piece=piece, q=m.q, dq=m.qd, ddq=m.qdd, a=a, b=b, c=gravity,
-                            point=samples.position, tangent=samples.velocity,
-                            curvature=samples.acceleration)  # fmt: skip
+    return JointPathSolver(plan, arm, branch=branch, ik=ik, orientation=orientation)(piece, s)

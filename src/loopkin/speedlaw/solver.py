@@ -27,7 +27,6 @@ import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -39,7 +38,7 @@ from loopkin.paths.segments import Line
 from loopkin.robots import Arm
 from loopkin.speedlaw import kernels
 from loopkin.speedlaw.constraints import TOOL_ACC_SIDES, Kinds, kinds, rows
-from loopkin.speedlaw.joint_path import PathPlan, joint_path
+from loopkin.speedlaw.joint_path import JointPathSolver, PathPlan
 from loopkin.speedlaw.law import Active, NodeLaw, coefficients
 from loopkin.speedlaw.reachability import Inequalities, IntervalProblem, Unreachable, inequalities
 
@@ -150,8 +149,8 @@ def _grid(plan: PathPlan, gridpoints: int, held: CornerHold | None) -> tuple[Flo
     return s, piece
 
 
-def _evaluate(plan: PathPlan, arm: Arm, s: FloatArray, piece: NDArray[np.intp], w: FloatArray, limits: JointLimits,
-              kind: Kinds, options: dict[str, Any], width: int = 0) -> tuple[FloatArray, ...]:  # fmt: skip
+def _evaluate(solve: JointPathSolver, s: FloatArray, piece: NDArray[np.intp], w: FloatArray, limits: JointLimits,
+              kind: Kinds, width: int = 0) -> tuple[FloatArray, ...]:  # fmt: skip
     """(I, P, R) A, B, C at fractions ``w`` (P,) of every interval; with ``width`` > P, (I, width, R) arrays whose
     further columns are left unwritten (room for more points)."""
     delta = np.diff(s)
@@ -164,7 +163,7 @@ def _evaluate(plan: PathPlan, arm: Arm, s: FloatArray, piece: NDArray[np.intp], 
     unique = order[first]
     back = np.empty(sigma.size, dtype=np.intp)
     back[order] = np.cumsum(first) - 1
-    samples = joint_path(plan, arm, pieces[unique], sigma[unique], **options)
+    samples = solve(pieces[unique], sigma[unique])
     r = rows(samples, limits, kind)
     shape = (s.size - 1, w.size, len(kind))
     if width <= w.size:
@@ -289,12 +288,12 @@ def fastest(
     table = arm.limits if limits is None else limits
     kind = kinds(table, tool, acc, tool_acc_sides)
     margin_kind = dataclasses.replace(kind, lo=kind.lo * (1.0 - MARGIN), hi=kind.hi * (1.0 - MARGIN))
-    options = {"branch": branch, "ik": ik, "orientation": orientation}
     s, piece = _grid(plan, gridpoints, held)
     ends = np.array([0.0, 1.0])
     inner = np.arange(1, check) / check
     w0 = np.concatenate([ends, inner])
-    A, B, C = _evaluate(plan, arm, s, piece, w0, table, kind, options, w0.size + SPARE)
+    solve = JointPathSolver(plan, arm, branch=branch, ik=ik, orientation=orientation)  # the setup once
+    A, B, C = _evaluate(solve, s, piece, w0, table, kind, w0.size + SPARE)
     fix_lo, fix_hi = np.zeros(s.size), np.full(s.size, np.inf)
     fix_hi[0] = fix_hi[-1] = 0.0
     if held is not None:
@@ -351,7 +350,7 @@ def fastest(
             order = np.lexsort((at_w, at_i))
             at_i, at_w, at_r = at_i[order], at_w[order], at_r[order]
             sigma = s[at_i] + at_w * delta[at_i]
-            got = rows(joint_path(plan, arm, piece[at_i], sigma, **options), table, kind)
+            got = rows(solve(piece[at_i], sigma), table, kind)
             slot = np.zeros(n, dtype=int)
             np.add.at(slot, at_i, 1)
             free = np.isnan(w).sum(axis=1)
