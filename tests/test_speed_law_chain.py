@@ -8,12 +8,13 @@ import pinocchio as pin
 import pytest
 
 from loopkin.dynamics import rnea_torques
+from loopkin.joint_motion import frame_drifts, frame_jacobians
 from loopkin.pipeline import solve_arm
 from loopkin.robots import load_arm
 from loopkin.speedlaw.joint_path import ChainArrays, JointPathSolver, geometric_samples
 from loopkin.trajectory import plan_loop
 
-#: Relative to the largest |value| of each quantity: the kernel sums in another order than pin.rnea (measured
+#: Relative to the largest |value| of each quantity: the kernels sum in another order than Pinocchio (measured
 #: ≤ 3e-15 on the arms below).
 TOL = 1e-13
 
@@ -32,12 +33,13 @@ def _pinocchio(model: pin.Model, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray)
 def test_chain_efforts_match_pin_rnea(name: str, changed: bool) -> None:
     """a = RNEA(q, 0, q′) − g, b = RNEA(q, q′, q″) − g, c = g at random states, also with armature and a tilted
     gravity (``changed``), against pin.rnea call by call."""
-    model = load_arm(name).model.copy()
+    arm = load_arm(name)
+    model = arm.model.copy()
     rng = np.random.default_rng(3)
     if changed:
         model.armature = rng.uniform(0.1, 1.0, model.nv)
         model.gravity = pin.Motion(np.array([1.5, -2.0, -9.0]), np.zeros(3))
-    chain = ChainArrays.of(model)
+    chain = ChainArrays.of(model, arm.tool_frame_id)
     assert chain is not None
     n = 300
     q = np.array([pin.randomConfiguration(model) for _ in range(n)])
@@ -46,18 +48,36 @@ def test_chain_efforts_match_pin_rnea(name: str, changed: bool) -> None:
         np.testing.assert_allclose(ours, theirs, rtol=0.0, atol=TOL * np.abs(theirs).max())
 
 
+@pytest.mark.parametrize("name", ["ur5", "anthropomorphic", "scara", "cartesian", "panda"])
+def test_chain_jacobians_and_drifts_match_pinocchio(name: str) -> None:
+    """The compiled tool Jacobian and J̇ q̇ against Pinocchio's (computeFrameJacobian, and
+    computeJointJacobiansTimeVariation + getFrameJacobianTimeVariation, LOCAL_WORLD_ALIGNED) at random states."""
+    arm = load_arm(name)
+    model, data = arm.model, arm.model.createData()
+    chain = ChainArrays.of(model, arm.tool_frame_id)
+    assert chain is not None
+    rng = np.random.default_rng(5)
+    n = 300
+    q = np.array([pin.randomConfiguration(model) for _ in range(n)])
+    dq = rng.normal(size=(n, model.nv))
+    for ours, theirs in ((chain.jacobians(q), frame_jacobians(model, data, arm.tool_frame_id, q)),
+                         (chain.drifts(q, dq), frame_drifts(model, data, arm.tool_frame_id, q, dq))):  # fmt: skip
+        np.testing.assert_allclose(ours, theirs, rtol=0.0, atol=TOL * max(np.abs(theirs).max(), 1.0))
+
+
 def test_chain_refuses_other_joints() -> None:
     """A model with a joint of another type (a free flyer, spherical joints) gets no arrays: pin.rnea is used."""
-    assert ChainArrays.of(pin.buildSampleModelHumanoidRandom()) is None
+    assert ChainArrays.of(pin.buildSampleModelHumanoidRandom(), 0) is None
     model = pin.Model()
     model.addJoint(0, pin.JointModelSpherical(), pin.SE3.Identity(), "ball")
-    assert ChainArrays.of(model) is None
+    assert ChainArrays.of(model, 0) is None
 
 
 @pytest.mark.parametrize("name", ["ur5", "scara"])
 def test_solver_matches_solve_arm(name: str) -> None:
-    """The solver's q, q′, q″ are solve_arm's bit for bit (same IK and joint motion); a, b, c equal the three
-    RNEA batches of before to round-off (TOL), and the solver without its arrays (pin.rnea) gives those exactly."""
+    """The solver's q is solve_arm's bit for bit (the same IK); q′, q″ (compiled Jacobians where the stage maps by
+    the task Jacobian: the UR5) and a, b, c (compiled RNEA) equal solve_arm's and the three RNEA batches of before to
+    round-off (TOL); the solver without its arrays (Pinocchio throughout) gives all of them exactly."""
     plan = plan_loop([0.5, 0.5, 1.0], [0.54, 0.53, 1.0], [0.54, 0.5, 1.0], vmax=0.25, delta=0.02)
     arm = load_arm(name)
     starts = plan.path.starts
@@ -75,11 +95,11 @@ def test_solver_matches_solve_arm(name: str) -> None:
     solver = JointPathSolver(plan, arm)
     assert solver.chain is not None
     jp = solver(piece, s)
-    for ours, theirs in ((jp.q, m.q), (jp.dq, m.qd), (jp.ddq, m.qdd)):
-        np.testing.assert_array_equal(ours, theirs)
-    for ours, theirs in ((jp.a, a), (jp.b, b), (jp.c, g)):
+    np.testing.assert_array_equal(jp.q, m.q)
+    for ours, theirs in ((jp.dq, m.qd), (jp.ddq, m.qdd), (jp.a, a), (jp.b, b), (jp.c, g)):
         np.testing.assert_allclose(ours, theirs, rtol=0.0, atol=TOL * np.abs(theirs).max())
     solver.chain = None
     plain = solver(piece, s)
-    for ours, theirs in ((plain.a, a), (plain.b, b), (plain.c, g)):
+    for ours, theirs in ((plain.q, m.q), (plain.dq, m.qd), (plain.ddq, m.qdd), (plain.a, a), (plain.b, b),
+                         (plain.c, g)):  # fmt: skip
         np.testing.assert_array_equal(ours, theirs)

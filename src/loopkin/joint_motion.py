@@ -145,16 +145,21 @@ def task_joint_motion(
     q: FloatArray,
     velocity: FloatArray,
     acceleration: FloatArray,
+    *,
+    jacobians: Callable[[FloatArray], FloatArray] | None = None,
+    drifts: Callable[[FloatArray, FloatArray], FloatArray] | None = None,
 ) -> tuple[JointTrajectory, FloatArray]:
     """q̇ and q̈ of any arm (any nv) following a :class:`loopkin.ik.tasks.ToolTask` whose tool origin moves with
     ``velocity`` (N, 3) [m/s] and ``acceleration`` (N, 3) [m/s²] (base frame) at configurations ``q`` (N, nq), with
     the orientation rows held (ω = 0 and α = 0 along the task's rows: the target orientation is constant).
+    ``jacobians`` (q → (N, 6, nv)) and ``drifts`` ((q, q̇) → (N, 6)) replace :func:`frame_jacobians` and
+    :func:`frame_drifts` of the tool frame (the ``fastest`` law's compiled ones; default Pinocchio's).
 
     q̇ = J_aug⁻¹ [v; 0] and q̈ = J_aug⁻¹ ([a; 0] - [P J̇ q̇; 0]), J_aug = [P J; S] (see :mod:`loopkin.ik.tasks`),
     batched over the samples (one ``np.linalg.inv`` on an (N, k, k) stack of the moving joints' columns). Returns
     the :class:`JointTrajectory` and the (N,) Frobenius condition numbers of those k × k task Jacobians.
     """
-    J = frame_jacobians(model, data, frame_id, q)
+    J = frame_jacobians(model, data, frame_id, q) if jacobians is None else jacobians(q)
     # J_aug = [P J; S] is block triangular after ordering the held joints last: its held rows give q̇_held = 0
     # exactly, the rest is the square k × k system of the moving joints, inverted once per sample (batched).
     # ``fixed`` and ``free`` select rows of J (P = [I 0]): sliced, not multiplied.
@@ -168,7 +173,7 @@ def task_joint_motion(
     qd = _scatter(qd_active, active, model.nv) if held else qd_active
     # Two calls per sample (computeJointJacobiansTimeVariation + getFrameJacobianTimeVariation): for the UR5 the
     # one-call frameJacobianTimeVariation measured slower (1.38 against 1.21 µs/sample, best of 150, load ≈ 16).
-    drift = frame_drifts(model, data, frame_id, q, qd)  # (N, 6)
+    drift = frame_drifts(model, data, frame_id, q, qd) if drifts is None else drifts(q, qd)  # (N, 6)
     rhs = -(drift[:, :k] if task.mode in ("fixed", "free") else drift @ task.selector.T)  # (N, k)
     rhs[:, :3] += acceleration
     qdd_active = np.einsum("nij,nj->ni", inverse, rhs)

@@ -24,10 +24,11 @@ from numpy.typing import NDArray
 from loopkin.dynamics import rnea_torques, scratch_data
 from loopkin.errors import SingularConfiguration, UnknownBranch
 from loopkin.ik.analytic import COND_LIMIT
-from loopkin.ik.family import PathPoints
+from loopkin.ik.family import PathIK, PathPoints
 from loopkin.ik.registry import path_ik
 from loopkin.ik.tasks import Orientation
 from loopkin.inputs import FloatArray, require_shape
+from loopkin.joint_motion import task_joint_motion
 from loopkin.paths.path import CartesianSamples
 from loopkin.paths.plan import Plan
 from loopkin.pipeline import tool_task
@@ -102,8 +103,10 @@ def geometric_samples(
 
 @dataclass(frozen=True)
 class ChainArrays:
-    """A serial chain's joints and bodies as arrays for :func:`loopkin.speedlaw.kernels.chain_rnea` (its docstring
-    names them), from a Pinocchio model whose joints are all one-coordinate revolute or prismatic ones."""
+    """A serial chain's joints and bodies as arrays for the compiled kernels of :mod:`loopkin.speedlaw.kernels`
+    (:func:`~loopkin.speedlaw.kernels.chain_rnea` names them), from a Pinocchio model whose joints are all
+    one-coordinate revolute or prismatic ones; ``tool_joint``, ``tool_p`` (3,) and ``support`` (nj,) the tool frame:
+    its joint, its origin in that joint's frame and the joints that move it."""
 
     parent: NDArray[np.int64]
     kind: NDArray[np.int64]
@@ -115,10 +118,14 @@ class ChainArrays:
     inertia: FloatArray
     armature: FloatArray
     gravity: FloatArray
+    tool_joint: int
+    tool_p: FloatArray
+    support: NDArray[np.bool_]
 
     @classmethod
-    def of(cls, model: pin.Model) -> ChainArrays | None:
-        """The arrays of ``model``, or None where a joint is of another type (the caller then uses ``pin.rnea``)."""
+    def of(cls, model: pin.Model, frame_id: int) -> ChainArrays | None:
+        """The arrays of ``model`` and its tool frame ``frame_id``, or None where a joint is of another type (the
+        caller then uses Pinocchio)."""
         nj = model.njoints
         if model.nq != model.nv or model.nv != nj - 1 or bool(np.asarray(model.gravity.angular).any()):
             return None
@@ -132,13 +139,39 @@ class ChainArrays:
             kind[j] = 0 if name.startswith("JointModelR") else 1
             axis[j] = _JOINTS[name] if name[-1] in "XYZ" else np.asarray(joint.extract().axis, dtype=float)
         placements, inertias = model.jointPlacements, model.inertias
+        frame = model.frames[frame_id]
+        support = np.zeros(nj, dtype=np.bool_)
+        j = int(frame.parentJoint)
+        while j > 0:
+            support[j] = True
+            j = int(model.parents[j])
         return cls(parent=np.array(model.parents, dtype=np.int64), kind=kind, axis=axis,
                    rotation=np.array([placements[j].rotation for j in range(nj)]),
                    translation=np.array([placements[j].translation for j in range(nj)]),
                    mass=np.array([inertias[j].mass for j in range(nj)]),
                    com=np.array([inertias[j].lever for j in range(nj)]),
                    inertia=np.array([inertias[j].inertia for j in range(nj)]),
-                   armature=np.array(model.armature, dtype=float), gravity=np.array(model.gravity.linear))  # fmt: skip
+                   armature=np.array(model.armature, dtype=float), gravity=np.array(model.gravity.linear),
+                   tool_joint=int(frame.parentJoint), tool_p=np.array(frame.placement.translation),
+                   support=support)  # fmt: skip
+
+    def jacobians(self, q: FloatArray) -> FloatArray:
+        """(N, 6, nv) the tool frame's LOCAL_WORLD_ALIGNED Jacobians at q (N, nq), compiled (as
+        :func:`loopkin.joint_motion.frame_jacobians`, to round-off)."""
+        out = np.empty((q.shape[0], 6, self.parent.size - 1))
+        q = np.ascontiguousarray(q, dtype=float)
+        kernels.chain_jacobians(q, self.parent, self.kind, self.axis, self.rotation, self.translation,
+                                self.tool_joint, self.tool_p, self.support, out)  # fmt: skip
+        return out
+
+    def drifts(self, q: FloatArray, dq: FloatArray) -> FloatArray:
+        """(N, 6) J̇ q̇ of :meth:`jacobians` at (q, q̇) (N, nq), compiled (as :func:`loopkin.joint_motion.frame_drifts`,
+        to round-off)."""
+        out = np.empty((q.shape[0], 6))
+        q, dq = (np.ascontiguousarray(x, dtype=float) for x in (q, dq))
+        kernels.chain_drifts(q, dq, self.parent, self.kind, self.axis, self.rotation, self.translation,
+                             self.tool_joint, self.tool_p, out)  # fmt: skip
+        return out
 
     def efforts(self, q: FloatArray, dq: FloatArray, ddq: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """(a, b, c) of the module docstring at q, q′, q″ (N, nv), in one compiled pass."""
@@ -159,13 +192,15 @@ _JOINTS: dict[str, FloatArray] = {
 class JointPathSolver:
     """:func:`joint_path` with its setup made once, for a caller that solves one plan and arm at many point sets
     (the ``fastest`` law's refinement rounds): the IK stage, the tool task (its orientation), the branch and, for
-    a chain of revolute and prismatic joints, the arrays of the compiled effort split.
+    a chain of revolute and prismatic joints, the arrays of the compiled kernels (:class:`ChainArrays`).
 
-    Each call does what :func:`~loopkin.pipeline.solve_arm` does without checks and limits (the same IK and joint
-    motion, so q, q′, q″ are its numbers bit for bit, and the same errors); the effort coefficients come from one
-    compiled RNEA pass per sample (:func:`loopkin.speedlaw.kernels.chain_rnea`) instead of three Pinocchio
-    batches, equal to them to round-off (≤ 1e-14 relative, tests/test_speed_law.py), or from those batches where
-    the chain has another joint type.
+    Each call does what :func:`~loopkin.pipeline.solve_arm` does without checks and limits: the same IK (q bit for
+    bit) and errors. Where the chain has its arrays, the rest is compiled and equal to round-off (≤ 1e-13 relative,
+    tests/test_speed_law_chain.py): the effort coefficients in one RNEA pass per sample
+    (:func:`loopkin.speedlaw.kernels.chain_rnea`) instead of three Pinocchio batches, and, where the IK stage maps
+    the motion by the task Jacobian (the UR family), the tool Jacobians and J̇ q̇ (:meth:`ChainArrays.jacobians`,
+    :meth:`ChainArrays.drifts`) instead of one to two Pinocchio calls per sample; otherwise Pinocchio's, exactly as
+    :func:`~loopkin.pipeline.solve_arm`.
     """
 
     def __init__(self, plan: PathPlan, arm: Arm, *, branch: str | None = None, ik: str | None = None,
@@ -178,7 +213,9 @@ class JointPathSolver:
         self.branch = arm.spec.default_branch if branch is None else branch
         if self.branch not in arm.spec.branches:
             raise UnknownBranch("branch", str(self.branch), arm.spec.branches)
-        self.chain = ChainArrays.of(arm.model)
+        self.chain = ChainArrays.of(arm.model, arm.tool_frame_id)
+        #: The stage maps the motion by the generic task Jacobian: the compiled Jacobians and drifts can stand in.
+        self.generic = type(self.stage).joint_motion is PathIK.joint_motion and self.task is not None
 
     def __call__(self, piece: NDArray[np.intp], s: FloatArray) -> JointPathSamples:
         """The joint path at arc lengths ``s`` (N,) [m], sorted, each on its ``piece`` (N,) (see :func:`joint_path`)."""
@@ -191,7 +228,13 @@ class JointPathSolver:
         path = self.stage.solve(arm, self.task, PathPoints(t=samples.t, world=samples.position, arm=arm), self.branch)
         rotation = arm.base_rotation
         velocity, acceleration = samples.velocity @ rotation, samples.acceleration @ rotation  # world → base
-        m, condition = self.stage.joint_motion(arm, data, self.task, samples.t, path, velocity, acceleration)
+        if self.chain is not None and self.generic:
+            assert self.task is not None
+            jac, drift = self.chain.jacobians, self.chain.drifts
+            m, condition = task_joint_motion(arm.model, data, arm.tool_frame_id, self.task, samples.t, path.q,
+                                             velocity, acceleration, jacobians=jac, drifts=drift)  # fmt: skip
+        else:
+            m, condition = self.stage.joint_motion(arm, data, self.task, samples.t, path, velocity, acceleration)
         singular = np.flatnonzero(~(condition <= COND_LIMIT))
         if singular.size:
             k = int(singular[0])

@@ -485,3 +485,105 @@ def chain_rnea(q: Any, dq: Any, ddq: Any, parent: Any, kind: Any, axis: Any, Rp:
                 F[m, lam, 3] += a0 + c0
                 F[m, lam, 4] += a1 + c1
                 F[m, lam, 5] += a2 + c2
+
+
+@njit
+def _placements(q: Any, i: int, parent: Any, kind: Any, axis: Any, Rp: Any, pp: Any, oR: Any, o: Any, z: Any,
+                Rj: Any, PR: Any) -> None:  # fmt: skip
+    """Sample ``i``'s joint frames in the world: rotations ``oR`` (nj, 3, 3), origins ``o`` (nj, 3) and joint axes
+    ``z`` (nj, 3) in world axes (frame 0, the base, is the identity at the origin); ``Rj``, ``PR`` (3, 3) work."""
+    for r in range(3):
+        for c in range(3):
+            oR[0, r, c] = 1.0 if r == c else 0.0
+        o[0, r] = 0.0
+    for j in range(1, parent.size):
+        lam, k = parent[j], j - 1
+        ux, uy, uz = axis[j, 0], axis[j, 1], axis[j, 2]
+        _rotation(kind[j], ux, uy, uz, q[i, k], Rj)
+        for r in range(3):  # PR = oR_λ Rp_j
+            for c in range(3):
+                PR[r, c] = oR[lam, r, 0] * Rp[j, 0, c] + oR[lam, r, 1] * Rp[j, 1, c] + oR[lam, r, 2] * Rp[j, 2, c]
+        for r in range(3):
+            o[j, r] = o[lam, r] + oR[lam, r, 0] * pp[j, 0] + oR[lam, r, 1] * pp[j, 1] + oR[lam, r, 2] * pp[j, 2]
+            if kind[j] != 0:  # the slide u q along the placed axis
+                o[j, r] += (PR[r, 0] * ux + PR[r, 1] * uy + PR[r, 2] * uz) * q[i, k]
+            for c in range(3):
+                oR[j, r, c] = PR[r, 0] * Rj[0, c] + PR[r, 1] * Rj[1, c] + PR[r, 2] * Rj[2, c]
+            z[j, r] = oR[j, r, 0] * ux + oR[j, r, 1] * uy + oR[j, r, 2] * uz
+
+
+@njit
+def _tool(oR: Any, o: Any, joint: int, tool_p: Any) -> tuple[float, float, float]:
+    """The tool frame's origin in the world: joint ``joint``'s frame plus the frame's placement ``tool_p`` (3,)."""
+    p0, p1, p2 = tool_p[0], tool_p[1], tool_p[2]
+    return (o[joint, 0] + oR[joint, 0, 0] * p0 + oR[joint, 0, 1] * p1 + oR[joint, 0, 2] * p2,
+            o[joint, 1] + oR[joint, 1, 0] * p0 + oR[joint, 1, 1] * p1 + oR[joint, 1, 2] * p2,
+            o[joint, 2] + oR[joint, 2, 0] * p0 + oR[joint, 2, 1] * p1 + oR[joint, 2, 2] * p2)  # fmt: skip
+
+
+@njit
+def chain_jacobians(q: Any, parent: Any, kind: Any, axis: Any, Rp: Any, pp: Any, joint: int, tool_p: Any,
+                    support: Any, out: Any) -> None:  # fmt: skip
+    """``out`` (N, 6, nv): the tool frame's Jacobian [v; ω] in world axes at its origin (Pinocchio's
+    LOCAL_WORLD_ALIGNED) at each q (N, nq) of the chain of :func:`chain_rnea`; the frame is fixed to joint
+    ``joint`` at ``tool_p`` (3,) in its frame; ``support[j]`` whether joint j moves it (an ancestor or itself).
+    Column of joint j: (z_j × (p − o_j), z_j) revolute, (z_j, 0) prismatic; zero where it does not move the tool."""
+    nj = parent.size
+    oR, o, z = np.empty((nj, 3, 3)), np.empty((nj, 3)), np.empty((nj, 3))
+    Rj, PR = np.empty((3, 3)), np.empty((3, 3))
+    out[:] = 0.0
+    for i in range(q.shape[0]):
+        _placements(q, i, parent, kind, axis, Rp, pp, oR, o, z, Rj, PR)
+        t0, t1, t2 = _tool(oR, o, joint, tool_p)
+        for j in range(1, nj):
+            if not support[j]:
+                continue
+            k = j - 1
+            if kind[j] == 0:
+                c0, c1, c2 = _cross(z[j, 0], z[j, 1], z[j, 2], t0 - o[j, 0], t1 - o[j, 1], t2 - o[j, 2])
+                out[i, 0, k], out[i, 1, k], out[i, 2, k] = c0, c1, c2
+                out[i, 3, k], out[i, 4, k], out[i, 5, k] = z[j, 0], z[j, 1], z[j, 2]
+            else:
+                out[i, 0, k], out[i, 1, k], out[i, 2, k] = z[j, 0], z[j, 1], z[j, 2]
+
+
+@njit
+def chain_drifts(q: Any, dq: Any, parent: Any, kind: Any, axis: Any, Rp: Any, pp: Any, joint: int, tool_p: Any,
+                 out: Any) -> None:  # fmt: skip
+    """``out`` (N, 6): J̇ q̇ of :func:`chain_jacobians`' Jacobian, the tool origin's classical linear and the
+    frame's angular acceleration (world axes) at (q, q̇) with q̈ = 0, by the forward recursion over the joint frames
+    (origin o_j and its classical acceleration a_j, angular ω_j and α_j; r = o_j − o_λ): revolute
+    ω_j = ω_λ + z_j q̇_j, α_j = α_λ + ω_λ × z_j q̇_j, a_j = a_λ + α_λ × r + ω_λ × (ω_λ × r); prismatic ω_j = ω_λ,
+    α_j = α_λ, a_j = a_λ + α_λ × r + ω_λ × (ω_λ × r) + 2 ω_λ × z_j q̇_j; then the tool point, fixed to joint
+    ``joint``'s frame, as a point of that body."""
+    nj = parent.size
+    oR, o, z = np.empty((nj, 3, 3)), np.empty((nj, 3)), np.empty((nj, 3))
+    Rj, PR = np.empty((3, 3)), np.empty((3, 3))
+    w, a, al = np.zeros((nj, 3)), np.zeros((nj, 3)), np.zeros((nj, 3))
+    for i in range(q.shape[0]):
+        _placements(q, i, parent, kind, axis, Rp, pp, oR, o, z, Rj, PR)
+        for j in range(1, nj):
+            lam, qd = parent[j], dq[i, j - 1]
+            r0, r1, r2 = o[j, 0] - o[lam, 0], o[j, 1] - o[lam, 1], o[j, 2] - o[lam, 2]
+            w0, w1, w2 = w[lam, 0], w[lam, 1], w[lam, 2]
+            c0, c1, c2 = _cross(w0, w1, w2, r0, r1, r2)
+            d0, d1, d2 = _cross(al[lam, 0], al[lam, 1], al[lam, 2], r0, r1, r2)
+            e0, e1, e2 = _cross(w0, w1, w2, c0, c1, c2)
+            s0, s1, s2 = z[j, 0] * qd, z[j, 1] * qd, z[j, 2] * qd
+            f0, f1, f2 = _cross(w0, w1, w2, s0, s1, s2)
+            a[j, 0], a[j, 1], a[j, 2] = a[lam, 0] + d0 + e0, a[lam, 1] + d1 + e1, a[lam, 2] + d2 + e2
+            if kind[j] == 0:
+                w[j, 0], w[j, 1], w[j, 2] = w0 + s0, w1 + s1, w2 + s2
+                al[j, 0], al[j, 1], al[j, 2] = al[lam, 0] + f0, al[lam, 1] + f1, al[lam, 2] + f2
+            else:
+                w[j, 0], w[j, 1], w[j, 2] = w0, w1, w2
+                al[j, 0], al[j, 1], al[j, 2] = al[lam, 0], al[lam, 1], al[lam, 2]
+                a[j, 0], a[j, 1], a[j, 2] = a[j, 0] + 2.0 * f0, a[j, 1] + 2.0 * f1, a[j, 2] + 2.0 * f2
+        t0, t1, t2 = _tool(oR, o, joint, tool_p)
+        r0, r1, r2 = t0 - o[joint, 0], t1 - o[joint, 1], t2 - o[joint, 2]
+        w0, w1, w2 = w[joint, 0], w[joint, 1], w[joint, 2]
+        c0, c1, c2 = _cross(w0, w1, w2, r0, r1, r2)
+        d0, d1, d2 = _cross(al[joint, 0], al[joint, 1], al[joint, 2], r0, r1, r2)
+        e0, e1, e2 = _cross(w0, w1, w2, c0, c1, c2)
+        out[i, 0], out[i, 1], out[i, 2] = a[joint, 0] + d0 + e0, a[joint, 1] + d1 + e1, a[joint, 2] + d2 + e2
+        out[i, 3], out[i, 4], out[i, 5] = al[joint, 0], al[joint, 1], al[joint, 2]
