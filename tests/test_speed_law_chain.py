@@ -73,11 +73,12 @@ def test_chain_refuses_other_joints() -> None:
     assert ChainArrays.of(model, 0) is None
 
 
-@pytest.mark.parametrize("name", ["ur5", "scara"])
+@pytest.mark.parametrize("name", ["ur5", "scara", "anthropomorphic", "cartesian"])
 def test_solver_matches_solve_arm(name: str) -> None:
-    """The solver's q is solve_arm's bit for bit (the same IK); q′, q″ (compiled Jacobians where the stage maps by
-    the task Jacobian: the UR5) and a, b, c (compiled RNEA) equal solve_arm's and the three RNEA batches of before to
-    round-off (TOL); the solver without its arrays (Pinocchio throughout) gives all of them exactly."""
+    """The solver's q is solve_arm's bit for bit (the same IK); q′, q″ (compiled Jacobians and J̇ q̇: the UR5's task
+    Jacobian, the paper arms' 3×3 position Jacobian) and a, b, c (compiled RNEA) equal solve_arm's and the three
+    RNEA batches of before to round-off (TOL); the solver without its arrays (Pinocchio throughout) gives all of
+    them exactly."""
     plan = plan_loop([0.5, 0.5, 1.0], [0.54, 0.53, 1.0], [0.54, 0.5, 1.0], vmax=0.25, delta=0.02)
     arm = load_arm(name)
     starts = plan.path.starts
@@ -93,7 +94,7 @@ def test_solver_matches_solve_arm(name: str) -> None:
     a = rnea_torques(arm.model, data, m.q, zero, m.qd) - g
     b = rnea_torques(arm.model, data, m.q, m.qd, m.qdd) - g
     solver = JointPathSolver(plan, arm)
-    assert solver.chain is not None
+    assert solver.chain is not None and (solver.generic or solver.paper)
     jp = solver(piece, s)
     np.testing.assert_array_equal(jp.q, m.q)
     for ours, theirs in ((jp.dq, m.qd), (jp.ddq, m.qdd), (jp.a, a), (jp.b, b), (jp.c, g)):

@@ -84,11 +84,15 @@ def joint_motion(
     q: FloatArray,
     velocity: FloatArray,
     acceleration: FloatArray,
+    *,
+    jacobians: Callable[[FloatArray], FloatArray] | None = None,
+    drifts: Callable[[FloatArray, FloatArray], FloatArray] | None = None,
 ) -> JointTrajectory:
     """q̇ and q̈ of a 3-DoF arm that moves its tool frame with ``velocity`` (N, 3) [m/s] and ``acceleration``
     (N, 3) [m/s²], both expressed in the arm's base frame, at configurations ``q`` (N, nq).
 
-    Shapes are checked (:class:`~loopkin.errors.InvalidInput`); the model must have nv = 3.
+    Shapes are checked (:class:`~loopkin.errors.InvalidInput`); the model must have nv = 3. ``jacobians`` and
+    ``drifts`` as for :func:`task_joint_motion` (default Pinocchio's; of ``drifts`` the linear rows are used).
     """
     if model.nv != 3:
         raise InvalidInput("model", f"nv = {model.nv}", "a 3-DoF arm (nv = 3) with a position task")
@@ -96,9 +100,11 @@ def joint_motion(
     n = q.shape[0]
     require_shape("velocity", velocity, (n, 3))
     require_shape("acceleration", acceleration, (n, 3))
-    jac = frame_jacobians(model, data, frame_id, q)
+    jac = frame_jacobians(model, data, frame_id, q) if jacobians is None else jacobians(q)
     inverse = inverse3(np.ascontiguousarray(jac[:, :3].transpose(1, 2, 0)))  # batched 3×3
     qd = apply3(inverse, velocity)
+    if drifts is not None:
+        return JointTrajectory(t=t, q=q, qd=qd, qdd=apply3(inverse, acceleration - drifts(q, qd)[:, :3]))
     # J̇ q̇ as in frame_drifts, by Pinocchio's one-call form of computeJointJacobiansTimeVariation +
     # getFrameJacobianTimeVariation (frameJacobianTimeVariation: the same numbers, bit for bit, one call fewer).
     variation = pin.frameJacobianTimeVariation

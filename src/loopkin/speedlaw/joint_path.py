@@ -23,12 +23,12 @@ from numpy.typing import NDArray
 
 from loopkin.dynamics import rnea_torques, scratch_data
 from loopkin.errors import SingularConfiguration, UnknownBranch
-from loopkin.ik.analytic import COND_LIMIT
+from loopkin.ik.analytic import COND_LIMIT, PaperClosedForm
 from loopkin.ik.family import PathIK, PathPoints
 from loopkin.ik.registry import path_ik
 from loopkin.ik.tasks import Orientation
 from loopkin.inputs import FloatArray, require_shape
-from loopkin.joint_motion import task_joint_motion
+from loopkin.joint_motion import joint_motion, task_joint_motion
 from loopkin.paths.path import CartesianSamples
 from loopkin.paths.plan import Plan
 from loopkin.pipeline import tool_task
@@ -198,9 +198,9 @@ class JointPathSolver:
     bit) and errors. Where the chain has its arrays, the rest is compiled and equal to round-off (≤ 1e-13 relative,
     tests/test_speed_law_chain.py): the effort coefficients in one RNEA pass per sample
     (:func:`loopkin.speedlaw.kernels.chain_rnea`) instead of three Pinocchio batches, and, where the IK stage maps
-    the motion by the task Jacobian (the UR family), the tool Jacobians and J̇ q̇ (:meth:`ChainArrays.jacobians`,
-    :meth:`ChainArrays.drifts`) instead of one to two Pinocchio calls per sample; otherwise Pinocchio's, exactly as
-    :func:`~loopkin.pipeline.solve_arm`.
+    the motion by the task Jacobian (the UR family) or the paper's 3×3 position Jacobian (the paper's arms), the
+    tool Jacobians and J̇ q̇ (:meth:`ChainArrays.jacobians`, :meth:`ChainArrays.drifts`) instead of one to two
+    Pinocchio calls per sample; otherwise Pinocchio's, exactly as :func:`~loopkin.pipeline.solve_arm`.
     """
 
     def __init__(self, plan: PathPlan, arm: Arm, *, branch: str | None = None, ik: str | None = None,
@@ -216,6 +216,8 @@ class JointPathSolver:
         self.chain = ChainArrays.of(arm.model, arm.tool_frame_id)
         #: The stage maps the motion by the generic task Jacobian: the compiled Jacobians and drifts can stand in.
         self.generic = type(self.stage).joint_motion is PathIK.joint_motion and self.task is not None
+        #: The paper's closed forms: the 3×3 position Jacobian (:func:`loopkin.joint_motion.joint_motion`).
+        self.paper = type(self.stage).joint_motion is PaperClosedForm.joint_motion
 
     def __call__(self, piece: NDArray[np.intp], s: FloatArray) -> JointPathSamples:
         """The joint path at arc lengths ``s`` (N,) [m], sorted, each on its ``piece`` (N,) (see :func:`joint_path`)."""
@@ -233,6 +235,11 @@ class JointPathSolver:
             jac, drift = self.chain.jacobians, self.chain.drifts
             m, condition = task_joint_motion(arm.model, data, arm.tool_frame_id, self.task, samples.t, path.q,
                                              velocity, acceleration, jacobians=jac, drifts=drift)  # fmt: skip
+        elif self.chain is not None and self.paper and path.condition is not None:
+            jac, drift = self.chain.jacobians, self.chain.drifts
+            m = joint_motion(arm.model, data, arm.tool_frame_id, samples.t, path.q, velocity, acceleration,
+                             jacobians=jac, drifts=drift)  # fmt: skip
+            condition = path.condition
         else:
             m, condition = self.stage.joint_motion(arm, data, self.task, samples.t, path, velocity, acceleration)
         singular = np.flatnonzero(~(condition <= COND_LIMIT))
