@@ -11,6 +11,10 @@ q̇ = q′(s) and q̈ = q″(s) exactly, and RNEA splits the effort into the pow
 (τ = M q̈ + C(q, q̇) q̇ + g is linear in q̈ and quadratic in q̇; tests/test_speed_law.py checks a, b, c against
 ``pin.rnea`` at the composed motion). Each sample belongs to one piece of the path: at a join both one-sided values
 are kept (q″ steps where the curvature steps, at T1 and T2 of a loop without clothoids).
+
+Speed (issue 24): the IK is the pipeline's; the Jacobians, J̇ q̇ and the three RNEA terms are compiled for a chain
+of revolute and prismatic joints (:class:`ChainArrays`, :class:`JointPathSolver`), equal to Pinocchio's to
+round-off: per sample about 1.7 µs for the UR5 instead of about 6 µs through Pinocchio's Python calls.
 """
 
 from __future__ import annotations

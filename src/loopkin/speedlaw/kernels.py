@@ -1,5 +1,7 @@
 """Compiled inner loops of the second-order ``fastest`` law (numba, cached on disk): the per-interval feasible
-polygons of the reachability analysis, its two sequential passes, and the dense limit check of the refinement.
+polygons of the reachability analysis, its two sequential passes, and the dense limit check of the refinement;
+and, for the joint path (:mod:`loopkin.speedlaw.joint_path`), a serial chain's tool Jacobians, J̇ q̇ and RNEA
+(:func:`chain_jacobians`, :func:`chain_drifts`, :func:`chain_rnea`).
 
 Each interval's rows α x_i + β x_{i+1} ≤ γ (both sides of every row, :mod:`loopkin.speedlaw.reachability`) cut the
 box 0 ≤ x_i, x_{i+1} ≤ :data:`CAP` down to a convex polygon, kept as its edges (the half-planes a x + b y ≤ c that
