@@ -84,11 +84,15 @@ def joint_motion(
     q: FloatArray,
     velocity: FloatArray,
     acceleration: FloatArray,
+    *,
+    jacobians: Callable[[FloatArray], FloatArray] | None = None,
+    drifts: Callable[[FloatArray, FloatArray], FloatArray] | None = None,
 ) -> JointTrajectory:
     """q̇ and q̈ of a 3-DoF arm that moves its tool frame with ``velocity`` (N, 3) [m/s] and ``acceleration``
     (N, 3) [m/s²], both expressed in the arm's base frame, at configurations ``q`` (N, nq).
 
-    Shapes are checked (:class:`~loopkin.errors.InvalidInput`); the model must have nv = 3.
+    Shapes are checked (:class:`~loopkin.errors.InvalidInput`); the model must have nv = 3. ``jacobians`` and
+    ``drifts`` as for :func:`task_joint_motion` (default Pinocchio's; of ``drifts`` the linear rows are used).
     """
     if model.nv != 3:
         raise InvalidInput("model", f"nv = {model.nv}", "a 3-DoF arm (nv = 3) with a position task")
@@ -96,9 +100,11 @@ def joint_motion(
     n = q.shape[0]
     require_shape("velocity", velocity, (n, 3))
     require_shape("acceleration", acceleration, (n, 3))
-    jac = frame_jacobians(model, data, frame_id, q)
+    jac = frame_jacobians(model, data, frame_id, q) if jacobians is None else jacobians(q)
     inverse = inverse3(np.ascontiguousarray(jac[:, :3].transpose(1, 2, 0)))  # batched 3×3
     qd = apply3(inverse, velocity)
+    if drifts is not None:
+        return JointTrajectory(t=t, q=q, qd=qd, qdd=apply3(inverse, acceleration - drifts(q, qd)[:, :3]))
     # J̇ q̇ as in frame_drifts, by Pinocchio's one-call form of computeJointJacobiansTimeVariation +
     # getFrameJacobianTimeVariation (frameJacobianTimeVariation: the same numbers, bit for bit, one call fewer).
     variation = pin.frameJacobianTimeVariation
@@ -145,16 +151,21 @@ def task_joint_motion(
     q: FloatArray,
     velocity: FloatArray,
     acceleration: FloatArray,
+    *,
+    jacobians: Callable[[FloatArray], FloatArray] | None = None,
+    drifts: Callable[[FloatArray, FloatArray], FloatArray] | None = None,
 ) -> tuple[JointTrajectory, FloatArray]:
     """q̇ and q̈ of any arm (any nv) following a :class:`loopkin.ik.tasks.ToolTask` whose tool origin moves with
     ``velocity`` (N, 3) [m/s] and ``acceleration`` (N, 3) [m/s²] (base frame) at configurations ``q`` (N, nq), with
     the orientation rows held (ω = 0 and α = 0 along the task's rows: the target orientation is constant).
+    ``jacobians`` (q → (N, 6, nv)) and ``drifts`` ((q, q̇) → (N, 6)) replace :func:`frame_jacobians` and
+    :func:`frame_drifts` of the tool frame (the ``fastest`` law's compiled ones; default Pinocchio's).
 
     q̇ = J_aug⁻¹ [v; 0] and q̈ = J_aug⁻¹ ([a; 0] - [P J̇ q̇; 0]), J_aug = [P J; S] (see :mod:`loopkin.ik.tasks`),
     batched over the samples (one ``np.linalg.inv`` on an (N, k, k) stack of the moving joints' columns). Returns
     the :class:`JointTrajectory` and the (N,) Frobenius condition numbers of those k × k task Jacobians.
     """
-    J = frame_jacobians(model, data, frame_id, q)
+    J = frame_jacobians(model, data, frame_id, q) if jacobians is None else jacobians(q)
     # J_aug = [P J; S] is block triangular after ordering the held joints last: its held rows give q̇_held = 0
     # exactly, the rest is the square k × k system of the moving joints, inverted once per sample (batched).
     # ``fixed`` and ``free`` select rows of J (P = [I 0]): sliced, not multiplied.
@@ -168,7 +179,7 @@ def task_joint_motion(
     qd = _scatter(qd_active, active, model.nv) if held else qd_active
     # Two calls per sample (computeJointJacobiansTimeVariation + getFrameJacobianTimeVariation): for the UR5 the
     # one-call frameJacobianTimeVariation measured slower (1.38 against 1.21 µs/sample, best of 150, load ≈ 16).
-    drift = frame_drifts(model, data, frame_id, q, qd)  # (N, 6)
+    drift = frame_drifts(model, data, frame_id, q, qd) if drifts is None else drifts(q, qd)  # (N, 6)
     rhs = -(drift[:, :k] if task.mode in ("fixed", "free") else drift @ task.selector.T)  # (N, k)
     rhs[:, :3] += acceleration
     qdd_active = np.einsum("nij,nj->ni", inverse, rhs)
