@@ -37,7 +37,7 @@ from loopkin.paths.path import CartesianSamples
 from loopkin.paths.plan import Plan
 from loopkin.pipeline import tool_task
 from loopkin.robots import Arm
-from loopkin.speedlaw import kernels
+from loopkin.speedlaw import chain
 
 #: The plan a speed law is computed for: the one plan type (issue 22), whose ``path`` gives the geometry.
 PathPlan = Plan
@@ -107,8 +107,8 @@ def geometric_samples(
 
 @dataclass(frozen=True)
 class ChainArrays:
-    """A serial chain's joints and bodies as arrays for the compiled kernels of :mod:`loopkin.speedlaw.kernels`
-    (:func:`~loopkin.speedlaw.kernels.chain_rnea` names them), from a Pinocchio model whose joints are all
+    """A serial chain's joints and bodies as arrays for the compiled kernels of :mod:`loopkin.speedlaw.chain`
+    (:func:`~loopkin.speedlaw.chain.chain_rnea` names them), from a Pinocchio model whose joints are all
     one-coordinate revolute or prismatic ones; ``tool_joint``, ``tool_p`` (3,) and ``support`` (nj,) the tool frame:
     its joint, its origin in that joint's frame and the joints that move it."""
 
@@ -164,7 +164,7 @@ class ChainArrays:
         :func:`loopkin.joint_motion.frame_jacobians`, to round-off)."""
         out = np.empty((q.shape[0], 6, self.parent.size - 1))
         q = np.ascontiguousarray(q, dtype=float)
-        kernels.chain_jacobians(q, self.parent, self.kind, self.axis, self.rotation, self.translation,
+        chain.chain_jacobians(q, self.parent, self.kind, self.axis, self.rotation, self.translation,
                                 self.tool_joint, self.tool_p, self.support, out)  # fmt: skip
         return out
 
@@ -173,7 +173,7 @@ class ChainArrays:
         to round-off)."""
         out = np.empty((q.shape[0], 6))
         q, dq = (np.ascontiguousarray(x, dtype=float) for x in (q, dq))
-        kernels.chain_drifts(q, dq, self.parent, self.kind, self.axis, self.rotation, self.translation,
+        chain.chain_drifts(q, dq, self.parent, self.kind, self.axis, self.rotation, self.translation,
                              self.tool_joint, self.tool_p, out)  # fmt: skip
         return out
 
@@ -181,7 +181,7 @@ class ChainArrays:
         """(a, b, c) of the module docstring at q, q′, q″ (N, nv), in one compiled pass."""
         c, a, b = (np.empty(dq.shape) for _ in range(3))
         q, dq, ddq = (np.ascontiguousarray(x, dtype=float) for x in (q, dq, ddq))
-        kernels.chain_rnea(q, dq, ddq, self.parent, self.kind, self.axis, self.rotation, self.translation, self.mass,
+        chain.chain_rnea(q, dq, ddq, self.parent, self.kind, self.axis, self.rotation, self.translation, self.mass,
                            self.com, self.inertia, self.armature, self.gravity, c, a, b)  # fmt: skip
         return a, b, c
 
@@ -201,7 +201,7 @@ class JointPathSolver:
     Each call does what :func:`~loopkin.pipeline.solve_arm` does without checks and limits: the same IK (q bit for
     bit) and errors. Where the chain has its arrays, the rest is compiled and equal to round-off (≤ 1e-13 relative,
     tests/test_speed_law_chain.py): the effort coefficients in one RNEA pass per sample
-    (:func:`loopkin.speedlaw.kernels.chain_rnea`) instead of three Pinocchio batches, and, where the IK stage maps
+    (:func:`loopkin.speedlaw.chain.chain_rnea`) instead of three Pinocchio batches, and, where the IK stage maps
     the motion by the task Jacobian (the UR family) or the paper's 3×3 position Jacobian (the paper's arms), the
     tool Jacobians and J̇ q̇ (:meth:`ChainArrays.jacobians`, :meth:`ChainArrays.drifts`) instead of one to two
     Pinocchio calls per sample; otherwise Pinocchio's, exactly as :func:`~loopkin.pipeline.solve_arm`.
