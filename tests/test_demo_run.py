@@ -26,13 +26,13 @@ from paper_corner import DELTA, VMAX, B, E, M
 def _report() -> FeasibilityReport:
     """A small report of the SCARA on the paper's corner: two strategies, 200 samples, two radii, no placement."""
     arm = load_arm("scara")
-    plans, missing = corner_plans([B, M, E], ("loop", "stop"), v_max=VMAX, delta=DELTA)
+    plans, missing = corner_plans([B, M, E], ("loop", "stop"), vmax=VMAX, delta=DELTA)
     plans, missing = {"loop": plans["loop"]}, {**missing, "stop": "left out here (a test of the notes)"}
-    comparison = compare(plans, [arm], np.array([B, M, E]), common_speed=VMAX, samples=200, missing=missing)
+    comparison = compare(plans, [arm], np.array([B, M, E]), common_speed=VMAX, fit_samples=200, missing=missing)
     radius = float(plans["loop"].corners[0].geometry["R"])
     sweeps = (radius_sweep(lambda R: plan_polyline([B, M, E], "loop", vmax=VMAX, radius=R), arm,
-                           [radius, 2 * radius], samples=200),)  # fmt: skip
-    fits = (fit(plans["loop"], arm, samples=200),)
+                           [radius, 2 * radius], fit_samples=200),)  # fmt: skip
+    fits = (fit(plans["loop"], arm, fit_samples=200),)
     return FeasibilityReport(fits, (), comparison, sweeps, radius, VMAX, "no search (a test)")
 
 

@@ -114,7 +114,7 @@ def test_closed_form_bound_equals_bisection_on_the_same_samples(
     plan = plan_loop(b, M, e, vmax=VMAX, delta=delta)
     t_ref, _ = fit_times(plan, 200)
     for arm in arms.values():
-        result = fit(plan, arm, samples=200, refine=False)
+        result = fit(plan, arm, fit_samples=200, refine=False)
 
         def passes(v: float, arm: Arm = arm) -> bool:
             at = plan_loop(b, M, e, vmax=v, delta=delta)
@@ -153,7 +153,7 @@ def test_jerk_impulse_is_infeasible_at_any_speed_and_ignorable_on_request(arms: 
     assert not result.feasible and result.binding.impulse and result.binding.quantity == "jerk"
     assert result.binding.u == pytest.approx(VMAX * plan.timing.boundaries[2], rel=1e-12)  # at T1, the first jump
     assert math.isinf(result.binding.t)  # at no speed
-    ignoring = fit(plan, arm, limits=limits, samples=300, refine=False, jerk_impulses="ignore")
+    ignoring = fit(plan, arm, limits=limits, fit_samples=300, refine=False, jerk_impulses="ignore")
     assert result.v_max_ignoring_impulses is not None and ignoring.feasible
     assert ignoring.binding.quantity == "jerk"
 
@@ -240,17 +240,17 @@ def test_compare_rows_agree_with_plan_and_solve_run_separately(arms: dict[str, A
     )
 
     points = [B, M, E]
-    plans, missing = corner_plans(points, STRATEGIES, v_max=VMAX, delta=DELTA, tolerance=0.004)
+    plans, missing = corner_plans(points, STRATEGIES, vmax=VMAX, delta=DELTA, tolerance=0.004)
     assert missing == {} and set(plans) == set(STRATEGIES)
     chosen = [arms["scara"], arms["cartesian"]]
-    result = compare(plans, chosen, np.asarray(points, dtype=float), common_speed=VMAX, samples=300)
+    result = compare(plans, chosen, np.asarray(points, dtype=float), common_speed=VMAX, fit_samples=300)
     assert len(result.fastest) == len(result.common) == 2 * len(STRATEGIES)
     for row in result.rows:
         arm = arms[row.arm]
-        again, _ = corner_plans(points, [row.strategy], v_max=row.v, delta=DELTA, tolerance=0.004)
+        again, _ = corner_plans(points, [row.strategy], vmax=row.v, delta=DELTA, tolerance=0.004)
         at = again[row.strategy]
         if row.speed == "fastest":
-            assert row.v == fit(plans[row.strategy], arm, samples=300).v_max
+            assert row.v == fit(plans[row.strategy], arm, fit_samples=300).v_max
         dt = min(at.shortest_segment / COMPARE_PER_SEGMENT, at.duration / COMPARE_SAMPLES)
         samples = at.sample_uniform(dt)
         solution = solve_arm(at, samples, arm, validate=False, enforce_limits=False)
@@ -286,9 +286,9 @@ def test_fit_of_every_strategy_on_the_ur5_passes_at_the_fitted_speed_and_fails_j
     from loopkin.feasibility import STRATEGIES, corner_plans
 
     arm = load_arm("ur5")
-    plans, _ = corner_plans([B, M, E], STRATEGIES, v_max=VMAX, delta=DELTA)
+    plans, _ = corner_plans([B, M, E], STRATEGIES, vmax=VMAX, delta=DELTA)
     for name, plan in plans.items():
-        result = fit(plan, arm, samples=600)
+        result = fit(plan, arm, fit_samples=600)
         at, above = plan.with_vmax(result.v_max), plan.with_vmax(1.001 * result.v_max)
         solve_arm(at, at.sample_uniform(1e-4), arm, validate=False)
         with pytest.raises(JointLimitExceeded) as error:
@@ -300,18 +300,18 @@ def test_the_panda_takes_the_clothoid_loop_but_not_the_loop() -> None:
     """The clothoid transitions make the acceleration continuous: the Panda's jerk limits then allow a speed."""
     from loopkin.feasibility import corner_plans
 
-    plans, _ = corner_plans([B, M, E], ("loop", "clothoid_loop"), v_max=VMAX, delta=DELTA)
+    plans, _ = corner_plans([B, M, E], ("loop", "clothoid_loop"), vmax=VMAX, delta=DELTA)
     arm = load_arm("panda")
     assert plans["clothoid_loop"].acceleration_jumps.size == 0
-    assert fit(plans["clothoid_loop"], arm, samples=300).feasible
-    assert not fit(plans["loop"], arm, samples=300).feasible
+    assert fit(plans["clothoid_loop"], arm, fit_samples=300).feasible
+    assert not fit(plans["loop"], arm, fit_samples=300).feasible
 
 
 def test_the_panda_refuses_the_loop_at_any_speed() -> None:
     """Franka's jerk limits against the loop's acceleration jumps: fit finds no speed; between the jumps the
     limits would allow some; solve at 90 % of that still refuses, naming the impulse."""
     arm = load_arm("panda")
-    result = fit(_paper(VMAX), arm, samples=300)
+    result = fit(_paper(VMAX), arm, fit_samples=300)
     assert not result.feasible and result.binding.impulse and result.v_max_ignoring_impulses is not None
     slow = _paper(0.9 * result.v_max_ignoring_impulses)
     with pytest.raises(JerkImpulse, match="an impulse in jerk"):

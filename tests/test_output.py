@@ -149,7 +149,7 @@ def test_demo_has_the_how_fast_which_corner_section(demo):
     doc = json.loads((demo / "feasibility.json").read_text())
     plan = plan_loop(*CORNER, vmax=VMAX, delta=DELTA)
     scara = next(f for f in doc["fit"] if f["arm"] == "scara")
-    assert scara["v_max"] == fit(plan, load_arm("scara"), samples=DEMO_SAMPLES).v_max
+    assert scara["v_max"] == fit(plan, load_arm("scara"), fit_samples=DEMO_SAMPLES).v_max
     assert {p["arm"] for p in doc["place"]} == {"anthropomorphic", "scara", "cartesian"}
     rows = (demo / "compare.csv").read_text().splitlines()
     assert len(rows) - 1 == 3 * len(STRATEGIES) * 2

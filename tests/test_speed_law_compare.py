@@ -339,8 +339,8 @@ def test_the_demo_section_writes_and_links_the_figure(profiles: tuple[Any, ...],
     from loopkin.robots import load_arm
 
     points = [(0.5, 0.5, 1.0), (0.54, 0.53, 1.0), (0.54, 0.5, 1.0)]
-    plans, _ = corner_plans(points, ("stop",), v_max=0.25, delta=0.02)
-    comparison = compare(plans, [load_arm("scara")], np.array(points), common_speed=0.25, samples=200)
+    plans, _ = corner_plans(points, ("stop",), vmax=0.25, delta=0.02)
+    comparison = compare(plans, [load_arm("scara")], np.array(points), common_speed=0.25, fit_samples=200)
     report = FeasibilityReport((), (), comparison, (), None, 0.25, "none", profiles)
     section, written = feasibility_section(tmp_path, report, overwrite=False)
     assert sorted(p.name for p in written) == ["compare.csv", "feasibility.json", "speed_laws.json",

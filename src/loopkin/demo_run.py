@@ -61,18 +61,18 @@ def feasibility_report(request: api.SolveRequest, result: api.SolveResult) -> Fe
     arms = [s.arm for s in result.solutions]
     points = plan.waypoints
     delta = plan.loop_delta
-    plans, missing = corner_plans(points, STRATEGIES, v_max=plan.v_max, delta=delta)
+    plans, missing = corner_plans(points, STRATEGIES, vmax=plan.v_max, delta=delta)
     fits = api.fit(request, fit_samples=DEMO_SAMPLES, arms=arms)  # the arms solved the plan already
-    placements = [place(plan, arm.name, popsize=3, maxiter=4, starts=2, local_evaluations=30, samples=200)
+    placements = [place(plan, arm.name, popsize=3, maxiter=4, starts=2, local_evaluations=30, fit_samples=200)
                   for arm in arms]  # fmt: skip
-    comparison = compare(plans, arms, points, common_speed=plan.v_max, samples=DEMO_SAMPLES, missing=missing)
+    comparison = compare(plans, arms, points, common_speed=plan.v_max, fit_samples=DEMO_SAMPLES, missing=missing)
     sweeps = []
     radius = None
     loop = plans.get("loop")
     if loop is not None and len(points) == 3:
         radius = float(loop.corners[0].geometry["R"])
         sweeps = [radius_sweep(lambda R: plan_polyline(points, "loop", vmax=plan.v_max, radius=R), arm,
-                               [radius * k for k in DEMO_RADII], samples=DEMO_SAMPLES) for arm in arms]  # fmt: skip
+                               [radius * k for k in DEMO_RADII], fit_samples=DEMO_SAMPLES) for arm in arms]  # fmt: skip
     laws = law_profiles(request, plan, arms, fits)
     return FeasibilityReport(tuple(fits), tuple(placements), comparison, tuple(sweeps), radius, plan.v_max,
                              DEMO_PLACE, laws)  # fmt: skip

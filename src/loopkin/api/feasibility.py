@@ -96,7 +96,7 @@ def fit(
         dry_run(trajectory, arm, request.branch, **task)
     if law.name != "paper":
         return [fastest_fit(trajectory, arm, request, dt=law.dt(request.path.dt)) for arm in arms]
-    return [fit_arm(trajectory, arm, request.branch, samples=grid, jerk_impulses=jerk_impulses, **task)
+    return [fit_arm(trajectory, arm, request.branch, fit_samples=grid, jerk_impulses=jerk_impulses, **task)
             for arm in arms]  # fmt: skip
 
 
@@ -278,7 +278,7 @@ def compare(
     arms = _request_arms(request, load) if arms is None else arms
     points = corner_points(path)
     delta = PAPER_DELTA if path.delta is None and path.radius is None else path.delta
-    plans, missing = corner_plans(points, chosen, v_max=path.loop_speed, delta=delta, radius=path.radius,
+    plans, missing = corner_plans(points, chosen, vmax=path.loop_speed, delta=delta, radius=path.radius,
                                   tolerance=path.tolerance, clothoid_length=path.clothoid_length,
                                   jerk_max=path.jerk_max)  # fmt: skip
     if not plans:  # nothing to compare: refuse with the planner's own words, as plan and solve do
@@ -295,7 +295,7 @@ def compare(
         for arm in arms:
             dry_run(next(iter(plans.values())), arm, request.branch, **task)
     comparison = compare_arms(plans, arms, np.asarray(points, dtype=float), common_speed=path.loop_speed,
-                              branch=request.branch, samples=grid, jerk_impulses=jerk_impulses, missing=missing,
+                              branch=request.branch, fit_samples=grid, jerk_impulses=jerk_impulses, missing=missing,
                               **task)  # fmt: skip
     loop = plans.get("loop")
     loop_radius = None if loop is None else float(loop.corners[0].geometry["R"])

@@ -15,7 +15,7 @@ from loopkin.errors import InvalidInput
 from loopkin.feasibility.fit import JERK_IMPULSES, Fit, fit, json_number
 from loopkin.feasibility.motion import FIT_SAMPLES
 from loopkin.geometry import polyline_distance
-from loopkin.inputs import FloatArray
+from loopkin.inputs import FloatArray, renamed_keyword
 from loopkin.paths.plan import Plan
 from loopkin.paths.strategies import compare_names, compare_variants
 from loopkin.pipeline import joint_jerk, smooth_breaks, solve_arm
@@ -30,15 +30,16 @@ if TYPE_CHECKING:
 STRATEGIES = compare_names()
 
 
+@renamed_keyword("v_max", "vmax")
 def corner_plans(
-    points: Any, strategies: Sequence[str], *, v_max: float, delta: float | None = None,
+    points: Any, strategies: Sequence[str], *, vmax: float, delta: float | None = None,
     radius: float | None = None, tolerance: float | None = None, clothoid_length: float | None = None,
     jerk_max: float | None = None,
 ) -> tuple[dict[str, Plan], dict[str, str]]:  # fmt: skip
-    """The plans of ``strategies`` (:data:`STRATEGIES`) through ``points`` (K ≥ 3, (K, 3) [m]) at ``v_max`` [m/s]:
+    """The plans of ``strategies`` (:data:`STRATEGIES`) through ``points`` (K ≥ 3, (K, 3) [m]) at ``vmax`` [m/s]:
     loops of Δ ``delta`` or radius ``radius`` (with clothoids of ``clothoid_length`` or peak jerk ``jerk_max`` for
     ``clothoid_loop``), blends within ``tolerance`` of the corner; and the strategies that cannot be planned there,
-    with the planner's reason."""
+    with the planner's reason (``v_max``: the old name of ``vmax``, deprecated)."""
     from loopkin.errors import LoopkinError
     from loopkin.paths.polyline import plan_polyline
 
@@ -53,7 +54,7 @@ def corner_plans(
         corner, variant = variants[name]
         keywords = {k: given[k] for k in variant.keywords}
         try:
-            plans[name] = plan_polyline(points, corner.name, vmax=v_max, transition=variant.transition, **keywords)
+            plans[name] = plan_polyline(points, corner.name, vmax=vmax, transition=variant.transition, **keywords)
         except LoopkinError as error:
             missing[name] = str(error)
     return plans, missing
@@ -208,15 +209,16 @@ class Comparison:
                 "missing": dict(self.missing)}  # fmt: skip
 
 
+@renamed_keyword("samples", "fit_samples")
 def compare(
     plans: Mapping[str, Plan], arms: Sequence[Arm], corner: Any, *, common_speed: float, branch: str | None = None,
-    samples: int = FIT_SAMPLES, jerk_impulses: str = "infeasible", missing: Mapping[str, str] | None = None,
+    fit_samples: int = FIT_SAMPLES, jerk_impulses: str = "infeasible", missing: Mapping[str, str] | None = None,
     ik: str | None = None, orientation: Orientation | str | None = None,
 ) -> Comparison:  # fmt: skip
     """Compare the corner strategies ``plans`` (name → a plan of that strategy at any speed) on ``arms``: each at
     its own fastest feasible speed (:func:`fit`) and all at ``common_speed`` [m/s]; ``corner`` (K, 3) is the sharp
-    polyline [m] the deviations are measured from; ``ik`` and ``orientation`` as for
-    :func:`~loopkin.pipeline.solve_arm`."""
+    polyline [m] the deviations are measured from; ``fit_samples`` the grid of each fit (``samples``: its old name,
+    deprecated); ``ik`` and ``orientation`` as for :func:`~loopkin.pipeline.solve_arm`."""
     from loopkin.errors import LoopkinError
 
     if jerk_impulses not in JERK_IMPULSES:  # checked here: a fit's bad input would be a row left out below
@@ -229,7 +231,7 @@ def compare(
     for arm in arms:
         for name, plan in plans.items():
             try:  # an arm that cannot follow a strategy (unreachable, singular, branch lost) is a row left out
-                result = fit(plan, arm, branch, samples=samples, jerk_impulses=jerk_impulses, **task)
+                result = fit(plan, arm, branch, fit_samples=fit_samples, jerk_impulses=jerk_impulses, **task)
                 row = strategy_metrics(plan.with_vmax(common_speed), arm, corner, strategy=name, speed="common",
                                        branch=branch, **task)  # fmt: skip
             except LoopkinError as error:

@@ -32,7 +32,7 @@ import pinocchio as pin
 
 from loopkin.errors import InvalidInput
 from loopkin.feasibility.motion import FIT_SAMPLES, UnitMotion, fit_times, speed_bounds, unit_motion
-from loopkin.inputs import FloatArray
+from loopkin.inputs import FloatArray, renamed_keyword
 from loopkin.limits import JointLimits
 from loopkin.paths.plan import Plan
 from loopkin.robots import Arm
@@ -212,13 +212,14 @@ def _concat(parts: Sequence[UnitMotion]) -> UnitMotion:
     return UnitMotion(v_ref=first.v_ref, jumps=first.jumps, ik=first.ik, orientation=first.orientation, **cat)
 
 
+@renamed_keyword("samples", "fit_samples")
 def fit(
     plan: Plan,
     arm: Arm,
     branch: str | None = None,
     *,
     limits: JointLimits | None = None,
-    samples: int = FIT_SAMPLES,
+    fit_samples: int = FIT_SAMPLES,
     refine: bool = True,
     jerk_impulses: str = "infeasible",
     ik: str | None = None,
@@ -236,8 +237,8 @@ def fit(
         IK branch, as for :func:`~loopkin.pipeline.solve_arm`.
     limits : JointLimits, optional
         Default the arm's (velocity [rad/s or m/s], acceleration, jerk, effort [N·m or N]).
-    samples : int
-        Size of the u-grid (:func:`fit_times`, default 1500).
+    fit_samples : int
+        Size of the u-grid (:func:`fit_times`, default 1500; ``samples``: its old name, deprecated).
     refine : bool
         Refine the smallest local minima of the sampled bound between their neighbouring samples (scipy's
         bounded Brent).
@@ -276,7 +277,7 @@ def fit(
         raise InvalidInput("jerk_impulses", f"{jerk_impulses!r}", "'infeasible' or 'ignore'")
     limits = _with_limits(arm, limits)
     jerk = bool(np.isfinite(limits.jerk).any())
-    t, piece = fit_times(plan, samples)
+    t, piece = fit_times(plan, fit_samples)
     task: dict[str, Any] = {"ik": ik, "orientation": orientation}
     m = unit_motion(plan, arm, t, branch, jerk=jerk, **task)
     v_ref, duration = m.v_ref, plan.duration
@@ -334,7 +335,7 @@ def fit(
                     f"t_ref = {np.round(m.jumps.jump_times, 6).tolist()} s the jerk is an impulse"
                 )
             else:
-                ignoring = fit(plan, arm, branch, limits=limits, samples=samples, refine=refine,
+                ignoring = fit(plan, arm, branch, limits=limits, fit_samples=fit_samples, refine=refine,
                                jerk_impulses="ignore", **task)  # fmt: skip
                 k, j = np.argwhere(impulsive)[0]
                 t_jump = float(m.jumps.jump_times[k])

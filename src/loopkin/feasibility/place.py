@@ -15,7 +15,7 @@ import pinocchio as pin
 from loopkin.errors import InvalidInput
 from loopkin.feasibility.fit import Fit, fit, json_number
 from loopkin.feasibility.motion import FIT_SAMPLES, fit_times, unit_motion
-from loopkin.inputs import FloatArray
+from loopkin.inputs import FloatArray, renamed_keyword
 from loopkin.paths.plan import Plan
 from loopkin.robots import Arm
 
@@ -104,8 +104,8 @@ def min_manipulability(arm: Arm, q: FloatArray) -> float:
 
 
 def _score(
-    plan: Plan, spec: ArmSpec, x: FloatArray, objective: str, *, branch: str | None, limits: Any, samples: int,
-    full: bool = False, task: Mapping[str, Any],
+    plan: Plan, spec: ArmSpec, x: FloatArray, objective: str, *, branch: str | None, limits: Any,
+    fit_samples: int, full: bool = False, task: Mapping[str, Any],
 ) -> Placement:  # fmt: skip
     from loopkin.arms.registry import arm_from_spec
     from loopkin.errors import LoopkinError
@@ -114,7 +114,7 @@ def _score(
     xyz, yaw = np.array(x[:3], dtype=float), float(x[3])
     try:
         arm = arm_from_spec(spec, base_pose(xyz, yaw), limits=limits)
-        result = fit(plan, arm, branch, samples=FIT_SAMPLES if full else samples, refine=full, **task)
+        result = fit(plan, arm, branch, fit_samples=FIT_SAMPLES if full else fit_samples, refine=full, **task)
     except LoopkinError as error:
         return Placement(xyz, yaw, 0.0, reason=str(error))
     if not result.feasible:
@@ -122,7 +122,7 @@ def _score(
     if result.max_condition > PLACE_CONDITION_LIMIT:
         reason = f"condition number {result.max_condition:.3g} > {PLACE_CONDITION_LIMIT:g}: too near a singularity"
         return Placement(xyz, yaw, 0.0, result if full else None, reason=reason)
-    times, _ = fit_times(plan, samples)
+    times, _ = fit_times(plan, fit_samples)
     manip = (
         min_manipulability(arm, unit_motion(plan, arm, times, branch, **task).q) if objective != "vmax" or full else 0.0
     )
@@ -130,6 +130,7 @@ def _score(
     return Placement(xyz, yaw, score, result if full else None, min_manipulability=manip if manip else math.nan)
 
 
+@renamed_keyword("samples", "fit_samples")
 def place(
     plan: Plan,
     name: str | ArmSpec,
@@ -140,7 +141,7 @@ def place(
     yaw_range: float = math.pi / 2,
     branch: str | None = None,
     limits: Any = None,
-    samples: int = PLACE_SAMPLES,
+    fit_samples: int = PLACE_SAMPLES,
     popsize: int = 6,
     maxiter: int = 12,
     starts: int = 3,
@@ -156,8 +157,9 @@ def place(
     unreachable, leaves the position limits or passes within :data:`PLACE_CONDITION_LIMIT` of a singularity score 0.
 
     scipy's differential evolution (population ``popsize`` × 4, ``maxiter`` generations, Latin hypercube start with
-    the default base as one member, seeded by ``seed``) explores the box; then bounded Nelder-Mead runs from the
-    ``starts`` best distinct members (``local_evaluations`` calls each). The ``top`` best end points are re-fitted with
+    the default base as one member, seeded by ``seed``) explores the box, each candidate fitted on a grid of
+    ``fit_samples`` (``samples``: its old name, deprecated); then bounded Nelder-Mead runs from the ``starts`` best
+    distinct members (``local_evaluations`` calls each). The ``top`` best end points are re-fitted with
     :data:`FIT_SAMPLES` samples and refinement.
 
     ``name`` is a registry name or an :class:`~loopkin.arms.base.ArmSpec` (your own URDF, a changed home); ``ik``
@@ -187,7 +189,8 @@ def place(
     def score(x: FloatArray, full: bool = False) -> Placement:
         nonlocal calls
         calls += 1
-        return _score(plan, spec, x, objective, branch=branch, limits=limits, samples=samples, full=full, task=task)
+        return _score(plan, spec, x, objective, branch=branch, limits=limits, fit_samples=fit_samples, full=full,
+                      task=task)  # fmt: skip
 
     def negative(y: FloatArray) -> float:
         x = centre.copy()

@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from loopkin.feasibility.fit import fit, json_number
-from loopkin.inputs import FloatArray
+from loopkin.inputs import FloatArray, renamed_keyword
 from loopkin.paths.plan import Plan
 from loopkin.robots import Arm
 
@@ -35,19 +35,22 @@ class RadiusSweep:
                 "binding": list(self.binding)}  # fmt: skip
 
 
+@renamed_keyword("samples", "fit_samples")
 def radius_sweep(
-    plan_with_radius: Callable[[float], Plan], arm: Arm, radii: Any, *, branch: str | None = None, samples: int = 600,
+    plan_with_radius: Callable[[float], Plan], arm: Arm, radii: Any, *, branch: str | None = None,
+    fit_samples: int = 600,
     ik: str | None = None, orientation: Orientation | str | None = None,
 ) -> RadiusSweep:  # fmt: skip
-    """:func:`fit` of ``plan_with_radius(R)`` (a loop of radius R [m]) for each of ``radii`` on ``arm`` (``ik``
-    and ``orientation`` as for :func:`~loopkin.pipeline.solve_arm`)."""
+    """:func:`fit` of ``plan_with_radius(R)`` (a loop of radius R [m]) for each of ``radii`` on ``arm``, on a grid
+    of ``fit_samples`` (``samples``: its old name, deprecated; ``ik`` and ``orientation`` as for
+    :func:`~loopkin.pipeline.solve_arm`)."""
     from loopkin.errors import LoopkinError
 
     radii = np.asarray(radii, dtype=float)
     v, cycle, binding = np.full(radii.size, np.nan), np.full(radii.size, np.nan), []
     for k, radius in enumerate(radii):
         try:
-            result = fit(plan_with_radius(float(radius)), arm, branch, samples=samples, ik=ik,
+            result = fit(plan_with_radius(float(radius)), arm, branch, fit_samples=fit_samples, ik=ik,
                          orientation=orientation)  # fmt: skip
         except LoopkinError as error:
             binding.append(f"not planned: {error}")
