@@ -31,6 +31,7 @@ from loopkin.speedlaw.reachability import Inequalities, IntervalProblem, inequal
 from loopkin.speedlaw.smooth import SmoothLaw
 from loopkin.speedlaw.timed import timed
 from loopkin.trajectory import LoopTrajectory, plan_loop
+from paper_corner import CORNER, DELTA, VMAX
 
 GRID = 800  # intervals, for the tests where the grid size does not matter
 #: A limit counts as held at value ≤ limit · (1 + EXCESS) (issue 24: 1e-9 relative).
@@ -40,7 +41,7 @@ ARMS = ("scara", "anthropomorphic", "cartesian", "ur5")
 
 @pytest.fixture(scope="module")
 def plan() -> LoopTrajectory:
-    return plan_loop([0.5, 0.5, 1.0], [0.54, 0.53, 1.0], [0.54, 0.5, 1.0], vmax=0.25, delta=0.02)
+    return plan_loop(*CORNER, vmax=VMAX, delta=DELTA)
 
 
 @pytest.fixture(scope="module")
@@ -419,7 +420,7 @@ def test_corner_speed_above_the_limits_names_the_joint(plan: LoopTrajectory, spe
 
 
 def test_corner_speed_without_a_loop_corner(speed_arms: dict[str, Arm]) -> None:
-    blend = plan_polyline([[0.5, 0.5, 1.0], [0.54, 0.53, 1.0], [0.54, 0.5, 1.0]], "blend", vmax=0.25, radius=0.005)
+    blend = plan_polyline(list(CORNER), "blend", vmax=VMAX, radius=0.005)
     with pytest.raises(InvalidInput, match="corner_speed: the path has no loop corner"):
         fastest(blend, speed_arms["scara"], gridpoints=200, corner_speed=0.25)
 
@@ -448,8 +449,7 @@ def panda() -> Arm:
 
 @pytest.fixture(scope="module")
 def clothoid_plan() -> PolylinePlan:
-    return plan_polyline([[0.5, 0.5, 1.0], [0.54, 0.53, 1.0], [0.54, 0.5, 1.0]], "loop", vmax=0.25, delta=0.02,
-                         transition="clothoid")  # fmt: skip
+    return plan_polyline(list(CORNER), "loop", vmax=VMAX, delta=DELTA, transition="clothoid")
 
 
 @pytest.fixture(scope="module")
