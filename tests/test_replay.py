@@ -38,19 +38,20 @@ from loopkin.trajectory import CartesianSamples, plan_loop
 BROWSER_DIR = Path(__file__).resolve().parent
 sys.path.insert(0, str(BROWSER_DIR))
 import browser  # noqa: E402 -- the helper lives beside the tests, not in the package
+from cli_run import spawn  # noqa: E402 -- the CLI runner beside the tests
+from cli_run import start as start_cli  # noqa: E402
+from paper_corner import CORNER, DELTA, VMAX, M  # noqa: E402 -- Table 1 of the paper
 from processes import children as _children  # noqa: E402
 from processes import gone as _gone  # noqa: E402
 from processes import listening as _listening  # noqa: E402
 from processes import port_free as _port_free  # noqa: E402
 
-#: Table 1 of the paper.
-B, M, E = (0.5, 0.5, 1.0), (0.54, 0.53, 1.0), (0.54, 0.5, 1.0)
 DT = 0.01  # [s] replay samples: 82 of them over the 0.81 s loop
 
 
 @pytest.fixture(scope="module")
 def samples_and_markers() -> tuple[CartesianSamples, dict[str, np.ndarray]]:
-    plan = plan_loop(B, M, E, vmax=0.25, delta=0.02)
+    plan = plan_loop(*CORNER, vmax=VMAX, delta=DELTA)
     markers = {name: np.asarray(getattr(plan.geometry, name), dtype=float) for name in MARKER_NAMES}
     return plan.sample_uniform(DT), markers
 
@@ -578,11 +579,10 @@ def test_live_page_shows_the_loop_view_labels_and_clock(tmp_path: Path) -> None:
     labels B, M, E, T1, T2, O1 and the arm's name are shown inside the frame; the scene button brings the whole-scene
     view (path still drawn, smaller). The server listens on 127.0.0.1 only and stops with the replay."""
     browser.require_chromium()
-    t_end = plan_loop(B, M, E, vmax=0.25, delta=0.02).sample_uniform(DT).t[-1]  # the CLI's default plan at --dt
+    t_end = plan_loop(*CORNER, vmax=VMAX, delta=DELTA).sample_uniform(DT).t[-1]  # the CLI's default plan at --dt
     held = _hold_meshcat_ports()
     command = ["replay", "--arm", "all", "--dt", str(DT), "--view", "loop-scara", "--slowdown", "12"]
-    proc = subprocess.Popen([sys.executable, "-m", "loopkin.cli", *command],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    proc = start_cli(*command, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     try:
         assert proc.stdout is not None
         output = []
@@ -680,8 +680,7 @@ def test_live_page_shows_the_loop_view_labels_and_clock(tmp_path: Path) -> None:
 
 
 def _live_cli(*args: str) -> subprocess.Popen[str]:
-    return subprocess.Popen([sys.executable, "-m", "loopkin.cli", "replay", "--arm", "all", "--dt", str(DT), *args],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    return start_cli("replay", "--arm", "all", "--dt", str(DT), *args, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
 
 
 def _read_until(proc: subprocess.Popen[str], prefix: str, timeout: float = 120.0) -> str:
@@ -732,16 +731,14 @@ def test_live_replay_at_opens_paused_there(tmp_path: Path) -> None:
     times in the test above). ``--at`` outside the trajectory is refused in one line before any server starts."""
     browser.require_chromium()
     at, later = 0.51, 0.2  # [s] (0.51: between two key frames, 1/30 s apart at slowdown 1)
-    refused = subprocess.run([sys.executable, "-m", "loopkin.cli", "replay", "--arm", "scara", "--dt", str(DT),
-                              "--at", "5"], capture_output=True, text=True, timeout=120)  # fmt: skip
+    refused = spawn("replay", "--arm", "scara", "--dt", str(DT), "--at", "5", timeout=120)
     lines = refused.stderr.splitlines()
     assert refused.returncode == 2 and len(lines) == 1 and "at" in lines[0], refused.stderr
     assert "meshcat" not in refused.stdout, "refused before any server started"
 
     html = tmp_path / "at.html"
-    done = subprocess.run([sys.executable, "-m", "loopkin.cli", "replay", "--arm", "all", "--dt", str(DT), "--view",
-                           "loop-scara", "--at", str(at), "--html", str(html)], capture_output=True, text=True,
-                          timeout=300)  # fmt: skip
+    done = spawn("replay", "--arm", "all", "--dt", str(DT), "--view", "loop-scara", "--at", str(at), "--html",
+                 str(html), timeout=300)  # fmt: skip
     assert done.returncode == 0, done.stderr
     (shot,) = browser.screenshots([(html, tmp_path / "html.png", 1500)])
     assert shot.errors == (), shot.errors
@@ -783,7 +780,7 @@ def test_a_page_opened_after_the_live_stream_shows_the_scene_and_the_final_pose(
     from E's label, which sits at the marker's origin), every marker labelled; the scene view shows every arm's name
     and the three paths; and meshcat's animation, moved to t = 0.3 s, moves the tool (≥ 40 px) with the clock."""
     browser.require_chromium()
-    t_end = plan_loop(B, M, E, vmax=0.25, delta=0.02).sample_uniform(DT).t[-1]
+    t_end = plan_loop(*CORNER, vmax=VMAX, delta=DELTA).sample_uniform(DT).t[-1]
     final = f"t = {t_end:.3f} s"
     with _live("--view", "loop-scara") as proc:
         url = re.search(r"open (http://127\.0\.0\.1:\d+/static/)", _read_until(proc, "waiting for a browser"))
@@ -841,8 +838,7 @@ def test_live_server_keeps_the_last_value_of_each_property() -> None:
 
 
 def test_live_replay_refuses_an_unknown_view_before_starting_a_server() -> None:
-    done = subprocess.run([sys.executable, "-m", "loopkin.cli", "replay", "--arm", "scara", "--dt", str(DT), "--view",
-                           "loop-nobody"], capture_output=True, text=True, timeout=120)  # fmt: skip
+    done = spawn("replay", "--arm", "scara", "--dt", str(DT), "--view", "loop-nobody", timeout=120)
     lines = done.stderr.splitlines()
     assert done.returncode == 2 and len(lines) == 1, (done.returncode, done.stderr)
     assert "--view" in lines[0] and "scene, loop-scara" in lines[0], lines[0]
@@ -862,8 +858,7 @@ def test_missing_chromium_skips_or_fails_on_ci(monkeypatch: pytest.MonkeyPatch, 
 def test_live_replay_notices_its_server_dying_while_waiting_for_a_browser() -> None:
     """The meshcat server child is killed while the replay waits for a browser: within a second the replay says
     so in one line and then exits non-zero, instead of waiting forever."""
-    proc = subprocess.Popen([sys.executable, "-m", "loopkin.cli", "replay", "--arm", "cartesian", "--dt", "0.01"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    proc = start_cli("replay", "--arm", "cartesian", "--dt", "0.01", stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     try:
         assert proc.stdout is not None
         for line in proc.stdout:
