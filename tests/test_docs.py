@@ -17,6 +17,7 @@ import pytest
 import yaml
 
 from docs_runner import DOCS, ROOT, Block, Failure, blocks, environment, free_port, matches, pages, run_page, run_pages
+from paper_corner import B, M
 
 MKDOCS = [sys.executable, "-m", "mkdocs"]
 
@@ -235,7 +236,8 @@ def test_a_plain_command_runs_forked_as_from_bash(tmp_path: Path) -> None:
     files it writes; a line with shell syntax goes to bash; a command past its timeout is stopped (status -1)."""
     import docs_runner
 
-    for k, command in enumerate(("loopkin plan --csv plan.csv", "loopkin plan --E 0.58,0.56,1  # exit 2")):
+    straight = ",".join(f"{2 * m - b:g}" for b, m in zip(B, M, strict=True))  # E on the line B→M: no corner
+    for k, command in enumerate(("loopkin plan --csv plan.csv", f"loopkin plan --E {straight}  # exit 2")):
         forked, bashed = tmp_path / f"forked{k}", tmp_path / f"bash{k}"
         forked.mkdir()
         bashed.mkdir()
