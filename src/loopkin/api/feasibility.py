@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import functools
 import math
-import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, cast
@@ -25,23 +24,18 @@ if TYPE_CHECKING:
     from loopkin.robots import Arm
 from loopkin.api.arms import ArmLoader, default_loader
 from loopkin.api.requests import PlanRequest, SolveRequest
-from loopkin.inputs import FloatArray, as_point, as_points
+from loopkin.inputs import FloatArray, as_point, as_points, renamed_keyword
 from loopkin.paper import PAPER_DELTA
 
 #: The fewest samples :func:`fit` takes along the path (``loopkin fit --fit-samples``).
 FIT_MIN_SAMPLES = 10
 
 
-def _fit_samples(fit_samples: int | None, samples: int | None, max_samples: int | None) -> int:
-    """``fit_samples`` of :func:`fit` and :func:`compare` (None: the default; ``samples``: its old spelling, kept one
-    release), checked; errors name ``fit_samples``."""
+def _fit_samples(fit_samples: int | None, max_samples: int | None) -> int:
+    """``fit_samples`` of :func:`fit` and :func:`compare` (None: the default), checked; errors name
+    ``fit_samples``."""
     from loopkin.feasibility import FIT_SAMPLES
 
-    if samples is not None:
-        if fit_samples is not None:
-            raise InvalidInput("fit_samples", "given twice (fit_samples and its old name samples)", "fit_samples")
-        warnings.warn("samples= is now fit_samples=", DeprecationWarning, stacklevel=3)
-        fit_samples = samples
     value = FIT_SAMPLES if fit_samples is None else fit_samples
     if isinstance(value, bool) or not isinstance(value, int) or value < FIT_MIN_SAMPLES:
         raise InvalidInput("fit_samples", f"got {value!r}", f"a whole number of at least {FIT_MIN_SAMPLES}")
@@ -59,13 +53,13 @@ def _request_arms(request: SolveRequest, load: ArmLoader) -> list[Arm]:
     return [loader(name, base) for name in names]
 
 
+@renamed_keyword("samples", "fit_samples")
 def fit(
     request: SolveRequest,
     *,
     fit_samples: int | None = None,
     jerk_impulses: str = "infeasible",
     max_samples: int | None = None,
-    samples: int | None = None,
     load: ArmLoader = default_loader,
     arms: Sequence[Arm] | None = None,
     budget: Budget | None = None,
@@ -86,7 +80,7 @@ def fit(
     from loopkin.feasibility import dry_run
     from loopkin.feasibility import fit as fit_arm
 
-    grid = _fit_samples(fit_samples, samples, max_samples)
+    grid = _fit_samples(fit_samples, max_samples)
     law = request.speed.law()
     arms = _request_arms(request, load) if arms is None else arms
     current(budget).check_fit(grid, [int(arm.model.nv) for arm in arms])
@@ -224,6 +218,7 @@ def corner_points(path: PlanRequest) -> list[FloatArray]:
     return list(as_points("waypoints", path.waypoints, min_count=3))
 
 
+@renamed_keyword("samples", "fit_samples")
 def compare(
     request: SolveRequest,
     *,
@@ -233,7 +228,6 @@ def compare(
     fit_samples: int | None = None,
     jerk_impulses: str = "infeasible",
     max_samples: int | None = None,
-    samples: int | None = None,
     load: ArmLoader = default_loader,
     arms: Sequence[Arm] | None = None,
     budget: Budget | None = None,
@@ -265,7 +259,7 @@ def compare(
     if request.given_path.transition not in (None, "none"):  # one given; the arm's own (plan_defaults) is not used
         raise InvalidInput("transition", "compare plans every strategy itself", "strategies with clothoid_loop "
                            "instead", related=("strategies",))  # fmt: skip
-    grid = _fit_samples(fit_samples, samples, max_samples)
+    grid = _fit_samples(fit_samples, max_samples)
     law = request.speed.law()
     chosen = STRATEGIES if strategies is None else tuple(strategies)
     if not chosen:
