@@ -87,3 +87,26 @@ def test_corner_plans_takes_vmax() -> None:
         assert plan.v_max == aliased[name].v_max == VMAX
         t = np.linspace(0.0, plan.duration, 7)
         np.testing.assert_array_equal(plan.sample(t).position, aliased[name].sample(t).position)  # exact: one code
+
+
+def test_api_compare_takes_fit_samples() -> None:
+    """loopkin.api.compare's old ``samples=`` goes through the same alias as the library's (inputs.renamed_keyword)."""
+    from loopkin import api
+
+    request = api.SolveRequest(arm="scara")  # the paper's corner, Δ and speed
+    fresh, aliased = _new_and_old(lambda **k: api.compare(request, strategies=["loop"], **k), "fit_samples",
+                                  "samples", GRID)  # fmt: skip
+    assert fresh.comparison.record() == aliased.comparison.record()
+    loop = plan_loop(*CORNER, vmax=VMAX, delta=DELTA)
+    assert [f.samples for f in fresh.comparison.fits.values()] == [len(fit_times(loop, GRID)[0])]
+
+
+def test_fit_and_compare_refuse_a_bad_jerk_rule_alike(arms: dict[str, Arm]) -> None:
+    """One check, one message: compare refuses before any fit (not a row left out)."""
+    plan = plan_loop(*CORNER, vmax=VMAX, delta=DELTA)
+    expected = r"^jerk_impulses: 'maybe'.*'infeasible' or 'ignore'"
+    with pytest.raises(InvalidInput, match=expected):
+        fit(plan, arms["scara"], fit_samples=GRID, jerk_impulses="maybe")
+    with pytest.raises(InvalidInput, match=expected):
+        compare({"loop": plan}, [arms["scara"]], np.array(CORNER), common_speed=VMAX, fit_samples=GRID,
+                jerk_impulses="maybe")  # fmt: skip

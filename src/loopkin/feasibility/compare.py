@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from loopkin.errors import InvalidInput
-from loopkin.feasibility.fit import JERK_IMPULSES, Fit, fit, json_number
+from loopkin.feasibility.fit import Fit, check_jerk_impulses, fit, json_number
 from loopkin.feasibility.motion import FIT_SAMPLES
 from loopkin.geometry import polyline_distance
 from loopkin.inputs import FloatArray, renamed_keyword
@@ -221,8 +221,7 @@ def compare(
     deprecated); ``ik`` and ``orientation`` as for :func:`~loopkin.pipeline.solve_arm`."""
     from loopkin.errors import LoopkinError
 
-    if jerk_impulses not in JERK_IMPULSES:  # checked here: a fit's bad input would be a row left out below
-        raise InvalidInput("jerk_impulses", f"{jerk_impulses!r}", "'infeasible' or 'ignore'")
+    check_jerk_impulses(jerk_impulses)  # here: a fit's bad input would be a row left out below
     task: dict[str, Any] = {"ik": ik, "orientation": orientation}
     fits: dict[tuple[str, str], Fit] = {}
     fastest: list[Metrics] = []

@@ -212,6 +212,12 @@ def _concat(parts: Sequence[UnitMotion]) -> UnitMotion:
     return UnitMotion(v_ref=first.v_ref, jumps=first.jumps, ik=first.ik, orientation=first.orientation, **cat)
 
 
+def check_jerk_impulses(jerk_impulses: str) -> None:
+    """:class:`InvalidInput` naming ``jerk_impulses`` unless it is one of :data:`JERK_IMPULSES`."""
+    if jerk_impulses not in JERK_IMPULSES:
+        raise InvalidInput("jerk_impulses", f"{jerk_impulses!r}", "'infeasible' or 'ignore'")
+
+
 @renamed_keyword("samples", "fit_samples")
 def fit(
     plan: Plan,
@@ -273,8 +279,7 @@ def fit(
     """
     from scipy.optimize import minimize_scalar
 
-    if jerk_impulses not in JERK_IMPULSES:
-        raise InvalidInput("jerk_impulses", f"{jerk_impulses!r}", "'infeasible' or 'ignore'")
+    check_jerk_impulses(jerk_impulses)
     limits = _with_limits(arm, limits)
     jerk = bool(np.isfinite(limits.jerk).any())
     t, piece = fit_times(plan, fit_samples)
@@ -291,40 +296,23 @@ def fit(
                    v_max_ignoring_impulses=ignoring, notes=tuple(notes), max_condition=float(m.condition.max()),
                    ik=m.ik, orientation=m.orientation)  # fmt: skip
 
+    def at_no_speed(out: Any, quantity: str, value: FloatArray, bound: FloatArray, reason: str) -> Fit:
+        """No speed is feasible: the first sample and joint where ``out`` (N, nv) holds, its ``value`` against the
+        signed ``bound`` (N, nv)."""
+        i, j = np.argwhere(out)[0]
+        return infeasible(Binding(names[j], quantity, math.inf, float(m.u[i]), float(value[i, j]),
+                                  float(bound[i, j]), m.point[i], reason=reason))  # fmt: skip
+
     # Position limits hold at every speed or at none.
     low, high = m.position < limits.lower, m.position > limits.upper
     if (low | high).any():
-        i, j = np.argwhere(low | high)[0]
-        bound = limits.lower[j] if low[i, j] else limits.upper[j]
-        return infeasible(
-            Binding(
-                names[j],
-                "position",
-                math.inf,
-                float(m.u[i]),
-                float(m.position[i, j]),
-                float(bound),
-                m.point[i],
-                reason="a joint leaves its position range: no speed is feasible",
-            )
-        )
+        return at_no_speed(low | high, "position", m.position, np.where(low, limits.lower, limits.upper),
+                           "a joint leaves its position range: no speed is feasible")  # fmt: skip
     # Gravity alone.
     heavy = np.abs(m.gravity) > limits.effort
     if heavy.any():
-        i, j = np.argwhere(heavy)[0]
-        g = float(m.gravity[i, j])
-        return infeasible(
-            Binding(
-                names[j],
-                "effort",
-                math.inf,
-                float(m.u[i]),
-                g,
-                math.copysign(limits.effort[j], g),
-                m.point[i],
-                reason="gravity alone exceeds the effort limit: no speed is feasible",
-            )
-        )
+        return at_no_speed(heavy, "effort", m.gravity, np.copysign(limits.effort, m.gravity),
+                           "gravity alone exceeds the effort limit: no speed is feasible")  # fmt: skip
     impulsive = None
     if jerk and m.jumps is not None:
         impulsive = m.jumps.impulsive & np.isfinite(limits.jerk)[None, :]
