@@ -25,12 +25,13 @@ GRID = 120
 
 def _new_and_old(call: Callable[..., Any], new: str, old: str, value: Any) -> tuple[Any, Any]:
     """``call`` with ``new=value`` (no warning allowed) and with ``old=value`` (a DeprecationWarning naming
-    ``new``)."""
+    ``new``, at the caller's line); both at once refused naming ``new``."""
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         fresh = call(**{new: value})
-    with pytest.warns(DeprecationWarning, match=rf"^{old}= is now {new}= "):
+    with pytest.warns(DeprecationWarning, match=rf"^{old}= is now {new}= ") as caught:
         aliased = call(**{old: value})
+    assert caught[0].filename == __file__  # the warning points at the caller's line, not into loopkin
     with pytest.raises(InvalidInput, match=rf"^{new}: given twice"):
         call(**{new: value, old: value})
     return fresh, aliased
