@@ -32,7 +32,7 @@ import pinocchio as pin
 
 from loopkin.errors import InvalidInput
 from loopkin.feasibility.motion import FIT_SAMPLES, UnitMotion, fit_times, speed_bounds, unit_motion
-from loopkin.inputs import FloatArray
+from loopkin.inputs import FloatArray, renamed_keyword
 from loopkin.limits import JointLimits
 from loopkin.paths.plan import Plan
 from loopkin.robots import Arm
@@ -212,13 +212,20 @@ def _concat(parts: Sequence[UnitMotion]) -> UnitMotion:
     return UnitMotion(v_ref=first.v_ref, jumps=first.jumps, ik=first.ik, orientation=first.orientation, **cat)
 
 
+def check_jerk_impulses(jerk_impulses: str) -> None:
+    """:class:`InvalidInput` naming ``jerk_impulses`` unless it is one of :data:`JERK_IMPULSES`."""
+    if jerk_impulses not in JERK_IMPULSES:
+        raise InvalidInput("jerk_impulses", f"{jerk_impulses!r}", "'infeasible' or 'ignore'")
+
+
+@renamed_keyword("samples", "fit_samples")
 def fit(
     plan: Plan,
     arm: Arm,
     branch: str | None = None,
     *,
     limits: JointLimits | None = None,
-    samples: int = FIT_SAMPLES,
+    fit_samples: int = FIT_SAMPLES,
     refine: bool = True,
     jerk_impulses: str = "infeasible",
     ik: str | None = None,
@@ -236,8 +243,8 @@ def fit(
         IK branch, as for :func:`~loopkin.pipeline.solve_arm`.
     limits : JointLimits, optional
         Default the arm's (velocity [rad/s or m/s], acceleration, jerk, effort [N·m or N]).
-    samples : int
-        Size of the u-grid (:func:`fit_times`, default 1500).
+    fit_samples : int
+        Size of the u-grid (:func:`fit_times`, default 1500; ``samples``: its old name, deprecated).
     refine : bool
         Refine the smallest local minima of the sampled bound between their neighbouring samples (scipy's
         bounded Brent).
@@ -272,11 +279,10 @@ def fit(
     """
     from scipy.optimize import minimize_scalar
 
-    if jerk_impulses not in JERK_IMPULSES:
-        raise InvalidInput("jerk_impulses", f"{jerk_impulses!r}", "'infeasible' or 'ignore'")
+    check_jerk_impulses(jerk_impulses)
     limits = _with_limits(arm, limits)
     jerk = bool(np.isfinite(limits.jerk).any())
-    t, piece = fit_times(plan, samples)
+    t, piece = fit_times(plan, fit_samples)
     task: dict[str, Any] = {"ik": ik, "orientation": orientation}
     m = unit_motion(plan, arm, t, branch, jerk=jerk, **task)
     v_ref, duration = m.v_ref, plan.duration
@@ -290,40 +296,23 @@ def fit(
                    v_max_ignoring_impulses=ignoring, notes=tuple(notes), max_condition=float(m.condition.max()),
                    ik=m.ik, orientation=m.orientation)  # fmt: skip
 
+    def at_no_speed(out: Any, quantity: str, value: FloatArray, bound: FloatArray, reason: str) -> Fit:
+        """No speed is feasible: the first sample and joint where ``out`` (N, nv) holds, its ``value`` against the
+        signed ``bound`` (N, nv)."""
+        i, j = np.argwhere(out)[0]
+        return infeasible(Binding(names[j], quantity, math.inf, float(m.u[i]), float(value[i, j]),
+                                  float(bound[i, j]), m.point[i], reason=reason))  # fmt: skip
+
     # Position limits hold at every speed or at none.
     low, high = m.position < limits.lower, m.position > limits.upper
     if (low | high).any():
-        i, j = np.argwhere(low | high)[0]
-        bound = limits.lower[j] if low[i, j] else limits.upper[j]
-        return infeasible(
-            Binding(
-                names[j],
-                "position",
-                math.inf,
-                float(m.u[i]),
-                float(m.position[i, j]),
-                float(bound),
-                m.point[i],
-                reason="a joint leaves its position range: no speed is feasible",
-            )
-        )
+        return at_no_speed(low | high, "position", m.position, np.where(low, limits.lower, limits.upper),
+                           "a joint leaves its position range: no speed is feasible")  # fmt: skip
     # Gravity alone.
     heavy = np.abs(m.gravity) > limits.effort
     if heavy.any():
-        i, j = np.argwhere(heavy)[0]
-        g = float(m.gravity[i, j])
-        return infeasible(
-            Binding(
-                names[j],
-                "effort",
-                math.inf,
-                float(m.u[i]),
-                g,
-                math.copysign(limits.effort[j], g),
-                m.point[i],
-                reason="gravity alone exceeds the effort limit: no speed is feasible",
-            )
-        )
+        return at_no_speed(heavy, "effort", m.gravity, np.copysign(limits.effort, m.gravity),
+                           "gravity alone exceeds the effort limit: no speed is feasible")  # fmt: skip
     impulsive = None
     if jerk and m.jumps is not None:
         impulsive = m.jumps.impulsive & np.isfinite(limits.jerk)[None, :]
@@ -334,7 +323,7 @@ def fit(
                     f"t_ref = {np.round(m.jumps.jump_times, 6).tolist()} s the jerk is an impulse"
                 )
             else:
-                ignoring = fit(plan, arm, branch, limits=limits, samples=samples, refine=refine,
+                ignoring = fit(plan, arm, branch, limits=limits, fit_samples=fit_samples, refine=refine,
                                jerk_impulses="ignore", **task)  # fmt: skip
                 k, j = np.argwhere(impulsive)[0]
                 t_jump = float(m.jumps.jump_times[k])
