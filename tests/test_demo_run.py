@@ -15,9 +15,9 @@ from loopkin.output.feasibility import (
     COMPARE_TABLE_NOTE,
     compare_notes,
     compare_text,
-    feasibility_section,
     strategy_notes,
 )
+from loopkin.output.feasibility_figures import feasibility_section
 from loopkin.paths.polyline import plan_polyline
 from loopkin.robots import load_arm
 from paper_corner import DELTA, VMAX, B, E, M

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from loopkin.output.feasibility import fig_radius, fig_tradeoff
+from loopkin.output.feasibility_figures import fig_radius, fig_tradeoff
 from loopkin.output.plots import DPI
 
 #: The fastest feasible speed of each strategy on the paper's three arms (`loopkin compare` on main, 2026-12-22):

@@ -230,7 +230,7 @@ def test_bad_speed_law_input_over_http_is_a_422(client: TestClient, body: dict[s
 
 
 # The demo's figure of both laws (issue 24): computed by loopkin.demo_run.law_profiles, drawn by
-# loopkin.output.feasibility.fig_speed_laws, written and linked by feasibility_section.
+# loopkin.output.feasibility_figures.fig_speed_laws, written and linked by feasibility_section.
 
 
 @pytest.fixture(scope="module")
@@ -278,7 +278,7 @@ def test_the_profiles_are_both_laws_of_the_path(profiles: tuple[Any, ...]) -> No
 def test_the_figure_draws_both_laws_and_the_bindings(profiles: tuple[Any, ...]) -> None:
     from matplotlib.text import Text
 
-    from loopkin.output.feasibility import fig_speed_laws
+    from loopkin.output.feasibility_figures import fig_speed_laws
     from loopkin.output.plots import DPI
 
     fig = fig_speed_laws(profiles)
@@ -335,7 +335,7 @@ def test_the_demo_section_writes_and_links_the_figure(profiles: tuple[Any, ...],
 
     from loopkin.feasibility import compare, corner_plans
     from loopkin.feasibility.report import FeasibilityReport
-    from loopkin.output.feasibility import feasibility_section
+    from loopkin.output.feasibility_figures import feasibility_section
     from loopkin.robots import load_arm
 
     points = [(0.5, 0.5, 1.0), (0.54, 0.53, 1.0), (0.54, 0.5, 1.0)]

@@ -242,7 +242,7 @@ def write_demo(
     study_files = list(study(folder / STUDY_FOLDER)) if study is not None else []  # issue-13: tracking study
     written.extend(study_files)
     # Issue 12's "how fast / which corner" section, drawn from the fits, placements and comparison given.
-    from loopkin.output.feasibility import feasibility_section
+    from loopkin.output.feasibility_figures import feasibility_section
 
     section = ""
     if feasibility is not None:
