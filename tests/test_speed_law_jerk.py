@@ -33,8 +33,7 @@ from loopkin.output.feasibility import law_binds
 from loopkin.paths.polyline import PolylinePlan, plan_polyline
 from loopkin.robots import Arm, load_arm
 from loopkin.speedlaw import SmoothLaw, SpeedLawInfeasible, cartesian, fastest, fastest_jerk, held_stretches, jerk_use
-from loopkin.speedlaw.jerk import ACTIVE, POWERS
-from loopkin.speedlaw.jerk_check import JerkUse, check_times
+from loopkin.speedlaw.jerk_check import ACTIVE, POWERS, JerkUse, check_times
 
 #: The paper's corner B, M, E [m].
 CORNER = [[0.5, 0.5, 1.0], [0.54, 0.53, 1.0], [0.54, 0.5, 1.0]]

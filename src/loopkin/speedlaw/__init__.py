@@ -3,7 +3,8 @@
 Pipeline: :mod:`.joint_path` (q(s), q′, q″, the RNEA split) → :mod:`.constraints` (limits as rows in (s̈, ṡ²)) →
 :mod:`.reachability` (controllable sets, greedy pass) → :mod:`.solver` (grid, refinement between gridpoints, corner
 speed) → :mod:`.law` (``law(t, order)``, composition with the plan) → :mod:`.verify` (limits measured as ``solve``
-would). Jerk limits: :mod:`.jerk` (sequential LP on a C¹ x(s)) → :mod:`.smooth` (its law) → :mod:`.jerk_check`.
+would). Jerk limits: :mod:`.jerk` (sequential LP on a C¹ x(s); its HiGHS model :mod:`.jerk_lp`, held corners
+:mod:`.jerk_hold`) → :mod:`.smooth` (its law) → :mod:`.jerk_check` (the final check, where limits bind).
 """
 
 from loopkin.speedlaw.jerk import fastest_jerk

@@ -31,9 +31,10 @@ speed bound ``tool_speed_max`` is the row x ≤ V_tool² (|p′| = 1). The tool 
 p′ s̈ + p″ ṡ² = p′ x′/2 + p″ x is linear in (x, x′), so the second-order law's inscribed polygon
 (:mod:`loopkin.speedlaw.constraints`) gives exact rows at the points; the final check measures the true |a|.
 
-Where each limit binds (:attr:`SmoothLaw.binding`, :func:`binding`) is measured on the final check's samples: within
-:data:`ACTIVE` of the highest use the law reaches (looser than the second-order law's 1e-6: the frozen √x leaves
-jerk up to 0.5 % below its limit where it binds).
+Where each limit binds (:attr:`SmoothLaw.binding`, :func:`~loopkin.speedlaw.jerk_check.binding`) is measured on
+the final check's samples: within :data:`~loopkin.speedlaw.jerk_check.ACTIVE` of the highest use the law reaches
+(looser than the second-order law's 1e-6: the frozen √x leaves jerk up to 0.5 % below its limit where it binds).
+The LP: :mod:`loopkin.speedlaw.jerk_lp`; a held corner speed's refusals: :mod:`loopkin.speedlaw.jerk_hold`.
 """
 
 from __future__ import annotations
@@ -43,7 +44,6 @@ import itertools
 import math
 from typing import Any
 
-import highspy
 import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
@@ -53,11 +53,12 @@ from loopkin.inputs import FloatArray, as_positive
 from loopkin.limits import JointLimits
 from loopkin.robots import Arm
 from loopkin.speedlaw.constraints import kinds, rows
-from loopkin.speedlaw.jerk_check import FD_STEP, JerkRows, JerkUse, check_times, jerk_path, jerk_use
+from loopkin.speedlaw.jerk_check import FD_STEP, POWERS, JerkUse, binding, check_times, jerk_path, jerk_use
+from loopkin.speedlaw.jerk_hold import check_held, unreached
+from loopkin.speedlaw.jerk_lp import WarmLP
 from loopkin.speedlaw.joint_path import PathPlan
-from loopkin.speedlaw.law import Active
 from loopkin.speedlaw.smooth import SmoothLaw
-from loopkin.speedlaw.solver import CornerHold, SpeedLawInfeasible, fastest, held_stretches
+from loopkin.speedlaw.solver import CornerHold, fastest, held_stretches
 
 #: Grid intervals of the jerk-limited law (each LP has ~2 variables and ~6 R rows per interval).
 GRIDPOINTS = 300
@@ -69,13 +70,6 @@ RHO_START, RHO_END, GROW, ITERATIONS, START, FLOOR = 1.0, 0.01, 4, 8, 0.1, 1e-9
 SAFETY = 1e-6
 #: The ramp next to a rest node spans this fraction of the grid spacing.
 REST_REFINE = 0.1
-#: How each checked quantity scales with x (a uniform slow-down x → k x scales it by k^(1/power)).
-POWERS = {"velocity": 2.0, "acceleration": 1.0, "jerk": 2.0 / 3.0, "effort": 1.0, "tool speed": 2.0,
-          "tool acceleration": 1.0}  # fmt: skip
-#: A limit is active (:func:`binding`) where its use is within this fraction of the highest the law reaches: the
-#: jerk rows hold √x frozen at √((1 + RHO_END) x_k), so where jerk binds it runs up to 1 − 1/√(1 + RHO_END) ≈
-#: 0.5 % below its limit; the second-order limits bind at the LP's points to ~1e-6 (SAFETY).
-ACTIVE = 1e-2
 #: A join is a curvature step where |p″| changes by more than this fraction of the path's largest curvature.
 STEP_TOLERANCE = 1e-9
 
@@ -285,7 +279,7 @@ def fastest_jerk(
         for lo, hi in held.stretches:
             if hi - lo > 1e-12:
                 steady |= np.repeat((s[:-1] >= lo - 1e-12) & (s[1:] <= hi + 1e-12), P)
-        _check_held(held, jr, table, jerk_j, steady)
+        check_held(held, jr, table, jerk_j, steady)
     # Scaled variables: x / x_top and d / (x_top / spacing).
     scale = np.concatenate([np.full(m, x_top), np.full(m, x_top / float(np.median(delta)))])
     D = sp.diags(scale)
@@ -295,7 +289,7 @@ def fastest_jerk(
     inner = np.flatnonzero(inner_pts)
     frozen = [(sp.diags(0.5 * jr.path.dq[inner, j]) @ DDX[inner] + sp.diags(1.5 * jr.path.ddq[inner, j]) @ DX[inner]
                + sp.diags(jr.dddq[inner, j]) @ X[inner]) for j in jerk_j]  # fmt: skip
-    lp = _LP(
+    lp = WarmLP(
         [(A_eq, b_eq, b_eq), (static_A, static_lo, static_hi)]
         + [(M, None, None) for M in frozen]
         + [(X[inner], None, None)],
@@ -324,7 +318,7 @@ def fastest_jerk(
                   np.concatenate([bound, trust]))  # fmt: skip
         got = lp.solve(_gradient(s, ramp, z, m, X, w))
         if got is None and k == 0 and held is not None:
-            raise _unreached(held, lp, [lp.block(2 + q) for q in range(len(jerk_j))], bound, table, jerk_j,
+            raise unreached(held, lp, [lp.block(2 + q) for q in range(len(jerk_j))], bound, table, jerk_j,
                              _gradient(s, ramp, z, m, X, w))  # fmt: skip
         if got is None:  # keep the last feasible iterate (the start is the feasible slow profile)
             break
@@ -369,7 +363,7 @@ def fastest_jerk(
                    x_ub[np.isfinite(x_ub) & (col_lo[:m] != col_hi[:m])] * tight["jerk"] ** (2.0 / 3.0))  # fmt: skip
         got = lp.solve(_gradient(s, ramp, z, m, X, w))
         if got is None:
-            raise _unreached(held, lp, [lp.block(2 + q) for q in range(len(jerk_j))], bound * tight["jerk"], table,
+            raise unreached(held, lp, [lp.block(2 + q) for q in range(len(jerk_j))], bound * tight["jerk"], table,
                              jerk_j, _gradient(s, ramp, z, m, X, w))  # fmt: skip
         z = got
         law = SmoothLaw(s=s, x=np.maximum(z[:m], 0.0), d=z[m:], ramp=ramp, piece=piece, iterations=iterations)
@@ -378,91 +372,6 @@ def fastest_jerk(
         use = jerk_use(plan, arm, law, check_times(law), table, options, peaks=True, tool_speed_max=tool,
                        stencil=False, tool_acc_max=acc)  # fmt: skip
     return dataclasses.replace(law, binding=binding(law, use, table, tool, acc))
-
-
-def binding(law: SmoothLaw, use: JerkUse, table: JointLimits, tool_speed_max: float | None = None,
-            tool_acc_max: float | None = None) -> tuple[Active, ...]:  # fmt: skip
-    """Where each limit of the jerk-limited ``law`` is active, measured: per limit, the stretches of grid
-    intervals (merged where adjacent) with a sample of ``use`` (the law's final check, :func:`jerk_use` per
-    sample) whose use is at least (1 − :data:`ACTIVE`) × the highest the law reaches, ``law.scale`` ^ (1/p) (1
-    without a final slow-down; p of :data:`POWERS`). A sample at a node counts for both intervals beside it, but
-    for jerk (x″ steps at the nodes). In the order velocity, acceleration, jerk, effort (joint by joint), tool
-    speed, tool acceleration: the second-order law's record (:class:`~loopkin.speedlaw.law.Active`)."""
-    out = []
-    # Samples at a node (1e-12 of the path's length) count for the interval before it too (continuous quantities).
-    i = use.interval
-    at_node = (i > 0) & (np.abs(use.s - law.s[i]) <= 1e-12 * float(law.s[-1]))
-    at_end = (i < law.s.size - 2) & (np.abs(use.s - law.s[i + 1]) <= 1e-12 * float(law.s[-1]))
-    tools = {"tool speed": tool_speed_max, "tool acceleration": tool_acc_max}
-    limits: dict[str, list[float | None]] = {q: [tools[q]] if q in tools else [float(v) for v in table.bounds(q)[1]]
-                                             for q in use.per}  # fmt: skip
-    for quantity, per in use.per.items():
-        level = (1.0 - ACTIVE) * law.scale ** (1.0 / POWERS[quantity])
-        for j, limit in enumerate(limits[quantity]):
-            if limit is None or not np.isfinite(limit):
-                continue
-            near = per[:, j] >= level
-            on = i[near]
-            if quantity != "jerk":
-                on = np.concatenate([on, i[near & at_node] - 1, i[near & at_end] + 1])
-            on = np.unique(on)
-            if on.size == 0:
-                continue
-            cuts = np.flatnonzero(np.diff(on) > 1) + 1
-            stretches = tuple((float(law.s[g[0]]), float(law.s[g[-1] + 1])) for g in np.split(on, cuts))
-            joint = "tool" if quantity.startswith("tool") else table.names[j]
-            out.append(Active(joint, quantity, float(limit), stretches))
-    return tuple(out)
-
-
-def _check_held(held: CornerHold, jr: JerkRows, table: JointLimits, jerk_j: NDArray[np.intp],
-                steady: NDArray[np.bool_]) -> None:  # fmt: skip
-    """Refuse a corner speed whose jerk on the held stretches, V³ |q‴| (x′ = x″ = 0 there), exceeds a limit."""
-    if not steady.any():
-        return
-    v = held.speed
-    dddq = np.abs(jr.dddq[steady][:, jerk_j])
-    with np.errstate(divide="ignore"):
-        allowed = np.cbrt(table.jerk[jerk_j][None, :] / dddq)
-    p, j = np.unravel_index(int(np.argmin(allowed)), allowed.shape)
-    best = float(allowed[p, j])
-    if v > best:
-        name = table.names[int(jerk_j[j])]
-        raise InvalidInput("corner_speed", f"{v:g} m/s is above what {name} jerk limit {table.jerk[jerk_j[j]]:.6g} "
-                           f"[rad/s³ or m/s³] allows on the held stretch at s = {float(jr.path.s[steady][p]):.6g} m "
-                           f"({best:.6g} m/s)", f"corner_speed <= {best:.6g} m/s")  # fmt: skip
-
-
-def _unreached(held: CornerHold, lp: _LP, blocks: list[NDArray[np.int32]], bound: FloatArray, table: JointLimits,
-               jerk_j: NDArray[np.intp], cost: FloatArray) -> SpeedLawInfeasible:  # fmt: skip
-    """The error for a corner speed the jerk-limited law cannot reach or leave (the LP has no solution): the joint
-    whose jerk rows alone (every other joint's jerk rows lifted) still leave no solution binds; else all of them
-    together do. ``bound`` the jerk rows' bounds of the failed solve (one block per joint, in order)."""
-    v = held.speed
-    corner = held.stretches[0][1]
-    parts = np.split(bound, np.cumsum([b.size for b in blocks])[:-1])
-    binding: list[int] = []
-    for q in range(len(blocks)):
-        for o, (rows_o, b) in enumerate(zip(blocks, parts, strict=True)):
-            on = o == q
-            lp.bounds(rows_o, -b if on else np.full(b.size, -np.inf), b if on else np.full(b.size, np.inf))
-        if lp.solve(cost) is None:
-            binding.append(q)
-            break
-    for rows_o, b in zip(blocks, parts, strict=True):  # the model as it was
-        lp.bounds(rows_o, -b, b)
-    if binding:
-        j = int(jerk_j[binding[0]])
-        joint, limit = table.names[j], float(table.jerk[j])
-        what = f"{joint} jerk limit {limit:.6g} [rad/s³ or m/s³] binds"
-    else:
-        j = int(jerk_j[int(np.argmin(table.jerk[jerk_j]))])
-        joint, limit = "all", float(table.jerk[j])
-        what = "the jerk limits of several joints together bind"
-    return SpeedLawInfeasible(
-        f"corner_speed: the jerk-limited law finds no motion that reaches and leaves {v:g} m/s within the jerk "
-        f"limits near the corner at s = {corner:.6g} m ({what}); lower corner_speed or corner_hold",
-        joint=joint, quantity="jerk", limit=limit, s=corner, parameter="corner_speed")  # fmt: skip
 
 
 def _gradient(s: FloatArray, ramp: NDArray[np.intp], z: FloatArray, m: int, X: sp.csr_matrix,
@@ -481,69 +390,3 @@ def _gradient(s: FloatArray, ramp: NDArray[np.intp], z: FloatArray, m: int, X: s
     for i in np.flatnonzero(ramp < 0):
         grad[i] += -1.5 * delta[i] * xn[i] ** -1.5
     return np.asarray(grad)
-
-
-class _LP:
-    """One HiGHS model kept across the rounds of the sequential LP: the rows never change, only their bounds and
-    the objective do, so each round starts the dual simplex from the last round's basis (a warm start).
-
-    ``blocks``: (matrix (R, 2m) in the unscaled variables z, lower (R,) or None, upper (R,) or None), stacked in
-    order; ``D`` the diagonal variable scaling (z = D z_s); ``col_lo``, ``col_hi`` bounds on z. Every row is
-    normalised by its largest coefficient (in the scaled variables), once; :meth:`bounds` takes bounds in the
-    rows' own units and scales them the same way."""
-
-    def __init__(self, blocks: list[tuple[sp.csr_matrix, FloatArray | None, FloatArray | None]], D: sp.dia_matrix,
-                 col_lo: FloatArray, col_hi: FloatArray) -> None:  # fmt: skip
-        A = sp.vstack([M for M, _, _ in blocks]).tocsr() @ D
-        norm = np.maximum(abs(A).max(axis=1).toarray().ravel(), 1e-300)
-        A = (sp.diags(1.0 / norm) @ A).tocsc()
-        self.norm: FloatArray = norm
-        self.scale: FloatArray = np.asarray(D.diagonal(), dtype=float)
-        sizes = [M.shape[0] for M, _, _ in blocks]
-        self.starts = np.concatenate([[0], np.cumsum(sizes)])
-        lo = np.concatenate(
-            [np.full(n, -np.inf) if b is None else b for (_, b, _), n in zip(blocks, sizes, strict=True)]
-        )
-        hi = np.concatenate(
-            [np.full(n, np.inf) if b is None else b for (_, _, b), n in zip(blocks, sizes, strict=True)]
-        )
-        lp = highspy.HighsLp()
-        lp.num_col_, lp.num_row_ = A.shape[1], A.shape[0]
-        lp.col_cost_ = np.zeros(A.shape[1])
-        lp.col_lower_, lp.col_upper_ = _finite(col_lo / self.scale), _finite(col_hi / self.scale)
-        lp.row_lower_, lp.row_upper_ = _finite(lo / norm), _finite(hi / norm)
-        lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
-        lp.a_matrix_.start_, lp.a_matrix_.index_, lp.a_matrix_.value_ = A.indptr, A.indices, A.data
-        self.highs: Any = highspy.Highs()  # type: ignore[no-untyped-call]  # (highspy leaves it unannotated)
-        self.highs.setOptionValue("output_flag", False)
-        self.highs.passModel(lp)
-
-    def block(self, b: int) -> NDArray[np.int32]:
-        """The row indices of block ``b``."""
-        return np.arange(self.starts[b], self.starts[b + 1], dtype=np.int32)
-
-    def bounds(self, index: NDArray[np.int32], lo: FloatArray, hi: FloatArray) -> None:
-        """New bounds ``lo`` ≤ row ≤ ``hi`` of the rows ``index`` (in the rows' own units)."""
-        norm = self.norm[index]
-        self.highs.changeRowsBounds(index.size, index, _finite(lo / norm), _finite(hi / norm))
-
-    def columns(self, index: NDArray[np.intp], hi: FloatArray) -> None:
-        """New upper bounds ``hi`` on the x columns ``index`` (lower bound 0)."""
-        idx = index.astype(np.int32)
-        self.highs.changeColsBounds(idx.size, idx, np.zeros(idx.size), _finite(hi / self.scale[index]))
-
-    def solve(self, cost: FloatArray) -> FloatArray | None:
-        """The minimiser z of ``cost`` · z (unscaled), or None when HiGHS finds no optimum."""
-        c = cost * self.scale
-        c = c / max(float(np.abs(c).max()), 1e-300)
-        n = c.size
-        self.highs.changeColsCost(n, np.arange(n, dtype=np.int32), c)
-        self.highs.run()
-        if self.highs.getModelStatus() != highspy.HighsModelStatus.kOptimal:
-            return None
-        return np.asarray(self.highs.getSolution().col_value, dtype=float) * self.scale
-
-
-def _finite(v: FloatArray) -> FloatArray:
-    """``v`` with ±inf as HiGHS's infinity."""
-    return np.clip(v, -highspy.kHighsInf, highspy.kHighsInf)

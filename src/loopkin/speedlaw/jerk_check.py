@@ -16,6 +16,7 @@ from loopkin.inputs import FloatArray
 from loopkin.limits import JointLimits
 from loopkin.robots import Arm
 from loopkin.speedlaw.joint_path import JointPathSamples, PathPlan, joint_path
+from loopkin.speedlaw.law import Active
 from loopkin.speedlaw.smooth import SmoothLaw
 
 #: Finite-difference step for q‴ = dq″/ds, as a fraction of the interval [-].
@@ -81,7 +82,7 @@ class JerkUse:
     tool bound was given), ``ratio`` (nv,) the largest |value| / limit; ``path`` the joint path at the checked
     samples (their arc lengths), reusable for the same law scaled in x; ``per`` the same quantities per sample
     (N, nv) (0 where not limited), ``interval`` (N,) the law's grid interval of each sample and ``s`` (N,) its arc
-    length [m] (where the limits are active: :func:`~loopkin.speedlaw.jerk.binding`)."""
+    length [m] (where the limits are active: :func:`binding`)."""
 
     ratio: dict[str, FloatArray]
     path: JerkRows | None = None
@@ -171,3 +172,47 @@ def _use(plan: PathPlan, arm: Arm, law: SmoothLaw, t: FloatArray, limits: JointL
     ratio = {name: np.asarray(r.max(axis=0)) for name, r in per.items()}
     use = JerkUse(ratio=ratio, path=jr, per=per, interval=np.asarray(at.interval, dtype=np.intp), s=at.s)
     return use, np.concatenate(list(per.values()), axis=1)
+
+
+#: How each checked quantity scales with x (a uniform slow-down x → k x scales it by k^(1/power)).
+POWERS = {"velocity": 2.0, "acceleration": 1.0, "jerk": 2.0 / 3.0, "effort": 1.0, "tool speed": 2.0,
+          "tool acceleration": 1.0}  # fmt: skip
+#: A limit is active (:func:`binding`) where its use is within this fraction of the highest the law reaches: the
+#: jerk rows hold √x frozen at √((1 + RHO_END) x_k), so where jerk binds it runs up to 1 − 1/√(1 + RHO_END) ≈
+#: 0.5 % below its limit; the second-order limits bind at the LP's points to ~1e-6 (SAFETY).
+ACTIVE = 1e-2
+
+
+def binding(law: SmoothLaw, use: JerkUse, table: JointLimits, tool_speed_max: float | None = None,
+            tool_acc_max: float | None = None) -> tuple[Active, ...]:  # fmt: skip
+    """Where each limit of the jerk-limited ``law`` is active, measured: per limit, the stretches of grid
+    intervals (merged where adjacent) with a sample of ``use`` (the law's final check, :func:`jerk_use` per
+    sample) whose use is at least (1 − :data:`ACTIVE`) × the highest the law reaches, ``law.scale`` ^ (1/p) (1
+    without a final slow-down; p of :data:`POWERS`). A sample at a node counts for both intervals beside it, but
+    for jerk (x″ steps at the nodes). In the order velocity, acceleration, jerk, effort (joint by joint), tool
+    speed, tool acceleration: the second-order law's record (:class:`~loopkin.speedlaw.law.Active`)."""
+    out = []
+    # Samples at a node (1e-12 of the path's length) count for the interval before it too (continuous quantities).
+    i = use.interval
+    at_node = (i > 0) & (np.abs(use.s - law.s[i]) <= 1e-12 * float(law.s[-1]))
+    at_end = (i < law.s.size - 2) & (np.abs(use.s - law.s[i + 1]) <= 1e-12 * float(law.s[-1]))
+    tools = {"tool speed": tool_speed_max, "tool acceleration": tool_acc_max}
+    limits: dict[str, list[float | None]] = {q: [tools[q]] if q in tools else [float(v) for v in table.bounds(q)[1]]
+                                             for q in use.per}  # fmt: skip
+    for quantity, per in use.per.items():
+        level = (1.0 - ACTIVE) * law.scale ** (1.0 / POWERS[quantity])
+        for j, limit in enumerate(limits[quantity]):
+            if limit is None or not np.isfinite(limit):
+                continue
+            near = per[:, j] >= level
+            on = i[near]
+            if quantity != "jerk":
+                on = np.concatenate([on, i[near & at_node] - 1, i[near & at_end] + 1])
+            on = np.unique(on)
+            if on.size == 0:
+                continue
+            cuts = np.flatnonzero(np.diff(on) > 1) + 1
+            stretches = tuple((float(law.s[g[0]]), float(law.s[g[-1] + 1])) for g in np.split(on, cuts))
+            joint = "tool" if quantity.startswith("tool") else table.names[j]
+            out.append(Active(joint, quantity, float(limit), stretches))
+    return tuple(out)
