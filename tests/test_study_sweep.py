@@ -166,9 +166,11 @@ def test_sweep_on_a_running_cluster_equals_in_process(cluster: str, expected, tm
 
 
 def test_sweep_on_the_default_local_cluster_equals_in_process(expected, tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    """Also: ``--quiet`` (in ARGS) hides the progress, not the result: the summary and where it was written."""
     out = tmp_path / "sweep"
-    run_ok(capsys, "study", "tracking", *ARGS, "--out", str(out))
+    printed = run_ok(capsys, "study", "tracking", *ARGS, "--out", str(out))
     _same(read_table(out), expected)
+    assert "4 evaluated" in printed and printed.rstrip().endswith(f"to {out}/"), printed
 
 
 def test_interrupted_sweep_resumes_to_the_same_table(expected, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
