@@ -296,3 +296,20 @@ def test_check_resolution_applies_to_the_retimed_plan() -> None:
     (solution,) = result.solutions
     on_arc = np.asarray(solution.samples.segment_names) == "c1.arc"
     assert on_arc.sum() >= api.SAMPLES_PER_SEGMENT
+
+
+def test_plan_of_the_panda_is_the_path_solve_plans_for_it(capsys: pytest.CaptureFixture[str]) -> None:
+    """``plan --arm panda --speed-law fastest`` plans the path ``solve --arm panda`` does (the Panda's own defaults:
+    clothoid transitions), so the two give one cycle time (1e-12 relative); without them the Panda's jerk law stops
+    at T1 and T2 and takes longer."""
+    options = ("--arm", "panda", "--speed-law", "fastest")
+    code, out, err = cli(capsys, "plan", *options, "--json")
+    assert code == 0, err
+    plan = json.loads(out)
+    code, out, err = cli(capsys, "solve", *options, "--json")
+    assert code == 0, err
+    solved = json.loads(out)  # one arm: one object
+    assert plan["speed_law"]["duration"] == pytest.approx(solved["speed_law"]["duration"], rel=1e-12)
+    code, out, err = cli(capsys, "plan", *options, "--transition", "none", "--json")
+    assert code == 0, err
+    assert json.loads(out)["speed_law"]["duration"] > 1.1 * plan["speed_law"]["duration"]

@@ -114,7 +114,10 @@ def plan(
     if arm != ALL_ARMS and not law.per_arm:
         raise InvalidInput("arm", f"speed_law {law.name} plans the same path for every arm",
                            f"arm {ALL_ARMS}, or arm NAME with speed_law fastest", related=("speed_law",))  # fmt: skip
-    one = None if arm == ALL_ARMS else SolveRequest(path=request, arm=arm).arms[0]  # UnknownArm for a bad name
+    one = None
+    if arm != ALL_ARMS:  # the path as solve plans it for this arm (its own defaults: the Panda's clothoids)
+        arm_request = SolveRequest(path=request, arm=arm)
+        one, planned = arm_request.arms[0], arm_request.path.trajectory()  # UnknownArm for a bad name
     dt = law.dt(request.dt)
     trajectory = law.timed(planned, None if one is None else load(one, None), speed)
     times = _times(trajectory, dt, max_samples)  # the caps first (times alone are at most 80 MB)
