@@ -145,6 +145,17 @@ def _build(ha: Any, hb: Any, hc: Any, m: int, ea: Any, eb: Any, ec: Any, vx: Any
 
 
 @njit
+def _both_sides(ha: Any, hb: Any, hc: Any, m: int, a: float, b: float, upper: float, lower: float) -> int:
+    """Append the row a x + b y ≤ upper and, negated, −a x − b y ≤ lower (each only where its bound is finite) as
+    half-planes at ``m`` of ``ha``, ``hb``, ``hc``; the new count."""
+    for sign, g in ((1.0, upper), (-1.0, lower)):
+        if np.isfinite(g):
+            ha[m], hb[m], hc[m] = sign * a, sign * b, g
+            m += 1
+    return m
+
+
+@njit
 def polygons(alpha: Any, beta: Any, hi: Any, lo: Any, index: Any, PA: Any, PB: Any, PC: Any, PX: Any, PY: Any,
              PN: Any) -> int:  # fmt: skip
     """Build the polygon of each interval ``index[j]`` from its rows j (``alpha``, ``beta``, ``hi``, ``lo`` (J, K);
@@ -158,11 +169,7 @@ def polygons(alpha: Any, beta: Any, hi: Any, lo: Any, index: Any, PA: Any, PB: A
     for j in range(index.size):
         m = 0
         for k in range(alpha.shape[1]):
-            a, b = alpha[j, k], beta[j, k]
-            for sign, g in ((1.0, hi[j, k]), (-1.0, lo[j, k])):
-                if np.isfinite(g):
-                    ha[m], hb[m], hc[m] = sign * a, sign * b, g
-                    m += 1
+            m = _both_sides(ha, hb, hc, m, alpha[j, k], beta[j, k], hi[j, k], lo[j, k])
         i = index[j]
         n = _build(ha, hb, hc, m, PA[i], PB[i], PC[i], PX[i], PY[i], ta, tb, tc, tx, ty)
         if n < 0:
@@ -248,10 +255,7 @@ def polygons_points(U0: Any, U1: Any, X0: Any, X1: Any, A: Any, B: Any, C: Any, 
                     continue
                 a = ar * U0[j, p] + B[j, p, r] * X0[j, p]
                 b = ar * U1[j, p] + B[j, p, r] * X1[j, p]
-                for sign, g in ((1.0, hi[r] - C[j, p, r]), (-1.0, C[j, p, r] - lo[r])):
-                    if np.isfinite(g):
-                        ha[m], hb[m], hc[m] = sign * a, sign * b, g
-                        m += 1
+                m = _both_sides(ha, hb, hc, m, a, b, hi[r] - C[j, p, r], C[j, p, r] - lo[r])
         i = index[j]
         n = _build(ha, hb, hc, m, PA[i], PB[i], PC[i], PX[i], PY[i], ta, tb, tc, tx, ty)
         if n < 0:
