@@ -26,7 +26,6 @@ from loopkin.api.arms import LIMIT_UNITS, ArmLoader, arm_names, arm_record, defa
 from loopkin.api.errors import error_fields
 from loopkin.api.export import ChecksFailed, ExportResult, export, export_media_types, export_to
 from loopkin.api.feasibility import (
-    FIT_MIN_SAMPLES,
     MAX_RADII,
     CompareResult,
     FastestFit,
@@ -38,6 +37,7 @@ from loopkin.api.feasibility import (
 from loopkin.api.requests import ALL_ARMS, SAMPLES_PER_SEGMENT, LimitsDocument, PlanRequest, SolveRequest
 from loopkin.api.solve import PlanResult, SolveResult, check_resolution, plan, replay_page, solve
 from loopkin.api.speed import FASTEST_DT, SPEED_LAWS, SpeedRequest
+from loopkin.fit_grid import FIT_MIN_SAMPLES
 from loopkin.paper import DEFAULT_DT, PAPER_B, PAPER_DELTA, PAPER_E, PAPER_M, PAPER_VMAX
 
 __all__ = [

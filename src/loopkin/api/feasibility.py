@@ -24,18 +24,14 @@ if TYPE_CHECKING:
     from loopkin.robots import Arm
 from loopkin.api.arms import ArmLoader, default_loader
 from loopkin.api.requests import PlanRequest, SolveRequest
+from loopkin.fit_grid import DEFAULT_JERK_IMPULSES, FIT_MIN_SAMPLES, FIT_SAMPLES
 from loopkin.inputs import FloatArray, as_point, as_points, renamed_keyword
 from loopkin.paper import PAPER_DELTA
-
-#: The fewest samples :func:`fit` takes along the path (``loopkin fit --fit-samples``).
-FIT_MIN_SAMPLES = 10
 
 
 def _fit_samples(fit_samples: int | None, max_samples: int | None) -> int:
     """``fit_samples`` of :func:`fit` and :func:`compare` (None: the default), checked; errors name
     ``fit_samples``."""
-    from loopkin.feasibility import FIT_SAMPLES
-
     value = FIT_SAMPLES if fit_samples is None else fit_samples
     if isinstance(value, bool) or not isinstance(value, int) or value < FIT_MIN_SAMPLES:
         raise InvalidInput("fit_samples", f"got {value!r}", f"a whole number of at least {FIT_MIN_SAMPLES}")
@@ -58,7 +54,7 @@ def fit(
     request: SolveRequest,
     *,
     fit_samples: int | None = None,
-    jerk_impulses: str = "infeasible",
+    jerk_impulses: str = DEFAULT_JERK_IMPULSES,
     max_samples: int | None = None,
     load: ArmLoader = default_loader,
     arms: Sequence[Arm] | None = None,
@@ -68,7 +64,7 @@ def fit(
     not matter: the geometry does), with which joint and limit bind it (:func:`loopkin.feasibility.fit`).
 
     ``fit_samples``: the grid along the path for the closed-form bounds (default
-    :data:`loopkin.feasibility.FIT_SAMPLES`; ≥ :data:`FIT_MIN_SAMPLES`; at most
+    :data:`loopkin.fit_grid.FIT_SAMPLES`; ≥ :data:`~loopkin.fit_grid.FIT_MIN_SAMPLES`; at most
     ``max_samples`` where a front end caps it, beyond that :class:`TooManySamples`; ``samples``: its old name,
     deprecated); ``jerk_impulses`` as for
     :func:`loopkin.feasibility.fit`; ``load`` and ``arms`` as for :func:`compare`. The tool task (``ik``,
@@ -226,7 +222,7 @@ def compare(
     radii: Sequence[float] | None = None,
     sweep: bool = False,
     fit_samples: int | None = None,
-    jerk_impulses: str = "infeasible",
+    jerk_impulses: str = DEFAULT_JERK_IMPULSES,
     max_samples: int | None = None,
     load: ArmLoader = default_loader,
     arms: Sequence[Arm] | None = None,

@@ -24,7 +24,6 @@ from loopkin.feasibility.compare import (
 )
 from loopkin.feasibility.fit import (
     ACCURACY,
-    JERK_IMPULSES,
     QUANTITY_ORDER,
     REFINE_MAX,
     REFINE_WITHIN,
@@ -37,7 +36,6 @@ from loopkin.feasibility.fit import (
     json_number,
 )
 from loopkin.feasibility.motion import (
-    FIT_SAMPLES,
     MIN_PER_PIECE,
     UnitMotion,
     dry_run,
@@ -56,6 +54,7 @@ from loopkin.feasibility.place import (
 )
 from loopkin.feasibility.report import FeasibilityReport, LawProfile
 from loopkin.feasibility.sweep import RadiusSweep, radius_sweep
+from loopkin.fit_grid import FIT_SAMPLES, JERK_IMPULSES
 from loopkin.geometry import polyline_distance
 
 #: The old name of :func:`dry_run` (a dry-run solve of the tool task on the path's first sample), kept one release.

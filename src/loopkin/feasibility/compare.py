@@ -13,7 +13,7 @@ import numpy as np
 
 from loopkin.errors import InvalidInput
 from loopkin.feasibility.fit import Fit, check_jerk_impulses, fit, json_number
-from loopkin.feasibility.motion import FIT_SAMPLES
+from loopkin.fit_grid import DEFAULT_JERK_IMPULSES, FIT_SAMPLES
 from loopkin.geometry import polyline_distance
 from loopkin.inputs import FloatArray, renamed_keyword
 from loopkin.paths.plan import Plan
@@ -212,8 +212,8 @@ class Comparison:
 @renamed_keyword("samples", "fit_samples")
 def compare(
     plans: Mapping[str, Plan], arms: Sequence[Arm], corner: Any, *, common_speed: float, branch: str | None = None,
-    fit_samples: int = FIT_SAMPLES, jerk_impulses: str = "infeasible", missing: Mapping[str, str] | None = None,
-    ik: str | None = None, orientation: Orientation | str | None = None,
+    fit_samples: int = FIT_SAMPLES, jerk_impulses: str = DEFAULT_JERK_IMPULSES,
+    missing: Mapping[str, str] | None = None, ik: str | None = None, orientation: Orientation | str | None = None,
 ) -> Comparison:  # fmt: skip
     """Compare the corner strategies ``plans`` (name → a plan of that strategy at any speed) on ``arms``: each at
     its own fastest feasible speed (:func:`fit`) and all at ``common_speed`` [m/s]; ``corner`` (K, 3) is the sharp

@@ -31,7 +31,8 @@ import numpy as np
 import pinocchio as pin
 
 from loopkin.errors import InvalidInput
-from loopkin.feasibility.motion import FIT_SAMPLES, UnitMotion, fit_times, speed_bounds, unit_motion
+from loopkin.feasibility.motion import UnitMotion, fit_times, speed_bounds, unit_motion
+from loopkin.fit_grid import DEFAULT_JERK_IMPULSES, FIT_SAMPLES, JERK_IMPULSES
 from loopkin.inputs import FloatArray, renamed_keyword
 from loopkin.limits import JointLimits
 from loopkin.paths.plan import Plan
@@ -40,8 +41,6 @@ from loopkin.robots import Arm
 if TYPE_CHECKING:
     from loopkin.ik.tasks import Orientation
 
-#: How :func:`fit` treats jerk impulses (acceleration jumps on a jerk-limited joint).
-JERK_IMPULSES = ("infeasible", "ignore")
 #: Local minima of the sampled bound within this factor of the smallest are refined between their neighbours.
 REFINE_WITHIN = 1.02
 #: At most this many of them.
@@ -227,7 +226,7 @@ def fit(
     limits: JointLimits | None = None,
     fit_samples: int = FIT_SAMPLES,
     refine: bool = True,
-    jerk_impulses: str = "infeasible",
+    jerk_impulses: str = DEFAULT_JERK_IMPULSES,
     ik: str | None = None,
     orientation: Orientation | str | None = None,
 ) -> Fit:

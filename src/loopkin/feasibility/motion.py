@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from loopkin.dynamics import rnea_torques
+from loopkin.fit_grid import FIT_SAMPLES
 from loopkin.inputs import FloatArray
 from loopkin.limits import JointLimits
 from loopkin.paths.plan import Plan
@@ -24,9 +25,6 @@ from loopkin.robots import Arm
 if TYPE_CHECKING:
     from loopkin.ik.tasks import Orientation
 
-#: Samples of u along the whole path for the closed-form bounds (more on longer pieces, at least
-#: :data:`MIN_PER_PIECE` on each smooth piece, both ends of each piece included from their own side).
-FIT_SAMPLES = 1500
 #: At least this many samples on each smooth piece of the path.
 MIN_PER_PIECE = 40
 

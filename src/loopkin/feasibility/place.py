@@ -14,7 +14,8 @@ import pinocchio as pin
 
 from loopkin.errors import InvalidInput
 from loopkin.feasibility.fit import Fit, fit, json_number
-from loopkin.feasibility.motion import FIT_SAMPLES, fit_times, unit_motion
+from loopkin.feasibility.motion import fit_times, unit_motion
+from loopkin.fit_grid import FIT_SAMPLES
 from loopkin.inputs import FloatArray, renamed_keyword
 from loopkin.paths.plan import Plan
 from loopkin.robots import Arm

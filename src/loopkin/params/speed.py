@@ -3,6 +3,7 @@ paper's or the fastest one, its corner speed and hold, its tool-speed bound)."""
 
 from __future__ import annotations
 
+from loopkin.fit_grid import DEFAULT_JERK_IMPULSES, FIT_MIN_SAMPLES, FIT_SAMPLES, JERK_IMPULSES
 from loopkin.params.kinds import (
     Choice,
     Number,
@@ -13,22 +14,22 @@ from loopkin.params.row import Param
 SPEED_ROWS = (
     Param(
         "fit_samples",
-        Whole(10),
+        Whole(FIT_MIN_SAMPLES),
         "samples along the path for the closed-form bounds",
-        "a whole number of at least 10 (samples along the path)",
+        f"a whole number of at least {FIT_MIN_SAMPLES} (samples along the path)",
         "",
-        1500,
+        FIT_SAMPLES,
         metavar="N",
         cli_aliases=("samples",),
     ),
     Param(
         "jerk_impulses",
-        Choice(("infeasible", "ignore")),
+        Choice(JERK_IMPULSES),
         "where acceleration jumps and a joint has a jerk "
         "limit: no speed is feasible (infeasible), or the jerk limit applies between the jumps only (ignore)",
-        "infeasible or ignore",
+        " or ".join(JERK_IMPULSES),
         "",
-        "infeasible",
+        DEFAULT_JERK_IMPULSES,
     ),
     Param(
         "speed_law",

@@ -16,15 +16,14 @@ from pydantic import BaseModel, ConfigDict, Field
 from pydantic.config import JsonDict
 
 from loopkin import api
+from loopkin.fit_grid import FIT_SAMPLES
 from loopkin.paper import DEFAULT_DT, PAPER_B, PAPER_DELTA, PAPER_E, PAPER_M, PAPER_VMAX
 from loopkin.params import ALL_ARMS, ARM_ALIASES, ARM_NAMES, EXPECTED, ONE_ARM, PARAMS, corner_strategies
+from loopkin.service.engine import MAX_SAMPLES  # the schema's bound on fit_samples is the server's (413 beyond)
 
 __all__ = ["EXPECTED"]
 
 _STRICT = ConfigDict(extra="forbid", strict=True)
-#: The most samples one request may ask for (loopkin.service.app.MAX_SAMPLES; a test holds them equal): the
-#: schema's bound on ``fit_samples``, which the server answers with 413 beyond.
-MAX_SAMPLES = 100_000
 _FIT_SAMPLES: JsonDict = {**PARAMS["fit_samples"].kind.schema(), "maximum": MAX_SAMPLES}
 PAPER_PATH: JsonDict = {"B": list(PAPER_B), "M": list(PAPER_M), "E": list(PAPER_E), "delta": PAPER_DELTA,
                         "vmax": PAPER_VMAX, "dt": DEFAULT_DT}  # fmt: skip
@@ -187,7 +186,7 @@ class FitBody(_TaskBody, _SpeedFields):
     not matter: the geometry does)."""
 
     model_config = ConfigDict(json_schema_extra={"examples": [{**PAPER_PATH, "arm": "anthropomorphic",
-                                                               "fit_samples": 1500}]})  # fmt: skip
+                                                               "fit_samples": FIT_SAMPLES}]})  # fmt: skip
 
     fit_samples: int = PARAMS["fit_samples"].field(json_schema_extra=_FIT_SAMPLES)
     jerk_impulses: str = PARAMS["jerk_impulses"].field()
@@ -201,7 +200,7 @@ class CompareBody(_TaskBody, _SpeedFields):
     own fastest feasible speed and all at ``vmax``, on one arm or every arm (then no one-arm field); with
     ``speed_law: "fastest"`` each also under the time-optimal law (``corner_speed``: loop corners only)."""
 
-    model_config = ConfigDict(json_schema_extra={"examples": [{**PAPER_PATH, "arm": "all", "fit_samples": 1500,
+    model_config = ConfigDict(json_schema_extra={"examples": [{**PAPER_PATH, "arm": "all", "fit_samples": FIT_SAMPLES,
                                                                "strategies": ["loop", "blend", "stop"]}],
                                                  **_ALL_ARMS_RULE})  # fmt: skip
 
