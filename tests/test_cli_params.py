@@ -298,3 +298,26 @@ def test_a_registered_strategy_is_a_choice_of_corners_at_once() -> None:
         strategies.unregister("dwell")
     with pytest.raises(SystemExit):
         build_parser().parse_args(argv)
+
+
+@pytest.mark.parametrize(
+    ("argv", "line"),
+    [
+        (["plan", "--jerk-max", "5"], "loopkin plan: error: --transition: --clothoid-length / --jerk-max given "
+         "without clothoid transitions; expected --transition clothoid"),
+        (["replay", "--arm", "scara", "--speed-law", "fastest", "--corner-hold", "0.01"], "loopkin replay: error: "
+         "--corner-hold: given without --corner-speed; expected --corner-speed V with --corner-hold D"),
+        (["plan", "--speed-law", "fastest"], "loopkin plan: error: --arm: --speed-law fastest times the path for "
+         "an arm; expected --arm NAME with --speed-law fastest"),
+    ],
+)  # fmt: skip
+def test_refusals_name_options_not_python_names(argv: list[str], line: str,
+                                               capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
+    """The library's messages name parameters (``corner_speed``); the CLI prints each as its option wherever it
+    appears, not only as the message's subject (before: ``given without corner_speed``, ``clothoid_length /
+    jerk_max given``, ``expected transition clothoid``)."""
+    status, out, err = run(capsys, *argv)
+    assert (status, out, err) == (2, "", line + "\n")
+    for name in PARAMS:
+        if "_" in name:
+            assert name not in err

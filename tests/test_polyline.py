@@ -323,7 +323,7 @@ def test_cli_plan_polyline_json_and_csv(tmp_path, capsys):
     [
         (["--corners", "loop,blend"], "corners: 2 strategies for 5 corners"),
         (["--corner", "blend", "--tolerance", "0.2"], "corners: the blend at c1 overruns leg1"),
-        (["--corner", "loop", "--clothoid-length", "0.01"], "transition: clothoid_length / jerk_max given"),
+        (["--corner", "loop", "--clothoid-length", "0.01"], "transition: --clothoid-length / --jerk-max given"),
     ],
 )
 def test_cli_refusals_are_one_line(extra, message, capsys):

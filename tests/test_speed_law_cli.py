@@ -17,6 +17,7 @@ What is checked, and against what:
 from __future__ import annotations
 
 import json
+import re
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -28,10 +29,13 @@ from cli_run import run as cli  # the in-process CLI runner beside the tests
 from cli_run import run_json, spawn
 from loopkin import api
 from loopkin.errors import InvalidInput
+from loopkin.params import PARAMS
 from loopkin.speedlaw import held_stretches
 
 #: Relative slack of a limit: the law holds every limit strictly (speedlaw's TOLERANCE is −1e-9).
 LIMIT_SLACK = 1e-9
+#: A parameter's Python spelling (a table name with an underscore) as a word of a message: the CLI shows options.
+PYTHON_NAME = re.compile(r"(?<![\w-])(" + "|".join(name for name in PARAMS if "_" in name) + r")\b")
 
 
 def _peaks_within_limits(record: dict[str, Any]) -> None:
@@ -157,7 +161,7 @@ def test_the_paper_law_is_the_default_byte_for_byte(capsys: pytest.CaptureFixtur
         (["--corner-speed", "0.25", "--corner-hold", "-0.01"], "--corner-hold: -0.01 is out of range"),
         (["--corner-speed", "50"], "--corner-speed: 50 m/s is above what theta2 velocity"),
         (["--corner-speed", "0.25", "--corner-hold", "5"], "--corner-hold: 5 m is longer than the straight leg"),
-        (["--corner-hold", "0.01"], "--corner-hold: given without corner_speed"),
+        (["--corner-hold", "0.01"], "--corner-hold: given without --corner-speed; expected --corner-speed V with"),
         (["--corners", "blend", "--corner-speed", "0.25"], "--corner-speed: the path has no loop corner"),
     ],
 )
@@ -169,6 +173,7 @@ def test_bad_speed_options_are_one_line_exit_2_nothing_written(
                          *options)  # fmt: skip
     assert code == 2 and out == ""
     assert err.count("\n") == 1 and start in err, err
+    assert not PYTHON_NAME.search(err), err  # the CLI's words only: --corner-speed, not corner_speed
     assert not out_csv.exists()
 
 

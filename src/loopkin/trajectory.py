@@ -224,7 +224,7 @@ def plan_loop(B: Any, M: Any, E: Any, *, vmax: float, delta: float | None = None
         law_BM = Poly7Law.for_segment(g.ds_BM, v_max)
         law_ME = Poly7Law.for_segment(g.ds_ME, v_max)
     except (OverflowError, ZeroDivisionError):  # t_BM⁹ beyond the float range: absurdly slow or fast for the path
-        problem = f"v_max={v_max:g} m/s gives a plan that cannot be computed"
+        problem = f"vmax={v_max:g} m/s gives a plan that cannot be computed"
         raise InvalidInput("vmax", problem, "a loop speed that keeps t_BM⁹ within the float range") from None
     t_BM, t_ME = law_BM.t_half, law_ME.t_half
     t_MT1 = g.ds_MT1 / v_max  # Eq. (8)
@@ -233,7 +233,7 @@ def plan_loop(B: Any, M: Any, E: Any, *, vmax: float, delta: float | None = None
     tau = t_BM + t_MT1 + t_A + t_T2M - t_ME  # Eq. (13)
     t_e = t_BM + t_MT1 + t_A + t_T2M + t_ME  # Eq. (14)
     if not (math.isfinite(t_e) and 0.0 < law_BM.p < math.inf and 0.0 < law_ME.p < math.inf):
-        raise InvalidInput("vmax", f"v_max={v_max:g} m/s gives a plan of {t_e:.3g} s that cannot be computed",
+        raise InvalidInput("vmax", f"vmax={v_max:g} m/s gives a plan of {t_e:.3g} s that cannot be computed",
                            "a loop speed and path lengths that give a finite, positive plan")  # fmt: skip
     timing = LoopTiming(t_BM=t_BM, t_MT1=t_MT1, t_A=t_A, t_T2M=t_T2M, t_ME=t_ME, p_BM=law_BM.p, p_ME=law_ME.p,
                         tau=tau, t_e=t_e)  # fmt: skip

@@ -81,12 +81,15 @@ def one_line(text: str) -> str:
 
 
 def error_message(command: str, error: LoopkinError, hint: str | None = None) -> str:
-    """The one line the CLI prints for a library error: the parameter shown as its option, the options that the
+    """The one line the CLI prints for a library error: the parameter shown as its option (as the subject, and where
+    what would be valid begins with it), every parameter name with an underscore as its option, the options that the
     hint's parameters are, control characters escaped; ``hint`` (a command that works) ends it where given."""
     text = str(error)
     parameter = error.parameter
     if parameter in FLAGS and parameter != "path" and text.startswith(f"{parameter}:"):
         text = FLAGS[parameter] + text[len(parameter) :]
+        text = text.replace(f"; expected {parameter} ", f"; expected {FLAGS[parameter]} ", 1)  # its value follows
+    text = _SNAKE_NAME.sub(lambda name: FLAGS[name[0]], text)
     flags = [FLAGS[name] for name in error.related if name in FLAGS]
     if flags:
         text += f" (options: {', '.join(dict.fromkeys(flags))})"
@@ -98,6 +101,15 @@ def error_message(command: str, error: LoopkinError, hint: str | None = None) ->
         text += "; `loopkin fit` with the same options gives the fastest speed within every limit"
     return one_line(f"loopkin {command}: error: {text}")
 
+
+#: A parameter name with an underscore (never an English word) as a whole word of a message, not inside a path,
+#: a file name or a quoted value: the CLI shows it as its option (``given without corner_speed`` → ``given without
+#: --corner-speed``). Names without one (``arm``, ``rate``) are words too; only a message's subject is rewritten.
+_SNAKE_NAME = re.compile(
+    r"(?<![\w./'\"-])("
+    + "|".join(sorted((re.escape(name) for name in FLAGS if "_" in name), key=len, reverse=True))
+    + r")(?![\w/'\"-]|\.\w)"
+)
 
 #: The commands whose joint-limit failures point at ``loopkin fit`` (the way to the fastest feasible speed).
 SPEED_HINTED = ("solve", "replay", "demo", "export")

@@ -254,14 +254,14 @@ def build_plan(
         try:
             pieces += _leg_pieces(naming.leg(j + 1), naming.line(j + 1, n - 1, start, end), v0, v1, v)
         except (OverflowError, ZeroDivisionError):
-            raise InvalidInput("vmax", f"v_max={v:g} m/s gives a plan of leg{j + 1} that cannot be computed",
+            raise InvalidInput("vmax", f"vmax={v:g} m/s gives a plan of leg{j + 1} that cannot be computed",
                                "a speed and leg lengths that give a finite, positive plan") from None  # fmt: skip
         if end_at is not None:
             first.append(len(pieces))
             pieces += built[j].pieces
     path = Path(pieces=tuple(pieces), v_max=v)
     if not (math.isfinite(path.duration) and path.duration > 0):
-        raise InvalidInput("vmax", f"v_max={v:g} m/s gives a plan of {path.duration:.3g} s that cannot be computed",
+        raise InvalidInput("vmax", f"vmax={v:g} m/s gives a plan of {path.duration:.3g} s that cannot be computed",
                            "a speed and path lengths that give a finite, positive plan")  # fmt: skip
     bounds = path.boundaries
     corners = tuple(
