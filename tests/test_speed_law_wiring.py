@@ -231,7 +231,7 @@ def test_http_plan_takes_the_speed_law_and_an_arm(client: Any, capsys: pytest.Ca
     _, text, _ = cli(capsys, "plan", "--speed-law", "fastest", "--arm", "cartesian", "--json")
     answer = client.post("/plan", json={"speed_law": "fastest", "arm": "cartesian"})
     assert answer.status_code == 200 and answer.json() == json.loads(text)
-    from loopkin.service.responses import PlanResponse
+    from loopkin.service.motion_responses import PlanResponse
 
     PlanResponse.model_validate(answer.json())  # the documented schema holds (extra fields forbidden)
     answer = client.post("/plan", json={"speed_law": "fastest", "arm": "cartesian", "samples": True})

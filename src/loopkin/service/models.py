@@ -1,5 +1,5 @@
-"""The HTTP request bodies (validated). The response documents are in :mod:`loopkin.service.responses` (re-exported
-here under their old names).
+"""The HTTP request bodies (validated). The response documents are in :mod:`loopkin.service.responses` and its
+siblings, one module per room (re-exported here under their old names).
 
 Every request field is made from its row of the parameter table (:mod:`loopkin.params`): its default, its
 description with the unit, and what the schema says of it (bounds, choices, list lengths), so that what the server
@@ -267,39 +267,41 @@ class ExportBody(_TaskBody, _SpeedFields):
         return super().solve_request(speed=self.speed_request(), **options)
 
 
-# The response documents moved to loopkin.service.responses; re-exported here for existing imports.
-from loopkin.service.responses import (  # noqa: E402, F401
+# The response documents moved to their own modules, one per room; re-exported here for existing imports.
+from loopkin.service.arm_responses import (  # noqa: E402, F401
     ArmLimits,
     ArmRecord,
-    Base,
-    BindingRecord,
-    CheckRecord,
-    CompareResponse,
-    ErrorFields,
-    ErrorResponse,
-    FastestFitResponse,
-    FitResponse,
-    Geometry,
-    Health,
     JointLimitsRow,
     JointRecord,
     JointUnits,
-    Lengths,
-    Limits,
     LimitSources,
     LimitsTable,
-    Peak,
-    Peaks,
+)
+from loopkin.service.feasibility_responses import (  # noqa: E402, F401
+    Base,
+    BindingRecord,
+    CompareResponse,
+    FastestFitResponse,
+    FitResponse,
     PlacementRecord,
     PlaceResponse,
+    RadiusSweepRecord,
+)
+from loopkin.service.motion_responses import (  # noqa: E402, F401
+    CheckRecord,
+    Geometry,
+    Lengths,
+    Limits,
+    Peak,
+    Peaks,
     PlanColumns,
     PlanResponse,
     PolylinePlanResponse,
-    RadiusSweepRecord,
     SolveColumns,
     SolveResponse,
     Timing,
 )
+from loopkin.service.responses import ErrorFields, ErrorResponse, Health  # noqa: E402, F401
 
 
 def example(model: type[BaseModel]) -> dict[str, Any]:

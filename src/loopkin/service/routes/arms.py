@@ -15,8 +15,9 @@ from fastapi import Request
 from fastapi.responses import Response
 
 from loopkin import __version__, api
-from loopkin.service import responses
+from loopkin.service.arm_responses import ArmRecord, LimitsTable
 from loopkin.service.engine import JSON, dumps
+from loopkin.service.responses import Health
 from loopkin.service.routes import PLAIN, Held, errors, room
 
 router = room()
@@ -37,7 +38,7 @@ def public_urdf(record: dict[str, Any]) -> dict[str, Any]:
     return {**record, "urdf": Path(str(record["urdf"])).name} if "urdf" in record else record
 
 
-@router.get("/health", response_model=responses.Health, responses=errors(PLAIN),
+@router.get("/health", response_model=Health, responses=errors(PLAIN),
             openapi_extra={"parameters": _VERBOSE})  # fmt: skip
 async def health(request: Request) -> Response:
     """Liveness: version and the arms this worker has loaded. Never waits for CPU work. With ``?verbose``: the
@@ -50,7 +51,7 @@ async def health(request: Request) -> Response:
     return Response(dumps(doc), media_type=JSON)
 
 
-@router.get("/arms", response_model=dict[str, responses.ArmRecord],
+@router.get("/arms", response_model=dict[str, ArmRecord],
             responses={200: {"description": "arm name → joints, limits, branches, tool frame, base"},
                        **errors(PLAIN)})  # fmt: skip
 async def arms(held: Held) -> Response:
@@ -64,7 +65,7 @@ def _public_record(name: str, load: api.ArmLoader) -> dict[str, Any]:
     return public_urdf(api.arm_record(name, load))
 
 
-@router.get("/arms/{name}", response_model=responses.ArmRecord,
+@router.get("/arms/{name}", response_model=ArmRecord,
             responses={200: {"description": "one arm of the registry"}, **errors()})  # fmt: skip
 async def arm(name: ArmName, held: Held) -> Response:
     """Any arm of the registry (the paper's three and the example-robot-data arms: GET /arms/ur5). An arm not
@@ -72,7 +73,7 @@ async def arm(name: ArmName, held: Held) -> Response:
     return Response(await held.cached(name, _public_record), media_type=JSON)
 
 
-@router.get("/arms/{name}/limits", response_model=responses.LimitsTable, responses=errors())
+@router.get("/arms/{name}/limits", response_model=LimitsTable, responses=errors())
 async def limits(name: ArmName, held: Held) -> Response:
     """The joint-limits table of one arm (``loopkin arms --limits NAME --json``): per joint the position range
     and the velocity, acceleration, jerk and effort bounds (null: none known) with their units, and where each

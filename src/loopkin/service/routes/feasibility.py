@@ -6,15 +6,16 @@ from __future__ import annotations
 from fastapi.responses import Response
 
 from loopkin import api
-from loopkin.service import models, responses
+from loopkin.service import models
 from loopkin.service.engine import JSON, MAX_PLACE_EVALUATIONS, MAX_SAMPLES, dumps
+from loopkin.service.feasibility_responses import CompareResponse, FastestFitResponse, FitResponse, PlaceResponse
 from loopkin.service.routes import Held, errors, room
 from loopkin.service.routes.motion import one_arm
 
 router = room()
 
 
-@router.post("/fit", response_model=responses.FitResponse | responses.FastestFitResponse, responses=errors())
+@router.post("/fit", response_model=FitResponse | FastestFitResponse, responses=errors())
 async def fit(body: models.FitBody, held: Held) -> Response:
     """How fast one arm can go along the path: ``loopkin fit --json --arm NAME``. The fastest feasible loop
     speed (closed form in v, refined between samples), the joint and limit that bind it, the utilisation of
@@ -32,7 +33,7 @@ async def fit(body: models.FitBody, held: Held) -> Response:
     return Response(await held.run(work), media_type=JSON)
 
 
-@router.post("/compare", response_model=responses.CompareResponse, responses=errors())
+@router.post("/compare", response_model=CompareResponse, responses=errors())
 async def compare(body: models.CompareBody, held: Held) -> Response:
     """Which corner strategy: ``loopkin compare --json``. Each strategy (the paper's loop, the clothoid loop,
     a blend, a stop) at its own fastest feasible speed and all at ``vmax``, on one arm or the paper's three:
@@ -53,7 +54,7 @@ async def compare(body: models.CompareBody, held: Held) -> Response:
     return Response(await held.run(work), media_type=JSON)
 
 
-@router.post("/place", response_model=responses.PlaceResponse, responses=errors())
+@router.post("/place", response_model=PlaceResponse, responses=errors())
 async def place(body: models.PlaceBody, held: Held) -> Response:
     """Where to put the work: ``loopkin place --json --arm NAME``. The base (x, y, z within ``reach`` of
     ``base`` or the arm's default, yaw within ``yaw_range``) that maximises the fastest feasible speed (or the

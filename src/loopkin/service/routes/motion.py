@@ -11,8 +11,9 @@ from fastapi.responses import Response, StreamingResponse
 
 from loopkin import api
 from loopkin.errors import LoopkinError, UnknownArm
-from loopkin.service import models, responses
+from loopkin.service import models
 from loopkin.service.engine import JSON, MAX_SAMPLES, contiguous, dumps
+from loopkin.service.motion_responses import PlanResponse, PolylinePlanResponse, SolveResponse
 from loopkin.service.routes import Held, errors, room
 from loopkin.service.routes.arms import public_urdf
 
@@ -38,7 +39,7 @@ def one_arm() -> LoopkinError:
     return UnknownArm("arm", api.ALL_ARMS, api.arm_names())
 
 
-@router.post("/plan", response_model=responses.PlanResponse | responses.PolylinePlanResponse,
+@router.post("/plan", response_model=PlanResponse | PolylinePlanResponse,
              responses={200: {"content": {"text/csv": _TEXT}}, **errors()})  # fmt: skip
 async def plan(body: models.PlanBody, request: Request, held: Held) -> Response:
     """The plan of ``loopkin plan --json``; ``samples: true`` adds the samples as columns. With
@@ -66,7 +67,7 @@ async def plan(body: models.PlanBody, request: Request, held: Held) -> Response:
     return Response(await held.run(document), media_type=JSON)
 
 
-@router.post("/solve", response_model=responses.SolveResponse,
+@router.post("/solve", response_model=SolveResponse,
              responses={200: {"content": {"text/csv": _TEXT}}, **errors()})  # fmt: skip
 async def solve(body: models.SolveBody, request: Request, held: Held) -> Response:
     """One arm along the plan: ``loopkin solve --json --arm NAME`` (``urdf``: the file's name); ``samples: true``
