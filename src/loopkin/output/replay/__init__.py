@@ -10,11 +10,12 @@ grid and axes still mark the world's ``z = 0`` plane and origin.
 
 The package follows the pipeline: :mod:`.motion` (the arms and their motion, no meshcat), :mod:`.scene` (the
 meshcat scene and animation), :mod:`.page` (the page both replays show: meshcat's viewer and loopkin's overlay of
-camera presets, labels and clock), :mod:`.html` (the self-contained page), :mod:`.live` (the loopback server).
+camera presets, labels and clock), :mod:`.html` (the self-contained page), :mod:`.server` (the meshcat server on
+the loopback address) and :mod:`.live` (the live replay streamed to it).
 """
 
 from loopkin.output.replay.html import replay_html, write_replay_html
-from loopkin.output.replay.live import ServerProcess, ask_web_url, run_loopback_server, serve_live
+from loopkin.output.replay.live import serve_live
 from loopkin.output.replay.motion import (
     DEFAULT_FPS,
     DEFAULT_SPACING,
@@ -28,6 +29,7 @@ from loopkin.output.replay.motion import (
     replay_arms,
 )
 from loopkin.output.replay.scene import SceneRecorder
+from loopkin.output.replay.server import ServerProcess, ask_web_url, run_loopback_server
 
 __all__ = [
     "DEFAULT_FPS",
