@@ -352,14 +352,14 @@ def test_reachability_polygons_against_highs_per_interval(plan: LoopTrajectory, 
     sliver between nearly parallel rows) against HiGHS maximising and minimising x_i over interval i's rows with
     x_{i+1} in the next set, on the first and last 8 intervals and 40 others: the same bounds to 1e-9 of max x
     (a corrupted sliver polygon once gave 1.7 m²/s² where the LP gives 1.4e-5)."""
+    from loopkin.speedlaw.grid import evaluate, grid
     from loopkin.speedlaw.joint_path import JointPathSolver
-    from loopkin.speedlaw.solver import _evaluate, _grid
 
     arm = speed_arms["anthropomorphic"]
-    s, piece = _grid(plan, 3000, None)  # the default grid: its end ramps are the shortest intervals
+    s, piece = grid(plan, 3000, None)  # the default grid: its end ramps are the shortest intervals
     kind = kinds(arm.limits, None)
     w0 = np.array([0.0, 1.0, 0.5])
-    A, B, C = _evaluate(JointPathSolver(plan, arm), s, piece, w0, arm.limits, kind)
+    A, B, C = evaluate(JointPathSolver(plan, arm), s, piece, w0, arm.limits, kind)
     n = s.size - 1
     ineq = inequalities(coefficients(np.diff(s), np.tile(w0, (n, 1))), A, B, C, kind.lo, kind.hi)
     fix_lo, fix_hi = np.zeros(n + 1), np.full(n + 1, np.inf)

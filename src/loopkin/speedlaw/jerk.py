@@ -53,12 +53,13 @@ from loopkin.inputs import FloatArray, as_positive
 from loopkin.limits import JointLimits
 from loopkin.robots import Arm
 from loopkin.speedlaw.constraints import kinds, rows
+from loopkin.speedlaw.hold import CornerHold, held_stretches
 from loopkin.speedlaw.jerk_check import FD_STEP, POWERS, JerkUse, binding, check_times, jerk_path, jerk_use
 from loopkin.speedlaw.jerk_hold import check_held, unreached
 from loopkin.speedlaw.jerk_lp import WarmLP
 from loopkin.speedlaw.joint_path import PathPlan
 from loopkin.speedlaw.smooth import SmoothLaw
-from loopkin.speedlaw.solver import CornerHold, fastest, held_stretches
+from loopkin.speedlaw.solver import fastest
 
 #: Grid intervals of the jerk-limited law (each LP has ~2 variables and ~6 R rows per interval).
 GRIDPOINTS = 300

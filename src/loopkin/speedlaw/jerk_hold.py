@@ -10,9 +10,10 @@ from numpy.typing import NDArray
 from loopkin.errors import InvalidInput
 from loopkin.inputs import FloatArray
 from loopkin.limits import JointLimits
+from loopkin.speedlaw.hold import CornerHold
 from loopkin.speedlaw.jerk_check import JerkRows
 from loopkin.speedlaw.jerk_lp import WarmLP
-from loopkin.speedlaw.solver import CornerHold, SpeedLawInfeasible
+from loopkin.speedlaw.report import SpeedLawInfeasible
 
 
 def check_held(held: CornerHold, jr: JerkRows, table: JointLimits, jerk_j: NDArray[np.intp],

@@ -10,7 +10,7 @@ and, at τ = t − t_i, s = s_i + ṡ_i τ + u_i τ²/2, ṡ = ṡ_i + u_i τ, s
 The first and last intervals are constant-jerk ramps, so that the law starts and ends at rest with zero
 acceleration (as the paper's law does): from rest, s − s_0 = j τ³/6 gives x = x_1 w^{4/3} with w = (s − s_0)/Δ,
 s̈ = (2/3)(x_1/Δ) w^{1/3}, duration 3Δ/ṡ_1 and s⃛ = (2/9) ṡ_1³/Δ²; the last interval is its mirror image. The grid
-makes those two intervals short (:mod:`loopkin.speedlaw.solver`), so the ramps cost little time.
+makes those two intervals short (:mod:`loopkin.speedlaw.grid`), so the ramps cost little time.
 
 On every interval, s̈ and x at the fraction w are linear in the two node values (:func:`coefficients`), which is what
 makes the limits linear constraints on the nodes at any point of an interval (:mod:`loopkin.speedlaw.reachability`).
