@@ -15,25 +15,20 @@ Failures are :class:`~loopkin.errors.LoopkinError`\\ s whose words name paramete
 ``arm``), never a CLI flag or an HTTP field; :func:`error_fields` gives their parts as plain data.
 
 The package's rooms: :mod:`~loopkin.api.requests` (what may be asked), :mod:`~loopkin.api.solve` (plan, solve,
-replay), :mod:`~loopkin.api.feasibility` (fit, compare, place), :mod:`~loopkin.api.arms` (arm records and limits
-tables), :mod:`~loopkin.api.export` (CSV, URScript, rosbag as bytes), :mod:`~loopkin.api.errors` (errors as data).
+replay), :mod:`~loopkin.api.fitting` (fit), :mod:`~loopkin.api.comparison` (compare), :mod:`~loopkin.api.placement`
+(place), :mod:`~loopkin.api.arms` (arm records and limits tables), :mod:`~loopkin.api.export` (CSV, URScript, rosbag
+as bytes), :mod:`~loopkin.api.errors` (errors as data).
 Every public name is also here: ``from loopkin import api; api.plan(api.PlanRequest())``.
 """
 
 from __future__ import annotations
 
 from loopkin.api.arms import LIMIT_UNITS, ArmLoader, arm_names, arm_record, default_loader, limits_table, registry_names
+from loopkin.api.comparison import MAX_RADII, CompareResult, compare
 from loopkin.api.errors import error_fields
 from loopkin.api.export import ChecksFailed, ExportResult, export, export_media_types, export_to
-from loopkin.api.feasibility import (
-    MAX_RADII,
-    CompareResult,
-    FastestFit,
-    compare,
-    fit,
-    place,
-    place_evaluations,
-)
+from loopkin.api.fitting import FastestFit, fit
+from loopkin.api.placement import place, place_evaluations
 from loopkin.api.requests import ALL_ARMS, SAMPLES_PER_SEGMENT, LimitsDocument, PlanRequest, SolveRequest
 from loopkin.api.solve import PlanResult, SolveResult, check_resolution, plan, replay_page, solve
 from loopkin.api.speed import FASTEST_DT, SPEED_LAWS, SpeedRequest

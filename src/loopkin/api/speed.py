@@ -188,7 +188,7 @@ def segment_times(trajectory: TimedPlan) -> FloatArray:
     return np.asarray(np.maximum.accumulate(times))
 
 
-#: The fastest law (:func:`loopkin.api.feasibility.fit` asks it for its binding limits).
+#: The fastest law (:func:`loopkin.api.fitting.fit` asks it for its binding limits).
 FASTEST = FastestLaw()
 #: The speed laws by name (``speed_law``).
 SPEED_LAWS: dict[str, SpeedLaw] = {"paper": PaperLaw(), "fastest": FASTEST}

@@ -214,7 +214,7 @@ def law_binds(binding: Sequence[Mapping[str, Any]]) -> str:
 
 
 def law_rows(laws: Sequence[Any]) -> list[tuple[str, ...]]:
-    """One row of :data:`LAW_COLUMNS` per :class:`loopkin.api.feasibility.LawComparison` (``-`` where the fastest
+    """One row of :data:`LAW_COLUMNS` per :class:`loopkin.api.comparison.LawComparison` (``-`` where the fastest
     law was skipped: :func:`law_notes` says why)."""
     rows: list[tuple[str, ...]] = []
     for law in laws:

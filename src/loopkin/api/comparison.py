@@ -1,5 +1,6 @@
-"""How fast, which corner, where to stand: :func:`fit`, :func:`compare` and :func:`place` over a request, by
-:mod:`loopkin.feasibility`."""
+"""Which corner: :func:`compare` over a request (:func:`loopkin.feasibility.compare`, the loop's radius sweep, and
+with ``speed_law="fastest"`` every strategy under both laws, :class:`LawComparison`), its answer
+(:class:`CompareResult`) and the corner points it plans through (:func:`corner_points`)."""
 
 from __future__ import annotations
 
@@ -7,138 +8,24 @@ import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, cast
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from loopkin.api.arms import ArmLoader, default_loader
+from loopkin.api.fitting import FastestFit, checked_fit_samples, fastest_fit, request_arms
+from loopkin.api.requests import PlanRequest, SolveRequest
 from loopkin.budget import Budget, current
-from loopkin.errors import (
-    InvalidInput,
-    TooManySamples,
-)
+from loopkin.errors import InvalidInput
+from loopkin.fit_grid import DEFAULT_JERK_IMPULSES
+from loopkin.inputs import FloatArray, as_point, as_points, renamed_keyword
+from loopkin.paper import PAPER_DELTA
 from loopkin.paths.polyline import plan_polyline
 
 if TYPE_CHECKING:
-    from loopkin.feasibility import Comparison, PlaceResult, RadiusSweep
+    from loopkin.feasibility import Comparison, RadiusSweep
     from loopkin.paths.plan import Plan
     from loopkin.robots import Arm
-from loopkin.api.arms import ArmLoader, default_loader
-from loopkin.api.requests import PlanRequest, SolveRequest
-from loopkin.fit_grid import DEFAULT_JERK_IMPULSES, FIT_MIN_SAMPLES, FIT_SAMPLES
-from loopkin.inputs import FloatArray, as_point, as_points, renamed_keyword
-from loopkin.paper import PAPER_DELTA
-
-
-def _fit_samples(fit_samples: int | None, max_samples: int | None) -> int:
-    """``fit_samples`` of :func:`fit` and :func:`compare` (None: the default), checked; errors name
-    ``fit_samples``."""
-    value = FIT_SAMPLES if fit_samples is None else fit_samples
-    if isinstance(value, bool) or not isinstance(value, int) or value < FIT_MIN_SAMPLES:
-        raise InvalidInput("fit_samples", f"got {value!r}", f"a whole number of at least {FIT_MIN_SAMPLES}")
-    if max_samples is not None and value > max_samples:
-        raise TooManySamples("fit_samples", f"{value} samples along the path", f"at most {max_samples}")
-    return value
-
-
-def _request_arms(request: SolveRequest, load: ArmLoader) -> list[Arm]:
-    """Every arm of ``request`` (:meth:`SolveRequest.check` first) on its base, by ``load`` unless the request
-    customises them (then :meth:`SolveRequest.load_arm`)."""
-    names = request.check()
-    base = request.base_pose()
-    loader = request.load_arm if request.customised else load
-    return [loader(name, base) for name in names]
-
-
-@renamed_keyword("samples", "fit_samples")
-def fit(
-    request: SolveRequest,
-    *,
-    fit_samples: int | None = None,
-    jerk_impulses: str = DEFAULT_JERK_IMPULSES,
-    max_samples: int | None = None,
-    load: ArmLoader = default_loader,
-    arms: Sequence[Arm] | None = None,
-    budget: Budget | None = None,
-) -> list[Any]:
-    """``loopkin fit``: the fastest feasible speed of every arm of ``request`` along its path (its ``vmax`` does
-    not matter: the geometry does), with which joint and limit bind it (:func:`loopkin.feasibility.fit`).
-
-    ``fit_samples``: the grid along the path for the closed-form bounds (default
-    :data:`loopkin.fit_grid.FIT_SAMPLES`; ≥ :data:`~loopkin.fit_grid.FIT_MIN_SAMPLES`; at most
-    ``max_samples`` where a front end caps it, beyond that :class:`TooManySamples`; ``samples``: its old name,
-    deprecated); ``jerk_impulses`` as for
-    :func:`loopkin.feasibility.fit`; ``load`` and ``arms`` as for :func:`compare`. The tool task (``ik``,
-    ``orientation``, ``tool_rpy``) is checked on every arm before any fit runs. With ``request.speed`` naming the
-    fastest law (:mod:`loopkin.api.speed`), each answer is a :class:`FastestFit`: ``cycle_time`` the time-optimal
-    law's duration, ``binding`` where each limit is active (``fit_samples`` and ``jerk_impulses`` do not apply);
-    else a :class:`~loopkin.feasibility.Fit` each.
-    """
-    from loopkin.feasibility import dry_run
-    from loopkin.feasibility import fit as fit_arm
-
-    grid = _fit_samples(fit_samples, max_samples)
-    law = request.speed.law()
-    arms = _request_arms(request, load) if arms is None else arms
-    current(budget).check_fit(grid, [int(arm.model.nv) for arm in arms])
-    trajectory = request.path.trajectory()
-    task: dict[str, Any] = {"ik": request.ik, "orientation": request.orientation_target()}
-    for arm in arms:
-        dry_run(trajectory, arm, request.branch, **task)
-    if law.name != "paper":
-        return [fastest_fit(trajectory, arm, request, dt=law.dt(request.path.dt)) for arm in arms]
-    return [fit_arm(trajectory, arm, request.branch, fit_samples=grid, jerk_impulses=jerk_impulses, **task)
-            for arm in arms]  # fmt: skip
-
-
-@dataclass(frozen=True)
-class FastestFit:
-    """:func:`fit` under ``speed_law="fastest"``: ``cycle_time`` [s] the time-optimal law's duration (the optimum
-    under the limits), ``binding`` the limits active somewhere (each with the arc-length stretches [m] where it is),
-    ``utilisation`` joint → quantity → peak / limit of the solved motion sampled every ``dt`` [s] (None where not
-    limited), ``tool_speed`` [m/s] its peak tool speed; ``speed`` the law's options."""
-
-    arm: str
-    cycle_time: float
-    binding: tuple[dict[str, Any], ...]
-    utilisation: dict[str, dict[str, float | None]]
-    tool_speed: float
-    dt: float
-    speed: dict[str, Any]
-    feasible: bool = True
-
-    def record(self) -> dict[str, Any]:
-        """The ``loopkin fit --speed-law fastest --json`` document (SI units)."""
-        return {"arm": self.arm, "speed_law": self.speed, "cycle_time": self.cycle_time, "feasible": self.feasible,
-                "binding": list(self.binding), "utilisation": self.utilisation, "tool_speed_peak": self.tool_speed,
-                "dt": self.dt}  # fmt: skip
-
-
-def fastest_fit(trajectory: Plan, arm: Arm, request: SolveRequest, *, dt: float) -> FastestFit:
-    """The fastest law of ``trajectory`` on ``arm`` (:meth:`loopkin.api.speed.FastestLaw.timed`), solved every
-    ``dt`` [s] without the cross-checks to measure each limit's utilisation."""
-    from loopkin.api.speed import FASTEST
-    from loopkin.pipeline import solve_arm
-    from loopkin.speedlaw import timed
-
-    orientation = request.orientation_target()
-    law = FASTEST.solve(trajectory, arm, request.speed, branch=request.branch, ik=request.ik, orientation=orientation)
-    retimed = cast("Plan", timed(trajectory, law))  # answers every call solve_arm makes of a plan
-    solution = solve_arm(retimed, retimed.sample(retimed.times(dt)), arm, request.branch, validate=False,
-                         enforce_limits=False, ik=request.ik, orientation=orientation)  # fmt: skip
-    m, limits = solution.motion, arm.limits
-    values = {"velocity": m.qd, "acceleration": m.qdd, "effort": solution.tau}
-    use: dict[str, dict[str, float | None]] = {}
-    for j, joint in enumerate(arm.joint_names):
-        use[joint] = {}
-        for quantity, value in values.items():
-            bound = float(limits.bounds(quantity)[1][j])
-            use[joint][quantity] = float(np.max(np.abs(value[:, j])) / bound) if math.isfinite(bound) else None
-    binding = tuple({"joint": a.joint, "quantity": a.quantity, "limit": a.limit,
-                     "stretches": [list(st) for st in a.stretches]} for a in law.binding)  # fmt: skip
-    speed = float(np.linalg.norm(solution.samples.velocity, axis=1).max())
-    record = FASTEST.record(retimed, dt, request.speed) or {}
-    return FastestFit(arm=arm.name, cycle_time=float(law.duration), binding=binding, utilisation=use,
-                      tool_speed=speed, dt=dt, speed=record)  # fmt: skip
 
 
 #: The most loop radii one radius sweep of :func:`compare` takes.
@@ -236,12 +123,14 @@ def compare(
     (the clothoid loop) shape the strategies; its ``corners`` and ``transition`` are refused (each strategy is
     planned here). ``radii`` [m] (1 to :data:`MAX_RADII`, each > 0), or ``sweep`` for the default radii (9, from
     0.25 to 4 × the loop's, by factors of √2), add the loop's radius sweep per arm. ``fit_samples``,
-    ``jerk_impulses`` and ``max_samples`` as for :func:`fit`; ``arms``: the request's arms, already loaded by a
-    front end that checked them (else loaded here with ``load``, as :func:`solve` does).
+    ``jerk_impulses`` and ``max_samples`` as for :func:`~loopkin.api.fitting.fit`; ``arms``: the request's arms,
+    already loaded by a front end that checked them (else loaded here with ``load``, as
+    :func:`~loopkin.api.solve.solve` does).
 
     With ``request.speed`` naming the fastest law (:mod:`loopkin.api.speed`), each strategy on each arm is also
-    timed by it (``laws``: :class:`LawComparison`, its :class:`FastestFit` exactly :func:`fit`'s of that plan)
-    beside the paper's law at its fastest feasible speed; the rows and fits are as without it. Under
+    timed by it (``laws``: :class:`LawComparison`, its :class:`FastestFit` exactly
+    :func:`~loopkin.api.fitting.fit`'s of that plan) beside the paper's law at its fastest feasible speed; the rows
+    and fits are as without it. Under
     ``corner_speed`` a strategy without a loop corner (blend, stop) is skipped with the reason in its record;
     when none compared has one, :class:`InvalidInput` naming ``corner_speed``.
     """
@@ -255,7 +144,7 @@ def compare(
     if request.given_path.transition not in (None, "none"):  # one given; the arm's own (plan_defaults) is not used
         raise InvalidInput("transition", "compare plans every strategy itself", "strategies with clothoid_loop "
                            "instead", related=("strategies",))  # fmt: skip
-    grid = _fit_samples(fit_samples, max_samples)
+    grid = checked_fit_samples(fit_samples, max_samples)
     law = request.speed.law()
     chosen = STRATEGIES if strategies is None else tuple(strategies)
     if not chosen:
@@ -265,7 +154,7 @@ def compare(
         if not 1 <= len(values) <= MAX_RADII or not all(math.isfinite(r) and r > 0 for r in values):
             raise InvalidInput("radii", f"got {len(values)} values: {list(values)[:5]}",
                                f"1 to {MAX_RADII} radii, each a finite number > 0 [m]")  # fmt: skip
-    arms = _request_arms(request, load) if arms is None else arms
+    arms = request_arms(request, load) if arms is None else arms
     points = corner_points(path)
     delta = PAPER_DELTA if path.delta is None and path.radius is None else path.delta
     plans, missing = corner_plans(points, chosen, vmax=path.loop_speed, delta=delta, radius=path.radius,
@@ -347,55 +236,3 @@ def _law_comparisons(plans: dict[str, Plan], arms: Sequence[Arm], comparison: Co
             except LoopkinError as error:
                 out.append(row(None, str(error)))
     return tuple(out)
-
-
-def place_evaluations(maxiter: int, popsize: int, dimensions: int = 4) -> int:
-    """The objective calls a :func:`place` search of ``maxiter`` generations and ``popsize`` per dimension plans:
-    the differential evolution's population over its first and ``maxiter`` further generations, and the local
-    searches' budget (:func:`loopkin.feasibility.place`'s defaults). The final re-fits of the best points and of the
-    default base come on top (the SCARA's default search: 559 made, 552 planned)."""
-    return popsize * dimensions * (maxiter + 1) + 3 * 80
-
-
-def place(
-    request: SolveRequest,
-    *,
-    objective: str = "vmax",
-    reach: float = 0.15,
-    yaw_range: float = math.pi / 2,
-    seed: int = 0,
-    maxiter: int = 12,
-    popsize: int = 6,
-    max_evaluations: int | None = None,
-) -> list[PlaceResult]:
-    """``loopkin place``: for every arm of ``request``, the base (x, y, z within ``reach`` [m] of the request's
-    ``base`` or the arm's default base, yaw within ``yaw_range`` [rad] of its yaw) that maximises ``objective``
-    (``"vmax"``, the fastest feasible speed, or ``"manipulability"``), by :func:`loopkin.feasibility.place`
-    (differential evolution of ``maxiter`` generations, ``popsize`` per dimension, seeded by ``seed``, then local
-    searches). ``maxiter`` and ``popsize`` are whole numbers from 1 to 1000; a front end may cap the search's
-    objective calls (:func:`place_evaluations`) at ``max_evaluations``. The tool task is checked first.
-    """
-    from loopkin.arms.registry import arm_from_spec
-    from loopkin.feasibility import dry_run
-    from loopkin.feasibility import place as place_arm
-
-    for parameter, value, low, high in (("maxiter", maxiter, 1, 1000), ("popsize", popsize, 1, 1000),
-                                        ("seed", seed, 0, 2**32 - 1)):  # fmt: skip
-        if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
-            raise InvalidInput(parameter, f"got {value!r}", f"a whole number from {low} to {high}")
-    if max_evaluations is not None and place_evaluations(maxiter, popsize) > max_evaluations:
-        raise InvalidInput("maxiter", f"a search of up to {place_evaluations(maxiter, popsize)} fits (maxiter "
-                           f"{maxiter}, popsize {popsize})", f"at most {max_evaluations}: (maxiter + 1) × popsize "
-                           f"× 4 + 240 ≤ {max_evaluations}", related=("popsize",))  # fmt: skip
-    names = request.check()
-    base = request.base_pose()
-    trajectory = request.path.trajectory()
-    task: dict[str, Any] = {"ik": request.ik, "orientation": request.orientation_target()}
-    entries = [request.arm_spec(name) for name in names]
-    arms = [arm_from_spec(spec, base, limits=limits) for spec, limits in entries]
-    for arm in arms:
-        dry_run(trajectory, arm, request.branch, **task)
-    return [place_arm(trajectory, spec, objective=objective, around=arm.base if base is not None else None,
-                      reach=reach, yaw_range=yaw_range, branch=request.branch, limits=limits, seed=seed,
-                      maxiter=maxiter, popsize=popsize, **task)
-            for (spec, limits), arm in zip(entries, arms, strict=True)]  # fmt: skip
