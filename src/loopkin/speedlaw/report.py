@@ -1,12 +1,11 @@
 """Which limit binds, for the second-order law: the error when no law exists (:class:`SpeedLawInfeasible`, also the
 jerk-limited law's; :func:`infeasible`: the kind whose rows alone allow the least speed where the controllable set
 is empty, or the corner speed they refuse) and the stretches where each limit is active along a solved law
-(:func:`binding`, :func:`names`)."""
+(:func:`binding`)."""
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 
 import numpy as np
 
@@ -79,8 +78,3 @@ def binding(s: FloatArray, worst: FloatArray, kind: Kinds) -> tuple[Active, ...]
         stretches = tuple((float(s[g[0]]), float(s[g[-1] + 1])) for g in np.split(on, cuts))
         out.append(Active(joint, quantity, float(kind.limit[of[0]]), stretches))
     return tuple(out)
-
-
-def names(binding: Sequence[Active]) -> list[str]:
-    """``joint quantity`` of each binding limit, for reports."""
-    return [f"{a.joint} {a.quantity}" for a in binding]
