@@ -1,20 +1,21 @@
 """Benchmark 6: the torque stage and the whole chain with every core busy, against the same work idle.
 
 What a service with one worker per core, or a sweep, does to itself: one busy process (a pure-Python spin loop) per
-usable core, each pinned to its own core, runs beside the timing. Each subject is timed first without them ("idle":
-the machine's other work still runs, see the load average in the JSON), then with them, in the same process, one
-subject at a time. Subjects: ``rnea_torques`` with its default (one thread), the whole chain (``chain_once``), and,
-for contrast, ``rnea_torques(num_threads=2)`` (OpenMP threads competing with the busy processes for the same cores).
+usable core, each pinned to its own core, runs beside the timing. Each subject is timed without them ("idle": the
+machine's other work still runs, see the load average in the JSON) and with them, in the same process, one subject
+at a time, idle and loaded alternating in rounds. Subjects: ``rnea_torques`` with its default (one thread), the
+whole chain (``chain_once``), and, for contrast, ``rnea_torques(num_threads=2)`` (OpenMP threads competing with the
+busy processes for the same cores).
 
-The ratio is loaded / idle of the **process CPU time** per sample (all threads of the process; best of the
-repeats, each a batch of calls lasting at least :data:`BATCH_SECONDS` idle): the work the call does, which the busy
+The ratio is loaded / idle of the **process CPU time** per sample (all threads of the process; best of the repeats,
+each a batch of calls lasting at least :data:`BATCH_SECONDS` idle): the work the call does, which the busy
 processes can only add to (caches, memory bandwidth, OpenMP threads spinning at a barrier while a sibling waits for
-its core). Wall-clock time is in the JSON beside it (``wall_ratio``, ``wall_median_ratio``, same batches): it is the
-CPU share the scheduler gives, about half a core for a thread that shares its core with a busy process (2×), not a
-property of the code. (Before run N the ratio was the best wall time of single calls, interleaved: bimodal, 1.0 or
-~1.95, because this kernel (CONFIG_HZ=250) preempts at 4 ms ticks and the 8 137-sample call takes ~4.2 ms, so the
-best call either fitted in one time slot or never did; see NOTES.md, run N.) Target: the torque stage and the
-chain within 1.5× of idle.
+its core; the 2-thread row therefore moves with whatever else the machine runs). Wall-clock time is in the JSON
+beside it (``wall_ratio``, ``wall_median_ratio``, the same batches): the CPU share the scheduler gives, about half a
+core for a thread that shares its core with a busy process (2×), not a property of the code. Before run N (NOTES.md)
+the ratio was the best wall time of single calls, interleaved, and came out 1.0 or ~1.95 from run to run: this
+kernel (CONFIG_HZ=250) preempts at 4 ms ticks and the 8 137-sample torque call takes ~4.2 ms, so the best call
+either fitted in one time slot or never did. Target: the torque stage and the chain within 1.5× of idle.
 """
 
 from __future__ import annotations
@@ -86,7 +87,7 @@ def run(quick: bool) -> list[Row]:
         "rnea_torques, 2 threads": (partial(rnea_torques, model, data, m.q, m.qd, m.qdd, num_threads=2), n),
         "loopkin chain (anthropomorphic)": (partial(chain_once, plan, arm), chain_n),
     }
-    repeats = 7 if quick else 25
+    repeats, rounds = (4, 2) if quick else (8, 4)
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
     calls: dict[str, int] = {}
     for name, (fn, _) in subjects.items():  # batch sizes from the idle call time, the same in both phases
@@ -94,27 +95,36 @@ def run(quick: bool) -> list[Row]:
         start = time.perf_counter()
         fn()
         calls[name] = max(1, math.ceil(BATCH_SECONDS / (time.perf_counter() - start)))
-    phases: dict[str, tuple[dict[str, tuple[Timing, Timing]], float]] = {}
-    for phase in ("idle", "loaded"):
-        procs = _busy(cores) if phase == "loaded" else []
-        try:
-            if procs:
-                time.sleep(0.5)  # let them reach full speed
-            load = os.getloadavg()[0]
-            timed = {}
-            # One subject at a time, not interleaved: after a 2-thread call its OpenMP worker spins on for a while,
-            # which the next subject's CPU time would count (and which slows a 1-thread call that follows it).
-            for name, (fn, count) in subjects.items():
-                timed[name] = time_batches(fn, calls[name], count, repeats)
-                time.sleep(0.1)
-            phases[phase] = (timed, load)
-        finally:
-            _stop(procs)
+    # Idle and loaded alternate ``rounds`` times (a neighbour's burst on the shared machine then hits one round of
+    # one phase, not the whole phase); each subject's repeats of a phase are pooled over the rounds.
+    times = {(phase, name): ([], []) for phase in ("idle", "loaded") for name in subjects}
+    loads: dict[str, list[float]] = {"idle": [], "loaded": []}
+    for _ in range(rounds):
+        for phase in ("idle", "loaded"):
+            procs = _busy(cores) if phase == "loaded" else []
+            try:
+                if procs:
+                    time.sleep(0.5)  # let them reach full speed
+                loads[phase].append(os.getloadavg()[0])
+                # One subject at a time, not interleaved: after a 2-thread call its OpenMP worker spins on for a
+                # while, which the next subject's CPU time would count (and it slows a 1-thread call after it).
+                for name, (fn, count) in subjects.items():
+                    cpu, wall = time_batches(fn, calls[name], count, repeats)
+                    times[phase, name][0].extend(cpu.times)
+                    times[phase, name][1].extend(wall.times)
+                    time.sleep(0.1)
+            finally:
+                _stop(procs)
+    phases = {phase: ({name: (Timing(times[phase, name][0], count * calls[name]),
+                              Timing(times[phase, name][1], count * calls[name]))
+                       for name, (_, count) in subjects.items()}, max(loads[phase]))
+              for phase in ("idle", "loaded")}  # fmt: skip
     rows = []
     for name, (_, count) in subjects.items():
         (idle, idle_wall), (loaded, loaded_wall) = phases["idle"][0][name], phases["loaded"][0][name]
-        extra = {"busy_processes": cores, "loadavg_idle": phases["idle"][1], "loadavg_loaded": phases["loaded"][1],
-                 "idle_median_us": idle.median_us, "calls_per_repeat": calls[name], "statistic": "process CPU time",
+        extra = {"busy_processes": cores, "rounds": rounds, "loadavg_idle": phases["idle"][1],
+                 "loadavg_loaded": phases["loaded"][1], "idle_median_us": idle.median_us,
+                 "calls_per_repeat": calls[name], "statistic": "process CPU time",
                  "wall_us": loaded_wall.best_us, "idle_wall_us": idle_wall.best_us,
                  "wall_ratio": ratio(loaded_wall.best_us, idle_wall.best_us),
                  "wall_median_ratio": ratio(loaded_wall.median_us, idle_wall.median_us)}  # fmt: skip
