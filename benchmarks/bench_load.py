@@ -90,11 +90,14 @@ def run(quick: bool) -> list[Row]:
     repeats, rounds = (4, 2) if quick else (8, 4)
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
     calls: dict[str, int] = {}
-    for name, (fn, _) in subjects.items():  # batch sizes from the idle call time, the same in both phases
+    for name, (fn, _) in subjects.items():  # batch sizes from the idle call time (best of 3), the same in both phases
         fn()
-        start = time.perf_counter()
-        fn()
-        calls[name] = max(1, math.ceil(BATCH_SECONDS / (time.perf_counter() - start)))
+        best = math.inf
+        for _ in range(3):
+            start = time.perf_counter()
+            fn()
+            best = min(best, time.perf_counter() - start)
+        calls[name] = max(1, math.ceil(BATCH_SECONDS / best))
     # Idle and loaded alternate ``rounds`` times (a neighbour's burst on the shared machine then hits one round of
     # one phase, not the whole phase); each subject's repeats of a phase are pooled over the rounds.
     times = {(phase, name): ([], []) for phase in ("idle", "loaded") for name in subjects}
