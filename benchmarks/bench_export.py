@@ -1,7 +1,7 @@
 """Benchmark 5: what exporting costs next to solving: ``write_rosbag`` (build, serialise and write the three topics)
 and the controller-rate CSV against the solve they export (``solve_arm`` without the cross-checks), per sample.
 
-The paper's path at 1 ms (815 samples) and at 0.1 ms (8 137 samples), anthropomorphic arm. Each bag goes to a new
+The paper's path at 1 ms (815 samples) and at 0.1 ms (8 138 samples), anthropomorphic arm. Each bag goes to a new
 folder in a temporary directory (the writer refuses existing paths), removed at the end.
 """
 

@@ -14,7 +14,7 @@ its core; the 2-thread row therefore moves with whatever else the machine runs).
 beside it (``wall_ratio``, ``wall_median_ratio``, the same batches): the CPU share the scheduler gives, about half a
 core for a thread that shares its core with a busy process (2×), not a property of the code. Before run N (NOTES.md)
 the ratio was the best wall time of single calls, interleaved, and came out 1.0 or ~1.95 from run to run: this
-kernel (CONFIG_HZ=250) preempts at 4 ms ticks and the 8 137-sample torque call takes ~4.2 ms, so the best call
+kernel (CONFIG_HZ=250) preempts on 4 ms ticks and the 8 138-sample torque call takes ~4.2 ms, so the best call
 either fitted in one time slot or never did. Target: the torque stage and the chain within 1.5× of idle.
 """
 
@@ -76,7 +76,7 @@ def time_batches(fn: Callable[[], Any], calls: int, samples: int, repeats: int) 
 
 def run(quick: bool) -> list[Row]:
     plan = paper_plan()
-    samples = plan.sample_uniform(PAPER_DT / 10)  # 8 137 samples: the torque stage is its batched call
+    samples = plan.sample_uniform(PAPER_DT / 10)  # 8 138 samples: the torque stage is its batched call
     arm = load_arm("anthropomorphic")
     m = solve_arm(plan, samples, arm, validate=False).motion
     model, data = arm.model, arm.model.createData()
