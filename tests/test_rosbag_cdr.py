@@ -117,7 +117,7 @@ def test_bag_files_are_the_bytes_of_the_rosbags_writer(tmp_path: Path, solution:
         assert (path / name).read_bytes() == (reference / name).read_bytes(), name
 
 
-NAME_LISTS = [["a"], ["ab"], ["abcd", "e"], ["j1", "j2", "j3"], ["x" * 7] * 6, ["q"] * 7]
+NAME_LISTS = [[], ["a"], ["ab"], ["abcd", "e"], ["j1", "j2", "j3"], ["x" * 7] * 6, ["q"] * 7]
 
 
 def _trajectory_head(names: list[str], n: int) -> _Cdr:

@@ -24,6 +24,9 @@ JointTrajectory's 0) are ``start_ns`` [ns since the epoch] + t rounded to the na
 :data:`DEFAULT_START_NS` (1 s after the epoch, so the bag is the same on every run and no stamp is 0, which ROS 2
 reads as "no time yet"). It is an integer: a float of seconds since the epoch resolves only ~0.2 µs today.
 Replay with ``ros2 bag play --clock`` and ``use_sim_time`` for TF to agree with the bag.
+
+The messages are serialised to CDR with numpy, all samples at once (the bytes ``rosbags`` gives for the same
+messages, byte for byte: tests/test_rosbag_cdr.py), and written by the ``rosbags`` MCAP writer.
 """
 
 from __future__ import annotations
@@ -187,9 +190,10 @@ class _Cdr:
             self.string(text)
 
     def doubles(self, name: str, count: int) -> None:
-        """A sequence<float64> of ``count`` values (count > 0: an empty one has no alignment of its doubles)."""
+        """A sequence<float64> of ``count`` values (an empty one is its count alone, with no alignment after it)."""
         self.constant(count.to_bytes(4, "little"))
-        self.value(name, "<f8", count)
+        if count:
+            self.value(name, "<f8", count)
 
     def stamp(self, name: str) -> None:
         """builtin_interfaces Time or Duration: int32 sec, uint32 nanosec from ``name`` [ns] (filled by
