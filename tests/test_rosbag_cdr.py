@@ -1,4 +1,4 @@
-"""The bag's messages, serialised with numpy (``loopkin.output.export.rosbag._messages``), against the same messages
+"""The bag's messages, serialised with numpy (``loopkin.output.export.rosbag.bag_messages``), against the same messages
 built as ``rosbags`` objects and serialised by ``rosbags`` itself: byte for byte, for every message of every topic."""
 
 from __future__ import annotations
@@ -12,6 +12,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
 from loopkin.output.export import root_link
+from loopkin.output.export.cdr import CdrLayout, repeated
 from loopkin.output.export.rosbag import (
     BAG_VERSION,
     DEFAULT_START_NS,
@@ -21,12 +22,10 @@ from loopkin.output.export.rosbag import (
     TYPE_JOINT_STATE,
     TYPE_PATH,
     TYPE_TRAJECTORY,
-    _Cdr,
-    _messages,
-    _quaternions,
-    _repeated,
+    bag_messages,
     bag_metadata,
     nanoseconds,
+    path_quaternions,
     path_rotations,
     write_rosbag,
 )
@@ -62,7 +61,7 @@ def reference_messages(solution: ArmSolution, start_ns: int) -> list[tuple[str, 
                                                        effort=solution.tau[i]))
               for i in range(len(m))]  # fmt: skip
     frame = root_link(arm.model)
-    quaternions = _quaternions(path_rotations(solution), len(m))
+    quaternions = path_quaternions(path_rotations(solution), len(m))
     in_base = arm.to_base(solution.samples.position)
     pose_stamped, pose = TYPES["geometry_msgs/msg/PoseStamped"], TYPES["geometry_msgs/msg/Pose"]
     point3, quaternion = TYPES["geometry_msgs/msg/Point"], TYPES["geometry_msgs/msg/Quaternion"]
@@ -90,7 +89,7 @@ def solution(request: pytest.FixtureRequest, plan: LoopTrajectory) -> ArmSolutio
 @pytest.mark.parametrize("start_ns", [DEFAULT_START_NS, 1_766_000_000_123_456_789])
 def test_every_message_is_the_bytes_rosbags_serialises(solution: ArmSolution, start_ns: int) -> None:
     reference = reference_messages(solution, start_ns)
-    ours = _messages(solution, start_ns)
+    ours = bag_messages(solution, start_ns)
     assert [(topic, msgtype) for topic, msgtype, *_ in ours] == [(topic, msgtype) for topic, msgtype, _ in reference]
     for (topic, msgtype, batch), (_, _, stamps, payloads) in zip(reference, ours, strict=True):
         assert stamps == [stamp for stamp, _ in batch], topic
@@ -120,9 +119,9 @@ def test_bag_files_are_the_bytes_of_the_rosbags_writer(tmp_path: Path, solution:
 NAME_LISTS = [[], ["a"], ["ab"], ["abcd", "e"], ["j1", "j2", "j3"], ["x" * 7] * 6, ["q"] * 7]
 
 
-def _trajectory_head(names: list[str], n: int) -> _Cdr:
+def _trajectory_head(names: list[str], n: int) -> CdrLayout:
     """A JointTrajectory's header (stamp 0, frame_id ""), joint names and point count."""
-    head = _Cdr(0)
+    head = CdrLayout(0)
     head.constant(bytes(8))
     head.string("")
     head.strings(names)
@@ -132,7 +131,7 @@ def _trajectory_head(names: list[str], n: int) -> _Cdr:
 
 @pytest.mark.parametrize("names", NAME_LISTS)
 def test_points_at_either_alignment_phase(names: list[str]) -> None:
-    """JointTrajectory points laid out by :func:`_repeated` for joint-name lists that start the point sequence at
+    """JointTrajectory points laid out by :func:`repeated` for joint-name lists that start the point sequence at
     payload offsets 0 and 4 (mod 8): the first point is laid out alone when its size shifts the alignment."""
     rng = np.random.default_rng(len(names))
     n, nq = 5, len(names)
@@ -140,14 +139,14 @@ def test_points_at_either_alignment_phase(names: list[str]) -> None:
     values["time_from_start"] = rng.integers(0, 3_000_000_000, size=n)
     head = _trajectory_head(names, n)
 
-    def point(start: int) -> _Cdr:
-        layout = _Cdr(start)
+    def point(start: int) -> CdrLayout:
+        layout = CdrLayout(start)
         for name in ("position", "velocity", "accelerations", "effort"):
             layout.doubles(name, nq)
         layout.stamp("time_from_start")
         return layout
 
-    chunks, _ = _repeated(point, head.end, n, values)
+    chunks, _ = repeated(point, head.end, n, values)
     ours = b"".join([b"\x00\x01\x00\x00", head.fill(1, {}).tobytes(), *chunks])
     duration, header, time = (TYPES[k] for k in ("builtin_interfaces/msg/Duration", "std_msgs/msg/Header",
                                                  "builtin_interfaces/msg/Time"))  # fmt: skip

@@ -43,6 +43,7 @@ import numpy as np
 from loopkin.errors import InvalidInput, OutputError, OutputExists
 from loopkin.inputs import FloatArray
 from loopkin.output.export import root_link
+from loopkin.output.export.cdr import ENCAPSULATION, CdrLayout, repeated
 from loopkin.output.files import temporary_folder
 from loopkin.pipeline import ArmSolution
 
@@ -83,7 +84,7 @@ def path_rotations(solution: ArmSolution) -> FloatArray | None:
     return np.asarray(np.einsum("ji,njk->nik", solution.arm.base_rotation, world), dtype=float)
 
 
-def _quaternions(rotations: FloatArray | None, n: int) -> FloatArray:
+def path_quaternions(rotations: FloatArray | None, n: int) -> FloatArray:
     """(n, 4) quaternions x, y, z, w of ``rotations`` (n, 3, 3), or the identity when None."""
     if rotations is None:
         return np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))
@@ -129,7 +130,7 @@ def write_rosbag(
         raise InvalidInput("start_time", f"{start_ns!r} ns", f"an integer number of ns since the epoch in "
                            f"[0, {MAX_START_NS - t_end}]")  # fmt: skip
     store = _typestore()
-    messages = _messages(solution, start_ns)
+    messages = bag_messages(solution, start_ns)
     metadata = bag_metadata(solution, start_ns)
 
     def fill(folder: Path) -> None:
@@ -153,98 +154,7 @@ def _typestore() -> Any:
     return get_typestore(Stores.ROS2_JAZZY)
 
 
-class _Cdr:
-    """The little-endian CDR layout of one struct whose sequences all have a known length, built field by field
-    (offsets aligned to each field's size, counted from the start of the payload, after the 4-byte encapsulation
-    header, as ``rosbags`` and ROS 2 do); :meth:`fill` then writes ``count`` such structs at once with numpy.
-
-    ``start`` is the payload offset where the first struct begins: a struct repeats with a fixed layout only when
-    its size is a multiple of 8 (:func:`_repeated`)."""
-
-    def __init__(self, start: int) -> None:
-        self.start = self.end = start
-        self.fields: list[tuple[str, str, tuple[int, ...], int]] = []  # name, dtype, shape, offset in the struct
-        self.constants: list[tuple[int, bytes]] = []
-
-    def _at(self, align: int, size: int) -> int:
-        self.end += -self.end % align
-        offset = self.end - self.start
-        self.end += size
-        return offset
-
-    def value(self, name: str, dtype: str, count: int = 0) -> None:
-        """A primitive (``count`` 0) or a fixed array of ``count`` of them, filled per struct."""
-        size = np.dtype(dtype).itemsize
-        self.fields.append((name, dtype, (count,) if count else (), self._at(size, size * max(count, 1))))
-
-    def constant(self, data: bytes, align: int = 4) -> None:
-        self.constants.append((self._at(align, len(data)), data))
-
-    def string(self, text: str) -> None:
-        data = text.encode() + b"\0"
-        self.constant(len(data).to_bytes(4, "little") + data)
-
-    def strings(self, texts: list[str]) -> None:
-        self.constant(len(texts).to_bytes(4, "little"))
-        for text in texts:
-            self.string(text)
-
-    def doubles(self, name: str, count: int) -> None:
-        """A sequence<float64> of ``count`` values (an empty one is its count alone, with no alignment after it)."""
-        self.constant(count.to_bytes(4, "little"))
-        if count:
-            self.value(name, "<f8", count)
-
-    def stamp(self, name: str) -> None:
-        """builtin_interfaces Time or Duration: int32 sec, uint32 nanosec from ``name`` [ns] (filled by
-        :meth:`fill` from one int64 array)."""
-        self.value(f"{name}.sec", "<i4")
-        self.value(f"{name}.nanosec", "<u4")
-
-    @property
-    def size(self) -> int:
-        return self.end - self.start
-
-    def fill(self, count: int, values: dict[str, Any]) -> Any:
-        """(count, size) uint8: ``count`` structs, field ``name`` from ``values[name]`` (first axis per struct, or
-        one value for all), stamps from ``values[name]`` [ns]; padding zero as ``rosbags`` writes it."""
-        names, formats, offsets = [], [], []
-        for name, dtype, shape, offset in self.fields:
-            names.append(name)
-            formats.append((dtype, shape) if shape else dtype)
-            offsets.append(offset)
-        records = np.zeros(count, dtype=np.dtype({"names": names, "formats": formats, "offsets": offsets,
-                                                  "itemsize": self.size}))  # fmt: skip
-        for name in {name.rsplit(".", 1)[0] for name in names if name.endswith(".sec")}:
-            sec, nanosec = np.divmod(np.asarray(values[name], dtype=np.int64), 1_000_000_000)
-            records[f"{name}.sec"], records[f"{name}.nanosec"] = sec, nanosec
-        for name in names:
-            if not name.endswith((".sec", ".nanosec")):
-                records[name] = values[name]
-        raw = records.view(np.uint8).reshape(count, self.size)
-        for offset, data in self.constants:
-            raw[:, offset : offset + len(data)] = np.frombuffer(data, dtype=np.uint8)
-        return raw
-
-
-def _repeated(layout: Any, start: int, count: int, values: dict[str, Any]) -> tuple[list[bytes], int]:
-    """``count`` structs of a sequence beginning at payload offset ``start``, ``layout(start)`` giving a
-    :class:`_Cdr` for a struct at that offset: (bytes chunks, end offset). A struct whose size is not a multiple of
-    8 shifts the alignment of the next one, so it is laid out alone and the rest from where it ends."""
-    chunks, done = [], 0
-    while done < count:
-        struct = layout(start)
-        k = count - done if struct.size % 8 == 0 else 1
-        chunks.append(struct.fill(k, {name: v[done : done + k] for name, v in values.items()}).tobytes())
-        start += struct.size * k
-        done += k
-    return chunks, start
-
-
-_ENCAPSULATION = b"\x00\x01\x00\x00"  # CDR, little endian
-
-
-def _messages(solution: ArmSolution, start_ns: int) -> list[tuple[str, str, list[int], list[bytes]]]:
+def bag_messages(solution: ArmSolution, start_ns: int) -> list[tuple[str, str, list[int], list[bytes]]]:
     """[(topic, type, log times [ns], CDR payloads), …] for the three topics, serialised with numpy: the same
     bytes ``rosbags`` gives for the messages the module docstring describes (tests/test_rosbag_cdr.py builds them
     with ``rosbags`` and compares), without a Python object per sample."""
@@ -257,7 +167,7 @@ def _messages(solution: ArmSolution, start_ns: int) -> list[tuple[str, str, list
     joints = {"position": solution.joint_positions, "velocity": m.qd, "accelerations": m.qdd, "effort": solution.tau}
 
     # sensor_msgs/JointState, one per sample: header (stamp, frame_id ""), name, position, velocity, effort.
-    state = _Cdr(0)
+    state = CdrLayout(0)
     state.stamp("stamp")
     state.string("")
     state.strings(names)
@@ -265,48 +175,48 @@ def _messages(solution: ArmSolution, start_ns: int) -> list[tuple[str, str, list
         state.doubles(name, nq)
     raw = state.fill(n, {"stamp": stamps, **joints})
     states = np.empty((n, 4 + state.size), dtype=np.uint8)
-    states[:, :4] = np.frombuffer(_ENCAPSULATION, dtype=np.uint8)
+    states[:, :4] = np.frombuffer(ENCAPSULATION, dtype=np.uint8)
     states[:, 4:] = raw
     buffer, width = states.tobytes(), 4 + state.size
     state_payloads = [buffer[i : i + width] for i in range(0, n * width, width)]
 
     # trajectory_msgs/JointTrajectory: header (stamp 0, frame_id ""), joint_names, points (positions, velocities,
     # accelerations, effort, time_from_start = t).
-    head = _Cdr(0)
+    head = CdrLayout(0)
     head.constant(bytes(8))  # stamp 0
     head.string("")
     head.strings(names)
     head.constant(n.to_bytes(4, "little"))
 
-    def point(start: int) -> _Cdr:
-        layout = _Cdr(start)
+    def point(start: int) -> CdrLayout:
+        layout = CdrLayout(start)
         for name in ("position", "velocity", "accelerations", "effort"):
             layout.doubles(name, nq)
         layout.stamp("time_from_start")
         return layout
 
-    points, _ = _repeated(point, head.end, n, {**joints, "time_from_start": t_ns})
-    trajectory = b"".join([_ENCAPSULATION, head.fill(1, {}).tobytes(), *points])
+    points, _ = repeated(point, head.end, n, {**joints, "time_from_start": t_ns})
+    trajectory = b"".join([ENCAPSULATION, head.fill(1, {}).tobytes(), *points])
 
     # nav_msgs/Path: header (stamp start, frame_id root link), poses: PoseStamped (header (stamp, frame_id),
     # pose (position x y z, orientation x y z w)).
     frame = root_link(arm.model)
-    head = _Cdr(0)
+    head = CdrLayout(0)
     head.stamp("stamp")
     head.string(frame)
     head.constant(n.to_bytes(4, "little"))
 
-    def pose(start: int) -> _Cdr:
-        layout = _Cdr(start)
+    def pose(start: int) -> CdrLayout:
+        layout = CdrLayout(start)
         layout.stamp("stamp")
         layout.string(frame)
         layout.value("position", "<f8", 3)
         layout.value("orientation", "<f8", 4)
         return layout
 
-    poses, _ = _repeated(pose, head.end, n, {"stamp": stamps, "position": arm.to_base(solution.samples.position),
-                                              "orientation": _quaternions(path_rotations(solution), n)})  # fmt: skip
-    path = b"".join([_ENCAPSULATION, head.fill(1, {"stamp": [start_ns]}).tobytes(), *poses])
+    poses, _ = repeated(pose, head.end, n, {"stamp": stamps, "position": arm.to_base(solution.samples.position),
+                                              "orientation": path_quaternions(path_rotations(solution), n)})  # fmt: skip
+    path = b"".join([ENCAPSULATION, head.fill(1, {"stamp": [start_ns]}).tobytes(), *poses])
     return [
         (TOPIC_TRAJECTORY, TYPE_TRAJECTORY, [start_ns], [trajectory]),
         (TOPIC_PATH, TYPE_PATH, [start_ns], [path]),
