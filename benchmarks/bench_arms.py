@@ -102,8 +102,9 @@ def _cold(arm: Arm, poses: Any, home: Any, clock: Any) -> tuple[Any, Any, tuple[
     for k in range(count):
         task = make_task(arm.model, "fixed", poses[k, :3, :3], arm.spec.hold_order, home)
         start = clock()
-        q[k], flags[k], *_ = solve_task_cold(arm.model, data, arm.tool_frame_id, task, poses[k, :3, 3], home,
-                                             budget=COLD_BUDGET, seed=k, clock=clock)  # fmt: skip
+        q[k], flags[k], *_ = solve_task_cold(
+            arm.model, data, arm.tool_frame_id, task, poses[k, :3, 3], home, budget=COLD_BUDGET, seed=k, clock=clock
+        )
         times[k] = clock() - start
     ep, eo = _pose_errors(arm, q, poses[:, :3, :3], poses[:, :3, 3])
     ok = flags & (ep <= TOL_POSITION) & (eo <= TOL_ORIENTATION) & (times <= COLD_BUDGET)
@@ -161,23 +162,43 @@ def run(quick: bool) -> list[Row]:
     # moments the shared machine left this process alone (with 11, one load burst could take every repeat).
     fast_repeats = 40 if quick else 300
     t = time_interleaved({"chain": chain, "floor": partial(_floor, ur5, m.q, m.qd, m.qdd)}, n, fast_repeats)
-    rows.append(Row("UR5 chain (fixed)", "Pinocchio floor (J, J̇, RNEA per sample)", None, t["floor"].best_us, None,
-                    t["floor"].median_us, n))  # fmt: skip
+    rows.append(
+        Row(
+            "UR5 chain (fixed)",
+            "Pinocchio floor (J, J̇, RNEA per sample)",
+            None,
+            t["floor"].best_us,
+            None,
+            t["floor"].median_us,
+            n,
+        )
+    )
     chain_ratio = ratio(t["chain"].best_us, t["floor"].best_us)
-    rows.append(Row("UR5 chain (fixed)", "loopkin solve_arm, analytic IK, no checks", "Pinocchio floor",
-                    t["chain"].best_us, chain_ratio, t["chain"].median_us, n))  # fmt: skip
+    rows.append(
+        Row(
+            "UR5 chain (fixed)",
+            "loopkin solve_arm, analytic IK, no checks",
+            "Pinocchio floor",
+            t["chain"].best_us,
+            chain_ratio,
+            t["chain"].median_us,
+            n,
+        )
+    )
     data = ur5.model.createData()
     velocity, acceleration = samples.velocity @ ur5.base_rotation, samples.acceleration @ ur5.base_rotation
     geometry = URGeometry.from_model(ur5.model)
     branch = ur5.spec.default_branch
     stages = {
         "plan sampling (sample_uniform)": partial(plan.sample_uniform, PAPER_DT),
-        "analytic IK, one branch (solve_path_ur)": partial(solve_path_ur, "ur5", geometry, task.rotation, targets,
-                                                           samples.t, branch),
-        "q̇, q̈ (task_joint_motion)": partial(task_joint_motion, ur5.model, data, ur5.tool_frame_id, task, samples.t,
-                                             m.q, velocity, acceleration),
+        "analytic IK, one branch (solve_path_ur)": partial(
+            solve_path_ur, "ur5", geometry, task.rotation, targets, samples.t, branch
+        ),
+        "q̇, q̈ (task_joint_motion)": partial(
+            task_joint_motion, ur5.model, data, ur5.tool_frame_id, task, samples.t, m.q, velocity, acceleration
+        ),
         "τ (rnea_torques, 1 thread)": partial(rnea_torques, ur5.model, data, m.q, m.qd, m.qdd),
-    }  # fmt: skip
+    }
     stage = time_interleaved(stages, n, fast_repeats)
     for name, timing in stage.items():
         rows.append(Row("UR5 chain (fixed)", f"of which {name}", None, timing.best_us, None, timing.median_us, n))
@@ -192,25 +213,74 @@ def run(quick: bool) -> list[Row]:
     quality = {}
     for key in ("loopkin", "rtb") if rtb is not None else ("loopkin",):
         ep, eo = _pose_errors(ur5, t[key].result, task.rotation, targets)
-        quality[key] = {"success_rate": float(np.mean((ep <= TOL_POSITION) & (eo <= TOL_ORIENTATION))),
-                        "max_error_m": float(ep.max()), "max_error_rad": float(eo.max())}  # fmt: skip
+        quality[key] = {
+            "success_rate": float(np.mean((ep <= TOL_POSITION) & (eo <= TOL_ORIENTATION))),
+            "max_error_m": float(ep.max()),
+            "max_error_rad": float(eo.max()),
+        }
     if rtb is not None:
-        rows.append(Row("UR5 warm numerical IK (6-D)", "RTB ik_LM, C++", None, t["rtb"].best_us, None,
-                        t["rtb"].median_us, n, quality["rtb"]))  # fmt: skip
-    rows.append(Row("UR5 warm numerical IK (6-D)", "loopkin solve_task_path", "RTB ik_LM, C++" if rtb else None,
-                    t["loopkin"].best_us, ratio(t["loopkin"].best_us, t["rtb"].best_us) if rtb else None,
-                    t["loopkin"].median_us, n, quality["loopkin"]))  # fmt: skip
+        rows.append(
+            Row(
+                "UR5 warm numerical IK (6-D)",
+                "RTB ik_LM, C++",
+                None,
+                t["rtb"].best_us,
+                None,
+                t["rtb"].median_us,
+                n,
+                quality["rtb"],
+            )
+        )
+    rows.append(
+        Row(
+            "UR5 warm numerical IK (6-D)",
+            "loopkin solve_task_path",
+            "RTB ik_LM, C++" if rtb else None,
+            t["loopkin"].best_us,
+            ratio(t["loopkin"].best_us, t["rtb"].best_us) if rtb else None,
+            t["loopkin"].median_us,
+            n,
+            quality["loopkin"],
+        )
+    )
     cpu = _cpu_best({key: subjects[key] for key in ("loopkin", "rtb") if key in subjects}, n, repeats)
     if rtb is not None:
-        rows.append(Row("UR5 warm numerical IK (6-D), CPU time", "RTB ik_LM, C++", None, cpu["rtb"], None, None, n,
-                        {"note": "this thread's CPU time (time.thread_time), best of the repeats"}))  # fmt: skip
-    rows.append(Row("UR5 warm numerical IK (6-D), CPU time", "loopkin solve_task_path",
-                    "RTB ik_LM, C++" if rtb else None, cpu["loopkin"],
-                    ratio(cpu["loopkin"], cpu["rtb"]) if rtb else None, None, n))  # fmt: skip
+        rows.append(
+            Row(
+                "UR5 warm numerical IK (6-D), CPU time",
+                "RTB ik_LM, C++",
+                None,
+                cpu["rtb"],
+                None,
+                None,
+                n,
+                {"note": "this thread's CPU time (time.thread_time), best of the repeats"},
+            )
+        )
+    rows.append(
+        Row(
+            "UR5 warm numerical IK (6-D), CPU time",
+            "loopkin solve_task_path",
+            "RTB ik_LM, C++" if rtb else None,
+            cpu["loopkin"],
+            ratio(cpu["loopkin"], cpu["rtb"]) if rtb else None,
+            None,
+            n,
+        )
+    )
     evaluations = float(np.mean(ours().iterations + 1))  # one Jacobian per Newton step, one at the start
-    rows.append(Row("UR5 warm numerical IK (6-D)", "Pinocchio floor: computeFrameJacobian × evaluations", None,
-                    t["jacobian"].best_us * evaluations, None, t["jacobian"].median_us * evaluations, n,
-                    {"note": f"{evaluations:.2f} evaluations/sample × {t['jacobian'].best_us:.2f} µs"}))  # fmt: skip
+    rows.append(
+        Row(
+            "UR5 warm numerical IK (6-D)",
+            "Pinocchio floor: computeFrameJacobian × evaluations",
+            None,
+            t["jacobian"].best_us * evaluations,
+            None,
+            t["jacobian"].median_us * evaluations,
+            n,
+            {"note": f"{evaluations:.2f} evaluations/sample × {t['jacobian'].best_us:.2f} µs"},
+        )
+    )
 
     # 3. cold numerical IK and 4. batched analytic IK on random poses
     count = 1000 if quick else COLD_POSES
@@ -227,28 +297,62 @@ def run(quick: bool) -> list[Row]:
     for label, clock in (("wall time", time.perf_counter), ("CPU time", time.thread_time)):
         times, ok, worst = _cold(ur5, poses, home, clock)
         median = float(np.median(times) * 1e6)
-        note = (f"5 ms of {label}; median {median / 1e3:.3f} ms, p99 {np.quantile(times, 0.99) * 1e3:.2f} ms; seed "
-                f"table ({SEED_COUNT} configurations) built once in {table_ms:.0f} ms, not counted")  # fmt: skip
-        rows.append(Row("UR5 cold numerical IK (6-D)", f"{subject}, {label}", None, median, None, median, count,
-                        {"success_rate": float(ok.mean()), "max_error_m": worst[0], "max_error_rad": worst[1],
-                         "note": note}))  # fmt: skip
-    batched = time_interleaved({"ur": partial(ur_branches, geometry, poses[:, :3, :3], poses[:, :3, 3])}, count,
-                               fast_repeats // 4)  # fmt: skip
-    rows.append(Row("UR5 analytic IK", "all 8 branches, batched", None, batched["ur"].best_us, None,
-                    batched["ur"].median_us, count, {"note": "per pose"}))  # fmt: skip
+        note = (
+            f"5 ms of {label}; median {median / 1e3:.3f} ms, p99 {np.quantile(times, 0.99) * 1e3:.2f} ms; seed "
+            f"table ({SEED_COUNT} configurations) built once in {table_ms:.0f} ms, not counted"
+        )
+        rows.append(
+            Row(
+                "UR5 cold numerical IK (6-D)",
+                f"{subject}, {label}",
+                None,
+                median,
+                None,
+                median,
+                count,
+                {"success_rate": float(ok.mean()), "max_error_m": worst[0], "max_error_rad": worst[1], "note": note},
+            )
+        )
+    batched = time_interleaved(
+        {"ur": partial(ur_branches, geometry, poses[:, :3, :3], poses[:, :3, 3])}, count, fast_repeats // 4
+    )
+    rows.append(
+        Row(
+            "UR5 analytic IK",
+            "all 8 branches, batched",
+            None,
+            batched["ur"].best_us,
+            None,
+            batched["ur"].median_us,
+            count,
+            {"note": "per pose"},
+        )
+    )
 
     # 5. Panda 6-D along the path
     panda = load_arm("panda")
-    panda_task = tool_task(plan, panda, Orientation(),
-                           "fixed")  # fmt: skip
+    panda_task = tool_task(plan, panda, Orientation(), "fixed")
     panda_targets = panda.to_base(samples.position)
-    run_panda = partial(solve_task_path, panda.model, panda.tool_frame_id, panda_task, panda_targets,
-                        np.array(panda.spec.neutral))  # fmt: skip
+    run_panda = partial(
+        solve_task_path, panda.model, panda.tool_frame_id, panda_task, panda_targets, np.array(panda.spec.neutral)
+    )
     t = time_interleaved({"panda": lambda: run_panda().q}, n, repeats)
     ep, eo = _pose_errors(panda, t["panda"].result, panda_task.rotation, panda_targets)
     cpu = _cpu_best({"panda": run_panda}, n, repeats)
-    rows.append(Row("Panda warm numerical IK (6-D)", "loopkin solve_task_path (joint 3 held)", None,
-                    t["panda"].best_us, None, t["panda"].median_us, n,
-                    {"success_rate": float(np.mean((ep <= TOL_POSITION) & (eo <= TOL_ORIENTATION))),
-                     "max_error_m": float(ep.max()), "note": f"CPU time {cpu['panda']:.1f} µs/sample"}))  # fmt: skip
+    rows.append(
+        Row(
+            "Panda warm numerical IK (6-D)",
+            "loopkin solve_task_path (joint 3 held)",
+            None,
+            t["panda"].best_us,
+            None,
+            t["panda"].median_us,
+            n,
+            {
+                "success_rate": float(np.mean((ep <= TOL_POSITION) & (eo <= TOL_ORIENTATION))),
+                "max_error_m": float(ep.max()),
+                "note": f"CPU time {cpu['panda']:.1f} µs/sample",
+            },
+        )
+    )
     return rows

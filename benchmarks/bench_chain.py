@@ -122,13 +122,23 @@ def run(quick: bool) -> list[Row]:
         )
         chain, floor = timings[chain_name], timings[floor_name]
         rows.append(Row("chain", floor_name, None, floor.best_us, None, floor.median_us, n))
-        rows.append(Row("chain", chain_name, floor_name, chain.best_us, ratio(chain.best_us, floor.best_us),
-                        chain.median_us, n))  # fmt: skip
+        rows.append(
+            Row("chain", chain_name, floor_name, chain.best_us, ratio(chain.best_us, floor.best_us), chain.median_us, n)
+        )
         parts = time_interleaved(_floor_parts(arm, q, qd, qdd), n, max(3, repeats // 3))
         for part, timing in parts.items():
             rows.append(Row("chain: floor parts", f"{part} ({name})", None, timing.best_us, None, timing.median_us, n))
         stages = time_interleaved(_stages(arm), n, max(3, repeats // 3))
         for stage, timing in stages.items():
-            rows.append(Row("chain: stages", f"{stage} ({name})", floor_name, timing.best_us,
-                            ratio(timing.best_us, floor.best_us), timing.median_us, n))  # fmt: skip
+            rows.append(
+                Row(
+                    "chain: stages",
+                    f"{stage} ({name})",
+                    floor_name,
+                    timing.best_us,
+                    ratio(timing.best_us, floor.best_us),
+                    timing.median_us,
+                    n,
+                )
+            )
     return rows

@@ -43,6 +43,7 @@ def run(quick: bool) -> list[Row]:
             rows.append(Row("export", solve, None, timings[solve].best_us, None, timings[solve].median_us, n))
             for name in list(subjects)[1:]:
                 best = timings[name].best_us
-                rows.append(Row("export", name, solve, best, ratio(best, timings[solve].best_us),
-                                timings[name].median_us, n))  # fmt: skip
+                rows.append(
+                    Row("export", name, solve, best, ratio(best, timings[solve].best_us), timings[name].median_us, n)
+                )
     return rows

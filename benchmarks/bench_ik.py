@@ -118,8 +118,17 @@ def run(quick: bool) -> list[Row]:
         timings = time_interleaved(ours, n, fast_repeats)
         for label, solver in peers.items():
             if solver is None:
-                rows.append(Row("numerical IK", label, None, float("nan"), None, samples=n,
-                                extra={"note": "not installed: pip install -e '.[bench]'"}))  # fmt: skip
+                rows.append(
+                    Row(
+                        "numerical IK",
+                        label,
+                        None,
+                        float("nan"),
+                        None,
+                        samples=n,
+                        extra={"note": "not installed: pip install -e '.[bench]'"},
+                    )
+                )
                 continue
             warmup = {label: partial(solver, targets[:WARMUP_SAMPLES], neutral)}
             timings.update(time_interleaved({label: partial(solver, targets, neutral)}, n, peer_repeats, warmup))
@@ -134,7 +143,16 @@ def run(quick: bool) -> list[Row]:
         for label in ours:
             for peer in peers:
                 if peer in timings:
-                    rows.append(Row("numerical IK", label, peer, timings[label].best_us,
-                                    ratio(timings[label].best_us, timings[peer].best_us), timings[label].median_us,
-                                    n, quality[label]))  # fmt: skip
+                    rows.append(
+                        Row(
+                            "numerical IK",
+                            label,
+                            peer,
+                            timings[label].best_us,
+                            ratio(timings[label].best_us, timings[peer].best_us),
+                            timings[label].median_us,
+                            n,
+                            quality[label],
+                        )
+                    )
     return rows

@@ -58,8 +58,10 @@ class _Judge:
 
     def errors(self, q: Any, target: Any) -> tuple[float, float]:
         T = self.pose(q)
-        return (float(np.linalg.norm(T[:3, 3] - target[:3, 3])),
-                float(np.linalg.norm(pin.log3(target[:3, :3].T @ T[:3, :3]))))  # fmt: skip
+        return (
+            float(np.linalg.norm(T[:3, 3] - target[:3, 3])),
+            float(np.linalg.norm(pin.log3(target[:3, :3].T @ T[:3, :3]))),
+        )
 
 
 def _poses(judge: _Judge, count: int) -> tuple[Any, Any]:
@@ -79,8 +81,9 @@ def _loopkin_solver(arm: Arm) -> Any:
         task = make_task(arm.model, "fixed", pose[:3, :3], arm.spec.hold_order, zero)
 
         def solve() -> tuple[Any, bool]:
-            q, flag, *_ = solve_task_cold(arm.model, data, arm.tool_frame_id, task, pose[:3, 3], zero,
-                                          budget=BUDGET, seed=k)  # fmt: skip
+            q, flag, *_ = solve_task_cold(
+                arm.model, data, arm.tool_frame_id, task, pose[:3, 3], zero, budget=BUDGET, seed=k
+            )
             return q, bool(flag)
 
         return solve
@@ -131,13 +134,24 @@ def _cold(solvers: dict[str, tuple[Any, tuple[float, float]]], judge: _Judge, po
 def _cold_row(label: str, baseline: str | None, result: Any, base_median: float | None, note: str) -> Row:
     times, ok, error, cpu = result
     median = float(np.median(times) * 1e6)
-    extra = {"success_rate": float(ok.mean()), "max_error_m": float(error[ok].max(initial=0.0)),
-             "cpu_median_us": float(np.median(cpu) * 1e6),
-             "note": f"{100 * ok.mean():.2f} % solved, median {median / 1e3:.3f} ms, p99 "
-                     f"{np.quantile(times, 0.99) * 1e3:.2f} ms, median process CPU time "
-                     f"{np.median(cpu) * 1e3:.3f} ms; {note}"}  # fmt: skip
-    return Row("UR5 cold IK vs TRAC-IK", label, baseline, median, None if base_median is None else
-               ratio(median, base_median), median, len(times), extra)  # fmt: skip
+    extra = {
+        "success_rate": float(ok.mean()),
+        "max_error_m": float(error[ok].max(initial=0.0)),
+        "cpu_median_us": float(np.median(cpu) * 1e6),
+        "note": f"{100 * ok.mean():.2f} % solved, median {median / 1e3:.3f} ms, p99 "
+        f"{np.quantile(times, 0.99) * 1e3:.2f} ms, median process CPU time "
+        f"{np.median(cpu) * 1e3:.3f} ms; {note}",
+    }
+    return Row(
+        "UR5 cold IK vs TRAC-IK",
+        label,
+        baseline,
+        median,
+        None if base_median is None else ratio(median, base_median),
+        median,
+        len(times),
+        extra,
+    )
 
 
 def _all_branches_ok(judge: _Judge, q8: Any, pose: Any, q_true: Any) -> tuple[bool, float]:
@@ -206,8 +220,10 @@ def _closed_form_peers(arm: Arm, judge: _Judge, poses: Any, q_true: Any) -> dict
                 return [solve(R, p) for R, p in zip(Rt, t, strict=True)]
 
             answers_g = geo_each()
-            ok_g = _checked(_all_branches_ok(judge, [q for q, ls in a if not ls], p, qt)
-                            for a, p, qt in zip(answers_g, poses, q_true, strict=True))  # fmt: skip
+            ok_g = _checked(
+                _all_branches_ok(judge, [q for q, ls in a if not ls], p, qt)
+                for a, p, qt in zip(answers_g, poses, q_true, strict=True)
+            )
             peers["IK-Geo get_ik, per pose"] = (geo_each, ok_g)
     return peers
 
@@ -220,8 +236,9 @@ def run(quick: bool) -> list[Row]:
 
     # 1. cold numerical IK against TRAC-IK, pose by pose interleaved
     ours_label = "loopkin solve_task_cold"
-    solvers: dict[str, tuple[Any, tuple[float, float]]] = {ours_label: (_loopkin_solver(arm),
-                                                                        (TOL_POSITION, TOL_ORIENTATION))}  # fmt: skip
+    solvers: dict[str, tuple[Any, tuple[float, float]]] = {
+        ours_label: (_loopkin_solver(arm), (TOL_POSITION, TOL_ORIENTATION))
+    }
     runs = {
         "TRAC-IK Speed, eps 1e-5 (default)": (TRACIK_DEFAULT_EPS, (TRACIK_DEFAULT_EPS, TRACIK_DEFAULT_EPS)),
         "TRAC-IK Speed, eps 1e-10": (TOL_POSITION, (TOL_POSITION, TOL_ORIENTATION)),
@@ -230,8 +247,17 @@ def run(quick: bool) -> list[Row]:
         for label, (eps, tol) in runs.items():
             solvers[label] = (_tracik_solver(arm, eps), tol)
     except ImportError:
-        rows.append(Row("UR5 cold IK vs TRAC-IK", "TRAC-IK", None, float("nan"), None, samples=POSES,
-                        extra={"note": "not installed: pip install -e '.[bench]'"}))  # fmt: skip
+        rows.append(
+            Row(
+                "UR5 cold IK vs TRAC-IK",
+                "TRAC-IK",
+                None,
+                float("nan"),
+                None,
+                samples=POSES,
+                extra={"note": "not installed: pip install -e '.[bench]'"},
+            )
+        )
     results = _cold(solvers, judge, poses)
     ours_cold = results[ours_label]
     t_ours, ok_ours = ours_cold[0], ours_cold[1]
@@ -243,14 +269,15 @@ def run(quick: bool) -> list[Row]:
         median_peer = float(np.median(t_peer) * 1e6)
         rows.append(_cold_row(label, None, peer, None, f"judged at {tol[0]:g} m / {tol[1]:g} rad"))
         cpu_ratio = float(np.median(ours_cold[3]) / np.median(peer[3]))
-        target = (f"target: success ≥ {100 * ok_peer.mean():.2f} % "
-                  f"({'met' if ok_ours.mean() >= ok_peer.mean() else 'missed'}), median ≤ "
-                  f"{COLD_TARGET * median_peer / 1e3:.3f} ms "
-                  f"({'met' if np.median(t_ours) * 1e6 <= COLD_TARGET * median_peer else 'missed'}); in process CPU "
-                  f"time (load-proof; TRAC-IK's two threads both counted) the medians' ratio is {cpu_ratio:.2f} "
-                  f"({'met' if cpu_ratio <= COLD_TARGET else 'missed'})")  # fmt: skip
-        rows.append(_cold_row(ours_label, label, ours_cold, median_peer,
-                              f"judged at 1e-10 m / 1e-9 rad; {target}"))  # fmt: skip
+        target = (
+            f"target: success ≥ {100 * ok_peer.mean():.2f} % "
+            f"({'met' if ok_ours.mean() >= ok_peer.mean() else 'missed'}), median ≤ "
+            f"{COLD_TARGET * median_peer / 1e3:.3f} ms "
+            f"({'met' if np.median(t_ours) * 1e6 <= COLD_TARGET * median_peer else 'missed'}); in process CPU "
+            f"time (load-proof; TRAC-IK's two threads both counted) the medians' ratio is {cpu_ratio:.2f} "
+            f"({'met' if cpu_ratio <= COLD_TARGET else 'missed'})"
+        )
+        rows.append(_cold_row(ours_label, label, ours_cold, median_peer, f"judged at 1e-10 m / 1e-9 rad; {target}"))
 
     # 2. the closed form, all 8 branches, against IK-Geo and EAIK
     geometry = URGeometry.from_model(arm.model)
@@ -264,13 +291,38 @@ def run(quick: bool) -> list[Row]:
     fastest = min((timing[name].best_us for name in peers), default=None)
     fastest_name = min(peers, key=lambda name: timing[name].best_us) if peers else None
     for name, (_, (ok, worst)) in peers.items():
-        rows.append(Row("UR5 closed form, 8 branches", name, None, timing[name].best_us, None, timing[name].median_us,
-                        POSES, {"success_rate": float(ok.mean()), "max_error_m": worst,
-                                "note": "every exact branch within 1e-9 m/rad, the pose's q among them"}))  # fmt: skip
+        rows.append(
+            Row(
+                "UR5 closed form, 8 branches",
+                name,
+                None,
+                timing[name].best_us,
+                None,
+                timing[name].median_us,
+                POSES,
+                {
+                    "success_rate": float(ok.mean()),
+                    "max_error_m": worst,
+                    "note": "every exact branch within 1e-9 m/rad, the pose's q among them",
+                },
+            )
+        )
     mine = timing["loopkin"].best_us
     met = "met" if fastest is not None and mine <= CLOSED_TARGET * fastest else "missed"
-    rows.append(Row("UR5 closed form, 8 branches", "loopkin ur_branches (batched)", fastest_name, mine,
-                    None if fastest is None else ratio(mine, fastest), timing["loopkin"].median_us, POSES,
-                    {"success_rate": float(ok_ours_cf.mean()), "max_error_m": worst_ours,
-                     "note": f"target ≤ {CLOSED_TARGET}× the faster peer: {met}"}))  # fmt: skip
+    rows.append(
+        Row(
+            "UR5 closed form, 8 branches",
+            "loopkin ur_branches (batched)",
+            fastest_name,
+            mine,
+            None if fastest is None else ratio(mine, fastest),
+            timing["loopkin"].median_us,
+            POSES,
+            {
+                "success_rate": float(ok_ours_cf.mean()),
+                "max_error_m": worst_ours,
+                "note": f"target ≤ {CLOSED_TARGET}× the faster peer: {met}",
+            },
+        )
+    )
     return rows

@@ -118,23 +118,49 @@ def run(quick: bool) -> list[Row]:
                     time.sleep(0.1)
             finally:
                 _stop(procs)
-    phases = {phase: ({name: (Timing(times[phase, name][0], count * calls[name]),
-                              Timing(times[phase, name][1], count * calls[name]))
-                       for name, (_, count) in subjects.items()}, max(loads[phase]))
-              for phase in ("idle", "loaded")}  # fmt: skip
+    phases = {
+        phase: (
+            {
+                name: (
+                    Timing(times[phase, name][0], count * calls[name]),
+                    Timing(times[phase, name][1], count * calls[name]),
+                )
+                for name, (_, count) in subjects.items()
+            },
+            max(loads[phase]),
+        )
+        for phase in ("idle", "loaded")
+    }
     rows = []
     for name, (_, count) in subjects.items():
         (idle, idle_wall), (loaded, loaded_wall) = phases["idle"][0][name], phases["loaded"][0][name]
-        extra = {"busy_processes": cores, "rounds": rounds, "loadavg_idle": phases["idle"][1],
-                 "loadavg_loaded": phases["loaded"][1], "idle_median_us": idle.median_us,
-                 "calls_per_repeat": calls[name], "statistic": "process CPU time",
-                 "wall_us": loaded_wall.best_us, "idle_wall_us": idle_wall.best_us,
-                 "wall_ratio": ratio(loaded_wall.best_us, idle_wall.best_us),
-                 "wall_median_ratio": ratio(loaded_wall.median_us, idle_wall.median_us)}  # fmt: skip
+        extra = {
+            "busy_processes": cores,
+            "rounds": rounds,
+            "loadavg_idle": phases["idle"][1],
+            "loadavg_loaded": phases["loaded"][1],
+            "idle_median_us": idle.median_us,
+            "calls_per_repeat": calls[name],
+            "statistic": "process CPU time",
+            "wall_us": loaded_wall.best_us,
+            "idle_wall_us": idle_wall.best_us,
+            "wall_ratio": ratio(loaded_wall.best_us, idle_wall.best_us),
+            "wall_median_ratio": ratio(loaded_wall.median_us, idle_wall.median_us),
+        }
         extra["note"] = (
             f"CPU time; wall clock {extra['wall_ratio']:.2f} (best), {extra['wall_median_ratio']:.2f} (median)"
         )
-        rows.append(Row("under load", f"{name}, {cores} busy processes", f"{name}, idle", loaded.best_us,
-                        ratio(loaded.best_us, idle.best_us), loaded.median_us, count, extra))  # fmt: skip
+        rows.append(
+            Row(
+                "under load",
+                f"{name}, {cores} busy processes",
+                f"{name}, idle",
+                loaded.best_us,
+                ratio(loaded.best_us, idle.best_us),
+                loaded.median_us,
+                count,
+                extra,
+            )
+        )
         rows.append(Row("under load", f"{name}, idle", None, idle.best_us, None, idle.median_us, count))
     return rows

@@ -16,15 +16,21 @@ from loopkin.paths.polyline import plan_polyline
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 import legacy_loop
 
-FIVE = [(0.45, 0.35, 0.95), (0.55, 0.4, 1.0), (0.5, 0.55, 1.05), (0.4, 0.5, 1.0), (0.45, 0.42, 0.95),
-        (0.55, 0.5, 1.0), (0.6, 0.45, 1.05)]  # fmt: skip
+FIVE = [
+    (0.45, 0.35, 0.95),
+    (0.55, 0.4, 1.0),
+    (0.5, 0.55, 1.05),
+    (0.4, 0.5, 1.0),
+    (0.45, 0.42, 0.95),
+    (0.55, 0.5, 1.0),
+    (0.6, 0.45, 1.05),
+]
 
 
 def run(quick: bool) -> list[Row]:
     new = paper_plan()
     old = legacy_loop.plan_loop(*PAPER_CORNER, v_max=0.25, delta=0.02)
-    five = plan_polyline(FIVE, ["loop", "blend", "stop", "loop", "blend"], vmax=0.1, radius=0.01,
-                         transition="clothoid")  # fmt: skip
+    five = plan_polyline(FIVE, ["loop", "blend", "stop", "loop", "blend"], vmax=0.1, radius=0.01, transition="clothoid")
     rows: list[Row] = []
     for n, repeats in ((1_000, 21 if quick else 101), (100_000, 3 if quick else 11)):
         t_old, t_five = old.times(old.timing.t_e / (n - 1)), five.times(five.duration / (n - 1))
@@ -38,6 +44,7 @@ def run(quick: bool) -> list[Row]:
         rows.append(Row("paths", base, None, timings[base].best_us, None, timings[base].median_us, t_old.size))
         for name in list(subjects)[1:]:
             best = timings[name].best_us
-            rows.append(Row("paths", name, base, best, ratio(best, timings[base].best_us), timings[name].median_us,
-                            t_old.size))  # fmt: skip
+            rows.append(
+                Row("paths", name, base, best, ratio(best, timings[base].best_us), timings[name].median_us, t_old.size)
+            )
     return rows

@@ -54,14 +54,18 @@ def run(quick: bool) -> list[Row]:
             timings = time_interleaved(subjects, n, repeats)
             ours, *baselines = subjects
             for baseline in baselines:
-                rows.append(Row("RNEA", baseline, None, timings[baseline].best_us, None, timings[baseline].median_us,
-                                n))  # fmt: skip
+                rows.append(
+                    Row("RNEA", baseline, None, timings[baseline].best_us, None, timings[baseline].median_us, n)
+                )
             reference = timings[ours].result
             for baseline in baselines:
                 result = timings[baseline].result
                 result = np.array(result) if isinstance(result, list) else np.asarray(result).T
                 assert np.array_equal(result, reference), f"{baseline} disagrees with rnea_torques"
                 best = timings[ours].best_us
-                rows.append(Row("RNEA", ours, baseline, best, ratio(best, timings[baseline].best_us),
-                                timings[ours].median_us, n))  # fmt: skip
+                rows.append(
+                    Row(
+                        "RNEA", ours, baseline, best, ratio(best, timings[baseline].best_us), timings[ours].median_us, n
+                    )
+                )
     return rows

@@ -107,8 +107,18 @@ def run(quick: bool) -> list[Row]:
         del extra["n"]
         extra["runs"] = len(times[n])
         best = min(times[n])
-        rows.append(Row("scaling", f"loopkin chain ({ARM}, N={n:.0e})", f"loopkin chain ({ARM}, N=1e+03)",
-                        best, best / base, float(np.median(times[n])), n, extra))  # fmt: skip
+        rows.append(
+            Row(
+                "scaling",
+                f"loopkin chain ({ARM}, N={n:.0e})",
+                f"loopkin chain ({ARM}, N=1e+03)",
+                best,
+                best / base,
+                float(np.median(times[n])),
+                n,
+                extra,
+            )
+        )
     return rows
 
 

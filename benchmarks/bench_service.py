@@ -109,20 +109,32 @@ def lua_script(mix: list[tuple[str, str, Any, int]]) -> str:
     for method, path, body, _ in mix:
         payload = body if isinstance(body, str) else json.dumps(body) if body is not None else ""
         headers = '{["Content-Type"] = "application/json"}' if body is not None else "{}"
-        lines.append(f"  table.insert(requests, wrk.format({_lua_string(method)}, {_lua_string(path)}, {headers}, "
-                     f"{_lua_string(payload)}))")  # fmt: skip
+        lines.append(
+            f"  table.insert(requests, wrk.format({_lua_string(method)}, {_lua_string(path)}, {headers}, "
+            f"{_lua_string(payload)}))"
+        )
     return _LUA % {"requests": "\n".join(lines)}
 
 
-def run_wrk(port: int, mix: list[tuple[str, str, Any, int]], connections: int, seconds: float, *,
-            threads: int = 2) -> dict[str, Any]:  # fmt: skip
+def run_wrk(
+    port: int, mix: list[tuple[str, str, Any, int]], connections: int, seconds: float, *, threads: int = 2
+) -> dict[str, Any]:
     """One bounded wrk run against 127.0.0.1:``port``; the numbers its script printed."""
     with tempfile.NamedTemporaryFile("w", suffix=".lua", delete=False) as handle:
         handle.write(lua_script(mix))
         script = handle.name
     try:
-        cmd = ["wrk", f"-t{min(threads, connections)}", f"-c{connections}", f"-d{max(1, round(seconds))}s",
-               "--timeout", "5s", "-s", script, f"http://127.0.0.1:{port}/"]  # fmt: skip
+        cmd = [
+            "wrk",
+            f"-t{min(threads, connections)}",
+            f"-c{connections}",
+            f"-d{max(1, round(seconds))}s",
+            "--timeout",
+            "5s",
+            "-s",
+            script,
+            f"http://127.0.0.1:{port}/",
+        ]
         proc = subprocess.run(cmd, capture_output=True, text=True, timeout=seconds + 60)
     finally:
         os.unlink(script)
@@ -190,8 +202,12 @@ class Server:
     def __init__(self, workers: int) -> None:
         loopkin_bin = str(Path(sys.executable).with_name("loopkin"))
         self.log = tempfile.NamedTemporaryFile("w+", suffix=".log")  # noqa: SIM115 -- open while the server runs
-        self.proc = subprocess.Popen([loopkin_bin, "serve", "--port", "0", "--workers", str(workers)],
-                                     stdout=self.log, stderr=subprocess.STDOUT, text=True)  # fmt: skip
+        self.proc = subprocess.Popen(
+            [loopkin_bin, "serve", "--port", "0", "--workers", str(workers)],
+            stdout=self.log,
+            stderr=subprocess.STDOUT,
+            text=True,
+        )
         import urllib.request
 
         deadline = time.monotonic() + 120
@@ -269,9 +285,20 @@ def _app_call(path: str, body: bytes) -> int:
     app, loop = _APP["app"], _APP["loop"]
     length = str(len(body)).encode()
     headers = [(b"host", b"127.0.0.1"), (b"content-type", b"application/json"), (b"content-length", length)]
-    scope = {"type": "http", "asgi": {"version": "3.0"}, "http_version": "1.1", "method": "POST", "scheme": "http",
-             "path": path, "raw_path": path.encode(), "query_string": b"", "root_path": "", "headers": headers,
-             "client": ("127.0.0.1", 1), "server": ("127.0.0.1", 80)}  # fmt: skip
+    scope = {
+        "type": "http",
+        "asgi": {"version": "3.0"},
+        "http_version": "1.1",
+        "method": "POST",
+        "scheme": "http",
+        "path": path,
+        "raw_path": path.encode(),
+        "query_string": b"",
+        "root_path": "",
+        "headers": headers,
+        "client": ("127.0.0.1", 1),
+        "server": ("127.0.0.1", 80),
+    }
     sent: list[dict[str, Any]] = []
 
     async def receive() -> dict[str, Any]:
@@ -310,8 +337,12 @@ def calls_per_second(name: str, seconds: float) -> dict[str, float]:
     cpu = time.process_time() - cpu
     times.sort()
     p99 = times[min(len(times) - 1, int(0.99 * len(times)))]
-    return {"calls_per_s": len(times) / sum(times), "median_ms": statistics.median(times) * 1e3,
-            "p99_ms": p99 * 1e3, "cpu_ms": cpu / len(times) * 1e3}  # fmt: skip
+    return {
+        "calls_per_s": len(times) / sum(times),
+        "median_ms": statistics.median(times) * 1e3,
+        "p99_ms": p99 * 1e3,
+        "cpu_ms": cpu / len(times) * 1e3,
+    }
 
 
 def _count_calls(name: str, seconds: float, queue: Any) -> None:
@@ -380,8 +411,13 @@ def main() -> int:
     run_s = 3.0 if args.quick else args.seconds
     soak_s = min(args.soak, 20.0) if args.quick else args.soak
     load_before = os.getloadavg()
-    results: dict[str, Any] = {"machine": machine(), "loadavg_before": load_before, "workers": args.workers,
-                               "run_seconds": run_s, "soak_seconds": soak_s}  # fmt: skip
+    results: dict[str, Any] = {
+        "machine": machine(),
+        "loadavg_before": load_before,
+        "workers": args.workers,
+        "run_seconds": run_s,
+        "soak_seconds": soak_s,
+    }
     results["machine"]["versions"].update({k: _version(k) for k in ("fastapi", "pydantic", "uvicorn", "orjson")})
     results["machine"]["wrk"] = subprocess.run(["wrk", "--version"], capture_output=True, text=True).stdout.split("\n")[
         0
@@ -397,9 +433,13 @@ def main() -> int:
         plan_mix = [("POST", "/plan", PAPER, 200)]
         solve_mix = [("POST", "/solve", SOLVE, 200)]
         health_mix: list[tuple[str, str, Any, int]] = [("GET", "/health", None, 200)]
-        loads = [("plan_32", plan_mix, 32, "plan"), ("plan_4", plan_mix, 4, "plan"),
-                 ("solve_16", solve_mix, 16, "solve"), ("solve_2", solve_mix, 2, "solve"),
-                 ("health_32", health_mix, 32, None)]  # fmt: skip
+        loads = [
+            ("plan_32", plan_mix, 32, "plan"),
+            ("plan_4", plan_mix, 4, "plan"),
+            ("solve_16", solve_mix, 16, "solve"),
+            ("solve_2", solve_mix, 2, "solve"),
+            ("health_32", health_mix, 32, None),
+        ]
         for label, mix, conns, work in loads:
             baseline: dict[str, Any] = {}
             if work is not None:  # the same work in process, just before the run (the same minute's load)
@@ -411,9 +451,14 @@ def main() -> int:
             print(f"wrk {label} ({run_s:g} s) …", file=sys.stderr)
             run = run_wrk(server.port, mix, conns, run_s)
             n = max(1, run["requests"])
-            run.update(rss_before_mb=before, rss_after_mb=rss_mb(server.proc.pid), loadavg=os.getloadavg()[0],
-                       server_cpu_ms=(cpu_seconds(server.proc.pid) - cpu0) / n * 1e3,
-                       wrk_cpu_ms=(children_cpu_seconds() - wrk0) / n * 1e3, in_process=baseline)  # fmt: skip
+            run.update(
+                rss_before_mb=before,
+                rss_after_mb=rss_mb(server.proc.pid),
+                loadavg=os.getloadavg()[0],
+                server_cpu_ms=(cpu_seconds(server.proc.pid) - cpu0) / n * 1e3,
+                wrk_cpu_ms=(children_cpu_seconds() - wrk0) / n * 1e3,
+                in_process=baseline,
+            )
             runs[label] = run
         results["mix_statuses"] = check_mix(server.port)
         warm_s = min(30.0, soak_s / 5)
@@ -422,9 +467,13 @@ def main() -> int:
         before = rss_mb(server.proc.pid)
         cpu0 = cpu_seconds(server.proc.pid)
         soak = run_wrk(server.port, MIX, 16, soak_s)
-        soak.update(rss_before_mb=before, rss_after_mb=rss_mb(server.proc.pid), loadavg=os.getloadavg()[0],
-                    server_cpu_ms=(cpu_seconds(server.proc.pid) - cpu0) / max(1, soak["requests"]) * 1e3,
-                    in_process={})  # fmt: skip
+        soak.update(
+            rss_before_mb=before,
+            rss_after_mb=rss_mb(server.proc.pid),
+            loadavg=os.getloadavg()[0],
+            server_cpu_ms=(cpu_seconds(server.proc.pid) - cpu0) / max(1, soak["requests"]) * 1e3,
+            in_process={},
+        )
         runs["soak_16"] = soak
         health_after = run_wrk(server.port, [("GET", "/health", None, 200)], 1, 1)
         results["alive_after_soak"] = server.proc.poll() is None and health_after["requests"] > 0
@@ -447,8 +496,9 @@ def check_mix(port: int) -> list[dict[str, Any]]:
     out = []
     for method, path, body, expected in MIX:
         data = None if body is None else (body if isinstance(body, str) else json.dumps(body)).encode()
-        request = urllib.request.Request(f"http://127.0.0.1:{port}{path}", data=data, method=method,
-                                         headers={"Content-Type": "application/json"})  # fmt: skip
+        request = urllib.request.Request(
+            f"http://127.0.0.1:{port}{path}", data=data, method=method, headers={"Content-Type": "application/json"}
+        )
         try:
             with urllib.request.urlopen(request, timeout=30) as response:
                 status = response.status
@@ -476,24 +526,36 @@ def targets(r: dict[str, Any]) -> dict[str, dict[str, Any]]:
     growth = soak["rss_after_mb"] / soak["rss_before_mb"] - 1
     mix = r["mix_statuses"]
     return {
-        "plan req/s, 32 conns": {"value": runs["plan_32"]["rps"], "target": ">= 1500 req/s",
-                                 "met": runs["plan_32"]["rps"] >= 1500},
-        "plan p99, 4 conns [ms]": {"value": runs["plan_4"]["p99_us"] / 1e3, "target": "<= 10 ms",
-                                   "met": runs["plan_4"]["p99_us"] <= 10_000},
-        "solve req/s, 16 conns / in process": {"value": runs["solve_16"]["rps"] / solve_base,
-                                               "target": f">= 0.60 of {solve_base:.0f}/s (one process per worker)",
-                                               "met": runs["solve_16"]["rps"] >= 0.6 * solve_base},
-        "solve p99, 2 conns [ms]": {"value": runs["solve_2"]["p99_us"] / 1e3,
-                                    "target": f"<= 2 x {solve_one_ms:.1f} + 5 ms",
-                                    "met": runs["solve_2"]["p99_us"] / 1e3 <= 2 * solve_one_ms + 5},
+        "plan req/s, 32 conns": {
+            "value": runs["plan_32"]["rps"],
+            "target": ">= 1500 req/s",
+            "met": runs["plan_32"]["rps"] >= 1500,
+        },
+        "plan p99, 4 conns [ms]": {
+            "value": runs["plan_4"]["p99_us"] / 1e3,
+            "target": "<= 10 ms",
+            "met": runs["plan_4"]["p99_us"] <= 10_000,
+        },
+        "solve req/s, 16 conns / in process": {
+            "value": runs["solve_16"]["rps"] / solve_base,
+            "target": f">= 0.60 of {solve_base:.0f}/s (one process per worker)",
+            "met": runs["solve_16"]["rps"] >= 0.6 * solve_base,
+        },
+        "solve p99, 2 conns [ms]": {
+            "value": runs["solve_2"]["p99_us"] / 1e3,
+            "target": f"<= 2 x {solve_one_ms:.1f} + 5 ms",
+            "met": runs["solve_2"]["p99_us"] / 1e3 <= 2 * solve_one_ms + 5,
+        },
         "soak 5xx": {"value": soak["fivexx"], "target": "0", "met": soak["fivexx"] == 0},
         "soak socket errors": {"value": soak["socket_errors"], "target": "0", "met": soak["socket_errors"] == 0},
         "soak RSS growth": {"value": growth, "target": "<= 10 %", "met": growth <= 0.10},
-        "mix statuses as expected": {"value": sum(m["status"] == m["expected"] for m in mix),
-                                     "target": f"{len(mix)} of {len(mix)}",
-                                     "met": all(m["status"] == m["expected"] for m in mix)},
+        "mix statuses as expected": {
+            "value": sum(m["status"] == m["expected"] for m in mix),
+            "target": f"{len(mix)} of {len(mix)}",
+            "met": all(m["status"] == m["expected"] for m in mix),
+        },
         "alive after soak": {"value": r["alive_after_soak"], "target": "True", "met": bool(r["alive_after_soak"])},
-    }  # fmt: skip
+    }
 
 
 def table(r: dict[str, Any]) -> str:
@@ -527,9 +589,11 @@ def table(r: dict[str, Any]) -> str:
         b = run["in_process"]
         if b:
             w, a = b["work"], b["app"]
-            lines.append(f"| {label} | {w['calls_per_s']:.0f} | {w['median_ms']:.2f} | {w['p99_ms']:.2f} | "
-                         f"{w['cpu_ms']:.3f} | {a['calls_per_s']:.0f} | {a['cpu_ms']:.3f} | "
-                         f"{b['parallel_calls_per_s']:.0f} |")  # fmt: skip
+            lines.append(
+                f"| {label} | {w['calls_per_s']:.0f} | {w['median_ms']:.2f} | {w['p99_ms']:.2f} | "
+                f"{w['cpu_ms']:.3f} | {a['calls_per_s']:.0f} | {a['cpu_ms']:.3f} | "
+                f"{b['parallel_calls_per_s']:.0f} |"
+            )
     ser = r["serialisation"]
     lines += [
         "",

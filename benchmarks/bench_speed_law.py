@@ -113,8 +113,9 @@ def timed_call(fn: Callable[[], Any]) -> tuple[float, float, Any]:
 
 def peak_tool_acceleration(plan: PathPlan, law: NodeLaw) -> float:
     """The largest |tool acceleration| [m/s²] at 10 µs steps and on both sides of every node."""
-    t = np.concatenate([law.times_uniform(1e-5), np.clip(np.concatenate([law.times - 1e-10, law.times + 1e-10]),
-                                                         0.0, law.duration)])  # fmt: skip
+    t = np.concatenate(
+        [law.times_uniform(1e-5), np.clip(np.concatenate([law.times - 1e-10, law.times + 1e-10]), 0.0, law.duration)]
+    )
     return float(np.linalg.norm(cartesian(plan, law, t).acceleration, axis=1).max())
 
 
@@ -193,11 +194,13 @@ def run_jerk(gridpoints: int, quick: bool) -> list[dict[str, Any]]:
     panda, ur5 = load_arm("panda"), load_arm("ur5")
     ur5_limits = dataclasses.replace(ur5.limits, jerk=np.full(6, 2000.0))
     out = []
-    cases = (("panda, paper corner", corner, panda, None, None),
-             ("panda, clothoid transitions", clothoid, panda, None, None),
-             ("ur5, jerk 2000 rad/s³", corner, ur5, ur5_limits, None),
-             ("panda, clothoids, corner 0.1 m/s held 0.01 m", clothoid, panda, None, (0.1, 0.01)),
-             ("ur5, jerk 2000 rad/s³, corner 0.25 m/s held 0.02 m", corner, ur5, ur5_limits, (0.25, 0.02)))  # fmt: skip
+    cases = (
+        ("panda, paper corner", corner, panda, None, None),
+        ("panda, clothoid transitions", clothoid, panda, None, None),
+        ("ur5, jerk 2000 rad/s³", corner, ur5, ur5_limits, None),
+        ("panda, clothoids, corner 0.1 m/s held 0.01 m", clothoid, panda, None, (0.1, 0.01)),
+        ("ur5, jerk 2000 rad/s³, corner 0.25 m/s held 0.02 m", corner, ur5, ur5_limits, (0.25, 0.02)),
+    )
     for label, plan, arm, limits, hold in cases:
         speed = {} if hold is None else {"corner_speed": hold[0], "corner_hold": hold[1]}
         wall, cpu = [], []
@@ -209,11 +212,19 @@ def run_jerk(gridpoints: int, quick: bool) -> list[dict[str, Any]]:
         use = jerk_use(plan, arm, law, law.times_uniform(2e-5), limits)
         free = fastest(plan, arm, gridpoints=GRIDPOINTS, limits=limits, **speed)
         paper = fit(plan, arm, limits=limits) if hold is None else None
-        row = {"case": label, "jerk_law_s": law.duration, "jerk_free_s": free.duration,
-               "paper_fit_s": None if paper is None else paper.cycle_time, "worst_use_20us": use.worst,
-               "compute_s": min(wall), "compute_cpu_s": min(cpu), "iterations": law.iterations,
-               "slow_down": law.scale, "stops": int((law.ramp != 0).sum() // 2 - 1),
-               "held_speed_error": None if hold is None else held_deviation(plan, law, *hold)}  # fmt: skip
+        row = {
+            "case": label,
+            "jerk_law_s": law.duration,
+            "jerk_free_s": free.duration,
+            "paper_fit_s": None if paper is None else paper.cycle_time,
+            "worst_use_20us": use.worst,
+            "compute_s": min(wall),
+            "compute_cpu_s": min(cpu),
+            "iterations": law.iterations,
+            "slow_down": law.scale,
+            "stops": int((law.ramp != 0).sum() // 2 - 1),
+            "held_speed_error": None if hold is None else held_deviation(plan, law, *hold),
+        }
         out.append(row)
         print(json.dumps(row), file=sys.stderr, flush=True)
     return out
@@ -228,9 +239,11 @@ def jerk_table(rows: list[dict[str, Any]]) -> str:
     for r in rows:
         paper = "—" if r["paper_fit_s"] is None else f"{r['paper_fit_s']:.4f}"
         held = "—" if r["held_speed_error"] is None else f"{r['held_speed_error']:.1e}"
-        lines.append(f"| {r['case']} | {r['jerk_law_s']:.4f} | {r['jerk_free_s']:.4f} | {paper} | "
-                     f"{r['worst_use_20us']:.9f} | {r['compute_s']:.2f} | {r['compute_cpu_s']:.2f} | {r['stops']} | "
-                     f"{held} |")  # fmt: skip
+        lines.append(
+            f"| {r['case']} | {r['jerk_law_s']:.4f} | {r['jerk_free_s']:.4f} | {paper} | "
+            f"{r['worst_use_20us']:.9f} | {r['compute_s']:.2f} | {r['compute_cpu_s']:.2f} | {r['stops']} | "
+            f"{held} |"
+        )
     return "\n".join(lines)
 
 

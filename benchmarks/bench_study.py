@@ -100,8 +100,15 @@ def per_evaluation() -> list[dict[str, Any]]:
             row = evaluate(point)
             times.append(time.perf_counter() - start)
         best = min(times)
-        rows.append({"arm": arm, "seconds": best, "h_s": row["h"], "steps": row["steps"],
-                     "us_per_step": 1e6 * best / row["steps"]})  # fmt: skip
+        rows.append(
+            {
+                "arm": arm,
+                "seconds": best,
+                "h_s": row["h"],
+                "steps": row["steps"],
+                "us_per_step": 1e6 * best / row["steps"],
+            }
+        )
     return rows
 
 
@@ -127,8 +134,13 @@ def _serve_sweep(connection: Any, workers: int, stock: bool) -> None:
             run_sweep(points, Path(folder) / "sweep", progress=False, client=client, **options)
 
     with cluster, client:
-        _serve(connection, sweep, lambda points: client.run(_loop, points),  # warm-up on every worker
-               lambda: list(client.run(_rss).values()), lambda: _worker_cpu(client))  # fmt: skip
+        _serve(
+            connection,
+            sweep,
+            lambda points: client.run(_loop, points),  # warm-up on every worker
+            lambda: list(client.run(_rss).values()),
+            lambda: _worker_cpu(client),
+        )
 
 
 def _serve(connection: Any, run: Any, warm: Any, rss: Any, cpu: Any) -> None:
@@ -183,8 +195,15 @@ def _cluster(n: int, *, stock: bool) -> tuple[Any, Any]:
     from distributed import Client, LocalCluster
 
     if stock:
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1", scheduler_port=0,
-                               dashboard_address="127.0.0.1:0", silence_logs=logging.WARNING)  # fmt: skip
+        cluster = LocalCluster(
+            n_workers=n,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            scheduler_port=0,
+            dashboard_address="127.0.0.1:0",
+            silence_logs=logging.WARNING,
+        )
     else:
         cluster = local_cluster(n)
     return cluster, Client(cluster)
@@ -196,21 +215,33 @@ def _worker_cpu(client: Any) -> float:
 
 def _ratio_stats(numerator: list[float], denominator: list[float]) -> dict[str, float]:
     ratios = sorted(a / b for a, b in zip(numerator, denominator, strict=True))
-    return {"of_totals": sum(numerator) / sum(denominator), "median": statistics.median(ratios),
-            "min": ratios[0], "max": ratios[-1]}  # fmt: skip
+    return {
+        "of_totals": sum(numerator) / sum(denominator),
+        "median": statistics.median(ratios),
+        "min": ratios[0],
+        "max": ratios[-1],
+    }
 
 
-def throughput(points: list[StudyPoint], rounds: int, block: int, stock: bool = False,
-               reverse: bool = False) -> dict[str, Any]:  # fmt: skip
+def throughput(
+    points: list[StudyPoint], rounds: int, block: int, stock: bool = False, reverse: bool = False
+) -> dict[str, Any]:
     """Every configuration on every block of ``points`` (``rounds`` times over), interleaved (module docstring);
     with ``reverse``, the first block runs them in reverse order."""
-    out: dict[str, Any] = {"evaluations": len(points) * rounds, "block": block, "load_before": _load(),
-                           "reversed": reverse}  # fmt: skip
+    out: dict[str, Any] = {
+        "evaluations": len(points) * rounds,
+        "block": block,
+        "load_before": _load(),
+        "reversed": reverse,
+    }
     servers: dict[str, _Server] = {}
     try:
-        for name, target, args in [("plain_a", _serve_plain, ()), ("plain_b", _serve_plain, ()),
-                                   ("dask1", _serve_sweep, (1, False)), ("dask2", _serve_sweep, (2, False))] + (
-                                   [("dask1_stock", _serve_sweep, (1, True))] if stock else []):  # fmt: skip
+        for name, target, args in [
+            ("plain_a", _serve_plain, ()),
+            ("plain_b", _serve_plain, ()),
+            ("dask1", _serve_sweep, (1, False)),
+            ("dask2", _serve_sweep, (2, False)),
+        ] + ([("dask1_stock", _serve_sweep, (1, True))] if stock else []):
             started = time.perf_counter()
             servers[name] = _Server(target, *args)
             servers[name].ask("warm", points[:2])  # imports, the arm cache, every worker
@@ -237,10 +268,16 @@ def throughput(points: list[StudyPoint], rounds: int, block: int, stock: bool = 
             cpu = servers["plain_a"].result()[1] + servers["plain_b"].result()[1]
             return time.perf_counter() - start, cpu
 
-        subjects = {"plain": plain, "plain_process": on("plain_a"), "plain_process_b": on("plain_b"),
-                    "dask1": on("dask1"), "dask1_per_point": on("dask1", batch_seconds=0), "dask2": on("dask2"),
-                    **({"dask1_stock": on("dask1_stock")} if stock else {}),
-                    "two_processes": two_processes}  # fmt: skip
+        subjects = {
+            "plain": plain,
+            "plain_process": on("plain_a"),
+            "plain_process_b": on("plain_b"),
+            "dask1": on("dask1"),
+            "dask1_per_point": on("dask1", batch_seconds=0),
+            "dask2": on("dask2"),
+            **({"dask1_stock": on("dask1_stock")} if stock else {}),
+            "two_processes": two_processes,
+        }
         times: dict[str, list[float]] = {name: [] for name in subjects}
         cpu: dict[str, float] = dict.fromkeys(subjects, 0.0)
         blocks = [points[i : i + block] for _ in range(rounds) for i in range(0, len(points), block)]
@@ -299,8 +336,15 @@ def _spread(values: list[float]) -> dict[str, float]:
     mean = statistics.fmean(values)
     sd = statistics.stdev(values) if len(values) > 1 else float("nan")
     over = sum(v > OVERHEAD_TARGET for v in values)
-    return {"mean": mean, "sd": sd, "se": sd / len(values) ** 0.5, "median": statistics.median(values),
-            "min": min(values), "max": max(values), "over_target": over}  # fmt: skip
+    return {
+        "mean": mean,
+        "sd": sd,
+        "se": sd / len(values) ** 0.5,
+        "median": statistics.median(values),
+        "min": min(values),
+        "max": max(values),
+        "over_target": over,
+    }
 
 
 def pooled(runs: list[dict[str, Any]]) -> dict[str, Any]:
@@ -318,15 +362,16 @@ def pooled(runs: list[dict[str, Any]]) -> dict[str, Any]:
         "evaluations": sum(run["evaluations"] for run in runs),
         "dask_overhead": total("dask1_s") / total("plain_s") - 1.0,
         "dask_overhead_vs_plain_processes": total("dask1_s") / both - 1.0,
-        "dask1_cpu_vs_plain_processes": 2 * total("dask1_cpu_s") / (total("plain_process_cpu_s")
-                                                                    + total("plain_process_b_cpu_s")),
+        "dask1_cpu_vs_plain_processes": 2
+        * total("dask1_cpu_s")
+        / (total("plain_process_cpu_s") + total("plain_process_b_cpu_s")),
         "plain_processes_vs_plain": both / total("plain_s"),
         "dask_speedup_2_over_1": speedup,
         "machine_limit_2_processes": limit,
         "speedup_vs_limit": speedup / limit,
         "per_run_dask_overhead": _spread([run["dask_overhead"] for run in runs]),
         "per_run_dask_overhead_vs_plain_processes": _spread([run["dask_overhead_vs_plain_processes"] for run in runs]),
-    }  # fmt: skip
+    }
     judged = len(runs) >= JUDGED_RUNS and min(run["evaluations"] for run in runs) >= JUDGED_EVALUATIONS
     out["overhead_target_met"] = out["dask_overhead"] <= OVERHEAD_TARGET if judged else None
     out["speedup_target_met"] = abs(out["speedup_vs_limit"] - 1.0) <= SPEEDUP_TOLERANCE if judged else None
@@ -369,13 +414,21 @@ def _malloc_ab(points: list[StudyPoint], block: int) -> dict[str, Any]:
         return loop
 
     _loop(points[:2])
-    cpu = _alternated(points, block, {
-        "dask": run("dask", 65536, 128 << 10),
-        "worker_malloc": run("worker_malloc", WORKER_MALLOC["MALLOC_TRIM_THRESHOLD_"],
-                             WORKER_MALLOC["MALLOC_MMAP_THRESHOLD_"])})  # fmt: skip
-    return {"cpu_s": {m: sum(v) for m, v in cpu.items()},
-            "faults_per_evaluation": {m: f / len(points) for m, f in faults.items()},
-            "dask_vs_worker_malloc": _ratio_stats(cpu["dask"], cpu["worker_malloc"])}  # fmt: skip
+    cpu = _alternated(
+        points,
+        block,
+        {
+            "dask": run("dask", 65536, 128 << 10),
+            "worker_malloc": run(
+                "worker_malloc", WORKER_MALLOC["MALLOC_TRIM_THRESHOLD_"], WORKER_MALLOC["MALLOC_MMAP_THRESHOLD_"]
+            ),
+        },
+    )
+    return {
+        "cpu_s": {m: sum(v) for m, v in cpu.items()},
+        "faults_per_evaluation": {m: f / len(points) for m, f in faults.items()},
+        "dask_vs_worker_malloc": _ratio_stats(cpu["dask"], cpu["worker_malloc"]),
+    }
 
 
 def _context_ab(points: list[StudyPoint], block: int) -> dict[str, Any]:
@@ -386,8 +439,11 @@ def _context_ab(points: list[StudyPoint], block: int) -> dict[str, Any]:
     variables = len(contextvars.copy_context())
     modes = {"task_context": _loop, "empty_context": lambda chunk: contextvars.Context().run(_loop, chunk)}
     cpu = _alternated(points, block, modes)
-    return {"variables_in_task_context": variables, "cpu_s": {m: sum(v) for m, v in cpu.items()},
-            "task_vs_empty_context": _ratio_stats(cpu["task_context"], cpu["empty_context"])}  # fmt: skip
+    return {
+        "variables_in_task_context": variables,
+        "cpu_s": {m: sum(v) for m, v in cpu.items()},
+        "task_vs_empty_context": _ratio_stats(cpu["task_context"], cpu["empty_context"]),
+    }
 
 
 def _serve_causes(connection: Any) -> None:
@@ -398,8 +454,10 @@ def _serve_causes(connection: Any) -> None:
     result: dict[str, Any] = {"malloc": _malloc_ab(points, block)}
     with local_cluster(2) as cluster, Client(cluster) as client:  # two workers: two samples of the context's cost
         client.run(_loop, points[:2])
-        futures = [client.submit(_context_ab, points, block, workers=[address], pure=False)
-                   for address in client.scheduler_info()["workers"]]  # fmt: skip
+        futures = [
+            client.submit(_context_ab, points, block, workers=[address], pure=False)
+            for address in client.scheduler_info()["workers"]
+        ]
         result["context"] = client.gather(futures)
     connection.send(result)
 

@@ -79,8 +79,10 @@ def table(rows: list[Row]) -> str:
         "| --- | --- | --- | ---: | ---: | --- |",
     ]
     for r in rows:
-        lines.append(f"| {r.benchmark} | {r.subject} | {r.baseline or ''} | {_fmt(r.per_sample_us, 3)} | "
-                     f"{_fmt(r.ratio, 3)} | {_details(r)} |")  # fmt: skip
+        lines.append(
+            f"| {r.benchmark} | {r.subject} | {r.baseline or ''} | {_fmt(r.per_sample_us, 3)} | "
+            f"{_fmt(r.ratio, 3)} | {_details(r)} |"
+        )
     return "\n".join(lines)
 
 

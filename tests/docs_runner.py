@@ -195,8 +195,16 @@ def _forked(argv: list[str], cwd: Path, timeout: float = TIMEOUT) -> tuple[str, 
     """Run ``loopkin ARGV`` in a fork of the preloaded Python (:data:`_SERVER`, started on first use, one per
     process); (its output, its exit status) as :func:`_bash` gives them."""
     if not _server or _server[0].poll() is not None:
-        _server[:] = [subprocess.Popen([sys.executable, "-c", _SERVER], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                       env=environment(), cwd=ROOT, text=True)]  # fmt: skip
+        _server[:] = [
+            subprocess.Popen(
+                [sys.executable, "-c", _SERVER],
+                stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE,
+                env=environment(),
+                cwd=ROOT,
+                text=True,
+            )
+        ]
         atexit.register(_stop_server, _server[0])
     server = _server[0]
     assert server.stdin is not None and server.stdout is not None

@@ -200,7 +200,7 @@ def corner_geometry(
         B=B, M=M, E=E, O1=O1, T1=T1, T2=T2, a_hat=a_hat, d_hat=d_hat, b_hat=b_hat, T=T,
         R=R, delta=float(delta), beta=beta, beta_b=beta_b, corner_angle=corner_angle,
         ds_BM=len_a, ds_MT1=ds_MT1, ds_ME=len_d,
-    )  # fmt: skip
+    )
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -344,7 +344,7 @@ class LoopTrajectory:
                 out[0, part] += g.E
                 distance[part] = g.total - law[0]
         return CartesianSamples(t=t, segment=segment, position=out[0], velocity=out[1], acceleration=out[2],
-                                jerk=out[3], distance=distance)  # fmt: skip
+                                jerk=out[3], distance=distance)
 
     def _arc(self, tk: FloatArray) -> FloatArray:
         """``(4, n, 3)`` motion on the arc, ``tk`` [s] measured from T1."""
@@ -367,7 +367,7 @@ class LoopTrajectory:
         steps = t_e / dt
         if steps + 2 > MAX_SAMPLES:
             raise TooManySamples("dt", f"dt={dt:g} s gives {steps + 1:.3g} samples over {t_e:.6g} s",
-                                 f"dt >= {t_e / (MAX_SAMPLES - 2):.3g} s (at most {MAX_SAMPLES} samples)")  # fmt: skip
+                                 f"dt >= {t_e / (MAX_SAMPLES - 2):.3g} s (at most {MAX_SAMPLES} samples)")
         n = math.floor(steps + 1e-9)
         t: FloatArray = np.arange(n + 1) * dt
         if t_e - t[-1] > 1e-9 * dt:
@@ -381,7 +381,7 @@ class LoopTrajectory:
 
 
 def plan_loop(B: Any, M: Any, E: Any, *, v_max: float, delta: float | None = None,
-              radius: float | None = None) -> LoopTrajectory:  # fmt: skip
+              radius: float | None = None) -> LoopTrajectory:
     """Plan the loop trajectory through the corner B→M→E at loop speed ``v_max`` [m/s] (paper §2)."""
     v_max = as_positive("vmax", v_max, "m/s")
     g = corner_geometry(B, M, E, delta=delta, radius=radius)
@@ -399,7 +399,7 @@ def plan_loop(B: Any, M: Any, E: Any, *, v_max: float, delta: float | None = Non
     t_e = t_BM + t_MT1 + t_A + t_T2M + t_ME  # Eq. (14)
     if not (math.isfinite(t_e) and 0.0 < law_BM.p < math.inf and 0.0 < law_ME.p < math.inf):
         raise InvalidInput("vmax", f"v_max={v_max:g} m/s gives a plan of {t_e:.3g} s that cannot be computed",
-                           "a loop speed and path lengths that give a finite, positive plan")  # fmt: skip
+                           "a loop speed and path lengths that give a finite, positive plan")
     timing = LoopTiming(t_BM=t_BM, t_MT1=t_MT1, t_A=t_A, t_T2M=t_T2M, t_ME=t_ME, p_BM=law_BM.p, p_ME=law_ME.p,
-                        tau=tau, t_e=t_e)  # fmt: skip
+                        tau=tau, t_e=t_e)
     return LoopTrajectory(geometry=g, timing=timing, v_max=v_max, law_BM=law_BM, law_ME=law_ME)

@@ -24,9 +24,13 @@ class Server:
     def __init__(self, *args: str, env: dict[str, str] | None = None, headers: str = "") -> None:
         self.args = args
         self.headers = headers  # sent with each /health while waiting for the workers (e.g. a token)
-        self.proc = subprocess.Popen([LOOPKIN, "serve", "--port", "0", *args], stdout=subprocess.PIPE,
-                                     stderr=subprocess.STDOUT, text=True,
-                                     env=None if env is None else {**os.environ, **env})  # fmt: skip
+        self.proc = subprocess.Popen(
+            [LOOPKIN, "serve", "--port", "0", *args],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            env=None if env is None else {**os.environ, **env},
+        )
         self.lines: queue.Queue[str] = queue.Queue()
         self.output: list[str] = []
         threading.Thread(target=self._read, daemon=True).start()
@@ -110,8 +114,9 @@ def _dechunk(data: bytes) -> bytes:
     return out
 
 
-def raw(port: int, request: bytes, *, stream: Iterator[bytes] | None = None,
-        timeout: float = 10.0) -> tuple[int, dict[str, str], bytes, float]:  # fmt: skip
+def raw(
+    port: int, request: bytes, *, stream: Iterator[bytes] | None = None, timeout: float = 10.0
+) -> tuple[int, dict[str, str], bytes, float]:
     """Send ``request`` bytes (then ``stream``'s chunks from a thread); return status, headers, body and the
     seconds until the response was read."""
     with socket.create_connection(("127.0.0.1", port), timeout=timeout) as sock:
@@ -136,8 +141,16 @@ def raw(port: int, request: bytes, *, stream: Iterator[bytes] | None = None,
     return status, headers, body, elapsed
 
 
-def http(port: int, method: str, path: str, body: bytes | None = None, *, content_type: str | None = "application/json",
-         extra: str = "", timeout: float = 10.0) -> tuple[int, dict[str, str], bytes, float]:  # fmt: skip
+def http(
+    port: int,
+    method: str,
+    path: str,
+    body: bytes | None = None,
+    *,
+    content_type: str | None = "application/json",
+    extra: str = "",
+    timeout: float = 10.0,
+) -> tuple[int, dict[str, str], bytes, float]:
     lines = [f"{method} {path} HTTP/1.1", f"Host: 127.0.0.1:{port}", "Connection: close"]
     if content_type:
         lines.append(f"Content-Type: {content_type}")

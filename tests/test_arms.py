@@ -61,8 +61,15 @@ def solutions(erd_arms: dict[str, Arm], urdf_arm: Arm) -> dict[tuple[str, str, s
 
 def test_erd_models_as_stated(erd_arms: dict[str, Arm]) -> None:
     dims = {name: (arm.model.nq, arm.model.nv) for name, arm in erd_arms.items()}
-    assert dims == {"ur3": (6, 6), "ur5": (6, 6), "ur10": (6, 6), "panda": (7, 7), "xarm7": (7, 7),
-                    "kinova": (9, 6), "z1": (6, 6)}  # fmt: skip
+    assert dims == {
+        "ur3": (6, 6),
+        "ur5": (6, 6),
+        "ur10": (6, 6),
+        "panda": (7, 7),
+        "xarm7": (7, 7),
+        "kinova": (9, 6),
+        "z1": (6, 6),
+    }
     panda = erd_arms["panda"]
     assert dict(panda.spec.locked) == {"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0}
     assert panda.model.frames[panda.tool_frame_id].name == "panda_hand_tcp"
@@ -99,8 +106,15 @@ def test_every_check_passes(solutions: dict[tuple[str, str, str], ArmSolution], 
     are those of loopkin.crosschecks, printed by each check."""
     sol = solutions[name, corner, "default"]
     names = {c.name for c in sol.checks}
-    assert {"fk_position", "fk_orientation", "fd_qd", "fd_qdd", "rnea_crba", "power_balance",
-            "numerical_ik_cold"} <= names  # fmt: skip
+    assert {
+        "fk_position",
+        "fk_orientation",
+        "fd_qd",
+        "fd_qdd",
+        "rnea_crba",
+        "power_balance",
+        "numerical_ik_cold",
+    } <= names
     failed = [(c.name, c.max_error, c.tolerance) for c in sol.checks if not c.passed]
     assert failed == []
     assert sol.orientation_mode == "fixed"
@@ -251,9 +265,18 @@ def test_checks_can_fail(solutions: dict[tuple[str, str, str], ArmSolution]) -> 
     assert sol.task is not None
     rotation = arm.base_rotation
     stage = path_ik(arm, sol.task.mode, sol.ik)
-    checks = stage_checks(_plan(CORNER), arm, stage, sol.task, arm.model.createData(), motion, sol.tau,
-                         arm.to_base(sol.samples.position), sol.samples.velocity @ rotation,
-                         sol.samples.acceleration @ rotation)  # fmt: skip
+    checks = stage_checks(
+        _plan(CORNER),
+        arm,
+        stage,
+        sol.task,
+        arm.model.createData(),
+        motion,
+        sol.tau,
+        arm.to_base(sol.samples.position),
+        sol.samples.velocity @ rotation,
+        sol.samples.acceleration @ rotation,
+    )
     failed = {c.name for c in checks if not c.passed}
     assert {"fd_qdd", "fk_acceleration", "rnea_crba"} <= failed
 
@@ -269,12 +292,19 @@ def test_own_urdf_errors_list_what_exists(tmp_path: Path) -> None:
     with pytest.raises(UnknownJoint) as joint:
         load_urdf_arm(path, "tool", locked={"j9": 0.0})
     assert "j9" in str(joint.value) and joint.value.available == ("j1", "j2", "j3", "j4", "j5", "j6")
-    floating = write(tmp_path, "floating.urdf", '  <link name="extra"/>\n  <joint name="free" type="floating">'
-                     '<parent link="tool"/><child link="extra"/></joint>\n')  # fmt: skip
+    floating = write(
+        tmp_path,
+        "floating.urdf",
+        '  <link name="extra"/>\n  <joint name="free" type="floating">'
+        '<parent link="tool"/><child link="extra"/></joint>\n',
+    )
     with pytest.raises(InvalidInput, match="floating base"):
         load_urdf_arm(floating, "tool")
-    closed = write(tmp_path, "closed.urdf", '  <joint name="loop" type="fixed"><parent link="link3"/>'
-                   '<child link="link6"/></joint>\n')  # fmt: skip
+    closed = write(
+        tmp_path,
+        "closed.urdf",
+        '  <joint name="loop" type="fixed"><parent link="link3"/><child link="link6"/></joint>\n',
+    )
     with pytest.raises(InvalidInput, match="closed chain"):
         load_urdf_arm(closed, "tool")
     with pytest.raises(InvalidInput, match="does not exist"):

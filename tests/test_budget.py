@@ -85,8 +85,14 @@ T_E = 0.813681
 
 
 def _measured(kind: str, size: float, arm: str) -> float:
-    done = subprocess.run([sys.executable, "-c", _MEASURE, kind, str(size), arm], capture_output=True, text=True,
-                          env=_env(), timeout=300, check=True)  # fmt: skip
+    done = subprocess.run(
+        [sys.executable, "-c", _MEASURE, kind, str(size), arm],
+        capture_output=True,
+        text=True,
+        env=_env(),
+        timeout=300,
+        check=True,
+    )
     return float(done.stdout.split()[-1])
 
 
@@ -101,8 +107,9 @@ def _measured(kind: str, size: float, arm: str) -> float:
         ("study", 2e-5, "anthropomorphic", (3,)),  # 40 700 RK4 steps
     ],
 )
-def test_the_estimate_bounds_the_measured_peak_within_3x(kind: str, size: float, arm: str,
-                                                          joints: tuple[int, ...]) -> None:  # fmt: skip
+def test_the_estimate_bounds_the_measured_peak_within_3x(
+    kind: str, size: float, arm: str, joints: tuple[int, ...]
+) -> None:
     """measured ≤ estimate ≤ 3 × measured, the ratio the module docstring states (peak RSS growth in a fresh
     process after a warm-up; the estimate leaves out what the process already holds, so the study's worker base
     is left out here too)."""

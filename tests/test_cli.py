@@ -22,8 +22,9 @@ def test_plan_json_has_the_contract_keys_and_values(capsys, paper_plan):
 
 
 def test_plan_options_reach_the_planner(capsys):
-    code, out, _ = run(capsys, "plan", "--json", "--B", "0,0,0", "--M", "1,0,0", "--E", "1,1,0", "--radius", "0.1",
-                       "--vmax", "2")  # fmt: skip
+    code, out, _ = run(
+        capsys, "plan", "--json", "--B", "0,0,0", "--M", "1,0,0", "--E", "1,1,0", "--radius", "0.1", "--vmax", "2"
+    )
     doc = json.loads(out)
     assert code == 0 and doc["geometry"]["R"] == pytest.approx(0.1, rel=1e-12)
     assert doc["geometry"]["delta"] == pytest.approx(0.1 * np.sqrt(2), rel=1e-12)
@@ -213,14 +214,32 @@ def test_place_and_compare_from_the_command_line(tmp_path, capsys):
     doc = json.loads(out)
     assert code == 0 and doc["base"] == doc["best"][0]["option"] and doc["best"][0]["score"] >= doc["default"]["score"]
     files = [tmp_path / "c.csv", tmp_path / "c.png", tmp_path / "r.png"]
-    argv = ["compare", "--arm", "cartesian", "--samples", "200", "--strategies", "loop,stop", "--radii", "0.005,0.01",
-            "--csv", str(files[0]),
-            "--figure", str(files[1]), "--radius-figure", str(files[2])]  # fmt: skip
+    argv = [
+        "compare",
+        "--arm",
+        "cartesian",
+        "--samples",
+        "200",
+        "--strategies",
+        "loop,stop",
+        "--radii",
+        "0.005,0.01",
+        "--csv",
+        str(files[0]),
+        "--figure",
+        str(files[1]),
+        "--radius-figure",
+        str(files[2]),
+    ]
     code, out, err = run(capsys, *argv)
     assert code == 0 and all(f.stat().st_size > 0 for f in files) and "impulse in jerk" in out
     rows = list(csv.DictReader(files[0].open()))
-    assert [(r["strategy"], r["speed"]) for r in rows] == [("loop", "fastest"), ("stop", "fastest"), ("loop", "common"),
-                                                           ("stop", "common")]  # fmt: skip
+    assert [(r["strategy"], r["speed"]) for r in rows] == [
+        ("loop", "fastest"),
+        ("stop", "fastest"),
+        ("loop", "common"),
+        ("stop", "common"),
+    ]
     code, out, err = run(capsys, "compare", "--corner", "blend")
     assert code == 2 and "--strategies" in err
     code, out, err = run(capsys, *argv)

@@ -18,8 +18,18 @@ def test_arms_lists_every_arm(capsys: pytest.CaptureFixture[str]) -> None:
     code, out, err = run(capsys, "arms", "--json")
     assert code == 0 and err == ""
     doc = {r["name"]: r for r in json.loads(out)}
-    assert list(doc) == ["anthropomorphic", "scara", "cartesian", "ur3", "ur5", "ur10", "panda", "xarm7", "kinova",
-                         "z1"]  # fmt: skip
+    assert list(doc) == [
+        "anthropomorphic",
+        "scara",
+        "cartesian",
+        "ur3",
+        "ur5",
+        "ur10",
+        "panda",
+        "xarm7",
+        "kinova",
+        "z1",
+    ]
     assert doc["ur5"]["ik"] == ["analytic", "numerical"] and doc["panda"]["ik"] == ["numerical"]
     assert (doc["panda"]["dof"], doc["kinova"]["dof"], doc["kinova"]["nq"]) == (7, 6, 9)
     assert doc["panda"]["tool_frame"] == "panda_hand_tcp" and doc["ur5"]["limits_source"]["velocity"] == "URDF"
@@ -87,11 +97,14 @@ def test_default_base_runs_the_paper_corner(capsys: pytest.CaptureFixture[str], 
     ("name", "paper", "words", "way_through"),
     [
         ("kinova", [], ["j2s6s200_joint_1 velocity", "--vmax", "loopkin fit"], ["--vmax", "0.22"]),
-        ("panda", ["--transition", "none", "--vmax", "0.25"], ["impulse in jerk", "--transition", "--corner",
-                                                               "loopkin fit"],
-         ["--transition", "clothoid", "--vmax", "0.14"]),
+        (
+            "panda",
+            ["--transition", "none", "--vmax", "0.25"],
+            ["impulse in jerk", "--transition", "--corner", "loopkin fit"],
+            ["--transition", "clothoid", "--vmax", "0.14"],
+        ),
     ],
-)  # fmt: skip
+)
 def test_arms_no_base_helps_say_the_way_through(
     capsys: pytest.CaptureFixture[str], name: str, paper: list[str], words: list[str], way_through: list[str]
 ) -> None:

@@ -45,8 +45,21 @@ def _leftovers(folder: Path) -> list[str]:
 
 # --- study: resume keeps every finished row ----------------------------------------------------------------------
 
-ARGS = ["study", "tracking", "--arm", "anthropomorphic", "--radius", "0.006:0.012:2", "--vmax", "0.8:1.0:2",
-        "--stiffness", "1", "--quiet", "--workers", "1"]  # fmt: skip
+ARGS = [
+    "study",
+    "tracking",
+    "--arm",
+    "anthropomorphic",
+    "--radius",
+    "0.006:0.012:2",
+    "--vmax",
+    "0.8:1.0:2",
+    "--stiffness",
+    "1",
+    "--quiet",
+    "--workers",
+    "1",
+]
 
 
 @pytest.fixture(scope="module")
@@ -103,8 +116,9 @@ def test_a_grid_that_contains_the_sweep_is_merged(sweep: Path) -> None:
 
 
 @pytest.mark.parametrize("damage", ["truncated table", "not json", "json list", "garbage table"])
-def test_a_corrupt_sweep_folder_is_one_line_naming_the_file(sweep: Path, damage: str,
-                                                            capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
+def test_a_corrupt_sweep_folder_is_one_line_naming_the_file(
+    sweep: Path, damage: str, capsys: pytest.CaptureFixture[str]
+) -> None:
     table, settings = sweep / "table.parquet", sweep / "study.json"
     if damage == "truncated table":
         table.write_bytes(table.read_bytes()[: table.stat().st_size // 2])
@@ -161,8 +175,9 @@ def test_a_killed_export_leaves_a_temporary_folder_the_next_one_removes(tmp_path
     set back by STALE_AFTER here instead of waiting), and keeps a live process's and anything else."""
     from loopkin.output.files import STALE_AFTER
 
-    process = start(*EXPORT, "--dt", "1e-4", "--out", str(tmp_path / "bag"), stdout=subprocess.DEVNULL,
-                    stderr=subprocess.DEVNULL)  # fmt: skip
+    process = start(
+        *EXPORT, "--dt", "1e-4", "--out", str(tmp_path / "bag"), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
     deadline = time.monotonic() + 120
     while not [p for p in tmp_path.iterdir() if p.name.endswith(TMP_SUFFIX)]:
         assert process.poll() is None and time.monotonic() < deadline, "the export ended before it was killed"
@@ -223,8 +238,9 @@ def test_an_output_set_takes_back_what_it_moved_when_a_later_move_fails(tmp_path
     "options",
     [["--B", "0.54,0.53,1"], ["--B", "1e300,0,0"], ["--vmax", "1e-300"]],
 )
-def test_compare_refuses_what_plan_refuses_with_its_words(options: list[str],
-                                                          capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
+def test_compare_refuses_what_plan_refuses_with_its_words(
+    options: list[str], capsys: pytest.CaptureFixture[str]
+) -> None:
     """Was exit 0 with an empty table (HTTP 200 with rows: [])."""
     plan_code, _, plan_err = cli(capsys, "plan", *options)
     code, out, err = cli(capsys, "compare", "--arm", "scara", *options)
@@ -272,8 +288,9 @@ SOLVE_URDF = ["solve", "--tool-frame", "tool"]
 
 def test_a_urdf_that_urdfdom_rejects_is_one_line_without_its_stderr(tmp_path: Path) -> None:
     """A joint whose child link does not exist: urdfdom printed its own lines before loopkin's."""
-    path = urdf_maker.write(tmp_path, extra='  <joint name="bad" type="fixed"><parent link="tool"/>'
-                            '<child link="nowhere"/></joint>\n')  # fmt: skip
+    path = urdf_maker.write(
+        tmp_path, extra='  <joint name="bad" type="fixed"><parent link="tool"/><child link="nowhere"/></joint>\n'
+    )
     done = _run(*SOLVE_URDF, "--urdf", str(path))
     line = _one_line(done.stderr)
     assert done.returncode == 2 and "--urdf: testarm.urdf could not be loaded (" in line, line
@@ -281,8 +298,9 @@ def test_a_urdf_that_urdfdom_rejects_is_one_line_without_its_stderr(tmp_path: Pa
 
 
 @pytest.mark.parametrize("kind", ["directory", "fifo"])
-def test_a_urdf_path_that_is_not_a_file_says_what_it_is(kind: str, tmp_path: Path,
-                                                        capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
+def test_a_urdf_path_that_is_not_a_file_says_what_it_is(
+    kind: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     path = tmp_path / "arm.urdf"
     path.mkdir() if kind == "directory" else os.mkfifo(path)
     code, _, err = cli(capsys, *SOLVE_URDF, "--urdf", str(path))
@@ -293,9 +311,11 @@ def test_a_urdf_path_that_is_not_a_file_says_what_it_is(kind: str, tmp_path: Pat
 
 def test_a_missing_mesh_is_named(tmp_path: Path) -> None:
     """Said only "(From file: …assimp.cpp)"."""
-    mesh = ('  <link name="shell"><visual><geometry><mesh filename="meshes/shell.stl"/></geometry></visual>'
-            '</link>\n  <joint name="shell_joint" type="fixed"><parent link="link6"/><child link="shell"/>'
-            '</joint>\n')  # fmt: skip
+    mesh = (
+        '  <link name="shell"><visual><geometry><mesh filename="meshes/shell.stl"/></geometry></visual>'
+        '</link>\n  <joint name="shell_joint" type="fixed"><parent link="link6"/><child link="shell"/>'
+        "</joint>\n"
+    )
     path = urdf_maker.write(tmp_path, extra=mesh)
     done = _run(*SOLVE_URDF, "--urdf", str(path))
     line = _one_line(done.stderr)
@@ -331,8 +351,9 @@ def test_the_planner_itself_refuses_clothoids_that_overflow(name: str, value: fl
     from loopkin.paths.polyline import plan_polyline
 
     with pytest.raises(InvalidInput) as refused:
-        plan_polyline([(0, 0, 1), (0.1, 0, 1), (0.1, 0.1, 1)], "loop", vmax=0.25, transition="clothoid",
-                      **{name: value})  # fmt: skip
+        plan_polyline(
+            [(0, 0, 1), (0.1, 0, 1), (0.1, 0.1, 1)], "loop", vmax=0.25, transition="clothoid", **{name: value}
+        )
     assert refused.value.parameter == name and "overflow the float range" in str(refused.value), refused.value
 
 

@@ -227,8 +227,9 @@ def test_demo_takes_the_plan_options(tmp_path: Path) -> None:
 
 def start_big_write(folder: Path) -> tuple[subprocess.Popen[str], Path]:
     """Start ``plan --csv`` of ~400 000 rows and return once its temporary file holds some rows."""
-    proc = start("plan", "--csv", str(folder / "big.csv"), "--dt", BIG_DT, stdout=subprocess.PIPE,
-                 stderr=subprocess.PIPE)  # fmt: skip
+    proc = start(
+        "plan", "--csv", str(folder / "big.csv"), "--dt", BIG_DT, stdout=subprocess.PIPE, stderr=subprocess.PIPE
+    )
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:
         temps = [p for p in folder.iterdir() if p.name.endswith(files.TMP_SUFFIX)]
@@ -306,9 +307,13 @@ def test_library_messages_never_name_cli_flags() -> None:
                 roots.append(node)
             elif isinstance(node, ast.Assign) and any(isinstance(t, ast.Name) and "HINT" in t.id for t in node.targets):
                 roots.append(node.value)
-        docstrings = {id(node.body[0].value) for node in ast.walk(tree)
-                      if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef))
-                      and node.body and isinstance(node.body[0], ast.Expr)}  # fmt: skip
+        docstrings = {
+            id(node.body[0].value)
+            for node in ast.walk(tree)
+            if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef))
+            and node.body
+            and isinstance(node.body[0], ast.Expr)
+        }
         for root in roots:
             for leaf in ast.walk(root):
                 text = leaf.value if isinstance(leaf, ast.Constant) and isinstance(leaf.value, str) else ""

@@ -71,11 +71,22 @@ def _numeric_options() -> list[tuple[str, str]]:
 def test_every_numeric_option_is_found() -> None:
     """The walk below finds the numeric options (so a new one is tested too): at least these."""
     found = set(_numeric_options())
-    expected = {("plan", "--waypoints"), ("plan", "--B"), ("solve", "--base"), ("solve", "--tool-rpy"),
-                ("fit", "--fit-samples"), ("compare", "--radii"), ("place", "--seed"), ("replay", "--slowdown"),
-                ("export", "--rate"), ("export", "--start-time"), ("serve", "--port"),
-                ("study tracking", "--radius"), ("study tracking", "--stiffness"),
-                ("study tracking", "--vmax")}  # fmt: skip
+    expected = {
+        ("plan", "--waypoints"),
+        ("plan", "--B"),
+        ("solve", "--base"),
+        ("solve", "--tool-rpy"),
+        ("fit", "--fit-samples"),
+        ("compare", "--radii"),
+        ("place", "--seed"),
+        ("replay", "--slowdown"),
+        ("export", "--rate"),
+        ("export", "--start-time"),
+        ("serve", "--port"),
+        ("study tracking", "--radius"),
+        ("study tracking", "--stiffness"),
+        ("study tracking", "--vmax"),
+    }
     assert expected <= found, expected - found
     assert len(found) >= 60, len(found)
 
@@ -125,8 +136,7 @@ def test_every_swept_option_takes_the_same_list_syntax(option: str) -> None:
     0.2,0.25`` was refused while ``--stiffness 1,4`` took a list; ``--stiffness 1:4:2`` was refused)."""
     parser = build_parser()
     dest = option[2:]
-    for text, values in (("0.2,0.25", (0.2, 0.25)), ("0.1:0.3:3", (0.1, 0.2, 0.30000000000000004)),
-                         ("0.25", (0.25,))):  # fmt: skip
+    for text, values in (("0.2,0.25", (0.2, 0.25)), ("0.1:0.3:3", (0.1, 0.2, 0.30000000000000004)), ("0.25", (0.25,))):
         args = parser.parse_args(["study", "tracking", option, text])
         assert getattr(args, dest) == pytest.approx(values, rel=1e-15, abs=0)
 
@@ -169,8 +179,13 @@ def test_the_compare_strategies_are_the_feasibility_layers() -> None:
 
 #: Options that are not the table's parameter of the same name: study's own sweep and summary tolerance, and
 #: ``arms --limits NAME`` (an arm whose table to print, where ``--limits FILE`` elsewhere is a limits file).
-NOT_THE_TABLES = {("study tracking", "radius"), ("study tracking", "vmax"), ("study tracking", "tolerance"),
-                  ("study tracking", "arm"), ("arms", "limits")}  # fmt: skip
+NOT_THE_TABLES = {
+    ("study tracking", "radius"),
+    ("study tracking", "vmax"),
+    ("study tracking", "tolerance"),
+    ("study tracking", "arm"),
+    ("arms", "limits"),
+}
 
 
 def test_cli_options_are_made_from_the_table() -> None:
@@ -191,8 +206,11 @@ def test_cli_options_are_made_from_the_table() -> None:
                 assert action.default == default, (command, action.dest)
             assert action.type == made.get("type"), (command, action.dest)
             if action.dest not in ("corners", "tolerance"):  # their CLI help names the CLI's own --corner, --radius
-                own = (f" (default: {param.default}), or the arm's own where 'loopkin arms' states one"
-                       if param.arm_default else "")  # fmt: skip
+                own = (
+                    f" (default: {param.default}), or the arm's own where 'loopkin arms' states one"
+                    if param.arm_default
+                    else ""
+                )
                 assert action.help == param.text(lambda name: PARAMS[name].flag) + own, (command, action.dest)
             checked += 1
     assert checked >= 150, checked
@@ -227,8 +245,9 @@ def test_old_spellings_still_work(capsys: pytest.CaptureFixture[str]) -> None:
     ],
 )
 @pytest.mark.parametrize("command", ["plan", "solve", "fit", "compare"])
-def test_tiny_clothoid_numbers_are_one_line_naming_the_option(command: str, argv: list[str], flag: str,
-                                                              capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
+def test_tiny_clothoid_numbers_are_one_line_naming_the_option(
+    command: str, argv: list[str], flag: str, capsys: pytest.CaptureFixture[str]
+) -> None:
     """``--clothoid-length 1e-300`` and ``--jerk-max 1e-200`` were a 35-line OverflowError traceback
     (paths/path.py chain); now one line, exit 2, naming the option and the table's bounds."""
     extra = ["--arm", "scara"] if command != "plan" else []
@@ -258,8 +277,9 @@ def test_the_slowest_speed_in_the_table_plans(capsys: pytest.CaptureFixture[str]
 
 def test_the_smallest_clothoid_length_in_the_table_plans(capsys: pytest.CaptureFixture[str]) -> None:
     """The bound refuses only what would not plan: at the bound itself the plan is made."""
-    code, out, err = run(capsys, "plan", "--json", "--transition", "clothoid", "--clothoid-length",
-                         repr(MIN_CLOTHOID_LENGTH))  # fmt: skip
+    code, out, err = run(
+        capsys, "plan", "--json", "--transition", "clothoid", "--clothoid-length", repr(MIN_CLOTHOID_LENGTH)
+    )
     assert code == 0, err
     assert json.loads(out)["transition"] == "clothoid"
 
@@ -303,16 +323,24 @@ def test_a_registered_strategy_is_a_choice_of_corners_at_once() -> None:
 @pytest.mark.parametrize(
     ("argv", "line"),
     [
-        (["plan", "--jerk-max", "5"], "loopkin plan: error: --transition: --clothoid-length / --jerk-max given "
-         "without clothoid transitions; expected --transition clothoid"),
-        (["replay", "--arm", "scara", "--speed-law", "fastest", "--corner-hold", "0.01"], "loopkin replay: error: "
-         "--corner-hold: given without --corner-speed; expected --corner-speed V with --corner-hold D"),
-        (["plan", "--speed-law", "fastest"], "loopkin plan: error: --arm: --speed-law fastest times the path for "
-         "an arm; expected --arm NAME with --speed-law fastest"),
+        (
+            ["plan", "--jerk-max", "5"],
+            "loopkin plan: error: --transition: --clothoid-length / --jerk-max given "
+            "without clothoid transitions; expected --transition clothoid",
+        ),
+        (
+            ["replay", "--arm", "scara", "--speed-law", "fastest", "--corner-hold", "0.01"],
+            "loopkin replay: error: "
+            "--corner-hold: given without --corner-speed; expected --corner-speed V with --corner-hold D",
+        ),
+        (
+            ["plan", "--speed-law", "fastest"],
+            "loopkin plan: error: --arm: --speed-law fastest times the path for "
+            "an arm; expected --arm NAME with --speed-law fastest",
+        ),
     ],
-)  # fmt: skip
-def test_refusals_name_options_not_python_names(argv: list[str], line: str,
-                                               capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
+)
+def test_refusals_name_options_not_python_names(argv: list[str], line: str, capsys: pytest.CaptureFixture[str]) -> None:
     """The library's messages name parameters (``corner_speed``); the CLI prints each as its option wherever it
     appears, not only as the message's subject (before: ``given without corner_speed``, ``clothoid_length /
     jerk_max given``, ``expected transition clothoid``)."""

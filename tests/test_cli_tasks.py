@@ -129,13 +129,28 @@ def test_fit_and_place_take_your_own_urdf(capsys: pytest.CaptureFixture[str], ur
     held = _fit(capsys, *own, "--hold", "j6=0.5")
     default = _fit(capsys, *own)
     assert held["arm"] == "testarm" and held["v_max"] != default["v_max"]
-    code, out, err = run(capsys, "place", *own, "--hold", "j6=0.5", "--json", "--reach", "0", "--maxiter", "1",
-                         "--popsize", "3", "--yaw-range", "0.01")  # fmt: skip
+    code, out, err = run(
+        capsys,
+        "place",
+        *own,
+        "--hold",
+        "j6=0.5",
+        "--json",
+        "--reach",
+        "0",
+        "--maxiter",
+        "1",
+        "--popsize",
+        "3",
+        "--yaw-range",
+        "0.01",
+    )
     assert code == 0, err
     doc = json.loads(out)
     assert doc["arm"] == "testarm" and doc["default"]["fit"]["orientation"] == "axis"
-    assert doc["default"]["score"] == pytest.approx(_fit(capsys, *own, "--hold", "j6=0.5", "--samples",
-                                                          "1500")["v_max"], rel=1e-12)  # fmt: skip
+    assert doc["default"]["score"] == pytest.approx(
+        _fit(capsys, *own, "--hold", "j6=0.5", "--samples", "1500")["v_max"], rel=1e-12
+    )
 
 
 def test_compare_takes_the_tool_task(capsys: pytest.CaptureFixture[str]) -> None:

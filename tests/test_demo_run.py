@@ -30,8 +30,11 @@ def _report() -> FeasibilityReport:
     plans, missing = {"loop": plans["loop"]}, {**missing, "stop": "left out here (a test of the notes)"}
     comparison = compare(plans, [arm], np.array([B, M, E]), common_speed=VMAX, fit_samples=200, missing=missing)
     radius = float(plans["loop"].corners[0].geometry["R"])
-    sweeps = (radius_sweep(lambda R: plan_polyline([B, M, E], "loop", vmax=VMAX, radius=R), arm,
-                           [radius, 2 * radius], fit_samples=200),)  # fmt: skip
+    sweeps = (
+        radius_sweep(
+            lambda R: plan_polyline([B, M, E], "loop", vmax=VMAX, radius=R), arm, [radius, 2 * radius], fit_samples=200
+        ),
+    )
     fits = (fit(plans["loop"], arm, fit_samples=200),)
     return FeasibilityReport(fits, (), comparison, sweeps, radius, VMAX, "no search (a test)")
 

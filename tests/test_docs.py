@@ -24,8 +24,14 @@ MKDOCS = [sys.executable, "-m", "mkdocs"]
 
 def _build(config: Path, site: Path) -> subprocess.CompletedProcess[str]:
     env = environment() | {"NO_MKDOCS_2_WARNING": "1"}
-    return subprocess.run([*MKDOCS, "build", "--strict", "--config-file", str(config), "--site-dir", str(site)],
-                          cwd=ROOT, env=env, capture_output=True, text=True, timeout=600)  # fmt: skip
+    return subprocess.run(
+        [*MKDOCS, "build", "--strict", "--config-file", str(config), "--site-dir", str(site)],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
 
 
 @pytest.fixture(scope="module")
@@ -52,8 +58,12 @@ def test_the_build_is_offline_and_strict() -> None:
     assert isinstance(theme, dict) and theme["name"] == "material" and theme["font"] is False
     validation = config["validation"]
     assert isinstance(validation, dict)
-    assert validation["links"] == {"not_found": "warn", "anchors": "warn", "absolute_links": "warn",
-                                   "unrecognized_links": "warn"}  # fmt: skip
+    assert validation["links"] == {
+        "not_found": "warn",
+        "anchors": "warn",
+        "absolute_links": "warn",
+        "unrecognized_links": "warn",
+    }
     assert validation["nav"]["not_found"] == "warn" and validation["anchors"] == "warn"
     makefile = (ROOT / "Makefile").read_text()
     assert re.search(r"^docs:.*\n(\t.*\n)*\t.*mkdocs build --strict", makefile, flags=re.M)
@@ -69,8 +79,13 @@ def test_a_broken_link_fails_the_build(tmp_path: Path, page: str, problem: str) 
     docs.mkdir()
     (docs / "index.md").write_text(f"# Home\n\n{page}\n")
     (docs / "other.md").write_text("# Other\n\n## A heading\n")
-    config = {"site_name": "t", "docs_dir": str(docs), "strict": True, "validation": _config()["validation"],
-              "theme": {"name": "material", "font": False}}  # fmt: skip
+    config = {
+        "site_name": "t",
+        "docs_dir": str(docs),
+        "strict": True,
+        "validation": _config()["validation"],
+        "theme": {"name": "material", "font": False},
+    }
     (tmp_path / "mkdocs.yml").write_text(yaml.safe_dump(config))
     done = _build(tmp_path / "mkdocs.yml", tmp_path / "site")
     assert done.returncode != 0 and problem in done.stderr, done.stderr
@@ -134,9 +149,12 @@ def test_the_site_opens_in_chromium_without_errors(site: Path, tmp_path: Path) -
 
     port = free_port()
     log_file = (tmp_path / "http.log").open("w")
-    server = subprocess.Popen([sys.executable, "-m", "http.server", str(port), "--bind", "127.0.0.1",
-                               "--directory", str(site)], stdout=log_file, stderr=subprocess.STDOUT,
-                              start_new_session=True)  # fmt: skip
+    server = subprocess.Popen(
+        [sys.executable, "-m", "http.server", str(port), "--bind", "127.0.0.1", "--directory", str(site)],
+        stdout=log_file,
+        stderr=subprocess.STDOUT,
+        start_new_session=True,
+    )
     origin = f"http://127.0.0.1:{port}"
     html_pages = sorted(p.relative_to(site).as_posix() for p in site.rglob("*.html") if p.name != "404.html")
     try:
@@ -195,8 +213,11 @@ Runs = dict[Path, list[Failure] | BaseException]
 def page_runs(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> Runs:
     """Every page this session's tests ask for, run at once in a pool (docs_runner.run_pages), each in a directory of
     its own."""
-    wanted = [item.callspec.params["page"] for item in request.session.items
-              if getattr(item, "originalname", None) == "test_page_examples_print_what_the_page_says"]  # fmt: skip
+    wanted = [
+        item.callspec.params["page"]
+        for item in request.session.items
+        if getattr(item, "originalname", None) == "test_page_examples_print_what_the_page_says"
+    ]
     jobs = [(page, tmp_path_factory.mktemp(page.stem)) for page in wanted]
     return dict(zip(wanted, run_pages(jobs), strict=True))
 
@@ -244,8 +265,13 @@ def test_a_plain_command_runs_forked_as_from_bash(tmp_path: Path) -> None:
         assert docs_runner.PLAIN.match(command), command
         assert docs_runner._run(command, forked) == docs_runner._bash(command, bashed), command
         assert {p.name: p.read_bytes() for p in forked.iterdir()} == {p.name: p.read_bytes() for p in bashed.iterdir()}
-    for shell in ("loopkin plan | head -2", 'loopkin plan --waypoints "0,0,0;1,0,0;1,1,0"', "loopkin plan > x",
-                  "X=1 loopkin plan", "loopkin plan $HOME"):  # fmt: skip
+    for shell in (
+        "loopkin plan | head -2",
+        'loopkin plan --waypoints "0,0,0;1,0,0;1,1,0"',
+        "loopkin plan > x",
+        "X=1 loopkin plan",
+        "loopkin plan $HOME",
+    ):
         assert not docs_runner.PLAIN.match(shell), shell
     text, status = docs_runner._forked(["arms"], tmp_path, timeout=0.2)  # `loopkin arms` loads every arm: seconds
     assert status == -1 and text.endswith("[timed out after 0.2 s]"), (status, text[-200:])

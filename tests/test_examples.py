@@ -55,8 +55,14 @@ def test_every_script_is_tested() -> None:
 
 @pytest.mark.parametrize("script", sorted(EXPECTED))
 def test_example_script_prints_what_it_says(script: str) -> None:
-    proc = subprocess.run([sys.executable, str(EXAMPLES / script)], cwd=ROOT, env=environment(),
-                          capture_output=True, text=True, timeout=300)  # fmt: skip
+    proc = subprocess.run(
+        [sys.executable, str(EXAMPLES / script)],
+        cwd=ROOT,
+        env=environment(),
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert proc.returncode == 0, proc.stderr[-3000:]
     for pattern in EXPECTED[script]:
         assert re.search(pattern, proc.stdout), f"{script}: no line matches {pattern!r} in\n{proc.stdout}"

@@ -130,8 +130,9 @@ def test_bag_reads_back_as_the_solve_result(tmp_path: Path, solutions: dict[str,
     # … and the solved arm's tool is there too (FK of the bag's joint positions, IK accuracy 1e-9 m).
     fk = tool_positions(arm.model, arm.model.createData(), arm.tool_frame_id, np.array([p.positions for p in points]))
     np.testing.assert_allclose(fk, in_base, rtol=0, atol=1e-9)
-    quaternions = np.array([[p.pose.orientation.x, p.pose.orientation.y, p.pose.orientation.z, p.pose.orientation.w]
-                            for p in poses])  # fmt: skip
+    quaternions = np.array(
+        [[p.pose.orientation.x, p.pose.orientation.y, p.pose.orientation.z, p.pose.orientation.w] for p in poses]
+    )
     np.testing.assert_array_equal(quaternions, np.tile([0.0, 0.0, 0.0, 1.0], (n, 1)))  # the paper's arms hold none
 
     assert custom["loopkin.arm"] == arm.name and json.loads(custom["loopkin.joints"]) == list(arm.joint_names)
@@ -385,8 +386,16 @@ def test_ur5_urscript_streams_the_plan_solved_every_2_ms(
     path = write_urscript(tmp_path / "ur5.script", resampled, ur="ur5")
     commands = parse_urscript(path.read_text())
     q = resampled.motion.q
-    assert [c[0] for c in commands] == ["def", "textmsg", "movej", "textmsg", *["servoj"] * (len(q) - 1), "stopj",
-                                        "textmsg", "end"]  # fmt: skip
+    assert [c[0] for c in commands] == [
+        "def",
+        "textmsg",
+        "movej",
+        "textmsg",
+        *["servoj"] * (len(q) - 1),
+        "stopj",
+        "textmsg",
+        "end",
+    ]
     np.testing.assert_array_equal(commands[2][1], q[0])  # exact (repr round trip)
     servoj = np.array([c[1] for c in commands if c[0] == "servoj"])
     np.testing.assert_array_equal(servoj, q[1:])  # exact
@@ -415,8 +424,9 @@ def test_ur5_urscript_is_refused_beyond_an_acceleration_limit(
     assert abs(error.value.value) > 10.0 and not (tmp_path / "ur5.script").exists()
     peak = np.abs(resampled.motion.qdd).max(axis=0)
     assert peak[:3].min() > 14.0 and peak[:3].max() < 18.0  # the numbers in the docstring
-    write_urscript(tmp_path / "ur5.script", resampled, ur="ur5", limits=dataclasses.replace(limits,
-                   acceleration=np.full(6, 18.0)))  # fmt: skip
+    write_urscript(
+        tmp_path / "ur5.script", resampled, ur="ur5", limits=dataclasses.replace(limits, acceleration=np.full(6, 18.0))
+    )
     with pytest.raises(NotAUniversalRobot, match="differ from ur10's DH"):
         write_urscript(tmp_path / "ur10.script", resampled, ur="ur10")  # a UR5 is not a UR10
 
@@ -451,11 +461,22 @@ def test_rate_csv_is_the_plan_solved_at_the_rate(tmp_path: Path, plan: LoopTraje
 # ----------------------------------------------------------------------------------------------------------- CLI
 
 
-def test_cli_export_rosbag_and_csv(tmp_path: Path, capsys: pytest.CaptureFixture[str],
-                                   solutions: dict[str, ArmSolution]) -> None:  # fmt: skip
+def test_cli_export_rosbag_and_csv(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], solutions: dict[str, ArmSolution]
+) -> None:
     bag = tmp_path / "scara_bag"
-    code, out, err = run_cli(capsys, "export", "--arm", "scara", "--format", "rosbag", "--out", str(bag),
-                             "--start-time", "1700000000.000000001")  # fmt: skip
+    code, out, err = run_cli(
+        capsys,
+        "export",
+        "--arm",
+        "scara",
+        "--format",
+        "rosbag",
+        "--out",
+        str(bag),
+        "--start-time",
+        "1700000000.000000001",
+    )
     assert code == 0 and err == "" and "815 JointState" in out
     types, messages, _ = read_bag(bag)
     assert TOPIC_PATH in types and len(messages[TOPIC_JOINT_STATES]) == 815
@@ -466,8 +487,9 @@ def test_cli_export_rosbag_and_csv(tmp_path: Path, capsys: pytest.CaptureFixture
     code, _, err = run_cli(capsys, "export", "--arm", "scara", "--format", "rosbag", "--out", str(bag))
     assert code == 2 and err.count("\n") == 1 and "already exists" in err
     csv_path = tmp_path / "rate.csv"
-    code, out, err = run_cli(capsys, "export", "--arm", "cartesian", "--format", "csv", "--rate", "125", "--out",
-                             str(csv_path))  # fmt: skip
+    code, out, err = run_cli(
+        capsys, "export", "--arm", "cartesian", "--format", "csv", "--rate", "125", "--out", str(csv_path)
+    )
     assert code == 0 and err == "" and out.startswith("103 samples at 125 Hz")  # 0, 8 ms, …, 808 ms, t_e
     assert len(csv_path.read_text().splitlines()) == 1 + 103
 
@@ -486,15 +508,28 @@ def test_cli_export_ur5_rosbag_and_urscript_read_back_exactly(
     np.testing.assert_allclose([p.effort for p in trajectory.points], solution.tau, rtol=0, atol=1e-12)
     assert custom["loopkin.orientation"] == "fixed" and custom["loopkin.ik"] == "analytic"
     script = tmp_path / "ur5.script"
-    code, out, err = run_cli(capsys, "export", "--arm", "ur5", "--format", "urscript", "--out", str(script),
-                             "--gain", "800", "--lookahead-time", "0.1")  # fmt: skip
+    code, out, err = run_cli(
+        capsys,
+        "export",
+        "--arm",
+        "ur5",
+        "--format",
+        "urscript",
+        "--out",
+        str(script),
+        "--gain",
+        "800",
+        "--lookahead-time",
+        "0.1",
+    )
     assert code == 0 and err == "" and "407 servoj targets" in out, err
     assert "no acceleration limit is known for shoulder_pan_joint" in out  # the URDF gives none
     servoj = [c for c in parse_urscript(script.read_text()) if c[0] == "servoj"]
     np.testing.assert_allclose([c[1] for c in servoj], resampled.motion.q[1:], rtol=0, atol=1e-12)
     assert {(c[2]["gain"], c[2]["lookahead_time"]) for c in servoj} == {(800.0, 0.1)}
-    code, _, err = run_cli(capsys, "export", "--arm", "ur5", "--format", "urscript", "--out", str(script),
-                           "--gain", "5000")  # fmt: skip
+    code, _, err = run_cli(
+        capsys, "export", "--arm", "ur5", "--format", "urscript", "--out", str(script), "--gain", "5000"
+    )
     assert code == 2 and err.count("\n") == 1 and "gain" in err
     code, _, err = run_cli(capsys, "export", "--arm", "ur5", "--format", "urscript", "--out", str(script))
     assert code == 2 and "already exists" in err
@@ -524,9 +559,9 @@ def test_cli_export_ur5_rosbag_and_urscript_read_back_exactly(
         (["--arm", "scara", "--vmax", "1", "--format", "rosbag", "--out", "b"], "effort 168.9"),  # theta1 > 120 N·m
     ],
 )
-def test_cli_export_bad_input_is_one_line_and_status_2(argv: list[str], words: str, tmp_path: Path,
-                                                       capsys: pytest.CaptureFixture[str],
-                                                       monkeypatch: pytest.MonkeyPatch) -> None:  # fmt: skip
+def test_cli_export_bad_input_is_one_line_and_status_2(
+    argv: list[str], words: str, tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
     monkeypatch.chdir(tmp_path)
     code, out, err = run_cli(capsys, "export", *argv)
     infeasible = "exceeds its limit" in err or "cannot reach" in err  # issue 8's rule: an infeasible motion exits 1

@@ -39,8 +39,9 @@ def _new_and_old(call: Callable[..., Any], new: str, old: str, value: Any) -> tu
 
 def test_fit_takes_fit_samples(arms: dict[str, Arm]) -> None:
     plan = plan_loop(*CORNER, vmax=VMAX, delta=DELTA)
-    fresh, aliased = _new_and_old(lambda **k: fit(plan, arms["scara"], refine=False, **k), "fit_samples", "samples",
-                                  GRID)  # fmt: skip
+    fresh, aliased = _new_and_old(
+        lambda **k: fit(plan, arms["scara"], refine=False, **k), "fit_samples", "samples", GRID
+    )
     assert fresh.record() == aliased.record()
     # the keyword reaches the grid: fit_times's grid of that size (a few more: a minimum on each smooth piece)
     assert fresh.samples == len(fit_times(plan, GRID)[0]) < len(fit_times(plan, FIT_SAMPLES)[0])
@@ -50,8 +51,10 @@ def test_compare_takes_fit_samples(arms: dict[str, Arm]) -> None:
     plans = {"loop": plan_loop(*CORNER, vmax=VMAX, delta=DELTA)}
     fresh, aliased = _new_and_old(
         lambda **k: compare(plans, [arms["scara"]], np.array(CORNER), common_speed=VMAX, **k),
-        "fit_samples", "samples", GRID,
-    )  # fmt: skip
+        "fit_samples",
+        "samples",
+        GRID,
+    )
     assert fresh.record() == aliased.record()
     assert [f.samples for f in fresh.fits.values()] == [len(fit_times(plans["loop"], GRID)[0])]
 
@@ -60,8 +63,9 @@ def test_radius_sweep_takes_fit_samples(arms: dict[str, Arm]) -> None:
     def loop(radius: float) -> Any:
         return plan_polyline(list(CORNER), "loop", vmax=VMAX, radius=radius)
 
-    fresh, aliased = _new_and_old(lambda **k: radius_sweep(loop, arms["scara"], [0.01, 0.02], **k),
-                                  "fit_samples", "samples", GRID)  # fmt: skip
+    fresh, aliased = _new_and_old(
+        lambda **k: radius_sweep(loop, arms["scara"], [0.01, 0.02], **k), "fit_samples", "samples", GRID
+    )
     assert fresh.record() == aliased.record()
     # the grid reaches each fit: the sweep's speeds are those of fit on that grid (same code path, exact)
     assert fresh.v_max[0] == fit(loop(0.01), arms["scara"], fit_samples=GRID).v_max
@@ -81,8 +85,11 @@ def test_place_takes_fit_samples() -> None:
 
 def test_corner_plans_takes_vmax() -> None:
     (fresh, missing), (aliased, missing_old) = _new_and_old(
-        lambda **k: corner_plans(list(CORNER), ("loop", "stop"), delta=DELTA, **k), "vmax", "v_max", VMAX,
-    )  # fmt: skip
+        lambda **k: corner_plans(list(CORNER), ("loop", "stop"), delta=DELTA, **k),
+        "vmax",
+        "v_max",
+        VMAX,
+    )
     assert missing == missing_old and fresh.keys() == aliased.keys() == {"loop", "stop"}
     for name, plan in fresh.items():
         assert plan.v_max == aliased[name].v_max == VMAX
@@ -95,8 +102,9 @@ def test_api_compare_takes_fit_samples() -> None:
     from loopkin import api
 
     request = api.SolveRequest(arm="scara")  # the paper's corner, Δ and speed
-    fresh, aliased = _new_and_old(lambda **k: api.compare(request, strategies=["loop"], **k), "fit_samples",
-                                  "samples", GRID)  # fmt: skip
+    fresh, aliased = _new_and_old(
+        lambda **k: api.compare(request, strategies=["loop"], **k), "fit_samples", "samples", GRID
+    )
     assert fresh.comparison.record() == aliased.comparison.record()
     loop = plan_loop(*CORNER, vmax=VMAX, delta=DELTA)
     assert [f.samples for f in fresh.comparison.fits.values()] == [len(fit_times(loop, GRID)[0])]
@@ -109,5 +117,11 @@ def test_fit_and_compare_refuse_a_bad_jerk_rule_alike(arms: dict[str, Arm]) -> N
     with pytest.raises(InvalidInput, match=expected):
         fit(plan, arms["scara"], fit_samples=GRID, jerk_impulses="maybe")
     with pytest.raises(InvalidInput, match=expected):
-        compare({"loop": plan}, [arms["scara"]], np.array(CORNER), common_speed=VMAX, fit_samples=GRID,
-                jerk_impulses="maybe")  # fmt: skip
+        compare(
+            {"loop": plan},
+            [arms["scara"]],
+            np.array(CORNER),
+            common_speed=VMAX,
+            fit_samples=GRID,
+            jerk_impulses="maybe",
+        )

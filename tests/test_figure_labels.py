@@ -71,9 +71,15 @@ def test_which_corner_speed_labels_do_not_overlap() -> None:
 
 def test_loop_size_tick_labels_do_not_crowd() -> None:
     radius = 0.0089443 * np.array([0.25, 0.5, 1.0, 2.0, 4.0])  # the demo's sweep (× the paper's R)
-    sweeps = [SimpleNamespace(arm=a, radius=radius, v_max=np.linspace(0.4, 1.0, 5) + k * 0.1,
-                              cycle_time=np.linspace(0.3, 0.2, 5) + k * 0.05)
-              for k, a in enumerate(("anthropomorphic", "scara", "cartesian"))]  # fmt: skip
+    sweeps = [
+        SimpleNamespace(
+            arm=a,
+            radius=radius,
+            v_max=np.linspace(0.4, 1.0, 5) + k * 0.1,
+            cycle_time=np.linspace(0.3, 0.2, 5) + k * 0.05,
+        )
+        for k, a in enumerate(("anthropomorphic", "scara", "cartesian"))
+    ]
     fig = fig_radius(sweeps, paper_radius=0.0089443)
     for ax in fig.axes:
         labels = [t for t in ax.get_xticklabels(minor=False) + ax.get_xticklabels(minor=True) if t.get_text()]

@@ -42,9 +42,11 @@ def test_arms_states_the_panda_defaults_and_the_fit_allows_them(capsys: pytest.C
 
 @pytest.mark.parametrize(
     "argv",
-    [("--transition", "none"),  # a jerk impulse: no speed works without clothoid transitions
-     ("--vmax", "0.25")],  # an acceleration limit: the speed is too high
-)  # fmt: skip
+    [
+        ("--transition", "none"),  # a jerk impulse: no speed works without clothoid transitions
+        ("--vmax", "0.25"),
+    ],  # an acceleration limit: the speed is too high
+)
 def test_a_refusal_ends_with_a_command_that_works(argv: tuple[str, ...], capsys: pytest.CaptureFixture[str]) -> None:
     code, _, err = run(capsys, "solve", "--arm", "panda", *argv)
     assert code == 1 and len(err.strip().splitlines()) == 1, err

@@ -120,8 +120,11 @@ def test_near_reversal_corner_whose_frame_is_not_orthonormal_is_refused():
 
 
 def test_near_reversal_corner_whose_loop_speed_leaves_v_max_is_refused():
-    B, M, E = [-0.066, 0.385, -0.339], [0.526, -0.054, -0.369], [0.02224190309780094, 0.3195638596450205,
-                                                                   -0.34347171724769326]  # fmt: skip
+    B, M, E = (
+        [-0.066, 0.385, -0.339],
+        [0.526, -0.054, -0.369],
+        [0.02224190309780094, 0.3195638596450205, -0.34347171724769326],
+    )
     old = _legacy().plan_loop(B, M, E, v_max=1, radius=1e-4)
     arc = old.sample(np.linspace(*old.timing.boundaries[2:4], 2001))
     assert np.abs(np.linalg.norm(arc.velocity, axis=1) - 1.0).max() > 1e-7  # main: |v| off v_max by 3e-7

@@ -138,10 +138,12 @@ def test_fast_loop_without_newton_steps_is_the_damped_solver(arm_name: str, ur5:
         assert view is not None
         start = table.q[cold._ColdStarts(kin, table, goal, home.copy(), 0).nearest]
         evaluate = cold.fixed_evaluator(kin, view, goal)
-        fast = cold._damped_solve_fixed(kin, evaluate, start.copy(), 30, 0.5, ADAPTIVE, math.inf, COLD_MIN_ALPHA,
-                                        time.perf_counter, 0.0)  # fmt: skip
-        ref = damped_solve(kin, goal, start.copy(), TOL_POSITION, TOL_ORIENTATION, 30, 0.5, ADAPTIVE, math.inf,
-                           COLD_MIN_ALPHA)  # fmt: skip
+        fast = cold._damped_solve_fixed(
+            kin, evaluate, start.copy(), 30, 0.5, ADAPTIVE, math.inf, COLD_MIN_ALPHA, time.perf_counter, 0.0
+        )
+        ref = damped_solve(
+            kin, goal, start.copy(), TOL_POSITION, TOL_ORIENTATION, 30, 0.5, ADAPTIVE, math.inf, COLD_MIN_ALPHA
+        )
         assert fast[1] == ref[1]
         if fast[1]:
             both_ok += 1
@@ -163,8 +165,17 @@ def test_cold_solver_answers_pass_pinocchios_fk(ur5: Arm) -> None:
     for k in range(300):
         target = _fk(ur5, rng.uniform(-np.pi, np.pi, model.nq))
         task = make_task(model, "fixed", target.rotation.copy(), ur5.spec.hold_order, zero)
-        q, ok, *_ = solve_task_cold(model, data, ur5.tool_frame_id, task, target.translation.copy(), zero, budget=1.0,
-                                    seed=k, clock=time.thread_time)  # fmt: skip
+        q, ok, *_ = solve_task_cold(
+            model,
+            data,
+            ur5.tool_frame_id,
+            task,
+            target.translation.copy(),
+            zero,
+            budget=1.0,
+            seed=k,
+            clock=time.thread_time,
+        )
         assert ok
         reached = _fk(ur5, q)
         assert np.linalg.norm(reached.translation - target.translation) <= TOL_POSITION

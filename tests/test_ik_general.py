@@ -126,8 +126,9 @@ def test_batched_log3_matches_pinocchio() -> None:
     rng = np.random.default_rng(3)
     axes = rng.normal(size=(400, 3))
     axes /= np.linalg.norm(axes, axis=1)[:, None]
-    angles = np.concatenate([10.0 ** rng.uniform(-14, -6, 100), rng.uniform(0.0, np.pi, 200),
-                             np.pi - 10.0 ** rng.uniform(-9, -6, 100)])  # fmt: skip
+    angles = np.concatenate(
+        [10.0 ** rng.uniform(-14, -6, 100), rng.uniform(0.0, np.pi, 200), np.pi - 10.0 ** rng.uniform(-9, -6, 100)]
+    )
     R = np.stack([pin.exp3(a * u) for a, u in zip(angles, axes, strict=True)])
     expected = np.stack([pin.log3(r) for r in R])
     np.testing.assert_allclose(log3_batch(R), expected, rtol=0, atol=1e-12)
@@ -141,15 +142,17 @@ def test_cold_solver_fails_explicitly_within_its_budget(ur5: Arm) -> None:
     data = ur5.model.createData()
     cold_seeds(ur5.model, ur5.tool_frame_id, task)  # built before the clock starts, as the budget says
     start = time.perf_counter()
-    _, ok, iterations, ep, _ = solve_task_cold(ur5.model, data, ur5.tool_frame_id, task, [5.0, 0.0, 0.0],
-                                               ur5.spec.neutral, budget=0.05)  # fmt: skip
+    _, ok, iterations, ep, _ = solve_task_cold(
+        ur5.model, data, ur5.tool_frame_id, task, [5.0, 0.0, 0.0], ur5.spec.neutral, budget=0.05
+    )
     elapsed = time.perf_counter() - start
     assert not ok and ep > 1.0 and iterations > 0
     assert 0.05 <= elapsed <= 0.55
     # the same with a budget of this thread's CPU time (what the benchmark also reports)
     start = time.thread_time()
-    _, ok, *_ = solve_task_cold(ur5.model, data, ur5.tool_frame_id, task, [5.0, 0.0, 0.0], ur5.spec.neutral,
-                                budget=0.05, clock=time.thread_time)  # fmt: skip
+    _, ok, *_ = solve_task_cold(
+        ur5.model, data, ur5.tool_frame_id, task, [5.0, 0.0, 0.0], ur5.spec.neutral, budget=0.05, clock=time.thread_time
+    )
     assert not ok and 0.05 <= time.thread_time() - start <= 0.55
     with pytest.raises(InvalidInput, match="budget"):
         solve_task_cold(ur5.model, data, ur5.tool_frame_id, task, [0.3, 0.0, 0.3], ur5.spec.neutral, budget=0.0)

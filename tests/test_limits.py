@@ -53,8 +53,10 @@ def test_every_arm_ships_a_limits_file_naming_its_joints_with_sources(name: str)
 
 def test_a_user_file_replaces_what_it_gives_and_keeps_the_rest(tmp_path) -> None:
     path = tmp_path / "scara.toml"
-    path.write_text('source = "test"\n[sources]\njerk = "my datasheet"\n'
-                    "[joints.theta1]\nacceleration = 20.0\njerk = 400\n[joints.lambda3]\nupper = 0.2\n")  # fmt: skip
+    path.write_text(
+        'source = "test"\n[sources]\njerk = "my datasheet"\n'
+        "[joints.theta1]\nacceleration = 20.0\njerk = 400\n[joints.lambda3]\nupper = 0.2\n"
+    )
     arm = load_arm("scara", limits=path)
     limits, urdf = arm.limits, load_arm("scara").limits
     assert limits.acceleration[0] == 20.0 and limits.jerk[0] == 400.0 and math.isinf(limits.jerk[1])

@@ -49,8 +49,14 @@ def test_figures_have_labelled_axes_and_mark_the_loop(tmp_path):
     plan = plan_loop(*CORNER, vmax=VMAX, delta=DELTA)
     samples = plan.sample_uniform(0.002)
     figures = plots.plan_figures(plan, samples)
-    assert set(figures) == {"fig04_path", "fig05_positions", "fig06_velocities", "fig07_accelerations", "tool_jerk",
-                            "fig07_accelerations_clothoid"}  # fmt: skip
+    assert set(figures) == {
+        "fig04_path",
+        "fig05_positions",
+        "fig06_velocities",
+        "fig07_accelerations",
+        "tool_jerk",
+        "fig07_accelerations_clothoid",
+    }
     for name, fig in figures.items():
         assert isinstance(fig, Figure)
         for ax in fig.axes:
@@ -115,8 +121,14 @@ def test_demo_writes_everything(demo):
     arms = ("anthropomorphic", "scara", "cartesian")
     expected = {"plan.json", "solve.json", "plan.csv", "replay.html", "index.html", MARKER}
     expected |= {f"{a}.csv" for a in arms} | {f"{a}_{q}.png" for a in arms for q in ("q", "qd", "qdd", "tau")}
-    expected |= {"fig04_path.png", "fig05_positions.png", "fig06_velocities.png", "fig07_accelerations.png",
-                 "tool_jerk.png", "fig07_accelerations_clothoid.png"}  # fmt: skip
+    expected |= {
+        "fig04_path.png",
+        "fig05_positions.png",
+        "fig06_velocities.png",
+        "fig07_accelerations.png",
+        "tool_jerk.png",
+        "fig07_accelerations_clothoid.png",
+    }
     assert expected <= names
     assert not [n for n in names if n.endswith(".tmp")]
     solve = json.loads((demo / "solve.json").read_text())
@@ -262,9 +274,21 @@ def test_demo_page_has_no_horizontal_overflow_at_1280_px(demo) -> None:  # type:
     page.write_text((demo / "index.html").read_text(encoding="utf-8").replace("</body>", _MEASURE + "</body>"))
     work = Path(tempfile.mkdtemp(prefix="loopkin-chromium-"))
     try:
-        done = subprocess.run([chromium, *browser.CHROMIUM_FLAGS, f"--user-data-dir={work}", "--window-size=1280,800",
-                               "--virtual-time-budget=3000", "--dump-dom", page.resolve().as_uri()],
-                              capture_output=True, text=True, timeout=90, start_new_session=True)  # fmt: skip
+        done = subprocess.run(
+            [
+                chromium,
+                *browser.CHROMIUM_FLAGS,
+                f"--user-data-dir={work}",
+                "--window-size=1280,800",
+                "--virtual-time-budget=3000",
+                "--dump-dom",
+                page.resolve().as_uri(),
+            ],
+            capture_output=True,
+            text=True,
+            timeout=90,
+            start_new_session=True,
+        )
     finally:
         shutil.rmtree(work, ignore_errors=True)
         page.unlink()

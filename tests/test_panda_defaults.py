@@ -84,8 +84,9 @@ def test_the_python_panda_passes_every_check(panda: api.SolveResult) -> None:
         assert np.abs(qdd[1:-1, j]).max() <= row["acceleration"] * 1.01, row["joint"]  # 1 %: second differences
 
 
-def test_python_cli_and_http_give_the_same_panda_answer(panda: api.SolveResult, server: Server,
-                                                        capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
+def test_python_cli_and_http_give_the_same_panda_answer(
+    panda: api.SolveResult, server: Server, capsys: pytest.CaptureFixture[str]
+) -> None:
     python = _public(panda.records()[0])
     code, out, err = run(capsys, "solve", "--arm", "panda", "--json")
     assert code == 0, err
@@ -95,8 +96,9 @@ def test_python_cli_and_http_give_the_same_panda_answer(panda: api.SolveResult, 
     assert json.loads(body) == python
 
 
-def test_an_explicit_vmax_wins_everywhere(panda: api.SolveResult, server: Server,
-                                          capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
+def test_an_explicit_vmax_wins_everywhere(
+    panda: api.SolveResult, server: Server, capsys: pytest.CaptureFixture[str]
+) -> None:
     slower = api.solve(api.SolveRequest(api.PlanRequest(vmax=0.1), arm="panda"))
     assert slower.passed and slower.trajectory.v_max == 0.1 and slower.trajectory.options.transition == "clothoid"
     python = _public(slower.records()[0])
@@ -130,8 +132,7 @@ def test_compare_takes_the_arms_speed_not_its_transition(capsys: pytest.CaptureF
     refused (only one given is), in Python as on the command line."""
     request = api.SolveRequest(arm="panda")
     answer = api.compare(request, strategies=["loop"], fit_samples=300)
-    code, out, err = run(capsys, "compare", "--arm", "panda", "--strategies", "loop", "--fit-samples", "300",
-                         "--json")  # fmt: skip
+    code, out, err = run(capsys, "compare", "--arm", "panda", "--strategies", "loop", "--fit-samples", "300", "--json")
     assert code == 0, err
     assert json.loads(out) == json.loads(json.dumps(answer.record()))
     assert answer.comparison.common_speed == PANDA_VMAX

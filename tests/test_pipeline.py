@@ -31,8 +31,18 @@ def solution(request, plan, samples):
 
 def test_every_check_passes_on_the_paper_example(solution):
     names = {c.name for c in solution.checks}
-    assert names == {"fk_position", "numerical_ik_warm", "numerical_ik_cold", "fk_velocity", "fk_acceleration",
-                     "fd_qd", "fd_qdd", "rnea_gravity", "rnea_crba", "power_balance"}  # fmt: skip
+    assert names == {
+        "fk_position",
+        "numerical_ik_warm",
+        "numerical_ik_cold",
+        "fk_velocity",
+        "fk_acceleration",
+        "fd_qd",
+        "fd_qdd",
+        "rnea_gravity",
+        "rnea_crba",
+        "power_balance",
+    }
     failed = [(c.name, c.max_error, c.tolerance) for c in solution.checks if not c.passed]
     assert failed == []
     fk = next(c for c in solution.checks if c.name == "fk_position")

@@ -91,8 +91,11 @@ def test_speed_rest_and_corner_passages(plan):
     np.testing.assert_allclose(at.velocity, 0.0, atol=1e-12 * v)
     np.testing.assert_allclose(at.acceleration, 0.0, atol=1e-12 * a)
     np.testing.assert_allclose(at.jerk, 0.0, atol=1e-12 * j)
-    np.testing.assert_allclose(at.position, [plan.waypoints[0], plan.waypoints[-1]] + [
-        c.point for c in plan.corners if c.strategy == "stop"], atol=ON_PATH)  # fmt: skip
+    np.testing.assert_allclose(
+        at.position,
+        [plan.waypoints[0], plan.waypoints[-1]] + [c.point for c in plan.corners if c.strategy == "stop"],
+        atol=ON_PATH,
+    )
     for c in plan.corners:
         p = plan.sample(np.array(c.passages)).position
         if c.strategy == "loop":  # through the corner point twice
@@ -201,15 +204,21 @@ def test_clothoid_loop_geometry_by_integrating_the_curvature():
 
     def heading(s):
         s = np.asarray(s)
-        return np.where(s <= L, s**2 / (2 * R * L), np.where(s <= L + arc, L / (2 * R) + (s - L) / R,
-                        L / (2 * R) + arc / R + (s - L - arc) / R - (s - L - arc) ** 2 / (2 * R * L)))  # fmt: skip
+        return np.where(
+            s <= L,
+            s**2 / (2 * R * L),
+            np.where(
+                s <= L + arc,
+                L / (2 * R) + (s - L) / R,
+                L / (2 * R) + arc / R + (s - L - arc) / R - (s - L - arc) ** 2 / (2 * R * L),
+            ),
+        )
 
     def point(s_end):
         total = np.zeros(2)
         for a, b in ((0, min(s_end, L)), (L, min(s_end, L + arc)), (L + arc, s_end)):
             if b > a:
-                total += [integrate(lambda s: np.cos(heading(s)), a, b),
-                          integrate(lambda s: np.sin(heading(s)), a, b)]  # fmt: skip
+                total += [integrate(lambda s: np.cos(heading(s)), a, b), integrate(lambda s: np.sin(heading(s)), a, b)]
         return mt1.end + total[0] * x_hat + total[1] * n_hat
 
     for name, s_end in (("c1.clothoid1", L), ("c1.arc", L + arc), ("c1.clothoid2", 2 * L + arc)):
@@ -252,8 +261,13 @@ def test_leg_laws():
     np.testing.assert_allclose(np.linalg.norm(plan.sample([mid]).velocity), 0.5, rtol=1e-12)
     plan = plan_polyline(W, ["blend", "blend"], vmax=0.5, tolerance=0.01)
     laws = {p.name: type(p.law).__name__ for p in plan.path.pieces}
-    assert laws == {"leg1": "StartUp", "c1.arc": "Constant", "leg2": "Constant", "c2.arc": "Constant",
-                    "leg3": "Braking"}  # fmt: skip
+    assert laws == {
+        "leg1": "StartUp",
+        "c1.arc": "Constant",
+        "leg2": "Constant",
+        "c2.arc": "Constant",
+        "leg3": "Braking",
+    }
 
 
 def test_with_v_max_keeps_the_geometry():
@@ -307,8 +321,22 @@ FIVE = "0.45,0.35,0.95;0.55,0.4,1.0;0.5,0.55,1.05;0.4,0.5,1.0;0.45,0.42,0.95;0.5
 
 def test_cli_plan_polyline_json_and_csv(tmp_path, capsys):
     csv = tmp_path / "p.csv"
-    argv = ["plan", "--waypoints", FIVE, "--corners", "loop,blend,stop,loop,blend", "--transition", "clothoid",
-            "--radius", "0.01", "--vmax", "0.1", "--json", "--csv", str(csv)]  # fmt: skip
+    argv = [
+        "plan",
+        "--waypoints",
+        FIVE,
+        "--corners",
+        "loop,blend,stop,loop,blend",
+        "--transition",
+        "clothoid",
+        "--radius",
+        "0.01",
+        "--vmax",
+        "0.1",
+        "--json",
+        "--csv",
+        str(csv),
+    ]
     doc = run_json(capsys, *argv)
     assert [c["strategy"] for c in doc["corners"]] == ["loop", "blend", "stop", "loop", "blend"]
     assert [len(c["passages"]) for c in doc["corners"]] == [2, 1, 1, 2, 1]
@@ -338,8 +366,9 @@ def test_five_corner_clothoid_polyline_solves_on_every_arm_with_every_check_pass
     from loopkin.pipeline import solve_arm
 
     points = [tuple(float(c) for c in p.split(",")) for p in FIVE.split(";")]
-    plan = plan_polyline(points, ["loop", "blend", "stop", "loop", "blend"], vmax=0.1, radius=0.01,
-                         transition="clothoid")  # fmt: skip
+    plan = plan_polyline(
+        points, ["loop", "blend", "stop", "loop", "blend"], vmax=0.1, radius=0.01, transition="clothoid"
+    )
     assert plan.acceleration_jumps.size == 0
     samples = plan.sample_uniform(0.004)  # ≥ 4 samples on the shortest piece (a 6.4 mm clothoid, 64 ms)
     assert plan.shortest_segment / 0.004 >= 4

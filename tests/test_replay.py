@@ -737,8 +737,20 @@ def test_live_replay_at_opens_paused_there(tmp_path: Path) -> None:
     assert "meshcat" not in refused.stdout, "refused before any server started"
 
     html = tmp_path / "at.html"
-    done = spawn("replay", "--arm", "all", "--dt", str(DT), "--view", "loop-scara", "--at", str(at), "--html",
-                 str(html), timeout=300)  # fmt: skip
+    done = spawn(
+        "replay",
+        "--arm",
+        "all",
+        "--dt",
+        str(DT),
+        "--view",
+        "loop-scara",
+        "--at",
+        str(at),
+        "--html",
+        str(html),
+        timeout=300,
+    )
     assert done.returncode == 0, done.stderr
     (shot,) = browser.screenshots([(html, tmp_path / "html.png", 1500)])
     assert shot.errors == (), shot.errors
@@ -756,8 +768,9 @@ def test_live_replay_at_opens_paused_there(tmp_path: Path) -> None:
             off = float(np.linalg.norm(centre - expected))
             print(f"live tool {off:.1f} px from the HTML page's at t = {at} s")
             assert off <= 5.0, f"the live page paused at {at} s shows the tool {off:.1f} px from the HTML page's"
-            _moves_the_tool(page, f"location.hash = 'view=loop-scara&t={later}'; true", later, centre,
-                            tmp_path / "live-later.png")  # fmt: skip
+            _moves_the_tool(
+                page, f"location.hash = 'view=loop-scara&t={later}'; true", later, centre, tmp_path / "live-later.png"
+            )
             assert page.errors == [], page.errors
         _stop_live(proc)
 
@@ -798,8 +811,13 @@ def test_a_page_opened_after_the_live_stream_shows_the_scene_and_the_final_pose(
             print(f"tool {off:.1f} px from E")
             assert off <= 15.0, f"the late page shows the tool {off:.0f} px from E, not at the end of the motion"
 
-            _moves_the_tool(page, "viewer.animator.play(); viewer.animator.pause(); viewer.animator.seek(0.3); true",
-                            0.3, tool, tmp_path / "late-0.3.png")  # fmt: skip
+            _moves_the_tool(
+                page,
+                "viewer.animator.play(); viewer.animator.pause(); viewer.animator.seek(0.3); true",
+                0.3,
+                tool,
+                tmp_path / "late-0.3.png",
+            )
 
             page.evaluate("document.querySelector('#loopkin-views button[data-view=scene]').click()")
             page.wait_for("document.querySelector('button.on').dataset.view === 'scene'", 60.0, "the scene view")
@@ -956,8 +974,13 @@ def test_single_arm_scene_view_frames_base_arm_and_loop(
     rim[:, [0, 2]] *= cylinder["radiusBottom"]
     foot = rim @ upright[:3, :3].T + upright[:3, 3]  # the world (meshcat's node is already shifted by the offset)
     np.testing.assert_allclose(foot[:, 2], 0.0, atol=1e-9)  # [m] it stands on the floor
-    parts = {"base": base, "pedestal foot": foot - offset, "joints": np.array(joints), "path": arm.path,
-             "loop box": box}  # fmt: skip
+    parts = {
+        "base": base,
+        "pedestal foot": foot - offset,
+        "joints": np.array(joints),
+        "path": arm.path,
+        "loop box": box,
+    }
     for name, points in parts.items():
         pixels, inside = _project(points + offset - centre, views["scene"], width, height)
         margin = 0.02 * np.array([width, height])

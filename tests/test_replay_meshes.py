@@ -52,8 +52,9 @@ def test_real_meshes_render_and_move_in_chromium(tmp_path: Path, name: str) -> N
     page, replay = _replay(name, tmp_path)
     t_end = (replay.q.shape[0] - 1) * DT
     early, late = tmp_path / "early.png", tmp_path / "late.png"
-    times, errors = browser.shots_while_playing(page, [(early, 0.05 * t_end, 0.3 * t_end),
-                                                       (late, 0.55 * t_end, 0.85 * t_end)])  # fmt: skip
+    times, errors = browser.shots_while_playing(
+        page, [(early, 0.05 * t_end, 0.3 * t_end), (late, 0.55 * t_end, 0.85 * t_end)]
+    )
     assert errors == [], f"JavaScript errors in {page}: {errors}"
     print(f"paused at t = {times} s")
     images = []

@@ -41,8 +41,9 @@ TYPES = STORE.types
 def reference_messages(solution: ArmSolution, start_ns: int) -> list[tuple[str, str, list[tuple[int, Any]]]]:
     """The three topics as ``rosbags`` message objects, one Python object per field (how the writer built them
     before it serialised with numpy, 8226e33)."""
-    time, duration, header = (TYPES[k] for k in ("builtin_interfaces/msg/Time", "builtin_interfaces/msg/Duration",
-                                                 "std_msgs/msg/Header"))  # fmt: skip
+    time, duration, header = (
+        TYPES[k] for k in ("builtin_interfaces/msg/Time", "builtin_interfaces/msg/Duration", "std_msgs/msg/Header")
+    )
     arm, m = solution.arm, solution.motion
     names, position = list(arm.joint_names), solution.joint_positions
     t_ns = nanoseconds(m.t)
@@ -52,26 +53,51 @@ def reference_messages(solution: ArmSolution, start_ns: int) -> list[tuple[str, 
         return time(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000))
 
     point = TYPES["trajectory_msgs/msg/JointTrajectoryPoint"]
-    points = [point(positions=position[i], velocities=m.qd[i], accelerations=m.qdd[i], effort=solution.tau[i],
-                    time_from_start=duration(sec=int(t_ns[i] // 1_000_000_000), nanosec=int(t_ns[i] % 1_000_000_000)))
-              for i in range(len(m))]  # fmt: skip
+    points = [
+        point(
+            positions=position[i],
+            velocities=m.qd[i],
+            accelerations=m.qdd[i],
+            effort=solution.tau[i],
+            time_from_start=duration(sec=int(t_ns[i] // 1_000_000_000), nanosec=int(t_ns[i] % 1_000_000_000)),
+        )
+        for i in range(len(m))
+    ]
     trajectory = TYPES[TYPE_TRAJECTORY](header=header(stamp=stamp(0), frame_id=""), joint_names=names, points=points)
-    states = [(int(stamps[i]), TYPES[TYPE_JOINT_STATE](header=header(stamp=stamp(int(stamps[i])), frame_id=""),
-                                                       name=names, position=position[i], velocity=m.qd[i],
-                                                       effort=solution.tau[i]))
-              for i in range(len(m))]  # fmt: skip
+    states = [
+        (
+            int(stamps[i]),
+            TYPES[TYPE_JOINT_STATE](
+                header=header(stamp=stamp(int(stamps[i])), frame_id=""),
+                name=names,
+                position=position[i],
+                velocity=m.qd[i],
+                effort=solution.tau[i],
+            ),
+        )
+        for i in range(len(m))
+    ]
     frame = root_link(arm.model)
     quaternions = path_quaternions(path_rotations(solution), len(m))
     in_base = arm.to_base(solution.samples.position)
     pose_stamped, pose = TYPES["geometry_msgs/msg/PoseStamped"], TYPES["geometry_msgs/msg/Pose"]
     point3, quaternion = TYPES["geometry_msgs/msg/Point"], TYPES["geometry_msgs/msg/Quaternion"]
-    poses = [pose_stamped(header=header(stamp=stamp(int(stamps[i])), frame_id=frame),
-                          pose=pose(position=point3(x=float(p[0]), y=float(p[1]), z=float(p[2])),
-                                    orientation=quaternion(x=float(r[0]), y=float(r[1]), z=float(r[2]), w=float(r[3]))))
-             for i, (p, r) in enumerate(zip(in_base, quaternions, strict=True))]  # fmt: skip
+    poses = [
+        pose_stamped(
+            header=header(stamp=stamp(int(stamps[i])), frame_id=frame),
+            pose=pose(
+                position=point3(x=float(p[0]), y=float(p[1]), z=float(p[2])),
+                orientation=quaternion(x=float(r[0]), y=float(r[1]), z=float(r[2]), w=float(r[3])),
+            ),
+        )
+        for i, (p, r) in enumerate(zip(in_base, quaternions, strict=True))
+    ]
     path = TYPES[TYPE_PATH](header=header(stamp=stamp(start_ns), frame_id=frame), poses=poses)
-    return [(TOPIC_TRAJECTORY, TYPE_TRAJECTORY, [(start_ns, trajectory)]), (TOPIC_PATH, TYPE_PATH, [(start_ns, path)]),
-            (TOPIC_JOINT_STATES, TYPE_JOINT_STATE, states)]  # fmt: skip
+    return [
+        (TOPIC_TRAJECTORY, TYPE_TRAJECTORY, [(start_ns, trajectory)]),
+        (TOPIC_PATH, TYPE_PATH, [(start_ns, path)]),
+        (TOPIC_JOINT_STATES, TYPE_JOINT_STATE, states),
+    ]
 
 
 @pytest.fixture(scope="module")
@@ -148,15 +174,25 @@ def test_points_at_either_alignment_phase(names: list[str]) -> None:
 
     chunks, _ = repeated(point, head.end, n, values)
     ours = b"".join([b"\x00\x01\x00\x00", head.fill(1, {}).tobytes(), *chunks])
-    duration, header, time = (TYPES[k] for k in ("builtin_interfaces/msg/Duration", "std_msgs/msg/Header",
-                                                 "builtin_interfaces/msg/Time"))  # fmt: skip
-    points = [TYPES["trajectory_msgs/msg/JointTrajectoryPoint"](
-        positions=values["position"][i], velocities=values["velocity"][i], accelerations=values["accelerations"][i],
-        effort=values["effort"][i], time_from_start=duration(sec=int(values["time_from_start"][i] // 1_000_000_000),
-                                                             nanosec=int(values["time_from_start"][i] % 1_000_000_000)))
-        for i in range(n)]  # fmt: skip
-    message = TYPES[TYPE_TRAJECTORY](header=header(stamp=time(sec=0, nanosec=0), frame_id=""), joint_names=names,
-                                     points=points)  # fmt: skip
+    duration, header, time = (
+        TYPES[k] for k in ("builtin_interfaces/msg/Duration", "std_msgs/msg/Header", "builtin_interfaces/msg/Time")
+    )
+    points = [
+        TYPES["trajectory_msgs/msg/JointTrajectoryPoint"](
+            positions=values["position"][i],
+            velocities=values["velocity"][i],
+            accelerations=values["accelerations"][i],
+            effort=values["effort"][i],
+            time_from_start=duration(
+                sec=int(values["time_from_start"][i] // 1_000_000_000),
+                nanosec=int(values["time_from_start"][i] % 1_000_000_000),
+            ),
+        )
+        for i in range(n)
+    ]
+    message = TYPES[TYPE_TRAJECTORY](
+        header=header(stamp=time(sec=0, nanosec=0), frame_id=""), joint_names=names, points=points
+    )
     assert ours == bytes(STORE.serialize_cdr(message, TYPE_TRAJECTORY))
 
 

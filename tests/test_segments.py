@@ -40,8 +40,12 @@ def test_unit_speed_and_curvature(name):
     seg = SEGMENTS[name]
     s = np.linspace(0.0, seg.length, 101)
     np.testing.assert_allclose(np.linalg.norm(seg.tangent(s), axis=1), 1.0, atol=1e-14)  # arc-length parameter
-    expected = {"line": 0 * s, "arc": np.full(s.size, 1 / R), "clothoid_in": s / (R * L),
-                "clothoid_out": (L - s) / (R * L)}[name]  # fmt: skip
+    expected = {
+        "line": 0 * s,
+        "arc": np.full(s.size, 1 / R),
+        "clothoid_in": s / (R * L),
+        "clothoid_out": (L - s) / (R * L),
+    }[name]
     np.testing.assert_allclose(seg.curvature(s), expected, atol=1e-12 / R)
     rate = (seg.curvature(s[2:]) - seg.curvature(s[:-2])) / (s[2] - s[0])
     np.testing.assert_allclose(seg.curvature_rate(s[1:-1]), rate, atol=1e-9 / (R * L))

@@ -43,8 +43,9 @@ def test_the_service_runs_with_the_tables_defaults() -> None:
 
 
 @pytest.mark.parametrize(("option", "value"), [("--port", "eighty"), ("--workers", "1.5"), ("--cpu-limit", "x")])
-def test_a_bad_serve_value_is_one_line_naming_the_option(option: str, value: str,
-                                                         capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
+def test_a_bad_serve_value_is_one_line_naming_the_option(
+    option: str, value: str, capsys: pytest.CaptureFixture[str]
+) -> None:
     code, out, err = run(capsys, "serve", option, value)
     assert code == 2 and out == ""
     assert err.count("\n") == 1 and f"{option}: {value!r} is not" in err, err

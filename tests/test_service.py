@@ -62,10 +62,12 @@ def test_arms_lists_the_registry(client: TestClient, arms: dict[str, Any]) -> No
 
 PLAN_CASES = [
     ({}, []),
-    ({"B": [0, 0, 0], "M": [1, 0, 0], "E": [1, 1, 0], "radius": 0.1, "vmax": 2},
-     ["--B", "0,0,0", "--M", "1,0,0", "--E", "1,1,0", "--radius", "0.1", "--vmax", "2"]),
+    (
+        {"B": [0, 0, 0], "M": [1, 0, 0], "E": [1, 1, 0], "radius": 0.1, "vmax": 2},
+        ["--B", "0,0,0", "--M", "1,0,0", "--E", "1,1,0", "--radius", "0.1", "--vmax", "2"],
+    ),
     ({"delta": 0.01, "vmax": 0.1, "dt": 0.01}, ["--delta", "0.01", "--vmax", "0.1", "--dt", "0.01"]),
-]  # fmt: skip
+]
 
 
 @pytest.mark.parametrize(("body", "argv"), PLAN_CASES)
@@ -89,8 +91,9 @@ def test_plan_samples_are_the_planned_columns(client: TestClient) -> None:
 
 
 @pytest.mark.parametrize(("path", "argv"), [("/plan", ["plan"]), ("/solve", ["solve", "--arm", "scara"])])
-def test_csv_is_the_cli_file(client: TestClient, capsys: pytest.CaptureFixture[str], tmp_path: Path, path: str,
-                             argv: list[str]) -> None:  # fmt: skip
+def test_csv_is_the_cli_file(
+    client: TestClient, capsys: pytest.CaptureFixture[str], tmp_path: Path, path: str, argv: list[str]
+) -> None:
     out = tmp_path / "cli.csv"
     code, _, _ = cli(capsys, *argv, "--dt", "0.0005", "--csv", str(out))
     body = {"dt": 0.0005, **({"arm": "scara"} if path == "/solve" else {})}
@@ -182,8 +185,9 @@ SAME_WORDS = [
 
 
 @pytest.mark.parametrize(("command", "body", "argv"), SAME_WORDS)
-def test_errors_have_the_cli_words(client: TestClient, capsys: pytest.CaptureFixture[str], command: str,
-                                   body: Any, argv: list[str]) -> None:  # fmt: skip
+def test_errors_have_the_cli_words(
+    client: TestClient, capsys: pytest.CaptureFixture[str], command: str, body: Any, argv: list[str]
+) -> None:
     from loopkin.cli.common import FLAGS, one_line
 
     code, out, err = cli(capsys, command, *argv)
@@ -280,10 +284,13 @@ def test_malformed_bodies_are_4xx(client: TestClient, content: bytes, status: in
         ("/solve", b'{"arm": "xarm7", "hold": {"joint2": 0.1, "joint2": 0.2}}', "hold.joint2"),
         ("/solve", b'{"arm": "xarm7", "home": {"joint3": 0.3}, "hold": {"joint3": 0.3, "joint3": 0.3}}', "hold.joint3"),
         ("/plan", b'{"B": [0.5, 0.5, 1], "corner": {"x": 1, "x": 1}}', "corner.x"),
-        ("/solve", b'{"arm": "scara", "limits": {"joints": [{"joint": "theta1", "effort": 1, "effort": 2}]}}',
-         "limits.joints.0.effort"),
+        (
+            "/solve",
+            b'{"arm": "scara", "limits": {"joints": [{"joint": "theta1", "effort": 1, "effort": 2}]}}',
+            "limits.joints.0.effort",
+        ),
     ],
-)  # fmt: skip
+)
 def test_a_key_given_twice_is_422_naming_it(client: TestClient, path: str, content: bytes, parameter: str) -> None:
     """JSON parsers keep the last of two equal keys; the service refuses them (the CLI refuses --hold j=1 --hold
     j=2), naming the key's path, even when both values are equal and whatever else the body holds."""
@@ -336,13 +343,23 @@ def test_openapi_documents_units_and_the_paper_example(client: TestClient) -> No
                 continue  # a nested object: its own fields are checked
             text = prop.get("description", "")
             assert "[" in text or "no unit" in text, f"{model}.{name} has no unit: {text!r}"
-    for path, model in (("/plan", models.PlanBody), ("/solve", models.SolveBody), ("/replay", models.ReplayBody),
-                        ("/fit", models.FitBody), ("/compare", models.CompareBody),
-                        ("/place", models.PlaceBody)):  # fmt: skip
+    for path, model in (
+        ("/plan", models.PlanBody),
+        ("/solve", models.SolveBody),
+        ("/replay", models.ReplayBody),
+        ("/fit", models.FitBody),
+        ("/compare", models.CompareBody),
+        ("/place", models.PlaceBody),
+    ):
         (example,) = defs[model.__name__]["examples"]
         assert {k: example[k] for k in ("B", "M", "E", "delta", "vmax", "dt")} == {
-            "B": list(paper_corner.B), "M": list(paper_corner.M), "E": list(paper_corner.E),
-            "delta": paper_corner.DELTA, "vmax": paper_corner.VMAX, "dt": 0.001}  # fmt: skip
+            "B": list(paper_corner.B),
+            "M": list(paper_corner.M),
+            "E": list(paper_corner.E),
+            "delta": paper_corner.DELTA,
+            "vmax": paper_corner.VMAX,
+            "dt": 0.001,
+        }
         assert client.post(path, json=example).status_code == 200  # the example runs as written
     assert client.get("/docs").status_code == 200
 
@@ -373,17 +390,38 @@ def test_health_answers_while_a_solve_runs() -> None:
 
 
 POLYLINE = [
-    ({"waypoints": [[0, 0, 0], [1, 0, 0], [1, 1, 0], [2, 1, 0]], "corners": "blend", "tolerance": 0.05},
-     ["--waypoints", "0,0,0;1,0,0;1,1,0;2,1,0", "--corner", "blend", "--tolerance", "0.05"]),
-    ({"waypoints": [[0, 0, 0], [1, 0, 0], [1, 1, 0]], "corners": ["loop"], "delta": 0.1, "transition": "clothoid",
-      "clothoid_length": 0.02}, ["--waypoints", "0,0,0;1,0,0;1,1,0", "--corners", "loop", "--delta", "0.1",
-                                 "--transition", "clothoid", "--clothoid-length", "0.02"]),
-]  # fmt: skip
+    (
+        {"waypoints": [[0, 0, 0], [1, 0, 0], [1, 1, 0], [2, 1, 0]], "corners": "blend", "tolerance": 0.05},
+        ["--waypoints", "0,0,0;1,0,0;1,1,0;2,1,0", "--corner", "blend", "--tolerance", "0.05"],
+    ),
+    (
+        {
+            "waypoints": [[0, 0, 0], [1, 0, 0], [1, 1, 0]],
+            "corners": ["loop"],
+            "delta": 0.1,
+            "transition": "clothoid",
+            "clothoid_length": 0.02,
+        },
+        [
+            "--waypoints",
+            "0,0,0;1,0,0;1,1,0",
+            "--corners",
+            "loop",
+            "--delta",
+            "0.1",
+            "--transition",
+            "clothoid",
+            "--clothoid-length",
+            "0.02",
+        ],
+    ),
+]
 
 
 @pytest.mark.parametrize(("body", "argv"), POLYLINE)
-def test_polyline_plan_equals_the_cli_json(client: TestClient, capsys: pytest.CaptureFixture[str], body: Any,
-                                           argv: list[str]) -> None:  # fmt: skip
+def test_polyline_plan_equals_the_cli_json(
+    client: TestClient, capsys: pytest.CaptureFixture[str], body: Any, argv: list[str]
+) -> None:
     code, out, err = cli(capsys, "plan", "--json", *argv)
     r = client.post("/plan", json=body)
     assert code == 0, err
@@ -412,8 +450,9 @@ def test_solve_any_arm_equals_the_cli_json(client: TestClient, capsys: pytest.Ca
 
 
 @pytest.mark.parametrize("name", ["panda", "scara"])
-def test_limits_table_equals_the_cli_and_the_sources(client: TestClient, capsys: pytest.CaptureFixture[str],
-                                                     name: str) -> None:  # fmt: skip
+def test_limits_table_equals_the_cli_and_the_sources(
+    client: TestClient, capsys: pytest.CaptureFixture[str], name: str
+) -> None:
     """GET /arms/NAME/limits is ``loopkin arms --limits NAME --json``, and its numbers are the URDF's (Pinocchio's
     model) and the shipped limits file's (read here with tomllib), unknown ones null."""
     import math
@@ -473,9 +512,14 @@ def _peak(doc: dict[str, Any], field: str, joint: str) -> float:
 
 @pytest.mark.parametrize(("joint", "key", "quantity", "peak"), LIMIT_CASES)
 def test_body_limits_fail_a_passing_solve_as_the_cli_limits_file_does(
-    client: TestClient, capsys: pytest.CaptureFixture[str], tmp_path: Path, joint: str, key: str, quantity: str,
+    client: TestClient,
+    capsys: pytest.CaptureFixture[str],
+    tmp_path: Path,
+    joint: str,
+    key: str,
+    quantity: str,
     peak: str,
-) -> None:  # fmt: skip
+) -> None:
     """A limit 5 % under the motion's peak, in the body and in a TOML file given to ``loopkin solve --limits``: the
     same 422 (JointLimitExceeded on that joint and quantity, the CLI's words); 5 % over it: both pass with the same
     JSON, whose limits show the new value."""
@@ -538,8 +582,9 @@ def test_the_limits_table_sent_back_changes_nothing(client: TestClient) -> None:
         ([1], "limits", "GET /arms/{name}/limits"),
     ],
 )
-def test_bad_body_limits_are_one_line_naming_the_field(client: TestClient, limits: Any, parameter: str,
-                                                       fragment: str) -> None:  # fmt: skip
+def test_bad_body_limits_are_one_line_naming_the_field(
+    client: TestClient, limits: Any, parameter: str, fragment: str
+) -> None:
     r = client.post("/solve", json={"arm": "anthropomorphic", "limits": limits})
     assert r.status_code == 422, r.text
     e = models.ErrorResponse.model_validate(r.json()).error
@@ -587,8 +632,9 @@ def test_openapi_documents_body_limits_hold_and_home(client: TestClient) -> None
         ({"home": {"joint2": 0.2}, "orientation": "axis"}, ["--home", "joint2=0.2", "--orientation", "axis"]),
     ],
 )
-def test_hold_and_home_equal_the_cli_json(client: TestClient, capsys: pytest.CaptureFixture[str], body: Any,
-                                          argv: list[str]) -> None:  # fmt: skip
+def test_hold_and_home_equal_the_cli_json(
+    client: TestClient, capsys: pytest.CaptureFixture[str], body: Any, argv: list[str]
+) -> None:
     code, out, err = cli(capsys, "solve", "--json", "--arm", "xarm7", "--dt", "0.004", *argv)
     r = client.post("/solve", json={"arm": "xarm7", "dt": 0.004, **body})
     assert code in (0, 1), err
@@ -599,8 +645,9 @@ def test_hold_and_home_equal_the_cli_json(client: TestClient, capsys: pytest.Cap
         assert r.json()["orientation"]["held"] == body["hold"]
 
 
-def test_hold_and_home_reach_the_rules_on_replay(client: TestClient, capsys: pytest.CaptureFixture[str],
-                                                 tmp_path: Path) -> None:  # fmt: skip
+def test_hold_and_home_reach_the_rules_on_replay(
+    client: TestClient, capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
     """/replay takes hold and home as /solve does: refused on a paper arm in the CLI's words."""
     page = tmp_path / "replay.html"
     code, _, err = cli(capsys, "replay", "--arm", "scara", "--hold", "theta1=0", "--html", str(page))
@@ -628,9 +675,12 @@ def test_openapi_documents_every_error_status_as_json(client: TestClient) -> Non
                     assert answer["content"] == {"application/json": {"schema": error}}, (path, status, answer)
                     assert answer["description"] and answer["description"] != "Validation Error", (path, status)
             kinds = set(answers["200"]["content"])
-            expected = {"/replay": {"text/html"}, "/plan": {"application/json", "text/csv"},
-                        "/solve": {"application/json", "text/csv"},
-                        "/export": set(api.export_media_types().values())}.get(path, {"application/json"})  # fmt: skip
+            expected = {
+                "/replay": {"text/html"},
+                "/plan": {"application/json", "text/csv"},
+                "/solve": {"application/json", "text/csv"},
+                "/export": set(api.export_media_types().values()),
+            }.get(path, {"application/json"})
             assert kinds == expected, (path, kinds)
     assert "HTTPValidationError" not in spec["components"]["schemas"]  # FastAPI's own 422 body is never sent
     # the answers say so too: a /replay error is JSON

@@ -41,10 +41,28 @@ def test_fit_equals_the_cli_json(client: TestClient, capsys: pytest.CaptureFixtu
 
 
 def test_fit_with_options_equals_the_cli_json(client: TestClient, capsys: pytest.CaptureFixture[str]) -> None:
-    argv = ["--arm", "anthropomorphic", "--branch", "front_elbow_up", "--base", "0.1,0.12,0.67,0.7", "--radius",
-            "0.012", "--samples", "400", "--jerk-impulses", "ignore"]  # fmt: skip
-    body = {"arm": "anthropomorphic", "branch": "front_elbow_up", "base": [0.1, 0.12, 0.67, 0.7], "radius": 0.012,
-            "fit_samples": 400, "jerk_impulses": "ignore"}  # fmt: skip
+    argv = [
+        "--arm",
+        "anthropomorphic",
+        "--branch",
+        "front_elbow_up",
+        "--base",
+        "0.1,0.12,0.67,0.7",
+        "--radius",
+        "0.012",
+        "--samples",
+        "400",
+        "--jerk-impulses",
+        "ignore",
+    ]
+    body = {
+        "arm": "anthropomorphic",
+        "branch": "front_elbow_up",
+        "base": [0.1, 0.12, 0.67, 0.7],
+        "radius": 0.012,
+        "fit_samples": 400,
+        "jerk_impulses": "ignore",
+    }
     code, out, err = cli(capsys, "fit", "--json", *argv)
     r = client.post("/fit", json=body)
     assert code == 0, err
@@ -73,8 +91,9 @@ def test_solve_passes_at_the_fitted_speed_and_fails_just_above(client: TestClien
     assert (error["joint"], error["quantity"]) == (binding["joint"], binding["quantity"])
 
 
-def test_a_velocity_limit_in_the_body_scales_the_speed(client: TestClient, capsys: pytest.CaptureFixture[str],
-                                                       tmp_path: Path) -> None:  # fmt: skip
+def test_a_velocity_limit_in_the_body_scales_the_speed(
+    client: TestClient, capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
     """Joint velocity is v × (a function of the path alone), so halving the binding joint's velocity limit halves
     the fastest speed where velocity binds (to the fit's refinement accuracy, stated in the response: 1e-6
     relative allowed). The body limits give the CLI's ``--limits FILE`` answer."""
@@ -99,9 +118,9 @@ def test_a_velocity_limit_in_the_body_scales_the_speed(client: TestClient, capsy
     assert from_file == tight
 
 
-def test_a_path_no_speed_makes_feasible_is_200_with_the_reason(client: TestClient,
-                                                               capsys: pytest.CaptureFixture[str],
-                                                               tmp_path: Path) -> None:  # fmt: skip
+def test_a_path_no_speed_makes_feasible_is_200_with_the_reason(
+    client: TestClient, capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
     """An effort limit below what gravity alone needs (the anthropomorphic shoulder holds its links up): no speed
     is feasible. 200 with ``feasible: false``, ``v_max`` 0 and the reason, as ``loopkin fit`` (which exits 1)."""
     body = {"arm": "anthropomorphic", "limits": {"joints": [{"joint": "theta2", "effort": 1e-3}]}}
@@ -138,8 +157,9 @@ def test_a_path_no_speed_makes_feasible_is_200_with_the_reason(client: TestClien
         ({"arm": "scara", "radius": -1}, 422, "radius", "> 0"),
     ],
 )
-def test_bad_fit_input_is_one_line_naming_the_field(client: TestClient, body: Any, status: int, parameter: str,
-                                                    fragment: str) -> None:  # fmt: skip
+def test_bad_fit_input_is_one_line_naming_the_field(
+    client: TestClient, body: Any, status: int, parameter: str, fragment: str
+) -> None:
     r = client.post("/fit", json=body)
     assert r.status_code == status, r.text
     e = models.ErrorResponse.model_validate(r.json()).error
@@ -161,8 +181,9 @@ def test_the_route_list_of_the_404_answer_is_every_route_served() -> None:
     from loopkin.service.app import ROUTES
 
     app = create_app()
-    served = {f"{method} {route.path}" for route in app.routes if isinstance(route, APIRoute)
-              for method in route.methods}  # fmt: skip
+    served = {
+        f"{method} {route.path}" for route in app.routes if isinstance(route, APIRoute) for method in route.methods
+    }
     documented = {"GET /docs", "GET /redoc", "GET /docs/assets/{name}", "GET /openapi.json"}  # not APIRoutes
     assert served == set(ROUTES) - documented and {"POST /fit", "POST /compare", "POST /place"} <= served
 
@@ -178,16 +199,29 @@ def test_compare_equals_the_cli_json(client: TestClient, capsys: pytest.CaptureF
 
 
 def test_compare_with_options_equals_the_cli_json(client: TestClient, capsys: pytest.CaptureFixture[str]) -> None:
-    argv = ["--arm", "cartesian", "--samples", "200", "--strategies", "loop,stop", "--radii", "0.005,0.01",
-            "--vmax", "0.3"]  # fmt: skip
-    body = {"arm": "cartesian", "fit_samples": 200, "strategies": ["loop", "stop"], "radii": [0.005, 0.01],
-            "vmax": 0.3}  # fmt: skip
+    argv = [
+        "--arm",
+        "cartesian",
+        "--samples",
+        "200",
+        "--strategies",
+        "loop,stop",
+        "--radii",
+        "0.005,0.01",
+        "--vmax",
+        "0.3",
+    ]
+    body = {"arm": "cartesian", "fit_samples": 200, "strategies": ["loop", "stop"], "radii": [0.005, 0.01], "vmax": 0.3}
     code, out, err = cli(capsys, "compare", "--json", *argv)
     r = client.post("/compare", json=body)
     assert code == 0, err
     assert r.status_code == 200 and r.json() == json.loads(out)
     assert [(row["strategy"], row["speed"]) for row in r.json()["rows"]] == [
-        ("loop", "fastest"), ("stop", "fastest"), ("loop", "common"), ("stop", "common")]  # fmt: skip
+        ("loop", "fastest"),
+        ("stop", "fastest"),
+        ("loop", "common"),
+        ("stop", "common"),
+    ]
     (sweep,) = r.json()["radius_sweep"]
     assert sweep["arm"] == "cartesian" and sweep["radius"] == [0.005, 0.01]
 
@@ -210,7 +244,9 @@ def test_the_loop_of_compare_and_its_radius_sweep_agree_with_fit(client: TestCli
     fitted = client.post("/fit", json={"arm": name, "fit_samples": 600}).json()
     assert loop_fit["v_max"] == pytest.approx(fitted["v_max"], rel=1e-9)
     assert (loop_fit["binding"]["joint"], loop_fit["binding"]["quantity"]) == (
-        fitted["binding"]["joint"], fitted["binding"]["quantity"])  # fmt: skip
+        fitted["binding"]["joint"],
+        fitted["binding"]["quantity"],
+    )
     at_radius = client.post("/fit", json={"arm": name, "fit_samples": 600, "radius": sweep["radius"][4]}).json()
     assert sweep["v_max"][4] == pytest.approx(at_radius["v_max"], rel=1e-9)
 
@@ -234,8 +270,9 @@ def test_the_loop_of_compare_and_its_radius_sweep_agree_with_fit(client: TestCli
         ({"arm": "puma"}, "arm", "anthropomorphic"),
     ],
 )
-def test_bad_compare_input_is_one_line_naming_the_field(client: TestClient, body: Any, parameter: str,
-                                                        fragment: str) -> None:  # fmt: skip
+def test_bad_compare_input_is_one_line_naming_the_field(
+    client: TestClient, body: Any, parameter: str, fragment: str
+) -> None:
     r = client.post("/compare", json=body)
     assert r.status_code == 422, r.text
     e = models.ErrorResponse.model_validate(r.json()).error
@@ -246,13 +283,20 @@ def test_bad_compare_input_is_one_line_naming_the_field(client: TestClient, body
 SEARCH = {"maxiter": 4, "popsize": 3}  # a small search: ~80 fits, under a second
 
 
-@pytest.mark.parametrize(("name", "extra", "argv"), [
-    ("scara", {}, []),
-    ("cartesian", {"reach": 0, "objective": "manipulability", "seed": 7}, ["--reach", "0", "--objective",
-                                                                           "manipulability", "--seed", "7"]),
-])  # fmt: skip
-def test_place_equals_the_cli_json(client: TestClient, capsys: pytest.CaptureFixture[str], name: str,
-                                   extra: dict[str, Any], argv: list[str]) -> None:  # fmt: skip
+@pytest.mark.parametrize(
+    ("name", "extra", "argv"),
+    [
+        ("scara", {}, []),
+        (
+            "cartesian",
+            {"reach": 0, "objective": "manipulability", "seed": 7},
+            ["--reach", "0", "--objective", "manipulability", "--seed", "7"],
+        ),
+    ],
+)
+def test_place_equals_the_cli_json(
+    client: TestClient, capsys: pytest.CaptureFixture[str], name: str, extra: dict[str, Any], argv: list[str]
+) -> None:
     code, out, err = cli(capsys, "place", "--json", "--arm", name, "--maxiter", "4", "--popsize", "3", *argv)
     r = client.post("/place", json={"arm": name, **SEARCH, **extra})
     assert code == 0, err
@@ -293,8 +337,9 @@ def test_the_placement_found_is_what_fit_gives_at_that_base(client: TestClient) 
         ({"arm": "scara", "base": [0, 0]}, "base", "x,y,z"),
     ],
 )
-def test_bad_place_input_is_one_line_naming_the_field(client: TestClient, body: Any, parameter: str,
-                                                      fragment: str) -> None:  # fmt: skip
+def test_bad_place_input_is_one_line_naming_the_field(
+    client: TestClient, body: Any, parameter: str, fragment: str
+) -> None:
     r = client.post("/place", json={"arm": "scara", **body})
     assert r.status_code == 422, r.text
     e = models.ErrorResponse.model_validate(r.json()).error

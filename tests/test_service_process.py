@@ -130,26 +130,55 @@ def test_the_readme_service_example_runs_as_written(server: Server) -> None:
 # The bad-request battery: the CLI's bad inputs as JSON, wrong types, and malformed HTTP and bodies.
 
 CLI_BAD_INPUTS: list[tuple[str, Any]] = [
-    ("/plan", {"B": [1, 2]}), ("/plan", {"M": ["a", "b", "c"]}), ("/plan", {"E": [0.58, 0.56, 1]}),
-    ("/plan", {"E": [0.54, 0.53, 1]}), ("/plan", {"delta": -1}), ("/plan", {"radius": 0}),
-    ("/plan", {"delta": 1, "radius": 1}), ("/plan", {"vmax": 1e-300}), ("/plan", {"vmax": 1e300}),
-    ("/plan", {"dt": 0}), ("/plan", {"dt": 1e-9}), ("/plan", {"B": [1, 1, 1e7]}),
-    ("/solve", {"arm": "puma"}), ("/solve", {"arm": "scara", "branch": "sideways"}),
-    ("/solve", {"arm": "all", "branch": "elbow_left"}), ("/solve", {"arm": "anthropomorphic", "B": [2, 2, 1]}),
-    ("/solve", {"arm": "scara", "vmax": 5, "dt": 0.0005}), ("/solve", {"arm": "cartesian", "E": [0.54, 0.53, 1]}),
-    ("/solve", {"arm": "scara", "base": [0, 0, 0]}), ("/solve", {"arm": "scara", "base": [0, 0]}),
-    ("/solve", {"arm": "anthropomorphic", "radius": 1e-9}), ("/solve", {"arm": "scara", "dt": 0.1}),
-    ("/solve", {"arm": "scara", "base": [0, 0, 0.7, 1e400]}), ("/replay", {"base": [0, 0, 0.7]}),
-    ("/replay", {"arm": "scara", "speed": -1}), ("/solve", {"arm": "scara", "dt": 1e-7}),
-]  # fmt: skip
+    ("/plan", {"B": [1, 2]}),
+    ("/plan", {"M": ["a", "b", "c"]}),
+    ("/plan", {"E": [0.58, 0.56, 1]}),
+    ("/plan", {"E": [0.54, 0.53, 1]}),
+    ("/plan", {"delta": -1}),
+    ("/plan", {"radius": 0}),
+    ("/plan", {"delta": 1, "radius": 1}),
+    ("/plan", {"vmax": 1e-300}),
+    ("/plan", {"vmax": 1e300}),
+    ("/plan", {"dt": 0}),
+    ("/plan", {"dt": 1e-9}),
+    ("/plan", {"B": [1, 1, 1e7]}),
+    ("/solve", {"arm": "puma"}),
+    ("/solve", {"arm": "scara", "branch": "sideways"}),
+    ("/solve", {"arm": "all", "branch": "elbow_left"}),
+    ("/solve", {"arm": "anthropomorphic", "B": [2, 2, 1]}),
+    ("/solve", {"arm": "scara", "vmax": 5, "dt": 0.0005}),
+    ("/solve", {"arm": "cartesian", "E": [0.54, 0.53, 1]}),
+    ("/solve", {"arm": "scara", "base": [0, 0, 0]}),
+    ("/solve", {"arm": "scara", "base": [0, 0]}),
+    ("/solve", {"arm": "anthropomorphic", "radius": 1e-9}),
+    ("/solve", {"arm": "scara", "dt": 0.1}),
+    ("/solve", {"arm": "scara", "base": [0, 0, 0.7, 1e400]}),
+    ("/replay", {"base": [0, 0, 0.7]}),
+    ("/replay", {"arm": "scara", "speed": -1}),
+    ("/solve", {"arm": "scara", "dt": 1e-7}),
+]
 WRONG_TYPES: list[tuple[str, Any]] = [
-    ("/plan", {"B": "0.5,0.5,1"}), ("/plan", {"B": {"x": 1}}), ("/plan", {"vmax": "0.25"}), ("/plan", {"vmax": True}),
-    ("/plan", {"dt": None}), ("/plan", {"dt": [0.001]}), ("/plan", {"samples": "yes"}), ("/plan", {"samples": 1}),
-    ("/plan", {"v_max": 0.25}), ("/plan", [0.5, 0.5, 1]), ("/plan", "plan"), ("/plan", 42), ("/plan", None),
-    ("/solve", {}), ("/solve", {"arm": 1}), ("/solve", {"arm": ["scara"]}), ("/solve", {"arm": "scara", "validate": 0}),
-    ("/solve", {"arm": "scara", "base": "0,0,0"}), ("/solve", {"arm": "scara", "branch": 3}),
+    ("/plan", {"B": "0.5,0.5,1"}),
+    ("/plan", {"B": {"x": 1}}),
+    ("/plan", {"vmax": "0.25"}),
+    ("/plan", {"vmax": True}),
+    ("/plan", {"dt": None}),
+    ("/plan", {"dt": [0.001]}),
+    ("/plan", {"samples": "yes"}),
+    ("/plan", {"samples": 1}),
+    ("/plan", {"v_max": 0.25}),
+    ("/plan", [0.5, 0.5, 1]),
+    ("/plan", "plan"),
+    ("/plan", 42),
+    ("/plan", None),
+    ("/solve", {}),
+    ("/solve", {"arm": 1}),
+    ("/solve", {"arm": ["scara"]}),
+    ("/solve", {"arm": "scara", "validate": 0}),
+    ("/solve", {"arm": "scara", "base": "0,0,0"}),
+    ("/solve", {"arm": "scara", "branch": 3}),
     ("/replay", {"speed": "fast"}),
-]  # fmt: skip
+]
 MALFORMED: list[tuple[str, bytes, str | None]] = [
     ("empty body", b"", "application/json"),
     ("truncated", b'{"vmax": 0.2', "application/json"),
@@ -230,8 +259,10 @@ def test_bad_request_battery_is_4xx_within_a_second(server: Server) -> None:
 def test_100_mb_bodies_get_413_within_a_second(server: Server) -> None:
     size = 100 * 1024 * 1024
     chunk = b" " * (1 << 20)
-    head = (f"POST /plan HTTP/1.1\r\nHost: 127.0.0.1:{server.port}\r\nContent-Type: application/json\r\n"
-            f"Content-Length: {size}\r\n\r\n").encode()  # fmt: skip
+    head = (
+        f"POST /plan HTTP/1.1\r\nHost: 127.0.0.1:{server.port}\r\nContent-Type: application/json\r\n"
+        f"Content-Length: {size}\r\n\r\n"
+    ).encode()
     status, _, body, elapsed = raw(server.port, head, stream=iter([chunk] * 100))
     assert status == 413 and json.loads(body)["error"]["parameter"] == "body" and elapsed < 1.0, elapsed
 
@@ -240,8 +271,10 @@ def test_100_mb_bodies_get_413_within_a_second(server: Server) -> None:
             yield f"{len(chunk):x}\r\n".encode() + chunk + b"\r\n"
         yield b"0\r\n\r\n"
 
-    head = (f"POST /plan HTTP/1.1\r\nHost: 127.0.0.1:{server.port}\r\nContent-Type: application/json\r\n"
-            "Transfer-Encoding: chunked\r\n\r\n").encode()  # fmt: skip
+    head = (
+        f"POST /plan HTTP/1.1\r\nHost: 127.0.0.1:{server.port}\r\nContent-Type: application/json\r\n"
+        "Transfer-Encoding: chunked\r\n\r\n"
+    ).encode()
     status, _, body, elapsed = raw(server.port, head, stream=chunked())
     assert status == 413 and elapsed < 1.0, elapsed
     assert http(server.port, "GET", "/health")[0] == 200
@@ -311,8 +344,9 @@ def _timeout_error(got: bytes) -> dict[str, Any]:
         ("headers a byte at a time", b"GET /health HTTP/1.1\r\nHost: x\r\n", b"X-Slow: aaaaaaaaaaaaaaaaaaaaaaaa"),
     ],
 )
-def test_slow_headers_are_cut_off_at_the_request_timeout(slow_server: Server, what: str, head: bytes,
-                                                         drip: bytes) -> None:  # fmt: skip
+def test_slow_headers_are_cut_off_at_the_request_timeout(
+    slow_server: Server, what: str, head: bytes, drip: bytes
+) -> None:
     got, elapsed = _trickle(slow_server.port, head, drip) if drip else _silent(slow_server.port)
     assert TIMEOUT - 0.05 <= elapsed <= TIMEOUT + LATE, f"{what}: closed after {elapsed:.2f} s"
     error = _timeout_error(got)
@@ -330,8 +364,10 @@ def _silent(port: int, give_up: float = 10.0) -> tuple[bytes, float]:
 
 def test_a_slow_body_is_cut_off_and_the_next_request_gets_its_own_clock(slow_server: Server) -> None:
     body = json.dumps({"vmax": 0.2}).encode()
-    head = (f"POST /plan HTTP/1.1\r\nHost: 127.0.0.1:{slow_server.port}\r\nContent-Type: application/json\r\n"
-            f"Content-Length: {len(body) + 100}\r\n\r\n").encode()  # fmt: skip
+    head = (
+        f"POST /plan HTTP/1.1\r\nHost: 127.0.0.1:{slow_server.port}\r\nContent-Type: application/json\r\n"
+        f"Content-Length: {len(body) + 100}\r\n\r\n"
+    ).encode()
     got, elapsed = _trickle(slow_server.port, head, b" ")
     assert TIMEOUT - 0.05 <= elapsed <= TIMEOUT + LATE, f"closed after {elapsed:.2f} s"
     error = _timeout_error(got)
@@ -469,8 +505,10 @@ def test_a_client_that_never_reads_is_dropped_after_the_timeout(slow_server: Ser
     the kernel had passed on, short of the body), while /health answers on other connections to the same (only)
     worker. Without the write deadline uvicorn held the connection and ~20 MB for as long as the client waited."""
     port = slow_server.port
-    head = (f"POST /solve HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nContent-Type: application/json\r\n"
-            f"Accept: {accept}\r\nContent-Length: {len(BIG_SOLVE)}\r\n\r\n").encode()  # fmt: skip
+    head = (
+        f"POST /solve HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nContent-Type: application/json\r\n"
+        f"Accept: {accept}\r\nContent-Length: {len(BIG_SOLVE)}\r\n\r\n"
+    ).encode()
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as sock:
         sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)  # the client's kernel takes little on its behalf
         sock.connect(("127.0.0.1", port))
@@ -540,8 +578,12 @@ def test_bad_options_are_one_line_and_status_2() -> None:
         taken.bind(("127.0.0.1", 0))
         taken.listen()
         busy = taken.getsockname()[1]
-        for argv, words in [(["--port", str(busy)], "cannot listen on 127.0.0.1"), (["--port", "70000"], "port"),
-                            (["--workers", "0"], "workers"), (["--port", "eighty"], "--port")]:  # fmt: skip
+        for argv, words in [
+            (["--port", str(busy)], "cannot listen on 127.0.0.1"),
+            (["--port", "70000"], "port"),
+            (["--workers", "0"], "workers"),
+            (["--port", "eighty"], "--port"),
+        ]:
             proc = spawn("serve", *argv, script=True, timeout=60)
             assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and words in proc.stderr, proc.stderr
 
@@ -558,8 +600,9 @@ def test_another_host_needs_a_token_and_is_served_only_with_a_warning(tmp_path: 
     token = tmp_path / "token"
     token.write_text("0123456789abcdef0123456789abcdef\n")
     for extra, variables in ((["--token-file", str(token)], {}), ([], {"LOOPKIN_TOKEN": "0123456789abcdef01"})):
-        proc = spawn("serve", "--host", "192.0.2.1", "--port", "0", *extra, script=True, timeout=60,
-                     env={**env, **variables})  # fmt: skip
+        proc = spawn(
+            "serve", "--host", "192.0.2.1", "--port", "0", *extra, script=True, timeout=60, env={**env, **variables}
+        )
         lines = proc.stderr.splitlines()
         assert len(lines) == 2 and "warning" in lines[0] and "needs the token" in lines[0], proc.stderr
         assert proc.returncode == 2 and "cannot listen on 192.0.2.1" in lines[1]

@@ -41,15 +41,22 @@ def _error(r: Any) -> models.ErrorFields:
 
 #: Malformed points, each refused as on /plan (POST /compare answered 500 text/plain for them: a ragged array in
 #: feasibility.corner_polyline, since replaced by Plan members).
-MALFORMED = [({"E": []}, "E"), ({"B": [0, 0, 0, 0]}, "B"), ({"M": [0.5, 0.5]}, "M"),
-             ({"waypoints": [[0, 0, 0], [1, 0], [1, 1, 0]]}, "waypoints"), ({"waypoints": []}, "waypoints"),
-             ({"waypoints": [[0, 0, 0], [1, 0, 0]]}, "waypoints"), ({"B": [1e300, 0, 0]}, "B")]  # fmt: skip
+MALFORMED = [
+    ({"E": []}, "E"),
+    ({"B": [0, 0, 0, 0]}, "B"),
+    ({"M": [0.5, 0.5]}, "M"),
+    ({"waypoints": [[0, 0, 0], [1, 0], [1, 1, 0]]}, "waypoints"),
+    ({"waypoints": []}, "waypoints"),
+    ({"waypoints": [[0, 0, 0], [1, 0, 0]]}, "waypoints"),
+    ({"B": [1e300, 0, 0]}, "B"),
+]
 
 
 @pytest.mark.parametrize(("body", "parameter"), MALFORMED)
 @pytest.mark.parametrize("path", ["/plan", "/compare", "/fit", "/solve"])
-def test_a_malformed_point_is_422_on_every_endpoint(client: TestClient, path: str, body: dict[str, Any],
-                                                    parameter: str) -> None:  # fmt: skip
+def test_a_malformed_point_is_422_on_every_endpoint(
+    client: TestClient, path: str, body: dict[str, Any], parameter: str
+) -> None:
     extra = {"arm": "scara", "fit_samples": 100} if path in ("/compare", "/fit") else {"arm": "scara"}
     r = client.post(path, json={**extra, **body} if path != "/plan" else body)
     assert r.status_code == 422 and r.headers["content-type"] == "application/json", r.text
@@ -58,10 +65,13 @@ def test_a_malformed_point_is_422_on_every_endpoint(client: TestClient, path: st
 
 
 @pytest.mark.parametrize("path", ["/plan", "/solve", "/fit", "/place", "/replay", "/compare"])
-@pytest.mark.parametrize(("field", "value"), [("clothoid_length", 1e-300), ("jerk_max", 1e-200),
-                                              ("clothoid_length", MIN_CLOTHOID_LENGTH * 0.99)])  # fmt: skip
-def test_tiny_clothoid_numbers_are_422_naming_the_field(client: TestClient, path: str, field: str,
-                                                        value: float) -> None:  # fmt: skip
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [("clothoid_length", 1e-300), ("jerk_max", 1e-200), ("clothoid_length", MIN_CLOTHOID_LENGTH * 0.99)],
+)
+def test_tiny_clothoid_numbers_are_422_naming_the_field(
+    client: TestClient, path: str, field: str, value: float
+) -> None:
     """These were 500s (an OverflowError in the clothoid's series); the bound is the table's."""
     body: dict[str, Any] = {field: value}
     if path != "/compare":
@@ -158,8 +168,9 @@ FORBIDDEN = [
 
 
 @pytest.mark.parametrize(("path", "body", "parameter"), FORBIDDEN)
-def test_what_the_schema_forbids_the_server_refuses(client: TestClient, path: str, body: dict[str, Any],
-                                                    parameter: str) -> None:  # fmt: skip
+def test_what_the_schema_forbids_the_server_refuses(
+    client: TestClient, path: str, body: dict[str, Any], parameter: str
+) -> None:
     r = client.post(path, json={"fit_samples": 100, **body} if path == "/compare" else body)
     assert r.status_code == 422, r.text
     assert _error(r).parameter == parameter
@@ -193,9 +204,15 @@ def test_replay_takes_slowdown_and_its_old_name_speed(client: TestClient) -> Non
         ("rosbag", "scara", ["--start-time", "12.5"], "loopkin_bag"),
     ],
 )
-def test_post_export_is_what_loopkin_export_writes(client: TestClient, tmp_path: Path, fmt: str, arm: str,
-                                                   options: list[str], name: str,
-                                                   capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
+def test_post_export_is_what_loopkin_export_writes(
+    client: TestClient,
+    tmp_path: Path,
+    fmt: str,
+    arm: str,
+    options: list[str],
+    name: str,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
     """Byte for byte: the URScript and the CSV as the file, the rosbag2 folder as a zip of its files."""
     out = tmp_path / name
     code, _, err = cli(capsys, "export", "--arm", arm, "--format", fmt, "--out", str(out), *options)
@@ -227,8 +244,9 @@ def test_post_export_is_what_loopkin_export_writes(client: TestClient, tmp_path:
         ({"format": "csv", "rate": 100}, "arm", "is missing"),
     ],
 )
-def test_post_export_refuses_by_the_cli_rules(client: TestClient, body: dict[str, Any], parameter: str,
-                                              words: str) -> None:  # fmt: skip
+def test_post_export_refuses_by_the_cli_rules(
+    client: TestClient, body: dict[str, Any], parameter: str, words: str
+) -> None:
     r = client.post("/export", json=body)
     assert r.status_code == 422, r.text
     e = _error(r)
@@ -251,8 +269,15 @@ NOT_FROM_THE_TABLE = {"samples", "validate", "radius_sweep", "limits", "hold", "
 def test_every_request_field_is_made_from_the_table() -> None:
     """The HTTP request fields carry their table row's default and description (with the unit, other parameters
     named as fields); the schema's words cannot drift from the CLI's options."""
-    bodies = (models.PlanBody, models.SolveBody, models.FitBody, models.CompareBody, models.PlaceBody,
-              models.ReplayBody, models.ExportBody)  # fmt: skip
+    bodies = (
+        models.PlanBody,
+        models.SolveBody,
+        models.FitBody,
+        models.CompareBody,
+        models.PlaceBody,
+        models.ReplayBody,
+        models.ExportBody,
+    )
     checked = 0
     for body in bodies:
         for name, info in body.model_fields.items():

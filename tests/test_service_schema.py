@@ -50,9 +50,21 @@ expected-statuses = [400, 401, 403, 404, 405, 406, 409, 413, 415, 422, 428, 429]
 
 def _run(server: Server, tmp_path: Path, *options: str) -> str:
     (tmp_path / "schemathesis.toml").write_text(CONFIG)
-    command = [SCHEMATHESIS, "run", f"http://127.0.0.1:{server.port}/openapi.json", "--seed", str(SEED),
-               "--workers", "1", "--no-color", "--exclude-checks", "positive_data_acceptance",
-               "--request-timeout", "60", *options]  # fmt: skip
+    command = [
+        SCHEMATHESIS,
+        "run",
+        f"http://127.0.0.1:{server.port}/openapi.json",
+        "--seed",
+        str(SEED),
+        "--workers",
+        "1",
+        "--no-color",
+        "--exclude-checks",
+        "positive_data_acceptance",
+        "--request-timeout",
+        "60",
+        *options,
+    ]
     proc = subprocess.run(command, capture_output=True, text=True, timeout=600, cwd=tmp_path)
     output = proc.stdout + proc.stderr
     assert proc.returncode == 0, output[-20000:]

@@ -30,8 +30,17 @@ CPU_LIMIT = 2.0  # [s] --cpu-limit of the module's server (the first replay impo
 
 @pytest.fixture(scope="module")
 def server() -> Iterator[Server]:
-    s = Server("--workers", "1", "--request-timeout", str(REQUEST_TIMEOUT), "--cpu-limit", str(CPU_LIMIT),
-               "--allow-host", "proxy.example", env={"LOOPKIN_TOKEN": ""})  # fmt: skip
+    s = Server(
+        "--workers",
+        "1",
+        "--request-timeout",
+        str(REQUEST_TIMEOUT),
+        "--cpu-limit",
+        str(CPU_LIMIT),
+        "--allow-host",
+        "proxy.example",
+        env={"LOOPKIN_TOKEN": ""},
+    )
     yield s
     s.stop()
 
@@ -64,20 +73,35 @@ def _error(body: bytes) -> dict[str, Any]:
 
 def test_a_foreign_host_is_400_and_the_loopback_names_are_served(server: Server) -> None:
     port = server.port
-    for host in ("evil.example", f"evil.example:{port}", "127.0.0.1:1", f"127.0.0.2:{port}", f"localhost.:{port}",
-                 f"proxy.example.evil:{port}", f"[::2]:{port}"):  # fmt: skip
+    for host in (
+        "evil.example",
+        f"evil.example:{port}",
+        "127.0.0.1:1",
+        f"127.0.0.2:{port}",
+        f"localhost.:{port}",
+        f"proxy.example.evil:{port}",
+        f"[::2]:{port}",
+    ):
         status, headers, body = _get(port, "/health", host)
         error = _error(body)
         assert status == 400 and headers["content-type"] == "application/json", (host, status, body)
         assert error["kind"] == "HostNotAllowed" and error["parameter"] == "Host", error
         assert f"127.0.0.1:{port}" in error["expected"] and "evil" not in body.decode(), error
-    for host in (f"127.0.0.1:{port}", f"localhost:{port}", f"LOCALHOST:{port}", f"[::1]:{port}", "proxy.example",
-                 f"proxy.example:{port}"):  # fmt: skip
+    for host in (
+        f"127.0.0.1:{port}",
+        f"localhost:{port}",
+        f"LOCALHOST:{port}",
+        f"[::1]:{port}",
+        "proxy.example",
+        f"proxy.example:{port}",
+    ):
         status, _, body = _get(port, "/health", host)
         assert status == 200 and json.loads(body)["status"] == "ok", (host, body)
     # a POST with a foreign Host is refused before its body is read or parsed
-    request = (f"POST /solve HTTP/1.1\r\nHost: evil.example:{port}\r\nContent-Type: application/json\r\n"
-               "Content-Length: 14\r\nConnection: close\r\n\r\n{\"arm\": \"ur5\"}").encode()  # fmt: skip
+    request = (
+        f"POST /solve HTTP/1.1\r\nHost: evil.example:{port}\r\nContent-Type: application/json\r\n"
+        'Content-Length: 14\r\nConnection: close\r\n\r\n{"arm": "ur5"}'
+    ).encode()
     status, _, body, elapsed = raw(port, request)
     assert status == 400 and _error(body)["kind"] == "HostNotAllowed" and elapsed < 1.0, (body, elapsed)
 
@@ -91,8 +115,9 @@ def test_a_server_without_a_token_documents_none(server: Server) -> None:
 def test_no_header_is_reflected_into_a_redirect(server: Server) -> None:
     """The trailing-slash redirect reflected Host into ``Location``; there is no redirect now: /plan/ is a 404."""
     for method, path in (("GET", "/health/"), ("POST", "/plan/"), ("GET", "/arms/"), ("GET", "/docs/")):
-        status, headers, body, _ = http(server.port, method, path, b"{}" if method == "POST" else None,
-                                        extra="X-Forwarded-Host: evil.example\r\n")  # fmt: skip
+        status, headers, body, _ = http(
+            server.port, method, path, b"{}" if method == "POST" else None, extra="X-Forwarded-Host: evil.example\r\n"
+        )
         assert status == 404 and "location" not in headers, (path, status, headers)
         assert "evil" not in body.decode() and _error(body)["kind"] == "HTTPError"
 
@@ -104,13 +129,19 @@ def test_no_header_is_reflected_into_a_redirect(server: Server) -> None:
 def _answers(server: Server) -> Iterator[tuple[str, int, dict[str, str]]]:
     """(what, status, headers) of one answer of each kind the server gives."""
     port = server.port
-    for what, method, path, body in [("health", "GET", "/health", None), ("plan", "POST", "/plan", b"{}"),
-                                     ("422", "POST", "/plan", b'{"vmax": -1}'), ("400 JSON", "POST", "/plan", b"{"),
-                                     ("404", "GET", "/nope", None), ("405", "DELETE", "/plan", None),
-                                     ("docs", "GET", "/docs", None), ("redoc", "GET", "/redoc", None),
-                                     ("asset", "GET", "/docs/assets/swagger-ui-bundle.js", None),
-                                     ("openapi", "GET", "/openapi.json", None),
-                                     ("replay", "POST", "/replay", b'{"arm": "cartesian", "dt": 0.01}')]:  # fmt: skip
+    for what, method, path, body in [
+        ("health", "GET", "/health", None),
+        ("plan", "POST", "/plan", b"{}"),
+        ("422", "POST", "/plan", b'{"vmax": -1}'),
+        ("400 JSON", "POST", "/plan", b"{"),
+        ("404", "GET", "/nope", None),
+        ("405", "DELETE", "/plan", None),
+        ("docs", "GET", "/docs", None),
+        ("redoc", "GET", "/redoc", None),
+        ("asset", "GET", "/docs/assets/swagger-ui-bundle.js", None),
+        ("openapi", "GET", "/openapi.json", None),
+        ("replay", "POST", "/replay", b'{"arm": "cartesian", "dt": 0.01}'),
+    ]:
         status, headers, _, _ = http(port, method, path, body)
         yield what, status, headers
     status, headers, _, _ = http(port, "POST", "/plan", b'{"dt": 0.01}', extra="Accept: text/csv\r\n")
@@ -119,8 +150,10 @@ def _answers(server: Server) -> Iterator[tuple[str, int, dict[str, str]]]:
     status, headers, body, _ = raw(port, b"\x16\x03\x01\x02\x00\x01\x00\x01\xfc\x03\x03\r\n\r\n")  # TLS on plain HTTP
     assert _error(body)["kind"] == "MalformedRequest" and headers["content-type"] == "application/json", body
     yield "400 unparsable", status, headers
-    head = (f"POST /plan HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nContent-Type: application/json\r\n"
-            f"Content-Length: {1 << 20}\r\n\r\n").encode()  # fmt: skip
+    head = (
+        f"POST /plan HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nContent-Type: application/json\r\n"
+        f"Content-Length: {1 << 20}\r\n\r\n"
+    ).encode()
     status, headers, _, _ = raw(port, head)
     yield "413", status, headers
     with socket.create_connection(("127.0.0.1", port), timeout=10) as sock:  # headers that never end: 408
@@ -152,9 +185,24 @@ def test_every_answer_has_nosniff_deny_and_a_csp(server: Server) -> None:
             assert directives["default-src"] == "'none'" and "'self'" not in policy and "http" not in policy
         else:  # JSON and CSV: nothing loads
             assert directives["default-src"] == "'none'" and "script-src" not in directives, (what, policy)
-    assert seen == {"health": 200, "plan": 200, "422": 422, "400 JSON": 400, "404": 404, "405": 405, "docs": 200,
-                    "redoc": 200, "asset": 200, "openapi": 200, "replay": 200, "csv": 200, "400 host": 400,
-                    "400 unparsable": 400, "413": 413, "408": 408}, seen  # fmt: skip
+    assert seen == {
+        "health": 200,
+        "plan": 200,
+        "422": 422,
+        "400 JSON": 400,
+        "404": 404,
+        "405": 405,
+        "docs": 200,
+        "redoc": 200,
+        "asset": 200,
+        "openapi": 200,
+        "replay": 200,
+        "csv": 200,
+        "400 host": 400,
+        "400 unparsable": 400,
+        "413": 413,
+        "408": 408,
+    }, seen
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -164,9 +212,15 @@ def test_every_answer_has_nosniff_deny_and_a_csp(server: Server) -> None:
 def test_no_server_path_or_pid_unless_asked_for(server: Server) -> None:
     port = server.port
     secrets = [str(Path(loopkin.__file__).resolve().parents[2]), sys.prefix, str(Path.home()), os.getcwd()]
-    for method, path, body in [("GET", "/health", None), ("GET", "/arms", None), ("GET", "/arms/ur5", None),
-                               ("GET", "/arms/scara/limits", None), ("POST", "/solve", b'{"arm": "scara"}'),
-                               ("GET", "/openapi.json", None), ("POST", "/solve", b'{"arm": "puma"}')]:  # fmt: skip
+    for method, path, body in [
+        ("GET", "/health", None),
+        ("GET", "/arms", None),
+        ("GET", "/arms/ur5", None),
+        ("GET", "/arms/scara/limits", None),
+        ("POST", "/solve", b'{"arm": "scara"}'),
+        ("GET", "/openapi.json", None),
+        ("POST", "/solve", b'{"arm": "puma"}'),
+    ]:
         status, _, answer, _ = http(port, method, path, body, timeout=120)
         text = answer.decode()
         assert status in (200, 422), (path, status, text[:200])
@@ -175,7 +229,10 @@ def test_no_server_path_or_pid_unless_asked_for(server: Server) -> None:
         assert path == "/openapi.json" or '"pid"' not in text, (path, text[:200])  # the schema names the field
     arms = json.loads(http(port, "GET", "/arms")[2])
     assert {name: doc["urdf"] for name, doc in arms.items()} == {
-        "anthropomorphic": "anthropomorphic.urdf", "scara": "scara.urdf", "cartesian": "cartesian.urdf"}  # fmt: skip
+        "anthropomorphic": "anthropomorphic.urdf",
+        "scara": "scara.urdf",
+        "cartesian": "cartesian.urdf",
+    }
     assert json.loads(http(port, "GET", "/arms/ur5")[2])["urdf"] == "ur5_robot.urdf"
     status, _, answer, _ = http(port, "GET", "/health?verbose")
     doc = json.loads(answer)
@@ -193,13 +250,20 @@ def test_no_server_path_or_pid_unless_asked_for(server: Server) -> None:
 def test_a_token_is_required_where_set_and_compared_exactly(guarded: Server) -> None:
     port = guarded.port
     good = f"Authorization: Bearer {TOKEN}\r\n"
-    for extra, why in [("", "no token"), (f"Authorization: Bearer {TOKEN[:-1]}\r\n", "a wrong token"),
-                       (f"Authorization: Bearer {TOKEN}x\r\n", "a wrong token"),
-                       (f"Authorization: bearer {TOKEN}\r\n", "a wrong token"),
-                       (f"Authorization: {TOKEN}\r\n", "a wrong token"),
-                       (f"Authorization: Basic {TOKEN}\r\n", "a wrong token")]:  # fmt: skip
-        for method, path, body in [("POST", "/plan", b"{}"), ("GET", "/arms", None), ("GET", "/health?verbose", None),
-                                   ("GET", "/nope", None)]:  # fmt: skip
+    for extra, why in [
+        ("", "no token"),
+        (f"Authorization: Bearer {TOKEN[:-1]}\r\n", "a wrong token"),
+        (f"Authorization: Bearer {TOKEN}x\r\n", "a wrong token"),
+        (f"Authorization: bearer {TOKEN}\r\n", "a wrong token"),
+        (f"Authorization: {TOKEN}\r\n", "a wrong token"),
+        (f"Authorization: Basic {TOKEN}\r\n", "a wrong token"),
+    ]:
+        for method, path, body in [
+            ("POST", "/plan", b"{}"),
+            ("GET", "/arms", None),
+            ("GET", "/health?verbose", None),
+            ("GET", "/nope", None),
+        ]:
             status, headers, answer, _ = http(port, method, path, body, extra=extra)
             error = _error(answer)
             assert status == 401 and headers.get("www-authenticate", "").startswith("Bearer"), (path, extra, status)
@@ -224,11 +288,14 @@ def test_bad_token_settings_are_one_line_and_status_2(tmp_path: Path) -> None:
     short = tmp_path / "short"
     short.write_text("abc\n")
     env = {k: v for k, v in os.environ.items() if k != "LOOPKIN_TOKEN"}
-    cases = [(["--token-file", str(tmp_path / "missing")], env, "--token-file: cannot read"),
-             (["--token-file", str(short)], env, "--token-file: a token of 3 characters"),
-             ([], {**env, "LOOPKIN_TOKEN": "short"}, "LOOPKIN_TOKEN: a token of 5 characters"),
-             (["--cpu-limit", "0"], env, "--cpu-limit: 0 s"), (["--cpu-limit", "nan"], env, "--cpu-limit"),
-             (["--allow-host", "a b"], env, "--allow-host")]  # fmt: skip
+    cases = [
+        (["--token-file", str(tmp_path / "missing")], env, "--token-file: cannot read"),
+        (["--token-file", str(short)], env, "--token-file: a token of 3 characters"),
+        ([], {**env, "LOOPKIN_TOKEN": "short"}, "LOOPKIN_TOKEN: a token of 5 characters"),
+        (["--cpu-limit", "0"], env, "--cpu-limit: 0 s"),
+        (["--cpu-limit", "nan"], env, "--cpu-limit"),
+        (["--allow-host", "a b"], env, "--allow-host"),
+    ]
     for argv, variables, words in cases:
         proc = spawn("serve", "--port", "0", *argv, script=True, timeout=60, env=variables)
         assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and words in proc.stderr, (argv, proc.stderr)
@@ -261,8 +328,9 @@ def test_a_request_over_the_cpu_cap_is_refused_and_the_worker_serves_on(server: 
     status, _, answer, _ = http(port, "POST", "/solve", json.dumps({"arm": "scara", "dt": 0.004}).encode(), timeout=120)
     assert status == 200 and json.loads(answer)["passed"] is True, answer[:300]
     # the place search (SciPy's differential evolution in Python steps) is stopped the same way
-    status, _, answer, _ = http(port, "POST", "/place", json.dumps({"arm": "scara", "maxiter": 100,
-                                                                    "popsize": 5}).encode(), timeout=120)  # fmt: skip
+    status, _, answer, _ = http(
+        port, "POST", "/place", json.dumps({"arm": "scara", "maxiter": 100, "popsize": 5}).encode(), timeout=120
+    )
     assert status == 422 and _error(answer)["kind"] == "CpuTimeExceeded", answer[:300]
     assert http(port, "POST", "/plan", b"{}")[0] == 200
     assert time.perf_counter() - start < 120.0

@@ -70,8 +70,12 @@ def test_effort_split_matches_rnea(plan: LoopTrajectory, speed_arms: dict[str, A
     sd, sdd = rng.uniform(0.0, 1.0, s.size), rng.uniform(-20.0, 20.0, s.size)
     model, data = arm.model, arm.model.createData()
     ours = jp.a * sdd[:, None] + jp.b * (sd**2)[:, None] + jp.c
-    theirs = np.array([pin.rnea(model, data, jp.q[k], jp.dq[k] * sd[k], jp.dq[k] * sdd[k] + jp.ddq[k] * sd[k] ** 2)
-                       for k in range(s.size)])  # fmt: skip
+    theirs = np.array(
+        [
+            pin.rnea(model, data, jp.q[k], jp.dq[k] * sd[k], jp.dq[k] * sdd[k] + jp.ddq[k] * sd[k] ** 2)
+            for k in range(s.size)
+        ]
+    )
     np.testing.assert_allclose(ours, theirs, rtol=0.0, atol=1e-9 * np.abs(theirs).max())
 
 
@@ -117,8 +121,7 @@ def test_limits_hold_at_user_and_ten_times_finer_sampling(
         assert use.worst >= 1.0 - 1e-6
 
 
-def test_limits_hold_at_the_default_grid_where_a_peak_drifts(plan: LoopTrajectory,
-                                                             speed_arms: dict[str, Arm]) -> None:  # fmt: skip
+def test_limits_hold_at_the_default_grid_where_a_peak_drifts(plan: LoopTrajectory, speed_arms: dict[str, Arm]) -> None:
     """The anthropomorphic arm at the default 3000 intervals: θ3's velocity peaks inside an interval at a point
     that moves towards the interval's start as x changes between refinement rounds; every limit still holds at
     0.1 ms (1e-9 relative). (The refinement once took one probe within the bound, out of a burst, as the peak
@@ -150,8 +153,9 @@ def _polyline_distance(dense: np.ndarray, j: np.ndarray, points: np.ndarray) -> 
     return out
 
 
-def test_positions_on_the_planned_path(plan: LoopTrajectory, speed_arms: dict[str, Arm],
-                                       laws: dict[str, NodeLaw]) -> None:  # fmt: skip
+def test_positions_on_the_planned_path(
+    plan: LoopTrajectory, speed_arms: dict[str, Arm], laws: dict[str, NodeLaw]
+) -> None:
     """Every composed position is within 1e-9 m of the plan's own path (its paper-law samples every 0.5 µs: chord
     sag < 1e-12 m), and FK of the solved joints within 1e-9 m of it."""
     dense = plan.sample_uniform(5e-7).position
@@ -240,12 +244,16 @@ def test_duration_matches_toppra(plan: LoopTrajectory, speed_arms: dict[str, Arm
     q = joint_path(plan, arm, piece, s).q
     v, tau = arm.limits.velocity, arm.limits.effort
     model, data = arm.model, arm.model.createData()
-    cons = [constraint.JointVelocityConstraint(np.column_stack([-v, v])),
-            constraint.JointTorqueConstraint(lambda a, b, c: pin.rnea(model, data, a, b, c),
-                                             np.column_stack([-tau, tau]), np.zeros(3))]  # fmt: skip
+    cons = [
+        constraint.JointVelocityConstraint(np.column_stack([-v, v])),
+        constraint.JointTorqueConstraint(
+            lambda a, b, c: pin.rnea(model, data, a, b, c), np.column_stack([-tau, tau]), np.zeros(3)
+        ),
+    ]
     grid = np.linspace(0.0, plan.length, 3001)
-    traj = algo.TOPPRA(cons, toppra.SplineInterpolator(s, q), gridpoints=grid,
-                       parametrizer="ParametrizeConstAccel").compute_trajectory(0, 0)  # fmt: skip
+    traj = algo.TOPPRA(
+        cons, toppra.SplineInterpolator(s, q), gridpoints=grid, parametrizer="ParametrizeConstAccel"
+    ).compute_trajectory(0, 0)
     ours = fastest(plan, arm, gridpoints=3000).duration
     assert 0.99 <= ours / traj.duration <= 1.01
 
@@ -289,15 +297,17 @@ def acc_law(plan: LoopTrajectory, speed_arms: dict[str, Arm]) -> NodeLaw:
 TOOL_ACC = 20.0  # [m/s²]: the UR5's free law reaches ~105 m/s² on the paper's corner
 
 
-def test_tool_acceleration_bound_holds_everywhere_and_binds(plan: LoopTrajectory, speed_arms: dict[str, Arm],
-                                                            acc_law: NodeLaw) -> None:  # fmt: skip
+def test_tool_acceleration_bound_holds_everywhere_and_binds(
+    plan: LoopTrajectory, speed_arms: dict[str, Arm], acc_law: NodeLaw
+) -> None:
     """tool_acc_max 20 m/s² on the UR5: |p̈| composed from the law ≤ 20·(1 + 1e-9) at 10 µs steps (100× finer than
     the CLI's 1 ms) and on both sides of every node (1e-10 s), where s̈ steps; it binds (some sample within 1e-6
     relative of 20: the straight legs, where the polygon is exact) and costs time; the joint limits still hold at
     0.1 ms (1e-9); the binding list names it once."""
     law = acc_law
-    t = np.concatenate([law.times_uniform(1e-5), np.clip(np.concatenate([law.times - 1e-10, law.times + 1e-10]),
-                                                         0.0, law.duration)])  # fmt: skip
+    t = np.concatenate(
+        [law.times_uniform(1e-5), np.clip(np.concatenate([law.times - 1e-10, law.times + 1e-10]), 0.0, law.duration)]
+    )
     a = np.linalg.norm(cartesian(plan, law, t).acceleration, axis=1)
     assert a.max() <= TOOL_ACC * (1 + EXCESS)
     assert a.max() >= TOOL_ACC * (1 - 1e-6)
@@ -306,8 +316,9 @@ def test_tool_acceleration_bound_holds_everywhere_and_binds(plan: LoopTrajectory
     assert [(b.joint, b.quantity) for b in law.binding].count(("tool", "tool acceleration")) == 1
 
 
-def test_tool_acceleration_matches_finite_differences_of_fk(plan: LoopTrajectory, speed_arms: dict[str, Arm],
-                                                           acc_law: NodeLaw) -> None:  # fmt: skip
+def test_tool_acceleration_matches_finite_differences_of_fk(
+    plan: LoopTrajectory, speed_arms: dict[str, Arm], acc_law: NodeLaw
+) -> None:
     """The tool acceleration the bound limits (the law composed with the path, p′ s̈ + p″ ṡ²) against central
     differences (h = 10 µs) of FK positions of the joints solved at t − h, t, t + h, at the middle of 200 grid
     intervals longer than 4 h (s̈ is constant inside one): 1e-3 m/s² (truncation h²/12 · d⁴p/dt⁴ ≈ 1e-4 m/s² on the
@@ -317,8 +328,10 @@ def test_tool_acceleration_matches_finite_differences_of_fk(plan: LoopTrajectory
     mid = mid[np.diff(law.times) > 4 * h]
     mid = mid[np.linspace(0, mid.size - 1, 200).astype(int)]
     data = arm.model.createData()
-    fk = [tool_positions(arm.model, data, arm.tool_frame_id, solve_law(plan, arm, law, mid + d).motion.q)
-          for d in (-h, 0.0, h)]  # fmt: skip
+    fk = [
+        tool_positions(arm.model, data, arm.tool_frame_id, solve_law(plan, arm, law, mid + d).motion.q)
+        for d in (-h, 0.0, h)
+    ]
     difference = (fk[2] - 2 * fk[1] + fk[0]) / h**2  # base frame
     exact = cartesian(plan, law, mid).acceleration  # world frame
     rotated = arm.to_base(exact) - arm.to_base(np.zeros_like(exact))
@@ -327,8 +340,9 @@ def test_tool_acceleration_matches_finite_differences_of_fk(plan: LoopTrajectory
 
 
 @pytest.mark.parametrize("sides", [4, 16])
-def test_tool_acceleration_rows_are_an_inscribed_polygon(plan: LoopTrajectory, speed_arms: dict[str, Arm],
-                                                         sides: int) -> None:  # fmt: skip
+def test_tool_acceleration_rows_are_an_inscribed_polygon(
+    plan: LoopTrajectory, speed_arms: dict[str, Arm], sides: int
+) -> None:
     """The rows of the bound at 500 points of the path, at random (s̈, ṡ²): the largest |row| over the polygon's
     normals lies in [cos(π/2n), 1] × |p′ s̈ + p″ ṡ²| (1e-12 relative), with p̈ computed in 3-D from the path's own
     p′, p″: every row within a_max·cos(π/2n) implies |p̈| ≤ a_max, and a direction along a vertex loses nothing."""
@@ -407,8 +421,9 @@ def test_binding_names_the_active_limits(laws: dict[str, NodeLaw], plan: LoopTra
         ({"gridpoints": 1}, "gridpoints"),
     ],
 )
-def test_bad_input_names_the_parameter(plan: LoopTrajectory, speed_arms: dict[str, Arm], options: dict[str, float],
-                                       parameter: str) -> None:  # fmt: skip
+def test_bad_input_names_the_parameter(
+    plan: LoopTrajectory, speed_arms: dict[str, Arm], options: dict[str, float], parameter: str
+) -> None:
     with pytest.raises(InvalidInput) as caught:
         fastest(plan, speed_arms["scara"], **{"gridpoints": 200, **options})  # type: ignore[arg-type]
     assert caught.value.parameter == parameter
@@ -426,8 +441,7 @@ def test_corner_speed_without_a_loop_corner(speed_arms: dict[str, Arm]) -> None:
         fastest(blend, speed_arms["scara"], gridpoints=200, corner_speed=0.25)
 
 
-def test_gravity_beyond_the_effort_limit_is_a_one_line_error(plan: LoopTrajectory,
-                                                              speed_arms: dict[str, Arm]) -> None:  # fmt: skip
+def test_gravity_beyond_the_effort_limit_is_a_one_line_error(plan: LoopTrajectory, speed_arms: dict[str, Arm]) -> None:
     """An effort limit below the arm's own weight: no motion exists, and the error names the joint and limit."""
     arm = speed_arms["anthropomorphic"]
     weak = dataclasses.replace(arm.limits, effort=np.array([150.0, 1.0, 1.0]))
@@ -455,14 +469,16 @@ def clothoid_plan() -> PolylinePlan:
 
 @pytest.fixture(scope="module")
 def jerk_laws(plan: LoopTrajectory, clothoid_plan: PolylinePlan, panda: Arm) -> dict[str, SmoothLaw]:
-    return {"corner": fastest_jerk(plan, panda, gridpoints=JERK_GRID),
-            "clothoid": fastest_jerk(clothoid_plan, panda, gridpoints=JERK_GRID)}  # fmt: skip
+    return {
+        "corner": fastest_jerk(plan, panda, gridpoints=JERK_GRID),
+        "clothoid": fastest_jerk(clothoid_plan, panda, gridpoints=JERK_GRID),
+    }
 
 
 @pytest.mark.parametrize("which", ["corner", "clothoid"])
-def test_jerk_law_holds_the_pandas_table_at_fine_sampling(plan: LoopTrajectory, clothoid_plan: PolylinePlan,
-                                                          panda: Arm, jerk_laws: dict[str, SmoothLaw],
-                                                          which: str) -> None:  # fmt: skip
+def test_jerk_law_holds_the_pandas_table_at_fine_sampling(
+    plan: LoopTrajectory, clothoid_plan: PolylinePlan, panda: Arm, jerk_laws: dict[str, SmoothLaw], which: str
+) -> None:
     """The Panda's own table (velocity, acceleration, jerk, effort) at 20 µs steps: ≤ limit·(1 + 1e-9), q‴ by
     differences of the chain's q″; acceleration or jerk reaches its limit somewhere (within 1 %)."""
     path = plan if which == "corner" else clothoid_plan
@@ -479,8 +495,9 @@ def test_jerk_law_is_checked_by_solve_too(plan: LoopTrajectory, panda: Arm, jerk
     assert utilisation(plan, panda, law, law.times_uniform(1e-4)).worst <= 1.0 + EXCESS
 
 
-def test_jerk_law_comes_to_rest_at_curvature_steps(plan: LoopTrajectory, clothoid_plan: PolylinePlan,
-                                                    jerk_laws: dict[str, SmoothLaw]) -> None:  # fmt: skip
+def test_jerk_law_comes_to_rest_at_curvature_steps(
+    plan: LoopTrajectory, clothoid_plan: PolylinePlan, jerk_laws: dict[str, SmoothLaw]
+) -> None:
     """Without clothoids q″ steps at T1 and T2, so the law stops there (ṡ = 0 at those s, 1e-12 m/s); with them it
     runs through (ṡ > 0 everywhere inside the path)."""
     law = jerk_laws["corner"]
@@ -515,8 +532,9 @@ def test_jerk_law_needs_a_jerk_limit(plan: LoopTrajectory, speed_arms: dict[str,
 
 
 @pytest.mark.parametrize("name", ["scara", "ur5"])
-def test_solve_passes_every_check_on_the_fastest_law(plan: LoopTrajectory, speed_arms: dict[str, Arm],
-                                                     laws: dict[str, NodeLaw], name: str) -> None:  # fmt: skip
+def test_solve_passes_every_check_on_the_fastest_law(
+    plan: LoopTrajectory, speed_arms: dict[str, Arm], laws: dict[str, NodeLaw], name: str
+) -> None:
     """``solve_arm`` with its cross-checks (FK, IK, tool motion, finite differences of q̇ and q̈, gravity, CRBA, power
     balance) and its own limit check (≤ limit, no tolerance) passes on the retimed plan at 0.1 ms, FK on the path."""
     arm = speed_arms[name]
@@ -525,8 +543,9 @@ def test_solve_passes_every_check_on_the_fastest_law(plan: LoopTrajectory, speed
     assert solution.passed, [c.name for c in solution.checks if not c.passed]
 
 
-def test_solve_passes_every_check_on_the_jerk_law(plan: LoopTrajectory, panda: Arm,
-                                                  jerk_laws: dict[str, SmoothLaw]) -> None:  # fmt: skip
+def test_solve_passes_every_check_on_the_jerk_law(
+    plan: LoopTrajectory, panda: Arm, jerk_laws: dict[str, SmoothLaw]
+) -> None:
     """The Panda's jerk-limited law through ``solve_arm`` at 1 ms: every cross-check and the limit check, joint jerk
     by the pipeline's own differences included (the acceleration is continuous: no jerk impulse)."""
     tp = timed(plan, jerk_laws["corner"])
@@ -573,8 +592,9 @@ def test_reachability_updates_match_a_fresh_solve(plan: LoopTrajectory, speed_ar
         use[:, 2:] = False
 
 
-def test_jerk_check_reuses_the_path_for_a_slowed_law(plan: LoopTrajectory, panda: Arm,
-                                                     jerk_laws: dict[str, SmoothLaw]) -> None:  # fmt: skip
+def test_jerk_check_reuses_the_path_for_a_slowed_law(
+    plan: LoopTrajectory, panda: Arm, jerk_laws: dict[str, SmoothLaw]
+) -> None:
     """The final check's shortcut: the law slowed uniformly (x, x′ × 0.9) reaches the first check's arc lengths at
     its own check times, so that check's joint path is reused (the same object) and gives the ratios (value /
     limit) a fresh check gives within 1e-9 of the limit (a joint at rest shows round-off, 1e-16, either way); a

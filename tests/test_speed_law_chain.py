@@ -60,8 +60,10 @@ def test_chain_jacobians_and_drifts_match_pinocchio(name: str) -> None:
     n = 300
     q = np.array([pin.randomConfiguration(model) for _ in range(n)])
     dq = rng.normal(size=(n, model.nv))
-    for ours, theirs in ((chain.jacobians(q), frame_jacobians(model, data, arm.tool_frame_id, q)),
-                         (chain.drifts(q, dq), frame_drifts(model, data, arm.tool_frame_id, q, dq))):  # fmt: skip
+    for ours, theirs in (
+        (chain.jacobians(q), frame_jacobians(model, data, arm.tool_frame_id, q)),
+        (chain.drifts(q, dq), frame_drifts(model, data, arm.tool_frame_id, q, dq)),
+    ):
         np.testing.assert_allclose(ours, theirs, rtol=0.0, atol=TOL * max(np.abs(theirs).max(), 1.0))
 
 
@@ -101,6 +103,12 @@ def test_solver_matches_solve_arm(name: str) -> None:
         np.testing.assert_allclose(ours, theirs, rtol=0.0, atol=TOL * np.abs(theirs).max())
     solver.chain = None
     plain = solver(piece, s)
-    for ours, theirs in ((plain.q, m.q), (plain.dq, m.qd), (plain.ddq, m.qdd), (plain.a, a), (plain.b, b),
-                         (plain.c, g)):  # fmt: skip
+    for ours, theirs in (
+        (plain.q, m.q),
+        (plain.dq, m.qd),
+        (plain.ddq, m.qdd),
+        (plain.a, a),
+        (plain.b, b),
+        (plain.c, g),
+    ):
         np.testing.assert_array_equal(ours, theirs)

@@ -71,8 +71,9 @@ def test_cli_fastest_solve_beats_the_paper_fit_and_holds_every_limit(
 
 
 def test_limits_hold_at_ten_times_finer_sampling() -> None:
-    request = api.SolveRequest(path=api.PlanRequest(dt=api.FASTEST_DT / 10), arm="scara",
-                               speed=api.SpeedRequest(speed_law="fastest"))  # fmt: skip
+    request = api.SolveRequest(
+        path=api.PlanRequest(dt=api.FASTEST_DT / 10), arm="scara", speed=api.SpeedRequest(speed_law="fastest")
+    )
     result = api.solve(request)
     (solution,) = result.solutions
     assert solution.passed  # every cross-check and the limit check (value ≤ limit) at 10 µs
@@ -84,8 +85,9 @@ def test_limits_hold_at_ten_times_finer_sampling() -> None:
     assert result.records()[0]["speed_law"]["dt"] == api.FASTEST_DT / 10
 
 
-def test_a_coarser_dt_is_replaced_by_the_fastest_laws_and_said(fastest_scara: dict[str, Any],
-                                                              capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
+def test_a_coarser_dt_is_replaced_by_the_fastest_laws_and_said(
+    fastest_scara: dict[str, Any], capsys: pytest.CaptureFixture[str]
+) -> None:
     """dt = 1 ms (the default) fails the finite-difference checks on the fastest law (its acceleration steps every
     few tens of µs); the law is sampled at 0.1 ms instead, and the JSON says so."""
     code, out, err = cli(capsys, "solve", "--arm", "scara", "--speed-law", "fastest", "--dt", "0.001", "--json")
@@ -96,8 +98,19 @@ def test_a_coarser_dt_is_replaced_by_the_fastest_laws_and_said(fastest_scara: di
 
 
 def test_corner_speed_is_held_on_the_stretches(capsys: pytest.CaptureFixture[str]) -> None:
-    code, out, err = cli(capsys, "solve", "--arm", "scara", "--speed-law", "fastest", "--corner-speed", "0.25",
-                         "--corner-hold", "0.02", "--json")  # fmt: skip
+    code, out, err = cli(
+        capsys,
+        "solve",
+        "--arm",
+        "scara",
+        "--speed-law",
+        "fastest",
+        "--corner-speed",
+        "0.25",
+        "--corner-hold",
+        "0.02",
+        "--json",
+    )
     assert code == 0, err
     record = json.loads(out)
     assert record["passed"] and record["speed_law"]["corner_speed"] == 0.25
@@ -169,8 +182,7 @@ def test_bad_speed_options_are_one_line_exit_2_nothing_written(
     capsys: pytest.CaptureFixture[str], tmp_path: Path, options: list[str], start: str
 ) -> None:
     out_csv = tmp_path / "motion.csv"
-    code, out, err = cli(capsys, "solve", "--arm", "scara", "--speed-law", "fastest", "--csv", str(out_csv),
-                         *options)  # fmt: skip
+    code, out, err = cli(capsys, "solve", "--arm", "scara", "--speed-law", "fastest", "--csv", str(out_csv), *options)
     assert code == 2 and out == ""
     assert err.count("\n") == 1 and start in err, err
     assert not PYTHON_NAME.search(err), err  # the CLI's words only: --corner-speed, not corner_speed
@@ -178,8 +190,7 @@ def test_bad_speed_options_are_one_line_exit_2_nothing_written(
 
 
 @pytest.mark.parametrize("option", [["--corner-speed", "0.25"], ["--tool-speed-max", "1"], ["--tool-acc-max", "20"]])
-def test_fastest_options_with_the_paper_law_are_refused(capsys: pytest.CaptureFixture[str],
-                                                        option: list[str]) -> None:  # fmt: skip
+def test_fastest_options_with_the_paper_law_are_refused(capsys: pytest.CaptureFixture[str], option: list[str]) -> None:
     for command in ("solve", "fit"):
         code, out, err = cli(capsys, command, "--arm", "scara", *option)
         assert code == 2 and out == "" and err.count("\n") == 1
@@ -229,13 +240,13 @@ def _post(server: Any, path: str, body: dict[str, Any]) -> tuple[int, Any]:
     return status, json.loads(data)
 
 
-def test_http_solve_and_fit_equal_the_cli(server: Any, fastest_scara: dict[str, Any],
-                                          capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
+def test_http_solve_and_fit_equal_the_cli(
+    server: Any, fastest_scara: dict[str, Any], capsys: pytest.CaptureFixture[str]
+) -> None:
     status, doc = _post(server, "/solve", {"arm": "scara", "speed_law": "fastest"})
     # the service names the URDF by its file name only (no server path unless asked: GET /health?verbose)
     assert status == 200 and doc == {**fastest_scara, "urdf": Path(fastest_scara["urdf"]).name}
-    code, out, err = cli(capsys, "fit", "--arm", "scara", "--speed-law", "fastest", "--corner-speed", "0.25",
-                         "--json")  # fmt: skip
+    code, out, err = cli(capsys, "fit", "--arm", "scara", "--speed-law", "fastest", "--corner-speed", "0.25", "--json")
     assert code == 0, err
     status, doc = _post(server, "/fit", {"arm": "scara", "speed_law": "fastest", "corner_speed": 0.25})
     assert status == 200 and doc == json.loads(out)
@@ -311,7 +322,8 @@ def test_a_binding_tool_bound_is_named_once_in_fits_text(capsys: pytest.CaptureF
 
 def test_a_held_corner_speed_over_the_tool_bound_names_the_tool_speed_limit(capsys: pytest.CaptureFixture[str]) -> None:
     """A corner speed the tool bound forbids: one line naming --corner-speed and the "tool speed limit"."""
-    code, out, err = cli(capsys, "solve", "--arm", "scara", "--speed-law", "fastest", "--tool-speed-max", "0.2",
-                         "--corner-speed", "0.25")  # fmt: skip
+    code, out, err = cli(
+        capsys, "solve", "--arm", "scara", "--speed-law", "fastest", "--tool-speed-max", "0.2", "--corner-speed", "0.25"
+    )
     assert code == 2 and out == "" and err.count("\n") == 1, err
     assert "--corner-speed" in err and "tool tool" not in err, err

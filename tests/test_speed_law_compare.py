@@ -104,8 +104,19 @@ def test_each_entry_is_fit_fastest_of_the_same_plan(
     both: tuple[dict[str, Any], dict[str, Any], Path], capsys: pytest.CaptureFixture[str], strategy: str
 ) -> None:
     corner, variant = compare_variants()[strategy]
-    fits = _json(capsys, "fit", "--arm", "all", "--speed-law", "fastest", "--corner", corner.name, "--transition",
-                 variant.transition, "--json")  # fmt: skip
+    fits = _json(
+        capsys,
+        "fit",
+        "--arm",
+        "all",
+        "--speed-law",
+        "fastest",
+        "--corner",
+        corner.name,
+        "--transition",
+        variant.transition,
+        "--json",
+    )
     entries = {e["arm"]: e for e in both[1]["fastest_law"] if e["strategy"] == strategy}
     assert [f["arm"] for f in fits] == list(entries) == list(ARM_NAMES)
     for f in fits:
@@ -115,8 +126,9 @@ def test_each_entry_is_fit_fastest_of_the_same_plan(
         assert e["speed_law"] == f["speed_law"] and e["dt"] == f["dt"]
 
 
-def test_the_text_table_and_the_csv(both: tuple[dict[str, Any], dict[str, Any], Path],
-                                    capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
+def test_the_text_table_and_the_csv(
+    both: tuple[dict[str, Any], dict[str, Any], Path], capsys: pytest.CaptureFixture[str]
+) -> None:
     _, fastest, csv = both
     code, out, err = cli(capsys, "compare", "--arm", "scara", "--strategies", "loop,stop", "--speed-law", "fastest")
     assert code == 0, err
@@ -157,8 +169,19 @@ def test_paper_prints_what_compare_prints(capsys: pytest.CaptureFixture[str]) ->
 
 def test_http_answers_the_clis_json(client: TestClient, capsys: pytest.CaptureFixture[str]) -> None:
     body = {"arm": "scara", "strategies": ["loop", "stop"], "fit_samples": 300, "speed_law": "fastest"}
-    expected = _json(capsys, "compare", "--arm", "scara", "--strategies", "loop,stop", "--fit-samples", "300",
-                     "--speed-law", "fastest", "--json")  # fmt: skip
+    expected = _json(
+        capsys,
+        "compare",
+        "--arm",
+        "scara",
+        "--strategies",
+        "loop,stop",
+        "--fit-samples",
+        "300",
+        "--speed-law",
+        "fastest",
+        "--json",
+    )
     r = client.post("/compare", json=body)
     assert r.status_code == 200, r.text
     assert r.json() == expected  # the same numbers, bit for bit
@@ -169,21 +192,52 @@ def test_http_answers_the_clis_json(client: TestClient, capsys: pytest.CaptureFi
 def test_corner_speed_skips_the_strategies_without_a_loop_corner(
     client: TestClient, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    argv = ["--arm", "scara", "--strategies", "loop,stop", "--fit-samples", "300", "--speed-law", "fastest",
-            "--corner-speed", "0.25", "--corner-hold", "0.02"]  # fmt: skip
+    argv = [
+        "--arm",
+        "scara",
+        "--strategies",
+        "loop,stop",
+        "--fit-samples",
+        "300",
+        "--speed-law",
+        "fastest",
+        "--corner-speed",
+        "0.25",
+        "--corner-hold",
+        "0.02",
+    ]
     doc = _json(capsys, "compare", *argv, "--json")
     loop, stop = doc["fastest_law"]
     assert loop["strategy"] == "loop" and loop["skipped"] is None
     assert loop["speed_law"]["corner_speed"] == 0.25 and loop["speed_law"]["corner_hold"] == 0.02
-    fit = _json(capsys, "fit", "--arm", "scara", "--speed-law", "fastest", "--corner", "loop", "--corner-speed",
-                "0.25", "--corner-hold", "0.02", "--json")  # fmt: skip
+    fit = _json(
+        capsys,
+        "fit",
+        "--arm",
+        "scara",
+        "--speed-law",
+        "fastest",
+        "--corner",
+        "loop",
+        "--corner-speed",
+        "0.25",
+        "--corner-hold",
+        "0.02",
+        "--json",
+    )
     assert loop["cycle_time"] == pytest.approx(fit["cycle_time"], rel=SAME, abs=0)
     assert stop["strategy"] == "stop" and stop["cycle_time"] is None and "no loop corner" in stop["skipped"]
     code, out, err = cli(capsys, "compare", *argv)
     assert code == 0, err
     assert "scara / stop: fastest law skipped: no loop corner" in out
-    body = {"arm": "scara", "strategies": ["loop", "stop"], "fit_samples": 300, "speed_law": "fastest",
-            "corner_speed": 0.25, "corner_hold": 0.02}  # fmt: skip
+    body = {
+        "arm": "scara",
+        "strategies": ["loop", "stop"],
+        "fit_samples": 300,
+        "speed_law": "fastest",
+        "corner_speed": 0.25,
+        "corner_hold": 0.02,
+    }
     r = client.post("/compare", json=body)
     assert r.status_code == 200 and r.json() == doc
 
@@ -194,22 +248,37 @@ def test_a_tool_speed_bound_reaches_every_strategy(capsys: pytest.CaptureFixture
     argv = ["--arm", "scara", "--strategies", "stop", "--fit-samples", "200", "--speed-law", "fastest"]
     (bounded,) = _json(capsys, "compare", *argv, "--tool-speed-max", "1.0", "--json")["fastest_law"]
     (free,) = _json(capsys, "compare", *argv, "--json")["fastest_law"]
-    fit = _json(capsys, "fit", "--arm", "scara", "--corner", "stop", "--speed-law", "fastest", "--tool-speed-max",
-                "1.0", "--json")  # fmt: skip
+    fit = _json(
+        capsys,
+        "fit",
+        "--arm",
+        "scara",
+        "--corner",
+        "stop",
+        "--speed-law",
+        "fastest",
+        "--tool-speed-max",
+        "1.0",
+        "--json",
+    )
     assert bounded["cycle_time"] == pytest.approx(fit["cycle_time"], rel=SAME, abs=0)
     assert bounded["tool_speed_peak"] <= 1.0 * (1 + 1e-9) < free["tool_speed_peak"]
     assert bounded["cycle_time"] > free["cycle_time"] and bounded["speed_law"]["tool_speed_max"] == 1.0
 
 
-@pytest.mark.parametrize(("argv", "option"), [
-    (["--strategies", "blend,stop", "--speed-law", "fastest", "--corner-speed", "0.25"], "--corner-speed"),
-    (["--corner-speed", "0.25"], "--corner-speed"),  # the paper's law takes no corner speed
-    (["--speed-law", "fastest", "--corner-speed", "5"], "--corner-speed"),  # above what the SCARA allows at M
-    (["--speed-law", "fastest", "--corner-hold", "0.02"], "--corner-hold"),  # a hold without a speed
-    (["--speed-law", "quickest"], "--speed-law"),
-])  # fmt: skip
-def test_bad_speed_law_input_is_one_line(capsys: pytest.CaptureFixture[str], tmp_path: Path, argv: list[str],
-                                         option: str) -> None:  # fmt: skip
+@pytest.mark.parametrize(
+    ("argv", "option"),
+    [
+        (["--strategies", "blend,stop", "--speed-law", "fastest", "--corner-speed", "0.25"], "--corner-speed"),
+        (["--corner-speed", "0.25"], "--corner-speed"),  # the paper's law takes no corner speed
+        (["--speed-law", "fastest", "--corner-speed", "5"], "--corner-speed"),  # above what the SCARA allows at M
+        (["--speed-law", "fastest", "--corner-hold", "0.02"], "--corner-hold"),  # a hold without a speed
+        (["--speed-law", "quickest"], "--speed-law"),
+    ],
+)
+def test_bad_speed_law_input_is_one_line(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, argv: list[str], option: str
+) -> None:
     csv = tmp_path / "out.csv"
     code, out, err = cli(capsys, "compare", "--arm", "scara", "--fit-samples", "200", "--csv", str(csv), *argv)
     assert code == 2 and out == "" and err.count("\n") == 1, err
@@ -217,11 +286,14 @@ def test_bad_speed_law_input_is_one_line(capsys: pytest.CaptureFixture[str], tmp
     assert not csv.exists()
 
 
-@pytest.mark.parametrize(("body", "parameter"), [
-    ({"strategies": ["blend", "stop"], "speed_law": "fastest", "corner_speed": 0.25}, "corner_speed"),
-    ({"strategies": ["stop"], "corner_speed": 0.25}, "corner_speed"),
-    ({"strategies": ["stop"], "speed_law": "quickest"}, "speed_law"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("body", "parameter"),
+    [
+        ({"strategies": ["blend", "stop"], "speed_law": "fastest", "corner_speed": 0.25}, "corner_speed"),
+        ({"strategies": ["stop"], "corner_speed": 0.25}, "corner_speed"),
+        ({"strategies": ["stop"], "speed_law": "quickest"}, "speed_law"),
+    ],
+)
 def test_bad_speed_law_input_over_http_is_a_422(client: TestClient, body: dict[str, Any], parameter: str) -> None:
     r = client.post("/compare", json={"arm": "scara", "fit_samples": 200, **body})
     assert r.status_code == 422, r.text
@@ -304,13 +376,15 @@ def test_the_figure_draws_both_laws_and_the_bindings(profiles: tuple[Any, ...]) 
         assert len(bars) == len(p.binding) > 0  # one row of bars per binding limit, each labelled
         for collection, b in zip(bars, p.binding, strict=True):
             assert collection.get_label() == f"fastest law binds: {b['joint']} {b['quantity']}"
-            spans = sorted((float(path.vertices[:, 0].min()), float(path.vertices[:, 0].max()))
-                           for path in collection.get_paths())  # fmt: skip
+            spans = sorted(
+                (float(path.vertices[:, 0].min()), float(path.vertices[:, 0].max())) for path in collection.get_paths()
+            )
             expected = sorted((lo_ * 1e3, hi_ * 1e3) for lo_, hi_ in b["stretches"])
             np.testing.assert_allclose(spans, expected, rtol=0, atol=1e-9)  # [mm]
             # under the speed axis (y < 0), inside the axes
-            assert all(lo <= path.vertices[:, 1].min() and path.vertices[:, 1].max() < 0 for path in
-                       collection.get_paths())  # fmt: skip
+            assert all(
+                lo <= path.vertices[:, 1].min() and path.vertices[:, 1].max() < 0 for path in collection.get_paths()
+            )
     # every title, label and legend inside the figure, the titles apart (as the study figures' test)
     fig.set_dpi(DPI)
     fig.canvas.draw()
@@ -319,8 +393,9 @@ def test_the_figure_draws_both_laws_and_the_bindings(profiles: tuple[Any, ...]) 
     titles = heading[:1] + [ax.title for ax in axes]
     assert len(titles) == 1 + len(axes) and all(t.get_text() for t in titles)
     texts = [*titles, *(ax.yaxis.label for ax in axes), axes[-1].xaxis.label]
-    boxes = [t.get_window_extent(renderer) for t in texts] + [ax.get_legend().get_window_extent(renderer)
-                                                               for ax in axes]  # fmt: skip
+    boxes = [t.get_window_extent(renderer) for t in texts] + [
+        ax.get_legend().get_window_extent(renderer) for ax in axes
+    ]
     width, height = fig.bbox.width, fig.bbox.height
     for box in boxes:
         assert box.x0 >= 0 and box.y0 >= 0 and box.x1 <= width and box.y1 <= height, (box, width, height)
@@ -343,11 +418,17 @@ def test_the_demo_section_writes_and_links_the_figure(profiles: tuple[Any, ...],
     comparison = compare(plans, [load_arm("scara")], np.array(points), common_speed=0.25, fit_samples=200)
     report = FeasibilityReport((), (), comparison, (), None, 0.25, "none", profiles)
     section, written = feasibility_section(tmp_path, report, overwrite=False)
-    assert sorted(p.name for p in written) == ["compare.csv", "feasibility.json", "speed_laws.json",
-                                               "speed_laws.png", "which_corner.png"]  # fmt: skip
+    assert sorted(p.name for p in written) == [
+        "compare.csv",
+        "feasibility.json",
+        "speed_laws.json",
+        "speed_laws.png",
+        "which_corner.png",
+    ]
     assert (tmp_path / "speed_laws.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert json.loads((tmp_path / "speed_laws.json").read_text()) == json.loads(
-        json.dumps([p.record() for p in profiles]))  # fmt: skip
+        json.dumps([p.record() for p in profiles])
+    )
     assert 'src="speed_laws.png"' in section and 'href="speed_laws.json"' in section
     assert "<h3>The paper's law against the fastest law</h3>" in section
     for p in profiles:

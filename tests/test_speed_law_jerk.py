@@ -77,8 +77,7 @@ def test_held_corner_speed_is_exact(clothoid: PolylinePlan, held_law: SmoothLaw)
         np.testing.assert_allclose(np.linalg.norm(tool.velocity[inside], axis=1), V, rtol=0.0, atol=1e-9)
 
 
-def test_held_law_holds_the_jerk_table_and_is_smooth(clothoid: PolylinePlan, panda: Arm,
-                                                     held_law: SmoothLaw) -> None:  # fmt: skip
+def test_held_law_holds_the_jerk_table_and_is_smooth(clothoid: PolylinePlan, panda: Arm, held_law: SmoothLaw) -> None:
     """Every limit at 20 µs steps ≤ limit·(1 + 1e-9), q‴ by differences of the chain's q″, and some limit within 1 %
     of its bound (time-optimal: it binds); s̈ continuous at every node (1e-6 of its peak across ±1e-9 s, the held
     stretches' ends included); ṡ = s̈ = 0 at both ends (1e-12); not faster than the jerk-free law under the same
@@ -128,8 +127,14 @@ def test_tool_speed_bound_with_jerk_limits(clothoid: PolylinePlan, panda: Arm) -
     assert use.worst <= 1.0 + EXCESS and "tool speed" in use.ratio
 
 
-UR5_JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint",
-              "wrist_3_joint")  # fmt: skip
+UR5_JOINTS = (
+    "shoulder_pan_joint",
+    "shoulder_lift_joint",
+    "elbow_joint",
+    "wrist_1_joint",
+    "wrist_2_joint",
+    "wrist_3_joint",
+)
 
 
 def test_infeasible_corner_speed_names_the_binding_joint(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
@@ -141,11 +146,15 @@ def test_infeasible_corner_speed_names_the_binding_joint(capsys: pytest.CaptureF
     limits.write_text("".join(f"[joints.{j}]\njerk = 5.0\n" for j in UR5_JOINTS))
     out_csv = tmp_path / "motion.csv"
     cases = (
-        (["--arm", "ur5", "--limits", str(limits), "--corner-hold", "0.02", "--corner-speed", "0.25"],
-         "jerk limit 5 [rad/s³ or m/s³] binds"),
-        (["--arm", "panda", "--transition", "clothoid", "--corner-hold", "0.01", "--corner-speed", "50"],
-         "50 m/s is above what panda_joint1 velocity limit 2.175"),
-    )  # fmt: skip
+        (
+            ["--arm", "ur5", "--limits", str(limits), "--corner-hold", "0.02", "--corner-speed", "0.25"],
+            "jerk limit 5 [rad/s³ or m/s³] binds",
+        ),
+        (
+            ["--arm", "panda", "--transition", "clothoid", "--corner-hold", "0.01", "--corner-speed", "50"],
+            "50 m/s is above what panda_joint1 velocity limit 2.175",
+        ),
+    )
     for options, expected in cases:
         code, out, err = cli(capsys, "solve", "--speed-law", "fastest", "--csv", str(out_csv), *options)
         assert code == 2 and out == "", (code, out, err)
@@ -156,8 +165,13 @@ def test_infeasible_corner_speed_names_the_binding_joint(capsys: pytest.CaptureF
 def test_infeasible_corner_speed_is_422() -> None:
     from loopkin.service.app import create_app
 
-    body = {"arm": "ur5", "limits": {"joints": [{"joint": j, "jerk": 5.0} for j in UR5_JOINTS]},
-            "speed_law": "fastest", "corner_speed": 0.25, "corner_hold": 0.02}  # fmt: skip
+    body = {
+        "arm": "ur5",
+        "limits": {"joints": [{"joint": j, "jerk": 5.0} for j in UR5_JOINTS]},
+        "speed_law": "fastest",
+        "corner_speed": 0.25,
+        "corner_hold": 0.02,
+    }
     with TestClient(create_app(), base_url="http://127.0.0.1") as client:
         answer = client.post("/solve", json=body)
     assert answer.status_code == 422, answer.text
@@ -180,8 +194,9 @@ def test_corner_jerk_on_the_held_stretch_is_refused(panda: Arm, clothoid: Polyli
         fastest_jerk(clothoid, panda, gridpoints=GRID, limits=weak, corner_speed=0.999 * allowed, corner_hold=D)
 
 
-def test_final_check_differences_agree_with_the_stencil(clothoid: PolylinePlan, panda: Arm,
-                                                         held_law: SmoothLaw) -> None:  # fmt: skip
+def test_final_check_differences_agree_with_the_stencil(
+    clothoid: PolylinePlan, panda: Arm, held_law: SmoothLaw
+) -> None:
     """The law's own final check takes q‴ by differences of q″ between its dense check samples (one IK solve per
     sample); the ±step stencil (three per sample, as the tests' checks) gives the same largest use of every limit
     per joint within 1e-7 (a tenth of the check's safety margin 1e-6), on the same samples."""
@@ -222,8 +237,9 @@ def _interval_peaks(law: SmoothLaw, use: JerkUse, quantity: str) -> np.ndarray:
     return peak
 
 
-def test_binding_of_the_jerk_law_matches_dense_sampling(clothoid: PolylinePlan, panda: Arm,
-                                                        free_law: SmoothLaw) -> None:  # fmt: skip
+def test_binding_of_the_jerk_law_matches_dense_sampling(
+    clothoid: PolylinePlan, panda: Arm, free_law: SmoothLaw
+) -> None:
     """The Panda with clothoids: the law reports where each limit binds (before: nothing), and an independent
     measurement agrees. At 10 µs steps (q‴ by the ±step stencil, not the law's differences between its check
     samples), per grid interval (closed, but for jerk) and limit, the largest use is at or above the level
@@ -283,8 +299,9 @@ def test_tool_acceleration_bound_with_jerk_limits(clothoid: PolylinePlan, panda:
     measured 1.4e-4 below) and costs time against the free law; every joint limit (jerk included) holds at 20 µs
     (1e-9); the binding list names it once; s̈ stays continuous at the nodes (1e-6 of its peak)."""
     law = fastest_jerk(clothoid, panda, gridpoints=GRID, tool_acc_max=TOOL_ACC)
-    t = np.concatenate([law.times_uniform(1e-5), np.clip(np.concatenate([law.times - 1e-10, law.times + 1e-10]),
-                                                         0.0, law.duration)])  # fmt: skip
+    t = np.concatenate(
+        [law.times_uniform(1e-5), np.clip(np.concatenate([law.times - 1e-10, law.times + 1e-10]), 0.0, law.duration)]
+    )
     a = np.linalg.norm(cartesian(clothoid, law, t).acceleration, axis=1)
     assert a.max() <= TOOL_ACC * (1 + EXCESS)
     assert a.max() >= TOOL_ACC * (1 - 1e-3)

@@ -75,8 +75,20 @@ def test_export_csv_at_the_rate_is_the_fastest_law_sampled_there(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], ur5_fastest: ArmSolution
 ) -> None:
     out = tmp_path / "ur5.csv"
-    code, text, err = cli(capsys, "export", "--arm", "ur5", "--format", "csv", "--rate", "1000", "--out", str(out),
-                          "--speed-law", "fastest")  # fmt: skip
+    code, text, err = cli(
+        capsys,
+        "export",
+        "--arm",
+        "ur5",
+        "--format",
+        "csv",
+        "--rate",
+        "1000",
+        "--out",
+        str(out),
+        "--speed-law",
+        "fastest",
+    )
     assert code == 0, err
     duration = float(ur5_fastest.motion.t[-1])
     assert f"speed law fastest: cycle time {duration:.6g} s, solved and checked every 0.0001 s" in text
@@ -98,13 +110,15 @@ def test_export_csv_at_the_rate_is_the_fastest_law_sampled_there(
         assert np.all(np.abs(table[:, columns])[:, finite] <= bound[finite] * (1 + LIMIT_SLACK)), name
 
 
-def test_export_urscript_streams_the_fastest_law(tmp_path: Path, capsys: pytest.CaptureFixture[str],
-                                                 ur5_fastest: ArmSolution) -> None:  # fmt: skip
+def test_export_urscript_streams_the_fastest_law(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], ur5_fastest: ArmSolution
+) -> None:
     from test_export import parse_urscript
 
     out = tmp_path / "ur5.script"
-    code, _, err = cli(capsys, "export", "--arm", "ur5", "--format", "urscript", "--out", str(out),
-                       "--speed-law", "fastest")  # fmt: skip
+    code, _, err = cli(
+        capsys, "export", "--arm", "ur5", "--format", "urscript", "--out", str(out), "--speed-law", "fastest"
+    )
     assert code == 0, err
     servoj = [c for c in parse_urscript(out.read_text()) if c[0] == "servoj"]
     duration = float(ur5_fastest.motion.t[-1])
@@ -117,13 +131,15 @@ def test_export_urscript_streams_the_fastest_law(tmp_path: Path, capsys: pytest.
     np.testing.assert_allclose(targets, ur5_fastest.motion.q[_at(ur5_fastest, t)], rtol=0, atol=1e-9)
 
 
-def test_export_rosbag_ends_at_the_laws_duration(tmp_path: Path, capsys: pytest.CaptureFixture[str],
-                                                 ur5_fastest: ArmSolution) -> None:  # fmt: skip
+def test_export_rosbag_ends_at_the_laws_duration(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], ur5_fastest: ArmSolution
+) -> None:
     from test_export import TOPIC_TRAJECTORY, ns, read_bag
 
     out = tmp_path / "bag"
-    code, _, err = cli(capsys, "export", "--arm", "ur5", "--format", "rosbag", "--out", str(out), "--speed-law",
-                       "fastest")  # fmt: skip
+    code, _, err = cli(
+        capsys, "export", "--arm", "ur5", "--format", "rosbag", "--out", str(out), "--speed-law", "fastest"
+    )
     assert code == 0, err
     _, messages, _ = read_bag(out)
     [(_, trajectory)] = messages[TOPIC_TRAJECTORY]
@@ -136,8 +152,22 @@ def test_export_rosbag_ends_at_the_laws_duration(tmp_path: Path, capsys: pytest.
 
 def test_http_export_is_the_cli_file(client: Any, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "ur5.csv"
-    code, _, err = cli(capsys, "export", "--arm", "ur5", "--format", "csv", "--rate", "500", "--out", str(out),
-                       "--speed-law", "fastest", "--corner-speed", "0.2")  # fmt: skip
+    code, _, err = cli(
+        capsys,
+        "export",
+        "--arm",
+        "ur5",
+        "--format",
+        "csv",
+        "--rate",
+        "500",
+        "--out",
+        str(out),
+        "--speed-law",
+        "fastest",
+        "--corner-speed",
+        "0.2",
+    )
     assert code == 0, err
     body = {"arm": "ur5", "format": "csv", "rate": 500.0, "speed_law": "fastest", "corner_speed": 0.2}
     answer = client.post("/export", json=body)
@@ -149,11 +179,14 @@ def test_http_export_is_the_cli_file(client: Any, tmp_path: Path, capsys: pytest
 
 def test_export_refuses_bad_speed_options_in_cli_words(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "ur5.csv"
-    code, text, err = cli(capsys, "export", "--arm", "ur5", "--format", "csv", "--rate", "500", "--out", str(out),
-                          "--corner-speed", "0.2")  # fmt: skip
+    code, text, err = cli(
+        capsys, "export", "--arm", "ur5", "--format", "csv", "--rate", "500", "--out", str(out), "--corner-speed", "0.2"
+    )
     assert code == 2 and text == "" and err.count("\n") == 1
-    assert "--corner-speed: the paper's law moves at vmax everywhere; expected --corner-speed with --speed-law " \
-        "fastest" in err, err  # fmt: skip
+    assert (
+        "--corner-speed: the paper's law moves at vmax everywhere; expected --corner-speed with --speed-law "
+        "fastest" in err
+    ), err
     assert not out.exists()
 
 
@@ -211,16 +244,22 @@ def test_plan_of_an_arm_is_the_motion_solve_follows(capsys: pytest.CaptureFixtur
 @pytest.mark.parametrize(
     ("options", "message"),
     [
-        (["--speed-law", "fastest"], "--arm: --speed-law fastest times the path for an arm; expected --arm NAME "
-         "with --speed-law fastest"),
-        (["--arm", "scara"], "--arm: --speed-law paper plans the same path for every arm; expected --arm all, or "
-         "--arm NAME with --speed-law fastest"),
+        (
+            ["--speed-law", "fastest"],
+            "--arm: --speed-law fastest times the path for an arm; expected --arm NAME with --speed-law fastest",
+        ),
+        (
+            ["--arm", "scara"],
+            "--arm: --speed-law paper plans the same path for every arm; expected --arm all, or "
+            "--arm NAME with --speed-law fastest",
+        ),
         (["--arm", "all", "--speed-law", "fastest"], "--arm: --speed-law fastest times the path for an arm"),
         (["--corner-speed", "0.2"], "--corner-speed: the paper's law moves at vmax everywhere"),
     ],
-)  # fmt: skip
-def test_plan_refusals_are_one_line(capsys: pytest.CaptureFixture[str], tmp_path: Path, options: list[str],
-                                    message: str) -> None:  # fmt: skip
+)
+def test_plan_refusals_are_one_line(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, options: list[str], message: str
+) -> None:
     out = tmp_path / "plan.csv"
     code, text, err = cli(capsys, "plan", "--csv", str(out), *options)
     assert code == 2 and text == "" and err.count("\n") == 1 and message in err, err

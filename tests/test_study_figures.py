@@ -17,9 +17,21 @@ from loopkin.study import figures
 
 def _rows(radii: list[float], speeds: list[float], stiffness: list[float]) -> list[dict[str, Any]]:
     """Synthetic ok rows: path error ∝ v²/R, miss at M ∝ v/R (values only need to be positive and distinct)."""
-    return [{"arm": "scara", "stiffness": k, "radius": r, "vmax": v, "status": "ok",
-             "path_max": 1e-6 * v**2 / r * (1 + i), "miss_M1": 1e-7 * v / r, "miss_M2": 2e-7 * v / r}
-            for i, k in enumerate(stiffness) for r in radii for v in speeds]  # fmt: skip
+    return [
+        {
+            "arm": "scara",
+            "stiffness": k,
+            "radius": r,
+            "vmax": v,
+            "status": "ok",
+            "path_max": 1e-6 * v**2 / r * (1 + i),
+            "miss_M1": 1e-7 * v / r,
+            "miss_M2": 2e-7 * v / r,
+        }
+        for i, k in enumerate(stiffness)
+        for r in radii
+        for v in speeds
+    ]
 
 
 def _heatmaps(rows: list[dict[str, Any]], tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> dict[str, Figure]:
@@ -60,10 +72,12 @@ def _drawn_panel(ax: Any, radii: list[float], speeds: list[float]) -> None:
 
 @pytest.mark.parametrize(
     ("radii", "speeds"),
-    [([0.006, 0.012], [0.25]),  # `study tracking --arm scara --radius 0.006:0.012:2 --vmax 0.25` (the issue)
-     ([0.009], [0.2, 0.25, 0.3]),  # one radius, several speeds
-     ([0.006, 0.009, 0.012], [0.2, 0.3])],  # both swept: the heatmap proper
-)  # fmt: skip
+    [
+        ([0.006, 0.012], [0.25]),  # `study tracking --arm scara --radius 0.006:0.012:2 --vmax 0.25` (the issue)
+        ([0.009], [0.2, 0.25, 0.3]),  # one radius, several speeds
+        ([0.006, 0.009, 0.012], [0.2, 0.3]),
+    ],  # both swept: the heatmap proper
+)
 def test_heatmaps_draw_every_swept_point(
     radii: list[float], speeds: list[float], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:

@@ -86,8 +86,9 @@ def test_elastic_feedforward_alone_tracks_until_the_first_jump(setup) -> None:  
 def _free_reference(duration: float, h: float, nv: int) -> S.Reference:
     grid = S.make_grid(duration, np.array([]), h)
     z = np.zeros((grid.t.size, nv))
-    return S.Reference(grid=grid, q_d=z, qd_d=z, qdd_d=z, tau_d=z, taud_d=z, taudd_d=z, tauddd_d=z,
-                       position=np.zeros((grid.t.size, 3)))  # fmt: skip
+    return S.Reference(
+        grid=grid, q_d=z, qd_d=z, qdd_d=z, tau_d=z, taud_d=z, taudd_d=z, tauddd_d=z, position=np.zeros((grid.t.size, 3))
+    )
 
 
 def test_free_undamped_arm_conserves_energy(setup) -> None:  # type: ignore[no-untyped-def]
@@ -175,8 +176,9 @@ def test_single_joint_oscillates_at_the_analytic_frequency(name: str, joint: str
     omega = math.sqrt(k[0] * (1.0 / b[0] + 1.0 / inertia))
     h = 0.05 / omega
     x0 = np.array([0.0, 0.0, 1e-3, 0.0])
-    motion = S.simulate(_free_reference(30 * 2 * math.pi / omega, h, 1), reduced, drives, MotorPD.off(1), x0=x0,
-                        forcing=False)  # fmt: skip
+    motion = S.simulate(
+        _free_reference(30 * 2 * math.pi / omega, h, 1), reduced, drives, MotorPD.off(1), x0=x0, forcing=False
+    )
     stretch = (motion.theta - motion.q)[:, 0]
     gravity = float(-reduced.gravity.linear @ np.array([0.0, 0.0, 1.0])) if not joint.startswith("theta") else 0.0
     centre = -gravity / (k[0] / b[0] + k[0] / inertia)

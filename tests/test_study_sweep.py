@@ -36,8 +36,7 @@ from loopkin.study.sweep import (
     run_sweep,
 )
 
-ARGS = ["--arm", "anthropomorphic", "--radius", "0.006:0.012:2", "--vmax", "0.8:1.0:2", "--stiffness", "1",
-        "--quiet"]  # fmt: skip
+ARGS = ["--arm", "anthropomorphic", "--radius", "0.006:0.012:2", "--vmax", "0.8:1.0:2", "--stiffness", "1", "--quiet"]
 POINTS = grid_points(["anthropomorphic"], [0.006, 0.012], [0.8, 1.0], [1.0])
 DASK = str(Path(sys.executable).with_name("dask"))
 
@@ -65,14 +64,33 @@ def cluster(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
     scheduler_file = folder / "scheduler.json"
     # Without the malloc variables of this process (a nanny writes them into its parent's environment, and Dask
     # lets the environment override its configuration): the README's recipe alone must set them.
-    env = {**{k: v for k, v in os.environ.items() if k not in WORKER_MALLOC}, "OMP_NUM_THREADS": "1",
-           **WORKER_ENVIRONMENT}  # fmt: skip
+    env = {
+        **{k: v for k, v in os.environ.items() if k not in WORKER_MALLOC},
+        "OMP_NUM_THREADS": "1",
+        **WORKER_ENVIRONMENT,
+    }
     started: list[subprocess.Popen[bytes]] = []
     log = open(folder / "dask.log", "wb")  # noqa: SIM115 (closed in the teardown below)
     try:
-        started.append(subprocess.Popen(
-            [DASK, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard", "--scheduler-file",
-             str(scheduler_file)], stdout=log, stderr=subprocess.STDOUT, env=env, cwd=folder))  # fmt: skip
+        started.append(
+            subprocess.Popen(
+                [
+                    DASK,
+                    "scheduler",
+                    "--host",
+                    "127.0.0.1",
+                    "--port",
+                    "0",
+                    "--no-dashboard",
+                    "--scheduler-file",
+                    str(scheduler_file),
+                ],
+                stdout=log,
+                stderr=subprocess.STDOUT,
+                env=env,
+                cwd=folder,
+            )
+        )
         deadline = time.monotonic() + 60
         while not scheduler_file.exists():
             assert time.monotonic() < deadline, (folder / "dask.log").read_text()
@@ -80,9 +98,26 @@ def cluster(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
             time.sleep(0.1)
         address = json.loads(scheduler_file.read_text())["address"]
         assert address.startswith("tcp://127.0.0.1:")
-        started.append(subprocess.Popen(
-            [DASK, "worker", address, "--nworkers", "1", "--nthreads", "1", "--host", "127.0.0.1",
-             "--no-dashboard"], stdout=log, stderr=subprocess.STDOUT, env=env, cwd=folder))  # fmt: skip
+        started.append(
+            subprocess.Popen(
+                [
+                    DASK,
+                    "worker",
+                    address,
+                    "--nworkers",
+                    "1",
+                    "--nthreads",
+                    "1",
+                    "--host",
+                    "127.0.0.1",
+                    "--no-dashboard",
+                ],
+                stdout=log,
+                stderr=subprocess.STDOUT,
+                env=env,
+                cwd=folder,
+            )
+        )
         from distributed import Client
 
         with Client(address, timeout="30s") as client:
@@ -198,18 +233,29 @@ def test_refuses_a_used_folder_and_a_missing_scheduler(tmp_path: Path, capsys: p
     assert code == 2, err
     assert "not empty" in err and "(options: --resume)" in err and "--force" not in err, err  # it has no --force
     assert (tmp_path / "mine.txt").read_text() == "keep me"
-    code, _, err = run(capsys, "study", "tracking", *ARGS, "--out", str(tmp_path / "new"), "--scheduler",
-                       "tcp://127.0.0.1:9")  # fmt: skip
+    code, _, err = run(
+        capsys, "study", "tracking", *ARGS, "--out", str(tmp_path / "new"), "--scheduler", "tcp://127.0.0.1:9"
+    )
     assert code == 2 and "scheduler: cannot connect" in err, err
     assert not (tmp_path / "new").exists()  # nothing written before the cluster answers: a rerun needs no --resume
 
 
 #: A longer sweep (16 points, ~0.1 s each) for the real-SIGINT test: with the 4 points above, an idle machine
 #: finished the sweep between the first row on disk and the signal, and the test then tested nothing.
-LONG_ARGS = ["--arm", "anthropomorphic", "--radius", "0.006:0.012:4", "--vmax", "0.8:1.0:4", "--stiffness", "1",
-             "--quiet"]  # fmt: skip
-LONG_POINTS = grid_points(["anthropomorphic"], parse_range("radius", "0.006:0.012:4"),
-                          parse_range("vmax", "0.8:1.0:4"), [1.0])  # fmt: skip
+LONG_ARGS = [
+    "--arm",
+    "anthropomorphic",
+    "--radius",
+    "0.006:0.012:4",
+    "--vmax",
+    "0.8:1.0:4",
+    "--stiffness",
+    "1",
+    "--quiet",
+]
+LONG_POINTS = grid_points(
+    ["anthropomorphic"], parse_range("radius", "0.006:0.012:4"), parse_range("vmax", "0.8:1.0:4"), [1.0]
+)
 
 
 #: How long an interrupted sweep may take to stop [s]: a bound against hangs, not the measurement (0.41-0.53 s on
@@ -227,8 +273,18 @@ def test_ctrl_c_on_the_command_keeps_the_finished_rows(tmp_path: Path, capsys: p
     folder and .dirlock file were left behind)."""
     out = tmp_path / "sweep"
     scratch = tmp_path / "scratch"
-    process = start("study", "tracking", *LONG_ARGS, "--workers", "1", "--out", str(out), stdout=subprocess.PIPE,
-                    stderr=subprocess.PIPE, env=environment(DASK_TEMPORARY_DIRECTORY=str(scratch)))  # fmt: skip
+    process = start(
+        "study",
+        "tracking",
+        *LONG_ARGS,
+        "--workers",
+        "1",
+        "--out",
+        str(out),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        env=environment(DASK_TEMPORARY_DIRECTORY=str(scratch)),
+    )
     deadline = time.monotonic() + 240
     while not (out / "table.csv").exists() or len((out / "table.csv").read_text().splitlines()) < 2:
         assert process.poll() is None, process.communicate()
@@ -344,8 +400,15 @@ def test_a_failing_gather_is_raised_not_waited_for(tmp_path: Path, monkeypatch: 
 
     monkeypatch.setattr(Client, "_gather", failing_gather)
     outcome: dict[str, BaseException | None] = {}
-    in_process = LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp", host="127.0.0.1",
-                              scheduler_port=0, dashboard_address="127.0.0.1:0")  # fmt: skip
+    in_process = LocalCluster(
+        n_workers=1,
+        threads_per_worker=1,
+        processes=False,
+        protocol="tcp",
+        host="127.0.0.1",
+        scheduler_port=0,
+        dashboard_address="127.0.0.1:0",
+    )
     with in_process as cluster, Client(cluster) as client:
 
         def sweep() -> None:

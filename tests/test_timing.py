@@ -14,10 +14,22 @@ speeds = st.floats(min_value=1e-2, max_value=5.0)
 def paper_profiles(p, t_f, t):
     """Eqs. (1)-(3) typed in as the paper prints them."""
     a = -p * t**2 * (t - 0.5 * t_f) ** 3 * (t - t_f) ** 2
-    v = -p * (t**8 / 8 - t_f * t**7 / 2 + 19 * t_f**2 * t**6 / 24 - 5 * t_f**3 * t**5 / 8
-              + t_f**4 * t**4 / 4 - t_f**5 * t**3 / 24)  # fmt: skip
-    s = -p * (t**9 / 72 - t_f * t**8 / 16 + 19 * t_f**2 * t**7 / 168 - 5 * t_f**3 * t**6 / 48
-              + t_f**4 * t**5 / 20 - t_f**5 * t**4 / 96)  # fmt: skip
+    v = -p * (
+        t**8 / 8
+        - t_f * t**7 / 2
+        + 19 * t_f**2 * t**6 / 24
+        - 5 * t_f**3 * t**5 / 8
+        + t_f**4 * t**4 / 4
+        - t_f**5 * t**3 / 24
+    )
+    s = -p * (
+        t**9 / 72
+        - t_f * t**8 / 16
+        + 19 * t_f**2 * t**7 / 168
+        - 5 * t_f**3 * t**6 / 48
+        + t_f**4 * t**5 / 20
+        - t_f**5 * t**4 / 96
+    )
     return s, v, a
 
 

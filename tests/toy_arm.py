@@ -84,8 +84,9 @@ class ToyCylindrical(AnalyticFamily):
         if out.any():
             k = int(np.flatnonzero(out)[0])
             excess = max(LIFT[0] - q[k, 1], q[k, 1] - LIFT[1], SLIDE[0] - q[k, 2], q[k, 2] - SLIDE[1])
-            raise UnreachablePoint(arm=arm.name, sample=k, t=float(points.t[k]), point=points.world[k],
-                                   distance=float(excess))  # fmt: skip
+            raise UnreachablePoint(
+                arm=arm.name, sample=k, t=float(points.t[k]), point=points.world[k], distance=float(excess)
+            )
         on_axis = np.abs(q[:, 2]) <= 1e-9
         if on_axis.any():
             k = int(np.flatnonzero(on_axis)[0])

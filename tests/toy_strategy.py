@@ -53,5 +53,11 @@ class Dwell(CornerStrategy):
 
     def build(self, site: CornerSite) -> BuiltCorner:
         still = Line.between(site.point, site.point, site.a_hat, 0.0)
-        return BuiltCorner((Piece(f"{site.prefix}dwell", still, Wait(DWELL)),), site.point, site.point, None,
-                           {"dwell": DWELL}, {site.name: site.point})  # fmt: skip
+        return BuiltCorner(
+            (Piece(f"{site.prefix}dwell", still, Wait(DWELL)),),
+            site.point,
+            site.point,
+            None,
+            {"dwell": DWELL},
+            {site.name: site.point},
+        )

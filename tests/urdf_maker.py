@@ -34,15 +34,20 @@ CHAIN = (
 
 def test_arm_urdf(extra: str = "", chain: tuple[tuple[str, str, str, str, str, float, str], ...] = CHAIN) -> str:
     """URDF text of the test arm; ``extra`` is inserted before ``</robot>`` (for the error cases)."""
-    parts = ['<?xml version="1.0"?>\n<robot name="testarm">\n', _LINK.format(name="base_link", com="0 0 0",
-                                                                                mass=5.0, i=0.05)]  # fmt: skip
+    parts = [
+        '<?xml version="1.0"?>\n<robot name="testarm">\n',
+        _LINK.format(name="base_link", com="0 0 0", mass=5.0, i=0.05),
+    ]
     for joint, parent, child, xyz, axis, mass, com in chain:
         parts.append(_LINK.format(name=child, com=com, mass=mass, i=0.01))
-        parts.append(_JOINT.format(name=joint, kind="revolute", parent=parent, child=child, xyz=xyz, rpy="0 0 0",
-                                   axis=axis))  # fmt: skip
+        parts.append(
+            _JOINT.format(name=joint, kind="revolute", parent=parent, child=child, xyz=xyz, rpy="0 0 0", axis=axis)
+        )
     parts.append(_LINK.format(name="tool", com="0 0 0", mass=0.1, i=0.001))
-    parts.append('  <joint name="tool_joint" type="fixed"><parent link="link6"/><child link="tool"/>'
-                 '<origin xyz="0 0 -0.05" rpy="3.141592653589793 0 0"/></joint>\n')  # fmt: skip
+    parts.append(
+        '  <joint name="tool_joint" type="fixed"><parent link="link6"/><child link="tool"/>'
+        '<origin xyz="0 0 -0.05" rpy="3.141592653589793 0 0"/></joint>\n'
+    )
     parts.append(extra)
     parts.append("</robot>\n")
     return "".join(parts)

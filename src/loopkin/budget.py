@@ -133,9 +133,13 @@ class Budget:
         return cls(parse_size("max_memory", str(max_memory)))
 
     def _refuse(self, parameter: str, what: str, estimate: float, valid: str) -> OverBudget:
-        return OverBudget(parameter, f"{what} would need about {size_text(estimate)}, over the memory budget of "
-                          f"{size_text(self.max_memory)}", f"{valid}, or a larger memory budget",
-                          estimate=estimate, limit=self.max_memory)  # fmt: skip
+        return OverBudget(
+            parameter,
+            f"{what} would need about {size_text(estimate)}, over the memory budget of {size_text(self.max_memory)}",
+            f"{valid}, or a larger memory budget",
+            estimate=estimate,
+            limit=self.max_memory,
+        )
 
     def check_samples(self, duration: float, dt: float, joints: Sequence[int]) -> float:
         """Refuse sampling a plan of ``duration`` [s] every ``dt`` [s] and solving arms of ``joints`` (one count per
@@ -149,8 +153,12 @@ class Budget:
         if estimate > self.max_memory:
             smallest = duration / max(self.max_memory / per_sample - 1, 1.0)
             arms = f" for {len(joints)} arm(s) ({samples * len(joints):.3g} IK solves)" if joints else ""
-            raise self._refuse("dt", f"dt={dt:g} s gives {samples:.3g} samples over {duration:.6g} s{arms}, which",
-                               estimate, f"dt >= {_up(smallest):.3g} s")  # fmt: skip
+            raise self._refuse(
+                "dt",
+                f"dt={dt:g} s gives {samples:.3g} samples over {duration:.6g} s{arms}, which",
+                estimate,
+                f"dt >= {_up(smallest):.3g} s",
+            )
         return estimate
 
     def check_rate(self, duration: float, rate: float, joints: Sequence[int]) -> float:
@@ -161,8 +169,12 @@ class Budget:
         except OverBudget as error:
             per_sample = PLAN_SAMPLE_BYTES + sum(ARM_SAMPLE_BYTES + JOINT_SAMPLE_BYTES * n for n in joints)
             highest = max(self.max_memory / per_sample - 1, 1.0) / duration
-            raise self._refuse("rate", f"{rate:g} Hz gives {duration * rate + 1:.3g} samples over {duration:.6g} s, "
-                               "which", error.estimate, f"rate <= {_down(highest):.3g} Hz") from None  # fmt: skip
+            raise self._refuse(
+                "rate",
+                f"{rate:g} Hz gives {duration * rate + 1:.3g} samples over {duration:.6g} s, which",
+                error.estimate,
+                f"rate <= {_down(highest):.3g} Hz",
+            ) from None
 
     def check_fit(self, samples: int, joints: Sequence[int], fits: int = 1) -> float:
         """Refuse ``fits`` fits of ``samples`` along the path on each of the arms of ``joints`` (one after the
@@ -173,8 +185,12 @@ class Budget:
         if estimate > self.max_memory:
             most = int(self.max_memory // per_sample)
             work = float(samples) * max(len(joints), 1) * fits
-            raise self._refuse("fit_samples", f"{samples} samples along the path ({work:.3g} IK solves in all)",
-                               estimate, f"at most {most} samples")  # fmt: skip
+            raise self._refuse(
+                "fit_samples",
+                f"{samples} samples along the path ({work:.3g} IK solves in all)",
+                estimate,
+                f"at most {most} samples",
+            )
         return estimate
 
     def check_study(
@@ -189,33 +205,51 @@ class Budget:
         grid = float(points) * POINT_BYTES
         if grid > self.max_memory / 2:
             most = int(self.max_memory / 2 // POINT_BYTES)
-            raise self._refuse("points", f"a grid of {points:.3g} points", grid,
-                               f"at most {most} points (arms × radius × vmax × stiffness)")  # fmt: skip
+            raise self._refuse(
+                "points",
+                f"a grid of {points:.3g} points",
+                grid,
+                f"at most {most} points (arms × radius × vmax × stiffness)",
+            )
         per_step = STEP_BYTES + JOINT_STEP_BYTES * joints
         steps = duration / step * STEP_MARGIN if duration > 0 and step > 0 else 0.0
         per_worker = WORKER_BYTES + steps * per_step
         estimate = grid + max(workers, 1) * per_worker
         spare = self.max_memory - grid
         if estimate > self.max_memory and workers > 1 and spare >= per_worker:
-            raise self._refuse("workers", f"{workers} workers of about {size_text(per_worker)} each", estimate,
-                               f"at most {int(spare // per_worker)} workers")  # fmt: skip
+            raise self._refuse(
+                "workers",
+                f"{workers} workers of about {size_text(per_worker)} each",
+                estimate,
+                f"at most {int(spare // per_worker)} workers",
+            )
         if estimate > self.max_memory:
             room = (spare / max(workers, 1) - WORKER_BYTES) / per_step
             smallest = duration * STEP_MARGIN / room if room > 0 else math.inf
-            what = (f"{steps:.3g} RK4 steps per simulation ({duration:.3g} s at step {step:g} s) on "
-                    f"{max(workers, 1)} worker(s)")  # fmt: skip
+            what = (
+                f"{steps:.3g} RK4 steps per simulation ({duration:.3g} s at step {step:g} s) on "
+                f"{max(workers, 1)} worker(s)"
+            )
             if smallest > largest_step:
-                raise self._refuse("vmax", f"the slowest loop, {what},", estimate,
-                                   f"faster speeds or smaller loops (at step {largest_step:g} s at most "
-                                   f"{room * largest_step / STEP_MARGIN:.3g} s of motion)")  # fmt: skip
+                raise self._refuse(
+                    "vmax",
+                    f"the slowest loop, {what},",
+                    estimate,
+                    f"faster speeds or smaller loops (at step {largest_step:g} s at most "
+                    f"{room * largest_step / STEP_MARGIN:.3g} s of motion)",
+                )
             valid = f"step >= {_up(smallest):.3g} s" if room > 0 else "fewer workers"
             raise self._refuse("step", what, estimate, valid)
         soft, _ = resource.getrlimit(resource.RLIMIT_NOFILE)
         if workers and soft != resource.RLIM_INFINITY and OWN_FILES + workers * WORKER_FILES > soft:
             most = max(1, (soft - OWN_FILES) // WORKER_FILES)
-            raise TooManySamples("workers", f"{workers} worker processes need about "
-                                 f"{OWN_FILES + workers * WORKER_FILES} file descriptors, over this process's "
-                                 f"limit of {soft}", f"at most {most} workers (or a higher ulimit -n)")  # fmt: skip
+            raise TooManySamples(
+                "workers",
+                f"{workers} worker processes need about "
+                f"{OWN_FILES + workers * WORKER_FILES} file descriptors, over this process's "
+                f"limit of {soft}",
+                f"at most {most} workers (or a higher ulimit -n)",
+            )
         return estimate
 
 

@@ -206,11 +206,21 @@ def check_tool_angular(
         alpha = pin.getFrameClassicalAcceleration(model, data, frame_id, _LWA).angular
         a_err = max(a_err, float(np.abs(rows @ alpha).max()))
     return (
-        Check("fk_angular_velocity", "held rows of the tool's angular velocity at (q, q̇)", w_err,
-              TOL_ANGULAR_VELOCITY, "rad/s"),
-        Check("fk_angular_acceleration", "held rows of the tool's angular acceleration at (q, q̇, q̈)", a_err,
-              TOL_ANGULAR_ACCELERATION, "rad/s²"),
-    )  # fmt: skip
+        Check(
+            "fk_angular_velocity",
+            "held rows of the tool's angular velocity at (q, q̇)",
+            w_err,
+            TOL_ANGULAR_VELOCITY,
+            "rad/s",
+        ),
+        Check(
+            "fk_angular_acceleration",
+            "held rows of the tool's angular acceleration at (q, q̇, q̈)",
+            a_err,
+            TOL_ANGULAR_ACCELERATION,
+            "rad/s²",
+        ),
+    )
 
 
 def motion_checks(

@@ -63,23 +63,33 @@ def feasibility_report(request: api.SolveRequest, result: api.SolveResult) -> Fe
     delta = plan.loop_delta
     plans, missing = corner_plans(points, STRATEGIES, vmax=plan.v_max, delta=delta)
     fits = api.fit(request, fit_samples=DEMO_SAMPLES, arms=arms)  # the arms solved the plan already
-    placements = [place(plan, arm.name, popsize=3, maxiter=4, starts=2, local_evaluations=30, fit_samples=200)
-                  for arm in arms]  # fmt: skip
+    placements = [
+        place(plan, arm.name, popsize=3, maxiter=4, starts=2, local_evaluations=30, fit_samples=200) for arm in arms
+    ]
     comparison = compare(plans, arms, points, common_speed=plan.v_max, fit_samples=DEMO_SAMPLES, missing=missing)
     sweeps = []
     radius = None
     loop = plans.get("loop")
     if loop is not None and len(points) == 3:
         radius = float(loop.corners[0].geometry["R"])
-        sweeps = [radius_sweep(lambda R: plan_polyline(points, "loop", vmax=plan.v_max, radius=R), arm,
-                               [radius * k for k in DEMO_RADII], fit_samples=DEMO_SAMPLES) for arm in arms]  # fmt: skip
+        sweeps = [
+            radius_sweep(
+                lambda R: plan_polyline(points, "loop", vmax=plan.v_max, radius=R),
+                arm,
+                [radius * k for k in DEMO_RADII],
+                fit_samples=DEMO_SAMPLES,
+            )
+            for arm in arms
+        ]
     laws = law_profiles(request, plan, arms, fits)
-    return FeasibilityReport(tuple(fits), tuple(placements), comparison, tuple(sweeps), radius, plan.v_max,
-                             DEMO_PLACE, laws)  # fmt: skip
+    return FeasibilityReport(
+        tuple(fits), tuple(placements), comparison, tuple(sweeps), radius, plan.v_max, DEMO_PLACE, laws
+    )
 
 
-def law_profiles(request: api.SolveRequest, plan: Plan, arms: Sequence[Arm], fits: Sequence[Fit],
-                 samples: int = LAW_SAMPLES) -> tuple[LawProfile, ...]:  # fmt: skip
+def law_profiles(
+    request: api.SolveRequest, plan: Plan, arms: Sequence[Arm], fits: Sequence[Fit], samples: int = LAW_SAMPLES
+) -> tuple[LawProfile, ...]:
     """Per arm, the tool speed along ``plan`` under the paper's law at the arm's fastest feasible constant speed
     (``fits``, one per arm: :func:`loopkin.api.fit` of ``request``) and under the fastest law
     (:meth:`loopkin.api.speed.FastestLaw.solve`: time-optimal under the arm's limits, jerk-limited where they have
@@ -101,12 +111,20 @@ def law_profiles(request: api.SolveRequest, plan: Plan, arms: Sequence[Arm], fit
             at = paper.sample(np.linspace(0.0, paper.duration, samples))
             paper_distance, paper_speed = at.distance, np.linalg.norm(at.velocity, axis=1)
             paper_at = float(paper.sample(np.array([fit.binding.t])).distance[0])
-        out.append(LawProfile(
-            arm=arm.name, paper_v=fit.v_max if fit.feasible else None,
-            paper_cycle_time=fit.cycle_time if fit.feasible else None,
-            paper_binding=f"{fit.binding.joint} {fit.binding.quantity}", paper_binding_distance=paper_at,
-            paper_distance=paper_distance, paper_speed=paper_speed, cycle_time=float(law.duration), t=t,
-            distance=timed.distance, speed=np.linalg.norm(timed.velocity, axis=1),
-            binding=tuple(a.record() for a in law.binding),
-        ))  # fmt: skip
+        out.append(
+            LawProfile(
+                arm=arm.name,
+                paper_v=fit.v_max if fit.feasible else None,
+                paper_cycle_time=fit.cycle_time if fit.feasible else None,
+                paper_binding=f"{fit.binding.joint} {fit.binding.quantity}",
+                paper_binding_distance=paper_at,
+                paper_distance=paper_distance,
+                paper_speed=paper_speed,
+                cycle_time=float(law.duration),
+                t=t,
+                distance=timed.distance,
+                speed=np.linalg.norm(timed.velocity, axis=1),
+                binding=tuple(a.record() for a in law.binding),
+            )
+        )
     return tuple(out)

@@ -52,9 +52,22 @@ def enforce_joint_limits(solution: SolvedPath, jerk: JointJerk | None = None) ->
         if bad.any():
             k, j = np.argwhere(bad)[0]
             t_jump = float(jerk.jump_times[k])
-            raise JerkImpulse(arm=solution.arm.name, joint=limits.names[j], sample=int(np.searchsorted(m.t, t_jump)),
-                              t=t_jump, jump=float(jerk.jumps[k, j]), limit=float(limits.jerk[j]))  # fmt: skip
+            raise JerkImpulse(
+                arm=solution.arm.name,
+                joint=limits.names[j],
+                sample=int(np.searchsorted(m.t, t_jump)),
+                t=t_jump,
+                jump=float(jerk.jumps[k, j]),
+                limit=float(limits.jerk[j]),
+            )
     if violation is not None:
         v = violation
-        raise JointLimitExceeded(arm=solution.arm.name, joint=v.joint, quantity=v.quantity, sample=v.sample, t=v.t,
-                                 value=v.value, limit=v.limit)  # fmt: skip
+        raise JointLimitExceeded(
+            arm=solution.arm.name,
+            joint=v.joint,
+            quantity=v.quantity,
+            sample=v.sample,
+            t=v.t,
+            value=v.value,
+            limit=v.limit,
+        )

@@ -151,15 +151,24 @@ class BranchLost(TrajectoryError):
 #: v_max³; positions do not depend on v_max, and the gravity part of the effort does not either.
 LIMIT_HINTS: dict[str, tuple[str, tuple[str, ...]]] = {
     "position": ("a slower loop does not change joint positions: move the path or the base", ("path", "base")),
-    "velocity": ("joint velocities scale with the loop speed: lower vmax, or move the path or the base",
-                 ("vmax", "path", "base")),
-    "acceleration": ("joint accelerations scale with vmax²: lower vmax or make the loop larger (delta or radius)",
-                     ("vmax", "delta", "radius")),
-    "jerk": ("joint jerks scale with vmax³: lower vmax or make the loop larger (delta or radius)",
-             ("vmax", "delta", "radius")),
-    "effort": ("lower vmax (the inertial part scales with vmax²) or move the base or the path (the gravity part "
-               "does not depend on vmax)", ("vmax", "base", "path")),
-}  # fmt: skip
+    "velocity": (
+        "joint velocities scale with the loop speed: lower vmax, or move the path or the base",
+        ("vmax", "path", "base"),
+    ),
+    "acceleration": (
+        "joint accelerations scale with vmax²: lower vmax or make the loop larger (delta or radius)",
+        ("vmax", "delta", "radius"),
+    ),
+    "jerk": (
+        "joint jerks scale with vmax³: lower vmax or make the loop larger (delta or radius)",
+        ("vmax", "delta", "radius"),
+    ),
+    "effort": (
+        "lower vmax (the inertial part scales with vmax²) or move the base or the path (the gravity part "
+        "does not depend on vmax)",
+        ("vmax", "base", "path"),
+    ),
+}
 
 
 class IKNotConverged(TrajectoryError):
@@ -235,8 +244,13 @@ class JerkImpulse(JointLimitExceeded):
 class OutputExists(LoopkinError):
     """An output path already holds something the user made; loopkin does not overwrite it unasked."""
 
-    def __init__(self, parameter: str, path: str, hint: str = "choose another path or allow overwriting",
-                 related: tuple[str, ...] = ("force",)) -> None:  # fmt: skip
+    def __init__(
+        self,
+        parameter: str,
+        path: str,
+        hint: str = "choose another path or allow overwriting",
+        related: tuple[str, ...] = ("force",),
+    ) -> None:
         super().__init__(f"{parameter}: {path} already exists; {hint}", parameter=parameter, related=related)
         self.path = path
 

@@ -37,10 +37,14 @@ def check_derived(parameter: str, points: dict[str, FloatArray]) -> None:
         bound = MAX_MAGNITUDE if value.size == 1 else 2.0 * MAX_MAGNITUDE
         if not np.all(np.isfinite(value)) or np.abs(value).max() > bound:
             shown = float(value[0]) if value.size == 1 else value.tolist()
-            raise DegenerateCorner(parameter, f"the corner gives {name} = {shown:.3g} m, out of range"
-                                   if value.size == 1 else f"the corner gives {name} = {shown}, out of range",
-                                   f"Δ within {MAX_MAGNITUDE:g} m and O1, T1, T2 within ±{2 * MAX_MAGNITUDE:g} m: a "
-                                   f"smaller {parameter} or a wider corner angle BME")  # fmt: skip
+            raise DegenerateCorner(
+                parameter,
+                f"the corner gives {name} = {shown:.3g} m, out of range"
+                if value.size == 1
+                else f"the corner gives {name} = {shown}, out of range",
+                f"Δ within {MAX_MAGNITUDE:g} m and O1, T1, T2 within ±{2 * MAX_MAGNITUDE:g} m: a "
+                f"smaller {parameter} or a wider corner angle BME",
+            )
 
 
 def check_frame(parameter: str, rotation: FloatArray) -> None:
@@ -153,8 +157,9 @@ def corner_geometry(
     """
     B, M, E = as_point("B", B), as_point("M", M), as_point("E", E)
     if (delta is None) == (radius is None):
-        raise InvalidInput("delta", "give exactly one of delta and radius", "either delta or radius [m]",
-                           related=("delta", "radius"))  # fmt: skip
+        raise InvalidInput(
+            "delta", "give exactly one of delta and radius", "either delta or radius [m]", related=("delta", "radius")
+        )
     a, d = M - B, M - E
     len_a, len_d = float(np.linalg.norm(a)), float(np.linalg.norm(d))
     if len_a < MIN_SEGMENT_LENGTH:
@@ -196,10 +201,25 @@ def corner_geometry(
     check_loop_speed(size, T[:3, :3], beta_b, beta)
     check_frame(size, T[:3, :3])
     return CornerGeometry(
-        B=B, M=M, E=E, O1=O1, T1=T1, T2=T2, a_hat=a_hat, d_hat=d_hat, b_hat=b_hat, T=T,
-        R=R, delta=float(delta), beta=beta, beta_b=beta_b, corner_angle=corner_angle,
-        ds_BM=len_a, ds_MT1=ds_MT1, ds_ME=len_d,
-    )  # fmt: skip
+        B=B,
+        M=M,
+        E=E,
+        O1=O1,
+        T1=T1,
+        T2=T2,
+        a_hat=a_hat,
+        d_hat=d_hat,
+        b_hat=b_hat,
+        T=T,
+        R=R,
+        delta=float(delta),
+        beta=beta,
+        beta_b=beta_b,
+        corner_angle=corner_angle,
+        ds_BM=len_a,
+        ds_MT1=ds_MT1,
+        ds_ME=len_d,
+    )
 
 
 def polyline_distance(points: FloatArray, vertices: FloatArray, *, near: int | None = None) -> FloatArray:

@@ -98,8 +98,9 @@ def as_points(parameter: str, value: Any, *, min_count: int = 1) -> FloatArray:
     far = np.abs(points).max(axis=1) > MAX_MAGNITUDE
     if far.any():
         k = int(np.flatnonzero(far)[0])
-        raise InvalidInput(parameter, f"point {k} {points[k].tolist()} is out of range",
-                           f"coordinates within ±{MAX_MAGNITUDE:g} m")  # fmt: skip
+        raise InvalidInput(
+            parameter, f"point {k} {points[k].tolist()} is out of range", f"coordinates within ±{MAX_MAGNITUDE:g} m"
+        )
     return points
 
 
@@ -169,8 +170,11 @@ def renamed_keyword(old: str, new: str) -> Callable[[Callable[_P, _R]], Callable
             if old in kwargs:
                 if new in kwargs:
                     raise InvalidInput(new, f"given twice ({new} and its old name {old})", new)
-                warnings.warn(f"{old}= is now {new}= (the old spelling goes in the next release)",
-                              DeprecationWarning, stacklevel=2)  # fmt: skip
+                warnings.warn(
+                    f"{old}= is now {new}= (the old spelling goes in the next release)",
+                    DeprecationWarning,
+                    stacklevel=2,
+                )
                 kwargs[new] = kwargs.pop(old)
             return function(*args, **kwargs)
 

@@ -130,8 +130,11 @@ class JointLimits:
         """These limits with the values ``table`` gives replacing ours (the others kept); ``sources`` updated."""
         unknown = sorted(set(table.joints) - set(self.names))
         if unknown:
-            raise InvalidInput("limits", f"{table.origin} names joint(s) {', '.join(unknown)} that the arm lacks",
-                               f"joints among {', '.join(self.names)}")  # fmt: skip
+            raise InvalidInput(
+                "limits",
+                f"{table.origin} names joint(s) {', '.join(unknown)} that the arm lacks",
+                f"joints among {', '.join(self.names)}",
+            )
         arrays = {key: np.array(getattr(self, key), dtype=float) for key in FILE_KEYS}
         sources = dict(self.sources)
         for joint, values in table.joints.items():
@@ -143,11 +146,22 @@ class JointLimits:
         bad = np.flatnonzero(arrays["lower"] >= arrays["upper"])
         if bad.size:
             j = int(bad[0])
-            raise InvalidInput("limits", f"joint {self.names[j]} has lower {arrays['lower'][j]:g} >= upper "
-                               f"{arrays['upper'][j]:g} after merging {table.origin}", "lower < upper")  # fmt: skip
-        return dataclasses.replace(self, lower=arrays["lower"], upper=arrays["upper"], velocity=arrays["velocity"],
-                                   acceleration=arrays["acceleration"], jerk=arrays["jerk"], effort=arrays["effort"],
-                                   sources=sources)  # fmt: skip
+            raise InvalidInput(
+                "limits",
+                f"joint {self.names[j]} has lower {arrays['lower'][j]:g} >= upper "
+                f"{arrays['upper'][j]:g} after merging {table.origin}",
+                "lower < upper",
+            )
+        return dataclasses.replace(
+            self,
+            lower=arrays["lower"],
+            upper=arrays["upper"],
+            velocity=arrays["velocity"],
+            acceleration=arrays["acceleration"],
+            jerk=arrays["jerk"],
+            effort=arrays["effort"],
+            sources=sources,
+        )
 
     def items(self) -> Iterator[tuple[str, FloatArray, FloatArray]]:
         """(quantity, lower, upper) for every quantity."""
@@ -184,8 +198,11 @@ def parse_limits(text: str, origin: str) -> LimitsTable:
         raise InvalidInput("limits", f"{origin} is not valid TOML ({error})", "a TOML limits file") from None
     extra = sorted(set(document) - {"source", "sources", "joints", "arm"})
     if extra:
-        raise InvalidInput("limits", f"{origin} has unknown top-level key(s) {', '.join(extra)}",
-                           "only arm, source, [sources] and [joints.NAME] tables")  # fmt: skip
+        raise InvalidInput(
+            "limits",
+            f"{origin} has unknown top-level key(s) {', '.join(extra)}",
+            "only arm, source, [sources] and [joints.NAME] tables",
+        )
     joints_doc = document.get("joints", {})
     sources_doc = document.get("sources", {})
     if not isinstance(joints_doc, dict) or not isinstance(sources_doc, dict):
@@ -196,19 +213,26 @@ def parse_limits(text: str, origin: str) -> LimitsTable:
             raise InvalidInput("limits", f"{origin}: joints.{joint} is not a table", f"[joints.{joint}] with keys")
         unknown = sorted(set(values) - set(FILE_KEYS) - {"source", "note"})
         if unknown:
-            raise InvalidInput("limits", f"{origin}: joints.{joint} has unknown key(s) {', '.join(unknown)}",
-                               f"keys among {', '.join(FILE_KEYS)}")  # fmt: skip
+            raise InvalidInput(
+                "limits",
+                f"{origin}: joints.{joint} has unknown key(s) {', '.join(unknown)}",
+                f"keys among {', '.join(FILE_KEYS)}",
+            )
         parsed = {key: _number(origin, f"joints.{joint}.{key}", values[key]) for key in FILE_KEYS if key in values}
         for key, value in parsed.items():
             if key not in ("lower", "upper") and not value > 0.0:
-                raise InvalidInput("limits", f"{origin}: joints.{joint}.{key} is {value:g}",
-                                   "a bound > 0 (inf = not limited)")  # fmt: skip
+                raise InvalidInput(
+                    "limits", f"{origin}: joints.{joint}.{key} is {value:g}", "a bound > 0 (inf = not limited)"
+                )
         joints[joint] = parsed
     sources = {str(k): str(v) for k, v in sources_doc.items()}
     unknown_sources = sorted(set(sources) - set(QUANTITIES))
     if unknown_sources:
-        raise InvalidInput("limits", f"{origin}: [sources] names {', '.join(unknown_sources)}",
-                           f"quantities among {', '.join(QUANTITIES)}")  # fmt: skip
+        raise InvalidInput(
+            "limits",
+            f"{origin}: [sources] names {', '.join(unknown_sources)}",
+            f"quantities among {', '.join(QUANTITIES)}",
+        )
     arm = document.get("arm")
     if arm is not None and not isinstance(arm, str):
         raise InvalidInput("limits", f"{origin}: arm is {arm!r}", "the arm's name as a string")
@@ -253,7 +277,10 @@ def arm_limits(
     if extra is not None:
         table = extra if isinstance(extra, LimitsTable) else read_limits_file(extra)
         if arm and table.arm is not None and table.arm != arm:  # your own URDF (arm ""): not checked
-            raise InvalidInput("limits", f"{table.origin} is for arm {table.arm!r}, not {arm}",
-                               f"a limits file for {arm} (arm = {arm!r}, or no arm key)")  # fmt: skip
+            raise InvalidInput(
+                "limits",
+                f"{table.origin} is for arm {table.arm!r}, not {arm}",
+                f"a limits file for {arm} (arm = {arm!r}, or no arm key)",
+            )
         limits = limits.merged(table)
     return limits

@@ -16,9 +16,17 @@ def inverse3(J: FloatArray) -> FloatArray:
     adjugate over the determinant; inf/NaN where J is singular."""
     (a, b, c), (d, e, f), (g, h, i) = J
     adj = np.empty(J.shape)  # adj = cofactor matrixᵀ (C order: its 9 rows are views), entry = p q − s u in place
-    cofactors = (((e, i), (f, h)), ((c, h), (b, i)), ((b, f), (c, e)),
-                 ((f, g), (d, i)), ((a, i), (c, g)), ((c, d), (a, f)),
-                 ((d, h), (e, g)), ((b, g), (a, h)), ((a, e), (b, d)))  # fmt: skip
+    cofactors = (
+        ((e, i), (f, h)),
+        ((c, h), (b, i)),
+        ((b, f), (c, e)),
+        ((f, g), (d, i)),
+        ((a, i), (c, g)),
+        ((c, d), (a, f)),
+        ((d, h), (e, g)),
+        ((b, g), (a, h)),
+        ((a, e), (b, d)),
+    )
     for entry, ((p, q), (s, u)) in zip(adj.reshape(9, -1), cofactors, strict=True):
         np.multiply(p, q, out=entry)
         entry -= s * u
@@ -37,8 +45,9 @@ def apply3(M: FloatArray, x: FloatArray) -> FloatArray:
     return out
 
 
-def _largest_eigenvalue(s00: FloatArray, s01: FloatArray, s02: FloatArray, s11: FloatArray, s12: FloatArray,
-                        s22: FloatArray) -> FloatArray:  # fmt: skip
+def _largest_eigenvalue(
+    s00: FloatArray, s01: FloatArray, s02: FloatArray, s11: FloatArray, s12: FloatArray, s22: FloatArray
+) -> FloatArray:
     """``(N,)`` largest eigenvalue of symmetric 3×3 matrices given by their upper triangle (N,) each, by the
     trigonometric closed form of the characteristic cubic (Smith 1961)."""
     mean = (s00 + s11 + s22) / 3.0

@@ -132,11 +132,13 @@ def joint_jerk(
     never across a segment join. ``ik`` and ``orientation`` as for :func:`solve_arm`."""
 
     def qdd_at(times: FloatArray) -> FloatArray:
-        return solve_arm(plan, plan.sample(times), arm, branch, validate=False, enforce_limits=False, ik=ik,
-                         orientation=orientation).motion.qdd  # fmt: skip
+        return solve_arm(
+            plan, plan.sample(times), arm, branch, validate=False, enforce_limits=False, ik=ik, orientation=orientation
+        ).motion.qdd
 
-    return joint_jerk_from_qdd(samples.t, smooth_breaks(plan), _shortest_segment(plan), acceleration_jump_times(plan),
-                               qdd_at)  # fmt: skip
+    return joint_jerk_from_qdd(
+        samples.t, smooth_breaks(plan), _shortest_segment(plan), acceleration_jump_times(plan), qdd_at
+    )
 
 
 def solve_arm(
@@ -227,16 +229,26 @@ def solve_arm(
     singular = np.flatnonzero(~(condition <= COND_LIMIT))
     if singular.size:
         k = int(singular[0])
-        raise SingularConfiguration(arm=arm.name, sample=k, t=float(samples.t[k]), condition=float(condition[k]),
-                                    limit=COND_LIMIT)  # fmt: skip
+        raise SingularConfiguration(
+            arm=arm.name, sample=k, t=float(samples.t[k]), condition=float(condition[k]), limit=COND_LIMIT
+        )
     # Dynamics
     tau = rnea_torques(arm.model, data, motion.q, motion.qd, motion.qdd, num_threads=num_threads)
     # Cross-checks
     checks: tuple[Check, ...] = ()
     if validate:
         checks = stage_checks(plan, arm, stage, task, data, motion, tau, points.base, velocity, acceleration)
-    solution = ArmSolution(arm=arm, branch=name, samples=samples, motion=motion, tau=tau, condition=condition,
-                           checks=checks, ik=stage.solver, task=task)  # fmt: skip
+    solution = ArmSolution(
+        arm=arm,
+        branch=name,
+        samples=samples,
+        motion=motion,
+        tau=tau,
+        condition=condition,
+        checks=checks,
+        ik=stage.solver,
+        task=task,
+    )
     # Limits
     if enforce_limits:
         limited = np.isfinite(arm.limits.jerk).any()
@@ -263,8 +275,20 @@ def stage_checks(
     m = motion
     coordinates = joint_coordinates(arm.model, m.q)
     own = stage.checks(arm, task, data, m, points_base)
-    every = motion_checks(arm.model, data, arm.tool_frame_id, m.q, m.t, m.qd, m.qdd, tau, velocity, acceleration,
-                          coordinates, plan.acceleration_jumps)  # fmt: skip
+    every = motion_checks(
+        arm.model,
+        data,
+        arm.tool_frame_id,
+        m.q,
+        m.t,
+        m.qd,
+        m.qdd,
+        tau,
+        velocity,
+        acceleration,
+        coordinates,
+        plan.acceleration_jumps,
+    )
     return (*own, *every)
 
 

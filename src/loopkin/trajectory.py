@@ -151,13 +151,33 @@ def loop_record(g: CornerGeometry, tm: LoopTiming) -> dict[str, Any]:
     """The paper's ``loopkin plan --json`` document of corner ``g`` timed by ``tm``: geometry, timing and lengths
     in SI units (m, s, rad)."""
     return {
-        "geometry": {"B": g.B.tolist(), "M": g.M.tolist(), "E": g.E.tolist(), "O1": g.O1.tolist(),
-                     "T1": g.T1.tolist(), "T2": g.T2.tolist(), "R": g.R, "delta": g.delta, "beta": g.beta,
-                     "beta_b": g.beta_b},
-        "timing": {"t_BM": tm.t_BM, "t_MT1": tm.t_MT1, "t_A": tm.t_A, "t_T2M": tm.t_T2M, "t_ME": tm.t_ME,
-                   "p_BM": tm.p_BM, "p_ME": tm.p_ME, "tau": tm.tau, "t_e": tm.t_e, "t_M1": tm.t_M1, "t_M2": tm.t_M2},
+        "geometry": {
+            "B": g.B.tolist(),
+            "M": g.M.tolist(),
+            "E": g.E.tolist(),
+            "O1": g.O1.tolist(),
+            "T1": g.T1.tolist(),
+            "T2": g.T2.tolist(),
+            "R": g.R,
+            "delta": g.delta,
+            "beta": g.beta,
+            "beta_b": g.beta_b,
+        },
+        "timing": {
+            "t_BM": tm.t_BM,
+            "t_MT1": tm.t_MT1,
+            "t_A": tm.t_A,
+            "t_T2M": tm.t_T2M,
+            "t_ME": tm.t_ME,
+            "p_BM": tm.p_BM,
+            "p_ME": tm.p_ME,
+            "tau": tm.tau,
+            "t_e": tm.t_e,
+            "t_M1": tm.t_M1,
+            "t_M2": tm.t_M2,
+        },
         "lengths": {"BM": g.ds_BM, "MT1": g.ds_MT1, "arc": g.arc, "T2M": g.ds_T2M, "ME": g.ds_ME, "total": g.total},
-    }  # fmt: skip
+    }
 
 
 def _vec(p: Any) -> str:
@@ -171,8 +191,7 @@ PAPER_NAMING = Naming(legs=("BM", "ME"), prefixed=False, last_leg_backwards=True
 
 
 @renamed_keyword("v_max", "vmax")
-def plan_loop(B: Any, M: Any, E: Any, *, vmax: float, delta: float | None = None,
-              radius: float | None = None) -> Plan:  # fmt: skip
+def plan_loop(B: Any, M: Any, E: Any, *, vmax: float, delta: float | None = None, radius: float | None = None) -> Plan:
     """Plan the loop trajectory through the corner B→M→E at loop speed ``vmax`` (paper §2).
 
     The tool starts at rest at B, accelerates along B→M with the paper's 7th-degree law (Eqs. 1–9), runs on past
@@ -233,10 +252,14 @@ def plan_loop(B: Any, M: Any, E: Any, *, vmax: float, delta: float | None = None
     tau = t_BM + t_MT1 + t_A + t_T2M - t_ME  # Eq. (13)
     t_e = t_BM + t_MT1 + t_A + t_T2M + t_ME  # Eq. (14)
     if not (math.isfinite(t_e) and 0.0 < law_BM.p < math.inf and 0.0 < law_ME.p < math.inf):
-        raise InvalidInput("vmax", f"vmax={v_max:g} m/s gives a plan of {t_e:.3g} s that cannot be computed",
-                           "a loop speed and path lengths that give a finite, positive plan")  # fmt: skip
-    timing = LoopTiming(t_BM=t_BM, t_MT1=t_MT1, t_A=t_A, t_T2M=t_T2M, t_ME=t_ME, p_BM=law_BM.p, p_ME=law_ME.p,
-                        tau=tau, t_e=t_e)  # fmt: skip
+        raise InvalidInput(
+            "vmax",
+            f"vmax={v_max:g} m/s gives a plan of {t_e:.3g} s that cannot be computed",
+            "a loop speed and path lengths that give a finite, positive plan",
+        )
+    timing = LoopTiming(
+        t_BM=t_BM, t_MT1=t_MT1, t_A=t_A, t_T2M=t_T2M, t_ME=t_ME, p_BM=law_BM.p, p_ME=law_ME.p, tau=tau, t_e=t_e
+    )
     size = ("delta", float(delta)) if delta is not None else ("radius", float(radius))  # type: ignore[arg-type]
     view = PaperLoop(geometry=g, loop_timing=timing, law_BM=law_BM, law_ME=law_ME, size=size)
     options = PolylineOptions(corners=("loop",), v_max=v_max, delta=delta, radius=radius)

@@ -63,10 +63,19 @@ class LawComparison:
         """One entry of ``fastest_law`` in ``loopkin compare --speed-law fastest --json``: the strategy, the
         ``fit --speed-law fastest --json`` document of its plan (``cycle_time`` null where skipped), the paper's
         law's cycle time and binding beside it, and why it was skipped (null: timed)."""
-        timed = (self.fastest.record() if self.fastest is not None else
-                 {"arm": self.arm, "cycle_time": None, "feasible": None, "binding": []})  # fmt: skip
-        return {"strategy": self.strategy, **timed, "paper_cycle_time": self.paper_cycle_time,
-                "paper_binding": self.paper_binding, "ratio": self.ratio, "skipped": self.skipped}  # fmt: skip
+        timed = (
+            self.fastest.record()
+            if self.fastest is not None
+            else {"arm": self.arm, "cycle_time": None, "feasible": None, "binding": []}
+        )
+        return {
+            "strategy": self.strategy,
+            **timed,
+            "paper_cycle_time": self.paper_cycle_time,
+            "paper_binding": self.paper_binding,
+            "ratio": self.ratio,
+            "skipped": self.skipped,
+        }
 
 
 @dataclass(frozen=True)
@@ -139,11 +148,16 @@ def compare(
 
     path = request.path
     if path.corners is not None:  # the one rule of every front end: each strategy is planned here
-        raise InvalidInput("corners", "compare plans every strategy itself", "strategies instead",
-                           related=("strategies",))  # fmt: skip
+        raise InvalidInput(
+            "corners", "compare plans every strategy itself", "strategies instead", related=("strategies",)
+        )
     if request.given_path.transition not in (None, "none"):  # one given; the arm's own (plan_defaults) is not used
-        raise InvalidInput("transition", "compare plans every strategy itself", "strategies with clothoid_loop "
-                           "instead", related=("strategies",))  # fmt: skip
+        raise InvalidInput(
+            "transition",
+            "compare plans every strategy itself",
+            "strategies with clothoid_loop instead",
+            related=("strategies",),
+        )
     grid = checked_fit_samples(fit_samples, max_samples)
     law = request.speed.law()
     chosen = STRATEGIES if strategies is None else tuple(strategies)
@@ -152,47 +166,82 @@ def compare(
     if radii is not None:
         values = tuple(radii)
         if not 1 <= len(values) <= MAX_RADII or not all(math.isfinite(r) and r > 0 for r in values):
-            raise InvalidInput("radii", f"got {len(values)} values: {list(values)[:5]}",
-                               f"1 to {MAX_RADII} radii, each a finite number > 0 [m]")  # fmt: skip
+            raise InvalidInput(
+                "radii",
+                f"got {len(values)} values: {list(values)[:5]}",
+                f"1 to {MAX_RADII} radii, each a finite number > 0 [m]",
+            )
     arms = request_arms(request, load) if arms is None else arms
     points = corner_points(path)
     delta = PAPER_DELTA if path.delta is None and path.radius is None else path.delta
-    plans, missing = corner_plans(points, chosen, vmax=path.loop_speed, delta=delta, radius=path.radius,
-                                  tolerance=path.tolerance, clothoid_length=path.clothoid_length,
-                                  jerk_max=path.jerk_max)  # fmt: skip
+    plans, missing = corner_plans(
+        points,
+        chosen,
+        vmax=path.loop_speed,
+        delta=delta,
+        radius=path.radius,
+        tolerance=path.tolerance,
+        clothoid_length=path.clothoid_length,
+        jerk_max=path.jerk_max,
+    )
     if not plans:  # nothing to compare: refuse with the planner's own words, as plan and solve do
         from dataclasses import replace
 
         replace(path, tolerance=None, transition=None, clothoid_length=None, jerk_max=None).trajectory()
         name, reason = next(iter(missing.items()))
-        raise InvalidInput("strategies", f"none can be planned through these points ({name}: {reason})",
-                           "strategies the points allow, or other points")  # fmt: skip
+        raise InvalidInput(
+            "strategies",
+            f"none can be planned through these points ({name}: {reason})",
+            "strategies the points allow, or other points",
+        )
     skipped = _without_loop_corner(plans, request) if law.name != "paper" else {}
     current(budget).check_fit(grid, [int(arm.model.nv) for arm in arms], fits=len(plans))
     task: dict[str, Any] = {"ik": request.ik, "orientation": request.orientation_target()}
     if plans:
         for arm in arms:
             dry_run(next(iter(plans.values())), arm, request.branch, **task)
-    comparison = compare_arms(plans, arms, np.asarray(points, dtype=float), common_speed=path.loop_speed,
-                              branch=request.branch, fit_samples=grid, jerk_impulses=jerk_impulses, missing=missing,
-                              **task)  # fmt: skip
+    comparison = compare_arms(
+        plans,
+        arms,
+        np.asarray(points, dtype=float),
+        common_speed=path.loop_speed,
+        branch=request.branch,
+        fit_samples=grid,
+        jerk_impulses=jerk_impulses,
+        missing=missing,
+        **task,
+    )
     loop = plans.get("loop")
     loop_radius = None if loop is None else float(loop.corners[0].geometry["R"])
     sweeps: list[RadiusSweep] = []
     if sweep or radii is not None:
         if loop_radius is None:
-            raise InvalidInput("radii", "the radius sweep varies the loop, and no loop was planned",
-                               "strategies with loop")  # fmt: skip
+            raise InvalidInput(
+                "radii", "the radius sweep varies the loop, and no loop was planned", "strategies with loop"
+            )
         swept = tuple(radii) if radii is not None else tuple(loop_radius * 2.0 ** (k / 2) for k in range(-4, 5))
-        sweeps = [radius_sweep(lambda R: plan_polyline(points, "loop", vmax=path.loop_speed, radius=R), arm, swept,
-                               branch=request.branch, **task) for arm in arms]  # fmt: skip
+        sweeps = [
+            radius_sweep(
+                lambda R: plan_polyline(points, "loop", vmax=path.loop_speed, radius=R),
+                arm,
+                swept,
+                branch=request.branch,
+                **task,
+            )
+            for arm in arms
+        ]
     if law.name == "paper":
         return CompareResult(comparison, tuple(sweeps), loop_radius)
     dt = law.dt(path.dt)
     laws = _law_comparisons(plans, arms, comparison, request, dt=dt, skipped=skipped)
     speed = request.speed
-    options = {"name": law.name, "dt": dt, "corner_speed": speed.corner_speed, "corner_hold": speed.corner_hold,
-               "tool_speed_max": speed.tool_speed_max}  # fmt: skip
+    options = {
+        "name": law.name,
+        "dt": dt,
+        "corner_speed": speed.corner_speed,
+        "corner_hold": speed.corner_hold,
+        "tool_speed_max": speed.tool_speed_max,
+    }
     return CompareResult(comparison, tuple(sweeps), loop_radius, laws, options)
 
 
@@ -205,13 +254,24 @@ def _without_loop_corner(plans: dict[str, Plan], request: SolveRequest) -> dict[
     why = "no loop corner to pass at corner_speed (it applies at loop corners only)"
     skipped = {name: why for name, plan in plans.items() if not any(len(m.passages) == 2 for m in plan.marks)}
     if len(skipped) == len(plans):
-        raise InvalidInput("corner_speed", f"none of the strategies compared ({', '.join(plans)}) has a loop corner",
-                           "strategies with a loop corner (loop, clothoid_loop)", related=("strategies",))  # fmt: skip
+        raise InvalidInput(
+            "corner_speed",
+            f"none of the strategies compared ({', '.join(plans)}) has a loop corner",
+            "strategies with a loop corner (loop, clothoid_loop)",
+            related=("strategies",),
+        )
     return skipped
 
 
-def _law_comparisons(plans: dict[str, Plan], arms: Sequence[Arm], comparison: Comparison, request: SolveRequest, *,
-                     dt: float, skipped: dict[str, str]) -> tuple[LawComparison, ...]:  # fmt: skip
+def _law_comparisons(
+    plans: dict[str, Plan],
+    arms: Sequence[Arm],
+    comparison: Comparison,
+    request: SolveRequest,
+    *,
+    dt: float,
+    skipped: dict[str, str],
+) -> tuple[LawComparison, ...]:
     """Every strategy of ``plans`` on every arm that could follow it (a fit in ``comparison``) under the fastest
     law (:func:`fastest_fit`, sampled every ``dt`` [s]) beside the paper's law's fit; the ``skipped`` strategies
     (name → why) are not timed, nor is one whose law cannot be found (its error the reason). Bad input
@@ -224,8 +284,13 @@ def _law_comparisons(plans: dict[str, Plan], arms: Sequence[Arm], comparison: Co
             paper = comparison.fits.get((name, arm.name))
             if paper is None:  # the arm cannot follow this strategy: a row left out (comparison.missing says why)
                 continue
-            row = functools.partial(LawComparison, name, arm.name, paper.cycle_time if paper.feasible else None,
-                                    f"{paper.binding.joint} {paper.binding.quantity}")  # fmt: skip
+            row = functools.partial(
+                LawComparison,
+                name,
+                arm.name,
+                paper.cycle_time if paper.feasible else None,
+                f"{paper.binding.joint} {paper.binding.quantity}",
+            )
             if name in skipped:
                 out.append(row(None, skipped[name]))
                 continue

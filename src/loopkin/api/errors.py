@@ -41,11 +41,18 @@ def error_fields(error: LoopkinError) -> dict[str, Any]:
     if isinstance(error, JointLimitExceeded):
         out.update(arm=error.arm, quantity=error.quantity, joint=error.joint, value=error.value, limit=error.limit)
     elif isinstance(error, UnreachablePoint):
-        out.update(arm=error.arm, quantity="distance outside the workspace", joint=None, value=error.distance,
-                   limit=0.0, point=list(error.point))  # fmt: skip
+        out.update(
+            arm=error.arm,
+            quantity="distance outside the workspace",
+            joint=None,
+            value=error.distance,
+            limit=0.0,
+            point=list(error.point),
+        )
     elif isinstance(error, SingularConfiguration):
-        out.update(arm=error.arm, quantity="Jacobian condition number", joint=None, value=error.condition,
-                   limit=error.limit)  # fmt: skip
+        out.update(
+            arm=error.arm, quantity="Jacobian condition number", joint=None, value=error.condition, limit=error.limit
+        )
     elif isinstance(error, TrajectoryError) and hasattr(error, "arm"):
         out["arm"] = error.arm
     out["message"] = error.message

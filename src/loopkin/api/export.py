@@ -45,8 +45,9 @@ class ChecksFailed(LoopkinError):
     in its unit); nothing is exported."""
 
     def __init__(self, arm: str, checks: tuple[str, ...], errors: tuple[float, ...]) -> None:
-        super().__init__(f"{arm} failed the checks {', '.join(checks)} (see loopkin solve); nothing written",
-                         parameter="arm")  # fmt: skip
+        super().__init__(
+            f"{arm} failed the checks {', '.join(checks)} (see loopkin solve); nothing written", parameter="arm"
+        )
         self.arm, self.checks, self.errors = arm, checks, errors
 
 
@@ -63,8 +64,9 @@ class ExportResult:
     media_type: str = ""
 
 
-def check_export(request: SolveRequest, format: str, *, rate: float | None = None,
-                 start_time: int | None = None) -> None:  # fmt: skip
+def check_export(
+    request: SolveRequest, format: str, *, rate: float | None = None, start_time: int | None = None
+) -> None:
     """The rules of an export that need no solving: one arm, a known ``format``; ``rate`` [Hz] with csv (and only
     there), ``start_time`` [ns since the epoch] with rosbag only; URScript on UR arms only."""
     from loopkin.output.export import FORMATS
@@ -75,16 +77,20 @@ def check_export(request: SolveRequest, format: str, *, rate: float | None = Non
     if request.arm == ALL_ARMS and request.urdf is None:
         raise InvalidInput("arm", "an export holds one arm", "arm NAME")
     if rate is not None and format != "csv":
-        raise InvalidInput("rate", f"rate does not apply to {format}", "rate together with format csv",
-                           related=("format",))  # fmt: skip
+        raise InvalidInput(
+            "rate", f"rate does not apply to {format}", "rate together with format csv", related=("format",)
+        )
     if format == "csv" and rate is None:
         raise InvalidInput("rate", "the CSV needs a controller rate", "rate HZ with format csv", related=("format",))
     if start_time is not None and format != "rosbag":
-        raise InvalidInput("start_time", f"start_time does not apply to {format}",
-                           "start_time together with format rosbag", related=("format",))  # fmt: skip
+        raise InvalidInput(
+            "start_time",
+            f"start_time does not apply to {format}",
+            "start_time together with format rosbag",
+            related=("format",),
+        )
     if format == "urscript" and request.arm not in UR_DH:
-        raise InvalidInput("arm", f"URScript runs on UR arms only, not {request.arm}",
-                           f"arm one of {', '.join(UR_DH)}")  # fmt: skip
+        raise InvalidInput("arm", f"URScript runs on UR arms only, not {request.arm}", f"arm one of {', '.join(UR_DH)}")
 
 
 def export_to(
@@ -151,16 +157,22 @@ def export_to(
     speed = result.speed[0] if result.speed else None
     timed: tuple[str, ...] = ()  # what the speed law says (the paper's: nothing, the output as before)
     if speed is not None:
-        timed = (f"speed law {speed['name']}: cycle time {speed['duration']:.6g} s, solved and checked every "
-                 f"{speed['dt']:g} s",)  # fmt: skip
+        timed = (
+            f"speed law {speed['name']}: cycle time {speed['duration']:.6g} s, solved and checked every "
+            f"{speed['dt']:g} s",
+        )
     if format == "rosbag":
         from loopkin.output.export.rosbag import DEFAULT_START_NS, write_rosbag
 
         start_ns = DEFAULT_START_NS if start_time is None else start_time
         written = write_rosbag(path, solution, start_ns=start_ns, overwrite=overwrite)
         n = len(solution.motion)
-        return ExportResult(written, f"rosbag2 (MCAP) written to {written}/: 1 JointTrajectory ({n} points), 1 Path "
-                            f"({n} poses), {n} JointState; plan time 0 at {start_ns} ns", timed)  # fmt: skip
+        return ExportResult(
+            written,
+            f"rosbag2 (MCAP) written to {written}/: 1 JointTrajectory ({n} points), 1 Path "
+            f"({n} poses), {n} JointState; plan time 0 at {start_ns} ns",
+            timed,
+        )
     if format == "urscript":
         from loopkin.output.export.urscript import (
             GAIN,
@@ -172,17 +184,29 @@ def export_to(
         )
 
         check_ur_conventions(arm.name, arm.model, arm.joint_names, arm.name)  # before the second solve
-        servo = ServoParameters(lookahead_time=LOOKAHEAD_TIME if lookahead_time is None else lookahead_time,
-                                gain=GAIN if gain is None else gain)  # fmt: skip
+        servo = ServoParameters(
+            lookahead_time=LOOKAHEAD_TIME if lookahead_time is None else lookahead_time,
+            gain=GAIN if gain is None else gain,
+        )
         resampled = resample(plan, solver, SERVO_PERIOD)
         written = write_urscript(path, resampled, ur=arm.name, servo=servo, overwrite=overwrite)
         unknown = [name for name, a in zip(arm.limits.names, arm.limits.acceleration, strict=True) if a == inf]
-        notes = (f"note: no acceleration limit is known for {', '.join(unknown)} (not checked; give one with "
-                 "--limits FILE)",) if unknown else ()  # fmt: skip
+        notes = (
+            (
+                f"note: no acceleration limit is known for {', '.join(unknown)} (not checked; give one with "
+                "--limits FILE)",
+            )
+            if unknown
+            else ()
+        )
         notes = (*notes, *timed)
-        return ExportResult(written, f"URScript written to {written}: movej to the start, {len(resampled.motion) - 1} "
-                            f"servoj targets every {SERVO_PERIOD:g} s (lookahead_time {servo.lookahead_time:g} s, "
-                            f"gain {servo.gain:g})", notes)  # fmt: skip
+        return ExportResult(
+            written,
+            f"URScript written to {written}: movej to the start, {len(resampled.motion) - 1} "
+            f"servoj targets every {SERVO_PERIOD:g} s (lookahead_time {servo.lookahead_time:g} s, "
+            f"gain {servo.gain:g})",
+            notes,
+        )
     from loopkin.output.export.rate_csv import rate_period, write_rate_csv
 
     assert rate is not None  # check_export: csv has a rate
@@ -232,8 +256,18 @@ def export(
     name = {"rosbag": "loopkin_bag", "urscript": "loopkin.script", "csv": "loopkin.csv"}.get(format, "loopkin")
     with tempfile.TemporaryDirectory(prefix="loopkin-export-") as folder:
         path = Path(folder) / name
-        result = export_to(path, request, format, rate=rate, start_time=start_time, lookahead_time=lookahead_time,
-                           gain=gain, load=load, max_samples=max_samples, budget=budget)  # fmt: skip
+        result = export_to(
+            path,
+            request,
+            format,
+            rate=rate,
+            start_time=start_time,
+            lookahead_time=lookahead_time,
+            gain=gain,
+            load=load,
+            max_samples=max_samples,
+            budget=budget,
+        )
         if path.is_dir():
             buffer = io.BytesIO()
             with zipfile.ZipFile(buffer, "w", compression=zipfile.ZIP_DEFLATED) as archive:

@@ -81,8 +81,9 @@ def fit(
         dry_run(trajectory, arm, request.branch, **task)
     if law.name != "paper":
         return [fastest_fit(trajectory, arm, request, dt=law.dt(request.path.dt)) for arm in arms]
-    return [fit_arm(trajectory, arm, request.branch, fit_samples=grid, jerk_impulses=jerk_impulses, **task)
-            for arm in arms]  # fmt: skip
+    return [
+        fit_arm(trajectory, arm, request.branch, fit_samples=grid, jerk_impulses=jerk_impulses, **task) for arm in arms
+    ]
 
 
 @dataclass(frozen=True)
@@ -103,9 +104,16 @@ class FastestFit:
 
     def record(self) -> dict[str, Any]:
         """The ``loopkin fit --speed-law fastest --json`` document (SI units)."""
-        return {"arm": self.arm, "speed_law": self.speed, "cycle_time": self.cycle_time, "feasible": self.feasible,
-                "binding": list(self.binding), "utilisation": self.utilisation, "tool_speed_peak": self.tool_speed,
-                "dt": self.dt}  # fmt: skip
+        return {
+            "arm": self.arm,
+            "speed_law": self.speed,
+            "cycle_time": self.cycle_time,
+            "feasible": self.feasible,
+            "binding": list(self.binding),
+            "utilisation": self.utilisation,
+            "tool_speed_peak": self.tool_speed,
+            "dt": self.dt,
+        }
 
 
 def fastest_fit(trajectory: Plan, arm: Arm, request: SolveRequest, *, dt: float) -> FastestFit:
@@ -118,8 +126,16 @@ def fastest_fit(trajectory: Plan, arm: Arm, request: SolveRequest, *, dt: float)
     orientation = request.orientation_target()
     law = FASTEST.solve(trajectory, arm, request.speed, branch=request.branch, ik=request.ik, orientation=orientation)
     retimed = cast("Plan", timed(trajectory, law))  # answers every call solve_arm makes of a plan
-    solution = solve_arm(retimed, retimed.sample(retimed.times(dt)), arm, request.branch, validate=False,
-                         enforce_limits=False, ik=request.ik, orientation=orientation)  # fmt: skip
+    solution = solve_arm(
+        retimed,
+        retimed.sample(retimed.times(dt)),
+        arm,
+        request.branch,
+        validate=False,
+        enforce_limits=False,
+        ik=request.ik,
+        orientation=orientation,
+    )
     m, limits = solution.motion, arm.limits
     values = {"velocity": m.qd, "acceleration": m.qdd, "effort": solution.tau}
     use: dict[str, dict[str, float | None]] = {}
@@ -128,9 +144,18 @@ def fastest_fit(trajectory: Plan, arm: Arm, request: SolveRequest, *, dt: float)
         for quantity, value in values.items():
             bound = float(limits.bounds(quantity)[1][j])
             use[joint][quantity] = float(np.max(np.abs(value[:, j])) / bound) if math.isfinite(bound) else None
-    binding = tuple({"joint": a.joint, "quantity": a.quantity, "limit": a.limit,
-                     "stretches": [list(st) for st in a.stretches]} for a in law.binding)  # fmt: skip
+    binding = tuple(
+        {"joint": a.joint, "quantity": a.quantity, "limit": a.limit, "stretches": [list(st) for st in a.stretches]}
+        for a in law.binding
+    )
     speed = float(np.linalg.norm(solution.samples.velocity, axis=1).max())
     record = FASTEST.record(retimed, dt, request.speed) or {}
-    return FastestFit(arm=arm.name, cycle_time=float(law.duration), binding=binding, utilisation=use,
-                      tool_speed=speed, dt=dt, speed=record)  # fmt: skip
+    return FastestFit(
+        arm=arm.name,
+        cycle_time=float(law.duration),
+        binding=binding,
+        utilisation=use,
+        tool_speed=speed,
+        dt=dt,
+        speed=record,
+    )

@@ -43,14 +43,20 @@ def place(
     from loopkin.feasibility import dry_run
     from loopkin.feasibility import place as place_arm
 
-    for parameter, value, low, high in (("maxiter", maxiter, 1, 1000), ("popsize", popsize, 1, 1000),
-                                        ("seed", seed, 0, 2**32 - 1)):  # fmt: skip
+    for parameter, value, low, high in (
+        ("maxiter", maxiter, 1, 1000),
+        ("popsize", popsize, 1, 1000),
+        ("seed", seed, 0, 2**32 - 1),
+    ):
         if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
             raise InvalidInput(parameter, f"got {value!r}", f"a whole number from {low} to {high}")
     if max_evaluations is not None and place_evaluations(maxiter, popsize) > max_evaluations:
-        raise InvalidInput("maxiter", f"a search of up to {place_evaluations(maxiter, popsize)} fits (maxiter "
-                           f"{maxiter}, popsize {popsize})", f"at most {max_evaluations}: (maxiter + 1) × popsize "
-                           f"× 4 + 240 ≤ {max_evaluations}", related=("popsize",))  # fmt: skip
+        raise InvalidInput(
+            "maxiter",
+            f"a search of up to {place_evaluations(maxiter, popsize)} fits (maxiter {maxiter}, popsize {popsize})",
+            f"at most {max_evaluations}: (maxiter + 1) × popsize × 4 + 240 ≤ {max_evaluations}",
+            related=("popsize",),
+        )
     names = request.check()
     base = request.base_pose()
     trajectory = request.path.trajectory()
@@ -59,7 +65,20 @@ def place(
     arms = [arm_from_spec(spec, base, limits=limits) for spec, limits in entries]
     for arm in arms:
         dry_run(trajectory, arm, request.branch, **task)
-    return [place_arm(trajectory, spec, objective=objective, around=arm.base if base is not None else None,
-                      reach=reach, yaw_range=yaw_range, branch=request.branch, limits=limits, seed=seed,
-                      maxiter=maxiter, popsize=popsize, **task)
-            for (spec, limits), arm in zip(entries, arms, strict=True)]  # fmt: skip
+    return [
+        place_arm(
+            trajectory,
+            spec,
+            objective=objective,
+            around=arm.base if base is not None else None,
+            reach=reach,
+            yaw_range=yaw_range,
+            branch=request.branch,
+            limits=limits,
+            seed=seed,
+            maxiter=maxiter,
+            popsize=popsize,
+            **task,
+        )
+        for (spec, limits), arm in zip(entries, arms, strict=True)
+    ]

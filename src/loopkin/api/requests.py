@@ -93,9 +93,16 @@ class PlanRequest:
     @property
     def is_polyline(self) -> bool:
         """Whether this asks for more than the paper's loop (waypoints, other strategies or transitions)."""
-        return self.waypoints is not None or self.corners not in (None, "loop") or (
-            self.transition not in (None, "none") or self.tolerance is not None or self.clothoid_length is not None
-            or self.jerk_max is not None)  # fmt: skip
+        return (
+            self.waypoints is not None
+            or self.corners not in (None, "loop")
+            or (
+                self.transition not in (None, "none")
+                or self.tolerance is not None
+                or self.clothoid_length is not None
+                or self.jerk_max is not None
+            )
+        )
 
     def check(self) -> None:
         """The rules of the parameter table (:mod:`loopkin.params`) that planning does not check itself: the
@@ -114,9 +121,17 @@ class PlanRequest:
             return plan_loop(self.B, self.M, self.E, vmax=vmax, delta=delta, radius=self.radius)
         points = [self.B, self.M, self.E] if self.waypoints is None else self.waypoints
         corners = "loop" if self.corners is None else self.corners
-        return plan_polyline(points, corners, vmax=vmax, delta=self.delta, radius=self.radius,
-                             tolerance=self.tolerance, transition=transition,
-                             clothoid_length=self.clothoid_length, jerk_max=self.jerk_max)  # fmt: skip
+        return plan_polyline(
+            points,
+            corners,
+            vmax=vmax,
+            delta=self.delta,
+            radius=self.radius,
+            tolerance=self.tolerance,
+            transition=transition,
+            clothoid_length=self.clothoid_length,
+            jerk_max=self.jerk_max,
+        )
 
 
 @dataclass(frozen=True)
@@ -315,16 +330,18 @@ class LimitsDocument:
 
         p = self.parameter
         if self.arm is not None and self.arm != spec.name:
-            raise InvalidInput(f"{p}.arm", f"is {self.arm!r}, but the request solves {spec.name}",
-                               f"{spec.name!r} (or no arm)")  # fmt: skip
+            raise InvalidInput(
+                f"{p}.arm", f"is {self.arm!r}, but the request solves {spec.name}", f"{spec.name!r} (or no arm)"
+            )
         keys = ("joint", "kind", *FILE_KEYS, "units")
         joints: dict[str, dict[str, float]] = {}
         for i, row in enumerate(self.joints):
             where = f"{p}.joints.{i}"
             unknown = sorted(set(row) - set(keys))
             if unknown:
-                raise InvalidInput(f"{where}.{unknown[0]}", f"unknown quantity {unknown[0]!r}",
-                                   f"keys among {', '.join(keys)}")  # fmt: skip
+                raise InvalidInput(
+                    f"{where}.{unknown[0]}", f"unknown quantity {unknown[0]!r}", f"keys among {', '.join(keys)}"
+                )
             name = row.get("joint")
             if name not in spec.joint_names:
                 raise UnknownJoint(f"{where}.joint", str(name), spec.joint_names)
@@ -335,8 +352,9 @@ class LimitsDocument:
             if row.get("kind", kind) != kind:
                 raise InvalidInput(f"{where}.kind", f"is {row['kind']!r}, but {name} is {kind}", f"{kind!r} (or none)")
             if row.get("units", units) != units:
-                raise InvalidInput(f"{where}.units", f"are {row['units']!r}, but {name} is {kind}",
-                                   f"{units} (or none)")  # fmt: skip
+                raise InvalidInput(
+                    f"{where}.units", f"are {row['units']!r}, but {name} is {kind}", f"{units} (or none)"
+                )
             values: dict[str, float] = {}
             for key in FILE_KEYS:
                 if key not in row:
@@ -347,8 +365,11 @@ class LimitsDocument:
                     values[key] = -math.inf if key == "lower" else math.inf
                     continue
                 bound = key not in ("lower", "upper")
-                valid = (f"a finite number > 0 [{units[quantity]}] (null: not limited)" if bound else
-                         f"a finite number [{units[quantity]}] (null: not limited)")  # fmt: skip
+                valid = (
+                    f"a finite number > 0 [{units[quantity]}] (null: not limited)"
+                    if bound
+                    else f"a finite number [{units[quantity]}] (null: not limited)"
+                )
                 if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
                     raise InvalidInput(f"{where}.{key}", f"is {value!r}", valid)
                 if bound and not value > 0.0:
@@ -358,6 +379,9 @@ class LimitsDocument:
         sources = {str(k): v for k, v in (self.sources or {}).items() if v is not None}
         unknown = sorted(set(sources) - set(QUANTITIES))
         if unknown:
-            raise InvalidInput(f"{p}.sources.{unknown[0]}", f"unknown quantity {unknown[0]!r}",
-                               f"quantities among {', '.join(QUANTITIES)}")  # fmt: skip
+            raise InvalidInput(
+                f"{p}.sources.{unknown[0]}",
+                f"unknown quantity {unknown[0]!r}",
+                f"quantities among {', '.join(QUANTITIES)}",
+            )
         return LimitsTable(joints=joints, sources=sources, origin=f"the request's {p}")

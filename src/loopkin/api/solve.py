@@ -33,9 +33,11 @@ def _times(trajectory: Plan, dt: float, max_samples: int | None) -> FloatArray:
     if max_samples is not None and math.isfinite(dt) and dt > 0:
         t_e = trajectory.duration
         if t_e / dt + 2 > max_samples:
-            raise TooManySamples("dt", f"dt={dt:g} s gives {t_e / dt + 1:.3g} samples over {t_e:.6g} s",
-                                 f"dt >= {t_e / (max_samples - 2):.3g} s (at most {max_samples} samples per "
-                                 "request)")  # fmt: skip
+            raise TooManySamples(
+                "dt",
+                f"dt={dt:g} s gives {t_e / dt + 1:.3g} samples over {t_e:.6g} s",
+                f"dt >= {t_e / (max_samples - 2):.3g} s (at most {max_samples} samples per request)",
+            )
     return trajectory.times(dt)
 
 
@@ -47,8 +49,12 @@ def check_resolution(trajectory: Plan, dt: float, *, shortest: float | None = No
     shortest = trajectory.shortest_segment if shortest is None else shortest
     resolving = shortest / SAMPLES_PER_SEGMENT
     if dt > resolving:
-        raise InvalidInput("dt", f"dt={dt:g} s would leave the shortest segment ({shortest:.3g} s) with fewer than "
-                           f"{SAMPLES_PER_SEGMENT} samples", f"dt <= {resolving:.3g} s")  # fmt: skip
+        raise InvalidInput(
+            "dt",
+            f"dt={dt:g} s would leave the shortest segment ({shortest:.3g} s) with fewer than "
+            f"{SAMPLES_PER_SEGMENT} samples",
+            f"dt <= {resolving:.3g} s",
+        )
 
 
 @dataclass(frozen=True)
@@ -81,9 +87,16 @@ class PlanResult:
         ``segments``; ``position`` (N, 3) [m], ``velocity`` [m/s], ``acceleration`` [m/s²], ``jerk`` [m/s³];
         ``distance`` (N,) [m] travelled since B."""
         s = self.samples
-        return {"segments": list(s.names), "t": s.t, "segment": s.segment, "position": s.position,
-                "velocity": s.velocity, "acceleration": s.acceleration, "jerk": s.jerk,
-                "distance": s.distance}  # fmt: skip
+        return {
+            "segments": list(s.names),
+            "t": s.t,
+            "segment": s.segment,
+            "position": s.position,
+            "velocity": s.velocity,
+            "acceleration": s.acceleration,
+            "jerk": s.jerk,
+            "distance": s.distance,
+        }
 
     def csv_chunks(self, rows: int = 4096) -> Iterator[str]:
         """The ``loopkin plan --csv`` file in pieces of ``rows`` rows (the header first)."""
@@ -112,8 +125,12 @@ def plan(
     law = speed.law()
     planned = request.trajectory()
     if arm != ALL_ARMS and not law.per_arm:
-        raise InvalidInput("arm", f"speed_law {law.name} plans the same path for every arm",
-                           f"arm {ALL_ARMS}, or arm NAME with speed_law fastest", related=("speed_law",))  # fmt: skip
+        raise InvalidInput(
+            "arm",
+            f"speed_law {law.name} plans the same path for every arm",
+            f"arm {ALL_ARMS}, or arm NAME with speed_law fastest",
+            related=("speed_law",),
+        )
     one = None
     if arm != ALL_ARMS:  # the path as solve plans it for this arm (its own defaults: the Panda's clothoids)
         arm_request = SolveRequest(path=request, arm=arm)
@@ -214,10 +231,21 @@ def solve(
             arm = load(name, base)
             trajectory, samples = shared or sampled(
                 law.timed(plan_, arm, request.speed, branch=request.branch, ik=request.ik, orientation=orientation),
-                _joints(request, [name]))  # fmt: skip
-            solutions.append(solve_arm(trajectory, samples, arm, request.branch, validate=request.validate,
-                                       enforce_limits=request.enforce_limits, num_threads=num_threads,
-                                       ik=request.ik, orientation=orientation))  # fmt: skip
+                _joints(request, [name]),
+            )
+            solutions.append(
+                solve_arm(
+                    trajectory,
+                    samples,
+                    arm,
+                    request.branch,
+                    validate=request.validate,
+                    enforce_limits=request.enforce_limits,
+                    num_threads=num_threads,
+                    ik=request.ik,
+                    orientation=orientation,
+                )
+            )
             speed.append(law.record(trajectory, dt, request.speed))
             first = first or (trajectory, samples)
         except TrajectoryError as error:
@@ -276,7 +304,8 @@ def replay_page(
 
     from loopkin.output.replay import replay_html
 
-    result = solve(replace(request, validate=False), max_samples=max_samples, load=load, num_threads=num_threads,
-                   budget=budget)  # fmt: skip
+    result = solve(
+        replace(request, validate=False), max_samples=max_samples, load=load, num_threads=num_threads, budget=budget
+    )
     arms, t = replay_motion(result)
     return replay_html(arms, t, slowdown=slowdown)

@@ -79,8 +79,9 @@ class SpeedLaw(Protocol):
         """The duration [s] of the shortest segment of the path as ``trajectory`` (a plan this law timed) passes
         it: what ``dt`` must resolve (:func:`loopkin.api.solve.check_resolution`)."""
 
-    def timed(self, plan: Plan, arm: Arm | None, request: SpeedRequest, *, limits: JointLimits | None = None,
-              **task: Any) -> Plan:  # fmt: skip
+    def timed(
+        self, plan: Plan, arm: Arm | None, request: SpeedRequest, *, limits: JointLimits | None = None, **task: Any
+    ) -> Plan:
         """``plan`` timed for ``arm`` (``task``: ``branch``, ``ik``, ``orientation`` as for ``solve_arm``; None: for
         every arm, which only a law that is not :attr:`per_arm` takes): a plan, or an object that answers every
         call ``solve_arm`` makes of one (:class:`loopkin.speedlaw.TimedPlan`)."""
@@ -99,8 +100,12 @@ class PaperLaw:
     def check(self, request: SpeedRequest) -> None:
         for name in FASTEST_ONLY:
             if getattr(request, name) is not None:
-                raise InvalidInput(name, "the paper's law moves at vmax everywhere", f"{name} with speed_law fastest",
-                                   related=("speed_law",))  # fmt: skip
+                raise InvalidInput(
+                    name,
+                    "the paper's law moves at vmax everywhere",
+                    f"{name} with speed_law fastest",
+                    related=("speed_law",),
+                )
 
     def dt(self, dt: float) -> float:
         return dt
@@ -108,8 +113,9 @@ class PaperLaw:
     def shortest_segment(self, trajectory: Plan) -> float:
         return trajectory.shortest_segment
 
-    def timed(self, plan: Plan, arm: Arm | None, request: SpeedRequest, *, limits: JointLimits | None = None,
-              **task: Any) -> Plan:  # fmt: skip
+    def timed(
+        self, plan: Plan, arm: Arm | None, request: SpeedRequest, *, limits: JointLimits | None = None, **task: Any
+    ) -> Plan:
         return plan
 
     def record(self, plan: Plan, dt: float, request: SpeedRequest) -> dict[str, Any] | None:
@@ -125,8 +131,12 @@ class FastestLaw:
 
     def check(self, request: SpeedRequest) -> None:
         if request.corner_hold is not None and request.corner_speed is None:
-            raise InvalidInput("corner_hold", "given without corner_speed", "corner_speed V with corner_hold D",
-                               related=("corner_speed",))  # fmt: skip
+            raise InvalidInput(
+                "corner_hold",
+                "given without corner_speed",
+                "corner_speed V with corner_hold D",
+                related=("corner_speed",),
+            )
 
     def dt(self, dt: float) -> float:
         return min(dt, FASTEST_DT)
@@ -136,38 +146,65 @@ class FastestLaw:
         # straddle them); what dt must resolve are the path's segments, timed by the law.
         return float(np.diff(segment_times(cast("TimedPlan", trajectory))).min())
 
-    def solve(self, plan: Plan, arm: Arm, request: SpeedRequest, *, limits: JointLimits | None = None,
-              **task: Any) -> NodeLaw | SmoothLaw:  # fmt: skip
+    def solve(
+        self, plan: Plan, arm: Arm, request: SpeedRequest, *, limits: JointLimits | None = None, **task: Any
+    ) -> NodeLaw | SmoothLaw:
         """The law of ``plan`` for ``arm``: jerk-limited where ``limits`` (default the arm's) has a jerk limit."""
         from loopkin.speedlaw import fastest, fastest_jerk
 
         table = arm.limits if limits is None else limits
         if np.isfinite(table.jerk).any():
-            return fastest_jerk(plan, arm, limits=table, tool_speed_max=request.tool_speed_max,
-                                tool_acc_max=request.tool_acc_max, corner_speed=request.corner_speed,
-                                corner_hold=request.corner_hold, **task)  # fmt: skip
-        return fastest(plan, arm, limits=table, tool_speed_max=request.tool_speed_max,
-                       tool_acc_max=request.tool_acc_max, corner_speed=request.corner_speed,
-                       corner_hold=request.corner_hold, **task)  # fmt: skip
+            return fastest_jerk(
+                plan,
+                arm,
+                limits=table,
+                tool_speed_max=request.tool_speed_max,
+                tool_acc_max=request.tool_acc_max,
+                corner_speed=request.corner_speed,
+                corner_hold=request.corner_hold,
+                **task,
+            )
+        return fastest(
+            plan,
+            arm,
+            limits=table,
+            tool_speed_max=request.tool_speed_max,
+            tool_acc_max=request.tool_acc_max,
+            corner_speed=request.corner_speed,
+            corner_hold=request.corner_hold,
+            **task,
+        )
 
-    def retime(self, plan: Plan, arm: Arm, request: SpeedRequest, *, limits: JointLimits | None = None,
-               **task: Any) -> TimedPlan:  # fmt: skip
+    def retime(
+        self, plan: Plan, arm: Arm, request: SpeedRequest, *, limits: JointLimits | None = None, **task: Any
+    ) -> TimedPlan:
         """``plan`` timed by :meth:`solve`'s law."""
         from loopkin.speedlaw import timed
 
         return timed(plan, self.solve(plan, arm, request, limits=limits, **task))
 
-    def timed(self, plan: Plan, arm: Arm | None, request: SpeedRequest, *, limits: JointLimits | None = None,
-              **task: Any) -> Plan:  # fmt: skip
+    def timed(
+        self, plan: Plan, arm: Arm | None, request: SpeedRequest, *, limits: JointLimits | None = None, **task: Any
+    ) -> Plan:
         if arm is None:
-            raise InvalidInput("arm", f"speed_law {self.name} times the path for an arm",
-                               f"arm NAME with speed_law {self.name}", related=("speed_law",))  # fmt: skip
+            raise InvalidInput(
+                "arm",
+                f"speed_law {self.name} times the path for an arm",
+                f"arm NAME with speed_law {self.name}",
+                related=("speed_law",),
+            )
         # A TimedPlan answers every call solve_arm and the cross-checks make of a Plan (loopkin.speedlaw.timed).
         return cast("Plan", self.retime(plan, arm, request, limits=limits, **task))
 
     def record(self, plan: Plan, dt: float, request: SpeedRequest) -> dict[str, Any] | None:
-        record = {"name": self.name, "dt": dt, "duration": plan.duration, "corner_speed": request.corner_speed,
-                  "corner_hold": request.corner_hold, "tool_speed_max": request.tool_speed_max}  # fmt: skip
+        record = {
+            "name": self.name,
+            "dt": dt,
+            "duration": plan.duration,
+            "corner_speed": request.corner_speed,
+            "corner_hold": request.corner_hold,
+            "tool_speed_max": request.tool_speed_max,
+        }
         if request.tool_acc_max is not None:  # only when given: every earlier answer stays as it was
             record["tool_acc_max"] = request.tool_acc_max
         return record

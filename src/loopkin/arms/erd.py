@@ -143,8 +143,15 @@ def erd_models(name: str) -> tuple[pin.Model, pin.GeometryModel]:
         model = pin.Model(model)
         parent = model.frames[frame_id(model, parent_name)]
         offset = pin.SE3(pin.rpy.rpyToMatrix(*rpy), np.zeros(3))
-        model.addFrame(pin.Frame(entry.tool_frame, parent.parentJoint, frame_id(model, parent_name),
-                                 parent.placement * offset, pin.FrameType.OP_FRAME))  # fmt: skip
+        model.addFrame(
+            pin.Frame(
+                entry.tool_frame,
+                parent.parentJoint,
+                frame_id(model, parent_name),
+                parent.placement * offset,
+                pin.FrameType.OP_FRAME,
+            )
+        )
     return model, visual
 
 

@@ -33,11 +33,13 @@ def arm_spec(name: str) -> ArmSpec:
 
 
 #: How each source's arms are parsed: ``ArmSpec.source`` → (spec → (model, visual geometry)), cached, read-only.
-MODEL_SOURCES: Mapping[str, Callable[[ArmSpec], tuple[pin.Model, pin.GeometryModel]]] = MappingProxyType({
-    "paper": lambda spec: paper_models(spec.name),
-    "example-robot-data": lambda spec: erd.erd_models(spec.name),
-    "urdf": lambda spec: parse_urdf(str(spec.urdf_path), spec.package_dirs, tuple(spec.locked.items())),
-})  # fmt: skip
+MODEL_SOURCES: Mapping[str, Callable[[ArmSpec], tuple[pin.Model, pin.GeometryModel]]] = MappingProxyType(
+    {
+        "paper": lambda spec: paper_models(spec.name),
+        "example-robot-data": lambda spec: erd.erd_models(spec.name),
+        "urdf": lambda spec: parse_urdf(str(spec.urdf_path), spec.package_dirs, tuple(spec.locked.items())),
+    }
+)
 
 
 def parsed_models(spec: ArmSpec) -> tuple[pin.Model, pin.GeometryModel]:
@@ -105,8 +107,11 @@ def with_home(
     given = {"home": dict(home or {}), "hold": dict(hold or {})}
     first = "hold" if given["hold"] else "home"
     if spec.source == "paper":
-        raise InvalidInput(first, f"{spec.name} is one of the paper's arms: closed-form IK, no joint to hold",
-                           "hold and home with an example-robot-data arm or your own urdf")  # fmt: skip
+        raise InvalidInput(
+            first,
+            f"{spec.name} is one of the paper's arms: closed-form IK, no joint to hold",
+            "hold and home with an example-robot-data arm or your own urdf",
+        )
     model, _ = parsed_models(spec)
     names = spec.joint_names
     q = np.array(spec.neutral, dtype=float)
@@ -124,13 +129,19 @@ def with_home(
                 continue
             lo, hi = float(model.lowerPositionLimit[joint.idx_q]), float(model.upperPositionLimit[joint.idx_q])
             if not lo <= value <= hi:
-                raise InvalidInput(parameter, f"{name}={value:g} is outside the joint's position limits "
-                                   f"[{lo:g}, {hi:g}] {unit}", f"{name}=VALUE within [{lo:g}, {hi:g}]")  # fmt: skip
+                raise InvalidInput(
+                    parameter,
+                    f"{name}={value:g} is outside the joint's position limits [{lo:g}, {hi:g}] {unit}",
+                    f"{name}=VALUE within [{lo:g}, {hi:g}]",
+                )
             q[joint.idx_q] = value
     for name in set(given["home"]) & set(given["hold"]):
         if given["home"][name] != given["hold"][name]:
-            raise InvalidInput("hold", f"{name} is given home {given['home'][name]:g} and hold {given['hold'][name]:g}",
-                               "one value per joint (a held joint is held at its home value)")  # fmt: skip
+            raise InvalidInput(
+                "hold",
+                f"{name} is given home {given['home'][name]:g} and hold {given['hold'][name]:g}",
+                "one value per joint (a held joint is held at its home value)",
+            )
     held = tuple(given["hold"])
     order = held + tuple(n for n in spec.hold_order if n not in held)
     base, placement = aimed_base(model, frame_id(model, spec.tool_frame), q)
@@ -139,6 +150,13 @@ def with_home(
         named = spec.branch_namer(model, spec.tool_frame, tuple(float(v) for v in q))
         default_branch = named[0]
         branches = (default_branch, *(b for b in spec.branches if b != default_branch))
-    return dataclasses.replace(spec, neutral=tuple(float(v) for v in q), hold_order=order, held=held,
-                               default_base=base, placement=placement + " (home set by home/hold)",
-                               branches=branches, default_branch=default_branch)  # fmt: skip
+    return dataclasses.replace(
+        spec,
+        neutral=tuple(float(v) for v in q),
+        hold_order=order,
+        held=held,
+        default_base=base,
+        placement=placement + " (home set by home/hold)",
+        branches=branches,
+        default_branch=default_branch,
+    )

@@ -70,8 +70,7 @@ _SIGNS = np.array(list(itertools.product((1.0, -1.0), repeat=3)))  # (8, 3): s, 
 _PAIR = np.array([1.0, -1.0])
 
 #: The URDF's joints and their axes (in the joint frame), as the mapping above assumes.
-JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint",
-          "wrist_3_joint")  # fmt: skip
+JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint", "wrist_3_joint")
 _AXES = ("RZ", "RY", "RY", "RY", "RZ", "RY")
 
 
@@ -95,14 +94,26 @@ class URGeometry:
             raise InvalidInput("arm", f"joints {names} with axes {kinds}", f"the UR joints {JOINTS}, axes {_AXES}")
         t = [np.asarray(model.jointPlacements[j].translation) for j in range(1, 7)]
         tool = np.asarray(model.frames[model.getFrameId(tool_frame)].placement.translation)
-        return cls(d1=float(t[0][2]), a2=-float(t[2][2]), a3=-float(t[3][2]), d4=float(t[1][1] + t[2][1] + t[4][1]),
-                   d5=float(t[5][2]), d6=float(tool[1]))  # fmt: skip
+        return cls(
+            d1=float(t[0][2]),
+            a2=-float(t[2][2]),
+            a3=-float(t[3][2]),
+            d4=float(t[1][1] + t[2][1] + t[4][1]),
+            d5=float(t[5][2]),
+            d6=float(tool[1]),
+        )
 
     def dh(self) -> tuple[tuple[float, float, float], ...]:
         """(d, a, α) per joint."""
         h = np.pi / 2
-        return ((self.d1, 0.0, h), (0.0, self.a2, 0.0), (0.0, self.a3, 0.0), (self.d4, 0.0, h), (self.d5, 0.0, -h),
-                (self.d6, 0.0, 0.0))  # fmt: skip
+        return (
+            (self.d1, 0.0, h),
+            (0.0, self.a2, 0.0),
+            (0.0, self.a3, 0.0),
+            (self.d4, 0.0, h),
+            (self.d5, 0.0, -h),
+            (self.d6, 0.0, 0.0),
+        )
 
 
 def _dh(theta: FloatArray, d: float, a: float, alpha: float) -> FloatArray:
@@ -166,11 +177,13 @@ def ur_branches(geometry: URGeometry, rotation: Any, position: Any, only: str | 
     reachable, margin = np.empty(shape, dtype=bool), np.empty(n)
     for i in range(0, n, CHUNK):
         part = slice(i, i + CHUNK)
-        _branches(geometry, R[part], p[part], signs, q[..., part, :], merge[..., part], reachable[..., part],
-                  margin[part])  # fmt: skip
+        _branches(
+            geometry, R[part], p[part], signs, q[..., part, :], merge[..., part], reachable[..., part], margin[part]
+        )
     b = len(BRANCHES) if only is None else 1
-    return URBranches(q=q.reshape(b, n, 6), margin=margin, merge=merge.reshape(3, b, n),
-                      reachable=reachable.reshape(b, n))  # fmt: skip
+    return URBranches(
+        q=q.reshape(b, n, 6), margin=margin, merge=merge.reshape(3, b, n), reachable=reachable.reshape(b, n)
+    )
 
 
 def _branch_signs(name: str) -> tuple[FloatArray, FloatArray, FloatArray]:

@@ -60,8 +60,11 @@ def _validate_urdf(path: Path) -> None:
     closed = {link: joints for link, joints in children.items() if len(joints) > 1}
     if closed:
         link, joints = next(iter(closed.items()))
-        raise InvalidInput("urdf", f"link {link!r} of {path.name} has several parent joints {joints}: a closed chain",
-                           "a tree of links (each link with at most one parent joint)")  # fmt: skip
+        raise InvalidInput(
+            "urdf",
+            f"link {link!r} of {path.name} has several parent joints {joints}: a closed chain",
+            "a tree of links (each link with at most one parent joint)",
+        )
 
 
 @contextlib.contextmanager
@@ -113,8 +116,9 @@ def parse_urdf(
     urdf = Path(path)
     if not urdf.is_file():
         kind = "a directory" if urdf.is_dir() else "not a regular file" if urdf.exists() else "does not exist"
-        raise InvalidInput("urdf", f"{path} {kind}" if kind == "does not exist" else f"{path} is {kind}",
-                           "the path of a URDF file")  # fmt: skip
+        raise InvalidInput(
+            "urdf", f"{path} {kind}" if kind == "does not exist" else f"{path} is {kind}", "the path of a URDF file"
+        )
     _validate_urdf(urdf)
     dirs = [str(urdf.parent), *package_dirs]
     with _captured_stderr() as noise:  # urdfdom and assimp print to the C++ stderr: kept out of the one line
@@ -128,23 +132,35 @@ def parse_urdf(
     if failure is not None:
         mesh = _missing_mesh(urdf, dirs)
         if mesh is not None:
-            raise InvalidInput("urdf", f"{urdf.name}: mesh {mesh} not found", "meshes that exist (package_dirs "
-                               "for package:// paths)", related=("urdf",)) from None  # fmt: skip
+            raise InvalidInput(
+                "urdf",
+                f"{urdf.name}: mesh {mesh} not found",
+                "meshes that exist (package_dirs for package:// paths)",
+                related=("urdf",),
+            ) from None
         said = [line.strip() for line in noise() if line.strip()]
         first = str(failure).splitlines()[0] if str(failure) else type(failure).__name__
         detail = said[0] if said else first
-        raise InvalidInput("urdf", f"{urdf.name} could not be loaded ({detail})",
-                           "a well-formed URDF whose meshes resolve (package_dirs for package:// paths)",
-                           ) from None  # fmt: skip
+        raise InvalidInput(
+            "urdf",
+            f"{urdf.name} could not be loaded ({detail})",
+            "a well-formed URDF whose meshes resolve (package_dirs for package:// paths)",
+        ) from None
     for j in range(1, model.njoints):
         joint = model.joints[j]
         lower, upper = model.lowerPositionLimit[joint.idx_q], model.upperPositionLimit[joint.idx_q]
         if joint.nq == 1 and lower > upper:
-            raise InvalidInput("urdf", f"joint {model.names[j]} of {urdf.name} has lower limit {lower:g} > upper "
-                               f"{upper:g}", "lower <= upper in each joint's <limit>")  # fmt: skip
+            raise InvalidInput(
+                "urdf",
+                f"joint {model.names[j]} of {urdf.name} has lower limit {lower:g} > upper {upper:g}",
+                "lower <= upper in each joint's <limit>",
+            )
     names = [model.names[j] for j in range(1, model.njoints)]
-    bad = [(model.names[j], model.joints[j].shortname()) for j in range(1, model.njoints)
-           if not _is_serial(model.joints[j])]  # fmt: skip
+    bad = [
+        (model.names[j], model.joints[j].shortname())
+        for j in range(1, model.njoints)
+        if not _is_serial(model.joints[j])
+    ]
     if bad:
         raise InvalidInput("urdf", f"joints {bad} are not one-DoF joints", "revolute, continuous or prismatic joints")
     if locked:

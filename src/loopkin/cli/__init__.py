@@ -113,8 +113,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         _silence_stdout()
         return 1
     except OSError as error:
-        print(one_line(f"loopkin {command}: error: stdout: cannot write standard output: {error.strerror}"),
-              file=sys.stderr)  # fmt: skip
+        print(
+            one_line(f"loopkin {command}: error: stdout: cannot write standard output: {error.strerror}"),
+            file=sys.stderr,
+        )
         _silence_stdout()
         return EXIT_USAGE
     return status

@@ -88,5 +88,7 @@ def working_hint(command: str, args: argparse.Namespace, error: LoopkinError) ->
         return None
     if result.failed or not result.passed:
         return None
-    return (f"this works, your other options kept (loopkin fit: {working.fitted:.4g} m/s at most): "
-            f"`{working.command(command)}`")  # fmt: skip
+    return (
+        f"this works, your other options kept (loopkin fit: {working.fitted:.4g} m/s at most): "
+        f"`{working.command(command)}`"
+    )

@@ -44,14 +44,21 @@ def notes(records: list[dict[str, Any]], plan_defaults: dict[str, dict[str, Any]
 
     sources = []
     for r in records:
-        named = [f"{q}: {r['limits_source'][q]}" for q in QUANTITIES
-                 if _limited(r, q) and (q not in URDF_QUANTITIES or r["limits_source"].get(q) != "URDF")]  # fmt: skip
+        named = [
+            f"{q}: {r['limits_source'][q]}"
+            for q in QUANTITIES
+            if _limited(r, q) and (q not in URDF_QUANTITIES or r["limits_source"].get(q) != "URDF")
+        ]
         if named:
             sources.append(wrap(f"{r['name']}: " + "; ".join(named)))
-    locked = [f"{r['name']}: " + ", ".join(f"{k}={v:g}" for k, v in r["locked"].items()) for r in records
-              if r["locked"]]  # fmt: skip
-    defaults = [f"{name}: " + " ".join(f"--{k} {v}" for k, v in sorted(own.items()))
-                for name, own in plan_defaults.items() if own]  # fmt: skip
+    locked = [
+        f"{r['name']}: " + ", ".join(f"{k}={v:g}" for k, v in r["locked"].items()) for r in records if r["locked"]
+    ]
+    defaults = [
+        f"{name}: " + " ".join(f"--{k} {v}" for k, v in sorted(own.items()))
+        for name, own in plan_defaults.items()
+        if own
+    ]
     out = [
         textwrap.fill(
             "limits: position, velocity and effort from the URDF, acceleration and jerk not limited, "
@@ -63,8 +70,10 @@ def notes(records: list[dict[str, Any]], plan_defaults: dict[str, dict[str, Any]
     if locked:
         out += ["locked joints (removed from the model, fixed at these values):", wrap("; ".join(locked))]
     if defaults:
-        out += ["path options these arms run with unless you give them (the paper's speed or corner exceeds limits):",
-                *(wrap(d) for d in defaults)]  # fmt: skip
+        out += [
+            "path options these arms run with unless you give them (the paper's speed or corner exceeds limits):",
+            *(wrap(d) for d in defaults),
+        ]
     return out
 
 
@@ -78,10 +87,13 @@ def limit_rows(table: dict[str, Any]) -> list[tuple[str, ...]]:
         return "-" if value is None else f"{value:g}"
 
     return [
-        (r["joint"], *(cell(r[k]) for k in LIMIT_COLUMNS[1:-1]),
-         " ".join(dict.fromkeys(r["units"][q] for q in ("position", "velocity", "acceleration", "jerk", "effort"))))
+        (
+            r["joint"],
+            *(cell(r[k]) for k in LIMIT_COLUMNS[1:-1]),
+            " ".join(dict.fromkeys(r["units"][q] for q in ("position", "velocity", "acceleration", "jerk", "effort"))),
+        )
         for r in table["joints"]
-    ]  # fmt: skip
+    ]
 
 
 def run(args: argparse.Namespace) -> int:
@@ -106,16 +118,25 @@ def run(args: argparse.Namespace) -> int:
 
         own = {name: dict(arm_spec(name).plan_defaults) for name in api.registry_names()}
         aliases = "aliases: " + ", ".join(f"{alias} = {name}" for alias, name in ARM_ALIASES.items())
-        print("\n".join([text_table(ARM_COLUMNS, rows(records)), textwrap.fill(aliases, WIDTH), "",
-                         *notes(records, own)]))  # fmt: skip
+        print(
+            "\n".join([text_table(ARM_COLUMNS, rows(records)), textwrap.fill(aliases, WIDTH), "", *notes(records, own)])
+        )
     return 0
 
 
 def register(commands: Any, parsers: Parsers) -> None:
     arms = commands.add_parser("arms", help="list every arm: DOF, tool frame, limits source, IK solvers")
-    arms.add_argument("--json", action="store_true", help="print one JSON list of the arms' records (with --limits: "
-                      "the limits table as one JSON object)")  # fmt: skip
-    arms.add_argument("--limits", metavar="ARM", type=arm_name, choices=[a for a in ARM_CHOICES if a != ALL_ARMS],
-                      help="the joint-limits table of one arm: position, velocity, acceleration, jerk, effort and "
-                      "where each comes from")  # fmt: skip
+    arms.add_argument(
+        "--json",
+        action="store_true",
+        help="print one JSON list of the arms' records (with --limits: the limits table as one JSON object)",
+    )
+    arms.add_argument(
+        "--limits",
+        metavar="ARM",
+        type=arm_name,
+        choices=[a for a in ARM_CHOICES if a != ALL_ARMS],
+        help="the joint-limits table of one arm: position, velocity, acceleration, jerk, effort and "
+        "where each comes from",
+    )
     arms.set_defaults(run=run)

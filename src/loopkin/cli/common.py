@@ -28,8 +28,16 @@ from loopkin.params import (
 )
 from loopkin.params.kinds import parse_pair
 
-__all__ = ["DEFAULT_DT", "PAPER_B", "PAPER_DELTA", "PAPER_E", "PAPER_M", "PAPER_VMAX", "SAMPLES_PER_SEGMENT",
-           "parse_whole"]  # fmt: skip
+__all__ = [
+    "DEFAULT_DT",
+    "PAPER_B",
+    "PAPER_DELTA",
+    "PAPER_E",
+    "PAPER_M",
+    "PAPER_VMAX",
+    "SAMPLES_PER_SEGMENT",
+    "parse_whole",
+]
 
 #: Exit statuses (README, "Exit codes"): success; a cross-check failed or the motion is infeasible (a joint limit
 #: exceeded, a point unreachable, a singular configuration, a branch lost); bad input or usage; interrupted.
@@ -163,10 +171,12 @@ class HelpFormatter(argparse.HelpFormatter):
             from loopkin.robots import ARM_NAMES, arm_spec
 
             listing = "; ".join(
-                f"{name}: " + ", ".join(b + (" (default)" if b == arm_spec(name).default_branch else "")
-                                        for b in arm_spec(name).branches)
+                f"{name}: "
+                + ", ".join(
+                    b + (" (default)" if b == arm_spec(name).default_branch else "") for b in arm_spec(name).branches
+                )
                 for name in ARM_NAMES
-            )  # fmt: skip
+            )
             return f"{text} [{listing}]"
         if "default" in text or action.default in (None, False, argparse.SUPPRESS) or not action.option_strings:
             return text
@@ -217,11 +227,11 @@ def plan_options() -> Parser:
     poly = options.add_argument_group("polylines (instead of B, M, E; see the README, 'Paths')")
     PARAMS["waypoints"].add_to(poly)
     which = poly.add_mutually_exclusive_group()
-    which.add_argument("--corner", choices=corner_strategies(),
-                       help="the strategy at every corner (default loop)")  # fmt: skip
+    which.add_argument("--corner", choices=corner_strategies(), help="the strategy at every corner (default loop)")
     PARAMS["corners"].add_to(which, default=None, help="one strategy per corner, in order")
-    PARAMS["tolerance"].add_to(poly, help="blend size: largest distance from the corner point [m] (default 0.005), "
-                               "or --radius")  # fmt: skip
+    PARAMS["tolerance"].add_to(
+        poly, help="blend size: largest distance from the corner point [m] (default 0.005), or --radius"
+    )
     PARAMS["transition"].add_to(poly)
     length = poly.add_mutually_exclusive_group()
     PARAMS["clothoid_length"].add_to(length)
@@ -247,10 +257,21 @@ def plan_request(args: argparse.Namespace) -> api.PlanRequest:
     """The path options as the service layer's request; ``--vmax`` and ``--transition`` not given stay None, for
     the request's one rule (:class:`loopkin.api.SolveRequest`: the one arm's own, else the paper's)."""
     corners = args.corners if args.corners is not None else args.corner  # None: not given (the loop)
-    return api.PlanRequest(B=args.B, M=args.M, E=args.E, delta=args.delta, radius=args.radius, vmax=args.vmax,
-                           dt=args.dt, waypoints=args.waypoints, corners=corners, tolerance=args.tolerance,
-                           transition=args.transition, clothoid_length=args.clothoid_length,
-                           jerk_max=args.jerk_max)  # fmt: skip
+    return api.PlanRequest(
+        B=args.B,
+        M=args.M,
+        E=args.E,
+        delta=args.delta,
+        radius=args.radius,
+        vmax=args.vmax,
+        dt=args.dt,
+        waypoints=args.waypoints,
+        corners=corners,
+        tolerance=args.tolerance,
+        transition=args.transition,
+        clothoid_length=args.clothoid_length,
+        jerk_max=args.jerk_max,
+    )
 
 
 def arms_from_args(args: argparse.Namespace, *, csv_holds_one_arm: bool = True) -> list[Any]:
@@ -289,19 +310,33 @@ def _as_options(error: Any) -> Any:
 
     flag = f"--{str(error.parameter).replace('_', '-')}"
     if error.parameter in ("urdf", "tool_frame"):
-        return InvalidInput(str(error.parameter), error.problem, "--urdf PATH --tool-frame NAME, without --arm, "
-                            "or --arm without --urdf options")  # fmt: skip
+        return InvalidInput(
+            str(error.parameter),
+            error.problem,
+            "--urdf PATH --tool-frame NAME, without --arm, or --arm without --urdf options",
+        )
     return InvalidInput(str(error.parameter), error.problem, f"{flag} together with a single --arm")
 
 
 def solve_request(args: argparse.Namespace, *, validate: bool = True) -> api.SolveRequest:
     """The plan and arm options as the service layer's request."""
-    return api.SolveRequest(path=plan_request(args), arm=args.arm, branch=args.branch, base=args.base,
-                            limits=getattr(args, "limits", None), validate=validate, ik=args.ik,
-                            orientation=args.orientation, tool_rpy=args.tool_rpy, urdf=args.urdf,
-                            tool_frame=args.tool_frame, lock=dict(args.lock) or None,
-                            package_dirs=tuple(args.package_dir), hold=_joint_values(args, "hold"),
-                            home=_joint_values(args, "home"))  # fmt: skip
+    return api.SolveRequest(
+        path=plan_request(args),
+        arm=args.arm,
+        branch=args.branch,
+        base=args.base,
+        limits=getattr(args, "limits", None),
+        validate=validate,
+        ik=args.ik,
+        orientation=args.orientation,
+        tool_rpy=args.tool_rpy,
+        urdf=args.urdf,
+        tool_frame=args.tool_frame,
+        lock=dict(args.lock) or None,
+        package_dirs=tuple(args.package_dir),
+        hold=_joint_values(args, "hold"),
+        home=_joint_values(args, "home"),
+    )
 
 
 def _joint_values(args: argparse.Namespace, option: str) -> dict[str, float] | None:

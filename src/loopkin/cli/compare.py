@@ -33,10 +33,16 @@ def run(args: argparse.Namespace) -> int:
     arms = arms_from_args(args, csv_holds_one_arm=False)  # the table holds every arm
     request = replace(solve_request(args), speed=speed_request(args))
     try:
-        answer = api.compare(request, strategies=args.strategies, radii=args.radii,
-                             sweep=args.radius_figure is not None, fit_samples=args.fit_samples,
-                             jerk_impulses=args.jerk_impulses, arms=arms,
-                             budget=budget_from_args(args))  # fmt: skip
+        answer = api.compare(
+            request,
+            strategies=args.strategies,
+            radii=args.radii,
+            sweep=args.radius_figure is not None,
+            fit_samples=args.fit_samples,
+            jerk_impulses=args.jerk_impulses,
+            arms=arms,
+            budget=budget_from_args(args),
+        )
     except InvalidInput as error:
         if error.parameter == "radii" and args.radii is None:  # the sweep was asked for by --radius-figure
             raise InvalidInput("radius_figure", error.problem, "--strategies with loop") from None
@@ -45,17 +51,26 @@ def run(args: argparse.Namespace) -> int:
     laws = answer.laws if answer.speed is not None else None  # the table of both laws: --speed-law fastest only
     with OutputSet() as outputs:  # every file or none (a full disk on the second leaves no first)
         if args.csv is not None:
-            outputs.add(args.csv, lambda h: write_compare_csv(h, result, laws), parameter="csv",
-                        overwrite=args.force)  # fmt: skip
+            outputs.add(args.csv, lambda h: write_compare_csv(h, result, laws), parameter="csv", overwrite=args.force)
         if args.figure is not None:
             figure = fig_tradeoff(result)
-            outputs.add(args.figure, lambda h: figure.savefig(h, format="png", dpi=DPI), parameter="figure",
-                        overwrite=args.force, binary=True)  # fmt: skip
+            outputs.add(
+                args.figure,
+                lambda h: figure.savefig(h, format="png", dpi=DPI),
+                parameter="figure",
+                overwrite=args.force,
+                binary=True,
+            )
         if args.radius_figure is not None:
             assert paper_radius is not None  # the sweep was made: a loop was planned
             radius = fig_radius(sweeps, paper_radius)
-            outputs.add(args.radius_figure, lambda h: radius.savefig(h, format="png", dpi=DPI),
-                        parameter="radius_figure", overwrite=args.force, binary=True)  # fmt: skip
+            outputs.add(
+                args.radius_figure,
+                lambda h: radius.savefig(h, format="png", dpi=DPI),
+                parameter="radius_figure",
+                overwrite=args.force,
+                binary=True,
+            )
     if args.json:
         print(json.dumps(answer.record()))
     else:
@@ -63,10 +78,15 @@ def run(args: argparse.Namespace) -> int:
 
         print(compare_text(result, verbose=args.verbose, laws=laws))
         if sweeps:
-            rows: list[tuple[str, ...]] = [(s.arm, f"{r * 1e3:.3g}", f"{v:.4g}", f"{c:.4g}") for s in sweeps
-                    for r, v, c in zip(s.radius, s.v_max, s.cycle_time, strict=True)]  # fmt: skip
-            print("\nfastest feasible speed and cycle time by loop radius:\n"
-                  + text_table(("arm", "R [mm]", "v_max [m/s]", "cycle [s]"), rows))  # fmt: skip
+            rows: list[tuple[str, ...]] = [
+                (s.arm, f"{r * 1e3:.3g}", f"{v:.4g}", f"{c:.4g}")
+                for s in sweeps
+                for r, v, c in zip(s.radius, s.v_max, s.cycle_time, strict=True)
+            ]
+            print(
+                "\nfastest feasible speed and cycle time by loop radius:\n"
+                + text_table(("arm", "R [mm]", "v_max [m/s]", "cycle [s]"), rows)
+            )
         for what, path in (("CSV", args.csv), ("figure", args.figure), ("radius figure", args.radius_figure)):
             if path is not None:
                 print(f"{what} written to {path}")
@@ -74,8 +94,11 @@ def run(args: argparse.Namespace) -> int:
 
 
 def register(commands: Any, parsers: Parsers) -> None:
-    compare = commands.add_parser("compare", parents=[parsers.plan, parsers.arm],
-                                  help="corner strategies at their fastest feasible speed and at --vmax")  # fmt: skip
+    compare = commands.add_parser(
+        "compare",
+        parents=[parsers.plan, parsers.arm],
+        help="corner strategies at their fastest feasible speed and at --vmax",
+    )
     add_fit_options(compare)
     add_speed_options(compare)
     group = compare.add_argument_group("compare")

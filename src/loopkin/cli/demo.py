@@ -31,8 +31,15 @@ def run(args: argparse.Namespace) -> int:
     failures = [str(error) for error in result.failed]
     prepare_folder(args.out, force=args.force)  # refuse a user's folder before the feasibility section's minute
     feasibility = feasibility_report(request, result)
-    out = write_demo(args.out, result.trajectory, list(result.solutions), force=args.force, failures=failures,
-                     study=_study, feasibility=feasibility)  # fmt: skip
+    out = write_demo(
+        args.out,
+        result.trajectory,
+        list(result.solutions),
+        force=args.force,
+        failures=failures,
+        study=_study,
+        feasibility=feasibility,
+    )
     report_failures("demo", result.failed)
     emit(checks_table(result.solutions))
     emit(f"\nwrote {len(out.files)} files to {out.folder.resolve()}/ (open index.html)")
@@ -53,10 +60,12 @@ def _study(folder: Path) -> list[Path]:
 
 def register(commands: Any, parsers: Parsers) -> None:
     demo = commands.add_parser(
-        "demo", parents=[parsers.plan], help="the main job: plan, solve, validate, write every output",
+        "demo",
+        parents=[parsers.plan],
+        help="the main job: plan, solve, validate, write every output",
         description="Plan the corner (default: the paper's example), solve and cross-check the three arms, and "
         "write the JSON, CSV, figures, replay and index.html into one folder.",
-    )  # fmt: skip
+    )
     demo.add_argument("--out", type=Path, default=Path("loopkin-demo"), metavar="DIR", help="output folder")
     demo.add_argument("--force", action="store_true", help="write into a non-empty folder loopkin did not make")
     demo.set_defaults(run=run)

@@ -37,9 +37,17 @@ def run(args: argparse.Namespace) -> int:
         raise in_option_words(error) from None
     request = with_speed(checked_request(args), args)  # the arm options checked in the CLI's words
     try:
-        result = export_to(args.out, request, args.format, rate=args.rate, start_time=args.start_time,
-                           lookahead_time=args.lookahead_time, gain=args.gain, overwrite=args.force,
-                           budget=budget_from_args(args))  # fmt: skip
+        result = export_to(
+            args.out,
+            request,
+            args.format,
+            rate=args.rate,
+            start_time=args.start_time,
+            lookahead_time=args.lookahead_time,
+            gain=args.gain,
+            overwrite=args.force,
+            budget=budget_from_args(args),
+        )
     except ChecksFailed as error:
         print(error_message("export", error), file=sys.stderr)
         return 1
@@ -52,8 +60,9 @@ def run(args: argparse.Namespace) -> int:
 
 
 def register(commands: Any, parsers: Parsers) -> None:
-    export = commands.add_parser("export", parents=[parsers.plan, parsers.arm],
-                                 help="one arm's motion for a controller: rosbag2, URScript, CSV")  # fmt: skip
+    export = commands.add_parser(
+        "export", parents=[parsers.plan, parsers.arm], help="one arm's motion for a controller: rosbag2, URScript, CSV"
+    )
     group = export.add_argument_group("export")
     PARAMS["format"].add_to(group, required=True)
     group.add_argument("--out", required=True, type=Path, metavar="PATH", help="file (a folder for rosbag) to write")

@@ -40,8 +40,13 @@ def run(args: argparse.Namespace) -> int:
     arms = arms_from_args(args)  # the arm options checked in the CLI's words
     request = replace(solve_request(args), speed=speed_request(args))
     try:
-        fits = api.fit(request, fit_samples=args.fit_samples, jerk_impulses=args.jerk_impulses, arms=arms,
-                       budget=budget_from_args(args))  # fmt: skip
+        fits = api.fit(
+            request,
+            fit_samples=args.fit_samples,
+            jerk_impulses=args.jerk_impulses,
+            arms=arms,
+            budget=budget_from_args(args),
+        )
     except InvalidInput as error:
         raise in_speed_words(error) from None
     if args.json:
@@ -71,14 +76,19 @@ def _advice(args: argparse.Namespace, fits: list[Any]) -> dict[str, str]:
         working = working_options(args, f.arm)
         if working is not None:
             changed = " ".join(f"{flag} {value}" for flag, value in working.options[:-1])
-            out[f.arm] = (f"fix: with {changed} the fastest feasible speed is {working.fitted:.7g} m/s: "
-                          f"`{working.command('solve')}` runs")  # fmt: skip
+            out[f.arm] = (
+                f"fix: with {changed} the fastest feasible speed is {working.fitted:.7g} m/s: "
+                f"`{working.command('solve')}` runs"
+            )
     return out
 
 
 def register(commands: Any, parsers: Parsers) -> None:
-    fit = commands.add_parser("fit", parents=[parsers.plan, parsers.arm],
-                              help="fastest feasible v_max: which joint and limit bind it, utilisation")  # fmt: skip
+    fit = commands.add_parser(
+        "fit",
+        parents=[parsers.plan, parsers.arm],
+        help="fastest feasible v_max: which joint and limit bind it, utilisation",
+    )
     add_fit_options(fit)
     add_speed_options(fit)
     fit.add_argument("--json", action="store_true", help="print one JSON object (a list for --arm all)")

@@ -15,8 +15,15 @@ def run(args: argparse.Namespace) -> int:
     from loopkin.output.feasibility import place_text
 
     arms_from_args(args)  # checks --arm/--base/--limits/--urdf/--home/--hold, in the CLI's words, and that they load
-    results = api.place(solve_request(args), objective=args.objective, reach=args.reach, yaw_range=args.yaw_range,
-                        seed=args.seed, maxiter=args.maxiter, popsize=args.popsize)  # fmt: skip
+    results = api.place(
+        solve_request(args),
+        objective=args.objective,
+        reach=args.reach,
+        yaw_range=args.yaw_range,
+        seed=args.seed,
+        maxiter=args.maxiter,
+        popsize=args.popsize,
+    )
     if args.json:
         records = [r.record() for r in results]
         print(json.dumps(records if args.arm == "all" and args.urdf is None else records[0]))
@@ -26,8 +33,9 @@ def run(args: argparse.Namespace) -> int:
 
 
 def register(commands: Any, parsers: Parsers) -> None:
-    place = commands.add_parser("place", parents=[parsers.plan, parsers.arm],
-                                help="base placement that maximises the fastest feasible speed")  # fmt: skip
+    place = commands.add_parser(
+        "place", parents=[parsers.plan, parsers.arm], help="base placement that maximises the fastest feasible speed"
+    )
     group = place.add_argument_group("search")
     for name in ("objective", "reach", "yaw_range", "seed", "maxiter", "popsize"):
         PARAMS[name].add_to(group)

@@ -30,8 +30,9 @@ def run(args: argparse.Namespace) -> int:
         raise (in_option_words(error) if error.parameter == "arm" else in_speed_words(error)) from None
     where = None
     if args.csv is not None:
-        where = write_output(args.csv, lambda h: h.writelines(result.csv_chunks()), parameter="csv",
-                             overwrite=args.force)  # fmt: skip
+        where = write_output(
+            args.csv, lambda h: h.writelines(result.csv_chunks()), parameter="csv", overwrite=args.force
+        )
     if args.json:
         emit(json.dumps(result.record()))
     elif args.csv != STDOUT and result.speed is not None:  # the plan timed by the law for the arm
@@ -52,6 +53,9 @@ def register(commands: Any, parsers: Parsers) -> None:
     plan.add_argument("--csv", metavar="PATH", help="write one row per sample to PATH (- for stdout)")
     plan.add_argument("--force", action="store_true", help="overwrite an existing --csv file")
     add_speed_options(plan)
-    PARAMS["arm"].add_to(plan.add_argument_group("arm (--speed-law fastest: the one arm it times the path for, on "
-                                                 "its default base with its own limits)"))  # fmt: skip
+    PARAMS["arm"].add_to(
+        plan.add_argument_group(
+            "arm (--speed-law fastest: the one arm it times the path for, on its default base with its own limits)"
+        )
+    )
     plan.set_defaults(run=run)

@@ -34,11 +34,20 @@ def register(commands: Any, parsers: Parsers) -> None:
     replay = commands.add_parser("replay", parents=[parsers.plan, parsers.arm], help="replay the motion in meshcat")
     replay.add_argument("--html", type=Path, metavar="PATH", help="write a self-contained HTML file instead")
     PARAMS["slowdown"].add_to(replay)
-    replay.add_argument("--view", default="scene", metavar="NAME",
-                        help="camera preset shown first: scene or loop-<arm> (a button for each)")  # fmt: skip
-    replay.add_argument("--at", type=parse_number, default=None, metavar="S",
-                        help="open the page paused at trajectory time S [s] (or #t=S in its URL); live: nothing "
-                        "is streamed, the page opens paused there")  # fmt: skip
+    replay.add_argument(
+        "--view",
+        default="scene",
+        metavar="NAME",
+        help="camera preset shown first: scene or loop-<arm> (a button for each)",
+    )
+    replay.add_argument(
+        "--at",
+        type=parse_number,
+        default=None,
+        metavar="S",
+        help="open the page paused at trajectory time S [s] (or #t=S in its URL); live: nothing "
+        "is streamed, the page opens paused there",
+    )
     replay.add_argument("--zmq-url", metavar="URL", help="use a running meshcat server (tcp://127.0.0.1:6000)")
     replay.add_argument("--force", action="store_true", help="overwrite an existing --html file")
     add_speed_options(replay)

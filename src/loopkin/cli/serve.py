@@ -14,8 +14,15 @@ def run(args: argparse.Namespace) -> int:
     from loopkin.service.run import serve
     from loopkin.service.security import read_token
 
-    serve(args.host, args.port, args.workers, request_timeout=args.request_timeout, token=read_token(args.token_file),
-          cpu_seconds=args.cpu_limit, allow_hosts=args.allow_host)  # fmt: skip
+    serve(
+        args.host,
+        args.port,
+        args.workers,
+        request_timeout=args.request_timeout,
+        token=read_token(args.token_file),
+        cpu_seconds=args.cpu_limit,
+        allow_hosts=args.allow_host,
+    )
     return 0
 
 

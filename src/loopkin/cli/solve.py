@@ -42,8 +42,13 @@ def add_speed_options(parser: Any) -> None:
 
 def speed_request(args: argparse.Namespace) -> api.SpeedRequest:
     """The speed-law options as the service layer's request."""
-    return api.SpeedRequest(speed_law=args.speed_law, corner_speed=args.corner_speed, corner_hold=args.corner_hold,
-                            tool_speed_max=args.tool_speed_max, tool_acc_max=args.tool_acc_max)  # fmt: skip
+    return api.SpeedRequest(
+        speed_law=args.speed_law,
+        corner_speed=args.corner_speed,
+        corner_hold=args.corner_hold,
+        tool_speed_max=args.tool_speed_max,
+        tool_acc_max=args.tool_acc_max,
+    )
 
 
 def in_speed_words(error: InvalidInput) -> InvalidInput:
@@ -99,8 +104,10 @@ def run(args: argparse.Namespace) -> int:
         emit(checks_table(solutions))
         for solution, speed in zip(solutions, result.speed, strict=False):
             if speed is not None:
-                emit(f"{solution.arm.name}: speed law {speed['name']}, cycle time {speed['duration']:.6g} s, "
-                     f"sampled every {speed['dt']:g} s")  # fmt: skip
+                emit(
+                    f"{solution.arm.name}: speed law {speed['name']}, cycle time {speed['duration']:.6g} s, "
+                    f"sampled every {speed['dt']:g} s"
+                )
         if where is not None:
             emit(f"{len(solutions[0].motion)} samples written to {where}")
     return EXIT_OK if result.passed else EXIT_FAILED
@@ -108,11 +115,13 @@ def run(args: argparse.Namespace) -> int:
 
 def register(commands: Any, parsers: Parsers) -> None:
     solve = commands.add_parser(
-        "solve", parents=[parsers.plan, parsers.arm], help="joint motion and torques (§4)",
+        "solve",
+        parents=[parsers.plan, parsers.arm],
+        help="joint motion and torques (§4)",
         description="Map the planned tool motion to joint motion and torques of each arm and cross-check it. Exit "
         "status 0: every arm solved and every check passed; 1: an arm's motion is infeasible (its one-line reason "
         "on stderr, the other arms still reported) or a check failed; 2: bad input.",
-    )  # fmt: skip
+    )
     solve.add_argument("--json", action="store_true", help="print one JSON object (a list for --arm all)")
     solve.add_argument("--csv", metavar="PATH", help="write q, qd, qdd, tau per sample (one arm); - for stdout")
     solve.add_argument("--force", action="store_true", help="overwrite an existing --csv file")

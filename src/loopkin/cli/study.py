@@ -53,11 +53,18 @@ def run(args: argparse.Namespace) -> int:
     if args.step > 1e-4:
         raise InvalidInput("step", f"{args.step:g} s", "a largest RK4 step ≤ 1e-4 s (0.1 ms)")
     arms = ARM_NAMES if args.arm == "all" else (args.arm,)
-    settings = StudySettings(B=tuple(args.B), M=tuple(args.M), E=tuple(args.E), h_max=args.step,
-                             f_c=args.bandwidth)  # fmt: skip
+    settings = StudySettings(B=tuple(args.B), M=tuple(args.M), E=tuple(args.E), h_max=args.step, f_c=args.bandwidth)
     budget = budget_from_args(args)
-    check_budget(arms, args.radius, args.vmax, len(args.stiffness), settings, workers=args.workers,
-                 scheduler=args.scheduler, budget=budget)  # before the grid is made  # fmt: skip
+    check_budget(
+        arms,
+        args.radius,
+        args.vmax,
+        len(args.stiffness),
+        settings,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        budget=budget,
+    )  # before the grid is made
     points = grid_points(arms, args.radius, args.vmax, args.stiffness)
     where = f"the cluster at {args.scheduler}" if args.scheduler else "a LocalCluster on this machine"
 
@@ -65,20 +72,33 @@ def run(args: argparse.Namespace) -> int:
         print(f"{len(points)} simulations on {where}, writing to {args.out}/", file=sys.stderr)
 
     try:
-        result = run_sweep(points, args.out, settings, scheduler=args.scheduler, workers=args.workers,
-                           resume=args.resume, progress=not args.quiet, budget=budget,
-                           on_start=banner)  # fmt: skip
+        result = run_sweep(
+            points,
+            args.out,
+            settings,
+            scheduler=args.scheduler,
+            workers=args.workers,
+            resume=args.resume,
+            progress=not args.quiet,
+            budget=budget,
+            on_start=banner,
+        )
     except KeyboardInterrupt:
         kept = len(read_table(args.out))
-        print(f"loopkin study tracking: interrupted; {kept} of {len(points)} rows kept in {args.out}/ "
-              "(rerun with --resume to finish)", file=sys.stderr)  # fmt: skip
+        print(
+            f"loopkin study tracking: interrupted; {kept} of {len(points)} rows kept in {args.out}/ "
+            "(rerun with --resume to finish)",
+            file=sys.stderr,
+        )
         return 130
     files = write_figures(args.out, result.rows, args.tolerance)
     failed = sum(1 for row in result.rows if row["status"] != "ok")
     print((args.out / "summary.md").read_text())
-    print(f"{result.evaluated} evaluated, {result.skipped} already done, {failed} refused by the pipeline; "
-          f"{result.seconds:.1f} s; wrote table.parquet, table.csv and {len(files)} figures/summaries "
-          f"to {Path(args.out).resolve()}/")  # fmt: skip
+    print(
+        f"{result.evaluated} evaluated, {result.skipped} already done, {failed} refused by the pipeline; "
+        f"{result.seconds:.1f} s; wrote table.parquet, table.csv and {len(files)} figures/summaries "
+        f"to {Path(args.out).resolve()}/"
+    )
     return 0
 
 
@@ -92,9 +112,13 @@ def register(commands: Any, parsers: Parsers) -> None:
         "loop radius × speed × stiffness, on a Dask LocalCluster or an existing cluster (--scheduler).",
     )
     PARAMS["arm"].add_to(tracking, help="arm to sweep (all: the paper's three arms)")
-    tracking.add_argument("--radius", type=_positive_values, default=_positive_values(DEFAULT_RADIUS),
-                          metavar="A,B,…|A:B:N", help="loop radii [m]: a list, or N values from A to B "
-                          f"(default {DEFAULT_RADIUS})")  # fmt: skip
+    tracking.add_argument(
+        "--radius",
+        type=_positive_values,
+        default=_positive_values(DEFAULT_RADIUS),
+        metavar="A,B,…|A:B:N",
+        help=f"loop radii [m]: a list, or N values from A to B (default {DEFAULT_RADIUS})",
+    )
     tracking.add_argument(
         "--vmax",
         type=_positive_values,
@@ -102,24 +126,50 @@ def register(commands: Any, parsers: Parsers) -> None:
         metavar="A,B,…|A:B:N",
         help=f"loop speeds [m/s], as --radius (default {DEFAULT_VMAX})",
     )
-    tracking.add_argument("--stiffness", type=_factors, default=_factors(DEFAULT_STIFFNESS), metavar="K1,K2,…|A:B:N",
-                          help="factors on each arm's default drive stiffness, inf = rigid reference "
-                          f"(default {DEFAULT_STIFFNESS})")  # fmt: skip
+    tracking.add_argument(
+        "--stiffness",
+        type=_factors,
+        default=_factors(DEFAULT_STIFFNESS),
+        metavar="K1,K2,…|A:B:N",
+        help=f"factors on each arm's default drive stiffness, inf = rigid reference (default {DEFAULT_STIFFNESS})",
+    )
     for name in ("B", "M", "E"):
         PARAMS[name].add_to(tracking)
-    tracking.add_argument("--out", type=Path, default=Path("loopkin-study"), metavar="DIR",
-                          help="output folder (default ./loopkin-study; new or empty unless --resume)")  # fmt: skip
-    tracking.add_argument("--scheduler", metavar="ADDRESS",
-                          help="a running dask scheduler (tcp://host:port); default: a LocalCluster")  # fmt: skip
-    tracking.add_argument("--workers", type=_positive_int, metavar="N",
-                          help="LocalCluster worker processes (default: one per core)")  # fmt: skip
+    tracking.add_argument(
+        "--out",
+        type=Path,
+        default=Path("loopkin-study"),
+        metavar="DIR",
+        help="output folder (default ./loopkin-study; new or empty unless --resume)",
+    )
+    tracking.add_argument(
+        "--scheduler", metavar="ADDRESS", help="a running dask scheduler (tcp://host:port); default: a LocalCluster"
+    )
+    tracking.add_argument(
+        "--workers", type=_positive_int, metavar="N", help="LocalCluster worker processes (default: one per core)"
+    )
     tracking.add_argument("--resume", action="store_true", help="continue the sweep in --out, skipping done rows")
-    tracking.add_argument("--step", type=parse_number, default=1e-4, metavar="H",
-                          help="largest RK4 step [s] (default 1e-4; smaller where a joint mode needs it)")  # fmt: skip
-    tracking.add_argument("--bandwidth", type=parse_number, default=20.0, metavar="HZ",
-                          help="motor position loop bandwidth [Hz] (default 20)")  # fmt: skip
-    tracking.add_argument("--tolerance", type=parse_number, default=5e-5, metavar="M",
-                          help="path-error tolerance of the summary [m] (default 5e-5)")  # fmt: skip
+    tracking.add_argument(
+        "--step",
+        type=parse_number,
+        default=1e-4,
+        metavar="H",
+        help="largest RK4 step [s] (default 1e-4; smaller where a joint mode needs it)",
+    )
+    tracking.add_argument(
+        "--bandwidth",
+        type=parse_number,
+        default=20.0,
+        metavar="HZ",
+        help="motor position loop bandwidth [Hz] (default 20)",
+    )
+    tracking.add_argument(
+        "--tolerance",
+        type=parse_number,
+        default=5e-5,
+        metavar="M",
+        help="path-error tolerance of the summary [m] (default 5e-5)",
+    )
     tracking.add_argument("--quiet", action="store_true", help="no progress bar")
     PARAMS["max_memory"].add_to(tracking)
     tracking.set_defaults(run=run)

@@ -32,10 +32,16 @@ STRATEGIES = compare_names()
 
 @renamed_keyword("v_max", "vmax")
 def corner_plans(
-    points: Any, strategies: Sequence[str], *, vmax: float, delta: float | None = None,
-    radius: float | None = None, tolerance: float | None = None, clothoid_length: float | None = None,
+    points: Any,
+    strategies: Sequence[str],
+    *,
+    vmax: float,
+    delta: float | None = None,
+    radius: float | None = None,
+    tolerance: float | None = None,
+    clothoid_length: float | None = None,
     jerk_max: float | None = None,
-) -> tuple[dict[str, Plan], dict[str, str]]:  # fmt: skip
+) -> tuple[dict[str, Plan], dict[str, str]]:
     """The plans of ``strategies`` (:data:`STRATEGIES`) through ``points`` (K ≥ 3, (K, 3) [m]) at ``vmax`` [m/s]:
     loops of Δ ``delta`` or radius ``radius`` (with clothoids of ``clothoid_length`` or peak jerk ``jerk_max`` for
     ``clothoid_loop``), blends within ``tolerance`` of the corner; and the strategies that cannot be planned there,
@@ -45,8 +51,13 @@ def corner_plans(
 
     plans: dict[str, Plan] = {}
     missing: dict[str, str] = {}
-    given: dict[str, float | None] = {"delta": delta, "radius": radius, "tolerance": tolerance,
-                                      "clothoid_length": clothoid_length, "jerk_max": jerk_max}  # fmt: skip
+    given: dict[str, float | None] = {
+        "delta": delta,
+        "radius": radius,
+        "tolerance": tolerance,
+        "clothoid_length": clothoid_length,
+        "jerk_max": jerk_max,
+    }
     variants = compare_variants()
     for name in strategies:
         if name not in variants:
@@ -76,8 +87,9 @@ def _refine_extremum(plan: Plan, t: FloatArray, values: FloatArray, f: Any, sign
     lo, hi = t[max(i - 1, 0)], t[min(i + 1, t.size - 1)]
     best = float(values[i])
     if hi > lo:
-        found = minimize_scalar(lambda x: sign * f(x), bounds=(lo, hi), method="bounded",
-                                options={"xatol": 1e-12 * max(1.0, plan.duration)})  # fmt: skip
+        found = minimize_scalar(
+            lambda x: sign * f(x), bounds=(lo, hi), method="bounded", options={"xatol": 1e-12 * max(1.0, plan.duration)}
+        )
         best = min(best, float(found.fun) * sign) if sign > 0 else max(best, float(found.fun) * sign)
     return best
 
@@ -120,9 +132,16 @@ class Metrics:
 
 
 def strategy_metrics(
-    plan: Plan, arm: Arm, corner: Any, *, strategy: str, speed: str, branch: str | None = None, ik: str | None = None,
+    plan: Plan,
+    arm: Arm,
+    corner: Any,
+    *,
+    strategy: str,
+    speed: str,
+    branch: str | None = None,
+    ik: str | None = None,
     orientation: Orientation | str | None = None,
-) -> Metrics:  # fmt: skip
+) -> Metrics:
     """:class:`Metrics` of ``plan`` (at its own speed) on ``arm``; ``corner`` (K, 3) the sharp polyline [m]; ``ik``
     and ``orientation`` as for :func:`~loopkin.pipeline.solve_arm`."""
     from loopkin.errors import JointLimitExceeded
@@ -133,8 +152,9 @@ def strategy_metrics(
     dt = min(float(plan.shortest_segment) / COMPARE_PER_SEGMENT, duration / COMPARE_SAMPLES)
     samples = plan.sample_uniform(dt)
     t = samples.t
-    solution = solve_arm(plan, samples, arm, branch, validate=False, enforce_limits=False, ik=ik,
-                         orientation=orientation)  # fmt: skip
+    solution = solve_arm(
+        plan, samples, arm, branch, validate=False, enforce_limits=False, ik=ik, orientation=orientation
+    )
     jerk = joint_jerk(plan, samples, arm, branch, ik=ik, orientation=orientation)
     violation = ""
     try:
@@ -155,8 +175,9 @@ def strategy_metrics(
     # Brent stops at ~1.5e-8 relative in t (scipy's bounded method), ~1e-9 m here; a corner met exactly at a join
     # (the loop's M at t_M1 and t_M2) is found there instead.
     breaks = smooth_breaks(plan)
-    corner_distance = min(corner_distance, float(np.linalg.norm(
-        plan.sample(breaks).position[:, None, :] - M[None], axis=2).min()))  # fmt: skip
+    corner_distance = min(
+        corner_distance, float(np.linalg.norm(plan.sample(breaks).position[:, None, :] - M[None], axis=2).min())
+    )
     deviation = _refine_extremum(plan, t, polyline_distance(samples.position, corner), off_line, -1.0)
     jump_times = np.asarray(plan.acceleration_jumps, dtype=float)
     side = 1e-9 * float(plan.shortest_segment)
@@ -174,17 +195,26 @@ def strategy_metrics(
         return {n: float(v) for n, v in zip(names, values, strict=True)}
 
     return Metrics(
-        arm=arm.name, strategy=strategy, speed=speed, v=float(plan.v_max), feasible=not violation,
-        violation=violation, cycle_time=duration, corner_distance=corner_distance,
-        passes_corner=corner_distance <= PASS_TOL, max_deviation=deviation,
+        arm=arm.name,
+        strategy=strategy,
+        speed=speed,
+        v=float(plan.v_max),
+        feasible=not violation,
+        violation=violation,
+        cycle_time=duration,
+        corner_distance=corner_distance,
+        passes_corner=corner_distance <= PASS_TOL,
+        max_deviation=deviation,
         tool_acceleration=float(np.linalg.norm(samples.acceleration, axis=1).max()),
         tool_jerk=float(np.linalg.norm(samples.jerk, axis=1).max()),
         acceleration_jumps=float(tool_jumps.max()) if tool_jumps.size else 0.0,
         jumps=int((tool_jumps > 1e-9 * max(1.0, float(np.abs(samples.acceleration).max()))).sum()),
-        joint_acceleration=per_joint(np.abs(m.qdd).max(axis=0)), joint_jerk=per_joint(np.abs(jerk.jerk).max(axis=0)),
+        joint_acceleration=per_joint(np.abs(m.qdd).max(axis=0)),
+        joint_jerk=per_joint(np.abs(jerk.jerk).max(axis=0)),
         joint_acceleration_jumps=per_joint(np.abs(jerk.jumps).max(axis=0) if jerk.jumps.size else np.zeros(len(names))),
-        torque=per_joint(np.abs(solution.tau).max(axis=0)), energy=energy,
-    )  # fmt: skip
+        torque=per_joint(np.abs(solution.tau).max(axis=0)),
+        energy=energy,
+    )
 
 
 @dataclass(frozen=True)
@@ -204,17 +234,28 @@ class Comparison:
 
     def record(self) -> dict[str, Any]:
         """The ``loopkin compare --json`` document."""
-        return {"common_speed": self.common_speed, "rows": [r.record() for r in self.rows],
-                "fits": [{"strategy": s, **f.record()} for (s, _), f in self.fits.items()],
-                "missing": dict(self.missing)}  # fmt: skip
+        return {
+            "common_speed": self.common_speed,
+            "rows": [r.record() for r in self.rows],
+            "fits": [{"strategy": s, **f.record()} for (s, _), f in self.fits.items()],
+            "missing": dict(self.missing),
+        }
 
 
 @renamed_keyword("samples", "fit_samples")
 def compare(
-    plans: Mapping[str, Plan], arms: Sequence[Arm], corner: Any, *, common_speed: float, branch: str | None = None,
-    fit_samples: int = FIT_SAMPLES, jerk_impulses: str = DEFAULT_JERK_IMPULSES,
-    missing: Mapping[str, str] | None = None, ik: str | None = None, orientation: Orientation | str | None = None,
-) -> Comparison:  # fmt: skip
+    plans: Mapping[str, Plan],
+    arms: Sequence[Arm],
+    corner: Any,
+    *,
+    common_speed: float,
+    branch: str | None = None,
+    fit_samples: int = FIT_SAMPLES,
+    jerk_impulses: str = DEFAULT_JERK_IMPULSES,
+    missing: Mapping[str, str] | None = None,
+    ik: str | None = None,
+    orientation: Orientation | str | None = None,
+) -> Comparison:
     """Compare the corner strategies ``plans`` (name → a plan of that strategy at any speed) on ``arms``: each at
     its own fastest feasible speed (:func:`fit`) and all at ``common_speed`` [m/s]; ``corner`` (K, 3) is the sharp
     polyline [m] the deviations are measured from; ``fit_samples`` the grid of each fit (``samples``: its old name,
@@ -231,14 +272,18 @@ def compare(
         for name, plan in plans.items():
             try:  # an arm that cannot follow a strategy (unreachable, singular, branch lost) is a row left out
                 result = fit(plan, arm, branch, fit_samples=fit_samples, jerk_impulses=jerk_impulses, **task)
-                row = strategy_metrics(plan.with_vmax(common_speed), arm, corner, strategy=name, speed="common",
-                                       branch=branch, **task)  # fmt: skip
+                row = strategy_metrics(
+                    plan.with_vmax(common_speed), arm, corner, strategy=name, speed="common", branch=branch, **task
+                )
             except LoopkinError as error:
                 left_out[f"{name} on {arm.name}"] = str(error)
                 continue
             fits[(name, arm.name)] = result
             common.append(row)
             if result.feasible:
-                fastest.append(strategy_metrics(plan.with_vmax(result.v_max), arm, corner, strategy=name,
-                                                speed="fastest", branch=branch, **task))  # fmt: skip
+                fastest.append(
+                    strategy_metrics(
+                        plan.with_vmax(result.v_max), arm, corner, strategy=name, speed="fastest", branch=branch, **task
+                    )
+                )
     return Comparison(common_speed, fits, tuple(fastest), tuple(common), left_out)

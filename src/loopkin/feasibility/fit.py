@@ -80,9 +80,15 @@ class Binding:
     reason: str = ""
 
     def record(self) -> dict[str, Any]:
-        out: dict[str, Any] = {"joint": self.joint, "quantity": self.quantity, "t": json_number(self.t), "u": self.u,
-                               "value": json_number(self.value), "limit": json_number(self.limit),
-                               "point": self.point.tolist()}  # fmt: skip
+        out: dict[str, Any] = {
+            "joint": self.joint,
+            "quantity": self.quantity,
+            "t": json_number(self.t),
+            "u": self.u,
+            "value": json_number(self.value),
+            "limit": json_number(self.limit),
+            "point": self.point.tolist(),
+        }
         if self.impulse:
             out["impulse"] = True
         if self.reason:
@@ -159,13 +165,21 @@ def base_record(base: pin.SE3) -> dict[str, Any]:
     c, s = math.cos(yaw), math.sin(yaw)
     pure = bool(np.allclose(rotation, [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]], atol=1e-12))
     option = ",".join(f"{x:.6g}" for x in [*xyz, yaw]) if pure else None
-    return {"xyz": xyz.tolist(), "yaw": yaw if pure else None, "option": option,
-            "homogeneous": np.asarray(base.homogeneous).tolist()}  # fmt: skip
+    return {
+        "xyz": xyz.tolist(),
+        "yaw": yaw if pure else None,
+        "option": option,
+        "homogeneous": np.asarray(base.homogeneous).tolist(),
+    }
 
 
 def _utilisation(m: UnitMotion, limits: JointLimits, v: float, impulsive: Any) -> dict[str, dict[str, float | None]]:
-    scaled = {"velocity": v * m.dq, "acceleration": v**2 * m.ddq, "jerk": v**3 * m.dddq,
-              "effort": v**2 * m.bias + m.gravity}  # fmt: skip
+    scaled = {
+        "velocity": v * m.dq,
+        "acceleration": v**2 * m.ddq,
+        "jerk": v**3 * m.dddq,
+        "effort": v**2 * m.bias + m.gravity,
+    }
     finite = np.isfinite(limits.upper) & np.isfinite(limits.lower)
     upper, lower = np.where(finite, limits.upper, 1.0), np.where(finite, limits.lower, -1.0)
     centre, half = (upper + lower) / 2, np.where(finite, (upper - lower) / 2, np.inf)
@@ -194,8 +208,7 @@ class _Evaluator:
         self.points: list[UnitMotion] = []
 
     def motion(self, u: float) -> UnitMotion:
-        m = unit_motion(self.plan, self.arm, np.array([u / self.plan.v_max]), self.branch, jerk=self.jerk,
-                        **self.task)  # fmt: skip
+        m = unit_motion(self.plan, self.arm, np.array([u / self.plan.v_max]), self.branch, jerk=self.jerk, **self.task)
         self.points.append(m)
         return m
 
@@ -290,28 +303,62 @@ def fit(
 
     def infeasible(binding: Binding, ignoring: float | None = None) -> Fit:
         util: dict[str, dict[str, float | None]] = {n: {} for n in names}
-        return Fit(arm=arm.name, base=arm.base, v_max=0.0, cycle_time=math.inf, binding=binding, utilisation=util,
-                   feasible=False, sampled_v_max=0.0, accuracy=0.0, samples=len(m), limits=limits,
-                   v_max_ignoring_impulses=ignoring, notes=tuple(notes), max_condition=float(m.condition.max()),
-                   ik=m.ik, orientation=m.orientation)  # fmt: skip
+        return Fit(
+            arm=arm.name,
+            base=arm.base,
+            v_max=0.0,
+            cycle_time=math.inf,
+            binding=binding,
+            utilisation=util,
+            feasible=False,
+            sampled_v_max=0.0,
+            accuracy=0.0,
+            samples=len(m),
+            limits=limits,
+            v_max_ignoring_impulses=ignoring,
+            notes=tuple(notes),
+            max_condition=float(m.condition.max()),
+            ik=m.ik,
+            orientation=m.orientation,
+        )
 
     def at_no_speed(out: Any, quantity: str, value: FloatArray, bound: FloatArray, reason: str) -> Fit:
         """No speed is feasible: the first sample and joint where ``out`` (N, nv) holds, its ``value`` against the
         signed ``bound`` (N, nv)."""
         i, j = np.argwhere(out)[0]
-        return infeasible(Binding(names[j], quantity, math.inf, float(m.u[i]), float(value[i, j]),
-                                  float(bound[i, j]), m.point[i], reason=reason))  # fmt: skip
+        return infeasible(
+            Binding(
+                names[j],
+                quantity,
+                math.inf,
+                float(m.u[i]),
+                float(value[i, j]),
+                float(bound[i, j]),
+                m.point[i],
+                reason=reason,
+            )
+        )
 
     # Position limits hold at every speed or at none.
     low, high = m.position < limits.lower, m.position > limits.upper
     if (low | high).any():
-        return at_no_speed(low | high, "position", m.position, np.where(low, limits.lower, limits.upper),
-                           "a joint leaves its position range: no speed is feasible")  # fmt: skip
+        return at_no_speed(
+            low | high,
+            "position",
+            m.position,
+            np.where(low, limits.lower, limits.upper),
+            "a joint leaves its position range: no speed is feasible",
+        )
     # Gravity alone.
     heavy = np.abs(m.gravity) > limits.effort
     if heavy.any():
-        return at_no_speed(heavy, "effort", m.gravity, np.copysign(limits.effort, m.gravity),
-                           "gravity alone exceeds the effort limit: no speed is feasible")  # fmt: skip
+        return at_no_speed(
+            heavy,
+            "effort",
+            m.gravity,
+            np.copysign(limits.effort, m.gravity),
+            "gravity alone exceeds the effort limit: no speed is feasible",
+        )
     impulsive = None
     if jerk and m.jumps is not None:
         impulsive = m.jumps.impulsive & np.isfinite(limits.jerk)[None, :]
@@ -322,8 +369,16 @@ def fit(
                     f"t_ref = {np.round(m.jumps.jump_times, 6).tolist()} s the jerk is an impulse"
                 )
             else:
-                ignoring = fit(plan, arm, branch, limits=limits, fit_samples=fit_samples, refine=refine,
-                               jerk_impulses="ignore", **task)  # fmt: skip
+                ignoring = fit(
+                    plan,
+                    arm,
+                    branch,
+                    limits=limits,
+                    fit_samples=fit_samples,
+                    refine=refine,
+                    jerk_impulses="ignore",
+                    **task,
+                )
                 k, j = np.argwhere(impulsive)[0]
                 t_jump = float(m.jumps.jump_times[k])
                 point = plan.sample(np.array([t_jump])).position[0]
@@ -332,9 +387,20 @@ def fit(
                     "jerk limit: no speed is feasible; a corner whose acceleration is continuous avoids it"
                 )
                 jump = float(m.jumps.jumps[k, j]) / v_ref**2
-                return infeasible(Binding(names[j], "jerk", math.inf, t_jump * v_ref, jump, float(limits.jerk[j]),
-                                          point, impulse=True, reason=reason + f" (q″ jumps by {jump:.6g} /m²)"),
-                                  ignoring=ignoring.v_max)  # fmt: skip
+                return infeasible(
+                    Binding(
+                        names[j],
+                        "jerk",
+                        math.inf,
+                        t_jump * v_ref,
+                        jump,
+                        float(limits.jerk[j]),
+                        point,
+                        impulse=True,
+                        reason=reason + f" (q″ jumps by {jump:.6g} /m²)",
+                    ),
+                    ignoring=ignoring.v_max,
+                )
 
     def smallest(bounds: Mapping[str, FloatArray]) -> tuple[FloatArray, FloatArray, FloatArray]:
         """(N,) smallest bound per sample, (N,) its joint, (N,) its quantity index."""
@@ -347,8 +413,11 @@ def fit(
     bounds = speed_bounds(m, limits)
     per_sample, _, _ = smallest(bounds)
     if not np.isfinite(per_sample).any():
-        raise InvalidInput("limits", f"no finite limit of {arm.name} grows with speed along this path",
-                           "a velocity, acceleration, jerk or effort limit")  # fmt: skip
+        raise InvalidInput(
+            "limits",
+            f"no finite limit of {arm.name} grows with speed along this path",
+            "a velocity, acceleration, jerk or effort limit",
+        )
     sampled = float(per_sample.min())
     parts = [m]
     if refine:
@@ -366,8 +435,7 @@ def fit(
             if hi_i == lo_i:
                 continue
             lo, hi = float(m.u[lo_i]), float(m.u[hi_i])
-            minimize_scalar(evaluate, bounds=(lo, hi), method="bounded",
-                            options={"xatol": REFINE_XTOL * (hi - lo)})  # fmt: skip
+            minimize_scalar(evaluate, bounds=(lo, hi), method="bounded", options={"xatol": REFINE_XTOL * (hi - lo)})
         parts += evaluate.points
     every = _concat(parts)
     bounds = speed_bounds(every, limits)
@@ -376,12 +444,35 @@ def fit(
     v_star = float(per_sample[i])
     v_max = v_star * (1.0 - ROUND_DOWN)
     j, qname = int(joint[i]), list(bounds)[int(quantity[i])]
-    value = {"velocity": v_star * every.dq, "acceleration": v_star**2 * every.ddq, "jerk": v_star**3 * every.dddq,
-             "effort": v_star**2 * every.bias + every.gravity}[qname][i, j]  # fmt: skip
-    binding = Binding(names[j], qname, float(every.u[i]) / v_max, float(every.u[i]), float(value),
-                      math.copysign(float(getattr(limits, qname)[j]), value), every.point[i])  # fmt: skip
-    return Fit(arm=arm.name, base=arm.base, v_max=v_max, cycle_time=duration * v_ref / v_max, binding=binding,
-               utilisation=_utilisation(every, limits, v_max, impulsive if jerk_impulses == "ignore" else None),
-               feasible=True, sampled_v_max=sampled, accuracy=max(ACCURACY[qname], ROUND_DOWN), samples=len(m),
-               limits=limits, notes=tuple(notes), max_condition=float(every.condition.max()), ik=m.ik,
-               orientation=m.orientation)  # fmt: skip
+    value = {
+        "velocity": v_star * every.dq,
+        "acceleration": v_star**2 * every.ddq,
+        "jerk": v_star**3 * every.dddq,
+        "effort": v_star**2 * every.bias + every.gravity,
+    }[qname][i, j]
+    binding = Binding(
+        names[j],
+        qname,
+        float(every.u[i]) / v_max,
+        float(every.u[i]),
+        float(value),
+        math.copysign(float(getattr(limits, qname)[j]), value),
+        every.point[i],
+    )
+    return Fit(
+        arm=arm.name,
+        base=arm.base,
+        v_max=v_max,
+        cycle_time=duration * v_ref / v_max,
+        binding=binding,
+        utilisation=_utilisation(every, limits, v_max, impulsive if jerk_impulses == "ignore" else None),
+        feasible=True,
+        sampled_v_max=sampled,
+        accuracy=max(ACCURACY[qname], ROUND_DOWN),
+        samples=len(m),
+        limits=limits,
+        notes=tuple(notes),
+        max_condition=float(every.condition.max()),
+        ik=m.ik,
+        orientation=m.orientation,
+    )

@@ -63,15 +63,22 @@ class UnitMotion:
 
 
 def unit_motion(
-    plan: Plan, arm: Arm, t: FloatArray, branch: str | None = None, *, jerk: bool = False, ik: str | None = None,
+    plan: Plan,
+    arm: Arm,
+    t: FloatArray,
+    branch: str | None = None,
+    *,
+    jerk: bool = False,
+    ik: str | None = None,
     orientation: Orientation | str | None = None,
-) -> UnitMotion:  # fmt: skip
+) -> UnitMotion:
     """Solve ``arm`` at times ``t`` (N,) [s] of ``plan`` (at its speed v_ref) and rescale to u = v_ref t; ``ik`` and
     ``orientation`` as for :func:`~loopkin.pipeline.solve_arm`."""
     v_ref = float(plan.v_max)
     samples = plan.sample(t)
-    solution = solve_arm(plan, samples, arm, branch, validate=False, enforce_limits=False, ik=ik,
-                         orientation=orientation)  # fmt: skip
+    solution = solve_arm(
+        plan, samples, arm, branch, validate=False, enforce_limits=False, ik=ik, orientation=orientation
+    )
     m = solution.motion
     model, data = arm.model, arm.model.createData()
     zero = np.zeros(m.qd.shape)
@@ -81,11 +88,23 @@ def unit_motion(
         dddq = jj.jerk / v_ref**3
     else:
         jj, dddq = None, np.full(m.qd.shape, np.nan)
-    return UnitMotion(u=t * v_ref, t_ref=t, v_ref=v_ref, q=m.q, position=solution.joint_positions, dq=m.qd / v_ref,
-                      ddq=m.qdd / v_ref**2, dddq=dddq,
-                      bias=(solution.tau - gravity) / v_ref**2, gravity=gravity, point=samples.position,
-                      condition=solution.condition, jumps=jj, ik=solution.ik,
-                      orientation=solution.orientation_mode)  # fmt: skip
+    return UnitMotion(
+        u=t * v_ref,
+        t_ref=t,
+        v_ref=v_ref,
+        q=m.q,
+        position=solution.joint_positions,
+        dq=m.qd / v_ref,
+        ddq=m.qdd / v_ref**2,
+        dddq=dddq,
+        bias=(solution.tau - gravity) / v_ref**2,
+        gravity=gravity,
+        point=samples.position,
+        condition=solution.condition,
+        jumps=jj,
+        ik=solution.ik,
+        orientation=solution.orientation_mode,
+    )
 
 
 def fit_times(plan: Plan, n: int = FIT_SAMPLES) -> tuple[FloatArray, FloatArray]:
@@ -128,9 +147,13 @@ def speed_bounds(m: UnitMotion, limits: JointLimits) -> dict[str, FloatArray]:
 
 
 def dry_run(
-    plan: Plan, arm: Arm, branch: str | None = None, *, ik: str | None = None,
+    plan: Plan,
+    arm: Arm,
+    branch: str | None = None,
+    *,
+    ik: str | None = None,
     orientation: Orientation | str | None = None,
-) -> None:  # fmt: skip
+) -> None:
     """A dry run of the tool task: solve ``plan``'s first sample on ``arm`` and let the solver refuse a task the arm
     cannot take, before a fit or a search spends its time on it.
 
@@ -160,5 +183,13 @@ def dry_run(
     from loopkin.errors import TrajectoryError
 
     with contextlib.suppress(TrajectoryError):
-        solve_arm(plan, plan.sample(np.array([0.0])), arm, branch, validate=False, enforce_limits=False, ik=ik,
-                  orientation=orientation)  # fmt: skip
+        solve_arm(
+            plan,
+            plan.sample(np.array([0.0])),
+            arm,
+            branch,
+            validate=False,
+            enforce_limits=False,
+            ik=ik,
+            orientation=orientation,
+        )

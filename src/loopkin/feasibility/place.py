@@ -53,8 +53,13 @@ class Placement:
         return ",".join(f"{x:.6g}" for x in [*self.xyz, self.yaw])
 
     def record(self) -> dict[str, Any]:
-        out: dict[str, Any] = {"xyz": self.xyz.tolist(), "yaw": self.yaw, "option": self.option, "score": self.score,
-                               "min_manipulability": json_number(self.min_manipulability)}  # fmt: skip
+        out: dict[str, Any] = {
+            "xyz": self.xyz.tolist(),
+            "yaw": self.yaw,
+            "option": self.option,
+            "score": self.score,
+            "min_manipulability": json_number(self.min_manipulability),
+        }
         if self.fit is not None:
             out["fit"] = self.fit.record()
         if self.reason:
@@ -88,10 +93,18 @@ class PlaceResult:
 
     def record(self) -> dict[str, Any]:
         """The ``loopkin place --json`` document."""
-        return {"arm": self.arm, "objective": self.objective, "best": [p.record() for p in self.best],
-                "default": self.default.record(), "improved": self.improved, "base": self.best[0].option,
-                "starts": [p.record() for p in self.starts], "agreeing": self.agreeing,
-                "bounds": self.bounds.tolist(), "evaluations": self.evaluations}  # fmt: skip
+        return {
+            "arm": self.arm,
+            "objective": self.objective,
+            "best": [p.record() for p in self.best],
+            "default": self.default.record(),
+            "improved": self.improved,
+            "base": self.best[0].option,
+            "starts": [p.record() for p in self.starts],
+            "agreeing": self.agreeing,
+            "bounds": self.bounds.tolist(),
+            "evaluations": self.evaluations,
+        }
 
 
 def min_manipulability(arm: Arm, q: FloatArray) -> float:
@@ -105,9 +118,17 @@ def min_manipulability(arm: Arm, q: FloatArray) -> float:
 
 
 def _score(
-    plan: Plan, spec: ArmSpec, x: FloatArray, objective: str, *, branch: str | None, limits: Any,
-    fit_samples: int, full: bool = False, task: Mapping[str, Any],
-) -> Placement:  # fmt: skip
+    plan: Plan,
+    spec: ArmSpec,
+    x: FloatArray,
+    objective: str,
+    *,
+    branch: str | None,
+    limits: Any,
+    fit_samples: int,
+    full: bool = False,
+    task: Mapping[str, Any],
+) -> Placement:
     from loopkin.arms.registry import arm_from_spec
     from loopkin.errors import LoopkinError
     from loopkin.robots import base_pose
@@ -190,8 +211,9 @@ def place(
     def score(x: FloatArray, full: bool = False) -> Placement:
         nonlocal calls
         calls += 1
-        return _score(plan, spec, x, objective, branch=branch, limits=limits, fit_samples=fit_samples, full=full,
-                      task=task)  # fmt: skip
+        return _score(
+            plan, spec, x, objective, branch=branch, limits=limits, fit_samples=fit_samples, full=full, task=task
+        )
 
     def negative(y: FloatArray) -> float:
         x = centre.copy()
@@ -211,15 +233,21 @@ def place(
     chosen: list[FloatArray] = []
     for k in order:  # distinct starts: at least 5% of the box apart
         y = found.population[k]
-        if found.population_energies[k] < 0 and all(np.abs((y - c) / (box[:, 1] - box[:, 0])).max() > 0.05
-                                                    for c in chosen):  # fmt: skip
+        if found.population_energies[k] < 0 and all(
+            np.abs((y - c) / (box[:, 1] - box[:, 0])).max() > 0.05 for c in chosen
+        ):
             chosen.append(y)
         if len(chosen) == starts:
             break
     ends: list[Placement] = []
     for y0 in chosen:
-        local = minimize(negative, y0, method="Nelder-Mead", bounds=box,
-                         options={"maxfev": local_evaluations, "xatol": 1e-5, "fatol": 1e-9})  # fmt: skip
+        local = minimize(
+            negative,
+            y0,
+            method="Nelder-Mead",
+            bounds=box,
+            options={"maxfev": local_evaluations, "xatol": 1e-5, "fatol": 1e-9},
+        )
         x = centre.copy()
         x[free] = local.x
         ends.append(score(x))

@@ -42,10 +42,13 @@ class LawProfile:
 
     def __post_init__(self) -> None:
         if self.t.shape != self.distance.shape or self.t.shape != self.speed.shape or self.t.ndim != 1:
-            raise ValueError(f"LawProfile: t, distance, speed must be (M,) alike, got {self.t.shape}, "
-                             f"{self.distance.shape}, {self.speed.shape}")  # fmt: skip
-        if self.paper_distance is not None and (self.paper_speed is None or
-                                                self.paper_distance.shape != self.paper_speed.shape):  # fmt: skip
+            raise ValueError(
+                f"LawProfile: t, distance, speed must be (M,) alike, got {self.t.shape}, "
+                f"{self.distance.shape}, {self.speed.shape}"
+            )
+        if self.paper_distance is not None and (
+            self.paper_speed is None or self.paper_distance.shape != self.paper_speed.shape
+        ):
             raise ValueError("LawProfile: paper_distance and paper_speed must be (N,) alike")
 
     @property
@@ -55,11 +58,21 @@ class LawProfile:
 
     def record(self) -> dict[str, Any]:
         """The entry of ``speed_laws.json``: both laws' cycle times and bindings (SI units; no samples)."""
-        return {"arm": self.arm, "paper": {"v_max": self.paper_v, "cycle_time": self.paper_cycle_time,
-                                           "binding": self.paper_binding,
-                                           "binding_distance": self.paper_binding_distance},
-                "fastest": {"cycle_time": self.cycle_time, "binding": [dict(b) for b in self.binding],
-                            "tool_speed_peak": float(np.max(self.speed))}, "ratio": self.ratio}  # fmt: skip
+        return {
+            "arm": self.arm,
+            "paper": {
+                "v_max": self.paper_v,
+                "cycle_time": self.paper_cycle_time,
+                "binding": self.paper_binding,
+                "binding_distance": self.paper_binding_distance,
+            },
+            "fastest": {
+                "cycle_time": self.cycle_time,
+                "binding": [dict(b) for b in self.binding],
+                "tool_speed_peak": float(np.max(self.speed)),
+            },
+            "ratio": self.ratio,
+        }
 
 
 @dataclass(frozen=True)
@@ -85,5 +98,9 @@ class FeasibilityReport:
 
     def record(self) -> dict[str, Any]:
         """The document ``{"fit": [...], "place": [...], "compare": {...}, "radius_sweep": [...]}`` (SI units)."""
-        return {"fit": [f.record() for f in self.fits], "place": [p.record() for p in self.placements],
-                "compare": self.comparison.record(), "radius_sweep": [s.record() for s in self.sweeps]}  # fmt: skip
+        return {
+            "fit": [f.record() for f in self.fits],
+            "place": [p.record() for p in self.placements],
+            "compare": self.comparison.record(),
+            "radius_sweep": [s.record() for s in self.sweeps],
+        }

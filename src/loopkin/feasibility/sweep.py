@@ -30,17 +30,26 @@ class RadiusSweep:
     binding: tuple[str, ...]
 
     def record(self) -> dict[str, Any]:
-        return {"arm": self.arm, "radius": self.radius.tolist(),
-                "v_max": [json_number(v) for v in self.v_max], "cycle_time": [json_number(c) for c in self.cycle_time],
-                "binding": list(self.binding)}  # fmt: skip
+        return {
+            "arm": self.arm,
+            "radius": self.radius.tolist(),
+            "v_max": [json_number(v) for v in self.v_max],
+            "cycle_time": [json_number(c) for c in self.cycle_time],
+            "binding": list(self.binding),
+        }
 
 
 @renamed_keyword("samples", "fit_samples")
 def radius_sweep(
-    plan_with_radius: Callable[[float], Plan], arm: Arm, radii: Any, *, branch: str | None = None,
+    plan_with_radius: Callable[[float], Plan],
+    arm: Arm,
+    radii: Any,
+    *,
+    branch: str | None = None,
     fit_samples: int = 600,
-    ik: str | None = None, orientation: Orientation | str | None = None,
-) -> RadiusSweep:  # fmt: skip
+    ik: str | None = None,
+    orientation: Orientation | str | None = None,
+) -> RadiusSweep:
     """:func:`fit` of ``plan_with_radius(R)`` (a loop of radius R [m]) for each of ``radii`` on ``arm``, on a grid
     of ``fit_samples`` (``samples``: its old name, deprecated; ``ik`` and ``orientation`` as for
     :func:`~loopkin.pipeline.solve_arm`)."""
@@ -50,8 +59,9 @@ def radius_sweep(
     v, cycle, binding = np.full(radii.size, np.nan), np.full(radii.size, np.nan), []
     for k, radius in enumerate(radii):
         try:
-            result = fit(plan_with_radius(float(radius)), arm, branch, fit_samples=fit_samples, ik=ik,
-                         orientation=orientation)  # fmt: skip
+            result = fit(
+                plan_with_radius(float(radius)), arm, branch, fit_samples=fit_samples, ik=ik, orientation=orientation
+            )
         except LoopkinError as error:
             binding.append(f"not planned: {error}")
             continue

@@ -244,11 +244,21 @@ def numerical_ik_checks(arm: Arm, points_base: FloatArray) -> tuple[Check, Check
     nearest = np.min(np.stack(list(_branch_errors(arm, cold_q, points_base[picks]).values())), axis=0)
     cold_error = float(nearest.max()) if cold_ok.all() else float("inf")
     return (
-        Check("numerical_ik_warm", f"DLS IK warm-started along the path vs analytic branch {landed}", warm_error,
-              TOL_NUMERICAL_IK, "rad|m"),
-        Check("numerical_ik_cold", f"DLS IK from the neutral pose at {picks.size} samples vs nearest analytic branch",
-              cold_error, TOL_NUMERICAL_IK, "rad|m"),
-    )  # fmt: skip
+        Check(
+            "numerical_ik_warm",
+            f"DLS IK warm-started along the path vs analytic branch {landed}",
+            warm_error,
+            TOL_NUMERICAL_IK,
+            "rad|m",
+        ),
+        Check(
+            "numerical_ik_cold",
+            f"DLS IK from the neutral pose at {picks.size} samples vs nearest analytic branch",
+            cold_error,
+            TOL_NUMERICAL_IK,
+            "rad|m",
+        ),
+    )
 
 
 class PaperClosedForm(AnalyticFamily):

@@ -79,11 +79,13 @@ def solve_task_cold(
     while True:
         q = starts.next()
         if evaluate is not None:
-            q, ok, it, ep, eo = _damped_solve_fixed(kin, evaluate, q, max_iter, 0.5, ADAPTIVE, deadline,
-                                                    COLD_MIN_ALPHA, clock, NEWTON_BELOW)  # fmt: skip
+            q, ok, it, ep, eo = _damped_solve_fixed(
+                kin, evaluate, q, max_iter, 0.5, ADAPTIVE, deadline, COLD_MIN_ALPHA, clock, NEWTON_BELOW
+            )
         else:
-            q, ok, it, ep, eo = damped_solve(kin, goal, q, TOL_POSITION, TOL_ORIENTATION, max_iter, 0.5, ADAPTIVE,
-                                             deadline, COLD_MIN_ALPHA, clock)  # fmt: skip
+            q, ok, it, ep, eo = damped_solve(
+                kin, goal, q, TOL_POSITION, TOL_ORIENTATION, max_iter, 0.5, ADAPTIVE, deadline, COLD_MIN_ALPHA, clock
+            )
         total += it
         if ok and info.plain:
             ok = wrap_into_limits(q, info.revolute, info.lower, info.upper)

@@ -113,8 +113,10 @@ class PathIK(ABC):
         model, frame, m = arm.model, arm.tool_frame_id, motion
         orientation: tuple[Check, ...] = ()
         if task.mode != "free":
-            orientation = (check_orientation(model, data, frame, m.q, task),
-                           *check_tool_angular(model, data, frame, m.q, m.qd, m.qdd, task))  # fmt: skip
+            orientation = (
+                check_orientation(model, data, frame, m.q, task),
+                *check_tool_angular(model, data, frame, m.q, m.qd, m.qdd, task),
+            )
         tolerance = TOL_FK if self.solver == "analytic" else TOL_POSITION
         return (
             check_fk(model, data, frame, m.q, points_base, tolerance, self.solver),
@@ -189,17 +191,34 @@ def branch_agreement(
     :func:`cold_solutions`) each against its nearest branch (``numerical_ik_cold``)."""
     model = arm.model
     picks, cold, cold_ok = cold_solutions(arm, task, points_base) if cold_starts is None else cold_starts
-    per_branch = {b: float(wrapped_distance(model, q_num, qb).max()) if q_num is not None else float("inf")
-                  for b, qb in solutions.items() if np.isfinite(qb).all()}  # fmt: skip
+    per_branch = {
+        b: float(wrapped_distance(model, q_num, qb).max()) if q_num is not None else float("inf")
+        for b, qb in solutions.items()
+        if np.isfinite(qb).all()
+    }
     landed = min(per_branch, key=lambda b: per_branch[b]) if per_branch else "none"
-    nearest = np.min(np.stack([wrapped_distance(model, cold, qb[picks]) for qb in solutions.values()
-                               if np.isfinite(qb[picks]).all()]), axis=0)  # fmt: skip
+    nearest = np.min(
+        np.stack(
+            [wrapped_distance(model, cold, qb[picks]) for qb in solutions.values() if np.isfinite(qb[picks]).all()]
+        ),
+        axis=0,
+    )
     return (
-        Check("numerical_ik_warm", f"{label} vs analytic branch {landed}", per_branch.get(landed, float("inf")),
-              TOL_NUMERICAL_IK, "rad"),
-        Check("numerical_ik_cold", f"numerical IK from the home at {picks.size} samples vs nearest analytic branch",
-              float(nearest.max()) if cold_ok else float("inf"), TOL_NUMERICAL_IK, "rad"),
-    )  # fmt: skip
+        Check(
+            "numerical_ik_warm",
+            f"{label} vs analytic branch {landed}",
+            per_branch.get(landed, float("inf")),
+            TOL_NUMERICAL_IK,
+            "rad",
+        ),
+        Check(
+            "numerical_ik_cold",
+            f"numerical IK from the home at {picks.size} samples vs nearest analytic branch",
+            float(nearest.max()) if cold_ok else float("inf"),
+            TOL_NUMERICAL_IK,
+            "rad",
+        ),
+    )
 
 
 class NumericalIK(PathIK):
@@ -228,9 +247,13 @@ class NumericalIK(PathIK):
         result = solve_task_path(arm.model, arm.tool_frame_id, task, points.base, start)
         if not result.all_converged:
             k = int(np.flatnonzero(~result.success)[0])
-            raise IKNotConverged(arm=arm.name, sample=k, t=float(points.t[k]),
-                                 position_error=float(result.position_error[k]),
-                                 orientation_error=float(result.orientation_error[k]))  # fmt: skip
+            raise IKNotConverged(
+                arm=arm.name,
+                sample=k,
+                t=float(points.t[k]),
+                position_error=float(result.position_error[k]),
+                orientation_error=float(result.orientation_error[k]),
+            )
         return IKPath(result.q)
 
     def ik_agreement(self, arm: Arm, task: ToolTask, q: FloatArray, points_base: FloatArray) -> tuple[Check, ...]:
@@ -240,5 +263,12 @@ class NumericalIK(PathIK):
             label = "the path's numerical IK"
             return branch_agreement(arm, task, solutions, q, label, points_base, (picks, cold, cold_ok))
         error = float(wrapped_distance(arm.model, cold, q[picks]).max()) if cold_ok else float("inf")
-        return (Check("numerical_ik_cold", f"numerical IK from the home at {picks.size} samples vs the path's "
-                      "solution", error, TOL_NUMERICAL_IK, "rad|m"),)  # fmt: skip
+        return (
+            Check(
+                "numerical_ik_cold",
+                f"numerical IK from the home at {picks.size} samples vs the path's solution",
+                error,
+                TOL_NUMERICAL_IK,
+                "rad|m",
+            ),
+        )

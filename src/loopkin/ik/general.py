@@ -185,9 +185,13 @@ def solve_task_path(
     n = points.shape[0]
     kin = TaskKinematics(model, model.createData(), frame_id, task)
     kin.hold(start)
-    out = TaskIKResult(q=np.empty((n, model.nq)), success=np.zeros(n, dtype=bool),
-                       iterations=np.zeros(n, dtype=np.int64), position_error=np.empty(n),
-                       orientation_error=np.empty(n))  # fmt: skip
+    out = TaskIKResult(
+        q=np.empty((n, model.nq)),
+        success=np.zeros(n, dtype=bool),
+        iterations=np.zeros(n, dtype=np.int64),
+        position_error=np.empty(n),
+        orientation_error=np.empty(n),
+    )
     q = out.q
     batched = predict and kin.plain
     size = BLOCK_START

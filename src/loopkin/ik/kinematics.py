@@ -60,9 +60,12 @@ def model_info(model: pin.Model) -> ModelInfo:
         name = joint.shortname()
         if joint.nq == 1 and (name in ("JointModelRX", "JointModelRY", "JointModelRZ") or "Revolute" in name):
             revolute[joint.idx_q] = True
-    info = ModelInfo(plain=all(joint.nq == joint.nv for joint in model.joints), revolute=revolute,
-                      lower=np.array(model.lowerPositionLimit, dtype=float),
-                      upper=np.array(model.upperPositionLimit, dtype=float))  # fmt: skip
+    info = ModelInfo(
+        plain=all(joint.nq == joint.nv for joint in model.joints),
+        revolute=revolute,
+        lower=np.array(model.lowerPositionLimit, dtype=float),
+        upper=np.array(model.upperPositionLimit, dtype=float),
+    )
     if len(_MODEL_INFO) >= 64:
         _MODEL_INFO.clear()
     _MODEL_INFO[id(model)] = (model, info)  # the model is kept alive with its entry, so the id stays its own

@@ -106,12 +106,14 @@ def anthropomorphic(L: Mapping[str, float], p: FloatArray, lower: FloatArray, up
     def alpha_back() -> FloatArray:
         return np.asarray(np.arctan2(A, -rho))
 
-    q = LazyBranches({
-        "front_elbow_down": lambda: np.stack([phi, alpha_front - psi, theta3], axis=1),
-        "front_elbow_up": lambda: np.stack([phi, alpha_front + psi, -theta3], axis=1),
-        "back_elbow_up": lambda: np.stack([phi + np.pi, alpha_back() - psi, theta3], axis=1),
-        "back_elbow_down": lambda: np.stack([phi + np.pi, alpha_back() + psi, -theta3], axis=1),
-    })  # fmt: skip
+    q = LazyBranches(
+        {
+            "front_elbow_down": lambda: np.stack([phi, alpha_front - psi, theta3], axis=1),
+            "front_elbow_up": lambda: np.stack([phi, alpha_front + psi, -theta3], axis=1),
+            "back_elbow_up": lambda: np.stack([phi + np.pi, alpha_back() - psi, theta3], axis=1),
+            "back_elbow_down": lambda: np.stack([phi + np.pi, alpha_back() + psi, -theta3], axis=1),
+        }
+    )
     merges = (
         Merge(s3, lambda v: f"elbow straight or folded, |sin θ3| = {v:.3g}"),
         Merge(rho / (l2 + l3), lambda v: f"wrist on the shoulder axis, {v * (l2 + l3):.3g} m from it"),
@@ -136,10 +138,12 @@ def scara(L: Mapping[str, float], p: FloatArray, lower: FloatArray, upper: Float
     # Eq. (25) this is atan2(y, x) + arcsin(...): Eq. (24) as printed has the sign of its arcsin term flipped.
     psi = np.arctan2(l2 * s2, l1 + l2 * c2)
     lam3 = np.where(ok, lam3, np.nan)
-    q = LazyBranches({
-        "elbow_left": lambda: np.stack([phi + psi, -theta2, lam3], axis=1),
-        "elbow_right": lambda: np.stack([phi - psi, theta2, lam3], axis=1),
-    })  # fmt: skip
+    q = LazyBranches(
+        {
+            "elbow_left": lambda: np.stack([phi + psi, -theta2, lam3], axis=1),
+            "elbow_right": lambda: np.stack([phi - psi, theta2, lam3], axis=1),
+        }
+    )
     merges = (Merge(s2, lambda v: f"elbow straight or folded, |sin θ2| = {v:.3g}"),)
     return ClosedForm(q, margin, merges)
 

@@ -99,8 +99,7 @@ class ColdSeeds:
         near = np.argsort(d, axis=1)[:, : min(SEED_CELL_OVERLAP, cells)]
 
         def ranking_of(f: FloatArray) -> NDArray[np.float32]:
-            return np.ascontiguousarray(np.hstack([-2.0 * f, np.einsum("ij,ij->i", f, f)[:, None]]).T,
-                                        dtype=np.float32)  # fmt: skip
+            return np.ascontiguousarray(np.hstack([-2.0 * f, np.einsum("ij,ij->i", f, f)[:, None]]).T, dtype=np.float32)
 
         index = [np.flatnonzero((near == c).any(axis=1)) for c in range(cells)]
         kept = [c for c in range(cells) if index[c].size]  # a centre no seed has among its nearest: no cell

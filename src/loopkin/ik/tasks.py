@@ -148,12 +148,18 @@ def make_task(
         raise InvalidInput("orientation", f"unknown mode {mode!r}", "one of " + ", ".join(ORIENTATION_MODES))
     need = model.nv - TASK_ROWS[mode]
     if need < 0:
-        raise InvalidInput("orientation", f"{mode} needs {TASK_ROWS[mode]} joints, the arm has {model.nv}",
-                           "orientation free (position only) for this arm")  # fmt: skip
+        raise InvalidInput(
+            "orientation",
+            f"{mode} needs {TASK_ROWS[mode]} joints, the arm has {model.nv}",
+            "orientation free (position only) for this arm",
+        )
     names = tuple(hold_order[:need]) if held is None else tuple(held)
     if len(names) != need:
-        raise InvalidInput("orientation", f"{mode} needs {need} held joint(s), the arm names {len(names)}",
-                           f"{need} joint names to hold")  # fmt: skip
+        raise InvalidInput(
+            "orientation",
+            f"{mode} needs {need} held joint(s), the arm names {len(names)}",
+            f"{need} joint names to hold",
+        )
     unknown = [n for n in names if not model.existJointName(n)]
     if unknown:
         raise InvalidInput("hold", f"unknown joint(s) {unknown}", "joints of the model")
@@ -220,7 +226,10 @@ def validate_held(arm: Arm, mode: str) -> None:
     rows = TASK_ROWS.get(mode, 0)
     free = max(arm.model.nv - rows, 0)
     if len(held) > free:
-        raise InvalidInput("hold", f"orientation {mode} ({rows} task rows) leaves {arm.name}'s {arm.model.nv} joints "
-                           f"{free} to hold, {len(held)} named ({', '.join(held)})",
-                           f"at most {free} joint(s) to hold, or an orientation with fewer rows (axis: 5, free: 3)",
-                           related=("orientation",))  # fmt: skip
+        raise InvalidInput(
+            "hold",
+            f"orientation {mode} ({rows} task rows) leaves {arm.name}'s {arm.model.nv} joints "
+            f"{free} to hold, {len(held)} named ({', '.join(held)})",
+            f"at most {free} joint(s) to hold, or an orientation with fewer rows (axis: 5, free: 3)",
+            related=("orientation",),
+        )

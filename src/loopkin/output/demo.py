@@ -73,12 +73,16 @@ def _plan_paragraph(plan: Plan) -> str:
     g = plan.geometry
     if g is not None:  # the paper's corner: passes through M at t_M1 and t_M2
         t_M1, t_M2 = plan.corners[0].passages
-        return (f"B {g.B.tolist()}, M {g.M.tolist()}, E {g.E.tolist()} m; Δ = {g.delta:.4g} m, R = {g.R:.4g} m,\n"
-                f"v_max = {plan.v_max:.4g} m/s; t_e = {plan.timing.t_e:.6g} s, passes through M at {t_M1:.6g} s and "
-                f"{t_M2:.6g} s.")  # fmt: skip
+        return (
+            f"B {g.B.tolist()}, M {g.M.tolist()}, E {g.E.tolist()} m; Δ = {g.delta:.4g} m, R = {g.R:.4g} m,\n"
+            f"v_max = {plan.v_max:.4g} m/s; t_e = {plan.timing.t_e:.6g} s, passes through M at {t_M1:.6g} s and "
+            f"{t_M2:.6g} s."
+        )
     corners = "; ".join(f"{m.label} at " + ", ".join(f"{t:.4g}" for _, t in m.passages) + " s" for m in plan.marks)
-    return (f"A polyline of {plan.length:.4g} m at v_max = {plan.v_max:.4g} m/s, "
-            f"t_e = {plan.duration:.6g} s; corners: {corners}.")  # fmt: skip
+    return (
+        f"A polyline of {plan.length:.4g} m at v_max = {plan.v_max:.4g} m/s, "
+        f"t_e = {plan.duration:.6g} s; corners: {corners}."
+    )
 
 
 #: What each Cartesian figure shows (index.html captions), by file stem.
@@ -233,8 +237,9 @@ def write_demo(
         bounds = {"qd": "velocity", "qdd": "acceleration", "tau": "effort"}  # limit lines on these
         for quantity in JOINT_QUANTITIES:
             limits = s.arm.limits.bounds(bounds[quantity]) if quantity in bounds else None
-            fig = fig_joints(plan, s.arm.name, s.motion.t, values[quantity], s.arm.joint_names, prismatic, quantity,
-                             limits)  # fmt: skip
+            fig = fig_joints(
+                plan, s.arm.name, s.motion.t, values[quantity], s.arm.joint_names, prismatic, quantity, limits
+            )
             figures.append(save_figure(fig, folder / f"{s.arm.name}_{quantity}.png", overwrite=ours))
     written.extend(figures)
     replay = write_replay_html(replay_arms(plan, solutions), samples.t, folder / "replay.html", overwrite=ours)

@@ -36,8 +36,16 @@ def fig_tradeoff(comparison: Any) -> Any:
     arms = list(dict.fromkeys(arm for _, arm in comparison.fits))
     for r in comparison.fastest:
         colour = f"C{arms.index(r.arm)}"
-        a.scatter(r.max_deviation * 1e3, r.cycle_time, marker=_MARKERS.get(r.strategy, "D"), s=60, color=colour,
-                  edgecolor="k", lw=0.5, label=f"{r.arm} / {r.strategy}")  # fmt: skip
+        a.scatter(
+            r.max_deviation * 1e3,
+            r.cycle_time,
+            marker=_MARKERS.get(r.strategy, "D"),
+            s=60,
+            color=colour,
+            edgecolor="k",
+            lw=0.5,
+            label=f"{r.arm} / {r.strategy}",
+        )
     deviations = [r.max_deviation * 1e3 for r in comparison.fastest]
     if deviations:
         right = 1.2 * max(deviations) + 1e-3
@@ -46,12 +54,15 @@ def fig_tradeoff(comparison: Any) -> Any:
     none = [f"{arm}/{s}" for (s, arm), f in comparison.fits.items() if not f.feasible]
     a.set_xlabel("largest deviation from the sharp corner [mm]")
     a.set_ylabel("cycle time at the fastest feasible speed [s]")
-    a.set_title("Which corner: cycle time vs corner deviation" + (f"\n(no feasible speed: {', '.join(none)})"
-                                                                     if none else ""), fontsize=10)  # fmt: skip
+    a.set_title(
+        "Which corner: cycle time vs corner deviation" + (f"\n(no feasible speed: {', '.join(none)})" if none else ""),
+        fontsize=10,
+    )
     a.grid(True, lw=0.3)
     legend = a.legend(fontsize=7, loc="best")
-    place_labels(fig, a, [(f"{r.v:.3g} m/s", r.max_deviation * 1e3, r.cycle_time) for r in comparison.fastest],
-                 avoid=[legend])  # fmt: skip
+    place_labels(
+        fig, a, [(f"{r.v:.3g} m/s", r.max_deviation * 1e3, r.cycle_time) for r in comparison.fastest], avoid=[legend]
+    )
     return fig
 
 
@@ -64,8 +75,9 @@ LABEL_SPOTS = tuple(
 )
 
 
-def place_labels(fig: Any, ax: Any, labels: Sequence[tuple[str, float, float]], *, avoid: Sequence[Any] = (),
-                 fontsize: float = 7) -> list[Any]:  # fmt: skip
+def place_labels(
+    fig: Any, ax: Any, labels: Sequence[tuple[str, float, float]], *, avoid: Sequence[Any] = (), fontsize: float = 7
+) -> list[Any]:
     """Annotate ``ax`` with each (text, x, y) in data units at the first of :data:`LABEL_SPOTS` where its box
     (as the renderer measures it, after the figure's layout) overlaps no label placed before, none of the artists
     ``avoid`` (e.g. the legend) and stays inside the axes; where no spot is free, the first. Returns the texts."""
@@ -76,8 +88,9 @@ def place_labels(fig: Any, ax: Any, labels: Sequence[tuple[str, float, float]], 
     texts = []
     for text, x, y in labels:
         for k, (offset, ha, va) in enumerate(LABEL_SPOTS):
-            label = ax.annotate(text, (x, y), xytext=offset, textcoords="offset points", fontsize=fontsize, ha=ha,
-                                va=va)  # fmt: skip
+            label = ax.annotate(
+                text, (x, y), xytext=offset, textcoords="offset points", fontsize=fontsize, ha=ha, va=va
+            )
             box = label.get_window_extent(renderer)
             inside = frame.x0 <= box.x0 and box.x1 <= frame.x1 and frame.y0 <= box.y0 and box.y1 <= frame.y1
             if inside and not any(box.overlaps(other) for other in taken):
@@ -87,8 +100,9 @@ def place_labels(fig: Any, ax: Any, labels: Sequence[tuple[str, float, float]], 
             else:  # nowhere free: the first spot
                 label.remove()
                 offset, ha, va = LABEL_SPOTS[0]
-                label = ax.annotate(text, (x, y), xytext=offset, textcoords="offset points", fontsize=fontsize,
-                                    ha=ha, va=va)  # fmt: skip
+                label = ax.annotate(
+                    text, (x, y), xytext=offset, textcoords="offset points", fontsize=fontsize, ha=ha, va=va
+                )
                 box = label.get_window_extent(renderer)
         taken.append(box)
         texts.append(label)
@@ -109,24 +123,43 @@ def fig_speed_laws(laws: Sequence[Any]) -> Any:
     for ax, law in zip(axes, laws, strict=False):
         top = float(max(np.max(law.speed), np.max(law.paper_speed) if law.paper_speed is not None else 0.0)) * 1.08
         if law.paper_speed is not None:
-            ax.plot(law.paper_distance * 1e3, law.paper_speed, color="C0", lw=1.2,
-                    label=f"paper's law at {law.paper_v:.4g} m/s: {law.paper_cycle_time:.4g} s")  # fmt: skip
+            ax.plot(
+                law.paper_distance * 1e3,
+                law.paper_speed,
+                color="C0",
+                lw=1.2,
+                label=f"paper's law at {law.paper_v:.4g} m/s: {law.paper_cycle_time:.4g} s",
+            )
             if law.paper_binding_distance is not None:
                 at = float(np.interp(law.paper_binding_distance, law.paper_distance, law.paper_speed))
-                ax.plot([law.paper_binding_distance * 1e3], [at], ls="none", marker="o", ms=5, color="C0",
-                        label=f"it binds: {law.paper_binding}")  # fmt: skip
+                ax.plot(
+                    [law.paper_binding_distance * 1e3],
+                    [at],
+                    ls="none",
+                    marker="o",
+                    ms=5,
+                    color="C0",
+                    label=f"it binds: {law.paper_binding}",
+                )
         ax.plot(law.distance * 1e3, law.speed, color="C3", lw=1.2, label=f"fastest law: {law.cycle_time:.4g} s")
         height = 0.1 * top
         for k, b in enumerate(law.binding):
             bars = [(lo * 1e3, (hi - lo) * 1e3) for lo, hi in b["stretches"]]
-            ax.broken_barh(bars, (-(k + 1) * height * 1.2, height), color=f"C{(k + 4) % 10}",
-                           label=f"fastest law binds: {b['joint']} {b['quantity']}")  # fmt: skip
+            ax.broken_barh(
+                bars,
+                (-(k + 1) * height * 1.2, height),
+                color=f"C{(k + 4) % 10}",
+                label=f"fastest law binds: {b['joint']} {b['quantity']}",
+            )
         ax.set_ylim(-(len(law.binding) + 0.2) * height * 1.2, top)
         ax.set_yticks([v for v in MaxNLocator(5).tick_values(0.0, top) if 0.0 <= v <= top])
         ax.axhline(0.0, color="0.3", lw=0.6)
         ax.set_ylabel("tool speed [m/s]")
-        paper = ("no constant speed feasible" if law.paper_cycle_time is None else
-                 f"paper's law {law.paper_cycle_time:.4g} s")  # fmt: skip
+        paper = (
+            "no constant speed feasible"
+            if law.paper_cycle_time is None
+            else f"paper's law {law.paper_cycle_time:.4g} s"
+        )
         ax.set_title(f"{law.arm}: {paper}, fastest law {law.cycle_time:.4g} s", fontsize=9)
         ax.grid(True, lw=0.3)
         ax.legend(fontsize=6.5, loc="center left", bbox_to_anchor=(1.01, 0.5))
@@ -188,15 +221,19 @@ def feasibility_section(folder: Any, report: FeasibilityReport, *, overwrite: bo
     comparison = report.comparison
     written: list[Path] = []
     if report.sweeps:
-        written.append(save_figure(fig_radius(report.sweeps, report.loop_radius), folder / "loop_size.png",
-                                   overwrite=overwrite))  # fmt: skip
+        written.append(
+            save_figure(fig_radius(report.sweeps, report.loop_radius), folder / "loop_size.png", overwrite=overwrite)
+        )
     written.append(save_figure(fig_tradeoff(comparison), folder / "which_corner.png", overwrite=overwrite))
     if report.laws:
         written.append(save_figure(fig_speed_laws(report.laws), folder / "speed_laws.png", overwrite=overwrite))
         laws_text = json.dumps([law.record() for law in report.laws], indent=2) + "\n"
         written.append(atomic_write_text(folder / "speed_laws.json", laws_text, parameter="out", overwrite=overwrite))
-    written.append(atomic_write(folder / "compare.csv", lambda h: write_compare_csv(h, comparison), parameter="out",
-                                overwrite=overwrite))  # fmt: skip
+    written.append(
+        atomic_write(
+            folder / "compare.csv", lambda h: write_compare_csv(h, comparison), parameter="out", overwrite=overwrite
+        )
+    )
     text = json.dumps(report.record(), indent=2) + "\n"
     written.append(atomic_write_text(folder / "feasibility.json", text, parameter="out", overwrite=overwrite))
 
@@ -223,8 +260,11 @@ binds all along it (<code>loopkin compare --speed-law fastest</code> does so for
 <a href="speed_laws.json">speed_laws.json</a>.</p>
 {html_table(LAW_PAGE_COLUMNS, law_profile_rows(report.laws))}
 """
-    figures = "".join(f'<figure><img src="{p.name}" alt="{p.stem}"><figcaption>{html.escape(captions[p.stem])}'
-                      "</figcaption></figure>" for p in written if p.suffix == ".png")  # fmt: skip
+    figures = "".join(
+        f'<figure><img src="{p.name}" alt="{p.stem}"><figcaption>{html.escape(captions[p.stem])}</figcaption></figure>'
+        for p in written
+        if p.suffix == ".png"
+    )
     section = f"""<h2>How fast / which corner</h2>
 <p>The fastest feasible v_max of each arm on this path, in closed form over 1 m/s-scaled samples and refined between
 them (<code>loopkin fit</code>); the base placement that maximises it (<code>loopkin place</code>, here with a small

@@ -48,8 +48,13 @@ def _reason(error: OSError) -> str:
 
 
 def _kind(mode: int) -> str:
-    kinds = ((stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"), (stat.S_ISFIFO, "a FIFO"),
-             (stat.S_ISSOCK, "a socket"), (stat.S_ISDIR, "a directory"))  # fmt: skip
+    kinds = (
+        (stat.S_ISCHR, "a character device"),
+        (stat.S_ISBLK, "a block device"),
+        (stat.S_ISFIFO, "a FIFO"),
+        (stat.S_ISSOCK, "a socket"),
+        (stat.S_ISDIR, "a directory"),
+    )
     return next((name for test, name in kinds if test(mode)), "not a regular file")
 
 
@@ -117,8 +122,11 @@ def _existing(path: Path, parameter: str, overwrite: bool) -> os.stat_result | N
     if stat.S_ISDIR(status.st_mode):
         raise InvalidInput(parameter, f"{path} is a directory", "a file path")
     if not stat.S_ISREG(status.st_mode):
-        raise InvalidInput(parameter, f"{path} is {_kind(status.st_mode)}, which loopkin does not replace",
-                           f"a regular file path (or {STDOUT} for standard output)")  # fmt: skip
+        raise InvalidInput(
+            parameter,
+            f"{path} is {_kind(status.st_mode)}, which loopkin does not replace",
+            f"a regular file path (or {STDOUT} for standard output)",
+        )
     if not overwrite:
         raise OutputExists(parameter, str(path))
     return status
@@ -255,9 +263,14 @@ class OutputSet:
         self._staged: list[Staged] = []
 
     def add(
-        self, path: Path, write: Callable[[IO[Any]], object], *, parameter: str, overwrite: bool = False,
+        self,
+        path: Path,
+        write: Callable[[IO[Any]], object],
+        *,
+        parameter: str,
+        overwrite: bool = False,
         binary: bool = False,
-    ) -> None:  # fmt: skip
+    ) -> None:
         """Stage one output (:func:`stage`); nothing is in place before :meth:`commit`."""
         self._staged.append(stage(path, write, parameter=parameter, overwrite=overwrite, binary=binary))
 
@@ -310,9 +323,13 @@ def _move_no_clobber(tmp: Path, path: Path, parameter: str) -> None:
 
 
 def write_output(
-    path: Path | str, write: Callable[[IO[Any]], object], *, parameter: str, overwrite: bool = False,
+    path: Path | str,
+    write: Callable[[IO[Any]], object],
+    *,
+    parameter: str,
+    overwrite: bool = False,
     binary: bool = False,
-) -> str:  # fmt: skip
+) -> str:
     """:func:`atomic_write`, or ``write`` on standard output when ``path`` is :data:`STDOUT`. Returns where it
     went. A failing standard output raises :class:`OutputError` naming ``stdout``."""
     if str(path) != STDOUT:

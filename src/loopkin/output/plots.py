@@ -56,8 +56,16 @@ def _mark_loop(ax: Axes, plan: Plan) -> None:
 def _passage(ax: Axes, t: float, name: str) -> None:
     """A dashed line at time ``t`` [s] labelled ``name`` at the top of the axes."""
     ax.axvline(t, color="tab:orange", lw=0.8, ls="--")
-    ax.annotate(name, (t, 0.98), xycoords=("data", "axes fraction"), ha="left", va="top", fontsize=8, xytext=(2, 0),
-                textcoords="offset points")  # fmt: skip
+    ax.annotate(
+        name,
+        (t, 0.98),
+        xycoords=("data", "axes fraction"),
+        ha="left",
+        va="top",
+        fontsize=8,
+        xytext=(2, 0),
+        textcoords="offset points",
+    )
 
 
 def _mark_tangent_points(ax: Axes, plan: Plan) -> None:
@@ -68,8 +76,17 @@ def _mark_tangent_points(ax: Axes, plan: Plan) -> None:
     for t, name in zip(jumps, names, strict=True):
         ax.axvline(t, color="tab:green", lw=0.8, ls=":")
         if name is not None:
-            ax.annotate(name, (t, 0.02), xycoords=("data", "axes fraction"), ha="left", va="bottom", fontsize=8,
-                        color="tab:green", xytext=(2, 0), textcoords="offset points")  # fmt: skip
+            ax.annotate(
+                name,
+                (t, 0.02),
+                xycoords=("data", "axes fraction"),
+                ha="left",
+                va="bottom",
+                fontsize=8,
+                color="tab:green",
+                xytext=(2, 0),
+                textcoords="offset points",
+            )
 
 
 def _axes_used(samples: CartesianSamples) -> tuple[int, ...]:
@@ -205,8 +222,9 @@ def fig_joints(
 
 def save_figure(fig: Figure, path: Path, *, overwrite: bool = False) -> Path:
     """Write ``fig`` as a PNG at :data:`DPI`, atomically; an existing file is kept unless ``overwrite``."""
-    return atomic_write(path, lambda h: fig.savefig(h, format="png", dpi=DPI), parameter="out", overwrite=overwrite,
-                        binary=True)  # fmt: skip
+    return atomic_write(
+        path, lambda h: fig.savefig(h, format="png", dpi=DPI), parameter="out", overwrite=overwrite, binary=True
+    )
 
 
 def clothoid_companion(plan: Plan) -> Plan:
@@ -214,8 +232,11 @@ def clothoid_companion(plan: Plan) -> Plan:
     keeps the acceleration continuous. ``plan`` is the paper's loop (:class:`InvalidInput` for another plan)."""
     companion = plan.clothoid_companion
     if companion is None:
-        raise InvalidInput("plan", "a polyline has no paper corner to give clothoid transitions",
-                           "the paper's three-point loop (plan_loop)")  # fmt: skip
+        raise InvalidInput(
+            "plan",
+            "a polyline has no paper corner to give clothoid transitions",
+            "the paper's three-point loop (plan_loop)",
+        )
     return companion
 
 

@@ -77,8 +77,9 @@ def orientation_record(solution: Any) -> dict[str, Any]:
     (3×3, row-major) and its rotation vector ``target_rotation_vector`` [rad] (world frame), and where the arm has
     more joints than the task rows, ``held``: the joints the redundancy rule holds, joint → value [rad or m]."""
     task = getattr(solution, "task", None)
-    held = {} if task is None else {solution.arm.joint_names[v]: float(solution.joint_positions[0, v])
-                                    for v in task.held}  # fmt: skip
+    held = (
+        {} if task is None else {solution.arm.joint_names[v]: float(solution.joint_positions[0, v]) for v in task.held}
+    )
     if task is None or task.mode == "free":
         return {"mode": "free", **({"held": held} if held else {})}
     import pinocchio as pin
@@ -145,8 +146,7 @@ def solve_csv_chunks(solution: Any, rows: int = 4096) -> Iterator[str]:
     m = solution.motion
     oriented = getattr(solution, "orientation_mode", "free") != "free"
     rotation = [*solution.tool_rotation_world.T] if oriented else []
-    columns = [m.t, *solution.tool_world.T, *rotation, *solution.joint_positions.T, *m.qd.T, *m.qdd.T,
-               *solution.tau.T]  # fmt: skip
+    columns = [m.t, *solution.tool_world.T, *rotation, *solution.joint_positions.T, *m.qd.T, *m.qdd.T, *solution.tau.T]
     return table_chunks(solve_csv_header(solution.arm.joint_names, oriented), columns, rows=rows)
 
 
@@ -206,8 +206,9 @@ def peak_rows(solutions: Any) -> list[tuple[str, ...]]:
 def text_table(columns: tuple[str, ...], rows: list[tuple[str, ...]]) -> str:
     """Rows as a plain-text table with aligned columns."""
     widths = [max(len(str(r[k])) for r in [columns, *rows]) for k in range(len(columns))]
-    return "\n".join("  ".join(str(cell).ljust(w) for cell, w in zip(row, widths, strict=True)).rstrip()
-                     for row in [columns, *rows])  # fmt: skip
+    return "\n".join(
+        "  ".join(str(cell).ljust(w) for cell, w in zip(row, widths, strict=True)).rstrip() for row in [columns, *rows]
+    )
 
 
 def html_table(columns: tuple[str, ...], rows: list[tuple[str, ...]]) -> str:

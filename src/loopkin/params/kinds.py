@@ -33,8 +33,14 @@ def parse_floats(text: str, counts: tuple[int, ...], expected: str) -> tuple[flo
     return values
 
 
-def parse_whole(text: str, minimum: int | None = None, maximum: int | None = None, *,
-                noun: str = "a whole number", below: str = " is too few; expected") -> int:  # fmt: skip
+def parse_whole(
+    text: str,
+    minimum: int | None = None,
+    maximum: int | None = None,
+    *,
+    noun: str = "a whole number",
+    below: str = " is too few; expected",
+) -> int:
     """An integer, ≥ ``minimum`` and ≤ ``maximum`` where given; else an argparse error: ``'TEXT' is not {noun}``,
     with both bounds ``'TEXT' is out of range; expected MIN to MAX``, else ``'TEXT'{below} at least MIN``."""
     try:
@@ -172,8 +178,11 @@ class Floats(Kind):
         return parse_floats(text, self.counts, self.what)
 
     def schema(self) -> dict[str, Any]:
-        return {"minItems": min(self.counts), "maxItems": max(self.counts),
-                "items": {"type": "number", "minimum": -self.high, "maximum": self.high}}  # fmt: skip
+        return {
+            "minItems": min(self.counts),
+            "maxItems": max(self.counts),
+            "items": {"type": "number", "minimum": -self.high, "maximum": self.high},
+        }
 
 
 @dataclass(frozen=True)
@@ -184,15 +193,22 @@ class Points(Kind):
     python: type = list
 
     def parse(self, text: str) -> tuple[tuple[float, ...], ...]:
-        points = tuple(parse_floats(p, (3,), "X,Y,Z;X,Y,Z;… (three numbers per waypoint, in metres)")
-                       for p in text.split(";") if p.strip())  # fmt: skip
+        points = tuple(
+            parse_floats(p, (3,), "X,Y,Z;X,Y,Z;… (three numbers per waypoint, in metres)")
+            for p in text.split(";")
+            if p.strip()
+        )
         if len(points) < self.least:
             raise argparse.ArgumentTypeError(f"{text!r} has {len(points)} waypoint(s); expected at least {self.least}")
         return points
 
     def schema(self) -> dict[str, Any]:
-        point = {"type": "array", "minItems": 3, "maxItems": 3,
-                 "items": {"type": "number", "minimum": -MAX_MAGNITUDE, "maximum": MAX_MAGNITUDE}}  # fmt: skip
+        point = {
+            "type": "array",
+            "minItems": 3,
+            "maxItems": 3,
+            "items": {"type": "number", "minimum": -MAX_MAGNITUDE, "maximum": MAX_MAGNITUDE},
+        }
         return {"minItems": self.least, "items": point}
 
 

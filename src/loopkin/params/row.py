@@ -147,8 +147,9 @@ class Param:
         if self.arm_default and "default" not in overrides:  # null: resolved by given_or with the arm's own
             overrides["default"] = None
             table = f'"{self.default}"' if isinstance(self.default, str) else self.default
-            options["description"] += (f" (null, the default: the one arm's own where `loopkin arms` states one, "
-                                       f"else {table})")  # fmt: skip
+            options["description"] += (
+                f" (null, the default: the one arm's own where `loopkin arms` states one, else {table})"
+            )
             if "enum" in schema and None not in schema["enum"]:
                 schema["enum"] = [*schema["enum"], None]
         if "default_factory" not in overrides:

@@ -97,8 +97,13 @@ class Turn:
         zeta = np.cross(self.a_hat, self.n_in)
         frame_in = np.column_stack([self.a_hat, self.n_in, zeta])
         tau = 0.5 * self.L / self.R
-        arc = Arc(length=self.R * self.arc_angle, origin=self.centre, rotation=frame_in, rho=self.R,
-                  theta_start=tau - 0.5 * math.pi)  # fmt: skip
+        arc = Arc(
+            length=self.R * self.arc_angle,
+            origin=self.centre,
+            rotation=frame_in,
+            rho=self.R,
+            theta_start=tau - 0.5 * math.pi,
+        )
         if self.L == 0.0:
             return [("arc", arc)]
         a, theta_L = Clothoid.canonical_parameter(self.R, self.L)
@@ -109,8 +114,13 @@ class Turn:
         return [("clothoid1", entry), ("arc", arc), ("clothoid2", leave)]
 
     def record(self) -> dict[str, Any]:
-        out: dict[str, Any] = {"R": self.R, "angle": self.angle, "centre": self.centre.tolist(),
-                               "TS": self.TS.tolist(), "ST": self.ST.tolist()}  # fmt: skip
+        out: dict[str, Any] = {
+            "R": self.R,
+            "angle": self.angle,
+            "centre": self.centre.tolist(),
+            "TS": self.TS.tolist(),
+            "ST": self.ST.tolist(),
+        }
         if self.L:
             out |= {"clothoid_length": self.L, "SC": self.SC.tolist(), "CS": self.CS.tolist()}
         return out
@@ -134,14 +144,19 @@ def turn(M: FloatArray, a_hat: FloatArray, e_hat: FloatArray, R: float, L: float
     angle = 2.0 * math.pi - deflection if long_way else deflection
     if R * angle * (1 + 1e-12) < L:
         limit = f"R Θ = {R * angle:.6g} m"
-        raise InvalidInput("clothoid_length", f"L={L:.6g} m exceeds {limit} at this corner",
-                           f"a clothoid length <= {limit} (R = {R:.6g} m, Θ = {angle:.6g} rad)")  # fmt: skip
+        raise InvalidInput(
+            "clothoid_length",
+            f"L={L:.6g} m exceeds {limit} at this corner",
+            f"a clothoid length <= {limit} (R = {R:.6g} m, Θ = {angle:.6g} rad)",
+        )
     L = min(L, R * angle)
     side = unit(e_hat - cosine * a_hat)  # in the plane, perpendicular to â, towards ê
     back = unit(-a_hat + cosine * e_hat)  # perpendicular to ê, towards −â
     n_in, n_out = (-side, -back) if long_way else (side, back)
-    for frame in (np.column_stack([a_hat, n_in, np.cross(a_hat, n_in)]),
-                  np.column_stack([-e_hat, n_out, np.cross(-e_hat, n_out)])):  # fmt: skip
+    for frame in (
+        np.column_stack([a_hat, n_in, np.cross(a_hat, n_in)]),
+        np.column_stack([-e_hat, n_out, np.cross(-e_hat, n_out)]),
+    ):
         check_frame("corners", frame)
     xc, yc, tau = clothoid_offsets(R, L)
     x_M = xc + yc * math.tan(0.5 * angle)
@@ -151,8 +166,22 @@ def turn(M: FloatArray, a_hat: FloatArray, e_hat: FloatArray, R: float, L: float
     SC = centre + R * (math.sin(tau) * a_hat - math.cos(tau) * n_in)
     heading = angle - tau  # at CS, measured from â towards n_in
     CS = centre + R * (math.sin(heading) * a_hat - math.cos(heading) * n_in)
-    return Turn(M=M, a_hat=a_hat, e_hat=e_hat, n_in=n_in, n_out=n_out, R=R, L=L, angle=angle, x_M=x_M,
-                centre=centre, TS=TS, ST=ST, SC=SC, CS=CS)  # fmt: skip
+    return Turn(
+        M=M,
+        a_hat=a_hat,
+        e_hat=e_hat,
+        n_in=n_in,
+        n_out=n_out,
+        R=R,
+        L=L,
+        angle=angle,
+        x_M=x_M,
+        centre=centre,
+        TS=TS,
+        ST=ST,
+        SC=SC,
+        CS=CS,
+    )
 
 
 def corner_sine(a_hat: FloatArray, e_hat: FloatArray) -> float:
@@ -163,8 +192,9 @@ def check_bounded(where: str, points: dict[str, FloatArray], valid: str) -> None
     """Refuse derived points beyond ±MAX_MAGNITUDE (a near-straight or near-reversal corner sends them far)."""
     for name, point in points.items():
         if not np.all(np.isfinite(point)) or np.abs(point).max() > MAX_MAGNITUDE:
-            raise DegenerateCorner(where, f"the derived {name} {np.asarray(point).tolist()} is out of range "
-                                   f"(±{MAX_MAGNITUDE:g} m)", valid)  # fmt: skip
+            raise DegenerateCorner(
+                where, f"the derived {name} {np.asarray(point).tolist()} is out of range (±{MAX_MAGNITUDE:g} m)", valid
+            )
 
 
 def size_for(
@@ -184,8 +214,11 @@ def size_for(
     lo = max(target * 1e-9, R_min * (1 + 1e-9))
     hi = max(target, 2 * lo)
     if f(lo) > 0.0:
-        raise InvalidInput(measure, f"no radius gives {measure} {target:g} m (the smallest, {lo:.3g} m, gives more)",
-                           f"a larger {measure}")  # fmt: skip
+        raise InvalidInput(
+            measure,
+            f"no radius gives {measure} {target:g} m (the smallest, {lo:.3g} m, gives more)",
+            f"a larger {measure}",
+        )
     while f(hi) < 0.0:
         hi *= 2.0
         if hi > MAX_MAGNITUDE:

@@ -260,8 +260,16 @@ class Path:
                 np.subtract(starts[k + 1], along, out=distance[part])
             else:
                 np.add(starts[k], along, out=distance[part])
-        return CartesianSamples(t=t, segment=segment, position=out[0], velocity=out[1], acceleration=out[2],
-                                jerk=out[3], distance=distance, names=self.segment_names)  # fmt: skip
+        return CartesianSamples(
+            t=t,
+            segment=segment,
+            position=out[0],
+            velocity=out[1],
+            acceleration=out[2],
+            jerk=out[3],
+            distance=distance,
+            names=self.segment_names,
+        )
 
     def times(self, dt: Any) -> FloatArray:
         """Uniform sample times 0, dt, 2 dt, … ending exactly at the end [s]."""
@@ -269,8 +277,11 @@ class Path:
         t_e = self.duration
         steps = t_e / dt
         if steps + 2 > MAX_SAMPLES:
-            raise TooManySamples("dt", f"dt={dt:g} s gives {steps + 1:.3g} samples over {t_e:.6g} s",
-                                 f"dt >= {t_e / (MAX_SAMPLES - 2):.3g} s (at most {MAX_SAMPLES} samples)")  # fmt: skip
+            raise TooManySamples(
+                "dt",
+                f"dt={dt:g} s gives {steps + 1:.3g} samples over {t_e:.6g} s",
+                f"dt >= {t_e / (MAX_SAMPLES - 2):.3g} s (at most {MAX_SAMPLES} samples)",
+            )
         n = math.floor(steps + 1e-9)
         t: FloatArray = np.arange(n + 1) * dt
         if t_e - t[-1] > 1e-9 * dt:

@@ -97,11 +97,13 @@ class PlanView:
     def marks(self, plan: Plan) -> tuple[CornerMark, ...]:
         """Every corner for the figures: loops and blends shaded over their span, every passage marked."""
         return tuple(
-            CornerMark(f"{c.name} {c.strategy}", c.span,
-                       tuple((c.name if len(c.passages) == 1 else f"{c.name}.{i + 1}", t)
-                             for i, t in enumerate(c.passages)))
+            CornerMark(
+                f"{c.name} {c.strategy}",
+                c.span,
+                tuple((c.name if len(c.passages) == 1 else f"{c.name}.{i + 1}", t) for i, t in enumerate(c.passages)),
+            )
             for c in plan.corners
-        )  # fmt: skip
+        )
 
     def jump_labels(self, plan: Plan) -> tuple[str | None, ...]:
         """A label per acceleration jump for the figures (None: unlabelled)."""
@@ -111,31 +113,43 @@ class PlanView:
         """The ``loopkin plan --json`` document of a polyline (SI units)."""
         bounds = plan.path.boundaries
         segments = [
-            {"name": p.name, **p.segment.record(), "law": type(p.law).__name__.lower(), "t_start": float(bounds[k]),
-             "duration": p.duration}
+            {
+                "name": p.name,
+                **p.segment.record(),
+                "law": type(p.law).__name__.lower(),
+                "t_start": float(bounds[k]),
+                "duration": p.duration,
+            }
             for k, p in enumerate(plan.path.pieces)
-        ]  # fmt: skip
+        ]
         return {
             "waypoints": plan.waypoints.tolist(),
             "v_max": plan.v_max,
             "transition": plan.options.transition,
             "corners": [c.record() for c in plan.corners],
             "segments": segments,
-            "totals": {"length": plan.length, "duration": plan.duration,
-                       "acceleration_jumps": plan.acceleration_jumps.tolist()},
-        }  # fmt: skip
+            "totals": {
+                "length": plan.length,
+                "duration": plan.duration,
+                "acceleration_jumps": plan.acceleration_jumps.tolist(),
+            },
+        }
 
     def summary(self, plan: Plan) -> str:
         """The ``loopkin plan`` text summary."""
         o = plan.options
-        lines = [f"polyline plan: {len(plan.waypoints)} waypoints, {len(plan.corners)} corners, transition "
-                 f"{o.transition}, v_max {plan.v_max:.6g} m/s"]  # fmt: skip
+        lines = [
+            f"polyline plan: {len(plan.waypoints)} waypoints, {len(plan.corners)} corners, transition "
+            f"{o.transition}, v_max {plan.v_max:.6g} m/s"
+        ]
         for c in plan.corners:
             size = strategy(c.strategy).size_text(c.geometry)
             times = ", ".join(f"{t:.6g}" for t in c.passages)
             lines.append(f"  {c.name} {c.strategy} at {_vec(c.point)} m{size}; passes at t = {times} s")
-        lines.append(f"  length {plan.length:.6g} m, t_e {plan.duration:.6g} s, {len(plan.path.pieces)} segments, "
-                     f"acceleration jumps at {len(plan.acceleration_jumps)} joins")  # fmt: skip
+        lines.append(
+            f"  length {plan.length:.6g} m, t_e {plan.duration:.6g} s, {len(plan.path.pieces)} segments, "
+            f"acceleration jumps at {len(plan.acceleration_jumps)} joins"
+        )
         return "\n".join(lines)
 
     def with_vmax(self, plan: Plan, vmax: float) -> Plan:
@@ -238,6 +252,7 @@ class Plan(OnPath):
 
     def with_v_max(self, v_max: float) -> Plan:
         """Deprecated: the old spelling of :meth:`with_vmax` (kept one release, with a DeprecationWarning)."""
-        warnings.warn("with_v_max is now with_vmax (the old spelling goes in the next release)", DeprecationWarning,
-                      stacklevel=2)  # fmt: skip
+        warnings.warn(
+            "with_v_max is now with_vmax (the old spelling goes in the next release)", DeprecationWarning, stacklevel=2
+        )
         return self.with_vmax(v_max)

@@ -140,8 +140,9 @@ def plan_polyline(
     count = len(points) - 2
     strategies = (corners,) * count if isinstance(corners, str) else tuple(corners)
     if len(strategies) != count:
-        raise InvalidInput("corners", f"{len(strategies)} strategies for {count} corners",
-                           f"one strategy, or {count} (one per corner)")  # fmt: skip
+        raise InvalidInput(
+            "corners", f"{len(strategies)} strategies for {count} corners", f"one strategy, or {count} (one per corner)"
+        )
     for k, s in enumerate(strategies, start=1):
         strategy(s, f"c{k}")
     if transition not in TRANSITIONS:
@@ -156,20 +157,31 @@ def plan_polyline(
     if clothoid_length is not None and jerk_max is not None:
         raise InvalidInput("jerk_max", "both clothoid_length and jerk_max given", "one of them")
     if transition == "none" and (clothoid_length is not None or jerk_max is not None):
-        raise InvalidInput("transition", "clothoid_length / jerk_max given without clothoid transitions",
-                           "transition clothoid")  # fmt: skip
+        raise InvalidInput(
+            "transition", "clothoid_length / jerk_max given without clothoid transitions", "transition clothoid"
+        )
     clothoid_length = None if clothoid_length is None else as_positive("clothoid_length", clothoid_length, "m")
     jerk_max = None if jerk_max is None else as_positive("jerk_max", jerk_max, "m/s³")
-    options = PolylineOptions(corners=strategies, v_max=as_positive("vmax", vmax, "m/s"), delta=delta,
-                              radius=radius, tolerance=tolerance, transition=transition,
-                              clothoid_length=clothoid_length, jerk_max=jerk_max)  # fmt: skip
+    options = PolylineOptions(
+        corners=strategies,
+        v_max=as_positive("vmax", vmax, "m/s"),
+        delta=delta,
+        radius=radius,
+        tolerance=tolerance,
+        transition=transition,
+        clothoid_length=clothoid_length,
+        jerk_max=jerk_max,
+    )
     try:  # a clothoid far too short (or a jerk far too low) overflows the float range of its rates
         plan = build_plan(points, options)
         plan.acceleration_jumps  # noqa: B018 (evaluates every join: the rates there must be finite)
     except (OverflowError, ZeroDivisionError):
         name, value = ("jerk_max", jerk_max) if jerk_max is not None else ("clothoid_length", clothoid_length)
-        raise InvalidInput(name, f"{name}={value!r} gives clothoids whose curvature rates overflow the float range",
-                           f"a larger {name} (or the default)") from None  # fmt: skip
+        raise InvalidInput(
+            name,
+            f"{name}={value!r} gives clothoids whose curvature rates overflow the float range",
+            f"a larger {name} (or the default)",
+        ) from None
     return plan
 
 
@@ -183,8 +195,10 @@ def _leg_pieces(name: str, line: Line, v0: float, v1: float, v: float) -> list[P
         law = Braking.over(length, v) if v0 else StartUp.over(length, v)
         return [Piece(name, line, law)]
     mid = start + 0.5 * length * line.direction  # rest to rest: start-up half, then braking half
-    return [Piece(name, as_line(start, mid), StartUp.over(0.5 * length, v)),
-            Piece(name, as_line(mid, end), Braking.over(0.5 * length, v))]  # fmt: skip
+    return [
+        Piece(name, as_line(start, mid), StartUp.over(0.5 * length, v)),
+        Piece(name, as_line(mid, end), Braking.over(0.5 * length, v)),
+    ]
 
 
 class PolylineView(PlanView):
@@ -224,15 +238,26 @@ def build_plan(
     for j in range(n - 1):
         gap = float(np.linalg.norm(points[j + 1] - points[j]))
         if gap < MIN_SEGMENT_LENGTH:
-            raise DegenerateCorner("waypoints", f"waypoints {j} and {j + 1} coincide ({gap:.3g} m apart)",
-                                   f"consecutive waypoints at least {MIN_SEGMENT_LENGTH:g} m apart")  # fmt: skip
+            raise DegenerateCorner(
+                "waypoints",
+                f"waypoints {j} and {j + 1} coincide ({gap:.3g} m apart)",
+                f"consecutive waypoints at least {MIN_SEGMENT_LENGTH:g} m apart",
+            )
     sites: list[CornerSite] = []
     chosen: list[CornerStrategy] = []
     built: list[BuiltCorner] = []
     for k in range(1, n - 1):
-        site = CornerSite(f"c{k}", naming.prefix(k), k, points[k - 1], points[k], points[k + 1], options,
-                          None if sizes is None else sizes[k - 1],
-                          None if fitted is None else fitted[k - 1])  # fmt: skip
+        site = CornerSite(
+            f"c{k}",
+            naming.prefix(k),
+            k,
+            points[k - 1],
+            points[k],
+            points[k + 1],
+            options,
+            None if sizes is None else sizes[k - 1],
+            None if fitted is None else fitted[k - 1],
+        )
         sites.append(site)
         chosen.append(strategy(options.corners[k - 1], site.name))
         built.append(chosen[-1].build(site))
@@ -246,30 +271,39 @@ def build_plan(
         full = float(np.linalg.norm(points[j + 1] - points[j]))
         remaining = float((end - start) @ (points[j + 1] - points[j])) / full
         if remaining < MIN_SEGMENT_LENGTH:
-            raise DegenerateCorner("corners", f"{_short_leg(j, start_at, end_at, remaining)} ({full:.6g} m long, "
-                                   f"{full - remaining:.6g} m used)",
-                                   "smaller blends (tolerance or radius), or waypoints farther apart")  # fmt: skip
+            raise DegenerateCorner(
+                "corners",
+                f"{_short_leg(j, start_at, end_at, remaining)} ({full:.6g} m long, {full - remaining:.6g} m used)",
+                "smaller blends (tolerance or radius), or waypoints farther apart",
+            )
         v0 = 0.0 if start_at is None else start_at.leg_speed(v)
         v1 = 0.0 if end_at is None else end_at.leg_speed(v)
         try:
             pieces += _leg_pieces(naming.leg(j + 1), naming.line(j + 1, n - 1, start, end), v0, v1, v)
         except (OverflowError, ZeroDivisionError):
-            raise InvalidInput("vmax", f"vmax={v:g} m/s gives a plan of leg{j + 1} that cannot be computed",
-                               "a speed and leg lengths that give a finite, positive plan") from None  # fmt: skip
+            raise InvalidInput(
+                "vmax",
+                f"vmax={v:g} m/s gives a plan of leg{j + 1} that cannot be computed",
+                "a speed and leg lengths that give a finite, positive plan",
+            ) from None
         if end_at is not None:
             first.append(len(pieces))
             pieces += built[j].pieces
     path = Path(pieces=tuple(pieces), v_max=v)
     if not (math.isfinite(path.duration) and path.duration > 0):
-        raise InvalidInput("vmax", f"vmax={v:g} m/s gives a plan of {path.duration:.3g} s that cannot be computed",
-                           "a speed and path lengths that give a finite, positive plan")  # fmt: skip
+        raise InvalidInput(
+            "vmax",
+            f"vmax={v:g} m/s gives a plan of {path.duration:.3g} s that cannot be computed",
+            "a speed and path lengths that give a finite, positive plan",
+        )
     bounds = path.boundaries
     corners = tuple(
         s.corner(site, b, bounds[i : i + len(b.pieces) + 1])
         for s, site, b, i in zip(chosen, sites, built, first, strict=True)
     )
-    return Plan(path=path, waypoints=points, corners=corners, options=options, sizes=tuple(b.size for b in built),
-                view=view)  # fmt: skip
+    return Plan(
+        path=path, waypoints=points, corners=corners, options=options, sizes=tuple(b.size for b in built), view=view
+    )
 
 
 def _short_leg(j: int, start_at: CornerStrategy | None, end_at: CornerStrategy | None, remaining: float) -> str:

@@ -105,8 +105,12 @@ class Segment:
 
     def record(self) -> dict[str, Any]:
         """Plain data for JSON: kind, length, end points."""
-        return {"kind": self.kind, "length": self.length, "start": self.point(0.0).tolist(),
-                "end": self.point(self.length).tolist()}  # fmt: skip
+        return {
+            "kind": self.kind,
+            "length": self.length,
+            "start": self.point(0.0).tolist(),
+            "end": self.point(self.length).tolist(),
+        }
 
 
 @dataclass(frozen=True, eq=False)

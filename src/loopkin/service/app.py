@@ -78,9 +78,16 @@ def create_app(engine: Engine | None = None, settings: security.Settings | None 
         engine.preload()
         yield
 
-    app = FastAPI(title="loopkin", version=__version__, description=DESCRIPTION, lifespan=lifespan,
-                  docs_url=None, redoc_url=None, openapi_url=None,
-                  redirect_slashes=False)  # fmt: skip
+    app = FastAPI(
+        title="loopkin",
+        version=__version__,
+        description=DESCRIPTION,
+        lifespan=lifespan,
+        docs_url=None,
+        redoc_url=None,
+        openapi_url=None,
+        redirect_slashes=False,
+    )
     app.state.engine = engine
     app.state.settings = settings
     if settings.token is not None:
@@ -155,11 +162,19 @@ class BodyLimit:
 
     async def _refuse(self, receive: Receive, send: Send, size: int, *, more: bool) -> None:
         problem = f"the body has {size} bytes or more"
-        fields = {"kind": "TooLarge", "parameter": "body", "problem": problem,
-                  "expected": f"at most {self.max_bytes} bytes", "message": f"body: {problem}"}  # fmt: skip
+        fields = {
+            "kind": "TooLarge",
+            "parameter": "body",
+            "problem": problem,
+            "expected": f"at most {self.max_bytes} bytes",
+            "message": f"body: {problem}",
+        }
         body = dumps({"error": fields})
-        headers = [(b"content-type", JSON.encode()), (b"content-length", str(len(body)).encode()),
-                   (b"connection", b"close")]  # fmt: skip
+        headers = [
+            (b"content-type", JSON.encode()),
+            (b"content-length", str(len(body)).encode()),
+            (b"connection", b"close"),
+        ]
         # The whole answer goes out first (the client has it at once); the response is completed only after the rest
         # of the body was read and dropped, so that a client still sending is not reset before it reads the 413.
         await send({"type": "http.response.start", "status": 413, "headers": headers})

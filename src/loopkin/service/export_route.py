@@ -15,10 +15,12 @@ from loopkin.service import models
 from loopkin.service.routes import errors
 
 _CONTENT: dict[int | str, dict[str, Any]] = {
-    200: {"content": {media: {} for media in api.export_media_types().values()},
-          "description": "the file `loopkin export --out` writes (rosbag: its folder as a zip)"},
+    200: {
+        "content": {media: {} for media in api.export_media_types().values()},
+        "description": "the file `loopkin export --out` writes (rosbag: its folder as a zip)",
+    },
     **errors(),  # 400, 401, 408, 413, 422 as the other routes (422 also: a failed check)
-}  # fmt: skip
+}
 
 
 def add_to(app: FastAPI) -> None:
@@ -36,9 +38,17 @@ async def export(body: models.ExportBody, request: Request) -> Response:
 
     engine = request.app.state.engine
     start_ns = None if body.start_time is None else EpochTime().nanoseconds(body.start_time)
-    result = await engine.run(api.export, body.solve_request(), body.format, rate=body.rate, start_time=start_ns,
-                              lookahead_time=body.lookahead_time, gain=body.gain, load=engine.load,
-                              max_samples=MAX_SAMPLES)  # fmt: skip
+    result = await engine.run(
+        api.export,
+        body.solve_request(),
+        body.format,
+        rate=body.rate,
+        start_time=start_ns,
+        lookahead_time=body.lookahead_time,
+        gain=body.gain,
+        load=engine.load,
+        max_samples=MAX_SAMPLES,
+    )
     suffix = ".zip" if body.format == "rosbag" else ""
     disposition = f'attachment; filename="{result.path.name}{suffix}"'
     return Response(result.content, media_type=result.media_type, headers={"Content-Disposition": disposition})

@@ -16,8 +16,9 @@ class Base(BaseModel):
     model_config = DOCUMENT
     xyz: list[float] = Field(description="base position, world frame [m]")
     yaw: float | None = Field(description="turn about the vertical axis [rad] (null: not a pure turn about z)")
-    option: str | None = Field(description="the same base as the value of `--base` [m, rad] (null: not a pure "
-                               "turn about z)")  # fmt: skip
+    option: str | None = Field(
+        description="the same base as the value of `--base` [m, rad] (null: not a pure turn about z)"
+    )
     homogeneous: list[list[float]] = Field(description="4×4 world_from_base, row-major [m for the translation]")
 
 
@@ -44,14 +45,17 @@ class FitResponse(BaseModel):
     cycle_time: float | None = Field(description="the path's duration at v_max [s] (null: infeasible)")
     feasible: bool = Field(description="some speed is feasible (no unit)")
     binding: BindingRecord
-    utilisation: dict[str, dict[str, float | None]] = Field(description="joint → quantity → peak / limit at v_max "
-                                                            "(no unit; null: not limited)")  # fmt: skip
+    utilisation: dict[str, dict[str, float | None]] = Field(
+        description="joint → quantity → peak / limit at v_max (no unit; null: not limited)"
+    )
     sampled_v_max: float | None = Field(description="the smallest bound over the samples, before refinement [m/s]")
     accuracy: float = Field(description="relative accuracy of v_max (no unit)")
     samples: int = Field(description="samples along the path (no unit: a count)")
-    v_max_ignoring_impulses: float | None = Field(description="the speed the limits allow between the "
-                                                  "acceleration jumps when jerk impulses make the path infeasible "
-                                                  "[m/s] (else null)")  # fmt: skip
+    v_max_ignoring_impulses: float | None = Field(
+        description="the speed the limits allow between the "
+        "acceleration jumps when jerk impulses make the path infeasible "
+        "[m/s] (else null)"
+    )
     max_condition: float | None = Field(description="largest condition number of the task Jacobian (no unit)")
     limits_sources: dict[str, str | None] = Field(description="quantity → where its limits come from (no unit)")
     notes: list[str] = Field(description="how jerk was treated (no unit)")
@@ -67,8 +71,10 @@ class FastestFitResponse(BaseModel):
     speed_law: dict[str, Any] = Field(description="the law and its options, as in SolveResponse.speed_law")
     cycle_time: float = Field(description="the time-optimal law's duration [s]")
     feasible: bool = Field(description="true: an infeasible law is a 422 (no unit)")
-    binding: list[dict[str, Any]] = Field(description="each active limit: joint, quantity, limit, stretches "
-                                          "[[s0, s1], …] of arc length [m] where it binds")  # fmt: skip
+    binding: list[dict[str, Any]] = Field(
+        description="each active limit: joint, quantity, limit, stretches "
+        "[[s0, s1], …] of arc length [m] where it binds"
+    )
     utilisation: dict[str, dict[str, float | None]] = Field(
         description="joint → quantity → peak / limit over the motion sampled every dt (no unit; null: not limited)"
     )
@@ -90,26 +96,37 @@ class CompareResponse(BaseModel):
 
     model_config = DOCUMENT
     common_speed: float = Field(description="the request's vmax, the speed every strategy is also compared at [m/s]")
-    rows: list[dict[str, Any]] = Field(description="per arm, strategy and speed (fastest, common): v [m/s], "
-                                       "feasible, violation, cycle_time [s], corner_distance [m], passes_corner, "
-                                       "max_deviation [m], tool_acceleration [m/s²], tool_jerk [m/s³], "
-                                       "acceleration_jumps [m/s²], jumps, per joint joint_acceleration, joint_jerk, "
-                                       "joint_acceleration_jumps, torque [SI], energy [J]")  # fmt: skip
-    fits: list[dict[str, Any]] = Field(description="per strategy and arm: its `strategy` and the /fit document "
-                                       "(v_max [m/s], cycle_time [s], binding, utilisation, …)")  # fmt: skip
-    missing: dict[str, str] = Field(description="strategies (on an arm) that could not be planned or followed, "
-                                    "and why (no unit)")  # fmt: skip
-    radius_sweep: list[RadiusSweepRecord] = Field(description="per arm, the loop's radius sweep (empty unless "
-                                                  "asked for) [m, m/s, s]")  # fmt: skip
-    speed_law: dict[str, Any] | None = Field(default=None, description="speed_law fastest only: name, dt [s], "
-                                             "corner_speed [m/s], corner_hold [m], tool_speed_max [m/s]")  # fmt: skip
-    fastest_law: list[dict[str, Any]] | None = Field(default=None, description="speed_law fastest only: per arm "
-                                                     "and strategy its `strategy`, the /fit document of the "
-                                                     "fastest law (cycle_time [s], binding, …; cycle_time null "
-                                                     "where skipped), paper_cycle_time [s] (the paper's law at "
-                                                     "its fastest feasible speed; null: none), paper_binding, "
-                                                     "ratio (no unit), skipped (why not timed; null: "
-                                                     "timed)")  # fmt: skip
+    rows: list[dict[str, Any]] = Field(
+        description="per arm, strategy and speed (fastest, common): v [m/s], "
+        "feasible, violation, cycle_time [s], corner_distance [m], passes_corner, "
+        "max_deviation [m], tool_acceleration [m/s²], tool_jerk [m/s³], "
+        "acceleration_jumps [m/s²], jumps, per joint joint_acceleration, joint_jerk, "
+        "joint_acceleration_jumps, torque [SI], energy [J]"
+    )
+    fits: list[dict[str, Any]] = Field(
+        description="per strategy and arm: its `strategy` and the /fit document "
+        "(v_max [m/s], cycle_time [s], binding, utilisation, …)"
+    )
+    missing: dict[str, str] = Field(
+        description="strategies (on an arm) that could not be planned or followed, and why (no unit)"
+    )
+    radius_sweep: list[RadiusSweepRecord] = Field(
+        description="per arm, the loop's radius sweep (empty unless asked for) [m, m/s, s]"
+    )
+    speed_law: dict[str, Any] | None = Field(
+        default=None,
+        description="speed_law fastest only: name, dt [s], corner_speed [m/s], corner_hold [m], tool_speed_max [m/s]",
+    )
+    fastest_law: list[dict[str, Any]] | None = Field(
+        default=None,
+        description="speed_law fastest only: per arm "
+        "and strategy its `strategy`, the /fit document of the "
+        "fastest law (cycle_time [s], binding, …; cycle_time null "
+        "where skipped), paper_cycle_time [s] (the paper's law at "
+        "its fastest feasible speed; null: none), paper_binding, "
+        "ratio (no unit), skipped (why not timed; null: "
+        "timed)",
+    )
 
 
 class PlacementRecord(BaseModel):
@@ -118,13 +135,17 @@ class PlacementRecord(BaseModel):
     yaw: float = Field(description="turn about the vertical axis [rad]")
     option: str = Field(description="the same base as `base` / `--base` takes it, x,y,z,yaw [m, rad]")
     score: float = Field(description="the objective there: v_max [m/s] or manipulability [m³…] (0: infeasible)")
-    min_manipulability: float | None = Field(description="smallest manipulability along the path [m³ for three "
-                                             "revolute joints] (null: not computed)")  # fmt: skip
-    fit: FitResponse | None = Field(default=None, description="the full /fit document there (the best and the "
-                                    "default placements) [m/s, s]")  # fmt: skip
+    min_manipulability: float | None = Field(
+        description="smallest manipulability along the path [m³ for three revolute joints] (null: not computed)"
+    )
+    fit: FitResponse | None = Field(
+        default=None, description="the full /fit document there (the best and the default placements) [m/s, s]"
+    )
     reason: str | None = Field(default=None, description="why the score is 0 (no unit)")
-    at_edge: list[str] | None = Field(default=None, description="coordinates at the edge of the search box: a "
-                                      "larger box may hold a better base (no unit)")  # fmt: skip
+    at_edge: list[str] | None = Field(
+        default=None,
+        description="coordinates at the edge of the search box: a larger box may hold a better base (no unit)",
+    )
 
 
 class PlaceResponse(BaseModel):
@@ -133,8 +154,9 @@ class PlaceResponse(BaseModel):
     model_config = DOCUMENT
     arm: str = Field(description="arm name (no unit)")
     objective: str = Field(description='"vmax" or "manipulability" (no unit)')
-    best: list[PlacementRecord] = Field(description="the best placements, best first, each re-fitted in full "
-                                        "[m, rad, m/s]")  # fmt: skip
+    best: list[PlacementRecord] = Field(
+        description="the best placements, best first, each re-fitted in full [m, rad, m/s]"
+    )
     default: PlacementRecord
     improved: bool = Field(description="the best beats the default base by more than 1e-6 relative (no unit)")
     base: str = Field(description="the best placement as `base` / `--base` takes it, x,y,z,yaw [m, rad]")

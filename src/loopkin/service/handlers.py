@@ -50,9 +50,16 @@ def validation_error(_: Request, error: Exception) -> Response:
     if kind == "json_invalid":
         position = loc[1] if len(loc) > 1 else "?"
         problem = f"malformed JSON at byte {position} ({first.get('ctx', {}).get('error', 'decode error')})"
-        return error_response(400, {"kind": "MalformedBody", "parameter": "body", "problem": problem,
-                                    "expected": "one JSON object (Content-Type: application/json)",
-                                    "message": f"body: {problem}"})  # fmt: skip
+        return error_response(
+            400,
+            {
+                "kind": "MalformedBody",
+                "parameter": "body",
+                "problem": problem,
+                "expected": "one JSON object (Content-Type: application/json)",
+                "message": f"body: {problem}",
+            },
+        )
     parameter = _parameter(loc)
     if kind == "extra_forbidden":
         problem = f"unknown field {parameter!r}"
@@ -65,8 +72,13 @@ def validation_error(_: Request, error: Exception) -> Response:
         problem = f"{first.get('msg', 'invalid value')} (got {type(first.get('input')).__name__})"
         expected = _expected(parameter, "see /docs")
     message = f"{parameter}: {problem}; expected {expected}"
-    fields = {"kind": "InvalidInput", "parameter": parameter, "problem": problem, "expected": expected,
-              "message": message}  # fmt: skip
+    fields = {
+        "kind": "InvalidInput",
+        "parameter": parameter,
+        "problem": problem,
+        "expected": expected,
+        "message": message,
+    }
     return error_response(422, fields)
 
 
@@ -74,16 +86,18 @@ def http_error(request: Request, error: Exception) -> Response:
     assert isinstance(error, StarletteHTTPException)
     status = error.status_code
     route = f"{request.method} {request.url.path}"
-    problems = {404: f"no route {route}", 405: f"method not allowed: {route}",
-                400: "the body could not be parsed (too deeply nested, a number too long, not UTF-8?)"}  # fmt: skip
+    problems = {
+        404: f"no route {route}",
+        405: f"method not allowed: {route}",
+        400: "the body could not be parsed (too deeply nested, a number too long, not UTF-8?)",
+    }
     problem = problems.get(status, str(error.detail))
     routes = ", ".join(route_names(request.app))
     expected = {404: "one of: " + routes, 405: "one of: " + routes}.get(
         status, "one JSON object with the fields of the request (see /docs)"
     )
     parameter = "body" if status == 400 else None
-    fields = {"kind": "HTTPError", "parameter": parameter, "problem": problem, "expected": expected,
-              "message": problem}  # fmt: skip
+    fields = {"kind": "HTTPError", "parameter": parameter, "problem": problem, "expected": expected, "message": problem}
     return error_response(status, fields, headers=getattr(error, "headers", None))
 
 

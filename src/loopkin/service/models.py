@@ -25,19 +25,30 @@ __all__ = ["EXPECTED"]
 
 _STRICT = ConfigDict(extra="forbid", strict=True)
 _FIT_SAMPLES: JsonDict = {**PARAMS["fit_samples"].kind.schema(), "maximum": MAX_SAMPLES}
-PAPER_PATH: JsonDict = {"B": list(PAPER_B), "M": list(PAPER_M), "E": list(PAPER_E), "delta": PAPER_DELTA,
-                        "vmax": PAPER_VMAX, "dt": DEFAULT_DT}  # fmt: skip
+PAPER_PATH: JsonDict = {
+    "B": list(PAPER_B),
+    "M": list(PAPER_M),
+    "E": list(PAPER_E),
+    "delta": PAPER_DELTA,
+    "vmax": PAPER_VMAX,
+    "dt": DEFAULT_DT,
+}
 #: The schema of ``corners``: one strategy for every corner, or a list with one per corner (or null: loop).
-_CORNERS: JsonDict = {"anyOf": [{"type": "string", "enum": list(corner_strategies())},
-                                {"type": "array", "items": {"type": "string", "enum": list(corner_strategies())},
-                                 "minItems": 1},
-                                {"type": "null"}]}  # fmt: skip
+_CORNERS: JsonDict = {
+    "anyOf": [
+        {"type": "string", "enum": list(corner_strategies())},
+        {"type": "array", "items": {"type": "string", "enum": list(corner_strategies())}, "minItems": 1},
+        {"type": "null"},
+    ]
+}
 #: ``arm`` names one arm (its aliases too), or every arm of the paper.
 _ONE_ARM: JsonDict = {"enum": [*ARM_NAMES, *ARM_ALIASES]}
 _ANY_ARM: JsonDict = {"enum": [*ARM_NAMES, *ARM_ALIASES, ALL_ARMS]}
 #: With ``arm: all`` (or no arm, whose default is all) none of the one-arm fields may be given (but as null).
-_ALL_ARMS_RULE: JsonDict = {"if": {"properties": {"arm": {"const": ALL_ARMS}}},
-                            "then": {"properties": {name: {"type": "null"} for name in ONE_ARM}}}  # fmt: skip
+_ALL_ARMS_RULE: JsonDict = {
+    "if": {"properties": {"arm": {"const": ALL_ARMS}}},
+    "then": {"properties": {name: {"type": "null"} for name in ONE_ARM}},
+}
 
 
 class PathOptions(BaseModel):
@@ -74,9 +85,13 @@ class _SpeedFields(BaseModel):
     tool_acc_max: float | None = PARAMS["tool_acc_max"].field()
 
     def speed_request(self) -> api.SpeedRequest:
-        return api.SpeedRequest(speed_law=self.speed_law, corner_speed=self.corner_speed,
-                                corner_hold=self.corner_hold, tool_speed_max=self.tool_speed_max,
-                                tool_acc_max=self.tool_acc_max)  # fmt: skip
+        return api.SpeedRequest(
+            speed_law=self.speed_law,
+            corner_speed=self.corner_speed,
+            corner_hold=self.corner_hold,
+            tool_speed_max=self.tool_speed_max,
+            tool_acc_max=self.tool_acc_max,
+        )
 
 
 class PlanBody(PathOptions, _SpeedFields):
@@ -100,17 +115,19 @@ class LimitsRow(BaseModel):
     model_config = _STRICT
 
     joint: str = Field(description="joint name, one of the arm's (GET /arms/{name}/limits) (no unit)")
-    kind: str | None = Field(default=None, description='"revolute" or "prismatic": if given, the joint\'s own '
-                             "(no unit)")  # fmt: skip
+    kind: str | None = Field(
+        default=None, description='"revolute" or "prismatic": if given, the joint\'s own (no unit)'
+    )
     lower: float | None = Field(default=None, description=f"lower position limit [rad or m] {_LIMIT}")
     upper: float | None = Field(default=None, description=f"upper position limit [rad or m] {_LIMIT}")
     velocity: float | None = Field(default=None, description=f"velocity bound ±, > 0 [rad/s or m/s] {_LIMIT}")
-    acceleration: float | None = Field(default=None, description=f"acceleration bound ±, > 0 [rad/s² or m/s²] "
-                                       f"{_LIMIT}")  # fmt: skip
+    acceleration: float | None = Field(default=None, description=f"acceleration bound ±, > 0 [rad/s² or m/s²] {_LIMIT}")
     jerk: float | None = Field(default=None, description=f"jerk bound ±, > 0 [rad/s³ or m/s³] {_LIMIT}")
     effort: float | None = Field(default=None, description=f"effort bound ±, > 0 [N·m or N] {_LIMIT}")
-    units: dict[str, str] | None = Field(default=None, description="the joint's units as GET /arms/{name}/limits "
-                                         "gives them: if given, the joint's own (no unit)")  # fmt: skip
+    units: dict[str, str] | None = Field(
+        default=None,
+        description="the joint's units as GET /arms/{name}/limits gives them: if given, the joint's own (no unit)",
+    )
 
 
 class LimitsBody(BaseModel):
@@ -121,8 +138,9 @@ class LimitsBody(BaseModel):
 
     arm: str | None = Field(default=None, description="if given, the arm solved (no unit)")
     joints: list[LimitsRow] = Field(default=[], description="one row per joint to change (no unit: a list)")
-    sources: dict[str, str | None] | None = Field(default=None, description="quantity → where its values come "
-                                                  "from (no unit; null: not said)")  # fmt: skip
+    sources: dict[str, str | None] | None = Field(
+        default=None, description="quantity → where its values come from (no unit; null: not said)"
+    )
 
     def document(self) -> api.LimitsDocument:
         """The library's form: only the fields given (an absent value keeps the arm's; null is not limited)."""
@@ -136,29 +154,47 @@ class _ArmBody(PathOptions):
     arm: str
     branch: str | None = PARAMS["branch"].field()
     base: list[float] | None
-    limits: LimitsBody | None = Field(default=None, description="joint limits merged over the arm's own, per joint "
-                                      "and quantity (one arm; `loopkin solve --limits FILE`); null: the arm's "
-                                      "own")  # fmt: skip
-    hold: dict[str, float] | None = Field(default=None, description="redundancy: joint → value [rad or m], the "
-                                          "joints to hold first, in this order, and where (one arm; not the "
-                                          "paper's; `--hold`)")  # fmt: skip
-    home: dict[str, float] | None = Field(default=None, description="joint → value [rad or m] of the home "
-                                          "configuration, the IK's start; the default base follows it (one arm; "
-                                          "not the paper's; `--home`)")  # fmt: skip
+    limits: LimitsBody | None = Field(
+        default=None,
+        description="joint limits merged over the arm's own, per joint "
+        "and quantity (one arm; `loopkin solve --limits FILE`); null: the arm's "
+        "own",
+    )
+    hold: dict[str, float] | None = Field(
+        default=None,
+        description="redundancy: joint → value [rad or m], the "
+        "joints to hold first, in this order, and where (one arm; not the "
+        "paper's; `--hold`)",
+    )
+    home: dict[str, float] | None = Field(
+        default=None,
+        description="joint → value [rad or m] of the home "
+        "configuration, the IK's start; the default base follows it (one arm; "
+        "not the paper's; `--home`)",
+    )
 
     def solve_request(self, **options: Any) -> api.SolveRequest:
         """The library's request for this body; ``options`` are the other :class:`loopkin.api.SolveRequest`
         fields this body sets."""
         limits = None if self.limits is None else self.limits.document()
-        return api.SolveRequest(path=self.path_request(), arm=self.arm, branch=self.branch, base=self.base,
-                                limits=limits, hold=self.hold, home=self.home, **options)  # fmt: skip
+        return api.SolveRequest(
+            path=self.path_request(),
+            arm=self.arm,
+            branch=self.branch,
+            base=self.base,
+            limits=limits,
+            hold=self.hold,
+            home=self.home,
+            **options,
+        )
 
 
 class _TaskBody(_ArmBody):
     """The path options and one arm with its tool task (IK solver, orientation)."""
 
-    arm: str = PARAMS["arm"].field(default=..., json_schema_extra=_ONE_ARM, description="which arm, one of GET "
-                                   "/arms or an alias (no unit)")  # fmt: skip
+    arm: str = PARAMS["arm"].field(
+        default=..., json_schema_extra=_ONE_ARM, description="which arm, one of GET /arms or an alias (no unit)"
+    )
     base: list[float] | None = PARAMS["base"].field()
     ik: str | None = PARAMS["ik"].field(optional=True)
     orientation: str | None = PARAMS["orientation"].field(optional=True)
@@ -171,8 +207,9 @@ class _TaskBody(_ArmBody):
 class SolveBody(_TaskBody, _SpeedFields):
     """``POST /solve``: the path options and one arm."""
 
-    model_config = ConfigDict(json_schema_extra={"examples": [{**PAPER_PATH, "arm": "anthropomorphic",
-                                                               "validate": True, "samples": False}]})  # fmt: skip
+    model_config = ConfigDict(
+        json_schema_extra={"examples": [{**PAPER_PATH, "arm": "anthropomorphic", "validate": True, "samples": False}]}
+    )
 
     validate_: bool = Field(default=True, alias="validate", description="run the cross-checks (no unit: a flag)")
     samples: bool = Field(default=False, description="also return the joint motion as columns (no unit: a flag)")
@@ -185,8 +222,9 @@ class FitBody(_TaskBody, _SpeedFields):
     """``POST /fit``: the path options and one arm; the fastest feasible speed along the path (its ``vmax`` does
     not matter: the geometry does)."""
 
-    model_config = ConfigDict(json_schema_extra={"examples": [{**PAPER_PATH, "arm": "anthropomorphic",
-                                                               "fit_samples": FIT_SAMPLES}]})  # fmt: skip
+    model_config = ConfigDict(
+        json_schema_extra={"examples": [{**PAPER_PATH, "arm": "anthropomorphic", "fit_samples": FIT_SAMPLES}]}
+    )
 
     fit_samples: int = PARAMS["fit_samples"].field(json_schema_extra=_FIT_SAMPLES)
     jerk_impulses: str = PARAMS["jerk_impulses"].field()
@@ -200,20 +238,35 @@ class CompareBody(_TaskBody, _SpeedFields):
     own fastest feasible speed and all at ``vmax``, on one arm or every arm (then no one-arm field); with
     ``speed_law: "fastest"`` each also under the time-optimal law (``corner_speed``: loop corners only)."""
 
-    model_config = ConfigDict(json_schema_extra={"examples": [{**PAPER_PATH, "arm": "all", "fit_samples": FIT_SAMPLES,
-                                                               "strategies": ["loop", "blend", "stop"]}],
-                                                 **_ALL_ARMS_RULE})  # fmt: skip
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {**PAPER_PATH, "arm": "all", "fit_samples": FIT_SAMPLES, "strategies": ["loop", "blend", "stop"]}
+            ],
+            **_ALL_ARMS_RULE,
+        }
+    )
 
     arm: str = PARAMS["arm"].field(json_schema_extra=_ANY_ARM)
-    corners: str | list[str] | None = PARAMS["corners"].field(default=None, json_schema_extra={
-        "anyOf": [{"type": "null"}], "description": "compare plans every strategy itself: `strategies` instead (null "
-        "only; no unit)"})  # fmt: skip
+    corners: str | list[str] | None = PARAMS["corners"].field(
+        default=None,
+        json_schema_extra={
+            "anyOf": [{"type": "null"}],
+            "description": "compare plans every strategy itself: `strategies` instead (null only; no unit)",
+        },
+    )
     transition: str = PARAMS["transition"].field(default="none", json_schema_extra={"enum": ["none"]})
     strategies: list[str] | None = PARAMS["strategies"].field()
-    radii: list[float] | None = PARAMS["radii"].field(json_schema_extra={**PARAMS["radii"].kind.schema(), "items": {
-        "type": "number", "exclusiveMinimum": 0.0, "maximum": 1e6}})  # fmt: skip
-    radius_sweep: bool = Field(default=False, description="add the radius sweep at the default radii, 9 from "
-                               "0.25 to 4 × the loop's (no unit: a flag)")  # fmt: skip
+    radii: list[float] | None = PARAMS["radii"].field(
+        json_schema_extra={
+            **PARAMS["radii"].kind.schema(),
+            "items": {"type": "number", "exclusiveMinimum": 0.0, "maximum": 1e6},
+        }
+    )
+    radius_sweep: bool = Field(
+        default=False,
+        description="add the radius sweep at the default radii, 9 from 0.25 to 4 × the loop's (no unit: a flag)",
+    )
     fit_samples: int = PARAMS["fit_samples"].field(json_schema_extra=_FIT_SAMPLES)
     jerk_impulses: str = PARAMS["jerk_impulses"].field()
 
@@ -225,8 +278,9 @@ class PlaceBody(_TaskBody):
     """``POST /place``: the path options and one arm; where to put its base (x, y, z and yaw) so that it goes
     fastest along the path (or keeps the most manipulability)."""
 
-    model_config = ConfigDict(json_schema_extra={"examples": [{**PAPER_PATH, "arm": "scara", "reach": 0.15,
-                                                               "maxiter": 4, "popsize": 3}]})  # fmt: skip
+    model_config = ConfigDict(
+        json_schema_extra={"examples": [{**PAPER_PATH, "arm": "scara", "reach": 0.15, "maxiter": 4, "popsize": 3}]}
+    )
 
     objective: str = PARAMS["objective"].field()
     reach: float = PARAMS["reach"].field()
@@ -239,8 +293,9 @@ class PlaceBody(_TaskBody):
 class ReplayBody(_ArmBody, _SpeedFields):
     """``POST /replay``: the path options and the arms to replay (one arm, or every arm: then no one-arm field)."""
 
-    model_config = ConfigDict(json_schema_extra={"examples": [{**PAPER_PATH, "arm": "all", "slowdown": 1.0}],
-                                                 **_ALL_ARMS_RULE})  # fmt: skip
+    model_config = ConfigDict(
+        json_schema_extra={"examples": [{**PAPER_PATH, "arm": "all", "slowdown": 1.0}], **_ALL_ARMS_RULE}
+    )
 
     arm: str = PARAMS["arm"].field(json_schema_extra=_ANY_ARM)
     base: list[float] | None = PARAMS["base"].field(json_schema_extra={**PARAMS["base"].kind.schema(), "maxItems": 4})

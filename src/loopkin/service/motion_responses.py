@@ -70,8 +70,10 @@ class PlanResponse(BaseModel):
     geometry: Geometry
     timing: Timing
     lengths: Lengths
-    speed_law: dict[str, Any] | None = Field(default=None, description="speed_law fastest only: as in "
-                                             "SolveResponse.speed_law (duration [s]: the retimed plan's)")  # fmt: skip
+    speed_law: dict[str, Any] | None = Field(
+        default=None,
+        description="speed_law fastest only: as in SolveResponse.speed_law (duration [s]: the retimed plan's)",
+    )
     samples: PlanColumns | None = Field(default=None, description="the samples (only with samples: true)")
 
 
@@ -82,13 +84,18 @@ class PolylinePlanResponse(BaseModel):
     waypoints: list[list[float]] = Field(description="the waypoints [m]")
     v_max: float = Field(description="tool speed on loops, blends and constant legs [m/s]")
     transition: str = Field(description='"none" or "clothoid" (no unit)')
-    corners: list[dict[str, Any]] = Field(description="per corner: name, waypoint, strategy, point [m], geometry "
-                                          "(lengths [m], angles [rad]), passages [s], span [s]")  # fmt: skip
-    segments: list[dict[str, Any]] = Field(description="per piece: name, kind, length [m], start/end [m], law, "
-                                           "t_start [s], duration [s]")  # fmt: skip
+    corners: list[dict[str, Any]] = Field(
+        description="per corner: name, waypoint, strategy, point [m], geometry "
+        "(lengths [m], angles [rad]), passages [s], span [s]"
+    )
+    segments: list[dict[str, Any]] = Field(
+        description="per piece: name, kind, length [m], start/end [m], law, t_start [s], duration [s]"
+    )
     totals: dict[str, Any] = Field(description="length [m], duration [s], acceleration_jumps [s]")
-    speed_law: dict[str, Any] | None = Field(default=None, description="speed_law fastest only: as in "
-                                             "SolveResponse.speed_law (duration [s]: the retimed plan's)")  # fmt: skip
+    speed_law: dict[str, Any] | None = Field(
+        default=None,
+        description="speed_law fastest only: as in SolveResponse.speed_law (duration [s]: the retimed plan's)",
+    )
     samples: PlanColumns | None = Field(default=None, description="the samples (only with samples: true)")
 
 
@@ -160,7 +167,10 @@ class SolveResponse(BaseModel):
     peaks: Peaks
     limits: Limits
     samples: SolveColumns | None = Field(default=None, description="the joint motion (only with samples: true)")
-    speed_law: dict[str, Any] | None = Field(default=None, description="speed_law fastest only: name, dt [s] the "
-                                             "motion was sampled at, duration [s], corner_speed [m/s], corner_hold "
-                                             "[m], tool_speed_max [m/s], tool_acc_max [m/s²] (only when "
-                                             "given)")  # fmt: skip
+    speed_law: dict[str, Any] | None = Field(
+        default=None,
+        description="speed_law fastest only: name, dt [s] the "
+        "motion was sampled at, duration [s], corner_speed [m/s], corner_hold "
+        "[m], tool_speed_max [m/s], tool_acc_max [m/s²] (only when "
+        "given)",
+    )

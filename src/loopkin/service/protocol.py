@@ -47,12 +47,21 @@ def timeout_response(seconds: float, *, headers_received: bool) -> bytes:
     """The raw HTTP/1.1 408, written to the socket directly (there may be no parsed request to answer)."""
     part = "body" if headers_received else "headers"
     problem = f"the request's {part} did not arrive within {seconds:g} s"
-    fields = {"kind": "RequestTimeout", "parameter": part, "problem": problem,
-              "expected": f"the whole request (headers and body) within {seconds:g} s",
-              "message": f"{part}: {problem}"}  # fmt: skip
+    fields = {
+        "kind": "RequestTimeout",
+        "parameter": part,
+        "problem": problem,
+        "expected": f"the whole request (headers and body) within {seconds:g} s",
+        "message": f"{part}: {problem}",
+    }
     body = orjson.dumps({"error": fields})
-    head = (b"HTTP/1.1 408 Request Timeout\r\ncontent-type: application/json\r\nconnection: close\r\n"
-            + security.header_lines() + b"content-length: " + str(len(body)).encode() + b"\r\n\r\n")  # fmt: skip
+    head = (
+        b"HTTP/1.1 408 Request Timeout\r\ncontent-type: application/json\r\nconnection: close\r\n"
+        + security.header_lines()
+        + b"content-length: "
+        + str(len(body)).encode()
+        + b"\r\n\r\n"
+    )
     return head + body
 
 
@@ -166,7 +175,12 @@ class HttpToolsWithDeadline(RequestDeadline, HttpToolsProtocol):
 
     def send_400_response(self, msg: str) -> None:
         body = security.error_body("MalformedRequest", None, msg.rstrip("."), "an HTTP/1.1 request")
-        head = (b"HTTP/1.1 400 Bad Request\r\ncontent-type: application/json\r\nconnection: close\r\n"
-                + security.header_lines() + b"content-length: " + str(len(body)).encode() + b"\r\n\r\n")  # fmt: skip
+        head = (
+            b"HTTP/1.1 400 Bad Request\r\ncontent-type: application/json\r\nconnection: close\r\n"
+            + security.header_lines()
+            + b"content-length: "
+            + str(len(body)).encode()
+            + b"\r\n\r\n"
+        )
         self.transport.write(head + body)
         self.transport.close()

@@ -63,15 +63,23 @@ def bind(host: str, port: int) -> socket.socket:
         sock.bind(address)
     except OSError as error:
         sock.close()
-        raise InvalidInput("port", f"cannot listen on {host}:{port} ({error.strerror})",
-                           "a free port on an address of this machine") from None  # fmt: skip
+        raise InvalidInput(
+            "port", f"cannot listen on {host}:{port} ({error.strerror})", "a free port on an address of this machine"
+        ) from None
     return sock
 
 
-def serve(host: str = "127.0.0.1", port: int = 8000, workers: int = 1, *,
-          request_timeout: float = DEFAULT_REQUEST_TIMEOUT, token: str | None = None,
-          cpu_seconds: float | None = None, allow_hosts: Sequence[str] = (),
-          announce: Callable[[str], None] | None = None) -> None:  # fmt: skip
+def serve(
+    host: str = "127.0.0.1",
+    port: int = 8000,
+    workers: int = 1,
+    *,
+    request_timeout: float = DEFAULT_REQUEST_TIMEOUT,
+    token: str | None = None,
+    cpu_seconds: float | None = None,
+    allow_hosts: Sequence[str] = (),
+    announce: Callable[[str], None] | None = None,
+) -> None:
     """Serve the API on ``host``:``port`` with ``workers`` processes until SIGINT or SIGTERM (then
     :class:`KeyboardInterrupt`). A client has ``request_timeout`` seconds to send each whole request
     (:mod:`loopkin.service.protocol`). ``token``: the bearer token every operation needs (required when ``host``
@@ -87,31 +95,50 @@ def serve(host: str = "127.0.0.1", port: int = 8000, workers: int = 1, *,
     if not 1 <= workers <= MAX_WORKERS:
         raise InvalidInput("workers", f"{workers} workers", f"1..{MAX_WORKERS} worker processes")
     if not (math.isfinite(request_timeout) and 0 < request_timeout <= MAX_REQUEST_TIMEOUT):
-        raise InvalidInput("request_timeout", f"{request_timeout:g} s",
-                           f"a number of seconds > 0 and <= {MAX_REQUEST_TIMEOUT:g}")  # fmt: skip
+        raise InvalidInput(
+            "request_timeout", f"{request_timeout:g} s", f"a number of seconds > 0 and <= {MAX_REQUEST_TIMEOUT:g}"
+        )
     cpu_seconds = security.check_cpu_seconds(security.DEFAULT_CPU_SECONDS if cpu_seconds is None else cpu_seconds)
     for name in allow_hosts:
         if not name or any(c.isspace() or c in "/,@" for c in name):
             raise InvalidInput("allow_host", f"{name!r} is not a host name", "a name or name:port (no spaces)")
     if not is_loopback(host):
         if token is None:
-            raise InvalidInput("host", f"{host} is reachable from other machines, and no token was given",
-                               f"a token (token_file, or the environment variable {security.TOKEN_VARIABLE}) or a "
-                               "loopback address such as 127.0.0.1", related=("token_file",))  # fmt: skip
-        say(f"loopkin serve: warning: listening on {host}, reachable from other machines; every operation needs "
-            "the token")  # fmt: skip
+            raise InvalidInput(
+                "host",
+                f"{host} is reachable from other machines, and no token was given",
+                f"a token (token_file, or the environment variable {security.TOKEN_VARIABLE}) or a "
+                "loopback address such as 127.0.0.1",
+                related=("token_file",),
+            )
+        say(
+            f"loopkin serve: warning: listening on {host}, reachable from other machines; every operation needs "
+            "the token"
+        )
     sock = bind(host, port)
     bound_host, bound_port = sock.getsockname()[:2]
-    settings = security.server_settings(bound_host, bound_port, token=token, cpu_seconds=cpu_seconds,
-                                        extra_hosts=allow_hosts)  # fmt: skip
+    settings = security.server_settings(
+        bound_host, bound_port, token=token, cpu_seconds=cpu_seconds, extra_hosts=allow_hosts
+    )
     previous = os.environ.get(security.SETTINGS_VARIABLE)
     os.environ[security.SETTINGS_VARIABLE] = settings.to_environment()  # read by create_app, in each worker
-    config = uvicorn.Config(APP, factory=True, host=bound_host, port=bound_port, workers=workers, http=PROTOCOL,
-                            access_log=False, log_level="warning", timeout_graceful_shutdown=5)  # fmt: skip
+    config = uvicorn.Config(
+        APP,
+        factory=True,
+        host=bound_host,
+        port=bound_port,
+        workers=workers,
+        http=PROTOCOL,
+        access_log=False,
+        log_level="warning",
+        timeout_graceful_shutdown=5,
+    )
     config.request_timeout = request_timeout  # type: ignore[attr-defined]  # read by the protocol, in each worker
     shown = f"[{bound_host}]" if ":" in bound_host else bound_host
-    say(f"loopkin serve: listening on http://{shown}:{bound_port} ({workers} worker{'s' * (workers > 1)}; "
-        f"requests must arrive within {request_timeout:g} s; API docs at /docs); Ctrl-C to stop")  # fmt: skip
+    say(
+        f"loopkin serve: listening on http://{shown}:{bound_port} ({workers} worker{'s' * (workers > 1)}; "
+        f"requests must arrive within {request_timeout:g} s; API docs at /docs); Ctrl-C to stop"
+    )
     try:
         if workers > 1:  # the supervisor accepts and hands each connection to the least busy worker
             from loopkin.service.workers import Dispatcher

@@ -47,14 +47,18 @@ MIN_TOKEN_LENGTH = 16
 API_POLICY = "default-src 'none'; frame-ancestors 'none'; base-uri 'none'; form-action 'none'"
 #: ... of /docs and /redoc: their scripts and styles from this server only (Swagger UI and ReDoc set inline styles;
 #: ReDoc runs a worker from a blob; Swagger UI draws its icons as data: images).
-DOCS_POLICY = ("default-src 'self'; script-src 'self'; style-src 'self' 'unsafe-inline'; img-src 'self' data:; "
-               "worker-src 'self' blob:; connect-src 'self'; font-src 'self' data:; object-src 'none'; "
-               "frame-ancestors 'none'; base-uri 'none'; form-action 'none'")  # fmt: skip
+DOCS_POLICY = (
+    "default-src 'self'; script-src 'self'; style-src 'self' 'unsafe-inline'; img-src 'self' data:; "
+    "worker-src 'self' blob:; connect-src 'self'; font-src 'self' data:; object-src 'none'; "
+    "frame-ancestors 'none'; base-uri 'none'; form-action 'none'"
+)
 #: ... of the replay page (its viewer is inlined in the page): inline scripts and styles, data and blob URLs, and
 #: no connection to any server.
-REPLAY_POLICY = ("default-src 'none'; script-src 'unsafe-inline' 'unsafe-eval'; style-src 'unsafe-inline'; "
-                 "img-src data: blob:; connect-src data: blob:; worker-src blob:; font-src data:; "
-                 "frame-ancestors 'none'; base-uri 'none'; form-action 'none'")  # fmt: skip
+REPLAY_POLICY = (
+    "default-src 'none'; script-src 'unsafe-inline' 'unsafe-eval'; style-src 'unsafe-inline'; "
+    "img-src data: blob:; connect-src data: blob:; worker-src blob:; font-src data:; "
+    "frame-ancestors 'none'; base-uri 'none'; form-action 'none'"
+)
 #: The paths whose answers are documentation pages (their policy: :data:`DOCS_POLICY`).
 DOCS_PREFIXES = ("/docs", "/redoc")
 #: Paths served without the token: the documentation (it describes the API; trying an operation needs the token).
@@ -112,8 +116,14 @@ def _host_name(host: str) -> str:
     return f"[{host}]" if ":" in host and not host.startswith("[") else host
 
 
-def server_settings(bound_host: str, port: int, *, token: str | None, cpu_seconds: float = DEFAULT_CPU_SECONDS,
-                    extra_hosts: Iterable[str] = ()) -> Settings:  # fmt: skip
+def server_settings(
+    bound_host: str,
+    port: int,
+    *,
+    token: str | None,
+    cpu_seconds: float = DEFAULT_CPU_SECONDS,
+    extra_hosts: Iterable[str] = (),
+) -> Settings:
     """The settings of a server bound to ``bound_host``:``port``: the ``Host`` values accepted are the loopback
     names and the bound address (for a wildcard address: only the loopback names) with the port, and ``extra_hosts``
     (``name`` or ``name:port``)."""
@@ -149,9 +159,12 @@ def read_token(path: str | None) -> str | None:
     else:
         return None
     if len(token) < MIN_TOKEN_LENGTH or any(c.isspace() or not c.isprintable() for c in token):
-        raise InvalidInput(parameter, f"a token of {len(token)} characters",
-                           f"at least {MIN_TOKEN_LENGTH} printable characters without spaces "
-                           "(e.g. python -c 'import secrets; print(secrets.token_urlsafe(32))')")  # fmt: skip
+        raise InvalidInput(
+            parameter,
+            f"a token of {len(token)} characters",
+            f"at least {MIN_TOKEN_LENGTH} printable characters without spaces "
+            "(e.g. python -c 'import secrets; print(secrets.token_urlsafe(32))')",
+        )
     return token
 
 
@@ -180,8 +193,12 @@ def policy(path: str) -> str:
 
 def headers(path: str) -> list[tuple[bytes, bytes]]:
     """The headers :class:`Guard` adds to the answer to ``path``."""
-    return [(b"x-content-type-options", b"nosniff"), (b"x-frame-options", b"DENY"),
-            (b"referrer-policy", b"no-referrer"), (b"content-security-policy", policy(path).encode())]  # fmt: skip
+    return [
+        (b"x-content-type-options", b"nosniff"),
+        (b"x-frame-options", b"DENY"),
+        (b"referrer-policy", b"no-referrer"),
+        (b"content-security-policy", policy(path).encode()),
+    ]
 
 
 def header_lines(path: str = "") -> bytes:
@@ -189,8 +206,10 @@ def header_lines(path: str = "") -> bytes:
     return b"".join(key + b": " + value + b"\r\n" for key, value in headers(path))
 
 
-_HEADERS = {path_policy: [*headers("")[:3], (b"content-security-policy", path_policy.encode())]
-            for path_policy in (API_POLICY, DOCS_POLICY, REPLAY_POLICY)}  # fmt: skip
+_HEADERS = {
+    path_policy: [*headers("")[:3], (b"content-security-policy", path_policy.encode())]
+    for path_policy in (API_POLICY, DOCS_POLICY, REPLAY_POLICY)
+}
 
 
 class Guard:
@@ -240,15 +259,23 @@ class Guard:
                 return
         elif not self.settings.allows(host.decode("latin-1")):
             allowed = ", ".join(self.settings.hosts)
-            body = error_body("HostNotAllowed", "Host", "this server does not answer to that Host header",
-                              f"one of: {allowed} (the server's allow_host setting adds one)")  # fmt: skip
+            body = error_body(
+                "HostNotAllowed",
+                "Host",
+                "this server does not answer to that Host header",
+                f"one of: {allowed} (the server's allow_host setting adds one)",
+            )
             await send_error(with_headers, 400, body, [(b"connection", b"close")])
             return
         needed = self.expected is not None and not self._open(scope)
         if needed and not hmac.compare_digest(authorization or b"", self.expected or b""):
             problem = "a wrong token" if authorization else "no token"
-            body = error_body("Unauthorized", "Authorization", problem,
-                              "the header Authorization: Bearer TOKEN with the server's token")  # fmt: skip
+            body = error_body(
+                "Unauthorized",
+                "Authorization",
+                problem,
+                "the header Authorization: Bearer TOKEN with the server's token",
+            )
             await send_error(with_headers, 401, body, [(b"www-authenticate", b'Bearer realm="loopkin"')])
             return
         await self.app(scope, receive, with_headers)

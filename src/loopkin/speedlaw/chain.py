@@ -34,8 +34,24 @@ def _cross(a0: float, a1: float, a2: float, b0: float, b1: float, b2: float) -> 
 
 
 @njit
-def chain_rnea(q: Any, dq: Any, ddq: Any, parent: Any, kind: Any, axis: Any, Rp: Any, pp: Any, mass: Any, com: Any,
-               inertia: Any, armature: Any, gravity: Any, g_out: Any, a_out: Any, b_out: Any) -> None:  # fmt: skip
+def chain_rnea(
+    q: Any,
+    dq: Any,
+    ddq: Any,
+    parent: Any,
+    kind: Any,
+    axis: Any,
+    Rp: Any,
+    pp: Any,
+    mass: Any,
+    com: Any,
+    inertia: Any,
+    armature: Any,
+    gravity: Any,
+    g_out: Any,
+    a_out: Any,
+    b_out: Any,
+) -> None:
     """The effort coefficients of a serial chain of one-coordinate joints at N samples, one pass per sample:
     ``g_out`` = RNEA(q, 0, 0) (gravity), ``a_out`` = RNEA(q, 0, q′) − g = M q′ and ``b_out`` = RNEA(q, q′, q″) − g
     (all (N, nv)).
@@ -160,8 +176,9 @@ def chain_rnea(q: Any, dq: Any, ddq: Any, parent: Any, kind: Any, axis: Any, Rp:
 
 
 @njit
-def _placements(q: Any, i: int, parent: Any, kind: Any, axis: Any, Rp: Any, pp: Any, oR: Any, o: Any, z: Any,
-                Rj: Any, PR: Any) -> None:  # fmt: skip
+def _placements(
+    q: Any, i: int, parent: Any, kind: Any, axis: Any, Rp: Any, pp: Any, oR: Any, o: Any, z: Any, Rj: Any, PR: Any
+) -> None:
     """Sample ``i``'s joint frames in the world: rotations ``oR`` (nj, 3, 3), origins ``o`` (nj, 3) and joint axes
     ``z`` (nj, 3) in world axes (frame 0, the base, is the identity at the origin); ``Rj``, ``PR`` (3, 3) work."""
     for r in range(3):
@@ -188,14 +205,17 @@ def _placements(q: Any, i: int, parent: Any, kind: Any, axis: Any, Rp: Any, pp: 
 def _tool(oR: Any, o: Any, joint: int, tool_p: Any) -> tuple[float, float, float]:
     """The tool frame's origin in the world: joint ``joint``'s frame plus the frame's placement ``tool_p`` (3,)."""
     p0, p1, p2 = tool_p[0], tool_p[1], tool_p[2]
-    return (o[joint, 0] + oR[joint, 0, 0] * p0 + oR[joint, 0, 1] * p1 + oR[joint, 0, 2] * p2,
-            o[joint, 1] + oR[joint, 1, 0] * p0 + oR[joint, 1, 1] * p1 + oR[joint, 1, 2] * p2,
-            o[joint, 2] + oR[joint, 2, 0] * p0 + oR[joint, 2, 1] * p1 + oR[joint, 2, 2] * p2)  # fmt: skip
+    return (
+        o[joint, 0] + oR[joint, 0, 0] * p0 + oR[joint, 0, 1] * p1 + oR[joint, 0, 2] * p2,
+        o[joint, 1] + oR[joint, 1, 0] * p0 + oR[joint, 1, 1] * p1 + oR[joint, 1, 2] * p2,
+        o[joint, 2] + oR[joint, 2, 0] * p0 + oR[joint, 2, 1] * p1 + oR[joint, 2, 2] * p2,
+    )
 
 
 @njit
-def chain_jacobians(q: Any, parent: Any, kind: Any, axis: Any, Rp: Any, pp: Any, joint: int, tool_p: Any,
-                    support: Any, out: Any) -> None:  # fmt: skip
+def chain_jacobians(
+    q: Any, parent: Any, kind: Any, axis: Any, Rp: Any, pp: Any, joint: int, tool_p: Any, support: Any, out: Any
+) -> None:
     """``out`` (N, 6, nv): the tool frame's Jacobian [v; ω] in world axes at its origin (Pinocchio's
     LOCAL_WORLD_ALIGNED) at each q (N, nq) of the chain of :func:`chain_rnea`; the frame is fixed to joint
     ``joint`` at ``tool_p`` (3,) in its frame; ``support[j]`` whether joint j moves it (an ancestor or itself).
@@ -220,8 +240,9 @@ def chain_jacobians(q: Any, parent: Any, kind: Any, axis: Any, Rp: Any, pp: Any,
 
 
 @njit
-def chain_drifts(q: Any, dq: Any, parent: Any, kind: Any, axis: Any, Rp: Any, pp: Any, joint: int, tool_p: Any,
-                 out: Any) -> None:  # fmt: skip
+def chain_drifts(
+    q: Any, dq: Any, parent: Any, kind: Any, axis: Any, Rp: Any, pp: Any, joint: int, tool_p: Any, out: Any
+) -> None:
     """``out`` (N, 6): J̇ q̇ of :func:`chain_jacobians`' Jacobian, the tool origin's classical linear and the
     frame's angular acceleration (world axes) at (q, q̇) with q̈ = 0, by the forward recursion over the joint frames
     (origin o_j and its classical acceleration a_j, angular ω_j and α_j; r = o_j − o_λ): revolute

@@ -52,8 +52,13 @@ class Kinds:
 
     def label(self, r: int) -> str:
         """``joint quantity limit`` of row kind ``r``, for messages."""
-        units = {"velocity": "rad/s or m/s", "acceleration": "rad/s² or m/s²", "effort": "N·m or N",
-                 "tool speed": "m/s", "tool acceleration": "m/s²"}  # fmt: skip
+        units = {
+            "velocity": "rad/s or m/s",
+            "acceleration": "rad/s² or m/s²",
+            "effort": "N·m or N",
+            "tool speed": "m/s",
+            "tool acceleration": "m/s²",
+        }
         what = self.quantity[r] if self.joint[r] == "tool" else f"{self.joint[r]} {self.quantity[r]}"  # not "tool tool"
         return f"{what} limit {self.limit[r]:.6g} [{units[self.quantity[r]]}]"
 
@@ -76,8 +81,9 @@ class Rows:
         return np.asarray(self.A * u[:, None] + self.B * x[:, None] + self.C)
 
 
-def kinds(limits: JointLimits, tool_speed_max: float | None, tool_acc_max: float | None = None,
-          sides: int = TOOL_ACC_SIDES) -> Kinds:  # fmt: skip
+def kinds(
+    limits: JointLimits, tool_speed_max: float | None, tool_acc_max: float | None = None, sides: int = TOOL_ACC_SIDES
+) -> Kinds:
     """The row kinds of ``limits`` (finite bounds only), the optional tool speed bound [m/s] and the optional tool
     acceleration bound [m/s²] (``sides`` two-sided rows of its polygon, module docstring)."""
     joint: list[str] = []
@@ -85,8 +91,11 @@ def kinds(limits: JointLimits, tool_speed_max: float | None, tool_acc_max: float
     lo: list[float] = []
     hi: list[float] = []
     limit: list[float] = []
-    for name, values in (("velocity", limits.velocity), ("acceleration", limits.acceleration),
-                         ("effort", limits.effort)):  # fmt: skip
+    for name, values in (
+        ("velocity", limits.velocity),
+        ("acceleration", limits.acceleration),
+        ("effort", limits.effort),
+    ):
         for j, value in enumerate(values):
             if not np.isfinite(value):
                 continue
@@ -111,8 +120,14 @@ def kinds(limits: JointLimits, tool_speed_max: float | None, tool_acc_max: float
             lo.append(-inner)
             hi.append(inner)
             angle.append((k + 0.5) * np.pi / sides)
-    return Kinds(joint=tuple(joint), quantity=tuple(quantity), lo=np.array(lo), hi=np.array(hi), limit=np.array(limit),
-                 angle=np.array(angle) if tool_acc_max is not None else np.zeros(0))  # fmt: skip
+    return Kinds(
+        joint=tuple(joint),
+        quantity=tuple(quantity),
+        lo=np.array(lo),
+        hi=np.array(hi),
+        limit=np.array(limit),
+        angle=np.array(angle) if tool_acc_max is not None else np.zeros(0),
+    )
 
 
 def rows(samples: JointPathSamples, limits: JointLimits, kind: Kinds) -> Rows:

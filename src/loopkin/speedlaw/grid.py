@@ -51,8 +51,15 @@ def grid(plan: PathPlan, gridpoints: int, held: CornerHold | None) -> tuple[Floa
     return s, piece
 
 
-def evaluate(solve: JointPathSolver, s: FloatArray, piece: NDArray[np.intp], w: FloatArray, limits: JointLimits,
-             kind: Kinds, width: int = 0) -> tuple[FloatArray, ...]:  # fmt: skip
+def evaluate(
+    solve: JointPathSolver,
+    s: FloatArray,
+    piece: NDArray[np.intp],
+    w: FloatArray,
+    limits: JointLimits,
+    kind: Kinds,
+    width: int = 0,
+) -> tuple[FloatArray, ...]:
     """(I, P, R) A, B, C at fractions ``w`` (P,) of every interval; with ``width`` > P, (I, width, R) arrays whose
     further columns are left unwritten (room for more points)."""
     delta = np.diff(s)

@@ -48,7 +48,10 @@ def held_stretches(plan: PathPlan, corner_speed: float | None, hold: float | Non
         for k, label in ((into, "into"), (out, "out of")):
             segment = path.pieces[k].segment
             if d > 0.0 and (not isinstance(segment, Line) or segment.length < d):
-                raise InvalidInput("corner_hold", f"{d:g} m is longer than the straight leg {label} {mark.label} "
-                                   f"({segment.length:.6g} m)", f"corner_hold <= {segment.length:.6g} m")  # fmt: skip
+                raise InvalidInput(
+                    "corner_hold",
+                    f"{d:g} m is longer than the straight leg {label} {mark.label} ({segment.length:.6g} m)",
+                    f"corner_hold <= {segment.length:.6g} m",
+                )
         stretches += [(s1 - d, s1), (s2, s2 + d)]
     return CornerHold(speed=speed, stretches=tuple(stretches))

@@ -90,8 +90,9 @@ def _curvature_steps(plan: PathPlan) -> FloatArray:
     return np.asarray(path.starts[1:-1][jump > STEP_TOLERANCE * scale], dtype=float)
 
 
-def _grid(plan: PathPlan, n: int, rests: FloatArray,
-          held: CornerHold | None = None) -> tuple[FloatArray, NDArray[np.intp], NDArray[np.intp]]:  # fmt: skip
+def _grid(
+    plan: PathPlan, n: int, rests: FloatArray, held: CornerHold | None = None
+) -> tuple[FloatArray, NDArray[np.intp], NDArray[np.intp]]:
     """Nodes (I + 1,), piece (I,) and ramp flags (I,): uniform between piece joins, rest nodes and the ends of held
     stretches, with geometric refinement (1e-3 … 1e-1 of the spacing) next to every rest node."""
     starts = plan.path.starts
@@ -157,11 +158,19 @@ def _shape(s: FloatArray, ramp: NDArray[np.intp], w: FloatArray) -> dict[str, sp
 
 
 def fastest_jerk(
-    plan: PathPlan, arm: Arm, *, gridpoints: int = GRIDPOINTS, limits: JointLimits | None = None,
-    tool_speed_max: float | None = None, corner_speed: float | None = None, corner_hold: float | None = None,
-    branch: str | None = None, ik: str | None = None, orientation: str | None = None,
+    plan: PathPlan,
+    arm: Arm,
+    *,
+    gridpoints: int = GRIDPOINTS,
+    limits: JointLimits | None = None,
+    tool_speed_max: float | None = None,
+    corner_speed: float | None = None,
+    corner_hold: float | None = None,
+    branch: str | None = None,
+    ik: str | None = None,
+    orientation: str | None = None,
     tool_acc_max: float | None = None,
-) -> SmoothLaw:  # fmt: skip
+) -> SmoothLaw:
     """The jerk-limited time-optimal law of ``plan`` for ``arm`` (module docstring).
 
     ``tool_speed_max`` [m/s] bounds the tool speed (x ≤ V², |p′| = 1 along the arc length), ``tool_acc_max``
@@ -188,8 +197,11 @@ def fastest_jerk(
         for lo, hi in held.stretches:
             at = rests[(rests >= lo - 1e-12) & (rests <= hi + 1e-12)]
             if at.size:
-                raise InvalidInput("corner_speed", f"the path's curvature steps at s = {at[0]:.6g} m, where the "
-                                   "jerk-limited law must stop", "clothoid transitions")  # fmt: skip
+                raise InvalidInput(
+                    "corner_speed",
+                    f"the path's curvature steps at s = {at[0]:.6g} m, where the jerk-limited law must stop",
+                    "clothoid transitions",
+                )
     s, piece, ramp = _grid(plan, gridpoints, rests, held)
     n, m = s.size - 1, s.size
     w = np.array([0.0, 0.5, 1.0])
@@ -259,8 +271,17 @@ def fastest_jerk(
     # Start: slow and smooth (x = small constant away from rest, the ramps' shape near it), grown by the SCP.
     # The second-order law under the same bounds: its largest x scales the start, and it refuses a corner speed
     # above what the second-order limits allow at M (naming the binding joint and limit).
-    second = fastest(plan, arm, gridpoints=max(200, gridpoints), limits=table, tool_speed_max=tool,
-                     tool_acc_max=acc, corner_speed=corner_speed, corner_hold=corner_hold, **options)  # fmt: skip
+    second = fastest(
+        plan,
+        arm,
+        gridpoints=max(200, gridpoints),
+        limits=table,
+        tool_speed_max=tool,
+        tool_acc_max=acc,
+        corner_speed=corner_speed,
+        corner_hold=corner_hold,
+        **options,
+    )
     x_top = float(second.x.max())
     # Held stretches: x = V² at their nodes, x′ = 0 too where the stretch has a length; the points there have x
     # = V² exactly (``fixed``), so √x is not frozen but known, and no trust row applies.
@@ -288,8 +309,14 @@ def fastest_jerk(
     # ±j/r (r = √((1 + ρ) x_k) per point: the row divided by r, so its coefficients stay fixed and only its bounds
     # change between rounds). Trust rows: x ≤ (1 + ρ) x_k at inner points.
     inner = np.flatnonzero(inner_pts)
-    frozen = [(sp.diags(0.5 * jr.path.dq[inner, j]) @ DDX[inner] + sp.diags(1.5 * jr.path.ddq[inner, j]) @ DX[inner]
-               + sp.diags(jr.dddq[inner, j]) @ X[inner]) for j in jerk_j]  # fmt: skip
+    frozen = [
+        (
+            sp.diags(0.5 * jr.path.dq[inner, j]) @ DDX[inner]
+            + sp.diags(1.5 * jr.path.ddq[inner, j]) @ DX[inner]
+            + sp.diags(jr.dddq[inner, j]) @ X[inner]
+        )
+        for j in jerk_j
+    ]
     lp = WarmLP(
         [(A_eq, b_eq, b_eq), (static_A, static_lo, static_hi)]
         + [(M, None, None) for M in frozen]
@@ -315,12 +342,22 @@ def fastest_jerk(
         u[fixed_inner] = held.speed**2 if held is not None else 0.0
         bound = np.concatenate([table.jerk[j] / np.sqrt(u) for j in jerk_j])
         trust = np.where(fixed_inner, np.inf, u)
-        lp.bounds(np.concatenate([jerk_rows, trust_rows]), np.concatenate([-bound, np.full(inner.size, -np.inf)]),
-                  np.concatenate([bound, trust]))  # fmt: skip
+        lp.bounds(
+            np.concatenate([jerk_rows, trust_rows]),
+            np.concatenate([-bound, np.full(inner.size, -np.inf)]),
+            np.concatenate([bound, trust]),
+        )
         got = lp.solve(_gradient(s, ramp, z, m, X, w))
         if got is None and k == 0 and held is not None:
-            raise unreached(held, lp, [lp.block(2 + q) for q in range(len(jerk_j))], bound, table, jerk_j,
-                             _gradient(s, ramp, z, m, X, w))  # fmt: skip
+            raise unreached(
+                held,
+                lp,
+                [lp.block(2 + q) for q in range(len(jerk_j))],
+                bound,
+                table,
+                jerk_j,
+                _gradient(s, ramp, z, m, X, w),
+            )
         if got is None:  # keep the last feasible iterate (the start is the feasible slow profile)
             break
         z, accepted = got, (bound, trust)
@@ -336,9 +373,19 @@ def fastest_jerk(
     checked: SmoothLaw | None = None  # the law ``use`` measured
     for _ in range(4):
         # A slowed law reaches the same arc lengths at its own check times: the joint path is reused.
-        use = jerk_use(plan, arm, law, check_times(law), table, options, peaks=True,
-                       path=None if use is None else use.path, tool_speed_max=tool, stencil=False,
-                       tool_acc_max=acc)  # fmt: skip
+        use = jerk_use(
+            plan,
+            arm,
+            law,
+            check_times(law),
+            table,
+            options,
+            peaks=True,
+            path=None if use is None else use.path,
+            tool_speed_max=tool,
+            stencil=False,
+            tool_acc_max=acc,
+        )
         checked = law
         if use.worst <= 1.0 - SAFETY:
             break
@@ -347,8 +394,9 @@ def fastest_jerk(
             # x scaled by k: velocity and tool speed by √k, acceleration by k, jerk by k^{3/2}, effort's dynamic
             # part by k; each quantity over 1 − SAFETY is brought to 1 − 2 SAFETY.
             k = min((over[q] / target) ** -POWERS[q] for q in over if over[q] > 1.0 - SAFETY)
-            law = SmoothLaw(s=s, x=law.x * k, d=law.d * k, ramp=ramp, piece=piece, scale=law.scale * k,
-                            iterations=iterations)  # fmt: skip
+            law = SmoothLaw(
+                s=s, x=law.x * k, d=law.d * k, ramp=ramp, piece=piece, scale=law.scale * k, iterations=iterations
+            )
             continue
         for q in over:
             if over[q] > 1.0 - SAFETY:
@@ -360,23 +408,43 @@ def fastest_jerk(
         bound, trust = accepted  # the round that gave z
         lp.bounds(trust_rows, np.full(trust.size, -np.inf), trust)
         lp.bounds(jerk_rows, -bound * tight["jerk"], bound * tight["jerk"])
-        lp.columns(np.flatnonzero(np.isfinite(x_ub) & (col_lo[:m] != col_hi[:m])),
-                   x_ub[np.isfinite(x_ub) & (col_lo[:m] != col_hi[:m])] * tight["jerk"] ** (2.0 / 3.0))  # fmt: skip
+        lp.columns(
+            np.flatnonzero(np.isfinite(x_ub) & (col_lo[:m] != col_hi[:m])),
+            x_ub[np.isfinite(x_ub) & (col_lo[:m] != col_hi[:m])] * tight["jerk"] ** (2.0 / 3.0),
+        )
         got = lp.solve(_gradient(s, ramp, z, m, X, w))
         if got is None:
-            raise unreached(held, lp, [lp.block(2 + q) for q in range(len(jerk_j))], bound * tight["jerk"], table,
-                             jerk_j, _gradient(s, ramp, z, m, X, w))  # fmt: skip
+            raise unreached(
+                held,
+                lp,
+                [lp.block(2 + q) for q in range(len(jerk_j))],
+                bound * tight["jerk"],
+                table,
+                jerk_j,
+                _gradient(s, ramp, z, m, X, w),
+            )
         z = got
         law = SmoothLaw(s=s, x=np.maximum(z[:m], 0.0), d=z[m:], ramp=ramp, piece=piece, iterations=iterations)
         use = None
     if use is None or checked is not law:  # the last round changed the law after its check: measure it again
-        use = jerk_use(plan, arm, law, check_times(law), table, options, peaks=True, tool_speed_max=tool,
-                       stencil=False, tool_acc_max=acc)  # fmt: skip
+        use = jerk_use(
+            plan,
+            arm,
+            law,
+            check_times(law),
+            table,
+            options,
+            peaks=True,
+            tool_speed_max=tool,
+            stencil=False,
+            tool_acc_max=acc,
+        )
     return dataclasses.replace(law, binding=binding(law, use, table, tool, acc))
 
 
-def _gradient(s: FloatArray, ramp: NDArray[np.intp], z: FloatArray, m: int, X: sp.csr_matrix,
-              w: FloatArray) -> FloatArray:  # fmt: skip
+def _gradient(
+    s: FloatArray, ramp: NDArray[np.intp], z: FloatArray, m: int, X: sp.csr_matrix, w: FloatArray
+) -> FloatArray:
     """d(duration)/dz at z: Simpson's rule on inner intervals, 3Δ/√x_f on ramps."""
     delta = np.diff(s)
     P = w.size

@@ -33,8 +33,9 @@ class JerkRows:
     dddq: FloatArray
 
 
-def jerk_path(plan: PathPlan, arm: Arm, piece: NDArray[np.intp], sigma: FloatArray, step: FloatArray,
-            options: dict[str, Any]) -> JerkRows:  # fmt: skip
+def jerk_path(
+    plan: PathPlan, arm: Arm, piece: NDArray[np.intp], sigma: FloatArray, step: FloatArray, options: dict[str, Any]
+) -> JerkRows:
     """The joint path at ``sigma`` (N,) with q‴ by central differences of q″ (±``step``, one-sided at piece ends)."""
     path = plan.path
     lo, hi = path.starts[piece], path.starts[piece + 1]
@@ -49,13 +50,15 @@ def jerk_path(plan: PathPlan, arm: Arm, piece: NDArray[np.intp], sigma: FloatArr
     take = back[:n], back[n : 2 * n], back[2 * n :]
     ddq_minus, ddq_plus = jp.ddq[take[1]], jp.ddq[take[2]]
     dddq = (ddq_plus - ddq_minus) / (plus - minus)[:, None]
-    fields = {name: getattr(jp, name)[take[0]] for name in ("q", "dq", "ddq", "a", "b", "c", "point", "tangent",
-                                                            "curvature")}  # fmt: skip
+    fields = {
+        name: getattr(jp, name)[take[0]] for name in ("q", "dq", "ddq", "a", "b", "c", "point", "tangent", "curvature")
+    }
     return JerkRows(path=JointPathSamples(s=sigma, piece=piece, **fields), dddq=dddq)
 
 
-def neighbour_path(plan: PathPlan, arm: Arm, piece: NDArray[np.intp], sigma: FloatArray,
-                   options: dict[str, Any]) -> JerkRows | None:  # fmt: skip
+def neighbour_path(
+    plan: PathPlan, arm: Arm, piece: NDArray[np.intp], sigma: FloatArray, options: dict[str, Any]
+) -> JerkRows | None:
     """The joint path at ``sigma`` (N,), sorted and dense (as the final check's samples, :data:`VERIFY` per
     interval), with q‴ by second-order differences of q″ between the samples themselves (non-uniform spacing;
     one-sided at each piece's first and last sample): one IK solve per sample instead of three. None where a
@@ -95,10 +98,19 @@ class JerkUse:
         return max(float(np.max(r, initial=0.0)) for r in self.ratio.values())
 
 
-def jerk_use(plan: PathPlan, arm: Arm, law: SmoothLaw, t: FloatArray, limits: JointLimits | None = None,
-             options: dict[str, Any] | None = None, peaks: bool = False, path: JerkRows | None = None,
-             tool_speed_max: float | None = None, stencil: bool = True,
-             tool_acc_max: float | None = None) -> JerkUse:  # fmt: skip
+def jerk_use(
+    plan: PathPlan,
+    arm: Arm,
+    law: SmoothLaw,
+    t: FloatArray,
+    limits: JointLimits | None = None,
+    options: dict[str, Any] | None = None,
+    peaks: bool = False,
+    path: JerkRows | None = None,
+    tool_speed_max: float | None = None,
+    stencil: bool = True,
+    tool_acc_max: float | None = None,
+) -> JerkUse:
     """Joint velocity, acceleration, jerk (q⃛ = q′ s⃛ + 3 q″ ṡ s̈ + q‴ ṡ³, q‴ by differences of q″) and effort of
     ``law`` at times ``t`` (sorted) [s], against ``limits`` (default the arm's); with ``peaks``, also at the vertex
     of the parabola through every local maximum above 0.99 of its limit and its two neighbours. ``path``: the
@@ -128,22 +140,37 @@ def jerk_use(plan: PathPlan, arm: Arm, law: SmoothLaw, t: FloatArray, limits: Jo
     if extra.size == 0:
         return use
     more, _ = _use(plan, arm, law, extra, limits, options, None, tool_speed_max, True, tool_acc_max)
-    return JerkUse(ratio={q: np.maximum(use.ratio[q], more.ratio[q]) for q in use.ratio}, path=use.path,
-                   per={q: np.concatenate([use.per[q], more.per[q]]) for q in use.per},
-                   interval=np.concatenate([use.interval, more.interval]),
-                   s=np.concatenate([use.s, more.s]))  # fmt: skip
+    return JerkUse(
+        ratio={q: np.maximum(use.ratio[q], more.ratio[q]) for q in use.ratio},
+        path=use.path,
+        per={q: np.concatenate([use.per[q], more.per[q]]) for q in use.per},
+        interval=np.concatenate([use.interval, more.interval]),
+        s=np.concatenate([use.s, more.s]),
+    )
 
 
-def _use(plan: PathPlan, arm: Arm, law: SmoothLaw, t: FloatArray, limits: JointLimits | None,
-         options: dict[str, Any] | None, path: JerkRows | None,
-         tool_speed_max: float | None, stencil: bool,
-         tool_acc_max: float | None = None) -> tuple[JerkUse, FloatArray]:  # fmt: skip
+def _use(
+    plan: PathPlan,
+    arm: Arm,
+    law: SmoothLaw,
+    t: FloatArray,
+    limits: JointLimits | None,
+    options: dict[str, Any] | None,
+    path: JerkRows | None,
+    tool_speed_max: float | None,
+    stencil: bool,
+    tool_acc_max: float | None = None,
+) -> tuple[JerkUse, FloatArray]:
     """:func:`jerk_use` at ``t`` and the (N, K) ratios per sample (every quantity's columns side by side)."""
     table = arm.limits if limits is None else limits
     at = law.sample(t)
     step = FD_STEP * float(np.median(np.diff(law.s)))
-    same = (path is not None and path.path.s.shape == at.s.shape and np.array_equal(path.path.piece, at.piece)
-            and bool(np.all(np.abs(path.path.s - at.s) <= 1e-12 * float(law.s[-1]))))  # fmt: skip
+    same = (
+        path is not None
+        and path.path.s.shape == at.s.shape
+        and np.array_equal(path.path.piece, at.piece)
+        and bool(np.all(np.abs(path.path.s - at.s) <= 1e-12 * float(law.s[-1])))
+    )
     if path is not None and same:
         jr = path
     else:
@@ -175,16 +202,27 @@ def _use(plan: PathPlan, arm: Arm, law: SmoothLaw, t: FloatArray, limits: JointL
 
 
 #: How each checked quantity scales with x (a uniform slow-down x → k x scales it by k^(1/power)).
-POWERS = {"velocity": 2.0, "acceleration": 1.0, "jerk": 2.0 / 3.0, "effort": 1.0, "tool speed": 2.0,
-          "tool acceleration": 1.0}  # fmt: skip
+POWERS = {
+    "velocity": 2.0,
+    "acceleration": 1.0,
+    "jerk": 2.0 / 3.0,
+    "effort": 1.0,
+    "tool speed": 2.0,
+    "tool acceleration": 1.0,
+}
 #: A limit is active (:func:`binding`) where its use is within this fraction of the highest the law reaches: the
 #: jerk rows hold √x frozen at √((1 + RHO_END) x_k), so where jerk binds it runs up to 1 − 1/√(1 + RHO_END) ≈
 #: 0.5 % below its limit; the second-order limits bind at the LP's points to ~1e-6 (SAFETY).
 ACTIVE = 1e-2
 
 
-def binding(law: SmoothLaw, use: JerkUse, table: JointLimits, tool_speed_max: float | None = None,
-            tool_acc_max: float | None = None) -> tuple[Active, ...]:  # fmt: skip
+def binding(
+    law: SmoothLaw,
+    use: JerkUse,
+    table: JointLimits,
+    tool_speed_max: float | None = None,
+    tool_acc_max: float | None = None,
+) -> tuple[Active, ...]:
     """Where each limit of the jerk-limited ``law`` is active, measured: per limit, the stretches of grid
     intervals (merged where adjacent) with a sample of ``use`` (the law's final check, :func:`jerk_use` per
     sample) whose use is at least (1 − :data:`ACTIVE`) × the highest the law reaches, ``law.scale`` ^ (1/p) (1
@@ -197,8 +235,9 @@ def binding(law: SmoothLaw, use: JerkUse, table: JointLimits, tool_speed_max: fl
     at_node = (i > 0) & (np.abs(use.s - law.s[i]) <= 1e-12 * float(law.s[-1]))
     at_end = (i < law.s.size - 2) & (np.abs(use.s - law.s[i + 1]) <= 1e-12 * float(law.s[-1]))
     tools = {"tool speed": tool_speed_max, "tool acceleration": tool_acc_max}
-    limits: dict[str, list[float | None]] = {q: [tools[q]] if q in tools else [float(v) for v in table.bounds(q)[1]]
-                                             for q in use.per}  # fmt: skip
+    limits: dict[str, list[float | None]] = {
+        q: [tools[q]] if q in tools else [float(v) for v in table.bounds(q)[1]] for q in use.per
+    }
     for quantity, per in use.per.items():
         level = (1.0 - ACTIVE) * law.scale ** (1.0 / POWERS[quantity])
         for j, limit in enumerate(limits[quantity]):

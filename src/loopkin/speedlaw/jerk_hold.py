@@ -16,8 +16,9 @@ from loopkin.speedlaw.jerk_lp import WarmLP
 from loopkin.speedlaw.report import SpeedLawInfeasible
 
 
-def check_held(held: CornerHold, jr: JerkRows, table: JointLimits, jerk_j: NDArray[np.intp],
-                steady: NDArray[np.bool_]) -> None:  # fmt: skip
+def check_held(
+    held: CornerHold, jr: JerkRows, table: JointLimits, jerk_j: NDArray[np.intp], steady: NDArray[np.bool_]
+) -> None:
     """Refuse a corner speed whose jerk on the held stretches, V³ |q‴| (x′ = x″ = 0 there), exceeds a limit."""
     if not steady.any():
         return
@@ -29,13 +30,24 @@ def check_held(held: CornerHold, jr: JerkRows, table: JointLimits, jerk_j: NDArr
     best = float(allowed[p, j])
     if v > best:
         name = table.names[int(jerk_j[j])]
-        raise InvalidInput("corner_speed", f"{v:g} m/s is above what {name} jerk limit {table.jerk[jerk_j[j]]:.6g} "
-                           f"[rad/s³ or m/s³] allows on the held stretch at s = {float(jr.path.s[steady][p]):.6g} m "
-                           f"({best:.6g} m/s)", f"corner_speed <= {best:.6g} m/s")  # fmt: skip
+        raise InvalidInput(
+            "corner_speed",
+            f"{v:g} m/s is above what {name} jerk limit {table.jerk[jerk_j[j]]:.6g} "
+            f"[rad/s³ or m/s³] allows on the held stretch at s = {float(jr.path.s[steady][p]):.6g} m "
+            f"({best:.6g} m/s)",
+            f"corner_speed <= {best:.6g} m/s",
+        )
 
 
-def unreached(held: CornerHold, lp: WarmLP, blocks: list[NDArray[np.int32]], bound: FloatArray, table: JointLimits,
-               jerk_j: NDArray[np.intp], cost: FloatArray) -> SpeedLawInfeasible:  # fmt: skip
+def unreached(
+    held: CornerHold,
+    lp: WarmLP,
+    blocks: list[NDArray[np.int32]],
+    bound: FloatArray,
+    table: JointLimits,
+    jerk_j: NDArray[np.intp],
+    cost: FloatArray,
+) -> SpeedLawInfeasible:
     """The error for a corner speed the jerk-limited law cannot reach or leave (the LP has no solution): the joint
     whose jerk rows alone (every other joint's jerk rows lifted) still leave no solution binds; else all of them
     together do. ``bound`` the jerk rows' bounds of the failed solve (one block per joint, in order)."""
@@ -63,4 +75,9 @@ def unreached(held: CornerHold, lp: WarmLP, blocks: list[NDArray[np.int32]], bou
     return SpeedLawInfeasible(
         f"corner_speed: the jerk-limited law finds no motion that reaches and leaves {v:g} m/s within the jerk "
         f"limits near the corner at s = {corner:.6g} m ({what}); lower corner_speed or corner_hold",
-        joint=joint, quantity="jerk", limit=limit, s=corner, parameter="corner_speed")  # fmt: skip
+        joint=joint,
+        quantity="jerk",
+        limit=limit,
+        s=corner,
+        parameter="corner_speed",
+    )

@@ -22,8 +22,13 @@ class WarmLP:
     normalised by its largest coefficient (in the scaled variables), once; :meth:`bounds` takes bounds in the
     rows' own units and scales them the same way."""
 
-    def __init__(self, blocks: list[tuple[sp.csr_matrix, FloatArray | None, FloatArray | None]], D: sp.dia_matrix,
-                 col_lo: FloatArray, col_hi: FloatArray) -> None:  # fmt: skip
+    def __init__(
+        self,
+        blocks: list[tuple[sp.csr_matrix, FloatArray | None, FloatArray | None]],
+        D: sp.dia_matrix,
+        col_lo: FloatArray,
+        col_hi: FloatArray,
+    ) -> None:
         A = sp.vstack([M for M, _, _ in blocks]).tocsr() @ D
         norm = np.maximum(abs(A).max(axis=1).toarray().ravel(), 1e-300)
         A = (sp.diags(1.0 / norm) @ A).tocsc()

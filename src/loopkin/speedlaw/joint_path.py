@@ -79,9 +79,14 @@ class JointPathSamples:
 
 
 def geometric_samples(
-    plan: PathPlan, piece: NDArray[np.intp], s: FloatArray, rates: FloatArray, t: FloatArray | None = None,
-    *, with_jerk: bool = True,
-) -> CartesianSamples:  # fmt: skip
+    plan: PathPlan,
+    piece: NDArray[np.intp],
+    s: FloatArray,
+    rates: FloatArray,
+    t: FloatArray | None = None,
+    *,
+    with_jerk: bool = True,
+) -> CartesianSamples:
     """The tool motion of ``plan`` at arc lengths ``s`` (N,) [m] (each on its ``piece``), moving with ``rates``
     (4, N): ṡ [m/s], s̈ [m/s²], s⃛ [m/s³] in rows 1..3 (row 0 is ignored), composed by Faà di Bruno:
     v = p′ ṡ, a = p″ ṡ² + p′ s̈, j = p‴ ṡ³ + 3 p″ ṡ s̈ + p′ s⃛. ``t`` (N,) [s] the sample times (default ``s``).
@@ -100,9 +105,16 @@ def geometric_samples(
     velocity = derivs[1] * sd
     acceleration = derivs[2] * sd**2 + derivs[1] * sdd
     jerk = derivs[3] * sd**3 + 3.0 * derivs[2] * sd * sdd + derivs[1] * sddd
-    return CartesianSamples(t=s.copy() if t is None else t, segment=piece.astype(np.int16), position=derivs[0],
-                            velocity=velocity, acceleration=acceleration, jerk=jerk, distance=s.copy(),
-                            names=path.segment_names)  # fmt: skip
+    return CartesianSamples(
+        t=s.copy() if t is None else t,
+        segment=piece.astype(np.int16),
+        position=derivs[0],
+        velocity=velocity,
+        acceleration=acceleration,
+        jerk=jerk,
+        distance=s.copy(),
+        names=path.segment_names,
+    )
 
 
 @dataclass(frozen=True)
@@ -149,23 +161,39 @@ class ChainArrays:
         while j > 0:
             support[j] = True
             j = int(model.parents[j])
-        return cls(parent=np.array(model.parents, dtype=np.int64), kind=kind, axis=axis,
-                   rotation=np.array([placements[j].rotation for j in range(nj)]),
-                   translation=np.array([placements[j].translation for j in range(nj)]),
-                   mass=np.array([inertias[j].mass for j in range(nj)]),
-                   com=np.array([inertias[j].lever for j in range(nj)]),
-                   inertia=np.array([inertias[j].inertia for j in range(nj)]),
-                   armature=np.array(model.armature, dtype=float), gravity=np.array(model.gravity.linear),
-                   tool_joint=int(frame.parentJoint), tool_p=np.array(frame.placement.translation),
-                   support=support)  # fmt: skip
+        return cls(
+            parent=np.array(model.parents, dtype=np.int64),
+            kind=kind,
+            axis=axis,
+            rotation=np.array([placements[j].rotation for j in range(nj)]),
+            translation=np.array([placements[j].translation for j in range(nj)]),
+            mass=np.array([inertias[j].mass for j in range(nj)]),
+            com=np.array([inertias[j].lever for j in range(nj)]),
+            inertia=np.array([inertias[j].inertia for j in range(nj)]),
+            armature=np.array(model.armature, dtype=float),
+            gravity=np.array(model.gravity.linear),
+            tool_joint=int(frame.parentJoint),
+            tool_p=np.array(frame.placement.translation),
+            support=support,
+        )
 
     def jacobians(self, q: FloatArray) -> FloatArray:
         """(N, 6, nv) the tool frame's LOCAL_WORLD_ALIGNED Jacobians at q (N, nq), compiled (as
         :func:`loopkin.joint_motion.frame_jacobians`, to round-off)."""
         out = np.empty((q.shape[0], 6, self.parent.size - 1))
         q = np.ascontiguousarray(q, dtype=float)
-        chain.chain_jacobians(q, self.parent, self.kind, self.axis, self.rotation, self.translation,
-                                self.tool_joint, self.tool_p, self.support, out)  # fmt: skip
+        chain.chain_jacobians(
+            q,
+            self.parent,
+            self.kind,
+            self.axis,
+            self.rotation,
+            self.translation,
+            self.tool_joint,
+            self.tool_p,
+            self.support,
+            out,
+        )
         return out
 
     def drifts(self, q: FloatArray, dq: FloatArray) -> FloatArray:
@@ -173,24 +201,42 @@ class ChainArrays:
         to round-off)."""
         out = np.empty((q.shape[0], 6))
         q, dq = (np.ascontiguousarray(x, dtype=float) for x in (q, dq))
-        chain.chain_drifts(q, dq, self.parent, self.kind, self.axis, self.rotation, self.translation,
-                             self.tool_joint, self.tool_p, out)  # fmt: skip
+        chain.chain_drifts(
+            q, dq, self.parent, self.kind, self.axis, self.rotation, self.translation, self.tool_joint, self.tool_p, out
+        )
         return out
 
     def efforts(self, q: FloatArray, dq: FloatArray, ddq: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """(a, b, c) of the module docstring at q, q′, q″ (N, nv), in one compiled pass."""
         c, a, b = (np.empty(dq.shape) for _ in range(3))
         q, dq, ddq = (np.ascontiguousarray(x, dtype=float) for x in (q, dq, ddq))
-        chain.chain_rnea(q, dq, ddq, self.parent, self.kind, self.axis, self.rotation, self.translation, self.mass,
-                           self.com, self.inertia, self.armature, self.gravity, c, a, b)  # fmt: skip
+        chain.chain_rnea(
+            q,
+            dq,
+            ddq,
+            self.parent,
+            self.kind,
+            self.axis,
+            self.rotation,
+            self.translation,
+            self.mass,
+            self.com,
+            self.inertia,
+            self.armature,
+            self.gravity,
+            c,
+            a,
+            b,
+        )
         return a, b, c
 
 
 #: The joint types :class:`ChainArrays` handles: the aligned ones with their axis, the unaligned ones (own axis).
 _JOINTS: dict[str, FloatArray] = {
     **{f"JointModel{k}{x}": np.eye(3)[i] for k in ("R", "P") for i, x in enumerate("XYZ")},
-    "JointModelRevoluteUnaligned": np.zeros(3), "JointModelPrismaticUnaligned": np.zeros(3),
-}  # fmt: skip
+    "JointModelRevoluteUnaligned": np.zeros(3),
+    "JointModelPrismaticUnaligned": np.zeros(3),
+}
 
 
 class JointPathSolver:
@@ -207,8 +253,15 @@ class JointPathSolver:
     Pinocchio calls per sample; otherwise Pinocchio's, exactly as :func:`~loopkin.pipeline.solve_arm`.
     """
 
-    def __init__(self, plan: PathPlan, arm: Arm, *, branch: str | None = None, ik: str | None = None,
-                 orientation: Orientation | str | None = None) -> None:  # fmt: skip
+    def __init__(
+        self,
+        plan: PathPlan,
+        arm: Arm,
+        *,
+        branch: str | None = None,
+        ik: str | None = None,
+        orientation: Orientation | str | None = None,
+    ) -> None:
         wanted = orientation if isinstance(orientation, Orientation) else Orientation(orientation)
         mode = wanted.mode or arm.spec.default_orientation
         self.plan, self.arm = plan, arm
@@ -237,20 +290,40 @@ class JointPathSolver:
         if self.chain is not None and self.generic:
             assert self.task is not None
             jac, drift = self.chain.jacobians, self.chain.drifts
-            m, condition = task_joint_motion(arm.model, data, arm.tool_frame_id, self.task, samples.t, path.q,
-                                             velocity, acceleration, jacobians=jac, drifts=drift)  # fmt: skip
+            m, condition = task_joint_motion(
+                arm.model,
+                data,
+                arm.tool_frame_id,
+                self.task,
+                samples.t,
+                path.q,
+                velocity,
+                acceleration,
+                jacobians=jac,
+                drifts=drift,
+            )
         elif self.chain is not None and self.paper and path.condition is not None:
             jac, drift = self.chain.jacobians, self.chain.drifts
-            m = joint_motion(arm.model, data, arm.tool_frame_id, samples.t, path.q, velocity, acceleration,
-                             jacobians=jac, drifts=drift)  # fmt: skip
+            m = joint_motion(
+                arm.model,
+                data,
+                arm.tool_frame_id,
+                samples.t,
+                path.q,
+                velocity,
+                acceleration,
+                jacobians=jac,
+                drifts=drift,
+            )
             condition = path.condition
         else:
             m, condition = self.stage.joint_motion(arm, data, self.task, samples.t, path, velocity, acceleration)
         singular = np.flatnonzero(~(condition <= COND_LIMIT))
         if singular.size:
             k = int(singular[0])
-            raise SingularConfiguration(arm=arm.name, sample=k, t=float(samples.t[k]), condition=float(condition[k]),
-                                        limit=COND_LIMIT)  # fmt: skip
+            raise SingularConfiguration(
+                arm=arm.name, sample=k, t=float(samples.t[k]), condition=float(condition[k]), limit=COND_LIMIT
+            )
         if self.chain is not None:
             a, b, gravity = self.chain.efforts(m.q, m.qd, m.qdd)
         else:
@@ -258,15 +331,31 @@ class JointPathSolver:
             gravity = rnea_torques(arm.model, data, m.q, zero, zero)
             a = rnea_torques(arm.model, data, m.q, zero, m.qd) - gravity
             b = rnea_torques(arm.model, data, m.q, m.qd, m.qdd) - gravity
-        return JointPathSamples(s=s, piece=piece, q=m.q, dq=m.qd, ddq=m.qdd, a=a, b=b, c=gravity,
-                                point=samples.position, tangent=samples.velocity,
-                                curvature=samples.acceleration)  # fmt: skip
+        return JointPathSamples(
+            s=s,
+            piece=piece,
+            q=m.q,
+            dq=m.qd,
+            ddq=m.qdd,
+            a=a,
+            b=b,
+            c=gravity,
+            point=samples.position,
+            tangent=samples.velocity,
+            curvature=samples.acceleration,
+        )
 
 
 def joint_path(
-    plan: PathPlan, arm: Arm, piece: NDArray[np.intp], s: FloatArray, *, branch: str | None = None,
-    ik: str | None = None, orientation: str | None = None,
-) -> JointPathSamples:  # fmt: skip
+    plan: PathPlan,
+    arm: Arm,
+    piece: NDArray[np.intp],
+    s: FloatArray,
+    *,
+    branch: str | None = None,
+    ik: str | None = None,
+    orientation: str | None = None,
+) -> JointPathSamples:
     """Solve ``arm`` along ``plan`` at arc lengths ``s`` (N,) [m], sorted, each on its ``piece`` (N,), at unit
     speed (ṡ = 1, s̈ = 0), and split the effort by RNEA (see the module docstring; :class:`JointPathSolver`).
 

@@ -41,8 +41,22 @@ def _meet(a1: float, b1: float, c1: float, a2: float, b2: float, c2: float) -> t
 
 
 @njit
-def _clip(ea: Any, eb: Any, ec: Any, vx: Any, vy: Any, n: int, a: float, b: float, c: float,
-          ta: Any, tb: Any, tc: Any, tx: Any, ty: Any) -> int:  # fmt: skip
+def _clip(
+    ea: Any,
+    eb: Any,
+    ec: Any,
+    vx: Any,
+    vy: Any,
+    n: int,
+    a: float,
+    b: float,
+    c: float,
+    ta: Any,
+    tb: Any,
+    tc: Any,
+    tx: Any,
+    ty: Any,
+) -> int:
     """Cut the polygon of ``n`` edges (``ea``, ``eb``, ``ec``; vertex k = edge k ∩ edge k+1 in ``vx``, ``vy``) by
     a x + b y ≤ c, in place (``t*`` are work arrays); returns the new edge count, 0 if nothing is left."""
     inside = 0
@@ -101,8 +115,22 @@ def _bounds(vx: Any, vy: Any, n: int) -> tuple[float, float, float, float]:
 
 
 @njit
-def _build(ha: Any, hb: Any, hc: Any, m: int, ea: Any, eb: Any, ec: Any, vx: Any, vy: Any, ta: Any, tb: Any,
-           tc: Any, tx: Any, ty: Any) -> int:  # fmt: skip
+def _build(
+    ha: Any,
+    hb: Any,
+    hc: Any,
+    m: int,
+    ea: Any,
+    eb: Any,
+    ec: Any,
+    vx: Any,
+    vy: Any,
+    ta: Any,
+    tb: Any,
+    tc: Any,
+    tx: Any,
+    ty: Any,
+) -> int:
     """The polygon x, y ≥ 0, a_k x + b_k y ≤ c_k (k < ``m``: ``ha``, ``hb``, ``hc``) into ``e*``, ``v*``; returns
     its edge count (0: empty), or −1 if it needs more room than ``ea`` has.
 
@@ -156,8 +184,9 @@ def _both_sides(ha: Any, hb: Any, hc: Any, m: int, a: float, b: float, upper: fl
 
 
 @njit
-def polygons(alpha: Any, beta: Any, hi: Any, lo: Any, index: Any, PA: Any, PB: Any, PC: Any, PX: Any, PY: Any,
-             PN: Any) -> int:  # fmt: skip
+def polygons(
+    alpha: Any, beta: Any, hi: Any, lo: Any, index: Any, PA: Any, PB: Any, PC: Any, PX: Any, PY: Any, PN: Any
+) -> int:
     """Build the polygon of each interval ``index[j]`` from its rows j (``alpha``, ``beta``, ``hi``, ``lo`` (J, K);
     an infinite side is no half-plane) into row ``index[j]`` of ``P*`` (edges PA, PB, PC; vertices PX, PY;
     PN the edge count, 0 for an empty polygon). Returns −1, or the j whose polygon outgrew the arrays (the
@@ -179,8 +208,7 @@ def polygons(alpha: Any, beta: Any, hi: Any, lo: Any, index: Any, PA: Any, PB: A
 
 
 @njit
-def backward(PA: Any, PB: Any, PC: Any, PX: Any, PY: Any, PN: Any, fix_lo: Any, fix_hi: Any, lo: Any,
-             hi: Any) -> int:  # fmt: skip
+def backward(PA: Any, PB: Any, PC: Any, PX: Any, PY: Any, PN: Any, fix_lo: Any, fix_hi: Any, lo: Any, hi: Any) -> int:
     """The controllable sets K_i = [``lo``_i, ``hi``_i] from the end (K_I = the last node's fix): each interval's
     polygon clipped by K_{i+1} and x_i's fix, its vertices' smallest and largest x. Returns the interval whose set
     is empty (from the end), or −1."""
@@ -234,8 +262,25 @@ def forward(PA: Any, PB: Any, PC: Any, PN: Any, lo: Any, hi: Any, x: Any) -> Non
 
 
 @njit
-def polygons_points(U0: Any, U1: Any, X0: Any, X1: Any, A: Any, B: Any, C: Any, use: Any, lo: Any, hi: Any,
-                    index: Any, PA: Any, PB: Any, PC: Any, PX: Any, PY: Any, PN: Any) -> int:  # fmt: skip
+def polygons_points(
+    U0: Any,
+    U1: Any,
+    X0: Any,
+    X1: Any,
+    A: Any,
+    B: Any,
+    C: Any,
+    use: Any,
+    lo: Any,
+    hi: Any,
+    index: Any,
+    PA: Any,
+    PB: Any,
+    PC: Any,
+    PX: Any,
+    PY: Any,
+    PN: Any,
+) -> int:
     """:func:`polygons` straight from the constraint points: interval ``index[j]`` gets the rows of point p and
     kind r where ``use[j, p, r]`` (A not NaN), α = A u0 + B x0, β = A u1 + B x1, lo − C ≤ α x_i + β x_{i+1} ≤
     hi − C (``U0`` … ``X1`` (J, P) the law's coefficients, ``A``, ``B``, ``C`` (J, P, R), ``lo``, ``hi`` (R,)):
@@ -265,9 +310,32 @@ def polygons_points(U0: Any, U1: Any, X0: Any, X1: Any, A: Any, B: Any, C: Any, 
 
 
 @njit
-def check(active: Any, A: Any, B: Any, C: Any, w: Any, U0: Any, U1: Any, X0: Any, X1: Any, x: Any, lo: Any, hi: Any,
-          scale: Any, con: Any, done: Any, tolerance: float, level: float, near: float, converged: float, changed: Any,
-          worst_out: Any, probe_i: Any, probe_w: Any, probe_r: Any) -> tuple[int, int]:  # fmt: skip
+def check(
+    active: Any,
+    A: Any,
+    B: Any,
+    C: Any,
+    w: Any,
+    U0: Any,
+    U1: Any,
+    X0: Any,
+    X1: Any,
+    x: Any,
+    lo: Any,
+    hi: Any,
+    scale: Any,
+    con: Any,
+    done: Any,
+    tolerance: float,
+    level: float,
+    near: float,
+    converged: float,
+    changed: Any,
+    worst_out: Any,
+    probe_i: Any,
+    probe_w: Any,
+    probe_r: Any,
+) -> tuple[int, int]:
     """One refinement check of the law ``x`` at every point of the intervals where ``active`` (I,) is true
     (``A``, ``B``, ``C`` (I, P, R) at fractions ``w`` (I, P), NaN for padding; ``U0`` … ``X1`` (I, P) the law's
     coefficients).

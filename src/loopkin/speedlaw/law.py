@@ -72,8 +72,12 @@ class Active:
     stretches: tuple[tuple[float, float], ...]
 
     def record(self) -> dict[str, Any]:
-        return {"joint": self.joint, "quantity": self.quantity, "limit": self.limit,
-                "stretches": [list(s) for s in self.stretches]}  # fmt: skip
+        return {
+            "joint": self.joint,
+            "quantity": self.quantity,
+            "limit": self.limit,
+            "stretches": [list(s) for s in self.stretches],
+        }
 
 
 @dataclass(frozen=True)
@@ -146,8 +150,11 @@ class NodeLaw(SampledLaw):
         speed = np.sqrt(np.maximum(self.x, 0.0))
         if np.any(speed[:-1] + speed[1:] <= 0.0):
             k = int(np.flatnonzero(speed[:-1] + speed[1:] <= 0.0)[0])
-            raise InvalidInput("x", f"the law stops between s = {self.s[k]:.6g} and {self.s[k + 1]:.6g} m",
-                               "a positive speed inside the path")  # fmt: skip
+            raise InvalidInput(
+                "x",
+                f"the law stops between s = {self.s[k]:.6g} and {self.s[k + 1]:.6g} m",
+                "a positive speed inside the path",
+            )
 
     @functools.cached_property
     def speed(self) -> FloatArray:
@@ -205,8 +212,7 @@ class NodeLaw(SampledLaw):
             sd[on] = v * np.cbrt(w) ** 2
             sdd[on] = sign * (2.0 / 3.0) * v**2 / d * np.cbrt(w)
             sddd[on] = (2.0 / 9.0) * v**3 / d**2
-        return LawSamples(t=t, s=s, sd=np.maximum(sd, 0.0), sdd=sdd, sddd=sddd, interval=i,
-                          piece=self.piece[i])  # fmt: skip
+        return LawSamples(t=t, s=s, sd=np.maximum(sd, 0.0), sdd=sdd, sddd=sddd, interval=i, piece=self.piece[i])
 
 
 def cartesian(plan: PathPlan, law: TimeLaw, t: Any) -> CartesianSamples:

@@ -15,8 +15,16 @@ from loopkin.speedlaw.law import coefficients
 BURST = 2
 
 
-def violation(A: FloatArray, B: FloatArray, C: FloatArray, w: FloatArray, s: FloatArray, x: FloatArray,
-              kind: Kinds, index: NDArray[np.intp] | None = None) -> FloatArray:  # fmt: skip
+def violation(
+    A: FloatArray,
+    B: FloatArray,
+    C: FloatArray,
+    w: FloatArray,
+    s: FloatArray,
+    x: FloatArray,
+    kind: Kinds,
+    index: NDArray[np.intp] | None = None,
+) -> FloatArray:
     """(I, P, R) how far each row exceeds its bound at the points, relative to the bound (≤ 0 when within); with
     ``index``, the points are those of the intervals ``index`` (one row each)."""
     at = np.arange(s.size - 1) if index is None else index
@@ -30,8 +38,9 @@ def violation(A: FloatArray, B: FloatArray, C: FloatArray, w: FloatArray, s: Flo
     return np.asarray(np.nan_to_num(over, nan=-np.inf))
 
 
-def burst(w: FloatArray, at_i: NDArray[np.intp], at_w: FloatArray, at_r: NDArray[np.intp],
-          probed: NDArray[np.intp]) -> tuple[NDArray[np.intp], FloatArray, NDArray[np.intp]]:  # fmt: skip
+def burst(
+    w: FloatArray, at_i: NDArray[np.intp], at_w: FloatArray, at_r: NDArray[np.intp], probed: NDArray[np.intp]
+) -> tuple[NDArray[np.intp], FloatArray, NDArray[np.intp]]:
     """The probes (interval, w, kind) with, for each (interval, kind) probed before (a peak the parabolas approach
     slowly, as next to a node, or one that moves as x changes between rounds), :data:`BURST` more points on each
     side of the vertex, between it and the nearest existing point there, at 1/4, 1/16… of that distance from the
@@ -46,7 +55,15 @@ def burst(w: FloatArray, at_i: NDArray[np.intp], at_w: FloatArray, at_r: NDArray
         below = np.nanmax(np.where(wi < ww[:, None], wi, -np.inf), axis=1)  # w = 0 is always a point
         above = np.nanmin(np.where(wi > ww[:, None], wi, np.inf), axis=1)  # and w = 1
     steps = 0.25 ** np.arange(1, BURST + 1)
-    extra = np.concatenate([below[:, None] + (ww - below)[:, None] * steps[None, :],
-                            above[:, None] + (ww - above)[:, None] * steps[None, :]], axis=1)  # fmt: skip
-    return (np.concatenate([at_i, np.repeat(ii, 2 * BURST)]), np.concatenate([at_w, extra.ravel()]),
-            np.concatenate([at_r, np.repeat(rr, 2 * BURST)]))  # fmt: skip
+    extra = np.concatenate(
+        [
+            below[:, None] + (ww - below)[:, None] * steps[None, :],
+            above[:, None] + (ww - above)[:, None] * steps[None, :],
+        ],
+        axis=1,
+    )
+    return (
+        np.concatenate([at_i, np.repeat(ii, 2 * BURST)]),
+        np.concatenate([at_w, extra.ravel()]),
+        np.concatenate([at_r, np.repeat(rr, 2 * BURST)]),
+    )

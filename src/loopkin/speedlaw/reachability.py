@@ -65,9 +65,14 @@ class Inequalities:
 
 
 def inequalities(
-    law: Coefficients, A: FloatArray, B: FloatArray, C: FloatArray, lo: FloatArray, hi: FloatArray,
+    law: Coefficients,
+    A: FloatArray,
+    B: FloatArray,
+    C: FloatArray,
+    lo: FloatArray,
+    hi: FloatArray,
     use: NDArray[np.bool_] | None = None,
-) -> Inequalities:  # fmt: skip
+) -> Inequalities:
     """The rows of I intervals whose s̈ and x at the constraint points are ``law`` (I, P) in the node values, from
     coefficients ``A``, ``B``, ``C`` (I, P, R) (NaN for padding points) and kind bounds ``lo``, ``hi`` (R,); only
     the (point, kind) entries where ``use`` (I, P, R) is true (default all), packed to the left of each row."""
@@ -87,8 +92,13 @@ def inequalities(
     def pack(values: FloatArray, fill: float) -> FloatArray:
         return np.where(live, np.take_along_axis(values.reshape(n, -1), order, axis=1), fill)
 
-    return Inequalities(alpha=pack(alpha, 0.0), beta=pack(beta, 0.0), hi=pack(g_hi, np.inf), lo=pack(g_lo, np.inf),
-                        kind=np.take_along_axis(kinds.reshape(n, -1), order, axis=1))  # fmt: skip
+    return Inequalities(
+        alpha=pack(alpha, 0.0),
+        beta=pack(beta, 0.0),
+        hi=pack(g_hi, np.inf),
+        lo=pack(g_lo, np.inf),
+        kind=np.take_along_axis(kinds.reshape(n, -1), order, axis=1),
+    )
 
 
 Polygons = tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, NDArray[np.intp]]
@@ -102,8 +112,14 @@ WIDTH = 6
 def _alloc(n: int, k: int) -> Polygons:
     """Room for n polygons of up to 2 k + 4 edges."""
     width = 2 * k + 4
-    return (np.zeros((n, width)), np.zeros((n, width)), np.zeros((n, width)), np.zeros((n, width)),
-            np.zeros((n, width)), np.zeros(n, dtype=np.intp))  # fmt: skip
+    return (
+        np.zeros((n, width)),
+        np.zeros((n, width)),
+        np.zeros((n, width)),
+        np.zeros((n, width)),
+        np.zeros((n, width)),
+        np.zeros(n, dtype=np.intp),
+    )
 
 
 class IntervalProblem:
@@ -120,8 +136,16 @@ class IntervalProblem:
         self.update(np.arange(n), rows)
 
     @classmethod
-    def from_points(cls, law: Coefficients, A: FloatArray, B: FloatArray, C: FloatArray, use: NDArray[np.bool_],
-                    lo: FloatArray, hi: FloatArray) -> IntervalProblem:  # fmt: skip
+    def from_points(
+        cls,
+        law: Coefficients,
+        A: FloatArray,
+        B: FloatArray,
+        C: FloatArray,
+        use: NDArray[np.bool_],
+        lo: FloatArray,
+        hi: FloatArray,
+    ) -> IntervalProblem:
         """The problem of the rows ``inequalities(law, A, B, C, lo, hi, use)`` would pack (every interval)."""
         self = cls.__new__(cls)
         self._poly = _alloc(A.shape[0], WIDTH)
@@ -129,15 +153,23 @@ class IntervalProblem:
         self.update_points(np.arange(A.shape[0]), law, A, B, C, use)
         return self
 
-    def update_points(self, index: NDArray[np.intp], law: Coefficients, A: FloatArray, B: FloatArray, C: FloatArray,
-                      use: NDArray[np.bool_]) -> None:  # fmt: skip
+    def update_points(
+        self,
+        index: NDArray[np.intp],
+        law: Coefficients,
+        A: FloatArray,
+        B: FloatArray,
+        C: FloatArray,
+        use: NDArray[np.bool_],
+    ) -> None:
         """Replace the rows of the intervals ``index`` (K,) by those of their points: ``law`` (K, P), ``A``, ``B``,
         ``C``, ``use`` (K, P, R), with the kind bounds :meth:`from_points` was given."""
         assert self._bounds is not None, "from_points builds the problems update_points updates"
         lo, hi = self._bounds
         at = np.ascontiguousarray(index, dtype=np.intp)
-        while (j := kernels.polygons_points(law.u0, law.u1, law.x0, law.x1, A, B, C, use, lo, hi, at,
-                                            *self._poly)) >= 0:  # fmt: skip
+        while (
+            j := kernels.polygons_points(law.u0, law.u1, law.x0, law.x1, A, B, C, use, lo, hi, at, *self._poly)
+        ) >= 0:
             self._grow(2 * self._poly[0].shape[1])
             law = Coefficients(law.u0[j:], law.u1[j:], law.x0[j:], law.x1[j:])
             A, B, C, use, at = A[j:], B[j:], C[j:], use[j:], at[j:]

@@ -29,8 +29,9 @@ class SpeedLawInfeasible(LoopkinError):
         self.joint, self.quantity, self.limit, self.s = joint, quantity, limit, s
 
 
-def infeasible(plan_s: FloatArray, rows_: Inequalities, interval: int, kind: Kinds,
-               held: CornerHold | None) -> LoopkinError:  # fmt: skip
+def infeasible(
+    plan_s: FloatArray, rows_: Inequalities, interval: int, kind: Kinds, held: CornerHold | None
+) -> LoopkinError:
     """The error for an empty controllable set at ``interval`` (``rows_`` its rows, alone): the kind whose rows
     alone allow the least x there."""
     i = 0
@@ -39,8 +40,9 @@ def infeasible(plan_s: FloatArray, rows_: Inequalities, interval: int, kind: Kin
         mask = rows_.kind[i] == r
         sum_ab = rows_.alpha[i][mask] + rows_.beta[i][mask]  # x_i = x_{i+1}: u = 0
         with np.errstate(divide="ignore", invalid="ignore"):
-            limit = np.where(sum_ab > 0.0, rows_.hi[i][mask] / sum_ab,
-                             np.where(sum_ab < 0.0, rows_.lo[i][mask] / -sum_ab, np.inf))  # fmt: skip
+            limit = np.where(
+                sum_ab > 0.0, rows_.hi[i][mask] / sum_ab, np.where(sum_ab < 0.0, rows_.lo[i][mask] / -sum_ab, np.inf)
+            )
         value = float(np.min(limit, initial=np.inf))
         if value < best:
             best, best_r = value, r
@@ -49,17 +51,28 @@ def infeasible(plan_s: FloatArray, rows_: Inequalities, interval: int, kind: Kin
         v = held.speed
         allowed = math.sqrt(max(best, 0.0))
         if v > allowed and any(lo - 1e-12 <= s <= hi + 1e-12 for lo, hi in held.stretches):
-            return InvalidInput("corner_speed", f"{v:g} m/s is above what {kind.label(best_r)} allows at "
-                                f"s = {s:.6g} m ({allowed:.6g} m/s)", f"corner_speed <= {allowed:.6g} m/s")  # fmt: skip
+            return InvalidInput(
+                "corner_speed",
+                f"{v:g} m/s is above what {kind.label(best_r)} allows at s = {s:.6g} m ({allowed:.6g} m/s)",
+                f"corner_speed <= {allowed:.6g} m/s",
+            )
         return SpeedLawInfeasible(
             f"corner_speed: {v:g} m/s cannot be reached or left within the limits near s = {s:.6g} m "
             f"({kind.label(best_r)} binds); lower corner_speed or corner_hold",
-            joint=kind.joint[best_r], quantity=kind.quantity[best_r], limit=float(kind.limit[best_r]), s=s,
-            parameter="corner_speed")  # fmt: skip
+            joint=kind.joint[best_r],
+            quantity=kind.quantity[best_r],
+            limit=float(kind.limit[best_r]),
+            s=s,
+            parameter="corner_speed",
+        )
     return SpeedLawInfeasible(
         f"limits: no speed satisfies {kind.label(best_r)} at s = {s:.6g} m, even at rest (gravity alone exceeds it)",
-        joint=kind.joint[best_r], quantity=kind.quantity[best_r], limit=float(kind.limit[best_r]), s=s,
-        parameter="limits")  # fmt: skip
+        joint=kind.joint[best_r],
+        quantity=kind.quantity[best_r],
+        limit=float(kind.limit[best_r]),
+        s=s,
+        parameter="limits",
+    )
 
 
 def binding(s: FloatArray, worst: FloatArray, kind: Kinds) -> tuple[Active, ...]:

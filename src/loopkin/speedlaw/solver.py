@@ -68,11 +68,21 @@ SPARE = 28
 
 
 def fastest(
-    plan: PathPlan, arm: Arm, *, gridpoints: int = GRIDPOINTS, limits: JointLimits | None = None,
-    tool_speed_max: float | None = None, corner_speed: float | None = None, corner_hold: float | None = None,
-    check: int = CHECK, branch: str | None = None, ik: str | None = None, orientation: str | None = None,
-    tool_acc_max: float | None = None, tool_acc_sides: int = TOOL_ACC_SIDES,
-) -> NodeLaw:  # fmt: skip
+    plan: PathPlan,
+    arm: Arm,
+    *,
+    gridpoints: int = GRIDPOINTS,
+    limits: JointLimits | None = None,
+    tool_speed_max: float | None = None,
+    corner_speed: float | None = None,
+    corner_hold: float | None = None,
+    check: int = CHECK,
+    branch: str | None = None,
+    ik: str | None = None,
+    orientation: str | None = None,
+    tool_acc_max: float | None = None,
+    tool_acc_sides: int = TOOL_ACC_SIDES,
+) -> NodeLaw:
     """The time-optimal speed law of ``plan`` for ``arm`` (see the module docstring).
 
     Parameters
@@ -143,8 +153,11 @@ def fastest(
     problem = IntervalProblem.from_points(law, A, B, C, con, margin_kind.lo, margin_kind.hi)
     scale = np.maximum(np.abs(kind.hi), np.where(np.isfinite(kind.lo), np.abs(kind.lo), 0.0))
     worst = np.zeros((n, len(kind)))
-    probe_i, probe_w, probe_r = np.zeros(n * len(kind), dtype=np.intp), np.zeros(n * len(kind)), \
-        np.zeros(n * len(kind), dtype=np.intp)  # fmt: skip
+    probe_i, probe_w, probe_r = (
+        np.zeros(n * len(kind), dtype=np.intp),
+        np.zeros(n * len(kind)),
+        np.zeros(n * len(kind), dtype=np.intp),
+    )
     while True:
         try:
             x = problem.solve(fix_lo, fix_hi)
@@ -152,8 +165,7 @@ def fastest(
             i = np.array([e.interval])
             pad = np.isnan(w[i])[:, :, None]
             A_i, B_i, C_i = (np.where(pad, np.nan, m[i]) for m in (A, B, C))
-            rows_i = inequalities(coefficients(delta, w[i], i), A_i, B_i, C_i, margin_kind.lo, margin_kind.hi,
-                                  con[i])  # fmt: skip
+            rows_i = inequalities(coefficients(delta, w[i], i), A_i, B_i, C_i, margin_kind.lo, margin_kind.hi, con[i])
             raise infeasible(s, rows_i, e.interval, kind, held) from None
         # Cuts (every violated check point becomes a constraint of its kind, in ``con``) and probes (where the
         # violation's parabola peaks), found in one compiled pass over the points of the intervals whose points or
@@ -161,9 +173,32 @@ def fastest(
         active = changed | (x[:-1] != x_last[:-1]) | (x[1:] != x_last[1:])
         x_last = x
         changed = np.zeros(n, dtype=bool)
-        cuts, count = kernels.check(active, A, B, C, w, law.u0, law.u1, law.x0, law.x1, x, kind.lo, kind.hi, scale,
-                                    con, done, TOLERANCE, PROBE_LEVEL, NEAR, CONVERGED, changed, worst, probe_i,
-                                    probe_w, probe_r)  # fmt: skip
+        cuts, count = kernels.check(
+            active,
+            A,
+            B,
+            C,
+            w,
+            law.u0,
+            law.u1,
+            law.x0,
+            law.x1,
+            x,
+            kind.lo,
+            kind.hi,
+            scale,
+            con,
+            done,
+            TOLERANCE,
+            PROBE_LEVEL,
+            NEAR,
+            CONVERGED,
+            changed,
+            worst,
+            probe_i,
+            probe_w,
+            probe_r,
+        )
         if (cuts == 0 and count == 0) or rounds >= MAX_ROUNDS:
             break
         rounds += 1
@@ -192,8 +227,16 @@ def fastest(
             # Where every probe of an (interval, kind) is within its bound, the peak was found: that pair is done.
             # (Not where only some are: the burst's points bracket a peak that moves as x changes between rounds,
             # and one of them within the bound says nothing of the peak beyond it.)
-            value = violation(A[at_i, col][:, None], B[at_i, col][:, None], C[at_i, col][:, None],
-                              w[at_i, col][:, None], s, x, kind, at_i)[:, 0, :]  # fmt: skip
+            value = violation(
+                A[at_i, col][:, None],
+                B[at_i, col][:, None],
+                C[at_i, col][:, None],
+                w[at_i, col][:, None],
+                s,
+                x,
+                kind,
+                at_i,
+            )[:, 0, :]
             hit = value[np.arange(at_i.size), at_r] > TOLERANCE
             con[at_i[hit], col[hit], at_r[hit]] = True
             struck = np.zeros((n, len(kind)), dtype=bool)

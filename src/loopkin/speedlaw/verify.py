@@ -37,8 +37,9 @@ def solve_law(plan: PathPlan, arm: Arm, law: TimeLaw, t: Any, **options: Any) ->
     return solve_arm(plan, samples, arm, validate=False, enforce_limits=False, **options)
 
 
-def utilisation(plan: PathPlan, arm: Arm, law: TimeLaw, t: Any, limits: JointLimits | None = None,
-                **options: Any) -> Utilisation:  # fmt: skip
+def utilisation(
+    plan: PathPlan, arm: Arm, law: TimeLaw, t: Any, limits: JointLimits | None = None, **options: Any
+) -> Utilisation:
     """How close ``law`` comes to each limit of ``limits`` (default the arm's) at times ``t`` [s]."""
     table = arm.limits if limits is None else limits
     solution = solve_law(plan, arm, law, t, **options)

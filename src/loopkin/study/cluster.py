@@ -70,9 +70,15 @@ def local_cluster(workers: int | None = None) -> Any:
     n = workers if workers is not None else len(os.sched_getaffinity(0))
     # The nannies take the configuration in force when they are made and hand it to the worker processes.
     with dask.config.set({**WORKER_CONFIG, **{f"{_PRE_SPAWN}.{name}": value for name, value in WORKER_MALLOC.items()}}):
-        return distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                        scheduler_port=0, dashboard_address="127.0.0.1:0",
-                                        silence_logs=logging.WARNING)  # fmt: skip
+        return distributed.LocalCluster(
+            n_workers=n,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            scheduler_port=0,
+            dashboard_address="127.0.0.1:0",
+            silence_logs=logging.WARNING,
+        )
 
 
 def connect(scheduler: str | None, workers: int | None) -> tuple[Any, Any]:

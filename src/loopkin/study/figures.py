@@ -64,14 +64,17 @@ def summary(rows: Sequence[dict[str, Any]], tolerance: float = TOLERANCE) -> dic
             for v in sorted({r["vmax"] for r in rows if r["arm"] == arm and r["stiffness"] == k}):
                 cell = [r for r in rows if r["arm"] == arm and r["stiffness"] == k and r["vmax"] == v]
                 good = _ok(cell)
-                per_k.append({
-                    "vmax": v,
-                    "smallest_radius": smallest_radius(cell, tolerance),
-                    "radii": [min(r["radius"] for r in cell), max(r["radius"] for r in cell)],
-                    "path_max_range": [min(r["path_max"] for r in good), max(r["path_max"] for r in good)]
-                    if good else None,
-                    "failed": len(cell) - len(good),
-                })  # fmt: skip
+                per_k.append(
+                    {
+                        "vmax": v,
+                        "smallest_radius": smallest_radius(cell, tolerance),
+                        "radii": [min(r["radius"] for r in cell), max(r["radius"] for r in cell)],
+                        "path_max_range": [min(r["path_max"] for r in good), max(r["path_max"] for r in good)]
+                        if good
+                        else None,
+                        "failed": len(cell) - len(good),
+                    }
+                )
             per_arm[_label(k)] = per_k
         out["arms"][arm] = per_arm
     return out
@@ -81,14 +84,23 @@ def summary_markdown(s: dict[str, Any]) -> str:
     tol = s["tolerance"]
     lines = [f"# Smallest loop radius with the largest path error ≤ {tol * 1e3:g} mm", ""]
     for arm, per_arm in s["arms"].items():
-        lines += [f"## {arm}", "", "| stiffness | v_max [m/s] | smallest R [mm] | path error swept [mm] | failed |",
-                  "|---|---|---|---|---|"]  # fmt: skip
+        lines += [
+            f"## {arm}",
+            "",
+            "| stiffness | v_max [m/s] | smallest R [mm] | path error swept [mm] | failed |",
+            "|---|---|---|---|---|",
+        ]
         for label, per_k in per_arm.items():
             for cell in per_k:
                 r = cell["smallest_radius"]
                 lo, hi = cell["radii"]
-                radius = (f"> {hi * 1e3:.3g} (none swept)" if r is None else
-                          f"≤ {r * 1e3:.3g} (smallest swept)" if r == lo else f"{r * 1e3:.3g}")  # fmt: skip
+                radius = (
+                    f"> {hi * 1e3:.3g} (none swept)"
+                    if r is None
+                    else f"≤ {r * 1e3:.3g} (smallest swept)"
+                    if r == lo
+                    else f"{r * 1e3:.3g}"
+                )
                 rng = cell["path_max_range"]
                 span = "—" if rng is None else f"{rng[0] * 1e3:.3g} – {rng[1] * 1e3:.3g}"
                 lines.append(f"| {label} | {cell['vmax']:g} | {radius} | {span} | {cell['failed']} |")
@@ -192,8 +204,12 @@ def write_figures(folder: Path, rows: Sequence[dict[str, Any]], tolerance: float
         ax = fig.subplots()
         for k in sorted({r["stiffness"] for r in mine}):
             line = sorted((r for r in mine if r["stiffness"] == k and r["vmax"] == v), key=lambda r: r["radius"])
-            ax.loglog([r["radius"] * 1e3 for r in line], [max(r["path_max"], 1e-12) * 1e3 for r in line], "o-",
-                      label=_label(k))  # fmt: skip
+            ax.loglog(
+                [r["radius"] * 1e3 for r in line],
+                [max(r["path_max"], 1e-12) * 1e3 for r in line],
+                "o-",
+                label=_label(k),
+            )
         ax.axhline(tolerance * 1e3, color="k", ls=":", lw=1, label=f"tolerance {tolerance * 1e3:g} mm")
         ticks = sorted({r["radius"] * 1e3 for r in mine})
         if len(ticks) <= 8:  # the swept radii, in plain millimetres on the log axis
@@ -203,8 +219,10 @@ def write_figures(folder: Path, rows: Sequence[dict[str, Any]], tolerance: float
         ax.legend(fontsize=8)
         written.append(save_figure(fig, folder / f"error_vs_radius_{arm}.png", overwrite=True))
     s = summary(rows, tolerance)
-    written.append(atomic_write_text(folder / "summary.json", json.dumps(s, indent=2) + "\n", parameter="out",
-                                     overwrite=True))  # fmt: skip
-    written.append(atomic_write_text(folder / "summary.md", summary_markdown(s) + "\n", parameter="out",
-                                     overwrite=True))  # fmt: skip
+    written.append(
+        atomic_write_text(folder / "summary.json", json.dumps(s, indent=2) + "\n", parameter="out", overwrite=True)
+    )
+    written.append(
+        atomic_write_text(folder / "summary.md", summary_markdown(s) + "\n", parameter="out", overwrite=True)
+    )
     return written

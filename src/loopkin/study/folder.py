@@ -49,11 +49,16 @@ def read_settings(folder: Path) -> dict[str, Any]:
         record = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, ValueError) as error:
         reason = getattr(error, "strerror", None) or str(error).splitlines()[0]
-        raise InvalidInput("resume", f"{path} cannot be read ({reason})", _start_over(Path(folder)),
-                           related=START_OVER) from None  # fmt: skip
+        raise InvalidInput(
+            "resume", f"{path} cannot be read ({reason})", _start_over(Path(folder)), related=START_OVER
+        ) from None
     if not isinstance(record, dict) or not isinstance(record.get("settings"), dict):
-        raise InvalidInput("resume", f"{path} is not a sweep's settings (no 'settings' object)",
-                           _start_over(Path(folder)), related=START_OVER)  # fmt: skip
+        raise InvalidInput(
+            "resume",
+            f"{path} is not a sweep's settings (no 'settings' object)",
+            _start_over(Path(folder)),
+            related=START_OVER,
+        )
     return record
 
 
@@ -71,12 +76,14 @@ def read_table(folder: Path) -> list[dict[str, Any]]:
         rows: list[dict[str, Any]] = pq.read_table(path).to_pylist()
     except (OSError, ValueError) as error:  # pyarrow's ArrowInvalid is a ValueError, ArrowIOError an OSError
         reason = str(error).splitlines()[0] if str(error) else type(error).__name__
-        raise InvalidInput("resume", f"{path} cannot be read ({reason})", _start_over(Path(folder)),
-                           related=START_OVER) from None  # fmt: skip
+        raise InvalidInput(
+            "resume", f"{path} cannot be read ({reason})", _start_over(Path(folder)), related=START_OVER
+        ) from None
     missing = [c for c in COLUMNS if rows and c not in rows[0]]
     if missing:
-        raise InvalidInput("resume", f"{path} lacks the columns {', '.join(missing)}", _start_over(Path(folder)),
-                           related=START_OVER)  # fmt: skip
+        raise InvalidInput(
+            "resume", f"{path} lacks the columns {', '.join(missing)}", _start_over(Path(folder)), related=START_OVER
+        )
     return rows
 
 
@@ -92,11 +99,15 @@ def check_folder(folder: Path, settings: StudySettings, *, resume: bool) -> None
             raise InvalidInput("resume", f"{folder} holds no sweep ({SETTINGS_FILE} missing)", "a folder of a sweep")
         previous = read_settings(folder)
         if previous.get("settings") != settings.record():
-            raise InvalidInput("resume", f"{folder} was swept with settings {previous.get('settings')}",
-                               f"the same settings ({settings.record()}) or another folder")  # fmt: skip
+            raise InvalidInput(
+                "resume",
+                f"{folder} was swept with settings {previous.get('settings')}",
+                f"the same settings ({settings.record()}) or another folder",
+            )
     elif folder.is_dir() and any(folder.iterdir()):
-        raise OutputExists("out", str(folder), "it is not empty; resume that sweep or choose another folder",
-                           related=("resume",))  # fmt: skip
+        raise OutputExists(
+            "out", str(folder), "it is not empty; resume that sweep or choose another folder", related=("resume",)
+        )
 
 
 def _values(values: Any) -> str:
@@ -119,9 +130,12 @@ def check_kept(folder: Path, rows: Sequence[dict[str, Any]], points: Sequence[St
         if lacking:
             differences.append(f"{option} {_values(lacking)}")
     what = "; ".join(differences) or "other combinations of the same values"
-    raise InvalidInput("resume", f"{folder} holds {len(dropped)} finished row(s) outside this grid ({what})",
-                       "the sweep's grid, or one that contains it (rows are added, never dropped), or another "
-                       "out folder", related=("radius", "vmax", "arm", "out"))  # fmt: skip
+    raise InvalidInput(
+        "resume",
+        f"{folder} holds {len(dropped)} finished row(s) outside this grid ({what})",
+        "the sweep's grid, or one that contains it (rows are added, never dropped), or another out folder",
+        related=("radius", "vmax", "arm", "out"),
+    )
 
 
 def _point(row: dict[str, Any]) -> StudyPoint:

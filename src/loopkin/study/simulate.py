@@ -59,8 +59,7 @@ Dynamics = Literal["aba", "crba"]
 def acceleration_jumps(plan: Plan) -> FloatArray:
     """Times [s] inside (0, t_e) where the plan's acceleration jumps (the loop's T1 and T2)."""
     duration = plan.duration
-    return np.array(sorted(float(t) for t in np.atleast_1d(plan.acceleration_jumps) if 0.0 < t < duration),
-                    dtype=float)  # fmt: skip
+    return np.array(sorted(float(t) for t in np.atleast_1d(plan.acceleration_jumps) if 0.0 < t < duration), dtype=float)
 
 
 @dataclass(frozen=True)
@@ -136,8 +135,17 @@ def build_reference(plan: Plan, arm: Arm, grid: Grid) -> Reference:
     taud = _interval_gradient(grid, tau)
     taudd = _interval_gradient(grid, taud)
     tauddd = _interval_gradient(grid, taudd)
-    return Reference(grid=grid, q_d=m.q, qd_d=m.qd, qdd_d=m.qdd, tau_d=tau, taud_d=taud, taudd_d=taudd,
-                     tauddd_d=tauddd, position=samples.position)  # fmt: skip
+    return Reference(
+        grid=grid,
+        q_d=m.q,
+        qd_d=m.qd,
+        qdd_d=m.qdd,
+        tau_d=tau,
+        taud_d=taud,
+        taudd_d=taudd,
+        tauddd_d=tauddd,
+        position=samples.position,
+    )
 
 
 @dataclass(frozen=True)
@@ -257,8 +265,15 @@ def simulate(
             row += 1
             states[row], times[row], step_h[row] = x, grid.t[i + 2], h
     torques[row] = f(grid.t.size - 1, x)[1]
-    return Motion(t=times, q=states[:, :nv], qd=states[:, nv : 2 * nv], theta=states[:, 2 * nv : 3 * nv],
-                  thetad=states[:, 3 * nv :], u=torques, step=step_h)  # fmt: skip
+    return Motion(
+        t=times,
+        q=states[:, :nv],
+        qd=states[:, nv : 2 * nv],
+        theta=states[:, 2 * nv : 3 * nv],
+        thetad=states[:, 3 * nv :],
+        u=torques,
+        step=step_h,
+    )
 
 
 def _with_armature(model: pin.Model, B: FloatArray) -> pin.Model:

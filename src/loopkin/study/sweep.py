@@ -59,8 +59,20 @@ from loopkin.study.folder import (
 
 #: Names that lived here before the cluster (:mod:`loopkin.study.cluster`) and the folder's files
 #: (:mod:`loopkin.study.folder`) had modules of their own; still importable from here.
-__all__ = ["CONNECT_TIMEOUT", "CSV_FILE", "PARQUET_FILE", "SETTINGS_FILE", "WORKER_CONFIG", "WORKER_ENVIRONMENT",
-           "WORKER_MALLOC", "check_folder", "local_cluster", "prepare_folder", "read_table", "write_table"]  # fmt: skip
+__all__ = [
+    "CONNECT_TIMEOUT",
+    "CSV_FILE",
+    "PARQUET_FILE",
+    "SETTINGS_FILE",
+    "WORKER_CONFIG",
+    "WORKER_ENVIRONMENT",
+    "WORKER_MALLOC",
+    "check_folder",
+    "local_cluster",
+    "prepare_folder",
+    "read_table",
+    "write_table",
+]
 #: Finished rows are flushed to disk at most this often [s] (and always at the end or on interrupt).
 FLUSH_SECONDS = 1.0
 #: ... and at most this share of the time goes to rewriting the table (a long table is rewritten less often).
@@ -109,8 +121,9 @@ def evaluate_points(points: Sequence[StudyPoint], settings: StudySettings) -> tu
 
 
 @renamed_keyword("task_seconds", "batch_seconds")
-def batch_size(seconds_per_point: float | None, remaining: int, slots: int,
-               batch_seconds: float = BATCH_SECONDS) -> int:  # fmt: skip
+def batch_size(
+    seconds_per_point: float | None, remaining: int, slots: int, batch_seconds: float = BATCH_SECONDS
+) -> int:
     """How many of the ``remaining`` points the next batch takes: as many as take ``batch_seconds`` at
     ``seconds_per_point`` (at least 1; 1 while no point has been timed, or with ``batch_seconds`` 0), but no more
     than an even share of them over the ``slots`` batches in flight, so that the last batches end together
@@ -171,10 +184,16 @@ def run_sweep(
     settings = StudySettings() if settings is None else settings
     if len({p.key for p in points}) != len(points):
         raise InvalidInput("points", "the grid has repeated points", "distinct (arm, radius, vmax, stiffness)")
-    check_budget(sorted({p.arm for p in points}), sorted({p.radius for p in points}),
-                 sorted({p.vmax for p in points}), len({p.stiffness for p in points}), settings,
-                 workers=None if client is not None else workers, scheduler=scheduler if client is None else "client",
-                 budget=budget)  # fmt: skip
+    check_budget(
+        sorted({p.arm for p in points}),
+        sorted({p.radius for p in points}),
+        sorted({p.vmax for p in points}),
+        len({p.stiffness for p in points}),
+        settings,
+        workers=None if client is not None else workers,
+        scheduler=scheduler if client is None else "client",
+        budget=budget,
+    )
     check_folder(folder, settings, resume=resume)
     kept = read_table(folder) if resume else []
     check_kept(folder, kept, points)
@@ -254,8 +273,13 @@ def run_sweep(
         close(client if own else None, cluster)
         remove_worker_dirs(killed)
     rows = tuple(sorted(done.values(), key=lambda row: order[_key(row)]))
-    return SweepResult(folder=folder, rows=rows, evaluated=len(todo), skipped=len(points) - len(todo),
-                       seconds=time.perf_counter() - start)  # fmt: skip
+    return SweepResult(
+        folder=folder,
+        rows=rows,
+        evaluated=len(todo),
+        skipped=len(points) - len(todo),
+        seconds=time.perf_counter() - start,
+    )
 
 
 def _key(row: dict[str, Any]) -> str:

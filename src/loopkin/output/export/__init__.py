@@ -48,8 +48,9 @@ def same_solver(plan: Plan, solution: ArmSolution) -> Solver:
     return solve_task
 
 
-def resample(plan: Plan, solve: Solver, period: float, *, joints: int | None = None,
-             budget: Budget | None = None) -> ArmSolution:  # fmt: skip
+def resample(
+    plan: Plan, solve: Solver, period: float, *, joints: int | None = None, budget: Budget | None = None
+) -> ArmSolution:
     """The arm solved at ``plan.times(period)``: 0, T, 2T, … and the end time t_e (the last step may be shorter
     than ``period`` [s]). Exact: the plan is sampled at those times and solved, nothing is interpolated. With
     ``joints`` (the arm's) the samples are first checked against the memory ``budget``

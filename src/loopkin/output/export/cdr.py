@@ -75,8 +75,9 @@ class CdrLayout:
             names.append(name)
             formats.append((dtype, shape) if shape else dtype)
             offsets.append(offset)
-        records = np.zeros(count, dtype=np.dtype({"names": names, "formats": formats, "offsets": offsets,
-                                                  "itemsize": self.size}))  # fmt: skip
+        records = np.zeros(
+            count, dtype=np.dtype({"names": names, "formats": formats, "offsets": offsets, "itemsize": self.size})
+        )
         for name in {name.rsplit(".", 1)[0] for name in names if name.endswith(".sec")}:
             sec, nanosec = np.divmod(np.asarray(values[name], dtype=np.int64), 1_000_000_000)
             records[f"{name}.sec"], records[f"{name}.nanosec"] = sec, nanosec

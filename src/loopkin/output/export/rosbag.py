@@ -127,8 +127,9 @@ def write_rosbag(
 
     t_end = int(nanoseconds(solution.motion.t[-1]))
     if not (isinstance(start_ns, int) and start_ns >= 0 and start_ns + t_end <= MAX_START_NS):
-        raise InvalidInput("start_time", f"{start_ns!r} ns", f"an integer number of ns since the epoch in "
-                           f"[0, {MAX_START_NS - t_end}]")  # fmt: skip
+        raise InvalidInput(
+            "start_time", f"{start_ns!r} ns", f"an integer number of ns since the epoch in [0, {MAX_START_NS - t_end}]"
+        )
     store = _typestore()
     messages = bag_messages(solution, start_ns)
     metadata = bag_metadata(solution, start_ns)
@@ -214,8 +215,16 @@ def bag_messages(solution: ArmSolution, start_ns: int) -> list[tuple[str, str, l
         layout.value("orientation", "<f8", 4)
         return layout
 
-    poses, _ = repeated(pose, head.end, n, {"stamp": stamps, "position": arm.to_base(solution.samples.position),
-                                              "orientation": path_quaternions(path_rotations(solution), n)})  # fmt: skip
+    poses, _ = repeated(
+        pose,
+        head.end,
+        n,
+        {
+            "stamp": stamps,
+            "position": arm.to_base(solution.samples.position),
+            "orientation": path_quaternions(path_rotations(solution), n),
+        },
+    )
     path = b"".join([ENCAPSULATION, head.fill(1, {"stamp": [start_ns]}).tobytes(), *poses])
     return [
         (TOPIC_TRAJECTORY, TYPE_TRAJECTORY, [start_ns], [trajectory]),
@@ -242,9 +251,12 @@ def write_folder_atomically(path: Path, fill: Any, *, parameter: str, overwrite:
         if not overwrite:
             raise OutputExists(parameter, str(path))
         if not (path.is_dir() and not path.is_symlink() and (path / "metadata.yaml").is_file()):
-            raise InvalidInput(parameter, f"{path} exists and is not a rosbag2 folder",
-                               "a new path, or an existing rosbag2 folder with overwriting allowed",
-                               related=("force",))  # fmt: skip
+            raise InvalidInput(
+                parameter,
+                f"{path} exists and is not a rosbag2 folder",
+                "a new path, or an existing rosbag2 folder with overwriting allowed",
+                related=("force",),
+            )
     work = temporary_folder(path, parameter)
     try:
         staged = work / path.name  # the bag's MCAP file is named after its folder

@@ -60,8 +60,14 @@ MOVEJ_ACCELERATION = 0.5
 #: ``stopj`` deceleration after the last target [rad/s²] (the plan ends at rest, so it only leaves servo mode).
 STOP_ACCELERATION = 2.0
 #: UR's joint order, as ``ur_description`` names the joints.
-UR_JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint",
-             "wrist_3_joint")  # fmt: skip
+UR_JOINTS = (
+    "shoulder_pan_joint",
+    "shoulder_lift_joint",
+    "elbow_joint",
+    "wrist_1_joint",
+    "wrist_2_joint",
+    "wrist_3_joint",
+)
 
 #: UR's DH parameters [m] (d1, a2, a3, d4, d5, d6; α = π/2, 0, 0, π/2, -π/2, 0) of the CB3 arms, from Universal
 #: Robots' "DH parameters for calculations of kinematics and dynamics" — the controller's own kinematics.
@@ -145,8 +151,11 @@ def check_ur_conventions(arm: str, model: pin.Model, joint_names: tuple[str, ...
         urdf[k] = (data.oMf[base].inverse() * data.oMf[tool]).homogeneous
     error = float(np.abs(urdf - dh_tool_poses(UR_DH[ur], q)).max())
     if not error <= TOL_CONVENTIONS:
-        raise NotAUniversalRobot(arm, f"URDF kinematics differ from {ur}'s DH parameters by {error:.3g} "
-                                 f"(> {TOL_CONVENTIONS:g}; joint signs, zero pose or link lengths)")  # fmt: skip
+        raise NotAUniversalRobot(
+            arm,
+            f"URDF kinematics differ from {ur}'s DH parameters by {error:.3g} "
+            f"(> {TOL_CONVENTIONS:g}; joint signs, zero pose or link lengths)",
+        )
     return error
 
 
@@ -163,14 +172,18 @@ def check_servo_motion(motion: JointTrajectory, limits: JointLimits, period: flo
         or np.abs(steps[:-1] - period).max(initial=0.0) > 1e-9
         or not (0.0 < steps[-1] <= period + 1e-9)
     ):
-        raise InvalidInput("motion", f"samples are not every {period:g} s from t = 0",
-                           f"the plan solved at times k · {period:g} s and t_e")  # fmt: skip
+        raise InvalidInput(
+            "motion",
+            f"samples are not every {period:g} s from t = 0",
+            f"the plan solved at times k · {period:g} s and t_e",
+        )
     values = {"position": motion.q, "velocity": motion.qd, "acceleration": motion.qdd}
     violation = limits.first_violation(t, values)
     if violation is not None:
         v = violation
-        raise JointLimitExceeded(arm=arm, joint=v.joint, quantity=v.quantity, sample=v.sample,
-                                 t=v.t, value=v.value, limit=v.limit)  # fmt: skip
+        raise JointLimitExceeded(
+            arm=arm, joint=v.joint, quantity=v.quantity, sample=v.sample, t=v.t, value=v.value, limit=v.limit
+        )
 
 
 def _vector(q: FloatArray) -> str:
@@ -200,11 +213,14 @@ def urscript_program(
         raise InvalidInput("motion", f"{motion.q.shape[1]} joints", "the 6 joints of a UR arm")
     if not name.replace("_", "").isalnum() or not name.isascii():
         raise InvalidInput("name", repr(name), "a program name of ASCII letters, digits and _")
-    for parameter, value, bound in (("movej_speed", movej_speed, limits.velocity),
-                                    ("movej_acceleration", movej_acceleration, limits.acceleration)):  # fmt: skip
+    for parameter, value, bound in (
+        ("movej_speed", movej_speed, limits.velocity),
+        ("movej_acceleration", movej_acceleration, limits.acceleration),
+    ):
         if not (np.isfinite(value) and 0.0 < value <= float(np.min(bound))):
-            raise InvalidInput(parameter, f"{value!r}", f"a positive value within every joint's limit "
-                               f"({float(np.min(bound)):g})")  # fmt: skip
+            raise InvalidInput(
+                parameter, f"{value!r}", f"a positive value within every joint's limit ({float(np.min(bound)):g})"
+            )
     check_servo_motion(motion, limits, servo.t, arm)
     q = motion.q
     peak_qd, peak_qdd = np.abs(motion.qd).max(axis=0), np.abs(motion.qdd).max(axis=0)
@@ -215,11 +231,15 @@ def urscript_program(
         f"(k >= 1) and t_e = {motion.t[-1]:.9g} s",
         f"# servoj t={servo.t:g} s, lookahead_time={servo.lookahead_time:g} s, gain={servo.gain:g}; movej "
         f"v={movej_speed:g} rad/s, a={movej_acceleration:g} rad/s^2",
-        "# peak |qd| [rad/s]: " + ", ".join(f"{x:.4g}" for x in peak_qd)
-        + "; limits: " + ", ".join(f"{x:.4g}" for x in limits.velocity),
-        "# peak |qdd| [rad/s^2]: " + ", ".join(f"{x:.4g}" for x in peak_qdd)
-        + "; limits: " + ", ".join(f"{x:.4g}" for x in limits.acceleration),
-    ]  # fmt: skip
+        "# peak |qd| [rad/s]: "
+        + ", ".join(f"{x:.4g}" for x in peak_qd)
+        + "; limits: "
+        + ", ".join(f"{x:.4g}" for x in limits.velocity),
+        "# peak |qdd| [rad/s^2]: "
+        + ", ".join(f"{x:.4g}" for x in peak_qdd)
+        + "; limits: "
+        + ", ".join(f"{x:.4g}" for x in limits.acceleration),
+    ]
     servo_args = f"t={servo.t!r}, lookahead_time={servo.lookahead_time!r}, gain={servo.gain!r}"
     body = [
         '  textmsg("loopkin: movej to the start pose")',
@@ -248,6 +268,12 @@ def write_urscript(
     arm = solution.arm
     check_ur_conventions(arm.name, arm.model, arm.joint_names, ur)
     limits = arm.limits if limits is None else limits
-    program = urscript_program(solution.motion, limits, name=f"loopkin_{ur}", arm=arm.name, servo=servo,
-                               comment=f"{arm.name}, branch {solution.branch}")  # fmt: skip
+    program = urscript_program(
+        solution.motion,
+        limits,
+        name=f"loopkin_{ur}",
+        arm=arm.name,
+        servo=servo,
+        comment=f"{arm.name}, branch {solution.branch}",
+    )
     return atomic_write_text(path, program, parameter="out", overwrite=overwrite)

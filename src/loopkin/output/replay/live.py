@@ -154,8 +154,10 @@ def serve_live(
 def _server_died(server: ServerProcess | None) -> None:
     """Raise :class:`ServerError` when the server this replay started has exited."""
     if server is not None and server.proc.poll() is not None:
-        raise ServerError(f"zmq_url: the meshcat server exited (status {server.proc.returncode}) while the replay "
-                          "was running; start the replay again")  # fmt: skip
+        raise ServerError(
+            f"zmq_url: the meshcat server exited (status {server.proc.returncode}) while the replay "
+            "was running; start the replay again"
+        )
 
 
 def _wait_for_browser(window: Any, server: ServerProcess | None = None) -> None:

@@ -305,10 +305,17 @@ def _framing_distance(points: FloatArray) -> float:
 def lay_out(arms: Sequence[ReplayArm], motions: Sequence[ReplayMotion], offsets: Any) -> ReplayLayout:
     """Place the arms side by side along world x (unless ``offsets`` (A, 3) [m] is given) and frame the camera."""
     clouds = [  # the base's origin too: the base's mesh stands on it, below the first joint
-        np.vstack([_world(arm, np.zeros((1, 3))), _world(arm, m.joints.reshape(-1, 3)), _world(arm, m.tool),
-                   arm.path, *arm.markers.values()])
+        np.vstack(
+            [
+                _world(arm, np.zeros((1, 3))),
+                _world(arm, m.joints.reshape(-1, 3)),
+                _world(arm, m.tool),
+                arm.path,
+                *arm.markers.values(),
+            ]
+        )
         for arm, m in zip(arms, motions, strict=True)
-    ]  # fmt: skip
+    ]
     if offsets is None:
         width = max(float(np.ptp(cloud[:, 0])) for cloud in clouds)
         spacing = max(DEFAULT_SPACING, width + 0.3)

@@ -39,8 +39,9 @@ REGISTRY: dict[str, CornerStrategy] = {s.name: s for s in (Loop(), Blend(), Stop
 def register(strategy: CornerStrategy) -> None:
     """Add ``strategy`` under its name; :class:`InvalidInput` if the name is empty or taken."""
     if not strategy.name or strategy.name in REGISTRY:
-        raise InvalidInput("strategy", f"cannot register {strategy.name!r}",
-                           f"a new name, not one of {', '.join(REGISTRY)}")  # fmt: skip
+        raise InvalidInput(
+            "strategy", f"cannot register {strategy.name!r}", f"a new name, not one of {', '.join(REGISTRY)}"
+        )
     REGISTRY[strategy.name] = strategy
 
 

@@ -80,8 +80,9 @@ class CornerSite:
 
     def located(self, error: InvalidInput) -> InvalidInput:
         """``error`` (same class) with the corner named in its problem."""
-        return type(error)(error.parameter or "corners", f"corner {self.name} (waypoint {self.waypoint}): "
-                           f"{error.problem}", error.valid)  # fmt: skip
+        return type(error)(
+            error.parameter or "corners", f"corner {self.name} (waypoint {self.waypoint}): {error.problem}", error.valid
+        )
 
 
 @dataclass(frozen=True)
@@ -117,9 +118,15 @@ class Corner:
 
     def record(self) -> dict[str, Any]:
         """The corner's entry in ``loopkin plan --json``'s ``corners[]`` (SI units)."""
-        return {"name": self.name, "waypoint": self.waypoint, "strategy": self.strategy, "point": self.point.tolist(),
-                "geometry": self.geometry, "passages": list(self.passages),
-                "span": None if self.span is None else list(self.span)}  # fmt: skip
+        return {
+            "name": self.name,
+            "waypoint": self.waypoint,
+            "strategy": self.strategy,
+            "point": self.point.tolist(),
+            "geometry": self.geometry,
+            "passages": list(self.passages),
+            "span": None if self.span is None else list(self.span),
+        }
 
 
 @dataclass(frozen=True)
@@ -181,5 +188,13 @@ class CornerStrategy:
     def corner(self, site: CornerSite, built: BuiltCorner, times: FloatArray) -> Corner:
         """The planned :class:`Corner` (its JSON record) from ``built`` and its piece ``times`` (see
         :meth:`passages`)."""
-        return Corner(site.name, site.waypoint, self.name, site.point, built.geometry, self.passages(built, times),
-                      self.span(built, times), built.markers)  # fmt: skip
+        return Corner(
+            site.name,
+            site.waypoint,
+            self.name,
+            site.point,
+            built.geometry,
+            self.passages(built, times),
+            self.span(built, times),
+            built.markers,
+        )

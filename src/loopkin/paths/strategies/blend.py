@@ -47,8 +47,9 @@ class Blend(CornerStrategy):
             raise site.located(error) from None
         pieces = turn_pieces(site, t)
         record = t.record() | {"delta": t.centre_distance, "miss": t.miss}
-        return BuiltCorner(tuple(pieces), t.TS, t.ST, (t.R, t.L), record,
-                           {site.name: site.point, f"{site.name}.O": t.centre})  # fmt: skip
+        return BuiltCorner(
+            tuple(pieces), t.TS, t.ST, (t.R, t.L), record, {site.name: site.point, f"{site.name}.O": t.centre}
+        )
 
     @staticmethod
     def _resolve(site: CornerSite) -> tuple[float, float]:

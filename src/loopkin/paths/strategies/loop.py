@@ -64,9 +64,12 @@ class Loop(CornerStrategy):
             raise site.located(error) from None
         curve = turn_pieces(site, t)
         if t.x_M > 0.0:
-            raise InvalidInput("clothoid_length", f"corner {name} (waypoint {site.waypoint}): with L={t.L:.6g} m the "
-                               "loop's tangent points fall before the corner point",
-                               "a shorter clothoid or a larger radius")  # fmt: skip
+            raise InvalidInput(
+                "clothoid_length",
+                f"corner {name} (waypoint {site.waypoint}): with L={t.L:.6g} m the "
+                "loop's tangent points fall before the corner point",
+                "a shorter clothoid or a larger radius",
+            )
         reach = -t.x_M
         pieces: list[Piece] = [
             Piece(f"{site.prefix}MT1", Line.between(t.M, t.TS, site.a_hat, reach), Constant(v, reach)),
@@ -74,16 +77,30 @@ class Loop(CornerStrategy):
             Piece(f"{site.prefix}T2M", Line.between(t.ST, t.M, site.e_hat, reach), Constant(v, reach)),
         ]
         record = t.record() | {"delta": t.centre_distance, "miss": t.miss}
-        return BuiltCorner(tuple(pieces), site.point, site.point, (t.R, t.L), record,
-                           {name: site.point, f"{name}.O": t.centre})  # fmt: skip
+        return BuiltCorner(
+            tuple(pieces), site.point, site.point, (t.R, t.L), record, {name: site.point, f"{name}.O": t.centre}
+        )
 
     @staticmethod
     def _plain(site: CornerSite, g: CornerGeometry) -> BuiltCorner:
         """The paper's own loop of geometry ``g`` at ``site`` (Eqs. 4-12)."""
-        record = {"R": g.R, "delta": g.delta, "beta": g.beta, "beta_b": g.beta_b, "O1": g.O1.tolist(),
-                  "T1": g.T1.tolist(), "T2": g.T2.tolist()}  # fmt: skip
-        return BuiltCorner(tuple(loop_pieces(g, site.v_max, site.prefix)), site.point, site.point, (g.R, 0.0), record,
-                           {site.name: site.point, f"{site.name}.O1": g.O1})  # fmt: skip
+        record = {
+            "R": g.R,
+            "delta": g.delta,
+            "beta": g.beta,
+            "beta_b": g.beta_b,
+            "O1": g.O1.tolist(),
+            "T1": g.T1.tolist(),
+            "T2": g.T2.tolist(),
+        }
+        return BuiltCorner(
+            tuple(loop_pieces(g, site.v_max, site.prefix)),
+            site.point,
+            site.point,
+            (g.R, 0.0),
+            record,
+            {site.name: site.point, f"{site.name}.O1": g.O1},
+        )
 
     @staticmethod
     def _resolve(site: CornerSite) -> tuple[float, float, str | None]:

@@ -35,9 +35,11 @@ def clothoid_length_rule(options: PolylineOptions, v: float, angle: float) -> Ca
             # Peak jerk on a clothoid at speed v: v³ √(1/(R L)² + 1/R⁴) = J  →  L = 1 / (R √(J²/v⁶ − 1/R⁴)).
             excess = (J / v**3) ** 2 - 1.0 / R**4
             if excess <= 0.0:
-                raise InvalidInput("jerk_max", f"jerk_max={J:g} m/s³ is below v³/R² = "
-                                   f"{v**3 / R**2:.6g} m/s³, the jerk of the arc itself",
-                                   f"jerk_max > {v**3 / R**2:.6g} m/s³, a larger radius or a lower vmax")  # fmt: skip
+                raise InvalidInput(
+                    "jerk_max",
+                    f"jerk_max={J:g} m/s³ is below v³/R² = {v**3 / R**2:.6g} m/s³, the jerk of the arc itself",
+                    f"jerk_max > {v**3 / R**2:.6g} m/s³, a larger radius or a lower vmax",
+                )
             return 1.0 / (R * math.sqrt(excess))
 
         return from_jerk
@@ -64,17 +66,23 @@ def check_turnable(site: CornerSite, strategy: str) -> None:
     a_hat, e_hat = site.a_hat, site.e_hat
     if corner_sine(a_hat, e_hat) < MIN_CORNER_SINE:
         straight = a_hat @ e_hat > 0
-        raise DegenerateCorner("corners", f"corner {site.name} (waypoint {site.waypoint}): the legs are collinear ("
-                               + ("the path runs straight on" if straight else "a full reversal")
-                               + f"), so a {strategy} cannot be fitted",
-                               f"a stop at {site.name}, or waypoint {site.waypoint} off the line")  # fmt: skip
+        raise DegenerateCorner(
+            "corners",
+            f"corner {site.name} (waypoint {site.waypoint}): the legs are collinear ("
+            + ("the path runs straight on" if straight else "a full reversal")
+            + f"), so a {strategy} cannot be fitted",
+            f"a stop at {site.name}, or waypoint {site.waypoint} off the line",
+        )
 
 
 def turn_pieces(site: CornerSite, t: Turn) -> list[Piece]:
     """The curved part of turn ``t`` at ``site`` as pieces at v_max: [clothoid1,] arc[, clothoid2], after
     refusing derived points out of range."""
     name = site.name
-    check_bounded("corners", {f"{name} centre": t.centre, f"{name} TS": t.TS, f"{name} ST": t.ST},
-                  "a corner that is not nearly straight or reversed")  # fmt: skip
+    check_bounded(
+        "corners",
+        {f"{name} centre": t.centre, f"{name} TS": t.TS, f"{name} ST": t.ST},
+        "a corner that is not nearly straight or reversed",
+    )
     v = site.v_max
     return [Piece(f"{site.prefix}{label}", seg, Constant(v, seg.length)) for label, seg in t.segments()]

@@ -22,15 +22,27 @@ from loopkin.service.routes import PLAIN, Held, errors, room
 
 router = room()
 
-_VERBOSE = [{"name": "verbose", "in": "query", "required": False, "schema": {"type": "string"},
-             "description": "present (any value, or none): add the worker's pid and the server paths of the URDFs "
-             "it loaded (no unit)"}]  # fmt: skip
+_VERBOSE = [
+    {
+        "name": "verbose",
+        "in": "query",
+        "required": False,
+        "schema": {"type": "string"},
+        "description": "present (any value, or none): add the worker's pid and the server paths of the URDFs "
+        "it loaded (no unit)",
+    }
+]
 
 
 #: The path parameter of an arm: documented as one of the registry's names (an unknown one is a 422 UnknownArm
 #: listing them, in the library's words, not pydantic's).
-ArmName = Annotated[str, PathParameter(description="arm name, one of the registry (GET /arms; no unit)",
-                                       json_schema_extra={"enum": list(api.registry_names())})]  # fmt: skip
+ArmName = Annotated[
+    str,
+    PathParameter(
+        description="arm name, one of the registry (GET /arms; no unit)",
+        json_schema_extra={"enum": list(api.registry_names())},
+    ),
+]
 
 
 def public_urdf(record: dict[str, Any]) -> dict[str, Any]:
@@ -38,8 +50,7 @@ def public_urdf(record: dict[str, Any]) -> dict[str, Any]:
     return {**record, "urdf": Path(str(record["urdf"])).name} if "urdf" in record else record
 
 
-@router.get("/health", response_model=Health, responses=errors(PLAIN),
-            openapi_extra={"parameters": _VERBOSE})  # fmt: skip
+@router.get("/health", response_model=Health, responses=errors(PLAIN), openapi_extra={"parameters": _VERBOSE})
 async def health(request: Request) -> Response:
     """Liveness: version and the arms this worker has loaded. Never waits for CPU work. With ``?verbose``: the
     worker's pid and the server paths of the URDFs it loaded."""
@@ -51,9 +62,11 @@ async def health(request: Request) -> Response:
     return Response(dumps(doc), media_type=JSON)
 
 
-@router.get("/arms", response_model=dict[str, ArmRecord],
-            responses={200: {"description": "arm name → joints, limits, branches, tool frame, base"},
-                       **errors(PLAIN)})  # fmt: skip
+@router.get(
+    "/arms",
+    response_model=dict[str, ArmRecord],
+    responses={200: {"description": "arm name → joints, limits, branches, tool frame, base"}, **errors(PLAIN)},
+)
 async def arms(held: Held) -> Response:
     """What the registry knows about every arm: joints (kind, unit), limits (unknown: null), IK branches,
     tool frame, default base (4×4 world_from_base, row-major [m]); ``urdf``: the file's name."""
@@ -65,8 +78,9 @@ def _public_record(name: str, load: api.ArmLoader) -> dict[str, Any]:
     return public_urdf(api.arm_record(name, load))
 
 
-@router.get("/arms/{name}", response_model=ArmRecord,
-            responses={200: {"description": "one arm of the registry"}, **errors()})  # fmt: skip
+@router.get(
+    "/arms/{name}", response_model=ArmRecord, responses={200: {"description": "one arm of the registry"}, **errors()}
+)
 async def arm(name: ArmName, held: Held) -> Response:
     """Any arm of the registry (the paper's three and the example-robot-data arms: GET /arms/ur5). An arm not
     loaded yet is loaded in a worker thread (seconds for the meshes of the example-robot-data arms), once."""

@@ -26,8 +26,13 @@ async def fit(body: models.FitBody, held: Held) -> Response:
         raise one_arm()
 
     def work() -> bytes:
-        (result,) = api.fit(fit_request, fit_samples=body.fit_samples, jerk_impulses=body.jerk_impulses,
-                            max_samples=MAX_SAMPLES, load=held.load)  # fmt: skip
+        (result,) = api.fit(
+            fit_request,
+            fit_samples=body.fit_samples,
+            jerk_impulses=body.jerk_impulses,
+            max_samples=MAX_SAMPLES,
+            load=held.load,
+        )
         return dumps(result.record())
 
     return Response(await held.run(work), media_type=JSON)
@@ -46,9 +51,16 @@ async def compare(body: models.CompareBody, held: Held) -> Response:
     request = body.solve_request()
 
     def work() -> bytes:
-        result = api.compare(request, strategies=body.strategies, radii=body.radii, sweep=body.radius_sweep,
-                             fit_samples=body.fit_samples, jerk_impulses=body.jerk_impulses,
-                             max_samples=MAX_SAMPLES, load=held.load)  # fmt: skip
+        result = api.compare(
+            request,
+            strategies=body.strategies,
+            radii=body.radii,
+            sweep=body.radius_sweep,
+            fit_samples=body.fit_samples,
+            jerk_impulses=body.jerk_impulses,
+            max_samples=MAX_SAMPLES,
+            load=held.load,
+        )
         return dumps(result.record())
 
     return Response(await held.run(work), media_type=JSON)
@@ -66,9 +78,16 @@ async def place(body: models.PlaceBody, held: Held) -> Response:
         raise one_arm()
 
     def work() -> bytes:
-        (result,) = api.place(request, objective=body.objective, reach=body.reach, yaw_range=body.yaw_range,
-                              seed=body.seed, maxiter=body.maxiter, popsize=body.popsize,
-                              max_evaluations=MAX_PLACE_EVALUATIONS)  # fmt: skip
+        (result,) = api.place(
+            request,
+            objective=body.objective,
+            reach=body.reach,
+            yaw_range=body.yaw_range,
+            seed=body.seed,
+            maxiter=body.maxiter,
+            popsize=body.popsize,
+            max_evaluations=MAX_PLACE_EVALUATIONS,
+        )
         return dumps(result.record())
 
     return Response(await held.run(work), media_type=JSON)

@@ -39,8 +39,11 @@ def one_arm() -> LoopkinError:
     return UnknownArm("arm", api.ALL_ARMS, api.arm_names())
 
 
-@router.post("/plan", response_model=PlanResponse | PolylinePlanResponse,
-             responses={200: {"content": {"text/csv": _TEXT}}, **errors()})  # fmt: skip
+@router.post(
+    "/plan",
+    response_model=PlanResponse | PolylinePlanResponse,
+    responses={200: {"content": {"text/csv": _TEXT}}, **errors()},
+)
 async def plan(body: models.PlanBody, request: Request, held: Held) -> Response:
     """The plan of ``loopkin plan --json``; ``samples: true`` adds the samples as columns. With
     ``Accept: text/csv``: the CSV of ``loopkin plan --csv``, streamed. ``speed_law: fastest`` times the path for
@@ -52,8 +55,9 @@ async def plan(body: models.PlanBody, request: Request, held: Held) -> Response:
         # The summary is a closed form of bounded cost (no sampling: ~0.17 ms of CPU measured on the loaded
         # 2-core machine): cheaper on the event loop than the hop to a worker thread (~0.25 ms more there).
         return Response(dumps(api.plan(body.path_request(), max_samples=MAX_SAMPLES).record()), media_type=JSON)
-    result = await held.run(api.plan, body.path_request(), max_samples=MAX_SAMPLES, speed=speed, arm=body.arm,
-                            load=held.load)  # fmt: skip
+    result = await held.run(
+        api.plan, body.path_request(), max_samples=MAX_SAMPLES, speed=speed, arm=body.arm, load=held.load
+    )
     if csv:
         return _csv(result.csv_chunks())
     if not body.samples:  # the fastest law's summary: its record (the law is solved, the samples are not made)
@@ -67,8 +71,7 @@ async def plan(body: models.PlanBody, request: Request, held: Held) -> Response:
     return Response(await held.run(document), media_type=JSON)
 
 
-@router.post("/solve", response_model=SolveResponse,
-             responses={200: {"content": {"text/csv": _TEXT}}, **errors()})  # fmt: skip
+@router.post("/solve", response_model=SolveResponse, responses={200: {"content": {"text/csv": _TEXT}}, **errors()})
 async def solve(body: models.SolveBody, request: Request, held: Held) -> Response:
     """One arm along the plan: ``loopkin solve --json --arm NAME`` (``urdf``: the file's name); ``samples: true``
     adds the joint motion as columns. With ``Accept: text/csv``: the CSV of ``loopkin solve --csv``, streamed. A
@@ -102,6 +105,12 @@ _PAGE: dict[int | str, dict[str, Any]] = {200: {"description": "the replay page"
 async def replay(body: models.ReplayBody, held: Held) -> Response:
     """The self-contained replay page of ``loopkin replay --html`` (meshcat's viewer inlined; works offline); with
     ``speed_law: fastest`` each arm's retimed motion, on one clock (the slowest arm's)."""
-    page = await held.run(api.replay_page, body.solve_request(), slowdown=body.slowdown, max_samples=MAX_SAMPLES,
-                          load=held.load, num_threads=1)  # fmt: skip
+    page = await held.run(
+        api.replay_page,
+        body.solve_request(),
+        slowdown=body.slowdown,
+        max_samples=MAX_SAMPLES,
+        load=held.load,
+        num_threads=1,
+    )
     return Response(page, media_type="text/html")  # text/html; charset=utf-8
