@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import json
+import re
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -201,6 +202,10 @@ def test_errors_have_the_cli_words(
     http, parameter = e["message"], e["parameter"]
     if parameter in FLAGS and parameter != "path" and http.startswith(f"{parameter}:"):
         http = FLAGS[parameter] + http[len(parameter) :]
+        if parameter.islower():  # the CLI's rule: `expected dt <= …` → `expected --dt <= …`; E stays the point
+            http = http.replace(f"; expected {parameter} ", f"; expected {FLAGS[parameter]} ")
+    for name in (name for name in FLAGS if "_" in name):  # and a Python name is its option anywhere in the line
+        http = re.sub(rf"(?<![\w-]){name}\b", FLAGS[name], http)
     assert err.split(" (options: ")[0].rstrip("\n") == one_line(f"loopkin {command}: error: {http}")
     assert e["parameter"] and e["problem"] and e["parameter"] in e["message"] and "--" not in e["message"]
 

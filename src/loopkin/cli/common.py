@@ -96,7 +96,8 @@ def error_message(command: str, error: LoopkinError, hint: str | None = None) ->
     parameter = error.parameter
     if parameter in FLAGS and parameter != "path" and text.startswith(f"{parameter}:"):
         text = FLAGS[parameter] + text[len(parameter) :]
-        text = text.replace(f"; expected {parameter} ", f"; expected {FLAGS[parameter]} ", 1)  # its value follows
+        if parameter.islower():  # dt, transition: the value follows; B, M, E are the points of the path's words
+            text = text.replace(f"; expected {parameter} ", f"; expected {FLAGS[parameter]} ", 1)
     text = _SNAKE_NAME.sub(lambda name: FLAGS[name[0]], text)
     flags = [FLAGS[name] for name in error.related if name in FLAGS]
     if flags:
