@@ -4,8 +4,9 @@ Pipeline: :mod:`.joint_path` (q(s), q′, q″, the RNEA split) → :mod:`.const
 :mod:`.reachability` (controllable sets, greedy pass) → :mod:`.solver` (refinement between gridpoints; its grid
 :mod:`.grid`, its probes :mod:`.probes`, the held corner speed :mod:`.hold`, the binding limits and the error
 :mod:`.report`) → :mod:`.law` (``law(t, order)``, composition with the plan) → :mod:`.verify` (limits measured as
-``solve`` would). Jerk limits: :mod:`.jerk` (sequential LP on a C¹ x(s); its HiGHS model :mod:`.jerk_lp`, held
-corners :mod:`.jerk_hold`) → :mod:`.smooth` (its law) → :mod:`.jerk_check` (the final check, where limits bind).
+``solve`` would). Jerk limits: :mod:`.jerk` (sequential LP on a C¹ x(s); its grid and linear maps
+:mod:`.jerk_grid`, its HiGHS model :mod:`.jerk_lp`, held corners :mod:`.jerk_hold`) → :mod:`.smooth` (its law) →
+:mod:`.jerk_check` (the final check, where limits bind).
 """
 
 from loopkin.speedlaw.hold import held_stretches

@@ -16,11 +16,11 @@ stays continuous only at ṡ = 0, so the law comes to rest there (and the arm st
 the curvature is continuous and the law runs through.
 
 Between the check points (both ends and the middle of every interval) the limits are checked after the solve at
-:data:`VERIFY` points per interval on the true functions (q‴ there by differences of q″ between those points, one
-IK solve per point: it agrees with the ±step stencil of the tests' checks to ~1e-8 of a limit); if any is exceeded
-by r > 1 (jerk linearisation between the points), x is scaled by r^(−2/3) (a uniform slow-down: jerk scales by
-1/r, velocity and acceleration down, and effort: its dynamic part scales by k; the check is repeated until it
-holds).
+:data:`~loopkin.speedlaw.jerk_check.VERIFY` points per interval on the true functions (q‴ there by differences of
+q″ between those points, one IK solve per point: it agrees with the ±step stencil of the tests' checks to ~1e-8 of a
+limit); if any is exceeded by r > 1 (jerk linearisation between the points), x is scaled by r^(−2/3) (a uniform
+slow-down: jerk scales by 1/r, velocity and acceleration down, and effort: its dynamic part scales by k; the check
+is repeated until it holds).
 
 Corner speed V (``corner_speed``, ``corner_hold`` D, as :func:`~loopkin.speedlaw.fastest`): x = V² at both passages
 of every loop corner, and x = V², x′ = 0 at every node of the held stretches (their ends are grid nodes), so x ≡ V²
@@ -34,27 +34,26 @@ p′ s̈ + p″ ṡ² = p′ x′/2 + p″ x is linear in (x, x′), so the seco
 Where each limit binds (:attr:`SmoothLaw.binding`, :func:`~loopkin.speedlaw.jerk_check.binding`) is measured on
 the final check's samples: within :data:`~loopkin.speedlaw.jerk_check.ACTIVE` of the highest use the law reaches
 (looser than the second-order law's 1e-6: the frozen √x leaves jerk up to 0.5 % below its limit where it binds).
-The LP: :mod:`loopkin.speedlaw.jerk_lp`; a held corner speed's refusals: :mod:`loopkin.speedlaw.jerk_hold`.
+The grid, the law's linear maps and the LP's cost: :mod:`loopkin.speedlaw.jerk_grid`; the LP:
+:mod:`loopkin.speedlaw.jerk_lp`; a held corner speed's refusals: :mod:`loopkin.speedlaw.jerk_hold`.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import itertools
-import math
 from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
-from numpy.typing import NDArray
 
 from loopkin.errors import InvalidInput
-from loopkin.inputs import FloatArray, as_positive
+from loopkin.inputs import as_positive
 from loopkin.limits import JointLimits
 from loopkin.robots import Arm
 from loopkin.speedlaw.constraints import kinds, rows
-from loopkin.speedlaw.hold import CornerHold, held_stretches
+from loopkin.speedlaw.hold import held_stretches
 from loopkin.speedlaw.jerk_check import FD_STEP, POWERS, JerkUse, binding, check_times, jerk_path, jerk_use
+from loopkin.speedlaw.jerk_grid import continuity, curvature_steps, duration_gradient, jerk_grid, point_maps
 from loopkin.speedlaw.jerk_hold import check_held, unreached
 from loopkin.speedlaw.jerk_lp import WarmLP
 from loopkin.speedlaw.joint_path import PathPlan
@@ -69,92 +68,6 @@ RHO_START, RHO_END, GROW, ITERATIONS, START, FLOOR = 1.0, 0.01, 4, 8, 0.1, 1e-9
 #: The final check (VERIFY points per interval and the parabola peaks between them) must find every limit below
 #: 1 − SAFETY: the peaks' parabolic estimate is good to ~2e-7 relative (measured), well inside it.
 SAFETY = 1e-6
-#: The ramp next to a rest node spans this fraction of the grid spacing.
-REST_REFINE = 0.1
-#: A join is a curvature step where |p″| changes by more than this fraction of the path's largest curvature.
-STEP_TOLERANCE = 1e-9
-
-
-def _curvature_steps(plan: PathPlan) -> FloatArray:
-    """Arc lengths [m] of the joins where p″ steps."""
-    path = plan.path
-    left, right = [], []
-    for k in range(1, len(path.pieces)):
-        a, b = path.pieces[k - 1].segment, path.pieces[k].segment
-        left.append(a(np.array([a.length]), 2)[0])
-        right.append(b(np.array([0.0]), 2)[0])
-    if not left:
-        return np.zeros(0)
-    jump = np.linalg.norm(np.array(left) - np.array(right), axis=1)
-    scale = max(float(np.abs(np.concatenate([left, right])).max()), 1e-300)
-    return np.asarray(path.starts[1:-1][jump > STEP_TOLERANCE * scale], dtype=float)
-
-
-def _grid(
-    plan: PathPlan, n: int, rests: FloatArray, held: CornerHold | None = None
-) -> tuple[FloatArray, NDArray[np.intp], NDArray[np.intp]]:
-    """Nodes (I + 1,), piece (I,) and ramp flags (I,): uniform between piece joins, rest nodes and the ends of held
-    stretches, with geometric refinement (1e-3 … 1e-1 of the spacing) next to every rest node."""
-    starts = plan.path.starts
-    length = float(starts[-1])
-    extra = [v for st in (held.stretches if held else ()) for v in st]
-    breaks = np.unique(np.concatenate([starts, rests, extra, [0.0, length]]))
-    rest_set = np.unique(np.concatenate([[0.0, length], rests]))
-    nodes: list[float] = [0.0]
-    for lo, hi in itertools.pairwise(breaks):
-        if hi - lo <= 1e-12 * length:
-            continue
-        count = max(3, math.ceil(n * (hi - lo) / length))
-        inner = list(np.linspace(lo, hi, count + 1)[1:])
-        h = (hi - lo) / count
-        if np.any(np.isclose(rest_set, lo, atol=1e-12)):
-            inner = [lo + h * REST_REFINE, *inner]
-        if np.any(np.isclose(rest_set, hi, atol=1e-12)):
-            inner = [*inner[:-1], hi - h * REST_REFINE, hi]
-        nodes += inner
-    s = np.array(nodes)
-    s[-1] = length
-    mid = 0.5 * (s[:-1] + s[1:])
-    piece = np.clip(np.searchsorted(starts, mid, side="right") - 1, 0, len(plan.path.pieces) - 1)
-    at_rest = np.isin(np.round(s, 12), np.round(rest_set, 12))
-    ramp = np.zeros(s.size - 1, dtype=np.intp)
-    ramp[at_rest[:-1]] = 1
-    ramp[at_rest[1:]] = -1
-    return s, piece, ramp
-
-
-def _shape(s: FloatArray, ramp: NDArray[np.intp], w: FloatArray) -> dict[str, sp.csr_matrix]:
-    """Sparse maps from z = [x (I+1), d (I+1)] to x, x′ (as 2 s̈), x″ at the points (I·P) of every interval, and
-    ``ramp_x`` the far-node x of the ramp intervals' points (for their jerk bound)."""
-    n = s.size - 1
-    m = n + 1
-    delta = np.diff(s)
-    P = w.size
-    rows_x, rows_dx, rows_ddx = [], [], []
-    for i in range(n):
-        d = delta[i]
-        for p, wp in enumerate(w):
-            r = i * P + p
-            tau = wp * d
-            if ramp[i] > 0:  # x = x_{i+1} w^{4/3}, x′ = (4/3) x_{i+1} w^{1/3}/Δ
-                rows_x.append((r, i + 1, wp ** (4 / 3)))
-                rows_dx.append((r, i + 1, (4 / 3) * np.cbrt(wp) / d))
-            elif ramp[i] < 0:
-                wl = 1.0 - wp
-                rows_x.append((r, i, wl ** (4 / 3)))
-                rows_dx.append((r, i, -(4 / 3) * np.cbrt(wl) / d))
-            else:
-                rows_x += [(r, i, 1.0), (r, m + i, tau - tau**2 / (2 * d)), (r, m + i + 1, tau**2 / (2 * d))]
-                rows_dx += [(r, m + i, 1.0 - wp), (r, m + i + 1, wp)]
-                rows_ddx += [(r, m + i, -1.0 / d), (r, m + i + 1, 1.0 / d)]
-
-    def build(entries: list[tuple[int, int, float]]) -> sp.csr_matrix:
-        if not entries:
-            return sp.csr_matrix((n * P, 2 * m))
-        r, c, v = zip(*entries, strict=True)
-        return sp.csr_matrix((v, (r, c)), shape=(n * P, 2 * m))
-
-    return {"x": build(rows_x), "dx": build(rows_dx), "ddx": build(rows_ddx)}
 
 
 def fastest_jerk(
@@ -192,7 +105,7 @@ def fastest_jerk(
     acc = None if tool_acc_max is None else as_positive("tool_acc_max", tool_acc_max, "m/s²")
     held = held_stretches(plan, corner_speed, corner_hold)
     options: dict[str, Any] = {"branch": branch, "ik": ik, "orientation": orientation}
-    rests = _curvature_steps(plan)
+    rests = curvature_steps(plan)
     if held is not None:
         for lo, hi in held.stretches:
             at = rests[(rests >= lo - 1e-12) & (rests <= hi + 1e-12)]
@@ -202,7 +115,7 @@ def fastest_jerk(
                     f"the path's curvature steps at s = {at[0]:.6g} m, where the jerk-limited law must stop",
                     "clothoid transitions",
                 )
-    s, piece, ramp = _grid(plan, gridpoints, rests, held)
+    s, piece, ramp = jerk_grid(plan, gridpoints, rests, held)
     n, m = s.size - 1, s.size
     w = np.array([0.0, 0.5, 1.0])
     P = w.size
@@ -212,28 +125,11 @@ def fastest_jerk(
     jr = jerk_path(plan, arm, pts_piece, sigma, np.repeat(FD_STEP * delta, P), options)
     kind = kinds(table, tool, acc)
     lin = rows(jr.path, table, kind)
-    shape = _shape(s, ramp, w)
+    shape = point_maps(s, ramp, w)
     X, DX, DDX = shape["x"], shape["dx"], shape["ddx"]
     jerk_j = np.flatnonzero(np.isfinite(table.jerk))
-    # Equalities: inner intervals x_{i+1} − x_i − (d_i + d_{i+1}) Δ/2 = 0; ramps: slope at the far node; rest nodes.
-    eq_r, eq_c, eq_v = [], [], []
-    row = 0
-    for i in range(n):
-        if ramp[i] == 0:
-            eq_r += [row] * 4
-            eq_c += [i + 1, i, m + i, m + i + 1]
-            eq_v += [1.0, -1.0, -delta[i] / 2, -delta[i] / 2]
-        elif ramp[i] > 0:
-            eq_r += [row, row]
-            eq_c += [m + i + 1, i + 1]
-            eq_v += [1.0, -(4 / 3) / delta[i]]
-        else:
-            eq_r += [row, row]
-            eq_c += [m + i, i]
-            eq_v += [1.0, (4 / 3) / delta[i]]
-        row += 1
-    A_eq = sp.csr_matrix((eq_v, (eq_r, eq_c)), shape=(row, 2 * m))
-    b_eq = np.zeros(row)
+    # Equalities: x is C¹ on inner intervals, each ramp's slope at its far node is fixed by its x.
+    A_eq, b_eq = continuity(s, ramp)
     rest_nodes = np.zeros(m, dtype=bool)
     rest_nodes[:-1] |= ramp > 0
     rest_nodes[1:] |= ramp < 0
@@ -347,7 +243,7 @@ def fastest_jerk(
             np.concatenate([-bound, np.full(inner.size, -np.inf)]),
             np.concatenate([bound, trust]),
         )
-        got = lp.solve(_gradient(s, ramp, z, m, X, w))
+        got = lp.solve(duration_gradient(s, ramp, z, m, X, w))
         if got is None and k == 0 and held is not None:
             raise unreached(
                 held,
@@ -356,7 +252,7 @@ def fastest_jerk(
                 bound,
                 table,
                 jerk_j,
-                _gradient(s, ramp, z, m, X, w),
+                duration_gradient(s, ramp, z, m, X, w),
             )
         if got is None:  # keep the last feasible iterate (the start is the feasible slow profile)
             break
@@ -412,7 +308,7 @@ def fastest_jerk(
             np.flatnonzero(np.isfinite(x_ub) & (col_lo[:m] != col_hi[:m])),
             x_ub[np.isfinite(x_ub) & (col_lo[:m] != col_hi[:m])] * tight["jerk"] ** (2.0 / 3.0),
         )
-        got = lp.solve(_gradient(s, ramp, z, m, X, w))
+        got = lp.solve(duration_gradient(s, ramp, z, m, X, w))
         if got is None:
             raise unreached(
                 held,
@@ -421,7 +317,7 @@ def fastest_jerk(
                 bound * tight["jerk"],
                 table,
                 jerk_j,
-                _gradient(s, ramp, z, m, X, w),
+                duration_gradient(s, ramp, z, m, X, w),
             )
         z = got
         law = SmoothLaw(s=s, x=np.maximum(z[:m], 0.0), d=z[m:], ramp=ramp, piece=piece, iterations=iterations)
@@ -440,22 +336,3 @@ def fastest_jerk(
             tool_acc_max=acc,
         )
     return dataclasses.replace(law, binding=binding(law, use, table, tool, acc))
-
-
-def _gradient(
-    s: FloatArray, ramp: NDArray[np.intp], z: FloatArray, m: int, X: sp.csr_matrix, w: FloatArray
-) -> FloatArray:
-    """d(duration)/dz at z: Simpson's rule on inner intervals, 3Δ/√x_f on ramps."""
-    delta = np.diff(s)
-    P = w.size
-    x = np.maximum(X @ z, 1e-12)
-    weights = np.tile([1.0, 4.0, 1.0], delta.size) * np.repeat(delta / 6.0, P)
-    weights[np.repeat(ramp != 0, P)] = 0.0
-    g_pts = -0.5 * weights * x**-1.5
-    grad = X.T @ g_pts
-    xn = np.maximum(z[:m], 1e-12)
-    for i in np.flatnonzero(ramp > 0):
-        grad[i + 1] += -1.5 * delta[i] * xn[i + 1] ** -1.5
-    for i in np.flatnonzero(ramp < 0):
-        grad[i] += -1.5 * delta[i] * xn[i] ** -1.5
-    return np.asarray(grad)
