@@ -34,7 +34,7 @@ from loopkin.errors import InvalidInput
 from loopkin.inputs import as_positive
 from loopkin.limits import JointLimits
 from loopkin.robots import Arm
-from loopkin.speedlaw import kernels
+from loopkin.speedlaw import refine_kernel
 from loopkin.speedlaw.constraints import TOOL_ACC_SIDES, kinds, rows
 from loopkin.speedlaw.grid import evaluate, grid, room
 from loopkin.speedlaw.hold import held_stretches
@@ -173,7 +173,7 @@ def fastest(
         active = changed | (x[:-1] != x_last[:-1]) | (x[1:] != x_last[1:])
         x_last = x
         changed = np.zeros(n, dtype=bool)
-        cuts, count = kernels.check(
+        cuts, count = refine_kernel.check(
             active,
             A,
             B,
