@@ -3,10 +3,11 @@ that maximises it (:func:`place`), the corner strategies compared (:func:`compar
 (:func:`radius_sweep`).
 
 One room per idea: :mod:`~loopkin.feasibility.motion` (the speed-free joint motion u = v·t and its closed-form
-speed bounds, the dry-run solve), :mod:`~loopkin.feasibility.fit`, :mod:`~loopkin.feasibility.place`,
-:mod:`~loopkin.feasibility.compare`, :mod:`~loopkin.feasibility.sweep` and :mod:`~loopkin.feasibility.report` (the
-four together, as one record). Every public name is importable from here, as before the split
-(``from loopkin.feasibility import fit``).
+speed bounds, the dry-run solve), :mod:`~loopkin.feasibility.fit` (with :mod:`~loopkin.feasibility.fit_result`,
+what it returns, and :mod:`~loopkin.feasibility.refine`, its minimum between the samples),
+:mod:`~loopkin.feasibility.place`, :mod:`~loopkin.feasibility.compare`, :mod:`~loopkin.feasibility.sweep` and
+:mod:`~loopkin.feasibility.report` (the four together, as one record). Every public name is importable from here,
+as before the split (``from loopkin.feasibility import fit``).
 """
 
 from __future__ import annotations
@@ -22,19 +23,8 @@ from loopkin.feasibility.compare import (
     corner_plans,
     strategy_metrics,
 )
-from loopkin.feasibility.fit import (
-    ACCURACY,
-    QUANTITY_ORDER,
-    REFINE_MAX,
-    REFINE_WITHIN,
-    REFINE_XTOL,
-    ROUND_DOWN,
-    Binding,
-    Fit,
-    base_record,
-    fit,
-    json_number,
-)
+from loopkin.feasibility.fit import ACCURACY, QUANTITY_ORDER, ROUND_DOWN, fit
+from loopkin.feasibility.fit_result import Binding, Fit, base_record, json_number
 from loopkin.feasibility.motion import (
     MIN_PER_PIECE,
     UnitMotion,
@@ -52,6 +42,7 @@ from loopkin.feasibility.place import (
     min_manipulability,
     place,
 )
+from loopkin.feasibility.refine import REFINE_MAX, REFINE_WITHIN, REFINE_XTOL
 from loopkin.feasibility.report import FeasibilityReport, LawProfile
 from loopkin.feasibility.sweep import RadiusSweep, radius_sweep
 from loopkin.fit_grid import FIT_SAMPLES, JERK_IMPULSES

@@ -12,7 +12,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from loopkin.errors import InvalidInput
-from loopkin.feasibility.fit import Fit, check_jerk_impulses, fit, json_number
+from loopkin.feasibility.fit import check_jerk_impulses, fit
+from loopkin.feasibility.fit_result import Fit, json_number
 from loopkin.fit_grid import DEFAULT_JERK_IMPULSES, FIT_SAMPLES
 from loopkin.geometry import polyline_distance
 from loopkin.inputs import FloatArray, renamed_keyword

@@ -1,5 +1,7 @@
 """How fast: the fastest feasible speed of an arm on a path in closed form (:func:`fit`), the limit that binds it
-(:class:`Binding`) and each joint's utilisation at it (:class:`Fit`).
+and each joint's utilisation at it. What it returns (:class:`~loopkin.feasibility.fit_result.Fit`, its
+:class:`~loopkin.feasibility.fit_result.Binding`, their records) is in :mod:`~loopkin.feasibility.fit_result`; the
+refinement of the sampled minimum between the samples in :mod:`~loopkin.feasibility.refine`.
 
 **The scaling law.** For a fixed path geometry every segment time scales as 1/v_max (Eqs. 7-14: t_BM = 105 Δs /
 (64 v_max), p ∝ v_max⁹, ω = v_max/R), so the tool position at speed v and time t is x(u) with u = v t fixed. Then
@@ -23,15 +25,15 @@ jerk limit that joint is infeasible at any speed, however slow (``jerk_impulses=
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pinocchio as pin
 
 from loopkin.errors import InvalidInput
+from loopkin.feasibility.fit_result import Binding, Fit
 from loopkin.feasibility.motion import UnitMotion, fit_times, speed_bounds, unit_motion
+from loopkin.feasibility.refine import concat_motions, refined_motions
 from loopkin.fit_grid import DEFAULT_JERK_IMPULSES, FIT_SAMPLES, JERK_IMPULSES
 from loopkin.inputs import FloatArray, renamed_keyword
 from loopkin.limits import JointLimits
@@ -41,13 +43,6 @@ from loopkin.robots import Arm
 if TYPE_CHECKING:
     from loopkin.ik.tasks import Orientation
 
-#: Local minima of the sampled bound within this factor of the smallest are refined between their neighbours.
-REFINE_WITHIN = 1.02
-#: At most this many of them.
-REFINE_MAX = 6
-#: Brent's tolerance on u when refining, as a fraction of the bracket (two samples wide). The bound is smooth at its
-#: minimum, so an error δu in u moves v by O(δu²): far below 1e-12 relative.
-REFINE_XTOL = 1e-9
 #: The fitted speed is the exact minimum rounded down by this relative amount, so that ``solve`` — computing the same
 #: numbers through a different sequence of floating-point operations — passes at it.
 ROUND_DOWN = 1e-10
@@ -61,116 +56,6 @@ QUANTITY_ORDER = {"velocity": 1, "acceleration": 2, "jerk": 3, "effort": 2}  # p
 
 def _with_limits(arm: Arm, limits: JointLimits | None) -> JointLimits:
     return arm.limits if limits is None else limits
-
-
-@dataclass(frozen=True)
-class Binding:
-    """The limit that binds the fitted speed: ``joint``, ``quantity``, time ``t`` [s] at that speed, ``u`` = v t [m],
-    ``value`` (signed, at that speed) and ``limit`` (the signed bound it reaches), tool ``point`` (3,) [m].
-    ``impulse`` is true when it is a jerk impulse at an acceleration jump (``value`` is then the jump in q̈)."""
-
-    joint: str
-    quantity: str
-    t: float
-    u: float
-    value: float
-    limit: float
-    point: FloatArray
-    impulse: bool = False
-    reason: str = ""
-
-    def record(self) -> dict[str, Any]:
-        out: dict[str, Any] = {
-            "joint": self.joint,
-            "quantity": self.quantity,
-            "t": json_number(self.t),
-            "u": self.u,
-            "value": json_number(self.value),
-            "limit": json_number(self.limit),
-            "point": self.point.tolist(),
-        }
-        if self.impulse:
-            out["impulse"] = True
-        if self.reason:
-            out["reason"] = self.reason
-        return out
-
-
-def json_number(x: float) -> float | None:
-    """JSON has no inf: unbounded or undefined numbers are null."""
-    return float(x) if math.isfinite(x) else None
-
-
-@dataclass(frozen=True)
-class Fit:
-    """The fastest feasible speed of one arm on one path.
-
-    ``v_max`` [m/s] (0 when no speed is feasible: ``feasible`` false, ``binding.reason`` says why); ``cycle_time``
-    [s] the path's duration at ``v_max`` (inf when infeasible); ``binding`` the limit that binds it;
-    ``utilisation`` joint → quantity → peak / limit at ``v_max`` (position: the largest |q − centre| / half-range;
-    None where the limit is infinite); ``sampled_v_max`` the minimum over the samples before refinement (the
-    refinement found the true minimum between samples, ``sampled_v_max ≥ v_max``); ``accuracy`` the relative
-    accuracy of ``v_max``; ``v_max_ignoring_impulses`` the speed the limits allow between the acceleration jumps
-    when jerk impulses make the path infeasible (else None); ``notes`` say how jerk was treated; ``ik`` and
-    ``orientation`` the IK solver and tool task mode the motion was solved with.
-    """
-
-    arm: str
-    base: pin.SE3
-    v_max: float
-    cycle_time: float
-    binding: Binding
-    utilisation: Mapping[str, Mapping[str, float | None]]
-    feasible: bool
-    sampled_v_max: float
-    accuracy: float
-    samples: int
-    limits: JointLimits
-    v_max_ignoring_impulses: float | None = None
-    notes: tuple[str, ...] = field(default_factory=tuple)
-    max_condition: float = math.nan
-    ik: str = "analytic"
-    orientation: str = "free"
-
-    def record(self) -> dict[str, Any]:
-        """The ``loopkin fit --json`` document (SI units); other tools read ``v_max``, ``cycle_time``, ``binding``,
-        ``utilisation``, ``arm``, ``base``."""
-        return {
-            "arm": self.arm,
-            "base": base_record(self.base),
-            "v_max": self.v_max,
-            "cycle_time": json_number(self.cycle_time),
-            "feasible": self.feasible,
-            "binding": self.binding.record(),
-            "utilisation": {
-                j: {q: None if r is None else json_number(r) for q, r in u.items()} for j, u in self.utilisation.items()
-            },
-            "sampled_v_max": json_number(self.sampled_v_max),
-            "accuracy": self.accuracy,
-            "samples": self.samples,
-            "v_max_ignoring_impulses": self.v_max_ignoring_impulses,
-            "max_condition": json_number(self.max_condition),
-            "limits_sources": dict(self.limits.sources),
-            "notes": list(self.notes),
-            "ik": self.ik,
-            "orientation": self.orientation,
-        }
-
-
-def base_record(base: pin.SE3) -> dict[str, Any]:
-    """A base as ``xyz`` [m], ``yaw`` [rad] (when it is a turn about z, else None), the ``option`` for ``--base``
-    and the 4×4 ``homogeneous`` world_from_base."""
-    rotation, xyz = np.asarray(base.rotation), np.asarray(base.translation)
-    yaw = math.atan2(rotation[1, 0], rotation[0, 0])
-    c, s = math.cos(yaw), math.sin(yaw)
-    pure = bool(np.allclose(rotation, [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]], atol=1e-12))
-    option = ",".join(f"{x:.6g}" for x in [*xyz, yaw]) if pure else None
-    return {
-        "xyz": xyz.tolist(),
-        "yaw": yaw if pure else None,
-        "option": option,
-        "homogeneous": np.asarray(base.homogeneous).tolist(),
-    }
 
 
 def _utilisation(m: UnitMotion, limits: JointLimits, v: float, impulsive: Any) -> dict[str, dict[str, float | None]]:
@@ -198,30 +83,6 @@ def _utilisation(m: UnitMotion, limits: JointLimits, v: float, impulsive: Any) -
                 row[quantity] = float(np.nanmax(np.abs(column)) / limit) if math.isfinite(limit) else None
         out[name] = row
     return out
-
-
-class _Evaluator:
-    """The smallest speed bound at one u inside a smooth piece (one extra solve per call): Brent's objective."""
-
-    def __init__(self, plan: Plan, arm: Arm, branch: str | None, limits: JointLimits, jerk: bool, task: Any) -> None:
-        self.plan, self.arm, self.branch, self.limits, self.jerk, self.task = plan, arm, branch, limits, jerk, task
-        self.points: list[UnitMotion] = []
-
-    def motion(self, u: float) -> UnitMotion:
-        m = unit_motion(self.plan, self.arm, np.array([u / self.plan.v_max]), self.branch, jerk=self.jerk, **self.task)
-        self.points.append(m)
-        return m
-
-    def __call__(self, u: float) -> float:
-        bounds = speed_bounds(self.motion(u), self.limits)
-        return float(min(b.min() for b in bounds.values()))
-
-
-def _concat(parts: Sequence[UnitMotion]) -> UnitMotion:
-    first = parts[0]
-    names = ("u", "t_ref", "q", "position", "dq", "ddq", "dddq", "bias", "gravity", "point", "condition")
-    cat = {name: np.concatenate([getattr(p, name) for p in parts]) for name in names}
-    return UnitMotion(v_ref=first.v_ref, jumps=first.jumps, ik=first.ik, orientation=first.orientation, **cat)
 
 
 def check_jerk_impulses(jerk_impulses: str) -> None:
@@ -289,8 +150,6 @@ def fit(
     >>> round(fastest.v_max, 5), fastest.binding.joint, fastest.binding.quantity
     (0.77431, 'theta1', 'effort')
     """
-    from scipy.optimize import minimize_scalar
-
     check_jerk_impulses(jerk_impulses)
     limits = _with_limits(arm, limits)
     jerk = bool(np.isfinite(limits.jerk).any())
@@ -421,23 +280,8 @@ def fit(
     sampled = float(per_sample.min())
     parts = [m]
     if refine:
-        evaluate = _Evaluator(plan, arm, branch, limits, jerk, task)
-        interior = (per_sample[1:-1] <= per_sample[:-2]) & (per_sample[1:-1] <= per_sample[2:])
-        candidates = np.concatenate([[0], np.flatnonzero(interior) + 1, [len(m) - 1]])
-        candidates = candidates[per_sample[candidates] <= REFINE_WITHIN * sampled]
-        candidates = candidates[np.argsort(per_sample[candidates])][:REFINE_MAX]
-        for i in candidates:
-            lo_i, hi_i = max(i - 1, 0), min(i + 1, len(m) - 1)
-            if piece[lo_i] != piece[i]:
-                lo_i = i
-            if piece[hi_i] != piece[i]:
-                hi_i = i
-            if hi_i == lo_i:
-                continue
-            lo, hi = float(m.u[lo_i]), float(m.u[hi_i])
-            minimize_scalar(evaluate, bounds=(lo, hi), method="bounded", options={"xatol": REFINE_XTOL * (hi - lo)})
-        parts += evaluate.points
-    every = _concat(parts)
+        parts += refined_motions(plan, arm, branch, limits, jerk, task, m, piece, per_sample)
+    every = concat_motions(parts)
     bounds = speed_bounds(every, limits)
     per_sample, joint, quantity = smallest(bounds)
     i = int(per_sample.argmin())

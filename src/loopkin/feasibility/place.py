@@ -13,7 +13,8 @@ import numpy as np
 import pinocchio as pin
 
 from loopkin.errors import InvalidInput
-from loopkin.feasibility.fit import Fit, fit, json_number
+from loopkin.feasibility.fit import fit
+from loopkin.feasibility.fit_result import Fit, json_number
 from loopkin.feasibility.motion import fit_times, unit_motion
 from loopkin.fit_grid import FIT_SAMPLES
 from loopkin.inputs import FloatArray, renamed_keyword

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from loopkin.feasibility.compare import Comparison
-from loopkin.feasibility.fit import Fit
+from loopkin.feasibility.fit_result import Fit
 from loopkin.feasibility.place import PlaceResult
 from loopkin.feasibility.sweep import RadiusSweep
 from loopkin.inputs import FloatArray

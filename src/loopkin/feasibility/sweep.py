@@ -9,7 +9,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from loopkin.feasibility.fit import fit, json_number
+from loopkin.feasibility.fit import fit
+from loopkin.feasibility.fit_result import json_number
 from loopkin.inputs import FloatArray, renamed_keyword
 from loopkin.paths.plan import Plan
 from loopkin.robots import Arm
