@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from loopkin.feasibility import FeasibilityReport, compare, corner_plans, fit, radius_sweep
-from loopkin.output.feasibility import (
+from loopkin.output.compare_tables import (
     COMPARE_TABLE_NOTE,
     compare_notes,
     compare_text,

@@ -29,7 +29,7 @@ from fastapi.testclient import TestClient
 from cli_run import run as cli  # the in-process CLI runner beside the tests
 from loopkin import api
 from loopkin.errors import InvalidInput
-from loopkin.output.feasibility import law_binds
+from loopkin.output.speed_law_tables import law_binds
 from loopkin.paths.polyline import PolylinePlan, plan_polyline
 from loopkin.robots import Arm, load_arm
 from loopkin.speedlaw import SmoothLaw, SpeedLawInfeasible, cartesian, fastest, fastest_jerk, held_stretches, jerk_use

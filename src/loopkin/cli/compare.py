@@ -23,7 +23,7 @@ from loopkin.params import PARAMS
 def run(args: argparse.Namespace) -> int:
     from loopkin import api
     from loopkin.errors import InvalidInput
-    from loopkin.output.feasibility import compare_text, write_compare_csv
+    from loopkin.output.compare_tables import compare_text, write_compare_csv
     from loopkin.output.feasibility_figures import fig_radius, fig_tradeoff
     from loopkin.output.files import OutputSet
     from loopkin.output.plots import DPI

@@ -1,5 +1,6 @@
 """Figures of ``loopkin compare`` and the demo's "how fast / which corner" section, which writes them with the
-tables of :mod:`loopkin.output.feasibility` (matplotlib imported by the figure functions only)."""
+tables of :mod:`loopkin.output.feasibility`, :mod:`~loopkin.output.compare_tables` and
+:mod:`~loopkin.output.speed_law_tables` (matplotlib imported by the figure functions only)."""
 
 from __future__ import annotations
 
@@ -8,17 +9,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from loopkin.output.feasibility import (
-    COMPARE_COLUMNS,
-    FIT_COLUMNS,
-    LAW_PAGE_COLUMNS,
-    compare_notes,
-    compare_rows,
-    fit_rows,
-    law_profile_rows,
-    place_text,
-    write_compare_csv,
-)
+from loopkin.output.compare_tables import COMPARE_COLUMNS, compare_notes, compare_rows, write_compare_csv
+from loopkin.output.feasibility import FIT_COLUMNS, fit_rows, place_text
+from loopkin.output.speed_law_tables import LAW_PAGE_COLUMNS, law_profile_rows
 
 if TYPE_CHECKING:
     from loopkin.feasibility.report import FeasibilityReport
