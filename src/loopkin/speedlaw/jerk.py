@@ -18,9 +18,11 @@ the curvature is continuous and the law runs through.
 Between the check points (both ends and the middle of every interval) the limits are checked after the solve at
 :data:`~loopkin.speedlaw.jerk_check.VERIFY` points per interval on the true functions (q‴ there by differences of
 q″ between those points, one IK solve per point: it agrees with the ±step stencil of the tests' checks to ~1e-8 of a
-limit); if any is exceeded by r > 1 (jerk linearisation between the points), x is scaled by r^(−2/3) (a uniform
-slow-down: jerk scales by 1/r, velocity and acceleration down, and effort: its dynamic part scales by k; the check
-is repeated until it holds).
+limit), and at every node as the end of the interval before it too (s⃛ steps at the nodes; where jerk rises through
+an interval its peak is that limit from the left, which no sample reaches: the UR5 with 5 rad/s³ on every joint
+went 1.36e-4 over its limit there, under a check that found 1 − 2e-6); if any is exceeded by r > 1 (jerk
+linearisation between the points), x is scaled by r^(−2/3) (a uniform slow-down: jerk scales by 1/r, velocity and
+acceleration down, and effort: its dynamic part scales by k; the check is repeated until it holds).
 
 Corner speed V (``corner_speed``, ``corner_hold`` D, as :func:`~loopkin.speedlaw.fastest`): x = V² at both passages
 of every loop corner, and x = V², x′ = 0 at every node of the held stretches (their ends are grid nodes), so x ≡ V²
@@ -281,6 +283,7 @@ def fastest_jerk(
             tool_speed_max=tool,
             stencil=False,
             tool_acc_max=acc,
+            ends=True,
         )
         checked = law
         if use.worst <= 1.0 - SAFETY:
@@ -334,5 +337,6 @@ def fastest_jerk(
             tool_speed_max=tool,
             stencil=False,
             tool_acc_max=acc,
+            ends=True,
         )
     return dataclasses.replace(law, binding=binding(law, use, table, tool, acc))

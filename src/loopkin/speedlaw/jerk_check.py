@@ -6,6 +6,7 @@ q⃛ = q′ s⃛ + 3 q″ ṡ s̈ + q‴ ṡ³.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -110,6 +111,7 @@ def jerk_use(
     tool_speed_max: float | None = None,
     stencil: bool = True,
     tool_acc_max: float | None = None,
+    ends: bool = False,
 ) -> JerkUse:
     """Joint velocity, acceleration, jerk (q⃛ = q′ s⃛ + 3 q″ ṡ s̈ + q‴ ṡ³, q‴ by differences of q″) and effort of
     ``law`` at times ``t`` (sorted) [s], against ``limits`` (default the arm's); with ``peaks``, also at the vertex
@@ -119,8 +121,17 @@ def jerk_use(
     ``tool_speed_max`` [m/s]: the tool speed |p′| ṡ is checked against it too, ``tool_acc_max`` [m/s²]: the tool
     acceleration |p′ s̈ + p″ ṡ²| (the true norm, not the law's inscribed polygon). ``stencil`` False: q‴ at ``t`` by
     differences between the samples themselves (:func:`neighbour_path`, for dense samples: the final check of
-    :func:`~loopkin.speedlaw.fastest_jerk`), else by the ±step stencil of :func:`jerk_path` (the peaks always)."""
+    :func:`~loopkin.speedlaw.fastest_jerk`), else by the ±step stencil of :func:`jerk_path` (the peaks always).
+    ``ends`` (a :class:`~loopkin.speedlaw.smooth.SmoothLaw`): also every inner node of the law as the end of the
+    interval before it (``law.sample(before=True)``, by the stencil): s⃛ steps at the nodes, and a sample at a node
+    is the interval after it, so the jerk's limit from the left is reached by no sample (it is where the jerk
+    peaks when it rises through an interval); those values count in ``ratio`` only, not in ``per``."""
     use, stacked = _use(plan, arm, law, t, limits, options, path, tool_speed_max, stencil, tool_acc_max)
+    if ends:
+        nodes = law.times[1:-1]
+        if nodes.size:
+            last, _ = _use(plan, arm, law, nodes, limits, options, None, tool_speed_max, True, tool_acc_max, True)
+            use = dataclasses.replace(use, ratio={q: np.maximum(use.ratio[q], last.ratio[q]) for q in use.ratio})
     if not peaks or t.size < 3:
         return use
     mid = stacked[1:-1]
@@ -160,10 +171,12 @@ def _use(
     tool_speed_max: float | None,
     stencil: bool,
     tool_acc_max: float | None = None,
+    before: bool = False,
 ) -> tuple[JerkUse, FloatArray]:
-    """:func:`jerk_use` at ``t`` and the (N, K) ratios per sample (every quantity's columns side by side)."""
+    """:func:`jerk_use` at ``t`` and the (N, K) ratios per sample (every quantity's columns side by side); with
+    ``before``, a time at a node is the end of the interval before it (:meth:`SmoothLaw.sample`)."""
     table = arm.limits if limits is None else limits
-    at = law.sample(t)
+    at = law.sample(t, before=True) if before else law.sample(t)
     step = FD_STEP * float(np.median(np.diff(law.s)))
     same = (
         path is not None

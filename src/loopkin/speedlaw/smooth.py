@@ -82,11 +82,13 @@ class SmoothLaw(SampledLaw):
         """None: s̈ is continuous (x is C¹, and the ramps start and end at rest with s̈ = 0)."""
         return np.zeros(0)
 
-    def sample(self, t: Any) -> LawSamples:
-        """s, ṡ, s̈, s⃛ at times ``t`` (N,) in [0, duration] [s]."""
+    def sample(self, t: Any, before: bool = False) -> LawSamples:
+        """s, ṡ, s̈, s⃛ at times ``t`` (N,) in [0, duration] [s]. A time at a node belongs to the interval after it,
+        or with ``before`` to the one before it: its limit from the left (s⃛ steps at the nodes, x″ does)."""
         t = as_times("t", t, within=(0.0, self.duration))
         nodes = self.times
-        i = np.clip(np.searchsorted(nodes, t, side="right") - 1, 0, self.ramp.size - 1)
+        side = "left" if before else "right"
+        i = np.clip(np.searchsorted(nodes, t, side=side) - 1, 0, self.ramp.size - 1)
         delta = np.diff(self.s)[i]
         s, sd, sdd, sddd = (np.zeros(t.size) for _ in range(4))
         kind = self.ramp[i]
