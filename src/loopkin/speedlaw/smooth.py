@@ -87,8 +87,7 @@ class SmoothLaw(SampledLaw):
         or with ``before`` to the one before it: its limit from the left (s⃛ steps at the nodes, x″ does)."""
         t = as_times("t", t, within=(0.0, self.duration))
         nodes = self.times
-        side = "left" if before else "right"
-        i = np.clip(np.searchsorted(nodes, t, side=side) - 1, 0, self.ramp.size - 1)
+        i = np.clip(np.searchsorted(nodes, t, side="left" if before else "right") - 1, 0, self.ramp.size - 1)
         delta = np.diff(self.s)[i]
         s, sd, sdd, sddd = (np.zeros(t.size) for _ in range(4))
         kind = self.ramp[i]
