@@ -22,6 +22,7 @@ from loopkin.params import (
     MIN_JERK,
     MIN_SPEED,
     PARAMS,
+    SERVE_PARAMS,
 )
 
 
@@ -338,14 +339,23 @@ def test_a_registered_strategy_is_a_choice_of_corners_at_once() -> None:
             "loopkin plan: error: --arm: --speed-law fastest times the path for "
             "an arm; expected --arm NAME with --speed-law fastest",
         ),
+        (
+            ["serve", "--host", "0.0.0.0"],
+            "loopkin serve: error: --host: 0.0.0.0 is reachable from other machines, and no token was given; "
+            "expected a token (--token-file, or the environment variable LOOPKIN_TOKEN) or a loopback address such "
+            "as 127.0.0.1 (options: --token-file)",
+        ),
     ],
 )
-def test_refusals_name_options_not_python_names(argv: list[str], line: str, capsys: pytest.CaptureFixture[str]) -> None:
+def test_refusals_name_options_not_python_names(
+    argv: list[str], line: str, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
     """The library's messages name parameters (``corner_speed``); the CLI prints each as its option wherever it
     appears, not only as the message's subject (before: ``given without corner_speed``, ``clothoid_length /
-    jerk_max given``, ``expected transition clothoid``)."""
+    jerk_max given``, ``expected transition clothoid``, ``serve: error: host:``)."""
+    monkeypatch.delenv("LOOPKIN_TOKEN", raising=False)  # serve refuses 0.0.0.0 only without a token
     status, out, err = run(capsys, *argv)
     assert (status, out, err) == (2, "", line + "\n")
-    for name in PARAMS:
+    for name in (*PARAMS, *SERVE_PARAMS):
         if "_" in name:
             assert name not in err

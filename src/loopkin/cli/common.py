@@ -20,6 +20,7 @@ from loopkin.params import (
     ARM_NAMES,
     NEGATIVE_VALUE,
     PARAMS,
+    SERVE_PARAMS,
     corner_strategies,
     flag,
     parse_float,
@@ -54,6 +55,7 @@ ARM_CHOICES = (*ARM_NAMES, *ARM_ALIASES, ALL_ARMS)
 FLAGS = {
     # start_time: the bag writer's message gives nanoseconds, where --start-time takes seconds; it keeps its name.
     **{name: param.flag for name, param in PARAMS.items() if name != "start_time"},
+    **{name: param.flag for name, param in SERVE_PARAMS.items()},  # loopkin serve's settings
     "limits": "--limits",
     "csv": "--csv",
     "html": "--html",
@@ -61,10 +63,6 @@ FLAGS = {
     "force": "--force",
     "resume": "--resume",
     "zmq_url": "--zmq-url",
-    "request_timeout": "--request-timeout",
-    "token_file": "--token-file",
-    "cpu_limit": "--cpu-limit",
-    "allow_host": "--allow-host",
     "view": "--view",
     "at": "--at",
     "path": "--B/--M/--E",
@@ -76,7 +74,6 @@ FLAGS = {
     "home": "--home",
     "radius_figure": "--radius-figure",
     "figure": "--figure",
-    "workers": "--workers",
     "step": "--step",
     "scheduler": "--scheduler",
 }
