@@ -153,18 +153,8 @@ class FastestLaw:
         from loopkin.speedlaw import fastest, fastest_jerk
 
         table = arm.limits if limits is None else limits
-        if np.isfinite(table.jerk).any():
-            return fastest_jerk(
-                plan,
-                arm,
-                limits=table,
-                tool_speed_max=request.tool_speed_max,
-                tool_acc_max=request.tool_acc_max,
-                corner_speed=request.corner_speed,
-                corner_hold=request.corner_hold,
-                **task,
-            )
-        return fastest(
+        law = fastest_jerk if np.isfinite(table.jerk).any() else fastest  # jerk limits: the third-order law
+        return law(
             plan,
             arm,
             limits=table,

@@ -54,7 +54,16 @@ from loopkin.limits import JointLimits
 from loopkin.robots import Arm
 from loopkin.speedlaw.constraints import kinds, rows
 from loopkin.speedlaw.hold import held_stretches
-from loopkin.speedlaw.jerk_check import FD_STEP, POWERS, JerkUse, binding, check_times, jerk_path, jerk_use
+from loopkin.speedlaw.jerk_check import (
+    FD_STEP,
+    POWERS,
+    JerkRows,
+    JerkUse,
+    binding,
+    check_times,
+    jerk_path,
+    jerk_use,
+)
 from loopkin.speedlaw.jerk_grid import continuity, curvature_steps, duration_gradient, jerk_grid, point_maps
 from loopkin.speedlaw.jerk_hold import check_held, unreached
 from loopkin.speedlaw.jerk_lp import WarmLP
@@ -269,22 +278,28 @@ def fastest_jerk(
     tight = dict.fromkeys(POWERS, 1.0)
     per_kind = keep.sum()
     checked: SmoothLaw | None = None  # the law ``use`` measured
-    for _ in range(4):
-        # A slowed law reaches the same arc lengths at its own check times: the joint path is reused.
-        use = jerk_use(
+
+    def measure(candidate: SmoothLaw, path: JerkRows | None = None) -> JerkUse:
+        """The final check of ``candidate``: every limit's use at its check times, the peaks between them and every
+        node from the left (``path``: the joint path already evaluated at the same arc lengths)."""
+        return jerk_use(
             plan,
             arm,
-            law,
-            check_times(law),
+            candidate,
+            check_times(candidate),
             table,
             options,
             peaks=True,
-            path=None if use is None else use.path,
+            path=path,
             tool_speed_max=tool,
             stencil=False,
             tool_acc_max=acc,
             ends=True,
         )
+
+    for _ in range(4):
+        # A slowed law reaches the same arc lengths at its own check times: the joint path is reused.
+        use = measure(law, None if use is None else use.path)
         checked = law
         if use.worst <= 1.0 - SAFETY:
             break
@@ -326,17 +341,5 @@ def fastest_jerk(
         law = SmoothLaw(s=s, x=np.maximum(z[:m], 0.0), d=z[m:], ramp=ramp, piece=piece, iterations=iterations)
         use = None
     if use is None or checked is not law:  # the last round changed the law after its check: measure it again
-        use = jerk_use(
-            plan,
-            arm,
-            law,
-            check_times(law),
-            table,
-            options,
-            peaks=True,
-            tool_speed_max=tool,
-            stencil=False,
-            tool_acc_max=acc,
-            ends=True,
-        )
+        use = measure(law)
     return dataclasses.replace(law, binding=binding(law, use, table, tool, acc))
